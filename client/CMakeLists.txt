@@ -1,0 +1,15 @@
+add_library(mcsweep_client
+  episode_csv.cc
+  progress.cc
+  rollout_command.cc
+  train_command.cc
+)
+add_library(mcsweep::client ALIAS mcsweep_client)
+mcsweep_target_defaults(mcsweep_client)
+target_link_libraries(mcsweep_client PUBLIC mcsweep::worker mcsweep::common)
+
+find_package(CLI11 CONFIG REQUIRED)
+add_executable(mcsweep main.cc)
+mcsweep_target_defaults(mcsweep)
+target_link_libraries(mcsweep PRIVATE mcsweep::client)
+target_link_libraries(mcsweep PRIVATE CLI11::CLI11)

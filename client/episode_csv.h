@@ -1,0 +1,21 @@
+// The per-episode CSV that `mcsweep train` writes (and exports reuse): one header, one row per
+// episode, numbers in shortest round-trip form so the text reads back to the same doubles.
+// Pure functions, safe from any thread.
+#ifndef MCSWEEP_CLIENT_EPISODE_CSV_H_
+#define MCSWEEP_CLIENT_EPISODE_CSV_H_
+
+#include <string>
+
+#include "worker/trainer.h"
+
+namespace mcsweep {
+
+// "episode,total_reward,steps,reached_goal,epsilon,seconds,eval_reward"
+const char* EpisodeCsvHeader();
+
+// One row, newline included; NaN fields (epsilon, eval_reward where none applies) are empty.
+std::string EpisodeCsvRow(const EpisodeResult& r);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_CLIENT_EPISODE_CSV_H_

@@ -1,0 +1,106 @@
+// Trainer parameters: their declarations (ParamSpec), typed values (ParamValue) and a validated
+// set of them (ParamSet).
+//
+// Every trainer declares its parameters once, with type, default, allowed range and help text.
+// The command line (`--set key=value`), sweep files and the database all go through the same
+// declarations, so a parameter has one name, one range and one error message everywhere.
+// Everything here is a plain value; a ParamSet may be read from many threads at once.
+#ifndef MCSWEEP_COMMON_PARAMS_H_
+#define MCSWEEP_COMMON_PARAMS_H_
+
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "common/status.h"
+
+namespace mcsweep {
+
+enum class ParamType { kInt, kDouble, kBool, kChoice, kIntList };
+
+// int64_t for kInt, double for kDouble, bool for kBool, std::string for kChoice,
+// std::vector<int64_t> for kIntList.
+using ParamValue = std::variant<int64_t, double, bool, std::string, std::vector<int64_t>>;
+
+struct ParamSpec {
+  std::string name;
+  ParamType type = ParamType::kDouble;
+  ParamValue default_value;
+  // Numeric bounds (for kIntList, of every element); open ends exclude the bound itself.
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = false;
+  bool hi_open = false;
+  std::vector<std::string> choices;  // kChoice only
+  std::string help;
+
+  // What values are allowed, in words: "a real number in (0, 1]", "one of greedy, random".
+  std::string Allowed() const;
+};
+
+ParamSpec DoubleParam(std::string name, double default_value, double lo, double hi, bool lo_open,
+                      bool hi_open, std::string help);
+ParamSpec IntParam(std::string name, int64_t default_value, int64_t lo, int64_t hi,
+                   std::string help);
+ParamSpec BoolParam(std::string name, bool default_value, std::string help);
+ParamSpec ChoiceParam(std::string name, std::string default_value,
+                      std::vector<std::string> choices, std::string help);
+ParamSpec IntListParam(std::string name, std::vector<int64_t> default_value, int64_t lo,
+                       int64_t hi, std::string help);
+
+// `value` as text: numbers in shortest round-trip form, lists as "[24, 48]".
+std::string FormatParamValue(const ParamValue& value);
+// `value` as a JSON value.
+std::string ParamValueToJson(const ParamValue& value);
+
+// Parses `text` as a value of `spec`'s type and checks it. On failure the message names the
+// parameter and what is allowed.
+StatusOr<ParamValue> ParseParamValue(const ParamSpec& spec, std::string_view text);
+
+// Checks `value` against `spec`, converting an integer given for a real parameter. On success
+// returns the value in `spec`'s type.
+StatusOr<ParamValue> CheckParamValue(const ParamSpec& spec, const ParamValue& value);
+
+// A complete, validated assignment of values to one trainer's parameters.
+class ParamSet {
+ public:
+  ParamSet() = default;
+
+  // Precondition for the getters: the parameter exists and has that type (a bug otherwise).
+  int64_t Int(std::string_view name) const;
+  double Double(std::string_view name) const;
+  bool Bool(std::string_view name) const;
+  const std::string& Choice(std::string_view name) const;
+  const std::vector<int64_t>& IntList(std::string_view name) const;
+
+  bool Has(std::string_view name) const { return values_.count(std::string(name)) > 0; }
+  void Set(const std::string& name, ParamValue value) { values_[name] = std::move(value); }
+  const std::map<std::string, ParamValue>& values() const { return values_; }
+
+  // {"alpha":0.5,...} with keys in sorted order, so equal sets give equal text.
+  std::string ToJson() const;
+
+ private:
+  const ParamValue& Get(std::string_view name) const;
+
+  std::map<std::string, ParamValue> values_;
+};
+
+const ParamSpec* FindParamSpec(const std::vector<ParamSpec>& specs, std::string_view name);
+
+// The defaults of `specs` with `overrides` applied in order; each override is checked. On failure
+// the message names the parameter ("unknown parameter 'x' for qlearning; known: ...").
+StatusOr<ParamSet> ResolveParams(const std::string& owner, const std::vector<ParamSpec>& specs,
+                                 const std::vector<std::pair<std::string, ParamValue>>& overrides);
+
+// Parses "key=value" into its two parts. Fails with a message when there is no '=' or no key.
+StatusOr<std::pair<std::string, std::string>> SplitAssignment(std::string_view text);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COMMON_PARAMS_H_

@@ -1,0 +1,36 @@
+// Small text helpers shared by the command line, the CSV writers and the parameter parser.
+// All functions are pure and safe to call from any thread.
+#ifndef MCSWEEP_COMMON_TEXT_H_
+#define MCSWEEP_COMMON_TEXT_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace mcsweep {
+
+// The shortest decimal text that reads back as exactly `value` ("0.1", "1e-05", "-200").
+// Non-finite values print as "nan", "inf", "-inf".
+std::string FormatDouble(double value);
+
+// `value` with printf's "%.17g".
+std::string FormatDouble17(double value);
+
+// Whole-string parses: nullopt when `text` is empty, has trailing characters or is out of range.
+std::optional<double> ParseDouble(std::string_view text);
+std::optional<int64_t> ParseInt(std::string_view text);
+
+// Splits on `sep`, keeping empty fields.
+std::vector<std::string> Split(std::string_view text, char sep);
+
+// `text` without leading and trailing ASCII whitespace.
+std::string_view Trim(std::string_view text);
+
+// `text` as a JSON string literal, quotes included.
+std::string JsonQuote(std::string_view text);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COMMON_TEXT_H_

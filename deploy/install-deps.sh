@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Installs every build and test dependency of mcsweep from Debian's packages.
+# Safe to run again: apt-get skips what is already there. Needs root or sudo.
+set -euo pipefail
+
+packages=(
+  cmake ninja-build g++ pkg-config
+  libzmq3-dev cppzmq-dev
+  protobuf-compiler libprotobuf-dev
+  libeigen3-dev
+  libspdlog-dev
+  libsqlite3-dev sqlite3
+  libyaml-cpp-dev
+  libcli11-dev
+  libgtest-dev libgmock-dev
+  libbenchmark-dev
+)
+
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"

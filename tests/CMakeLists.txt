@@ -1,0 +1,36 @@
+if(MCSWEEP_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+
+  # mcsweep_test(name source... LIBS lib...): one GoogleTest binary, its tests discovered by ctest.
+  function(mcsweep_test name)
+    cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+    add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+    mcsweep_target_defaults(${name})
+    target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+    target_compile_definitions(${name} PRIVATE
+      MCSWEEP_BINARY="$<TARGET_FILE:mcsweep>")
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+  endfunction()
+
+  mcsweep_test(common_test
+    common/params_test.cc
+    common/rng_test.cc
+    common/status_test.cc
+    common/text_test.cc
+    LIBS mcsweep::common)
+  mcsweep_test(worker_test
+    worker/mountain_car_test.cc
+    worker/qlearning_test.cc
+    worker/trainer_test.cc
+    LIBS mcsweep::worker)
+  mcsweep_test(client_test
+    client/cli_test.cc
+    client/episode_csv_test.cc
+    LIBS mcsweep::client)
+  add_dependencies(client_test mcsweep)
+endif()
+
+if(MCSWEEP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,4 @@
+find_package(benchmark REQUIRED)
+add_executable(mcsweep_bench env_bench.cc)
+mcsweep_target_defaults(mcsweep_bench)
+target_link_libraries(mcsweep_bench PRIVATE mcsweep::worker benchmark::benchmark)

@@ -1,0 +1,219 @@
+// End-to-end tests of `mcsweep train` and `mcsweep rollout`: the real binary, real arguments.
+#include <gtest/gtest.h>
+
+#include <cctype>
+
+#include "common/text.h"
+#include "tests/testutil.h"
+
+namespace mcsweep {
+namespace {
+
+using testing::Lines;
+using testing::RunMcsweep;
+
+TEST(TrainCommandTest, WritesTheCsvColumnsInOrderOneRowPerEpisode) {
+  const auto r = RunMcsweep({"train", "--algo", "qlearning", "--episodes", "30", "--seed", "4"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 31u);
+  EXPECT_EQ(lines[0], "episode,total_reward,steps,reached_goal,epsilon,seconds,eval_reward");
+  const auto first = Split(lines[1], ',');
+  ASSERT_EQ(first.size(), 7u);
+  EXPECT_EQ(first[0], "0");
+  EXPECT_EQ(first[1], "-" + first[2]);  // -1 per step
+  EXPECT_EQ(first[4], "0.5");
+  EXPECT_EQ(first[6], "");
+  EXPECT_EQ(Split(lines[30], ',')[0], "29");
+  // The summary line goes to stderr.
+  EXPECT_NE(r.err.find("qlearning: 30 episodes"), std::string::npos) << r.err;
+}
+
+// Every column but the wall time, so two runs can be compared.
+std::string WithoutSeconds(const std::string& csv) {
+  std::string out;
+  for (const auto& line : Lines(csv)) {
+    auto f = Split(line, ',');
+    f.erase(f.begin() + 5);
+    for (size_t i = 0; i < f.size(); ++i) out += (i ? "," : "") + f[i];
+    out += "\n";
+  }
+  return out;
+}
+
+TEST(TrainCommandTest, SameSeedGivesTheSameCsvAndOutWritesAFile) {
+  testing::TempDir dir;
+  const std::string path = (dir.path() / "run.csv").string();
+  const auto a = RunMcsweep({"train", "--algo", "qlearning", "--episodes", "40", "--seed", "9",
+                             "--set", "alpha=0.25", "--out", path});
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_EQ(a.out, "");
+  const auto b = RunMcsweep({"train", "--algo", "qlearning", "--episodes", "40", "--seed", "9",
+                             "--set", "alpha=0.25"});
+  const auto c = RunMcsweep({"train", "--algo", "qlearning", "--episodes", "40", "--seed", "10",
+                             "--set", "alpha=0.25"});
+  EXPECT_EQ(WithoutSeconds(testing::ReadFile(path)), WithoutSeconds(b.out));
+  EXPECT_NE(WithoutSeconds(b.out), WithoutSeconds(c.out));
+}
+
+TEST(TrainCommandTest, MaxStepsCapsEveryEpisode) {
+  const auto r = RunMcsweep(
+      {"train", "--algo", "qlearning", "--episodes", "5", "--max-steps", "100", "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = Lines(r.out);
+  for (size_t i = 1; i < lines.size(); ++i) {
+    EXPECT_EQ(Split(lines[i], ',')[2], "100");
+    EXPECT_EQ(Split(lines[i], ',')[3], "0");
+  }
+  EXPECT_EQ(r.err, "");
+}
+
+struct BadInput {
+  std::vector<std::string> args;
+  std::string message;
+};
+
+void PrintTo(const BadInput& b, std::ostream* os) {
+  for (const auto& a : b.args) *os << a << ' ';
+}
+
+// A readable test name from the arguments ("algo_qlearning_set_alpha_0").
+std::string CaseName(const ::testing::TestParamInfo<BadInput>& info) {
+  std::string name;
+  for (const auto& a : info.param.args) {
+    for (const char c : a) {
+      if (std::isalnum(static_cast<unsigned char>(c))) {
+        name += c;
+      } else if (!name.empty() && name.back() != '_') {
+        name += '_';
+      }
+    }
+    if (!name.empty() && name.back() != '_') name += '_';
+  }
+  return "c" + std::to_string(info.index) + "_" + name;
+}
+
+class TrainBadInputTest : public ::testing::TestWithParam<BadInput> {};
+
+TEST_P(TrainBadInputTest, ExitsTwoNamingTheParameter) {
+  const auto& p = GetParam();
+  std::vector<std::string> args = {"train"};
+  args.insert(args.end(), p.args.begin(), p.args.end());
+  const auto r = RunMcsweep(args);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(p.message), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    All, TrainBadInputTest,
+    ::testing::Values(
+        BadInput{{"--algo", "sarsa"}, "unknown algorithm 'sarsa'; expected one of qlearning"},
+        BadInput{{"--algo", "qlearning", "--set", "alhpa=0.1"}, "unknown parameter 'alhpa'"},
+        BadInput{{"--algo", "qlearning", "--set", "alpha=0"},
+                 "parameter 'alpha': expected a real number in (0, 1], got 0"},
+        BadInput{{"--algo", "qlearning", "--set", "alpha=1.01"}, "got 1.01"},
+        BadInput{{"--algo", "qlearning", "--set", "gamma=-0.1"},
+                 "parameter 'gamma': expected a real number in [0, 1], got -0.1"},
+        BadInput{{"--algo", "qlearning", "--set", "epsilon=2"},
+                 "parameter 'epsilon': expected a real number in [0, 1], got 2"},
+        BadInput{{"--algo", "qlearning", "--set", "bins=1"},
+                 "parameter 'bins': expected an integer in [2, 1000], got 1"},
+        BadInput{{"--algo", "qlearning", "--set", "bins=ten"}, "got 'ten'"},
+        BadInput{{"--algo", "qlearning", "--episodes", "0"},
+                 "parameter 'episodes': expected an integer in [1, 100000000], got 0"},
+        BadInput{{"--algo", "qlearning", "--set", "policy=softmax"},
+                 "expected one of epsilon_greedy, greedy, random, got 'softmax'"},
+        BadInput{{"--algo", "qlearning", "--set", "alpha"}, "--set: expected key=value"},
+        BadInput{{"--algo", "qlearning", "--seed", "-3"}, "--seed: expected a non-negative"},
+        BadInput{{"--algo", "qlearning", "--bogus"}, "--bogus"},
+        BadInput{{}, "--algo is required"}),
+    CaseName);
+
+TEST(TrainCommandTest, UnwritableOutIsAFailureNotBadInput) {
+  const auto r = RunMcsweep({"train", "--algo", "qlearning", "--episodes", "1", "--out",
+                             "/nonexistent-dir/x.csv"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("cannot open"), std::string::npos);
+}
+
+TEST(HelpTest, EveryCommandHasHelp) {
+  for (const std::string cmd : {"train", "rollout"}) {
+    const auto r = RunMcsweep({cmd, "--help"});
+    EXPECT_EQ(r.exit_code, 0) << cmd;
+    EXPECT_NE(r.out.find("--"), std::string::npos) << cmd;
+  }
+  const auto top = RunMcsweep({"--help"});
+  EXPECT_EQ(top.exit_code, 0);
+  EXPECT_NE(top.out.find("rollout"), std::string::npos);
+  const auto train = RunMcsweep({"train", "--help"});
+  EXPECT_NE(train.out.find("epsilon_decay"), std::string::npos);
+}
+
+TEST(HelpTest, NoCommandIsAUsageError) { EXPECT_EQ(RunMcsweep({}).exit_code, 2); }
+
+TEST(RolloutCommandTest, PrintsStatesAfterEachStepWithFullPrecision) {
+  const auto r = RunMcsweep({"rollout", "--env", "MountainCar-v0", "--position", "-0.5",
+                             "--velocity", "0", "--actions", "2,2,0,1"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 5u);
+  EXPECT_EQ(lines[0], "step,action,position,velocity,reward,terminated");
+  EXPECT_EQ(lines[1], "1,2,-0.49917684300416926,0.00082315699583074275,-1,0");
+  EXPECT_EQ(lines[4], "4,1,-0.49684550006784745,0.00024629686449994268,-1,0");
+}
+
+TEST(RolloutCommandTest, StopsAtTermination) {
+  const auto r = RunMcsweep({"rollout", "--env", "MountainCar-v0", "--position", "0.49",
+                             "--velocity", "0.02", "--actions", "2,2,2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[1], "1,2,0.51074843566653261,0.020748435666532672,-1,1");
+}
+
+TEST(RolloutCommandTest, ContinuousUsesRawActionForThePenalty) {
+  const auto r = RunMcsweep({"rollout", "--env", "MountainCarContinuous-v0", "--position",
+                             "-0.5", "--velocity", "0", "--actions", "0.5,2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = Lines(r.out);
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[1], "1,0.5,-0.49942684173583984,0.00057315698359161615,-0.025000000000000001,0");
+  EXPECT_EQ(lines[2], "2,2,-0.49753481149673462,0.0018920262809842825,-0.40000000000000002,0");
+}
+
+class RolloutBadInputTest : public ::testing::TestWithParam<BadInput> {};
+
+TEST_P(RolloutBadInputTest, ExitsTwoNamingTheOption) {
+  std::vector<std::string> args = {"rollout"};
+  args.insert(args.end(), GetParam().args.begin(), GetParam().args.end());
+  const auto r = RunMcsweep(args);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(GetParam().message), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    All, RolloutBadInputTest,
+    ::testing::Values(
+        BadInput{{"--env", "CartPole-v1", "--position", "0", "--velocity", "0", "--actions", "1"},
+                 "--env: unknown environment 'CartPole-v1'"},
+        BadInput{{"--env", "MountainCar-v0", "--position", "0.7", "--velocity", "0", "--actions",
+                  "1"},
+                 "--position: expected a real number in [-1.2, 0.6], got '0.7'"},
+        BadInput{{"--env", "MountainCar-v0", "--position", "0", "--velocity", "0.08",
+                  "--actions", "1"},
+                 "--velocity: expected a real number in [-0.07, 0.07], got '0.08'"},
+        BadInput{{"--env", "MountainCar-v0", "--position", "0", "--velocity", "0", "--actions",
+                  "1,3"},
+                 "--actions: action 2 is '3'"},
+        BadInput{{"--env", "MountainCar-v0", "--position", "0", "--velocity", "0", "--actions",
+                  "1,0.5"},
+                 "--actions: action 2 is '0.5'"},
+        BadInput{{"--env", "MountainCarContinuous-v0", "--position", "0", "--velocity", "0",
+                  "--actions", "0.5,abc"},
+                 "--actions: action 2 is 'abc'"}),
+    CaseName);
+
+}  // namespace
+}  // namespace mcsweep

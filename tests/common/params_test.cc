@@ -1,0 +1,107 @@
+#include "common/params.h"
+
+#include <gtest/gtest.h>
+
+namespace mcsweep {
+namespace {
+
+std::vector<ParamSpec> Specs() {
+  return {
+      DoubleParam("alpha", 0.5, 0, 1, true, false, "learning rate"),
+      IntParam("bins", 25, 2, 1000, "bins"),
+      BoolParam("double_dqn", false, "double"),
+      ChoiceParam("policy", "epsilon_greedy", {"epsilon_greedy", "greedy", "random"}, "p"),
+      IntListParam("hidden", {24, 48}, 1, 4096, "layers"),
+  };
+}
+
+std::string ParseError(const std::string& name, const std::string& text) {
+  const auto specs = Specs();
+  auto v = ParseParamValue(*FindParamSpec(specs, name), text);
+  EXPECT_FALSE(v.ok()) << name << "=" << text;
+  return v.ok() ? "" : v.status().message();
+}
+
+TEST(ParamsTest, ParsesEachType) {
+  const auto specs = Specs();
+  EXPECT_EQ(std::get<double>(*ParseParamValue(specs[0], "0.25")), 0.25);
+  EXPECT_EQ(std::get<double>(*ParseParamValue(specs[0], "1")), 1.0);
+  EXPECT_EQ(std::get<int64_t>(*ParseParamValue(specs[1], "40")), 40);
+  EXPECT_EQ(std::get<bool>(*ParseParamValue(specs[2], "true")), true);
+  EXPECT_EQ(std::get<std::string>(*ParseParamValue(specs[3], "greedy")), "greedy");
+  EXPECT_EQ(std::get<std::vector<int64_t>>(*ParseParamValue(specs[4], "[64, 64]")),
+            (std::vector<int64_t>{64, 64}));
+  EXPECT_EQ(std::get<std::vector<int64_t>>(*ParseParamValue(specs[4], "32,16,8")),
+            (std::vector<int64_t>{32, 16, 8}));
+}
+
+TEST(ParamsTest, OpenLowerBoundRejectsTheBoundItself) {
+  EXPECT_EQ(ParseError("alpha", "0"), "parameter 'alpha': expected a real number in (0, 1], got 0");
+  EXPECT_EQ(ParseError("alpha", "1.5"),
+            "parameter 'alpha': expected a real number in (0, 1], got 1.5");
+}
+
+TEST(ParamsTest, WrongTypesNameTheParameterAndTheAllowedValues) {
+  EXPECT_EQ(ParseError("alpha", "fast"),
+            "parameter 'alpha': expected a real number in (0, 1], got 'fast'");
+  EXPECT_EQ(ParseError("bins", "2.5"),
+            "parameter 'bins': expected an integer in [2, 1000], got '2.5'");
+  EXPECT_EQ(ParseError("bins", "1"), "parameter 'bins': expected an integer in [2, 1000], got 1");
+  EXPECT_EQ(ParseError("policy", "softmax"),
+            "parameter 'policy': expected one of epsilon_greedy, greedy, random, got 'softmax'");
+  EXPECT_EQ(ParseError("double_dqn", "maybe"),
+            "parameter 'double_dqn': expected true or false, got 'maybe'");
+  EXPECT_EQ(ParseError("hidden", "[]"),
+            "parameter 'hidden': expected a list of integers, each [1, 4096], got an empty list");
+  EXPECT_NE(ParseError("hidden", "[24, 0]").find("got [24, 0]"), std::string::npos);
+  EXPECT_NE(ParseError("alpha", "nan").find("got 'nan'"), std::string::npos);
+}
+
+TEST(ParamsTest, ResolveAppliesOverridesOverDefaults) {
+  auto set = ResolveParams("t", Specs(), {{"alpha", 0.25}, {"bins", int64_t{40}}});
+  ASSERT_TRUE(set.ok()) << set.status().message();
+  EXPECT_EQ(set->Double("alpha"), 0.25);
+  EXPECT_EQ(set->Int("bins"), 40);
+  EXPECT_EQ(set->Choice("policy"), "epsilon_greedy");
+}
+
+TEST(ParamsTest, ResolveConvertsIntegersForRealParameters) {
+  auto set = ResolveParams("t", Specs(), {{"alpha", int64_t{1}}});
+  ASSERT_TRUE(set.ok());
+  EXPECT_EQ(set->Double("alpha"), 1.0);
+}
+
+TEST(ParamsTest, ResolveRejectsUnknownKeysListingTheKnownOnes) {
+  auto set = ResolveParams("qlearning", Specs(), {{"alhpa", 0.1}});
+  ASSERT_FALSE(set.ok());
+  EXPECT_EQ(set.status().message(),
+            "unknown parameter 'alhpa' for qlearning; known: alpha, bins, double_dqn, policy, "
+            "hidden");
+}
+
+TEST(ParamsTest, ResolveRejectsAValueOfTheWrongType) {
+  auto set = ResolveParams("t", Specs(), {{"bins", 2.5}});
+  ASSERT_FALSE(set.ok());
+  EXPECT_EQ(set.status().message(),
+            "parameter 'bins': expected an integer in [2, 1000], got a real number");
+}
+
+TEST(ParamsTest, JsonIsSortedAndTyped) {
+  auto set = ResolveParams("t", Specs(), {{"alpha", 1.0}});
+  ASSERT_TRUE(set.ok());
+  EXPECT_EQ(set->ToJson(),
+            "{\"alpha\":1.0,\"bins\":25,\"double_dqn\":false,\"hidden\":[24,48],"
+            "\"policy\":\"epsilon_greedy\"}");
+}
+
+TEST(ParamsTest, SplitAssignment) {
+  auto kv = SplitAssignment(" alpha = 0.3 ");
+  ASSERT_TRUE(kv.ok());
+  EXPECT_EQ(kv->first, "alpha");
+  EXPECT_EQ(kv->second, "0.3");
+  EXPECT_FALSE(SplitAssignment("alpha").ok());
+  EXPECT_FALSE(SplitAssignment("=3").ok());
+}
+
+}  // namespace
+}  // namespace mcsweep

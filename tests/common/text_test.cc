@@ -1,0 +1,51 @@
+#include "common/text.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace mcsweep {
+namespace {
+
+TEST(TextTest, FormatDoubleIsShortestRoundTrip) {
+  EXPECT_EQ(FormatDouble(0.1), "0.1");
+  EXPECT_EQ(FormatDouble(-200), "-200");
+  EXPECT_EQ(FormatDouble(1e-5), "1e-05");
+  const double x = 0.1 + 0.2;
+  EXPECT_EQ(std::stod(FormatDouble(x)), x);
+  EXPECT_EQ(FormatDouble(std::nan("")), "nan");
+}
+
+TEST(TextTest, FormatDouble17) { EXPECT_EQ(FormatDouble17(0.1), "0.10000000000000001"); }
+
+TEST(TextTest, ParseDoubleRejectsTrailingGarbageAndNonFinite) {
+  EXPECT_EQ(ParseDouble("0.25"), 0.25);
+  EXPECT_EQ(ParseDouble(" -1e-3 "), -1e-3);
+  EXPECT_FALSE(ParseDouble("0.25x"));
+  EXPECT_FALSE(ParseDouble(""));
+  EXPECT_FALSE(ParseDouble("inf"));
+  EXPECT_FALSE(ParseDouble("nan"));
+  EXPECT_FALSE(ParseDouble("1e999"));
+}
+
+TEST(TextTest, ParseIntRejectsFractionsAndOverflow) {
+  EXPECT_EQ(ParseInt("42"), 42);
+  EXPECT_EQ(ParseInt("-7"), -7);
+  EXPECT_EQ(ParseInt("+7"), 7);
+  EXPECT_FALSE(ParseInt("4.2"));
+  EXPECT_FALSE(ParseInt("99999999999999999999"));
+  EXPECT_FALSE(ParseInt(""));
+}
+
+TEST(TextTest, SplitKeepsEmptyFields) {
+  EXPECT_EQ(Split("a,,b", ','), (std::vector<std::string>{"a", "", "b"}));
+  EXPECT_EQ(Split("", ','), (std::vector<std::string>{""}));
+}
+
+TEST(TextTest, JsonQuoteEscapes) {
+  EXPECT_EQ(JsonQuote("a\"b\\c\n"), "\"a\\\"b\\\\c\\n\"");
+  EXPECT_EQ(JsonQuote(std::string("\x01", 1)), "\"\\u0001\"");
+}
+
+}  // namespace
+}  // namespace mcsweep

@@ -1,0 +1,131 @@
+#include "worker/qlearning.h"
+
+#include <algorithm>
+
+namespace mcsweep {
+namespace {
+
+constexpr int kActions = MountainCar::kNumActions;
+
+int Bin(double x, double lo, double scale, int bins) {
+  const int b = static_cast<int>((x - lo) * scale);
+  return std::clamp(b, 0, bins - 1);
+}
+
+}  // namespace
+
+QLearningConfig QLearningConfig::FromParams(const ParamSet& params) {
+  QLearningConfig c;
+  c.bins = static_cast<int>(params.Int("bins"));
+  c.alpha = params.Double("alpha");
+  c.gamma = params.Double("gamma");
+  c.epsilon = params.Double("epsilon");
+  c.epsilon_decay = params.Double("epsilon_decay");
+  c.epsilon_min = params.Double("epsilon_min");
+  const std::string& policy = params.Choice("policy");
+  c.policy = policy == "greedy"   ? QPolicy::kGreedy
+             : policy == "random" ? QPolicy::kRandom
+                                  : QPolicy::kEpsilonGreedy;
+  c.max_steps = params.Int(kMaxStepsParam);
+  return c;
+}
+
+QLearning::QLearning(const QLearningConfig& config, uint64_t seed)
+    : config_(config),
+      rng_(seed),
+      q_(static_cast<size_t>(config.bins) * config.bins * kActions, 0.0),
+      epsilon_(config.epsilon),
+      position_scale_(config.bins /
+                      (MountainCarBounds::kMaxPosition - MountainCarBounds::kMinPosition)),
+      velocity_scale_(config.bins / (2 * MountainCarBounds::kMaxSpeed)) {}
+
+int QLearning::StateIndex(const CarState& s) const {
+  const int p = Bin(s.position, MountainCarBounds::kMinPosition, position_scale_, config_.bins);
+  const int v = Bin(s.velocity, -MountainCarBounds::kMaxSpeed, velocity_scale_, config_.bins);
+  return p * config_.bins + v;
+}
+
+int QLearning::GreedyAction(int state) const {
+  const double* row = &q_[static_cast<size_t>(state) * kActions];
+  int best = 0;
+  for (int a = 1; a < kActions; ++a) {
+    if (row[a] > row[best]) best = a;
+  }
+  return best;
+}
+
+void QLearning::Update(int state, int action, double reward, int next_state, bool terminal) {
+  double target = reward;
+  if (!terminal) {
+    const double* next = &q_[static_cast<size_t>(next_state) * kActions];
+    target += config_.gamma * std::max({next[0], next[1], next[2]});
+  }
+  double& q = q_[static_cast<size_t>(state) * kActions + action];
+  q = q + config_.alpha * (target - q);
+}
+
+int QLearning::ChooseAction(int state) {
+  switch (config_.policy) {
+    case QPolicy::kRandom:
+      return static_cast<int>(rng_.UniformInt(kActions));
+    case QPolicy::kGreedy:
+      return GreedyAction(state);
+    case QPolicy::kEpsilonGreedy:
+      if (rng_.NextDouble() < epsilon_) return static_cast<int>(rng_.UniformInt(kActions));
+      return GreedyAction(state);
+  }
+  return 0;
+}
+
+EpisodeResult QLearning::TrainEpisode() {
+  EpisodeResult result;
+  result.episode = episode_++;
+  result.epsilon = config_.policy == QPolicy::kEpsilonGreedy ? epsilon_
+                   : config_.policy == QPolicy::kGreedy      ? 0.0
+                                                             : 1.0;
+  env_.Reset(rng_);
+  int state = StateIndex(env_.state());
+  int64_t steps = 0;
+  bool terminated = false;
+  while (steps < config_.max_steps && !terminated) {
+    const int action = ChooseAction(state);
+    const StepResult step = env_.Step(action);
+    const int next = StateIndex(env_.state());
+    Update(state, action, step.reward, next, step.terminated);
+    result.total_reward += step.reward;
+    ++steps;
+    terminated = step.terminated;
+    state = next;
+  }
+  result.steps = steps;
+  result.reached_goal = terminated;
+  if (epsilon_ > config_.epsilon_min) {
+    epsilon_ = std::max(config_.epsilon_min, epsilon_ - config_.epsilon_decay);
+  }
+  return result;
+}
+
+TrainerInfo QLearningTrainerInfo() {
+  TrainerInfo info;
+  info.name = "qlearning";
+  info.environment = std::string(MountainCar::kName);
+  info.summary = "tabular Q-learning over a bins x bins grid (paper sections 3-6)";
+  info.params = {
+      DoubleParam("alpha", 0.5, 0, 1, true, false, "learning rate"),
+      DoubleParam("gamma", 0.8, 0, 1, false, false, "discount rate"),
+      DoubleParam("epsilon", 0.5, 0, 1, false, false, "initial exploration rate"),
+      DoubleParam("epsilon_decay", 0.002, 0, 1, false, false, "epsilon decrease per episode"),
+      DoubleParam("epsilon_min", 0.01, 0, 1, false, false, "floor of epsilon"),
+      IntParam("bins", 25, 2, 1000, "bins per state dimension (position, velocity)"),
+      ChoiceParam("policy", "epsilon_greedy", {"epsilon_greedy", "greedy", "random"},
+                  "behaviour policy"),
+      IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"),
+      IntParam(std::string(kMaxStepsParam), 25000, 1, 100000000, "step limit per episode"),
+  };
+  info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
+    return std::make_unique<QLearning>(QLearningConfig::FromParams(params), seed);
+  };
+  return info;
+}
+
+}  // namespace mcsweep

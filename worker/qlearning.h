@@ -1,0 +1,71 @@
+// Tabular Q-learning on MountainCar-v0 over a bins x bins grid of (position, velocity), as in the
+// paper's sections 3-6: Q in one flat array initialised to zero, the update of its equation 2,
+// epsilon decayed linearly per episode down to a floor, and three behaviour policies.
+//
+// One instance per thread; see trainer.h for the determinism contract.
+#ifndef MCSWEEP_WORKER_QLEARNING_H_
+#define MCSWEEP_WORKER_QLEARNING_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "common/params.h"
+#include "common/rng.h"
+#include "worker/mountain_car.h"
+#include "worker/trainer.h"
+
+namespace mcsweep {
+
+enum class QPolicy { kEpsilonGreedy, kGreedy, kRandom };
+
+struct QLearningConfig {
+  int bins = 25;
+  double alpha = 0.5;
+  double gamma = 0.8;
+  double epsilon = 0.5;
+  double epsilon_decay = 0.002;
+  double epsilon_min = 0.01;
+  QPolicy policy = QPolicy::kEpsilonGreedy;
+  int64_t max_steps = 25000;
+
+  // Precondition: `params` was resolved against QLearningTrainerInfo().params.
+  static QLearningConfig FromParams(const ParamSet& params);
+};
+
+class QLearning : public Trainer {
+ public:
+  QLearning(const QLearningConfig& config, uint64_t seed);
+
+  EpisodeResult TrainEpisode() override;
+
+  // The discrete state of `s`: position bin * bins + velocity bin.
+  int StateIndex(const CarState& s) const;
+  // Q(s, a) += alpha * (reward + gamma * max_a' Q(next, a') - Q(s, a)); the max term is left out
+  // when `terminal`, since nothing follows the goal.
+  void Update(int state, int action, double reward, int next_state, bool terminal);
+  // The first action with the largest Q(s, .) (ties go to the lowest action, as numpy's argmax).
+  int GreedyAction(int state) const;
+
+  double q(int state, int action) const { return q_[state * MountainCar::kNumActions + action]; }
+  int num_states() const { return config_.bins * config_.bins; }
+  // The exploration rate the next episode will use.
+  double epsilon() const { return epsilon_; }
+
+ private:
+  int ChooseAction(int state);
+
+  QLearningConfig config_;
+  Rng rng_;
+  MountainCar env_;
+  std::vector<double> q_;
+  double epsilon_;
+  int64_t episode_ = 0;
+  double position_scale_;
+  double velocity_scale_;
+};
+
+TrainerInfo QLearningTrainerInfo();
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_WORKER_QLEARNING_H_

@@ -1,0 +1,40 @@
+#include "worker/trainer.h"
+
+#include <chrono>
+
+#include "worker/qlearning.h"
+
+namespace mcsweep {
+
+const std::vector<TrainerInfo>& Trainers() {
+  static const std::vector<TrainerInfo> kTrainers = {
+      QLearningTrainerInfo(),
+  };
+  return kTrainers;
+}
+
+StatusOr<const TrainerInfo*> FindTrainer(std::string_view name) {
+  std::string known;
+  for (const TrainerInfo& info : Trainers()) {
+    if (info.name == name) return &info;
+    known += (known.empty() ? "" : ", ") + info.name;
+  }
+  return Status::InvalidArgument("unknown algorithm '" + std::string(name) +
+                                 "'; expected one of " + known);
+}
+
+int64_t RunTrainer(Trainer& trainer, int64_t episodes, const EpisodeCallback& on_episode,
+                   const std::atomic<bool>* stop) {
+  using Clock = std::chrono::steady_clock;
+  int64_t done = 0;
+  while (done < episodes && !(stop != nullptr && stop->load(std::memory_order_relaxed))) {
+    const auto start = Clock::now();
+    EpisodeResult result = trainer.TrainEpisode();
+    result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    ++done;
+    if (on_episode && !on_episode(result)) break;
+  }
+  return done;
+}
+
+}  // namespace mcsweep
