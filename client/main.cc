@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
 
   mcsweep::TrainOptions train;
   CLI::App* train_cmd = app.add_subcommand("train", "one training run, no database; CSV out");
-  train_cmd->add_option("--algo", train.algo, "algorithm: qlearning")->required();
+  train_cmd->add_option("--algo", train.algo, "algorithm: qlearning, dqn or a2c")->required();
   train_cmd->add_option("--set", train.sets, "override a parameter: key=value (repeatable)");
   train_cmd->add_option("--episodes", train.episodes, "number of training episodes");
   train_cmd->add_option("--max-steps", train.max_steps, "step limit per episode");

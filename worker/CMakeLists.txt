@@ -1,7 +1,12 @@
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_library(mcsweep_worker
+  a2c.cc
+  dqn.cc
+  mlp.cc
   qlearning.cc
+  replay_buffer.cc
   trainer.cc
 )
 add_library(mcsweep::worker ALIAS mcsweep_worker)
 mcsweep_target_defaults(mcsweep_worker)
-target_link_libraries(mcsweep_worker PUBLIC mcsweep::common)
+target_link_libraries(mcsweep_worker PUBLIC mcsweep::common Eigen3::Eigen)

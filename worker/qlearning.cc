@@ -27,12 +27,14 @@ QLearningConfig QLearningConfig::FromParams(const ParamSet& params) {
              : policy == "random" ? QPolicy::kRandom
                                   : QPolicy::kEpsilonGreedy;
   c.max_steps = params.Int(kMaxStepsParam);
+  c.eval = EvaluationSchedule::FromParams(params);
   return c;
 }
 
 QLearning::QLearning(const QLearningConfig& config, uint64_t seed)
     : config_(config),
       rng_(seed),
+      eval_rng_(EvaluationSeed(seed)),
       q_(static_cast<size_t>(config.bins) * config.bins * kActions, 0.0),
       epsilon_(config.epsilon),
       position_scale_(config.bins /
@@ -102,6 +104,11 @@ EpisodeResult QLearning::TrainEpisode() {
   if (epsilon_ > config_.epsilon_min) {
     epsilon_ = std::max(config_.epsilon_min, epsilon_ - config_.epsilon_decay);
   }
+  if (config_.eval.DueAfter(result.episode)) {
+    result.eval_reward = EvaluatePolicy<MountainCar>(
+        [this](const CarState& s) { return GreedyAction(StateIndex(s)); }, config_.eval.episodes,
+        eval_rng_);
+  }
   return result;
 }
 
@@ -119,9 +126,12 @@ TrainerInfo QLearningTrainerInfo() {
       IntParam("bins", 25, 2, 1000, "bins per state dimension (position, velocity)"),
       ChoiceParam("policy", "epsilon_greedy", {"epsilon_greedy", "greedy", "random"},
                   "behaviour policy"),
-      IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"),
-      IntParam(std::string(kMaxStepsParam), 25000, 1, 100000000, "step limit per episode"),
   };
+  for (ParamSpec& p : EvaluationParams()) info.params.push_back(std::move(p));
+  info.params.push_back(
+      IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"));
+  info.params.push_back(
+      IntParam(std::string(kMaxStepsParam), 25000, 1, 100000000, "step limit per episode"));
   info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
     return std::make_unique<QLearning>(QLearningConfig::FromParams(params), seed);
   };

@@ -11,6 +11,7 @@
 
 #include "common/params.h"
 #include "common/rng.h"
+#include "worker/evaluation.h"
 #include "worker/mountain_car.h"
 #include "worker/trainer.h"
 
@@ -27,6 +28,7 @@ struct QLearningConfig {
   double epsilon_min = 0.01;
   QPolicy policy = QPolicy::kEpsilonGreedy;
   int64_t max_steps = 25000;
+  EvaluationSchedule eval;
 
   // Precondition: `params` was resolved against QLearningTrainerInfo().params.
   static QLearningConfig FromParams(const ParamSet& params);
@@ -56,6 +58,7 @@ class QLearning : public Trainer {
 
   QLearningConfig config_;
   Rng rng_;
+  Rng eval_rng_;
   MountainCar env_;
   std::vector<double> q_;
   double epsilon_;

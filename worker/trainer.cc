@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include "worker/a2c.h"
+#include "worker/dqn.h"
 #include "worker/qlearning.h"
 
 namespace mcsweep {
@@ -9,6 +11,8 @@ namespace mcsweep {
 const std::vector<TrainerInfo>& Trainers() {
   static const std::vector<TrainerInfo> kTrainers = {
       QLearningTrainerInfo(),
+      DqnTrainerInfo(),
+      A2cTrainerInfo(),
   };
   return kTrainers;
 }

@@ -1,0 +1,164 @@
+#include "worker/a2c.h"
+
+#include <cmath>
+
+namespace mcsweep {
+namespace {
+
+constexpr double kLogSqrt2Pi = 0.91893853320467274178;  // log(sqrt(2 pi))
+
+std::vector<int> LayerSizes(const std::vector<int>& hidden, int outputs) {
+  std::vector<int> sizes = {2};
+  sizes.insert(sizes.end(), hidden.begin(), hidden.end());
+  sizes.push_back(outputs);
+  return sizes;
+}
+
+double Softplus(double x) { return x > 30 ? x : std::log1p(std::exp(x)); }
+double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+
+}  // namespace
+
+double GaussianHead::Std(double raw) { return Softplus(raw) + kMinStd; }
+
+double GaussianHead::LogProb(double action, double mean, double std) {
+  const double z = (action - mean) / std;
+  return -0.5 * z * z - std::log(std) - kLogSqrt2Pi;
+}
+
+void GaussianHead::LossGrad(double action, double mean, double raw_std, double advantage,
+                            double entropy_coef, double* d_mean, double* d_raw_std) {
+  const double std = Std(raw_std);
+  const double diff = action - mean;
+  const double dlogp_dmean = diff / (std * std);
+  const double dlogp_dstd = diff * diff / (std * std * std) - 1.0 / std;
+  const double dentropy_dstd = 1.0 / std;  // H = log(std) + const
+  *d_mean = -advantage * dlogp_dmean;
+  *d_raw_std = (-advantage * dlogp_dstd - entropy_coef * dentropy_dstd) * Sigmoid(raw_std);
+}
+
+A2cConfig A2cConfig::FromParams(const ParamSet& params) {
+  A2cConfig c;
+  c.actor_lr = params.Double("actor_lr");
+  c.critic_lr = params.Double("critic_lr");
+  c.gamma = params.Double("gamma");
+  c.actor_hidden.clear();
+  for (const int64_t h : params.IntList("actor_hidden")) c.actor_hidden.push_back(int(h));
+  c.critic_hidden.clear();
+  for (const int64_t h : params.IntList("critic_hidden")) c.critic_hidden.push_back(int(h));
+  c.entropy = params.Double("entropy");
+  c.scale_inputs = params.Bool("scale_inputs");
+  c.max_steps = params.Int(kMaxStepsParam);
+  c.eval = EvaluationSchedule::FromParams(params);
+  return c;
+}
+
+A2c::A2c(const A2cConfig& config, uint64_t seed)
+    : config_(config),
+      rng_(seed),
+      eval_rng_(EvaluationSeed(seed)),
+      actor_(LayerSizes(config.actor_hidden, 2), Activation::kElu, Activation::kIdentity, rng_),
+      critic_(LayerSizes(config.critic_hidden, 1), Activation::kElu, Activation::kIdentity, rng_),
+      actor_adam_(actor_.num_params(), static_cast<float>(config.actor_lr)),
+      critic_adam_(critic_.num_params(), static_cast<float>(config.critic_lr)),
+      state1_(2, 1),
+      both_(2, 2),
+      actor_grad_(2, 1),
+      critic_grad_(1, 1) {}
+
+void A2c::LoadState(const CarState& s, int col, Matrix* m) const {
+  if (config_.scale_inputs) {
+    // Position and velocity mapped onto about [-1, 1] from their known bounds.
+    (*m)(0, col) = static_cast<float>((s.position + 0.3) / 0.9);
+    (*m)(1, col) = static_cast<float>(s.velocity / MountainCarBounds::kMaxSpeed);
+  } else {
+    (*m)(0, col) = static_cast<float>(s.position);
+    (*m)(1, col) = static_cast<float>(s.velocity);
+  }
+}
+
+double A2c::MeanAction(const CarState& s) {
+  LoadState(s, 0, &state1_);
+  return actor_.Forward(state1_)(0, 0);
+}
+
+StepResult A2c::TrainStep() {
+  const CarState s = env_.state();
+  LoadState(s, 0, &state1_);
+  // The actor's activations for s stay in place for its Backward below.
+  const auto head = actor_.Forward(state1_);
+  const double mean = head(0, 0);
+  const double raw_std = head(1, 0);
+  const double action = mean + GaussianHead::Std(raw_std) * rng_.Normal();
+
+  const StepResult step = env_.Step(action);
+
+  // V(s) and V(s') in one two-column pass; only column 0 is trained.
+  LoadState(s, 0, &both_);
+  LoadState(env_.state(), 1, &both_);
+  const auto v = critic_.Forward(both_);
+  const double target =
+      step.reward + (step.terminated ? 0.0 : config_.gamma * static_cast<double>(v(0, 1)));
+  const double advantage = target - v(0, 0);
+
+  critic_grad_(0, 0) = static_cast<float>(-2.0 * advantage);  // d/dV of (target - V)^2
+  critic_.Backward(critic_grad_);
+  critic_adam_.Step(critic_.params(), critic_.grads());
+
+  double d_mean, d_raw_std;
+  GaussianHead::LossGrad(action, mean, raw_std, advantage, config_.entropy, &d_mean, &d_raw_std);
+  actor_grad_(0, 0) = static_cast<float>(d_mean);
+  actor_grad_(1, 0) = static_cast<float>(d_raw_std);
+  actor_.Backward(actor_grad_);
+  actor_adam_.Step(actor_.params(), actor_.grads());
+  return step;
+}
+
+EpisodeResult A2c::TrainEpisode() {
+  EpisodeResult result;
+  result.episode = episode_++;
+  env_.Reset(rng_);
+  int64_t steps = 0;
+  bool terminated = false;
+  while (steps < config_.max_steps && !terminated) {
+    const StepResult step = TrainStep();
+    result.total_reward += step.reward;
+    ++steps;
+    terminated = step.terminated;
+  }
+  result.steps = steps;
+  result.reached_goal = terminated;
+  if (config_.eval.DueAfter(result.episode)) {
+    result.eval_reward = EvaluatePolicy<MountainCarContinuous>(
+        [this](const CarState& s) { return MeanAction(s); }, config_.eval.episodes, eval_rng_);
+  }
+  return result;
+}
+
+TrainerInfo A2cTrainerInfo() {
+  TrainerInfo info;
+  info.name = "a2c";
+  info.environment = std::string(MountainCarContinuous::kName);
+  info.summary = "advantage actor-critic with a Gaussian policy (paper section 7.2)";
+  info.params = {
+      DoubleParam("actor_lr", 1e-4, 0, 1, true, false, "actor Adam learning rate"),
+      DoubleParam("critic_lr", 5e-3, 0, 1, true, false, "critic Adam learning rate"),
+      DoubleParam("gamma", 0.99, 0, 1, false, false, "discount rate"),
+      IntListParam("actor_hidden", {40, 40}, 1, 4096, "actor hidden layer sizes (ELU)"),
+      IntListParam("critic_hidden", {400, 400}, 1, 4096, "critic hidden layer sizes (ELU)"),
+      DoubleParam("entropy", 0.0, 0, 100, false, false, "entropy bonus coefficient"),
+      BoolParam("scale_inputs", false,
+                "feed the networks position and velocity scaled to about [-1, 1]"),
+  };
+  for (ParamSpec& p : EvaluationParams()) info.params.push_back(std::move(p));
+  info.params.push_back(
+      IntParam(std::string(kEpisodesParam), 1000, 1, 100000000, "training episodes"));
+  info.params.push_back(
+      IntParam(std::string(kMaxStepsParam), 1000, 1, 100000000, "step limit per episode"));
+  info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
+    return std::make_unique<A2c>(A2cConfig::FromParams(params), seed);
+  };
+  return info;
+}
+
+}  // namespace mcsweep

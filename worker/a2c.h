@@ -1,0 +1,89 @@
+// A2C on MountainCarContinuous-v0, as the paper's section 7.2 and table 4 give it: an actor
+// (2-40-40 ELU) whose head gives the mean and standard deviation of a Gaussian policy, a critic
+// (2-400-400-1 ELU), one Adam for each, the one-step TD error as the advantage, and an update of
+// both after every step. Sampled actions go to the environment unclipped: it clips the force and
+// charges the energy penalty on the raw action.
+//
+// The standard deviation is softplus(head) + 1e-3, positive and bounded away from zero. Arithmetic
+// is float, single-threaded; see trainer.h for the determinism contract.
+#ifndef MCSWEEP_WORKER_A2C_H_
+#define MCSWEEP_WORKER_A2C_H_
+
+#include <vector>
+
+#include "common/params.h"
+#include "common/rng.h"
+#include "worker/evaluation.h"
+#include "worker/mlp.h"
+#include "worker/mountain_car.h"
+#include "worker/trainer.h"
+
+namespace mcsweep {
+
+struct A2cConfig {
+  double actor_lr = 1e-4;
+  double critic_lr = 5e-3;
+  double gamma = 0.99;
+  std::vector<int> actor_hidden = {40, 40};
+  std::vector<int> critic_hidden = {400, 400};
+  double entropy = 0.0;
+  bool scale_inputs = false;
+  int64_t max_steps = 1000;
+  EvaluationSchedule eval;
+
+  // Precondition: `params` was resolved against A2cTrainerInfo().params.
+  static A2cConfig FromParams(const ParamSet& params);
+};
+
+// The Gaussian policy head and its gradients, apart so the tests can check them.
+struct GaussianHead {
+  static constexpr double kMinStd = 1e-3;
+
+  // std = softplus(raw) + kMinStd.
+  static double Std(double raw);
+  // log N(action; mean, std).
+  static double LogProb(double action, double mean, double std);
+  // Gradient of  -advantage * log pi(action) - entropy_coef * H(pi)  with respect to the head's
+  // raw outputs (mean, raw std).
+  static void LossGrad(double action, double mean, double raw_std, double advantage,
+                       double entropy_coef, double* d_mean, double* d_raw_std);
+};
+
+class A2c : public Trainer {
+ public:
+  using Matrix = Mlp<float>::Matrix;
+
+  A2c(const A2cConfig& config, uint64_t seed);
+
+  EpisodeResult TrainEpisode() override;
+
+  // One environment step with its actor and critic updates; returns the step's result.
+  StepResult TrainStep();
+
+  // The policy's mean action in `s`.
+  double MeanAction(const CarState& s);
+
+  Mlp<float>& actor() { return actor_; }
+  Mlp<float>& critic() { return critic_; }
+
+ private:
+  void LoadState(const CarState& s, int col, Matrix* m) const;
+
+  A2cConfig config_;
+  Rng rng_;
+  Rng eval_rng_;
+  MountainCarContinuous env_;
+  Mlp<float> actor_;
+  Mlp<float> critic_;
+  Adam<float> actor_adam_;
+  Adam<float> critic_adam_;
+  int64_t episode_ = 0;
+
+  Matrix state1_, both_, actor_grad_, critic_grad_;
+};
+
+TrainerInfo A2cTrainerInfo();
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_WORKER_A2C_H_

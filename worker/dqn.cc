@@ -1,0 +1,201 @@
+#include "worker/dqn.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace mcsweep {
+namespace {
+
+constexpr int kActions = MountainCar::kNumActions;
+
+std::vector<int> LayerSizes(const std::vector<int>& hidden) {
+  std::vector<int> sizes = {2};
+  sizes.insert(sizes.end(), hidden.begin(), hidden.end());
+  sizes.push_back(kActions);
+  return sizes;
+}
+
+// The first index of the largest value (ties to the lowest action, as numpy's argmax).
+template <typename Col>
+int ArgMax(const Col& q) {
+  int best = 0;
+  for (int a = 1; a < kActions; ++a) {
+    if (q(a) > q(best)) best = a;
+  }
+  return best;
+}
+
+}  // namespace
+
+DqnConfig DqnConfig::FromParams(const ParamSet& params) {
+  DqnConfig c;
+  c.lr = params.Double("lr");
+  c.gamma = params.Double("gamma");
+  c.epsilon = params.Double("epsilon");
+  c.epsilon_decay = params.Double("epsilon_decay");
+  c.epsilon_min = params.Double("epsilon_min");
+  c.hidden.clear();
+  for (const int64_t h : params.IntList("hidden")) c.hidden.push_back(static_cast<int>(h));
+  c.batch_size = static_cast<int>(params.Int("batch_size"));
+  c.replay_size = params.Int("replay_size");
+  c.target_update = params.Int("target_update");
+  c.double_dqn = params.Bool("double_dqn");
+  c.huber = params.Choice("loss") == "huber";
+  c.train_every = static_cast<int>(params.Int("train_every"));
+  c.learning_starts = params.Int("learning_starts");
+  c.max_steps = params.Int(kMaxStepsParam);
+  c.eval = EvaluationSchedule::FromParams(params);
+  return c;
+}
+
+Dqn::Dqn(const DqnConfig& config, uint64_t seed)
+    : config_(config),
+      rng_(seed),
+      eval_rng_(EvaluationSeed(seed)),
+      q_(LayerSizes(config.hidden), Activation::kRelu, Activation::kIdentity, rng_),
+      adam_(q_.num_params(), static_cast<float>(config.lr)),
+      replay_(config.replay_size, 2),
+      epsilon_(config.epsilon),
+      states_(2, config.batch_size),
+      next_states_(2, config.batch_size),
+      both_(2, 2 * config.batch_size),
+      grad_(kActions, config.batch_size),
+      next_q_(kActions, config.batch_size),
+      state1_(2, 1),
+      actions_(config.batch_size),
+      rewards_(config.batch_size),
+      dones_(config.batch_size),
+      targets_(config.batch_size) {
+  if (config.target_update > 0) {
+    target_ = std::make_unique<Mlp<float>>(q_);
+  }
+}
+
+void Dqn::SyncTarget() { target_->params() = q_.params(); }
+
+int Dqn::GreedyAction(const CarState& s) {
+  state1_(0, 0) = static_cast<float>(s.position);
+  state1_(1, 0) = static_cast<float>(s.velocity);
+  return ArgMax(q_.Forward(state1_).col(0));
+}
+
+float Dqn::TrainStep() {
+  const int n = config_.batch_size;
+  replay_.Sample(n, rng_, &states_, &next_states_, actions_.data(), rewards_.data(),
+                 dones_.data());
+  const float gamma = static_cast<float>(config_.gamma);
+
+  // Q(s', .) for the targets. Without a target network s and s' go through the online network
+  // as one 2n-column batch: one GEMM per layer instead of two.
+  const bool online_next = target_ == nullptr || config_.double_dqn;
+  if (target_ != nullptr) {
+    const auto qt = target_->Forward(next_states_);
+    for (int b = 0; b < n; ++b) targets_[b] = qt.col(b).maxCoeff();
+    // Double DQN: keep the target network's value of every action; the online one picks.
+    if (config_.double_dqn) next_q_ = qt;
+  }
+  if (online_next) {
+    both_.leftCols(n) = states_;
+    both_.rightCols(n) = next_states_;
+  }
+  const auto q = online_next ? q_.Forward(both_) : q_.Forward(states_);
+  if (online_next) {
+    for (int b = 0; b < n; ++b) {
+      const auto next = q.col(n + b);
+      targets_[b] = target_ == nullptr ? next.maxCoeff() : next_q_(ArgMax(next), b);
+    }
+  }
+
+  // d(loss)/dQ(s, a) for the action taken; zero for the others.
+  grad_.setZero();
+  float loss = 0.0f;
+  const float scale = 1.0f / static_cast<float>(n);
+  for (int b = 0; b < n; ++b) {
+    const float y = rewards_[b] + gamma * (1.0f - dones_[b]) * targets_[b];
+    const float err = q(actions_[b], b) - y;
+    if (config_.huber) {
+      const float abs_err = std::fabs(err);
+      loss += abs_err <= 1.0f ? 0.5f * err * err : abs_err - 0.5f;
+      grad_(actions_[b], b) = std::clamp(err, -1.0f, 1.0f) * scale;
+    } else {
+      loss += err * err;
+      grad_(actions_[b], b) = 2.0f * err * scale;
+    }
+  }
+  q_.Backward(grad_);
+  adam_.Step(q_.params(), q_.grads());
+  return loss * scale;
+}
+
+EpisodeResult Dqn::TrainEpisode() {
+  EpisodeResult result;
+  result.episode = episode_++;
+  result.epsilon = epsilon_;
+  env_.Reset(rng_);
+  const int64_t warmup = std::max<int64_t>(config_.batch_size, config_.learning_starts);
+  int64_t steps = 0;
+  bool terminated = false;
+  while (steps < config_.max_steps && !terminated) {
+    const CarState s = env_.state();
+    const int action = rng_.NextDouble() < epsilon_ ? static_cast<int>(rng_.UniformInt(kActions))
+                                                    : GreedyAction(s);
+    const StepResult step = env_.Step(action);
+    const float from[2] = {static_cast<float>(s.position), static_cast<float>(s.velocity)};
+    const float to[2] = {static_cast<float>(env_.state().position),
+                         static_cast<float>(env_.state().velocity)};
+    replay_.Add(from, action, static_cast<float>(step.reward), to, step.terminated);
+    ++env_steps_;
+    if (replay_.size() >= config_.batch_size && env_steps_ >= warmup &&
+        env_steps_ % config_.train_every == 0) {
+      TrainStep();
+    }
+    if (target_ != nullptr && env_steps_ % config_.target_update == 0) SyncTarget();
+    result.total_reward += step.reward;
+    ++steps;
+    terminated = step.terminated;
+  }
+  result.steps = steps;
+  result.reached_goal = terminated;
+  if (epsilon_ > config_.epsilon_min) {
+    epsilon_ = std::max(config_.epsilon_min, epsilon_ - config_.epsilon_decay);
+  }
+  if (config_.eval.DueAfter(result.episode)) {
+    result.eval_reward = EvaluatePolicy<MountainCar>(
+        [this](const CarState& s) { return GreedyAction(s); }, config_.eval.episodes, eval_rng_);
+  }
+  return result;
+}
+
+TrainerInfo DqnTrainerInfo() {
+  TrainerInfo info;
+  info.name = "dqn";
+  info.environment = std::string(MountainCar::kName);
+  info.summary = "deep Q-network with experience replay (paper section 7.1)";
+  info.params = {
+      DoubleParam("lr", 0.001, 0, 1, true, false, "Adam learning rate"),
+      DoubleParam("gamma", 0.99, 0, 1, false, false, "discount rate"),
+      DoubleParam("epsilon", 0.5, 0, 1, false, false, "initial exploration rate"),
+      DoubleParam("epsilon_decay", 0.002, 0, 1, false, false, "epsilon decrease per episode"),
+      DoubleParam("epsilon_min", 0.01, 0, 1, false, false, "floor of epsilon"),
+      IntListParam("hidden", {24, 48}, 1, 4096, "hidden layer sizes (ReLU)"),
+      IntParam("batch_size", 120, 1, 65536, "transitions per gradient step"),
+      IntParam("replay_size", 20000, 1, 100000000, "replay memory capacity"),
+      IntParam("target_update", 0, 0, 100000000,
+               "env steps between target-network syncs; 0 = targets from the online network"),
+      BoolParam("double_dqn", false, "online network picks the next action, target values it"),
+      ChoiceParam("loss", "mse", {"mse", "huber"}, "TD-error loss"),
+      IntParam("train_every", 1, 1, 1000000, "env steps between gradient steps"),
+      IntParam("learning_starts", 0, 0, 100000000, "env steps before the first gradient step"),
+  };
+  for (ParamSpec& p : EvaluationParams()) info.params.push_back(std::move(p));
+  info.params.push_back(
+      IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"));
+  info.params.push_back(
+      IntParam(std::string(kMaxStepsParam), 1000, 1, 100000000, "step limit per episode"));
+  info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
+    return std::make_unique<Dqn>(DqnConfig::FromParams(params), seed);
+  };
+  return info;
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,163 @@
+#include "worker/mlp.h"
+
+#include <Eigen/Core>
+#include <cmath>
+#include <mutex>
+
+namespace mcsweep {
+namespace {
+
+// Fixed sizes in bytes (a common L1 / L2 / L3): only their fixedness matters.
+constexpr std::ptrdiff_t kL1 = 32 * 1024;
+constexpr std::ptrdiff_t kL2 = 512 * 1024;
+constexpr std::ptrdiff_t kL3 = 8 * 1024 * 1024;
+
+// Grows `m` to at least rows x cols (never shrinks, so alternating batch sizes do not
+// reallocate) and returns its first `cols` columns as a contiguous rows x cols view.
+template <typename T>
+Eigen::Map<Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>> Cols(
+    Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>& m, int rows, Eigen::Index cols) {
+  if (m.rows() != rows || m.cols() < cols) m.resize(rows, std::max<Eigen::Index>(cols, m.cols()));
+  return Eigen::Map<Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>>(m.data(), rows, cols);
+}
+
+template <typename Derived>
+void Activate(Eigen::MatrixBase<Derived>& z, Activation act) {
+  using T = typename Derived::Scalar;
+  switch (act) {
+    case Activation::kIdentity:
+      return;
+    case Activation::kRelu:
+      z = z.cwiseMax(T(0));
+      return;
+    case Activation::kElu:
+      z = z.unaryExpr([](T x) { return x > T(0) ? x : std::expm1(x); });
+      return;
+  }
+}
+
+// delta *= f'(z), written in terms of the activation a = f(z) that Forward kept.
+template <typename D, typename A>
+void MultiplyByDerivative(Eigen::MatrixBase<D>& delta, const Eigen::MatrixBase<A>& a,
+                          Activation act) {
+  using T = typename D::Scalar;
+  switch (act) {
+    case Activation::kIdentity:
+      return;
+    case Activation::kRelu:
+      delta = delta.binaryExpr(a, [](T d, T x) { return x > T(0) ? d : T(0); });
+      return;
+    case Activation::kElu:  // f'(z) = 1 for z > 0, e^z = a + 1 otherwise
+      delta = delta.binaryExpr(a, [](T d, T x) { return x > T(0) ? d : d * (x + T(1)); });
+      return;
+  }
+}
+
+}  // namespace
+
+void PinEigenBlocking() {
+  static std::once_flag once;
+  std::call_once(once, [] { Eigen::setCpuCacheSizes(kL1, kL2, kL3); });
+}
+
+template <typename T>
+Mlp<T>::Mlp(const std::vector<int>& sizes, Activation hidden, Activation output, Rng& rng)
+    : sizes_(sizes) {
+  PinEigenBlocking();
+  int64_t offset = 0;
+  for (size_t i = 0; i + 1 < sizes.size(); ++i) {
+    Layer l;
+    l.in = sizes[i];
+    l.out = sizes[i + 1];
+    l.w = offset;
+    l.b = offset + int64_t{l.in} * l.out;
+    offset = l.b + l.out;
+    l.act = i + 2 == sizes.size() ? output : hidden;
+    layers_.push_back(l);
+  }
+  params_ = Vector::Zero(offset);
+  grads_ = Vector::Zero(offset);
+  for (const Layer& l : layers_) {
+    const double limit = std::sqrt(6.0 / (l.in + l.out));
+    for (int64_t i = 0; i < int64_t{l.in} * l.out; ++i) {
+      params_[l.w + i] = static_cast<T>(rng.Uniform(-limit, limit));
+    }
+  }
+  acts_.resize(layers_.size() + 1);
+  deltas_.resize(layers_.size());
+}
+
+template <typename T>
+Eigen::Map<const typename Mlp<T>::Matrix> Mlp<T>::Forward(const Eigen::Ref<const Matrix>& input) {
+  const Eigen::Index n = input.cols();
+  Cols(acts_[0], inputs(), n) = input;
+  for (size_t i = 0; i < layers_.size(); ++i) {
+    const Layer& l = layers_[i];
+    auto out = Cols(acts_[i + 1], l.out, n);
+    out.noalias() = W(l) * Cols(acts_[i], l.in, n);
+    out.colwise() += Eigen::Map<const Vector>(params_.data() + l.b, l.out);
+    Activate(out, l.act);
+  }
+  return Eigen::Map<const Matrix>(acts_.back().data(), outputs(), n);
+}
+
+template <typename T>
+void Mlp<T>::Backward(const Eigen::Ref<const Matrix>& grad_output) {
+  const Eigen::Index k = grad_output.cols();
+  backward_cols_ = static_cast<int>(k);
+  const int last = static_cast<int>(layers_.size()) - 1;
+  {
+    auto delta = Cols(deltas_[last], layers_[last].out, k);
+    delta = grad_output;
+    MultiplyByDerivative(delta, Cols(acts_[last + 1], layers_[last].out, k), layers_[last].act);
+  }
+  for (int i = last; i >= 0; --i) {
+    const Layer& l = layers_[i];
+    auto delta = Cols(deltas_[i], l.out, k);
+    const auto a_in = Cols(acts_[i], l.in, k);
+    Eigen::Map<Matrix>(grads_.data() + l.w, l.out, l.in).noalias() = delta * a_in.transpose();
+    Eigen::Map<Vector>(grads_.data() + l.b, l.out) = delta.rowwise().sum();
+    if (i > 0) {
+      auto prev = Cols(deltas_[i - 1], l.in, k);
+      prev.noalias() = W(l).transpose() * delta;
+      MultiplyByDerivative(prev, a_in, layers_[i - 1].act);
+    }
+  }
+}
+
+template <typename T>
+const typename Mlp<T>::Matrix& Mlp<T>::InputGrad() {
+  const Layer& first = layers_.front();
+  input_grad_.resize(first.in, backward_cols_);
+  input_grad_.noalias() = W(first).transpose() * Cols(deltas_[0], first.out, backward_cols_);
+  return input_grad_;
+}
+
+template <typename T>
+Adam<T>::Adam(int64_t num_params, T lr, T beta1, T beta2, T eps)
+    : lr_(lr),
+      beta1_(beta1),
+      beta2_(beta2),
+      eps_(eps),
+      m_(Eigen::Matrix<T, Eigen::Dynamic, 1>::Zero(num_params)),
+      v_(Eigen::Matrix<T, Eigen::Dynamic, 1>::Zero(num_params)) {}
+
+template <typename T>
+void Adam<T>::Step(Eigen::Ref<Eigen::Matrix<T, Eigen::Dynamic, 1>> params,
+                   const Eigen::Ref<const Eigen::Matrix<T, Eigen::Dynamic, 1>>& grads) {
+  ++t_;
+  beta1_pow_ *= beta1_;
+  beta2_pow_ *= beta2_;
+  m_ = beta1_ * m_ + (T(1) - beta1_) * grads;
+  v_ = beta2_ * v_ + (T(1) - beta2_) * grads.cwiseProduct(grads);
+  const T step = lr_ / (T(1) - beta1_pow_);
+  const T v_scale = T(1) / std::sqrt(T(1) - beta2_pow_);
+  params.array() -= step * m_.array() / ((v_.array().sqrt() * v_scale) + eps_);
+}
+
+template class Mlp<float>;
+template class Mlp<double>;
+template class Adam<float>;
+template class Adam<double>;
+
+}  // namespace mcsweep

@@ -1,0 +1,107 @@
+// Mlp<T>: a fully connected network trained on batches held as matrix columns, its Adam optimiser,
+// and the fixed Eigen set-up that keeps its numbers the same on every machine.
+//
+// A batch is a matrix with one sample per column (features x batch), so every layer is one GEMM:
+// Z = W * A + b. All parameters live in one flat vector (each layer's W column-major, then its b),
+// as do their gradients, so the optimiser and the gradient checks see one array. Forward() keeps
+// the activations that Backward() needs; buffers are sized once per batch size and reused, so a
+// training step allocates nothing.
+//
+// An Mlp is used by one thread at a time. The float instantiation is what trainers use; double is
+// there for the gradient checks.
+#ifndef MCSWEEP_WORKER_MLP_H_
+#define MCSWEEP_WORKER_MLP_H_
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "common/rng.h"
+
+namespace mcsweep {
+
+enum class Activation { kIdentity, kRelu, kElu };
+
+// Pins Eigen's GEMM blocking to fixed cache sizes instead of the ones it reads off the CPU: the
+// blocking decides the order of the sums, and so the last bits of every product. Idempotent;
+// trainers call it before their first product.
+void PinEigenBlocking();
+
+template <typename T>
+class Mlp {
+ public:
+  using Matrix = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
+  using Vector = Eigen::Matrix<T, Eigen::Dynamic, 1>;
+
+  // `sizes` = {inputs, hidden..., outputs}; `hidden` applies after every layer but the last,
+  // `output` after the last. Weights are Glorot-uniform from `rng`, biases zero.
+  Mlp(const std::vector<int>& sizes, Activation hidden, Activation output, Rng& rng);
+
+  int inputs() const { return sizes_.front(); }
+  int outputs() const { return sizes_.back(); }
+  int64_t num_params() const { return params_.size(); }
+  Vector& params() { return params_; }
+  const Vector& params() const { return params_; }
+  // d(loss)/d(params) from the last Backward().
+  const Vector& grads() const { return grads_; }
+
+  // Runs `input` (inputs x n) through the network, keeping what Backward() needs. Returns the
+  // outputs (outputs x n), a view valid until the next Forward().
+  Eigen::Map<const Matrix> Forward(const Eigen::Ref<const Matrix>& input);
+
+  // Sets grads() to the gradient of a loss whose gradient with respect to the outputs of the
+  // first `grad_output.cols()` columns of the last Forward() is `grad_output` (the other
+  // columns contribute nothing). Precondition: a Forward() with at least that many columns.
+  void Backward(const Eigen::Ref<const Matrix>& grad_output);
+
+  // d(loss)/d(input) of the last Backward(), for those columns (inputs x k).
+  const Matrix& InputGrad();
+
+ private:
+  struct Layer {
+    int in, out;
+    int64_t w, b;  // offsets into params_ / grads_
+    Activation act;
+  };
+
+  Eigen::Map<const Matrix> W(const Layer& l) const {
+    return Eigen::Map<const Matrix>(params_.data() + l.w, l.out, l.in);
+  }
+
+  std::vector<int> sizes_;
+  std::vector<Layer> layers_;
+  Vector params_;
+  Vector grads_;
+  std::vector<Matrix> acts_;    // acts_[0] = input, acts_[l + 1] = output of layer l
+  std::vector<Matrix> deltas_;  // d(loss)/d(pre-activation) per layer
+  Matrix input_grad_;
+  int backward_cols_ = 0;
+};
+
+// Adam (Kingma & Ba), with PyTorch's defaults and bias correction.
+template <typename T>
+class Adam {
+ public:
+  explicit Adam(int64_t num_params, T lr, T beta1 = T(0.9), T beta2 = T(0.999), T eps = T(1e-8));
+
+  // params -= lr * m_hat / (sqrt(v_hat) + eps), after folding `grads` into the moments.
+  void Step(Eigen::Ref<Eigen::Matrix<T, Eigen::Dynamic, 1>> params,
+            const Eigen::Ref<const Eigen::Matrix<T, Eigen::Dynamic, 1>>& grads);
+
+  int64_t steps() const { return t_; }
+
+ private:
+  T lr_, beta1_, beta2_, eps_;
+  T beta1_pow_ = 1, beta2_pow_ = 1;
+  int64_t t_ = 0;
+  Eigen::Matrix<T, Eigen::Dynamic, 1> m_, v_;
+};
+
+extern template class Mlp<float>;
+extern template class Mlp<double>;
+extern template class Adam<float>;
+extern template class Adam<double>;
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_WORKER_MLP_H_
