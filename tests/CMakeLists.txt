@@ -20,8 +20,12 @@ if(MCSWEEP_BUILD_TESTS)
     common/text_test.cc
     LIBS mcsweep::common)
   mcsweep_test(worker_test
+    worker/a2c_test.cc
+    worker/dqn_test.cc
+    worker/mlp_test.cc
     worker/mountain_car_test.cc
     worker/qlearning_test.cc
+    worker/replay_buffer_test.cc
     worker/trainer_test.cc
     LIBS mcsweep::worker)
   mcsweep_test(client_test

@@ -142,17 +142,69 @@ Adam<T>::Adam(int64_t num_params, T lr, T beta1, T beta2, T eps)
       m_(Eigen::Matrix<T, Eigen::Dynamic, 1>::Zero(num_params)),
       v_(Eigen::Matrix<T, Eigen::Dynamic, 1>::Zero(num_params)) {}
 
+namespace {
+
+// One fused pass over the moments and the parameters. Every operation is elementwise and IEEE
+// exact (add, multiply, divide, sqrt; no FMA, no approximate reciprocal), so the AVX2 build of
+// this loop gives the same bits as the baseline SSE2 one: only the speed depends on the CPU.
+template <typename T>
+inline void AdamLoop(int64_t n, T* __restrict p, const T* __restrict g, T* __restrict m,
+                     T* __restrict v, T beta1, T beta2, T step, T v_scale, T eps) {
+  const T one_minus_beta1 = T(1) - beta1, one_minus_beta2 = T(1) - beta2;
+  for (int64_t i = 0; i < n; ++i) {
+    const T gi = g[i];
+    const T mi = beta1 * m[i] + one_minus_beta1 * gi;
+    const T vi = beta2 * v[i] + one_minus_beta2 * (gi * gi);
+    m[i] = mi;
+    v[i] = vi;
+    p[i] -= step * mi / (std::sqrt(vi) * v_scale + eps);
+  }
+}
+
+template <typename T>
+__attribute__((target("avx2"))) void AdamLoopAvx2(int64_t n, T* p, const T* g, T* m, T* v,
+                                                  T beta1, T beta2, T step, T v_scale, T eps) {
+  AdamLoop(n, p, g, m, v, beta1, beta2, step, v_scale, eps);
+}
+
+template <typename T>
+void AdamLoopBaseline(int64_t n, T* p, const T* g, T* m, T* v, T beta1, T beta2, T step,
+                      T v_scale, T eps) {
+  AdamLoop(n, p, g, m, v, beta1, beta2, step, v_scale, eps);
+}
+
+}  // namespace
+
+bool CpuHasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+
+template <typename T>
+void AdamKernel(bool avx2, int64_t n, T* p, const T* g, T* m, T* v, T beta1, T beta2, T step,
+                T v_scale, T eps) {
+  if (avx2 && CpuHasAvx2()) {
+    AdamLoopAvx2(n, p, g, m, v, beta1, beta2, step, v_scale, eps);
+  } else {
+    AdamLoopBaseline(n, p, g, m, v, beta1, beta2, step, v_scale, eps);
+  }
+}
+
+template void AdamKernel<float>(bool, int64_t, float*, const float*, float*, float*, float,
+                                float, float, float, float);
+template void AdamKernel<double>(bool, int64_t, double*, const double*, double*, double*, double,
+                                 double, double, double, double);
+
 template <typename T>
 void Adam<T>::Step(Eigen::Ref<Eigen::Matrix<T, Eigen::Dynamic, 1>> params,
                    const Eigen::Ref<const Eigen::Matrix<T, Eigen::Dynamic, 1>>& grads) {
   ++t_;
   beta1_pow_ *= beta1_;
   beta2_pow_ *= beta2_;
-  m_ = beta1_ * m_ + (T(1) - beta1_) * grads;
-  v_ = beta2_ * v_ + (T(1) - beta2_) * grads.cwiseProduct(grads);
   const T step = lr_ / (T(1) - beta1_pow_);
   const T v_scale = T(1) / std::sqrt(T(1) - beta2_pow_);
-  params.array() -= step * m_.array() / ((v_.array().sqrt() * v_scale) + eps_);
+  AdamKernel(/*avx2=*/true, params.size(), params.data(), grads.data(), m_.data(), v_.data(),
+             beta1_, beta2_, step, v_scale, eps_);
 }
 
 template class Mlp<float>;

@@ -97,6 +97,13 @@ class Adam {
   Eigen::Matrix<T, Eigen::Dynamic, 1> m_, v_;
 };
 
+// Adam's fused update loop, exposed so a test can check that its AVX2 and baseline builds agree
+// bit for bit. `avx2` is ignored on CPUs without it.
+bool CpuHasAvx2();
+template <typename T>
+void AdamKernel(bool avx2, int64_t n, T* p, const T* g, T* m, T* v, T beta1, T beta2, T step,
+                T v_scale, T eps);
+
 extern template class Mlp<float>;
 extern template class Mlp<double>;
 extern template class Adam<float>;

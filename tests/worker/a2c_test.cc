@@ -1,0 +1,126 @@
+#include "worker/a2c.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace mcsweep {
+namespace {
+
+// The actor's loss as a function of its head's two raw outputs.
+double ActorLoss(double action, double mean, double raw_std, double advantage, double entropy) {
+  const double std = GaussianHead::Std(raw_std);
+  const double h = std::log(std) + 0.5 * std::log(2 * M_PI * M_E);
+  return -advantage * GaussianHead::LogProb(action, mean, std) - entropy * h;
+}
+
+TEST(GaussianHeadTest, LogProbIsTheNormalDensity) {
+  EXPECT_NEAR(GaussianHead::LogProb(0.0, 0.0, 1.0), -0.5 * std::log(2 * M_PI), 1e-15);
+  EXPECT_NEAR(std::exp(GaussianHead::LogProb(1.3, 0.5, 0.4)),
+              std::exp(-0.5 * 4.0) / (0.4 * std::sqrt(2 * M_PI)), 1e-15);
+}
+
+TEST(GaussianHeadTest, StdIsPositiveAndBoundedAwayFromZero) {
+  EXPECT_GE(GaussianHead::Std(-1000), GaussianHead::kMinStd);
+  EXPECT_NEAR(GaussianHead::Std(0), std::log(2.0) + GaussianHead::kMinStd, 1e-15);
+  EXPECT_NEAR(GaussianHead::Std(50), 50 + GaussianHead::kMinStd, 1e-9);
+}
+
+TEST(GaussianHeadTest, LossGradientMatchesFiniteDifferences) {
+  const double cases[][5] = {
+      // action, mean, raw_std, advantage, entropy
+      {0.3, -0.2, 0.1, 1.5, 0.0},
+      {-1.7, 0.4, -2.0, -0.7, 0.0},
+      {0.0, 0.0, 1.5, 2.0, 0.01},
+      {2.5, 1.0, -0.5, 0.3, 0.5},
+  };
+  constexpr double kH = 1e-6;
+  for (const auto& c : cases) {
+    double d_mean, d_raw;
+    GaussianHead::LossGrad(c[0], c[1], c[2], c[3], c[4], &d_mean, &d_raw);
+    const double num_mean = (ActorLoss(c[0], c[1] + kH, c[2], c[3], c[4]) -
+                             ActorLoss(c[0], c[1] - kH, c[2], c[3], c[4])) / (2 * kH);
+    const double num_raw = (ActorLoss(c[0], c[1], c[2] + kH, c[3], c[4]) -
+                            ActorLoss(c[0], c[1], c[2] - kH, c[3], c[4])) / (2 * kH);
+    EXPECT_NEAR(d_mean, num_mean, 1e-6 * std::max(1.0, std::fabs(num_mean)));
+    EXPECT_NEAR(d_raw, num_raw, 1e-6 * std::max(1.0, std::fabs(num_raw)));
+  }
+}
+
+TEST(A2cTest, DefaultsAreThePapersTableFour) {
+  auto info = FindTrainer("a2c");
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ((*info)->environment, "MountainCarContinuous-v0");
+  auto params = ResolveParams("a2c", (*info)->params, {});
+  ASSERT_TRUE(params.ok());
+  const A2cConfig c = A2cConfig::FromParams(*params);
+  EXPECT_EQ(c.actor_lr, 1e-4);
+  EXPECT_EQ(c.critic_lr, 5e-3);
+  EXPECT_EQ(c.gamma, 0.99);
+  EXPECT_EQ(c.actor_hidden, (std::vector<int>{40, 40}));
+  EXPECT_EQ(c.critic_hidden, (std::vector<int>{400, 400}));
+  EXPECT_EQ(c.entropy, 0.0);
+  EXPECT_EQ(params->Int("episodes"), 1000);
+  EXPECT_EQ(c.max_steps, 1000);
+}
+
+TEST(A2cTest, NetworksHaveThePapersShapes) {
+  A2cConfig c;
+  A2c a2c(c, 1);
+  EXPECT_EQ(a2c.actor().num_params(), 2 * 40 + 40 + 40 * 40 + 40 + 40 * 2 + 2);
+  EXPECT_EQ(a2c.critic().num_params(), 2 * 400 + 400 + 400 * 400 + 400 + 400 + 1);
+}
+
+TEST(A2cTest, SameSeedSameEpisodesBitForBit) {
+  A2cConfig c;
+  c.critic_hidden = {32, 32};
+  c.max_steps = 300;
+  A2c a(c, 9), b(c, 9);
+  for (int i = 0; i < 2; ++i) {
+    const EpisodeResult ra = a.TrainEpisode(), rb = b.TrainEpisode();
+    EXPECT_EQ(ra.total_reward, rb.total_reward);
+    EXPECT_EQ(ra.steps, rb.steps);
+  }
+  EXPECT_EQ(a.actor().params(), b.actor().params());
+}
+
+TEST(A2cTest, EveryStepUpdatesBothNetworks) {
+  A2cConfig c;
+  c.critic_hidden = {16};
+  A2c a2c(c, 2);
+  const auto actor = a2c.actor().params(), critic = a2c.critic().params();
+  a2c.TrainStep();
+  EXPECT_NE(a2c.actor().params(), actor);
+  EXPECT_NE(a2c.critic().params(), critic);
+}
+
+// A good setting (inputs scaled, an entropy bonus) learns to reach the goal within a short run;
+// without the bonus the same seed settles on doing nothing, the paper's figure 9.
+TEST(A2cTest, GoodSettingLearnsToReachTheGoalInAShortRun) {
+  A2cConfig good;
+  good.scale_inputs = true;
+  good.entropy = 0.1;
+  A2c a2c(good, 6);
+  int goals = 0;
+  for (int e = 0; e < 20; ++e) {
+    const EpisodeResult r = a2c.TrainEpisode();
+    if (r.reached_goal) {
+      ++goals;
+      EXPECT_GT(r.total_reward, 0.0);  // the +100 outweighs the energy spent
+    }
+  }
+  EXPECT_GE(goals, 10);
+}
+
+TEST(A2cTest, WithoutExplorationBonusItSettlesOnDoingNothing) {
+  A2cConfig c;
+  c.scale_inputs = true;
+  A2c a2c(c, 6);
+  EpisodeResult r;
+  for (int e = 0; e < 12; ++e) r = a2c.TrainEpisode();
+  EXPECT_FALSE(r.reached_goal);
+  EXPECT_GT(r.total_reward, -1.0);  // almost no energy spent: the car barely moves
+}
+
+}  // namespace
+}  // namespace mcsweep
