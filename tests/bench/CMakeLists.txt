@@ -2,3 +2,7 @@ find_package(benchmark REQUIRED)
 add_executable(mcsweep_bench env_bench.cc)
 mcsweep_target_defaults(mcsweep_bench)
 target_link_libraries(mcsweep_bench PRIVATE mcsweep::worker benchmark::benchmark)
+
+add_executable(mcsweep_trainer_bench trainer_bench.cc)
+mcsweep_target_defaults(mcsweep_trainer_bench)
+target_link_libraries(mcsweep_trainer_bench PRIVATE mcsweep::worker benchmark::benchmark)
