@@ -16,6 +16,7 @@ if(MCSWEEP_BUILD_TESTS)
   mcsweep_test(common_test
     common/params_test.cc
     common/rng_test.cc
+    common/sweep_spec_test.cc
     common/status_test.cc
     common/text_test.cc
     LIBS mcsweep::common)

@@ -1,0 +1,376 @@
+#include "common/sweep_spec.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <set>
+
+#include "common/rng.h"
+#include "common/text.h"
+
+namespace mcsweep {
+namespace {
+
+// Where a node sits, for messages: "sweep.yaml:7".
+std::string Where(const std::string& file, const YAML::Node& node) {
+  const YAML::Mark mark = node.Mark();
+  if (mark.line < 0) return file;
+  return file + ":" + std::to_string(mark.line + 1);
+}
+
+Status Bad(const std::string& file, const YAML::Node& node, const std::string& key,
+           const std::string& what) {
+  return Status::InvalidArgument(Where(file, node) + ": " + key + ": " + what);
+}
+
+bool IsListOfLists(const YAML::Node& node) {
+  return node.IsSequence() && node.size() > 0 && node[0].IsSequence();
+}
+
+// One value of `spec` from a YAML scalar (or, for list parameters, a sequence of scalars).
+StatusOr<ParamValue> ValueFromNode(const ParamSpec& spec, const YAML::Node& node,
+                                   const std::string& file, const std::string& key) {
+  StatusOr<ParamValue> value = Status::InvalidArgument("");
+  if (spec.type == ParamType::kIntList && node.IsSequence()) {
+    std::vector<int64_t> list;
+    for (const YAML::Node& item : node) {
+      const auto v = item.IsScalar() ? ParseInt(item.Scalar()) : std::nullopt;
+      if (!v) return Bad(file, item, key, "expected " + spec.Allowed());
+      list.push_back(*v);
+    }
+    value = CheckParamValue(spec, list);
+  } else if (node.IsScalar()) {
+    value = ParseParamValue(spec, node.Scalar());
+  } else {
+    return Bad(file, node, key, "expected " + spec.Allowed());
+  }
+  if (!value.ok()) {
+    // ParseParamValue words it as "parameter 'x': expected ..., got ..."; keep the tail.
+    const std::string& msg = value.status().message();
+    const size_t colon = msg.find("': ");
+    return Bad(file, node, key, colon == std::string::npos ? msg : msg.substr(colon + 3));
+  }
+  return value;
+}
+
+StatusOr<int64_t> IntFromNode(const YAML::Node& node, const std::string& file,
+                              const std::string& key, int64_t lo, int64_t hi) {
+  const auto v = node.IsScalar() ? ParseInt(node.Scalar()) : std::nullopt;
+  if (!v || *v < lo || *v > hi) {
+    return Bad(file, node, key,
+               "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]" +
+                   (node.IsScalar() ? ", got '" + node.Scalar() + "'" : ""));
+  }
+  return *v;
+}
+
+StatusOr<std::string> StringFromNode(const YAML::Node& node, const std::string& file,
+                                     const std::string& key) {
+  if (!node.IsScalar() || node.Scalar().empty()) return Bad(file, node, key, "expected a string");
+  return node.Scalar();
+}
+
+Status ParseDistribution(const ParamSpec& spec, const YAML::Node& node, const std::string& file,
+                         const std::string& key, SweepSpec::Distribution* d) {
+  if (node.IsSequence()) {  // a plain list: a choice
+    d->draw = SweepSpec::Draw::kChoice;
+  } else if (node.IsMap() && node.size() == 1) {
+    const std::string kind = node.begin()->first.Scalar();
+    const YAML::Node args = node.begin()->second;
+    if (kind == "choice") {
+      d->draw = SweepSpec::Draw::kChoice;
+      if (!args.IsSequence() || args.size() == 0) {
+        return Bad(file, args, key + ".choice", "expected a non-empty list");
+      }
+      for (const YAML::Node& item : args) {
+        auto v = ValueFromNode(spec, item, file, key);
+        if (!v.ok()) return v.status();
+        d->choices.push_back(*v);
+      }
+      return Status::Ok();
+    }
+    if (kind != "uniform" && kind != "log_uniform") {
+      return Bad(file, node, key,
+                 "unknown distribution '" + kind + "'; expected uniform, log_uniform or choice");
+    }
+    d->draw = kind == "uniform" ? SweepSpec::Draw::kUniform : SweepSpec::Draw::kLogUniform;
+    if (spec.type != ParamType::kDouble && spec.type != ParamType::kInt) {
+      return Bad(file, node, key, kind + " needs a numeric parameter; use choice");
+    }
+    if (!args.IsSequence() || args.size() != 2) {
+      return Bad(file, args, key + "." + kind, "expected [low, high]");
+    }
+    for (int i = 0; i < 2; ++i) {
+      auto v = ValueFromNode(spec, args[i], file, key);
+      if (!v.ok()) return v.status();
+      (i == 0 ? d->lo : d->hi) = v->index() == 0 ? static_cast<double>(std::get<int64_t>(*v))
+                                                 : std::get<double>(*v);
+    }
+    if (!(d->lo <= d->hi)) return Bad(file, args, key + "." + kind, "expected low <= high");
+    if (d->draw == SweepSpec::Draw::kLogUniform && !(d->lo > 0)) {
+      return Bad(file, args, key + ".log_uniform", "expected 0 < low");
+    }
+    return Status::Ok();
+  } else {
+    return Bad(file, node, key, "expected a value, a list or {uniform|log_uniform|choice: ...}");
+  }
+  for (const YAML::Node& item : node) {
+    auto v = ValueFromNode(spec, item, file, key);
+    if (!v.ok()) return v.status();
+    d->choices.push_back(*v);
+  }
+  if (d->choices.empty()) return Bad(file, node, key, "expected a non-empty list");
+  return Status::Ok();
+}
+
+const std::set<std::string>& TopLevelKeys() {
+  static const std::set<std::string> kKeys = {"name",  "algorithm", "episodes", "max_steps",
+                                              "seeds", "repeats",   "method",   "count",
+                                              "seed",  "parameters"};
+  return kKeys;
+}
+
+StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
+                              const AlgorithmParams& algorithms) {
+  if (!root.IsMap()) return Status::InvalidArgument(file + ": expected a mapping of keys");
+  for (const auto& kv : root) {
+    const std::string key = kv.first.Scalar();
+    if (TopLevelKeys().count(key) == 0) {
+      std::string known;
+      for (const std::string& k : TopLevelKeys()) known += (known.empty() ? "" : ", ") + k;
+      return Bad(file, kv.first, key, "unknown key; expected one of " + known);
+    }
+  }
+  SweepSpec spec;
+  if (!root["name"]) return Status::InvalidArgument(file + ": name: missing");
+  auto name = StringFromNode(root["name"], file, "name");
+  if (!name.ok()) return name.status();
+  spec.name = *name;
+
+  if (!root["algorithm"]) return Status::InvalidArgument(file + ": algorithm: missing");
+  auto algorithm = StringFromNode(root["algorithm"], file, "algorithm");
+  if (!algorithm.ok()) return algorithm.status();
+  const auto algo = algorithms.find(*algorithm);
+  if (algo == algorithms.end()) {
+    std::string known;
+    for (const auto& [n, p] : algorithms) known += (known.empty() ? "" : ", ") + n;
+    return Bad(file, root["algorithm"], "algorithm",
+               "unknown algorithm '" + *algorithm + "'; expected one of " + known);
+  }
+  spec.algorithm = *algorithm;
+  const std::vector<ParamSpec>& params = algo->second;
+
+  if (root["method"]) {
+    auto method = StringFromNode(root["method"], file, "method");
+    if (!method.ok()) return method.status();
+    if (*method == "random") {
+      spec.method = SweepSpec::Method::kRandom;
+    } else if (*method != "grid") {
+      return Bad(file, root["method"], "method", "expected grid or random, got '" + *method + "'");
+    }
+  }
+  if (spec.method == SweepSpec::Method::kRandom) {
+    if (!root["count"]) return Status::InvalidArgument(file + ": count: missing (method: random)");
+    auto count = IntFromNode(root["count"], file, "count", 1, 100000000);
+    if (!count.ok()) return count.status();
+    spec.count = *count;
+  } else if (root["count"]) {
+    return Bad(file, root["count"], "count", "only with method: random");
+  }
+  if (root["seed"]) {
+    auto seed = IntFromNode(root["seed"], file, "seed", 0, INT64_MAX);
+    if (!seed.ok()) return seed.status();
+    spec.sampler_seed = static_cast<uint64_t>(*seed);
+  }
+
+  if (root["seeds"] && root["repeats"]) {
+    return Bad(file, root["repeats"], "repeats", "give seeds or repeats, not both");
+  }
+  if (root["seeds"]) {
+    const YAML::Node seeds = root["seeds"];
+    if (!seeds.IsSequence() || seeds.size() == 0) {
+      return Bad(file, seeds, "seeds", "expected a non-empty list of non-negative integers");
+    }
+    spec.seeds.clear();
+    std::set<uint64_t> seen;
+    for (const YAML::Node& s : seeds) {
+      auto seed = IntFromNode(s, file, "seeds", 0, INT64_MAX);
+      if (!seed.ok()) return seed.status();
+      if (!seen.insert(*seed).second) {
+        return Bad(file, s, "seeds", "seed " + std::to_string(*seed) + " is listed twice");
+      }
+      spec.seeds.push_back(static_cast<uint64_t>(*seed));
+    }
+  } else if (root["repeats"]) {
+    auto repeats = IntFromNode(root["repeats"], file, "repeats", 1, 1000000);
+    if (!repeats.ok()) return repeats.status();
+    spec.seeds.clear();
+    for (int64_t i = 0; i < *repeats; ++i) spec.seeds.push_back(static_cast<uint64_t>(i));
+  }
+
+  for (const char* key : {"episodes", "max_steps"}) {
+    if (!root[key]) continue;
+    const ParamSpec* p = FindParamSpec(params, key);
+    auto v = ValueFromNode(*p, root[key], file, key);
+    if (!v.ok()) return v.status();
+    spec.fixed.emplace_back(key, *v);
+  }
+
+  if (root["parameters"]) {
+    const YAML::Node ps = root["parameters"];
+    if (!ps.IsMap()) return Bad(file, ps, "parameters", "expected a mapping of parameter names");
+    for (const auto& kv : ps) {
+      const std::string key = kv.first.Scalar();
+      const std::string path = "parameters." + key;
+      const ParamSpec* p = FindParamSpec(params, key);
+      if (p == nullptr) {
+        std::string known;
+        for (const ParamSpec& s : params) known += (known.empty() ? "" : ", ") + s.name;
+        return Bad(file, kv.first, path,
+                   "unknown parameter for " + spec.algorithm + "; known: " + known);
+      }
+      for (const auto& [fixed_name, v] : spec.fixed) {
+        if (fixed_name == key) {
+          return Bad(file, kv.first, path, "also given at the top level");
+        }
+      }
+      const YAML::Node value = kv.second;
+      const bool is_axis = p->type == ParamType::kIntList ? IsListOfLists(value)
+                                                          : value.IsSequence();
+      if (spec.method == SweepSpec::Method::kRandom && (is_axis || value.IsMap())) {
+        SweepSpec::Distribution d;
+        d.name = key;
+        MCSWEEP_RETURN_IF_ERROR(ParseDistribution(*p, value, file, path, &d));
+        spec.distributions.push_back(std::move(d));
+      } else if (is_axis) {
+        SweepSpec::Axis axis;
+        axis.name = key;
+        if (value.size() == 0) return Bad(file, value, path, "an empty list makes an empty grid");
+        for (const YAML::Node& item : value) {
+          auto v = ValueFromNode(*p, item, file, path);
+          if (!v.ok()) return v.status();
+          axis.values.push_back(*v);
+        }
+        spec.axes.push_back(std::move(axis));
+      } else {
+        auto v = ValueFromNode(*p, value, file, path);
+        if (!v.ok()) return v.status();
+        spec.fixed.emplace_back(key, *v);
+      }
+    }
+  }
+  return spec;
+}
+
+// A value drawn from `d` for parameter `p`, in `p`'s type.
+ParamValue Draw(const SweepSpec::Distribution& d, const ParamSpec& p, Rng& rng) {
+  if (d.draw == SweepSpec::Draw::kChoice) return d.choices[rng.UniformInt(d.choices.size())];
+  if (p.type == ParamType::kInt) {
+    if (d.draw == SweepSpec::Draw::kUniform) {
+      const auto lo = static_cast<int64_t>(std::ceil(d.lo)), hi = static_cast<int64_t>(d.hi);
+      return lo + static_cast<int64_t>(rng.UniformInt(static_cast<uint64_t>(hi - lo + 1)));
+    }
+    const double x = std::exp(rng.Uniform(std::log(d.lo), std::log(d.hi)));
+    return std::clamp(static_cast<int64_t>(std::llround(x)), static_cast<int64_t>(std::ceil(d.lo)),
+                      static_cast<int64_t>(d.hi));
+  }
+  if (d.draw == SweepSpec::Draw::kUniform) return rng.Uniform(d.lo, d.hi);
+  return std::exp(rng.Uniform(std::log(d.lo), std::log(d.hi)));
+}
+
+}  // namespace
+
+int64_t SweepSpec::JobCount() const {
+  constexpr int64_t kCap = INT64_MAX / 4;
+  int64_t configs = 1;
+  if (method == Method::kRandom) {
+    configs = count;
+  } else {
+    for (const Axis& a : axes) {
+      configs = configs > kCap / static_cast<int64_t>(a.values.size())
+                    ? kCap
+                    : configs * static_cast<int64_t>(a.values.size());
+    }
+  }
+  const int64_t n = static_cast<int64_t>(seeds.size());
+  return configs > kCap / n ? kCap : configs * n;
+}
+
+StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& file,
+                                   const AlgorithmParams& algorithms) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    return Status::InvalidArgument(file + ":" + std::to_string(e.mark.line + 1) +
+                                   ": YAML syntax error: " + e.msg);
+  }
+  try {
+    return ParseRoot(root, file, algorithms);
+  } catch (const YAML::Exception& e) {
+    return Status::InvalidArgument(file + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::string& file,
+                                           const AlgorithmParams& algorithms, int64_t max_jobs) {
+  const int64_t total = spec.JobCount();
+  if (total > max_jobs) {
+    return Status::InvalidArgument(file + ": the sweep has " +
+                                   (total >= INT64_MAX / 4 ? std::string("too many")
+                                                           : std::to_string(total)) +
+                                   " jobs, over the limit of " + std::to_string(max_jobs));
+  }
+  const auto algo = algorithms.find(spec.algorithm);
+  if (algo == algorithms.end()) return Status::InvalidArgument(file + ": unknown algorithm");
+  const std::vector<ParamSpec>& params = algo->second;
+
+  auto base = ResolveParams(spec.algorithm, params, spec.fixed);
+  if (!base.ok()) return base.status().WithContext(file);
+
+  std::vector<ParamSet> configs;
+  if (spec.method == SweepSpec::Method::kRandom) {
+    Rng rng(spec.sampler_seed);
+    for (int64_t i = 0; i < spec.count; ++i) {
+      ParamSet set = *base;
+      for (const SweepSpec::Distribution& d : spec.distributions) {
+        const ParamSpec* p = FindParamSpec(params, d.name);
+        auto v = CheckParamValue(*p, Draw(d, *p, rng));
+        if (!v.ok()) {
+          return Status::InvalidArgument(file + ": parameters." + d.name +
+                                         ": a sampled value is out of range: " +
+                                         v.status().message());
+        }
+        set.Set(d.name, std::move(v).value());
+      }
+      configs.push_back(std::move(set));
+    }
+  } else {
+    // Odometer over the axes: the last axis moves fastest.
+    std::vector<size_t> index(spec.axes.size(), 0);
+    for (bool more = true; more;) {
+      ParamSet set = *base;
+      for (size_t a = 0; a < spec.axes.size(); ++a) {
+        set.Set(spec.axes[a].name, spec.axes[a].values[index[a]]);
+      }
+      configs.push_back(std::move(set));
+      more = false;
+      for (size_t a = spec.axes.size(); a-- > 0;) {
+        if (++index[a] < spec.axes[a].values.size()) {
+          more = true;
+          break;
+        }
+        index[a] = 0;
+      }
+    }
+  }
+
+  std::vector<JobSpec> jobs;
+  jobs.reserve(static_cast<size_t>(total));
+  for (const ParamSet& config : configs) {
+    for (const uint64_t seed : spec.seeds) jobs.push_back({config, seed});
+  }
+  return jobs;
+}
+
+}  // namespace mcsweep

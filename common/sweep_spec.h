@@ -1,0 +1,84 @@
+// Sweep files: parsing and validating the YAML a user writes, and expanding it into jobs.
+//
+//   name: qlearning-alpha
+//   algorithm: qlearning          # a registered trainer
+//   episodes: 5000                # optional: the trainer's default otherwise
+//   max_steps: 25000              # optional
+//   seeds: [1, 2, 3]              # or `repeats: 3` (seeds 0, 1, 2); default one seed, 0
+//   method: grid                  # or random, with count: N and seed: S for the sampler
+//   parameters:                   # grid: a list is an axis, a scalar is fixed
+//     alpha: [0.01, 0.25, 0.5]
+//     gamma: 0.8
+//
+// In random search each parameter is a scalar (fixed), {uniform: [a, b]}, {log_uniform: [a, b]}
+// or {choice: [...]} (a plain list is a choice too), sampled from the sweep's own seed, so the same
+// file gives the same jobs. A list-valued parameter (hidden: [24, 48]) is one value; a list of
+// lists is an axis over such values.
+//
+// Everything is checked against the trainer's declared parameters before anything is stored;
+// errors name the file, line and key. Pure functions; safe from any thread.
+#ifndef MCSWEEP_COMMON_SWEEP_SPEC_H_
+#define MCSWEEP_COMMON_SWEEP_SPEC_H_
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/params.h"
+#include "common/status.h"
+
+namespace mcsweep {
+
+// The parameters of each algorithm a sweep may name.
+using AlgorithmParams = std::map<std::string, std::vector<ParamSpec>>;
+
+struct SweepSpec {
+  enum class Method { kGrid, kRandom };
+  enum class Draw { kUniform, kLogUniform, kChoice };
+
+  struct Axis {  // grid: one swept parameter and its values, in file order
+    std::string name;
+    std::vector<ParamValue> values;
+  };
+  struct Distribution {  // random search: one sampled parameter
+    std::string name;
+    Draw draw = Draw::kUniform;
+    double lo = 0, hi = 0;            // uniform, log_uniform
+    std::vector<ParamValue> choices;  // choice
+  };
+
+  std::string name;
+  std::string algorithm;
+  Method method = Method::kGrid;
+  std::vector<uint64_t> seeds = {0};
+  int64_t count = 0;             // random search: configurations to sample
+  uint64_t sampler_seed = 0;     // random search
+  std::vector<std::pair<std::string, ParamValue>> fixed;  // includes episodes / max_steps
+  std::vector<Axis> axes;
+  std::vector<Distribution> distributions;
+
+  // Configurations x seeds, computed without expanding.
+  int64_t JobCount() const;
+};
+
+// One job: a complete parameter set and the seed to train it with.
+struct JobSpec {
+  ParamSet params;
+  uint64_t seed = 0;
+};
+
+// Parses and validates `text` (the contents of `file`, used in messages). On failure the status
+// is InvalidArgument with "file:line: key: what was expected".
+StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& file,
+                                   const AlgorithmParams& algorithms);
+
+// Expands `spec` into jobs: grid points in file order of the axes (the first axis slowest), each
+// with every seed, seeds innermost; or `count` sampled configurations, each with every seed.
+// Fails (InvalidArgument, naming `file`) when there would be more than `max_jobs` jobs.
+StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::string& file,
+                                           const AlgorithmParams& algorithms, int64_t max_jobs);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COMMON_SWEEP_SPEC_H_

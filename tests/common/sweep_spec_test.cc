@@ -1,0 +1,179 @@
+#include "common/sweep_spec.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+
+namespace mcsweep {
+namespace {
+
+AlgorithmParams Algorithms() {
+  return {
+      {"qlearning",
+       {
+           DoubleParam("alpha", 0.5, 0, 1, true, false, ""),
+           DoubleParam("gamma", 0.8, 0, 1, false, false, ""),
+           IntParam("bins", 25, 2, 1000, ""),
+           ChoiceParam("policy", "epsilon_greedy", {"epsilon_greedy", "greedy", "random"}, ""),
+           IntParam("episodes", 5000, 1, 100000000, ""),
+           IntParam("max_steps", 25000, 1, 100000000, ""),
+       }},
+      {"dqn",
+       {
+           DoubleParam("lr", 0.001, 0, 1, true, false, ""),
+           IntListParam("hidden", {24, 48}, 1, 4096, ""),
+           BoolParam("double_dqn", false, ""),
+           IntParam("episodes", 5000, 1, 100000000, ""),
+           IntParam("max_steps", 1000, 1, 100000000, ""),
+       }},
+  };
+}
+
+StatusOr<std::vector<JobSpec>> Expand(const std::string& yaml, int64_t max_jobs = 100000) {
+  auto spec = ParseSweepSpec(yaml, "s.yaml", Algorithms());
+  if (!spec.ok()) return spec.status();
+  return ExpandSweep(*spec, "s.yaml", Algorithms(), max_jobs);
+}
+
+std::string Error(const std::string& yaml, int64_t max_jobs = 100000) {
+  auto jobs = Expand(yaml, max_jobs);
+  EXPECT_FALSE(jobs.ok()) << yaml;
+  return jobs.ok() ? "" : jobs.status().message();
+}
+
+TEST(SweepSpecTest, GridIsTheCartesianProductTimesSeedsInFileOrder) {
+  auto jobs = Expand(R"(
+name: t
+algorithm: qlearning
+episodes: 100
+seeds: [7, 8]
+parameters:
+  alpha: [0.1, 0.2, 0.3]
+  gamma: 0.9
+  policy: [greedy, random]
+)");
+  ASSERT_TRUE(jobs.ok()) << jobs.status().message();
+  ASSERT_EQ(jobs->size(), 3u * 2 * 2);
+  // alpha slowest, then policy, seeds innermost.
+  EXPECT_EQ((*jobs)[0].params.Double("alpha"), 0.1);
+  EXPECT_EQ((*jobs)[0].params.Choice("policy"), "greedy");
+  EXPECT_EQ((*jobs)[0].seed, 7u);
+  EXPECT_EQ((*jobs)[1].seed, 8u);
+  EXPECT_EQ((*jobs)[2].params.Choice("policy"), "random");
+  EXPECT_EQ((*jobs)[4].params.Double("alpha"), 0.2);
+  EXPECT_EQ((*jobs)[11].params.Double("alpha"), 0.3);
+  for (const JobSpec& j : *jobs) {
+    EXPECT_EQ(j.params.Double("gamma"), 0.9);
+    EXPECT_EQ(j.params.Int("episodes"), 100);
+    EXPECT_EQ(j.params.Int("bins"), 25);  // the trainer's default
+  }
+}
+
+TEST(SweepSpecTest, NoAxesIsOneConfigurationAndRepeatsAreSeedsFromZero) {
+  auto jobs = Expand("name: t\nalgorithm: qlearning\nrepeats: 3\n");
+  ASSERT_TRUE(jobs.ok());
+  ASSERT_EQ(jobs->size(), 3u);
+  EXPECT_EQ((*jobs)[0].seed, 0u);
+  EXPECT_EQ((*jobs)[2].seed, 2u);
+}
+
+TEST(SweepSpecTest, ListParameterIsOneValueAndListOfListsIsAnAxis) {
+  auto one = Expand("name: t\nalgorithm: dqn\nparameters:\n  hidden: [64, 64]\n");
+  ASSERT_TRUE(one.ok()) << one.status().message();
+  ASSERT_EQ(one->size(), 1u);
+  EXPECT_EQ((*one)[0].params.IntList("hidden"), (std::vector<int64_t>{64, 64}));
+  auto axis = Expand("name: t\nalgorithm: dqn\nparameters:\n  hidden: [[24, 48], [32]]\n");
+  ASSERT_TRUE(axis.ok()) << axis.status().message();
+  ASSERT_EQ(axis->size(), 2u);
+  EXPECT_EQ((*axis)[1].params.IntList("hidden"), (std::vector<int64_t>{32}));
+}
+
+TEST(SweepSpecTest, RandomSearchIsDeterministicInRangeAndCounted) {
+  const std::string yaml = R"(
+name: r
+algorithm: qlearning
+method: random
+count: 50
+seed: 11
+seeds: [1, 2]
+parameters:
+  alpha: {log_uniform: [0.01, 1.0]}
+  gamma: {uniform: [0.5, 0.99]}
+  bins: {uniform: [10, 40]}
+  policy: {choice: [greedy, epsilon_greedy]}
+)";
+  auto a = Expand(yaml), b = Expand(yaml);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  ASSERT_EQ(a->size(), 100u);
+  std::set<std::string> policies;
+  for (size_t i = 0; i < a->size(); ++i) {
+    const ParamSet& p = (*a)[i].params;
+    EXPECT_EQ(p.ToJson(), (*b)[i].params.ToJson());
+    EXPECT_GE(p.Double("alpha"), 0.01);
+    EXPECT_LE(p.Double("alpha"), 1.0);
+    EXPECT_GE(p.Double("gamma"), 0.5);
+    EXPECT_LT(p.Double("gamma"), 0.99);
+    EXPECT_GE(p.Int("bins"), 10);
+    EXPECT_LE(p.Int("bins"), 40);
+    policies.insert(p.Choice("policy"));
+  }
+  EXPECT_EQ(policies.size(), 2u);
+  // Each sampled configuration runs with every seed.
+  EXPECT_EQ((*a)[0].params.ToJson(), (*a)[1].params.ToJson());
+  EXPECT_NE((*a)[0].params.ToJson(), (*a)[2].params.ToJson());
+  auto other = Expand([&] {
+    std::string y = yaml;
+    y.replace(y.find("seed: 11"), 8, "seed: 12");
+    return y;
+  }());
+  EXPECT_NE((*other)[0].params.ToJson(), (*a)[0].params.ToJson());
+}
+
+TEST(SweepSpecTest, ErrorsNameFileLineAndKey) {
+  EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nparameters:\n  alhpa: [0.1]\n"),
+            "s.yaml:4: parameters.alhpa: unknown parameter for qlearning; known: alpha, gamma, "
+            "bins, policy, episodes, max_steps");
+  EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nparameters:\n  alpha: [0.1, 1.5]\n"),
+            "s.yaml:4: parameters.alpha: expected a real number in (0, 1], got 1.5");
+  EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nparameters:\n  bins: fine\n"),
+            "s.yaml:4: parameters.bins: expected an integer in [2, 1000], got 'fine'");
+  EXPECT_EQ(Error("name: t\nalgorithm: sarsa\n"),
+            "s.yaml:2: algorithm: unknown algorithm 'sarsa'; expected one of dqn, qlearning");
+  EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nepisodes: 0\n"),
+            "s.yaml:3: episodes: expected an integer in [1, 100000000], got 0");
+  EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nparameters:\n  alpha: []\n"),
+            "s.yaml:4: parameters.alpha: an empty list makes an empty grid");
+  EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nseeds: [1, 1]\n"),
+            "s.yaml:3: seeds: seed 1 is listed twice");
+  EXPECT_EQ(Error("algorithm: qlearning\n"), "s.yaml: name: missing");
+  EXPECT_NE(Error("name: t\nalgorithm: qlearning\nfoo: 1\n").find("s.yaml:3: foo: unknown key"),
+            std::string::npos);
+  EXPECT_NE(Error("name: t\nalgorithm: qlearning\nmethod: random\n").find("count: missing"),
+            std::string::npos);
+  EXPECT_NE(Error("name: t\nalgorithm: qlearning\nmethod: random\ncount: 2\nparameters:\n"
+                  "  alpha: {normal: [0, 1]}\n")
+                .find("s.yaml:6: parameters.alpha: unknown distribution 'normal'"),
+            std::string::npos);
+  EXPECT_NE(Error("name: t\nalgorithm: qlearning\nmethod: random\ncount: 2\nparameters:\n"
+                  "  alpha: {log_uniform: [0, 1]}\n")
+                .find("expected a real number in (0, 1], got 0"),
+            std::string::npos);
+}
+
+TEST(SweepSpecTest, YamlSyntaxErrorNamesTheLine) {
+  const std::string msg = Error("name: t\nalgorithm: qlearning\nparameters:\n  alpha: [0.1, 0.2\n");
+  EXPECT_EQ(msg.rfind("s.yaml:", 0), 0u) << msg;
+  EXPECT_NE(msg.find("YAML syntax error"), std::string::npos) << msg;
+}
+
+TEST(SweepSpecTest, GridOverTheLimitIsRejectedBeforeExpanding) {
+  std::string yaml = "name: t\nalgorithm: qlearning\nrepeats: 1000\nparameters:\n";
+  yaml += "  alpha: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]\n";
+  yaml += "  gamma: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]\n";
+  yaml += "  bins: [2, 3, 4, 5, 6, 7, 8, 9, 10, 11]\n";
+  EXPECT_EQ(Error(yaml), "s.yaml: the sweep has 1000000 jobs, over the limit of 100000");
+  EXPECT_TRUE(Expand(yaml, 1000000).ok());
+}
+
+}  // namespace
+}  // namespace mcsweep
