@@ -18,8 +18,10 @@ include(McsweepWarnings)
 
 find_package(Threads REQUIRED)
 
+add_subdirectory(proto)
 add_subdirectory(common)
 add_subdirectory(worker)
+add_subdirectory(coordinator)
 add_subdirectory(client)
 
 if(MCSWEEP_BUILD_TESTS)

@@ -1,12 +1,14 @@
 add_library(mcsweep_client
   episode_csv.cc
   progress.cc
+  results_format.cc
   rollout_command.cc
+  service_commands.cc
   train_command.cc
 )
 add_library(mcsweep::client ALIAS mcsweep_client)
 mcsweep_target_defaults(mcsweep_client)
-target_link_libraries(mcsweep_client PUBLIC mcsweep::worker mcsweep::common)
+target_link_libraries(mcsweep_client PUBLIC mcsweep::coordinator mcsweep::worker mcsweep::common)
 
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(mcsweep main.cc)

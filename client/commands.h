@@ -6,6 +6,7 @@
 #ifndef MCSWEEP_CLIENT_COMMANDS_H_
 #define MCSWEEP_CLIENT_COMMANDS_H_
 
+#include <atomic>
 #include <cstdint>
 #include <iosfwd>
 #include <optional>
@@ -34,6 +35,62 @@ struct RolloutOptions {
 };
 
 int RunRollout(const RolloutOptions& options, std::ostream& out, std::ostream& err);
+
+// Where status and results come from: a running coordinator or a database file.
+struct SourceOptions {
+  std::string coordinator;  // endpoint
+  std::string db;           // path
+  int timeout_ms = 5000;
+};
+
+struct CoordinatorCommandOptions {
+  std::string db = "mcsweep.db";
+  std::vector<std::string> bind = {"tcp://127.0.0.1:5555"};
+  int64_t max_jobs = 100000;
+};
+int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::atomic<bool>& stop,
+                          std::ostream& out, std::ostream& err);
+
+struct WorkerCommandOptions {
+  std::string connect;
+  int threads = 0;  // 0: the machine's cores
+  std::string name;
+};
+int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool>& stop,
+                     std::ostream& err);
+
+struct SubmitOptions {
+  std::string spec;
+  std::string coordinator;
+  bool force_new = false;
+  int timeout_ms = 10000;
+};
+int RunSubmit(const SubmitOptions& options, std::ostream& out, std::ostream& err);
+
+int RunStatus(const SourceOptions& source, int64_t sweep_id, std::ostream& out,
+              std::ostream& err);
+int RunWatch(const SourceOptions& source, int64_t sweep_id, const std::atomic<bool>& stop,
+             std::ostream& out, std::ostream& err);
+
+struct ResultsOptions {
+  SourceOptions source;
+  int64_t sweep_id = 0;
+  std::string format = "table";  // table | csv | json
+};
+int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err);
+
+int RunCancel(const SourceOptions& source, int64_t sweep_id, std::ostream& out,
+              std::ostream& err);
+
+struct RunOptions {
+  std::string spec;
+  std::string db = "mcsweep.db";
+  int threads = 0;  // 0: the machine's cores
+  bool force_new = false;
+  int64_t max_jobs = 100000;
+};
+int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::ostream& out,
+                std::ostream& err);
 
 }  // namespace mcsweep
 

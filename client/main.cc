@@ -1,6 +1,8 @@
 // The `mcsweep` command line: parses arguments with CLI11 and hands each subcommand's options to
 // its Run function (commands.h). Usage errors exit 2, like bad input.
 #include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
 #include <iostream>
 
 #include "client/commands.h"
@@ -8,6 +10,26 @@
 #include "worker/trainer.h"
 
 namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void OnSignal(int) { g_stop.store(true); }
+
+void InstallSignalHandlers() {
+  struct sigaction sa = {};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+// --coordinator / --db / --timeout on a query command.
+void AddSourceOptions(CLI::App* cmd, mcsweep::SourceOptions* source) {
+  cmd->add_option("--coordinator", source->coordinator, "coordinator endpoint, e.g. tcp://host:5555");
+  cmd->add_option("--db", source->db, "read a results database file instead");
+  cmd->add_option("--timeout-ms", source->timeout_ms, "how long to wait for the coordinator")
+      ->capture_default_str();
+}
 
 // The parameter table printed under `mcsweep train --help`.
 std::string TrainerParamsHelp() {
@@ -54,6 +76,63 @@ int main(int argc, char** argv) {
   rollout_cmd->add_option("--actions", rollout.actions, "comma-separated actions, e.g. 2,2,0")
       ->required();
 
+  mcsweep::RunOptions run;
+  CLI::App* run_cmd = app.add_subcommand(
+      "run", "embedded: coordinator and workers in this process; results in a database");
+  run_cmd->add_option("spec", run.spec, "sweep file (YAML)")->required();
+  run_cmd->add_option("--db", run.db, "results database")->capture_default_str();
+  run_cmd->add_option("--threads", run.threads, "trainer threads (default: the machine's cores)");
+  run_cmd->add_flag("--new", run.force_new, "store the sweep again even if it was run before");
+  run_cmd->add_option("--max-jobs", run.max_jobs, "largest sweep accepted")->capture_default_str();
+
+  mcsweep::CoordinatorCommandOptions coord;
+  CLI::App* coord_cmd = app.add_subcommand("coordinator", "the long-running sweep coordinator");
+  coord_cmd->add_option("--db", coord.db, "results database")->capture_default_str();
+  coord_cmd->add_option("--bind", coord.bind, "endpoint(s) to listen on")->capture_default_str();
+  coord_cmd->add_option("--max-jobs", coord.max_jobs, "largest sweep accepted")
+      ->capture_default_str();
+
+  mcsweep::WorkerCommandOptions work;
+  CLI::App* worker_cmd = app.add_subcommand("worker", "run jobs for a coordinator");
+  worker_cmd->add_option("--connect", work.connect, "coordinator endpoint")->required();
+  worker_cmd->add_option("--threads", work.threads, "trainer threads (default: the cores)");
+  worker_cmd->add_option("--name", work.name, "name shown by the coordinator (default host:pid)");
+
+  mcsweep::SubmitOptions submit;
+  CLI::App* submit_cmd = app.add_subcommand("submit", "submit a sweep file; prints its id");
+  submit_cmd->add_option("spec", submit.spec, "sweep file (YAML)")->required();
+  submit_cmd->add_option("--coordinator", submit.coordinator, "coordinator endpoint")->required();
+  submit_cmd->add_flag("--new", submit.force_new, "store it again even if submitted before");
+  submit_cmd->add_option("--timeout-ms", submit.timeout_ms, "how long to wait")
+      ->capture_default_str();
+
+  mcsweep::SourceOptions status_source;
+  int64_t status_sweep = 0;
+  CLI::App* status_cmd = app.add_subcommand("status", "jobs per state and progress");
+  status_cmd->add_option("sweep", status_sweep, "sweep id (default: all)");
+  AddSourceOptions(status_cmd, &status_source);
+
+  mcsweep::SourceOptions watch_source;
+  int64_t watch_sweep = 0;
+  CLI::App* watch_cmd = app.add_subcommand("watch", "follow a sweep until it ends");
+  watch_cmd->add_option("sweep", watch_sweep, "sweep id")->required();
+  AddSourceOptions(watch_cmd, &watch_source);
+
+  mcsweep::ResultsOptions results;
+  CLI::App* results_cmd = app.add_subcommand("results", "one row per job of a sweep");
+  results_cmd->add_option("sweep", results.sweep_id, "sweep id")->required();
+  results_cmd->add_option("--format", results.format, "table, csv or json")->capture_default_str();
+  AddSourceOptions(results_cmd, &results.source);
+
+  mcsweep::SourceOptions cancel_source;
+  int64_t cancel_sweep = 0;
+  CLI::App* cancel_cmd = app.add_subcommand("cancel", "cancel a sweep's queued and running jobs");
+  cancel_cmd->add_option("sweep", cancel_sweep, "sweep id")->required();
+  cancel_cmd->add_option("--coordinator", cancel_source.coordinator, "coordinator endpoint")
+      ->required();
+  cancel_cmd->add_option("--timeout-ms", cancel_source.timeout_ms, "how long to wait")
+      ->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -63,5 +142,22 @@ int main(int argc, char** argv) {
 
   if (train_cmd->parsed()) return mcsweep::RunTrain(train, std::cout, std::cerr);
   if (rollout_cmd->parsed()) return mcsweep::RunRollout(rollout, std::cout, std::cerr);
+  InstallSignalHandlers();
+  if (run_cmd->parsed()) return mcsweep::RunEmbedded(run, g_stop, std::cout, std::cerr);
+  if (coord_cmd->parsed()) {
+    return mcsweep::RunCoordinatorCommand(coord, g_stop, std::cout, std::cerr);
+  }
+  if (worker_cmd->parsed()) return mcsweep::RunWorkerCommand(work, g_stop, std::cerr);
+  if (submit_cmd->parsed()) return mcsweep::RunSubmit(submit, std::cout, std::cerr);
+  if (status_cmd->parsed()) {
+    return mcsweep::RunStatus(status_source, status_sweep, std::cout, std::cerr);
+  }
+  if (watch_cmd->parsed()) {
+    return mcsweep::RunWatch(watch_source, watch_sweep, g_stop, std::cout, std::cerr);
+  }
+  if (results_cmd->parsed()) return mcsweep::RunResults(results, std::cout, std::cerr);
+  if (cancel_cmd->parsed()) {
+    return mcsweep::RunCancel(cancel_source, cancel_sweep, std::cout, std::cerr);
+  }
   return 2;
 }

@@ -1,9 +1,12 @@
 find_package(yaml-cpp REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 add_library(mcsweep_common
   params.cc
   sweep_spec.cc
   text.cc
+  transport.cc
 )
 add_library(mcsweep::common ALIAS mcsweep_common)
 mcsweep_target_defaults(mcsweep_common)
-target_link_libraries(mcsweep_common PRIVATE yaml-cpp)
+target_link_libraries(mcsweep_common PRIVATE yaml-cpp PUBLIC mcsweep::proto PkgConfig::ZMQ)

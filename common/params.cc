@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <optional>
 
 #include "common/text.h"
 
@@ -299,6 +300,119 @@ StatusOr<ParamSet> ResolveParams(const std::string& owner, const std::vector<Par
     set.Set(name, std::move(checked).value());
   }
   return set;
+}
+
+namespace {
+
+// A cursor over flat JSON: just what ParamSet::ToJson() writes.
+class JsonReader {
+ public:
+  explicit JsonReader(std::string_view text) : text_(text) {}
+
+  bool Consume(char c) {
+    SkipSpace();
+    if (pos_ < text_.size() && text_[pos_] == c) {
+      ++pos_;
+      return true;
+    }
+    return false;
+  }
+  bool AtEnd() {
+    SkipSpace();
+    return pos_ == text_.size();
+  }
+  std::optional<std::string> String() {
+    if (!Consume('"')) return std::nullopt;
+    std::string out;
+    while (pos_ < text_.size() && text_[pos_] != '"') {
+      char c = text_[pos_++];
+      if (c == '\\') {
+        if (pos_ >= text_.size()) return std::nullopt;
+        const char e = text_[pos_++];
+        c = e == 'n' ? '\n' : e == 't' ? '\t' : e == 'r' ? '\r' : e;
+        if (e == 'u') return std::nullopt;  // never written for parameter values
+      }
+      out += c;
+    }
+    if (pos_ >= text_.size()) return std::nullopt;
+    ++pos_;
+    return out;
+  }
+  // The raw text of a number or literal: up to the next delimiter.
+  std::string_view Token() {
+    SkipSpace();
+    const size_t start = pos_;
+    while (pos_ < text_.size() && text_[pos_] != ',' && text_[pos_] != '}' &&
+           text_[pos_] != ']' && text_[pos_] != ' ') {
+      ++pos_;
+    }
+    return text_.substr(start, pos_ - start);
+  }
+  bool PeekIs(char c) {
+    SkipSpace();
+    return pos_ < text_.size() && text_[pos_] == c;
+  }
+
+ private:
+  void SkipSpace() {
+    while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\n')) ++pos_;
+  }
+  std::string_view text_;
+  size_t pos_ = 0;
+};
+
+std::optional<ParamValue> ReadJsonValue(JsonReader& r) {
+  if (r.PeekIs('"')) {
+    auto s = r.String();
+    if (!s) return std::nullopt;
+    return ParamValue(*s);
+  }
+  if (r.Consume('[')) {
+    std::vector<int64_t> list;
+    if (r.Consume(']')) return ParamValue(list);
+    do {
+      const auto v = ParseInt(r.Token());
+      if (!v) return std::nullopt;
+      list.push_back(*v);
+    } while (r.Consume(','));
+    if (!r.Consume(']')) return std::nullopt;
+    return ParamValue(list);
+  }
+  const std::string_view token = r.Token();
+  if (token == "true") return ParamValue(true);
+  if (token == "false") return ParamValue(false);
+  if (token.find_first_of(".eE") == std::string_view::npos) {
+    const auto v = ParseInt(token);
+    if (v) return ParamValue(*v);
+    return std::nullopt;
+  }
+  const auto v = ParseDouble(token);
+  if (v) return ParamValue(*v);
+  return std::nullopt;
+}
+
+}  // namespace
+
+StatusOr<ParamSet> ParamSetFromJson(const std::string& owner, const std::vector<ParamSpec>& specs,
+                                    std::string_view json) {
+  JsonReader r(json);
+  std::vector<std::pair<std::string, ParamValue>> values;
+  const auto bad = [&] {
+    return Status::InvalidArgument("malformed parameter JSON: " + std::string(json.substr(0, 200)));
+  };
+  if (!r.Consume('{')) return bad();
+  if (!r.Consume('}')) {
+    do {
+      auto key = r.String();
+      if (!key || !r.Consume(':')) return bad();
+      auto value = ReadJsonValue(r);
+      if (!value) return bad();
+      values.emplace_back(std::move(*key), std::move(*value));
+    } while (r.Consume(','));
+    if (!r.Consume('}')) return bad();
+  }
+  if (!r.AtEnd()) return bad();
+  return ResolveParams(owner, specs, values);
 }
 
 StatusOr<std::pair<std::string, std::string>> SplitAssignment(std::string_view text) {

@@ -98,6 +98,12 @@ const ParamSpec* FindParamSpec(const std::vector<ParamSpec>& specs, std::string_
 StatusOr<ParamSet> ResolveParams(const std::string& owner, const std::vector<ParamSpec>& specs,
                                  const std::vector<std::pair<std::string, ParamValue>>& overrides);
 
+// Reads back ParamSet::ToJson() text (a flat object of numbers, strings, booleans and integer
+// lists), checking every value against `specs`; parameters missing from `json` get their
+// defaults. Fails with InvalidArgument on malformed JSON or an unknown or bad value.
+StatusOr<ParamSet> ParamSetFromJson(const std::string& owner, const std::vector<ParamSpec>& specs,
+                                    std::string_view json);
+
 // Parses "key=value" into its two parts. Fails with a message when there is no '=' or no key.
 StatusOr<std::pair<std::string, std::string>> SplitAssignment(std::string_view text);
 

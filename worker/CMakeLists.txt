@@ -6,6 +6,7 @@ add_library(mcsweep_worker
   qlearning.cc
   replay_buffer.cc
   trainer.cc
+  worker_loop.cc
 )
 add_library(mcsweep::worker ALIAS mcsweep_worker)
 mcsweep_target_defaults(mcsweep_worker)

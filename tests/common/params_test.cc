@@ -105,3 +105,33 @@ TEST(ParamsTest, SplitAssignment) {
 
 }  // namespace
 }  // namespace mcsweep
+
+namespace mcsweep {
+namespace {
+
+TEST(ParamsJsonTest, ReadsBackWhatToJsonWrites) {
+  auto set = ResolveParams("t", Specs(), {{"alpha", 0.1 + 0.2}, {"hidden", std::vector<int64_t>{7}},
+                                          {"policy", std::string("greedy")}, {"double_dqn", true}});
+  ASSERT_TRUE(set.ok());
+  auto back = ParamSetFromJson("t", Specs(), set->ToJson());
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->ToJson(), set->ToJson());
+  EXPECT_EQ(back->Double("alpha"), 0.1 + 0.2);  // bit for bit
+  EXPECT_EQ(back->IntList("hidden"), (std::vector<int64_t>{7}));
+}
+
+TEST(ParamsJsonTest, RejectsMalformedAndOutOfRange) {
+  EXPECT_FALSE(ParamSetFromJson("t", Specs(), "{\"alpha\":").ok());
+  EXPECT_FALSE(ParamSetFromJson("t", Specs(), "{\"alpha\":0.5} x").ok());
+  EXPECT_FALSE(ParamSetFromJson("t", Specs(), "[1]").ok());
+  auto range = ParamSetFromJson("t", Specs(), "{\"alpha\":2.0}");
+  ASSERT_FALSE(range.ok());
+  EXPECT_NE(range.status().message().find("parameter 'alpha'"), std::string::npos);
+  EXPECT_FALSE(ParamSetFromJson("t", Specs(), "{\"nope\":1}").ok());
+  auto defaults = ParamSetFromJson("t", Specs(), "{}");
+  ASSERT_TRUE(defaults.ok());
+  EXPECT_EQ(defaults->Int("bins"), 25);
+}
+
+}  // namespace
+}  // namespace mcsweep

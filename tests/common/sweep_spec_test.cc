@@ -167,12 +167,12 @@ TEST(SweepSpecTest, YamlSyntaxErrorNamesTheLine) {
 }
 
 TEST(SweepSpecTest, GridOverTheLimitIsRejectedBeforeExpanding) {
-  std::string yaml = "name: t\nalgorithm: qlearning\nrepeats: 1000\nparameters:\n";
+  std::string yaml = "name: t\nalgorithm: qlearning\nrepeats: 200\nparameters:\n";
   yaml += "  alpha: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]\n";
   yaml += "  gamma: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]\n";
   yaml += "  bins: [2, 3, 4, 5, 6, 7, 8, 9, 10, 11]\n";
-  EXPECT_EQ(Error(yaml), "s.yaml: the sweep has 1000000 jobs, over the limit of 100000");
-  EXPECT_TRUE(Expand(yaml, 1000000).ok());
+  EXPECT_EQ(Error(yaml), "s.yaml: the sweep has 200000 jobs, over the limit of 100000");
+  EXPECT_TRUE(Expand(yaml, 200000).ok());
 }
 
 }  // namespace

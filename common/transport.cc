@@ -1,0 +1,174 @@
+#include "common/transport.h"
+
+#include <zmq.hpp>
+
+#include <vector>
+
+namespace mcsweep {
+
+TransportContext::TransportContext() : ctx_(std::make_unique<zmq::context_t>(1)) {}
+TransportContext::~TransportContext() = default;
+
+std::string EncodeEnvelope(wire::Envelope& envelope) {
+  envelope.set_version(wire::VERSION_CURRENT);
+  return envelope.SerializeAsString();
+}
+
+bool DecodeEnvelope(const std::string& frame, wire::Envelope* envelope) {
+  return envelope->ParseFromString(frame);
+}
+
+namespace {
+
+void CommonOptions(zmq::socket_t& s) {
+  s.set(zmq::sockopt::linger, 0);
+  s.set(zmq::sockopt::maxmsgsize, kMaxMessageBytes);
+}
+
+}  // namespace
+
+RouterSocket::RouterSocket(TransportContext& ctx)
+    : socket_(std::make_unique<zmq::socket_t>(ctx.get(), zmq::socket_type::router)) {
+  CommonOptions(*socket_);
+  socket_->set(zmq::sockopt::sndhwm, 100000);
+  socket_->set(zmq::sockopt::rcvhwm, 100000);
+}
+
+RouterSocket::~RouterSocket() = default;
+
+StatusOr<std::string> RouterSocket::Bind(const std::string& endpoint) {
+  try {
+    socket_->bind(endpoint);
+    return socket_->get(zmq::sockopt::last_endpoint);
+  } catch (const zmq::error_t& e) {
+    return Status::InvalidArgument("cannot bind '" + endpoint + "': " + e.what());
+  }
+}
+
+bool RouterSocket::Poll(int timeout_ms) {
+  zmq::pollitem_t item{static_cast<void*>(*socket_), 0, ZMQ_POLLIN, 0};
+  try {
+    zmq::poll(&item, 1, std::chrono::milliseconds(timeout_ms));
+  } catch (const zmq::error_t&) {
+    return false;  // interrupted by a signal
+  }
+  return (item.revents & ZMQ_POLLIN) != 0;
+}
+
+std::optional<RouterMessage> RouterSocket::Receive() {
+  std::vector<zmq::message_t> frames;
+  try {
+    while (true) {
+      zmq::message_t frame;
+      if (!socket_->recv(frame, zmq::recv_flags::dontwait)) {
+        if (frames.empty()) return std::nullopt;
+        break;
+      }
+      const bool more = frame.more();
+      frames.push_back(std::move(frame));
+      if (!more) break;
+      if (frames.size() > 8) {
+        // Drain the rest of an absurd multipart message.
+        zmq::message_t rest;
+        while (socket_->recv(rest, zmq::recv_flags::dontwait) && rest.more()) {
+        }
+        break;
+      }
+    }
+  } catch (const zmq::error_t&) {
+    return std::nullopt;
+  }
+  RouterMessage m;
+  m.peer = frames[0].to_string();
+  if (frames.size() == 2) {
+    m.payload = frames[1].to_string();
+  } else if (frames.size() == 3 && frames[1].size() == 0) {
+    m.req_style = true;
+    m.payload = frames[2].to_string();
+  } else {
+    m.well_framed = false;
+  }
+  return m;
+}
+
+bool RouterSocket::Send(const std::string& peer, bool req_style, const std::string& payload) {
+  try {
+    if (!socket_->send(zmq::buffer(peer), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) {
+      return false;
+    }
+    if (req_style) socket_->send(zmq::message_t(), zmq::send_flags::sndmore);
+    return socket_->send(zmq::buffer(payload), zmq::send_flags::dontwait).has_value();
+  } catch (const zmq::error_t&) {
+    return false;
+  }
+}
+
+DealerSocket::DealerSocket(TransportContext& ctx, const std::string& identity)
+    : socket_(std::make_unique<zmq::socket_t>(ctx.get(), zmq::socket_type::dealer)) {
+  CommonOptions(*socket_);
+  if (!identity.empty()) socket_->set(zmq::sockopt::routing_id, identity);
+  socket_->set(zmq::sockopt::reconnect_ivl, 100);
+  socket_->set(zmq::sockopt::reconnect_ivl_max, 2000);
+  socket_->set(zmq::sockopt::sndhwm, 100000);
+}
+
+DealerSocket::~DealerSocket() = default;
+
+Status DealerSocket::Connect(const std::string& endpoint) {
+  try {
+    socket_->connect(endpoint);
+    return Status::Ok();
+  } catch (const zmq::error_t& e) {
+    return Status::InvalidArgument("cannot connect to '" + endpoint + "': " + e.what());
+  }
+}
+
+bool DealerSocket::Send(const std::string& payload) {
+  try {
+    return socket_->send(zmq::buffer(payload), zmq::send_flags::dontwait).has_value();
+  } catch (const zmq::error_t&) {
+    return false;
+  }
+}
+
+std::optional<std::string> DealerSocket::Receive(int timeout_ms) {
+  try {
+    if (timeout_ms > 0) {
+      zmq::pollitem_t item{static_cast<void*>(*socket_), 0, ZMQ_POLLIN, 0};
+      zmq::poll(&item, 1, std::chrono::milliseconds(timeout_ms));
+      if ((item.revents & ZMQ_POLLIN) == 0) return std::nullopt;
+    }
+    zmq::message_t frame;
+    if (!socket_->recv(frame, zmq::recv_flags::dontwait)) return std::nullopt;
+    // A DEALER peer of ours never sends multipart; drop any extra frames.
+    while (frame.more()) {
+      zmq::message_t extra;
+      if (!socket_->recv(extra, zmq::recv_flags::dontwait)) break;
+      frame.move(extra);
+    }
+    return frame.to_string();
+  } catch (const zmq::error_t&) {
+    return std::nullopt;
+  }
+}
+
+StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpoint,
+                                 wire::Envelope request, int timeout_ms) {
+  DealerSocket socket(ctx, "");
+  MCSWEEP_RETURN_IF_ERROR(socket.Connect(endpoint));
+  if (!socket.Send(EncodeEnvelope(request))) {
+    return Status::Unavailable("could not send to the coordinator at " + endpoint);
+  }
+  const auto reply = socket.Receive(timeout_ms);
+  if (!reply) {
+    return Status::Unavailable("the coordinator at " + endpoint + " did not answer within " +
+                               std::to_string(timeout_ms / 1000.0).substr(0, 4) + " s");
+  }
+  wire::Envelope envelope;
+  if (!DecodeEnvelope(*reply, &envelope)) {
+    return Status::Internal("malformed reply from the coordinator at " + endpoint);
+  }
+  return envelope;
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,10 @@
+find_package(SQLite3 REQUIRED)
+find_package(spdlog REQUIRED)
+add_library(mcsweep_coordinator
+  coordinator.cc
+  store.cc
+)
+add_library(mcsweep::coordinator ALIAS mcsweep_coordinator)
+mcsweep_target_defaults(mcsweep_coordinator)
+target_link_libraries(mcsweep_coordinator
+  PUBLIC mcsweep::common mcsweep::proto SQLite::SQLite3 PRIVATE spdlog::spdlog)

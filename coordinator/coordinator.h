@@ -1,0 +1,111 @@
+// Coordinator: the sweep service's centre. It owns the results Store (the only writer), expands
+// submitted sweeps into queued jobs, hands jobs to free worker slots, stores the episode batches
+// workers stream back (one transaction per poll round, acknowledged only once committed), tracks
+// worker liveness from heartbeats, and answers client queries. See proto/mcsweep.proto for the
+// message flow.
+//
+// Everything runs on the thread that calls Run() (or RunOnce()); the store, the socket and all
+// state belong to it. The clock is injected so tests can expire heartbeats without sleeping.
+#ifndef MCSWEEP_COORDINATOR_COORDINATOR_H_
+#define MCSWEEP_COORDINATOR_COORDINATOR_H_
+
+#include <atomic>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "common/sweep_spec.h"
+#include "common/transport.h"
+#include "coordinator/store.h"
+
+namespace mcsweep {
+
+struct CoordinatorOptions {
+  int64_t max_jobs = 100000;        // largest sweep accepted
+  double heartbeat_interval = 1.0;  // seconds
+  int liveness = 3;                 // missed heartbeats before a worker is declared dead
+  int max_attempts = 3;             // attempts before a job is failed
+};
+
+// Seconds since the Unix epoch.
+double WallClock();
+
+class Coordinator {
+ public:
+  Coordinator(TransportContext& ctx, Store& store, AlgorithmParams algorithms,
+              CoordinatorOptions options, std::function<double()> clock = WallClock);
+
+  // Binds `endpoint` (may be called for several); returns the endpoint actually bound.
+  StatusOr<std::string> Bind(const std::string& endpoint);
+
+  // Loads the unfinished jobs of earlier runs from the store: what was queued stays queued, what
+  // was running is queued again (its results, if its worker still sends them, are not lost:
+  // episodes already stored are kept and a rerun reproduces the rest).
+  Status Recover();
+
+  // Serves until `stop` becomes true. Returns non-OK only when the store fails for good.
+  Status Run(const std::atomic<bool>& stop);
+  // One round: waits up to `poll_ms` for input, handles it, commits, acknowledges, checks
+  // liveness and dispatches.
+  Status RunOnce(int poll_ms);
+
+  // Nothing queued and nothing running.
+  bool Idle() const { return queue_.empty() && running_.empty(); }
+  int64_t dropped_messages() const { return dropped_; }
+  size_t live_workers() const { return workers_.size(); }
+
+ private:
+  struct Running {
+    std::string peer;
+    int attempt = 0;
+    bool finishing = false;  // JobFinished arrived before all its episodes
+    int64_t expected_episodes = 0;
+    bool cancelled = false;
+  };
+  struct WorkerInfo {
+    std::string name;
+    int slots = 0;
+    std::set<int64_t> jobs;
+    double last_seen = 0;
+  };
+
+  void Handle(const RouterMessage& m, const wire::Envelope& e);
+  void Reply(const RouterMessage& m, wire::Envelope& e);
+  void ReplyError(const RouterMessage& m, wire::Error::Code code, const std::string& msg);
+  void OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s);
+  void OnStatus(const RouterMessage& m, const wire::StatusQuery& q);
+  void OnResults(const RouterMessage& m, const wire::ResultsQuery& q);
+  void OnCancel(const RouterMessage& m, const wire::CancelSweep& c);
+  void OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h);
+  void OnFinished(const RouterMessage& m, const wire::JobFinished& f);
+  // Stores the batches of this round in one transaction; acknowledges them once committed.
+  Status StoreBatches(const std::vector<std::pair<RouterMessage, wire::Envelope>>& batches);
+  void Finish(int64_t job_id, const std::string& status, const std::string& error);
+  void Requeue(int64_t job_id, const std::string& reason);
+  void CheckLiveness();
+  void Dispatch();
+
+  TransportContext& ctx_;
+  Store& store_;
+  AlgorithmParams algorithms_;
+  CoordinatorOptions options_;
+  std::function<double()> clock_;
+  RouterSocket socket_;
+
+  std::deque<int64_t> queue_;
+  std::map<int64_t, Running> running_;
+  std::map<std::string, WorkerInfo> workers_;
+  int64_t dropped_ = 0;
+  double last_heartbeat_sent_ = 0;
+  std::deque<std::pair<double, int64_t>> stored_;  // (time, episodes) of recent commits
+};
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COORDINATOR_COORDINATOR_H_

@@ -1,0 +1,444 @@
+#include "coordinator/store.h"
+
+#include <sqlite3.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <thread>
+
+namespace mcsweep {
+namespace {
+
+constexpr const char* kSchema = R"sql(
+CREATE TABLE IF NOT EXISTS sweeps (
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL,
+  algorithm TEXT NOT NULL,
+  spec TEXT NOT NULL,
+  spec_hash TEXT NOT NULL,
+  jobs INTEGER NOT NULL,
+  episodes_per_job INTEGER NOT NULL,
+  created_at REAL NOT NULL,
+  status TEXT NOT NULL DEFAULT 'active'
+);
+CREATE INDEX IF NOT EXISTS sweeps_by_hash ON sweeps(spec_hash);
+CREATE TABLE IF NOT EXISTS jobs (
+  id INTEGER PRIMARY KEY,
+  sweep_id INTEGER NOT NULL REFERENCES sweeps(id),
+  idx INTEGER NOT NULL,
+  params TEXT NOT NULL,
+  seed INTEGER NOT NULL,
+  status TEXT NOT NULL DEFAULT 'queued'
+    CHECK (status IN ('queued', 'running', 'done', 'failed', 'cancelled')),
+  attempts INTEGER NOT NULL DEFAULT 0,
+  worker TEXT,
+  started_at REAL,
+  finished_at REAL,
+  episodes INTEGER NOT NULL DEFAULT 0,
+  error TEXT,
+  UNIQUE (sweep_id, idx)
+);
+CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs(status, id);
+CREATE TABLE IF NOT EXISTS episodes (
+  job_id INTEGER NOT NULL REFERENCES jobs(id),
+  episode INTEGER NOT NULL,
+  total_reward REAL NOT NULL,
+  steps INTEGER NOT NULL,
+  reached_goal INTEGER NOT NULL,
+  epsilon REAL,
+  seconds REAL NOT NULL,
+  eval_reward REAL,
+  PRIMARY KEY (job_id, episode)
+) WITHOUT ROWID;
+)sql";
+
+// A prepared statement freed at scope exit, for the queries that are not on the hot path.
+class Stmt {
+ public:
+  Stmt(sqlite3* db, const char* sql) { rc_ = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr); }
+  ~Stmt() { sqlite3_finalize(stmt_); }
+  bool ok() const { return rc_ == SQLITE_OK; }
+  sqlite3_stmt* get() { return stmt_; }
+  int Step() { return sqlite3_step(stmt_); }
+  void Int(int i, int64_t v) { sqlite3_bind_int64(stmt_, i, v); }
+  void Real(int i, double v) { sqlite3_bind_double(stmt_, i, v); }
+  void Text(int i, const std::string& v) {
+    sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+  }
+  int64_t ColInt(int i) { return sqlite3_column_int64(stmt_, i); }
+  double ColReal(int i) {
+    return sqlite3_column_type(stmt_, i) == SQLITE_NULL ? std::nan("")
+                                                        : sqlite3_column_double(stmt_, i);
+  }
+  std::string ColText(int i) {
+    const unsigned char* t = sqlite3_column_text(stmt_, i);
+    return t == nullptr ? std::string() : std::string(reinterpret_cast<const char*>(t));
+  }
+
+ private:
+  sqlite3_stmt* stmt_ = nullptr;
+  int rc_;
+};
+
+void BindOptionalReal(sqlite3_stmt* s, int i, double v) {
+  if (std::isnan(v)) {
+    sqlite3_bind_null(s, i);
+  } else {
+    sqlite3_bind_double(s, i, v);
+  }
+}
+
+}  // namespace
+
+std::string SpecHash(const std::string& text) {
+  uint64_t h = 0xcbf29ce484222325ULL;
+  for (const unsigned char c : text) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path, bool read_only) {
+  sqlite3* db = nullptr;
+  const int flags = read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  if (sqlite3_open_v2(path.c_str(), &db, flags, nullptr) != SQLITE_OK) {
+    const std::string msg = db ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    return Status::IoError("cannot open database '" + path + "': " + msg);
+  }
+  sqlite3_busy_timeout(db, 5000);
+  std::unique_ptr<Store> store(new Store(db));
+  if (!read_only) {
+    MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL"));
+    MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));
+    MCSWEEP_RETURN_IF_ERROR(store->Exec(kSchema));
+    MCSWEEP_RETURN_IF_ERROR(store->Prepare(
+        &store->insert_episode_,
+        "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
+        "epsilon, seconds, eval_reward) VALUES (?, ?, ?, ?, ?, ?, ?, ?)"));
+    MCSWEEP_RETURN_IF_ERROR(store->Prepare(
+        &store->add_episode_count_, "UPDATE jobs SET episodes = episodes + ? WHERE id = ?"));
+  } else {
+    // A read-only open of something that is not our database fails here, not on first query.
+    Stmt check(db, "SELECT COUNT(*) FROM sweeps");
+    if (!check.ok() || check.Step() != SQLITE_ROW) {
+      return Status::IoError("'" + path + "' is not an mcsweep database: " + sqlite3_errmsg(db));
+    }
+  }
+  return store;
+}
+
+Store::Store(sqlite3* db) : db_(db) {}
+
+Store::~Store() {
+  sqlite3_finalize(insert_episode_);
+  sqlite3_finalize(add_episode_count_);
+  sqlite3_close(db_);
+}
+
+Status Store::Error(const std::string& what) const {
+  return Status::IoError(what + ": " + sqlite3_errmsg(db_));
+}
+
+Status Store::Exec(const char* sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+    const std::string msg = err ? err : "unknown error";
+    sqlite3_free(err);
+    return Status::IoError(std::string("sqlite: ") + msg);
+  }
+  return Status::Ok();
+}
+
+Status Store::Prepare(sqlite3_stmt** stmt, const char* sql) {
+  if (sqlite3_prepare_v2(db_, sql, -1, stmt, nullptr) != SQLITE_OK) return Error("prepare");
+  return Status::Ok();
+}
+
+Status Store::Begin() {
+  // busy_timeout covers most waits; a reader holding a WAL snapshot can still make BEGIN
+  // IMMEDIATE fail at once, so retry with backoff for a while.
+  int delay_ms = 10;
+  for (int attempt = 0;; ++attempt) {
+    const int rc = sqlite3_exec(db_, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr);
+    if (rc == SQLITE_OK) return Status::Ok();
+    if ((rc != SQLITE_BUSY && rc != SQLITE_LOCKED) || attempt == 20) return Error("begin");
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    delay_ms = std::min(delay_ms * 2, 1000);
+  }
+}
+
+Status Store::Commit() {
+  if (sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK) {
+    const Status s = Error("commit");
+    Rollback();
+    return s;
+  }
+  return Status::Ok();
+}
+
+void Store::Rollback() { sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr); }
+
+StatusOr<int64_t> Store::FindSweepBySpec(const std::string& spec_text) {
+  Stmt s(db_, "SELECT id, spec FROM sweeps WHERE spec_hash = ? ORDER BY id");
+  if (!s.ok()) return Error("find sweep");
+  s.Text(1, SpecHash(spec_text));
+  while (s.Step() == SQLITE_ROW) {
+    if (s.ColText(1) == spec_text) return s.ColInt(0);
+  }
+  return int64_t{0};
+}
+
+StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs) {
+  MCSWEEP_RETURN_IF_ERROR(Begin());
+  Stmt ins(db_,
+           "INSERT INTO sweeps (name, algorithm, spec, spec_hash, jobs, episodes_per_job, "
+           "created_at) VALUES (?, ?, ?, ?, ?, ?, ?)");
+  if (!ins.ok()) {
+    Rollback();
+    return Error("insert sweep");
+  }
+  ins.Text(1, sweep.name);
+  ins.Text(2, sweep.algorithm);
+  ins.Text(3, sweep.spec_text);
+  ins.Text(4, SpecHash(sweep.spec_text));
+  ins.Int(5, static_cast<int64_t>(jobs.size()));
+  ins.Int(6, sweep.episodes_per_job);
+  ins.Real(7, sweep.created_at);
+  if (ins.Step() != SQLITE_DONE) {
+    const Status s = Error("insert sweep");
+    Rollback();
+    return s;
+  }
+  const int64_t sweep_id = sqlite3_last_insert_rowid(db_);
+  Stmt job(db_, "INSERT INTO jobs (sweep_id, idx, params, seed) VALUES (?, ?, ?, ?)");
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    sqlite3_reset(job.get());
+    job.Int(1, sweep_id);
+    job.Int(2, static_cast<int64_t>(i));
+    job.Text(3, jobs[i].params.ToJson());
+    job.Int(4, static_cast<int64_t>(jobs[i].seed));
+    if (job.Step() != SQLITE_DONE) {
+      const Status s = Error("insert job");
+      Rollback();
+      return s;
+    }
+  }
+  MCSWEEP_RETURN_IF_ERROR(Commit());
+  return sweep_id;
+}
+
+namespace {
+constexpr const char* kJobColumns =
+    "SELECT j.id, j.sweep_id, s.algorithm, j.params, j.seed, j.status, j.attempts, j.episodes, "
+    "s.episodes_per_job FROM jobs j JOIN sweeps s ON s.id = j.sweep_id ";
+
+JobRecord ReadJob(Stmt& s) {
+  JobRecord r;
+  r.id = s.ColInt(0);
+  r.sweep_id = s.ColInt(1);
+  r.algorithm = s.ColText(2);
+  r.params_json = s.ColText(3);
+  r.seed = static_cast<uint64_t>(s.ColInt(4));
+  r.status = s.ColText(5);
+  r.attempts = s.ColInt(6);
+  r.episodes = s.ColInt(7);
+  r.episodes_per_job = s.ColInt(8);
+  return r;
+}
+}  // namespace
+
+StatusOr<std::vector<JobRecord>> Store::UnfinishedJobs() {
+  Stmt s(db_, (std::string(kJobColumns) +
+               "WHERE j.status IN ('queued', 'running') ORDER BY j.id").c_str());
+  if (!s.ok()) return Error("unfinished jobs");
+  std::vector<JobRecord> out;
+  while (s.Step() == SQLITE_ROW) out.push_back(ReadJob(s));
+  return out;
+}
+
+StatusOr<JobRecord> Store::GetJob(int64_t job_id) {
+  Stmt s(db_, (std::string(kJobColumns) + "WHERE j.id = ?").c_str());
+  if (!s.ok()) return Error("get job");
+  s.Int(1, job_id);
+  if (s.Step() != SQLITE_ROW) return Status::NotFound("no job " + std::to_string(job_id));
+  return ReadJob(s);
+}
+
+Status Store::MarkRunning(int64_t job_id, const std::string& worker, int64_t attempt,
+                          double now) {
+  Stmt s(db_,
+         "UPDATE jobs SET status = 'running', worker = ?, attempts = ?, "
+         "started_at = COALESCE(started_at, ?) WHERE id = ?");
+  s.Text(1, worker);
+  s.Int(2, attempt);
+  s.Real(3, now);
+  s.Int(4, job_id);
+  return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark running");
+}
+
+Status Store::MarkQueued(int64_t job_id) {
+  Stmt s(db_, "UPDATE jobs SET status = 'queued', worker = NULL WHERE id = ?");
+  s.Int(1, job_id);
+  return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark queued");
+}
+
+Status Store::MarkFinished(int64_t job_id, const std::string& status, const std::string& error,
+                           double now) {
+  Stmt s(db_, "UPDATE jobs SET status = ?, error = NULLIF(?, ''), finished_at = ? WHERE id = ?");
+  s.Text(1, status);
+  s.Text(2, error);
+  s.Real(3, now);
+  s.Int(4, job_id);
+  if (s.Step() != SQLITE_DONE) return Error("mark finished");
+  // A sweep whose jobs have all ended is done.
+  Stmt sweep(db_,
+             "UPDATE sweeps SET status = 'done' WHERE id = (SELECT sweep_id FROM jobs WHERE id = ?)"
+             " AND status = 'active' AND NOT EXISTS (SELECT 1 FROM jobs WHERE sweep_id = "
+             "sweeps.id AND status IN ('queued', 'running'))");
+  sweep.Int(1, job_id);
+  return sweep.Step() == SQLITE_DONE ? Status::Ok() : Error("mark sweep done");
+}
+
+StatusOr<std::vector<int64_t>> Store::CancelQueued(int64_t sweep_id) {
+  std::vector<int64_t> ids;
+  {
+    Stmt s(db_, "SELECT id FROM jobs WHERE sweep_id = ? AND status = 'queued' ORDER BY id");
+    s.Int(1, sweep_id);
+    while (s.Step() == SQLITE_ROW) ids.push_back(s.ColInt(0));
+  }
+  Stmt s(db_, "UPDATE jobs SET status = 'cancelled' WHERE sweep_id = ? AND status = 'queued'");
+  s.Int(1, sweep_id);
+  if (s.Step() != SQLITE_DONE) return Error("cancel");
+  Stmt sw(db_, "UPDATE sweeps SET status = 'cancelled' WHERE id = ? AND status = 'active'");
+  sw.Int(1, sweep_id);
+  if (sw.Step() != SQLITE_DONE) return Error("cancel sweep");
+  return ids;
+}
+
+StatusOr<std::vector<int64_t>> Store::RunningJobs(int64_t sweep_id) {
+  std::vector<int64_t> ids;
+  Stmt s(db_, "SELECT id FROM jobs WHERE sweep_id = ? AND status = 'running' ORDER BY id");
+  s.Int(1, sweep_id);
+  while (s.Step() == SQLITE_ROW) ids.push_back(s.ColInt(0));
+  return ids;
+}
+
+StatusOr<int64_t> Store::InsertEpisodes(int64_t job_id, const std::vector<EpisodeRow>& rows) {
+  int64_t inserted = 0;
+  for (const EpisodeRow& r : rows) {
+    sqlite3_stmt* s = insert_episode_;
+    sqlite3_reset(s);
+    sqlite3_bind_int64(s, 1, job_id);
+    sqlite3_bind_int64(s, 2, r.episode);
+    sqlite3_bind_double(s, 3, r.total_reward);
+    sqlite3_bind_int64(s, 4, r.steps);
+    sqlite3_bind_int(s, 5, r.reached_goal ? 1 : 0);
+    BindOptionalReal(s, 6, r.epsilon);
+    sqlite3_bind_double(s, 7, r.seconds);
+    BindOptionalReal(s, 8, r.eval_reward);
+    if (sqlite3_step(s) != SQLITE_DONE) return Error("insert episode");
+    inserted += sqlite3_changes(db_);
+  }
+  if (inserted > 0) {
+    sqlite3_reset(add_episode_count_);
+    sqlite3_bind_int64(add_episode_count_, 1, inserted);
+    sqlite3_bind_int64(add_episode_count_, 2, job_id);
+    if (sqlite3_step(add_episode_count_) != SQLITE_DONE) return Error("count episodes");
+  }
+  return inserted;
+}
+
+StatusOr<std::vector<SweepCounts>> Store::Counts(int64_t sweep_id) {
+  Stmt s(db_,
+         "SELECT s.id, s.name, s.algorithm, s.created_at, s.jobs * s.episodes_per_job, "
+         "SUM(j.status = 'queued'), SUM(j.status = 'running'), SUM(j.status = 'done'), "
+         "SUM(j.status = 'failed'), SUM(j.status = 'cancelled'), SUM(j.episodes) "
+         "FROM sweeps s JOIN jobs j ON j.sweep_id = s.id WHERE ? = 0 OR s.id = ? "
+         "GROUP BY s.id ORDER BY s.id");
+  if (!s.ok()) return Error("counts");
+  s.Int(1, sweep_id);
+  s.Int(2, sweep_id);
+  std::vector<SweepCounts> out;
+  while (s.Step() == SQLITE_ROW) {
+    SweepCounts c;
+    c.sweep_id = s.ColInt(0);
+    c.name = s.ColText(1);
+    c.algorithm = s.ColText(2);
+    c.created_at = s.ColReal(3);
+    c.episodes_total = s.ColInt(4);
+    c.queued = s.ColInt(5);
+    c.running = s.ColInt(6);
+    c.done = s.ColInt(7);
+    c.failed = s.ColInt(8);
+    c.cancelled = s.ColInt(9);
+    c.episodes_stored = s.ColInt(10);
+    out.push_back(c);
+  }
+  if (sweep_id != 0 && out.empty()) {
+    return Status::NotFound("no sweep " + std::to_string(sweep_id));
+  }
+  return out;
+}
+
+StatusOr<std::vector<JobResult>> Store::Results(int64_t sweep_id) {
+  Stmt s(db_,
+         "SELECT j.id, j.params, j.seed, j.status, j.episodes, "
+         "(SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE e.job_id = "
+         "j.id ORDER BY e.episode DESC LIMIT 100)), "
+         "(SELECT MAX(total_reward) FROM episodes e WHERE e.job_id = j.id), "
+         "(SELECT COALESCE(SUM(seconds), 0) FROM episodes e WHERE e.job_id = j.id), "
+         "j.attempts, COALESCE(j.worker, ''), COALESCE(j.error, '') "
+         "FROM jobs j WHERE j.sweep_id = ? ORDER BY j.idx");
+  if (!s.ok()) return Error("results");
+  s.Int(1, sweep_id);
+  std::vector<JobResult> out;
+  while (s.Step() == SQLITE_ROW) {
+    JobResult r;
+    r.job_id = s.ColInt(0);
+    r.params_json = s.ColText(1);
+    r.seed = static_cast<uint64_t>(s.ColInt(2));
+    r.status = s.ColText(3);
+    r.episodes = s.ColInt(4);
+    r.final_moving_average = s.ColReal(5);
+    r.best_reward = s.ColReal(6);
+    r.seconds = s.ColReal(7);
+    r.attempts = s.ColInt(8);
+    r.worker = s.ColText(9);
+    r.error = s.ColText(10);
+    out.push_back(std::move(r));
+  }
+  if (out.empty()) {
+    Stmt exists(db_, "SELECT 1 FROM sweeps WHERE id = ?");
+    exists.Int(1, sweep_id);
+    if (exists.Step() != SQLITE_ROW) return Status::NotFound("no sweep " + std::to_string(sweep_id));
+  }
+  return out;
+}
+
+StatusOr<std::vector<EpisodeRow>> Store::Episodes(int64_t job_id) {
+  Stmt s(db_,
+         "SELECT episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward "
+         "FROM episodes WHERE job_id = ? ORDER BY episode");
+  if (!s.ok()) return Error("episodes");
+  s.Int(1, job_id);
+  std::vector<EpisodeRow> out;
+  while (s.Step() == SQLITE_ROW) {
+    EpisodeRow r;
+    r.episode = s.ColInt(0);
+    r.total_reward = s.ColReal(1);
+    r.steps = s.ColInt(2);
+    r.reached_goal = s.ColInt(3) != 0;
+    r.epsilon = s.ColReal(4);
+    r.seconds = s.ColReal(5);
+    r.eval_reward = s.ColReal(6);
+    out.push_back(r);
+  }
+  return out;
+}
+
+}  // namespace mcsweep

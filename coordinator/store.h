@@ -1,0 +1,144 @@
+// Store: the results database, SQLite in WAL mode. The coordinator is its only writer; any number
+// of readers (the sqlite3 shell, `mcsweep status --db`, `mcsweep results --db`) may read while it
+// writes.
+//
+// Schema (documented in the README):
+//   sweeps(id, name, algorithm, spec, spec_hash, jobs, episodes_per_job, created_at, status)
+//   jobs(id, sweep_id, idx, params JSON, seed, status, attempts, worker, started_at,
+//        finished_at, episodes, error)           status: queued|running|done|failed|cancelled
+//   episodes(job_id, episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward)
+//        PRIMARY KEY (job_id, episode)
+//
+// Writes go through prepared statements in explicit transactions opened with BEGIN IMMEDIATE, so
+// a batch of episode rows costs one commit. Episode inserts ignore rows already stored, which
+// makes a resent batch harmless. SQLite errors become Status values here and nowhere else.
+// A Store is used by one thread at a time.
+#ifndef MCSWEEP_COORDINATOR_STORE_H_
+#define MCSWEEP_COORDINATOR_STORE_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "common/sweep_spec.h"
+
+struct sqlite3;
+struct sqlite3_stmt;
+
+namespace mcsweep {
+
+struct EpisodeRow {
+  int64_t episode = 0;
+  double total_reward = 0;
+  int64_t steps = 0;
+  bool reached_goal = false;
+  double epsilon = 0;      // NaN: stored as NULL
+  double seconds = 0;
+  double eval_reward = 0;  // NaN: stored as NULL
+};
+
+struct NewSweep {
+  std::string name;
+  std::string algorithm;
+  std::string spec_text;
+  int64_t episodes_per_job = 0;
+  double created_at = 0;
+};
+
+struct JobRecord {
+  int64_t id = 0;
+  int64_t sweep_id = 0;
+  std::string algorithm;
+  std::string params_json;
+  uint64_t seed = 0;
+  std::string status;
+  int64_t attempts = 0;
+  int64_t episodes = 0;           // stored so far
+  int64_t episodes_per_job = 0;   // expected in all
+};
+
+struct SweepCounts {
+  int64_t sweep_id = 0;
+  std::string name;
+  std::string algorithm;
+  double created_at = 0;
+  int64_t queued = 0, running = 0, done = 0, failed = 0, cancelled = 0;
+  int64_t episodes_stored = 0;
+  int64_t episodes_total = 0;
+};
+
+struct JobResult {
+  int64_t job_id = 0;
+  std::string params_json;
+  uint64_t seed = 0;
+  std::string status;
+  int64_t episodes = 0;
+  double final_moving_average = 0;  // mean of the last 100 episodes; NaN without episodes
+  double best_reward = 0;           // NaN without episodes
+  double seconds = 0;
+  int64_t attempts = 0;
+  std::string worker;
+  std::string error;
+};
+
+class Store {
+ public:
+  // Opens (creating when `read_only` is false) the database at `path` (":memory:" works) and its
+  // schema. Fails with IoError naming the path.
+  static StatusOr<std::unique_ptr<Store>> Open(const std::string& path, bool read_only = false);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  // Transactions: Begin() takes the write lock (BEGIN IMMEDIATE), retrying while another
+  // connection holds it.
+  Status Begin();
+  Status Commit();
+  void Rollback();
+
+  // The id of the sweep whose spec text hashes to the same value, or 0.
+  StatusOr<int64_t> FindSweepBySpec(const std::string& spec_text);
+  // Stores a sweep and all its jobs (queued) in one transaction; returns the sweep id.
+  StatusOr<int64_t> CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs);
+
+  // Jobs still to run (queued or running), oldest first.
+  StatusOr<std::vector<JobRecord>> UnfinishedJobs();
+  StatusOr<JobRecord> GetJob(int64_t job_id);
+  Status MarkRunning(int64_t job_id, const std::string& worker, int64_t attempt, double now);
+  Status MarkQueued(int64_t job_id);
+  Status MarkFinished(int64_t job_id, const std::string& status, const std::string& error,
+                      double now);
+  // Cancels the sweep's queued jobs; returns their ids. Running ones are the caller's to stop.
+  StatusOr<std::vector<int64_t>> CancelQueued(int64_t sweep_id);
+  StatusOr<std::vector<int64_t>> RunningJobs(int64_t sweep_id);
+
+  // Inserts episode rows of `job_id` (inside the caller's transaction), skipping episodes
+  // already stored, and returns how many were new.
+  StatusOr<int64_t> InsertEpisodes(int64_t job_id, const std::vector<EpisodeRow>& rows);
+
+  // Per-sweep job counts; `sweep_id` 0 for all sweeps. NotFound for an unknown id.
+  StatusOr<std::vector<SweepCounts>> Counts(int64_t sweep_id);
+  // One row per job of the sweep, in expansion order.
+  StatusOr<std::vector<JobResult>> Results(int64_t sweep_id);
+  // Every episode of a job, in order.
+  StatusOr<std::vector<EpisodeRow>> Episodes(int64_t job_id);
+
+ private:
+  explicit Store(sqlite3* db);
+  Status Exec(const char* sql);
+  Status Prepare(sqlite3_stmt** stmt, const char* sql);
+  Status Error(const std::string& what) const;
+
+  sqlite3* db_;
+  sqlite3_stmt* insert_episode_ = nullptr;
+  sqlite3_stmt* add_episode_count_ = nullptr;
+};
+
+// A 64-bit FNV-1a hash of `text`, as 16 hex digits.
+std::string SpecHash(const std::string& text);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COORDINATOR_STORE_H_

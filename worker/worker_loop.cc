@@ -1,0 +1,229 @@
+#include "worker/worker_loop.h"
+
+#include <unistd.h>
+
+#include <chrono>
+
+namespace mcsweep {
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string DefaultName() {
+  char host[256] = {};
+  gethostname(host, sizeof(host) - 1);
+  return std::string(host) + ":" + std::to_string(getpid());
+}
+
+void ToWire(const EpisodeResult& r, wire::Episode* e) {
+  e->set_episode(r.episode);
+  e->set_total_reward(r.total_reward);
+  e->set_steps(r.steps);
+  e->set_reached_goal(r.reached_goal);
+  e->set_epsilon(r.epsilon);
+  e->set_seconds(r.seconds);
+  e->set_eval_reward(r.eval_reward);
+}
+
+}  // namespace
+
+Worker::Worker(TransportContext& ctx, WorkerOptions options)
+    : ctx_(ctx), options_(std::move(options)) {
+  if (options_.name.empty()) options_.name = DefaultName();
+  if (options_.threads < 1) options_.threads = 1;
+}
+
+Worker::~Worker() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    shutting_down_ = true;
+    for (auto& [id, job] : jobs_) job->stop = true;
+  }
+  cv_.notify_all();
+  for (std::thread& t : threads_) {
+    if (t.joinable()) t.join();
+  }
+}
+
+void Worker::TrainerThread() {
+  while (true) {
+    std::shared_ptr<Job> job;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      cv_.wait(lock, [&] { return shutting_down_ || !pending_.empty(); });
+      if (shutting_down_) return;
+      job = pending_.front();
+      pending_.pop_front();
+    }
+    RunJob(*job);
+  }
+}
+
+void Worker::RunJob(Job& job) {
+  int64_t episodes = 0;
+  std::string error;
+  auto info = FindTrainer(job.algorithm);
+  if (!info.ok()) {
+    error = info.status().message();
+  } else {
+    auto params = ParamSetFromJson((*info)->name, (*info)->params, job.params_json);
+    if (!params.ok()) {
+      error = params.status().message();
+    } else {
+      std::unique_ptr<Trainer> trainer = (*info)->create(*params, job.seed);
+      episodes = RunTrainer(
+          *trainer, params->Int(kEpisodesParam),
+          [&](const EpisodeResult& r) {
+            std::lock_guard<std::mutex> lock(mu_);
+            job.outbox.push_back(r);
+            return true;
+          },
+          &job.stop);
+    }
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  job.finished = true;
+  job.ok = error.empty();
+  job.error = error;
+  job.episodes = episodes;
+}
+
+void Worker::Handle(const wire::Envelope& e) {
+  if (e.has_assignment()) {
+    const wire::JobAssignment& a = e.assignment();
+    auto job = std::make_shared<Job>();
+    job->id = a.job_id();
+    job->attempt = a.attempt();
+    job->algorithm = a.algorithm();
+    job->params_json = a.params_json();
+    job->seed = a.seed();
+    job->last_flush = Now();
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (jobs_.count(job->id) != 0) return;  // a duplicate assignment
+      jobs_[job->id] = job;
+      pending_.push_back(job);
+    }
+    cv_.notify_one();
+  } else if (e.has_ack()) {
+    unacked_.erase(e.ack().batch_seq());
+  } else if (e.has_stop_job()) {
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto it = jobs_.find(e.stop_job().job_id());
+    if (it != jobs_.end()) {
+      it->second->cancelled = true;
+      it->second->stop = true;
+    }
+  }
+}
+
+void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
+  std::vector<std::string> frames;
+  std::vector<uint64_t> seqs;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (auto it = jobs_.begin(); it != jobs_.end();) {
+      Job& job = *it->second;
+      const bool due = job.finished || final_round ||
+                       static_cast<int>(job.outbox.size()) >= options_.batch_episodes ||
+                       now - job.last_flush >= options_.batch_seconds;
+      if (due && !job.outbox.empty()) {
+        for (size_t start = 0; start < job.outbox.size();
+             start += static_cast<size_t>(options_.batch_episodes)) {
+          wire::Envelope e;
+          wire::EpisodeBatch* b = e.mutable_batch();
+          b->set_job_id(job.id);
+          b->set_attempt(job.attempt);
+          const uint64_t seq = next_seq_++;
+          b->set_batch_seq(seq);
+          const size_t end =
+              std::min(job.outbox.size(), start + static_cast<size_t>(options_.batch_episodes));
+          for (size_t i = start; i < end; ++i) ToWire(job.outbox[i], b->add_episodes());
+          frames.push_back(EncodeEnvelope(e));
+          seqs.push_back(seq);
+        }
+        job.outbox.clear();
+        job.last_flush = now;
+      }
+      if (job.finished && job.stop.load() && !job.cancelled) {
+        // Cut short by our own shutdown: not finished as far as the sweep is concerned. The
+        // coordinator gives the job to another worker once this one stops answering.
+        it = jobs_.erase(it);
+      } else if (job.finished) {
+        wire::Envelope e;
+        wire::JobFinished* f = e.mutable_finished();
+        f->set_job_id(job.id);
+        f->set_attempt(job.attempt);
+        f->set_ok(job.ok);
+        f->set_error(job.error);
+        f->set_episodes(job.episodes);
+        f->set_stopped(job.cancelled);
+        frames.push_back(EncodeEnvelope(e));
+        seqs.push_back(0);  // not acknowledged: the coordinator tolerates a lost one (requeue)
+        it = jobs_.erase(it);
+        jobs_finished_.fetch_add(1);
+      } else {
+        ++it;
+      }
+    }
+  }
+  for (size_t i = 0; i < frames.size(); ++i) {
+    socket.Send(frames[i]);
+    if (seqs[i] != 0) unacked_[seqs[i]] = Unacked{frames[i], now};
+  }
+  for (auto& [seq, u] : unacked_) {
+    if (now - u.sent_at >= options_.resend_after) {
+      socket.Send(u.frame);
+      u.sent_at = now;
+    }
+  }
+}
+
+Status Worker::Run(const std::atomic<bool>& stop) {
+  DealerSocket socket(ctx_, options_.name + "#" + std::to_string(Now()));
+  MCSWEEP_RETURN_IF_ERROR(socket.Connect(options_.endpoint));
+  for (int i = 0; i < options_.threads; ++i) threads_.emplace_back([this] { TrainerThread(); });
+
+  double last_heartbeat = 0;
+  while (!stop.load()) {
+    if (auto frame = socket.Receive(20)) {
+      wire::Envelope e;
+      if (DecodeEnvelope(*frame, &e) && e.version() == wire::VERSION_CURRENT) Handle(e);
+      while (auto more = socket.Receive(0)) {
+        wire::Envelope e2;
+        if (DecodeEnvelope(*more, &e2) && e2.version() == wire::VERSION_CURRENT) Handle(e2);
+      }
+    }
+    const double now = Now();
+    if (now - last_heartbeat >= options_.heartbeat_interval) {
+      last_heartbeat = now;
+      wire::Envelope hb;
+      wire::Heartbeat* h = hb.mutable_heartbeat();
+      h->set_slots(options_.threads);
+      h->set_worker(options_.name);
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        h->set_busy(static_cast<int>(jobs_.size()));
+        for (const auto& [id, job] : jobs_) h->add_running_jobs(id);
+      }
+      socket.Send(EncodeEnvelope(hb));
+    }
+    Flush(socket, now, false);
+  }
+  // Stop the trainers, then send what they produced.
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    shutting_down_ = true;
+    for (auto& [id, job] : jobs_) job->stop = true;
+  }
+  cv_.notify_all();
+  for (std::thread& t : threads_) t.join();
+  threads_.clear();
+  Flush(socket, Now(), true);
+  return Status::Ok();
+}
+
+}  // namespace mcsweep

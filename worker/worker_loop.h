@@ -1,0 +1,94 @@
+// Worker: connects to a coordinator, runs up to `threads` jobs at once (one trainer per thread)
+// and streams every episode back while the job runs.
+//
+// Threads: Run()'s thread owns the DEALER socket and does all messaging; each trainer thread
+// runs one job at a time and hands its episodes over through a mutex-guarded outbox. Episodes go
+// out in batches (every `batch_seconds` or `batch_episodes`, whichever comes first); each batch
+// is kept until the coordinator acknowledges it was committed and is resent if that takes too
+// long, so a lost connection loses nothing. The socket reconnects by itself; a worker started
+// before its coordinator waits for it, sending heartbeats that register it once it is up.
+#ifndef MCSWEEP_WORKER_WORKER_LOOP_H_
+#define MCSWEEP_WORKER_WORKER_LOOP_H_
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/status.h"
+#include "common/transport.h"
+#include "worker/trainer.h"
+
+namespace mcsweep {
+
+struct WorkerOptions {
+  std::string endpoint;
+  int threads = 1;
+  std::string name;  // shown by the coordinator; default host:pid
+  double heartbeat_interval = 1.0;
+  double batch_seconds = 0.5;
+  int batch_episodes = 100;
+  double resend_after = 5.0;  // seconds without an ack before a batch is sent again
+};
+
+class Worker {
+ public:
+  Worker(TransportContext& ctx, WorkerOptions options);
+  ~Worker();
+
+  // Serves until `stop` becomes true, then stops its trainers and returns.
+  Status Run(const std::atomic<bool>& stop);
+
+  int64_t jobs_finished() const { return jobs_finished_.load(); }
+
+ private:
+  struct Job {
+    int64_t id = 0;
+    int attempt = 0;
+    std::string algorithm;
+    std::string params_json;
+    uint64_t seed = 0;
+    std::atomic<bool> stop{false};
+    bool cancelled = false;  // stopped by the coordinator (not by our own shutdown); mu_
+    // Guarded by mu_:
+    std::vector<EpisodeResult> outbox;
+    bool finished = false;
+    bool ok = true;
+    std::string error;
+    int64_t episodes = 0;
+    double last_flush = 0;
+  };
+  struct Unacked {
+    std::string frame;
+    double sent_at;
+  };
+
+  void TrainerThread();
+  void RunJob(Job& job);
+  void Flush(DealerSocket& socket, double now, bool final_round);
+  void Handle(const wire::Envelope& e);
+
+  TransportContext& ctx_;
+  WorkerOptions options_;
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::shared_ptr<Job>> pending_;          // assigned, not started
+  std::map<int64_t, std::shared_ptr<Job>> jobs_;      // assigned and not yet reported finished
+  bool shutting_down_ = false;
+
+  std::map<uint64_t, Unacked> unacked_;  // I/O thread only
+  uint64_t next_seq_ = 1;
+  std::vector<std::thread> threads_;
+  std::atomic<int64_t> jobs_finished_{0};
+};
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_WORKER_WORKER_LOOP_H_
