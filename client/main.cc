@@ -5,6 +5,9 @@
 #include <csignal>
 #include <iostream>
 
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
 #include "client/commands.h"
 #include "common/params.h"
 #include "worker/trainer.h"
@@ -143,6 +146,9 @@ int main(int argc, char** argv) {
   if (train_cmd->parsed()) return mcsweep::RunTrain(train, std::cout, std::cerr);
   if (rollout_cmd->parsed()) return mcsweep::RunRollout(rollout, std::cout, std::cerr);
   InstallSignalHandlers();
+  // Service logs go to stderr, so stdout stays for results (and the bound endpoint).
+  spdlog::set_default_logger(spdlog::stderr_color_mt("mcsweep"));
+  if (run_cmd->parsed()) spdlog::set_level(spdlog::level::warn);
   if (run_cmd->parsed()) return mcsweep::RunEmbedded(run, g_stop, std::cout, std::cerr);
   if (coord_cmd->parsed()) {
     return mcsweep::RunCoordinatorCommand(coord, g_stop, std::cout, std::cerr);

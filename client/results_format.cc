@@ -106,7 +106,7 @@ std::string FormatResults(const std::vector<JobResult>& jobs, const std::string&
       out += i ? ",\n " : "\n ";
       out += "{\"job_id\":" + std::to_string(j.job_id) + ",\"params\":" + j.params_json +
              ",\"seed\":" + std::to_string(j.seed) + ",\"status\":" + JsonQuote(j.status) +
-             ",\"episodes\":" + std::to_string(j.episodes) +
+             ",\"episodes_stored\":" + std::to_string(j.episodes) +
              ",\"final_moving_average\":" + JsonNumber(j.final_moving_average) +
              ",\"best_reward\":" + JsonNumber(j.best_reward) +
              ",\"seconds\":" + JsonNumber(j.seconds) + ",\"attempts\":" +
@@ -122,7 +122,7 @@ std::string FormatResults(const std::vector<JobResult>& jobs, const std::string&
     }
     std::string out = "job_id";
     for (const std::string& k : keys) out += "," + k;
-    out += ",seed,status,episodes,final_moving_average,best_reward,seconds,attempts,error\n";
+    out += ",seed,status,episodes_stored,final_moving_average,best_reward,seconds,attempts,error\n";
     for (const JobResult& j : jobs) {
       std::map<std::string, std::string> fields;
       for (const auto& [k, v] : JsonFields(j.params_json)) fields[k] = v;

@@ -4,6 +4,8 @@
 
 #include <vector>
 
+#include "common/text.h"
+
 namespace mcsweep {
 
 TransportContext::TransportContext() : ctx_(std::make_unique<zmq::context_t>(1)) {}
@@ -162,7 +164,7 @@ StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpo
   const auto reply = socket.Receive(timeout_ms);
   if (!reply) {
     return Status::Unavailable("the coordinator at " + endpoint + " did not answer within " +
-                               std::to_string(timeout_ms / 1000.0).substr(0, 4) + " s");
+                               FormatDouble(timeout_ms / 1000.0) + " s");
   }
   wire::Envelope envelope;
   if (!DecodeEnvelope(*reply, &envelope)) {

@@ -29,11 +29,19 @@ if(MCSWEEP_BUILD_TESTS)
     worker/replay_buffer_test.cc
     worker/trainer_test.cc
     LIBS mcsweep::worker)
+  mcsweep_test(coordinator_test
+    coordinator/store_test.cc
+    LIBS mcsweep::coordinator)
   mcsweep_test(client_test
     client/cli_test.cc
     client/episode_csv_test.cc
+    client/results_format_test.cc
     LIBS mcsweep::client)
   add_dependencies(client_test mcsweep)
+  mcsweep_test(e2e_test
+    e2e/service_test.cc
+    LIBS mcsweep::client)
+  add_dependencies(e2e_test mcsweep)
 endif()
 
 if(MCSWEEP_BUILD_BENCH)

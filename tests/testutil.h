@@ -92,6 +92,83 @@ inline CommandResult RunCommand(const std::string& binary, const std::vector<std
   return result;
 }
 
+// A child process running in the background, its stdout and stderr going to files. Killed
+// (SIGKILL) by the destructor if still running.
+class Process {
+ public:
+  Process(const std::string& binary, const std::vector<std::string>& args,
+          const std::filesystem::path& out_path, const std::filesystem::path& err_path)
+      : out_path_(out_path), err_path_(err_path) {
+    std::vector<std::string> argv_storage{binary};
+    argv_storage.insert(argv_storage.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : argv_storage) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_ = fork();
+    if (pid_ == 0) {
+      const int out_fd = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int err_fd = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int null_fd = open("/dev/null", O_RDONLY);
+      dup2(null_fd, 0);
+      dup2(out_fd, 1);
+      dup2(err_fd, 2);
+      execv(binary.c_str(), argv.data());
+      _exit(127);
+    }
+  }
+  ~Process() {
+    if (running()) {
+      kill(pid_, SIGKILL);
+      Wait(std::chrono::seconds(10));
+    }
+  }
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+
+  pid_t pid() const { return pid_; }
+  bool running() { return exit_code_ == kRunning && !Reap(false); }
+  void Signal(int sig) { kill(pid_, sig); }
+  // Waits for the exit; the exit code, or -1 after a signal or the timeout.
+  int Wait(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (exit_code_ == kRunning && std::chrono::steady_clock::now() < deadline) {
+      if (Reap(false)) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return exit_code_ == kRunning ? -1 : exit_code_;
+  }
+  std::string out() const { return ReadFile(out_path_); }
+  std::string err() const { return ReadFile(err_path_); }
+
+  // Waits until stdout holds `prefix` at a line start and returns the rest of that line.
+  std::string WaitForLine(const std::string& prefix, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      std::stringstream ss(out());
+      std::string line;
+      while (std::getline(ss, line)) {
+        if (line.rfind(prefix, 0) == 0) return line.substr(prefix.size());
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return "";
+  }
+
+ private:
+  static constexpr int kRunning = -1000;
+  bool Reap(bool block) {
+    int status = 0;
+    const pid_t done = waitpid(pid_, &status, block ? 0 : WNOHANG);
+    if (done != pid_) return false;
+    exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return true;
+  }
+
+  pid_t pid_ = -1;
+  int exit_code_ = kRunning;
+  std::filesystem::path out_path_, err_path_;
+};
+
 inline CommandResult RunMcsweep(const std::vector<std::string>& args) {
   return RunCommand(MCSWEEP_BINARY, args);
 }

@@ -1,0 +1,72 @@
+#include "client/results_format.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace mcsweep {
+namespace {
+
+std::vector<JobResult> TwoJobs() {
+  JobResult a;
+  a.job_id = 1;
+  a.params_json = "{\"alpha\":0.25,\"gamma\":0.9,\"policy\":\"greedy\"}";
+  a.seed = 1;
+  a.status = "done";
+  a.episodes = 300;
+  a.final_moving_average = -150.25;
+  a.best_reward = -90;
+  a.seconds = 0.5;
+  a.attempts = 1;
+  JobResult b = a;
+  b.job_id = 2;
+  b.params_json = "{\"alpha\":0.5,\"gamma\":0.9,\"policy\":\"greedy\"}";
+  b.status = "queued";
+  b.episodes = 0;
+  b.final_moving_average = std::nan("");
+  b.best_reward = std::nan("");
+  b.seconds = 0;
+  return {a, b};
+}
+
+TEST(ResultsFormatTest, SweptParametersAreTheOnesThatDiffer) {
+  EXPECT_EQ(SweptParameters(TwoJobs()), (std::vector<std::string>{"alpha"}));
+}
+
+TEST(ResultsFormatTest, TableShowsSweptParametersAndBlanksForMissingScores) {
+  const std::string t = FormatResults(TwoJobs(), "table");
+  EXPECT_EQ(t,
+            "job  alpha  seed  status  episodes  final_ma100  best   seconds\n"
+            "1    0.25   1     done    300       -150.2       -90.0  0.50\n"
+            "2    0.5    1     queued  0                             0.00\n");
+}
+
+TEST(ResultsFormatTest, CsvHasEveryParameterAndJsonKeepsThemAsAnObject) {
+  const std::string csv = FormatResults(TwoJobs(), "csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "job_id,alpha,gamma,policy,seed,status,episodes_stored,final_moving_average,"
+            "best_reward,seconds,attempts,error");
+  EXPECT_NE(csv.find("\n1,0.25,0.9,greedy,1,done,300,-150.25,-90,0.5,1,\n"), std::string::npos);
+  EXPECT_NE(csv.find("\n2,0.5,0.9,greedy,1,queued,0,,,0,1,\n"), std::string::npos);
+  const std::string json = FormatResults(TwoJobs(), "json");
+  EXPECT_NE(json.find("\"params\":{\"alpha\":0.25,\"gamma\":0.9,\"policy\":\"greedy\"}"),
+            std::string::npos);
+  EXPECT_NE(json.find("\"final_moving_average\":null"), std::string::npos);
+}
+
+TEST(ResultsFormatTest, StatusTableShowsProgress) {
+  SweepCounts c;
+  c.sweep_id = 3;
+  c.name = "n";
+  c.algorithm = "dqn";
+  c.done = 1;
+  c.queued = 1;
+  c.episodes_stored = 50;
+  c.episodes_total = 200;
+  const std::string t = FormatStatus({c});
+  EXPECT_NE(t.find("50/200"), std::string::npos);
+  EXPECT_NE(t.find("25.0%"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace mcsweep
