@@ -9,7 +9,8 @@ if(MCSWEEP_BUILD_TESTS)
     mcsweep_target_defaults(${name})
     target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
     target_compile_definitions(${name} PRIVATE
-      MCSWEEP_BINARY="$<TARGET_FILE:mcsweep>")
+      MCSWEEP_BINARY="$<TARGET_FILE:mcsweep>"
+      MCSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
   endfunction()
 
@@ -36,6 +37,7 @@ if(MCSWEEP_BUILD_TESTS)
     client/cli_test.cc
     client/episode_csv_test.cc
     client/results_format_test.cc
+    client/shipped_sweeps_test.cc
     LIBS mcsweep::client)
   add_dependencies(client_test mcsweep)
   mcsweep_test(e2e_test
