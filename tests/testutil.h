@@ -169,9 +169,11 @@ class Process {
   std::filesystem::path out_path_, err_path_;
 };
 
+#ifdef MCSWEEP_BINARY
 inline CommandResult RunMcsweep(const std::vector<std::string>& args) {
   return RunCommand(MCSWEEP_BINARY, args);
 }
+#endif
 
 inline std::vector<std::string> Lines(const std::string& text) {
   std::vector<std::string> lines;

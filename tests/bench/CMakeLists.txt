@@ -6,3 +6,9 @@ target_link_libraries(mcsweep_bench PRIVATE mcsweep::worker benchmark::benchmark
 add_executable(mcsweep_trainer_bench trainer_bench.cc)
 mcsweep_target_defaults(mcsweep_trainer_bench)
 target_link_libraries(mcsweep_trainer_bench PRIVATE mcsweep::worker benchmark::benchmark)
+
+add_executable(mcsweep_service_bench service_bench.cc)
+mcsweep_target_defaults(mcsweep_service_bench)
+find_package(spdlog REQUIRED)
+target_link_libraries(mcsweep_service_bench PRIVATE mcsweep::coordinator mcsweep::worker
+  benchmark::benchmark spdlog::spdlog)

@@ -1,0 +1,259 @@
+// The sweep service's throughput, each beside its limit measured in the same run:
+// - episode rows stored per second by a real coordinator from many concurrent worker streams
+//   (DEALER sockets over loopback TCP), against a bare SQLite batched insert of the same rows;
+// - expanding and storing a 100,000-job sweep (time, and peak memory in the counters);
+// - a CPU-bound sweep on 2 worker threads against 1, through the real coordinator and worker.
+#include <benchmark/benchmark.h>
+#include <sqlite3.h>
+#include <spdlog/spdlog.h>
+#include <sys/resource.h>
+
+#include <atomic>
+#include <filesystem>
+#include <thread>
+
+#include "common/transport.h"
+#include "coordinator/coordinator.h"
+#include "coordinator/store.h"
+#include "tests/bench/ratio_reporter.h"
+#include "tests/testutil.h"
+#include "worker/trainer.h"
+#include "worker/worker_loop.h"
+
+namespace mcsweep {
+namespace {
+
+constexpr int kRowsPerBatch = 100;
+constexpr int kStreams = 8;
+constexpr int kBatchesPerStream = 50;  // per benchmark iteration
+
+AlgorithmParams Algorithms() {
+  AlgorithmParams out;
+  for (const TrainerInfo& t : Trainers()) out[t.name] = t.params;
+  return out;
+}
+
+// The bare limit: the same rows through one prepared INSERT, one transaction per 100 batches
+// (about what the coordinator commits per round under load).
+void BM_BareSqliteBatchedInsert(benchmark::State& state) {
+  testing::TempDir dir;
+  auto store = Store::Open((dir.path() / "bare.db").string());  // same schema and pragmas
+  store->reset();
+  sqlite3* db = nullptr;
+  sqlite3_open((dir.path() / "bare.db").string().c_str(), &db);
+  sqlite3_exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL", nullptr, nullptr, nullptr);
+  sqlite3_stmt* ins = nullptr;
+  sqlite3_prepare_v2(db,
+                     "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, "
+                     "reached_goal, epsilon, seconds, eval_reward) VALUES (?,?,?,?,?,?,?,?)",
+                     -1, &ins, nullptr);
+  int64_t episode = 0;
+  for (auto _ : state) {
+    sqlite3_exec(db, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr);
+    for (int s = 0; s < kStreams; ++s) {
+      for (int b = 0; b < kBatchesPerStream; ++b) {
+        for (int r = 0; r < kRowsPerBatch; ++r) {
+          sqlite3_reset(ins);
+          sqlite3_bind_int64(ins, 1, s + 1);
+          sqlite3_bind_int64(ins, 2, episode + b * kRowsPerBatch + r);
+          sqlite3_bind_double(ins, 3, -150.0);
+          sqlite3_bind_int64(ins, 4, 150);
+          sqlite3_bind_int(ins, 5, 1);
+          sqlite3_bind_double(ins, 6, 0.01);
+          sqlite3_bind_double(ins, 7, 0.001);
+          sqlite3_bind_null(ins, 8);
+          sqlite3_step(ins);
+        }
+      }
+    }
+    sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr);
+    episode += kBatchesPerStream * kRowsPerBatch;
+  }
+  sqlite3_finalize(ins);
+  sqlite3_close(db);
+  state.SetItemsProcessed(state.iterations() * kStreams * kBatchesPerStream * kRowsPerBatch);
+}
+BENCHMARK(BM_BareSqliteBatchedInsert)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// A fake worker stream: registers, takes one job, then sends batches and counts acks.
+class Stream {
+ public:
+  Stream(TransportContext& ctx, const std::string& endpoint, int index)
+      : socket_(ctx, "bench-" + std::to_string(index)) {
+    (void)socket_.Connect(endpoint);
+    wire::Envelope hb;
+    hb.mutable_heartbeat()->set_slots(1);
+    hb.mutable_heartbeat()->set_worker("bench-" + std::to_string(index));
+    socket_.Send(EncodeEnvelope(hb));
+  }
+  // Waits for the assignment.
+  bool Assigned(int timeout_ms) {
+    while (auto frame = socket_.Receive(timeout_ms)) {
+      wire::Envelope e;
+      if (DecodeEnvelope(*frame, &e) && e.has_assignment()) {
+        job_ = e.assignment().job_id();
+        attempt_ = e.assignment().attempt();
+        return true;
+      }
+    }
+    return false;
+  }
+  void SendBatches(int n) {
+    for (int b = 0; b < n; ++b) {
+      wire::Envelope e;
+      wire::EpisodeBatch* batch = e.mutable_batch();
+      batch->set_job_id(job_);
+      batch->set_attempt(attempt_);
+      batch->set_batch_seq(++seq_);
+      for (int r = 0; r < kRowsPerBatch; ++r) {
+        wire::Episode* ep = batch->add_episodes();
+        ep->set_episode(next_episode_++);
+        ep->set_total_reward(-150.0);
+        ep->set_steps(150);
+        ep->set_reached_goal(true);
+        ep->set_epsilon(0.01);
+        ep->set_seconds(0.001);
+        ep->set_eval_reward(std::nan(""));
+      }
+      socket_.Send(EncodeEnvelope(e));
+    }
+    pending_ += n;
+  }
+  // Receives acks until none are pending; false on timeout.
+  bool AwaitAcks(int timeout_ms) {
+    while (pending_ > 0) {
+      auto frame = socket_.Receive(timeout_ms);
+      if (!frame) return false;
+      wire::Envelope e;
+      if (DecodeEnvelope(*frame, &e) && e.has_ack()) --pending_;
+    }
+    return true;
+  }
+
+ private:
+  DealerSocket socket_;
+  int64_t job_ = 0;
+  int attempt_ = 0;
+  uint64_t seq_ = 0;
+  int64_t next_episode_ = 0;
+  int pending_ = 0;
+};
+
+void BM_CoordinatorStoresEpisodeStreams(benchmark::State& state) {
+  testing::TempDir dir;
+  auto store = Store::Open((dir.path() / "coord.db").string());
+  TransportContext ctx;
+  Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
+  const std::string endpoint = *coordinator.Bind("tcp://127.0.0.1:*");
+  // One long job per stream.
+  const std::string spec = "name: bench\nalgorithm: qlearning\nepisodes: 100000000\nrepeats: " +
+                           std::to_string(kStreams) + "\n";
+  std::atomic<bool> stop{false};
+  std::thread loop([&] { (void)coordinator.Run(stop); });
+  wire::Envelope submit;
+  submit.mutable_submit()->set_spec_yaml(spec);
+  (void)Request(ctx, endpoint, submit, 10000);
+  std::vector<std::unique_ptr<Stream>> streams;
+  for (int s = 0; s < kStreams; ++s) streams.push_back(std::make_unique<Stream>(ctx, endpoint, s));
+  for (auto& s : streams) {
+    if (!s->Assigned(10000)) state.SkipWithError("no assignment");
+  }
+  for (auto _ : state) {
+    std::vector<std::thread> senders;
+    for (auto& s : streams) {
+      senders.emplace_back([&s] {
+        s->SendBatches(kBatchesPerStream);
+        s->AwaitAcks(30000);
+      });
+    }
+    for (auto& t : senders) t.join();
+  }
+  stop = true;
+  loop.join();
+  state.SetItemsProcessed(state.iterations() * kStreams * kBatchesPerStream * kRowsPerBatch);
+}
+BENCHMARK(BM_CoordinatorStoresEpisodeStreams)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+long MaxRssKb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss;
+}
+
+// Parse, validate, expand and store a 100,000-job grid in one transaction.
+void BM_ExpandAndStore100kJobSweep(benchmark::State& state) {
+  const std::string spec =
+      "name: big\nalgorithm: qlearning\nrepeats: 100\nparameters:\n"
+      "  alpha: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]\n"
+      "  gamma: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]\n"
+      "  bins: [10, 12, 14, 16, 18, 20, 22, 24, 26, 28]\n";
+  const AlgorithmParams algorithms = Algorithms();
+  const long rss_before = MaxRssKb();
+  for (auto _ : state) {
+    testing::TempDir dir;
+    auto store = Store::Open((dir.path() / "big.db").string());
+    auto parsed = ParseSweepSpec(spec, "big.yaml", algorithms);
+    auto jobs = ExpandSweep(*parsed, "big.yaml", algorithms, 100000);
+    if (!jobs.ok() || jobs->size() != 100000) state.SkipWithError("expansion failed");
+    NewSweep sweep{"big", "qlearning", spec, 5000, 0};
+    auto id = (*store)->CreateSweep(sweep, *jobs);
+    if (!id.ok()) state.SkipWithError(id.status().message().c_str());
+  }
+  state.counters["peak_rss_growth_MB"] = static_cast<double>(MaxRssKb() - rss_before) / 1024.0;
+  state.SetItemsProcessed(state.iterations() * 100000);
+}
+BENCHMARK(BM_ExpandAndStore100kJobSweep)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// A CPU-bound sweep through the real coordinator and worker (inproc), on 1 or 2 threads.
+void BM_CpuBoundSweepOnThreads(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  // alpha 1 never reaches the goal: every episode runs the full step limit.
+  const std::string spec =
+      "name: cpu\nalgorithm: qlearning\nepisodes: 200\nrepeats: 8\nparameters:\n  alpha: 1.0\n";
+  int64_t jobs_done = 0;
+  for (auto _ : state) {
+    testing::TempDir dir;
+    auto store = Store::Open((dir.path() / "cpu.db").string());
+    TransportContext ctx;
+    Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
+    const std::string endpoint = "inproc://bench-" + std::to_string(threads);
+    (void)coordinator.Bind(endpoint);
+    std::atomic<bool> stop{false}, worker_stop{false};
+    std::thread loop([&] { (void)coordinator.Run(stop); });
+    WorkerOptions wo;
+    wo.endpoint = endpoint;
+    wo.threads = threads;
+    wo.heartbeat_interval = 0.05;
+    Worker worker(ctx, wo);
+    std::thread wt([&] { (void)worker.Run(worker_stop); });
+    wire::Envelope submit;
+    submit.mutable_submit()->set_spec_yaml(spec);
+    (void)Request(ctx, endpoint, submit, 10000);
+    while (worker.jobs_finished() < 8) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    worker_stop = true;
+    wt.join();
+    stop = true;
+    loop.join();
+    jobs_done += 8;
+  }
+  state.SetItemsProcessed(jobs_done);
+}
+BENCHMARK(BM_CpuBoundSweepOnThreads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace mcsweep
+
+int main(int argc, char** argv) {
+  spdlog::set_level(spdlog::level::warn);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  mcsweep::bench::RatioReporter reporter({
+      {"coordinator rows/s / bare SQLite batched insert",
+       "BM_CoordinatorStoresEpisodeStreams/real_time", "BM_BareSqliteBatchedInsert/real_time"},
+      {"CPU-bound sweep: 2 worker threads / 1", "BM_CpuBoundSweepOnThreads/2/real_time",
+       "BM_CpuBoundSweepOnThreads/1/real_time"},
+  });
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}
