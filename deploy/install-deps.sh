@@ -14,6 +14,7 @@ packages=(
   libcli11-dev
   libgtest-dev libgmock-dev
   libbenchmark-dev
+  python3-zmq python3-protobuf  # the Python example client and its test
 )
 
 sudo=""

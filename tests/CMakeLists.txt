@@ -44,6 +44,10 @@ if(MCSWEEP_BUILD_TESTS)
     e2e/service_test.cc
     LIBS mcsweep::client)
   add_dependencies(e2e_test mcsweep)
+  add_test(NAME PythonClientTest.SubmitsAndQueriesOverTheWireProtocol
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/python_client_test.sh
+      $<TARGET_FILE:mcsweep> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(PythonClientTest.SubmitsAndQueriesOverTheWireProtocol PROPERTIES TIMEOUT 120)
 endif()
 
 if(MCSWEEP_BUILD_BENCH)
