@@ -40,10 +40,11 @@ class Status {
   Code code() const { return code_; }
   const std::string& message() const { return message_; }
 
-  // The process exit code this status maps to: 0 ok, 2 bad input, 1 anything else.
+  // The process exit code this status maps to: 0 ok, 2 bad input (including naming something
+  // that does not exist), 1 anything else.
   int ExitCode() const {
     if (ok()) return 0;
-    return code_ == Code::kInvalidArgument ? 2 : 1;
+    return code_ == Code::kInvalidArgument || code_ == Code::kNotFound ? 2 : 1;
   }
 
   // A copy whose message is prefixed with `context` and ": ".

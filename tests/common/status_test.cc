@@ -12,6 +12,7 @@ TEST(StatusTest, OkMapsToExitZero) {
 
 TEST(StatusTest, BadInputMapsToExitTwoOtherFailuresToOne) {
   EXPECT_EQ(Status::InvalidArgument("x").ExitCode(), 2);
+  EXPECT_EQ(Status::NotFound("no sweep 9").ExitCode(), 2);
   EXPECT_EQ(Status::IoError("x").ExitCode(), 1);
   EXPECT_EQ(Status::Unavailable("x").ExitCode(), 1);
 }

@@ -244,6 +244,20 @@ TEST(EmbeddedRunTest, RunsTheSweepAndResumesInsteadOfRepeating) {
   EXPECT_NE(r.err.find("6 jobs done, 0 failed, 900 episodes stored"), std::string::npos) << r.err;
   ExpectJobsEqualTrain(db, 1, 6, 150);
 
+  const auto watch = RunMcsweep({"watch", "1", "--db", db});
+  EXPECT_EQ(watch.exit_code, 0) << watch.err;
+  EXPECT_NE(watch.out.find("6/6 jobs done, 0 running, 0 failed, 900/900 episodes"),
+            std::string::npos)
+      << watch.out;
+  const auto json = RunMcsweep({"results", "1", "--db", db, "--format", "json"});
+  EXPECT_EQ(json.exit_code, 0);
+  EXPECT_EQ(json.out.front(), '[');
+  const auto unknown = RunMcsweep({"results", "7", "--db", db});
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.err.find("no sweep 7"), std::string::npos) << unknown.err;
+  const auto both = RunMcsweep({"status", "--db", db, "--coordinator", "tcp://127.0.0.1:9"});
+  EXPECT_EQ(both.exit_code, 2);
+
   const auto again = RunMcsweep({"run", spec, "--db", db});
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_NE(again.err.find("(resuming)"), std::string::npos) << again.err;
