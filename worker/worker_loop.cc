@@ -103,7 +103,13 @@ void Worker::Handle(const wire::Envelope& e) {
     job->last_flush = Now();
     {
       std::lock_guard<std::mutex> lock(mu_);
-      if (jobs_.count(job->id) != 0) return;  // a duplicate assignment
+      const auto it = jobs_.find(job->id);
+      if (it != jobs_.end()) {
+        if (it->second->attempt >= job->attempt) return;  // a duplicate assignment
+        // The coordinator gave up on the attempt we are running (it restarted, or thought us
+        // gone) and assigned the job again: drop the old run, whose results it would refuse.
+        it->second->stop = true;
+      }
       jobs_[job->id] = job;
       pending_.push_back(job);
     }

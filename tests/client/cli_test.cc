@@ -138,7 +138,8 @@ TEST(TrainCommandTest, UnwritableOutIsAFailureNotBadInput) {
 }
 
 TEST(HelpTest, EveryCommandHasHelp) {
-  for (const std::string cmd : {"train", "rollout"}) {
+  for (const std::string cmd : {"train", "rollout", "run", "coordinator", "worker", "submit",
+                                "status", "watch", "results", "cancel"}) {
     const auto r = RunMcsweep({cmd, "--help"});
     EXPECT_EQ(r.exit_code, 0) << cmd;
     EXPECT_NE(r.out.find("--"), std::string::npos) << cmd;
