@@ -91,6 +91,11 @@ class ParamSet {
   std::map<std::string, ParamValue> values_;
 };
 
+// Appends `more` to `specs`.
+inline void AppendParams(std::vector<ParamSpec>* specs, std::vector<ParamSpec> more) {
+  for (ParamSpec& p : more) specs->push_back(std::move(p));
+}
+
 const ParamSpec* FindParamSpec(const std::vector<ParamSpec>& specs, std::string_view name);
 
 // The defaults of `specs` with `overrides` applied in order; each override is checked. On failure

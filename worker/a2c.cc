@@ -150,7 +150,7 @@ TrainerInfo A2cTrainerInfo() {
       BoolParam("scale_inputs", false,
                 "feed the networks position and velocity scaled to about [-1, 1]"),
   };
-  for (ParamSpec& p : EvaluationParams()) info.params.push_back(std::move(p));
+  AppendParams(&info.params, EvaluationParams());
   info.params.push_back(
       IntParam(std::string(kEpisodesParam), 1000, 1, 100000000, "training episodes"));
   info.params.push_back(

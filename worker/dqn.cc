@@ -156,9 +156,7 @@ EpisodeResult Dqn::TrainEpisode() {
   }
   result.steps = steps;
   result.reached_goal = terminated;
-  if (epsilon_ > config_.epsilon_min) {
-    epsilon_ = std::max(config_.epsilon_min, epsilon_ - config_.epsilon_decay);
-  }
+  epsilon_ = DecayEpsilon(epsilon_, config_.epsilon_decay, config_.epsilon_min);
   if (config_.eval.DueAfter(result.episode)) {
     result.eval_reward = EvaluatePolicy<MountainCar>(
         [this](const CarState& s) { return GreedyAction(s); }, config_.eval.episodes, eval_rng_);
@@ -174,9 +172,6 @@ TrainerInfo DqnTrainerInfo() {
   info.params = {
       DoubleParam("lr", 0.001, 0, 1, true, false, "Adam learning rate"),
       DoubleParam("gamma", 0.99, 0, 1, false, false, "discount rate"),
-      DoubleParam("epsilon", 0.5, 0, 1, false, false, "initial exploration rate"),
-      DoubleParam("epsilon_decay", 0.002, 0, 1, false, false, "epsilon decrease per episode"),
-      DoubleParam("epsilon_min", 0.01, 0, 1, false, false, "floor of epsilon"),
       IntListParam("hidden", {24, 48}, 1, 4096, "hidden layer sizes (ReLU)"),
       IntParam("batch_size", 120, 1, 65536, "transitions per gradient step"),
       IntParam("replay_size", 20000, 1, 100000000, "replay memory capacity"),
@@ -187,7 +182,8 @@ TrainerInfo DqnTrainerInfo() {
       IntParam("train_every", 1, 1, 1000000, "env steps between gradient steps"),
       IntParam("learning_starts", 0, 0, 100000000, "env steps before the first gradient step"),
   };
-  for (ParamSpec& p : EvaluationParams()) info.params.push_back(std::move(p));
+  AppendParams(&info.params, EpsilonParams());
+  AppendParams(&info.params, EvaluationParams());
   info.params.push_back(
       IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"));
   info.params.push_back(

@@ -14,6 +14,7 @@
 #include "common/params.h"
 #include "common/rng.h"
 #include "worker/evaluation.h"
+#include "worker/exploration.h"
 #include "worker/mlp.h"
 #include "worker/mountain_car.h"
 #include "worker/replay_buffer.h"

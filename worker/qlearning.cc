@@ -101,9 +101,7 @@ EpisodeResult QLearning::TrainEpisode() {
   }
   result.steps = steps;
   result.reached_goal = terminated;
-  if (epsilon_ > config_.epsilon_min) {
-    epsilon_ = std::max(config_.epsilon_min, epsilon_ - config_.epsilon_decay);
-  }
+  epsilon_ = DecayEpsilon(epsilon_, config_.epsilon_decay, config_.epsilon_min);
   if (config_.eval.DueAfter(result.episode)) {
     result.eval_reward = EvaluatePolicy<MountainCar>(
         [this](const CarState& s) { return GreedyAction(StateIndex(s)); }, config_.eval.episodes,
@@ -120,14 +118,12 @@ TrainerInfo QLearningTrainerInfo() {
   info.params = {
       DoubleParam("alpha", 0.5, 0, 1, true, false, "learning rate"),
       DoubleParam("gamma", 0.8, 0, 1, false, false, "discount rate"),
-      DoubleParam("epsilon", 0.5, 0, 1, false, false, "initial exploration rate"),
-      DoubleParam("epsilon_decay", 0.002, 0, 1, false, false, "epsilon decrease per episode"),
-      DoubleParam("epsilon_min", 0.01, 0, 1, false, false, "floor of epsilon"),
       IntParam("bins", 25, 2, 1000, "bins per state dimension (position, velocity)"),
       ChoiceParam("policy", "epsilon_greedy", {"epsilon_greedy", "greedy", "random"},
                   "behaviour policy"),
   };
-  for (ParamSpec& p : EvaluationParams()) info.params.push_back(std::move(p));
+  AppendParams(&info.params, EpsilonParams());
+  AppendParams(&info.params, EvaluationParams());
   info.params.push_back(
       IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"));
   info.params.push_back(

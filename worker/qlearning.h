@@ -12,6 +12,7 @@
 #include "common/params.h"
 #include "common/rng.h"
 #include "worker/evaluation.h"
+#include "worker/exploration.h"
 #include "worker/mountain_car.h"
 #include "worker/trainer.h"
 

@@ -75,15 +75,10 @@ BENCHMARK(BM_QLearningPaperBaselineRun)->Unit(benchmark::kMillisecond);
 }  // namespace mcsweep
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  mcsweep::bench::RatioReporter reporter({
+  return mcsweep::bench::RunBenchmarksWithRatios(argc, argv, {
       {"Q-learning steps/s / bare env loop", "BM_QLearningBaseline/iterations:5000",
        "BM_MountainCarEnvLoop"},
       {"Q-learning (whole run) / bare env loop", "BM_QLearningPaperBaselineRun",
        "BM_MountainCarEnvLoop"},
   });
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  benchmark::Shutdown();
-  return 0;
 }

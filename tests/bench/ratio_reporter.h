@@ -47,6 +47,17 @@ class RatioReporter : public benchmark::ConsoleReporter {
   std::map<std::string, double> rates_;
 };
 
+// The body of every benchmark binary's main(): runs the benchmarks the command line selects and
+// prints `ratios` at the end.
+inline int RunBenchmarksWithRatios(int argc, char** argv, std::vector<Ratio> ratios) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  RatioReporter reporter(std::move(ratios));
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}
+
 }  // namespace mcsweep::bench
 
 #endif  // MCSWEEP_TESTS_BENCH_RATIO_REPORTER_H_

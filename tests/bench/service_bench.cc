@@ -245,15 +245,10 @@ BENCHMARK(BM_CpuBoundSweepOnThreads)->Arg(1)->Arg(2)->Unit(benchmark::kMilliseco
 
 int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::warn);
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  mcsweep::bench::RatioReporter reporter({
+  return mcsweep::bench::RunBenchmarksWithRatios(argc, argv, {
       {"coordinator rows/s / bare SQLite batched insert",
        "BM_CoordinatorStoresEpisodeStreams/real_time", "BM_BareSqliteBatchedInsert/real_time"},
       {"CPU-bound sweep: 2 worker threads / 1", "BM_CpuBoundSweepOnThreads/2/real_time",
        "BM_CpuBoundSweepOnThreads/1/real_time"},
   });
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  benchmark::Shutdown();
-  return 0;
 }

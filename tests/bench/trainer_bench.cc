@@ -152,15 +152,10 @@ BENCHMARK(BM_GemmPeak256);
 }  // namespace mcsweep
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  mcsweep::bench::RatioReporter reporter({
+  return mcsweep::bench::RunBenchmarksWithRatios(argc, argv, {
       {"DQN train step / its products alone (FLOP limit)", "BM_DqnTrainStep",
        "BM_DqnProductsLimit"},
       {"A2C train step / its products alone (FLOP limit)", "BM_A2cTrainStep",
        "BM_A2cProductsLimit"},
   });
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  benchmark::Shutdown();
-  return 0;
 }
