@@ -47,6 +47,9 @@ struct CoordinatorCommandOptions {
   std::string db = "mcsweep.db";
   std::vector<std::string> bind = {"tcp://127.0.0.1:5555"};
   int64_t max_jobs = 100000;
+  int heartbeat_ms = 1000;
+  int liveness = 3;
+  int max_attempts = 3;
 };
 int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::atomic<bool>& stop,
                           std::ostream& out, std::ostream& err);
@@ -55,6 +58,7 @@ struct WorkerCommandOptions {
   std::string connect;
   int threads = 0;  // 0: the machine's cores
   std::string name;
+  int heartbeat_ms = 1000;
 };
 int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool>& stop,
                      std::ostream& err);

@@ -94,12 +94,24 @@ int main(int argc, char** argv) {
   coord_cmd->add_option("--bind", coord.bind, "endpoint(s) to listen on")->capture_default_str();
   coord_cmd->add_option("--max-jobs", coord.max_jobs, "largest sweep accepted")
       ->capture_default_str();
+  coord_cmd->add_option("--heartbeat-ms", coord.heartbeat_ms, "heartbeat interval")
+      ->capture_default_str()
+      ->check(CLI::Range(10, 600000));
+  coord_cmd->add_option("--liveness", coord.liveness, "missed heartbeats before a worker is dead")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  coord_cmd->add_option("--max-attempts", coord.max_attempts, "attempts before a job fails")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
 
   mcsweep::WorkerCommandOptions work;
   CLI::App* worker_cmd = app.add_subcommand("worker", "run jobs for a coordinator");
   worker_cmd->add_option("--connect", work.connect, "coordinator endpoint")->required();
   worker_cmd->add_option("--threads", work.threads, "trainer threads (default: the cores)");
   worker_cmd->add_option("--name", work.name, "name shown by the coordinator (default host:pid)");
+  worker_cmd->add_option("--heartbeat-ms", work.heartbeat_ms, "heartbeat interval")
+      ->capture_default_str()
+      ->check(CLI::Range(10, 600000));
 
   mcsweep::SubmitOptions submit;
   CLI::App* submit_cmd = app.add_subcommand("submit", "submit a sweep file; prints its id");

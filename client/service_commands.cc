@@ -197,6 +197,9 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::a
   TransportContext ctx;
   CoordinatorOptions copts;
   copts.max_jobs = options.max_jobs;
+  copts.heartbeat_interval = options.heartbeat_ms / 1000.0;
+  copts.liveness = options.liveness;
+  copts.max_attempts = options.max_attempts;
   Coordinator coordinator(ctx, **store, RegisteredAlgorithms(), copts);
   for (const std::string& endpoint : options.bind) {
     auto bound = coordinator.Bind(endpoint);
@@ -218,6 +221,7 @@ int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool
   wopts.endpoint = options.connect;
   wopts.threads = DefaultThreads(options.threads);
   wopts.name = options.name;
+  wopts.heartbeat_interval = options.heartbeat_ms / 1000.0;
   Worker worker(ctx, wopts);
   const Status s = worker.Run(stop);
   if (!s.ok()) return Fail(err, "worker", s);

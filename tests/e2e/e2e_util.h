@@ -1,0 +1,140 @@
+// Helpers for the end-to-end tests: sweep files, a fixture that starts coordinator and worker
+// processes on loopback, and the check that every stored job equals `mcsweep train` with the same
+// parameters and seed, bit for bit, each episode exactly once.
+#ifndef MCSWEEP_TESTS_E2E_E2E_UTIL_H_
+#define MCSWEEP_TESTS_E2E_E2E_UTIL_H_
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "client/episode_csv.h"
+#include "common/text.h"
+#include "coordinator/store.h"
+#include "tests/testutil.h"
+#include "worker/trainer.h"
+
+namespace mcsweep::testing {
+
+inline constexpr const char* kSmallGrid = R"(name: e2e-grid
+algorithm: qlearning
+episodes: 150
+seeds: [1, 2]
+parameters:
+  alpha: [0.25, 0.5, 1.0]
+  gamma: 0.9
+)";
+
+inline std::string WriteFile(const TempDir& dir, const std::string& name, const std::string& text) {
+  const std::string path = (dir.path() / name).string();
+  std::ofstream(path) << text;
+  return path;
+}
+
+// The stored episodes of `job` as `mcsweep train` CSV rows, without the wall-time column.
+inline std::string StoredCsv(Store& store, int64_t job) {
+  std::string out;
+  const std::vector<EpisodeRow> rows = *store.Episodes(job);
+  for (const EpisodeRow& r : rows) {
+    EpisodeResult e;
+    e.episode = r.episode;
+    e.total_reward = r.total_reward;
+    e.steps = r.steps;
+    e.reached_goal = r.reached_goal;
+    e.epsilon = r.epsilon;
+    e.eval_reward = r.eval_reward;
+    out += EpisodeCsvRow(e);
+  }
+  return out;
+}
+
+// `mcsweep train` CSV without its header and with the seconds column emptied to 0 as above.
+inline std::string TrainCsv(const std::string& csv) {
+  std::string out;
+  const auto lines = Lines(csv);
+  for (size_t i = 1; i < lines.size(); ++i) {
+    auto f = Split(lines[i], ',');
+    f[5] = "0";
+    for (size_t k = 0; k < f.size(); ++k) out += (k ? "," : "") + f[k];
+    out += "\n";
+  }
+  return out;
+}
+
+// Every stored job equals `mcsweep train` with its parameters and seed, bit for bit.
+inline void ExpectJobsEqualTrain(const std::string& db, int64_t sweep, size_t expected_jobs,
+                          int64_t episodes) {
+  auto store = Store::Open(db, /*read_only=*/true);
+  ASSERT_TRUE(store.ok()) << store.status().message();
+  auto results = (*store)->Results(sweep);
+  ASSERT_TRUE(results.ok());
+  ASSERT_EQ(results->size(), expected_jobs);
+  const TrainerInfo* info = *FindTrainer("qlearning");
+  for (const JobResult& job : *results) {
+    EXPECT_EQ(job.status, "done") << job.job_id;
+    EXPECT_EQ(job.episodes, episodes) << job.job_id;
+    const std::vector<EpisodeRow> rows = *(*store)->Episodes(job.job_id);
+    ASSERT_EQ(static_cast<int64_t>(rows.size()), episodes);
+    for (int64_t i = 0; i < episodes; ++i) ASSERT_EQ(rows[i].episode, i);  // each exactly once
+
+    auto params = ParamSetFromJson("qlearning", info->params, job.params_json);
+    ASSERT_TRUE(params.ok());
+    std::vector<std::string> args = {"train", "--algo", "qlearning", "--quiet", "--seed",
+                                     std::to_string(job.seed)};
+    for (const auto& [k, v] : params->values()) {
+      args.push_back("--set");
+      args.push_back(k + "=" + FormatParamValue(v));
+    }
+    const auto train = RunMcsweep(args);
+    ASSERT_EQ(train.exit_code, 0) << train.err;
+    EXPECT_EQ(StoredCsv(**store, job.job_id), TrainCsv(train.out)) << "job " << job.job_id;
+  }
+}
+
+class E2eTest : public ::testing::Test {
+ protected:
+  // Starts a coordinator on `bind` (a free loopback port by default) and waits for its endpoint.
+  std::unique_ptr<Process> StartCoordinator(const std::string& db,
+                                            std::vector<std::string> extra = {},
+                                            const std::string& bind = "tcp://127.0.0.1:*") {
+    std::vector<std::string> args = {"coordinator", "--db", db, "--bind", bind};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const std::string tag = "coord" + std::to_string(++coordinators_);
+    auto p = std::make_unique<Process>(MCSWEEP_BINARY, args, dir_.path() / (tag + ".out"),
+                                       dir_.path() / (tag + ".err"));
+    endpoint_ = p->WaitForLine("listening on ", std::chrono::seconds(10));
+    return p;
+  }
+  std::unique_ptr<Process> StartWorker(const std::string& name,
+                                       std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {"worker", "--connect", endpoint_, "--threads", "1",
+                                     "--name", name};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return std::make_unique<Process>(MCSWEEP_BINARY, args, dir_.path() / (name + ".out"),
+                                     dir_.path() / (name + ".err"));
+  }
+  // Polls `mcsweep status` from the database until the sweep has nothing queued or running.
+  bool WaitUntilFinished(const std::string& db, int64_t sweep, std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      auto store = Store::Open(db, true);
+      if (store.ok()) {
+        auto counts = (*store)->Counts(sweep);
+        if (counts.ok() && (*counts)[0].queued == 0 && (*counts)[0].running == 0) return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return false;
+  }
+
+  TempDir dir_;
+  std::string endpoint_;
+  int coordinators_ = 0;
+};
+
+}  // namespace mcsweep::testing
+
+#endif  // MCSWEEP_TESTS_E2E_E2E_UTIL_H_
