@@ -1,0 +1,132 @@
+// Faults with real processes and real signals: a worker killed with SIGKILL mid-job, a worker
+// frozen with SIGSTOP past its liveness and woken after its job was given away, a coordinator
+// killed with SIGKILL mid-sweep and restarted on the same database. In every case the database
+// must end with every job done, each episode exactly once, equal to a clean run.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include "tests/e2e/e2e_util.h"
+
+namespace mcsweep {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::ExpectJobsEqualTrain;
+using testing::WriteFile;
+using FaultTest = testing::E2eTest;
+
+// alpha 1 never reaches the goal, so every episode runs the full 25,000 steps (about 1 ms):
+// jobs long enough to be interrupted, short enough for a test.
+constexpr const char* kLongJobs = R"(name: faults
+algorithm: qlearning
+episodes: 1200
+repeats: 4
+parameters:
+  alpha: 1.0
+)";
+
+const std::vector<std::string> kFastHeartbeats = {"--heartbeat-ms", "200", "--liveness", "3"};
+const std::vector<std::string> kWorkerHeartbeats = {"--heartbeat-ms", "200"};
+
+// The running job of worker `name` once it has at least `episodes` stored, or 0 on timeout.
+int64_t RunningJobOf(const std::string& db, const std::string& name, int64_t episodes,
+                     std::chrono::seconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto store = Store::Open(db, true);
+    if (store.ok()) {
+      auto results = (*store)->Results(1);
+      if (results.ok()) {
+        for (const JobResult& j : *results) {
+          if (j.status == "running" && j.worker == name && j.episodes >= episodes) return j.job_id;
+        }
+      }
+    }
+    std::this_thread::sleep_for(20ms);
+  }
+  return 0;
+}
+
+JobResult Job(const std::string& db, int64_t id) {
+  auto store = Store::Open(db, true);
+  for (const JobResult& j : *(*store)->Results(1)) {
+    if (j.job_id == id) return j;
+  }
+  return {};
+}
+
+TEST_F(FaultTest, KilledWorkersJobsRunAgainElsewhereAndNothingIsLostOrDoubled) {
+  const std::string db = (dir_.path() / "r.db").string();
+  auto coordinator = StartCoordinator(db, kFastHeartbeats);
+  ASSERT_FALSE(endpoint_.empty());
+  auto w1 = StartWorker("w1", kWorkerHeartbeats);
+  auto w2 = StartWorker("w2", kWorkerHeartbeats);
+  const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
+  ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+
+  const int64_t victim = RunningJobOf(db, "w1", 100, 30s);
+  ASSERT_NE(victim, 0) << coordinator->err();
+  w1->Signal(SIGKILL);
+  ASSERT_EQ(w1->Wait(5s), -1);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 90s)) << coordinator->err();
+
+  const JobResult j = Job(db, victim);
+  EXPECT_EQ(j.attempts, 2);
+  EXPECT_EQ(j.worker, "w2");
+  EXPECT_NE(coordinator->err().find("worker w1 missed 3 heartbeats"), std::string::npos);
+  ExpectJobsEqualTrain(db, 1, 4, 1200);
+}
+
+TEST_F(FaultTest, FrozenWorkersLateResultsAreDropped) {
+  const std::string db = (dir_.path() / "r.db").string();
+  auto coordinator = StartCoordinator(db, kFastHeartbeats);
+  ASSERT_FALSE(endpoint_.empty());
+  auto w1 = StartWorker("w1", kWorkerHeartbeats);
+  auto w2 = StartWorker("w2", kWorkerHeartbeats);
+  const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
+  ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+
+  const int64_t victim = RunningJobOf(db, "w1", 100, 30s);
+  ASSERT_NE(victim, 0);
+  w1->Signal(SIGSTOP);
+  // Past its liveness (3 x 200 ms) the job is given to w2; then w1 wakes with a stale attempt.
+  for (int i = 0; i < 100 && Job(db, victim).attempts < 2; ++i) std::this_thread::sleep_for(50ms);
+  ASSERT_EQ(Job(db, victim).attempts, 2);
+  w1->Signal(SIGCONT);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 90s)) << coordinator->err();
+
+  const auto status = testing::RunMcsweep({"status", "1", "--coordinator", endpoint_});
+  ASSERT_EQ(status.exit_code, 0);
+  EXPECT_EQ(status.out.find(" 0 messages dropped"), std::string::npos) << status.out;
+  ExpectJobsEqualTrain(db, 1, 4, 1200);
+}
+
+TEST_F(FaultTest, KilledCoordinatorRestartsOnTheSameDatabaseAndTheSweepCompletes) {
+  const std::string db = (dir_.path() / "r.db").string();
+  auto coordinator = StartCoordinator(db, kFastHeartbeats);
+  ASSERT_FALSE(endpoint_.empty());
+  const std::string endpoint = endpoint_;
+  auto w1 = StartWorker("w1", kWorkerHeartbeats);
+  auto w2 = StartWorker("w2", kWorkerHeartbeats);
+  const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
+  ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_NE(RunningJobOf(db, "w1", 100, 30s), 0);
+
+  coordinator->Signal(SIGKILL);
+  ASSERT_EQ(coordinator->Wait(5s), -1);
+  int64_t stored_before = 0;
+  {
+    auto store = Store::Open(db, true);
+    stored_before = (*(*store)->Counts(1))[0].episodes_stored;
+  }
+  EXPECT_GT(stored_before, 0);
+  // Same database, same endpoint; the workers find it again by themselves.
+  auto restarted = StartCoordinator(db, kFastHeartbeats, endpoint);
+  ASSERT_EQ(endpoint_, endpoint) << restarted->err();
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 90s)) << restarted->err();
+  EXPECT_NE(restarted->err().find("recovered"), std::string::npos) << restarted->err();
+  ExpectJobsEqualTrain(db, 1, 4, 1200);
+}
+
+}  // namespace
+}  // namespace mcsweep
