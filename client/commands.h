@@ -50,6 +50,7 @@ struct CoordinatorCommandOptions {
   int heartbeat_ms = 1000;
   int liveness = 3;
   int max_attempts = 3;
+  bool insecure = false;  // allow binding off loopback without authentication
 };
 int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::atomic<bool>& stop,
                           std::ostream& out, std::ostream& err);

@@ -94,6 +94,8 @@ int main(int argc, char** argv) {
   coord_cmd->add_option("--bind", coord.bind, "endpoint(s) to listen on")->capture_default_str();
   coord_cmd->add_option("--max-jobs", coord.max_jobs, "largest sweep accepted")
       ->capture_default_str();
+  coord_cmd->add_flag("--insecure", coord.insecure,
+                      "allow a non-loopback --bind without authentication");
   coord_cmd->add_option("--heartbeat-ms", coord.heartbeat_ms, "heartbeat interval")
       ->capture_default_str()
       ->check(CLI::Range(10, 600000));

@@ -192,6 +192,16 @@ using Clock = std::chrono::steady_clock;
 
 int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::atomic<bool>& stop,
                           std::ostream& out, std::ostream& err) {
+  for (const std::string& endpoint : options.bind) {
+    if (!IsLoopbackEndpoint(endpoint) && !options.insecure) {
+      return Fail(err, "coordinator",
+                  Status::InvalidArgument(
+                      "--bind " + endpoint +
+                      ": refusing to listen off loopback without authentication; anyone who "
+                      "reaches the port could submit work or feed results. Bind to 127.0.0.1 "
+                      "(and tunnel), or pass --insecure on a network you trust."));
+    }
+  }
   auto store = Store::Open(options.db);
   if (!store.ok()) return Fail(err, "coordinator", store.status());
   TransportContext ctx;

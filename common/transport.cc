@@ -2,6 +2,7 @@
 
 #include <zmq.hpp>
 
+#include <mutex>
 #include <vector>
 
 #include "common/text.h"
@@ -17,6 +18,10 @@ std::string EncodeEnvelope(wire::Envelope& envelope) {
 }
 
 bool DecodeEnvelope(const std::string& frame, wire::Envelope* envelope) {
+  // Hostile frames are counted by the coordinator; protobuf's own complaints about them (invalid
+  // UTF-8 and the like) would only flood stderr.
+  static std::once_flag quiet;
+  std::call_once(quiet, [] { google::protobuf::SetLogHandler(nullptr); });
   return envelope->ParseFromString(frame);
 }
 
@@ -152,6 +157,24 @@ std::optional<std::string> DealerSocket::Receive(int timeout_ms) {
   } catch (const zmq::error_t&) {
     return std::nullopt;
   }
+}
+
+bool IsLoopbackEndpoint(const std::string& endpoint) {
+  if (endpoint.rfind("inproc://", 0) == 0 || endpoint.rfind("ipc://", 0) == 0) return true;
+  if (endpoint.rfind("tcp://", 0) != 0) return false;
+  const std::string rest = endpoint.substr(6);
+  std::string host;
+  if (!rest.empty() && rest[0] == '[') {
+    const size_t close = rest.find(']');
+    if (close == std::string::npos) return false;
+    host = rest.substr(1, close - 1);
+    return host == "::1";
+  }
+  const size_t colon = rest.rfind(':');
+  host = colon == std::string::npos ? rest : rest.substr(0, colon);
+  // A "source;destination" form names the connecting side first; judge the bound address.
+  if (host.find(';') != std::string::npos) return false;
+  return host == "localhost" || host.rfind("127.", 0) == 0;
 }
 
 StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpoint,

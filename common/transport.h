@@ -77,6 +77,10 @@ class DealerSocket {
   std::unique_ptr<zmq::socket_t> socket_;
 };
 
+// Whether `endpoint` can only be reached from this machine: inproc://, ipc://, or tcp:// on a
+// 127.0.0.0/8 address, localhost or [::1]. "tcp://*:port" and "tcp://0.0.0.0:port" are not.
+bool IsLoopbackEndpoint(const std::string& endpoint);
+
 // One request and its reply over a fresh DEALER connection; Unavailable when no reply comes
 // within `timeout_ms`, naming the endpoint.
 StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpoint,

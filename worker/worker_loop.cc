@@ -229,6 +229,15 @@ Status Worker::Run(const std::atomic<bool>& stop) {
   for (std::thread& t : threads_) t.join();
   threads_.clear();
   Flush(socket, Now(), true);
+  // Leave once the coordinator has committed what we sent, or after a grace period: what is
+  // still unacknowledged then is rerun elsewhere, not lost.
+  const double deadline = Now() + options_.leave_grace_seconds;
+  while (!unacked_.empty() && Now() < deadline) {
+    if (auto frame = socket.Receive(50)) {
+      wire::Envelope e;
+      if (DecodeEnvelope(*frame, &e) && e.has_ack()) unacked_.erase(e.ack().batch_seq());
+    }
+  }
   return Status::Ok();
 }
 

@@ -35,6 +35,7 @@ struct WorkerOptions {
   double batch_seconds = 0.5;
   int batch_episodes = 100;
   double resend_after = 5.0;  // seconds without an ack before a batch is sent again
+  double leave_grace_seconds = 2.0;  // on stop: how long to wait for the last acks
 };
 
 class Worker {

@@ -5,6 +5,8 @@
 
 #include <set>
 
+#include "common/rng.h"
+#include "common/transport.h"
 #include "tests/e2e/e2e_util.h"
 
 namespace mcsweep {
@@ -63,6 +65,67 @@ TEST_F(ServiceTest, CoordinatorAndTwoWorkerProcessesRunAGridExactlyOnceEqualToTr
   EXPECT_EQ(coordinator->Wait(10s), 0);
 }
 
+// Thousands of random and mutated frames at a live coordinator, from several peers, then a real
+// sweep: nothing crashes, nothing hostile is stored, every drop is counted, the sweep is exact.
+TEST_F(ServiceTest, SurvivesAFloodOfRandomFramesThenRunsASweepExactly) {
+  const std::string db = (dir_.path() / "results.db").string();
+  auto coordinator = StartCoordinator(db);
+  ASSERT_FALSE(endpoint_.empty());
+  {
+    TransportContext ctx;
+    std::vector<std::unique_ptr<DealerSocket>> peers;
+    for (int i = 0; i < 5; ++i) {
+      peers.push_back(std::make_unique<DealerSocket>(ctx, "hostile-" + std::to_string(i)));
+      ASSERT_TRUE(peers.back()->Connect(endpoint_).ok());
+    }
+    wire::Envelope batch;
+    batch.mutable_batch()->set_job_id(1);  // no such job yet, and never this peer's
+    for (int i = 0; i < 50; ++i) batch.mutable_batch()->add_episodes()->set_episode(i);
+    const std::string valid = EncodeEnvelope(batch);
+    wire::Envelope old;
+    old.mutable_status_query();
+    std::string wrong_version = EncodeEnvelope(old);
+    old.set_version(99);
+    wrong_version = old.SerializeAsString();
+    Rng rng(77);
+    for (int i = 0; i < 5000; ++i) {
+      std::string frame;
+      switch (i % 4) {
+        case 0:
+          frame.resize(rng.UniformInt(200));
+          for (char& c : frame) c = static_cast<char>(rng.UniformInt(256));
+          break;
+        case 1:
+          frame = valid.substr(0, rng.UniformInt(valid.size()));
+          break;
+        case 2:
+          frame = valid;
+          frame[rng.UniformInt(frame.size())] ^= static_cast<char>(1 + rng.UniformInt(255));
+          break;
+        default:
+          frame = i % 8 == 3 ? wrong_version : valid;
+      }
+      peers[i % peers.size()]->Send(frame);
+    }
+    // Larger than ZMQ_MAXMSGSIZE: the coordinator's socket drops it (and that peer) unread.
+    peers[0]->Send(std::string(kMaxMessageBytes + 1024, 'x'));
+    std::this_thread::sleep_for(500ms);
+  }
+  auto w = StartWorker("w");
+  const std::string spec = WriteFile(dir_, "grid.yaml", kSmallGrid);
+  const auto submit = RunMcsweep({"submit", spec, "--coordinator", endpoint_});
+  ASSERT_EQ(submit.exit_code, 0) << submit.err << coordinator->err();
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 60s));
+  const auto status = RunMcsweep({"status", "--coordinator", endpoint_});
+  ASSERT_EQ(status.exit_code, 0);
+  const size_t at = status.out.find(" messages dropped");
+  ASSERT_NE(at, std::string::npos) << status.out;
+  const size_t start = status.out.rfind(' ', at - 1) + 1;
+  EXPECT_GE(std::stoll(status.out.substr(start, at - start)), 2000) << status.out;
+  ExpectJobsEqualTrain(db, 1, 6, 150);
+  EXPECT_TRUE(coordinator->running());
+}
+
 TEST_F(ServiceTest, BadSweepIsRefusedWithExitTwoAndNothingStored) {
   const std::string db = (dir_.path() / "results.db").string();
   auto coordinator = StartCoordinator(db);
@@ -105,6 +168,18 @@ TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
   ASSERT_TRUE(WaitUntilFinished(db, 1, 20s));
   auto store = Store::Open(db, true);
   EXPECT_EQ((*(*store)->Counts(1))[0].cancelled, 4);
+}
+
+TEST(CoordinatorCommandTest, RefusesToListenOffLoopbackWithoutInsecure) {
+  TempDir dir;
+  const auto r = RunMcsweep({"coordinator", "--db", (dir.path() / "x.db").string(), "--bind",
+                             "tcp://0.0.0.0:0"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--bind tcp://0.0.0.0:0: refusing to listen off loopback"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("--insecure"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "x.db"));
 }
 
 TEST(ClientTest, DeadCoordinatorIsReportedWithinTheTimeout) {
