@@ -3,6 +3,8 @@
 // the embedded `mcsweep run`. Every wait is bounded.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
 #include <set>
 
 #include "common/rng.h"
@@ -230,6 +232,39 @@ TEST(EmbeddedRunTest, RunsTheSweepAndResumesInsteadOfRepeating) {
   const auto fresh = RunMcsweep({"run", spec, "--db", db, "--new"});
   ASSERT_EQ(fresh.exit_code, 0) << fresh.err;
   EXPECT_EQ((*store)->Counts(0)->size(), 2u);
+}
+
+TEST(EmbeddedRunTest, InterruptedRunResumesWhenRunAgain) {
+  TempDir dir;
+  // alpha 1: 25,000 steps every episode, so the run is still going when interrupted.
+  const std::string spec = WriteFile(dir, "long.yaml",
+                                     "name: long\nalgorithm: qlearning\nepisodes: 1200\n"
+                                     "repeats: 4\nparameters:\n  alpha: 1.0\n");
+  const std::string db = (dir.path() / "run.db").string();
+  testing::Process run(MCSWEEP_BINARY, {"run", spec, "--db", db, "--threads", "2"},
+                       dir.path() / "run.out", dir.path() / "run.err");
+  bool some_stored = false;
+  for (int i = 0; i < 400 && !some_stored; ++i) {
+    std::this_thread::sleep_for(25ms);
+    auto store = Store::Open(db, true);
+    if (!store.ok()) continue;
+    auto counts = (*store)->Counts(1);
+    some_stored = counts.ok() && (*counts)[0].episodes_stored >= 200;
+  }
+  ASSERT_TRUE(some_stored) << run.err();
+  run.Signal(SIGINT);
+  EXPECT_EQ(run.Wait(20s), 1);
+  EXPECT_NE(run.err().find("interrupted: run the same command again to resume"),
+            std::string::npos)
+      << run.err();
+  {
+    auto store = Store::Open(db, true);
+    EXPECT_LT((*(*store)->Counts(1))[0].episodes_stored, 4800);
+  }
+  const auto again = RunMcsweep({"run", spec, "--db", db, "--threads", "2"});
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_NE(again.err.find("(resuming)"), std::string::npos);
+  ExpectJobsEqualTrain(db, 1, 4, 1200);
 }
 
 TEST(EmbeddedRunTest, InvalidSpecExitsTwoAndCreatesNoDatabase) {
