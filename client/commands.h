@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "common/transport.h"
+
 namespace mcsweep {
 
 struct TrainOptions {
@@ -36,11 +38,21 @@ struct RolloutOptions {
 
 int RunRollout(const RolloutOptions& options, std::ostream& out, std::ostream& err);
 
+// CURVE key files on the command line of a worker or client.
+struct ClientKeyOptions {
+  std::string server_key;  // the coordinator's .pub
+  std::string key;         // our .key
+};
+// The ClientSecurity those files give (disabled when none is named); InvalidArgument naming the
+// option when one is missing or unreadable.
+StatusOr<ClientSecurity> LoadClientSecurity(const ClientKeyOptions& options);
+
 // Where status and results come from: a running coordinator or a database file.
 struct SourceOptions {
   std::string coordinator;  // endpoint
   std::string db;           // path
   int timeout_ms = 5000;
+  ClientKeyOptions keys;
 };
 
 struct CoordinatorCommandOptions {
@@ -51,6 +63,8 @@ struct CoordinatorCommandOptions {
   int liveness = 3;
   int max_attempts = 3;
   bool insecure = false;  // allow binding off loopback without authentication
+  std::string curve_secret;              // our .key: turns CURVE on
+  std::vector<std::string> curve_allow;  // .pub files of the workers and clients let in
 };
 int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::atomic<bool>& stop,
                           std::ostream& out, std::ostream& err);
@@ -60,6 +74,7 @@ struct WorkerCommandOptions {
   int threads = 0;  // 0: the machine's cores
   std::string name;
   int heartbeat_ms = 1000;
+  ClientKeyOptions keys;
 };
 int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool>& stop,
                      std::ostream& err);
@@ -69,7 +84,11 @@ struct SubmitOptions {
   std::string coordinator;
   bool force_new = false;
   int timeout_ms = 10000;
+  ClientKeyOptions keys;
 };
+
+// `mcsweep keygen NAME`: writes NAME.key and NAME.pub.
+int RunKeygen(const std::string& name, std::ostream& out, std::ostream& err);
 int RunSubmit(const SubmitOptions& options, std::ostream& out, std::ostream& err);
 
 int RunStatus(const SourceOptions& source, int64_t sweep_id, std::ostream& out,

@@ -26,8 +26,14 @@ void InstallSignalHandlers() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
+void AddClientKeyOptions(CLI::App* cmd, mcsweep::ClientKeyOptions* keys) {
+  cmd->add_option("--curve-server-key", keys->server_key, "the coordinator's .pub (CURVE)");
+  cmd->add_option("--curve-key", keys->key, "our own .key (CURVE), from mcsweep keygen");
+}
+
 // --coordinator / --db / --timeout on a query command.
 void AddSourceOptions(CLI::App* cmd, mcsweep::SourceOptions* source) {
+  AddClientKeyOptions(cmd, &source->keys);
   cmd->add_option("--coordinator", source->coordinator, "coordinator endpoint, e.g. tcp://host:5555");
   cmd->add_option("--db", source->db, "read a results database file instead");
   cmd->add_option("--timeout-ms", source->timeout_ms, "how long to wait for the coordinator")
@@ -96,6 +102,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   coord_cmd->add_flag("--insecure", coord.insecure,
                       "allow a non-loopback --bind without authentication");
+  coord_cmd->add_option("--curve-secret", coord.curve_secret,
+                        "our .key from mcsweep keygen: only --curve-allow keys get in");
+  coord_cmd->add_option("--curve-allow", coord.curve_allow, ".pub files of allowed peers");
   coord_cmd->add_option("--heartbeat-ms", coord.heartbeat_ms, "heartbeat interval")
       ->capture_default_str()
       ->check(CLI::Range(10, 600000));
@@ -111,6 +120,7 @@ int main(int argc, char** argv) {
   worker_cmd->add_option("--connect", work.connect, "coordinator endpoint")->required();
   worker_cmd->add_option("--threads", work.threads, "trainer threads (default: the cores)");
   worker_cmd->add_option("--name", work.name, "name shown by the coordinator (default host:pid)");
+  AddClientKeyOptions(worker_cmd, &work.keys);
   worker_cmd->add_option("--heartbeat-ms", work.heartbeat_ms, "heartbeat interval")
       ->capture_default_str()
       ->check(CLI::Range(10, 600000));
@@ -122,6 +132,7 @@ int main(int argc, char** argv) {
   submit_cmd->add_flag("--new", submit.force_new, "store it again even if submitted before");
   submit_cmd->add_option("--timeout-ms", submit.timeout_ms, "how long to wait")
       ->capture_default_str();
+  AddClientKeyOptions(submit_cmd, &submit.keys);
 
   mcsweep::SourceOptions status_source;
   int64_t status_sweep = 0;
@@ -149,6 +160,12 @@ int main(int argc, char** argv) {
       ->required();
   cancel_cmd->add_option("--timeout-ms", cancel_source.timeout_ms, "how long to wait")
       ->capture_default_str();
+  AddClientKeyOptions(cancel_cmd, &cancel_source.keys);
+
+  std::string keygen_name;
+  CLI::App* keygen_cmd =
+      app.add_subcommand("keygen", "make a CURVE key pair: NAME.key (secret) and NAME.pub");
+  keygen_cmd->add_option("name", keygen_name, "file name without extension")->required();
 
   try {
     app.parse(argc, argv);
@@ -159,6 +176,7 @@ int main(int argc, char** argv) {
 
   if (train_cmd->parsed()) return mcsweep::RunTrain(train, std::cout, std::cerr);
   if (rollout_cmd->parsed()) return mcsweep::RunRollout(rollout, std::cout, std::cerr);
+  if (keygen_cmd->parsed()) return mcsweep::RunKeygen(keygen_name, std::cout, std::cerr);
   InstallSignalHandlers();
   // Service logs go to stderr, so stdout stays for results (and the bound endpoint).
   spdlog::set_default_logger(spdlog::stderr_color_mt("mcsweep"));

@@ -78,6 +78,9 @@ class Source {
       return Status::InvalidArgument("give exactly one of --coordinator ENDPOINT or --db FILE");
     }
     std::unique_ptr<Source> s(new Source(o));
+    auto security = LoadClientSecurity(o.keys);
+    if (!security.ok()) return security.status();
+    s->security_ = *security;
     if (!o.db.empty()) {
       auto store = Store::Open(o.db, /*read_only=*/true);
       if (!store.ok()) return Status::InvalidArgument(store.status().message());
@@ -141,7 +144,8 @@ class Source {
   }
 
   StatusOr<wire::Envelope> Ask(wire::Envelope req) {
-    auto reply = Request(ctx_, options_.coordinator, std::move(req), options_.timeout_ms);
+    auto reply =
+        Request(ctx_, options_.coordinator, std::move(req), options_.timeout_ms, security_);
     if (!reply.ok()) return reply.status();
     if (reply->has_error()) return FromWireError(reply->error());
     return reply;
@@ -152,6 +156,7 @@ class Source {
  private:
   explicit Source(const SourceOptions& o) : options_(o) {}
   SourceOptions options_;
+  ClientSecurity security_;
   TransportContext ctx_;
   std::unique_ptr<Store> store_;
 };
@@ -190,16 +195,65 @@ using Clock = std::chrono::steady_clock;
 
 }  // namespace
 
+StatusOr<ClientSecurity> LoadClientSecurity(const ClientKeyOptions& options) {
+  ClientSecurity security;
+  if (options.server_key.empty() && options.key.empty()) return security;
+  if (options.server_key.empty() || options.key.empty()) {
+    return Status::InvalidArgument(
+        "--curve-server-key and --curve-key go together (the coordinator's .pub, our .key)");
+  }
+  auto server = ReadKeyFile(options.server_key);
+  if (!server.ok()) return server.status().WithContext("--curve-server-key");
+  auto ours = ReadKeyFile(options.key);
+  if (!ours.ok()) return ours.status().WithContext("--curve-key");
+  if (ours->secret_key.empty()) {
+    return Status::InvalidArgument("--curve-key " + options.key +
+                                   ": no secret key (give the .key file, not the .pub)");
+  }
+  security.server_key = server->public_key;
+  security.keys = *ours;
+  return security;
+}
+
+int RunKeygen(const std::string& name, std::ostream& out, std::ostream& err) {
+  auto keys = GenerateCurveKeyPair();
+  if (!keys.ok()) return Fail(err, "keygen", keys.status());
+  const Status s = WriteKeyFiles(name, *keys);
+  if (!s.ok()) return Fail(err, "keygen", s);
+  out << name << ".key (secret, keep it private) and " << name << ".pub (give it out): "
+      << keys->public_key << "\n";
+  return 0;
+}
+
 int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::atomic<bool>& stop,
                           std::ostream& out, std::ostream& err) {
+  ServerSecurity security;
+  if (!options.curve_secret.empty()) {
+    auto keys = ReadKeyFile(options.curve_secret);
+    if (!keys.ok()) return Fail(err, "coordinator", keys.status().WithContext("--curve-secret"));
+    if (keys->secret_key.empty()) {
+      return Fail(err, "coordinator",
+                  Status::InvalidArgument("--curve-secret " + options.curve_secret +
+                                          ": no secret key (give the .key file)"));
+    }
+    security.keys = *keys;
+    for (const std::string& path : options.curve_allow) {
+      auto allowed = ReadKeyFile(path);
+      if (!allowed.ok()) return Fail(err, "coordinator", allowed.status().WithContext("--curve-allow"));
+      security.allowed.insert(allowed->public_key);
+    }
+  } else if (!options.curve_allow.empty()) {
+    return Fail(err, "coordinator",
+                Status::InvalidArgument("--curve-allow needs --curve-secret (our .key)"));
+  }
   for (const std::string& endpoint : options.bind) {
-    if (!IsLoopbackEndpoint(endpoint) && !options.insecure) {
+    if (!IsLoopbackEndpoint(endpoint) && !security.enabled() && !options.insecure) {
       return Fail(err, "coordinator",
                   Status::InvalidArgument(
                       "--bind " + endpoint +
-                      ": refusing to listen off loopback without authentication; anyone who "
-                      "reaches the port could submit work or feed results. Bind to 127.0.0.1 "
-                      "(and tunnel), or pass --insecure on a network you trust."));
+                      ": refusing to listen off loopback without authentication. Give keys "
+                      "(--curve-secret coordinator.key --curve-allow worker.pub ..., made by "
+                      "mcsweep keygen), or pass --insecure on a network you trust."));
     }
   }
   auto store = Store::Open(options.db);
@@ -210,6 +264,7 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::a
   copts.heartbeat_interval = options.heartbeat_ms / 1000.0;
   copts.liveness = options.liveness;
   copts.max_attempts = options.max_attempts;
+  copts.security = security;
   Coordinator coordinator(ctx, **store, RegisteredAlgorithms(), copts);
   for (const std::string& endpoint : options.bind) {
     auto bound = coordinator.Bind(endpoint);
@@ -226,12 +281,15 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::a
 
 int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool>& stop,
                      std::ostream& err) {
+  auto security = LoadClientSecurity(options.keys);
+  if (!security.ok()) return Fail(err, "worker", security.status());
   TransportContext ctx;
   WorkerOptions wopts;
   wopts.endpoint = options.connect;
   wopts.threads = DefaultThreads(options.threads);
   wopts.name = options.name;
   wopts.heartbeat_interval = options.heartbeat_ms / 1000.0;
+  wopts.security = *security;
   Worker worker(ctx, wopts);
   const Status s = worker.Run(stop);
   if (!s.ok()) return Fail(err, "worker", s);
@@ -241,12 +299,14 @@ int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool
 int RunSubmit(const SubmitOptions& options, std::ostream& out, std::ostream& err) {
   auto text = ReadSpec(options.spec);
   if (!text.ok()) return Fail(err, "submit", text.status());
+  auto security = LoadClientSecurity(options.keys);
+  if (!security.ok()) return Fail(err, "submit", security.status());
   TransportContext ctx;
   wire::Envelope req;
   req.mutable_submit()->set_spec_yaml(*text);
   req.mutable_submit()->set_file_name(options.spec);
   req.mutable_submit()->set_force_new(options.force_new);
-  auto reply = Request(ctx, options.coordinator, req, options.timeout_ms);
+  auto reply = Request(ctx, options.coordinator, req, options.timeout_ms, *security);
   if (!reply.ok()) return Fail(err, "submit", reply.status());
   if (reply->has_error()) return Fail(err, "submit", FromWireError(reply->error()));
   if (!reply->has_submit_reply()) return Fail(err, "submit", Status::Internal("unexpected reply"));

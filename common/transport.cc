@@ -1,6 +1,10 @@
 #include "common/transport.h"
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <zmq.hpp>
+
+#include <fstream>
 
 #include <mutex>
 #include <vector>
@@ -8,6 +12,105 @@
 #include "common/text.h"
 
 namespace mcsweep {
+
+StatusOr<CurveKeyPair> GenerateCurveKeyPair() {
+  char pub[41] = {}, sec[41] = {};
+  if (zmq_curve_keypair(pub, sec) != 0) {
+    return Status::Internal(std::string("zmq_curve_keypair: ") + zmq_strerror(zmq_errno()));
+  }
+  return CurveKeyPair{pub, sec};
+}
+
+Status WriteKeyFiles(const std::string& base, const CurveKeyPair& keys) {
+  const std::string secret_path = base + ".key", public_path = base + ".pub";
+  {
+    const int fd = open(secret_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    if (fd < 0) return Status::IoError("cannot write " + secret_path);
+    const std::string text = "public " + keys.public_key + "\nsecret " + keys.secret_key + "\n";
+    const bool ok = write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+    close(fd);
+    if (!ok) return Status::IoError("cannot write " + secret_path);
+  }
+  std::ofstream pub(public_path, std::ios::trunc);
+  pub << "public " << keys.public_key << "\n";
+  if (!pub) return Status::IoError("cannot write " + public_path);
+  return Status::Ok();
+}
+
+StatusOr<CurveKeyPair> ReadKeyFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Status::InvalidArgument(path + ": cannot read the key file");
+  CurveKeyPair keys;
+  std::string word, value;
+  while (in >> word >> value) {
+    if (value.size() != 40) return Status::InvalidArgument(path + ": " + word + " key is not Z85");
+    if (word == "public") keys.public_key = value;
+    else if (word == "secret") keys.secret_key = value;
+    else return Status::InvalidArgument(path + ": unexpected '" + word + "'");
+  }
+  if (keys.public_key.empty()) {
+    return Status::InvalidArgument(path + ": no public key (expected a file of mcsweep keygen)");
+  }
+  return keys;
+}
+
+ZapAuthenticator::ZapAuthenticator(
+    TransportContext& ctx, std::set<std::string> allowed,
+    std::function<void(const std::string&, const std::string&)> on_denied)
+    : allowed_(std::move(allowed)),
+      on_denied_(std::move(on_denied)),
+      socket_(std::make_unique<zmq::socket_t>(ctx.get(), zmq::socket_type::rep)) {
+  socket_->set(zmq::sockopt::linger, 0);
+  // Bound before any CURVE server socket on this context, so no handshake goes unanswered.
+  socket_->bind("inproc://zeromq.zap.01");
+  thread_ = std::thread([this] { Serve(*socket_); });
+}
+
+ZapAuthenticator::~ZapAuthenticator() {
+  stop_ = true;
+  thread_.join();
+}
+
+void ZapAuthenticator::Serve(zmq::socket_t& socket) {
+  while (!stop_.load()) {
+    zmq::pollitem_t item{static_cast<void*>(socket), 0, ZMQ_POLLIN, 0};
+    try {
+      zmq::poll(&item, 1, std::chrono::milliseconds(100));
+      if ((item.revents & ZMQ_POLLIN) == 0) continue;
+      // Request frames: version, request id, domain, address, routing id, mechanism, key...
+      std::vector<zmq::message_t> frames;
+      while (true) {
+        zmq::message_t m;
+        if (!socket.recv(m, zmq::recv_flags::none)) break;
+        const bool more = m.more();
+        frames.push_back(std::move(m));
+        if (!more) break;
+      }
+      if (frames.size() < 6) continue;
+      bool ok = false;
+      std::string key_text;
+      if (frames[5].to_string() == "CURVE" && frames.size() >= 7 && frames[6].size() == 32) {
+        char z85[41] = {};
+        zmq_z85_encode(z85, static_cast<const uint8_t*>(frames[6].data()), 32);
+        key_text = z85;
+        ok = allowed_.count(key_text) > 0;
+      }
+      if (!ok) {
+        denied_.fetch_add(1);
+        if (on_denied_) on_denied_(key_text.empty() ? "(none)" : key_text, frames[3].to_string());
+      }
+      socket.send(zmq::buffer(std::string("1.0")), zmq::send_flags::sndmore);
+      socket.send(frames[1], zmq::send_flags::sndmore);
+      socket.send(zmq::buffer(std::string(ok ? "200" : "400")), zmq::send_flags::sndmore);
+      socket.send(zmq::buffer(std::string(ok ? "OK" : "key not allowed")),
+                  zmq::send_flags::sndmore);
+      socket.send(zmq::buffer(key_text), zmq::send_flags::sndmore);
+      socket.send(zmq::message_t(), zmq::send_flags::none);
+    } catch (const zmq::error_t&) {
+      if (stop_.load()) return;
+    }
+  }
+}
 
 TransportContext::TransportContext() : ctx_(std::make_unique<zmq::context_t>(1)) {}
 TransportContext::~TransportContext() = default;
@@ -34,9 +137,14 @@ void CommonOptions(zmq::socket_t& s) {
 
 }  // namespace
 
-RouterSocket::RouterSocket(TransportContext& ctx)
+RouterSocket::RouterSocket(TransportContext& ctx, const ServerSecurity& security)
     : socket_(std::make_unique<zmq::socket_t>(ctx.get(), zmq::socket_type::router)) {
   CommonOptions(*socket_);
+  if (security.enabled()) {
+    socket_->set(zmq::sockopt::curve_server, 1);
+    socket_->set(zmq::sockopt::curve_secretkey, security.keys.secret_key);
+    socket_->set(zmq::sockopt::zap_domain, "mcsweep");
+  }
   socket_->set(zmq::sockopt::sndhwm, 100000);
   socket_->set(zmq::sockopt::rcvhwm, 100000);
 }
@@ -110,9 +218,15 @@ bool RouterSocket::Send(const std::string& peer, bool req_style, const std::stri
   }
 }
 
-DealerSocket::DealerSocket(TransportContext& ctx, const std::string& identity)
+DealerSocket::DealerSocket(TransportContext& ctx, const std::string& identity,
+                           const ClientSecurity& security)
     : socket_(std::make_unique<zmq::socket_t>(ctx.get(), zmq::socket_type::dealer)) {
   CommonOptions(*socket_);
+  if (security.enabled()) {
+    socket_->set(zmq::sockopt::curve_serverkey, security.server_key);
+    socket_->set(zmq::sockopt::curve_publickey, security.keys.public_key);
+    socket_->set(zmq::sockopt::curve_secretkey, security.keys.secret_key);
+  }
   if (!identity.empty()) socket_->set(zmq::sockopt::routing_id, identity);
   socket_->set(zmq::sockopt::reconnect_ivl, 100);
   socket_->set(zmq::sockopt::reconnect_ivl_max, 2000);
@@ -178,8 +292,9 @@ bool IsLoopbackEndpoint(const std::string& endpoint) {
 }
 
 StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpoint,
-                                 wire::Envelope request, int timeout_ms) {
-  DealerSocket socket(ctx, "");
+                                 wire::Envelope request, int timeout_ms,
+                                 const ClientSecurity& security) {
+  DealerSocket socket(ctx, "", security);
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(endpoint));
   if (!socket.Send(EncodeEnvelope(request))) {
     return Status::Unavailable("could not send to the coordinator at " + endpoint);

@@ -5,9 +5,13 @@
 #ifndef MCSWEEP_COMMON_TRANSPORT_H_
 #define MCSWEEP_COMMON_TRANSPORT_H_
 
+#include <atomic>
+#include <functional>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
+#include <thread>
 
 #include "common/status.h"
 #include "proto/mcsweep.pb.h"
@@ -22,6 +26,32 @@ namespace mcsweep {
 // The largest frame any socket accepts; bigger ones are dropped by ZeroMQ before we see them.
 inline constexpr int64_t kMaxMessageBytes = 16 << 20;
 
+// A CURVE key pair as Z85 text (40 characters each); `secret_key` is empty for a public key file.
+struct CurveKeyPair {
+  std::string public_key;
+  std::string secret_key;
+};
+
+StatusOr<CurveKeyPair> GenerateCurveKeyPair();
+// Writes `base`.key (both keys, mode 0600) and `base`.pub (the public key), as `mcsweep keygen`.
+Status WriteKeyFiles(const std::string& base, const CurveKeyPair& keys);
+// Reads a .key or .pub file. InvalidArgument naming the file when it is not one.
+StatusOr<CurveKeyPair> ReadKeyFile(const std::string& path);
+
+// The coordinator's side: its key pair and the public keys it lets in. Disabled when empty.
+struct ServerSecurity {
+  CurveKeyPair keys;
+  std::set<std::string> allowed;  // Z85 public keys of workers and clients
+  bool enabled() const { return !keys.secret_key.empty(); }
+};
+
+// A worker's or client's side: the coordinator's public key and its own pair.
+struct ClientSecurity {
+  std::string server_key;
+  CurveKeyPair keys;
+  bool enabled() const { return !server_key.empty(); }
+};
+
 class TransportContext {
  public:
   TransportContext();
@@ -30,6 +60,27 @@ class TransportContext {
 
  private:
   std::unique_ptr<zmq::context_t> ctx_;
+};
+
+// The ZAP handler (ZeroMQ's authentication protocol) of one context: answers every CURVE
+// handshake on that context, letting in only `allowed` keys. Runs its own thread until destroyed;
+// `on_denied` is called from that thread with the refused key and the peer's address.
+class ZapAuthenticator {
+ public:
+  ZapAuthenticator(TransportContext& ctx, std::set<std::string> allowed,
+                   std::function<void(const std::string& key, const std::string& address)>
+                       on_denied);
+  ~ZapAuthenticator();
+  int64_t denied() const { return denied_.load(); }
+
+ private:
+  void Serve(zmq::socket_t& socket);
+  std::set<std::string> allowed_;
+  std::function<void(const std::string&, const std::string&)> on_denied_;
+  std::atomic<bool> stop_{false};
+  std::atomic<int64_t> denied_{0};
+  std::unique_ptr<zmq::socket_t> socket_;
+  std::thread thread_;
 };
 
 // `envelope` with the current protocol version, serialized.
@@ -46,7 +97,9 @@ struct RouterMessage {
 
 class RouterSocket {
  public:
-  explicit RouterSocket(TransportContext& ctx);
+  // With `security` enabled the socket is a CURVE server (a ZapAuthenticator on the same context
+  // decides who gets in).
+  explicit RouterSocket(TransportContext& ctx, const ServerSecurity& security = {});
   ~RouterSocket();
 
   // Binds `endpoint`; returns the endpoint actually bound (the port chosen for "tcp://h:*").
@@ -65,7 +118,8 @@ class RouterSocket {
 class DealerSocket {
  public:
   // `identity` becomes the routing id the ROUTER sees (empty: ZeroMQ picks one).
-  DealerSocket(TransportContext& ctx, const std::string& identity);
+  DealerSocket(TransportContext& ctx, const std::string& identity,
+               const ClientSecurity& security = {});
   ~DealerSocket();
 
   Status Connect(const std::string& endpoint);
@@ -84,7 +138,8 @@ bool IsLoopbackEndpoint(const std::string& endpoint);
 // One request and its reply over a fresh DEALER connection; Unavailable when no reply comes
 // within `timeout_ms`, naming the endpoint.
 StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpoint,
-                                 wire::Envelope request, int timeout_ms);
+                                 wire::Envelope request, int timeout_ms,
+                                 const ClientSecurity& security = {});
 
 }  // namespace mcsweep
 

@@ -53,7 +53,14 @@ Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams al
       algorithms_(std::move(algorithms)),
       options_(options),
       clock_(std::move(clock)),
-      socket_(ctx) {}
+      zap_(options_.security.enabled()
+               ? std::make_unique<ZapAuthenticator>(
+                     ctx, options_.security.allowed,
+                     [](const std::string& key, const std::string& address) {
+                       spdlog::warn("refused a peer at {} with unknown key {}", address, key);
+                     })
+               : nullptr),
+      socket_(ctx, options_.security) {}
 
 StatusOr<std::string> Coordinator::Bind(const std::string& endpoint) {
   return socket_.Bind(endpoint);

@@ -31,6 +31,7 @@ struct CoordinatorOptions {
   double heartbeat_interval = 1.0;  // seconds
   int liveness = 3;                 // missed heartbeats before a worker is declared dead
   int max_attempts = 3;             // attempts before a job is failed
+  ServerSecurity security;          // CURVE: the coordinator's keys and the allowed peers
 };
 
 // Seconds since the Unix epoch.
@@ -96,6 +97,7 @@ class Coordinator {
   AlgorithmParams algorithms_;
   CoordinatorOptions options_;
   std::function<double()> clock_;
+  std::unique_ptr<ZapAuthenticator> zap_;  // before socket_: it must exist first
   RouterSocket socket_;
 
   std::deque<int64_t> queue_;

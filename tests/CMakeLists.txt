@@ -42,6 +42,7 @@ if(MCSWEEP_BUILD_TESTS)
     LIBS mcsweep::client)
   add_dependencies(client_test mcsweep)
   mcsweep_test(e2e_test
+    e2e/curve_test.cc
     e2e/fault_test.cc
     e2e/service_test.cc
     LIBS mcsweep::client)

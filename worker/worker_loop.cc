@@ -189,7 +189,7 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
 }
 
 Status Worker::Run(const std::atomic<bool>& stop) {
-  DealerSocket socket(ctx_, options_.name + "#" + std::to_string(Now()));
+  DealerSocket socket(ctx_, options_.name + "#" + std::to_string(Now()), options_.security);
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(options_.endpoint));
   for (int i = 0; i < options_.threads; ++i) threads_.emplace_back([this] { TrainerThread(); });
 

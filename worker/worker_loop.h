@@ -36,6 +36,7 @@ struct WorkerOptions {
   int batch_episodes = 100;
   double resend_after = 5.0;  // seconds without an ack before a batch is sent again
   double leave_grace_seconds = 2.0;  // on stop: how long to wait for the last acks
+  ClientSecurity security;           // CURVE: the coordinator's public key and ours
 };
 
 class Worker {
