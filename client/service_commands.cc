@@ -92,7 +92,7 @@ class Source {
   struct Status_ {
     std::vector<SweepCounts> sweeps;
     bool live = false;  // the fields below are known (from a coordinator)
-    int64_t workers = 0, free_slots = 0, dropped = 0;
+    int64_t workers = 0, free_slots = 0, dropped = 0, store_failures = 0;
     double episodes_per_second = 0;
   };
 
@@ -114,6 +114,7 @@ class Source {
     out.workers = r.workers();
     out.free_slots = r.free_slots();
     out.dropped = r.dropped_messages();
+    out.store_failures = r.store_failures();
     out.episodes_per_second = r.episodes_per_second();
     return out;
   }
@@ -328,10 +329,12 @@ int RunStatus(const SourceOptions& source_options, int64_t sweep_id, std::ostrea
   if (status->live) {
     char line[200];
     std::snprintf(line, sizeof(line),
-                  "workers: %lld (%lld free slots), %.0f episodes/s stored, %lld messages dropped\n",
+                  "workers: %lld (%lld free slots), %.0f episodes/s stored, %lld messages "
+                  "dropped, %lld failed commits\n",
                   static_cast<long long>(status->workers),
                   static_cast<long long>(status->free_slots), status->episodes_per_second,
-                  static_cast<long long>(status->dropped));
+                  static_cast<long long>(status->dropped),
+                  static_cast<long long>(status->store_failures));
     out << line;
   }
   return 0;

@@ -142,30 +142,31 @@ Status Coordinator::StoreBatches(
   int64_t inserted = 0;
   std::vector<int64_t> touched;
   if (!accepted.empty()) {
-    // Retry a failing commit (a busy or full disk) with backoff; never ack what is not stored.
-    for (int attempt = 0;; ++attempt) {
-      Status s = store_.Begin();
-      inserted = 0;
-      touched.clear();
-      for (const auto& [m, b] : accepted) {
-        if (!s.ok()) break;
-        std::vector<EpisodeRow> rows;
-        rows.reserve(static_cast<size_t>(b->episodes_size()));
-        for (const wire::Episode& ep : b->episodes()) rows.push_back(ToRow(ep));
-        auto n = store_.InsertEpisodes(b->job_id(), rows);
-        if (!n.ok()) {
-          s = n.status();
-          store_.Rollback();
-          break;
-        }
-        inserted += *n;
-        touched.push_back(b->job_id());
+    // A busy or full database (Begin() already retried briefly): give up for this round without
+    // acknowledging anything. The workers keep the batches and send them again; nothing
+    // unstored is ever acknowledged.
+    Status s = store_.Begin();
+    for (const auto& [m, b] : accepted) {
+      if (!s.ok()) break;
+      std::vector<EpisodeRow> rows;
+      rows.reserve(static_cast<size_t>(b->episodes_size()));
+      for (const wire::Episode& ep : b->episodes()) rows.push_back(ToRow(ep));
+      auto n = store_.InsertEpisodes(b->job_id(), rows);
+      if (!n.ok()) {
+        s = n.status();
+        store_.Rollback();
+        break;
       }
-      if (s.ok()) s = store_.Commit();
-      if (s.ok()) break;
-      if (attempt == 5) return s.WithContext("storing episode batches");
-      spdlog::warn("storing episodes failed ({}); retrying", s.message());
-      std::this_thread::sleep_for(std::chrono::milliseconds(100 << attempt));
+      inserted += *n;
+      touched.push_back(b->job_id());
+    }
+    if (s.ok()) s = store_.Commit();
+    if (!s.ok()) {
+      ++store_failures_;
+      spdlog::warn("storing {} episode batches failed ({}); not acknowledging them, the workers "
+                   "will send them again",
+                   accepted.size(), s.message());
+      return Status::Ok();
     }
   }
   stored_.emplace_back(clock_(), inserted);
@@ -276,6 +277,7 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   for (const auto& [t, n] : stored_) recent += n;
   r->set_episodes_per_second(static_cast<double>(recent) / 5.0);
   r->set_dropped_messages(dropped_);
+  r->set_store_failures(store_failures_);
   Reply(m, reply);
 }
 
@@ -397,6 +399,12 @@ void Coordinator::Requeue(int64_t job_id, const std::string& reason) {
 void Coordinator::CheckLiveness() {
   const double now = clock_();
   const double deadline = options_.heartbeat_interval * options_.liveness;
+  if (last_liveness_check_ > 0 && now - last_liveness_check_ > deadline / 2) {
+    // We were not listening (a slow round: a busy database, a stopped process): silence from
+    // the workers meanwhile is ours, not theirs.
+    for (auto& [peer, w] : workers_) w.last_seen = now;
+  }
+  last_liveness_check_ = now;
   for (auto it = workers_.begin(); it != workers_.end();) {
     if (now - it->second.last_seen <= deadline) {
       ++it;

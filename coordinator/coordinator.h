@@ -59,6 +59,8 @@ class Coordinator {
   // Nothing queued and nothing running.
   bool Idle() const { return queue_.empty() && running_.empty(); }
   int64_t dropped_messages() const { return dropped_; }
+  // Rounds whose episode batches could not be stored (and were not acknowledged).
+  int64_t store_failures() const { return store_failures_; }
   size_t live_workers() const { return workers_.size(); }
 
  private:
@@ -104,7 +106,9 @@ class Coordinator {
   std::map<int64_t, Running> running_;
   std::map<std::string, WorkerInfo> workers_;
   int64_t dropped_ = 0;
+  int64_t store_failures_ = 0;
   double last_heartbeat_sent_ = 0;
+  double last_liveness_check_ = 0;
   std::deque<std::pair<double, int64_t>> stored_;  // (time, episodes) of recent commits
 };
 

@@ -110,7 +110,9 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path, bool read_
     sqlite3_close(db);
     return Status::IoError("cannot open database '" + path + "': " + msg);
   }
-  sqlite3_busy_timeout(db, 5000);
+  // Writers wait briefly for a lock and then report busy, so the coordinator's loop never blocks
+  // long; readers may wait longer.
+  sqlite3_busy_timeout(db, read_only ? 5000 : 200);
   std::unique_ptr<Store> store(new Store(db));
   if (!read_only) {
     MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL"));
@@ -166,9 +168,9 @@ Status Store::Begin() {
   for (int attempt = 0;; ++attempt) {
     const int rc = sqlite3_exec(db_, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr);
     if (rc == SQLITE_OK) return Status::Ok();
-    if ((rc != SQLITE_BUSY && rc != SQLITE_LOCKED) || attempt == 20) return Error("begin");
+    if ((rc != SQLITE_BUSY && rc != SQLITE_LOCKED) || attempt == 3) return Error("begin");
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
-    delay_ms = std::min(delay_ms * 2, 1000);
+    delay_ms *= 2;
   }
 }
 

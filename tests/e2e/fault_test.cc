@@ -4,6 +4,7 @@
 // must end with every job done, each episode exactly once, equal to a clean run.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sqlite3.h>
 
 #include "tests/e2e/e2e_util.h"
 
@@ -125,6 +126,33 @@ TEST_F(FaultTest, KilledCoordinatorRestartsOnTheSameDatabaseAndTheSweepCompletes
   ASSERT_EQ(endpoint_, endpoint) << restarted->err();
   ASSERT_TRUE(WaitUntilFinished(db, 1, 90s)) << restarted->err();
   EXPECT_NE(restarted->err().find("recovered"), std::string::npos) << restarted->err();
+  ExpectJobsEqualTrain(db, 1, 4, 1200);
+}
+
+// Another writer holds the database's write lock for two seconds mid-sweep: the coordinator
+// says so, acknowledges nothing it could not commit, and the resent batches complete the sweep.
+TEST_F(FaultTest, BusyDatabaseDelaysButLosesNothing) {
+  const std::string db = (dir_.path() / "r.db").string();
+  auto coordinator = StartCoordinator(db, kFastHeartbeats);
+  ASSERT_FALSE(endpoint_.empty());
+  auto w1 = StartWorker("w1", kWorkerHeartbeats);
+  const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
+  ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_NE(RunningJobOf(db, "w1", 100, 30s), 0);
+
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
+  std::this_thread::sleep_for(2s);
+  sqlite3_exec(other, "COMMIT", nullptr, nullptr, nullptr);
+  sqlite3_close(other);
+
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << coordinator->err();
+  EXPECT_NE(coordinator->err().find("not acknowledging them"), std::string::npos) << coordinator->err();
+  const auto status = testing::RunMcsweep({"status", "1", "--coordinator", endpoint_});
+  EXPECT_EQ(status.out.find(" 0 failed commits"), std::string::npos) << status.out;
+  // The lock stalled the coordinator, not the worker: w1 was never declared dead.
+  EXPECT_EQ(coordinator->err().find("missed 3 heartbeats"), std::string::npos);
   ExpectJobsEqualTrain(db, 1, 4, 1200);
 }
 
