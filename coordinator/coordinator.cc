@@ -352,14 +352,21 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
     ++dropped_;
     return;
   }
+  WorkerInfo& worker = workers_[m.peer];
   if (!f.ok()) {
-    spdlog::warn("job {} failed on {}: {}", f.job_id(), workers_[m.peer].name, f.error());
+    spdlog::warn("job {} failed on {}: {}", f.job_id(), worker.name, f.error());
+    if (++worker.failures_in_a_row >= options_.flap_failures && !worker.flapping) {
+      worker.flapping = true;
+      spdlog::warn("worker {}: {} jobs in a row failed; sending it no more work", worker.name,
+                   worker.failures_in_a_row);
+    }
     auto job = store_.GetJob(f.job_id());
     if (job.ok() && job->attempts < options_.max_attempts && !it->second.cancelled) {
       return Requeue(f.job_id(), f.error());
     }
     return Finish(f.job_id(), it->second.cancelled ? "cancelled" : "failed", f.error());
   }
+  worker.failures_in_a_row = 0;
   auto job = store_.GetJob(f.job_id());
   const bool complete = job.ok() && job->episodes >= f.episodes();
   if (complete) return Finish(f.job_id(), f.stopped() ? "cancelled" : "done", "");
@@ -434,7 +441,7 @@ void Coordinator::Dispatch() {
     gave = false;
     for (auto& [peer, w] : workers_) {
       if (queue_.empty()) break;
-      if (static_cast<int>(w.jobs.size()) >= w.slots) continue;
+      if (w.flapping || static_cast<int>(w.jobs.size()) >= w.slots) continue;
       const int64_t id = queue_.front();
       queue_.pop_front();
       auto job = store_.GetJob(id);

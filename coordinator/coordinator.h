@@ -31,6 +31,7 @@ struct CoordinatorOptions {
   double heartbeat_interval = 1.0;  // seconds
   int liveness = 3;                 // missed heartbeats before a worker is declared dead
   int max_attempts = 3;             // attempts before a job is failed
+  int flap_failures = 3;            // jobs failing in a row before a worker gets no more
   ServerSecurity security;          // CURVE: the coordinator's keys and the allowed peers
 };
 
@@ -76,6 +77,8 @@ class Coordinator {
     int slots = 0;
     std::set<int64_t> jobs;
     double last_seen = 0;
+    int failures_in_a_row = 0;
+    bool flapping = false;  // its jobs keep failing: it gets no more work
   };
 
   void Handle(const RouterMessage& m, const wire::Envelope& e);

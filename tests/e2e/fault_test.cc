@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <sqlite3.h>
 
+#include "common/transport.h"
 #include "tests/e2e/e2e_util.h"
 
 namespace mcsweep {
@@ -153,6 +154,56 @@ TEST_F(FaultTest, BusyDatabaseDelaysButLosesNothing) {
   EXPECT_EQ(status.out.find(" 0 failed commits"), std::string::npos) << status.out;
   // The lock stalled the coordinator, not the worker: w1 was never declared dead.
   EXPECT_EQ(coordinator->err().find("missed 3 heartbeats"), std::string::npos);
+  ExpectJobsEqualTrain(db, 1, 4, 1200);
+}
+
+// A worker whose every job fails (here a fake one speaking the protocol) is sent no more work
+// after three failures in a row; the jobs run elsewhere.
+TEST_F(FaultTest, FlappingWorkerIsSentNoMoreWork) {
+  const std::string db = (dir_.path() / "r.db").string();
+  auto coordinator = StartCoordinator(db, {"--heartbeat-ms", "200", "--max-attempts", "5"});
+  ASSERT_FALSE(endpoint_.empty());
+  TransportContext ctx;
+  DealerSocket fake(ctx, "fake");
+  ASSERT_TRUE(fake.Connect(endpoint_).ok());
+  auto heartbeat = [&] {
+    wire::Envelope hb;
+    hb.mutable_heartbeat()->set_slots(1);
+    hb.mutable_heartbeat()->set_worker("fake");
+    fake.Send(EncodeEnvelope(hb));
+  };
+  heartbeat();
+  std::this_thread::sleep_for(200ms);
+  const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
+  ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+
+  int assignments = 0;
+  const auto until = std::chrono::steady_clock::now() + 3s;
+  while (std::chrono::steady_clock::now() < until) {
+    heartbeat();
+    while (auto frame = fake.Receive(100)) {
+      wire::Envelope e;
+      if (!DecodeEnvelope(*frame, &e) || !e.has_assignment()) continue;
+      ++assignments;
+      wire::Envelope done;
+      done.mutable_finished()->set_job_id(e.assignment().job_id());
+      done.mutable_finished()->set_attempt(e.assignment().attempt());
+      done.mutable_finished()->set_ok(false);
+      done.mutable_finished()->set_error("simulated failure");
+      fake.Send(EncodeEnvelope(done));
+    }
+  }
+  EXPECT_EQ(assignments, 3);
+  EXPECT_NE(coordinator->err().find("worker fake: 3 jobs in a row failed; sending it no more work"),
+            std::string::npos)
+      << coordinator->err();
+
+  auto w = StartWorker("w", kWorkerHeartbeats);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 90s)) << coordinator->err();
+  auto store = Store::Open(db, true);
+  const std::vector<JobResult> jobs = *(*store)->Results(1);
+  for (const JobResult& j : jobs) EXPECT_EQ(j.status, "done");
+  EXPECT_EQ(jobs[0].attempts, 4);  // three failures on the fake, then done on w
   ExpectJobsEqualTrain(db, 1, 4, 1200);
 }
 
