@@ -428,6 +428,7 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   const std::string endpoint = "inproc://mcsweep-run";
   CoordinatorOptions copts;
   copts.max_jobs = options.max_jobs;
+  copts.adopt_running = false;  // our worker is new: nothing from the last run is still running
   Coordinator coordinator(ctx, **store, algorithms, copts);
   auto bound = coordinator.Bind(endpoint);
   if (!bound.ok()) return Fail(err, "run", bound.status());

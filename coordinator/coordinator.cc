@@ -69,16 +69,19 @@ StatusOr<std::string> Coordinator::Bind(const std::string& endpoint) {
 Status Coordinator::Recover() {
   auto jobs = store_.UnfinishedJobs();
   if (!jobs.ok()) return jobs.status();
-  int64_t requeued = 0;
   for (const JobRecord& job : *jobs) {
     if (job.status == "running") {
-      MCSWEEP_RETURN_IF_ERROR(store_.MarkQueued(job.id));
-      ++requeued;
+      orphans_[job.id] = job.attempts;
+    } else {
+      queue_.push_back(job.id);
     }
-    queue_.push_back(job.id);
   }
+  orphan_lease_end_ =
+      clock_() + (options_.adopt_running ? 2.0 * options_.heartbeat_interval * options_.liveness
+                                         : 0.0);
   if (!jobs->empty()) {
-    spdlog::info("recovered {} unfinished jobs ({} were running)", jobs->size(), requeued);
+    spdlog::info("recovered {} unfinished jobs; {} were running and wait for their workers",
+                 jobs->size(), orphans_.size());
   }
   return Status::Ok();
 }
@@ -170,8 +173,10 @@ Status Coordinator::StoreBatches(
     }
   }
   stored_.emplace_back(clock_(), inserted);
-  // Every batch is acknowledged, stale ones too: the ack lets the worker forget them.
+  // Every batch is acknowledged, stale ones too: the ack lets the worker forget them. Except a
+  // job waiting to be taken back after a restart: its worker must keep the batch and resend it.
   for (const auto& [m, e] : batches) {
+    if (orphans_.count(e.batch().job_id()) != 0) continue;
     wire::Envelope ack;
     ack.mutable_ack()->set_job_id(e.batch().job_id());
     ack.mutable_ack()->set_batch_seq(e.batch().batch_seq());
@@ -344,6 +349,15 @@ void Coordinator::OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h) 
   w.slots = std::clamp(h.slots(), 0, 4096);
   w.last_seen = clock_();
   if (fresh) spdlog::info("worker {} joined with {} slots", w.name, w.slots);
+  // After a restart: take back what this worker still runs, if it runs the attempt we recorded.
+  for (const wire::RunningJob& r : h.running()) {
+    const auto it = orphans_.find(r.job_id());
+    if (it == orphans_.end() || it->second != r.attempt()) continue;
+    orphans_.erase(it);
+    running_[r.job_id()] = Running{m.peer, r.attempt(), false, 0, false};
+    w.jobs.insert(r.job_id());
+    spdlog::info("job {} taken back by worker {}", r.job_id(), w.name);
+  }
 }
 
 void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f) {
@@ -405,6 +419,15 @@ void Coordinator::Requeue(int64_t job_id, const std::string& reason) {
 
 void Coordinator::CheckLiveness() {
   const double now = clock_();
+  if (!orphans_.empty() && now >= orphan_lease_end_) {
+    for (const auto& [id, attempt] : orphans_) {
+      spdlog::info("job {}: no worker took it back; queued again", id);
+      const Status s = store_.MarkQueued(id);
+      if (!s.ok()) spdlog::error("job {}: {}", id, s.message());
+      queue_.push_back(id);
+    }
+    orphans_.clear();
+  }
   const double deadline = options_.heartbeat_interval * options_.liveness;
   if (last_liveness_check_ > 0 && now - last_liveness_check_ > deadline / 2) {
     // We were not listening (a slow round: a busy database, a stopped process): silence from

@@ -32,6 +32,7 @@ struct CoordinatorOptions {
   int liveness = 3;                 // missed heartbeats before a worker is declared dead
   int max_attempts = 3;             // attempts before a job is failed
   int flap_failures = 3;            // jobs failing in a row before a worker gets no more
+  bool adopt_running = true;        // after a restart, wait for workers to take their jobs back
   ServerSecurity security;          // CURVE: the coordinator's keys and the allowed peers
 };
 
@@ -46,9 +47,10 @@ class Coordinator {
   // Binds `endpoint` (may be called for several); returns the endpoint actually bound.
   StatusOr<std::string> Bind(const std::string& endpoint);
 
-  // Loads the unfinished jobs of earlier runs from the store: what was queued stays queued, what
-  // was running is queued again (its results, if its worker still sends them, are not lost:
-  // episodes already stored are kept and a rerun reproduces the rest).
+  // Loads the unfinished jobs of earlier runs from the store: what was queued stays queued. What
+  // was running is held for a lease (liveness x interval x 2): a worker whose heartbeat says it
+  // still runs that attempt takes it back and carries on; the rest are queued again when the
+  // lease ends (episodes already stored are kept; a rerun reproduces the rest exactly).
   Status Recover();
 
   // Serves until `stop` becomes true. Returns non-OK only when the store fails for good.
@@ -58,7 +60,7 @@ class Coordinator {
   Status RunOnce(int poll_ms);
 
   // Nothing queued and nothing running.
-  bool Idle() const { return queue_.empty() && running_.empty(); }
+  bool Idle() const { return queue_.empty() && running_.empty() && orphans_.empty(); }
   int64_t dropped_messages() const { return dropped_; }
   // Rounds whose episode batches could not be stored (and were not acknowledged).
   int64_t store_failures() const { return store_failures_; }
@@ -107,6 +109,8 @@ class Coordinator {
 
   std::deque<int64_t> queue_;
   std::map<int64_t, Running> running_;
+  std::map<int64_t, int64_t> orphans_;  // running before a restart: job id -> its attempt
+  double orphan_lease_end_ = 0;
   std::map<std::string, WorkerInfo> workers_;
   int64_t dropped_ = 0;
   int64_t store_failures_ = 0;

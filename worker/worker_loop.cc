@@ -213,7 +213,11 @@ Status Worker::Run(const std::atomic<bool>& stop) {
       {
         std::lock_guard<std::mutex> lock(mu_);
         h->set_busy(static_cast<int>(jobs_.size()));
-        for (const auto& [id, job] : jobs_) h->add_running_jobs(id);
+        for (const auto& [id, job] : jobs_) {
+          wire::RunningJob* r = h->add_running();
+          r->set_job_id(id);
+          r->set_attempt(job->attempt);
+        }
       }
       socket.Send(EncodeEnvelope(hb));
     }

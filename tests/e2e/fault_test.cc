@@ -127,6 +127,13 @@ TEST_F(FaultTest, KilledCoordinatorRestartsOnTheSameDatabaseAndTheSweepCompletes
   ASSERT_EQ(endpoint_, endpoint) << restarted->err();
   ASSERT_TRUE(WaitUntilFinished(db, 1, 90s)) << restarted->err();
   EXPECT_NE(restarted->err().find("recovered"), std::string::npos) << restarted->err();
+  // The jobs running at the crash were taken back by their workers, not run again.
+  EXPECT_NE(restarted->err().find("taken back by worker w1"), std::string::npos) << restarted->err();
+  {
+    auto store = Store::Open(db, true);
+    const std::vector<JobResult> jobs = *(*store)->Results(1);
+    for (const JobResult& j : jobs) EXPECT_EQ(j.attempts, 1) << j.job_id;
+  }
   ExpectJobsEqualTrain(db, 1, 4, 1200);
 }
 
