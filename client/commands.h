@@ -99,9 +99,22 @@ int RunWatch(const SourceOptions& source, int64_t sweep_id, const std::atomic<bo
 struct ResultsOptions {
   SourceOptions source;
   int64_t sweep_id = 0;
-  std::string format = "table";  // table | csv | json
+  std::string format = "table";   // table | csv | json
+  std::vector<std::string> where;  // "key=value": parameter filters, all must hold
+  std::string sort;               // job, seed, status, episodes, final_moving_average, best,
+                                  // seconds or a parameter; ":asc" / ":desc" to choose
+  int64_t top = 0;                // 0: all rows
 };
 int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err);
+
+struct ExportOptions {
+  SourceOptions source;  // --db only
+  int64_t sweep_id = 0;
+  bool episodes = false;  // required: what to export
+  std::string format = "csv";  // csv | json
+  std::string out;             // default stdout
+};
+int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err);
 
 int RunCancel(const SourceOptions& source, int64_t sweep_id, std::ostream& out,
               std::ostream& err);

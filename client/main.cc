@@ -150,7 +150,21 @@ int main(int argc, char** argv) {
   CLI::App* results_cmd = app.add_subcommand("results", "one row per job of a sweep");
   results_cmd->add_option("sweep", results.sweep_id, "sweep id")->required();
   results_cmd->add_option("--format", results.format, "table, csv or json")->capture_default_str();
+  results_cmd->add_option("--where", results.where, "keep jobs whose parameter key=value");
+  results_cmd->add_option("--sort", results.sort,
+                          "job, seed, status, episodes, final_moving_average, best, seconds or a "
+                          "parameter; KEY:asc or KEY:desc");
+  results_cmd->add_option("--top", results.top, "only the first N rows");
   AddSourceOptions(results_cmd, &results.source);
+
+  mcsweep::ExportOptions export_options;
+  CLI::App* export_cmd =
+      app.add_subcommand("export", "every episode with its job's parameters, for pandas or R");
+  export_cmd->add_option("sweep", export_options.sweep_id, "sweep id")->required();
+  export_cmd->add_flag("--episodes", export_options.episodes, "export the episodes");
+  export_cmd->add_option("--format", export_options.format, "csv or json")->capture_default_str();
+  export_cmd->add_option("--db", export_options.source.db, "results database")->required();
+  export_cmd->add_option("--out", export_options.out, "write here instead of stdout");
 
   mcsweep::SourceOptions cancel_source;
   int64_t cancel_sweep = 0;
@@ -194,6 +208,7 @@ int main(int argc, char** argv) {
     return mcsweep::RunWatch(watch_source, watch_sweep, g_stop, std::cout, std::cerr);
   }
   if (results_cmd->parsed()) return mcsweep::RunResults(results, std::cout, std::cerr);
+  if (export_cmd->parsed()) return mcsweep::RunExport(export_options, std::cout, std::cerr);
   if (cancel_cmd->parsed()) {
     return mcsweep::RunCancel(cancel_source, cancel_sweep, std::cout, std::cerr);
   }

@@ -1,6 +1,8 @@
 #include "client/results_format.h"
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <cstdio>
 #include <map>
 #include <set>
@@ -156,6 +158,133 @@ std::string FormatResults(const std::vector<JobResult>& jobs, const std::string&
     rows.push_back(std::move(row));
   }
   return Table(header, rows);
+}
+
+std::string ParamText(const std::string& params_json, const std::string& key) {
+  for (const auto& [k, v] : JsonFields(params_json)) {
+    if (k == key) return v;
+  }
+  return "";
+}
+
+Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
+  std::string key = spec;
+  int direction = 0;  // 0: the key's natural order
+  if (const size_t colon = spec.rfind(':'); colon != std::string::npos) {
+    const std::string dir = spec.substr(colon + 1);
+    if (dir != "asc" && dir != "desc") {
+      return Status::InvalidArgument("--sort " + spec + ": expected KEY, KEY:asc or KEY:desc");
+    }
+    key = spec.substr(0, colon);
+    direction = dir == "asc" ? 1 : -1;
+  }
+  // Each job's sort value: a number where there is one, else text.
+  std::function<double(const JobResult&)> number;
+  std::function<std::string(const JobResult&)> text;
+  bool score = false;
+  if (key == "final_moving_average" || key == "final") {
+    number = [](const JobResult& j) { return j.final_moving_average; };
+    score = true;
+  } else if (key == "best") {
+    number = [](const JobResult& j) { return j.best_reward; };
+    score = true;
+  } else if (key == "job") {
+    number = [](const JobResult& j) { return static_cast<double>(j.job_id); };
+  } else if (key == "seed") {
+    number = [](const JobResult& j) { return static_cast<double>(j.seed); };
+  } else if (key == "episodes") {
+    number = [](const JobResult& j) { return static_cast<double>(j.episodes); };
+  } else if (key == "seconds") {
+    number = [](const JobResult& j) { return j.seconds; };
+  } else if (key == "status") {
+    text = [](const JobResult& j) { return j.status; };
+  } else {
+    const bool known = std::any_of(jobs->begin(), jobs->end(), [&](const JobResult& j) {
+      return !ParamText(j.params_json, key).empty();
+    });
+    if (!known && !jobs->empty()) {
+      return Status::InvalidArgument("--sort " + spec +
+                                     ": not a column (job, seed, status, episodes, "
+                                     "final_moving_average, best, seconds) nor a parameter");
+    }
+    const bool numeric = std::all_of(jobs->begin(), jobs->end(), [&](const JobResult& j) {
+      return ParseDouble(ParamText(j.params_json, key)).has_value();
+    });
+    if (numeric) {
+      number = [key](const JobResult& j) { return *ParseDouble(ParamText(j.params_json, key)); };
+    } else {
+      text = [key](const JobResult& j) { return ParamText(j.params_json, key); };
+    }
+  }
+  const bool descending = direction == 0 ? score : direction < 0;
+  std::stable_sort(jobs->begin(), jobs->end(), [&](const JobResult& a, const JobResult& b) {
+    if (number) {
+      const double x = number(a), y = number(b);
+      if (std::isnan(x) || std::isnan(y)) return !std::isnan(x) && std::isnan(y);
+      return descending ? x > y : x < y;
+    }
+    return descending ? text(a) > text(b) : text(a) < text(b);
+  });
+  return Status::Ok();
+}
+
+EpisodeExporter::EpisodeExporter(std::ostream& out, std::string format,
+                                 const std::vector<JobResult>& jobs)
+    : out_(out), format_(std::move(format)) {
+  if (!jobs.empty()) {
+    for (const auto& [k, v] : JsonFields(jobs[0].params_json)) keys_.push_back(k);
+  }
+  for (const JobResult& j : jobs) jobs_[j.job_id] = j;
+  // A parameter named like an episode column (epsilon: the initial rate, beside the episode's
+  // own) is exported as param_<name>, so no column name appears twice.
+  static const std::set<std::string> kEpisodeColumns = {
+      "job_id", "seed", "episode", "total_reward", "steps", "reached_goal", "epsilon",
+      "seconds", "eval_reward"};
+  for (const std::string& k : keys_) {
+    names_[k] = kEpisodeColumns.count(k) != 0 ? "param_" + k : k;
+  }
+  if (format_ == "csv") {
+    out_ << "job_id";
+    for (const std::string& k : keys_) out_ << "," << names_[k];
+    out_ << ",seed,episode,total_reward,steps,reached_goal,epsilon,seconds,eval_reward\n";
+  } else {
+    out_ << "[";
+  }
+}
+
+void EpisodeExporter::Row(int64_t job_id, const EpisodeRow& r) {
+  const auto it = jobs_.find(job_id);
+  if (it == jobs_.end()) return;
+  const JobResult& job = it->second;
+  auto optional = [](double v) { return std::isnan(v) ? std::string() : FormatDouble(v); };
+  if (format_ == "csv") {
+    std::map<std::string, std::string> fields;
+    for (const auto& [k, v] : JsonFields(job.params_json)) fields[k] = v;
+    out_ << job_id;
+    for (const std::string& k : keys_) out_ << "," << CsvField(fields[k]);
+    out_ << "," << job.seed << "," << r.episode << "," << FormatDouble(r.total_reward) << ","
+         << r.steps << "," << (r.reached_goal ? 1 : 0) << "," << optional(r.epsilon) << ","
+         << FormatDouble(r.seconds) << "," << optional(r.eval_reward) << "\n";
+    return;
+  }
+  std::string params;
+  for (const auto& [k, v] : JsonFields(job.params_json)) {
+    const auto name = names_.find(k);
+    const bool is_text = !ParseDouble(v) && v != "true" && v != "false" && v.front() != '[';
+    params += "," + JsonQuote(name == names_.end() ? k : name->second) + ":" +
+              (is_text ? JsonQuote(v) : v);
+  }
+  out_ << (first_ ? "\n" : ",\n") << "{\"job_id\":" << job_id << params
+       << ",\"seed\":" << job.seed << ",\"episode\":" << r.episode
+       << ",\"total_reward\":" << FormatDouble(r.total_reward) << ",\"steps\":" << r.steps
+       << ",\"reached_goal\":" << (r.reached_goal ? "true" : "false")
+       << ",\"epsilon\":" << JsonNumber(r.epsilon) << ",\"seconds\":" << FormatDouble(r.seconds)
+       << ",\"eval_reward\":" << JsonNumber(r.eval_reward) << "}";
+  first_ = false;
+}
+
+void EpisodeExporter::Finish() {
+  if (format_ != "csv") out_ << (first_ ? "]\n" : "\n]\n");
 }
 
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {

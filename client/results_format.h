@@ -3,9 +3,12 @@
 #ifndef MCSWEEP_CLIENT_RESULTS_FORMAT_H_
 #define MCSWEEP_CLIENT_RESULTS_FORMAT_H_
 
+#include <map>
+#include <ostream>
 #include <string>
 #include <vector>
 
+#include "common/status.h"
 #include "coordinator/store.h"
 
 namespace mcsweep {
@@ -18,6 +21,31 @@ std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs);
 std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format);
 
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps);
+
+// Sorts `jobs` by `key` (see ResultsOptions::sort); scores sort best first unless ":asc" is
+// given, everything else ascending unless ":desc"; jobs without a value go last. InvalidArgument
+// naming the key when it is neither a column nor a parameter.
+Status SortResults(const std::string& key, std::vector<JobResult>* jobs);
+
+// The value of parameter `key` in a job's params JSON, as text ("" when absent).
+std::string ParamText(const std::string& params_json, const std::string& key);
+
+// Every episode of a sweep with its job's parameters, for pandas or R: a CSV header and rows, or
+// a JSON array of flat objects.
+class EpisodeExporter {
+ public:
+  EpisodeExporter(std::ostream& out, std::string format, const std::vector<JobResult>& jobs);
+  void Row(int64_t job_id, const EpisodeRow& row);
+  void Finish();
+
+ private:
+  std::ostream& out_;
+  std::string format_;
+  std::vector<std::string> keys_;
+  std::map<std::string, std::string> names_;  // parameter -> its column name
+  std::map<int64_t, JobResult> jobs_;
+  bool first_ = true;
+};
 
 }  // namespace mcsweep
 

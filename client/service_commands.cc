@@ -11,6 +11,7 @@
 #include "client/commands.h"
 #include "client/progress.h"
 #include "client/results_format.h"
+#include "common/params.h"
 #include "common/transport.h"
 #include "coordinator/coordinator.h"
 #include "coordinator/store.h"
@@ -119,10 +120,16 @@ class Source {
     return out;
   }
 
-  StatusOr<std::vector<JobResult>> GetResults(int64_t sweep_id) {
-    if (store_) return store_->Results(sweep_id);
+  StatusOr<std::vector<JobResult>> GetResults(
+      int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {}) {
+    if (store_) return store_->Results(sweep_id, where);
     wire::Envelope req;
     req.mutable_results_query()->set_sweep_id(sweep_id);
+    for (const auto& [k, v] : where) {
+      wire::ParamFilter* f = req.mutable_results_query()->add_where();
+      f->set_key(k);
+      f->set_value(v);
+    }
     auto reply = Ask(req);
     if (!reply.ok()) return reply.status();
     std::vector<JobResult> out;
@@ -153,6 +160,7 @@ class Source {
   }
 
   bool remote() const { return !store_; }
+  Store* store() { return store_.get(); }
 
  private:
   explicit Source(const SourceOptions& o) : options_(o) {}
@@ -386,11 +394,62 @@ int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& e
                 Status::InvalidArgument("--format: expected table, csv or json, got '" +
                                         options.format + "'"));
   }
+  std::vector<std::pair<std::string, std::string>> where;
+  for (const std::string& w : options.where) {
+    auto kv = SplitAssignment(w);
+    if (!kv.ok()) return Fail(err, "results", kv.status().WithContext("--where"));
+    where.push_back(*kv);
+  }
+  if (options.top < 0) {
+    return Fail(err, "results", Status::InvalidArgument("--top: expected a count >= 0"));
+  }
   auto source = Source::Open(options.source);
   if (!source.ok()) return Fail(err, "results", source.status());
-  auto results = (*source)->GetResults(options.sweep_id);
+  auto results = (*source)->GetResults(options.sweep_id, where);
   if (!results.ok()) return Fail(err, "results", results.status());
+  if (!options.sort.empty()) {
+    const Status s = SortResults(options.sort, &*results);
+    if (!s.ok()) return Fail(err, "results", s);
+  }
+  if (options.top > 0 && static_cast<int64_t>(results->size()) > options.top) {
+    results->resize(static_cast<size_t>(options.top));
+  }
   out << FormatResults(*results, options.format);
+  return 0;
+}
+
+int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err) {
+  if (!options.episodes) {
+    return Fail(err, "export", Status::InvalidArgument("say what to export: --episodes"));
+  }
+  if (options.format != "csv" && options.format != "json") {
+    return Fail(err, "export",
+                Status::InvalidArgument("--format: expected csv or json, got '" +
+                                        options.format + "'"));
+  }
+  if (options.source.db.empty()) {
+    return Fail(err, "export",
+                Status::InvalidArgument("--db FILE is required (export reads the database)"));
+  }
+  auto source = Source::Open(options.source);
+  if (!source.ok()) return Fail(err, "export", source.status());
+  Store* store = (*source)->store();
+  auto jobs = store->Results(options.sweep_id);
+  if (!jobs.ok()) return Fail(err, "export", jobs.status());
+  std::ofstream file;
+  std::ostream* sink = &out;
+  if (!options.out.empty()) {
+    file.open(options.out, std::ios::trunc);
+    if (!file) return Fail(err, "export", Status::IoError("cannot write " + options.out));
+    sink = &file;
+  }
+  EpisodeExporter exporter(*sink, options.format, *jobs);
+  const Status s = store->ForEachEpisode(
+      options.sweep_id, [&](int64_t job, const EpisodeRow& row) { exporter.Row(job, row); });
+  if (!s.ok()) return Fail(err, "export", s);
+  exporter.Finish();
+  sink->flush();
+  if (!*sink) return Fail(err, "export", Status::IoError("writing the export failed"));
   return 0;
 }
 

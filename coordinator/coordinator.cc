@@ -287,7 +287,9 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
 }
 
 void Coordinator::OnResults(const RouterMessage& m, const wire::ResultsQuery& q) {
-  auto results = store_.Results(q.sweep_id());
+  std::vector<std::pair<std::string, std::string>> where;
+  for (const wire::ParamFilter& f : q.where()) where.emplace_back(f.key(), f.value());
+  auto results = store_.Results(q.sweep_id(), where);
   if (!results.ok()) {
     return ReplyError(m,
                       results.status().code() == Status::Code::kNotFound ? wire::Error::NOT_FOUND

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <thread>
 
+#include "common/text.h"
+
 namespace mcsweep {
 namespace {
 
@@ -387,17 +389,37 @@ StatusOr<std::vector<SweepCounts>> Store::Counts(int64_t sweep_id) {
   return out;
 }
 
-StatusOr<std::vector<JobResult>> Store::Results(int64_t sweep_id) {
-  Stmt s(db_,
-         "SELECT j.id, j.params, j.seed, j.status, j.episodes, "
-         "(SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE e.job_id = "
-         "j.id ORDER BY e.episode DESC LIMIT 100)), "
-         "(SELECT MAX(total_reward) FROM episodes e WHERE e.job_id = j.id), "
-         "(SELECT COALESCE(SUM(seconds), 0) FROM episodes e WHERE e.job_id = j.id), "
-         "j.attempts, COALESCE(j.worker, ''), COALESCE(j.error, '') "
-         "FROM jobs j WHERE j.sweep_id = ? ORDER BY j.idx");
+StatusOr<std::vector<JobResult>> Store::Results(
+    int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where) {
+  std::string filters;
+  for (size_t i = 0; i < where.size(); ++i) {
+    // json_extract of a number is a number, so a bound number compares numerically; a key that
+    // is not a parameter extracts NULL and matches nothing.
+    filters += " AND json_extract(j.params, '$.' || ?) = ?";
+  }
+  const std::string sql =
+      "SELECT j.id, j.params, j.seed, j.status, j.episodes, "
+      "(SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE e.job_id = "
+      "j.id ORDER BY e.episode DESC LIMIT 100)), "
+      "(SELECT MAX(total_reward) FROM episodes e WHERE e.job_id = j.id), "
+      "(SELECT COALESCE(SUM(seconds), 0) FROM episodes e WHERE e.job_id = j.id), "
+      "j.attempts, COALESCE(j.worker, ''), COALESCE(j.error, '') "
+      "FROM jobs j WHERE j.sweep_id = ?" +
+      filters + " ORDER BY j.idx";
+  Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("results");
   s.Int(1, sweep_id);
+  int index = 2;
+  for (const auto& [key, value] : where) {
+    s.Text(index++, key);
+    if (const auto number = ParseDouble(value)) {
+      s.Real(index++, *number);
+    } else if (value == "true" || value == "false") {
+      s.Int(index++, value == "true" ? 1 : 0);
+    } else {
+      s.Text(index++, value);
+    }
+  }
   std::vector<JobResult> out;
   while (s.Step() == SQLITE_ROW) {
     JobResult r;
@@ -420,6 +442,29 @@ StatusOr<std::vector<JobResult>> Store::Results(int64_t sweep_id) {
     if (exists.Step() != SQLITE_ROW) return Status::NotFound("no sweep " + std::to_string(sweep_id));
   }
   return out;
+}
+
+Status Store::ForEachEpisode(int64_t sweep_id,
+                             const std::function<void(int64_t, const EpisodeRow&)>& row) {
+  Stmt s(db_,
+         "SELECT e.job_id, e.episode, e.total_reward, e.steps, e.reached_goal, e.epsilon, "
+         "e.seconds, e.eval_reward FROM episodes e JOIN jobs j ON j.id = e.job_id "
+         "WHERE j.sweep_id = ? ORDER BY j.idx, e.episode");
+  if (!s.ok()) return Error("episodes");
+  s.Int(1, sweep_id);
+  int rc;
+  while ((rc = s.Step()) == SQLITE_ROW) {
+    EpisodeRow r;
+    r.episode = s.ColInt(1);
+    r.total_reward = s.ColReal(2);
+    r.steps = s.ColInt(3);
+    r.reached_goal = s.ColInt(4) != 0;
+    r.epsilon = s.ColReal(5);
+    r.seconds = s.ColReal(6);
+    r.eval_reward = s.ColReal(7);
+    row(s.ColInt(0), r);
+  }
+  return rc == SQLITE_DONE ? Status::Ok() : Error("episodes");
 }
 
 StatusOr<std::vector<EpisodeRow>> Store::Episodes(int64_t job_id) {

@@ -17,6 +17,7 @@
 #define MCSWEEP_COORDINATOR_STORE_H_
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -120,8 +121,14 @@ class Store {
 
   // Per-sweep job counts; `sweep_id` 0 for all sweeps. NotFound for an unknown id.
   StatusOr<std::vector<SweepCounts>> Counts(int64_t sweep_id);
-  // One row per job of the sweep, in expansion order.
-  StatusOr<std::vector<JobResult>> Results(int64_t sweep_id);
+  // One row per job of the sweep, in expansion order, keeping only the jobs whose parameters
+  // match every (key, value) of `where` (values that read as numbers compare as numbers). The
+  // keys and values go to SQLite as bound parameters.
+  StatusOr<std::vector<JobResult>> Results(
+      int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {});
+  // Calls `row` for every episode of the sweep, in job then episode order, with the job's id.
+  Status ForEachEpisode(int64_t sweep_id,
+                        const std::function<void(int64_t job_id, const EpisodeRow&)>& row);
   // Every episode of a job, in order.
   StatusOr<std::vector<EpisodeRow>> Episodes(int64_t job_id);
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 
 namespace mcsweep {
 namespace {
@@ -52,6 +53,59 @@ TEST(ResultsFormatTest, CsvHasEveryParameterAndJsonKeepsThemAsAnObject) {
   EXPECT_NE(json.find("\"params\":{\"alpha\":0.25,\"gamma\":0.9,\"policy\":\"greedy\"}"),
             std::string::npos);
   EXPECT_NE(json.find("\"final_moving_average\":null"), std::string::npos);
+}
+
+TEST(ResultsFormatTest, SortPutsTheBestScoresFirstAndMissingOnesLast) {
+  auto jobs = TwoJobs();
+  JobResult c = jobs[0];
+  c.job_id = 3;
+  c.final_moving_average = -120;
+  c.params_json = "{\"alpha\":0.1,\"gamma\":0.9,\"policy\":\"greedy\"}";
+  jobs.push_back(c);
+  ASSERT_TRUE(SortResults("final_moving_average", &jobs).ok());
+  EXPECT_EQ(jobs[0].job_id, 3);
+  EXPECT_EQ(jobs[1].job_id, 1);
+  EXPECT_EQ(jobs[2].job_id, 2);  // NaN last
+  ASSERT_TRUE(SortResults("final_moving_average:asc", &jobs).ok());
+  EXPECT_EQ(jobs[0].job_id, 1);
+  ASSERT_TRUE(SortResults("alpha", &jobs).ok());  // a parameter, numerically
+  EXPECT_EQ(jobs[0].job_id, 3);
+  EXPECT_EQ(jobs[2].job_id, 2);
+  ASSERT_TRUE(SortResults("job:desc", &jobs).ok());
+  EXPECT_EQ(jobs[0].job_id, 3);
+  EXPECT_FALSE(SortResults("nope", &jobs).ok());
+  EXPECT_FALSE(SortResults("alpha:sideways", &jobs).ok());
+}
+
+TEST(ResultsFormatTest, ExportRenamesParametersThatShadowEpisodeColumns) {
+  JobResult j;
+  j.job_id = 4;
+  j.seed = 2;
+  j.params_json = "{\"alpha\":0.5,\"epsilon\":0.5,\"policy\":\"greedy\"}";
+  EpisodeRow r;
+  r.episode = 0;
+  r.total_reward = -200;
+  r.steps = 200;
+  r.epsilon = 0.25;
+  r.seconds = 0.5;
+  r.eval_reward = std::nan("");
+  std::ostringstream csv, json;
+  {
+    EpisodeExporter e(csv, "csv", {j});
+    e.Row(4, r);
+    e.Row(99, r);  // not a job of this sweep: skipped
+    e.Finish();
+  }
+  EXPECT_EQ(csv.str(),
+            "job_id,alpha,param_epsilon,policy,seed,episode,total_reward,steps,reached_goal,"
+            "epsilon,seconds,eval_reward\n4,0.5,0.5,greedy,2,0,-200,200,0,0.25,0.5,\n");
+  EpisodeExporter e(json, "json", {j});
+  e.Row(4, r);
+  e.Finish();
+  EXPECT_EQ(json.str(),
+            "[\n{\"job_id\":4,\"alpha\":0.5,\"param_epsilon\":0.5,\"policy\":\"greedy\",\"seed\":2,"
+            "\"episode\":0,\"total_reward\":-200,\"steps\":200,\"reached_goal\":false,"
+            "\"epsilon\":0.25,\"seconds\":0.5,\"eval_reward\":null}\n]\n");
 }
 
 TEST(ResultsFormatTest, StatusTableShowsProgress) {

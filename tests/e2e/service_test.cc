@@ -9,6 +9,7 @@
 
 #include "common/rng.h"
 #include "common/transport.h"
+#include "common/text.h"
 #include "tests/e2e/e2e_util.h"
 
 namespace mcsweep {
@@ -218,6 +219,27 @@ TEST(EmbeddedRunTest, RunsTheSweepAndResumesInsteadOfRepeating) {
   const auto json = RunMcsweep({"results", "1", "--db", db, "--format", "json"});
   EXPECT_EQ(json.exit_code, 0);
   EXPECT_EQ(json.out.front(), '[');
+  // Filters are bound parameters: an injection attempt matches nothing and breaks nothing.
+  const auto filtered = RunMcsweep({"results", "1", "--db", db, "--where", "alpha=0.5", "--format",
+                                    "csv", "--sort", "seed:desc"});
+  ASSERT_EQ(filtered.exit_code, 0) << filtered.err;
+  const auto rows = testing::Lines(filtered.out);
+  ASSERT_EQ(rows.size(), 3u) << filtered.out;
+  EXPECT_EQ(Split(rows[1], ',')[1], "0.5");
+  EXPECT_NE(rows[1].find(",2,done,"), std::string::npos) << rows[1];  // seed 2 first
+  const auto injected = RunMcsweep(
+      {"results", "1", "--db", db, "--where", "alpha=0.5' OR '1'='1", "--format", "csv"});
+  EXPECT_EQ(injected.exit_code, 0);
+  EXPECT_EQ(testing::Lines(injected.out).size(), 1u) << injected.out;
+  const auto top = RunMcsweep({"results", "1", "--db", db, "--sort", "final_moving_average",
+                               "--top", "2", "--format", "csv"});
+  EXPECT_EQ(testing::Lines(top.out).size(), 3u);
+  const auto exported = RunMcsweep({"export", "1", "--episodes", "--db", db});
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+  EXPECT_EQ(testing::Lines(exported.out).size(), 901u);  // header + every episode
+  const auto no_what = RunMcsweep({"export", "1", "--db", db});
+  EXPECT_EQ(no_what.exit_code, 2);
+
   const auto unknown = RunMcsweep({"results", "7", "--db", db});
   EXPECT_EQ(unknown.exit_code, 2);
   EXPECT_NE(unknown.err.find("no sweep 7"), std::string::npos) << unknown.err;
