@@ -4,6 +4,8 @@ add_library(mcsweep_client
   results_format.cc
   rollout_command.cc
   service_commands.cc
+  stats.cc
+  svg_plot.cc
   train_command.cc
 )
 add_library(mcsweep::client ALIAS mcsweep_client)

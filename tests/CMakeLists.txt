@@ -39,6 +39,8 @@ if(MCSWEEP_BUILD_TESTS)
     client/episode_csv_test.cc
     client/results_format_test.cc
     client/shipped_sweeps_test.cc
+    client/stats_test.cc
+    client/svg_plot_test.cc
     LIBS mcsweep::client)
   add_dependencies(client_test mcsweep)
   mcsweep_test(e2e_test

@@ -1,0 +1,265 @@
+#include "client/svg_plot.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "common/text.h"
+
+namespace mcsweep {
+namespace {
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.1f", v);
+  return buf;
+}
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+constexpr int kLeft = 70, kRight = 20, kTop = 34, kBottom = 46;
+
+}  // namespace
+
+std::vector<double> NiceTicks(double lo, double hi, int target) {
+  if (!std::isfinite(lo) || !std::isfinite(hi)) return {};
+  if (hi < lo) std::swap(lo, hi);
+  if (hi == lo) return {lo};
+  const double raw = (hi - lo) / std::max(1, target);
+  const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
+  // Heckbert's "nice numbers": the 1, 2, 5 or 10 closest to the raw step.
+  const double ratio = raw / magnitude;
+  const double step = magnitude * (ratio < 1.5 ? 1 : ratio < 3 ? 2 : ratio < 7 ? 5 : 10);
+  std::vector<double> ticks;
+  const double first = std::ceil(lo / step - 1e-9) * step;
+  for (double t = first; t <= hi + step * 1e-9; t += step) {
+    ticks.push_back(std::abs(t) < step * 1e-9 ? 0.0 : t);
+    if (ticks.size() > 100) break;
+  }
+  return ticks;
+}
+
+std::string FormatTick(double v) {
+  if (std::abs(v - std::round(v)) < 1e-9 && std::abs(v) < 1e15) {
+    long long n = std::llround(v);
+    const bool negative = n < 0;
+    std::string digits = std::to_string(negative ? -n : n);
+    for (int i = static_cast<int>(digits.size()) - 3; i > 0; i -= 3) digits.insert(i, ",");
+    return (negative ? "-" : "") + digits;
+  }
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.6g", v);
+  return buf;
+}
+
+double LinearScale::operator()(double v) const {
+  if (d1 == d0) return (r0 + r1) / 2;
+  return r0 + (v - d0) * (r1 - r0) / (d1 - d0);
+}
+
+std::vector<size_t> Decimate(size_t n, size_t max_points) {
+  std::vector<size_t> idx;
+  if (n == 0) return idx;
+  if (n <= max_points || max_points < 2) {
+    for (size_t i = 0; i < n; ++i) idx.push_back(i);
+    return idx;
+  }
+  for (size_t k = 0; k < max_points; ++k) idx.push_back(k * (n - 1) / (max_points - 1));
+  return idx;
+}
+
+const std::string& PaletteColor(size_t i) {
+  static const std::vector<std::string> kColors = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
+                                                   "#9467bd", "#8c564b", "#e377c2", "#17becf",
+                                                   "#7f7f7f", "#bcbd22"};
+  return kColors[i % kColors.size()];
+}
+
+Plot::Plot(std::string title, std::string x_label, std::string y_label, int width, int height)
+    : title_(std::move(title)),
+      x_label_(std::move(x_label)),
+      y_label_(std::move(y_label)),
+      width_(width),
+      height_(height) {}
+
+void Plot::AddLine(const std::vector<double>& x, const std::vector<double>& y,
+                   const std::string& color, double width, double opacity,
+                   const std::string& legend) {
+  lines_.push_back({x, y, color, width, opacity});
+  if (!legend.empty()) legend_.emplace_back(color, legend);
+}
+
+void Plot::AddBand(const std::vector<double>& x, const std::vector<double>& lo,
+                   const std::vector<double>& hi, const std::string& color, double opacity) {
+  bands_.push_back({x, lo, hi, color, opacity});
+}
+
+void Plot::AddPoint(double x, double y, double err, const std::string& color,
+                    const std::string& legend) {
+  points_.push_back({x, y, err, color});
+  if (!legend.empty()) legend_.emplace_back(color, legend);
+}
+
+void Plot::SetXRange(double lo, double hi) {
+  x_fixed_ = true;
+  x_lo_ = lo;
+  x_hi_ = hi;
+}
+
+void Plot::SetXCategories(std::vector<std::string> names) { categories_ = std::move(names); }
+
+std::string Plot::Svg() const {
+  double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin;
+  double ymin = xmin, ymax = -xmin;
+  auto visible = [&](double x) { return !x_fixed_ || (x >= x_lo_ && x <= x_hi_); };
+  auto take = [&](double x, double y) {
+    if (!std::isfinite(x) || !std::isfinite(y) || !visible(x)) return;
+    xmin = std::min(xmin, x);
+    xmax = std::max(xmax, x);
+    ymin = std::min(ymin, y);
+    ymax = std::max(ymax, y);
+  };
+  for (const Line& l : lines_)
+    for (size_t i = 0; i < l.x.size(); ++i) take(l.x[i], l.y[i]);
+  for (const BandData& b : bands_)
+    for (size_t i = 0; i < b.x.size(); ++i) {
+      take(b.x[i], b.lo[i]);
+      take(b.x[i], b.hi[i]);
+    }
+  for (const Point& p : points_) {
+    take(p.x, p.y - p.err);
+    take(p.x, p.y + p.err);
+  }
+  if (x_fixed_) {
+    xmin = x_lo_;
+    xmax = x_hi_;
+  }
+  std::string svg = "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\" width=\"" +
+                    std::to_string(width_) + "\" height=\"" + std::to_string(height_) +
+                    "\" viewBox=\"0 0 " + std::to_string(width_) + " " + std::to_string(height_) +
+                    "\" font-family=\"sans-serif\" font-size=\"12\">\n";
+  svg += "<text x=\"" + std::to_string(width_ / 2) +
+         "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\" font-weight=\"bold\">" +
+         Escape(title_) + "</text>\n";
+  if (!std::isfinite(xmin) || !std::isfinite(ymin)) {
+    svg += "<text x=\"" + std::to_string(width_ / 2) + "\" y=\"" + std::to_string(height_ / 2) +
+           "\" text-anchor=\"middle\" fill=\"#777\">no data</text>\n</svg>\n";
+    return svg;
+  }
+  if (categories_.size() > 0) {
+    xmin = -0.5;
+    xmax = static_cast<double>(categories_.size()) - 0.5;
+  }
+  if (ymax == ymin) {
+    ymin -= 1;
+    ymax += 1;
+  }
+  const double pad = (ymax - ymin) * 0.04;
+  ymin -= pad;
+  ymax += pad;
+  const LinearScale sx{xmin, xmax, double(kLeft), double(width_ - kRight)};
+  const LinearScale sy{ymin, ymax, double(height_ - kBottom), double(kTop)};
+  // Axes, grid and ticks.
+  svg += "<g class=\"axes\" stroke=\"#999\" stroke-width=\"1\">\n";
+  svg += "<line x1=\"" + std::to_string(kLeft) + "\" y1=\"" + std::to_string(height_ - kBottom) +
+         "\" x2=\"" + std::to_string(width_ - kRight) + "\" y2=\"" +
+         std::to_string(height_ - kBottom) + "\"/>\n";
+  svg += "<line x1=\"" + std::to_string(kLeft) + "\" y1=\"" + std::to_string(kTop) + "\" x2=\"" +
+         std::to_string(kLeft) + "\" y2=\"" + std::to_string(height_ - kBottom) + "\"/>\n</g>\n";
+  svg += "<g class=\"ticks\" fill=\"#333\">\n";
+  if (!categories_.empty()) {
+    for (size_t i = 0; i < categories_.size(); ++i) {
+      svg += "<text x=\"" + Num(sx(double(i))) + "\" y=\"" + std::to_string(height_ - kBottom + 16) +
+             "\" text-anchor=\"middle\">" + Escape(categories_[i]) + "</text>\n";
+    }
+  } else {
+    for (const double t : NiceTicks(xmin, xmax, 8)) {
+      svg += "<line x1=\"" + Num(sx(t)) + "\" y1=\"" + std::to_string(height_ - kBottom) +
+             "\" x2=\"" + Num(sx(t)) + "\" y2=\"" + std::to_string(height_ - kBottom + 5) +
+             "\" stroke=\"#999\"/><text x=\"" + Num(sx(t)) + "\" y=\"" +
+             std::to_string(height_ - kBottom + 18) + "\" text-anchor=\"middle\">" +
+             FormatTick(t) + "</text>\n";
+    }
+  }
+  for (const double t : NiceTicks(ymin, ymax, 6)) {
+    svg += "<line x1=\"" + std::to_string(kLeft) + "\" y1=\"" + Num(sy(t)) + "\" x2=\"" +
+           std::to_string(width_ - kRight) + "\" y2=\"" + Num(sy(t)) +
+           "\" stroke=\"#eee\"/><text x=\"" + std::to_string(kLeft - 6) + "\" y=\"" +
+           Num(sy(t) + 4) + "\" text-anchor=\"end\">" + FormatTick(t) + "</text>\n";
+  }
+  svg += "</g>\n";
+  svg += "<text x=\"" + std::to_string((kLeft + width_ - kRight) / 2) + "\" y=\"" +
+         std::to_string(height_ - 8) + "\" text-anchor=\"middle\">" + Escape(x_label_) +
+         "</text>\n";
+  svg += "<text transform=\"translate(16," + std::to_string((kTop + height_ - kBottom) / 2) +
+         ") rotate(-90)\" text-anchor=\"middle\">" + Escape(y_label_) + "</text>\n";
+  // Data, clipped to the plot area.
+  svg += "<clipPath id=\"c\"><rect x=\"" + std::to_string(kLeft) + "\" y=\"" +
+         std::to_string(kTop) + "\" width=\"" + std::to_string(width_ - kLeft - kRight) +
+         "\" height=\"" + std::to_string(height_ - kTop - kBottom) + "\"/></clipPath>\n";
+  svg += "<g clip-path=\"url(#c)\">\n";
+  for (const BandData& b : bands_) {
+    std::string d;
+    for (const size_t i : Decimate(b.x.size(), 1500)) {
+      if (!visible(b.x[i])) continue;
+      d += (d.empty() ? "M" : "L") + Num(sx(b.x[i])) + "," + Num(sy(b.hi[i]));
+    }
+    const std::vector<size_t> back = Decimate(b.x.size(), 1500);
+    for (auto it = back.rbegin(); it != back.rend(); ++it) {
+      if (!visible(b.x[*it])) continue;
+      d += "L" + Num(sx(b.x[*it])) + "," + Num(sy(b.lo[*it]));
+    }
+    if (!d.empty()) {
+      svg += "<path class=\"band\" d=\"" + d + "Z\" fill=\"" + b.color + "\" fill-opacity=\"" +
+             Num(b.opacity * 100).substr(0, 4) + "%\" stroke=\"none\"/>\n";
+    }
+  }
+  for (const Line& l : lines_) {
+    std::string pts;
+    for (const size_t i : Decimate(l.x.size(), 1500)) {
+      if (!visible(l.x[i]) || !std::isfinite(l.y[i])) continue;
+      pts += Num(sx(l.x[i])) + "," + Num(sy(l.y[i])) + " ";
+    }
+    if (pts.empty()) continue;
+    svg += "<polyline class=\"series\" fill=\"none\" stroke=\"" + l.color + "\" stroke-width=\"" +
+           Num(l.width) + "\" stroke-opacity=\"" + Num(l.opacity) + "\" points=\"" + pts +
+           "\"/>\n";
+  }
+  for (const Point& p : points_) {
+    if (!std::isfinite(p.y)) continue;
+    if (p.err > 0) {
+      svg += "<line x1=\"" + Num(sx(p.x)) + "\" y1=\"" + Num(sy(p.y - p.err)) + "\" x2=\"" +
+             Num(sx(p.x)) + "\" y2=\"" + Num(sy(p.y + p.err)) + "\" stroke=\"" + p.color +
+             "\" stroke-width=\"1.5\"/>\n";
+    }
+    svg += "<circle class=\"point\" cx=\"" + Num(sx(p.x)) + "\" cy=\"" + Num(sy(p.y)) +
+           "\" r=\"4\" fill=\"" + p.color + "\"/>\n";
+  }
+  svg += "</g>\n";
+  // Legend, top right, one row per entry.
+  int row = 0;
+  for (const auto& [color, text] : legend_) {
+    const int y = kTop + 8 + 16 * row++;
+    svg += "<rect x=\"" + std::to_string(width_ - kRight - 190) + "\" y=\"" +
+           std::to_string(y - 9) + "\" width=\"12\" height=\"12\" fill=\"" + color +
+           "\"/><text x=\"" + std::to_string(width_ - kRight - 172) + "\" y=\"" +
+           std::to_string(y + 1) + "\">" + Escape(text) + "</text>\n";
+  }
+  svg += "</svg>\n";
+  return svg;
+}
+
+}  // namespace mcsweep

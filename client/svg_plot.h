@@ -1,0 +1,77 @@
+// Plots as inline SVG for the HTML report: linear scales, "nice" ticks, line series, shaded
+// bands and points with error bars, axes with labels, a title and a legend. Pure value types;
+// safe from any thread.
+#ifndef MCSWEEP_CLIENT_SVG_PLOT_H_
+#define MCSWEEP_CLIENT_SVG_PLOT_H_
+
+#include <string>
+#include <vector>
+
+namespace mcsweep {
+
+// About `target` tick values covering [lo, hi], at multiples of 1, 2 or 5 x 10^k, all inside.
+std::vector<double> NiceTicks(double lo, double hi, int target = 5);
+
+// Tick text: integers with thousands separators ("-25,000"), others in shortest form.
+std::string FormatTick(double v);
+
+// Maps [d0, d1] onto [r0, r1]; a zero-width domain maps to the middle of the range.
+struct LinearScale {
+  double d0, d1, r0, r1;
+  double operator()(double v) const;
+};
+
+// Up to `max_points` evenly spaced indices of a series of `n` points, the last one included.
+std::vector<size_t> Decimate(size_t n, size_t max_points);
+
+// A categorical palette that stays distinguishable in print.
+const std::string& PaletteColor(size_t i);
+
+class Plot {
+ public:
+  Plot(std::string title, std::string x_label, std::string y_label, int width = 880,
+       int height = 340);
+
+  void AddLine(const std::vector<double>& x, const std::vector<double>& y, const std::string& color,
+               double width, double opacity, const std::string& legend = "");
+  void AddBand(const std::vector<double>& x, const std::vector<double>& lo,
+               const std::vector<double>& hi, const std::string& color, double opacity = 0.18);
+  void AddPoint(double x, double y, double err, const std::string& color,
+                const std::string& legend = "");
+  // Shows only x in [lo, hi] (a zoom); by default the data decide.
+  void SetXRange(double lo, double hi);
+  // Labels for integer x positions 0, 1, ... (a categorical axis).
+  void SetXCategories(std::vector<std::string> names);
+
+  std::string Svg() const;
+
+ private:
+  struct Line {
+    std::vector<double> x, y;
+    std::string color;
+    double width, opacity;
+  };
+  struct BandData {
+    std::vector<double> x, lo, hi;
+    std::string color;
+    double opacity;
+  };
+  struct Point {
+    double x, y, err;
+    std::string color;
+  };
+
+  std::string title_, x_label_, y_label_;
+  int width_, height_;
+  std::vector<Line> lines_;
+  std::vector<BandData> bands_;
+  std::vector<Point> points_;
+  std::vector<std::pair<std::string, std::string>> legend_;  // (color, text)
+  bool x_fixed_ = false;
+  double x_lo_ = 0, x_hi_ = 0;
+  std::vector<std::string> categories_;
+};
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_CLIENT_SVG_PLOT_H_

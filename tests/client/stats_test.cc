@@ -1,0 +1,48 @@
+#include "client/stats.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace mcsweep {
+namespace {
+
+TEST(StatsTest, MovingAverageShortensTheWindowAtTheStart) {
+  const auto ma = MovingAverage({1, 2, 3, 4, 5}, 3);
+  ASSERT_EQ(ma.size(), 5u);
+  EXPECT_DOUBLE_EQ(ma[0], 1.0);
+  EXPECT_DOUBLE_EQ(ma[1], 1.5);
+  EXPECT_DOUBLE_EQ(ma[2], 2.0);
+  EXPECT_DOUBLE_EQ(ma[3], 3.0);
+  EXPECT_DOUBLE_EQ(ma[4], 4.0);
+  EXPECT_TRUE(MovingAverage({}, 100).empty());
+}
+
+TEST(StatsTest, Mean95MatchesAHandComputedInterval) {
+  // x = 1, 2, 3, 4: mean 2.5, sd sqrt(5/3), t(3) = 3.182, half = 3.182 * sd / 2.
+  const MeanInterval r = Mean95({1, 2, 3, 4});
+  EXPECT_EQ(r.n, 4);
+  EXPECT_DOUBLE_EQ(r.mean, 2.5);
+  EXPECT_NEAR(r.half_width, 3.182 * std::sqrt(5.0 / 3.0) / 2.0, 1e-12);
+  // Three seeds, as the paper sweeps use: t(2) = 4.303.
+  const MeanInterval three = Mean95({-150, -140, -160});
+  EXPECT_NEAR(three.half_width, 4.303 * 10.0 / std::sqrt(3.0), 1e-9);
+}
+
+TEST(StatsTest, Mean95OfOneValueHasNoWidthAndSkipsNaN) {
+  const MeanInterval one = Mean95({5, std::nan("")});
+  EXPECT_EQ(one.n, 1);
+  EXPECT_EQ(one.mean, 5);
+  EXPECT_EQ(one.half_width, 0);
+  EXPECT_TRUE(std::isnan(Mean95({}).mean));
+}
+
+TEST(StatsTest, StudentQuantilesApproachTheNormal) {
+  EXPECT_DOUBLE_EQ(StudentT975(1), 12.706);
+  EXPECT_DOUBLE_EQ(StudentT975(30), 2.042);
+  EXPECT_NEAR(StudentT975(1000), 1.96, 1e-12);
+  EXPECT_GT(StudentT975(40), StudentT975(50));
+}
+
+}  // namespace
+}  // namespace mcsweep
