@@ -43,11 +43,13 @@ std::vector<double> NiceTicks(double lo, double hi, int target) {
   // Heckbert's "nice numbers": the 1, 2, 5 or 10 closest to the raw step.
   const double ratio = raw / magnitude;
   const double step = magnitude * (ratio < 1.5 ? 1 : ratio < 3 ? 2 : ratio < 7 ? 5 : 10);
+  // Each tick as k * step rounded to the step's decimals, so 3 x 0.2 is 0.6, not 0.6000000001.
+  const double decimals = std::pow(10.0, std::max(0.0, -std::floor(std::log10(step))));
   std::vector<double> ticks;
-  const double first = std::ceil(lo / step - 1e-9) * step;
-  for (double t = first; t <= hi + step * 1e-9; t += step) {
-    ticks.push_back(std::abs(t) < step * 1e-9 ? 0.0 : t);
-    if (ticks.size() > 100) break;
+  const double first = std::ceil(lo / step - 1e-9);
+  for (double k = first; k * step <= hi + step * 1e-9 && ticks.size() <= 100; k += 1) {
+    const double t = std::round(k * step * decimals) / decimals;
+    ticks.push_back(t == 0 ? 0.0 : t);
   }
   return ticks;
 }
