@@ -1,6 +1,7 @@
 add_library(mcsweep_client
   episode_csv.cc
   progress.cc
+  report.cc
   results_format.cc
   rollout_command.cc
   service_commands.cc

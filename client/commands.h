@@ -116,6 +116,15 @@ struct ExportOptions {
 };
 int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err);
 
+struct ReportCommandOptions {
+  std::string db;
+  int64_t sweep_id = 0;
+  std::string out = "report.html";
+  int window = 100;
+  int64_t zoom_from = -1;
+};
+int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostream& err);
+
 int RunCancel(const SourceOptions& source, int64_t sweep_id, std::ostream& out,
               std::ostream& err);
 

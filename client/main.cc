@@ -166,6 +166,17 @@ int main(int argc, char** argv) {
   export_cmd->add_option("--db", export_options.source.db, "results database")->required();
   export_cmd->add_option("--out", export_options.out, "write here instead of stdout");
 
+  mcsweep::ReportCommandOptions report;
+  CLI::App* report_cmd =
+      app.add_subcommand("report", "a self-contained HTML report with the learning curves");
+  report_cmd->add_option("sweep", report.sweep_id, "sweep id")->required();
+  report_cmd->add_option("--db", report.db, "results database")->required();
+  report_cmd->add_option("--out", report.out, "the HTML file to write")->capture_default_str();
+  report_cmd->add_option("--window", report.window, "moving-average window")
+      ->capture_default_str();
+  report_cmd->add_option("--zoom-from", report.zoom_from,
+                         "also plot the moving averages from this episode on");
+
   mcsweep::SourceOptions cancel_source;
   int64_t cancel_sweep = 0;
   CLI::App* cancel_cmd = app.add_subcommand("cancel", "cancel a sweep's queued and running jobs");
@@ -208,6 +219,7 @@ int main(int argc, char** argv) {
     return mcsweep::RunWatch(watch_source, watch_sweep, g_stop, std::cout, std::cerr);
   }
   if (results_cmd->parsed()) return mcsweep::RunResults(results, std::cout, std::cerr);
+  if (report_cmd->parsed()) return mcsweep::RunReport(report, std::cout, std::cerr);
   if (export_cmd->parsed()) return mcsweep::RunExport(export_options, std::cout, std::cerr);
   if (cancel_cmd->parsed()) {
     return mcsweep::RunCancel(cancel_source, cancel_sweep, std::cout, std::cerr);

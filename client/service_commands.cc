@@ -10,6 +10,7 @@
 
 #include "client/commands.h"
 #include "client/progress.h"
+#include "client/report.h"
 #include "client/results_format.h"
 #include "common/params.h"
 #include "common/transport.h"
@@ -450,6 +451,25 @@ int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err
   exporter.Finish();
   sink->flush();
   if (!*sink) return Fail(err, "export", Status::IoError("writing the export failed"));
+  return 0;
+}
+
+int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostream& err) {
+  if (options.window < 1) {
+    return Fail(err, "report", Status::InvalidArgument("--window: expected an integer >= 1"));
+  }
+  auto store = Store::Open(options.db, /*read_only=*/true);
+  if (!store.ok()) return Fail(err, "report", Status::InvalidArgument(store.status().message()));
+  ReportOptions ro;
+  ro.window = options.window;
+  ro.zoom_from = options.zoom_from;
+  auto html = BuildReport(**store, options.sweep_id, ro);
+  if (!html.ok()) return Fail(err, "report", html.status());
+  std::ofstream file(options.out, std::ios::trunc);
+  file << *html;
+  file.flush();
+  if (!file) return Fail(err, "report", Status::IoError("cannot write " + options.out));
+  out << options.out << "\n";
   return 0;
 }
 

@@ -136,11 +136,15 @@ std::string Plot::Svg() const {
   };
   for (const Line& l : lines_)
     for (size_t i = 0; i < l.x.size(); ++i) take(l.x[i], l.y[i]);
-  for (const BandData& b : bands_)
-    for (size_t i = 0; i < b.x.size(); ++i) {
-      take(b.x[i], b.lo[i]);
-      take(b.x[i], b.hi[i]);
-    }
+  // Bands do not stretch the axes (a wide interval is clipped rather than squashing the lines),
+  // unless there is nothing else.
+  if (lines_.empty() && points_.empty()) {
+    for (const BandData& b : bands_)
+      for (size_t i = 0; i < b.x.size(); ++i) {
+        take(b.x[i], b.lo[i]);
+        take(b.x[i], b.hi[i]);
+      }
+  }
   for (const Point& p : points_) {
     take(p.x, p.y - p.err);
     take(p.x, p.y + p.err);
@@ -149,9 +153,15 @@ std::string Plot::Svg() const {
     xmin = x_lo_;
     xmax = x_hi_;
   }
+  // The legend goes under the plot, in columns, so no number of entries can cover the data.
+  constexpr int kLegendColumn = 215, kLegendRow = 16;
+  const int columns = std::max(1, (width_ - kLeft) / kLegendColumn);
+  const int legend_rows = (static_cast<int>(legend_.size()) + columns - 1) / columns;
+  const int total_height = height_ + (legend_rows > 0 ? legend_rows * kLegendRow + 6 : 0);
   std::string svg = "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\" width=\"" +
-                    std::to_string(width_) + "\" height=\"" + std::to_string(height_) +
-                    "\" viewBox=\"0 0 " + std::to_string(width_) + " " + std::to_string(height_) +
+                    std::to_string(width_) + "\" height=\"" + std::to_string(total_height) +
+                    "\" viewBox=\"0 0 " + std::to_string(width_) + " " +
+                    std::to_string(total_height) +
                     "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   svg += "<text x=\"" + std::to_string(width_ / 2) +
          "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\" font-weight=\"bold\">" +
@@ -164,6 +174,11 @@ std::string Plot::Svg() const {
   if (categories_.size() > 0) {
     xmin = -0.5;
     xmax = static_cast<double>(categories_.size()) - 0.5;
+  } else if (!points_.empty() && !x_fixed_) {
+    // Points keep clear of the axes.
+    const double xpad = xmax > xmin ? (xmax - xmin) * 0.05 : 0.5;
+    xmin -= xpad;
+    xmax += xpad;
   }
   if (ymax == ymin) {
     ymin -= 1;
@@ -251,14 +266,13 @@ std::string Plot::Svg() const {
            "\" r=\"4\" fill=\"" + p.color + "\"/>\n";
   }
   svg += "</g>\n";
-  // Legend, top right, one row per entry.
-  int row = 0;
-  for (const auto& [color, text] : legend_) {
-    const int y = kTop + 8 + 16 * row++;
-    svg += "<rect x=\"" + std::to_string(width_ - kRight - 190) + "\" y=\"" +
-           std::to_string(y - 9) + "\" width=\"12\" height=\"12\" fill=\"" + color +
-           "\"/><text x=\"" + std::to_string(width_ - kRight - 172) + "\" y=\"" +
-           std::to_string(y + 1) + "\">" + Escape(text) + "</text>\n";
+  for (size_t i = 0; i < legend_.size(); ++i) {
+    const int col = static_cast<int>(i) % columns, row = static_cast<int>(i) / columns;
+    const int x = kLeft + col * kLegendColumn, y = height_ + 4 + row * kLegendRow;
+    svg += "<g class=\"legend\"><rect x=\"" + std::to_string(x) + "\" y=\"" +
+           std::to_string(y) + "\" width=\"12\" height=\"12\" fill=\"" + legend_[i].first +
+           "\"/><text x=\"" + std::to_string(x + 17) + "\" y=\"" + std::to_string(y + 10) +
+           "\">" + Escape(legend_[i].second) + "</text></g>\n";
   }
   svg += "</svg>\n";
   return svg;

@@ -15,6 +15,7 @@ packages=(
   libgtest-dev libgmock-dev
   libbenchmark-dev
   python3-zmq python3-protobuf  # the Python example client and its test
+  chromium                      # renders the HTML report in its test
 )
 
 sudo=""

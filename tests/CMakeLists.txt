@@ -46,6 +46,7 @@ if(MCSWEEP_BUILD_TESTS)
   mcsweep_test(e2e_test
     e2e/curve_test.cc
     e2e/fault_test.cc
+    e2e/report_test.cc
     e2e/service_test.cc
     LIBS mcsweep::client)
   add_dependencies(e2e_test mcsweep)

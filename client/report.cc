@@ -1,0 +1,258 @@
+#include "client/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "client/results_format.h"
+#include "client/stats.h"
+#include "client/svg_plot.h"
+#include "common/text.h"
+
+namespace mcsweep {
+namespace {
+
+std::string Html(const std::string& s) {
+  std::string out;
+  for (const char c : s) {
+    if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
+    else if (c == '&') out += "&amp;";
+    else out += c;
+  }
+  return out;
+}
+
+std::string Fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return "&mdash;";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
+  return buf;
+}
+
+// One configuration of the sweep: the jobs that differ only in their seed.
+struct Config {
+  std::string label;  // the swept parameters: "alpha = 0.25, gamma = 0.9"
+  std::string params_json;
+  std::vector<const JobResult*> jobs;
+  std::vector<std::vector<EpisodeRow>> runs;  // one per job with episodes
+  // Across seeds, per episode: the mean of the seeds' moving averages and its 95% half-width.
+  std::vector<double> x, mean, lo, hi, steps_mean;
+  MeanInterval final_score;   // mean of the last `window` episodes, across seeds
+  double goal_share = NAN;    // of the last `window` episodes, over seeds
+  double first_goal = NAN;    // mean over seeds of the first episode that reached the goal
+  int seeds_without_goal = 0;
+  double eval = NAN;          // mean over seeds of the last greedy evaluation
+  double seconds = NAN;       // mean wall time of one run
+};
+
+void Summarise(Config& c, int window) {
+  std::vector<std::vector<double>> ma, steps_ma;
+  std::vector<double> finals, firsts, evals, secs;
+  double goals = 0, counted = 0;
+  for (const auto& run : c.runs) {
+    std::vector<double> reward, steps;
+    double first = NAN, last_eval = NAN, total_seconds = 0;
+    for (const EpisodeRow& r : run) {
+      reward.push_back(r.total_reward);
+      steps.push_back(static_cast<double>(r.steps));
+      if (r.reached_goal && std::isnan(first)) first = static_cast<double>(r.episode);
+      if (!std::isnan(r.eval_reward)) last_eval = r.eval_reward;
+      total_seconds += r.seconds;
+    }
+    ma.push_back(MovingAverage(reward, window));
+    steps_ma.push_back(MovingAverage(steps, window));
+    const size_t from = run.size() > static_cast<size_t>(window) ? run.size() - window : 0;
+    double tail = 0;
+    for (size_t i = from; i < run.size(); ++i) {
+      tail += run[i].total_reward;
+      goals += run[i].reached_goal ? 1 : 0;
+      counted += 1;
+    }
+    finals.push_back(tail / static_cast<double>(run.size() - from));
+    if (std::isnan(first)) ++c.seeds_without_goal;
+    firsts.push_back(first);
+    evals.push_back(last_eval);
+    secs.push_back(total_seconds);
+  }
+  size_t longest = 0;
+  for (const auto& m : ma) longest = std::max(longest, m.size());
+  for (size_t i = 0; i < longest; ++i) {
+    std::vector<double> at, steps_at;
+    for (size_t s = 0; s < ma.size(); ++s) {
+      if (i < ma[s].size()) {
+        at.push_back(ma[s][i]);
+        steps_at.push_back(steps_ma[s][i]);
+      }
+    }
+    const MeanInterval m = Mean95(at);
+    c.x.push_back(static_cast<double>(i));
+    c.mean.push_back(m.mean);
+    c.lo.push_back(m.mean - m.half_width);
+    c.hi.push_back(m.mean + m.half_width);
+    c.steps_mean.push_back(Mean95(steps_at).mean);
+  }
+  c.final_score = Mean95(finals);
+  if (counted > 0) c.goal_share = goals / counted;
+  c.first_goal = Mean95(firsts).mean;
+  c.eval = Mean95(evals).mean;
+  c.seconds = Mean95(secs).mean;
+}
+
+std::string CurvePlot(const std::vector<Config>& configs, const std::string& title,
+                      const std::string& y_label, bool steps, bool raw, int64_t zoom_from) {
+  Plot plot(title, "episode", y_label);
+  for (size_t i = 0; i < configs.size(); ++i) {
+    const Config& c = configs[i];
+    if (c.x.empty()) continue;
+    const std::string& color = PaletteColor(i);
+    if (raw) {
+      for (const auto& run : c.runs) {
+        std::vector<double> x, y;
+        for (const EpisodeRow& r : run) {
+          x.push_back(static_cast<double>(r.episode));
+          y.push_back(steps ? static_cast<double>(r.steps) : r.total_reward);
+        }
+        plot.AddLine(x, y, color, 0.6, 0.18);
+      }
+    }
+    if (!steps && c.runs.size() > 1) plot.AddBand(c.x, c.lo, c.hi, color);
+    plot.AddLine(c.x, steps ? c.steps_mean : c.mean, color, 2.0, 1.0,
+                 c.label);
+  }
+  if (zoom_from >= 0 && !configs.empty()) {
+    double last = 0;
+    for (const Config& c : configs) {
+      if (!c.x.empty()) last = std::max(last, c.x.back());
+    }
+    if (last > static_cast<double>(zoom_from)) plot.SetXRange(static_cast<double>(zoom_from), last);
+  }
+  return plot.Svg();
+}
+
+}  // namespace
+
+StatusOr<std::string> BuildReport(Store& store, int64_t sweep_id, const ReportOptions& options) {
+  auto counts = store.Counts(sweep_id);
+  if (!counts.ok()) return counts.status();
+  const SweepCounts& sweep = counts->front();
+  auto jobs = store.Results(sweep_id);
+  if (!jobs.ok()) return jobs.status();
+  std::map<int64_t, std::vector<EpisodeRow>> episodes;
+  MCSWEEP_RETURN_IF_ERROR(store.ForEachEpisode(
+      sweep_id, [&](int64_t job, const EpisodeRow& r) { episodes[job].push_back(r); }));
+
+  const std::vector<std::string> swept = SweptParameters(*jobs);
+  std::vector<Config> configs;
+  std::map<std::string, size_t> index;
+  for (const JobResult& j : *jobs) {
+    auto [it, fresh] = index.try_emplace(j.params_json, configs.size());
+    if (fresh) {
+      Config c;
+      c.params_json = j.params_json;
+      for (const std::string& k : swept) {
+        c.label += (c.label.empty() ? "" : ", ") + k + " = " + ParamText(j.params_json, k);
+      }
+      if (c.label.empty()) c.label = sweep.name;
+      configs.push_back(std::move(c));
+    }
+    Config& c = configs[it->second];
+    c.jobs.push_back(&j);
+    if (!episodes[j.job_id].empty()) c.runs.push_back(episodes[j.job_id]);
+  }
+  for (Config& c : configs) Summarise(c, options.window);
+
+  std::string html =
+      "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>mcsweep: " +
+      Html(sweep.name) +
+      "</title>\n<style>\n"
+      "body{font-family:sans-serif;margin:24px auto;max-width:960px;color:#222}\n"
+      "h1{font-size:22px}h2{font-size:17px;margin-top:28px}\n"
+      "table{border-collapse:collapse;font-size:13px}th,td{padding:3px 8px;text-align:right;"
+      "border-bottom:1px solid #ddd}th{background:#f4f4f4}td.l,th.l{text-align:left}\n"
+      "svg.plot{display:block;margin:8px 0;max-width:100%;height:auto}\n"
+      "@media print{body{margin:0}svg.plot{page-break-inside:avoid}}\n"
+      "</style></head><body>\n";
+  html += "<h1>Sweep " + std::to_string(sweep.sweep_id) + ": " + Html(sweep.name) + "</h1>\n";
+  html += "<p>" + Html(sweep.algorithm) + "; " + std::to_string(jobs->size()) + " jobs (" +
+          std::to_string(sweep.done) + " done, " + std::to_string(sweep.failed) + " failed, " +
+          std::to_string(sweep.queued + sweep.running) + " unfinished), " +
+          std::to_string(configs.size()) + " configurations; " +
+          std::to_string(sweep.episodes_stored) + " episodes. Bold lines: the mean over seeds of " +
+          "the moving average over " + std::to_string(options.window) +
+          " episodes; shaded: its 95% confidence interval; faint: each run.</p>\n";
+
+  html += "<h2>Learning curves</h2>\n";
+  html += CurvePlot(configs, "Total reward per episode", "total reward", false, true, -1);
+  if (options.zoom_from >= 0) {
+    html += CurvePlot(configs,
+                      "Moving average from episode " + std::to_string(options.zoom_from),
+                      "total reward", false, false, options.zoom_from);
+  }
+  if (sweep.algorithm == "a2c") {
+    html += CurvePlot(configs, "Steps per episode", "steps", true, false, -1);
+  }
+
+  // The summary, best final score first.
+  std::vector<const Config*> order;
+  for (const Config& c : configs) order.push_back(&c);
+  std::stable_sort(order.begin(), order.end(), [](const Config* a, const Config* b) {
+    const double x = a->final_score.mean, y = b->final_score.mean;
+    if (std::isnan(x) || std::isnan(y)) return !std::isnan(x) && std::isnan(y);
+    return x > y;
+  });
+  html += "<h2>Summary, best final score first</h2>\n<table>\n<tr>";
+  for (const std::string& k : swept) html += "<th class=\"l\">" + Html(k) + "</th>";
+  html += "<th>seeds</th><th>final score (last " + std::to_string(options.window) +
+          ")</th><th>95% CI</th><th>reached goal (last " + std::to_string(options.window) +
+          ")</th><th>first goal episode</th><th>greedy eval</th><th>wall time per run</th>"
+          "<th class=\"l\">status</th></tr>\n";
+  for (const Config* c : order) {
+    std::map<std::string, int> statuses;
+    for (const JobResult* j : c->jobs) ++statuses[j->status];
+    std::string status;
+    for (const auto& [s, n] : statuses) status += (status.empty() ? "" : ", ") + std::to_string(n) + " " + s;
+    html += "<tr>";
+    for (const std::string& k : swept) html += "<td class=\"l\">" + Html(ParamText(c->params_json, k)) + "</td>";
+    html += "<td>" + std::to_string(c->runs.size()) + "</td><td>" + Fixed(c->final_score.mean, 1) +
+            "</td><td>" +
+            (c->final_score.n > 1 ? "&plusmn; " + Fixed(c->final_score.half_width, 1) : "&mdash;") +
+            "</td><td>" + (std::isnan(c->goal_share) ? "&mdash;" : Fixed(100 * c->goal_share, 0) + "%") +
+            "</td><td>" + Fixed(c->first_goal, 0) +
+            (c->seeds_without_goal > 0
+                 ? " (" + std::to_string(c->seeds_without_goal) +
+                       (c->seeds_without_goal == 1 ? " seed" : " seeds") + " never)"
+                 : "") +
+            "</td><td>" + Fixed(c->eval, 1) + "</td><td>" + Fixed(c->seconds, 2) +
+            " s</td><td class=\"l\">" + Html(status) + "</td></tr>\n";
+  }
+  html += "</table>\n";
+
+  if (!swept.empty()) html += "<h2>Sensitivity</h2>\n";
+  for (const std::string& k : swept) {
+    Plot plot("Final score against " + k, k, "final score (last " + std::to_string(options.window) + ")");
+    std::vector<std::string> values;
+    bool numeric = true;
+    for (const Config& c : configs) {
+      const std::string v = ParamText(c.params_json, k);
+      if (std::find(values.begin(), values.end(), v) == values.end()) values.push_back(v);
+      numeric = numeric && ParseDouble(v).has_value();
+    }
+    if (!numeric) plot.SetXCategories(values);
+    for (size_t i = 0; i < configs.size(); ++i) {
+      const Config& c = configs[i];
+      const std::string v = ParamText(c.params_json, k);
+      const double x = numeric ? *ParseDouble(v)
+                               : static_cast<double>(std::find(values.begin(), values.end(), v) -
+                                                     values.begin());
+      plot.AddPoint(x, c.final_score.mean, c.final_score.half_width,
+                    swept.size() == 1 ? PaletteColor(i) : PaletteColor(0));
+    }
+    html += plot.Svg();
+  }
+  html += "<p style=\"color:#777;font-size:12px\">Made by mcsweep report.</p>\n</body></html>\n";
+  return html;
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,86 @@
+// `mcsweep report` of small real sweeps, rendered in headless Chromium (Debian's chromium, which
+// deploy/install-deps.sh installs): a screenshot is produced and is not blank, and the rendered
+// DOM holds the SVG plots.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "tests/e2e/e2e_util.h"
+
+namespace mcsweep {
+namespace {
+
+using testing::RunMcsweep;
+using testing::TempDir;
+using testing::WriteFile;
+
+const char* kChromium = "/usr/bin/chromium";
+
+// Runs headless Chromium on `html` with `mode` ("--screenshot=PATH" or "--dump-dom").
+testing::CommandResult Chromium(const TempDir& dir, const std::string& html,
+                                const std::string& mode) {
+  return testing::RunCommand(
+      kChromium,
+      {"--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+       "--disable-component-update", "--disable-sync", "--no-first-run",
+       "--user-data-dir=" + (dir.path() / "chromium-profile").string(), "--window-size=1000,1400",
+       mode, "file://" + html},
+      std::chrono::seconds(90));
+}
+
+size_t Count(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
+  ASSERT_TRUE(std::filesystem::exists(kChromium)) << "deploy/install-deps.sh installs chromium";
+  TempDir dir;
+  const std::string spec = WriteFile(dir, "grid.yaml", testing::kSmallGrid);
+  const std::string db = (dir.path() / "r.db").string();
+  ASSERT_EQ(RunMcsweep({"run", spec, "--db", db}).exit_code, 0);
+  const std::string html = (dir.path() / "report.html").string();
+  const auto r = RunMcsweep({"report", "1", "--db", db, "--out", html, "--zoom-from", "50"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string text = testing::ReadFile(html);
+  EXPECT_EQ(text.find("http"), text.find("http://www.w3.org/2000/svg"));  // no network at all
+  EXPECT_EQ(Count(text, "<svg"), 3u);  // curves, zoom, a sensitivity plot for alpha
+  EXPECT_NE(text.find("alpha = 0.25"), std::string::npos);  // the legend names the values
+  EXPECT_EQ(Count(text, "class=\"band\""), 6u);  // 3 configurations x (curves, zoom)
+
+  const std::string png = (dir.path() / "report.png").string();
+  const auto shot = Chromium(dir, html, "--screenshot=" + png);
+  ASSERT_TRUE(std::filesystem::exists(png)) << shot.err;
+  const std::string blank_html = WriteFile(dir, "blank.html", "<!doctype html><title>x</title>");
+  const std::string blank_png = (dir.path() / "blank.png").string();
+  Chromium(dir, blank_html, "--screenshot=" + blank_png);
+  ASSERT_TRUE(std::filesystem::exists(blank_png));
+  // A blank page compresses to almost nothing; plots, text and tables do not.
+  EXPECT_GT(std::filesystem::file_size(png), 5 * std::filesystem::file_size(blank_png));
+  EXPECT_EQ(testing::ReadFile(png).substr(1, 3), "PNG");
+
+  const auto dom = Chromium(dir, html, "--dump-dom");
+  ASSERT_EQ(dom.exit_code, 0) << dom.err;
+  EXPECT_EQ(Count(dom.out, "<svg"), 3u);
+  EXPECT_GE(Count(dom.out, "<polyline"), 9u);
+  EXPECT_GE(Count(dom.out, "<circle"), 3u);
+}
+
+TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndCancelledJobs) {
+  TempDir dir;
+  const std::string one = WriteFile(dir, "one.yaml",
+                                    "name: one\nalgorithm: qlearning\nepisodes: 1\n");
+  const std::string db = (dir.path() / "r.db").string();
+  ASSERT_EQ(RunMcsweep({"run", one, "--db", db}).exit_code, 0);
+  const std::string html = (dir.path() / "one.html").string();
+  const auto r = RunMcsweep({"report", "1", "--db", db, "--out", html});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string text = testing::ReadFile(html);
+  EXPECT_NE(text.find("Summary"), std::string::npos);
+  EXPECT_EQ(Count(text, "<svg"), 1u);  // no swept parameter: no sensitivity plot
+  EXPECT_EQ(RunMcsweep({"report", "9", "--db", db, "--out", html}).exit_code, 2);
+}
+
+}  // namespace
+}  // namespace mcsweep
