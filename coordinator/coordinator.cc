@@ -368,7 +368,8 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
     ++dropped_;
     return;
   }
-  WorkerInfo& worker = workers_[m.peer];
+  // A running job's worker is always registered: losing a worker requeues its jobs.
+  WorkerInfo& worker = workers_.at(m.peer);
   if (!f.ok()) {
     spdlog::warn("job {} failed on {}: {}", f.job_id(), worker.name, f.error());
     if (++worker.failures_in_a_row >= options_.flap_failures && !worker.flapping) {
