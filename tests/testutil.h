@@ -50,48 +50,6 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-// Runs `binary` with `args`, killing it after `timeout`.
-inline CommandResult RunCommand(const std::string& binary, const std::vector<std::string>& args,
-                                std::chrono::seconds timeout = std::chrono::seconds(120)) {
-  TempDir dir;
-  const auto out_path = dir.path() / "stdout";
-  const auto err_path = dir.path() / "stderr";
-  std::vector<std::string> argv_storage{binary};
-  argv_storage.insert(argv_storage.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_storage) argv.push_back(a.data());
-  argv.push_back(nullptr);
-
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out_fd = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err_fd = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int null_fd = open("/dev/null", O_RDONLY);
-    dup2(null_fd, 0);
-    dup2(out_fd, 1);
-    dup2(err_fd, 2);
-    execv(binary.c_str(), argv.data());
-    _exit(127);
-  }
-  CommandResult result;
-  int status = 0;
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (true) {
-    const pid_t done = waitpid(pid, &status, WNOHANG);
-    if (done == pid) break;
-    if (std::chrono::steady_clock::now() > deadline) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &status, 0);
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  result.out = ReadFile(out_path);
-  result.err = ReadFile(err_path);
-  return result;
-}
-
 // A child process running in the background, its stdout and stderr going to files. Killed
 // (SIGKILL) by the destructor if still running.
 class Process {
@@ -168,6 +126,22 @@ class Process {
   int exit_code_ = kRunning;
   std::filesystem::path out_path_, err_path_;
 };
+
+// Runs `binary` with `args`, killing it after `timeout`.
+inline CommandResult RunCommand(const std::string& binary, const std::vector<std::string>& args,
+                                std::chrono::seconds timeout = std::chrono::seconds(120)) {
+  TempDir dir;
+  CommandResult result;
+  {
+    Process p(binary, args, dir.path() / "stdout", dir.path() / "stderr");
+    result.exit_code = p.Wait(timeout);
+    if (p.running()) p.Signal(SIGKILL);  // the destructor reaps it
+    p.Wait(std::chrono::seconds(10));
+    result.out = p.out();
+    result.err = p.err();
+  }
+  return result;
+}
 
 #ifdef MCSWEEP_BINARY
 inline CommandResult RunMcsweep(const std::vector<std::string>& args) {

@@ -15,7 +15,6 @@ namespace {
 using namespace std::chrono_literals;
 using testing::ExpectJobsEqualTrain;
 using testing::WriteFile;
-using FaultTest = testing::E2eTest;
 
 // alpha 1 never reaches the goal, so every episode runs the full 25,000 steps (about 1 ms):
 // jobs long enough to be interrupted, short enough for a test.
@@ -29,6 +28,26 @@ parameters:
 
 const std::vector<std::string> kFastHeartbeats = {"--heartbeat-ms", "200", "--liveness", "3"};
 const std::vector<std::string> kWorkerHeartbeats = {"--heartbeat-ms", "200"};
+
+class FaultTest : public testing::E2eTest {
+ protected:
+  // A coordinator with fast heartbeats, `workers` workers (w1, w2, ...) and the long jobs
+  // submitted; the processes land in coordinator_ and workers_.
+  void StartLongSweep(int workers) {
+    db_ = (dir_.path() / "r.db").string();
+    coordinator_ = StartCoordinator(db_, kFastHeartbeats);
+    ASSERT_FALSE(endpoint_.empty()) << coordinator_->err();
+    for (int i = 1; i <= workers; ++i) {
+      workers_.push_back(StartWorker("w" + std::to_string(i), kWorkerHeartbeats));
+    }
+    const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
+    ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  }
+
+  std::string db_;
+  std::unique_ptr<testing::Process> coordinator_;
+  std::vector<std::unique_ptr<testing::Process>> workers_;
+};
 
 // The running job of worker `name` once it has at least `episodes` stored, or 0 on timeout.
 int64_t RunningJobOf(const std::string& db, const std::string& name, int64_t episodes,
@@ -58,13 +77,10 @@ JobResult Job(const std::string& db, int64_t id) {
 }
 
 TEST_F(FaultTest, KilledWorkersJobsRunAgainElsewhereAndNothingIsLostOrDoubled) {
-  const std::string db = (dir_.path() / "r.db").string();
-  auto coordinator = StartCoordinator(db, kFastHeartbeats);
-  ASSERT_FALSE(endpoint_.empty());
-  auto w1 = StartWorker("w1", kWorkerHeartbeats);
-  auto w2 = StartWorker("w2", kWorkerHeartbeats);
-  const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
-  ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_NO_FATAL_FAILURE(StartLongSweep(2));
+  const std::string& db = db_;
+  auto& coordinator = coordinator_;
+  auto& w1 = workers_[0];
 
   const int64_t victim = RunningJobOf(db, "w1", 100, 30s);
   ASSERT_NE(victim, 0) << coordinator->err();
@@ -80,13 +96,10 @@ TEST_F(FaultTest, KilledWorkersJobsRunAgainElsewhereAndNothingIsLostOrDoubled) {
 }
 
 TEST_F(FaultTest, FrozenWorkersLateResultsAreDropped) {
-  const std::string db = (dir_.path() / "r.db").string();
-  auto coordinator = StartCoordinator(db, kFastHeartbeats);
-  ASSERT_FALSE(endpoint_.empty());
-  auto w1 = StartWorker("w1", kWorkerHeartbeats);
-  auto w2 = StartWorker("w2", kWorkerHeartbeats);
-  const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
-  ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_NO_FATAL_FAILURE(StartLongSweep(2));
+  const std::string& db = db_;
+  auto& coordinator = coordinator_;
+  auto& w1 = workers_[0];
 
   const int64_t victim = RunningJobOf(db, "w1", 100, 30s);
   ASSERT_NE(victim, 0);
@@ -104,14 +117,10 @@ TEST_F(FaultTest, FrozenWorkersLateResultsAreDropped) {
 }
 
 TEST_F(FaultTest, KilledCoordinatorRestartsOnTheSameDatabaseAndTheSweepCompletes) {
-  const std::string db = (dir_.path() / "r.db").string();
-  auto coordinator = StartCoordinator(db, kFastHeartbeats);
-  ASSERT_FALSE(endpoint_.empty());
+  ASSERT_NO_FATAL_FAILURE(StartLongSweep(2));
+  const std::string& db = db_;
+  auto& coordinator = coordinator_;
   const std::string endpoint = endpoint_;
-  auto w1 = StartWorker("w1", kWorkerHeartbeats);
-  auto w2 = StartWorker("w2", kWorkerHeartbeats);
-  const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
-  ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
   ASSERT_NE(RunningJobOf(db, "w1", 100, 30s), 0);
 
   coordinator->Signal(SIGKILL);
@@ -140,12 +149,9 @@ TEST_F(FaultTest, KilledCoordinatorRestartsOnTheSameDatabaseAndTheSweepCompletes
 // Another writer holds the database's write lock for two seconds mid-sweep: the coordinator
 // says so, acknowledges nothing it could not commit, and the resent batches complete the sweep.
 TEST_F(FaultTest, BusyDatabaseDelaysButLosesNothing) {
-  const std::string db = (dir_.path() / "r.db").string();
-  auto coordinator = StartCoordinator(db, kFastHeartbeats);
-  ASSERT_FALSE(endpoint_.empty());
-  auto w1 = StartWorker("w1", kWorkerHeartbeats);
-  const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
-  ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_NO_FATAL_FAILURE(StartLongSweep(1));
+  const std::string& db = db_;
+  auto& coordinator = coordinator_;
   ASSERT_NE(RunningJobOf(db, "w1", 100, 30s), 0);
 
   sqlite3* other = nullptr;
