@@ -108,7 +108,7 @@ struct ResultsOptions {
 int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err);
 
 struct ExportOptions {
-  SourceOptions source;  // --db only
+  SourceOptions source;
   int64_t sweep_id = 0;
   bool episodes = false;  // required: what to export
   std::string format = "csv";  // csv | json
@@ -117,7 +117,7 @@ struct ExportOptions {
 int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err);
 
 struct ReportCommandOptions {
-  std::string db;
+  SourceOptions source;
   int64_t sweep_id = 0;
   std::string out = "report.html";
   int window = 100;

@@ -163,14 +163,14 @@ int main(int argc, char** argv) {
   export_cmd->add_option("sweep", export_options.sweep_id, "sweep id")->required();
   export_cmd->add_flag("--episodes", export_options.episodes, "export the episodes");
   export_cmd->add_option("--format", export_options.format, "csv or json")->capture_default_str();
-  export_cmd->add_option("--db", export_options.source.db, "results database")->required();
+  AddSourceOptions(export_cmd, &export_options.source);
   export_cmd->add_option("--out", export_options.out, "write here instead of stdout");
 
   mcsweep::ReportCommandOptions report;
   CLI::App* report_cmd =
       app.add_subcommand("report", "a self-contained HTML report with the learning curves");
   report_cmd->add_option("sweep", report.sweep_id, "sweep id")->required();
-  report_cmd->add_option("--db", report.db, "results database")->required();
+  AddSourceOptions(report_cmd, &report.source);
   report_cmd->add_option("--out", report.out, "the HTML file to write")->capture_default_str();
   report_cmd->add_option("--window", report.window, "moving-average window")
       ->capture_default_str();

@@ -133,15 +133,14 @@ std::string CurvePlot(const std::vector<Config>& configs, const std::string& tit
 
 }  // namespace
 
-StatusOr<std::string> BuildReport(Store& store, int64_t sweep_id, const ReportOptions& options) {
-  auto counts = store.Counts(sweep_id);
-  if (!counts.ok()) return counts.status();
-  const SweepCounts& sweep = counts->front();
-  auto jobs = store.Results(sweep_id);
-  if (!jobs.ok()) return jobs.status();
-  std::map<int64_t, std::vector<EpisodeRow>> episodes;
-  MCSWEEP_RETURN_IF_ERROR(store.ForEachEpisode(
-      sweep_id, [&](int64_t job, const EpisodeRow& r) { episodes[job].push_back(r); }));
+std::string BuildReport(const ReportData& data, const ReportOptions& options) {
+  const SweepCounts& sweep = data.sweep;
+  const std::vector<JobResult>* jobs = &data.jobs;
+  static const std::vector<EpisodeRow> kNone;
+  auto episodes_of = [&](int64_t job) -> const std::vector<EpisodeRow>& {
+    const auto it = data.episodes.find(job);
+    return it == data.episodes.end() ? kNone : it->second;
+  };
 
   const std::vector<std::string> swept = SweptParameters(*jobs);
   std::vector<Config> configs;
@@ -159,7 +158,7 @@ StatusOr<std::string> BuildReport(Store& store, int64_t sweep_id, const ReportOp
     }
     Config& c = configs[it->second];
     c.jobs.push_back(&j);
-    if (!episodes[j.job_id].empty()) c.runs.push_back(episodes[j.job_id]);
+    if (!episodes_of(j.job_id).empty()) c.runs.push_back(episodes_of(j.job_id));
   }
   for (Config& c : configs) Summarise(c, options.window);
 

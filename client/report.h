@@ -1,12 +1,14 @@
 // The HTML report of a sweep: one self-contained file (inline SVG and CSS, no network) with the
 // paper-style learning curves (each run faint, the mean over seeds of the moving average bold,
 // its 95% confidence band shaded), an optional zoom, steps per episode for A2C, a summary table
-// sorted by final score, and a sensitivity plot per swept parameter. Pure: reads the store only.
+// sorted by final score, and a sensitivity plot per swept parameter. Pure: a function of its data.
 #ifndef MCSWEEP_CLIENT_REPORT_H_
 #define MCSWEEP_CLIENT_REPORT_H_
 
 #include <cstdint>
+#include <map>
 #include <string>
+#include <vector>
 
 #include "common/status.h"
 #include "coordinator/store.h"
@@ -18,8 +20,15 @@ struct ReportOptions {
   int64_t zoom_from = -1;  // >= 0: a second plot of the moving averages from this episode on
 };
 
-// The report's HTML. NotFound for an unknown sweep.
-StatusOr<std::string> BuildReport(Store& store, int64_t sweep_id, const ReportOptions& options);
+// What a report is made of, read from a database or a coordinator.
+struct ReportData {
+  SweepCounts sweep;
+  std::vector<JobResult> jobs;
+  std::map<int64_t, std::vector<EpisodeRow>> episodes;  // by job id, in episode order
+};
+
+// The report's HTML.
+std::string BuildReport(const ReportData& data, const ReportOptions& options);
 
 }  // namespace mcsweep
 

@@ -152,6 +152,33 @@ class Source {
     return out;
   }
 
+  // Every stored episode of `job_id`, in order (page by page from a coordinator).
+  StatusOr<std::vector<EpisodeRow>> GetEpisodes(int64_t job_id) {
+    if (store_) return store_->Episodes(job_id);
+    std::vector<EpisodeRow> out;
+    int64_t from = 0;
+    while (from >= 0) {
+      wire::Envelope req;
+      req.mutable_episodes_query()->set_job_id(job_id);
+      req.mutable_episodes_query()->set_from_episode(from);
+      auto reply = Ask(req);
+      if (!reply.ok()) return reply.status();
+      for (const wire::Episode& e : reply->episodes_reply().episodes()) {
+        EpisodeRow r;
+        r.episode = e.episode();
+        r.total_reward = e.total_reward();
+        r.steps = e.steps();
+        r.reached_goal = e.reached_goal();
+        r.epsilon = e.epsilon();
+        r.seconds = e.seconds();
+        r.eval_reward = e.eval_reward();
+        out.push_back(r);
+      }
+      from = reply->episodes_reply().next_episode();
+    }
+    return out;
+  }
+
   StatusOr<wire::Envelope> Ask(wire::Envelope req) {
     auto reply =
         Request(ctx_, options_.coordinator, std::move(req), options_.timeout_ms, security_);
@@ -161,7 +188,6 @@ class Source {
   }
 
   bool remote() const { return !store_; }
-  Store* store() { return store_.get(); }
 
  private:
   explicit Source(const SourceOptions& o) : options_(o) {}
@@ -428,14 +454,9 @@ int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err
                 Status::InvalidArgument("--format: expected csv or json, got '" +
                                         options.format + "'"));
   }
-  if (options.source.db.empty()) {
-    return Fail(err, "export",
-                Status::InvalidArgument("--db FILE is required (export reads the database)"));
-  }
   auto source = Source::Open(options.source);
   if (!source.ok()) return Fail(err, "export", source.status());
-  Store* store = (*source)->store();
-  auto jobs = store->Results(options.sweep_id);
+  auto jobs = (*source)->GetResults(options.sweep_id);
   if (!jobs.ok()) return Fail(err, "export", jobs.status());
   std::ofstream file;
   std::ostream* sink = &out;
@@ -445,9 +466,11 @@ int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err
     sink = &file;
   }
   EpisodeExporter exporter(*sink, options.format, *jobs);
-  const Status s = store->ForEachEpisode(
-      options.sweep_id, [&](int64_t job, const EpisodeRow& row) { exporter.Row(job, row); });
-  if (!s.ok()) return Fail(err, "export", s);
+  for (const JobResult& job : *jobs) {
+    auto rows = (*source)->GetEpisodes(job.job_id);
+    if (!rows.ok()) return Fail(err, "export", rows.status());
+    for (const EpisodeRow& row : *rows) exporter.Row(job.job_id, row);
+  }
   exporter.Finish();
   sink->flush();
   if (!*sink) return Fail(err, "export", Status::IoError("writing the export failed"));
@@ -458,15 +481,26 @@ int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostre
   if (options.window < 1) {
     return Fail(err, "report", Status::InvalidArgument("--window: expected an integer >= 1"));
   }
-  auto store = Store::Open(options.db, /*read_only=*/true);
-  if (!store.ok()) return Fail(err, "report", Status::InvalidArgument(store.status().message()));
+  auto source = Source::Open(options.source);
+  if (!source.ok()) return Fail(err, "report", source.status());
+  ReportData data;
+  auto status = (*source)->GetStatus(options.sweep_id);
+  if (!status.ok()) return Fail(err, "report", status.status());
+  if (status->sweeps.empty()) return Fail(err, "report", Status::NotFound("no such sweep"));
+  data.sweep = status->sweeps.front();
+  auto jobs = (*source)->GetResults(options.sweep_id);
+  if (!jobs.ok()) return Fail(err, "report", jobs.status());
+  data.jobs = std::move(jobs).value();
+  for (const JobResult& job : data.jobs) {
+    auto rows = (*source)->GetEpisodes(job.job_id);
+    if (!rows.ok()) return Fail(err, "report", rows.status());
+    data.episodes[job.job_id] = std::move(rows).value();
+  }
   ReportOptions ro;
   ro.window = options.window;
   ro.zoom_from = options.zoom_from;
-  auto html = BuildReport(**store, options.sweep_id, ro);
-  if (!html.ok()) return Fail(err, "report", html.status());
   std::ofstream file(options.out, std::ios::trunc);
-  file << *html;
+  file << BuildReport(data, ro);
   file.flush();
   if (!file) return Fail(err, "report", Status::IoError("cannot write " + options.out));
   out << options.out << "\n";

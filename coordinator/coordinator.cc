@@ -212,6 +212,7 @@ void Coordinator::Handle(const RouterMessage& m, const wire::Envelope& e) {
     case wire::Envelope::kStatusQuery: return OnStatus(m, e.status_query());
     case wire::Envelope::kResultsQuery: return OnResults(m, e.results_query());
     case wire::Envelope::kCancel: return OnCancel(m, e.cancel());
+    case wire::Envelope::kEpisodesQuery: return OnEpisodes(m, e.episodes_query());
     case wire::Envelope::kHeartbeat: return OnHeartbeat(m, e.heartbeat());
     case wire::Envelope::kFinished: return OnFinished(m, e.finished());
     default:
@@ -311,6 +312,29 @@ void Coordinator::OnResults(const RouterMessage& m, const wire::ResultsQuery& q)
     row->set_worker(j.worker);
     row->set_error(j.error);
   }
+  Reply(m, reply);
+}
+
+void Coordinator::OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& q) {
+  constexpr int64_t kMaxPage = 20000;  // about 1.2 MB, well under the frame limit
+  const int64_t limit = q.limit() <= 0 ? kMaxPage : std::min<int64_t>(q.limit(), kMaxPage);
+  auto rows = store_.EpisodesPage(q.job_id(), q.from_episode(), limit);
+  if (!rows.ok()) return ReplyError(m, wire::Error::INTERNAL, rows.status().message());
+  wire::Envelope reply;
+  wire::EpisodesReply* r = reply.mutable_episodes_reply();
+  r->set_job_id(q.job_id());
+  for (const EpisodeRow& row : *rows) {
+    wire::Episode* e = r->add_episodes();
+    e->set_episode(row.episode);
+    e->set_total_reward(row.total_reward);
+    e->set_steps(row.steps);
+    e->set_reached_goal(row.reached_goal);
+    e->set_epsilon(row.epsilon);
+    e->set_seconds(row.seconds);
+    e->set_eval_reward(row.eval_reward);
+  }
+  r->set_next_episode(static_cast<int64_t>(rows->size()) < limit ? -1
+                                                                 : rows->back().episode + 1);
   Reply(m, reply);
 }
 

@@ -90,6 +90,7 @@ class Coordinator {
   void OnStatus(const RouterMessage& m, const wire::StatusQuery& q);
   void OnResults(const RouterMessage& m, const wire::ResultsQuery& q);
   void OnCancel(const RouterMessage& m, const wire::CancelSweep& c);
+  void OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& q);
   void OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h);
   void OnFinished(const RouterMessage& m, const wire::JobFinished& f);
   // Stores the batches of this round in one transaction; acknowledges them once committed.

@@ -444,35 +444,19 @@ StatusOr<std::vector<JobResult>> Store::Results(
   return out;
 }
 
-Status Store::ForEachEpisode(int64_t sweep_id,
-                             const std::function<void(int64_t, const EpisodeRow&)>& row) {
-  Stmt s(db_,
-         "SELECT e.job_id, e.episode, e.total_reward, e.steps, e.reached_goal, e.epsilon, "
-         "e.seconds, e.eval_reward FROM episodes e JOIN jobs j ON j.id = e.job_id "
-         "WHERE j.sweep_id = ? ORDER BY j.idx, e.episode");
-  if (!s.ok()) return Error("episodes");
-  s.Int(1, sweep_id);
-  int rc;
-  while ((rc = s.Step()) == SQLITE_ROW) {
-    EpisodeRow r;
-    r.episode = s.ColInt(1);
-    r.total_reward = s.ColReal(2);
-    r.steps = s.ColInt(3);
-    r.reached_goal = s.ColInt(4) != 0;
-    r.epsilon = s.ColReal(5);
-    r.seconds = s.ColReal(6);
-    r.eval_reward = s.ColReal(7);
-    row(s.ColInt(0), r);
-  }
-  return rc == SQLITE_DONE ? Status::Ok() : Error("episodes");
+StatusOr<std::vector<EpisodeRow>> Store::Episodes(int64_t job_id) {
+  return EpisodesPage(job_id, 0, INT64_MAX);
 }
 
-StatusOr<std::vector<EpisodeRow>> Store::Episodes(int64_t job_id) {
+StatusOr<std::vector<EpisodeRow>> Store::EpisodesPage(int64_t job_id, int64_t from,
+                                                      int64_t limit) {
   Stmt s(db_,
          "SELECT episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward "
-         "FROM episodes WHERE job_id = ? ORDER BY episode");
+         "FROM episodes WHERE job_id = ? AND episode >= ? ORDER BY episode LIMIT ?");
   if (!s.ok()) return Error("episodes");
   s.Int(1, job_id);
+  s.Int(2, from);
+  s.Int(3, limit);
   std::vector<EpisodeRow> out;
   while (s.Step() == SQLITE_ROW) {
     EpisodeRow r;

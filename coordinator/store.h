@@ -17,7 +17,6 @@
 #define MCSWEEP_COORDINATOR_STORE_H_
 
 #include <cstdint>
-#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -126,11 +125,10 @@ class Store {
   // keys and values go to SQLite as bound parameters.
   StatusOr<std::vector<JobResult>> Results(
       int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {});
-  // Calls `row` for every episode of the sweep, in job then episode order, with the job's id.
-  Status ForEachEpisode(int64_t sweep_id,
-                        const std::function<void(int64_t job_id, const EpisodeRow&)>& row);
   // Every episode of a job, in order.
   StatusOr<std::vector<EpisodeRow>> Episodes(int64_t job_id);
+  // Up to `limit` episodes of a job from episode `from` on, in order.
+  StatusOr<std::vector<EpisodeRow>> EpisodesPage(int64_t job_id, int64_t from, int64_t limit);
 
  private:
   explicit Store(sqlite3* db);

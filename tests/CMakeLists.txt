@@ -32,6 +32,7 @@ if(MCSWEEP_BUILD_TESTS)
     worker/trainer_test.cc
     LIBS mcsweep::worker)
   mcsweep_test(coordinator_test
+    coordinator/coordinator_test.cc
     coordinator/store_test.cc
     LIBS mcsweep::coordinator)
   mcsweep_test(client_test

@@ -49,6 +49,26 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
   EXPECT_NE(text.find("alpha = 0.25"), std::string::npos);  // the legend names the values
   EXPECT_EQ(Count(text, "class=\"band\""), 6u);  // 3 configurations x (curves, zoom)
 
+  // From a coordinator serving the same database, page by page: the same report, byte for byte,
+  // and the same export.
+  {
+    testing::Process coordinator(
+        MCSWEEP_BINARY, {"coordinator", "--db", db, "--bind", "tcp://127.0.0.1:*"},
+        dir.path() / "c.out", dir.path() / "c.err");
+    const std::string endpoint = coordinator.WaitForLine("listening on ", std::chrono::seconds(10));
+    ASSERT_FALSE(endpoint.empty()) << coordinator.err();
+    const std::string remote = (dir.path() / "remote.html").string();
+    ASSERT_EQ(RunMcsweep({"report", "1", "--coordinator", endpoint, "--out", remote, "--zoom-from",
+                          "50"})
+                  .exit_code,
+              0);
+    EXPECT_EQ(testing::ReadFile(remote), text);
+    const auto a = RunMcsweep({"export", "1", "--episodes", "--db", db});
+    const auto b = RunMcsweep({"export", "1", "--episodes", "--coordinator", endpoint});
+    ASSERT_EQ(b.exit_code, 0) << b.err;
+    EXPECT_EQ(a.out, b.out);
+  }
+
   const std::string png = (dir.path() / "report.png").string();
   const auto shot = Chromium(dir, html, "--screenshot=" + png);
   ASSERT_TRUE(std::filesystem::exists(png)) << shot.err;
