@@ -164,15 +164,7 @@ class Source {
       auto reply = Ask(req);
       if (!reply.ok()) return reply.status();
       for (const wire::Episode& e : reply->episodes_reply().episodes()) {
-        EpisodeRow r;
-        r.episode = e.episode();
-        r.total_reward = e.total_reward();
-        r.steps = e.steps();
-        r.reached_goal = e.reached_goal();
-        r.epsilon = e.epsilon();
-        r.seconds = e.seconds();
-        r.eval_reward = e.eval_reward();
-        out.push_back(r);
+        out.push_back(EpisodeRowFromWire(e));
       }
       from = reply->episodes_reply().next_episode();
     }

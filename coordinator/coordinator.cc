@@ -13,18 +13,6 @@ namespace {
 // At most this many messages are taken per round, so a flood cannot starve commits and acks.
 constexpr int kMessagesPerRound = 2000;
 
-EpisodeRow ToRow(const wire::Episode& e) {
-  EpisodeRow r;
-  r.episode = e.episode();
-  r.total_reward = e.total_reward();
-  r.steps = e.steps();
-  r.reached_goal = e.reached_goal();
-  r.epsilon = e.epsilon();
-  r.seconds = e.seconds();
-  r.eval_reward = e.eval_reward();
-  return r;
-}
-
 void FillStatus(const SweepCounts& c, wire::SweepStatus* s) {
   s->set_sweep_id(c.sweep_id);
   s->set_name(c.name);
@@ -153,7 +141,7 @@ Status Coordinator::StoreBatches(
       if (!s.ok()) break;
       std::vector<EpisodeRow> rows;
       rows.reserve(static_cast<size_t>(b->episodes_size()));
-      for (const wire::Episode& ep : b->episodes()) rows.push_back(ToRow(ep));
+      for (const wire::Episode& ep : b->episodes()) rows.push_back(EpisodeRowFromWire(ep));
       auto n = store_.InsertEpisodes(b->job_id(), rows);
       if (!n.ok()) {
         s = n.status();
@@ -323,16 +311,7 @@ void Coordinator::OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& 
   wire::Envelope reply;
   wire::EpisodesReply* r = reply.mutable_episodes_reply();
   r->set_job_id(q.job_id());
-  for (const EpisodeRow& row : *rows) {
-    wire::Episode* e = r->add_episodes();
-    e->set_episode(row.episode);
-    e->set_total_reward(row.total_reward);
-    e->set_steps(row.steps);
-    e->set_reached_goal(row.reached_goal);
-    e->set_epsilon(row.epsilon);
-    e->set_seconds(row.seconds);
-    e->set_eval_reward(row.eval_reward);
-  }
+  for (const EpisodeRow& row : *rows) EpisodeRowToWire(row, r->add_episodes());
   r->set_next_episode(static_cast<int64_t>(rows->size()) < limit ? -1
                                                                  : rows->back().episode + 1);
   Reply(m, reply);

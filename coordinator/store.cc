@@ -93,6 +93,28 @@ void BindOptionalReal(sqlite3_stmt* s, int i, double v) {
 
 }  // namespace
 
+EpisodeRow EpisodeRowFromWire(const wire::Episode& e) {
+  EpisodeRow r;
+  r.episode = e.episode();
+  r.total_reward = e.total_reward();
+  r.steps = e.steps();
+  r.reached_goal = e.reached_goal();
+  r.epsilon = e.epsilon();
+  r.seconds = e.seconds();
+  r.eval_reward = e.eval_reward();
+  return r;
+}
+
+void EpisodeRowToWire(const EpisodeRow& r, wire::Episode* e) {
+  e->set_episode(r.episode);
+  e->set_total_reward(r.total_reward);
+  e->set_steps(r.steps);
+  e->set_reached_goal(r.reached_goal);
+  e->set_epsilon(r.epsilon);
+  e->set_seconds(r.seconds);
+  e->set_eval_reward(r.eval_reward);
+}
+
 std::string SpecHash(const std::string& text) {
   uint64_t h = 0xcbf29ce484222325ULL;
   for (const unsigned char c : text) {

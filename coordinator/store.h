@@ -23,6 +23,7 @@
 
 #include "common/status.h"
 #include "common/sweep_spec.h"
+#include "proto/mcsweep.pb.h"
 
 struct sqlite3;
 struct sqlite3_stmt;
@@ -140,6 +141,10 @@ class Store {
   sqlite3_stmt* insert_episode_ = nullptr;
   sqlite3_stmt* add_episode_count_ = nullptr;
 };
+
+// An episode row to and from its wire form (proto/mcsweep.proto's Episode).
+EpisodeRow EpisodeRowFromWire(const wire::Episode& e);
+void EpisodeRowToWire(const EpisodeRow& r, wire::Episode* e);
 
 // A 64-bit FNV-1a hash of `text`, as 16 hex digits.
 std::string SpecHash(const std::string& text);
