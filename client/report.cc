@@ -182,15 +182,32 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
           "the moving average over " + std::to_string(options.window) +
           " episodes; shaded: its 95% confidence interval; faint: each run.</p>\n";
 
-  html += "<h2>Learning curves</h2>\n";
-  html += CurvePlot(configs, "Total reward per episode", "total reward", false, true, -1);
-  if (options.zoom_from >= 0) {
-    html += CurvePlot(configs,
-                      "Moving average from episode " + std::to_string(options.zoom_from),
-                      "total reward", false, false, options.zoom_from);
+  // With two or more swept parameters, one set of curves per value of the first, so a grid of
+  // dozens of configurations does not crowd one plot.
+  std::vector<std::pair<std::string, std::vector<Config>>> facets;
+  if (swept.size() >= 2) {
+    for (const Config& c : configs) {
+      const std::string title = swept[0] + " = " + ParamText(c.params_json, swept[0]);
+      auto it = std::find_if(facets.begin(), facets.end(),
+                             [&](const auto& f) { return f.first == title; });
+      if (it == facets.end()) it = facets.insert(facets.end(), {title, {}});
+      it->second.push_back(c);
+    }
+  } else {
+    facets.emplace_back("", configs);
   }
-  if (sweep.algorithm == "a2c") {
-    html += CurvePlot(configs, "Steps per episode", "steps", true, false, -1);
+  html += "<h2>Learning curves</h2>\n";
+  for (const auto& [facet, group] : facets) {
+    const std::string suffix = facet.empty() ? "" : ", " + facet;
+    html += CurvePlot(group, "Total reward per episode" + suffix, "total reward", false, true, -1);
+    if (options.zoom_from >= 0) {
+      html += CurvePlot(group,
+                        "Moving average from episode " + std::to_string(options.zoom_from) + suffix,
+                        "total reward", false, false, options.zoom_from);
+    }
+    if (sweep.algorithm == "a2c") {
+      html += CurvePlot(group, "Steps per episode" + suffix, "steps", true, false, -1);
+    }
   }
 
   // The summary, best final score first.

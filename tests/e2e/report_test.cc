@@ -87,6 +87,22 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
   EXPECT_GE(Count(dom.out, "<circle"), 3u);
 }
 
+TEST(ReportTest, TwoSweptParametersGetOnePlotPerValueOfTheFirst) {
+  TempDir dir;
+  const std::string spec = WriteFile(dir, "two.yaml",
+                                     "name: two\nalgorithm: qlearning\nepisodes: 20\n"
+                                     "parameters:\n  alpha: [0.25, 0.5]\n  gamma: [0.9, 1.0]\n");
+  const std::string db = (dir.path() / "r.db").string();
+  ASSERT_EQ(RunMcsweep({"run", spec, "--db", db}).exit_code, 0);
+  const std::string html = (dir.path() / "two.html").string();
+  ASSERT_EQ(RunMcsweep({"report", "1", "--db", db, "--out", html}).exit_code, 0);
+  const std::string text = testing::ReadFile(html);
+  EXPECT_EQ(Count(text, "<svg"), 4u);  // a curves plot per alpha, a sensitivity plot per axis
+  EXPECT_NE(text.find("Total reward per episode, alpha = 0.25"), std::string::npos);
+  EXPECT_NE(text.find("Total reward per episode, alpha = 0.5"), std::string::npos);
+  EXPECT_NE(text.find("alpha = 0.5, gamma = 1.0"), std::string::npos);  // legend entries
+}
+
 TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndCancelledJobs) {
   TempDir dir;
   const std::string one = WriteFile(dir, "one.yaml",
