@@ -233,15 +233,10 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
   sweep.spec_text = s.spec_yaml();
   sweep.episodes_per_job = jobs->front().params.Int("episodes");
   sweep.created_at = clock_();
-  auto id = store_.CreateSweep(sweep, *jobs);
+  std::vector<int64_t> job_ids;
+  auto id = store_.CreateSweep(sweep, *jobs, &job_ids);
   if (!id.ok()) return ReplyError(m, wire::Error::INTERNAL, id.status().message());
-  // The new jobs are the last rows; their ids are consecutive.
-  auto unfinished = store_.UnfinishedJobs();
-  if (unfinished.ok()) {
-    for (const JobRecord& j : *unfinished) {
-      if (j.sweep_id == *id) queue_.push_back(j.id);
-    }
-  }
+  queue_.insert(queue_.end(), job_ids.begin(), job_ids.end());
   spdlog::info("sweep {} '{}': {} jobs queued", *id, spec->name, jobs->size());
   reply.mutable_submit_reply()->set_sweep_id(*id);
   reply.mutable_submit_reply()->set_jobs(static_cast<int64_t>(jobs->size()));

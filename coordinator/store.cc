@@ -219,7 +219,10 @@ StatusOr<int64_t> Store::FindSweepBySpec(const std::string& spec_text) {
   return int64_t{0};
 }
 
-StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs) {
+StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs,
+                                     std::vector<int64_t>* job_ids) {
+  std::vector<int64_t> ids;
+  ids.reserve(jobs.size());
   MCSWEEP_RETURN_IF_ERROR(Begin());
   Stmt ins(db_,
            "INSERT INTO sweeps (name, algorithm, spec, spec_hash, jobs, episodes_per_job, "
@@ -253,8 +256,10 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
       Rollback();
       return s;
     }
+    ids.push_back(sqlite3_last_insert_rowid(db_));
   }
   MCSWEEP_RETURN_IF_ERROR(Commit());
+  if (job_ids != nullptr) *job_ids = std::move(ids);
   return sweep_id;
 }
 

@@ -101,8 +101,10 @@ class Store {
 
   // The id of the sweep whose spec text hashes to the same value, or 0.
   StatusOr<int64_t> FindSweepBySpec(const std::string& spec_text);
-  // Stores a sweep and all its jobs (queued) in one transaction; returns the sweep id.
-  StatusOr<int64_t> CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs);
+  // Stores a sweep and all its jobs (queued) in one transaction; returns the sweep id and, when
+  // `job_ids` is given, fills it with the new jobs' ids in expansion order.
+  StatusOr<int64_t> CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs,
+                                std::vector<int64_t>* job_ids = nullptr);
 
   // Jobs still to run (queued or running), oldest first.
   StatusOr<std::vector<JobRecord>> UnfinishedJobs();

@@ -43,11 +43,13 @@ std::vector<EpisodeRow> Rows(int from, int to) {
 TEST(StoreTest, CreatesASweepWithQueuedJobsInOrder) {
   auto store = Store::Open(":memory:");
   ASSERT_TRUE(store.ok()) << store.status().message();
-  auto id = (*store)->CreateSweep(Sweep(), Jobs(3));
+  std::vector<int64_t> ids;
+  auto id = (*store)->CreateSweep(Sweep(), Jobs(3), &ids);
   ASSERT_TRUE(id.ok()) << id.status().message();
   auto jobs = (*store)->UnfinishedJobs();
   ASSERT_TRUE(jobs.ok());
   ASSERT_EQ(jobs->size(), 3u);
+  EXPECT_EQ(ids, (std::vector<int64_t>{(*jobs)[0].id, (*jobs)[1].id, (*jobs)[2].id}));
   EXPECT_EQ((*jobs)[0].status, "queued");
   EXPECT_EQ((*jobs)[0].algorithm, "qlearning");
   EXPECT_EQ((*jobs)[2].seed, 2u);
