@@ -72,15 +72,52 @@ double LinearScale::operator()(double v) const {
   return r0 + (v - d0) * (r1 - r0) / (d1 - d0);
 }
 
-std::vector<size_t> Decimate(size_t n, size_t max_points) {
-  std::vector<size_t> idx;
-  if (n == 0) return idx;
-  if (n <= max_points || max_points < 2) {
-    for (size_t i = 0; i < n; ++i) idx.push_back(i);
-    return idx;
+std::vector<ScreenPoint> PixelReduce(const std::vector<ScreenPoint>& points) {
+  if (points.size() <= 2) return points;
+  std::vector<ScreenPoint> out{points.front()};
+  const size_t end = points.size() - 1;  // the last point is added after the columns
+  for (size_t begin = 1; begin < end;) {
+    const double column = std::floor(points[begin].x);
+    size_t lowest = begin, highest = begin, i = begin;
+    for (; i < end && std::floor(points[i].x) == column; ++i) {
+      if (points[i].y < points[lowest].y) lowest = i;
+      if (points[i].y > points[highest].y) highest = i;
+    }
+    if (points[highest].y - points[lowest].y < 0.5) {
+      out.push_back(points[lowest]);
+    } else {
+      out.push_back(points[std::min(lowest, highest)]);
+      out.push_back(points[std::max(lowest, highest)]);
+    }
+    begin = i;
   }
-  for (size_t k = 0; k < max_points; ++k) idx.push_back(k * (n - 1) / (max_points - 1));
-  return idx;
+  out.push_back(points.back());
+  return out;
+}
+
+std::string PathData(const std::vector<ScreenPoint>& points) {
+  // Tenths of a pixel as text: 13 -> "1.3", -3 -> "-0.3", 20 -> "2".
+  auto tenths = [](long long v) {
+    const long long a = v < 0 ? -v : v;
+    std::string s = (v < 0 ? "-" : "") + std::to_string(a / 10);
+    if (a % 10 != 0) s += "." + std::to_string(a % 10);
+    return s;
+  };
+  std::string d;
+  long long px = 0, py = 0;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const long long x = std::llround(points[i].x * 10), y = std::llround(points[i].y * 10);
+    if (i == 0) {
+      d = "M" + tenths(x) + "," + tenths(y) + "l";
+    } else {
+      if (i > 1) d += ' ';
+      d += tenths(x - px) + "," + tenths(y - py);
+    }
+    px = x;
+    py = y;
+  }
+  if (points.size() == 1) d += "0,0";  // a lone point still draws, as a round cap
+  return d;
 }
 
 const std::string& PaletteColor(size_t i) {
@@ -223,37 +260,34 @@ std::string Plot::Svg() const {
          "</text>\n";
   svg += "<text transform=\"translate(16," + std::to_string((kTop + height_ - kBottom) / 2) +
          ") rotate(-90)\" text-anchor=\"middle\">" + Escape(y_label_) + "</text>\n";
-  // Data, clipped to the plot area.
-  svg += "<clipPath id=\"c\"><rect x=\"" + std::to_string(kLeft) + "\" y=\"" +
-         std::to_string(kTop) + "\" width=\"" + std::to_string(width_ - kLeft - kRight) +
-         "\" height=\"" + std::to_string(height_ - kTop - kBottom) + "\"/></clipPath>\n";
-  svg += "<g clip-path=\"url(#c)\">\n";
+  // Data, clipped to the plot area by a nested <svg> (no ids, so plots never clash in one page).
+  const int plot_w = width_ - kLeft - kRight, plot_h = height_ - kTop - kBottom;
+  svg += "<svg x=\"" + std::to_string(kLeft) + "\" y=\"" + std::to_string(kTop) + "\" width=\"" +
+         std::to_string(plot_w) + "\" height=\"" + std::to_string(plot_h) + "\" viewBox=\"" +
+         std::to_string(kLeft) + " " + std::to_string(kTop) + " " + std::to_string(plot_w) + " " +
+         std::to_string(plot_h) + "\" overflow=\"hidden\">\n";
+  auto screen = [&](const std::vector<double>& x, const std::vector<double>& y) {
+    std::vector<ScreenPoint> pts;
+    for (size_t i = 0; i < x.size(); ++i) {
+      if (!visible(x[i]) || !std::isfinite(y[i])) continue;
+      pts.push_back({sx(x[i]), sy(y[i])});
+    }
+    return PixelReduce(pts);
+  };
   for (const BandData& b : bands_) {
-    std::string d;
-    for (const size_t i : Decimate(b.x.size(), 1500)) {
-      if (!visible(b.x[i])) continue;
-      d += (d.empty() ? "M" : "L") + Num(sx(b.x[i])) + "," + Num(sy(b.hi[i]));
-    }
-    const std::vector<size_t> back = Decimate(b.x.size(), 1500);
-    for (auto it = back.rbegin(); it != back.rend(); ++it) {
-      if (!visible(b.x[*it])) continue;
-      d += "L" + Num(sx(b.x[*it])) + "," + Num(sy(b.lo[*it]));
-    }
-    if (!d.empty()) {
-      svg += "<path class=\"band\" d=\"" + d + "Z\" fill=\"" + b.color + "\" fill-opacity=\"" +
-             Num(b.opacity * 100).substr(0, 4) + "%\" stroke=\"none\"/>\n";
-    }
+    std::vector<ScreenPoint> outline = screen(b.x, b.hi);
+    const std::vector<ScreenPoint> lower = screen(b.x, b.lo);
+    outline.insert(outline.end(), lower.rbegin(), lower.rend());
+    if (outline.empty()) continue;
+    svg += "<path class=\"band\" d=\"" + PathData(outline) + "Z\" fill=\"" + b.color +
+           "\" fill-opacity=\"" + Num(b.opacity * 100).substr(0, 4) + "%\" stroke=\"none\"/>\n";
   }
   for (const Line& l : lines_) {
-    std::string pts;
-    for (const size_t i : Decimate(l.x.size(), 1500)) {
-      if (!visible(l.x[i]) || !std::isfinite(l.y[i])) continue;
-      pts += Num(sx(l.x[i])) + "," + Num(sy(l.y[i])) + " ";
-    }
+    const std::vector<ScreenPoint> pts = screen(l.x, l.y);
     if (pts.empty()) continue;
-    svg += "<polyline class=\"series\" fill=\"none\" stroke=\"" + l.color + "\" stroke-width=\"" +
-           Num(l.width) + "\" stroke-opacity=\"" + Num(l.opacity) + "\" points=\"" + pts +
-           "\"/>\n";
+    svg += "<path class=\"series\" d=\"" + PathData(pts) + "\" fill=\"none\" stroke=\"" + l.color +
+           "\" stroke-width=\"" + Num(l.width) + "\" stroke-opacity=\"" + Num(l.opacity) +
+           "\" stroke-linejoin=\"round\" stroke-linecap=\"round\"/>\n";
   }
   for (const Point& p : points_) {
     if (!std::isfinite(p.y)) continue;
@@ -265,7 +299,7 @@ std::string Plot::Svg() const {
     svg += "<circle class=\"point\" cx=\"" + Num(sx(p.x)) + "\" cy=\"" + Num(sy(p.y)) +
            "\" r=\"4\" fill=\"" + p.color + "\"/>\n";
   }
-  svg += "</g>\n";
+  svg += "</svg>\n";
   for (size_t i = 0; i < legend_.size(); ++i) {
     const int col = static_cast<int>(i) % columns, row = static_cast<int>(i) / columns;
     const int x = kLeft + col * kLegendColumn, y = height_ + 4 + row * kLegendRow;

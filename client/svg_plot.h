@@ -21,8 +21,20 @@ struct LinearScale {
   double operator()(double v) const;
 };
 
-// Up to `max_points` evenly spaced indices of a series of `n` points, the last one included.
-std::vector<size_t> Decimate(size_t n, size_t max_points);
+// A point in SVG user units (pixels on screen).
+struct ScreenPoint {
+  double x, y;
+};
+
+// A line's points, in x order, reduced to what a pixel grid can show: in each one-pixel column,
+// only its lowest and highest points in their original order (one when they are less than half a
+// pixel apart), and the line's first and last points. Unlike an even decimation a one-episode
+// spike survives, and the size of a line is bounded by the plot's width, not the episode count.
+std::vector<ScreenPoint> PixelReduce(const std::vector<ScreenPoint>& points);
+
+// SVG path data through `points`: "M" at the first, then relative steps at a tenth of a pixel,
+// rounded from absolute positions so the error never accumulates.
+std::string PathData(const std::vector<ScreenPoint>& points);
 
 // A categorical palette that stays distinguishable in print.
 const std::string& PaletteColor(size_t i);

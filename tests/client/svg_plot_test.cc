@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <sstream>
 
 namespace mcsweep {
 namespace {
@@ -37,12 +38,59 @@ TEST(SvgPlotTest, ScaleMapsDomainOntoRangeAndInverts) {
   EXPECT_DOUBLE_EQ((LinearScale{3, 3, 0, 10})(3), 5);
 }
 
-TEST(SvgPlotTest, DecimateKeepsBothEnds) {
-  const auto idx = Decimate(5000, 1000);
-  ASSERT_EQ(idx.size(), 1000u);
-  EXPECT_EQ(idx.front(), 0u);
-  EXPECT_EQ(idx.back(), 4999u);
-  EXPECT_EQ(Decimate(3, 1000).size(), 3u);
+// The points of the first <path class="series"> in `svg`, decoded from its "M x,y l dx,dy ..." data.
+std::vector<ScreenPoint> PathPoints(const std::string& svg) {
+  std::vector<ScreenPoint> pts;
+  const size_t at = svg.find("class=\"series\" d=\"");
+  if (at == std::string::npos) return pts;
+  std::istringstream in(svg.substr(at + 18, svg.find('"', at + 18) - at - 18));
+  char c = 0;
+  double x = 0, y = 0;
+  in >> c >> x >> c >> y >> c;  // "M" x "," y "l"
+  pts.push_back({x, y});
+  for (double dx, dy; in >> dx >> c >> dy;) pts.push_back({x += dx, y += dy});
+  return pts;
+}
+
+TEST(SvgPlotTest, PixelReduceKeepsEachColumnsExtremesAndBothEnds) {
+  // 5,000 episodes across 800 pixels, flat at 100 but for a one-episode spike at 1,234 (an index
+  // an even decimation to 1,500 points skips) and a dip at 4,001.
+  std::vector<ScreenPoint> line;
+  for (int i = 0; i < 5000; ++i) {
+    const double y = i == 1234 ? 20.0 : i == 4001 ? 180.0 : 100.0;
+    line.push_back({60 + i * 800.0 / 5000, y});
+  }
+  const std::vector<ScreenPoint> out = PixelReduce(line);
+  EXPECT_LE(out.size(), 2 * 801u);
+  EXPECT_EQ(out.front().x, line.front().x);
+  EXPECT_EQ(out.back().x, line.back().x);
+  const auto lowest = std::min_element(out.begin(), out.end(),
+                                       [](auto& a, auto& b) { return a.y < b.y; });
+  const auto highest = std::max_element(out.begin(), out.end(),
+                                        [](auto& a, auto& b) { return a.y < b.y; });
+  EXPECT_EQ(lowest->y, 20.0);
+  EXPECT_DOUBLE_EQ(lowest->x, line[1234].x);
+  EXPECT_EQ(highest->y, 180.0);
+  EXPECT_TRUE(std::is_sorted(out.begin(), out.end(), [](auto& a, auto& b) { return a.x < b.x; }));
+  // A flat line needs one point per column.
+  std::vector<ScreenPoint> flat;
+  for (int i = 0; i < 5000; ++i) flat.push_back({60 + i * 800.0 / 5000, 50.0 + (i % 2) * 0.1});
+  EXPECT_LE(PixelReduce(flat).size(), 802u);
+  EXPECT_EQ(PixelReduce({{1, 2}}).size(), 1u);
+}
+
+TEST(SvgPlotTest, PathDataStepsInTenthsWithoutDrift) {
+  EXPECT_EQ(PathData({{70, 34.25}, {71.3, 30}, {71.3, 40.05}}), "M70,34.3l1.3,-4.3 0,10.1");
+  EXPECT_EQ(PathData({{5, 5}}), "M5,5l0,0");
+  // A thousand steps of a third of a pixel end where the last point is, to the tenth.
+  std::vector<ScreenPoint> pts;
+  for (int i = 0; i <= 1000; ++i) pts.push_back({i / 3.0, 0});
+  std::istringstream in(PathData(pts));
+  char c;
+  double x, y, total = 0;
+  in >> c >> x >> c >> y >> c;
+  for (double dx, dy; in >> dx >> c >> dy;) total += dx;
+  EXPECT_NEAR(x + total, 1000 / 3.0, 0.05 + 1e-9);
 }
 
 TEST(SvgPlotTest, RendersSeriesBandsPointsLegendAndEscapes) {
@@ -66,10 +114,11 @@ TEST(SvgPlotTest, EmptyPlotSaysSoAndZoomHidesPointsOutside) {
   zoom.SetXRange(500, 1000);
   const std::string svg = zoom.Svg();
   EXPECT_NE(svg.find(">500<"), std::string::npos);  // the axis starts at the zoom
-  // Only the two points inside the range are drawn.
-  const size_t pts = svg.find("points=\"");
-  const std::string points = svg.substr(pts, svg.find('"', pts + 8) - pts);
-  EXPECT_EQ(std::count(points.begin(), points.end(), ','), 2);
+  // Only the two points inside the range are drawn: a move and one relative step.
+  const std::vector<ScreenPoint> drawn = PathPoints(svg);
+  ASSERT_EQ(drawn.size(), 2u);
+  EXPECT_EQ(drawn[0].x, 70);   // episode 500 on the left edge of the plot area
+  EXPECT_EQ(drawn[1].x, 860);  // episode 1000 on the right edge
 }
 
 }  // namespace

@@ -45,7 +45,7 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string text = testing::ReadFile(html);
   EXPECT_EQ(text.find("http"), text.find("http://www.w3.org/2000/svg"));  // no network at all
-  EXPECT_EQ(Count(text, "<svg"), 3u);  // curves, zoom, a sensitivity plot for alpha
+  EXPECT_EQ(Count(text, "class=\"plot\""), 3u);  // curves, zoom, a sensitivity plot for alpha
   EXPECT_NE(text.find("alpha = 0.25"), std::string::npos);  // the legend names the values
   EXPECT_EQ(Count(text, "class=\"band\""), 6u);  // 3 configurations x (curves, zoom)
 
@@ -82,8 +82,8 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
 
   const auto dom = Chromium(dir, html, "--dump-dom");
   ASSERT_EQ(dom.exit_code, 0) << dom.err;
-  EXPECT_EQ(Count(dom.out, "<svg"), 3u);
-  EXPECT_GE(Count(dom.out, "<polyline"), 9u);
+  EXPECT_EQ(Count(dom.out, "class=\"plot\""), 3u);
+  EXPECT_GE(Count(dom.out, "class=\"series\""), 9u);
   EXPECT_GE(Count(dom.out, "<circle"), 3u);
 }
 
@@ -97,7 +97,7 @@ TEST(ReportTest, TwoSweptParametersGetOnePlotPerValueOfTheFirst) {
   const std::string html = (dir.path() / "two.html").string();
   ASSERT_EQ(RunMcsweep({"report", "1", "--db", db, "--out", html}).exit_code, 0);
   const std::string text = testing::ReadFile(html);
-  EXPECT_EQ(Count(text, "<svg"), 4u);  // a curves plot per alpha, a sensitivity plot per axis
+  EXPECT_EQ(Count(text, "class=\"plot\""), 4u);  // curves per alpha, sensitivity per axis
   EXPECT_NE(text.find("Total reward per episode, alpha = 0.25"), std::string::npos);
   EXPECT_NE(text.find("Total reward per episode, alpha = 0.5"), std::string::npos);
   EXPECT_NE(text.find("alpha = 0.5, gamma = 1.0"), std::string::npos);  // legend entries
@@ -114,7 +114,7 @@ TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndCancelledJobs) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string text = testing::ReadFile(html);
   EXPECT_NE(text.find("Summary"), std::string::npos);
-  EXPECT_EQ(Count(text, "<svg"), 1u);  // no swept parameter: no sensitivity plot
+  EXPECT_EQ(Count(text, "class=\"plot\""), 1u);  // no swept parameter: no sensitivity plot
   EXPECT_EQ(RunMcsweep({"report", "9", "--db", db, "--out", html}).exit_code, 2);
 }
 
