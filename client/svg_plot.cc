@@ -20,11 +20,20 @@ std::string Escape(const std::string& s) {
   std::string out;
   for (const char c : s) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -195,11 +204,10 @@ std::string Plot::Svg() const {
   const int columns = std::max(1, (width_ - kLeft) / kLegendColumn);
   const int legend_rows = (static_cast<int>(legend_.size()) + columns - 1) / columns;
   const int total_height = height_ + (legend_rows > 0 ? legend_rows * kLegendRow + 6 : 0);
-  std::string svg = "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\" width=\"" +
-                    std::to_string(width_) + "\" height=\"" + std::to_string(total_height) +
-                    "\" viewBox=\"0 0 " + std::to_string(width_) + " " +
-                    std::to_string(total_height) +
-                    "\" font-family=\"sans-serif\" font-size=\"12\">\n";
+  std::string svg =
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\" width=\"" + std::to_string(width_) +
+      "\" height=\"" + std::to_string(total_height) + "\" viewBox=\"0 0 " + std::to_string(width_) +
+      " " + std::to_string(total_height) + "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   svg += "<text x=\"" + std::to_string(width_ / 2) +
          "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\" font-weight=\"bold\">" +
          Escape(title_) + "</text>\n";
@@ -236,16 +244,17 @@ std::string Plot::Svg() const {
   svg += "<g class=\"ticks\" fill=\"#333\">\n";
   if (!categories_.empty()) {
     for (size_t i = 0; i < categories_.size(); ++i) {
-      svg += "<text x=\"" + Num(sx(double(i))) + "\" y=\"" + std::to_string(height_ - kBottom + 16) +
-             "\" text-anchor=\"middle\">" + Escape(categories_[i]) + "</text>\n";
+      svg += "<text x=\"" + Num(sx(double(i))) + "\" y=\"" +
+             std::to_string(height_ - kBottom + 16) + "\" text-anchor=\"middle\">" +
+             Escape(categories_[i]) + "</text>\n";
     }
   } else {
     for (const double t : NiceTicks(xmin, xmax, 8)) {
       svg += "<line x1=\"" + Num(sx(t)) + "\" y1=\"" + std::to_string(height_ - kBottom) +
              "\" x2=\"" + Num(sx(t)) + "\" y2=\"" + std::to_string(height_ - kBottom + 5) +
              "\" stroke=\"#999\"/><text x=\"" + Num(sx(t)) + "\" y=\"" +
-             std::to_string(height_ - kBottom + 18) + "\" text-anchor=\"middle\">" +
-             FormatTick(t) + "</text>\n";
+             std::to_string(height_ - kBottom + 18) + "\" text-anchor=\"middle\">" + FormatTick(t) +
+             "</text>\n";
     }
   }
   for (const double t : NiceTicks(ymin, ymax, 6)) {
@@ -303,10 +312,10 @@ std::string Plot::Svg() const {
   for (size_t i = 0; i < legend_.size(); ++i) {
     const int col = static_cast<int>(i) % columns, row = static_cast<int>(i) / columns;
     const int x = kLeft + col * kLegendColumn, y = height_ + 4 + row * kLegendRow;
-    svg += "<g class=\"legend\"><rect x=\"" + std::to_string(x) + "\" y=\"" +
-           std::to_string(y) + "\" width=\"12\" height=\"12\" fill=\"" + legend_[i].first +
-           "\"/><text x=\"" + std::to_string(x + 17) + "\" y=\"" + std::to_string(y + 10) +
-           "\">" + Escape(legend_[i].second) + "</text></g>\n";
+    svg += "<g class=\"legend\"><rect x=\"" + std::to_string(x) + "\" y=\"" + std::to_string(y) +
+           "\" width=\"12\" height=\"12\" fill=\"" + legend_[i].first + "\"/><text x=\"" +
+           std::to_string(x + 17) + "\" y=\"" + std::to_string(y + 10) + "\">" +
+           Escape(legend_[i].second) + "</text></g>\n";
   }
   svg += "</svg>\n";
   return svg;

@@ -38,7 +38,8 @@ TEST(SvgPlotTest, ScaleMapsDomainOntoRangeAndInverts) {
   EXPECT_DOUBLE_EQ((LinearScale{3, 3, 0, 10})(3), 5);
 }
 
-// The points of the first <path class="series"> in `svg`, decoded from its "M x,y l dx,dy ..." data.
+// The points of the first <path class="series"> in `svg`, decoded from its "M x,y l dx,dy ..."
+// data.
 std::vector<ScreenPoint> PathPoints(const std::string& svg) {
   std::vector<ScreenPoint> pts;
   const size_t at = svg.find("class=\"series\" d=\"");
@@ -64,10 +65,10 @@ TEST(SvgPlotTest, PixelReduceKeepsEachColumnsExtremesAndBothEnds) {
   EXPECT_LE(out.size(), 2 * 801u);
   EXPECT_EQ(out.front().x, line.front().x);
   EXPECT_EQ(out.back().x, line.back().x);
-  const auto lowest = std::min_element(out.begin(), out.end(),
-                                       [](auto& a, auto& b) { return a.y < b.y; });
-  const auto highest = std::max_element(out.begin(), out.end(),
-                                        [](auto& a, auto& b) { return a.y < b.y; });
+  const auto lowest =
+      std::min_element(out.begin(), out.end(), [](auto& a, auto& b) { return a.y < b.y; });
+  const auto highest =
+      std::max_element(out.begin(), out.end(), [](auto& a, auto& b) { return a.y < b.y; });
   EXPECT_EQ(lowest->y, 20.0);
   EXPECT_DOUBLE_EQ(lowest->x, line[1234].x);
   EXPECT_EQ(highest->y, 180.0);

@@ -47,21 +47,21 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
   EXPECT_EQ(text.find("http"), text.find("http://www.w3.org/2000/svg"));  // no network at all
   EXPECT_EQ(Count(text, "class=\"plot\""), 3u);  // curves, zoom, a sensitivity plot for alpha
   EXPECT_NE(text.find("alpha = 0.25"), std::string::npos);  // the legend names the values
-  EXPECT_EQ(Count(text, "class=\"band\""), 6u);  // 3 configurations x (curves, zoom)
+  EXPECT_EQ(Count(text, "class=\"band\""), 6u);             // 3 configurations x (curves, zoom)
 
   // From a coordinator serving the same database, page by page: the same report, byte for byte,
   // and the same export.
   {
-    testing::Process coordinator(
-        MCSWEEP_BINARY, {"coordinator", "--db", db, "--bind", "tcp://127.0.0.1:*"},
-        dir.path() / "c.out", dir.path() / "c.err");
+    testing::Process coordinator(MCSWEEP_BINARY,
+                                 {"coordinator", "--db", db, "--bind", "tcp://127.0.0.1:*"},
+                                 dir.path() / "c.out", dir.path() / "c.err");
     const std::string endpoint = coordinator.WaitForLine("listening on ", std::chrono::seconds(10));
     ASSERT_FALSE(endpoint.empty()) << coordinator.err();
     const std::string remote = (dir.path() / "remote.html").string();
-    ASSERT_EQ(RunMcsweep({"report", "1", "--coordinator", endpoint, "--out", remote, "--zoom-from",
-                          "50"})
-                  .exit_code,
-              0);
+    ASSERT_EQ(
+        RunMcsweep({"report", "1", "--coordinator", endpoint, "--out", remote, "--zoom-from", "50"})
+            .exit_code,
+        0);
     EXPECT_EQ(testing::ReadFile(remote), text);
     const auto a = RunMcsweep({"export", "1", "--episodes", "--db", db});
     const auto b = RunMcsweep({"export", "1", "--episodes", "--coordinator", endpoint});
@@ -105,8 +105,8 @@ TEST(ReportTest, TwoSweptParametersGetOnePlotPerValueOfTheFirst) {
 
 TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndCancelledJobs) {
   TempDir dir;
-  const std::string one = WriteFile(dir, "one.yaml",
-                                    "name: one\nalgorithm: qlearning\nepisodes: 1\n");
+  const std::string one =
+      WriteFile(dir, "one.yaml", "name: one\nalgorithm: qlearning\nepisodes: 1\n");
   const std::string db = (dir.path() / "r.db").string();
   ASSERT_EQ(RunMcsweep({"run", one, "--db", db}).exit_code, 0);
   const std::string html = (dir.path() / "one.html").string();
