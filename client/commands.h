@@ -122,6 +122,7 @@ struct ReportCommandOptions {
   std::string out = "report.html";
   int window = 100;
   int64_t zoom_from = -1;
+  int max_curves = 10;
 };
 int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostream& err);
 

@@ -176,6 +176,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   report_cmd->add_option("--zoom-from", report.zoom_from,
                          "also plot the moving averages from this episode on");
+  report_cmd
+      ->add_option("--max-curves", report.max_curves,
+                   "configurations drawn per plot, the best by final score")
+      ->capture_default_str();
 
   mcsweep::SourceOptions cancel_source;
   int64_t cancel_sweep = 0;

@@ -13,13 +13,20 @@
 namespace mcsweep {
 namespace {
 
+// Curves are faceted by the first swept parameter only when it takes at most this many values.
+constexpr size_t kMaxFacets = 10;
+
 std::string Html(const std::string& s) {
   std::string out;
   for (const char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else out += c;
+    if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '&')
+      out += "&amp;";
+    else
+      out += c;
   }
   return out;
 }
@@ -39,12 +46,12 @@ struct Config {
   std::vector<std::vector<EpisodeRow>> runs;  // one per job with episodes
   // Across seeds, per episode: the mean of the seeds' moving averages and its 95% half-width.
   std::vector<double> x, mean, lo, hi, steps_mean;
-  MeanInterval final_score;   // mean of the last `window` episodes, across seeds
-  double goal_share = NAN;    // of the last `window` episodes, over seeds
-  double first_goal = NAN;    // mean over seeds of the first episode that reached the goal
+  MeanInterval final_score;  // mean of the last `window` episodes, across seeds
+  double goal_share = NAN;   // of the last `window` episodes, over seeds
+  double first_goal = NAN;   // mean over seeds of the first episode that reached the goal
   int seeds_without_goal = 0;
-  double eval = NAN;          // mean over seeds of the last greedy evaluation
-  double seconds = NAN;       // mean wall time of one run
+  double eval = NAN;     // mean over seeds of the last greedy evaluation
+  double seconds = NAN;  // mean wall time of one run
 };
 
 void Summarise(Config& c, int window) {
@@ -100,11 +107,11 @@ void Summarise(Config& c, int window) {
   c.seconds = Mean95(secs).mean;
 }
 
-std::string CurvePlot(const std::vector<Config>& configs, const std::string& title,
+std::string CurvePlot(const std::vector<const Config*>& configs, const std::string& title,
                       const std::string& y_label, bool steps, bool raw, int64_t zoom_from) {
   Plot plot(title, "episode", y_label);
   for (size_t i = 0; i < configs.size(); ++i) {
-    const Config& c = configs[i];
+    const Config& c = *configs[i];
     if (c.x.empty()) continue;
     const std::string& color = PaletteColor(i);
     if (raw) {
@@ -118,17 +125,36 @@ std::string CurvePlot(const std::vector<Config>& configs, const std::string& tit
       }
     }
     if (!steps && c.runs.size() > 1) plot.AddBand(c.x, c.lo, c.hi, color);
-    plot.AddLine(c.x, steps ? c.steps_mean : c.mean, color, 2.0, 1.0,
-                 c.label);
+    plot.AddLine(c.x, steps ? c.steps_mean : c.mean, color, 2.0, 1.0, c.label);
   }
   if (zoom_from >= 0 && !configs.empty()) {
     double last = 0;
-    for (const Config& c : configs) {
-      if (!c.x.empty()) last = std::max(last, c.x.back());
+    for (const Config* c : configs) {
+      if (!c->x.empty()) last = std::max(last, c->x.back());
     }
     if (last > static_cast<double>(zoom_from)) plot.SetXRange(static_cast<double>(zoom_from), last);
   }
   return plot.Svg();
+}
+
+// Better final score first; configurations without one last.
+bool ScoresHigher(const Config* a, const Config* b) {
+  const double x = a->final_score.mean, y = b->final_score.mean;
+  if (std::isnan(x) || std::isnan(y)) return !std::isnan(x) && std::isnan(y);
+  return x > y;
+}
+
+// The `limit` best of `group` by final score, in their original (parameter) order.
+std::vector<const Config*> Best(const std::vector<const Config*>& group, size_t limit) {
+  if (group.size() <= limit) return group;
+  std::vector<const Config*> ranked = group;
+  std::stable_sort(ranked.begin(), ranked.end(), ScoresHigher);
+  ranked.resize(limit);
+  std::vector<const Config*> kept;
+  for (const Config* c : group) {
+    if (std::find(ranked.begin(), ranked.end(), c) != ranked.end()) kept.push_back(c);
+  }
+  return kept;
 }
 
 }  // namespace
@@ -170,6 +196,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
       "h1{font-size:22px}h2{font-size:17px;margin-top:28px}\n"
       "table{border-collapse:collapse;font-size:13px}th,td{padding:3px 8px;text-align:right;"
       "border-bottom:1px solid #ddd}th{background:#f4f4f4}td.l,th.l{text-align:left}\n"
+      "p.note{color:#555;font-size:13px}\n"
       "svg.plot{display:block;margin:8px 0;max-width:100%;height:auto}\n"
       "@media print{body{margin:0}svg.plot{page-break-inside:avoid}}\n"
       "</style></head><body>\n";
@@ -182,23 +209,43 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
           "the moving average over " + std::to_string(options.window) +
           " episodes; shaded: its 95% confidence interval; faint: each run.</p>\n";
 
-  // With two or more swept parameters, one set of curves per value of the first, so a grid of
-  // dozens of configurations does not crowd one plot.
-  std::vector<std::pair<std::string, std::vector<Config>>> facets;
+  // With two or more swept parameters and few values of the first, one set of curves per value
+  // of the first, so a grid of dozens of configurations does not crowd one plot.
+  std::vector<std::pair<std::string, std::vector<const Config*>>> facets;
+  std::vector<std::string> first_values;
   if (swept.size() >= 2) {
     for (const Config& c : configs) {
-      const std::string title = swept[0] + " = " + ParamText(c.params_json, swept[0]);
-      auto it = std::find_if(facets.begin(), facets.end(),
-                             [&](const auto& f) { return f.first == title; });
-      if (it == facets.end()) it = facets.insert(facets.end(), {title, {}});
-      it->second.push_back(c);
+      const std::string v = ParamText(c.params_json, swept[0]);
+      if (std::find(first_values.begin(), first_values.end(), v) == first_values.end()) {
+        first_values.push_back(v);
+      }
+    }
+  }
+  if (!first_values.empty() && first_values.size() <= kMaxFacets) {
+    for (const std::string& v : first_values)
+      facets.emplace_back(swept[0] + " = " + v, std::vector<const Config*>{});
+    for (const Config& c : configs) {
+      const std::string v = ParamText(c.params_json, swept[0]);
+      const size_t at =
+          std::find(first_values.begin(), first_values.end(), v) - first_values.begin();
+      facets[at].second.push_back(&c);
     }
   } else {
-    facets.emplace_back("", configs);
+    facets.emplace_back("", std::vector<const Config*>{});
+    for (const Config& c : configs) facets[0].second.push_back(&c);
   }
   html += "<h2>Learning curves</h2>\n";
-  for (const auto& [facet, group] : facets) {
+  for (const auto& [facet, all] : facets) {
     const std::string suffix = facet.empty() ? "" : ", " + facet;
+    // Each plot draws at most max_curves configurations, the best by final score: one colour
+    // each, and a report whose size does not grow with a random search's hundreds of runs.
+    const std::vector<const Config*> group = Best(all, static_cast<size_t>(options.max_curves));
+    if (group.size() < all.size()) {
+      html +=
+          "<p class=\"note\">" + (facet.empty() ? "" : Html(facet) + ": ") + "the " +
+          std::to_string(group.size()) + " best of " + std::to_string(all.size()) +
+          " configurations by final score are drawn (--max-curves); the summary lists all.</p>\n";
+    }
     html += CurvePlot(group, "Total reward per episode" + suffix, "total reward", false, true, -1);
     if (options.zoom_from >= 0) {
       html += CurvePlot(group,
@@ -213,11 +260,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   // The summary, best final score first.
   std::vector<const Config*> order;
   for (const Config& c : configs) order.push_back(&c);
-  std::stable_sort(order.begin(), order.end(), [](const Config* a, const Config* b) {
-    const double x = a->final_score.mean, y = b->final_score.mean;
-    if (std::isnan(x) || std::isnan(y)) return !std::isnan(x) && std::isnan(y);
-    return x > y;
-  });
+  std::stable_sort(order.begin(), order.end(), ScoresHigher);
   html += "<h2>Summary, best final score first</h2>\n<table>\n<tr>";
   for (const std::string& k : swept) html += "<th class=\"l\">" + Html(k) + "</th>";
   html += "<th>seeds</th><th>final score (last " + std::to_string(options.window) +
@@ -228,13 +271,16 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
     std::map<std::string, int> statuses;
     for (const JobResult* j : c->jobs) ++statuses[j->status];
     std::string status;
-    for (const auto& [s, n] : statuses) status += (status.empty() ? "" : ", ") + std::to_string(n) + " " + s;
+    for (const auto& [s, n] : statuses)
+      status += (status.empty() ? "" : ", ") + std::to_string(n) + " " + s;
     html += "<tr>";
-    for (const std::string& k : swept) html += "<td class=\"l\">" + Html(ParamText(c->params_json, k)) + "</td>";
+    for (const std::string& k : swept)
+      html += "<td class=\"l\">" + Html(ParamText(c->params_json, k)) + "</td>";
     html += "<td>" + std::to_string(c->runs.size()) + "</td><td>" + Fixed(c->final_score.mean, 1) +
             "</td><td>" +
             (c->final_score.n > 1 ? "&plusmn; " + Fixed(c->final_score.half_width, 1) : "&mdash;") +
-            "</td><td>" + (std::isnan(c->goal_share) ? "&mdash;" : Fixed(100 * c->goal_share, 0) + "%") +
+            "</td><td>" +
+            (std::isnan(c->goal_share) ? "&mdash;" : Fixed(100 * c->goal_share, 0) + "%") +
             "</td><td>" + Fixed(c->first_goal, 0) +
             (c->seeds_without_goal > 0
                  ? " (" + std::to_string(c->seeds_without_goal) +
@@ -247,7 +293,8 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
 
   if (!swept.empty()) html += "<h2>Sensitivity</h2>\n";
   for (const std::string& k : swept) {
-    Plot plot("Final score against " + k, k, "final score (last " + std::to_string(options.window) + ")");
+    Plot plot("Final score against " + k, k,
+              "final score (last " + std::to_string(options.window) + ")");
     std::vector<std::string> values;
     bool numeric = true;
     for (const Config& c : configs) {
@@ -259,9 +306,10 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
     for (size_t i = 0; i < configs.size(); ++i) {
       const Config& c = configs[i];
       const std::string v = ParamText(c.params_json, k);
-      const double x = numeric ? *ParseDouble(v)
-                               : static_cast<double>(std::find(values.begin(), values.end(), v) -
-                                                     values.begin());
+      const double x =
+          numeric
+              ? *ParseDouble(v)
+              : static_cast<double>(std::find(values.begin(), values.end(), v) - values.begin());
       plot.AddPoint(x, c.final_score.mean, c.final_score.half_width,
                     swept.size() == 1 ? PaletteColor(i) : PaletteColor(0));
     }

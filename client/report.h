@@ -18,6 +18,7 @@ namespace mcsweep {
 struct ReportOptions {
   int window = 100;        // moving-average window, and the "final" tail
   int64_t zoom_from = -1;  // >= 0: a second plot of the moving averages from this episode on
+  int max_curves = 10;     // configurations drawn per plot, the best by final score
 };
 
 // What a report is made of, read from a database or a coordinator.

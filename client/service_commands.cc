@@ -473,6 +473,10 @@ int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostre
   if (options.window < 1) {
     return Fail(err, "report", Status::InvalidArgument("--window: expected an integer >= 1"));
   }
+  if (options.max_curves < 1) {
+    return Fail(err, "report",
+                Status::InvalidArgument("--max-curves: expected an integer >= 1"));
+  }
   auto source = Source::Open(options.source);
   if (!source.ok()) return Fail(err, "report", source.status());
   ReportData data;
@@ -491,10 +495,22 @@ int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostre
   ReportOptions ro;
   ro.window = options.window;
   ro.zoom_from = options.zoom_from;
-  std::ofstream file(options.out, std::ios::trunc);
-  file << BuildReport(data, ro);
-  file.flush();
-  if (!file) return Fail(err, "report", Status::IoError("cannot write " + options.out));
+  ro.max_curves = options.max_curves;
+  // Written beside the target and renamed over it, so a failed write leaves no half report.
+  const std::string partial = options.out + ".partial";
+  {
+    std::ofstream file(partial, std::ios::trunc);
+    file << BuildReport(data, ro);
+    file.flush();
+    if (!file) {
+      std::remove(partial.c_str());
+      return Fail(err, "report", Status::IoError("cannot write " + options.out));
+    }
+  }
+  if (std::rename(partial.c_str(), options.out.c_str()) != 0) {
+    std::remove(partial.c_str());
+    return Fail(err, "report", Status::IoError("cannot write " + options.out));
+  }
   out << options.out << "\n";
   return 0;
 }

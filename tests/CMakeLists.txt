@@ -38,6 +38,7 @@ if(MCSWEEP_BUILD_TESTS)
   mcsweep_test(client_test
     client/cli_test.cc
     client/episode_csv_test.cc
+    client/report_test.cc
     client/results_format_test.cc
     client/shipped_sweeps_test.cc
     client/stats_test.cc

@@ -116,6 +116,17 @@ TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndCancelledJobs) {
   EXPECT_NE(text.find("Summary"), std::string::npos);
   EXPECT_EQ(Count(text, "class=\"plot\""), 1u);  // no swept parameter: no sensitivity plot
   EXPECT_EQ(RunMcsweep({"report", "9", "--db", db, "--out", html}).exit_code, 2);
+  const std::string other = (dir.path() / "other.html").string();
+  const auto bad = RunMcsweep({"report", "1", "--db", db, "--out", other, "--max-curves", "0"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--max-curves: expected an integer >= 1"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(other));
+  // A report that cannot be written fails and leaves nothing behind.
+  const std::string nowhere = (dir.path() / "no-such-dir" / "r.html").string();
+  const auto unwritable = RunMcsweep({"report", "1", "--db", db, "--out", nowhere});
+  EXPECT_EQ(unwritable.exit_code, 1);  // not bad input: a failure of the file system
+  EXPECT_NE(unwritable.err.find("cannot write " + nowhere), std::string::npos) << unwritable.err;
+  EXPECT_FALSE(std::filesystem::exists(nowhere + ".partial"));
 }
 
 }  // namespace

@@ -1,0 +1,111 @@
+// BuildReport on hand-made sweeps whose scores are known: which configurations are drawn, how the
+// curves are faceted, and the order of the summary.
+#include "client/report.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+namespace mcsweep {
+namespace {
+
+size_t Count(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+// One job per entry of `params` (a JSON object), with `episodes` episodes all scoring `score`.
+ReportData Sweep(const std::vector<std::pair<std::string, double>>& params, int episodes) {
+  ReportData data;
+  data.sweep.sweep_id = 1;
+  data.sweep.name = "hand-made";
+  data.sweep.algorithm = "qlearning";
+  int64_t id = 0;
+  for (const auto& [json, score] : params) {
+    JobResult job;
+    job.job_id = ++id;
+    job.params_json = json;
+    job.seed = 1;
+    job.status = "done";
+    job.episodes = episodes;
+    data.jobs.push_back(job);
+    for (int e = 0; e < episodes; ++e) {
+      EpisodeRow row;
+      row.episode = e;
+      row.total_reward = score;
+      row.steps = 100;
+      row.eval_reward = NAN;
+      data.episodes[job.job_id].push_back(row);
+    }
+    data.sweep.done += 1;
+    data.sweep.episodes_stored += episodes;
+  }
+  return data;
+}
+
+TEST(BuildReportTest, DrawsOnlyTheBestConfigurationsAndListsAllInTheSummary) {
+  std::vector<std::pair<std::string, double>> params;
+  for (int k = 1; k <= 15; ++k) {
+    // alpha = 0.01 ... 0.15; the score falls with alpha but for alpha = 0.02, the best.
+    params.push_back({"{\"alpha\":0." + std::string(k < 10 ? "0" : "") + std::to_string(k) + "}",
+                      k == 2 ? 0.0 : -10.0 * k});
+  }
+  ReportOptions options;
+  options.max_curves = 10;
+  const std::string html = BuildReport(Sweep(params, 20), options);
+  EXPECT_NE(html.find("the 10 best of 15 configurations"), std::string::npos);
+  // The legend names the ten drawn: alpha 0.01 to 0.10, the best of them 0.02.
+  EXPECT_EQ(Count(html, "class=\"legend\""), 10u);
+  EXPECT_NE(html.find(">alpha = 0.02</text>"), std::string::npos);
+  EXPECT_NE(html.find(">alpha = 0.10</text>"), std::string::npos);
+  EXPECT_EQ(html.find(">alpha = 0.11</text>"), std::string::npos);
+  EXPECT_EQ(html.find(">alpha = 0.15</text>"), std::string::npos);
+  // Ten faint runs and ten bold means: one series each (one seed, so no band).
+  EXPECT_EQ(Count(html, "class=\"series\""), 20u);
+  // The summary has all fifteen, the best first and the worst last.
+  const size_t table = html.find("<table>");
+  ASSERT_NE(table, std::string::npos);
+  EXPECT_EQ(Count(html.substr(table), "<tr>"), 16u);  // a header and fifteen rows
+  const size_t best = html.find("<td class=\"l\">0.02</td>", table);
+  const size_t second = html.find("<td class=\"l\">0.01</td>", table);
+  const size_t worst = html.find("<td class=\"l\">0.15</td>", table);
+  EXPECT_LT(best, second);
+  EXPECT_LT(second, worst);
+  EXPECT_NE(worst, std::string::npos);
+
+  // With room for all, all are drawn and nothing is said.
+  options.max_curves = 15;
+  const std::string all = BuildReport(Sweep(params, 20), options);
+  EXPECT_EQ(all.find("best of"), std::string::npos);
+  EXPECT_EQ(Count(all, "class=\"legend\""), 15u);
+}
+
+TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
+  std::vector<std::pair<std::string, double>> grid;
+  for (const char* alpha : {"0.1", "0.5", "0.9"}) {
+    for (const char* gamma : {"0.9", "1.0"}) {
+      grid.push_back({std::string("{\"alpha\":") + alpha + ",\"gamma\":" + gamma + "}", -100});
+    }
+  }
+  const std::string faceted = BuildReport(Sweep(grid, 5), ReportOptions{});
+  EXPECT_NE(faceted.find("Total reward per episode, alpha = 0.1<"), std::string::npos);
+  EXPECT_NE(faceted.find("Total reward per episode, alpha = 0.9<"), std::string::npos);
+  EXPECT_EQ(Count(faceted, "Total reward per episode"), 3u);
+
+  // A random search: every configuration has its own alpha, so one plot (of the best ten).
+  std::vector<std::pair<std::string, double>> random;
+  for (int k = 0; k < 30; ++k) {
+    random.push_back({"{\"alpha\":0." + std::to_string(100 + k) + ",\"gamma\":0." +
+                          std::to_string(900 + k % 7) + "}",
+                      -static_cast<double>(k)});
+  }
+  const std::string one = BuildReport(Sweep(random, 5), ReportOptions{});
+  EXPECT_EQ(Count(one, "Total reward per episode"), 1u);
+  EXPECT_NE(one.find("the 10 best of 30"), std::string::npos);
+  EXPECT_EQ(Count(one, "class=\"legend\""), 10u);
+}
+
+}  // namespace
+}  // namespace mcsweep
