@@ -43,7 +43,7 @@ struct Config {
   std::string label;  // the swept parameters: "alpha = 0.25, gamma = 0.9"
   std::string params_json;
   std::vector<const JobResult*> jobs;
-  std::vector<std::vector<EpisodeRow>> runs;  // one per job with episodes
+  std::vector<const std::vector<EpisodeRow>*> runs;  // one per job with episodes (not copied)
   // Across seeds, per episode: the mean of the seeds' moving averages and its 95% half-width.
   std::vector<double> x, mean, lo, hi, steps_mean;
   MeanInterval final_score;  // mean of the last `window` episodes, across seeds
@@ -58,7 +58,8 @@ void Summarise(Config& c, int window) {
   std::vector<std::vector<double>> ma, steps_ma;
   std::vector<double> finals, firsts, evals, secs;
   double goals = 0, counted = 0;
-  for (const auto& run : c.runs) {
+  for (const std::vector<EpisodeRow>* run_rows : c.runs) {
+    const std::vector<EpisodeRow>& run = *run_rows;
     std::vector<double> reward, steps;
     double first = NAN, last_eval = NAN, total_seconds = 0;
     for (const EpisodeRow& r : run) {
@@ -115,9 +116,9 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const std::stri
     if (c.x.empty()) continue;
     const std::string& color = PaletteColor(i);
     if (raw) {
-      for (const auto& run : c.runs) {
+      for (const std::vector<EpisodeRow>* run : c.runs) {
         std::vector<double> x, y;
-        for (const EpisodeRow& r : run) {
+        for (const EpisodeRow& r : *run) {
           x.push_back(static_cast<double>(r.episode));
           y.push_back(steps ? static_cast<double>(r.steps) : r.total_reward);
         }
@@ -184,7 +185,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
     }
     Config& c = configs[it->second];
     c.jobs.push_back(&j);
-    if (!episodes_of(j.job_id).empty()) c.runs.push_back(episodes_of(j.job_id));
+    if (!episodes_of(j.job_id).empty()) c.runs.push_back(&episodes_of(j.job_id));
   }
   for (Config& c : configs) Summarise(c, options.window);
 
