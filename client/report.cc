@@ -40,7 +40,8 @@ std::string Fixed(double v, int decimals) {
 
 // One configuration of the sweep: the jobs that differ only in their seed.
 struct Config {
-  std::string label;  // the swept parameters: "alpha = 0.25, gamma = 0.9"
+  std::string label;   // the swept parameters: "alpha = 0.25, gamma = 0.9"
+  std::string within;  // all but the first: "gamma = 0.9", the legend inside a facet
   std::string params_json;
   std::vector<const JobResult*> jobs;
   std::vector<const std::vector<EpisodeRow>*> runs;  // one per job with episodes (not copied)
@@ -109,7 +110,8 @@ void Summarise(Config& c, int window) {
 }
 
 std::string CurvePlot(const std::vector<const Config*>& configs, const std::string& title,
-                      const std::string& y_label, bool steps, bool raw, int64_t zoom_from) {
+                      const std::string& y_label, bool steps, bool raw, int64_t zoom_from,
+                      bool faceted) {
   Plot plot(title, "episode", y_label);
   for (size_t i = 0; i < configs.size(); ++i) {
     const Config& c = *configs[i];
@@ -126,7 +128,7 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const std::stri
       }
     }
     if (!steps && c.runs.size() > 1) plot.AddBand(c.x, c.lo, c.hi, color);
-    plot.AddLine(c.x, steps ? c.steps_mean : c.mean, color, 2.0, 1.0, c.label);
+    plot.AddLine(c.x, steps ? c.steps_mean : c.mean, color, 2.0, 1.0, faceted ? c.within : c.label);
   }
   if (zoom_from >= 0 && !configs.empty()) {
     double last = 0;
@@ -178,7 +180,9 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
       Config c;
       c.params_json = j.params_json;
       for (const std::string& k : swept) {
-        c.label += (c.label.empty() ? "" : ", ") + k + " = " + ParamText(j.params_json, k);
+        const std::string part = k + " = " + ParamText(j.params_json, k);
+        c.label += (c.label.empty() ? "" : ", ") + part;
+        if (k != swept[0]) c.within += (c.within.empty() ? "" : ", ") + part;
       }
       if (c.label.empty()) c.label = sweep.name;
       configs.push_back(std::move(c));
@@ -247,14 +251,16 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
           std::to_string(group.size()) + " best of " + std::to_string(all.size()) +
           " configurations by final score are drawn (--max-curves); the summary lists all.</p>\n";
     }
-    html += CurvePlot(group, "Total reward per episode" + suffix, "total reward", false, true, -1);
+    const bool faceted = !facet.empty();
+    html += CurvePlot(group, "Total reward per episode" + suffix, "total reward", false, true, -1,
+                      faceted);
     if (options.zoom_from >= 0) {
       html += CurvePlot(group,
                         "Moving average from episode " + std::to_string(options.zoom_from) + suffix,
-                        "total reward", false, false, options.zoom_from);
+                        "total reward", false, false, options.zoom_from, faceted);
     }
     if (sweep.algorithm == "a2c") {
-      html += CurvePlot(group, "Steps per episode" + suffix, "steps", true, false, -1);
+      html += CurvePlot(group, "Steps per episode" + suffix, "steps", true, false, -1, faceted);
     }
   }
 

@@ -93,6 +93,8 @@ TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
   EXPECT_NE(faceted.find("Total reward per episode, alpha = 0.1<"), std::string::npos);
   EXPECT_NE(faceted.find("Total reward per episode, alpha = 0.9<"), std::string::npos);
   EXPECT_EQ(Count(faceted, "Total reward per episode"), 3u);
+  EXPECT_EQ(Count(faceted, ">gamma = 0.9</text>"), 3u);  // the legend inside each facet
+  EXPECT_EQ(faceted.find(">alpha = 0.1, gamma = 0.9</text>"), std::string::npos);
 
   // A random search: every configuration has its own alpha, so one plot (of the best ten).
   std::vector<std::pair<std::string, double>> random;
@@ -105,6 +107,7 @@ TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
   EXPECT_EQ(Count(one, "Total reward per episode"), 1u);
   EXPECT_NE(one.find("the 10 best of 30"), std::string::npos);
   EXPECT_EQ(Count(one, "class=\"legend\""), 10u);
+  EXPECT_NE(one.find(">alpha = 0.100, gamma = 0.900</text>"), std::string::npos);  // the best
 }
 
 }  // namespace

@@ -100,7 +100,9 @@ TEST(ReportTest, TwoSweptParametersGetOnePlotPerValueOfTheFirst) {
   EXPECT_EQ(Count(text, "class=\"plot\""), 4u);  // curves per alpha, sensitivity per axis
   EXPECT_NE(text.find("Total reward per episode, alpha = 0.25"), std::string::npos);
   EXPECT_NE(text.find("Total reward per episode, alpha = 0.5"), std::string::npos);
-  EXPECT_NE(text.find("alpha = 0.5, gamma = 1.0"), std::string::npos);  // legend entries
+  // Inside a facet the legend names what varies there.
+  EXPECT_EQ(Count(text, ">gamma = 1.0</text>"), 2u);
+  EXPECT_EQ(text.find("alpha = 0.5, gamma = 1.0</text>"), std::string::npos);
 }
 
 TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndCancelledJobs) {
