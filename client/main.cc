@@ -1,12 +1,12 @@
 // The `mcsweep` command line: parses arguments with CLI11 and hands each subcommand's options to
 // its Run function (commands.h). Usage errors exit 2, like bad input.
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <csignal>
 #include <iostream>
-
-#include <spdlog/sinks/stdout_color_sinks.h>
-#include <spdlog/spdlog.h>
 
 #include "client/commands.h"
 #include "common/params.h"
@@ -34,7 +34,8 @@ void AddClientKeyOptions(CLI::App* cmd, mcsweep::ClientKeyOptions* keys) {
 // --coordinator / --db / --timeout on a query command.
 void AddSourceOptions(CLI::App* cmd, mcsweep::SourceOptions* source) {
   AddClientKeyOptions(cmd, &source->keys);
-  cmd->add_option("--coordinator", source->coordinator, "coordinator endpoint, e.g. tcp://host:5555");
+  cmd->add_option("--coordinator", source->coordinator,
+                  "coordinator endpoint, e.g. tcp://host:5555");
   cmd->add_option("--db", source->db, "read a results database file instead");
   cmd->add_option("--timeout-ms", source->timeout_ms, "how long to wait for the coordinator")
       ->capture_default_str();
@@ -48,8 +49,8 @@ std::string TrainerParamsHelp() {
     for (const mcsweep::ParamSpec& p : info.params) {
       std::string line = "    " + p.name;
       line.resize(std::max<size_t>(line.size() + 1, 22), ' ');
-      line += "default " + mcsweep::FormatParamValue(p.default_value) + "; " + p.Allowed() +
-              "; " + p.help + "\n";
+      line += "default " + mcsweep::FormatParamValue(p.default_value) + "; " + p.Allowed() + "; " +
+              p.help + "\n";
       text += line;
     }
   }
@@ -68,7 +69,8 @@ int main(int argc, char** argv) {
   train_cmd->add_option("--set", train.sets, "override a parameter: key=value (repeatable)");
   train_cmd->add_option("--episodes", train.episodes, "number of training episodes");
   train_cmd->add_option("--max-steps", train.max_steps, "step limit per episode");
-  train_cmd->add_option("--seed", train.seed, "random seed (non-negative integer)")->capture_default_str();
+  train_cmd->add_option("--seed", train.seed, "random seed (non-negative integer)")
+      ->capture_default_str();
   train_cmd->add_option("--out", train.out, "write the CSV here instead of stdout");
   train_cmd->add_flag("--quiet", train.quiet, "no summary line on stderr");
   train_cmd->footer(TrainerParamsHelp());
@@ -172,8 +174,7 @@ int main(int argc, char** argv) {
   report_cmd->add_option("sweep", report.sweep_id, "sweep id")->required();
   AddSourceOptions(report_cmd, &report.source);
   report_cmd->add_option("--out", report.out, "the HTML file to write")->capture_default_str();
-  report_cmd->add_option("--window", report.window, "moving-average window")
-      ->capture_default_str();
+  report_cmd->add_option("--window", report.window, "moving-average window")->capture_default_str();
   report_cmd->add_option("--zoom-from", report.zoom_from,
                          "also plot the moving averages from this episode on");
   report_cmd

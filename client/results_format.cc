@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <cstdio>
+#include <functional>
 #include <map>
 #include <set>
 
@@ -27,8 +27,10 @@ std::vector<std::pair<std::string, std::string>> JsonFields(const std::string& j
     for (; end < json.size(); ++end) {
       const char c = json[end];
       if (in_string) {
-        if (c == '\\') ++end;
-        else if (c == '"') in_string = false;
+        if (c == '\\')
+          ++end;
+        else if (c == '"')
+          in_string = false;
       } else if (c == '"') {
         in_string = true;
       } else if (c == '[') {
@@ -111,8 +113,9 @@ std::string FormatResults(const std::vector<JobResult>& jobs, const std::string&
              ",\"episodes_stored\":" + std::to_string(j.episodes) +
              ",\"final_moving_average\":" + JsonNumber(j.final_moving_average) +
              ",\"best_reward\":" + JsonNumber(j.best_reward) +
-             ",\"seconds\":" + JsonNumber(j.seconds) + ",\"attempts\":" +
-             std::to_string(j.attempts) + ",\"error\":" + JsonQuote(j.error) + "}";
+             ",\"seconds\":" + JsonNumber(j.seconds) +
+             ",\"attempts\":" + std::to_string(j.attempts) + ",\"error\":" + JsonQuote(j.error) +
+             "}";
     }
     return out + (jobs.empty() ? "]\n" : "\n]\n");
   }
@@ -131,10 +134,11 @@ std::string FormatResults(const std::vector<JobResult>& jobs, const std::string&
       out += std::to_string(j.job_id);
       for (const std::string& k : keys) out += "," + CsvField(fields[k]);
       out += "," + std::to_string(j.seed) + "," + j.status + "," + std::to_string(j.episodes) +
-             "," + (std::isnan(j.final_moving_average) ? "" : FormatDouble(j.final_moving_average)) +
+             "," +
+             (std::isnan(j.final_moving_average) ? "" : FormatDouble(j.final_moving_average)) +
              "," + (std::isnan(j.best_reward) ? "" : FormatDouble(j.best_reward)) + "," +
-             FormatDouble(j.seconds) + "," + std::to_string(j.attempts) + "," +
-             CsvField(j.error) + "\n";
+             FormatDouble(j.seconds) + "," + std::to_string(j.attempts) + "," + CsvField(j.error) +
+             "\n";
     }
     return out;
   }
@@ -237,9 +241,9 @@ EpisodeExporter::EpisodeExporter(std::ostream& out, std::string format,
   for (const JobResult& j : jobs) jobs_[j.job_id] = j;
   // A parameter named like an episode column (epsilon: the initial rate, beside the episode's
   // own) is exported as param_<name>, so no column name appears twice.
-  static const std::set<std::string> kEpisodeColumns = {
-      "job_id", "seed", "episode", "total_reward", "steps", "reached_goal", "epsilon",
-      "seconds", "eval_reward"};
+  static const std::set<std::string> kEpisodeColumns = {"job_id",       "seed",    "episode",
+                                                        "total_reward", "steps",   "reached_goal",
+                                                        "epsilon",      "seconds", "eval_reward"};
   for (const std::string& k : keys_) {
     names_[k] = kEpisodeColumns.count(k) != 0 ? "param_" + k : k;
   }
@@ -274,10 +278,9 @@ void EpisodeExporter::Row(int64_t job_id, const EpisodeRow& r) {
     params += "," + JsonQuote(name == names_.end() ? k : name->second) + ":" +
               (is_text ? JsonQuote(v) : v);
   }
-  out_ << (first_ ? "\n" : ",\n") << "{\"job_id\":" << job_id << params
-       << ",\"seed\":" << job.seed << ",\"episode\":" << r.episode
-       << ",\"total_reward\":" << FormatDouble(r.total_reward) << ",\"steps\":" << r.steps
-       << ",\"reached_goal\":" << (r.reached_goal ? "true" : "false")
+  out_ << (first_ ? "\n" : ",\n") << "{\"job_id\":" << job_id << params << ",\"seed\":" << job.seed
+       << ",\"episode\":" << r.episode << ",\"total_reward\":" << FormatDouble(r.total_reward)
+       << ",\"steps\":" << r.steps << ",\"reached_goal\":" << (r.reached_goal ? "true" : "false")
        << ",\"epsilon\":" << JsonNumber(r.epsilon) << ",\"seconds\":" << FormatDouble(r.seconds)
        << ",\"eval_reward\":" << JsonNumber(r.eval_reward) << "}";
   first_ = false;
@@ -290,9 +293,9 @@ void EpisodeExporter::Finish() {
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
   std::vector<std::vector<std::string>> rows;
   for (const SweepCounts& s : sweeps) {
-    const double pct =
-        s.episodes_total > 0 ? 100.0 * static_cast<double>(s.episodes_stored) / s.episodes_total
-                             : 0.0;
+    const double pct = s.episodes_total > 0
+                           ? 100.0 * static_cast<double>(s.episodes_stored) / s.episodes_total
+                           : 0.0;
     rows.push_back({std::to_string(s.sweep_id), s.name, s.algorithm, std::to_string(s.queued),
                     std::to_string(s.running), std::to_string(s.done), std::to_string(s.failed),
                     std::to_string(s.cancelled),

@@ -50,9 +50,12 @@ int Fail(std::ostream& err, const std::string& command, const Status& s) {
 // A coordinator's Error reply as a Status: bad requests are bad input.
 Status FromWireError(const wire::Error& e) {
   switch (e.code()) {
-    case wire::Error::BAD_REQUEST: return Status::InvalidArgument(e.message());
-    case wire::Error::NOT_FOUND: return Status::NotFound(e.message());
-    default: return Status::Internal(e.message());
+    case wire::Error::BAD_REQUEST:
+      return Status::InvalidArgument(e.message());
+    case wire::Error::NOT_FOUND:
+      return Status::NotFound(e.message());
+    default:
+      return Status::Internal(e.message());
   }
 }
 
@@ -211,9 +214,8 @@ std::string ProgressLine(const SweepCounts& c, double rate) {
                 "episodes/s, ETA %s",
                 static_cast<long long>(c.done), static_cast<long long>(jobs),
                 static_cast<long long>(c.running), static_cast<long long>(c.failed),
-                static_cast<long long>(c.episodes_stored),
-                static_cast<long long>(c.episodes_total), rate,
-                Eta(rate > 0 ? (c.episodes_total - c.episodes_stored) / rate : NAN).c_str());
+                static_cast<long long>(c.episodes_stored), static_cast<long long>(c.episodes_total),
+                rate, Eta(rate > 0 ? (c.episodes_total - c.episodes_stored) / rate : NAN).c_str());
   return buf;
 }
 
@@ -248,8 +250,8 @@ int RunKeygen(const std::string& name, std::ostream& out, std::ostream& err) {
   if (!keys.ok()) return Fail(err, "keygen", keys.status());
   const Status s = WriteKeyFiles(name, *keys);
   if (!s.ok()) return Fail(err, "keygen", s);
-  out << name << ".key (secret, keep it private) and " << name << ".pub (give it out): "
-      << keys->public_key << "\n";
+  out << name << ".key (secret, keep it private) and " << name
+      << ".pub (give it out): " << keys->public_key << "\n";
   return 0;
 }
 
@@ -267,7 +269,8 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::a
     security.keys = *keys;
     for (const std::string& path : options.curve_allow) {
       auto allowed = ReadKeyFile(path);
-      if (!allowed.ok()) return Fail(err, "coordinator", allowed.status().WithContext("--curve-allow"));
+      if (!allowed.ok())
+        return Fail(err, "coordinator", allowed.status().WithContext("--curve-allow"));
       security.allowed.insert(allowed->public_key);
     }
   } else if (!options.curve_allow.empty()) {
@@ -340,8 +343,8 @@ int RunSubmit(const SubmitOptions& options, std::ostream& out, std::ostream& err
   if (!reply->has_submit_reply()) return Fail(err, "submit", Status::Internal("unexpected reply"));
   out << reply->submit_reply().sweep_id() << "\n";
   err << "sweep " << reply->submit_reply().sweep_id() << ": " << reply->submit_reply().jobs()
-      << " jobs" << (reply->submit_reply().existing() ? " (already submitted; --new for another)"
-                                                       : " queued")
+      << " jobs"
+      << (reply->submit_reply().existing() ? " (already submitted; --new for another)" : " queued")
       << "\n";
   return 0;
 }
@@ -442,9 +445,9 @@ int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err
     return Fail(err, "export", Status::InvalidArgument("say what to export: --episodes"));
   }
   if (options.format != "csv" && options.format != "json") {
-    return Fail(err, "export",
-                Status::InvalidArgument("--format: expected csv or json, got '" +
-                                        options.format + "'"));
+    return Fail(
+        err, "export",
+        Status::InvalidArgument("--format: expected csv or json, got '" + options.format + "'"));
   }
   auto source = Source::Open(options.source);
   if (!source.ok()) return Fail(err, "export", source.status());
@@ -474,8 +477,7 @@ int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostre
     return Fail(err, "report", Status::InvalidArgument("--window: expected an integer >= 1"));
   }
   if (options.max_curves < 1) {
-    return Fail(err, "report",
-                Status::InvalidArgument("--max-curves: expected an integer >= 1"));
+    return Fail(err, "report", Status::InvalidArgument("--max-curves: expected an integer >= 1"));
   }
   auto source = Source::Open(options.source);
   if (!source.ok()) return Fail(err, "report", source.status());
@@ -581,8 +583,7 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   auto reply = Request(ctx, endpoint, req, 60000);
   if (!reply.ok() || reply->has_error()) {
     shutdown();
-    return Fail(err, "run",
-                reply.ok() ? FromWireError(reply->error()) : reply.status());
+    return Fail(err, "run", reply.ok() ? FromWireError(reply->error()) : reply.status());
   }
   const int64_t sweep_id = reply->submit_reply().sweep_id();
   err << "sweep " << sweep_id << " '" << spec->name << "': " << expanded->size() << " jobs on "

@@ -67,8 +67,7 @@ int RunTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) 
   }
   const auto seed = ParseInt(options.seed);
   if (!seed || *seed < 0) {
-    err << "mcsweep train: --seed: expected a non-negative integer, got '" << options.seed
-        << "'\n";
+    err << "mcsweep train: --seed: expected a non-negative integer, got '" << options.seed << "'\n";
     return 2;
   }
 
