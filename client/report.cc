@@ -140,6 +140,21 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const std::stri
   return plot.Svg();
 }
 
+// The values `key` takes across `configs`, in order of first appearance.
+std::vector<std::string> DistinctValues(const std::vector<Config>& configs,
+                                        const std::string& key) {
+  std::vector<std::string> values;
+  for (const Config& c : configs) {
+    const std::string v = ParamText(c.params_json, key);
+    if (std::find(values.begin(), values.end(), v) == values.end()) values.push_back(v);
+  }
+  return values;
+}
+
+size_t IndexOf(const std::vector<std::string>& values, const std::string& v) {
+  return static_cast<size_t>(std::find(values.begin(), values.end(), v) - values.begin());
+}
+
 // Better final score first; configurations without one last.
 bool ScoresHigher(const Config* a, const Config* b) {
   const double x = a->final_score.mean, y = b->final_score.mean;
@@ -217,15 +232,8 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   // With two or more swept parameters and few values of the first, one set of curves per value
   // of the first, so a grid of dozens of configurations does not crowd one plot.
   std::vector<std::pair<std::string, std::vector<const Config*>>> facets;
-  std::vector<std::string> first_values;
-  if (swept.size() >= 2) {
-    for (const Config& c : configs) {
-      const std::string v = ParamText(c.params_json, swept[0]);
-      if (std::find(first_values.begin(), first_values.end(), v) == first_values.end()) {
-        first_values.push_back(v);
-      }
-    }
-  }
+  const std::vector<std::string> first_values =
+      swept.size() >= 2 ? DistinctValues(configs, swept[0]) : std::vector<std::string>{};
   if (!first_values.empty() && first_values.size() <= kMaxFacets) {
     for (const std::string& v : first_values)
       facets.emplace_back(swept[0] + " = " + v, std::vector<const Config*>{});
@@ -302,23 +310,34 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   for (const std::string& k : swept) {
     Plot plot("Final score against " + k, k,
               "final score (last " + std::to_string(options.window) + ")");
-    std::vector<std::string> values;
-    bool numeric = true;
-    for (const Config& c : configs) {
-      const std::string v = ParamText(c.params_json, k);
-      if (std::find(values.begin(), values.end(), v) == values.end()) values.push_back(v);
-      numeric = numeric && ParseDouble(v).has_value();
-    }
+    const std::vector<std::string> values = DistinctValues(configs, k);
+    const bool numeric = std::all_of(values.begin(), values.end(), [](const std::string& v) {
+      return ParseDouble(v).has_value();
+    });
     if (!numeric) plot.SetXCategories(values);
+    // With more swept parameters, the points are coloured by another one (the second when this
+    // is the first, else the first) and set side by side, so those at one x can be told apart.
+    std::string by;
+    if (swept.size() >= 2) by = k == swept[0] ? swept[1] : swept[0];
+    const std::vector<std::string> by_values =
+        by.empty() ? std::vector<std::string>{} : DistinctValues(configs, by);
+    if (by_values.size() > kMaxFacets) by.clear();
+    std::vector<bool> named(by_values.size(), false);
     for (size_t i = 0; i < configs.size(); ++i) {
       const Config& c = configs[i];
       const std::string v = ParamText(c.params_json, k);
-      const double x =
-          numeric
-              ? *ParseDouble(v)
-              : static_cast<double>(std::find(values.begin(), values.end(), v) - values.begin());
-      plot.AddPoint(x, c.final_score.mean, c.final_score.half_width,
-                    swept.size() == 1 ? PaletteColor(i) : PaletteColor(0));
+      const double x = numeric ? *ParseDouble(v) : static_cast<double>(IndexOf(values, v));
+      if (by.empty()) {
+        plot.AddPoint(x, c.final_score.mean, c.final_score.half_width,
+                      swept.size() == 1 ? PaletteColor(i) : PaletteColor(0));
+        continue;
+      }
+      const std::string w = ParamText(c.params_json, by);
+      const size_t j = IndexOf(by_values, w);
+      const double offset = (static_cast<double>(j) - (by_values.size() - 1) / 2.0) * 6.0;
+      plot.AddPoint(x, c.final_score.mean, c.final_score.half_width, PaletteColor(j),
+                    named[j] ? "" : by + " = " + w, offset);
+      named[j] = true;
     }
     html += plot.Svg();
   }

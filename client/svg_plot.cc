@@ -156,8 +156,8 @@ void Plot::AddBand(const std::vector<double>& x, const std::vector<double>& lo,
 }
 
 void Plot::AddPoint(double x, double y, double err, const std::string& color,
-                    const std::string& legend) {
-  points_.push_back({x, y, err, color});
+                    const std::string& legend, double offset_px) {
+  points_.push_back({x, y, err, offset_px, color});
   if (!legend.empty()) legend_.emplace_back(color, legend);
 }
 
@@ -300,13 +300,13 @@ std::string Plot::Svg() const {
   }
   for (const Point& p : points_) {
     if (!std::isfinite(p.y)) continue;
+    const std::string cx = Num(sx(p.x) + p.offset_px);
     if (p.err > 0) {
-      svg += "<line x1=\"" + Num(sx(p.x)) + "\" y1=\"" + Num(sy(p.y - p.err)) + "\" x2=\"" +
-             Num(sx(p.x)) + "\" y2=\"" + Num(sy(p.y + p.err)) + "\" stroke=\"" + p.color +
-             "\" stroke-width=\"1.5\"/>\n";
+      svg += "<line x1=\"" + cx + "\" y1=\"" + Num(sy(p.y - p.err)) + "\" x2=\"" + cx + "\" y2=\"" +
+             Num(sy(p.y + p.err)) + "\" stroke=\"" + p.color + "\" stroke-width=\"1.5\"/>\n";
     }
-    svg += "<circle class=\"point\" cx=\"" + Num(sx(p.x)) + "\" cy=\"" + Num(sy(p.y)) +
-           "\" r=\"4\" fill=\"" + p.color + "\"/>\n";
+    svg += "<circle class=\"point\" cx=\"" + cx + "\" cy=\"" + Num(sy(p.y)) + "\" r=\"4\" fill=\"" +
+           p.color + "\"/>\n";
   }
   svg += "</svg>\n";
   for (size_t i = 0; i < legend_.size(); ++i) {

@@ -48,8 +48,10 @@ class Plot {
                double width, double opacity, const std::string& legend = "");
   void AddBand(const std::vector<double>& x, const std::vector<double>& lo,
                const std::vector<double>& hi, const std::string& color, double opacity = 0.18);
+  // A point with an error bar of +-err; `offset_px` moves it sideways on screen (to set points
+  // that share an x side by side).
   void AddPoint(double x, double y, double err, const std::string& color,
-                const std::string& legend = "");
+                const std::string& legend = "", double offset_px = 0);
   // Shows only x in [lo, hi] (a zoom); by default the data decide.
   void SetXRange(double lo, double hi);
   // Labels for integer x positions 0, 1, ... (a categorical axis).
@@ -69,7 +71,7 @@ class Plot {
     double opacity;
   };
   struct Point {
-    double x, y, err;
+    double x, y, err, offset_px;
     std::string color;
   };
 

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 #include <string>
 
 namespace mcsweep {
@@ -93,8 +94,24 @@ TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
   EXPECT_NE(faceted.find("Total reward per episode, alpha = 0.1<"), std::string::npos);
   EXPECT_NE(faceted.find("Total reward per episode, alpha = 0.9<"), std::string::npos);
   EXPECT_EQ(Count(faceted, "Total reward per episode"), 3u);
-  EXPECT_EQ(Count(faceted, ">gamma = 0.9</text>"), 3u);  // the legend inside each facet
+  const std::string curves = faceted.substr(0, faceted.find("<h2>Summary"));
+  EXPECT_EQ(Count(curves, ">gamma = 0.9</text>"), 3u);  // the legend inside each facet
   EXPECT_EQ(faceted.find(">alpha = 0.1, gamma = 0.9</text>"), std::string::npos);
+
+  // In the sensitivity plots the points are coloured by the other parameter, named in a legend,
+  // and those at one x set side by side: twelve circles (six per plot) at twelve places.
+  EXPECT_EQ(Count(faceted, ">gamma = 0.9</text>"), 3u + 1u);
+  EXPECT_EQ(Count(faceted, ">alpha = 0.5</text>"), 1u);
+  std::set<std::string> places;
+  size_t circles = 0;
+  for (size_t at = faceted.find("<circle"); at != std::string::npos;
+       at = faceted.find("<circle", at + 1)) {
+    const size_t cx = faceted.find("cx=", at);
+    places.insert(faceted.substr(cx, faceted.find(" r=", cx) - cx));
+    ++circles;
+  }
+  EXPECT_EQ(circles, 12u);
+  EXPECT_EQ(places.size(), 12u);
 
   // A random search: every configuration has its own alpha, so one plot (of the best ten).
   std::vector<std::pair<std::string, double>> random;
@@ -106,7 +123,7 @@ TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
   const std::string one = BuildReport(Sweep(random, 5), ReportOptions{});
   EXPECT_EQ(Count(one, "Total reward per episode"), 1u);
   EXPECT_NE(one.find("the 10 best of 30"), std::string::npos);
-  EXPECT_EQ(Count(one, "class=\"legend\""), 10u);
+  EXPECT_EQ(Count(one.substr(0, one.find("<h2>Summary")), "class=\"legend\""), 10u);
   EXPECT_NE(one.find(">alpha = 0.100, gamma = 0.900</text>"), std::string::npos);  // the best
 }
 

@@ -101,7 +101,7 @@ TEST(ReportTest, TwoSweptParametersGetOnePlotPerValueOfTheFirst) {
   EXPECT_NE(text.find("Total reward per episode, alpha = 0.25"), std::string::npos);
   EXPECT_NE(text.find("Total reward per episode, alpha = 0.5"), std::string::npos);
   // Inside a facet the legend names what varies there.
-  EXPECT_EQ(Count(text, ">gamma = 1.0</text>"), 2u);
+  EXPECT_EQ(Count(text.substr(0, text.find("<h2>Summary")), ">gamma = 1.0</text>"), 2u);
   EXPECT_EQ(text.find("alpha = 0.5, gamma = 1.0</text>"), std::string::npos);
 }
 
