@@ -31,11 +31,17 @@ std::string Html(const std::string& s) {
   return out;
 }
 
-std::string Fixed(double v, int decimals) {
-  if (!std::isfinite(v)) return "&mdash;";
+// Plain text, for tooltips (which are escaped): "none" for a missing value.
+std::string Plain(double v, int decimals) {
+  if (!std::isfinite(v)) return "none";
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
   return buf;
+}
+
+// HTML, for the table: a dash for a missing value.
+std::string Fixed(double v, int decimals) {
+  return std::isfinite(v) ? Plain(v, decimals) : "&mdash;";
 }
 
 // One configuration of the sweep: the jobs that differ only in their seed.
@@ -45,6 +51,7 @@ struct Config {
   std::string params_json;
   std::vector<const JobResult*> jobs;
   std::vector<const std::vector<EpisodeRow>*> runs;  // one per job with episodes (not copied)
+  std::vector<uint64_t> run_seeds;                   // the seed of each of `runs`
   // Across seeds, per episode: the mean of the seeds' moving averages and its 95% half-width.
   std::vector<double> x, mean, lo, hi, steps_mean;
   MeanInterval final_score;  // mean of the last `window` episodes, across seeds
@@ -118,17 +125,21 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const std::stri
     if (c.x.empty()) continue;
     const std::string& color = PaletteColor(i);
     if (raw) {
-      for (const std::vector<EpisodeRow>* run : c.runs) {
+      for (size_t r = 0; r < c.runs.size(); ++r) {
         std::vector<double> x, y;
-        for (const EpisodeRow& r : *run) {
-          x.push_back(static_cast<double>(r.episode));
-          y.push_back(steps ? static_cast<double>(r.steps) : r.total_reward);
+        for (const EpisodeRow& row : *c.runs[r]) {
+          x.push_back(static_cast<double>(row.episode));
+          y.push_back(steps ? static_cast<double>(row.steps) : row.total_reward);
         }
-        plot.AddLine(x, y, color, 0.6, 0.18);
+        plot.AddLine(x, y, color, 0.6, 0.18, "",
+                     c.label + ", seed " + std::to_string(c.run_seeds[r]));
       }
     }
     if (!steps && c.runs.size() > 1) plot.AddBand(c.x, c.lo, c.hi, color);
-    plot.AddLine(c.x, steps ? c.steps_mean : c.mean, color, 2.0, 1.0, faceted ? c.within : c.label);
+    plot.AddLine(c.x, steps ? c.steps_mean : c.mean, color, 2.0, 1.0, faceted ? c.within : c.label,
+                 c.label + ": mean of " + std::to_string(c.runs.size()) +
+                     (c.runs.size() == 1 ? " run" : " runs") + ", final score " +
+                     Plain(c.final_score.mean, 1));
   }
   if (zoom_from >= 0 && !configs.empty()) {
     double last = 0;
@@ -204,7 +215,10 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
     }
     Config& c = configs[it->second];
     c.jobs.push_back(&j);
-    if (!episodes_of(j.job_id).empty()) c.runs.push_back(&episodes_of(j.job_id));
+    if (!episodes_of(j.job_id).empty()) {
+      c.runs.push_back(&episodes_of(j.job_id));
+      c.run_seeds.push_back(j.seed);
+    }
   }
   for (Config& c : configs) Summarise(c, options.window);
 
@@ -327,16 +341,20 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
       const Config& c = configs[i];
       const std::string v = ParamText(c.params_json, k);
       const double x = numeric ? *ParseDouble(v) : static_cast<double>(IndexOf(values, v));
+      const std::string tooltip =
+          c.label + ": " + Plain(c.final_score.mean, 1) +
+          (c.final_score.n > 1 ? " ± " + Plain(c.final_score.half_width, 1) : "") + " over " +
+          std::to_string(c.runs.size()) + (c.runs.size() == 1 ? " seed" : " seeds");
       if (by.empty()) {
         plot.AddPoint(x, c.final_score.mean, c.final_score.half_width,
-                      swept.size() == 1 ? PaletteColor(i) : PaletteColor(0));
+                      swept.size() == 1 ? PaletteColor(i) : PaletteColor(0), "", 0, tooltip);
         continue;
       }
       const std::string w = ParamText(c.params_json, by);
       const size_t j = IndexOf(by_values, w);
       const double offset = (static_cast<double>(j) - (by_values.size() - 1) / 2.0) * 6.0;
       plot.AddPoint(x, c.final_score.mean, c.final_score.half_width, PaletteColor(j),
-                    named[j] ? "" : by + " = " + w, offset);
+                    named[j] ? "" : by + " = " + w, offset, tooltip);
       named[j] = true;
     }
     html += plot.Svg();

@@ -39,6 +39,12 @@ std::string Escape(const std::string& s) {
   return out;
 }
 
+// Ends an element's start tag: self-closed, or holding a <title> shown on hover.
+std::string Closing(const std::string& element, const std::string& tooltip) {
+  if (tooltip.empty()) return "/>\n";
+  return "><title>" + Escape(tooltip) + "</title></" + element + ">\n";
+}
+
 constexpr int kLeft = 70, kRight = 20, kTop = 34, kBottom = 46;
 
 }  // namespace
@@ -145,8 +151,8 @@ Plot::Plot(std::string title, std::string x_label, std::string y_label, int widt
 
 void Plot::AddLine(const std::vector<double>& x, const std::vector<double>& y,
                    const std::string& color, double width, double opacity,
-                   const std::string& legend) {
-  lines_.push_back({x, y, color, width, opacity});
+                   const std::string& legend, const std::string& tooltip) {
+  lines_.push_back({x, y, color, width, opacity, tooltip});
   if (!legend.empty()) legend_.emplace_back(color, legend);
 }
 
@@ -156,8 +162,8 @@ void Plot::AddBand(const std::vector<double>& x, const std::vector<double>& lo,
 }
 
 void Plot::AddPoint(double x, double y, double err, const std::string& color,
-                    const std::string& legend, double offset_px) {
-  points_.push_back({x, y, err, offset_px, color});
+                    const std::string& legend, double offset_px, const std::string& tooltip) {
+  points_.push_back({x, y, err, offset_px, color, tooltip});
   if (!legend.empty()) legend_.emplace_back(color, legend);
 }
 
@@ -296,7 +302,7 @@ std::string Plot::Svg() const {
     if (pts.empty()) continue;
     svg += "<path class=\"series\" d=\"" + PathData(pts) + "\" fill=\"none\" stroke=\"" + l.color +
            "\" stroke-width=\"" + Num(l.width) + "\" stroke-opacity=\"" + Num(l.opacity) +
-           "\" stroke-linejoin=\"round\" stroke-linecap=\"round\"/>\n";
+           "\" stroke-linejoin=\"round\" stroke-linecap=\"round\"" + Closing("path", l.tooltip);
   }
   for (const Point& p : points_) {
     if (!std::isfinite(p.y)) continue;
@@ -306,7 +312,7 @@ std::string Plot::Svg() const {
              Num(sy(p.y + p.err)) + "\" stroke=\"" + p.color + "\" stroke-width=\"1.5\"/>\n";
     }
     svg += "<circle class=\"point\" cx=\"" + cx + "\" cy=\"" + Num(sy(p.y)) + "\" r=\"4\" fill=\"" +
-           p.color + "\"/>\n";
+           p.color + "\"" + Closing("circle", p.tooltip);
   }
   svg += "</svg>\n";
   for (size_t i = 0; i < legend_.size(); ++i) {

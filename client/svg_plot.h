@@ -44,14 +44,17 @@ class Plot {
   Plot(std::string title, std::string x_label, std::string y_label, int width = 880,
        int height = 340);
 
+  // `tooltip`, when given, is shown on hovering the line (an SVG <title>, no script).
   void AddLine(const std::vector<double>& x, const std::vector<double>& y, const std::string& color,
-               double width, double opacity, const std::string& legend = "");
+               double width, double opacity, const std::string& legend = "",
+               const std::string& tooltip = "");
   void AddBand(const std::vector<double>& x, const std::vector<double>& lo,
                const std::vector<double>& hi, const std::string& color, double opacity = 0.18);
   // A point with an error bar of +-err; `offset_px` moves it sideways on screen (to set points
   // that share an x side by side).
   void AddPoint(double x, double y, double err, const std::string& color,
-                const std::string& legend = "", double offset_px = 0);
+                const std::string& legend = "", double offset_px = 0,
+                const std::string& tooltip = "");
   // Shows only x in [lo, hi] (a zoom); by default the data decide.
   void SetXRange(double lo, double hi);
   // Labels for integer x positions 0, 1, ... (a categorical axis).
@@ -64,6 +67,7 @@ class Plot {
     std::vector<double> x, y;
     std::string color;
     double width, opacity;
+    std::string tooltip;
   };
   struct BandData {
     std::vector<double> x, lo, hi;
@@ -72,7 +76,7 @@ class Plot {
   };
   struct Point {
     double x, y, err, offset_px;
-    std::string color;
+    std::string color, tooltip;
   };
 
   std::string title_, x_label_, y_label_;

@@ -76,6 +76,12 @@ TEST(BuildReportTest, DrawsOnlyTheBestConfigurationsAndListsAllInTheSummary) {
   EXPECT_LT(second, worst);
   EXPECT_NE(worst, std::string::npos);
 
+  // Hovering names what is under the pointer: a run with its seed, a mean, a point's score.
+  EXPECT_NE(html.find("<title>alpha = 0.02, seed 1</title>"), std::string::npos);
+  EXPECT_NE(html.find("<title>alpha = 0.02: mean of 1 run, final score 0.0</title>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<title>alpha = 0.15: -150.0 over 1 seed</title>"), std::string::npos);
+
   // With room for all, all are drawn and nothing is said.
   options.max_curves = 15;
   const std::string all = BuildReport(Sweep(params, 20), options);
@@ -125,6 +131,18 @@ TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
   EXPECT_NE(one.find("the 10 best of 30"), std::string::npos);
   EXPECT_EQ(Count(one.substr(0, one.find("<h2>Summary")), "class=\"legend\""), 10u);
   EXPECT_NE(one.find(">alpha = 0.100, gamma = 0.900</text>"), std::string::npos);  // the best
+}
+
+TEST(BuildReportTest, AFailedJobWithoutEpisodesIsListedAndPlotsNothing) {
+  ReportData data = Sweep({{"{\"alpha\":0.1}", -50.0}, {"{\"alpha\":0.2}", -60.0}}, 10);
+  data.jobs[1].status = "failed";
+  data.episodes.erase(data.jobs[1].job_id);
+  const std::string html = BuildReport(data, ReportOptions{});
+  EXPECT_EQ(Count(html, "class=\"series\""), 2u);  // the good job's run and its mean
+  EXPECT_NE(html.find("1 failed"), std::string::npos);
+  EXPECT_NE(html.find("<td>0</td><td>&mdash;</td>"), std::string::npos);  // no seeds, no score
+  EXPECT_EQ(html.find("nan"), std::string::npos);
+  EXPECT_EQ(html.find("&amp;mdash;"), std::string::npos);
 }
 
 }  // namespace
