@@ -1,5 +1,6 @@
 #include "worker/a2c.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace mcsweep {
@@ -48,6 +49,7 @@ A2cConfig A2cConfig::FromParams(const ParamSet& params) {
   for (const int64_t h : params.IntList("critic_hidden")) c.critic_hidden.push_back(int(h));
   c.entropy = params.Double("entropy");
   c.scale_inputs = params.Bool("scale_inputs");
+  c.clip_actions = params.Bool("clip_actions");
   c.max_steps = params.Int(kMaxStepsParam);
   c.eval = EvaluationSchedule::FromParams(params);
   return c;
@@ -77,9 +79,13 @@ void A2c::LoadState(const CarState& s, int col, Matrix* m) const {
   }
 }
 
+double A2c::Applied(double action) const {
+  return config_.clip_actions ? std::clamp(action, -1.0, 1.0) : action;
+}
+
 double A2c::MeanAction(const CarState& s) {
   LoadState(s, 0, &state1_);
-  return actor_.Forward(state1_)(0, 0);
+  return Applied(actor_.Forward(state1_)(0, 0));
 }
 
 StepResult A2c::TrainStep() {
@@ -91,7 +97,7 @@ StepResult A2c::TrainStep() {
   const double raw_std = head(1, 0);
   const double action = mean + GaussianHead::Std(raw_std) * rng_.Normal();
 
-  const StepResult step = env_.Step(action);
+  const StepResult step = env_.Step(Applied(action));
 
   // V(s) and V(s') in one two-column pass; only column 0 is trained.
   LoadState(s, 0, &both_);
@@ -149,6 +155,8 @@ TrainerInfo A2cTrainerInfo() {
       DoubleParam("entropy", 0.0, 0, 100, false, false, "entropy bonus coefficient"),
       BoolParam("scale_inputs", false,
                 "feed the networks position and velocity scaled to about [-1, 1]"),
+      BoolParam("clip_actions", false,
+                "clip sampled actions to [-1, 1] before the environment charges energy for them"),
   };
   AppendParams(&info.params, EvaluationParams());
   info.params.push_back(

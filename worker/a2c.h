@@ -1,8 +1,8 @@
 // A2C on MountainCarContinuous-v0, as the paper's section 7.2 and table 4 give it: an actor
 // (2-40-40 ELU) whose head gives the mean and standard deviation of a Gaussian policy, a critic
 // (2-400-400-1 ELU), one Adam for each, the one-step TD error as the advantage, and an update of
-// both after every step. Sampled actions go to the environment unclipped: it clips the force and
-// charges the energy penalty on the raw action.
+// both after every step. Sampled actions go to the environment unclipped (it clips the force and
+// charges the energy penalty on the raw action) unless clip_actions, beyond the paper, is set.
 //
 // The standard deviation is softplus(head) + 1e-3, positive and bounded away from zero. Arithmetic
 // is float, single-threaded; see trainer.h for the determinism contract.
@@ -28,6 +28,10 @@ struct A2cConfig {
   std::vector<int> critic_hidden = {400, 400};
   double entropy = 0.0;
   bool scale_inputs = false;
+  // Sampled actions clipped to the force range [-1, 1] before the environment, which otherwise
+  // charges energy for the part beyond it that moves nothing. The log-probability is still of the
+  // sampled action.
+  bool clip_actions = false;
   int64_t max_steps = 1000;
   EvaluationSchedule eval;
 
@@ -60,7 +64,7 @@ class A2c : public Trainer {
   // One environment step with its actor and critic updates; returns the step's result.
   StepResult TrainStep();
 
-  // The policy's mean action in `s`.
+  // The policy's mean action in `s` (clipped with clip_actions): the greedy action.
   double MeanAction(const CarState& s);
 
   Mlp<float>& actor() { return actor_; }
@@ -68,6 +72,8 @@ class A2c : public Trainer {
 
  private:
   void LoadState(const CarState& s, int col, Matrix* m) const;
+  // What goes to the environment for a sampled `action`.
+  double Applied(double action) const;
 
   A2cConfig config_;
   Rng rng_;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace mcsweep {
@@ -39,9 +40,11 @@ TEST(GaussianHeadTest, LossGradientMatchesFiniteDifferences) {
     double d_mean, d_raw;
     GaussianHead::LossGrad(c[0], c[1], c[2], c[3], c[4], &d_mean, &d_raw);
     const double num_mean = (ActorLoss(c[0], c[1] + kH, c[2], c[3], c[4]) -
-                             ActorLoss(c[0], c[1] - kH, c[2], c[3], c[4])) / (2 * kH);
+                             ActorLoss(c[0], c[1] - kH, c[2], c[3], c[4])) /
+                            (2 * kH);
     const double num_raw = (ActorLoss(c[0], c[1], c[2] + kH, c[3], c[4]) -
-                            ActorLoss(c[0], c[1], c[2] - kH, c[3], c[4])) / (2 * kH);
+                            ActorLoss(c[0], c[1], c[2] - kH, c[3], c[4])) /
+                           (2 * kH);
     EXPECT_NEAR(d_mean, num_mean, 1e-6 * std::max(1.0, std::fabs(num_mean)));
     EXPECT_NEAR(d_raw, num_raw, 1e-6 * std::max(1.0, std::fabs(num_raw)));
   }
@@ -92,6 +95,28 @@ TEST(A2cTest, EveryStepUpdatesBothNetworks) {
   a2c.TrainStep();
   EXPECT_NE(a2c.actor().params(), actor);
   EXPECT_NE(a2c.critic().params(), critic);
+}
+
+// The environment charges 0.1 a^2 a step on the action it is given (and adds 100 at the goal):
+// unclipped, the policy's noise (std softplus(0) = 0.69 at first) pays for force it cannot apply;
+// clipped, no step costs more than 0.1.
+TEST(A2cTest, ClippedActionsNeverPayForForceBeyondTheRange) {
+  for (const bool clip : {false, true}) {
+    A2cConfig c;
+    c.critic_hidden = {16};
+    c.clip_actions = clip;
+    A2c a2c(c, 3);
+    double costliest = 0;
+    for (int i = 0; i < 2000; ++i) {
+      const StepResult step = a2c.TrainStep();
+      if (!step.terminated) costliest = std::min(costliest, step.reward);
+    }
+    if (clip) {
+      EXPECT_GE(costliest, -0.1 - 1e-12);
+    } else {
+      EXPECT_LT(costliest, -0.2);  // some sampled |a| above 1.4
+    }
+  }
 }
 
 // A good setting (inputs scaled, an entropy bonus) learns to reach the goal within a short run;
