@@ -253,9 +253,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
       facets.emplace_back(swept[0] + " = " + v, std::vector<const Config*>{});
     for (const Config& c : configs) {
       const std::string v = ParamText(c.params_json, swept[0]);
-      const size_t at =
-          std::find(first_values.begin(), first_values.end(), v) - first_values.begin();
-      facets[at].second.push_back(&c);
+      facets[IndexOf(first_values, v)].second.push_back(&c);
     }
   } else {
     facets.emplace_back("", std::vector<const Config*>{});
@@ -337,6 +335,9 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
         by.empty() ? std::vector<std::string>{} : DistinctValues(configs, by);
     if (by_values.size() > kMaxFacets) by.clear();
     std::vector<bool> named(by_values.size(), false);
+    // One swept parameter: the colours of the curves, while they are all drawn.
+    const bool one_colour_each =
+        swept.size() == 1 && configs.size() <= static_cast<size_t>(options.max_curves);
     for (size_t i = 0; i < configs.size(); ++i) {
       const Config& c = configs[i];
       const std::string v = ParamText(c.params_json, k);
@@ -347,7 +348,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
           std::to_string(c.runs.size()) + (c.runs.size() == 1 ? " seed" : " seeds");
       if (by.empty()) {
         plot.AddPoint(x, c.final_score.mean, c.final_score.half_width,
-                      swept.size() == 1 ? PaletteColor(i) : PaletteColor(0), "", 0, tooltip);
+                      one_colour_each ? PaletteColor(i) : PaletteColor(0), "", 0, tooltip);
         continue;
       }
       const std::string w = ParamText(c.params_json, by);
