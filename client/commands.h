@@ -23,7 +23,7 @@ struct TrainOptions {
   std::optional<std::string> episodes;
   std::optional<std::string> max_steps;
   std::string seed = "0";
-  std::string out;  // empty: CSV to stdout
+  std::string out;     // empty: CSV to stdout
   bool quiet = false;  // no summary line
 };
 
@@ -62,7 +62,7 @@ struct CoordinatorCommandOptions {
   int heartbeat_ms = 1000;
   int liveness = 3;
   int max_attempts = 3;
-  bool insecure = false;  // allow binding off loopback without authentication
+  bool insecure = false;                 // allow binding off loopback without authentication
   std::string curve_secret;              // our .key: turns CURVE on
   std::vector<std::string> curve_allow;  // .pub files of the workers and clients let in
 };
@@ -91,26 +91,25 @@ struct SubmitOptions {
 int RunKeygen(const std::string& name, std::ostream& out, std::ostream& err);
 int RunSubmit(const SubmitOptions& options, std::ostream& out, std::ostream& err);
 
-int RunStatus(const SourceOptions& source, int64_t sweep_id, std::ostream& out,
-              std::ostream& err);
+int RunStatus(const SourceOptions& source, int64_t sweep_id, std::ostream& out, std::ostream& err);
 int RunWatch(const SourceOptions& source, int64_t sweep_id, const std::atomic<bool>& stop,
              std::ostream& out, std::ostream& err);
 
 struct ResultsOptions {
   SourceOptions source;
   int64_t sweep_id = 0;
-  std::string format = "table";   // table | csv | json
+  std::string format = "table";    // table | csv | json
   std::vector<std::string> where;  // "key=value": parameter filters, all must hold
-  std::string sort;               // job, seed, status, episodes, final_moving_average, best,
-                                  // seconds or a parameter; ":asc" / ":desc" to choose
-  int64_t top = 0;                // 0: all rows
+  std::string sort;                // job, seed, status, episodes, final_moving_average, best,
+                                   // seconds or a parameter; ":asc" / ":desc" to choose
+  int64_t top = 0;                 // 0: all rows
 };
 int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err);
 
 struct ExportOptions {
   SourceOptions source;
   int64_t sweep_id = 0;
-  bool episodes = false;  // required: what to export
+  bool episodes = false;       // required: what to export
   std::string format = "csv";  // csv | json
   std::string out;             // default stdout
 };
@@ -123,11 +122,11 @@ struct ReportCommandOptions {
   int window = 100;
   int64_t zoom_from = -1;
   int max_curves = 10;
+  std::string facet_by;
 };
 int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostream& err);
 
-int RunCancel(const SourceOptions& source, int64_t sweep_id, std::ostream& out,
-              std::ostream& err);
+int RunCancel(const SourceOptions& source, int64_t sweep_id, std::ostream& out, std::ostream& err);
 
 struct RunOptions {
   std::string spec;

@@ -181,6 +181,9 @@ int main(int argc, char** argv) {
       ->add_option("--max-curves", report.max_curves,
                    "configurations drawn per plot, the best by final score")
       ->capture_default_str();
+  report_cmd->add_option("--facet-by", report.facet_by,
+                         "a set of curves per value of this swept parameter, or none "
+                         "(default: the first of two or more, when it has at most 10 values)");
 
   mcsweep::SourceOptions cancel_source;
   int64_t cancel_sweep = 0;

@@ -13,7 +13,8 @@
 namespace mcsweep {
 namespace {
 
-// Curves are faceted by the first swept parameter only when it takes at most this many values.
+// By default curves are faceted by the first swept parameter only when it takes at most this many
+// values; so many is also the most values a colour legend names.
 constexpr size_t kMaxFacets = 10;
 
 std::string Html(const std::string& s) {
@@ -46,8 +47,8 @@ std::string Fixed(double v, int decimals) {
 
 // One configuration of the sweep: the jobs that differ only in their seed.
 struct Config {
-  std::string label;   // the swept parameters: "alpha = 0.25, gamma = 0.9"
-  std::string within;  // all but the first: "gamma = 0.9", the legend inside a facet
+  std::string label;  // the swept parameters: "alpha = 0.25, gamma = 0.9"
+  std::vector<std::pair<std::string, std::string>> swept;  // (parameter, value), in file order
   std::string params_json;
   std::vector<const JobResult*> jobs;
   std::vector<const std::vector<EpisodeRow>*> runs;  // one per job with episodes (not copied)
@@ -61,6 +62,15 @@ struct Config {
   double eval = NAN;     // mean over seeds of the last greedy evaluation
   double seconds = NAN;  // mean wall time of one run
 };
+
+// "alpha = 0.5, gamma = 0.9": the swept parameters but `except`.
+std::string LabelWithout(const Config& c, const std::string& except) {
+  std::string label;
+  for (const auto& [k, v] : c.swept) {
+    if (k != except) label += (label.empty() ? "" : ", ") + k + " = " + v;
+  }
+  return label;
+}
 
 void Summarise(Config& c, int window) {
   std::vector<std::vector<double>> ma, steps_ma;
@@ -118,7 +128,7 @@ void Summarise(Config& c, int window) {
 
 std::string CurvePlot(const std::vector<const Config*>& configs, const std::string& title,
                       const std::string& y_label, bool steps, bool raw, int64_t zoom_from,
-                      bool faceted) {
+                      const std::string& facet_key) {
   Plot plot(title, "episode", y_label);
   for (size_t i = 0; i < configs.size(); ++i) {
     const Config& c = *configs[i];
@@ -136,7 +146,9 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const std::stri
       }
     }
     if (!steps && c.runs.size() > 1) plot.AddBand(c.x, c.lo, c.hi, color);
-    plot.AddLine(c.x, steps ? c.steps_mean : c.mean, color, 2.0, 1.0, faceted ? c.within : c.label,
+    const std::string legend = LabelWithout(c, facet_key);
+    plot.AddLine(c.x, steps ? c.steps_mean : c.mean, color, 2.0, 1.0,
+                 legend.empty() ? c.label : legend,
                  c.label + ": mean of " + std::to_string(c.runs.size()) +
                      (c.runs.size() == 1 ? " run" : " runs") + ", final score " +
                      Plain(c.final_score.mean, 1));
@@ -206,10 +218,9 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
       Config c;
       c.params_json = j.params_json;
       for (const std::string& k : swept) {
-        const std::string part = k + " = " + ParamText(j.params_json, k);
-        c.label += (c.label.empty() ? "" : ", ") + part;
-        if (k != swept[0]) c.within += (c.within.empty() ? "" : ", ") + part;
+        c.swept.emplace_back(k, ParamText(j.params_json, k));
       }
+      c.label = LabelWithout(c, "");
       if (c.label.empty()) c.label = sweep.name;
       configs.push_back(std::move(c));
     }
@@ -243,17 +254,22 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
           "the moving average over " + std::to_string(options.window) +
           " episodes; shaded: its 95% confidence interval; faint: each run.</p>\n";
 
-  // With two or more swept parameters and few values of the first, one set of curves per value
-  // of the first, so a grid of dozens of configurations does not crowd one plot.
+  // One set of curves per value of the facet parameter, so a grid of dozens of configurations
+  // does not crowd one plot: --facet-by's, or by default the first of two or more swept
+  // parameters when it takes few values.
+  std::string facet_key = options.facet_by == "none" ? "" : options.facet_by;
+  if (options.facet_by.empty() && swept.size() >= 2 &&
+      DistinctValues(configs, swept[0]).size() <= kMaxFacets) {
+    facet_key = swept[0];
+  }
+  if (std::find(swept.begin(), swept.end(), facet_key) == swept.end()) facet_key.clear();
   std::vector<std::pair<std::string, std::vector<const Config*>>> facets;
-  const std::vector<std::string> first_values =
-      swept.size() >= 2 ? DistinctValues(configs, swept[0]) : std::vector<std::string>{};
-  if (!first_values.empty() && first_values.size() <= kMaxFacets) {
-    for (const std::string& v : first_values)
-      facets.emplace_back(swept[0] + " = " + v, std::vector<const Config*>{});
+  if (!facet_key.empty()) {
+    const std::vector<std::string> values = DistinctValues(configs, facet_key);
+    for (const std::string& v : values)
+      facets.emplace_back(facet_key + " = " + v, std::vector<const Config*>{});
     for (const Config& c : configs) {
-      const std::string v = ParamText(c.params_json, swept[0]);
-      facets[IndexOf(first_values, v)].second.push_back(&c);
+      facets[IndexOf(values, ParamText(c.params_json, facet_key))].second.push_back(&c);
     }
   } else {
     facets.emplace_back("", std::vector<const Config*>{});
@@ -271,16 +287,15 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
           std::to_string(group.size()) + " best of " + std::to_string(all.size()) +
           " configurations by final score are drawn (--max-curves); the summary lists all.</p>\n";
     }
-    const bool faceted = !facet.empty();
     html += CurvePlot(group, "Total reward per episode" + suffix, "total reward", false, true, -1,
-                      faceted);
+                      facet_key);
     if (options.zoom_from >= 0) {
       html += CurvePlot(group,
                         "Moving average from episode " + std::to_string(options.zoom_from) + suffix,
-                        "total reward", false, false, options.zoom_from, faceted);
+                        "total reward", false, false, options.zoom_from, facet_key);
     }
     if (sweep.algorithm == "a2c") {
-      html += CurvePlot(group, "Steps per episode" + suffix, "steps", true, false, -1, faceted);
+      html += CurvePlot(group, "Steps per episode" + suffix, "steps", true, false, -1, facet_key);
     }
   }
 

@@ -19,6 +19,9 @@ struct ReportOptions {
   int window = 100;        // moving-average window, and the "final" tail
   int64_t zoom_from = -1;  // >= 0: a second plot of the moving averages from this episode on
   int max_curves = 10;     // configurations drawn per plot, the best by final score
+  // The parameter whose values get a set of curves each; "none": one set; "" (the default): the
+  // first of two or more swept parameters when it takes at most 10 values.
+  std::string facet_by;
 };
 
 // What a report is made of, read from a database or a coordinator.

@@ -1,5 +1,6 @@
 // The sweep-service commands: coordinator, worker, submit, status, watch, results, cancel, and
 // the embedded `run` that puts a coordinator and a worker in one process over inproc.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -489,6 +490,17 @@ int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostre
   auto jobs = (*source)->GetResults(options.sweep_id);
   if (!jobs.ok()) return Fail(err, "report", jobs.status());
   data.jobs = std::move(jobs).value();
+  if (!options.facet_by.empty() && options.facet_by != "none") {
+    const std::vector<std::string> swept = SweptParameters(data.jobs);
+    if (std::find(swept.begin(), swept.end(), options.facet_by) == swept.end()) {
+      std::string names;
+      for (const std::string& k : swept) names += (names.empty() ? "" : ", ") + k;
+      return Fail(err, "report",
+                  Status::InvalidArgument(
+                      "--facet-by " + options.facet_by + ": expected none or a swept parameter (" +
+                      (names.empty() ? "this sweep sweeps none" : names) + ")"));
+    }
+  }
   for (const JobResult& job : data.jobs) {
     auto rows = (*source)->GetEpisodes(job.job_id);
     if (!rows.ok()) return Fail(err, "report", rows.status());
@@ -498,6 +510,7 @@ int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostre
   ro.window = options.window;
   ro.zoom_from = options.zoom_from;
   ro.max_curves = options.max_curves;
+  ro.facet_by = options.facet_by;
   // Written beside the target and renamed over it, so a failed write leaves no half report.
   const std::string partial = options.out + ".partial";
   {

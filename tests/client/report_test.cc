@@ -119,6 +119,19 @@ TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
   EXPECT_EQ(circles, 12u);
   EXPECT_EQ(places.size(), 12u);
 
+  // Chosen: by gamma, two plots whose legends name alpha; or none, one plot naming both.
+  ReportOptions by_gamma;
+  by_gamma.facet_by = "gamma";
+  const std::string g = BuildReport(Sweep(grid, 5), by_gamma);
+  EXPECT_EQ(Count(g, "Total reward per episode"), 2u);
+  EXPECT_NE(g.find("Total reward per episode, gamma = 1.0<"), std::string::npos);
+  EXPECT_EQ(Count(g.substr(0, g.find("<h2>Summary")), ">alpha = 0.5</text>"), 2u);
+  ReportOptions none;
+  none.facet_by = "none";
+  const std::string n = BuildReport(Sweep(grid, 5), none);
+  EXPECT_EQ(Count(n, "Total reward per episode"), 1u);
+  EXPECT_NE(n.find(">alpha = 0.5, gamma = 1.0</text>"), std::string::npos);
+
   // A random search: every configuration has its own alpha, so one plot (of the best ten).
   std::vector<std::pair<std::string, double>> random;
   for (int k = 0; k < 30; ++k) {

@@ -100,6 +100,11 @@ TEST(ReportTest, TwoSweptParametersGetOnePlotPerValueOfTheFirst) {
   EXPECT_EQ(Count(text, "class=\"plot\""), 4u);  // curves per alpha, sensitivity per axis
   EXPECT_NE(text.find("Total reward per episode, alpha = 0.25"), std::string::npos);
   EXPECT_NE(text.find("Total reward per episode, alpha = 0.5"), std::string::npos);
+  const auto bad = RunMcsweep({"report", "1", "--db", db, "--out", html, "--facet-by", "seed"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--facet-by seed: expected none or a swept parameter (alpha, gamma)"),
+            std::string::npos)
+      << bad.err;
   // Inside a facet the legend names what varies there.
   EXPECT_EQ(Count(text.substr(0, text.find("<h2>Summary")), ">gamma = 1.0</text>"), 2u);
   EXPECT_EQ(text.find("alpha = 0.5, gamma = 1.0</text>"), std::string::npos);
