@@ -3,6 +3,7 @@
 # curves into docs/ with headless Chromium: the figures the README shows beside the paper's.
 #
 # usage: deploy/paper/figures.sh [path/to/mcsweep] SWEEP_NAME... (default: the Q-learning ones)
+# A sweep already in its database is not run again (`mcsweep run` resumes it), only re-rendered.
 set -euo pipefail
 bin=$(readlink -f "${1:-build/client/mcsweep}")
 shift || true
@@ -15,11 +16,15 @@ trap 'rm -rf "$profile"' EXIT
 for name in "${sweeps[@]}"; do
   db="$root/out/figures/$name.db"
   "$bin" run "$root/deploy/sweeps/$name.yaml" --db "$db" > /dev/null
-  zoom=()
-  case "$name" in qlearning-alpha|qlearning-gamma) zoom=(--zoom-from 500) ;; esac
-  "$bin" report 1 --db "$db" --out "$root/out/figures/$name.html" "${zoom[@]}" > /dev/null
+  # What each figure shows: the report's options and how much of the page the screenshot takes.
+  options=()
   height=560
-  [ ${#zoom[@]} -gt 0 ] && height=960
+  case "$name" in
+    qlearning-alpha|qlearning-gamma) options=(--zoom-from 500); height=960 ;;
+    qlearning-paper) height=1300 ;;  # the first three of its five facets
+    a2c-grid) options=(--facet-by none); height=960 ;;  # nine settings in one plot, and steps
+  esac
+  "$bin" report 1 --db "$db" --out "$root/out/figures/$name.html" "${options[@]}" > /dev/null
   chromium --headless --no-sandbox --disable-gpu --disable-background-networking \
     --disable-component-update --disable-sync --no-first-run --user-data-dir="$profile" \
     --hide-scrollbars --window-size=960,$height --screenshot="$root/docs/$name.png" \
