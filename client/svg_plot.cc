@@ -45,7 +45,7 @@ std::string Closing(const std::string& element, const std::string& tooltip) {
   return "><title>" + Escape(tooltip) + "</title></" + element + ">\n";
 }
 
-constexpr int kLeft = 70, kRight = 20, kTop = 34, kBottom = 46;
+constexpr int kMinLeft = 70, kRight = 20, kTop = 34, kBottom = 46;
 
 }  // namespace
 
@@ -69,17 +69,40 @@ std::vector<double> NiceTicks(double lo, double hi, int target) {
   return ticks;
 }
 
-std::string FormatTick(double v) {
-  if (std::abs(v - std::round(v)) < 1e-9 && std::abs(v) < 1e15) {
-    long long n = std::llround(v);
-    const bool negative = n < 0;
-    std::string digits = std::to_string(negative ? -n : n);
-    for (int i = static_cast<int>(digits.size()) - 3; i > 0; i -= 3) digits.insert(i, ",");
-    return (negative ? "-" : "") + digits;
+std::string FormatTick(double v, int decimals) {
+  if (decimals < 0) {
+    if (std::abs(v - std::round(v)) < 1e-9) return FormatTick(v, 0);
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%.6g", v);
+    return buf;
   }
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.6g", v);
-  return buf;
+  if (!std::isfinite(v) || std::abs(v) >= 1e15) return std::to_string(v);
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", decimals, std::abs(v));
+  std::string text = buf;
+  const size_t point = text.find('.');
+  std::string digits = text.substr(0, point),
+              fraction = point == std::string::npos ? "" : text.substr(point);
+  for (int i = static_cast<int>(digits.size()) - 3; i > 0; i -= 3) digits.insert(i, ",");
+  const bool zero = text.find_first_not_of("0.") == std::string::npos;
+  return (v < 0 && !zero ? "-" : "") + digits + fraction;
+}
+
+int TickDecimals(const std::vector<double>& ticks) {
+  if (ticks.size() < 2) return -1;
+  const double step = std::abs(ticks[1] - ticks[0]);
+  if (step <= 0 || !std::isfinite(step)) return -1;
+  // The fewest decimals that write every tick exactly (steps are 1, 2 or 5 x 10^k, but a tick
+  // need not be a multiple of its step's power of ten: 0.25 with a step of 0.25).
+  for (int decimals = 0; decimals <= 9; ++decimals) {
+    const double scale = std::pow(10.0, decimals);
+    const bool exact = std::all_of(ticks.begin(), ticks.end(), [&](double t) {
+      return std::abs(t * scale - std::round(t * scale)) <
+             1e-6 * std::max(1.0, std::abs(t * scale));
+    });
+    if (exact) return decimals;
+  }
+  return -1;
 }
 
 double LinearScale::operator()(double v) const {
@@ -205,9 +228,41 @@ std::string Plot::Svg() const {
     xmin = x_lo_;
     xmax = x_hi_;
   }
+  const bool no_data = !std::isfinite(xmin) || !std::isfinite(ymin);
+  std::vector<double> y_ticks;
+  int y_decimals = -1;
+  int left = kMinLeft;
+  if (!no_data) {
+    if (categories_.size() > 0) {
+      xmin = -0.5;
+      xmax = static_cast<double>(categories_.size()) - 0.5;
+    } else if (!points_.empty() && !x_fixed_) {
+      // Points keep clear of the axes.
+      const double xpad = xmax > xmin ? (xmax - xmin) * 0.05 : 0.5;
+      xmin -= xpad;
+      xmax += xpad;
+    }
+    if (ymax == ymin) {
+      ymin -= 1;
+      ymax += 1;
+    }
+    const double pad = (ymax - ymin) * 0.04;
+    ymin -= pad;
+    ymax += pad;
+    y_ticks = NiceTicks(ymin, ymax, 6);
+    y_decimals = TickDecimals(y_ticks);
+    // Room on the left for the widest tick text (about 7 px a character) and the axis label.
+    size_t widest = 0;
+    for (const double t : y_ticks) widest = std::max(widest, FormatTick(t, y_decimals).size());
+    left = std::max(kMinLeft, 30 + 7 * static_cast<int>(widest));
+  }
   // The legend goes under the plot, in columns, so no number of entries can cover the data.
-  constexpr int kLegendColumn = 215, kLegendRow = 16;
-  const int columns = std::max(1, (width_ - kLeft) / kLegendColumn);
+  // Columns as wide as the longest entry needs (about 7 px a character at 12 px sans-serif).
+  size_t longest = 0;
+  for (const auto& entry : legend_) longest = std::max(longest, entry.second.size());
+  const int legend_column = std::max(120, 17 + 7 * static_cast<int>(longest) + 16);
+  constexpr int kLegendRow = 16;
+  const int columns = std::max(1, (width_ - left) / legend_column);
   const int legend_rows = (static_cast<int>(legend_.size()) + columns - 1) / columns;
   const int total_height = height_ + (legend_rows > 0 ? legend_rows * kLegendRow + 6 : 0);
   std::string svg =
@@ -217,36 +272,20 @@ std::string Plot::Svg() const {
   svg += "<text x=\"" + std::to_string(width_ / 2) +
          "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\" font-weight=\"bold\">" +
          Escape(title_) + "</text>\n";
-  if (!std::isfinite(xmin) || !std::isfinite(ymin)) {
+  if (no_data) {
     svg += "<text x=\"" + std::to_string(width_ / 2) + "\" y=\"" + std::to_string(height_ / 2) +
            "\" text-anchor=\"middle\" fill=\"#777\">no data</text>\n</svg>\n";
     return svg;
   }
-  if (categories_.size() > 0) {
-    xmin = -0.5;
-    xmax = static_cast<double>(categories_.size()) - 0.5;
-  } else if (!points_.empty() && !x_fixed_) {
-    // Points keep clear of the axes.
-    const double xpad = xmax > xmin ? (xmax - xmin) * 0.05 : 0.5;
-    xmin -= xpad;
-    xmax += xpad;
-  }
-  if (ymax == ymin) {
-    ymin -= 1;
-    ymax += 1;
-  }
-  const double pad = (ymax - ymin) * 0.04;
-  ymin -= pad;
-  ymax += pad;
-  const LinearScale sx{xmin, xmax, double(kLeft), double(width_ - kRight)};
+  const LinearScale sx{xmin, xmax, double(left), double(width_ - kRight)};
   const LinearScale sy{ymin, ymax, double(height_ - kBottom), double(kTop)};
   // Axes, grid and ticks.
   svg += "<g class=\"axes\" stroke=\"#999\" stroke-width=\"1\">\n";
-  svg += "<line x1=\"" + std::to_string(kLeft) + "\" y1=\"" + std::to_string(height_ - kBottom) +
+  svg += "<line x1=\"" + std::to_string(left) + "\" y1=\"" + std::to_string(height_ - kBottom) +
          "\" x2=\"" + std::to_string(width_ - kRight) + "\" y2=\"" +
          std::to_string(height_ - kBottom) + "\"/>\n";
-  svg += "<line x1=\"" + std::to_string(kLeft) + "\" y1=\"" + std::to_string(kTop) + "\" x2=\"" +
-         std::to_string(kLeft) + "\" y2=\"" + std::to_string(height_ - kBottom) + "\"/>\n</g>\n";
+  svg += "<line x1=\"" + std::to_string(left) + "\" y1=\"" + std::to_string(kTop) + "\" x2=\"" +
+         std::to_string(left) + "\" y2=\"" + std::to_string(height_ - kBottom) + "\"/>\n</g>\n";
   svg += "<g class=\"ticks\" fill=\"#333\">\n";
   if (!categories_.empty()) {
     for (size_t i = 0; i < categories_.size(); ++i) {
@@ -255,31 +294,33 @@ std::string Plot::Svg() const {
              Escape(categories_[i]) + "</text>\n";
     }
   } else {
-    for (const double t : NiceTicks(xmin, xmax, 8)) {
+    const std::vector<double> x_ticks = NiceTicks(xmin, xmax, 8);
+    const int x_decimals = TickDecimals(x_ticks);
+    for (const double t : x_ticks) {
       svg += "<line x1=\"" + Num(sx(t)) + "\" y1=\"" + std::to_string(height_ - kBottom) +
              "\" x2=\"" + Num(sx(t)) + "\" y2=\"" + std::to_string(height_ - kBottom + 5) +
              "\" stroke=\"#999\"/><text x=\"" + Num(sx(t)) + "\" y=\"" +
-             std::to_string(height_ - kBottom + 18) + "\" text-anchor=\"middle\">" + FormatTick(t) +
-             "</text>\n";
+             std::to_string(height_ - kBottom + 18) + "\" text-anchor=\"middle\">" +
+             FormatTick(t, x_decimals) + "</text>\n";
     }
   }
-  for (const double t : NiceTicks(ymin, ymax, 6)) {
-    svg += "<line x1=\"" + std::to_string(kLeft) + "\" y1=\"" + Num(sy(t)) + "\" x2=\"" +
+  for (const double t : y_ticks) {
+    svg += "<line x1=\"" + std::to_string(left) + "\" y1=\"" + Num(sy(t)) + "\" x2=\"" +
            std::to_string(width_ - kRight) + "\" y2=\"" + Num(sy(t)) +
-           "\" stroke=\"#eee\"/><text x=\"" + std::to_string(kLeft - 6) + "\" y=\"" +
-           Num(sy(t) + 4) + "\" text-anchor=\"end\">" + FormatTick(t) + "</text>\n";
+           "\" stroke=\"#eee\"/><text x=\"" + std::to_string(left - 6) + "\" y=\"" +
+           Num(sy(t) + 4) + "\" text-anchor=\"end\">" + FormatTick(t, y_decimals) + "</text>\n";
   }
   svg += "</g>\n";
-  svg += "<text x=\"" + std::to_string((kLeft + width_ - kRight) / 2) + "\" y=\"" +
+  svg += "<text x=\"" + std::to_string((left + width_ - kRight) / 2) + "\" y=\"" +
          std::to_string(height_ - 8) + "\" text-anchor=\"middle\">" + Escape(x_label_) +
          "</text>\n";
   svg += "<text transform=\"translate(16," + std::to_string((kTop + height_ - kBottom) / 2) +
          ") rotate(-90)\" text-anchor=\"middle\">" + Escape(y_label_) + "</text>\n";
   // Data, clipped to the plot area by a nested <svg> (no ids, so plots never clash in one page).
-  const int plot_w = width_ - kLeft - kRight, plot_h = height_ - kTop - kBottom;
-  svg += "<svg x=\"" + std::to_string(kLeft) + "\" y=\"" + std::to_string(kTop) + "\" width=\"" +
+  const int plot_w = width_ - left - kRight, plot_h = height_ - kTop - kBottom;
+  svg += "<svg x=\"" + std::to_string(left) + "\" y=\"" + std::to_string(kTop) + "\" width=\"" +
          std::to_string(plot_w) + "\" height=\"" + std::to_string(plot_h) + "\" viewBox=\"" +
-         std::to_string(kLeft) + " " + std::to_string(kTop) + " " + std::to_string(plot_w) + " " +
+         std::to_string(left) + " " + std::to_string(kTop) + " " + std::to_string(plot_w) + " " +
          std::to_string(plot_h) + "\" overflow=\"hidden\">\n";
   auto screen = [&](const std::vector<double>& x, const std::vector<double>& y) {
     std::vector<ScreenPoint> pts;
@@ -317,7 +358,7 @@ std::string Plot::Svg() const {
   svg += "</svg>\n";
   for (size_t i = 0; i < legend_.size(); ++i) {
     const int col = static_cast<int>(i) % columns, row = static_cast<int>(i) / columns;
-    const int x = kLeft + col * kLegendColumn, y = height_ + 4 + row * kLegendRow;
+    const int x = left + col * legend_column, y = height_ + 4 + row * kLegendRow;
     svg += "<g class=\"legend\"><rect x=\"" + std::to_string(x) + "\" y=\"" + std::to_string(y) +
            "\" width=\"12\" height=\"12\" fill=\"" + legend_[i].first + "\"/><text x=\"" +
            std::to_string(x + 17) + "\" y=\"" + std::to_string(y + 10) + "\">" +

@@ -12,8 +12,13 @@ namespace mcsweep {
 // About `target` tick values covering [lo, hi], at multiples of 1, 2 or 5 x 10^k, all inside.
 std::vector<double> NiceTicks(double lo, double hi, int target = 5);
 
-// Tick text: integers with thousands separators ("-25,000"), others in shortest form.
-std::string FormatTick(double v);
+// Tick text with thousands separators: with `decimals` >= 0 that many ("1,000.5" at 1), else
+// integers as such ("-25,000") and others in shortest form ("0.25").
+std::string FormatTick(double v, int decimals = -1);
+
+// The decimals that tell ticks apart: those of their step (0.5 -> 1, 5,000 -> 0); -1 for fewer
+// than two ticks.
+int TickDecimals(const std::vector<double>& ticks);
 
 // Maps [d0, d1] onto [r0, r1]; a zero-width domain maps to the middle of the range.
 struct LinearScale {

@@ -26,6 +26,20 @@ TEST(SvgPlotTest, TickTextGroupsThousands) {
   EXPECT_EQ(FormatTick(1000000), "1,000,000");
   EXPECT_EQ(FormatTick(0.25), "0.25");
   EXPECT_EQ(FormatTick(0), "0");
+  // With a fixed number of decimals, as one axis's ticks need.
+  EXPECT_EQ(FormatTick(1000.5, 1), "1,000.5");
+  EXPECT_EQ(FormatTick(999, 1), "999.0");
+  EXPECT_EQ(FormatTick(-25000, 0), "-25,000");
+  EXPECT_EQ(FormatTick(-0.01, 1), "0.0");  // no "-0.0"
+  EXPECT_EQ(FormatTick(-1234567.25, 2), "-1,234,567.25");
+}
+
+TEST(SvgPlotTest, TickDecimalsAreTheFewestThatWriteEveryTick) {
+  EXPECT_EQ(TickDecimals(NiceTicks(999, 1001, 6)), 1);  // 999.0, 999.5, ... 1,001.0
+  EXPECT_EQ(TickDecimals({0, 5000, 10000}), 0);
+  EXPECT_EQ(TickDecimals({0.25, 0.5, 0.75}), 2);
+  EXPECT_EQ(TickDecimals({0.2, 0.4, 0.6}), 1);
+  EXPECT_EQ(TickDecimals({3}), -1);
 }
 
 TEST(SvgPlotTest, ScaleMapsDomainOntoRangeAndInverts) {
@@ -106,6 +120,19 @@ TEST(SvgPlotTest, RendersSeriesBandsPointsLegendAndEscapes) {
   EXPECT_NE(svg.find("class=\"point\""), std::string::npos);
   EXPECT_NE(svg.find("alpha = 0.5"), std::string::npos);
   EXPECT_NE(svg.find("Reward &lt;per&gt; episode"), std::string::npos);
+}
+
+TEST(SvgPlotTest, TicksOfOneAxisShareTheirDecimalsAndWideOnesMoveThePlotRight) {
+  Plot p("steps", "episode", "steps");
+  p.AddLine({0, 10}, {1000, 1000}, "#000", 1, 1);  // flat: the axis spans 999 to 1,001
+  const std::string svg = p.Svg();
+  EXPECT_NE(svg.find(">1,000.5<"), std::string::npos);
+  EXPECT_NE(svg.find(">1,000.0<"), std::string::npos);
+  EXPECT_EQ(svg.find(">1000.5<"), std::string::npos);
+  // "1,001.0" is 7 characters: the plot area starts at 30 + 7 x 7 = 79, not at 70.
+  const std::vector<ScreenPoint> drawn = PathPoints(svg);
+  ASSERT_EQ(drawn.size(), 2u);
+  EXPECT_EQ(drawn[0].x, 79);
 }
 
 TEST(SvgPlotTest, EmptyPlotSaysSoAndZoomHidesPointsOutside) {
