@@ -50,6 +50,7 @@ A2cConfig A2cConfig::FromParams(const ParamSet& params) {
   c.entropy = params.Double("entropy");
   c.scale_inputs = params.Bool("scale_inputs");
   c.clip_actions = params.Bool("clip_actions");
+  c.max_std = params.Double("max_std");
   c.max_steps = params.Int(kMaxStepsParam);
   c.eval = EvaluationSchedule::FromParams(params);
   return c;
@@ -113,6 +114,9 @@ StepResult A2c::TrainStep() {
 
   double d_mean, d_raw_std;
   GaussianHead::LossGrad(action, mean, raw_std, advantage, config_.entropy, &d_mean, &d_raw_std);
+  if (config_.max_std > 0 && GaussianHead::Std(raw_std) >= config_.max_std && d_raw_std < 0) {
+    d_raw_std = 0;  // descent would widen it further
+  }
   actor_grad_(0, 0) = static_cast<float>(d_mean);
   actor_grad_(1, 0) = static_cast<float>(d_raw_std);
   actor_.Backward(actor_grad_);
@@ -155,6 +159,8 @@ TrainerInfo A2cTrainerInfo() {
       DoubleParam("entropy", 0.0, 0, 100, false, false, "entropy bonus coefficient"),
       BoolParam("scale_inputs", false,
                 "feed the networks position and velocity scaled to about [-1, 1]"),
+      DoubleParam("max_std", 0.0, 0, 100, false, false,
+                  "> 0: the policy's standard deviation is not widened beyond this"),
       BoolParam("clip_actions", false,
                 "clip sampled actions to [-1, 1] before the environment charges energy for them"),
   };

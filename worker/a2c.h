@@ -32,6 +32,11 @@ struct A2cConfig {
   // charges energy for the part beyond it that moves nothing. The log-probability is still of the
   // sampled action.
   bool clip_actions = false;
+  // > 0: the actor's loss no longer widens a standard deviation at or above this (a soft cap:
+  // Adam's momentum may carry it a little past; it can still narrow). With clip_actions, wide
+  // noise costs no more energy than full force, and the entropy bonus would otherwise widen the
+  // policy until every action is a random full push.
+  double max_std = 0;
   int64_t max_steps = 1000;
   EvaluationSchedule eval;
 

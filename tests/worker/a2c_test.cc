@@ -119,6 +119,32 @@ TEST(A2cTest, ClippedActionsNeverPayForForceBeyondTheRange) {
   }
 }
 
+// A strong entropy bonus widens the policy's standard deviation step after step; with max_std the
+// actor's loss stops widening it at the cap, a soft one: Adam's momentum carries it a little past.
+TEST(A2cTest, MaxStdStopsTheEntropyBonusWideningThePolicy) {
+  auto std_at_start = [](A2c& a2c) {
+    A2c::Matrix s(2, 1);
+    s << -0.5f, 0.0f;
+    return GaussianHead::Std(a2c.actor().Forward(s)(1, 0));
+  };
+  double widest[2] = {0, 0};
+  for (const bool capped : {false, true}) {
+    A2cConfig c;
+    c.critic_hidden = {16};
+    c.scale_inputs = true;
+    c.entropy = 5.0;
+    c.actor_lr = 1e-4;
+    c.max_std = capped ? 1.0 : 0.0;
+    A2c a2c(c, 4);
+    for (int i = 0; i < 1500; ++i) {
+      a2c.TrainStep();
+      widest[capped] = std::max(widest[capped], std_at_start(a2c));
+    }
+  }
+  EXPECT_GT(widest[false], 3.0);  // 5.7
+  EXPECT_LT(widest[true], 1.5);   // 1.28
+}
+
 // A good setting (inputs scaled, an entropy bonus) learns to reach the goal within a short run;
 // without the bonus the same seed settles on doing nothing, the paper's figure 9.
 TEST(A2cTest, GoodSettingLearnsToReachTheGoalInAShortRun) {
