@@ -45,6 +45,11 @@ std::string Fixed(double v, int decimals) {
   return std::isfinite(v) ? Plain(v, decimals) : "&mdash;";
 }
 
+// "1 job", "3 jobs".
+std::string Counted(size_t n, const std::string& noun) {
+  return std::to_string(n) + " " + noun + (n == 1 ? "" : "s");
+}
+
 // One configuration of the sweep: the jobs that differ only in their seed.
 struct Config {
   std::string label;  // the swept parameters: "alpha = 0.25, gamma = 0.9"
@@ -149,8 +154,7 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const std::stri
     const std::string legend = LabelWithout(c, facet_key);
     plot.AddLine(c.x, steps ? c.steps_mean : c.mean, color, 2.0, 1.0,
                  legend.empty() ? c.label : legend,
-                 c.label + ": mean of " + std::to_string(c.runs.size()) +
-                     (c.runs.size() == 1 ? " run" : " runs") + ", final score " +
+                 c.label + ": mean of " + Counted(c.runs.size(), "run") + ", final score " +
                      Plain(c.final_score.mean, 1));
   }
   if (zoom_from >= 0 && !configs.empty()) {
@@ -246,12 +250,12 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
       "@media print{body{margin:0}svg.plot{page-break-inside:avoid}}\n"
       "</style></head><body>\n";
   html += "<h1>Sweep " + std::to_string(sweep.sweep_id) + ": " + Html(sweep.name) + "</h1>\n";
-  html += "<p>" + Html(sweep.algorithm) + "; " + std::to_string(jobs->size()) + " jobs (" +
+  html += "<p>" + Html(sweep.algorithm) + "; " + Counted(jobs->size(), "job") + " (" +
           std::to_string(sweep.done) + " done, " + std::to_string(sweep.failed) + " failed, " +
           std::to_string(sweep.queued + sweep.running) + " unfinished), " +
-          std::to_string(configs.size()) + " configurations; " +
-          std::to_string(sweep.episodes_stored) + " episodes. Bold lines: the mean over seeds of " +
-          "the moving average over " + std::to_string(options.window) +
+          Counted(configs.size(), "configuration") + "; " + std::to_string(sweep.episodes_stored) +
+          " episodes. Bold lines: the mean over seeds of " + "the moving average over " +
+          std::to_string(options.window) +
           " episodes; shaded: its 95% confidence interval; faint: each run.</p>\n";
 
   // One set of curves per value of the facet parameter, so a grid of dozens of configurations
@@ -325,8 +329,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
             (std::isnan(c->goal_share) ? "&mdash;" : Fixed(100 * c->goal_share, 0) + "%") +
             "</td><td>" + Fixed(c->first_goal, 0) +
             (c->seeds_without_goal > 0
-                 ? " (" + std::to_string(c->seeds_without_goal) +
-                       (c->seeds_without_goal == 1 ? " seed" : " seeds") + " never)"
+                 ? " (" + Counted(static_cast<size_t>(c->seeds_without_goal), "seed") + " never)"
                  : "") +
             "</td><td>" + Fixed(c->eval, 1) + "</td><td>" + Fixed(c->seconds, 2) +
             " s</td><td class=\"l\">" + Html(status) + "</td></tr>\n";
@@ -360,7 +363,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
       const std::string tooltip =
           c.label + ": " + Plain(c.final_score.mean, 1) +
           (c.final_score.n > 1 ? " ± " + Plain(c.final_score.half_width, 1) : "") + " over " +
-          std::to_string(c.runs.size()) + (c.runs.size() == 1 ? " seed" : " seeds");
+          Counted(c.runs.size(), "seed");
       if (by.empty()) {
         plot.AddPoint(x, c.final_score.mean, c.final_score.half_width,
                       one_colour_each ? PaletteColor(i) : PaletteColor(0), "", 0, tooltip);

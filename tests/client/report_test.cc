@@ -149,6 +149,8 @@ TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
 TEST(BuildReportTest, AFailedJobWithoutEpisodesIsListedAndPlotsNothing) {
   ReportData data = Sweep({{"{\"alpha\":0.1}", -50.0}, {"{\"alpha\":0.2}", -60.0}}, 10);
   data.jobs[1].status = "failed";
+  data.sweep.done = 1;
+  data.sweep.failed = 1;
   data.episodes.erase(data.jobs[1].job_id);
   const std::string html = BuildReport(data, ReportOptions{});
   EXPECT_EQ(Count(html, "class=\"series\""), 2u);  // the good job's run and its mean
@@ -156,6 +158,11 @@ TEST(BuildReportTest, AFailedJobWithoutEpisodesIsListedAndPlotsNothing) {
   EXPECT_NE(html.find("<td>0</td><td>&mdash;</td>"), std::string::npos);  // no seeds, no score
   EXPECT_EQ(html.find("nan"), std::string::npos);
   EXPECT_EQ(html.find("&amp;mdash;"), std::string::npos);
+  EXPECT_NE(html.find("2 jobs (1 done, 1 failed"), std::string::npos);
+  EXPECT_NE(html.find("2 configurations;"), std::string::npos);
+  const std::string one = BuildReport(Sweep({{"{\"alpha\":0.1}", -50.0}}, 10), ReportOptions{});
+  EXPECT_NE(one.find("1 job (1 done"), std::string::npos);
+  EXPECT_NE(one.find("1 configuration;"), std::string::npos);
 }
 
 }  // namespace
