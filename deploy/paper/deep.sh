@@ -20,7 +20,7 @@ for seed in 1 2 3; do
       jobs+=("a2c_a${alr}_c${clr}_s${seed} --algo a2c --seed $seed --set actor_lr=$alr --set critic_lr=$clr")
     done
   done
-  jobs+=("a2cplus_s${seed} --algo a2c --seed $seed --set scale_inputs=true --set entropy=0.1")
+  jobs+=("a2cplus_s${seed} --algo a2c --seed $seed --set scale_inputs=true --set entropy=0.1 --set clip_actions=true --set max_std=1")
 done
 run_one() {
   local bin=$1 out=$2 name=$3
