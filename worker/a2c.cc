@@ -159,10 +159,10 @@ TrainerInfo A2cTrainerInfo() {
       DoubleParam("entropy", 0.0, 0, 100, false, false, "entropy bonus coefficient"),
       BoolParam("scale_inputs", false,
                 "feed the networks position and velocity scaled to about [-1, 1]"),
-      DoubleParam("max_std", 0.0, 0, 100, false, false,
-                  "> 0: the policy's standard deviation is not widened beyond this"),
       BoolParam("clip_actions", false,
                 "clip sampled actions to [-1, 1] before the environment charges energy for them"),
+      DoubleParam("max_std", 0.0, 0, 100, false, false,
+                  "> 0: the actor's loss stops widening the standard deviation at this (soft)"),
   };
   AppendParams(&info.params, EvaluationParams());
   info.params.push_back(
