@@ -123,6 +123,8 @@ struct ReportCommandOptions {
   int64_t zoom_from = -1;
   int max_curves = 10;
   std::string facet_by;
+  // Episodes kept from the first pass over the runs (see RunReport); beyond, only drawn runs'.
+  size_t keep_rows = 2'000'000;
 };
 int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostream& err);
 

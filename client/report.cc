@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <set>
 
 #include "client/results_format.h"
 #include "client/stats.h"
@@ -56,8 +57,10 @@ struct Config {
   std::vector<std::pair<std::string, std::string>> swept;  // (parameter, value), in file order
   std::string params_json;
   std::vector<const JobResult*> jobs;
-  std::vector<const std::vector<EpisodeRow>*> runs;  // one per job with episodes (not copied)
-  std::vector<uint64_t> run_seeds;                   // the seed of each of `runs`
+  std::vector<const RunSummary*> summaries;  // one per job with episodes
+  // The episodes of those loaded (all of them for a drawn configuration), not copied.
+  std::vector<const std::vector<EpisodeRow>*> runs;
+  std::vector<uint64_t> run_seeds;  // the seed of each of `runs`
   // Across seeds, per episode: the mean of the seeds' moving averages and its 95% half-width.
   std::vector<double> x, mean, lo, hi, steps_mean;
   MeanInterval final_score;  // mean of the last `window` episodes, across seeds
@@ -77,35 +80,37 @@ std::string LabelWithout(const Config& c, const std::string& except) {
   return label;
 }
 
-void Summarise(Config& c, int window) {
-  std::vector<std::vector<double>> ma, steps_ma;
+// The summary table's figures, across the configuration's runs.
+void SummariseTable(Config& c) {
   std::vector<double> finals, firsts, evals, secs;
   double goals = 0, counted = 0;
-  for (const std::vector<EpisodeRow>* run_rows : c.runs) {
-    const std::vector<EpisodeRow>& run = *run_rows;
+  for (const RunSummary* r : c.summaries) {
+    finals.push_back(r->final_score);
+    goals += static_cast<double>(r->tail_goals);
+    counted += static_cast<double>(r->tail);
+    if (std::isnan(r->first_goal)) ++c.seeds_without_goal;
+    firsts.push_back(r->first_goal);
+    evals.push_back(r->last_eval);
+    secs.push_back(r->seconds);
+  }
+  c.final_score = Mean95(finals);
+  if (counted > 0) c.goal_share = goals / counted;
+  c.first_goal = Mean95(firsts).mean;
+  c.eval = Mean95(evals).mean;
+  c.seconds = Mean95(secs).mean;
+}
+
+// The learning curves: per episode, the mean over the runs of their moving averages.
+void SummariseCurves(Config& c, int window) {
+  std::vector<std::vector<double>> ma, steps_ma;
+  for (const std::vector<EpisodeRow>* run : c.runs) {
     std::vector<double> reward, steps;
-    double first = NAN, last_eval = NAN, total_seconds = 0;
-    for (const EpisodeRow& r : run) {
+    for (const EpisodeRow& r : *run) {
       reward.push_back(r.total_reward);
       steps.push_back(static_cast<double>(r.steps));
-      if (r.reached_goal && std::isnan(first)) first = static_cast<double>(r.episode);
-      if (!std::isnan(r.eval_reward)) last_eval = r.eval_reward;
-      total_seconds += r.seconds;
     }
     ma.push_back(MovingAverage(reward, window));
     steps_ma.push_back(MovingAverage(steps, window));
-    const size_t from = run.size() > static_cast<size_t>(window) ? run.size() - window : 0;
-    double tail = 0;
-    for (size_t i = from; i < run.size(); ++i) {
-      tail += run[i].total_reward;
-      goals += run[i].reached_goal ? 1 : 0;
-      counted += 1;
-    }
-    finals.push_back(tail / static_cast<double>(run.size() - from));
-    if (std::isnan(first)) ++c.seeds_without_goal;
-    firsts.push_back(first);
-    evals.push_back(last_eval);
-    secs.push_back(total_seconds);
   }
   size_t longest = 0;
   for (const auto& m : ma) longest = std::max(longest, m.size());
@@ -124,11 +129,6 @@ void Summarise(Config& c, int window) {
     c.hi.push_back(m.mean + m.half_width);
     c.steps_mean.push_back(Mean95(steps_at).mean);
   }
-  c.final_score = Mean95(finals);
-  if (counted > 0) c.goal_share = goals / counted;
-  c.first_goal = Mean95(firsts).mean;
-  c.eval = Mean95(evals).mean;
-  c.seconds = Mean95(secs).mean;
 }
 
 std::string CurvePlot(const std::vector<const Config*>& configs, const std::string& title,
@@ -202,40 +202,125 @@ std::vector<const Config*> Best(const std::vector<const Config*>& group, size_t 
   return kept;
 }
 
+// How a report groups a sweep: its configurations, and the plots of learning curves with the
+// configurations each draws. Holds pointers into itself and into the data: not copied or moved.
+struct Layout {
+  struct Facet {
+    std::string title;  // "alpha = 0.5"; empty without facets
+    std::vector<const Config*> all, drawn;
+  };
+  std::vector<std::string> swept;
+  std::vector<Config> configs;
+  std::string facet_key;  // empty: one set of curves
+  std::vector<Facet> facets;
+  std::map<int64_t, RunSummary> computed;  // summaries made here from episodes
+
+  Layout(const ReportData& data, const ReportOptions& options) {
+    static const std::vector<EpisodeRow> kNone;
+    auto episodes_of = [&](int64_t job) -> const std::vector<EpisodeRow>& {
+      const auto it = data.episodes.find(job);
+      return it == data.episodes.end() ? kNone : it->second;
+    };
+    swept = SweptParameters(data.jobs);
+    std::map<std::string, size_t> index;
+    for (const JobResult& j : data.jobs) {
+      auto [it, fresh] = index.try_emplace(j.params_json, configs.size());
+      if (fresh) {
+        Config c;
+        c.params_json = j.params_json;
+        for (const std::string& k : swept) c.swept.emplace_back(k, ParamText(j.params_json, k));
+        c.label = LabelWithout(c, "");
+        if (c.label.empty()) c.label = data.sweep.name;
+        configs.push_back(std::move(c));
+      }
+      Config& c = configs[it->second];
+      c.jobs.push_back(&j);
+      const RunSummary* summary = nullptr;
+      if (const auto found = data.summaries.find(j.job_id); found != data.summaries.end()) {
+        summary = &found->second;
+      } else if (!episodes_of(j.job_id).empty()) {
+        summary = &(computed[j.job_id] = SummariseRun(episodes_of(j.job_id), options.window));
+      }
+      if (summary != nullptr && summary->episodes > 0) c.summaries.push_back(summary);
+      if (!episodes_of(j.job_id).empty()) {
+        c.runs.push_back(&episodes_of(j.job_id));
+        c.run_seeds.push_back(j.seed);
+      }
+    }
+    for (Config& c : configs) SummariseTable(c);
+
+    // One set of curves per value of the facet parameter, so a grid of dozens of configurations
+    // does not crowd one plot: --facet-by's, or by default the first of two or more swept
+    // parameters when it takes few values.
+    facet_key = options.facet_by == "none" ? "" : options.facet_by;
+    if (options.facet_by.empty() && swept.size() >= 2 &&
+        DistinctValues(configs, swept[0]).size() <= kMaxFacets) {
+      facet_key = swept[0];
+    }
+    if (std::find(swept.begin(), swept.end(), facet_key) == swept.end()) facet_key.clear();
+    if (!facet_key.empty()) {
+      const std::vector<std::string> values = DistinctValues(configs, facet_key);
+      for (const std::string& v : values) facets.push_back({facet_key + " = " + v, {}, {}});
+      for (const Config& c : configs) {
+        facets[IndexOf(values, ParamText(c.params_json, facet_key))].all.push_back(&c);
+      }
+    } else {
+      facets.push_back({"", {}, {}});
+      for (const Config& c : configs) facets[0].all.push_back(&c);
+    }
+    // Each plot draws at most max_curves configurations, the best by final score: one colour
+    // each, and a report whose size does not grow with a random search's hundreds of runs.
+    for (Facet& f : facets) f.drawn = Best(f.all, static_cast<size_t>(options.max_curves));
+  }
+  Layout(const Layout&) = delete;
+  Layout& operator=(const Layout&) = delete;
+};
+
 }  // namespace
+
+RunSummary SummariseRun(const std::vector<EpisodeRow>& run, int window) {
+  RunSummary r;
+  r.episodes = static_cast<int64_t>(run.size());
+  for (const EpisodeRow& e : run) {
+    if (e.reached_goal && std::isnan(r.first_goal)) r.first_goal = static_cast<double>(e.episode);
+    if (!std::isnan(e.eval_reward)) r.last_eval = e.eval_reward;
+    r.seconds += e.seconds;
+  }
+  const size_t from = run.size() > static_cast<size_t>(window) ? run.size() - window : 0;
+  double tail = 0;
+  for (size_t i = from; i < run.size(); ++i) {
+    tail += run[i].total_reward;
+    r.tail_goals += run[i].reached_goal ? 1 : 0;
+  }
+  r.tail = static_cast<int64_t>(run.size() - from);
+  if (r.tail > 0) r.final_score = tail / static_cast<double>(r.tail);
+  return r;
+}
+
+std::vector<int64_t> JobsToDraw(const ReportData& data, const ReportOptions& options) {
+  const Layout layout(data, options);
+  std::vector<int64_t> ids;
+  for (const Layout::Facet& f : layout.facets) {
+    for (const Config* c : f.drawn) {
+      for (const JobResult* j : c->jobs) ids.push_back(j->job_id);
+    }
+  }
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
 
 std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   const SweepCounts& sweep = data.sweep;
   const std::vector<JobResult>* jobs = &data.jobs;
-  static const std::vector<EpisodeRow> kNone;
-  auto episodes_of = [&](int64_t job) -> const std::vector<EpisodeRow>& {
-    const auto it = data.episodes.find(job);
-    return it == data.episodes.end() ? kNone : it->second;
-  };
-
-  const std::vector<std::string> swept = SweptParameters(*jobs);
-  std::vector<Config> configs;
-  std::map<std::string, size_t> index;
-  for (const JobResult& j : *jobs) {
-    auto [it, fresh] = index.try_emplace(j.params_json, configs.size());
-    if (fresh) {
-      Config c;
-      c.params_json = j.params_json;
-      for (const std::string& k : swept) {
-        c.swept.emplace_back(k, ParamText(j.params_json, k));
-      }
-      c.label = LabelWithout(c, "");
-      if (c.label.empty()) c.label = sweep.name;
-      configs.push_back(std::move(c));
-    }
-    Config& c = configs[it->second];
-    c.jobs.push_back(&j);
-    if (!episodes_of(j.job_id).empty()) {
-      c.runs.push_back(&episodes_of(j.job_id));
-      c.run_seeds.push_back(j.seed);
-    }
+  Layout layout(data, options);
+  const std::vector<std::string>& swept = layout.swept;
+  std::vector<Config>& configs = layout.configs;
+  const std::string& facet_key = layout.facet_key;
+  std::set<const Config*> drawn;
+  for (const Layout::Facet& f : layout.facets) drawn.insert(f.drawn.begin(), f.drawn.end());
+  for (Config& c : configs) {
+    if (drawn.count(&c) > 0) SummariseCurves(c, options.window);
   }
-  for (Config& c : configs) Summarise(c, options.window);
 
   std::string html =
       "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>mcsweep: " +
@@ -258,33 +343,12 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
           std::to_string(options.window) +
           " episodes; shaded: its 95% confidence interval; faint: each run.</p>\n";
 
-  // One set of curves per value of the facet parameter, so a grid of dozens of configurations
-  // does not crowd one plot: --facet-by's, or by default the first of two or more swept
-  // parameters when it takes few values.
-  std::string facet_key = options.facet_by == "none" ? "" : options.facet_by;
-  if (options.facet_by.empty() && swept.size() >= 2 &&
-      DistinctValues(configs, swept[0]).size() <= kMaxFacets) {
-    facet_key = swept[0];
-  }
-  if (std::find(swept.begin(), swept.end(), facet_key) == swept.end()) facet_key.clear();
-  std::vector<std::pair<std::string, std::vector<const Config*>>> facets;
-  if (!facet_key.empty()) {
-    const std::vector<std::string> values = DistinctValues(configs, facet_key);
-    for (const std::string& v : values)
-      facets.emplace_back(facet_key + " = " + v, std::vector<const Config*>{});
-    for (const Config& c : configs) {
-      facets[IndexOf(values, ParamText(c.params_json, facet_key))].second.push_back(&c);
-    }
-  } else {
-    facets.emplace_back("", std::vector<const Config*>{});
-    for (const Config& c : configs) facets[0].second.push_back(&c);
-  }
   html += "<h2>Learning curves</h2>\n";
-  for (const auto& [facet, all] : facets) {
+  for (const Layout::Facet& f : layout.facets) {
+    const std::string& facet = f.title;
+    const std::vector<const Config*>& all = f.all;
+    const std::vector<const Config*>& group = f.drawn;
     const std::string suffix = facet.empty() ? "" : ", " + facet;
-    // Each plot draws at most max_curves configurations, the best by final score: one colour
-    // each, and a report whose size does not grow with a random search's hundreds of runs.
-    const std::vector<const Config*> group = Best(all, static_cast<size_t>(options.max_curves));
     if (group.size() < all.size()) {
       html +=
           "<p class=\"note\">" + (facet.empty() ? "" : Html(facet) + ": ") + "the " +
@@ -322,8 +386,8 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
     html += "<tr>";
     for (const std::string& k : swept)
       html += "<td class=\"l\">" + Html(ParamText(c->params_json, k)) + "</td>";
-    html += "<td>" + std::to_string(c->runs.size()) + "</td><td>" + Fixed(c->final_score.mean, 1) +
-            "</td><td>" +
+    html += "<td>" + std::to_string(c->summaries.size()) + "</td><td>" +
+            Fixed(c->final_score.mean, 1) + "</td><td>" +
             (c->final_score.n > 1 ? "&plusmn; " + Fixed(c->final_score.half_width, 1) : "&mdash;") +
             "</td><td>" +
             (std::isnan(c->goal_share) ? "&mdash;" : Fixed(100 * c->goal_share, 0) + "%") +
@@ -363,7 +427,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
       const std::string tooltip =
           c.label + ": " + Plain(c.final_score.mean, 1) +
           (c.final_score.n > 1 ? " ± " + Plain(c.final_score.half_width, 1) : "") + " over " +
-          Counted(c.runs.size(), "seed");
+          Counted(c.summaries.size(), "seed");
       if (by.empty()) {
         plot.AddPoint(x, c.final_score.mean, c.final_score.half_width,
                       one_colour_each ? PaletteColor(i) : PaletteColor(0), "", 0, tooltip);

@@ -5,6 +5,7 @@
 #ifndef MCSWEEP_CLIENT_REPORT_H_
 #define MCSWEEP_CLIENT_REPORT_H_
 
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -24,12 +25,32 @@ struct ReportOptions {
   std::string facet_by;
 };
 
+// What the summary table and the sensitivity plots need of one run, so that a big sweep's report
+// holds the episodes of the runs it draws only.
+struct RunSummary {
+  int64_t episodes = 0;
+  double final_score = NAN;  // mean total reward of the last `window` episodes
+  int64_t tail = 0;          // how many episodes that is
+  int64_t tail_goals = 0;    // how many of them reached the goal
+  double first_goal = NAN;   // the first episode that reached the goal
+  double last_eval = NAN;    // the last greedy evaluation
+  double seconds = 0;        // wall time of all episodes
+};
+RunSummary SummariseRun(const std::vector<EpisodeRow>& run, int window);
+
 // What a report is made of, read from a database or a coordinator.
 struct ReportData {
   SweepCounts sweep;
   std::vector<JobResult> jobs;
-  std::map<int64_t, std::vector<EpisodeRow>> episodes;  // by job id, in episode order
+  // By job id. A job's summary is computed from its episodes where it is missing here; episodes
+  // are needed only for the jobs JobsToDraw names (more do no harm).
+  std::map<int64_t, RunSummary> summaries;
+  std::map<int64_t, std::vector<EpisodeRow>> episodes;  // in episode order
 };
+
+// The jobs whose episodes the learning curves draw: those of the best `max_curves`
+// configurations of each plot, by the final scores of `data`'s summaries (or episodes).
+std::vector<int64_t> JobsToDraw(const ReportData& data, const ReportOptions& options);
 
 // The report's HTML.
 std::string BuildReport(const ReportData& data, const ReportOptions& options);

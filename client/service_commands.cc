@@ -501,16 +501,35 @@ int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostre
                       (names.empty() ? "this sweep sweeps none" : names) + ")"));
     }
   }
-  for (const JobResult& job : data.jobs) {
-    auto rows = (*source)->GetEpisodes(job.job_id);
-    if (!rows.ok()) return Fail(err, "report", rows.status());
-    data.episodes[job.job_id] = std::move(rows).value();
-  }
   ReportOptions ro;
   ro.window = options.window;
   ro.zoom_from = options.zoom_from;
   ro.max_curves = options.max_curves;
   ro.facet_by = options.facet_by;
+  // Every run's summary first, then the episodes of the best configurations of each plot. Runs
+  // read in the first pass are kept up to keep_rows episodes (2 M, about 220 MB), so a sweep that
+  // small is read once, and a bigger one holds no more than that and the runs the curves draw.
+  size_t kept = 0;
+  for (const JobResult& job : data.jobs) {
+    auto rows = (*source)->GetEpisodes(job.job_id);
+    if (!rows.ok()) return Fail(err, "report", rows.status());
+    data.summaries[job.job_id] = SummariseRun(*rows, ro.window);
+    if (kept + rows->size() <= options.keep_rows) {
+      kept += rows->size();
+      data.episodes[job.job_id] = std::move(rows).value();
+    }
+  }
+  const std::vector<int64_t> drawn = JobsToDraw(data, ro);
+  for (auto it = data.episodes.begin(); it != data.episodes.end();) {
+    it = std::binary_search(drawn.begin(), drawn.end(), it->first) ? std::next(it)
+                                                                   : data.episodes.erase(it);
+  }
+  for (const int64_t job : drawn) {
+    if (data.episodes.count(job) > 0) continue;
+    auto rows = (*source)->GetEpisodes(job);
+    if (!rows.ok()) return Fail(err, "report", rows.status());
+    data.episodes[job] = std::move(rows).value();
+  }
   // Written beside the target and renamed over it, so a failed write leaves no half report.
   const std::string partial = options.out + ".partial";
   {

@@ -165,5 +165,59 @@ TEST(BuildReportTest, AFailedJobWithoutEpisodesIsListedAndPlotsNothing) {
   EXPECT_NE(one.find("1 configuration;"), std::string::npos);
 }
 
+// What RunReport does for a big sweep: every run summarised, episodes kept for the drawn ones only.
+// The report is the same, byte for byte.
+TEST(BuildReportTest, SummariesAndTheDrawnRunsGiveTheSameReportAsEveryEpisode) {
+  std::vector<std::pair<std::string, double>> params;
+  for (int k = 1; k <= 15; ++k) {
+    params.push_back(
+        {"{\"alpha\":0." + std::string(k < 10 ? "0" : "") + std::to_string(k) + "}", -10.0 * k});
+  }
+  ReportData full = Sweep(params, 150);
+  for (auto& [job, rows] : full.episodes) {  // some variety: goals, evaluations, a late dip
+    for (EpisodeRow& r : rows) {
+      r.reached_goal = (r.episode + job) % 3 == 0;
+      r.total_reward += static_cast<double>((r.episode * 7 + job) % 11);
+      r.seconds = 0.001 * static_cast<double>(job);
+      if (r.episode % 50 == 49) r.eval_reward = -static_cast<double>(r.episode);
+    }
+  }
+  ReportOptions options;
+  options.window = 40;
+  options.zoom_from = 60;
+  const std::vector<int64_t> drawn = JobsToDraw(full, options);
+  EXPECT_EQ(drawn, (std::vector<int64_t>{1, 2, 3, 4, 5, 6, 7, 8, 9, 10}));  // the ten best
+
+  ReportData lean;
+  lean.sweep = full.sweep;
+  lean.jobs = full.jobs;
+  for (const auto& [job, rows] : full.episodes) {
+    lean.summaries[job] = SummariseRun(rows, options.window);
+  }
+  for (const int64_t job : drawn) lean.episodes[job] = full.episodes[job];
+  EXPECT_EQ(JobsToDraw(lean, options), drawn);
+  EXPECT_EQ(BuildReport(lean, options), BuildReport(full, options));
+}
+
+TEST(BuildReportTest, SummariseRunTakesTheTailOfTheWindow) {
+  std::vector<EpisodeRow> run(5);
+  for (int i = 0; i < 5; ++i) {
+    run[i].episode = i;
+    run[i].total_reward = 10.0 * i;  // 0 10 20 30 40
+    run[i].reached_goal = i >= 2;
+    run[i].seconds = 0.5;
+    run[i].eval_reward = i == 3 ? 7.0 : NAN;
+  }
+  const RunSummary s = SummariseRun(run, 2);
+  EXPECT_EQ(s.episodes, 5);
+  EXPECT_DOUBLE_EQ(s.final_score, 35.0);  // (30 + 40) / 2
+  EXPECT_EQ(s.tail, 2);
+  EXPECT_EQ(s.tail_goals, 2);
+  EXPECT_EQ(s.first_goal, 2.0);
+  EXPECT_EQ(s.last_eval, 7.0);
+  EXPECT_DOUBLE_EQ(s.seconds, 2.5);
+  EXPECT_TRUE(std::isnan(SummariseRun({}, 100).final_score));
+}
+
 }  // namespace
 }  // namespace mcsweep

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <sstream>
 
+#include "client/commands.h"
 #include "tests/e2e/e2e_util.h"
 
 namespace mcsweep {
@@ -48,6 +50,20 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
   EXPECT_EQ(Count(text, "class=\"plot\""), 3u);  // curves, zoom, a sensitivity plot for alpha
   EXPECT_NE(text.find("alpha = 0.25"), std::string::npos);  // the legend names the values
   EXPECT_EQ(Count(text, "class=\"band\""), 6u);             // 3 configurations x (curves, zoom)
+
+  // Read as a big sweep is (nothing kept from the first pass over the runs, the drawn ones read
+  // again): the same report, byte for byte.
+  {
+    ReportCommandOptions lean;
+    lean.source.db = db;
+    lean.sweep_id = 1;
+    lean.out = (dir.path() / "lean.html").string();
+    lean.zoom_from = 50;
+    lean.keep_rows = 0;
+    std::ostringstream out, err;
+    ASSERT_EQ(RunReport(lean, out, err), 0) << err.str();
+    EXPECT_EQ(testing::ReadFile(lean.out), text);
+  }
 
   // From a coordinator serving the same database, page by page: the same report, byte for byte,
   // and the same export.
