@@ -2,13 +2,15 @@
 # Runs shipped sweeps with `mcsweep run`, renders each one's report, and screenshots its learning
 # curves into docs/ with headless Chromium: the figures the README shows beside the paper's.
 #
-# usage: deploy/paper/figures.sh [path/to/mcsweep] SWEEP_NAME... (default: the Q-learning ones)
+# usage: deploy/paper/figures.sh [path/to/mcsweep] SWEEP_NAME... (default: all of docs/)
 # A sweep already in its database is not run again (`mcsweep run` resumes it), only re-rendered.
 set -euo pipefail
 bin=$(readlink -f "${1:-build/client/mcsweep}")
 shift || true
 sweeps=("$@")
-[ ${#sweeps[@]} -gt 0 ] || sweeps=(qlearning-baseline qlearning-alpha qlearning-gamma qlearning-epsilon qlearning-policy)
+# By default every figure in docs/: about an hour on two cores, most of it the A2C grid.
+[ ${#sweeps[@]} -gt 0 ] || sweeps=(qlearning-paper qlearning-baseline qlearning-alpha qlearning-gamma
+  qlearning-epsilon qlearning-policy dqn-epsilon a2c-beyond a2c-grid)
 root=$(cd "$(dirname "$0")/../.." && pwd)
 mkdir -p "$root/docs" "$root/out/figures"
 profile=$(mktemp -d)
