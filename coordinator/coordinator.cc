@@ -194,6 +194,13 @@ void Coordinator::ReplyError(const RouterMessage& m, wire::Error::Code code,
   Reply(m, e);
 }
 
+void Coordinator::ReplyQueryError(const RouterMessage& m, const Status& status) {
+  ReplyError(m,
+             status.code() == Status::Code::kNotFound ? wire::Error::NOT_FOUND
+                                                      : wire::Error::INTERNAL,
+             status.message());
+}
+
 void Coordinator::Handle(const RouterMessage& m, const wire::Envelope& e) {
   switch (e.body_case()) {
     case wire::Envelope::kSubmit: return OnSubmit(m, e.submit());
@@ -246,10 +253,7 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
 void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   auto counts = store_.Counts(q.sweep_id());
   if (!counts.ok()) {
-    return ReplyError(m,
-                      counts.status().code() == Status::Code::kNotFound ? wire::Error::NOT_FOUND
-                                                                        : wire::Error::INTERNAL,
-                      counts.status().message());
+    return ReplyQueryError(m, counts.status());
   }
   wire::Envelope reply;
   wire::StatusReply* r = reply.mutable_status_reply();
@@ -275,10 +279,7 @@ void Coordinator::OnResults(const RouterMessage& m, const wire::ResultsQuery& q)
   for (const wire::ParamFilter& f : q.where()) where.emplace_back(f.key(), f.value());
   auto results = store_.Results(q.sweep_id(), where);
   if (!results.ok()) {
-    return ReplyError(m,
-                      results.status().code() == Status::Code::kNotFound ? wire::Error::NOT_FOUND
-                                                                         : wire::Error::INTERNAL,
-                      results.status().message());
+    return ReplyQueryError(m, results.status());
   }
   wire::Envelope reply;
   for (const JobResult& j : *results) {

@@ -86,6 +86,8 @@ class Coordinator {
   void Handle(const RouterMessage& m, const wire::Envelope& e);
   void Reply(const RouterMessage& m, wire::Envelope& e);
   void ReplyError(const RouterMessage& m, wire::Error::Code code, const std::string& msg);
+  // A failed query of the store: NOT_FOUND for NotFound, INTERNAL for anything else.
+  void ReplyQueryError(const RouterMessage& m, const Status& status);
   void OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s);
   void OnStatus(const RouterMessage& m, const wire::StatusQuery& q);
   void OnResults(const RouterMessage& m, const wire::ResultsQuery& q);
