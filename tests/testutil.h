@@ -149,6 +149,13 @@ inline CommandResult RunMcsweep(const std::vector<std::string>& args) {
 }
 #endif
 
+// How many times `what` occurs in `text`, overlaps included.
+inline size_t Count(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
 inline std::vector<std::string> Lines(const std::string& text) {
   std::vector<std::string> lines;
   std::stringstream ss(text);

@@ -8,14 +8,12 @@
 #include <set>
 #include <string>
 
+#include "tests/testutil.h"
+
 namespace mcsweep {
 namespace {
 
-size_t Count(const std::string& text, const std::string& what) {
-  size_t n = 0;
-  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-  return n;
-}
+using testing::Count;
 
 // One job per entry of `params` (a JSON object), with `episodes` episodes all scoring `score`.
 ReportData Sweep(const std::vector<std::pair<std::string, double>>& params, int episodes) {

@@ -12,6 +12,7 @@
 namespace mcsweep {
 namespace {
 
+using testing::Count;
 using testing::RunMcsweep;
 using testing::TempDir;
 using testing::WriteFile;
@@ -28,12 +29,6 @@ testing::CommandResult Chromium(const TempDir& dir, const std::string& html,
        "--user-data-dir=" + (dir.path() / "chromium-profile").string(), "--window-size=1000,1400",
        mode, "file://" + html},
       std::chrono::seconds(90));
-}
-
-size_t Count(const std::string& text, const std::string& what) {
-  size_t n = 0;
-  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-  return n;
 }
 
 TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
