@@ -18,21 +18,6 @@ namespace {
 // values; so many is also the most values a colour legend names.
 constexpr size_t kMaxFacets = 10;
 
-std::string Html(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '&')
-      out += "&amp;";
-    else
-      out += c;
-  }
-  return out;
-}
-
 // Plain text, for tooltips (which are escaped): "none" for a missing value.
 std::string Plain(double v, int decimals) {
   if (!std::isfinite(v)) return "none";
@@ -324,7 +309,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
 
   std::string html =
       "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>mcsweep: " +
-      Html(sweep.name) +
+      EscapeXml(sweep.name) +
       "</title>\n<style>\n"
       "body{font-family:sans-serif;margin:24px auto;max-width:960px;color:#222}\n"
       "h1{font-size:22px}h2{font-size:17px;margin-top:28px}\n"
@@ -334,8 +319,8 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
       "svg.plot{display:block;margin:8px 0;max-width:100%;height:auto}\n"
       "@media print{body{margin:0}svg.plot{page-break-inside:avoid}}\n"
       "</style></head><body>\n";
-  html += "<h1>Sweep " + std::to_string(sweep.sweep_id) + ": " + Html(sweep.name) + "</h1>\n";
-  html += "<p>" + Html(sweep.algorithm) + "; " + Counted(jobs->size(), "job") + " (" +
+  html += "<h1>Sweep " + std::to_string(sweep.sweep_id) + ": " + EscapeXml(sweep.name) + "</h1>\n";
+  html += "<p>" + EscapeXml(sweep.algorithm) + "; " + Counted(jobs->size(), "job") + " (" +
           std::to_string(sweep.done) + " done, " + std::to_string(sweep.failed) + " failed, " +
           std::to_string(sweep.queued + sweep.running) + " unfinished), " +
           Counted(configs.size(), "configuration") + "; " + std::to_string(sweep.episodes_stored) +
@@ -351,7 +336,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
     const std::string suffix = facet.empty() ? "" : ", " + facet;
     if (group.size() < all.size()) {
       html +=
-          "<p class=\"note\">" + (facet.empty() ? "" : Html(facet) + ": ") + "the " +
+          "<p class=\"note\">" + (facet.empty() ? "" : EscapeXml(facet) + ": ") + "the " +
           std::to_string(group.size()) + " best of " + std::to_string(all.size()) +
           " configurations by final score are drawn (--max-curves); the summary lists all.</p>\n";
     }
@@ -372,7 +357,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   for (const Config& c : configs) order.push_back(&c);
   std::stable_sort(order.begin(), order.end(), ScoresHigher);
   html += "<h2>Summary, best final score first</h2>\n<table>\n<tr>";
-  for (const std::string& k : swept) html += "<th class=\"l\">" + Html(k) + "</th>";
+  for (const std::string& k : swept) html += "<th class=\"l\">" + EscapeXml(k) + "</th>";
   html += "<th>seeds</th><th>final score (last " + std::to_string(options.window) +
           ")</th><th>95% CI</th><th>reached goal (last " + std::to_string(options.window) +
           ")</th><th>first goal episode</th><th>greedy eval</th><th>wall time per run</th>"
@@ -385,7 +370,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
       status += (status.empty() ? "" : ", ") + std::to_string(n) + " " + s;
     html += "<tr>";
     for (const std::string& k : swept)
-      html += "<td class=\"l\">" + Html(ParamText(c->params_json, k)) + "</td>";
+      html += "<td class=\"l\">" + EscapeXml(ParamText(c->params_json, k)) + "</td>";
     html += "<td>" + std::to_string(c->summaries.size()) + "</td><td>" +
             Fixed(c->final_score.mean, 1) + "</td><td>" +
             (c->final_score.n > 1 ? "&plusmn; " + Fixed(c->final_score.half_width, 1) : "&mdash;") +
@@ -396,7 +381,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
                  ? " (" + Counted(static_cast<size_t>(c->seeds_without_goal), "seed") + " never)"
                  : "") +
             "</td><td>" + Fixed(c->eval, 1) + "</td><td>" + Fixed(c->seconds, 2) +
-            " s</td><td class=\"l\">" + Html(status) + "</td></tr>\n";
+            " s</td><td class=\"l\">" + EscapeXml(status) + "</td></tr>\n";
   }
   html += "</table>\n";
 

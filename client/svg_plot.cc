@@ -16,7 +16,17 @@ std::string Num(double v) {
   return buf;
 }
 
-std::string Escape(const std::string& s) {
+// Ends an element's start tag: self-closed, or holding a <title> shown on hover.
+std::string Closing(const std::string& element, const std::string& tooltip) {
+  if (tooltip.empty()) return "/>\n";
+  return "><title>" + EscapeXml(tooltip) + "</title></" + element + ">\n";
+}
+
+constexpr int kMinLeft = 70, kRight = 20, kTop = 34, kBottom = 46;
+
+}  // namespace
+
+std::string EscapeXml(const std::string& s) {
   std::string out;
   for (const char c : s) {
     switch (c) {
@@ -38,16 +48,6 @@ std::string Escape(const std::string& s) {
   }
   return out;
 }
-
-// Ends an element's start tag: self-closed, or holding a <title> shown on hover.
-std::string Closing(const std::string& element, const std::string& tooltip) {
-  if (tooltip.empty()) return "/>\n";
-  return "><title>" + Escape(tooltip) + "</title></" + element + ">\n";
-}
-
-constexpr int kMinLeft = 70, kRight = 20, kTop = 34, kBottom = 46;
-
-}  // namespace
 
 std::vector<double> NiceTicks(double lo, double hi, int target) {
   if (!std::isfinite(lo) || !std::isfinite(hi)) return {};
@@ -271,7 +271,7 @@ std::string Plot::Svg() const {
       " " + std::to_string(total_height) + "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   svg += "<text x=\"" + std::to_string(width_ / 2) +
          "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\" font-weight=\"bold\">" +
-         Escape(title_) + "</text>\n";
+         EscapeXml(title_) + "</text>\n";
   if (no_data) {
     svg += "<text x=\"" + std::to_string(width_ / 2) + "\" y=\"" + std::to_string(height_ / 2) +
            "\" text-anchor=\"middle\" fill=\"#777\">no data</text>\n</svg>\n";
@@ -291,7 +291,7 @@ std::string Plot::Svg() const {
     for (size_t i = 0; i < categories_.size(); ++i) {
       svg += "<text x=\"" + Num(sx(double(i))) + "\" y=\"" +
              std::to_string(height_ - kBottom + 16) + "\" text-anchor=\"middle\">" +
-             Escape(categories_[i]) + "</text>\n";
+             EscapeXml(categories_[i]) + "</text>\n";
     }
   } else {
     const std::vector<double> x_ticks = NiceTicks(xmin, xmax, 8);
@@ -312,10 +312,10 @@ std::string Plot::Svg() const {
   }
   svg += "</g>\n";
   svg += "<text x=\"" + std::to_string((left + width_ - kRight) / 2) + "\" y=\"" +
-         std::to_string(height_ - 8) + "\" text-anchor=\"middle\">" + Escape(x_label_) +
+         std::to_string(height_ - 8) + "\" text-anchor=\"middle\">" + EscapeXml(x_label_) +
          "</text>\n";
   svg += "<text transform=\"translate(16," + std::to_string((kTop + height_ - kBottom) / 2) +
-         ") rotate(-90)\" text-anchor=\"middle\">" + Escape(y_label_) + "</text>\n";
+         ") rotate(-90)\" text-anchor=\"middle\">" + EscapeXml(y_label_) + "</text>\n";
   // Data, clipped to the plot area by a nested <svg> (no ids, so plots never clash in one page).
   const int plot_w = width_ - left - kRight, plot_h = height_ - kTop - kBottom;
   svg += "<svg x=\"" + std::to_string(left) + "\" y=\"" + std::to_string(kTop) + "\" width=\"" +
@@ -362,7 +362,7 @@ std::string Plot::Svg() const {
     svg += "<g class=\"legend\"><rect x=\"" + std::to_string(x) + "\" y=\"" + std::to_string(y) +
            "\" width=\"12\" height=\"12\" fill=\"" + legend_[i].first + "\"/><text x=\"" +
            std::to_string(x + 17) + "\" y=\"" + std::to_string(y + 10) + "\">" +
-           Escape(legend_[i].second) + "</text></g>\n";
+           EscapeXml(legend_[i].second) + "</text></g>\n";
   }
   svg += "</svg>\n";
   return svg;

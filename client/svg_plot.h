@@ -9,6 +9,9 @@
 
 namespace mcsweep {
 
+// `s` with <, >, & and " as entities: safe as XML or HTML text and in quoted attributes.
+std::string EscapeXml(const std::string& s);
+
 // About `target` tick values covering [lo, hi], at multiples of 1, 2 or 5 x 10^k, all inside.
 std::vector<double> NiceTicks(double lo, double hi, int target = 5);
 
