@@ -2,6 +2,7 @@ find_package(SQLite3 REQUIRED)
 find_package(spdlog REQUIRED)
 add_library(mcsweep_coordinator
   coordinator.cc
+  job_table.cc
   store.cc
 )
 add_library(mcsweep::coordinator ALIAS mcsweep_coordinator)

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <thread>
 
 namespace mcsweep {
 namespace {
@@ -48,28 +47,19 @@ Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams al
                        spdlog::warn("refused a peer at {} with unknown key {}", address, key);
                      })
                : nullptr),
-      socket_(ctx, options_.security) {}
+      socket_(ctx, options_.security),
+      jobs_(store, options_.max_attempts) {}
 
 StatusOr<std::string> Coordinator::Bind(const std::string& endpoint) {
   return socket_.Bind(endpoint);
 }
 
 Status Coordinator::Recover() {
-  auto jobs = store_.UnfinishedJobs();
-  if (!jobs.ok()) return jobs.status();
-  for (const JobRecord& job : *jobs) {
-    if (job.status == "running") {
-      orphans_[job.id] = job.attempts;
-    } else {
-      queue_.push_back(job.id);
-    }
-  }
-  orphan_lease_end_ =
-      clock_() + (options_.adopt_running ? 2.0 * options_.heartbeat_interval * options_.liveness
-                                         : 0.0);
-  if (!jobs->empty()) {
-    spdlog::info("recovered {} unfinished jobs; {} were running and wait for their workers",
-                 jobs->size(), orphans_.size());
+  const double lease =
+      options_.adopt_running ? 2.0 * options_.heartbeat_interval * options_.liveness : 0.0;
+  MCSWEEP_RETURN_IF_ERROR(jobs_.Load(clock_() + lease));
+  if (!jobs_.Idle()) {
+    spdlog::info("recovered unfinished jobs; those that were running wait for their workers");
   }
   return Status::Ok();
 }
@@ -82,74 +72,70 @@ Status Coordinator::Run(const std::atomic<bool>& stop) {
 }
 
 Status Coordinator::RunOnce(int poll_ms) {
-  std::vector<std::pair<RouterMessage, wire::Envelope>> batches, others;
-  if (socket_.Poll(poll_ms)) {
-    for (int i = 0; i < kMessagesPerRound; ++i) {
-      auto m = socket_.Receive();
-      if (!m) break;
-      wire::Envelope e;
-      if (!m->well_framed || !DecodeEnvelope(m->payload, &e)) {
-        ++dropped_;
-        spdlog::warn("dropped a malformed message from a peer");
-        continue;
-      }
-      if (e.version() != wire::VERSION_CURRENT) {
-        ++dropped_;
-        spdlog::warn("dropped a message of protocol version {}", e.version());
-        ReplyError(*m, wire::Error::VERSION,
-                   "protocol version " + std::to_string(e.version()) + " is not spoken here");
-        continue;
-      }
-      if (e.has_batch()) {
-        batches.emplace_back(std::move(*m), std::move(e));
-      } else {
-        others.emplace_back(std::move(*m), std::move(e));
-      }
-    }
-  }
-  if (!batches.empty()) MCSWEEP_RETURN_IF_ERROR(StoreBatches(batches));
+  std::vector<Message> batches, others;
+  Receive(poll_ms, &batches, &others);
+  if (!batches.empty()) StoreBatches(batches);
   // After the batches: a JobFinished then sees every episode its worker sent before it.
   for (const auto& [m, e] : others) Handle(m, e);
   CheckLiveness();
-  Dispatch();
+  // With transitions still unwritten the store is unavailable: starting jobs would fail too.
+  if (FlushTransitions()) Dispatch();
   return Status::Ok();
 }
 
-Status Coordinator::StoreBatches(
-    const std::vector<std::pair<RouterMessage, wire::Envelope>>& batches) {
-  std::vector<std::pair<const RouterMessage*, const wire::EpisodeBatch*>> accepted;
+void Coordinator::Receive(int poll_ms, std::vector<Message>* batches,
+                          std::vector<Message>* others) {
+  if (!socket_.Poll(poll_ms)) return;
+  for (int i = 0; i < kMessagesPerRound; ++i) {
+    auto m = socket_.Receive();
+    if (!m) break;
+    wire::Envelope e;
+    if (!m->well_framed || !DecodeEnvelope(m->payload, &e)) {
+      ++dropped_;
+      spdlog::warn("dropped a malformed message from a peer");
+      continue;
+    }
+    if (e.version() != wire::VERSION_CURRENT) {
+      ++dropped_;
+      spdlog::warn("dropped a message of protocol version {}", e.version());
+      ReplyError(*m, wire::Error::VERSION,
+                 "protocol version " + std::to_string(e.version()) + " is not spoken here");
+      continue;
+    }
+    (e.has_batch() ? batches : others)->emplace_back(std::move(*m), std::move(e));
+  }
+}
+
+void Coordinator::StoreBatches(const std::vector<Message>& batches) {
+  std::vector<const wire::EpisodeBatch*> accepted;
   for (const auto& [m, e] : batches) {
     const wire::EpisodeBatch& b = e.batch();
-    const auto it = running_.find(b.job_id());
-    if (it == running_.end() || it->second.peer != m.peer || it->second.attempt != b.attempt()) {
+    if (jobs_.RunsOn(b.job_id(), m.peer, b.attempt())) {
+      accepted.push_back(&b);
+    } else {
       // From an attempt that is over (or never was): nothing is stored, but the ack lets the
       // worker forget it.
       ++dropped_;
-    } else {
-      accepted.emplace_back(&m, &b);
     }
     if (auto w = workers_.find(m.peer); w != workers_.end()) w->second.last_seen = clock_();
   }
-  int64_t inserted = 0;
-  std::vector<int64_t> touched;
+  std::vector<int64_t> inserted(accepted.size(), 0);
   if (!accepted.empty()) {
     // A busy or full database (Begin() already retried briefly): give up for this round without
     // acknowledging anything. The workers keep the batches and send them again; nothing
     // unstored is ever acknowledged.
     Status s = store_.Begin();
-    for (const auto& [m, b] : accepted) {
-      if (!s.ok()) break;
+    for (size_t i = 0; i < accepted.size() && s.ok(); ++i) {
       std::vector<EpisodeRow> rows;
-      rows.reserve(static_cast<size_t>(b->episodes_size()));
-      for (const wire::Episode& ep : b->episodes()) rows.push_back(EpisodeRowFromWire(ep));
-      auto n = store_.InsertEpisodes(b->job_id(), rows);
-      if (!n.ok()) {
+      rows.reserve(static_cast<size_t>(accepted[i]->episodes_size()));
+      for (const wire::Episode& ep : accepted[i]->episodes()) rows.push_back(EpisodeRowFromWire(ep));
+      auto n = store_.InsertEpisodes(accepted[i]->job_id(), rows);
+      if (n.ok()) {
+        inserted[i] = *n;
+      } else {
         s = n.status();
         store_.Rollback();
-        break;
       }
-      inserted += *n;
-      touched.push_back(b->job_id());
     }
     if (s.ok()) s = store_.Commit();
     if (!s.ok()) {
@@ -157,29 +143,25 @@ Status Coordinator::StoreBatches(
       spdlog::warn("storing {} episode batches failed ({}); not acknowledging them, the workers "
                    "will send them again",
                    accepted.size(), s.message());
-      return Status::Ok();
+      return;
     }
   }
-  stored_.emplace_back(clock_(), inserted);
+  int64_t total = 0;
+  for (size_t i = 0; i < accepted.size(); ++i) {
+    total += inserted[i];
+    jobs_.EpisodesStored(accepted[i]->job_id(), inserted[i]);
+  }
+  stored_.emplace_back(clock_(), total);
   // Every batch is acknowledged, stale ones too: the ack lets the worker forget them. Except a
   // job waiting to be taken back after a restart: its worker must keep the batch and resend it.
   for (const auto& [m, e] : batches) {
-    if (orphans_.count(e.batch().job_id()) != 0) continue;
+    const Job* job = jobs_.Find(e.batch().job_id());
+    if (job != nullptr && job->leased()) continue;
     wire::Envelope ack;
     ack.mutable_ack()->set_job_id(e.batch().job_id());
     ack.mutable_ack()->set_batch_seq(e.batch().batch_seq());
     Reply(m, ack);
   }
-  // A job whose JobFinished arrived before its last episodes may be complete now.
-  for (const int64_t id : touched) {
-    const auto it = running_.find(id);
-    if (it == running_.end() || !it->second.finishing) continue;
-    auto job = store_.GetJob(id);
-    if (job.ok() && job->episodes >= it->second.expected_episodes) {
-      Finish(id, it->second.cancelled ? "cancelled" : "done", "");
-    }
-  }
-  return Status::Ok();
 }
 
 void Coordinator::Reply(const RouterMessage& m, wire::Envelope& e) {
@@ -240,10 +222,10 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
   sweep.spec_text = s.spec_yaml();
   sweep.episodes_per_job = jobs->front().params.Int("episodes");
   sweep.created_at = clock_();
-  std::vector<int64_t> job_ids;
-  auto id = store_.CreateSweep(sweep, *jobs, &job_ids);
+  std::vector<JobRecord> created;
+  auto id = store_.CreateSweep(sweep, *jobs, &created);
   if (!id.ok()) return ReplyError(m, wire::Error::INTERNAL, id.status().message());
-  queue_.insert(queue_.end(), job_ids.begin(), job_ids.end());
+  jobs_.AddQueued(created);
   spdlog::info("sweep {} '{}': {} jobs queued", *id, spec->name, jobs->size());
   reply.mutable_submit_reply()->set_sweep_id(*id);
   reply.mutable_submit_reply()->set_jobs(static_cast<int64_t>(jobs->size()));
@@ -260,7 +242,7 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   for (const SweepCounts& c : *counts) FillStatus(c, r->add_sweeps());
   int64_t free_slots = 0;
   for (const auto& [peer, w] : workers_) {
-    free_slots += std::max<int64_t>(0, w.slots - static_cast<int64_t>(w.jobs.size()));
+    free_slots += std::max<int64_t>(0, w.slots - static_cast<int64_t>(jobs_.JobsOn(peer)));
   }
   r->set_workers(static_cast<int64_t>(workers_.size()));
   r->set_free_slots(free_slots);
@@ -271,6 +253,7 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   r->set_episodes_per_second(static_cast<double>(recent) / 5.0);
   r->set_dropped_messages(dropped_);
   r->set_store_failures(store_failures_);
+  r->set_pending_transitions(static_cast<int64_t>(jobs_.pending()));
   Reply(m, reply);
 }
 
@@ -314,32 +297,18 @@ void Coordinator::OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& 
 }
 
 void Coordinator::OnCancel(const RouterMessage& m, const wire::CancelSweep& c) {
-  auto cancelled = store_.CancelQueued(c.sweep_id());
-  if (!cancelled.ok()) return ReplyError(m, wire::Error::INTERNAL, cancelled.status().message());
-  const std::set<int64_t> gone(cancelled->begin(), cancelled->end());
-  std::deque<int64_t> kept;
-  for (const int64_t id : queue_) {
-    if (gone.count(id) == 0) kept.push_back(id);
-  }
-  queue_.swap(kept);
-  int64_t stopping = 0;
-  auto running = store_.RunningJobs(c.sweep_id());
-  if (running.ok()) {
-    for (const int64_t id : *running) {
-      auto it = running_.find(id);
-      if (it == running_.end()) continue;
-      it->second.cancelled = true;
-      wire::Envelope stop;
-      stop.mutable_stop_job()->set_job_id(id);
-      socket_.Send(it->second.peer, false, EncodeEnvelope(stop));
-      ++stopping;
-    }
+  int64_t cancelled = 0;
+  const auto to_stop = jobs_.CancelSweep(c.sweep_id(), &cancelled);
+  for (const auto& [id, peer] : to_stop) {
+    wire::Envelope stop;
+    stop.mutable_stop_job()->set_job_id(id);
+    socket_.Send(peer, false, EncodeEnvelope(stop));
   }
   spdlog::info("sweep {} cancelled: {} queued jobs dropped, {} running told to stop",
-               c.sweep_id(), cancelled->size(), stopping);
+               c.sweep_id(), cancelled, to_stop.size());
   wire::Envelope reply;
-  reply.mutable_cancel_reply()->set_cancelled(static_cast<int64_t>(cancelled->size()));
-  reply.mutable_cancel_reply()->set_stopping(stopping);
+  reply.mutable_cancel_reply()->set_cancelled(cancelled);
+  reply.mutable_cancel_reply()->set_stopping(static_cast<int64_t>(to_stop.size()));
   Reply(m, reply);
 }
 
@@ -352,83 +321,37 @@ void Coordinator::OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h) 
   if (fresh) spdlog::info("worker {} joined with {} slots", w.name, w.slots);
   // After a restart: take back what this worker still runs, if it runs the attempt we recorded.
   for (const wire::RunningJob& r : h.running()) {
-    const auto it = orphans_.find(r.job_id());
-    if (it == orphans_.end() || it->second != r.attempt()) continue;
-    orphans_.erase(it);
-    running_[r.job_id()] = Running{m.peer, r.attempt(), false, 0, false};
-    w.jobs.insert(r.job_id());
-    spdlog::info("job {} taken back by worker {}", r.job_id(), w.name);
+    if (jobs_.Adopt(r.job_id(), r.attempt(), m.peer, w.name)) {
+      spdlog::info("job {} taken back by worker {}", r.job_id(), w.name);
+    }
   }
 }
 
 void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f) {
-  const auto it = running_.find(f.job_id());
-  if (it == running_.end() || it->second.peer != m.peer || it->second.attempt != f.attempt()) {
+  if (!jobs_.RunsOn(f.job_id(), m.peer, f.attempt()) ||
+      jobs_.Find(f.job_id())->state != JobState::kRunning) {
     ++dropped_;
     return;
   }
-  // A running job's worker is always registered: losing a worker requeues its jobs.
+  // A running job's worker is always registered: losing a worker takes its jobs back.
   WorkerInfo& worker = workers_.at(m.peer);
-  if (!f.ok()) {
+  if (f.ok()) {
+    worker.failures_in_a_row = 0;
+  } else {
     spdlog::warn("job {} failed on {}: {}", f.job_id(), worker.name, f.error());
     if (++worker.failures_in_a_row >= options_.flap_failures && !worker.flapping) {
       worker.flapping = true;
       spdlog::warn("worker {}: {} jobs in a row failed; sending it no more work", worker.name,
                    worker.failures_in_a_row);
     }
-    auto job = store_.GetJob(f.job_id());
-    if (job.ok() && job->attempts < options_.max_attempts && !it->second.cancelled) {
-      return Requeue(f.job_id(), f.error());
-    }
-    return Finish(f.job_id(), it->second.cancelled ? "cancelled" : "failed", f.error());
   }
-  worker.failures_in_a_row = 0;
-  auto job = store_.GetJob(f.job_id());
-  const bool complete = job.ok() && job->episodes >= f.episodes();
-  if (complete) return Finish(f.job_id(), f.stopped() ? "cancelled" : "done", "");
-  it->second.finishing = true;
-  it->second.expected_episodes = f.episodes();
-  it->second.cancelled = it->second.cancelled || f.stopped();
-}
-
-void Coordinator::Finish(int64_t job_id, const std::string& status, const std::string& error) {
-  const auto it = running_.find(job_id);
-  if (it != running_.end()) {
-    if (auto w = workers_.find(it->second.peer); w != workers_.end()) w->second.jobs.erase(job_id);
-    running_.erase(it);
-  }
-  const Status s = store_.MarkFinished(job_id, status, error, clock_());
-  if (!s.ok()) spdlog::error("job {}: {}", job_id, s.message());
-}
-
-void Coordinator::Requeue(int64_t job_id, const std::string& reason) {
-  const auto it = running_.find(job_id);
-  if (it != running_.end()) {
-    if (auto w = workers_.find(it->second.peer); w != workers_.end()) w->second.jobs.erase(job_id);
-    running_.erase(it);
-  }
-  auto job = store_.GetJob(job_id);
-  if (job.ok() && job->attempts >= options_.max_attempts) {
-    spdlog::warn("job {} failed after {} attempts: {}", job_id, job->attempts, reason);
-    const Status s = store_.MarkFinished(job_id, "failed", reason, clock_());
-    if (!s.ok()) spdlog::error("job {}: {}", job_id, s.message());
-    return;
-  }
-  const Status s = store_.MarkQueued(job_id);
-  if (!s.ok()) spdlog::error("job {}: {}", job_id, s.message());
-  queue_.push_front(job_id);
+  jobs_.Finished(f.job_id(), f.ok(), f.episodes(), f.stopped(), f.error());
 }
 
 void Coordinator::CheckLiveness() {
   const double now = clock_();
-  if (!orphans_.empty() && now >= orphan_lease_end_) {
-    for (const auto& [id, attempt] : orphans_) {
-      spdlog::info("job {}: no worker took it back; queued again", id);
-      const Status s = store_.MarkQueued(id);
-      if (!s.ok()) spdlog::error("job {}: {}", id, s.message());
-      queue_.push_back(id);
-    }
-    orphans_.clear();
+  for (const int64_t id : jobs_.ExpireLeases(now)) {
+    spdlog::info("job {}: no worker took it back; queued again", id);
   }
   const double deadline = options_.heartbeat_interval * options_.liveness;
   if (last_liveness_check_ > 0 && now - last_liveness_check_ > deadline / 2) {
@@ -443,13 +366,9 @@ void Coordinator::CheckLiveness() {
       continue;
     }
     spdlog::warn("worker {} missed {} heartbeats; requeueing its {} jobs", it->second.name,
-                 options_.liveness, it->second.jobs.size());
-    const std::set<int64_t> jobs = it->second.jobs;
+                 options_.liveness, jobs_.JobsOn(it->first));
+    jobs_.LoseWorker(it->first, "worker lost");
     it = workers_.erase(it);
-    for (const int64_t id : jobs) {
-      running_.erase(id);
-      Requeue(id, "worker lost");
-    }
   }
   if (now - last_heartbeat_sent_ >= options_.heartbeat_interval) {
     last_heartbeat_sent_ = now;
@@ -460,36 +379,55 @@ void Coordinator::CheckLiveness() {
   }
 }
 
-void Coordinator::Dispatch() {
-  bool gave = true;
-  while (!queue_.empty() && gave) {
-    gave = false;
-    for (auto& [peer, w] : workers_) {
-      if (queue_.empty()) break;
-      if (w.flapping || static_cast<int>(w.jobs.size()) >= w.slots) continue;
-      const int64_t id = queue_.front();
-      queue_.pop_front();
-      auto job = store_.GetJob(id);
-      if (!job.ok() || job->status != "queued") continue;  // cancelled meanwhile
-      const int attempt = static_cast<int>(job->attempts) + 1;
-      const Status s = store_.MarkRunning(id, w.name, attempt, clock_());
-      if (!s.ok()) {
-        spdlog::error("job {}: {}", id, s.message());
-        queue_.push_front(id);
-        return;
-      }
-      wire::Envelope e;
-      wire::JobAssignment* a = e.mutable_assignment();
-      a->set_job_id(id);
-      a->set_attempt(attempt);
-      a->set_algorithm(job->algorithm);
-      a->set_params_json(job->params_json);
-      a->set_seed(job->seed);
-      socket_.Send(peer, false, EncodeEnvelope(e));
-      w.jobs.insert(id);
-      running_[id] = Running{peer, attempt, false, 0, false};
-      gave = true;
+bool Coordinator::FlushTransitions() {
+  const size_t pending = jobs_.pending();
+  if (pending == 0) return true;
+  const Status s = jobs_.Flush(clock_());
+  if (!s.ok()) {
+    if (!flush_failing_) {
+      spdlog::warn("{} job state changes wait for the database ({}); retrying every round",
+                   pending, s.message());
     }
+    flush_failing_ = true;
+    return false;
+  }
+  if (flush_failing_) spdlog::info("the database took the {} waiting job state changes", pending);
+  flush_failing_ = false;
+  return true;
+}
+
+void Coordinator::Dispatch() {
+  const size_t queued = jobs_.queued();
+  if (queued == 0) return;
+  // Free slots round-robin over the workers, so a sweep spreads over all of them.
+  std::vector<std::pair<std::string, std::string>> slots;
+  std::map<std::string, int> free;
+  for (const auto& [peer, w] : workers_) {
+    if (!w.flapping) free[peer] = w.slots - static_cast<int>(jobs_.JobsOn(peer));
+  }
+  for (bool more = true; more;) {
+    more = false;
+    for (auto& [peer, n] : free) {
+      if (n <= 0 || slots.size() >= queued) continue;
+      slots.emplace_back(peer, workers_.at(peer).name);
+      more = --n > 0 || more;
+    }
+  }
+  if (slots.empty()) return;
+  auto started = jobs_.Start(slots, clock_());
+  if (!started.ok()) {
+    spdlog::warn("starting jobs failed ({}); they stay queued", started.status().message());
+    return;
+  }
+  for (const Assignment& a : *started) {
+    wire::Envelope e;
+    wire::JobAssignment* out = e.mutable_assignment();
+    out->set_job_id(a.job_id);
+    out->set_attempt(a.attempt);
+    out->set_algorithm(a.algorithm);
+    out->set_params_json(a.params_json);
+    out->set_seed(a.seed);
+    socket_.Send(a.peer, false, EncodeEnvelope(e));
   }
 }
 

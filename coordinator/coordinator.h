@@ -5,7 +5,10 @@
 // message flow.
 //
 // Everything runs on the thread that calls Run() (or RunOnce()); the store, the socket and all
-// state belong to it. The clock is injected so tests can expire heartbeats without sleeping.
+// state belong to it. Job states live in one JobTable (coordinator/job_table.h). The clock is
+// injected: tests drive RunOnce() and expire heartbeats and leases by advancing it, in steps
+// shorter than half the liveness deadline (a longer gap between rounds reads as the coordinator
+// itself having stalled, and forgives the workers' silence).
 #ifndef MCSWEEP_COORDINATOR_COORDINATOR_H_
 #define MCSWEEP_COORDINATOR_COORDINATOR_H_
 
@@ -15,13 +18,13 @@
 #include <functional>
 #include <map>
 #include <memory>
-#include <set>
 #include <string>
 #include <vector>
 
 #include "common/status.h"
 #include "common/sweep_spec.h"
 #include "common/transport.h"
+#include "coordinator/job_table.h"
 #include "coordinator/store.h"
 
 namespace mcsweep {
@@ -55,34 +58,32 @@ class Coordinator {
 
   // Serves until `stop` becomes true. Returns non-OK only when the store fails for good.
   Status Run(const std::atomic<bool>& stop);
-  // One round: waits up to `poll_ms` for input, handles it, commits, acknowledges, checks
-  // liveness and dispatches.
+  // One round: waits up to `poll_ms` for input, stores the episode batches (one transaction,
+  // acknowledged once committed), handles the other messages, checks liveness and leases,
+  // writes the round's job transitions (one transaction; retried next round on failure) and
+  // dispatches queued jobs to free slots.
   Status RunOnce(int poll_ms);
 
-  // Nothing queued and nothing running.
-  bool Idle() const { return queue_.empty() && running_.empty() && orphans_.empty(); }
+  // Nothing queued, running, leased or waiting to be written.
+  bool Idle() const { return jobs_.Idle(); }
+  const JobTable& jobs() const { return jobs_; }
   int64_t dropped_messages() const { return dropped_; }
   // Rounds whose episode batches could not be stored (and were not acknowledged).
   int64_t store_failures() const { return store_failures_; }
   size_t live_workers() const { return workers_.size(); }
 
  private:
-  struct Running {
-    std::string peer;
-    int attempt = 0;
-    bool finishing = false;  // JobFinished arrived before all its episodes
-    int64_t expected_episodes = 0;
-    bool cancelled = false;
-  };
   struct WorkerInfo {
     std::string name;
     int slots = 0;
-    std::set<int64_t> jobs;
     double last_seen = 0;
     int failures_in_a_row = 0;
     bool flapping = false;  // its jobs keep failing: it gets no more work
   };
+  using Message = std::pair<RouterMessage, wire::Envelope>;
 
+  // Takes up to a round's worth of messages, sorting the episode batches from the rest.
+  void Receive(int poll_ms, std::vector<Message>* batches, std::vector<Message>* others);
   void Handle(const RouterMessage& m, const wire::Envelope& e);
   void Reply(const RouterMessage& m, wire::Envelope& e);
   void ReplyError(const RouterMessage& m, wire::Error::Code code, const std::string& msg);
@@ -96,10 +97,12 @@ class Coordinator {
   void OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h);
   void OnFinished(const RouterMessage& m, const wire::JobFinished& f);
   // Stores the batches of this round in one transaction; acknowledges them once committed.
-  Status StoreBatches(const std::vector<std::pair<RouterMessage, wire::Envelope>>& batches);
-  void Finish(int64_t job_id, const std::string& status, const std::string& error);
-  void Requeue(int64_t job_id, const std::string& reason);
+  void StoreBatches(const std::vector<Message>& batches);
+  // Workers silent past their liveness lose their jobs; leases that ended are queued again;
+  // our own heartbeat goes out.
   void CheckLiveness();
+  // Writes the round's transitions; true when nothing is left pending.
+  bool FlushTransitions();
   void Dispatch();
 
   TransportContext& ctx_;
@@ -110,13 +113,11 @@ class Coordinator {
   std::unique_ptr<ZapAuthenticator> zap_;  // before socket_: it must exist first
   RouterSocket socket_;
 
-  std::deque<int64_t> queue_;
-  std::map<int64_t, Running> running_;
-  std::map<int64_t, int64_t> orphans_;  // running before a restart: job id -> its attempt
-  double orphan_lease_end_ = 0;
-  std::map<std::string, WorkerInfo> workers_;
+  JobTable jobs_;
+  std::map<std::string, WorkerInfo> workers_;  // by routing id
   int64_t dropped_ = 0;
   int64_t store_failures_ = 0;
+  bool flush_failing_ = false;
   double last_heartbeat_sent_ = 0;
   double last_liveness_check_ = 0;
   std::deque<std::pair<double, int64_t>> stored_;  // (time, episodes) of recent commits

@@ -170,6 +170,13 @@ Status Store::Error(const std::string& what) const {
   return Status::IoError(what + ": " + sqlite3_errmsg(db_));
 }
 
+Status Store::Injected(std::string_view operation) const {
+  if (fail_ && fail_(operation)) {
+    return Status::IoError(std::string(operation) + ": database is locked (injected)");
+  }
+  return Status::Ok();
+}
+
 Status Store::Exec(const char* sql) {
   char* err = nullptr;
   if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
@@ -188,6 +195,7 @@ Status Store::Prepare(sqlite3_stmt** stmt, const char* sql) {
 Status Store::Begin() {
   // busy_timeout covers most waits; a reader holding a WAL snapshot can still make BEGIN
   // IMMEDIATE fail at once, so retry with backoff for a while.
+  MCSWEEP_RETURN_IF_ERROR(Injected("begin"));
   int delay_ms = 10;
   for (int attempt = 0;; ++attempt) {
     const int rc = sqlite3_exec(db_, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr);
@@ -199,6 +207,10 @@ Status Store::Begin() {
 }
 
 Status Store::Commit() {
+  if (const Status injected = Injected("commit"); !injected.ok()) {
+    Rollback();
+    return injected;
+  }
   if (sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK) {
     const Status s = Error("commit");
     Rollback();
@@ -220,9 +232,10 @@ StatusOr<int64_t> Store::FindSweepBySpec(const std::string& spec_text) {
 }
 
 StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs,
-                                     std::vector<int64_t>* job_ids) {
-  std::vector<int64_t> ids;
-  ids.reserve(jobs.size());
+                                     std::vector<JobRecord>* created) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("create sweep"));
+  std::vector<JobRecord> records;
+  records.reserve(jobs.size());
   MCSWEEP_RETURN_IF_ERROR(Begin());
   Stmt ins(db_,
            "INSERT INTO sweeps (name, algorithm, spec, spec_hash, jobs, episodes_per_job, "
@@ -256,10 +269,18 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
       Rollback();
       return s;
     }
-    ids.push_back(sqlite3_last_insert_rowid(db_));
+    JobRecord r;
+    r.id = sqlite3_last_insert_rowid(db_);
+    r.sweep_id = sweep_id;
+    r.algorithm = sweep.algorithm;
+    r.params_json = jobs[i].params.ToJson();
+    r.seed = jobs[i].seed;
+    r.status = "queued";
+    r.episodes_per_job = sweep.episodes_per_job;
+    records.push_back(std::move(r));
   }
   MCSWEEP_RETURN_IF_ERROR(Commit());
-  if (job_ids != nullptr) *job_ids = std::move(ids);
+  if (created != nullptr) *created = std::move(records);
   return sweep_id;
 }
 
@@ -302,6 +323,7 @@ StatusOr<JobRecord> Store::GetJob(int64_t job_id) {
 
 Status Store::MarkRunning(int64_t job_id, const std::string& worker, int64_t attempt,
                           double now) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("mark running"));
   Stmt s(db_,
          "UPDATE jobs SET status = 'running', worker = ?, attempts = ?, "
          "started_at = COALESCE(started_at, ?) WHERE id = ?");
@@ -313,6 +335,7 @@ Status Store::MarkRunning(int64_t job_id, const std::string& worker, int64_t att
 }
 
 Status Store::MarkQueued(int64_t job_id) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("mark queued"));
   Stmt s(db_, "UPDATE jobs SET status = 'queued', worker = NULL WHERE id = ?");
   s.Int(1, job_id);
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark queued");
@@ -320,6 +343,7 @@ Status Store::MarkQueued(int64_t job_id) {
 
 Status Store::MarkFinished(int64_t job_id, const std::string& status, const std::string& error,
                            double now) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("mark finished"));
   Stmt s(db_, "UPDATE jobs SET status = ?, error = NULLIF(?, ''), finished_at = ? WHERE id = ?");
   s.Text(1, status);
   s.Text(2, error);
@@ -335,31 +359,15 @@ Status Store::MarkFinished(int64_t job_id, const std::string& status, const std:
   return sweep.Step() == SQLITE_DONE ? Status::Ok() : Error("mark sweep done");
 }
 
-StatusOr<std::vector<int64_t>> Store::CancelQueued(int64_t sweep_id) {
-  std::vector<int64_t> ids;
-  {
-    Stmt s(db_, "SELECT id FROM jobs WHERE sweep_id = ? AND status = 'queued' ORDER BY id");
-    s.Int(1, sweep_id);
-    while (s.Step() == SQLITE_ROW) ids.push_back(s.ColInt(0));
-  }
-  Stmt s(db_, "UPDATE jobs SET status = 'cancelled' WHERE sweep_id = ? AND status = 'queued'");
+Status Store::MarkSweepCancelled(int64_t sweep_id) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("mark sweep cancelled"));
+  Stmt s(db_, "UPDATE sweeps SET status = 'cancelled' WHERE id = ? AND status = 'active'");
   s.Int(1, sweep_id);
-  if (s.Step() != SQLITE_DONE) return Error("cancel");
-  Stmt sw(db_, "UPDATE sweeps SET status = 'cancelled' WHERE id = ? AND status = 'active'");
-  sw.Int(1, sweep_id);
-  if (sw.Step() != SQLITE_DONE) return Error("cancel sweep");
-  return ids;
-}
-
-StatusOr<std::vector<int64_t>> Store::RunningJobs(int64_t sweep_id) {
-  std::vector<int64_t> ids;
-  Stmt s(db_, "SELECT id FROM jobs WHERE sweep_id = ? AND status = 'running' ORDER BY id");
-  s.Int(1, sweep_id);
-  while (s.Step() == SQLITE_ROW) ids.push_back(s.ColInt(0));
-  return ids;
+  return s.Step() == SQLITE_DONE ? Status::Ok() : Error("cancel sweep");
 }
 
 StatusOr<int64_t> Store::InsertEpisodes(int64_t job_id, const std::vector<EpisodeRow>& rows) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("insert episodes"));
   int64_t inserted = 0;
   for (const EpisodeRow& r : rows) {
     sqlite3_stmt* s = insert_episode_;

@@ -17,8 +17,10 @@
 #define MCSWEEP_COORDINATOR_STORE_H_
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "common/status.h"
@@ -102,9 +104,9 @@ class Store {
   // The id of the sweep whose spec text hashes to the same value, or 0.
   StatusOr<int64_t> FindSweepBySpec(const std::string& spec_text);
   // Stores a sweep and all its jobs (queued) in one transaction; returns the sweep id and, when
-  // `job_ids` is given, fills it with the new jobs' ids in expansion order.
+  // `created` is given, fills it with the new jobs in expansion order.
   StatusOr<int64_t> CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs,
-                                std::vector<int64_t>* job_ids = nullptr);
+                                std::vector<JobRecord>* created = nullptr);
 
   // Jobs still to run (queued or running), oldest first.
   StatusOr<std::vector<JobRecord>> UnfinishedJobs();
@@ -113,9 +115,8 @@ class Store {
   Status MarkQueued(int64_t job_id);
   Status MarkFinished(int64_t job_id, const std::string& status, const std::string& error,
                       double now);
-  // Cancels the sweep's queued jobs; returns their ids. Running ones are the caller's to stop.
-  StatusOr<std::vector<int64_t>> CancelQueued(int64_t sweep_id);
-  StatusOr<std::vector<int64_t>> RunningJobs(int64_t sweep_id);
+  // The sweep is cancelled (if it was active); its jobs are the caller's to end.
+  Status MarkSweepCancelled(int64_t sweep_id);
 
   // Inserts episode rows of `job_id` (inside the caller's transaction), skipping episodes
   // already stored, and returns how many were new.
@@ -133,15 +134,25 @@ class Store {
   // Up to `limit` episodes of a job from episode `from` on, in order.
   StatusOr<std::vector<EpisodeRow>> EpisodesPage(int64_t job_id, int64_t from, int64_t limit);
 
+  // For tests: `fail(operation)` is asked before every write call ("begin", "commit",
+  // "create sweep", "mark running", "mark queued", "mark finished", "mark sweep cancelled",
+  // "insert episodes"); true makes that call fail as a locked database does, writing nothing.
+  void SetWriteFaultsForTesting(std::function<bool(std::string_view operation)> fail) {
+    fail_ = std::move(fail);
+  }
+
  private:
   explicit Store(sqlite3* db);
   Status Exec(const char* sql);
   Status Prepare(sqlite3_stmt** stmt, const char* sql);
   Status Error(const std::string& what) const;
+  // IoError when the test hook fails `operation`, OK otherwise.
+  Status Injected(std::string_view operation) const;
 
   sqlite3* db_;
   sqlite3_stmt* insert_episode_ = nullptr;
   sqlite3_stmt* add_episode_count_ = nullptr;
+  std::function<bool(std::string_view)> fail_;
 };
 
 // An episode row to and from its wire form (proto/mcsweep.proto's Episode).

@@ -1,6 +1,7 @@
 #include "coordinator/store.h"
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <cmath>
 
@@ -40,16 +41,39 @@ std::vector<EpisodeRow> Rows(int from, int to) {
   return rows;
 }
 
+// The first column of the first row of `sql` on the database at `path`, read by a connection of
+// its own.
+std::string QueryText(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  std::string out;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_stmt* stmt = nullptr;
+    if (sqlite3_prepare_v2(db, sql.c_str(), -1, &stmt, nullptr) == SQLITE_OK &&
+        sqlite3_step(stmt) == SQLITE_ROW) {
+      out = reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
+    }
+    sqlite3_finalize(stmt);
+  }
+  sqlite3_close(db);
+  return out;
+}
+
 TEST(StoreTest, CreatesASweepWithQueuedJobsInOrder) {
   auto store = Store::Open(":memory:");
   ASSERT_TRUE(store.ok()) << store.status().message();
-  std::vector<int64_t> ids;
-  auto id = (*store)->CreateSweep(Sweep(), Jobs(3), &ids);
+  std::vector<JobRecord> created;
+  auto id = (*store)->CreateSweep(Sweep(), Jobs(3), &created);
   ASSERT_TRUE(id.ok()) << id.status().message();
   auto jobs = (*store)->UnfinishedJobs();
   ASSERT_TRUE(jobs.ok());
   ASSERT_EQ(jobs->size(), 3u);
-  EXPECT_EQ(ids, (std::vector<int64_t>{(*jobs)[0].id, (*jobs)[1].id, (*jobs)[2].id}));
+  ASSERT_EQ(created.size(), 3u);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(created[i].id, (*jobs)[i].id);
+    EXPECT_EQ(created[i].params_json, (*jobs)[i].params_json);
+    EXPECT_EQ(created[i].seed, (*jobs)[i].seed);
+    EXPECT_EQ(created[i].episodes_per_job, (*jobs)[i].episodes_per_job);
+  }
   EXPECT_EQ((*jobs)[0].status, "queued");
   EXPECT_EQ((*jobs)[0].algorithm, "qlearning");
   EXPECT_EQ((*jobs)[2].seed, 2u);
@@ -136,15 +160,24 @@ TEST(StoreTest, SweepIsDoneWhenItsLastJobEnds) {
   EXPECT_TRUE((*store)->UnfinishedJobs()->empty());
 }
 
-TEST(StoreTest, CancelQueuedLeavesRunningJobsToTheCaller) {
-  auto store = Store::Open(":memory:");
-  const int64_t sweep = *(*store)->CreateSweep(Sweep(), Jobs(3));
+// The sweep's own status: cancelled once marked, and not turned into done by its last job.
+TEST(StoreTest, ACancelledSweepStaysCancelledWhenItsLastJobEnds) {
+  testing::TempDir dir;
+  const std::string path = (dir.path() / "s.db").string();
+  auto store = Store::Open(path);
+  const int64_t sweep = *(*store)->CreateSweep(Sweep(), Jobs(2));
+  const int64_t other = *(*store)->CreateSweep(Sweep("name: other"), Jobs(1));
   auto jobs = *(*store)->UnfinishedJobs();
-  (*store)->MarkRunning(jobs[0].id, "w", 1, 1.0);
-  auto cancelled = (*store)->CancelQueued(sweep);
-  ASSERT_TRUE(cancelled.ok());
-  EXPECT_EQ(*cancelled, (std::vector<int64_t>{jobs[1].id, jobs[2].id}));
-  EXPECT_EQ(*(*store)->RunningJobs(sweep), (std::vector<int64_t>{jobs[0].id}));
+  ASSERT_TRUE((*store)->MarkSweepCancelled(sweep).ok());
+  ASSERT_TRUE((*store)->MarkFinished(jobs[0].id, "cancelled", "", 1.0).ok());
+  ASSERT_TRUE((*store)->MarkFinished(jobs[1].id, "cancelled", "", 1.0).ok());
+  ASSERT_TRUE((*store)->MarkFinished(jobs[2].id, "done", "", 1.0).ok());
+  EXPECT_EQ(QueryText(path, "SELECT status FROM sweeps WHERE id = " +
+                                         std::to_string(sweep)),
+            "cancelled");
+  EXPECT_EQ(QueryText(path, "SELECT status FROM sweeps WHERE id = " +
+                                         std::to_string(other)),
+            "done");
 }
 
 TEST(StoreTest, FindsASweepByItsExactSpecText) {
@@ -152,8 +185,9 @@ TEST(StoreTest, FindsASweepByItsExactSpecText) {
   const int64_t a = *(*store)->CreateSweep(Sweep("name: a"), Jobs(1));
   EXPECT_EQ(*(*store)->FindSweepBySpec("name: a"), a);
   EXPECT_EQ(*(*store)->FindSweepBySpec("name: b"), 0);
-  EXPECT_EQ(SpecHash("name: a"), SpecHash("name: a"));
-  EXPECT_NE(SpecHash("name: a"), SpecHash("name: b"));
+  // FNV-1a's published 64-bit values.
+  EXPECT_EQ(SpecHash(""), "cbf29ce484222325");
+  EXPECT_EQ(SpecHash("a"), "af63dc4c8601ec8c");
 }
 
 TEST(StoreTest, ReadOnlyOpenOfAMissingOrForeignFileFails) {

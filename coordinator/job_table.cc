@@ -1,0 +1,267 @@
+#include "coordinator/job_table.h"
+
+#include <algorithm>
+
+namespace mcsweep {
+
+std::string_view StoredStatus(JobState state) {
+  switch (state) {
+    case JobState::kQueued: return "queued";
+    case JobState::kRunning:
+    case JobState::kFinishing: return "running";
+    case JobState::kDone: return "done";
+    case JobState::kFailed: return "failed";
+    case JobState::kCancelled: return "cancelled";
+  }
+  return "queued";
+}
+
+std::string_view JobStateName(JobState state) {
+  return state == JobState::kFinishing ? "finishing" : StoredStatus(state);
+}
+
+bool IsFinal(JobState state) {
+  return state == JobState::kDone || state == JobState::kFailed || state == JobState::kCancelled;
+}
+
+namespace {
+
+Job FromRecord(const JobRecord& r) {
+  Job job;
+  job.id = r.id;
+  job.sweep_id = r.sweep_id;
+  job.algorithm = r.algorithm;
+  job.params_json = r.params_json;
+  job.seed = r.seed;
+  job.episodes_expected = r.episodes_per_job;
+  job.episodes_stored = r.episodes;
+  job.attempt = static_cast<int>(r.attempts);
+  return job;
+}
+
+}  // namespace
+
+Status JobTable::Load(double lease_end) {
+  auto records = store_.UnfinishedJobs();
+  if (!records.ok()) return records.status();
+  for (const JobRecord& r : *records) {
+    Job job = FromRecord(r);
+    if (r.status == "running") {
+      job.state = JobState::kRunning;
+      job.lease_end = lease_end;
+    } else {
+      queue_.push_back(job.id);
+    }
+    jobs_[job.id] = std::move(job);
+  }
+  return Status::Ok();
+}
+
+void JobTable::AddQueued(const std::vector<JobRecord>& jobs) {
+  for (const JobRecord& r : jobs) {
+    jobs_[r.id] = FromRecord(r);
+    queue_.push_back(r.id);
+  }
+}
+
+Job* JobTable::Get(int64_t job_id) {
+  const auto it = jobs_.find(job_id);
+  return it == jobs_.end() ? nullptr : &it->second;
+}
+
+const Job* JobTable::Find(int64_t job_id) const {
+  const auto it = jobs_.find(job_id);
+  return it == jobs_.end() ? nullptr : &it->second;
+}
+
+bool JobTable::RunsOn(int64_t job_id, const std::string& peer, int attempt) const {
+  const Job* job = Find(job_id);
+  return job != nullptr && !peer.empty() && job->peer == peer && job->attempt == attempt &&
+         (job->state == JobState::kRunning || job->state == JobState::kFinishing);
+}
+
+size_t JobTable::JobsOn(const std::string& peer) const {
+  const auto it = by_peer_.find(peer);
+  return it == by_peer_.end() ? 0 : it->second.size();
+}
+
+void JobTable::Transition(Job& job, JobState to) {
+  const bool stored_changes = StoredStatus(job.state) != StoredStatus(to);
+  job.state = to;
+  if (stored_changes) {
+    job.synced = false;
+    pending_.insert(job.id);
+  }
+}
+
+void JobTable::Detach(Job& job) {
+  if (job.peer.empty()) return;
+  if (auto it = by_peer_.find(job.peer); it != by_peer_.end()) {
+    it->second.erase(job.id);
+    if (it->second.empty()) by_peer_.erase(it);
+  }
+  job.peer.clear();
+}
+
+StatusOr<std::vector<Assignment>> JobTable::Start(
+    const std::vector<std::pair<std::string, std::string>>& slots, double now) {
+  // The oldest queued jobs the store agrees are queued, one per slot.
+  std::vector<size_t> picked;
+  for (size_t i = 0; i < queue_.size() && picked.size() < slots.size(); ++i) {
+    if (jobs_.at(queue_[i]).synced) picked.push_back(i);
+  }
+  if (picked.empty()) return std::vector<Assignment>{};
+  MCSWEEP_RETURN_IF_ERROR(store_.Begin());
+  for (size_t k = 0; k < picked.size(); ++k) {
+    const Job& job = jobs_.at(queue_[picked[k]]);
+    const Status s = store_.MarkRunning(job.id, slots[k].second, job.attempt + 1, now);
+    if (!s.ok()) {
+      store_.Rollback();
+      return s;
+    }
+  }
+  MCSWEEP_RETURN_IF_ERROR(store_.Commit());
+
+  std::vector<Assignment> out;
+  for (size_t k = 0; k < picked.size(); ++k) {
+    Job& job = jobs_.at(queue_[picked[k]]);
+    job.state = JobState::kRunning;  // written above
+    ++job.attempt;
+    job.peer = slots[k].first;
+    job.worker = slots[k].second;
+    by_peer_[job.peer].insert(job.id);
+    out.push_back({job.id, job.attempt, job.peer, job.algorithm, job.params_json, job.seed});
+  }
+  for (auto it = picked.rbegin(); it != picked.rend(); ++it) {
+    queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(*it));
+  }
+  return out;
+}
+
+bool JobTable::Adopt(int64_t job_id, int attempt, const std::string& peer,
+                     const std::string& worker) {
+  Job* job = Get(job_id);
+  if (job == nullptr || !job->leased() || job->attempt != attempt || peer.empty()) return false;
+  job->peer = peer;
+  job->worker = worker;
+  by_peer_[peer].insert(job_id);
+  return true;
+}
+
+std::vector<int64_t> JobTable::ExpireLeases(double now) {
+  std::vector<int64_t> expired;
+  for (auto& [id, job] : jobs_) {
+    if (!job.leased() || now < job.lease_end) continue;
+    Transition(job, JobState::kQueued);
+    queue_.push_back(id);
+    expired.push_back(id);
+  }
+  return expired;
+}
+
+void JobTable::EpisodesStored(int64_t job_id, int64_t count) {
+  Job* job = Get(job_id);
+  if (job == nullptr) return;
+  job->episodes_stored += count;
+  if (job->state == JobState::kFinishing && job->episodes_stored >= job->claimed_episodes) {
+    Complete(*job);
+  }
+}
+
+void JobTable::Complete(Job& job) {
+  Detach(job);
+  Transition(job, job.stopped ? JobState::kCancelled : JobState::kDone);
+}
+
+void JobTable::Retry(Job& job, const std::string& reason) {
+  Detach(job);
+  job.error = reason;
+  if (job.cancel_requested) {
+    Transition(job, JobState::kCancelled);
+  } else if (job.attempt >= max_attempts_) {
+    Transition(job, JobState::kFailed);
+  } else {
+    Transition(job, JobState::kQueued);
+    queue_.push_front(job.id);  // a retry goes first
+  }
+}
+
+void JobTable::Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped,
+                        const std::string& error) {
+  Job* job = Get(job_id);
+  if (job == nullptr || job->state != JobState::kRunning || job->peer.empty()) return;
+  if (!ok) return Retry(*job, error);
+  job->claimed_episodes = episodes;
+  job->stopped = stopped;
+  if (job->episodes_stored >= episodes) return Complete(*job);
+  Transition(*job, JobState::kFinishing);
+}
+
+void JobTable::LoseWorker(const std::string& peer, const std::string& reason) {
+  const auto it = by_peer_.find(peer);
+  if (it == by_peer_.end()) return;
+  const std::set<int64_t> ids = it->second;
+  for (const int64_t id : ids) Retry(jobs_.at(id), reason);
+}
+
+std::vector<std::pair<int64_t, std::string>> JobTable::CancelSweep(int64_t sweep_id,
+                                                                   int64_t* queued_cancelled) {
+  std::vector<std::pair<int64_t, std::string>> to_stop;
+  int64_t queued = 0;
+  for (auto& [id, job] : jobs_) {
+    if (job.sweep_id != sweep_id || IsFinal(job.state)) continue;
+    if (job.state == JobState::kQueued) {
+      ++queued;
+      Transition(job, JobState::kCancelled);
+    } else if (job.leased()) {
+      Transition(job, JobState::kCancelled);
+    } else if (!job.cancel_requested) {
+      job.cancel_requested = true;
+      // A finishing job has run its course: it ends done, with nothing to stop.
+      if (job.state == JobState::kRunning) to_stop.emplace_back(id, job.peer);
+    }
+  }
+  if (queued > 0) {
+    std::deque<int64_t> kept;
+    for (const int64_t id : queue_) {
+      if (jobs_.at(id).state == JobState::kQueued) kept.push_back(id);
+    }
+    queue_.swap(kept);
+  }
+  cancelled_sweeps_.insert(sweep_id);
+  if (queued_cancelled != nullptr) *queued_cancelled = queued;
+  return to_stop;
+}
+
+Status JobTable::Write(const Job& job, double now) {
+  if (job.state == JobState::kQueued) return store_.MarkQueued(job.id);
+  return store_.MarkFinished(job.id, std::string(StoredStatus(job.state)), job.error, now);
+}
+
+Status JobTable::Flush(double now) {
+  if (pending_.empty() && cancelled_sweeps_.empty()) return Status::Ok();
+  MCSWEEP_RETURN_IF_ERROR(store_.Begin());
+  Status s;
+  // The sweep first: a job's final write marks its sweep done only while the sweep is active.
+  for (const int64_t sweep : cancelled_sweeps_) {
+    if (s.ok()) s = store_.MarkSweepCancelled(sweep);
+  }
+  for (const int64_t id : pending_) {
+    if (s.ok()) s = Write(jobs_.at(id), now);
+  }
+  if (!s.ok()) {
+    store_.Rollback();
+    return s;
+  }
+  MCSWEEP_RETURN_IF_ERROR(store_.Commit());
+  cancelled_sweeps_.clear();
+  for (const int64_t id : pending_) {
+    Job& job = jobs_.at(id);
+    job.synced = true;
+    if (IsFinal(job.state)) jobs_.erase(id);
+  }
+  pending_.clear();
+  return Status::Ok();
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,152 @@
+// JobTable: the lifecycle of every unfinished job, in memory and in the store together. It is the
+// only code that changes a job's state.
+//
+//   queued ──Start──▶ running ──JobFinished before its last episodes──▶ finishing
+//     ▲                │  │                                                │
+//     │   lost worker, │  └───────────── all episodes stored ──────────────┴──▶ done | cancelled
+//     │  failed with   │
+//     └─ attempts left ┘──── failed with none left ────▶ failed
+//   queued ── sweep cancelled ──▶ cancelled
+//
+// After a restart, a job the store says was running is held for a lease: its worker may take it
+// back (Adopt) with the attempt the store recorded; when the lease ends it is queued again.
+//
+// Every transition is decided in memory at once and written to the store by Flush(), all of a
+// round's in one transaction. A write that fails stays pending and is written again by the next
+// Flush(), so memory and store disagree only while the store is unavailable. A job with a pending
+// write is not dispatched, and a job in a final state leaves the table once its write committed.
+// Start() is the exception: a job is running only once the store says so, so a restarted
+// coordinator knows whom to wait for.
+//
+// A JobTable belongs to the coordinator's thread.
+#ifndef MCSWEEP_COORDINATOR_JOB_TABLE_H_
+#define MCSWEEP_COORDINATOR_JOB_TABLE_H_
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <set>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/status.h"
+#include "coordinator/store.h"
+
+namespace mcsweep {
+
+enum class JobState { kQueued, kRunning, kFinishing, kDone, kFailed, kCancelled };
+
+// The state's name as `jobs.status` spells it ("finishing" is stored as "running").
+std::string_view StoredStatus(JobState state);
+// The state's own name: "queued", "running", "finishing", ...
+std::string_view JobStateName(JobState state);
+bool IsFinal(JobState state);
+
+struct Job {
+  int64_t id = 0;
+  int64_t sweep_id = 0;
+  std::string algorithm;
+  std::string params_json;
+  uint64_t seed = 0;
+  int64_t episodes_expected = 0;  // the sweep's episodes per job
+  int64_t episodes_stored = 0;
+
+  JobState state = JobState::kQueued;
+  int attempt = 0;       // attempts started (the current one while running)
+  std::string peer;      // running or finishing: the worker's routing id; "" while leased
+  std::string worker;    // that worker's readable name
+  double lease_end = 0;  // leased (running, no peer yet): when it is queued again
+  int64_t claimed_episodes = 0;  // finishing: what its JobFinished said it produced
+  bool stopped = false;          // finishing: the worker stopped it early (a cancel)
+  bool cancel_requested = false; // its sweep was cancelled while it ran
+  std::string error;             // failed: why
+  bool synced = true;            // the store holds this state
+
+  bool leased() const { return state == JobState::kRunning && peer.empty(); }
+};
+
+// A job handed to a worker: what the assignment message carries.
+struct Assignment {
+  int64_t job_id = 0;
+  int attempt = 0;
+  std::string peer;
+  std::string algorithm;
+  std::string params_json;
+  uint64_t seed = 0;
+};
+
+class JobTable {
+ public:
+  JobTable(Store& store, int max_attempts) : store_(store), max_attempts_(max_attempts) {}
+
+  // Loads the unfinished jobs from the store: queued ones queued, running ones leased until
+  // `lease_end` (now, for no lease).
+  Status Load(double lease_end);
+  // Adds a new sweep's jobs (just stored as queued) at the back of the queue.
+  void AddQueued(const std::vector<JobRecord>& jobs);
+
+  // queued -> running, for each (peer, worker name) in `slots` in order, taking the oldest queued
+  // jobs with no pending write. Written to the store in one transaction before anything changes
+  // here: on failure no job starts and the error is returned. On success returns what to send.
+  StatusOr<std::vector<Assignment>> Start(
+      const std::vector<std::pair<std::string, std::string>>& slots, double now);
+  // A leased job taken back by `peer` running `attempt`; false when it is not leased or the
+  // attempt differs.
+  bool Adopt(int64_t job_id, int attempt, const std::string& peer, const std::string& worker);
+  // Leases that ended by `now`: queued again. Returns the ids.
+  std::vector<int64_t> ExpireLeases(double now);
+
+  // Episodes of `job_id` committed to the store. A finishing job that now has all it claimed
+  // becomes done (or cancelled).
+  void EpisodesStored(int64_t job_id, int64_t count);
+  // The worker reported the job over. ok: done (or cancelled when `stopped`) once `episodes` are
+  // stored, finishing until then. Not ok: queued again while attempts are left and its sweep
+  // was not cancelled; failed (cancelled) otherwise.
+  void Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped, const std::string& error);
+  // The worker is gone: each of its jobs as a failure with `reason`.
+  void LoseWorker(const std::string& peer, const std::string& reason);
+  // The sweep is cancelled: its queued and leased jobs become cancelled, its running ones are
+  // marked; returns those (job id, peer) the caller must tell to stop. `queued_cancelled` gets
+  // the number of queued jobs cancelled.
+  std::vector<std::pair<int64_t, std::string>> CancelSweep(int64_t sweep_id,
+                                                           int64_t* queued_cancelled);
+
+  // Writes every pending transition in one transaction. On failure everything stays pending
+  // and the store's error is returned.
+  Status Flush(double now);
+
+  // The job, or nullptr when the table does not hold it (never known, or final and written).
+  const Job* Find(int64_t job_id) const;
+  // Accepting episodes from `peer` for `attempt`: running or finishing there.
+  bool RunsOn(int64_t job_id, const std::string& peer, int attempt) const;
+  size_t JobsOn(const std::string& peer) const;
+  size_t queued() const { return queue_.size(); }
+  // Transitions decided and not yet written (a sweep's cancel counts as one).
+  size_t pending() const { return pending_.size() + cancelled_sweeps_.size(); }
+  // Nothing queued, running, leased or waiting to be written.
+  bool Idle() const { return jobs_.empty(); }
+
+ private:
+  Job* Get(int64_t job_id);
+  // The one place a state changes.
+  void Transition(Job& job, JobState to);
+  // Failed or lost: queued again while attempts are left, failed (cancelled) otherwise.
+  void Retry(Job& job, const std::string& reason);
+  void Complete(Job& job);
+  void Detach(Job& job);
+  Status Write(const Job& job, double now);
+
+  Store& store_;
+  int max_attempts_;
+  std::map<int64_t, Job> jobs_;
+  std::deque<int64_t> queue_;  // queued jobs in dispatch order
+  std::map<std::string, std::set<int64_t>> by_peer_;
+  std::set<int64_t> pending_;  // jobs whose state the store does not hold yet
+  std::set<int64_t> cancelled_sweeps_;  // sweeps whose cancel the store does not hold yet
+};
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COORDINATOR_JOB_TABLE_H_
