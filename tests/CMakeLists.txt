@@ -33,6 +33,7 @@ if(MCSWEEP_BUILD_TESTS)
     LIBS mcsweep::worker)
   mcsweep_test(coordinator_test
     coordinator/coordinator_test.cc
+    coordinator/job_lifecycle_test.cc
     coordinator/store_test.cc
     LIBS mcsweep::coordinator)
   mcsweep_test(client_test

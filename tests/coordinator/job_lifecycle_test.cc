@@ -1,0 +1,605 @@
+// The job lifecycle, driven through the coordinator's round function: fake workers and a client
+// on inproc sockets, an injected clock advanced by the test (nothing sleeps), and a store whose
+// writes fail on demand. Each transition is checked in memory (what the coordinator sends) and
+// in the store, and each store call at each transition is made to fail once to show that the
+// transition stays pending and is written by a later round.
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "coordinator/coordinator.h"
+
+namespace mcsweep {
+namespace {
+
+AlgorithmParams Algorithms() {
+  return {{"qlearning",
+           {DoubleParam("alpha", 0.5, 0, 1, true, false, ""),
+            IntParam("episodes", 50, 1, 1000, ""), IntParam("max_steps", 100, 1, 1000, "")}}};
+}
+
+constexpr int64_t kEpisodes = 4;
+constexpr const char* kTwoJobs = R"(name: lifecycle
+algorithm: qlearning
+episodes: 4
+parameters:
+  alpha: [0.1, 0.2]
+)";
+
+// A peer speaking the worker side of the protocol, by hand.
+class FakeWorker {
+ public:
+  FakeWorker(TransportContext& ctx, const std::string& endpoint, std::string name, int slots)
+      : ctx_(ctx), name_(std::move(name)), slots_(slots) {
+    Connect(endpoint);
+  }
+  // A new connection under the same routing id, as a worker's socket reconnects to a
+  // coordinator that restarted.
+  void Connect(const std::string& endpoint) {
+    socket_.reset();
+    socket_ = std::make_unique<DealerSocket>(ctx_, name_);
+    EXPECT_TRUE(socket_->Connect(endpoint).ok());
+  }
+
+  void Heartbeat(const std::vector<std::pair<int64_t, int>>& running = {}) {
+    wire::Envelope e;
+    e.mutable_heartbeat()->set_slots(slots_);
+    e.mutable_heartbeat()->set_worker(name_);
+    for (const auto& [job, attempt] : running) {
+      wire::RunningJob* r = e.mutable_heartbeat()->add_running();
+      r->set_job_id(job);
+      r->set_attempt(attempt);
+    }
+    Send(e);
+  }
+  // Episodes [from, from + count) of the job, as one batch.
+  void Batch(int64_t job, int attempt, int64_t from, int64_t count) {
+    wire::Envelope e;
+    wire::EpisodeBatch* b = e.mutable_batch();
+    b->set_job_id(job);
+    b->set_attempt(attempt);
+    b->set_batch_seq(++seq_);
+    for (int64_t i = from; i < from + count; ++i) {
+      wire::Episode* ep = b->add_episodes();
+      ep->set_episode(i);
+      ep->set_total_reward(-100.0 - static_cast<double>(i));
+      ep->set_steps(100 + i);
+    }
+    Send(e);
+  }
+  void Finished(int64_t job, int attempt, bool ok, int64_t episodes, bool stopped = false,
+                const std::string& error = "") {
+    wire::Envelope e;
+    wire::JobFinished* f = e.mutable_finished();
+    f->set_job_id(job);
+    f->set_attempt(attempt);
+    f->set_ok(ok);
+    f->set_episodes(episodes);
+    f->set_stopped(stopped);
+    f->set_error(error);
+    Send(e);
+  }
+  // A whole attempt: every episode, then JobFinished.
+  void RunToTheEnd(const wire::JobAssignment& a) {
+    Batch(a.job_id(), a.attempt(), 0, kEpisodes);
+    Finished(a.job_id(), a.attempt(), true, kEpisodes);
+  }
+
+  // What the coordinator sent since the last call, sorted by kind.
+  struct Inbox {
+    std::vector<wire::JobAssignment> assignments;
+    std::vector<wire::BatchAck> acks;
+    std::vector<int64_t> stops;
+  };
+  Inbox Drain() {
+    Inbox in;
+    while (auto frame = socket_->Receive(1)) {
+      wire::Envelope e;
+      if (!DecodeEnvelope(*frame, &e)) continue;
+      if (e.has_assignment()) in.assignments.push_back(e.assignment());
+      if (e.has_ack()) in.acks.push_back(e.ack());
+      if (e.has_stop_job()) in.stops.push_back(e.stop_job().job_id());
+    }
+    return in;
+  }
+
+ private:
+  void Send(wire::Envelope& e) { ASSERT_TRUE(socket_->Send(EncodeEnvelope(e))); }
+  TransportContext& ctx_;
+  std::unique_ptr<DealerSocket> socket_;
+  std::string name_;
+  int slots_;
+  uint64_t seq_ = 0;
+};
+
+class JobLifecycleTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    store_ = std::move(Store::Open(":memory:")).value();
+    store_->SetWriteFaultsForTesting(
+        [this](std::string_view op) { return failing_.count(std::string(op)) > 0; });
+    coordinator_ = NewCoordinator();
+  }
+
+  // The coordinator dies and a new one starts on the same store (at a new inproc endpoint:
+  // inproc does not reconnect); `workers` reconnect to it.
+  void Restart(const std::vector<FakeWorker*>& workers) {
+    coordinator_.reset();
+    coordinator_ = NewCoordinator();
+    for (FakeWorker* w : workers) w->Connect(endpoint_);
+  }
+
+  std::unique_ptr<Coordinator> NewCoordinator() {
+    CoordinatorOptions options;
+    options.heartbeat_interval = 1.0;
+    options.liveness = 3;  // a worker silent for 3 s is lost; a lease lasts 6 s
+    options.max_attempts = 3;
+    options.flap_failures = 3;
+    auto c = std::make_unique<Coordinator>(ctx_, *store_, Algorithms(), options,
+                                           [this] { return now_; });
+    endpoint_ = "inproc://job-lifecycle-test-" + std::to_string(++incarnation_);
+    EXPECT_TRUE(c->Bind(endpoint_).ok());
+    EXPECT_TRUE(c->Recover().ok());
+    client_ = std::make_unique<DealerSocket>(ctx_, "client");
+    EXPECT_TRUE(client_->Connect(endpoint_).ok());
+    return c;
+  }
+
+  void Round() { ASSERT_TRUE(coordinator_->RunOnce(5).ok()); }
+  // `seconds` of rounds a quarter second apart, the `alive` workers heartbeating in each.
+  void Pass(double seconds, const std::vector<FakeWorker*>& alive = {}) {
+    for (double t = 0; t < seconds; t += 0.25) {
+      now_ += 0.25;
+      for (FakeWorker* w : alive) w->Heartbeat();
+      Round();
+    }
+  }
+
+  // Sends a request as a client and returns the reply the next round gives.
+  wire::Envelope Ask(wire::Envelope request) {
+    EXPECT_TRUE(client_->Send(EncodeEnvelope(request)));
+    Round();
+    wire::Envelope reply;
+    auto frame = client_->Receive(1000);
+    EXPECT_TRUE(frame.has_value());
+    if (frame) {
+      EXPECT_TRUE(DecodeEnvelope(*frame, &reply));
+    }
+    return reply;
+  }
+  int64_t Submit(const std::string& spec = kTwoJobs) {
+    wire::Envelope e;
+    e.mutable_submit()->set_spec_yaml(spec);
+    const wire::Envelope reply = Ask(e);
+    EXPECT_TRUE(reply.has_submit_reply()) << reply.DebugString();
+    return reply.submit_reply().sweep_id();
+  }
+  wire::StatusReply Status() {
+    wire::Envelope e;
+    e.mutable_status_query();
+    return Ask(e).status_reply();
+  }
+  wire::CancelReply Cancel(int64_t sweep) {
+    wire::Envelope e;
+    e.mutable_cancel()->set_sweep_id(sweep);
+    return Ask(e).cancel_reply();
+  }
+  std::unique_ptr<FakeWorker> Worker(const std::string& name, int slots = 1) {
+    return std::make_unique<FakeWorker>(ctx_, endpoint_, name, slots);
+  }
+  // Registers `w` and returns the assignments the same round gave it.
+  std::vector<wire::JobAssignment> Join(FakeWorker& w) {
+    w.Heartbeat();
+    Round();
+    return w.Drain().assignments;
+  }
+
+  std::string Stored(int64_t job) { return store_->GetJob(job)->status; }
+  int64_t StoredAttempts(int64_t job) { return store_->GetJob(job)->attempts; }
+  const Job* InMemory(int64_t job) { return coordinator_->jobs().Find(job); }
+
+  std::string endpoint_;
+  int incarnation_ = 0;
+  double now_ = 1000.0;
+  std::set<std::string> failing_;  // store operations that fail while named here
+  TransportContext ctx_;
+  std::unique_ptr<Store> store_;
+  std::unique_ptr<Coordinator> coordinator_;
+  std::unique_ptr<DealerSocket> client_;
+};
+
+TEST_F(JobLifecycleTest, QueuedJobStartsOnAFreeSlotAndTheStoreSaysRunning) {
+  Submit();
+  EXPECT_EQ(Stored(1), "queued");
+  auto w = Worker("w1");
+  const auto got = Join(*w);
+  ASSERT_EQ(got.size(), 1u);  // one slot, one job
+  EXPECT_EQ(got[0].job_id(), 1);
+  EXPECT_EQ(got[0].attempt(), 1);
+  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(StoredAttempts(1), 1);
+  EXPECT_EQ(Stored(2), "queued");
+  EXPECT_EQ(InMemory(1)->state, JobState::kRunning);
+  EXPECT_EQ(InMemory(1)->worker, "w1");
+}
+
+TEST_F(JobLifecycleTest, RunningJobIsDoneOnceAllItsEpisodesAreStoredAndLeavesTheTable) {
+  Submit();
+  auto w = Worker("w1");
+  const auto got = Join(*w);
+  ASSERT_EQ(got.size(), 1u);
+  w->RunToTheEnd(got[0]);
+  Round();
+  const auto in = w->Drain();
+  ASSERT_EQ(in.acks.size(), 1u);
+  EXPECT_EQ(Stored(1), "done");
+  EXPECT_EQ(store_->GetJob(1)->episodes, kEpisodes);
+  EXPECT_EQ(InMemory(1), nullptr);
+  // The freed slot took the next job in the same round.
+  ASSERT_EQ(in.assignments.size(), 1u);
+  EXPECT_EQ(in.assignments[0].job_id(), 2);
+}
+
+TEST_F(JobLifecycleTest, JobFinishedBeforeItsLastEpisodesIsFinishingUntilTheyArrive) {
+  Submit();
+  auto w = Worker("w1");
+  const auto a = Join(*w).at(0);
+  w->Batch(1, a.attempt(), 0, 2);
+  w->Finished(1, a.attempt(), true, kEpisodes);
+  Round();
+  EXPECT_EQ(InMemory(1)->state, JobState::kFinishing);
+  EXPECT_EQ(Stored(1), "running");
+  EXPECT_TRUE(w->Drain().assignments.empty());  // the slot is still taken
+  w->Batch(1, a.attempt(), 2, 2);
+  Round();
+  EXPECT_EQ(Stored(1), "done");
+  EXPECT_EQ(InMemory(1), nullptr);
+}
+
+TEST_F(JobLifecycleTest, FailedJobIsRetriedFirstThenFailsAfterItsLastAttempt) {
+  Submit();
+  auto w = Worker("w1");
+  auto a = Join(*w).at(0);
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    ASSERT_EQ(a.job_id(), 1) << "a retry goes before job 2";
+    ASSERT_EQ(a.attempt(), attempt);
+    w->Finished(1, attempt, false, 0, false, "boom " + std::to_string(attempt));
+    Round();
+    const auto in = w->Drain();
+    if (attempt < 3) {
+      EXPECT_EQ(Stored(1), "running");  // started again in the same round
+      ASSERT_EQ(in.assignments.size(), 1u);
+      a = in.assignments[0];
+    } else {
+      EXPECT_EQ(Stored(1), "failed");
+      EXPECT_EQ(store_->GetJob(1)->attempts, 3);
+      auto results = store_->Results(1);
+      EXPECT_EQ((*results)[0].error, "boom 3");
+      ASSERT_EQ(in.assignments.size(), 0u) << "three failures in a row: w1 is flapping";
+    }
+  }
+}
+
+TEST_F(JobLifecycleTest, WorkerThatFailsThreeJobsInARowGetsNoMoreWork) {
+  Submit(std::string(kTwoJobs) + "seeds: [1, 2]\n");  // 4 jobs
+  auto bad = Worker("bad");
+  auto a = Join(*bad).at(0);
+  for (int i = 0; i < 3; ++i) {
+    bad->Finished(a.job_id(), a.attempt(), false, 0, false, "broken");
+    Round();
+    const auto in = bad->Drain();
+    if (i < 2) {
+      a = in.assignments.at(0);
+    } else {
+      EXPECT_TRUE(in.assignments.empty());
+    }
+  }
+  Pass(2, {bad.get()});
+  EXPECT_TRUE(bad->Drain().assignments.empty());
+  EXPECT_EQ(Stored(1), "failed");  // its three attempts were all on `bad`
+  auto good = Worker("good", 4);
+  EXPECT_EQ(Join(*good).size(), 3u);
+}
+
+TEST_F(JobLifecycleTest, SilentWorkerIsLostAfterItsLivenessAndItsJobRunsElsewhere) {
+  Submit();
+  auto w1 = Worker("w1");
+  auto w2 = Worker("w2");
+  ASSERT_EQ(Join(*w1).size(), 1u);
+  ASSERT_EQ(Join(*w2).size(), 1u);
+  // w2 has job 2; w1 (job 1) falls silent. Within the deadline nothing happens.
+  Pass(2.75, {w2.get()});
+  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(coordinator_->live_workers(), 2u);
+  Pass(0.75, {w2.get()});
+  EXPECT_EQ(coordinator_->live_workers(), 1u);
+  EXPECT_EQ(Stored(1), "queued");
+  EXPECT_EQ(InMemory(1)->state, JobState::kQueued);
+  // A third worker takes it, as attempt 2.
+  auto w3 = Worker("w3");
+  const auto got = Join(*w3);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].job_id(), 1);
+  EXPECT_EQ(got[0].attempt(), 2);
+  // The lost worker's late results are not stored.
+  w1->Batch(1, 1, 0, kEpisodes);
+  Round();
+  EXPECT_EQ(store_->GetJob(1)->episodes, 0);
+  EXPECT_GT(coordinator_->dropped_messages(), 0);
+}
+
+TEST_F(JobLifecycleTest, ALongPauseOfTheCoordinatorItselfLosesNoWorker) {
+  Submit();
+  auto w = Worker("w1");
+  ASSERT_EQ(Join(*w).size(), 1u);
+  now_ += 10;  // one round 10 s late: a stalled coordinator, not silent workers
+  Round();
+  EXPECT_EQ(coordinator_->live_workers(), 1u);
+  EXPECT_EQ(Stored(1), "running");
+}
+
+// After a restart: a running job waits for its worker, which takes it back with the attempt the
+// store recorded; a job nobody takes back is queued when the lease ends.
+TEST_F(JobLifecycleTest, RestartLeasesRunningJobsUntilTheirWorkersTakeThemBack) {
+  Submit();
+  auto w1 = Worker("w1");
+  auto w2 = Worker("w2");
+  const auto a1 = Join(*w1).at(0);
+  const auto a2 = Join(*w2).at(0);
+  w1->Batch(a1.job_id(), a1.attempt(), 0, 1);
+  Round();
+  w1->Drain();
+
+  Restart({w1.get(), w2.get()});  // the store keeps both jobs running
+  EXPECT_TRUE(InMemory(1)->leased());
+  EXPECT_TRUE(InMemory(2)->leased());
+  // A batch of a leased job is stored by nobody and not acknowledged: its worker keeps it.
+  w1->Batch(a1.job_id(), a1.attempt(), 1, 1);
+  Round();
+  EXPECT_TRUE(w1->Drain().acks.empty());
+  // w1 says it runs job 1, attempt 1: it takes it back. w2 claims the wrong attempt.
+  w1->Heartbeat({{a1.job_id(), a1.attempt()}});
+  w2->Heartbeat({{a2.job_id(), a2.attempt() + 1}});
+  Round();
+  EXPECT_FALSE(InMemory(1)->leased());
+  EXPECT_TRUE(InMemory(2)->leased());
+  EXPECT_TRUE(w2->Drain().assignments.empty()) << "nothing queued while job 2 is leased";
+  w1->Batch(a1.job_id(), a1.attempt(), 1, 3);
+  w1->Finished(a1.job_id(), a1.attempt(), true, kEpisodes);
+  Round();
+  EXPECT_EQ(Stored(1), "done");
+  EXPECT_EQ(StoredAttempts(1), 1);
+  // The lease (6 s) ends: job 2 is queued and started again on a free slot.
+  Pass(5.5, {w1.get(), w2.get()});
+  EXPECT_EQ(Stored(2), "running");
+  EXPECT_EQ(StoredAttempts(2), 1);
+  Pass(0.75, {w1.get(), w2.get()});
+  const auto again = w1->Drain().assignments.size() + w2->Drain().assignments.size();
+  EXPECT_EQ(again, 1u);
+  EXPECT_EQ(StoredAttempts(2), 2);
+}
+
+TEST_F(JobLifecycleTest, CancelEndsQueuedAndLeasedJobsAndStopsRunningOnes) {
+  const int64_t sweep = Submit(std::string(kTwoJobs) + "seeds: [1, 2]\n");  // 4 jobs
+  auto w = Worker("w1", 2);
+  const auto got = Join(*w);
+  ASSERT_EQ(got.size(), 2u);
+  const wire::CancelReply reply = Cancel(sweep);
+  EXPECT_EQ(reply.cancelled(), 2);
+  EXPECT_EQ(reply.stopping(), 2);
+  EXPECT_EQ(Stored(3), "cancelled");
+  EXPECT_EQ(Stored(4), "cancelled");
+  const auto in = w->Drain();
+  EXPECT_EQ(in.stops, (std::vector<int64_t>{1, 2}));
+  // One stops early, one fails while stopping: both end cancelled, neither is retried.
+  w->Batch(1, got[0].attempt(), 0, 1);
+  w->Finished(1, got[0].attempt(), true, 1, /*stopped=*/true);
+  w->Finished(2, got[1].attempt(), false, 0, false, "interrupted");
+  Round();
+  EXPECT_EQ(Stored(1), "cancelled");
+  EXPECT_EQ(Stored(2), "cancelled");
+  EXPECT_TRUE(w->Drain().assignments.empty());
+  EXPECT_TRUE(coordinator_->Idle());
+  EXPECT_EQ(Status().sweeps(0).cancelled(), 4);
+}
+
+TEST_F(JobLifecycleTest, CancelWhileAJobIsFinishingLetsItEndDone) {
+  const int64_t sweep = Submit();
+  auto w = Worker("w1", 2);
+  const auto got = Join(*w);
+  ASSERT_EQ(got.size(), 2u);
+  w->Batch(1, got[0].attempt(), 0, 2);
+  w->Finished(1, got[0].attempt(), true, kEpisodes);
+  Round();
+  ASSERT_EQ(InMemory(1)->state, JobState::kFinishing);
+  EXPECT_EQ(Cancel(sweep).stopping(), 1);  // job 2 only: job 1 has run its course
+  EXPECT_EQ(w->Drain().stops, (std::vector<int64_t>{2}));
+  w->Batch(1, got[0].attempt(), 2, 2);
+  Round();
+  EXPECT_EQ(Stored(1), "done");
+}
+
+TEST_F(JobLifecycleTest, CancelOfALeasedJobAfterARestartEndsItWithoutRunningItAgain) {
+  const int64_t sweep = Submit();
+  auto w = Worker("w1", 2);
+  ASSERT_EQ(Join(*w).size(), 2u);
+  Restart({w.get()});
+  Cancel(sweep);
+  EXPECT_EQ(Stored(1), "cancelled");
+  EXPECT_EQ(Stored(2), "cancelled");
+  Pass(7, {w.get()});
+  EXPECT_TRUE(w->Drain().assignments.empty());
+  EXPECT_TRUE(coordinator_->Idle());
+}
+
+// A batch whose insert fails is not acknowledged; the worker's resend is stored.
+TEST_F(JobLifecycleTest, BatchThatCannotBeStoredIsNotAcknowledged) {
+  Submit();
+  auto w = Worker("w1");
+  const auto a = Join(*w).at(0);
+  for (const char* op : {"begin", "insert episodes", "commit"}) {
+    failing_ = {op};
+    w->Batch(1, a.attempt(), 0, 2);
+    Round();
+    EXPECT_TRUE(w->Drain().acks.empty()) << op;
+    EXPECT_EQ(store_->GetJob(1)->episodes, 0) << op;
+  }
+  failing_.clear();
+  w->Batch(1, a.attempt(), 0, 2);
+  Round();
+  EXPECT_EQ(w->Drain().acks.size(), 1u);
+  EXPECT_EQ(store_->GetJob(1)->episodes, 2);
+  EXPECT_EQ(coordinator_->store_failures(), 3);
+}
+
+// Each store call a transition makes, failing, leaves the transition pending: the store keeps
+// the old state, status counts it, the job is not started elsewhere; once the store works the
+// next round writes it.
+struct FailedWrite {
+  const char* operation;
+  const char* transition;
+};
+
+class FailedTransitionTest : public JobLifecycleTest,
+                             public ::testing::WithParamInterface<FailedWrite> {
+ protected:
+  // Fails the operation for two rounds, checks the transition stays pending, then lets it write.
+  void ExpectPendingThenWritten(int64_t job, const std::string& before, const std::string& after,
+                                const std::function<void()>& trigger) {
+    failing_ = {GetParam().operation};
+    trigger();
+    Round();
+    EXPECT_EQ(Stored(job), before);
+    EXPECT_GT(coordinator_->jobs().pending(), 0u);
+    failing_.clear();
+    EXPECT_GT(Status().pending_transitions(), 0) << "status reports it";  // this round writes it
+    EXPECT_EQ(Stored(job), after);
+    EXPECT_EQ(coordinator_->jobs().pending(), 0u);
+  }
+};
+
+TEST_P(FailedTransitionTest, LostWorkersJobIsQueuedOnceTheStoreWorks) {
+  if (std::string(GetParam().transition) != "mark queued") GTEST_SKIP();
+  Submit();
+  auto w1 = Worker("w1");
+  ASSERT_EQ(Join(*w1).size(), 1u);
+  auto w2 = Worker("w2");
+  ASSERT_EQ(Join(*w2).size(), 1u);  // job 2
+  auto w3 = Worker("w3");
+  // Once queued in the store, the same round starts it on w3's free slot: running again, as
+  // attempt 2.
+  ExpectPendingThenWritten(1, "running", "running", [&] {
+    Pass(3.25, {w2.get()});  // w1 is lost inside this
+    EXPECT_EQ(coordinator_->live_workers(), 1u);
+    EXPECT_EQ(InMemory(1)->state, JobState::kQueued);
+    EXPECT_TRUE(Join(*w3).empty()) << "not started while the store says it runs";
+    EXPECT_EQ(StoredAttempts(1), 1);
+  });
+  EXPECT_EQ(StoredAttempts(1), 2);
+  const auto got = w3->Drain().assignments;
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].job_id(), 1);
+  EXPECT_EQ(got[0].attempt(), 2);
+  // And it runs to the end: the job is not lost.
+  w3->RunToTheEnd(got[0]);
+  Round();
+  EXPECT_EQ(Stored(1), "done");
+}
+
+TEST_P(FailedTransitionTest, DoneJobIsMarkedDoneOnceTheStoreWorks) {
+  if (std::string(GetParam().transition) != "mark finished") GTEST_SKIP();
+  Submit();
+  auto w = Worker("w1");
+  const auto a = Join(*w).at(0);
+  w->Batch(1, a.attempt(), 0, kEpisodes);
+  Round();
+  ExpectPendingThenWritten(1, "running", "done", [&] {
+    w->Finished(1, a.attempt(), true, kEpisodes);
+    Round();
+    EXPECT_EQ(InMemory(1)->state, JobState::kDone);
+    EXPECT_TRUE(w->Drain().assignments.empty()) << "nothing starts while the store is failing";
+  });
+  EXPECT_EQ(InMemory(1), nullptr);
+}
+
+TEST_P(FailedTransitionTest, FailedJobIsMarkedFailedOnceTheStoreWorks) {
+  if (std::string(GetParam().transition) != "mark finished") GTEST_SKIP();
+  Submit();
+  auto w = Worker("w1");
+  auto a = Join(*w).at(0);
+  for (int attempt = 1; attempt < 3; ++attempt) {
+    w->Finished(1, attempt, false, 0, false, "boom");
+    Round();
+    a = w->Drain().assignments.at(0);
+  }
+  ExpectPendingThenWritten(1, "running", "failed",
+                           [&] { w->Finished(1, a.attempt(), false, 0, false, "boom"); });
+}
+
+TEST_P(FailedTransitionTest, ExpiredLeaseIsQueuedOnceTheStoreWorks) {
+  if (std::string(GetParam().transition) != "mark queued") GTEST_SKIP();
+  Submit();
+  auto w = Worker("w1");
+  ASSERT_EQ(Join(*w).size(), 1u);
+  Restart({});
+  ExpectPendingThenWritten(1, "running", "queued", [&] {
+    now_ += 6;  // the lease ends (no worker heartbeats: w1 is gone)
+    Round();
+    EXPECT_EQ(InMemory(1)->state, JobState::kQueued);
+  });
+}
+
+TEST_P(FailedTransitionTest, CancelledJobsAreWrittenOnceTheStoreWorks) {
+  const std::string transition = GetParam().transition;
+  if (transition != "mark finished" && transition != "mark sweep cancelled") GTEST_SKIP();
+  const int64_t sweep = Submit();
+  ExpectPendingThenWritten(1, "queued", "cancelled", [&] {
+    EXPECT_EQ(Cancel(sweep).cancelled(), 2);
+    auto w = Worker("w1");
+    EXPECT_TRUE(Join(*w).empty()) << "a cancelled job never starts";
+  });
+  EXPECT_EQ(Stored(2), "cancelled");
+  EXPECT_EQ(Status().sweeps(0).cancelled(), 2);
+}
+
+// Starting is written before anything is sent: a failed write sends nothing and the job stays
+// queued, to start on a later round.
+TEST_P(FailedTransitionTest, JobStartsOnlyOnceTheStoreSaysRunning) {
+  if (std::string(GetParam().transition) != "mark running") GTEST_SKIP();
+  Submit();
+  failing_ = {GetParam().operation};
+  auto w = Worker("w1");
+  EXPECT_TRUE(Join(*w).empty());
+  EXPECT_EQ(Stored(1), "queued");
+  EXPECT_EQ(InMemory(1)->state, JobState::kQueued);
+  failing_.clear();
+  const auto got = Join(*w);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].attempt(), 1);
+  EXPECT_EQ(Stored(1), "running");
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EachStoreCall, FailedTransitionTest,
+    ::testing::Values(FailedWrite{"begin", "mark queued"}, FailedWrite{"mark queued", "mark queued"},
+                      FailedWrite{"commit", "mark queued"},
+                      FailedWrite{"begin", "mark finished"},
+                      FailedWrite{"mark finished", "mark finished"},
+                      FailedWrite{"commit", "mark finished"},
+                      FailedWrite{"mark sweep cancelled", "mark sweep cancelled"},
+                      FailedWrite{"begin", "mark running"},
+                      FailedWrite{"mark running", "mark running"},
+                      FailedWrite{"commit", "mark running"}),
+    [](const ::testing::TestParamInfo<FailedWrite>& info) {
+      std::string name = std::string(info.param.transition) + "_fails_at_" + info.param.operation;
+      for (char& c : name) {
+        if (c == ' ') c = '_';
+      }
+      return name;
+    });
+
+}  // namespace
+}  // namespace mcsweep
