@@ -458,18 +458,13 @@ TEST_F(JobLifecycleTest, BatchThatCannotBeStoredIsNotAcknowledged) {
 // Each store call a transition makes, failing, leaves the transition pending: the store keeps
 // the old state, status counts it, the job is not started elsewhere; once the store works the
 // next round writes it.
-struct FailedWrite {
-  const char* operation;
-  const char* transition;
-};
-
 class FailedTransitionTest : public JobLifecycleTest,
-                             public ::testing::WithParamInterface<FailedWrite> {
+                             public ::testing::WithParamInterface<const char*> {
  protected:
   // Fails the operation for two rounds, checks the transition stays pending, then lets it write.
   void ExpectPendingThenWritten(int64_t job, const std::string& before, const std::string& after,
                                 const std::function<void()>& trigger) {
-    failing_ = {GetParam().operation};
+    failing_ = {GetParam()};
     trigger();
     Round();
     EXPECT_EQ(Stored(job), before);
@@ -481,8 +476,16 @@ class FailedTransitionTest : public JobLifecycleTest,
   }
 };
 
-TEST_P(FailedTransitionTest, LostWorkersJobIsQueuedOnceTheStoreWorks) {
-  if (std::string(GetParam().transition) != "mark queued") GTEST_SKIP();
+// Written by `mark queued` (begin, the update, commit).
+class QueuedWriteFails : public FailedTransitionTest {};
+// Written by `mark finished`.
+class FinishedWriteFails : public FailedTransitionTest {};
+// Written by `mark sweep cancelled` and `mark finished`.
+class CancelWriteFails : public FailedTransitionTest {};
+// Written by `mark running`, before the assignment goes out.
+class RunningWriteFails : public FailedTransitionTest {};
+
+TEST_P(QueuedWriteFails, LostWorkersJobIsQueuedOnceTheStoreWorks) {
   Submit();
   auto w1 = Worker("w1");
   ASSERT_EQ(Join(*w1).size(), 1u);
@@ -509,8 +512,7 @@ TEST_P(FailedTransitionTest, LostWorkersJobIsQueuedOnceTheStoreWorks) {
   EXPECT_EQ(Stored(1), "done");
 }
 
-TEST_P(FailedTransitionTest, DoneJobIsMarkedDoneOnceTheStoreWorks) {
-  if (std::string(GetParam().transition) != "mark finished") GTEST_SKIP();
+TEST_P(FinishedWriteFails, DoneJobIsMarkedDoneOnceTheStoreWorks) {
   Submit();
   auto w = Worker("w1");
   const auto a = Join(*w).at(0);
@@ -525,8 +527,7 @@ TEST_P(FailedTransitionTest, DoneJobIsMarkedDoneOnceTheStoreWorks) {
   EXPECT_EQ(InMemory(1), nullptr);
 }
 
-TEST_P(FailedTransitionTest, FailedJobIsMarkedFailedOnceTheStoreWorks) {
-  if (std::string(GetParam().transition) != "mark finished") GTEST_SKIP();
+TEST_P(FinishedWriteFails, FailedJobIsMarkedFailedOnceTheStoreWorks) {
   Submit();
   auto w = Worker("w1");
   auto a = Join(*w).at(0);
@@ -539,8 +540,7 @@ TEST_P(FailedTransitionTest, FailedJobIsMarkedFailedOnceTheStoreWorks) {
                            [&] { w->Finished(1, a.attempt(), false, 0, false, "boom"); });
 }
 
-TEST_P(FailedTransitionTest, ExpiredLeaseIsQueuedOnceTheStoreWorks) {
-  if (std::string(GetParam().transition) != "mark queued") GTEST_SKIP();
+TEST_P(QueuedWriteFails, ExpiredLeaseIsQueuedOnceTheStoreWorks) {
   Submit();
   auto w = Worker("w1");
   ASSERT_EQ(Join(*w).size(), 1u);
@@ -552,9 +552,7 @@ TEST_P(FailedTransitionTest, ExpiredLeaseIsQueuedOnceTheStoreWorks) {
   });
 }
 
-TEST_P(FailedTransitionTest, CancelledJobsAreWrittenOnceTheStoreWorks) {
-  const std::string transition = GetParam().transition;
-  if (transition != "mark finished" && transition != "mark sweep cancelled") GTEST_SKIP();
+TEST_P(CancelWriteFails, CancelledJobsAreWrittenOnceTheStoreWorks) {
   const int64_t sweep = Submit();
   ExpectPendingThenWritten(1, "queued", "cancelled", [&] {
     EXPECT_EQ(Cancel(sweep).cancelled(), 2);
@@ -567,10 +565,9 @@ TEST_P(FailedTransitionTest, CancelledJobsAreWrittenOnceTheStoreWorks) {
 
 // Starting is written before anything is sent: a failed write sends nothing and the job stays
 // queued, to start on a later round.
-TEST_P(FailedTransitionTest, JobStartsOnlyOnceTheStoreSaysRunning) {
-  if (std::string(GetParam().transition) != "mark running") GTEST_SKIP();
+TEST_P(RunningWriteFails, JobStartsOnlyOnceTheStoreSaysRunning) {
   Submit();
-  failing_ = {GetParam().operation};
+  failing_ = {GetParam()};
   auto w = Worker("w1");
   EXPECT_TRUE(Join(*w).empty());
   EXPECT_EQ(Stored(1), "queued");
@@ -582,24 +579,24 @@ TEST_P(FailedTransitionTest, JobStartsOnlyOnceTheStoreSaysRunning) {
   EXPECT_EQ(Stored(1), "running");
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    EachStoreCall, FailedTransitionTest,
-    ::testing::Values(FailedWrite{"begin", "mark queued"}, FailedWrite{"mark queued", "mark queued"},
-                      FailedWrite{"commit", "mark queued"},
-                      FailedWrite{"begin", "mark finished"},
-                      FailedWrite{"mark finished", "mark finished"},
-                      FailedWrite{"commit", "mark finished"},
-                      FailedWrite{"mark sweep cancelled", "mark sweep cancelled"},
-                      FailedWrite{"begin", "mark running"},
-                      FailedWrite{"mark running", "mark running"},
-                      FailedWrite{"commit", "mark running"}),
-    [](const ::testing::TestParamInfo<FailedWrite>& info) {
-      std::string name = std::string(info.param.transition) + "_fails_at_" + info.param.operation;
-      for (char& c : name) {
-        if (c == ' ') c = '_';
-      }
-      return name;
-    });
+std::string OperationName(const ::testing::TestParamInfo<const char*>& info) {
+  std::string name = info.param;
+  for (char& c : name) {
+    if (c == ' ') c = '_';
+  }
+  return name;
+}
+
+INSTANTIATE_TEST_SUITE_P(EachStoreCall, QueuedWriteFails,
+                         ::testing::Values("begin", "mark queued", "commit"), OperationName);
+INSTANTIATE_TEST_SUITE_P(EachStoreCall, FinishedWriteFails,
+                         ::testing::Values("begin", "mark finished", "commit"), OperationName);
+INSTANTIATE_TEST_SUITE_P(EachStoreCall, CancelWriteFails,
+                         ::testing::Values("begin", "mark sweep cancelled", "mark finished",
+                                           "commit"),
+                         OperationName);
+INSTANTIATE_TEST_SUITE_P(EachStoreCall, RunningWriteFails,
+                         ::testing::Values("begin", "mark running", "commit"), OperationName);
 
 }  // namespace
 }  // namespace mcsweep
