@@ -99,6 +99,7 @@ class Source {
     std::vector<SweepCounts> sweeps;
     bool live = false;  // the fields below are known (from a coordinator)
     int64_t workers = 0, free_slots = 0, dropped = 0, store_failures = 0;
+    int64_t pending_transitions = 0;
     double episodes_per_second = 0;
   };
 
@@ -121,6 +122,7 @@ class Source {
     out.free_slots = r.free_slots();
     out.dropped = r.dropped_messages();
     out.store_failures = r.store_failures();
+    out.pending_transitions = r.pending_transitions();
     out.episodes_per_second = r.episodes_per_second();
     return out;
   }
@@ -367,6 +369,11 @@ int RunStatus(const SourceOptions& source_options, int64_t sweep_id, std::ostrea
                   static_cast<long long>(status->dropped),
                   static_cast<long long>(status->store_failures));
     out << line;
+    if (status->pending_transitions > 0) {
+      out << status->pending_transitions << " job state change"
+          << (status->pending_transitions == 1 ? "" : "s")
+          << " waiting for the database (busy or unavailable; retried every round)\n";
+    }
   }
   return 0;
 }

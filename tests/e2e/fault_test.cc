@@ -170,6 +170,50 @@ TEST_F(FaultTest, BusyDatabaseDelaysButLosesNothing) {
   ExpectJobsEqualTrain(db, 1, 4, 1200);
 }
 
+// A worker dies while another process holds the database's write lock: its job cannot be
+// queued again in the store, so the transition waits (status shows it) and nothing starts; once
+// the lock is gone the job is queued, runs on another worker and the sweep completes exactly.
+TEST_F(FaultTest, WorkerLostWhileTheDatabaseIsLockedHasItsJobRunOnceTheLockIsGone) {
+  db_ = (dir_.path() / "r.db").string();
+  // Heartbeats of 1 s: a round that waits for the lock (under 1 s) is not taken for a stall.
+  coordinator_ = StartCoordinator(db_, {"--heartbeat-ms", "1000", "--liveness", "3"});
+  ASSERT_FALSE(endpoint_.empty()) << coordinator_->err();
+  auto w1 = StartWorker("w1", {"--heartbeat-ms", "1000"});
+  const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
+  ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  const int64_t victim = RunningJobOf(db_, "w1", 100, 30s);
+  ASSERT_NE(victim, 0) << coordinator_->err();
+
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open(db_.c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
+  w1->Signal(SIGKILL);
+  ASSERT_EQ(w1->Wait(5s), -1);
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (coordinator_->err().find("wait for the database") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(100ms);
+  }
+  ASSERT_NE(coordinator_->err().find("worker w1 missed 3 heartbeats"), std::string::npos)
+      << coordinator_->err();
+  ASSERT_NE(coordinator_->err().find("wait for the database"), std::string::npos)
+      << coordinator_->err();
+  // A new worker joins while the lock is held: nothing can start, and status says what waits.
+  auto w2 = StartWorker("w2", {"--heartbeat-ms", "1000"});
+  const auto status = testing::RunMcsweep({"status", "1", "--coordinator", endpoint_});
+  EXPECT_NE(status.out.find("1 job state change waiting for the database"), std::string::npos)
+      << status.out << status.err;
+  sqlite3_exec(other, "COMMIT", nullptr, nullptr, nullptr);
+  sqlite3_close(other);
+
+  ASSERT_TRUE(WaitUntilFinished(db_, 1, 120s)) << coordinator_->err();
+  EXPECT_NE(coordinator_->err().find("the database took the"), std::string::npos);
+  const JobResult j = Job(db_, victim);
+  EXPECT_EQ(j.attempts, 2);
+  EXPECT_EQ(j.worker, "w2");
+  ExpectJobsEqualTrain(db_, 1, 4, 1200);
+}
+
 // A worker whose every job fails (here a fake one speaking the protocol) is sent no more work
 // after three failures in a row; the jobs run elsewhere.
 TEST_F(FaultTest, FlappingWorkerIsSentNoMoreWork) {
