@@ -7,7 +7,8 @@
 #ifndef MCSWEEP_COMMON_STATUS_H_
 #define MCSWEEP_COMMON_STATUS_H_
 
-#include <cassert>
+#include <cstdio>
+#include <cstdlib>
 #include <optional>
 #include <string>
 #include <utility>
@@ -65,25 +66,39 @@ template <typename T>
 class StatusOr {
  public:
   StatusOr(Status status) : status_(std::move(status)) {  // NOLINT: implicit by design
-    assert(!status_.ok() && "StatusOr built from an OK status without a value");
+    if (status_.ok()) Die("StatusOr built from an OK status without a value");
   }
   StatusOr(T value) : value_(std::move(value)) {}  // NOLINT: implicit by design
 
   bool ok() const { return status_.ok(); }
   const Status& status() const { return status_; }
 
-  // Precondition: ok(). On a temporary StatusOr these return the value itself, not a reference
-  // into the temporary, so `for (auto& x : *Load())` is safe.
-  T& value() & { return *value_; }
-  const T& value() const& { return *value_; }
-  T value() && { return std::move(*value_); }
-  T* operator->() { return &*value_; }
-  const T* operator->() const { return &*value_; }
-  T& operator*() & { return *value_; }
-  const T& operator*() const& { return *value_; }
-  T operator*() && { return std::move(*value_); }
+  // Precondition: ok(); on an error these abort the process with the status's message, in
+  // every build (a bug, not an input error). On a temporary StatusOr they return the value
+  // itself, not a reference into the temporary, so `for (auto& x : *Load())` is safe.
+  T& value() & { return Checked(); }
+  const T& value() const& { return Checked(); }
+  T value() && { return std::move(Checked()); }
+  T* operator->() { return &Checked(); }
+  const T* operator->() const { return &Checked(); }
+  T& operator*() & { return Checked(); }
+  const T& operator*() const& { return Checked(); }
+  T operator*() && { return std::move(Checked()); }
 
  private:
+  [[noreturn]] static void Die(const std::string& why) {
+    std::fprintf(stderr, "mcsweep: fatal: %s\n", why.c_str());
+    std::abort();
+  }
+  T& Checked() {
+    if (!value_) Die("value of a StatusOr holding an error: " + status_.message());
+    return *value_;
+  }
+  const T& Checked() const {
+    if (!value_) Die("value of a StatusOr holding an error: " + status_.message());
+    return *value_;
+  }
+
   Status status_;
   std::optional<T> value_;
 };

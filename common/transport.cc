@@ -86,10 +86,11 @@ void ZapAuthenticator::Serve(zmq::socket_t& socket) {
         frames.push_back(std::move(m));
         if (!more) break;
       }
-      if (frames.size() < 6) continue;
+      // A REP socket must answer every request before it can take the next one, so even a
+      // malformed request (fewer frames than ZAP's) gets a refusal.
       bool ok = false;
       std::string key_text;
-      if (frames[5].to_string() == "CURVE" && frames.size() >= 7 && frames[6].size() == 32) {
+      if (frames.size() >= 7 && frames[5].to_string() == "CURVE" && frames[6].size() == 32) {
         char z85[41] = {};
         zmq_z85_encode(z85, static_cast<const uint8_t*>(frames[6].data()), 32);
         key_text = z85;
@@ -97,10 +98,17 @@ void ZapAuthenticator::Serve(zmq::socket_t& socket) {
       }
       if (!ok) {
         denied_.fetch_add(1);
-        if (on_denied_) on_denied_(key_text.empty() ? "(none)" : key_text, frames[3].to_string());
+        if (on_denied_) {
+          on_denied_(key_text.empty() ? "(none)" : key_text,
+                     frames.size() > 3 ? frames[3].to_string() : "(malformed request)");
+        }
       }
       socket.send(zmq::buffer(std::string("1.0")), zmq::send_flags::sndmore);
-      socket.send(frames[1], zmq::send_flags::sndmore);
+      if (frames.size() > 1) {
+        socket.send(frames[1], zmq::send_flags::sndmore);
+      } else {
+        socket.send(zmq::message_t(), zmq::send_flags::sndmore);
+      }
       socket.send(zmq::buffer(std::string(ok ? "200" : "400")), zmq::send_flags::sndmore);
       socket.send(zmq::buffer(std::string(ok ? "OK" : "key not allowed")),
                   zmq::send_flags::sndmore);

@@ -41,5 +41,14 @@ TEST(StatusOrTest, HoldsValueOrStatus) {
   EXPECT_EQ(e.status().message(), "no");
 }
 
+// A bug, not bad input: reading the value of an error aborts with its message, in Release too
+// (the suite is built in Release).
+TEST(StatusOrDeathTest, ValueOfAnErrorAbortsNamingTheError) {
+  StatusOr<std::string> e = Status::NotFound("no sweep 9");
+  EXPECT_DEATH((void)e.value(), "value of a StatusOr holding an error: no sweep 9");
+  EXPECT_DEATH((void)e->size(), "no sweep 9");
+  EXPECT_DEATH((void)*StatusOr<int>(Status::IoError("disk")), "disk");
+}
+
 }  // namespace
 }  // namespace mcsweep

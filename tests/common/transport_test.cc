@@ -1,8 +1,10 @@
 #include "common/transport.h"
 
 #include <gtest/gtest.h>
+#include <zmq.hpp>
 
 #include <thread>
+#include <vector>
 
 #include "common/rng.h"
 
@@ -72,6 +74,51 @@ TEST(TransportTest, RequestToNobodyTimesOut) {
   EXPECT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), Status::Code::kUnavailable);
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(3));
+}
+
+// The ZAP handler is a REP socket: one request it left unanswered would leave it unable to take
+// the next, and every later CURVE handshake on the context would hang. A malformed request gets
+// a refusal, and the handler goes on serving.
+TEST(TransportTest, ZapHandlerRefusesAMalformedRequestAndServesTheNextOne) {
+  TransportContext ctx;
+  auto keys = GenerateCurveKeyPair();
+  ASSERT_TRUE(keys.ok());
+  int denied_calls = 0;
+  ZapAuthenticator zap(ctx, {keys->public_key},
+                       [&](const std::string&, const std::string&) { ++denied_calls; });
+  zmq::socket_t req(ctx.get(), zmq::socket_type::req);
+  req.set(zmq::sockopt::rcvtimeo, 3000);
+  req.set(zmq::sockopt::linger, 0);
+  req.connect("inproc://zeromq.zap.01");
+  auto ask = [&](const std::vector<std::string>& frames) {
+    for (size_t i = 0; i < frames.size(); ++i) {
+      req.send(zmq::buffer(frames[i]),
+               i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
+    }
+    std::vector<std::string> reply;
+    while (true) {
+      zmq::message_t m;
+      if (!req.recv(m)) break;
+      reply.push_back(m.to_string());
+      if (!m.more()) break;
+    }
+    return reply;
+  };
+  const auto short_reply = ask({"1.0"});
+  ASSERT_EQ(short_reply.size(), 6u);
+  EXPECT_EQ(short_reply[2], "400");
+  EXPECT_EQ(zap.denied(), 1);
+
+  std::string key(32, '\0');
+  ASSERT_NE(zmq_z85_decode(reinterpret_cast<uint8_t*>(key.data()), keys->public_key.c_str()),
+            nullptr);
+  const auto allowed = ask({"1.0", "req-7", "mcsweep", "127.0.0.1", "", "CURVE", key});
+  ASSERT_EQ(allowed.size(), 6u);
+  EXPECT_EQ(allowed[1], "req-7");
+  EXPECT_EQ(allowed[2], "200");
+  EXPECT_EQ(allowed[4], keys->public_key);
+  EXPECT_EQ(zap.denied(), 1);
+  EXPECT_EQ(denied_calls, 1);
 }
 
 }  // namespace
