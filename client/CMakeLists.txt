@@ -11,7 +11,9 @@ add_library(mcsweep_client
 )
 add_library(mcsweep::client ALIAS mcsweep_client)
 mcsweep_target_defaults(mcsweep_client)
-target_link_libraries(mcsweep_client PUBLIC mcsweep::coordinator mcsweep::worker mcsweep::common)
+find_package(fmt REQUIRED)
+target_link_libraries(mcsweep_client PUBLIC mcsweep::coordinator mcsweep::worker mcsweep::common
+  PRIVATE fmt::fmt)
 
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(mcsweep main.cc)

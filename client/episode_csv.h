@@ -6,12 +6,12 @@
 
 #include <string>
 
-#include "worker/trainer.h"
+#include "common/records.h"
 
 namespace mcsweep {
 
-// "episode,total_reward,steps,reached_goal,epsilon,seconds,eval_reward"
-const char* EpisodeCsvHeader();
+// The columns of kEpisodeColumns: "episode,total_reward,steps,...\n".
+std::string EpisodeCsvHeader();
 
 // One row, newline included; NaN fields (epsilon, eval_reward where none applies) are empty.
 std::string EpisodeCsvRow(const EpisodeResult& r);

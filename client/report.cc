@@ -44,7 +44,7 @@ struct Config {
   std::vector<const JobResult*> jobs;
   std::vector<const RunSummary*> summaries;  // one per job with episodes
   // The episodes of those loaded (all of them for a drawn configuration), not copied.
-  std::vector<const std::vector<EpisodeRow>*> runs;
+  std::vector<const std::vector<EpisodeResult>*> runs;
   std::vector<uint64_t> run_seeds;  // the seed of each of `runs`
   // Across seeds, per episode: the mean of the seeds' moving averages and its 95% half-width.
   std::vector<double> x, mean, lo, hi, steps_mean;
@@ -88,9 +88,9 @@ void SummariseTable(Config& c) {
 // The learning curves: per episode, the mean over the runs of their moving averages.
 void SummariseCurves(Config& c, int window) {
   std::vector<std::vector<double>> ma, steps_ma;
-  for (const std::vector<EpisodeRow>* run : c.runs) {
+  for (const std::vector<EpisodeResult>* run : c.runs) {
     std::vector<double> reward, steps;
-    for (const EpisodeRow& r : *run) {
+    for (const EpisodeResult& r : *run) {
       reward.push_back(r.total_reward);
       steps.push_back(static_cast<double>(r.steps));
     }
@@ -127,7 +127,7 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const std::stri
     if (raw) {
       for (size_t r = 0; r < c.runs.size(); ++r) {
         std::vector<double> x, y;
-        for (const EpisodeRow& row : *c.runs[r]) {
+        for (const EpisodeResult& row : *c.runs[r]) {
           x.push_back(static_cast<double>(row.episode));
           y.push_back(steps ? static_cast<double>(row.steps) : row.total_reward);
         }
@@ -201,8 +201,8 @@ struct Layout {
   std::map<int64_t, RunSummary> computed;  // summaries made here from episodes
 
   Layout(const ReportData& data, const ReportOptions& options) {
-    static const std::vector<EpisodeRow> kNone;
-    auto episodes_of = [&](int64_t job) -> const std::vector<EpisodeRow>& {
+    static const std::vector<EpisodeResult> kNone;
+    auto episodes_of = [&](int64_t job) -> const std::vector<EpisodeResult>& {
       const auto it = data.episodes.find(job);
       return it == data.episodes.end() ? kNone : it->second;
     };
@@ -263,10 +263,10 @@ struct Layout {
 
 }  // namespace
 
-RunSummary SummariseRun(const std::vector<EpisodeRow>& run, int window) {
+RunSummary SummariseRun(const std::vector<EpisodeResult>& run, int window) {
   RunSummary r;
   r.episodes = static_cast<int64_t>(run.size());
-  for (const EpisodeRow& e : run) {
+  for (const EpisodeResult& e : run) {
     if (e.reached_goal && std::isnan(r.first_goal)) r.first_goal = static_cast<double>(e.episode);
     if (!std::isnan(e.eval_reward)) r.last_eval = e.eval_reward;
     r.seconds += e.seconds;

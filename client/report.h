@@ -36,7 +36,7 @@ struct RunSummary {
   double last_eval = NAN;    // the last greedy evaluation
   double seconds = 0;        // wall time of all episodes
 };
-RunSummary SummariseRun(const std::vector<EpisodeRow>& run, int window);
+RunSummary SummariseRun(const std::vector<EpisodeResult>& run, int window);
 
 // What a report is made of, read from a database or a coordinator.
 struct ReportData {
@@ -45,7 +45,7 @@ struct ReportData {
   // By job id. A job's summary is computed from its episodes where it is missing here; episodes
   // are needed only for the jobs JobsToDraw names (more do no harm).
   std::map<int64_t, RunSummary> summaries;
-  std::map<int64_t, std::vector<EpisodeRow>> episodes;  // in episode order
+  std::map<int64_t, std::vector<EpisodeResult>> episodes;  // in episode order
 };
 
 // The jobs whose episodes the learning curves draw: those of the best `max_curves`

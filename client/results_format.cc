@@ -256,7 +256,7 @@ EpisodeExporter::EpisodeExporter(std::ostream& out, std::string format,
   }
 }
 
-void EpisodeExporter::Row(int64_t job_id, const EpisodeRow& r) {
+void EpisodeExporter::Row(int64_t job_id, const EpisodeResult& r) {
   const auto it = jobs_.find(job_id);
   if (it == jobs_.end()) return;
   const JobResult& job = it->second;

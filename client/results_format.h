@@ -35,7 +35,7 @@ std::string ParamText(const std::string& params_json, const std::string& key);
 class EpisodeExporter {
  public:
   EpisodeExporter(std::ostream& out, std::string format, const std::vector<JobResult>& jobs);
-  void Row(int64_t job_id, const EpisodeRow& row);
+  void Row(int64_t job_id, const EpisodeResult& row);
   void Finish();
 
  private:

@@ -60,22 +60,6 @@ Status FromWireError(const wire::Error& e) {
   }
 }
 
-SweepCounts FromWire(const wire::SweepStatus& s) {
-  SweepCounts c;
-  c.sweep_id = s.sweep_id();
-  c.name = s.name();
-  c.algorithm = s.algorithm();
-  c.created_at = s.created_at();
-  c.queued = s.queued();
-  c.running = s.running();
-  c.done = s.done();
-  c.failed = s.failed();
-  c.cancelled = s.cancelled();
-  c.episodes_stored = s.episodes_stored();
-  c.episodes_total = s.episodes_total();
-  return c;
-}
-
 // Status and results from a coordinator or straight from a database file.
 class Source {
  public:
@@ -140,28 +124,14 @@ class Source {
     auto reply = Ask(req);
     if (!reply.ok()) return reply.status();
     std::vector<JobResult> out;
-    for (const wire::JobRow& row : reply->results_reply().jobs()) {
-      JobResult j;
-      j.job_id = row.job_id();
-      j.params_json = row.params_json();
-      j.seed = row.seed();
-      j.status = row.status();
-      j.episodes = row.episodes();
-      j.final_moving_average = row.final_moving_average();
-      j.best_reward = row.best_reward();
-      j.seconds = row.seconds();
-      j.attempts = row.attempts();
-      j.worker = row.worker();
-      j.error = row.error();
-      out.push_back(std::move(j));
-    }
+    for (const wire::JobRow& row : reply->results_reply().jobs()) out.push_back(FromWire(row));
     return out;
   }
 
   // Every stored episode of `job_id`, in order (page by page from a coordinator).
-  StatusOr<std::vector<EpisodeRow>> GetEpisodes(int64_t job_id) {
+  StatusOr<std::vector<EpisodeResult>> GetEpisodes(int64_t job_id) {
     if (store_) return store_->Episodes(job_id);
-    std::vector<EpisodeRow> out;
+    std::vector<EpisodeResult> out;
     int64_t from = 0;
     while (from >= 0) {
       wire::Envelope req;
@@ -170,7 +140,7 @@ class Source {
       auto reply = Ask(req);
       if (!reply.ok()) return reply.status();
       for (const wire::Episode& e : reply->episodes_reply().episodes()) {
-        out.push_back(EpisodeRowFromWire(e));
+        out.push_back(FromWire(e));
       }
       from = reply->episodes_reply().next_episode();
     }
@@ -472,7 +442,7 @@ int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err
   for (const JobResult& job : *jobs) {
     auto rows = (*source)->GetEpisodes(job.job_id);
     if (!rows.ok()) return Fail(err, "export", rows.status());
-    for (const EpisodeRow& row : *rows) exporter.Row(job.job_id, row);
+    for (const EpisodeResult& row : *rows) exporter.Row(job.job_id, row);
   }
   exporter.Finish();
   sink->flush();

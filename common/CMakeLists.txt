@@ -3,6 +3,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 add_library(mcsweep_common
   params.cc
+  records.cc
   sweep_spec.cc
   text.cc
   transport.cc

@@ -12,20 +12,6 @@ namespace {
 // At most this many messages are taken per round, so a flood cannot starve commits and acks.
 constexpr int kMessagesPerRound = 2000;
 
-void FillStatus(const SweepCounts& c, wire::SweepStatus* s) {
-  s->set_sweep_id(c.sweep_id);
-  s->set_name(c.name);
-  s->set_algorithm(c.algorithm);
-  s->set_queued(c.queued);
-  s->set_running(c.running);
-  s->set_done(c.done);
-  s->set_failed(c.failed);
-  s->set_cancelled(c.cancelled);
-  s->set_episodes_stored(c.episodes_stored);
-  s->set_episodes_total(c.episodes_total);
-  s->set_created_at(c.created_at);
-}
-
 }  // namespace
 
 double WallClock() {
@@ -126,9 +112,9 @@ void Coordinator::StoreBatches(const std::vector<Message>& batches) {
     // unstored is ever acknowledged.
     Status s = store_.Begin();
     for (size_t i = 0; i < accepted.size() && s.ok(); ++i) {
-      std::vector<EpisodeRow> rows;
+      std::vector<EpisodeResult> rows;
       rows.reserve(static_cast<size_t>(accepted[i]->episodes_size()));
-      for (const wire::Episode& ep : accepted[i]->episodes()) rows.push_back(EpisodeRowFromWire(ep));
+      for (const wire::Episode& ep : accepted[i]->episodes()) rows.push_back(FromWire(ep));
       auto n = store_.InsertEpisodes(accepted[i]->job_id(), rows);
       if (n.ok()) {
         inserted[i] = *n;
@@ -239,7 +225,7 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   }
   wire::Envelope reply;
   wire::StatusReply* r = reply.mutable_status_reply();
-  for (const SweepCounts& c : *counts) FillStatus(c, r->add_sweeps());
+  for (const SweepCounts& c : *counts) ToWire(c, r->add_sweeps());
   int64_t free_slots = 0;
   for (const auto& [peer, w] : workers_) {
     free_slots += std::max<int64_t>(0, w.slots - static_cast<int64_t>(jobs_.JobsOn(peer)));
@@ -266,18 +252,7 @@ void Coordinator::OnResults(const RouterMessage& m, const wire::ResultsQuery& q)
   }
   wire::Envelope reply;
   for (const JobResult& j : *results) {
-    wire::JobRow* row = reply.mutable_results_reply()->add_jobs();
-    row->set_job_id(j.job_id);
-    row->set_params_json(j.params_json);
-    row->set_seed(j.seed);
-    row->set_status(j.status);
-    row->set_episodes(j.episodes);
-    row->set_final_moving_average(j.final_moving_average);
-    row->set_best_reward(j.best_reward);
-    row->set_seconds(j.seconds);
-    row->set_attempts(j.attempts);
-    row->set_worker(j.worker);
-    row->set_error(j.error);
+    ToWire(j, reply.mutable_results_reply()->add_jobs());
   }
   Reply(m, reply);
 }
@@ -290,7 +265,7 @@ void Coordinator::OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& 
   wire::Envelope reply;
   wire::EpisodesReply* r = reply.mutable_episodes_reply();
   r->set_job_id(q.job_id());
-  for (const EpisodeRow& row : *rows) EpisodeRowToWire(row, r->add_episodes());
+  for (const EpisodeResult& row : *rows) ToWire(row, r->add_episodes());
   r->set_next_episode(static_cast<int64_t>(rows->size()) < limit ? -1
                                                                  : rows->back().episode + 1);
   Reply(m, reply);

@@ -93,28 +93,6 @@ void BindOptionalReal(sqlite3_stmt* s, int i, double v) {
 
 }  // namespace
 
-EpisodeRow EpisodeRowFromWire(const wire::Episode& e) {
-  EpisodeRow r;
-  r.episode = e.episode();
-  r.total_reward = e.total_reward();
-  r.steps = e.steps();
-  r.reached_goal = e.reached_goal();
-  r.epsilon = e.epsilon();
-  r.seconds = e.seconds();
-  r.eval_reward = e.eval_reward();
-  return r;
-}
-
-void EpisodeRowToWire(const EpisodeRow& r, wire::Episode* e) {
-  e->set_episode(r.episode);
-  e->set_total_reward(r.total_reward);
-  e->set_steps(r.steps);
-  e->set_reached_goal(r.reached_goal);
-  e->set_epsilon(r.epsilon);
-  e->set_seconds(r.seconds);
-  e->set_eval_reward(r.eval_reward);
-}
-
 std::string SpecHash(const std::string& text) {
   uint64_t h = 0xcbf29ce484222325ULL;
   for (const unsigned char c : text) {
@@ -366,10 +344,10 @@ Status Store::MarkSweepCancelled(int64_t sweep_id) {
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("cancel sweep");
 }
 
-StatusOr<int64_t> Store::InsertEpisodes(int64_t job_id, const std::vector<EpisodeRow>& rows) {
+StatusOr<int64_t> Store::InsertEpisodes(int64_t job_id, const std::vector<EpisodeResult>& rows) {
   MCSWEEP_RETURN_IF_ERROR(Injected("insert episodes"));
   int64_t inserted = 0;
-  for (const EpisodeRow& r : rows) {
+  for (const EpisodeResult& r : rows) {
     sqlite3_stmt* s = insert_episode_;
     sqlite3_reset(s);
     sqlite3_bind_int64(s, 1, job_id);
@@ -479,11 +457,11 @@ StatusOr<std::vector<JobResult>> Store::Results(
   return out;
 }
 
-StatusOr<std::vector<EpisodeRow>> Store::Episodes(int64_t job_id) {
+StatusOr<std::vector<EpisodeResult>> Store::Episodes(int64_t job_id) {
   return EpisodesPage(job_id, 0, INT64_MAX);
 }
 
-StatusOr<std::vector<EpisodeRow>> Store::EpisodesPage(int64_t job_id, int64_t from,
+StatusOr<std::vector<EpisodeResult>> Store::EpisodesPage(int64_t job_id, int64_t from,
                                                       int64_t limit) {
   Stmt s(db_,
          "SELECT episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward "
@@ -492,9 +470,9 @@ StatusOr<std::vector<EpisodeRow>> Store::EpisodesPage(int64_t job_id, int64_t fr
   s.Int(1, job_id);
   s.Int(2, from);
   s.Int(3, limit);
-  std::vector<EpisodeRow> out;
+  std::vector<EpisodeResult> out;
   while (s.Step() == SQLITE_ROW) {
-    EpisodeRow r;
+    EpisodeResult r;
     r.episode = s.ColInt(0);
     r.total_reward = s.ColReal(1);
     r.steps = s.ColInt(2);

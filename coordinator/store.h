@@ -23,6 +23,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/records.h"
 #include "common/status.h"
 #include "common/sweep_spec.h"
 #include "proto/mcsweep.pb.h"
@@ -31,16 +32,6 @@ struct sqlite3;
 struct sqlite3_stmt;
 
 namespace mcsweep {
-
-struct EpisodeRow {
-  int64_t episode = 0;
-  double total_reward = 0;
-  int64_t steps = 0;
-  bool reached_goal = false;
-  double epsilon = 0;      // NaN: stored as NULL
-  double seconds = 0;
-  double eval_reward = 0;  // NaN: stored as NULL
-};
 
 struct NewSweep {
   std::string name;
@@ -60,30 +51,6 @@ struct JobRecord {
   int64_t attempts = 0;
   int64_t episodes = 0;           // stored so far
   int64_t episodes_per_job = 0;   // expected in all
-};
-
-struct SweepCounts {
-  int64_t sweep_id = 0;
-  std::string name;
-  std::string algorithm;
-  double created_at = 0;
-  int64_t queued = 0, running = 0, done = 0, failed = 0, cancelled = 0;
-  int64_t episodes_stored = 0;
-  int64_t episodes_total = 0;
-};
-
-struct JobResult {
-  int64_t job_id = 0;
-  std::string params_json;
-  uint64_t seed = 0;
-  std::string status;
-  int64_t episodes = 0;
-  double final_moving_average = 0;  // mean of the last 100 episodes; NaN without episodes
-  double best_reward = 0;           // NaN without episodes
-  double seconds = 0;
-  int64_t attempts = 0;
-  std::string worker;
-  std::string error;
 };
 
 class Store {
@@ -120,7 +87,7 @@ class Store {
 
   // Inserts episode rows of `job_id` (inside the caller's transaction), skipping episodes
   // already stored, and returns how many were new.
-  StatusOr<int64_t> InsertEpisodes(int64_t job_id, const std::vector<EpisodeRow>& rows);
+  StatusOr<int64_t> InsertEpisodes(int64_t job_id, const std::vector<EpisodeResult>& rows);
 
   // Per-sweep job counts; `sweep_id` 0 for all sweeps. NotFound for an unknown id.
   StatusOr<std::vector<SweepCounts>> Counts(int64_t sweep_id);
@@ -130,9 +97,9 @@ class Store {
   StatusOr<std::vector<JobResult>> Results(
       int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {});
   // Every episode of a job, in order.
-  StatusOr<std::vector<EpisodeRow>> Episodes(int64_t job_id);
+  StatusOr<std::vector<EpisodeResult>> Episodes(int64_t job_id);
   // Up to `limit` episodes of a job from episode `from` on, in order.
-  StatusOr<std::vector<EpisodeRow>> EpisodesPage(int64_t job_id, int64_t from, int64_t limit);
+  StatusOr<std::vector<EpisodeResult>> EpisodesPage(int64_t job_id, int64_t from, int64_t limit);
 
   // For tests: `fail(operation)` is asked before every write call ("begin", "commit",
   // "create sweep", "mark running", "mark queued", "mark finished", "mark sweep cancelled",
@@ -154,10 +121,6 @@ class Store {
   sqlite3_stmt* add_episode_count_ = nullptr;
   std::function<bool(std::string_view)> fail_;
 };
-
-// An episode row to and from its wire form (proto/mcsweep.proto's Episode).
-EpisodeRow EpisodeRowFromWire(const wire::Episode& e);
-void EpisodeRowToWire(const EpisodeRow& r, wire::Episode* e);
 
 // A 64-bit FNV-1a hash of `text`, as 16 hex digits.
 std::string SpecHash(const std::string& text);

@@ -18,16 +18,6 @@ std::string DefaultName() {
   return std::string(host) + ":" + std::to_string(getpid());
 }
 
-void ToWire(const EpisodeResult& r, wire::Episode* e) {
-  e->set_episode(r.episode);
-  e->set_total_reward(r.total_reward);
-  e->set_steps(r.steps);
-  e->set_reached_goal(r.reached_goal);
-  e->set_epsilon(r.epsilon);
-  e->set_seconds(r.seconds);
-  e->set_eval_reward(r.eval_reward);
-}
-
 }  // namespace
 
 Worker::Worker(TransportContext& ctx, WorkerOptions options)

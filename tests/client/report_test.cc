@@ -31,7 +31,7 @@ ReportData Sweep(const std::vector<std::pair<std::string, double>>& params, int 
     job.episodes = episodes;
     data.jobs.push_back(job);
     for (int e = 0; e < episodes; ++e) {
-      EpisodeRow row;
+      EpisodeResult row;
       row.episode = e;
       row.total_reward = score;
       row.steps = 100;
@@ -173,7 +173,7 @@ TEST(BuildReportTest, SummariesAndTheDrawnRunsGiveTheSameReportAsEveryEpisode) {
   }
   ReportData full = Sweep(params, 150);
   for (auto& [job, rows] : full.episodes) {  // some variety: goals, evaluations, a late dip
-    for (EpisodeRow& r : rows) {
+    for (EpisodeResult& r : rows) {
       r.reached_goal = (r.episode + job) % 3 == 0;
       r.total_reward += static_cast<double>((r.episode * 7 + job) % 11);
       r.seconds = 0.001 * static_cast<double>(job);
@@ -198,7 +198,7 @@ TEST(BuildReportTest, SummariesAndTheDrawnRunsGiveTheSameReportAsEveryEpisode) {
 }
 
 TEST(BuildReportTest, SummariseRunTakesTheTailOfTheWindow) {
-  std::vector<EpisodeRow> run(5);
+  std::vector<EpisodeResult> run(5);
   for (int i = 0; i < 5; ++i) {
     run[i].episode = i;
     run[i].total_reward = 10.0 * i;  // 0 10 20 30 40

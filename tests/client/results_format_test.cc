@@ -82,7 +82,7 @@ TEST(ResultsFormatTest, ExportRenamesParametersThatShadowEpisodeColumns) {
   j.job_id = 4;
   j.seed = 2;
   j.params_json = "{\"alpha\":0.5,\"epsilon\":0.5,\"policy\":\"greedy\"}";
-  EpisodeRow r;
+  EpisodeResult r;
   r.episode = 0;
   r.total_reward = -200;
   r.steps = 200;

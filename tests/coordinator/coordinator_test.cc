@@ -41,7 +41,7 @@ class CoordinatorTest : public ::testing::Test {
 TEST_F(CoordinatorTest, EpisodesArePagedInOrder) {
   auto params = ResolveParams("qlearning", Algorithms()["qlearning"], {});
   ASSERT_TRUE(store_->CreateSweep({"s", "qlearning", "x", 50, 0}, {{*params, 1}}).ok());
-  std::vector<EpisodeRow> rows(50);
+  std::vector<EpisodeResult> rows(50);
   for (int i = 0; i < 50; ++i) rows[i].episode = i, rows[i].total_reward = -i;
   ASSERT_TRUE(store_->Begin().ok());
   ASSERT_TRUE(store_->InsertEpisodes(1, rows).ok());

@@ -25,10 +25,10 @@ NewSweep Sweep(const std::string& text = "name: t") {
   return NewSweep{"t", "qlearning", text, 10, 1000.0};
 }
 
-std::vector<EpisodeRow> Rows(int from, int to) {
-  std::vector<EpisodeRow> rows;
+std::vector<EpisodeResult> Rows(int from, int to) {
+  std::vector<EpisodeResult> rows;
   for (int e = from; e < to; ++e) {
-    EpisodeRow r;
+    EpisodeResult r;
     r.episode = e;
     r.total_reward = -100.0 - e;
     r.steps = 100 + e;

@@ -37,8 +37,8 @@ inline std::string WriteFile(const TempDir& dir, const std::string& name, const 
 // The stored episodes of `job` as `mcsweep train` CSV rows, without the wall-time column.
 inline std::string StoredCsv(Store& store, int64_t job) {
   std::string out;
-  const std::vector<EpisodeRow> rows = *store.Episodes(job);
-  for (const EpisodeRow& r : rows) {
+  const std::vector<EpisodeResult> rows = *store.Episodes(job);
+  for (const EpisodeResult& r : rows) {
     EpisodeResult e;
     e.episode = r.episode;
     e.total_reward = r.total_reward;
@@ -76,7 +76,7 @@ inline void ExpectJobsEqualTrain(const std::string& db, int64_t sweep, size_t ex
   for (const JobResult& job : *results) {
     EXPECT_EQ(job.status, "done") << job.job_id;
     EXPECT_EQ(job.episodes, episodes) << job.job_id;
-    const std::vector<EpisodeRow> rows = *(*store)->Episodes(job.job_id);
+    const std::vector<EpisodeResult> rows = *(*store)->Episodes(job.job_id);
     ASSERT_EQ(static_cast<int64_t>(rows.size()), episodes);
     for (int64_t i = 0; i < episodes; ++i) ASSERT_EQ(rows[i].episode, i);  // each exactly once
 

@@ -1,0 +1,100 @@
+#include "common/records.h"
+
+#include "common/text.h"
+
+namespace mcsweep {
+namespace {
+
+std::string Optional(double v) { return std::isnan(v) ? std::string() : FormatDouble(v); }
+
+}  // namespace
+
+std::array<std::string, kEpisodeColumns.size()> EpisodeFields(const EpisodeResult& e) {
+  return {std::to_string(e.episode), FormatDouble(e.total_reward), std::to_string(e.steps),
+          e.reached_goal ? "1" : "0",  Optional(e.epsilon),          FormatDouble(e.seconds),
+          Optional(e.eval_reward)};
+}
+
+void ToWire(const EpisodeResult& e, wire::Episode* out) {
+  out->set_episode(e.episode);
+  out->set_total_reward(e.total_reward);
+  out->set_steps(e.steps);
+  out->set_reached_goal(e.reached_goal);
+  out->set_epsilon(e.epsilon);
+  out->set_seconds(e.seconds);
+  out->set_eval_reward(e.eval_reward);
+}
+
+EpisodeResult FromWire(const wire::Episode& e) {
+  EpisodeResult r;
+  r.episode = e.episode();
+  r.total_reward = e.total_reward();
+  r.steps = e.steps();
+  r.reached_goal = e.reached_goal();
+  r.epsilon = e.epsilon();
+  r.seconds = e.seconds();
+  r.eval_reward = e.eval_reward();
+  return r;
+}
+
+void ToWire(const JobResult& j, wire::JobRow* out) {
+  out->set_job_id(j.job_id);
+  out->set_params_json(j.params_json);
+  out->set_seed(j.seed);
+  out->set_status(j.status);
+  out->set_episodes(j.episodes);
+  out->set_final_moving_average(j.final_moving_average);
+  out->set_best_reward(j.best_reward);
+  out->set_seconds(j.seconds);
+  out->set_attempts(j.attempts);
+  out->set_worker(j.worker);
+  out->set_error(j.error);
+}
+
+JobResult FromWire(const wire::JobRow& j) {
+  JobResult r;
+  r.job_id = j.job_id();
+  r.params_json = j.params_json();
+  r.seed = j.seed();
+  r.status = j.status();
+  r.episodes = j.episodes();
+  r.final_moving_average = j.final_moving_average();
+  r.best_reward = j.best_reward();
+  r.seconds = j.seconds();
+  r.attempts = j.attempts();
+  r.worker = j.worker();
+  r.error = j.error();
+  return r;
+}
+
+void ToWire(const SweepCounts& c, wire::SweepStatus* out) {
+  out->set_sweep_id(c.sweep_id);
+  out->set_name(c.name);
+  out->set_algorithm(c.algorithm);
+  out->set_queued(c.queued);
+  out->set_running(c.running);
+  out->set_done(c.done);
+  out->set_failed(c.failed);
+  out->set_cancelled(c.cancelled);
+  out->set_episodes_stored(c.episodes_stored);
+  out->set_episodes_total(c.episodes_total);
+  out->set_created_at(c.created_at);
+}
+
+SweepCounts FromWire(const wire::SweepStatus& s) {
+  SweepCounts c;
+  c.sweep_id = s.sweep_id();
+  c.name = s.name();
+  c.algorithm = s.algorithm();
+  c.created_at = s.created_at();
+  c.queued = s.queued();
+  c.running = s.running();
+  c.done = s.done();
+  c.failed = s.failed();
+  c.cancelled = s.cancelled();
+  c.episodes_stored = s.episodes_stored();
+  c.episodes_total = s.episodes_total();
+  return c;
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,72 @@
+// The records every part of mcsweep shares, and their one conversion to and from the wire:
+// an episode as a trainer produces it, the store keeps it, the protocol carries it and the CSV
+// spells it; a job's row of results; a sweep's job counts. Plain values and pure functions,
+// safe from any thread.
+#ifndef MCSWEEP_COMMON_RECORDS_H_
+#define MCSWEEP_COMMON_RECORDS_H_
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "proto/mcsweep.pb.h"
+
+namespace mcsweep {
+
+// What one training episode produced.
+struct EpisodeResult {
+  int64_t episode = 0;  // 0-based index within the run
+  double total_reward = 0.0;
+  int64_t steps = 0;
+  bool reached_goal = false;  // terminated at the goal rather than cut by the step limit
+  double epsilon = std::nan("");  // exploration rate used for the episode; NaN where none applies
+  double seconds = 0.0;           // wall time of the episode; the only non-deterministic field
+  double eval_reward = std::nan("");  // mean greedy-evaluation reward; NaN where none ran
+};
+
+// The episode's fields as columns (CSV headers, export keys, `episodes` table columns), in order.
+inline constexpr std::array<std::string_view, 7> kEpisodeColumns = {
+    "episode", "total_reward", "steps", "reached_goal", "epsilon", "seconds", "eval_reward"};
+
+// The fields of `e` as text in kEpisodeColumns order: integers, 0/1 for reached_goal, doubles in
+// shortest round-trip form, NaN (no epsilon, no evaluation) as "".
+std::array<std::string, kEpisodeColumns.size()> EpisodeFields(const EpisodeResult& e);
+
+// One job of a sweep as `results` shows it.
+struct JobResult {
+  int64_t job_id = 0;
+  std::string params_json;
+  uint64_t seed = 0;
+  std::string status;
+  int64_t episodes = 0;
+  double final_moving_average = 0;  // mean of the last 100 episodes; NaN without episodes
+  double best_reward = 0;           // NaN without episodes
+  double seconds = 0;
+  int64_t attempts = 0;
+  std::string worker;
+  std::string error;
+};
+
+// A sweep's jobs by state and its episodes, as `status` shows them.
+struct SweepCounts {
+  int64_t sweep_id = 0;
+  std::string name;
+  std::string algorithm;
+  double created_at = 0;
+  int64_t queued = 0, running = 0, done = 0, failed = 0, cancelled = 0;
+  int64_t episodes_stored = 0;
+  int64_t episodes_total = 0;
+};
+
+void ToWire(const EpisodeResult& e, wire::Episode* out);
+EpisodeResult FromWire(const wire::Episode& e);
+void ToWire(const JobResult& j, wire::JobRow* out);
+JobResult FromWire(const wire::JobRow& j);
+void ToWire(const SweepCounts& c, wire::SweepStatus* out);
+SweepCounts FromWire(const wire::SweepStatus& s);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COMMON_RECORDS_H_
