@@ -34,7 +34,7 @@ StatusOr<ParamSet> TrainParams(const TrainerInfo& info, const TrainOptions& opti
       continue;
     }
     auto value = ParseParamValue(*spec, text);
-    if (!value.ok()) return value.status();
+    if (!value.ok()) return value.status().WithContext("parameter '" + key + "'");
     overrides.emplace_back(key, std::move(value).value());
   }
   return ResolveParams(info.name, info.params, overrides);

@@ -1,5 +1,7 @@
 #include "common/params.h"
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -27,36 +29,68 @@ std::string Bound(const ParamSpec& spec, double v) {
 }
 
 std::string RangeText(const ParamSpec& spec) {
-  const bool has_lo = std::isfinite(spec.lo);
-  const bool has_hi = std::isfinite(spec.hi);
+  const Interval& r = spec.range;
+  const bool has_lo = std::isfinite(r.lo);
+  const bool has_hi = std::isfinite(r.hi);
   if (has_lo && has_hi) {
-    return std::string(spec.lo_open ? "(" : "[") + Bound(spec, spec.lo) + ", " +
-           Bound(spec, spec.hi) + (spec.hi_open ? ")" : "]");
+    return std::string(r.lo_open ? "(" : "[") + Bound(spec, r.lo) + ", " + Bound(spec, r.hi) +
+           (r.hi_open ? ")" : "]");
   }
-  if (has_lo) return std::string(spec.lo_open ? "> " : ">= ") + Bound(spec, spec.lo);
-  if (has_hi) return std::string(spec.hi_open ? "< " : "<= ") + Bound(spec, spec.hi);
+  if (has_lo) return std::string(r.lo_open ? "> " : ">= ") + Bound(spec, r.lo);
+  if (has_hi) return std::string(r.hi_open ? "< " : "<= ") + Bound(spec, r.hi);
   return "";
 }
 
-bool InRange(const ParamSpec& spec, double v) {
-  if (spec.lo_open ? !(v > spec.lo) : !(v >= spec.lo)) return false;
-  if (spec.hi_open ? !(v < spec.hi) : !(v <= spec.hi)) return false;
-  return true;
+bool InRange(const ParamSpec& spec, double v) { return spec.range.Contains(v); }
+
+// What was expected and what came; the caller names the parameter (see params.h).
+Status Bad(const ParamSpec& spec, const std::string& got) {
+  return Status::InvalidArgument("expected " + spec.Allowed() + ", got " + got);
 }
 
-Status Bad(const ParamSpec& spec, const std::string& got) {
-  return Status::InvalidArgument("parameter '" + spec.name + "': expected " + spec.Allowed() +
-                                 ", got " + got);
-}
+// A visitor from lambdas, one per alternative.
+template <typename... F>
+struct Overloaded : F... {
+  using F::operator()...;
+};
+template <typename... F>
+Overloaded(F...) -> Overloaded<F...>;
 
 const char* ValueKind(const ParamValue& value) {
-  switch (value.index()) {
-    case 0: return "an integer";
-    case 1: return "a real number";
-    case 2: return "a boolean";
-    case 3: return "a string";
-    default: return "a list";
+  return std::visit(Overloaded{[](int64_t) { return "an integer"; },
+                               [](double) { return "a real number"; },
+                               [](bool) { return "a boolean"; },
+                               [](const std::string&) { return "a string"; },
+                               [](const std::vector<int64_t>&) { return "a list"; }},
+                    value);
+}
+
+nlohmann::json ToJsonValue(const ParamValue& value) {
+  return std::visit([](const auto& v) { return nlohmann::json(v); }, value);
+}
+
+// A JSON value as a ParamValue of the type it reads as; nullopt for objects, nulls and lists
+// of anything but integers.
+std::optional<ParamValue> FromJsonValue(const nlohmann::json& j) {
+  if (j.is_boolean()) return ParamValue(j.get<bool>());
+  if (j.is_number_integer()) {
+    if (j.is_number_unsigned() && j.get<uint64_t>() > static_cast<uint64_t>(INT64_MAX)) {
+      return std::nullopt;
+    }
+    return ParamValue(j.get<int64_t>());
   }
+  if (j.is_number_float()) return ParamValue(j.get<double>());
+  if (j.is_string()) return ParamValue(j.get<std::string>());
+  if (!j.is_array()) return std::nullopt;
+  std::vector<int64_t> list;
+  for (const nlohmann::json& e : j) {
+    if (!e.is_number_integer() || (e.is_number_unsigned() &&
+                                   e.get<uint64_t>() > static_cast<uint64_t>(INT64_MAX))) {
+      return std::nullopt;
+    }
+    list.push_back(e.get<int64_t>());
+  }
+  return ParamValue(std::move(list));
 }
 
 }  // namespace
@@ -74,16 +108,12 @@ std::string ParamSpec::Allowed() const {
   return out + (range[0] == '(' || range[0] == '[' ? " in " : " ") + range;
 }
 
-ParamSpec DoubleParam(std::string name, double default_value, double lo, double hi, bool lo_open,
-                      bool hi_open, std::string help) {
+ParamSpec DoubleParam(std::string name, double default_value, Interval range, std::string help) {
   ParamSpec s;
   s.name = std::move(name);
   s.type = ParamType::kDouble;
   s.default_value = default_value;
-  s.lo = lo;
-  s.hi = hi;
-  s.lo_open = lo_open;
-  s.hi_open = hi_open;
+  s.range = range;
   s.help = std::move(help);
   return s;
 }
@@ -94,8 +124,7 @@ ParamSpec IntParam(std::string name, int64_t default_value, int64_t lo, int64_t 
   s.name = std::move(name);
   s.type = ParamType::kInt;
   s.default_value = default_value;
-  s.lo = static_cast<double>(lo);
-  s.hi = static_cast<double>(hi);
+  s.range = Interval::Closed(static_cast<double>(lo), static_cast<double>(hi));
   s.help = std::move(help);
   return s;
 }
@@ -126,58 +155,42 @@ ParamSpec IntListParam(std::string name, std::vector<int64_t> default_value, int
   s.name = std::move(name);
   s.type = ParamType::kIntList;
   s.default_value = std::move(default_value);
-  s.lo = static_cast<double>(lo);
-  s.hi = static_cast<double>(hi);
+  s.range = Interval::Closed(static_cast<double>(lo), static_cast<double>(hi));
   s.help = std::move(help);
   return s;
 }
 
 std::string FormatParamValue(const ParamValue& value) {
-  switch (value.index()) {
-    case 0: return std::to_string(std::get<int64_t>(value));
-    case 1: return FormatDouble(std::get<double>(value));
-    case 2: return std::get<bool>(value) ? "true" : "false";
-    case 3: return std::get<std::string>(value);
-    default: {
-      std::string out = "[";
-      const auto& list = std::get<std::vector<int64_t>>(value);
-      for (size_t i = 0; i < list.size(); ++i) out += (i ? ", " : "") + std::to_string(list[i]);
-      return out + "]";
-    }
-  }
-}
-
-std::string ParamValueToJson(const ParamValue& value) {
-  if (value.index() == 3) return JsonQuote(std::get<std::string>(value));
-  if (value.index() == 4) {
-    std::string out = "[";
-    const auto& list = std::get<std::vector<int64_t>>(value);
-    for (size_t i = 0; i < list.size(); ++i) out += (i ? "," : "") + std::to_string(list[i]);
-    return out + "]";
-  }
-  if (value.index() == 1) {
-    // Keep reals recognisable as reals in JSON ("1.0" rather than "1").
-    std::string text = FormatDouble(std::get<double>(value));
-    if (text.find_first_of(".en") == std::string::npos) text += ".0";
-    return text;
-  }
-  return FormatParamValue(value);
+  return std::visit(
+      Overloaded{[](int64_t v) { return std::to_string(v); },
+                 [](double v) { return FormatDouble(v); },
+                 [](bool v) { return std::string(v ? "true" : "false"); },
+                 [](const std::string& v) { return v; },
+                 [](const std::vector<int64_t>& list) {
+                   std::string out = "[";
+                   for (size_t i = 0; i < list.size(); ++i) {
+                     out += (i ? ", " : "") + std::to_string(list[i]);
+                   }
+                   return out + "]";
+                 }},
+      value);
 }
 
 StatusOr<ParamValue> CheckParamValue(const ParamSpec& spec, const ParamValue& value) {
   switch (spec.type) {
     case ParamType::kInt: {
-      if (value.index() != 0) return Bad(spec, ValueKind(value));
-      const int64_t v = std::get<int64_t>(value);
-      if (!InRange(spec, static_cast<double>(v))) return Bad(spec, std::to_string(v));
+      const auto* v = std::get_if<int64_t>(&value);
+      if (v == nullptr) return Bad(spec, ValueKind(value));
+      if (!InRange(spec, static_cast<double>(*v))) return Bad(spec, std::to_string(*v));
       return value;
     }
     case ParamType::kDouble: {
+      // An integer is taken for a real ("alpha: 1").
       double v;
-      if (value.index() == 0) {
-        v = static_cast<double>(std::get<int64_t>(value));
-      } else if (value.index() == 1) {
-        v = std::get<double>(value);
+      if (const auto* i = std::get_if<int64_t>(&value)) {
+        v = static_cast<double>(*i);
+      } else if (const auto* d = std::get_if<double>(&value)) {
+        v = *d;
       } else {
         return Bad(spec, ValueKind(value));
       }
@@ -185,21 +198,21 @@ StatusOr<ParamValue> CheckParamValue(const ParamSpec& spec, const ParamValue& va
       return ParamValue(v);
     }
     case ParamType::kBool:
-      if (value.index() != 2) return Bad(spec, ValueKind(value));
+      if (!std::holds_alternative<bool>(value)) return Bad(spec, ValueKind(value));
       return value;
     case ParamType::kChoice: {
-      if (value.index() != 3) return Bad(spec, ValueKind(value));
-      const auto& v = std::get<std::string>(value);
-      if (std::find(spec.choices.begin(), spec.choices.end(), v) == spec.choices.end()) {
-        return Bad(spec, "'" + v + "'");
+      const auto* v = std::get_if<std::string>(&value);
+      if (v == nullptr) return Bad(spec, ValueKind(value));
+      if (std::find(spec.choices.begin(), spec.choices.end(), *v) == spec.choices.end()) {
+        return Bad(spec, "'" + *v + "'");
       }
       return value;
     }
     case ParamType::kIntList: {
-      if (value.index() != 4) return Bad(spec, ValueKind(value));
-      const auto& list = std::get<std::vector<int64_t>>(value);
-      if (list.empty()) return Bad(spec, "an empty list");
-      for (const int64_t v : list) {
+      const auto* list = std::get_if<std::vector<int64_t>>(&value);
+      if (list == nullptr) return Bad(spec, ValueKind(value));
+      if (list->empty()) return Bad(spec, "an empty list");
+      for (const int64_t v : *list) {
         if (!InRange(spec, static_cast<double>(v))) return Bad(spec, FormatParamValue(value));
       }
       return value;
@@ -266,14 +279,9 @@ const std::vector<int64_t>& ParamSet::IntList(std::string_view name) const {
 }
 
 std::string ParamSet::ToJson() const {
-  std::string out = "{";
-  bool first = true;
-  for (const auto& [name, value] : values_) {
-    if (!first) out += ",";
-    first = false;
-    out += JsonQuote(name) + ":" + ParamValueToJson(value);
-  }
-  return out + "}";
+  nlohmann::json out = nlohmann::json::object();  // a sorted map, as values_
+  for (const auto& [name, value] : values_) out[name] = ToJsonValue(value);
+  return out.dump();
 }
 
 const ParamSpec* FindParamSpec(const std::vector<ParamSpec>& specs, std::string_view name) {
@@ -296,123 +304,36 @@ StatusOr<ParamSet> ResolveParams(const std::string& owner, const std::vector<Par
                                      "; known: " + known);
     }
     auto checked = CheckParamValue(*spec, value);
-    if (!checked.ok()) return checked.status();
+    if (!checked.ok()) return checked.status().WithContext("parameter '" + name + "'");
     set.Set(name, std::move(checked).value());
   }
   return set;
 }
 
-namespace {
-
-// A cursor over flat JSON: just what ParamSet::ToJson() writes.
-class JsonReader {
- public:
-  explicit JsonReader(std::string_view text) : text_(text) {}
-
-  bool Consume(char c) {
-    SkipSpace();
-    if (pos_ < text_.size() && text_[pos_] == c) {
-      ++pos_;
-      return true;
-    }
-    return false;
-  }
-  bool AtEnd() {
-    SkipSpace();
-    return pos_ == text_.size();
-  }
-  std::optional<std::string> String() {
-    if (!Consume('"')) return std::nullopt;
-    std::string out;
-    while (pos_ < text_.size() && text_[pos_] != '"') {
-      char c = text_[pos_++];
-      if (c == '\\') {
-        if (pos_ >= text_.size()) return std::nullopt;
-        const char e = text_[pos_++];
-        c = e == 'n' ? '\n' : e == 't' ? '\t' : e == 'r' ? '\r' : e;
-        if (e == 'u') return std::nullopt;  // never written for parameter values
-      }
-      out += c;
-    }
-    if (pos_ >= text_.size()) return std::nullopt;
-    ++pos_;
-    return out;
-  }
-  // The raw text of a number or literal: up to the next delimiter.
-  std::string_view Token() {
-    SkipSpace();
-    const size_t start = pos_;
-    while (pos_ < text_.size() && text_[pos_] != ',' && text_[pos_] != '}' &&
-           text_[pos_] != ']' && text_[pos_] != ' ') {
-      ++pos_;
-    }
-    return text_.substr(start, pos_ - start);
-  }
-  bool PeekIs(char c) {
-    SkipSpace();
-    return pos_ < text_.size() && text_[pos_] == c;
-  }
-
- private:
-  void SkipSpace() {
-    while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\n')) ++pos_;
-  }
-  std::string_view text_;
-  size_t pos_ = 0;
-};
-
-std::optional<ParamValue> ReadJsonValue(JsonReader& r) {
-  if (r.PeekIs('"')) {
-    auto s = r.String();
-    if (!s) return std::nullopt;
-    return ParamValue(*s);
-  }
-  if (r.Consume('[')) {
-    std::vector<int64_t> list;
-    if (r.Consume(']')) return ParamValue(list);
-    do {
-      const auto v = ParseInt(r.Token());
-      if (!v) return std::nullopt;
-      list.push_back(*v);
-    } while (r.Consume(','));
-    if (!r.Consume(']')) return std::nullopt;
-    return ParamValue(list);
-  }
-  const std::string_view token = r.Token();
-  if (token == "true") return ParamValue(true);
-  if (token == "false") return ParamValue(false);
-  if (token.find_first_of(".eE") == std::string_view::npos) {
-    const auto v = ParseInt(token);
-    if (v) return ParamValue(*v);
-    return std::nullopt;
-  }
-  const auto v = ParseDouble(token);
-  if (v) return ParamValue(*v);
-  return std::nullopt;
-}
-
-}  // namespace
-
 StatusOr<ParamSet> ParamSetFromJson(const std::string& owner, const std::vector<ParamSpec>& specs,
                                     std::string_view json) {
-  JsonReader r(json);
-  std::vector<std::pair<std::string, ParamValue>> values;
   const auto bad = [&] {
     return Status::InvalidArgument("malformed parameter JSON: " + std::string(json.substr(0, 200)));
   };
-  if (!r.Consume('{')) return bad();
-  if (!r.Consume('}')) {
-    do {
-      auto key = r.String();
-      if (!key || !r.Consume(':')) return bad();
-      auto value = ReadJsonValue(r);
-      if (!value) return bad();
-      values.emplace_back(std::move(*key), std::move(*value));
-    } while (r.Consume(','));
-    if (!r.Consume('}')) return bad();
+  const nlohmann::json parsed = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
+  if (!parsed.is_object()) return bad();
+  std::vector<std::pair<std::string, ParamValue>> values;
+  for (const auto& [key, value] : parsed.items()) {
+    auto v = FromJsonValue(value);
+    if (!v) return bad();
+    values.emplace_back(key, std::move(*v));
   }
-  if (!r.AtEnd()) return bad();
   return ResolveParams(owner, specs, values);
+}
+
+std::vector<std::pair<std::string, std::string>> ParamFields(std::string_view json) {
+  std::vector<std::pair<std::string, std::string>> out;
+  const nlohmann::json parsed = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
+  if (!parsed.is_object()) return out;
+  for (const auto& [key, value] : parsed.items()) {
+    out.emplace_back(key, value.is_string() ? value.get<std::string>() : value.dump());
+  }
+  return out;
 }
 
 StatusOr<std::pair<std::string, std::string>> SplitAssignment(std::string_view text) {

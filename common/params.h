@@ -27,15 +27,29 @@ enum class ParamType { kInt, kDouble, kBool, kChoice, kIntList };
 // std::vector<int64_t> for kIntList.
 using ParamValue = std::variant<int64_t, double, bool, std::string, std::vector<int64_t>>;
 
+// The numbers a parameter allows: each end included or excluded, or unbounded.
+struct Interval {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = false;  // lo itself is excluded
+  bool hi_open = false;  // hi itself is excluded
+
+  static Interval Closed(double lo, double hi) { return {lo, hi, false, false}; }      // [lo, hi]
+  static Interval OpenClosed(double lo, double hi) { return {lo, hi, true, false}; }  // (lo, hi]
+  static Interval ClosedOpen(double lo, double hi) { return {lo, hi, false, true}; }  // [lo, hi)
+  static Interval Open(double lo, double hi) { return {lo, hi, true, true}; }         // (lo, hi)
+  static Interval Unbounded() { return {}; }
+
+  bool Contains(double v) const {
+    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  }
+};
+
 struct ParamSpec {
   std::string name;
   ParamType type = ParamType::kDouble;
   ParamValue default_value;
-  // Numeric bounds (for kIntList, of every element); open ends exclude the bound itself.
-  double lo = -std::numeric_limits<double>::infinity();
-  double hi = std::numeric_limits<double>::infinity();
-  bool lo_open = false;
-  bool hi_open = false;
+  Interval range;                    // numbers (for kIntList, every element)
   std::vector<std::string> choices;  // kChoice only
   std::string help;
 
@@ -43,8 +57,7 @@ struct ParamSpec {
   std::string Allowed() const;
 };
 
-ParamSpec DoubleParam(std::string name, double default_value, double lo, double hi, bool lo_open,
-                      bool hi_open, std::string help);
+ParamSpec DoubleParam(std::string name, double default_value, Interval range, std::string help);
 ParamSpec IntParam(std::string name, int64_t default_value, int64_t lo, int64_t hi,
                    std::string help);
 ParamSpec BoolParam(std::string name, bool default_value, std::string help);
@@ -55,15 +68,14 @@ ParamSpec IntListParam(std::string name, std::vector<int64_t> default_value, int
 
 // `value` as text: numbers in shortest round-trip form, lists as "[24, 48]".
 std::string FormatParamValue(const ParamValue& value);
-// `value` as a JSON value.
-std::string ParamValueToJson(const ParamValue& value);
 
-// Parses `text` as a value of `spec`'s type and checks it. On failure the message names the
-// parameter and what is allowed.
+// Parses `text` as a value of `spec`'s type and checks it. On failure the message says what is
+// allowed and what was given ("expected a real number in (0, 1], got '2'"); the caller adds
+// where (a parameter name, a file and line).
 StatusOr<ParamValue> ParseParamValue(const ParamSpec& spec, std::string_view text);
 
 // Checks `value` against `spec`, converting an integer given for a real parameter. On success
-// returns the value in `spec`'s type.
+// returns the value in `spec`'s type; on failure a message as ParseParamValue's.
 StatusOr<ParamValue> CheckParamValue(const ParamSpec& spec, const ParamValue& value);
 
 // A complete, validated assignment of values to one trainer's parameters.
@@ -82,7 +94,8 @@ class ParamSet {
   void Set(const std::string& name, ParamValue value) { values_[name] = std::move(value); }
   const std::map<std::string, ParamValue>& values() const { return values_; }
 
-  // {"alpha":0.5,...} with keys in sorted order, so equal sets give equal text.
+  // {"alpha":0.5,...} with keys in sorted order, so equal sets give equal text; reals always
+  // with a point or an exponent, so they read back as reals.
   std::string ToJson() const;
 
  private:
@@ -108,6 +121,11 @@ StatusOr<ParamSet> ResolveParams(const std::string& owner, const std::vector<Par
 // defaults. Fails with InvalidArgument on malformed JSON or an unknown or bad value.
 StatusOr<ParamSet> ParamSetFromJson(const std::string& owner, const std::vector<ParamSpec>& specs,
                                     std::string_view json);
+
+// The members of ToJson() text as (name, value as text) pairs, in their order: numbers and
+// booleans as JSON writes them, strings without quotes, lists as "[24,48]". Empty when `json` is
+// not a JSON object.
+std::vector<std::pair<std::string, std::string>> ParamFields(std::string_view json);
 
 // Parses "key=value" into its two parts. Fails with a message when there is no '=' or no key.
 StatusOr<std::pair<std::string, std::string>> SplitAssignment(std::string_view text);

@@ -44,12 +44,7 @@ StatusOr<ParamValue> ValueFromNode(const ParamSpec& spec, const YAML::Node& node
   } else {
     return Bad(file, node, key, "expected " + spec.Allowed());
   }
-  if (!value.ok()) {
-    // ParseParamValue words it as "parameter 'x': expected ..., got ..."; keep the tail.
-    const std::string& msg = value.status().message();
-    const size_t colon = msg.find("': ");
-    return Bad(file, node, key, colon == std::string::npos ? msg : msg.substr(colon + 3));
-  }
+  if (!value.ok()) return Bad(file, node, key, value.status().message());
   return value;
 }
 
@@ -103,8 +98,9 @@ Status ParseDistribution(const ParamSpec& spec, const YAML::Node& node, const st
     for (int i = 0; i < 2; ++i) {
       auto v = ValueFromNode(spec, args[i], file, key);
       if (!v.ok()) return v.status();
-      (i == 0 ? d->lo : d->hi) = v->index() == 0 ? static_cast<double>(std::get<int64_t>(*v))
-                                                 : std::get<double>(*v);
+      const auto* integer = std::get_if<int64_t>(&*v);
+      (i == 0 ? d->lo : d->hi) =
+          integer != nullptr ? static_cast<double>(*integer) : std::get<double>(*v);
     }
     if (!(d->lo <= d->hi)) return Bad(file, args, key + "." + kind, "expected low <= high");
     if (d->draw == SweepSpec::Draw::kLogUniform && !(d->lo > 0)) {

@@ -38,23 +38,31 @@ void GaussianHead::LossGrad(double action, double mean, double raw_std, double a
   *d_raw_std = (-advantage * dlogp_dstd - entropy_coef * dentropy_dstd) * Sigmoid(raw_std);
 }
 
-A2cConfig A2cConfig::FromParams(const ParamSet& params) {
-  A2cConfig c;
-  c.actor_lr = params.Double("actor_lr");
-  c.critic_lr = params.Double("critic_lr");
-  c.gamma = params.Double("gamma");
-  c.actor_hidden.clear();
-  for (const int64_t h : params.IntList("actor_hidden")) c.actor_hidden.push_back(int(h));
-  c.critic_hidden.clear();
-  for (const int64_t h : params.IntList("critic_hidden")) c.critic_hidden.push_back(int(h));
-  c.entropy = params.Double("entropy");
-  c.scale_inputs = params.Bool("scale_inputs");
-  c.clip_actions = params.Bool("clip_actions");
-  c.max_std = params.Double("max_std");
-  c.max_steps = params.Int(kMaxStepsParam);
-  c.eval = EvaluationSchedule::FromParams(params);
-  return c;
+const ParamBinding<A2cConfig>& A2cParams() {
+  static const ParamBinding<A2cConfig> binding = [] {
+    using C = A2cConfig;
+    ParamBinding<C> b;
+    b.Real("actor_lr", &C::actor_lr, Interval::OpenClosed(0, 1), "actor Adam learning rate")
+        .Real("critic_lr", &C::critic_lr, Interval::OpenClosed(0, 1), "critic Adam learning rate")
+        .Real("gamma", &C::gamma, Interval::Closed(0, 1), "discount rate")
+        .IntList("actor_hidden", &C::actor_hidden, 1, 4096, "actor hidden layer sizes (ELU)")
+        .IntList("critic_hidden", &C::critic_hidden, 1, 4096, "critic hidden layer sizes (ELU)")
+        .Real("entropy", &C::entropy, Interval::Closed(0, 100), "entropy bonus coefficient")
+        .Bool("scale_inputs", &C::scale_inputs,
+              "feed the networks position and velocity scaled to about [-1, 1]")
+        .Bool("clip_actions", &C::clip_actions,
+              "clip sampled actions to [-1, 1] before the environment charges energy for them")
+        .Real("max_std", &C::max_std, Interval::Closed(0, 100),
+              "> 0: the actor's loss stops widening the standard deviation at this (soft)")
+        .Include(&C::eval, EvaluationBinding())
+        .Declare(IntParam(std::string(kEpisodesParam), 1000, 1, 100000000, "training episodes"))
+        .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode");
+    return b;
+  }();
+  return binding;
 }
+
+A2cConfig A2cConfig::FromParams(const ParamSet& params) { return A2cParams().Read(params); }
 
 A2c::A2c(const A2cConfig& config, uint64_t seed)
     : config_(config),
@@ -150,25 +158,7 @@ TrainerInfo A2cTrainerInfo() {
   info.name = "a2c";
   info.environment = std::string(MountainCarContinuous::kName);
   info.summary = "advantage actor-critic with a Gaussian policy (paper section 7.2)";
-  info.params = {
-      DoubleParam("actor_lr", 1e-4, 0, 1, true, false, "actor Adam learning rate"),
-      DoubleParam("critic_lr", 5e-3, 0, 1, true, false, "critic Adam learning rate"),
-      DoubleParam("gamma", 0.99, 0, 1, false, false, "discount rate"),
-      IntListParam("actor_hidden", {40, 40}, 1, 4096, "actor hidden layer sizes (ELU)"),
-      IntListParam("critic_hidden", {400, 400}, 1, 4096, "critic hidden layer sizes (ELU)"),
-      DoubleParam("entropy", 0.0, 0, 100, false, false, "entropy bonus coefficient"),
-      BoolParam("scale_inputs", false,
-                "feed the networks position and velocity scaled to about [-1, 1]"),
-      BoolParam("clip_actions", false,
-                "clip sampled actions to [-1, 1] before the environment charges energy for them"),
-      DoubleParam("max_std", 0.0, 0, 100, false, false,
-                  "> 0: the actor's loss stops widening the standard deviation at this (soft)"),
-  };
-  AppendParams(&info.params, EvaluationParams());
-  info.params.push_back(
-      IntParam(std::string(kEpisodesParam), 1000, 1, 100000000, "training episodes"));
-  info.params.push_back(
-      IntParam(std::string(kMaxStepsParam), 1000, 1, 100000000, "step limit per episode"));
+  info.params = A2cParams().specs();
   info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
     return std::make_unique<A2c>(A2cConfig::FromParams(params), seed);
   };

@@ -27,26 +27,33 @@ int ArgMax(const Col& q) {
 
 }  // namespace
 
-DqnConfig DqnConfig::FromParams(const ParamSet& params) {
-  DqnConfig c;
-  c.lr = params.Double("lr");
-  c.gamma = params.Double("gamma");
-  c.epsilon = params.Double("epsilon");
-  c.epsilon_decay = params.Double("epsilon_decay");
-  c.epsilon_min = params.Double("epsilon_min");
-  c.hidden.clear();
-  for (const int64_t h : params.IntList("hidden")) c.hidden.push_back(static_cast<int>(h));
-  c.batch_size = static_cast<int>(params.Int("batch_size"));
-  c.replay_size = params.Int("replay_size");
-  c.target_update = params.Int("target_update");
-  c.double_dqn = params.Bool("double_dqn");
-  c.huber = params.Choice("loss") == "huber";
-  c.train_every = static_cast<int>(params.Int("train_every"));
-  c.learning_starts = params.Int("learning_starts");
-  c.max_steps = params.Int(kMaxStepsParam);
-  c.eval = EvaluationSchedule::FromParams(params);
-  return c;
+const ParamBinding<DqnConfig>& DqnParams() {
+  static const ParamBinding<DqnConfig> binding = [] {
+    using C = DqnConfig;
+    ParamBinding<C> b;
+    b.Real("lr", &C::lr, Interval::OpenClosed(0, 1), "Adam learning rate")
+        .Real("gamma", &C::gamma, Interval::Closed(0, 1), "discount rate")
+        .IntList("hidden", &C::hidden, 1, 4096, "hidden layer sizes (ReLU)")
+        .Int("batch_size", &C::batch_size, 1, 65536, "transitions per gradient step")
+        .Int("replay_size", &C::replay_size, 1, 100000000, "replay memory capacity")
+        .Int("target_update", &C::target_update, 0, 100000000,
+             "env steps between target-network syncs; 0 = targets from the online network")
+        .Bool("double_dqn", &C::double_dqn,
+              "online network picks the next action, target values it")
+        .Choice("loss", &C::huber, {{"mse", false}, {"huber", true}}, "TD-error loss")
+        .Int("train_every", &C::train_every, 1, 1000000, "env steps between gradient steps")
+        .Int("learning_starts", &C::learning_starts, 0, 100000000,
+             "env steps before the first gradient step");
+    AddEpsilonParams(b);
+    b.Include(&C::eval, EvaluationBinding())
+        .Declare(IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"))
+        .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode");
+    return b;
+  }();
+  return binding;
 }
+
+DqnConfig DqnConfig::FromParams(const ParamSet& params) { return DqnParams().Read(params); }
 
 Dqn::Dqn(const DqnConfig& config, uint64_t seed)
     : config_(config),
@@ -169,25 +176,7 @@ TrainerInfo DqnTrainerInfo() {
   info.name = "dqn";
   info.environment = std::string(MountainCar::kName);
   info.summary = "deep Q-network with experience replay (paper section 7.1)";
-  info.params = {
-      DoubleParam("lr", 0.001, 0, 1, true, false, "Adam learning rate"),
-      DoubleParam("gamma", 0.99, 0, 1, false, false, "discount rate"),
-      IntListParam("hidden", {24, 48}, 1, 4096, "hidden layer sizes (ReLU)"),
-      IntParam("batch_size", 120, 1, 65536, "transitions per gradient step"),
-      IntParam("replay_size", 20000, 1, 100000000, "replay memory capacity"),
-      IntParam("target_update", 0, 0, 100000000,
-               "env steps between target-network syncs; 0 = targets from the online network"),
-      BoolParam("double_dqn", false, "online network picks the next action, target values it"),
-      ChoiceParam("loss", "mse", {"mse", "huber"}, "TD-error loss"),
-      IntParam("train_every", 1, 1, 1000000, "env steps between gradient steps"),
-      IntParam("learning_starts", 0, 0, 100000000, "env steps before the first gradient step"),
-  };
-  AppendParams(&info.params, EpsilonParams());
-  AppendParams(&info.params, EvaluationParams());
-  info.params.push_back(
-      IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"));
-  info.params.push_back(
-      IntParam(std::string(kMaxStepsParam), 1000, 1, 100000000, "step limit per episode"));
+  info.params = DqnParams().specs();
   info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
     return std::make_unique<Dqn>(DqnConfig::FromParams(params), seed);
   };

@@ -11,30 +11,29 @@
 #include <cstdint>
 #include <vector>
 
-#include "common/params.h"
+#include "common/param_binding.h"
 #include "common/rng.h"
 #include "worker/mountain_car.h"
 
 namespace mcsweep {
 
-inline std::vector<ParamSpec> EvaluationParams() {
-  return {
-      IntParam("eval_every", 0, 0, 100000000,
-               "greedy evaluation every this many episodes; 0 = never"),
-      IntParam("eval_episodes", 10, 1, 100000, "episodes per greedy evaluation"),
-  };
-}
-
 struct EvaluationSchedule {
   int64_t every = 0;
   int64_t episodes = 10;
 
-  static EvaluationSchedule FromParams(const ParamSet& params) {
-    return {params.Int("eval_every"), params.Int("eval_episodes")};
-  }
   // Whether an evaluation follows training episode `episode` (0-based).
   bool DueAfter(int64_t episode) const { return every > 0 && (episode + 1) % every == 0; }
 };
+
+// Its two parameters, for a trainer's binding to Include.
+inline ParamBinding<EvaluationSchedule> EvaluationBinding() {
+  ParamBinding<EvaluationSchedule> b;
+  b.Int("eval_every", &EvaluationSchedule::every, 0, 100000000,
+        "greedy evaluation every this many episodes; 0 = never")
+      .Int("eval_episodes", &EvaluationSchedule::episodes, 1, 100000,
+           "episodes per greedy evaluation");
+  return b;
+}
 
 // The seed of a run's evaluation stream: independent of its training stream.
 inline uint64_t EvaluationSeed(uint64_t seed) {

@@ -7,17 +7,18 @@
 #include <algorithm>
 #include <vector>
 
-#include "common/params.h"
+#include "common/param_binding.h"
 
 namespace mcsweep {
 
-// The three parameters, with the paper's defaults.
-inline std::vector<ParamSpec> EpsilonParams() {
-  return {
-      DoubleParam("epsilon", 0.5, 0, 1, false, false, "initial exploration rate"),
-      DoubleParam("epsilon_decay", 0.002, 0, 1, false, false, "epsilon decrease per episode"),
-      DoubleParam("epsilon_min", 0.01, 0, 1, false, false, "floor of epsilon"),
-  };
+// The three parameters, bound to a config's `epsilon`, `epsilon_decay` and `epsilon_min` (the
+// paper's defaults: 0.5, 0.002, 0.01).
+template <typename Config>
+void AddEpsilonParams(ParamBinding<Config>& b) {
+  b.Real("epsilon", &Config::epsilon, Interval::Closed(0, 1), "initial exploration rate")
+      .Real("epsilon_decay", &Config::epsilon_decay, Interval::Closed(0, 1),
+            "epsilon decrease per episode")
+      .Real("epsilon_min", &Config::epsilon_min, Interval::Closed(0, 1), "floor of epsilon");
 }
 
 // Epsilon for the next episode. A value already at or under the floor stays where it is.

@@ -14,21 +14,29 @@ int Bin(double x, double lo, double scale, int bins) {
 
 }  // namespace
 
+const ParamBinding<QLearningConfig>& QLearningParams() {
+  static const ParamBinding<QLearningConfig> binding = [] {
+    using C = QLearningConfig;
+    ParamBinding<C> b;
+    b.Real("alpha", &C::alpha, Interval::OpenClosed(0, 1), "learning rate")
+        .Real("gamma", &C::gamma, Interval::Closed(0, 1), "discount rate")
+        .Int("bins", &C::bins, 2, 1000, "bins per state dimension (position, velocity)")
+        .Choice("policy", &C::policy,
+                {{"epsilon_greedy", QPolicy::kEpsilonGreedy},
+                 {"greedy", QPolicy::kGreedy},
+                 {"random", QPolicy::kRandom}},
+                "behaviour policy");
+    AddEpsilonParams(b);
+    b.Include(&C::eval, EvaluationBinding())
+        .Declare(IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"))
+        .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode");
+    return b;
+  }();
+  return binding;
+}
+
 QLearningConfig QLearningConfig::FromParams(const ParamSet& params) {
-  QLearningConfig c;
-  c.bins = static_cast<int>(params.Int("bins"));
-  c.alpha = params.Double("alpha");
-  c.gamma = params.Double("gamma");
-  c.epsilon = params.Double("epsilon");
-  c.epsilon_decay = params.Double("epsilon_decay");
-  c.epsilon_min = params.Double("epsilon_min");
-  const std::string& policy = params.Choice("policy");
-  c.policy = policy == "greedy"   ? QPolicy::kGreedy
-             : policy == "random" ? QPolicy::kRandom
-                                  : QPolicy::kEpsilonGreedy;
-  c.max_steps = params.Int(kMaxStepsParam);
-  c.eval = EvaluationSchedule::FromParams(params);
-  return c;
+  return QLearningParams().Read(params);
 }
 
 QLearning::QLearning(const QLearningConfig& config, uint64_t seed)
@@ -115,19 +123,7 @@ TrainerInfo QLearningTrainerInfo() {
   info.name = "qlearning";
   info.environment = std::string(MountainCar::kName);
   info.summary = "tabular Q-learning over a bins x bins grid (paper sections 3-6)";
-  info.params = {
-      DoubleParam("alpha", 0.5, 0, 1, true, false, "learning rate"),
-      DoubleParam("gamma", 0.8, 0, 1, false, false, "discount rate"),
-      IntParam("bins", 25, 2, 1000, "bins per state dimension (position, velocity)"),
-      ChoiceParam("policy", "epsilon_greedy", {"epsilon_greedy", "greedy", "random"},
-                  "behaviour policy"),
-  };
-  AppendParams(&info.params, EpsilonParams());
-  AppendParams(&info.params, EvaluationParams());
-  info.params.push_back(
-      IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"));
-  info.params.push_back(
-      IntParam(std::string(kMaxStepsParam), 25000, 1, 100000000, "step limit per episode"));
+  info.params = QLearningParams().specs();
   info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
     return std::make_unique<QLearning>(QLearningConfig::FromParams(params), seed);
   };

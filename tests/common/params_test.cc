@@ -7,7 +7,7 @@ namespace {
 
 std::vector<ParamSpec> Specs() {
   return {
-      DoubleParam("alpha", 0.5, 0, 1, true, false, "learning rate"),
+      DoubleParam("alpha", 0.5, Interval::OpenClosed(0, 1), "learning rate"),
       IntParam("bins", 25, 2, 1000, "bins"),
       BoolParam("double_dqn", false, "double"),
       ChoiceParam("policy", "epsilon_greedy", {"epsilon_greedy", "greedy", "random"}, "p"),
@@ -36,23 +36,23 @@ TEST(ParamsTest, ParsesEachType) {
 }
 
 TEST(ParamsTest, OpenLowerBoundRejectsTheBoundItself) {
-  EXPECT_EQ(ParseError("alpha", "0"), "parameter 'alpha': expected a real number in (0, 1], got 0");
+  EXPECT_EQ(ParseError("alpha", "0"), "expected a real number in (0, 1], got 0");
   EXPECT_EQ(ParseError("alpha", "1.5"),
-            "parameter 'alpha': expected a real number in (0, 1], got 1.5");
+            "expected a real number in (0, 1], got 1.5");
 }
 
-TEST(ParamsTest, WrongTypesNameTheParameterAndTheAllowedValues) {
+TEST(ParamsTest, WrongTypesSayWhatIsAllowedAndWhatCame) {
   EXPECT_EQ(ParseError("alpha", "fast"),
-            "parameter 'alpha': expected a real number in (0, 1], got 'fast'");
+            "expected a real number in (0, 1], got 'fast'");
   EXPECT_EQ(ParseError("bins", "2.5"),
-            "parameter 'bins': expected an integer in [2, 1000], got '2.5'");
-  EXPECT_EQ(ParseError("bins", "1"), "parameter 'bins': expected an integer in [2, 1000], got 1");
+            "expected an integer in [2, 1000], got '2.5'");
+  EXPECT_EQ(ParseError("bins", "1"), "expected an integer in [2, 1000], got 1");
   EXPECT_EQ(ParseError("policy", "softmax"),
-            "parameter 'policy': expected one of epsilon_greedy, greedy, random, got 'softmax'");
+            "expected one of epsilon_greedy, greedy, random, got 'softmax'");
   EXPECT_EQ(ParseError("double_dqn", "maybe"),
-            "parameter 'double_dqn': expected true or false, got 'maybe'");
+            "expected true or false, got 'maybe'");
   EXPECT_EQ(ParseError("hidden", "[]"),
-            "parameter 'hidden': expected a list of integers, each [1, 4096], got an empty list");
+            "expected a list of integers, each [1, 4096], got an empty list");
   EXPECT_NE(ParseError("hidden", "[24, 0]").find("got [24, 0]"), std::string::npos);
   EXPECT_NE(ParseError("alpha", "nan").find("got 'nan'"), std::string::npos);
 }

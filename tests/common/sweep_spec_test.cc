@@ -11,8 +11,8 @@ AlgorithmParams Algorithms() {
   return {
       {"qlearning",
        {
-           DoubleParam("alpha", 0.5, 0, 1, true, false, ""),
-           DoubleParam("gamma", 0.8, 0, 1, false, false, ""),
+           DoubleParam("alpha", 0.5, Interval::OpenClosed(0, 1), ""),
+           DoubleParam("gamma", 0.8, Interval::Closed(0, 1), ""),
            IntParam("bins", 25, 2, 1000, ""),
            ChoiceParam("policy", "epsilon_greedy", {"epsilon_greedy", "greedy", "random"}, ""),
            IntParam("episodes", 5000, 1, 100000000, ""),
@@ -20,7 +20,7 @@ AlgorithmParams Algorithms() {
        }},
       {"dqn",
        {
-           DoubleParam("lr", 0.001, 0, 1, true, false, ""),
+           DoubleParam("lr", 0.001, Interval::OpenClosed(0, 1), ""),
            IntListParam("hidden", {24, 48}, 1, 4096, ""),
            BoolParam("double_dqn", false, ""),
            IntParam("episodes", 5000, 1, 100000000, ""),

@@ -17,7 +17,7 @@ namespace {
 
 AlgorithmParams Algorithms() {
   return {{"qlearning",
-           {DoubleParam("alpha", 0.5, 0, 1, true, false, ""),
+           {DoubleParam("alpha", 0.5, Interval::OpenClosed(0, 1), ""),
             IntParam("episodes", 50, 1, 1000, ""), IntParam("max_steps", 100, 1, 1000, "")}}};
 }
 

@@ -12,7 +12,7 @@ namespace {
 
 std::vector<JobSpec> Jobs(int n) {
   std::vector<JobSpec> jobs;
-  const std::vector<ParamSpec> specs = {DoubleParam("alpha", 0.5, 0, 1, true, false, ""),
+  const std::vector<ParamSpec> specs = {DoubleParam("alpha", 0.5, Interval::OpenClosed(0, 1), ""),
                                         IntParam("episodes", 10, 1, 1000, "")};
   for (int i = 0; i < n; ++i) {
     auto p = ResolveParams("t", specs, {{"alpha", 0.1 * (i + 1)}});
