@@ -1,5 +1,7 @@
 find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 add_library(mcsweep_common
   params.cc
@@ -10,4 +12,5 @@ add_library(mcsweep_common
 )
 add_library(mcsweep::common ALIAS mcsweep_common)
 mcsweep_target_defaults(mcsweep_common)
-target_link_libraries(mcsweep_common PRIVATE yaml-cpp PUBLIC mcsweep::proto PkgConfig::ZMQ)
+target_link_libraries(mcsweep_common
+  PRIVATE yaml-cpp nlohmann_json::nlohmann_json fmt::fmt PUBLIC mcsweep::proto PkgConfig::ZMQ)

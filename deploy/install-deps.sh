@@ -12,6 +12,7 @@ packages=(
   libsqlite3-dev sqlite3
   libyaml-cpp-dev
   libcli11-dev
+  nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev
   libbenchmark-dev
   python3-zmq python3-protobuf  # the Python example client and its test
