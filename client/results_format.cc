@@ -1,60 +1,28 @@
 #include "client/results_format.h"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 
+#include "common/params.h"
 #include "common/text.h"
 
 namespace mcsweep {
 namespace {
 
-// Splits flat ToJson() text into (key, raw value text) pairs, keeping their order.
-std::vector<std::pair<std::string, std::string>> JsonFields(const std::string& json) {
-  std::vector<std::pair<std::string, std::string>> out;
-  size_t i = 1;  // past '{'
-  while (i < json.size() && json[i] != '}') {
-    const size_t key_end = json.find('"', i + 1);
-    if (json[i] != '"' || key_end == std::string::npos) break;
-    const std::string key = json.substr(i + 1, key_end - i - 1);
-    size_t v = key_end + 2;  // past ":
-    size_t end = v;
-    int depth = 0;
-    bool in_string = false;
-    for (; end < json.size(); ++end) {
-      const char c = json[end];
-      if (in_string) {
-        if (c == '\\')
-          ++end;
-        else if (c == '"')
-          in_string = false;
-      } else if (c == '"') {
-        in_string = true;
-      } else if (c == '[') {
-        ++depth;
-      } else if (c == ']') {
-        --depth;
-      } else if ((c == ',' || c == '}') && depth == 0) {
-        break;
-      }
-    }
-    std::string value = json.substr(v, end - v);
-    if (value.size() >= 2 && value.front() == '"') value = value.substr(1, value.size() - 2);
-    out.emplace_back(key, value);
-    i = end + 1;
-  }
-  return out;
-}
+using Json = nlohmann::ordered_json;  // members in the order written
 
 std::string Num(double v, int decimals) {
-  if (std::isnan(v)) return "";
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
-  return buf;
+  return std::isnan(v) ? std::string() : fmt::format("{:.{}f}", v, decimals);
 }
+
+std::string Optional(double v) { return std::isnan(v) ? std::string() : FormatDouble(v); }
 
 std::string CsvField(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -63,7 +31,17 @@ std::string CsvField(const std::string& s) {
   return out + "\"";
 }
 
-std::string JsonNumber(double v) { return std::isnan(v) ? "null" : FormatDouble(v); }
+// A job's parameters: the object itself (null when the text is not JSON).
+Json ParamsJson(const std::string& params_json) {
+  return Json::parse(params_json, nullptr, /*allow_exceptions=*/false);
+}
+
+// A job's parameter values as text, by name.
+std::map<std::string, std::string> ParamMap(const std::string& params_json) {
+  std::map<std::string, std::string> out;
+  for (auto& [k, v] : ParamFields(params_json)) out[k] = std::move(v);
+  return out;
+}
 
 std::string Table(const std::vector<std::string>& header,
                   const std::vector<std::vector<std::string>>& rows) {
@@ -84,73 +62,56 @@ std::string Table(const std::vector<std::string>& header,
   return out;
 }
 
-}  // namespace
-
-std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs) {
-  std::vector<std::string> order;
-  std::map<std::string, std::set<std::string>> values;
-  for (const JobResult& j : jobs) {
-    for (const auto& [k, v] : JsonFields(j.params_json)) {
-      if (values.count(k) == 0) order.push_back(k);
-      values[k].insert(v);
-    }
+std::string ResultsJson(const std::vector<JobResult>& jobs) {
+  std::string out = "[";
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    const JobResult& j = jobs[i];
+    Json row;
+    row["job_id"] = j.job_id;
+    row["params"] = ParamsJson(j.params_json);
+    row["seed"] = j.seed;
+    row["status"] = j.status;
+    row["episodes_stored"] = j.episodes;
+    row["final_moving_average"] = j.final_moving_average;  // NaN writes as null
+    row["best_reward"] = j.best_reward;
+    row["seconds"] = j.seconds;
+    row["attempts"] = j.attempts;
+    row["error"] = j.error;
+    out += (i ? ",\n " : "\n ") + row.dump();
   }
-  std::vector<std::string> swept;
-  for (const std::string& k : order) {
-    if (values[k].size() > 1) swept.push_back(k);
-  }
-  return swept;
+  return out + (jobs.empty() ? "]\n" : "\n]\n");
 }
 
-std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format) {
-  if (format == "json") {
-    std::string out = "[";
-    for (size_t i = 0; i < jobs.size(); ++i) {
-      const JobResult& j = jobs[i];
-      out += i ? ",\n " : "\n ";
-      out += "{\"job_id\":" + std::to_string(j.job_id) + ",\"params\":" + j.params_json +
-             ",\"seed\":" + std::to_string(j.seed) + ",\"status\":" + JsonQuote(j.status) +
-             ",\"episodes_stored\":" + std::to_string(j.episodes) +
-             ",\"final_moving_average\":" + JsonNumber(j.final_moving_average) +
-             ",\"best_reward\":" + JsonNumber(j.best_reward) +
-             ",\"seconds\":" + JsonNumber(j.seconds) +
-             ",\"attempts\":" + std::to_string(j.attempts) + ",\"error\":" + JsonQuote(j.error) +
-             "}";
-    }
-    return out + (jobs.empty() ? "]\n" : "\n]\n");
+std::string ResultsCsv(const std::vector<JobResult>& jobs) {
+  std::vector<std::string> keys;
+  if (!jobs.empty()) {
+    for (const auto& [k, v] : ParamFields(jobs[0].params_json)) keys.push_back(k);
   }
+  std::string out = fmt::format(
+      "job_id{}{},seed,status,episodes_stored,final_moving_average,best_reward,seconds,attempts,"
+      "error\n",
+      keys.empty() ? "" : ",", fmt::join(keys, ","));
+  for (const JobResult& j : jobs) {
+    std::map<std::string, std::string> fields = ParamMap(j.params_json);
+    out += std::to_string(j.job_id);
+    for (const std::string& k : keys) out += "," + CsvField(fields[k]);
+    out += fmt::format(",{},{},{},{},{},{},{},{}\n", j.seed, j.status, j.episodes,
+                       Optional(j.final_moving_average), Optional(j.best_reward),
+                       FormatDouble(j.seconds), j.attempts, CsvField(j.error));
+  }
+  return out;
+}
+
+std::string ResultsTable(const std::vector<JobResult>& jobs) {
   const std::vector<std::string> swept = SweptParameters(jobs);
-  if (format == "csv") {
-    std::vector<std::string> keys;
-    if (!jobs.empty()) {
-      for (const auto& [k, v] : JsonFields(jobs[0].params_json)) keys.push_back(k);
-    }
-    std::string out = "job_id";
-    for (const std::string& k : keys) out += "," + k;
-    out += ",seed,status,episodes_stored,final_moving_average,best_reward,seconds,attempts,error\n";
-    for (const JobResult& j : jobs) {
-      std::map<std::string, std::string> fields;
-      for (const auto& [k, v] : JsonFields(j.params_json)) fields[k] = v;
-      out += std::to_string(j.job_id);
-      for (const std::string& k : keys) out += "," + CsvField(fields[k]);
-      out += "," + std::to_string(j.seed) + "," + j.status + "," + std::to_string(j.episodes) +
-             "," +
-             (std::isnan(j.final_moving_average) ? "" : FormatDouble(j.final_moving_average)) +
-             "," + (std::isnan(j.best_reward) ? "" : FormatDouble(j.best_reward)) + "," +
-             FormatDouble(j.seconds) + "," + std::to_string(j.attempts) + "," + CsvField(j.error) +
-             "\n";
-    }
-    return out;
-  }
   std::vector<std::string> header = {"job"};
-  for (const std::string& k : swept) header.push_back(k);
+  header.insert(header.end(), swept.begin(), swept.end());
   for (const char* h : {"seed", "status", "episodes", "final_ma100", "best", "seconds"}) {
     header.push_back(h);
   }
   std::vector<std::vector<std::string>> rows;
   for (const JobResult& j : jobs) {
-    std::map<std::string, std::string> fields;
-    for (const auto& [k, v] : JsonFields(j.params_json)) fields[k] = v;
+    std::map<std::string, std::string> fields = ParamMap(j.params_json);
     std::vector<std::string> row = {std::to_string(j.job_id)};
     for (const std::string& k : swept) row.push_back(fields[k]);
     row.push_back(std::to_string(j.seed));
@@ -164,11 +125,18 @@ std::string FormatResults(const std::vector<JobResult>& jobs, const std::string&
   return Table(header, rows);
 }
 
-std::string ParamText(const std::string& params_json, const std::string& key) {
-  for (const auto& [k, v] : JsonFields(params_json)) {
-    if (k == key) return v;
-  }
-  return "";
+// A job's sort key, computed once: a number where there is one, else text.
+struct SortKey {
+  double number = NAN;
+  std::string text;
+};
+
+}  // namespace
+
+std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format) {
+  if (format == "json") return ResultsJson(jobs);
+  if (format == "csv") return ResultsCsv(jobs);
+  return ResultsTable(jobs);
 }
 
 Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
@@ -182,53 +150,63 @@ Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
     key = spec.substr(0, colon);
     direction = dir == "asc" ? 1 : -1;
   }
-  // Each job's sort value: a number where there is one, else text.
-  std::function<double(const JobResult&)> number;
-  std::function<std::string(const JobResult&)> text;
-  bool score = false;
-  if (key == "final_moving_average" || key == "final") {
-    number = [](const JobResult& j) { return j.final_moving_average; };
-    score = true;
-  } else if (key == "best") {
-    number = [](const JobResult& j) { return j.best_reward; };
-    score = true;
-  } else if (key == "job") {
-    number = [](const JobResult& j) { return static_cast<double>(j.job_id); };
-  } else if (key == "seed") {
-    number = [](const JobResult& j) { return static_cast<double>(j.seed); };
-  } else if (key == "episodes") {
-    number = [](const JobResult& j) { return static_cast<double>(j.episodes); };
-  } else if (key == "seconds") {
-    number = [](const JobResult& j) { return j.seconds; };
-  } else if (key == "status") {
-    text = [](const JobResult& j) { return j.status; };
+  using Column = std::optional<double> (*)(const JobResult&);
+  static const std::map<std::string, Column> kColumns = {
+      {"final_moving_average", [](const JobResult& j) { return std::optional(j.final_moving_average); }},
+      {"final", [](const JobResult& j) { return std::optional(j.final_moving_average); }},
+      {"best", [](const JobResult& j) { return std::optional(j.best_reward); }},
+      {"job", [](const JobResult& j) { return std::optional(static_cast<double>(j.job_id)); }},
+      {"seed", [](const JobResult& j) { return std::optional(static_cast<double>(j.seed)); }},
+      {"episodes", [](const JobResult& j) { return std::optional(static_cast<double>(j.episodes)); }},
+      {"seconds", [](const JobResult& j) { return std::optional(j.seconds); }},
+      {"status", [](const JobResult&) { return std::optional<double>(); }},
+  };
+  const bool score = key == "final_moving_average" || key == "final" || key == "best";
+  std::vector<SortKey> keys(jobs->size());
+  const auto column = kColumns.find(key);
+  if (column != kColumns.end()) {
+    for (size_t i = 0; i < jobs->size(); ++i) {
+      const std::optional<double> v = column->second((*jobs)[i]);
+      if (v) keys[i].number = *v;
+      keys[i].text = (*jobs)[i].status;
+    }
   } else {
-    const bool known = std::any_of(jobs->begin(), jobs->end(), [&](const JobResult& j) {
-      return !ParamText(j.params_json, key).empty();
-    });
+    bool known = false, numeric = true;
+    for (size_t i = 0; i < jobs->size(); ++i) {
+      keys[i].text = ParamText((*jobs)[i].params_json, key);
+      known = known || !keys[i].text.empty();
+      const auto v = ParseDouble(keys[i].text);
+      numeric = numeric && v.has_value();
+      if (v) keys[i].number = *v;
+    }
     if (!known && !jobs->empty()) {
       return Status::InvalidArgument("--sort " + spec +
                                      ": not a column (job, seed, status, episodes, "
                                      "final_moving_average, best, seconds) nor a parameter");
     }
-    const bool numeric = std::all_of(jobs->begin(), jobs->end(), [&](const JobResult& j) {
-      return ParseDouble(ParamText(j.params_json, key)).has_value();
-    });
-    if (numeric) {
-      number = [key](const JobResult& j) { return *ParseDouble(ParamText(j.params_json, key)); };
-    } else {
-      text = [key](const JobResult& j) { return ParamText(j.params_json, key); };
+    if (!numeric) {
+      for (SortKey& k : keys) k.number = NAN;
     }
   }
+  const bool by_number = key != "status" &&
+                         (column != kColumns.end() ||
+                          std::any_of(keys.begin(), keys.end(),
+                                      [](const SortKey& k) { return !std::isnan(k.number); }));
   const bool descending = direction == 0 ? score : direction < 0;
-  std::stable_sort(jobs->begin(), jobs->end(), [&](const JobResult& a, const JobResult& b) {
-    if (number) {
-      const double x = number(a), y = number(b);
+  std::vector<size_t> order(jobs->size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    if (by_number) {
+      const double x = keys[a].number, y = keys[b].number;
       if (std::isnan(x) || std::isnan(y)) return !std::isnan(x) && std::isnan(y);
       return descending ? x > y : x < y;
     }
-    return descending ? text(a) > text(b) : text(a) < text(b);
+    return descending ? keys[a].text > keys[b].text : keys[a].text < keys[b].text;
   });
+  std::vector<JobResult> sorted;
+  sorted.reserve(jobs->size());
+  for (const size_t i : order) sorted.push_back(std::move((*jobs)[i]));
+  *jobs = std::move(sorted);
   return Status::Ok();
 }
 
@@ -236,21 +214,18 @@ EpisodeExporter::EpisodeExporter(std::ostream& out, std::string format,
                                  const std::vector<JobResult>& jobs)
     : out_(out), format_(std::move(format)) {
   if (!jobs.empty()) {
-    for (const auto& [k, v] : JsonFields(jobs[0].params_json)) keys_.push_back(k);
+    for (const auto& [k, v] : ParamFields(jobs[0].params_json)) keys_.push_back(k);
   }
   for (const JobResult& j : jobs) jobs_[j.job_id] = j;
   // A parameter named like an episode column (epsilon: the initial rate, beside the episode's
   // own) is exported as param_<name>, so no column name appears twice.
-  static const std::set<std::string> kEpisodeColumns = {"job_id",       "seed",    "episode",
-                                                        "total_reward", "steps",   "reached_goal",
-                                                        "epsilon",      "seconds", "eval_reward"};
-  for (const std::string& k : keys_) {
-    names_[k] = kEpisodeColumns.count(k) != 0 ? "param_" + k : k;
-  }
+  std::set<std::string> taken = {"job_id", "seed"};
+  for (const std::string_view c : kEpisodeColumns) taken.insert(std::string(c));
+  for (const std::string& k : keys_) names_[k] = taken.count(k) != 0 ? "param_" + k : k;
   if (format_ == "csv") {
     out_ << "job_id";
     for (const std::string& k : keys_) out_ << "," << names_[k];
-    out_ << ",seed,episode,total_reward,steps,reached_goal,epsilon,seconds,eval_reward\n";
+    out_ << fmt::format(",seed,{}\n", fmt::join(kEpisodeColumns, ","));
   } else {
     out_ << "[";
   }
@@ -260,29 +235,29 @@ void EpisodeExporter::Row(int64_t job_id, const EpisodeResult& r) {
   const auto it = jobs_.find(job_id);
   if (it == jobs_.end()) return;
   const JobResult& job = it->second;
-  auto optional = [](double v) { return std::isnan(v) ? std::string() : FormatDouble(v); };
   if (format_ == "csv") {
-    std::map<std::string, std::string> fields;
-    for (const auto& [k, v] : JsonFields(job.params_json)) fields[k] = v;
+    std::map<std::string, std::string> fields = ParamMap(job.params_json);
     out_ << job_id;
     for (const std::string& k : keys_) out_ << "," << CsvField(fields[k]);
-    out_ << "," << job.seed << "," << r.episode << "," << FormatDouble(r.total_reward) << ","
-         << r.steps << "," << (r.reached_goal ? 1 : 0) << "," << optional(r.epsilon) << ","
-         << FormatDouble(r.seconds) << "," << optional(r.eval_reward) << "\n";
+    out_ << fmt::format(",{},{}\n", job.seed, fmt::join(EpisodeFields(r), ","));
     return;
   }
-  std::string params;
-  for (const auto& [k, v] : JsonFields(job.params_json)) {
-    const auto name = names_.find(k);
-    const bool is_text = !ParseDouble(v) && v != "true" && v != "false" && v.front() != '[';
-    params += "," + JsonQuote(name == names_.end() ? k : name->second) + ":" +
-              (is_text ? JsonQuote(v) : v);
+  Json row;
+  row["job_id"] = job_id;
+  const Json params = ParamsJson(job.params_json);
+  if (params.is_object()) {
+    for (const auto& [k, v] : params.items()) row[names_.count(k) ? names_[k] : k] = v;
   }
-  out_ << (first_ ? "\n" : ",\n") << "{\"job_id\":" << job_id << params << ",\"seed\":" << job.seed
-       << ",\"episode\":" << r.episode << ",\"total_reward\":" << FormatDouble(r.total_reward)
-       << ",\"steps\":" << r.steps << ",\"reached_goal\":" << (r.reached_goal ? "true" : "false")
-       << ",\"epsilon\":" << JsonNumber(r.epsilon) << ",\"seconds\":" << FormatDouble(r.seconds)
-       << ",\"eval_reward\":" << JsonNumber(r.eval_reward) << "}";
+  row["seed"] = job.seed;
+  // The episode's columns with their JSON types (NaN writes as null).
+  row[kEpisodeColumns[0]] = r.episode;
+  row[kEpisodeColumns[1]] = r.total_reward;
+  row[kEpisodeColumns[2]] = r.steps;
+  row[kEpisodeColumns[3]] = r.reached_goal;
+  row[kEpisodeColumns[4]] = r.epsilon;
+  row[kEpisodeColumns[5]] = r.seconds;
+  row[kEpisodeColumns[6]] = r.eval_reward;
+  out_ << (first_ ? "\n" : ",\n") << row.dump();
   first_ = false;
 }
 

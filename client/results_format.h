@@ -9,12 +9,9 @@
 #include <vector>
 
 #include "common/status.h"
-#include "coordinator/store.h"
+#include "common/records.h"
 
 namespace mcsweep {
-
-// The parameters whose values differ between `jobs` (the swept ones), in first-seen order.
-std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs);
 
 // `format` is table, csv or json. Tables show the swept parameters only; CSV and JSON show every
 // parameter of the job (JSON keeps them as one object).
@@ -26,9 +23,6 @@ std::string FormatStatus(const std::vector<SweepCounts>& sweeps);
 // given, everything else ascending unless ":desc"; jobs without a value go last. InvalidArgument
 // naming the key when it is neither a column nor a parameter.
 Status SortResults(const std::string& key, std::vector<JobResult>* jobs);
-
-// The value of parameter `key` in a job's params JSON, as text ("" when absent).
-std::string ParamText(const std::string& params_json, const std::string& key);
 
 // Every episode of a sweep with its job's parameters, for pandas or R: a CSV header and rows, or
 // a JSON array of flat objects.

@@ -336,6 +336,13 @@ std::vector<std::pair<std::string, std::string>> ParamFields(std::string_view js
   return out;
 }
 
+std::string ParamText(std::string_view json, std::string_view key) {
+  for (auto& [k, v] : ParamFields(json)) {
+    if (k == key) return std::move(v);
+  }
+  return "";
+}
+
 StatusOr<std::pair<std::string, std::string>> SplitAssignment(std::string_view text) {
   const size_t eq = text.find('=');
   if (eq == std::string_view::npos || Trim(text.substr(0, eq)).empty()) {

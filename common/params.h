@@ -126,6 +126,8 @@ StatusOr<ParamSet> ParamSetFromJson(const std::string& owner, const std::vector<
 // booleans as JSON writes them, strings without quotes, lists as "[24,48]". Empty when `json` is
 // not a JSON object.
 std::vector<std::pair<std::string, std::string>> ParamFields(std::string_view json);
+// The value of parameter `key` in ToJson() text, as ParamFields gives it ("" when absent).
+std::string ParamText(std::string_view json, std::string_view key);
 
 // Parses "key=value" into its two parts. Fails with a message when there is no '=' or no key.
 StatusOr<std::pair<std::string, std::string>> SplitAssignment(std::string_view text);

@@ -1,5 +1,9 @@
 #include "common/records.h"
 
+#include <map>
+#include <set>
+
+#include "common/params.h"
 #include "common/text.h"
 
 namespace mcsweep {
@@ -13,6 +17,22 @@ std::array<std::string, kEpisodeColumns.size()> EpisodeFields(const EpisodeResul
   return {std::to_string(e.episode), FormatDouble(e.total_reward), std::to_string(e.steps),
           e.reached_goal ? "1" : "0",  Optional(e.epsilon),          FormatDouble(e.seconds),
           Optional(e.eval_reward)};
+}
+
+std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs) {
+  std::vector<std::string> order;
+  std::map<std::string, std::set<std::string>> values;
+  for (const JobResult& j : jobs) {
+    for (auto& [k, v] : ParamFields(j.params_json)) {
+      if (values.count(k) == 0) order.push_back(k);
+      values[k].insert(std::move(v));
+    }
+  }
+  std::vector<std::string> swept;
+  for (const std::string& k : order) {
+    if (values[k].size() > 1) swept.push_back(k);
+  }
+  return swept;
 }
 
 void ToWire(const EpisodeResult& e, wire::Episode* out) {

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "proto/mcsweep.pb.h"
 
@@ -59,6 +60,9 @@ struct SweepCounts {
   int64_t episodes_stored = 0;
   int64_t episodes_total = 0;
 };
+
+// The parameters whose values differ between `jobs` (the swept ones), in first-seen order.
+std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs);
 
 void ToWire(const EpisodeResult& e, wire::Episode* out);
 EpisodeResult FromWire(const wire::Episode& e);

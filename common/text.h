@@ -28,9 +28,6 @@ std::vector<std::string> Split(std::string_view text, char sep);
 // `text` without leading and trailing ASCII whitespace.
 std::string_view Trim(std::string_view text);
 
-// `text` as a JSON string literal, quotes included.
-std::string JsonQuote(std::string_view text);
-
 }  // namespace mcsweep
 
 #endif  // MCSWEEP_COMMON_TEXT_H_

@@ -58,7 +58,7 @@ TEST(BuildReportTest, DrawsOnlyTheBestConfigurationsAndListsAllInTheSummary) {
   // The legend names the ten drawn: alpha 0.01 to 0.10, the best of them 0.02.
   EXPECT_EQ(Count(html, "class=\"legend\""), 10u);
   EXPECT_NE(html.find(">alpha = 0.02</text>"), std::string::npos);
-  EXPECT_NE(html.find(">alpha = 0.10</text>"), std::string::npos);
+  EXPECT_NE(html.find(">alpha = 0.1</text>"), std::string::npos);  // parameters as JSON writes them
   EXPECT_EQ(html.find(">alpha = 0.11</text>"), std::string::npos);
   EXPECT_EQ(html.find(">alpha = 0.15</text>"), std::string::npos);
   // Ten faint runs and ten bold means: one series each (one seed, so no band).
@@ -141,7 +141,7 @@ TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
   EXPECT_EQ(Count(one, "Total reward per episode"), 1u);
   EXPECT_NE(one.find("the 10 best of 30"), std::string::npos);
   EXPECT_EQ(Count(one.substr(0, one.find("<h2>Summary")), "class=\"legend\""), 10u);
-  EXPECT_NE(one.find(">alpha = 0.100, gamma = 0.900</text>"), std::string::npos);  // the best
+  EXPECT_NE(one.find(">alpha = 0.1, gamma = 0.9</text>"), std::string::npos);  // the best
 }
 
 TEST(BuildReportTest, AFailedJobWithoutEpisodesIsListedAndPlotsNothing) {

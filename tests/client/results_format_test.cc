@@ -104,7 +104,7 @@ TEST(ResultsFormatTest, ExportRenamesParametersThatShadowEpisodeColumns) {
   e.Finish();
   EXPECT_EQ(json.str(),
             "[\n{\"job_id\":4,\"alpha\":0.5,\"param_epsilon\":0.5,\"policy\":\"greedy\",\"seed\":2,"
-            "\"episode\":0,\"total_reward\":-200,\"steps\":200,\"reached_goal\":false,"
+            "\"episode\":0,\"total_reward\":-200.0,\"steps\":200,\"reached_goal\":false,"
             "\"epsilon\":0.25,\"seconds\":0.5,\"eval_reward\":null}\n]\n");
 }
 
