@@ -1,18 +1,24 @@
+add_subdirectory(report)
+
+find_package(fmt REQUIRED)
 add_library(mcsweep_client
+  command_util.cc
+  embedded.cc
   episode_csv.cc
   progress.cc
-  report.cc
+  query_commands.cc
+  report_command.cc
   results_format.cc
   rollout_command.cc
-  service_commands.cc
-  stats.cc
-  svg_plot.cc
+  run_command.cc
+  server_commands.cc
+  source.cc
   train_command.cc
 )
 add_library(mcsweep::client ALIAS mcsweep_client)
 mcsweep_target_defaults(mcsweep_client)
-find_package(fmt REQUIRED)
-target_link_libraries(mcsweep_client PUBLIC mcsweep::coordinator mcsweep::worker mcsweep::common
+target_link_libraries(mcsweep_client
+  PUBLIC mcsweep::coordinator mcsweep::worker mcsweep::report mcsweep::common
   PRIVATE fmt::fmt)
 
 find_package(CLI11 CONFIG REQUIRED)

@@ -2,9 +2,33 @@
 
 #include <unistd.h>
 
+#include <fmt/format.h>
+
+#include <cmath>
 #include <cstdio>
 
 namespace mcsweep {
+namespace {
+
+std::string Eta(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "?";
+  if (seconds < 90) return fmt::format("{:.0f} s", seconds);
+  if (seconds < 5400) return fmt::format("{:.0f} min", seconds / 60);
+  return fmt::format("{:.1f} h", seconds / 3600);
+}
+
+}  // namespace
+
+std::string ProgressLine(const SweepCounts& c, double rate) {
+  const int64_t jobs = c.queued + c.running + c.done + c.failed + c.cancelled;
+  const double left = static_cast<double>(c.episodes_total - c.episodes_stored);
+  return fmt::format(
+      "{}/{} jobs done, {} running, {} failed, {}/{} episodes, {:.0f} episodes/s, ETA {}", c.done,
+      jobs, c.running, c.failed, c.episodes_stored, c.episodes_total, rate,
+      Eta(rate > 0 ? left / rate : NAN));
+}
+
+bool Finished(const SweepCounts& c) { return c.queued == 0 && c.running == 0; }
 
 ProgressBar::ProgressBar(int64_t total, std::string unit)
     : total_(total > 0 ? total : 1), unit_(std::move(unit)), enabled_(isatty(STDERR_FILENO) == 1) {}

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <string>
 
+#include "common/records.h"
+
 namespace mcsweep {
 
 class ProgressBar {
@@ -32,6 +34,11 @@ class ProgressBar {
   bool drawn_ = false;
   std::chrono::steady_clock::time_point last_;
 };
+
+// "12/15 jobs done, 2 running, 0 failed, 51234/75000 episodes, 2345 episodes/s, ETA 10 s"
+std::string ProgressLine(const SweepCounts& c, double episodes_per_second);
+// Nothing queued and nothing running.
+bool Finished(const SweepCounts& c);
 
 }  // namespace mcsweep
 

@@ -69,5 +69,4 @@ std::string_view Trim(std::string_view text) {
   return text.substr(first, last - first + 1);
 }
 
-
 }  // namespace mcsweep

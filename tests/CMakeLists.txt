@@ -40,12 +40,14 @@ if(MCSWEEP_BUILD_TESTS)
   mcsweep_test(client_test
     client/cli_test.cc
     client/episode_csv_test.cc
-    client/report_test.cc
     client/results_format_test.cc
     client/shipped_sweeps_test.cc
-    client/stats_test.cc
-    client/svg_plot_test.cc
     LIBS mcsweep::client)
+  mcsweep_test(report_test
+    client/report/report_test.cc
+    client/report/stats_test.cc
+    client/report/svg_plot_test.cc
+    LIBS mcsweep::report)
   add_dependencies(client_test mcsweep)
   mcsweep_test(e2e_test
     e2e/curve_test.cc

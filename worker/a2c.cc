@@ -159,6 +159,7 @@ TrainerInfo A2cTrainerInfo() {
   info.environment = std::string(MountainCarContinuous::kName);
   info.summary = "advantage actor-critic with a Gaussian policy (paper section 7.2)";
   info.params = A2cParams().specs();
+  info.plots_steps = true;
   info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
     return std::make_unique<A2c>(A2cConfig::FromParams(params), seed);
   };

@@ -51,6 +51,9 @@ struct TrainerInfo {
   std::string environment;  // "MountainCar-v0"
   std::string summary;      // one line for --help
   std::vector<ParamSpec> params;  // episodes and max_steps included
+  // Reports also plot steps per episode: where the reward does not show how long an episode
+  // took (the continuous car's reward is about the goal bonus, not the steps).
+  bool plots_steps = false;
   // Precondition: `params` was resolved against `this->params`.
   std::function<std::unique_ptr<Trainer>(const ParamSet& params, uint64_t seed)> create;
 };

@@ -1,6 +1,6 @@
 // BuildReport on hand-made sweeps whose scores are known: which configurations are drawn, how the
 // curves are faceted, and the order of the summary.
-#include "client/report.h"
+#include "client/report/report.h"
 
 #include <gtest/gtest.h>
 
@@ -195,6 +195,50 @@ TEST(BuildReportTest, SummariesAndTheDrawnRunsGiveTheSameReportAsEveryEpisode) {
   for (const int64_t job : drawn) lean.episodes[job] = full.episodes[job];
   EXPECT_EQ(JobsToDraw(lean, options), drawn);
   EXPECT_EQ(BuildReport(lean, options), BuildReport(full, options));
+}
+
+// LoadRuns reads every job once while the episodes fit `keep_rows`; past that it reads the drawn
+// runs again and keeps only theirs. Either way the report is the one of every episode.
+TEST(BuildReportTest, LoadRunsReadsOnceWhenItFitsAndBoundsWhatItKeepsWhenNot) {
+  std::vector<std::pair<std::string, double>> params;
+  for (int k = 1; k <= 12; ++k) params.push_back({"{\"alpha\":" + std::to_string(k) + "}", -k});
+  const ReportData full = Sweep(params, 30);
+  ReportOptions options;
+  options.max_curves = 4;
+  for (const size_t keep_rows : {size_t{1000000}, size_t{0}}) {
+    ReportData data;
+    data.sweep = full.sweep;
+    data.jobs = full.jobs;
+    std::map<int64_t, int> reads;
+    const Status s = LoadRuns(
+        [&](int64_t job) -> StatusOr<std::vector<EpisodeResult>> {
+          ++reads[job];
+          return full.episodes.at(job);
+        },
+        options, keep_rows, &data);
+    ASSERT_TRUE(s.ok()) << s.message();
+    EXPECT_EQ(data.summaries.size(), 12u);
+    EXPECT_EQ(data.episodes.size(), 4u) << "only the drawn runs are kept";
+    for (const auto& [job, n] : reads) {
+      const bool drawn = data.episodes.count(job) > 0;
+      EXPECT_EQ(n, keep_rows == 0 && drawn ? 2 : 1) << "job " << job << ", keep " << keep_rows;
+    }
+    EXPECT_EQ(BuildReport(data, options), BuildReport(full, options));
+  }
+  // A read that fails is the loader's failure.
+  ReportData data;
+  data.jobs = full.jobs;
+  const Status failed = LoadRuns(
+      [](int64_t) -> StatusOr<std::vector<EpisodeResult>> { return Status::IoError("gone"); },
+      options, 0, &data);
+  EXPECT_EQ(failed.message(), "gone");
+}
+
+TEST(BuildReportTest, StepsArePlottedWhenTheTrainerDeclaresThem) {
+  ReportData data = Sweep({{"{\"alpha\":0.1}", -50.0}, {"{\"alpha\":0.2}", -60.0}}, 10);
+  EXPECT_EQ(BuildReport(data, ReportOptions{}).find("Steps per episode"), std::string::npos);
+  data.steps_curves = true;
+  EXPECT_NE(BuildReport(data, ReportOptions{}).find("Steps per episode"), std::string::npos);
 }
 
 TEST(BuildReportTest, SummariseRunTakesTheTailOfTheWindow) {

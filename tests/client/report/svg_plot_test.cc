@@ -1,4 +1,4 @@
-#include "client/svg_plot.h"
+#include "client/report/svg_plot.h"
 
 #include <gtest/gtest.h>
 

@@ -1,8 +1,8 @@
 // Plots as inline SVG for the HTML report: linear scales, "nice" ticks, line series, shaded
 // bands and points with error bars, axes with labels, a title and a legend. Pure value types;
 // safe from any thread.
-#ifndef MCSWEEP_CLIENT_SVG_PLOT_H_
-#define MCSWEEP_CLIENT_SVG_PLOT_H_
+#ifndef MCSWEEP_CLIENT_REPORT_SVG_PLOT_H_
+#define MCSWEEP_CLIENT_REPORT_SVG_PLOT_H_
 
 #include <string>
 #include <vector>
@@ -100,4 +100,4 @@ class Plot {
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_CLIENT_SVG_PLOT_H_
+#endif  // MCSWEEP_CLIENT_REPORT_SVG_PLOT_H_

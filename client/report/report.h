@@ -1,18 +1,20 @@
 // The HTML report of a sweep: one self-contained file (inline SVG and CSS, no network) with the
 // paper-style learning curves (each run faint, the mean over seeds of the moving average bold,
-// its 95% confidence band shaded), an optional zoom, steps per episode for A2C, a summary table
+// its 95% confidence band shaded), an optional zoom, steps per episode where the trainer has
+// them, a summary table
 // sorted by final score, and a sensitivity plot per swept parameter. Pure: a function of its data.
-#ifndef MCSWEEP_CLIENT_REPORT_H_
-#define MCSWEEP_CLIENT_REPORT_H_
+#ifndef MCSWEEP_CLIENT_REPORT_REPORT_H_
+#define MCSWEEP_CLIENT_REPORT_REPORT_H_
 
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "common/status.h"
-#include "coordinator/store.h"
+#include "common/records.h"
 
 namespace mcsweep {
 
@@ -46,7 +48,20 @@ struct ReportData {
   // are needed only for the jobs JobsToDraw names (more do no harm).
   std::map<int64_t, RunSummary> summaries;
   std::map<int64_t, std::vector<EpisodeResult>> episodes;  // in episode order
+  // Also plot steps per episode (the trainer declares it: TrainerInfo::plots_steps).
+  bool steps_curves = false;
 };
+
+// A job's stored episodes, in order, from wherever the report reads them.
+using EpisodeReader = std::function<StatusOr<std::vector<EpisodeResult>>(int64_t job_id)>;
+
+// Fills `data`'s summaries for every job in `data->jobs` and its episodes for the jobs the
+// curves draw (JobsToDraw), reading each job once through `read` and keeping the episodes read
+// in that pass while they total at most `keep_rows`; the drawn jobs not kept are read again.
+// So a sweep that small is read once, and a bigger one holds no more than `keep_rows` episodes
+// and the drawn runs'. Returns the first error of `read`.
+Status LoadRuns(const EpisodeReader& read, const ReportOptions& options, size_t keep_rows,
+                ReportData* data);
 
 // The jobs whose episodes the learning curves draw: those of the best `max_curves`
 // configurations of each plot, by the final scores of `data`'s summaries (or episodes).
@@ -57,4 +72,4 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options);
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_CLIENT_REPORT_H_
+#endif  // MCSWEEP_CLIENT_REPORT_REPORT_H_

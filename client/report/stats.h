@@ -1,7 +1,7 @@
 // Statistics for reports: trailing moving averages and confidence intervals across seeds.
 // Pure functions, safe from any thread.
-#ifndef MCSWEEP_CLIENT_STATS_H_
-#define MCSWEEP_CLIENT_STATS_H_
+#ifndef MCSWEEP_CLIENT_REPORT_STATS_H_
+#define MCSWEEP_CLIENT_REPORT_STATS_H_
 
 #include <vector>
 
@@ -26,4 +26,4 @@ double StudentT975(int df);
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_CLIENT_STATS_H_
+#endif  // MCSWEEP_CLIENT_REPORT_STATS_H_

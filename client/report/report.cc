@@ -1,14 +1,16 @@
-#include "client/report.h"
+#include "client/report/report.h"
+
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <map>
 #include <set>
 
-#include "client/results_format.h"
-#include "client/stats.h"
-#include "client/svg_plot.h"
+#include "client/report/stats.h"
+#include "client/report/svg_plot.h"
+#include "common/params.h"
+#include "common/records.h"
 #include "common/text.h"
 
 namespace mcsweep {
@@ -20,10 +22,7 @@ constexpr size_t kMaxFacets = 10;
 
 // Plain text, for tooltips (which are escaped): "none" for a missing value.
 std::string Plain(double v, int decimals) {
-  if (!std::isfinite(v)) return "none";
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
-  return buf;
+  return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : "none";
 }
 
 // HTML, for the table: a dash for a missing value.
@@ -116,38 +115,47 @@ void SummariseCurves(Config& c, int window) {
   }
 }
 
-std::string CurvePlot(const std::vector<const Config*>& configs, const std::string& title,
-                      const std::string& y_label, bool steps, bool raw, int64_t zoom_from,
-                      const std::string& facet_key) {
-  Plot plot(title, "episode", y_label);
+// What one plot of learning curves shows.
+struct CurveOptions {
+  std::string title;
+  bool steps = false;         // steps per episode instead of the total reward
+  bool each_run = true;       // every run faint under the means
+  int64_t zoom_from = -1;     // >= 0: the x axis from this episode on
+  std::string facet_key;      // the legend leaves this parameter out (the facet's title has it)
+};
+
+std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOptions& o) {
+  Plot plot(o.title, "episode", o.steps ? "steps" : "total reward");
   for (size_t i = 0; i < configs.size(); ++i) {
     const Config& c = *configs[i];
     if (c.x.empty()) continue;
     const std::string& color = PaletteColor(i);
-    if (raw) {
+    if (o.each_run) {
       for (size_t r = 0; r < c.runs.size(); ++r) {
         std::vector<double> x, y;
         for (const EpisodeResult& row : *c.runs[r]) {
           x.push_back(static_cast<double>(row.episode));
-          y.push_back(steps ? static_cast<double>(row.steps) : row.total_reward);
+          y.push_back(o.steps ? static_cast<double>(row.steps) : row.total_reward);
         }
         plot.AddLine(x, y, color, 0.6, 0.18, "",
                      c.label + ", seed " + std::to_string(c.run_seeds[r]));
       }
     }
-    if (!steps && c.runs.size() > 1) plot.AddBand(c.x, c.lo, c.hi, color);
-    const std::string legend = LabelWithout(c, facet_key);
-    plot.AddLine(c.x, steps ? c.steps_mean : c.mean, color, 2.0, 1.0,
+    if (!o.steps && c.runs.size() > 1) plot.AddBand(c.x, c.lo, c.hi, color);
+    const std::string legend = LabelWithout(c, o.facet_key);
+    plot.AddLine(c.x, o.steps ? c.steps_mean : c.mean, color, 2.0, 1.0,
                  legend.empty() ? c.label : legend,
                  c.label + ": mean of " + Counted(c.runs.size(), "run") + ", final score " +
                      Plain(c.final_score.mean, 1));
   }
-  if (zoom_from >= 0 && !configs.empty()) {
+  if (o.zoom_from >= 0 && !configs.empty()) {
     double last = 0;
     for (const Config* c : configs) {
       if (!c->x.empty()) last = std::max(last, c->x.back());
     }
-    if (last > static_cast<double>(zoom_from)) plot.SetXRange(static_cast<double>(zoom_from), last);
+    if (last > static_cast<double>(o.zoom_from)) {
+      plot.SetXRange(static_cast<double>(o.zoom_from), last);
+    }
   }
   return plot.Svg();
 }
@@ -261,6 +269,150 @@ struct Layout {
   Layout& operator=(const Layout&) = delete;
 };
 
+
+constexpr const char* kStyle =
+    "body{font-family:sans-serif;margin:24px auto;max-width:960px;color:#222}\n"
+    "h1{font-size:22px}h2{font-size:17px;margin-top:28px}\n"
+    "table{border-collapse:collapse;font-size:13px}th,td{padding:3px 8px;text-align:right;"
+    "border-bottom:1px solid #ddd}th{background:#f4f4f4}td.l,th.l{text-align:left}\n"
+    "p.note{color:#555;font-size:13px}\n"
+    "svg.plot{display:block;margin:8px 0;max-width:100%;height:auto}\n"
+    "@media print{body{margin:0}svg.plot{page-break-inside:avoid}}\n";
+
+// The page's head and the paragraph that says what the sweep is and how to read the plots.
+std::string Introduction(const ReportData& data, const Layout& layout, int window) {
+  const SweepCounts& sweep = data.sweep;
+  std::string html = "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
+                     "<title>mcsweep: " + EscapeXml(sweep.name) + "</title>\n<style>\n" +
+                     kStyle + "</style></head><body>\n";
+  html += "<h1>Sweep " + std::to_string(sweep.sweep_id) + ": " + EscapeXml(sweep.name) + "</h1>\n";
+  html += "<p>" + EscapeXml(sweep.algorithm) + "; " + Counted(data.jobs.size(), "job") + " (" +
+          std::to_string(sweep.done) + " done, " + std::to_string(sweep.failed) + " failed, " +
+          std::to_string(sweep.queued + sweep.running) + " unfinished), " +
+          Counted(layout.configs.size(), "configuration") + "; " +
+          std::to_string(sweep.episodes_stored) + " episodes. Bold lines: the mean over seeds of " +
+          "the moving average over " + std::to_string(window) +
+          " episodes; shaded: its 95% confidence interval; faint: each run.</p>\n";
+  return html;
+}
+
+// Per facet: the total reward, the zoom if asked for, the steps where the trainer has them.
+std::string LearningCurves(const Layout& layout, const ReportOptions& options, bool steps) {
+  std::string html = "<h2>Learning curves</h2>\n";
+  for (const Layout::Facet& f : layout.facets) {
+    const std::string suffix = f.title.empty() ? "" : ", " + f.title;
+    if (f.drawn.size() < f.all.size()) {
+      html +=
+          "<p class=\"note\">" + (f.title.empty() ? "" : EscapeXml(f.title) + ": ") + "the " +
+          std::to_string(f.drawn.size()) + " best of " + std::to_string(f.all.size()) +
+          " configurations by final score are drawn (--max-curves); the summary lists all.</p>\n";
+    }
+    html += CurvePlot(f.drawn, {.title = "Total reward per episode" + suffix,
+                                .facet_key = layout.facet_key});
+    if (options.zoom_from >= 0) {
+      html += CurvePlot(f.drawn, {.title = "Moving average from episode " +
+                                           std::to_string(options.zoom_from) + suffix,
+                                  .each_run = false,
+                                  .zoom_from = options.zoom_from,
+                                  .facet_key = layout.facet_key});
+    }
+    if (steps) {
+      html += CurvePlot(f.drawn, {.title = "Steps per episode" + suffix,
+                                  .steps = true,
+                                  .each_run = false,
+                                  .facet_key = layout.facet_key});
+    }
+  }
+  return html;
+}
+
+// One row of the summary table.
+std::string SummaryRow(const Config& c, const std::vector<std::string>& swept) {
+  std::map<std::string, int> statuses;
+  for (const JobResult* j : c.jobs) ++statuses[j->status];
+  std::string status;
+  for (const auto& [s, n] : statuses) {
+    status += (status.empty() ? "" : ", ") + std::to_string(n) + " " + s;
+  }
+  std::string html = "<tr>";
+  for (const std::string& k : swept) {
+    html += "<td class=\"l\">" + EscapeXml(ParamText(c.params_json, k)) + "</td>";
+  }
+  html += "<td>" + std::to_string(c.summaries.size()) + "</td><td>" +
+          Fixed(c.final_score.mean, 1) + "</td><td>" +
+          (c.final_score.n > 1 ? "&plusmn; " + Fixed(c.final_score.half_width, 1) : "&mdash;") +
+          "</td><td>" +
+          (std::isnan(c.goal_share) ? "&mdash;" : Fixed(100 * c.goal_share, 0) + "%") +
+          "</td><td>" + Fixed(c.first_goal, 0) +
+          (c.seeds_without_goal > 0
+               ? " (" + Counted(static_cast<size_t>(c.seeds_without_goal), "seed") + " never)"
+               : "") +
+          "</td><td>" + Fixed(c.eval, 1) + "</td><td>" + Fixed(c.seconds, 2) +
+          " s</td><td class=\"l\">" + EscapeXml(status) + "</td></tr>\n";
+  return html;
+}
+
+// Every configuration, best final score first.
+std::string SummaryTable(const Layout& layout, int window) {
+  std::vector<const Config*> order;
+  for (const Config& c : layout.configs) order.push_back(&c);
+  std::stable_sort(order.begin(), order.end(), ScoresHigher);
+  std::string html = "<h2>Summary, best final score first</h2>\n<table>\n<tr>";
+  for (const std::string& k : layout.swept) html += "<th class=\"l\">" + EscapeXml(k) + "</th>";
+  html += "<th>seeds</th><th>final score (last " + std::to_string(window) +
+          ")</th><th>95% CI</th><th>reached goal (last " + std::to_string(window) +
+          ")</th><th>first goal episode</th><th>greedy eval</th><th>wall time per run</th>"
+          "<th class=\"l\">status</th></tr>\n";
+  for (const Config* c : order) html += SummaryRow(*c, layout.swept);
+  return html + "</table>\n";
+}
+
+// The final score of every configuration against swept parameter `k`.
+std::string SensitivityPlot(const Layout& layout, const std::string& k,
+                            const ReportOptions& options) {
+  const std::vector<std::string>& swept = layout.swept;
+  const std::vector<Config>& configs = layout.configs;
+  Plot plot("Final score against " + k, k,
+            "final score (last " + std::to_string(options.window) + ")");
+  const std::vector<std::string> values = DistinctValues(configs, k);
+  const bool numeric = std::all_of(values.begin(), values.end(), [](const std::string& v) {
+    return ParseDouble(v).has_value();
+  });
+  if (!numeric) plot.SetXCategories(values);
+  // With more swept parameters, the points are coloured by another one (the second when this
+  // is the first, else the first) and set side by side, so those at one x can be told apart.
+  std::string by;
+  if (swept.size() >= 2) by = k == swept[0] ? swept[1] : swept[0];
+  const std::vector<std::string> by_values =
+      by.empty() ? std::vector<std::string>{} : DistinctValues(configs, by);
+  if (by_values.size() > kMaxFacets) by.clear();
+  std::vector<bool> named(by_values.size(), false);
+  // One swept parameter: the colours of the curves, while they are all drawn.
+  const bool one_colour_each =
+      swept.size() == 1 && configs.size() <= static_cast<size_t>(options.max_curves);
+  for (size_t i = 0; i < configs.size(); ++i) {
+    const Config& c = configs[i];
+    const std::string v = ParamText(c.params_json, k);
+    const double x = numeric ? *ParseDouble(v) : static_cast<double>(IndexOf(values, v));
+    const std::string tooltip =
+        c.label + ": " + Plain(c.final_score.mean, 1) +
+        (c.final_score.n > 1 ? " ± " + Plain(c.final_score.half_width, 1) : "") + " over " +
+        Counted(c.summaries.size(), "seed");
+    if (by.empty()) {
+      plot.AddPoint(x, c.final_score.mean, c.final_score.half_width,
+                    one_colour_each ? PaletteColor(i) : PaletteColor(0), "", 0, tooltip);
+      continue;
+    }
+    const std::string w = ParamText(c.params_json, by);
+    const size_t j = IndexOf(by_values, w);
+    const double offset = (static_cast<double>(j) - (by_values.size() - 1) / 2.0) * 6.0;
+    plot.AddPoint(x, c.final_score.mean, c.final_score.half_width, PaletteColor(j),
+                  named[j] ? "" : by + " = " + w, offset, tooltip);
+    named[j] = true;
+  }
+  return plot.Svg();
+}
+
 }  // namespace
 
 RunSummary SummariseRun(const std::vector<EpisodeResult>& run, int window) {
@@ -294,139 +446,44 @@ std::vector<int64_t> JobsToDraw(const ReportData& data, const ReportOptions& opt
   return ids;
 }
 
+Status LoadRuns(const EpisodeReader& read, const ReportOptions& options, size_t keep_rows,
+                ReportData* data) {
+  size_t kept = 0;
+  for (const JobResult& job : data->jobs) {
+    auto rows = read(job.job_id);
+    if (!rows.ok()) return rows.status();
+    data->summaries[job.job_id] = SummariseRun(*rows, options.window);
+    if (kept + rows->size() <= keep_rows) {
+      kept += rows->size();
+      data->episodes[job.job_id] = std::move(rows).value();
+    }
+  }
+  const std::vector<int64_t> drawn = JobsToDraw(*data, options);
+  for (auto it = data->episodes.begin(); it != data->episodes.end();) {
+    it = std::binary_search(drawn.begin(), drawn.end(), it->first) ? std::next(it)
+                                                                   : data->episodes.erase(it);
+  }
+  for (const int64_t job : drawn) {
+    if (data->episodes.count(job) > 0) continue;
+    auto rows = read(job);
+    if (!rows.ok()) return rows.status();
+    data->episodes[job] = std::move(rows).value();
+  }
+  return Status::Ok();
+}
+
 std::string BuildReport(const ReportData& data, const ReportOptions& options) {
-  const SweepCounts& sweep = data.sweep;
-  const std::vector<JobResult>* jobs = &data.jobs;
   Layout layout(data, options);
-  const std::vector<std::string>& swept = layout.swept;
-  std::vector<Config>& configs = layout.configs;
-  const std::string& facet_key = layout.facet_key;
   std::set<const Config*> drawn;
   for (const Layout::Facet& f : layout.facets) drawn.insert(f.drawn.begin(), f.drawn.end());
-  for (Config& c : configs) {
+  for (Config& c : layout.configs) {
     if (drawn.count(&c) > 0) SummariseCurves(c, options.window);
   }
-
-  std::string html =
-      "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>mcsweep: " +
-      EscapeXml(sweep.name) +
-      "</title>\n<style>\n"
-      "body{font-family:sans-serif;margin:24px auto;max-width:960px;color:#222}\n"
-      "h1{font-size:22px}h2{font-size:17px;margin-top:28px}\n"
-      "table{border-collapse:collapse;font-size:13px}th,td{padding:3px 8px;text-align:right;"
-      "border-bottom:1px solid #ddd}th{background:#f4f4f4}td.l,th.l{text-align:left}\n"
-      "p.note{color:#555;font-size:13px}\n"
-      "svg.plot{display:block;margin:8px 0;max-width:100%;height:auto}\n"
-      "@media print{body{margin:0}svg.plot{page-break-inside:avoid}}\n"
-      "</style></head><body>\n";
-  html += "<h1>Sweep " + std::to_string(sweep.sweep_id) + ": " + EscapeXml(sweep.name) + "</h1>\n";
-  html += "<p>" + EscapeXml(sweep.algorithm) + "; " + Counted(jobs->size(), "job") + " (" +
-          std::to_string(sweep.done) + " done, " + std::to_string(sweep.failed) + " failed, " +
-          std::to_string(sweep.queued + sweep.running) + " unfinished), " +
-          Counted(configs.size(), "configuration") + "; " + std::to_string(sweep.episodes_stored) +
-          " episodes. Bold lines: the mean over seeds of " + "the moving average over " +
-          std::to_string(options.window) +
-          " episodes; shaded: its 95% confidence interval; faint: each run.</p>\n";
-
-  html += "<h2>Learning curves</h2>\n";
-  for (const Layout::Facet& f : layout.facets) {
-    const std::string& facet = f.title;
-    const std::vector<const Config*>& all = f.all;
-    const std::vector<const Config*>& group = f.drawn;
-    const std::string suffix = facet.empty() ? "" : ", " + facet;
-    if (group.size() < all.size()) {
-      html +=
-          "<p class=\"note\">" + (facet.empty() ? "" : EscapeXml(facet) + ": ") + "the " +
-          std::to_string(group.size()) + " best of " + std::to_string(all.size()) +
-          " configurations by final score are drawn (--max-curves); the summary lists all.</p>\n";
-    }
-    html += CurvePlot(group, "Total reward per episode" + suffix, "total reward", false, true, -1,
-                      facet_key);
-    if (options.zoom_from >= 0) {
-      html += CurvePlot(group,
-                        "Moving average from episode " + std::to_string(options.zoom_from) + suffix,
-                        "total reward", false, false, options.zoom_from, facet_key);
-    }
-    if (sweep.algorithm == "a2c") {
-      html += CurvePlot(group, "Steps per episode" + suffix, "steps", true, false, -1, facet_key);
-    }
-  }
-
-  // The summary, best final score first.
-  std::vector<const Config*> order;
-  for (const Config& c : configs) order.push_back(&c);
-  std::stable_sort(order.begin(), order.end(), ScoresHigher);
-  html += "<h2>Summary, best final score first</h2>\n<table>\n<tr>";
-  for (const std::string& k : swept) html += "<th class=\"l\">" + EscapeXml(k) + "</th>";
-  html += "<th>seeds</th><th>final score (last " + std::to_string(options.window) +
-          ")</th><th>95% CI</th><th>reached goal (last " + std::to_string(options.window) +
-          ")</th><th>first goal episode</th><th>greedy eval</th><th>wall time per run</th>"
-          "<th class=\"l\">status</th></tr>\n";
-  for (const Config* c : order) {
-    std::map<std::string, int> statuses;
-    for (const JobResult* j : c->jobs) ++statuses[j->status];
-    std::string status;
-    for (const auto& [s, n] : statuses)
-      status += (status.empty() ? "" : ", ") + std::to_string(n) + " " + s;
-    html += "<tr>";
-    for (const std::string& k : swept)
-      html += "<td class=\"l\">" + EscapeXml(ParamText(c->params_json, k)) + "</td>";
-    html += "<td>" + std::to_string(c->summaries.size()) + "</td><td>" +
-            Fixed(c->final_score.mean, 1) + "</td><td>" +
-            (c->final_score.n > 1 ? "&plusmn; " + Fixed(c->final_score.half_width, 1) : "&mdash;") +
-            "</td><td>" +
-            (std::isnan(c->goal_share) ? "&mdash;" : Fixed(100 * c->goal_share, 0) + "%") +
-            "</td><td>" + Fixed(c->first_goal, 0) +
-            (c->seeds_without_goal > 0
-                 ? " (" + Counted(static_cast<size_t>(c->seeds_without_goal), "seed") + " never)"
-                 : "") +
-            "</td><td>" + Fixed(c->eval, 1) + "</td><td>" + Fixed(c->seconds, 2) +
-            " s</td><td class=\"l\">" + EscapeXml(status) + "</td></tr>\n";
-  }
-  html += "</table>\n";
-
-  if (!swept.empty()) html += "<h2>Sensitivity</h2>\n";
-  for (const std::string& k : swept) {
-    Plot plot("Final score against " + k, k,
-              "final score (last " + std::to_string(options.window) + ")");
-    const std::vector<std::string> values = DistinctValues(configs, k);
-    const bool numeric = std::all_of(values.begin(), values.end(), [](const std::string& v) {
-      return ParseDouble(v).has_value();
-    });
-    if (!numeric) plot.SetXCategories(values);
-    // With more swept parameters, the points are coloured by another one (the second when this
-    // is the first, else the first) and set side by side, so those at one x can be told apart.
-    std::string by;
-    if (swept.size() >= 2) by = k == swept[0] ? swept[1] : swept[0];
-    const std::vector<std::string> by_values =
-        by.empty() ? std::vector<std::string>{} : DistinctValues(configs, by);
-    if (by_values.size() > kMaxFacets) by.clear();
-    std::vector<bool> named(by_values.size(), false);
-    // One swept parameter: the colours of the curves, while they are all drawn.
-    const bool one_colour_each =
-        swept.size() == 1 && configs.size() <= static_cast<size_t>(options.max_curves);
-    for (size_t i = 0; i < configs.size(); ++i) {
-      const Config& c = configs[i];
-      const std::string v = ParamText(c.params_json, k);
-      const double x = numeric ? *ParseDouble(v) : static_cast<double>(IndexOf(values, v));
-      const std::string tooltip =
-          c.label + ": " + Plain(c.final_score.mean, 1) +
-          (c.final_score.n > 1 ? " ± " + Plain(c.final_score.half_width, 1) : "") + " over " +
-          Counted(c.summaries.size(), "seed");
-      if (by.empty()) {
-        plot.AddPoint(x, c.final_score.mean, c.final_score.half_width,
-                      one_colour_each ? PaletteColor(i) : PaletteColor(0), "", 0, tooltip);
-        continue;
-      }
-      const std::string w = ParamText(c.params_json, by);
-      const size_t j = IndexOf(by_values, w);
-      const double offset = (static_cast<double>(j) - (by_values.size() - 1) / 2.0) * 6.0;
-      plot.AddPoint(x, c.final_score.mean, c.final_score.half_width, PaletteColor(j),
-                    named[j] ? "" : by + " = " + w, offset, tooltip);
-      named[j] = true;
-    }
-    html += plot.Svg();
-  }
+  std::string html = Introduction(data, layout, options.window);
+  html += LearningCurves(layout, options, data.steps_curves);
+  html += SummaryTable(layout, options.window);
+  if (!layout.swept.empty()) html += "<h2>Sensitivity</h2>\n";
+  for (const std::string& k : layout.swept) html += SensitivityPlot(layout, k, options);
   html += "<p style=\"color:#777;font-size:12px\">Made by mcsweep report.</p>\n</body></html>\n";
   return html;
 }

@@ -1,0 +1,34 @@
+// What the command implementations share: the failure line and exit code, reading a sweep file,
+// the registered algorithms' parameters, the default thread count, and a coordinator's Error
+// reply as a Status. Pure helpers, safe from any thread.
+#ifndef MCSWEEP_CLIENT_COMMAND_UTIL_H_
+#define MCSWEEP_CLIENT_COMMAND_UTIL_H_
+
+#include <ostream>
+#include <string>
+#include <string_view>
+
+#include "common/status.h"
+#include "common/sweep_spec.h"
+#include "proto/mcsweep.pb.h"
+
+namespace mcsweep {
+
+// Writes "mcsweep COMMAND: message" to `err` and returns the status's exit code.
+int Fail(std::ostream& err, std::string_view command, const Status& status);
+
+// The text of the sweep file at `path`; InvalidArgument naming it when it cannot be read.
+StatusOr<std::string> ReadSpec(const std::string& path);
+
+// Every registered trainer's parameters, by algorithm name, for sweep validation.
+AlgorithmParams RegisteredAlgorithms();
+
+// `requested` when positive, else the machine's cores (at least 1).
+int DefaultThreads(int requested);
+
+// A coordinator's Error reply as a Status: bad requests and unknown ids are bad input (exit 2).
+Status FromWireError(const wire::Error& e);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_CLIENT_COMMAND_UTIL_H_

@@ -1,0 +1,192 @@
+// The client commands that talk to a coordinator or read a database: `mcsweep submit`, `status`,
+// `watch`, `results`, `export` and `cancel`.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <fstream>
+#include <memory>
+#include <ostream>
+#include <thread>
+
+#include "client/command_util.h"
+#include "client/commands.h"
+#include "client/progress.h"
+#include "client/results_format.h"
+#include "client/source.h"
+#include "common/params.h"
+
+namespace mcsweep {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The coordinator's own figures under the status table.
+std::string LiveLine(const Source::Progress& p) {
+  std::string line = fmt::format(
+      "workers: {} ({} free slots), {:.0f} episodes/s stored, {} messages dropped, {} failed "
+      "commits\n",
+      p.workers, p.free_slots, p.episodes_per_second, p.dropped, p.store_failures);
+  if (p.pending_transitions > 0) {
+    line += fmt::format(
+        "{} job state change{} waiting for the database (busy or unavailable; retried every "
+        "round)\n",
+        p.pending_transitions, p.pending_transitions == 1 ? "" : "s");
+  }
+  return line;
+}
+
+}  // namespace
+
+int RunSubmit(const SubmitOptions& options, std::ostream& out, std::ostream& err) {
+  auto text = ReadSpec(options.spec);
+  if (!text.ok()) return Fail(err, "submit", text.status());
+  auto security = LoadClientSecurity(options.keys);
+  if (!security.ok()) return Fail(err, "submit", security.status());
+  TransportContext ctx;
+  wire::Envelope req;
+  req.mutable_submit()->set_spec_yaml(*text);
+  req.mutable_submit()->set_file_name(options.spec);
+  req.mutable_submit()->set_force_new(options.force_new);
+  auto reply = Request(ctx, options.coordinator, req, options.timeout_ms, *security);
+  if (!reply.ok()) return Fail(err, "submit", reply.status());
+  if (reply->has_error()) return Fail(err, "submit", FromWireError(reply->error()));
+  if (!reply->has_submit_reply()) return Fail(err, "submit", Status::Internal("unexpected reply"));
+  const wire::SubmitReply& r = reply->submit_reply();
+  out << r.sweep_id() << "\n";
+  err << "sweep " << r.sweep_id() << ": " << r.jobs() << " jobs"
+      << (r.existing() ? " (already submitted; --new for another)" : " queued") << "\n";
+  return 0;
+}
+
+int RunStatus(const SourceOptions& source_options, int64_t sweep_id, std::ostream& out,
+              std::ostream& err) {
+  auto source = Source::Open(source_options);
+  if (!source.ok()) return Fail(err, "status", source.status());
+  auto progress = (*source)->GetProgress(sweep_id);
+  if (!progress.ok()) return Fail(err, "status", progress.status());
+  out << FormatStatus(progress->sweeps);
+  if (progress->live) out << LiveLine(*progress);
+  return 0;
+}
+
+int RunWatch(const SourceOptions& source_options, int64_t sweep_id, const std::atomic<bool>& stop,
+             std::ostream& out, std::ostream& err) {
+  auto source = Source::Open(source_options);
+  if (!source.ok()) return Fail(err, "watch", source.status());
+  std::unique_ptr<ProgressBar> bar;
+  int64_t last_episodes = -1;
+  auto last_time = Clock::now();
+  double rate = 0;
+  while (true) {
+    auto progress = (*source)->GetProgress(sweep_id);
+    if (!progress.ok()) return Fail(err, "watch", progress.status());
+    if (progress->sweeps.empty()) return Fail(err, "watch", Status::NotFound("no such sweep"));
+    const SweepCounts& c = progress->sweeps.front();
+    // A coordinator knows its rate; from a database file it is measured between polls.
+    const auto now = Clock::now();
+    if (progress->live) {
+      rate = progress->episodes_per_second;
+    } else if (last_episodes >= 0) {
+      const double dt = std::chrono::duration<double>(now - last_time).count();
+      if (dt > 0) rate = static_cast<double>(c.episodes_stored - last_episodes) / dt;
+    }
+    last_episodes = c.episodes_stored;
+    last_time = now;
+    if (!bar) bar = std::make_unique<ProgressBar>(c.episodes_total, "episodes");
+    const std::string line = ProgressLine(c, rate);
+    if (bar->enabled()) {
+      bar->Update(c.episodes_stored, "| " + line);
+    } else {
+      out << line << std::endl;
+    }
+    if (Finished(c) || stop.load()) {
+      bar->Finish();
+      out << "sweep " << c.sweep_id << ": " << line << "\n";
+      return 0;
+    }
+    for (int i = 0; i < 10 && !stop.load(); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+}
+
+int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err) {
+  if (options.format != "table" && options.format != "csv" && options.format != "json") {
+    return Fail(err, "results",
+                Status::InvalidArgument("--format: expected table, csv or json, got '" +
+                                        options.format + "'"));
+  }
+  std::vector<std::pair<std::string, std::string>> where;
+  for (const std::string& w : options.where) {
+    auto kv = SplitAssignment(w);
+    if (!kv.ok()) return Fail(err, "results", kv.status().WithContext("--where"));
+    where.push_back(*kv);
+  }
+  if (options.top < 0) {
+    return Fail(err, "results", Status::InvalidArgument("--top: expected a count >= 0"));
+  }
+  auto source = Source::Open(options.source);
+  if (!source.ok()) return Fail(err, "results", source.status());
+  auto results = (*source)->GetResults(options.sweep_id, where);
+  if (!results.ok()) return Fail(err, "results", results.status());
+  if (!options.sort.empty()) {
+    const Status s = SortResults(options.sort, &*results);
+    if (!s.ok()) return Fail(err, "results", s);
+  }
+  if (options.top > 0 && static_cast<int64_t>(results->size()) > options.top) {
+    results->resize(static_cast<size_t>(options.top));
+  }
+  out << FormatResults(*results, options.format);
+  return 0;
+}
+
+int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err) {
+  if (!options.episodes) {
+    return Fail(err, "export", Status::InvalidArgument("say what to export: --episodes"));
+  }
+  if (options.format != "csv" && options.format != "json") {
+    return Fail(
+        err, "export",
+        Status::InvalidArgument("--format: expected csv or json, got '" + options.format + "'"));
+  }
+  auto source = Source::Open(options.source);
+  if (!source.ok()) return Fail(err, "export", source.status());
+  auto jobs = (*source)->GetResults(options.sweep_id);
+  if (!jobs.ok()) return Fail(err, "export", jobs.status());
+  std::ofstream file;
+  std::ostream* sink = &out;
+  if (!options.out.empty()) {
+    file.open(options.out, std::ios::trunc);
+    if (!file) return Fail(err, "export", Status::IoError("cannot write " + options.out));
+    sink = &file;
+  }
+  EpisodeExporter exporter(*sink, options.format, *jobs);
+  for (const JobResult& job : *jobs) {
+    auto rows = (*source)->GetEpisodes(job.job_id);
+    if (!rows.ok()) return Fail(err, "export", rows.status());
+    for (const EpisodeResult& row : *rows) exporter.Row(job.job_id, row);
+  }
+  exporter.Finish();
+  sink->flush();
+  if (!*sink) return Fail(err, "export", Status::IoError("writing the export failed"));
+  return 0;
+}
+
+int RunCancel(const SourceOptions& source_options, int64_t sweep_id, std::ostream& out,
+              std::ostream& err) {
+  if (source_options.coordinator.empty()) {
+    return Fail(err, "cancel", Status::InvalidArgument("--coordinator ENDPOINT is required"));
+  }
+  auto source = Source::Open(source_options);
+  if (!source.ok()) return Fail(err, "cancel", source.status());
+  wire::Envelope req;
+  req.mutable_cancel()->set_sweep_id(sweep_id);
+  auto reply = (*source)->Ask(req);
+  if (!reply.ok()) return Fail(err, "cancel", reply.status());
+  out << "sweep " << sweep_id << ": " << reply->cancel_reply().cancelled()
+      << " queued jobs cancelled, " << reply->cancel_reply().stopping()
+      << " running jobs told to stop\n";
+  return 0;
+}
+
+}  // namespace mcsweep

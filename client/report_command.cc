@@ -1,0 +1,94 @@
+// `mcsweep report`: reads a sweep from a coordinator or a database and writes its HTML report.
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <ostream>
+
+#include "client/command_util.h"
+#include "client/commands.h"
+#include "client/report/report.h"
+#include "client/source.h"
+#include "worker/trainer.h"
+
+namespace mcsweep {
+namespace {
+
+Status CheckOptions(const ReportCommandOptions& options) {
+  if (options.window < 1) return Status::InvalidArgument("--window: expected an integer >= 1");
+  if (options.max_curves < 1) {
+    return Status::InvalidArgument("--max-curves: expected an integer >= 1");
+  }
+  return Status::Ok();
+}
+
+// --facet-by names a swept parameter, or none; checked before any episode is read.
+Status CheckFacet(const std::string& facet_by, const std::vector<JobResult>& jobs) {
+  if (facet_by.empty() || facet_by == "none") return Status::Ok();
+  const std::vector<std::string> swept = SweptParameters(jobs);
+  if (std::find(swept.begin(), swept.end(), facet_by) != swept.end()) return Status::Ok();
+  std::string names;
+  for (const std::string& k : swept) names += (names.empty() ? "" : ", ") + k;
+  return Status::InvalidArgument("--facet-by " + facet_by +
+                                 ": expected none or a swept parameter (" +
+                                 (names.empty() ? "this sweep sweeps none" : names) + ")");
+}
+
+// Written beside the target and renamed over it, so a failed write leaves no half report.
+Status WriteAtomically(const std::string& path, const std::string& text) {
+  const std::string partial = path + ".partial";
+  {
+    std::ofstream file(partial, std::ios::trunc);
+    file << text;
+    file.flush();
+    if (!file) {
+      std::remove(partial.c_str());
+      return Status::IoError("cannot write " + path);
+    }
+  }
+  if (std::rename(partial.c_str(), path.c_str()) != 0) {
+    std::remove(partial.c_str());
+    return Status::IoError("cannot write " + path);
+  }
+  return Status::Ok();
+}
+
+StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& options,
+                               const ReportOptions& ro) {
+  ReportData data;
+  auto progress = source.GetProgress(options.sweep_id);
+  if (!progress.ok()) return progress.status();
+  if (progress->sweeps.empty()) return Status::NotFound("no such sweep");
+  data.sweep = progress->sweeps.front();
+  if (auto trainer = FindTrainer(data.sweep.algorithm); trainer.ok()) {
+    data.steps_curves = (*trainer)->plots_steps;
+  }
+  auto jobs = source.GetResults(options.sweep_id);
+  if (!jobs.ok()) return jobs.status();
+  data.jobs = std::move(jobs).value();
+  MCSWEEP_RETURN_IF_ERROR(CheckFacet(options.facet_by, data.jobs));
+  MCSWEEP_RETURN_IF_ERROR(LoadRuns([&](int64_t job) { return source.GetEpisodes(job); }, ro,
+                                   options.keep_rows, &data));
+  return data;
+}
+
+}  // namespace
+
+int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostream& err) {
+  const Status checked = CheckOptions(options);
+  if (!checked.ok()) return Fail(err, "report", checked);
+  auto source = Source::Open(options.source);
+  if (!source.ok()) return Fail(err, "report", source.status());
+  ReportOptions ro;
+  ro.window = options.window;
+  ro.zoom_from = options.zoom_from;
+  ro.max_curves = options.max_curves;
+  ro.facet_by = options.facet_by;
+  auto data = ReadSweep(**source, options, ro);
+  if (!data.ok()) return Fail(err, "report", data.status());
+  const Status written = WriteAtomically(options.out, BuildReport(*data, ro));
+  if (!written.ok()) return Fail(err, "report", written);
+  out << options.out << "\n";
+  return 0;
+}
+
+}  // namespace mcsweep

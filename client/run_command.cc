@@ -1,0 +1,138 @@
+// `mcsweep run`: a sweep on this machine, with no server to start. The sweep file is validated
+// before the database is touched; then an EmbeddedService runs it, the progress bar follows it,
+// and the results table closes it.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <memory>
+#include <ostream>
+#include <thread>
+
+#include "client/command_util.h"
+#include "client/commands.h"
+#include "client/embedded.h"
+#include "client/progress.h"
+#include "client/results_format.h"
+
+namespace mcsweep {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// A sweep file read and checked: nothing is stored from a bad one, not even a database file.
+struct CheckedSweep {
+  std::string text;
+  SweepSpec spec;
+  size_t jobs = 0;
+};
+
+StatusOr<CheckedSweep> CheckSweepFile(const RunOptions& options,
+                                      const AlgorithmParams& algorithms) {
+  CheckedSweep out;
+  auto text = ReadSpec(options.spec);
+  if (!text.ok()) return text.status();
+  out.text = std::move(text).value();
+  auto spec = ParseSweepSpec(out.text, options.spec, algorithms);
+  if (!spec.ok()) return spec.status();
+  out.spec = std::move(spec).value();
+  auto jobs = ExpandSweep(out.spec, options.spec, algorithms, options.max_jobs);
+  if (!jobs.ok()) return jobs.status();
+  out.jobs = jobs->size();
+  return out;
+}
+
+WorkerOptions LocalWorker(const RunOptions& options) {
+  WorkerOptions w;
+  w.threads = DefaultThreads(options.threads);
+  w.name = "embedded";
+  w.heartbeat_interval = 0.2;
+  return w;
+}
+
+StatusOr<wire::SubmitReply> Submit(EmbeddedService& service, const CheckedSweep& sweep,
+                                   const RunOptions& options) {
+  wire::Envelope req;
+  req.mutable_submit()->set_spec_yaml(sweep.text);
+  req.mutable_submit()->set_file_name(options.spec);
+  req.mutable_submit()->set_force_new(options.force_new);
+  auto reply = service.Request(req, 60000);
+  if (!reply.ok()) return reply.status();
+  return reply->submit_reply();
+}
+
+// Draws the progress bar until the sweep has nothing queued or running, `stop` is raised
+// (returns true: interrupted) or the service fails (its error).
+StatusOr<bool> Follow(EmbeddedService& service, int64_t sweep_id, const std::atomic<bool>& stop) {
+  std::unique_ptr<ProgressBar> bar;
+  while (true) {
+    wire::Envelope q;
+    q.mutable_status_query()->set_sweep_id(sweep_id);
+    auto status = service.Request(q, 10000);
+    if (status.ok() && status->status_reply().sweeps_size() > 0) {
+      const SweepCounts last = FromWire(status->status_reply().sweeps(0));
+      if (!bar) bar = std::make_unique<ProgressBar>(last.episodes_total, "episodes");
+      bar->Update(last.episodes_stored,
+                  "| " + ProgressLine(last, status->status_reply().episodes_per_second()));
+      if (Finished(last)) return false;
+    }
+    if (stop.load()) return true;
+    if (service.failed()) {
+      const Status s = service.Stop();
+      return s.ok() ? Status::Internal("the embedded service stopped by itself") : s;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+}
+
+// The results table on `out` and the closing line on `err`; the exit code.
+int Summarise(Store& store, int64_t sweep_id, const RunOptions& options, double seconds,
+              bool interrupted, std::ostream& out, std::ostream& err) {
+  auto results = store.Results(sweep_id);
+  if (!results.ok()) return Fail(err, "run", results.status().WithContext("reading the results"));
+  out << FormatResults(*results, "table");
+  auto counts = store.Counts(sweep_id);
+  if (!counts.ok()) return Fail(err, "run", counts.status().WithContext("reading the counts"));
+  const SweepCounts& c = counts->front();
+  err << fmt::format("sweep {}: {} jobs done, {} failed, {} episodes stored in {:.1f} s; "
+                     "database {}{}\n",
+                     sweep_id, c.done, c.failed, c.episodes_stored, seconds, options.db,
+                     interrupted ? " (interrupted: run the same command again to resume)" : "");
+  if (interrupted) return 1;
+  return c.failed > 0 ? 1 : 0;
+}
+
+}  // namespace
+
+int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::ostream& out,
+                std::ostream& err) {
+  const AlgorithmParams algorithms = RegisteredAlgorithms();
+  auto sweep = CheckSweepFile(options, algorithms);
+  if (!sweep.ok()) return Fail(err, "run", sweep.status());
+  auto store = Store::Open(options.db);
+  if (!store.ok()) return Fail(err, "run", store.status());
+
+  CoordinatorOptions copts;
+  copts.max_jobs = options.max_jobs;
+  copts.adopt_running = false;  // our worker is new: nothing from the last run is still running
+  const WorkerOptions wopts = LocalWorker(options);
+  EmbeddedService service(**store, algorithms, copts, wopts);
+  const Status started = service.Start();
+  if (!started.ok()) return Fail(err, "run", started);
+
+  const auto start = Clock::now();
+  auto submitted = Submit(service, *sweep, options);
+  if (!submitted.ok()) return Fail(err, "run", submitted.status());
+  const int64_t sweep_id = submitted->sweep_id();
+  err << "sweep " << sweep_id << " '" << sweep->spec.name << "': " << sweep->jobs << " jobs on "
+      << wopts.threads << " threads, database " << options.db
+      << (submitted->existing() ? " (resuming)" : "") << "\n";
+
+  const StatusOr<bool> interrupted = Follow(service, sweep_id, stop);
+  const Status stopped = service.Stop();
+  if (!interrupted.ok()) return Fail(err, "run", interrupted.status());
+  if (!stopped.ok()) return Fail(err, "run", stopped);
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return Summarise(**store, sweep_id, options, seconds, *interrupted, out, err);
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,132 @@
+// The long-running roles and their keys: `mcsweep keygen`, `mcsweep coordinator`,
+// `mcsweep worker`.
+#include <ostream>
+
+#include "client/command_util.h"
+#include "client/commands.h"
+#include "common/transport.h"
+#include "coordinator/coordinator.h"
+#include "coordinator/store.h"
+#include "worker/worker_loop.h"
+
+namespace mcsweep {
+namespace {
+
+// The coordinator's CURVE keys and allow-list from its options (disabled without a secret).
+StatusOr<ServerSecurity> LoadServerSecurity(const CoordinatorCommandOptions& options) {
+  ServerSecurity security;
+  if (options.curve_secret.empty()) {
+    if (!options.curve_allow.empty()) {
+      return Status::InvalidArgument("--curve-allow needs --curve-secret (our .key)");
+    }
+    return security;
+  }
+  auto keys = ReadKeyFile(options.curve_secret);
+  if (!keys.ok()) return keys.status().WithContext("--curve-secret");
+  if (keys->secret_key.empty()) {
+    return Status::InvalidArgument("--curve-secret " + options.curve_secret +
+                                   ": no secret key (give the .key file)");
+  }
+  security.keys = *keys;
+  for (const std::string& path : options.curve_allow) {
+    auto allowed = ReadKeyFile(path);
+    if (!allowed.ok()) return allowed.status().WithContext("--curve-allow");
+    security.allowed.insert(allowed->public_key);
+  }
+  return security;
+}
+
+// Off loopback only with keys, or when told --insecure.
+Status CheckBindEndpoints(const CoordinatorCommandOptions& options,
+                          const ServerSecurity& security) {
+  for (const std::string& endpoint : options.bind) {
+    if (!IsLoopbackEndpoint(endpoint) && !security.enabled() && !options.insecure) {
+      return Status::InvalidArgument(
+          "--bind " + endpoint +
+          ": refusing to listen off loopback without authentication. Give keys "
+          "(--curve-secret coordinator.key --curve-allow worker.pub ..., made by "
+          "mcsweep keygen), or pass --insecure on a network you trust.");
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<ClientSecurity> LoadClientSecurity(const ClientKeyOptions& options) {
+  ClientSecurity security;
+  if (options.server_key.empty() && options.key.empty()) return security;
+  if (options.server_key.empty() || options.key.empty()) {
+    return Status::InvalidArgument(
+        "--curve-server-key and --curve-key go together (the coordinator's .pub, our .key)");
+  }
+  auto server = ReadKeyFile(options.server_key);
+  if (!server.ok()) return server.status().WithContext("--curve-server-key");
+  auto ours = ReadKeyFile(options.key);
+  if (!ours.ok()) return ours.status().WithContext("--curve-key");
+  if (ours->secret_key.empty()) {
+    return Status::InvalidArgument("--curve-key " + options.key +
+                                   ": no secret key (give the .key file, not the .pub)");
+  }
+  security.server_key = server->public_key;
+  security.keys = *ours;
+  return security;
+}
+
+int RunKeygen(const std::string& name, std::ostream& out, std::ostream& err) {
+  auto keys = GenerateCurveKeyPair();
+  if (!keys.ok()) return Fail(err, "keygen", keys.status());
+  const Status s = WriteKeyFiles(name, *keys);
+  if (!s.ok()) return Fail(err, "keygen", s);
+  out << name << ".key (secret, keep it private) and " << name
+      << ".pub (give it out): " << keys->public_key << "\n";
+  return 0;
+}
+
+int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::atomic<bool>& stop,
+                          std::ostream& out, std::ostream& err) {
+  auto security = LoadServerSecurity(options);
+  if (!security.ok()) return Fail(err, "coordinator", security.status());
+  const Status endpoints = CheckBindEndpoints(options, *security);
+  if (!endpoints.ok()) return Fail(err, "coordinator", endpoints);
+  auto store = Store::Open(options.db);
+  if (!store.ok()) return Fail(err, "coordinator", store.status());
+  TransportContext ctx;
+  CoordinatorOptions copts;
+  copts.max_jobs = options.max_jobs;
+  copts.heartbeat_interval = options.heartbeat_ms / 1000.0;
+  copts.liveness = options.liveness;
+  copts.max_attempts = options.max_attempts;
+  copts.security = *security;
+  Coordinator coordinator(ctx, **store, RegisteredAlgorithms(), copts);
+  for (const std::string& endpoint : options.bind) {
+    auto bound = coordinator.Bind(endpoint);
+    if (!bound.ok()) return Fail(err, "coordinator", bound.status());
+    // The bound endpoint on stdout, so scripts binding port * learn the port.
+    out << "listening on " << *bound << std::endl;
+  }
+  const Status recovered = coordinator.Recover();
+  if (!recovered.ok()) return Fail(err, "coordinator", recovered);
+  const Status s = coordinator.Run(stop);
+  if (!s.ok()) return Fail(err, "coordinator", s);
+  return 0;
+}
+
+int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool>& stop,
+                     std::ostream& err) {
+  auto security = LoadClientSecurity(options.keys);
+  if (!security.ok()) return Fail(err, "worker", security.status());
+  TransportContext ctx;
+  WorkerOptions wopts;
+  wopts.endpoint = options.connect;
+  wopts.threads = DefaultThreads(options.threads);
+  wopts.name = options.name;
+  wopts.heartbeat_interval = options.heartbeat_ms / 1000.0;
+  wopts.security = *security;
+  Worker worker(ctx, wopts);
+  const Status s = worker.Run(stop);
+  if (!s.ok()) return Fail(err, "worker", s);
+  return 0;
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,91 @@
+#include "client/source.h"
+
+#include "client/command_util.h"
+
+namespace mcsweep {
+
+StatusOr<std::unique_ptr<Source>> Source::Open(const SourceOptions& options) {
+  if (options.coordinator.empty() == options.db.empty()) {
+    return Status::InvalidArgument("give exactly one of --coordinator ENDPOINT or --db FILE");
+  }
+  std::unique_ptr<Source> source(new Source(options));
+  auto security = LoadClientSecurity(options.keys);
+  if (!security.ok()) return security.status();
+  source->security_ = *security;
+  if (!options.db.empty()) {
+    auto store = Store::Open(options.db, /*read_only=*/true);
+    if (!store.ok()) return Status::InvalidArgument(store.status().message());
+    source->store_ = std::move(store).value();
+  }
+  return source;
+}
+
+StatusOr<Source::Progress> Source::GetProgress(int64_t sweep_id) {
+  Progress out;
+  if (store_) {
+    auto counts = store_->Counts(sweep_id);
+    if (!counts.ok()) return counts.status();
+    out.sweeps = std::move(counts).value();
+    return out;
+  }
+  wire::Envelope req;
+  req.mutable_status_query()->set_sweep_id(sweep_id);
+  auto reply = Ask(req);
+  if (!reply.ok()) return reply.status();
+  const wire::StatusReply& r = reply->status_reply();
+  for (const wire::SweepStatus& s : r.sweeps()) out.sweeps.push_back(FromWire(s));
+  out.live = true;
+  out.workers = r.workers();
+  out.free_slots = r.free_slots();
+  out.dropped = r.dropped_messages();
+  out.store_failures = r.store_failures();
+  out.pending_transitions = r.pending_transitions();
+  out.episodes_per_second = r.episodes_per_second();
+  return out;
+}
+
+StatusOr<std::vector<JobResult>> Source::GetResults(
+    int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where) {
+  if (store_) return store_->Results(sweep_id, where);
+  wire::Envelope req;
+  req.mutable_results_query()->set_sweep_id(sweep_id);
+  for (const auto& [k, v] : where) {
+    wire::ParamFilter* f = req.mutable_results_query()->add_where();
+    f->set_key(k);
+    f->set_value(v);
+  }
+  auto reply = Ask(req);
+  if (!reply.ok()) return reply.status();
+  std::vector<JobResult> out;
+  for (const wire::JobRow& row : reply->results_reply().jobs()) out.push_back(FromWire(row));
+  return out;
+}
+
+StatusOr<std::vector<EpisodeResult>> Source::GetEpisodes(int64_t job_id) {
+  if (store_) return store_->Episodes(job_id);
+  std::vector<EpisodeResult> out;
+  int64_t from = 0;
+  while (from >= 0) {
+    wire::Envelope req;
+    req.mutable_episodes_query()->set_job_id(job_id);
+    req.mutable_episodes_query()->set_from_episode(from);
+    auto reply = Ask(req);
+    if (!reply.ok()) return reply.status();
+    for (const wire::Episode& e : reply->episodes_reply().episodes()) out.push_back(FromWire(e));
+    const int64_t next = reply->episodes_reply().next_episode();
+    // A page must move forward; anything else from a peer would loop forever.
+    if (next >= 0 && next <= from) return Status::Internal("the coordinator sent a page that does not advance");
+    from = next;
+  }
+  return out;
+}
+
+StatusOr<wire::Envelope> Source::Ask(wire::Envelope request) {
+  auto reply =
+      Request(ctx_, options_.coordinator, std::move(request), options_.timeout_ms, security_);
+  if (!reply.ok()) return reply.status();
+  if (reply->has_error()) return FromWireError(reply->error());
+  return reply;
+}
+
+}  // namespace mcsweep

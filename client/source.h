@@ -1,0 +1,57 @@
+// Source: where the query commands read from, a running coordinator (over the wire protocol) or
+// a results database file (read-only, while a coordinator may be writing it). Both give the same
+// records (common/records.h); a coordinator adds its live figures. One thread uses a Source.
+#ifndef MCSWEEP_CLIENT_SOURCE_H_
+#define MCSWEEP_CLIENT_SOURCE_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "client/commands.h"
+#include "common/records.h"
+#include "common/status.h"
+#include "common/transport.h"
+#include "coordinator/store.h"
+
+namespace mcsweep {
+
+class Source {
+ public:
+  // Exactly one of `coordinator` and `db` must be set (InvalidArgument otherwise, and for a
+  // database that cannot be opened or key files that cannot be read).
+  static StatusOr<std::unique_ptr<Source>> Open(const SourceOptions& options);
+
+  struct Progress {
+    std::vector<SweepCounts> sweeps;
+    bool live = false;  // the fields below are known (from a coordinator)
+    int64_t workers = 0, free_slots = 0, dropped = 0, store_failures = 0;
+    int64_t pending_transitions = 0;
+    double episodes_per_second = 0;
+  };
+  // Counts of `sweep_id` (0: every sweep). NotFound for an unknown sweep.
+  StatusOr<Progress> GetProgress(int64_t sweep_id);
+  // One row per job of the sweep, filtered by parameter (key, value) pairs.
+  StatusOr<std::vector<JobResult>> GetResults(
+      int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {});
+  // Every stored episode of `job_id`, in order (page by page from a coordinator).
+  StatusOr<std::vector<EpisodeResult>> GetEpisodes(int64_t job_id);
+  // One request to the coordinator; its Error reply as a Status. Precondition: remote().
+  StatusOr<wire::Envelope> Ask(wire::Envelope request);
+
+  bool remote() const { return !store_; }
+
+ private:
+  explicit Source(const SourceOptions& options) : options_(options) {}
+
+  SourceOptions options_;
+  ClientSecurity security_;
+  TransportContext ctx_;
+  std::unique_ptr<Store> store_;
+};
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_CLIENT_SOURCE_H_
