@@ -1,8 +1,9 @@
 #include "client/report/svg_plot.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 
 #include "common/text.h"
@@ -10,11 +11,7 @@
 namespace mcsweep {
 namespace {
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.1f", v);
-  return buf;
-}
+std::string Num(double v) { return fmt::format("{:.1f}", v); }
 
 // Ends an element's start tag: self-closed, or holding a <title> shown on hover.
 std::string Closing(const std::string& element, const std::string& tooltip) {
@@ -72,14 +69,10 @@ std::vector<double> NiceTicks(double lo, double hi, int target) {
 std::string FormatTick(double v, int decimals) {
   if (decimals < 0) {
     if (std::abs(v - std::round(v)) < 1e-9) return FormatTick(v, 0);
-    char buf[32];
-    std::snprintf(buf, sizeof(buf), "%.6g", v);
-    return buf;
+    return fmt::format("{:.6g}", v);
   }
   if (!std::isfinite(v) || std::abs(v) >= 1e15) return std::to_string(v);
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", decimals, std::abs(v));
-  std::string text = buf;
+  const std::string text = fmt::format("{:.{}f}", std::abs(v), decimals);
   const size_t point = text.find('.');
   std::string digits = text.substr(0, point),
               fraction = point == std::string::npos ? "" : text.substr(point);
@@ -198,12 +191,12 @@ void Plot::SetXRange(double lo, double hi) {
 
 void Plot::SetXCategories(std::vector<std::string> names) { categories_ = std::move(names); }
 
-std::string Plot::Svg() const {
+Plot::Frame Plot::MakeFrame() const {
+  Frame f;
   double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin;
   double ymin = xmin, ymax = -xmin;
-  auto visible = [&](double x) { return !x_fixed_ || (x >= x_lo_ && x <= x_hi_); };
   auto take = [&](double x, double y) {
-    if (!std::isfinite(x) || !std::isfinite(y) || !visible(x)) return;
+    if (!std::isfinite(x) || !std::isfinite(y) || !Visible(x)) return;
     xmin = std::min(xmin, x);
     xmax = std::max(xmax, x);
     ymin = std::min(ymin, y);
@@ -228,105 +221,103 @@ std::string Plot::Svg() const {
     xmin = x_lo_;
     xmax = x_hi_;
   }
-  const bool no_data = !std::isfinite(xmin) || !std::isfinite(ymin);
-  std::vector<double> y_ticks;
-  int y_decimals = -1;
-  int left = kMinLeft;
-  if (!no_data) {
-    if (categories_.size() > 0) {
-      xmin = -0.5;
-      xmax = static_cast<double>(categories_.size()) - 0.5;
-    } else if (!points_.empty() && !x_fixed_) {
-      // Points keep clear of the axes.
-      const double xpad = xmax > xmin ? (xmax - xmin) * 0.05 : 0.5;
-      xmin -= xpad;
-      xmax += xpad;
-    }
-    if (ymax == ymin) {
-      ymin -= 1;
-      ymax += 1;
-    }
-    const double pad = (ymax - ymin) * 0.04;
-    ymin -= pad;
-    ymax += pad;
-    y_ticks = NiceTicks(ymin, ymax, 6);
-    y_decimals = TickDecimals(y_ticks);
-    // Room on the left for the widest tick text (about 7 px a character) and the axis label.
-    size_t widest = 0;
-    for (const double t : y_ticks) widest = std::max(widest, FormatTick(t, y_decimals).size());
-    left = std::max(kMinLeft, 30 + 7 * static_cast<int>(widest));
+  f.left = kMinLeft;
+  f.no_data = !std::isfinite(xmin) || !std::isfinite(ymin);
+  if (f.no_data) return f;
+  if (categories_.size() > 0) {
+    xmin = -0.5;
+    xmax = static_cast<double>(categories_.size()) - 0.5;
+  } else if (!points_.empty() && !x_fixed_) {
+    // Points keep clear of the axes.
+    const double xpad = xmax > xmin ? (xmax - xmin) * 0.05 : 0.5;
+    xmin -= xpad;
+    xmax += xpad;
   }
-  // The legend goes under the plot, in columns, so no number of entries can cover the data.
-  // Columns as wide as the longest entry needs (about 7 px a character at 12 px sans-serif).
+  if (ymax == ymin) {
+    ymin -= 1;
+    ymax += 1;
+  }
+  const double pad = (ymax - ymin) * 0.04;
+  ymin -= pad;
+  ymax += pad;
+  f.y_ticks = NiceTicks(ymin, ymax, 6);
+  f.y_decimals = TickDecimals(f.y_ticks);
+  // Room on the left for the widest tick text (about 7 px a character) and the axis label.
+  size_t widest = 0;
+  for (const double t : f.y_ticks) widest = std::max(widest, FormatTick(t, f.y_decimals).size());
+  f.left = std::max(kMinLeft, 30 + 7 * static_cast<int>(widest));
+  f.xmin = xmin;
+  f.xmax = xmax;
+  f.ymin = ymin;
+  f.ymax = ymax;
+  f.sx = {xmin, xmax, double(f.left), double(width_ - kRight)};
+  f.sy = {ymin, ymax, double(height_ - kBottom), double(kTop)};
+  return f;
+}
+
+Plot::LegendGrid Plot::MakeLegendGrid(int left) const {
+  // About 7 px a character at 12 px sans-serif, after the swatch.
   size_t longest = 0;
   for (const auto& entry : legend_) longest = std::max(longest, entry.second.size());
-  const int legend_column = std::max(120, 17 + 7 * static_cast<int>(longest) + 16);
-  constexpr int kLegendRow = 16;
-  const int columns = std::max(1, (width_ - left) / legend_column);
-  const int legend_rows = (static_cast<int>(legend_.size()) + columns - 1) / columns;
-  const int total_height = height_ + (legend_rows > 0 ? legend_rows * kLegendRow + 6 : 0);
-  std::string svg =
-      "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\" width=\"" + std::to_string(width_) +
-      "\" height=\"" + std::to_string(total_height) + "\" viewBox=\"0 0 " + std::to_string(width_) +
-      " " + std::to_string(total_height) + "\" font-family=\"sans-serif\" font-size=\"12\">\n";
-  svg += "<text x=\"" + std::to_string(width_ / 2) +
-         "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\" font-weight=\"bold\">" +
-         EscapeXml(title_) + "</text>\n";
-  if (no_data) {
-    svg += "<text x=\"" + std::to_string(width_ / 2) + "\" y=\"" + std::to_string(height_ / 2) +
-           "\" text-anchor=\"middle\" fill=\"#777\">no data</text>\n</svg>\n";
-    return svg;
-  }
-  const LinearScale sx{xmin, xmax, double(left), double(width_ - kRight)};
-  const LinearScale sy{ymin, ymax, double(height_ - kBottom), double(kTop)};
-  // Axes, grid and ticks.
-  svg += "<g class=\"axes\" stroke=\"#999\" stroke-width=\"1\">\n";
-  svg += "<line x1=\"" + std::to_string(left) + "\" y1=\"" + std::to_string(height_ - kBottom) +
-         "\" x2=\"" + std::to_string(width_ - kRight) + "\" y2=\"" +
-         std::to_string(height_ - kBottom) + "\"/>\n";
-  svg += "<line x1=\"" + std::to_string(left) + "\" y1=\"" + std::to_string(kTop) + "\" x2=\"" +
-         std::to_string(left) + "\" y2=\"" + std::to_string(height_ - kBottom) + "\"/>\n</g>\n";
+  LegendGrid g;
+  g.column_width = std::max(120, 17 + 7 * static_cast<int>(longest) + 16);
+  g.columns = std::max(1, (width_ - left) / g.column_width);
+  g.rows = (static_cast<int>(legend_.size()) + g.columns - 1) / g.columns;
+  return g;
+}
+
+std::string Plot::AxesSvg(const Frame& f) const {
+  const int bottom = height_ - kBottom, right = width_ - kRight;
+  std::string svg = "<g class=\"axes\" stroke=\"#999\" stroke-width=\"1\">\n";
+  svg += fmt::format("<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\"/>\n", f.left, bottom, right,
+                     bottom);
+  svg += fmt::format("<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\"/>\n</g>\n", f.left, kTop,
+                     f.left, bottom);
   svg += "<g class=\"ticks\" fill=\"#333\">\n";
   if (!categories_.empty()) {
     for (size_t i = 0; i < categories_.size(); ++i) {
-      svg += "<text x=\"" + Num(sx(double(i))) + "\" y=\"" +
-             std::to_string(height_ - kBottom + 16) + "\" text-anchor=\"middle\">" +
-             EscapeXml(categories_[i]) + "</text>\n";
+      svg += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n",
+                         Num(f.sx(double(i))), bottom + 16, EscapeXml(categories_[i]));
     }
   } else {
-    const std::vector<double> x_ticks = NiceTicks(xmin, xmax, 8);
+    const std::vector<double> x_ticks = NiceTicks(f.xmin, f.xmax, 8);
     const int x_decimals = TickDecimals(x_ticks);
     for (const double t : x_ticks) {
-      svg += "<line x1=\"" + Num(sx(t)) + "\" y1=\"" + std::to_string(height_ - kBottom) +
-             "\" x2=\"" + Num(sx(t)) + "\" y2=\"" + std::to_string(height_ - kBottom + 5) +
-             "\" stroke=\"#999\"/><text x=\"" + Num(sx(t)) + "\" y=\"" +
-             std::to_string(height_ - kBottom + 18) + "\" text-anchor=\"middle\">" +
-             FormatTick(t, x_decimals) + "</text>\n";
+      const std::string x = Num(f.sx(t));
+      svg += fmt::format(
+          "<line x1=\"{0}\" y1=\"{1}\" x2=\"{0}\" y2=\"{2}\" stroke=\"#999\"/><text x=\"{0}\" "
+          "y=\"{3}\" text-anchor=\"middle\">{4}</text>\n",
+          x, bottom, bottom + 5, bottom + 18, FormatTick(t, x_decimals));
     }
   }
-  for (const double t : y_ticks) {
-    svg += "<line x1=\"" + std::to_string(left) + "\" y1=\"" + Num(sy(t)) + "\" x2=\"" +
-           std::to_string(width_ - kRight) + "\" y2=\"" + Num(sy(t)) +
-           "\" stroke=\"#eee\"/><text x=\"" + std::to_string(left - 6) + "\" y=\"" +
-           Num(sy(t) + 4) + "\" text-anchor=\"end\">" + FormatTick(t, y_decimals) + "</text>\n";
+  for (const double t : f.y_ticks) {
+    const std::string y = Num(f.sy(t));
+    svg += fmt::format(
+        "<line x1=\"{0}\" y1=\"{1}\" x2=\"{2}\" y2=\"{1}\" stroke=\"#eee\"/><text x=\"{3}\" "
+        "y=\"{4}\" text-anchor=\"end\">{5}</text>\n",
+        f.left, y, right, f.left - 6, Num(f.sy(t) + 4), FormatTick(t, f.y_decimals));
   }
   svg += "</g>\n";
-  svg += "<text x=\"" + std::to_string((left + width_ - kRight) / 2) + "\" y=\"" +
-         std::to_string(height_ - 8) + "\" text-anchor=\"middle\">" + EscapeXml(x_label_) +
-         "</text>\n";
-  svg += "<text transform=\"translate(16," + std::to_string((kTop + height_ - kBottom) / 2) +
-         ") rotate(-90)\" text-anchor=\"middle\">" + EscapeXml(y_label_) + "</text>\n";
-  // Data, clipped to the plot area by a nested <svg> (no ids, so plots never clash in one page).
-  const int plot_w = width_ - left - kRight, plot_h = height_ - kTop - kBottom;
-  svg += "<svg x=\"" + std::to_string(left) + "\" y=\"" + std::to_string(kTop) + "\" width=\"" +
-         std::to_string(plot_w) + "\" height=\"" + std::to_string(plot_h) + "\" viewBox=\"" +
-         std::to_string(left) + " " + std::to_string(kTop) + " " + std::to_string(plot_w) + " " +
-         std::to_string(plot_h) + "\" overflow=\"hidden\">\n";
+  svg += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n",
+                     (f.left + right) / 2, height_ - 8, EscapeXml(x_label_));
+  svg += fmt::format(
+      "<text transform=\"translate(16,{}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
+      (kTop + bottom) / 2, EscapeXml(y_label_));
+  return svg;
+}
+
+std::string Plot::DataSvg(const Frame& f) const {
+  // Clipped to the plot area by a nested <svg> (no ids, so plots never clash in one page).
+  const int plot_w = width_ - f.left - kRight, plot_h = height_ - kTop - kBottom;
+  std::string svg = fmt::format(
+      "<svg x=\"{0}\" y=\"{1}\" width=\"{2}\" height=\"{3}\" viewBox=\"{0} {1} {2} {3}\" "
+      "overflow=\"hidden\">\n",
+      f.left, kTop, plot_w, plot_h);
   auto screen = [&](const std::vector<double>& x, const std::vector<double>& y) {
     std::vector<ScreenPoint> pts;
     for (size_t i = 0; i < x.size(); ++i) {
-      if (!visible(x[i]) || !std::isfinite(y[i])) continue;
-      pts.push_back({sx(x[i]), sy(y[i])});
+      if (!Visible(x[i]) || !std::isfinite(y[i])) continue;
+      pts.push_back({f.sx(x[i]), f.sy(y[i])});
     }
     return PixelReduce(pts);
   };
@@ -335,37 +326,70 @@ std::string Plot::Svg() const {
     const std::vector<ScreenPoint> lower = screen(b.x, b.lo);
     outline.insert(outline.end(), lower.rbegin(), lower.rend());
     if (outline.empty()) continue;
-    svg += "<path class=\"band\" d=\"" + PathData(outline) + "Z\" fill=\"" + b.color +
-           "\" fill-opacity=\"" + Num(b.opacity * 100).substr(0, 4) + "%\" stroke=\"none\"/>\n";
+    svg += fmt::format(
+        "<path class=\"band\" d=\"{}Z\" fill=\"{}\" fill-opacity=\"{}%\" stroke=\"none\"/>\n",
+        PathData(outline), b.color, Num(b.opacity * 100).substr(0, 4));
   }
   for (const Line& l : lines_) {
     const std::vector<ScreenPoint> pts = screen(l.x, l.y);
     if (pts.empty()) continue;
-    svg += "<path class=\"series\" d=\"" + PathData(pts) + "\" fill=\"none\" stroke=\"" + l.color +
-           "\" stroke-width=\"" + Num(l.width) + "\" stroke-opacity=\"" + Num(l.opacity) +
-           "\" stroke-linejoin=\"round\" stroke-linecap=\"round\"" + Closing("path", l.tooltip);
+    svg += fmt::format(
+        "<path class=\"series\" d=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{}\" "
+        "stroke-opacity=\"{}\" stroke-linejoin=\"round\" stroke-linecap=\"round\"{}",
+        PathData(pts), l.color, Num(l.width), Num(l.opacity), Closing("path", l.tooltip));
   }
   for (const Point& p : points_) {
     if (!std::isfinite(p.y)) continue;
-    const std::string cx = Num(sx(p.x) + p.offset_px);
+    const std::string cx = Num(f.sx(p.x) + p.offset_px);
     if (p.err > 0) {
-      svg += "<line x1=\"" + cx + "\" y1=\"" + Num(sy(p.y - p.err)) + "\" x2=\"" + cx + "\" y2=\"" +
-             Num(sy(p.y + p.err)) + "\" stroke=\"" + p.color + "\" stroke-width=\"1.5\"/>\n";
+      svg += fmt::format(
+          "<line x1=\"{0}\" y1=\"{1}\" x2=\"{0}\" y2=\"{2}\" stroke=\"{3}\" "
+          "stroke-width=\"1.5\"/>\n",
+          cx, Num(f.sy(p.y - p.err)), Num(f.sy(p.y + p.err)), p.color);
     }
-    svg += "<circle class=\"point\" cx=\"" + cx + "\" cy=\"" + Num(sy(p.y)) + "\" r=\"4\" fill=\"" +
-           p.color + "\"" + Closing("circle", p.tooltip);
+    svg += fmt::format("<circle class=\"point\" cx=\"{}\" cy=\"{}\" r=\"4\" fill=\"{}\"{}", cx,
+                       Num(f.sy(p.y)), p.color, Closing("circle", p.tooltip));
   }
-  svg += "</svg>\n";
+  return svg + "</svg>\n";
+}
+
+std::string Plot::LegendSvg(const Frame& f, const LegendGrid& g) const {
+  constexpr int kLegendRow = 16;
+  std::string svg;
   for (size_t i = 0; i < legend_.size(); ++i) {
-    const int col = static_cast<int>(i) % columns, row = static_cast<int>(i) / columns;
-    const int x = left + col * legend_column, y = height_ + 4 + row * kLegendRow;
-    svg += "<g class=\"legend\"><rect x=\"" + std::to_string(x) + "\" y=\"" + std::to_string(y) +
-           "\" width=\"12\" height=\"12\" fill=\"" + legend_[i].first + "\"/><text x=\"" +
-           std::to_string(x + 17) + "\" y=\"" + std::to_string(y + 10) + "\">" +
-           EscapeXml(legend_[i].second) + "</text></g>\n";
+    const int col = static_cast<int>(i) % g.columns, row = static_cast<int>(i) / g.columns;
+    const int x = f.left + col * g.column_width, y = height_ + 4 + row * kLegendRow;
+    svg += fmt::format(
+        "<g class=\"legend\"><rect x=\"{}\" y=\"{}\" width=\"12\" height=\"12\" fill=\"{}\"/>"
+        "<text x=\"{}\" y=\"{}\">{}</text></g>\n",
+        x, y, legend_[i].first, x + 17, y + 10, EscapeXml(legend_[i].second));
   }
-  svg += "</svg>\n";
   return svg;
+}
+
+std::string Plot::Svg() const {
+  const Frame frame = MakeFrame();
+  // The legend goes under the plot, so no number of entries can cover the data.
+  const LegendGrid grid = MakeLegendGrid(frame.left);
+  const int total_height = height_ + (grid.rows > 0 ? grid.rows * 16 + 6 : 0);
+  std::string svg = fmt::format(
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\" width=\"{0}\" height=\"{1}\" "
+      "viewBox=\"0 0 {0} {1}\" font-family=\"sans-serif\" font-size=\"12\">\n",
+      width_, total_height);
+  svg += fmt::format(
+      "<text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"14\" "
+      "font-weight=\"bold\">{}</text>\n",
+      width_ / 2, EscapeXml(title_));
+  if (frame.no_data) {
+    return svg + fmt::format(
+                     "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" fill=\"#777\">no "
+                     "data</text>\n</svg>\n",
+                     width_ / 2, height_ / 2);
+  }
+  svg += AxesSvg(frame);
+  svg += DataSvg(frame);
+  svg += LegendSvg(frame, grid);
+  return svg + "</svg>\n";
 }
 
 }  // namespace mcsweep

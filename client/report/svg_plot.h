@@ -86,6 +86,26 @@ class Plot {
     double x, y, err, offset_px;
     std::string color, tooltip;
   };
+  // Where things go: the data's ranges, the y ticks, the left margin they need, the scales.
+  struct Frame {
+    bool no_data = true;
+    double xmin = 0, xmax = 0, ymin = 0, ymax = 0;
+    std::vector<double> y_ticks;
+    int y_decimals = -1;
+    int left = 0;
+    LinearScale sx{0, 0, 0, 0}, sy{0, 0, 0, 0};
+  };
+  // The legend under the plot, in columns as wide as its longest entry.
+  struct LegendGrid {
+    int column_width = 0, columns = 1, rows = 0;
+  };
+
+  bool Visible(double x) const { return !x_fixed_ || (x >= x_lo_ && x <= x_hi_); }
+  Frame MakeFrame() const;
+  LegendGrid MakeLegendGrid(int left) const;
+  std::string AxesSvg(const Frame& f) const;
+  std::string DataSvg(const Frame& f) const;
+  std::string LegendSvg(const Frame& f, const LegendGrid& g) const;
 
   std::string title_, x_label_, y_label_;
   int width_, height_;
