@@ -126,8 +126,7 @@ const std::set<std::string>& TopLevelKeys() {
   return kKeys;
 }
 
-StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
-                              const AlgorithmParams& algorithms) {
+Status CheckTopLevelKeys(const YAML::Node& root, const std::string& file) {
   if (!root.IsMap()) return Status::InvalidArgument(file + ": expected a mapping of keys");
   for (const auto& kv : root) {
     const std::string key = kv.first.Scalar();
@@ -137,12 +136,18 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
       return Bad(file, kv.first, key, "unknown key; expected one of " + known);
     }
   }
-  SweepSpec spec;
+  return Status::Ok();
+}
+
+// name and algorithm; returns the algorithm's parameters.
+StatusOr<const std::vector<ParamSpec>*> ParseNameAndAlgorithm(const YAML::Node& root,
+                                                               const std::string& file,
+                                                               const AlgorithmParams& algorithms,
+                                                               SweepSpec* spec) {
   if (!root["name"]) return Status::InvalidArgument(file + ": name: missing");
   auto name = StringFromNode(root["name"], file, "name");
   if (!name.ok()) return name.status();
-  spec.name = *name;
-
+  spec->name = *name;
   if (!root["algorithm"]) return Status::InvalidArgument(file + ": algorithm: missing");
   auto algorithm = StringFromNode(root["algorithm"], file, "algorithm");
   if (!algorithm.ok()) return algorithm.status();
@@ -153,32 +158,39 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
     return Bad(file, root["algorithm"], "algorithm",
                "unknown algorithm '" + *algorithm + "'; expected one of " + known);
   }
-  spec.algorithm = *algorithm;
-  const std::vector<ParamSpec>& params = algo->second;
+  spec->algorithm = *algorithm;
+  return &algo->second;
+}
 
+// method, count and the sampler's seed.
+Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* spec) {
   if (root["method"]) {
     auto method = StringFromNode(root["method"], file, "method");
     if (!method.ok()) return method.status();
     if (*method == "random") {
-      spec.method = SweepSpec::Method::kRandom;
+      spec->method = SweepSpec::Method::kRandom;
     } else if (*method != "grid") {
       return Bad(file, root["method"], "method", "expected grid or random, got '" + *method + "'");
     }
   }
-  if (spec.method == SweepSpec::Method::kRandom) {
+  if (spec->method == SweepSpec::Method::kRandom) {
     if (!root["count"]) return Status::InvalidArgument(file + ": count: missing (method: random)");
     auto count = IntFromNode(root["count"], file, "count", 1, 100000000);
     if (!count.ok()) return count.status();
-    spec.count = *count;
+    spec->count = *count;
   } else if (root["count"]) {
     return Bad(file, root["count"], "count", "only with method: random");
   }
   if (root["seed"]) {
     auto seed = IntFromNode(root["seed"], file, "seed", 0, INT64_MAX);
     if (!seed.ok()) return seed.status();
-    spec.sampler_seed = static_cast<uint64_t>(*seed);
+    spec->sampler_seed = static_cast<uint64_t>(*seed);
   }
+  return Status::Ok();
+}
 
+// seeds: [..] or repeats: N.
+Status ParseSeeds(const YAML::Node& root, const std::string& file, SweepSpec* spec) {
   if (root["seeds"] && root["repeats"]) {
     return Bad(file, root["repeats"], "repeats", "give seeds or repeats, not both");
   }
@@ -187,7 +199,7 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
     if (!seeds.IsSequence() || seeds.size() == 0) {
       return Bad(file, seeds, "seeds", "expected a non-empty list of non-negative integers");
     }
-    spec.seeds.clear();
+    spec->seeds.clear();
     std::set<uint64_t> seen;
     for (const YAML::Node& s : seeds) {
       auto seed = IntFromNode(s, file, "seeds", 0, INT64_MAX);
@@ -195,65 +207,82 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
       if (!seen.insert(*seed).second) {
         return Bad(file, s, "seeds", "seed " + std::to_string(*seed) + " is listed twice");
       }
-      spec.seeds.push_back(static_cast<uint64_t>(*seed));
+      spec->seeds.push_back(static_cast<uint64_t>(*seed));
     }
   } else if (root["repeats"]) {
     auto repeats = IntFromNode(root["repeats"], file, "repeats", 1, 1000000);
     if (!repeats.ok()) return repeats.status();
-    spec.seeds.clear();
-    for (int64_t i = 0; i < *repeats; ++i) spec.seeds.push_back(static_cast<uint64_t>(i));
+    spec->seeds.clear();
+    for (int64_t i = 0; i < *repeats; ++i) spec->seeds.push_back(static_cast<uint64_t>(i));
   }
+  return Status::Ok();
+}
 
+// One entry of `parameters:`: a fixed value, a grid axis or (random search) a distribution.
+Status ParseParameter(const ParamSpec& p, const YAML::Node& value, const std::string& file,
+                      const std::string& path, SweepSpec* spec) {
+  const bool is_axis =
+      p.type == ParamType::kIntList ? IsListOfLists(value) : value.IsSequence();
+  if (spec->method == SweepSpec::Method::kRandom && (is_axis || value.IsMap())) {
+    SweepSpec::Distribution d;
+    d.name = p.name;
+    MCSWEEP_RETURN_IF_ERROR(ParseDistribution(p, value, file, path, &d));
+    spec->distributions.push_back(std::move(d));
+  } else if (is_axis) {
+    SweepSpec::Axis axis;
+    axis.name = p.name;
+    if (value.size() == 0) return Bad(file, value, path, "an empty list makes an empty grid");
+    for (const YAML::Node& item : value) {
+      auto v = ValueFromNode(p, item, file, path);
+      if (!v.ok()) return v.status();
+      axis.values.push_back(*v);
+    }
+    spec->axes.push_back(std::move(axis));
+  } else {
+    auto v = ValueFromNode(p, value, file, path);
+    if (!v.ok()) return v.status();
+    spec->fixed.emplace_back(p.name, *v);
+  }
+  return Status::Ok();
+}
+
+Status ParseParameters(const YAML::Node& ps, const std::string& file,
+                       const std::vector<ParamSpec>& params, SweepSpec* spec) {
+  if (!ps.IsMap()) return Bad(file, ps, "parameters", "expected a mapping of parameter names");
+  for (const auto& kv : ps) {
+    const std::string key = kv.first.Scalar();
+    const std::string path = "parameters." + key;
+    const ParamSpec* p = FindParamSpec(params, key);
+    if (p == nullptr) {
+      std::string known;
+      for (const ParamSpec& s : params) known += (known.empty() ? "" : ", ") + s.name;
+      return Bad(file, kv.first, path,
+                 "unknown parameter for " + spec->algorithm + "; known: " + known);
+    }
+    for (const auto& [fixed_name, v] : spec->fixed) {
+      if (fixed_name == key) return Bad(file, kv.first, path, "also given at the top level");
+    }
+    MCSWEEP_RETURN_IF_ERROR(ParseParameter(*p, kv.second, file, path, spec));
+  }
+  return Status::Ok();
+}
+
+StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
+                              const AlgorithmParams& algorithms) {
+  MCSWEEP_RETURN_IF_ERROR(CheckTopLevelKeys(root, file));
+  SweepSpec spec;
+  auto params = ParseNameAndAlgorithm(root, file, algorithms, &spec);
+  if (!params.ok()) return params.status();
+  MCSWEEP_RETURN_IF_ERROR(ParseMethod(root, file, &spec));
+  MCSWEEP_RETURN_IF_ERROR(ParseSeeds(root, file, &spec));
   for (const char* key : {"episodes", "max_steps"}) {
     if (!root[key]) continue;
-    const ParamSpec* p = FindParamSpec(params, key);
-    auto v = ValueFromNode(*p, root[key], file, key);
+    auto v = ValueFromNode(*FindParamSpec(**params, key), root[key], file, key);
     if (!v.ok()) return v.status();
     spec.fixed.emplace_back(key, *v);
   }
-
   if (root["parameters"]) {
-    const YAML::Node ps = root["parameters"];
-    if (!ps.IsMap()) return Bad(file, ps, "parameters", "expected a mapping of parameter names");
-    for (const auto& kv : ps) {
-      const std::string key = kv.first.Scalar();
-      const std::string path = "parameters." + key;
-      const ParamSpec* p = FindParamSpec(params, key);
-      if (p == nullptr) {
-        std::string known;
-        for (const ParamSpec& s : params) known += (known.empty() ? "" : ", ") + s.name;
-        return Bad(file, kv.first, path,
-                   "unknown parameter for " + spec.algorithm + "; known: " + known);
-      }
-      for (const auto& [fixed_name, v] : spec.fixed) {
-        if (fixed_name == key) {
-          return Bad(file, kv.first, path, "also given at the top level");
-        }
-      }
-      const YAML::Node value = kv.second;
-      const bool is_axis = p->type == ParamType::kIntList ? IsListOfLists(value)
-                                                          : value.IsSequence();
-      if (spec.method == SweepSpec::Method::kRandom && (is_axis || value.IsMap())) {
-        SweepSpec::Distribution d;
-        d.name = key;
-        MCSWEEP_RETURN_IF_ERROR(ParseDistribution(*p, value, file, path, &d));
-        spec.distributions.push_back(std::move(d));
-      } else if (is_axis) {
-        SweepSpec::Axis axis;
-        axis.name = key;
-        if (value.size() == 0) return Bad(file, value, path, "an empty list makes an empty grid");
-        for (const YAML::Node& item : value) {
-          auto v = ValueFromNode(*p, item, file, path);
-          if (!v.ok()) return v.status();
-          axis.values.push_back(*v);
-        }
-        spec.axes.push_back(std::move(axis));
-      } else {
-        auto v = ValueFromNode(*p, value, file, path);
-        if (!v.ok()) return v.status();
-        spec.fixed.emplace_back(key, *v);
-      }
-    }
+    MCSWEEP_RETURN_IF_ERROR(ParseParameters(root["parameters"], file, **params, &spec));
   }
   return spec;
 }
