@@ -1,9 +1,9 @@
 // `mcsweep rollout`: steps an environment from a given state with given actions, printing the
 // state after every step with full precision, so anyone can check our physics against Gymnasium.
-#include <cstdio>
 #include <ostream>
 #include <vector>
 
+#include "client/command_util.h"
 #include "client/commands.h"
 #include "common/text.h"
 #include "worker/mountain_car.h"
@@ -17,68 +17,81 @@ std::string Row(size_t step, const std::string& action, const CarState& s, const
          (r.terminated ? "1" : "0") + "\n";
 }
 
-}  // namespace
+// The start state and the actions, checked before anything is printed.
+struct Rollout {
+  bool discrete = true;
+  CarState start;
+  std::vector<double> actions;
+};
 
-int RunRollout(const RolloutOptions& options, std::ostream& out, std::ostream& err) {
-  const bool discrete = options.env == MountainCar::kName;
-  if (!discrete && options.env != MountainCarContinuous::kName) {
-    err << "mcsweep rollout: --env: unknown environment '" << options.env << "'; expected "
-        << MountainCar::kName << " or " << MountainCarContinuous::kName << "\n";
-    return 2;
+StatusOr<double> ParseAction(bool discrete, std::string_view field, size_t index) {
+  const std::string which = "--actions: action " + std::to_string(index + 1) + " is '" +
+                            std::string(field) + "'; ";
+  if (discrete) {
+    const auto a = ParseInt(field);
+    if (!a || *a < 0 || *a >= MountainCar::kNumActions) {
+      return Status::InvalidArgument(
+          which + "MountainCar-v0's actions are 0 (push left), 1 (no push), 2 (push right)");
+    }
+    return static_cast<double>(*a);
+  }
+  const auto a = ParseDouble(field);
+  if (!a) {
+    return Status::InvalidArgument(
+        which + "MountainCarContinuous-v0 takes finite real forces (clipped to [-1, 1])");
+  }
+  return *a;
+}
+
+StatusOr<Rollout> CheckOptions(const RolloutOptions& options) {
+  Rollout r;
+  r.discrete = options.env == MountainCar::kName;
+  if (!r.discrete && options.env != MountainCarContinuous::kName) {
+    return Status::InvalidArgument("--env: unknown environment '" + options.env +
+                                   "'; expected " + std::string(MountainCar::kName) + " or " +
+                                   std::string(MountainCarContinuous::kName));
   }
   const auto position = ParseDouble(options.position);
   if (!position || *position < MountainCarBounds::kMinPosition ||
       *position > MountainCarBounds::kMaxPosition) {
-    err << "mcsweep rollout: --position: expected a real number in [-1.2, 0.6], got '"
-        << options.position << "'\n";
-    return 2;
+    return Status::InvalidArgument("--position: expected a real number in [-1.2, 0.6], got '" +
+                                   options.position + "'");
   }
   const auto velocity = ParseDouble(options.velocity);
   if (!velocity || *velocity < -MountainCarBounds::kMaxSpeed ||
       *velocity > MountainCarBounds::kMaxSpeed) {
-    err << "mcsweep rollout: --velocity: expected a real number in [-0.07, 0.07], got '"
-        << options.velocity << "'\n";
-    return 2;
+    return Status::InvalidArgument("--velocity: expected a real number in [-0.07, 0.07], got '" +
+                                   options.velocity + "'");
   }
-
-  // Parse every action before stepping, so bad input prints nothing but the error.
+  r.start = {*position, *velocity};
   const std::vector<std::string> fields = Split(options.actions, ',');
-  std::vector<double> actions;
   for (size_t i = 0; i < fields.size(); ++i) {
-    const std::string_view field = Trim(fields[i]);
-    if (discrete) {
-      const auto a = ParseInt(field);
-      if (!a || *a < 0 || *a >= MountainCar::kNumActions) {
-        err << "mcsweep rollout: --actions: action " << i + 1 << " is '" << field
-            << "'; MountainCar-v0's actions are 0 (push left), 1 (no push), 2 (push right)\n";
-        return 2;
-      }
-      actions.push_back(static_cast<double>(*a));
-    } else {
-      const auto a = ParseDouble(field);
-      if (!a) {
-        err << "mcsweep rollout: --actions: action " << i + 1 << " is '" << field
-            << "'; MountainCarContinuous-v0 takes finite real forces (clipped to [-1, 1])\n";
-        return 2;
-      }
-      actions.push_back(*a);
-    }
+    auto a = ParseAction(r.discrete, Trim(fields[i]), i);
+    if (!a.ok()) return a.status();
+    r.actions.push_back(*a);
   }
+  return r;
+}
 
+}  // namespace
+
+int RunRollout(const RolloutOptions& options, std::ostream& out, std::ostream& err) {
+  auto rollout = CheckOptions(options);
+  if (!rollout.ok()) return Fail(err, "rollout", rollout.status());
   out << "step,action,position,velocity,reward,terminated\n";
-  const CarState start{*position, *velocity};
   MountainCar car;
   MountainCarContinuous continuous;
-  car.set_state(start);
-  continuous.set_state(start);
-  for (size_t i = 0; i < actions.size(); ++i) {
+  car.set_state(rollout->start);
+  continuous.set_state(rollout->start);
+  for (size_t i = 0; i < rollout->actions.size(); ++i) {
+    const double a = rollout->actions[i];
     StepResult r;
-    if (discrete) {
-      r = car.Step(static_cast<int>(actions[i]));
-      out << Row(i + 1, std::to_string(static_cast<int>(actions[i])), car.state(), r);
+    if (rollout->discrete) {
+      r = car.Step(static_cast<int>(a));
+      out << Row(i + 1, std::to_string(static_cast<int>(a)), car.state(), r);
     } else {
-      r = continuous.Step(actions[i]);
-      out << Row(i + 1, FormatDouble(actions[i]), continuous.state(), r);
+      r = continuous.Step(a);
+      out << Row(i + 1, FormatDouble(a), continuous.state(), r);
     }
     if (r.terminated) break;
   }

@@ -1,9 +1,11 @@
 // `mcsweep train`: one training run, no database, per-episode CSV.
+#include <fmt/format.h>
+
 #include <chrono>
-#include <cstdio>
 #include <fstream>
 #include <ostream>
 
+#include "client/command_util.h"
 #include "client/commands.h"
 #include "client/episode_csv.h"
 #include "client/progress.h"
@@ -41,88 +43,98 @@ StatusOr<ParamSet> TrainParams(const TrainerInfo& info, const TrainOptions& opti
 }
 
 std::string Rate(double per_second) {
-  char buf[32];
-  if (per_second >= 1e6) {
-    std::snprintf(buf, sizeof(buf), "%.2fM", per_second / 1e6);
-  } else if (per_second >= 1e3) {
-    std::snprintf(buf, sizeof(buf), "%.1fk", per_second / 1e3);
-  } else {
-    std::snprintf(buf, sizeof(buf), "%.0f", per_second);
+  if (per_second >= 1e6) return fmt::format("{:.2f}M", per_second / 1e6);
+  if (per_second >= 1e3) return fmt::format("{:.1f}k", per_second / 1e3);
+  return fmt::format("{:.0f}", per_second);
+}
+
+// A training run the options describe, checked.
+struct TrainRun {
+  const TrainerInfo* info = nullptr;
+  ParamSet params;
+  uint64_t seed = 0;
+};
+
+StatusOr<TrainRun> CheckOptions(const TrainOptions& options) {
+  TrainRun run;
+  auto info = FindTrainer(options.algo);
+  if (!info.ok()) return info.status().WithContext("--algo");
+  run.info = *info;
+  auto params = TrainParams(*run.info, options);
+  if (!params.ok()) return params.status();
+  run.params = std::move(params).value();
+  const auto seed = ParseInt(options.seed);
+  if (!seed || *seed < 0) {
+    return Status::InvalidArgument("--seed: expected a non-negative integer, got '" +
+                                   options.seed + "'");
   }
-  return buf;
+  run.seed = static_cast<uint64_t>(*seed);
+  return run;
+}
+
+// What the closing line reports.
+struct TrainTotals {
+  int64_t episodes = 0, steps = 0;
+  double seconds = 0;
+  std::vector<double> rewards;
+};
+
+// Trains, writing each episode's CSV row to `csv` as it ends, with a progress bar.
+StatusOr<TrainTotals> Train(const TrainRun& run, std::ostream& csv) {
+  TrainTotals totals;
+  const int64_t episodes = run.params.Int(kEpisodesParam);
+  std::unique_ptr<Trainer> trainer = run.info->create(run.params, run.seed);
+  ProgressBar bar(episodes, "episodes");
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  csv << EpisodeCsvHeader();
+  totals.episodes = RunTrainer(*trainer, episodes, [&](const EpisodeResult& r) {
+    csv << EpisodeCsvRow(r);
+    totals.steps += r.steps;
+    totals.rewards.push_back(r.total_reward);
+    if (bar.enabled()) {
+      const double secs = elapsed();
+      bar.Update(r.episode + 1, "reward " + FormatDouble(r.total_reward) + ", " +
+                                    Rate(secs > 0 ? totals.steps / secs : 0) + " steps/s");
+    }
+    return true;
+  });
+  bar.Finish();
+  csv.flush();
+  if (!csv) return Status::IoError("writing the CSV failed");
+  totals.seconds = elapsed();
+  return totals;
+}
+
+std::string ClosingLine(const std::string& algorithm, const TrainTotals& t) {
+  const size_t tail = std::min<size_t>(t.rewards.size(), 100);
+  double sum = 0;
+  for (size_t i = t.rewards.size() - tail; i < t.rewards.size(); ++i) sum += t.rewards[i];
+  const double rate = t.seconds > 0 ? static_cast<double>(t.steps) / t.seconds : 0;
+  return fmt::format(
+      "{}: {} episodes, {} env steps, {:.3f} s, {} steps/s, mean reward of the last {}: {:.1f}\n",
+      algorithm, t.episodes, t.steps, t.seconds, Rate(rate), tail,
+      tail ? sum / static_cast<double>(tail) : 0.0);
 }
 
 }  // namespace
 
 int RunTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) {
-  auto info = FindTrainer(options.algo);
-  if (!info.ok()) {
-    err << "mcsweep train: --algo: " << info.status().message() << "\n";
-    return 2;
-  }
-  auto params = TrainParams(**info, options);
-  if (!params.ok()) {
-    err << "mcsweep train: " << params.status().message() << "\n";
-    return 2;
-  }
-  const auto seed = ParseInt(options.seed);
-  if (!seed || *seed < 0) {
-    err << "mcsweep train: --seed: expected a non-negative integer, got '" << options.seed << "'\n";
-    return 2;
-  }
-
+  auto run = CheckOptions(options);
+  if (!run.ok()) return Fail(err, "train", run.status());
   std::ofstream file;
-  std::ostream* csv = &out;
   if (!options.out.empty()) {
     file.open(options.out, std::ios::out | std::ios::trunc);
     if (!file) {
-      err << "mcsweep train: --out: cannot open '" << options.out << "' for writing\n";
-      return 1;
+      return Fail(err, "train",
+                  Status::IoError("--out: cannot open '" + options.out + "' for writing"));
     }
-    csv = &file;
   }
-
-  const int64_t episodes = params->Int(kEpisodesParam);
-  std::unique_ptr<Trainer> trainer = (*info)->create(*params, static_cast<uint64_t>(*seed));
-  ProgressBar bar(episodes, "episodes");
-  int64_t total_steps = 0;
-  double last_rewards = 0.0;
-  std::vector<double> window;
-  const auto start = std::chrono::steady_clock::now();
-  *csv << EpisodeCsvHeader();
-  RunTrainer(*trainer, episodes, [&](const EpisodeResult& r) {
-    *csv << EpisodeCsvRow(r);
-    total_steps += r.steps;
-    window.push_back(r.total_reward);
-    if (bar.enabled()) {
-      const double secs =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      bar.Update(r.episode + 1, "reward " + FormatDouble(r.total_reward) + ", " +
-                                    Rate(secs > 0 ? total_steps / secs : 0) + " steps/s");
-    }
-    return true;
-  });
-  bar.Finish();
-  csv->flush();
-  if (!*csv) {
-    err << "mcsweep train: writing the CSV failed\n";
-    return 1;
-  }
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const size_t tail = std::min<size_t>(window.size(), 100);
-  for (size_t i = window.size() - tail; i < window.size(); ++i) last_rewards += window[i];
-  if (!options.quiet) {
-    char line[256];
-    std::snprintf(line, sizeof(line),
-                  "%s: %lld episodes, %lld env steps, %.3f s, %s steps/s, mean reward of the "
-                  "last %zu: %.1f\n",
-                  (*info)->name.c_str(), static_cast<long long>(window.size()),
-                  static_cast<long long>(total_steps), seconds,
-                  Rate(seconds > 0 ? total_steps / seconds : 0).c_str(), tail,
-                  tail ? last_rewards / tail : 0.0);
-    err << line;
-  }
+  auto totals = Train(*run, options.out.empty() ? out : file);
+  if (!totals.ok()) return Fail(err, "train", totals.status());
+  if (!options.quiet) err << ClosingLine(run->info->name, *totals);
   return 0;
 }
 
