@@ -1,5 +1,6 @@
-// The per-episode CSV that `mcsweep train` writes (and exports reuse): one header, one row per
-// episode, numbers in shortest round-trip form so the text reads back to the same doubles.
+// The per-episode CSV that `mcsweep train` writes: one header, one row per episode (the columns
+// of common/records.h, which `mcsweep export` writes too, after the job's parameters), numbers in
+// shortest round-trip form so the text reads back to the same doubles.
 // Pure functions, safe from any thread.
 #ifndef MCSWEEP_CLIENT_EPISODE_CSV_H_
 #define MCSWEEP_CLIENT_EPISODE_CSV_H_

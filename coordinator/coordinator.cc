@@ -303,8 +303,16 @@ void Coordinator::OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h) 
 }
 
 void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f) {
-  if (!jobs_.RunsOn(f.job_id(), m.peer, f.attempt()) ||
-      jobs_.Find(f.job_id())->state != JobState::kRunning) {
+  const Job* job = jobs_.Find(f.job_id());
+  // Acknowledged, so the worker stops resending it, once handled or found stale; except for a
+  // job waiting to be taken back after a restart: its worker must send it again then.
+  if (job == nullptr || !job->leased()) {
+    wire::Envelope ack;
+    ack.mutable_ack()->set_job_id(f.job_id());
+    ack.mutable_ack()->set_batch_seq(f.seq());
+    Reply(m, ack);
+  }
+  if (!jobs_.RunsOn(f.job_id(), m.peer, f.attempt()) || job->state != JobState::kRunning) {
     ++dropped_;
     return;
   }

@@ -18,7 +18,7 @@
 #include <thread>
 #include <vector>
 
-namespace mcsweep::testing {
+namespace mcsweep::test {
 
 struct CommandResult {
   int exit_code = -1;  // -1: killed after the timeout or by a signal
@@ -164,6 +164,6 @@ inline std::vector<std::string> Lines(const std::string& text) {
   return lines;
 }
 
-}  // namespace mcsweep::testing
+}  // namespace mcsweep::test
 
 #endif  // MCSWEEP_TESTS_TESTUTIL_H_

@@ -106,6 +106,7 @@ void Worker::Handle(const wire::Envelope& e) {
     cv_.notify_one();
   } else if (e.has_ack()) {
     unacked_.erase(e.ack().batch_seq());
+    finishing_.erase(e.ack().batch_seq());
   } else if (e.has_stop_job()) {
     std::lock_guard<std::mutex> lock(mu_);
     const auto it = jobs_.find(e.stop_job().job_id());
@@ -151,6 +152,8 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
       } else if (job.finished) {
         wire::Envelope e;
         wire::JobFinished* f = e.mutable_finished();
+        const uint64_t seq = next_seq_++;
+        f->set_seq(seq);
         f->set_job_id(job.id);
         f->set_attempt(job.attempt);
         f->set_ok(job.ok);
@@ -158,7 +161,8 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
         f->set_episodes(job.episodes);
         f->set_stopped(job.cancelled);
         frames.push_back(EncodeEnvelope(e));
-        seqs.push_back(0);  // not acknowledged: the coordinator tolerates a lost one (requeue)
+        seqs.push_back(seq);  // kept until acknowledged, as the batches before it
+        finishing_[seq] = {job.id, job.attempt};
         it = jobs_.erase(it);
         jobs_finished_.fetch_add(1);
       } else {
@@ -168,7 +172,7 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
   }
   for (size_t i = 0; i < frames.size(); ++i) {
     socket.Send(frames[i]);
-    if (seqs[i] != 0) unacked_[seqs[i]] = Unacked{frames[i], now};
+    unacked_[seqs[i]] = Unacked{frames[i], now};
   }
   for (auto& [seq, u] : unacked_) {
     if (now - u.sent_at >= options_.resend_after) {
@@ -208,6 +212,11 @@ Status Worker::Run(const std::atomic<bool>& stop) {
           r->set_job_id(id);
           r->set_attempt(job->attempt);
         }
+      }
+      for (const auto& [seq, job] : finishing_) {
+        wire::RunningJob* r = h->add_running();
+        r->set_job_id(job.first);
+        r->set_attempt(job.second);
       }
       socket.Send(EncodeEnvelope(hb));
     }

@@ -5,7 +5,7 @@
 // runs one job at a time and hands its episodes over through a mutex-guarded outbox. Episodes go
 // out in batches (every `batch_seconds` or `batch_episodes`, whichever comes first); each batch
 // is kept until the coordinator acknowledges it was committed and is resent if that takes too
-// long, so a lost connection loses nothing. The socket reconnects by itself; a worker started
+// long, and so is each JobFinished, so a lost connection loses nothing and hangs no job. The socket reconnects by itself; a worker started
 // before its coordinator waits for it, sending heartbeats that register it once it is up.
 #ifndef MCSWEEP_WORKER_WORKER_LOOP_H_
 #define MCSWEEP_WORKER_WORKER_LOOP_H_
@@ -86,6 +86,9 @@ class Worker {
   bool shutting_down_ = false;
 
   std::map<uint64_t, Unacked> unacked_;  // I/O thread only
+  // Jobs whose JobFinished is not acknowledged yet, by its seq: (job id, attempt). Heartbeats
+  // still name them, so a coordinator that restarted meanwhile takes them back. I/O thread only.
+  std::map<uint64_t, std::pair<int64_t, int>> finishing_;
   uint64_t next_seq_ = 1;
   std::vector<std::thread> threads_;
   std::atomic<int64_t> jobs_finished_{0};

@@ -36,7 +36,7 @@ AlgorithmParams Algorithms() {
 // The bare limit: the same rows through one prepared INSERT, one transaction per 100 batches
 // (about what the coordinator commits per round under load).
 void BM_BareSqliteBatchedInsert(benchmark::State& state) {
-  testing::TempDir dir;
+  test::TempDir dir;
   auto store = Store::Open((dir.path() / "bare.db").string());  // same schema and pragmas
   store->reset();
   sqlite3* db = nullptr;
@@ -140,7 +140,7 @@ class Stream {
 };
 
 void BM_CoordinatorStoresEpisodeStreams(benchmark::State& state) {
-  testing::TempDir dir;
+  test::TempDir dir;
   auto store = Store::Open((dir.path() / "coord.db").string());
   TransportContext ctx;
   Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
@@ -190,7 +190,7 @@ void BM_ExpandAndStore100kJobSweep(benchmark::State& state) {
   const AlgorithmParams algorithms = Algorithms();
   const long rss_before = MaxRssKb();
   for (auto _ : state) {
-    testing::TempDir dir;
+    test::TempDir dir;
     auto store = Store::Open((dir.path() / "big.db").string());
     auto parsed = ParseSweepSpec(spec, "big.yaml", algorithms);
     auto jobs = ExpandSweep(*parsed, "big.yaml", algorithms, 100000);
@@ -212,7 +212,7 @@ void BM_CpuBoundSweepOnThreads(benchmark::State& state) {
       "name: cpu\nalgorithm: qlearning\nepisodes: 200\nrepeats: 8\nparameters:\n  alpha: 1.0\n";
   int64_t jobs_done = 0;
   for (auto _ : state) {
-    testing::TempDir dir;
+    test::TempDir dir;
     auto store = Store::Open((dir.path() / "cpu.db").string());
     TransportContext ctx;
     Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});

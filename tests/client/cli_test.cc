@@ -9,8 +9,8 @@
 namespace mcsweep {
 namespace {
 
-using testing::Lines;
-using testing::RunMcsweep;
+using test::Lines;
+using test::RunMcsweep;
 
 TEST(TrainCommandTest, WritesTheCsvColumnsInOrderOneRowPerEpisode) {
   const auto r = RunMcsweep({"train", "--algo", "qlearning", "--episodes", "30", "--seed", "4"});
@@ -42,7 +42,7 @@ std::string WithoutSeconds(const std::string& csv) {
 }
 
 TEST(TrainCommandTest, SameSeedGivesTheSameCsvAndOutWritesAFile) {
-  testing::TempDir dir;
+  test::TempDir dir;
   const std::string path = (dir.path() / "run.csv").string();
   const auto a = RunMcsweep({"train", "--algo", "qlearning", "--episodes", "40", "--seed", "9",
                              "--set", "alpha=0.25", "--out", path});
@@ -52,7 +52,7 @@ TEST(TrainCommandTest, SameSeedGivesTheSameCsvAndOutWritesAFile) {
                              "--set", "alpha=0.25"});
   const auto c = RunMcsweep({"train", "--algo", "qlearning", "--episodes", "40", "--seed", "10",
                              "--set", "alpha=0.25"});
-  EXPECT_EQ(WithoutSeconds(testing::ReadFile(path)), WithoutSeconds(b.out));
+  EXPECT_EQ(WithoutSeconds(test::ReadFile(path)), WithoutSeconds(b.out));
   EXPECT_NE(WithoutSeconds(b.out), WithoutSeconds(c.out));
 }
 

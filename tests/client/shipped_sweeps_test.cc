@@ -18,7 +18,7 @@ TEST(ShippedSweepsTest, EveryFileIsValid) {
        std::filesystem::directory_iterator(std::string(MCSWEEP_SOURCE_DIR) + "/deploy/sweeps")) {
     if (entry.path().extension() != ".yaml") continue;
     ++files;
-    const std::string text = testing::ReadFile(entry.path());
+    const std::string text = test::ReadFile(entry.path());
     auto spec = ParseSweepSpec(text, entry.path().filename().string(), algorithms);
     ASSERT_TRUE(spec.ok()) << spec.status().message();
     auto jobs = ExpandSweep(*spec, entry.path().string(), algorithms, 100000);
@@ -32,7 +32,7 @@ TEST(ShippedSweepsTest, PaperGridHoldsTheBaselineAndBothSweeps) {
   AlgorithmParams algorithms;
   for (const TrainerInfo& t : Trainers()) algorithms[t.name] = t.params;
   const std::string path = std::string(MCSWEEP_SOURCE_DIR) + "/deploy/sweeps/qlearning-paper.yaml";
-  auto spec = ParseSweepSpec(testing::ReadFile(path), path, algorithms);
+  auto spec = ParseSweepSpec(test::ReadFile(path), path, algorithms);
   ASSERT_TRUE(spec.ok());
   auto jobs = ExpandSweep(*spec, path, algorithms, 100000);
   ASSERT_TRUE(jobs.ok());

@@ -5,6 +5,7 @@
 // transition stays pending and is written by a later round.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <memory>
 #include <set>
 #include <string>
@@ -70,10 +71,12 @@ class FakeWorker {
     }
     Send(e);
   }
-  void Finished(int64_t job, int attempt, bool ok, int64_t episodes, bool stopped = false,
-                const std::string& error = "") {
+  // Returns the message's seq, which its acknowledgement echoes.
+  uint64_t Finished(int64_t job, int attempt, bool ok, int64_t episodes, bool stopped = false,
+                    const std::string& error = "") {
     wire::Envelope e;
     wire::JobFinished* f = e.mutable_finished();
+    f->set_seq(++seq_);
     f->set_job_id(job);
     f->set_attempt(attempt);
     f->set_ok(ok);
@@ -81,6 +84,7 @@ class FakeWorker {
     f->set_stopped(stopped);
     f->set_error(error);
     Send(e);
+    return seq_;
   }
   // A whole attempt: every episode, then JobFinished.
   void RunToTheEnd(const wire::JobAssignment& a) {
@@ -234,7 +238,7 @@ TEST_F(JobLifecycleTest, RunningJobIsDoneOnceAllItsEpisodesAreStoredAndLeavesThe
   w->RunToTheEnd(got[0]);
   Round();
   const auto in = w->Drain();
-  ASSERT_EQ(in.acks.size(), 1u);
+  ASSERT_EQ(in.acks.size(), 2u);  // the batch and the JobFinished
   EXPECT_EQ(Stored(1), "done");
   EXPECT_EQ(store_->GetJob(1)->episodes, kEpisodes);
   EXPECT_EQ(InMemory(1), nullptr);
@@ -433,6 +437,55 @@ TEST_F(JobLifecycleTest, CancelOfALeasedJobAfterARestartEndsItWithoutRunningItAg
   Pass(7, {w.get()});
   EXPECT_TRUE(w->Drain().assignments.empty());
   EXPECT_TRUE(coordinator_->Idle());
+}
+
+// JobFinished is kept and resent by the worker until acknowledged: the coordinator acknowledges
+// it, and a resent one (the ack was lost) is acknowledged again and changes nothing.
+TEST_F(JobLifecycleTest, JobFinishedIsAcknowledgedAndAResentOneChangesNothing) {
+  Submit();
+  auto w = Worker("w1");
+  const auto a = Join(*w).at(0);
+  w->Batch(1, a.attempt(), 0, kEpisodes);
+  const uint64_t seq = w->Finished(1, a.attempt(), true, kEpisodes);
+  Round();
+  auto in = w->Drain();
+  auto acked = [&](const FakeWorker::Inbox& box, uint64_t s) {
+    return std::any_of(box.acks.begin(), box.acks.end(),
+                       [&](const wire::BatchAck& k) { return k.batch_seq() == s; });
+  };
+  EXPECT_TRUE(acked(in, seq));
+  ASSERT_EQ(in.assignments.size(), 1u);  // job 2 on the freed slot
+  const int64_t dropped = coordinator_->dropped_messages();
+  const uint64_t again = w->Finished(1, a.attempt(), true, kEpisodes);
+  Round();
+  in = w->Drain();
+  EXPECT_TRUE(acked(in, again));
+  EXPECT_TRUE(in.assignments.empty());
+  EXPECT_EQ(coordinator_->dropped_messages(), dropped + 1);
+  EXPECT_EQ(Stored(1), "done");
+  EXPECT_EQ(Stored(2), "running");
+}
+
+// After a restart the JobFinished of a leased job waits: it is not acknowledged until the worker
+// (whose heartbeat still names the job) takes it back, and then it completes the job.
+TEST_F(JobLifecycleTest, JobFinishedOfALeasedJobCompletesItOnceTakenBack) {
+  Submit();
+  auto w = Worker("w1");
+  const auto a = Join(*w).at(0);
+  Restart({w.get()});
+  w->Batch(1, a.attempt(), 0, kEpisodes);
+  w->Finished(1, a.attempt(), true, kEpisodes);
+  Round();
+  EXPECT_TRUE(w->Drain().acks.empty()) << "neither the batch nor the JobFinished of a leased job";
+  w->Heartbeat({{1, a.attempt()}});
+  Round();
+  ASSERT_FALSE(InMemory(1)->leased());
+  w->Batch(1, a.attempt(), 0, kEpisodes);  // both resent
+  w->Finished(1, a.attempt(), true, kEpisodes);
+  Round();
+  EXPECT_EQ(w->Drain().acks.size(), 2u);
+  EXPECT_EQ(Stored(1), "done");
+  EXPECT_EQ(StoredAttempts(1), 1) << "not run again";
 }
 
 // A batch whose insert fails is not acknowledged; the worker's resend is stored.

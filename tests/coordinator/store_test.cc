@@ -122,7 +122,7 @@ TEST(StoreTest, RolledBackEpisodesAreNotStored) {
 }
 
 TEST(StoreTest, ReadersSeeCommittedRowsWhileTheWriterHoldsATransaction) {
-  testing::TempDir dir;
+  test::TempDir dir;
   const std::string path = (dir.path() / "r.db").string();
   auto writer = Store::Open(path);
   ASSERT_TRUE(writer.ok());
@@ -162,7 +162,7 @@ TEST(StoreTest, SweepIsDoneWhenItsLastJobEnds) {
 
 // The sweep's own status: cancelled once marked, and not turned into done by its last job.
 TEST(StoreTest, ACancelledSweepStaysCancelledWhenItsLastJobEnds) {
-  testing::TempDir dir;
+  test::TempDir dir;
   const std::string path = (dir.path() / "s.db").string();
   auto store = Store::Open(path);
   const int64_t sweep = *(*store)->CreateSweep(Sweep(), Jobs(2));
@@ -191,7 +191,7 @@ TEST(StoreTest, FindsASweepByItsExactSpecText) {
 }
 
 TEST(StoreTest, ReadOnlyOpenOfAMissingOrForeignFileFails) {
-  testing::TempDir dir;
+  test::TempDir dir;
   EXPECT_FALSE(Store::Open((dir.path() / "none.db").string(), true).ok());
   std::ofstream((dir.path() / "junk.db").string()) << "not a database";
   EXPECT_FALSE(Store::Open((dir.path() / "junk.db").string(), true).ok());

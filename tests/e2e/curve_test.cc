@@ -12,9 +12,9 @@ namespace mcsweep {
 namespace {
 
 using namespace std::chrono_literals;
-using testing::RunMcsweep;
-using testing::WriteFile;
-using CurveTest = testing::E2eTest;
+using test::RunMcsweep;
+using test::WriteFile;
+using CurveTest = test::E2eTest;
 
 TEST_F(CurveTest, OnlyAllowedKeysGetJobsOrAnswers) {
   const auto base = [&](const std::string& n) { return (dir_.path() / n).string(); };
@@ -42,7 +42,7 @@ TEST_F(CurveTest, OnlyAllowedKeysGetJobsOrAnswers) {
   auto stranger = StartWorker("stranger", with({"--heartbeat-ms", "200"}, "stranger"));
   auto keyless = StartWorker("keyless", {"--heartbeat-ms", "200"});
 
-  const std::string spec = WriteFile(dir_, "grid.yaml", testing::kSmallGrid);
+  const std::string spec = WriteFile(dir_, "grid.yaml", test::kSmallGrid);
   const auto refused = RunMcsweep(
       with({"submit", spec, "--coordinator", endpoint_, "--timeout-ms", "700"}, "stranger"));
   EXPECT_EQ(refused.exit_code, 1);
@@ -60,11 +60,11 @@ TEST_F(CurveTest, OnlyAllowedKeysGetJobsOrAnswers) {
   for (const JobResult& j : jobs) workers.insert(j.worker);
   EXPECT_EQ(workers, (std::set<std::string>{"good"}));
   EXPECT_NE(coordinator->err().find("refused a peer"), std::string::npos) << coordinator->err();
-  testing::ExpectJobsEqualTrain(db, 1, 6, 150);
+  test::ExpectJobsEqualTrain(db, 1, 6, 150);
 }
 
 TEST(CurveKeysTest, MismatchedKeyOptionsAreBadInput) {
-  testing::TempDir dir;
+  test::TempDir dir;
   ASSERT_EQ(RunMcsweep({"keygen", (dir.path() / "k").string()}).exit_code, 0);
   const auto half = RunMcsweep({"worker", "--connect", "tcp://127.0.0.1:9", "--curve-key",
                                 (dir.path() / "k.key").string()});

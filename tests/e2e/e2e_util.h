@@ -17,7 +17,7 @@
 #include "tests/testutil.h"
 #include "worker/trainer.h"
 
-namespace mcsweep::testing {
+namespace mcsweep::test {
 
 inline constexpr const char* kSmallGrid = R"(name: e2e-grid
 algorithm: qlearning
@@ -130,11 +130,32 @@ class E2eTest : public ::testing::Test {
     return false;
   }
 
+  // "messages dropped" from `mcsweep status` of the coordinator at endpoint_; -1 without an answer.
+  int64_t DroppedMessages() {
+    const auto status = RunMcsweep({"status", "--coordinator", endpoint_});
+    const size_t at = status.out.find(" messages dropped");
+    if (status.exit_code != 0 || at == std::string::npos) return -1;
+    const size_t start = status.out.rfind(' ', at - 1) + 1;
+    return std::stoll(status.out.substr(start, at - start));
+  }
+  // Polls `mcsweep status` until the coordinator at endpoint_ counts `n` workers.
+  bool WaitForWorkers(int n, std::chrono::seconds timeout) {
+    const std::string want = "workers: " + std::to_string(n) + " ";
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (RunMcsweep({"status", "--coordinator", endpoint_}).out.find(want) != std::string::npos) {
+        return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return false;
+  }
+
   TempDir dir_;
   std::string endpoint_;
   int coordinators_ = 0;
 };
 
-}  // namespace mcsweep::testing
+}  // namespace mcsweep::test
 
 #endif  // MCSWEEP_TESTS_E2E_E2E_UTIL_H_

@@ -13,8 +13,8 @@ namespace mcsweep {
 namespace {
 
 using namespace std::chrono_literals;
-using testing::ExpectJobsEqualTrain;
-using testing::WriteFile;
+using test::ExpectJobsEqualTrain;
+using test::WriteFile;
 
 // alpha 1 never reaches the goal, so every episode runs the full 25,000 steps (about 1 ms):
 // jobs long enough to be interrupted, short enough for a test.
@@ -29,7 +29,7 @@ parameters:
 const std::vector<std::string> kFastHeartbeats = {"--heartbeat-ms", "200", "--liveness", "3"};
 const std::vector<std::string> kWorkerHeartbeats = {"--heartbeat-ms", "200"};
 
-class FaultTest : public testing::E2eTest {
+class FaultTest : public test::E2eTest {
  protected:
   // A coordinator with fast heartbeats, `workers` workers (w1, w2, ...) and the long jobs
   // submitted; the processes land in coordinator_ and workers_.
@@ -41,12 +41,12 @@ class FaultTest : public testing::E2eTest {
       workers_.push_back(StartWorker("w" + std::to_string(i), kWorkerHeartbeats));
     }
     const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
-    ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+    ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
   }
 
   std::string db_;
-  std::unique_ptr<testing::Process> coordinator_;
-  std::vector<std::unique_ptr<testing::Process>> workers_;
+  std::unique_ptr<test::Process> coordinator_;
+  std::vector<std::unique_ptr<test::Process>> workers_;
 };
 
 // The running job of worker `name` once it has at least `episodes` stored, or 0 on timeout.
@@ -110,7 +110,7 @@ TEST_F(FaultTest, FrozenWorkersLateResultsAreDropped) {
   w1->Signal(SIGCONT);
   ASSERT_TRUE(WaitUntilFinished(db, 1, 90s)) << coordinator->err();
 
-  const auto status = testing::RunMcsweep({"status", "1", "--coordinator", endpoint_});
+  const auto status = test::RunMcsweep({"status", "1", "--coordinator", endpoint_});
   ASSERT_EQ(status.exit_code, 0);
   EXPECT_EQ(status.out.find(" 0 messages dropped"), std::string::npos) << status.out;
   ExpectJobsEqualTrain(db, 1, 4, 1200);
@@ -163,7 +163,7 @@ TEST_F(FaultTest, BusyDatabaseDelaysButLosesNothing) {
 
   ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << coordinator->err();
   EXPECT_NE(coordinator->err().find("not acknowledging them"), std::string::npos) << coordinator->err();
-  const auto status = testing::RunMcsweep({"status", "1", "--coordinator", endpoint_});
+  const auto status = test::RunMcsweep({"status", "1", "--coordinator", endpoint_});
   EXPECT_EQ(status.out.find(" 0 failed commits"), std::string::npos) << status.out;
   // The lock stalled the coordinator, not the worker: w1 was never declared dead.
   EXPECT_EQ(coordinator->err().find("missed 3 heartbeats"), std::string::npos);
@@ -180,7 +180,7 @@ TEST_F(FaultTest, WorkerLostWhileTheDatabaseIsLockedHasItsJobRunOnceTheLockIsGon
   ASSERT_FALSE(endpoint_.empty()) << coordinator_->err();
   auto w1 = StartWorker("w1", {"--heartbeat-ms", "1000"});
   const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
-  ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
   const int64_t victim = RunningJobOf(db_, "w1", 100, 30s);
   ASSERT_NE(victim, 0) << coordinator_->err();
 
@@ -200,7 +200,7 @@ TEST_F(FaultTest, WorkerLostWhileTheDatabaseIsLockedHasItsJobRunOnceTheLockIsGon
       << coordinator_->err();
   // A new worker joins while the lock is held: nothing can start, and status says what waits.
   auto w2 = StartWorker("w2", {"--heartbeat-ms", "1000"});
-  const auto status = testing::RunMcsweep({"status", "1", "--coordinator", endpoint_});
+  const auto status = test::RunMcsweep({"status", "1", "--coordinator", endpoint_});
   EXPECT_NE(status.out.find("1 job state change waiting for the database"), std::string::npos)
       << status.out << status.err;
   sqlite3_exec(other, "COMMIT", nullptr, nullptr, nullptr);
@@ -232,7 +232,7 @@ TEST_F(FaultTest, FlappingWorkerIsSentNoMoreWork) {
   heartbeat();
   std::this_thread::sleep_for(200ms);
   const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
-  ASSERT_EQ(testing::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
 
   int assignments = 0;
   const auto until = std::chrono::steady_clock::now() + 3s;

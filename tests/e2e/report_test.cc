@@ -12,17 +12,17 @@
 namespace mcsweep {
 namespace {
 
-using testing::Count;
-using testing::RunMcsweep;
-using testing::TempDir;
-using testing::WriteFile;
+using test::Count;
+using test::RunMcsweep;
+using test::TempDir;
+using test::WriteFile;
 
 const char* kChromium = "/usr/bin/chromium";
 
 // Runs headless Chromium on `html` with `mode` ("--screenshot=PATH" or "--dump-dom").
-testing::CommandResult Chromium(const TempDir& dir, const std::string& html,
+test::CommandResult Chromium(const TempDir& dir, const std::string& html,
                                 const std::string& mode) {
-  return testing::RunCommand(
+  return test::RunCommand(
       kChromium,
       {"--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
        "--disable-component-update", "--disable-sync", "--no-first-run",
@@ -34,14 +34,18 @@ testing::CommandResult Chromium(const TempDir& dir, const std::string& html,
 TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
   ASSERT_TRUE(std::filesystem::exists(kChromium)) << "deploy/install-deps.sh installs chromium";
   TempDir dir;
-  const std::string spec = WriteFile(dir, "grid.yaml", testing::kSmallGrid);
+  const std::string spec = WriteFile(dir, "grid.yaml", test::kSmallGrid);
   const std::string db = (dir.path() / "r.db").string();
   ASSERT_EQ(RunMcsweep({"run", spec, "--db", db}).exit_code, 0);
   const std::string html = (dir.path() / "report.html").string();
   const auto r = RunMcsweep({"report", "1", "--db", db, "--out", html, "--zoom-from", "50"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::string text = testing::ReadFile(html);
-  EXPECT_EQ(text.find("http"), text.find("http://www.w3.org/2000/svg"));  // no network at all
+  const std::string text = test::ReadFile(html);
+  // No network at all: every "http" is an SVG namespace, nothing is fetched or linked.
+  EXPECT_EQ(Count(text, "http"), Count(text, "http://www.w3.org/2000/svg"));
+  for (const char* fetch : {"src=", "href=", "url(", "@import", "<link", "<script"}) {
+    EXPECT_EQ(text.find(fetch), std::string::npos) << fetch;
+  }
   EXPECT_EQ(Count(text, "class=\"plot\""), 3u);  // curves, zoom, a sensitivity plot for alpha
   EXPECT_NE(text.find("alpha = 0.25"), std::string::npos);  // the legend names the values
   EXPECT_EQ(Count(text, "class=\"band\""), 6u);             // 3 configurations x (curves, zoom)
@@ -57,13 +61,13 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
     lean.keep_rows = 0;
     std::ostringstream out, err;
     ASSERT_EQ(RunReport(lean, out, err), 0) << err.str();
-    EXPECT_EQ(testing::ReadFile(lean.out), text);
+    EXPECT_EQ(test::ReadFile(lean.out), text);
   }
 
   // From a coordinator serving the same database, page by page: the same report, byte for byte,
   // and the same export.
   {
-    testing::Process coordinator(MCSWEEP_BINARY,
+    test::Process coordinator(MCSWEEP_BINARY,
                                  {"coordinator", "--db", db, "--bind", "tcp://127.0.0.1:*"},
                                  dir.path() / "c.out", dir.path() / "c.err");
     const std::string endpoint = coordinator.WaitForLine("listening on ", std::chrono::seconds(10));
@@ -73,7 +77,7 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
         RunMcsweep({"report", "1", "--coordinator", endpoint, "--out", remote, "--zoom-from", "50"})
             .exit_code,
         0);
-    EXPECT_EQ(testing::ReadFile(remote), text);
+    EXPECT_EQ(test::ReadFile(remote), text);
     const auto a = RunMcsweep({"export", "1", "--episodes", "--db", db});
     const auto b = RunMcsweep({"export", "1", "--episodes", "--coordinator", endpoint});
     ASSERT_EQ(b.exit_code, 0) << b.err;
@@ -89,7 +93,7 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
   ASSERT_TRUE(std::filesystem::exists(blank_png));
   // A blank page compresses to almost nothing; plots, text and tables do not.
   EXPECT_GT(std::filesystem::file_size(png), 5 * std::filesystem::file_size(blank_png));
-  EXPECT_EQ(testing::ReadFile(png).substr(1, 3), "PNG");
+  EXPECT_EQ(test::ReadFile(png).substr(1, 3), "PNG");
 
   const auto dom = Chromium(dir, html, "--dump-dom");
   ASSERT_EQ(dom.exit_code, 0) << dom.err;
@@ -107,7 +111,7 @@ TEST(ReportTest, TwoSweptParametersGetOnePlotPerValueOfTheFirst) {
   ASSERT_EQ(RunMcsweep({"run", spec, "--db", db}).exit_code, 0);
   const std::string html = (dir.path() / "two.html").string();
   ASSERT_EQ(RunMcsweep({"report", "1", "--db", db, "--out", html}).exit_code, 0);
-  const std::string text = testing::ReadFile(html);
+  const std::string text = test::ReadFile(html);
   EXPECT_EQ(Count(text, "class=\"plot\""), 4u);  // curves per alpha, sensitivity per axis
   EXPECT_NE(text.find("Total reward per episode, alpha = 0.25"), std::string::npos);
   EXPECT_NE(text.find("Total reward per episode, alpha = 0.5"), std::string::npos);
@@ -121,7 +125,7 @@ TEST(ReportTest, TwoSweptParametersGetOnePlotPerValueOfTheFirst) {
   EXPECT_EQ(text.find("alpha = 0.5, gamma = 1.0</text>"), std::string::npos);
 }
 
-TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndCancelledJobs) {
+TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndWithOnlyCancelledJobs) {
   TempDir dir;
   const std::string one =
       WriteFile(dir, "one.yaml", "name: one\nalgorithm: qlearning\nepisodes: 1\n");
@@ -130,7 +134,7 @@ TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndCancelledJobs) {
   const std::string html = (dir.path() / "one.html").string();
   const auto r = RunMcsweep({"report", "1", "--db", db, "--out", html});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::string text = testing::ReadFile(html);
+  const std::string text = test::ReadFile(html);
   EXPECT_NE(text.find("Summary"), std::string::npos);
   EXPECT_EQ(Count(text, "class=\"plot\""), 1u);  // no swept parameter: no sensitivity plot
   EXPECT_EQ(RunMcsweep({"report", "9", "--db", db, "--out", html}).exit_code, 2);
@@ -145,6 +149,29 @@ TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndCancelledJobs) {
   EXPECT_EQ(unwritable.exit_code, 1);  // not bad input: a failure of the file system
   EXPECT_NE(unwritable.err.find("cannot write " + nowhere), std::string::npos) << unwritable.err;
   EXPECT_FALSE(std::filesystem::exists(nowhere + ".partial"));
+
+  // A sweep cancelled before any job ran, reported over the wire from its coordinator: every
+  // job listed as cancelled, no plot of nothing, no "nan".
+  const std::string cancelled_db = (dir.path() / "cancelled.db").string();
+  test::Process coordinator(MCSWEEP_BINARY,
+                            {"coordinator", "--db", cancelled_db, "--bind", "tcp://127.0.0.1:*"},
+                            dir.path() / "coord.out", dir.path() / "coord.err");
+  const std::string endpoint =
+      coordinator.WaitForLine("listening on ", std::chrono::seconds(10));
+  ASSERT_FALSE(endpoint.empty()) << coordinator.err();
+  const std::string three = WriteFile(
+      dir, "three.yaml",
+      "name: three\nalgorithm: qlearning\nepisodes: 10\nparameters:\n  alpha: [0.1, 0.2, 0.3]\n");
+  ASSERT_EQ(RunMcsweep({"submit", three, "--coordinator", endpoint}).exit_code, 0);
+  ASSERT_EQ(RunMcsweep({"cancel", "1", "--coordinator", endpoint}).exit_code, 0);
+  const std::string none = (dir.path() / "cancelled.html").string();
+  const auto report = RunMcsweep({"report", "1", "--coordinator", endpoint, "--out", none});
+  ASSERT_EQ(report.exit_code, 0) << report.err;
+  const std::string cancelled = test::ReadFile(none);
+  EXPECT_EQ(Count(cancelled, "1 cancelled</td>"), 3u) << cancelled;
+  EXPECT_EQ(Count(cancelled, "class=\"series\""), 0u);
+  EXPECT_NE(cancelled.find("no data"), std::string::npos);
+  EXPECT_EQ(cancelled.find("nan"), std::string::npos);
 }
 
 }  // namespace

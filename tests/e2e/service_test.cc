@@ -16,12 +16,12 @@ namespace mcsweep {
 namespace {
 
 using namespace std::chrono_literals;
-using testing::RunMcsweep;
-using testing::TempDir;
-using ServiceTest = testing::E2eTest;
-using testing::ExpectJobsEqualTrain;
-using testing::kSmallGrid;
-using testing::WriteFile;
+using test::RunMcsweep;
+using test::TempDir;
+using ServiceTest = test::E2eTest;
+using test::ExpectJobsEqualTrain;
+using test::kSmallGrid;
+using test::WriteFile;
 
 TEST_F(ServiceTest, CoordinatorAndTwoWorkerProcessesRunAGridExactlyOnceEqualToTrain) {
   const std::string db = (dir_.path() / "results.db").string();
@@ -30,6 +30,8 @@ TEST_F(ServiceTest, CoordinatorAndTwoWorkerProcessesRunAGridExactlyOnceEqualToTr
   EXPECT_EQ(endpoint_.rfind("tcp://127.0.0.1:", 0), 0u);
   auto w1 = StartWorker("w1");
   auto w2 = StartWorker("w2");
+  // Both registered before the sweep arrives: its first round then gives each a job.
+  ASSERT_TRUE(WaitForWorkers(2, 10s)) << coordinator->err();
 
   const std::string spec = WriteFile(dir_, "grid.yaml", kSmallGrid);
   const auto submit = RunMcsweep({"submit", spec, "--coordinator", endpoint_});
@@ -44,7 +46,7 @@ TEST_F(ServiceTest, CoordinatorAndTwoWorkerProcessesRunAGridExactlyOnceEqualToTr
 
   const auto results = RunMcsweep({"results", "1", "--coordinator", endpoint_, "--format", "csv"});
   ASSERT_EQ(results.exit_code, 0) << results.err;
-  EXPECT_EQ(testing::Lines(results.out).size(), 7u);
+  EXPECT_EQ(test::Lines(results.out).size(), 7u);
 
   // Both workers did some of the work.
   auto store = Store::Open(db, true);
@@ -112,19 +114,19 @@ TEST_F(ServiceTest, SurvivesAFloodOfRandomFramesThenRunsASweepExactly) {
     }
     // Larger than ZMQ_MAXMSGSIZE: the coordinator's socket drops it (and that peer) unread.
     peers[0]->Send(std::string(kMaxMessageBytes + 1024, 'x'));
-    std::this_thread::sleep_for(500ms);
+    // The peers stay connected until the coordinator has counted what they sent (closing them
+    // would discard frames still queued), however slow the machine.
+    const auto deadline = std::chrono::steady_clock::now() + 60s;
+    while (DroppedMessages() < 2000 && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(100ms);
+    }
   }
   auto w = StartWorker("w");
   const std::string spec = WriteFile(dir_, "grid.yaml", kSmallGrid);
   const auto submit = RunMcsweep({"submit", spec, "--coordinator", endpoint_});
   ASSERT_EQ(submit.exit_code, 0) << submit.err << coordinator->err();
   ASSERT_TRUE(WaitUntilFinished(db, 1, 60s));
-  const auto status = RunMcsweep({"status", "--coordinator", endpoint_});
-  ASSERT_EQ(status.exit_code, 0);
-  const size_t at = status.out.find(" messages dropped");
-  ASSERT_NE(at, std::string::npos) << status.out;
-  const size_t start = status.out.rfind(' ', at - 1) + 1;
-  EXPECT_GE(std::stoll(status.out.substr(start, at - start)), 2000) << status.out;
+  EXPECT_GE(DroppedMessages(), 2000);
   ExpectJobsEqualTrain(db, 1, 6, 150);
   EXPECT_TRUE(coordinator->running());
 }
@@ -143,7 +145,7 @@ TEST_F(ServiceTest, BadSweepIsRefusedWithExitTwoAndNothingStored) {
       << r.err;
   const auto status = RunMcsweep({"status", "--db", db});
   EXPECT_EQ(status.exit_code, 0);
-  EXPECT_EQ(testing::Lines(status.out).size(), 1u) << status.out;  // the header only
+  EXPECT_EQ(test::Lines(status.out).size(), 1u) << status.out;  // the header only
 }
 
 TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
@@ -223,20 +225,20 @@ TEST(EmbeddedRunTest, RunsTheSweepAndResumesInsteadOfRepeating) {
   const auto filtered = RunMcsweep({"results", "1", "--db", db, "--where", "alpha=0.5", "--format",
                                     "csv", "--sort", "seed:desc"});
   ASSERT_EQ(filtered.exit_code, 0) << filtered.err;
-  const auto rows = testing::Lines(filtered.out);
+  const auto rows = test::Lines(filtered.out);
   ASSERT_EQ(rows.size(), 3u) << filtered.out;
   EXPECT_EQ(Split(rows[1], ',')[1], "0.5");
   EXPECT_NE(rows[1].find(",2,done,"), std::string::npos) << rows[1];  // seed 2 first
   const auto injected = RunMcsweep(
       {"results", "1", "--db", db, "--where", "alpha=0.5' OR '1'='1", "--format", "csv"});
   EXPECT_EQ(injected.exit_code, 0);
-  EXPECT_EQ(testing::Lines(injected.out).size(), 1u) << injected.out;
+  EXPECT_EQ(test::Lines(injected.out).size(), 1u) << injected.out;
   const auto top = RunMcsweep({"results", "1", "--db", db, "--sort", "final_moving_average",
                                "--top", "2", "--format", "csv"});
-  EXPECT_EQ(testing::Lines(top.out).size(), 3u);
+  EXPECT_EQ(test::Lines(top.out).size(), 3u);
   const auto exported = RunMcsweep({"export", "1", "--episodes", "--db", db});
   ASSERT_EQ(exported.exit_code, 0) << exported.err;
-  EXPECT_EQ(testing::Lines(exported.out).size(), 901u);  // header + every episode
+  EXPECT_EQ(test::Lines(exported.out).size(), 901u);  // header + every episode
   const auto no_what = RunMcsweep({"export", "1", "--db", db});
   EXPECT_EQ(no_what.exit_code, 2);
 
@@ -263,7 +265,7 @@ TEST(EmbeddedRunTest, InterruptedRunResumesWhenRunAgain) {
                                      "name: long\nalgorithm: qlearning\nepisodes: 1200\n"
                                      "repeats: 4\nparameters:\n  alpha: 1.0\n");
   const std::string db = (dir.path() / "run.db").string();
-  testing::Process run(MCSWEEP_BINARY, {"run", spec, "--db", db, "--threads", "2"},
+  test::Process run(MCSWEEP_BINARY, {"run", spec, "--db", db, "--threads", "2"},
                        dir.path() / "run.out", dir.path() / "run.err");
   bool some_stored = false;
   for (int i = 0; i < 400 && !some_stored; ++i) {

@@ -13,7 +13,7 @@
 namespace mcsweep {
 namespace {
 
-using testing::Count;
+using test::Count;
 
 // One job per entry of `params` (a JSON object), with `episodes` episodes all scoring `score`.
 ReportData Sweep(const std::vector<std::pair<std::string, double>>& params, int episodes) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <sstream>
 
 namespace mcsweep {
@@ -67,6 +68,30 @@ std::vector<ScreenPoint> PathPoints(const std::string& svg) {
   return pts;
 }
 
+// The plot area: the nested <svg> that clips the data (x, y, width, height).
+struct Area {
+  double x = -1, y = -1, width = -1, height = -1;
+};
+Area PlotArea(const std::string& svg) {
+  Area a;
+  const size_t at = svg.find("<svg x=\"");
+  if (at == std::string::npos) return a;
+  std::sscanf(svg.c_str() + at, "<svg x=\"%lf\" y=\"%lf\" width=\"%lf\" height=\"%lf\"", &a.x,
+              &a.y, &a.width, &a.height);
+  return a;
+}
+
+// The x where each y tick's label ends (its text-anchor="end" position).
+std::vector<double> TickLabelEnds(const std::string& svg) {
+  std::vector<double> ends;
+  for (size_t at = svg.find("\" text-anchor=\"end\""); at != std::string::npos;
+       at = svg.find("\" text-anchor=\"end\"", at + 1)) {
+    const size_t x = svg.rfind("<text x=\"", at);
+    ends.push_back(std::stod(svg.substr(x + 9)));
+  }
+  return ends;
+}
+
 TEST(SvgPlotTest, PixelReduceKeepsEachColumnsExtremesAndBothEnds) {
   // 5,000 episodes across 800 pixels, flat at 100 but for a one-episode spike at 1,234 (an index
   // an even decimation to 1,500 points skips) and a dip at 4,001.
@@ -129,10 +154,19 @@ TEST(SvgPlotTest, TicksOfOneAxisShareTheirDecimalsAndWideOnesMoveThePlotRight) {
   EXPECT_NE(svg.find(">1,000.5<"), std::string::npos);
   EXPECT_NE(svg.find(">1,000.0<"), std::string::npos);
   EXPECT_EQ(svg.find(">1000.5<"), std::string::npos);
-  // "1,001.0" is 7 characters: the plot area starts at 30 + 7 x 7 = 79, not at 70.
+  // Wider tick text than a plot of small numbers has: the plot area starts further right, the
+  // line starts on its edge, and every tick label ends left of it.
+  Plot narrow("steps", "episode", "steps");
+  narrow.AddLine({0, 10}, {1, 2}, "#000", 1, 1);
+  const Area wide_area = PlotArea(svg), narrow_area = PlotArea(narrow.Svg());
+  EXPECT_GT(wide_area.x, narrow_area.x);
+  EXPECT_EQ(wide_area.x + wide_area.width, narrow_area.x + narrow_area.width);  // same right edge
   const std::vector<ScreenPoint> drawn = PathPoints(svg);
   ASSERT_EQ(drawn.size(), 2u);
-  EXPECT_EQ(drawn[0].x, 79);
+  EXPECT_EQ(drawn[0].x, wide_area.x);
+  const std::vector<double> ends = TickLabelEnds(svg);
+  ASSERT_FALSE(ends.empty());
+  for (const double end : ends) EXPECT_LT(end, wide_area.x);
 }
 
 TEST(SvgPlotTest, EmptyPlotSaysSoAndZoomHidesPointsOutside) {
@@ -145,8 +179,9 @@ TEST(SvgPlotTest, EmptyPlotSaysSoAndZoomHidesPointsOutside) {
   // Only the two points inside the range are drawn: a move and one relative step.
   const std::vector<ScreenPoint> drawn = PathPoints(svg);
   ASSERT_EQ(drawn.size(), 2u);
-  EXPECT_EQ(drawn[0].x, 70);   // episode 500 on the left edge of the plot area
-  EXPECT_EQ(drawn[1].x, 860);  // episode 1000 on the right edge
+  const Area area = PlotArea(svg);
+  EXPECT_EQ(drawn[0].x, area.x);               // episode 500 on the left edge of the plot area
+  EXPECT_EQ(drawn[1].x, area.x + area.width);  // episode 1000 on the right edge
 }
 
 }  // namespace
