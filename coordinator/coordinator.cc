@@ -404,12 +404,7 @@ void Coordinator::Dispatch() {
   }
   for (const Assignment& a : *started) {
     wire::Envelope e;
-    wire::JobAssignment* out = e.mutable_assignment();
-    out->set_job_id(a.job_id);
-    out->set_attempt(a.attempt);
-    out->set_algorithm(a.algorithm);
-    out->set_params_json(a.params_json);
-    out->set_seed(a.seed);
+    *e.mutable_assignment() = a.message;
     socket_.Send(a.peer, false, EncodeEnvelope(e));
   }
 }

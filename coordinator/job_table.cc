@@ -28,13 +28,8 @@ namespace {
 
 Job FromRecord(const JobRecord& r) {
   Job job;
-  job.id = r.id;
-  job.sweep_id = r.sweep_id;
-  job.algorithm = r.algorithm;
-  job.params_json = r.params_json;
-  job.seed = r.seed;
-  job.episodes_expected = r.episodes_per_job;
-  job.episodes_stored = r.episodes;
+  job.def = r.job;
+  job.episodes_stored = r.episodes_stored;
   job.attempt = static_cast<int>(r.attempts);
   return job;
 }
@@ -50,17 +45,18 @@ Status JobTable::Load(double lease_end) {
       job.state = JobState::kRunning;
       job.lease_end = lease_end;
     } else {
-      queue_.push_back(job.id);
+      queue_.push_back(job.def.id);
     }
-    jobs_[job.id] = std::move(job);
+    const int64_t id = job.def.id;
+    jobs_[id] = std::move(job);
   }
   return Status::Ok();
 }
 
 void JobTable::AddQueued(const std::vector<JobRecord>& jobs) {
   for (const JobRecord& r : jobs) {
-    jobs_[r.id] = FromRecord(r);
-    queue_.push_back(r.id);
+    jobs_[r.job.id] = FromRecord(r);
+    queue_.push_back(r.job.id);
   }
 }
 
@@ -90,14 +86,14 @@ void JobTable::Transition(Job& job, JobState to) {
   job.state = to;
   if (stored_changes) {
     job.synced = false;
-    pending_.insert(job.id);
+    pending_.insert(job.def.id);
   }
 }
 
 void JobTable::Detach(Job& job) {
   if (job.peer.empty()) return;
   if (auto it = by_peer_.find(job.peer); it != by_peer_.end()) {
-    it->second.erase(job.id);
+    it->second.erase(job.def.id);
     if (it->second.empty()) by_peer_.erase(it);
   }
   job.peer.clear();
@@ -114,7 +110,7 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
   MCSWEEP_RETURN_IF_ERROR(store_.Begin());
   for (size_t k = 0; k < picked.size(); ++k) {
     const Job& job = jobs_.at(queue_[picked[k]]);
-    const Status s = store_.MarkRunning(job.id, slots[k].second, job.attempt + 1, now);
+    const Status s = store_.MarkRunning(job.def.id, slots[k].second, job.attempt + 1, now);
     if (!s.ok()) {
       store_.Rollback();
       return s;
@@ -129,8 +125,15 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
     ++job.attempt;
     job.peer = slots[k].first;
     job.worker = slots[k].second;
-    by_peer_[job.peer].insert(job.id);
-    out.push_back({job.id, job.attempt, job.peer, job.algorithm, job.params_json, job.seed});
+    by_peer_[job.peer].insert(job.def.id);
+    Assignment a;
+    a.peer = job.peer;
+    a.message.set_job_id(job.def.id);
+    a.message.set_attempt(job.attempt);
+    a.message.set_algorithm(job.def.algorithm);
+    a.message.set_params_json(job.def.params_json);
+    a.message.set_seed(job.def.seed);
+    out.push_back(std::move(a));
   }
   for (auto it = picked.rbegin(); it != picked.rend(); ++it) {
     queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(*it));
@@ -182,7 +185,7 @@ void JobTable::Retry(Job& job, const std::string& reason) {
     Transition(job, JobState::kFailed);
   } else {
     Transition(job, JobState::kQueued);
-    queue_.push_front(job.id);  // a retry goes first
+    queue_.push_front(job.def.id);  // a retry goes first
   }
 }
 
@@ -209,7 +212,7 @@ std::vector<std::pair<int64_t, std::string>> JobTable::CancelSweep(int64_t sweep
   std::vector<std::pair<int64_t, std::string>> to_stop;
   int64_t queued = 0;
   for (auto& [id, job] : jobs_) {
-    if (job.sweep_id != sweep_id || IsFinal(job.state)) continue;
+    if (job.def.sweep_id != sweep_id || IsFinal(job.state)) continue;
     if (job.state == JobState::kQueued) {
       ++queued;
       Transition(job, JobState::kCancelled);
@@ -234,8 +237,8 @@ std::vector<std::pair<int64_t, std::string>> JobTable::CancelSweep(int64_t sweep
 }
 
 Status JobTable::Write(const Job& job, double now) {
-  if (job.state == JobState::kQueued) return store_.MarkQueued(job.id);
-  return store_.MarkFinished(job.id, std::string(StoredStatus(job.state)), job.error, now);
+  if (job.state == JobState::kQueued) return store_.MarkQueued(job.def.id);
+  return store_.MarkFinished(job.def.id, std::string(StoredStatus(job.state)), job.error, now);
 }
 
 Status JobTable::Flush(double now) {

@@ -33,6 +33,7 @@
 
 #include "common/status.h"
 #include "coordinator/store.h"
+#include "proto/mcsweep.pb.h"
 
 namespace mcsweep {
 
@@ -45,12 +46,7 @@ std::string_view JobStateName(JobState state);
 bool IsFinal(JobState state);
 
 struct Job {
-  int64_t id = 0;
-  int64_t sweep_id = 0;
-  std::string algorithm;
-  std::string params_json;
-  uint64_t seed = 0;
-  int64_t episodes_expected = 0;  // the sweep's episodes per job
+  JobDefinition def;
   int64_t episodes_stored = 0;
 
   JobState state = JobState::kQueued;
@@ -67,14 +63,10 @@ struct Job {
   bool leased() const { return state == JobState::kRunning && peer.empty(); }
 };
 
-// A job handed to a worker: what the assignment message carries.
+// A job handed to a worker: whom to send which assignment.
 struct Assignment {
-  int64_t job_id = 0;
-  int attempt = 0;
   std::string peer;
-  std::string algorithm;
-  std::string params_json;
-  uint64_t seed = 0;
+  wire::JobAssignment message;
 };
 
 class JobTable {

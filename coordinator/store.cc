@@ -248,13 +248,9 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
       return s;
     }
     JobRecord r;
-    r.id = sqlite3_last_insert_rowid(db_);
-    r.sweep_id = sweep_id;
-    r.algorithm = sweep.algorithm;
-    r.params_json = jobs[i].params.ToJson();
-    r.seed = jobs[i].seed;
+    r.job = {sqlite3_last_insert_rowid(db_), sweep_id, sweep.algorithm, jobs[i].params.ToJson(),
+             jobs[i].seed, sweep.episodes_per_job};
     r.status = "queued";
-    r.episodes_per_job = sweep.episodes_per_job;
     records.push_back(std::move(r));
   }
   MCSWEEP_RETURN_IF_ERROR(Commit());
@@ -269,15 +265,11 @@ constexpr const char* kJobColumns =
 
 JobRecord ReadJob(Stmt& s) {
   JobRecord r;
-  r.id = s.ColInt(0);
-  r.sweep_id = s.ColInt(1);
-  r.algorithm = s.ColText(2);
-  r.params_json = s.ColText(3);
-  r.seed = static_cast<uint64_t>(s.ColInt(4));
+  r.job = {s.ColInt(0), s.ColInt(1), s.ColText(2), s.ColText(3),
+           static_cast<uint64_t>(s.ColInt(4)), s.ColInt(8)};
   r.status = s.ColText(5);
   r.attempts = s.ColInt(6);
-  r.episodes = s.ColInt(7);
-  r.episodes_per_job = s.ColInt(8);
+  r.episodes_stored = s.ColInt(7);
   return r;
 }
 }  // namespace

@@ -41,16 +41,22 @@ struct NewSweep {
   double created_at = 0;
 };
 
-struct JobRecord {
+// What a job runs: fixed when its sweep is stored.
+struct JobDefinition {
   int64_t id = 0;
   int64_t sweep_id = 0;
   std::string algorithm;
   std::string params_json;
   uint64_t seed = 0;
+  int64_t episodes = 0;  // the sweep's episodes per job
+};
+
+// A job as the store holds it.
+struct JobRecord {
+  JobDefinition job;
   std::string status;
   int64_t attempts = 0;
-  int64_t episodes = 0;           // stored so far
-  int64_t episodes_per_job = 0;   // expected in all
+  int64_t episodes_stored = 0;
 };
 
 class Store {

@@ -55,15 +55,16 @@ void Worker::TrainerThread() {
 void Worker::RunJob(Job& job) {
   int64_t episodes = 0;
   std::string error;
-  auto info = FindTrainer(job.algorithm);
+  auto info = FindTrainer(job.assignment.algorithm());
   if (!info.ok()) {
     error = info.status().message();
   } else {
-    auto params = ParamSetFromJson((*info)->name, (*info)->params, job.params_json);
+    auto params = ParamSetFromJson((*info)->name, (*info)->params,
+                                   job.assignment.params_json());
     if (!params.ok()) {
       error = params.status().message();
     } else {
-      std::unique_ptr<Trainer> trainer = (*info)->create(*params, job.seed);
+      std::unique_ptr<Trainer> trainer = (*info)->create(*params, job.assignment.seed());
       episodes = RunTrainer(
           *trainer, params->Int(kEpisodesParam),
           [&](const EpisodeResult& r) {
@@ -85,22 +86,18 @@ void Worker::Handle(const wire::Envelope& e) {
   if (e.has_assignment()) {
     const wire::JobAssignment& a = e.assignment();
     auto job = std::make_shared<Job>();
-    job->id = a.job_id();
-    job->attempt = a.attempt();
-    job->algorithm = a.algorithm();
-    job->params_json = a.params_json();
-    job->seed = a.seed();
+    job->assignment = a;
     job->last_flush = Now();
     {
       std::lock_guard<std::mutex> lock(mu_);
-      const auto it = jobs_.find(job->id);
+      const auto it = jobs_.find(job->id());
       if (it != jobs_.end()) {
-        if (it->second->attempt >= job->attempt) return;  // a duplicate assignment
+        if (it->second->attempt() >= job->attempt()) return;  // a duplicate assignment
         // The coordinator gave up on the attempt we are running (it restarted, or thought us
         // gone) and assigned the job again: drop the old run, whose results it would refuse.
         it->second->stop = true;
       }
-      jobs_[job->id] = job;
+      jobs_[job->id()] = job;
       pending_.push_back(job);
     }
     cv_.notify_one();
@@ -132,8 +129,8 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
              start += static_cast<size_t>(options_.batch_episodes)) {
           wire::Envelope e;
           wire::EpisodeBatch* b = e.mutable_batch();
-          b->set_job_id(job.id);
-          b->set_attempt(job.attempt);
+          b->set_job_id(job.id());
+          b->set_attempt(job.attempt());
           const uint64_t seq = next_seq_++;
           b->set_batch_seq(seq);
           const size_t end =
@@ -154,15 +151,15 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
         wire::JobFinished* f = e.mutable_finished();
         const uint64_t seq = next_seq_++;
         f->set_seq(seq);
-        f->set_job_id(job.id);
-        f->set_attempt(job.attempt);
+        f->set_job_id(job.id());
+        f->set_attempt(job.attempt());
         f->set_ok(job.ok);
         f->set_error(job.error);
         f->set_episodes(job.episodes);
         f->set_stopped(job.cancelled);
         frames.push_back(EncodeEnvelope(e));
         seqs.push_back(seq);  // kept until acknowledged, as the batches before it
-        finishing_[seq] = {job.id, job.attempt};
+        finishing_[seq] = {job.id(), job.attempt()};
         it = jobs_.erase(it);
         jobs_finished_.fetch_add(1);
       } else {
@@ -210,7 +207,7 @@ Status Worker::Run(const std::atomic<bool>& stop) {
         for (const auto& [id, job] : jobs_) {
           wire::RunningJob* r = h->add_running();
           r->set_job_id(id);
-          r->set_attempt(job->attempt);
+          r->set_attempt(job->attempt());
         }
       }
       for (const auto& [seq, job] : finishing_) {

@@ -51,11 +51,9 @@ class Worker {
 
  private:
   struct Job {
-    int64_t id = 0;
-    int attempt = 0;
-    std::string algorithm;
-    std::string params_json;
-    uint64_t seed = 0;
+    wire::JobAssignment assignment;  // what to run, as the coordinator sent it
+    int64_t id() const { return assignment.job_id(); }
+    int attempt() const { return assignment.attempt(); }
     std::atomic<bool> stop{false};
     bool cancelled = false;  // stopped by the coordinator (not by our own shutdown); mu_
     // Guarded by mu_:

@@ -240,7 +240,7 @@ TEST_F(JobLifecycleTest, RunningJobIsDoneOnceAllItsEpisodesAreStoredAndLeavesThe
   const auto in = w->Drain();
   ASSERT_EQ(in.acks.size(), 2u);  // the batch and the JobFinished
   EXPECT_EQ(Stored(1), "done");
-  EXPECT_EQ(store_->GetJob(1)->episodes, kEpisodes);
+  EXPECT_EQ(store_->GetJob(1)->episodes_stored, kEpisodes);
   EXPECT_EQ(InMemory(1), nullptr);
   // The freed slot took the next job in the same round.
   ASSERT_EQ(in.assignments.size(), 1u);
@@ -331,7 +331,7 @@ TEST_F(JobLifecycleTest, SilentWorkerIsLostAfterItsLivenessAndItsJobRunsElsewher
   // The lost worker's late results are not stored.
   w1->Batch(1, 1, 0, kEpisodes);
   Round();
-  EXPECT_EQ(store_->GetJob(1)->episodes, 0);
+  EXPECT_EQ(store_->GetJob(1)->episodes_stored, 0);
   EXPECT_GT(coordinator_->dropped_messages(), 0);
 }
 
@@ -498,13 +498,13 @@ TEST_F(JobLifecycleTest, BatchThatCannotBeStoredIsNotAcknowledged) {
     w->Batch(1, a.attempt(), 0, 2);
     Round();
     EXPECT_TRUE(w->Drain().acks.empty()) << op;
-    EXPECT_EQ(store_->GetJob(1)->episodes, 0) << op;
+    EXPECT_EQ(store_->GetJob(1)->episodes_stored, 0) << op;
   }
   failing_.clear();
   w->Batch(1, a.attempt(), 0, 2);
   Round();
   EXPECT_EQ(w->Drain().acks.size(), 1u);
-  EXPECT_EQ(store_->GetJob(1)->episodes, 2);
+  EXPECT_EQ(store_->GetJob(1)->episodes_stored, 2);
   EXPECT_EQ(coordinator_->store_failures(), 3);
 }
 

@@ -69,15 +69,15 @@ TEST(StoreTest, CreatesASweepWithQueuedJobsInOrder) {
   ASSERT_EQ(jobs->size(), 3u);
   ASSERT_EQ(created.size(), 3u);
   for (size_t i = 0; i < 3; ++i) {
-    EXPECT_EQ(created[i].id, (*jobs)[i].id);
-    EXPECT_EQ(created[i].params_json, (*jobs)[i].params_json);
-    EXPECT_EQ(created[i].seed, (*jobs)[i].seed);
-    EXPECT_EQ(created[i].episodes_per_job, (*jobs)[i].episodes_per_job);
+    EXPECT_EQ(created[i].job.id, (*jobs)[i].job.id);
+    EXPECT_EQ(created[i].job.params_json, (*jobs)[i].job.params_json);
+    EXPECT_EQ(created[i].job.seed, (*jobs)[i].job.seed);
+    EXPECT_EQ(created[i].job.episodes, (*jobs)[i].job.episodes);
   }
   EXPECT_EQ((*jobs)[0].status, "queued");
-  EXPECT_EQ((*jobs)[0].algorithm, "qlearning");
-  EXPECT_EQ((*jobs)[2].seed, 2u);
-  EXPECT_EQ((*jobs)[0].params_json, "{\"alpha\":0.1,\"episodes\":10}");
+  EXPECT_EQ((*jobs)[0].job.algorithm, "qlearning");
+  EXPECT_EQ((*jobs)[2].job.seed, 2u);
+  EXPECT_EQ((*jobs)[0].job.params_json, "{\"alpha\":0.1,\"episodes\":10}");
   auto counts = (*store)->Counts(*id);
   ASSERT_TRUE(counts.ok());
   EXPECT_EQ((*counts)[0].queued, 3);
@@ -88,7 +88,7 @@ TEST(StoreTest, CreatesASweepWithQueuedJobsInOrder) {
 TEST(StoreTest, EpisodesAreStoredOnceAndResendsAreIgnored) {
   auto store = Store::Open(":memory:");
   auto id = (*store)->CreateSweep(Sweep(), Jobs(1));
-  const int64_t job = (*(*store)->UnfinishedJobs())[0].id;
+  const int64_t job = (*(*store)->UnfinishedJobs())[0].job.id;
   ASSERT_TRUE((*store)->Begin().ok());
   auto n = (*store)->InsertEpisodes(job, Rows(0, 6));
   ASSERT_TRUE(n.ok());
@@ -103,7 +103,7 @@ TEST(StoreTest, EpisodesAreStoredOnceAndResendsAreIgnored) {
   EXPECT_EQ((*rows)[9].total_reward, -109.0);
   EXPECT_TRUE(std::isnan((*rows)[0].epsilon));  // NaN travels as NULL
   EXPECT_TRUE(std::isnan((*rows)[3].eval_reward));
-  EXPECT_EQ((*(*store)->GetJob(job)).episodes, 10);
+  EXPECT_EQ((*(*store)->GetJob(job)).episodes_stored, 10);
   auto results = (*store)->Results(*id);
   ASSERT_EQ(results->size(), 1u);
   EXPECT_DOUBLE_EQ((*results)[0].final_moving_average, -104.5);
@@ -113,12 +113,12 @@ TEST(StoreTest, EpisodesAreStoredOnceAndResendsAreIgnored) {
 TEST(StoreTest, RolledBackEpisodesAreNotStored) {
   auto store = Store::Open(":memory:");
   (*store)->CreateSweep(Sweep(), Jobs(1));
-  const int64_t job = (*(*store)->UnfinishedJobs())[0].id;
+  const int64_t job = (*(*store)->UnfinishedJobs())[0].job.id;
   ASSERT_TRUE((*store)->Begin().ok());
   (*store)->InsertEpisodes(job, Rows(0, 5));
   (*store)->Rollback();
   EXPECT_EQ((*store)->Episodes(job)->size(), 0u);
-  EXPECT_EQ((*(*store)->GetJob(job)).episodes, 0);
+  EXPECT_EQ((*(*store)->GetJob(job)).episodes_stored, 0);
 }
 
 TEST(StoreTest, ReadersSeeCommittedRowsWhileTheWriterHoldsATransaction) {
@@ -127,7 +127,7 @@ TEST(StoreTest, ReadersSeeCommittedRowsWhileTheWriterHoldsATransaction) {
   auto writer = Store::Open(path);
   ASSERT_TRUE(writer.ok());
   const int64_t sweep = *(*writer)->CreateSweep(Sweep(), Jobs(1));
-  const int64_t job = (*(*writer)->UnfinishedJobs())[0].id;
+  const int64_t job = (*(*writer)->UnfinishedJobs())[0].job.id;
   ASSERT_TRUE((*writer)->Begin().ok());
   (*writer)->InsertEpisodes(job, Rows(0, 3));
   ASSERT_TRUE((*writer)->Commit().ok());
@@ -148,11 +148,11 @@ TEST(StoreTest, SweepIsDoneWhenItsLastJobEnds) {
   auto store = Store::Open(":memory:");
   const int64_t sweep = *(*store)->CreateSweep(Sweep(), Jobs(2));
   auto jobs = *(*store)->UnfinishedJobs();
-  ASSERT_TRUE((*store)->MarkRunning(jobs[0].id, "w", 1, 5.0).ok());
-  EXPECT_EQ((*(*store)->GetJob(jobs[0].id)).status, "running");
-  EXPECT_EQ((*(*store)->GetJob(jobs[0].id)).attempts, 1);
-  ASSERT_TRUE((*store)->MarkFinished(jobs[0].id, "done", "", 6.0).ok());
-  ASSERT_TRUE((*store)->MarkFinished(jobs[1].id, "failed", "boom", 7.0).ok());
+  ASSERT_TRUE((*store)->MarkRunning(jobs[0].job.id, "w", 1, 5.0).ok());
+  EXPECT_EQ((*(*store)->GetJob(jobs[0].job.id)).status, "running");
+  EXPECT_EQ((*(*store)->GetJob(jobs[0].job.id)).attempts, 1);
+  ASSERT_TRUE((*store)->MarkFinished(jobs[0].job.id, "done", "", 6.0).ok());
+  ASSERT_TRUE((*store)->MarkFinished(jobs[1].job.id, "failed", "boom", 7.0).ok());
   auto c = (*(*store)->Counts(sweep))[0];
   EXPECT_EQ(c.done, 1);
   EXPECT_EQ(c.failed, 1);
@@ -169,9 +169,9 @@ TEST(StoreTest, ACancelledSweepStaysCancelledWhenItsLastJobEnds) {
   const int64_t other = *(*store)->CreateSweep(Sweep("name: other"), Jobs(1));
   auto jobs = *(*store)->UnfinishedJobs();
   ASSERT_TRUE((*store)->MarkSweepCancelled(sweep).ok());
-  ASSERT_TRUE((*store)->MarkFinished(jobs[0].id, "cancelled", "", 1.0).ok());
-  ASSERT_TRUE((*store)->MarkFinished(jobs[1].id, "cancelled", "", 1.0).ok());
-  ASSERT_TRUE((*store)->MarkFinished(jobs[2].id, "done", "", 1.0).ok());
+  ASSERT_TRUE((*store)->MarkFinished(jobs[0].job.id, "cancelled", "", 1.0).ok());
+  ASSERT_TRUE((*store)->MarkFinished(jobs[1].job.id, "cancelled", "", 1.0).ok());
+  ASSERT_TRUE((*store)->MarkFinished(jobs[2].job.id, "done", "", 1.0).ok());
   EXPECT_EQ(QueryText(path, "SELECT status FROM sweeps WHERE id = " +
                                          std::to_string(sweep)),
             "cancelled");
