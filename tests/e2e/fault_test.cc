@@ -1,6 +1,8 @@
 // Faults with real processes and real signals: a worker killed with SIGKILL mid-job, a worker
 // frozen with SIGSTOP past its liveness and woken after its job was given away, a coordinator
-// killed with SIGKILL mid-sweep and restarted on the same database. In every case the database
+// killed with SIGKILL mid-sweep and restarted on the same database, a second process holding
+// the database's write lock while a worker is lost. (The state machine's own cases, one by one,
+// are the fast tests of tests/coordinator/job_lifecycle_test.cc.) In every case the database
 // must end with every job done, each episode exactly once, equal to a clean run.
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -146,34 +148,12 @@ TEST_F(FaultTest, KilledCoordinatorRestartsOnTheSameDatabaseAndTheSweepCompletes
   ExpectJobsEqualTrain(db, 1, 4, 1200);
 }
 
-// Another writer holds the database's write lock for two seconds mid-sweep: the coordinator
-// says so, acknowledges nothing it could not commit, and the resent batches complete the sweep.
-TEST_F(FaultTest, BusyDatabaseDelaysButLosesNothing) {
-  ASSERT_NO_FATAL_FAILURE(StartLongSweep(1));
-  const std::string& db = db_;
-  auto& coordinator = coordinator_;
-  ASSERT_NE(RunningJobOf(db, "w1", 100, 30s), 0);
-
-  sqlite3* other = nullptr;
-  ASSERT_EQ(sqlite3_open(db.c_str(), &other), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(other, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
-  std::this_thread::sleep_for(2s);
-  sqlite3_exec(other, "COMMIT", nullptr, nullptr, nullptr);
-  sqlite3_close(other);
-
-  ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << coordinator->err();
-  EXPECT_NE(coordinator->err().find("not acknowledging them"), std::string::npos) << coordinator->err();
-  const auto status = test::RunMcsweep({"status", "1", "--coordinator", endpoint_});
-  EXPECT_EQ(status.out.find(" 0 failed commits"), std::string::npos) << status.out;
-  // The lock stalled the coordinator, not the worker: w1 was never declared dead.
-  EXPECT_EQ(coordinator->err().find("missed 3 heartbeats"), std::string::npos);
-  ExpectJobsEqualTrain(db, 1, 4, 1200);
-}
-
-// A worker dies while another process holds the database's write lock: its job cannot be
-// queued again in the store, so the transition waits (status shows it) and nothing starts; once
-// the lock is gone the job is queued, runs on another worker and the sweep completes exactly.
-TEST_F(FaultTest, WorkerLostWhileTheDatabaseIsLockedHasItsJobRunOnceTheLockIsGone) {
+// Another process holds the database's write lock mid-sweep. While it does, the coordinator
+// acknowledges no batch it could not commit (the worker keeps and resends them) and its slow
+// rounds mark no live worker dead. Then the worker is killed: its job cannot be queued again in
+// the store, so the change waits (status shows it) and nothing starts. Once the lock is gone the
+// job is queued, runs on another worker, and the sweep completes exactly.
+TEST_F(FaultTest, LockedDatabaseDelaysButLosesNothingEvenAWorkerLostMeanwhile) {
   db_ = (dir_.path() / "r.db").string();
   // Heartbeats of 1 s: a round that waits for the lock (under 1 s) is not taken for a stall.
   coordinator_ = StartCoordinator(db_, {"--heartbeat-ms", "1000", "--liveness", "3"});
@@ -187,6 +167,12 @@ TEST_F(FaultTest, WorkerLostWhileTheDatabaseIsLockedHasItsJobRunOnceTheLockIsGon
   sqlite3* other = nullptr;
   ASSERT_EQ(sqlite3_open(db_.c_str(), &other), SQLITE_OK);
   ASSERT_EQ(sqlite3_exec(other, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
+  std::this_thread::sleep_for(2500ms);  // w1 runs on; its batches cannot be stored
+  EXPECT_NE(coordinator_->err().find("not acknowledging them"), std::string::npos)
+      << coordinator_->err();
+  EXPECT_EQ(coordinator_->err().find("missed 3 heartbeats"), std::string::npos)
+      << "the coordinator's stall is not the worker's";
+
   w1->Signal(SIGKILL);
   ASSERT_EQ(w1->Wait(5s), -1);
   const auto deadline = std::chrono::steady_clock::now() + 30s;
@@ -203,6 +189,7 @@ TEST_F(FaultTest, WorkerLostWhileTheDatabaseIsLockedHasItsJobRunOnceTheLockIsGon
   const auto status = test::RunMcsweep({"status", "1", "--coordinator", endpoint_});
   EXPECT_NE(status.out.find("1 job state change waiting for the database"), std::string::npos)
       << status.out << status.err;
+  EXPECT_EQ(status.out.find(" 0 failed commits"), std::string::npos) << status.out;
   sqlite3_exec(other, "COMMIT", nullptr, nullptr, nullptr);
   sqlite3_close(other);
 
@@ -212,56 +199,6 @@ TEST_F(FaultTest, WorkerLostWhileTheDatabaseIsLockedHasItsJobRunOnceTheLockIsGon
   EXPECT_EQ(j.attempts, 2);
   EXPECT_EQ(j.worker, "w2");
   ExpectJobsEqualTrain(db_, 1, 4, 1200);
-}
-
-// A worker whose every job fails (here a fake one speaking the protocol) is sent no more work
-// after three failures in a row; the jobs run elsewhere.
-TEST_F(FaultTest, FlappingWorkerIsSentNoMoreWork) {
-  const std::string db = (dir_.path() / "r.db").string();
-  auto coordinator = StartCoordinator(db, {"--heartbeat-ms", "200", "--max-attempts", "5"});
-  ASSERT_FALSE(endpoint_.empty());
-  TransportContext ctx;
-  DealerSocket fake(ctx, "fake");
-  ASSERT_TRUE(fake.Connect(endpoint_).ok());
-  auto heartbeat = [&] {
-    wire::Envelope hb;
-    hb.mutable_heartbeat()->set_slots(1);
-    hb.mutable_heartbeat()->set_worker("fake");
-    fake.Send(EncodeEnvelope(hb));
-  };
-  heartbeat();
-  std::this_thread::sleep_for(200ms);
-  const std::string spec = WriteFile(dir_, "s.yaml", kLongJobs);
-  ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
-
-  int assignments = 0;
-  const auto until = std::chrono::steady_clock::now() + 3s;
-  while (std::chrono::steady_clock::now() < until) {
-    heartbeat();
-    while (auto frame = fake.Receive(100)) {
-      wire::Envelope e;
-      if (!DecodeEnvelope(*frame, &e) || !e.has_assignment()) continue;
-      ++assignments;
-      wire::Envelope done;
-      done.mutable_finished()->set_job_id(e.assignment().job_id());
-      done.mutable_finished()->set_attempt(e.assignment().attempt());
-      done.mutable_finished()->set_ok(false);
-      done.mutable_finished()->set_error("simulated failure");
-      fake.Send(EncodeEnvelope(done));
-    }
-  }
-  EXPECT_EQ(assignments, 3);
-  EXPECT_NE(coordinator->err().find("worker fake: 3 jobs in a row failed; sending it no more work"),
-            std::string::npos)
-      << coordinator->err();
-
-  auto w = StartWorker("w", kWorkerHeartbeats);
-  ASSERT_TRUE(WaitUntilFinished(db, 1, 90s)) << coordinator->err();
-  auto store = Store::Open(db, true);
-  const std::vector<JobResult> jobs = *(*store)->Results(1);
-  for (const JobResult& j : jobs) EXPECT_EQ(j.status, "done");
-  EXPECT_EQ(jobs[0].attempts, 4);  // three failures on the fake, then done on w
-  ExpectJobsEqualTrain(db, 1, 4, 1200);
 }
 
 }  // namespace
