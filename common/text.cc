@@ -1,9 +1,10 @@
 #include "common/text.h"
 
+#include <fmt/format.h>
+
 #include <cerrno>
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 
 namespace mcsweep {
@@ -16,11 +17,7 @@ std::string FormatDouble(double value) {
   return std::string(buf, result.ptr);
 }
 
-std::string FormatDouble17(double value) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.17g", value);
-  return buf;
-}
+std::string FormatDouble17(double value) { return fmt::format("{:.17g}", value); }
 
 std::optional<double> ParseDouble(std::string_view text) {
   text = Trim(text);

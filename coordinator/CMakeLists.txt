@@ -1,5 +1,6 @@
 find_package(SQLite3 REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
 add_library(mcsweep_coordinator
   coordinator.cc
   job_table.cc
@@ -8,4 +9,4 @@ add_library(mcsweep_coordinator
 add_library(mcsweep::coordinator ALIAS mcsweep_coordinator)
 mcsweep_target_defaults(mcsweep_coordinator)
 target_link_libraries(mcsweep_coordinator
-  PUBLIC mcsweep::common mcsweep::proto SQLite::SQLite3 PRIVATE spdlog::spdlog)
+  PUBLIC mcsweep::common mcsweep::proto SQLite::SQLite3 PRIVATE spdlog::spdlog fmt::fmt)

@@ -1,10 +1,10 @@
 #include "coordinator/store.h"
 
+#include <fmt/format.h>
 #include <sqlite3.h>
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <thread>
 
 #include "common/text.h"
@@ -99,9 +99,7 @@ std::string SpecHash(const std::string& text) {
     h ^= c;
     h *= 0x100000001b3ULL;
   }
-  char buf[17];
-  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  return fmt::format("{:016x}", h);
 }
 
 StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path, bool read_only) {
