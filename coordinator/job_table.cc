@@ -81,10 +81,13 @@ size_t JobTable::JobsOn(const std::string& peer) const {
   return it == by_peer_.end() ? 0 : it->second.size();
 }
 
-void JobTable::Transition(Job& job, JobState to) {
+void JobTable::Transition(Job& job, JobState to, bool written) {
   const bool stored_changes = StoredStatus(job.state) != StoredStatus(to);
   job.state = to;
-  if (stored_changes) {
+  if (written) {
+    job.synced = true;
+    pending_.erase(job.def.id);
+  } else if (stored_changes) {
     job.synced = false;
     pending_.insert(job.def.id);
   }
@@ -121,7 +124,7 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
   std::vector<Assignment> out;
   for (size_t k = 0; k < picked.size(); ++k) {
     Job& job = jobs_.at(queue_[picked[k]]);
-    job.state = JobState::kRunning;  // written above
+    Transition(job, JobState::kRunning, /*written=*/true);
     ++job.attempt;
     job.peer = slots[k].first;
     job.worker = slots[k].second;

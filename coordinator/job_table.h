@@ -122,8 +122,9 @@ class JobTable {
 
  private:
   Job* Get(int64_t job_id);
-  // The one place a state changes.
-  void Transition(Job& job, JobState to);
+  // The one place a state changes. A change the store does not hold yet becomes pending, unless
+  // the caller has just `written` it.
+  void Transition(Job& job, JobState to, bool written = false);
   // Failed or lost: queued again while attempts are left, failed (cancelled) otherwise.
   void Retry(Job& job, const std::string& reason);
   void Complete(Job& job);
