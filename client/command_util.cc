@@ -27,6 +27,12 @@ AlgorithmParams RegisteredAlgorithms() {
   return out;
 }
 
+std::map<std::string, std::string> RegisteredEnvironments() {
+  std::map<std::string, std::string> out;
+  for (const TrainerInfo& t : Trainers()) out[t.name] = t.environment;
+  return out;
+}
+
 int DefaultThreads(int requested) {
   if (requested > 0) return requested;
   const unsigned n = std::thread::hardware_concurrency();

@@ -4,6 +4,7 @@
 #ifndef MCSWEEP_CLIENT_COMMAND_UTIL_H_
 #define MCSWEEP_CLIENT_COMMAND_UTIL_H_
 
+#include <map>
 #include <ostream>
 #include <string>
 #include <string_view>
@@ -22,6 +23,9 @@ StatusOr<std::string> ReadSpec(const std::string& path);
 
 // Every registered trainer's parameters, by algorithm name, for sweep validation.
 AlgorithmParams RegisteredAlgorithms();
+
+// Every registered trainer's environment, by algorithm name, for checking workers' claims.
+std::map<std::string, std::string> RegisteredEnvironments();
 
 // `requested` when positive, else the machine's cores (at least 1).
 int DefaultThreads(int requested);

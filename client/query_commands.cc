@@ -26,6 +26,10 @@ std::string LiveLine(const Source::Progress& p) {
       "workers: {} ({} free slots), {:.0f} episodes/s stored, {} messages dropped, {} failed "
       "commits\n",
       p.workers, p.free_slots, p.episodes_per_second, p.dropped, p.store_failures);
+  if (p.invalid_claims > 0) {
+    line += fmt::format("{} false claims from workers rejected (their attempts failed)\n",
+                        p.invalid_claims);
+  }
   if (p.pending_transitions > 0) {
     line += fmt::format(
         "{} job state change{} waiting for the database (busy or unavailable; retried every "

@@ -114,6 +114,7 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   CoordinatorOptions copts;
   copts.max_jobs = options.max_jobs;
   copts.adopt_running = false;  // our worker is new: nothing from the last run is still running
+  copts.environments = RegisteredEnvironments();
   const WorkerOptions wopts = LocalWorker(options);
   EmbeddedService service(**store, algorithms, copts, wopts);
   const Status started = service.Start();

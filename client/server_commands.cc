@@ -98,6 +98,7 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::a
   copts.liveness = options.liveness;
   copts.max_attempts = options.max_attempts;
   copts.security = *security;
+  copts.environments = RegisteredEnvironments();
   Coordinator coordinator(ctx, **store, RegisteredAlgorithms(), copts);
   for (const std::string& endpoint : options.bind) {
     auto bound = coordinator.Bind(endpoint);

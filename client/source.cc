@@ -40,6 +40,7 @@ StatusOr<Source::Progress> Source::GetProgress(int64_t sweep_id) {
   out.dropped = r.dropped_messages();
   out.store_failures = r.store_failures();
   out.pending_transitions = r.pending_transitions();
+  out.invalid_claims = r.invalid_claims();
   out.episodes_per_second = r.episodes_per_second();
   return out;
 }

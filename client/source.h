@@ -28,7 +28,7 @@ class Source {
     std::vector<SweepCounts> sweeps;
     bool live = false;  // the fields below are known (from a coordinator)
     int64_t workers = 0, free_slots = 0, dropped = 0, store_failures = 0;
-    int64_t pending_transitions = 0;
+    int64_t pending_transitions = 0, invalid_claims = 0;
     double episodes_per_second = 0;
   };
   // Counts of `sweep_id` (0: every sweep). NotFound for an unknown sweep.

@@ -1,5 +1,6 @@
 #include "coordinator/coordinator.h"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -92,18 +93,48 @@ void Coordinator::Receive(int poll_ms, std::vector<Message>* batches,
   }
 }
 
+EpisodeBounds Coordinator::BoundsOf(const Job& job) const {
+  const auto env = options_.environments.find(job.def.algorithm);
+  return {env == options_.environments.end() ? "" : env->second, job.def.episodes,
+          job.max_steps};
+}
+
+void Coordinator::RejectClaim(const RouterMessage& m, int64_t job_id, const Status& why) {
+  ++invalid_claims_;
+  ++dropped_;
+  WorkerInfo& w = workers_[m.peer];
+  spdlog::warn("worker {}: job {}: {}; dropped, and the attempt failed", w.name, job_id,
+               why.message());
+  if (++w.invalid_claims >= options_.flap_failures && !w.flapping) {
+    w.flapping = true;
+    spdlog::warn("worker {}: {} false claims; sending it no more work", w.name, w.invalid_claims);
+  }
+  jobs_.Fail(job_id, "invalid results from worker " + w.name + ": " + why.message());
+  wire::Envelope stop;
+  stop.mutable_stop_job()->set_job_id(job_id);
+  socket_.Send(m.peer, false, EncodeEnvelope(stop));
+}
+
 void Coordinator::StoreBatches(const std::vector<Message>& batches) {
-  std::vector<const wire::EpisodeBatch*> accepted;
+  std::vector<std::pair<int64_t, std::vector<EpisodeResult>>> accepted;  // (job, rows)
   for (const auto& [m, e] : batches) {
     const wire::EpisodeBatch& b = e.batch();
-    if (jobs_.RunsOn(b.job_id(), m.peer, b.attempt())) {
-      accepted.push_back(&b);
-    } else {
+    if (auto w = workers_.find(m.peer); w != workers_.end()) w->second.last_seen = clock_();
+    if (!jobs_.RunsOn(b.job_id(), m.peer, b.attempt())) {
       // From an attempt that is over (or never was): nothing is stored, but the ack lets the
       // worker forget it.
       ++dropped_;
+      continue;
     }
-    if (auto w = workers_.find(m.peer); w != workers_.end()) w->second.last_seen = clock_();
+    std::vector<EpisodeResult> rows;
+    rows.reserve(static_cast<size_t>(b.episodes_size()));
+    for (const wire::Episode& ep : b.episodes()) rows.push_back(FromWire(ep));
+    const Status claim = CheckBatchClaim(BoundsOf(*jobs_.Find(b.job_id())), rows);
+    if (!claim.ok()) {
+      RejectClaim(m, b.job_id(), claim);
+      continue;
+    }
+    accepted.emplace_back(b.job_id(), std::move(rows));
   }
   std::vector<int64_t> inserted(accepted.size(), 0);
   if (!accepted.empty()) {
@@ -112,10 +143,7 @@ void Coordinator::StoreBatches(const std::vector<Message>& batches) {
     // unstored is ever acknowledged.
     Status s = store_.Begin();
     for (size_t i = 0; i < accepted.size() && s.ok(); ++i) {
-      std::vector<EpisodeResult> rows;
-      rows.reserve(static_cast<size_t>(accepted[i]->episodes_size()));
-      for (const wire::Episode& ep : accepted[i]->episodes()) rows.push_back(FromWire(ep));
-      auto n = store_.InsertEpisodes(accepted[i]->job_id(), rows);
+      auto n = store_.InsertEpisodes(accepted[i].first, accepted[i].second);
       if (n.ok()) {
         inserted[i] = *n;
       } else {
@@ -135,7 +163,7 @@ void Coordinator::StoreBatches(const std::vector<Message>& batches) {
   int64_t total = 0;
   for (size_t i = 0; i < accepted.size(); ++i) {
     total += inserted[i];
-    jobs_.EpisodesStored(accepted[i]->job_id(), inserted[i]);
+    jobs_.EpisodesStored(accepted[i].first, inserted[i]);
   }
   stored_.emplace_back(clock_(), total);
   // Every batch is acknowledged, stale ones too: the ack lets the worker forget them. Except a
@@ -240,6 +268,7 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   r->set_dropped_messages(dropped_);
   r->set_store_failures(store_failures_);
   r->set_pending_transitions(static_cast<int64_t>(jobs_.pending()));
+  r->set_invalid_claims(invalid_claims_);
   Reply(m, reply);
 }
 
@@ -261,7 +290,7 @@ void Coordinator::OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& 
   constexpr int64_t kMaxPage = 20000;  // about 1.2 MB, well under the frame limit
   const int64_t limit = q.limit() <= 0 ? kMaxPage : std::min<int64_t>(q.limit(), kMaxPage);
   auto rows = store_.EpisodesPage(q.job_id(), q.from_episode(), limit);
-  if (!rows.ok()) return ReplyError(m, wire::Error::INTERNAL, rows.status().message());
+  if (!rows.ok()) return ReplyQueryError(m, rows.status());
   wire::Envelope reply;
   wire::EpisodesReply* r = reply.mutable_episodes_reply();
   r->set_job_id(q.job_id());
@@ -272,6 +301,9 @@ void Coordinator::OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& 
 }
 
 void Coordinator::OnCancel(const RouterMessage& m, const wire::CancelSweep& c) {
+  if (const Status known = store_.CheckSweep(c.sweep_id()); !known.ok()) {
+    return ReplyQueryError(m, known);
+  }
   int64_t cancelled = 0;
   const auto to_stop = jobs_.CancelSweep(c.sweep_id(), &cancelled);
   for (const auto& [id, peer] : to_stop) {
@@ -315,6 +347,17 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
   if (!jobs_.RunsOn(f.job_id(), m.peer, f.attempt()) || job->state != JobState::kRunning) {
     ++dropped_;
     return;
+  }
+  // Done means all its episodes, or fewer when it was told to stop.
+  if (f.ok() && !f.stopped() && f.episodes() != job->def.episodes) {
+    return RejectClaim(m, f.job_id(),
+                       Status::InvalidArgument(fmt::format(
+                           "claims it finished after {} episodes; the job has {}", f.episodes(),
+                           job->def.episodes)));
+  }
+  if (f.ok() && f.stopped() && !job->cancel_requested) {
+    return RejectClaim(m, f.job_id(),
+                       Status::InvalidArgument("claims it was stopped; nobody stopped it"));
   }
   // A running job's worker is always registered: losing a worker takes its jobs back.
   WorkerInfo& worker = workers_.at(m.peer);

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "common/claims.h"
 #include "common/status.h"
 #include "common/sweep_spec.h"
 #include "common/transport.h"
@@ -37,6 +38,9 @@ struct CoordinatorOptions {
   int flap_failures = 3;            // jobs failing in a row before a worker gets no more
   bool adopt_running = true;        // after a restart, wait for workers to take their jobs back
   ServerSecurity security;          // CURVE: the coordinator's keys and the allowed peers
+  // Each algorithm's environment, whose rules episode claims are checked against (an algorithm
+  // not named here gets the checks every environment shares).
+  std::map<std::string, std::string> environments;
 };
 
 // Seconds since the Unix epoch.
@@ -70,6 +74,7 @@ class Coordinator {
   int64_t dropped_messages() const { return dropped_; }
   // Rounds whose episode batches could not be stored (and were not acknowledged).
   int64_t store_failures() const { return store_failures_; }
+  int64_t invalid_claims() const { return invalid_claims_; }
   size_t live_workers() const { return workers_.size(); }
 
  private:
@@ -78,7 +83,8 @@ class Coordinator {
     int slots = 0;
     double last_seen = 0;
     int failures_in_a_row = 0;
-    bool flapping = false;  // its jobs keep failing: it gets no more work
+    int invalid_claims = 0;
+    bool flapping = false;  // its jobs keep failing, or its claims are false: no more work
   };
   using Message = std::pair<RouterMessage, wire::Envelope>;
 
@@ -101,6 +107,10 @@ class Coordinator {
   // Workers silent past their liveness lose their jobs; leases that ended are queued again;
   // our own heartbeat goes out.
   void CheckLiveness();
+  // What a worker sent cannot be true: dropped and counted, the job's attempt failed and stopped,
+  // the worker flapping once it happens flap_failures times.
+  void RejectClaim(const RouterMessage& m, int64_t job_id, const Status& why);
+  EpisodeBounds BoundsOf(const Job& job) const;
   // Writes the round's transitions; true when nothing is left pending.
   bool FlushTransitions();
   void Dispatch();
@@ -117,6 +127,7 @@ class Coordinator {
   std::map<std::string, WorkerInfo> workers_;  // by routing id
   int64_t dropped_ = 0;
   int64_t store_failures_ = 0;
+  int64_t invalid_claims_ = 0;
   bool flush_failing_ = false;
   double last_heartbeat_sent_ = 0;
   double last_liveness_check_ = 0;

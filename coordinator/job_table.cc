@@ -2,6 +2,9 @@
 
 #include <algorithm>
 
+#include "common/params.h"
+#include "common/text.h"
+
 namespace mcsweep {
 
 std::string_view StoredStatus(JobState state) {
@@ -29,6 +32,9 @@ namespace {
 Job FromRecord(const JobRecord& r) {
   Job job;
   job.def = r.job;
+  if (const auto limit = ParseInt(ParamText(r.job.params_json, "max_steps"))) {
+    job.max_steps = *limit;
+  }
   job.episodes_stored = r.episodes_stored;
   job.attempt = static_cast<int>(r.attempts);
   return job;
@@ -201,6 +207,12 @@ void JobTable::Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped,
   job->stopped = stopped;
   if (job->episodes_stored >= episodes) return Complete(*job);
   Transition(*job, JobState::kFinishing);
+}
+
+void JobTable::Fail(int64_t job_id, const std::string& reason) {
+  Job* job = Get(job_id);
+  if (job == nullptr || job->peer.empty()) return;
+  if (job->state == JobState::kRunning || job->state == JobState::kFinishing) Retry(*job, reason);
 }
 
 void JobTable::LoseWorker(const std::string& peer, const std::string& reason) {

@@ -23,6 +23,7 @@
 #define MCSWEEP_COORDINATOR_JOB_TABLE_H_
 
 #include <cstdint>
+#include <climits>
 #include <deque>
 #include <functional>
 #include <map>
@@ -47,6 +48,7 @@ bool IsFinal(JobState state);
 
 struct Job {
   JobDefinition def;
+  int64_t max_steps = INT64_MAX;  // its step limit (from def.params_json), for checking claims
   int64_t episodes_stored = 0;
 
   JobState state = JobState::kQueued;
@@ -97,6 +99,9 @@ class JobTable {
   // stored, finishing until then. Not ok: queued again while attempts are left and its sweep
   // was not cancelled; failed (cancelled) otherwise.
   void Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped, const std::string& error);
+  // The running (or finishing) job's attempt is void, as a failure with `reason`: what its worker
+  // claimed could not be true.
+  void Fail(int64_t job_id, const std::string& reason);
   // The worker is gone: each of its jobs as a failure with `reason`.
   void LoseWorker(const std::string& peer, const std::string& reason);
   // The sweep is cancelled: its queued and leased jobs become cancelled, its running ones are

@@ -447,6 +447,16 @@ StatusOr<std::vector<JobResult>> Store::Results(
   return out;
 }
 
+Status Store::CheckSweep(int64_t sweep_id) {
+  Stmt s(db_, "SELECT 1 FROM sweeps WHERE id = ?");
+  if (!s.ok()) return Error("find sweep");
+  s.Int(1, sweep_id);
+  const int rc = s.Step();
+  if (rc == SQLITE_ROW) return Status::Ok();
+  if (rc == SQLITE_DONE) return Status::NotFound("no sweep " + std::to_string(sweep_id));
+  return Error("find sweep");
+}
+
 StatusOr<std::vector<EpisodeResult>> Store::Episodes(int64_t job_id) {
   return EpisodesPage(job_id, 0, INT64_MAX);
 }
@@ -471,6 +481,11 @@ StatusOr<std::vector<EpisodeResult>> Store::EpisodesPage(int64_t job_id, int64_t
     r.seconds = s.ColReal(5);
     r.eval_reward = s.ColReal(6);
     out.push_back(r);
+  }
+  if (out.empty()) {
+    Stmt exists(db_, "SELECT 1 FROM jobs WHERE id = ?");
+    exists.Int(1, job_id);
+    if (exists.Step() != SQLITE_ROW) return Status::NotFound("no job " + std::to_string(job_id));
   }
   return out;
 }

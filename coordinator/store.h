@@ -102,9 +102,12 @@ class Store {
   // keys and values go to SQLite as bound parameters.
   StatusOr<std::vector<JobResult>> Results(
       int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {});
+  // OK when the sweep exists; NotFound ("no sweep N") otherwise.
+  Status CheckSweep(int64_t sweep_id);
   // Every episode of a job, in order.
   StatusOr<std::vector<EpisodeResult>> Episodes(int64_t job_id);
-  // Up to `limit` episodes of a job from episode `from` on, in order.
+  // Up to `limit` episodes of a job from episode `from` on, in order. NotFound for an unknown
+  // job.
   StatusOr<std::vector<EpisodeResult>> EpisodesPage(int64_t job_id, int64_t from, int64_t limit);
 
   // For tests: `fail(operation)` is asked before every write call ("begin", "commit",

@@ -15,6 +15,7 @@ if(MCSWEEP_BUILD_TESTS)
   endfunction()
 
   mcsweep_test(common_test
+    common/claims_test.cc
     common/param_binding_test.cc
     common/params_test.cc
     common/rng_test.cc

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <functional>
 #include <memory>
 #include <set>
 #include <string>
@@ -56,8 +58,9 @@ class FakeWorker {
     }
     Send(e);
   }
-  // Episodes [from, from + count) of the job, as one batch.
-  void Batch(int64_t job, int attempt, int64_t from, int64_t count) {
+  // Episodes [from, from + count) of the job, as one batch; `forge` changes them first.
+  void Batch(int64_t job, int attempt, int64_t from, int64_t count,
+             const std::function<void(wire::Episode*)>& forge = nullptr) {
     wire::Envelope e;
     wire::EpisodeBatch* b = e.mutable_batch();
     b->set_job_id(job);
@@ -65,9 +68,13 @@ class FakeWorker {
     b->set_batch_seq(++seq_);
     for (int64_t i = from; i < from + count; ++i) {
       wire::Episode* ep = b->add_episodes();
+      // As MountainCar-v0 has it: cut at the step limit (100), -1 a step.
       ep->set_episode(i);
-      ep->set_total_reward(-100.0 - static_cast<double>(i));
-      ep->set_steps(100 + i);
+      ep->set_total_reward(-100.0);
+      ep->set_steps(100);
+      ep->set_epsilon(std::nan(""));      // none applies
+      ep->set_eval_reward(std::nan(""));  // no evaluation ran
+      if (forge) forge(ep);
     }
     Send(e);
   }
@@ -142,6 +149,7 @@ class JobLifecycleTest : public ::testing::Test {
     options.liveness = 3;  // a worker silent for 3 s is lost; a lease lasts 6 s
     options.max_attempts = 3;
     options.flap_failures = 3;
+    options.environments = {{"qlearning", "MountainCar-v0"}};
     auto c = std::make_unique<Coordinator>(ctx_, *store_, Algorithms(), options,
                                            [this] { return now_; });
     endpoint_ = "inproc://job-lifecycle-test-" + std::to_string(++incarnation_);
@@ -486,6 +494,96 @@ TEST_F(JobLifecycleTest, JobFinishedOfALeasedJobCompletesItOnceTakenBack) {
   EXPECT_EQ(w->Drain().acks.size(), 2u);
   EXPECT_EQ(Stored(1), "done");
   EXPECT_EQ(StoredAttempts(1), 1) << "not run again";
+}
+
+// "Anything bad -> Error": ids that do not exist are NOT_FOUND, a job without episodes yet is an
+// empty last page.
+TEST_F(JobLifecycleTest, UnknownJobsAndSweepsAreNotFound) {
+  Submit();
+  wire::Envelope episodes;
+  episodes.mutable_episodes_query()->set_job_id(999);
+  wire::Envelope reply = Ask(episodes);
+  EXPECT_EQ(reply.error().code(), wire::Error::NOT_FOUND);
+  EXPECT_EQ(reply.error().message(), "no job 999");
+  episodes.mutable_episodes_query()->set_job_id(1);
+  reply = Ask(episodes);
+  ASSERT_TRUE(reply.has_episodes_reply()) << reply.DebugString();
+  EXPECT_EQ(reply.episodes_reply().episodes_size(), 0);
+  EXPECT_EQ(reply.episodes_reply().next_episode(), -1);
+  wire::Envelope cancel;
+  cancel.mutable_cancel()->set_sweep_id(777);
+  reply = Ask(cancel);
+  EXPECT_EQ(reply.error().code(), wire::Error::NOT_FOUND);
+  EXPECT_EQ(reply.error().message(), "no sweep 777");
+  EXPECT_EQ(Stored(1), "queued");  // nothing else was touched
+}
+
+// What a worker claims is checked against what the coordinator knows: a false claim is never
+// stored, its attempt fails (the job runs again), the worker is told to stop it; three make the
+// worker flapping.
+TEST_F(JobLifecycleTest, FalseClaimsAreDroppedFailTheirAttemptAndMakeTheWorkerFlap) {
+  Submit(std::string(kTwoJobs) + "seeds: [1, 2]\n");  // 4 jobs
+  auto liar = Worker("liar");
+  auto a = Join(*liar).at(0);
+  const std::vector<std::function<void()>> lies = {
+      [&] { liar->Batch(a.job_id(), a.attempt(), 0, 1, [](wire::Episode* e) { e->set_episode(-5); }); },
+      [&] {
+        liar->Batch(a.job_id(), a.attempt(), 0, 1,
+                    [](wire::Episode* e) { e->set_episode(int64_t{1} << 62); });
+      },
+      [&] {
+        liar->Batch(a.job_id(), a.attempt(), 0, 1,
+                    [](wire::Episode* e) { e->set_total_reward(-3); });  // forged, 100 steps
+      },
+  };
+  for (size_t i = 0; i < lies.size(); ++i) {
+    const int64_t job = a.job_id();
+    lies[i]();
+    Round();
+    const auto in = liar->Drain();
+    EXPECT_EQ(store_->GetJob(job)->episodes_stored, 0) << "lie " << i;
+    EXPECT_EQ(in.stops, std::vector<int64_t>{job}) << "lie " << i;
+    EXPECT_EQ(in.acks.size(), 1u) << "the worker may forget the batch";
+    EXPECT_EQ(coordinator_->invalid_claims(), static_cast<int64_t>(i + 1));
+    if (i + 1 < lies.size()) {
+      ASSERT_EQ(in.assignments.size(), 1u) << "lie " << i;
+      a = in.assignments[0];
+      EXPECT_EQ(a.job_id(), job) << "the job runs again";
+    } else {
+      EXPECT_TRUE(in.assignments.empty()) << "three false claims: the liar is flapping";
+    }
+  }
+  EXPECT_EQ(StoredAttempts(1), 3);
+  EXPECT_EQ(Stored(1), "failed");
+  EXPECT_NE(store_->Results(1)->at(0).error.find("invalid results from worker liar: episode 0: "
+                                                 "total reward -3 is not minus its 100 steps"),
+            std::string::npos);
+  EXPECT_EQ(Status().invalid_claims(), 3);
+}
+
+TEST_F(JobLifecycleTest, JobFinishedShortOfItsEpisodesIsAFalseClaimNotDone) {
+  Submit();
+  auto w = Worker("w1");
+  const auto a = Join(*w).at(0);
+  w->Finished(1, a.attempt(), true, 0);  // "done", with nothing to show for it
+  Round();
+  auto in = w->Drain();
+  EXPECT_EQ(Stored(1), "running");  // again, as attempt 2, on the same (one-slot) worker
+  ASSERT_EQ(in.assignments.size(), 1u);
+  EXPECT_EQ(in.assignments[0].attempt(), 2);
+  EXPECT_EQ(coordinator_->invalid_claims(), 1);
+  // Nor "stopped" when nobody stopped it.
+  w->Batch(1, 2, 0, 1);
+  w->Finished(1, 2, true, 1, /*stopped=*/true);
+  Round();
+  in = w->Drain();
+  EXPECT_EQ(coordinator_->invalid_claims(), 2);
+  ASSERT_EQ(in.assignments.size(), 1u);
+  EXPECT_EQ(in.assignments[0].attempt(), 3);
+  // The honest attempt completes it.
+  w->RunToTheEnd(in.assignments[0]);
+  Round();
+  EXPECT_EQ(Stored(1), "done");
 }
 
 // A batch whose insert fails is not acknowledged; the worker's resend is stored.

@@ -173,6 +173,10 @@ TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
   ASSERT_TRUE(WaitUntilFinished(db, 1, 20s));
   auto store = Store::Open(db, true);
   EXPECT_EQ((*(*store)->Counts(1))[0].cancelled, 4);
+  // A sweep that does not exist is bad input, not a cancel of nothing.
+  const auto unknown = RunMcsweep({"cancel", "777", "--coordinator", endpoint_});
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.err.find("no sweep 777"), std::string::npos) << unknown.err;
 }
 
 TEST(CoordinatorCommandTest, RefusesToListenOffLoopbackWithoutInsecure) {

@@ -1,0 +1,78 @@
+#include "common/claims.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace mcsweep {
+namespace {
+
+constexpr const char* kDiscrete = "MountainCar-v0";
+constexpr const char* kContinuous = "MountainCarContinuous-v0";
+// Gymnasium's time limits, at which greedy evaluations are cut.
+constexpr double kDiscreteEvalSteps = 200;
+constexpr double kGoalReward = 100;
+
+Status Bad(const EpisodeResult& e, const std::string& what) {
+  return Status::InvalidArgument(fmt::format("episode {}: {}", e.episode, what));
+}
+
+Status CheckDiscrete(const EpisodeBounds& b, const EpisodeResult& e) {
+  if (e.total_reward != -static_cast<double>(e.steps)) {
+    return Bad(e, fmt::format("total reward {} is not minus its {} steps", e.total_reward,
+                              e.steps));
+  }
+  if (!std::isnan(e.eval_reward) && !(e.eval_reward >= -kDiscreteEvalSteps && e.eval_reward <= -1)) {
+    return Bad(e, fmt::format("evaluation reward {} outside [-200, -1]", e.eval_reward));
+  }
+  (void)b;
+  return Status::Ok();
+}
+
+Status CheckContinuous(const EpisodeResult& e) {
+  const double most = e.reached_goal ? kGoalReward : 0;
+  if (!(e.total_reward <= most)) {
+    return Bad(e, fmt::format("total reward {} above {}, the most it can be{}", e.total_reward,
+                              most, e.reached_goal ? "" : " without the goal"));
+  }
+  if (!std::isnan(e.eval_reward) && !(e.eval_reward <= kGoalReward)) {
+    return Bad(e, fmt::format("evaluation reward {} above 100", e.eval_reward));
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status CheckEpisodeClaim(const EpisodeBounds& b, const EpisodeResult& e) {
+  if (e.episode < 0 || e.episode >= b.episodes) {
+    return Bad(e, fmt::format("index outside [0, {})", b.episodes));
+  }
+  if (e.steps < 1 || e.steps > b.max_steps) {
+    return Bad(e, fmt::format("{} steps outside [1, {}]", e.steps, b.max_steps));
+  }
+  if (!e.reached_goal && e.steps != b.max_steps) {
+    return Bad(e, fmt::format("ended after {} steps without the goal or the step limit {}",
+                              e.steps, b.max_steps));
+  }
+  if (!std::isfinite(e.total_reward)) return Bad(e, "total reward not finite");
+  if (!(e.seconds >= 0) || !std::isfinite(e.seconds)) return Bad(e, "seconds not a time");
+  if (!std::isnan(e.epsilon) && !(e.epsilon >= 0 && e.epsilon <= 1)) {
+    return Bad(e, fmt::format("epsilon {} outside [0, 1]", e.epsilon));
+  }
+  if (std::isinf(e.eval_reward)) return Bad(e, "evaluation reward not finite");
+  if (b.environment == kDiscrete) return CheckDiscrete(b, e);
+  if (b.environment == kContinuous) return CheckContinuous(e);
+  return Status::Ok();
+}
+
+Status CheckBatchClaim(const EpisodeBounds& bounds, const std::vector<EpisodeResult>& batch) {
+  for (size_t i = 0; i < batch.size(); ++i) {
+    if (i > 0 && batch[i].episode != batch[i - 1].episode + 1) {
+      return Bad(batch[i], fmt::format("follows episode {} in its batch", batch[i - 1].episode));
+    }
+    MCSWEEP_RETURN_IF_ERROR(CheckEpisodeClaim(bounds, batch[i]));
+  }
+  return Status::Ok();
+}
+
+}  // namespace mcsweep

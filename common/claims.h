@@ -1,0 +1,33 @@
+// What a worker may claim about a job's episodes, checked against what the coordinator knows:
+// the job's episode count and step limit, and the rules of its environment. MountainCar-v0
+// charges -1 a step, so an episode's total reward is minus its steps, and an episode that did not
+// reach the goal was cut by the step limit; MountainCarContinuous-v0 pays at most 100 for the
+// goal and charges for every action. A claim outside these is a bug or a lie: never stored.
+// Pure functions, safe from any thread.
+#ifndef MCSWEEP_COMMON_CLAIMS_H_
+#define MCSWEEP_COMMON_CLAIMS_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/records.h"
+#include "common/status.h"
+
+namespace mcsweep {
+
+struct EpisodeBounds {
+  std::string environment;  // "MountainCar-v0", "MountainCarContinuous-v0"; "": rules unknown
+  int64_t episodes = 0;     // the job's episodes: indices lie in [0, episodes)
+  int64_t max_steps = 0;    // the job's step limit
+};
+
+// OK, or InvalidArgument saying which field of which episode breaks which rule.
+Status CheckEpisodeClaim(const EpisodeBounds& bounds, const EpisodeResult& e);
+
+// Every episode of a batch, and their indices one after another in order.
+Status CheckBatchClaim(const EpisodeBounds& bounds, const std::vector<EpisodeResult>& batch);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COMMON_CLAIMS_H_
