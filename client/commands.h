@@ -63,8 +63,10 @@ struct CoordinatorCommandOptions {
   int liveness = 3;
   int max_attempts = 3;
   bool insecure = false;                 // allow binding off loopback without authentication
-  std::string curve_secret;              // our .key: turns CURVE on
-  std::vector<std::string> curve_allow;  // .pub files of the workers and clients let in
+  std::string curve_secret;                // our .key: turns CURVE on
+  std::vector<std::string> curve_workers;  // .pub files of the workers let in (they run jobs)
+  std::vector<std::string> curve_clients;  // .pub files of the clients (submit and query)
+  std::vector<std::string> curve_allow;    // no longer taken: the keys are given by role
 };
 int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::atomic<bool>& stop,
                           std::ostream& out, std::ostream& err);

@@ -128,8 +128,13 @@ Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o)
   cmd->add_option("--max-jobs", o.max_jobs, "largest sweep accepted")->capture_default_str();
   cmd->add_flag("--insecure", o.insecure, "allow a non-loopback --bind without authentication");
   cmd->add_option("--curve-secret", o.curve_secret,
-                  "our .key from mcsweep keygen: only --curve-allow keys get in");
-  cmd->add_option("--curve-allow", o.curve_allow, ".pub files of allowed peers");
+                  "our .key from mcsweep keygen: only the keys below get in");
+  cmd->add_option("--curve-workers", o.curve_workers,
+                  ".pub files of the workers (they run jobs and nothing else)");
+  cmd->add_option("--curve-clients", o.curve_clients,
+                  ".pub files of the clients (submit, status, results, cancel, report)");
+  cmd->add_option("--curve-allow", o.curve_allow, "no longer taken: keys are given by role")
+      ->group("");
   cmd->add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval")
       ->capture_default_str()
       ->check(CLI::Range(10, 600000));

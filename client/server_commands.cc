@@ -13,11 +13,35 @@ namespace mcsweep {
 namespace {
 
 // The coordinator's CURVE keys and allow-list from its options (disabled without a secret).
+// Reads each of `paths` (.pub files) into `allowed` with `role`; a key given for both roles is
+// an error.
+Status AllowKeys(const std::vector<std::string>& paths, PeerRole role, const char* option,
+                 std::map<std::string, PeerRole>* allowed) {
+  for (const std::string& path : paths) {
+    auto key = ReadKeyFile(path);
+    if (!key.ok()) return key.status().WithContext(option);
+    const auto [it, fresh] = allowed->emplace(key->public_key, role);
+    if (!fresh && it->second != role) {
+      return Status::InvalidArgument(std::string(option) + " " + path +
+                                     ": this key is also given as a " +
+                                     std::string(PeerRoleName(it->second)) +
+                                     "'s; a key has one role");
+    }
+  }
+  return Status::Ok();
+}
+
 StatusOr<ServerSecurity> LoadServerSecurity(const CoordinatorCommandOptions& options) {
   ServerSecurity security;
+  if (!options.curve_allow.empty()) {
+    return Status::InvalidArgument(
+        "--curve-allow: keys are given by role now: --curve-workers worker.pub ... for the "
+        "workers, --curve-clients client.pub ... for submit, status and the other clients");
+  }
   if (options.curve_secret.empty()) {
-    if (!options.curve_allow.empty()) {
-      return Status::InvalidArgument("--curve-allow needs --curve-secret (our .key)");
+    if (!options.curve_workers.empty() || !options.curve_clients.empty()) {
+      return Status::InvalidArgument(
+          "--curve-workers and --curve-clients need --curve-secret (our .key)");
     }
     return security;
   }
@@ -28,11 +52,10 @@ StatusOr<ServerSecurity> LoadServerSecurity(const CoordinatorCommandOptions& opt
                                    ": no secret key (give the .key file)");
   }
   security.keys = *keys;
-  for (const std::string& path : options.curve_allow) {
-    auto allowed = ReadKeyFile(path);
-    if (!allowed.ok()) return allowed.status().WithContext("--curve-allow");
-    security.allowed.insert(allowed->public_key);
-  }
+  MCSWEEP_RETURN_IF_ERROR(
+      AllowKeys(options.curve_workers, PeerRole::kWorker, "--curve-workers", &security.allowed));
+  MCSWEEP_RETURN_IF_ERROR(
+      AllowKeys(options.curve_clients, PeerRole::kClient, "--curve-clients", &security.allowed));
   return security;
 }
 
@@ -44,8 +67,9 @@ Status CheckBindEndpoints(const CoordinatorCommandOptions& options,
       return Status::InvalidArgument(
           "--bind " + endpoint +
           ": refusing to listen off loopback without authentication. Give keys "
-          "(--curve-secret coordinator.key --curve-allow worker.pub ..., made by "
-          "mcsweep keygen), or pass --insecure on a network you trust.");
+          "(--curve-secret coordinator.key --curve-workers worker.pub --curve-clients "
+          "client.pub ..., made by mcsweep keygen), or pass --insecure on a network you "
+          "trust.");
     }
   }
   return Status::Ok();

@@ -54,8 +54,27 @@ StatusOr<CurveKeyPair> ReadKeyFile(const std::string& path) {
   return keys;
 }
 
+std::string_view PeerRoleName(PeerRole role) {
+  switch (role) {
+    case PeerRole::kWorker: return "worker";
+    case PeerRole::kClient: return "client";
+    case PeerRole::kAny: break;
+  }
+  return "any";
+}
+
+namespace {
+
+PeerRole RoleFromUserId(std::string_view user_id) {
+  if (user_id == "worker") return PeerRole::kWorker;
+  if (user_id == "client") return PeerRole::kClient;
+  return PeerRole::kAny;
+}
+
+}  // namespace
+
 ZapAuthenticator::ZapAuthenticator(
-    TransportContext& ctx, std::set<std::string> allowed,
+    TransportContext& ctx, std::map<std::string, PeerRole> allowed,
     std::function<void(const std::string&, const std::string&)> on_denied)
     : allowed_(std::move(allowed)),
       on_denied_(std::move(on_denied)),
@@ -89,12 +108,14 @@ void ZapAuthenticator::Serve(zmq::socket_t& socket) {
       // A REP socket must answer every request before it can take the next one, so even a
       // malformed request (fewer frames than ZAP's) gets a refusal.
       bool ok = false;
-      std::string key_text;
+      std::string key_text, user_id;
       if (frames.size() >= 7 && frames[5].to_string() == "CURVE" && frames[6].size() == 32) {
         char z85[41] = {};
         zmq_z85_encode(z85, static_cast<const uint8_t*>(frames[6].data()), 32);
         key_text = z85;
-        ok = allowed_.count(key_text) > 0;
+        const auto it = allowed_.find(key_text);
+        ok = it != allowed_.end() && it->second != PeerRole::kAny;
+        if (ok) user_id = std::string(PeerRoleName(it->second));
       }
       if (!ok) {
         denied_.fetch_add(1);
@@ -112,7 +133,7 @@ void ZapAuthenticator::Serve(zmq::socket_t& socket) {
       socket.send(zmq::buffer(std::string(ok ? "200" : "400")), zmq::send_flags::sndmore);
       socket.send(zmq::buffer(std::string(ok ? "OK" : "key not allowed")),
                   zmq::send_flags::sndmore);
-      socket.send(zmq::buffer(key_text), zmq::send_flags::sndmore);
+      socket.send(zmq::buffer(user_id), zmq::send_flags::sndmore);  // the role, on every message
       socket.send(zmq::message_t(), zmq::send_flags::none);
     } catch (const zmq::error_t&) {
       if (stop_.load()) return;
@@ -203,6 +224,11 @@ std::optional<RouterMessage> RouterSocket::Receive() {
   }
   RouterMessage m;
   m.peer = frames[0].to_string();
+  // Set by the ZAP handler for a CURVE connection; absent (an error here) on plain ones.
+  try {
+    if (const char* user_id = frames.back().gets("User-Id")) m.role = RoleFromUserId(user_id);
+  } catch (const zmq::error_t&) {
+  }
   if (frames.size() == 2) {
     m.payload = frames[1].to_string();
   } else if (frames.size() == 3 && frames[1].size() == 0) {

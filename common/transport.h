@@ -7,10 +7,12 @@
 
 #include <atomic>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <thread>
 
 #include "common/status.h"
@@ -38,10 +40,16 @@ Status WriteKeyFiles(const std::string& base, const CurveKeyPair& keys);
 // Reads a .key or .pub file. InvalidArgument naming the file when it is not one.
 StatusOr<CurveKeyPair> ReadKeyFile(const std::string& path);
 
-// The coordinator's side: its key pair and the public keys it lets in. Disabled when empty.
+// What a peer may do, by its key: run jobs (a worker) or submit and query sweeps (a client).
+// kAny when the transport has no authentication (loopback, inproc, --insecure).
+enum class PeerRole { kAny, kWorker, kClient };
+std::string_view PeerRoleName(PeerRole role);
+
+// The coordinator's side: its key pair and the public keys it lets in, each with its role.
+// Disabled when empty.
 struct ServerSecurity {
   CurveKeyPair keys;
-  std::set<std::string> allowed;  // Z85 public keys of workers and clients
+  std::map<std::string, PeerRole> allowed;  // Z85 public key -> kWorker or kClient
   bool enabled() const { return !keys.secret_key.empty(); }
 };
 
@@ -63,11 +71,13 @@ class TransportContext {
 };
 
 // The ZAP handler (ZeroMQ's authentication protocol) of one context: answers every CURVE
-// handshake on that context, letting in only `allowed` keys. Runs its own thread until destroyed;
-// `on_denied` is called from that thread with the refused key and the peer's address.
+// handshake on that context, letting in only `allowed` keys, and names each connection's role as
+// its user id ("worker" or "client"), which every message it sends then carries. Runs its own
+// thread until destroyed; `on_denied` is called from that thread with the refused key and the
+// peer's address.
 class ZapAuthenticator {
  public:
-  ZapAuthenticator(TransportContext& ctx, std::set<std::string> allowed,
+  ZapAuthenticator(TransportContext& ctx, std::map<std::string, PeerRole> allowed,
                    std::function<void(const std::string& key, const std::string& address)>
                        on_denied);
   ~ZapAuthenticator();
@@ -75,7 +85,7 @@ class ZapAuthenticator {
 
  private:
   void Serve(zmq::socket_t& socket);
-  std::set<std::string> allowed_;
+  std::map<std::string, PeerRole> allowed_;
   std::function<void(const std::string&, const std::string&)> on_denied_;
   std::atomic<bool> stop_{false};
   std::atomic<int64_t> denied_{0};
@@ -90,6 +100,7 @@ bool DecodeEnvelope(const std::string& frame, wire::Envelope* envelope);
 
 struct RouterMessage {
   std::string peer;        // the peer's routing id
+  PeerRole role = PeerRole::kAny;  // what the peer's key lets it do (kAny without CURVE)
   bool req_style = false;  // the peer framed it as a REQ socket does
   std::string payload;
   bool well_framed = true;  // false: an unexpected frame layout; payload is empty

@@ -13,6 +13,18 @@ namespace {
 // At most this many messages are taken per round, so a flood cannot starve commits and acks.
 constexpr int kMessagesPerRound = 2000;
 
+// Who may send each message: workers their heartbeats, batches and JobFinished; clients the rest.
+PeerRole SenderRole(wire::Envelope::BodyCase body) {
+  switch (body) {
+    case wire::Envelope::kHeartbeat:
+    case wire::Envelope::kBatch:
+    case wire::Envelope::kFinished:
+      return PeerRole::kWorker;
+    default:
+      return PeerRole::kClient;
+  }
+}
+
 }  // namespace
 
 double WallClock() {
@@ -87,6 +99,17 @@ void Coordinator::Receive(int poll_ms, std::vector<Message>* batches,
       spdlog::warn("dropped a message of protocol version {}", e.version());
       ReplyError(*m, wire::Error::VERSION,
                  "protocol version " + std::to_string(e.version()) + " is not spoken here");
+      continue;
+    }
+    // Under CURVE every connection has a role (its key's); without, the transport cannot tell.
+    const PeerRole may = SenderRole(e.body_case());
+    if (options_.security.enabled() && m->role != may) {
+      ++dropped_;
+      spdlog::warn("dropped a message only a {} may send, from a {} key",
+                   PeerRoleName(may), PeerRoleName(m->role));
+      ReplyError(*m, wire::Error::BAD_REQUEST,
+                 "this key may not send that: it is not a " + std::string(PeerRoleName(may)) +
+                     " key");
       continue;
     }
     (e.has_batch() ? batches : others)->emplace_back(std::move(*m), std::move(e));

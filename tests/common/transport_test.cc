@@ -84,7 +84,7 @@ TEST(TransportTest, ZapHandlerRefusesAMalformedRequestAndServesTheNextOne) {
   auto keys = GenerateCurveKeyPair();
   ASSERT_TRUE(keys.ok());
   int denied_calls = 0;
-  ZapAuthenticator zap(ctx, {keys->public_key},
+  ZapAuthenticator zap(ctx, {{keys->public_key, PeerRole::kWorker}},
                        [&](const std::string&, const std::string&) { ++denied_calls; });
   zmq::socket_t req(ctx.get(), zmq::socket_type::req);
   req.set(zmq::sockopt::rcvtimeo, 3000);
@@ -116,7 +116,7 @@ TEST(TransportTest, ZapHandlerRefusesAMalformedRequestAndServesTheNextOne) {
   ASSERT_EQ(allowed.size(), 6u);
   EXPECT_EQ(allowed[1], "req-7");
   EXPECT_EQ(allowed[2], "200");
-  EXPECT_EQ(allowed[4], keys->public_key);
+  EXPECT_EQ(allowed[4], "worker");  // the user id: the key's role
   EXPECT_EQ(zap.denied(), 1);
   EXPECT_EQ(denied_calls, 1);
 }
