@@ -1,9 +1,11 @@
 #include "client/command_util.h"
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
 
+#include "common/text.h"
 #include "worker/trainer.h"
 
 namespace mcsweep {
@@ -14,11 +16,39 @@ int Fail(std::ostream& err, std::string_view command, const Status& status) {
 }
 
 StatusOr<std::string> ReadSpec(const std::string& path) {
+  // The path travels in the submit message (for error messages), whose text must be UTF-8.
+  if (FirstNonUtf8(path)) {
+    return Status::InvalidArgument(path + ": the sweep file's path is not UTF-8; rename it");
+  }
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) {
+    return Status::InvalidArgument(path + ": cannot read the sweep file: no such file");
+  }
+  if (!std::filesystem::is_regular_file(status)) {
+    return Status::InvalidArgument(path + ": not a regular file; a sweep file is a YAML file");
+  }
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec || size > kMaxSweepFileBytes) {
+    return Status::InvalidArgument(path + ": " + std::to_string(size) +
+                                   " bytes; a sweep file has at most 1 MiB");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status::InvalidArgument(path + ": cannot read the sweep file");
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+Status CheckOutPath(const std::string& path, std::string_view option) {
+  if (path.empty()) return Status::InvalidArgument(std::string(option) + ": expected a file path");
+  std::error_code ec;
+  const auto status = std::filesystem::symlink_status(path, ec);
+  if (!ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    return Status::InvalidArgument(std::string(option) + " " + path +
+                                   ": not a regular file; only a file (or nothing) is replaced");
+  }
+  return Status::Ok();
 }
 
 AlgorithmParams RegisteredAlgorithms() {

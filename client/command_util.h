@@ -21,6 +21,10 @@ int Fail(std::ostream& err, std::string_view command, const Status& status);
 // The text of the sweep file at `path`; InvalidArgument naming it when it cannot be read.
 StatusOr<std::string> ReadSpec(const std::string& path);
 
+// OK when `path` names nothing yet or a regular file, the only things an --out replaces;
+// InvalidArgument naming `option` for a device, a directory, a link or an empty path.
+Status CheckOutPath(const std::string& path, std::string_view option);
+
 // Every registered trainer's parameters, by algorithm name, for sweep validation.
 AlgorithmParams RegisteredAlgorithms();
 

@@ -29,6 +29,27 @@ void InstallSignalHandlers() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
+// Bounds every option is checked against before use (a bad one exits 2 naming it).
+const CLI::Range kThreads(0, 1024);            // 0: the machine's cores
+const CLI::Range kTimeoutMs(1, 3'600'000);
+const CLI::Range kMaxJobs(1, 10'000'000);
+const CLI::Validator kText(
+    [](std::string& v) {
+      return v.empty() ? std::string("must not be empty")
+             : v.size() > 1024 ? std::string("at most 1,024 characters")
+                               : std::string();
+    },
+    "TEXT");
+const CLI::Validator kName(
+    [](std::string& v) {
+      if (v.size() > 100) return std::string("at most 100 characters");
+      for (const char c : v) {
+        if (static_cast<unsigned char>(c) < 0x20) return std::string("no control characters");
+      }
+      return std::string();
+    },
+    "NAME");
+
 void AddClientKeyOptions(CLI::App* cmd, mcsweep::ClientKeyOptions* keys) {
   cmd->add_option("--curve-server-key", keys->server_key, "the coordinator's .pub (CURVE)");
   cmd->add_option("--curve-key", keys->key, "our own .key (CURVE), from mcsweep keygen");
@@ -39,9 +60,10 @@ void AddSourceOptions(CLI::App* cmd, mcsweep::SourceOptions* source) {
   AddClientKeyOptions(cmd, &source->keys);
   cmd->add_option("--coordinator", source->coordinator,
                   "coordinator endpoint, e.g. tcp://host:5555");
-  cmd->add_option("--db", source->db, "read a results database file instead");
+  cmd->add_option("--db", source->db, "read a results database file instead")->check(kText);
   cmd->add_option("--timeout-ms", source->timeout_ms, "how long to wait for the coordinator")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kTimeoutMs);
 }
 
 // The parameter table printed under `mcsweep train --help`.
@@ -111,10 +133,13 @@ Command RunCommand(CLI::App& app, mcsweep::RunOptions& o) {
   CLI::App* cmd = app.add_subcommand(
       "run", "embedded: coordinator and workers in this process; results in a database");
   cmd->add_option("spec", o.spec, "sweep file (YAML)")->required();
-  cmd->add_option("--db", o.db, "results database")->capture_default_str();
-  cmd->add_option("--threads", o.threads, "trainer threads (default: the machine's cores)");
+  cmd->add_option("--db", o.db, "results database")->capture_default_str()->check(kText);
+  cmd->add_option("--threads", o.threads, "trainer threads (default: the machine's cores)")
+      ->check(kThreads);
   cmd->add_flag("--new", o.force_new, "store the sweep again even if it was run before");
-  cmd->add_option("--max-jobs", o.max_jobs, "largest sweep accepted")->capture_default_str();
+  cmd->add_option("--max-jobs", o.max_jobs, "largest sweep accepted")
+      ->capture_default_str()
+      ->check(kMaxJobs);
   return {cmd, [&o] {
             spdlog::set_level(spdlog::level::warn);  // the progress bar says what goes on
             return mcsweep::RunEmbedded(o, g_stop, std::cout, std::cerr);
@@ -123,9 +148,13 @@ Command RunCommand(CLI::App& app, mcsweep::RunOptions& o) {
 
 Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o) {
   CLI::App* cmd = app.add_subcommand("coordinator", "the long-running sweep coordinator");
-  cmd->add_option("--db", o.db, "results database")->capture_default_str();
-  cmd->add_option("--bind", o.bind, "endpoint(s) to listen on")->capture_default_str();
-  cmd->add_option("--max-jobs", o.max_jobs, "largest sweep accepted")->capture_default_str();
+  cmd->add_option("--db", o.db, "results database")->capture_default_str()->check(kText);
+  cmd->add_option("--bind", o.bind, "endpoint(s) to listen on")
+      ->capture_default_str()
+      ->check(kText);
+  cmd->add_option("--max-jobs", o.max_jobs, "largest sweep accepted")
+      ->capture_default_str()
+      ->check(kMaxJobs);
   cmd->add_flag("--insecure", o.insecure, "allow a non-loopback --bind without authentication");
   cmd->add_option("--curve-secret", o.curve_secret,
                   "our .key from mcsweep keygen: only the keys below get in");
@@ -149,9 +178,11 @@ Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o)
 
 Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
   CLI::App* cmd = app.add_subcommand("worker", "run jobs for a coordinator");
-  cmd->add_option("--connect", o.connect, "coordinator endpoint")->required();
-  cmd->add_option("--threads", o.threads, "trainer threads (default: the cores)");
-  cmd->add_option("--name", o.name, "name shown by the coordinator (default host:pid)");
+  cmd->add_option("--connect", o.connect, "coordinator endpoint")->required()->check(kText);
+  cmd->add_option("--threads", o.threads, "trainer threads (default: the cores)")
+      ->check(kThreads);
+  cmd->add_option("--name", o.name, "name shown by the coordinator (default host:pid)")
+      ->check(kName);
   AddClientKeyOptions(cmd, &o.keys);
   cmd->add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval")
       ->capture_default_str()
@@ -164,7 +195,9 @@ Command SubmitCommand(CLI::App& app, mcsweep::SubmitOptions& o) {
   cmd->add_option("spec", o.spec, "sweep file (YAML)")->required();
   cmd->add_option("--coordinator", o.coordinator, "coordinator endpoint")->required();
   cmd->add_flag("--new", o.force_new, "store it again even if submitted before");
-  cmd->add_option("--timeout-ms", o.timeout_ms, "how long to wait")->capture_default_str();
+  cmd->add_option("--timeout-ms", o.timeout_ms, "how long to wait")
+      ->capture_default_str()
+      ->check(kTimeoutMs);
   AddClientKeyOptions(cmd, &o.keys);
   return {cmd, [&o] { return mcsweep::RunSubmit(o, std::cout, std::cerr); }};
 }
@@ -181,7 +214,8 @@ std::vector<Command> ProgressCommands(CLI::App& app, Options& o) {
   cancel->add_option("sweep", o.cancel_sweep, "sweep id")->required();
   cancel->add_option("--coordinator", o.cancel.coordinator, "coordinator endpoint")->required();
   cancel->add_option("--timeout-ms", o.cancel.timeout_ms, "how long to wait")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kTimeoutMs);
   AddClientKeyOptions(cancel, &o.cancel.keys);
   return {
       {status, [&o] { return mcsweep::RunStatus(o.status, o.status_sweep, std::cout, std::cerr); }},
@@ -199,7 +233,7 @@ Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
   cmd->add_option("--sort", o.sort,
                   "job, seed, status, episodes, final_moving_average, best, seconds or a "
                   "parameter; KEY:asc or KEY:desc");
-  cmd->add_option("--top", o.top, "only the first N rows");
+  cmd->add_option("--top", o.top, "only the first N rows")->check(CLI::NonNegativeNumber);
   AddSourceOptions(cmd, &o.source);
   return {cmd, [&o] { return mcsweep::RunResults(o, std::cout, std::cerr); }};
 }
@@ -221,11 +255,15 @@ Command ReportCommand(CLI::App& app, mcsweep::ReportCommandOptions& o) {
   cmd->add_option("sweep", o.sweep_id, "sweep id")->required();
   AddSourceOptions(cmd, &o.source);
   cmd->add_option("--out", o.out, "the HTML file to write")->capture_default_str();
-  cmd->add_option("--window", o.window, "moving-average window")->capture_default_str();
-  cmd->add_option("--zoom-from", o.zoom_from, "also plot the moving averages from this episode on");
+  cmd->add_option("--window", o.window, "moving-average window")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1'000'000));
+  cmd->add_option("--zoom-from", o.zoom_from, "also plot the moving averages from this episode on")
+      ->check(CLI::Range(int64_t{0}, int64_t{1'000'000'000'000}));
   cmd->add_option("--max-curves", o.max_curves,
                   "configurations drawn per plot, the best by final score")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
   cmd->add_option("--facet-by", o.facet_by,
                   "a set of curves per value of this swept parameter, or none "
                   "(default: the first of two or more, when it has at most 10 values)");

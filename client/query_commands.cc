@@ -160,6 +160,8 @@ int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err
   std::ofstream file;
   std::ostream* sink = &out;
   if (!options.out.empty()) {
+    const Status target = CheckOutPath(options.out, "--out");
+    if (!target.ok()) return Fail(err, "export", target);
     file.open(options.out, std::ios::trunc);
     if (!file) return Fail(err, "export", Status::IoError("cannot write " + options.out));
     sink = &file;

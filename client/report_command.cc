@@ -14,6 +14,7 @@ namespace mcsweep {
 namespace {
 
 Status CheckOptions(const ReportCommandOptions& options) {
+  MCSWEEP_RETURN_IF_ERROR(CheckOutPath(options.out, "--out"));
   if (options.window < 1) return Status::InvalidArgument("--window: expected an integer >= 1");
   if (options.max_curves < 1) {
     return Status::InvalidArgument("--max-curves: expected an integer >= 1");

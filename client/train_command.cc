@@ -126,6 +126,8 @@ int RunTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) 
   if (!run.ok()) return Fail(err, "train", run.status());
   std::ofstream file;
   if (!options.out.empty()) {
+    const Status target = CheckOutPath(options.out, "--out");
+    if (!target.ok()) return Fail(err, "train", target);
     file.open(options.out, std::ios::out | std::ios::trunc);
     if (!file) {
       return Fail(err, "train",

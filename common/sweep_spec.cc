@@ -1,8 +1,11 @@
 #include "common/sweep_spec.h"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "common/rng.h"
@@ -116,6 +119,41 @@ Status ParseDistribution(const ParamSpec& spec, const YAML::Node& node, const st
     d->choices.push_back(*v);
   }
   if (d->choices.empty()) return Bad(file, node, key, "expected a non-empty list");
+  return Status::Ok();
+}
+
+// Text a YAML parser reads as we do: UTF-8 (RFC 3629: no overlong forms, no surrogates, nothing
+// past U+10FFFF) without NUL bytes. A UTF-16 file or a stray Latin-1 byte, even in a comment,
+// is named with its line.
+Status CheckUtf8(const std::string& text, const std::string& file) {
+  const std::optional<size_t> bad = FirstNonUtf8(text);
+  if (!bad) return Status::Ok();
+  const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(*bad), '\n');
+  return Status::InvalidArgument(
+      fmt::format("{}:{}: byte 0x{:02x} is not UTF-8 text; save the file as UTF-8", file, line,
+                  static_cast<unsigned char>(text[*bad])));
+}
+
+// A key given twice in one mapping (yaml-cpp keeps both, and the second axis would double the
+// grid) is an error naming both lines.
+Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
+                            const std::string& path) {
+  if (node.IsMap()) {
+    std::map<std::string, YAML::Node> seen;
+    for (const auto& kv : node) {
+      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : "";
+      const std::string at = path.empty() ? key : path + "." + key;
+      const auto [it, fresh] = seen.emplace(key, kv.first);
+      if (!fresh) {
+        return Bad(file, kv.first, at, "given twice (first at " + Where(file, it->second) + ")");
+      }
+      MCSWEEP_RETURN_IF_ERROR(CheckNoDuplicateKeys(kv.second, file, at));
+    }
+  } else if (node.IsSequence()) {
+    for (const YAML::Node& item : node) {
+      MCSWEEP_RETURN_IF_ERROR(CheckNoDuplicateKeys(item, file, path));
+    }
+  }
   return Status::Ok();
 }
 
@@ -323,14 +361,25 @@ int64_t SweepSpec::JobCount() const {
 
 StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& file,
                                    const AlgorithmParams& algorithms) {
-  YAML::Node root;
+  if (text.size() > kMaxSweepFileBytes) {
+    return Status::InvalidArgument(file + ": " + std::to_string(text.size()) +
+                                   " bytes; a sweep file has at most 1 MiB");
+  }
+  MCSWEEP_RETURN_IF_ERROR(CheckUtf8(text, file));
+  std::vector<YAML::Node> documents;
   try {
-    root = YAML::Load(text);
+    documents = YAML::LoadAll(text);
   } catch (const YAML::Exception& e) {
     return Status::InvalidArgument(file + ":" + std::to_string(e.mark.line + 1) +
                                    ": YAML syntax error: " + e.msg);
   }
+  if (documents.size() > 1) {
+    return Status::InvalidArgument(Where(file, documents[1]) +
+                                   ": a second YAML document; a sweep file holds one");
+  }
+  const YAML::Node root = documents.empty() ? YAML::Node() : documents[0];
   try {
+    MCSWEEP_RETURN_IF_ERROR(CheckNoDuplicateKeys(root, file, ""));
     return ParseRoot(root, file, algorithms);
   } catch (const YAML::Exception& e) {
     return Status::InvalidArgument(file + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);

@@ -68,8 +68,12 @@ struct JobSpec {
   uint64_t seed = 0;
 };
 
-// Parses and validates `text` (the contents of `file`, used in messages). On failure the status
-// is InvalidArgument with "file:line: key: what was expected".
+// The largest sweep file taken.
+inline constexpr size_t kMaxSweepFileBytes = 1 << 20;
+
+// Parses and validates `text` (the contents of `file`, used in messages): at most 1 MiB of UTF-8,
+// one YAML document, no key twice in a mapping. On failure the status is InvalidArgument with
+// "file:line: key: what was expected".
 StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& file,
                                    const AlgorithmParams& algorithms);
 

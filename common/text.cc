@@ -19,6 +19,29 @@ std::string FormatDouble(double value) {
 
 std::string FormatDouble17(double value) { return fmt::format("{:.17g}", value); }
 
+std::optional<size_t> FirstNonUtf8(std::string_view text) {
+  for (size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    const size_t n = c < 0x80           ? 1
+                     : (c >> 5) == 0x6  ? 2
+                     : (c >> 4) == 0xE  ? 3
+                     : (c >> 3) == 0x1E ? 4
+                                        : 0;
+    bool ok = n > 0 && c != 0 && i + n <= text.size() && !(n == 2 && c < 0xC2);
+    for (size_t k = 1; ok && k < n; ++k) {
+      ok = (static_cast<unsigned char>(text[i + k]) & 0xC0) == 0x80;
+    }
+    if (ok && n >= 3) {
+      const auto c1 = static_cast<unsigned char>(text[i + 1]);
+      ok = !(c == 0xE0 && c1 < 0xA0) && !(c == 0xED && c1 >= 0xA0) &&  // overlong, surrogate
+           !(c == 0xF0 && c1 < 0x90) && !(c > 0xF4 || (c == 0xF4 && c1 >= 0x90));
+    }
+    if (!ok) return i;
+    i += n;
+  }
+  return std::nullopt;
+}
+
 std::optional<double> ParseDouble(std::string_view text) {
   text = Trim(text);
   if (text.empty()) return std::nullopt;

@@ -22,6 +22,10 @@ std::string FormatDouble17(double value);
 std::optional<double> ParseDouble(std::string_view text);
 std::optional<int64_t> ParseInt(std::string_view text);
 
+// The offset of the first byte of `text` that is not UTF-8 (RFC 3629: no overlong forms, no
+// surrogates, nothing past U+10FFFF) or is NUL; nullopt when there is none.
+std::optional<size_t> FirstNonUtf8(std::string_view text);
+
 // Splits on `sep`, keeping empty fields.
 std::vector<std::string> Split(std::string_view text, char sep);
 

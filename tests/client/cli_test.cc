@@ -1,7 +1,10 @@
 // End-to-end tests of `mcsweep train` and `mcsweep rollout`: the real binary, real arguments.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <cctype>
+#include <filesystem>
+#include <fstream>
 
 #include "common/text.h"
 #include "tests/testutil.h"
@@ -215,6 +218,71 @@ INSTANTIATE_TEST_SUITE_P(
                   "--actions", "0.5,abc"},
                  "--actions: action 2 is 'abc'"}),
     CaseName);
+
+// Input that used to crash or hang: each is bad input, exit 2, naming what is wrong; nothing is
+// created.
+TEST(BadInputTest, EveryOptionAndFileIsBoundedBeforeUse) {
+  test::TempDir dir;
+  const std::string db = (dir.path() / "r.db").string();
+  const std::string spec = (dir.path() / "s.yaml").string();
+  std::ofstream(spec) << "name: s\nalgorithm: qlearning\nepisodes: 2\n";
+  struct Case {
+    std::vector<std::string> args;
+    std::string says;
+  };
+  const std::vector<Case> cases = {
+      {{"run", "/dev/zero", "--db", db}, "/dev/zero: not a regular file"},
+      {{"submit", "/dev/zero", "--coordinator", "tcp://127.0.0.1:9"}, "not a regular file"},
+      {{"run", dir.path().string(), "--db", db}, "not a regular file"},
+      {{"run", spec, "--db", db, "--threads", "100000"}, "--threads: Value 100000 not in range"},
+      {{"worker", "--connect", "tcp://127.0.0.1:9", "--threads", "100000"}, "--threads"},
+      {{"worker", "--connect", "tcp://127.0.0.1:9", "--name", std::string(250, 'n')},
+       "--name: at most 100 characters"},
+      {{"run", spec, "--db", ""}, "--db: must not be empty"},
+      {{"status", "--db", ""}, "--db: must not be empty"},
+      {{"status", "--coordinator", "tcp://127.0.0.1:9", "--timeout-ms", "0"}, "--timeout-ms"},
+      {{"report", "1", "--db", db, "--max-curves", "1000"}, "--max-curves"},
+  };
+  for (const Case& c : cases) {
+    const auto r = RunMcsweep(c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args[0] << " " << c.args[1] << ": " << r.err;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(db));
+  std::ofstream(spec, std::ios::trunc) << "# " << std::string(2 << 20, 'x') << "\n";
+  const auto big = RunMcsweep({"run", spec, "--db", db});
+  EXPECT_EQ(big.exit_code, 2);
+  EXPECT_NE(big.err.find("bytes; a sweep file has at most 1 MiB"), std::string::npos) << big.err;
+  EXPECT_FALSE(std::filesystem::exists(db));
+}
+
+// --out replaces a regular file or creates one; anything else (a FIFO here: run as root, a
+// device would do) is left as it is.
+TEST(BadInputTest, OutReplacesOnlyARegularFile) {
+  test::TempDir dir;
+  const std::string fifo = (dir.path() / "pipe").string();
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  const auto train = RunMcsweep({"train", "--algo", "qlearning", "--episodes", "1", "--out", fifo});
+  EXPECT_EQ(train.exit_code, 2);
+  EXPECT_NE(train.err.find("--out " + fifo + ": not a regular file"), std::string::npos)
+      << train.err;
+  const std::string spec = (dir.path() / "s.yaml").string();
+  std::ofstream(spec) << "name: s\nalgorithm: qlearning\nepisodes: 2\n";
+  const std::string db = (dir.path() / "r.db").string();
+  ASSERT_EQ(RunMcsweep({"run", spec, "--db", db}).exit_code, 0);
+  for (const std::string command : {"report", "export"}) {
+    std::vector<std::string> args = {command, "1", "--db", db, "--out", fifo};
+    if (command == "export") args.push_back("--episodes");
+    const auto r = RunMcsweep(args);
+    EXPECT_EQ(r.exit_code, 2) << command << ": " << r.err;
+    EXPECT_NE(r.err.find("not a regular file"), std::string::npos) << r.err;
+  }
+  EXPECT_TRUE(std::filesystem::is_fifo(fifo));
+  const std::string file = (dir.path() / "r.html").string();
+  std::ofstream(file) << "old";
+  EXPECT_EQ(RunMcsweep({"report", "1", "--db", db, "--out", file}).exit_code, 0);
+  EXPECT_NE(test::ReadFile(file), "old");
+}
 
 }  // namespace
 }  // namespace mcsweep

@@ -175,5 +175,36 @@ TEST(SweepSpecTest, GridOverTheLimitIsRejectedBeforeExpanding) {
   EXPECT_TRUE(Expand(yaml, 200000).ok());
 }
 
+// What a careless editor saves: a Latin-1 byte in a comment, a UTF-16 file. Named with its line,
+// before YAML sees it; UTF-8 itself (a name in another script) is fine.
+TEST(SweepSpecTest, TextThatIsNotUtf8IsRejectedWithItsLine) {
+  EXPECT_EQ(Error("name: x\n# caf\xe9\nalgorithm: qlearning\n"),
+            "s.yaml:2: byte 0xe9 is not UTF-8 text; save the file as UTF-8");
+  EXPECT_EQ(Error(std::string("\xff\xfen\0a\0m\0e\0", 10)),
+            "s.yaml:1: byte 0xff is not UTF-8 text; save the file as UTF-8");
+  EXPECT_EQ(Error("name: x\nalgorithm: qlearning\n\xed\xa0\x80\n"),  // a UTF-16 surrogate
+            "s.yaml:3: byte 0xed is not UTF-8 text; save the file as UTF-8");
+  EXPECT_EQ(Error(std::string("name: x\0\n", 9)),
+            "s.yaml:1: byte 0x00 is not UTF-8 text; save the file as UTF-8");
+  EXPECT_TRUE(Expand("name: \xce\xb1-sweep \xe2\x9c\x93\nalgorithm: qlearning\n").ok());
+}
+
+TEST(SweepSpecTest, AKeyTwiceOrASecondDocumentIsAnError) {
+  EXPECT_EQ(Error("name: x\nalgorithm: qlearning\nparameters:\n  alpha: [0.1, 0.2]\n"
+                  "  alpha: [0.3]\n"),
+            "s.yaml:5: parameters.alpha: given twice (first at s.yaml:4)");
+  EXPECT_EQ(Error("name: x\nalgorithm: qlearning\nname: y\n"),
+            "s.yaml:3: name: given twice (first at s.yaml:1)");
+  EXPECT_EQ(Error("name: x\nalgorithm: qlearning\n---\nname: y\n"),
+            "s.yaml:4: a second YAML document; a sweep file holds one");
+}
+
+TEST(SweepSpecTest, AFileOverOneMebibyteIsRefusedUnread) {
+  std::string big = "name: x\nalgorithm: qlearning\n";
+  big += "# " + std::string(kMaxSweepFileBytes, 'x') + "\n";
+  EXPECT_EQ(Error(big), "s.yaml: " + std::to_string(big.size()) +
+                            " bytes; a sweep file has at most 1 MiB");
+}
+
 }  // namespace
 }  // namespace mcsweep

@@ -43,5 +43,16 @@ TEST(TextTest, SplitKeepsEmptyFields) {
 }
 
 
+TEST(TextTest, FirstNonUtf8FindsTheFirstBadByte) {
+  EXPECT_EQ(FirstNonUtf8("plain ascii"), std::nullopt);
+  EXPECT_EQ(FirstNonUtf8("\xce\xb1 \xe2\x9c\x93 \xf0\x9f\x9a\x97"), std::nullopt);  // 2, 3, 4 bytes
+  EXPECT_EQ(FirstNonUtf8("caf\xe9"), 3u);                   // Latin-1
+  EXPECT_EQ(FirstNonUtf8("ab\xc0\xaf"), 2u);               // overlong '/'
+  EXPECT_EQ(FirstNonUtf8("\xed\xa0\x80"), 0u);            // a surrogate
+  EXPECT_EQ(FirstNonUtf8("\xf4\x90\x80\x80"), 0u);       // past U+10FFFF
+  EXPECT_EQ(FirstNonUtf8("ok\xe2\x9c"), 2u);               // cut short
+  EXPECT_EQ(FirstNonUtf8(std::string_view("a\0b", 3)), 1u);  // NUL
+}
+
 }  // namespace
 }  // namespace mcsweep

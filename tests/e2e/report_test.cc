@@ -141,7 +141,7 @@ TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndWithOnlyCancelledJobs) {
   const std::string other = (dir.path() / "other.html").string();
   const auto bad = RunMcsweep({"report", "1", "--db", db, "--out", other, "--max-curves", "0"});
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.err.find("--max-curves: expected an integer >= 1"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("--max-curves: Value 0 not in range 1 to 100"), std::string::npos) << bad.err;
   EXPECT_FALSE(std::filesystem::exists(other));
   // A report that cannot be written fails and leaves nothing behind.
   const std::string nowhere = (dir.path() / "no-such-dir" / "r.html").string();
