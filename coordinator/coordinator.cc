@@ -71,6 +71,11 @@ Status Coordinator::Run(const std::atomic<bool>& stop) {
 }
 
 Status Coordinator::RunOnce(int poll_ms) {
+  // A deleted database file takes everything written after with it: stop instead.
+  if (const double now = clock_(); now - last_file_check_ >= 1.0) {
+    last_file_check_ = now;
+    MCSWEEP_RETURN_IF_ERROR(store_.CheckFileStillThere());
+  }
   std::vector<Message> batches, others;
   Receive(poll_ms, &batches, &others);
   if (!batches.empty()) StoreBatches(batches);

@@ -60,7 +60,8 @@ class Coordinator {
   // lease ends (episodes already stored are kept; a rerun reproduces the rest exactly).
   Status Recover();
 
-  // Serves until `stop` becomes true. Returns non-OK only when the store fails for good.
+  // Serves until `stop` becomes true. Returns non-OK only when the store fails for good (its
+  // file deleted or moved, checked every second).
   Status Run(const std::atomic<bool>& stop);
   // One round: waits up to `poll_ms` for input, stores the episode batches (one transaction,
   // acknowledged once committed), handles the other messages, checks liveness and leases,
@@ -131,6 +132,7 @@ class Coordinator {
   bool flush_failing_ = false;
   double last_heartbeat_sent_ = 0;
   double last_liveness_check_ = 0;
+  double last_file_check_ = 0;
   std::deque<std::pair<double, int64_t>> stored_;  // (time, episodes) of recent commits
 };
 

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <set>
 #include <thread>
 
 #include "common/text.h"
@@ -102,7 +103,43 @@ std::string SpecHash(const std::string& text) {
   return fmt::format("{:016x}", h);
 }
 
+namespace {
+
+// Marks our databases (SQLite's application_id and user_version), so another program's file is
+// told apart from ours and left alone.
+constexpr int64_t kApplicationId = 0x6D637377;  // "mcsw"
+constexpr int64_t kSchemaVersion = 1;
+
+// What the file at `db` is: ours (or an older mcsweep's, unmarked), empty, or something else.
+enum class Kind { kOurs, kEmpty, kForeign };
+
+StatusOr<Kind> Identify(sqlite3* db, const std::string& path, std::string* tables) {
+  Stmt id(db, "PRAGMA application_id");
+  const int rc = id.ok() ? id.Step() : sqlite3_errcode(db);
+  if (rc != SQLITE_ROW) {
+    const int code = sqlite3_errcode(db);
+    if (code == SQLITE_NOTADB) {
+      return Status::InvalidArgument("'" + path + "' is not an SQLite database (nor an mcsweep one)");
+    }
+    return Status::IoError("cannot read '" + path + "': " + sqlite3_errmsg(db));
+  }
+  const int64_t application_id = id.ColInt(0);
+  Stmt list(db, "SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name");
+  std::set<std::string> names;
+  while (list.ok() && list.Step() == SQLITE_ROW) names.insert(list.ColText(0));
+  for (const std::string& n : names) *tables += (tables->empty() ? "" : ", ") + n;
+  if (application_id == kApplicationId) return Kind::kOurs;
+  if (application_id != 0) return Kind::kForeign;
+  if (names.empty()) return Kind::kEmpty;
+  // Written before databases were marked: our three tables.
+  const bool ours = names.count("sweeps") && names.count("jobs") && names.count("episodes");
+  return ours ? Kind::kOurs : Kind::kForeign;
+}
+
+}  // namespace
+
 StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path, bool read_only) {
+  if (path.empty()) return Status::InvalidArgument("the database path is empty");
   sqlite3* db = nullptr;
   const int flags = read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
   if (sqlite3_open_v2(path.c_str(), &db, flags, nullptr) != SQLITE_OK) {
@@ -114,24 +151,52 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path, bool read_
   // long; readers may wait longer.
   sqlite3_busy_timeout(db, read_only ? 5000 : 200);
   std::unique_ptr<Store> store(new Store(db));
-  if (!read_only) {
-    MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL"));
-    MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));
-    MCSWEEP_RETURN_IF_ERROR(store->Exec(kSchema));
-    MCSWEEP_RETURN_IF_ERROR(store->Prepare(
-        &store->insert_episode_,
-        "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
-        "epsilon, seconds, eval_reward) VALUES (?, ?, ?, ?, ?, ?, ?, ?)"));
-    MCSWEEP_RETURN_IF_ERROR(store->Prepare(
-        &store->add_episode_count_, "UPDATE jobs SET episodes = episodes + ? WHERE id = ?"));
-  } else {
-    // A read-only open of something that is not our database fails here, not on first query.
-    Stmt check(db, "SELECT COUNT(*) FROM sweeps");
-    if (!check.ok() || check.Step() != SQLITE_ROW) {
-      return Status::IoError("'" + path + "' is not an mcsweep database: " + sqlite3_errmsg(db));
-    }
+  store->path_ = path;
+  // Nothing is written before we know the file is ours (or empty).
+  std::string tables;
+  auto kind = Identify(db, path, &tables);
+  if (!kind.ok()) return kind.status();
+  if (*kind == Kind::kForeign || (read_only && *kind == Kind::kEmpty)) {
+    return Status::InvalidArgument("'" + path + "' is not an mcsweep database (" +
+                                   (tables.empty() ? "no tables" : "its tables: " + tables) +
+                                   "); mcsweep reads and writes only its own");
   }
+  if (read_only) return store;
+  MCSWEEP_RETURN_IF_ERROR(store->MarkOurs());
+  MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL"));
+  MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));
+  MCSWEEP_RETURN_IF_ERROR(store->Exec(kSchema));
+  MCSWEEP_RETURN_IF_ERROR(store->Prepare(
+      &store->insert_episode_,
+      "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
+      "epsilon, seconds, eval_reward) VALUES (?, ?, ?, ?, ?, ?, ?, ?)"));
+  MCSWEEP_RETURN_IF_ERROR(store->Prepare(
+      &store->add_episode_count_, "UPDATE jobs SET episodes = episodes + ? WHERE id = ?"));
   return store;
+}
+
+Status Store::MarkOurs() {
+  // A write at once, so a file we cannot write (read-only, immutable, on a read-only mount) is
+  // refused at start rather than at the first submit.
+  const std::string sql = "PRAGMA application_id = " + std::to_string(kApplicationId) +
+                          "; PRAGMA user_version = " + std::to_string(kSchemaVersion);
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    const std::string msg = err ? err : sqlite3_errmsg(db_);
+    sqlite3_free(err);
+    return Status::IoError("cannot write the database '" + path_ + "': " + msg);
+  }
+  return Status::Ok();
+}
+
+Status Store::CheckFileStillThere() {
+  int moved = 0;
+  if (sqlite3_file_control(db_, "main", SQLITE_FCNTL_HAS_MOVED, &moved) == SQLITE_OK && moved) {
+    return Status::IoError("the database file '" + path_ +
+                           "' was deleted or moved while in use; what is written now would be "
+                           "lost with it");
+  }
+  return Status::Ok();
 }
 
 Store::Store(sqlite3* db) : db_(db) {}

@@ -62,8 +62,12 @@ struct JobRecord {
 class Store {
  public:
   // Opens (creating when `read_only` is false) the database at `path` (":memory:" works) and its
-  // schema. Fails with IoError naming the path.
+  // schema. Our databases are marked (application_id, user_version); another program's SQLite
+  // file, or one that is not SQLite, is refused untouched (InvalidArgument naming it), and so is
+  // a file we cannot write when `read_only` is false (IoError naming it).
   static StatusOr<std::unique_ptr<Store>> Open(const std::string& path, bool read_only = false);
+  // IoError when the open file no longer has its name (deleted or moved), OK otherwise.
+  Status CheckFileStillThere();
   ~Store();
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
@@ -122,10 +126,12 @@ class Store {
   Status Exec(const char* sql);
   Status Prepare(sqlite3_stmt** stmt, const char* sql);
   Status Error(const std::string& what) const;
+  Status MarkOurs();
   // IoError when the test hook fails `operation`, OK otherwise.
   Status Injected(std::string_view operation) const;
 
   sqlite3* db_;
+  std::string path_;
   sqlite3_stmt* insert_episode_ = nullptr;
   sqlite3_stmt* add_episode_count_ = nullptr;
   std::function<bool(std::string_view)> fail_;

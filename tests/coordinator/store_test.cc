@@ -1,9 +1,15 @@
 #include "coordinator/store.h"
 
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <linux/fs.h>
 #include <sqlite3.h>
+#include <sys/ioctl.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 #include "tests/testutil.h"
 
@@ -195,6 +201,102 @@ TEST(StoreTest, ReadOnlyOpenOfAMissingOrForeignFileFails) {
   EXPECT_FALSE(Store::Open((dir.path() / "none.db").string(), true).ok());
   std::ofstream((dir.path() / "junk.db").string()) << "not a database";
   EXPECT_FALSE(Store::Open((dir.path() / "junk.db").string(), true).ok());
+}
+
+std::string Bytes(const std::string& path) { return test::ReadFile(path); }
+
+// Another program's SQLite file is refused and left as it was, byte for byte: no table added.
+TEST(StoreTest, AnotherProgramsDatabaseIsRefusedUntouched) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "theirs.db").string();
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE users (id INTEGER); INSERT INTO users VALUES (1)",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(db);
+  const std::string before = Bytes(path);
+  for (const bool read_only : {false, true}) {
+    auto store = Store::Open(path, read_only);
+    ASSERT_FALSE(store.ok());
+    EXPECT_EQ(store.status().code(), Status::Code::kInvalidArgument);
+    EXPECT_EQ(store.status().message(),
+              "'" + path + "' is not an mcsweep database (its tables: users); mcsweep reads and "
+              "writes only its own");
+  }
+  EXPECT_EQ(Bytes(path), before);
+  EXPECT_EQ(QueryText(path, "SELECT COUNT(*) FROM sqlite_master WHERE name = 'sweeps'"), "0");
+}
+
+TEST(StoreTest, AFileThatIsNotSqliteOrNoPathIsNamed) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "junk.db").string();
+  std::ofstream(path) << "not a database, but long enough to have a header of sorts............";
+  auto store = Store::Open(path);
+  ASSERT_FALSE(store.ok());
+  EXPECT_EQ(store.status().message(), "'" + path + "' is not an SQLite database (nor an mcsweep one)");
+  EXPECT_EQ(Store::Open("").status().message(), "the database path is empty");
+}
+
+// Ours are marked; one written before the mark (our three tables, application_id 0) is ours too,
+// and gets the mark.
+TEST(StoreTest, OurDatabasesAreMarkedAndUnmarkedOnesOfOursAreAdopted) {
+  test::TempDir dir;
+  const std::string fresh = (dir.path() / "new.db").string();
+  ASSERT_TRUE(Store::Open(fresh).ok());
+  EXPECT_EQ(QueryText(fresh, "PRAGMA application_id"), std::to_string(0x6D637377));
+  EXPECT_EQ(QueryText(fresh, "PRAGMA user_version"), "1");
+  // As an earlier mcsweep left it: our schema, no mark.
+  const std::string old = (dir.path() / "old.db").string();
+  ASSERT_TRUE(Store::Open(old).ok());
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(old.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "PRAGMA application_id = 0; PRAGMA user_version = 0", nullptr,
+                         nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(db);
+  ASSERT_EQ(QueryText(old, "PRAGMA application_id"), "0");
+  ASSERT_TRUE(Store::Open(old, /*read_only=*/true).ok());
+  ASSERT_TRUE(Store::Open(old).ok());
+  EXPECT_EQ(QueryText(old, "PRAGMA application_id"), std::to_string(0x6D637377));
+}
+
+// A file the coordinator cannot write is refused when it opens it, naming the file, not at the
+// first submit. (Immutable, which holds for root too; skipped where the file system has no such
+// flag.)
+TEST(StoreTest, AFileThatCannotBeWrittenIsRefusedAtOpen) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "frozen.db").string();
+  ASSERT_TRUE(Store::Open(path).ok());
+  const int fd = open(path.c_str(), O_RDONLY);
+  ASSERT_GE(fd, 0);
+  int flags = 0;
+  const bool immutable = ioctl(fd, FS_IOC_GETFLAGS, &flags) == 0 &&
+                         (flags |= FS_IMMUTABLE_FL, ioctl(fd, FS_IOC_SETFLAGS, &flags) == 0);
+  if (!immutable) {
+    close(fd);
+    GTEST_SKIP() << "this file system cannot make a file immutable";
+  }
+  auto store = Store::Open(path);
+  flags &= ~FS_IMMUTABLE_FL;
+  ioctl(fd, FS_IOC_SETFLAGS, &flags);
+  close(fd);
+  ASSERT_FALSE(store.ok());
+  EXPECT_NE(store.status().message().find("cannot write the database '" + path + "'"),
+            std::string::npos)
+      << store.status().message();
+}
+
+TEST(StoreTest, ADeletedFileIsNoticed) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "gone.db").string();
+  auto store = Store::Open(path);
+  ASSERT_TRUE(store.ok());
+  EXPECT_TRUE((*store)->CheckFileStillThere().ok());
+  std::filesystem::remove(path);
+  const Status s = (*store)->CheckFileStillThere();
+  EXPECT_EQ(s.code(), Status::Code::kIoError);
+  EXPECT_NE(s.message().find("'" + path + "' was deleted or moved"), std::string::npos);
 }
 
 }  // namespace

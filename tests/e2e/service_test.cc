@@ -3,6 +3,8 @@
 // the embedded `mcsweep run`. Every wait is bounded.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include <signal.h>
 
 #include <set>
@@ -177,6 +179,19 @@ TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
   const auto unknown = RunMcsweep({"cancel", "777", "--coordinator", endpoint_});
   EXPECT_EQ(unknown.exit_code, 2);
   EXPECT_NE(unknown.err.find("no sweep 777"), std::string::npos) << unknown.err;
+}
+
+// The database deleted under a running coordinator: everything written after would vanish with
+// it, so the coordinator says so and stops with exit 1.
+TEST_F(ServiceTest, CoordinatorStopsWhenItsDatabaseIsDeleted) {
+  const std::string db = (dir_.path() / "results.db").string();
+  auto coordinator = StartCoordinator(db);
+  ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
+  std::filesystem::remove(db);
+  EXPECT_EQ(coordinator->Wait(10s), 1);
+  EXPECT_NE(coordinator->err().find("the database file '" + db + "' was deleted or moved"),
+            std::string::npos)
+      << coordinator->err();
 }
 
 TEST(CoordinatorCommandTest, RefusesToListenOffLoopbackWithoutInsecure) {
