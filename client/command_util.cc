@@ -63,6 +63,15 @@ std::map<std::string, std::string> RegisteredEnvironments() {
   return out;
 }
 
+JobCheck RegisteredJobCheck() {
+  return [](const std::string& algorithm, const ParamSet& params) -> Status {
+    auto trainer = FindTrainer(algorithm);
+    if (!trainer.ok()) return trainer.status();
+    if (!(*trainer)->cost) return Status::Ok();
+    return CheckJobCost((*trainer)->cost(params), kMaxJobBytes, "the limit for one job");
+  };
+}
+
 int DefaultThreads(int requested) {
   if (requested > 0) return requested;
   const unsigned n = std::thread::hardware_concurrency();

@@ -31,6 +31,10 @@ AlgorithmParams RegisteredAlgorithms();
 // Every registered trainer's environment, by algorithm name, for checking workers' claims.
 std::map<std::string, std::string> RegisteredEnvironments();
 
+// What a job of each registered trainer would cost, checked against the limit for one job
+// (kMaxJobBytes): the check sweeps are validated with.
+JobCheck RegisteredJobCheck();
+
 // `requested` when positive, else the machine's cores (at least 1).
 int DefaultThreads(int requested);
 

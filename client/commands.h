@@ -75,6 +75,7 @@ struct WorkerCommandOptions {
   std::string connect;
   int threads = 0;  // 0: the machine's cores
   std::string name;
+  int64_t max_job_mib = 0;  // 0: the memory free when a job starts
   int heartbeat_ms = 1000;
   ClientKeyOptions keys;
 };

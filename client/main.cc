@@ -183,6 +183,10 @@ Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
       ->check(kThreads);
   cmd->add_option("--name", o.name, "name shown by the coordinator (default host:pid)")
       ->check(kName);
+  cmd->add_option("--max-job-memory", o.max_job_mib,
+                  "MiB one job may need here; a job needing more fails, the worker goes on "
+                  "(default: the memory free when the job starts)")
+      ->check(CLI::Range(int64_t{0}, int64_t{1} << 30));
   AddClientKeyOptions(cmd, &o.keys);
   cmd->add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval")
       ->capture_default_str()

@@ -35,7 +35,8 @@ StatusOr<CheckedSweep> CheckSweepFile(const RunOptions& options,
   auto spec = ParseSweepSpec(out.text, options.spec, algorithms);
   if (!spec.ok()) return spec.status();
   out.spec = std::move(spec).value();
-  auto jobs = ExpandSweep(out.spec, options.spec, algorithms, options.max_jobs);
+  auto jobs =
+      ExpandSweep(out.spec, options.spec, algorithms, options.max_jobs, RegisteredJobCheck());
   if (!jobs.ok()) return jobs.status();
   out.jobs = jobs->size();
   return out;
@@ -115,6 +116,7 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   copts.max_jobs = options.max_jobs;
   copts.adopt_running = false;  // our worker is new: nothing from the last run is still running
   copts.environments = RegisteredEnvironments();
+  copts.check_job = RegisteredJobCheck();
   const WorkerOptions wopts = LocalWorker(options);
   EmbeddedService service(**store, algorithms, copts, wopts);
   const Status started = service.Start();

@@ -123,6 +123,7 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::a
   copts.max_attempts = options.max_attempts;
   copts.security = *security;
   copts.environments = RegisteredEnvironments();
+  copts.check_job = RegisteredJobCheck();
   Coordinator coordinator(ctx, **store, RegisteredAlgorithms(), copts);
   for (const std::string& endpoint : options.bind) {
     auto bound = coordinator.Bind(endpoint);
@@ -148,6 +149,7 @@ int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool
   wopts.name = options.name;
   wopts.heartbeat_interval = options.heartbeat_ms / 1000.0;
   wopts.security = *security;
+  wopts.max_job_bytes = options.max_job_mib << 20;
   Worker worker(ctx, wopts);
   const Status s = worker.Run(stop);
   if (!s.ok()) return Fail(err, "worker", s);

@@ -387,7 +387,8 @@ StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& f
 }
 
 StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::string& file,
-                                           const AlgorithmParams& algorithms, int64_t max_jobs) {
+                                           const AlgorithmParams& algorithms, int64_t max_jobs,
+                                           const JobCheck& check) {
   const int64_t total = spec.JobCount();
   if (total > max_jobs) {
     return Status::InvalidArgument(file + ": the sweep has " +
@@ -439,6 +440,12 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
     }
   }
 
+  if (check) {
+    for (const ParamSet& config : configs) {
+      const Status s = check(spec.algorithm, config);
+      if (!s.ok()) return s.WithContext(file);
+    }
+  }
   std::vector<JobSpec> jobs;
   jobs.reserve(static_cast<size_t>(total));
   for (const ParamSet& config : configs) {

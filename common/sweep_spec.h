@@ -21,6 +21,7 @@
 #define MCSWEEP_COMMON_SWEEP_SPEC_H_
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -77,11 +78,17 @@ inline constexpr size_t kMaxSweepFileBytes = 1 << 20;
 StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& file,
                                    const AlgorithmParams& algorithms);
 
+// A check of one configuration beyond its parameters' ranges (what a job of it would cost, say):
+// OK, or InvalidArgument saying what is too much.
+using JobCheck = std::function<Status(const std::string& algorithm, const ParamSet& params)>;
+
 // Expands `spec` into jobs: grid points in file order of the axes (the first axis slowest), each
 // with every seed, seeds innermost; or `count` sampled configurations, each with every seed.
-// Fails (InvalidArgument, naming `file`) when there would be more than `max_jobs` jobs.
+// Fails (InvalidArgument, naming `file`) when there would be more than `max_jobs` jobs, or when
+// `check` (if given) refuses a configuration.
 StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::string& file,
-                                           const AlgorithmParams& algorithms, int64_t max_jobs);
+                                           const AlgorithmParams& algorithms, int64_t max_jobs,
+                                           const JobCheck& check = {});
 
 }  // namespace mcsweep
 

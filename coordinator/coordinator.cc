@@ -245,7 +245,7 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
   const std::string file = s.file_name().empty() ? "sweep" : s.file_name();
   auto spec = ParseSweepSpec(s.spec_yaml(), file, algorithms_);
   if (!spec.ok()) return ReplyError(m, wire::Error::BAD_REQUEST, spec.status().message());
-  auto jobs = ExpandSweep(*spec, file, algorithms_, options_.max_jobs);
+  auto jobs = ExpandSweep(*spec, file, algorithms_, options_.max_jobs, options_.check_job);
   if (!jobs.ok()) return ReplyError(m, wire::Error::BAD_REQUEST, jobs.status().message());
   wire::Envelope reply;
   if (!s.force_new()) {
@@ -462,7 +462,8 @@ void Coordinator::Dispatch() {
   for (bool more = true; more;) {
     more = false;
     for (auto& [peer, n] : free) {
-      if (n <= 0 || slots.size() >= queued) continue;
+      // Enough for every queued job, and one of each worker so a retry can avoid its last one.
+      if (n <= 0 || slots.size() >= queued + workers_.size()) continue;
       slots.emplace_back(peer, workers_.at(peer).name);
       more = --n > 0 || more;
     }

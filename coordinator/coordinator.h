@@ -41,6 +41,8 @@ struct CoordinatorOptions {
   // Each algorithm's environment, whose rules episode claims are checked against (an algorithm
   // not named here gets the checks every environment shares).
   std::map<std::string, std::string> environments;
+  // Refuses configurations a worker could not run (their memory), at submit.
+  JobCheck check_job;
 };
 
 // Seconds since the Unix epoch.

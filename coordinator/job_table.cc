@@ -116,10 +116,28 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
     if (jobs_.at(queue_[i]).synced) picked.push_back(i);
   }
   if (picked.empty()) return std::vector<Assignment>{};
+  // A job that failed goes to another worker than the one it failed on, when one has a slot.
+  std::vector<size_t> slot_of(picked.size());
+  std::vector<bool> taken(slots.size(), false);
+  for (size_t k = 0; k < picked.size(); ++k) {
+    const std::string& avoid = jobs_.at(queue_[picked[k]]).last_failure_worker;
+    size_t chosen = slots.size();
+    for (size_t i = 0; i < slots.size(); ++i) {
+      if (taken[i]) continue;
+      if (chosen == slots.size()) chosen = i;
+      if (avoid.empty() || slots[i].second != avoid) {
+        chosen = i;
+        break;
+      }
+    }
+    taken[chosen] = true;
+    slot_of[k] = chosen;
+  }
   MCSWEEP_RETURN_IF_ERROR(store_.Begin());
   for (size_t k = 0; k < picked.size(); ++k) {
     const Job& job = jobs_.at(queue_[picked[k]]);
-    const Status s = store_.MarkRunning(job.def.id, slots[k].second, job.attempt + 1, now);
+    const Status s =
+        store_.MarkRunning(job.def.id, slots[slot_of[k]].second, job.attempt + 1, now);
     if (!s.ok()) {
       store_.Rollback();
       return s;
@@ -132,8 +150,8 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
     Job& job = jobs_.at(queue_[picked[k]]);
     Transition(job, JobState::kRunning, /*written=*/true);
     ++job.attempt;
-    job.peer = slots[k].first;
-    job.worker = slots[k].second;
+    job.peer = slots[slot_of[k]].first;
+    job.worker = slots[slot_of[k]].second;
     by_peer_[job.peer].insert(job.def.id);
     Assignment a;
     a.peer = job.peer;
@@ -202,7 +220,18 @@ void JobTable::Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped,
                         const std::string& error) {
   Job* job = Get(job_id);
   if (job == nullptr || job->state != JobState::kRunning || job->peer.empty()) return;
-  if (!ok) return Retry(*job, error);
+  if (!ok) {
+    if (job->last_failure == error && job->last_failure_worker != job->worker) {
+      const std::string why = "failed the same way on " + job->last_failure_worker + " and " +
+                              job->worker + ": " + error;
+      Detach(*job);
+      job->error = why;
+      return Transition(*job, job->cancel_requested ? JobState::kCancelled : JobState::kFailed);
+    }
+    job->last_failure = error;
+    job->last_failure_worker = job->worker;
+    return Retry(*job, error);
+  }
   job->claimed_episodes = episodes;
   job->stopped = stopped;
   if (job->episodes_stored >= episodes) return Complete(*job);

@@ -60,6 +60,9 @@ struct Job {
   bool stopped = false;          // finishing: the worker stopped it early (a cancel)
   bool cancel_requested = false; // its sweep was cancelled while it ran
   std::string error;             // failed: why
+  // The last reported failure and the worker it came from: the same failure from a second
+  // worker ends the job (a poison job is not handed to a third).
+  std::string last_failure, last_failure_worker;
   bool synced = true;            // the store holds this state
 
   bool leased() const { return state == JobState::kRunning && peer.empty(); }
@@ -82,7 +85,8 @@ class JobTable {
   void AddQueued(const std::vector<JobRecord>& jobs);
 
   // queued -> running, for each (peer, worker name) in `slots` in order, taking the oldest queued
-  // jobs with no pending write. Written to the store in one transaction before anything changes
+  // jobs with no pending write; a job that failed goes to a slot of another worker than the one
+  // it failed on where there is one. Written to the store in one transaction before anything changes
   // here: on failure no job starts and the error is returned. On success returns what to send.
   StatusOr<std::vector<Assignment>> Start(
       const std::vector<std::pair<std::string, std::string>>& slots, double now);
@@ -96,8 +100,9 @@ class JobTable {
   // becomes done (or cancelled).
   void EpisodesStored(int64_t job_id, int64_t count);
   // The worker reported the job over. ok: done (or cancelled when `stopped`) once `episodes` are
-  // stored, finishing until then. Not ok: queued again while attempts are left and its sweep
-  // was not cancelled; failed (cancelled) otherwise.
+  // stored, finishing until then. Not ok: queued again while attempts are left, its sweep was
+  // not cancelled and it did not fail the same way on another worker before; failed (cancelled)
+  // otherwise.
   void Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped, const std::string& error);
   // The running (or finishing) job's attempt is void, as a failure with `reason`: what its worker
   // claimed could not be true.

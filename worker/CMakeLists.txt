@@ -1,4 +1,5 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
 add_library(mcsweep_worker
   a2c.cc
   dqn.cc
@@ -10,7 +11,7 @@ add_library(mcsweep_worker
 )
 add_library(mcsweep::worker ALIAS mcsweep_worker)
 mcsweep_target_defaults(mcsweep_worker)
-target_link_libraries(mcsweep_worker PUBLIC mcsweep::common Eigen3::Eigen)
+target_link_libraries(mcsweep_worker PUBLIC mcsweep::common Eigen3::Eigen PRIVATE fmt::fmt)
 # Eigen's fast-math shortcuts (approximate reciprocals and square roots whose last bits differ
 # between CPU vendors) are off, so results replay on any x86-64 machine.
 target_compile_definitions(mcsweep_worker PUBLIC EIGEN_FAST_MATH=0)

@@ -1,5 +1,8 @@
 #include "worker/a2c.h"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -159,6 +162,23 @@ TrainerInfo A2cTrainerInfo() {
   info.environment = std::string(MountainCarContinuous::kName);
   info.summary = "advantage actor-critic with a Gaussian policy (paper section 7.2)";
   info.params = A2cParams().specs();
+  info.cost = [](const ParamSet& p) {
+    auto sizes = [](const std::vector<int64_t>& hidden, int64_t outputs) {
+      std::vector<int64_t> s = {2};
+      s.insert(s.end(), hidden.begin(), hidden.end());
+      s.push_back(outputs);
+      return s;
+    };
+    const int64_t actor = DenseParameters(sizes(p.IntList("actor_hidden"), 2));
+    const int64_t critic = DenseParameters(sizes(p.IntList("critic_hidden"), 1));
+    // Weights, gradients and two Adam moments of each network.
+    const std::string what =
+        critic >= actor ? fmt::format("critic_hidden [{}]: {} weights",
+                                      LayersText(p.IntList("critic_hidden")), critic)
+                        : fmt::format("actor_hidden [{}]: {} weights",
+                                      LayersText(p.IntList("actor_hidden")), actor);
+    return JobCost{4 * (actor + critic) * int64_t{sizeof(float)}, what};
+  };
   info.plots_steps = true;
   info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
     return std::make_unique<A2c>(A2cConfig::FromParams(params), seed);

@@ -1,5 +1,8 @@
 #include "worker/dqn.h"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -177,6 +180,26 @@ TrainerInfo DqnTrainerInfo() {
   info.environment = std::string(MountainCar::kName);
   info.summary = "deep Q-network with experience replay (paper section 7.1)";
   info.params = DqnParams().specs();
+  info.cost = [](const ParamSet& p) {
+    std::vector<int64_t> sizes = {2};
+    for (const int64_t h : p.IntList("hidden")) sizes.push_back(h);
+    sizes.push_back(MountainCar::kNumActions);
+    int64_t widest = 0;
+    for (const int64_t s : sizes) widest = std::max(widest, s);
+    // Weights, gradients and two Adam moments, a target copy; a batch of activations both ways.
+    const int64_t weights = DenseParameters(sizes);
+    const int64_t network = (4 + (p.Int("target_update") > 0 ? 1 : 0)) * weights;
+    const int64_t activations =
+        4 * p.Int("batch_size") * widest * static_cast<int64_t>(sizes.size());
+    const int64_t replay = p.Int("replay_size") * 7;  // state, action, reward, next state, done
+    const int64_t floats = network + activations + replay;
+    const std::string what =
+        replay > network ? fmt::format("replay_size {}: {} transitions", p.Int("replay_size"),
+                                       p.Int("replay_size"))
+                         : fmt::format("hidden [{}]: {} weights",
+                                       LayersText(p.IntList("hidden")), weights);
+    return JobCost{floats * int64_t{sizeof(float)}, what};
+  };
   info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
     return std::make_unique<Dqn>(DqnConfig::FromParams(params), seed);
   };

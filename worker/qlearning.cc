@@ -1,5 +1,7 @@
 #include "worker/qlearning.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 
 namespace mcsweep {
@@ -124,6 +126,11 @@ TrainerInfo QLearningTrainerInfo() {
   info.environment = std::string(MountainCar::kName);
   info.summary = "tabular Q-learning over a bins x bins grid (paper sections 3-6)";
   info.params = QLearningParams().specs();
+  info.cost = [](const ParamSet& p) {
+    const int64_t bins = p.Int("bins");
+    return JobCost{bins * bins * MountainCar::kNumActions * int64_t{sizeof(double)},
+                   fmt::format("bins {}: a {} x {} x 3 Q table", bins, bins, bins)};
+  };
   info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
     return std::make_unique<QLearning>(QLearningConfig::FromParams(params), seed);
   };

@@ -46,6 +46,32 @@ int64_t RunTrainer(Trainer& trainer, int64_t episodes, const EpisodeCallback& on
 inline constexpr std::string_view kEpisodesParam = "episodes";
 inline constexpr std::string_view kMaxStepsParam = "max_steps";
 
+// What one job of a trainer will hold in memory, estimated from its parameters before anything
+// is allocated, and the parameter that costs most (for messages).
+struct JobCost {
+  int64_t bytes = 0;
+  std::string what;  // "hidden [4096 x 64]: 1.1e9 weights"
+};
+
+// Weights and biases of a dense network through layers of `sizes` (inputs first).
+inline int64_t DenseParameters(const std::vector<int64_t>& sizes) {
+  int64_t n = 0;
+  for (size_t i = 1; i < sizes.size(); ++i) n += (sizes[i - 1] + 1) * sizes[i];
+  return n;
+}
+
+// Layer sizes for messages: "24, 48", or "4096 x 64" for many equal layers.
+std::string LayersText(const std::vector<int64_t>& sizes);
+
+// The most one job may need; a sweep asking for more is refused at validation.
+inline constexpr int64_t kMaxJobBytes = int64_t{4} << 30;  // 4 GiB
+
+// "1.5 GiB", "12.0 MiB", "800 B".
+std::string FormatBytes(int64_t bytes);
+
+// InvalidArgument naming `cost.what` when `cost` is more than `limit` bytes.
+Status CheckJobCost(const JobCost& cost, int64_t limit, const std::string& limit_name);
+
 struct TrainerInfo {
   std::string name;         // "qlearning"
   std::string environment;  // "MountainCar-v0"
@@ -54,6 +80,8 @@ struct TrainerInfo {
   // Reports also plot steps per episode: where the reward does not show how long an episode
   // took (the continuous car's reward is about the goal bonus, not the steps).
   bool plots_steps = false;
+  // Precondition: `params` was resolved against `this->params`.
+  std::function<JobCost(const ParamSet& params)> cost;
   // Precondition: `params` was resolved against `this->params`.
   std::function<std::unique_ptr<Trainer>(const ParamSet& params, uint64_t seed)> create;
 };

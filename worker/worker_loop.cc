@@ -7,6 +7,12 @@
 namespace mcsweep {
 namespace {
 
+// The physical memory free now, for a job's estimate to fit in.
+int64_t AvailableBytes() {
+  const long pages = sysconf(_SC_AVPHYS_PAGES), size = sysconf(_SC_PAGESIZE);
+  return pages > 0 && size > 0 ? static_cast<int64_t>(pages) * size : INT64_MAX;
+}
+
 double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
       .count();
@@ -19,6 +25,23 @@ std::string DefaultName() {
 }
 
 }  // namespace
+
+StatusOr<Worker::ReadyTrainer> Worker::MakeTrainer(const Job& job) const {
+  auto info = FindTrainer(job.assignment.algorithm());
+  if (!info.ok()) return info.status();
+  auto params =
+      ParamSetFromJson((*info)->name, (*info)->params, job.assignment.params_json());
+  if (!params.ok()) return params.status();
+  if ((*info)->cost) {
+    const int64_t limit = options_.max_job_bytes > 0 ? options_.max_job_bytes : AvailableBytes();
+    MCSWEEP_RETURN_IF_ERROR(CheckJobCost((*info)->cost(*params), limit,
+                                         options_.max_job_bytes > 0
+                                             ? "this worker's --max-job-memory"
+                                             : "the memory free on this worker"));
+  }
+  return ReadyTrainer((*info)->create(*params, job.assignment.seed()),
+                      params->Int(kEpisodesParam));
+}
 
 Worker::Worker(TransportContext& ctx, WorkerOptions options)
     : ctx_(ctx), options_(std::move(options)) {
@@ -55,18 +78,14 @@ void Worker::TrainerThread() {
 void Worker::RunJob(Job& job) {
   int64_t episodes = 0;
   std::string error;
-  auto info = FindTrainer(job.assignment.algorithm());
-  if (!info.ok()) {
-    error = info.status().message();
-  } else {
-    auto params = ParamSetFromJson((*info)->name, (*info)->params,
-                                   job.assignment.params_json());
-    if (!params.ok()) {
-      error = params.status().message();
+  // Whatever a job does wrong, it fails that job: the worker and its other jobs go on.
+  try {
+    auto trainer = MakeTrainer(job);
+    if (!trainer.ok()) {
+      error = trainer.status().message();
     } else {
-      std::unique_ptr<Trainer> trainer = (*info)->create(*params, job.assignment.seed());
       episodes = RunTrainer(
-          *trainer, params->Int(kEpisodesParam),
+          *trainer->first, trainer->second,
           [&](const EpisodeResult& r) {
             std::lock_guard<std::mutex> lock(mu_);
             job.outbox.push_back(r);
@@ -74,6 +93,12 @@ void Worker::RunJob(Job& job) {
           },
           &job.stop);
     }
+  } catch (const std::bad_alloc&) {
+    error = "out of memory (std::bad_alloc)";
+  } catch (const std::exception& e) {
+    error = std::string("the trainer failed: ") + e.what();
+  } catch (...) {
+    error = "the trainer failed with an unknown exception";
   }
   std::lock_guard<std::mutex> lock(mu_);
   job.finished = true;

@@ -36,6 +36,9 @@ struct WorkerOptions {
   int batch_episodes = 100;
   double resend_after = 5.0;  // seconds without an ack before a batch is sent again
   double leave_grace_seconds = 2.0;  // on stop: how long to wait for the last acks
+  // The most memory one job may need here (its trainer's estimate); a job asking for more fails
+  // with the reason, and the worker goes on. 0: the memory available when the job starts.
+  int64_t max_job_bytes = 0;
   ClientSecurity security;           // CURVE: the coordinator's public key and ours
 };
 
@@ -69,6 +72,10 @@ class Worker {
     double sent_at;
   };
 
+  // A trainer for the job and its episode count; the job's error when it cannot be built here
+  // (unknown algorithm, bad parameters, more memory than this worker has).
+  using ReadyTrainer = std::pair<std::unique_ptr<Trainer>, int64_t>;
+  StatusOr<ReadyTrainer> MakeTrainer(const Job& job) const;
   void TrainerThread();
   void RunJob(Job& job);
   void Flush(DealerSocket& socket, double now, bool final_round);

@@ -249,6 +249,18 @@ TEST(BadInputTest, EveryOptionAndFileIsBoundedBeforeUse) {
     EXPECT_NE(r.err.find(c.says), std::string::npos) << r.err;
   }
   EXPECT_FALSE(std::filesystem::exists(db));
+  // A job no worker could hold: refused at validation, naming the parameter and the estimate.
+  std::string layers;
+  for (int i = 0; i < 64; ++i) layers += (i ? ", " : "") + std::string("4096");
+  std::ofstream(spec, std::ios::trunc)
+      << "name: huge\nalgorithm: dqn\nparameters:\n  hidden: [" << layers << "]\n";
+  const auto huge = RunMcsweep({"run", spec, "--db", db});
+  EXPECT_EQ(huge.exit_code, 2);
+  EXPECT_NE(huge.err.find("a job would need about 16.2 GiB (hidden [4096 x 64]: 1057247235 "
+                          "weights); the limit for one job is 4.0 GiB"),
+            std::string::npos)
+      << huge.err;
+  EXPECT_FALSE(std::filesystem::exists(db));
   std::ofstream(spec, std::ios::trunc) << "# " << std::string(2 << 20, 'x') << "\n";
   const auto big = RunMcsweep({"run", spec, "--db", db});
   EXPECT_EQ(big.exit_code, 2);

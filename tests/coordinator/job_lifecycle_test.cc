@@ -586,6 +586,44 @@ TEST_F(JobLifecycleTest, JobFinishedShortOfItsEpisodesIsAFalseClaimNotDone) {
   EXPECT_EQ(Stored(1), "done");
 }
 
+// A poison job (one that fails the same way wherever it runs) is not handed to a third worker.
+TEST_F(JobLifecycleTest, AJobThatFailsTheSameWayOnTwoWorkersIsNotTriedOnAThird) {
+  Submit();
+  auto z = Worker("z");
+  const auto a = Join(*z).at(0);  // job 1
+  auto y = Worker("y");
+  ASSERT_EQ(Join(*y).at(0).job_id(), 2);
+  auto w1 = Worker("a");  // idle, and first in line for a free slot
+  auto w2 = Worker("b");
+  EXPECT_TRUE(Join(*w1).empty());
+  EXPECT_TRUE(Join(*w2).empty());
+  z->Finished(1, a.attempt(), false, 0, false, "out of memory (std::bad_alloc)");
+  Round();
+  const auto retry = w1->Drain().assignments.at(0);
+  ASSERT_EQ(retry.job_id(), 1);
+  w1->Finished(1, retry.attempt(), false, 0, false, "out of memory (std::bad_alloc)");
+  Round();
+  EXPECT_TRUE(w2->Drain().assignments.empty());
+  EXPECT_TRUE(z->Drain().assignments.empty());
+  EXPECT_EQ(Stored(1), "failed");
+  EXPECT_EQ(StoredAttempts(1), 2);
+  EXPECT_EQ(store_->Results(1)->at(0).error,
+            "failed the same way on z and a: out of memory (std::bad_alloc)");
+}
+
+// The same failure twice on one worker, or two different failures, are retried as before.
+TEST_F(JobLifecycleTest, TheSameFailureOnOneWorkerIsRetried) {
+  Submit();
+  auto w = Worker("w");
+  auto a = Join(*w).at(0);
+  for (int attempt = 1; attempt <= 2; ++attempt) {
+    w->Finished(1, a.attempt(), false, 0, false, "boom");
+    Round();
+    a = w->Drain().assignments.at(0);
+    EXPECT_EQ(a.attempt(), attempt + 1);
+  }
+}
+
 // A batch whose insert fails is not acknowledged; the worker's resend is stored.
 TEST_F(JobLifecycleTest, BatchThatCannotBeStoredIsNotAcknowledged) {
   Submit();

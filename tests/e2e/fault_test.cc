@@ -201,5 +201,68 @@ TEST_F(FaultTest, LockedDatabaseDelaysButLosesNothingEvenAWorkerLostMeanwhile) {
   ExpectJobsEqualTrain(db_, 1, 4, 1200);
 }
 
+// Jobs that cannot take their worker down. One needs more memory than the workers take (their
+// --max-job-memory): it fails with the reason on one worker, the same way on the other, and is
+// not tried a third time. One runs out of memory anyway (a worker under an address-space limit):
+// it fails with bad_alloc. Every worker lives on and runs the next sweep.
+TEST_F(FaultTest, PoisonJobsFailWithTheirReasonAndNoWorkerDies) {
+  db_ = (dir_.path() / "r.db").string();
+  coordinator_ = StartCoordinator(db_, kFastHeartbeats);
+  ASSERT_FALSE(endpoint_.empty()) << coordinator_->err();
+  std::vector<std::string> small = kWorkerHeartbeats;
+  small.insert(small.end(), {"--max-job-memory", "2"});
+  auto w1 = StartWorker("w1", small);
+  auto w2 = StartWorker("w2", small);
+  ASSERT_TRUE(WaitForWorkers(2, 10s)) << coordinator_->err();
+  const std::string spec = WriteFile(dir_, "poison.yaml",
+                                     "name: poison\nalgorithm: dqn\nepisodes: 2\nmax_steps: 50\n"
+                                     "parameters:\n  replay_size: 1000000\n");
+  ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitUntilFinished(db_, 1, 60s)) << coordinator_->err();
+  auto store = Store::Open(db_, true);
+  const std::vector<JobResult> jobs = *(*store)->Results(1);
+  ASSERT_EQ(jobs.size(), 1u);
+  EXPECT_EQ(jobs[0].status, "failed");
+  EXPECT_EQ(jobs[0].attempts, 2);
+  EXPECT_NE(jobs[0].error.find("failed the same way on w"), std::string::npos) << jobs[0].error;
+  EXPECT_NE(jobs[0].error.find("a job would need about 27.1 MiB (replay_size 1000000: 1000000 "
+                               "transitions); this worker's --max-job-memory is 2.0 MiB"),
+            std::string::npos)
+      << jobs[0].error;
+  EXPECT_TRUE(w1->running());
+  EXPECT_TRUE(w2->running());
+  const std::string next = WriteFile(dir_, "next.yaml",
+                                     "name: next\nalgorithm: dqn\nepisodes: 2\nmax_steps: 50\n"
+                                     "parameters:\n  replay_size: 100\n");
+  ASSERT_EQ(test::RunMcsweep({"submit", next, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitUntilFinished(db_, 2, 60s)) << coordinator_->err();
+  EXPECT_EQ((*(*store)->Results(2))[0].status, "done");
+
+  // Under an address-space limit, a job that fits the estimate's check but not the memory
+  // really there: std::bad_alloc fails the job, the worker lives.
+  auto limited = std::make_unique<test::Process>(
+      "/usr/bin/prlimit",
+      std::vector<std::string>{"--as=1500000000", MCSWEEP_BINARY, "worker", "--connect",
+                               endpoint_, "--threads", "1", "--name", "limited",
+                               "--max-job-memory", "100000", "--heartbeat-ms", "200"},
+      dir_.path() / "limited.out", dir_.path() / "limited.err");
+  w1->Signal(SIGTERM);
+  w2->Signal(SIGTERM);
+  EXPECT_EQ(w1->Wait(10s), 0);
+  EXPECT_EQ(w2->Wait(10s), 0);
+  ASSERT_TRUE(WaitForWorkers(1, 20s)) << "only the limited worker left";
+  const std::string big = WriteFile(dir_, "big.yaml",
+                                    "name: big\nalgorithm: dqn\nepisodes: 2\nmax_steps: 50\n"
+                                    "parameters:\n  replay_size: 100000000\n");
+  ASSERT_EQ(test::RunMcsweep({"submit", big, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitUntilFinished(db_, 3, 60s)) << coordinator_->err() << limited->err();
+  const std::vector<JobResult> oom = *(*store)->Results(3);
+  ASSERT_EQ(oom.size(), 1u);
+  EXPECT_EQ(oom[0].status, "failed");
+  EXPECT_NE(oom[0].error.find("out of memory (std::bad_alloc)"), std::string::npos)
+      << oom[0].error;
+  EXPECT_TRUE(limited->running()) << limited->err();
+}
+
 }  // namespace
 }  // namespace mcsweep
