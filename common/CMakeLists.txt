@@ -4,6 +4,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 add_library(mcsweep_common
+  checkpoint.cc
   claims.cc
   params.cc
   records.cc

@@ -10,6 +10,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "common/checkpoint.h"
+
 namespace mcsweep {
 
 // splitmix64: used to expand seeds and to derive independent sub-seeds.
@@ -76,6 +78,19 @@ class Rng {
     spare_ = v * factor;
     has_spare_ = true;
     return u * factor;
+  }
+
+ // The stream's whole state (its four words and the spare normal) into and out of a checkpoint.
+  void Save(CheckpointWriter& w) const {
+    w.PutArray(s_, 4);
+    w.Put(spare_);
+    w.Put<uint8_t>(has_spare_ ? 1 : 0);
+  }
+  bool Load(CheckpointReader& r) {
+    uint8_t spare = 0;
+    if (!r.GetArray(s_, 4) || !r.Get(&spare_) || !r.Get(&spare) || spare > 1) return false;
+    has_spare_ = spare == 1;
+    return true;
   }
 
  private:

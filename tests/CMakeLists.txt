@@ -26,6 +26,7 @@ if(MCSWEEP_BUILD_TESTS)
     LIBS mcsweep::common)
   mcsweep_test(worker_test
     worker/a2c_test.cc
+    worker/checkpoint_test.cc
     worker/dqn_test.cc
     worker/mlp_test.cc
     worker/mountain_car_test.cc

@@ -156,6 +156,28 @@ EpisodeResult A2c::TrainEpisode() {
   return result;
 }
 
+std::string A2c::SaveCheckpoint() const {
+  CheckpointWriter w;
+  rng_.Save(w);
+  eval_rng_.Save(w);
+  actor_.Save(w);
+  critic_.Save(w);
+  actor_adam_.Save(w);
+  critic_adam_.Save(w);
+  w.Put(episode_);
+  return w.Finish("a2c");
+}
+
+Status A2c::RestoreCheckpoint(std::string_view checkpoint) {
+  auto r = CheckpointReader::Open(checkpoint, "a2c");
+  if (!r.ok()) return r.status();
+  const bool ok = rng_.Load(*r) && eval_rng_.Load(*r) && actor_.Load(*r) && critic_.Load(*r) &&
+                  actor_adam_.Load(*r) && critic_adam_.Load(*r) && r->Get(&episode_) &&
+                  r->AtEnd();
+  if (!ok) return Status::InvalidArgument("checkpoint: not of an A2C run with these parameters");
+  return Status::Ok();
+}
+
 TrainerInfo A2cTrainerInfo() {
   TrainerInfo info;
   info.name = "a2c";

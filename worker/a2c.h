@@ -65,6 +65,8 @@ class A2c : public Trainer {
   A2c(const A2cConfig& config, uint64_t seed);
 
   EpisodeResult TrainEpisode() override;
+  std::string SaveCheckpoint() const override;
+  Status RestoreCheckpoint(std::string_view checkpoint) override;
 
   // One environment step with its actor and critic updates; returns the step's result.
   StepResult TrainStep();

@@ -50,6 +50,8 @@ class Dqn : public Trainer {
   Dqn(const DqnConfig& config, uint64_t seed);
 
   EpisodeResult TrainEpisode() override;
+  std::string SaveCheckpoint() const override;
+  Status RestoreCheckpoint(std::string_view checkpoint) override;
 
   // One gradient step on a batch drawn from the replay memory. Precondition: the memory holds
   // at least one transition. Returns the batch's mean loss.

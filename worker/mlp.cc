@@ -207,6 +207,46 @@ void Adam<T>::Step(Eigen::Ref<Eigen::Matrix<T, Eigen::Dynamic, 1>> params,
              beta1_, beta2_, step, v_scale, eps_);
 }
 
+template <typename T>
+void Mlp<T>::Save(CheckpointWriter& w) const {
+  w.PutArray(params_.data(), static_cast<size_t>(params_.size()));
+}
+
+template <typename T>
+bool Mlp<T>::Load(CheckpointReader& r) {
+  Vector loaded(params_.size());
+  if (!r.GetArray(loaded.data(), static_cast<size_t>(loaded.size()))) return false;
+  params_ = loaded;
+  return true;
+}
+
+template <typename T>
+void Adam<T>::Save(CheckpointWriter& w) const {
+  w.Put(t_);
+  w.Put(beta1_pow_);
+  w.Put(beta2_pow_);
+  w.PutArray(m_.data(), static_cast<size_t>(m_.size()));
+  w.PutArray(v_.data(), static_cast<size_t>(v_.size()));
+}
+
+template <typename T>
+bool Adam<T>::Load(CheckpointReader& r) {
+  int64_t t = 0;
+  T b1 = 0, b2 = 0;
+  Eigen::Matrix<T, Eigen::Dynamic, 1> m(m_.size()), v(v_.size());
+  if (!r.Get(&t) || !r.Get(&b1) || !r.Get(&b2) ||
+      !r.GetArray(m.data(), static_cast<size_t>(m.size())) ||
+      !r.GetArray(v.data(), static_cast<size_t>(v.size()))) {
+    return false;
+  }
+  t_ = t;
+  beta1_pow_ = b1;
+  beta2_pow_ = b2;
+  m_ = m;
+  v_ = v;
+  return true;
+}
+
 template class Mlp<float>;
 template class Mlp<double>;
 template class Adam<float>;

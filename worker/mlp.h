@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/checkpoint.h"
 #include "common/rng.h"
 
 namespace mcsweep {
@@ -57,6 +58,11 @@ class Mlp {
   // d(loss)/d(input) of the last Backward(), for those columns (inputs x k).
   const Matrix& InputGrad();
 
+  // The weights and biases (all that persists between steps) into and out of a checkpoint; Load
+  // fails, changing nothing, unless the checkpoint holds a network of the same shape.
+  void Save(CheckpointWriter& w) const;
+  bool Load(CheckpointReader& r);
+
  private:
   struct Layer {
     int in, out;
@@ -89,6 +95,10 @@ class Adam {
             const Eigen::Ref<const Eigen::Matrix<T, Eigen::Dynamic, 1>>& grads);
 
   int64_t steps() const { return t_; }
+
+  // The moments and step count into and out of a checkpoint (of the same number of parameters).
+  void Save(CheckpointWriter& w) const;
+  bool Load(CheckpointReader& r);
 
  private:
   T lr_, beta1_, beta2_, eps_;

@@ -120,6 +120,26 @@ EpisodeResult QLearning::TrainEpisode() {
   return result;
 }
 
+std::string QLearning::SaveCheckpoint() const {
+  CheckpointWriter w;
+  rng_.Save(w);
+  eval_rng_.Save(w);
+  w.PutVector(q_);
+  w.Put(epsilon_);
+  w.Put(episode_);
+  return w.Finish("qlearning");
+}
+
+Status QLearning::RestoreCheckpoint(std::string_view checkpoint) {
+  auto r = CheckpointReader::Open(checkpoint, "qlearning");
+  if (!r.ok()) return r.status();
+  if (!rng_.Load(*r) || !eval_rng_.Load(*r) || !r->GetArray(q_.data(), q_.size()) ||
+      !r->Get(&epsilon_) || !r->Get(&episode_) || !r->AtEnd()) {
+    return Status::InvalidArgument("checkpoint: not of a Q-learning run with these parameters");
+  }
+  return Status::Ok();
+}
+
 TrainerInfo QLearningTrainerInfo() {
   TrainerInfo info;
   info.name = "qlearning";

@@ -40,6 +40,8 @@ class QLearning : public Trainer {
   QLearning(const QLearningConfig& config, uint64_t seed);
 
   EpisodeResult TrainEpisode() override;
+  std::string SaveCheckpoint() const override;
+  Status RestoreCheckpoint(std::string_view checkpoint) override;
 
   // The discrete state of `s`: position bin * bins + velocity bin.
   int StateIndex(const CarState& s) const;

@@ -1,5 +1,7 @@
 #include "worker/replay_buffer.h"
 
+#include <algorithm>
+
 namespace mcsweep {
 
 ReplayBuffer::ReplayBuffer(int64_t capacity, int state_dim)
@@ -35,6 +37,35 @@ void ReplayBuffer::Sample(int batch, Rng& rng, Matrix* states, Matrix* next_stat
     rewards[b] = rewards_[i];
     dones[b] = dones_[i];
   }
+}
+
+void ReplayBuffer::Save(CheckpointWriter& w) const {
+  w.Put(size_);
+  w.Put(next_);
+  const size_t n = static_cast<size_t>(size_);
+  w.PutArray(states_.data(), n * static_cast<size_t>(state_dim_));
+  w.PutArray(next_states_.data(), n * static_cast<size_t>(state_dim_));
+  w.PutArray(actions_.data(), n);
+  w.PutArray(rewards_.data(), n);
+  w.PutArray(dones_.data(), n);
+}
+
+bool ReplayBuffer::Load(CheckpointReader& r) {
+  int64_t size = 0, next = 0;
+  if (!r.Get(&size) || !r.Get(&next) || size < 0 || size > capacity_ || next < 0 ||
+      next >= std::max<int64_t>(capacity_, 1) || (size < capacity_ && next != size)) {
+    return false;
+  }
+  const size_t n = static_cast<size_t>(size);
+  if (!r.GetArray(states_.data(), n * static_cast<size_t>(state_dim_)) ||
+      !r.GetArray(next_states_.data(), n * static_cast<size_t>(state_dim_)) ||
+      !r.GetArray(actions_.data(), n) || !r.GetArray(rewards_.data(), n) ||
+      !r.GetArray(dones_.data(), n)) {
+    return false;
+  }
+  size_ = size;
+  next_ = next;
+  return true;
 }
 
 }  // namespace mcsweep

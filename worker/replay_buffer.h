@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/checkpoint.h"
 #include "common/rng.h"
 
 namespace mcsweep {
@@ -38,6 +39,10 @@ class ReplayBuffer {
   float state(int64_t i, int d) const { return states_(d, i); }
   int action(int64_t i) const { return actions_[i]; }
   float reward(int64_t i) const { return rewards_[i]; }
+
+  // The stored transitions (slots [0, size()) always hold them) and the ring's position.
+  void Save(CheckpointWriter& w) const;
+  bool Load(CheckpointReader& r);
 
  private:
   int64_t capacity_;

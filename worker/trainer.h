@@ -32,6 +32,15 @@ class Trainer {
 
   // Trains one more episode and returns its result (seconds left at 0: the runner times it).
   virtual EpisodeResult TrainEpisode() = 0;
+
+  // The whole state between two episodes (tables or networks, optimiser moments, replay memory,
+  // every random stream, the exploration schedule, the episode count) as a checkpoint
+  // (common/checkpoint.h). A trainer built with the same parameters and restored from it trains
+  // the same episodes, bit for bit, as the one that saved it.
+  virtual std::string SaveCheckpoint() const = 0;
+  // Restores what SaveCheckpoint() wrote. InvalidArgument for a corrupt, truncated or foreign
+  // checkpoint, or one of other parameters; the trainer must then not be used (build another).
+  virtual Status RestoreCheckpoint(std::string_view checkpoint) = 0;
 };
 
 // Called with every finished episode; return false to stop the run early.

@@ -44,6 +44,8 @@ class CountingTrainer : public Trainer {
     r.episode = n_++;
     return r;
   }
+  std::string SaveCheckpoint() const override { return ""; }
+  Status RestoreCheckpoint(std::string_view) override { return Status::Ok(); }
 
  private:
   int64_t n_ = 0;
