@@ -76,6 +76,7 @@ struct WorkerCommandOptions {
   int threads = 0;  // 0: the machine's cores
   std::string name;
   int64_t max_job_mib = 0;  // 0: the memory free when a job starts
+  double checkpoint_seconds = 30;  // 0: never
   int heartbeat_ms = 1000;
   ClientKeyOptions keys;
 };

@@ -187,6 +187,11 @@ Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
                   "MiB one job may need here; a job needing more fails, the worker goes on "
                   "(default: the memory free when the job starts)")
       ->check(CLI::Range(int64_t{0}, int64_t{1} << 30));
+  cmd->add_option("--checkpoint-seconds", o.checkpoint_seconds,
+                  "send a running job's state this often, to resume from if this worker is lost "
+                  "(0: never)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 86400.0));
   AddClientKeyOptions(cmd, &o.keys);
   cmd->add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval")
       ->capture_default_str()

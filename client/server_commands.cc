@@ -150,6 +150,7 @@ int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool
   wopts.heartbeat_interval = options.heartbeat_ms / 1000.0;
   wopts.security = *security;
   wopts.max_job_bytes = options.max_job_mib << 20;
+  wopts.checkpoint_seconds = options.checkpoint_seconds;
   Worker worker(ctx, wopts);
   const Status s = worker.Run(stop);
   if (!s.ok()) return Fail(err, "worker", s);

@@ -18,6 +18,7 @@ PeerRole SenderRole(wire::Envelope::BodyCase body) {
   switch (body) {
     case wire::Envelope::kHeartbeat:
     case wire::Envelope::kBatch:
+    case wire::Envelope::kCheckpoint:
     case wire::Envelope::kFinished:
       return PeerRole::kWorker;
     default:
@@ -234,6 +235,7 @@ void Coordinator::Handle(const RouterMessage& m, const wire::Envelope& e) {
     case wire::Envelope::kEpisodesQuery: return OnEpisodes(m, e.episodes_query());
     case wire::Envelope::kHeartbeat: return OnHeartbeat(m, e.heartbeat());
     case wire::Envelope::kFinished: return OnFinished(m, e.finished());
+    case wire::Envelope::kCheckpoint: return OnCheckpoint(m, e.checkpoint());
     default:
       ++dropped_;
       spdlog::warn("dropped an unexpected message (field {})", static_cast<int>(e.body_case()));
@@ -402,6 +404,29 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
   jobs_.Finished(f.job_id(), f.ok(), f.episodes(), f.stopped(), f.error());
 }
 
+void Coordinator::OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint& c) {
+  const Job* job = jobs_.Find(c.job_id());
+  if (!jobs_.RunsOn(c.job_id(), m.peer, c.attempt())) {
+    ++dropped_;
+  } else if (c.episodes() <= 0 || c.episodes() >= job->def.episodes) {
+    return RejectClaim(m, c.job_id(),
+                       Status::InvalidArgument(fmt::format(
+                           "a checkpoint after {} episodes of {}", c.episodes(),
+                           job->def.episodes)));
+  } else if (c.episodes() > job->episodes_stored) {
+    return;  // its episodes are not all stored yet (the store failed): wait for the resend
+  } else if (const Status s = store_.PutCheckpoint(c.job_id(), c.episodes(), c.data(), clock_());
+             !s.ok()) {
+    spdlog::warn("job {}: keeping a checkpoint failed ({}); the worker sends it again",
+                 c.job_id(), s.message());
+    return;
+  }
+  wire::Envelope ack;
+  ack.mutable_ack()->set_job_id(c.job_id());
+  ack.mutable_ack()->set_batch_seq(c.seq());
+  Reply(m, ack);
+}
+
 void Coordinator::CheckLiveness() {
   const double now = clock_();
   for (const int64_t id : jobs_.ExpireLeases(now)) {
@@ -477,6 +502,14 @@ void Coordinator::Dispatch() {
   for (const Assignment& a : *started) {
     wire::Envelope e;
     *e.mutable_assignment() = a.message;
+    // A job that ran before resumes from its last checkpoint (its episodes are all stored).
+    auto checkpoint = store_.GetCheckpoint(a.message.job_id());
+    const Job* job = jobs_.Find(a.message.job_id());
+    if (checkpoint.ok() && checkpoint->has_value() && job != nullptr &&
+        (*checkpoint)->first <= job->episodes_stored) {
+      e.mutable_assignment()->set_checkpoint_episodes((*checkpoint)->first);
+      e.mutable_assignment()->set_checkpoint(std::move((*checkpoint)->second));
+    }
     socket_.Send(a.peer, false, EncodeEnvelope(e));
   }
 }

@@ -105,6 +105,7 @@ class Coordinator {
   void OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& q);
   void OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h);
   void OnFinished(const RouterMessage& m, const wire::JobFinished& f);
+  void OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint& c);
   // Stores the batches of this round in one transaction; acknowledges them once committed.
   void StoreBatches(const std::vector<Message>& batches);
   // Workers silent past their liveness lose their jobs; leases that ended are queued again;

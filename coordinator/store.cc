@@ -54,6 +54,12 @@ CREATE TABLE IF NOT EXISTS episodes (
   eval_reward REAL,
   PRIMARY KEY (job_id, episode)
 ) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS checkpoints (
+  job_id INTEGER PRIMARY KEY REFERENCES jobs(id),
+  episodes INTEGER NOT NULL,
+  data BLOB NOT NULL,
+  saved_at REAL NOT NULL
+);
 )sql";
 
 // A prepared statement freed at scope exit, for the queries that are not on the hot path.
@@ -383,6 +389,9 @@ Status Store::MarkFinished(int64_t job_id, const std::string& status, const std:
   s.Real(3, now);
   s.Int(4, job_id);
   if (s.Step() != SQLITE_DONE) return Error("mark finished");
+  Stmt drop(db_, "DELETE FROM checkpoints WHERE job_id = ?");
+  drop.Int(1, job_id);
+  if (drop.Step() != SQLITE_DONE) return Error("drop checkpoint");
   // A sweep whose jobs have all ended is done.
   Stmt sweep(db_,
              "UPDATE sweeps SET status = 'done' WHERE id = (SELECT sweep_id FROM jobs WHERE id = ?)"
@@ -510,6 +519,32 @@ StatusOr<std::vector<JobResult>> Store::Results(
     if (exists.Step() != SQLITE_ROW) return Status::NotFound("no sweep " + std::to_string(sweep_id));
   }
   return out;
+}
+
+Status Store::PutCheckpoint(int64_t job_id, int64_t episodes, const std::string& data,
+                            double now) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("put checkpoint"));
+  Stmt s(db_,
+         "INSERT OR REPLACE INTO checkpoints (job_id, episodes, data, saved_at) "
+         "VALUES (?, ?, ?, ?)");
+  s.Int(1, job_id);
+  s.Int(2, episodes);
+  sqlite3_bind_blob(s.get(), 3, data.data(), static_cast<int>(data.size()), SQLITE_TRANSIENT);
+  s.Real(4, now);
+  return s.Step() == SQLITE_DONE ? Status::Ok() : Error("put checkpoint");
+}
+
+StatusOr<std::optional<std::pair<int64_t, std::string>>> Store::GetCheckpoint(int64_t job_id) {
+  Stmt s(db_, "SELECT episodes, data FROM checkpoints WHERE job_id = ?");
+  if (!s.ok()) return Error("get checkpoint");
+  s.Int(1, job_id);
+  const int rc = s.Step();
+  if (rc == SQLITE_DONE) return std::optional<std::pair<int64_t, std::string>>();
+  if (rc != SQLITE_ROW) return Error("get checkpoint");
+  const auto* bytes = static_cast<const char*>(sqlite3_column_blob(s.get(), 1));
+  const int size = sqlite3_column_bytes(s.get(), 1);
+  return std::optional<std::pair<int64_t, std::string>>(
+      std::make_pair(s.ColInt(0), std::string(bytes == nullptr ? "" : bytes, size)));
 }
 
 Status Store::CheckSweep(int64_t sweep_id) {

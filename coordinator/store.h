@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -106,6 +107,11 @@ class Store {
   // keys and values go to SQLite as bound parameters.
   StatusOr<std::vector<JobResult>> Results(
       int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {});
+  // The latest checkpoint of a job, after its first `episodes` episodes (replacing an older one).
+  Status PutCheckpoint(int64_t job_id, int64_t episodes, const std::string& data, double now);
+  // The job's checkpoint, or nullopt: (episodes, data).
+  StatusOr<std::optional<std::pair<int64_t, std::string>>> GetCheckpoint(int64_t job_id);
+
   // OK when the sweep exists; NotFound ("no sweep N") otherwise.
   Status CheckSweep(int64_t sweep_id);
   // Every episode of a job, in order.

@@ -1,5 +1,6 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
 add_library(mcsweep_worker
   a2c.cc
   dqn.cc
@@ -11,7 +12,7 @@ add_library(mcsweep_worker
 )
 add_library(mcsweep::worker ALIAS mcsweep_worker)
 mcsweep_target_defaults(mcsweep_worker)
-target_link_libraries(mcsweep_worker PUBLIC mcsweep::common Eigen3::Eigen PRIVATE fmt::fmt)
+target_link_libraries(mcsweep_worker PUBLIC mcsweep::common Eigen3::Eigen PRIVATE fmt::fmt spdlog::spdlog)
 # Eigen's fast-math shortcuts (approximate reciprocals and square roots whose last bits differ
 # between CPU vendors) are off, so results replay on any x86-64 machine.
 target_compile_definitions(mcsweep_worker PUBLIC EIGEN_FAST_MATH=0)

@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <spdlog/spdlog.h>
+
 #include <chrono>
 
 namespace mcsweep {
@@ -84,14 +86,7 @@ void Worker::RunJob(Job& job) {
     if (!trainer.ok()) {
       error = trainer.status().message();
     } else {
-      episodes = RunTrainer(
-          *trainer->first, trainer->second,
-          [&](const EpisodeResult& r) {
-            std::lock_guard<std::mutex> lock(mu_);
-            job.outbox.push_back(r);
-            return true;
-          },
-          &job.stop);
+      episodes = Train(job, trainer->first, trainer->second);
     }
   } catch (const std::bad_alloc&) {
     error = "out of memory (std::bad_alloc)";
@@ -105,6 +100,42 @@ void Worker::RunJob(Job& job) {
   job.ok = error.empty();
   job.error = error;
   job.episodes = episodes;
+}
+
+int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total) {
+  int64_t done = 0;
+  if (!job.assignment.checkpoint().empty()) {
+    const Status restored = trainer->RestoreCheckpoint(job.assignment.checkpoint());
+    if (restored.ok()) {
+      done = job.assignment.checkpoint_episodes();
+      spdlog::info("job {}: resumed from its checkpoint after episode {}", job.id(), done);
+    } else {
+      spdlog::warn("job {}: its checkpoint is unusable ({}); starting again from episode 0",
+                   job.id(), restored.message());
+      trainer = std::move(MakeTrainer(job)).value().first;
+    }
+  }
+  double last_checkpoint = Now();
+  return done + RunTrainer(
+                    *trainer, total - done,
+                    [&](const EpisodeResult& r) {
+                      {
+                        std::lock_guard<std::mutex> lock(mu_);
+                        job.outbox.push_back(r);
+                      }
+                      const bool due = options_.checkpoint_seconds > 0 &&
+                                       Now() - last_checkpoint >= options_.checkpoint_seconds &&
+                                       r.episode + 1 < total;
+                      if (due) {
+                        std::string state = trainer->SaveCheckpoint();
+                        std::lock_guard<std::mutex> lock(mu_);
+                        job.checkpoint = std::move(state);
+                        job.checkpoint_episodes = r.episode + 1;
+                        last_checkpoint = Now();
+                      }
+                      return true;
+                    },
+                    &job.stop);
 }
 
 void Worker::Handle(const wire::Envelope& e) {
@@ -166,6 +197,21 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
         }
         job.outbox.clear();
         job.last_flush = now;
+      }
+      // Only after the batches holding its episodes: the coordinator keeps a checkpoint once
+      // every episode before it is stored.
+      if (!job.checkpoint.empty() && job.outbox.empty()) {
+        wire::Envelope e;
+        wire::JobCheckpoint* c = e.mutable_checkpoint();
+        const uint64_t seq = next_seq_++;
+        c->set_job_id(job.id());
+        c->set_attempt(job.attempt());
+        c->set_episodes(job.checkpoint_episodes);
+        c->set_data(std::move(job.checkpoint));
+        c->set_seq(seq);
+        job.checkpoint.clear();
+        frames.push_back(EncodeEnvelope(e));
+        seqs.push_back(seq);
       }
       if (job.finished && job.stop.load() && !job.cancelled) {
         // Cut short by our own shutdown: not finished as far as the sweep is concerned. The

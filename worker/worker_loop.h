@@ -39,6 +39,9 @@ struct WorkerOptions {
   // The most memory one job may need here (its trainer's estimate); a job asking for more fails
   // with the reason, and the worker goes on. 0: the memory available when the job starts.
   int64_t max_job_bytes = 0;
+  // A running job's trainer state goes to the coordinator this often (seconds of the job's time;
+  // 0: never), so a job whose worker is lost resumes from there instead of episode 0.
+  double checkpoint_seconds = 30.0;
   ClientSecurity security;           // CURVE: the coordinator's public key and ours
 };
 
@@ -61,6 +64,8 @@ class Worker {
     bool cancelled = false;  // stopped by the coordinator (not by our own shutdown); mu_
     // Guarded by mu_:
     std::vector<EpisodeResult> outbox;
+    std::string checkpoint;          // to send after the outbox: the state after...
+    int64_t checkpoint_episodes = 0;  // ...this many episodes
     bool finished = false;
     bool ok = true;
     std::string error;
@@ -78,6 +83,9 @@ class Worker {
   StatusOr<ReadyTrainer> MakeTrainer(const Job& job) const;
   void TrainerThread();
   void RunJob(Job& job);
+  // Trains `job` to its `total` episodes (from its checkpoint, when it has a usable one), sending
+  // checkpoints as it goes; returns the episodes the job has in all.
+  int64_t Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total);
   void Flush(DealerSocket& socket, double now, bool final_round);
   void Handle(const wire::Envelope& e);
 

@@ -66,13 +66,13 @@ inline std::string TrainCsv(const std::string& csv) {
 
 // Every stored job equals `mcsweep train` with its parameters and seed, bit for bit.
 inline void ExpectJobsEqualTrain(const std::string& db, int64_t sweep, size_t expected_jobs,
-                          int64_t episodes) {
+                                 int64_t episodes, const std::string& algorithm = "qlearning") {
   auto store = Store::Open(db, /*read_only=*/true);
   ASSERT_TRUE(store.ok()) << store.status().message();
   auto results = (*store)->Results(sweep);
   ASSERT_TRUE(results.ok());
   ASSERT_EQ(results->size(), expected_jobs);
-  const TrainerInfo* info = *FindTrainer("qlearning");
+  const TrainerInfo* info = *FindTrainer(algorithm);
   for (const JobResult& job : *results) {
     EXPECT_EQ(job.status, "done") << job.job_id;
     EXPECT_EQ(job.episodes, episodes) << job.job_id;
@@ -80,9 +80,9 @@ inline void ExpectJobsEqualTrain(const std::string& db, int64_t sweep, size_t ex
     ASSERT_EQ(static_cast<int64_t>(rows.size()), episodes);
     for (int64_t i = 0; i < episodes; ++i) ASSERT_EQ(rows[i].episode, i);  // each exactly once
 
-    auto params = ParamSetFromJson("qlearning", info->params, job.params_json);
+    auto params = ParamSetFromJson(algorithm, info->params, job.params_json);
     ASSERT_TRUE(params.ok());
-    std::vector<std::string> args = {"train", "--algo", "qlearning", "--quiet", "--seed",
+    std::vector<std::string> args = {"train", "--algo", algorithm, "--quiet", "--seed",
                                      std::to_string(job.seed)};
     for (const auto& [k, v] : params->values()) {
       args.push_back("--set");

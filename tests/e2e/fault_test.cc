@@ -264,5 +264,55 @@ TEST_F(FaultTest, PoisonJobsFailWithTheirReasonAndNoWorkerDies) {
   EXPECT_TRUE(limited->running()) << limited->err();
 }
 
+// The episodes of job `job`'s stored checkpoint, or 0 when it has none yet.
+int64_t CheckpointEpisodes(const std::string& db, int64_t job) {
+  sqlite3* h = nullptr;
+  int64_t episodes = 0;
+  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_stmt* s = nullptr;
+    if (sqlite3_prepare_v2(h, "SELECT episodes FROM checkpoints WHERE job_id = ?", -1, &s,
+                           nullptr) == SQLITE_OK) {
+      sqlite3_bind_int64(s, 1, job);
+      if (sqlite3_step(s) == SQLITE_ROW) episodes = sqlite3_column_int64(s, 0);
+    }
+    sqlite3_finalize(s);
+  }
+  sqlite3_close(h);
+  return episodes;
+}
+
+// A DQN job whose worker is killed resumes on another worker from its last checkpoint, not from
+// episode 0, and still equals a clean `mcsweep train` run bit for bit, each episode stored once.
+TEST_F(FaultTest, KilledWorkersDqnJobResumesFromItsCheckpoint) {
+  db_ = (dir_.path() / "r.db").string();
+  coordinator_ = StartCoordinator(db_, kFastHeartbeats);
+  ASSERT_FALSE(endpoint_.empty()) << coordinator_->err();
+  const std::vector<std::string> often = {"--heartbeat-ms", "200", "--checkpoint-seconds", "0.3"};
+  auto w1 = StartWorker("w1", often);
+  const std::string spec = WriteFile(dir_, "dqn.yaml",
+                                     "name: dqn-resume\nalgorithm: dqn\nepisodes: 150\n"
+                                     "max_steps: 200\n");
+  ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  int64_t saved = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while ((saved = CheckpointEpisodes(db_, 1)) < 20 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_GE(saved, 20) << coordinator_->err() << w1->err();
+  w1->Signal(SIGKILL);
+  ASSERT_EQ(w1->Wait(5s), -1);
+  auto w2 = StartWorker("w2", often);
+  ASSERT_TRUE(WaitUntilFinished(db_, 1, 90s)) << coordinator_->err() << w2->err();
+  const std::string said = "job 1: resumed from its checkpoint after episode ";
+  const size_t at = w2->err().find(said);
+  ASSERT_NE(at, std::string::npos) << w2->err();
+  EXPECT_GE(std::stoll(w2->err().substr(at + said.size())), saved);
+  const JobResult j = Job(db_, 1);
+  EXPECT_EQ(j.attempts, 2);
+  EXPECT_EQ(j.worker, "w2");
+  EXPECT_EQ(CheckpointEpisodes(db_, 1), 0) << "a finished job's checkpoint is dropped";
+  ExpectJobsEqualTrain(db_, 1, 1, 150, "dqn");
+}
+
 }  // namespace
 }  // namespace mcsweep
