@@ -116,6 +116,7 @@ int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total
     }
   }
   double last_checkpoint = Now();
+  bool warned = false;
   return done + RunTrainer(
                     *trainer, total - done,
                     [&](const EpisodeResult& r) {
@@ -127,11 +128,22 @@ int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total
                                        Now() - last_checkpoint >= options_.checkpoint_seconds &&
                                        r.episode + 1 < total;
                       if (due) {
+                        last_checkpoint = Now();
                         std::string state = trainer->SaveCheckpoint();
+                        // It travels in one frame (and back in an assignment): a state too big
+                        // for one is not sent, and the job would start again from 0.
+                        if (state.size() > kMaxCheckpointBytes) {
+                          if (!warned) {
+                            spdlog::warn("job {}: its checkpoint ({} bytes) is too big to send; "
+                                         "it would restart from episode 0",
+                                         job.id(), state.size());
+                          }
+                          warned = true;
+                          return true;
+                        }
                         std::lock_guard<std::mutex> lock(mu_);
                         job.checkpoint = std::move(state);
                         job.checkpoint_episodes = r.episode + 1;
-                        last_checkpoint = Now();
                       }
                       return true;
                     },

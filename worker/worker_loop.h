@@ -27,6 +27,9 @@
 
 namespace mcsweep {
 
+// The largest checkpoint a worker sends: half a frame, so the batch beside it still fits.
+inline constexpr size_t kMaxCheckpointBytes = static_cast<size_t>(kMaxMessageBytes / 2);
+
 struct WorkerOptions {
   std::string endpoint;
   int threads = 1;

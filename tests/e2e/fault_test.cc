@@ -314,5 +314,24 @@ TEST_F(FaultTest, KilledWorkersDqnJobResumesFromItsCheckpoint) {
   ExpectJobsEqualTrain(db_, 1, 1, 150, "dqn");
 }
 
+// A checkpoint bigger than half a frame (an A2C critic of 1,024 x 1,024: about 12 MB with its
+// Adam moments) is not sent: the job runs to the end on its worker, its batches undisturbed.
+TEST_F(FaultTest, ACheckpointTooBigForAFrameIsNotSent) {
+  db_ = (dir_.path() / "r.db").string();
+  coordinator_ = StartCoordinator(db_, kFastHeartbeats);
+  ASSERT_FALSE(endpoint_.empty()) << coordinator_->err();
+  auto w = StartWorker("w", {"--heartbeat-ms", "200", "--checkpoint-seconds", "0.2"});
+  const std::string spec = WriteFile(dir_, "wide.yaml",
+                                     "name: wide\nalgorithm: a2c\nepisodes: 12\nmax_steps: 20\n"
+                                     "parameters:\n  critic_hidden: [1024, 1024]\n");
+  ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitUntilFinished(db_, 1, 90s)) << coordinator_->err() << w->err();
+  EXPECT_EQ(Job(db_, 1).status, "done");
+  EXPECT_EQ(Job(db_, 1).episodes, 12);
+  EXPECT_NE(w->err().find("job 1: its checkpoint"), std::string::npos) << w->err();
+  EXPECT_NE(w->err().find("is too big to send"), std::string::npos) << w->err();
+  EXPECT_TRUE(w->running());
+}
+
 }  // namespace
 }  // namespace mcsweep
