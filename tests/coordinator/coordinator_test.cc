@@ -4,14 +4,12 @@
 
 #include <thread>
 
+#include "tests/coordinator/test_algorithms.h"
+
 namespace mcsweep {
 namespace {
 
-AlgorithmParams Algorithms() {
-  return {{"qlearning",
-           {DoubleParam("alpha", 0.5, Interval::OpenClosed(0, 1), ""),
-            IntParam("episodes", 50, 1, 1000, ""), IntParam("max_steps", 100, 1, 1000, "")}}};
-}
+AlgorithmParams Algorithms() { return test::TestAlgorithms(); }
 
 // A coordinator on inproc over an in-memory store, served from a thread.
 class CoordinatorTest : public ::testing::Test {

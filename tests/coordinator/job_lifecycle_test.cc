@@ -15,14 +15,12 @@
 
 #include "coordinator/coordinator.h"
 
+#include "tests/coordinator/test_algorithms.h"
+
 namespace mcsweep {
 namespace {
 
-AlgorithmParams Algorithms() {
-  return {{"qlearning",
-           {DoubleParam("alpha", 0.5, Interval::OpenClosed(0, 1), ""),
-            IntParam("episodes", 50, 1, 1000, ""), IntParam("max_steps", 100, 1, 1000, "")}}};
-}
+AlgorithmParams Algorithms() { return test::TestAlgorithms(); }
 
 constexpr int64_t kEpisodes = 4;
 constexpr const char* kTwoJobs = R"(name: lifecycle
