@@ -67,8 +67,8 @@ StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& optio
   if (!jobs.ok()) return jobs.status();
   data.jobs = std::move(jobs).value();
   MCSWEEP_RETURN_IF_ERROR(CheckFacet(options.facet_by, data.jobs));
-  MCSWEEP_RETURN_IF_ERROR(LoadRuns([&](int64_t job) { return source.GetEpisodes(job); }, ro,
-                                   options.keep_rows, &data));
+  MCSWEEP_RETURN_IF_ERROR(
+      LoadRuns([&](int64_t job) { return source.GetEpisodes(job); }, ro, options.keep_rows, &data));
   return data;
 }
 

@@ -94,10 +94,11 @@ int Summarise(Store& store, int64_t sweep_id, const RunOptions& options, double 
   auto counts = store.Counts(sweep_id);
   if (!counts.ok()) return Fail(err, "run", counts.status().WithContext("reading the counts"));
   const SweepCounts& c = counts->front();
-  err << fmt::format("sweep {}: {} jobs done, {} failed, {} episodes stored in {:.1f} s; "
-                     "database {}{}\n",
-                     sweep_id, c.done, c.failed, c.episodes_stored, seconds, options.db,
-                     interrupted ? " (interrupted: run the same command again to resume)" : "");
+  err << fmt::format(
+      "sweep {}: {} jobs done, {} failed, {} episodes stored in {:.1f} s; "
+      "database {}{}\n",
+      sweep_id, c.done, c.failed, c.episodes_stored, seconds, options.db,
+      interrupted ? " (interrupted: run the same command again to resume)" : "");
   if (interrupted) return 1;
   return c.failed > 0 ? 1 : 0;
 }

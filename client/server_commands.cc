@@ -22,10 +22,9 @@ Status AllowKeys(const std::vector<std::string>& paths, PeerRole role, const cha
     if (!key.ok()) return key.status().WithContext(option);
     const auto [it, fresh] = allowed->emplace(key->public_key, role);
     if (!fresh && it->second != role) {
-      return Status::InvalidArgument(std::string(option) + " " + path +
-                                     ": this key is also given as a " +
-                                     std::string(PeerRoleName(it->second)) +
-                                     "'s; a key has one role");
+      return Status::InvalidArgument(
+          std::string(option) + " " + path + ": this key is also given as a " +
+          std::string(PeerRoleName(it->second)) + "'s; a key has one role");
     }
   }
   return Status::Ok();

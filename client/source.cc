@@ -75,7 +75,8 @@ StatusOr<std::vector<EpisodeResult>> Source::GetEpisodes(int64_t job_id) {
     for (const wire::Episode& e : reply->episodes_reply().episodes()) out.push_back(FromWire(e));
     const int64_t next = reply->episodes_reply().next_episode();
     // A page must move forward; anything else from a peer would loop forever.
-    if (next >= 0 && next <= from) return Status::Internal("the coordinator sent a page that does not advance");
+    if (next >= 0 && next <= from)
+      return Status::Internal("the coordinator sent a page that does not advance");
     from = next;
   }
   return out;

@@ -47,9 +47,7 @@ class CheckpointWriter {
   std::string Finish(std::string_view kind) const;
 
  private:
-  void Append(const void* data, size_t n) {
-    payload_.append(static_cast<const char*>(data), n);
-  }
+  void Append(const void* data, size_t n) { payload_.append(static_cast<const char*>(data), n); }
   std::string payload_;
 };
 

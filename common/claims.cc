@@ -19,10 +19,11 @@ Status Bad(const EpisodeResult& e, const std::string& what) {
 
 Status CheckDiscrete(const EpisodeBounds& b, const EpisodeResult& e) {
   if (e.total_reward != -static_cast<double>(e.steps)) {
-    return Bad(e, fmt::format("total reward {} is not minus its {} steps", e.total_reward,
-                              e.steps));
+    return Bad(e,
+               fmt::format("total reward {} is not minus its {} steps", e.total_reward, e.steps));
   }
-  if (!std::isnan(e.eval_reward) && !(e.eval_reward >= -kDiscreteEvalSteps && e.eval_reward <= -1)) {
+  if (!std::isnan(e.eval_reward) &&
+      !(e.eval_reward >= -kDiscreteEvalSteps && e.eval_reward <= -1)) {
     return Bad(e, fmt::format("evaluation reward {} outside [-200, -1]", e.eval_reward));
   }
   (void)b;
@@ -51,8 +52,8 @@ Status CheckEpisodeClaim(const EpisodeBounds& b, const EpisodeResult& e) {
     return Bad(e, fmt::format("{} steps outside [1, {}]", e.steps, b.max_steps));
   }
   if (!e.reached_goal && e.steps != b.max_steps) {
-    return Bad(e, fmt::format("ended after {} steps without the goal or the step limit {}",
-                              e.steps, b.max_steps));
+    return Bad(e, fmt::format("ended after {} steps without the goal or the step limit {}", e.steps,
+                              b.max_steps));
   }
   if (!std::isfinite(e.total_reward)) return Bad(e, "total reward not finite");
   if (!(e.seconds >= 0) || !std::isfinite(e.seconds)) return Bad(e, "seconds not a time");

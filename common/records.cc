@@ -14,8 +14,8 @@ std::string Optional(double v) { return std::isnan(v) ? std::string() : FormatDo
 }  // namespace
 
 std::array<std::string, kEpisodeColumns.size()> EpisodeFields(const EpisodeResult& e) {
-  return {std::to_string(e.episode), FormatDouble(e.total_reward), std::to_string(e.steps),
-          e.reached_goal ? "1" : "0",  Optional(e.epsilon),          FormatDouble(e.seconds),
+  return {std::to_string(e.episode),  FormatDouble(e.total_reward), std::to_string(e.steps),
+          e.reached_goal ? "1" : "0", Optional(e.epsilon),          FormatDouble(e.seconds),
           Optional(e.eval_reward)};
 }
 

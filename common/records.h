@@ -21,7 +21,7 @@ struct EpisodeResult {
   int64_t episode = 0;  // 0-based index within the run
   double total_reward = 0.0;
   int64_t steps = 0;
-  bool reached_goal = false;  // terminated at the goal rather than cut by the step limit
+  bool reached_goal = false;      // terminated at the goal rather than cut by the step limit
   double epsilon = std::nan("");  // exploration rate used for the episode; NaN where none applies
   double seconds = 0.0;           // wall time of the episode; the only non-deterministic field
   double eval_reward = std::nan("");  // mean greedy-evaluation reward; NaN where none ran

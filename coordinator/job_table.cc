@@ -9,12 +9,17 @@ namespace mcsweep {
 
 std::string_view StoredStatus(JobState state) {
   switch (state) {
-    case JobState::kQueued: return "queued";
+    case JobState::kQueued:
+      return "queued";
     case JobState::kRunning:
-    case JobState::kFinishing: return "running";
-    case JobState::kDone: return "done";
-    case JobState::kFailed: return "failed";
-    case JobState::kCancelled: return "cancelled";
+    case JobState::kFinishing:
+      return "running";
+    case JobState::kDone:
+      return "done";
+    case JobState::kFailed:
+      return "failed";
+    case JobState::kCancelled:
+      return "cancelled";
   }
   return "queued";
 }
@@ -136,8 +141,7 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
   MCSWEEP_RETURN_IF_ERROR(store_.Begin());
   for (size_t k = 0; k < picked.size(); ++k) {
     const Job& job = jobs_.at(queue_[picked[k]]);
-    const Status s =
-        store_.MarkRunning(job.def.id, slots[slot_of[k]].second, job.attempt + 1, now);
+    const Status s = store_.MarkRunning(job.def.id, slots[slot_of[k]].second, job.attempt + 1, now);
     if (!s.ok()) {
       store_.Rollback();
       return s;

@@ -22,8 +22,8 @@
 #ifndef MCSWEEP_COORDINATOR_JOB_TABLE_H_
 #define MCSWEEP_COORDINATOR_JOB_TABLE_H_
 
-#include <cstdint>
 #include <climits>
+#include <cstdint>
 #include <deque>
 #include <functional>
 #include <map>
@@ -52,18 +52,18 @@ struct Job {
   int64_t episodes_stored = 0;
 
   JobState state = JobState::kQueued;
-  int attempt = 0;       // attempts started (the current one while running)
-  std::string peer;      // running or finishing: the worker's routing id; "" while leased
-  std::string worker;    // that worker's readable name
-  double lease_end = 0;  // leased (running, no peer yet): when it is queued again
-  int64_t claimed_episodes = 0;  // finishing: what its JobFinished said it produced
-  bool stopped = false;          // finishing: the worker stopped it early (a cancel)
-  bool cancel_requested = false; // its sweep was cancelled while it ran
-  std::string error;             // failed: why
+  int attempt = 0;                // attempts started (the current one while running)
+  std::string peer;               // running or finishing: the worker's routing id; "" while leased
+  std::string worker;             // that worker's readable name
+  double lease_end = 0;           // leased (running, no peer yet): when it is queued again
+  int64_t claimed_episodes = 0;   // finishing: what its JobFinished said it produced
+  bool stopped = false;           // finishing: the worker stopped it early (a cancel)
+  bool cancel_requested = false;  // its sweep was cancelled while it ran
+  std::string error;              // failed: why
   // The last reported failure and the worker it came from: the same failure from a second
   // worker ends the job (a poison job is not handed to a third).
   std::string last_failure, last_failure_worker;
-  bool synced = true;            // the store holds this state
+  bool synced = true;  // the store holds this state
 
   bool leased() const { return state == JobState::kRunning && peer.empty(); }
 };
@@ -86,8 +86,9 @@ class JobTable {
 
   // queued -> running, for each (peer, worker name) in `slots` in order, taking the oldest queued
   // jobs with no pending write; a job that failed goes to a slot of another worker than the one
-  // it failed on where there is one. Written to the store in one transaction before anything changes
-  // here: on failure no job starts and the error is returned. On success returns what to send.
+  // it failed on where there is one. Written to the store in one transaction before anything
+  // changes here: on failure no job starts and the error is returned. On success returns what to
+  // send.
   StatusOr<std::vector<Assignment>> Start(
       const std::vector<std::pair<std::string, std::string>>& slots, double now);
   // A leased job taken back by `peer` running `attempt`; false when it is not leased or the
@@ -146,7 +147,7 @@ class JobTable {
   std::map<int64_t, Job> jobs_;
   std::deque<int64_t> queue_;  // queued jobs in dispatch order
   std::map<std::string, std::set<int64_t>> by_peer_;
-  std::set<int64_t> pending_;  // jobs whose state the store does not hold yet
+  std::set<int64_t> pending_;           // jobs whose state the store does not hold yet
   std::set<int64_t> cancelled_sweeps_;  // sweeps whose cancel the store does not hold yet
 };
 

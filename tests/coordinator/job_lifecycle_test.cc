@@ -14,7 +14,6 @@
 #include <vector>
 
 #include "coordinator/coordinator.h"
-
 #include "tests/coordinator/test_algorithms.h"
 
 namespace mcsweep {
@@ -524,7 +523,9 @@ TEST_F(JobLifecycleTest, FalseClaimsAreDroppedFailTheirAttemptAndMakeTheWorkerFl
   auto liar = Worker("liar");
   auto a = Join(*liar).at(0);
   const std::vector<std::function<void()>> lies = {
-      [&] { liar->Batch(a.job_id(), a.attempt(), 0, 1, [](wire::Episode* e) { e->set_episode(-5); }); },
+      [&] {
+        liar->Batch(a.job_id(), a.attempt(), 0, 1, [](wire::Episode* e) { e->set_episode(-5); });
+      },
       [&] {
         liar->Batch(a.job_id(), a.attempt(), 0, 1,
                     [](wire::Episode* e) { e->set_episode(int64_t{1} << 62); });

@@ -54,9 +54,9 @@ TEST_P(CheckpointTest, ResumesBitForBitAtEveryK) {
     auto resumed = Make(c, 99);  // another seed: the checkpoint holds every stream
     ASSERT_TRUE(resumed->RestoreCheckpoint(checkpoint).ok()) << c.algorithm << " k=" << k;
     for (int e = k; e < c.episodes; ++e) {
-      ExpectSameEpisode(resumed->TrainEpisode(), straight[e],
-                        std::string(c.algorithm) + " k=" + std::to_string(k) + " episode " +
-                            std::to_string(e));
+      ExpectSameEpisode(
+          resumed->TrainEpisode(), straight[e],
+          std::string(c.algorithm) + " k=" + std::to_string(k) + " episode " + std::to_string(e));
     }
     // Short runs can score the same whatever the weights: the whole state must match too
     // (networks, moments, replay memory, streams), byte for byte.
@@ -79,9 +79,10 @@ TEST_P(CheckpointTest, ACutFlippedOrForeignCheckpointIsRefused) {
     EXPECT_FALSE(s.ok()) << "flipped at " << at;
   }
   // Another trainer's checkpoint is not this one's.
-  const Case other = std::string(c.algorithm) == "qlearning"
-                         ? Case{"a2c", {{"episodes", int64_t{2}}, {"max_steps", int64_t{20}}}, 0, {}}
-                         : Case{"qlearning", {{"max_steps", int64_t{50}}}, 0, {}};
+  const Case other =
+      std::string(c.algorithm) == "qlearning"
+          ? Case{"a2c", {{"episodes", int64_t{2}}, {"max_steps", int64_t{20}}}, 0, {}}
+          : Case{"qlearning", {{"max_steps", int64_t{50}}}, 0, {}};
   auto stranger = Make(other, 1);
   stranger->TrainEpisode();
   const Status foreign = Make(c, 3)->RestoreCheckpoint(stranger->SaveCheckpoint());
@@ -94,25 +95,28 @@ TEST_P(CheckpointTest, ACutFlippedOrForeignCheckpointIsRefused) {
 
 INSTANTIATE_TEST_SUITE_P(
     EveryTrainer, CheckpointTest,
-    ::testing::Values(
-        Case{"qlearning", {{"max_steps", int64_t{400}}, {"eval_every", int64_t{3}}}, 12, {1, 5, 11}},
-        // Replay warm-up of 300 steps: k = 1 saves inside it (fewer than 300 stored, no update yet).
-        Case{"dqn",
-             {{"max_steps", int64_t{200}},
-              {"learning_starts", int64_t{300}},
-              {"replay_size", int64_t{500}},
-              {"batch_size", int64_t{16}},
-              {"target_update", int64_t{50}},
-              {"eval_every", int64_t{2}}},
-             6,
-             {1, 3, 5}},
-        Case{"a2c",
-             {{"max_steps", int64_t{150}},
-              {"actor_hidden", std::vector<int64_t>{8}},
-              {"critic_hidden", std::vector<int64_t>{16}},
-              {"eval_every", int64_t{2}}},
-             5,
-             {1, 2, 4}}),
+    ::testing::Values(Case{"qlearning",
+                           {{"max_steps", int64_t{400}}, {"eval_every", int64_t{3}}},
+                           12,
+                           {1, 5, 11}},
+                      // Replay warm-up of 300 steps: k = 1 saves inside it (fewer than 300 stored,
+                      // no update yet).
+                      Case{"dqn",
+                           {{"max_steps", int64_t{200}},
+                            {"learning_starts", int64_t{300}},
+                            {"replay_size", int64_t{500}},
+                            {"batch_size", int64_t{16}},
+                            {"target_update", int64_t{50}},
+                            {"eval_every", int64_t{2}}},
+                           6,
+                           {1, 3, 5}},
+                      Case{"a2c",
+                           {{"max_steps", int64_t{150}},
+                            {"actor_hidden", std::vector<int64_t>{8}},
+                            {"critic_hidden", std::vector<int64_t>{16}},
+                            {"eval_every", int64_t{2}}},
+                           5,
+                           {1, 2, 4}}),
     [](const ::testing::TestParamInfo<Case>& info) { return std::string(info.param.algorithm); });
 
 TEST(CheckpointFormatTest, ReadsBackWhatWasWrittenAndNoMore) {
