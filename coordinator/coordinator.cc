@@ -139,9 +139,20 @@ void Coordinator::RejectClaim(const RouterMessage& m, int64_t job_id, const Stat
     spdlog::warn("worker {}: {} false claims; sending it no more work", w.name, w.invalid_claims);
   }
   jobs_.Fail(job_id, "invalid results from worker " + w.name + ": " + why.message());
+  TellToStop(m.peer, job_id);
+}
+
+void Coordinator::Acknowledge(const RouterMessage& m, int64_t job_id, uint64_t seq) {
+  wire::Envelope ack;
+  ack.mutable_ack()->set_job_id(job_id);
+  ack.mutable_ack()->set_batch_seq(seq);
+  Reply(m, ack);
+}
+
+void Coordinator::TellToStop(const std::string& peer, int64_t job_id) {
   wire::Envelope stop;
   stop.mutable_stop_job()->set_job_id(job_id);
-  socket_.Send(m.peer, false, EncodeEnvelope(stop));
+  socket_.Send(peer, false, EncodeEnvelope(stop));
 }
 
 void Coordinator::StoreBatches(const std::vector<Message>& batches) {
@@ -200,10 +211,7 @@ void Coordinator::StoreBatches(const std::vector<Message>& batches) {
   for (const auto& [m, e] : batches) {
     const Job* job = jobs_.Find(e.batch().job_id());
     if (job != nullptr && job->leased()) continue;
-    wire::Envelope ack;
-    ack.mutable_ack()->set_job_id(e.batch().job_id());
-    ack.mutable_ack()->set_batch_seq(e.batch().batch_seq());
-    Reply(m, ack);
+    Acknowledge(m, e.batch().job_id(), e.batch().batch_seq());
   }
 }
 
@@ -336,11 +344,7 @@ void Coordinator::OnCancel(const RouterMessage& m, const wire::CancelSweep& c) {
   }
   int64_t cancelled = 0;
   const auto to_stop = jobs_.CancelSweep(c.sweep_id(), &cancelled);
-  for (const auto& [id, peer] : to_stop) {
-    wire::Envelope stop;
-    stop.mutable_stop_job()->set_job_id(id);
-    socket_.Send(peer, false, EncodeEnvelope(stop));
-  }
+  for (const auto& [id, peer] : to_stop) TellToStop(peer, id);
   spdlog::info("sweep {} cancelled: {} queued jobs dropped, {} running told to stop",
                c.sweep_id(), cancelled, to_stop.size());
   wire::Envelope reply;
@@ -368,12 +372,7 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
   const Job* job = jobs_.Find(f.job_id());
   // Acknowledged, so the worker stops resending it, once handled or found stale; except for a
   // job waiting to be taken back after a restart: its worker must send it again then.
-  if (job == nullptr || !job->leased()) {
-    wire::Envelope ack;
-    ack.mutable_ack()->set_job_id(f.job_id());
-    ack.mutable_ack()->set_batch_seq(f.seq());
-    Reply(m, ack);
-  }
+  if (job == nullptr || !job->leased()) Acknowledge(m, f.job_id(), f.seq());
   if (!jobs_.RunsOn(f.job_id(), m.peer, f.attempt()) || job->state != JobState::kRunning) {
     ++dropped_;
     return;
@@ -421,10 +420,7 @@ void Coordinator::OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint
                  c.job_id(), s.message());
     return;
   }
-  wire::Envelope ack;
-  ack.mutable_ack()->set_job_id(c.job_id());
-  ack.mutable_ack()->set_batch_seq(c.seq());
-  Reply(m, ack);
+  Acknowledge(m, c.job_id(), c.seq());
 }
 
 void Coordinator::CheckLiveness() {
@@ -502,13 +498,16 @@ void Coordinator::Dispatch() {
   for (const Assignment& a : *started) {
     wire::Envelope e;
     *e.mutable_assignment() = a.message;
-    // A job that ran before resumes from its last checkpoint (its episodes are all stored).
-    auto checkpoint = store_.GetCheckpoint(a.message.job_id());
+    // A job that ran before resumes from its last checkpoint (its episodes are all stored);
+    // one with no episodes stored has none to resume from, and costs no query.
     const Job* job = jobs_.Find(a.message.job_id());
-    if (checkpoint.ok() && checkpoint->has_value() && job != nullptr &&
-        (*checkpoint)->first <= job->episodes_stored) {
-      e.mutable_assignment()->set_checkpoint_episodes((*checkpoint)->first);
-      e.mutable_assignment()->set_checkpoint(std::move((*checkpoint)->second));
+    if (job != nullptr && job->episodes_stored > 0) {
+      auto checkpoint = store_.GetCheckpoint(a.message.job_id());
+      if (checkpoint.ok() && checkpoint->has_value() &&
+          (*checkpoint)->first <= job->episodes_stored) {
+        e.mutable_assignment()->set_checkpoint_episodes((*checkpoint)->first);
+        e.mutable_assignment()->set_checkpoint(std::move((*checkpoint)->second));
+      }
     }
     socket_.Send(a.peer, false, EncodeEnvelope(e));
   }

@@ -114,6 +114,9 @@ class Coordinator {
   // What a worker sent cannot be true: dropped and counted, the job's attempt failed and stopped,
   // the worker flapping once it happens flap_failures times.
   void RejectClaim(const RouterMessage& m, int64_t job_id, const Status& why);
+  // A BatchAck echoing `seq` (of a batch, a JobFinished or a checkpoint): the worker may forget it.
+  void Acknowledge(const RouterMessage& m, int64_t job_id, uint64_t seq);
+  void TellToStop(const std::string& peer, int64_t job_id);
   EpisodeBounds BoundsOf(const Job& job) const;
   // Writes the round's transitions; true when nothing is left pending.
   bool FlushTransitions();
