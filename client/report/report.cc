@@ -55,6 +55,16 @@ struct Config {
   double seconds = NAN;  // mean wall time of one run
 };
 
+// The value of swept parameter `key` in the configuration, read once when it was made ("" for a
+// parameter not swept).
+const std::string& SweptValue(const Config& c, const std::string& key) {
+  static const std::string kNone;
+  for (const auto& [k, v] : c.swept) {
+    if (k == key) return v;
+  }
+  return kNone;
+}
+
 // "alpha = 0.5, gamma = 0.9": the swept parameters but `except`.
 std::string LabelWithout(const Config& c, const std::string& except) {
   std::string label;
@@ -165,7 +175,7 @@ std::vector<std::string> DistinctValues(const std::vector<Config>& configs,
                                         const std::string& key) {
   std::vector<std::string> values;
   for (const Config& c : configs) {
-    const std::string v = ParamText(c.params_json, key);
+    const std::string v = SweptValue(c, key);
     if (std::find(values.begin(), values.end(), v) == values.end()) values.push_back(v);
   }
   return values;
@@ -255,7 +265,7 @@ struct Layout {
       const std::vector<std::string> values = DistinctValues(configs, facet_key);
       for (const std::string& v : values) facets.push_back({facet_key + " = " + v, {}, {}});
       for (const Config& c : configs) {
-        facets[IndexOf(values, ParamText(c.params_json, facet_key))].all.push_back(&c);
+        facets[IndexOf(values, SweptValue(c, facet_key))].all.push_back(&c);
       }
     } else {
       facets.push_back({"", {}, {}});
@@ -336,7 +346,7 @@ std::string SummaryRow(const Config& c, const std::vector<std::string>& swept) {
   }
   std::string html = "<tr>";
   for (const std::string& k : swept) {
-    html += "<td class=\"l\">" + EscapeXml(ParamText(c.params_json, k)) + "</td>";
+    html += "<td class=\"l\">" + EscapeXml(SweptValue(c, k)) + "</td>";
   }
   html += "<td>" + std::to_string(c.summaries.size()) + "</td><td>" +
           Fixed(c.final_score.mean, 1) + "</td><td>" +
@@ -392,7 +402,7 @@ std::string SensitivityPlot(const Layout& layout, const std::string& k,
       swept.size() == 1 && configs.size() <= static_cast<size_t>(options.max_curves);
   for (size_t i = 0; i < configs.size(); ++i) {
     const Config& c = configs[i];
-    const std::string v = ParamText(c.params_json, k);
+    const std::string v = SweptValue(c, k);
     const double x = numeric ? *ParseDouble(v) : static_cast<double>(IndexOf(values, v));
     const std::string tooltip =
         c.label + ": " + Plain(c.final_score.mean, 1) +
@@ -403,7 +413,7 @@ std::string SensitivityPlot(const Layout& layout, const std::string& k,
                     one_colour_each ? PaletteColor(i) : PaletteColor(0), "", 0, tooltip);
       continue;
     }
-    const std::string w = ParamText(c.params_json, by);
+    const std::string w = SweptValue(c, by);
     const size_t j = IndexOf(by_values, w);
     const double offset = (static_cast<double>(j) - (by_values.size() - 1) / 2.0) * 6.0;
     plot.AddPoint(x, c.final_score.mean, c.final_score.half_width, PaletteColor(j),
