@@ -160,7 +160,7 @@ Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
 const std::set<std::string>& TopLevelKeys() {
   static const std::set<std::string> kKeys = {"name",  "algorithm", "episodes", "max_steps",
                                               "seeds", "repeats",   "method",   "count",
-                                              "seed",  "parameters"};
+                                              "seed",  "parameters", "scheduler"};
   return kKeys;
 }
 
@@ -305,6 +305,129 @@ Status ParseParameters(const YAML::Node& ps, const std::string& file,
   return Status::Ok();
 }
 
+// The value a parameter has in every job: given at the top level or under parameters as a
+// scalar, or the trainer's default. nullopt when it is swept.
+std::optional<ParamValue> FixedValue(const SweepSpec& spec, const std::vector<ParamSpec>& params,
+                                     const std::string& name) {
+  for (const auto& [n, v] : spec.fixed) {
+    if (n == name) return v;
+  }
+  for (const SweepSpec::Axis& a : spec.axes) {
+    if (a.name == name) return std::nullopt;
+  }
+  for (const SweepSpec::Distribution& d : spec.distributions) {
+    if (d.name == name) return std::nullopt;
+  }
+  const ParamSpec* p = FindParamSpec(params, name);
+  return p == nullptr ? std::nullopt : std::optional<ParamValue>(p->default_value);
+}
+
+// scheduler: {type: ..., ...}, every default resolved against the sweep's episodes.
+Status ParseScheduler(const YAML::Node& node, const std::string& file,
+                      const std::vector<ParamSpec>& params, SweepSpec* spec) {
+  if (!node.IsMap()) return Bad(file, node, "scheduler", "expected a mapping with a type");
+  if (!node["type"]) return Bad(file, node, "scheduler.type", "missing");
+  auto type = StringFromNode(node["type"], file, "scheduler.type");
+  if (!type.ok()) return type.status();
+  static const std::map<std::string, SchedulerSpec::Kind> kKinds = {
+      {"median", SchedulerSpec::Kind::kMedian},
+      {"successive_halving", SchedulerSpec::Kind::kSuccessiveHalving},
+      {"hyperband", SchedulerSpec::Kind::kHyperband},
+      {"asha", SchedulerSpec::Kind::kAsha}};
+  const auto kind = kKinds.find(*type);
+  if (kind == kKinds.end()) {
+    return Bad(file, node["type"], "scheduler.type",
+               "expected median, successive_halving, hyperband or asha, got '" + *type + "'");
+  }
+  SchedulerSpec s;
+  s.kind = kind->second;
+  const bool median = s.kind == SchedulerSpec::Kind::kMedian;
+  const std::set<std::string> keys =
+      median ? std::set<std::string>{"type", "metric", "window", "per_job", "grace_episodes",
+                                     "interval", "min_peers"}
+             : std::set<std::string>{"type", "metric", "window", "per_job", "eta",
+                                     "min_episodes"};
+  for (const auto& kv : node) {
+    const std::string key = kv.first.Scalar();
+    if (keys.count(key) == 0) {
+      std::string known;
+      for (const std::string& k : keys) known += (known.empty() ? "" : ", ") + k;
+      return Bad(file, kv.first, "scheduler." + key,
+                 "unknown key for " + *type + "; expected one of " + known);
+    }
+  }
+  const std::optional<ParamValue> episodes_value = FixedValue(*spec, params, "episodes");
+  if (!episodes_value) {
+    return Bad(file, node, "scheduler",
+               "needs the same episodes in every job; episodes is swept here");
+  }
+  const int64_t episodes = std::get<int64_t>(*episodes_value);
+  if (episodes < 2) return Bad(file, node, "scheduler", "needs at least 2 episodes per job");
+  auto integer = [&](const char* key, int64_t lo, int64_t hi, int64_t* out) -> Status {
+    if (!node[key]) return Status::Ok();
+    auto v = IntFromNode(node[key], file, std::string("scheduler.") + key, lo, hi);
+    if (!v.ok()) return v.status();
+    *out = *v;
+    return Status::Ok();
+  };
+  if (node["metric"]) {
+    auto metric = StringFromNode(node["metric"], file, "scheduler.metric");
+    if (!metric.ok()) return metric.status();
+    if (*metric == "eval") {
+      s.metric = SchedulerSpec::Metric::kEval;
+    } else if (*metric != "reward") {
+      return Bad(file, node["metric"], "scheduler.metric",
+                 "expected reward or eval, got '" + *metric + "'");
+    }
+  }
+  if (s.metric == SchedulerSpec::Metric::kEval) {
+    const std::optional<ParamValue> every = FixedValue(*spec, params, "eval_every");
+    if (every && std::holds_alternative<int64_t>(*every) && std::get<int64_t>(*every) <= 0) {
+      return Bad(file, node["metric"], "scheduler.metric",
+                 "eval needs greedy evaluations: set eval_every to a positive number of episodes");
+    }
+    if (!every && spec->method == SweepSpec::Method::kRandom) {
+      return Bad(file, node["metric"], "scheduler.metric",
+                 "eval needs the same eval_every in every job; it is sampled here");
+    }
+    for (const SweepSpec::Axis& a : spec->axes) {
+      if (a.name != "eval_every") continue;
+      for (const ParamValue& v : a.values) {
+        if (std::get<int64_t>(v) <= 0) {
+          return Bad(file, node["metric"], "scheduler.metric",
+                     "eval needs greedy evaluations in every job; eval_every takes 0 here");
+        }
+      }
+    }
+  }
+  MCSWEEP_RETURN_IF_ERROR(integer("window", 1, episodes, &s.window));
+  if (node["per_job"]) {
+    const YAML::Node b = node["per_job"];
+    if (!b.IsScalar() || (b.Scalar() != "true" && b.Scalar() != "false")) {
+      return Bad(file, b, "scheduler.per_job", "expected true or false");
+    }
+    s.per_job = b.Scalar() == "true";
+  }
+  if (median) {
+    s.grace_episodes = s.interval = std::max<int64_t>(1, episodes / 10);
+    MCSWEEP_RETURN_IF_ERROR(integer("grace_episodes", 1, episodes - 1, &s.grace_episodes));
+    MCSWEEP_RETURN_IF_ERROR(integer("interval", 1, episodes, &s.interval));
+    MCSWEEP_RETURN_IF_ERROR(integer("min_peers", 1, 1000000, &s.min_peers));
+  } else {
+    MCSWEEP_RETURN_IF_ERROR(integer("eta", 2, 100, &s.eta));
+    s.min_episodes = std::max<int64_t>(1, episodes / (s.eta * s.eta * s.eta));
+    MCSWEEP_RETURN_IF_ERROR(integer("min_episodes", 1, episodes - 1, &s.min_episodes));
+    if (episodes / s.eta < s.min_episodes) {
+      return Bad(file, node, "scheduler.min_episodes",
+                 fmt::format("no rung fits: the first rung is at least {} episodes and the "
+                             "last at most episodes / eta = {}",
+                             s.min_episodes, episodes / s.eta));
+    }
+  }
+  spec->scheduler = s;
+  return Status::Ok();
+}
+
 StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
                               const AlgorithmParams& algorithms) {
   MCSWEEP_RETURN_IF_ERROR(CheckTopLevelKeys(root, file));
@@ -321,6 +444,9 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
   }
   if (root["parameters"]) {
     MCSWEEP_RETURN_IF_ERROR(ParseParameters(root["parameters"], file, **params, &spec));
+  }
+  if (root["scheduler"]) {
+    MCSWEEP_RETURN_IF_ERROR(ParseScheduler(root["scheduler"], file, **params, &spec));
   }
   return spec;
 }
@@ -342,6 +468,20 @@ ParamValue Draw(const SweepSpec::Distribution& d, const ParamSpec& p, Rng& rng) 
 }
 
 }  // namespace
+
+std::string SchedulerKindName(SchedulerSpec::Kind kind) {
+  switch (kind) {
+    case SchedulerSpec::Kind::kMedian:
+      return "median";
+    case SchedulerSpec::Kind::kSuccessiveHalving:
+      return "successive_halving";
+    case SchedulerSpec::Kind::kHyperband:
+      return "hyperband";
+    case SchedulerSpec::Kind::kAsha:
+      return "asha";
+  }
+  return "?";
+}
 
 int64_t SweepSpec::JobCount() const {
   constexpr int64_t kCap = INT64_MAX / 4;

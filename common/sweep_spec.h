@@ -9,6 +9,9 @@
 //   parameters:                   # grid: a list is an axis, a scalar is fixed
 //     alpha: [0.01, 0.25, 0.5]
 //     gamma: 0.8
+//   scheduler:                    # optional: stop unpromising jobs early (SchedulerSpec)
+//     type: successive_halving
+//     eta: 3
 //
 // In random search each parameter is a scalar (fixed), {uniform: [a, b]}, {log_uniform: [a, b]}
 // or {choice: [...]} (a plain list is a choice too), sampled from the sweep's own seed, so the same
@@ -23,6 +26,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +34,34 @@
 #include "common/status.h"
 
 namespace mcsweep {
+
+// An early-stopping scheduler: jobs pause at rungs (episode counts) and are promoted or stopped
+// there by their metric. Parsed with every default resolved, so it holds concrete numbers.
+struct SchedulerSpec {
+  enum class Kind { kMedian, kSuccessiveHalving, kHyperband, kAsha };
+  enum class Metric { kReward, kEval };
+
+  Kind kind = Kind::kSuccessiveHalving;
+  // reward: the mean total reward of the `window` episodes before the rung (fewer when the rung
+  // comes earlier); eval: the last greedy evaluation before it. Higher is better.
+  Metric metric = Metric::kReward;
+  int64_t window = 100;
+  // successive_halving, hyperband, asha: rungs at episodes / eta^k, the first at least
+  // min_episodes (default episodes / eta^3: three rungs).
+  int64_t eta = 3;
+  int64_t min_episodes = 0;
+  // median: rungs at grace_episodes, then every interval (defaults episodes / 10 each); a
+  // configuration is compared once at least min_peers others reached the rung.
+  int64_t grace_episodes = 0;
+  int64_t interval = 0;
+  int64_t min_peers = 3;
+  // false: a configuration's value is the mean over its seeds, and its seeds go on or stop
+  // together; true: each job alone.
+  bool per_job = false;
+};
+
+// The scheduler's name as a sweep file spells it ("successive_halving").
+std::string SchedulerKindName(SchedulerSpec::Kind kind);
 
 // The parameters of each algorithm a sweep may name.
 using AlgorithmParams = std::map<std::string, std::vector<ParamSpec>>;
@@ -58,6 +90,7 @@ struct SweepSpec {
   std::vector<std::pair<std::string, ParamValue>> fixed;  // includes episodes / max_steps
   std::vector<Axis> axes;
   std::vector<Distribution> distributions;
+  std::optional<SchedulerSpec> scheduler;
 
   // Configurations x seeds, computed without expanding.
   int64_t JobCount() const;

@@ -4,6 +4,7 @@ find_package(fmt REQUIRED)
 add_library(mcsweep_coordinator
   coordinator.cc
   job_table.cc
+  scheduler.cc
   store.cc
 )
 add_library(mcsweep::coordinator ALIAS mcsweep_coordinator)

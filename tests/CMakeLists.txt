@@ -37,6 +37,7 @@ if(MCSWEEP_BUILD_TESTS)
   mcsweep_test(coordinator_test
     coordinator/coordinator_test.cc
     coordinator/job_lifecycle_test.cc
+    coordinator/scheduler_test.cc
     coordinator/store_test.cc
     LIBS mcsweep::coordinator)
   mcsweep_test(client_test

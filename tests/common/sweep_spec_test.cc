@@ -17,6 +17,7 @@ AlgorithmParams Algorithms() {
            ChoiceParam("policy", "epsilon_greedy", {"epsilon_greedy", "greedy", "random"}, ""),
            IntParam("episodes", 5000, 1, 100000000, ""),
            IntParam("max_steps", 25000, 1, 100000000, ""),
+           IntParam("eval_every", 0, 0, 100000000, ""),
        }},
       {"dqn",
        {
@@ -132,7 +133,7 @@ parameters:
 TEST(SweepSpecTest, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nparameters:\n  alhpa: [0.1]\n"),
             "s.yaml:4: parameters.alhpa: unknown parameter for qlearning; known: alpha, gamma, "
-            "bins, policy, episodes, max_steps");
+            "bins, policy, episodes, max_steps, eval_every");
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nparameters:\n  alpha: [0.1, 1.5]\n"),
             "s.yaml:4: parameters.alpha: expected a real number in (0, 1], got 1.5");
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nparameters:\n  bins: fine\n"),
@@ -197,6 +198,60 @@ TEST(SweepSpecTest, AKeyTwiceOrASecondDocumentIsAnError) {
             "s.yaml:3: name: given twice (first at s.yaml:1)");
   EXPECT_EQ(Error("name: x\nalgorithm: qlearning\n---\nname: y\n"),
             "s.yaml:4: a second YAML document; a sweep file holds one");
+}
+
+TEST(SweepSpecTest, ASchedulerSectionIsParsedWithItsDefaultsResolved) {
+  auto spec = ParseSweepSpec(
+      "name: x\nalgorithm: qlearning\nepisodes: 5400\nscheduler:\n  type: hyperband\n",
+      "s.yaml", Algorithms());
+  ASSERT_TRUE(spec.ok()) << spec.status().message();
+  ASSERT_TRUE(spec->scheduler.has_value());
+  EXPECT_EQ(spec->scheduler->kind, SchedulerSpec::Kind::kHyperband);
+  EXPECT_EQ(spec->scheduler->eta, 3);
+  EXPECT_EQ(spec->scheduler->min_episodes, 200);  // 5400 / 27
+  EXPECT_EQ(spec->scheduler->window, 100);
+  EXPECT_FALSE(spec->scheduler->per_job);
+  auto median = ParseSweepSpec(
+      "name: x\nalgorithm: qlearning\nscheduler: {type: median, window: 20, per_job: true}\n",
+      "s.yaml", Algorithms());
+  ASSERT_TRUE(median.ok()) << median.status().message();
+  EXPECT_EQ(median->scheduler->grace_episodes, 500);  // the trainer's 5000 episodes / 10
+  EXPECT_EQ(median->scheduler->interval, 500);
+  EXPECT_EQ(median->scheduler->min_peers, 3);
+  EXPECT_EQ(median->scheduler->window, 20);
+  EXPECT_TRUE(median->scheduler->per_job);
+  EXPECT_FALSE(ParseSweepSpec("name: x\nalgorithm: qlearning\n", "s.yaml", Algorithms())
+                   ->scheduler.has_value());
+}
+
+TEST(SweepSpecTest, ABadSchedulerNamesItsLineAndKey) {
+  const std::string head = "name: x\nalgorithm: qlearning\nepisodes: 100\n";
+  EXPECT_EQ(Error(head + "scheduler:\n  type: pbt\n"),
+            "s.yaml:5: scheduler.type: expected median, successive_halving, hyperband or asha, "
+            "got 'pbt'");
+  EXPECT_EQ(Error(head + "scheduler:\n  eta: 3\n"), "s.yaml:5: scheduler.type: missing");
+  EXPECT_EQ(Error(head + "scheduler:\n  type: median\n  eta: 3\n"),
+            "s.yaml:6: scheduler.eta: unknown key for median; expected one of grace_episodes, "
+            "interval, metric, min_peers, per_job, type, window");
+  EXPECT_EQ(Error(head + "scheduler:\n  type: asha\n  eta: 1\n"),
+            "s.yaml:6: scheduler.eta: expected an integer in [2, 100], got '1'");
+  EXPECT_EQ(Error(head + "scheduler:\n  type: asha\n  window: 101\n"),
+            "s.yaml:6: scheduler.window: expected an integer in [1, 100], got '101'");
+  EXPECT_EQ(Error(head + "scheduler:\n  type: successive_halving\n  min_episodes: 40\n"),
+            "s.yaml:5: scheduler.min_episodes: no rung fits: the first rung is at least 40 "
+            "episodes and the last at most episodes / eta = 33");
+  EXPECT_EQ(Error(head + "scheduler:\n  type: median\n  metric: eval\n"),
+            "s.yaml:6: scheduler.metric: eval needs greedy evaluations: set eval_every to a "
+            "positive number of episodes");
+  EXPECT_TRUE(Expand(head + "parameters: {eval_every: 10}\nscheduler:\n  type: median\n"
+                     "  metric: eval\n").ok());
+  EXPECT_EQ(Error(head + "scheduler:\n  type: median\n  per_job: maybe\n"),
+            "s.yaml:6: scheduler.per_job: expected true or false");
+  EXPECT_EQ(Error("name: x\nalgorithm: qlearning\nparameters:\n  episodes: [100, 200]\n"
+                  "scheduler: {type: asha}\n"),
+            "s.yaml:5: scheduler: needs the same episodes in every job; episodes is swept here");
+  EXPECT_EQ(Error(head + "scheduler: asha\n"),
+            "s.yaml:4: scheduler: expected a mapping with a type");
 }
 
 TEST(SweepSpecTest, AFileOverOneMebibyteIsRefusedUnread) {

@@ -1,0 +1,311 @@
+#include "coordinator/scheduler.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+
+namespace mcsweep {
+namespace {
+
+// The rungs of a halving bracket with s rungs: episodes / eta^k for k = s .. 1.
+std::vector<int64_t> HalvingRungs(int64_t episodes, int64_t eta, int s) {
+  std::vector<int64_t> rungs;
+  for (int k = s; k >= 1; --k) {
+    int64_t r = episodes;
+    for (int i = 0; i < k; ++i) r /= eta;
+    if (r >= 1 && (rungs.empty() || r > rungs.back()) && r < episodes) rungs.push_back(r);
+  }
+  return rungs;
+}
+
+// A 64-bit hash of `text` (FNV-1a, then SplitMix64's finaliser so its high bits are mixed too).
+uint64_t Hash(const std::string& text) {
+  uint64_t h = 0xcbf29ce484222325ULL;
+  for (const unsigned char c : text) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  h ^= h >> 30;
+  h *= 0xbf58476d1ce4e5b9ULL;
+  h ^= h >> 27;
+  h *= 0x94d049bb133111ebULL;
+  return h ^ (h >> 31);
+}
+
+std::string MetricText(const SchedulerSpec& spec) {
+  return spec.metric == SchedulerSpec::Metric::kEval
+             ? std::string("the last greedy evaluation")
+             : fmt::format("the mean reward of the last {} episodes", spec.window);
+}
+
+std::string ValueText(std::optional<double> v) {
+  return v && std::isfinite(*v) ? fmt::format("{:.1f}", *v) : std::string("no value");
+}
+
+}  // namespace
+
+struct Scheduler::Group {
+  std::string key;
+  int bracket = 0;
+  int64_t index = 0;  // its lowest job index
+  std::vector<const Member*> jobs;  // those not failed
+  std::optional<double> value;
+
+  bool Alive() const {
+    return std::any_of(jobs.begin(), jobs.end(),
+                       [](const Member* m) { return m->state != Member::State::kFinal; });
+  }
+  bool Active() const {
+    return std::any_of(jobs.begin(), jobs.end(),
+                       [](const Member* m) { return m->state == Member::State::kActive; });
+  }
+  // Every job not final is paused at `rung`.
+  bool PausedAt(int64_t rung) const {
+    bool any = false;
+    for (const Member* m : jobs) {
+      if (m->state == Member::State::kFinal) continue;
+      if (m->state != Member::State::kPaused || m->episodes != rung) return false;
+      any = true;
+    }
+    return any;
+  }
+  // Every job got at least `rung` episodes.
+  bool Reached(int64_t rung) const {
+    return std::all_of(jobs.begin(), jobs.end(),
+                       [&](const Member* m) { return m->episodes >= rung; });
+  }
+};
+
+Scheduler::Scheduler(const SchedulerSpec& spec, std::string sweep_name, int64_t episodes)
+    : spec_(spec), sweep_name_(std::move(sweep_name)), episodes_(episodes) {
+  if (spec_.kind == SchedulerSpec::Kind::kMedian) {
+    std::vector<int64_t> rungs;
+    for (int64_t r = spec_.grace_episodes; r < episodes_; r += spec_.interval) rungs.push_back(r);
+    bracket_rungs_.push_back(std::move(rungs));
+    return;
+  }
+  // s_max: the most rungs whose first is at least min_episodes.
+  int s_max = 0;
+  for (int64_t r = episodes_ / spec_.eta; r >= spec_.min_episodes && r >= 1; r /= spec_.eta) {
+    ++s_max;
+  }
+  if (spec_.kind != SchedulerSpec::Kind::kHyperband) {
+    bracket_rungs_.push_back(HalvingRungs(episodes_, spec_.eta, s_max));
+    return;
+  }
+  double total = 0;
+  std::vector<double> weights;
+  for (int s = 0; s <= s_max; ++s) {
+    bracket_rungs_.push_back(HalvingRungs(episodes_, spec_.eta, s));
+    weights.push_back(std::ceil((s_max + 1.0) / (s + 1.0) * std::pow(spec_.eta, s)));
+    total += weights.back();
+  }
+  double sum = 0;
+  for (const double w : weights) bracket_cdf_.push_back((sum += w) / total);
+}
+
+int Scheduler::Bracket(const std::string& params_json) const {
+  if (bracket_cdf_.empty()) return 0;
+  const double u =
+      static_cast<double>(Hash(sweep_name_ + "\n" + params_json) >> 11) * 0x1.0p-53;
+  for (size_t s = 0; s < bracket_cdf_.size(); ++s) {
+    if (u < bracket_cdf_[s]) return static_cast<int>(s);
+  }
+  return static_cast<int>(bracket_cdf_.size()) - 1;
+}
+
+const std::vector<int64_t>& Scheduler::Rungs(const std::string& params_json) const {
+  return bracket_rungs_[static_cast<size_t>(Bracket(params_json))];
+}
+
+int64_t Scheduler::NextPause(const std::string& params_json, int64_t done) const {
+  for (const int64_t r : Rungs(params_json)) {
+    if (r > done) return r;
+  }
+  return 0;
+}
+
+std::string Scheduler::GroupKey(const Member& m) const {
+  return spec_.per_job ? m.params_json + "\n#" + std::to_string(m.job_id) : m.params_json;
+}
+
+std::vector<Scheduler::Decision> Scheduler::Decide(const std::vector<Member>& members,
+                                                   const MetricFn& metric) const {
+  std::map<std::string, Group> by_key;
+  for (const Member& m : members) {
+    Group& g = by_key[GroupKey(m)];
+    if (g.jobs.empty() && g.key.empty()) {
+      g.key = GroupKey(m);
+      g.bracket = Bracket(m.params_json);
+      g.index = m.index;
+    }
+    g.index = std::min(g.index, m.index);
+    if (!m.failed) g.jobs.push_back(&m);
+  }
+  std::map<int, std::vector<Group>> brackets;
+  for (auto& [key, g] : by_key) {
+    if (!g.jobs.empty()) brackets[g.bracket].push_back(std::move(g));
+  }
+  std::vector<Decision> out;
+  for (auto& [bracket, groups] : brackets) {
+    std::sort(groups.begin(), groups.end(),
+              [](const Group& a, const Group& b) { return a.index < b.index; });
+    const std::vector<int64_t>& rungs = bracket_rungs_[static_cast<size_t>(bracket)];
+    if (spec_.kind == SchedulerSpec::Kind::kAsha) {
+      DecideAsha(groups, rungs, metric, &out);
+      continue;
+    }
+    // A rung is complete when every group still in the bracket waits at it.
+    std::vector<Group*> alive;
+    for (Group& g : groups) {
+      if (g.Alive()) alive.push_back(&g);
+    }
+    if (alive.empty() ||
+        std::any_of(alive.begin(), alive.end(), [](const Group* g) { return g->Active(); })) {
+      continue;
+    }
+    int64_t rung = INT64_MAX;
+    for (const Group* g : alive) {
+      for (const Member* m : g->jobs) {
+        if (m->state == Member::State::kPaused) rung = std::min(rung, m->episodes);
+      }
+    }
+    std::vector<Group> at_rung;
+    for (Group* g : alive) {
+      if (!g->PausedAt(rung)) continue;  // (waits for a later decision)
+      double sum = 0;
+      int n = 0;
+      bool missing = false;
+      for (const Member* m : g->jobs) {
+        if (m->state != Member::State::kPaused) continue;
+        const std::optional<double> v = metric(m->job_id, rung);
+        if (!v || !std::isfinite(*v)) missing = true;
+        sum += v.value_or(0);
+        ++n;
+      }
+      if (!missing && n > 0) g->value = sum / n;
+      at_rung.push_back(*g);
+    }
+    const auto it = std::find(rungs.begin(), rungs.end(), rung);
+    DecideRung(at_rung, rung, static_cast<int>(it - rungs.begin()) + 1, &out);
+  }
+  return out;
+}
+
+namespace {
+
+// Best first: higher values, a missing value last, then the lower index.
+template <typename G>
+bool Better(const G& a, const G& b) {
+  if (a.value.has_value() != b.value.has_value()) return a.value.has_value();
+  if (a.value && *a.value != *b.value) return *a.value > *b.value;
+  return a.index < b.index;
+}
+
+}  // namespace
+
+void Scheduler::DecideRung(std::vector<Group>& groups, int64_t rung, int rung_index,
+                           std::vector<Decision>* out) const {
+  std::sort(groups.begin(), groups.end(), Better<Group>);
+  const size_t n = groups.size();
+  const std::string kind = SchedulerKindName(spec_.kind);
+  const std::string where = fmt::format("{}: rung {} (episode {})", kind, rung_index, rung);
+  for (size_t i = 0; i < n; ++i) {
+    const Group& g = groups[i];
+    bool promote = true;
+    std::string reason;
+    if (spec_.kind == SchedulerSpec::Kind::kMedian) {
+      std::vector<double> others;
+      for (size_t j = 0; j < n; ++j) {
+        if (j != i && groups[j].value) others.push_back(*groups[j].value);
+      }
+      if (static_cast<int64_t>(others.size()) >= spec_.min_peers) {
+        std::sort(others.begin(), others.end());
+        const size_t h = others.size() / 2;
+        const double median =
+            others.size() % 2 == 1 ? others[h] : (others[h - 1] + others[h]) / 2;
+        if (!g.value || *g.value < median) {
+          promote = false;
+          reason = fmt::format("{}: {} of {} is below the median of the {} others ({:.1f})",
+                               where, ValueText(g.value), MetricText(spec_), others.size(),
+                               median);
+        }
+      }
+    } else {
+      const size_t keep = std::max<size_t>(1, n / static_cast<size_t>(spec_.eta));
+      if (i >= keep) {
+        promote = false;
+        reason = fmt::format("{}: ranked {} of {} by {} ({}); the top {} went on", where, i + 1,
+                             n, MetricText(spec_), ValueText(g.value), keep);
+      }
+    }
+    for (const Member* m : g.jobs) {
+      if (m->state == Member::State::kPaused) {
+        out->push_back({m->job_id, promote, rung_index, reason});
+      }
+    }
+  }
+}
+
+void Scheduler::DecideAsha(std::vector<Group>& groups, const std::vector<int64_t>& rungs,
+                           const MetricFn& metric, std::vector<Decision>* out) const {
+  std::set<std::string> stopped;  // in this pass
+  for (size_t k = 0; k < rungs.size(); ++k) {
+    const int64_t rung = rungs[k];
+    std::vector<Group*> waiting;
+    for (Group& g : groups) {
+      if (g.PausedAt(rung)) waiting.push_back(&g);
+    }
+    if (waiting.empty()) continue;
+    // Those that reached the rung, with their value there, best first.
+    std::vector<Group> reached;
+    for (const Group& g : groups) {
+      if (!g.Reached(rung)) continue;
+      Group r = g;
+      double sum = 0;
+      bool missing = false;
+      for (const Member* m : g.jobs) {
+        const std::optional<double> v = metric(m->job_id, rung);
+        if (!v || !std::isfinite(*v)) missing = true;
+        sum += v.value_or(0);
+      }
+      if (!missing) r.value = sum / static_cast<double>(g.jobs.size());
+      reached.push_back(std::move(r));
+    }
+    std::sort(reached.begin(), reached.end(), Better<Group>);
+    // Could another group still get here? One not stopped with a job below the rung.
+    const bool more = std::any_of(groups.begin(), groups.end(), [&](const Group& g) {
+      if (stopped.count(g.key) || !g.Alive()) return false;
+      return std::any_of(g.jobs.begin(), g.jobs.end(), [&](const Member* m) {
+        return m->state != Member::State::kFinal && m->episodes < rung;
+      });
+    });
+    const size_t n = reached.size();
+    const size_t keep = more ? n / static_cast<size_t>(spec_.eta)
+                             : std::max<size_t>(1, n / static_cast<size_t>(spec_.eta));
+    for (Group* g : waiting) {
+      size_t rank = 0;
+      while (rank < n && reached[rank].key != g->key) ++rank;
+      const bool promote = rank < keep;
+      if (!promote && more) continue;  // waits: later arrivals may lift it into the top
+      std::string reason;
+      if (!promote) {
+        stopped.insert(g->key);
+        reason = fmt::format(
+            "asha: rung {} (episode {}): ranked {} of the {} that reached it, by {} ({}); the "
+            "top {} went on",
+            k + 1, rung, rank + 1, n, MetricText(spec_), ValueText(reached[rank].value), keep);
+      }
+      for (const Member* m : g->jobs) {
+        if (m->state == Member::State::kPaused) {
+          out->push_back({m->job_id, promote, static_cast<int>(k) + 1, reason});
+        }
+      }
+    }
+  }
+}
+
+}  // namespace mcsweep

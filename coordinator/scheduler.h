@@ -1,0 +1,88 @@
+// Scheduler: a sweep's early stopping, as pure functions of what the store holds.
+//
+// Each job pauses at rungs (episode counts) fixed by the sweep file: successive halving and
+// asha at episodes / eta^k (k = s .. 1), hyperband likewise within its bracket, median at
+// grace_episodes and every interval after. At a rung its worker stops, keeps a checkpoint and the
+// job is paused; Decide() then promotes it (it runs to the next rung, from the checkpoint) or
+// stops it for good.
+//
+// A group is a configuration with all its seeds (or, with per_job, one job): its value at a
+// rung is the mean of its jobs' metric there, and its jobs go on or stop together.
+//
+// Deterministic kinds (median, successive_halving, hyperband) decide a rung only when it is
+// complete: every group still in the bracket is paused there. Their decisions depend on nothing
+// but the episodes, so a sweep stops the same jobs at the same episodes whatever the number and
+// speed of its workers, and after a coordinator restart. Ties go to the lower job index.
+// asha promotes a group as soon as it is in the top 1/eta of those that reached its rung so far
+// and stops it once no other can reach the rung: faster, and dependent on arrival order.
+//
+// Hyperband puts each configuration in one bracket, drawn from a hash of the sweep's name and the
+// configuration, in the proportions of Li et al. (bracket s has ceil((s_max + 1) / (s + 1) *
+// eta^s) of every sum over brackets).
+#ifndef MCSWEEP_COORDINATOR_SCHEDULER_H_
+#define MCSWEEP_COORDINATOR_SCHEDULER_H_
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/sweep_spec.h"
+
+namespace mcsweep {
+
+class Scheduler {
+ public:
+  // `sweep_name` seeds hyperband's brackets; `episodes` is every job's.
+  Scheduler(const SchedulerSpec& spec, std::string sweep_name, int64_t episodes);
+
+  const SchedulerSpec& spec() const { return spec_; }
+  int64_t episodes() const { return episodes_; }
+  // Hyperband's bracket of a configuration (its parameters as JSON); 0 for the other kinds.
+  int Bracket(const std::string& params_json) const;
+  // The rungs of a configuration's bracket: ascending, each below episodes.
+  const std::vector<int64_t>& Rungs(const std::string& params_json) const;
+  // Where a job of this configuration that has `done` episodes pauses next: the first rung above
+  // `done`, or 0 when it runs to the end.
+  int64_t NextPause(const std::string& params_json, int64_t done) const;
+
+  struct Member {
+    enum class State { kActive, kPaused, kFinal };
+    int64_t job_id = 0;
+    int64_t index = 0;  // position in the sweep; ties go to the lower
+    std::string params_json;
+    State state = State::kActive;
+    int64_t episodes = 0;  // stored (for a paused job, its rung)
+    bool failed = false;   // final without a result: left out of every group
+  };
+  struct Decision {
+    int64_t job_id = 0;
+    bool promote = false;
+    int rung = 0;        // 1-based index of the rung decided
+    std::string reason;  // for a stop: what ranked it out
+  };
+  // A job's metric at `episode` (over its episodes before it); nullopt ranks last.
+  using MetricFn = std::function<std::optional<double>(int64_t job_id, int64_t episode)>;
+
+  // What to do with the paused jobs among `members` (every job of the sweep) now.
+  std::vector<Decision> Decide(const std::vector<Member>& members, const MetricFn& metric) const;
+
+ private:
+  struct Group;
+  std::string GroupKey(const Member& m) const;
+  void DecideRung(std::vector<Group>& groups, int64_t rung, int rung_index,
+                  std::vector<Decision>* out) const;
+  void DecideAsha(std::vector<Group>& groups, const std::vector<int64_t>& rungs,
+                  const MetricFn& metric, std::vector<Decision>* out) const;
+
+  SchedulerSpec spec_;
+  std::string sweep_name_;
+  int64_t episodes_;
+  std::vector<std::vector<int64_t>> bracket_rungs_;  // by bracket
+  std::vector<double> bracket_cdf_;                  // hyperband: cumulative share of configs
+};
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COORDINATOR_SCHEDULER_H_
