@@ -20,20 +20,28 @@ std::string Eta(double seconds) {
 }  // namespace
 
 std::string ProgressLine(const SweepCounts& c, double rate) {
-  const int64_t jobs = c.queued + c.running + c.done + c.failed + c.cancelled;
+  const int64_t jobs =
+      c.queued + c.running + c.paused + c.done + c.stopped + c.failed + c.cancelled;
   const double left = static_cast<double>(c.episodes_total - c.episodes_stored);
+  // A scheduler's counts only where there is one: most sweeps run every job to the end.
+  std::string scheduled;
+  if (c.paused > 0 || c.stopped > 0) {
+    scheduled = fmt::format(", {} paused, {} stopped early", c.paused, c.stopped);
+  }
   return fmt::format(
-      "{}/{} jobs done, {} running, {} failed, {}/{} episodes, {:.0f} episodes/s, ETA {}", c.done,
-      jobs, c.running, c.failed, c.episodes_stored, c.episodes_total, rate,
+      "{}/{} jobs done, {} running{}, {} failed, {}/{} episodes, {:.0f} episodes/s, ETA {}",
+      c.done, jobs, c.running, scheduled, c.failed, c.episodes_stored, c.episodes_total, rate,
       Eta(rate > 0 ? left / rate : NAN));
 }
 
-bool Finished(const SweepCounts& c) { return c.queued == 0 && c.running == 0; }
+bool Finished(const SweepCounts& c) { return c.queued == 0 && c.running == 0 && c.paused == 0; }
 
 ProgressBar::ProgressBar(int64_t total, std::string unit)
     : total_(total > 0 ? total : 1), unit_(std::move(unit)), enabled_(isatty(STDERR_FILENO) == 1) {}
 
 ProgressBar::~ProgressBar() { Finish(); }
+
+void ProgressBar::SetTotal(int64_t total) { total_ = total > 0 ? total : 1; }
 
 void ProgressBar::Update(int64_t done, const std::string& detail) {
   if (!enabled_) return;

@@ -22,6 +22,8 @@ class ProgressBar {
   // Redraws with `done` units finished and `detail` after the count, if a tenth of a second has
   // passed since the last draw (or `done` == total).
   void Update(int64_t done, const std::string& detail);
+  // The total changed (a scheduler stopped jobs: their episodes will not run).
+  void SetTotal(int64_t total);
   // Clears the line.
   void Finish();
 

@@ -97,6 +97,7 @@ int RunWatch(const SourceOptions& source_options, int64_t sweep_id, const std::a
     last_episodes = c.episodes_stored;
     last_time = now;
     if (!bar) bar = std::make_unique<ProgressBar>(c.episodes_total, "episodes");
+    bar->SetTotal(c.episodes_total);
     const std::string line = ProgressLine(c, rate);
     if (bar->enabled()) {
       bar->Update(c.episodes_stored, "| " + line);

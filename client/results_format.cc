@@ -272,13 +272,14 @@ std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
                            ? 100.0 * static_cast<double>(s.episodes_stored) / s.episodes_total
                            : 0.0;
     rows.push_back({std::to_string(s.sweep_id), s.name, s.algorithm, std::to_string(s.queued),
-                    std::to_string(s.running), std::to_string(s.done), std::to_string(s.failed),
+                    std::to_string(s.running), std::to_string(s.paused),
+                    std::to_string(s.done), std::to_string(s.stopped), std::to_string(s.failed),
                     std::to_string(s.cancelled),
                     std::to_string(s.episodes_stored) + "/" + std::to_string(s.episodes_total),
                     Num(pct, 1) + "%"});
   }
-  return Table({"sweep", "name", "algorithm", "queued", "running", "done", "failed", "cancelled",
-                "episodes", "progress"},
+  return Table({"sweep", "name", "algorithm", "queued", "running", "paused", "done", "stopped",
+                "failed", "cancelled", "episodes", "progress"},
                rows);
 }
 

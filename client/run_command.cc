@@ -72,6 +72,7 @@ StatusOr<bool> Follow(EmbeddedService& service, int64_t sweep_id, const std::ato
     if (status.ok() && status->status_reply().sweeps_size() > 0) {
       const SweepCounts last = FromWire(status->status_reply().sweeps(0));
       if (!bar) bar = std::make_unique<ProgressBar>(last.episodes_total, "episodes");
+      bar->SetTotal(last.episodes_total);
       bar->Update(last.episodes_stored,
                   "| " + ProgressLine(last, status->status_reply().episodes_per_second()));
       if (Finished(last)) return false;
@@ -95,9 +96,10 @@ int Summarise(Store& store, int64_t sweep_id, const RunOptions& options, double 
   if (!counts.ok()) return Fail(err, "run", counts.status().WithContext("reading the counts"));
   const SweepCounts& c = counts->front();
   err << fmt::format(
-      "sweep {}: {} jobs done, {} failed, {} episodes stored in {:.1f} s; "
+      "sweep {}: {} jobs done, {}{} failed, {} episodes stored in {:.1f} s; "
       "database {}{}\n",
-      sweep_id, c.done, c.failed, c.episodes_stored, seconds, options.db,
+      sweep_id, c.done, c.stopped > 0 ? fmt::format("{} stopped early, ", c.stopped) : "",
+      c.failed, c.episodes_stored, seconds, options.db,
       interrupted ? " (interrupted: run the same command again to resume)" : "");
   if (interrupted) return 1;
   return c.failed > 0 ? 1 : 0;

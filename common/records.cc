@@ -96,6 +96,8 @@ void ToWire(const SweepCounts& c, wire::SweepStatus* out) {
   out->set_done(c.done);
   out->set_failed(c.failed);
   out->set_cancelled(c.cancelled);
+  out->set_paused(c.paused);
+  out->set_stopped(c.stopped);
   out->set_episodes_stored(c.episodes_stored);
   out->set_episodes_total(c.episodes_total);
   out->set_created_at(c.created_at);
@@ -112,6 +114,8 @@ SweepCounts FromWire(const wire::SweepStatus& s) {
   c.done = s.done();
   c.failed = s.failed();
   c.cancelled = s.cancelled();
+  c.paused = s.paused();
+  c.stopped = s.stopped();
   c.episodes_stored = s.episodes_stored();
   c.episodes_total = s.episodes_total();
   return c;

@@ -47,7 +47,7 @@ struct JobResult {
   double seconds = 0;
   int64_t attempts = 0;
   std::string worker;
-  std::string error;
+  std::string error;  // failed: why; stopped: the scheduler's reason
 };
 
 // A sweep's jobs by state and its episodes, as `status` shows them.
@@ -57,8 +57,9 @@ struct SweepCounts {
   std::string algorithm;
   double created_at = 0;
   int64_t queued = 0, running = 0, done = 0, failed = 0, cancelled = 0;
+  int64_t paused = 0, stopped = 0;
   int64_t episodes_stored = 0;
-  int64_t episodes_total = 0;
+  int64_t episodes_total = 0;  // what will run: a stopped job counts the episodes it ran
 };
 
 // The parameters whose values differ between `jobs` (the swept ones), in first-seen order.

@@ -48,7 +48,33 @@ Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams al
                      })
                : nullptr),
       socket_(ctx, options_.security),
-      jobs_(store, options_.max_attempts) {}
+      jobs_(store, options_.max_attempts) {
+  jobs_.SetPausePolicy([this](const Job& job) -> int64_t {
+    const Scheduler* s = SchedulerOf(job.def.sweep_id);
+    return s == nullptr ? 0 : s->NextPause(job.def.params_json, job.episodes_stored);
+  });
+}
+
+const Scheduler* Coordinator::SchedulerOf(int64_t sweep_id) {
+  auto it = schedulers_.find(sweep_id);
+  if (it == schedulers_.end()) {
+    // Read back from the sweep's stored file (a restart): what was valid at submit parses now.
+    std::unique_ptr<Scheduler> scheduler;
+    if (auto sweep = store_.GetSweep(sweep_id); !sweep.ok()) {
+      spdlog::warn("sweep {}: cannot read its file ({}); its jobs run to the end", sweep_id,
+                   sweep.status().message());
+    } else if (auto spec = ParseSweepSpec(sweep->spec_text, sweep->name, algorithms_);
+               !spec.ok()) {
+      spdlog::warn("sweep {}: its file no longer parses ({}); its jobs run to the end", sweep_id,
+                   spec.status().message());
+    } else if (spec->scheduler) {
+      scheduler =
+          std::make_unique<Scheduler>(*spec->scheduler, sweep->name, sweep->episodes_per_job);
+    }
+    it = schedulers_.emplace(sweep_id, std::move(scheduler)).first;
+  }
+  return it->second.get();
+}
 
 StatusOr<std::string> Coordinator::Bind(const std::string& endpoint) {
   return socket_.Bind(endpoint);
@@ -84,6 +110,9 @@ Status Coordinator::RunOnce(int poll_ms) {
   for (const auto& [m, e] : others) Handle(m, e);
   CheckLiveness();
   // With transitions still unwritten the store is unavailable: starting jobs would fail too.
+  if (!FlushTransitions()) return Status::Ok();
+  // Decisions read the store, which now holds every transition; they are written at once.
+  Schedule();
   if (FlushTransitions()) Dispatch();
   return Status::Ok();
 }
@@ -277,8 +306,15 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
   std::vector<JobRecord> created;
   auto id = store_.CreateSweep(sweep, *jobs, &created);
   if (!id.ok()) return ReplyError(m, wire::Error::INTERNAL, id.status().message());
+  if (spec->scheduler) {
+    schedulers_[*id] =
+        std::make_unique<Scheduler>(*spec->scheduler, spec->name, sweep.episodes_per_job);
+  } else {
+    schedulers_[*id] = nullptr;
+  }
   jobs_.AddQueued(created);
-  spdlog::info("sweep {} '{}': {} jobs queued", *id, spec->name, jobs->size());
+  spdlog::info("sweep {} '{}': {} jobs queued{}", *id, spec->name, jobs->size(),
+               spec->scheduler ? ", scheduler " + SchedulerKindName(spec->scheduler->kind) : "");
   reply.mutable_submit_reply()->set_sweep_id(*id);
   reply.mutable_submit_reply()->set_jobs(static_cast<int64_t>(jobs->size()));
   Reply(m, reply);
@@ -377,8 +413,24 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
     ++dropped_;
     return;
   }
+  // Paused means at one of its rungs.
+  int rung = 0;
+  if (f.ok() && f.paused() && !f.stopped()) {
+    const Scheduler* scheduler = SchedulerOf(job->def.sweep_id);
+    const std::vector<int64_t> none;
+    const std::vector<int64_t>& rungs =
+        scheduler != nullptr ? scheduler->Rungs(job->def.params_json) : none;
+    const auto it = std::find(rungs.begin(), rungs.end(), f.episodes());
+    if (it == rungs.end()) {
+      return RejectClaim(m, f.job_id(),
+                         Status::InvalidArgument(fmt::format(
+                             "claims it paused after {} episodes; that is none of its rungs",
+                             f.episodes())));
+    }
+    rung = static_cast<int>(it - rungs.begin()) + 1;
+  }
   // Done means all its episodes, or fewer when it was told to stop.
-  if (f.ok() && !f.stopped() && f.episodes() != job->def.episodes) {
+  if (f.ok() && !f.stopped() && rung == 0 && f.episodes() != job->def.episodes) {
     return RejectClaim(m, f.job_id(),
                        Status::InvalidArgument(fmt::format(
                            "claims it finished after {} episodes; the job has {}", f.episodes(),
@@ -400,7 +452,7 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
                    worker.failures_in_a_row);
     }
   }
-  jobs_.Finished(f.job_id(), f.ok(), f.episodes(), f.stopped(), f.error());
+  jobs_.Finished(f.job_id(), f.ok(), f.episodes(), f.stopped(), f.error(), rung);
 }
 
 void Coordinator::OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint& c) {
@@ -469,6 +521,90 @@ bool Coordinator::FlushTransitions() {
   if (flush_failing_) spdlog::info("the database took the {} waiting job state changes", pending);
   flush_failing_ = false;
   return true;
+}
+
+std::optional<double> Coordinator::Metric(const Scheduler& scheduler, int64_t job_id,
+                                          int64_t episode) {
+  const auto key = std::make_pair(job_id, episode);
+  if (const auto it = metrics_.find(key); it != metrics_.end()) return it->second;
+  const SchedulerSpec& spec = scheduler.spec();
+  auto value = spec.metric == SchedulerSpec::Metric::kEval
+                   ? store_.LastEvaluation(job_id, episode)
+                   : store_.MeanReward(job_id, std::max<int64_t>(0, episode - spec.window),
+                                       episode);
+  if (!value.ok()) {
+    spdlog::warn("job {}: reading its metric failed ({})", job_id, value.status().message());
+    return std::nullopt;  // not cached: read again at the next decision
+  }
+  // The episodes before a rung never change once stored: the value holds for good.
+  metrics_[key] = *value;
+  return *value;
+}
+
+void Coordinator::Schedule() {
+  for (const int64_t sweep : jobs_.TakeTouchedSweeps()) to_schedule_.insert(sweep);
+  for (auto it = to_schedule_.begin(); it != to_schedule_.end();) {
+    const int64_t sweep_id = *it;
+    const Scheduler* scheduler = SchedulerOf(sweep_id);
+    auto stored = store_.SweepJobs(sweep_id);
+    if (!stored.ok()) {
+      spdlog::warn("sweep {}: reading its jobs failed ({}); deciding later", sweep_id,
+                   stored.status().message());
+      ++it;
+      continue;
+    }
+    it = to_schedule_.erase(it);
+    if (scheduler == nullptr) {
+      // Paused with no scheduler to decide (its file no longer parses): run to the end.
+      for (const SweepJob& j : *stored) {
+        if (j.status == "paused") jobs_.Promote(j.id);
+      }
+      continue;
+    }
+    std::vector<Scheduler::Member> members;
+    members.reserve(stored->size());
+    bool unreadable = false;
+    for (const SweepJob& j : *stored) {
+      Scheduler::Member m;
+      m.job_id = j.id;
+      m.index = j.index;
+      m.params_json = j.params_json;
+      m.episodes = j.episodes;
+      if (j.status == "paused") {
+        m.state = Scheduler::Member::State::kPaused;
+      } else if (j.status == "done" || j.status == "stopped") {
+        m.state = Scheduler::Member::State::kFinal;
+      } else if (j.status == "failed" || j.status == "cancelled") {
+        m.state = Scheduler::Member::State::kFinal;
+        m.failed = true;
+      }
+      members.push_back(std::move(m));
+    }
+    const auto decisions = scheduler->Decide(members, [&](int64_t job, int64_t episode) {
+      const auto key = std::make_pair(job, episode);
+      const bool known = metrics_.count(key) > 0;
+      std::optional<double> v = Metric(*scheduler, job, episode);
+      if (!known && metrics_.count(key) == 0) unreadable = true;
+      return v;
+    });
+    if (unreadable) {  // a decision on a value that could not be read waits
+      to_schedule_.insert(sweep_id);
+      break;
+    }
+    int promoted = 0, stopped = 0;
+    for (const Scheduler::Decision& d : decisions) {
+      if (d.promote) {
+        promoted += jobs_.Promote(d.job_id);
+      } else if (jobs_.Stop(d.job_id, d.rung, d.reason)) {
+        ++stopped;
+        spdlog::info("job {} stopped: {}", d.job_id, d.reason);
+      }
+    }
+    if (promoted + stopped > 0) {
+      spdlog::info("sweep {}: {} jobs go on, {} stopped by its {} scheduler", sweep_id, promoted,
+                   stopped, SchedulerKindName(scheduler->spec().kind));
+    }
+  }
 }
 
 void Coordinator::Dispatch() {

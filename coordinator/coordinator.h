@@ -18,6 +18,8 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -26,6 +28,7 @@
 #include "common/sweep_spec.h"
 #include "common/transport.h"
 #include "coordinator/job_table.h"
+#include "coordinator/scheduler.h"
 #include "coordinator/store.h"
 
 namespace mcsweep {
@@ -120,6 +123,12 @@ class Coordinator {
   EpisodeBounds BoundsOf(const Job& job) const;
   // Writes the round's transitions; true when nothing is left pending.
   bool FlushTransitions();
+  // The scheduler of a sweep whose file has one (kept from its submit, or read back from the
+  // store after a restart); nullptr otherwise.
+  const Scheduler* SchedulerOf(int64_t sweep_id);
+  // The schedulers' decisions on the paused jobs of the sweeps where something changed.
+  void Schedule();
+  std::optional<double> Metric(const Scheduler& scheduler, int64_t job_id, int64_t episode);
   void Dispatch();
 
   TransportContext& ctx_;
@@ -140,6 +149,9 @@ class Coordinator {
   double last_liveness_check_ = 0;
   double last_file_check_ = 0;
   std::deque<std::pair<double, int64_t>> stored_;  // (time, episodes) of recent commits
+  std::map<int64_t, std::unique_ptr<Scheduler>> schedulers_;  // by sweep; null: none
+  std::set<int64_t> to_schedule_;                              // sweeps to decide on
+  std::map<std::pair<int64_t, int64_t>, std::optional<double>> metrics_;  // (job, episode)
 };
 
 }  // namespace mcsweep

@@ -20,6 +20,10 @@ std::string_view StoredStatus(JobState state) {
       return "failed";
     case JobState::kCancelled:
       return "cancelled";
+    case JobState::kPaused:
+      return "paused";
+    case JobState::kStopped:
+      return "stopped";
   }
   return "queued";
 }
@@ -29,7 +33,8 @@ std::string_view JobStateName(JobState state) {
 }
 
 bool IsFinal(JobState state) {
-  return state == JobState::kDone || state == JobState::kFailed || state == JobState::kCancelled;
+  return state == JobState::kDone || state == JobState::kFailed ||
+         state == JobState::kCancelled || state == JobState::kStopped;
 }
 
 namespace {
@@ -55,6 +60,9 @@ Status JobTable::Load(double lease_end) {
     if (r.status == "running") {
       job.state = JobState::kRunning;
       job.lease_end = lease_end;
+    } else if (r.status == "paused") {
+      job.state = JobState::kPaused;
+      touched_.insert(job.def.sweep_id);
     } else {
       queue_.push_back(job.def.id);
     }
@@ -95,6 +103,7 @@ size_t JobTable::JobsOn(const std::string& peer) const {
 void JobTable::Transition(Job& job, JobState to, bool written) {
   const bool stored_changes = StoredStatus(job.state) != StoredStatus(to);
   job.state = to;
+  if (to == JobState::kPaused || IsFinal(to)) touched_.insert(job.def.sweep_id);
   if (written) {
     job.synced = true;
     pending_.erase(job.def.id);
@@ -164,6 +173,7 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
     a.message.set_algorithm(job.def.algorithm);
     a.message.set_params_json(job.def.params_json);
     a.message.set_seed(job.def.seed);
+    if (pause_policy_) a.message.set_pause_after(pause_policy_(job));
     out.push_back(std::move(a));
   }
   for (auto it = picked.rbegin(); it != picked.rend(); ++it) {
@@ -204,12 +214,35 @@ void JobTable::EpisodesStored(int64_t job_id, int64_t count) {
 
 void JobTable::Complete(Job& job) {
   Detach(job);
-  Transition(job, job.stopped ? JobState::kCancelled : JobState::kDone);
+  if (job.stopped || (job.rung > 0 && job.cancel_requested)) {
+    Transition(job, JobState::kCancelled);
+  } else {
+    Transition(job, job.rung > 0 ? JobState::kPaused : JobState::kDone);
+  }
+}
+
+bool JobTable::Promote(int64_t job_id) {
+  Job* job = Get(job_id);
+  if (job == nullptr || job->state != JobState::kPaused) return false;
+  job->rung = 0;
+  Transition(*job, JobState::kQueued);
+  queue_.push_front(job_id);  // it holds a checkpoint: resume it before starting new ones
+  return true;
+}
+
+bool JobTable::Stop(int64_t job_id, int rung, const std::string& reason) {
+  Job* job = Get(job_id);
+  if (job == nullptr || job->state != JobState::kPaused) return false;
+  job->rung = rung;
+  job->reason = reason;
+  Transition(*job, JobState::kStopped);
+  return true;
 }
 
 void JobTable::Retry(Job& job, const std::string& reason) {
   Detach(job);
   job.error = reason;
+  job.rung = 0;
   if (job.cancel_requested) {
     Transition(job, JobState::kCancelled);
   } else if (job.attempt >= max_attempts_) {
@@ -221,7 +254,7 @@ void JobTable::Retry(Job& job, const std::string& reason) {
 }
 
 void JobTable::Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped,
-                        const std::string& error) {
+                        const std::string& error, int pause_rung) {
   Job* job = Get(job_id);
   if (job == nullptr || job->state != JobState::kRunning || job->peer.empty()) return;
   if (!ok) {
@@ -238,6 +271,7 @@ void JobTable::Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped,
   }
   job->claimed_episodes = episodes;
   job->stopped = stopped;
+  job->rung = stopped ? 0 : pause_rung;
   if (job->episodes_stored >= episodes) return Complete(*job);
   Transition(*job, JobState::kFinishing);
 }
@@ -264,7 +298,7 @@ std::vector<std::pair<int64_t, std::string>> JobTable::CancelSweep(int64_t sweep
     if (job.state == JobState::kQueued) {
       ++queued;
       Transition(job, JobState::kCancelled);
-    } else if (job.leased()) {
+    } else if (job.leased() || job.state == JobState::kPaused) {
       Transition(job, JobState::kCancelled);
     } else if (!job.cancel_requested) {
       job.cancel_requested = true;
@@ -286,6 +320,10 @@ std::vector<std::pair<int64_t, std::string>> JobTable::CancelSweep(int64_t sweep
 
 Status JobTable::Write(const Job& job, double now) {
   if (job.state == JobState::kQueued) return store_.MarkQueued(job.def.id);
+  if (job.state == JobState::kPaused) return store_.MarkPaused(job.def.id, job.rung);
+  if (job.state == JobState::kStopped) {
+    return store_.MarkStopped(job.def.id, job.rung, job.reason, now);
+  }
   return store_.MarkFinished(job.def.id, std::string(StoredStatus(job.state)), job.error, now);
 }
 

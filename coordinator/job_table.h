@@ -8,6 +8,12 @@
 //     └─ attempts left ┘──── failed with none left ────▶ failed
 //   queued ── sweep cancelled ──▶ cancelled
 //
+// With a scheduler, a job runs to its next rung and pauses there (its checkpoint kept):
+//
+//   running ──JobFinished paused──▶ finishing ──stored──▶ paused ──Promote──▶ queued
+//                                                           └──────Stop──────▶ stopped
+//   paused ── sweep cancelled ──▶ cancelled
+//
 // After a restart, a job the store says was running is held for a lease: its worker may take it
 // back (Adopt) with the attempt the store recorded; when the lease ends it is queued again.
 //
@@ -30,6 +36,7 @@
 #include <set>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "common/status.h"
@@ -38,7 +45,16 @@
 
 namespace mcsweep {
 
-enum class JobState { kQueued, kRunning, kFinishing, kDone, kFailed, kCancelled };
+enum class JobState {
+  kQueued,
+  kRunning,
+  kFinishing,
+  kPaused,  // at a scheduler's rung, waiting for its decision
+  kDone,
+  kFailed,
+  kCancelled,
+  kStopped,  // by its scheduler
+};
 
 // The state's name as `jobs.status` spells it ("finishing" is stored as "running").
 std::string_view StoredStatus(JobState state);
@@ -58,6 +74,8 @@ struct Job {
   double lease_end = 0;           // leased (running, no peer yet): when it is queued again
   int64_t claimed_episodes = 0;   // finishing: what its JobFinished said it produced
   bool stopped = false;           // finishing: the worker stopped it early (a cancel)
+  int rung = 0;                   // finishing to pause, paused or stopped: the rung (1-based)
+  std::string reason;             // stopped: the scheduler's reason
   bool cancel_requested = false;  // its sweep was cancelled while it ran
   std::string error;              // failed: why
   // The last reported failure and the worker it came from: the same failure from a second
@@ -77,6 +95,11 @@ struct Assignment {
 class JobTable {
  public:
   JobTable(Store& store, int max_attempts) : store_(store), max_attempts_(max_attempts) {}
+
+  // Where a job about to start pauses: its `pause_after` (0: runs to the end). Without one set,
+  // every job runs to the end.
+  using PausePolicy = std::function<int64_t(const Job&)>;
+  void SetPausePolicy(PausePolicy policy) { pause_policy_ = std::move(policy); }
 
   // Loads the unfinished jobs from the store: queued ones queued, running ones leased until
   // `lease_end` (now, for no lease).
@@ -100,11 +123,18 @@ class JobTable {
   // Episodes of `job_id` committed to the store. A finishing job that now has all it claimed
   // becomes done (or cancelled).
   void EpisodesStored(int64_t job_id, int64_t count);
-  // The worker reported the job over. ok: done (or cancelled when `stopped`) once `episodes` are
-  // stored, finishing until then. Not ok: queued again while attempts are left, its sweep was
-  // not cancelled and it did not fail the same way on another worker before; failed (cancelled)
-  // otherwise.
-  void Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped, const std::string& error);
+  // The worker reported the job over. ok: done (or cancelled when `stopped`, paused at
+  // `pause_rung` when that is not 0) once `episodes` are stored, finishing until then. Not ok:
+  // queued again while attempts are left, its sweep was not cancelled and it did not fail the
+  // same way on another worker before; failed (cancelled) otherwise.
+  void Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped, const std::string& error,
+                int pause_rung = 0);
+  // Its scheduler's decisions on a paused job: promoted (queued, first in line) or stopped at
+  // `rung` for `reason`. False when the job is not paused.
+  bool Promote(int64_t job_id);
+  bool Stop(int64_t job_id, int rung, const std::string& reason);
+  // Sweeps where a job paused or ended since the last call: their schedulers may decide.
+  std::set<int64_t> TakeTouchedSweeps() { return std::exchange(touched_, {}); }
   // The running (or finishing) job's attempt is void, as a failure with `reason`: what its worker
   // claimed could not be true.
   void Fail(int64_t job_id, const std::string& reason);
@@ -149,6 +179,8 @@ class JobTable {
   std::map<std::string, std::set<int64_t>> by_peer_;
   std::set<int64_t> pending_;           // jobs whose state the store does not hold yet
   std::set<int64_t> cancelled_sweeps_;  // sweeps whose cancel the store does not hold yet
+  std::set<int64_t> touched_;
+  PausePolicy pause_policy_;
 };
 
 }  // namespace mcsweep

@@ -33,13 +33,15 @@ CREATE TABLE IF NOT EXISTS jobs (
   params TEXT NOT NULL,
   seed INTEGER NOT NULL,
   status TEXT NOT NULL DEFAULT 'queued'
-    CHECK (status IN ('queued', 'running', 'done', 'failed', 'cancelled')),
+    CHECK (status IN ('queued', 'running', 'paused', 'done', 'failed', 'cancelled', 'stopped')),
   attempts INTEGER NOT NULL DEFAULT 0,
   worker TEXT,
   started_at REAL,
   finished_at REAL,
   episodes INTEGER NOT NULL DEFAULT 0,
   error TEXT,
+  rung INTEGER,
+  reason TEXT,
   UNIQUE (sweep_id, idx)
 );
 CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs(status, id);
@@ -114,7 +116,42 @@ namespace {
 // Marks our databases (SQLite's application_id and user_version), so another program's file is
 // told apart from ours and left alone.
 constexpr int64_t kApplicationId = 0x6D637377;  // "mcsw"
-constexpr int64_t kSchemaVersion = 1;
+// 2: jobs may be paused or stopped by a scheduler (jobs.rung, jobs.reason).
+constexpr int64_t kSchemaVersion = 2;
+
+// Version 1's jobs table, rebuilt with the states and columns of version 2 (SQLite alters no
+// CHECK constraint in place) the way SQLite's documentation says: a new table, the rows copied,
+// the old one dropped and the new one renamed, so the other tables' references stay "jobs". One
+// transaction: a failure leaves version 1 as it was.
+constexpr const char* kMigrateFrom1 = R"sql(
+BEGIN IMMEDIATE;
+CREATE TABLE jobs_v2 (
+  id INTEGER PRIMARY KEY,
+  sweep_id INTEGER NOT NULL REFERENCES sweeps(id),
+  idx INTEGER NOT NULL,
+  params TEXT NOT NULL,
+  seed INTEGER NOT NULL,
+  status TEXT NOT NULL DEFAULT 'queued'
+    CHECK (status IN ('queued', 'running', 'paused', 'done', 'failed', 'cancelled', 'stopped')),
+  attempts INTEGER NOT NULL DEFAULT 0,
+  worker TEXT,
+  started_at REAL,
+  finished_at REAL,
+  episodes INTEGER NOT NULL DEFAULT 0,
+  error TEXT,
+  rung INTEGER,
+  reason TEXT,
+  UNIQUE (sweep_id, idx)
+);
+INSERT INTO jobs_v2 (id, sweep_id, idx, params, seed, status, attempts, worker, started_at,
+                     finished_at, episodes, error)
+  SELECT id, sweep_id, idx, params, seed, status, attempts, worker, started_at, finished_at,
+         episodes, error FROM jobs;
+DROP TABLE jobs;
+ALTER TABLE jobs_v2 RENAME TO jobs;
+PRAGMA user_version = 2;
+COMMIT;
+)sql";
 
 // What the file at `db` is: ours (or an older mcsweep's, unmarked), empty, or something else.
 enum class Kind { kOurs, kEmpty, kForeign };
@@ -166,6 +203,33 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path, bool read_
     return Status::InvalidArgument("'" + path + "' is not an mcsweep database (" +
                                    (tables.empty() ? "no tables" : "its tables: " + tables) +
                                    "); mcsweep reads and writes only its own");
+  }
+  if (*kind == Kind::kOurs) {
+    int64_t version = 0;
+    {  // (statements finished before any write: an open one locks its table)
+      Stmt v(db, "PRAGMA user_version");
+      if (v.ok() && v.Step() == SQLITE_ROW) version = v.ColInt(0);
+      Stmt columns(db, "SELECT COUNT(*) FROM pragma_table_info('jobs') WHERE name = 'rung'");
+      const bool has_jobs = tables.find("jobs") != std::string::npos;
+      store->scheduler_columns_ =
+          !has_jobs || (columns.ok() && columns.Step() == SQLITE_ROW && columns.ColInt(0) > 0);
+    }
+    if (version > kSchemaVersion) {
+      return Status::InvalidArgument(fmt::format(
+          "'{}' was written by a newer mcsweep (schema version {}; this one reads up to {})",
+          path, version, kSchemaVersion));
+    }
+    if (read_only) return store;
+    if (!store->scheduler_columns_) {
+      char* err = nullptr;
+      if (sqlite3_exec(db, kMigrateFrom1, nullptr, nullptr, &err) != SQLITE_OK) {
+        const std::string msg = err ? err : sqlite3_errmsg(db);
+        sqlite3_free(err);
+        sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+        return Status::IoError("cannot upgrade the database '" + path + "': " + msg);
+      }
+      store->scheduler_columns_ = true;
+    }
   }
   if (read_only) return store;
   MCSWEEP_RETURN_IF_ERROR(store->MarkOurs());
@@ -345,7 +409,7 @@ JobRecord ReadJob(Stmt& s) {
 
 StatusOr<std::vector<JobRecord>> Store::UnfinishedJobs() {
   Stmt s(db_, (std::string(kJobColumns) +
-               "WHERE j.status IN ('queued', 'running') ORDER BY j.id").c_str());
+               "WHERE j.status IN ('queued', 'running', 'paused') ORDER BY j.id").c_str());
   if (!s.ok()) return Error("unfinished jobs");
   std::vector<JobRecord> out;
   while (s.Step() == SQLITE_ROW) out.push_back(ReadJob(s));
@@ -389,6 +453,31 @@ Status Store::MarkFinished(int64_t job_id, const std::string& status, const std:
   s.Real(3, now);
   s.Int(4, job_id);
   if (s.Step() != SQLITE_DONE) return Error("mark finished");
+  return Ended(job_id);
+}
+
+Status Store::MarkPaused(int64_t job_id, int rung) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("mark paused"));
+  Stmt s(db_, "UPDATE jobs SET status = 'paused', worker = NULL, rung = ? WHERE id = ?");
+  s.Int(1, rung);
+  s.Int(2, job_id);
+  return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark paused");
+}
+
+Status Store::MarkStopped(int64_t job_id, int rung, const std::string& reason, double now) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("mark stopped"));
+  Stmt s(db_,
+         "UPDATE jobs SET status = 'stopped', worker = NULL, rung = ?, reason = ?, "
+         "finished_at = ? WHERE id = ?");
+  s.Int(1, rung);
+  s.Text(2, reason);
+  s.Real(3, now);
+  s.Int(4, job_id);
+  if (s.Step() != SQLITE_DONE) return Error("mark stopped");
+  return Ended(job_id);
+}
+
+Status Store::Ended(int64_t job_id) {
   Stmt drop(db_, "DELETE FROM checkpoints WHERE job_id = ?");
   drop.Int(1, job_id);
   if (drop.Step() != SQLITE_DONE) return Error("drop checkpoint");
@@ -396,7 +485,7 @@ Status Store::MarkFinished(int64_t job_id, const std::string& status, const std:
   Stmt sweep(db_,
              "UPDATE sweeps SET status = 'done' WHERE id = (SELECT sweep_id FROM jobs WHERE id = ?)"
              " AND status = 'active' AND NOT EXISTS (SELECT 1 FROM jobs WHERE sweep_id = "
-             "sweeps.id AND status IN ('queued', 'running'))");
+             "sweeps.id AND status IN ('queued', 'running', 'paused'))");
   sweep.Int(1, job_id);
   return sweep.Step() == SQLITE_DONE ? Status::Ok() : Error("mark sweep done");
 }
@@ -436,9 +525,11 @@ StatusOr<int64_t> Store::InsertEpisodes(int64_t job_id, const std::vector<Episod
 
 StatusOr<std::vector<SweepCounts>> Store::Counts(int64_t sweep_id) {
   Stmt s(db_,
-         "SELECT s.id, s.name, s.algorithm, s.created_at, s.jobs * s.episodes_per_job, "
+         "SELECT s.id, s.name, s.algorithm, s.created_at, "
+         "SUM(CASE WHEN j.status = 'stopped' THEN j.episodes ELSE s.episodes_per_job END), "
          "SUM(j.status = 'queued'), SUM(j.status = 'running'), SUM(j.status = 'done'), "
-         "SUM(j.status = 'failed'), SUM(j.status = 'cancelled'), SUM(j.episodes) "
+         "SUM(j.status = 'failed'), SUM(j.status = 'cancelled'), SUM(j.episodes), "
+         "SUM(j.status = 'paused'), SUM(j.status = 'stopped') "
          "FROM sweeps s JOIN jobs j ON j.sweep_id = s.id WHERE ? = 0 OR s.id = ? "
          "GROUP BY s.id ORDER BY s.id");
   if (!s.ok()) return Error("counts");
@@ -458,6 +549,8 @@ StatusOr<std::vector<SweepCounts>> Store::Counts(int64_t sweep_id) {
     c.failed = s.ColInt(8);
     c.cancelled = s.ColInt(9);
     c.episodes_stored = s.ColInt(10);
+    c.paused = s.ColInt(11);
+    c.stopped = s.ColInt(12);
     out.push_back(c);
   }
   if (sweep_id != 0 && out.empty()) {
@@ -480,7 +573,8 @@ StatusOr<std::vector<JobResult>> Store::Results(
       "j.id ORDER BY e.episode DESC LIMIT 100)), "
       "(SELECT MAX(total_reward) FROM episodes e WHERE e.job_id = j.id), "
       "(SELECT COALESCE(SUM(seconds), 0) FROM episodes e WHERE e.job_id = j.id), "
-      "j.attempts, COALESCE(j.worker, ''), COALESCE(j.error, '') "
+      "j.attempts, COALESCE(j.worker, ''), " +
+      std::string(scheduler_columns_ ? "COALESCE(j.error, j.reason, '') " : "COALESCE(j.error, '') ") +
       "FROM jobs j WHERE j.sweep_id = ?" +
       filters + " ORDER BY j.idx";
   Stmt s(db_, sql.c_str());
@@ -555,6 +649,49 @@ Status Store::CheckSweep(int64_t sweep_id) {
   if (rc == SQLITE_ROW) return Status::Ok();
   if (rc == SQLITE_DONE) return Status::NotFound("no sweep " + std::to_string(sweep_id));
   return Error("find sweep");
+}
+
+StatusOr<std::vector<SweepJob>> Store::SweepJobs(int64_t sweep_id) {
+  Stmt s(db_, "SELECT id, idx, params, status, episodes FROM jobs WHERE sweep_id = ? ORDER BY idx");
+  if (!s.ok()) return Error("sweep jobs");
+  s.Int(1, sweep_id);
+  std::vector<SweepJob> out;
+  while (s.Step() == SQLITE_ROW) {
+    out.push_back({s.ColInt(0), s.ColInt(1), s.ColText(2), s.ColText(3), s.ColInt(4)});
+  }
+  return out;
+}
+
+StatusOr<StoredSweep> Store::GetSweep(int64_t sweep_id) {
+  Stmt s(db_, "SELECT name, spec, episodes_per_job FROM sweeps WHERE id = ?");
+  if (!s.ok()) return Error("get sweep");
+  s.Int(1, sweep_id);
+  if (s.Step() != SQLITE_ROW) return Status::NotFound("no sweep " + std::to_string(sweep_id));
+  return StoredSweep{s.ColText(0), s.ColText(1), s.ColInt(2)};
+}
+
+StatusOr<std::optional<double>> Store::MeanReward(int64_t job_id, int64_t from, int64_t to) {
+  Stmt s(db_,
+         "SELECT AVG(total_reward) FROM episodes WHERE job_id = ? AND episode >= ? AND "
+         "episode < ?");
+  if (!s.ok()) return Error("mean reward");
+  s.Int(1, job_id);
+  s.Int(2, from);
+  s.Int(3, to);
+  if (s.Step() != SQLITE_ROW) return Error("mean reward");
+  const double v = s.ColReal(0);
+  return std::isnan(v) ? std::nullopt : std::optional<double>(v);
+}
+
+StatusOr<std::optional<double>> Store::LastEvaluation(int64_t job_id, int64_t to) {
+  Stmt s(db_,
+         "SELECT eval_reward FROM episodes WHERE job_id = ? AND episode < ? AND eval_reward IS "
+         "NOT NULL ORDER BY episode DESC LIMIT 1");
+  if (!s.ok()) return Error("last evaluation");
+  s.Int(1, job_id);
+  s.Int(2, to);
+  if (s.Step() != SQLITE_ROW) return std::optional<double>();
+  return std::optional<double>(s.ColReal(0));
 }
 
 StatusOr<std::vector<EpisodeResult>> Store::Episodes(int64_t job_id) {

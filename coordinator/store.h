@@ -5,7 +5,9 @@
 // Schema (documented in the README):
 //   sweeps(id, name, algorithm, spec, spec_hash, jobs, episodes_per_job, created_at, status)
 //   jobs(id, sweep_id, idx, params JSON, seed, status, attempts, worker, started_at,
-//        finished_at, episodes, error)           status: queued|running|done|failed|cancelled
+//        finished_at, episodes, error, rung, reason)
+//        status: queued|running|paused|done|failed|cancelled|stopped; rung: where a scheduler
+//        paused or stopped it (1-based), reason: why it stopped
 //   episodes(job_id, episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward)
 //        PRIMARY KEY (job_id, episode)
 //
@@ -52,6 +54,22 @@ struct JobDefinition {
   int64_t episodes = 0;  // the sweep's episodes per job
 };
 
+// A job as its sweep's scheduler sees it.
+struct SweepJob {
+  int64_t id = 0;
+  int64_t index = 0;
+  std::string params_json;
+  std::string status;
+  int64_t episodes = 0;
+};
+
+// A stored sweep's file, as submitted.
+struct StoredSweep {
+  std::string name;
+  std::string spec_text;
+  int64_t episodes_per_job = 0;
+};
+
 // A job as the store holds it.
 struct JobRecord {
   JobDefinition job;
@@ -86,13 +104,17 @@ class Store {
   StatusOr<int64_t> CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs,
                                 std::vector<JobRecord>* created = nullptr);
 
-  // Jobs still to run (queued or running), oldest first.
+  // Jobs still to run (queued, running or paused), oldest first.
   StatusOr<std::vector<JobRecord>> UnfinishedJobs();
   StatusOr<JobRecord> GetJob(int64_t job_id);
   Status MarkRunning(int64_t job_id, const std::string& worker, int64_t attempt, double now);
   Status MarkQueued(int64_t job_id);
   Status MarkFinished(int64_t job_id, const std::string& status, const std::string& error,
                       double now);
+  // Paused by its scheduler at rung `rung` (1-based), its checkpoint kept.
+  Status MarkPaused(int64_t job_id, int rung);
+  // Stopped by its scheduler at rung `rung`, for `reason`: final, its checkpoint dropped.
+  Status MarkStopped(int64_t job_id, int rung, const std::string& reason, double now);
   // The sweep is cancelled (if it was active); its jobs are the caller's to end.
   Status MarkSweepCancelled(int64_t sweep_id);
 
@@ -112,6 +134,15 @@ class Store {
   // The job's checkpoint, or nullopt: (episodes, data).
   StatusOr<std::optional<std::pair<int64_t, std::string>>> GetCheckpoint(int64_t job_id);
 
+  // Every job of the sweep, in expansion order.
+  StatusOr<std::vector<SweepJob>> SweepJobs(int64_t sweep_id);
+  // The sweep's file; NotFound for an unknown id.
+  StatusOr<StoredSweep> GetSweep(int64_t sweep_id);
+  // The job's mean total reward over episodes [from, to); nullopt when none is stored.
+  StatusOr<std::optional<double>> MeanReward(int64_t job_id, int64_t from, int64_t to);
+  // The job's last greedy evaluation before episode `to`; nullopt when none ran.
+  StatusOr<std::optional<double>> LastEvaluation(int64_t job_id, int64_t to);
+
   // OK when the sweep exists; NotFound ("no sweep N") otherwise.
   Status CheckSweep(int64_t sweep_id);
   // Every episode of a job, in order.
@@ -121,8 +152,9 @@ class Store {
   StatusOr<std::vector<EpisodeResult>> EpisodesPage(int64_t job_id, int64_t from, int64_t limit);
 
   // For tests: `fail(operation)` is asked before every write call ("begin", "commit",
-  // "create sweep", "mark running", "mark queued", "mark finished", "mark sweep cancelled",
-  // "insert episodes"); true makes that call fail as a locked database does, writing nothing.
+  // "create sweep", "mark running", "mark queued", "mark finished", "mark paused", "mark stopped",
+  // "mark sweep cancelled", "insert episodes"); true makes that call fail as a locked database
+  // does, writing nothing.
   void SetWriteFaultsForTesting(std::function<bool(std::string_view operation)> fail) {
     fail_ = std::move(fail);
   }
@@ -133,11 +165,16 @@ class Store {
   Status Prepare(sqlite3_stmt** stmt, const char* sql);
   Status Error(const std::string& what) const;
   Status MarkOurs();
+  // A job reached a final state: its checkpoint goes, and its sweep is done once none is left.
+  Status Ended(int64_t job_id);
   // IoError when the test hook fails `operation`, OK otherwise.
   Status Injected(std::string_view operation) const;
 
   sqlite3* db_;
   std::string path_;
+  // The jobs table has rung and reason (written by this version, or upgraded; false only for an
+  // older database opened read-only).
+  bool scheduler_columns_ = true;
   sqlite3_stmt* insert_episode_ = nullptr;
   sqlite3_stmt* add_episode_count_ = nullptr;
   std::function<bool(std::string_view)> fail_;

@@ -115,39 +115,49 @@ int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total
       trainer = std::move(MakeTrainer(job)).value().first;
     }
   }
+  // A scheduler's rung: run to it, keep the state there and pause.
+  const int64_t pause = job.assignment.pause_after();
+  const int64_t limit = pause > 0 && pause < total ? std::max(pause, done) : total;
   double last_checkpoint = Now();
   bool warned = false;
-  return done + RunTrainer(
-                    *trainer, total - done,
-                    [&](const EpisodeResult& r) {
-                      {
-                        std::lock_guard<std::mutex> lock(mu_);
-                        job.outbox.push_back(r);
-                      }
-                      const bool due = options_.checkpoint_seconds > 0 &&
-                                       Now() - last_checkpoint >= options_.checkpoint_seconds &&
-                                       r.episode + 1 < total;
-                      if (due) {
-                        last_checkpoint = Now();
-                        std::string state = trainer->SaveCheckpoint();
-                        // It travels in one frame (and back in an assignment): a state too big
-                        // for one is not sent, and the job would start again from 0.
-                        if (state.size() > kMaxCheckpointBytes) {
-                          if (!warned) {
-                            spdlog::warn("job {}: its checkpoint ({} bytes) is too big to send; "
-                                         "it would restart from episode 0",
-                                         job.id(), state.size());
-                          }
-                          warned = true;
-                          return true;
-                        }
-                        std::lock_guard<std::mutex> lock(mu_);
-                        job.checkpoint = std::move(state);
-                        job.checkpoint_episodes = r.episode + 1;
-                      }
-                      return true;
-                    },
-                    &job.stop);
+  // A state goes out when it fits one frame (and comes back in an assignment); the job would
+  // otherwise start again from 0.
+  auto keep = [&](int64_t episodes) {
+    std::string state = trainer->SaveCheckpoint();
+    if (state.size() > kMaxCheckpointBytes) {
+      if (!warned) {
+        spdlog::warn("job {}: its checkpoint ({} bytes) is too big to send; it would restart "
+                     "from episode 0",
+                     job.id(), state.size());
+      }
+      warned = true;
+      return;
+    }
+    std::lock_guard<std::mutex> lock(mu_);
+    job.checkpoint = std::move(state);
+    job.checkpoint_episodes = episodes;
+  };
+  const int64_t ran = RunTrainer(
+      *trainer, limit - done,
+      [&](const EpisodeResult& r) {
+        {
+          std::lock_guard<std::mutex> lock(mu_);
+          job.outbox.push_back(r);
+        }
+        if (options_.checkpoint_seconds > 0 && r.episode + 1 < limit &&
+            Now() - last_checkpoint >= options_.checkpoint_seconds) {
+          last_checkpoint = Now();
+          keep(r.episode + 1);
+        }
+        return true;
+      },
+      &job.stop);
+  if (limit < total && done + ran == limit && !job.stop.load()) {
+    keep(limit);
+    std::lock_guard<std::mutex> lock(mu_);
+    job.paused = true;
+  }
+  return done + ran;
 }
 
 void Worker::Handle(const wire::Envelope& e) {
@@ -240,6 +250,7 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
         f->set_error(job.error);
         f->set_episodes(job.episodes);
         f->set_stopped(job.cancelled);
+        f->set_paused(job.paused && !job.cancelled);
         frames.push_back(EncodeEnvelope(e));
         seqs.push_back(seq);  // kept until acknowledged, as the batches before it
         finishing_[seq] = {job.id(), job.attempt()};

@@ -70,6 +70,7 @@ class Worker {
     std::string checkpoint;          // to send after the outbox: the state after...
     int64_t checkpoint_episodes = 0;  // ...this many episodes
     bool finished = false;
+    bool paused = false;  // stopped at the assignment's pause_after, its checkpoint queued
     bool ok = true;
     std::string error;
     int64_t episodes = 0;
@@ -86,8 +87,9 @@ class Worker {
   StatusOr<ReadyTrainer> MakeTrainer(const Job& job) const;
   void TrainerThread();
   void RunJob(Job& job);
-  // Trains `job` to its `total` episodes (from its checkpoint, when it has a usable one), sending
-  // checkpoints as it goes; returns the episodes the job has in all.
+  // Trains `job` to its `total` episodes, or to its pause_after and a checkpoint there (from its
+  // checkpoint, when it has a usable one), sending checkpoints as it goes; returns the episodes
+  // the job has in all.
   int64_t Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total);
   void Flush(DealerSocket& socket, double now, bool final_round);
   void Handle(const wire::Envelope& e);

@@ -245,7 +245,7 @@ TEST(StoreTest, OurDatabasesAreMarkedAndUnmarkedOnesOfOursAreAdopted) {
   const std::string fresh = (dir.path() / "new.db").string();
   ASSERT_TRUE(Store::Open(fresh).ok());
   EXPECT_EQ(QueryText(fresh, "PRAGMA application_id"), std::to_string(0x6D637377));
-  EXPECT_EQ(QueryText(fresh, "PRAGMA user_version"), "1");
+  EXPECT_EQ(QueryText(fresh, "PRAGMA user_version"), "2");
   // As an earlier mcsweep left it: our schema, no mark.
   const std::string old = (dir.path() / "old.db").string();
   ASSERT_TRUE(Store::Open(old).ok());
@@ -259,6 +259,120 @@ TEST(StoreTest, OurDatabasesAreMarkedAndUnmarkedOnesOfOursAreAdopted) {
   ASSERT_TRUE(Store::Open(old, /*read_only=*/true).ok());
   ASSERT_TRUE(Store::Open(old).ok());
   EXPECT_EQ(QueryText(old, "PRAGMA application_id"), std::to_string(0x6D637377));
+}
+
+// The schema version 1 wrote (before schedulers), as a database of then holds it.
+constexpr const char* kVersion1 = R"sql(
+CREATE TABLE sweeps (id INTEGER PRIMARY KEY, name TEXT NOT NULL, algorithm TEXT NOT NULL,
+  spec TEXT NOT NULL, spec_hash TEXT NOT NULL, jobs INTEGER NOT NULL,
+  episodes_per_job INTEGER NOT NULL, created_at REAL NOT NULL,
+  status TEXT NOT NULL DEFAULT 'active');
+CREATE INDEX sweeps_by_hash ON sweeps(spec_hash);
+CREATE TABLE jobs (id INTEGER PRIMARY KEY, sweep_id INTEGER NOT NULL REFERENCES sweeps(id),
+  idx INTEGER NOT NULL, params TEXT NOT NULL, seed INTEGER NOT NULL,
+  status TEXT NOT NULL DEFAULT 'queued'
+    CHECK (status IN ('queued', 'running', 'done', 'failed', 'cancelled')),
+  attempts INTEGER NOT NULL DEFAULT 0, worker TEXT, started_at REAL, finished_at REAL,
+  episodes INTEGER NOT NULL DEFAULT 0, error TEXT, UNIQUE (sweep_id, idx));
+CREATE INDEX jobs_by_status ON jobs(status, id);
+CREATE TABLE episodes (job_id INTEGER NOT NULL REFERENCES jobs(id), episode INTEGER NOT NULL,
+  total_reward REAL NOT NULL, steps INTEGER NOT NULL, reached_goal INTEGER NOT NULL,
+  epsilon REAL, seconds REAL NOT NULL, eval_reward REAL, PRIMARY KEY (job_id, episode))
+  WITHOUT ROWID;
+CREATE TABLE checkpoints (job_id INTEGER PRIMARY KEY REFERENCES jobs(id),
+  episodes INTEGER NOT NULL, data BLOB NOT NULL, saved_at REAL NOT NULL);
+INSERT INTO sweeps VALUES (1, 'old', 'qlearning', 'name: old', 'x', 2, 10, 1000, 'active');
+INSERT INTO jobs (id, sweep_id, idx, params, seed, status, episodes, error) VALUES
+  (1, 1, 0, '{"alpha":0.1}', 0, 'done', 1, NULL), (2, 1, 1, '{"alpha":0.2}', 1, 'queued', 0, NULL);
+INSERT INTO episodes VALUES (1, 0, -5.0, 5, 1, NULL, 0.1, NULL);
+PRAGMA application_id = 1835234167;
+PRAGMA user_version = 1;
+)sql";
+
+TEST(StoreTest, AVersionOneDatabaseIsReadAsItIsAndUpgradedWhenWritten) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "v1.db").string();
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, kVersion1, nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  {  // Read-only: untouched, and its results read.
+    auto store = Store::Open(path, /*read_only=*/true);
+    ASSERT_TRUE(store.ok()) << store.status().message();
+    auto results = (*store)->Results(1);
+    ASSERT_TRUE(results.ok()) << results.status().message();
+    EXPECT_EQ(results->size(), 2u);
+    EXPECT_EQ(QueryText(path, "PRAGMA user_version"), "1");
+  }
+  auto store = Store::Open(path);
+  ASSERT_TRUE(store.ok()) << store.status().message();
+  EXPECT_EQ(QueryText(path, "PRAGMA user_version"), "2");
+  EXPECT_EQ(QueryText(path, "SELECT group_concat(id || ':' || status || ':' || episodes, ' ') "
+                            "FROM jobs"),
+            "1:done:1 2:queued:0");
+  EXPECT_EQ(QueryText(path, "SELECT COUNT(*) FROM episodes"), "1");
+  // The other tables still refer to jobs, not to a table of the upgrade.
+  EXPECT_EQ(QueryText(path, "SELECT COUNT(*) FROM sqlite_master WHERE sql LIKE '%jobs_v%'"), "0");
+  EXPECT_EQ(QueryText(path, "SELECT COUNT(*) FROM sqlite_master WHERE name = 'jobs_by_status'"),
+            "1");
+  // The new states are there.
+  ASSERT_TRUE((*store)->MarkPaused(2, 1).ok());
+  EXPECT_EQ(QueryText(path, "SELECT status || ' ' || rung FROM jobs WHERE id = 2"), "paused 1");
+  // A newer version than ours is refused, untouched.
+  store->reset();
+  db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "PRAGMA user_version = 3", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  auto newer = Store::Open(path);
+  ASSERT_FALSE(newer.ok());
+  EXPECT_EQ(newer.status().message(),
+            "'" + path + "' was written by a newer mcsweep (schema version 3; this one reads up "
+            "to 2)");
+  EXPECT_EQ(QueryText(path, "PRAGMA user_version"), "3");
+}
+
+TEST(StoreTest, PausedAndStoppedJobsAreCountedAndStoppedOnesCountOnlyWhatTheyRan) {
+  auto store = Store::Open(":memory:");
+  ASSERT_TRUE(store.ok());
+  Store& s = **store;
+  auto id = s.CreateSweep(Sweep(), Jobs(3));
+  ASSERT_TRUE(id.ok());
+  ASSERT_TRUE(s.Begin().ok());
+  ASSERT_TRUE(s.InsertEpisodes(1, Rows(0, 4)).ok());
+  ASSERT_TRUE(s.InsertEpisodes(2, Rows(0, 4)).ok());
+  ASSERT_TRUE(s.Commit().ok());
+  ASSERT_TRUE(s.PutCheckpoint(1, 4, "state", 1.0).ok());
+  ASSERT_TRUE(s.PutCheckpoint(2, 4, "state", 1.0).ok());
+  ASSERT_TRUE(s.MarkPaused(1, 1).ok());
+  ASSERT_TRUE(s.MarkStopped(2, 1, "ranked 2 of 2", 2.0).ok());
+  auto counts = s.Counts(*id);
+  ASSERT_TRUE(counts.ok());
+  EXPECT_EQ(counts->front().paused, 1);
+  EXPECT_EQ(counts->front().stopped, 1);
+  EXPECT_EQ(counts->front().queued, 1);
+  EXPECT_EQ(counts->front().episodes_total, 10 + 4 + 10);  // job 2 stopped after 4
+  // A paused job keeps its checkpoint and is still to run; a stopped one does not.
+  EXPECT_TRUE(s.GetCheckpoint(1)->has_value());
+  EXPECT_FALSE(s.GetCheckpoint(2)->has_value());
+  auto unfinished = s.UnfinishedJobs();
+  ASSERT_EQ(unfinished->size(), 2u);
+  EXPECT_EQ((*unfinished)[0].status, "paused");
+  auto results = s.Results(*id);
+  EXPECT_EQ((*results)[1].status, "stopped");
+  EXPECT_EQ((*results)[1].error, "ranked 2 of 2");
+  auto jobs = s.SweepJobs(*id);
+  ASSERT_EQ(jobs->size(), 3u);
+  EXPECT_EQ((*jobs)[1].status, "stopped");
+  EXPECT_EQ((*jobs)[1].episodes, 4);
+  // Rows(0, 4): rewards -100 .. -103.
+  EXPECT_EQ(*s.MeanReward(1, 2, 4).value(), -102.5);
+  EXPECT_FALSE(s.MeanReward(1, 4, 8)->has_value());
+  EXPECT_FALSE(s.LastEvaluation(1, 4)->has_value());
+  // The sweep is done only once no job is paused either.
+  ASSERT_TRUE(s.MarkFinished(3, "done", "", 3.0).ok());
+  EXPECT_EQ(s.SweepJobs(*id)->size(), 3u);
+  ASSERT_TRUE(s.MarkStopped(1, 1, "late", 4.0).ok());
 }
 
 // A file the coordinator cannot write is refused when it opens it, naming the file, not at the
