@@ -77,7 +77,7 @@ class FakeWorker {
   }
   // Returns the message's seq, which its acknowledgement echoes.
   uint64_t Finished(int64_t job, int attempt, bool ok, int64_t episodes, bool stopped = false,
-                    const std::string& error = "") {
+                    const std::string& error = "", bool paused = false) {
     wire::Envelope e;
     wire::JobFinished* f = e.mutable_finished();
     f->set_seq(++seq_);
@@ -87,8 +87,28 @@ class FakeWorker {
     f->set_episodes(episodes);
     f->set_stopped(stopped);
     f->set_error(error);
+    f->set_paused(paused);
     Send(e);
     return seq_;
+  }
+  // Episodes [from, to) each with `reward`, a checkpoint after them, and JobFinished paused: what
+  // a worker sends at a rung.
+  void PauseAt(const wire::JobAssignment& a, int64_t from, int64_t to, double reward) {
+    Batch(a.job_id(), a.attempt(), from, to - from,
+          [reward](wire::Episode* ep) {
+            ep->set_total_reward(reward);  // -1 a step, as MountainCar-v0 has it
+            ep->set_steps(static_cast<int64_t>(-reward));
+            ep->set_reached_goal(true);  // under the step limit
+          });
+    wire::Envelope e;
+    wire::JobCheckpoint* c = e.mutable_checkpoint();
+    c->set_job_id(a.job_id());
+    c->set_attempt(a.attempt());
+    c->set_episodes(to);
+    c->set_data("state after " + std::to_string(to));
+    c->set_seq(++seq_);
+    Send(e);
+    Finished(a.job_id(), a.attempt(), true, to, false, "", /*paused=*/true);
   }
   // A whole attempt: every episode, then JobFinished.
   void RunToTheEnd(const wire::JobAssignment& a) {
@@ -219,6 +239,171 @@ class JobLifecycleTest : public ::testing::Test {
   std::unique_ptr<Coordinator> coordinator_;
   std::unique_ptr<DealerSocket> client_;
 };
+
+// Successive halving over three configurations, 9 episodes, eta 3: rungs at 1 and 3.
+constexpr const char* kHalving = R"(name: halving
+algorithm: qlearning
+episodes: 9
+parameters:
+  alpha: [0.1, 0.2, 0.3]
+scheduler:
+  type: successive_halving
+  min_episodes: 1
+  window: 1
+)";
+
+TEST_F(JobLifecycleTest, AtARungJobsPauseUntilItIsCompleteThenTheBestGoesOnFromItsCheckpoint) {
+  Submit(kHalving);
+  auto w = Worker("w", 2);
+  auto got = Join(*w);
+  ASSERT_EQ(got.size(), 2u);
+  for (const auto& a : got) EXPECT_EQ(a.pause_after(), 1);
+  w->PauseAt(got[0], 0, 1, -50);  // job 1
+  w->PauseAt(got[1], 0, 1, -10);  // job 2
+  Round();
+  EXPECT_EQ(Stored(1), "paused");
+  EXPECT_EQ(Stored(2), "paused");
+  EXPECT_EQ(store_->GetJob(1)->episodes_stored, 1);
+  EXPECT_EQ(InMemory(1)->state, JobState::kPaused);
+  // Job 3 takes the freed slot; nothing is decided while it runs.
+  auto in = w->Drain();
+  ASSERT_EQ(in.assignments.size(), 1u);
+  EXPECT_EQ(in.assignments[0].job_id(), 3);
+  w->PauseAt(in.assignments[0], 0, 1, -30);
+  Round();
+  // The rung is complete: the top max(1, 3 / 3) = 1, job 2, resumes from its checkpoint to the
+  // next rung; the others stop there.
+  EXPECT_EQ(Stored(1), "stopped");
+  EXPECT_EQ(Stored(3), "stopped");
+  EXPECT_EQ(InMemory(1), nullptr);
+  auto results = store_->Results(1);
+  EXPECT_EQ((*results)[0].error,
+            "successive_halving: rung 1 (episode 1): ranked 3 of 3 by the mean reward of the last "
+            "1 episodes (-50.0); the top 1 went on");
+  in = w->Drain();
+  ASSERT_EQ(in.assignments.size(), 1u);
+  const wire::JobAssignment resumed = in.assignments[0];
+  EXPECT_EQ(resumed.job_id(), 2);
+  EXPECT_EQ(resumed.attempt(), 2);
+  EXPECT_EQ(resumed.pause_after(), 3);
+  EXPECT_EQ(resumed.checkpoint_episodes(), 1);
+  EXPECT_EQ(resumed.checkpoint(), "state after 1");
+  // Alone at rung 2, it goes on at once, then runs to the end.
+  w->PauseAt(resumed, 1, 3, -5);
+  Round();
+  in = w->Drain();
+  ASSERT_EQ(in.assignments.size(), 1u);
+  EXPECT_EQ(in.assignments[0].pause_after(), 0);
+  w->Batch(2, in.assignments[0].attempt(), 3, 6);
+  w->Finished(2, in.assignments[0].attempt(), true, 9);
+  Round();
+  EXPECT_EQ(Stored(2), "done");
+  const wire::SweepStatus s = Status().sweeps(0);
+  EXPECT_EQ(s.done(), 1);
+  EXPECT_EQ(s.stopped(), 2);
+  EXPECT_EQ(s.episodes_total(), 9 + 1 + 1);  // the stopped jobs count what they ran
+  EXPECT_TRUE(coordinator_->Idle());
+}
+
+TEST_F(JobLifecycleTest, APauseAtNoRungOrWithoutASchedulerIsAFalseClaim) {
+  Submit(kHalving);
+  auto w = Worker("w", 1);
+  auto a = Join(*w).at(0);
+  w->Batch(1, a.attempt(), 0, 2);
+  w->Finished(1, a.attempt(), true, 2, false, "", /*paused=*/true);  // 2 is no rung
+  Round();
+  EXPECT_EQ(coordinator_->invalid_claims(), 1);
+  EXPECT_NE(Stored(1), "paused");
+  // Running to the end when it should have paused at its rung is false too.
+  a = w->Drain().assignments.at(0);
+  w->Batch(a.job_id(), a.attempt(), 0, 9);
+  w->Finished(a.job_id(), a.attempt(), true, 9);
+  Round();
+  EXPECT_EQ(coordinator_->invalid_claims(), 1) << "9 episodes is the whole job: done is true";
+}
+
+TEST_F(JobLifecycleTest, APauseInASweepWithoutASchedulerIsAFalseClaim) {
+  Submit();
+  auto w = Worker("w", 1);
+  const auto a = Join(*w).at(0);
+  EXPECT_EQ(a.pause_after(), 0);
+  w->Batch(a.job_id(), a.attempt(), 0, 1);
+  w->Finished(a.job_id(), a.attempt(), true, 1, false, "", /*paused=*/true);
+  Round();
+  EXPECT_EQ(coordinator_->invalid_claims(), 1);
+  EXPECT_EQ(Stored(1), "running") << "its next attempt";
+}
+
+TEST_F(JobLifecycleTest, PausedJobsSurviveARestartAndTheRungIsDecidedTheSameWay) {
+  Submit(kHalving);
+  auto w = Worker("w", 2);
+  auto got = Join(*w);
+  w->PauseAt(got[0], 0, 1, -50);
+  w->PauseAt(got[1], 0, 1, -10);
+  Round();
+  ASSERT_EQ(Stored(2), "paused");
+  auto in = w->Drain();
+  ASSERT_EQ(in.assignments.size(), 1u);
+  Restart({w.get()});
+  EXPECT_EQ(InMemory(1)->state, JobState::kPaused);
+  EXPECT_TRUE(InMemory(3)->leased());
+  w->Heartbeat({{3, in.assignments[0].attempt()}});
+  Round();
+  w->PauseAt(in.assignments[0], 0, 1, -30);
+  Round();
+  EXPECT_EQ(Stored(1), "stopped");
+  EXPECT_EQ(Stored(3), "stopped");
+  in = w->Drain();
+  ASSERT_EQ(in.assignments.size(), 1u);
+  EXPECT_EQ(in.assignments[0].job_id(), 2);
+  EXPECT_EQ(in.assignments[0].pause_after(), 3);
+}
+
+TEST_F(JobLifecycleTest, ACancelEndsPausedJobsAndAFailedWriteOfAPauseOrStopIsRetried) {
+  Submit(kHalving);
+  auto w = Worker("w", 3);
+  auto got = Join(*w);
+  ASSERT_EQ(got.size(), 3u);
+  failing_ = {"mark paused"};
+  w->PauseAt(got[0], 0, 1, -50);
+  Round();
+  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(InMemory(1)->state, JobState::kPaused);
+  failing_.clear();
+  Round();
+  EXPECT_EQ(Stored(1), "paused");
+  w->PauseAt(got[1], 0, 1, -10);
+  failing_ = {"mark stopped"};
+  w->PauseAt(got[2], 0, 1, -30);
+  Round();
+  EXPECT_EQ(InMemory(1)->state, JobState::kStopped);
+  EXPECT_EQ(Stored(1), "paused");
+  EXPECT_TRUE(w->Drain().assignments.empty()) << "nothing starts while a write waits";
+  failing_.clear();
+  Round();
+  EXPECT_EQ(Stored(1), "stopped");
+  EXPECT_EQ(Stored(3), "stopped");
+  // Job 2 was promoted: queued or running; cancelled with the sweep either way.
+  Cancel(1);
+  auto in = w->Drain();
+  for (const auto& a : in.assignments) w->Finished(a.job_id(), a.attempt(), true, 1, true);
+  Pass(1, {w.get()});
+  EXPECT_EQ(Stored(2), "cancelled");
+}
+
+TEST_F(JobLifecycleTest, APausedJobIsCancelledWithItsSweep) {
+  Submit(kHalving);
+  auto w = Worker("w", 1);
+  auto a = Join(*w).at(0);
+  w->PauseAt(a, 0, 1, -50);
+  Round();
+  ASSERT_EQ(Stored(1), "paused");
+  auto in = w->Drain();
+  ASSERT_EQ(in.assignments.size(), 1u);
+  Cancel(1);
+  EXPECT_EQ(Stored(1), "cancelled");
+  EXPECT_EQ(InMemory(1), nullptr);
+}
 
 TEST_F(JobLifecycleTest, QueuedJobStartsOnAFreeSlotAndTheStoreSaysRunning) {
   Submit();
