@@ -116,14 +116,18 @@ class E2eTest : public ::testing::Test {
     return std::make_unique<Process>(MCSWEEP_BINARY, args, dir_.path() / (name + ".out"),
                                      dir_.path() / (name + ".err"));
   }
-  // Polls `mcsweep status` from the database until the sweep has nothing queued or running.
+  // Polls `mcsweep status` from the database until the sweep has nothing queued, running or
+  // paused.
   bool WaitUntilFinished(const std::string& db, int64_t sweep, std::chrono::seconds timeout) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < deadline) {
       auto store = Store::Open(db, true);
       if (store.ok()) {
         auto counts = (*store)->Counts(sweep);
-        if (counts.ok() && (*counts)[0].queued == 0 && (*counts)[0].running == 0) return true;
+        if (counts.ok() && (*counts)[0].queued == 0 && (*counts)[0].running == 0 &&
+            (*counts)[0].paused == 0) {
+          return true;
+        }
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }

@@ -1,0 +1,159 @@
+// Schedulers end to end, with real processes: the deterministic ones (median, successive
+// halving, hyperband) stop the same jobs at the same episodes with one trainer or two, and after
+// the coordinator is killed with SIGKILL mid-sweep and restarted; every job's episodes, stopped
+// or not, are the first episodes of `mcsweep train` with its parameters and seed, bit for bit
+// (pausing at a rung and resuming from the checkpoint there changes nothing).
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include "tests/e2e/e2e_util.h"
+
+namespace mcsweep {
+namespace {
+
+using namespace std::chrono_literals;
+using test::WriteFile;
+
+// Ten configurations x two seeds; alpha 1 and the low gammas are hopeless.
+std::string Sweep(const std::string& name, const std::string& scheduler, int episodes = 270) {
+  return "name: " + name + "\nalgorithm: qlearning\nepisodes: " + std::to_string(episodes) +
+         "\nmax_steps: 2000\nseeds: [1, 2]\nparameters:\n  alpha: [0.1, 0.25, 0.5, 0.75, 1.0]\n"
+         "  gamma: [0.9, 0.99]\nscheduler:\n" +
+         scheduler;
+}
+
+// What a scheduler decided, job by job: status, episodes, rung and reason, and a digest of the
+// stored episodes (every column but seconds).
+std::string Decisions(const std::string& db, int64_t sweep) {
+  auto store = Store::Open(db, /*read_only=*/true);
+  EXPECT_TRUE(store.ok()) << store.status().message();
+  if (!store.ok()) return "";
+  std::string out;
+  for (const JobResult& j : *(*store)->Results(sweep)) {
+    out += fmt::format("{} {} {} {} | {}\n", j.job_id, j.status, j.episodes, j.error,
+                       SpecHash(test::StoredCsv(**store, j.job_id)));
+  }
+  return out;
+}
+
+// Every job's stored episodes are the first of `mcsweep train` with its parameters and seed.
+void ExpectEpisodesArePrefixesOfTrain(const std::string& db, int64_t sweep) {
+  auto store = Store::Open(db, /*read_only=*/true);
+  ASSERT_TRUE(store.ok());
+  const TrainerInfo* info = *FindTrainer("qlearning");
+  for (const JobResult& job : *(*store)->Results(sweep)) {
+    auto params = ParamSetFromJson("qlearning", info->params, job.params_json);
+    ASSERT_TRUE(params.ok());
+    std::vector<std::string> args = {"train", "--algo", "qlearning", "--quiet", "--seed",
+                                     std::to_string(job.seed)};
+    for (const auto& [k, v] : params->values()) {
+      args.push_back("--set");
+      args.push_back(k + "=" + (k == "episodes" ? std::to_string(job.episodes)
+                                                : FormatParamValue(v)));
+    }
+    const auto train = test::RunMcsweep(args);
+    ASSERT_EQ(train.exit_code, 0) << train.err;
+    EXPECT_EQ(test::StoredCsv(**store, job.job_id), test::TrainCsv(train.out))
+        << "job " << job.job_id << " (" << job.status << " after " << job.episodes << ")";
+  }
+}
+
+class SchedulerE2eTest : public test::E2eTest {
+ protected:
+  // `mcsweep run` of `spec` into a new database with `threads` trainers; returns its path.
+  std::string Run(const std::string& spec, int threads) {
+    const std::string db =
+        (dir_.path() / ("run" + std::to_string(++runs_) + ".db")).string();
+    const std::string file = WriteFile(dir_, "s" + std::to_string(runs_) + ".yaml", spec);
+    const auto run = test::RunMcsweep({"run", file, "--db", db, "--threads",
+                                       std::to_string(threads)});
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    return db;
+  }
+  int runs_ = 0;
+};
+
+struct Kind {
+  const char* name;
+  const char* scheduler;
+};
+
+class DeterministicSchedulerTest : public SchedulerE2eTest,
+                                   public ::testing::WithParamInterface<Kind> {};
+
+TEST_P(DeterministicSchedulerTest, StopsTheSameJobsWithOneTrainerOrTwo) {
+  const std::string spec = Sweep(std::string("e2e-") + GetParam().name, GetParam().scheduler);
+  const std::string one = Run(spec, 1);
+  const std::string two = Run(spec, 2);
+  const std::string decided = Decisions(one, 1);
+  EXPECT_EQ(decided, Decisions(two, 1));
+  // It did stop some, and let some finish.
+  EXPECT_NE(decided.find(" stopped "), std::string::npos) << decided;
+  EXPECT_NE(decided.find(" done 270 "), std::string::npos) << decided;
+  ExpectEpisodesArePrefixesOfTrain(two, 1);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    All, DeterministicSchedulerTest,
+    ::testing::Values(
+        Kind{"median", "  type: median\n  grace_episodes: 30\n  interval: 60\n  window: 10\n"},
+        Kind{"halving", "  type: successive_halving\n  min_episodes: 10\n  window: 10\n"},
+        Kind{"hyperband", "  type: hyperband\n  min_episodes: 10\n  window: 10\n"}),
+    [](const ::testing::TestParamInfo<Kind>& info) { return std::string(info.param.name); });
+
+TEST_F(SchedulerE2eTest, AshaFinishesEverySweepAndKeepsItsEpisodesExact) {
+  const std::string db =
+      Run(Sweep("e2e-asha", "  type: asha\n  min_episodes: 10\n  window: 10\n"), 2);
+  auto store = Store::Open(db, true);
+  const SweepCounts c = (*(*store)->Counts(1))[0];
+  EXPECT_EQ(c.queued + c.running + c.paused, 0);
+  EXPECT_GT(c.done, 0);
+  EXPECT_GT(c.stopped, 0);
+  ExpectEpisodesArePrefixesOfTrain(db, 1);
+}
+
+// The coordinator is killed with SIGKILL once the scheduler has stopped jobs and before the
+// sweep ends, and restarted on the same database: the sweep stops exactly the jobs an
+// uninterrupted run stops, at the same episodes, for the same reasons.
+TEST_F(SchedulerE2eTest, ACoordinatorKilledMidSweepStopsTheSameJobsAfterItsRestart) {
+  const std::string spec = Sweep(
+      "e2e-restart", "  type: successive_halving\n  min_episodes: 30\n  window: 20\n", 2700);
+  const std::string clean = Run(spec, 2);
+
+  const std::string db = (dir_.path() / "killed.db").string();
+  const std::vector<std::string> fast = {"--heartbeat-ms", "200", "--liveness", "3"};
+  auto coordinator = StartCoordinator(db, fast);
+  ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
+  const std::string endpoint = endpoint_;
+  auto worker = StartWorker("w1", {"--heartbeat-ms", "200"});
+  ASSERT_EQ(test::RunMcsweep({"submit", WriteFile(dir_, "k.yaml", spec), "--coordinator",
+                              endpoint})
+                .exit_code,
+            0);
+  // Until the first rung's decisions are stored, and no longer than 60 s.
+  bool stopped_some = false;
+  for (const auto deadline = std::chrono::steady_clock::now() + 60s;
+       !stopped_some && std::chrono::steady_clock::now() < deadline;
+       std::this_thread::sleep_for(10ms)) {
+    auto store = Store::Open(db, true);
+    if (!store.ok()) continue;
+    auto counts = (*store)->Counts(1);
+    stopped_some = counts.ok() && !counts->empty() && (*counts)[0].stopped > 0;
+  }
+  ASSERT_TRUE(stopped_some) << coordinator->err();
+  coordinator->Signal(SIGKILL);
+  ASSERT_EQ(coordinator->Wait(5s), -1);
+  {
+    auto store = Store::Open(db, true);
+    const SweepCounts c = (*(*store)->Counts(1))[0];
+    ASSERT_GT(c.queued + c.running + c.paused, 0) << "the sweep ended before the kill";
+  }
+  auto restarted = StartCoordinator(db, fast, endpoint);
+  ASSERT_EQ(endpoint_, endpoint) << restarted->err();
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << restarted->err();
+  EXPECT_EQ(Decisions(db, 1), Decisions(clean, 1));
+}
+
+}  // namespace
+}  // namespace mcsweep
