@@ -29,8 +29,7 @@ PeerRole SenderRole(wire::Envelope::BodyCase body) {
 }  // namespace
 
 double WallClock() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams algorithms,
@@ -63,8 +62,7 @@ const Scheduler* Coordinator::SchedulerOf(int64_t sweep_id) {
     if (auto sweep = store_.GetSweep(sweep_id); !sweep.ok()) {
       spdlog::warn("sweep {}: cannot read its file ({}); its jobs run to the end", sweep_id,
                    sweep.status().message());
-    } else if (auto spec = ParseSweepSpec(sweep->spec_text, sweep->name, algorithms_);
-               !spec.ok()) {
+    } else if (auto spec = ParseSweepSpec(sweep->spec_text, sweep->name, algorithms_); !spec.ok()) {
       spdlog::warn("sweep {}: its file no longer parses ({}); its jobs run to the end", sweep_id,
                    spec.status().message());
     } else if (spec->scheduler) {
@@ -140,11 +138,11 @@ void Coordinator::Receive(int poll_ms, std::vector<Message>* batches,
     const PeerRole may = SenderRole(e.body_case());
     if (options_.security.enabled() && m->role != may) {
       ++dropped_;
-      spdlog::warn("dropped a message only a {} may send, from a {} key",
-                   PeerRoleName(may), PeerRoleName(m->role));
-      ReplyError(*m, wire::Error::BAD_REQUEST,
-                 "this key may not send that: it is not a " + std::string(PeerRoleName(may)) +
-                     " key");
+      spdlog::warn("dropped a message only a {} may send, from a {} key", PeerRoleName(may),
+                   PeerRoleName(m->role));
+      ReplyError(
+          *m, wire::Error::BAD_REQUEST,
+          "this key may not send that: it is not a " + std::string(PeerRoleName(may)) + " key");
       continue;
     }
     (e.has_batch() ? batches : others)->emplace_back(std::move(*m), std::move(e));
@@ -153,8 +151,7 @@ void Coordinator::Receive(int poll_ms, std::vector<Message>* batches,
 
 EpisodeBounds Coordinator::BoundsOf(const Job& job) const {
   const auto env = options_.environments.find(job.def.algorithm);
-  return {env == options_.environments.end() ? "" : env->second, job.def.episodes,
-          job.max_steps};
+  return {env == options_.environments.end() ? "" : env->second, job.def.episodes, job.max_steps};
 }
 
 void Coordinator::RejectClaim(const RouterMessage& m, int64_t job_id, const Status& why) {
@@ -223,9 +220,10 @@ void Coordinator::StoreBatches(const std::vector<Message>& batches) {
     if (s.ok()) s = store_.Commit();
     if (!s.ok()) {
       ++store_failures_;
-      spdlog::warn("storing {} episode batches failed ({}); not acknowledging them, the workers "
-                   "will send them again",
-                   accepted.size(), s.message());
+      spdlog::warn(
+          "storing {} episode batches failed ({}); not acknowledging them, the workers "
+          "will send them again",
+          accepted.size(), s.message());
       return;
     }
   }
@@ -257,22 +255,29 @@ void Coordinator::ReplyError(const RouterMessage& m, wire::Error::Code code,
 }
 
 void Coordinator::ReplyQueryError(const RouterMessage& m, const Status& status) {
-  ReplyError(m,
-             status.code() == Status::Code::kNotFound ? wire::Error::NOT_FOUND
-                                                      : wire::Error::INTERNAL,
-             status.message());
+  ReplyError(
+      m, status.code() == Status::Code::kNotFound ? wire::Error::NOT_FOUND : wire::Error::INTERNAL,
+      status.message());
 }
 
 void Coordinator::Handle(const RouterMessage& m, const wire::Envelope& e) {
   switch (e.body_case()) {
-    case wire::Envelope::kSubmit: return OnSubmit(m, e.submit());
-    case wire::Envelope::kStatusQuery: return OnStatus(m, e.status_query());
-    case wire::Envelope::kResultsQuery: return OnResults(m, e.results_query());
-    case wire::Envelope::kCancel: return OnCancel(m, e.cancel());
-    case wire::Envelope::kEpisodesQuery: return OnEpisodes(m, e.episodes_query());
-    case wire::Envelope::kHeartbeat: return OnHeartbeat(m, e.heartbeat());
-    case wire::Envelope::kFinished: return OnFinished(m, e.finished());
-    case wire::Envelope::kCheckpoint: return OnCheckpoint(m, e.checkpoint());
+    case wire::Envelope::kSubmit:
+      return OnSubmit(m, e.submit());
+    case wire::Envelope::kStatusQuery:
+      return OnStatus(m, e.status_query());
+    case wire::Envelope::kResultsQuery:
+      return OnResults(m, e.results_query());
+    case wire::Envelope::kCancel:
+      return OnCancel(m, e.cancel());
+    case wire::Envelope::kEpisodesQuery:
+      return OnEpisodes(m, e.episodes_query());
+    case wire::Envelope::kHeartbeat:
+      return OnHeartbeat(m, e.heartbeat());
+    case wire::Envelope::kFinished:
+      return OnFinished(m, e.finished());
+    case wire::Envelope::kCheckpoint:
+      return OnCheckpoint(m, e.checkpoint());
     default:
       ++dropped_;
       spdlog::warn("dropped an unexpected message (field {})", static_cast<int>(e.body_case()));
@@ -369,8 +374,7 @@ void Coordinator::OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& 
   wire::EpisodesReply* r = reply.mutable_episodes_reply();
   r->set_job_id(q.job_id());
   for (const EpisodeResult& row : *rows) ToWire(row, r->add_episodes());
-  r->set_next_episode(static_cast<int64_t>(rows->size()) < limit ? -1
-                                                                 : rows->back().episode + 1);
+  r->set_next_episode(static_cast<int64_t>(rows->size()) < limit ? -1 : rows->back().episode + 1);
   Reply(m, reply);
 }
 
@@ -381,8 +385,8 @@ void Coordinator::OnCancel(const RouterMessage& m, const wire::CancelSweep& c) {
   int64_t cancelled = 0;
   const auto to_stop = jobs_.CancelSweep(c.sweep_id(), &cancelled);
   for (const auto& [id, peer] : to_stop) TellToStop(peer, id);
-  spdlog::info("sweep {} cancelled: {} queued jobs dropped, {} running told to stop",
-               c.sweep_id(), cancelled, to_stop.size());
+  spdlog::info("sweep {} cancelled: {} queued jobs dropped, {} running told to stop", c.sweep_id(),
+               cancelled, to_stop.size());
   wire::Envelope reply;
   reply.mutable_cancel_reply()->set_cancelled(cancelled);
   reply.mutable_cancel_reply()->set_stopping(static_cast<int64_t>(to_stop.size()));
@@ -422,19 +426,19 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
         scheduler != nullptr ? scheduler->Rungs(job->def.params_json) : none;
     const auto it = std::find(rungs.begin(), rungs.end(), f.episodes());
     if (it == rungs.end()) {
-      return RejectClaim(m, f.job_id(),
-                         Status::InvalidArgument(fmt::format(
-                             "claims it paused after {} episodes; that is none of its rungs",
-                             f.episodes())));
+      return RejectClaim(
+          m, f.job_id(),
+          Status::InvalidArgument(fmt::format(
+              "claims it paused after {} episodes; that is none of its rungs", f.episodes())));
     }
     rung = static_cast<int>(it - rungs.begin()) + 1;
   }
   // Done means all its episodes, or fewer when it was told to stop.
   if (f.ok() && !f.stopped() && rung == 0 && f.episodes() != job->def.episodes) {
-    return RejectClaim(m, f.job_id(),
-                       Status::InvalidArgument(fmt::format(
-                           "claims it finished after {} episodes; the job has {}", f.episodes(),
-                           job->def.episodes)));
+    return RejectClaim(
+        m, f.job_id(),
+        Status::InvalidArgument(fmt::format("claims it finished after {} episodes; the job has {}",
+                                            f.episodes(), job->def.episodes)));
   }
   if (f.ok() && f.stopped() && !job->cancel_requested) {
     return RejectClaim(m, f.job_id(),
@@ -461,15 +465,14 @@ void Coordinator::OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint
     ++dropped_;
   } else if (c.episodes() <= 0 || c.episodes() >= job->def.episodes) {
     return RejectClaim(m, c.job_id(),
-                       Status::InvalidArgument(fmt::format(
-                           "a checkpoint after {} episodes of {}", c.episodes(),
-                           job->def.episodes)));
+                       Status::InvalidArgument(fmt::format("a checkpoint after {} episodes of {}",
+                                                           c.episodes(), job->def.episodes)));
   } else if (c.episodes() > job->episodes_stored) {
     return;  // its episodes are not all stored yet (the store failed): wait for the resend
   } else if (const Status s = store_.PutCheckpoint(c.job_id(), c.episodes(), c.data(), clock_());
              !s.ok()) {
-    spdlog::warn("job {}: keeping a checkpoint failed ({}); the worker sends it again",
-                 c.job_id(), s.message());
+    spdlog::warn("job {}: keeping a checkpoint failed ({}); the worker sends it again", c.job_id(),
+                 s.message());
     return;
   }
   Acknowledge(m, c.job_id(), c.seq());
@@ -512,8 +515,8 @@ bool Coordinator::FlushTransitions() {
   const Status s = jobs_.Flush(clock_());
   if (!s.ok()) {
     if (!flush_failing_) {
-      spdlog::warn("{} job state changes wait for the database ({}); retrying every round",
-                   pending, s.message());
+      spdlog::warn("{} job state changes wait for the database ({}); retrying every round", pending,
+                   s.message());
     }
     flush_failing_ = true;
     return false;
@@ -528,10 +531,10 @@ std::optional<double> Coordinator::Metric(const Scheduler& scheduler, int64_t jo
   const auto key = std::make_pair(job_id, episode);
   if (const auto it = metrics_.find(key); it != metrics_.end()) return it->second;
   const SchedulerSpec& spec = scheduler.spec();
-  auto value = spec.metric == SchedulerSpec::Metric::kEval
-                   ? store_.LastEvaluation(job_id, episode)
-                   : store_.MeanReward(job_id, std::max<int64_t>(0, episode - spec.window),
-                                       episode);
+  auto value =
+      spec.metric == SchedulerSpec::Metric::kEval
+          ? store_.LastEvaluation(job_id, episode)
+          : store_.MeanReward(job_id, std::max<int64_t>(0, episode - spec.window), episode);
   if (!value.ok()) {
     spdlog::warn("job {}: reading its metric failed ({})", job_id, value.status().message());
     return std::nullopt;  // not cached: read again at the next decision
@@ -542,7 +545,20 @@ std::optional<double> Coordinator::Metric(const Scheduler& scheduler, int64_t jo
 }
 
 void Coordinator::Schedule() {
-  for (const int64_t sweep : jobs_.TakeTouchedSweeps()) to_schedule_.insert(sweep);
+  for (const int64_t sweep : jobs_.TakeTouchedSweeps()) {
+    // A sweep without a scheduler has nothing to decide (and costs no query), unless jobs were
+    // paused by one whose file no longer parses: those run to the end.
+    if (SchedulerOf(sweep) != nullptr) {
+      to_schedule_.insert(sweep);
+    } else {
+      for (const int64_t id : jobs_.PausedIn(sweep)) jobs_.Promote(id);
+    }
+  }
+  // Deciding reads every job of the sweep: in a sweep of many jobs, at most a tenth of the
+  // coordinator's time goes to it (a decision waits at most ten times the last one's cost).
+  using Clock = std::chrono::steady_clock;
+  if (Clock::now() < next_schedule_) return;
+  const auto started = Clock::now();
   for (auto it = to_schedule_.begin(); it != to_schedule_.end();) {
     const int64_t sweep_id = *it;
     const Scheduler* scheduler = SchedulerOf(sweep_id);
@@ -554,13 +570,6 @@ void Coordinator::Schedule() {
       continue;
     }
     it = to_schedule_.erase(it);
-    if (scheduler == nullptr) {
-      // Paused with no scheduler to decide (its file no longer parses): run to the end.
-      for (const SweepJob& j : *stored) {
-        if (j.status == "paused") jobs_.Promote(j.id);
-      }
-      continue;
-    }
     std::vector<Scheduler::Member> members;
     members.reserve(stored->size());
     bool unreadable = false;
@@ -605,6 +614,9 @@ void Coordinator::Schedule() {
                    stopped, SchedulerKindName(scheduler->spec().kind));
     }
   }
+  const auto took = Clock::now() - started;
+  next_schedule_ =
+      took > std::chrono::milliseconds(1) ? Clock::now() + 10 * took : Clock::time_point{};
 }
 
 void Coordinator::Dispatch() {

@@ -13,6 +13,7 @@
 #define MCSWEEP_COORDINATOR_COORDINATOR_H_
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -148,9 +149,10 @@ class Coordinator {
   double last_heartbeat_sent_ = 0;
   double last_liveness_check_ = 0;
   double last_file_check_ = 0;
-  std::deque<std::pair<double, int64_t>> stored_;  // (time, episodes) of recent commits
+  std::deque<std::pair<double, int64_t>> stored_;             // (time, episodes) of recent commits
   std::map<int64_t, std::unique_ptr<Scheduler>> schedulers_;  // by sweep; null: none
-  std::set<int64_t> to_schedule_;                              // sweeps to decide on
+  std::set<int64_t> to_schedule_;                             // sweeps to decide on
+  std::chrono::steady_clock::time_point next_schedule_;       // not before (see Schedule)
   std::map<std::pair<int64_t, int64_t>, std::optional<double>> metrics_;  // (job, episode)
 };
 

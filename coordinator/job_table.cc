@@ -33,8 +33,8 @@ std::string_view JobStateName(JobState state) {
 }
 
 bool IsFinal(JobState state) {
-  return state == JobState::kDone || state == JobState::kFailed ||
-         state == JobState::kCancelled || state == JobState::kStopped;
+  return state == JobState::kDone || state == JobState::kFailed || state == JobState::kCancelled ||
+         state == JobState::kStopped;
 }
 
 namespace {
@@ -47,6 +47,8 @@ Job FromRecord(const JobRecord& r) {
   }
   job.episodes_stored = r.episodes_stored;
   job.attempt = static_cast<int>(r.attempts);
+  // A job promoted at rung k has been started k times more than it failed; a paused one will be.
+  job.resumes = static_cast<int>(r.status == "paused" ? r.rung - 1 : r.rung);
   return job;
 }
 
@@ -225,9 +227,18 @@ bool JobTable::Promote(int64_t job_id) {
   Job* job = Get(job_id);
   if (job == nullptr || job->state != JobState::kPaused) return false;
   job->rung = 0;
+  ++job->resumes;
   Transition(*job, JobState::kQueued);
   queue_.push_front(job_id);  // it holds a checkpoint: resume it before starting new ones
   return true;
+}
+
+std::vector<int64_t> JobTable::PausedIn(int64_t sweep_id) const {
+  std::vector<int64_t> out;
+  for (const auto& [id, job] : jobs_) {
+    if (job.def.sweep_id == sweep_id && job.state == JobState::kPaused) out.push_back(id);
+  }
+  return out;
 }
 
 bool JobTable::Stop(int64_t job_id, int rung, const std::string& reason) {
@@ -245,7 +256,7 @@ void JobTable::Retry(Job& job, const std::string& reason) {
   job.rung = 0;
   if (job.cancel_requested) {
     Transition(job, JobState::kCancelled);
-  } else if (job.attempt >= max_attempts_) {
+  } else if (job.attempt - job.resumes >= max_attempts_) {  // resumes spend no attempt
     Transition(job, JobState::kFailed);
   } else {
     Transition(job, JobState::kQueued);

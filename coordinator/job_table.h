@@ -69,6 +69,7 @@ struct Job {
 
   JobState state = JobState::kQueued;
   int attempt = 0;                // attempts started (the current one while running)
+  int resumes = 0;                // of those, starts after a scheduler promoted it (no failure)
   std::string peer;               // running or finishing: the worker's routing id; "" while leased
   std::string worker;             // that worker's readable name
   double lease_end = 0;           // leased (running, no peer yet): when it is queued again
@@ -133,6 +134,8 @@ class JobTable {
   // `rung` for `reason`. False when the job is not paused.
   bool Promote(int64_t job_id);
   bool Stop(int64_t job_id, int rung, const std::string& reason);
+  // The paused jobs of a sweep.
+  std::vector<int64_t> PausedIn(int64_t sweep_id) const;
   // Sweeps where a job paused or ended since the last call: their schedulers may decide.
   std::set<int64_t> TakeTouchedSweeps() { return std::exchange(touched_, {}); }
   // The running (or finishing) job's attempt is void, as a failure with `reason`: what its worker

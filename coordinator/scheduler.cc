@@ -50,7 +50,7 @@ std::string ValueText(std::optional<double> v) {
 struct Scheduler::Group {
   std::string key;
   int bracket = 0;
-  int64_t index = 0;  // its lowest job index
+  int64_t index = 0;                // its lowest job index
   std::vector<const Member*> jobs;  // those not failed
   std::optional<double> value;
 
@@ -109,8 +109,7 @@ Scheduler::Scheduler(const SchedulerSpec& spec, std::string sweep_name, int64_t 
 
 int Scheduler::Bracket(const std::string& params_json) const {
   if (bracket_cdf_.empty()) return 0;
-  const double u =
-      static_cast<double>(Hash(sweep_name_ + "\n" + params_json) >> 11) * 0x1.0p-53;
+  const double u = static_cast<double>(Hash(sweep_name_ + "\n" + params_json) >> 11) * 0x1.0p-53;
   for (size_t s = 0; s < bracket_cdf_.size(); ++s) {
     if (u < bracket_cdf_[s]) return static_cast<int>(s);
   }
@@ -225,21 +224,19 @@ void Scheduler::DecideRung(std::vector<Group>& groups, int64_t rung, int rung_in
       if (static_cast<int64_t>(others.size()) >= spec_.min_peers) {
         std::sort(others.begin(), others.end());
         const size_t h = others.size() / 2;
-        const double median =
-            others.size() % 2 == 1 ? others[h] : (others[h - 1] + others[h]) / 2;
+        const double median = others.size() % 2 == 1 ? others[h] : (others[h - 1] + others[h]) / 2;
         if (!g.value || *g.value < median) {
           promote = false;
-          reason = fmt::format("{}: {} of {} is below the median of the {} others ({:.1f})",
-                               where, ValueText(g.value), MetricText(spec_), others.size(),
-                               median);
+          reason = fmt::format("{}: {} of {} is below the median of the {} others ({:.1f})", where,
+                               ValueText(g.value), MetricText(spec_), others.size(), median);
         }
       }
     } else {
       const size_t keep = std::max<size_t>(1, n / static_cast<size_t>(spec_.eta));
       if (i >= keep) {
         promote = false;
-        reason = fmt::format("{}: ranked {} of {} by {} ({}); the top {} went on", where, i + 1,
-                             n, MetricText(spec_), ValueText(g.value), keep);
+        reason = fmt::format("{}: ranked {} of {} by {} ({}); the top {} went on", where, i + 1, n,
+                             MetricText(spec_), ValueText(g.value), keep);
       }
     }
     for (const Member* m : g.jobs) {

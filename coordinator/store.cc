@@ -162,7 +162,8 @@ StatusOr<Kind> Identify(sqlite3* db, const std::string& path, std::string* table
   if (rc != SQLITE_ROW) {
     const int code = sqlite3_errcode(db);
     if (code == SQLITE_NOTADB) {
-      return Status::InvalidArgument("'" + path + "' is not an SQLite database (nor an mcsweep one)");
+      return Status::InvalidArgument("'" + path +
+                                     "' is not an SQLite database (nor an mcsweep one)");
     }
     return Status::IoError("cannot read '" + path + "': " + sqlite3_errmsg(db));
   }
@@ -216,8 +217,8 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path, bool read_
     }
     if (version > kSchemaVersion) {
       return Status::InvalidArgument(fmt::format(
-          "'{}' was written by a newer mcsweep (schema version {}; this one reads up to {})",
-          path, version, kSchemaVersion));
+          "'{}' was written by a newer mcsweep (schema version {}; this one reads up to {})", path,
+          version, kSchemaVersion));
     }
     if (read_only) return store;
     if (!store->scheduler_columns_) {
@@ -240,8 +241,8 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path, bool read_
       &store->insert_episode_,
       "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
       "epsilon, seconds, eval_reward) VALUES (?, ?, ?, ?, ?, ?, ?, ?)"));
-  MCSWEEP_RETURN_IF_ERROR(store->Prepare(
-      &store->add_episode_count_, "UPDATE jobs SET episodes = episodes + ? WHERE id = ?"));
+  MCSWEEP_RETURN_IF_ERROR(store->Prepare(&store->add_episode_count_,
+                                         "UPDATE jobs SET episodes = episodes + ? WHERE id = ?"));
   return store;
 }
 
@@ -381,8 +382,8 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
       return s;
     }
     JobRecord r;
-    r.job = {sqlite3_last_insert_rowid(db_), sweep_id, sweep.algorithm, jobs[i].params.ToJson(),
-             jobs[i].seed, sweep.episodes_per_job};
+    r.job = {sqlite3_last_insert_rowid(db_), sweep_id,     sweep.algorithm,
+             jobs[i].params.ToJson(),        jobs[i].seed, sweep.episodes_per_job};
     r.status = "queued";
     records.push_back(std::move(r));
   }
@@ -392,24 +393,30 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
 }
 
 namespace {
-constexpr const char* kJobColumns =
-    "SELECT j.id, j.sweep_id, s.algorithm, j.params, j.seed, j.status, j.attempts, j.episodes, "
-    "s.episodes_per_job FROM jobs j JOIN sweeps s ON s.id = j.sweep_id ";
+std::string JobColumns(bool scheduler_columns) {
+  return std::string(
+             "SELECT j.id, j.sweep_id, s.algorithm, j.params, j.seed, j.status, j.attempts, "
+             "j.episodes, s.episodes_per_job, ") +
+         (scheduler_columns ? "COALESCE(j.rung, 0)" : "0") +
+         " FROM jobs j JOIN sweeps s ON s.id = j.sweep_id ";
+}
 
 JobRecord ReadJob(Stmt& s) {
   JobRecord r;
-  r.job = {s.ColInt(0), s.ColInt(1), s.ColText(2), s.ColText(3),
-           static_cast<uint64_t>(s.ColInt(4)), s.ColInt(8)};
+  r.job = {s.ColInt(0), s.ColInt(1), s.ColText(2), s.ColText(3), static_cast<uint64_t>(s.ColInt(4)),
+           s.ColInt(8)};
   r.status = s.ColText(5);
   r.attempts = s.ColInt(6);
   r.episodes_stored = s.ColInt(7);
+  r.rung = s.ColInt(9);
   return r;
 }
 }  // namespace
 
 StatusOr<std::vector<JobRecord>> Store::UnfinishedJobs() {
-  Stmt s(db_, (std::string(kJobColumns) +
-               "WHERE j.status IN ('queued', 'running', 'paused') ORDER BY j.id").c_str());
+  Stmt s(db_, (JobColumns(scheduler_columns_) +
+               "WHERE j.status IN ('queued', 'running', 'paused') ORDER BY j.id")
+                  .c_str());
   if (!s.ok()) return Error("unfinished jobs");
   std::vector<JobRecord> out;
   while (s.Step() == SQLITE_ROW) out.push_back(ReadJob(s));
@@ -417,15 +424,14 @@ StatusOr<std::vector<JobRecord>> Store::UnfinishedJobs() {
 }
 
 StatusOr<JobRecord> Store::GetJob(int64_t job_id) {
-  Stmt s(db_, (std::string(kJobColumns) + "WHERE j.id = ?").c_str());
+  Stmt s(db_, (JobColumns(scheduler_columns_) + "WHERE j.id = ?").c_str());
   if (!s.ok()) return Error("get job");
   s.Int(1, job_id);
   if (s.Step() != SQLITE_ROW) return Status::NotFound("no job " + std::to_string(job_id));
   return ReadJob(s);
 }
 
-Status Store::MarkRunning(int64_t job_id, const std::string& worker, int64_t attempt,
-                          double now) {
+Status Store::MarkRunning(int64_t job_id, const std::string& worker, int64_t attempt, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark running"));
   Stmt s(db_,
          "UPDATE jobs SET status = 'running', worker = ?, attempts = ?, "
@@ -574,9 +580,9 @@ StatusOr<std::vector<JobResult>> Store::Results(
       "(SELECT MAX(total_reward) FROM episodes e WHERE e.job_id = j.id), "
       "(SELECT COALESCE(SUM(seconds), 0) FROM episodes e WHERE e.job_id = j.id), "
       "j.attempts, COALESCE(j.worker, ''), " +
-      std::string(scheduler_columns_ ? "COALESCE(j.error, j.reason, '') " : "COALESCE(j.error, '') ") +
-      "FROM jobs j WHERE j.sweep_id = ?" +
-      filters + " ORDER BY j.idx";
+      std::string(scheduler_columns_ ? "COALESCE(j.error, j.reason, '') "
+                                     : "COALESCE(j.error, '') ") +
+      "FROM jobs j WHERE j.sweep_id = ?" + filters + " ORDER BY j.idx";
   Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("results");
   s.Int(1, sweep_id);
@@ -610,13 +616,13 @@ StatusOr<std::vector<JobResult>> Store::Results(
   if (out.empty()) {
     Stmt exists(db_, "SELECT 1 FROM sweeps WHERE id = ?");
     exists.Int(1, sweep_id);
-    if (exists.Step() != SQLITE_ROW) return Status::NotFound("no sweep " + std::to_string(sweep_id));
+    if (exists.Step() != SQLITE_ROW)
+      return Status::NotFound("no sweep " + std::to_string(sweep_id));
   }
   return out;
 }
 
-Status Store::PutCheckpoint(int64_t job_id, int64_t episodes, const std::string& data,
-                            double now) {
+Status Store::PutCheckpoint(int64_t job_id, int64_t episodes, const std::string& data, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("put checkpoint"));
   Stmt s(db_,
          "INSERT OR REPLACE INTO checkpoints (job_id, episodes, data, saved_at) "
@@ -699,7 +705,7 @@ StatusOr<std::vector<EpisodeResult>> Store::Episodes(int64_t job_id) {
 }
 
 StatusOr<std::vector<EpisodeResult>> Store::EpisodesPage(int64_t job_id, int64_t from,
-                                                      int64_t limit) {
+                                                         int64_t limit) {
   Stmt s(db_,
          "SELECT episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward "
          "FROM episodes WHERE job_id = ? AND episode >= ? ORDER BY episode LIMIT ?");

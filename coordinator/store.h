@@ -76,6 +76,7 @@ struct JobRecord {
   std::string status;
   int64_t attempts = 0;
   int64_t episodes_stored = 0;
+  int64_t rung = 0;  // the last scheduler rung it reached: each one passed was a resume
 };
 
 class Store {

@@ -44,7 +44,8 @@ struct Config {
   std::vector<const RunSummary*> summaries;  // one per job with episodes
   // The episodes of those loaded (all of them for a drawn configuration), not copied.
   std::vector<const std::vector<EpisodeResult>*> runs;
-  std::vector<uint64_t> run_seeds;  // the seed of each of `runs`
+  std::vector<uint64_t> run_seeds;         // the seed of each of `runs`
+  std::vector<const JobResult*> run_jobs;  // and its job
   // Across seeds, per episode: the mean of the seeds' moving averages and its 95% half-width.
   std::vector<double> x, mean, lo, hi, steps_mean;
   MeanInterval final_score;  // mean of the last `window` episodes, across seeds
@@ -128,10 +129,10 @@ void SummariseCurves(Config& c, int window) {
 // What one plot of learning curves shows.
 struct CurveOptions {
   std::string title;
-  bool steps = false;         // steps per episode instead of the total reward
-  bool each_run = true;       // every run faint under the means
-  int64_t zoom_from = -1;     // >= 0: the x axis from this episode on
-  std::string facet_key;      // the legend leaves this parameter out (the facet's title has it)
+  bool steps = false;      // steps per episode instead of the total reward
+  bool each_run = true;    // every run faint under the means
+  int64_t zoom_from = -1;  // >= 0: the x axis from this episode on
+  std::string facet_key;   // the legend leaves this parameter out (the facet's title has it)
 };
 
 std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOptions& o) {
@@ -149,6 +150,13 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOpti
         }
         plot.AddLine(x, y, color, 0.6, 0.18, "",
                      c.label + ", seed " + std::to_string(c.run_seeds[r]));
+        // A run its scheduler stopped ends in a dot where it stopped, saying why.
+        const JobResult& job = *c.run_jobs[r];
+        if (job.status == "stopped" && !x.empty()) {
+          plot.AddPoint(x.back(), y.back(), 0, color, "", 0,
+                        c.label + ", seed " + std::to_string(job.seed) + ": stopped after " +
+                            std::to_string(job.episodes) + " episodes (" + job.error + ")");
+        }
       }
     }
     if (!o.steps && c.runs.size() > 1) plot.AddBand(c.x, c.lo, c.hi, color);
@@ -248,6 +256,7 @@ struct Layout {
       if (!episodes_of(j.job_id).empty()) {
         c.runs.push_back(&episodes_of(j.job_id));
         c.run_seeds.push_back(j.seed);
+        c.run_jobs.push_back(&j);
       }
     }
     for (Config& c : configs) SummariseTable(c);
@@ -279,7 +288,6 @@ struct Layout {
   Layout& operator=(const Layout&) = delete;
 };
 
-
 constexpr const char* kStyle =
     "body{font-family:sans-serif;margin:24px auto;max-width:960px;color:#222}\n"
     "h1{font-size:22px}h2{font-size:17px;margin-top:28px}\n"
@@ -292,17 +300,26 @@ constexpr const char* kStyle =
 // The page's head and the paragraph that says what the sweep is and how to read the plots.
 std::string Introduction(const ReportData& data, const Layout& layout, int window) {
   const SweepCounts& sweep = data.sweep;
-  std::string html = "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
-                     "<title>mcsweep: " + EscapeXml(sweep.name) + "</title>\n<style>\n" +
-                     kStyle + "</style></head><body>\n";
+  std::string html =
+      "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
+      "<title>mcsweep: " +
+      EscapeXml(sweep.name) + "</title>\n<style>\n" + kStyle + "</style></head><body>\n";
   html += "<h1>Sweep " + std::to_string(sweep.sweep_id) + ": " + EscapeXml(sweep.name) + "</h1>\n";
   html += "<p>" + EscapeXml(sweep.algorithm) + "; " + Counted(data.jobs.size(), "job") + " (" +
-          std::to_string(sweep.done) + " done, " + std::to_string(sweep.failed) + " failed, " +
-          std::to_string(sweep.queued + sweep.running) + " unfinished), " +
+          std::to_string(sweep.done) + " done, " +
+          (sweep.stopped > 0 ? std::to_string(sweep.stopped) + " stopped early by the scheduler, "
+                             : std::string()) +
+          std::to_string(sweep.failed) + " failed, " +
+          std::to_string(sweep.queued + sweep.running + sweep.paused) + " unfinished), " +
           Counted(layout.configs.size(), "configuration") + "; " +
           std::to_string(sweep.episodes_stored) + " episodes. Bold lines: the mean over seeds of " +
           "the moving average over " + std::to_string(window) +
-          " episodes; shaded: its 95% confidence interval; faint: each run.</p>\n";
+          " episodes; shaded: its 95% confidence interval; faint: each run" +
+          (sweep.stopped > 0 ? std::string(", ending in a dot where the scheduler stopped it (a "
+                                           "stopped run's final score is of its episodes before "
+                                           "the stop)")
+                             : std::string()) +
+          ".</p>\n";
   return html;
 }
 
@@ -317,8 +334,8 @@ std::string LearningCurves(const Layout& layout, const ReportOptions& options, b
           std::to_string(f.drawn.size()) + " best of " + std::to_string(f.all.size()) +
           " configurations by final score are drawn (--max-curves); the summary lists all.</p>\n";
     }
-    html += CurvePlot(f.drawn, {.title = "Total reward per episode" + suffix,
-                                .facet_key = layout.facet_key});
+    html += CurvePlot(
+        f.drawn, {.title = "Total reward per episode" + suffix, .facet_key = layout.facet_key});
     if (options.zoom_from >= 0) {
       html += CurvePlot(f.drawn, {.title = "Moving average from episode " +
                                            std::to_string(options.zoom_from) + suffix,
@@ -339,7 +356,10 @@ std::string LearningCurves(const Layout& layout, const ReportOptions& options, b
 // One row of the summary table.
 std::string SummaryRow(const Config& c, const std::vector<std::string>& swept) {
   std::map<std::string, int> statuses;
-  for (const JobResult* j : c.jobs) ++statuses[j->status];
+  for (const JobResult* j : c.jobs) {
+    // Where its scheduler stopped it: the score is of the episodes before that.
+    ++statuses[j->status == "stopped" ? "stopped at " + std::to_string(j->episodes) : j->status];
+  }
   std::string status;
   for (const auto& [s, n] : statuses) {
     status += (status.empty() ? "" : ", ") + std::to_string(n) + " " + s;
@@ -348,8 +368,8 @@ std::string SummaryRow(const Config& c, const std::vector<std::string>& swept) {
   for (const std::string& k : swept) {
     html += "<td class=\"l\">" + EscapeXml(SweptValue(c, k)) + "</td>";
   }
-  html += "<td>" + std::to_string(c.summaries.size()) + "</td><td>" +
-          Fixed(c.final_score.mean, 1) + "</td><td>" +
+  html += "<td>" + std::to_string(c.summaries.size()) + "</td><td>" + Fixed(c.final_score.mean, 1) +
+          "</td><td>" +
           (c.final_score.n > 1 ? "&plusmn; " + Fixed(c.final_score.half_width, 1) : "&mdash;") +
           "</td><td>" +
           (std::isnan(c.goal_share) ? "&mdash;" : Fixed(100 * c.goal_share, 0) + "%") +
@@ -385,9 +405,8 @@ std::string SensitivityPlot(const Layout& layout, const std::string& k,
   Plot plot("Final score against " + k, k,
             "final score (last " + std::to_string(options.window) + ")");
   const std::vector<std::string> values = DistinctValues(configs, k);
-  const bool numeric = std::all_of(values.begin(), values.end(), [](const std::string& v) {
-    return ParseDouble(v).has_value();
-  });
+  const bool numeric = std::all_of(values.begin(), values.end(),
+                                   [](const std::string& v) { return ParseDouble(v).has_value(); });
   if (!numeric) plot.SetXCategories(values);
   // With more swept parameters, the points are coloured by another one (the second when this
   // is the first, else the first) and set side by side, so those at one x can be told apart.

@@ -11,6 +11,7 @@
 #include "worker/a2c.h"
 #include "worker/dqn.h"
 #include "worker/mlp.h"
+#include "worker/trainer.h"
 
 namespace mcsweep {
 namespace {
@@ -27,8 +28,12 @@ struct Product {
 };
 
 Product Gemm(int m, int k, int n, bool lhs_t = false, bool rhs_t = false) {
-  Product p{lhs_t ? Random(k, m) : Random(m, k), rhs_t ? Random(n, k) : Random(k, n),
-            Matrix(m, n), lhs_t, rhs_t, 2.0 * m * k * n};
+  Product p{lhs_t ? Random(k, m) : Random(m, k),
+            rhs_t ? Random(n, k) : Random(k, n),
+            Matrix(m, n),
+            lhs_t,
+            rhs_t,
+            2.0 * m * k * n};
   return p;
 }
 
@@ -55,7 +60,7 @@ std::vector<Product> StepProducts(const std::vector<int>& sizes, int forward_col
     products.push_back(Gemm(sizes[l + 1], sizes[l], forward_cols));
   }
   for (size_t l = sizes.size() - 1; l >= 1; --l) {
-    products.push_back(Gemm(sizes[l], backward_cols, sizes[l - 1], false, true));  // dW
+    products.push_back(Gemm(sizes[l], backward_cols, sizes[l - 1], false, true));       // dW
     if (l >= 2) products.push_back(Gemm(sizes[l - 1], sizes[l], backward_cols, true));  // W^T d
   }
   return products;
@@ -148,14 +153,47 @@ void BM_GemmPeak256(benchmark::State& state) {
 }
 BENCHMARK(BM_GemmPeak256);
 
+// A checkpoint of each trainer in its largest state: DQN and A2C after enough episodes to fill
+// their replay memory (DQN's 20,000 transitions), Q-learning's table. What a worker pays every
+// --checkpoint-seconds, beside the train steps that time buys.
+void SaveCheckpointOf(benchmark::State& state, const std::string& algorithm, int64_t episodes) {
+  PinEigenBlocking();
+  const TrainerInfo* info = *FindTrainer(algorithm);
+  auto params = ResolveParams(algorithm, info->params, {{"episodes", episodes}});
+  auto trainer = info->create(*params, 1);
+  RunTrainer(*trainer, episodes, [](const EpisodeResult&) { return true; });
+  size_t bytes = 0;
+  for (auto _ : state) {
+    const std::string saved = trainer->SaveCheckpoint();
+    bytes = saved.size();
+    benchmark::DoNotOptimize(saved.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["bytes"] = static_cast<double>(bytes);
+}
+void BM_DqnSaveCheckpoint(benchmark::State& state) { SaveCheckpointOf(state, "dqn", 25); }
+BENCHMARK(BM_DqnSaveCheckpoint)->Unit(benchmark::kMillisecond);
+void BM_A2cSaveCheckpoint(benchmark::State& state) { SaveCheckpointOf(state, "a2c", 25); }
+BENCHMARK(BM_A2cSaveCheckpoint)->Unit(benchmark::kMillisecond);
+void BM_QLearningSaveCheckpoint(benchmark::State& state) {
+  SaveCheckpointOf(state, "qlearning", 50);
+}
+BENCHMARK(BM_QLearningSaveCheckpoint)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 }  // namespace mcsweep
 
 int main(int argc, char** argv) {
-  return mcsweep::bench::RunBenchmarksWithRatios(argc, argv, {
-      {"DQN train step / its products alone (FLOP limit)", "BM_DqnTrainStep",
-       "BM_DqnProductsLimit"},
-      {"A2C train step / its products alone (FLOP limit)", "BM_A2cTrainStep",
-       "BM_A2cProductsLimit"},
-  });
+  return mcsweep::bench::RunBenchmarksWithRatios(
+      argc, argv,
+      {
+          {"DQN train step / its products alone (FLOP limit)", "BM_DqnTrainStep",
+           "BM_DqnProductsLimit"},
+          {"A2C train step / its products alone (FLOP limit)", "BM_A2cTrainStep",
+           "BM_A2cProductsLimit"},
+          {"DQN train steps in the time of one checkpoint", "BM_DqnTrainStep",
+           "BM_DqnSaveCheckpoint"},
+          {"A2C train steps in the time of one checkpoint", "BM_A2cTrainStep",
+           "BM_A2cSaveCheckpoint"},
+      });
 }

@@ -44,5 +44,31 @@ TEST(ShippedSweepsTest, PaperGridHoldsTheBaselineAndBothSweeps) {
   EXPECT_EQ(baseline, 3);
 }
 
+// The main job under successive halving is the main job's grid, with rungs at 555 and 1,666.
+TEST(ShippedSweepsTest, TheHalvingMainJobRunsTheMainJobsGridWithTwoRungs) {
+  AlgorithmParams algorithms;
+  for (const TrainerInfo& t : Trainers()) algorithms[t.name] = t.params;
+  const std::string dir = std::string(MCSWEEP_SOURCE_DIR) + "/deploy/sweeps/";
+  auto full = ParseSweepSpec(test::ReadFile(dir + "qlearning-paper.yaml"), "full", algorithms);
+  auto halving =
+      ParseSweepSpec(test::ReadFile(dir + "qlearning-paper-halving.yaml"), "halving", algorithms);
+  ASSERT_TRUE(full.ok() && halving.ok());
+  auto a = ExpandSweep(*full, "full", algorithms, 100000);
+  auto b = ExpandSweep(*halving, "halving", algorithms, 100000);
+  ASSERT_EQ(a->size(), b->size());
+  for (size_t i = 0; i < a->size(); ++i) {
+    EXPECT_EQ((*a)[i].params.ToJson(), (*b)[i].params.ToJson());
+    EXPECT_EQ((*a)[i].seed, (*b)[i].seed);
+  }
+  ASSERT_TRUE(halving->scheduler.has_value());
+  EXPECT_EQ(halving->scheduler->kind, SchedulerSpec::Kind::kSuccessiveHalving);
+  EXPECT_EQ(halving->scheduler->min_episodes, 500);
+  auto random =
+      ParseSweepSpec(test::ReadFile(dir + "qlearning-random-300.yaml"), "random", algorithms);
+  ASSERT_TRUE(random.ok());
+  EXPECT_EQ(ExpandSweep(*random, "random", algorithms, 100000)->size(), 900u);
+  EXPECT_EQ(random->distributions.size(), 4u);  // alpha, gamma, epsilon, epsilon_decay
+}
+
 }  // namespace
 }  // namespace mcsweep

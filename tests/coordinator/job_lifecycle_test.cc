@@ -94,12 +94,11 @@ class FakeWorker {
   // Episodes [from, to) each with `reward`, a checkpoint after them, and JobFinished paused: what
   // a worker sends at a rung.
   void PauseAt(const wire::JobAssignment& a, int64_t from, int64_t to, double reward) {
-    Batch(a.job_id(), a.attempt(), from, to - from,
-          [reward](wire::Episode* ep) {
-            ep->set_total_reward(reward);  // -1 a step, as MountainCar-v0 has it
-            ep->set_steps(static_cast<int64_t>(-reward));
-            ep->set_reached_goal(true);  // under the step limit
-          });
+    Batch(a.job_id(), a.attempt(), from, to - from, [reward](wire::Episode* ep) {
+      ep->set_total_reward(reward);  // -1 a step, as MountainCar-v0 has it
+      ep->set_steps(static_cast<int64_t>(-reward));
+      ep->set_reached_goal(true);  // under the step limit
+    });
     wire::Envelope e;
     wire::JobCheckpoint* c = e.mutable_checkpoint();
     c->set_job_id(a.job_id());
@@ -389,6 +388,42 @@ TEST_F(JobLifecycleTest, ACancelEndsPausedJobsAndAFailedWriteOfAPauseOrStopIsRet
   for (const auto& a : in.assignments) w->Finished(a.job_id(), a.attempt(), true, 1, true);
   Pass(1, {w.get()});
   EXPECT_EQ(Stored(2), "cancelled");
+}
+
+// Resuming after a rung is a new attempt (results of the paused one are stale), but not a
+// failure: it spends none of the job's --max-attempts, in memory or after a restart.
+TEST_F(JobLifecycleTest, ResumesAfterRungsSpendNoneOfTheJobsAttempts) {
+  Submit(R"(name: one
+algorithm: qlearning
+episodes: 27
+parameters: {alpha: 0.5}
+scheduler: {type: successive_halving, min_episodes: 1, window: 1}
+)");  // rungs at 1, 3 and 9; alone, it is promoted at each
+  auto w = Worker("w", 1);
+  auto a = Join(*w).at(0);
+  int64_t done = 0;
+  for (const int64_t rung : {1, 3, 9}) {
+    ASSERT_EQ(a.pause_after(), rung);
+    w->PauseAt(a, done, rung, -20);
+    done = rung;
+    Round();
+    a = w->Drain().assignments.at(0);
+  }
+  EXPECT_EQ(a.attempt(), 4);
+  EXPECT_EQ(a.pause_after(), 0);
+  // The coordinator restarts; w is silent, the lease ends and the job starts again: attempt 5,
+  // the second that is not a resume (the store's rung says how many were).
+  Restart({w.get()});
+  Pass(7);
+  a = Join(*w).at(0);
+  ASSERT_EQ(a.attempt(), 5);
+  w->Finished(1, a.attempt(), false, 0, false, "boom");
+  Round();
+  a = w->Drain().assignments.at(0);
+  EXPECT_EQ(a.attempt(), 6) << "5 attempts, 3 of them resumes: retried";
+  w->Finished(1, a.attempt(), false, 0, false, "boom");
+  Round();
+  EXPECT_EQ(Stored(1), "failed") << "6 attempts, 3 of them resumes";
 }
 
 TEST_F(JobLifecycleTest, APausedJobIsCancelledWithItsSweep) {

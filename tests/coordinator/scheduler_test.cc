@@ -78,8 +78,7 @@ TEST(SchedulerTest, MedianRungsStartAfterTheGracePeriodAndRepeatEveryInterval) {
   SchedulerSpec spec = Spec(SchedulerSpec::Kind::kMedian);
   spec.grace_episodes = 300;
   spec.interval = 250;
-  EXPECT_EQ(Scheduler(spec, "s", 1000).Rungs(Config(3)),
-            (std::vector<int64_t>{300, 550, 800}));
+  EXPECT_EQ(Scheduler(spec, "s", 1000).Rungs(Config(3)), (std::vector<int64_t>{300, 550, 800}));
 }
 
 TEST(SchedulerTest, HyperbandBracketsComeFromAHashInLiEtAlsProportions) {
@@ -101,7 +100,8 @@ TEST(SchedulerTest, HyperbandBracketsComeFromAHashInLiEtAlsProportions) {
   EXPECT_EQ(s.Rungs(Config(0)).empty(), s.Bracket(Config(0)) == 0);
   // Another sweep's name draws other brackets.
   int differ = 0;
-  for (int c = 0; c < 100; ++c) differ += Scheduler(spec, "other", 81).Bracket(Config(c)) != s.Bracket(Config(c));
+  for (int c = 0; c < 100; ++c)
+    differ += Scheduler(spec, "other", 81).Bracket(Config(c)) != s.Bracket(Config(c));
   EXPECT_GT(differ, 20);
 }
 
@@ -115,8 +115,9 @@ TEST(SchedulerTest, SuccessiveHalvingDecidesOnlyAFullRungAndKeepsTheTopThird) {
   EXPECT_TRUE(sweep.Decide(s).empty()) << "job 6 still runs";
   sweep.Pause(6, 10, values[5]);
   // The top 6 / 3 = 2: jobs 2 (-10) and 4 (-20).
-  EXPECT_EQ(sweep.Decide(s), (std::map<int64_t, bool>{
-                                 {1, false}, {2, true}, {3, false}, {4, true}, {5, false}, {6, false}}));
+  EXPECT_EQ(sweep.Decide(s),
+            (std::map<int64_t, bool>{
+                {1, false}, {2, true}, {3, false}, {4, true}, {5, false}, {6, false}}));
   for (const Scheduler::Decision& d : s.Decide(sweep.members, sweep.Fn())) {
     EXPECT_EQ(d.rung, 1);
     if (d.job_id == 3) {
@@ -148,13 +149,15 @@ TEST(SchedulerTest, SeedsOfAConfigurationAreRankedByTheirMeanAndGoTogether) {
   // Config 0 has the best single seed, config 1 the better mean.
   sweep.Pause(1, 10, -1), sweep.Pause(2, 10, -100), sweep.Pause(3, 10, -100);
   sweep.Pause(4, 10, -20), sweep.Pause(5, 10, -20), sweep.Pause(6, 10, -20);
-  EXPECT_EQ(sweep.Decide(s), (std::map<int64_t, bool>{
-                                 {1, false}, {2, false}, {3, false}, {4, true}, {5, true}, {6, true}}));
+  EXPECT_EQ(sweep.Decide(s),
+            (std::map<int64_t, bool>{
+                {1, false}, {2, false}, {3, false}, {4, true}, {5, true}, {6, true}}));
   // Each job alone: the best seed of config 0 and two of config 1 (ties by index).
   spec.per_job = true;
   const Scheduler alone(spec, "s", 40);
-  EXPECT_EQ(sweep.Decide(alone), (std::map<int64_t, bool>{
-                                     {1, true}, {2, false}, {3, false}, {4, true}, {5, true}, {6, false}}));
+  EXPECT_EQ(sweep.Decide(alone),
+            (std::map<int64_t, bool>{
+                {1, true}, {2, false}, {3, false}, {4, true}, {5, true}, {6, false}}));
 }
 
 TEST(SchedulerTest, AFailedSeedLeavesItsGroupToTheOthersAndAMissingValueRanksLast) {
@@ -164,13 +167,13 @@ TEST(SchedulerTest, AFailedSeedLeavesItsGroupToTheOthersAndAMissingValueRanksLas
   const Scheduler s(spec, "s", 40);
   Sweep sweep(3, 2);
   sweep.job(1).state = State::kFinal, sweep.job(1).failed = true;
-  sweep.Pause(2, 10, -10);             // config 0: only job 2 counts
+  sweep.Pause(2, 10, -10);  // config 0: only job 2 counts
   sweep.Pause(3, 10, -50), sweep.Pause(4, 10, -50);
   sweep.Pause(5, 10, 0);
   sweep.job(6).state = State::kPaused, sweep.job(6).episodes = 10;  // no value
   // Three groups, the top 1: config 0 (-10); config 2 has no value and ranks after config 1.
-  EXPECT_EQ(sweep.Decide(s), (std::map<int64_t, bool>{
-                                 {2, true}, {3, false}, {4, false}, {5, false}, {6, false}}));
+  EXPECT_EQ(sweep.Decide(s),
+            (std::map<int64_t, bool>{{2, true}, {3, false}, {4, false}, {5, false}, {6, false}}));
 }
 
 TEST(SchedulerTest, MedianStopsWhatIsBelowTheOthersMedianOnceThereAreEnoughPeers) {
@@ -183,8 +186,8 @@ TEST(SchedulerTest, MedianStopsWhatIsBelowTheOthersMedianOnceThereAreEnoughPeers
   const double values[] = {-10, -20, -30, -40, -50};
   for (int64_t id = 1; id <= 5; ++id) sweep.Pause(id, 10, values[id - 1]);
   // Job 3's others: -10, -20, -40, -50, median -30: not below. Jobs 4 and 5 are.
-  EXPECT_EQ(sweep.Decide(s), (std::map<int64_t, bool>{
-                                 {1, true}, {2, true}, {3, true}, {4, false}, {5, false}}));
+  EXPECT_EQ(sweep.Decide(s),
+            (std::map<int64_t, bool>{{1, true}, {2, true}, {3, true}, {4, false}, {5, false}}));
   // Two jobs left at the next rung: one peer each, fewer than min_peers: both go on.
   Sweep later(5, 1);
   for (int64_t id : {3, 4, 5}) later.job(id).state = State::kFinal, later.job(id).episodes = 10;
@@ -218,9 +221,8 @@ TEST(SchedulerTest, HyperbandRunsEachBracketsHalvingOnItsOwn) {
     members.push_back(m);
   }
   // Bracket 3 decides its full rung while bracket 0's job runs: the top max(1, 3 / 3).
-  const auto decisions = s.Decide(members, [](int64_t id, int64_t) {
-    return std::optional<double>(-static_cast<double>(id));
-  });
+  const auto decisions = s.Decide(
+      members, [](int64_t id, int64_t) { return std::optional<double>(-static_cast<double>(id)); });
   ASSERT_EQ(decisions.size(), 3u);
   for (const auto& d : decisions) EXPECT_EQ(d.promote, d.job_id == 2) << d.job_id;
 }
@@ -242,8 +244,8 @@ TEST(SchedulerTest, AshaPromotesTheTopThirdSoFarAndStopsTheRestWhenNoneCanArrive
   sweep.Pause(5, 10, -40);
   sweep.Pause(6, 10, -50);
   // Six reached; none can arrive any more: top 2 (jobs 3 and 2); job 2 promoted, the rest stop.
-  EXPECT_EQ(sweep.Decide(s), (std::map<int64_t, bool>{
-                                 {1, false}, {2, true}, {4, false}, {5, false}, {6, false}}));
+  EXPECT_EQ(sweep.Decide(s),
+            (std::map<int64_t, bool>{{1, false}, {2, true}, {4, false}, {5, false}, {6, false}}));
 }
 
 }  // namespace

@@ -45,12 +45,12 @@ void ExpectEpisodesArePrefixesOfTrain(const std::string& db, int64_t sweep) {
   for (const JobResult& job : *(*store)->Results(sweep)) {
     auto params = ParamSetFromJson("qlearning", info->params, job.params_json);
     ASSERT_TRUE(params.ok());
-    std::vector<std::string> args = {"train", "--algo", "qlearning", "--quiet", "--seed",
-                                     std::to_string(job.seed)};
+    std::vector<std::string> args = {"train",   "--algo", "qlearning",
+                                     "--quiet", "--seed", std::to_string(job.seed)};
     for (const auto& [k, v] : params->values()) {
       args.push_back("--set");
-      args.push_back(k + "=" + (k == "episodes" ? std::to_string(job.episodes)
-                                                : FormatParamValue(v)));
+      args.push_back(k + "=" +
+                     (k == "episodes" ? std::to_string(job.episodes) : FormatParamValue(v)));
     }
     const auto train = test::RunMcsweep(args);
     ASSERT_EQ(train.exit_code, 0) << train.err;
@@ -63,11 +63,10 @@ class SchedulerE2eTest : public test::E2eTest {
  protected:
   // `mcsweep run` of `spec` into a new database with `threads` trainers; returns its path.
   std::string Run(const std::string& spec, int threads) {
-    const std::string db =
-        (dir_.path() / ("run" + std::to_string(++runs_) + ".db")).string();
+    const std::string db = (dir_.path() / ("run" + std::to_string(++runs_) + ".db")).string();
     const std::string file = WriteFile(dir_, "s" + std::to_string(runs_) + ".yaml", spec);
-    const auto run = test::RunMcsweep({"run", file, "--db", db, "--threads",
-                                       std::to_string(threads)});
+    const auto run =
+        test::RunMcsweep({"run", file, "--db", db, "--threads", std::to_string(threads)});
     EXPECT_EQ(run.exit_code, 0) << run.err;
     return db;
   }
@@ -117,8 +116,8 @@ TEST_F(SchedulerE2eTest, AshaFinishesEverySweepAndKeepsItsEpisodesExact) {
 // sweep ends, and restarted on the same database: the sweep stops exactly the jobs an
 // uninterrupted run stops, at the same episodes, for the same reasons.
 TEST_F(SchedulerE2eTest, ACoordinatorKilledMidSweepStopsTheSameJobsAfterItsRestart) {
-  const std::string spec = Sweep(
-      "e2e-restart", "  type: successive_halving\n  min_episodes: 30\n  window: 20\n", 2700);
+  const std::string spec =
+      Sweep("e2e-restart", "  type: successive_halving\n  min_episodes: 30\n  window: 20\n", 2700);
   const std::string clean = Run(spec, 2);
 
   const std::string db = (dir_.path() / "killed.db").string();
@@ -127,8 +126,7 @@ TEST_F(SchedulerE2eTest, ACoordinatorKilledMidSweepStopsTheSameJobsAfterItsResta
   ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
   const std::string endpoint = endpoint_;
   auto worker = StartWorker("w1", {"--heartbeat-ms", "200"});
-  ASSERT_EQ(test::RunMcsweep({"submit", WriteFile(dir_, "k.yaml", spec), "--coordinator",
-                              endpoint})
+  ASSERT_EQ(test::RunMcsweep({"submit", WriteFile(dir_, "k.yaml", spec), "--coordinator", endpoint})
                 .exit_code,
             0);
   // Until the first rung's decisions are stored, and no longer than 60 s.

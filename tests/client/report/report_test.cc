@@ -163,6 +163,28 @@ TEST(BuildReportTest, AFailedJobWithoutEpisodesIsListedAndPlotsNothing) {
   EXPECT_NE(one.find("1 configuration;"), std::string::npos);
 }
 
+TEST(BuildReportTest, AStoppedRunIsDrawnToWhereItStoppedAndMarkedThere) {
+  ReportData data = Sweep({{"{\"alpha\":0.1}", -50.0}, {"{\"alpha\":0.2}", -60.0}}, 10);
+  data.jobs[1].status = "stopped";
+  data.jobs[1].episodes = 4;
+  data.jobs[1].error = "successive_halving: rung 1 (episode 4): ranked 2 of 2";
+  data.episodes[2].resize(4);
+  data.sweep.done = 1;
+  data.sweep.stopped = 1;
+  const std::string html = BuildReport(data, ReportOptions{});
+  EXPECT_NE(html.find("2 jobs (1 done, 1 stopped early by the scheduler, 0 failed"),
+            std::string::npos);
+  EXPECT_NE(html.find("ending in a dot where the scheduler stopped it"), std::string::npos);
+  EXPECT_NE(html.find("alpha = 0.2, seed 1: stopped after 4 episodes (successive_halving: rung 1 "
+                      "(episode 4): ranked 2 of 2)"),
+            std::string::npos);
+  EXPECT_EQ(Count(html, "stopped after "), 1u) << "only the stopped run is marked";
+  EXPECT_NE(html.find("1 stopped at 4</td>"), std::string::npos);
+  // Without a stopped job, nothing of it.
+  const std::string plain = BuildReport(Sweep({{"{\"alpha\":0.1}", -50.0}}, 10), ReportOptions{});
+  EXPECT_EQ(plain.find("stopped"), std::string::npos);
+}
+
 // What RunReport does for a big sweep: every run summarised, episodes kept for the drawn ones only.
 // The report is the same, byte for byte.
 TEST(BuildReportTest, SummariesAndTheDrawnRunsGiveTheSameReportAsEveryEpisode) {
