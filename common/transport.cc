@@ -286,12 +286,13 @@ bool DealerSocket::Send(const std::string& payload) {
   }
 }
 
-std::optional<std::string> DealerSocket::Receive(int timeout_ms) {
+std::optional<std::string> DealerSocket::Receive(int timeout_ms, int wake_fd) {
   try {
     if (timeout_ms > 0) {
-      zmq::pollitem_t item{static_cast<void*>(*socket_), 0, ZMQ_POLLIN, 0};
-      zmq::poll(&item, 1, std::chrono::milliseconds(timeout_ms));
-      if ((item.revents & ZMQ_POLLIN) == 0) return std::nullopt;
+      zmq::pollitem_t items[] = {{static_cast<void*>(*socket_), 0, ZMQ_POLLIN, 0},
+                                 {nullptr, wake_fd, ZMQ_POLLIN, 0}};
+      zmq::poll(items, wake_fd >= 0 ? 2 : 1, std::chrono::milliseconds(timeout_ms));
+      if ((items[0].revents & ZMQ_POLLIN) == 0) return std::nullopt;
     }
     zmq::message_t frame;
     if (!socket_->recv(frame, zmq::recv_flags::dontwait)) return std::nullopt;

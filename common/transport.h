@@ -135,8 +135,9 @@ class DealerSocket {
 
   Status Connect(const std::string& endpoint);
   bool Send(const std::string& payload);
-  // The next frame, waiting up to `timeout_ms` (0: do not wait).
-  std::optional<std::string> Receive(int timeout_ms);
+  // The next frame, waiting up to `timeout_ms` (0: do not wait), or less when the file
+  // descriptor `wake_fd` (an eventfd, say; -1 for none) becomes readable first.
+  std::optional<std::string> Receive(int timeout_ms, int wake_fd = -1);
 
  private:
   std::unique_ptr<zmq::socket_t> socket_;

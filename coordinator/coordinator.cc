@@ -589,6 +589,16 @@ void Coordinator::Schedule() {
       }
       members.push_back(std::move(m));
     }
+    if (std::all_of(members.begin(), members.end(), [](const Scheduler::Member& m) {
+          return m.state == Scheduler::Member::State::kFinal;
+        })) {
+      // The sweep is over: its metrics are needed no more.
+      for (const Scheduler::Member& m : members) {
+        metrics_.erase(metrics_.lower_bound({m.job_id, INT64_MIN}),
+                       metrics_.lower_bound({m.job_id + 1, INT64_MIN}));
+      }
+      continue;
+    }
     const auto decisions = scheduler->Decide(members, [&](int64_t job, int64_t episode) {
       const auto key = std::make_pair(job, episode);
       const bool known = metrics_.count(key) > 0;
@@ -606,12 +616,13 @@ void Coordinator::Schedule() {
         promoted += jobs_.Promote(d.job_id);
       } else if (jobs_.Stop(d.job_id, d.rung, d.reason)) {
         ++stopped;
-        spdlog::info("job {} stopped: {}", d.job_id, d.reason);
+        spdlog::debug("job {} stopped: {}", d.job_id, d.reason);
       }
     }
     if (promoted + stopped > 0) {
-      spdlog::info("sweep {}: {} jobs go on, {} stopped by its {} scheduler", sweep_id, promoted,
-                   stopped, SchedulerKindName(scheduler->spec().kind));
+      spdlog::info("sweep {}: {} jobs go on, {} stopped by its {} scheduler (their reasons in "
+                   "jobs.reason)",
+                   sweep_id, promoted, stopped, SchedulerKindName(scheduler->spec().kind));
     }
   }
   const auto took = Clock::now() - started;

@@ -1,5 +1,6 @@
 #include "worker/worker_loop.h"
 
+#include <sys/eventfd.h>
 #include <unistd.h>
 
 #include <spdlog/spdlog.h>
@@ -49,6 +50,7 @@ Worker::Worker(TransportContext& ctx, WorkerOptions options)
     : ctx_(ctx), options_(std::move(options)) {
   if (options_.name.empty()) options_.name = DefaultName();
   if (options_.threads < 1) options_.threads = 1;
+  wake_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);  // -1 on failure: the poll timeout serves
 }
 
 Worker::~Worker() {
@@ -61,6 +63,7 @@ Worker::~Worker() {
   for (std::thread& t : threads_) {
     if (t.joinable()) t.join();
   }
+  if (wake_fd_ >= 0) close(wake_fd_);
 }
 
 void Worker::TrainerThread() {
@@ -95,11 +98,17 @@ void Worker::RunJob(Job& job) {
   } catch (...) {
     error = "the trainer failed with an unknown exception";
   }
-  std::lock_guard<std::mutex> lock(mu_);
-  job.finished = true;
-  job.ok = error.empty();
-  job.error = error;
-  job.episodes = episodes;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    job.finished = true;
+    job.ok = error.empty();
+    job.error = error;
+    job.episodes = episodes;
+  }
+  if (wake_fd_ >= 0) {
+    const uint64_t one = 1;
+    [[maybe_unused]] const ssize_t n = write(wake_fd_, &one, sizeof(one));
+  }
 }
 
 int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total) {
@@ -280,13 +289,17 @@ Status Worker::Run(const std::atomic<bool>& stop) {
 
   double last_heartbeat = 0;
   while (!stop.load()) {
-    if (auto frame = socket.Receive(20)) {
+    if (auto frame = socket.Receive(20, wake_fd_)) {
       wire::Envelope e;
       if (DecodeEnvelope(*frame, &e) && e.version() == wire::VERSION_CURRENT) Handle(e);
       while (auto more = socket.Receive(0)) {
         wire::Envelope e2;
         if (DecodeEnvelope(*more, &e2) && e2.version() == wire::VERSION_CURRENT) Handle(e2);
       }
+    }
+    if (wake_fd_ >= 0) {
+      uint64_t count = 0;
+      [[maybe_unused]] const ssize_t n = read(wake_fd_, &count, sizeof(count));  // clears it
     }
     const double now = Now();
     if (now - last_heartbeat >= options_.heartbeat_interval) {

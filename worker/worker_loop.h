@@ -110,6 +110,9 @@ class Worker {
   uint64_t next_seq_ = 1;
   std::vector<std::thread> threads_;
   std::atomic<int64_t> jobs_finished_{0};
+  // Written by a trainer thread when its job ends, so the I/O loop reports it (and gets the
+  // slot's next job) at once instead of at its next poll timeout.
+  int wake_fd_ = -1;
 };
 
 }  // namespace mcsweep

@@ -2,8 +2,9 @@
 # Runs a sweep file in full (its scheduler section removed) and under each scheduler, every run
 # in embedded mode into a database of its own, and prints one Markdown row per run: env steps
 # (the steps of every stored episode), how many times fewer than the full run, wall time, jobs
-# done and stopped, and where the full run's best 3 configurations ended up (by the mean over
-# their seeds of the last 100 episodes' reward).
+# done and stopped, the best score among the configurations that ran to the end, and where the
+# full run's best 3 configurations ended up (a configuration's score: the mean over its seeds of
+# the last 100 episodes' reward).
 #
 #   deploy/schedulers/compare.sh SWEEP.yaml [OUT_DIR] [LABEL='{scheduler mapping}' ...]
 #
@@ -50,25 +51,29 @@ thousands() { sed -e ':a' -e 's/\([0-9]\)\([0-9]\{3\}\)\($\|,\)/\1,\2\3/' -e 'ta
 full_db="$out/$base-full.db"
 full_time=$(run full "")
 full_steps=$(q "$full_db" "SELECT SUM(steps) FROM episodes")
-best=$(q "$full_db" "WITH f AS (SELECT j.params p, j.idx i, (SELECT AVG(total_reward) FROM (
+# Each configuration's score and lowest job index, and whether all its jobs ran to the end.
+scores="WITH f AS (SELECT j.params p, j.idx i, j.status s, (SELECT AVG(total_reward) FROM (
   SELECT total_reward FROM episodes e WHERE e.job_id = j.id ORDER BY e.episode DESC LIMIT 100))
-  r FROM jobs j) SELECT MIN(i) FROM f GROUP BY p ORDER BY AVG(r) DESC, MIN(i) LIMIT 3")
+  r FROM jobs j) SELECT MIN(i) AS i, AVG(r) AS score, SUM(s = 'done') = COUNT(*) AS finished
+  FROM f GROUP BY p"
+best=$(q "$full_db" "SELECT i FROM ($scores) ORDER BY score DESC, i LIMIT 3")
 
-echo "| $base | env steps | fewer than full | wall time | jobs done / stopped | the full run's best 3 configurations |"
-echo "| --- | --- | --- | --- | --- | --- |"
+echo "| $base | env steps | fewer than full | wall time | jobs done / stopped | best score finished | the full run's best 3 configurations |"
+echo "| --- | --- | --- | --- | --- | --- | --- |"
 row() {
   local label=$1 db=$2 secs=$3 steps counts fates="" idx fate
   steps=$(q "$db" "SELECT SUM(steps) FROM episodes")
   counts=$(q "$db" "SELECT SUM(status = 'done') || ' / ' || SUM(status = 'stopped') FROM jobs")
+  top=$(q "$db" "SELECT printf('%.1f', MAX(score)) FROM ($scores) WHERE finished")
   for idx in $best; do
     fate=$(q "$db" "SELECT CASE WHEN SUM(status = 'done') = COUNT(*) THEN 'finished'
       ELSE 'stopped at ' || MAX(episodes) END FROM jobs WHERE params =
       (SELECT params FROM jobs WHERE idx = $idx)")
     fates+="${fates:+, }$fate"
   done
-  printf "| %s | %s | %sx | %s s | %s | %s |\n" "$label" "$(thousands "$steps")" \
+  printf "| %s | %s | %sx | %s s | %s | %s | %s |\n" "$label" "$(thousands "$steps")" \
     "$(awk -v a="$full_steps" -v b="$steps" 'BEGIN { printf "%.1f", a / b }')" "$secs" \
-    "$counts" "$fates"
+    "$counts" "$top" "$fates"
 }
 row "none (full grid)" "$full_db" "$full_time"
 for v in "${variants[@]}"; do

@@ -1,7 +1,9 @@
 # Random search over Q-learning's four learning parameters: 300 configurations sampled from this
 # file's seed, 3 seeds each (900 jobs), pruned by successive halving: every configuration gets
-# 74 episodes, the best third 222, the best ninth 666 and the best 27th all 2,000. Without the
-# scheduler section it is the full random search (see docs/schedulers.md for both measured).
+# 222 episodes, the best third 666 and the best ninth all 2,000. A first rung this late because
+# epsilon and its decay are sampled: the configurations that explore longest score worst early
+# and best at the end. Without the scheduler section it is the full random search (see
+# docs/schedulers.md for both measured).
 name: qlearning-random-300
 algorithm: qlearning
 method: random
@@ -20,3 +22,4 @@ parameters:
 scheduler:
   type: successive_halving
   eta: 3
+  min_episodes: 222

@@ -1,5 +1,7 @@
 #include "client/results_format.h"
 
+#include "client/progress.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -120,6 +122,29 @@ TEST(ResultsFormatTest, StatusTableShowsProgress) {
   const std::string t = FormatStatus({c});
   EXPECT_NE(t.find("50/200"), std::string::npos);
   EXPECT_NE(t.find("25.0%"), std::string::npos);
+}
+
+// With a scheduler: paused and stopped jobs counted, and the ETA over what will still run.
+TEST(ResultsFormatTest, ProgressCountsPausedAndStoppedJobsAndOnlyTheWorkThatWillRun) {
+  SweepCounts c;
+  c.done = 1;
+  c.running = 1;
+  c.paused = 2;
+  c.stopped = 6;
+  c.episodes_stored = 1000;
+  c.episodes_total = 2000;  // what stopped jobs will not run is not in it
+  EXPECT_EQ(ProgressLine(c, 100),
+            "1/10 jobs done, 1 running, 2 paused, 6 stopped early, 0 failed, 1000/2000 episodes, "
+            "100 episodes/s, ETA 10 s");
+  EXPECT_FALSE(Finished(c)) << "paused jobs still run";
+  c.paused = 0;
+  c.running = 0;
+  EXPECT_TRUE(Finished(c));
+  const std::string t = FormatStatus({c});
+  EXPECT_NE(t.find("paused  done  stopped"), std::string::npos) << t;
+  SweepCounts plain;
+  plain.done = 2;
+  EXPECT_EQ(ProgressLine(plain, 0).find("stopped"), std::string::npos);
 }
 
 }  // namespace
