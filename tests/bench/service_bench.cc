@@ -204,19 +204,16 @@ void BM_ExpandAndStore100kJobSweep(benchmark::State& state) {
 }
 BENCHMARK(BM_ExpandAndStore100kJobSweep)->Unit(benchmark::kMillisecond)->Iterations(1);
 
-// A CPU-bound sweep through the real coordinator and worker (inproc), on 1 or 2 threads.
-void BM_CpuBoundSweepOnThreads(benchmark::State& state) {
-  const int threads = static_cast<int>(state.range(0));
-  // alpha 1 never reaches the goal: every episode runs the full step limit.
-  const std::string spec =
-      "name: cpu\nalgorithm: qlearning\nepisodes: 200\nrepeats: 8\nparameters:\n  alpha: 1.0\n";
-  int64_t jobs_done = 0;
-  for (auto _ : state) {
+// Runs `spec` (`jobs` jobs) through a real coordinator and worker (inproc) with `threads`
+// trainer threads, once.
+void RunThroughTheService(const std::string& spec, int64_t jobs, int threads) {
+  {
     test::TempDir dir;
     auto store = Store::Open((dir.path() / "cpu.db").string());
     TransportContext ctx;
     Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
-    const std::string endpoint = "inproc://bench-" + std::to_string(threads);
+    static int runs = 0;
+    const std::string endpoint = "inproc://bench-" + std::to_string(++runs);
     (void)coordinator.Bind(endpoint);
     std::atomic<bool> stop{false}, worker_stop{false};
     std::thread loop([&] { (void)coordinator.Run(stop); });
@@ -229,16 +226,54 @@ void BM_CpuBoundSweepOnThreads(benchmark::State& state) {
     wire::Envelope submit;
     submit.mutable_submit()->set_spec_yaml(spec);
     (void)Request(ctx, endpoint, submit, 10000);
-    while (worker.jobs_finished() < 8) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    while (worker.jobs_finished() < jobs) std::this_thread::sleep_for(std::chrono::milliseconds(1));
     worker_stop = true;
     wt.join();
     stop = true;
     loop.join();
-    jobs_done += 8;
   }
-  state.SetItemsProcessed(jobs_done);
+}
+
+// A CPU-bound sweep through the real coordinator and worker (inproc), on 1 or 2 threads.
+void BM_CpuBoundSweepOnThreads(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  // alpha 1 never reaches the goal: every episode runs the full step limit.
+  const std::string spec =
+      "name: cpu\nalgorithm: qlearning\nepisodes: 200\nrepeats: 8\nparameters:\n  alpha: 1.0\n";
+  for (auto _ : state) RunThroughTheService(spec, 8, threads);
+  state.SetItemsProcessed(state.iterations() * 8);
 }
 BENCHMARK(BM_CpuBoundSweepOnThreads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Many short jobs (2 episodes of 25,000 steps, about 2 ms each) on one trainer thread: what the
+// service costs per job (assignment, start and end written, results streamed and stored, the
+// slot refilled), against the same jobs trained in a bare loop.
+constexpr int64_t kShortJobs = 200;
+const std::string kShortJobsSpec = "name: short\nalgorithm: qlearning\nepisodes: 2\nrepeats: " +
+                                   std::to_string(kShortJobs) + "\nparameters:\n  alpha: 1.0\n";
+
+void BM_ShortJobsThroughTheService(benchmark::State& state) {
+  for (auto _ : state) RunThroughTheService(kShortJobsSpec, kShortJobs, 1);
+  state.SetItemsProcessed(state.iterations() * kShortJobs);
+}
+BENCHMARK(BM_ShortJobsThroughTheService)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_ShortJobsBare(benchmark::State& state) {
+  const TrainerInfo* info = *FindTrainer("qlearning");
+  for (auto _ : state) {
+    for (int64_t seed = 0; seed < kShortJobs; ++seed) {
+      auto params = ResolveParams("qlearning", info->params, {{"episodes", int64_t{2}},
+                                                             {"alpha", 1.0}});
+      auto trainer = info->create(*params, static_cast<uint64_t>(seed));
+      RunTrainer(*trainer, 2, [](const EpisodeResult& r) {
+        benchmark::DoNotOptimize(r.total_reward);
+        return true;
+      });
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * kShortJobs);
+}
+BENCHMARK(BM_ShortJobsBare)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace mcsweep
@@ -250,5 +285,7 @@ int main(int argc, char** argv) {
        "BM_CoordinatorStoresEpisodeStreams/real_time", "BM_BareSqliteBatchedInsert/real_time"},
       {"CPU-bound sweep: 2 worker threads / 1", "BM_CpuBoundSweepOnThreads/2/real_time",
        "BM_CpuBoundSweepOnThreads/1/real_time"},
+      {"short jobs: through the service / bare loop", "BM_ShortJobsThroughTheService/real_time",
+       "BM_ShortJobsBare/real_time"},
   });
 }
