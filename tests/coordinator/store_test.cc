@@ -369,6 +369,16 @@ TEST(StoreTest, PausedAndStoppedJobsAreCountedAndStoppedOnesCountOnlyWhatTheyRan
   EXPECT_EQ(*s.MeanReward(1, 2, 4).value(), -102.5);
   EXPECT_FALSE(s.MeanReward(1, 4, 8)->has_value());
   EXPECT_FALSE(s.LastEvaluation(1, 4)->has_value());
+  // Evaluations at episodes 1 and 3 of job 3: the last before each episode.
+  std::vector<EpisodeResult> evaluated = Rows(0, 4);
+  evaluated[1].eval_reward = -150;
+  evaluated[3].eval_reward = -120;
+  ASSERT_TRUE(s.Begin().ok());
+  ASSERT_TRUE(s.InsertEpisodes(3, evaluated).ok());
+  ASSERT_TRUE(s.Commit().ok());
+  EXPECT_FALSE(s.LastEvaluation(3, 1)->has_value());
+  EXPECT_EQ(*s.LastEvaluation(3, 3).value(), -150);
+  EXPECT_EQ(*s.LastEvaluation(3, 4).value(), -120);
   // The sweep is done only once no job is paused either.
   ASSERT_TRUE(s.MarkFinished(3, "done", "", 3.0).ok());
   EXPECT_EQ(s.SweepJobs(*id)->size(), 3u);
