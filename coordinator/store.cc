@@ -13,20 +13,8 @@
 namespace mcsweep {
 namespace {
 
-constexpr const char* kSchema = R"sql(
-CREATE TABLE IF NOT EXISTS sweeps (
-  id INTEGER PRIMARY KEY,
-  name TEXT NOT NULL,
-  algorithm TEXT NOT NULL,
-  spec TEXT NOT NULL,
-  spec_hash TEXT NOT NULL,
-  jobs INTEGER NOT NULL,
-  episodes_per_job INTEGER NOT NULL,
-  created_at REAL NOT NULL,
-  status TEXT NOT NULL DEFAULT 'active'
-);
-CREATE INDEX IF NOT EXISTS sweeps_by_hash ON sweeps(spec_hash);
-CREATE TABLE IF NOT EXISTS jobs (
+// The jobs table's columns, in the schema and in the upgrade from version 1.
+constexpr const char* kJobsTable = R"sql((
   id INTEGER PRIMARY KEY,
   sweep_id INTEGER NOT NULL REFERENCES sweeps(id),
   idx INTEGER NOT NULL,
@@ -43,7 +31,22 @@ CREATE TABLE IF NOT EXISTS jobs (
   rung INTEGER,
   reason TEXT,
   UNIQUE (sweep_id, idx)
+))sql";
+
+constexpr const char* kSchemaTemplate = R"sql(
+CREATE TABLE IF NOT EXISTS sweeps (
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL,
+  algorithm TEXT NOT NULL,
+  spec TEXT NOT NULL,
+  spec_hash TEXT NOT NULL,
+  jobs INTEGER NOT NULL,
+  episodes_per_job INTEGER NOT NULL,
+  created_at REAL NOT NULL,
+  status TEXT NOT NULL DEFAULT 'active'
 );
+CREATE INDEX IF NOT EXISTS sweeps_by_hash ON sweeps(spec_hash);
+CREATE TABLE IF NOT EXISTS jobs %JOBS%;
 CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs(status, id);
 CREATE TABLE IF NOT EXISTS episodes (
   job_id INTEGER NOT NULL REFERENCES jobs(id),
@@ -63,6 +66,14 @@ CREATE TABLE IF NOT EXISTS checkpoints (
   saved_at REAL NOT NULL
 );
 )sql";
+
+// `sql` with the jobs table's columns in place of %JOBS%.
+std::string WithJobsTable(const char* sql) {
+  std::string out = sql;
+  const size_t at = out.find("%JOBS%");
+  if (at != std::string::npos) out.replace(at, 6, kJobsTable);
+  return out;
+}
 
 // A prepared statement freed at scope exit, for the queries that are not on the hot path.
 class Stmt {
@@ -123,26 +134,9 @@ constexpr int64_t kSchemaVersion = 2;
 // CHECK constraint in place) the way SQLite's documentation says: a new table, the rows copied,
 // the old one dropped and the new one renamed, so the other tables' references stay "jobs". One
 // transaction: a failure leaves version 1 as it was.
-constexpr const char* kMigrateFrom1 = R"sql(
+constexpr const char* kMigrateFrom1Template = R"sql(
 BEGIN IMMEDIATE;
-CREATE TABLE jobs_v2 (
-  id INTEGER PRIMARY KEY,
-  sweep_id INTEGER NOT NULL REFERENCES sweeps(id),
-  idx INTEGER NOT NULL,
-  params TEXT NOT NULL,
-  seed INTEGER NOT NULL,
-  status TEXT NOT NULL DEFAULT 'queued'
-    CHECK (status IN ('queued', 'running', 'paused', 'done', 'failed', 'cancelled', 'stopped')),
-  attempts INTEGER NOT NULL DEFAULT 0,
-  worker TEXT,
-  started_at REAL,
-  finished_at REAL,
-  episodes INTEGER NOT NULL DEFAULT 0,
-  error TEXT,
-  rung INTEGER,
-  reason TEXT,
-  UNIQUE (sweep_id, idx)
-);
+CREATE TABLE jobs_v2 %JOBS%;
 INSERT INTO jobs_v2 (id, sweep_id, idx, params, seed, status, attempts, worker, started_at,
                      finished_at, episodes, error)
   SELECT id, sweep_id, idx, params, seed, status, attempts, worker, started_at, finished_at,
@@ -223,7 +217,8 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path, bool read_
     if (read_only) return store;
     if (!store->scheduler_columns_) {
       char* err = nullptr;
-      if (sqlite3_exec(db, kMigrateFrom1, nullptr, nullptr, &err) != SQLITE_OK) {
+      if (sqlite3_exec(db, WithJobsTable(kMigrateFrom1Template).c_str(), nullptr, nullptr, &err) !=
+          SQLITE_OK) {
         const std::string msg = err ? err : sqlite3_errmsg(db);
         sqlite3_free(err);
         sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
@@ -236,7 +231,7 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path, bool read_
   MCSWEEP_RETURN_IF_ERROR(store->MarkOurs());
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL"));
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));
-  MCSWEEP_RETURN_IF_ERROR(store->Exec(kSchema));
+  MCSWEEP_RETURN_IF_ERROR(store->Exec(WithJobsTable(kSchemaTemplate).c_str()));
   MCSWEEP_RETURN_IF_ERROR(store->Prepare(
       &store->insert_episode_,
       "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
