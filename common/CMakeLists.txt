@@ -10,6 +10,7 @@ add_library(mcsweep_common
   records.cc
   sweep_spec.cc
   text.cc
+  tpe.cc
   transport.cc
 )
 add_library(mcsweep::common ALIAS mcsweep_common)

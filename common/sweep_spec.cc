@@ -451,8 +451,9 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
   return spec;
 }
 
-// A value drawn from `d` for parameter `p`, in `p`'s type.
-ParamValue Draw(const SweepSpec::Distribution& d, const ParamSpec& p, Rng& rng) {
+}  // namespace
+
+ParamValue SampleDistribution(const SweepSpec::Distribution& d, const ParamSpec& p, Rng& rng) {
   if (d.draw == SweepSpec::Draw::kChoice) return d.choices[rng.UniformInt(d.choices.size())];
   if (p.type == ParamType::kInt) {
     if (d.draw == SweepSpec::Draw::kUniform) {
@@ -466,8 +467,6 @@ ParamValue Draw(const SweepSpec::Distribution& d, const ParamSpec& p, Rng& rng) 
   if (d.draw == SweepSpec::Draw::kUniform) return rng.Uniform(d.lo, d.hi);
   return std::exp(rng.Uniform(std::log(d.lo), std::log(d.hi)));
 }
-
-}  // namespace
 
 std::string SchedulerKindName(SchedulerSpec::Kind kind) {
   switch (kind) {
@@ -550,7 +549,7 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
       ParamSet set = *base;
       for (const SweepSpec::Distribution& d : spec.distributions) {
         const ParamSpec* p = FindParamSpec(params, d.name);
-        auto v = CheckParamValue(*p, Draw(d, *p, rng));
+        auto v = CheckParamValue(*p, SampleDistribution(d, *p, rng));
         if (!v.ok()) {
           return Status::InvalidArgument(file + ": parameters." + d.name +
                                          ": a sampled value is out of range: " +

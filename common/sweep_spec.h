@@ -96,6 +96,11 @@ struct SweepSpec {
   int64_t JobCount() const;
 };
 
+class Rng;
+
+// A value drawn from `d` for parameter `p`, in `p`'s type (random search's draw).
+ParamValue SampleDistribution(const SweepSpec::Distribution& d, const ParamSpec& p, Rng& rng);
+
 // One job: a complete parameter set and the seed to train it with.
 struct JobSpec {
   ParamSet params;

@@ -22,6 +22,7 @@ if(MCSWEEP_BUILD_TESTS)
     common/sweep_spec_test.cc
     common/status_test.cc
     common/text_test.cc
+    common/tpe_test.cc
     common/transport_test.cc
     LIBS mcsweep::common)
   mcsweep_test(worker_test
