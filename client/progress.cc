@@ -20,8 +20,8 @@ std::string Eta(double seconds) {
 }  // namespace
 
 std::string ProgressLine(const SweepCounts& c, double rate) {
-  const int64_t jobs =
-      c.queued + c.running + c.paused + c.done + c.stopped + c.failed + c.cancelled;
+  const int64_t jobs = c.queued + c.running + c.paused + c.done + c.stopped + c.failed +
+                       c.cancelled + c.to_propose;
   const double left = static_cast<double>(c.episodes_total - c.episodes_stored);
   // A scheduler's counts only where there is one: most sweeps run every job to the end.
   std::string scheduled;
@@ -34,7 +34,9 @@ std::string ProgressLine(const SweepCounts& c, double rate) {
       Eta(rate > 0 ? left / rate : NAN));
 }
 
-bool Finished(const SweepCounts& c) { return c.queued == 0 && c.running == 0 && c.paused == 0; }
+bool Finished(const SweepCounts& c) {
+  return c.queued == 0 && c.running == 0 && c.paused == 0 && c.to_propose == 0;
+}
 
 ProgressBar::ProgressBar(int64_t total, std::string unit)
     : total_(total > 0 ? total : 1), unit_(std::move(unit)), enabled_(isatty(STDERR_FILENO) == 1) {}

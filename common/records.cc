@@ -98,6 +98,7 @@ void ToWire(const SweepCounts& c, wire::SweepStatus* out) {
   out->set_cancelled(c.cancelled);
   out->set_paused(c.paused);
   out->set_stopped(c.stopped);
+  out->set_to_propose(c.to_propose);
   out->set_episodes_stored(c.episodes_stored);
   out->set_episodes_total(c.episodes_total);
   out->set_created_at(c.created_at);
@@ -116,6 +117,7 @@ SweepCounts FromWire(const wire::SweepStatus& s) {
   c.cancelled = s.cancelled();
   c.paused = s.paused();
   c.stopped = s.stopped();
+  c.to_propose = s.to_propose();
   c.episodes_stored = s.episodes_stored();
   c.episodes_total = s.episodes_total();
   return c;

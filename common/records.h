@@ -58,6 +58,7 @@ struct SweepCounts {
   double created_at = 0;
   int64_t queued = 0, running = 0, done = 0, failed = 0, cancelled = 0;
   int64_t paused = 0, stopped = 0;
+  int64_t to_propose = 0;  // a search's jobs not created yet (TPE: its later batches)
   int64_t episodes_stored = 0;
   int64_t episodes_total = 0;  // what will run: a stopped job counts the episodes it ran
 };

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "common/rng.h"
+#include "common/tpe.h"
 #include "common/text.h"
 
 namespace mcsweep {
@@ -160,7 +161,7 @@ Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
 const std::set<std::string>& TopLevelKeys() {
   static const std::set<std::string> kKeys = {"name",  "algorithm", "episodes", "max_steps",
                                               "seeds", "repeats",   "method",   "count",
-                                              "seed",  "parameters", "scheduler"};
+                                              "seed",  "parameters", "scheduler", "tpe"};
   return kKeys;
 }
 
@@ -207,17 +208,61 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
     if (!method.ok()) return method.status();
     if (*method == "random") {
       spec->method = SweepSpec::Method::kRandom;
+    } else if (*method == "tpe") {
+      spec->method = SweepSpec::Method::kTpe;
     } else if (*method != "grid") {
-      return Bad(file, root["method"], "method", "expected grid or random, got '" + *method + "'");
+      return Bad(file, root["method"], "method",
+                 "expected grid, random or tpe, got '" + *method + "'");
     }
   }
-  if (spec->method == SweepSpec::Method::kRandom) {
-    if (!root["count"]) return Status::InvalidArgument(file + ": count: missing (method: random)");
+  if (spec->sampled()) {
+    if (!root["count"]) {
+      return Status::InvalidArgument(file + ": count: missing (method: " +
+                                     root["method"].Scalar() + ")");
+    }
     auto count = IntFromNode(root["count"], file, "count", 1, 100000000);
     if (!count.ok()) return count.status();
     spec->count = *count;
   } else if (root["count"]) {
-    return Bad(file, root["count"], "count", "only with method: random");
+    return Bad(file, root["count"], "count", "only with method: random or tpe");
+  }
+  if (root["tpe"] && spec->method != SweepSpec::Method::kTpe) {
+    return Bad(file, root["tpe"], "tpe", "only with method: tpe");
+  }
+  if (const YAML::Node t = root["tpe"]) {
+    if (!t.IsMap()) return Bad(file, t, "tpe", "expected a mapping");
+    static const std::set<std::string> kKeys = {"batch", "startup", "candidates",
+                                                "multivariate", "metric", "window"};
+    for (const auto& kv : t) {
+      if (kKeys.count(kv.first.Scalar()) == 0) {
+        return Bad(file, kv.first, "tpe." + kv.first.Scalar(),
+                   "unknown key; expected one of batch, candidates, metric, multivariate, "
+                   "startup, window");
+      }
+    }
+    const std::pair<const char*, int64_t*> ints[] = {{"batch", &spec->tpe_batch},
+                                                     {"startup", &spec->tpe_startup},
+                                                     {"candidates", &spec->tpe_candidates},
+                                                     {"window", &spec->tpe_window}};
+    for (const auto& [key, out] : ints) {
+      if (!t[key]) continue;
+      auto v = IntFromNode(t[key], file, std::string("tpe.") + key, key == std::string("startup") ? 0 : 1,
+                           key == std::string("window") ? 100000000 : 10000);
+      if (!v.ok()) return v.status();
+      *out = *v;
+    }
+    if (const YAML::Node b = t["multivariate"]) {
+      if (!b.IsScalar() || (b.Scalar() != "true" && b.Scalar() != "false")) {
+        return Bad(file, b, "tpe.multivariate", "expected true or false");
+      }
+      spec->tpe_multivariate = b.Scalar() == "true";
+    }
+    if (const YAML::Node m = t["metric"]) {
+      if (!m.IsScalar() || (m.Scalar() != "reward" && m.Scalar() != "eval")) {
+        return Bad(file, m, "tpe.metric", "expected reward or eval");
+      }
+      spec->tpe_eval = m.Scalar() == "eval";
+    }
   }
   if (root["seed"]) {
     auto seed = IntFromNode(root["seed"], file, "seed", 0, INT64_MAX);
@@ -261,7 +306,7 @@ Status ParseParameter(const ParamSpec& p, const YAML::Node& value, const std::st
                       const std::string& path, SweepSpec* spec) {
   const bool is_axis =
       p.type == ParamType::kIntList ? IsListOfLists(value) : value.IsSequence();
-  if (spec->method == SweepSpec::Method::kRandom && (is_axis || value.IsMap())) {
+  if (spec->sampled() && (is_axis || value.IsMap())) {
     SweepSpec::Distribution d;
     d.name = p.name;
     MCSWEEP_RETURN_IF_ERROR(ParseDistribution(p, value, file, path, &d));
@@ -386,7 +431,7 @@ Status ParseScheduler(const YAML::Node& node, const std::string& file,
       return Bad(file, node["metric"], "scheduler.metric",
                  "eval needs greedy evaluations: set eval_every to a positive number of episodes");
     }
-    if (!every && spec->method == SweepSpec::Method::kRandom) {
+    if (!every && spec->sampled()) {
       return Bad(file, node["metric"], "scheduler.metric",
                  "eval needs the same eval_every in every job; it is sampled here");
     }
@@ -451,6 +496,24 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
   return spec;
 }
 
+// Every configuration of `configs` with every seed, each checked by `check` first.
+StatusOr<std::vector<JobSpec>> WithSeeds(const SweepSpec& spec, const std::string& file,
+                                         const std::vector<ParamSet>& configs,
+                                         const JobCheck& check) {
+  if (check) {
+    for (const ParamSet& config : configs) {
+      const Status s = check(spec.algorithm, config);
+      if (!s.ok()) return s.WithContext(file);
+    }
+  }
+  std::vector<JobSpec> jobs;
+  for (const ParamSet& config : configs) {
+    for (const uint64_t seed : spec.seeds) jobs.push_back({config, seed});
+  }
+  return jobs;
+}
+
+
 }  // namespace
 
 ParamValue SampleDistribution(const SweepSpec::Distribution& d, const ParamSpec& p, Rng& rng) {
@@ -485,7 +548,7 @@ std::string SchedulerKindName(SchedulerSpec::Kind kind) {
 int64_t SweepSpec::JobCount() const {
   constexpr int64_t kCap = INT64_MAX / 4;
   int64_t configs = 1;
-  if (method == Method::kRandom) {
+  if (sampled()) {
     configs = count;
   } else {
     for (const Axis& a : axes) {
@@ -543,6 +606,10 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
   if (!base.ok()) return base.status().WithContext(file);
 
   std::vector<ParamSet> configs;
+  if (spec.method == SweepSpec::Method::kTpe) {
+    // Only the first batch: the next ones depend on its results (ExpandTpeBatch).
+    return ExpandTpeBatch(spec, file, algorithms, {}, 0, check);
+  }
   if (spec.method == SweepSpec::Method::kRandom) {
     Rng rng(spec.sampler_seed);
     for (int64_t i = 0; i < spec.count; ++i) {
@@ -579,18 +646,52 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
     }
   }
 
-  if (check) {
-    for (const ParamSet& config : configs) {
-      const Status s = check(spec.algorithm, config);
-      if (!s.ok()) return s.WithContext(file);
+  return WithSeeds(spec, file, configs, check);
+}
+
+int64_t TpeBatchCount(const SweepSpec& spec) {
+  return (spec.count + spec.tpe_batch - 1) / spec.tpe_batch;
+}
+
+StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::string& file,
+                                              const AlgorithmParams& algorithms,
+                                              const std::vector<TpeTrial>& history,
+                                              int64_t batch_index, const JobCheck& check) {
+  const auto algo = algorithms.find(spec.algorithm);
+  if (algo == algorithms.end()) return Status::InvalidArgument(file + ": unknown algorithm");
+  if (batch_index < 0 || batch_index >= TpeBatchCount(spec)) {
+    return Status::InvalidArgument(file + ": no batch " + std::to_string(batch_index));
+  }
+  auto base = ResolveParams(spec.algorithm, algo->second, spec.fixed);
+  if (!base.ok()) return base.status().WithContext(file);
+  std::vector<const ParamSpec*> specs;
+  for (const SweepSpec::Distribution& d : spec.distributions) {
+    specs.push_back(FindParamSpec(algo->second, d.name));
+  }
+  TpeOptions options;
+  options.startup = spec.tpe_startup;
+  options.candidates = spec.tpe_candidates;
+  options.multivariate = spec.tpe_multivariate;
+  const int64_t first = batch_index * spec.tpe_batch;
+  const int64_t n = std::min(spec.tpe_batch, spec.count - first);
+  std::vector<ParamSet> configs;
+  for (const std::vector<ParamValue>& values :
+       ProposeTpeBatch(spec.distributions, specs, history, n, spec.sampler_seed, batch_index,
+                       options)) {
+    ParamSet set = *base;
+    for (size_t i = 0; i < values.size(); ++i) {
+      auto v = CheckParamValue(*specs[i], values[i]);
+      if (!v.ok()) {
+        return Status::InvalidArgument(file + ": parameters." + spec.distributions[i].name +
+                                       ": a proposed value is out of range: " +
+                                       v.status().message());
+      }
+      set.Set(spec.distributions[i].name, std::move(v).value());
     }
+    configs.push_back(std::move(set));
   }
-  std::vector<JobSpec> jobs;
-  jobs.reserve(static_cast<size_t>(total));
-  for (const ParamSet& config : configs) {
-    for (const uint64_t seed : spec.seeds) jobs.push_back({config, seed});
-  }
-  return jobs;
+  return WithSeeds(spec, file, configs, check);
 }
 
 }  // namespace mcsweep
+

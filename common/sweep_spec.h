@@ -5,7 +5,7 @@
 //   episodes: 5000                # optional: the trainer's default otherwise
 //   max_steps: 25000              # optional
 //   seeds: [1, 2, 3]              # or `repeats: 3` (seeds 0, 1, 2); default one seed, 0
-//   method: grid                  # or random, with count: N and seed: S for the sampler
+//   method: grid                  # or random (or tpe), with count: N and seed: S for the sampler
 //   parameters:                   # grid: a list is an axis, a scalar is fixed
 //     alpha: [0.01, 0.25, 0.5]
 //     gamma: 0.8
@@ -67,7 +67,7 @@ std::string SchedulerKindName(SchedulerSpec::Kind kind);
 using AlgorithmParams = std::map<std::string, std::vector<ParamSpec>>;
 
 struct SweepSpec {
-  enum class Method { kGrid, kRandom };
+  enum class Method { kGrid, kRandom, kTpe };
   enum class Draw { kUniform, kLogUniform, kChoice };
 
   struct Axis {  // grid: one swept parameter and its values, in file order
@@ -91,6 +91,17 @@ struct SweepSpec {
   std::vector<Axis> axes;
   std::vector<Distribution> distributions;
   std::optional<SchedulerSpec> scheduler;
+  // method: tpe (common/tpe.h): proposals in batches of `tpe_batch` configurations, each from
+  // the scores of every earlier batch: the mean over a configuration's seeds of the mean reward
+  // of its last `tpe_window` episodes, or of its last greedy evaluation (`tpe_eval`).
+  int64_t tpe_batch = 8;
+  int64_t tpe_startup = 10;
+  int64_t tpe_candidates = 24;
+  bool tpe_multivariate = false;
+  bool tpe_eval = false;
+  int64_t tpe_window = 100;
+
+  bool sampled() const { return method != Method::kGrid; }
 
   // Configurations x seeds, computed without expanding.
   int64_t JobCount() const;
@@ -127,6 +138,17 @@ using JobCheck = std::function<Status(const std::string& algorithm, const ParamS
 StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::string& file,
                                            const AlgorithmParams& algorithms, int64_t max_jobs,
                                            const JobCheck& check = {});
+
+struct TpeTrial;
+
+// TPE: how many batches make the sweep's `count` configurations.
+int64_t TpeBatchCount(const SweepSpec& spec);
+// TPE: the jobs of batch `batch_index` (its configurations x the seeds), proposed after the
+// scored configurations of `history` (every earlier batch's). ExpandSweep gives batch 0.
+StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::string& file,
+                                              const AlgorithmParams& algorithms,
+                                              const std::vector<TpeTrial>& history,
+                                              int64_t batch_index, const JobCheck& check = {});
 
 }  // namespace mcsweep
 

@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "common/tpe.h"
+
 namespace mcsweep {
 namespace {
 
@@ -54,24 +56,31 @@ Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams al
   });
 }
 
-const Scheduler* Coordinator::SchedulerOf(int64_t sweep_id) {
-  auto it = schedulers_.find(sweep_id);
-  if (it == schedulers_.end()) {
-    // Read back from the sweep's stored file (a restart): what was valid at submit parses now.
-    std::unique_ptr<Scheduler> scheduler;
-    if (auto sweep = store_.GetSweep(sweep_id); !sweep.ok()) {
-      spdlog::warn("sweep {}: cannot read its file ({}); its jobs run to the end", sweep_id,
-                   sweep.status().message());
-    } else if (auto spec = ParseSweepSpec(sweep->spec_text, sweep->name, algorithms_); !spec.ok()) {
-      spdlog::warn("sweep {}: its file no longer parses ({}); its jobs run to the end", sweep_id,
-                   spec.status().message());
-    } else if (spec->scheduler) {
-      scheduler =
-          std::make_unique<Scheduler>(*spec->scheduler, sweep->name, sweep->episodes_per_job);
-    }
-    it = schedulers_.emplace(sweep_id, std::move(scheduler)).first;
+void Coordinator::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file,
+                          int64_t episodes) {
+  SweepPlan plan;
+  if (spec.scheduler) {
+    plan.scheduler = std::make_unique<Scheduler>(*spec.scheduler, spec.name, episodes);
   }
-  return it->second.get();
+  if (spec.method == SweepSpec::Method::kTpe) plan.search = spec;
+  plan.file = file;
+  plans_[sweep_id] = std::move(plan);
+}
+
+const Coordinator::SweepPlan& Coordinator::PlanOf(int64_t sweep_id) {
+  if (const auto it = plans_.find(sweep_id); it != plans_.end()) return it->second;
+  // Read back from the sweep's stored file (a restart): what was valid at submit parses now.
+  if (auto sweep = store_.GetSweep(sweep_id); !sweep.ok()) {
+    spdlog::warn("sweep {}: cannot read its file ({}); its jobs run to the end", sweep_id,
+                 sweep.status().message());
+  } else if (auto spec = ParseSweepSpec(sweep->spec_text, sweep->name, algorithms_);
+             !spec.ok()) {
+    spdlog::warn("sweep {}: its file no longer parses ({}); its jobs run to the end", sweep_id,
+                 spec.status().message());
+  } else {
+    SetPlan(sweep_id, *spec, sweep->name, sweep->episodes_per_job);
+  }
+  return plans_[sweep_id];
 }
 
 StatusOr<std::string> Coordinator::Bind(const std::string& endpoint) {
@@ -82,6 +91,12 @@ Status Coordinator::Recover() {
   const double lease =
       options_.adopt_running ? 2.0 * options_.heartbeat_interval * options_.liveness : 0.0;
   MCSWEEP_RETURN_IF_ERROR(jobs_.Load(clock_() + lease));
+  // A TPE search may have ended a batch just before the crash: its next one is still to come.
+  auto active = store_.ActiveSweeps();
+  if (!active.ok()) return active.status();
+  for (const int64_t sweep : *active) {
+    if (PlanOf(sweep).search) to_propose_.insert(sweep);
+  }
   if (!jobs_.Idle()) {
     spdlog::info("recovered unfinished jobs; those that were running wait for their workers");
   }
@@ -111,6 +126,7 @@ Status Coordinator::RunOnce(int poll_ms) {
   if (!FlushTransitions()) return Status::Ok();
   // Decisions read the store, which now holds every transition; they are written at once.
   Schedule();
+  ProposeBatches();
   if (FlushTransitions()) Dispatch();
   return Status::Ok();
 }
@@ -308,15 +324,11 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
   sweep.spec_text = s.spec_yaml();
   sweep.episodes_per_job = jobs->front().params.Int("episodes");
   sweep.created_at = clock_();
+  sweep.planned_jobs = spec->JobCount();
   std::vector<JobRecord> created;
   auto id = store_.CreateSweep(sweep, *jobs, &created);
   if (!id.ok()) return ReplyError(m, wire::Error::INTERNAL, id.status().message());
-  if (spec->scheduler) {
-    schedulers_[*id] =
-        std::make_unique<Scheduler>(*spec->scheduler, spec->name, sweep.episodes_per_job);
-  } else {
-    schedulers_[*id] = nullptr;
-  }
+  SetPlan(*id, *spec, file, sweep.episodes_per_job);
   jobs_.AddQueued(created);
   spdlog::info("sweep {} '{}': {} jobs queued{}", *id, spec->name, jobs->size(),
                spec->scheduler ? ", scheduler " + SchedulerKindName(spec->scheduler->kind) : "");
@@ -526,6 +538,90 @@ bool Coordinator::FlushTransitions() {
   return true;
 }
 
+void Coordinator::ProposeBatches() {
+  for (auto it = to_propose_.begin(); it != to_propose_.end();) {
+    const int64_t sweep_id = *it;
+    const SweepPlan& plan = PlanOf(sweep_id);
+    auto stored = store_.SweepJobs(sweep_id);
+    auto sweep = store_.GetSweep(sweep_id);
+    if (!stored.ok() || !sweep.ok()) {
+      ++it;  // the store is busy: next round
+      continue;
+    }
+    it = to_propose_.erase(it);
+    if (!plan.search || sweep->status != "active") continue;
+    const SweepSpec& spec = *plan.search;
+    // Every batch is proposed from the scores of all before it: once every job has ended.
+    const bool ended = std::all_of(stored->begin(), stored->end(), [](const SweepJob& j) {
+      return j.status == "done" || j.status == "stopped" || j.status == "failed" ||
+             j.status == "cancelled";
+    });
+    const int64_t seeds = static_cast<int64_t>(spec.seeds.size());
+    const int64_t configs = static_cast<int64_t>(stored->size()) / seeds;
+    if (!ended || configs >= spec.count) continue;
+    // A configuration's score: the mean over its seeds (those that did not fail) of the mean
+    // reward of their last episodes, or their last greedy evaluation; a stopped job counts with
+    // what it reached where it stopped.
+    const std::vector<ParamSpec>& params = algorithms_.at(spec.algorithm);
+    std::vector<TpeTrial> history(static_cast<size_t>(configs));
+    std::vector<int> scored(static_cast<size_t>(configs), 0);
+    bool unreadable = false;
+    for (const SweepJob& j : *stored) {
+      const size_t c = static_cast<size_t>(j.index / seeds);
+      if (history[c].values.empty()) {
+        auto set = ParamSetFromJson(spec.algorithm, params, j.params_json);
+        if (!set.ok()) continue;
+        for (const SweepSpec::Distribution& d : spec.distributions) {
+          history[c].values.push_back(set->values().at(d.name));
+        }
+      }
+      if (j.status == "failed" || j.status == "cancelled" || j.episodes == 0) continue;
+      auto value = spec.tpe_eval ? store_.LastEvaluation(j.id, j.episodes)
+                                 : store_.MeanReward(j.id, std::max<int64_t>(0, j.episodes -
+                                                                                   spec.tpe_window),
+                                                     j.episodes);
+      if (!value.ok()) {
+        unreadable = true;
+        break;
+      }
+      if (!value->has_value()) continue;
+      history[c].score += **value;
+      ++scored[c];
+    }
+    if (unreadable) {
+      to_propose_.insert(sweep_id);
+      break;
+    }
+    std::vector<TpeTrial> scored_history;
+    for (size_t c = 0; c < history.size(); ++c) {
+      if (scored[c] == 0) continue;  // every seed failed: no score
+      history[c].score /= scored[c];
+      scored_history.push_back(std::move(history[c]));
+    }
+    const int64_t batch = configs / spec.tpe_batch;
+    auto jobs = ExpandTpeBatch(spec, plan.file, algorithms_, scored_history, batch,
+                               options_.check_job);
+    if (!jobs.ok()) {
+      // A proposal this coordinator cannot run (past a job's memory limit): the search ends.
+      spdlog::error("sweep {}: batch {} cannot be proposed ({}); the search ends here",
+                    sweep_id, batch + 1, jobs.status().message());
+      int64_t ignored = 0;
+      jobs_.CancelSweep(sweep_id, &ignored);
+      continue;
+    }
+    std::vector<JobRecord> created;
+    if (const Status s = store_.AddJobs(sweep_id, *jobs, &created); !s.ok()) {
+      spdlog::warn("sweep {}: storing batch {} failed ({}); trying again", sweep_id, batch + 1,
+                   s.message());
+      to_propose_.insert(sweep_id);
+      break;
+    }
+    jobs_.AddQueued(created);
+    spdlog::info("sweep {}: TPE batch {} of {} proposed from {} scored configurations", sweep_id,
+                 batch + 1, TpeBatchCount(spec), scored_history.size());
+  }
+}
+
 std::optional<double> Coordinator::Metric(const Scheduler& scheduler, int64_t job_id,
                                           int64_t episode) {
   const auto key = std::make_pair(job_id, episode);
@@ -546,6 +642,7 @@ std::optional<double> Coordinator::Metric(const Scheduler& scheduler, int64_t jo
 
 void Coordinator::Schedule() {
   for (const int64_t sweep : jobs_.TakeTouchedSweeps()) {
+    if (PlanOf(sweep).search) to_propose_.insert(sweep);
     // A sweep without a scheduler has nothing to decide (and costs no query), unless jobs were
     // paused by one whose file no longer parses: those run to the end.
     if (SchedulerOf(sweep) != nullptr) {

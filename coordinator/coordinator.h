@@ -124,9 +124,20 @@ class Coordinator {
   EpisodeBounds BoundsOf(const Job& job) const;
   // Writes the round's transitions; true when nothing is left pending.
   bool FlushTransitions();
-  // The scheduler of a sweep whose file has one (kept from its submit, or read back from the
-  // store after a restart); nullptr otherwise.
-  const Scheduler* SchedulerOf(int64_t sweep_id);
+  // What a sweep's file says beyond its jobs: its scheduler, and for a TPE search the parsed
+  // file its later batches come from. Kept from its submit, or read back from the store after a
+  // restart.
+  struct SweepPlan {
+    std::unique_ptr<Scheduler> scheduler;
+    std::optional<SweepSpec> search;  // method: tpe
+    std::string file;                 // its name, for messages
+  };
+  const SweepPlan& PlanOf(int64_t sweep_id);
+  const Scheduler* SchedulerOf(int64_t sweep_id) { return PlanOf(sweep_id).scheduler.get(); }
+  void SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file,
+               int64_t episodes);
+  // TPE searches whose every job has ended get their next batch, proposed from the scores.
+  void ProposeBatches();
   // The schedulers' decisions on the paused jobs of the sweeps where something changed.
   void Schedule();
   std::optional<double> Metric(const Scheduler& scheduler, int64_t job_id, int64_t episode);
@@ -150,8 +161,9 @@ class Coordinator {
   double last_liveness_check_ = 0;
   double last_file_check_ = 0;
   std::deque<std::pair<double, int64_t>> stored_;             // (time, episodes) of recent commits
-  std::map<int64_t, std::unique_ptr<Scheduler>> schedulers_;  // by sweep; null: none
-  std::set<int64_t> to_schedule_;                             // sweeps to decide on
+  std::map<int64_t, SweepPlan> plans_;  // by sweep
+  std::set<int64_t> to_schedule_;       // sweeps to decide on
+  std::set<int64_t> to_propose_;        // TPE searches to look at
   std::chrono::steady_clock::time_point next_schedule_;       // not before (see Schedule)
   std::map<std::pair<int64_t, int64_t>, std::optional<double>> metrics_;  // (job, episode)
 };

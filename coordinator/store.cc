@@ -355,7 +355,7 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
   ins.Text(2, sweep.algorithm);
   ins.Text(3, sweep.spec_text);
   ins.Text(4, SpecHash(sweep.spec_text));
-  ins.Int(5, static_cast<int64_t>(jobs.size()));
+  ins.Int(5, std::max(sweep.planned_jobs, static_cast<int64_t>(jobs.size())));
   ins.Int(6, sweep.episodes_per_job);
   ins.Real(7, sweep.created_at);
   if (ins.Step() != SQLITE_DONE) {
@@ -364,27 +364,67 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
     return s;
   }
   const int64_t sweep_id = sqlite3_last_insert_rowid(db_);
-  Stmt job(db_, "INSERT INTO jobs (sweep_id, idx, params, seed) VALUES (?, ?, ?, ?)");
-  for (size_t i = 0; i < jobs.size(); ++i) {
-    sqlite3_reset(job.get());
-    job.Int(1, sweep_id);
-    job.Int(2, static_cast<int64_t>(i));
-    job.Text(3, jobs[i].params.ToJson());
-    job.Int(4, static_cast<int64_t>(jobs[i].seed));
-    if (job.Step() != SQLITE_DONE) {
-      const Status s = Error("insert job");
-      Rollback();
-      return s;
-    }
-    JobRecord r;
-    r.job = {sqlite3_last_insert_rowid(db_), sweep_id,     sweep.algorithm,
-             jobs[i].params.ToJson(),        jobs[i].seed, sweep.episodes_per_job};
-    r.status = "queued";
-    records.push_back(std::move(r));
+  if (const Status s = InsertJobs(sweep_id, 0, sweep.algorithm, sweep.episodes_per_job, jobs,
+                                  &records);
+      !s.ok()) {
+    Rollback();
+    return s;
   }
   MCSWEEP_RETURN_IF_ERROR(Commit());
   if (created != nullptr) *created = std::move(records);
   return sweep_id;
+}
+
+Status Store::InsertJobs(int64_t sweep_id, int64_t first_index, const std::string& algorithm,
+                         int64_t episodes, const std::vector<JobSpec>& jobs,
+                         std::vector<JobRecord>* records) {
+  Stmt job(db_, "INSERT INTO jobs (sweep_id, idx, params, seed) VALUES (?, ?, ?, ?)");
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    sqlite3_reset(job.get());
+    job.Int(1, sweep_id);
+    job.Int(2, first_index + static_cast<int64_t>(i));
+    job.Text(3, jobs[i].params.ToJson());
+    job.Int(4, static_cast<int64_t>(jobs[i].seed));
+    if (job.Step() != SQLITE_DONE) return Error("insert job");
+    JobRecord r;
+    r.job = {sqlite3_last_insert_rowid(db_), sweep_id, algorithm, jobs[i].params.ToJson(),
+             jobs[i].seed, episodes};
+    r.status = "queued";
+    records->push_back(std::move(r));
+  }
+  return Status::Ok();
+}
+
+Status Store::AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs,
+                      std::vector<JobRecord>* created) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("add jobs"));
+  MCSWEEP_RETURN_IF_ERROR(Begin());
+  Stmt sweep(db_,
+             "SELECT s.algorithm, s.episodes_per_job, (SELECT COUNT(*) FROM jobs WHERE sweep_id "
+             "= s.id) FROM sweeps s WHERE s.id = ?");
+  sweep.Int(1, sweep_id);
+  if (!sweep.ok() || sweep.Step() != SQLITE_ROW) {
+    Rollback();
+    return Status::NotFound("no sweep " + std::to_string(sweep_id));
+  }
+  std::vector<JobRecord> records;
+  const Status s = InsertJobs(sweep_id, sweep.ColInt(2), sweep.ColText(0), sweep.ColInt(1), jobs,
+                              &records);
+  if (!s.ok()) {
+    Rollback();
+    return s;
+  }
+  MCSWEEP_RETURN_IF_ERROR(Commit());
+  if (created != nullptr) *created = std::move(records);
+  return Status::Ok();
+}
+
+StatusOr<std::vector<int64_t>> Store::ActiveSweeps() {
+  Stmt s(db_, "SELECT id FROM sweeps WHERE status = 'active' ORDER BY id");
+  if (!s.ok()) return Error("active sweeps");
+  std::vector<int64_t> out;
+  while (s.Step() == SQLITE_ROW) out.push_back(s.ColInt(0));
+  return out;
 }
 
 namespace {
@@ -486,7 +526,8 @@ Status Store::Ended(int64_t job_id) {
   Stmt sweep(db_,
              "UPDATE sweeps SET status = 'done' WHERE id = (SELECT sweep_id FROM jobs WHERE id = ?)"
              " AND status = 'active' AND NOT EXISTS (SELECT 1 FROM jobs WHERE sweep_id = "
-             "sweeps.id AND status IN ('queued', 'running', 'paused'))");
+             "sweeps.id AND status IN ('queued', 'running', 'paused')) AND (SELECT COUNT(*) FROM jobs "
+             "WHERE sweep_id = sweeps.id) >= sweeps.jobs");
   sweep.Int(1, job_id);
   return sweep.Step() == SQLITE_DONE ? Status::Ok() : Error("mark sweep done");
 }
@@ -527,10 +568,13 @@ StatusOr<int64_t> Store::InsertEpisodes(int64_t job_id, const std::vector<Episod
 StatusOr<std::vector<SweepCounts>> Store::Counts(int64_t sweep_id) {
   Stmt s(db_,
          "SELECT s.id, s.name, s.algorithm, s.created_at, "
-         "SUM(CASE WHEN j.status = 'stopped' THEN j.episodes ELSE s.episodes_per_job END), "
+         "SUM(CASE WHEN j.status = 'stopped' THEN j.episodes ELSE s.episodes_per_job END) + "
+         "(CASE WHEN s.status = 'active' THEN s.jobs - COUNT(j.id) ELSE 0 END) * "
+         "s.episodes_per_job, "
          "SUM(j.status = 'queued'), SUM(j.status = 'running'), SUM(j.status = 'done'), "
          "SUM(j.status = 'failed'), SUM(j.status = 'cancelled'), SUM(j.episodes), "
-         "SUM(j.status = 'paused'), SUM(j.status = 'stopped') "
+         "SUM(j.status = 'paused'), SUM(j.status = 'stopped'), "
+         "CASE WHEN s.status = 'active' THEN s.jobs - COUNT(j.id) ELSE 0 END "
          "FROM sweeps s JOIN jobs j ON j.sweep_id = s.id WHERE ? = 0 OR s.id = ? "
          "GROUP BY s.id ORDER BY s.id");
   if (!s.ok()) return Error("counts");
@@ -552,6 +596,7 @@ StatusOr<std::vector<SweepCounts>> Store::Counts(int64_t sweep_id) {
     c.episodes_stored = s.ColInt(10);
     c.paused = s.ColInt(11);
     c.stopped = s.ColInt(12);
+    c.to_propose = s.ColInt(13);
     out.push_back(c);
   }
   if (sweep_id != 0 && out.empty()) {
@@ -664,11 +709,11 @@ StatusOr<std::vector<SweepJob>> Store::SweepJobs(int64_t sweep_id) {
 }
 
 StatusOr<StoredSweep> Store::GetSweep(int64_t sweep_id) {
-  Stmt s(db_, "SELECT name, spec, episodes_per_job FROM sweeps WHERE id = ?");
+  Stmt s(db_, "SELECT name, spec, episodes_per_job, status FROM sweeps WHERE id = ?");
   if (!s.ok()) return Error("get sweep");
   s.Int(1, sweep_id);
   if (s.Step() != SQLITE_ROW) return Status::NotFound("no sweep " + std::to_string(sweep_id));
-  return StoredSweep{s.ColText(0), s.ColText(1), s.ColInt(2)};
+  return StoredSweep{s.ColText(0), s.ColText(1), s.ColInt(2), s.ColText(3)};
 }
 
 StatusOr<std::optional<double>> Store::MeanReward(int64_t job_id, int64_t from, int64_t to) {

@@ -42,6 +42,9 @@ struct NewSweep {
   std::string spec_text;
   int64_t episodes_per_job = 0;
   double created_at = 0;
+  // All the jobs it will have, when more than it starts with (a TPE search adds its batches as
+  // the earlier ones end); 0: the jobs given.
+  int64_t planned_jobs = 0;
 };
 
 // What a job runs: fixed when its sweep is stored.
@@ -68,6 +71,7 @@ struct StoredSweep {
   std::string name;
   std::string spec_text;
   int64_t episodes_per_job = 0;
+  std::string status;  // active | done | cancelled
 };
 
 // A job as the store holds it.
@@ -104,6 +108,13 @@ class Store {
   // `created` is given, fills it with the new jobs in expansion order.
   StatusOr<int64_t> CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs,
                                 std::vector<JobRecord>* created = nullptr);
+
+  // Adds jobs (queued) to a sweep, after those it has, in one transaction; fills `created` as
+  // CreateSweep does.
+  Status AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs,
+                 std::vector<JobRecord>* created);
+  // The sweeps still active (some job not ended, or jobs still to be added).
+  StatusOr<std::vector<int64_t>> ActiveSweeps();
 
   // Jobs still to run (queued, running or paused), oldest first.
   StatusOr<std::vector<JobRecord>> UnfinishedJobs();
@@ -168,6 +179,10 @@ class Store {
   Status MarkOurs();
   // A job reached a final state: its checkpoint goes, and its sweep is done once none is left.
   Status Ended(int64_t job_id);
+  // Inserts `jobs` (queued) from position `first_index` on, inside the caller's transaction.
+  Status InsertJobs(int64_t sweep_id, int64_t first_index, const std::string& algorithm,
+                    int64_t episodes, const std::vector<JobSpec>& jobs,
+                    std::vector<JobRecord>* records);
   // IoError when the test hook fails `operation`, OK otherwise.
   Status Injected(std::string_view operation) const;
 

@@ -125,7 +125,7 @@ class E2eTest : public ::testing::Test {
       if (store.ok()) {
         auto counts = (*store)->Counts(sweep);
         if (counts.ok() && (*counts)[0].queued == 0 && (*counts)[0].running == 0 &&
-            (*counts)[0].paused == 0) {
+            (*counts)[0].paused == 0 && (*counts)[0].to_propose == 0) {
           return true;
         }
       }
