@@ -9,8 +9,8 @@
 #include <set>
 
 #include "common/rng.h"
-#include "common/tpe.h"
 #include "common/text.h"
+#include "common/tpe.h"
 
 namespace mcsweep {
 namespace {
@@ -129,7 +129,8 @@ Status ParseDistribution(const ParamSpec& spec, const YAML::Node& node, const st
 Status CheckUtf8(const std::string& text, const std::string& file) {
   const std::optional<size_t> bad = FirstNonUtf8(text);
   if (!bad) return Status::Ok();
-  const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(*bad), '\n');
+  const auto line =
+      1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(*bad), '\n');
   return Status::InvalidArgument(
       fmt::format("{}:{}: byte 0x{:02x} is not UTF-8 text; save the file as UTF-8", file, line,
                   static_cast<unsigned char>(text[*bad])));
@@ -159,8 +160,8 @@ Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
 }
 
 const std::set<std::string>& TopLevelKeys() {
-  static const std::set<std::string> kKeys = {"name",  "algorithm", "episodes", "max_steps",
-                                              "seeds", "repeats",   "method",   "count",
+  static const std::set<std::string> kKeys = {"name",  "algorithm",  "episodes",  "max_steps",
+                                              "seeds", "repeats",    "method",    "count",
                                               "seed",  "parameters", "scheduler", "tpe"};
   return kKeys;
 }
@@ -180,9 +181,9 @@ Status CheckTopLevelKeys(const YAML::Node& root, const std::string& file) {
 
 // name and algorithm; returns the algorithm's parameters.
 StatusOr<const std::vector<ParamSpec>*> ParseNameAndAlgorithm(const YAML::Node& root,
-                                                               const std::string& file,
-                                                               const AlgorithmParams& algorithms,
-                                                               SweepSpec* spec) {
+                                                              const std::string& file,
+                                                              const AlgorithmParams& algorithms,
+                                                              SweepSpec* spec) {
   if (!root["name"]) return Status::InvalidArgument(file + ": name: missing");
   auto name = StringFromNode(root["name"], file, "name");
   if (!name.ok()) return name.status();
@@ -217,8 +218,8 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
   }
   if (spec->sampled()) {
     if (!root["count"]) {
-      return Status::InvalidArgument(file + ": count: missing (method: " +
-                                     root["method"].Scalar() + ")");
+      return Status::InvalidArgument(file + ": count: missing (method: " + root["method"].Scalar() +
+                                     ")");
     }
     auto count = IntFromNode(root["count"], file, "count", 1, 100000000);
     if (!count.ok()) return count.status();
@@ -231,8 +232,8 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
   }
   if (const YAML::Node t = root["tpe"]) {
     if (!t.IsMap()) return Bad(file, t, "tpe", "expected a mapping");
-    static const std::set<std::string> kKeys = {"batch", "startup", "candidates",
-                                                "multivariate", "metric", "window"};
+    static const std::set<std::string> kKeys = {"batch",        "startup", "candidates",
+                                                "multivariate", "metric",  "window"};
     for (const auto& kv : t) {
       if (kKeys.count(kv.first.Scalar()) == 0) {
         return Bad(file, kv.first, "tpe." + kv.first.Scalar(),
@@ -246,7 +247,8 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
                                                      {"window", &spec->tpe_window}};
     for (const auto& [key, out] : ints) {
       if (!t[key]) continue;
-      auto v = IntFromNode(t[key], file, std::string("tpe.") + key, key == std::string("startup") ? 0 : 1,
+      auto v = IntFromNode(t[key], file, std::string("tpe.") + key,
+                           key == std::string("startup") ? 0 : 1,
                            key == std::string("window") ? 100000000 : 10000);
       if (!v.ok()) return v.status();
       *out = *v;
@@ -304,8 +306,7 @@ Status ParseSeeds(const YAML::Node& root, const std::string& file, SweepSpec* sp
 // One entry of `parameters:`: a fixed value, a grid axis or (random search) a distribution.
 Status ParseParameter(const ParamSpec& p, const YAML::Node& value, const std::string& file,
                       const std::string& path, SweepSpec* spec) {
-  const bool is_axis =
-      p.type == ParamType::kIntList ? IsListOfLists(value) : value.IsSequence();
+  const bool is_axis = p.type == ParamType::kIntList ? IsListOfLists(value) : value.IsSequence();
   if (spec->sampled() && (is_axis || value.IsMap())) {
     SweepSpec::Distribution d;
     d.name = p.name;
@@ -388,10 +389,9 @@ Status ParseScheduler(const YAML::Node& node, const std::string& file,
   s.kind = kind->second;
   const bool median = s.kind == SchedulerSpec::Kind::kMedian;
   const std::set<std::string> keys =
-      median ? std::set<std::string>{"type", "metric", "window", "per_job", "grace_episodes",
-                                     "interval", "min_peers"}
-             : std::set<std::string>{"type", "metric", "window", "per_job", "eta",
-                                     "min_episodes"};
+      median ? std::set<std::string>{"type",           "metric",   "window",   "per_job",
+                                     "grace_episodes", "interval", "min_peers"}
+             : std::set<std::string>{"type", "metric", "window", "per_job", "eta", "min_episodes"};
   for (const auto& kv : node) {
     const std::string key = kv.first.Scalar();
     if (keys.count(key) == 0) {
@@ -513,7 +513,6 @@ StatusOr<std::vector<JobSpec>> WithSeeds(const SweepSpec& spec, const std::strin
   return jobs;
 }
 
-
 }  // namespace
 
 ParamValue SampleDistribution(const SweepSpec::Distribution& d, const ParamSpec& p, Rng& rng) {
@@ -593,10 +592,10 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
                                            const JobCheck& check) {
   const int64_t total = spec.JobCount();
   if (total > max_jobs) {
-    return Status::InvalidArgument(file + ": the sweep has " +
-                                   (total >= INT64_MAX / 4 ? std::string("too many")
-                                                           : std::to_string(total)) +
-                                   " jobs, over the limit of " + std::to_string(max_jobs));
+    return Status::InvalidArgument(
+        file + ": the sweep has " +
+        (total >= INT64_MAX / 4 ? std::string("too many") : std::to_string(total)) +
+        " jobs, over the limit of " + std::to_string(max_jobs));
   }
   const auto algo = algorithms.find(spec.algorithm);
   if (algo == algorithms.end()) return Status::InvalidArgument(file + ": unknown algorithm");
@@ -618,9 +617,9 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
         const ParamSpec* p = FindParamSpec(params, d.name);
         auto v = CheckParamValue(*p, SampleDistribution(d, *p, rng));
         if (!v.ok()) {
-          return Status::InvalidArgument(file + ": parameters." + d.name +
-                                         ": a sampled value is out of range: " +
-                                         v.status().message());
+          return Status::InvalidArgument(
+              file + ": parameters." + d.name +
+              ": a sampled value is out of range: " + v.status().message());
         }
         set.Set(d.name, std::move(v).value());
       }
@@ -675,16 +674,15 @@ StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::
   const int64_t first = batch_index * spec.tpe_batch;
   const int64_t n = std::min(spec.tpe_batch, spec.count - first);
   std::vector<ParamSet> configs;
-  for (const std::vector<ParamValue>& values :
-       ProposeTpeBatch(spec.distributions, specs, history, n, spec.sampler_seed, batch_index,
-                       options)) {
+  for (const std::vector<ParamValue>& values : ProposeTpeBatch(
+           spec.distributions, specs, history, n, spec.sampler_seed, batch_index, options)) {
     ParamSet set = *base;
     for (size_t i = 0; i < values.size(); ++i) {
       auto v = CheckParamValue(*specs[i], values[i]);
       if (!v.ok()) {
-        return Status::InvalidArgument(file + ": parameters." + spec.distributions[i].name +
-                                       ": a proposed value is out of range: " +
-                                       v.status().message());
+        return Status::InvalidArgument(
+            file + ": parameters." + spec.distributions[i].name +
+            ": a proposed value is out of range: " + v.status().message());
       }
       set.Set(spec.distributions[i].name, std::move(v).value());
     }
@@ -694,4 +692,3 @@ StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::
 }
 
 }  // namespace mcsweep
-

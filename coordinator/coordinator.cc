@@ -73,8 +73,7 @@ const Coordinator::SweepPlan& Coordinator::PlanOf(int64_t sweep_id) {
   if (auto sweep = store_.GetSweep(sweep_id); !sweep.ok()) {
     spdlog::warn("sweep {}: cannot read its file ({}); its jobs run to the end", sweep_id,
                  sweep.status().message());
-  } else if (auto spec = ParseSweepSpec(sweep->spec_text, sweep->name, algorithms_);
-             !spec.ok()) {
+  } else if (auto spec = ParseSweepSpec(sweep->spec_text, sweep->name, algorithms_); !spec.ok()) {
     spdlog::warn("sweep {}: its file no longer parses ({}); its jobs run to the end", sweep_id,
                  spec.status().message());
   } else {
@@ -576,10 +575,10 @@ void Coordinator::ProposeBatches() {
         }
       }
       if (j.status == "failed" || j.status == "cancelled" || j.episodes == 0) continue;
-      auto value = spec.tpe_eval ? store_.LastEvaluation(j.id, j.episodes)
-                                 : store_.MeanReward(j.id, std::max<int64_t>(0, j.episodes -
-                                                                                   spec.tpe_window),
-                                                     j.episodes);
+      auto value = spec.tpe_eval
+                       ? store_.LastEvaluation(j.id, j.episodes)
+                       : store_.MeanReward(j.id, std::max<int64_t>(0, j.episodes - spec.tpe_window),
+                                           j.episodes);
       if (!value.ok()) {
         unreadable = true;
         break;
@@ -599,12 +598,12 @@ void Coordinator::ProposeBatches() {
       scored_history.push_back(std::move(history[c]));
     }
     const int64_t batch = configs / spec.tpe_batch;
-    auto jobs = ExpandTpeBatch(spec, plan.file, algorithms_, scored_history, batch,
-                               options_.check_job);
+    auto jobs =
+        ExpandTpeBatch(spec, plan.file, algorithms_, scored_history, batch, options_.check_job);
     if (!jobs.ok()) {
       // A proposal this coordinator cannot run (past a job's memory limit): the search ends.
-      spdlog::error("sweep {}: batch {} cannot be proposed ({}); the search ends here",
-                    sweep_id, batch + 1, jobs.status().message());
+      spdlog::error("sweep {}: batch {} cannot be proposed ({}); the search ends here", sweep_id,
+                    batch + 1, jobs.status().message());
       int64_t ignored = 0;
       jobs_.CancelSweep(sweep_id, &ignored);
       continue;
@@ -717,9 +716,10 @@ void Coordinator::Schedule() {
       }
     }
     if (promoted + stopped > 0) {
-      spdlog::info("sweep {}: {} jobs go on, {} stopped by its {} scheduler (their reasons in "
-                   "jobs.reason)",
-                   sweep_id, promoted, stopped, SchedulerKindName(scheduler->spec().kind));
+      spdlog::info(
+          "sweep {}: {} jobs go on, {} stopped by its {} scheduler (their reasons in "
+          "jobs.reason)",
+          sweep_id, promoted, stopped, SchedulerKindName(scheduler->spec().kind));
     }
   }
   const auto took = Clock::now() - started;

@@ -134,8 +134,7 @@ class Coordinator {
   };
   const SweepPlan& PlanOf(int64_t sweep_id);
   const Scheduler* SchedulerOf(int64_t sweep_id) { return PlanOf(sweep_id).scheduler.get(); }
-  void SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file,
-               int64_t episodes);
+  void SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file, int64_t episodes);
   // TPE searches whose every job has ended get their next batch, proposed from the scores.
   void ProposeBatches();
   // The schedulers' decisions on the paused jobs of the sweeps where something changed.
@@ -160,11 +159,11 @@ class Coordinator {
   double last_heartbeat_sent_ = 0;
   double last_liveness_check_ = 0;
   double last_file_check_ = 0;
-  std::deque<std::pair<double, int64_t>> stored_;             // (time, episodes) of recent commits
-  std::map<int64_t, SweepPlan> plans_;  // by sweep
-  std::set<int64_t> to_schedule_;       // sweeps to decide on
-  std::set<int64_t> to_propose_;        // TPE searches to look at
-  std::chrono::steady_clock::time_point next_schedule_;       // not before (see Schedule)
+  std::deque<std::pair<double, int64_t>> stored_;        // (time, episodes) of recent commits
+  std::map<int64_t, SweepPlan> plans_;                   // by sweep
+  std::set<int64_t> to_schedule_;                        // sweeps to decide on
+  std::set<int64_t> to_propose_;                         // TPE searches to look at
+  std::chrono::steady_clock::time_point next_schedule_;  // not before (see Schedule)
   std::map<std::pair<int64_t, int64_t>, std::optional<double>> metrics_;  // (job, episode)
 };
 

@@ -364,8 +364,8 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
     return s;
   }
   const int64_t sweep_id = sqlite3_last_insert_rowid(db_);
-  if (const Status s = InsertJobs(sweep_id, 0, sweep.algorithm, sweep.episodes_per_job, jobs,
-                                  &records);
+  if (const Status s =
+          InsertJobs(sweep_id, 0, sweep.algorithm, sweep.episodes_per_job, jobs, &records);
       !s.ok()) {
     Rollback();
     return s;
@@ -387,8 +387,8 @@ Status Store::InsertJobs(int64_t sweep_id, int64_t first_index, const std::strin
     job.Int(4, static_cast<int64_t>(jobs[i].seed));
     if (job.Step() != SQLITE_DONE) return Error("insert job");
     JobRecord r;
-    r.job = {sqlite3_last_insert_rowid(db_), sweep_id, algorithm, jobs[i].params.ToJson(),
-             jobs[i].seed, episodes};
+    r.job = {sqlite3_last_insert_rowid(db_), sweep_id,     algorithm,
+             jobs[i].params.ToJson(),        jobs[i].seed, episodes};
     r.status = "queued";
     records->push_back(std::move(r));
   }
@@ -408,8 +408,8 @@ Status Store::AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs,
     return Status::NotFound("no sweep " + std::to_string(sweep_id));
   }
   std::vector<JobRecord> records;
-  const Status s = InsertJobs(sweep_id, sweep.ColInt(2), sweep.ColText(0), sweep.ColInt(1), jobs,
-                              &records);
+  const Status s =
+      InsertJobs(sweep_id, sweep.ColInt(2), sweep.ColText(0), sweep.ColInt(1), jobs, &records);
   if (!s.ok()) {
     Rollback();
     return s;
@@ -523,11 +523,12 @@ Status Store::Ended(int64_t job_id) {
   drop.Int(1, job_id);
   if (drop.Step() != SQLITE_DONE) return Error("drop checkpoint");
   // A sweep whose jobs have all ended is done.
-  Stmt sweep(db_,
-             "UPDATE sweeps SET status = 'done' WHERE id = (SELECT sweep_id FROM jobs WHERE id = ?)"
-             " AND status = 'active' AND NOT EXISTS (SELECT 1 FROM jobs WHERE sweep_id = "
-             "sweeps.id AND status IN ('queued', 'running', 'paused')) AND (SELECT COUNT(*) FROM jobs "
-             "WHERE sweep_id = sweeps.id) >= sweeps.jobs");
+  Stmt sweep(
+      db_,
+      "UPDATE sweeps SET status = 'done' WHERE id = (SELECT sweep_id FROM jobs WHERE id = ?)"
+      " AND status = 'active' AND NOT EXISTS (SELECT 1 FROM jobs WHERE sweep_id = "
+      "sweeps.id AND status IN ('queued', 'running', 'paused')) AND (SELECT COUNT(*) FROM jobs "
+      "WHERE sweep_id = sweeps.id) >= sweeps.jobs");
   sweep.Int(1, job_id);
   return sweep.Step() == SQLITE_DONE ? Status::Ok() : Error("mark sweep done");
 }

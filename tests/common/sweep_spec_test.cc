@@ -4,6 +4,8 @@
 
 #include <set>
 
+#include "common/tpe.h"
+
 namespace mcsweep {
 namespace {
 
@@ -202,8 +204,8 @@ TEST(SweepSpecTest, AKeyTwiceOrASecondDocumentIsAnError) {
 
 TEST(SweepSpecTest, ASchedulerSectionIsParsedWithItsDefaultsResolved) {
   auto spec = ParseSweepSpec(
-      "name: x\nalgorithm: qlearning\nepisodes: 5400\nscheduler:\n  type: hyperband\n",
-      "s.yaml", Algorithms());
+      "name: x\nalgorithm: qlearning\nepisodes: 5400\nscheduler:\n  type: hyperband\n", "s.yaml",
+      Algorithms());
   ASSERT_TRUE(spec.ok()) << spec.status().message();
   ASSERT_TRUE(spec->scheduler.has_value());
   EXPECT_EQ(spec->scheduler->kind, SchedulerSpec::Kind::kHyperband);
@@ -244,7 +246,8 @@ TEST(SweepSpecTest, ABadSchedulerNamesItsLineAndKey) {
             "s.yaml:6: scheduler.metric: eval needs greedy evaluations: set eval_every to a "
             "positive number of episodes");
   EXPECT_TRUE(Expand(head + "parameters: {eval_every: 10}\nscheduler:\n  type: median\n"
-                     "  metric: eval\n").ok());
+                            "  metric: eval\n")
+                  .ok());
   EXPECT_EQ(Error(head + "scheduler:\n  type: median\n  per_job: maybe\n"),
             "s.yaml:6: scheduler.per_job: expected true or false");
   EXPECT_EQ(Error("name: x\nalgorithm: qlearning\nparameters:\n  episodes: [100, 200]\n"
@@ -254,11 +257,64 @@ TEST(SweepSpecTest, ABadSchedulerNamesItsLineAndKey) {
             "s.yaml:4: scheduler: expected a mapping with a type");
 }
 
+TEST(SweepSpecTest, ATpeSearchExpandsItsFirstBatchAndPlansTheRest) {
+  const std::string text = R"(name: t
+algorithm: qlearning
+method: tpe
+count: 10
+seed: 4
+seeds: [1, 2]
+parameters:
+  alpha: {log_uniform: [0.01, 1.0]}
+  bins: {uniform: [10, 40]}
+  policy: [greedy, random]
+tpe: {batch: 4, startup: 3, candidates: 12, multivariate: true, metric: eval, window: 50}
+)";
+  auto spec = ParseSweepSpec(text, "s.yaml", Algorithms());
+  ASSERT_TRUE(spec.ok()) << spec.status().message();
+  EXPECT_EQ(spec->method, SweepSpec::Method::kTpe);
+  EXPECT_EQ(spec->JobCount(), 20);
+  EXPECT_EQ(spec->tpe_batch, 4);
+  EXPECT_EQ(spec->tpe_startup, 3);
+  EXPECT_EQ(spec->tpe_candidates, 12);
+  EXPECT_TRUE(spec->tpe_multivariate);
+  EXPECT_TRUE(spec->tpe_eval);
+  EXPECT_EQ(spec->tpe_window, 50);
+  EXPECT_EQ(TpeBatchCount(*spec), 3);  // 4 + 4 + 2
+  auto first = ExpandSweep(*spec, "s.yaml", Algorithms(), 100);
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  ASSERT_EQ(first->size(), 8u);  // the first batch's 4 configurations x 2 seeds
+  EXPECT_EQ((*first)[0].params.ToJson(), (*first)[1].params.ToJson());
+  EXPECT_EQ((*first)[1].seed, 2u);
+  auto last = ExpandTpeBatch(*spec, "s.yaml", Algorithms(), {}, 2);
+  ASSERT_TRUE(last.ok());
+  EXPECT_EQ(last->size(), 4u);  // the last batch: 2 configurations
+  EXPECT_FALSE(ExpandTpeBatch(*spec, "s.yaml", Algorithms(), {}, 3).ok());
+  // Over --max-jobs counts every batch.
+  EXPECT_FALSE(ExpandSweep(*spec, "s.yaml", Algorithms(), 19).ok());
+}
+
+TEST(SweepSpecTest, BadTpeSettingsNameTheirLineAndKey) {
+  const std::string head = "name: x\nalgorithm: qlearning\n";
+  EXPECT_EQ(Error(head + "method: tpe\nparameters: {alpha: {uniform: [0.1, 1]}}\n"),
+            "s.yaml: count: missing (method: tpe)");
+  EXPECT_EQ(Error(head + "tpe: {batch: 2}\n"), "s.yaml:3: tpe: only with method: tpe");
+  EXPECT_EQ(Error(head + "method: tpe\ncount: 4\ntpe: {batch: 0}\n"),
+            "s.yaml:5: tpe.batch: expected an integer in [1, 10000], got '0'");
+  EXPECT_EQ(Error(head + "method: tpe\ncount: 4\ntpe: {gamma: 0.1}\n"),
+            "s.yaml:5: tpe.gamma: unknown key; expected one of batch, candidates, metric, "
+            "multivariate, startup, window");
+  EXPECT_EQ(Error(head + "method: tpe\ncount: 4\ntpe: {metric: loss}\n"),
+            "s.yaml:5: tpe.metric: expected reward or eval");
+  EXPECT_EQ(Error(head + "method: bayes\n"),
+            "s.yaml:3: method: expected grid, random or tpe, got 'bayes'");
+}
+
 TEST(SweepSpecTest, AFileOverOneMebibyteIsRefusedUnread) {
   std::string big = "name: x\nalgorithm: qlearning\n";
   big += "# " + std::string(kMaxSweepFileBytes, 'x') + "\n";
-  EXPECT_EQ(Error(big), "s.yaml: " + std::to_string(big.size()) +
-                            " bytes; a sweep file has at most 1 MiB");
+  EXPECT_EQ(Error(big),
+            "s.yaml: " + std::to_string(big.size()) + " bytes; a sweep file has at most 1 MiB");
 }
 
 }  // namespace

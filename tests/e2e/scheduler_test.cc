@@ -153,5 +153,94 @@ TEST_F(SchedulerE2eTest, ACoordinatorKilledMidSweepStopsTheSameJobsAfterItsResta
   EXPECT_EQ(Decisions(db, 1), Decisions(clean, 1));
 }
 
+// A TPE search: 5 batches of 4 configurations x 2 seeds; the model from the third batch on.
+std::string TpeSearch(const std::string& name, const std::string& extra = "") {
+  return "name: " + name +
+         "\nalgorithm: qlearning\nmethod: tpe\ncount: 20\nseed: 5\nepisodes: 200\n"
+         "max_steps: 2000\nseeds: [1, 2]\nparameters:\n  alpha: {log_uniform: [0.01, 1.0]}\n"
+         "  gamma: {uniform: [0.8, 1.0]}\n  epsilon: {choice: [0.1, 0.5]}\n"
+         "tpe: {batch: 4, startup: 8}\n" +
+         extra;
+}
+
+// Every job's configuration and seed, in order, and a digest of its episodes.
+std::string Proposals(const std::string& db, int64_t sweep) {
+  auto store = Store::Open(db, /*read_only=*/true);
+  EXPECT_TRUE(store.ok());
+  if (!store.ok()) return "";
+  std::string out;
+  for (const JobResult& j : *(*store)->Results(sweep)) {
+    out += fmt::format("{} {} {} {} {} | {}\n", j.job_id, j.params_json, j.seed, j.status,
+                       j.episodes, SpecHash(test::StoredCsv(**store, j.job_id)));
+  }
+  return out;
+}
+
+TEST_F(SchedulerE2eTest, ATpeSearchProposesTheSameConfigurationsWithOneTrainerOrTwo) {
+  const std::string one = Run(TpeSearch("e2e-tpe"), 1);
+  const std::string two = Run(TpeSearch("e2e-tpe"), 2);
+  const std::string proposed = Proposals(one, 1);
+  EXPECT_EQ(proposed, Proposals(two, 1));
+  EXPECT_EQ(std::count(proposed.begin(), proposed.end(), '\n'), 40) << proposed;
+  auto store = Store::Open(two, true);
+  EXPECT_EQ((*(*store)->Counts(1))[0].done, 40);
+  // Another search seed proposes other configurations.
+  std::string reseeded = TpeSearch("e2e-tpe");
+  reseeded.replace(reseeded.find("seed: 5"), 7, "seed: 6");
+  EXPECT_NE(Proposals(Run(reseeded, 2), 1), proposed);
+  ExpectEpisodesArePrefixesOfTrain(two, 1);
+}
+
+TEST_F(SchedulerE2eTest, ATpeSearchUnderAScheduler) {
+  const std::string db = Run(TpeSearch("e2e-tpe-halving",
+                                       "scheduler: {type: successive_halving, min_episodes: 20, "
+                                       "window: 20}\n"),
+                             2);
+  auto store = Store::Open(db, true);
+  const SweepCounts c = (*(*store)->Counts(1))[0];
+  EXPECT_EQ(c.done + c.stopped, 40);
+  EXPECT_GT(c.stopped, 0);
+  EXPECT_EQ(c.to_propose, 0);
+  ExpectEpisodesArePrefixesOfTrain(db, 1);
+}
+
+// The coordinator is killed with SIGKILL mid-search (after its second batch was proposed) and
+// restarted: the search goes on from the stored scores and proposes what an uninterrupted one
+// proposes.
+TEST_F(SchedulerE2eTest, ATpeSearchKilledMidWayProposesTheSameAfterItsRestart) {
+  const std::string spec = TpeSearch("e2e-tpe-restart");
+  const std::string clean = Run(spec, 2);
+
+  const std::string db = (dir_.path() / "killed-tpe.db").string();
+  const std::vector<std::string> fast = {"--heartbeat-ms", "200", "--liveness", "3"};
+  auto coordinator = StartCoordinator(db, fast);
+  ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
+  const std::string endpoint = endpoint_;
+  auto worker = StartWorker("w1", {"--heartbeat-ms", "200"});
+  ASSERT_EQ(test::RunMcsweep({"submit", WriteFile(dir_, "t.yaml", spec), "--coordinator", endpoint})
+                .exit_code,
+            0);
+  bool second_batch = false;
+  for (const auto deadline = std::chrono::steady_clock::now() + 60s;
+       !second_batch && std::chrono::steady_clock::now() < deadline;
+       std::this_thread::sleep_for(5ms)) {
+    auto store = Store::Open(db, true);
+    if (!store.ok()) continue;
+    auto jobs = (*store)->SweepJobs(1);
+    second_batch = jobs.ok() && jobs->size() > 8;
+  }
+  ASSERT_TRUE(second_batch) << coordinator->err();
+  coordinator->Signal(SIGKILL);
+  ASSERT_EQ(coordinator->Wait(5s), -1);
+  {
+    auto store = Store::Open(db, true);
+    ASSERT_GT((*(*store)->Counts(1))[0].to_propose, 0) << "the search ended before the kill";
+  }
+  auto restarted = StartCoordinator(db, fast, endpoint);
+  ASSERT_EQ(endpoint_, endpoint) << restarted->err();
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << restarted->err();
+  EXPECT_EQ(Proposals(db, 1), Proposals(clean, 1));
+}
+
 }  // namespace
 }  // namespace mcsweep
