@@ -62,7 +62,7 @@ struct CoordinatorCommandOptions {
   int heartbeat_ms = 1000;
   int liveness = 3;
   int max_attempts = 3;
-  bool insecure = false;                 // allow binding off loopback without authentication
+  bool insecure = false;                   // allow binding off loopback without authentication
   std::string curve_secret;                // our .key: turns CURVE on
   std::vector<std::string> curve_workers;  // .pub files of the workers let in (they run jobs)
   std::vector<std::string> curve_clients;  // .pub files of the clients (submit and query)
@@ -75,7 +75,7 @@ struct WorkerCommandOptions {
   std::string connect;
   int threads = 0;  // 0: the machine's cores
   std::string name;
-  int64_t max_job_mib = 0;  // 0: the memory free when a job starts
+  int64_t max_job_mib = 0;         // 0: the memory free when a job starts
   double checkpoint_seconds = 30;  // 0: never
   int heartbeat_ms = 1000;
   ClientKeyOptions keys;
@@ -107,6 +107,8 @@ struct ResultsOptions {
   std::string sort;                // job, seed, status, episodes, final_moving_average, best,
                                    // seconds or a parameter; ":asc" / ":desc" to choose
   int64_t top = 0;                 // 0: all rows
+  bool history = false;            // one row per configuration: score and best so far
+  bool importance = false;         // one row per swept parameter: its importance
 };
 int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err);
 

@@ -30,12 +30,12 @@ void InstallSignalHandlers() {
 }
 
 // Bounds every option is checked against before use (a bad one exits 2 naming it).
-const CLI::Range kThreads(0, 1024);            // 0: the machine's cores
+const CLI::Range kThreads(0, 1024);  // 0: the machine's cores
 const CLI::Range kTimeoutMs(1, 3'600'000);
 const CLI::Range kMaxJobs(1, 10'000'000);
 const CLI::Validator kText(
     [](std::string& v) {
-      return v.empty() ? std::string("must not be empty")
+      return v.empty()         ? std::string("must not be empty")
              : v.size() > 1024 ? std::string("at most 1,024 characters")
                                : std::string();
     },
@@ -179,8 +179,7 @@ Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o)
 Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
   CLI::App* cmd = app.add_subcommand("worker", "run jobs for a coordinator");
   cmd->add_option("--connect", o.connect, "coordinator endpoint")->required()->check(kText);
-  cmd->add_option("--threads", o.threads, "trainer threads (default: the cores)")
-      ->check(kThreads);
+  cmd->add_option("--threads", o.threads, "trainer threads (default: the cores)")->check(kThreads);
   cmd->add_option("--name", o.name, "name shown by the coordinator (default host:pid)")
       ->check(kName);
   cmd->add_option("--max-job-memory", o.max_job_mib,
@@ -243,6 +242,10 @@ Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
                   "job, seed, status, episodes, final_moving_average, best, seconds or a "
                   "parameter; KEY:asc or KEY:desc");
   cmd->add_option("--top", o.top, "only the first N rows")->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--history", o.history,
+                "one row per configuration in the order tried: its score and the best so far");
+  cmd->add_flag("--importance", o.importance,
+                "one row per swept parameter: the share of the scores' variance it explains");
   AddSourceOptions(cmd, &o.source);
   return {cmd, [&o] { return mcsweep::RunResults(o, std::cout, std::cerr); }};
 }
@@ -288,9 +291,9 @@ Command KeygenCommand(CLI::App& app, std::string& name) {
 
 std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
   std::vector<Command> commands = {
-      TrainCommand(app, o.train),         RolloutCommand(app, o.rollout),
-      RunCommand(app, o.run),             CoordinatorCommand(app, o.coordinator),
-      WorkerCommand(app, o.worker),       SubmitCommand(app, o.submit),
+      TrainCommand(app, o.train),   RolloutCommand(app, o.rollout),
+      RunCommand(app, o.run),       CoordinatorCommand(app, o.coordinator),
+      WorkerCommand(app, o.worker), SubmitCommand(app, o.submit),
   };
   for (Command& c : ProgressCommands(app, o)) commands.push_back(std::move(c));
   commands.push_back(ResultsCommand(app, o.results));

@@ -1,8 +1,7 @@
 #include "client/progress.h"
 
-#include <unistd.h>
-
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -20,8 +19,8 @@ std::string Eta(double seconds) {
 }  // namespace
 
 std::string ProgressLine(const SweepCounts& c, double rate) {
-  const int64_t jobs = c.queued + c.running + c.paused + c.done + c.stopped + c.failed +
-                       c.cancelled + c.to_propose;
+  const int64_t jobs =
+      c.queued + c.running + c.paused + c.done + c.stopped + c.failed + c.cancelled + c.to_propose;
   const double left = static_cast<double>(c.episodes_total - c.episodes_stored);
   // A scheduler's counts only where there is one: most sweeps run every job to the end.
   std::string scheduled;
@@ -29,8 +28,8 @@ std::string ProgressLine(const SweepCounts& c, double rate) {
     scheduled = fmt::format(", {} paused, {} stopped early", c.paused, c.stopped);
   }
   return fmt::format(
-      "{}/{} jobs done, {} running{}, {} failed, {}/{} episodes, {:.0f} episodes/s, ETA {}",
-      c.done, jobs, c.running, scheduled, c.failed, c.episodes_stored, c.episodes_total, rate,
+      "{}/{} jobs done, {} running{}, {} failed, {}/{} episodes, {:.0f} episodes/s, ETA {}", c.done,
+      jobs, c.running, scheduled, c.failed, c.episodes_stored, c.episodes_total, rate,
       Eta(rate > 0 ? left / rate : NAN));
 }
 

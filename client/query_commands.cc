@@ -130,10 +130,22 @@ int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& e
   if (options.top < 0) {
     return Fail(err, "results", Status::InvalidArgument("--top: expected a count >= 0"));
   }
+  if (options.history && options.importance) {
+    return Fail(err, "results",
+                Status::InvalidArgument("--history and --importance: give one of them"));
+  }
   auto source = Source::Open(options.source);
   if (!source.ok()) return Fail(err, "results", source.status());
   auto results = (*source)->GetResults(options.sweep_id, where);
   if (!results.ok()) return Fail(err, "results", results.status());
+  if (options.history) {
+    out << FormatHistory(*results, options.format);
+    return 0;
+  }
+  if (options.importance) {
+    out << FormatImportance(*results, options.format);
+    return 0;
+  }
   if (!options.sort.empty()) {
     const Status s = SortResults(options.sort, &*results);
     if (!s.ok()) return Fail(err, "results", s);

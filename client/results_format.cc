@@ -10,6 +10,7 @@
 #include <optional>
 #include <set>
 
+#include "client/report/search.h"
 #include "common/params.h"
 #include "common/text.h"
 
@@ -152,12 +153,14 @@ Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
   }
   using Column = std::optional<double> (*)(const JobResult&);
   static const std::map<std::string, Column> kColumns = {
-      {"final_moving_average", [](const JobResult& j) { return std::optional(j.final_moving_average); }},
+      {"final_moving_average",
+       [](const JobResult& j) { return std::optional(j.final_moving_average); }},
       {"final", [](const JobResult& j) { return std::optional(j.final_moving_average); }},
       {"best", [](const JobResult& j) { return std::optional(j.best_reward); }},
       {"job", [](const JobResult& j) { return std::optional(static_cast<double>(j.job_id)); }},
       {"seed", [](const JobResult& j) { return std::optional(static_cast<double>(j.seed)); }},
-      {"episodes", [](const JobResult& j) { return std::optional(static_cast<double>(j.episodes)); }},
+      {"episodes",
+       [](const JobResult& j) { return std::optional(static_cast<double>(j.episodes)); }},
       {"seconds", [](const JobResult& j) { return std::optional(j.seconds); }},
       {"status", [](const JobResult&) { return std::optional<double>(); }},
   };
@@ -188,8 +191,8 @@ Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
       for (SortKey& k : keys) k.number = NAN;
     }
   }
-  const bool by_number = key != "status" &&
-                         (column != kColumns.end() ||
+  const bool by_number =
+      key != "status" && (column != kColumns.end() ||
                           std::any_of(keys.begin(), keys.end(),
                                       [](const SortKey& k) { return !std::isnan(k.number); }));
   const bool descending = direction == 0 ? score : direction < 0;
@@ -272,8 +275,8 @@ std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
                            ? 100.0 * static_cast<double>(s.episodes_stored) / s.episodes_total
                            : 0.0;
     rows.push_back({std::to_string(s.sweep_id), s.name, s.algorithm, std::to_string(s.queued),
-                    std::to_string(s.running), std::to_string(s.paused),
-                    std::to_string(s.done), std::to_string(s.stopped), std::to_string(s.failed),
+                    std::to_string(s.running), std::to_string(s.paused), std::to_string(s.done),
+                    std::to_string(s.stopped), std::to_string(s.failed),
                     std::to_string(s.cancelled),
                     std::to_string(s.episodes_stored) + "/" + std::to_string(s.episodes_total),
                     Num(pct, 1) + "%"});
@@ -281,6 +284,65 @@ std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
   return Table({"sweep", "name", "algorithm", "queued", "running", "paused", "done", "stopped",
                 "failed", "cancelled", "episodes", "progress"},
                rows);
+}
+
+namespace {
+
+// Rows as a table, CSV or a JSON array of objects (numbers where a cell reads as one).
+std::string Rows(const std::vector<std::string>& header,
+                 const std::vector<std::vector<std::string>>& rows, const std::string& format) {
+  if (format == "table") return Table(header, rows);
+  if (format == "csv") {
+    std::string out;
+    for (size_t c = 0; c < header.size(); ++c) out += (c ? "," : "") + CsvField(header[c]);
+    out += "\n";
+    for (const auto& row : rows) {
+      for (size_t c = 0; c < row.size(); ++c) out += (c ? "," : "") + CsvField(row[c]);
+      out += "\n";
+    }
+    return out;
+  }
+  Json array = Json::array();
+  for (const auto& row : rows) {
+    Json o = Json::object();
+    for (size_t c = 0; c < header.size(); ++c) {
+      const auto number = ParseDouble(row[c]);
+      o[header[c]] = number ? Json(*number) : Json(row[c]);
+    }
+    array.push_back(std::move(o));
+  }
+  return array.dump(1) + "\n";
+}
+
+}  // namespace
+
+std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string& format) {
+  const std::vector<ConfigScore> configs = ScoreConfigurations(jobs);
+  const std::vector<double> best = BestSoFar(configs);
+  const std::vector<std::string> swept = SweptParameters(jobs);
+  std::vector<std::string> header = {"trial", "first_job"};
+  header.insert(header.end(), swept.begin(), swept.end());
+  header.insert(header.end(), {"seeds", "score", "best_so_far", "stopped"});
+  std::vector<std::vector<std::string>> rows;
+  for (size_t i = 0; i < configs.size(); ++i) {
+    const ConfigScore& c = configs[i];
+    std::vector<std::string> row = {std::to_string(i + 1), std::to_string(c.first_job)};
+    for (const std::string& k : swept) row.push_back(ParamText(c.params_json, k));
+    row.insert(row.end(), {std::to_string(c.seeds), Num(c.score, 1), Num(best[i], 1),
+                           c.stopped ? "yes" : "no"});
+    rows.push_back(std::move(row));
+  }
+  return Rows(header, rows, format);
+}
+
+std::string FormatImportance(const std::vector<JobResult>& jobs, const std::string& format) {
+  const std::vector<ConfigScore> configs = ScoreConfigurations(jobs);
+  std::vector<std::vector<std::string>> rows;
+  for (const Importance& i : ParameterImportance(configs, SweptParameters(jobs))) {
+    rows.push_back({i.parameter, Num(i.eta_squared, 3), std::to_string(i.groups),
+                    std::to_string(configs.size())});
+  }
+  return Rows({"parameter", "eta_squared", "groups", "configurations"}, rows, format);
 }
 
 }  // namespace mcsweep

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "common/status.h"
 #include "common/records.h"
+#include "common/status.h"
 
 namespace mcsweep {
 
@@ -18,6 +18,11 @@ namespace mcsweep {
 std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format);
 
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps);
+// A search's history (client/report/search.h): one row per configuration in the order it was
+// tried, its swept parameters, its score and the best so far; table, csv or json.
+std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string& format);
+// Each swept parameter's importance (eta^2 of its marginal), most important first.
+std::string FormatImportance(const std::vector<JobResult>& jobs, const std::string& format);
 
 // Sorts `jobs` by `key` (see ResultsOptions::sort); scores sort best first unless ":asc" is
 // given, everything else ascending unless ":desc"; jobs without a value go last. InvalidArgument

@@ -25,8 +25,8 @@ struct Rollout {
 };
 
 StatusOr<double> ParseAction(bool discrete, std::string_view field, size_t index) {
-  const std::string which = "--actions: action " + std::to_string(index + 1) + " is '" +
-                            std::string(field) + "'; ";
+  const std::string which =
+      "--actions: action " + std::to_string(index + 1) + " is '" + std::string(field) + "'; ";
   if (discrete) {
     const auto a = ParseInt(field);
     if (!a || *a < 0 || *a >= MountainCar::kNumActions) {
@@ -47,8 +47,8 @@ StatusOr<Rollout> CheckOptions(const RolloutOptions& options) {
   Rollout r;
   r.discrete = options.env == MountainCar::kName;
   if (!r.discrete && options.env != MountainCarContinuous::kName) {
-    return Status::InvalidArgument("--env: unknown environment '" + options.env +
-                                   "'; expected " + std::string(MountainCar::kName) + " or " +
+    return Status::InvalidArgument("--env: unknown environment '" + options.env + "'; expected " +
+                                   std::string(MountainCar::kName) + " or " +
                                    std::string(MountainCarContinuous::kName));
   }
   const auto position = ParseDouble(options.position);

@@ -98,8 +98,8 @@ int Summarise(Store& store, int64_t sweep_id, const RunOptions& options, double 
   err << fmt::format(
       "sweep {}: {} jobs done, {}{} failed, {} episodes stored in {:.1f} s; "
       "database {}{}\n",
-      sweep_id, c.done, c.stopped > 0 ? fmt::format("{} stopped early, ", c.stopped) : "",
-      c.failed, c.episodes_stored, seconds, options.db,
+      sweep_id, c.done, c.stopped > 0 ? fmt::format("{} stopped early, ", c.stopped) : "", c.failed,
+      c.episodes_stored, seconds, options.db,
       interrupted ? " (interrupted: run the same command again to resume)" : "");
   if (interrupted) return 1;
   return c.failed > 0 ? 1 : 0;

@@ -65,8 +65,8 @@ StatusOr<TrainRun> CheckOptions(const TrainOptions& options) {
   run.params = std::move(params).value();
   const auto seed = ParseInt(options.seed);
   if (!seed || *seed < 0) {
-    return Status::InvalidArgument("--seed: expected a non-negative integer, got '" +
-                                   options.seed + "'");
+    return Status::InvalidArgument("--seed: expected a non-negative integer, got '" + options.seed +
+                                   "'");
   }
   run.seed = static_cast<uint64_t>(*seed);
   return run;

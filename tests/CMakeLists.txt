@@ -49,6 +49,7 @@ if(MCSWEEP_BUILD_TESTS)
     LIBS mcsweep::client)
   mcsweep_test(report_test
     client/report/report_test.cc
+    client/report/search_test.cc
     client/report/stats_test.cc
     client/report/svg_plot_test.cc
     LIBS mcsweep::report)

@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 
+#include "client/report/search.h"
 #include "client/report/stats.h"
 #include "client/report/svg_plot.h"
 #include "common/params.h"
@@ -501,6 +502,55 @@ Status LoadRuns(const EpisodeReader& read, const ReportOptions& options, size_t 
   return Status::Ok();
 }
 
+// A search's optimisation history and its parameters' importance (client/report/search.h), for
+// sweeps of at least 5 configurations.
+std::string SearchSection(const ReportData& data, const Layout& layout) {
+  // The summary table's final scores, in the order the configurations were tried.
+  std::vector<ConfigScore> configs;
+  for (const Config& c : layout.configs) {
+    if (c.summaries.empty() || !std::isfinite(c.final_score.mean)) continue;
+    ConfigScore s{c.params_json, INT64_MAX, c.final_score.mean,
+                  static_cast<int>(c.summaries.size()), false};
+    for (const JobResult* j : c.jobs) {
+      s.first_job = std::min(s.first_job, j->job_id);
+      s.stopped = s.stopped || j->status == "stopped";
+    }
+    configs.push_back(std::move(s));
+  }
+  std::stable_sort(configs.begin(), configs.end(), [](const ConfigScore& a, const ConfigScore& b) {
+    return a.first_job < b.first_job;
+  });
+  if (configs.size() < 5 || layout.swept.empty()) return "";
+  const std::vector<double> best = BestSoFar(configs);
+  Plot plot("Score of each configuration in the order tried, and the best so far", "configuration",
+            "score");
+  std::vector<double> x;
+  for (size_t i = 0; i < configs.size(); ++i) {
+    x.push_back(static_cast<double>(i + 1));
+    plot.AddPoint(x.back(), configs[i].score, 0, PaletteColor(configs[i].stopped ? 1 : 0), "", 0,
+                  "configuration " + std::to_string(i + 1) + " (job " +
+                      std::to_string(configs[i].first_job) + "): " + Plain(configs[i].score, 1) +
+                      (configs[i].stopped ? ", stopped early" : ""));
+  }
+  plot.AddLine(x, best, PaletteColor(0), 2.0, 1.0, "best so far");
+  std::string html =
+      "<h2>Search</h2>\n" + plot.Svg() +
+      "<p class=\"note\">A configuration's score: its final score in the summary "
+      "table" +
+      std::string(data.sweep.stopped > 0 ? " (orange: stopped early, scored where it stopped)"
+                                         : "") +
+      ". Importance: the share of the scores' variance between groups of "
+      "configurations with the same value of the parameter (eta squared; numeric "
+      "values in equal-count bins), each parameter on its own.</p>\n"
+      "<table>\n<tr><th class=\"l\">parameter</th><th>importance</th>"
+      "<th>groups</th></tr>\n";
+  for (const Importance& i : ParameterImportance(configs, layout.swept)) {
+    html += "<tr><td class=\"l\">" + EscapeXml(i.parameter) + "</td><td>" +
+            Fixed(i.eta_squared, 3) + "</td><td>" + std::to_string(i.groups) + "</td></tr>\n";
+  }
+  return html + "</table>\n";
+}
+
 std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   Layout layout(data, options);
   std::set<const Config*> drawn;
@@ -513,6 +563,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   html += SummaryTable(layout, options.window);
   if (!layout.swept.empty()) html += "<h2>Sensitivity</h2>\n";
   for (const std::string& k : layout.swept) html += SensitivityPlot(layout, k, options);
+  html += SearchSection(data, layout);
   html += "<p style=\"color:#777;font-size:12px\">Made by mcsweep report.</p>\n</body></html>\n";
   return html;
 }

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "common/status.h"
 #include "common/records.h"
+#include "common/status.h"
 
 namespace mcsweep {
 

@@ -44,6 +44,11 @@ ReportData Sweep(const std::vector<std::pair<std::string, double>>& params, int 
   return data;
 }
 
+// The page without its closing search section (history and importance, tested on their own).
+std::string WithoutSearch(const std::string& html) {
+  return html.substr(0, html.find("<h2>Search</h2>"));
+}
+
 TEST(BuildReportTest, DrawsOnlyTheBestConfigurationsAndListsAllInTheSummary) {
   std::vector<std::pair<std::string, double>> params;
   for (int k = 1; k <= 15; ++k) {
@@ -53,7 +58,7 @@ TEST(BuildReportTest, DrawsOnlyTheBestConfigurationsAndListsAllInTheSummary) {
   }
   ReportOptions options;
   options.max_curves = 10;
-  const std::string html = BuildReport(Sweep(params, 20), options);
+  const std::string html = WithoutSearch(BuildReport(Sweep(params, 20), options));
   EXPECT_NE(html.find("the 10 best of 15 configurations"), std::string::npos);
   // The legend names the ten drawn: alpha 0.01 to 0.10, the best of them 0.02.
   EXPECT_EQ(Count(html, "class=\"legend\""), 10u);
@@ -82,7 +87,7 @@ TEST(BuildReportTest, DrawsOnlyTheBestConfigurationsAndListsAllInTheSummary) {
 
   // With room for all, all are drawn and nothing is said.
   options.max_curves = 15;
-  const std::string all = BuildReport(Sweep(params, 20), options);
+  const std::string all = WithoutSearch(BuildReport(Sweep(params, 20), options));
   EXPECT_EQ(all.find("best of"), std::string::npos);
   EXPECT_EQ(Count(all, "class=\"legend\""), 15u);
 }
@@ -94,7 +99,7 @@ TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
       grid.push_back({std::string("{\"alpha\":") + alpha + ",\"gamma\":" + gamma + "}", -100});
     }
   }
-  const std::string faceted = BuildReport(Sweep(grid, 5), ReportOptions{});
+  const std::string faceted = WithoutSearch(BuildReport(Sweep(grid, 5), ReportOptions{}));
   EXPECT_NE(faceted.find("Total reward per episode, alpha = 0.1<"), std::string::npos);
   EXPECT_NE(faceted.find("Total reward per episode, alpha = 0.9<"), std::string::npos);
   EXPECT_EQ(Count(faceted, "Total reward per episode"), 3u);
@@ -142,6 +147,29 @@ TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
   EXPECT_NE(one.find("the 10 best of 30"), std::string::npos);
   EXPECT_EQ(Count(one.substr(0, one.find("<h2>Summary")), "class=\"legend\""), 10u);
   EXPECT_NE(one.find(">alpha = 0.1, gamma = 0.9</text>"), std::string::npos);  // the best
+}
+
+TEST(BuildReportTest, ASearchOfFiveOrMoreConfigurationsShowsItsHistoryAndImportance) {
+  // Scores -50, -10, -30, -5, -40 in the order tried: the best so far -50, -10, -10, -5, -5.
+  const std::vector<std::pair<std::string, double>> tried = {{"{\"alpha\":0.1,\"bins\":10}", -50},
+                                                             {"{\"alpha\":0.5,\"bins\":10}", -10},
+                                                             {"{\"alpha\":0.2,\"bins\":20}", -30},
+                                                             {"{\"alpha\":0.6,\"bins\":20}", -5},
+                                                             {"{\"alpha\":0.3,\"bins\":30}", -40}};
+  const std::string html = BuildReport(Sweep(tried, 10), ReportOptions{});
+  const size_t search = html.find("<h2>Search</h2>");
+  ASSERT_NE(search, std::string::npos);
+  const std::string section = html.substr(search);
+  EXPECT_NE(section.find("<title>configuration 4 (job 4): -5.0</title>"), std::string::npos);
+  EXPECT_EQ(Count(section, "<circle"), 5u);
+  EXPECT_NE(section.find(">best so far</text>"), std::string::npos);
+  // alpha orders the scores (0.1 < 0.2 < 0.3 < 0.5 < 0.6 give -50 -30 -40 -10 -5) better than
+  // bins; both are listed, most important first.
+  EXPECT_LT(section.find("<td class=\"l\">alpha</td>"), section.find("<td class=\"l\">bins</td>"));
+  // Four configurations are not a search.
+  const std::string small =
+      BuildReport(Sweep({tried.begin(), tried.begin() + 4}, 10), ReportOptions{});
+  EXPECT_EQ(small.find("<h2>Search</h2>"), std::string::npos);
 }
 
 TEST(BuildReportTest, AFailedJobWithoutEpisodesIsListedAndPlotsNothing) {

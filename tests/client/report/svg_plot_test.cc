@@ -76,8 +76,8 @@ Area PlotArea(const std::string& svg) {
   Area a;
   const size_t at = svg.find("<svg x=\"");
   if (at == std::string::npos) return a;
-  std::sscanf(svg.c_str() + at, "<svg x=\"%lf\" y=\"%lf\" width=\"%lf\" height=\"%lf\"", &a.x,
-              &a.y, &a.width, &a.height);
+  std::sscanf(svg.c_str() + at, "<svg x=\"%lf\" y=\"%lf\" width=\"%lf\" height=\"%lf\"", &a.x, &a.y,
+              &a.width, &a.height);
   return a;
 }
 
