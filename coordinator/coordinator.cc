@@ -312,7 +312,7 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
     if (!existing.ok()) return ReplyError(m, wire::Error::INTERNAL, existing.status().message());
     if (*existing != 0) {
       reply.mutable_submit_reply()->set_sweep_id(*existing);
-      reply.mutable_submit_reply()->set_jobs(static_cast<int64_t>(jobs->size()));
+      reply.mutable_submit_reply()->set_jobs(spec->JobCount());
       reply.mutable_submit_reply()->set_existing(true);
       return Reply(m, reply);
     }
@@ -332,7 +332,7 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
   spdlog::info("sweep {} '{}': {} jobs queued{}", *id, spec->name, jobs->size(),
                spec->scheduler ? ", scheduler " + SchedulerKindName(spec->scheduler->kind) : "");
   reply.mutable_submit_reply()->set_sweep_id(*id);
-  reply.mutable_submit_reply()->set_jobs(static_cast<int64_t>(jobs->size()));
+  reply.mutable_submit_reply()->set_jobs(spec->JobCount());  // a search's later batches too
   Reply(m, reply);
 }
 
