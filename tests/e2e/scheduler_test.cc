@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <functional>
+
 #include "tests/e2e/e2e_util.h"
 
 namespace mcsweep {
@@ -70,6 +72,40 @@ class SchedulerE2eTest : public test::E2eTest {
     EXPECT_EQ(run.exit_code, 0) << run.err;
     return db;
   }
+
+  // `spec` through a coordinator process and one worker into `db`; the coordinator is killed with
+  // SIGKILL once `mid_way` holds of the database (polled, for at most 60 s) and restarted on the
+  // same database and endpoint, and the sweep is run to its end.
+  void KillTheCoordinatorMidWay(const std::string& spec, const std::string& db,
+                                const std::function<bool(Store&)>& mid_way) {
+    const std::vector<std::string> fast = {"--heartbeat-ms", "200", "--liveness", "3"};
+    auto coordinator = StartCoordinator(db, fast);
+    ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
+    const std::string endpoint = endpoint_;
+    auto worker = StartWorker("w1", {"--heartbeat-ms", "200"});
+    const std::string file = WriteFile(dir_, "killed.yaml", spec);
+    ASSERT_EQ(test::RunMcsweep({"submit", file, "--coordinator", endpoint}).exit_code, 0);
+    bool reached = false;
+    for (const auto deadline = std::chrono::steady_clock::now() + 60s;
+         !reached && std::chrono::steady_clock::now() < deadline;
+         std::this_thread::sleep_for(5ms)) {
+      auto store = Store::Open(db, true);
+      reached = store.ok() && mid_way(**store);
+    }
+    ASSERT_TRUE(reached) << coordinator->err();
+    coordinator->Signal(SIGKILL);
+    ASSERT_EQ(coordinator->Wait(5s), -1);
+    {
+      auto store = Store::Open(db, true);
+      const SweepCounts c = (*(*store)->Counts(1))[0];
+      ASSERT_GT(c.queued + c.running + c.paused + c.to_propose, 0)
+          << "the sweep ended before the kill";
+    }
+    auto restarted = StartCoordinator(db, fast, endpoint);
+    ASSERT_EQ(endpoint_, endpoint) << restarted->err();
+    ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << restarted->err();
+  }
+
   int runs_ = 0;
 };
 
@@ -121,35 +157,11 @@ TEST_F(SchedulerE2eTest, ACoordinatorKilledMidSweepStopsTheSameJobsAfterItsResta
   const std::string clean = Run(spec, 2);
 
   const std::string db = (dir_.path() / "killed.db").string();
-  const std::vector<std::string> fast = {"--heartbeat-ms", "200", "--liveness", "3"};
-  auto coordinator = StartCoordinator(db, fast);
-  ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
-  const std::string endpoint = endpoint_;
-  auto worker = StartWorker("w1", {"--heartbeat-ms", "200"});
-  ASSERT_EQ(test::RunMcsweep({"submit", WriteFile(dir_, "k.yaml", spec), "--coordinator", endpoint})
-                .exit_code,
-            0);
-  // Until the first rung's decisions are stored, and no longer than 60 s.
-  bool stopped_some = false;
-  for (const auto deadline = std::chrono::steady_clock::now() + 60s;
-       !stopped_some && std::chrono::steady_clock::now() < deadline;
-       std::this_thread::sleep_for(10ms)) {
-    auto store = Store::Open(db, true);
-    if (!store.ok()) continue;
-    auto counts = (*store)->Counts(1);
-    stopped_some = counts.ok() && !counts->empty() && (*counts)[0].stopped > 0;
-  }
-  ASSERT_TRUE(stopped_some) << coordinator->err();
-  coordinator->Signal(SIGKILL);
-  ASSERT_EQ(coordinator->Wait(5s), -1);
-  {
-    auto store = Store::Open(db, true);
-    const SweepCounts c = (*(*store)->Counts(1))[0];
-    ASSERT_GT(c.queued + c.running + c.paused, 0) << "the sweep ended before the kill";
-  }
-  auto restarted = StartCoordinator(db, fast, endpoint);
-  ASSERT_EQ(endpoint_, endpoint) << restarted->err();
-  ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << restarted->err();
+  // Once the first rung's decisions are stored.
+  ASSERT_NO_FATAL_FAILURE(KillTheCoordinatorMidWay(spec, db, [](Store& store) {
+    auto counts = store.Counts(1);
+    return counts.ok() && !counts->empty() && (*counts)[0].stopped > 0;
+  }));
   EXPECT_EQ(Decisions(db, 1), Decisions(clean, 1));
 }
 
@@ -212,33 +224,11 @@ TEST_F(SchedulerE2eTest, ATpeSearchKilledMidWayProposesTheSameAfterItsRestart) {
   const std::string clean = Run(spec, 2);
 
   const std::string db = (dir_.path() / "killed-tpe.db").string();
-  const std::vector<std::string> fast = {"--heartbeat-ms", "200", "--liveness", "3"};
-  auto coordinator = StartCoordinator(db, fast);
-  ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
-  const std::string endpoint = endpoint_;
-  auto worker = StartWorker("w1", {"--heartbeat-ms", "200"});
-  ASSERT_EQ(test::RunMcsweep({"submit", WriteFile(dir_, "t.yaml", spec), "--coordinator", endpoint})
-                .exit_code,
-            0);
-  bool second_batch = false;
-  for (const auto deadline = std::chrono::steady_clock::now() + 60s;
-       !second_batch && std::chrono::steady_clock::now() < deadline;
-       std::this_thread::sleep_for(5ms)) {
-    auto store = Store::Open(db, true);
-    if (!store.ok()) continue;
-    auto jobs = (*store)->SweepJobs(1);
-    second_batch = jobs.ok() && jobs->size() > 8;
-  }
-  ASSERT_TRUE(second_batch) << coordinator->err();
-  coordinator->Signal(SIGKILL);
-  ASSERT_EQ(coordinator->Wait(5s), -1);
-  {
-    auto store = Store::Open(db, true);
-    ASSERT_GT((*(*store)->Counts(1))[0].to_propose, 0) << "the search ended before the kill";
-  }
-  auto restarted = StartCoordinator(db, fast, endpoint);
-  ASSERT_EQ(endpoint_, endpoint) << restarted->err();
-  ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << restarted->err();
+  // Once the second batch was proposed.
+  ASSERT_NO_FATAL_FAILURE(KillTheCoordinatorMidWay(spec, db, [](Store& store) {
+    auto jobs = store.SweepJobs(1);
+    return jobs.ok() && jobs->size() > 8;
+  }));
   EXPECT_EQ(Proposals(db, 1), Proposals(clean, 1));
 }
 
