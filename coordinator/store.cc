@@ -499,7 +499,7 @@ Status Store::MarkFinished(int64_t job_id, const std::string& status, const std:
 
 Status Store::MarkPaused(int64_t job_id, int rung) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark paused"));
-  Stmt s(db_, "UPDATE jobs SET status = 'paused', worker = NULL, rung = ? WHERE id = ?");
+  Stmt s(db_, "UPDATE jobs SET status = 'paused', rung = ? WHERE id = ?");
   s.Int(1, rung);
   s.Int(2, job_id);
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark paused");
@@ -508,7 +508,7 @@ Status Store::MarkPaused(int64_t job_id, int rung) {
 Status Store::MarkStopped(int64_t job_id, int rung, const std::string& reason, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark stopped"));
   Stmt s(db_,
-         "UPDATE jobs SET status = 'stopped', worker = NULL, rung = ?, reason = ?, "
+         "UPDATE jobs SET status = 'stopped', rung = ?, reason = ?, "
          "finished_at = ? WHERE id = ?");
   s.Int(1, rung);
   s.Text(2, reason);

@@ -123,7 +123,8 @@ class Store {
   Status MarkQueued(int64_t job_id);
   Status MarkFinished(int64_t job_id, const std::string& status, const std::string& error,
                       double now);
-  // Paused by its scheduler at rung `rung` (1-based), its checkpoint kept.
+  // Paused by its scheduler at rung `rung` (1-based), its checkpoint kept. A paused or stopped
+  // job keeps the name of the worker that ran it last, as a done one does.
   Status MarkPaused(int64_t job_id, int rung);
   // Stopped by its scheduler at rung `rung`, for `reason`: final, its checkpoint dropped.
   Status MarkStopped(int64_t job_id, int rung, const std::string& reason, double now);

@@ -8,6 +8,7 @@
 #include <signal.h>
 
 #include <functional>
+#include <set>
 
 #include "tests/e2e/e2e_util.h"
 
@@ -136,6 +137,31 @@ INSTANTIATE_TEST_SUITE_P(
         Kind{"halving", "  type: successive_halving\n  min_episodes: 10\n  window: 10\n"},
         Kind{"hyperband", "  type: hyperband\n  min_episodes: 10\n  window: 10\n"}),
     [](const ::testing::TestParamInfo<Kind>& info) { return std::string(info.param.name); });
+
+// The service with two worker processes (one trainer each) against one embedded trainer.
+TEST_F(SchedulerE2eTest, TwoWorkerProcessesStopTheSameJobsAsOneTrainer) {
+  const std::string spec = Sweep("e2e-two-workers",
+                                 "  type: hyperband\n  min_episodes: 10\n"
+                                 "  window: 10\n");
+  const std::string one = Run(spec, 1);
+  const std::string db = (dir_.path() / "service.db").string();
+  auto coordinator = StartCoordinator(db, {"--heartbeat-ms", "200", "--liveness", "3"});
+  ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
+  auto w1 = StartWorker("w1", {"--heartbeat-ms", "200"});
+  auto w2 = StartWorker("w2", {"--heartbeat-ms", "200"});
+  ASSERT_TRUE(WaitForWorkers(2, 30s)) << coordinator->err();
+  ASSERT_EQ(
+      test::RunMcsweep({"submit", WriteFile(dir_, "two.yaml", spec), "--coordinator", endpoint_})
+          .exit_code,
+      0);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << coordinator->err();
+  EXPECT_EQ(Decisions(db, 1), Decisions(one, 1));
+  // Both workers ran some of it.
+  auto store = Store::Open(db, true);
+  std::set<std::string> workers;
+  for (const JobResult& j : *(*store)->Results(1)) workers.insert(j.worker);
+  EXPECT_EQ(workers.size(), 2u);
+}
 
 TEST_F(SchedulerE2eTest, AshaFinishesEverySweepAndKeepsItsEpisodesExact) {
   const std::string db =
