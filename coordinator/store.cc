@@ -654,12 +654,8 @@ StatusOr<std::vector<JobResult>> Store::Results(
     r.error = s.ColText(10);
     out.push_back(std::move(r));
   }
-  if (out.empty()) {
-    Stmt exists(db_, "SELECT 1 FROM sweeps WHERE id = ?");
-    exists.Int(1, sweep_id);
-    if (exists.Step() != SQLITE_ROW)
-      return Status::NotFound("no sweep " + std::to_string(sweep_id));
-  }
+  // No row: an unknown sweep, or every job filtered out by `where`.
+  if (out.empty()) MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
   return out;
 }
 
