@@ -432,17 +432,13 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
   int rung = 0;
   if (f.ok() && f.paused() && !f.stopped()) {
     const Scheduler* scheduler = SchedulerOf(job->def.sweep_id);
-    const std::vector<int64_t> none;
-    const std::vector<int64_t>& rungs =
-        scheduler != nullptr ? scheduler->Rungs(job->def.params_json) : none;
-    const auto it = std::find(rungs.begin(), rungs.end(), f.episodes());
-    if (it == rungs.end()) {
+    rung = scheduler != nullptr ? scheduler->RungOf(job->def.params_json, f.episodes()) : 0;
+    if (rung == 0) {
       return RejectClaim(
           m, f.job_id(),
           Status::InvalidArgument(fmt::format(
               "claims it paused after {} episodes; that is none of its rungs", f.episodes())));
     }
-    rung = static_cast<int>(it - rungs.begin()) + 1;
   }
   // Done means all its episodes, or fewer when it was told to stop.
   if (f.ok() && !f.stopped() && rung == 0 && f.episodes() != job->def.episodes) {

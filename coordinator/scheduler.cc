@@ -21,6 +21,12 @@ std::vector<int64_t> HalvingRungs(int64_t episodes, int64_t eta, int s) {
   return rungs;
 }
 
+// The 1-based index of `episodes` among `rungs`; 0 when it is none of them.
+int RungIndex(const std::vector<int64_t>& rungs, int64_t episodes) {
+  const auto it = std::find(rungs.begin(), rungs.end(), episodes);
+  return it == rungs.end() ? 0 : static_cast<int>(it - rungs.begin()) + 1;
+}
+
 // A 64-bit hash of `text` (FNV-1a, then SplitMix64's finaliser so its high bits are mixed too).
 uint64_t Hash(const std::string& text) {
   uint64_t h = 0xcbf29ce484222325ULL;
@@ -127,6 +133,10 @@ int64_t Scheduler::NextPause(const std::string& params_json, int64_t done) const
   return 0;
 }
 
+int Scheduler::RungOf(const std::string& params_json, int64_t episodes) const {
+  return RungIndex(Rungs(params_json), episodes);
+}
+
 std::string Scheduler::GroupKey(const Member& m) const {
   return spec_.per_job ? m.params_json + "\n#" + std::to_string(m.job_id) : m.params_json;
 }
@@ -188,8 +198,7 @@ std::vector<Scheduler::Decision> Scheduler::Decide(const std::vector<Member>& me
       if (!missing && n > 0) g->value = sum / n;
       at_rung.push_back(*g);
     }
-    const auto it = std::find(rungs.begin(), rungs.end(), rung);
-    DecideRung(at_rung, rung, static_cast<int>(it - rungs.begin()) + 1, &out);
+    DecideRung(at_rung, rung, RungIndex(rungs, rung), &out);
   }
   return out;
 }

@@ -46,6 +46,8 @@ class Scheduler {
   // Where a job of this configuration that has `done` episodes pauses next: the first rung above
   // `done`, or 0 when it runs to the end.
   int64_t NextPause(const std::string& params_json, int64_t done) const;
+  // Which of the configuration's rungs (1-based) comes after `episodes`; 0 when none does.
+  int RungOf(const std::string& params_json, int64_t episodes) const;
 
   struct Member {
     enum class State { kActive, kPaused, kFinal };

@@ -72,6 +72,8 @@ TEST(SchedulerTest, HalvingRungsAreEpisodesOverPowersOfEtaFromMinEpisodesOn) {
   EXPECT_EQ(s.NextPause(Config(0), 1), 4);
   EXPECT_EQ(s.NextPause(Config(0), 10), 16);  // resumed mid-rung: the same next rung
   EXPECT_EQ(s.NextPause(Config(0), 16), 0);   // then to the end
+  EXPECT_EQ(s.RungOf(Config(0), 4), 2);
+  EXPECT_EQ(s.RungOf(Config(0), 5), 0);  // no rung
 }
 
 TEST(SchedulerTest, MedianRungsStartAfterTheGracePeriodAndRepeatEveryInterval) {
