@@ -28,6 +28,15 @@ PeerRole SenderRole(wire::Envelope::BodyCase body) {
   }
 }
 
+// A job's score from its episodes before `episode`: its last greedy evaluation (`eval`), or the
+// mean reward of the `window` episodes before; nullopt when there is none. What a scheduler
+// ranks at a rung, and what a TPE search learns from.
+StatusOr<std::optional<double>> ScoreBefore(Store& store, int64_t job_id, int64_t episode,
+                                            bool eval, int64_t window) {
+  return eval ? store.LastEvaluation(job_id, episode)
+              : store.MeanReward(job_id, std::max<int64_t>(0, episode - window), episode);
+}
+
 }  // namespace
 
 double WallClock() {
@@ -547,10 +556,8 @@ void Coordinator::ProposeBatches() {
     if (!plan.search || sweep->status != "active") continue;
     const SweepSpec& spec = *plan.search;
     // Every batch is proposed from the scores of all before it: once every job has ended.
-    const bool ended = std::all_of(stored->begin(), stored->end(), [](const SweepJob& j) {
-      return j.status == "done" || j.status == "stopped" || j.status == "failed" ||
-             j.status == "cancelled";
-    });
+    const bool ended = std::all_of(stored->begin(), stored->end(),
+                                   [](const SweepJob& j) { return IsFinalStatus(j.status); });
     const int64_t seeds = static_cast<int64_t>(spec.seeds.size());
     const int64_t configs = static_cast<int64_t>(stored->size()) / seeds;
     if (!ended || configs >= spec.count) continue;
@@ -571,10 +578,7 @@ void Coordinator::ProposeBatches() {
         }
       }
       if (j.status == "failed" || j.status == "cancelled" || j.episodes == 0) continue;
-      auto value = spec.tpe_eval
-                       ? store_.LastEvaluation(j.id, j.episodes)
-                       : store_.MeanReward(j.id, std::max<int64_t>(0, j.episodes - spec.tpe_window),
-                                           j.episodes);
+      auto value = ScoreBefore(store_, j.id, j.episodes, spec.tpe_eval, spec.tpe_window);
       if (!value.ok()) {
         unreadable = true;
         break;
@@ -617,18 +621,16 @@ void Coordinator::ProposeBatches() {
   }
 }
 
-std::optional<double> Coordinator::Metric(const Scheduler& scheduler, int64_t job_id,
-                                          int64_t episode) {
+StatusOr<std::optional<double>> Coordinator::Metric(const Scheduler& scheduler, int64_t job_id,
+                                                    int64_t episode) {
   const auto key = std::make_pair(job_id, episode);
   if (const auto it = metrics_.find(key); it != metrics_.end()) return it->second;
   const SchedulerSpec& spec = scheduler.spec();
-  auto value =
-      spec.metric == SchedulerSpec::Metric::kEval
-          ? store_.LastEvaluation(job_id, episode)
-          : store_.MeanReward(job_id, std::max<int64_t>(0, episode - spec.window), episode);
+  auto value = ScoreBefore(store_, job_id, episode, spec.metric == SchedulerSpec::Metric::kEval,
+                           spec.window);
   if (!value.ok()) {
     spdlog::warn("job {}: reading its metric failed ({})", job_id, value.status().message());
-    return std::nullopt;  // not cached: read again at the next decision
+    return value.status();  // not cached: read again at the next decision
   }
   // The episodes before a rung never change once stored: the value holds for good.
   metrics_[key] = *value;
@@ -673,11 +675,9 @@ void Coordinator::Schedule() {
       m.episodes = j.episodes;
       if (j.status == "paused") {
         m.state = Scheduler::Member::State::kPaused;
-      } else if (j.status == "done" || j.status == "stopped") {
+      } else if (IsFinalStatus(j.status)) {
         m.state = Scheduler::Member::State::kFinal;
-      } else if (j.status == "failed" || j.status == "cancelled") {
-        m.state = Scheduler::Member::State::kFinal;
-        m.failed = true;
+        m.failed = j.status == "failed" || j.status == "cancelled";  // without a result
       }
       members.push_back(std::move(m));
     }
@@ -692,11 +692,9 @@ void Coordinator::Schedule() {
       continue;
     }
     const auto decisions = scheduler->Decide(members, [&](int64_t job, int64_t episode) {
-      const auto key = std::make_pair(job, episode);
-      const bool known = metrics_.count(key) > 0;
-      std::optional<double> v = Metric(*scheduler, job, episode);
-      if (!known && metrics_.count(key) == 0) unreadable = true;
-      return v;
+      auto v = Metric(*scheduler, job, episode);
+      if (!v.ok()) unreadable = true;
+      return v.ok() ? *v : std::nullopt;
     });
     if (unreadable) {  // a decision on a value that could not be read waits
       to_schedule_.insert(sweep_id);

@@ -37,6 +37,10 @@ bool IsFinal(JobState state) {
          state == JobState::kStopped;
 }
 
+bool IsFinalStatus(std::string_view stored) {
+  return stored == "done" || stored == "failed" || stored == "cancelled" || stored == "stopped";
+}
+
 namespace {
 
 Job FromRecord(const JobRecord& r) {

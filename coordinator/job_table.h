@@ -61,6 +61,8 @@ std::string_view StoredStatus(JobState state);
 // The state's own name: "queued", "running", "finishing", ...
 std::string_view JobStateName(JobState state);
 bool IsFinal(JobState state);
+// Whether `jobs.status` spells a final state: done, failed, cancelled or stopped.
+bool IsFinalStatus(std::string_view stored);
 
 struct Job {
   JobDefinition def;
