@@ -32,10 +32,7 @@ std::string_view JobStateName(JobState state) {
   return state == JobState::kFinishing ? "finishing" : StoredStatus(state);
 }
 
-bool IsFinal(JobState state) {
-  return state == JobState::kDone || state == JobState::kFailed || state == JobState::kCancelled ||
-         state == JobState::kStopped;
-}
+bool IsFinal(JobState state) { return IsFinalStatus(StoredStatus(state)); }
 
 bool IsFinalStatus(std::string_view stored) {
   return stored == "done" || stored == "failed" || stored == "cancelled" || stored == "stopped";
