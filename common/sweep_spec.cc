@@ -241,17 +241,22 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
                    "startup, window");
       }
     }
-    const std::pair<const char*, int64_t*> ints[] = {{"batch", &spec->tpe_batch},
-                                                     {"startup", &spec->tpe_startup},
-                                                     {"candidates", &spec->tpe_candidates},
-                                                     {"window", &spec->tpe_window}};
-    for (const auto& [key, out] : ints) {
-      if (!t[key]) continue;
-      auto v = IntFromNode(t[key], file, std::string("tpe.") + key,
-                           key == std::string("startup") ? 0 : 1,
-                           key == std::string("window") ? 100000000 : 10000);
+    // A batch is proposed in the coordinator's thread, in time batch x candidates x the
+    // configurations so far: both bounded so no proposal holds it up for long.
+    struct Key {
+      const char* name;
+      int64_t* out;
+      int64_t lo, hi;
+    };
+    const Key ints[] = {{"batch", &spec->tpe_batch, 1, 1000},
+                        {"startup", &spec->tpe_startup, 0, 10000},
+                        {"candidates", &spec->tpe_candidates, 1, 1000},
+                        {"window", &spec->tpe_window, 1, 100000000}};
+    for (const Key& k : ints) {
+      if (!t[k.name]) continue;
+      auto v = IntFromNode(t[k.name], file, std::string("tpe.") + k.name, k.lo, k.hi);
       if (!v.ok()) return v.status();
-      *out = *v;
+      *k.out = *v;
     }
     if (const YAML::Node b = t["multivariate"]) {
       if (!b.IsScalar() || (b.Scalar() != "true" && b.Scalar() != "false")) {
@@ -457,6 +462,14 @@ Status ParseScheduler(const YAML::Node& node, const std::string& file,
     s.grace_episodes = s.interval = std::max<int64_t>(1, episodes / 10);
     MCSWEEP_RETURN_IF_ERROR(integer("grace_episodes", 1, episodes - 1, &s.grace_episodes));
     MCSWEEP_RETURN_IF_ERROR(integer("interval", 1, episodes, &s.interval));
+    // Every job pauses at every rung (and the coordinator keeps the list): a bounded number.
+    const int64_t rungs = (episodes - 1 - s.grace_episodes) / s.interval + 1;
+    if (rungs > kMaxSchedulerRungs) {
+      return Bad(file, node, "scheduler",
+                 fmt::format("{} rungs (from grace_episodes {} every interval {} up to {} "
+                             "episodes); at most {}: take a larger interval",
+                             rungs, s.grace_episodes, s.interval, episodes, kMaxSchedulerRungs));
+    }
     MCSWEEP_RETURN_IF_ERROR(integer("min_peers", 1, 1000000, &s.min_peers));
   } else {
     MCSWEEP_RETURN_IF_ERROR(integer("eta", 2, 100, &s.eta));

@@ -60,6 +60,9 @@ struct SchedulerSpec {
   bool per_job = false;
 };
 
+// The most rungs a median scheduler may have (halving's are logarithmic in the episodes).
+inline constexpr int64_t kMaxSchedulerRungs = 1000;
+
 // The scheduler's name as a sweep file spells it ("successive_halving").
 std::string SchedulerKindName(SchedulerSpec::Kind kind);
 
@@ -85,8 +88,8 @@ struct SweepSpec {
   std::string algorithm;
   Method method = Method::kGrid;
   std::vector<uint64_t> seeds = {0};
-  int64_t count = 0;             // random search: configurations to sample
-  uint64_t sampler_seed = 0;     // random search
+  int64_t count = 0;                                      // random search: configurations to sample
+  uint64_t sampler_seed = 0;                              // random search
   std::vector<std::pair<std::string, ParamValue>> fixed;  // includes episodes / max_steps
   std::vector<Axis> axes;
   std::vector<Distribution> distributions;

@@ -255,6 +255,13 @@ TEST(SweepSpecTest, ABadSchedulerNamesItsLineAndKey) {
             "s.yaml:5: scheduler: needs the same episodes in every job; episodes is swept here");
   EXPECT_EQ(Error(head + "scheduler: asha\n"),
             "s.yaml:4: scheduler: expected a mapping with a type");
+  // Worst case: a pause at every episode of a long run.
+  EXPECT_EQ(Error("name: x\nalgorithm: qlearning\nepisodes: 100000000\nscheduler: {type: median, "
+                  "grace_episodes: 1, interval: 1}\n"),
+            "s.yaml:4: scheduler: 99999999 rungs (from grace_episodes 1 every interval 1 up to "
+            "100000000 episodes); at most 1000: take a larger interval");
+  EXPECT_TRUE(Expand(head + "scheduler: {type: median, grace_episodes: 1, interval: 1}\n").ok())
+      << "99 rungs";
 }
 
 TEST(SweepSpecTest, ATpeSearchExpandsItsFirstBatchAndPlansTheRest) {
@@ -300,7 +307,9 @@ TEST(SweepSpecTest, BadTpeSettingsNameTheirLineAndKey) {
             "s.yaml: count: missing (method: tpe)");
   EXPECT_EQ(Error(head + "tpe: {batch: 2}\n"), "s.yaml:3: tpe: only with method: tpe");
   EXPECT_EQ(Error(head + "method: tpe\ncount: 4\ntpe: {batch: 0}\n"),
-            "s.yaml:5: tpe.batch: expected an integer in [1, 10000], got '0'");
+            "s.yaml:5: tpe.batch: expected an integer in [1, 1000], got '0'");
+  EXPECT_EQ(Error(head + "method: tpe\ncount: 4\ntpe: {candidates: 1000000}\n"),
+            "s.yaml:5: tpe.candidates: expected an integer in [1, 1000], got '1000000'");
   EXPECT_EQ(Error(head + "method: tpe\ncount: 4\ntpe: {gamma: 0.1}\n"),
             "s.yaml:5: tpe.gamma: unknown key; expected one of batch, candidates, metric, "
             "multivariate, startup, window");
