@@ -82,9 +82,8 @@ A2c::A2c(const A2cConfig& config, uint64_t seed)
 
 void A2c::LoadState(const CarState& s, int col, Matrix* m) const {
   if (config_.scale_inputs) {
-    // Position and velocity mapped onto about [-1, 1] from their known bounds.
-    (*m)(0, col) = static_cast<float>((s.position + 0.3) / 0.9);
-    (*m)(1, col) = static_cast<float>(s.velocity / MountainCarBounds::kMaxSpeed);
+    (*m)(0, col) = static_cast<float>(ScaledPosition(s.position));
+    (*m)(1, col) = static_cast<float>(ScaledVelocity(s.velocity));
   } else {
     (*m)(0, col) = static_cast<float>(s.position);
     (*m)(1, col) = static_cast<float>(s.velocity);

@@ -46,7 +46,18 @@ const ParamBinding<DqnConfig>& DqnParams() {
         .Choice("loss", &C::huber, {{"mse", false}, {"huber", true}}, "TD-error loss")
         .Int("train_every", &C::train_every, 1, 1000000, "env steps between gradient steps")
         .Int("learning_starts", &C::learning_starts, 0, 100000000,
-             "env steps before the first gradient step");
+             "env steps before the first gradient step")
+        .Int("gradient_steps", &C::gradient_steps, 1, 10000,
+             "gradient steps at each training point")
+        .Int("exploration_steps", &C::exploration_steps, 0, 100000000,
+             "> 0: epsilon falls linearly to epsilon_min over this many env steps "
+             "(instead of epsilon_decay per episode)")
+        .Real("max_grad_norm", &C::max_grad_norm, Interval::Closed(0, 1e6),
+              "> 0: clip the gradient's L2 norm to this")
+        .Bool("scale_inputs", &C::scale_inputs,
+              "feed the network position and velocity scaled to [-1, 1]")
+        .Choice("lr_schedule", &C::lr_linear, {{"constant", false}, {"linear", true}},
+                "linear: lr falls towards 0 over the run's episodes");
     AddEpsilonParams(b);
     b.Include(&C::eval, EvaluationBinding())
         .Declare(IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"))
@@ -56,7 +67,11 @@ const ParamBinding<DqnConfig>& DqnParams() {
   return binding;
 }
 
-DqnConfig DqnConfig::FromParams(const ParamSet& params) { return DqnParams().Read(params); }
+DqnConfig DqnConfig::FromParams(const ParamSet& params) {
+  DqnConfig c = DqnParams().Read(params);
+  c.episodes = params.Int(std::string(kEpisodesParam));
+  return c;
+}
 
 Dqn::Dqn(const DqnConfig& config, uint64_t seed)
     : config_(config),
@@ -83,10 +98,33 @@ Dqn::Dqn(const DqnConfig& config, uint64_t seed)
 
 void Dqn::SyncTarget() { target_->params() = q_.params(); }
 
+void Dqn::Observe(const CarState& s, float out[2]) const {
+  out[0] = static_cast<float>(config_.scale_inputs ? ScaledPosition(s.position) : s.position);
+  out[1] = static_cast<float>(config_.scale_inputs ? ScaledVelocity(s.velocity) : s.velocity);
+}
+
 int Dqn::GreedyAction(const CarState& s) {
-  state1_(0, 0) = static_cast<float>(s.position);
-  state1_(1, 0) = static_cast<float>(s.velocity);
+  float in[2];
+  Observe(s, in);
+  state1_(0, 0) = in[0];
+  state1_(1, 0) = in[1];
   return ArgMax(q_.Forward(state1_).col(0));
+}
+
+double GradNormScale(const Eigen::Ref<const Mlp<float>::Vector>& g, double max_norm) {
+  // A sequential sum in double: the same bits whatever SIMD width Eigen would reduce with.
+  double sum = 0.0;
+  for (int64_t i = 0; i < g.size(); ++i) sum += static_cast<double>(g[i]) * g[i];
+  return std::min(1.0, max_norm / (std::sqrt(sum) + 1e-6));
+}
+
+const Mlp<float>::Vector& Dqn::ClippedGrads() {
+  const Mlp<float>::Vector& g = q_.grads();
+  if (config_.max_grad_norm <= 0) return g;
+  const double scale = GradNormScale(g, config_.max_grad_norm);
+  if (scale >= 1.0) return g;
+  clipped_ = g * static_cast<float>(scale);
+  return clipped_;
 }
 
 float Dqn::TrainStep() {
@@ -133,7 +171,7 @@ float Dqn::TrainStep() {
     }
   }
   q_.Backward(grad_);
-  adam_.Step(q_.params(), q_.grads());
+  adam_.Step(q_.params(), ClippedGrads());
   return loss * scale;
 }
 
@@ -141,6 +179,11 @@ EpisodeResult Dqn::TrainEpisode() {
   EpisodeResult result;
   result.episode = episode_++;
   result.epsilon = epsilon_;
+  if (config_.lr_linear) {
+    const double left = 1.0 - static_cast<double>(result.episode) /
+                                  static_cast<double>(std::max<int64_t>(1, config_.episodes));
+    adam_.set_lr(static_cast<float>(config_.lr * std::max(0.0, left)));
+  }
   env_.Reset(rng_);
   const int64_t warmup = std::max<int64_t>(config_.batch_size, config_.learning_starts);
   int64_t steps = 0;
@@ -150,14 +193,20 @@ EpisodeResult Dqn::TrainEpisode() {
     const int action = rng_.NextDouble() < epsilon_ ? static_cast<int>(rng_.UniformInt(kActions))
                                                     : GreedyAction(s);
     const StepResult step = env_.Step(action);
-    const float from[2] = {static_cast<float>(s.position), static_cast<float>(s.velocity)};
-    const float to[2] = {static_cast<float>(env_.state().position),
-                         static_cast<float>(env_.state().velocity)};
+    float from[2], to[2];
+    Observe(s, from);
+    Observe(env_.state(), to);
     replay_.Add(from, action, static_cast<float>(step.reward), to, step.terminated);
     ++env_steps_;
     if (replay_.size() >= config_.batch_size && env_steps_ >= warmup &&
         env_steps_ % config_.train_every == 0) {
-      TrainStep();
+      for (int g = 0; g < config_.gradient_steps; ++g) TrainStep();
+    }
+    if (config_.exploration_steps > 0) {
+      const double done =
+          static_cast<double>(env_steps_) / static_cast<double>(config_.exploration_steps);
+      epsilon_ = done >= 1.0 ? config_.epsilon_min
+                             : config_.epsilon + done * (config_.epsilon_min - config_.epsilon);
     }
     if (target_ != nullptr && env_steps_ % config_.target_update == 0) SyncTarget();
     result.total_reward += step.reward;
@@ -166,7 +215,9 @@ EpisodeResult Dqn::TrainEpisode() {
   }
   result.steps = steps;
   result.reached_goal = terminated;
-  epsilon_ = DecayEpsilon(epsilon_, config_.epsilon_decay, config_.epsilon_min);
+  if (config_.exploration_steps == 0) {
+    epsilon_ = DecayEpsilon(epsilon_, config_.epsilon_decay, config_.epsilon_min);
+  }
   if (config_.eval.DueAfter(result.episode)) {
     result.eval_reward = EvaluatePolicy<MountainCar>(
         [this](const CarState& s) { return GreedyAction(s); }, config_.eval.episodes, eval_rng_);

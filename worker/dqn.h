@@ -2,7 +2,10 @@
 // velocity) to the three actions' Q-values (2-24-48-3, ReLU), Adam, a replay memory sampled
 // uniformly into a batch trained on at every step once the memory holds a batch, targets from
 // the same network, epsilon decayed per episode. Beyond the paper, off by default: a target
-// network, double DQN, the Huber loss, other layer sizes, training every k steps, a warm-up.
+// network, double DQN, the Huber loss, other layer sizes, training every k steps, a warm-up, and
+// what Stable-Baselines3's DQN adds (the rl-baselines3-zoo's MountainCar-v0 setting uses them):
+// several gradient steps at each training point, epsilon falling linearly over env steps,
+// gradient-norm clipping; and inputs scaled to [-1, 1].
 //
 // Arithmetic is float, single-threaded; see trainer.h for the determinism contract.
 #ifndef MCSWEEP_WORKER_DQN_H_
@@ -36,6 +39,16 @@ struct DqnConfig {
   bool huber = false;
   int train_every = 1;
   int64_t learning_starts = 0;  // env steps before training; never before a batch is stored
+  int gradient_steps = 1;       // gradient steps at each training point
+  // > 0: epsilon falls linearly from `epsilon` to `epsilon_min` over this many env steps, then
+  // stays (SB3's exploration_fraction x total timesteps); epsilon_decay is then unused.
+  int64_t exploration_steps = 0;
+  double max_grad_norm = 0;     // > 0: the gradient's L2 norm clipped to this before Adam
+  bool scale_inputs = false;    // position and velocity scaled to [-1, 1] (ScaledPosition)
+  // The learning rate falls linearly from `lr` towards 0 over the run's `episodes` (SB3's
+  // linear schedules, by episode here), so the last episodes refine instead of churning.
+  bool lr_linear = false;
+  int64_t episodes = 5000;  // the run's length, for the schedule
   int64_t max_steps = 1000;
   EvaluationSchedule eval;
 
@@ -60,11 +73,22 @@ class Dqn : public Trainer {
   // The greedy action in `s`.
   int GreedyAction(const CarState& s);
 
+  // Epsilon for the next action.
+  double epsilon() const { return epsilon_; }
+  // The learning rate of the last episode's gradient steps.
+  double learning_rate() const { return adam_.lr(); }
+  // Gradient steps taken so far.
+  int64_t gradient_steps_taken() const { return adam_.steps(); }
+
   ReplayBuffer& replay() { return replay_; }
   Mlp<float>& network() { return q_; }
 
  private:
   void SyncTarget();
+  // The network's input for `s`: raw, or scaled with scale_inputs.
+  void Observe(const CarState& s, float out[2]) const;
+  // The gradient Adam applies: q_'s, or a copy clipped to max_grad_norm.
+  const Mlp<float>::Vector& ClippedGrads();
 
   DqnConfig config_;
   Rng rng_;
@@ -82,7 +106,12 @@ class Dqn : public Trainer {
   Matrix states_, next_states_, both_, grad_, next_q_, state1_;
   std::vector<int> actions_;
   std::vector<float> rewards_, dones_, targets_;
+  Mlp<float>::Vector clipped_;
 };
+
+// What max_grad_norm multiplies the gradient `g` by: as torch.nn.utils.clip_grad_norm_ (which
+// SB3 calls), max_norm / (|g| + 1e-6) when that is under 1, else 1.
+double GradNormScale(const Eigen::Ref<const Mlp<float>::Vector>& g, double max_norm);
 
 TrainerInfo DqnTrainerInfo();
 

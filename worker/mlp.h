@@ -95,6 +95,9 @@ class Adam {
             const Eigen::Ref<const Eigen::Matrix<T, Eigen::Dynamic, 1>>& grads);
 
   int64_t steps() const { return t_; }
+  T lr() const { return lr_; }
+  // The learning rate of the next steps (a schedule's); the moments are kept.
+  void set_lr(T lr) { lr_ = lr; }
 
   // The moments and step count into and out of a checkpoint (of the same number of parameters).
   void Save(CheckpointWriter& w) const;

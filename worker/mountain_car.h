@@ -39,6 +39,13 @@ struct MountainCarBounds {
   static constexpr double kResetHigh = -0.4;
 };
 
+// Position and velocity mapped onto [-1, 1] from their known bounds: the velocity's range is 26
+// times narrower than the position's, which unscaled inputs leave a network to learn.
+// (The centre -0.3 and half-width 0.9 written out: computed from the bounds, 0.6 + 1.2 rounds to
+// 1.7999999999999998 and every scaled input would move in its last bit.)
+inline double ScaledPosition(double position) { return (position + 0.3) / 0.9; }
+inline double ScaledVelocity(double velocity) { return velocity / MountainCarBounds::kMaxSpeed; }
+
 // Applies the clips and the left-wall rule shared by both variants, in Gymnasium's order.
 inline void IntegrateCar(CarState& s, double acceleration) {
   double velocity = s.velocity + acceleration;

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 namespace mcsweep {
 namespace {
 
@@ -28,6 +31,11 @@ TEST(DqnTest, DefaultsAreThePapersTableThree) {
   EXPECT_EQ(c.target_update, 0);
   EXPECT_FALSE(c.double_dqn);
   EXPECT_FALSE(c.huber);
+  EXPECT_EQ(c.gradient_steps, 1);
+  EXPECT_EQ(c.exploration_steps, 0);
+  EXPECT_EQ(c.max_grad_norm, 0);
+  EXPECT_FALSE(c.scale_inputs);
+  EXPECT_FALSE(c.lr_linear);
   EXPECT_EQ(params->Int("episodes"), 5000);
   EXPECT_EQ(c.max_steps, 1000);
   EXPECT_EQ(c.eval.every, 0);
@@ -90,6 +98,94 @@ TEST(DqnTest, TargetNetworkDoubleDqnAndHuberChangeTheRun) {
   a.TrainEpisode();
   b.TrainEpisode();
   EXPECT_NE(a.network().params(), b.network().params());
+}
+
+// SB3's schedule: epsilon falls linearly over env steps, not per episode, then stays at the floor.
+TEST(DqnTest, LinearExplorationFallsOverEnvSteps) {
+  DqnConfig c = Small();
+  c.epsilon = 1.0;
+  c.epsilon_min = 0.07;
+  c.exploration_steps = 1000;
+  Dqn dqn(c, 3);
+  int64_t steps = 0;
+  for (int i = 0; i < 3; ++i) {
+    steps += dqn.TrainEpisode().steps;
+    EXPECT_DOUBLE_EQ(dqn.epsilon(), 1.0 + static_cast<double>(steps) / 1000 * (0.07 - 1.0)) << i;
+  }
+  for (int i = 0; i < 3; ++i) dqn.TrainEpisode();
+  EXPECT_GE(steps, 200);
+  EXPECT_EQ(dqn.epsilon(), 0.07);  // past 1,000 steps
+}
+
+TEST(DqnTest, GradientStepsRunThatManyStepsAtEachTrainingPoint) {
+  for (const int k : {1, 3}) {
+    DqnConfig c = Small();
+    c.gradient_steps = k;
+    c.train_every = 4;
+    Dqn dqn(c, 5);
+    const EpisodeResult r = dqn.TrainEpisode();
+    ASSERT_EQ(r.steps, 200);
+    // Training points: the steps from 120 (a batch stored) to 200 that are multiples of 4.
+    EXPECT_EQ(dqn.gradient_steps_taken(), 21 * k) << k;
+  }
+}
+
+TEST(DqnTest, LinearLearningRateFallsOverTheRunsEpisodes) {
+  DqnConfig c = Small();
+  c.lr = 0.004;
+  c.lr_linear = true;
+  c.episodes = 4;
+  Dqn dqn(c, 2);
+  for (int e = 0; e < 4; ++e) {
+    dqn.TrainEpisode();
+    EXPECT_FLOAT_EQ(dqn.learning_rate(), 0.004 * (1.0 - e / 4.0)) << e;
+  }
+  Dqn constant(Small(), 2);
+  constant.TrainEpisode();
+  EXPECT_FLOAT_EQ(constant.learning_rate(), 0.001);
+}
+
+TEST(DqnTest, GradNormScaleIsTorchsClipCoefficient) {
+  Mlp<float>::Vector g(2);
+  g << 3.0f, 4.0f;  // norm 5
+  EXPECT_NEAR(GradNormScale(g, 1.0), 1.0 / (5.0 + 1e-6), 1e-12);
+  EXPECT_EQ(GradNormScale(g, 10.0), 1.0);
+}
+
+TEST(DqnTest, MaxGradNormChangesTheRunOnlyWhenItBinds) {
+  DqnConfig loose = Small(), tight = Small();
+  loose.max_grad_norm = 1e6;
+  tight.max_grad_norm = 1e-4;
+  Dqn plain(Small(), 6), a(loose, 6), b(tight, 6);
+  plain.TrainEpisode();
+  a.TrainEpisode();
+  b.TrainEpisode();
+  EXPECT_EQ(plain.network().params(), a.network().params());
+  EXPECT_NE(plain.network().params(), b.network().params());
+}
+
+// Scaled, the stored velocities use the whole of [-1, 1]; raw they stay within +-0.07.
+TEST(DqnTest, ScaledInputsAreStoredScaled) {
+  for (const bool scaled : {false, true}) {
+    DqnConfig c = Small();
+    c.scale_inputs = scaled;
+    Dqn dqn(c, 8);
+    dqn.TrainEpisode();
+    const ReplayBuffer& replay = dqn.replay();
+    ASSERT_EQ(replay.size(), 200);
+    float position = 0, speed = 0;
+    for (int64_t i = 0; i < replay.size(); ++i) {
+      position = std::max(position, std::fabs(replay.state(i, 0)));
+      speed = std::max(speed, std::fabs(replay.state(i, 1)));
+    }
+    EXPECT_LE(position, scaled ? 1.0f : 1.2f);
+    if (scaled) {
+      EXPECT_GT(speed, 0.07f);
+      EXPECT_LE(speed, 1.0f);
+    } else {
+      EXPECT_LE(speed, 0.07f);
+    }
+  }
 }
 
 // The paper's setting with its 1,000-step limit: a few hundred episodes learn to reach the goal
