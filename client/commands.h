@@ -109,6 +109,7 @@ struct ResultsOptions {
   int64_t top = 0;                 // 0: all rows
   bool history = false;            // one row per configuration: score and best so far
   bool importance = false;         // one row per swept parameter: its importance
+  std::string metric = "auto";     // their score: auto | reward | eval (DefaultScoreMetric)
 };
 int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err);
 

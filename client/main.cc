@@ -246,6 +246,11 @@ Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
                 "one row per configuration in the order tried: its score and the best so far");
   cmd->add_flag("--importance", o.importance,
                 "one row per swept parameter: the share of the scores' variance it explains");
+  cmd->add_option("--metric", o.metric,
+                  "the score of --history and --importance: eval (the last greedy evaluation), "
+                  "reward (the final moving average) or auto (eval when every job has one)")
+      ->check(CLI::IsMember({"auto", "reward", "eval"}))
+      ->capture_default_str();
   AddSourceOptions(cmd, &o.source);
   return {cmd, [&o] { return mcsweep::RunResults(o, std::cout, std::cerr); }};
 }

@@ -138,12 +138,15 @@ int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& e
   if (!source.ok()) return Fail(err, "results", source.status());
   auto results = (*source)->GetResults(options.sweep_id, where);
   if (!results.ok()) return Fail(err, "results", results.status());
+  const ScoreMetric metric = options.metric == "eval"     ? ScoreMetric::kEval
+                            : options.metric == "reward" ? ScoreMetric::kReward
+                                                         : DefaultScoreMetric(*results);
   if (options.history) {
-    out << FormatHistory(*results, options.format);
+    out << FormatHistory(*results, options.format, metric);
     return 0;
   }
   if (options.importance) {
-    out << FormatImportance(*results, options.format);
+    out << FormatImportance(*results, options.format, metric);
     return 0;
   }
   if (!options.sort.empty()) {

@@ -316,8 +316,9 @@ std::string Rows(const std::vector<std::string>& header,
 
 }  // namespace
 
-std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string& format) {
-  const std::vector<ConfigScore> configs = ScoreConfigurations(jobs);
+std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string& format,
+                          ScoreMetric metric) {
+  const std::vector<ConfigScore> configs = ScoreConfigurations(jobs, metric);
   const std::vector<double> best = BestSoFar(configs);
   const std::vector<std::string> swept = SweptParameters(jobs);
   std::vector<std::string> header = {"trial", "first_job"};
@@ -335,8 +336,9 @@ std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string&
   return Rows(header, rows, format);
 }
 
-std::string FormatImportance(const std::vector<JobResult>& jobs, const std::string& format) {
-  const std::vector<ConfigScore> configs = ScoreConfigurations(jobs);
+std::string FormatImportance(const std::vector<JobResult>& jobs, const std::string& format,
+                             ScoreMetric metric) {
+  const std::vector<ConfigScore> configs = ScoreConfigurations(jobs, metric);
   std::vector<std::vector<std::string>> rows;
   for (const Importance& i : ParameterImportance(configs, SweptParameters(jobs))) {
     rows.push_back({i.parameter, Num(i.eta_squared, 3), std::to_string(i.groups),

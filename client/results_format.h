@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "client/report/search.h"
 #include "common/records.h"
 #include "common/status.h"
 
@@ -20,9 +21,11 @@ std::string FormatResults(const std::vector<JobResult>& jobs, const std::string&
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps);
 // A search's history (client/report/search.h): one row per configuration in the order it was
 // tried, its swept parameters, its score and the best so far; table, csv or json.
-std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string& format);
+std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string& format,
+                          ScoreMetric metric);
 // Each swept parameter's importance (eta^2 of its marginal), most important first.
-std::string FormatImportance(const std::vector<JobResult>& jobs, const std::string& format);
+std::string FormatImportance(const std::vector<JobResult>& jobs, const std::string& format,
+                             ScoreMetric metric);
 
 // Sorts `jobs` by `key` (see ResultsOptions::sort); scores sort best first unless ":asc" is
 // given, everything else ascending unless ":desc"; jobs without a value go last. InvalidArgument

@@ -1,5 +1,6 @@
 #include "common/records.h"
 
+#include <cmath>
 #include <map>
 #include <set>
 
@@ -69,6 +70,7 @@ void ToWire(const JobResult& j, wire::JobRow* out) {
   out->set_attempts(j.attempts);
   out->set_worker(j.worker);
   out->set_error(j.error);
+  if (std::isfinite(j.last_eval)) out->set_last_eval(j.last_eval);
 }
 
 JobResult FromWire(const wire::JobRow& j) {
@@ -84,6 +86,7 @@ JobResult FromWire(const wire::JobRow& j) {
   r.attempts = j.attempts();
   r.worker = j.worker();
   r.error = j.error();
+  r.last_eval = j.has_last_eval() ? j.last_eval() : NAN;
   return r;
 }
 

@@ -44,6 +44,7 @@ struct JobResult {
   int64_t episodes = 0;
   double final_moving_average = 0;  // mean of the last 100 episodes; NaN without episodes
   double best_reward = 0;           // NaN without episodes
+  double last_eval = NAN;           // the last greedy evaluation stored; NaN without one
   double seconds = 0;
   int64_t attempts = 0;
   std::string worker;

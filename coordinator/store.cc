@@ -621,8 +621,10 @@ StatusOr<std::vector<JobResult>> Store::Results(
       "(SELECT MAX(total_reward) FROM episodes e WHERE e.job_id = j.id), "
       "(SELECT COALESCE(SUM(seconds), 0) FROM episodes e WHERE e.job_id = j.id), "
       "j.attempts, COALESCE(j.worker, ''), " +
-      std::string(scheduler_columns_ ? "COALESCE(j.error, j.reason, '') "
-                                     : "COALESCE(j.error, '') ") +
+      std::string(scheduler_columns_ ? "COALESCE(j.error, j.reason, ''), "
+                                     : "COALESCE(j.error, ''), ") +
+      "(SELECT eval_reward FROM episodes e WHERE e.job_id = j.id AND eval_reward IS NOT NULL "
+      "ORDER BY e.episode DESC LIMIT 1) "
       "FROM jobs j WHERE j.sweep_id = ?" + filters + " ORDER BY j.idx";
   Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("results");
@@ -652,6 +654,7 @@ StatusOr<std::vector<JobResult>> Store::Results(
     r.attempts = s.ColInt(8);
     r.worker = s.ColText(9);
     r.error = s.ColText(10);
+    r.last_eval = s.ColReal(11);
     out.push_back(std::move(r));
   }
   // No row: an unknown sweep, or every job filtered out by `where`.

@@ -18,6 +18,7 @@ if(MCSWEEP_BUILD_TESTS)
     common/claims_test.cc
     common/param_binding_test.cc
     common/params_test.cc
+    common/records_test.cc
     common/rng_test.cc
     common/sweep_spec_test.cc
     common/status_test.cc

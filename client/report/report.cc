@@ -505,11 +505,19 @@ Status LoadRuns(const EpisodeReader& read, const ReportOptions& options, size_t 
 // A search's optimisation history and its parameters' importance (client/report/search.h), for
 // sweeps of at least 5 configurations.
 std::string SearchSection(const ReportData& data, const Layout& layout) {
-  // The summary table's final scores, in the order the configurations were tried.
+  // The summary table's last evaluations when every configuration has one (what a search with
+  // `metric: eval` ranks by), else its final scores; in the order the configurations were tried.
+  bool by_eval = false;
+  for (const Config& c : layout.configs) {
+    if (c.summaries.empty()) continue;
+    by_eval = std::isfinite(c.eval);
+    if (!by_eval) break;
+  }
   std::vector<ConfigScore> configs;
   for (const Config& c : layout.configs) {
-    if (c.summaries.empty() || !std::isfinite(c.final_score.mean)) continue;
-    ConfigScore s{c.params_json, INT64_MAX, c.final_score.mean,
+    const double score = by_eval ? c.eval : c.final_score.mean;
+    if (c.summaries.empty() || !std::isfinite(score)) continue;
+    ConfigScore s{c.params_json, INT64_MAX, score,
                   static_cast<int>(c.summaries.size()), false};
     for (const JobResult* j : c.jobs) {
       s.first_job = std::min(s.first_job, j->job_id);
@@ -535,8 +543,8 @@ std::string SearchSection(const ReportData& data, const Layout& layout) {
   plot.AddLine(x, best, PaletteColor(0), 2.0, 1.0, "best so far");
   std::string html =
       "<h2>Search</h2>\n" + plot.Svg() +
-      "<p class=\"note\">A configuration's score: its final score in the summary "
-      "table" +
+      "<p class=\"note\">A configuration's score: its " +
+      std::string(by_eval ? "last greedy evaluation" : "final score") + " in the summary table" +
       std::string(data.sweep.stopped > 0 ? " (orange: stopped early, scored where it stopped)"
                                          : "") +
       ". Importance: the share of the scores' variance between groups of "

@@ -10,7 +10,18 @@
 
 namespace mcsweep {
 
-std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs) {
+ScoreMetric DefaultScoreMetric(const std::vector<JobResult>& jobs) {
+  bool any = false;
+  for (const JobResult& j : jobs) {
+    if (j.episodes == 0) continue;
+    if (!std::isfinite(j.last_eval)) return ScoreMetric::kReward;
+    any = true;
+  }
+  return any ? ScoreMetric::kEval : ScoreMetric::kReward;
+}
+
+std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
+                                             ScoreMetric metric) {
   std::map<std::string, size_t> index;
   std::vector<ConfigScore> configs;
   for (const JobResult& j : jobs) {
@@ -18,8 +29,9 @@ std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs)
     if (fresh) configs.push_back({j.params_json, j.job_id, 0, 0, false});
     ConfigScore& c = configs[it->second];
     c.first_job = std::min(c.first_job, j.job_id);
-    if (j.episodes == 0 || !std::isfinite(j.final_moving_average)) continue;
-    c.score += j.final_moving_average;
+    const double value = metric == ScoreMetric::kEval ? j.last_eval : j.final_moving_average;
+    if (j.episodes == 0 || !std::isfinite(value)) continue;
+    c.score += value;
     ++c.seeds;
     c.stopped = c.stopped || j.status == "stopped";
   }

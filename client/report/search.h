@@ -2,9 +2,10 @@
 // score in the order the search tried them with the best so far (the optimisation history), and
 // how much of the scores' spread each swept parameter explains (its importance).
 //
-// A configuration's score is the mean over its seeds of their final moving average (the mean
-// reward of their last 100 episodes; a stopped job's, where it stopped); jobs without episodes
-// are left out.
+// A configuration's score is the mean over its seeds of one figure per job: the last greedy
+// evaluation (ScoreMetric::kEval, what a `tpe.metric: eval` search ranks by) or the final moving
+// average (kReward: the mean reward of the last 100 episodes). A stopped job's is where it
+// stopped; jobs without that figure are left out.
 //
 // Importance is the correlation ratio eta^2 of the parameter's marginal: the share of the
 // scores' variance between the groups of configurations that share a value of it (numeric
@@ -31,8 +32,15 @@ struct ConfigScore {
   bool stopped = false;  // a scheduler stopped it: its score is from where it stopped
 };
 
+enum class ScoreMetric { kReward, kEval };
+
+// kEval when every job that ran has an evaluation (a sweep that evaluates: eval_every > 0 and
+// reached), else kReward.
+ScoreMetric DefaultScoreMetric(const std::vector<JobResult>& jobs);
+
 // One per configuration with a score, in the order they were tried.
-std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs);
+std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
+                                             ScoreMetric metric = ScoreMetric::kReward);
 
 // The best score among the first i + 1 configurations, for each i.
 std::vector<double> BestSoFar(const std::vector<ConfigScore>& configs);

@@ -114,6 +114,20 @@ TEST(StoreTest, EpisodesAreStoredOnceAndResendsAreIgnored) {
   ASSERT_EQ(results->size(), 1u);
   EXPECT_DOUBLE_EQ((*results)[0].final_moving_average, -104.5);
   EXPECT_EQ((*results)[0].best_reward, -100.0);
+  EXPECT_TRUE(std::isnan((*results)[0].last_eval));  // no evaluation stored
+}
+
+TEST(StoreTest, ResultsCarryTheLastEvaluationStored) {
+  auto store = Store::Open(":memory:");
+  auto id = (*store)->CreateSweep(Sweep(), Jobs(1));
+  const int64_t job = (*(*store)->UnfinishedJobs())[0].job.id;
+  std::vector<EpisodeResult> rows = Rows(0, 10);
+  rows[3].eval_reward = -150;
+  rows[7].eval_reward = -120;
+  ASSERT_TRUE((*store)->Begin().ok());
+  ASSERT_TRUE((*store)->InsertEpisodes(job, rows).ok());
+  ASSERT_TRUE((*store)->Commit().ok());
+  EXPECT_EQ((*(*store)->Results(*id))[0].last_eval, -120);
 }
 
 TEST(StoreTest, RolledBackEpisodesAreNotStored) {

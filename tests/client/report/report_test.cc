@@ -172,6 +172,24 @@ TEST(BuildReportTest, ASearchOfFiveOrMoreConfigurationsShowsItsHistoryAndImporta
   EXPECT_EQ(small.find("<h2>Search</h2>"), std::string::npos);
 }
 
+// Evaluated, the search is scored as `metric: eval` searches rank: by the last evaluation.
+TEST(BuildReportTest, AnEvaluatedSearchIsScoredByItsLastEvaluations) {
+  std::vector<std::pair<std::string, double>> tried;
+  for (int k = 0; k < 5; ++k) tried.push_back({"{\"alpha\":0." + std::to_string(k + 1) + "}", -50});
+  ReportData data = Sweep(tried, 10);
+  for (int64_t job = 1; job <= 5; ++job) data.episodes[job].back().eval_reward = -100.0 - job;
+  const std::string html = BuildReport(data, ReportOptions{});
+  const std::string section = html.substr(html.find("<h2>Search</h2>"));
+  EXPECT_NE(section.find("<title>configuration 3 (job 3): -103.0</title>"), std::string::npos);
+  EXPECT_NE(section.find("its last greedy evaluation"), std::string::npos);
+  // One job without an evaluation: the final scores instead, for every configuration.
+  data.episodes[5].back().eval_reward = NAN;
+  const std::string mixed = BuildReport(data, ReportOptions{});
+  const std::string by_reward = mixed.substr(mixed.find("<h2>Search</h2>"));
+  EXPECT_NE(by_reward.find("<title>configuration 3 (job 3): -50.0</title>"), std::string::npos);
+  EXPECT_NE(by_reward.find("its final score"), std::string::npos);
+}
+
 TEST(BuildReportTest, AFailedJobWithoutEpisodesIsListedAndPlotsNothing) {
   ReportData data = Sweep({{"{\"alpha\":0.1}", -50.0}, {"{\"alpha\":0.2}", -60.0}}, 10);
   data.jobs[1].status = "failed";

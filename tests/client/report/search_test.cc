@@ -36,6 +36,29 @@ TEST(SearchTest, AConfigurationScoresTheMeanOfItsSeedsInTheOrderItWasTried) {
             (std::vector<double>{-5, -5, -1}));
 }
 
+// A search with `metric: eval` ranks by the last evaluation; so do its history and importance.
+TEST(SearchTest, WithEvaluationsAConfigurationScoresItsLastEvaluation) {
+  std::vector<JobResult> jobs = {Job(1, "{\"x\":1}", -300), Job(2, "{\"x\":1}", -200),
+                                 Job(3, "{\"x\":2}", -100)};
+  EXPECT_EQ(DefaultScoreMetric(jobs), ScoreMetric::kReward);  // no evaluations
+  jobs[0].last_eval = -110;
+  jobs[1].last_eval = -130;
+  EXPECT_EQ(DefaultScoreMetric(jobs), ScoreMetric::kReward);  // job 3 has none
+  jobs[2].last_eval = -150;
+  EXPECT_EQ(DefaultScoreMetric(jobs), ScoreMetric::kEval);
+  const auto by_eval = ScoreConfigurations(jobs, ScoreMetric::kEval);
+  ASSERT_EQ(by_eval.size(), 2u);
+  EXPECT_EQ(by_eval[0].score, -120);
+  EXPECT_EQ(by_eval[1].score, -150);
+  EXPECT_EQ(BestSoFar(by_eval), (std::vector<double>{-120, -120}));
+  const auto by_reward = ScoreConfigurations(jobs, ScoreMetric::kReward);
+  EXPECT_EQ(by_reward[0].score, -250);
+  EXPECT_EQ(BestSoFar(by_reward), (std::vector<double>{-250, -100}));
+  // A job that never ran does not stop a sweep counting as evaluated.
+  jobs.push_back(Job(4, "{\"x\":3}", 0, 0, "failed"));
+  EXPECT_EQ(DefaultScoreMetric(jobs), ScoreMetric::kEval);
+}
+
 TEST(SearchTest, TheParameterTheScoreDependsOnExplainsItsVariance) {
   // 40 configurations: the score is -x^2 (x from -2 to 1.9); y alternates and does nothing.
   std::vector<JobResult> jobs;
