@@ -55,6 +55,9 @@ const ParamBinding<A2cConfig>& A2cParams() {
               "feed the networks position and velocity scaled to about [-1, 1]")
         .Bool("clip_actions", &C::clip_actions,
               "clip sampled actions to [-1, 1] before the environment charges energy for them")
+        .Bool("tanh_actions", &C::tanh_actions,
+              "the environment gets tanh of the sampled action, the greedy policy tanh of the "
+              "mean (SAC's squashing)")
         .Real("max_std", &C::max_std, Interval::Closed(0, 100),
               "> 0: the actor's loss stops widening the standard deviation at this (soft)")
         .Include(&C::eval, EvaluationBinding())
@@ -91,6 +94,7 @@ void A2c::LoadState(const CarState& s, int col, Matrix* m) const {
 }
 
 double A2c::Applied(double action) const {
+  if (config_.tanh_actions) return std::tanh(action);
   return config_.clip_actions ? std::clamp(action, -1.0, 1.0) : action;
 }
 

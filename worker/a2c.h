@@ -32,6 +32,12 @@ struct A2cConfig {
   // charges energy for the part beyond it that moves nothing. The log-probability is still of the
   // sampled action.
   bool clip_actions = false;
+  // The environment gets tanh of the sampled action, the mean action tanh of the mean (SAC's
+  // squashing, Haarnoja et al. 2018). Clipped, every mean beyond 1 applies full force and costs
+  // as much, so nothing teaches a saturated policy to push more gently; squashed, a smaller
+  // mean always costs less. The score-function gradient is the Gaussian's: for a fixed applied
+  // action, tanh's Jacobian does not depend on the policy. Takes precedence over clip_actions.
+  bool tanh_actions = false;
   // > 0: the actor's loss no longer widens a standard deviation at or above this (a soft cap:
   // Adam's momentum may carry it a little past; it can still narrow). With clip_actions, wide
   // noise costs no more energy than full force, and the entropy bonus would otherwise widen the
@@ -71,7 +77,7 @@ class A2c : public Trainer {
   // One environment step with its actor and critic updates; returns the step's result.
   StepResult TrainStep();
 
-  // The policy's mean action in `s` (clipped with clip_actions): the greedy action.
+  // The policy's mean action in `s` (clipped or squashed as the sampled ones): the greedy action.
   double MeanAction(const CarState& s);
 
   Mlp<float>& actor() { return actor_; }

@@ -63,6 +63,9 @@ TEST(A2cTest, DefaultsAreThePapersTableFour) {
   EXPECT_EQ(c.actor_hidden, (std::vector<int>{40, 40}));
   EXPECT_EQ(c.critic_hidden, (std::vector<int>{400, 400}));
   EXPECT_EQ(c.entropy, 0.0);
+  EXPECT_FALSE(c.scale_inputs);
+  EXPECT_FALSE(c.clip_actions);
+  EXPECT_FALSE(c.tanh_actions);
   EXPECT_EQ(params->Int("episodes"), 1000);
   EXPECT_EQ(c.max_steps, 1000);
 }
@@ -117,6 +120,31 @@ TEST(A2cTest, ClippedActionsNeverPayForForceBeyondTheRange) {
       EXPECT_LT(costliest, -0.2);  // some sampled |a| above 1.4
     }
   }
+}
+
+// Squashed, every applied action is inside (-1, 1) and smaller means cost less: the mean action
+// is tanh of the mean, and the run is not the clipped one.
+TEST(A2cTest, TanhActionsSquashWhatTheEnvironmentGets) {
+  A2cConfig squashed, clipped;
+  squashed.critic_hidden = clipped.critic_hidden = {16};
+  squashed.tanh_actions = true;
+  clipped.clip_actions = true;
+  A2c a(squashed, 3), b(clipped, 3);
+  double costliest = 0;
+  int full = 0;  // steps charged the full 0.1 of |a| = 1
+  for (int i = 0; i < 2000; ++i) {
+    const StepResult sa = a.TrainStep(), sb = b.TrainStep();
+    if (!sa.terminated) costliest = std::min(costliest, sa.reward);
+    if (!sb.terminated && sb.reward == -0.1) ++full;
+  }
+  EXPECT_GT(costliest, -0.1);
+  EXPECT_GT(full, 20);  // clipped, every sampled action past 1 pays the full 0.1
+  EXPECT_NE(a.actor().params(), b.actor().params());
+  const CarState s{-0.5, 0.01};
+  Mlp<float>::Matrix in(2, 1);
+  in << static_cast<float>(s.position), static_cast<float>(s.velocity);
+  const double mean = a.actor().Forward(in)(0, 0);
+  EXPECT_DOUBLE_EQ(a.MeanAction(s), std::tanh(mean));
 }
 
 // A strong entropy bonus widens the policy's standard deviation step after step; with max_std the
