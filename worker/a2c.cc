@@ -58,6 +58,8 @@ const ParamBinding<A2cConfig>& A2cParams() {
         .Bool("tanh_actions", &C::tanh_actions,
               "the environment gets tanh of the sampled action, the greedy policy tanh of the "
               "mean (SAC's squashing)")
+        .Choice("lr_schedule", &C::lr_linear, {{"constant", false}, {"linear", true}},
+                "linear: both learning rates fall towards 0 over the run's episodes")
         .Real("max_std", &C::max_std, Interval::Closed(0, 100),
               "> 0: the actor's loss stops widening the standard deviation at this (soft)")
         .Include(&C::eval, EvaluationBinding())
@@ -68,7 +70,11 @@ const ParamBinding<A2cConfig>& A2cParams() {
   return binding;
 }
 
-A2cConfig A2cConfig::FromParams(const ParamSet& params) { return A2cParams().Read(params); }
+A2cConfig A2cConfig::FromParams(const ParamSet& params) {
+  A2cConfig c = A2cParams().Read(params);
+  c.episodes = params.Int(std::string(kEpisodesParam));
+  return c;
+}
 
 A2c::A2c(const A2cConfig& config, uint64_t seed)
     : config_(config),
@@ -141,6 +147,11 @@ StepResult A2c::TrainStep() {
 EpisodeResult A2c::TrainEpisode() {
   EpisodeResult result;
   result.episode = episode_++;
+  if (config_.lr_linear) {
+    const double f = LinearScheduleFactor(result.episode, config_.episodes);
+    actor_adam_.set_lr(static_cast<float>(config_.actor_lr * f));
+    critic_adam_.set_lr(static_cast<float>(config_.critic_lr * f));
+  }
   env_.Reset(rng_);
   int64_t steps = 0;
   bool terminated = false;

@@ -43,6 +43,9 @@ struct A2cConfig {
   // noise costs no more energy than full force, and the entropy bonus would otherwise widen the
   // policy until every action is a random full push.
   double max_std = 0;
+  // Both learning rates fall linearly towards 0 over the run's `episodes` (as DQN's).
+  bool lr_linear = false;
+  int64_t episodes = 1000;  // the run's length, for the schedule
   int64_t max_steps = 1000;
   EvaluationSchedule eval;
 
@@ -79,6 +82,10 @@ class A2c : public Trainer {
 
   // The policy's mean action in `s` (clipped or squashed as the sampled ones): the greedy action.
   double MeanAction(const CarState& s);
+
+  // The actor's and the critic's learning rates of the last episode.
+  double actor_lr() const { return actor_adam_.lr(); }
+  double critic_lr() const { return critic_adam_.lr(); }
 
   Mlp<float>& actor() { return actor_; }
   Mlp<float>& critic() { return critic_; }

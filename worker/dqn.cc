@@ -180,9 +180,8 @@ EpisodeResult Dqn::TrainEpisode() {
   result.episode = episode_++;
   result.epsilon = epsilon_;
   if (config_.lr_linear) {
-    const double left = 1.0 - static_cast<double>(result.episode) /
-                                  static_cast<double>(std::max<int64_t>(1, config_.episodes));
-    adam_.set_lr(static_cast<float>(config_.lr * std::max(0.0, left)));
+    adam_.set_lr(
+        static_cast<float>(config_.lr * LinearScheduleFactor(result.episode, config_.episodes)));
   }
   env_.Reset(rng_);
   const int64_t warmup = std::max<int64_t>(config_.batch_size, config_.learning_starts);

@@ -55,6 +55,14 @@ int64_t RunTrainer(Trainer& trainer, int64_t episodes, const EpisodeCallback& on
 inline constexpr std::string_view kEpisodesParam = "episodes";
 inline constexpr std::string_view kMaxStepsParam = "max_steps";
 
+// What a linear schedule (`lr_schedule: linear`) multiplies its start value by in 0-based
+// `episode` of a run of `episodes`: from 1 at the first towards 0 at the end.
+inline double LinearScheduleFactor(int64_t episode, int64_t episodes) {
+  const double left = 1.0 - static_cast<double>(episode) /
+                                static_cast<double>(episodes > 1 ? episodes : int64_t{1});
+  return left > 0.0 ? left : 0.0;
+}
+
 // What one job of a trainer will hold in memory, estimated from its parameters before anything
 // is allocated, and the parameter that costs most (for messages).
 struct JobCost {

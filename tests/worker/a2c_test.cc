@@ -66,6 +66,7 @@ TEST(A2cTest, DefaultsAreThePapersTableFour) {
   EXPECT_FALSE(c.scale_inputs);
   EXPECT_FALSE(c.clip_actions);
   EXPECT_FALSE(c.tanh_actions);
+  EXPECT_FALSE(c.lr_linear);
   EXPECT_EQ(params->Int("episodes"), 1000);
   EXPECT_EQ(c.max_steps, 1000);
 }
@@ -145,6 +146,20 @@ TEST(A2cTest, TanhActionsSquashWhatTheEnvironmentGets) {
   in << static_cast<float>(s.position), static_cast<float>(s.velocity);
   const double mean = a.actor().Forward(in)(0, 0);
   EXPECT_DOUBLE_EQ(a.MeanAction(s), std::tanh(mean));
+}
+
+TEST(A2cTest, LinearLearningRatesFallOverTheRunsEpisodes) {
+  A2cConfig c;
+  c.critic_hidden = {16};
+  c.max_steps = 50;
+  c.lr_linear = true;
+  c.episodes = 5;
+  A2c a2c(c, 2);
+  for (int e = 0; e < 5; ++e) {
+    a2c.TrainEpisode();
+    EXPECT_FLOAT_EQ(a2c.actor_lr(), 1e-4 * (1.0 - e / 5.0)) << e;
+    EXPECT_FLOAT_EQ(a2c.critic_lr(), 5e-3 * (1.0 - e / 5.0)) << e;
+  }
 }
 
 // A strong entropy bonus widens the policy's standard deviation step after step; with max_std the
