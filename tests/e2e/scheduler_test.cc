@@ -7,9 +7,11 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <functional>
 #include <set>
 
+#include "common/text.h"
 #include "tests/e2e/e2e_util.h"
 
 namespace mcsweep {
@@ -256,6 +258,47 @@ TEST_F(SchedulerE2eTest, ATpeSearchKilledMidWayProposesTheSameAfterItsRestart) {
     return jobs.ok() && jobs->size() > 8;
   }));
   EXPECT_EQ(Proposals(db, 1), Proposals(clean, 1));
+}
+
+// A search that ranks by evaluations reads the same from a coordinator as from its database, and
+// its history scores the evaluations (cut at 200 steps), not the training episodes (up to 2,000).
+TEST_F(SchedulerE2eTest, ASearchsHistoryScoresItsEvaluationsFromTheCoordinatorAsFromTheFile) {
+  std::string spec = TpeSearch("e2e-tpe-eval");
+  spec.replace(spec.find("tpe: {batch: 4, startup: 8}"), 27,
+               "tpe: {batch: 4, startup: 8, metric: eval}");
+  spec.replace(spec.find("parameters:\n"), 12,
+               "parameters:\n  eval_every: 50\n  eval_episodes: 5\n");
+  const std::string db = (dir_.path() / "eval-tpe.db").string();
+  auto coordinator = StartCoordinator(db);
+  ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
+  auto worker = StartWorker("w1");
+  const std::string file = WriteFile(dir_, "eval-tpe.yaml", spec);
+  ASSERT_EQ(test::RunMcsweep({"submit", file, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << coordinator->err();
+
+  const auto remote = test::RunMcsweep(
+      {"results", "1", "--history", "--format", "csv", "--coordinator", endpoint_});
+  const auto local = test::RunMcsweep({"results", "1", "--history", "--format", "csv", "--db", db});
+  ASSERT_EQ(remote.exit_code, 0) << remote.err;
+  EXPECT_EQ(remote.out, local.out);
+  const std::vector<std::string> rows = test::Lines(local.out);
+  ASSERT_EQ(rows.size(), 21u) << local.out;  // a header and 20 configurations
+  const std::vector<std::string> header = Split(rows[0], ',');
+  const size_t score = std::find(header.begin(), header.end(), "score") - header.begin();
+  ASSERT_LT(score, header.size());
+  for (size_t i = 1; i < rows.size(); ++i) {
+    const double value = std::stod(Split(rows[i], ',')[score]);
+    EXPECT_GE(value, -200.0) << rows[i];
+    EXPECT_LE(value, 0.0) << rows[i];
+  }
+  // By training reward instead, some configuration scores below what an evaluation can.
+  const auto by_reward = test::RunMcsweep(
+      {"results", "1", "--history", "--metric", "reward", "--format", "csv", "--db", db});
+  bool below = false;
+  for (const std::string& row : test::Lines(by_reward.out)) {
+    if (row.rfind("trial", 0) != 0) below = below || std::stod(Split(row, ',')[score]) < -200.0;
+  }
+  EXPECT_TRUE(below) << by_reward.out;
 }
 
 }  // namespace
