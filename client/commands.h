@@ -105,7 +105,7 @@ struct ResultsOptions {
   std::string format = "table";    // table | csv | json
   std::vector<std::string> where;  // "key=value": parameter filters, all must hold
   std::string sort;                // job, seed, status, episodes, final_moving_average, best,
-                                   // seconds or a parameter; ":asc" / ":desc" to choose
+                                   // eval, seconds or a parameter; ":asc" / ":desc" to choose
   int64_t top = 0;                 // 0: all rows
   bool history = false;            // one row per configuration: score and best so far
   bool importance = false;         // one row per swept parameter: its importance

@@ -239,7 +239,7 @@ Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
   cmd->add_option("--format", o.format, "table, csv or json")->capture_default_str();
   cmd->add_option("--where", o.where, "keep jobs whose parameter key=value");
   cmd->add_option("--sort", o.sort,
-                  "job, seed, status, episodes, final_moving_average, best, seconds or a "
+                  "job, seed, status, episodes, final_moving_average, best, eval, seconds or a "
                   "parameter; KEY:asc or KEY:desc");
   cmd->add_option("--top", o.top, "only the first N rows")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--history", o.history,

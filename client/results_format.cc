@@ -75,6 +75,7 @@ std::string ResultsJson(const std::vector<JobResult>& jobs) {
     row["episodes_stored"] = j.episodes;
     row["final_moving_average"] = j.final_moving_average;  // NaN writes as null
     row["best_reward"] = j.best_reward;
+    row["last_eval"] = j.last_eval;  // null without an evaluation
     row["seconds"] = j.seconds;
     row["attempts"] = j.attempts;
     row["error"] = j.error;
@@ -89,27 +90,31 @@ std::string ResultsCsv(const std::vector<JobResult>& jobs) {
     for (const auto& [k, v] : ParamFields(jobs[0].params_json)) keys.push_back(k);
   }
   std::string out = fmt::format(
-      "job_id{}{},seed,status,episodes_stored,final_moving_average,best_reward,seconds,attempts,"
-      "error\n",
+      "job_id{}{},seed,status,episodes_stored,final_moving_average,best_reward,last_eval,seconds,"
+      "attempts,error\n",
       keys.empty() ? "" : ",", fmt::join(keys, ","));
   for (const JobResult& j : jobs) {
     std::map<std::string, std::string> fields = ParamMap(j.params_json);
     out += std::to_string(j.job_id);
     for (const std::string& k : keys) out += "," + CsvField(fields[k]);
-    out += fmt::format(",{},{},{},{},{},{},{},{}\n", j.seed, j.status, j.episodes,
+    out += fmt::format(",{},{},{},{},{},{},{},{},{}\n", j.seed, j.status, j.episodes,
                        Optional(j.final_moving_average), Optional(j.best_reward),
-                       FormatDouble(j.seconds), j.attempts, CsvField(j.error));
+                       Optional(j.last_eval), FormatDouble(j.seconds), j.attempts,
+                       CsvField(j.error));
   }
   return out;
 }
 
 std::string ResultsTable(const std::vector<JobResult>& jobs) {
   const std::vector<std::string> swept = SweptParameters(jobs);
+  // The last evaluation's column only for a sweep that evaluates.
+  const bool evaluated = std::any_of(jobs.begin(), jobs.end(),
+                                     [](const JobResult& j) { return std::isfinite(j.last_eval); });
   std::vector<std::string> header = {"job"};
   header.insert(header.end(), swept.begin(), swept.end());
-  for (const char* h : {"seed", "status", "episodes", "final_ma100", "best", "seconds"}) {
-    header.push_back(h);
-  }
+  for (const char* h : {"seed", "status", "episodes", "final_ma100", "best"}) header.push_back(h);
+  if (evaluated) header.push_back("eval");
+  header.push_back("seconds");
   std::vector<std::vector<std::string>> rows;
   for (const JobResult& j : jobs) {
     std::map<std::string, std::string> fields = ParamMap(j.params_json);
@@ -120,6 +125,7 @@ std::string ResultsTable(const std::vector<JobResult>& jobs) {
     row.push_back(std::to_string(j.episodes));
     row.push_back(Num(j.final_moving_average, 1));
     row.push_back(Num(j.best_reward, 1));
+    if (evaluated) row.push_back(Num(j.last_eval, 1));
     row.push_back(Num(j.seconds, 2));
     rows.push_back(std::move(row));
   }
@@ -157,6 +163,7 @@ Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
        [](const JobResult& j) { return std::optional(j.final_moving_average); }},
       {"final", [](const JobResult& j) { return std::optional(j.final_moving_average); }},
       {"best", [](const JobResult& j) { return std::optional(j.best_reward); }},
+      {"eval", [](const JobResult& j) { return std::optional(j.last_eval); }},
       {"job", [](const JobResult& j) { return std::optional(static_cast<double>(j.job_id)); }},
       {"seed", [](const JobResult& j) { return std::optional(static_cast<double>(j.seed)); }},
       {"episodes",
@@ -164,7 +171,8 @@ Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
       {"seconds", [](const JobResult& j) { return std::optional(j.seconds); }},
       {"status", [](const JobResult&) { return std::optional<double>(); }},
   };
-  const bool score = key == "final_moving_average" || key == "final" || key == "best";
+  const bool score =
+      key == "final_moving_average" || key == "final" || key == "best" || key == "eval";
   std::vector<SortKey> keys(jobs->size());
   const auto column = kColumns.find(key);
   if (column != kColumns.end()) {

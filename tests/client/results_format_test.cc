@@ -48,13 +48,31 @@ TEST(ResultsFormatTest, CsvHasEveryParameterAndJsonKeepsThemAsAnObject) {
   const std::string csv = FormatResults(TwoJobs(), "csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "job_id,alpha,gamma,policy,seed,status,episodes_stored,final_moving_average,"
-            "best_reward,seconds,attempts,error");
-  EXPECT_NE(csv.find("\n1,0.25,0.9,greedy,1,done,300,-150.25,-90,0.5,1,\n"), std::string::npos);
-  EXPECT_NE(csv.find("\n2,0.5,0.9,greedy,1,queued,0,,,0,1,\n"), std::string::npos);
+            "best_reward,last_eval,seconds,attempts,error");
+  EXPECT_NE(csv.find("\n1,0.25,0.9,greedy,1,done,300,-150.25,-90,,0.5,1,\n"), std::string::npos);
+  EXPECT_NE(csv.find("\n2,0.5,0.9,greedy,1,queued,0,,,,0,1,\n"), std::string::npos);
   const std::string json = FormatResults(TwoJobs(), "json");
   EXPECT_NE(json.find("\"params\":{\"alpha\":0.25,\"gamma\":0.9,\"policy\":\"greedy\"}"),
             std::string::npos);
   EXPECT_NE(json.find("\"final_moving_average\":null"), std::string::npos);
+  EXPECT_NE(json.find("\"last_eval\":null"), std::string::npos);
+}
+
+// A sweep that evaluates shows each job's last evaluation, and sorts by it.
+TEST(ResultsFormatTest, AnEvaluatedSweepShowsAndSortsByTheLastEvaluation) {
+  std::vector<JobResult> jobs = TwoJobs();
+  jobs[1].episodes = 300;
+  jobs[1].final_moving_average = -160;
+  jobs[1].best_reward = -95;
+  jobs[0].last_eval = -130;
+  jobs[1].last_eval = -110.5;
+  const std::string t = FormatResults(jobs, "table");
+  EXPECT_EQ(t.substr(0, t.find('\n')),
+            "job  alpha  seed  status  episodes  final_ma100  best   eval    seconds");
+  EXPECT_NE(t.find("-110.5"), std::string::npos) << t;
+  EXPECT_NE(FormatResults(jobs, "csv").find(",-95,-110.5,"), std::string::npos);
+  ASSERT_TRUE(SortResults("eval", &jobs).ok());
+  EXPECT_EQ(jobs[0].job_id, 2);  // the better evaluation first
 }
 
 TEST(ResultsFormatTest, SortPutsTheBestScoresFirstAndMissingOnesLast) {
