@@ -83,6 +83,8 @@ class Stmt {
   bool ok() const { return rc_ == SQLITE_OK; }
   sqlite3_stmt* get() { return stmt_; }
   int Step() { return sqlite3_step(stmt_); }
+  // Ready to step again, with new bindings.
+  void Reset() { sqlite3_reset(stmt_); }
   void Int(int i, int64_t v) { sqlite3_bind_int64(stmt_, i, v); }
   void Real(int i, double v) { sqlite3_bind_double(stmt_, i, v); }
   void Text(int i, const std::string& v) {
@@ -742,6 +744,59 @@ StatusOr<std::optional<double>> Store::LastEvaluation(int64_t job_id, int64_t to
 
 StatusOr<std::vector<EpisodeResult>> Store::Episodes(int64_t job_id) {
   return EpisodesPage(job_id, 0, INT64_MAX);
+}
+
+StatusOr<std::vector<CurveBucket>> Store::Curves(
+    int64_t sweep_id, int64_t width, const std::vector<std::pair<int64_t, int64_t>>& from) {
+  MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
+  constexpr const char* kColumns =
+      "SELECT e.job_id, e.episode / ?1 AS k, COUNT(*), AVG(e.total_reward), AVG(e.steps), "
+      "AVG(e.eval_reward) FROM episodes e ";
+  std::vector<CurveBucket> out;
+  auto read = [&out](Stmt& s) {
+    while (s.Step() == SQLITE_ROW) {
+      CurveBucket b;
+      b.job_id = s.ColInt(0);
+      b.bucket = s.ColInt(1);
+      b.count = s.ColInt(2);
+      b.reward = s.ColReal(3);
+      b.steps = s.ColReal(4);
+      b.eval = s.ColReal(5);
+      out.push_back(b);
+    }
+  };
+  if (from.empty()) {
+    // The episodes' primary key (job_id, episode) keeps each job's rows in order for the GROUP BY.
+    Stmt s(db_, (std::string(kColumns) +
+                 "JOIN jobs j ON j.id = e.job_id WHERE j.sweep_id = ?2 "
+                 "GROUP BY e.job_id, k ORDER BY e.job_id, k")
+                    .c_str());
+    if (!s.ok()) return Error("curves");
+    s.Int(1, width);
+    s.Int(2, sweep_id);
+    read(s);
+    return out;
+  }
+  Stmt owner(db_, "SELECT 1 FROM jobs WHERE id = ? AND sweep_id = ?");
+  Stmt s(db_, (std::string(kColumns) +
+               "WHERE e.job_id = ?2 AND e.episode >= ?3 GROUP BY k ORDER BY k")
+                  .c_str());
+  if (!owner.ok() || !s.ok()) return Error("curves");
+  for (const auto& [job, bucket] : from) {
+    owner.Reset();
+    owner.Int(1, job);
+    owner.Int(2, sweep_id);
+    if (owner.Step() != SQLITE_ROW) {
+      return Status::NotFound("no job " + std::to_string(job) + " in sweep " +
+                              std::to_string(sweep_id));
+    }
+    s.Reset();
+    s.Int(1, width);
+    s.Int(2, job);
+    s.Int(3, bucket * width);
+    read(s);
+  }
+  return out;
 }
 
 StatusOr<std::vector<EpisodeResult>> Store::EpisodesPage(int64_t job_id, int64_t from,

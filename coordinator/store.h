@@ -75,6 +75,17 @@ struct StoredSweep {
 };
 
 // A job as the store holds it.
+// A job's episodes averaged over fixed-width buckets of episodes: bucket k holds episodes
+// [k * width, (k + 1) * width). What a chart of a given pixel width needs, read in one query.
+struct CurveBucket {
+  int64_t job_id = 0;
+  int64_t bucket = 0;
+  int64_t count = 0;          // episodes stored in it (the last one may still be filling)
+  double reward = 0;          // mean total reward
+  double steps = 0;           // mean steps
+  double eval = 0;            // mean of its greedy evaluations; NaN without one
+};
+
 struct JobRecord {
   JobDefinition job;
   std::string status;
@@ -163,6 +174,11 @@ class Store {
   // Up to `limit` episodes of a job from episode `from` on, in order. NotFound for an unknown
   // job.
   StatusOr<std::vector<EpisodeResult>> EpisodesPage(int64_t job_id, int64_t from, int64_t limit);
+  // The sweep's episodes in buckets of `width` (>= 1), by job then bucket. With `from` given,
+  // only those jobs (each a job of the sweep, or NotFound), from their bucket `from[job]` on:
+  // what a chart that has the earlier buckets still lacks. NotFound for an unknown sweep.
+  StatusOr<std::vector<CurveBucket>> Curves(int64_t sweep_id, int64_t width,
+                                            const std::vector<std::pair<int64_t, int64_t>>& from);
 
   // For tests: `fail(operation)` is asked before every write call ("begin", "commit",
   // "create sweep", "mark running", "mark queued", "mark finished", "mark paused", "mark stopped",

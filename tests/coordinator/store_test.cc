@@ -130,6 +130,43 @@ TEST(StoreTest, ResultsCarryTheLastEvaluationStored) {
   EXPECT_EQ((*(*store)->Results(*id))[0].last_eval, -120);
 }
 
+TEST(StoreTest, CurvesAverageEpisodesInBucketsAndReadOnlyWhatIsAskedFor) {
+  auto store = Store::Open(":memory:");
+  auto id = (*store)->CreateSweep(Sweep(), Jobs(2));
+  const auto jobs = *(*store)->UnfinishedJobs();
+  const int64_t a = jobs[0].job.id, b = jobs[1].job.id;
+  std::vector<EpisodeResult> rows = Rows(0, 10);  // rewards -100 to -109, steps 100 to 109
+  rows[5].eval_reward = -90;
+  ASSERT_TRUE((*store)->Begin().ok());
+  ASSERT_TRUE((*store)->InsertEpisodes(a, rows).ok());
+  ASSERT_TRUE((*store)->InsertEpisodes(b, Rows(0, 3)).ok());
+  ASSERT_TRUE((*store)->Commit().ok());
+
+  auto all = (*store)->Curves(*id, 4, {});
+  ASSERT_TRUE(all.ok()) << all.status().message();
+  ASSERT_EQ(all->size(), 4u);  // a: 0-3, 4-7, 8-9; b: 0-2
+  EXPECT_EQ((*all)[0].job_id, a);
+  EXPECT_EQ((*all)[0].count, 4);
+  EXPECT_DOUBLE_EQ((*all)[0].reward, -101.5);
+  EXPECT_DOUBLE_EQ((*all)[1].steps, 105.5);
+  EXPECT_EQ((*all)[1].eval, -90);
+  EXPECT_TRUE(std::isnan((*all)[0].eval));
+  EXPECT_EQ((*all)[2].bucket, 2);
+  EXPECT_EQ((*all)[2].count, 2);
+  EXPECT_EQ((*all)[3].job_id, b);
+  EXPECT_DOUBLE_EQ((*all)[3].reward, -101);
+
+  // From a's last bucket only: b is not asked for.
+  auto tail = (*store)->Curves(*id, 4, {{a, 2}});
+  ASSERT_TRUE(tail.ok());
+  ASSERT_EQ(tail->size(), 1u);
+  EXPECT_EQ((*tail)[0].bucket, 2);
+  EXPECT_DOUBLE_EQ((*tail)[0].reward, -108.5);
+
+  EXPECT_EQ((*store)->Curves(*id, 4, {{a + 100, 0}}).status().code(), Status::Code::kNotFound);
+  EXPECT_EQ((*store)->Curves(*id + 1, 4, {}).status().code(), Status::Code::kNotFound);
+}
+
 TEST(StoreTest, RolledBackEpisodesAreNotStored) {
   auto store = Store::Open(":memory:");
   (*store)->CreateSweep(Sweep(), Jobs(1));
