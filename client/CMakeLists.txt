@@ -1,8 +1,10 @@
 add_subdirectory(report)
+add_subdirectory(dashboard)
 
 find_package(fmt REQUIRED)
 add_library(mcsweep_client
   command_util.cc
+  dashboard_command.cc
   embedded.cc
   episode_csv.cc
   progress.cc
@@ -18,7 +20,7 @@ add_library(mcsweep_client
 add_library(mcsweep::client ALIAS mcsweep_client)
 mcsweep_target_defaults(mcsweep_client)
 target_link_libraries(mcsweep_client
-  PUBLIC mcsweep::coordinator mcsweep::worker mcsweep::report mcsweep::common
+  PUBLIC mcsweep::coordinator mcsweep::worker mcsweep::report mcsweep::dashboard mcsweep::common
   PRIVATE fmt::fmt)
 
 find_package(CLI11 CONFIG REQUIRED)

@@ -137,6 +137,15 @@ int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostre
 
 int RunCancel(const SourceOptions& source, int64_t sweep_id, std::ostream& out, std::ostream& err);
 
+struct DashboardCommandOptions {
+  std::string db;                         // required
+  std::string listen = "127.0.0.1:8080";  // HOST:PORT
+  std::string token_file;                 // required off loopback
+};
+// Serves until `stop`; prints the page's address on `out` once bound.
+int RunDashboard(const DashboardCommandOptions& options, const std::atomic<bool>& stop,
+                 std::ostream& out, std::ostream& err);
+
 struct RunOptions {
   std::string spec;
   std::string db = "mcsweep.db";

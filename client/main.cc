@@ -103,6 +103,7 @@ struct Options {
   mcsweep::ResultsOptions results;
   mcsweep::ExportOptions export_options;
   mcsweep::ReportCommandOptions report;
+  mcsweep::DashboardCommandOptions dashboard;
   std::string keygen_name;
 };
 
@@ -287,6 +288,19 @@ Command ReportCommand(CLI::App& app, mcsweep::ReportCommandOptions& o) {
   return {cmd, [&o] { return mcsweep::RunReport(o, std::cout, std::cerr); }};
 }
 
+Command DashboardCommand(CLI::App& app, mcsweep::DashboardCommandOptions& o) {
+  CLI::App* cmd = app.add_subcommand(
+      "dashboard", "a live page of a results database's sweeps, served over HTTP (read-only)");
+  cmd->add_option("--db", o.db, "the results database (read while sweeps run)")->required();
+  cmd->add_option("--listen", o.listen, "HOST:PORT to serve on; port 0 picks a free one")
+      ->capture_default_str();
+  cmd->add_option("--token-file", o.token_file,
+                  "a file holding a secret of 16+ characters that every request must carry "
+                  "(required off loopback)");
+  cmd->footer("Example: mcsweep dashboard --db mcsweep.db, then open http://127.0.0.1:8080/");
+  return {cmd, [&o] { return mcsweep::RunDashboard(o, g_stop, std::cout, std::cerr); }};
+}
+
 Command KeygenCommand(CLI::App& app, std::string& name) {
   CLI::App* cmd =
       app.add_subcommand("keygen", "make a CURVE key pair: NAME.key (secret) and NAME.pub");
@@ -304,6 +318,7 @@ std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
   commands.push_back(ResultsCommand(app, o.results));
   commands.push_back(ExportCommand(app, o.export_options));
   commands.push_back(ReportCommand(app, o.report));
+  commands.push_back(DashboardCommand(app, o.dashboard));
   commands.push_back(KeygenCommand(app, o.keygen_name));
   return commands;
 }

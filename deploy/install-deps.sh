@@ -12,6 +12,7 @@ packages=(
   libsqlite3-dev sqlite3
   libyaml-cpp-dev
   libcli11-dev
+  libcpp-httplib-dev            # the dashboard's HTTP server
   nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev
   libbenchmark-dev

@@ -42,12 +42,15 @@ if(MCSWEEP_BUILD_TESTS)
     coordinator/scheduler_test.cc
     coordinator/store_test.cc
     LIBS mcsweep::coordinator)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
   mcsweep_test(client_test
     client/cli_test.cc
+    client/dashboard_test.cc
     client/episode_csv_test.cc
     client/results_format_test.cc
     client/shipped_sweeps_test.cc
-    LIBS mcsweep::client)
+    LIBS mcsweep::client PkgConfig::HTTPLIB)
   mcsweep_test(report_test
     client/report/report_test.cc
     client/report/search_test.cc

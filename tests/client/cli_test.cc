@@ -142,7 +142,7 @@ TEST(TrainCommandTest, UnwritableOutIsAFailureNotBadInput) {
 
 TEST(HelpTest, EveryCommandHasHelp) {
   for (const std::string cmd : {"train", "rollout", "run", "coordinator", "worker", "submit",
-                                "status", "watch", "results", "cancel"}) {
+                                "status", "watch", "results", "cancel", "dashboard"}) {
     const auto r = RunMcsweep({cmd, "--help"});
     EXPECT_EQ(r.exit_code, 0) << cmd;
     EXPECT_NE(r.out.find("--"), std::string::npos) << cmd;
@@ -155,6 +155,26 @@ TEST(HelpTest, EveryCommandHasHelp) {
 }
 
 TEST(HelpTest, NoCommandIsAUsageError) { EXPECT_EQ(RunMcsweep({}).exit_code, 2); }
+
+TEST(DashboardCommandTest, BadInputIsRefusedBeforeServingWithExitCode2) {
+  test::TempDir dir;
+  const auto missing = RunMcsweep({"dashboard", "--db", (dir.path() / "none.db").string()});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("no such database file"), std::string::npos) << missing.err;
+  const std::string db = (dir.path() / "x.db").string();
+  { std::ofstream(db) << ""; }
+  const auto open = RunMcsweep({"dashboard", "--db", db, "--listen", "0.0.0.0:0"});
+  EXPECT_EQ(open.exit_code, 2);
+  EXPECT_NE(open.err.find("--token-file"), std::string::npos) << open.err;
+  const auto bad = RunMcsweep({"dashboard", "--db", db, "--listen", "localhost"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("expected HOST:PORT"), std::string::npos) << bad.err;
+  const std::string empty = (dir.path() / "token").string();
+  { std::ofstream(empty) << "  \n"; }
+  const auto no_token = RunMcsweep({"dashboard", "--db", db, "--token-file", empty});
+  EXPECT_EQ(no_token.exit_code, 2);
+  EXPECT_NE(no_token.err.find("empty"), std::string::npos) << no_token.err;
+}
 
 TEST(RolloutCommandTest, PrintsStatesAfterEachStepWithFullPrecision) {
   const auto r = RunMcsweep({"rollout", "--env", "MountainCar-v0", "--position", "-0.5",

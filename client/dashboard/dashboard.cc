@@ -1,0 +1,407 @@
+#include "client/dashboard/dashboard.h"
+
+#include <httplib.h>
+
+#include <nlohmann/json.hpp>
+
+#include <charconv>
+#include <cmath>
+#include <map>
+#include <regex>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "client/dashboard/page.h"
+#include "common/records.h"
+#include "common/text.h"
+#include "coordinator/store.h"
+
+namespace mcsweep {
+namespace {
+
+using Json = nlohmann::ordered_json;
+using Query = std::vector<std::pair<std::string, std::string>>;
+
+constexpr size_t kMaxQueryValue = 16384;  // bytes of one query parameter
+constexpr size_t kMaxListedJobs = 10000;  // jobs in one incremental curves request
+constexpr int64_t kMaxEpisodesPage = 100000;
+
+HttpReply JsonReply(const Json& body, int status = 200) {
+  // NaN and infinities have no JSON spelling: null, as the CLI's JSON writes them.
+  return {status, "application/json", body.dump(-1, ' ', false, Json::error_handler_t::replace)};
+}
+
+HttpReply ErrorReply(int status, const std::string& message) {
+  return JsonReply(Json{{"error", message}}, status);
+}
+
+HttpReply FromStatus(const Status& s) {
+  return ErrorReply(s.code() == Status::Code::kNotFound ? 404 : 500, s.message());
+}
+
+Json Number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+Json CountsJson(const SweepCounts& c) {
+  return Json{{"id", c.sweep_id},
+              {"name", c.name},
+              {"algorithm", c.algorithm},
+              {"created_at", c.created_at},
+              {"queued", c.queued},
+              {"running", c.running},
+              {"paused", c.paused},
+              {"done", c.done},
+              {"stopped", c.stopped},
+              {"failed", c.failed},
+              {"cancelled", c.cancelled},
+              {"to_propose", c.to_propose},
+              {"episodes_stored", c.episodes_stored},
+              {"episodes_total", c.episodes_total}};
+}
+
+// A query parameter that must be an integer in [lo, hi]; `fallback` when absent. The message
+// names the parameter and what it expected.
+StatusOr<int64_t> IntParam(const Query& query, const std::string& name, int64_t lo, int64_t hi,
+                           std::optional<int64_t> fallback) {
+  for (const auto& [key, value] : query) {
+    if (key != name) continue;
+    int64_t v = 0;
+    const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
+    if (ec != std::errc() || end != value.data() + value.size() || v < lo || v > hi) {
+      return Status::InvalidArgument(name + ": expected an integer in [" + std::to_string(lo) +
+                                     ", " + std::to_string(hi) + "]");
+    }
+    return v;
+  }
+  if (fallback) return *fallback;
+  return Status::InvalidArgument(name + ": required");
+}
+
+// A comma-separated list of integers in [lo, hi], at most `max` of them ("" is the empty list).
+StatusOr<std::vector<int64_t>> IntListParam(const Query& query, const std::string& name,
+                                            int64_t lo, int64_t hi, size_t max) {
+  std::vector<int64_t> out;
+  for (const auto& [key, value] : query) {
+    if (key != name || value.empty()) continue;
+    for (const std::string& item : Split(value, ',')) {
+      int64_t v = 0;
+      const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
+      if (ec != std::errc() || end != item.data() + item.size() || v < lo || v > hi) {
+        return Status::InvalidArgument(name + ": expected integers in [" + std::to_string(lo) +
+                                       ", " + std::to_string(hi) + "], comma-separated");
+      }
+      if (out.size() == max) {
+        return Status::InvalidArgument(name + ": at most " + std::to_string(max) + " values");
+      }
+      out.push_back(v);
+    }
+  }
+  return out;
+}
+
+// Only these parameter names are accepted, each once.
+Status CheckQuery(const Query& query, std::initializer_list<const char*> allowed) {
+  std::map<std::string, int> seen;
+  for (const auto& [key, value] : query) {
+    if (value.size() > kMaxQueryValue) {
+      return Status::InvalidArgument(key + ": longer than " + std::to_string(kMaxQueryValue) +
+                                     " bytes");
+    }
+    if (key == "token") continue;  // checked before routing
+    bool known = false;
+    for (const char* a : allowed) known = known || key == a;
+    if (!known) return Status::InvalidArgument("unknown query parameter '" + key + "'");
+    if (++seen[key] > 1) return Status::InvalidArgument(key + ": given twice");
+  }
+  return Status::Ok();
+}
+
+HttpReply Sweeps(Store& store) {
+  auto counts = store.Counts(0);
+  if (!counts.ok()) return FromStatus(counts.status());
+  Json sweeps = Json::array();
+  for (const SweepCounts& c : *counts) sweeps.push_back(CountsJson(c));
+  return JsonReply(Json{{"sweeps", std::move(sweeps)}});
+}
+
+HttpReply SweepJobs(Store& store, int64_t sweep) {
+  auto counts = store.Counts(sweep);
+  if (!counts.ok()) return FromStatus(counts.status());
+  auto results = store.Results(sweep);
+  if (!results.ok()) return FromStatus(results.status());
+  Json jobs = Json::array();
+  for (const JobResult& j : *results) {
+    jobs.push_back(Json{{"id", j.job_id},
+                        {"params", Json::parse(j.params_json, nullptr, false)},
+                        {"seed", j.seed},
+                        {"status", j.status},
+                        {"episodes", j.episodes},
+                        {"final_moving_average", Number(j.final_moving_average)},
+                        {"best_reward", Number(j.best_reward)},
+                        {"last_eval", Number(j.last_eval)},
+                        {"seconds", j.seconds},
+                        {"attempts", j.attempts},
+                        {"error", j.error}});
+  }
+  return JsonReply(Json{{"sweep", CountsJson(counts->front())},
+                        {"swept", SweptParameters(*results)},
+                        {"jobs", std::move(jobs)}});
+}
+
+HttpReply Curves(Store& store, int64_t sweep, const Query& query) {
+  if (Status s = CheckQuery(query, {"width", "jobs", "from"}); !s.ok()) {
+    return ErrorReply(400, s.message());
+  }
+  auto width = IntParam(query, "width", 1, 1'000'000'000, std::nullopt);
+  if (!width.ok()) return ErrorReply(400, width.status().message());
+  auto jobs = IntListParam(query, "jobs", 1, INT64_MAX, kMaxListedJobs);
+  if (!jobs.ok()) return ErrorReply(400, jobs.status().message());
+  auto from = IntListParam(query, "from", 0, INT64_MAX / 1'000'000'000, kMaxListedJobs);
+  if (!from.ok()) return ErrorReply(400, from.status().message());
+  if (jobs->size() != from->size()) {
+    return ErrorReply(400, "jobs and from: expected as many buckets as jobs");
+  }
+  std::vector<std::pair<int64_t, int64_t>> wanted;
+  for (size_t i = 0; i < jobs->size(); ++i) wanted.emplace_back((*jobs)[i], (*from)[i]);
+  auto buckets = store.Curves(sweep, *width, wanted);
+  if (!buckets.ok()) return FromStatus(buckets.status());
+  // One entry per job: its buckets' indices and means as parallel arrays (compact to send).
+  Json out = Json::array();
+  int64_t current = -1;
+  for (const CurveBucket& b : *buckets) {
+    if (b.job_id != current) {
+      out.push_back(Json{{"id", b.job_id},
+                         {"bucket", Json::array()},
+                         {"count", Json::array()},
+                         {"reward", Json::array()},
+                         {"steps", Json::array()},
+                         {"eval", Json::array()}});
+      current = b.job_id;
+    }
+    Json& job = out.back();
+    job["bucket"].push_back(b.bucket);
+    job["count"].push_back(b.count);
+    job["reward"].push_back(Number(b.reward));
+    job["steps"].push_back(Number(b.steps));
+    job["eval"].push_back(Number(b.eval));
+  }
+  return JsonReply(Json{{"width", *width}, {"jobs", std::move(out)}});
+}
+
+HttpReply JobEpisodes(Store& store, int64_t job, const Query& query) {
+  if (Status s = CheckQuery(query, {"after", "limit"}); !s.ok()) return ErrorReply(400, s.message());
+  auto after = IntParam(query, "after", -1, INT64_MAX - 1, -1);
+  if (!after.ok()) return ErrorReply(400, after.status().message());
+  auto limit = IntParam(query, "limit", 1, kMaxEpisodesPage, 1000);
+  if (!limit.ok()) return ErrorReply(400, limit.status().message());
+  auto rows = store.EpisodesPage(job, *after + 1, *limit);
+  if (!rows.ok()) return FromStatus(rows.status());
+  Json episodes = Json::array();
+  for (const EpisodeResult& e : *rows) {
+    episodes.push_back(Json{{"episode", e.episode},
+                            {"total_reward", e.total_reward},
+                            {"steps", e.steps},
+                            {"reached_goal", e.reached_goal},
+                            {"eval_reward", Number(e.eval_reward)}});
+  }
+  return JsonReply(Json{{"job", job}, {"episodes", std::move(episodes)}});
+}
+
+// The id in a path segment: digits only, a positive int64.
+std::optional<int64_t> PathId(const std::string& text) {
+  int64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size() || v < 1) return std::nullopt;
+  return v;
+}
+
+// Equal strings in time that does not depend on where they differ.
+bool SameSecret(const std::string& a, const std::string& b) {
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    diff |= static_cast<unsigned char>(a[i] ^ b[i]);
+  }
+  return diff == 0;
+}
+
+}  // namespace
+
+HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
+                                 const Query& query) {
+  if (path == "/" || path == "/index.html") {
+    if (Status s = CheckQuery(query, {}); !s.ok()) return ErrorReply(400, s.message());
+    return {200, "text/html; charset=utf-8", std::string(DashboardPage())};
+  }
+  const std::vector<std::string> parts = Split(path, '/');  // "", "api", ...
+  if (parts.size() < 3 || !parts[0].empty() || parts[1] != "api") {
+    return ErrorReply(404, "no such page: " + path);
+  }
+  auto open = [&db]() { return Store::Open(db, /*read_only=*/true); };
+  if (parts.size() == 3 && parts[2] == "sweeps") {
+    if (Status s = CheckQuery(query, {}); !s.ok()) return ErrorReply(400, s.message());
+    auto store = open();
+    if (!store.ok()) return FromStatus(store.status());
+    return Sweeps(**store);
+  }
+  if ((parts.size() == 4 || parts.size() == 5) && parts[2] == "sweeps") {
+    const std::optional<int64_t> id = PathId(parts[3]);
+    if (!id) return ErrorReply(404, "no sweep " + parts[3]);
+    if (parts.size() == 4) {
+      if (Status s = CheckQuery(query, {}); !s.ok()) return ErrorReply(400, s.message());
+      auto store = open();
+      if (!store.ok()) return FromStatus(store.status());
+      return SweepJobs(**store, *id);
+    }
+    if (parts[4] == "curves") {
+      auto store = open();
+      if (!store.ok()) return FromStatus(store.status());
+      return Curves(**store, *id, query);
+    }
+  }
+  if (parts.size() == 5 && parts[2] == "jobs" && parts[4] == "episodes") {
+    const std::optional<int64_t> id = PathId(parts[3]);
+    if (!id) return ErrorReply(404, "no job " + parts[3]);
+    auto store = open();
+    if (!store.ok()) return FromStatus(store.status());
+    return JobEpisodes(**store, *id, query);
+  }
+  return ErrorReply(404, "no such page: " + path);
+}
+
+bool IsLoopbackHost(const std::string& host) {
+  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
+StatusOr<std::pair<std::string, int>> ParseListenAddress(const std::string& listen) {
+  const Status bad = Status::InvalidArgument(
+      "--listen " + listen + ": expected HOST:PORT, e.g. 127.0.0.1:8080 (port 0: any free one)");
+  std::string host;
+  std::string port_text;
+  if (!listen.empty() && listen[0] == '[') {
+    const size_t close = listen.find(']');
+    if (close == std::string::npos || close + 1 >= listen.size() || listen[close + 1] != ':') {
+      return bad;
+    }
+    host = listen.substr(1, close - 1);
+    port_text = listen.substr(close + 2);
+  } else {
+    const size_t colon = listen.rfind(':');
+    if (colon == std::string::npos) return bad;
+    host = listen.substr(0, colon);
+    port_text = listen.substr(colon + 1);
+  }
+  int port = -1;
+  const auto [end, ec] =
+      std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
+  if (host.empty() || host.size() > 255 || ec != std::errc() ||
+      end != port_text.data() + port_text.size() || port < 0 || port > 65535) {
+    return bad;
+  }
+  return std::make_pair(host, port);
+}
+
+struct DashboardServer::Impl {
+  DashboardOptions options;
+  std::string host;
+  int port = 0;
+  httplib::Server server;
+  std::atomic<bool> stop_requested{false};
+};
+
+DashboardServer::DashboardServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+DashboardServer::~DashboardServer() { Stop(); }
+
+StatusOr<std::unique_ptr<DashboardServer>> DashboardServer::Create(
+    const DashboardOptions& options) {
+  auto address = ParseListenAddress(options.listen);
+  if (!address.ok()) return address.status();
+  if (!options.token.empty() && options.token.size() < 16) {
+    return Status::InvalidArgument("--token-file: the token is shorter than 16 characters");
+  }
+  if (!IsLoopbackHost(address->first) && options.token.empty()) {
+    return Status::InvalidArgument("--listen " + options.listen +
+                                   " is reachable from other machines: give --token-file "
+                                   "(every request must then carry the token)");
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  impl->host = address->first;
+  impl->port = address->second;
+  httplib::Server& s = impl->server;
+  s.set_payload_max_length(0);  // GET only: no request body is read
+  s.set_read_timeout(5, 0);
+  s.set_write_timeout(5, 0);
+  const std::string token = options.token;
+  s.set_pre_routing_handler([token](const httplib::Request& req, httplib::Response& res) {
+    if (token.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    const std::string header = req.get_header_value("Authorization");
+    const bool by_header = header.rfind("Bearer ", 0) == 0 && SameSecret(header.substr(7), token);
+    const bool by_query = req.has_param("token") && SameSecret(req.get_param_value("token"), token);
+    if (by_header || by_query) return httplib::Server::HandlerResponse::Unhandled;
+    res.status = 401;
+    res.set_header("WWW-Authenticate", "Bearer");
+    res.set_content("{\"error\":\"unauthorized\"}", "application/json");
+    return httplib::Server::HandlerResponse::Handled;
+  });
+  const std::string db = options.db;
+  auto handle = [db](const httplib::Request& req, httplib::Response& res) {
+    Query query(req.params.begin(), req.params.end());
+    const HttpReply reply = HandleDashboardRequest(db, req.path, query);
+    res.status = reply.status;
+    res.set_header("Cache-Control", "no-store");
+    res.set_header("X-Content-Type-Options", "nosniff");
+    res.set_header("Content-Security-Policy",
+                   "default-src 'none'; script-src 'self' 'unsafe-inline'; style-src "
+                   "'unsafe-inline'; img-src data:; connect-src 'self'");
+    res.set_content(reply.body, reply.content_type);
+  };
+  s.Get(R"(/.*)", handle);
+  // Every other method: nothing changes anything here.
+  auto refuse = [](const httplib::Request&, httplib::Response& res) {
+    res.status = 405;
+    res.set_content("{\"error\":\"read-only: GET only\"}", "application/json");
+  };
+  s.Post(R"(/.*)", refuse);
+  s.Put(R"(/.*)", refuse);
+  s.Delete(R"(/.*)", refuse);
+  s.Patch(R"(/.*)", refuse);
+  return std::unique_ptr<DashboardServer>(new DashboardServer(std::move(impl)));
+}
+
+StatusOr<int> DashboardServer::Bind() {
+  httplib::Server& s = impl_->server;
+  if (impl_->port == 0) {
+    const int port = s.bind_to_any_port(impl_->host);
+    if (port <= 0) return Status::Unavailable("--listen " + impl_->options.listen + ": cannot bind");
+    impl_->port = port;
+    return port;
+  }
+  if (!s.bind_to_port(impl_->host, impl_->port)) {
+    return Status::Unavailable("--listen " + impl_->options.listen +
+                               ": cannot bind (in use, or not an address of this machine)");
+  }
+  return impl_->port;
+}
+
+Status DashboardServer::Serve(const std::atomic<bool>& stop) {
+  std::atomic<bool> done{false};
+  // Asks again until the server has stopped: a stop() before listening began does nothing.
+  std::thread watcher([this, &stop, &done] {
+    while (!done.load()) {
+      if (stop.load() || impl_->stop_requested.load()) impl_->server.stop();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  const bool ok = impl_->server.listen_after_bind();
+  done.store(true);
+  watcher.join();
+  if (!ok && !stop.load()) return Status::Unavailable("the dashboard stopped serving");
+  return Status::Ok();
+}
+
+void DashboardServer::Stop() {
+  impl_->stop_requested.store(true);
+  impl_->server.stop();
+}
+
+}  // namespace mcsweep

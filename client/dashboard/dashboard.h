@@ -1,0 +1,73 @@
+// The dashboard: a read-only HTTP server over a results database, serving one page and a small
+// JSON API that the page polls while sweeps run. Every request opens the database read-only, so
+// the server never writes and never blocks a coordinator writing the same file.
+//
+// The API (GET only; every response is JSON but the page itself):
+//   /api/sweeps                       every sweep's counts (as `status` gives them)
+//   /api/sweeps/ID                    the sweep's counts, its swept parameters, one row per job
+//   /api/sweeps/ID/curves?width=W     its episodes averaged in buckets of W episodes, per job;
+//       &jobs=A,B&from=KA,KB          only jobs A and B, from their buckets KA and KB on (the
+//                                     buckets a chart still lacks: incremental updates)
+//   /api/jobs/ID/episodes?after=N     up to `limit` (default 1,000) of a job's episodes after N
+//       &limit=L
+// Anything else is 404; a malformed or out-of-range query parameter is 400 naming it; with a
+// token, a request that does not carry it (`Authorization: Bearer T` or `?token=T`) is 401.
+#ifndef MCSWEEP_CLIENT_DASHBOARD_DASHBOARD_H_
+#define MCSWEEP_CLIENT_DASHBOARD_DASHBOARD_H_
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "common/status.h"
+
+namespace mcsweep {
+
+struct DashboardOptions {
+  std::string db;                      // the results database, opened read-only per request
+  std::string listen = "127.0.0.1:8080";  // HOST:PORT; port 0 picks a free one
+  std::string token;                   // empty: no token (loopback only)
+};
+
+// One HTTP response, as the server sends it.
+struct HttpReply {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+};
+
+// The API without the network: the reply to GET `path` with the decoded query parameters
+// `query` (name, value pairs in order). For tests and for the server.
+HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
+                                 const std::vector<std::pair<std::string, std::string>>& query);
+
+// HOST:PORT split and checked; InvalidArgument naming `--listen` otherwise.
+StatusOr<std::pair<std::string, int>> ParseListenAddress(const std::string& listen);
+
+// Whether HOST can only be reached from this machine (127.0.0.0/8, localhost, ::1).
+bool IsLoopbackHost(const std::string& host);
+
+class DashboardServer {
+ public:
+  // Refuses (InvalidArgument) a non-loopback address without a token, and a token shorter than
+  // 16 characters.
+  static StatusOr<std::unique_ptr<DashboardServer>> Create(const DashboardOptions& options);
+  ~DashboardServer();
+
+  // Binds; returns the bound port.
+  StatusOr<int> Bind();
+  // Serves until Stop() (from another thread) or `stop` turns true.
+  Status Serve(const std::atomic<bool>& stop);
+  void Stop();
+
+ private:
+  struct Impl;
+  explicit DashboardServer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_CLIENT_DASHBOARD_DASHBOARD_H_

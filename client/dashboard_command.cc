@@ -1,0 +1,62 @@
+// mcsweep dashboard: the dashboard server (client/dashboard/) on a results database.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "client/command_util.h"
+#include "client/commands.h"
+#include "client/dashboard/dashboard.h"
+
+namespace mcsweep {
+namespace {
+
+// The token: the file's text without surrounding whitespace. A regular file of at most 4 KiB.
+StatusOr<std::string> ReadToken(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::is_regular_file(status)) {
+    return Status::InvalidArgument("--token-file " + path + ": not a readable file");
+  }
+  if (std::filesystem::file_size(path, ec) > 4096 || ec) {
+    return Status::InvalidArgument("--token-file " + path + ": larger than 4 KiB");
+  }
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string token = text.str();
+  const size_t first = token.find_first_not_of(" \t\r\n");
+  const size_t last = token.find_last_not_of(" \t\r\n");
+  token = first == std::string::npos ? "" : token.substr(first, last - first + 1);
+  if (token.empty()) return Status::InvalidArgument("--token-file " + path + ": empty");
+  return token;
+}
+
+}  // namespace
+
+int RunDashboard(const DashboardCommandOptions& options, const std::atomic<bool>& stop,
+                 std::ostream& out, std::ostream& err) {
+  DashboardOptions d;
+  d.db = options.db;
+  d.listen = options.listen;
+  if (!options.token_file.empty()) {
+    auto token = ReadToken(options.token_file);
+    if (!token.ok()) return Fail(err, "dashboard", token.status());
+    d.token = *token;
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(options.db, ec)) {
+    return Fail(err, "dashboard",
+                Status::InvalidArgument("--db " + options.db + ": no such database file"));
+  }
+  auto server = DashboardServer::Create(d);
+  if (!server.ok()) return Fail(err, "dashboard", server.status());
+  auto port = (*server)->Bind();
+  if (!port.ok()) return Fail(err, "dashboard", port.status());
+  const std::string host = options.listen.substr(0, options.listen.rfind(':'));
+  out << "dashboard on http://" << host << ":" << *port << "/" << std::endl;
+  const Status s = (*server)->Serve(stop);
+  if (!s.ok()) return Fail(err, "dashboard", s);
+  return 0;
+}
+
+}  // namespace mcsweep

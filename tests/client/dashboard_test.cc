@@ -1,0 +1,192 @@
+// The dashboard's JSON API on a database of a real sweep, and its server over real HTTP on
+// loopback: routes, incremental curves, bad queries, the token, read-only methods.
+#include "client/dashboard/dashboard.h"
+
+#include <gtest/gtest.h>
+#include <httplib.h>
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <thread>
+
+#include "tests/testutil.h"
+
+namespace mcsweep {
+namespace {
+
+using Json = nlohmann::json;
+using test::TempDir;
+
+// A name and a parameter value that would be markup if pasted into HTML unescaped.
+constexpr const char* kSweep = R"(name: "<script>alert(1)</script>"
+algorithm: qlearning
+episodes: 40
+max_steps: 300
+seeds: [1, 2]
+parameters:
+  alpha: [0.1, 0.5]
+  eval_every: 10
+  eval_episodes: 2
+)";
+
+class DashboardTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    db_ = (dir_->path() / "d.db").string();
+    const std::string spec = (dir_->path() / "s.yaml").string();
+    std::ofstream(spec) << kSweep;
+    const auto run = test::RunMcsweep({"run", spec, "--db", db_, "--threads", "2"});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  static Json Get(const std::string& path,
+                  const std::vector<std::pair<std::string, std::string>>& query = {},
+                  int status = 200) {
+    const HttpReply r = HandleDashboardRequest(db_, path, query);
+    EXPECT_EQ(r.status, status) << path << ": " << r.body;
+    return Json::parse(r.body, nullptr, false);
+  }
+
+  static TempDir* dir_;
+  static std::string db_;
+};
+TempDir* DashboardTest::dir_ = nullptr;
+std::string DashboardTest::db_;
+
+TEST_F(DashboardTest, ListsSweepsAndJobsWithTheirSweptParameters) {
+  const Json sweeps = Get("/api/sweeps");
+  ASSERT_EQ(sweeps["sweeps"].size(), 1u);
+  const Json& s = sweeps["sweeps"][0];
+  EXPECT_EQ(s["name"], "<script>alert(1)</script>");  // data, for the page to show as text
+  EXPECT_EQ(s["done"], 4);
+  EXPECT_EQ(s["episodes_stored"], 160);
+
+  const Json sweep = Get("/api/sweeps/1");
+  EXPECT_EQ(sweep["swept"], Json::array({"alpha"}));
+  ASSERT_EQ(sweep["jobs"].size(), 4u);
+  const Json& job = sweep["jobs"][0];
+  EXPECT_EQ(job["params"]["alpha"], 0.1);
+  EXPECT_EQ(job["episodes"], 40);
+  EXPECT_TRUE(job["last_eval"].is_number());
+  EXPECT_GE(job["last_eval"].get<double>(), -200.0);
+}
+
+TEST_F(DashboardTest, CurvesComeInBucketsAndIncrementallyFromAGivenBucket) {
+  const Json all = Get("/api/sweeps/1/curves", {{"width", "16"}});
+  EXPECT_EQ(all["width"], 16);
+  ASSERT_EQ(all["jobs"].size(), 4u);
+  const Json& first = all["jobs"][0];
+  EXPECT_EQ(first["bucket"], Json::array({0, 1, 2}));  // 40 episodes: 16, 16, 8
+  EXPECT_EQ(first["count"], Json::array({16, 16, 8}));
+  // The bucket means are those of the stored episodes.
+  const Json episodes = Get("/api/jobs/" + first["id"].dump() + "/episodes", {{"limit", "40"}});
+  ASSERT_EQ(episodes["episodes"].size(), 40u);
+  double sum = 0;
+  for (int e = 32; e < 40; ++e) sum += episodes["episodes"][e]["total_reward"].get<double>();
+  EXPECT_NEAR(first["reward"][2].get<double>(), sum / 8, 1e-9);
+  // Evaluations after episodes 9, 19, ...: every bucket of 16 holds one or two.
+  EXPECT_TRUE(first["eval"][0].is_number());
+
+  // What a chart with buckets 0 and 1 of the first job still lacks: bucket 2 of that job only.
+  const std::string id = first["id"].dump();
+  const Json tail = Get("/api/sweeps/1/curves", {{"width", "16"}, {"jobs", id}, {"from", "2"}});
+  ASSERT_EQ(tail["jobs"].size(), 1u);
+  EXPECT_EQ(tail["jobs"][0]["bucket"], Json::array({2}));
+  EXPECT_EQ(tail["jobs"][0]["reward"][0], first["reward"][2]);
+
+  // Episodes after a given one, in pages.
+  const Json page = Get("/api/jobs/" + id + "/episodes", {{"after", "37"}});
+  ASSERT_EQ(page["episodes"].size(), 2u);
+  EXPECT_EQ(page["episodes"][0]["episode"], 38);
+}
+
+TEST_F(DashboardTest, UnknownPathsAre404AndBadQueries400NamingTheParameter) {
+  Get("/api/nothing", {}, 404);
+  Get("/etc/passwd", {}, 404);
+  Get("/api/sweeps/../../etc/passwd", {}, 404);
+  Get("/api/sweeps/7", {}, 404);
+  Get("/api/sweeps/x", {}, 404);
+  Get("/api/jobs/999/episodes", {}, 404);
+  const Json no_width = Get("/api/sweeps/1/curves", {}, 400);
+  EXPECT_EQ(no_width["error"], "width: required");
+  EXPECT_EQ(Get("/api/sweeps/1/curves", {{"width", "0"}}, 400)["error"],
+            "width: expected an integer in [1, 1000000000]");
+  Get("/api/sweeps/1/curves", {{"width", "1e9"}}, 400);
+  Get("/api/sweeps/1/curves", {{"width", "4"}, {"width", "5"}}, 400);
+  Get("/api/sweeps/1/curves", {{"width", "4"}, {"jobs", "1,2"}, {"from", "0"}}, 400);
+  Get("/api/sweeps/1/curves", {{"width", "4"}, {"jobs", "1;drop"}, {"from", "0"}}, 400);
+  Get("/api/sweeps/1/curves", {{"width", "4"}, {"jobs", "99"}, {"from", "0"}}, 404);
+  EXPECT_EQ(Get("/api/sweeps", {{"sql", "1"}}, 400)["error"], "unknown query parameter 'sql'");
+  Get("/api/jobs/1/episodes", {{"limit", "100001"}}, 400);
+  Get("/api/sweeps/1/curves", {{"width", std::string(20000, '1')}}, 400);
+  std::string many = "1";
+  for (int i = 0; i < 10000; ++i) many += ",1";
+  Get("/api/sweeps/1/curves", {{"width", "4"}, {"jobs", many}, {"from", many}}, 400);
+}
+
+TEST_F(DashboardTest, ThePageIsServedAndNeedsNothingFromTheNetwork) {
+  const HttpReply page = HandleDashboardRequest(db_, "/", {});
+  EXPECT_EQ(page.status, 200);
+  EXPECT_EQ(page.content_type, "text/html; charset=utf-8");
+  EXPECT_EQ(page.body.find("http://"), std::string::npos);
+  EXPECT_EQ(page.body.find("https://"), std::string::npos);
+  EXPECT_EQ(page.body.find("innerHTML"), std::string::npos);  // text goes in as text
+}
+
+TEST(DashboardServerTest, RefusesAnAddressOffLoopbackWithoutAToken) {
+  auto open = DashboardServer::Create({"x.db", "0.0.0.0:8080", ""});
+  ASSERT_FALSE(open.ok());
+  EXPECT_NE(open.status().message().find("--token-file"), std::string::npos);
+  EXPECT_FALSE(DashboardServer::Create({"x.db", "127.0.0.1:8080", "short"}).ok());
+  EXPECT_TRUE(DashboardServer::Create({"x.db", "0.0.0.0:0", std::string(16, 'k')}).ok());
+  for (const char* bad : {"8080", "127.0.0.1", "127.0.0.1:x", "127.0.0.1:70000", ":80", "[::1"}) {
+    EXPECT_FALSE(ParseListenAddress(bad).ok()) << bad;
+  }
+  EXPECT_EQ(*ParseListenAddress("[::1]:9"), std::make_pair(std::string("::1"), 9));
+  EXPECT_TRUE(IsLoopbackHost("127.0.0.2"));
+  EXPECT_FALSE(IsLoopbackHost("10.0.0.1"));
+}
+
+// A server on loopback with a token, over real HTTP.
+TEST_F(DashboardTest, OverHttpEveryRequestMustCarryTheToken) {
+  const std::string token = "0123456789abcdef-secret";
+  auto server = DashboardServer::Create({db_, "127.0.0.1:0", token});
+  ASSERT_TRUE(server.ok()) << server.status().message();
+  auto port = (*server)->Bind();
+  ASSERT_TRUE(port.ok()) << port.status().message();
+  std::atomic<bool> stop{false};
+  std::thread serving([&] { EXPECT_TRUE((*server)->Serve(stop).ok()); });
+
+  httplib::Client client("127.0.0.1", *port);
+  client.set_connection_timeout(5);
+  client.set_read_timeout(5);
+  auto bare = client.Get("/api/sweeps");
+  ASSERT_TRUE(bare);
+  EXPECT_EQ(bare->status, 401);
+  EXPECT_EQ(bare->body, "{\"error\":\"unauthorized\"}");
+  auto wrong = client.Get("/api/sweeps", {{"Authorization", "Bearer 0123456789abcdef-secreT"}});
+  ASSERT_TRUE(wrong);
+  EXPECT_EQ(wrong->status, 401);
+  auto page = client.Get("/?token=" + token);
+  ASSERT_TRUE(page);
+  EXPECT_EQ(page->status, 200);
+  auto sweeps = client.Get("/api/sweeps", {{"Authorization", "Bearer " + token}});
+  ASSERT_TRUE(sweeps);
+  EXPECT_EQ(sweeps->status, 200);
+  EXPECT_EQ(Json::parse(sweeps->body)["sweeps"][0]["done"], 4);
+  EXPECT_EQ(sweeps->get_header_value("Cache-Control"), "no-store");
+  // Nothing changes anything: other methods are refused, even with the token.
+  auto post = client.Post("/api/sweeps", {{"Authorization", "Bearer " + token}}, "{}",
+                          "application/json");
+  ASSERT_TRUE(post);
+  EXPECT_GE(post->status, 400);
+
+  stop.store(true);
+  serving.join();
+}
+
+}  // namespace
+}  // namespace mcsweep
