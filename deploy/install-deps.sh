@@ -13,6 +13,7 @@ packages=(
   libyaml-cpp-dev
   libcli11-dev
   libcpp-httplib-dev            # the dashboard's HTTP server
+  curl ca-certificates          # fetch-web-deps.sh: the dashboard's chart library from npm
   nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev
   libbenchmark-dev
@@ -30,10 +31,12 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages already installed"
-  exit 0
+else
+  echo "install-deps: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo apt-get update -qq
+  $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-echo "install-deps: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$sudo apt-get update -qq
-$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# The dashboard's chart library, from the npm registry (pinned, hash-checked; embedded at build).
+bash "$(dirname "$0")/fetch-web-deps.sh"

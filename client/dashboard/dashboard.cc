@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-#include "client/dashboard/page.h"
+#include "client/dashboard/assets.h"
 #include "common/records.h"
 #include "common/text.h"
 #include "coordinator/store.h"
@@ -229,8 +229,14 @@ bool SameSecret(const std::string& a, const std::string& b) {
 HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
                                  const Query& query) {
   if (path == "/" || path == "/index.html") {
-    if (Status s = CheckQuery(query, {}); !s.ok()) return ErrorReply(400, s.message());
+    if (Status s = CheckQuery(query, {"sweep"}); !s.ok()) return ErrorReply(400, s.message());
     return {200, "text/html; charset=utf-8", std::string(DashboardPage())};
+  }
+  // The embedded chart library: these three names only.
+  if (path == "/static/uplot.js") return {200, "text/javascript", std::string(UPlotJs())};
+  if (path == "/static/uplot.css") return {200, "text/css", std::string(UPlotCss())};
+  if (path == "/static/uplot-LICENSE") {
+    return {200, "text/plain; charset=utf-8", std::string(UPlotLicense())};
   }
   const std::vector<std::string> parts = Split(path, '/');  // "", "api", ...
   if (parts.size() < 3 || !parts[0].empty() || parts[1] != "api") {
@@ -351,7 +357,7 @@ StatusOr<std::unique_ptr<DashboardServer>> DashboardServer::Create(
     res.set_header("Cache-Control", "no-store");
     res.set_header("X-Content-Type-Options", "nosniff");
     res.set_header("Content-Security-Policy",
-                   "default-src 'none'; script-src 'self' 'unsafe-inline'; style-src "
+                   "default-src 'none'; script-src 'self' 'unsafe-inline'; style-src 'self' "
                    "'unsafe-inline'; img-src data:; connect-src 'self'");
     res.set_content(reply.body, reply.content_type);
   };
