@@ -19,6 +19,7 @@ packages=(
   libbenchmark-dev
   python3-zmq python3-protobuf  # the Python example client and its test
   chromium                      # renders the HTML report in its test
+  chromium-driver               # drives chromium in the dashboard's browser test
 )
 
 sudo=""

@@ -1,0 +1,222 @@
+#!/usr/bin/env python3
+"""Headless Chromium against a real `mcsweep dashboard` while a real sweep runs.
+
+usage: dashboard_browser_test.py MCSWEEP_BINARY
+
+Drives Debian's chromium through chromedriver's W3C WebDriver protocol (plain HTTP on loopback,
+no client library). Checks: the sweep is listed, its name (markup) shows as text and runs
+nothing; its curve gains points as episodes are stored; a legend click hides a configuration;
+the log axis draws values; off loopback (a network namespace of its own, when root can make one)
+the page needs the token. Every wait is bounded.
+"""
+import json
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.error
+import urllib.request
+
+MCSWEEP = sys.argv[1]
+SWEEP = """name: "<script>window.pwned = 1</script>"
+algorithm: a2c
+episodes: 4000
+max_steps: 200
+seeds: [1]
+parameters:
+  critic_hidden: [[16], [32]]
+  scale_inputs: true
+  entropy: 0.1
+  clip_actions: true
+"""
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(what, predicate, seconds=20.0, every=0.1):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(every)
+    raise AssertionError("timed out waiting for " + what)
+
+
+class WebDriver:
+    def __init__(self, port):
+        self.base = "http://127.0.0.1:%d" % port
+        caps = {"capabilities": {"alwaysMatch": {"goog:chromeOptions": {
+            "binary": "/usr/bin/chromium",
+            "args": ["--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000"]}}}}
+        self.session = self.call("POST", "/session", caps)["sessionId"]
+
+    def call(self, method, path, body=None):
+        data = None if body is None else json.dumps(body).encode()
+        req = urllib.request.Request(self.base + path, data=data, method=method,
+                                     headers={"Content-Type": "application/json"})
+        try:
+            with urllib.request.urlopen(req, timeout=30) as r:
+                return json.loads(r.read() or b"{}").get("value")
+        except urllib.error.HTTPError as e:
+            raise AssertionError("webdriver %s %s: %s" % (method, path, e.read()[:300]))
+
+    def get(self, url):
+        self.call("POST", "/session/%s/url" % self.session, {"url": url})
+
+    def js(self, script, *args):
+        return self.call("POST", "/session/%s/execute/sync" % self.session,
+                         {"script": script, "args": list(args)})
+
+    def quit(self):
+        self.call("DELETE", "/session/%s" % self.session)
+
+
+def start_dashboard(db, listen, extra=(), netns=None):
+    cmd = [MCSWEEP, "dashboard", "--db", db, "--listen", listen] + list(extra)
+    if netns:
+        cmd = ["ip", "netns", "exec", netns] + cmd
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = p.stdout.readline()
+    assert line.startswith("dashboard on http://"), (line, p.stderr.read() if p.poll() else "")
+    return p, line.split(" on ", 1)[1].strip()
+
+
+def main():
+    tmp = tempfile.mkdtemp()
+    db = os.path.join(tmp, "d.db")
+    spec = os.path.join(tmp, "s.yaml")
+    with open(spec, "w") as f:
+        f.write(SWEEP)
+    procs = []
+    driver = None
+    try:
+        run = subprocess.Popen([MCSWEEP, "run", spec, "--db", db, "--threads", "2"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        procs.append(run)
+        wait_for("the sweep's database", lambda: os.path.exists(db))
+        dash, url = start_dashboard(db, "127.0.0.1:0")
+        procs.append(dash)
+        cd_port = free_port()
+        chromedriver = subprocess.Popen(["chromedriver", "--port=%d" % cd_port],
+                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        procs.append(chromedriver)
+
+        def ready():
+            try:
+                with urllib.request.urlopen("http://127.0.0.1:%d/status" % cd_port, timeout=2) as r:
+                    return json.loads(r.read())["value"]["ready"]
+            except OSError:
+                return False
+        wait_for("chromedriver", ready)
+        driver = WebDriver(cd_port)
+
+        # The sweep is listed; its name is text, and the markup in it ran nothing.
+        driver.get(url)
+        name = wait_for("the sweeps table", lambda: driver.js(
+            "const td = document.querySelector('#sweeps tbody tr td:nth-child(2)');"
+            "return td ? td.textContent : null;"))
+        assert name == "<script>window.pwned = 1</script>", name
+        assert driver.js("return document.querySelectorAll('#sweeps script').length") == 0
+        assert driver.js("return window.pwned === undefined") is True
+
+        # Its curves gain points while episodes are stored.
+        driver.get(url + "?sweep=1")
+        points = ("const p = window.mcsweep.plot(); if (!p) return 0;"
+                  "return p.data[1].filter(v => v !== null).length;")
+        first = wait_for("a first curve", lambda: driver.js(points))
+        later = wait_for("more points", lambda: (lambda n: n if n > first else 0)(driver.js(points)),
+                         seconds=30)
+        assert later > first, (first, later)
+        configs = driver.js("return window.mcsweep.plot().series.filter(s => s.label && "
+                            "s.label.startsWith('critic_hidden')).length")
+        assert configs == 2, configs
+
+        # A legend click hides that configuration (and only it).
+        driver.js("const p = window.mcsweep.plot();"
+                  "for (const row of p.root.querySelectorAll('.u-legend .u-series'))"
+                  "  if (row.textContent.includes(p.series[1].label))"
+                  "    row.querySelector('.u-label').click();")
+        shown = ("return window.mcsweep.plot().series.filter(s => "
+                 "s.label && s.label.startsWith('critic_hidden') && s.show).length")
+        assert driver.js(shown) == 1, "a legend click did not hide its configuration"
+        # It stays hidden while the chart takes new episodes.
+        time.sleep(2.5)
+        assert driver.js(shown) == 1, "the hidden configuration came back"
+
+        # The log axis: a log scale, with tick labels drawn.
+        driver.js("const s = document.getElementById('yscale'); s.value = 'log';"
+                  "s.dispatchEvent(new Event('change'));")
+        wait_for("a log y axis", lambda: driver.js(
+            "const p = window.mcsweep.plot(); return p && p.scales.y.distr === 3;"))
+        # uPlot draws on a canvas; the tick labels it drew are kept on the axis.
+        ticks = wait_for("log-axis tick labels", lambda: driver.js(
+            "const a = window.mcsweep.plot().axes[1]; return a._values && a._values.length ?"
+            " a._values.map(String) : null;"))
+        assert any(t.strip() for t in ticks), ticks
+        drawn = driver.js("return window.mcsweep.plot().data[1].filter(v => v !== null && v > 0)"
+                          ".length")
+        assert drawn > 0, "nothing positive to draw on a log axis"
+
+        # Off loopback (an address in a namespace of our own), every request needs the token.
+        netns_check(db, tmp)
+        print("dashboard browser test: ok (%d -> %d points)" % (first, later))
+    finally:
+        if driver:
+            try:
+                driver.quit()
+            except AssertionError:
+                pass
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def netns_check(db, tmp):
+    ns = "mcsweep-dash-%d" % os.getpid()
+    if os.geteuid() != 0 or subprocess.run(["ip", "netns", "add", ns]).returncode != 0:
+        print("dashboard browser test: no network namespace here, token check skipped")
+        return
+    dash = None
+    try:
+        # An address that is not 127.x, reachable only inside the namespace.
+        for cmd in (["ip", "-n", ns, "link", "set", "lo", "up"],
+                    ["ip", "-n", ns, "addr", "add", "10.77.0.1/32", "dev", "lo"]):
+            subprocess.run(cmd, check=True)
+        token = os.path.join(tmp, "token")
+        with open(token, "w") as f:
+            f.write("browser-test-token-0123456789\n")
+        refused = subprocess.run(["ip", "netns", "exec", ns, MCSWEEP, "dashboard", "--db", db,
+                                  "--listen", "10.77.0.1:0"], capture_output=True, text=True,
+                                 timeout=30)
+        assert refused.returncode == 2 and "--token-file" in refused.stderr, refused.stderr
+        dash, url = start_dashboard(db, "10.77.0.1:0", ["--token-file", token], netns=ns)
+
+        def dom(address):
+            return subprocess.run(
+                ["ip", "netns", "exec", ns, "chromium", "--headless", "--no-sandbox",
+                 "--disable-gpu", "--virtual-time-budget=3000", "--dump-dom", address],
+                capture_output=True, text=True, timeout=60).stdout
+        without = dom(url)
+        assert "unauthorized" in without and "Sweeps" not in without, without[:300]
+        with_token = dom(url + "?token=browser-test-token-0123456789&sweep=1")
+        assert "<h2>Sweeps</h2>" in with_token and "unauthorized" not in with_token, with_token[:300]
+    finally:
+        if dash:
+            dash.terminate()
+            dash.wait(timeout=10)
+        subprocess.run(["ip", "netns", "del", ns])
+
+
+if __name__ == "__main__":
+    main()
