@@ -20,6 +20,7 @@ packages=(
   python3-zmq python3-protobuf  # the Python example client and its test
   chromium                      # renders the HTML report in its test
   chromium-driver               # drives chromium in the dashboard's browser test
+  iproute2                      # network namespaces in the tests
 )
 
 sudo=""

@@ -184,7 +184,11 @@ def main():
 
 def netns_check(db, tmp):
     ns = "mcsweep-dash-%d" % os.getpid()
-    if os.geteuid() != 0 or subprocess.run(["ip", "netns", "add", ns]).returncode != 0:
+    try:
+        made = os.geteuid() == 0 and subprocess.run(["ip", "netns", "add", ns]).returncode == 0
+    except FileNotFoundError:
+        made = False
+    if not made:
         print("dashboard browser test: no network namespace here, token check skipped")
         return
     dash = None
