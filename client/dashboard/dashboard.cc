@@ -1,6 +1,7 @@
 #include "client/dashboard/dashboard.h"
 
 #include <httplib.h>
+#include <yaml-cpp/yaml.h>
 
 #include <nlohmann/json.hpp>
 
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "client/dashboard/assets.h"
+#include "client/report/search.h"
 #include "common/records.h"
 #include "common/text.h"
 #include "coordinator/store.h"
@@ -124,6 +126,55 @@ HttpReply Sweeps(Store& store) {
   return JsonReply(Json{{"sweeps", std::move(sweeps)}});
 }
 
+// What the page needs of the sweep's file: its method, the parameters drawn on a log scale, the
+// scheduler's type. The file was validated when it was submitted; anything unreadable here is
+// left out, not an error.
+Json SpecSummary(const std::string& spec_text) {
+  Json out{{"method", "grid"}, {"log_params", Json::array()}, {"scheduler", nullptr}};
+  try {
+    const YAML::Node root = YAML::Load(spec_text);
+    if (root["method"] && root["method"].IsScalar()) out["method"] = root["method"].as<std::string>();
+    if (root["scheduler"] && root["scheduler"]["type"]) {
+      out["scheduler"] = root["scheduler"]["type"].as<std::string>();
+    }
+    if (root["parameters"] && root["parameters"].IsMap()) {
+      for (const auto& kv : root["parameters"]) {
+        if (kv.second.IsMap() && kv.second["log_uniform"]) {
+          out["log_params"].push_back(kv.first.as<std::string>());
+        }
+      }
+    }
+  } catch (const YAML::Exception&) {
+  }
+  return out;
+}
+
+// The configurations in the order tried with the best so far, and each swept parameter's
+// importance (client/report/search.h), scored as `results --history` scores them.
+Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::string>& swept) {
+  const ScoreMetric metric = DefaultScoreMetric(jobs);
+  const std::vector<ConfigScore> configs = ScoreConfigurations(jobs, metric);
+  const std::vector<double> best = BestSoFar(configs);
+  Json history = Json::array();
+  for (size_t i = 0; i < configs.size(); ++i) {
+    history.push_back(Json{{"trial", i + 1},
+                           {"first_job", configs[i].first_job},
+                           {"params", Json::parse(configs[i].params_json, nullptr, false)},
+                           {"seeds", configs[i].seeds},
+                           {"score", Number(configs[i].score)},
+                           {"best_so_far", Number(best[i])},
+                           {"stopped", configs[i].stopped}});
+  }
+  Json importance = Json::array();
+  for (const Importance& imp : ParameterImportance(configs, swept)) {
+    importance.push_back(
+        Json{{"parameter", imp.parameter}, {"eta_squared", imp.eta_squared}, {"groups", imp.groups}});
+  }
+  return Json{{"metric", metric == ScoreMetric::kEval ? "eval" : "reward"},
+              {"history", std::move(history)},
+              {"importance", std::move(importance)}};
+}
+
 HttpReply SweepJobs(Store& store, int64_t sweep) {
   auto counts = store.Counts(sweep);
   if (!counts.ok()) return FromStatus(counts.status());
@@ -143,9 +194,14 @@ HttpReply SweepJobs(Store& store, int64_t sweep) {
                         {"attempts", j.attempts},
                         {"error", j.error}});
   }
+  auto stored = store.GetSweep(sweep);
+  if (!stored.ok()) return FromStatus(stored.status());
+  const std::vector<std::string> swept = SweptParameters(*results);
   return JsonReply(Json{{"sweep", CountsJson(counts->front())},
-                        {"swept", SweptParameters(*results)},
-                        {"jobs", std::move(jobs)}});
+                        {"spec", SpecSummary(stored->spec_text)},
+                        {"swept", swept},
+                        {"jobs", std::move(jobs)},
+                        {"search", SearchJson(*results, swept)}});
 }
 
 HttpReply Curves(Store& store, int64_t sweep, const Query& query) {

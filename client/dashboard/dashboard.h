@@ -4,7 +4,11 @@
 //
 // The API (GET only; every response is JSON but the page itself):
 //   /api/sweeps                       every sweep's counts (as `status` gives them)
-//   /api/sweeps/ID                    the sweep's counts, its swept parameters, one row per job
+//   /api/sweeps/ID                    the sweep's counts, what its file says (method, log-scale
+//                                     parameters, scheduler), its swept parameters, one row per
+//                                     job, and its search: each configuration's score in the
+//                                     order tried with the best so far, and each parameter's
+//                                     importance (as `results --history` and `--importance`)
 //   /api/sweeps/ID/curves?width=W     its episodes averaged in buckets of W episodes, per job;
 //       &jobs=A,B&from=KA,KB          only jobs A and B, from their buckets KA and KB on (the
 //                                     buckets a chart still lacks: incremental updates)

@@ -72,6 +72,20 @@ TEST_F(DashboardTest, ListsSweepsAndJobsWithTheirSweptParameters) {
   EXPECT_EQ(job["episodes"], 40);
   EXPECT_TRUE(job["last_eval"].is_number());
   EXPECT_GE(job["last_eval"].get<double>(), -200.0);
+
+  // What the file says, and the search as `results --history` and `--importance` give it.
+  EXPECT_EQ(sweep["spec"]["method"], "grid");
+  EXPECT_EQ(sweep["spec"]["log_params"], Json::array());
+  EXPECT_TRUE(sweep["spec"]["scheduler"].is_null());
+  const Json& search = sweep["search"];
+  EXPECT_EQ(search["metric"], "eval");  // every job evaluated
+  ASSERT_EQ(search["history"].size(), 2u);
+  const double mean = (sweep["jobs"][0]["last_eval"].get<double>() +
+                       sweep["jobs"][1]["last_eval"].get<double>()) / 2;
+  EXPECT_NEAR(search["history"][0]["score"].get<double>(), mean, 1e-9);
+  EXPECT_EQ(search["history"][0]["params"]["alpha"], 0.1);
+  ASSERT_EQ(search["importance"].size(), 1u);
+  EXPECT_EQ(search["importance"][0]["parameter"], "alpha");
 }
 
 TEST_F(DashboardTest, CurvesComeInBucketsAndIncrementallyFromAGivenBucket) {
@@ -131,8 +145,23 @@ TEST_F(DashboardTest, ThePageIsServedAndNeedsNothingFromTheNetwork) {
   const HttpReply page = HandleDashboardRequest(db_, "/", {});
   EXPECT_EQ(page.status, 200);
   EXPECT_EQ(page.content_type, "text/html; charset=utf-8");
-  EXPECT_EQ(page.body.find("http://"), std::string::npos);
-  EXPECT_EQ(page.body.find("https://"), std::string::npos);
+  // No address off this server (the SVG namespace is a name, not a fetch) ...
+  std::string body = page.body;
+  for (size_t at; (at = body.find("http://www.w3.org/2000/svg")) != std::string::npos;) {
+    body.erase(at, 26);
+  }
+  EXPECT_EQ(body.find("http://"), std::string::npos);
+  EXPECT_EQ(body.find("https://"), std::string::npos);
+  // ... and what it loads, it loads from here, embedded in the binary.
+  for (const std::string attr : {"src=\"", "href=\""}) {
+    for (size_t at = body.find(attr); at != std::string::npos; at = body.find(attr, at + 1)) {
+      EXPECT_EQ(body[at + attr.size()], '/') << body.substr(at, 40);
+    }
+  }
+  EXPECT_EQ(HandleDashboardRequest(db_, "/static/uplot.js", {}).status, 200);
+  EXPECT_GT(HandleDashboardRequest(db_, "/static/uplot.js", {}).body.size(), 40000u);
+  EXPECT_EQ(HandleDashboardRequest(db_, "/static/uplot.css", {}).content_type, "text/css");
+  EXPECT_EQ(HandleDashboardRequest(db_, "/static/other.js", {}).status, 404);
   EXPECT_EQ(page.body.find("innerHTML"), std::string::npos);  // text goes in as text
 }
 

@@ -138,6 +138,11 @@ def main():
                             "s.label.startsWith('critic_hidden')).length")
         assert configs == 2, configs
 
+        # The parameters against the score: a line per configuration across the axes.
+        lines = wait_for("parallel coordinates", lambda: driver.js(
+            "return document.querySelectorAll('#parallel polyline').length"))
+        assert lines == 2, lines
+
         # A legend click hides that configuration (and only it).
         driver.js("const p = window.mcsweep.plot();"
                   "for (const row of p.root.querySelectorAll('.u-legend .u-series'))"
