@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cstdint>
 #include <iosfwd>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,6 +17,8 @@
 #include "common/transport.h"
 
 namespace mcsweep {
+
+class DashboardServer;
 
 struct TrainOptions {
   std::string algo;
@@ -67,6 +70,8 @@ struct CoordinatorCommandOptions {
   std::vector<std::string> curve_workers;  // .pub files of the workers let in (they run jobs)
   std::vector<std::string> curve_clients;  // .pub files of the clients (submit and query)
   std::vector<std::string> curve_allow;    // no longer taken: the keys are given by role
+  std::string http;                        // HOST:PORT: also serve the dashboard there
+  std::string http_token_file;             // its token (required off loopback)
 };
 int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::atomic<bool>& stop,
                           std::ostream& out, std::ostream& err);
@@ -145,6 +150,13 @@ struct DashboardCommandOptions {
 // Serves until `stop`; prints the page's address on `out` once bound.
 int RunDashboard(const DashboardCommandOptions& options, const std::atomic<bool>& stop,
                  std::ostream& out, std::ostream& err);
+// The dashboard on `db`, bound to `listen` (with the token in `token_file`, if given), its
+// address printed on `out`; for `dashboard` and (`coordinator`: its option names in messages)
+// `coordinator --http`.
+StatusOr<std::unique_ptr<DashboardServer>> OpenDashboard(const std::string& db,
+                                                         const std::string& listen,
+                                                         const std::string& token_file,
+                                                         std::ostream& out, bool coordinator);
 
 struct RunOptions {
   std::string spec;

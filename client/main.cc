@@ -174,6 +174,10 @@ Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o)
   cmd->add_option("--max-attempts", o.max_attempts, "attempts before a job fails")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--http", o.http,
+                  "also serve the dashboard (read-only) on HOST:PORT, e.g. 127.0.0.1:8080");
+  cmd->add_option("--http-token-file", o.http_token_file,
+                  "the dashboard's token file (required for an --http off loopback)");
   return {cmd, [&o] { return mcsweep::RunCoordinatorCommand(o, g_stop, std::cout, std::cerr); }};
 }
 

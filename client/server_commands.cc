@@ -1,9 +1,13 @@
 // The long-running roles and their keys: `mcsweep keygen`, `mcsweep coordinator`,
 // `mcsweep worker`.
 #include <ostream>
+#include <thread>
+
+#include <spdlog/spdlog.h>
 
 #include "client/command_util.h"
 #include "client/commands.h"
+#include "client/dashboard/dashboard.h"
 #include "common/transport.h"
 #include "coordinator/coordinator.h"
 #include "coordinator/store.h"
@@ -114,6 +118,13 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::a
   if (!endpoints.ok()) return Fail(err, "coordinator", endpoints);
   auto store = Store::Open(options.db);
   if (!store.ok()) return Fail(err, "coordinator", store.status());
+  // The dashboard reads the same file through connections of its own, read-only.
+  std::unique_ptr<DashboardServer> dashboard;
+  if (!options.http.empty()) {
+    auto opened = OpenDashboard(options.db, options.http, options.http_token_file, out, true);
+    if (!opened.ok()) return Fail(err, "coordinator", opened.status());
+    dashboard = std::move(opened).value();
+  }
   TransportContext ctx;
   CoordinatorOptions copts;
   copts.max_jobs = options.max_jobs;
@@ -132,7 +143,19 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::a
   }
   const Status recovered = coordinator.Recover();
   if (!recovered.ok()) return Fail(err, "coordinator", recovered);
+  std::thread serving;
+  if (dashboard) {
+    serving = std::thread([&dashboard, &stop] {
+      if (const Status s = dashboard->Serve(stop); !s.ok()) {
+        spdlog::error("dashboard: {}", s.message());
+      }
+    });
+  }
   const Status s = coordinator.Run(stop);
+  if (dashboard) {
+    dashboard->Stop();
+    serving.join();
+  }
   if (!s.ok()) return Fail(err, "coordinator", s);
   return 0;
 }

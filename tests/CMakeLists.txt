@@ -64,7 +64,7 @@ if(MCSWEEP_BUILD_TESTS)
     e2e/report_test.cc
     e2e/scheduler_test.cc
     e2e/service_test.cc
-    LIBS mcsweep::client)
+    LIBS mcsweep::client PkgConfig::HTTPLIB)
   add_dependencies(e2e_test mcsweep)
   add_test(NAME PythonClientTest.SubmitsAndQueriesOverTheWireProtocol
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/python_client_test.sh

@@ -334,9 +334,10 @@ bool IsLoopbackHost(const std::string& host) {
   return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
 }
 
-StatusOr<std::pair<std::string, int>> ParseListenAddress(const std::string& listen) {
+StatusOr<std::pair<std::string, int>> ParseListenAddress(const std::string& listen,
+                                                         const std::string& flag) {
   const Status bad = Status::InvalidArgument(
-      "--listen " + listen + ": expected HOST:PORT, e.g. 127.0.0.1:8080 (port 0: any free one)");
+      flag + " " + listen + ": expected HOST:PORT, e.g. 127.0.0.1:8080 (port 0: any free one)");
   std::string host;
   std::string port_text;
   if (!listen.empty() && listen[0] == '[') {
@@ -375,15 +376,16 @@ DashboardServer::~DashboardServer() { Stop(); }
 
 StatusOr<std::unique_ptr<DashboardServer>> DashboardServer::Create(
     const DashboardOptions& options) {
-  auto address = ParseListenAddress(options.listen);
+  auto address = ParseListenAddress(options.listen, options.listen_flag);
   if (!address.ok()) return address.status();
   if (!options.token.empty() && options.token.size() < 16) {
-    return Status::InvalidArgument("--token-file: the token is shorter than 16 characters");
+    return Status::InvalidArgument(options.token_flag +
+                                   ": the token is shorter than 16 characters");
   }
   if (!IsLoopbackHost(address->first) && options.token.empty()) {
-    return Status::InvalidArgument("--listen " + options.listen +
-                                   " is reachable from other machines: give --token-file "
-                                   "(every request must then carry the token)");
+    return Status::InvalidArgument(options.listen_flag + " " + options.listen +
+                                   " is reachable from other machines: give " +
+                                   options.token_flag + " (every request must then carry the token)");
   }
   auto impl = std::make_unique<Impl>();
   impl->options = options;
@@ -434,12 +436,15 @@ StatusOr<int> DashboardServer::Bind() {
   httplib::Server& s = impl_->server;
   if (impl_->port == 0) {
     const int port = s.bind_to_any_port(impl_->host);
-    if (port <= 0) return Status::Unavailable("--listen " + impl_->options.listen + ": cannot bind");
+    if (port <= 0) {
+      return Status::Unavailable(impl_->options.listen_flag + " " + impl_->options.listen +
+                                 ": cannot bind");
+    }
     impl_->port = port;
     return port;
   }
   if (!s.bind_to_port(impl_->host, impl_->port)) {
-    return Status::Unavailable("--listen " + impl_->options.listen +
+    return Status::Unavailable(impl_->options.listen_flag + " " + impl_->options.listen +
                                ": cannot bind (in use, or not an address of this machine)");
   }
   return impl_->port;

@@ -33,6 +33,9 @@ struct DashboardOptions {
   std::string db;                      // the results database, opened read-only per request
   std::string listen = "127.0.0.1:8080";  // HOST:PORT; port 0 picks a free one
   std::string token;                   // empty: no token (loopback only)
+  // The options' names, for messages: `dashboard`'s, or `coordinator`'s --http, --http-token-file.
+  std::string listen_flag = "--listen";
+  std::string token_flag = "--token-file";
 };
 
 // One HTTP response, as the server sends it.
@@ -47,8 +50,9 @@ struct HttpReply {
 HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
                                  const std::vector<std::pair<std::string, std::string>>& query);
 
-// HOST:PORT split and checked; InvalidArgument naming `--listen` otherwise.
-StatusOr<std::pair<std::string, int>> ParseListenAddress(const std::string& listen);
+// HOST:PORT split and checked; InvalidArgument naming `flag` otherwise.
+StatusOr<std::pair<std::string, int>> ParseListenAddress(const std::string& listen,
+                                                         const std::string& flag = "--listen");
 
 // Whether HOST can only be reached from this machine (127.0.0.0/8, localhost, ::1).
 bool IsLoopbackHost(const std::string& host);

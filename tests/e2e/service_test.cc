@@ -2,6 +2,7 @@
 // on loopback (tcp://127.0.0.1 with a port the coordinator picks), the real client commands, and
 // the embedded `mcsweep run`. Every wait is bounded.
 #include <gtest/gtest.h>
+#include <httplib.h>
 
 #include <filesystem>
 
@@ -70,6 +71,46 @@ TEST_F(ServiceTest, CoordinatorAndTwoWorkerProcessesRunAGridExactlyOnceEqualToTr
   EXPECT_EQ(w1->Wait(10s), 0);
   EXPECT_EQ(w2->Wait(10s), 0);
   EXPECT_EQ(coordinator->Wait(10s), 0);
+}
+
+// The coordinator serves the dashboard on its own database while it runs a sweep: the page's API
+// sees the sweep and its episodes as they are stored; off loopback it wants a token.
+TEST_F(ServiceTest, TheCoordinatorServesTheDashboardWhileASweepRuns) {
+  const std::string db = (dir_.path() / "results.db").string();
+  auto coordinator = StartCoordinator(db, {"--http", "127.0.0.1:0"});
+  ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
+  const std::string url = coordinator->WaitForLine("dashboard on http://", 10s);
+  ASSERT_FALSE(url.empty()) << coordinator->out();
+  const std::string host_port = url.substr(0, url.find('/'));
+  const int port = std::stoi(host_port.substr(host_port.rfind(':') + 1));
+  httplib::Client http("127.0.0.1", port);
+  http.set_read_timeout(5);
+  auto empty = http.Get("/api/sweeps");
+  ASSERT_TRUE(empty);
+  EXPECT_EQ(empty->status, 200);
+  EXPECT_EQ(empty->body, "{\"sweeps\":[]}");
+
+  auto worker = StartWorker("w1");
+  const std::string spec = WriteFile(dir_, "grid.yaml", kSmallGrid);
+  ASSERT_EQ(RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 60s)) << coordinator->err();
+  auto sweeps = http.Get("/api/sweeps");
+  ASSERT_TRUE(sweeps);
+  EXPECT_NE(sweeps->body.find("\"episodes_stored\":900"), std::string::npos) << sweeps->body;
+  auto page = http.Get("/");
+  ASSERT_TRUE(page);
+  EXPECT_EQ(page->status, 200);
+  coordinator->Signal(SIGTERM);
+  EXPECT_EQ(coordinator->Wait(10s), 0) << coordinator->err();
+
+  // Off loopback without a token: refused at start, naming the option.
+  const auto refused =
+      RunMcsweep({"coordinator", "--db", db, "--bind", "tcp://127.0.0.1:*", "--http", "0.0.0.0:0"});
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_NE(refused.err.find("--http 0.0.0.0:0 is reachable from other machines: give "
+                             "--http-token-file"),
+            std::string::npos)
+      << refused.err;
 }
 
 // Thousands of random and mutated frames at a live coordinator, from several peers, then a real
