@@ -749,38 +749,52 @@ StatusOr<std::vector<EpisodeResult>> Store::Episodes(int64_t job_id) {
 StatusOr<std::vector<CurveBucket>> Store::Curves(
     int64_t sweep_id, int64_t width, const std::vector<std::pair<int64_t, int64_t>>& from) {
   MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
-  constexpr const char* kColumns =
-      "SELECT e.job_id, e.episode / ?1 AS k, COUNT(*), AVG(e.total_reward), AVG(e.steps), "
-      "AVG(e.eval_reward) FROM episodes e ";
+  // Rows come in (job, episode) order, each job's contiguous, straight off the indexes; the
+  // buckets are summed here as they pass (a GROUP BY would sort a million rows first).
   std::vector<CurveBucket> out;
-  auto read = [&out](Stmt& s) {
+  double reward = 0, steps = 0, eval = 0;
+  int64_t evals = 0;
+  auto close = [&] {
+    if (out.empty() || out.back().count == 0) return;
+    CurveBucket& b = out.back();
+    b.reward = reward / static_cast<double>(b.count);
+    b.steps = steps / static_cast<double>(b.count);
+    b.eval = evals > 0 ? eval / static_cast<double>(evals) : std::nan("");
+  };
+  auto read = [&](Stmt& s) {
     while (s.Step() == SQLITE_ROW) {
-      CurveBucket b;
-      b.job_id = s.ColInt(0);
-      b.bucket = s.ColInt(1);
-      b.count = s.ColInt(2);
-      b.reward = s.ColReal(3);
-      b.steps = s.ColReal(4);
-      b.eval = s.ColReal(5);
-      out.push_back(b);
+      const int64_t job = s.ColInt(0);
+      const int64_t bucket = s.ColInt(1) / width;
+      if (out.empty() || out.back().job_id != job || out.back().bucket != bucket) {
+        close();
+        out.push_back(CurveBucket{job, bucket, 0, 0, 0, 0});
+        reward = steps = eval = 0;
+        evals = 0;
+      }
+      CurveBucket& b = out.back();
+      ++b.count;
+      reward += s.ColReal(2);
+      steps += static_cast<double>(s.ColInt(3));
+      if (sqlite3_column_type(s.get(), 4) != SQLITE_NULL) {
+        eval += s.ColReal(4);
+        ++evals;
+      }
     }
+    close();
   };
   if (from.empty()) {
-    // The episodes' primary key (job_id, episode) keeps each job's rows in order for the GROUP BY.
-    Stmt s(db_, (std::string(kColumns) +
-                 "JOIN jobs j ON j.id = e.job_id WHERE j.sweep_id = ?2 "
-                 "GROUP BY e.job_id, k ORDER BY e.job_id, k")
-                    .c_str());
+    Stmt s(db_,
+           "SELECT e.job_id, e.episode, e.total_reward, e.steps, e.eval_reward FROM jobs j "
+           "JOIN episodes e ON e.job_id = j.id WHERE j.sweep_id = ? ORDER BY j.idx, e.episode");
     if (!s.ok()) return Error("curves");
-    s.Int(1, width);
-    s.Int(2, sweep_id);
+    s.Int(1, sweep_id);
     read(s);
     return out;
   }
   Stmt owner(db_, "SELECT 1 FROM jobs WHERE id = ? AND sweep_id = ?");
-  Stmt s(db_, (std::string(kColumns) +
-               "WHERE e.job_id = ?2 AND e.episode >= ?3 GROUP BY k ORDER BY k")
-                  .c_str());
+  Stmt s(db_,
+         "SELECT job_id, episode, total_reward, steps, eval_reward FROM episodes "
+         "WHERE job_id = ? AND episode >= ? ORDER BY episode");
   if (!owner.ok() || !s.ok()) return Error("curves");
   for (const auto& [job, bucket] : from) {
     owner.Reset();
@@ -791,9 +805,8 @@ StatusOr<std::vector<CurveBucket>> Store::Curves(
                               std::to_string(sweep_id));
     }
     s.Reset();
-    s.Int(1, width);
-    s.Int(2, job);
-    s.Int(3, bucket * width);
+    s.Int(1, job);
+    s.Int(2, bucket > INT64_MAX / width ? INT64_MAX : bucket * width);
     read(s);
   }
   return out;

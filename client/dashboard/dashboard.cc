@@ -8,6 +8,8 @@
 #include <charconv>
 #include <cmath>
 #include <map>
+#include <mutex>
+#include <optional>
 #include <regex>
 #include <thread>
 #include <utility>
@@ -175,9 +177,39 @@ Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::strin
               {"importance", std::move(importance)}};
 }
 
-HttpReply SweepJobs(Store& store, int64_t sweep) {
+// The replies of /api/sweeps/ID by database and sweep, kept while the sweep's counts (every
+// state and the episodes stored) stay the same: a page polling a finished sweep of a million
+// episodes costs one cheap count a second, not a scan of them all.
+class SweepReplyCache {
+ public:
+  std::optional<HttpReply> Find(const std::string& key, const std::string& fingerprint) {
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto it = entries_.find(key);
+    if (it == entries_.end() || it->second.first != fingerprint) return std::nullopt;
+    return it->second.second;
+  }
+  void Put(const std::string& key, const std::string& fingerprint, const HttpReply& reply) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (entries_.size() >= 16 && entries_.count(key) == 0) entries_.erase(entries_.begin());
+    entries_[key] = {fingerprint, reply};
+  }
+
+ private:
+  std::mutex mu_;
+  std::map<std::string, std::pair<std::string, HttpReply>> entries_;
+};
+
+SweepReplyCache& ReplyCache() {
+  static SweepReplyCache cache;
+  return cache;
+}
+
+HttpReply SweepJobs(Store& store, const std::string& db, int64_t sweep) {
   auto counts = store.Counts(sweep);
   if (!counts.ok()) return FromStatus(counts.status());
+  const std::string key = db + "\n" + std::to_string(sweep);
+  const std::string fingerprint = CountsJson(counts->front()).dump();
+  if (auto cached = ReplyCache().Find(key, fingerprint)) return *cached;
   auto results = store.Results(sweep);
   if (!results.ok()) return FromStatus(results.status());
   Json jobs = Json::array();
@@ -197,11 +229,13 @@ HttpReply SweepJobs(Store& store, int64_t sweep) {
   auto stored = store.GetSweep(sweep);
   if (!stored.ok()) return FromStatus(stored.status());
   const std::vector<std::string> swept = SweptParameters(*results);
-  return JsonReply(Json{{"sweep", CountsJson(counts->front())},
-                        {"spec", SpecSummary(stored->spec_text)},
-                        {"swept", swept},
-                        {"jobs", std::move(jobs)},
-                        {"search", SearchJson(*results, swept)}});
+  HttpReply reply = JsonReply(Json{{"sweep", CountsJson(counts->front())},
+                                   {"spec", SpecSummary(stored->spec_text)},
+                                   {"swept", swept},
+                                   {"jobs", std::move(jobs)},
+                                   {"search", SearchJson(*results, swept)}});
+  ReplyCache().Put(key, fingerprint, reply);
+  return reply;
 }
 
 HttpReply Curves(Store& store, int64_t sweep, const Query& query) {
@@ -312,7 +346,7 @@ HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
       if (Status s = CheckQuery(query, {}); !s.ok()) return ErrorReply(400, s.message());
       auto store = open();
       if (!store.ok()) return FromStatus(store.status());
-      return SweepJobs(**store, *id);
+      return SweepJobs(**store, db, *id);
     }
     if (parts[4] == "curves") {
       auto store = open();

@@ -171,7 +171,10 @@ def main():
 
         # Off loopback (an address in a namespace of our own), every request needs the token.
         netns_check(db, tmp)
-        print("dashboard browser test: ok (%d -> %d points)" % (first, later))
+        opened = scale_check(driver, tmp)
+        print("dashboard browser test: ok (%d -> %d points); a sweep of 1,000 jobs x 1,000 "
+              "episodes opened in %.2f s (page load to its chart and jobs table drawn)"
+              % (first, later, opened))
     finally:
         if driver:
             try:
@@ -185,6 +188,34 @@ def main():
                 p.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+def scale_check(driver, tmp):
+    """A sweep of 1,000 jobs x 1,000 episodes: how long the page takes to open (measured, not
+    asserted beyond a bound that only a broken page misses)."""
+    spec = os.path.join(tmp, "big.yaml")
+    db = os.path.join(tmp, "big.db")
+    with open(spec, "w") as f:
+        f.write("name: big\nalgorithm: qlearning\nmethod: random\ncount: 1000\nseed: 1\n"
+                "episodes: 1000\nmax_steps: 20\nseeds: [1]\nparameters:\n"
+                "  alpha: {uniform: [0.05, 0.9]}\n  gamma: {uniform: [0.9, 1.0]}\n")
+    subprocess.run([MCSWEEP, "run", spec, "--db", db, "--threads", "2"], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+    dash, url = start_dashboard(db, "127.0.0.1:0")
+    try:
+        driver.get(url + "?sweep=1")
+        # From the navigation's start (performance.now() counts from it) to the chart and the
+        # table drawn.
+        took = wait_for("the big sweep drawn", lambda: driver.js(
+            "const p = window.mcsweep.plot();"
+            "if (!p || document.querySelectorAll('#jobs tbody tr').length < 1000) return null;"
+            "return window.mcsweepDrawnAt || (window.mcsweepDrawnAt = performance.now());"),
+            seconds=60, every=0.02)
+        assert driver.js("return document.querySelectorAll('#jobs tbody tr').length") == 1000
+        return took / 1000.0
+    finally:
+        dash.terminate()
+        dash.wait(timeout=10)
 
 
 def netns_check(db, tmp):
