@@ -616,18 +616,21 @@ StatusOr<std::vector<JobResult>> Store::Results(
     // is not a parameter extracts NULL and matches nothing.
     filters += " AND json_extract(j.params, '$.' || ?) = ?";
   }
+  // One pass over the sweep's episodes (in key order, no sort) gives each job's best reward,
+  // time and last evaluated episode; the last 100 and that evaluation are read off the key.
   const std::string sql =
       "SELECT j.id, j.params, j.seed, j.status, j.episodes, "
       "(SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE e.job_id = "
       "j.id ORDER BY e.episode DESC LIMIT 100)), "
-      "(SELECT MAX(total_reward) FROM episodes e WHERE e.job_id = j.id), "
-      "(SELECT COALESCE(SUM(seconds), 0) FROM episodes e WHERE e.job_id = j.id), "
+      "a.best, COALESCE(a.seconds, 0), "
       "j.attempts, COALESCE(j.worker, ''), " +
       std::string(scheduler_columns_ ? "COALESCE(j.error, j.reason, ''), "
                                      : "COALESCE(j.error, ''), ") +
-      "(SELECT eval_reward FROM episodes e WHERE e.job_id = j.id AND eval_reward IS NOT NULL "
-      "ORDER BY e.episode DESC LIMIT 1) "
-      "FROM jobs j WHERE j.sweep_id = ?" + filters + " ORDER BY j.idx";
+      "(SELECT eval_reward FROM episodes e WHERE e.job_id = j.id AND e.episode = a.evaluated) "
+      "FROM jobs j LEFT JOIN (SELECT job_id, MAX(total_reward) AS best, SUM(seconds) AS seconds, "
+      "MAX(CASE WHEN eval_reward IS NOT NULL THEN episode END) AS evaluated FROM episodes "
+      "WHERE job_id IN (SELECT id FROM jobs WHERE sweep_id = ?1) GROUP BY job_id) a "
+      "ON a.job_id = j.id WHERE j.sweep_id = ?1" + filters + " ORDER BY j.idx";
   Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("results");
   s.Int(1, sweep_id);

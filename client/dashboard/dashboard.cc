@@ -319,7 +319,9 @@ bool SameSecret(const std::string& a, const std::string& b) {
 HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
                                  const Query& query) {
   if (path == "/" || path == "/index.html") {
-    if (Status s = CheckQuery(query, {"sweep"}); !s.ok()) return ErrorReply(400, s.message());
+    if (Status s = CheckQuery(query, {"sweep", "compare", "y", "best"}); !s.ok()) {
+      return ErrorReply(400, s.message());
+    }
     return {200, "text/html; charset=utf-8", std::string(DashboardPage())};
   }
   // The embedded chart library: these three names only.

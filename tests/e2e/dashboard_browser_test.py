@@ -171,6 +171,9 @@ def main():
 
         # Off loopback (an address in a namespace of our own), every request needs the token.
         netns_check(db, tmp)
+        # The live sweep stops here: the scale check measures the dashboard, not a shared CPU.
+        run.terminate()
+        run.wait(timeout=30)
         opened = scale_check(driver, tmp)
         print("dashboard browser test: ok (%d -> %d points); a sweep of 1,000 jobs x 1,000 "
               "episodes opened in %.2f s (page load to its chart and jobs table drawn)"
@@ -212,6 +215,9 @@ def scale_check(driver, tmp):
             "return window.mcsweepDrawnAt || (window.mcsweepDrawnAt = performance.now());"),
             seconds=60, every=0.02)
         assert driver.js("return document.querySelectorAll('#jobs tbody tr').length") == 1000
+        print("dashboard browser test: opening 1,000 x 1,000, ms since navigation:",
+              json.dumps(wait_for("the search drawn", lambda: (lambda t: t if "search" in t else None)(
+                  driver.js("return window.mcsweep.timings")))))
         return took / 1000.0
     finally:
         dash.terminate()
