@@ -31,9 +31,13 @@ constexpr size_t kMaxQueryValue = 16384;  // bytes of one query parameter
 constexpr size_t kMaxListedJobs = 10000;  // jobs in one incremental curves request
 constexpr int64_t kMaxEpisodesPage = 100000;
 
+// With a charset, cpp-httplib leaves a reply uncompressed: it would brotli a curve reply of a
+// million episodes for seconds (1.9 s, measured, against 0.05 s to send it raw on loopback).
+constexpr const char* kJsonType = "application/json; charset=utf-8";
+
 HttpReply JsonReply(const Json& body, int status = 200) {
   // NaN and infinities have no JSON spelling: null, as the CLI's JSON writes them.
-  return {status, "application/json", body.dump(-1, ' ', false, Json::error_handler_t::replace)};
+  return {status, kJsonType, body.dump(-1, ' ', false, Json::error_handler_t::replace)};
 }
 
 HttpReply ErrorReply(int status, const std::string& message) {
@@ -325,7 +329,9 @@ HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
     return {200, "text/html; charset=utf-8", std::string(DashboardPage())};
   }
   // The embedded chart library: these three names only.
-  if (path == "/static/uplot.js") return {200, "text/javascript", std::string(UPlotJs())};
+  if (path == "/static/uplot.js") {
+    return {200, "application/javascript; charset=utf-8", std::string(UPlotJs())};
+  }
   if (path == "/static/uplot.css") return {200, "text/css", std::string(UPlotCss())};
   if (path == "/static/uplot-LICENSE") {
     return {200, "text/plain; charset=utf-8", std::string(UPlotLicense())};
@@ -440,7 +446,7 @@ StatusOr<std::unique_ptr<DashboardServer>> DashboardServer::Create(
     if (by_header || by_query) return httplib::Server::HandlerResponse::Unhandled;
     res.status = 401;
     res.set_header("WWW-Authenticate", "Bearer");
-    res.set_content("{\"error\":\"unauthorized\"}", "application/json");
+    res.set_content("{\"error\":\"unauthorized\"}", kJsonType);
     return httplib::Server::HandlerResponse::Handled;
   });
   const std::string db = options.db;
@@ -459,7 +465,7 @@ StatusOr<std::unique_ptr<DashboardServer>> DashboardServer::Create(
   // Every other method: nothing changes anything here.
   auto refuse = [](const httplib::Request&, httplib::Response& res) {
     res.status = 405;
-    res.set_content("{\"error\":\"read-only: GET only\"}", "application/json");
+    res.set_content("{\"error\":\"read-only: GET only\"}", kJsonType);
   };
   s.Post(R"(/.*)", refuse);
   s.Put(R"(/.*)", refuse);

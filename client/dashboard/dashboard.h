@@ -41,7 +41,7 @@ struct DashboardOptions {
 // One HTTP response, as the server sends it.
 struct HttpReply {
   int status = 200;
-  std::string content_type = "application/json";
+  std::string content_type = "application/json; charset=utf-8";
   std::string body;
 };
 
