@@ -174,9 +174,10 @@ def main():
         # The live sweep stops here: the scale check measures the dashboard, not a shared CPU.
         run.terminate()
         run.wait(timeout=30)
+        scheduler_check(driver, tmp)
         opened = scale_check(driver, tmp)
         print("dashboard browser test: ok (%d -> %d points); a sweep of 1,000 jobs x 1,000 "
-              "episodes opened in %.2f s (page load to its chart and jobs table drawn)"
+              "episodes opened in %.2f s (from navigation to everything drawn)"
               % (first, later, opened))
     finally:
         if driver:
@@ -193,6 +194,35 @@ def main():
                 p.kill()
 
 
+def scheduler_check(driver, tmp):
+    """Under successive halving the chart marks the rungs and a dot where each stopped run ends."""
+    spec = os.path.join(tmp, "halving.yaml")
+    db = os.path.join(tmp, "halving.db")
+    with open(spec, "w") as f:
+        f.write("name: halving\nalgorithm: qlearning\nepisodes: 270\nmax_steps: 2000\n"
+                "seeds: [1, 2]\nparameters:\n  alpha: [0.1, 0.25, 0.5, 1.0]\n"
+                "  gamma: [0.9, 0.99]\nscheduler:\n  type: successive_halving\n"
+                "  min_episodes: 10\n  window: 10\n")
+    subprocess.run([MCSWEEP, "run", spec, "--db", db, "--threads", "2"], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+    dash, url = start_dashboard(db, "127.0.0.1:0")
+    try:
+        with urllib.request.urlopen(url + "api/sweeps/1", timeout=10) as r:
+            jobs = json.loads(r.read())["jobs"]
+        stopped = [j for j in jobs if j["status"] == "stopped"]
+        assert stopped, "the scheduler stopped nothing"
+        driver.get(url + "?sweep=1")
+        marks = wait_for("the rungs drawn", lambda: driver.js(
+            "const m = window.mcsweep.marks; return window.mcsweep.plot() && m.rungs.length ?"
+            " {rungs: m.rungs, stopped: m.stopped.length} : null;"))
+        assert marks["rungs"] == sorted({j["episodes"] for j in stopped}), marks
+        assert set(marks["rungs"]) <= {10, 30, 90}, marks
+        assert marks["stopped"] == len(stopped), (marks, len(stopped))
+    finally:
+        dash.terminate()
+        dash.wait(timeout=10)
+
+
 def scale_check(driver, tmp):
     """A sweep of 1,000 jobs x 1,000 episodes: how long the page takes to open (measured, not
     asserted beyond a bound that only a broken page misses)."""
@@ -207,18 +237,15 @@ def scale_check(driver, tmp):
     dash, url = start_dashboard(db, "127.0.0.1:0")
     try:
         driver.get(url + "?sweep=1")
-        # From the navigation's start (performance.now() counts from it) to the chart and the
-        # table drawn.
-        took = wait_for("the big sweep drawn", lambda: driver.js(
-            "const p = window.mcsweep.plot();"
-            "if (!p || document.querySelectorAll('#jobs tbody tr').length < 1000) return null;"
-            "return window.mcsweepDrawnAt || (window.mcsweepDrawnAt = performance.now());"),
-            seconds=60, every=0.02)
+        # The page's own marks, in ms from the navigation's start (performance.now() counts
+        # from it): data loaded, chart drawn, jobs table drawn, search and parameters drawn.
+        timings = wait_for("the big sweep drawn", lambda: (lambda t: t if "search" in t else None)(
+            driver.js("return window.mcsweep.timings")), seconds=60)
         assert driver.js("return document.querySelectorAll('#jobs tbody tr').length") == 1000
+        assert driver.js("return window.mcsweep.plot().series.length") > 10
         print("dashboard browser test: opening 1,000 x 1,000, ms since navigation:",
-              json.dumps(wait_for("the search drawn", lambda: (lambda t: t if "search" in t else None)(
-                  driver.js("return window.mcsweep.timings")))))
-        return took / 1000.0
+              json.dumps(timings))
+        return timings["search"] / 1000.0
     finally:
         dash.terminate()
         dash.wait(timeout=10)
