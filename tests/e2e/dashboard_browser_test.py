@@ -137,6 +137,7 @@ def main():
         configs = driver.js("return window.mcsweep.plot().series.filter(s => s.label && "
                             "s.label.startsWith('critic_hidden')).length")
         assert configs == 2, configs
+        lags = delivery_lags(driver, url)
 
         # The parameters against the score: a line per configuration across the axes.
         lines = wait_for("parallel coordinates", lambda: driver.js(
@@ -176,9 +177,10 @@ def main():
         run.wait(timeout=30)
         scheduler_check(driver, tmp)
         opened = scale_check(driver, tmp)
-        print("dashboard browser test: ok (%d -> %d points); a sweep of 1,000 jobs x 1,000 "
+        print("dashboard browser test: ok (%d -> %d points); stored episodes reached the page "
+              "%.2f to %.2f s after the API first served them; a sweep of 1,000 jobs x 1,000 "
               "episodes opened in %.2f s (from navigation to everything drawn)"
-              % (first, later, opened))
+              % (first, later, min(lags), max(lags), opened))
     finally:
         if driver:
             try:
@@ -192,6 +194,32 @@ def main():
                 p.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+def delivery_lags(driver, url, samples=4):
+    """How long after the server first serves a job's new episodes the page has them: the API is
+    polled every 20 ms for the running job's episode count, the page for what it holds."""
+    def running_job():
+        with urllib.request.urlopen(url + "api/sweeps/1", timeout=10) as r:
+            jobs = json.loads(r.read())["jobs"]
+        return next((j for j in jobs if j["status"] == "running"), None)
+    lags = []
+    for _ in range(samples):
+        job = wait_for("a running job", running_job)
+        stored = job["episodes"]
+        # The moment the server has episodes past `stored`.
+        def newer():
+            with urllib.request.urlopen(url + "api/jobs/%d/episodes?after=%d&limit=1"
+                                        % (job["id"], stored), timeout=10) as r:
+                rows = json.loads(r.read())["episodes"]
+            return rows[0]["episode"] + 1 if rows else None
+        target = wait_for("a new episode", newer, every=0.02)
+        t0 = time.monotonic()
+        wait_for("the page to have it", lambda: (driver.js(
+            "return window.mcsweep.episodes(%d)" % job["id"]) or 0) >= target, every=0.02)
+        lags.append(time.monotonic() - t0)
+    assert max(lags) < 10, lags  # a bound only a page that stopped updating misses
+    return lags
 
 
 def scheduler_check(driver, tmp):
