@@ -20,9 +20,10 @@ import urllib.error
 import urllib.request
 
 MCSWEEP = sys.argv[1]
+# Long enough never to end during the test, whatever the machine's speed; stopped at its end.
 SWEEP = """name: "<script>window.pwned = 1</script>"
 algorithm: a2c
-episodes: 4000
+episodes: 100000
 max_steps: 200
 seeds: [1]
 parameters:
@@ -256,10 +257,11 @@ def scale_check(driver, tmp):
     asserted beyond a bound that only a broken page misses)."""
     spec = os.path.join(tmp, "big.yaml")
     db = os.path.join(tmp, "big.db")
+    text = ("name: big\nalgorithm: qlearning\nmethod: random\ncount: 1000\nseed: 1\n"
+            "episodes: 1000\nmax_steps: 20\nseeds: [1]\nparameters:\n"
+            "  alpha: {uniform: [0.05, 0.9]}\n  gamma: {uniform: [0.9, 1.0]}\n")
     with open(spec, "w") as f:
-        f.write("name: big\nalgorithm: qlearning\nmethod: random\ncount: 1000\nseed: 1\n"
-                "episodes: 1000\nmax_steps: 20\nseeds: [1]\nparameters:\n"
-                "  alpha: {uniform: [0.05, 0.9]}\n  gamma: {uniform: [0.9, 1.0]}\n")
+        f.write(text)
     subprocess.run([MCSWEEP, "run", spec, "--db", db, "--threads", "2"], check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
     dash, url = start_dashboard(db, "127.0.0.1:0")
@@ -273,6 +275,32 @@ def scale_check(driver, tmp):
         assert driver.js("return window.mcsweep.plot().series.length") > 10
         print("dashboard browser test: opening 1,000 x 1,000, ms since navigation:",
               json.dumps(timings))
+        # While a second sweep of the same size runs into the same database, open and
+        # updating: the longest the page's thread was held up (what a click would wait).
+        live_spec = text.replace("name: big", "name: big-live").replace("max_steps: 20",
+                                                                          "max_steps: 200")
+        with open(os.path.join(tmp, "live.yaml"), "w") as f:
+            f.write(live_spec)
+        live = subprocess.Popen([MCSWEEP, "run", os.path.join(tmp, "live.yaml"), "--db", db,
+                                 "--threads", "1"],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        try:
+            driver.get(url + "?sweep=2")
+            assert live.poll() is None, live.stderr.read()
+            wait_for("the live sweep drawn", lambda: driver.js(
+                "return window.mcsweep.plot() && "
+                "document.querySelectorAll('#jobs tbody tr').length === 1000"), seconds=60)
+            driver.js("window.mcsweep.responsiveness.reset()")
+            before = driver.js("return window.mcsweep.stored()")
+            time.sleep(5)
+            worst = driver.js("return window.mcsweep.responsiveness.worst")
+            grew = driver.js("return window.mcsweep.stored()") > before or live.poll() is not None
+        finally:
+            live.terminate()
+            live.wait(timeout=30)
+        assert grew, "the live sweep's chart did not update"
+        print("dashboard browser test: a live sweep of 1,000 jobs x 1,000 episodes, 5 s open: "
+              "the page's thread held up at most %.0f ms" % worst)
         return timings["search"] / 1000.0
     finally:
         dash.terminate()
