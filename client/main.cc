@@ -111,9 +111,11 @@ Command TrainCommand(CLI::App& app, mcsweep::TrainOptions& o) {
   CLI::App* cmd = app.add_subcommand("train", "one training run, no database; CSV out");
   cmd->add_option("--algo", o.algo, "algorithm: qlearning, dqn or a2c")->required();
   cmd->add_option("--set", o.sets, "override a parameter: key=value (repeatable)");
-  cmd->add_option("--episodes", o.episodes, "number of training episodes");
-  cmd->add_option("--max-steps", o.max_steps, "step limit per episode");
-  cmd->add_option("--seed", o.seed, "random seed (non-negative integer)")->capture_default_str();
+  cmd->add_option("--episodes", o.episodes, "number of training episodes")->type_name("INT");
+  cmd->add_option("--max-steps", o.max_steps, "step limit per episode")->type_name("INT");
+  cmd->add_option("--seed", o.seed, "random seed (non-negative integer)")
+      ->type_name("INT")
+      ->capture_default_str();
   cmd->add_option("--out", o.out, "write the CSV here instead of stdout");
   cmd->add_flag("--quiet", o.quiet, "no summary line on stderr");
   cmd->footer(TrainerParamsHelp());
@@ -330,7 +332,10 @@ std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"mcsweep: hyperparameter sweeps of Q-learning, DQN and A2C on Mountain Car"};
+  // Named here, so usage lines say "mcsweep", not the path the binary was started by.
+  CLI::App app{"mcsweep: hyperparameter sweeps of Q-learning, DQN and A2C on Mountain Car",
+               "mcsweep"};
+  app.set_version_flag("--version", "mcsweep " MCSWEEP_VERSION);
   app.require_subcommand(1);
   Options options;
   const std::vector<Command> commands = DeclareCommands(app, options);

@@ -156,6 +156,20 @@ TEST(HelpTest, EveryCommandHasHelp) {
 
 TEST(HelpTest, NoCommandIsAUsageError) { EXPECT_EQ(RunMcsweep({}).exit_code, 2); }
 
+TEST(HelpTest, VersionAndUsageLinesNameTheProgramNotItsPath) {
+  const auto version = RunMcsweep({"--version"});
+  EXPECT_EQ(version.exit_code, 0);
+  EXPECT_EQ(version.out.rfind("mcsweep ", 0), 0u) << version.out;
+  EXPECT_NE(version.out.find('.'), std::string::npos) << version.out;  // a version number
+  const auto help = RunMcsweep({"train", "--help"});
+  EXPECT_NE(help.out.find("Usage: mcsweep train"), std::string::npos) << help.out;
+  EXPECT_EQ(help.out.find(MCSWEEP_BINARY), std::string::npos);
+  // Whole numbers are shown as such.
+  for (const char* option : {"--episodes INT", "--max-steps INT", "--seed INT"}) {
+    EXPECT_NE(help.out.find(option), std::string::npos) << option << "\n" << help.out;
+  }
+}
+
 TEST(DashboardCommandTest, BadInputIsRefusedBeforeServingWithExitCode2) {
   test::TempDir dir;
   const auto missing = RunMcsweep({"dashboard", "--db", (dir.path() / "none.db").string()});
