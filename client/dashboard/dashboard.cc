@@ -67,19 +67,27 @@ Json CountsJson(const SweepCounts& c) {
               {"episodes_total", c.episodes_total}};
 }
 
+// `text` as a whole decimal integer: digits with an optional '-' and nothing else (no spaces, no
+// '+', unlike ParseInt in common/text.h: a URL's numbers are taken exactly as written).
+std::optional<int64_t> ExactInt(std::string_view text) {
+  int64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size()) return std::nullopt;
+  return v;
+}
+
 // A query parameter that must be an integer in [lo, hi]; `fallback` when absent. The message
 // names the parameter and what it expected.
 StatusOr<int64_t> IntParam(const Query& query, const std::string& name, int64_t lo, int64_t hi,
                            std::optional<int64_t> fallback) {
   for (const auto& [key, value] : query) {
     if (key != name) continue;
-    int64_t v = 0;
-    const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
-    if (ec != std::errc() || end != value.data() + value.size() || v < lo || v > hi) {
+    const std::optional<int64_t> v = ExactInt(value);
+    if (!v || *v < lo || *v > hi) {
       return Status::InvalidArgument(name + ": expected an integer in [" + std::to_string(lo) +
                                      ", " + std::to_string(hi) + "]");
     }
-    return v;
+    return *v;
   }
   if (fallback) return *fallback;
   return Status::InvalidArgument(name + ": required");
@@ -92,16 +100,15 @@ StatusOr<std::vector<int64_t>> IntListParam(const Query& query, const std::strin
   for (const auto& [key, value] : query) {
     if (key != name || value.empty()) continue;
     for (const std::string& item : Split(value, ',')) {
-      int64_t v = 0;
-      const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
-      if (ec != std::errc() || end != item.data() + item.size() || v < lo || v > hi) {
+      const std::optional<int64_t> v = ExactInt(item);
+      if (!v || *v < lo || *v > hi) {
         return Status::InvalidArgument(name + ": expected integers in [" + std::to_string(lo) +
                                        ", " + std::to_string(hi) + "], comma-separated");
       }
       if (out.size() == max) {
         return Status::InvalidArgument(name + ": at most " + std::to_string(max) + " values");
       }
-      out.push_back(v);
+      out.push_back(*v);
     }
   }
   return out;
@@ -303,9 +310,8 @@ HttpReply JobEpisodes(Store& store, int64_t job, const Query& query) {
 
 // The id in a path segment: digits only, a positive int64.
 std::optional<int64_t> PathId(const std::string& text) {
-  int64_t v = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc() || end != text.data() + text.size() || v < 1) return std::nullopt;
+  const std::optional<int64_t> v = ExactInt(text);
+  if (!v || *v < 1) return std::nullopt;
   return v;
 }
 
@@ -395,14 +401,9 @@ StatusOr<std::pair<std::string, int>> ParseListenAddress(const std::string& list
     host = listen.substr(0, colon);
     port_text = listen.substr(colon + 1);
   }
-  int port = -1;
-  const auto [end, ec] =
-      std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
-  if (host.empty() || host.size() > 255 || ec != std::errc() ||
-      end != port_text.data() + port_text.size() || port < 0 || port > 65535) {
-    return bad;
-  }
-  return std::make_pair(host, port);
+  const std::optional<int64_t> port = ExactInt(port_text);
+  if (host.empty() || host.size() > 255 || !port || *port < 0 || *port > 65535) return bad;
+  return std::make_pair(host, static_cast<int>(*port));
 }
 
 struct DashboardServer::Impl {
