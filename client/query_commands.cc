@@ -100,7 +100,7 @@ int RunWatch(const SourceOptions& source_options, int64_t sweep_id, const std::a
     bar->SetTotal(c.episodes_total);
     const std::string line = ProgressLine(c, rate);
     if (bar->enabled()) {
-      bar->Update(c.episodes_stored, "| " + line);
+      bar->Update(c.episodes_stored, SweepProgressFields(c, rate));
     } else {
       out << line << std::endl;
     }

@@ -13,6 +13,7 @@
 #include "client/embedded.h"
 #include "client/progress.h"
 #include "client/results_format.h"
+#include "common/text.h"
 
 namespace mcsweep {
 namespace {
@@ -74,7 +75,7 @@ StatusOr<bool> Follow(EmbeddedService& service, int64_t sweep_id, const std::ato
       if (!bar) bar = std::make_unique<ProgressBar>(last.episodes_total, "episodes");
       bar->SetTotal(last.episodes_total);
       bar->Update(last.episodes_stored,
-                  "| " + ProgressLine(last, status->status_reply().episodes_per_second()));
+                  SweepProgressFields(last, status->status_reply().episodes_per_second()));
       if (Finished(last)) return false;
     }
     if (stop.load()) return true;
@@ -129,8 +130,8 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   auto submitted = Submit(service, *sweep, options);
   if (!submitted.ok()) return Fail(err, "run", submitted.status());
   const int64_t sweep_id = submitted->sweep_id();
-  err << "sweep " << sweep_id << " '" << sweep->spec.name << "': " << sweep->jobs << " jobs on "
-      << wopts.threads << " threads, database " << options.db
+  err << "sweep " << sweep_id << " '" << sweep->spec.name << "': " << Plural(sweep->jobs, "job") << " on "
+      << Plural(wopts.threads, "thread") << ", database " << options.db
       << (submitted->existing() ? " (resuming)" : "") << "\n";
 
   const StatusOr<bool> interrupted = Follow(service, sweep_id, stop);

@@ -42,12 +42,6 @@ StatusOr<ParamSet> TrainParams(const TrainerInfo& info, const TrainOptions& opti
   return ResolveParams(info.name, info.params, overrides);
 }
 
-std::string Rate(double per_second) {
-  if (per_second >= 1e6) return fmt::format("{:.2f}M", per_second / 1e6);
-  if (per_second >= 1e3) return fmt::format("{:.1f}k", per_second / 1e3);
-  return fmt::format("{:.0f}", per_second);
-}
-
 // A training run the options describe, checked.
 struct TrainRun {
   const TrainerInfo* info = nullptr;
@@ -96,8 +90,10 @@ StatusOr<TrainTotals> Train(const TrainRun& run, std::ostream& csv) {
     totals.rewards.push_back(r.total_reward);
     if (bar.enabled()) {
       const double secs = elapsed();
-      bar.Update(r.episode + 1, "reward " + FormatDouble(r.total_reward) + ", " +
-                                    Rate(secs > 0 ? totals.steps / secs : 0) + " steps/s");
+      bar.Update(r.episode + 1,
+                 {{"reward " + FormatDouble(r.total_reward), 0},
+                  {FormatRate(secs > 0 ? static_cast<double>(totals.steps) / secs : 0) + " steps/s",
+                   1}});
     }
     return true;
   });
@@ -115,7 +111,7 @@ std::string ClosingLine(const std::string& algorithm, const TrainTotals& t) {
   const double rate = t.seconds > 0 ? static_cast<double>(t.steps) / t.seconds : 0;
   return fmt::format(
       "{}: {} episodes, {} env steps, {:.3f} s, {} steps/s, mean reward of the last {}: {:.1f}\n",
-      algorithm, t.episodes, t.steps, t.seconds, Rate(rate), tail,
+      algorithm, t.episodes, t.steps, t.seconds, FormatRate(rate), tail,
       tail ? sum / static_cast<double>(tail) : 0.0);
 }
 

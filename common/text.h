@@ -15,6 +15,12 @@ namespace mcsweep {
 // Non-finite values print as "nan", "inf", "-inf".
 std::string FormatDouble(double value);
 
+// A rate, short: "950", "12.3k", "4.56M".
+std::string FormatRate(double per_second);
+
+// "1 thread", "2 threads", "0 threads": `n` and `word`, with an "s" unless `n` is 1.
+std::string Plural(int64_t n, std::string_view word);
+
 // `value` with printf's "%.17g".
 std::string FormatDouble17(double value);
 

@@ -571,7 +571,8 @@ StatusOr<int64_t> Store::InsertEpisodes(int64_t job_id, const std::vector<Episod
 StatusOr<std::vector<SweepCounts>> Store::Counts(int64_t sweep_id) {
   Stmt s(db_,
          "SELECT s.id, s.name, s.algorithm, s.created_at, "
-         "SUM(CASE WHEN j.status = 'stopped' THEN j.episodes ELSE s.episodes_per_job END) + "
+         "SUM(CASE WHEN j.status IN ('stopped', 'cancelled', 'failed') THEN j.episodes "
+         "ELSE s.episodes_per_job END) + "
          "(CASE WHEN s.status = 'active' THEN s.jobs - COUNT(j.id) ELSE 0 END) * "
          "s.episodes_per_job, "
          "SUM(j.status = 'queued'), SUM(j.status = 'running'), SUM(j.status = 'done'), "

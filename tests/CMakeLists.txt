@@ -48,6 +48,7 @@ if(MCSWEEP_BUILD_TESTS)
     client/cli_test.cc
     client/dashboard_test.cc
     client/episode_csv_test.cc
+    client/progress_test.cc
     client/results_format_test.cc
     client/shipped_sweeps_test.cc
     LIBS mcsweep::client PkgConfig::HTTPLIB)
