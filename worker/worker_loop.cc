@@ -7,6 +7,8 @@
 
 #include <chrono>
 
+#include "common/text.h"
+
 namespace mcsweep {
 namespace {
 
@@ -170,8 +172,18 @@ int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total
 }
 
 void Worker::Handle(const wire::Envelope& e) {
+  // The coordinator sends heartbeats, jobs and acks only to workers it has registered.
+  if (coordinator_seen_ == 0) {
+    spdlog::info("registered with the coordinator at {}", options_.endpoint);
+  } else if (silent_) {
+    spdlog::info("the coordinator at {} answers again", options_.endpoint);
+  }
+  coordinator_seen_ = Now();
+  silent_ = false;
   if (e.has_assignment()) {
     const wire::JobAssignment& a = e.assignment();
+    spdlog::info("job {}: started (attempt {})", a.job_id(), a.attempt());
+    idle_since_ = 0;
     auto job = std::make_shared<Job>();
     job->assignment = a;
     job->last_flush = Now();
@@ -263,8 +275,18 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
         frames.push_back(EncodeEnvelope(e));
         seqs.push_back(seq);  // kept until acknowledged, as the batches before it
         finishing_[seq] = {job.id(), job.attempt()};
+        if (!job.ok) {
+          spdlog::warn("job {}: failed after {} episodes: {}", job.id(), job.episodes, job.error);
+        } else {
+          spdlog::info("job {}: {} after {} episodes", job.id(),
+                       job.cancelled ? "cancelled"
+                       : job.paused  ? "paused by its scheduler"
+                                     : "done",
+                       job.episodes);
+        }
         it = jobs_.erase(it);
         jobs_finished_.fetch_add(1);
+        if (jobs_.empty()) idle_since_ = now;
       } else {
         ++it;
       }
@@ -282,9 +304,37 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
   }
 }
 
+void Worker::NoteContact(double now) {
+  if (coordinator_seen_ > 0 && !silent_ && idle_since_ > 0 && now - idle_since_ >= 1) {
+    spdlog::info("waiting for jobs");
+    idle_since_ = -1;  // said; until the next job ends
+  }
+  if (coordinator_seen_ == 0) {
+    if (now - started_at_ < 5 || now < next_silence_note_) return;
+    spdlog::warn(
+        "no answer yet from the coordinator at {} after {:.0f} s; still trying (is it running, "
+        "and listening there? With CURVE: is our .pub among its --curve-workers?)",
+        options_.endpoint, now - started_at_);
+    next_silence_note_ = now + 30;
+  } else if (now - coordinator_seen_ > 5 * options_.heartbeat_interval + 1) {
+    if (!silent_) {
+      spdlog::warn(
+          "no heartbeat from the coordinator at {} for {:.0f} s; still trying (running jobs go "
+          "on, and their episodes are kept until it acknowledges them)",
+          options_.endpoint, now - coordinator_seen_);
+    }
+    silent_ = true;
+  }
+}
+
 Status Worker::Run(const std::atomic<bool>& stop) {
   DealerSocket socket(ctx_, options_.name + "#" + std::to_string(Now()), options_.security);
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(options_.endpoint));
+  started_at_ = Now();
+  idle_since_ = started_at_;
+  spdlog::info("worker {}: {}, connecting to {}{}; waiting for the coordinator", options_.name,
+               Plural(options_.threads, "trainer thread"), options_.endpoint,
+               options_.security.enabled() ? " with CURVE" : "");
   for (int i = 0; i < options_.threads; ++i) threads_.emplace_back([this] { TrainerThread(); });
 
   double last_heartbeat = 0;
@@ -325,6 +375,7 @@ Status Worker::Run(const std::atomic<bool>& stop) {
       socket.Send(EncodeEnvelope(hb));
     }
     Flush(socket, now, false);
+    NoteContact(now);
   }
   // Stop the trainers, then send what they produced.
   {

@@ -93,6 +93,8 @@ class Worker {
   int64_t Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total);
   void Flush(DealerSocket& socket, double now, bool final_round);
   void Handle(const wire::Envelope& e);
+  // Says on the log whether the coordinator has answered, and whether it still does.
+  void NoteContact(double now);
 
   TransportContext& ctx_;
   WorkerOptions options_;
@@ -104,6 +106,13 @@ class Worker {
   bool shutting_down_ = false;
 
   std::map<uint64_t, Unacked> unacked_;  // I/O thread only
+  // What we have heard from the coordinator (its heartbeats), for the log. I/O thread only.
+  double started_at_ = 0;
+  double coordinator_seen_ = 0;  // 0: never: not registered yet
+  double next_silence_note_ = 0;
+  bool silent_ = false;           // registered, then no heartbeat for a while
+  double idle_since_ = 0;         // no job since then, not said yet; 0: busy; -1: said
+
   // Jobs whose JobFinished is not acknowledged yet, by its seq: (job id, attempt). Heartbeats
   // still name them, so a coordinator that restarted meanwhile takes them back. I/O thread only.
   std::map<uint64_t, std::pair<int64_t, int>> finishing_;

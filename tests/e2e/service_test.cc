@@ -6,7 +6,11 @@
 
 #include <filesystem>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <set>
 
@@ -220,6 +224,62 @@ TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
   const auto unknown = RunMcsweep({"cancel", "777", "--coordinator", endpoint_});
   EXPECT_EQ(unknown.exit_code, 2);
   EXPECT_NE(unknown.err.find("no sweep 777"), std::string::npos) << unknown.err;
+}
+
+// A loopback port free when asked (nothing else listens there in the test).
+int FreeLoopbackPort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof addr;
+  if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
+      getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) != 0) {
+    close(fd);
+    return 0;
+  }
+  close(fd);
+  return ntohs(addr.sin_port);
+}
+
+// Waits until the process's stderr holds `text`.
+bool WaitForErr(test::Process& p, const std::string& text, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (p.err().find(text) != std::string::npos) return true;
+    std::this_thread::sleep_for(20ms);
+  }
+  return false;
+}
+
+// A worker says what it connects to, that it waits for a coordinator not there yet, when it is
+// registered, what it runs, that it is idle, and that the coordinator has gone quiet.
+TEST_F(ServiceTest, TheWorkerSaysWhatItConnectsToAndWhenItIsRegistered) {
+  const int port = FreeLoopbackPort();
+  ASSERT_GT(port, 0);
+  const std::string endpoint = "tcp://127.0.0.1:" + std::to_string(port);
+  endpoint_ = endpoint;
+  auto worker = StartWorker("w", {"--heartbeat-ms", "200"});
+  EXPECT_TRUE(WaitForErr(*worker, "worker w: 1 trainer thread, connecting to " + endpoint +
+                                      "; waiting for the coordinator",
+                         10s))
+      << worker->err();
+  EXPECT_TRUE(WaitForErr(*worker, "no answer yet from the coordinator at " + endpoint, 10s))
+      << worker->err();
+  const std::string db = (dir_.path() / "results.db").string();
+  auto coordinator = StartCoordinator(db, {"--heartbeat-ms", "200"}, endpoint);
+  ASSERT_EQ(endpoint_, endpoint) << coordinator->err();
+  EXPECT_TRUE(WaitForErr(*worker, "registered with the coordinator at " + endpoint, 10s))
+      << worker->err();
+  EXPECT_TRUE(WaitForErr(*worker, "waiting for jobs", 10s)) << worker->err();
+  const std::string spec = WriteFile(dir_, "grid.yaml", kSmallGrid);
+  ASSERT_EQ(RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 60s)) << coordinator->err();
+  EXPECT_TRUE(WaitForErr(*worker, "job 6: done after 150 episodes", 10s)) << worker->err();
+  coordinator->Signal(SIGKILL);
+  EXPECT_TRUE(WaitForErr(*worker, "no heartbeat from the coordinator at " + endpoint, 10s))
+      << worker->err();
+  EXPECT_TRUE(worker->running()) << "the worker waits for the coordinator to come back";
 }
 
 // The database deleted under a running coordinator: everything written after would vanish with
