@@ -1,5 +1,7 @@
 #include "client/command_util.h"
 
+#include <sched.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -74,6 +76,13 @@ JobCheck RegisteredJobCheck() {
 
 int DefaultThreads(int requested) {
   if (requested > 0) return requested;
+  // The CPUs this process may run on (a Slurm allocation, taskset, a container's cpuset), else
+  // the machine's.
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (sched_getaffinity(0, sizeof allowed, &allowed) == 0 && CPU_COUNT(&allowed) > 0) {
+    return CPU_COUNT(&allowed);
+  }
   const unsigned n = std::thread::hardware_concurrency();
   return n == 0 ? 1 : static_cast<int>(n);
 }

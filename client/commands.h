@@ -50,6 +50,10 @@ struct ClientKeyOptions {
 // option when one is missing or unreadable.
 StatusOr<ClientSecurity> LoadClientSecurity(const ClientKeyOptions& options);
 
+// The database `mcsweep run` and `mcsweep coordinator` write when not told otherwise, and the
+// query commands read when given neither --coordinator nor --db.
+inline constexpr const char* kDefaultDatabase = "mcsweep.db";
+
 // Where status and results come from: a running coordinator or a database file.
 struct SourceOptions {
   std::string coordinator;  // endpoint
@@ -59,7 +63,7 @@ struct SourceOptions {
 };
 
 struct CoordinatorCommandOptions {
-  std::string db = "mcsweep.db";
+  std::string db = kDefaultDatabase;
   std::vector<std::string> bind = {"tcp://127.0.0.1:5555"};
   int64_t max_jobs = 100000;
   int heartbeat_ms = 1000;
@@ -109,11 +113,13 @@ struct ResultsOptions {
   int64_t sweep_id = 0;
   std::string format = "table";    // table | csv | json
   std::vector<std::string> where;  // "key=value": parameter filters, all must hold
-  std::string sort;                // job, seed, status, episodes, final_moving_average, best,
-                                   // eval, seconds or a parameter; ":asc" / ":desc" to choose
+  std::string sort;                // a column the output shows (job, seed, status, episodes,
+                                   // final_ma100, best, eval, seconds) or a parameter; ":asc" /
+                                   // ":desc" to choose
   int64_t top = 0;                 // 0: all rows
   bool history = false;            // one row per configuration: score and best so far
   bool importance = false;         // one row per swept parameter: its importance
+  bool by_config = false;          // one row per configuration: mean and interval over seeds
   std::string metric = "auto";     // their score: auto | reward | eval (DefaultScoreMetric)
 };
 int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err);
@@ -160,7 +166,7 @@ StatusOr<std::unique_ptr<DashboardServer>> OpenDashboard(const std::string& db,
 
 struct RunOptions {
   std::string spec;
-  std::string db = "mcsweep.db";
+  std::string db = kDefaultDatabase;
   int threads = 0;  // 0: the machine's cores
   bool force_new = false;
   int64_t max_jobs = 100000;

@@ -13,6 +13,7 @@
 
 #include "client/commands.h"
 #include "common/params.h"
+#include "common/transport.h"
 #include "worker/trainer.h"
 
 namespace {
@@ -30,7 +31,7 @@ void InstallSignalHandlers() {
 }
 
 // Bounds every option is checked against before use (a bad one exits 2 naming it).
-const CLI::Range kThreads(0, 1024);  // 0: the machine's cores
+const CLI::Range kThreads(1, 1024);  // not given: the machine's cores
 const CLI::Range kTimeoutMs(1, 3'600'000);
 const CLI::Range kMaxJobs(1, 10'000'000);
 const CLI::Validator kText(
@@ -39,7 +40,7 @@ const CLI::Validator kText(
              : v.size() > 1024 ? std::string("at most 1,024 characters")
                                : std::string();
     },
-    "TEXT");
+    "");
 const CLI::Validator kName(
     [](std::string& v) {
       if (v.size() > 100) return std::string("at most 100 characters");
@@ -48,22 +49,44 @@ const CLI::Validator kName(
       }
       return std::string();
     },
-    "NAME");
+    "");
+
+// tcp://HOST:PORT, ipc://PATH or inproc://NAME; a --bind may also take port *.
+CLI::Validator EndpointValidator(bool bind) {
+  return CLI::Validator(
+      [bind](std::string& v) {
+        const mcsweep::Status s = mcsweep::CheckEndpoint(v, bind);
+        return s.ok() ? std::string() : s.message();
+      },
+      "");
+}
+const CLI::Validator kEndpoint = EndpointValidator(false);
+const CLI::Validator kBindEndpoint = EndpointValidator(true);
+
+// Listed last, in a group of their own: most runs need none.
+constexpr const char* kCurveGroup = "CURVE keys (for a coordinator started with --curve-secret)";
 
 void AddClientKeyOptions(CLI::App* cmd, mcsweep::ClientKeyOptions* keys) {
-  cmd->add_option("--curve-server-key", keys->server_key, "the coordinator's .pub (CURVE)");
-  cmd->add_option("--curve-key", keys->key, "our own .key (CURVE), from mcsweep keygen");
+  cmd->add_option("--curve-server-key", keys->server_key, "the coordinator's .pub")
+      ->group(kCurveGroup);
+  cmd->add_option("--curve-key", keys->key, "our own .key, from mcsweep keygen")
+      ->group(kCurveGroup);
 }
 
-// --coordinator / --db / --timeout on a query command.
+// --coordinator / --db / --timeout on a query command, after the command's own options.
 void AddSourceOptions(CLI::App* cmd, mcsweep::SourceOptions* source) {
-  AddClientKeyOptions(cmd, &source->keys);
+  constexpr const char* kWhere =
+      "Where from (neither: ./mcsweep.db, the file mcsweep run writes, if it is there)";
   cmd->add_option("--coordinator", source->coordinator,
-                  "coordinator endpoint, e.g. tcp://host:5555");
-  cmd->add_option("--db", source->db, "read a results database file instead")->check(kText);
+                  "a running coordinator's endpoint, e.g. tcp://host:5555")
+      ->check(kEndpoint)
+      ->group(kWhere);
+  cmd->add_option("--db", source->db, "a results database file")->check(kText)->group(kWhere);
   cmd->add_option("--timeout-ms", source->timeout_ms, "how long to wait for the coordinator")
       ->capture_default_str()
-      ->check(kTimeoutMs);
+      ->check(kTimeoutMs)
+      ->group(kWhere);
+  AddClientKeyOptions(cmd, &source->keys);
 }
 
 // The parameter table printed under `mcsweep train --help`.
@@ -137,7 +160,7 @@ Command RunCommand(CLI::App& app, mcsweep::RunOptions& o) {
       "run", "embedded: coordinator and workers in this process; results in a database");
   cmd->add_option("spec", o.spec, "sweep file (YAML)")->required();
   cmd->add_option("--db", o.db, "results database")->capture_default_str()->check(kText);
-  cmd->add_option("--threads", o.threads, "trainer threads (default: the machine's cores)")
+  cmd->add_option("--threads", o.threads, "trainer threads (default: the CPUs this process may use)")
       ->check(kThreads);
   cmd->add_flag("--new", o.force_new, "store the sweep again even if it was run before");
   cmd->add_option("--max-jobs", o.max_jobs, "largest sweep accepted")
@@ -154,7 +177,7 @@ Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o)
   cmd->add_option("--db", o.db, "results database")->capture_default_str()->check(kText);
   cmd->add_option("--bind", o.bind, "endpoint(s) to listen on")
       ->capture_default_str()
-      ->check(kText);
+      ->check(kBindEndpoint);
   cmd->add_option("--max-jobs", o.max_jobs, "largest sweep accepted")
       ->capture_default_str()
       ->check(kMaxJobs);
@@ -185,8 +208,10 @@ Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o)
 
 Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
   CLI::App* cmd = app.add_subcommand("worker", "run jobs for a coordinator");
-  cmd->add_option("--connect", o.connect, "coordinator endpoint")->required()->check(kText);
-  cmd->add_option("--threads", o.threads, "trainer threads (default: the cores)")->check(kThreads);
+  cmd->add_option("--connect", o.connect, "coordinator endpoint, e.g. tcp://host:5555")
+      ->required()
+      ->check(kEndpoint);
+  cmd->add_option("--threads", o.threads, "trainer threads (default: the CPUs this process may use)")->check(kThreads);
   cmd->add_option("--name", o.name, "name shown by the coordinator (default host:pid)")
       ->check(kName);
   cmd->add_option("--max-job-memory", o.max_job_mib,
@@ -208,7 +233,9 @@ Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
 Command SubmitCommand(CLI::App& app, mcsweep::SubmitOptions& o) {
   CLI::App* cmd = app.add_subcommand("submit", "submit a sweep file; prints its id");
   cmd->add_option("spec", o.spec, "sweep file (YAML)")->required();
-  cmd->add_option("--coordinator", o.coordinator, "coordinator endpoint")->required();
+  cmd->add_option("--coordinator", o.coordinator, "coordinator endpoint, e.g. tcp://host:5555")
+      ->required()
+      ->check(kEndpoint);
   cmd->add_flag("--new", o.force_new, "store it again even if submitted before");
   cmd->add_option("--timeout-ms", o.timeout_ms, "how long to wait")
       ->capture_default_str()
@@ -227,7 +254,10 @@ std::vector<Command> ProgressCommands(CLI::App& app, Options& o) {
   AddSourceOptions(watch, &o.watch);
   CLI::App* cancel = app.add_subcommand("cancel", "cancel a sweep's queued and running jobs");
   cancel->add_option("sweep", o.cancel_sweep, "sweep id")->required();
-  cancel->add_option("--coordinator", o.cancel.coordinator, "coordinator endpoint")->required();
+  cancel->add_option("--coordinator", o.cancel.coordinator,
+                     "coordinator endpoint, e.g. tcp://host:5555")
+      ->required()
+      ->check(kEndpoint);
   cancel->add_option("--timeout-ms", o.cancel.timeout_ms, "how long to wait")
       ->capture_default_str()
       ->check(kTimeoutMs);
@@ -246,15 +276,18 @@ Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
   cmd->add_option("--format", o.format, "table, csv or json")->capture_default_str();
   cmd->add_option("--where", o.where, "keep jobs whose parameter key=value");
   cmd->add_option("--sort", o.sort,
-                  "job, seed, status, episodes, final_moving_average, best, eval, seconds or a "
-                  "parameter; KEY:asc or KEY:desc");
+                  "a column (job, seed, status, episodes, final_ma100, best, eval, seconds) or a "
+                  "parameter; KEY:asc or KEY:desc (scores sort best first by default)");
   cmd->add_option("--top", o.top, "only the first N rows")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--history", o.history,
                 "one row per configuration in the order tried: its score and the best so far");
   cmd->add_flag("--importance", o.importance,
                 "one row per swept parameter: the share of the scores' variance it explains");
+  cmd->add_flag("--by-config", o.by_config,
+                "one row per configuration, best first: the mean score over its seeds, its 95% "
+                "interval, the seeds counted and the best seed");
   cmd->add_option("--metric", o.metric,
-                  "the score of --history and --importance: eval (the last greedy evaluation), "
+                  "the score of --by-config, --history and --importance: eval (the last greedy evaluation), "
                   "reward (the final moving average) or auto (eval when every job has one)")
       ->check(CLI::IsMember({"auto", "reward", "eval"}))
       ->capture_default_str();

@@ -1,7 +1,9 @@
 // The client commands that talk to a coordinator or read a database: `mcsweep submit`, `status`,
 // `watch`, `results`, `export` and `cancel`.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <memory>
@@ -14,6 +16,8 @@
 #include "client/results_format.h"
 #include "client/source.h"
 #include "common/params.h"
+#include "common/records.h"
+#include "common/text.h"
 
 namespace mcsweep {
 namespace {
@@ -130,13 +134,48 @@ int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& e
   if (options.top < 0) {
     return Fail(err, "results", Status::InvalidArgument("--top: expected a count >= 0"));
   }
-  if (options.history && options.importance) {
+  if (options.history + options.importance + options.by_config > 1) {
     return Fail(err, "results",
-                Status::InvalidArgument("--history and --importance: give one of them"));
+                Status::InvalidArgument("--history, --importance and --by-config: give one"));
+  }
+  if ((options.history || options.importance || options.by_config) && !options.sort.empty()) {
+    return Fail(err, "results",
+                Status::InvalidArgument("--sort orders job rows; --by-config rows come best mean "
+                                        "first, --history's in the order tried, --importance's "
+                                        "most important first"));
   }
   auto source = Source::Open(options.source);
   if (!source.ok()) return Fail(err, "results", source.status());
-  auto results = (*source)->GetResults(options.sweep_id, where);
+  // Every job of the sweep, for the parameters it has and sweeps (the rows printed may all
+  // share a value: they still show it); then the rows --where keeps.
+  auto all = (*source)->GetResults(options.sweep_id);
+  if (!all.ok()) return Fail(err, "results", all.status());
+  std::vector<std::string> known;
+  for (const JobResult& j : *all) {
+    for (const auto& [k, v] : ParamFields(j.params_json)) {
+      if (std::find(known.begin(), known.end(), k) == known.end()) known.push_back(k);
+    }
+  }
+  std::vector<std::string> shown = SweptParameters(*all);
+  const auto show = [&shown](const std::string& k) {
+    if (std::find(shown.begin(), shown.end(), k) == shown.end()) shown.push_back(k);
+  };
+  for (const auto& [k, v] : where) {
+    if (std::find(known.begin(), known.end(), k) != known.end() || all->empty()) {
+      show(k);
+      continue;
+    }
+    const std::optional<std::string> near = Nearest(k, known);
+    return Fail(err, "results",
+                Status::InvalidArgument(fmt::format(
+                    "--where {}={}: sweep {} has no parameter '{}'{}; its parameters are {}", k, v,
+                    options.sweep_id, k, near ? " (did you mean " + *near + "?)" : "",
+                    fmt::join(known, ", "))));
+  }
+  const std::string sort_key = options.sort.substr(0, options.sort.rfind(':'));
+  if (std::find(known.begin(), known.end(), sort_key) != known.end()) show(sort_key);
+  StatusOr<std::vector<JobResult>> results = std::move(all);
+  if (!where.empty()) results = (*source)->GetResults(options.sweep_id, where);
   if (!results.ok()) return Fail(err, "results", results.status());
   const ScoreMetric metric = options.metric == "eval"     ? ScoreMetric::kEval
                             : options.metric == "reward" ? ScoreMetric::kReward
@@ -149,6 +188,10 @@ int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& e
     out << FormatImportance(*results, options.format, metric);
     return 0;
   }
+  if (options.by_config) {
+    out << FormatByConfig(*results, options.format, shown, metric, options.top);
+    return 0;
+  }
   if (!options.sort.empty()) {
     const Status s = SortResults(options.sort, &*results);
     if (!s.ok()) return Fail(err, "results", s);
@@ -156,7 +199,7 @@ int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& e
   if (options.top > 0 && static_cast<int64_t>(results->size()) > options.top) {
     results->resize(static_cast<size_t>(options.top));
   }
-  out << FormatResults(*results, options.format);
+  out << FormatResults(*results, options.format, shown);
   return 0;
 }
 

@@ -11,6 +11,7 @@
 #include <set>
 
 #include "client/report/search.h"
+#include "client/report/stats.h"
 #include "common/params.h"
 #include "common/text.h"
 
@@ -56,6 +57,7 @@ std::string Table(const std::vector<std::string>& header,
       out += cells[c];
       if (c + 1 < cells.size()) out += std::string(width[c] - cells[c].size() + 2, ' ');
     }
+    while (!out.empty() && out.back() == ' ') out.pop_back();  // empty cells at the end
     out += '\n';
   };
   line(header);
@@ -105,8 +107,8 @@ std::string ResultsCsv(const std::vector<JobResult>& jobs) {
   return out;
 }
 
-std::string ResultsTable(const std::vector<JobResult>& jobs) {
-  const std::vector<std::string> swept = SweptParameters(jobs);
+std::string ResultsTable(const std::vector<JobResult>& jobs,
+                         const std::vector<std::string>& swept) {
   // The last evaluation's column only for a sweep that evaluates.
   const bool evaluated = std::any_of(jobs.begin(), jobs.end(),
                                      [](const JobResult& j) { return std::isfinite(j.last_eval); });
@@ -140,10 +142,108 @@ struct SortKey {
 
 }  // namespace
 
-std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format) {
+std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format,
+                          const std::vector<std::string>& shown) {
   if (format == "json") return ResultsJson(jobs);
   if (format == "csv") return ResultsCsv(jobs);
-  return ResultsTable(jobs);
+  return ResultsTable(jobs, shown);
+}
+
+std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format) {
+  return FormatResults(jobs, format, SweptParameters(jobs));
+}
+
+std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string& format,
+                           const std::vector<std::string>& shown, ScoreMetric metric,
+                           int64_t top) {
+  struct Config {
+    std::string params_json;
+    std::vector<double> scores;
+    int64_t best_seed = 0;
+    double best = NAN;
+    MeanInterval mean;
+  };
+  std::map<std::string, size_t> index;
+  std::vector<Config> configs;
+  for (const JobResult& j : jobs) {
+    auto [it, fresh] = index.try_emplace(j.params_json, configs.size());
+    if (fresh) configs.push_back({j.params_json, {}, 0, NAN, {}});
+    Config& c = configs[it->second];
+    const double score = metric == ScoreMetric::kEval ? j.last_eval : j.final_moving_average;
+    if (j.episodes == 0 || !std::isfinite(score)) continue;
+    c.scores.push_back(score);
+    if (std::isnan(c.best) || score > c.best) {
+      c.best = score;
+      c.best_seed = j.seed;
+    }
+  }
+  for (Config& c : configs) c.mean = Mean95(c.scores);
+  // Best mean first; configurations with nothing scored yet last, in the sweep's order.
+  std::stable_sort(configs.begin(), configs.end(), [](const Config& a, const Config& b) {
+    if (a.mean.n == 0 || b.mean.n == 0) return a.mean.n > 0 && b.mean.n == 0;
+    return a.mean.mean > b.mean.mean;
+  });
+  if (top > 0 && static_cast<int64_t>(configs.size()) > top) configs.resize(static_cast<size_t>(top));
+  const char* metric_name = metric == ScoreMetric::kEval ? "eval" : "final_moving_average";
+  const auto low = [](const Config& c) {
+    return c.mean.n > 1 ? c.mean.mean - c.mean.half_width : NAN;
+  };
+  const auto high = [](const Config& c) {
+    return c.mean.n > 1 ? c.mean.mean + c.mean.half_width : NAN;
+  };
+  if (format == "json") {
+    std::string out = "[";
+    for (size_t i = 0; i < configs.size(); ++i) {
+      const Config& c = configs[i];
+      Json row;
+      row["params"] = ParamsJson(c.params_json);
+      row["metric"] = metric_name;
+      row["seeds"] = c.mean.n;
+      row["mean"] = c.mean.n > 0 ? c.mean.mean : NAN;  // NaN writes as null
+      row["ci95_low"] = low(c);
+      row["ci95_high"] = high(c);
+      row["best_seed"] = c.mean.n > 0 ? Json(c.best_seed) : Json(nullptr);
+      row["best_score"] = c.best;
+      out += (i ? ",\n " : "\n ") + row.dump();
+    }
+    return out + (configs.empty() ? "]\n" : "\n]\n");
+  }
+  if (format == "csv") {
+    std::vector<std::string> keys;
+    if (!jobs.empty()) {
+      for (const auto& [k, v] : ParamFields(jobs[0].params_json)) keys.push_back(k);
+    }
+    std::string out = fmt::format("{}{}metric,seeds,mean,ci95_low,ci95_high,best_seed,best_score\n",
+                                  fmt::join(keys, ","), keys.empty() ? "" : ",");
+    for (const Config& c : configs) {
+      std::map<std::string, std::string> fields = ParamMap(c.params_json);
+      for (const std::string& k : keys) out += CsvField(fields[k]) + ",";
+      out += fmt::format("{},{},{},{},{},{},{}\n", metric_name, c.mean.n,
+                         Optional(c.mean.n > 0 ? c.mean.mean : NAN), Optional(low(c)),
+                         Optional(high(c)), c.mean.n > 0 ? std::to_string(c.best_seed) : "",
+                         Optional(c.best));
+    }
+    return out;
+  }
+  std::vector<std::string> header = shown;
+  const std::string score = metric == ScoreMetric::kEval ? "eval" : "final_ma100";
+  for (const std::string& h : {std::string("seeds"), "mean " + score, std::string("95% interval"),
+                               std::string("best seed"), std::string("its score")}) {
+    header.push_back(h);
+  }
+  std::vector<std::vector<std::string>> rows;
+  for (const Config& c : configs) {
+    std::map<std::string, std::string> fields = ParamMap(c.params_json);
+    std::vector<std::string> row;
+    for (const std::string& k : shown) row.push_back(fields[k]);
+    row.push_back(std::to_string(c.mean.n));
+    row.push_back(c.mean.n > 0 ? Num(c.mean.mean, 1) : "");
+    row.push_back(c.mean.n > 1 ? fmt::format("[{:.1f}, {:.1f}]", low(c), high(c)) : "");
+    row.push_back(c.mean.n > 0 ? std::to_string(c.best_seed) : "");
+    row.push_back(c.mean.n > 0 ? Num(c.best, 1) : "");
+    rows.push_back(std::move(row));
+  }
+  return Table(header, rows);
 }
 
 Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
@@ -162,6 +262,12 @@ Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
       {"final_moving_average",
        [](const JobResult& j) { return std::optional(j.final_moving_average); }},
       {"final", [](const JobResult& j) { return std::optional(j.final_moving_average); }},
+      {"final_ma100", [](const JobResult& j) { return std::optional(j.final_moving_average); }},
+      {"best_reward", [](const JobResult& j) { return std::optional(j.best_reward); }},
+      {"last_eval", [](const JobResult& j) { return std::optional(j.last_eval); }},
+      {"job_id", [](const JobResult& j) { return std::optional(static_cast<double>(j.job_id)); }},
+      {"episodes_stored",
+       [](const JobResult& j) { return std::optional(static_cast<double>(j.episodes)); }},
       {"best", [](const JobResult& j) { return std::optional(j.best_reward); }},
       {"eval", [](const JobResult& j) { return std::optional(j.last_eval); }},
       {"job", [](const JobResult& j) { return std::optional(static_cast<double>(j.job_id)); }},
@@ -171,8 +277,8 @@ Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
       {"seconds", [](const JobResult& j) { return std::optional(j.seconds); }},
       {"status", [](const JobResult&) { return std::optional<double>(); }},
   };
-  const bool score =
-      key == "final_moving_average" || key == "final" || key == "best" || key == "eval";
+  const bool score = key == "final_moving_average" || key == "final" || key == "final_ma100" ||
+                     key == "best" || key == "best_reward" || key == "eval" || key == "last_eval";
   std::vector<SortKey> keys(jobs->size());
   const auto column = kColumns.find(key);
   if (column != kColumns.end()) {
@@ -192,8 +298,8 @@ Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
     }
     if (!known && !jobs->empty()) {
       return Status::InvalidArgument("--sort " + spec +
-                                     ": not a column (job, seed, status, episodes, "
-                                     "final_moving_average, best, seconds) nor a parameter");
+                                     ": not a column (job, seed, status, episodes, final_ma100, "
+                                     "best, eval, seconds) nor a parameter of these jobs");
     }
     if (!numeric) {
       for (SortKey& k : keys) k.number = NAN;

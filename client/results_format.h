@@ -14,9 +14,20 @@
 
 namespace mcsweep {
 
-// `format` is table, csv or json. Tables show the swept parameters only; CSV and JSON show every
-// parameter of the job (JSON keeps them as one object).
+// `format` is table, csv or json. Tables show the parameters `shown` (the sweep's swept ones and
+// any a query names; by default those that vary among `jobs`); CSV and JSON show every parameter
+// of the job (JSON keeps them as one object).
+std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format,
+                          const std::vector<std::string>& shown);
 std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format);
+
+// One row per configuration (the jobs that differ only in their seed), best mean first: its
+// parameters (`shown` in a table, every one in CSV and JSON), the seeds that scored, the mean
+// score and its 95% interval over them (Student's t; none for one seed), and its best seed
+// with that seed's score. The score is `metric`'s (search.h); at most `top` rows (0: all).
+std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string& format,
+                           const std::vector<std::string>& shown, ScoreMetric metric,
+                           int64_t top);
 
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps);
 // A search's history (client/report/search.h): one row per configuration in the order it was
@@ -27,9 +38,10 @@ std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string&
 std::string FormatImportance(const std::vector<JobResult>& jobs, const std::string& format,
                              ScoreMetric metric);
 
-// Sorts `jobs` by `key` (see ResultsOptions::sort); scores sort best first unless ":asc" is
-// given, everything else ascending unless ":desc"; jobs without a value go last. InvalidArgument
-// naming the key when it is neither a column nor a parameter.
+// Sorts `jobs` by `key` (see ResultsOptions::sort: a column as the table or the CSV names it,
+// final_ma100 or final_moving_average, or a parameter); scores sort best first unless ":asc"
+// is given, everything else ascending unless ":desc"; jobs without a value go last.
+// InvalidArgument naming the key when it is neither a column nor a parameter.
 Status SortResults(const std::string& key, std::vector<JobResult>* jobs);
 
 // Every episode of a sweep with its job's parameters, for pandas or R: a CSV header and rows, or

@@ -1,12 +1,24 @@
 #include "client/source.h"
 
+#include <filesystem>
+
 #include "client/command_util.h"
 
 namespace mcsweep {
 
-StatusOr<std::unique_ptr<Source>> Source::Open(const SourceOptions& options) {
-  if (options.coordinator.empty() == options.db.empty()) {
-    return Status::InvalidArgument("give exactly one of --coordinator ENDPOINT or --db FILE");
+StatusOr<std::unique_ptr<Source>> Source::Open(SourceOptions options) {
+  if (!options.coordinator.empty() && !options.db.empty()) {
+    return Status::InvalidArgument("give one of --coordinator ENDPOINT or --db FILE, not both");
+  }
+  if (options.coordinator.empty() && options.db.empty()) {
+    // Where `mcsweep run` writes by default.
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(kDefaultDatabase, ec)) {
+      return Status::InvalidArgument(
+          std::string("no ./") + kDefaultDatabase +
+          " here (where mcsweep run writes): give --db FILE, or --coordinator ENDPOINT");
+    }
+    options.db = kDefaultDatabase;
   }
   std::unique_ptr<Source> source(new Source(options));
   auto security = LoadClientSecurity(options.keys);

@@ -20,9 +20,10 @@ namespace mcsweep {
 
 class Source {
  public:
-  // Exactly one of `coordinator` and `db` must be set (InvalidArgument otherwise, and for a
-  // database that cannot be opened or key files that cannot be read).
-  static StatusOr<std::unique_ptr<Source>> Open(const SourceOptions& options);
+  // At most one of `coordinator` and `db` may be set; with neither, ./mcsweep.db is read if it
+  // exists. InvalidArgument otherwise, and for a database that cannot be opened or key files
+  // that cannot be read.
+  static StatusOr<std::unique_ptr<Source>> Open(SourceOptions options);
 
   struct Progress {
     std::vector<SweepCounts> sweeps;

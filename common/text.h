@@ -35,6 +35,10 @@ std::optional<size_t> FirstNonUtf8(std::string_view text);
 // Splits on `sep`, keeping empty fields.
 std::vector<std::string> Split(std::string_view text, char sep);
 
+// The one of `choices` nearest to `word` by edit distance, when it is at most 2 edits away and
+// nearer than any other ("btach_size" -> "batch_size", a swap counting as one edit).
+std::optional<std::string> Nearest(std::string_view word, const std::vector<std::string>& choices);
+
 // `text` without leading and trailing ASCII whitespace.
 std::string_view Trim(std::string_view text);
 

@@ -4,6 +4,9 @@
 #include <unistd.h>
 #include <zmq.hpp>
 
+#include <atomic>
+#include <chrono>
+#include <cstring>
 #include <fstream>
 
 #include <mutex>
@@ -326,24 +329,117 @@ bool IsLoopbackEndpoint(const std::string& endpoint) {
   return host == "localhost" || host.rfind("127.", 0) == 0;
 }
 
+Status CheckEndpoint(const std::string& endpoint, bool bind) {
+  const auto bad = [&](const std::string& why) {
+    return Status::InvalidArgument("'" + endpoint + "': " + why +
+                                   "; an endpoint looks like tcp://HOST:PORT (tcp://127.0.0.1:5555"
+                                   ", tcp://node7.example.org:5555), ipc://PATH or inproc://NAME");
+  };
+  if (endpoint.size() > 1024) return Status::InvalidArgument("an endpoint of over 1,024 characters");
+  for (const std::string prefix : {"ipc://", "inproc://"}) {
+    if (endpoint.rfind(prefix, 0) == 0) {
+      return endpoint.size() > prefix.size() ? Status::Ok() : bad("nothing after " + prefix);
+    }
+  }
+  if (endpoint.rfind("tcp://", 0) != 0) {
+    return bad(endpoint.find("://") == std::string::npos ? "no transport"
+                                                         : "an unknown transport");
+  }
+  const std::string rest = endpoint.substr(6);
+  const size_t colon = rest.rfind(':');
+  if (colon == std::string::npos || colon == 0) return bad("no HOST:PORT after tcp://");
+  const std::string port = rest.substr(colon + 1);
+  if (bind && port == "*") return Status::Ok();
+  const std::optional<int64_t> n = ParseInt(port);
+  // Bound, port 0 (like *) takes a free one.
+  if (!n || *n < (bind ? 0 : 1) || *n > 65535 || port[0] == '+') {
+    return bad("the port '" + port + "' is not a number in 1-65535" + (bind ? " or *" : ""));
+  }
+  return Status::Ok();
+}
+
 StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpoint,
                                  wire::Envelope request, int timeout_ms,
                                  const ClientSecurity& security) {
+  MCSWEEP_RETURN_IF_ERROR(CheckEndpoint(endpoint, false));
   DealerSocket socket(ctx, "", security);
+  // The connection's events, to tell a dead endpoint or a refused key from a slow reply.
+  static std::atomic<uint64_t> monitors{0};
+  const std::string monitor_address = "inproc://mcsweep-request-monitor-" +
+                                      std::to_string(getpid()) + "-" +
+                                      std::to_string(monitors.fetch_add(1));
+  constexpr int kEvents = ZMQ_EVENT_CONNECTED | ZMQ_EVENT_CONNECT_RETRIED |
+                          ZMQ_EVENT_HANDSHAKE_SUCCEEDED | ZMQ_EVENT_HANDSHAKE_FAILED_AUTH |
+                          ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                          ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL;
+  std::optional<zmq::socket_t> monitor;
+  if (zmq_socket_monitor(static_cast<void*>(*socket.socket_), monitor_address.c_str(),
+                         kEvents) == 0) {
+    monitor.emplace(ctx.get(), zmq::socket_type::pair);
+    monitor->set(zmq::sockopt::linger, 0);
+    monitor->connect(monitor_address);
+  }
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(endpoint));
   if (!socket.Send(EncodeEnvelope(request))) {
     return Status::Unavailable("could not send to the coordinator at " + endpoint);
   }
-  const auto reply = socket.Receive(timeout_ms);
-  if (!reply) {
-    return Status::Unavailable("the coordinator at " + endpoint + " did not answer within " +
-                               FormatDouble(timeout_ms / 1000.0) + " s");
+  using Clock = std::chrono::steady_clock;
+  const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
+  std::optional<Clock::time_point> refused_since;
+  bool connected = false;
+  while (true) {
+    const auto now = Clock::now();
+    if (now >= deadline) break;
+    if (!connected && refused_since && now - *refused_since >= std::chrono::seconds(1)) {
+      return Status::Unavailable("nothing listens at " + endpoint +
+                                 " (connection refused): is the coordinator running there?");
+    }
+    const auto wait =
+        std::min(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now),
+                 std::chrono::milliseconds(100));
+    zmq::pollitem_t items[] = {{static_cast<void*>(*socket.socket_), 0, ZMQ_POLLIN, 0},
+                               {monitor ? static_cast<void*>(*monitor) : nullptr, -1, ZMQ_POLLIN,
+                                0}};
+    try {
+      zmq::poll(items, monitor ? 2 : 1, std::max(wait, std::chrono::milliseconds(1)));
+    } catch (const zmq::error_t&) {
+      break;
+    }
+    if (items[0].revents & ZMQ_POLLIN) {
+      const auto reply = socket.Receive(0);
+      if (!reply) continue;
+      wire::Envelope envelope;
+      if (!DecodeEnvelope(*reply, &envelope)) {
+        return Status::Internal("malformed reply from the coordinator at " + endpoint);
+      }
+      return envelope;
+    }
+    if (!monitor || (items[1].revents & ZMQ_POLLIN) == 0) continue;
+    // An event: a frame of its number (16 bits) and value (32 bits), then one of the address.
+    zmq::message_t event, address;
+    if (!monitor->recv(event, zmq::recv_flags::dontwait)) continue;
+    if (event.more()) (void)monitor->recv(address, zmq::recv_flags::dontwait);
+    if (event.size() < 6) continue;
+    uint16_t id = 0;
+    std::memcpy(&id, event.data(), sizeof id);
+    if (id == ZMQ_EVENT_CONNECTED || id == ZMQ_EVENT_HANDSHAKE_SUCCEEDED) {
+      connected = true;
+    } else if (id == ZMQ_EVENT_CONNECT_RETRIED) {
+      if (!refused_since) refused_since = Clock::now();
+    } else if (id == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) {
+      return Status::Unavailable("the coordinator at " + endpoint +
+                                 " refused our CURVE key: is our .pub among its --curve-clients?");
+    } else {
+      return Status::Unavailable(
+          "the handshake with " + endpoint + " failed" +
+          (security.enabled() ? ": is --curve-server-key the coordinator's .pub, and does it use "
+                                "CURVE?"
+                              : ": does the coordinator there want CURVE keys (--curve-server-key, "
+                                "--curve-key)?"));
+    }
   }
-  wire::Envelope envelope;
-  if (!DecodeEnvelope(*reply, &envelope)) {
-    return Status::Internal("malformed reply from the coordinator at " + endpoint);
-  }
-  return envelope;
+  return Status::Unavailable("the coordinator at " + endpoint + " did not answer within " +
+                             FormatDouble(timeout_ms / 1000.0) + " s");
 }
 
 }  // namespace mcsweep

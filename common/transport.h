@@ -140,15 +140,24 @@ class DealerSocket {
   std::optional<std::string> Receive(int timeout_ms, int wake_fd = -1);
 
  private:
+  friend StatusOr<wire::Envelope> Request(TransportContext&, const std::string&, wire::Envelope,
+                                          int, const ClientSecurity&);
   std::unique_ptr<zmq::socket_t> socket_;
 };
+
+// Ok when `endpoint` has the form ZeroMQ takes: tcp://HOST:PORT (a port in 1-65535, or * or 0
+// where `bind`), ipc://PATH or inproc://NAME; else InvalidArgument saying what it should look
+// like.
+Status CheckEndpoint(const std::string& endpoint, bool bind);
 
 // Whether `endpoint` can only be reached from this machine: inproc://, ipc://, or tcp:// on a
 // 127.0.0.0/8 address, localhost or [::1]. "tcp://*:port" and "tcp://0.0.0.0:port" are not.
 bool IsLoopbackEndpoint(const std::string& endpoint);
 
 // One request and its reply over a fresh DEALER connection; Unavailable when no reply comes
-// within `timeout_ms`, naming the endpoint.
+// within `timeout_ms`, naming the endpoint. A TCP endpoint that refuses the connection for a
+// second (nothing listens there) or a handshake that fails (a CURVE key refused) is reported as
+// such at once, not after the timeout.
 StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpoint,
                                  wire::Envelope request, int timeout_ms,
                                  const ClientSecurity& security = {});

@@ -54,8 +54,10 @@ class TempDir {
 // (SIGKILL) by the destructor if still running.
 class Process {
  public:
+  // `cwd`: the directory it starts in (empty: ours).
   Process(const std::string& binary, const std::vector<std::string>& args,
-          const std::filesystem::path& out_path, const std::filesystem::path& err_path)
+          const std::filesystem::path& out_path, const std::filesystem::path& err_path,
+          const std::filesystem::path& cwd = {})
       : out_path_(out_path), err_path_(err_path) {
     std::vector<std::string> argv_storage{binary};
     argv_storage.insert(argv_storage.end(), args.begin(), args.end());
@@ -70,6 +72,7 @@ class Process {
       dup2(null_fd, 0);
       dup2(out_fd, 1);
       dup2(err_fd, 2);
+      if (!cwd.empty() && chdir(cwd.c_str()) != 0) _exit(126);
       execv(binary.c_str(), argv.data());
       _exit(127);
     }
@@ -129,11 +132,12 @@ class Process {
 
 // Runs `binary` with `args`, killing it after `timeout`.
 inline CommandResult RunCommand(const std::string& binary, const std::vector<std::string>& args,
-                                std::chrono::seconds timeout = std::chrono::seconds(120)) {
+                                std::chrono::seconds timeout = std::chrono::seconds(120),
+                                const std::filesystem::path& cwd = {}) {
   TempDir dir;
   CommandResult result;
   {
-    Process p(binary, args, dir.path() / "stdout", dir.path() / "stderr");
+    Process p(binary, args, dir.path() / "stdout", dir.path() / "stderr", cwd);
     result.exit_code = p.Wait(timeout);
     if (p.running()) p.Signal(SIGKILL);  // the destructor reaps it
     p.Wait(std::chrono::seconds(10));
@@ -146,6 +150,11 @@ inline CommandResult RunCommand(const std::string& binary, const std::vector<std
 #ifdef MCSWEEP_BINARY
 inline CommandResult RunMcsweep(const std::vector<std::string>& args) {
   return RunCommand(MCSWEEP_BINARY, args);
+}
+// The same, started in the directory `cwd`.
+inline CommandResult RunMcsweepIn(const std::filesystem::path& cwd,
+                                  const std::vector<std::string>& args) {
+  return RunCommand(MCSWEEP_BINARY, args, std::chrono::seconds(120), cwd);
 }
 #endif
 

@@ -270,6 +270,7 @@ TEST(BadInputTest, EveryOptionAndFileIsBoundedBeforeUse) {
       {{"run", dir.path().string(), "--db", db}, "not a regular file"},
       {{"run", spec, "--db", db, "--threads", "100000"}, "--threads: Value 100000 not in range"},
       {{"worker", "--connect", "tcp://127.0.0.1:9", "--threads", "100000"}, "--threads"},
+      {{"run", spec, "--db", db, "--threads", "0"}, "--threads: Value 0 not in range 1 to 1024"},
       {{"worker", "--connect", "tcp://127.0.0.1:9", "--name", std::string(250, 'n')},
        "--name: at most 100 characters"},
       {{"run", spec, "--db", ""}, "--db: must not be empty"},

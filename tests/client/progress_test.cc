@@ -67,12 +67,6 @@ TEST(ProgressLayoutTest, TheEtaGoesWhenNothingIsLeftToRun) {
   EXPECT_NE(ProgressLine(c, 100).find("ETA 2 s"), std::string::npos);
 }
 
-TEST(TextTest, PluralSaysOneThread) {
-  EXPECT_EQ(Plural(1, "thread"), "1 thread");
-  EXPECT_EQ(Plural(2, "thread"), "2 threads");
-  EXPECT_EQ(Plural(0, "job"), "0 jobs");
-}
-
 // Everything `args` writes to a pseudo-terminal `columns` wide, until it exits (bounded).
 std::string RunOnTerminal(const std::vector<std::string>& args, int columns, int* exit_code) {
   std::vector<std::string> storage{MCSWEEP_BINARY};

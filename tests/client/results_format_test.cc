@@ -7,6 +7,9 @@
 #include <cmath>
 #include <sstream>
 
+#include "client/report/stats.h"
+#include "common/text.h"
+
 namespace mcsweep {
 namespace {
 
@@ -42,6 +45,71 @@ TEST(ResultsFormatTest, TableShowsSweptParametersAndBlanksForMissingScores) {
             "job  alpha  seed  status  episodes  final_ma100  best   seconds\n"
             "1    0.25   1     done    300       -150.2       -90.0  0.50\n"
             "2    0.5    1     queued  0                             0.00\n");
+}
+
+// Seeds of three configurations: (alpha 0.1) -100, -120, -110; (0.5) -300, -200; (0.9) none yet.
+std::vector<JobResult> ThreeConfigs() {
+  std::vector<JobResult> jobs;
+  const auto add = [&](double alpha, int64_t seed, double score) {
+    JobResult j;
+    j.job_id = static_cast<int64_t>(jobs.size()) + 1;
+    j.params_json = "{\"alpha\":" + FormatDouble(alpha) + ",\"gamma\":0.9}";
+    j.seed = seed;
+    j.status = std::isnan(score) ? "queued" : "done";
+    j.episodes = std::isnan(score) ? 0 : 100;
+    j.final_moving_average = score;
+    j.last_eval = std::isnan(score) ? NAN : score + 1;
+    jobs.push_back(j);
+  };
+  add(0.5, 1, -300);
+  add(0.5, 2, -200);
+  add(0.1, 1, -100);
+  add(0.1, 2, -120);
+  add(0.1, 3, -110);
+  add(0.9, 1, NAN);
+  return jobs;
+}
+
+TEST(ResultsFormatTest, ByConfigGivesMeanIntervalSeedsAndBestSeedBestFirst) {
+  const std::vector<JobResult> jobs = ThreeConfigs();
+  // Mean -110, sd 10, t(2) = 4.302653: half width 24.84.
+  EXPECT_EQ(FormatByConfig(jobs, "table", {"alpha"}, ScoreMetric::kReward, 0),
+            "alpha  seeds  mean final_ma100  95% interval     best seed  its score\n"
+            "0.1    3      -110.0            [-134.8, -85.2]  1          -100.0\n"
+            "0.5    2      -250.0            [-885.3, 385.3]  2          -200.0\n"
+            "0.9    0\n");
+  const std::string csv = FormatByConfig(jobs, "csv", {"alpha"}, ScoreMetric::kEval, 1);
+  EXPECT_EQ(csv, "alpha,gamma,metric,seeds,mean,ci95_low,ci95_high,best_seed,best_score\n"
+                 "0.1,0.9,eval,3,-109," + FormatDouble(-109 - 10 * StudentT975(2) / std::sqrt(3.0)) +
+                     "," + FormatDouble(-109 + 10 * StudentT975(2) / std::sqrt(3.0)) + ",1,-99\n");
+  const std::string json = FormatByConfig(jobs, "json", {"alpha"}, ScoreMetric::kReward, 0);
+  EXPECT_NE(json.find("{\"params\":{\"alpha\":0.9,\"gamma\":0.9},\"metric\":\"final_moving_"
+                      "average\",\"seeds\":0,\"mean\":null,\"ci95_low\":null,\"ci95_high\":null,"
+                      "\"best_seed\":null,\"best_score\":null}"),
+            std::string::npos)
+      << json;
+}
+
+TEST(ResultsFormatTest, TablesShowTheParametersAskedForEvenWhenTheRowsShareThem) {
+  const std::vector<JobResult> jobs = ThreeConfigs();
+  const std::vector<JobResult> one(jobs.begin(), jobs.begin() + 1);
+  const std::string t = FormatResults(one, "table", {"alpha", "gamma"});
+  EXPECT_EQ(t.substr(0, t.find('\n')), "job  alpha  gamma  seed  status  episodes  final_ma100  best  "
+                                        "eval    seconds");
+}
+
+TEST(ResultsFormatTest, SortTakesTheColumnNamesTheOutputShows) {
+  std::vector<JobResult> jobs = ThreeConfigs();
+  ASSERT_TRUE(SortResults("final_ma100", &jobs).ok());
+  EXPECT_EQ(jobs.front().final_moving_average, -100);
+  ASSERT_TRUE(SortResults("last_eval:asc", &jobs).ok());
+  EXPECT_EQ(jobs.front().final_moving_average, -300);
+  ASSERT_TRUE(SortResults("job_id:desc", &jobs).ok());
+  EXPECT_EQ(jobs.front().job_id, 6);
+  const Status bad = SortResults("final_ma10", &jobs);
+  EXPECT_NE(bad.message().find("not a column (job, seed, status, episodes, final_ma100"),
+            std::string::npos)
+      << bad.message();
 }
 
 TEST(ResultsFormatTest, CsvHasEveryParameterAndJsonKeepsThemAsAnObject) {

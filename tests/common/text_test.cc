@@ -16,6 +16,21 @@ TEST(TextTest, FormatDoubleIsShortestRoundTrip) {
   EXPECT_EQ(FormatDouble(std::nan("")), "nan");
 }
 
+TEST(TextTest, PluralSaysOneThread) {
+  EXPECT_EQ(Plural(1, "thread"), "1 thread");
+  EXPECT_EQ(Plural(2, "thread"), "2 threads");
+  EXPECT_EQ(Plural(0, "job"), "0 jobs");
+}
+
+TEST(TextTest, NearestNamesTheLikelyTypoOnlyWhenItIsClearWhich) {
+  const std::vector<std::string> names = {"alpha", "batch_size", "gamma", "lr", "hidden"};
+  EXPECT_EQ(Nearest("btach_size", names), "batch_size");  // a swap is one edit
+  EXPECT_EQ(Nearest("gama", names), "gamma");
+  EXPECT_EQ(Nearest("temperature", names), std::nullopt);
+  EXPECT_EQ(Nearest("l", {"lr", "l2"}), std::nullopt);  // two as near: no guess
+  EXPECT_EQ(Nearest(std::string(1000, 'x'), names), std::nullopt);
+}
+
 TEST(TextTest, FormatDouble17) { EXPECT_EQ(FormatDouble17(0.1), "0.10000000000000001"); }
 
 TEST(TextTest, ParseDoubleRejectsTrailingGarbageAndNonFinite) {

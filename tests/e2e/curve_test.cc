@@ -49,9 +49,14 @@ TEST_F(CurveTest, OnlyAllowedKeysGetJobsOrAnswers) {
   const auto refused = RunMcsweep(
       with({"submit", spec, "--coordinator", endpoint_, "--timeout-ms", "700"}, "stranger"));
   EXPECT_EQ(refused.exit_code, 1);
-  EXPECT_NE(refused.err.find("did not answer"), std::string::npos) << refused.err;
+  // Said at once, and why, rather than a timeout.
+  EXPECT_NE(refused.err.find("refused our CURVE key: is our .pub among its --curve-clients?"),
+            std::string::npos)
+      << refused.err;
   const auto plain = RunMcsweep({"status", "--coordinator", endpoint_, "--timeout-ms", "500"});
   EXPECT_EQ(plain.exit_code, 1);
+  EXPECT_NE(plain.err.find("does the coordinator there want CURVE keys"), std::string::npos)
+      << plain.err;
 
   const auto submit = RunMcsweep(with({"submit", spec, "--coordinator", endpoint_}, "client"));
   ASSERT_EQ(submit.exit_code, 0) << submit.err << coordinator->err();

@@ -321,6 +321,76 @@ TEST(ClientTest, DeadCoordinatorIsReportedWithinTheTimeout) {
   EXPECT_LT(secs, 5.0);
   const auto s = RunMcsweep({"status", "--coordinator", "tcp://127.0.0.1:9", "--timeout-ms", "300"});
   EXPECT_EQ(s.exit_code, 1);
+  // With the default timeout, a refused connection is reported after a second of retries.
+  const auto at_once = std::chrono::steady_clock::now();
+  const auto refused = RunMcsweep({"submit", spec, "--coordinator", "tcp://127.0.0.1:9"});
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - at_once).count(), 4.0);
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_NE(refused.err.find("nothing listens at tcp://127.0.0.1:9 (connection refused)"),
+            std::string::npos)
+      << refused.err;
+}
+
+// An endpoint that is not one is bad input naming the form it should have (exit 2).
+TEST(ClientTest, AMalformedEndpointSaysWhatAnEndpointLooksLike) {
+  for (const std::string endpoint : {"localhost:5555", "tcp://127.0.0.1", "tcp://h:0", "udp://h:1",
+                                     "tcp://h:5555x"}) {
+    const auto r = RunMcsweep({"status", "--coordinator", endpoint});
+    EXPECT_EQ(r.exit_code, 2) << endpoint;
+    EXPECT_NE(r.err.find("an endpoint looks like tcp://HOST:PORT"), std::string::npos) << r.err;
+  }
+  const auto worker = RunMcsweep({"worker", "--connect", "localhost:5555"});
+  EXPECT_EQ(worker.exit_code, 2);
+  EXPECT_NE(worker.err.find("--connect: 'localhost:5555': no transport"), std::string::npos)
+      << worker.err;
+  const auto coordinator = RunMcsweep({"coordinator", "--bind", "127.0.0.1:5555"});
+  EXPECT_EQ(coordinator.exit_code, 2);
+  EXPECT_NE(coordinator.err.find("--bind: '127.0.0.1:5555'"), std::string::npos)
+      << coordinator.err;
+}
+
+// `mcsweep run` writes ./mcsweep.db; the query commands then read it without being told.
+TEST(EmbeddedRunTest, QueryCommandsReadTheDatabaseRunWroteByDefault) {
+  TempDir dir;
+  const std::string spec = WriteFile(dir, "grid.yaml", kSmallGrid);
+  const auto run = test::RunMcsweepIn(dir.path(), {"run", "grid.yaml", "--threads", "2"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "mcsweep.db"));
+  const auto results = test::RunMcsweepIn(dir.path(), {"results", "1", "--format", "csv"});
+  ASSERT_EQ(results.exit_code, 0) << results.err;
+  EXPECT_EQ(test::Lines(results.out).size(), 7u) << results.out;
+  const auto status = test::RunMcsweepIn(dir.path(), {"status"});
+  EXPECT_EQ(status.exit_code, 0) << status.err;
+  EXPECT_NE(status.out.find("900/900"), std::string::npos) << status.out;
+  // The rows printed all share alpha and gamma: they still show them, and the sort's key.
+  const auto sorted =
+      test::RunMcsweepIn(dir.path(), {"results", "1", "--sort", "alpha:asc", "--top", "2"});
+  ASSERT_EQ(sorted.exit_code, 0) << sorted.err;
+  EXPECT_EQ(test::Lines(sorted.out)[0].rfind("job  alpha  seed  status", 0), 0u) << sorted.out;
+  const auto where = test::RunMcsweepIn(dir.path(), {"results", "1", "--where", "gamma=0.9"});
+  EXPECT_EQ(test::Lines(where.out)[0].rfind("job  alpha  gamma  seed", 0), 0u) << where.out;
+  const auto typo = test::RunMcsweepIn(dir.path(), {"results", "1", "--where", "alhpa=0.5"});
+  EXPECT_EQ(typo.exit_code, 2);
+  EXPECT_NE(typo.err.find("--where alhpa=0.5: sweep 1 has no parameter 'alhpa' (did you mean "
+                          "alpha?); its parameters are alpha, bins,"),
+            std::string::npos)
+      << typo.err;
+  const auto by_config = test::RunMcsweepIn(dir.path(), {"results", "1", "--by-config"});
+  ASSERT_EQ(by_config.exit_code, 0) << by_config.err;
+  EXPECT_EQ(test::Lines(by_config.out).size(), 4u) << by_config.out;  // 3 alphas x 2 seeds
+  EXPECT_NE(by_config.out.find("  2      -"), std::string::npos) << by_config.out;
+  // Elsewhere there is nothing to read: say where to look.
+  TempDir empty;
+  const auto none = test::RunMcsweepIn(empty.path(), {"results", "1"});
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_NE(none.err.find("no ./mcsweep.db here (where mcsweep run writes): give --db FILE, or "
+                          "--coordinator ENDPOINT"),
+            std::string::npos)
+      << none.err;
+  const auto both = test::RunMcsweepIn(
+      dir.path(), {"results", "1", "--db", "mcsweep.db", "--coordinator", "tcp://127.0.0.1:9"});
+  EXPECT_EQ(both.exit_code, 2);
+  EXPECT_NE(both.err.find("not both"), std::string::npos) << both.err;
 }
 
 TEST(EmbeddedRunTest, RunsTheSweepAndResumesInsteadOfRepeating) {
