@@ -127,7 +127,7 @@ int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& e
 struct ExportOptions {
   SourceOptions source;
   int64_t sweep_id = 0;
-  bool episodes = false;       // required: what to export
+  bool episodes = true;        // the episodes: all there is to export (--episodes accepted)
   std::string format = "csv";  // csv | json
   std::string out;             // default stdout
 };

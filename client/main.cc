@@ -299,7 +299,8 @@ Command ExportCommand(CLI::App& app, mcsweep::ExportOptions& o) {
   CLI::App* cmd =
       app.add_subcommand("export", "every episode with its job's parameters, for pandas or R");
   cmd->add_option("sweep", o.sweep_id, "sweep id")->required();
-  cmd->add_flag("--episodes", o.episodes, "export the episodes");
+  // Episodes are what there is to export; the flag stays for the scripts that give it.
+  cmd->add_flag("--episodes", o.episodes, "the episodes (the default: what export writes)");
   cmd->add_option("--format", o.format, "csv or json")->capture_default_str();
   AddSourceOptions(cmd, &o.source);
   cmd->add_option("--out", o.out, "write here instead of stdout");

@@ -61,8 +61,13 @@ int RunSubmit(const SubmitOptions& options, std::ostream& out, std::ostream& err
   if (!reply->has_submit_reply()) return Fail(err, "submit", Status::Internal("unexpected reply"));
   const wire::SubmitReply& r = reply->submit_reply();
   out << r.sweep_id() << "\n";
-  err << "sweep " << r.sweep_id() << ": " << r.jobs() << " jobs"
-      << (r.existing() ? " (already submitted; --new for another)" : " queued") << "\n";
+  err << "sweep " << r.sweep_id() << ": " << Plural(r.jobs(), "job");
+  if (r.requeued() > 0) {
+    err << "; it had been cancelled: " << Plural(r.requeued(), "cancelled job")
+        << " queued again\n";
+  } else {
+    err << (r.existing() ? " (already submitted; --new for another)" : " queued") << "\n";
+  }
   return 0;
 }
 
@@ -204,9 +209,6 @@ int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& e
 }
 
 int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err) {
-  if (!options.episodes) {
-    return Fail(err, "export", Status::InvalidArgument("say what to export: --episodes"));
-  }
   if (options.format != "csv" && options.format != "json") {
     return Fail(
         err, "export",
@@ -248,9 +250,9 @@ int RunCancel(const SourceOptions& source_options, int64_t sweep_id, std::ostrea
   req.mutable_cancel()->set_sweep_id(sweep_id);
   auto reply = (*source)->Ask(req);
   if (!reply.ok()) return Fail(err, "cancel", reply.status());
-  out << "sweep " << sweep_id << ": " << reply->cancel_reply().cancelled()
-      << " queued jobs cancelled, " << reply->cancel_reply().stopping()
-      << " running jobs told to stop\n";
+  out << "sweep " << sweep_id << ": " << Plural(reply->cancel_reply().cancelled(), "queued job")
+      << " cancelled, " << Plural(reply->cancel_reply().stopping(), "running job")
+      << " told to stop (submit its file again to resume it)\n";
   return 0;
 }
 

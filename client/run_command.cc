@@ -132,7 +132,11 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   const int64_t sweep_id = submitted->sweep_id();
   err << "sweep " << sweep_id << " '" << sweep->spec.name << "': " << Plural(sweep->jobs, "job") << " on "
       << Plural(wopts.threads, "thread") << ", database " << options.db
-      << (submitted->existing() ? " (resuming)" : "") << "\n";
+      << (submitted->requeued() > 0
+              ? fmt::format(" (resuming; {} cancelled jobs queued again)", submitted->requeued())
+          : submitted->existing() ? " (resuming)"
+                                  : "")
+      << "\n";
 
   const StatusOr<bool> interrupted = Follow(service, sweep_id, stop);
   const Status stopped = service.Stop();

@@ -69,6 +69,13 @@ StatusOr<std::string> StringFromNode(const YAML::Node& node, const std::string& 
   return node.Scalar();
 }
 
+const std::vector<std::string> kDistributions = {"uniform", "log_uniform", "choice"};
+
+std::string UnknownDistribution(const std::string& kind) {
+  const std::optional<std::string> near = Nearest(kind, kDistributions);
+  return "unknown distribution '" + kind + "'" + (near ? " (did you mean " + *near + "?)" : "");
+}
+
 Status ParseDistribution(const ParamSpec& spec, const YAML::Node& node, const std::string& file,
                          const std::string& key, SweepSpec::Distribution* d) {
   if (node.IsSequence()) {  // a plain list: a choice
@@ -90,7 +97,7 @@ Status ParseDistribution(const ParamSpec& spec, const YAML::Node& node, const st
     }
     if (kind != "uniform" && kind != "log_uniform") {
       return Bad(file, node, key,
-                 "unknown distribution '" + kind + "'; expected uniform, log_uniform or choice");
+                 UnknownDistribution(kind) + "; expected uniform, log_uniform or choice");
     }
     d->draw = kind == "uniform" ? SweepSpec::Draw::kUniform : SweepSpec::Draw::kLogUniform;
     if (spec.type != ParamType::kDouble && spec.type != ParamType::kInt) {
@@ -312,6 +319,19 @@ Status ParseSeeds(const YAML::Node& root, const std::string& file, SweepSpec* sp
 Status ParseParameter(const ParamSpec& p, const YAML::Node& value, const std::string& file,
                       const std::string& path, SweepSpec* spec) {
   const bool is_axis = p.type == ParamType::kIntList ? IsListOfLists(value) : value.IsSequence();
+  if (!spec->sampled() && value.IsMap()) {
+    // A distribution in a grid, or a misspelt one: say which, not "expected a number".
+    const std::string kind = value.size() == 1 ? value.begin()->first.Scalar() : "";
+    if (std::find(kDistributions.begin(), kDistributions.end(), kind) != kDistributions.end()) {
+      return Bad(file, value, path,
+                 "{" + kind + ": ...} is a distribution, drawn from only by a search: add "
+                 "method: random (or method: tpe) and count: N; a grid takes a value or a list");
+    }
+    return Bad(file, value, path,
+               (kind.empty() ? std::string("got a mapping") : UnknownDistribution(kind)) +
+                   "; a parameter takes a value, a list of values, or with method: random or "
+                   "tpe {uniform|log_uniform|choice: ...}");
+  }
   if (spec->sampled() && (is_axis || value.IsMap())) {
     SweepSpec::Distribution d;
     d.name = p.name;
@@ -702,6 +722,64 @@ StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::
     configs.push_back(std::move(set));
   }
   return WithSeeds(spec, file, configs, check);
+}
+
+namespace {
+
+// A value in the canonical text: its type and its shortest exact form; text length-prefixed, so
+// no value can pass for two.
+std::string CanonicalValue(const ParamValue& v) {
+  if (const auto* text = std::get_if<std::string>(&v)) {
+    return "s" + std::to_string(text->size()) + ":" + *text;
+  }
+  return std::to_string(v.index()) + ":" + FormatParamValue(v);
+}
+
+}  // namespace
+
+std::string CanonicalSpec(const SweepSpec& spec) {
+  std::string out = "mcsweep-sweep-identity 1\n";
+  const auto line = [&out](std::string_view key, const std::string& value) {
+    out.append(key).append(" ").append(value).append("\n");
+  };
+  line("name", CanonicalValue(spec.name));
+  line("algorithm", CanonicalValue(spec.algorithm));
+  line("method", std::to_string(static_cast<int>(spec.method)));
+  std::string seeds;
+  for (const uint64_t seed : spec.seeds) seeds += std::to_string(seed) + ",";
+  line("seeds", seeds);
+  if (spec.sampled()) {
+    line("count", std::to_string(spec.count));
+    line("sampler_seed", std::to_string(spec.sampler_seed));
+  }
+  // Fixed values in name order: their order in the file means nothing.
+  std::vector<std::pair<std::string, ParamValue>> fixed = spec.fixed;
+  std::sort(fixed.begin(), fixed.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [name, value] : fixed) line("fixed " + name, CanonicalValue(value));
+  for (const SweepSpec::Axis& axis : spec.axes) {
+    std::string values;
+    for (const ParamValue& v : axis.values) values += CanonicalValue(v) + ",";
+    line("axis " + axis.name, values);
+  }
+  for (const SweepSpec::Distribution& d : spec.distributions) {
+    std::string choices;
+    for (const ParamValue& v : d.choices) choices += CanonicalValue(v) + ",";
+    line("distribution " + d.name, fmt::format("{} {} {} {}", static_cast<int>(d.draw),
+                                              FormatDouble(d.lo), FormatDouble(d.hi), choices));
+  }
+  if (spec.scheduler) {
+    const SchedulerSpec& c = *spec.scheduler;
+    line("scheduler", fmt::format("{} {} {} {} {} {} {} {} {}", static_cast<int>(c.kind),
+                                  static_cast<int>(c.metric), c.window, c.eta, c.min_episodes,
+                                  c.grace_episodes, c.interval, c.min_peers, c.per_job));
+  }
+  if (spec.method == SweepSpec::Method::kTpe) {
+    line("tpe", fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup,
+                            spec.tpe_candidates, spec.tpe_multivariate, spec.tpe_eval,
+                            spec.tpe_window));
+  }
+  return out;
 }
 
 }  // namespace mcsweep

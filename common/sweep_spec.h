@@ -121,6 +121,12 @@ struct JobSpec {
   uint64_t seed = 0;
 };
 
+// A sweep's identity: its meaning in a canonical text, the same for two files that differ only
+// in comments, layout, the order of keys in a mapping or how a number is written (0.10, 1e-1),
+// and different whenever a job, a seed, the search or the scheduler would differ. The order of
+// grid axes and of distributions is kept: it decides the jobs' order and the draws.
+std::string CanonicalSpec(const SweepSpec& spec);
+
 // The largest sweep file taken.
 inline constexpr size_t kMaxSweepFileBytes = 1 << 20;
 

@@ -316,13 +316,21 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
   auto jobs = ExpandSweep(*spec, file, algorithms_, options_.max_jobs, options_.check_job);
   if (!jobs.ok()) return ReplyError(m, wire::Error::BAD_REQUEST, jobs.status().message());
   wire::Envelope reply;
+  const std::string identity = CanonicalSpec(*spec);
   if (!s.force_new()) {
-    auto existing = store_.FindSweepBySpec(s.spec_yaml());
+    // The same sweep in other words (comments, layout) is the same sweep.
+    auto existing = store_.FindSweep(s.spec_yaml(), identity, [this](const std::string& text) {
+      auto stored = ParseSweepSpec(text, "stored sweep", algorithms_);
+      return stored.ok() ? CanonicalSpec(*stored) : std::string();
+    });
     if (!existing.ok()) return ReplyError(m, wire::Error::INTERNAL, existing.status().message());
     if (*existing != 0) {
+      auto requeued = ResumeIfCancelled(*existing);
+      if (!requeued.ok()) return ReplyError(m, wire::Error::INTERNAL, requeued.status().message());
       reply.mutable_submit_reply()->set_sweep_id(*existing);
       reply.mutable_submit_reply()->set_jobs(spec->JobCount());
       reply.mutable_submit_reply()->set_existing(true);
+      reply.mutable_submit_reply()->set_requeued(*requeued);
       return Reply(m, reply);
     }
   }
@@ -330,6 +338,7 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
   sweep.name = spec->name;
   sweep.algorithm = spec->algorithm;
   sweep.spec_text = s.spec_yaml();
+  sweep.identity = identity;
   sweep.episodes_per_job = jobs->front().params.Int("episodes");
   sweep.created_at = clock_();
   sweep.planned_jobs = spec->JobCount();
@@ -343,6 +352,28 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
   reply.mutable_submit_reply()->set_sweep_id(*id);
   reply.mutable_submit_reply()->set_jobs(spec->JobCount());  // a search's later batches too
   Reply(m, reply);
+}
+
+StatusOr<int64_t> Coordinator::ResumeIfCancelled(int64_t sweep_id) {
+  auto counts = store_.Counts(sweep_id);
+  if (!counts.ok()) return counts.status();
+  if (counts->empty() || counts->front().cancelled == 0) return int64_t{0};
+  // The cancel itself must be in the store before it is undone.
+  if (!FlushTransitions()) {
+    return Status::Unavailable("the database is busy; submit again in a moment");
+  }
+  if (const size_t stopping = jobs_.JobsIn(sweep_id); stopping > 0) {
+    return Status::Unavailable(fmt::format(
+        "sweep {} was cancelled and {} of its jobs are still stopping; submit again once they "
+        "have (mcsweep status {})",
+        sweep_id, stopping, sweep_id));
+  }
+  auto requeued = store_.ResumeCancelled(sweep_id);
+  if (!requeued.ok()) return requeued.status();
+  jobs_.AddQueued(*requeued);
+  if (PlanOf(sweep_id).search) to_propose_.insert(sweep_id);
+  spdlog::info("sweep {} resumed: {} cancelled jobs queued again", sweep_id, requeued->size());
+  return static_cast<int64_t>(requeued->size());
 }
 
 void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {

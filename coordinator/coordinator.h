@@ -103,6 +103,9 @@ class Coordinator {
   // A failed query of the store: NOT_FOUND for NotFound, INTERNAL for anything else.
   void ReplyQueryError(const RouterMessage& m, const Status& status);
   void OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s);
+  // A cancelled sweep submitted again: its cancelled jobs queued again; how many (0 when it was
+  // not cancelled). Unavailable while its cancel is not written or jobs are still stopping.
+  StatusOr<int64_t> ResumeIfCancelled(int64_t sweep_id);
   void OnStatus(const RouterMessage& m, const wire::StatusQuery& q);
   void OnResults(const RouterMessage& m, const wire::ResultsQuery& q);
   void OnCancel(const RouterMessage& m, const wire::CancelSweep& c);

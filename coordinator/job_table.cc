@@ -82,6 +82,12 @@ void JobTable::AddQueued(const std::vector<JobRecord>& jobs) {
   }
 }
 
+size_t JobTable::JobsIn(int64_t sweep_id) const {
+  return static_cast<size_t>(std::count_if(jobs_.begin(), jobs_.end(), [&](const auto& entry) {
+    return entry.second.def.sweep_id == sweep_id;
+  }));
+}
+
 Job* JobTable::Get(int64_t job_id) {
   const auto it = jobs_.find(job_id);
   return it == jobs_.end() ? nullptr : &it->second;

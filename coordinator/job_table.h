@@ -160,6 +160,8 @@ class JobTable {
   // Accepting episodes from `peer` for `attempt`: running or finishing there.
   bool RunsOn(int64_t job_id, const std::string& peer, int attempt) const;
   size_t JobsOn(const std::string& peer) const;
+  // The sweep's jobs the table holds: not final, or final and not written yet.
+  size_t JobsIn(int64_t sweep_id) const;
   size_t queued() const { return queue_.size(); }
   // Transitions decided and not yet written (a sweep's cancel counts as one).
   size_t pending() const { return pending_.size() + cancelled_sweeps_.size(); }

@@ -330,12 +330,18 @@ Status Store::Commit() {
 
 void Store::Rollback() { sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr); }
 
-StatusOr<int64_t> Store::FindSweepBySpec(const std::string& spec_text) {
-  Stmt s(db_, "SELECT id, spec FROM sweeps WHERE spec_hash = ? ORDER BY id");
+StatusOr<int64_t> Store::FindSweep(
+    const std::string& spec_text, const std::string& identity,
+    const std::function<std::string(const std::string&)>& identity_of) {
+  Stmt s(db_, "SELECT id, spec FROM sweeps WHERE spec_hash IN (?, ?) ORDER BY id");
   if (!s.ok()) return Error("find sweep");
-  s.Text(1, SpecHash(spec_text));
+  s.Text(1, SpecHash(identity));
+  s.Text(2, SpecHash(spec_text));
   while (s.Step() == SQLITE_ROW) {
-    if (s.ColText(1) == spec_text) return s.ColInt(0);
+    const std::string stored = s.ColText(1);
+    if (stored == spec_text || (!identity.empty() && identity_of(stored) == identity)) {
+      return s.ColInt(0);
+    }
   }
   return int64_t{0};
 }
@@ -356,7 +362,7 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
   ins.Text(1, sweep.name);
   ins.Text(2, sweep.algorithm);
   ins.Text(3, sweep.spec_text);
-  ins.Text(4, SpecHash(sweep.spec_text));
+  ins.Text(4, SpecHash(sweep.identity.empty() ? sweep.spec_text : sweep.identity));
   ins.Int(5, std::max(sweep.planned_jobs, static_cast<int64_t>(jobs.size())));
   ins.Int(6, sweep.episodes_per_job);
   ins.Real(7, sweep.created_at);
@@ -457,6 +463,40 @@ StatusOr<std::vector<JobRecord>> Store::UnfinishedJobs() {
   if (!s.ok()) return Error("unfinished jobs");
   std::vector<JobRecord> out;
   while (s.Step() == SQLITE_ROW) out.push_back(ReadJob(s));
+  return out;
+}
+
+StatusOr<std::vector<JobRecord>> Store::ResumeCancelled(int64_t sweep_id) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("resume cancelled"));
+  MCSWEEP_RETURN_IF_ERROR(Begin());
+  const auto fail = [this](const char* what) {
+    const Status s = Error(what);
+    Rollback();
+    return s;
+  };
+  Stmt read(db_, (JobColumns(scheduler_columns_) +
+                  "WHERE j.sweep_id = ? AND j.status = 'cancelled' ORDER BY j.id")
+                     .c_str());
+  if (!read.ok()) return fail("read cancelled jobs");
+  read.Int(1, sweep_id);
+  std::vector<JobRecord> out;
+  while (read.Step() == SQLITE_ROW) {
+    out.push_back(ReadJob(read));
+    out.back().status = "queued";
+  }
+  if (out.empty()) {
+    Rollback();
+    return out;
+  }
+  Stmt sweep(db_, "UPDATE sweeps SET status = 'active' WHERE id = ?");
+  sweep.Int(1, sweep_id);
+  if (!sweep.ok() || sweep.Step() != SQLITE_DONE) return fail("resume sweep");
+  Stmt jobs(db_,
+            "UPDATE jobs SET status = 'queued', error = '', finished_at = NULL "
+            "WHERE sweep_id = ? AND status = 'cancelled'");
+  jobs.Int(1, sweep_id);
+  if (!jobs.ok() || jobs.Step() != SQLITE_DONE) return fail("requeue cancelled jobs");
+  MCSWEEP_RETURN_IF_ERROR(Commit());
   return out;
 }
 

@@ -4,6 +4,7 @@
 //
 // Schema (documented in the README):
 //   sweeps(id, name, algorithm, spec, spec_hash, jobs, episodes_per_job, created_at, status)
+//        spec_hash: of the sweep's identity (CanonicalSpec; of the text before identities)
 //   jobs(id, sweep_id, idx, params JSON, seed, status, attempts, worker, started_at,
 //        finished_at, episodes, error, rung, reason)
 //        status: queued|running|paused|done|failed|cancelled|stopped; rung: where a scheduler
@@ -45,6 +46,8 @@ struct NewSweep {
   // All the jobs it will have, when more than it starts with (a TPE search adds its batches as
   // the earlier ones end); 0: the jobs given.
   int64_t planned_jobs = 0;
+  // Its meaning (CanonicalSpec): spec_hash is this one's hash; empty: the text's.
+  std::string identity;
 };
 
 // What a job runs: fixed when its sweep is stored.
@@ -113,8 +116,14 @@ class Store {
   Status Commit();
   void Rollback();
 
-  // The id of the sweep whose spec text hashes to the same value, or 0.
-  StatusOr<int64_t> FindSweepBySpec(const std::string& spec_text);
+  // The first sweep stored with this text or, by `identity_of` (a stored text's identity; empty
+  // when it no longer parses), this identity; 0 when none. Sweeps stored before identities
+  // were hashed are found by their text alone.
+  StatusOr<int64_t> FindSweep(const std::string& spec_text, const std::string& identity,
+                              const std::function<std::string(const std::string&)>& identity_of);
+  // A cancelled sweep active again: its cancelled jobs queued again (their episodes and
+  // checkpoints kept), in one transaction; returns them. None when nothing of it was cancelled.
+  StatusOr<std::vector<JobRecord>> ResumeCancelled(int64_t sweep_id);
   // Stores a sweep and all its jobs (queued) in one transaction; returns the sweep id and, when
   // `created` is given, fills it with the new jobs in expansion order.
   StatusOr<int64_t> CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs,

@@ -328,3 +328,67 @@ TEST(SweepSpecTest, AFileOverOneMebibyteIsRefusedUnread) {
 
 }  // namespace
 }  // namespace mcsweep
+
+namespace mcsweep {
+namespace {
+
+std::string Identity(const std::string& yaml) {
+  auto spec = ParseSweepSpec(yaml, "s.yaml", Algorithms());
+  EXPECT_TRUE(spec.ok()) << spec.status().message();
+  return spec.ok() ? CanonicalSpec(*spec) : "";
+}
+
+TEST(SweepIdentityTest, TheSameMeaningInOtherWordsIsTheSameSweep) {
+  const std::string base = Identity(
+      "name: g\nalgorithm: qlearning\nseeds: [1, 2]\nparameters:\n  alpha: [0.1, 0.5]\n"
+      "  gamma: 0.9\n");
+  EXPECT_EQ(base, Identity("# a comment\nalgorithm: qlearning   # inline\nname: g\n"
+                           "parameters:\n  gamma: 0.90\n  alpha:\n    - 1e-1\n    - 0.5\n"
+                           "seeds:\n  - 1\n  - 2\n"));
+  // Anything that changes a job, a seed or the order of the jobs is another sweep.
+  for (const std::string other :
+       {"name: g\nalgorithm: qlearning\nseeds: [1, 3]\nparameters:\n  alpha: [0.1, 0.5]\n"
+        "  gamma: 0.9\n",
+        "name: g\nalgorithm: qlearning\nseeds: [1, 2]\nparameters:\n  alpha: [0.5, 0.1]\n"
+        "  gamma: 0.9\n",
+        "name: g\nalgorithm: qlearning\nseeds: [1, 2]\nparameters:\n  alpha: [0.1, 0.5]\n"
+        "  gamma: 0.99\n",
+        "name: h\nalgorithm: qlearning\nseeds: [1, 2]\nparameters:\n  alpha: [0.1, 0.5]\n"
+        "  gamma: 0.9\n",
+        "name: g\nalgorithm: qlearning\nseeds: [1, 2]\nepisodes: 10\nparameters:\n"
+        "  alpha: [0.1, 0.5]\n  gamma: 0.9\n",
+        "name: g\nalgorithm: qlearning\nseeds: [1, 2]\nparameters:\n  alpha: [0.1, 0.5]\n"
+        "  gamma: 0.9\nscheduler:\n  type: successive_halving\n"}) {
+    EXPECT_NE(base, Identity(other)) << other;
+  }
+}
+
+}  // namespace
+}  // namespace mcsweep
+
+namespace mcsweep {
+namespace {
+
+std::string ParseError(const std::string& yaml) {
+  auto spec = ParseSweepSpec(yaml, "s.yaml", Algorithms());
+  return spec.ok() ? "" : spec.status().message();
+}
+
+TEST(SweepSpecTest, ADistributionInAGridOrAMisspeltOneIsNamedAsSuch) {
+  const std::string head = "name: d\nalgorithm: qlearning\n";
+  EXPECT_EQ(ParseError(head + "parameters:\n  alpha: {log_uniform: [0.01, 1]}\n"),
+            "s.yaml:4: parameters.alpha: {log_uniform: ...} is a distribution, drawn from only by "
+            "a search: add method: random (or method: tpe) and count: N; a grid takes a value or a "
+            "list");
+  EXPECT_EQ(ParseError(head + "parameters:\n  alpha: {loguniform: [0.01, 1]}\n"),
+            "s.yaml:4: parameters.alpha: unknown distribution 'loguniform' (did you mean "
+            "log_uniform?); a parameter takes a value, a list of values, or with method: random "
+            "or tpe {uniform|log_uniform|choice: ...}");
+  EXPECT_EQ(ParseError(head + "method: random\ncount: 2\nparameters:\n"
+                              "  alpha: {unifrom: [0.01, 1]}\n"),
+            "s.yaml:6: parameters.alpha: unknown distribution 'unifrom' (did you mean uniform?); "
+            "expected uniform, log_uniform or choice");
+}
+
+}  // namespace
+}  // namespace mcsweep

@@ -38,7 +38,7 @@ class CoordinatorTest : public ::testing::Test {
 
 TEST_F(CoordinatorTest, EpisodesArePagedInOrder) {
   auto params = ResolveParams("qlearning", Algorithms()["qlearning"], {});
-  ASSERT_TRUE(store_->CreateSweep({"s", "qlearning", "x", 50, 0}, {{*params, 1}}).ok());
+  ASSERT_TRUE(store_->CreateSweep({"s", "qlearning", "x", 50, 0, 0, ""}, {{*params, 1}}).ok());
   std::vector<EpisodeResult> rows(50);
   for (int i = 0; i < 50; ++i) rows[i].episode = i, rows[i].total_reward = -i;
   ASSERT_TRUE(store_->Begin().ok());

@@ -28,7 +28,7 @@ std::vector<JobSpec> Jobs(int n) {
 }
 
 NewSweep Sweep(const std::string& text = "name: t") {
-  return NewSweep{"t", "qlearning", text, 10, 1000.0};
+  return NewSweep{"t", "qlearning", text, 10, 1000.0, 0, ""};
 }
 
 std::vector<EpisodeResult> Rows(int from, int to) {
@@ -237,14 +237,51 @@ TEST(StoreTest, ACancelledSweepStaysCancelledWhenItsLastJobEnds) {
             "done");
 }
 
-TEST(StoreTest, FindsASweepByItsExactSpecText) {
+TEST(StoreTest, FindsASweepByItsTextOrItsIdentity) {
   auto store = Store::Open(":memory:");
-  const int64_t a = *(*store)->CreateSweep(Sweep("name: a"), Jobs(1));
-  EXPECT_EQ(*(*store)->FindSweepBySpec("name: a"), a);
-  EXPECT_EQ(*(*store)->FindSweepBySpec("name: b"), 0);
+  NewSweep with_identity = Sweep("name: a");
+  with_identity.identity = "identity of a";
+  const int64_t a = *(*store)->CreateSweep(with_identity, Jobs(1));
+  const auto identity_of = [](const std::string& text) {
+    return text == "name: a" ? std::string("identity of a") : std::string();
+  };
+  EXPECT_EQ(*(*store)->FindSweep("name: a", "identity of a", identity_of), a);
+  // Other words, the same meaning: found by the identity's hash, checked on the stored text.
+  EXPECT_EQ(*(*store)->FindSweep("# a comment\nname:   a", "identity of a", identity_of), a);
+  EXPECT_EQ(*(*store)->FindSweep("name: b", "identity of b", identity_of), 0);
+  // A sweep stored before identities (its hash is its text's) is found by its text.
+  const int64_t old = *(*store)->CreateSweep(Sweep("name: old"), Jobs(1));
+  EXPECT_EQ(*(*store)->FindSweep("name: old", "identity of old", identity_of), old);
   // FNV-1a's published 64-bit values.
   EXPECT_EQ(SpecHash(""), "cbf29ce484222325");
   EXPECT_EQ(SpecHash("a"), "af63dc4c8601ec8c");
+}
+
+TEST(StoreTest, ACancelledSweepResumesWithItsCancelledJobsQueuedAndItsEpisodesKept) {
+  auto store = Store::Open(":memory:");
+  Store& s = **store;
+  const int64_t id = *s.CreateSweep(Sweep(), Jobs(3));
+  ASSERT_TRUE(s.Begin().ok());
+  ASSERT_TRUE(s.InsertEpisodes(2, Rows(0, 4)).ok());
+  ASSERT_TRUE(s.Commit().ok());
+  ASSERT_TRUE(s.MarkFinished(1, "done", "", 1.0).ok());
+  ASSERT_TRUE(s.MarkSweepCancelled(id).ok());
+  ASSERT_TRUE(s.MarkFinished(2, "cancelled", "", 1.0).ok());
+  ASSERT_TRUE(s.MarkFinished(3, "cancelled", "", 1.0).ok());
+  ASSERT_EQ(s.GetSweep(id)->status, "cancelled");
+  auto resumed = s.ResumeCancelled(id);
+  ASSERT_TRUE(resumed.ok()) << resumed.status().message();
+  ASSERT_EQ(resumed->size(), 2u);
+  EXPECT_EQ((*resumed)[0].job.id, 2);
+  EXPECT_EQ((*resumed)[0].status, "queued");
+  EXPECT_EQ((*resumed)[0].episodes_stored, 4);
+  const SweepCounts c = s.Counts(id)->front();
+  EXPECT_EQ(c.queued, 2);
+  EXPECT_EQ(c.done, 1);
+  EXPECT_EQ(c.cancelled, 0);
+  EXPECT_EQ(s.GetSweep(id)->status, "active");
+  // Nothing cancelled: nothing to resume.
+  EXPECT_TRUE(s.ResumeCancelled(id)->empty());
 }
 
 TEST(StoreTest, ReadOnlyOpenOfAMissingOrForeignFileFails) {

@@ -66,6 +66,19 @@ TEST_F(ServiceTest, CoordinatorAndTwoWorkerProcessesRunAGridExactlyOnceEqualToTr
   const auto again = RunMcsweep({"submit", spec, "--coordinator", endpoint_});
   EXPECT_EQ(again.out, "1\n");
   EXPECT_NE(again.err.find("already submitted"), std::string::npos);
+  // And so is the same meaning in other words: a comment, a flow list as a block, 0.50 for 0.5.
+  std::string reworded = std::string("# the small grid, reworded\n") + kSmallGrid;
+  reworded.replace(reworded.find("[0.25, 0.5, 1.0]"), 16, "\n    - 0.25\n    - 0.50\n    - 1.0");
+  const auto same = RunMcsweep(
+      {"submit", WriteFile(dir_, "reworded.yaml", reworded), "--coordinator", endpoint_});
+  EXPECT_EQ(same.out, "1\n") << same.err;
+  // A different value is a different sweep.
+  std::string other = kSmallGrid;
+  other.replace(other.find("gamma: 0.9"), 10, "gamma: 0.8");
+  const auto different = RunMcsweep(
+      {"submit", WriteFile(dir_, "other.yaml", other), "--coordinator", endpoint_});
+  EXPECT_EQ(different.out, "2\n") << different.err;
+  ASSERT_TRUE(WaitUntilFinished(db, 2, 60s)) << coordinator->err();
 
   ExpectJobsEqualTrain(db, 1, 6, 150);
 
@@ -214,9 +227,32 @@ TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
   }
   const auto cancel = RunMcsweep({"cancel", "1", "--coordinator", endpoint_});
   ASSERT_EQ(cancel.exit_code, 0) << cancel.err;
-  EXPECT_NE(cancel.out.find("3 queued jobs cancelled, 1 running jobs told to stop"),
+  EXPECT_NE(cancel.out.find("3 queued jobs cancelled, 1 running job told to stop"),
             std::string::npos)
       << cancel.out;
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 20s));
+  {
+    auto store = Store::Open(db, true);
+    EXPECT_EQ((*(*store)->Counts(1))[0].cancelled, 4);
+  }
+  // The same file again, with a comment and its keys in another order: the same sweep, resumed.
+  const std::string again = WriteFile(dir_, "again.yaml",
+                                      "# resumed after a cancel\nalgorithm: qlearning\n"
+                                      "name: long\nparameters:\n  alpha: 1.0\n"
+                                      "repeats: 4\nepisodes: 100000\n");
+  const auto resubmit = RunMcsweep({"submit", again, "--coordinator", endpoint_});
+  ASSERT_EQ(resubmit.exit_code, 0) << resubmit.err;
+  EXPECT_EQ(resubmit.out, "1\n");
+  EXPECT_NE(resubmit.err.find("it had been cancelled: 4 cancelled jobs queued again"),
+            std::string::npos)
+      << resubmit.err;
+  {
+    auto store = Store::Open(db, true);
+    const SweepCounts c = (*(*store)->Counts(1))[0];
+    EXPECT_EQ(c.cancelled, 0);
+    EXPECT_EQ(c.queued + c.running, 4);
+  }
+  ASSERT_EQ(RunMcsweep({"cancel", "1", "--coordinator", endpoint_}).exit_code, 0);
   ASSERT_TRUE(WaitUntilFinished(db, 1, 20s));
   auto store = Store::Open(db, true);
   EXPECT_EQ((*(*store)->Counts(1))[0].cancelled, 4);
@@ -429,8 +465,10 @@ TEST(EmbeddedRunTest, RunsTheSweepAndResumesInsteadOfRepeating) {
   const auto exported = RunMcsweep({"export", "1", "--episodes", "--db", db});
   ASSERT_EQ(exported.exit_code, 0) << exported.err;
   EXPECT_EQ(test::Lines(exported.out).size(), 901u);  // header + every episode
-  const auto no_what = RunMcsweep({"export", "1", "--db", db});
-  EXPECT_EQ(no_what.exit_code, 2);
+  // Episodes are the default: the same export without saying so.
+  const auto by_default = RunMcsweep({"export", "1", "--db", db});
+  EXPECT_EQ(by_default.exit_code, 0) << by_default.err;
+  EXPECT_EQ(by_default.out, exported.out);
 
   const auto unknown = RunMcsweep({"results", "7", "--db", db});
   EXPECT_EQ(unknown.exit_code, 2);
