@@ -141,7 +141,9 @@ Command TrainCommand(CLI::App& app, mcsweep::TrainOptions& o) {
       ->capture_default_str();
   cmd->add_option("--out", o.out, "write the CSV here instead of stdout");
   cmd->add_flag("--quiet", o.quiet, "no summary line on stderr");
-  cmd->footer(TrainerParamsHelp());
+  cmd->footer(
+      "Example: mcsweep train --algo qlearning --episodes 500 --set alpha=0.25 --out run.csv\n" +
+      TrainerParamsHelp());
   return {cmd, [&o] { return mcsweep::RunTrain(o, std::cout, std::cerr); }, false};
 }
 
@@ -152,6 +154,7 @@ Command RolloutCommand(CLI::App& app, mcsweep::RolloutOptions& o) {
   cmd->add_option("--position", o.position, "start position in [-1.2, 0.6]")->required();
   cmd->add_option("--velocity", o.velocity, "start velocity in [-0.07, 0.07]")->required();
   cmd->add_option("--actions", o.actions, "comma-separated actions, e.g. 2,2,0")->required();
+  cmd->footer("Example: mcsweep rollout --env MountainCar-v0 --position -0.5 --velocity 0 --actions 2,2,2");
   return {cmd, [&o] { return mcsweep::RunRollout(o, std::cout, std::cerr); }, false};
 }
 
@@ -163,6 +166,8 @@ Command RunCommand(CLI::App& app, mcsweep::RunOptions& o) {
   cmd->add_option("--threads", o.threads, "trainer threads (default: the CPUs this process may use)")
       ->check(kThreads);
   cmd->add_flag("--new", o.force_new, "store the sweep again even if it was run before");
+  cmd->footer("Example: mcsweep run deploy/sweeps/qlearning-alpha.yaml, then mcsweep results 1\n"
+      "Run it again to resume it; Ctrl-C stops it with everything stored kept.");
   cmd->add_option("--max-jobs", o.max_jobs, "largest sweep accepted")
       ->capture_default_str()
       ->check(kMaxJobs);
@@ -203,6 +208,8 @@ Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o)
                   "also serve the dashboard (read-only) on HOST:PORT, e.g. 127.0.0.1:8080");
   cmd->add_option("--http-token-file", o.http_token_file,
                   "the dashboard's token file (required for an --http off loopback)");
+  cmd->footer("Example: mcsweep coordinator --db sweeps.db --bind tcp://127.0.0.1:5555, then on each "
+      "machine mcsweep worker --connect tcp://HOST:5555 (off loopback: keys, see mcsweep keygen)");
   return {cmd, [&o] { return mcsweep::RunCoordinatorCommand(o, g_stop, std::cout, std::cerr); }};
 }
 
@@ -227,6 +234,9 @@ Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
   cmd->add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval")
       ->capture_default_str()
       ->check(CLI::Range(10, 600000));
+  cmd->footer(
+      "Example: mcsweep worker --connect tcp://coordinator-host:5555 (it waits for the "
+      "coordinator, and runs one job per thread until stopped)");
   return {cmd, [&o] { return mcsweep::RunWorkerCommand(o, g_stop, std::cerr); }};
 }
 
@@ -241,6 +251,8 @@ Command SubmitCommand(CLI::App& app, mcsweep::SubmitOptions& o) {
       ->capture_default_str()
       ->check(kTimeoutMs);
   AddClientKeyOptions(cmd, &o.keys);
+  cmd->footer("Example: mcsweep submit deploy/sweeps/qlearning-alpha.yaml --coordinator "
+      "tcp://127.0.0.1:5555 (prints the sweep's id; the same sweep again prints the same id)");
   return {cmd, [&o] { return mcsweep::RunSubmit(o, std::cout, std::cerr); }};
 }
 
@@ -249,9 +261,12 @@ std::vector<Command> ProgressCommands(CLI::App& app, Options& o) {
   CLI::App* status = app.add_subcommand("status", "jobs per state and progress");
   status->add_option("sweep", o.status_sweep, "sweep id (default: all)");
   AddSourceOptions(status, &o.status);
+  status->footer("Example: mcsweep status 1 (from ./mcsweep.db), or --coordinator tcp://HOST:5555");
   CLI::App* watch = app.add_subcommand("watch", "follow a sweep until it ends");
   watch->add_option("sweep", o.watch_sweep, "sweep id")->required();
   AddSourceOptions(watch, &o.watch);
+  watch->footer("Example: mcsweep watch 1 --coordinator tcp://127.0.0.1:5555 (Ctrl-C to stop "
+                "watching; the sweep goes on)");
   CLI::App* cancel = app.add_subcommand("cancel", "cancel a sweep's queued and running jobs");
   cancel->add_option("sweep", o.cancel_sweep, "sweep id")->required();
   cancel->add_option("--coordinator", o.cancel.coordinator,
@@ -262,6 +277,8 @@ std::vector<Command> ProgressCommands(CLI::App& app, Options& o) {
       ->capture_default_str()
       ->check(kTimeoutMs);
   AddClientKeyOptions(cancel, &o.cancel.keys);
+  cancel->footer("Example: mcsweep cancel 1 --coordinator tcp://127.0.0.1:5555 (submit the file "
+                 "again to resume it)");
   return {
       {status, [&o] { return mcsweep::RunStatus(o.status, o.status_sweep, std::cout, std::cerr); }},
       {watch,
@@ -292,6 +309,9 @@ Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
       ->check(CLI::IsMember({"auto", "reward", "eval"}))
       ->capture_default_str();
   AddSourceOptions(cmd, &o.source);
+  cmd->footer("Examples: mcsweep results 1 --sort final_ma100 --top 5\n"
+      "          mcsweep results 1 --by-config --format csv > configs.csv\n"
+      "          mcsweep results 1 --where gamma=0.99 --db sweeps.db");
   return {cmd, [&o] { return mcsweep::RunResults(o, std::cout, std::cerr); }};
 }
 
@@ -304,6 +324,7 @@ Command ExportCommand(CLI::App& app, mcsweep::ExportOptions& o) {
   cmd->add_option("--format", o.format, "csv or json")->capture_default_str();
   AddSourceOptions(cmd, &o.source);
   cmd->add_option("--out", o.out, "write here instead of stdout");
+  cmd->footer("Example: mcsweep export 1 --out episodes.csv, then pandas.read_csv(\"episodes.csv\")");
   return {cmd, [&o] { return mcsweep::RunExport(o, std::cout, std::cerr); }};
 }
 
@@ -325,6 +346,7 @@ Command ReportCommand(CLI::App& app, mcsweep::ReportCommandOptions& o) {
   cmd->add_option("--facet-by", o.facet_by,
                   "a set of curves per value of this swept parameter, or none "
                   "(default: the first of two or more, when it has at most 10 values)");
+  cmd->footer("Example: mcsweep report 1 --out report.html (one file: open it in a browser)");
   return {cmd, [&o] { return mcsweep::RunReport(o, std::cout, std::cerr); }};
 }
 
@@ -345,6 +367,7 @@ Command KeygenCommand(CLI::App& app, std::string& name) {
   CLI::App* cmd =
       app.add_subcommand("keygen", "make a CURVE key pair: NAME.key (secret) and NAME.pub");
   cmd->add_option("name", name, "file name without extension")->required();
+  cmd->footer("Example: mcsweep keygen coordinator; mcsweep keygen worker1 (give out the .pub files)");
   return {cmd, [&name] { return mcsweep::RunKeygen(name, std::cout, std::cerr); }, false};
 }
 

@@ -140,13 +140,20 @@ TEST(TrainCommandTest, UnwritableOutIsAFailureNotBadInput) {
   EXPECT_NE(r.err.find("cannot open"), std::string::npos);
 }
 
-TEST(HelpTest, EveryCommandHasHelp) {
-  for (const std::string cmd : {"train", "rollout", "run", "coordinator", "worker", "submit",
-                                "status", "watch", "results", "cancel", "dashboard"}) {
+TEST(HelpTest, EveryCommandHasHelpWithAnExampleOfItself) {
+  for (const std::string cmd :
+       {"train", "rollout", "run", "coordinator", "worker", "submit", "status", "watch", "results",
+        "cancel", "export", "report", "dashboard", "keygen"}) {
     const auto r = RunMcsweep({cmd, "--help"});
     EXPECT_EQ(r.exit_code, 0) << cmd;
     EXPECT_NE(r.out.find("--"), std::string::npos) << cmd;
+    EXPECT_NE(r.out.find("Example"), std::string::npos) << cmd;
+    EXPECT_NE(r.out.find("mcsweep " + cmd + " "), std::string::npos) << cmd << ":\n" << r.out;
   }
+  // The options a query is about come first; where it reads from and CURVE keys after.
+  const auto results = RunMcsweep({"results", "--help"}).out;
+  EXPECT_LT(results.find("--sort"), results.find("--coordinator"));
+  EXPECT_LT(results.find("--coordinator"), results.find("--curve-server-key"));
   const auto top = RunMcsweep({"--help"});
   EXPECT_EQ(top.exit_code, 0);
   EXPECT_NE(top.out.find("rollout"), std::string::npos);
