@@ -8,6 +8,9 @@
 #include "client/commands.h"
 #include "client/report/report.h"
 #include "client/source.h"
+#include "common/params.h"
+#include "common/text.h"
+#include "worker/mountain_car.h"
 #include "worker/trainer.h"
 
 namespace mcsweep {
@@ -53,6 +56,24 @@ Status WriteAtomically(const std::string& path, const std::string& text) {
   return Status::Ok();
 }
 
+// The total rewards an episode of the sweep can have. Mountain Car: -1 a step, to the longest
+// step limit among the jobs. The continuous variant: at most its goal's reward (its energy
+// penalty has no floor: the action it is charged for is not bounded).
+void SetRewardBounds(const std::string& environment, ReportData* data) {
+  int64_t longest = 0;
+  for (const JobResult& j : data->jobs) {
+    if (const auto steps = ParseInt(ParamText(j.params_json, "max_steps"))) {
+      longest = std::max(longest, *steps);
+    }
+  }
+  if (environment == MountainCar::kName && longest > 0) {
+    data->reward_min = -static_cast<double>(longest);
+    data->reward_max = -1;
+  } else if (environment == MountainCarContinuous::kName) {
+    data->reward_max = MountainCarContinuous::kGoalReward;
+  }
+}
+
 StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& options,
                                const ReportOptions& ro) {
   ReportData data;
@@ -60,12 +81,13 @@ StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& optio
   if (!progress.ok()) return progress.status();
   if (progress->sweeps.empty()) return Status::NotFound("no such sweep");
   data.sweep = progress->sweeps.front();
-  if (auto trainer = FindTrainer(data.sweep.algorithm); trainer.ok()) {
-    data.steps_curves = (*trainer)->plots_steps;
-  }
   auto jobs = source.GetResults(options.sweep_id);
   if (!jobs.ok()) return jobs.status();
   data.jobs = std::move(jobs).value();
+  if (auto trainer = FindTrainer(data.sweep.algorithm); trainer.ok()) {
+    data.steps_curves = (*trainer)->plots_steps;
+    SetRewardBounds((*trainer)->environment, &data);
+  }
   MCSWEEP_RETURN_IF_ERROR(CheckFacet(options.facet_by, data.jobs));
   MCSWEEP_RETURN_IF_ERROR(
       LoadRuns([&](int64_t job) { return source.GetEpisodes(job); }, ro, options.keep_rows, &data));

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "client/report/search.h"
@@ -34,6 +35,15 @@ std::string Fixed(double v, int decimals) {
 // "1 job", "3 jobs".
 std::string Counted(size_t n, const std::string& noun) {
   return std::to_string(n) + " " + noun + (n == 1 ? "" : "s");
+}
+
+// A parameter's value as labels show it: a number that needs more than six digits short
+// (ShortNumber: 1.47e-4), anything else as the sweep wrote it.
+std::string Display(const std::string& value) {
+  const std::optional<double> v = ParseDouble(value);
+  if (!v) return value;
+  // Short texts ("1.0", "1e-05") stay as written; ShortNumber keeps six digits or fewer exact.
+  return value.size() > 8 ? ShortNumber(*v) : value;
 }
 
 // One configuration of the sweep: the jobs that differ only in their seed.
@@ -71,7 +81,7 @@ const std::string& SweptValue(const Config& c, const std::string& key) {
 std::string LabelWithout(const Config& c, const std::string& except) {
   std::string label;
   for (const auto& [k, v] : c.swept) {
-    if (k != except) label += (label.empty() ? "" : ", ") + k + " = " + v;
+    if (k != except) label += (label.empty() ? "" : ", ") + k + " = " + Display(v);
   }
   return label;
 }
@@ -127,13 +137,31 @@ void SummariseCurves(Config& c, int window) {
   }
 }
 
+// Whether `values` (NaNs skipped) are all <= -1, or all >= 1 when `positive`, and span more than
+// a factor of 30: then a log axis of their size shows them all (an agent that never reaches
+// Mountain Car's goal scores -25,000, one that does -150).
+bool SpansDecades(const std::vector<double>& values, bool positive, double* smallest,
+                  double* largest) {
+  *smallest = INFINITY;
+  *largest = 0;
+  for (const double v : values) {
+    if (!std::isfinite(v)) continue;
+    if (positive ? v < 1 : v > -1) return false;
+    *smallest = std::min(*smallest, std::abs(v));
+    *largest = std::max(*largest, std::abs(v));
+  }
+  return *largest > 0 && *largest / *smallest > 30;
+}
+
 // What one plot of learning curves shows.
 struct CurveOptions {
   std::string title;
   bool steps = false;      // steps per episode instead of the total reward
   bool each_run = true;    // every run faint under the means
   int64_t zoom_from = -1;  // >= 0: the x axis from this episode on
+  int window = 100;        // the moving average's
   std::string facet_key;   // the legend leaves this parameter out (the facet's title has it)
+  double reward_min = -INFINITY, reward_max = INFINITY;  // bands are cut to these
 };
 
 std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOptions& o) {
@@ -149,18 +177,25 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOpti
           x.push_back(static_cast<double>(row.episode));
           y.push_back(o.steps ? static_cast<double>(row.steps) : row.total_reward);
         }
+        // Drawn within the axes the means set: one collapsed run does not flatten the rest.
         plot.AddLine(x, y, color, 0.6, 0.18, "",
-                     c.label + ", seed " + std::to_string(c.run_seeds[r]));
+                     c.label + ", seed " + std::to_string(c.run_seeds[r]), Fit::kContext);
         // A run its scheduler stopped ends in a dot where it stopped, saying why.
         const JobResult& job = *c.run_jobs[r];
         if (job.status == "stopped" && !x.empty()) {
           plot.AddPoint(x.back(), y.back(), 0, color, "", 0,
                         c.label + ", seed " + std::to_string(job.seed) + ": stopped after " +
-                            std::to_string(job.episodes) + " episodes (" + job.error + ")");
+                            std::to_string(job.episodes) + " episodes (" + job.error + ")",
+                        Fit::kContext);
         }
       }
     }
-    if (!o.steps && c.runs.size() > 1) plot.AddBand(c.x, c.lo, c.hi, color);
+    if (!o.steps && c.runs.size() > 1) {
+      std::vector<double> lo = c.lo, hi = c.hi;
+      for (double& v : lo) v = std::clamp(v, o.reward_min, o.reward_max);
+      for (double& v : hi) v = std::clamp(v, o.reward_min, o.reward_max);
+      plot.AddBand(c.x, lo, hi, color);
+    }
     const std::string legend = LabelWithout(c, o.facet_key);
     plot.AddLine(c.x, o.steps ? c.steps_mean : c.mean, color, 2.0, 1.0,
                  legend.empty() ? c.label : legend,
@@ -175,6 +210,45 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOpti
     if (last > static_cast<double>(o.zoom_from)) {
       plot.SetXRange(static_cast<double>(o.zoom_from), last);
     }
+  }
+  // The axis fits the means once their moving average spans a full window, where the curves
+  // are long enough for that to leave most of them: the first episodes of an untrained agent
+  // (-25,000 at Mountain Car's step limit) would flatten every converged curve into one line.
+  double longest = 0;
+  for (const Config* c : configs) {
+    if (!c->x.empty()) longest = std::max(longest, c->x.back());
+  }
+  // Means that span decades, all of one sign (Mountain Car's -25,000 of an agent that never
+  // arrives and -150 of one that does): a log axis of their size, as Sutton and Barto draw
+  // Mountain Car. Else the axis fits the means once their moving average spans a full window.
+  std::vector<double> means;
+  for (const Config* c : configs) {
+    const std::vector<double>& m = o.steps ? c->steps_mean : c->mean;
+    means.insert(means.end(), m.begin(), m.end());
+  }
+  double smallest = 0, largest = 0;
+  const bool log_size = SpansDecades(means, o.steps, &smallest, &largest);
+  const bool fit_late =
+      !log_size && !o.steps && o.zoom_from < 0 && longest >= 4.0 * o.window;
+  if (log_size) plot.SetYLogMagnitude();
+  if (fit_late) plot.SetYFitFrom(o.window);
+  if (log_size) {
+    plot.SetNote(std::string("Log scale of the ") + (o.steps ? "steps" : "reward's size") +
+                 ": the means span " + FormatTick(std::round(o.steps ? smallest : -largest)) +
+                 " to " + FormatTick(std::round(o.steps ? largest : -smallest)) + ".");
+  } else if (const Plot::Clipped cut = plot.ClippedLines(); cut.below + cut.above > 0) {
+    std::string where;
+    if (cut.below > 0) where = "lowest " + FormatTick(std::round(cut.lowest));
+    if (cut.above > 0) {
+      where += (where.empty() ? "" : ", ") + std::string("highest ") +
+               FormatTick(std::round(cut.highest));
+    }
+    plot.SetNote("The y axis fits the means" +
+                 (fit_late ? " from episode " + std::to_string(o.window) + " on" : std::string()) +
+                 "; " + std::to_string(cut.below + cut.above) +
+                 (cut.below + cut.above == 1 ? " line goes" : " lines go") + " beyond it (" +
+                 where + ") and " + (cut.below + cut.above == 1 ? "is" : "are") +
+                 " cut off there.");
   }
   return plot.Svg();
 }
@@ -266,14 +340,20 @@ struct Layout {
     // does not crowd one plot: --facet-by's, or by default the first of two or more swept
     // parameters when it takes few values.
     facet_key = options.facet_by == "none" ? "" : options.facet_by;
-    if (options.facet_by.empty() && swept.size() >= 2 &&
+    // Only a full grid: a search's configurations rarely share a value, and facets of one curve
+    // each say less than one plot of them all.
+    size_t grid_points = 1;
+    for (const std::string& k : swept) grid_points *= DistinctValues(configs, k).size();
+    if (options.facet_by.empty() && swept.size() >= 2 && grid_points == configs.size() &&
         DistinctValues(configs, swept[0]).size() <= kMaxFacets) {
       facet_key = swept[0];
     }
     if (std::find(swept.begin(), swept.end(), facet_key) == swept.end()) facet_key.clear();
     if (!facet_key.empty()) {
       const std::vector<std::string> values = DistinctValues(configs, facet_key);
-      for (const std::string& v : values) facets.push_back({facet_key + " = " + v, {}, {}});
+      for (const std::string& v : values) {
+        facets.push_back({facet_key + " = " + Display(v), {}, {}});
+      }
       for (const Config& c : configs) {
         facets[IndexOf(values, SweptValue(c, facet_key))].all.push_back(&c);
       }
@@ -294,7 +374,7 @@ constexpr const char* kStyle =
     "h1{font-size:22px}h2{font-size:17px;margin-top:28px}\n"
     "table{border-collapse:collapse;font-size:13px}th,td{padding:3px 8px;text-align:right;"
     "border-bottom:1px solid #ddd}th{background:#f4f4f4}td.l,th.l{text-align:left}\n"
-    "p.note{color:#555;font-size:13px}\n"
+    "p.note{color:#555;font-size:13px}td{white-space:nowrap}\n"
     "svg.plot{display:block;margin:8px 0;max-width:100%;height:auto}\n"
     "@media print{body{margin:0}svg.plot{page-break-inside:avoid}}\n";
 
@@ -310,12 +390,18 @@ std::string Introduction(const ReportData& data, const Layout& layout, int windo
           std::to_string(sweep.done) + " done, " +
           (sweep.stopped > 0 ? std::to_string(sweep.stopped) + " stopped early by the scheduler, "
                              : std::string()) +
+          (sweep.cancelled > 0 ? std::to_string(sweep.cancelled) + " cancelled, " : std::string()) +
           std::to_string(sweep.failed) + " failed, " +
           std::to_string(sweep.queued + sweep.running + sweep.paused) + " unfinished), " +
           Counted(layout.configs.size(), "configuration") + "; " +
           std::to_string(sweep.episodes_stored) + " episodes. Bold lines: the mean over seeds of " +
           "the moving average over " + std::to_string(window) +
-          " episodes; shaded: its 95% confidence interval; faint: each run" +
+          " episodes; shaded: its 95% confidence interval" +
+          (std::isfinite(data.reward_min) && std::isfinite(data.reward_max)
+               ? " (cut to the rewards an episode can have, " + FormatTick(data.reward_min) +
+                     " to " + FormatTick(data.reward_max) + ")"
+               : std::string()) +
+          "; faint: each run" +
           (sweep.stopped > 0 ? std::string(", ending in a dot where the scheduler stopped it (a "
                                            "stopped run's final score is of its episodes before "
                                            "the stop)")
@@ -325,7 +411,9 @@ std::string Introduction(const ReportData& data, const Layout& layout, int windo
 }
 
 // Per facet: the total reward, the zoom if asked for, the steps where the trainer has them.
-std::string LearningCurves(const Layout& layout, const ReportOptions& options, bool steps) {
+std::string LearningCurves(const Layout& layout, const ReportOptions& options,
+                           const ReportData& data) {
+  const bool steps = data.steps_curves;
   std::string html = "<h2>Learning curves</h2>\n";
   for (const Layout::Facet& f : layout.facets) {
     const std::string suffix = f.title.empty() ? "" : ", " + f.title;
@@ -335,14 +423,20 @@ std::string LearningCurves(const Layout& layout, const ReportOptions& options, b
           std::to_string(f.drawn.size()) + " best of " + std::to_string(f.all.size()) +
           " configurations by final score are drawn (--max-curves); the summary lists all.</p>\n";
     }
-    html += CurvePlot(
-        f.drawn, {.title = "Total reward per episode" + suffix, .facet_key = layout.facet_key});
+    html += CurvePlot(f.drawn, {.title = "Total reward per episode" + suffix,
+                                .window = options.window,
+                                .facet_key = layout.facet_key,
+                                .reward_min = data.reward_min,
+                                .reward_max = data.reward_max});
     if (options.zoom_from >= 0) {
       html += CurvePlot(f.drawn, {.title = "Moving average from episode " +
                                            std::to_string(options.zoom_from) + suffix,
                                   .each_run = false,
                                   .zoom_from = options.zoom_from,
-                                  .facet_key = layout.facet_key});
+                                  .window = options.window,
+                                  .facet_key = layout.facet_key,
+                                  .reward_min = data.reward_min,
+                                  .reward_max = data.reward_max});
     }
     if (steps) {
       html += CurvePlot(f.drawn, {.title = "Steps per episode" + suffix,
@@ -367,7 +461,12 @@ std::string SummaryRow(const Config& c, const std::vector<std::string>& swept) {
   }
   std::string html = "<tr>";
   for (const std::string& k : swept) {
-    html += "<td class=\"l\">" + EscapeXml(SweptValue(c, k)) + "</td>";
+    // A shortened number keeps its exact value on hover.
+    const std::string& exact = SweptValue(c, k);
+    const std::string shown = Display(exact);
+    html += (shown == exact ? std::string("<td class=\"l\">")
+                            : "<td class=\"l\" title=\"" + EscapeXml(exact) + "\">") +
+            EscapeXml(shown) + "</td>";
   }
   html += "<td>" + std::to_string(c.summaries.size()) + "</td><td>" + Fixed(c.final_score.mean, 1) +
           "</td><td>" +
@@ -400,15 +499,39 @@ std::string SummaryTable(const Layout& layout, int window) {
 
 // The final score of every configuration against swept parameter `k`.
 std::string SensitivityPlot(const Layout& layout, const std::string& k,
-                            const ReportOptions& options) {
+                            const ReportOptions& options, const ReportData& data) {
   const std::vector<std::string>& swept = layout.swept;
   const std::vector<Config>& configs = layout.configs;
-  Plot plot("Final score against " + k, k,
-            "final score (last " + std::to_string(options.window) + ")");
   const std::vector<std::string> values = DistinctValues(configs, k);
   const bool numeric = std::all_of(values.begin(), values.end(),
                                    [](const std::string& v) { return ParseDouble(v).has_value(); });
-  if (!numeric) plot.SetXCategories(values);
+  // Values over more than two decades, all positive (a log_uniform draw, a grid like 1e-4,
+  // 1e-3, 1e-2): a log axis, or all but the largest crowd at its left edge.
+  double lowest = INFINITY, highest = -INFINITY;
+  for (const std::string& v : values) {
+    if (const auto d = ParseDouble(v)) {
+      lowest = std::min(lowest, *d);
+      highest = std::max(highest, *d);
+    }
+  }
+  const bool log_x = numeric && lowest > 0 && highest / lowest > 100;
+  Plot plot("Final score against " + k, log_x ? k + " (log scale)" : k,
+            "final score (last " + std::to_string(options.window) + ")");
+  if (log_x) plot.SetXLog();
+  // Scores over decades, all <= -1 (configurations that never reach the goal beside ones that
+  // do): a log axis of their size, as for the curves.
+  std::vector<double> scores;
+  for (const Config& c : configs) scores.push_back(c.final_score.mean);
+  double smallest = 0, largest = 0;
+  if (SpansDecades(scores, false, &smallest, &largest)) {
+    plot.SetYLogMagnitude();
+    plot.SetNote("Log scale of the score's size.");
+  }
+  if (!numeric) {
+    std::vector<std::string> shown;
+    for (const std::string& v : values) shown.push_back(Display(v));
+    plot.SetXCategories(shown);
+  }
   // With more swept parameters, the points are coloured by another one (the second when this
   // is the first, else the first) and set side by side, so those at one x can be told apart.
   std::string by;
@@ -428,16 +551,21 @@ std::string SensitivityPlot(const Layout& layout, const std::string& k,
         c.label + ": " + Plain(c.final_score.mean, 1) +
         (c.final_score.n > 1 ? " ± " + Plain(c.final_score.half_width, 1) : "") + " over " +
         Counted(c.summaries.size(), "seed");
+    // The interval cut to the scores an episode can have.
+    const double lo = std::clamp(c.final_score.mean - c.final_score.half_width, data.reward_min,
+                                 data.reward_max);
+    const double hi = std::clamp(c.final_score.mean + c.final_score.half_width, data.reward_min,
+                                 data.reward_max);
     if (by.empty()) {
-      plot.AddPoint(x, c.final_score.mean, c.final_score.half_width,
-                    one_colour_each ? PaletteColor(i) : PaletteColor(0), "", 0, tooltip);
+      plot.AddInterval(x, c.final_score.mean, lo, hi,
+                       one_colour_each ? PaletteColor(i) : PaletteColor(0), "", 0, tooltip);
       continue;
     }
     const std::string w = SweptValue(c, by);
     const size_t j = IndexOf(by_values, w);
     const double offset = (static_cast<double>(j) - (by_values.size() - 1) / 2.0) * 6.0;
-    plot.AddPoint(x, c.final_score.mean, c.final_score.half_width, PaletteColor(j),
-                  named[j] ? "" : by + " = " + w, offset, tooltip);
+    plot.AddInterval(x, c.final_score.mean, lo, hi, PaletteColor(j),
+                     named[j] ? "" : by + " = " + Display(w), offset, tooltip);
     named[j] = true;
   }
   return plot.Svg();
@@ -541,6 +669,12 @@ std::string SearchSection(const ReportData& data, const Layout& layout) {
                       (configs[i].stopped ? ", stopped early" : ""));
   }
   plot.AddLine(x, best, PaletteColor(0), 2.0, 1.0, "best so far");
+  std::vector<double> scores;
+  for (const ConfigScore& c : configs) scores.push_back(c.score);
+  if (double smallest = 0, largest = 0; SpansDecades(scores, false, &smallest, &largest)) {
+    plot.SetYLogMagnitude();
+    plot.SetNote("Log scale of the score's size.");
+  }
   std::string html =
       "<h2>Search</h2>\n" + plot.Svg() +
       "<p class=\"note\">A configuration's score: its " +
@@ -567,10 +701,10 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
     if (drawn.count(&c) > 0) SummariseCurves(c, options.window);
   }
   std::string html = Introduction(data, layout, options.window);
-  html += LearningCurves(layout, options, data.steps_curves);
+  html += LearningCurves(layout, options, data);
   html += SummaryTable(layout, options.window);
   if (!layout.swept.empty()) html += "<h2>Sensitivity</h2>\n";
-  for (const std::string& k : layout.swept) html += SensitivityPlot(layout, k, options);
+  for (const std::string& k : layout.swept) html += SensitivityPlot(layout, k, options, data);
   html += SearchSection(data, layout);
   html += "<p style=\"color:#777;font-size:12px\">Made by mcsweep report.</p>\n</body></html>\n";
   return html;

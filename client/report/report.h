@@ -23,7 +23,8 @@ struct ReportOptions {
   int64_t zoom_from = -1;  // >= 0: a second plot of the moving averages from this episode on
   int max_curves = 10;     // configurations drawn per plot, the best by final score
   // The parameter whose values get a set of curves each; "none": one set; "" (the default): the
-  // first of two or more swept parameters when it takes at most 10 values.
+  // first of two or more swept parameters when it takes at most 10 values and the sweep is a
+  // full grid of them (a search's configurations go in one plot).
   std::string facet_by;
 };
 
@@ -50,6 +51,9 @@ struct ReportData {
   std::map<int64_t, std::vector<EpisodeResult>> episodes;  // in episode order
   // Also plot steps per episode (the trainer declares it: TrainerInfo::plots_steps).
   bool steps_curves = false;
+  // The total rewards an episode can have (its environment's rules and step limit): confidence
+  // bands and intervals are cut to them.
+  double reward_min = -INFINITY, reward_max = INFINITY;
 };
 
 // A job's stored episodes, in order, from wherever the report reads them.

@@ -81,6 +81,53 @@ std::string FormatTick(double v, int decimals) {
   return (v < 0 && !zero ? "-" : "") + digits + fraction;
 }
 
+std::string ShortNumber(double v) {
+  std::string exact = FormatDouble(v);
+  if (!std::isfinite(v) || v == 0) return exact;
+  // "1e-05" as "1e-5", like the shortened forms.
+  for (const std::string from : {"e-0", "e+0", "e+"}) {
+    if (const size_t at = exact.find(from); at != std::string::npos) {
+      exact.replace(at, from.size(), from[1] == '-' ? "e-" : "e");
+    }
+  }
+  int significant = 0;
+  bool leading = true;
+  for (const char c : exact) {
+    if (c == 'e') break;
+    if (c < '0' || c > '9') continue;
+    if (c != '0') leading = false;
+    if (!leading) ++significant;
+  }
+  if (significant <= 6) return exact;
+  const int e = static_cast<int>(std::floor(std::log10(std::abs(v))));
+  if (e < -3 || e >= 6) {
+    std::string mantissa = fmt::format("{:.2f}", v / std::pow(10.0, e));
+    // Rounding may carry into a new digit (9.996e-5 -> "10.00"): one power up.
+    if (mantissa == "10.00" || mantissa == "-10.00") {
+      return fmt::format("{}e{}", v < 0 ? "-1.00" : "1.00", e + 1);
+    }
+    return fmt::format("{}e{}", mantissa, e);
+  }
+  return e >= 3 ? fmt::format("{:.0f}", v) : fmt::format("{:.3g}", v);
+}
+
+std::vector<double> LogTicks(double lo, double hi) {
+  if (!(lo > 0) || !(hi > 0) || !std::isfinite(lo) || !std::isfinite(hi)) return {};
+  if (hi < lo) std::swap(lo, hi);
+  const int first = static_cast<int>(std::floor(std::log10(lo))),
+            last = static_cast<int>(std::ceil(std::log10(hi)));
+  std::vector<double> powers, all;
+  for (int k = first; k <= last && k - first <= 60; ++k) {
+    for (const double m : {1.0, 2.0, 5.0}) {
+      const double t = m * std::pow(10.0, k);
+      if (t < lo * (1 - 1e-9) || t > hi * (1 + 1e-9)) continue;
+      all.push_back(t);
+      if (m == 1.0) powers.push_back(t);
+    }
+  }
+  return powers.size() >= 3 ? powers : all;
+}
+
 int TickDecimals(const std::vector<double>& ticks) {
   if (ticks.size() < 2) return -1;
   const double step = std::abs(ticks[1] - ticks[0]);
@@ -167,8 +214,8 @@ Plot::Plot(std::string title, std::string x_label, std::string y_label, int widt
 
 void Plot::AddLine(const std::vector<double>& x, const std::vector<double>& y,
                    const std::string& color, double width, double opacity,
-                   const std::string& legend, const std::string& tooltip) {
-  lines_.push_back({x, y, color, width, opacity, tooltip});
+                   const std::string& legend, const std::string& tooltip, Fit fit) {
+  lines_.push_back({x, y, color, width, opacity, tooltip, fit});
   if (!legend.empty()) legend_.emplace_back(color, legend);
 }
 
@@ -178,9 +225,41 @@ void Plot::AddBand(const std::vector<double>& x, const std::vector<double>& lo,
 }
 
 void Plot::AddPoint(double x, double y, double err, const std::string& color,
-                    const std::string& legend, double offset_px, const std::string& tooltip) {
-  points_.push_back({x, y, err, offset_px, color, tooltip});
+                    const std::string& legend, double offset_px, const std::string& tooltip,
+                    Fit fit) {
+  const double e = std::isfinite(err) ? err : 0;
+  points_.push_back({x, y, y - e, y + e, offset_px, color, tooltip, fit});
   if (!legend.empty()) legend_.emplace_back(color, legend);
+}
+
+void Plot::AddInterval(double x, double y, double lo, double hi, const std::string& color,
+                       const std::string& legend, double offset_px, const std::string& tooltip) {
+  points_.push_back({x, y, std::isfinite(lo) ? lo : y, std::isfinite(hi) ? hi : y, offset_px,
+                     color, tooltip, Fit::kAxes});
+  if (!legend.empty()) legend_.emplace_back(color, legend);
+}
+
+void Plot::SetXLog() { x_log_ = true; }
+
+Plot::Clipped Plot::ClippedLines() const {
+  const Frame f = MakeFrame();
+  Clipped c;
+  bool any = false;
+  for (const Line& l : lines_) {
+    ++c.lines;
+    bool below = false, above = false;
+    for (size_t i = 0; i < l.x.size(); ++i) {
+      if (!Visible(l.x[i]) || !std::isfinite(l.y[i])) continue;
+      below = below || AxisY(l.y[i]) < f.ymin;
+      above = above || AxisY(l.y[i]) > f.ymax;
+      c.lowest = any ? std::min(c.lowest, l.y[i]) : l.y[i];
+      c.highest = any ? std::max(c.highest, l.y[i]) : l.y[i];
+      any = true;
+    }
+    c.below += below ? 1 : 0;
+    c.above += above ? 1 : 0;
+  }
+  return c;
 }
 
 void Plot::SetXRange(double lo, double hi) {
@@ -195,15 +274,53 @@ Plot::Frame Plot::MakeFrame() const {
   Frame f;
   double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin;
   double ymin = xmin, ymax = -xmin;
-  auto take = [&](double x, double y) {
-    if (!std::isfinite(x) || !std::isfinite(y) || !Visible(x)) return;
+  auto take = [&](double data_x, double y) {
+    if (!std::isfinite(data_x) || !std::isfinite(y) || !Visible(data_x)) return;
+    const double x = AxisX(data_x), ay = AxisY(y);
     xmin = std::min(xmin, x);
     xmax = std::max(xmax, x);
-    ymin = std::min(ymin, y);
-    ymax = std::max(ymax, y);
+    ymin = std::min(ymin, ay);
+    ymax = std::max(ymax, ay);
   };
-  for (const Line& l : lines_)
-    for (size_t i = 0; i < l.x.size(); ++i) take(l.x[i], l.y[i]);
+  for (const Line& l : lines_) {
+    if (l.fit != Fit::kAxes) continue;
+    for (size_t i = 0; i < l.x.size(); ++i) {
+      if (y_fit_from_set_ && l.x[i] < y_fit_from_) {
+        // Still spans the x axis, but does not decide the y one.
+        if (Visible(l.x[i]) && std::isfinite(l.x[i])) {
+          xmin = std::min(xmin, AxisX(l.x[i]));
+          xmax = std::max(xmax, AxisX(l.x[i]));
+        }
+        continue;
+      }
+      take(l.x[i], l.y[i]);
+    }
+  }
+  const bool framed = std::any_of(lines_.begin(), lines_.end(),
+                                  [](const Line& l) { return l.fit == Fit::kAxes; }) ||
+                      std::any_of(points_.begin(), points_.end(),
+                                  [](const Point& p) { return p.fit == Fit::kAxes; });
+  // Context lines do not stretch the axes either, unless there is nothing else or the axis is
+  // logarithmic (it has room for every decade); those near the framed range (within half its
+  // height) widen it to hold them, so only the far ones are cut off.
+  if (!framed || y_log_) {
+    for (const Line& l : lines_)
+      for (size_t i = 0; i < l.x.size(); ++i) take(l.x[i], l.y[i]);
+  } else if (std::isfinite(ymin)) {
+    const double reach = std::max(ymax - ymin, 1e-9) * 0.5;
+    const double lo = ymin - reach, hi = ymax + reach;
+    for (const Line& l : lines_) {
+      if (l.fit != Fit::kContext) continue;
+      for (size_t i = 0; i < l.x.size(); ++i) {
+        if (!Visible(l.x[i]) || !std::isfinite(l.y[i])) continue;
+        const double y = AxisY(l.y[i]);
+        if (y >= lo && y <= hi) {
+          ymin = std::min(ymin, y);
+          ymax = std::max(ymax, y);
+        }
+      }
+    }
+  }
   // Bands do not stretch the axes (a wide interval is clipped rather than squashing the lines),
   // unless there is nothing else.
   if (lines_.empty() && points_.empty()) {
@@ -214,12 +331,14 @@ Plot::Frame Plot::MakeFrame() const {
       }
   }
   for (const Point& p : points_) {
-    take(p.x, p.y - p.err);
-    take(p.x, p.y + p.err);
+    if (p.fit != Fit::kAxes && framed) continue;
+    take(p.x, p.lo);
+    take(p.x, p.hi);
+    take(p.x, p.y);
   }
   if (x_fixed_) {
-    xmin = x_lo_;
-    xmax = x_hi_;
+    xmin = AxisX(x_lo_);
+    xmax = AxisX(x_hi_);
   }
   f.left = kMinLeft;
   f.no_data = !std::isfinite(xmin) || !std::isfinite(ymin);
@@ -233,15 +352,33 @@ Plot::Frame Plot::MakeFrame() const {
     xmin -= xpad;
     xmax += xpad;
   }
-  if (ymax == ymin) {
-    ymin -= 1;
-    ymax += 1;
+  if (ymax == ymin && y_log_) {
+    ymin -= 0.1;
+    ymax += 0.1;
+  } else if (ymax == ymin) {
+    // Flat data: a tenth of its size either side (at least 1), so the ticks are round numbers
+    // around it (-1,100 to -900 for -1,000) rather than half-steps.
+    const double half = std::max(1.0, std::abs(ymin) * 0.1);
+    ymin -= half;
+    ymax += half;
   }
   const double pad = (ymax - ymin) * 0.04;
   ymin -= pad;
   ymax += pad;
-  f.y_ticks = NiceTicks(ymin, ymax, 6);
-  f.y_decimals = TickDecimals(f.y_ticks);
+  if (y_log_) {
+    // Ticks in data units at the powers of ten (and 2 and 5 times them) the axis spans.
+    const auto data = [](double a) { return a < 0 ? -std::pow(10.0, -a) : std::pow(10.0, a); };
+    const double lo = data(ymin), hi = data(ymax);
+    if (hi <= -1) {
+      for (const double t : LogTicks(-hi, -lo)) f.y_ticks.insert(f.y_ticks.begin(), -t);
+    } else {
+      f.y_ticks = LogTicks(std::max(1.0, lo), std::max(1.0, hi));
+    }
+    f.y_decimals = 0;
+  } else {
+    f.y_ticks = NiceTicks(ymin, ymax, 6);
+    f.y_decimals = TickDecimals(f.y_ticks);
+  }
   // Room on the left for the widest tick text (about 7 px a character) and the axis label.
   size_t widest = 0;
   for (const double t : f.y_ticks) widest = std::max(widest, FormatTick(t, f.y_decimals).size());
@@ -275,9 +412,22 @@ std::string Plot::AxesSvg(const Frame& f) const {
                      f.left, bottom);
   svg += "<g class=\"ticks\" fill=\"#333\">\n";
   if (!categories_.empty()) {
-    for (size_t i = 0; i < categories_.size(); ++i) {
+    // Every k-th label, so that none runs into the next (about 7 px a character).
+    size_t widest = 1;
+    for (const std::string& c : categories_) widest = std::max(widest, c.size());
+    const double room = static_cast<double>(right - f.left) / categories_.size();
+    const size_t every = std::max<size_t>(1, static_cast<size_t>(std::ceil((7.0 * widest + 8) / room)));
+    for (size_t i = 0; i < categories_.size(); i += every) {
       svg += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n",
                          Num(f.sx(double(i))), bottom + 16, EscapeXml(categories_[i]));
+    }
+  } else if (x_log_) {
+    for (const double t : LogTicks(std::pow(10.0, f.xmin), std::pow(10.0, f.xmax))) {
+      const std::string x = Num(f.sx(std::log10(t)));
+      svg += fmt::format(
+          "<line x1=\"{0}\" y1=\"{1}\" x2=\"{0}\" y2=\"{2}\" stroke=\"#999\"/><text x=\"{0}\" "
+          "y=\"{3}\" text-anchor=\"middle\">{4}</text>\n",
+          x, bottom, bottom + 5, bottom + 18, ShortNumber(t));
     }
   } else {
     const std::vector<double> x_ticks = NiceTicks(f.xmin, f.xmax, 8);
@@ -291,11 +441,11 @@ std::string Plot::AxesSvg(const Frame& f) const {
     }
   }
   for (const double t : f.y_ticks) {
-    const std::string y = Num(f.sy(t));
+    const std::string y = Num(f.sy(AxisY(t)));
     svg += fmt::format(
         "<line x1=\"{0}\" y1=\"{1}\" x2=\"{2}\" y2=\"{1}\" stroke=\"#eee\"/><text x=\"{3}\" "
         "y=\"{4}\" text-anchor=\"end\">{5}</text>\n",
-        f.left, y, right, f.left - 6, Num(f.sy(t) + 4), FormatTick(t, f.y_decimals));
+        f.left, y, right, f.left - 6, Num(f.sy(AxisY(t)) + 4), FormatTick(t, f.y_decimals));
   }
   svg += "</g>\n";
   svg += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n",
@@ -317,7 +467,7 @@ std::string Plot::DataSvg(const Frame& f) const {
     std::vector<ScreenPoint> pts;
     for (size_t i = 0; i < x.size(); ++i) {
       if (!Visible(x[i]) || !std::isfinite(y[i])) continue;
-      pts.push_back({f.sx(x[i]), f.sy(y[i])});
+      pts.push_back({f.sx(AxisX(x[i])), f.sy(AxisY(y[i]))});
     }
     return PixelReduce(pts);
   };
@@ -339,16 +489,16 @@ std::string Plot::DataSvg(const Frame& f) const {
         PathData(pts), l.color, Num(l.width), Num(l.opacity), Closing("path", l.tooltip));
   }
   for (const Point& p : points_) {
-    if (!std::isfinite(p.y)) continue;
-    const std::string cx = Num(f.sx(p.x) + p.offset_px);
-    if (p.err > 0) {
+    if (!std::isfinite(p.y) || !Visible(p.x)) continue;
+    const std::string cx = Num(f.sx(AxisX(p.x)) + p.offset_px);
+    if (p.hi > p.lo) {
       svg += fmt::format(
           "<line x1=\"{0}\" y1=\"{1}\" x2=\"{0}\" y2=\"{2}\" stroke=\"{3}\" "
           "stroke-width=\"1.5\"/>\n",
-          cx, Num(f.sy(p.y - p.err)), Num(f.sy(p.y + p.err)), p.color);
+          cx, Num(f.sy(AxisY(p.lo))), Num(f.sy(AxisY(p.hi))), p.color);
     }
     svg += fmt::format("<circle class=\"point\" cx=\"{}\" cy=\"{}\" r=\"4\" fill=\"{}\"{}", cx,
-                       Num(f.sy(p.y)), p.color, Closing("circle", p.tooltip));
+                       Num(f.sy(AxisY(p.y))), p.color, Closing("circle", p.tooltip));
   }
   return svg + "</svg>\n";
 }
@@ -380,6 +530,11 @@ std::string Plot::Svg() const {
       "<text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"14\" "
       "font-weight=\"bold\">{}</text>\n",
       width_ / 2, EscapeXml(title_));
+  if (!note_.empty()) {
+    svg += fmt::format("<text x=\"{}\" y=\"30\" text-anchor=\"middle\" font-size=\"11\" "
+                       "fill=\"#666\">{}</text>\n",
+                       width_ / 2, EscapeXml(note_));
+  }
   if (frame.no_data) {
     return svg + fmt::format(
                      "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" fill=\"#777\">no "

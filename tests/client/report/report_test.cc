@@ -8,6 +8,7 @@
 #include <set>
 #include <string>
 
+#include "common/text.h"
 #include "tests/testutil.h"
 
 namespace mcsweep {
@@ -147,6 +148,59 @@ TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
   EXPECT_NE(one.find("the 10 best of 30"), std::string::npos);
   EXPECT_EQ(Count(one.substr(0, one.find("<h2>Summary")), "class=\"legend\""), 10u);
   EXPECT_NE(one.find(">alpha = 0.1, gamma = 0.9</text>"), std::string::npos);  // the best
+}
+
+// The paper's figures 3b and 4b exist because one collapsed run squashes every other curve.
+// Means over decades (a configuration that never reaches the goal): a log axis of the reward's
+// size, said so. Else the axis fits the means and says what it cuts off. Bands keep to what a
+// reward can be; the header counts every state.
+TEST(BuildReportTest, OneCollapsedRunNeitherSquashesTheCurvesNorHidesThatItIsCutOff) {
+  ReportData data = Sweep({{"{\"alpha\":0.1}", -150}, {"{\"alpha\":0.1}", -160},
+                           {"{\"alpha\":0.5}", -300}},
+                          50);
+  data.jobs[1].seed = 2;
+  for (EpisodeResult& e : data.episodes[2]) e.total_reward = -25000;  // seed 2 collapsed
+  data.reward_min = -25000;
+  data.reward_max = -1;
+  data.sweep.cancelled = 2;
+  const std::string html = WithoutSearch(BuildReport(data, ReportOptions{}));
+  const std::string curves = html.substr(0, html.find("<h2>Summary"));
+  EXPECT_NE(curves.find("Log scale of the reward's size: the means span -12,575 to -300."),
+            std::string::npos)
+      << curves;
+  EXPECT_NE(curves.find(">-1,000<"), std::string::npos) << curves;
+  EXPECT_NE(curves.find(">-10,000<"), std::string::npos) << curves;
+  EXPECT_NE(html.find("cut to the rewards an episode can have, -25,000 to -1"), std::string::npos);
+  EXPECT_NE(html.find("(3 done, 2 cancelled, 0 failed, 0 unfinished)"), std::string::npos);
+  // The sensitivity interval (-12,575 +- 158,000 over two seeds) stops at the bounds.
+  const std::string sensitivity = html.substr(html.find("<h2>Sensitivity"));
+  EXPECT_EQ(sensitivity.find("0,000<"), std::string::npos) << sensitivity;
+
+  // Nine seeds at -150 and one at -2,000: the means span less than a decade, so a linear axis
+  // that fits them, and the one run below it is cut off and said to be.
+  std::vector<std::pair<std::string, double>> ten;
+  for (int seed = 1; seed <= 10; ++seed) ten.push_back({"{\"alpha\":0.1}", seed < 10 ? -150 : -2000});
+  ten.push_back({"{\"alpha\":0.5}", -160});
+  ReportData linear = Sweep(ten, 50);
+  for (int i = 0; i < 10; ++i) linear.jobs[i].seed = i + 1;
+  const std::string plain = WithoutSearch(BuildReport(linear, ReportOptions{}));
+  EXPECT_NE(plain.find("The y axis fits the means; 1 line goes beyond it (lowest -2,000) and is "
+                       "cut off there."),
+            std::string::npos)
+      << plain.substr(0, 4000);
+  EXPECT_EQ(plain.find("Log scale"), std::string::npos);
+}
+
+TEST(BuildReportTest, ALogUniformParameterGetsALogAxisAndShortLabels) {
+  std::vector<std::pair<std::string, double>> search;
+  for (int k = 0; k < 6; ++k) {
+    const double lr = 0.00014713837050964206 * std::pow(10.0, k * 0.5);
+    search.push_back({"{\"lr\":" + FormatDouble(lr) + "}", -100.0 - k});
+  }
+  const std::string html = WithoutSearch(BuildReport(Sweep(search, 5), ReportOptions{}));
+  EXPECT_NE(html.find("lr (log scale)"), std::string::npos);
+  EXPECT_NE(html.find(">lr = 1.47e-4</text>"), std::string::npos) << html.substr(0, 3000);
+  EXPECT_NE(html.find(">1.47e-4</td>"), std::string::npos);
 }
 
 TEST(BuildReportTest, ASearchOfFiveOrMoreConfigurationsShowsItsHistoryAndImportance) {

@@ -149,11 +149,13 @@ TEST(SvgPlotTest, RendersSeriesBandsPointsLegendAndEscapes) {
 
 TEST(SvgPlotTest, TicksOfOneAxisShareTheirDecimalsAndWideOnesMoveThePlotRight) {
   Plot p("steps", "episode", "steps");
-  p.AddLine({0, 10}, {1000, 1000}, "#000", 1, 1);  // flat: the axis spans 999 to 1,001
+  // Flat: the axis spans a tenth either side, with round ticks (not 99,999.5 and 100,000.5).
+  p.AddLine({0, 10}, {100000, 100000}, "#000", 1, 1);
   const std::string svg = p.Svg();
-  EXPECT_NE(svg.find(">1,000.5<"), std::string::npos);
-  EXPECT_NE(svg.find(">1,000.0<"), std::string::npos);
-  EXPECT_EQ(svg.find(">1000.5<"), std::string::npos);
+  EXPECT_NE(svg.find(">100,000<"), std::string::npos);
+  EXPECT_NE(svg.find(">95,000<"), std::string::npos);
+  EXPECT_EQ(svg.find(".5<"), std::string::npos);
+  EXPECT_EQ(svg.find(">100000<"), std::string::npos);
   // Wider tick text than a plot of small numbers has: the plot area starts further right, the
   // line starts on its edge, and every tick label ends left of it.
   Plot narrow("steps", "episode", "steps");
@@ -182,6 +184,83 @@ TEST(SvgPlotTest, EmptyPlotSaysSoAndZoomHidesPointsOutside) {
   const Area area = PlotArea(svg);
   EXPECT_EQ(drawn[0].x, area.x);               // episode 500 on the left edge of the plot area
   EXPECT_EQ(drawn[1].x, area.x + area.width);  // episode 1000 on the right edge
+}
+
+}  // namespace
+}  // namespace mcsweep
+
+namespace mcsweep {
+namespace {
+
+size_t Count(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+TEST(SvgPlotTest, ShortNumbersKeepShortValuesAndShortenLongDraws) {
+  EXPECT_EQ(ShortNumber(0.25), "0.25");
+  EXPECT_EQ(ShortNumber(1000), "1000");
+  EXPECT_EQ(ShortNumber(1e-05), "1e-5");
+  EXPECT_EQ(ShortNumber(2e+20), "2e20");
+  EXPECT_EQ(ShortNumber(0.00014713837050964206), "1.47e-4");
+  EXPECT_EQ(ShortNumber(0.014713837050964206), "0.0147");
+  EXPECT_EQ(ShortNumber(12.345678901), "12.3");
+  EXPECT_EQ(ShortNumber(-1234.5678901), "-1235");
+  EXPECT_EQ(ShortNumber(9.99999e-5 + 1e-12), "1.00e-4");
+}
+
+TEST(SvgPlotTest, LogTicksArePowersOfTenOrTheirMultiplesOverFewDecades) {
+  EXPECT_EQ(LogTicks(1e-5, 0.2), (std::vector<double>{1e-5, 1e-4, 1e-3, 1e-2, 1e-1}));
+  EXPECT_EQ(LogTicks(0.01, 0.6), (std::vector<double>{0.01, 0.02, 0.05, 0.1, 0.2, 0.5}));
+  EXPECT_TRUE(LogTicks(0, 1).empty());
+}
+
+TEST(SvgPlotTest, ContextLinesDoNotStretchTheAxisAndTheNoteSaysWhatIsCutOff) {
+  Plot p("reward", "episode", "total reward");
+  p.AddLine({0, 10}, {-200, -150}, "#000", 2, 1);                              // a mean
+  p.AddLine({0, 10}, {-25000, -160}, "#000", 0.6, 0.2, "", "", Fit::kContext);  // a collapsed run
+  p.AddLine({0, 10}, {-190, -155}, "#000", 0.6, 0.2, "", "", Fit::kContext);    // inside
+  const Plot::Clipped cut = p.ClippedLines();
+  EXPECT_EQ(cut.lines, 3);
+  EXPECT_EQ(cut.below, 1);
+  EXPECT_EQ(cut.above, 0);
+  EXPECT_EQ(cut.lowest, -25000);
+  const std::string svg = p.Svg();
+  EXPECT_EQ(svg.find(">-25,000<"), std::string::npos) << "the axis is the means'";
+  EXPECT_NE(svg.find(">-200<"), std::string::npos);
+  p.SetNote("cut off");
+  EXPECT_NE(p.Svg().find("font-size=\"11\" fill=\"#666\">cut off</text>"), std::string::npos);
+  // Only context: it sets the axes after all.
+  Plot only("reward", "episode", "total reward");
+  only.AddLine({0, 10}, {-25000, -160}, "#000", 0.6, 0.2, "", "", Fit::kContext);
+  EXPECT_NE(only.Svg().find(">-25,000<"), std::string::npos);
+}
+
+TEST(SvgPlotTest, ALogAxisTicksDecadesAndAnIntervalIsDrawnAsGiven) {
+  Plot p("score", "lr (log scale)", "score");
+  p.SetXLog();
+  p.AddInterval(1e-4, -100, -120, -90, "#000");
+  p.AddInterval(1e-2, -110, -130, -100, "#000");
+  p.AddInterval(-1, -50, -60, -40, "#000");  // not on a log axis: not drawn, nor in the range
+  const std::string svg = p.Svg();
+  for (const char* tick : {">1e-4<", ">0.001<", ">0.01<"}) {
+    EXPECT_NE(svg.find(tick), std::string::npos) << tick << "\n" << svg;
+  }
+  EXPECT_EQ(Count(svg, "class=\"point\""), 2u);
+  EXPECT_EQ(svg.find(">-50<"), std::string::npos);
+}
+
+TEST(SvgPlotTest, CategoryLabelsTooWideForTheirPlaceAreThinnedNotOverlapped) {
+  Plot p("score", "policy", "score");
+  std::vector<std::string> names;
+  for (int i = 0; i < 40; ++i) names.push_back("category-" + std::to_string(i));
+  p.SetXCategories(names);
+  for (int i = 0; i < 40; ++i) p.AddPoint(i, -i, 0, "#000");
+  const std::string svg = p.Svg();
+  EXPECT_NE(svg.find(">category-0<"), std::string::npos);
+  EXPECT_LT(Count(svg, ">category-"), 40u);
+  EXPECT_GT(Count(svg, ">category-"), 4u);
 }
 
 }  // namespace
