@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs shipped sweeps with `mcsweep run`, renders each one's report, and screenshots its learning
-# curves into docs/ with headless Chromium: the figures the README shows beside the paper's.
+# curves into docs/ with headless Chromium: the figures docs/paper.md shows beside the paper's.
 #
 # usage: deploy/paper/figures.sh [path/to/mcsweep] SWEEP_NAME... (default: all of docs/)
 # A sweep already in its database is not run again (`mcsweep run` resumes it), only re-rendered.

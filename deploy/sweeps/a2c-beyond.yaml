@@ -3,7 +3,7 @@
 # actions clipped to the force range stop noise from paying energy for force the car cannot use;
 # and, clipped, the standard deviation is held at 1 or below, which the entropy bonus would
 # otherwise widen until every action is a random full push. Nine seeds, about 3 minutes on two
-# cores; the README gives what it measured.
+# cores; docs/paper.md gives what it measured.
 name: a2c-beyond
 algorithm: a2c
 episodes: 1000

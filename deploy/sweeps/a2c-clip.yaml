@@ -1,6 +1,6 @@
 # Beyond the paper: how often the a2c-beyond setting works, over nine seeds, and whether clipping
 # sampled actions to the force range (no energy paid for force the car cannot use) helps.
-# 18 runs, about 15 minutes on two cores; the README gives what it measured.
+# 18 runs, about 15 minutes on two cores; docs/paper.md gives what it measured.
 name: a2c-clip
 algorithm: a2c
 episodes: 1000

@@ -1,7 +1,7 @@
 # A2C as a2c-search.yaml found it (its best configuration of 64), evaluated on 5 seeds the
 # search never saw: after 1,500 training episodes, 100 mean-action episodes at Gymnasium's
 # 999-step limit (eval_reward of the last episode). Squashed actions, gamma near 1 and a
-# learning rate that falls to 0 are what set it apart from a2c-beyond.yaml. See the README's
+# learning rate that falls to 0 are what set it apart from a2c-beyond.yaml. See docs/paper.md,
 # "Tuned by mcsweep's own search" for the results seed by seed.
 name: a2c-tuned
 algorithm: a2c

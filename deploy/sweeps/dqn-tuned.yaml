@@ -1,6 +1,6 @@
 # DQN as dqn-search.yaml found it (its best configuration of 48), evaluated on 5 seeds the
 # search never saw: after 800 training episodes, 100 greedy episodes at Gymnasium's 200-step
-# limit (eval_reward of the last episode). See the README's "Tuned by mcsweep's own search" for
+# limit (eval_reward of the last episode). See docs/paper.md, "Tuned by mcsweep's own search" for
 # the results seed by seed.
 name: dqn-tuned
 algorithm: dqn

@@ -1,7 +1,7 @@
 # Tabular Q-learning as qlearning-search.yaml found it (its best configuration of 64), evaluated on
 # 5 seeds the search never saw: after 200,000 training episodes, 100 greedy episodes at
-# Gymnasium's 200-step limit (eval_reward of the last episode). See the README's "Beyond the
-# paper" for the results seed by seed.
+# Gymnasium's 200-step limit (eval_reward of the last episode). See docs/paper.md, "Tuned by
+# mcsweep's own search" for the results seed by seed.
 name: qlearning-tuned
 algorithm: qlearning
 episodes: 200000
