@@ -94,8 +94,11 @@ std::vector<ProgressField> SweepProgressFields(const SweepCounts& c, double rate
   if (c.cancelled > 0) fields.push_back({fmt::format("{} cancelled", c.cancelled), 2});
   fields.push_back({fmt::format("{} failed", c.failed), c.failed > 0 ? 1 : 4});
   fields.push_back({fmt::format("{} episodes/s", FormatRate(rate)), 2});
-  // Only while something is left to run: a finished or cancelled sweep has no ETA.
-  if (!Finished(c)) {
+  // Only while something is left to run: a finished sweep has no ETA, and a cancelled one's
+  // running jobs are stopping, not running to their end.
+  if (!Finished(c) && c.cancelled > 0 && c.queued == 0 && c.paused == 0) {
+    fields.push_back({"stopping", 0});
+  } else if (!Finished(c)) {
     const double left = static_cast<double>(c.episodes_total - c.episodes_stored);
     fields.push_back({"ETA " + Eta(rate > 0 ? left / rate : NAN), 0});
   }

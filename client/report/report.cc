@@ -221,10 +221,12 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOpti
   // Means that span decades, all of one sign (Mountain Car's -25,000 of an agent that never
   // arrives and -150 of one that does): a log axis of their size, as Sutton and Barto draw
   // Mountain Car. Else the axis fits the means once their moving average spans a full window.
-  std::vector<double> means;
+  std::vector<double> means;  // of the episodes shown
   for (const Config* c : configs) {
     const std::vector<double>& m = o.steps ? c->steps_mean : c->mean;
-    means.insert(means.end(), m.begin(), m.end());
+    for (size_t i = 0; i < m.size(); ++i) {
+      if (o.zoom_from < 0 || c->x[i] >= static_cast<double>(o.zoom_from)) means.push_back(m[i]);
+    }
   }
   double smallest = 0, largest = 0;
   const bool log_size = SpansDecades(means, o.steps, &smallest, &largest);

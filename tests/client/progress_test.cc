@@ -62,7 +62,14 @@ TEST(ProgressLayoutTest, TheEtaGoesWhenNothingIsLeftToRun) {
   const std::string line = ProgressLine(c, 250);
   EXPECT_EQ(line, "2/5 jobs done, 0 running, 3 cancelled, 0 failed, 400/400 episodes, "
                   "250 episodes/s");
+  // Cancelled while a job still runs: it is stopping, not due in so many seconds.
+  c.running = 1;
+  c.episodes_total = 450;
+  EXPECT_EQ(ProgressLine(c, 250), "2/6 jobs done, 1 running, 3 cancelled, 0 failed, 400/450 "
+                                  "episodes, 250 episodes/s, stopping");
+  c.running = 0;
   c.queued = 1;
+  c.cancelled = 0;
   c.episodes_total = 600;
   EXPECT_NE(ProgressLine(c, 100).find("ETA 2 s"), std::string::npos);
 }
