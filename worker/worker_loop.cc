@@ -5,6 +5,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "common/text.h"
@@ -316,7 +317,9 @@ void Worker::NoteContact(double now) {
         "and listening there? With CURVE: is our .pub among its --curve-workers?)",
         options_.endpoint, now - started_at_);
     next_silence_note_ = now + 30;
-  } else if (now - coordinator_seen_ > 5 * options_.heartbeat_interval + 1) {
+  } else if (now - coordinator_seen_ > std::max(10.0, 5 * options_.heartbeat_interval)) {
+    // A coordinator heartbeats every second by default (its own --heartbeat-ms): ten seconds
+    // of silence is not a slow round.
     if (!silent_) {
       spdlog::warn(
           "no heartbeat from the coordinator at {} for {:.0f} s; still trying (running jobs go "

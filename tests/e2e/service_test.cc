@@ -313,7 +313,7 @@ TEST_F(ServiceTest, TheWorkerSaysWhatItConnectsToAndWhenItIsRegistered) {
   ASSERT_TRUE(WaitUntilFinished(db, 1, 60s)) << coordinator->err();
   EXPECT_TRUE(WaitForErr(*worker, "job 6: done after 150 episodes", 10s)) << worker->err();
   coordinator->Signal(SIGKILL);
-  EXPECT_TRUE(WaitForErr(*worker, "no heartbeat from the coordinator at " + endpoint, 10s))
+  EXPECT_TRUE(WaitForErr(*worker, "no heartbeat from the coordinator at " + endpoint, 20s))
       << worker->err();
   EXPECT_TRUE(worker->running()) << "the worker waits for the coordinator to come back";
 }
