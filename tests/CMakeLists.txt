@@ -62,6 +62,7 @@ if(MCSWEEP_BUILD_TESTS)
   mcsweep_test(e2e_test
     e2e/curve_test.cc
     e2e/fault_test.cc
+    e2e/netns_test.cc
     e2e/report_test.cc
     e2e/scheduler_test.cc
     e2e/service_test.cc

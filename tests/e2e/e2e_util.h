@@ -94,6 +94,23 @@ inline void ExpectJobsEqualTrain(const std::string& db, int64_t sweep, size_t ex
   }
 }
 
+// Polls the database until the sweep has nothing queued, running or paused.
+inline bool WaitUntilFinished(const std::string& db, int64_t sweep, std::chrono::seconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto store = Store::Open(db, true);
+    if (store.ok()) {
+      auto counts = (*store)->Counts(sweep);
+      if (counts.ok() && !counts->empty() && (*counts)[0].queued == 0 &&
+          (*counts)[0].running == 0 && (*counts)[0].paused == 0 && (*counts)[0].to_propose == 0) {
+        return true;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return false;
+}
+
 class E2eTest : public ::testing::Test {
  protected:
   // Starts a coordinator on `bind` (a free loopback port by default) and waits for its endpoint.
@@ -119,19 +136,7 @@ class E2eTest : public ::testing::Test {
   // Polls `mcsweep status` from the database until the sweep has nothing queued, running or
   // paused.
   bool WaitUntilFinished(const std::string& db, int64_t sweep, std::chrono::seconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < deadline) {
-      auto store = Store::Open(db, true);
-      if (store.ok()) {
-        auto counts = (*store)->Counts(sweep);
-        if (counts.ok() && (*counts)[0].queued == 0 && (*counts)[0].running == 0 &&
-            (*counts)[0].paused == 0 && (*counts)[0].to_propose == 0) {
-          return true;
-        }
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    return false;
+    return test::WaitUntilFinished(db, sweep, timeout);
   }
 
   // "messages dropped" from `mcsweep status` of the coordinator at endpoint_; -1 without an answer.
