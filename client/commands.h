@@ -86,6 +86,7 @@ struct WorkerCommandOptions {
   std::string name;
   int64_t max_job_mib = 0;         // 0: the memory free when a job starts
   double checkpoint_seconds = 30;  // 0: never
+  double exit_when_idle = 0;       // > 0: leave after this many seconds without a job
   int heartbeat_ms = 1000;
   ClientKeyOptions keys;
 };

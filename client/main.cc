@@ -230,6 +230,10 @@ Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
                   "(0: never)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 86400.0));
+  cmd->add_option("--exit-when-idle", o.exit_when_idle,
+                  "leave (exit 0) after this many seconds without a job, everything sent "
+                  "acknowledged: a batch job ends when the sweeps do (default: never)")
+      ->check(CLI::Range(0.0, 7.0 * 86400));
   AddClientKeyOptions(cmd, &o.keys);
   cmd->add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval")
       ->capture_default_str()

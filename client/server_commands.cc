@@ -173,6 +173,7 @@ int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool
   wopts.security = *security;
   wopts.max_job_bytes = options.max_job_mib << 20;
   wopts.checkpoint_seconds = options.checkpoint_seconds;
+  wopts.exit_when_idle = options.exit_when_idle;
   Worker worker(ctx, wopts);
   const Status s = worker.Run(stop);
   if (!s.ok()) return Fail(err, "worker", s);

@@ -335,6 +335,7 @@ Status Worker::Run(const std::atomic<bool>& stop) {
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(options_.endpoint));
   started_at_ = Now();
   idle_since_ = started_at_;
+  last_busy_ = started_at_;
   spdlog::info("worker {}: {}, connecting to {}{}; waiting for the coordinator", options_.name,
                Plural(options_.threads, "trainer thread"), options_.endpoint,
                options_.security.enabled() ? " with CURVE" : "");
@@ -379,6 +380,18 @@ Status Worker::Run(const std::atomic<bool>& stop) {
     }
     Flush(socket, now, false);
     NoteContact(now);
+    if (options_.exit_when_idle > 0) {
+      bool busy = !unacked_.empty() || !finishing_.empty();
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        busy = busy || !jobs_.empty() || !pending_.empty();
+      }
+      if (busy) last_busy_ = now;
+      if (now - last_busy_ >= options_.exit_when_idle) {
+        spdlog::info("no job for {:.0f} s (--exit-when-idle): leaving", now - last_busy_);
+        break;
+      }
+    }
   }
   // Stop the trainers, then send what they produced.
   {

@@ -45,6 +45,9 @@ struct WorkerOptions {
   // A running job's trainer state goes to the coordinator this often (seconds of the job's time;
   // 0: never), so a job whose worker is lost resumes from there instead of episode 0.
   double checkpoint_seconds = 30.0;
+  // > 0: Run returns once the worker has had no job and nothing unacknowledged for this long
+  // (a Slurm job of workers then ends when the sweeps do).
+  double exit_when_idle = 0;
   ClientSecurity security;           // CURVE: the coordinator's public key and ours
 };
 
@@ -112,6 +115,7 @@ class Worker {
   double next_silence_note_ = 0;
   bool silent_ = false;           // registered, then no heartbeat for a while
   double idle_since_ = 0;         // no job since then, not said yet; 0: busy; -1: said
+  double last_busy_ = 0;          // the last time a job or an unacknowledged message was held
 
   // Jobs whose JobFinished is not acknowledged yet, by its seq: (job id, attempt). Heartbeats
   // still name them, so a coordinator that restarted meanwhile takes them back. I/O thread only.

@@ -1,10 +1,18 @@
 #!/usr/bin/env bash
-# Runs one mcsweep worker per allocated node, each using the CPUs Slurm gives it, against a coordinator
-# that runs elsewhere:  sbatch --nodes=4 deploy/slurm/workers.sbatch tcp://coordinator-host:5555
+# One mcsweep worker per allocated node, against a coordinator that runs elsewhere. Each worker
+# uses the CPUs Slurm gives its node, and leaves once it has had no job for
+# MCSWEEP_EXIT_WHEN_IDLE seconds (default 120), so the allocation ends when the sweeps do:
+#
+#   sbatch --nodes=4 deploy/slurm/workers.sbatch tcp://coordinator-host:5555 [worker options]
+#
+# Worker options (CURVE keys, say) follow the endpoint. `mcsweep` must be on every node's PATH,
+# or MCSWEEP must name it at a path every node has (a shared file system).
 #SBATCH --job-name=mcsweep-workers
 #SBATCH --ntasks-per-node=1
 #SBATCH --exclusive
 #SBATCH --time=04:00:00
 set -euo pipefail
-endpoint=${1:?usage: sbatch workers.sbatch tcp://HOST:PORT}
-srun --kill-on-bad-exit=0 mcsweep worker --connect "$endpoint"
+endpoint=${1:?usage: sbatch workers.sbatch tcp://HOST:PORT [worker options]}
+shift
+srun --kill-on-bad-exit=0 "${MCSWEEP:-mcsweep}" worker --connect "$endpoint" \
+  --exit-when-idle "${MCSWEEP_EXIT_WHEN_IDLE:-120}" "$@"

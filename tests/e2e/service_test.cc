@@ -318,6 +318,24 @@ TEST_F(ServiceTest, TheWorkerSaysWhatItConnectsToAndWhenItIsRegistered) {
   EXPECT_TRUE(worker->running()) << "the worker waits for the coordinator to come back";
 }
 
+// A batch job of workers (Slurm's) ends when the work does: --exit-when-idle.
+TEST_F(ServiceTest, AWorkerToldToExitWhenIdleLeavesOnceTheSweepIsDone) {
+  const std::string db = (dir_.path() / "results.db").string();
+  auto coordinator = StartCoordinator(db, {"--heartbeat-ms", "200"});
+  ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
+  const std::string spec = WriteFile(dir_, "grid.yaml", kSmallGrid);
+  ASSERT_EQ(RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  auto worker = StartWorker("w", {"--heartbeat-ms", "200", "--exit-when-idle", "1"});
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 60s)) << coordinator->err();
+  EXPECT_EQ(worker->Wait(20s), 0) << worker->err();
+  EXPECT_NE(worker->err().find("(--exit-when-idle): leaving"), std::string::npos) << worker->err();
+  ExpectJobsEqualTrain(db, 1, 6, 150);
+  // With no coordinator at all it leaves too, rather than hold a node until its time limit.
+  const auto alone = RunMcsweep({"worker", "--connect", "tcp://127.0.0.1:9", "--exit-when-idle",
+                                 "0.5"});
+  EXPECT_EQ(alone.exit_code, 0) << alone.err;
+}
+
 // The database deleted under a running coordinator: everything written after would vanish with
 // it, so the coordinator says so and stops with exit 1.
 TEST_F(ServiceTest, CoordinatorStopsWhenItsDatabaseIsDeleted) {
