@@ -21,6 +21,7 @@ packages=(
   chromium                      # renders the HTML report in its test
   chromium-driver               # drives chromium in the dashboard's browser test
   iproute2                      # network namespaces in the tests
+  slurm-wlm munge               # a one-node Slurm cluster in the tests (workers.sbatch)
 )
 
 sudo=""

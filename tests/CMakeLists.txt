@@ -63,6 +63,7 @@ if(MCSWEEP_BUILD_TESTS)
     e2e/curve_test.cc
     e2e/fault_test.cc
     e2e/netns_test.cc
+    e2e/slurm_test.cc
     e2e/report_test.cc
     e2e/scheduler_test.cc
     e2e/service_test.cc

@@ -4,7 +4,11 @@
 #ifndef MCSWEEP_TESTS_E2E_E2E_UTIL_H_
 #define MCSWEEP_TESTS_E2E_E2E_UTIL_H_
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <memory>
@@ -92,6 +96,22 @@ inline void ExpectJobsEqualTrain(const std::string& db, int64_t sweep, size_t ex
     ASSERT_EQ(train.exit_code, 0) << train.err;
     EXPECT_EQ(StoredCsv(**store, job.job_id), TrainCsv(train.out)) << "job " << job.job_id;
   }
+}
+
+// A loopback port free when asked (nothing else listens there in the test).
+inline int FreeLoopbackPort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof addr;
+  if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
+      getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) != 0) {
+    close(fd);
+    return 0;
+  }
+  close(fd);
+  return ntohs(addr.sin_port);
 }
 
 // Polls the database until the sweep has nothing queued, running or paused.

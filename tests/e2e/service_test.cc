@@ -29,6 +29,7 @@ using ServiceTest = test::E2eTest;
 using test::ExpectJobsEqualTrain;
 using test::kSmallGrid;
 using test::WriteFile;
+using test::FreeLoopbackPort;
 
 TEST_F(ServiceTest, CoordinatorAndTwoWorkerProcessesRunAGridExactlyOnceEqualToTrain) {
   const std::string db = (dir_.path() / "results.db").string();
@@ -260,22 +261,6 @@ TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
   const auto unknown = RunMcsweep({"cancel", "777", "--coordinator", endpoint_});
   EXPECT_EQ(unknown.exit_code, 2);
   EXPECT_NE(unknown.err.find("no sweep 777"), std::string::npos) << unknown.err;
-}
-
-// A loopback port free when asked (nothing else listens there in the test).
-int FreeLoopbackPort() {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof addr;
-  if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
-      getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) != 0) {
-    close(fd);
-    return 0;
-  }
-  close(fd);
-  return ntohs(addr.sin_port);
 }
 
 // Waits until the process's stderr holds `text`.
