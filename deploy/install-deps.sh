@@ -22,6 +22,7 @@ packages=(
   chromium-driver               # drives chromium in the dashboard's browser test
   iproute2                      # network namespaces in the tests
   slurm-wlm munge               # a one-node Slurm cluster in the tests (workers.sbatch)
+  systemd                       # systemd-analyze checks the units in deploy/systemd/
 )
 
 sudo=""

@@ -73,6 +73,11 @@ if(MCSWEEP_BUILD_TESTS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/python_client_test.sh
       $<TARGET_FILE:mcsweep> ${PROJECT_SOURCE_DIR})
   set_tests_properties(PythonClientTest.SubmitsAndQueriesOverTheWireProtocol PROPERTIES TIMEOUT 120)
+  add_test(NAME SystemdUnitsTest.VerifyCleanAndExposureAtMostFive
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/systemd_units_test.sh
+      $<TARGET_FILE:mcsweep> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(SystemdUnitsTest.VerifyCleanAndExposureAtMostFive PROPERTIES
+    TIMEOUT 120 SKIP_RETURN_CODE 77)
   add_test(NAME DashboardBrowserTest.ChromiumWatchesALiveSweep
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard_browser_test.py
       $<TARGET_FILE:mcsweep>)
