@@ -23,6 +23,7 @@ packages=(
   iproute2                      # network namespaces in the tests
   slurm-wlm munge               # a one-node Slurm cluster in the tests (workers.sbatch)
   systemd                       # systemd-analyze checks the units in deploy/systemd/
+  podman runc mmdebstrap uidmap # the container image from Debian packages, and its test
 )
 
 sudo=""

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Builds the mcsweep container image from Debian packages alone, with no image registry:
+#   1. two root file systems made with mmdebstrap and imported with `podman import`:
+#      localhost/mcsweep-build-base (variant essential, plus the build dependencies) and
+#      localhost/mcsweep-runtime-base (variant extract: the runtime libraries only);
+#   2. deploy/container/Containerfile: a build stage FROM the first, a runtime stage FROM the
+#      second with the binary.
+# Base images already there are kept (delete them with `podman rmi` to make them again).
+#
+# usage: deploy/container/build.sh [IMAGE]     (default localhost/mcsweep:latest)
+set -euo pipefail
+image=${1:-localhost/mcsweep:latest}
+root=$(cd "$(dirname "$0")/../.." && pwd)
+here=$root/deploy/container
+export CONTAINERS_CONF=${CONTAINERS_CONF:-$here/containers.conf}
+suite=bookworm
+mirror=${MCSWEEP_DEBIAN_MIRROR:-http://deb.debian.org/debian}
+
+build_packages=(
+  cmake ninja-build g++ pkg-config
+  libzmq3-dev cppzmq-dev protobuf-compiler libprotobuf-dev libeigen3-dev libspdlog-dev
+  libfmt-dev libsqlite3-dev libyaml-cpp-dev libcli11-dev libcpp-httplib-dev nlohmann-json3-dev
+)
+# What the binary links (ldd), by package; their dependencies come with them.
+runtime_packages=(
+  libc6 libstdc++6 libgcc-s1 libzmq5 libprotobuf32 libspdlog1.10 libfmt9 libsqlite3-0
+  libyaml-cpp0.7 libcpp-httplib0.11 libssl3 libbrotli1 zlib1g ca-certificates
+)
+
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+join() { local IFS=,; echo "$*"; }
+
+if ! podman image exists localhost/mcsweep-build-base; then
+  mmdebstrap --variant=essential --include="$(join "${build_packages[@]}")" \
+    "$suite" "$work/build.tar" "$mirror"
+  podman import "$work/build.tar" localhost/mcsweep-build-base
+fi
+if ! podman image exists localhost/mcsweep-runtime-base; then
+  mmdebstrap --variant=extract --include="$(join "${runtime_packages[@]}")" \
+    "$suite" "$work/runtime.tar" "$mirror"
+  podman import "$work/runtime.tar" localhost/mcsweep-runtime-base
+fi
+# The dashboard's chart library is fetched from npm (pinned) into third_party/ before a build.
+[ -d "$root/third_party" ] || bash "$root/deploy/fetch-web-deps.sh"
+podman build -f "$here/Containerfile" -t "$image" "$root"
+podman image ls --format '{{.Repository}}:{{.Tag}} {{.Size}}' | grep mcsweep

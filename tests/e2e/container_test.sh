@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# The container path end to end: the image built from Debian packages alone
+# (deploy/container/build.sh), a coordinator and two workers in containers on a podman network
+# of their own, a sweep submitted from a container, and the database checked from the host: every
+# job done, both workers used, every episode equal to the same sweep run embedded on the host.
+# .ci/run calls it after the test suite (the image build takes minutes). Exit 77 (skipped)
+# without podman or mmdebstrap.
+#
+# usage: container_test.sh path/to/mcsweep SOURCE_DIR
+set -euo pipefail
+bin=$(readlink -f "$1")
+src=$(cd "$2" && pwd)
+for tool in podman mmdebstrap; do
+  command -v "$tool" > /dev/null || { echo "SKIP: $tool is not installed"; exit 77; }
+done
+export CONTAINERS_CONF=$src/deploy/container/containers.conf
+image=localhost/mcsweep:latest
+started=$(date +%s)
+bash "$src/deploy/container/build.sh" "$image" > /tmp/mcsweep-container-build.log 2>&1 || {
+  tail -40 /tmp/mcsweep-container-build.log; exit 1; }
+echo "image built in $(( $(date +%s) - started )) s:"
+podman image ls --format '{{.Repository}}:{{.Tag}} {{.Size}}' | grep mcsweep
+
+tag=mcsweep-test-$$
+data=$(mktemp -d)
+chmod 0777 "$data"  # the image's user (65534) writes the database here
+cleanup() {
+  podman rm -f "$tag-c" "$tag-w1" "$tag-w2" > /dev/null 2>&1 || true
+  podman network rm -f "$tag" > /dev/null 2>&1 || true
+  rm -rf "$data"
+}
+trap cleanup EXIT
+podman network create "$tag" > /dev/null
+podman run -d --name "$tag-c" --network "$tag" -v "$data:/data" "$image" \
+  coordinator --db /data/results.db --bind tcp://0.0.0.0:5555 --insecure --heartbeat-ms 200 > /dev/null
+address=$(podman inspect -f "{{(index .NetworkSettings.Networks \"$tag\").IPAddress}}" "$tag-c")
+[ -n "$address" ] || { echo "no address for the coordinator"; exit 1; }
+endpoint=tcp://$address:5555
+for w in w1 w2; do
+  podman run -d --name "$tag-$w" --network "$tag" "$image" \
+    worker --connect "$endpoint" --threads 1 --name "$w" --heartbeat-ms 200 > /dev/null
+done
+cat > "$data/grid.yaml" <<'YAML'
+name: containers
+algorithm: qlearning
+episodes: 300
+seeds: [1, 2]
+parameters:
+  alpha: [0.25, 0.5, 1.0]
+  gamma: 0.9
+YAML
+id=$(podman run --rm --network "$tag" -v "$data:/data" "$image" \
+  submit /data/grid.yaml --coordinator "$endpoint")
+[ "$id" = "1" ] || { echo "submit printed '$id'"; podman logs "$tag-c"; exit 1; }
+
+finished=""
+for _ in $(seq 1 600); do
+  line=$("$bin" status 1 --db "$data/results.db" 2>/dev/null | sed -n 2p || true)
+  if printf '%s\n' "$line" | grep -q "1800/1800"; then finished=yes; break; fi
+  sleep 0.1
+done
+[ -n "$finished" ] || { echo "the sweep did not finish: $line"; podman logs "$tag-c"; exit 1; }
+
+# Every job done, by both workers.
+"$bin" results 1 --db "$data/results.db" --format csv > "$data/results.csv"
+done_jobs=$(awk -F, 'NR > 1 && $0 ~ /,done,/' "$data/results.csv" | wc -l)
+[ "$done_jobs" -eq 6 ] || { echo "$done_jobs of 6 jobs done"; cat "$data/results.csv"; exit 1; }
+for w in w1 w2; do
+  podman logs "$tag-$w" 2>&1 | grep -q "done after 300 episodes" || {
+    echo "worker $w ran no job"; podman logs "$tag-$w"; exit 1; }
+done
+# Every episode as the same sweep run embedded on the host gives (wall times aside).
+"$bin" run "$data/grid.yaml" --db "$data/host.db" > /dev/null 2>&1
+strip() { "$bin" export 1 --db "$1" | awk -F, -v OFS=, '{ $19 = ""; print }'; }
+if ! diff <(strip "$data/results.db") <(strip "$data/host.db") > "$data/diff.txt"; then
+  echo "the containers' episodes differ from the host's:"; head -20 "$data/diff.txt"; exit 1
+fi
+echo "ok: 6 jobs, 1800 episodes from containers equal to the host's, in $(( $(date +%s) - started )) s"
