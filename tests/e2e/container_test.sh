@@ -3,6 +3,9 @@
 # (deploy/container/build.sh), a coordinator and two workers in containers on a podman network
 # of their own, a sweep submitted from a container, and the database checked from the host: every
 # job done, both workers used, every episode equal to the same sweep run embedded on the host.
+# Then the systemd units: a container booted with systemd (podman run --systemd=always) with
+# both units installed as their comments say; both start, a sweep completes across a
+# `systemctl restart mcsweep-coordinator`, and nothing is lost or doubled.
 # .ci/run calls it after the test suite (the image build takes minutes). Exit 77 (skipped)
 # without podman or mmdebstrap.
 #
@@ -25,7 +28,7 @@ tag=mcsweep-test-$$
 data=$(mktemp -d)
 chmod 0777 "$data"  # the image's user (65534) writes the database here
 cleanup() {
-  podman rm -f "$tag-c" "$tag-w1" "$tag-w2" > /dev/null 2>&1 || true
+  podman rm -f "$tag-c" "$tag-w1" "$tag-w2" "$tag-systemd" > /dev/null 2>&1 || true
   podman network rm -f "$tag" > /dev/null 2>&1 || true
   rm -rf "$data"
 }
@@ -76,3 +79,55 @@ if ! diff <(strip "$data/results.db") <(strip "$data/host.db") > "$data/diff.txt
   echo "the containers' episodes differ from the host's:"; head -20 "$data/diff.txt"; exit 1
 fi
 echo "ok: 6 jobs, 1800 episodes from containers equal to the host's, in $(( $(date +%s) - started )) s"
+
+# --- systemd -------------------------------------------------------------------------------
+if ! podman image exists localhost/mcsweep-systemd-base; then
+  mmdebstrap --variant=essential --include=systemd,systemd-sysv,passwd,libzmq5,libprotobuf32,libspdlog1.10,libfmt9,libsqlite3-0,libyaml-cpp0.7,libcpp-httplib0.11,libssl3,libbrotli1 \
+    bookworm "$data/systemd.tar" http://deb.debian.org/debian > "$data/mmdebstrap.log" 2>&1 || {
+      tail -20 "$data/mmdebstrap.log"; exit 1; }
+  podman import "$data/systemd.tar" localhost/mcsweep-systemd-base > /dev/null
+  rm -f "$data/systemd.tar"
+fi
+podman build -q -f "$src/tests/e2e/systemd_container/Containerfile" -t localhost/mcsweep-systemd:test \
+  "$src" > /dev/null
+podman run -d --name "$tag-systemd" --systemd=always localhost/mcsweep-systemd:test > /dev/null
+in_box() { podman exec "$tag-systemd" "$@"; }
+active=""
+for _ in $(seq 1 100); do
+  if in_box systemctl is-active --quiet mcsweep-coordinator mcsweep-worker@127.0.0.1 2> /dev/null; then
+    active=yes; break
+  fi
+  sleep 0.1
+done
+[ -n "$active" ] || { in_box systemctl status mcsweep-coordinator mcsweep-worker@127.0.0.1 --no-pager || true
+  in_box journalctl --no-pager | tail -30; exit 1; }
+echo "systemd: both units active"
+# Jobs of a second or so (a random policy), so the restart comes mid-sweep.
+in_box sh -c 'printf "name: boxed\nalgorithm: qlearning\nepisodes: 2000\nseeds: [1, 2, 3]\nparameters:\n  policy: random\n  alpha: [0.1, 0.5]\n" > /root/boxed.yaml'
+id=$(in_box mcsweep submit /root/boxed.yaml --coordinator tcp://127.0.0.1:5555 2> /dev/null)
+[ "$id" = "1" ] || { echo "submit in the box printed '$id'"; exit 1; }
+box_db=/var/lib/mcsweep/results.db
+restarted=""
+for _ in $(seq 1 300); do
+  stored=$(in_box mcsweep status 1 --db "$box_db" 2> /dev/null | awk 'NR == 2 { split($11, e, "/"); print e[1] }')
+  if [ "${stored:-0}" -gt 0 ]; then in_box systemctl restart mcsweep-coordinator; restarted=yes; break; fi
+  sleep 0.1
+done
+[ -n "$restarted" ] || { echo "no episode stored before the restart"; exit 1; }
+finished=""
+for _ in $(seq 1 900); do
+  if in_box mcsweep status 1 --db "$box_db" 2> /dev/null | sed -n 2p | grep -q "12000/12000"; then
+    finished=yes; break
+  fi
+  sleep 0.1
+done
+[ -n "$finished" ] || { echo "the sweep did not finish after the restart"; in_box journalctl --no-pager | tail -30; exit 1; }
+in_box mcsweep run /root/boxed.yaml --db /root/embedded.db > /dev/null 2>&1
+box_strip() { in_box mcsweep export 1 --db "$1" | awk -F, -v OFS=, '{ $19 = ""; print }'; }
+if ! diff <(box_strip "$box_db") <(box_strip /root/embedded.db) > "$data/box-diff.txt"; then
+  echo "episodes differ after the restart:"; head -20 "$data/box-diff.txt"; exit 1
+fi
+restarts=$(in_box journalctl -u mcsweep-coordinator --no-pager | grep -c "listening on tcp://127.0.0.1:5555")
+[ "$restarts" -ge 2 ] || { echo "the coordinator did not restart"; exit 1; }
+echo "ok: systemd units active; 6 jobs, 12000 episodes across a coordinator restart, equal to an embedded run"
+
