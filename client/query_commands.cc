@@ -35,10 +35,8 @@ std::string LiveLine(const Source::Progress& p) {
                         p.invalid_claims);
   }
   if (p.pending_transitions > 0) {
-    line += fmt::format(
-        "{} job state change{} waiting for the database (busy or unavailable; retried every "
-        "round)\n",
-        p.pending_transitions, p.pending_transitions == 1 ? "" : "s");
+    line += Plural(p.pending_transitions, "job state change") +
+            " waiting for the database (busy or unavailable; retried every round)\n";
   }
   return line;
 }

@@ -32,11 +32,6 @@ std::string Fixed(double v, int decimals) {
   return std::isfinite(v) ? Plain(v, decimals) : "&mdash;";
 }
 
-// "1 job", "3 jobs".
-std::string Counted(size_t n, const std::string& noun) {
-  return std::to_string(n) + " " + noun + (n == 1 ? "" : "s");
-}
-
 // A parameter's value as labels show it: a number that needs more than six digits short
 // (ShortNumber: 1.47e-4), anything else as the sweep wrote it.
 std::string Display(const std::string& value) {
@@ -199,7 +194,7 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOpti
     const std::string legend = LabelWithout(c, o.facet_key);
     plot.AddLine(c.x, o.steps ? c.steps_mean : c.mean, color, 2.0, 1.0,
                  legend.empty() ? c.label : legend,
-                 c.label + ": mean of " + Counted(c.runs.size(), "run") + ", final score " +
+                 c.label + ": mean of " + Plural(c.runs.size(), "run") + ", final score " +
                      Plain(c.final_score.mean, 1));
   }
   if (o.zoom_from >= 0 && !configs.empty()) {
@@ -388,14 +383,14 @@ std::string Introduction(const ReportData& data, const Layout& layout, int windo
       "<title>mcsweep: " +
       EscapeXml(sweep.name) + "</title>\n<style>\n" + kStyle + "</style></head><body>\n";
   html += "<h1>Sweep " + std::to_string(sweep.sweep_id) + ": " + EscapeXml(sweep.name) + "</h1>\n";
-  html += "<p>" + EscapeXml(sweep.algorithm) + "; " + Counted(data.jobs.size(), "job") + " (" +
+  html += "<p>" + EscapeXml(sweep.algorithm) + "; " + Plural(data.jobs.size(), "job") + " (" +
           std::to_string(sweep.done) + " done, " +
           (sweep.stopped > 0 ? std::to_string(sweep.stopped) + " stopped early by the scheduler, "
                              : std::string()) +
           (sweep.cancelled > 0 ? std::to_string(sweep.cancelled) + " cancelled, " : std::string()) +
           std::to_string(sweep.failed) + " failed, " +
           std::to_string(sweep.queued + sweep.running + sweep.paused) + " unfinished), " +
-          Counted(layout.configs.size(), "configuration") + "; " +
+          Plural(layout.configs.size(), "configuration") + "; " +
           std::to_string(sweep.episodes_stored) + " episodes. Bold lines: the mean over seeds of " +
           "the moving average over " + std::to_string(window) +
           " episodes; shaded: its 95% confidence interval" +
@@ -477,7 +472,7 @@ std::string SummaryRow(const Config& c, const std::vector<std::string>& swept) {
           (std::isnan(c.goal_share) ? "&mdash;" : Fixed(100 * c.goal_share, 0) + "%") +
           "</td><td>" + Fixed(c.first_goal, 0) +
           (c.seeds_without_goal > 0
-               ? " (" + Counted(static_cast<size_t>(c.seeds_without_goal), "seed") + " never)"
+               ? " (" + Plural(c.seeds_without_goal, "seed") + " never)"
                : "") +
           "</td><td>" + Fixed(c.eval, 1) + "</td><td>" + Fixed(c.seconds, 2) +
           " s</td><td class=\"l\">" + EscapeXml(status) + "</td></tr>\n";
@@ -552,12 +547,12 @@ std::string SensitivityPlot(const Layout& layout, const std::string& k,
     const std::string tooltip =
         c.label + ": " + Plain(c.final_score.mean, 1) +
         (c.final_score.n > 1 ? " ± " + Plain(c.final_score.half_width, 1) : "") + " over " +
-        Counted(c.summaries.size(), "seed");
+        Plural(c.summaries.size(), "seed");
     // The interval cut to the scores an episode can have.
-    const double lo = std::clamp(c.final_score.mean - c.final_score.half_width, data.reward_min,
-                                 data.reward_max);
-    const double hi = std::clamp(c.final_score.mean + c.final_score.half_width, data.reward_min,
-                                 data.reward_max);
+    const double lo =
+        std::clamp(c.final_score.mean - c.final_score.half_width, data.reward_min, data.reward_max);
+    const double hi =
+        std::clamp(c.final_score.mean + c.final_score.half_width, data.reward_min, data.reward_max);
     if (by.empty()) {
       plot.AddInterval(x, c.final_score.mean, lo, hi,
                        one_colour_each ? PaletteColor(i) : PaletteColor(0), "", 0, tooltip);
