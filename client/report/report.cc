@@ -197,25 +197,17 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOpti
                  c.label + ": mean of " + Plural(c.runs.size(), "run") + ", final score " +
                      Plain(c.final_score.mean, 1));
   }
-  if (o.zoom_from >= 0 && !configs.empty()) {
-    double last = 0;
-    for (const Config* c : configs) {
-      if (!c->x.empty()) last = std::max(last, c->x.back());
-    }
-    if (last > static_cast<double>(o.zoom_from)) {
-      plot.SetXRange(static_cast<double>(o.zoom_from), last);
-    }
-  }
-  // The axis fits the means once their moving average spans a full window, where the curves
-  // are long enough for that to leave most of them: the first episodes of an untrained agent
-  // (-25,000 at Mountain Car's step limit) would flatten every converged curve into one line.
-  double longest = 0;
+  double longest = 0;  // the last episode of any curve
   for (const Config* c : configs) {
     if (!c->x.empty()) longest = std::max(longest, c->x.back());
   }
+  if (o.zoom_from >= 0 && longest > static_cast<double>(o.zoom_from)) {
+    plot.SetXRange(static_cast<double>(o.zoom_from), longest);
+  }
   // Means that span decades, all of one sign (Mountain Car's -25,000 of an agent that never
   // arrives and -150 of one that does): a log axis of their size, as Sutton and Barto draw
-  // Mountain Car. Else the axis fits the means once their moving average spans a full window.
+  // Mountain Car. Else the axis fits the means once their moving average spans a full window,
+  // where the curves are long enough for that to leave most of them.
   std::vector<double> means;  // of the episodes shown
   for (const Config* c : configs) {
     const std::vector<double>& m = o.steps ? c->steps_mean : c->mean;
@@ -225,11 +217,10 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOpti
   }
   double smallest = 0, largest = 0;
   const bool log_size = SpansDecades(means, o.steps, &smallest, &largest);
-  const bool fit_late =
-      !log_size && !o.steps && o.zoom_from < 0 && longest >= 4.0 * o.window;
-  if (log_size) plot.SetYLogMagnitude();
+  const bool fit_late = !log_size && !o.steps && o.zoom_from < 0 && longest >= 4.0 * o.window;
   if (fit_late) plot.SetYFitFrom(o.window);
   if (log_size) {
+    plot.SetYLogMagnitude();
     plot.SetNote(std::string("Log scale of the ") + (o.steps ? "steps" : "reward's size") +
                  ": the means span " + FormatTick(std::round(o.steps ? smallest : -largest)) +
                  " to " + FormatTick(std::round(o.steps ? largest : -smallest)) + ".");
