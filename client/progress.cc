@@ -80,7 +80,11 @@ int TerminalWidth(int fd) {
   return 80;
 }
 
-std::vector<ProgressField> SweepProgressFields(const SweepCounts& c, double rate) {
+namespace {
+
+// The sweep's fields; with `episodes`, its episode count before the rate (for a line of text,
+// which has no bar to show it).
+std::vector<ProgressField> SweepFields(const SweepCounts& c, double rate, bool episodes) {
   const int64_t jobs =
       c.queued + c.running + c.paused + c.done + c.stopped + c.failed + c.cancelled + c.to_propose;
   std::vector<ProgressField> fields;
@@ -93,6 +97,9 @@ std::vector<ProgressField> SweepProgressFields(const SweepCounts& c, double rate
   }
   if (c.cancelled > 0) fields.push_back({fmt::format("{} cancelled", c.cancelled), 2});
   fields.push_back({fmt::format("{} failed", c.failed), c.failed > 0 ? 1 : 4});
+  if (episodes) {
+    fields.push_back({fmt::format("{}/{} episodes", c.episodes_stored, c.episodes_total), 0});
+  }
   fields.push_back({fmt::format("{} episodes/s", FormatRate(rate)), 2});
   // Only while something is left to run: a finished sweep has no ETA, and a cancelled one's
   // running jobs are stopping, not running to their end.
@@ -105,15 +112,17 @@ std::vector<ProgressField> SweepProgressFields(const SweepCounts& c, double rate
   return fields;
 }
 
+}  // namespace
+
+std::vector<ProgressField> SweepProgressFields(const SweepCounts& c, double rate) {
+  return SweepFields(c, rate, false);
+}
+
 std::string ProgressLine(const SweepCounts& c, double rate) {
-  std::vector<ProgressField> fields = SweepProgressFields(c, rate);
-  const auto rate_field = std::find_if(fields.begin(), fields.end(), [](const ProgressField& f) {
-    return f.text.find("episodes/s") != std::string::npos;
-  });
-  fields.insert(rate_field,
-                {fmt::format("{}/{} episodes", c.episodes_stored, c.episodes_total), 0});
   std::string line;
-  for (const ProgressField& f : fields) line += (line.empty() ? "" : ", ") + f.text;
+  for (const ProgressField& f : SweepFields(c, rate, true)) {
+    line += (line.empty() ? "" : ", ") + f.text;
+  }
   return line;
 }
 
