@@ -184,7 +184,6 @@ void Worker::Handle(const wire::Envelope& e) {
   if (e.has_assignment()) {
     const wire::JobAssignment& a = e.assignment();
     spdlog::info("job {}: started (attempt {})", a.job_id(), a.attempt());
-    idle_since_ = 0;
     auto job = std::make_shared<Job>();
     job->assignment = a;
     job->last_flush = Now();
@@ -287,7 +286,6 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
         }
         it = jobs_.erase(it);
         jobs_finished_.fetch_add(1);
-        if (jobs_.empty()) idle_since_ = now;
       } else {
         ++it;
       }
@@ -306,9 +304,9 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
 }
 
 void Worker::NoteContact(double now) {
-  if (coordinator_seen_ > 0 && !silent_ && idle_since_ > 0 && now - idle_since_ >= 1) {
+  if (coordinator_seen_ > 0 && !silent_ && !idle_said_ && now - last_busy_ >= 1) {
     spdlog::info("waiting for jobs");
-    idle_since_ = -1;  // said; until the next job ends
+    idle_said_ = true;  // until the worker is busy again
   }
   if (coordinator_seen_ == 0) {
     if (now - started_at_ < 5 || now < next_silence_note_) return;
@@ -334,7 +332,6 @@ Status Worker::Run(const std::atomic<bool>& stop) {
   DealerSocket socket(ctx_, options_.name + "#" + std::to_string(Now()), options_.security);
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(options_.endpoint));
   started_at_ = Now();
-  idle_since_ = started_at_;
   last_busy_ = started_at_;
   spdlog::info("worker {}: {}, connecting to {}{}; waiting for the coordinator", options_.name,
                Plural(options_.threads, "trainer thread"), options_.endpoint,
@@ -379,18 +376,19 @@ Status Worker::Run(const std::atomic<bool>& stop) {
       socket.Send(EncodeEnvelope(hb));
     }
     Flush(socket, now, false);
+    bool busy = !unacked_.empty() || !finishing_.empty();
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      busy = busy || !jobs_.empty() || !pending_.empty();
+    }
+    if (busy) {
+      last_busy_ = now;
+      idle_said_ = false;
+    }
     NoteContact(now);
-    if (options_.exit_when_idle > 0) {
-      bool busy = !unacked_.empty() || !finishing_.empty();
-      {
-        std::lock_guard<std::mutex> lock(mu_);
-        busy = busy || !jobs_.empty() || !pending_.empty();
-      }
-      if (busy) last_busy_ = now;
-      if (now - last_busy_ >= options_.exit_when_idle) {
-        spdlog::info("no job for {:.0f} s (--exit-when-idle): leaving", now - last_busy_);
-        break;
-      }
+    if (options_.exit_when_idle > 0 && now - last_busy_ >= options_.exit_when_idle) {
+      spdlog::info("no job for {:.0f} s (--exit-when-idle): leaving", now - last_busy_);
+      break;
     }
   }
   // Stop the trainers, then send what they produced.

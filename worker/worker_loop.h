@@ -114,8 +114,8 @@ class Worker {
   double coordinator_seen_ = 0;  // 0: never: not registered yet
   double next_silence_note_ = 0;
   bool silent_ = false;           // registered, then no heartbeat for a while
-  double idle_since_ = 0;         // no job since then, not said yet; 0: busy; -1: said
   double last_busy_ = 0;          // the last time a job or an unacknowledged message was held
+  bool idle_said_ = false;        // "waiting for jobs" logged since then
 
   // Jobs whose JobFinished is not acknowledged yet, by its seq: (job id, attempt). Heartbeats
   // still name them, so a coordinator that restarted meanwhile takes them back. I/O thread only.
