@@ -169,8 +169,8 @@ std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string
     auto [it, fresh] = index.try_emplace(j.params_json, configs.size());
     if (fresh) configs.push_back({j.params_json, {}, 0, NAN, {}});
     Config& c = configs[it->second];
-    const double score = metric == ScoreMetric::kEval ? j.last_eval : j.final_moving_average;
-    if (j.episodes == 0 || !std::isfinite(score)) continue;
+    const double score = JobScore(j, metric);
+    if (std::isnan(score)) continue;
     c.scores.push_back(score);
     if (std::isnan(c.best) || score > c.best) {
       c.best = score;

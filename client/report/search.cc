@@ -20,6 +20,11 @@ ScoreMetric DefaultScoreMetric(const std::vector<JobResult>& jobs) {
   return any ? ScoreMetric::kEval : ScoreMetric::kReward;
 }
 
+double JobScore(const JobResult& job, ScoreMetric metric) {
+  const double value = metric == ScoreMetric::kEval ? job.last_eval : job.final_moving_average;
+  return job.episodes == 0 || !std::isfinite(value) ? NAN : value;
+}
+
 std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
                                              ScoreMetric metric) {
   std::map<std::string, size_t> index;
@@ -29,8 +34,8 @@ std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
     if (fresh) configs.push_back({j.params_json, j.job_id, 0, 0, false});
     ConfigScore& c = configs[it->second];
     c.first_job = std::min(c.first_job, j.job_id);
-    const double value = metric == ScoreMetric::kEval ? j.last_eval : j.final_moving_average;
-    if (j.episodes == 0 || !std::isfinite(value)) continue;
+    const double value = JobScore(j, metric);
+    if (std::isnan(value)) continue;
     c.score += value;
     ++c.seeds;
     c.stopped = c.stopped || j.status == "stopped";

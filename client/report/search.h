@@ -38,6 +38,9 @@ enum class ScoreMetric { kReward, kEval };
 // reached), else kReward.
 ScoreMetric DefaultScoreMetric(const std::vector<JobResult>& jobs);
 
+// A job's figure under `metric`; NaN when it has none (no episodes yet, or no evaluation).
+double JobScore(const JobResult& job, ScoreMetric metric);
+
 // One per configuration with a score, in the order they were tried.
 std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
                                              ScoreMetric metric = ScoreMetric::kReward);
