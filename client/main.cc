@@ -5,14 +5,17 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <functional>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "client/commands.h"
 #include "common/params.h"
+#include "common/text.h"
 #include "common/transport.h"
 #include "worker/trainer.h"
 
@@ -41,6 +44,16 @@ const CLI::Validator kText(
                                : std::string();
     },
     "");
+// [lo, hi] and a number: CLI::Range alone lets NaN through (every comparison with it is false).
+CLI::Validator FiniteRange(double lo, double hi) {
+  return CLI::Validator(
+             [](std::string& v) {
+               const std::optional<double> d = mcsweep::ParseDouble(v);
+               return d && std::isfinite(*d) ? std::string() : "expected a number, got " + v;
+             },
+             "") &
+         CLI::Range(lo, hi);
+}
 const CLI::Validator kName(
     [](std::string& v) {
       if (v.size() > 100) return std::string("at most 100 characters");
@@ -229,11 +242,11 @@ Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
                   "send a running job's state this often, to resume from if this worker is lost "
                   "(0: never)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 86400.0));
+      ->check(FiniteRange(0.0, 86400.0));
   cmd->add_option("--exit-when-idle", o.exit_when_idle,
                   "leave (exit 0) after this many seconds without a job, everything sent "
                   "acknowledged: a batch job ends when the sweeps do (default: never)")
-      ->check(CLI::Range(0.0, 7.0 * 86400));
+      ->check(FiniteRange(0.0, 7.0 * 86400));
   AddClientKeyOptions(cmd, &o.keys);
   cmd->add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval")
       ->capture_default_str()
@@ -295,10 +308,11 @@ Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
   CLI::App* cmd = app.add_subcommand("results", "one row per job of a sweep");
   cmd->add_option("sweep", o.sweep_id, "sweep id")->required();
   cmd->add_option("--format", o.format, "table, csv or json")->capture_default_str();
-  cmd->add_option("--where", o.where, "keep jobs whose parameter key=value");
+  cmd->add_option("--where", o.where, "keep jobs whose parameter key=value")->check(kText);
   cmd->add_option("--sort", o.sort,
                   "a column (job, seed, status, episodes, final_ma100, best, eval, seconds) or a "
-                  "parameter; KEY:asc or KEY:desc (scores sort best first by default)");
+                  "parameter; KEY:asc or KEY:desc (scores sort best first by default)")
+      ->check(kText);
   cmd->add_option("--top", o.top, "only the first N rows")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--history", o.history,
                 "one row per configuration in the order tried: its score and the best so far");
