@@ -30,12 +30,15 @@ if(MCSWEEP_BUILD_TESTS)
     worker/a2c_test.cc
     worker/checkpoint_test.cc
     worker/dqn_test.cc
+    worker/kernels_lanes16.cc
+    worker/kernels_test.cc
     worker/mlp_test.cc
     worker/mountain_car_test.cc
     worker/qlearning_test.cc
     worker/replay_buffer_test.cc
     worker/trainer_test.cc
     LIBS mcsweep::worker)
+  set_source_files_properties(worker/kernels_lanes16.cc PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
   mcsweep_test(coordinator_test
     coordinator/coordinator_test.cc
     coordinator/job_lifecycle_test.cc

@@ -4,6 +4,10 @@ find_package(spdlog REQUIRED)
 add_library(mcsweep_worker
   a2c.cc
   dqn.cc
+  kernels/avx2.cc
+  kernels/avx512.cc
+  kernels/dispatch.cc
+  kernels/sse2.cc
   mlp.cc
   qlearning.cc
   replay_buffer.cc
@@ -16,3 +20,7 @@ target_link_libraries(mcsweep_worker PUBLIC mcsweep::common Eigen3::Eigen PRIVAT
 # Eigen's fast-math shortcuts (approximate reciprocals and square roots whose last bits differ
 # between CPU vendors) are off, so results replay on any x86-64 machine.
 target_compile_definitions(mcsweep_worker PUBLIC EIGEN_FAST_MATH=0)
+# The kernels' wider builds: each unit's code runs only after dispatch.cc has checked the CPU.
+# No FMA on any of them (it rounds once where a multiply and an add round twice).
+set_source_files_properties(kernels/avx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma;-Wno-psabi")
+set_source_files_properties(kernels/avx512.cc PROPERTIES COMPILE_OPTIONS "-mavx512f;-mno-fma;-Wno-psabi")

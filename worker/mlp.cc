@@ -4,6 +4,8 @@
 #include <cmath>
 #include <mutex>
 
+#include "worker/kernels/kernels.h"
+
 namespace mcsweep {
 namespace {
 
@@ -94,11 +96,65 @@ Eigen::Map<const typename Mlp<T>::Matrix> Mlp<T>::Forward(const Eigen::Ref<const
   for (size_t i = 0; i < layers_.size(); ++i) {
     const Layer& l = layers_[i];
     auto out = Cols(acts_[i + 1], l.out, n);
-    out.noalias() = W(l) * Cols(acts_[i], l.in, n);
-    out.colwise() += Eigen::Map<const Vector>(params_.data() + l.b, l.out);
-    Activate(out, l.act);
+    kernels::GemmArgs<T> g;  // out = W * in + b
+    g.m = l.out;
+    g.n = static_cast<int>(n);
+    g.k = l.in;
+    g.a = params_.data() + l.w;
+    g.lda = l.out;
+    g.b = acts_[i].data();
+    g.b_p = 1;
+    g.b_j = l.in;
+    g.c = out.data();
+    g.ldc = l.out;
+    g.bias = params_.data() + l.b;
+    if (l.act == Activation::kRelu) g.epilogue = kernels::Epilogue::kRelu;
+    kernels::Gemm(g);
+    if (l.act != Activation::kRelu) Activate(out, l.act);
   }
   return Eigen::Map<const Matrix>(acts_.back().data(), outputs(), n);
+}
+
+template <typename T>
+void Mlp<T>::BackThrough(const Layer& l, const Matrix& delta, int k, const T* gate, Activation act,
+                         Matrix* out) {
+  auto prev = Cols(*out, l.in, k);
+  if (k >= kGemmBackwardCols) {
+    // prev = W^T * delta with W^T copied first, so that the vectors run along prev's rows.
+    wt_.resize(l.in, l.out);
+    wt_ = W(l).transpose();
+    kernels::GemmArgs<T> g;
+    g.m = l.in;
+    g.n = k;
+    g.k = l.out;
+    g.a = wt_.data();
+    g.lda = l.in;
+    g.b = delta.data();
+    g.b_p = 1;
+    g.b_j = l.out;
+    g.c = prev.data();
+    g.ldc = l.in;
+    // delta of the layer below: times the derivative of its activation, in the same pass.
+    g.gate = gate;
+    if (gate != nullptr && act == Activation::kRelu) g.epilogue = kernels::Epilogue::kReluGrad;
+    if (gate != nullptr && act == Activation::kElu) g.epilogue = kernels::Epilogue::kEluGrad;
+    kernels::Gemm(g);
+  } else {
+    // A column or three: copying W^T would cost as much as the product; dot products instead.
+    for (int c = 0; c < k; ++c) {
+      kernels::GemvTArgs<T> g;
+      g.m = l.out;
+      g.n = l.in;
+      g.a = params_.data() + l.w;
+      g.lda = l.out;
+      g.x = delta.data() + int64_t{c} * l.out;
+      g.y = prev.data() + int64_t{c} * l.in;
+      kernels::GemvT(g);
+    }
+    if (gate != nullptr) {
+      MultiplyByDerivative(prev, Eigen::Map<const Matrix>(gate, l.in, k), act);
+    }
+  }
 }
 
 template <typename T>
@@ -115,12 +171,42 @@ void Mlp<T>::Backward(const Eigen::Ref<const Matrix>& grad_output) {
     const Layer& l = layers_[i];
     auto delta = Cols(deltas_[i], l.out, k);
     const auto a_in = Cols(acts_[i], l.in, k);
-    Eigen::Map<Matrix>(grads_.data() + l.w, l.out, l.in).noalias() = delta * a_in.transpose();
-    Eigen::Map<Vector>(grads_.data() + l.b, l.out) = delta.rowwise().sum();
+    // dW = delta * a_in^T, each entry summed over the columns in order, vectorised along the
+    // longer of its two sides.
+    kernels::GemmArgs<T> g;
+    g.k = static_cast<int>(k);
+    if (l.in > l.out) {  // dW^T = a_in * delta^T, then into place
+      g.m = l.in;
+      g.n = l.out;
+      g.a = a_in.data();
+      g.lda = l.in;
+      g.b = delta.data();
+      g.b_p = l.out;
+      g.b_j = 1;
+      dwt_.resize(l.in, l.out);
+      g.c = dwt_.data();
+      g.ldc = l.in;
+      kernels::Gemm(g);
+      Eigen::Map<Matrix>(grads_.data() + l.w, l.out, l.in) = dwt_.transpose();
+    } else {
+      g.m = l.out;
+      g.n = l.in;
+      g.a = delta.data();
+      g.lda = l.out;
+      g.b = a_in.data();
+      g.b_p = l.in;
+      g.b_j = 1;
+      g.c = grads_.data() + l.w;
+      g.ldc = l.out;
+      kernels::Gemm(g);
+    }
+    // db = the sum of delta's columns, in order.
+    auto db = Eigen::Map<Vector>(grads_.data() + l.b, l.out);
+    db.setZero();
+    for (Eigen::Index c = 0; c < k; ++c) db += delta.col(c);
     if (i > 0) {
-      auto prev = Cols(deltas_[i - 1], l.in, k);
-      prev.noalias() = W(l).transpose() * delta;
-      MultiplyByDerivative(prev, a_in, layers_[i - 1].act);
+      BackThrough(l, deltas_[i], static_cast<int>(k), a_in.data(), layers_[i - 1].act,
+                  &deltas_[i - 1]);
     }
   }
 }
@@ -128,8 +214,8 @@ void Mlp<T>::Backward(const Eigen::Ref<const Matrix>& grad_output) {
 template <typename T>
 const typename Mlp<T>::Matrix& Mlp<T>::InputGrad() {
   const Layer& first = layers_.front();
-  input_grad_.resize(first.in, backward_cols_);
-  input_grad_.noalias() = W(first).transpose() * Cols(deltas_[0], first.out, backward_cols_);
+  BackThrough(first, deltas_[0], backward_cols_, nullptr, Activation::kIdentity, &input_grad_);
+  input_grad_.conservativeResize(first.in, backward_cols_);
   return input_grad_;
 }
 
@@ -162,14 +248,14 @@ inline void AdamLoop(int64_t n, T* __restrict p, const T* __restrict g, T* __res
 }
 
 template <typename T>
-__attribute__((target("avx2"))) void AdamLoopAvx2(int64_t n, T* p, const T* g, T* m, T* v,
-                                                  T beta1, T beta2, T step, T v_scale, T eps) {
+__attribute__((target("avx2"))) void AdamLoopAvx2(int64_t n, T* p, const T* g, T* m, T* v, T beta1,
+                                                  T beta2, T step, T v_scale, T eps) {
   AdamLoop(n, p, g, m, v, beta1, beta2, step, v_scale, eps);
 }
 
 template <typename T>
-void AdamLoopBaseline(int64_t n, T* p, const T* g, T* m, T* v, T beta1, T beta2, T step,
-                      T v_scale, T eps) {
+void AdamLoopBaseline(int64_t n, T* p, const T* g, T* m, T* v, T beta1, T beta2, T step, T v_scale,
+                      T eps) {
   AdamLoop(n, p, g, m, v, beta1, beta2, step, v_scale, eps);
 }
 
@@ -190,8 +276,8 @@ void AdamKernel(bool avx2, int64_t n, T* p, const T* g, T* m, T* v, T beta1, T b
   }
 }
 
-template void AdamKernel<float>(bool, int64_t, float*, const float*, float*, float*, float,
-                                float, float, float, float);
+template void AdamKernel<float>(bool, int64_t, float*, const float*, float*, float*, float, float,
+                                float, float, float);
 template void AdamKernel<double>(bool, int64_t, double*, const double*, double*, double*, double,
                                  double, double, double, double);
 

@@ -2,10 +2,10 @@
 // and the fixed Eigen set-up that keeps its numbers the same on every machine.
 //
 // A batch is a matrix with one sample per column (features x batch), so every layer is one GEMM:
-// Z = W * A + b. All parameters live in one flat vector (each layer's W column-major, then its b),
-// as do their gradients, so the optimiser and the gradient checks see one array. Forward() keeps
-// the activations that Backward() needs; buffers are sized once per batch size and reused, so a
-// training step allocates nothing.
+// Z = W * A + b, computed by worker/kernels in an order that no CPU changes. All parameters live in
+// one flat vector (each layer's W column-major, then its b), as do their gradients, so the
+// optimiser and the gradient checks see one array. Forward() keeps the activations that Backward()
+// needs; buffers are sized once per batch size and reused, so a training step allocates nothing.
 //
 // An Mlp is used by one thread at a time. The float instantiation is what trainers use; double is
 // there for the gradient checks.
@@ -23,9 +23,13 @@ namespace mcsweep {
 
 enum class Activation { kIdentity, kRelu, kElu };
 
-// Pins Eigen's GEMM blocking to fixed cache sizes instead of the ones it reads off the CPU: the
-// blocking decides the order of the sums, and so the last bits of every product. Idempotent;
-// trainers call it before their first product.
+// From this many columns on, a backward pass sums W^T * delta like every other product (in
+// order); below it, in kernels::GemvT's sixteen interleaved sums.
+inline constexpr int kGemmBackwardCols = 4;
+
+// Pins Eigen's GEMM blocking to fixed cache sizes instead of the ones it reads off the CPU, for
+// any Eigen product left (the networks' own go through worker/kernels): the blocking decides the
+// order of the sums, and so the last bits of every product. Idempotent.
 void PinEigenBlocking();
 
 template <typename T>
@@ -74,6 +78,12 @@ class Mlp {
     return Eigen::Map<const Matrix>(params_.data() + l.w, l.out, l.in);
   }
 
+  // out (l.in x k) = W(l)^T * delta (l.out x k): Gemm from k columns on, GemvT below (the
+  // shape, never the CPU, picks the order of the sums); then, with a `gate` (the activation
+  // `act` gave the layer's input, l.in x k), times the activation's derivative.
+  void BackThrough(const Layer& l, const Matrix& delta, int k, const T* gate, Activation act,
+                   Matrix* out);
+
   std::vector<int> sizes_;
   std::vector<Layer> layers_;
   Vector params_;
@@ -81,6 +91,8 @@ class Mlp {
   std::vector<Matrix> acts_;    // acts_[0] = input, acts_[l + 1] = output of layer l
   std::vector<Matrix> deltas_;  // d(loss)/d(pre-activation) per layer
   Matrix input_grad_;
+  Matrix wt_;   // W^T of the layer BackThrough is at
+  Matrix dwt_;  // dW^T of a layer with more inputs than outputs
   int backward_cols_ = 0;
 };
 

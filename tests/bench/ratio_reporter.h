@@ -9,14 +9,16 @@
 #include <cstdio>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace mcsweep::bench {
 
 struct Ratio {
   std::string label;
-  std::string numerator;    // benchmark name
-  std::string denominator;  // benchmark name
+  std::string numerator;                     // benchmark name
+  std::string denominator;                   // benchmark name
+  std::string counter = "items_per_second";  // or another rate both report, such as "FLOP/s"
 };
 
 class RatioReporter : public benchmark::ConsoleReporter {
@@ -25,26 +27,29 @@ class RatioReporter : public benchmark::ConsoleReporter {
 
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& run : runs) {
-      const auto it = run.counters.find("items_per_second");
-      if (it != run.counters.end()) rates_[run.benchmark_name()] = it->second.value;
+      for (const auto& [name, counter] : run.counters) {
+        rates_[{run.benchmark_name(), name}] = counter.value;
+      }
     }
     ConsoleReporter::ReportRuns(runs);
   }
 
   void Finalize() override {
     ConsoleReporter::Finalize();
-    std::printf("\nRatios (items/s of the first over the second, same run):\n");
+    std::printf("\nRatios (the first's rate over the second's, same run):\n");
     for (const Ratio& r : ratios_) {
-      const auto n = rates_.find(r.numerator), d = rates_.find(r.denominator);
+      const auto n = rates_.find({r.numerator, r.counter});
+      const auto d = rates_.find({r.denominator, r.counter});
       if (n == rates_.end() || d == rates_.end() || d->second == 0) continue;
-      std::printf("  %-48s %.3f  (%.4g / %.4g items/s)\n", r.label.c_str(), n->second / d->second,
-                  n->second, d->second);
+      const char* unit = r.counter == "items_per_second" ? "items/s" : r.counter.c_str();
+      std::printf("  %-56s %.3f  (%.4g / %.4g %s)\n", r.label.c_str(), n->second / d->second,
+                  n->second, d->second, unit);
     }
   }
 
  private:
   std::vector<Ratio> ratios_;
-  std::map<std::string, double> rates_;
+  std::map<std::pair<std::string, std::string>, double> rates_;  // (benchmark, counter)
 };
 
 // The body of every benchmark binary's main(): runs the benchmarks the command line selects and

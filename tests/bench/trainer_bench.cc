@@ -1,15 +1,18 @@
-// DQN and A2C training steps beside the FLOP limit of the same shapes, measured in one run: the
-// limit is the set of Eigen matrix products one step performs (forward, targets, backward), timed
-// alone on preallocated matrices. Their ratio is the share of the step spent in useful products;
-// the rest is sampling, activations, the loss, Adam and the environment.
+// DQN and A2C training steps beside the FLOP limits of the same shapes, measured in one run: the
+// matrix products one step performs (forward, targets, backward) timed alone on preallocated
+// matrices through worker/kernels on each instruction set, and the multiply-add peak of each.
+// The step over its products is the share spent in useful products; the rest is sampling,
+// activations, the loss, Adam and the environment.
 #include <benchmark/benchmark.h>
 
+#include <string>
 #include <vector>
 
 #include "common/rng.h"
 #include "tests/bench/ratio_reporter.h"
 #include "worker/a2c.h"
 #include "worker/dqn.h"
+#include "worker/kernels/kernels.h"
 #include "worker/mlp.h"
 #include "worker/trainer.h"
 
@@ -17,51 +20,80 @@ namespace mcsweep {
 namespace {
 
 using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic>;
+using kernels::Isa;
 
 Matrix Random(int rows, int cols) { return Matrix::Random(rows, cols); }
 
-// One product dst = lhs * rhs (or a transposed operand), with its FLOP count.
+// One product of a training step as the network computes it (worker/mlp.cc): its operands in
+// their layout, preallocated, and its FLOP count.
 struct Product {
-  Matrix lhs, rhs, dst;
-  bool lhs_t, rhs_t;
-  double flops;
+  Matrix a, b, c, bias;
+  bool gemv_t = false;  // W^T * delta over one column: kernels::GemvT
+  int m = 0, n = 0, k = 0;
+  double flops = 0;
 };
 
-Product Gemm(int m, int k, int n, bool lhs_t = false, bool rhs_t = false) {
-  Product p{lhs_t ? Random(k, m) : Random(m, k),
-            rhs_t ? Random(n, k) : Random(k, n),
-            Matrix(m, n),
-            lhs_t,
-            rhs_t,
-            2.0 * m * k * n};
+// out (m x n) = A (m x k) * B (k x n) [+ bias], A read along its columns.
+Product Gemm(int m, int n, int k, bool bias = false) {
+  Product p;
+  p.a = Random(m, k);
+  p.b = Random(k, n);
+  p.c = Matrix(m, n);
+  if (bias) p.bias = Random(m, 1);
+  p.m = m, p.n = n, p.k = k;
+  p.flops = 2.0 * m * n * k;
   return p;
 }
 
-void RunProducts(std::vector<Product>& products) {
+// y (n) = W^T x with W (m x n): the backward product of a one-column batch.
+Product GemvT(int m, int n) {
+  Product p;
+  p.a = Random(m, n);
+  p.b = Random(m, 1);
+  p.c = Matrix(n, 1);
+  p.gemv_t = true;
+  p.m = m, p.n = n;
+  p.flops = 2.0 * m * n;
+  return p;
+}
+
+void RunProducts(std::vector<Product>& products, Isa isa) {
   for (Product& p : products) {
-    if (p.lhs_t) {
-      p.dst.noalias() = p.lhs.transpose() * p.rhs;
-    } else if (p.rhs_t) {
-      p.dst.noalias() = p.lhs * p.rhs.transpose();
+    if (p.gemv_t) {
+      kernels::GemvTArgs<float> g;
+      g.m = p.m, g.n = p.n, g.a = p.a.data(), g.lda = p.m, g.x = p.b.data(), g.y = p.c.data();
+      kernels::GemvT(g, isa);
     } else {
-      p.dst.noalias() = p.lhs * p.rhs;
+      kernels::GemmArgs<float> g;
+      g.m = p.m, g.n = p.n, g.k = p.k, g.a = p.a.data(), g.lda = p.m;
+      g.b = p.b.data(), g.b_p = 1, g.b_j = p.k, g.c = p.c.data(), g.ldc = p.m;
+      g.bias = p.bias.size() > 0 ? p.bias.data() : nullptr;
+      kernels::Gemm(g, isa);
     }
-    benchmark::DoNotOptimize(p.dst.data());
+    benchmark::DoNotOptimize(p.c.data());
   }
 }
 
-// The products of one training step of an MLP `sizes`: a forward pass over `forward_cols`
-// columns, and the backward pass over the first `backward_cols` (weight gradients and the
-// gradients flowing into every layer but the first).
+// The products of one training step of an MLP `sizes`, oriented as Mlp orients them: the
+// forward pass over `forward_cols` columns (W * A + b), then backward over `backward_cols`: each
+// weight gradient along its longer side, and the gradient into every layer but the first (W^T
+// copied and multiplied from 4 columns on, GemvT below).
 std::vector<Product> StepProducts(const std::vector<int>& sizes, int forward_cols,
                                   int backward_cols) {
   std::vector<Product> products;
   for (size_t l = 0; l + 1 < sizes.size(); ++l) {
-    products.push_back(Gemm(sizes[l + 1], sizes[l], forward_cols));
+    products.push_back(Gemm(sizes[l + 1], forward_cols, sizes[l], /*bias=*/true));
   }
   for (size_t l = sizes.size() - 1; l >= 1; --l) {
-    products.push_back(Gemm(sizes[l], backward_cols, sizes[l - 1], false, true));       // dW
-    if (l >= 2) products.push_back(Gemm(sizes[l - 1], sizes[l], backward_cols, true));  // W^T d
+    const int out = sizes[l], in = sizes[l - 1];
+    products.push_back(in > out ? Gemm(in, out, backward_cols) : Gemm(out, in, backward_cols));
+    if (l >= 2) {
+      if (backward_cols >= kGemmBackwardCols) {
+        products.push_back(Gemm(in, backward_cols, out));
+      } else {
+        for (int c = 0; c < backward_cols; ++c) products.push_back(GemvT(out, in));
+      }
+    }
   }
   return products;
 }
@@ -77,6 +109,32 @@ void SetRates(benchmark::State& state, double flops_per_item) {
   state.counters["FLOP/s"] =
       benchmark::Counter(flops_per_item * state.iterations(), benchmark::Counter::kIsRate);
 }
+
+// The step's products alone on one instruction set (skipped where the CPU lacks it).
+void ProductsOn(benchmark::State& state, std::vector<Product> products, Isa isa) {
+  if (!kernels::CpuSupports(isa)) {
+    state.SkipWithError("this CPU lacks the instruction set");
+    return;
+  }
+  for (auto _ : state) RunProducts(products, isa);
+  SetRates(state, Flops(products));
+}
+
+// The FLOP limit of an instruction set: independent vector multiply-and-adds, nothing else.
+void BM_MulAddPeak(benchmark::State& state) {
+  const Isa isa = static_cast<Isa>(state.range(0));
+  if (!kernels::CpuSupports(isa)) {
+    state.SkipWithError("this CPU lacks the instruction set");
+    return;
+  }
+  constexpr long kRounds = 100000;
+  for (auto _ : state) benchmark::DoNotOptimize(kernels::MulAddPeak(isa, kRounds, 0.5f, 1.0f));
+  state.SetItemsProcessed(state.iterations());
+  state.counters["FLOP/s"] = benchmark::Counter(
+      2.0 * 12 * kernels::Lanes(isa) * kRounds * state.iterations(), benchmark::Counter::kIsRate);
+  state.SetLabel(std::string(kernels::IsaName(isa)));
+}
+BENCHMARK(BM_MulAddPeak)->Arg(int(Isa::kSse2))->Arg(int(Isa::kAvx2))->Arg(int(Isa::kAvx512));
 
 // DQN, the paper's shapes: s and s' through 2-24-48-3 as one 240-column batch, backward on 120.
 const std::vector<int> kDqnSizes = {2, 24, 48, 3};
@@ -95,13 +153,11 @@ void BM_DqnTrainStep(benchmark::State& state) {
 }
 BENCHMARK(BM_DqnTrainStep);
 
-void BM_DqnProductsLimit(benchmark::State& state) {
-  PinEigenBlocking();
-  std::vector<Product> products = StepProducts(kDqnSizes, 240, 120);
-  for (auto _ : state) RunProducts(products);
-  SetRates(state, Flops(products));
+// Its products alone, on every instruction set: /0 SSE2, /1 AVX2, /2 AVX-512.
+void BM_DqnProducts(benchmark::State& state) {
+  ProductsOn(state, StepProducts(kDqnSizes, 240, 120), static_cast<Isa>(state.range(0)));
 }
-BENCHMARK(BM_DqnProductsLimit);
+BENCHMARK(BM_DqnProducts)->Arg(int(Isa::kSse2))->Arg(int(Isa::kAvx2))->Arg(int(Isa::kAvx512));
 
 // A2C, the paper's shapes: the critic 2-400-400-1 over (s, s') and backward on s; the actor
 // 2-40-40-2 over s and backward on it. One environment step included.
@@ -123,13 +179,10 @@ void BM_A2cTrainStep(benchmark::State& state) {
 }
 BENCHMARK(BM_A2cTrainStep);
 
-void BM_A2cProductsLimit(benchmark::State& state) {
-  PinEigenBlocking();
-  std::vector<Product> products = A2cProducts();
-  for (auto _ : state) RunProducts(products);
-  SetRates(state, Flops(products));
+void BM_A2cProducts(benchmark::State& state) {
+  ProductsOn(state, A2cProducts(), static_cast<Isa>(state.range(0)));
 }
-BENCHMARK(BM_A2cProductsLimit);
+BENCHMARK(BM_A2cProducts)->Arg(int(Isa::kSse2))->Arg(int(Isa::kAvx2))->Arg(int(Isa::kAvx512));
 
 // Adam alone over the critic's parameters: the part of an A2C step no product accounts for.
 void BM_AdamCriticParams(benchmark::State& state) {
@@ -144,14 +197,11 @@ void BM_AdamCriticParams(benchmark::State& state) {
 }
 BENCHMARK(BM_AdamCriticParams);
 
-// For scale: a large square product, near this core's peak for Eigen's baseline-SSE2 kernels.
-void BM_GemmPeak256(benchmark::State& state) {
-  PinEigenBlocking();
-  std::vector<Product> products = {Gemm(256, 256, 256)};
-  for (auto _ : state) RunProducts(products);
-  SetRates(state, Flops(products));
+// For scale: a large square product on the widest instruction set.
+void BM_Gemm256(benchmark::State& state) {
+  ProductsOn(state, {Gemm(256, 256, 256)}, kernels::BestIsa());
 }
-BENCHMARK(BM_GemmPeak256);
+BENCHMARK(BM_Gemm256);
 
 // A checkpoint of each trainer in its largest state: DQN and A2C after enough episodes to fill
 // their replay memory (DQN's 20,000 transitions), Q-learning's table. What a worker pays every
@@ -184,13 +234,26 @@ BENCHMARK(BM_QLearningSaveCheckpoint)->Unit(benchmark::kMillisecond);
 }  // namespace mcsweep
 
 int main(int argc, char** argv) {
+  using mcsweep::kernels::Isa;
+  const Isa best = mcsweep::kernels::BestIsa();
+  const std::string on = "/" + std::to_string(static_cast<int>(best));
+  const std::string sse2 = "/" + std::to_string(static_cast<int>(Isa::kSse2));
+  const std::string name(mcsweep::kernels::IsaName(best));
   return mcsweep::bench::RunBenchmarksWithRatios(
       argc, argv,
       {
-          {"DQN train step / its products alone (FLOP limit)", "BM_DqnTrainStep",
-           "BM_DqnProductsLimit"},
-          {"A2C train step / its products alone (FLOP limit)", "BM_A2cTrainStep",
-           "BM_A2cProductsLimit"},
+          {"DQN train step / its products alone on " + name, "BM_DqnTrainStep",
+           "BM_DqnProducts" + on},
+          {"DQN train step / " + name + " multiply-add peak (FLOP/s)", "BM_DqnTrainStep",
+           "BM_MulAddPeak" + on, "FLOP/s"},
+          {"DQN products on " + name + " / on sse2", "BM_DqnProducts" + on,
+           "BM_DqnProducts" + sse2},
+          {"A2C train step / its products alone on " + name, "BM_A2cTrainStep",
+           "BM_A2cProducts" + on},
+          {"A2C products on " + name + " / on sse2", "BM_A2cProducts" + on,
+           "BM_A2cProducts" + sse2},
+          {name + " multiply-add peak / sse2 (FLOP/s)", "BM_MulAddPeak" + on,
+           "BM_MulAddPeak" + sse2, "FLOP/s"},
           {"DQN train steps in the time of one checkpoint", "BM_DqnTrainStep",
            "BM_DqnSaveCheckpoint"},
           {"A2C train steps in the time of one checkpoint", "BM_A2cTrainStep",

@@ -207,13 +207,18 @@ TEST(A2cTest, GoodSettingLearnsToReachTheGoalInAShortRun) {
 }
 
 TEST(A2cTest, WithoutExplorationBonusItSettlesOnDoingNothing) {
+  // The paper's finding, over seeds: a single seed can still stumble onto the goal early.
   A2cConfig c;
   c.scale_inputs = true;
-  A2c a2c(c, 6);
-  EpisodeResult r;
-  for (int e = 0; e < 12; ++e) r = a2c.TrainEpisode();
-  EXPECT_FALSE(r.reached_goal);
-  EXPECT_GT(r.total_reward, -1.0);  // almost no energy spent: the car barely moves
+  int settled = 0;
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    A2c a2c(c, seed);
+    EpisodeResult r;
+    for (int e = 0; e < 12; ++e) r = a2c.TrainEpisode();
+    // Almost no energy spent: the car barely moves.
+    if (!r.reached_goal && r.total_reward > -1.0) ++settled;
+  }
+  EXPECT_GE(settled, 4);
 }
 
 }  // namespace
