@@ -129,8 +129,7 @@ StepResult A2c::TrainStep() {
   const double advantage = target - v(0, 0);
 
   critic_grad_(0, 0) = static_cast<float>(-2.0 * advantage);  // d/dV of (target - V)^2
-  critic_.Backward(critic_grad_);
-  critic_adam_.Step(critic_.params(), critic_.grads());
+  critic_.BackwardAdam(critic_grad_, critic_adam_);
 
   double d_mean, d_raw_std;
   GaussianHead::LossGrad(action, mean, raw_std, advantage, config_.entropy, &d_mean, &d_raw_std);
@@ -139,8 +138,7 @@ StepResult A2c::TrainStep() {
   }
   actor_grad_(0, 0) = static_cast<float>(d_mean);
   actor_grad_(1, 0) = static_cast<float>(d_raw_std);
-  actor_.Backward(actor_grad_);
-  actor_adam_.Step(actor_.params(), actor_.grads());
+  actor_.BackwardAdam(actor_grad_, actor_adam_);
   return step;
 }
 
@@ -186,8 +184,7 @@ Status A2c::RestoreCheckpoint(std::string_view checkpoint) {
   auto r = CheckpointReader::Open(checkpoint, "a2c");
   if (!r.ok()) return r.status();
   const bool ok = rng_.Load(*r) && eval_rng_.Load(*r) && actor_.Load(*r) && critic_.Load(*r) &&
-                  actor_adam_.Load(*r) && critic_adam_.Load(*r) && r->Get(&episode_) &&
-                  r->AtEnd();
+                  actor_adam_.Load(*r) && critic_adam_.Load(*r) && r->Get(&episode_) && r->AtEnd();
   if (!ok) return Status::InvalidArgument("checkpoint: not of an A2C run with these parameters");
   return Status::Ok();
 }
@@ -208,11 +205,11 @@ TrainerInfo A2cTrainerInfo() {
     const int64_t actor = DenseParameters(sizes(p.IntList("actor_hidden"), 2));
     const int64_t critic = DenseParameters(sizes(p.IntList("critic_hidden"), 1));
     // Weights, gradients and two Adam moments of each network.
-    const std::string what =
-        critic >= actor ? fmt::format("critic_hidden [{}]: {} weights",
-                                      LayersText(p.IntList("critic_hidden")), critic)
-                        : fmt::format("actor_hidden [{}]: {} weights",
-                                      LayersText(p.IntList("actor_hidden")), actor);
+    const std::string what = critic >= actor
+                                 ? fmt::format("critic_hidden [{}]: {} weights",
+                                               LayersText(p.IntList("critic_hidden")), critic)
+                                 : fmt::format("actor_hidden [{}]: {} weights",
+                                               LayersText(p.IntList("actor_hidden")), actor);
     return JobCost{4 * (actor + critic) * int64_t{sizeof(float)}, what};
   };
   info.plots_steps = true;

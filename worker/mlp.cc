@@ -158,7 +158,9 @@ void Mlp<T>::BackThrough(const Layer& l, const Matrix& delta, int k, const T* ga
 }
 
 template <typename T>
-void Mlp<T>::Backward(const Eigen::Ref<const Matrix>& grad_output) {
+void Mlp<T>::BackwardImpl(const Eigen::Ref<const Matrix>& grad_output, Adam<T>* adam) {
+  typename Adam<T>::Scale scale{};
+  if (adam != nullptr) scale = adam->Begin();
   const Eigen::Index k = grad_output.cols();
   backward_cols_ = static_cast<int>(k);
   const int last = static_cast<int>(layers_.size()) - 1;
@@ -175,40 +177,72 @@ void Mlp<T>::Backward(const Eigen::Ref<const Matrix>& grad_output) {
     // longer of its two sides.
     kernels::GemmArgs<T> g;
     g.k = static_cast<int>(k);
-    if (l.in > l.out) {  // dW^T = a_in * delta^T, then into place
-      g.m = l.in;
-      g.n = l.out;
-      g.a = a_in.data();
-      g.lda = l.in;
-      g.b = delta.data();
-      g.b_p = l.out;
-      g.b_j = 1;
-      dwt_.resize(l.in, l.out);
-      g.c = dwt_.data();
-      g.ldc = l.in;
-      kernels::Gemm(g);
-      Eigen::Map<Matrix>(grads_.data() + l.w, l.out, l.in) = dwt_.transpose();
-    } else {
-      g.m = l.out;
-      g.n = l.in;
-      g.a = delta.data();
-      g.lda = l.out;
-      g.b = a_in.data();
-      g.b_p = l.in;
-      g.b_j = 1;
-      g.c = grads_.data() + l.w;
-      g.ldc = l.out;
-      kernels::Gemm(g);
+    // With the optimiser and one column, dW is formed inside its pass instead (below).
+    const bool outer = adam != nullptr && k == 1;
+    if (!outer) {
+      if (l.in > l.out) {  // dW^T = a_in * delta^T, then into place
+        g.m = l.in;
+        g.n = l.out;
+        g.a = a_in.data();
+        g.lda = l.in;
+        g.b = delta.data();
+        g.b_p = l.out;
+        g.b_j = 1;
+        dwt_.resize(l.in, l.out);
+        g.c = dwt_.data();
+        g.ldc = l.in;
+        kernels::Gemm(g);
+        Eigen::Map<Matrix>(grads_.data() + l.w, l.out, l.in) = dwt_.transpose();
+      } else {
+        g.m = l.out;
+        g.n = l.in;
+        g.a = delta.data();
+        g.lda = l.out;
+        g.b = a_in.data();
+        g.b_p = l.in;
+        g.b_j = 1;
+        g.c = grads_.data() + l.w;
+        g.ldc = l.out;
+        kernels::Gemm(g);
+      }
     }
-    // db = the sum of delta's columns, in order.
-    auto db = Eigen::Map<Vector>(grads_.data() + l.b, l.out);
-    db.setZero();
-    for (Eigen::Index c = 0; c < k; ++c) db += delta.col(c);
+    // db = the sum of delta's columns, in order: delta times a column of ones, each term exact.
+    if (ones_.size() < k) ones_ = Vector::Ones(k);
+    kernels::GemmArgs<T> sum;
+    sum.m = l.out;
+    sum.n = 1;
+    sum.k = static_cast<int>(k);
+    sum.a = delta.data();
+    sum.lda = l.out;
+    sum.b = ones_.data();
+    sum.b_p = 1;
+    sum.c = grads_.data() + l.b;
+    sum.ldc = l.out;
+    kernels::Gemm(sum);
     if (i > 0) {
       BackThrough(l, deltas_[i], static_cast<int>(k), a_in.data(), layers_[i - 1].act,
                   &deltas_[i - 1]);
     }
+    // The layer's step, now that nothing reads its weights again (BackThrough used them).
+    if (adam != nullptr) {
+      if (outer) {
+        adam->UpdateOuter(scale, l.w, l.out, l.in, params_.data() + l.w, delta.data(), a_in.data());
+      } else {
+        adam->Update(scale, l.w, int64_t{l.out} * l.in, params_.data() + l.w, grads_.data() + l.w);
+      }
+      adam->Update(scale, l.b, l.out, params_.data() + l.b, grads_.data() + l.b);
+    }
   }
+}
+
+template <typename T>
+void Mlp<T>::Backward(const Eigen::Ref<const Matrix>& grad_output) {
+  BackwardImpl(grad_output, nullptr);
+}
+
+template <typename T>
+void Mlp<T>::BackwardAdam(const Eigen::Ref<const Matrix>& grad_output, Adam<T>& adam) {
+  BackwardImpl(grad_output, &adam);
 }
 
 template <typename T>
@@ -230,20 +264,47 @@ Adam<T>::Adam(int64_t num_params, T lr, T beta1, T beta2, T eps)
 
 namespace {
 
-// One fused pass over the moments and the parameters. Every operation is elementwise and IEEE
-// exact (add, multiply, divide, sqrt; no FMA, no approximate reciprocal), so the AVX2 build of
-// this loop gives the same bits as the baseline SSE2 one: only the speed depends on the CPU.
+// One parameter's update. Every operation is elementwise and IEEE exact (add, multiply, divide,
+// sqrt; no FMA, no approximate reciprocal), so the AVX2 builds of the loops below give the same
+// bits as the baseline SSE2 ones: only the speed depends on the CPU.
+template <typename T>
+inline void AdamElement(T& p, T g, T& m, T& v, T beta1, T beta2, T one_minus_beta1,
+                        T one_minus_beta2, T step, T v_scale, T eps) {
+  const T mi = beta1 * m + one_minus_beta1 * g;
+  const T vi = beta2 * v + one_minus_beta2 * (g * g);
+  m = mi;
+  v = vi;
+  p -= step * mi / (std::sqrt(vi) * v_scale + eps);
+}
+
+// One fused pass over the moments and the parameters.
 template <typename T>
 inline void AdamLoop(int64_t n, T* __restrict p, const T* __restrict g, T* __restrict m,
                      T* __restrict v, T beta1, T beta2, T step, T v_scale, T eps) {
   const T one_minus_beta1 = T(1) - beta1, one_minus_beta2 = T(1) - beta2;
   for (int64_t i = 0; i < n; ++i) {
-    const T gi = g[i];
-    const T mi = beta1 * m[i] + one_minus_beta1 * gi;
-    const T vi = beta2 * v[i] + one_minus_beta2 * (gi * gi);
-    m[i] = mi;
-    v[i] = vi;
-    p[i] -= step * mi / (std::sqrt(vi) * v_scale + eps);
+    AdamElement(p[i], g[i], m[i], v[i], beta1, beta2, one_minus_beta1, one_minus_beta2, step,
+                v_scale, eps);
+  }
+}
+
+// The same over a weight matrix (out x in, column-major) whose gradient is the outer product
+// delta * a^T of a one-column batch, each entry formed as the product kernel forms it (+0 plus
+// one term), so the gradient is never written out and read back.
+template <typename T>
+inline void AdamOuterLoop(int out, int in, T* __restrict p, const T* __restrict delta,
+                          const T* __restrict a, T* __restrict m, T* __restrict v, T beta1, T beta2,
+                          T step, T v_scale, T eps) {
+  const T one_minus_beta1 = T(1) - beta1, one_minus_beta2 = T(1) - beta2;
+  for (int j = 0; j < in; ++j) {
+    const T aj = a[j];
+    T* __restrict pj = p + int64_t{j} * out;
+    T* __restrict mj = m + int64_t{j} * out;
+    T* __restrict vj = v + int64_t{j} * out;
+    for (int i = 0; i < out; ++i) {
+      AdamElement(pj[i], T(0) + delta[i] * aj, mj[i], vj[i], beta1, beta2, one_minus_beta1,
+                  one_minus_beta2, step, v_scale, eps);
+    }
   }
 }
 
@@ -257,6 +318,19 @@ template <typename T>
 void AdamLoopBaseline(int64_t n, T* p, const T* g, T* m, T* v, T beta1, T beta2, T step, T v_scale,
                       T eps) {
   AdamLoop(n, p, g, m, v, beta1, beta2, step, v_scale, eps);
+}
+
+template <typename T>
+__attribute__((target("avx2"))) void AdamOuterLoopAvx2(int out, int in, T* p, const T* delta,
+                                                       const T* a, T* m, T* v, T beta1, T beta2,
+                                                       T step, T v_scale, T eps) {
+  AdamOuterLoop(out, in, p, delta, a, m, v, beta1, beta2, step, v_scale, eps);
+}
+
+template <typename T>
+void AdamOuterLoopBaseline(int out, int in, T* p, const T* delta, const T* a, T* m, T* v, T beta1,
+                           T beta2, T step, T v_scale, T eps) {
+  AdamOuterLoop(out, in, p, delta, a, m, v, beta1, beta2, step, v_scale, eps);
 }
 
 }  // namespace
@@ -282,15 +356,36 @@ template void AdamKernel<double>(bool, int64_t, double*, const double*, double*,
                                  double, double, double, double);
 
 template <typename T>
-void Adam<T>::Step(Eigen::Ref<Eigen::Matrix<T, Eigen::Dynamic, 1>> params,
-                   const Eigen::Ref<const Eigen::Matrix<T, Eigen::Dynamic, 1>>& grads) {
+typename Adam<T>::Scale Adam<T>::Begin() {
   ++t_;
   beta1_pow_ *= beta1_;
   beta2_pow_ *= beta2_;
-  const T step = lr_ / (T(1) - beta1_pow_);
-  const T v_scale = T(1) / std::sqrt(T(1) - beta2_pow_);
-  AdamKernel(/*avx2=*/true, params.size(), params.data(), grads.data(), m_.data(), v_.data(),
-             beta1_, beta2_, step, v_scale, eps_);
+  return Scale{lr_ / (T(1) - beta1_pow_), T(1) / std::sqrt(T(1) - beta2_pow_)};
+}
+
+template <typename T>
+void Adam<T>::Update(const Scale& s, int64_t offset, int64_t n, T* params, const T* grads) {
+  AdamKernel(/*avx2=*/true, n, params, grads, m_.data() + offset, v_.data() + offset, beta1_,
+             beta2_, s.step, s.v_scale, eps_);
+}
+
+template <typename T>
+void Adam<T>::UpdateOuter(const Scale& s, int64_t offset, int out, int in, T* params,
+                          const T* delta, const T* a) {
+  T* m = m_.data() + offset;
+  T* v = v_.data() + offset;
+  if (CpuHasAvx2()) {
+    AdamOuterLoopAvx2(out, in, params, delta, a, m, v, beta1_, beta2_, s.step, s.v_scale, eps_);
+  } else {
+    AdamOuterLoopBaseline(out, in, params, delta, a, m, v, beta1_, beta2_, s.step, s.v_scale, eps_);
+  }
+}
+
+template <typename T>
+void Adam<T>::Step(Eigen::Ref<Eigen::Matrix<T, Eigen::Dynamic, 1>> params,
+                   const Eigen::Ref<const Eigen::Matrix<T, Eigen::Dynamic, 1>>& grads) {
+  const Scale s = Begin();
+  Update(s, 0, params.size(), params.data(), grads.data());
 }
 
 template <typename T>

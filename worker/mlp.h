@@ -33,6 +33,9 @@ inline constexpr int kGemmBackwardCols = 4;
 void PinEigenBlocking();
 
 template <typename T>
+class Adam;
+
+template <typename T>
 class Mlp {
  public:
   using Matrix = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
@@ -59,6 +62,11 @@ class Mlp {
   // columns contribute nothing). Precondition: a Forward() with at least that many columns.
   void Backward(const Eigen::Ref<const Matrix>& grad_output);
 
+  // Backward() and then adam.Step(params(), grads()), with the same bits, in fewer passes over
+  // memory: each layer's update follows its backward product, and for one column the weight
+  // gradient is formed inside the update (so grads() then holds the biases' alone).
+  void BackwardAdam(const Eigen::Ref<const Matrix>& grad_output, Adam<T>& adam);
+
   // d(loss)/d(input) of the last Backward(), for those columns (inputs x k).
   const Matrix& InputGrad();
 
@@ -81,6 +89,7 @@ class Mlp {
   // out (l.in x k) = W(l)^T * delta (l.out x k): Gemm from k columns on, GemvT below (the
   // shape, never the CPU, picks the order of the sums); then, with a `gate` (the activation
   // `act` gave the layer's input, l.in x k), times the activation's derivative.
+  void BackwardImpl(const Eigen::Ref<const Matrix>& grad_output, Adam<T>* adam);
   void BackThrough(const Layer& l, const Matrix& delta, int k, const T* gate, Activation act,
                    Matrix* out);
 
@@ -93,6 +102,7 @@ class Mlp {
   Matrix input_grad_;
   Matrix wt_;   // W^T of the layer BackThrough is at
   Matrix dwt_;  // dW^T of a layer with more inputs than outputs
+  Vector ones_;
   int backward_cols_ = 0;
 };
 
@@ -105,6 +115,17 @@ class Adam {
   // params -= lr * m_hat / (sqrt(v_hat) + eps), after folding `grads` into the moments.
   void Step(Eigen::Ref<Eigen::Matrix<T, Eigen::Dynamic, 1>> params,
             const Eigen::Ref<const Eigen::Matrix<T, Eigen::Dynamic, 1>>& grads);
+
+  // One step in parts, for a caller that walks the parameters itself: Begin() once, then
+  // Update() (or UpdateOuter(), whose gradient is delta * a^T for an out x in matrix) over every
+  // slice of the parameters exactly once; the same bits as Step().
+  struct Scale {
+    T step, v_scale;
+  };
+  Scale Begin();
+  void Update(const Scale& s, int64_t offset, int64_t n, T* params, const T* grads);
+  void UpdateOuter(const Scale& s, int64_t offset, int out, int in, T* params, const T* delta,
+                   const T* a);
 
   int64_t steps() const { return t_; }
   T lr() const { return lr_; }

@@ -28,11 +28,18 @@ void ReplayBuffer::Add(const float* state, int action, float reward, const float
 
 void ReplayBuffer::Sample(int batch, Rng& rng, Matrix* states, Matrix* next_states, int* actions,
                           float* rewards, float* dones, int64_t* indices) const {
+  // Raw copies: an Eigen column assignment per sample cost more than the sample's cache misses.
+  const int d = state_dim_;
+  float* s = states->data();
+  float* s2 = next_states->data();
+  const int64_t s_ld = states->rows(), s2_ld = next_states->rows();
   for (int b = 0; b < batch; ++b) {
     const int64_t i = static_cast<int64_t>(rng.UniformInt(static_cast<uint64_t>(size_)));
     if (indices != nullptr) indices[b] = i;
-    states->col(b) = states_.col(i);
-    next_states->col(b) = next_states_.col(i);
+    for (int k = 0; k < d; ++k) {
+      s[b * s_ld + k] = states_.data()[i * d + k];
+      s2[b * s2_ld + k] = next_states_.data()[i * d + k];
+    }
     actions[b] = actions_[i];
     rewards[b] = rewards_[i];
     dones[b] = dones_[i];

@@ -197,6 +197,33 @@ void BM_AdamCriticParams(benchmark::State& state) {
 }
 BENCHMARK(BM_AdamCriticParams);
 
+// The critic's backward pass and Adam step on one column (A2C's update), as two passes
+// (Backward, then Step over the gradient) and fused (BackwardAdam): the same bits, measured
+// side by side.
+void CriticUpdate(benchmark::State& state, bool fused) {
+  Rng rng(3);
+  Mlp<float> critic(kCriticSizes, Activation::kElu, Activation::kIdentity, rng);
+  Adam<float> adam(critic.num_params(), 1e-3f);
+  Mlp<float>::Matrix x(2, 2), grad(1, 1);
+  x << 0.1f, 0.2f, -0.3f, 0.01f;
+  grad(0, 0) = 0.5f;
+  critic.Forward(x);
+  for (auto _ : state) {
+    if (fused) {
+      critic.BackwardAdam(grad, adam);
+    } else {
+      critic.Backward(grad);
+      adam.Step(critic.params(), critic.grads());
+    }
+    benchmark::DoNotOptimize(critic.params().data());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+void BM_CriticBackwardThenAdam(benchmark::State& state) { CriticUpdate(state, false); }
+BENCHMARK(BM_CriticBackwardThenAdam);
+void BM_CriticBackwardAdamFused(benchmark::State& state) { CriticUpdate(state, true); }
+BENCHMARK(BM_CriticBackwardAdamFused);
+
 // For scale: a large square product on the widest instruction set.
 void BM_Gemm256(benchmark::State& state) {
   ProductsOn(state, {Gemm(256, 256, 256)}, kernels::BestIsa());
@@ -250,6 +277,8 @@ int main(int argc, char** argv) {
            "BM_DqnProducts" + sse2},
           {"A2C train step / its products alone on " + name, "BM_A2cTrainStep",
            "BM_A2cProducts" + on},
+          {"A2C critic update fused / backward then Adam", "BM_CriticBackwardAdamFused",
+           "BM_CriticBackwardThenAdam"},
           {"A2C products on " + name + " / on sse2", "BM_A2cProducts" + on,
            "BM_A2cProducts" + sse2},
           {name + " multiply-add peak / sse2 (FLOP/s)", "BM_MulAddPeak" + on,

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 namespace mcsweep {
 namespace {
@@ -84,8 +85,7 @@ TEST(MlpTest, ForwardComputesTheLayersByHand) {
   // W1 = [[1, -1], [2, 0.5]] (column-major), b1 = [0.5, -3], W2 = [1, -2], b2 = 0.25.
   net.params() << 1, 2, -1, 0.5, 0.5, -3, 1, -2, 0.25;
   MatrixD x(2, 2);
-  x << 1, -2,
-       3, 0;
+  x << 1, -2, 3, 0;
   const auto out = net.Forward(x);
   // column 0: z1 = [1 - 3 + 0.5, 2 + 1.5 - 3] = [-1.5, 0.5] -> relu [0, 0.5] -> 0 - 1 + 0.25
   // column 1: z1 = [-2 + 0.5, -4 - 3] = [-1.5, -7] -> relu [0, 0] -> 0.25
@@ -167,6 +167,43 @@ TEST(AdamTest, Avx2AndBaselineKernelsAgreeBitForBit) {
   EXPECT_EQ(p1, p2);
   EXPECT_EQ(m1, m2);
   EXPECT_EQ(v1, v2);
+}
+
+// BackwardAdam is Backward then Step, fused: the same parameters and moments, bit for bit, for one
+// column (the weight gradient formed inside the update) and for several.
+void ExpectFusedStepMatches(Activation hidden, int cols) {
+  Rng rng(21);
+  Mlp<float> a({3, 40, 17, 2}, hidden, Activation::kIdentity, rng);
+  Mlp<float> b = a;
+  Adam<float> adam_a(a.num_params(), 0.01f), adam_b(b.num_params(), 0.01f);
+  for (int step = 0; step < 4; ++step) {
+    Mlp<float>::Matrix x(3, cols), grad(2, cols);
+    for (int j = 0; j < cols; ++j) {
+      for (int r = 0; r < 3; ++r) x(r, j) = float(rng.Uniform(-2, 2));
+      for (int r = 0; r < 2; ++r) grad(r, j) = float(rng.Uniform(-1, 1));
+    }
+    a.Forward(x);
+    a.Backward(grad);
+    adam_a.Step(a.params(), a.grads());
+    b.Forward(x);
+    b.BackwardAdam(grad, adam_b);
+  }
+  ASSERT_EQ(a.num_params(), b.num_params());
+  EXPECT_EQ(std::memcmp(a.params().data(), b.params().data(), a.num_params() * sizeof(float)), 0);
+  CheckpointWriter wa, wb;
+  adam_a.Save(wa);
+  adam_b.Save(wb);
+  EXPECT_EQ(wa.Finish("adam"), wb.Finish("adam"));
+}
+
+TEST(AdamTest, BackwardAdamIsBackwardThenStepBitForBitOnOneColumn) {
+  ExpectFusedStepMatches(Activation::kElu, 1);
+  ExpectFusedStepMatches(Activation::kRelu, 1);
+}
+
+TEST(AdamTest, BackwardAdamIsBackwardThenStepBitForBitOnSeveralColumns) {
+  ExpectFusedStepMatches(Activation::kElu, 3);
+  ExpectFusedStepMatches(Activation::kRelu, 9);
 }
 
 }  // namespace
