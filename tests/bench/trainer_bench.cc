@@ -110,6 +110,26 @@ void SetRates(benchmark::State& state, double flops_per_item) {
       benchmark::Counter(flops_per_item * state.iterations(), benchmark::Counter::kIsRate);
 }
 
+// The same products through Eigen (its baseline SSE2 kernels, blocking pinned), as the networks
+// computed them before worker/kernels: the yardstick of what the kernels gained.
+void RunProductsEigen(std::vector<Product>& products) {
+  for (Product& p : products) {
+    if (p.gemv_t) {
+      p.c.noalias() = p.a.transpose() * p.b;
+    } else {
+      p.c.noalias() = p.a * p.b;
+      if (p.bias.size() > 0) p.c.colwise() += p.bias.col(0);
+    }
+    benchmark::DoNotOptimize(p.c.data());
+  }
+}
+
+void EigenProducts(benchmark::State& state, std::vector<Product> products) {
+  PinEigenBlocking();
+  for (auto _ : state) RunProductsEigen(products);
+  SetRates(state, Flops(products));
+}
+
 // The step's products alone on one instruction set (skipped where the CPU lacks it).
 void ProductsOn(benchmark::State& state, std::vector<Product> products, Isa isa) {
   if (!kernels::CpuSupports(isa)) {
@@ -158,6 +178,10 @@ void BM_DqnProducts(benchmark::State& state) {
   ProductsOn(state, StepProducts(kDqnSizes, 240, 120), static_cast<Isa>(state.range(0)));
 }
 BENCHMARK(BM_DqnProducts)->Arg(int(Isa::kSse2))->Arg(int(Isa::kAvx2))->Arg(int(Isa::kAvx512));
+void BM_DqnProductsEigen(benchmark::State& state) {
+  EigenProducts(state, StepProducts(kDqnSizes, 240, 120));
+}
+BENCHMARK(BM_DqnProductsEigen);
 
 // A2C, the paper's shapes: the critic 2-400-400-1 over (s, s') and backward on s; the actor
 // 2-40-40-2 over s and backward on it. One environment step included.
@@ -183,6 +207,8 @@ void BM_A2cProducts(benchmark::State& state) {
   ProductsOn(state, A2cProducts(), static_cast<Isa>(state.range(0)));
 }
 BENCHMARK(BM_A2cProducts)->Arg(int(Isa::kSse2))->Arg(int(Isa::kAvx2))->Arg(int(Isa::kAvx512));
+void BM_A2cProductsEigen(benchmark::State& state) { EigenProducts(state, A2cProducts()); }
+BENCHMARK(BM_A2cProductsEigen);
 
 // Adam alone over the critic's parameters: the part of an A2C step no product accounts for.
 void BM_AdamCriticParams(benchmark::State& state) {
@@ -275,8 +301,12 @@ int main(int argc, char** argv) {
            "BM_MulAddPeak" + on, "FLOP/s"},
           {"DQN products on " + name + " / on sse2", "BM_DqnProducts" + on,
            "BM_DqnProducts" + sse2},
+          {"DQN products on " + name + " / through Eigen (SSE2)", "BM_DqnProducts" + on,
+           "BM_DqnProductsEigen"},
           {"A2C train step / its products alone on " + name, "BM_A2cTrainStep",
            "BM_A2cProducts" + on},
+          {"A2C products on " + name + " / through Eigen (SSE2)", "BM_A2cProducts" + on,
+           "BM_A2cProductsEigen"},
           {"A2C critic update fused / backward then Adam", "BM_CriticBackwardAdamFused",
            "BM_CriticBackwardThenAdam"},
           {"A2C products on " + name + " / on sse2", "BM_A2cProducts" + on,
