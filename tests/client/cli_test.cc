@@ -51,12 +51,41 @@ TEST(TrainCommandTest, SameSeedGivesTheSameCsvAndOutWritesAFile) {
                              "--set", "alpha=0.25", "--out", path});
   ASSERT_EQ(a.exit_code, 0) << a.err;
   EXPECT_EQ(a.out, "");
-  const auto b = RunMcsweep({"train", "--algo", "qlearning", "--episodes", "40", "--seed", "9",
-                             "--set", "alpha=0.25"});
-  const auto c = RunMcsweep({"train", "--algo", "qlearning", "--episodes", "40", "--seed", "10",
-                             "--set", "alpha=0.25"});
+  const auto b = RunMcsweep(
+      {"train", "--algo", "qlearning", "--episodes", "40", "--seed", "9", "--set", "alpha=0.25"});
+  const auto c = RunMcsweep(
+      {"train", "--algo", "qlearning", "--episodes", "40", "--seed", "10", "--set", "alpha=0.25"});
   EXPECT_EQ(WithoutSeconds(test::ReadFile(path)), WithoutSeconds(b.out));
   EXPECT_NE(WithoutSeconds(b.out), WithoutSeconds(c.out));
+}
+
+// MCSWEEP_KERNELS picks a narrower instruction set for the products; the numbers stay the same
+// bit for bit (on a CPU with only SSE2 both runs use it). A name the CPU cannot run, or no
+// instruction set at all, is said on stderr and the widest is used.
+TEST(TrainCommandTest, EveryKernelInstructionSetGivesTheSameCsv) {
+  for (const std::string algo : {"dqn", "a2c"}) {
+    const std::vector<std::string> args = {
+        MCSWEEP_BINARY, "train", "--algo", algo,           "--episodes", "3",
+        "--seed",       "4",     "--set",  "max_steps=300"};
+    auto with = [&](const std::string& kernels) {
+      std::vector<std::string> env_args = {"MCSWEEP_KERNELS=" + kernels};
+      env_args.insert(env_args.end(), args.begin(), args.end());
+      return test::RunCommand("/usr/bin/env", env_args);
+    };
+    const auto widest = with("");
+    const auto sse2 = with("sse2");
+    const auto bogus = with("neon");
+    ASSERT_EQ(widest.exit_code, 0) << widest.err;
+    ASSERT_EQ(sse2.exit_code, 0) << sse2.err;
+    ASSERT_EQ(bogus.exit_code, 0) << bogus.err;
+    EXPECT_EQ(test::Lines(widest.out).size(), 4u) << algo;
+    EXPECT_EQ(WithoutSeconds(sse2.out), WithoutSeconds(widest.out)) << algo;
+    EXPECT_EQ(WithoutSeconds(bogus.out), WithoutSeconds(widest.out)) << algo;
+    EXPECT_NE(bogus.err.find("MCSWEEP_KERNELS=neon: expected sse2, avx2 or avx512"),
+              std::string::npos)
+        << bogus.err;
+    EXPECT_EQ(sse2.err.find("MCSWEEP_KERNELS"), std::string::npos) << sse2.err;
+  }
 }
 
 TEST(TrainCommandTest, MaxStepsCapsEveryEpisode) {
@@ -134,8 +163,8 @@ INSTANTIATE_TEST_SUITE_P(
     CaseName);
 
 TEST(TrainCommandTest, UnwritableOutIsAFailureNotBadInput) {
-  const auto r = RunMcsweep({"train", "--algo", "qlearning", "--episodes", "1", "--out",
-                             "/nonexistent-dir/x.csv"});
+  const auto r = RunMcsweep(
+      {"train", "--algo", "qlearning", "--episodes", "1", "--out", "/nonexistent-dir/x.csv"});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("cannot open"), std::string::npos);
 }
@@ -218,8 +247,8 @@ TEST(RolloutCommandTest, StopsAtTermination) {
 }
 
 TEST(RolloutCommandTest, ContinuousUsesRawActionForThePenalty) {
-  const auto r = RunMcsweep({"rollout", "--env", "MountainCarContinuous-v0", "--position",
-                             "-0.5", "--velocity", "0", "--actions", "0.5,2"});
+  const auto r = RunMcsweep({"rollout", "--env", "MountainCarContinuous-v0", "--position", "-0.5",
+                             "--velocity", "0", "--actions", "0.5,2"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto lines = Lines(r.out);
   ASSERT_EQ(lines.size(), 3u);
@@ -243,18 +272,18 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadInput{{"--env", "CartPole-v1", "--position", "0", "--velocity", "0", "--actions", "1"},
                  "--env: unknown environment 'CartPole-v1'"},
-        BadInput{{"--env", "MountainCar-v0", "--position", "0.7", "--velocity", "0", "--actions",
-                  "1"},
-                 "--position: expected a real number in [-1.2, 0.6], got '0.7'"},
-        BadInput{{"--env", "MountainCar-v0", "--position", "0", "--velocity", "0.08",
-                  "--actions", "1"},
-                 "--velocity: expected a real number in [-0.07, 0.07], got '0.08'"},
-        BadInput{{"--env", "MountainCar-v0", "--position", "0", "--velocity", "0", "--actions",
-                  "1,3"},
-                 "--actions: action 2 is '3'"},
-        BadInput{{"--env", "MountainCar-v0", "--position", "0", "--velocity", "0", "--actions",
-                  "1,0.5"},
-                 "--actions: action 2 is '0.5'"},
+        BadInput{
+            {"--env", "MountainCar-v0", "--position", "0.7", "--velocity", "0", "--actions", "1"},
+            "--position: expected a real number in [-1.2, 0.6], got '0.7'"},
+        BadInput{
+            {"--env", "MountainCar-v0", "--position", "0", "--velocity", "0.08", "--actions", "1"},
+            "--velocity: expected a real number in [-0.07, 0.07], got '0.08'"},
+        BadInput{
+            {"--env", "MountainCar-v0", "--position", "0", "--velocity", "0", "--actions", "1,3"},
+            "--actions: action 2 is '3'"},
+        BadInput{
+            {"--env", "MountainCar-v0", "--position", "0", "--velocity", "0", "--actions", "1,0.5"},
+            "--actions: action 2 is '0.5'"},
         BadInput{{"--env", "MountainCarContinuous-v0", "--position", "0", "--velocity", "0",
                   "--actions", "0.5,abc"},
                  "--actions: action 2 is 'abc'"}),
