@@ -16,11 +16,11 @@ Isa FromEnvironment() {
   for (Isa isa : {Isa::kSse2, Isa::kAvx2, Isa::kAvx512}) {
     if (IsaName(isa) != named) continue;
     if (CpuSupports(isa)) return isa;
-    std::fprintf(stderr, "mcsweep: MCSWEEP_KERNELS=%s: this CPU has no %s; using %s\n", named,
+    std::fprintf(stderr, "mcsweep: MCSWEEP_KERNELS=%.32s: this CPU has no %.32s; using %s\n", named,
                  named, std::string(IsaName(BestIsa())).c_str());
     return BestIsa();
   }
-  std::fprintf(stderr, "mcsweep: MCSWEEP_KERNELS=%s: expected sse2, avx2 or avx512; using %s\n",
+  std::fprintf(stderr, "mcsweep: MCSWEEP_KERNELS=%.32s: expected sse2, avx2 or avx512; using %s\n",
                named, std::string(IsaName(BestIsa())).c_str());
   return BestIsa();
 }
@@ -45,6 +45,7 @@ std::string_view IsaName(Isa isa) {
 }
 
 bool CpuSupports(Isa isa) {
+  __builtin_cpu_init();  // idempotent; needed if this runs before libgcc's own constructor
   switch (isa) {
     case Isa::kSse2:
       return true;  // every x86-64 CPU
