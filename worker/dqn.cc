@@ -79,7 +79,7 @@ Dqn::Dqn(const DqnConfig& config, uint64_t seed)
       eval_rng_(EvaluationSeed(seed)),
       q_(LayerSizes(config.hidden), Activation::kRelu, Activation::kIdentity, rng_),
       adam_(q_.num_params(), static_cast<float>(config.lr)),
-      replay_(config.replay_size, 2),
+      replay_(config.replay_size, 2, kActions),
       epsilon_(config.epsilon),
       states_(2, config.batch_size),
       next_states_(2, config.batch_size),

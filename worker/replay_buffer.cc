@@ -4,57 +4,83 @@
 
 namespace mcsweep {
 
-ReplayBuffer::ReplayBuffer(int64_t capacity, int state_dim)
+ReplayBuffer::ReplayBuffer(int64_t capacity, int state_dim, int num_actions)
     : capacity_(capacity),
       state_dim_(state_dim),
-      states_(state_dim, capacity),
-      next_states_(state_dim, capacity),
-      actions_(capacity),
-      rewards_(capacity),
-      dones_(capacity) {}
+      num_actions_(std::min(num_actions, 1 << 24)),  // each exact as a float
+      stride_((2 * int64_t{state_dim} + 3 + 7) / 8 * 8),
+      records_(static_cast<size_t>(capacity * stride_)) {}
 
 void ReplayBuffer::Add(const float* state, int action, float reward, const float* next_state,
                        bool done) {
+  float* r = record(next_);
   for (int d = 0; d < state_dim_; ++d) {
-    states_(d, next_) = state[d];
-    next_states_(d, next_) = next_state[d];
+    r[d] = state[d];
+    r[state_dim_ + d] = next_state[d];
   }
-  actions_[next_] = action;
-  rewards_[next_] = reward;
-  dones_[next_] = done ? 1.0f : 0.0f;
+  r[kAction()] = static_cast<float>(action);
+  r[kAction() + 1] = reward;
+  r[kAction() + 2] = done ? 1.0f : 0.0f;
   next_ = next_ + 1 == capacity_ ? 0 : next_ + 1;
   if (size_ < capacity_) ++size_;
 }
 
 void ReplayBuffer::Sample(int batch, Rng& rng, Matrix* states, Matrix* next_states, int* actions,
                           float* rewards, float* dones, int64_t* indices) const {
-  // Raw copies: an Eigen column assignment per sample cost more than the sample's cache misses.
   const int d = state_dim_;
   float* s = states->data();
   float* s2 = next_states->data();
   const int64_t s_ld = states->rows(), s2_ld = next_states->rows();
-  for (int b = 0; b < batch; ++b) {
-    const int64_t i = static_cast<int64_t>(rng.UniformInt(static_cast<uint64_t>(size_)));
-    if (indices != nullptr) indices[b] = i;
-    for (int k = 0; k < d; ++k) {
-      s[b * s_ld + k] = states_.data()[i * d + k];
-      s2[b * s2_ld + k] = next_states_.data()[i * d + k];
+  // The slots first, each record's cache line requested as it is drawn, then the copies: the
+  // misses overlap instead of each waiting behind the next draw.
+  constexpr int kChunk = 64;
+  int64_t slots[kChunk];
+  for (int b0 = 0; b0 < batch; b0 += kChunk) {
+    const int chunk = std::min(kChunk, batch - b0);
+    for (int c = 0; c < chunk; ++c) {
+      slots[c] = static_cast<int64_t>(rng.UniformInt(static_cast<uint64_t>(size_)));
+      __builtin_prefetch(record(slots[c]));
     }
-    actions[b] = actions_[i];
-    rewards[b] = rewards_[i];
-    dones[b] = dones_[i];
+    for (int c = 0; c < chunk; ++c) {
+      const int b = b0 + c;
+      const int64_t i = slots[c];
+      if (indices != nullptr) indices[b] = i;
+      const float* r = record(i);
+      for (int k = 0; k < d; ++k) {
+        s[b * s_ld + k] = r[k];
+        s2[b * s2_ld + k] = r[d + k];
+      }
+      actions[b] = static_cast<int>(r[kAction()]);
+      rewards[b] = r[kAction() + 1];
+      dones[b] = r[kAction() + 2];
+    }
   }
 }
 
+// The checkpoint holds the fields as arrays (states, next states, actions, rewards, dones), as
+// before the records were interleaved.
 void ReplayBuffer::Save(CheckpointWriter& w) const {
   w.Put(size_);
   w.Put(next_);
   const size_t n = static_cast<size_t>(size_);
-  w.PutArray(states_.data(), n * static_cast<size_t>(state_dim_));
-  w.PutArray(next_states_.data(), n * static_cast<size_t>(state_dim_));
-  w.PutArray(actions_.data(), n);
-  w.PutArray(rewards_.data(), n);
-  w.PutArray(dones_.data(), n);
+  const int d = state_dim_;
+  std::vector<float> states(n * d), next_states(n * d), rewards(n), dones(n);
+  std::vector<int> actions(n);
+  for (size_t i = 0; i < n; ++i) {
+    const float* r = record(static_cast<int64_t>(i));
+    for (int k = 0; k < d; ++k) {
+      states[i * d + k] = r[k];
+      next_states[i * d + k] = r[d + k];
+    }
+    actions[i] = static_cast<int>(r[kAction()]);
+    rewards[i] = r[kAction() + 1];
+    dones[i] = r[kAction() + 2];
+  }
+  w.PutArray(states.data(), states.size());
+  w.PutArray(next_states.data(), next_states.size());
+  w.PutArray(actions.data(), n);
+  w.PutArray(rewards.data(), n);
+  w.PutArray(dones.data(), n);
 }
 
 bool ReplayBuffer::Load(CheckpointReader& r) {
@@ -64,11 +90,26 @@ bool ReplayBuffer::Load(CheckpointReader& r) {
     return false;
   }
   const size_t n = static_cast<size_t>(size);
-  if (!r.GetArray(states_.data(), n * static_cast<size_t>(state_dim_)) ||
-      !r.GetArray(next_states_.data(), n * static_cast<size_t>(state_dim_)) ||
-      !r.GetArray(actions_.data(), n) || !r.GetArray(rewards_.data(), n) ||
-      !r.GetArray(dones_.data(), n)) {
+  const int d = state_dim_;
+  std::vector<float> states(n * d), next_states(n * d), rewards(n), dones(n);
+  std::vector<int> actions(n);
+  if (!r.GetArray(states.data(), states.size()) ||
+      !r.GetArray(next_states.data(), next_states.size()) || !r.GetArray(actions.data(), n) ||
+      !r.GetArray(rewards.data(), n) || !r.GetArray(dones.data(), n)) {
     return false;
+  }
+  for (int a : actions) {
+    if (a < 0 || a >= num_actions_) return false;
+  }
+  for (size_t i = 0; i < n; ++i) {
+    float* rec = record(static_cast<int64_t>(i));
+    for (int k = 0; k < d; ++k) {
+      rec[k] = states[i * d + k];
+      rec[d + k] = next_states[i * d + k];
+    }
+    rec[kAction()] = static_cast<float>(actions[i]);
+    rec[kAction() + 1] = rewards[i];
+    rec[kAction() + 2] = dones[i];
   }
   size_ = size;
   next_ = next;

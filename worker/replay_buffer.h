@@ -3,6 +3,8 @@
 // laid out for Mlp (one transition per column).
 //
 // Storage is allocated once, at construction; Add() and Sample() never allocate. One thread.
+// Each transition is one record of floats (s, s', action, reward, done, padded to a multiple of 8
+// floats: 32 bytes for Mountain Car), so a sample costs one cache miss, not one per field.
 #ifndef MCSWEEP_WORKER_REPLAY_BUFFER_H_
 #define MCSWEEP_WORKER_REPLAY_BUFFER_H_
 
@@ -19,7 +21,8 @@ class ReplayBuffer {
  public:
   using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic>;
 
-  ReplayBuffer(int64_t capacity, int state_dim);
+  // Actions are 0 to num_actions - 1 (what Load() accepts from a checkpoint).
+  ReplayBuffer(int64_t capacity, int state_dim, int num_actions = 1 << 24);
 
   // Stores a transition, overwriting the oldest once full.
   void Add(const float* state, int action, float reward, const float* next_state, bool done);
@@ -36,22 +39,28 @@ class ReplayBuffer {
               float* rewards, float* dones, int64_t* indices = nullptr) const;
 
   // Slot `i`'s stored values (for tests).
-  float state(int64_t i, int d) const { return states_(d, i); }
-  int action(int64_t i) const { return actions_[i]; }
-  float reward(int64_t i) const { return rewards_[i]; }
+  float state(int64_t i, int d) const { return record(i)[d]; }
+  int action(int64_t i) const { return static_cast<int>(record(i)[kAction()]); }
+  float reward(int64_t i) const { return record(i)[kAction() + 1]; }
 
-  // The stored transitions (slots [0, size()) always hold them) and the ring's position.
+  // The stored transitions (slots [0, size()) always hold them) and the ring's position. Load
+  // fails, changing nothing, on a checkpoint of another shape or with an action out of range.
   void Save(CheckpointWriter& w) const;
   bool Load(CheckpointReader& r);
 
  private:
+  // A record's fields: [0, d) s, [d, 2d) s', then the action (exact as a float), reward, done.
+  int kAction() const { return 2 * state_dim_; }
+  float* record(int64_t i) { return records_.data() + i * stride_; }
+  const float* record(int64_t i) const { return records_.data() + i * stride_; }
+
   int64_t capacity_;
   int state_dim_;
+  int num_actions_;
+  int64_t stride_;
   int64_t size_ = 0;
   int64_t next_ = 0;
-  Matrix states_, next_states_;
-  std::vector<int> actions_;
-  std::vector<float> rewards_, dones_;
+  std::vector<float> records_;
 };
 
 }  // namespace mcsweep

@@ -53,5 +53,39 @@ TEST(ReplayBufferTest, SamplesOnlyStoredSlotsUniformly) {
   for (int c : counts) EXPECT_NEAR(c, 200 * 64 / 4, 300);
 }
 
+// A checkpoint round trip keeps every field of every slot and the ring's position; a checkpoint
+// whose action is out of range for the buffer loading it is refused, the buffer unchanged.
+TEST(ReplayBufferTest, CheckpointRoundTripsAndAnActionOutOfRangeIsRefused) {
+  ReplayBuffer wide(8, 2, 5);
+  for (int i = 0; i < 11; ++i) {
+    const float s[2] = {float(i), float(-i)}, s2[2] = {float(i + 1), 0.5f};
+    wide.Add(s, i % 5, float(i) * 10, s2, i % 2 == 0);
+  }
+  CheckpointWriter w;
+  wide.Save(w);
+  const std::string blob = w.Finish("replay");
+
+  ReplayBuffer same(8, 2, 5);
+  auto r = CheckpointReader::Open(blob, "replay");
+  ASSERT_TRUE(r.ok());
+  ASSERT_TRUE(same.Load(*r));
+  EXPECT_EQ(same.size(), 8);
+  EXPECT_EQ(same.next_slot(), wide.next_slot());
+  for (int64_t i = 0; i < 8; ++i) {
+    EXPECT_EQ(same.state(i, 0), wide.state(i, 0));
+    EXPECT_EQ(same.state(i, 1), wide.state(i, 1));
+    EXPECT_EQ(same.action(i), wide.action(i));
+    EXPECT_EQ(same.reward(i), wide.reward(i));
+  }
+
+  ReplayBuffer narrow(8, 2, 3);  // the stored actions 3 and 4 do not exist here
+  AddNumbered(narrow, 1);
+  auto r2 = CheckpointReader::Open(blob, "replay");
+  ASSERT_TRUE(r2.ok());
+  EXPECT_FALSE(narrow.Load(*r2));
+  EXPECT_EQ(narrow.size(), 1);
+  EXPECT_EQ(narrow.state(0, 0), 1.0f);
+}
+
 }  // namespace
 }  // namespace mcsweep

@@ -185,9 +185,13 @@ void Rows(const mcsweep::kernels::GemmArgs<T>& g, int i) {
 template <typename T>
 void GemmImpl(const mcsweep::kernels::GemmArgs<T>& g) {
   if (g.m <= 0 || g.n <= 0) return;
-  // Register blocks that fit sixteen registers: 2 x 6 accumulators for a wide B, 3 x 3 for a
-  // few columns, 6 x 1 (six independent sums to hide the adds' latency) for one.
-  if (g.n >= 6) {
+  // Register blocks that fit sixteen registers: 2 x 6 or 3 x 4 accumulators for a wide B (3 x 4
+  // where its blocks of rows leave fewer rows over), 3 x 3 for a few columns, 6 x 1 (six
+  // independent sums to hide the adds' latency) for one. The blocks change no order of sums.
+  constexpr int kVl = kLanes<T>;
+  if (g.n >= 4 && g.m % (3 * kVl) < g.m % (2 * kVl)) {
+    Rows<T, kVl, 3, 4>(g, 0);
+  } else if (g.n >= 6) {
     Rows<T, kLanes<T>, 2, 6>(g, 0);
   } else if (g.n >= 2) {
     Rows<T, kLanes<T>, 3, 3>(g, 0);
