@@ -37,16 +37,31 @@ template <typename V, typename T>
 inline V Splat(T x) {
   return x - V{};
 }
-// The first `rows` lanes from p, zero in the others; and back.
+// The first `rows` (< the lanes) from p, zero in the others; and back. A copy of a constant size
+// for each possible count, so each is a plain load or store.
 template <typename V, typename T>
 inline V LoadFirst(const T* p, int rows) {
+  constexpr int kN = sizeof(V) / sizeof(T);
   V v = {};
-  for (int l = 0; l < rows; ++l) v[l] = p[l];
+#pragma GCC unroll 16
+  for (int r = 1; r <= kN; ++r) {
+    if (rows == r) {
+      __builtin_memcpy(&v, p, r * sizeof(T));
+      break;
+    }
+  }
   return v;
 }
 template <typename V, typename T>
 inline void StoreFirst(T* p, const V& v, int rows) {
-  for (int l = 0; l < rows; ++l) p[l] = v[l];
+  constexpr int kN = sizeof(V) / sizeof(T);
+#pragma GCC unroll 16
+  for (int r = 1; r <= kN; ++r) {
+    if (rows == r) {
+      __builtin_memcpy(p, &v, r * sizeof(T));
+      break;
+    }
+  }
 }
 
 // The epilogue of kernels.h, lane by lane (for a scalar V, the same expressions on one value).
