@@ -86,10 +86,11 @@ class Mlp {
     return Eigen::Map<const Matrix>(params_.data() + l.w, l.out, l.in);
   }
 
-  // out (l.in x k) = W(l)^T * delta (l.out x k): Gemm from k columns on, GemvT below (the
-  // shape, never the CPU, picks the order of the sums); then, with a `gate` (the activation
-  // `act` gave the layer's input, l.in x k), times the activation's derivative.
+  // Backward(), and with `adam` its step fused in (BackwardAdam).
   void BackwardImpl(const Eigen::Ref<const Matrix>& grad_output, Adam<T>* adam);
+  // out (l.in x k) = W(l)^T * delta (l.out x k): Gemm from kGemmBackwardCols columns on, GemvT
+  // below (the shape, never the CPU, picks the order of the sums); then, with a `gate` (the
+  // activation `act` gave the layer's input, l.in x k), times the activation's derivative.
   void BackThrough(const Layer& l, const Matrix& delta, int k, const T* gate, Activation act,
                    Matrix* out);
 
