@@ -23,19 +23,11 @@ Eigen::Map<Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>> Cols(
   return Eigen::Map<Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>>(m.data(), rows, cols);
 }
 
+// ELU in place: ReLU is the products' own epilogue (Forward), the identity nothing.
 template <typename Derived>
-void Activate(Eigen::MatrixBase<Derived>& z, Activation act) {
+void ApplyElu(Eigen::MatrixBase<Derived>& z) {
   using T = typename Derived::Scalar;
-  switch (act) {
-    case Activation::kIdentity:
-      return;
-    case Activation::kRelu:
-      z = z.cwiseMax(T(0));
-      return;
-    case Activation::kElu:
-      z = z.unaryExpr([](T x) { return x > T(0) ? x : std::expm1(x); });
-      return;
-  }
+  z = z.unaryExpr([](T x) { return x > T(0) ? x : std::expm1(x); });
 }
 
 // delta *= f'(z), written in terms of the activation a = f(z) that Forward kept.
@@ -110,7 +102,7 @@ Eigen::Map<const typename Mlp<T>::Matrix> Mlp<T>::Forward(const Eigen::Ref<const
     g.bias = params_.data() + l.b;
     if (l.act == Activation::kRelu) g.epilogue = kernels::Epilogue::kRelu;
     kernels::Gemm(g);
-    if (l.act != Activation::kRelu) Activate(out, l.act);
+    if (l.act == Activation::kElu) ApplyElu(out);
   }
   return Eigen::Map<const Matrix>(acts_.back().data(), outputs(), n);
 }
@@ -121,7 +113,6 @@ void Mlp<T>::BackThrough(const Layer& l, const Matrix& delta, int k, const T* ga
   auto prev = Cols(*out, l.in, k);
   if (k >= kGemmBackwardCols) {
     // prev = W^T * delta with W^T copied first, so that the vectors run along prev's rows.
-    wt_.resize(l.in, l.out);
     wt_ = W(l).transpose();
     kernels::GemmArgs<T> g;
     g.m = l.in;

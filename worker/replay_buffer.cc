@@ -11,16 +11,21 @@ ReplayBuffer::ReplayBuffer(int64_t capacity, int state_dim, int num_actions)
       stride_((2 * int64_t{state_dim} + 3 + 7) / 8 * 8),
       records_(static_cast<size_t>(capacity * stride_)) {}
 
-void ReplayBuffer::Add(const float* state, int action, float reward, const float* next_state,
-                       bool done) {
-  float* r = record(next_);
+void ReplayBuffer::Write(int64_t slot, const float* state, int action, float reward,
+                         const float* next_state, float done) {
+  float* r = record(slot);
   for (int d = 0; d < state_dim_; ++d) {
     r[d] = state[d];
     r[state_dim_ + d] = next_state[d];
   }
   r[kAction()] = static_cast<float>(action);
   r[kAction() + 1] = reward;
-  r[kAction() + 2] = done ? 1.0f : 0.0f;
+  r[kAction() + 2] = done;
+}
+
+void ReplayBuffer::Add(const float* state, int action, float reward, const float* next_state,
+                       bool done) {
+  Write(next_, state, action, reward, next_state, done ? 1.0f : 0.0f);
   next_ = next_ + 1 == capacity_ ? 0 : next_ + 1;
   if (size_ < capacity_) ++size_;
 }
@@ -102,14 +107,8 @@ bool ReplayBuffer::Load(CheckpointReader& r) {
     if (a < 0 || a >= num_actions_) return false;
   }
   for (size_t i = 0; i < n; ++i) {
-    float* rec = record(static_cast<int64_t>(i));
-    for (int k = 0; k < d; ++k) {
-      rec[k] = states[i * d + k];
-      rec[d + k] = next_states[i * d + k];
-    }
-    rec[kAction()] = static_cast<float>(actions[i]);
-    rec[kAction() + 1] = rewards[i];
-    rec[kAction() + 2] = dones[i];
+    Write(static_cast<int64_t>(i), &states[i * d], actions[i], rewards[i], &next_states[i * d],
+          dones[i]);
   }
   size_ = size;
   next_ = next;

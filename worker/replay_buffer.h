@@ -51,6 +51,8 @@ class ReplayBuffer {
  private:
   // A record's fields: [0, d) s, [d, 2d) s', then the action (exact as a float), reward, done.
   int kAction() const { return 2 * state_dim_; }
+  void Write(int64_t slot, const float* state, int action, float reward, const float* next_state,
+             float done);
   float* record(int64_t i) { return records_.data() + i * stride_; }
   const float* record(int64_t i) const { return records_.data() + i * stride_; }
 

@@ -45,14 +45,22 @@ std::string_view IsaName(Isa isa) {
 }
 
 bool CpuSupports(Isa isa) {
-  __builtin_cpu_init();  // idempotent; needed if this runs before libgcc's own constructor
+  // Read once: every product's dispatch asks.
+  static const bool avx2 = [] {
+    __builtin_cpu_init();  // needed if this runs before libgcc's own constructor
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  static const bool avx512 = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") != 0;
+  }();
   switch (isa) {
     case Isa::kSse2:
       return true;  // every x86-64 CPU
     case Isa::kAvx2:
-      return __builtin_cpu_supports("avx2");
+      return avx2;
     case Isa::kAvx512:
-      return __builtin_cpu_supports("avx512f");
+      return avx512;
   }
   return false;
 }
