@@ -57,6 +57,8 @@ StatusOr<TrainRun> CheckOptions(const TrainOptions& options) {
   auto params = TrainParams(*run.info, options);
   if (!params.ok()) return params.status();
   run.params = std::move(params).value();
+  // The estimate and limit a sweep's jobs are held to, before anything is allocated.
+  MCSWEEP_RETURN_IF_ERROR(RegisteredJobCheck()(run.info->name, run.params));
   const auto seed = ParseInt(options.seed);
   if (!seed || *seed < 0) {
     return Status::InvalidArgument("--seed: expected a non-negative integer, got '" + options.seed +

@@ -1,12 +1,14 @@
 #include "common/sweep_spec.h"
 
 #include <fmt/format.h>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "common/rng.h"
 #include "common/text.h"
@@ -141,6 +143,119 @@ Status CheckUtf8(const std::string& text, const std::string& file) {
   return Status::InvalidArgument(
       fmt::format("{}:{}: byte 0x{:02x} is not UTF-8 text; save the file as UTF-8", file, line,
                   static_cast<unsigned char>(text[*bad])));
+}
+
+// Walks a file's parse events before any node graph is built. An alias names a node by its
+// anchor, so a graph may share nodes or, where an alias sits inside the node it names, hold a
+// cycle that every later walk would follow until the stack is gone. Refused here: an alias of a
+// node still open (the cycle), and aliases that expand the file past kMaxSweepNodes nodes (the
+// "billion laughs": a few lines that expand to a tree no walk can finish).
+class AliasGuard : public YAML::EventHandler {
+ public:
+  explicit AliasGuard(const std::string& file) : file_(file) {}
+
+  // Ok, or the first cycle or over-expansion found.
+  const Status& status() const { return status_; }
+
+  void OnDocumentStart(const YAML::Mark&) override {
+    open_.clear();
+    sizes_.clear();
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t anchor) override {
+    Leaf(mark, anchor, "");
+  }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                const std::string& value) override {
+    Leaf(mark, anchor, value);
+  }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t anchor) override {
+    if (!status_.ok()) return;
+    for (const Open& o : open_) {
+      if (o.anchor == anchor) {
+        Fail(mark, "an alias inside the node it names (a cycle); an alias may only repeat a "
+                   "node that ends before it");
+        return;
+      }
+    }
+    const auto size = sizes_.find(anchor);
+    Count(mark, size == sizes_.end() ? 1 : size->second);
+    NextItem("");
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                       YAML::EmitterStyle::value) override {
+    Start(mark, anchor, false);
+  }
+  void OnSequenceEnd() override { End(); }
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                  YAML::EmitterStyle::value) override {
+    Start(mark, anchor, true);
+  }
+  void OnMapEnd() override { End(); }
+
+ private:
+  struct Open {
+    YAML::anchor_t anchor;
+    int64_t nodes_before;  // nodes_ when this node began
+    bool is_map;
+    bool at_key;      // a map's next item is a key
+    std::string key;  // a map's current key
+  };
+
+  void Leaf(const YAML::Mark& mark, YAML::anchor_t anchor, const std::string& value) {
+    if (!status_.ok()) return;
+    Count(mark, 1);
+    if (anchor != YAML::NullAnchor) sizes_[anchor] = 1;
+    NextItem(value);
+  }
+  void Start(const YAML::Mark& mark, YAML::anchor_t anchor, bool is_map) {
+    if (!status_.ok()) return;
+    Count(mark, 1);
+    open_.push_back(Open{anchor, nodes_ - 1, is_map, true, ""});
+  }
+  void End() {
+    if (!status_.ok() || open_.empty()) return;
+    const Open done = open_.back();
+    open_.pop_back();
+    if (done.anchor != YAML::NullAnchor) sizes_[done.anchor] = nodes_ - done.nodes_before;
+    NextItem("");
+  }
+  // A node ended inside the innermost open one: a map alternates between key and value.
+  void NextItem(const std::string& scalar) {
+    if (open_.empty() || !open_.back().is_map) return;
+    Open& map = open_.back();
+    if (map.at_key) map.key = scalar;
+    map.at_key = !map.at_key;
+  }
+  void Count(const YAML::Mark& mark, int64_t nodes) {
+    nodes_ += nodes;
+    if (nodes_ > kMaxSweepNodes) {
+      Fail(mark, fmt::format("aliases expand the file to over {} nodes", kMaxSweepNodes));
+    }
+  }
+  void Fail(const YAML::Mark& mark, const std::string& what) {
+    std::string key;
+    for (const Open& o : open_) {
+      if (o.is_map && !o.at_key && !o.key.empty()) key += (key.empty() ? "" : ".") + o.key;
+    }
+    status_ = Status::InvalidArgument(file_ + ":" + std::to_string(mark.line + 1) + ": " +
+                                      (key.empty() ? "" : key + ": ") + what);
+  }
+
+  const std::string& file_;
+  std::vector<Open> open_;
+  std::map<YAML::anchor_t, int64_t> sizes_;  // an anchored node's size, once it has ended
+  int64_t nodes_ = 0;
+  Status status_ = Status::Ok();
+};
+
+Status CheckAliases(const std::string& text, const std::string& file) {
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  AliasGuard guard(file);
+  while (guard.status().ok() && parser.HandleNextDocument(guard)) {
+  }
+  return guard.status();
 }
 
 // A key given twice in one mapping (yaml-cpp keeps both, and the second axis would double the
@@ -602,6 +717,7 @@ StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& f
   MCSWEEP_RETURN_IF_ERROR(CheckUtf8(text, file));
   std::vector<YAML::Node> documents;
   try {
+    MCSWEEP_RETURN_IF_ERROR(CheckAliases(text, file));
     documents = YAML::LoadAll(text);
   } catch (const YAML::Exception& e) {
     return Status::InvalidArgument(file + ":" + std::to_string(e.mark.line + 1) +

@@ -129,6 +129,9 @@ std::string CanonicalSpec(const SweepSpec& spec);
 
 // The largest sweep file taken.
 inline constexpr size_t kMaxSweepFileBytes = 1 << 20;
+// The most YAML nodes a sweep file may hold once its aliases are expanded (a 1 MiB file of short
+// list items holds about 520,000; aliases that repeat more are refused before any walk).
+inline constexpr int64_t kMaxSweepNodes = 1000000;
 
 // Parses and validates `text` (the contents of `file`, used in messages): at most 1 MiB of UTF-8,
 // one YAML document, no key twice in a mapping. On failure the status is InvalidArgument with

@@ -340,6 +340,23 @@ TEST(BadInputTest, EveryOptionAndFileIsBoundedBeforeUse) {
             std::string::npos)
       << huge.err;
   EXPECT_FALSE(std::filesystem::exists(db));
+  // train holds one run to the same estimate and limit, with the same words, before allocating.
+  const auto huge_train =
+      RunMcsweep({"train", "--algo", "dqn", "--set", "hidden=[" + layers + "]", "--episodes", "1"});
+  EXPECT_EQ(huge_train.exit_code, 2) << huge_train.err;
+  EXPECT_NE(huge_train.err.find("a job would need about 16.2 GiB (hidden [4096 x 64]: 1057247235 "
+                                "weights); the limit for one job is 4.0 GiB"),
+            std::string::npos)
+      << huge_train.err;
+  // An alias inside the node it names: a cycle that killed the process with SIGSEGV.
+  std::ofstream(spec, std::ios::trunc)
+      << "name: q\nalgorithm: qlearning\nepisodes: 10\nparameters: &p\n  alpha: *p\n";
+  const auto cyclic = RunMcsweep({"run", spec, "--db", db});
+  EXPECT_EQ(cyclic.exit_code, 2) << cyclic.err;
+  EXPECT_NE(cyclic.err.find(":5: parameters.alpha: an alias inside the node it names"),
+            std::string::npos)
+      << cyclic.err;
+  EXPECT_FALSE(std::filesystem::exists(db));
   std::ofstream(spec, std::ios::trunc) << "# " << std::string(2 << 20, 'x') << "\n";
   const auto big = RunMcsweep({"run", spec, "--db", db});
   EXPECT_EQ(big.exit_code, 2);

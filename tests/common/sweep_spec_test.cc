@@ -338,6 +338,44 @@ std::string Identity(const std::string& yaml) {
   return spec.ok() ? CanonicalSpec(*spec) : "";
 }
 
+TEST(SweepSpecTest, AnAliasInsideTheNodeItNamesIsRefusedWithItsLineAndKey) {
+  // A cycle in the node graph: every walk over it recursed until the stack was gone (SIGSEGV).
+  EXPECT_EQ(Error("name: q\nalgorithm: qlearning\nepisodes: 10\nparameters: &p\n  alpha: *p\n"),
+            "s.yaml:5: parameters.alpha: an alias inside the node it names (a cycle); an alias "
+            "may only repeat a node that ends before it");
+  // Deeper, through a sequence, and as a key.
+  EXPECT_NE(Error("name: q\nalgorithm: qlearning\nparameters:\n  alpha: &a [0.1, [0.2, *a]]\n")
+                .find("s.yaml:4: parameters.alpha: an alias inside the node it names"),
+            std::string::npos);
+  EXPECT_NE(Error("&r {name: q, *r : 1}\n").find("s.yaml:1: an alias inside"), std::string::npos);
+}
+
+TEST(SweepSpecTest, AnAliasOfAFinishedNodeIsTakenAndExpansionIsBounded) {
+  auto jobs = Expand(R"(
+name: t
+algorithm: qlearning
+seeds: &s [1, 2]
+parameters:
+  alpha: &a [0.1, 0.2]
+  gamma: *a
+  bins: 10
+)");
+  ASSERT_TRUE(jobs.ok()) << jobs.status().message();
+  ASSERT_EQ(jobs->size(), 2u * 2 * 2);
+  EXPECT_EQ((*jobs)[2].params.Double("gamma"), 0.2);
+
+  // Nine levels of ten aliases each: a few hundred bytes that expand to 10^9 nodes.
+  std::string laughs = "name: q\nalgorithm: qlearning\nl0: &l0 [0.1]\n";
+  for (int i = 1; i <= 9; ++i) {
+    laughs += "l" + std::to_string(i) + ": &l" + std::to_string(i) + " [";
+    for (int j = 0; j < 10; ++j) laughs += (j ? ", *l" : "*l") + std::to_string(i - 1);
+    laughs += "]\n";
+  }
+  EXPECT_NE(Error(laughs).find(": l6: aliases expand the file to over 1000000 nodes"),
+            std::string::npos)
+      << Error(laughs);
+}
+
 TEST(SweepIdentityTest, TheSameMeaningInOtherWordsIsTheSameSweep) {
   const std::string base = Identity(
       "name: g\nalgorithm: qlearning\nseeds: [1, 2]\nparameters:\n  alpha: [0.1, 0.5]\n"

@@ -91,5 +91,46 @@ TEST_F(CoordinatorTest, WrongVersionAndUnexpectedMessagesGetErrorsAndAreCounted)
   EXPECT_EQ(s->status_reply().dropped_messages(), 2);
 }
 
+constexpr const char* kCyclicSpec =
+    "name: q\nalgorithm: qlearning\nepisodes: 10\nparameters: &p\n  alpha: *p\n";
+
+TEST_F(CoordinatorTest, ACyclicAliasGetsAnErrorReplyAndTheCoordinatorGoesOnServing) {
+  Serve();
+  wire::Envelope submit;
+  submit.mutable_submit()->set_spec_yaml(kCyclicSpec);
+  submit.mutable_submit()->set_file_name("q.yaml");
+  auto r = Ask(submit);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_TRUE(r->has_error());
+  EXPECT_EQ(r->error().code(), wire::Error::BAD_REQUEST);
+  EXPECT_EQ(r->error().message().rfind("q.yaml:5: parameters.alpha: an alias inside", 0), 0u)
+      << r->error().message();
+  wire::Envelope status;
+  status.mutable_status_query();
+  auto s = Ask(status);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->has_status_reply());
+  EXPECT_EQ(s->status_reply().sweeps_size(), 0);
+}
+
+TEST_F(CoordinatorTest, AStoredCyclicFileIsReadAtRestartWithoutACrash) {
+  // A database written by a version that stored the file: the restart parses it again.
+  auto params = ResolveParams("qlearning", Algorithms()["qlearning"], {});
+  ASSERT_TRUE(store_->CreateSweep({"q", "qlearning", kCyclicSpec, 10, 0, 0, ""}, {{*params, 1}})
+                  .ok());
+  Coordinator restarted(ctx_, *store_, Algorithms(), CoordinatorOptions{});
+  ASSERT_TRUE(restarted.Recover().ok());
+  ASSERT_TRUE(restarted.Bind("inproc://coordinator-test-restart").ok());
+  std::atomic<bool> stop{false};
+  std::thread serve([&] { (void)restarted.Run(stop); });
+  wire::Envelope status;
+  status.mutable_status_query();
+  auto s = Request(ctx_, "inproc://coordinator-test-restart", status, 5000);
+  stop = true;
+  serve.join();
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  ASSERT_EQ(s->status_reply().sweeps_size(), 1);
+}
+
 }  // namespace
 }  // namespace mcsweep
