@@ -34,6 +34,15 @@ std::string LiveLine(const Source::Progress& p) {
     line += fmt::format("{} false claims from workers rejected (their attempts failed)\n",
                         p.invalid_claims);
   }
+  if (p.missed_assignments > 0) {
+    line += Plural(p.missed_assignments, "assignment") +
+            " taken back from workers that never listed them (queued again, no attempt spent)\n";
+  }
+  if (p.stalled_jobs > 0) {
+    line += Plural(p.stalled_jobs, "job") +
+            " taken back as stalls (nothing sent for far longer than their own pace)\n";
+  }
+  for (const std::string& note : p.worker_notes) line += "  worker " + note + "\n";
   if (p.pending_transitions > 0) {
     line += Plural(p.pending_transitions, "job state change") +
             " waiting for the database (busy or unavailable; retried every round)\n";

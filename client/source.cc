@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "client/command_util.h"
+#include "common/text.h"
 
 namespace mcsweep {
 
@@ -53,6 +54,19 @@ StatusOr<Source::Progress> Source::GetProgress(int64_t sweep_id) {
   out.store_failures = r.store_failures();
   out.pending_transitions = r.pending_transitions();
   out.invalid_claims = r.invalid_claims();
+  out.missed_assignments = r.missed_assignments();
+  out.stalled_jobs = r.stalled_jobs();
+  for (const wire::WorkerNote& n : r.worker_notes()) {
+    std::string note = n.worker() + ":";
+    if (n.missed_assignments() > 0) {
+      note += " " + Plural(n.missed_assignments(), "assignment") + " never listed";
+    }
+    if (n.busy_elsewhere() > 0) {
+      note += std::string(n.missed_assignments() > 0 ? "," : "") + " " +
+              Plural(n.busy_elsewhere(), "slot") + " busy with jobs not ours";
+    }
+    out.worker_notes.push_back(std::move(note));
+  }
   out.episodes_per_second = r.episodes_per_second();
   return out;
 }

@@ -30,6 +30,9 @@ class Source {
     bool live = false;  // the fields below are known (from a coordinator)
     int64_t workers = 0, free_slots = 0, dropped = 0, store_failures = 0;
     int64_t pending_transitions = 0, invalid_claims = 0;
+    int64_t missed_assignments = 0, stalled_jobs = 0;
+    // "name: 2 assignments never listed, 1 slot busy with other jobs", for each worker so noted.
+    std::vector<std::string> worker_notes;
     double episodes_per_second = 0;
   };
   // Counts of `sweep_id` (0: every sweep). NotFound for an unknown sweep.

@@ -15,6 +15,21 @@ namespace {
 // At most this many messages are taken per round, so a flood cannot starve commits and acks.
 constexpr int kMessagesPerRound = 2000;
 
+// A peer's name for our log and status: at most 100 bytes (as `worker --name` allows), control
+// characters shown as '?', so a peer cannot flood or forge log lines.
+std::string ReadableName(const std::string& claimed) {
+  size_t n = std::min<size_t>(claimed.size(), 100);
+  // Cut at a character's first byte: a proto3 string must stay UTF-8.
+  while (n < claimed.size() && n > 0 && (static_cast<unsigned char>(claimed[n]) & 0xC0) == 0x80) {
+    --n;
+  }
+  std::string name = claimed.substr(0, n);
+  for (char& c : name) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  }
+  return name;
+}
+
 // Who may send each message: workers their heartbeats, batches and JobFinished; clients the rest.
 PeerRole SenderRole(wire::Envelope::BodyCase body) {
   switch (body) {
@@ -224,6 +239,7 @@ void Coordinator::StoreBatches(const std::vector<Message>& batches) {
       RejectClaim(m, b.job_id(), claim);
       continue;
     }
+    jobs_.Heard(b.job_id(), clock_());
     accepted.emplace_back(b.job_id(), std::move(rows));
   }
   std::vector<int64_t> inserted(accepted.size(), 0);
@@ -386,7 +402,7 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   for (const SweepCounts& c : *counts) ToWire(c, r->add_sweeps());
   int64_t free_slots = 0;
   for (const auto& [peer, w] : workers_) {
-    free_slots += std::max<int64_t>(0, w.slots - static_cast<int64_t>(jobs_.JobsOn(peer)));
+    free_slots += FreeSlots(peer, w);
   }
   r->set_workers(static_cast<int64_t>(workers_.size()));
   r->set_free_slots(free_slots);
@@ -398,6 +414,16 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   r->set_dropped_messages(dropped_);
   r->set_store_failures(store_failures_);
   r->set_pending_transitions(static_cast<int64_t>(jobs_.pending()));
+  r->set_missed_assignments(missed_assignments_);
+  r->set_stalled_jobs(stalled_jobs_);
+  for (const auto& [peer, w] : workers_) {
+    if (w.missed_assignments == 0 && w.busy_elsewhere == 0) continue;
+    wire::WorkerNote* note = r->add_worker_notes();
+    note->set_worker(w.name);
+    note->set_missed_assignments(w.missed_assignments);
+    note->set_busy_elsewhere(w.busy_elsewhere);
+    if (r->worker_notes_size() >= 20) break;  // the status of a fleet stays short
+  }
   r->set_invalid_claims(invalid_claims_);
   Reply(m, reply);
 }
@@ -447,16 +473,65 @@ void Coordinator::OnCancel(const RouterMessage& m, const wire::CancelSweep& c) {
 void Coordinator::OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h) {
   auto [it, fresh] = workers_.try_emplace(m.peer);
   WorkerInfo& w = it->second;
-  w.name = h.worker().empty() ? m.peer : h.worker();
+  w.name = ReadableName(h.worker().empty() ? m.peer : h.worker());
   w.slots = std::clamp(h.slots(), 0, 4096);
   w.last_seen = clock_();
   if (fresh) spdlog::info("worker {} joined with {} slots", w.name, w.slots);
   // After a restart: take back what this worker still runs, if it runs the attempt we recorded.
   for (const wire::RunningJob& r : h.running()) {
-    if (jobs_.Adopt(r.job_id(), r.attempt(), m.peer, w.name)) {
+    if (jobs_.Adopt(r.job_id(), r.attempt(), m.peer, w.name, w.last_seen)) {
       spdlog::info("job {} taken back by worker {}", r.job_id(), w.name);
     }
   }
+  Reconcile(m.peer, w, h);
+}
+
+void Coordinator::Reconcile(const std::string& peer, WorkerInfo& w, const wire::Heartbeat& h) {
+  const double now = w.last_seen;
+  std::set<std::pair<int64_t, int>> listed;
+  int ours = 0;
+  for (const wire::RunningJob& r : h.running()) {
+    if (!listed.emplace(r.job_id(), r.attempt()).second) continue;
+    const Job* job = jobs_.Find(r.job_id());
+    if (job == nullptr) continue;
+    if (jobs_.RunsOn(r.job_id(), peer, r.attempt())) {
+      if (job->state == JobState::kRunning) ++ours;
+    } else if (job->peer != peer && job->state != JobState::kQueued) {
+      // An attempt we gave up on (we thought the worker lost, or took the job back): its
+      // results would be refused, so it only holds a slot.
+      TellToStop(peer, r.job_id());
+    }
+  }
+  w.busy_elsewhere = std::clamp(h.busy() - ours, 0, w.slots);
+  if (ours > 0) w.misses_in_a_row = 0;
+  const double grace = options_.heartbeat_interval * options_.liveness;
+  for (const int64_t id : jobs_.RunningOn(peer)) {
+    const int attempt = jobs_.Find(id)->attempt;
+    switch (jobs_.Unlisted(id, listed.count({id, attempt}) > 0, now, grace,
+                           options_.heartbeat_interval)) {
+      case JobTable::Listing::kHeld:
+        break;
+      case JobTable::Listing::kUnstarted:
+        ++w.missed_assignments;
+        ++missed_assignments_;
+        spdlog::warn("job {}: worker {} never listed it ({} such in all); queued again, no "
+                     "attempt spent",
+                     id, w.name, w.missed_assignments);
+        if (++w.misses_in_a_row >= options_.flap_failures && !w.flapping) {
+          w.flapping = true;
+          spdlog::warn("worker {}: {} assignments in a row never listed; sending it no more work",
+                       w.name, w.misses_in_a_row);
+        }
+        break;
+      case JobTable::Listing::kDropped:
+        spdlog::warn("job {}: worker {} no longer lists it; retried", id, w.name);
+        break;
+    }
+  }
+}
+
+int Coordinator::FreeSlots(const std::string& peer, const WorkerInfo& w) const {
+  return std::max(0, w.slots - static_cast<int>(jobs_.JobsOn(peer)) - w.busy_elsewhere);
 }
 
 void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f) {
@@ -522,6 +597,7 @@ void Coordinator::OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint
                  s.message());
     return;
   }
+  if (jobs_.RunsOn(c.job_id(), m.peer, c.attempt())) jobs_.Heard(c.job_id(), clock_());
   Acknowledge(m, c.job_id(), c.seq());
 }
 
@@ -535,8 +611,15 @@ void Coordinator::CheckLiveness() {
     // We were not listening (a slow round: a busy database, a stopped process): silence from
     // the workers meanwhile is ours, not theirs.
     for (auto& [peer, w] : workers_) w.last_seen = now;
+    jobs_.ExcuseSilence(now);
   }
   last_liveness_check_ = now;
+  for (const JobTable::Stall& stall :
+       jobs_.TakeStalled(now, options_.stall_seconds, kStallFactor)) {
+    ++stalled_jobs_;
+    spdlog::warn("job {}: {}; retried", stall.job_id, stall.reason);
+    TellToStop(stall.peer, stall.job_id);
+  }
   for (auto it = workers_.begin(); it != workers_.end();) {
     if (now - it->second.last_seen <= deadline) {
       ++it;
@@ -756,11 +839,15 @@ void Coordinator::Dispatch() {
   const size_t queued = jobs_.queued();
   if (queued == 0) return;
   // Free slots round-robin over the workers, so a sweep spreads over all of them.
+  // Workers that lost none of our assignments first.
   std::vector<std::pair<std::string, std::string>> slots;
-  std::map<std::string, int> free;
+  std::vector<std::pair<std::string, int>> free;
   for (const auto& [peer, w] : workers_) {
-    if (!w.flapping) free[peer] = w.slots - static_cast<int>(jobs_.JobsOn(peer));
+    if (!w.flapping) free.emplace_back(peer, FreeSlots(peer, w));
   }
+  std::stable_sort(free.begin(), free.end(), [this](const auto& a, const auto& b) {
+    return workers_.at(a.first).missed_assignments < workers_.at(b.first).missed_assignments;
+  });
   for (bool more = true; more;) {
     more = false;
     for (auto& [peer, n] : free) {

@@ -40,6 +40,10 @@ struct CoordinatorOptions {
   int liveness = 3;                 // missed heartbeats before a worker is declared dead
   int max_attempts = 3;             // attempts before a job is failed
   int flap_failures = 3;            // jobs failing in a row before a worker gets no more
+  // A running job that sends nothing (no batch, no checkpoint) for longer than the larger of
+  // this and kStallFactor x the longest gap between its batches so far is a stall: retried as
+  // a failure. 0: never.
+  double stall_seconds = 600;
   bool adopt_running = true;        // after a restart, wait for workers to take their jobs back
   ServerSecurity security;          // CURVE: the coordinator's keys and the allowed peers
   // Each algorithm's environment, whose rules episode claims are checked against (an algorithm
@@ -48,6 +52,9 @@ struct CoordinatorOptions {
   // Refuses configurations a worker could not run (their memory), at submit.
   JobCheck check_job;
 };
+
+// How many times its own longest gap a job may be silent before it is a stall.
+inline constexpr double kStallFactor = 10;
 
 // Seconds since the Unix epoch.
 double WallClock();
@@ -82,6 +89,9 @@ class Coordinator {
   // Rounds whose episode batches could not be stored (and were not acknowledged).
   int64_t store_failures() const { return store_failures_; }
   int64_t invalid_claims() const { return invalid_claims_; }
+  // Assignments taken back from workers that never listed them; jobs taken back as stalls.
+  int64_t missed_assignments() const { return missed_assignments_; }
+  int64_t stalled_jobs() const { return stalled_jobs_; }
   size_t live_workers() const { return workers_.size(); }
 
  private:
@@ -92,6 +102,11 @@ class Coordinator {
     int failures_in_a_row = 0;
     int invalid_claims = 0;
     bool flapping = false;  // its jobs keep failing, or its claims are false: no more work
+    // Slots its last heartbeat said were busy with jobs that are not ours on it (a peer that
+    // says it is full gets nothing), and assignments of ours it never listed.
+    int busy_elsewhere = 0;
+    int64_t missed_assignments = 0;
+    int misses_in_a_row = 0;  // since it last listed a job of ours
   };
   using Message = std::pair<RouterMessage, wire::Envelope>;
 
@@ -111,6 +126,10 @@ class Coordinator {
   void OnCancel(const RouterMessage& m, const wire::CancelSweep& c);
   void OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& q);
   void OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h);
+  // Holds the worker's running jobs to what its heartbeat lists (see JobTable::Unlisted).
+  void Reconcile(const std::string& peer, WorkerInfo& w, const wire::Heartbeat& h);
+  // Slots of the worker free for a job of ours.
+  int FreeSlots(const std::string& peer, const WorkerInfo& w) const;
   void OnFinished(const RouterMessage& m, const wire::JobFinished& f);
   void OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint& c);
   // Stores the batches of this round in one transaction; acknowledges them once committed.
@@ -160,6 +179,8 @@ class Coordinator {
   int64_t dropped_ = 0;
   int64_t store_failures_ = 0;
   int64_t invalid_claims_ = 0;
+  int64_t missed_assignments_ = 0;
+  int64_t stalled_jobs_ = 0;
   bool flush_failing_ = false;
   double last_heartbeat_sent_ = 0;
   double last_liveness_check_ = 0;

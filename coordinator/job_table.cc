@@ -1,5 +1,7 @@
 #include "coordinator/job_table.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 
 #include "common/params.h"
@@ -172,6 +174,10 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
     Job& job = jobs_.at(queue_[picked[k]]);
     Transition(job, JobState::kRunning, /*written=*/true);
     ++job.attempt;
+    job.started_at = job.last_heard = now;
+    job.listed = false;
+    job.unlisted_since = 0;
+    job.longest_gap = 0;
     job.peer = slots[slot_of[k]].first;
     job.worker = slots[slot_of[k]].second;
     by_peer_[job.peer].insert(job.def.id);
@@ -192,13 +198,86 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
 }
 
 bool JobTable::Adopt(int64_t job_id, int attempt, const std::string& peer,
-                     const std::string& worker) {
+                     const std::string& worker, double now) {
   Job* job = Get(job_id);
   if (job == nullptr || !job->leased() || job->attempt != attempt || peer.empty()) return false;
   job->peer = peer;
   job->worker = worker;
+  job->started_at = job->last_heard = now;
+  job->listed = true;
+  job->unlisted_since = 0;
+  job->longest_gap = 0;
   by_peer_[peer].insert(job_id);
   return true;
+}
+
+std::vector<int64_t> JobTable::RunningOn(const std::string& peer) const {
+  std::vector<int64_t> out;
+  if (const auto it = by_peer_.find(peer); it != by_peer_.end()) {
+    for (const int64_t id : it->second) {
+      if (jobs_.at(id).state == JobState::kRunning) out.push_back(id);
+    }
+  }
+  return out;
+}
+
+JobTable::Listing JobTable::Unlisted(int64_t job_id, bool listed, double now, double grace,
+                                     double interval) {
+  Job* job = Get(job_id);
+  if (job == nullptr || job->state != JobState::kRunning || job->peer.empty()) {
+    return Listing::kHeld;
+  }
+  if (listed) {
+    job->listed = true;
+    job->unlisted_since = 0;
+    return Listing::kHeld;
+  }
+  // Heartbeats sent before the assignment arrived do not list it; nor do those a slow round of
+  // ours let queue up (they are all read at one `now`): only a span of them counts.
+  if (now - job->started_at < grace) return Listing::kHeld;
+  if (job->unlisted_since == 0) job->unlisted_since = now;
+  if (now - job->unlisted_since < interval) return Listing::kHeld;
+  if (!job->listed) {
+    Detach(*job);
+    --job->attempt;  // it never reached the worker: as if it had not started
+    job->unlisted_since = 0;
+    Transition(*job, JobState::kQueued);
+    queue_.push_front(job_id);
+    return Listing::kUnstarted;
+  }
+  Retry(*job, "its worker " + job->worker + " no longer holds it");
+  return Listing::kDropped;
+}
+
+void JobTable::Heard(int64_t job_id, double now) {
+  Job* job = Get(job_id);
+  if (job == nullptr || job->state != JobState::kRunning) return;
+  job->listed = true;
+  job->longest_gap = std::max(job->longest_gap, now - job->last_heard);
+  job->last_heard = std::max(job->last_heard, now);
+}
+
+void JobTable::ExcuseSilence(double now) {
+  for (auto& [id, job] : jobs_) {
+    if (job.state == JobState::kRunning) job.last_heard = std::max(job.last_heard, now);
+  }
+}
+
+std::vector<JobTable::Stall> JobTable::TakeStalled(double now, double floor, double factor) {
+  std::vector<Stall> out;
+  if (floor <= 0) return out;
+  for (auto& [id, job] : jobs_) {
+    if (job.state != JobState::kRunning || job.peer.empty()) continue;
+    const double limit = std::max(floor, factor * job.longest_gap);
+    const double silent = now - job.last_heard;
+    if (silent <= limit) continue;
+    out.push_back({id, job.peer,
+                   fmt::format("stalled on {}: nothing from it for {:.0f} s (the limit: {:.0f} s, "
+                               "the larger of {:.0f} s and {:g}x its longest gap, {:.1f} s)",
+                               job.worker, silent, limit, floor, factor, job.longest_gap)});
+    Retry(job, out.back().reason);
+  }
+  return out;
 }
 
 std::vector<int64_t> JobTable::ExpireLeases(double now) {
@@ -337,7 +416,7 @@ std::vector<std::pair<int64_t, std::string>> JobTable::CancelSweep(int64_t sweep
 }
 
 Status JobTable::Write(const Job& job, double now) {
-  if (job.state == JobState::kQueued) return store_.MarkQueued(job.def.id);
+  if (job.state == JobState::kQueued) return store_.MarkQueued(job.def.id, job.attempt);
   if (job.state == JobState::kPaused) return store_.MarkPaused(job.def.id, job.rung);
   if (job.state == JobState::kStopped) {
     return store_.MarkStopped(job.def.id, job.rung, job.reason, now);

@@ -17,6 +17,12 @@
 // After a restart, a job the store says was running is held for a lease: its worker may take it
 // back (Adopt) with the attempt the store recorded; when the lease ends it is queued again.
 //
+// A running job is held to what its worker says. A worker's heartbeats list what it holds; a job
+// its worker has never listed (its assignment lost on the way: ZeroMQ drops a message to a full
+// queue; or a peer that takes jobs and runs nothing) goes back to the queue with its start undone
+// (Unstart: no attempt spent). One that was listed and no longer is, or that sends nothing for
+// far longer than its own pace (TakeStalled), is retried as a failure.
+//
 // Every transition is decided in memory at once and written to the store by Flush(), all of a
 // round's in one transaction. A write that fails stays pending and is written again by the next
 // Flush(), so memory and store disagree only while the store is unavailable. A job with a pending
@@ -80,6 +86,14 @@ struct Job {
   int rung = 0;                   // finishing to pause, paused or stopped: the rung (1-based)
   std::string reason;             // stopped: the scheduler's reason
   bool cancel_requested = false;  // its sweep was cancelled while it ran
+  // Running, what its worker has shown of it: listed in a heartbeat (or sent something for it)
+  // at least once; when heartbeats began to leave it out (0: they list it); when the last batch,
+  // checkpoint arrived (or it started), and the longest gap between two batches or checkpoints.
+  double started_at = 0;
+  bool listed = false;
+  double unlisted_since = 0;
+  double last_heard = 0;
+  double longest_gap = 0;
   std::string error;              // failed: why
   // The last reported failure and the worker it came from: the same failure from a second
   // worker ends the job (a poison job is not handed to a third).
@@ -119,7 +133,28 @@ class JobTable {
       const std::vector<std::pair<std::string, std::string>>& slots, double now);
   // A leased job taken back by `peer` running `attempt`; false when it is not leased or the
   // attempt differs.
-  bool Adopt(int64_t job_id, int attempt, const std::string& peer, const std::string& worker);
+  bool Adopt(int64_t job_id, int attempt, const std::string& peer, const std::string& worker,
+             double now);
+  // The running jobs on `peer`, in id order.
+  std::vector<int64_t> RunningOn(const std::string& peer) const;
+  // A heartbeat of the job's worker at `now` listed it (`listed`) or left it out. Left out by
+  // heartbeats for `interval` seconds or more, `grace` after its start or later: a job never
+  // listed is unstarted (queued again first in line, its attempt given back) and Unlisted
+  // returns kUnstarted; one that was listed is retried as a failure (kDropped). Else kHeld.
+  enum class Listing { kHeld, kUnstarted, kDropped };
+  Listing Unlisted(int64_t job_id, bool listed, double now, double grace, double interval);
+  // Something arrived for the running job at `now` (a batch or a checkpoint): its pace.
+  void Heard(int64_t job_id, double now);
+  // Running jobs silent past max(`floor`, `factor` x their longest gap) at `now`: retried as
+  // failures. Returns (job id, peer, reason) of each. `floor` <= 0: none.
+  struct Stall {
+    int64_t job_id;
+    std::string peer;
+    std::string reason;
+  };
+  std::vector<Stall> TakeStalled(double now, double floor, double factor);
+  // We were not listening until `now`: running jobs' silence so far is ours, not theirs.
+  void ExcuseSilence(double now);
   // Leases that ended by `now`: queued again. Returns the ids.
   std::vector<int64_t> ExpireLeases(double now);
 

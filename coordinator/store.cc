@@ -520,10 +520,11 @@ Status Store::MarkRunning(int64_t job_id, const std::string& worker, int64_t att
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark running");
 }
 
-Status Store::MarkQueued(int64_t job_id) {
+Status Store::MarkQueued(int64_t job_id, int64_t attempts) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark queued"));
-  Stmt s(db_, "UPDATE jobs SET status = 'queued', worker = NULL WHERE id = ?");
-  s.Int(1, job_id);
+  Stmt s(db_, "UPDATE jobs SET status = 'queued', worker = NULL, attempts = ? WHERE id = ?");
+  s.Int(1, attempts);
+  s.Int(2, job_id);
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark queued");
 }
 

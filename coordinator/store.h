@@ -140,7 +140,8 @@ class Store {
   StatusOr<std::vector<JobRecord>> UnfinishedJobs();
   StatusOr<JobRecord> GetJob(int64_t job_id);
   Status MarkRunning(int64_t job_id, const std::string& worker, int64_t attempt, double now);
-  Status MarkQueued(int64_t job_id);
+  // Queued again with `attempts` started (fewer than before when a start is undone).
+  Status MarkQueued(int64_t job_id, int64_t attempts);
   Status MarkFinished(int64_t job_id, const std::string& status, const std::string& error,
                       double now);
   // Paused by its scheduler at rung `rung` (1-based), its checkpoint kept. A paused or stopped

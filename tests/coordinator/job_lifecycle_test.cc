@@ -44,9 +44,10 @@ class FakeWorker {
     EXPECT_TRUE(socket_->Connect(endpoint).ok());
   }
 
-  void Heartbeat(const std::vector<std::pair<int64_t, int>>& running = {}) {
+  void Heartbeat(const std::vector<std::pair<int64_t, int>>& running = {}, int busy = 0) {
     wire::Envelope e;
     e.mutable_heartbeat()->set_slots(slots_);
+    e.mutable_heartbeat()->set_busy(busy);
     e.mutable_heartbeat()->set_worker(name_);
     for (const auto& [job, attempt] : running) {
       wire::RunningJob* r = e.mutable_heartbeat()->add_running();
@@ -161,6 +162,7 @@ class JobLifecycleTest : public ::testing::Test {
 
   std::unique_ptr<Coordinator> NewCoordinator() {
     CoordinatorOptions options;
+    options.stall_seconds = stall_seconds_;
     options.heartbeat_interval = 1.0;
     options.liveness = 3;  // a worker silent for 3 s is lost; a lease lasts 6 s
     options.max_attempts = 3;
@@ -177,6 +179,14 @@ class JobLifecycleTest : public ::testing::Test {
   }
 
   void Round() { ASSERT_TRUE(coordinator_->RunOnce(5).ok()); }
+  // `seconds` of rounds a quarter second apart, `w` heartbeating with `running` listed in each.
+  void PassListing(double seconds, FakeWorker& w, const std::vector<std::pair<int64_t, int>>& running) {
+    for (double t = 0; t < seconds; t += 0.25) {
+      now_ += 0.25;
+      w.Heartbeat(running, static_cast<int>(running.size()));
+      Round();
+    }
+  }
   // `seconds` of rounds a quarter second apart, the `alive` workers heartbeating in each.
   void Pass(double seconds, const std::vector<FakeWorker*>& alive = {}) {
     for (double t = 0; t < seconds; t += 0.25) {
@@ -229,6 +239,7 @@ class JobLifecycleTest : public ::testing::Test {
   int64_t StoredAttempts(int64_t job) { return store_->GetJob(job)->attempts; }
   const Job* InMemory(int64_t job) { return coordinator_->jobs().Find(job); }
 
+  double stall_seconds_ = 600;
   std::string endpoint_;
   int incarnation_ = 0;
   double now_ = 1000.0;
@@ -558,6 +569,136 @@ TEST_F(JobLifecycleTest, SilentWorkerIsLostAfterItsLivenessAndItsJobRunsElsewher
   Round();
   EXPECT_EQ(store_->GetJob(1)->episodes_stored, 0);
   EXPECT_GT(coordinator_->dropped_messages(), 0);
+}
+
+// What a worker's heartbeats say it holds is checked against what it was given.
+TEST_F(JobLifecycleTest, AnAssignmentItsWorkerNeverListsGoesBackWithNoAttemptSpent) {
+  Submit();
+  auto w = Worker("w1", 2);
+  ASSERT_EQ(Join(*w).size(), 2u);
+  // Heartbeats sent before the assignments arrived do not list them: within the grace (3 s)
+  // and one interval after it, the jobs stay where they are.
+  PassListing(3.75, *w, {{1, 1}});
+  EXPECT_EQ(Stored(2), "running");
+  EXPECT_TRUE(w->Drain().assignments.empty());
+  PassListing(0.5, *w, {{1, 1}});
+  // Job 2 was never listed: queued again and, with a slot free, given again with the same
+  // attempt (the first never counted); job 1, listed, stays.
+  const auto again = w->Drain().assignments;
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_EQ(again[0].job_id(), 2);
+  EXPECT_EQ(again[0].attempt(), 1);
+  EXPECT_EQ(StoredAttempts(2), 1);
+  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(coordinator_->missed_assignments(), 1);
+  const wire::StatusReply status = Status();
+  EXPECT_EQ(status.missed_assignments(), 1);
+  ASSERT_EQ(status.worker_notes_size(), 1);
+  EXPECT_EQ(status.worker_notes(0).worker(), "w1");
+  EXPECT_EQ(status.worker_notes(0).missed_assignments(), 1);
+  // Listed now, it runs to the end there.
+  PassListing(5, *w, {{1, 1}, {2, 1}});
+  EXPECT_EQ(coordinator_->missed_assignments(), 1);
+  w->RunToTheEnd(again[0]);
+  Round();
+  EXPECT_EQ(Stored(2), "done");
+}
+
+TEST_F(JobLifecycleTest, AWorkerThatSaysItIsFullGetsNoJob) {
+  Submit();
+  // Busy with jobs that are not ours (or claiming so): no slot of it is free.
+  auto full = Worker("full", 1);
+  full->Heartbeat({}, /*busy=*/1);
+  Round();
+  EXPECT_TRUE(full->Drain().assignments.empty());
+  EXPECT_EQ(Status().free_slots(), 0);
+  auto real = Worker("real", 2);
+  EXPECT_EQ(Join(*real).size(), 2u);
+  // Once it says a slot is free, it is one.
+  real->Drain();
+  EXPECT_EQ(Status().worker_notes(0).busy_elsewhere(), 1);
+}
+
+TEST_F(JobLifecycleTest, AWorkerThatLosesThreeAssignmentsInARowGetsNoMoreAndOthersComeFirst) {
+  Submit(R"(name: many
+algorithm: qlearning
+episodes: 4
+parameters:
+  alpha: [0.1, 0.2, 0.3, 0.4]
+)");
+  auto taker = Worker("a-taker", 1);  // takes jobs, lists none
+  ASSERT_EQ(Join(*taker).size(), 1u);
+  for (int miss = 1; miss <= 3; ++miss) {
+    PassListing(4.25, *taker, {});
+    EXPECT_EQ(coordinator_->missed_assignments(), miss);
+    EXPECT_EQ(taker->Drain().assignments.size(), miss < 3 ? 1u : 0u) << miss;
+  }
+  // Flapping: nothing more for it; an honest worker takes the jobs.
+  auto honest = Worker("b-honest", 4);
+  const auto got = Join(*honest);
+  EXPECT_EQ(got.size(), 4u);
+  for (const auto& a : got) EXPECT_EQ(a.attempt(), 1) << a.job_id();
+  PassListing(5, *taker, {});
+  EXPECT_TRUE(taker->Drain().assignments.empty());
+}
+
+TEST_F(JobLifecycleTest, AJobItsWorkerListedAndThenDropsIsRetried) {
+  Submit();
+  auto w = Worker("w1", 2);
+  ASSERT_EQ(Join(*w).size(), 2u);
+  PassListing(1, *w, {{1, 1}, {2, 1}});
+  PassListing(4.5, *w, {{1, 1}});  // job 2 gone from its list: not a lost message, a failure
+  const auto again = w->Drain().assignments;
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_EQ(again[0].job_id(), 2);
+  EXPECT_EQ(again[0].attempt(), 2);
+  EXPECT_EQ(coordinator_->missed_assignments(), 0);
+}
+
+TEST_F(JobLifecycleTest, AJobListedByAWorkerItWasTakenFromIsToldToStop) {
+  Submit();
+  auto w1 = Worker("w1");
+  ASSERT_EQ(Join(*w1).size(), 1u);
+  // w1 falls silent, is lost, and job 1 goes to w2 as attempt 2.
+  auto w2 = Worker("w2");
+  ASSERT_EQ(Join(*w2).size(), 1u);
+  Pass(3.5, {w2.get()});
+  auto w3 = Worker("w3");
+  ASSERT_EQ(Join(*w3)[0].attempt(), 2);
+  // w1 comes back still running attempt 1: its results would be refused; it is told to stop.
+  w1->Heartbeat({{1, 1}}, 1);
+  Round();
+  EXPECT_EQ(w1->Drain().stops, std::vector<int64_t>{1});
+}
+
+TEST_F(JobLifecycleTest, AJobSilentFarPastItsPaceIsTakenBackAsAStall) {
+  stall_seconds_ = 20;
+  coordinator_ = NewCoordinator();
+  Submit();
+  auto w = Worker("w1", 2);
+  const auto got = Join(*w);
+  ASSERT_EQ(got.size(), 2u);
+  // Job 1 sends an episode every 3 s (its pace: 10 x 3 s = 30 s of silence allowed); job 2
+  // one episode, then nothing. Both stay listed.
+  for (int i = 0; i < 3; ++i) {
+    w->Batch(1, 1, i, 1);
+    if (i == 0) w->Batch(2, 1, 0, 1);
+    PassListing(3, *w, {{1, 1}, {2, 1}});
+  }
+  PassListing(14, *w, {{1, 1}, {2, 1}});  // job 2 silent 23 s; job 1 17 s
+  EXPECT_EQ(coordinator_->stalled_jobs(), 1);
+  const auto inbox = w->Drain();
+  EXPECT_EQ(inbox.stops, std::vector<int64_t>{2});
+  EXPECT_EQ(InMemory(2)->error.rfind("stalled on w1: nothing from it for", 0), 0u)
+      << InMemory(2)->error;
+  ASSERT_EQ(inbox.assignments.size(), 1u);  // its slot is free again: a retry, as attempt 2
+  EXPECT_EQ(inbox.assignments[0].attempt(), 2);
+  // Job 1 keeps its pace's allowance: 25 s of silence is under 30 s.
+  PassListing(8, *w, {{1, 1}, {2, 2}});
+  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(coordinator_->stalled_jobs(), 1);
+  PassListing(6, *w, {{1, 1}, {2, 2}});
+  EXPECT_EQ(coordinator_->stalled_jobs(), 2);
 }
 
 TEST_F(JobLifecycleTest, ALongPauseOfTheCoordinatorItselfLosesNoWorker) {

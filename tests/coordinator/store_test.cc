@@ -443,7 +443,7 @@ TEST(StoreTest, PausedAndStoppedJobsAreCountedAndStoppedOnesCountOnlyWhatTheyRan
   // A cancelled job, like a stopped one, counts what it ran: nothing more of it will run.
   ASSERT_TRUE(s.MarkFinished(3, "cancelled", "", 3.0).ok());
   EXPECT_EQ(s.Counts(*id)->front().episodes_total, 10 + 4 + 0);
-  ASSERT_TRUE(s.MarkQueued(3).ok());
+  ASSERT_TRUE(s.MarkQueued(3, 1).ok());
   // A paused job keeps its checkpoint and is still to run; a stopped one does not.
   EXPECT_TRUE(s.GetCheckpoint(1)->has_value());
   EXPECT_FALSE(s.GetCheckpoint(2)->has_value());
