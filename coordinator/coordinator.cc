@@ -517,6 +517,10 @@ void Coordinator::Reconcile(const std::string& peer, WorkerInfo& w, const wire::
         spdlog::warn("job {}: worker {} never listed it ({} such in all); queued again, no "
                      "attempt spent",
                      id, w.name, w.missed_assignments);
+        // Held back from new jobs for the grace, doubling with each miss in a row: the job
+        // goes to a worker that shows what it holds meanwhile.
+        w.held_back_until =
+            now + std::min(60.0, grace * std::pow(2.0, std::min(w.misses_in_a_row, 6)));
         if (++w.misses_in_a_row >= options_.flap_failures && !w.flapping) {
           w.flapping = true;
           spdlog::warn("worker {}: {} assignments in a row never listed; sending it no more work",
@@ -842,8 +846,9 @@ void Coordinator::Dispatch() {
   // Workers that lost none of our assignments first.
   std::vector<std::pair<std::string, std::string>> slots;
   std::vector<std::pair<std::string, int>> free;
+  const double now = clock_();
   for (const auto& [peer, w] : workers_) {
-    if (!w.flapping) free.emplace_back(peer, FreeSlots(peer, w));
+    if (!w.flapping && now >= w.held_back_until) free.emplace_back(peer, FreeSlots(peer, w));
   }
   std::stable_sort(free.begin(), free.end(), [this](const auto& a, const auto& b) {
     return workers_.at(a.first).missed_assignments < workers_.at(b.first).missed_assignments;

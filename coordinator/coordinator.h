@@ -107,6 +107,7 @@ class Coordinator {
     int busy_elsewhere = 0;
     int64_t missed_assignments = 0;
     int misses_in_a_row = 0;  // since it last listed a job of ours
+    double held_back_until = 0;  // after a miss: no new job before then
   };
   using Message = std::pair<RouterMessage, wire::Envelope>;
 

@@ -582,8 +582,14 @@ TEST_F(JobLifecycleTest, AnAssignmentItsWorkerNeverListsGoesBackWithNoAttemptSpe
   EXPECT_EQ(Stored(2), "running");
   EXPECT_TRUE(w->Drain().assignments.empty());
   PassListing(0.5, *w, {{1, 1}});
-  // Job 2 was never listed: queued again and, with a slot free, given again with the same
-  // attempt (the first never counted); job 1, listed, stays.
+  // Job 2 was never listed: queued again, its start undone; job 1, listed, stays. The worker
+  // gets no new job for the grace.
+  EXPECT_EQ(Stored(2), "queued");
+  EXPECT_EQ(StoredAttempts(2), 0);
+  EXPECT_EQ(Stored(1), "running");
+  EXPECT_TRUE(w->Drain().assignments.empty());
+  PassListing(3, *w, {{1, 1}});
+  // Then it is given again, with the same attempt (the first never counted).
   const auto again = w->Drain().assignments;
   ASSERT_EQ(again.size(), 1u);
   EXPECT_EQ(again[0].job_id(), 2);
@@ -628,11 +634,20 @@ parameters:
 )");
   auto taker = Worker("a-taker", 1);  // takes jobs, lists none
   ASSERT_EQ(Join(*taker).size(), 1u);
-  for (int miss = 1; miss <= 3; ++miss) {
-    PassListing(4.25, *taker, {});
-    EXPECT_EQ(coordinator_->missed_assignments(), miss);
-    EXPECT_EQ(taker->Drain().assignments.size(), miss < 3 ? 1u : 0u) << miss;
+  // Each miss holds it back longer (3 s, then 6 s); the third makes it flap.
+  size_t given = 1;
+  std::vector<double> misses_at;
+  for (int round = 0; round < 160; ++round) {  // 40 s
+    PassListing(0.25, *taker, {});
+    given += taker->Drain().assignments.size();
+    if (coordinator_->missed_assignments() > static_cast<int64_t>(misses_at.size())) {
+      misses_at.push_back(now_);
+    }
   }
+  EXPECT_EQ(given, 3u);
+  ASSERT_EQ(misses_at.size(), 3u);
+  EXPECT_GE(misses_at[1] - misses_at[0], 3 + 4);  // held back 3 s, then 4 s to be missed
+  EXPECT_GE(misses_at[2] - misses_at[1], 6 + 4);
   // Flapping: nothing more for it; an honest worker takes the jobs.
   auto honest = Worker("b-honest", 4);
   const auto got = Join(*honest);

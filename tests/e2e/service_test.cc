@@ -12,7 +12,10 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <fstream>
+#include <iterator>
 #include <set>
+#include <sstream>
 
 #include "common/rng.h"
 #include "common/transport.h"
@@ -190,6 +193,128 @@ TEST_F(ServiceTest, SurvivesAFloodOfRandomFramesThenRunsASweepExactly) {
   EXPECT_GE(DroppedMessages(), 2000);
   ExpectJobsEqualTrain(db, 1, 6, 150);
   EXPECT_TRUE(coordinator->running());
+}
+
+// CPU seconds (user and system) of a process so far, and its resident memory in bytes.
+std::pair<double, int64_t> CpuAndRss(pid_t pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  std::istringstream fields(text.substr(text.rfind(')') + 2));
+  std::vector<std::string> f((std::istream_iterator<std::string>(fields)),
+                             std::istream_iterator<std::string>());
+  const double tick = static_cast<double>(sysconf(_SC_CLK_TCK));
+  const double cpu = f.size() > 13 ? (std::stod(f[11]) + std::stod(f[12])) / tick : 0;
+  const int64_t rss = f.size() > 21 ? std::stoll(f[21]) * sysconf(_SC_PAGESIZE) : 0;
+  return {cpu, rss};
+}
+
+// 200 jobs of 40 episodes: about a second on two workers.
+constexpr const char* kTwoHundredJobs = R"(name: fleet
+algorithm: qlearning
+episodes: 40
+max_steps: 2000
+repeats: 40
+parameters:
+  alpha: [0.1, 0.3, 0.5, 0.7, 0.9]
+)";
+
+// A fleet of 1,000 registered peers that take no job (each says its one slot is busy, and lists
+// nothing) beside two real workers; then 20 more that take jobs and never run them (they list
+// nothing): each sweep finishes, each episode once, equal to train, on the real workers alone.
+TEST_F(ServiceTest, AFleetOfPeersThatRunNothingDoesNotStallASweep) {
+  const std::string spec = WriteFile(dir_, "fleet.yaml", kTwoHundredJobs);
+  std::string renamed = kTwoHundredJobs;
+  renamed.replace(renamed.find("name: fleet"), 11, "name: fleet2");
+  const std::string spec2 = WriteFile(dir_, "fleet2.yaml", renamed);
+  // Times from a submit to the end of its sweep.
+  const auto timed = [&](const std::string& db, const std::string& file, int64_t sweep) {
+    const auto start = std::chrono::steady_clock::now();
+    const auto submit = RunMcsweep({"submit", file, "--coordinator", endpoint_});
+    EXPECT_EQ(submit.exit_code, 0) << submit.err;
+    const bool finished = submit.exit_code == 0 && WaitUntilFinished(db, sweep, 300s);
+    EXPECT_TRUE(finished);
+    return finished
+               ? std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
+               : -1.0;
+  };
+  // The same sweep without the fleet, for the ratio.
+  double alone = 0;
+  {
+    const std::string db = (dir_.path() / "alone.db").string();
+    auto coordinator = StartCoordinator(db);
+    auto w1 = StartWorker("alone1"), w2 = StartWorker("alone2");
+    ASSERT_TRUE(WaitForWorkers(2, 10s)) << coordinator->err();
+    alone = timed(db, spec, 1);
+  }
+
+  const std::string db = (dir_.path() / "results.db").string();
+  auto coordinator = StartCoordinator(db);
+  ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
+  TransportContext ctx;
+  std::vector<std::unique_ptr<DealerSocket>> full, takers;
+  for (int i = 0; i < 1000; ++i) {
+    full.push_back(std::make_unique<DealerSocket>(ctx, "full-" + std::to_string(i)));
+    ASSERT_TRUE(full.back()->Connect(endpoint_).ok());
+  }
+  for (int i = 0; i < 20; ++i) {
+    takers.push_back(std::make_unique<DealerSocket>(ctx, "taker-" + std::to_string(i)));
+    ASSERT_TRUE(takers.back()->Connect(endpoint_).ok());
+  }
+  std::atomic<bool> stop{false}, with_takers{false};
+  std::thread beat([&] {
+    wire::Envelope busy;
+    busy.mutable_heartbeat()->set_slots(1);
+    busy.mutable_heartbeat()->set_busy(1);
+    busy.mutable_heartbeat()->set_worker("full");
+    const std::string busy_frame = EncodeEnvelope(busy);
+    wire::Envelope idle;
+    idle.mutable_heartbeat()->set_slots(1);
+    idle.mutable_heartbeat()->set_worker("taker");
+    const std::string idle_frame = EncodeEnvelope(idle);
+    for (int round = 0; round < 600 && !stop.load(); ++round) {  // at most 10 minutes
+      for (auto& s : full) s->Send(busy_frame);
+      for (auto& s : takers) {
+        if (with_takers.load()) s->Send(idle_frame);
+        while (s->Receive(0)) {
+        }
+      }
+      for (int i = 0; i < 10 && !stop.load(); ++i) std::this_thread::sleep_for(100ms);
+    }
+  });
+  const bool registered = WaitForWorkers(1000, 30s);
+  auto w1 = StartWorker("w1"), w2 = StartWorker("w2");
+  const bool all = registered && WaitForWorkers(1002, 30s);
+  const auto [cpu_before, rss_before] = CpuAndRss(coordinator->pid());
+  const double beside_full = all ? timed(db, spec, 1) : -1;
+  const auto [cpu_after, rss_after] = CpuAndRss(coordinator->pid());
+  with_takers = true;
+  const bool takers_in = WaitForWorkers(1022, 30s);
+  const double beside_takers = takers_in ? timed(db, spec2, 2) : -1;
+  const auto status = RunMcsweep({"status", "--coordinator", endpoint_});
+  stop = true;
+  beat.join();
+  ASSERT_TRUE(all) << coordinator->err().substr(0, 2000);
+  ASSERT_TRUE(takers_in);
+  ASSERT_GT(beside_full, 0);
+  ASSERT_GT(beside_takers, 0) << status.out;
+  std::printf(
+      "fleet: 200 jobs on two workers in %.2f s alone; %.2f s (%.2fx) beside 1,000 peers whose "
+      "slots are busy (coordinator %.0f%% of a core, %.1f MB resident, %.1f MB more than "
+      "before the sweep); %.2f s (%.2fx) with 20 peers that take jobs and run none\n",
+      alone, beside_full, beside_full / alone, 100.0 * (cpu_after - cpu_before) / beside_full,
+      static_cast<double>(rss_after) / 1e6, static_cast<double>(rss_after - rss_before) / 1e6,
+      beside_takers, beside_takers / alone);
+  // The takers lost what they were given: counted, and shown.
+  EXPECT_NE(status.out.find("taken back from workers that never listed them"), std::string::npos)
+      << status.out;
+  auto store = Store::Open(db, true);
+  for (const int64_t sweep : {1, 2}) {
+    for (const JobResult& j : *(*store)->Results(sweep)) {
+      EXPECT_TRUE(j.worker == "w1" || j.worker == "w2") << j.worker;
+    }
+  }
+  ExpectJobsEqualTrain(db, 1, 200, 40);
+  ExpectJobsEqualTrain(db, 2, 200, 40);
 }
 
 TEST_F(ServiceTest, BadSweepIsRefusedWithExitTwoAndNothingStored) {
