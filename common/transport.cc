@@ -162,9 +162,23 @@ bool DecodeEnvelope(const std::string& frame, wire::Envelope* envelope) {
 
 namespace {
 
+// ZeroMQ's own connection heartbeats (ZMTP PING/PONG), beside our protocol's: a connection that
+// answers no PING for kConnectionTimeoutMs is closed. Without them a connection over a cut link
+// looks open until TCP gives up, and a worker whose link healed waited out TCP's retransmission
+// backoff (28 s seen) before its next message got through; the coordinator's side drops the dead
+// pipe too, so the reconnecting worker's routing id is free again.
+constexpr int kConnectionHeartbeatMs = 1000;
+constexpr int kConnectionTimeoutMs = 4000;
+// A connect that has not completed by then is abandoned and tried again (a SYN sent into a cut
+// link would otherwise wait out its own backoff after the link heals).
+constexpr int kConnectTimeoutMs = 2000;
+
 void CommonOptions(zmq::socket_t& s) {
   s.set(zmq::sockopt::linger, 0);
   s.set(zmq::sockopt::maxmsgsize, kMaxMessageBytes);
+  s.set(zmq::sockopt::heartbeat_ivl, kConnectionHeartbeatMs);
+  s.set(zmq::sockopt::heartbeat_timeout, kConnectionTimeoutMs);
+  s.set(zmq::sockopt::heartbeat_ttl, kConnectionTimeoutMs);
 }
 
 }  // namespace
@@ -267,6 +281,7 @@ DealerSocket::DealerSocket(TransportContext& ctx, const std::string& identity,
   if (!identity.empty()) socket_->set(zmq::sockopt::routing_id, identity);
   socket_->set(zmq::sockopt::reconnect_ivl, 100);
   socket_->set(zmq::sockopt::reconnect_ivl_max, 2000);
+  socket_->set(zmq::sockopt::connect_timeout, kConnectTimeoutMs);
   socket_->set(zmq::sockopt::sndhwm, 100000);
 }
 

@@ -74,6 +74,10 @@ class Hosts {
   bool Cut(const std::string& name, const std::string& b) {
     return Ip({"-n", Name(b), "link", "set", name + "b" + tag_, "down"}).exit_code == 0;
   }
+  // Plugs it back in.
+  bool Heal(const std::string& name, const std::string& b) {
+    return Ip({"-n", Name(b), "link", "set", name + "b" + tag_, "up"}).exit_code == 0;
+  }
 
   // `args` of mcsweep, run inside the namespace of `role`.
   std::vector<std::string> In(const std::string& role, std::vector<std::string> args) const {
@@ -159,6 +163,7 @@ TEST(MultiHostTest, WorkersOnOtherHostsRunASweepExactlyThroughACutLinkAndAStrang
     if (!cut) std::this_thread::sleep_for(50ms);
   }
   ASSERT_TRUE(cut) << "w1 never ran a job:\n" << w1->err() << coordinator.err();
+  const auto cut_at = std::chrono::steady_clock::now();
 
   // Its jobs go to w2 once its heartbeats stop; the sweep ends equal to mcsweep train, each
   // episode exactly once.
@@ -176,6 +181,30 @@ TEST(MultiHostTest, WorkersOnOtherHostsRunASweepExactlyThroughACutLinkAndAStrang
   EXPECT_NE(coordinator.err().find("refused a peer"), std::string::npos) << coordinator.err();
   EXPECT_EQ(stranger->err().find("registered"), std::string::npos) << stranger->err();
   EXPECT_TRUE(stranger->running()) << "an unknown key is ignored, not a crash";
+
+  // The link down for 32 s in all (TCP retransmits about 25 s and 51 s after the cut), then back:
+  // w1 notices the dead connection by ZeroMQ's heartbeats, reconnects, and is registered again
+  // within 10 s.
+  const auto joins = [&] {
+    const std::string err = coordinator.err();
+    int n = 0;
+    for (size_t at = err.find("worker w1 joined"); at != std::string::npos;
+         at = err.find("worker w1 joined", at + 1)) {
+      ++n;
+    }
+    return n;
+  };
+  ASSERT_EQ(joins(), 1) << coordinator.err();
+  std::this_thread::sleep_until(cut_at + 32s);
+  ASSERT_TRUE(hosts.Heal("mc1", "w1"));
+  const auto healed_at = std::chrono::steady_clock::now();
+  for (int i = 0; i < 300 && joins() < 2; ++i) std::this_thread::sleep_for(50ms);
+  const double rejoined =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - healed_at).count();
+  std::printf("w1 registered again %.1f s after its link came back (down %.0f s)\n", rejoined,
+              std::chrono::duration<double>(healed_at - cut_at).count());
+  EXPECT_EQ(joins(), 2) << coordinator.err() << w1->err();
+  EXPECT_LT(rejoined, 10.0);
 }
 
 }  // namespace
