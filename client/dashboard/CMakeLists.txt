@@ -23,6 +23,7 @@ add_custom_command(
   VERBATIM)
 
 add_library(mcsweep_dashboard
+  bounded_server.cc
   dashboard.cc
   "${ASSETS_CC}"
 )

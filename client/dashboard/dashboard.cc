@@ -1,5 +1,7 @@
 #include "client/dashboard/dashboard.h"
 
+#include "client/dashboard/bounded_server.h"
+
 #include <httplib.h>
 #include <yaml-cpp/yaml.h>
 
@@ -407,10 +409,11 @@ StatusOr<std::pair<std::string, int>> ParseListenAddress(const std::string& list
 }
 
 struct DashboardServer::Impl {
+  explicit Impl(const DashboardOptions& o) : options(o), server(o.limits) {}
   DashboardOptions options;
   std::string host;
   int port = 0;
-  httplib::Server server;
+  BoundedServer server;
   std::atomic<bool> stop_requested{false};
 };
 
@@ -430,8 +433,7 @@ StatusOr<std::unique_ptr<DashboardServer>> DashboardServer::Create(
                                    " is reachable from other machines: give " +
                                    options.token_flag + " (every request must then carry the token)");
   }
-  auto impl = std::make_unique<Impl>();
-  impl->options = options;
+  auto impl = std::make_unique<Impl>(options);
   impl->host = address->first;
   impl->port = address->second;
   httplib::Server& s = impl->server;
@@ -505,6 +507,7 @@ Status DashboardServer::Serve(const std::atomic<bool>& stop) {
   const bool ok = impl_->server.listen_after_bind();
   done.store(true);
   watcher.join();
+  impl_->server.StopGate();
   if (!ok && !stop.load()) return Status::Unavailable("the dashboard stopped serving");
   return Status::Ok();
 }
@@ -512,6 +515,7 @@ Status DashboardServer::Serve(const std::atomic<bool>& stop) {
 void DashboardServer::Stop() {
   impl_->stop_requested.store(true);
   impl_->server.stop();
+  impl_->server.StopGate();
 }
 
 }  // namespace mcsweep

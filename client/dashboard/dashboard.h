@@ -29,6 +29,16 @@
 
 namespace mcsweep {
 
+// What the server's connections may hold (client/dashboard/bounded_server.h has the rules).
+struct HttpLimits {
+  int threads = 8;             // requests handled at once
+  int max_connections = 512;   // connections held at once, in all
+  int max_per_peer = 128;      // connections held at once from one address
+  double head_seconds = 10;    // to send the request line and headers
+  double reply_seconds = 30;   // to take the reply
+  size_t max_head_bytes = 16384;
+};
+
 struct DashboardOptions {
   std::string db;                      // the results database, opened read-only per request
   std::string listen = "127.0.0.1:8080";  // HOST:PORT; port 0 picks a free one
@@ -36,6 +46,7 @@ struct DashboardOptions {
   // The options' names, for messages: `dashboard`'s, or `coordinator`'s --http, --http-token-file.
   std::string listen_flag = "--listen";
   std::string token_flag = "--token-file";
+  HttpLimits limits;
 };
 
 // One HTTP response, as the server sends it.

@@ -7,7 +7,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <fstream>
+#include <optional>
 #include <thread>
 
 #include "tests/testutil.h"
@@ -55,6 +63,15 @@ class DashboardTest : public ::testing::Test {
 };
 TempDir* DashboardTest::dir_ = nullptr;
 std::string DashboardTest::db_;
+
+DashboardOptions Options(const std::string& db, const std::string& listen,
+                         const std::string& token) {
+  DashboardOptions o;
+  o.db = db;
+  o.listen = listen;
+  o.token = token;
+  return o;
+}
 
 TEST_F(DashboardTest, ListsSweepsAndJobsWithTheirSweptParameters) {
   const Json sweeps = Get("/api/sweeps");
@@ -166,11 +183,11 @@ TEST_F(DashboardTest, ThePageIsServedAndNeedsNothingFromTheNetwork) {
 }
 
 TEST(DashboardServerTest, RefusesAnAddressOffLoopbackWithoutAToken) {
-  auto open = DashboardServer::Create({"x.db", "0.0.0.0:8080", ""});
+  auto open = DashboardServer::Create(Options("x.db", "0.0.0.0:8080", ""));
   ASSERT_FALSE(open.ok());
   EXPECT_NE(open.status().message().find("--token-file"), std::string::npos);
-  EXPECT_FALSE(DashboardServer::Create({"x.db", "127.0.0.1:8080", "short"}).ok());
-  EXPECT_TRUE(DashboardServer::Create({"x.db", "0.0.0.0:0", std::string(16, 'k')}).ok());
+  EXPECT_FALSE(DashboardServer::Create(Options("x.db", "127.0.0.1:8080", "short")).ok());
+  EXPECT_TRUE(DashboardServer::Create(Options("x.db", "0.0.0.0:0", std::string(16, 'k'))).ok());
   for (const char* bad : {"8080", "127.0.0.1", "127.0.0.1:x", "127.0.0.1:70000", ":80", "[::1"}) {
     EXPECT_FALSE(ParseListenAddress(bad).ok()) << bad;
   }
@@ -182,7 +199,7 @@ TEST(DashboardServerTest, RefusesAnAddressOffLoopbackWithoutAToken) {
 // A server on loopback with a token, over real HTTP.
 TEST_F(DashboardTest, OverHttpEveryRequestMustCarryTheToken) {
   const std::string token = "0123456789abcdef-secret";
-  auto server = DashboardServer::Create({db_, "127.0.0.1:0", token});
+  auto server = DashboardServer::Create(Options(db_, "127.0.0.1:0", token));
   ASSERT_TRUE(server.ok()) << server.status().message();
   auto port = (*server)->Bind();
   ASSERT_TRUE(port.ok()) << port.status().message();
@@ -215,6 +232,142 @@ TEST_F(DashboardTest, OverHttpEveryRequestMustCarryTheToken) {
 
   stop.store(true);
   serving.join();
+}
+
+// A TCP connection to 127.0.0.1:`port` from the loopback address `from`; -1 on failure.
+int RawConnect(int port, const char* from = "127.0.0.1") {
+  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in local{};
+  local.sin_family = AF_INET;
+  inet_pton(AF_INET, from, &local.sin_addr);
+  sockaddr_in remote{};
+  remote.sin_family = AF_INET;
+  remote.sin_port = htons(static_cast<uint16_t>(port));
+  inet_pton(AF_INET, "127.0.0.1", &remote.sin_addr);
+  if (fd < 0 || bind(fd, reinterpret_cast<sockaddr*>(&local), sizeof(local)) != 0 ||
+      connect(fd, reinterpret_cast<sockaddr*>(&remote), sizeof(remote)) != 0) {
+    if (fd >= 0) close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+// Everything the server sends on `fd` until it closes it, waiting at most `seconds` in all;
+// nullopt when it is still open then.
+std::optional<std::string> ReadUntilClosed(int fd, double seconds) {
+  std::string got;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < deadline) {
+    pollfd p{fd, POLLIN, 0};
+    if (poll(&p, 1, 50) <= 0) continue;
+    char buffer[4096];
+    const ssize_t n = recv(fd, buffer, sizeof(buffer), 0);
+    if (n <= 0) return got;
+    got.append(buffer, static_cast<size_t>(n));
+  }
+  return std::nullopt;
+}
+
+// GET `path` over a raw connection from `from`: the whole reply.
+std::string RawGet(int port, const std::string& path, const char* from = "127.0.0.1") {
+  const int fd = RawConnect(port, from);
+  if (fd < 0) return "no connection";
+  const std::string request = "GET " + path + " HTTP/1.1\r\nHost: x\r\n\r\n";
+  send(fd, request.data(), request.size(), MSG_NOSIGNAL);
+  const auto reply = ReadUntilClosed(fd, 5);
+  close(fd);
+  return reply.value_or("no reply within 5 s");
+}
+
+// A server of `db` on a free loopback port, serving from a thread until destroyed.
+class Served {
+ public:
+  Served(const std::string& db, const HttpLimits& limits) {
+    DashboardOptions o = Options(db, "127.0.0.1:0", "");
+    o.limits = limits;
+    server_ = std::move(DashboardServer::Create(o)).value();
+    port_ = *server_->Bind();
+    thread_ = std::thread([this] { EXPECT_TRUE(server_->Serve(stop_).ok()); });
+  }
+  ~Served() {
+    stop_ = true;
+    thread_.join();
+  }
+  int port() const { return port_; }
+
+ private:
+  std::unique_ptr<DashboardServer> server_;
+  int port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+// 64 connections that send half a request and then nothing: they froze the dashboard (every
+// handler thread waited on one of them). Now they hold no thread, and a normal client is
+// answered at once.
+TEST_F(DashboardTest, SlowClientsHoldNoThreadAndANormalClientIsAnswered) {
+  Served served(db_, HttpLimits{});
+  std::vector<int> slow;
+  for (int i = 0; i < 64; ++i) {
+    const int fd = RawConnect(served.port());
+    ASSERT_GE(fd, 0);
+    const std::string part = "GET /api/sweeps HTTP/1.1\r\nHost: x\r\n";
+    send(fd, part.data(), part.size(), MSG_NOSIGNAL);
+    slow.push_back(fd);
+  }
+  httplib::Client client("127.0.0.1", served.port());
+  client.set_connection_timeout(3);
+  client.set_read_timeout(3);
+  double slowest = 0;
+  for (int i = 0; i < 10; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    auto reply = client.Get("/api/sweeps");
+    slowest = std::max(slowest, std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                               start)
+                                    .count());
+    ASSERT_TRUE(reply) << "request " << i << " beside 64 slow clients got no reply within 3 s";
+    EXPECT_EQ(reply->status, 200);
+  }
+  std::printf("slowest of 10 requests beside 64 slow clients: %.3f s\n", slowest);
+  for (const int fd : slow) close(fd);
+}
+
+TEST_F(DashboardTest, ConnectionsAreCappedPerPeerAndInAllAndAHeadMustArriveInTime) {
+  HttpLimits limits;
+  limits.threads = 2;
+  limits.max_connections = 6;
+  limits.max_per_peer = 4;
+  limits.head_seconds = 1;
+  Served served(db_, limits);
+  std::vector<int> slow;
+  for (int i = 0; i < 4; ++i) slow.push_back(RawConnect(served.port()));
+  // A fifth from the same address is closed at once, without a reply; another address is served.
+  const int fifth = RawConnect(served.port());
+  ASSERT_GE(fifth, 0);
+  const auto refused = ReadUntilClosed(fifth, 3);
+  close(fifth);
+  ASSERT_TRUE(refused.has_value()) << "still open";
+  EXPECT_EQ(*refused, "");
+  EXPECT_EQ(RawGet(served.port(), "/api/sweeps", "127.0.0.2").rfind("HTTP/1.1 200", 0), 0u);
+  // Two more from other addresses fill the total; the next from a third is refused.
+  slow.push_back(RawConnect(served.port(), "127.0.0.3"));
+  slow.push_back(RawConnect(served.port(), "127.0.0.3"));
+  EXPECT_EQ(RawGet(served.port(), "/api/sweeps", "127.0.0.4"), "");
+  // A head that does not arrive within its second: closed, without a reply, and room again.
+  for (const int fd : slow) {
+    ASSERT_GE(fd, 0);
+    const auto cut = ReadUntilClosed(fd, 5);
+    EXPECT_TRUE(cut.has_value() && cut->empty());
+    close(fd);
+  }
+  EXPECT_EQ(RawGet(served.port(), "/api/sweeps").rfind("HTTP/1.1 200", 0), 0u);
+  // A head over its size is closed as well.
+  const int big = RawConnect(served.port());
+  const std::string huge = "GET /" + std::string(limits.max_head_bytes + 10, 'a');
+  send(big, huge.data(), huge.size(), MSG_NOSIGNAL);
+  const auto cut = ReadUntilClosed(big, 3);
+  close(big);
+  EXPECT_TRUE(cut.has_value());
 }
 
 }  // namespace
