@@ -2,16 +2,17 @@ if(MCSWEEP_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
 
-  # mcsweep_test(name source... LIBS lib...): one GoogleTest binary, its tests discovered by ctest.
+  # mcsweep_test(name source... LIBS lib... LABEL unit|e2e): one GoogleTest binary, its tests
+  # discovered by ctest with the label (`ctest -L unit` runs the fast ones).
   function(mcsweep_test name)
-    cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+    cmake_parse_arguments(ARG "" "LABEL" "LIBS" ${ARGN})
     add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
     mcsweep_target_defaults(${name})
     target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
     target_compile_definitions(${name} PRIVATE
       MCSWEEP_BINARY="$<TARGET_FILE:mcsweep>"
       MCSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES LABELS ${ARG_LABEL})
   endfunction()
 
   mcsweep_test(common_test
@@ -25,7 +26,7 @@ if(MCSWEEP_BUILD_TESTS)
     common/text_test.cc
     common/tpe_test.cc
     common/transport_test.cc
-    LIBS mcsweep::common)
+    LIBS mcsweep::common LABEL unit)
   mcsweep_test(worker_test
     worker/a2c_test.cc
     worker/checkpoint_test.cc
@@ -37,14 +38,15 @@ if(MCSWEEP_BUILD_TESTS)
     worker/qlearning_test.cc
     worker/replay_buffer_test.cc
     worker/trainer_test.cc
-    LIBS mcsweep::worker)
+    worker/worker_loop_test.cc
+    LIBS mcsweep::worker LABEL unit)
   set_source_files_properties(worker/kernels_lanes16.cc PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
   mcsweep_test(coordinator_test
     coordinator/coordinator_test.cc
     coordinator/job_lifecycle_test.cc
     coordinator/scheduler_test.cc
     coordinator/store_test.cc
-    LIBS mcsweep::coordinator)
+    LIBS mcsweep::coordinator LABEL unit)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
   mcsweep_test(client_test
@@ -54,13 +56,13 @@ if(MCSWEEP_BUILD_TESTS)
     client/progress_test.cc
     client/results_format_test.cc
     client/shipped_sweeps_test.cc
-    LIBS mcsweep::client PkgConfig::HTTPLIB)
+    LIBS mcsweep::client PkgConfig::HTTPLIB LABEL unit)
   mcsweep_test(report_test
     client/report/report_test.cc
     client/report/search_test.cc
     client/report/stats_test.cc
     client/report/svg_plot_test.cc
-    LIBS mcsweep::report)
+    LIBS mcsweep::report LABEL unit)
   add_dependencies(client_test mcsweep)
   mcsweep_test(e2e_test
     e2e/curve_test.cc
@@ -70,21 +72,23 @@ if(MCSWEEP_BUILD_TESTS)
     e2e/report_test.cc
     e2e/scheduler_test.cc
     e2e/service_test.cc
-    LIBS mcsweep::client PkgConfig::HTTPLIB)
+    LIBS mcsweep::client PkgConfig::HTTPLIB LABEL e2e)
   add_dependencies(e2e_test mcsweep)
   add_test(NAME PythonClientTest.SubmitsAndQueriesOverTheWireProtocol
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/python_client_test.sh
       $<TARGET_FILE:mcsweep> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(PythonClientTest.SubmitsAndQueriesOverTheWireProtocol PROPERTIES TIMEOUT 120)
+  set_tests_properties(PythonClientTest.SubmitsAndQueriesOverTheWireProtocol PROPERTIES TIMEOUT 120
+    LABELS e2e)
   add_test(NAME SystemdUnitsTest.VerifyCleanAndExposureAtMostFive
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/systemd_units_test.sh
       $<TARGET_FILE:mcsweep> ${PROJECT_SOURCE_DIR})
   set_tests_properties(SystemdUnitsTest.VerifyCleanAndExposureAtMostFive PROPERTIES
-    TIMEOUT 120 SKIP_RETURN_CODE 77)
+    TIMEOUT 120 SKIP_RETURN_CODE 77 LABELS e2e)
   add_test(NAME DashboardBrowserTest.ChromiumWatchesALiveSweep
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard_browser_test.py
       $<TARGET_FILE:mcsweep>)
-  set_tests_properties(DashboardBrowserTest.ChromiumWatchesALiveSweep PROPERTIES TIMEOUT 180)
+  set_tests_properties(DashboardBrowserTest.ChromiumWatchesALiveSweep PROPERTIES TIMEOUT 180
+    LABELS browser)
 endif()
 
 if(MCSWEEP_BUILD_BENCH)

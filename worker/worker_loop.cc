@@ -19,11 +19,6 @@ int64_t AvailableBytes() {
   return pages > 0 && size > 0 ? static_cast<int64_t>(pages) * size : INT64_MAX;
 }
 
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 std::string DefaultName() {
   char host[256] = {};
   gethostname(host, sizeof(host) - 1);
@@ -31,6 +26,11 @@ std::string DefaultName() {
 }
 
 }  // namespace
+
+double SteadySeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
 
 StatusOr<Worker::ReadyTrainer> Worker::MakeTrainer(const Job& job) const {
   auto info = FindTrainer(job.assignment.algorithm());
@@ -52,6 +52,7 @@ StatusOr<Worker::ReadyTrainer> Worker::MakeTrainer(const Job& job) const {
 Worker::Worker(TransportContext& ctx, WorkerOptions options)
     : ctx_(ctx), options_(std::move(options)) {
   if (options_.name.empty()) options_.name = DefaultName();
+  if (!options_.clock) options_.clock = SteadySeconds;
   if (options_.threads < 1) options_.threads = 1;
   wake_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);  // -1 on failure: the poll timeout serves
 }
@@ -130,13 +131,14 @@ int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total
   // A scheduler's rung: run to it, keep the state there and pause.
   const int64_t pause = job.assignment.pause_after();
   const int64_t limit = pause > 0 && pause < total ? std::max(pause, done) : total;
-  double last_checkpoint = Now();
+  double last_checkpoint = options_.clock();
   bool warned = false;
   // A state goes out when it fits one frame (and comes back in an assignment); the job would
   // otherwise start again from 0.
   auto keep = [&](int64_t episodes) {
     std::string state = trainer->SaveCheckpoint();
     if (state.size() > kMaxCheckpointBytes) {
+      checkpoints_too_big_.fetch_add(1);
       if (!warned) {
         spdlog::warn("job {}: its checkpoint ({} bytes) is too big to send; it would restart "
                      "from episode 0",
@@ -145,6 +147,7 @@ int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total
       warned = true;
       return;
     }
+    checkpoints_taken_.fetch_add(1);
     std::lock_guard<std::mutex> lock(mu_);
     job.checkpoint = std::move(state);
     job.checkpoint_episodes = episodes;
@@ -156,10 +159,12 @@ int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total
           std::lock_guard<std::mutex> lock(mu_);
           job.outbox.push_back(r);
         }
-        if (options_.checkpoint_seconds > 0 && r.episode + 1 < limit &&
-            Now() - last_checkpoint >= options_.checkpoint_seconds) {
-          last_checkpoint = Now();
-          keep(r.episode + 1);
+        if (options_.checkpoint_seconds > 0 && r.episode + 1 < limit) {
+          const double now = options_.clock();
+          if (now - last_checkpoint >= options_.checkpoint_seconds) {
+            last_checkpoint = now;
+            keep(r.episode + 1);
+          }
         }
         return true;
       },
@@ -179,14 +184,14 @@ void Worker::Handle(const wire::Envelope& e) {
   } else if (silent_) {
     spdlog::info("the coordinator at {} answers again", options_.endpoint);
   }
-  coordinator_seen_ = Now();
+  coordinator_seen_ = options_.clock();
   silent_ = false;
   if (e.has_assignment()) {
     const wire::JobAssignment& a = e.assignment();
     spdlog::info("job {}: started (attempt {})", a.job_id(), a.attempt());
     auto job = std::make_shared<Job>();
     job->assignment = a;
-    job->last_flush = Now();
+    job->last_flush = options_.clock();
     {
       std::lock_guard<std::mutex> lock(mu_);
       const auto it = jobs_.find(job->id());
@@ -329,9 +334,12 @@ void Worker::NoteContact(double now) {
 }
 
 Status Worker::Run(const std::atomic<bool>& stop) {
-  DealerSocket socket(ctx_, options_.name + "#" + std::to_string(Now()), options_.security);
+  // The routing id is new at every start (a real clock's reading), so a restarted worker is a
+  // new peer.
+  DealerSocket socket(ctx_, options_.name + "#" + std::to_string(SteadySeconds()),
+                      options_.security);
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(options_.endpoint));
-  started_at_ = Now();
+  started_at_ = options_.clock();
   last_busy_ = started_at_;
   spdlog::info("worker {}: {}, connecting to {}{}; waiting for the coordinator", options_.name,
                Plural(options_.threads, "trainer thread"), options_.endpoint,
@@ -352,7 +360,7 @@ Status Worker::Run(const std::atomic<bool>& stop) {
       uint64_t count = 0;
       [[maybe_unused]] const ssize_t n = read(wake_fd_, &count, sizeof(count));  // clears it
     }
-    const double now = Now();
+    const double now = options_.clock();
     if (now - last_heartbeat >= options_.heartbeat_interval) {
       last_heartbeat = now;
       wire::Envelope hb;
@@ -400,11 +408,11 @@ Status Worker::Run(const std::atomic<bool>& stop) {
   cv_.notify_all();
   for (std::thread& t : threads_) t.join();
   threads_.clear();
-  Flush(socket, Now(), true);
+  Flush(socket, options_.clock(), true);
   // Leave once the coordinator has committed what we sent, or after a grace period: what is
   // still unacknowledged then is rerun elsewhere, not lost.
-  const double deadline = Now() + options_.leave_grace_seconds;
-  while (!unacked_.empty() && Now() < deadline) {
+  const double deadline = options_.clock() + options_.leave_grace_seconds;
+  while (!unacked_.empty() && options_.clock() < deadline) {
     if (auto frame = socket.Receive(50)) {
       wire::Envelope e;
       if (DecodeEnvelope(*frame, &e) && e.has_ack()) unacked_.erase(e.ack().batch_seq());

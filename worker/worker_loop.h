@@ -14,6 +14,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -29,6 +30,9 @@ namespace mcsweep {
 
 // The largest checkpoint a worker sends: half a frame, so the batch beside it still fits.
 inline constexpr size_t kMaxCheckpointBytes = static_cast<size_t>(kMaxMessageBytes / 2);
+
+// Seconds since an arbitrary start, from std::chrono::steady_clock.
+double SteadySeconds();
 
 struct WorkerOptions {
   std::string endpoint;
@@ -49,6 +53,9 @@ struct WorkerOptions {
   // (a Slurm job of workers then ends when the sweeps do).
   double exit_when_idle = 0;
   ClientSecurity security;           // CURVE: the coordinator's public key and ours
+  // Seconds on a monotonic clock: every cadence above is measured on it (heartbeats, batches,
+  // resends, checkpoints, idleness). Tests inject one; called from the I/O and trainer threads.
+  std::function<double()> clock = SteadySeconds;
 };
 
 class Worker {
@@ -60,6 +67,9 @@ class Worker {
   Status Run(const std::atomic<bool>& stop);
 
   int64_t jobs_finished() const { return jobs_finished_.load(); }
+  // Checkpoints kept to send, and those not sent because they would not fit a frame.
+  int64_t checkpoints_taken() const { return checkpoints_taken_.load(); }
+  int64_t checkpoints_too_big() const { return checkpoints_too_big_.load(); }
 
  private:
   struct Job {
@@ -123,6 +133,7 @@ class Worker {
   uint64_t next_seq_ = 1;
   std::vector<std::thread> threads_;
   std::atomic<int64_t> jobs_finished_{0};
+  std::atomic<int64_t> checkpoints_taken_{0}, checkpoints_too_big_{0};
   // Written by a trainer thread when its job ends, so the I/O loop reports it (and gets the
   // slot's next job) at once instead of at its next poll timeout.
   int wake_fd_ = -1;

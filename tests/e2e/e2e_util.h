@@ -159,14 +159,17 @@ class E2eTest : public ::testing::Test {
     return test::WaitUntilFinished(db, sweep, timeout);
   }
 
-  // "messages dropped" from `mcsweep status` of the coordinator at endpoint_; -1 without an answer.
-  int64_t DroppedMessages() {
+  // The count before `what` (" messages dropped", " failed commits") in `mcsweep status` of the
+  // coordinator at endpoint_; -1 without an answer. `out` gets the whole status when given.
+  int64_t StatusCount(const std::string& what, std::string* out = nullptr) {
     const auto status = RunMcsweep({"status", "--coordinator", endpoint_});
-    const size_t at = status.out.find(" messages dropped");
-    if (status.exit_code != 0 || at == std::string::npos) return -1;
+    if (out != nullptr) *out = status.out;
+    const size_t at = status.out.find(what);
+    if (status.exit_code != 0 || at == std::string::npos || at == 0) return -1;
     const size_t start = status.out.rfind(' ', at - 1) + 1;
     return std::stoll(status.out.substr(start, at - start));
   }
+  int64_t DroppedMessages() { return StatusCount(" messages dropped"); }
   // Polls `mcsweep status` until the coordinator at endpoint_ counts `n` workers.
   bool WaitForWorkers(int n, std::chrono::seconds timeout) {
     const std::string want = "workers: " + std::to_string(n) + " ";

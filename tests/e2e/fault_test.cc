@@ -167,11 +167,14 @@ TEST_F(FaultTest, LockedDatabaseDelaysButLosesNothingEvenAWorkerLostMeanwhile) {
   sqlite3* other = nullptr;
   ASSERT_EQ(sqlite3_open(db_.c_str(), &other), SQLITE_OK);
   ASSERT_EQ(sqlite3_exec(other, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr), SQLITE_OK);
-  std::this_thread::sleep_for(2500ms);  // w1 runs on; its batches cannot be stored
-  EXPECT_NE(coordinator_->err().find("not acknowledging them"), std::string::npos)
-      << coordinator_->err();
-  EXPECT_EQ(coordinator_->err().find("missed 3 heartbeats"), std::string::npos)
-      << "the coordinator's stall is not the worker's";
+  // w1 runs on; its batches cannot be stored. Two slow rounds that failed to commit (each waits
+  // for the lock) and w1 still counted: the coordinator's stall is not the worker's.
+  std::string live;
+  for (int i = 0; i < 300 && StatusCount(" failed commits", &live) < 2; ++i) {
+    std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_GE(StatusCount(" failed commits", &live), 2) << live << coordinator_->err();
+  EXPECT_NE(live.find("workers: 1 "), std::string::npos) << live;
 
   w1->Signal(SIGKILL);
   ASSERT_EQ(w1->Wait(5s), -1);
@@ -283,6 +286,8 @@ int64_t CheckpointEpisodes(const std::string& db, int64_t job) {
 
 // A DQN job whose worker is killed resumes on another worker from its last checkpoint, not from
 // episode 0, and still equals a clean `mcsweep train` run bit for bit, each episode stored once.
+// The job is long (400 episodes, seconds) beside the cadence (0.3 s) and the poll (50 ms), so
+// the kill finds it running on any machine.
 TEST_F(FaultTest, KilledWorkersDqnJobResumesFromItsCheckpoint) {
   db_ = (dir_.path() / "r.db").string();
   coordinator_ = StartCoordinator(db_, kFastHeartbeats);
@@ -290,7 +295,7 @@ TEST_F(FaultTest, KilledWorkersDqnJobResumesFromItsCheckpoint) {
   const std::vector<std::string> often = {"--heartbeat-ms", "200", "--checkpoint-seconds", "0.3"};
   auto w1 = StartWorker("w1", often);
   const std::string spec = WriteFile(dir_, "dqn.yaml",
-                                     "name: dqn-resume\nalgorithm: dqn\nepisodes: 150\n"
+                                     "name: dqn-resume\nalgorithm: dqn\nepisodes: 400\n"
                                      "max_steps: 200\n");
   ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
   int64_t saved = 0;
@@ -311,26 +316,7 @@ TEST_F(FaultTest, KilledWorkersDqnJobResumesFromItsCheckpoint) {
   EXPECT_EQ(j.attempts, 2);
   EXPECT_EQ(j.worker, "w2");
   EXPECT_EQ(CheckpointEpisodes(db_, 1), 0) << "a finished job's checkpoint is dropped";
-  ExpectJobsEqualTrain(db_, 1, 1, 150, "dqn");
-}
-
-// A checkpoint bigger than half a frame (an A2C critic of 1,024 x 1,024: about 12 MB with its
-// Adam moments) is not sent: the job runs to the end on its worker, its batches undisturbed.
-TEST_F(FaultTest, ACheckpointTooBigForAFrameIsNotSent) {
-  db_ = (dir_.path() / "r.db").string();
-  coordinator_ = StartCoordinator(db_, kFastHeartbeats);
-  ASSERT_FALSE(endpoint_.empty()) << coordinator_->err();
-  auto w = StartWorker("w", {"--heartbeat-ms", "200", "--checkpoint-seconds", "0.2"});
-  const std::string spec = WriteFile(dir_, "wide.yaml",
-                                     "name: wide\nalgorithm: a2c\nepisodes: 12\nmax_steps: 20\n"
-                                     "parameters:\n  critic_hidden: [1024, 1024]\n");
-  ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
-  ASSERT_TRUE(WaitUntilFinished(db_, 1, 90s)) << coordinator_->err() << w->err();
-  EXPECT_EQ(Job(db_, 1).status, "done");
-  EXPECT_EQ(Job(db_, 1).episodes, 12);
-  EXPECT_NE(w->err().find("job 1: its checkpoint"), std::string::npos) << w->err();
-  EXPECT_NE(w->err().find("is too big to send"), std::string::npos) << w->err();
-  EXPECT_TRUE(w->running());
+  ExpectJobsEqualTrain(db_, 1, 1, 400, "dqn");
 }
 
 }  // namespace

@@ -345,12 +345,14 @@ TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
                                      "repeats: 4\nparameters:\n  alpha: 1.0\n");
   const auto submit = RunMcsweep({"submit", spec, "--coordinator", endpoint_});
   ASSERT_EQ(submit.exit_code, 0) << submit.err;
-  // Wait until the first job is running.
-  for (int i = 0; i < 100; ++i) {
+  // Wait until the first job is running (bounded; the cancel's counts depend on it).
+  bool running = false;
+  for (int i = 0; i < 600 && !running; ++i) {
     auto store = Store::Open(db, true);
-    if (store.ok() && (*(*store)->Counts(1))[0].running == 1) break;
-    std::this_thread::sleep_for(50ms);
+    running = store.ok() && (*(*store)->Counts(1))[0].running == 1;
+    if (!running) std::this_thread::sleep_for(50ms);
   }
+  ASSERT_TRUE(running) << coordinator->err();
   const auto cancel = RunMcsweep({"cancel", "1", "--coordinator", endpoint_});
   ASSERT_EQ(cancel.exit_code, 0) << cancel.err;
   EXPECT_NE(cancel.out.find("3 queued jobs cancelled, 1 running job told to stop"),

@@ -1,0 +1,149 @@
+// The worker loop against a fake coordinator on inproc: a ROUTER socket the test drives by hand,
+// registering the worker, assigning one job and acknowledging what it sends. The worker's clock
+// is injected and advances by a fixed step each time it is read, so its cadences (checkpoints,
+// batches, heartbeats) fire after a known number of readings whatever the machine's speed, and
+// the assertions are on what the worker sends, never on its log.
+#include "worker/worker_loop.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "common/params.h"
+#include "common/transport.h"
+
+namespace mcsweep {
+namespace {
+
+// Each reading 50 ms after the one before.
+class SteppingClock {
+ public:
+  double Read() { return 1000.0 + 0.05 * static_cast<double>(readings_.fetch_add(1)); }
+
+ private:
+  std::atomic<int64_t> readings_{0};
+};
+
+// What the fake coordinator received for its one job.
+struct Received {
+  std::vector<int64_t> episodes;  // in arrival order
+  // Each checkpoint's episodes, and how many episodes had arrived before it.
+  std::vector<std::pair<int64_t, size_t>> checkpoints;
+  bool finished = false;
+  wire::JobFinished finish;
+};
+
+class WorkerLoopTest : public ::testing::Test {
+ protected:
+  // Runs one job of `algorithm` with `overrides` through a worker taking checkpoints every
+  // `checkpoint_seconds` of its clock, to its JobFinished (bounded: 60 s of real time).
+  Received RunJob(const std::string& algorithm,
+                  const std::vector<std::pair<std::string, ParamValue>>& overrides,
+                  double checkpoint_seconds) {
+    const std::string endpoint = "inproc://worker-loop-test-" + std::to_string(++endpoints_);
+    RouterSocket coordinator(ctx_);
+    EXPECT_TRUE(coordinator.Bind(endpoint).ok());
+    WorkerOptions options;
+    options.endpoint = endpoint;
+    options.name = "w";
+    options.checkpoint_seconds = checkpoint_seconds;
+    options.clock = [this] { return clock_.Read(); };
+    worker_ = std::make_unique<Worker>(ctx_, options);
+    std::atomic<bool> stop{false};
+    std::thread running([&] { EXPECT_TRUE(worker_->Run(stop).ok()); });
+
+    const TrainerInfo* info = *FindTrainer(algorithm);
+    auto params = ResolveParams(algorithm, info->params, overrides);
+    EXPECT_TRUE(params.ok()) << params.status().message();
+    Received got;
+    bool assigned = false;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (!got.finished && std::chrono::steady_clock::now() < deadline) {
+      if (!coordinator.Poll(20)) continue;
+      while (auto m = coordinator.Receive()) {
+        wire::Envelope e;
+        if (!DecodeEnvelope(m->payload, &e)) continue;
+        wire::Envelope reply;
+        if (e.has_heartbeat()) {
+          reply.mutable_heartbeat();
+          if (!assigned) {
+            coordinator.Send(m->peer, false, EncodeEnvelope(reply));
+            wire::JobAssignment* a = reply.mutable_assignment();
+            a->set_job_id(1);
+            a->set_attempt(1);
+            a->set_algorithm(algorithm);
+            a->set_params_json(params->ToJson());
+            a->set_seed(3);
+            assigned = true;
+          }
+        } else if (e.has_batch()) {
+          for (const wire::Episode& ep : e.batch().episodes()) got.episodes.push_back(ep.episode());
+          reply.mutable_ack()->set_batch_seq(e.batch().batch_seq());
+        } else if (e.has_checkpoint()) {
+          got.checkpoints.emplace_back(e.checkpoint().episodes(), got.episodes.size());
+          reply.mutable_ack()->set_batch_seq(e.checkpoint().seq());
+        } else if (e.has_finished()) {
+          got.finished = true;
+          got.finish = e.finished();
+          reply.mutable_ack()->set_batch_seq(e.finished().seq());
+        }
+        if (reply.body_case() != wire::Envelope::BODY_NOT_SET) {
+          coordinator.Send(m->peer, false, EncodeEnvelope(reply));
+        }
+      }
+    }
+    stop = true;
+    running.join();
+    return got;
+  }
+
+  TransportContext ctx_;
+  SteppingClock clock_;
+  std::unique_ptr<Worker> worker_;
+  int endpoints_ = 0;
+};
+
+// Its checkpoint (an A2C critic of 1,024 x 1,024 with its Adam moments: about 12 MB) would not
+// fit half a frame: none is sent, each is counted, and the job runs to its end undisturbed.
+TEST_F(WorkerLoopTest, ACheckpointTooBigForAFrameIsCountedAndNotSent) {
+  const Received got = RunJob("a2c",
+                              {{"episodes", int64_t{12}},
+                               {"max_steps", int64_t{20}},
+                               {"critic_hidden", std::vector<int64_t>{1024, 1024}}},
+                              0.2);
+  ASSERT_TRUE(got.finished);
+  EXPECT_TRUE(got.finish.ok()) << got.finish.error();
+  EXPECT_EQ(got.finish.episodes(), 12);
+  EXPECT_TRUE(got.checkpoints.empty());
+  EXPECT_GE(worker_->checkpoints_too_big(), 1);
+  EXPECT_EQ(worker_->checkpoints_taken(), 0);
+  ASSERT_EQ(got.episodes.size(), 12u);
+  for (int64_t i = 0; i < 12; ++i) EXPECT_EQ(got.episodes[i], i);
+}
+
+// A checkpoint that fits goes out on the clock's cadence, after the batch holding its episodes.
+TEST_F(WorkerLoopTest, CheckpointsGoOutOnTheCadenceAfterTheirEpisodes) {
+  const Received got =
+      RunJob("qlearning", {{"episodes", int64_t{12}}, {"max_steps", int64_t{200}}}, 0.2);
+  ASSERT_TRUE(got.finished);
+  EXPECT_EQ(got.finish.episodes(), 12);
+  ASSERT_FALSE(got.checkpoints.empty());
+  EXPECT_EQ(worker_->checkpoints_too_big(), 0);
+  EXPECT_GE(worker_->checkpoints_taken(), static_cast<int64_t>(got.checkpoints.size()));
+  for (const auto& [after, arrived] : got.checkpoints) {
+    EXPECT_GT(after, 0);
+    EXPECT_LT(after, 12);
+    EXPECT_GE(static_cast<int64_t>(arrived), after) << "a checkpoint before its episodes";
+  }
+  // Without a cadence, none.
+  const Received none =
+      RunJob("qlearning", {{"episodes", int64_t{12}}, {"max_steps", int64_t{200}}}, 0);
+  ASSERT_TRUE(none.finished);
+  EXPECT_TRUE(none.checkpoints.empty());
+  EXPECT_EQ(worker_->checkpoints_taken(), 0);
+}
+
+}  // namespace
+}  // namespace mcsweep
