@@ -12,11 +12,22 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(MCSWEEP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MCSWEEP_BUILD_BENCH "Build the Google Benchmark binaries under tests/bench" ON)
+option(MCSWEEP_BUILD_FUZZ "Build the libFuzzer targets under tests/fuzz, everything with ASan and UBSan (clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(McsweepWarnings)
 
 find_package(Threads REQUIRED)
+
+if(MCSWEEP_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MCSWEEP_BUILD_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  # Every library instrumented for coverage and checked by the sanitizers; a finding aborts.
+  add_compile_options(-fsanitize=address,undefined -fsanitize=fuzzer-no-link
+                      -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 add_subdirectory(proto)
 add_subdirectory(common)
@@ -29,4 +40,7 @@ if(MCSWEEP_BUILD_TESTS)
 endif()
 if(MCSWEEP_BUILD_TESTS OR MCSWEEP_BUILD_BENCH)
   add_subdirectory(tests)
+endif()
+if(MCSWEEP_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -69,6 +69,7 @@ struct CoordinatorCommandOptions {
   int heartbeat_ms = 1000;
   int liveness = 3;
   int max_attempts = 3;
+  double stall_seconds = 600;  // CoordinatorOptions::stall_seconds
   bool insecure = false;                   // allow binding off loopback without authentication
   std::string curve_secret;                // our .key: turns CURVE on
   std::vector<std::string> curve_workers;  // .pub files of the workers let in (they run jobs)

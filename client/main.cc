@@ -217,6 +217,11 @@ Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o)
   cmd->add_option("--max-attempts", o.max_attempts, "attempts before a job fails")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--stall-seconds", o.stall_seconds,
+                  "a running job that sends nothing for longer than this and 10x its longest gap "
+                  "so far is a stall, retried as a failure (0: never)")
+      ->capture_default_str()
+      ->check(FiniteRange(0.0, 30.0 * 86400));
   cmd->add_option("--http", o.http,
                   "also serve the dashboard (read-only) on HOST:PORT, e.g. 127.0.0.1:8080");
   cmd->add_option("--http-token-file", o.http_token_file,

@@ -131,6 +131,7 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::a
   copts.heartbeat_interval = options.heartbeat_ms / 1000.0;
   copts.liveness = options.liveness;
   copts.max_attempts = options.max_attempts;
+  copts.stall_seconds = options.stall_seconds;
   copts.security = *security;
   copts.environments = RegisteredEnvironments();
   copts.check_job = RegisteredJobCheck();

@@ -60,8 +60,7 @@ double WallClock() {
 
 Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams algorithms,
                          CoordinatorOptions options, std::function<double()> clock)
-    : ctx_(ctx),
-      store_(store),
+    : store_(store),
       algorithms_(std::move(algorithms)),
       options_(options),
       clock_(std::move(clock)),
@@ -514,9 +513,10 @@ void Coordinator::Reconcile(const std::string& peer, WorkerInfo& w, const wire::
       case JobTable::Listing::kUnstarted:
         ++w.missed_assignments;
         ++missed_assignments_;
-        spdlog::warn("job {}: worker {} never listed it ({} such in all); queued again, no "
-                     "attempt spent",
-                     id, w.name, w.missed_assignments);
+        spdlog::warn(
+            "job {}: worker {} never listed it ({} such in all); queued again, no "
+            "attempt spent",
+            id, w.name, w.missed_assignments);
         // Held back from new jobs for the grace, doubling with each miss in a row: the job
         // goes to a worker that shows what it holds meanwhile.
         w.held_back_until =

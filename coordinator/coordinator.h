@@ -167,7 +167,6 @@ class Coordinator {
                                          int64_t episode);
   void Dispatch();
 
-  TransportContext& ctx_;
   Store& store_;
   AlgorithmParams algorithms_;
   CoordinatorOptions options_;

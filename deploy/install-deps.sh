@@ -16,6 +16,7 @@ packages=(
   curl ca-certificates          # fetch-web-deps.sh: the dashboard's chart library from npm
   nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev
+  clang-14 libclang-rt-14-dev libfuzzer-14-dev  # the fuzz targets (libFuzzer, ASan, UBSan)
   libbenchmark-dev
   python3-zmq python3-protobuf  # the Python example client and its test
   chromium                      # renders the HTML report in its test

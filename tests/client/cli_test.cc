@@ -311,6 +311,8 @@ TEST(BadInputTest, EveryOptionAndFileIsBoundedBeforeUse) {
        "--exit-when-idle: expected a number, got nan"},
       {{"worker", "--connect", "tcp://127.0.0.1:9", "--checkpoint-seconds", "nan"},
        "--checkpoint-seconds: expected a number, got nan"},
+      {{"coordinator", "--db", db, "--stall-seconds", "nan"},
+       "--stall-seconds: expected a number, got nan"},
       {{"results", "1", "--db", db, "--where", std::string(2000, 'k') + "=1"},
        "--where: at most 1,024 characters"},
       {{"results", "1", "--db", db, "--sort", std::string(2000, 'k')},
