@@ -503,11 +503,14 @@ void Coordinator::Reconcile(const std::string& peer, WorkerInfo& w, const wire::
   }
   w.busy_elsewhere = std::clamp(h.busy() - ours, 0, w.slots);
   if (ours > 0) w.misses_in_a_row = 0;
-  const double grace = options_.heartbeat_interval * options_.liveness;
+  // A worker's liveness after its start, and a span of heartbeats of a second or more: a
+  // process starved of CPU for a moment (fast heartbeats on a loaded machine) is not taken for
+  // one that lost its job.
+  const double grace = std::max(2.0, options_.heartbeat_interval * options_.liveness);
+  const double span = std::max(1.0, options_.heartbeat_interval);
   for (const int64_t id : jobs_.RunningOn(peer)) {
     const int attempt = jobs_.Find(id)->attempt;
-    switch (jobs_.Unlisted(id, listed.count({id, attempt}) > 0, now, grace,
-                           options_.heartbeat_interval)) {
+    switch (jobs_.Unlisted(id, listed.count({id, attempt}) > 0, now, grace, span)) {
       case JobTable::Listing::kHeld:
         break;
       case JobTable::Listing::kUnstarted:
