@@ -64,7 +64,7 @@ struct SourceOptions {
 
 struct CoordinatorCommandOptions {
   std::string db = kDefaultDatabase;
-  std::vector<std::string> bind = {"tcp://127.0.0.1:5555"};
+  std::vector<std::string> bind;  // empty: PrivateEndpoint(), a socket only this user reaches
   int64_t max_jobs = 100000;
   int heartbeat_ms = 1000;
   int liveness = 3;

@@ -193,8 +193,9 @@ Command RunCommand(CLI::App& app, mcsweep::RunOptions& o) {
 Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o) {
   CLI::App* cmd = app.add_subcommand("coordinator", "the long-running sweep coordinator");
   cmd->add_option("--db", o.db, "results database")->capture_default_str()->check(kText);
-  cmd->add_option("--bind", o.bind, "endpoint(s) to listen on")
-      ->capture_default_str()
+  cmd->add_option("--bind", o.bind,
+                  "endpoint(s) to listen on (default: a socket in a directory only this user "
+                  "may enter, which this user's workers and clients find with no options)")
       ->check(kBindEndpoint);
   cmd->add_option("--max-jobs", o.max_jobs, "largest sweep accepted")
       ->capture_default_str()
@@ -226,15 +227,17 @@ Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o)
                   "also serve the dashboard (read-only) on HOST:PORT, e.g. 127.0.0.1:8080");
   cmd->add_option("--http-token-file", o.http_token_file,
                   "the dashboard's token file (required for an --http off loopback)");
-  cmd->footer("Example: mcsweep coordinator --db sweeps.db --bind tcp://127.0.0.1:5555, then on each "
-      "machine mcsweep worker --connect tcp://HOST:5555 (off loopback: keys, see mcsweep keygen)");
+  cmd->footer("Example: mcsweep coordinator --db sweeps.db, then mcsweep worker and mcsweep submit "
+      "SWEEP.yaml as the same user on this machine; across machines --bind tcp://0.0.0.0:5555 with "
+      "keys (mcsweep keygen) and mcsweep worker --connect tcp://HOST:5555 on each");
   return {cmd, [&o] { return mcsweep::RunCoordinatorCommand(o, g_stop, std::cout, std::cerr); }};
 }
 
 Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
   CLI::App* cmd = app.add_subcommand("worker", "run jobs for a coordinator");
-  cmd->add_option("--connect", o.connect, "coordinator endpoint, e.g. tcp://host:5555")
-      ->required()
+  cmd->add_option("--connect", o.connect,
+                  "coordinator endpoint, e.g. tcp://host:5555 (default: this user's coordinator "
+                  "on this machine, started with no --bind)")
       ->check(kEndpoint);
   cmd->add_option("--threads", o.threads, "trainer threads (default: the CPUs this process may use)")->check(kThreads);
   cmd->add_option("--name", o.name, "name shown by the coordinator (default host:pid)")
@@ -265,8 +268,9 @@ Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
 Command SubmitCommand(CLI::App& app, mcsweep::SubmitOptions& o) {
   CLI::App* cmd = app.add_subcommand("submit", "submit a sweep file; prints its id");
   cmd->add_option("spec", o.spec, "sweep file (YAML)")->required();
-  cmd->add_option("--coordinator", o.coordinator, "coordinator endpoint, e.g. tcp://host:5555")
-      ->required()
+  cmd->add_option("--coordinator", o.coordinator,
+                  "coordinator endpoint, e.g. tcp://host:5555 (default: this user's coordinator "
+                  "on this machine, started with no --bind)")
       ->check(kEndpoint);
   cmd->add_flag("--new", o.force_new, "store it again even if submitted before");
   cmd->add_option("--timeout-ms", o.timeout_ms, "how long to wait")
@@ -292,8 +296,8 @@ std::vector<Command> ProgressCommands(CLI::App& app, Options& o) {
   CLI::App* cancel = app.add_subcommand("cancel", "cancel a sweep's queued and running jobs");
   cancel->add_option("sweep", o.cancel_sweep, "sweep id")->required();
   cancel->add_option("--coordinator", o.cancel.coordinator,
-                     "coordinator endpoint, e.g. tcp://host:5555")
-      ->required()
+                     "coordinator endpoint, e.g. tcp://host:5555 (default: this user's "
+                     "coordinator on this machine)")
       ->check(kEndpoint);
   cancel->add_option("--timeout-ms", o.cancel.timeout_ms, "how long to wait")
       ->capture_default_str()

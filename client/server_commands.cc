@@ -110,12 +110,26 @@ int RunKeygen(const std::string& name, std::ostream& out, std::ostream& err) {
   return 0;
 }
 
-int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::atomic<bool>& stop,
+int RunCoordinatorCommand(const CoordinatorCommandOptions& given, const std::atomic<bool>& stop,
                           std::ostream& out, std::ostream& err) {
+  CoordinatorCommandOptions options = given;
+  if (options.bind.empty()) {  // a socket only this user can reach: safe on a shared machine
+    auto local = PrivateEndpoint();
+    if (!local.ok()) return Fail(err, "coordinator", local.status());
+    options.bind = {*local};
+  }
   auto security = LoadServerSecurity(options);
   if (!security.ok()) return Fail(err, "coordinator", security.status());
   const Status endpoints = CheckBindEndpoints(options, *security);
   if (!endpoints.ok()) return Fail(err, "coordinator", endpoints);
+  for (const std::string& endpoint : options.bind) {
+    if (endpoint.rfind("tcp://", 0) == 0 && !security->enabled() && !options.insecure) {
+      spdlog::warn("{}: without keys, any user of this machine may connect as a worker or a "
+                   "client (the default, no --bind, is a socket only you can reach; mcsweep "
+                   "keygen makes keys for TCP)",
+                   endpoint);
+    }
+  }
   auto store = Store::Open(options.db);
   if (!store.ok()) return Fail(err, "coordinator", store.status());
   // The dashboard reads the same file through connections of its own, read-only.
@@ -168,6 +182,11 @@ int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool
   TransportContext ctx;
   WorkerOptions wopts;
   wopts.endpoint = options.connect;
+  if (wopts.endpoint.empty()) {  // this user's own coordinator, started with no --bind
+    auto local = PrivateEndpoint();
+    if (!local.ok()) return Fail(err, "worker", local.status());
+    wopts.endpoint = *local;
+  }
   wopts.threads = DefaultThreads(options.threads);
   wopts.name = options.name;
   wopts.heartbeat_interval = options.heartbeat_ms / 1000.0;

@@ -1,10 +1,15 @@
 #include "common/transport.h"
 
 #include <fcntl.h>
+#include <fmt/format.h>
+#include <sys/stat.h>
+#include <sys/un.h>
 #include <unistd.h>
 #include <zmq.hpp>
 
 #include <atomic>
+#include <cerrno>
+#include <cstdlib>
 #include <chrono>
 #include <cstring>
 #include <fstream>
@@ -324,6 +329,45 @@ std::optional<std::string> DealerSocket::Receive(int timeout_ms, int wake_fd) {
   } catch (const zmq::error_t&) {
     return std::nullopt;
   }
+}
+
+StatusOr<std::string> PrivateEndpoint() {
+  std::string dir;
+  if (const char* given = std::getenv("MCSWEEP_RUNTIME_DIR"); given != nullptr && *given) {
+    dir = given;
+  } else if (const char* runtime = std::getenv("XDG_RUNTIME_DIR"); runtime != nullptr && *runtime) {
+    dir = std::string(runtime) + "/mcsweep";
+  } else {
+    dir = "/tmp/mcsweep-" + std::to_string(geteuid());
+  }
+  if (mkdir(dir.c_str(), 0700) != 0 && errno != EEXIST) {
+    return Status::Unavailable(dir + ": cannot make the directory of this user's coordinator "
+                               "socket: " + std::strerror(errno));
+  }
+  struct stat st {};
+  if (lstat(dir.c_str(), &st) != 0) {
+    return Status::Unavailable(dir + ": " + std::strerror(errno));
+  }
+  const auto refuse = [&dir](const std::string& what) {
+    return Status::Unavailable(dir + ": " + what +
+                               "; refusing to use it for this user's coordinator socket (remove "
+                               "it, or set MCSWEEP_RUNTIME_DIR to a directory of your own, mode "
+                               "0700)");
+  };
+  if (!S_ISDIR(st.st_mode)) return refuse("not a directory");
+  if (st.st_uid != geteuid()) {
+    return refuse("owned by another user (uid " + std::to_string(st.st_uid) + ")");
+  }
+  if ((st.st_mode & 077) != 0) {
+    return refuse(fmt::format("others may enter it (mode {:04o})", st.st_mode & 07777));
+  }
+  const std::string path = dir + "/coordinator.ipc";
+  if (path.size() >= sizeof(sockaddr_un::sun_path)) {
+    return Status::Unavailable(path + ": longer than a socket's path may be (" +
+                               std::to_string(sizeof(sockaddr_un::sun_path) - 1) +
+                               " bytes); set MCSWEEP_RUNTIME_DIR to a shorter directory");
+  }
+  return "ipc://" + path;
 }
 
 bool IsLoopbackEndpoint(const std::string& endpoint) {

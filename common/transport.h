@@ -154,6 +154,14 @@ Status CheckEndpoint(const std::string& endpoint, bool bind);
 // 127.0.0.0/8 address, localhost or [::1]. "tcp://*:port" and "tcp://0.0.0.0:port" are not.
 bool IsLoopbackEndpoint(const std::string& endpoint);
 
+// The endpoint a coordinator binds, and its workers and clients reach, when none is given: an
+// ipc:// socket in a directory only this user may enter: $MCSWEEP_RUNTIME_DIR, else
+// $XDG_RUNTIME_DIR/mcsweep, else /tmp/mcsweep-UID; made (mode 0700) when missing. Another user
+// of the machine can neither connect to it nor put a socket of theirs in its place: a directory
+// that is not ours, is a symbolic link, or that others may enter is refused (Unavailable, naming
+// it and what is wrong; nothing is changed).
+StatusOr<std::string> PrivateEndpoint();
+
 // One request and its reply over a fresh DEALER connection; Unavailable when no reply comes
 // within `timeout_ms`, naming the endpoint. A TCP endpoint that refuses the connection for a
 // second (nothing listens there) or a handshake that fails (a CURVE key refused) is reported as

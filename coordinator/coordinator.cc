@@ -769,8 +769,8 @@ void Coordinator::Schedule() {
       for (const int64_t id : jobs_.PausedIn(sweep)) jobs_.Promote(id);
     }
   }
-  // Deciding reads every job of the sweep: in a sweep of many jobs, at most a tenth of the
-  // coordinator's time goes to it (a decision waits at most ten times the last one's cost).
+  // Deciding reads every job of the sweep: in a sweep of many jobs, at most schedule_share of
+  // the coordinator's time goes to it (a tenth: a decision waits ten times the last one's cost).
   using Clock = std::chrono::steady_clock;
   if (Clock::now() < next_schedule_) return;
   const auto started = Clock::now();
@@ -838,8 +838,10 @@ void Coordinator::Schedule() {
     }
   }
   const auto took = Clock::now() - started;
-  next_schedule_ =
-      took > std::chrono::milliseconds(1) ? Clock::now() + 10 * took : Clock::time_point{};
+  next_schedule_ = took > std::chrono::milliseconds(1) && options_.schedule_share > 0
+                       ? Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                            took / options_.schedule_share)
+                       : Clock::time_point{};
 }
 
 void Coordinator::Dispatch() {

@@ -44,6 +44,10 @@ struct CoordinatorOptions {
   // this and kStallFactor x the longest gap between its batches so far is a stall: retried as
   // a failure. 0: never.
   double stall_seconds = 600;
+  // The most of the coordinator's time that its schedulers' decisions may take: after a decision
+  // that took over 1 ms the next waits (in real time) until this share holds. 0: no limit (tests
+  // that drive rounds by hand, whose next decision must come in the next round).
+  double schedule_share = 0.1;
   bool adopt_running = true;        // after a restart, wait for workers to take their jobs back
   ServerSecurity security;          // CURVE: the coordinator's keys and the allowed peers
   // Each algorithm's environment, whose rules episode claims are checked against (an algorithm

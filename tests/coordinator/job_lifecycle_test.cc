@@ -163,6 +163,7 @@ class JobLifecycleTest : public ::testing::Test {
   std::unique_ptr<Coordinator> NewCoordinator() {
     CoordinatorOptions options;
     options.stall_seconds = stall_seconds_;
+    options.schedule_share = 0;  // each round decides at once, however long the last took
     options.heartbeat_interval = 1.0;
     options.liveness = 3;  // a worker silent for 3 s is lost; a lease lasts 6 s
     options.max_attempts = 3;

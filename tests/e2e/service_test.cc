@@ -461,6 +461,68 @@ TEST_F(ServiceTest, CoordinatorStopsWhenItsDatabaseIsDeleted) {
       << coordinator->err();
 }
 
+// A coordinator started with no options listens on a socket in a directory only its user may
+// enter: that user's worker and submit need no flags, and a worker of another Unix user (run as
+// nobody through setpriv) gets nothing, whether it names the socket or not.
+TEST(SharedHostTest, AnotherUserGetsNothingFromACoordinatorStartedWithNoOptions) {
+  if (geteuid() != 0 || !std::filesystem::exists("/usr/bin/setpriv")) {
+    GTEST_SKIP() << "another user needs root and setpriv; not tested here";
+  }
+  TempDir dir;
+  // Everyone may pass through the test's directory: only the socket's own directory stops them.
+  std::filesystem::permissions(dir.path(), std::filesystem::perms::owner_all |
+                                               std::filesystem::perms::group_exec |
+                                               std::filesystem::perms::others_exec);
+  const std::vector<std::string> as_nobody = {"--reuid=65534", "--regid=65534", "--clear-groups",
+                                              MCSWEEP_BINARY};
+  std::vector<std::string> probe = as_nobody;
+  probe.push_back("--version");
+  if (test::RunCommand("/usr/bin/setpriv", probe).exit_code != 0) {
+    GTEST_SKIP() << "nobody cannot run " << MCSWEEP_BINARY << " here";
+  }
+  const std::string runtime = (dir.path() / "run").string();
+  setenv("MCSWEEP_RUNTIME_DIR", runtime.c_str(), 1);
+  const std::string db = (dir.path() / "r.db").string();
+  test::Process coordinator(MCSWEEP_BINARY, {"coordinator", "--db", db, "--heartbeat-ms", "200"},
+                            dir.path() / "c.out", dir.path() / "c.err");
+  const std::string endpoint = coordinator.WaitForLine("listening on ", 10s);
+  ASSERT_EQ(endpoint, "ipc://" + runtime + "/coordinator.ipc") << coordinator.err();
+  EXPECT_EQ(std::filesystem::status(runtime).permissions() & std::filesystem::perms::all,
+            std::filesystem::perms::owner_all);
+
+  // Another user: naming the socket, and with no options (the directory the environment names
+  // is not theirs: refused, exit 1).
+  std::vector<std::string> named = as_nobody;
+  for (const char* a : {"worker", "--threads", "1", "--name", "stranger", "--connect"}) {
+    named.push_back(a);
+  }
+  named.push_back(endpoint);
+  test::Process stranger("/usr/bin/setpriv", named, dir.path() / "s.out", dir.path() / "s.err");
+  std::vector<std::string> bare = as_nobody;
+  bare.push_back("worker");
+  const auto refused = test::RunCommand("/usr/bin/setpriv", bare, 10s);
+  EXPECT_EQ(refused.exit_code, 1) << refused.err;
+  EXPECT_NE(refused.err.find("owned by another user"), std::string::npos) << refused.err;
+
+  // This user: no flags at all.
+  test::Process mine(MCSWEEP_BINARY, {"worker", "--threads", "1", "--name", "mine"},
+                     dir.path() / "m.out", dir.path() / "m.err");
+  const std::string spec = WriteFile(dir, "s.yaml", kSmallGrid);
+  const auto submit = RunMcsweep({"submit", spec});
+  ASSERT_EQ(submit.exit_code, 0) << submit.err;
+  EXPECT_EQ(submit.out, "1\n");
+  const bool finished = test::WaitUntilFinished(db, 1, 60s);
+  const auto status = RunMcsweep({"status", "--coordinator", endpoint});
+  unsetenv("MCSWEEP_RUNTIME_DIR");
+  ASSERT_TRUE(finished) << coordinator.err() << mine.err();
+  EXPECT_NE(status.out.find("workers: 1 "), std::string::npos) << status.out;
+  ExpectJobsEqualTrain(db, 1, 6, 150);
+  auto store = Store::Open(db, true);
+  for (const JobResult& j : *(*store)->Results(1)) EXPECT_EQ(j.worker, "mine");
+  EXPECT_TRUE(stranger.running()) << stranger.err();
+  EXPECT_EQ(stranger.err().find("registered"), std::string::npos) << stranger.err();
+}
+
 TEST(CoordinatorCommandTest, RefusesToListenOffLoopbackWithoutInsecure) {
   TempDir dir;
   const auto r = RunMcsweep({"coordinator", "--db", (dir.path() / "x.db").string(), "--bind",
