@@ -141,6 +141,11 @@ void BoundedServer::StopGate() {
   incoming_.clear();
 }
 
+void BoundedServer::WidenBacklog() {
+  const int sock = svr_sock_.load();
+  if (sock >= 0) ::listen(sock, std::max(16, limits_.max_connections));
+}
+
 int64_t BoundedServer::refused() const {
   std::lock_guard<std::mutex> lock(mu_);
   return refused_;
@@ -199,12 +204,16 @@ bool BoundedServer::ReadHead(Waiting& w) {
 
 void BoundedServer::EpollLoop() {
   std::map<int, Waiting> waiting;  // by file descriptor
+  // The room is released before the socket closes: a peer that sees the close and connects
+  // again at once finds it free.
   const auto drop = [&](std::map<int, Waiting>::iterator it, bool late) {
     epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, it->first, nullptr);
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (late) ++timed_out_;
+      Release(it->second.peer);
+    }
     CloseSocket(it->first);
-    std::lock_guard<std::mutex> lock(mu_);
-    if (late) ++timed_out_;
-    Release(it->second.peer);
     return waiting.erase(it);
   };
   epoll_event events[64];
@@ -284,12 +293,14 @@ void BoundedServer::HandlerLoop() {
       ready_.erase(pick);
       ++serving_[r.peer];
     }
+    const int fd = r.fd;
     Serve(r);
     {
       std::lock_guard<std::mutex> lock(mu_);
       if (--serving_[r.peer] <= 0) serving_.erase(r.peer);
       Release(r.peer);
     }
+    CloseSocket(fd);  // after the release, as in EpollLoop
     ready_cv_.notify_all();
   }
 }
@@ -299,7 +310,6 @@ void BoundedServer::Serve(Ready& r) {
                          Now() + limits_.reply_seconds);
   bool closed = false;
   process_request(stream, /*close_connection=*/true, closed, [](httplib::Request&) {});
-  CloseSocket(r.fd);
 }
 
 }  // namespace mcsweep

@@ -40,6 +40,10 @@ class BoundedServer : public httplib::Server {
   // before stop() (the listening socket), or after it: either order is safe.
   void StopGate();
 
+  // After bind_to_port: the listening socket's queue of connections not yet accepted holds up
+  // to max_connections (httplib's own is 5, so a burst of connects waited out SYN retries).
+  void WidenBacklog();
+
   // Connections refused at once (over a cap) and closed for a late or oversized head, so far.
   int64_t refused() const;
   int64_t timed_out() const;

@@ -486,12 +486,14 @@ StatusOr<int> DashboardServer::Bind() {
                                  ": cannot bind");
     }
     impl_->port = port;
+    impl_->server.WidenBacklog();
     return port;
   }
   if (!s.bind_to_port(impl_->host, impl_->port)) {
     return Status::Unavailable(impl_->options.listen_flag + " " + impl_->options.listen +
                                ": cannot bind (in use, or not an address of this machine)");
   }
+  impl_->server.WidenBacklog();
   return impl_->port;
 }
 

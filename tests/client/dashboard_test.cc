@@ -332,42 +332,77 @@ TEST_F(DashboardTest, SlowClientsHoldNoThreadAndANormalClientIsAnswered) {
   for (const int fd : slow) close(fd);
 }
 
-TEST_F(DashboardTest, ConnectionsAreCappedPerPeerAndInAllAndAHeadMustArriveInTime) {
+// How many of `fds` the server closes within `seconds` (each read until it closes or time is up).
+int ClosedWithin(const std::vector<int>& fds, double seconds) {
+  int closed = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  std::vector<bool> done(fds.size(), false);
+  while (std::chrono::steady_clock::now() < deadline) {
+    for (size_t i = 0; i < fds.size(); ++i) {
+      if (done[i]) continue;
+      pollfd p{fds[i], POLLIN, 0};
+      char byte;
+      if (poll(&p, 1, 0) > 0 && recv(fds[i], &byte, 1, 0) <= 0) {
+        done[i] = true;
+        ++closed;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return closed;
+}
+
+// The caps, counted whatever order the server takes connections in: of 6 from one address with
+// room for 4 from each, 2 are closed at once, and another address is still served; of 7 with
+// room for 6 in all, 1 is.
+TEST_F(DashboardTest, ConnectionsAreCappedPerPeerAndInAll) {
   HttpLimits limits;
   limits.threads = 2;
-  limits.max_connections = 6;
+  limits.max_connections = 100;
   limits.max_per_peer = 4;
-  limits.head_seconds = 1;
-  Served served(db_, limits);
-  std::vector<int> slow;
-  for (int i = 0; i < 4; ++i) slow.push_back(RawConnect(served.port()));
-  // A fifth from the same address is closed at once, without a reply; another address is served.
-  const int fifth = RawConnect(served.port());
-  ASSERT_GE(fifth, 0);
-  const auto refused = ReadUntilClosed(fifth, 3);
-  close(fifth);
-  ASSERT_TRUE(refused.has_value()) << "still open";
-  EXPECT_EQ(*refused, "");
-  EXPECT_EQ(RawGet(served.port(), "/api/sweeps", "127.0.0.2").rfind("HTTP/1.1 200", 0), 0u);
-  // Two more from other addresses fill the total; the next from a third is refused.
-  slow.push_back(RawConnect(served.port(), "127.0.0.3"));
-  slow.push_back(RawConnect(served.port(), "127.0.0.3"));
-  EXPECT_EQ(RawGet(served.port(), "/api/sweeps", "127.0.0.4"), "");
-  // A head that does not arrive within its second: closed, without a reply, and room again.
-  for (const int fd : slow) {
-    ASSERT_GE(fd, 0);
-    const auto cut = ReadUntilClosed(fd, 5);
-    EXPECT_TRUE(cut.has_value() && cut->empty());
-    close(fd);
+  limits.head_seconds = 60;  // nothing expires during the test
+  {
+    Served served(db_, limits);
+    std::vector<int> slow;
+    for (int i = 0; i < 6; ++i) slow.push_back(RawConnect(served.port()));
+    EXPECT_EQ(ClosedWithin(slow, 2), 2);
+    EXPECT_EQ(RawGet(served.port(), "/api/sweeps", "127.0.0.2").rfind("HTTP/1.1 200", 0), 0u);
+    for (const int fd : slow) close(fd);
   }
+  limits.max_connections = 6;
+  limits.max_per_peer = 100;
+  {
+    Served served(db_, limits);
+    std::vector<int> slow;
+    for (int i = 0; i < 7; ++i) slow.push_back(RawConnect(served.port(), i % 2 ? "127.0.0.3" : "127.0.0.1"));
+    EXPECT_EQ(ClosedWithin(slow, 2), 1);
+    for (const int fd : slow) close(fd);
+  }
+}
+
+// A head that does not arrive in time, or is over its size, is closed without a reply, and the
+// room it held is free again.
+TEST_F(DashboardTest, AHeadMustArriveInTimeAndWithinItsSize) {
+  HttpLimits limits;
+  limits.max_connections = 1;
+  limits.head_seconds = 0.5;
+  Served served(db_, limits);
+  const int slow = RawConnect(served.port());
+  const std::string part = "GET /api/sweeps HTTP/1.1\r\n";
+  send(slow, part.data(), part.size(), MSG_NOSIGNAL);
+  const auto cut = ReadUntilClosed(slow, 10);
+  close(slow);
+  ASSERT_TRUE(cut.has_value()) << "still open after 10 s";
+  EXPECT_EQ(*cut, "");
   EXPECT_EQ(RawGet(served.port(), "/api/sweeps").rfind("HTTP/1.1 200", 0), 0u);
-  // A head over its size is closed as well.
   const int big = RawConnect(served.port());
   const std::string huge = "GET /" + std::string(limits.max_head_bytes + 10, 'a');
   send(big, huge.data(), huge.size(), MSG_NOSIGNAL);
-  const auto cut = ReadUntilClosed(big, 3);
+  const auto oversized = ReadUntilClosed(big, 10);
   close(big);
-  EXPECT_TRUE(cut.has_value());
+  ASSERT_TRUE(oversized.has_value());
+  EXPECT_EQ(*oversized, "");
+  EXPECT_EQ(RawGet(served.port(), "/api/sweeps").rfind("HTTP/1.1 200", 0), 0u);
 }
 
 }  // namespace
