@@ -15,6 +15,11 @@ namespace {
 // At most this many messages are taken per round, so a flood cannot starve commits and acks.
 constexpr int kMessagesPerRound = 2000;
 
+// The most jobs of a heartbeat's list that are read: a worker holds at most its 4,096 slots' jobs
+// and those whose end is not acknowledged yet; a frame of a million entries would otherwise cost
+// every round it arrives in.
+constexpr int kMaxListedJobs = 16384;
+
 // A peer's name for our log and status: at most 100 bytes (as `worker --name` allows), control
 // characters shown as '?', so a peer cannot flood or forge log lines.
 std::string ReadableName(const std::string& claimed) {
@@ -477,7 +482,9 @@ void Coordinator::OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h) 
   w.last_seen = clock_();
   if (fresh) spdlog::info("worker {} joined with {} slots", w.name, w.slots);
   // After a restart: take back what this worker still runs, if it runs the attempt we recorded.
-  for (const wire::RunningJob& r : h.running()) {
+  const int listed = std::min(h.running_size(), kMaxListedJobs);
+  for (int i = 0; i < listed; ++i) {
+    const wire::RunningJob& r = h.running(i);
     if (jobs_.Adopt(r.job_id(), r.attempt(), m.peer, w.name, w.last_seen)) {
       spdlog::info("job {} taken back by worker {}", r.job_id(), w.name);
     }
@@ -489,7 +496,8 @@ void Coordinator::Reconcile(const std::string& peer, WorkerInfo& w, const wire::
   const double now = w.last_seen;
   std::set<std::pair<int64_t, int>> listed;
   int ours = 0;
-  for (const wire::RunningJob& r : h.running()) {
+  for (int i = 0; i < std::min(h.running_size(), kMaxListedJobs); ++i) {
+    const wire::RunningJob& r = h.running(i);
     if (!listed.emplace(r.job_id(), r.attempt()).second) continue;
     const Job* job = jobs_.Find(r.job_id());
     if (job == nullptr) continue;

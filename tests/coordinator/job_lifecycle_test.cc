@@ -611,6 +611,20 @@ TEST_F(JobLifecycleTest, AnAssignmentItsWorkerNeverListsGoesBackWithNoAttemptSpe
   EXPECT_EQ(Stored(2), "done");
 }
 
+TEST_F(JobLifecycleTest, AHeartbeatIsReadToItsFirst16384Jobs) {
+  Submit();
+  auto w = Worker("w1", 2);
+  ASSERT_EQ(Join(*w).size(), 2u);
+  // Job 1 listed first, job 2 after 16,384 entries of nothing: only job 1 counts as listed.
+  std::vector<std::pair<int64_t, int>> running = {{1, 1}};
+  for (int i = 0; i < 16383; ++i) running.emplace_back(1000000 + i, 1);
+  running.emplace_back(2, 1);
+  PassListing(4.5, *w, running);
+  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(Stored(2), "queued");
+  EXPECT_EQ(coordinator_->missed_assignments(), 1);
+}
+
 TEST_F(JobLifecycleTest, AWorkerThatSaysItIsFullGetsNoJob) {
   Submit();
   // Busy with jobs that are not ours (or claiming so): no slot of it is free.
