@@ -16,8 +16,7 @@ namespace mcsweep {
 namespace {
 
 double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 int Millis(double seconds) {
@@ -281,11 +280,10 @@ void BoundedServer::HandlerLoop() {
       std::deque<Ready>::iterator pick;
       ready_cv_.wait(lock, [&] {
         if (stopping_) return true;
-        pick = std::find_if(ready_.begin(), ready_.end(),
-                            [&](const Ready& c) {
-                              const auto s = serving_.find(c.peer);
-                              return s == serving_.end() || s->second < per_peer;
-                            });
+        pick = std::find_if(ready_.begin(), ready_.end(), [&](const Ready& c) {
+          const auto s = serving_.find(c.peer);
+          return s == serving_.end() || s->second < per_peer;
+        });
         return pick != ready_.end();
       });
       if (stopping_) return;

@@ -79,10 +79,10 @@ class BoundedServer : public httplib::Server {
   mutable std::mutex mu_;
   std::condition_variable ready_cv_;
   bool stopping_ = false;
-  std::vector<Waiting> incoming_;            // handed over, not yet in the epoll set
-  std::deque<Ready> ready_;                  // heads complete, waiting for a handler
-  std::map<std::string, int> held_;          // connections held per peer address
-  std::map<std::string, int> serving_;       // connections being handled per peer address
+  std::vector<Waiting> incoming_;       // handed over, not yet in the epoll set
+  std::deque<Ready> ready_;             // heads complete, waiting for a handler
+  std::map<std::string, int> held_;     // connections held per peer address
+  std::map<std::string, int> serving_;  // connections being handled per peer address
   int total_ = 0;
   int64_t refused_ = 0, timed_out_ = 0;
 };

@@ -72,14 +72,14 @@ struct Secured {
     o.security.keys = server;
     o.security.allowed = {{worker.public_key, PeerRole::kWorker},
                           {client.public_key, PeerRole::kClient}};
-    coordinator = std::make_unique<Coordinator>(ctx, *store, fuzz::Algorithms(), o,
-                                                [this] { return now; });
+    coordinator =
+        std::make_unique<Coordinator>(ctx, *store, fuzz::Algorithms(), o, [this] { return now; });
     const std::string endpoint = "ipc://" + (TempDir() / "secured.sock").string();
     if (!coordinator->Bind(endpoint).ok()) __builtin_trap();
-    peers.push_back(std::make_unique<DealerSocket>(ctx, "worker",
-                                                   ClientSecurity{server.public_key, worker}));
-    peers.push_back(std::make_unique<DealerSocket>(ctx, "client",
-                                                   ClientSecurity{server.public_key, client}));
+    peers.push_back(
+        std::make_unique<DealerSocket>(ctx, "worker", ClientSecurity{server.public_key, worker}));
+    peers.push_back(
+        std::make_unique<DealerSocket>(ctx, "client", ClientSecurity{server.public_key, client}));
     for (auto& p : peers) (void)p->Connect(endpoint);
   }
   TransportContext ctx;

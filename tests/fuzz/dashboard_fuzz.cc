@@ -7,11 +7,10 @@
 #include <httplib.h>
 #include <unistd.h>
 
-#include <nlohmann/json.hpp>
-
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -73,7 +72,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       const size_t newline = text.find('\n');
       const std::string path = text.substr(0, newline);
       httplib::Params params;
-      if (newline != std::string::npos) httplib::detail::parse_query_text(text.substr(newline + 1), params);
+      if (newline != std::string::npos)
+        httplib::detail::parse_query_text(text.substr(newline + 1), params);
       const std::vector<std::pair<std::string, std::string>> query(params.begin(), params.end());
       const HttpReply reply = HandleDashboardRequest(db, path, query);
       if (reply.content_type.rfind("application/json", 0) == 0 &&

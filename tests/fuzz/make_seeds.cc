@@ -105,8 +105,8 @@ int main(int argc, char** argv) {
   std::string keyless, secured;
   for (const auto& [name, frame] : frames) {
     Write(dir / "coordinator" / name, frame);
-    const bool from_client = name != "heartbeat" && name != "batch" && name != "checkpoint" &&
-                             name != "finished";
+    const bool from_client =
+        name != "heartbeat" && name != "batch" && name != "checkpoint" && name != "finished";
     keyless += Record(from_client ? 2 : 0, frame);
     secured += Record(from_client ? 3 : 1, frame);
   }
@@ -120,13 +120,12 @@ int main(int argc, char** argv) {
     Write(dir / "checkpoint" / Trainers()[i].name,
           std::string(1, static_cast<char>(i)) + trainer->SaveCheckpoint());
   }
-  const std::vector<std::string> requests = {
-      "/api/sweeps\n",
-      "/api/sweeps/1\n",
-      "/api/sweeps/1/curves\nwidth=2&jobs=1,2&from=0,1",
-      "/api/jobs/1/episodes\nafter=1&limit=3",
-      "/\n",
-      "/api/sweeps/99\n"};
+  const std::vector<std::string> requests = {"/api/sweeps\n",
+                                             "/api/sweeps/1\n",
+                                             "/api/sweeps/1/curves\nwidth=2&jobs=1,2&from=0,1",
+                                             "/api/jobs/1/episodes\nafter=1&limit=3",
+                                             "/\n",
+                                             "/api/sweeps/99\n"};
   for (size_t i = 0; i < requests.size(); ++i) {
     Write(dir / "dashboard" / ("request-" + std::to_string(i)), std::string(1, '\0') + requests[i]);
   }
