@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "common/text.h"
+#include "common/transport.h"
 #include "worker/trainer.h"
 
 namespace mcsweep {
@@ -72,6 +73,11 @@ JobCheck RegisteredJobCheck() {
     if (!(*trainer)->cost) return Status::Ok();
     return CheckJobCost((*trainer)->cost(params), kMaxJobBytes, "the limit for one job");
   };
+}
+
+StatusOr<std::string> EndpointOrPrivate(const std::string& given) {
+  if (!given.empty()) return given;
+  return PrivateEndpoint();
 }
 
 int DefaultThreads(int requested) {

@@ -34,6 +34,9 @@ std::map<std::string, std::string> RegisteredEnvironments();
 // What a job of each registered trainer would cost, checked against the limit for one job
 // (kMaxJobBytes): the check sweeps are validated with.
 JobCheck RegisteredJobCheck();
+// `given`, or when it is empty this user's own coordinator on this machine (PrivateEndpoint: a
+// coordinator started with no --bind); Unavailable when that directory cannot be used.
+StatusOr<std::string> EndpointOrPrivate(const std::string& given);
 
 // `requested` when positive, else the machine's cores (at least 1).
 int DefaultThreads(int requested);

@@ -57,18 +57,14 @@ int RunSubmit(const SubmitOptions& options, std::ostream& out, std::ostream& err
   if (!text.ok()) return Fail(err, "submit", text.status());
   auto security = LoadClientSecurity(options.keys);
   if (!security.ok()) return Fail(err, "submit", security.status());
-  std::string coordinator = options.coordinator;
-  if (coordinator.empty()) {  // this user's own coordinator, started with no --bind
-    auto local = PrivateEndpoint();
-    if (!local.ok()) return Fail(err, "submit", local.status());
-    coordinator = *local;
-  }
+  auto coordinator = EndpointOrPrivate(options.coordinator);
+  if (!coordinator.ok()) return Fail(err, "submit", coordinator.status());
   TransportContext ctx;
   wire::Envelope req;
   req.mutable_submit()->set_spec_yaml(*text);
   req.mutable_submit()->set_file_name(options.spec);
   req.mutable_submit()->set_force_new(options.force_new);
-  auto reply = Request(ctx, coordinator, req, options.timeout_ms, *security);
+  auto reply = Request(ctx, *coordinator, req, options.timeout_ms, *security);
   if (!reply.ok()) return Fail(err, "submit", reply.status());
   if (reply->has_error()) return Fail(err, "submit", FromWireError(reply->error()));
   if (!reply->has_submit_reply()) return Fail(err, "submit", Status::Internal("unexpected reply"));
@@ -255,11 +251,9 @@ int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err
 int RunCancel(const SourceOptions& options, int64_t sweep_id, std::ostream& out,
               std::ostream& err) {
   SourceOptions source_options = options;
-  if (source_options.coordinator.empty()) {  // this user's own coordinator
-    auto local = PrivateEndpoint();
-    if (!local.ok()) return Fail(err, "cancel", local.status());
-    source_options.coordinator = *local;
-  }
+  auto coordinator = EndpointOrPrivate(options.coordinator);
+  if (!coordinator.ok()) return Fail(err, "cancel", coordinator.status());
+  source_options.coordinator = *coordinator;
   auto source = Source::Open(source_options);
   if (!source.ok()) return Fail(err, "cancel", source.status());
   wire::Envelope req;

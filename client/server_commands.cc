@@ -114,7 +114,7 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& given, const std::ato
                           std::ostream& out, std::ostream& err) {
   CoordinatorCommandOptions options = given;
   if (options.bind.empty()) {  // a socket only this user can reach: safe on a shared machine
-    auto local = PrivateEndpoint();
+    auto local = EndpointOrPrivate("");
     if (!local.ok()) return Fail(err, "coordinator", local.status());
     options.bind = {*local};
   }
@@ -181,12 +181,9 @@ int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool
   if (!security.ok()) return Fail(err, "worker", security.status());
   TransportContext ctx;
   WorkerOptions wopts;
-  wopts.endpoint = options.connect;
-  if (wopts.endpoint.empty()) {  // this user's own coordinator, started with no --bind
-    auto local = PrivateEndpoint();
-    if (!local.ok()) return Fail(err, "worker", local.status());
-    wopts.endpoint = *local;
-  }
+  auto endpoint = EndpointOrPrivate(options.connect);
+  if (!endpoint.ok()) return Fail(err, "worker", endpoint.status());
+  wopts.endpoint = *endpoint;
   wopts.threads = DefaultThreads(options.threads);
   wopts.name = options.name;
   wopts.heartbeat_interval = options.heartbeat_ms / 1000.0;
