@@ -481,14 +481,6 @@ void Coordinator::OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h) 
   w.slots = std::clamp(h.slots(), 0, 4096);
   w.last_seen = clock_();
   if (fresh) spdlog::info("worker {} joined with {} slots", w.name, w.slots);
-  // After a restart: take back what this worker still runs, if it runs the attempt we recorded.
-  const int listed = std::min(h.running_size(), kMaxListedJobs);
-  for (int i = 0; i < listed; ++i) {
-    const wire::RunningJob& r = h.running(i);
-    if (jobs_.Adopt(r.job_id(), r.attempt(), m.peer, w.name, w.last_seen)) {
-      spdlog::info("job {} taken back by worker {}", r.job_id(), w.name);
-    }
-  }
   Reconcile(m.peer, w, h);
 }
 
@@ -499,6 +491,11 @@ void Coordinator::Reconcile(const std::string& peer, WorkerInfo& w, const wire::
   for (int i = 0; i < std::min(h.running_size(), kMaxListedJobs); ++i) {
     const wire::RunningJob& r = h.running(i);
     if (!listed.emplace(r.job_id(), r.attempt()).second) continue;
+    // After a restart: take back what this worker still runs, if it runs the attempt we
+    // recorded.
+    if (jobs_.Adopt(r.job_id(), r.attempt(), peer, w.name, now)) {
+      spdlog::info("job {} taken back by worker {}", r.job_id(), w.name);
+    }
     const Job* job = jobs_.Find(r.job_id());
     if (job == nullptr) continue;
     if (jobs_.RunsOn(r.job_id(), peer, r.attempt())) {

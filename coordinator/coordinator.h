@@ -131,7 +131,8 @@ class Coordinator {
   void OnCancel(const RouterMessage& m, const wire::CancelSweep& c);
   void OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& q);
   void OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h);
-  // Holds the worker's running jobs to what its heartbeat lists (see JobTable::Unlisted).
+  // Takes back the leased jobs the worker's heartbeat lists (after a restart), and holds its
+  // running jobs to what it lists (see JobTable::Unlisted).
   void Reconcile(const std::string& peer, WorkerInfo& w, const wire::Heartbeat& h);
   // Slots of the worker free for a job of ours.
   int FreeSlots(const std::string& peer, const WorkerInfo& w) const;
