@@ -842,7 +842,11 @@ void Coordinator::Schedule() {
           sweep_id, promoted, stopped, SchedulerKindName(scheduler->spec().kind));
     }
   }
-  const auto took = Clock::now() - started;
+  ThrottleSchedule(Clock::now() - started);
+}
+
+void Coordinator::ThrottleSchedule(std::chrono::steady_clock::duration took) {
+  using Clock = std::chrono::steady_clock;
   next_schedule_ = took > std::chrono::milliseconds(1) && options_.schedule_share > 0
                        ? Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                             took / options_.schedule_share)

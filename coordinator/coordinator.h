@@ -167,6 +167,9 @@ class Coordinator {
   void ProposeBatches();
   // The schedulers' decisions on the paused jobs of the sweeps where something changed.
   void Schedule();
+  // After decisions that took `took`: when the next may be taken (CoordinatorOptions::
+  // schedule_share).
+  void ThrottleSchedule(std::chrono::steady_clock::duration took);
   // A job's metric at a rung of its scheduler, cached (the episodes before a rung never change).
   StatusOr<std::optional<double>> Metric(const Scheduler& scheduler, int64_t job_id,
                                          int64_t episode);

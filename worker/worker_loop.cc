@@ -308,6 +308,28 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
   }
 }
 
+wire::Envelope Worker::HeartbeatMessage() {
+  wire::Envelope hb;
+  wire::Heartbeat* h = hb.mutable_heartbeat();
+  h->set_slots(options_.threads);
+  h->set_worker(options_.name);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    h->set_busy(static_cast<int>(jobs_.size()));
+    for (const auto& [id, job] : jobs_) {
+      wire::RunningJob* r = h->add_running();
+      r->set_job_id(id);
+      r->set_attempt(job->attempt());
+    }
+  }
+  for (const auto& [seq, job] : finishing_) {
+    wire::RunningJob* r = h->add_running();
+    r->set_job_id(job.first);
+    r->set_attempt(job.second);
+  }
+  return hb;
+}
+
 void Worker::NoteContact(double now) {
   if (coordinator_seen_ > 0 && !silent_ && !idle_said_ && now - last_busy_ >= 1) {
     spdlog::info("waiting for jobs");
@@ -363,24 +385,7 @@ Status Worker::Run(const std::atomic<bool>& stop) {
     const double now = options_.clock();
     if (now - last_heartbeat >= options_.heartbeat_interval) {
       last_heartbeat = now;
-      wire::Envelope hb;
-      wire::Heartbeat* h = hb.mutable_heartbeat();
-      h->set_slots(options_.threads);
-      h->set_worker(options_.name);
-      {
-        std::lock_guard<std::mutex> lock(mu_);
-        h->set_busy(static_cast<int>(jobs_.size()));
-        for (const auto& [id, job] : jobs_) {
-          wire::RunningJob* r = h->add_running();
-          r->set_job_id(id);
-          r->set_attempt(job->attempt());
-        }
-      }
-      for (const auto& [seq, job] : finishing_) {
-        wire::RunningJob* r = h->add_running();
-        r->set_job_id(job.first);
-        r->set_attempt(job.second);
-      }
+      wire::Envelope hb = HeartbeatMessage();
       socket.Send(EncodeEnvelope(hb));
     }
     Flush(socket, now, false);

@@ -106,6 +106,9 @@ class Worker {
   int64_t Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total);
   void Flush(DealerSocket& socket, double now, bool final_round);
   void Handle(const wire::Envelope& e);
+  // What we hold, as the coordinator checks it: every job assigned (started or not) and those
+  // whose JobFinished is not acknowledged yet. I/O thread.
+  wire::Envelope HeartbeatMessage();
   // Says on the log whether the coordinator has answered, and whether it still does.
   void NoteContact(double now);
 
