@@ -10,7 +10,7 @@
 #include <optional>
 #include <set>
 
-#include "client/report/search.h"
+#include "client/report/importance.h"
 #include "client/report/stats.h"
 #include "common/params.h"
 #include "common/text.h"
@@ -73,7 +73,7 @@ std::string ResultsJson(const std::vector<JobResult>& jobs) {
     row["job_id"] = j.job_id;
     row["params"] = ParamsJson(j.params_json);
     row["seed"] = j.seed;
-    row["status"] = j.status;
+    row["status"] = std::string(JobStatusName(j.status));
     row["episodes_stored"] = j.episodes;
     row["final_moving_average"] = j.final_moving_average;  // NaN writes as null
     row["best_reward"] = j.best_reward;
@@ -99,7 +99,7 @@ std::string ResultsCsv(const std::vector<JobResult>& jobs) {
     std::map<std::string, std::string> fields = ParamMap(j.params_json);
     out += std::to_string(j.job_id);
     for (const std::string& k : keys) out += "," + CsvField(fields[k]);
-    out += fmt::format(",{},{},{},{},{},{},{},{},{}\n", j.seed, j.status, j.episodes,
+    out += fmt::format(",{},{},{},{},{},{},{},{},{}\n", j.seed, JobStatusName(j.status), j.episodes,
                        Optional(j.final_moving_average), Optional(j.best_reward),
                        Optional(j.last_eval), FormatDouble(j.seconds), j.attempts,
                        CsvField(j.error));
@@ -123,7 +123,7 @@ std::string ResultsTable(const std::vector<JobResult>& jobs,
     std::vector<std::string> row = {std::to_string(j.job_id)};
     for (const std::string& k : swept) row.push_back(fields[k]);
     row.push_back(std::to_string(j.seed));
-    row.push_back(j.status);
+    row.push_back(std::string(JobStatusName(j.status)));
     row.push_back(std::to_string(j.episodes));
     row.push_back(Num(j.final_moving_average, 1));
     row.push_back(Num(j.best_reward, 1));
@@ -132,6 +132,77 @@ std::string ResultsTable(const std::vector<JobResult>& jobs,
     rows.push_back(std::move(row));
   }
   return Table(header, rows);
+}
+
+// One row of `results --by-config`: a configuration's score and its interval over its seeds.
+struct ConfigRow {
+  const ConfigScore* config;
+  MeanInterval mean;
+  bool scored() const { return mean.n > 0; }
+  double low() const { return mean.n > 1 ? mean.mean - mean.half_width : NAN; }
+  double high() const { return mean.n > 1 ? mean.mean + mean.half_width : NAN; }
+};
+
+const char* MetricColumn(ScoreMetric metric) {
+  return metric == ScoreMetric::kEval ? "eval" : "final_moving_average";
+}
+
+std::string ByConfigJson(const std::vector<ConfigRow>& rows, ScoreMetric metric) {
+  std::string out = "[";
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const ConfigRow& r = rows[i];
+    Json row;
+    row["params"] = ParamsJson(r.config->params_json);
+    row["metric"] = MetricColumn(metric);
+    row["seeds"] = r.mean.n;
+    row["mean"] = r.scored() ? r.mean.mean : NAN;  // NaN writes as null
+    row["ci95_low"] = r.low();
+    row["ci95_high"] = r.high();
+    row["best_seed"] = r.scored() ? Json(r.config->best_seed) : Json(nullptr);
+    row["best_score"] = r.config->best_job_score;
+    out += (i ? ",\n " : "\n ") + row.dump();
+  }
+  return out + (rows.empty() ? "]\n" : "\n]\n");
+}
+
+// Every parameter of the sweep (`keys`) a column.
+std::string ByConfigCsv(const std::vector<ConfigRow>& rows, const std::vector<std::string>& keys,
+                        ScoreMetric metric) {
+  std::string out = fmt::format("{}{}metric,seeds,mean,ci95_low,ci95_high,best_seed,best_score\n",
+                                fmt::join(keys, ","), keys.empty() ? "" : ",");
+  for (const ConfigRow& r : rows) {
+    std::map<std::string, std::string> fields = ParamMap(r.config->params_json);
+    for (const std::string& k : keys) out += CsvField(fields[k]) + ",";
+    out += fmt::format("{},{},{},{},{},{},{}\n", MetricColumn(metric), r.mean.n,
+                       Optional(r.scored() ? r.mean.mean : NAN), Optional(r.low()),
+                       Optional(r.high()), r.scored() ? std::to_string(r.config->best_seed) : "",
+                       Optional(r.config->best_job_score));
+  }
+  return out;
+}
+
+// The parameters `shown` a column each.
+std::string ByConfigTable(const std::vector<ConfigRow>& rows, const std::vector<std::string>& shown,
+                          ScoreMetric metric) {
+  std::vector<std::string> header = shown;
+  const std::string score = metric == ScoreMetric::kEval ? "eval" : "final_ma100";
+  for (const std::string& h : {std::string("seeds"), "mean " + score, std::string("95% interval"),
+                               std::string("best seed"), std::string("its score")}) {
+    header.push_back(h);
+  }
+  std::vector<std::vector<std::string>> cells;
+  for (const ConfigRow& r : rows) {
+    std::map<std::string, std::string> fields = ParamMap(r.config->params_json);
+    std::vector<std::string> row;
+    for (const std::string& k : shown) row.push_back(fields[k]);
+    row.push_back(std::to_string(r.mean.n));
+    row.push_back(r.scored() ? Num(r.mean.mean, 1) : "");
+    row.push_back(r.mean.n > 1 ? fmt::format("[{:.1f}, {:.1f}]", r.low(), r.high()) : "");
+    row.push_back(r.scored() ? std::to_string(r.config->best_seed) : "");
+    row.push_back(r.scored() ? Num(r.config->best_job_score, 1) : "");
+    cells.push_back(std::move(row));
+  }
+  return Table(header, cells);
 }
 
 // A job's sort key, computed once: a number where there is one, else text.
@@ -156,94 +227,20 @@ std::string FormatResults(const std::vector<JobResult>& jobs, const std::string&
 std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string& format,
                            const std::vector<std::string>& shown, ScoreMetric metric,
                            int64_t top) {
-  struct Config {
-    std::string params_json;
-    std::vector<double> scores;
-    int64_t best_seed = 0;
-    double best = NAN;
-    MeanInterval mean;
-  };
-  std::map<std::string, size_t> index;
-  std::vector<Config> configs;
-  for (const JobResult& j : jobs) {
-    auto [it, fresh] = index.try_emplace(j.params_json, configs.size());
-    if (fresh) configs.push_back({j.params_json, {}, 0, NAN, {}});
-    Config& c = configs[it->second];
-    const double score = JobScore(j, metric);
-    if (std::isnan(score)) continue;
-    c.scores.push_back(score);
-    if (std::isnan(c.best) || score > c.best) {
-      c.best = score;
-      c.best_seed = j.seed;
-    }
-  }
-  for (Config& c : configs) c.mean = Mean95(c.scores);
-  // Best mean first; configurations with nothing scored yet last, in the sweep's order.
-  std::stable_sort(configs.begin(), configs.end(), [](const Config& a, const Config& b) {
-    if (a.mean.n == 0 || b.mean.n == 0) return a.mean.n > 0 && b.mean.n == 0;
-    return a.mean.mean > b.mean.mean;
-  });
-  if (top > 0 && static_cast<int64_t>(configs.size()) > top) configs.resize(static_cast<size_t>(top));
-  const char* metric_name = metric == ScoreMetric::kEval ? "eval" : "final_moving_average";
-  const auto low = [](const Config& c) {
-    return c.mean.n > 1 ? c.mean.mean - c.mean.half_width : NAN;
-  };
-  const auto high = [](const Config& c) {
-    return c.mean.n > 1 ? c.mean.mean + c.mean.half_width : NAN;
-  };
-  if (format == "json") {
-    std::string out = "[";
-    for (size_t i = 0; i < configs.size(); ++i) {
-      const Config& c = configs[i];
-      Json row;
-      row["params"] = ParamsJson(c.params_json);
-      row["metric"] = metric_name;
-      row["seeds"] = c.mean.n;
-      row["mean"] = c.mean.n > 0 ? c.mean.mean : NAN;  // NaN writes as null
-      row["ci95_low"] = low(c);
-      row["ci95_high"] = high(c);
-      row["best_seed"] = c.mean.n > 0 ? Json(c.best_seed) : Json(nullptr);
-      row["best_score"] = c.best;
-      out += (i ? ",\n " : "\n ") + row.dump();
-    }
-    return out + (configs.empty() ? "]\n" : "\n]\n");
-  }
+  // Best first; configurations with nothing scored yet last, in the sweep's order.
+  const std::vector<ConfigScore> scored = ScoreConfigurations(jobs, metric);
+  std::vector<ConfigRow> rows;
+  for (const size_t i : BestFirst(scored)) rows.push_back({&scored[i], Mean95(scored[i].job_scores)});
+  if (top > 0 && static_cast<int64_t>(rows.size()) > top) rows.resize(static_cast<size_t>(top));
+  if (format == "json") return ByConfigJson(rows, metric);
   if (format == "csv") {
     std::vector<std::string> keys;
     if (!jobs.empty()) {
       for (const auto& [k, v] : ParamFields(jobs[0].params_json)) keys.push_back(k);
     }
-    std::string out = fmt::format("{}{}metric,seeds,mean,ci95_low,ci95_high,best_seed,best_score\n",
-                                  fmt::join(keys, ","), keys.empty() ? "" : ",");
-    for (const Config& c : configs) {
-      std::map<std::string, std::string> fields = ParamMap(c.params_json);
-      for (const std::string& k : keys) out += CsvField(fields[k]) + ",";
-      out += fmt::format("{},{},{},{},{},{},{}\n", metric_name, c.mean.n,
-                         Optional(c.mean.n > 0 ? c.mean.mean : NAN), Optional(low(c)),
-                         Optional(high(c)), c.mean.n > 0 ? std::to_string(c.best_seed) : "",
-                         Optional(c.best));
-    }
-    return out;
+    return ByConfigCsv(rows, keys, metric);
   }
-  std::vector<std::string> header = shown;
-  const std::string score = metric == ScoreMetric::kEval ? "eval" : "final_ma100";
-  for (const std::string& h : {std::string("seeds"), "mean " + score, std::string("95% interval"),
-                               std::string("best seed"), std::string("its score")}) {
-    header.push_back(h);
-  }
-  std::vector<std::vector<std::string>> rows;
-  for (const Config& c : configs) {
-    std::map<std::string, std::string> fields = ParamMap(c.params_json);
-    std::vector<std::string> row;
-    for (const std::string& k : shown) row.push_back(fields[k]);
-    row.push_back(std::to_string(c.mean.n));
-    row.push_back(c.mean.n > 0 ? Num(c.mean.mean, 1) : "");
-    row.push_back(c.mean.n > 1 ? fmt::format("[{:.1f}, {:.1f}]", low(c), high(c)) : "");
-    row.push_back(c.mean.n > 0 ? std::to_string(c.best_seed) : "");
-    row.push_back(c.mean.n > 0 ? Num(c.best, 1) : "");
-    rows.push_back(std::move(row));
-  }
-  return Table(header, rows);
+  return ByConfigTable(rows, shown, metric);
 }
 
 Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
@@ -285,7 +282,7 @@ Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
     for (size_t i = 0; i < jobs->size(); ++i) {
       const std::optional<double> v = column->second((*jobs)[i]);
       if (v) keys[i].number = *v;
-      keys[i].text = (*jobs)[i].status;
+      keys[i].text = JobStatusName((*jobs)[i].status);
     }
   } else {
     bool known = false, numeric = true;
@@ -432,7 +429,7 @@ std::string Rows(const std::vector<std::string>& header,
 
 std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string& format,
                           ScoreMetric metric) {
-  const std::vector<ConfigScore> configs = ScoreConfigurations(jobs, metric);
+  const std::vector<ConfigScore> configs = OnlyScored(ScoreConfigurations(jobs, metric));
   const std::vector<double> best = BestSoFar(configs);
   const std::vector<std::string> swept = SweptParameters(jobs);
   std::vector<std::string> header = {"trial", "first_job"};
@@ -452,7 +449,7 @@ std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string&
 
 std::string FormatImportance(const std::vector<JobResult>& jobs, const std::string& format,
                              ScoreMetric metric) {
-  const std::vector<ConfigScore> configs = ScoreConfigurations(jobs, metric);
+  const std::vector<ConfigScore> configs = OnlyScored(ScoreConfigurations(jobs, metric));
   std::vector<std::vector<std::string>> rows;
   for (const Importance& i : ParameterImportance(configs, SweptParameters(jobs))) {
     rows.push_back({i.parameter, Num(i.eta_squared, 3), std::to_string(i.groups),

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "client/report/search.h"
+#include "common/score.h"
 #include "common/records.h"
 #include "common/status.h"
 
@@ -24,13 +24,13 @@ std::string FormatResults(const std::vector<JobResult>& jobs, const std::string&
 // One row per configuration (the jobs that differ only in their seed), best mean first: its
 // parameters (`shown` in a table, every one in CSV and JSON), the seeds that scored, the mean
 // score and its 95% interval over them (Student's t; none for one seed), and its best seed
-// with that seed's score. The score is `metric`'s (search.h); at most `top` rows (0: all).
+// with that seed's score. The score is `metric`'s (common/score.h); at most `top` rows (0: all).
 std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string& format,
                            const std::vector<std::string>& shown, ScoreMetric metric,
                            int64_t top);
 
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps);
-// A search's history (client/report/search.h): one row per configuration in the order it was
+// A search's history (common/score.h): one row per configuration with a score in the order it was
 // tried, its swept parameters, its score and the best so far; table, csv or json.
 std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string& format,
                           ScoreMetric metric);

@@ -6,8 +6,10 @@ pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 add_library(mcsweep_common
   checkpoint.cc
   claims.cc
+  job_status.cc
   params.cc
   records.cc
+  score.cc
   sweep_spec.cc
   text.cc
   tpe.cc

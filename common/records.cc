@@ -62,7 +62,7 @@ void ToWire(const JobResult& j, wire::JobRow* out) {
   out->set_job_id(j.job_id);
   out->set_params_json(j.params_json);
   out->set_seed(j.seed);
-  out->set_status(j.status);
+  out->set_status(std::string(JobStatusName(j.status)));
   out->set_episodes(j.episodes);
   out->set_final_moving_average(j.final_moving_average);
   out->set_best_reward(j.best_reward);
@@ -78,7 +78,8 @@ JobResult FromWire(const wire::JobRow& j) {
   r.job_id = j.job_id();
   r.params_json = j.params_json();
   r.seed = j.seed();
-  r.status = j.status();
+  // A status this version does not know reads as not started.
+  r.status = ParseJobStatus(j.status()).value_or(JobStatus::kQueued);
   r.episodes = j.episodes();
   r.final_moving_average = j.final_moving_average();
   r.best_reward = j.best_reward();

@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/job_status.h"
 #include "proto/mcsweep.pb.h"
 
 namespace mcsweep {
@@ -40,7 +41,7 @@ struct JobResult {
   int64_t job_id = 0;
   std::string params_json;
   uint64_t seed = 0;
-  std::string status;
+  JobStatus status = JobStatus::kQueued;
   int64_t episodes = 0;
   double final_moving_average = 0;  // mean of the last 100 episodes; NaN without episodes
   double best_reward = 0;           // NaN without episodes

@@ -668,6 +668,44 @@ bool Coordinator::FlushTransitions() {
   return true;
 }
 
+StatusOr<std::vector<ConfigScore>> ScoreSearch(Store& store, const std::vector<SweepJob>& jobs,
+                                               const SweepSpec& spec) {
+  std::vector<JobResult> results;
+  for (const SweepJob& j : jobs) {
+    JobResult r;
+    r.job_id = j.id;
+    r.params_json = j.params_json;
+    r.status = j.status;
+    r.episodes = j.episodes;
+    if (j.episodes > 0 && HasResult(j.status)) {
+      auto value = ScoreBefore(store, j.id, j.episodes, spec.tpe_eval, spec.tpe_window);
+      if (!value.ok()) return value.status();
+      (spec.tpe_eval ? r.last_eval : r.final_moving_average) = value->value_or(NAN);
+    }
+    results.push_back(std::move(r));
+  }
+  return ScoreConfigurations(results, spec.tpe_eval ? ScoreMetric::kEval : ScoreMetric::kReward);
+}
+
+StatusOr<std::vector<TpeTrial>> Coordinator::SearchHistory(const std::vector<SweepJob>& jobs,
+                                                            const SweepSpec& spec) {
+  auto scores = ScoreSearch(store_, jobs, spec);
+  if (!scores.ok()) return scores.status();
+  const std::vector<ParamSpec>& params = algorithms_.at(spec.algorithm);
+  std::vector<TpeTrial> history;
+  for (const ConfigScore& c : OnlyScored(*std::move(scores))) {
+    auto set = ParamSetFromJson(spec.algorithm, params, c.params_json);
+    if (!set.ok()) continue;
+    TpeTrial trial;
+    for (const SweepSpec::Distribution& d : spec.distributions) {
+      trial.values.push_back(set->values().at(d.name));
+    }
+    trial.score = c.score;
+    history.push_back(std::move(trial));
+  }
+  return history;
+}
+
 void Coordinator::ProposeBatches() {
   for (auto it = to_propose_.begin(); it != to_propose_.end();) {
     const int64_t sweep_id = *it;
@@ -679,50 +717,20 @@ void Coordinator::ProposeBatches() {
       continue;
     }
     it = to_propose_.erase(it);
-    if (!plan.search || sweep->status != "active") continue;
+    if (!plan.search || sweep->status != SweepStatus::kActive) continue;
     const SweepSpec& spec = *plan.search;
     // Every batch is proposed from the scores of all before it: once every job has ended.
     const bool ended = std::all_of(stored->begin(), stored->end(),
-                                   [](const SweepJob& j) { return IsFinalStatus(j.status); });
+                                   [](const SweepJob& j) { return IsFinal(j.status); });
     const int64_t seeds = static_cast<int64_t>(spec.seeds.size());
     const int64_t configs = static_cast<int64_t>(stored->size()) / seeds;
     if (!ended || configs >= spec.count) continue;
-    // A configuration's score: the mean over its seeds (those that did not fail) of the mean
-    // reward of their last episodes, or their last greedy evaluation; a stopped job counts with
-    // what it reached where it stopped.
-    const std::vector<ParamSpec>& params = algorithms_.at(spec.algorithm);
-    std::vector<TpeTrial> history(static_cast<size_t>(configs));
-    std::vector<int> scored(static_cast<size_t>(configs), 0);
-    bool unreadable = false;
-    for (const SweepJob& j : *stored) {
-      const size_t c = static_cast<size_t>(j.index / seeds);
-      if (history[c].values.empty()) {
-        auto set = ParamSetFromJson(spec.algorithm, params, j.params_json);
-        if (!set.ok()) continue;
-        for (const SweepSpec::Distribution& d : spec.distributions) {
-          history[c].values.push_back(set->values().at(d.name));
-        }
-      }
-      if (j.status == "failed" || j.status == "cancelled" || j.episodes == 0) continue;
-      auto value = ScoreBefore(store_, j.id, j.episodes, spec.tpe_eval, spec.tpe_window);
-      if (!value.ok()) {
-        unreadable = true;
-        break;
-      }
-      if (!value->has_value()) continue;
-      history[c].score += **value;
-      ++scored[c];
-    }
-    if (unreadable) {
+    auto history = SearchHistory(*stored, spec);
+    if (!history.ok()) {
       to_propose_.insert(sweep_id);
       break;
     }
-    std::vector<TpeTrial> scored_history;
-    for (size_t c = 0; c < history.size(); ++c) {
-      if (scored[c] == 0) continue;  // every seed failed: no score
-      history[c].score /= scored[c];
-      scored_history.push_back(std::move(history[c]));
-    }
+    const std::vector<TpeTrial>& scored_history = *history;
     const int64_t batch = configs / spec.tpe_batch;
     auto jobs =
         ExpandTpeBatch(spec, plan.file, algorithms_, scored_history, batch, options_.check_job);
@@ -799,16 +807,11 @@ void Coordinator::Schedule() {
       m.index = j.index;
       m.params_json = j.params_json;
       m.episodes = j.episodes;
-      if (j.status == "paused") {
-        m.state = Scheduler::Member::State::kPaused;
-      } else if (IsFinalStatus(j.status)) {
-        m.state = Scheduler::Member::State::kFinal;
-        m.failed = j.status == "failed" || j.status == "cancelled";  // without a result
-      }
+      m.status = j.status;
       members.push_back(std::move(m));
     }
     if (std::all_of(members.begin(), members.end(), [](const Scheduler::Member& m) {
-          return m.state == Scheduler::Member::State::kFinal;
+          return m.final();
         })) {
       // The sweep is over: its metrics are needed no more.
       for (const Scheduler::Member& m : members) {

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "common/claims.h"
+#include "common/score.h"
 #include "common/status.h"
 #include "common/sweep_spec.h"
 #include "common/transport.h"
@@ -62,6 +63,12 @@ inline constexpr double kStallFactor = 10;
 
 // Seconds since the Unix epoch.
 double WallClock();
+
+// What a TPE search learns from: the configurations of its `jobs` scored as common/score.h
+// scores them everywhere (a failed job left out, a stopped one where it stopped), by the
+// search's own metric and window, read from `store`; in the order tried.
+StatusOr<std::vector<ConfigScore>> ScoreSearch(Store& store, const std::vector<SweepJob>& jobs,
+                                               const SweepSpec& spec);
 
 class Coordinator {
  public:
@@ -165,6 +172,10 @@ class Coordinator {
   void SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file, int64_t episodes);
   // TPE searches whose every job has ended get their next batch, proposed from the scores.
   void ProposeBatches();
+  // The scored configurations of a search's jobs (every one ended), as its next batch learns
+  // from them; an error when the store could not be read.
+  StatusOr<std::vector<TpeTrial>> SearchHistory(const std::vector<SweepJob>& jobs,
+                                                const SweepSpec& spec);
   // The schedulers' decisions on the paused jobs of the sweeps where something changed.
   void Schedule();
   // After decisions that took `took`: when the next may be taken (CoordinatorOptions::

@@ -9,36 +9,32 @@
 
 namespace mcsweep {
 
-std::string_view StoredStatus(JobState state) {
+JobStatus StoredStatus(JobState state) {
   switch (state) {
     case JobState::kQueued:
-      return "queued";
+      return JobStatus::kQueued;
     case JobState::kRunning:
     case JobState::kFinishing:
-      return "running";
+      return JobStatus::kRunning;
     case JobState::kDone:
-      return "done";
+      return JobStatus::kDone;
     case JobState::kFailed:
-      return "failed";
+      return JobStatus::kFailed;
     case JobState::kCancelled:
-      return "cancelled";
+      return JobStatus::kCancelled;
     case JobState::kPaused:
-      return "paused";
+      return JobStatus::kPaused;
     case JobState::kStopped:
-      return "stopped";
+      return JobStatus::kStopped;
   }
-  return "queued";
+  return JobStatus::kQueued;
 }
 
 std::string_view JobStateName(JobState state) {
-  return state == JobState::kFinishing ? "finishing" : StoredStatus(state);
+  return state == JobState::kFinishing ? "finishing" : JobStatusName(StoredStatus(state));
 }
 
-bool IsFinal(JobState state) { return IsFinalStatus(StoredStatus(state)); }
-
-bool IsFinalStatus(std::string_view stored) {
-  return stored == "done" || stored == "failed" || stored == "cancelled" || stored == "stopped";
-}
+bool IsFinal(JobState state) { return IsFinal(StoredStatus(state)); }
 
 namespace {
 
@@ -51,7 +47,7 @@ Job FromRecord(const JobRecord& r) {
   job.episodes_stored = r.episodes_stored;
   job.attempt = static_cast<int>(r.attempts);
   // A job promoted at rung k has been started k times more than it failed; a paused one will be.
-  job.resumes = static_cast<int>(r.status == "paused" ? r.rung - 1 : r.rung);
+  job.resumes = static_cast<int>(r.status == JobStatus::kPaused ? r.rung - 1 : r.rung);
   return job;
 }
 
@@ -62,10 +58,10 @@ Status JobTable::Load(double lease_end) {
   if (!records.ok()) return records.status();
   for (const JobRecord& r : *records) {
     Job job = FromRecord(r);
-    if (r.status == "running") {
+    if (r.status == JobStatus::kRunning) {
       job.state = JobState::kRunning;
       job.lease_end = lease_end;
-    } else if (r.status == "paused") {
+    } else if (r.status == JobStatus::kPaused) {
       job.state = JobState::kPaused;
       touched_.insert(job.def.sweep_id);
     } else {
@@ -421,7 +417,7 @@ Status JobTable::Write(const Job& job, double now) {
   if (job.state == JobState::kStopped) {
     return store_.MarkStopped(job.def.id, job.rung, job.reason, now);
   }
-  return store_.MarkFinished(job.def.id, std::string(StoredStatus(job.state)), job.error, now);
+  return store_.MarkFinished(job.def.id, StoredStatus(job.state), job.error, now);
 }
 
 Status JobTable::Flush(double now) {

@@ -62,13 +62,11 @@ enum class JobState {
   kStopped,  // by its scheduler
 };
 
-// The state's name as `jobs.status` spells it ("finishing" is stored as "running").
-std::string_view StoredStatus(JobState state);
+// The status the store keeps for the state ("finishing" is stored as running).
+JobStatus StoredStatus(JobState state);
 // The state's own name: "queued", "running", "finishing", ...
 std::string_view JobStateName(JobState state);
 bool IsFinal(JobState state);
-// Whether `jobs.status` spells a final state: done, failed, cancelled or stopped.
-bool IsFinalStatus(std::string_view stored);
 
 struct Job {
   JobDefinition def;

@@ -62,18 +62,18 @@ struct Scheduler::Group {
 
   bool Alive() const {
     return std::any_of(jobs.begin(), jobs.end(),
-                       [](const Member* m) { return m->state != Member::State::kFinal; });
+                       [](const Member* m) { return !m->final(); });
   }
   bool Active() const {
     return std::any_of(jobs.begin(), jobs.end(),
-                       [](const Member* m) { return m->state == Member::State::kActive; });
+                       [](const Member* m) { return m->active(); });
   }
   // Every job not final is paused at `rung`.
   bool PausedAt(int64_t rung) const {
     bool any = false;
     for (const Member* m : jobs) {
-      if (m->state == Member::State::kFinal) continue;
-      if (m->state != Member::State::kPaused || m->episodes != rung) return false;
+      if (m->final()) continue;
+      if (!m->paused() || m->episodes != rung) return false;
       any = true;
     }
     return any;
@@ -152,7 +152,7 @@ std::vector<Scheduler::Decision> Scheduler::Decide(const std::vector<Member>& me
       g.index = m.index;
     }
     g.index = std::min(g.index, m.index);
-    if (!m.failed) g.jobs.push_back(&m);
+    if (HasResult(m.status)) g.jobs.push_back(&m);
   }
   std::map<int, std::vector<Group>> brackets;
   for (auto& [key, g] : by_key) {
@@ -179,7 +179,7 @@ std::vector<Scheduler::Decision> Scheduler::Decide(const std::vector<Member>& me
     int64_t rung = INT64_MAX;
     for (const Group* g : alive) {
       for (const Member* m : g->jobs) {
-        if (m->state == Member::State::kPaused) rung = std::min(rung, m->episodes);
+        if (m->paused()) rung = std::min(rung, m->episodes);
       }
     }
     std::vector<Group> at_rung;
@@ -189,7 +189,7 @@ std::vector<Scheduler::Decision> Scheduler::Decide(const std::vector<Member>& me
       int n = 0;
       bool missing = false;
       for (const Member* m : g->jobs) {
-        if (m->state != Member::State::kPaused) continue;
+        if (!m->paused()) continue;
         const std::optional<double> v = metric(m->job_id, rung);
         if (!v || !std::isfinite(*v)) missing = true;
         sum += v.value_or(0);
@@ -249,7 +249,7 @@ void Scheduler::DecideRung(std::vector<Group>& groups, int64_t rung, int rung_in
       }
     }
     for (const Member* m : g.jobs) {
-      if (m->state == Member::State::kPaused) {
+      if (m->paused()) {
         out->push_back({m->job_id, promote, rung_index, reason});
       }
     }
@@ -286,7 +286,7 @@ void Scheduler::DecideAsha(std::vector<Group>& groups, const std::vector<int64_t
     const bool more = std::any_of(groups.begin(), groups.end(), [&](const Group& g) {
       if (stopped.count(g.key) || !g.Alive()) return false;
       return std::any_of(g.jobs.begin(), g.jobs.end(), [&](const Member* m) {
-        return m->state != Member::State::kFinal && m->episodes < rung;
+        return !m->final() && m->episodes < rung;
       });
     });
     const size_t n = reached.size();
@@ -306,7 +306,7 @@ void Scheduler::DecideAsha(std::vector<Group>& groups, const std::vector<int64_t
             k + 1, rung, rank + 1, n, MetricText(spec_), ValueText(reached[rank].value), keep);
       }
       for (const Member* m : g->jobs) {
-        if (m->state == Member::State::kPaused) {
+        if (m->paused()) {
           out->push_back({m->job_id, promote, static_cast<int>(k) + 1, reason});
         }
       }

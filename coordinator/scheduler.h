@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "common/job_status.h"
 #include "common/sweep_spec.h"
 
 namespace mcsweep {
@@ -50,13 +51,16 @@ class Scheduler {
   int RungOf(const std::string& params_json, int64_t episodes) const;
 
   struct Member {
-    enum class State { kActive, kPaused, kFinal };
     int64_t job_id = 0;
     int64_t index = 0;  // position in the sweep; ties go to the lower
     std::string params_json;
-    State state = State::kActive;
+    // A job without a result (HasResult: a failed one) is left out of every group.
+    JobStatus status = JobStatus::kQueued;
     int64_t episodes = 0;  // stored (for a paused job, its rung)
-    bool failed = false;   // final without a result: left out of every group
+
+    bool paused() const { return status == JobStatus::kPaused; }
+    bool final() const { return IsFinal(status); }
+    bool active() const { return !paused() && !final(); }  // queued or running
   };
   struct Decision {
     int64_t job_id = 0;

@@ -99,6 +99,11 @@ class Stmt {
     const unsigned char* t = sqlite3_column_text(stmt_, i);
     return t == nullptr ? std::string() : std::string(reinterpret_cast<const char*>(t));
   }
+  // The schema's CHECK holds `jobs.status` to the names JobStatusName spells.
+  JobStatus ColJobStatus(int i) { return ParseJobStatus(ColText(i)).value_or(JobStatus::kQueued); }
+  SweepStatus ColSweepStatus(int i) {
+    return ParseSweepStatus(ColText(i)).value_or(SweepStatus::kActive);
+  }
 
  private:
   sqlite3_stmt* stmt_ = nullptr;
@@ -397,7 +402,7 @@ Status Store::InsertJobs(int64_t sweep_id, int64_t first_index, const std::strin
     JobRecord r;
     r.job = {sqlite3_last_insert_rowid(db_), sweep_id,     algorithm,
              jobs[i].params.ToJson(),        jobs[i].seed, episodes};
-    r.status = "queued";
+    r.status = JobStatus::kQueued;
     records->push_back(std::move(r));
   }
   return Status::Ok();
@@ -448,7 +453,7 @@ JobRecord ReadJob(Stmt& s) {
   JobRecord r;
   r.job = {s.ColInt(0), s.ColInt(1), s.ColText(2), s.ColText(3), static_cast<uint64_t>(s.ColInt(4)),
            s.ColInt(8)};
-  r.status = s.ColText(5);
+  r.status = s.ColJobStatus(5);
   r.attempts = s.ColInt(6);
   r.episodes_stored = s.ColInt(7);
   r.rung = s.ColInt(9);
@@ -482,7 +487,7 @@ StatusOr<std::vector<JobRecord>> Store::ResumeCancelled(int64_t sweep_id) {
   std::vector<JobRecord> out;
   while (read.Step() == SQLITE_ROW) {
     out.push_back(ReadJob(read));
-    out.back().status = "queued";
+    out.back().status = JobStatus::kQueued;
   }
   if (out.empty()) {
     Rollback();
@@ -528,11 +533,11 @@ Status Store::MarkQueued(int64_t job_id, int64_t attempts) {
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark queued");
 }
 
-Status Store::MarkFinished(int64_t job_id, const std::string& status, const std::string& error,
+Status Store::MarkFinished(int64_t job_id, JobStatus status, const std::string& error,
                            double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark finished"));
   Stmt s(db_, "UPDATE jobs SET status = ?, error = NULLIF(?, ''), finished_at = ? WHERE id = ?");
-  s.Text(1, status);
+  s.Text(1, std::string(JobStatusName(status)));
   s.Text(2, error);
   s.Real(3, now);
   s.Int(4, job_id);
@@ -693,7 +698,7 @@ StatusOr<std::vector<JobResult>> Store::Results(
     r.job_id = s.ColInt(0);
     r.params_json = s.ColText(1);
     r.seed = static_cast<uint64_t>(s.ColInt(2));
-    r.status = s.ColText(3);
+    r.status = s.ColJobStatus(3);
     r.episodes = s.ColInt(4);
     r.final_moving_average = s.ColReal(5);
     r.best_reward = s.ColReal(6);
@@ -750,7 +755,7 @@ StatusOr<std::vector<SweepJob>> Store::SweepJobs(int64_t sweep_id) {
   s.Int(1, sweep_id);
   std::vector<SweepJob> out;
   while (s.Step() == SQLITE_ROW) {
-    out.push_back({s.ColInt(0), s.ColInt(1), s.ColText(2), s.ColText(3), s.ColInt(4)});
+    out.push_back({s.ColInt(0), s.ColInt(1), s.ColText(2), s.ColJobStatus(3), s.ColInt(4)});
   }
   return out;
 }
@@ -760,7 +765,7 @@ StatusOr<StoredSweep> Store::GetSweep(int64_t sweep_id) {
   if (!s.ok()) return Error("get sweep");
   s.Int(1, sweep_id);
   if (s.Step() != SQLITE_ROW) return Status::NotFound("no sweep " + std::to_string(sweep_id));
-  return StoredSweep{s.ColText(0), s.ColText(1), s.ColInt(2), s.ColText(3)};
+  return StoredSweep{s.ColText(0), s.ColText(1), s.ColInt(2), s.ColSweepStatus(3)};
 }
 
 StatusOr<std::optional<double>> Store::MeanReward(int64_t job_id, int64_t from, int64_t to) {

@@ -27,6 +27,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/job_status.h"
 #include "common/records.h"
 #include "common/status.h"
 #include "common/sweep_spec.h"
@@ -65,7 +66,7 @@ struct SweepJob {
   int64_t id = 0;
   int64_t index = 0;
   std::string params_json;
-  std::string status;
+  JobStatus status = JobStatus::kQueued;
   int64_t episodes = 0;
 };
 
@@ -74,7 +75,7 @@ struct StoredSweep {
   std::string name;
   std::string spec_text;
   int64_t episodes_per_job = 0;
-  std::string status;  // active | done | cancelled
+  SweepStatus status = SweepStatus::kActive;
 };
 
 // A job as the store holds it.
@@ -91,7 +92,7 @@ struct CurveBucket {
 
 struct JobRecord {
   JobDefinition job;
-  std::string status;
+  JobStatus status = JobStatus::kQueued;
   int64_t attempts = 0;
   int64_t episodes_stored = 0;
   int64_t rung = 0;  // the last scheduler rung it reached: each one passed was a resume
@@ -142,7 +143,7 @@ class Store {
   Status MarkRunning(int64_t job_id, const std::string& worker, int64_t attempt, double now);
   // Queued again with `attempts` started (fewer than before when a start is undone).
   Status MarkQueued(int64_t job_id, int64_t attempts);
-  Status MarkFinished(int64_t job_id, const std::string& status, const std::string& error,
+  Status MarkFinished(int64_t job_id, JobStatus status, const std::string& error,
                       double now);
   // Paused by its scheduler at rung `rung` (1-based), its checkpoint kept. A paused or stopped
   // job keeps the name of the worker that ran it last, as a done one does.

@@ -21,6 +21,7 @@ if(MCSWEEP_BUILD_TESTS)
     common/params_test.cc
     common/records_test.cc
     common/rng_test.cc
+    common/score_test.cc
     common/sweep_spec_test.cc
     common/status_test.cc
     common/text_test.cc
@@ -59,7 +60,7 @@ if(MCSWEEP_BUILD_TESTS)
     LIBS mcsweep::client PkgConfig::HTTPLIB LABEL unit)
   mcsweep_test(report_test
     client/report/report_test.cc
-    client/report/search_test.cc
+    client/report/importance_test.cc
     client/report/stats_test.cc
     client/report/svg_plot_test.cc
     LIBS mcsweep::report LABEL unit)

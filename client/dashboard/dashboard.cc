@@ -18,7 +18,8 @@
 #include <vector>
 
 #include "client/dashboard/assets.h"
-#include "client/report/search.h"
+#include "client/report/importance.h"
+#include "common/score.h"
 #include "common/records.h"
 #include "common/text.h"
 #include "coordinator/store.h"
@@ -164,11 +165,18 @@ Json SpecSummary(const std::string& spec_text) {
   return out;
 }
 
-// The configurations in the order tried with the best so far, and each swept parameter's
-// importance (client/report/search.h), scored as `results --history` scores them.
+// The configurations best first (their jobs' ids: the page draws the best N of them and ranks
+// nothing itself), the scored ones in the order tried with the best so far, and each swept
+// parameter's importance (client/report/importance.h); scored as `results` and the report score
+// them (common/score.h).
 Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::string>& swept) {
   const ScoreMetric metric = DefaultScoreMetric(jobs);
-  const std::vector<ConfigScore> configs = ScoreConfigurations(jobs, metric);
+  const std::vector<ConfigScore> all = ScoreConfigurations(jobs, metric);
+  std::map<std::string, Json> ids;  // by configuration
+  for (const JobResult& j : jobs) ids[j.params_json].push_back(j.job_id);
+  Json best_first = Json::array();
+  for (const size_t i : BestFirst(all)) best_first.push_back(std::move(ids[all[i].params_json]));
+  const std::vector<ConfigScore> configs = OnlyScored(all);
   const std::vector<double> best = BestSoFar(configs);
   Json history = Json::array();
   for (size_t i = 0; i < configs.size(); ++i) {
@@ -185,7 +193,8 @@ Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::strin
     importance.push_back(
         Json{{"parameter", imp.parameter}, {"eta_squared", imp.eta_squared}, {"groups", imp.groups}});
   }
-  return Json{{"metric", metric == ScoreMetric::kEval ? "eval" : "reward"},
+  return Json{{"metric", std::string(ScoreMetricName(metric))},
+              {"best_first", std::move(best_first)},
               {"history", std::move(history)},
               {"importance", std::move(importance)}};
 }
@@ -230,7 +239,7 @@ HttpReply SweepJobs(Store& store, const std::string& db, int64_t sweep) {
     jobs.push_back(Json{{"id", j.job_id},
                         {"params", Json::parse(j.params_json, nullptr, false)},
                         {"seed", j.seed},
-                        {"status", j.status},
+                        {"status", std::string(JobStatusName(j.status))},
                         {"episodes", j.episodes},
                         {"final_moving_average", Number(j.final_moving_average)},
                         {"best_reward", Number(j.best_reward)},

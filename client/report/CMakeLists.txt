@@ -2,7 +2,7 @@
 find_package(fmt REQUIRED)
 add_library(mcsweep_report
   report.cc
-  search.cc
+  importance.cc
   stats.cc
   svg_plot.cc
 )

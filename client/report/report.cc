@@ -8,11 +8,12 @@
 #include <optional>
 #include <set>
 
-#include "client/report/search.h"
+#include "client/report/importance.h"
 #include "client/report/stats.h"
 #include "client/report/svg_plot.h"
 #include "common/params.h"
 #include "common/records.h"
+#include "common/score.h"
 #include "common/text.h"
 
 namespace mcsweep {
@@ -46,6 +47,7 @@ struct Config {
   std::string label;  // the swept parameters: "alpha = 0.25, gamma = 0.9"
   std::vector<std::pair<std::string, std::string>> swept;  // (parameter, value), in file order
   std::string params_json;
+  size_t rank = 0;  // 0 for the best (common/score.h)
   std::vector<const JobResult*> jobs;
   std::vector<const RunSummary*> summaries;  // one per job with episodes
   // The episodes of those loaded (all of them for a drawn configuration), not copied.
@@ -177,7 +179,7 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOpti
                      c.label + ", seed " + std::to_string(c.run_seeds[r]), Fit::kContext);
         // A run its scheduler stopped ends in a dot where it stopped, saying why.
         const JobResult& job = *c.run_jobs[r];
-        if (job.status == "stopped" && !x.empty()) {
+        if (job.status == JobStatus::kStopped && !x.empty()) {
           plot.AddPoint(x.back(), y.back(), 0, color, "", 0,
                         c.label + ", seed " + std::to_string(job.seed) + ": stopped after " +
                             std::to_string(job.episodes) + " episodes (" + job.error + ")",
@@ -256,18 +258,14 @@ size_t IndexOf(const std::vector<std::string>& values, const std::string& v) {
   return static_cast<size_t>(std::find(values.begin(), values.end(), v) - values.begin());
 }
 
-// Better final score first; configurations without one last.
-bool ScoresHigher(const Config* a, const Config* b) {
-  const double x = a->final_score.mean, y = b->final_score.mean;
-  if (std::isnan(x) || std::isnan(y)) return !std::isnan(x) && std::isnan(y);
-  return x > y;
-}
+// The better ranked first.
+bool RanksHigher(const Config* a, const Config* b) { return a->rank < b->rank; }
 
-// The `limit` best of `group` by final score, in their original (parameter) order.
+// The `limit` best of `group`, in their original (parameter) order.
 std::vector<const Config*> Best(const std::vector<const Config*>& group, size_t limit) {
   if (group.size() <= limit) return group;
   std::vector<const Config*> ranked = group;
-  std::stable_sort(ranked.begin(), ranked.end(), ScoresHigher);
+  std::stable_sort(ranked.begin(), ranked.end(), RanksHigher);
   ranked.resize(limit);
   std::vector<const Config*> kept;
   for (const Config* c : group) {
@@ -287,6 +285,8 @@ struct Layout {
   std::vector<Config> configs;
   std::string facet_key;  // empty: one set of curves
   std::vector<Facet> facets;
+  ScoreMetric metric = ScoreMetric::kReward;
+  std::vector<ConfigScore> scores;  // of every configuration, in the order tried
   std::map<int64_t, RunSummary> computed;  // summaries made here from episodes
 
   Layout(const ReportData& data, const ReportOptions& options) {
@@ -323,6 +323,12 @@ struct Layout {
       }
     }
     for (Config& c : configs) SummariseTable(c);
+    metric = DefaultScoreMetric(data.jobs);
+    scores = ScoreConfigurations(data.jobs, metric);
+    std::map<std::string, size_t> rank;
+    const std::vector<size_t> best_first = BestFirst(scores);
+    for (size_t r = 0; r < best_first.size(); ++r) rank[scores[best_first[r]].params_json] = r;
+    for (Config& c : configs) c.rank = rank.at(c.params_json);
 
     // One set of curves per value of the facet parameter, so a grid of dozens of configurations
     // does not crowd one plot: --facet-by's, or by default the first of two or more swept
@@ -349,13 +355,18 @@ struct Layout {
       facets.push_back({"", {}, {}});
       for (const Config& c : configs) facets[0].all.push_back(&c);
     }
-    // Each plot draws at most max_curves configurations, the best by final score: one colour
+    // Each plot draws at most max_curves configurations, the best by score: one colour
     // each, and a report whose size does not grow with a random search's hundreds of runs.
     for (Facet& f : facets) f.drawn = Best(f.all, static_cast<size_t>(options.max_curves));
   }
   Layout(const Layout&) = delete;
   Layout& operator=(const Layout&) = delete;
 };
+
+// What the configurations are ranked by, as the page names it.
+std::string ScoreWords(ScoreMetric metric) {
+  return metric == ScoreMetric::kEval ? "greedy evaluation" : "final score";
+}
 
 constexpr const char* kStyle =
     "body{font-family:sans-serif;margin:24px auto;max-width:960px;color:#222}\n"
@@ -409,7 +420,8 @@ std::string LearningCurves(const Layout& layout, const ReportOptions& options,
       html +=
           "<p class=\"note\">" + (f.title.empty() ? "" : EscapeXml(f.title) + ": ") + "the " +
           std::to_string(f.drawn.size()) + " best of " + std::to_string(f.all.size()) +
-          " configurations by final score are drawn (--max-curves); the summary lists all.</p>\n";
+          " configurations by " + ScoreWords(layout.metric) +
+          " are drawn (--max-curves); the summary lists all.</p>\n";
     }
     html += CurvePlot(f.drawn, {.title = "Total reward per episode" + suffix,
                                 .window = options.window,
@@ -441,7 +453,8 @@ std::string SummaryRow(const Config& c, const std::vector<std::string>& swept) {
   std::map<std::string, int> statuses;
   for (const JobResult* j : c.jobs) {
     // Where its scheduler stopped it: the score is of the episodes before that.
-    ++statuses[j->status == "stopped" ? "stopped at " + std::to_string(j->episodes) : j->status];
+    ++statuses[j->status == JobStatus::kStopped ? "stopped at " + std::to_string(j->episodes)
+                                                : std::string(JobStatusName(j->status))];
   }
   std::string status;
   for (const auto& [s, n] : statuses) {
@@ -474,8 +487,9 @@ std::string SummaryRow(const Config& c, const std::vector<std::string>& swept) {
 std::string SummaryTable(const Layout& layout, int window) {
   std::vector<const Config*> order;
   for (const Config& c : layout.configs) order.push_back(&c);
-  std::stable_sort(order.begin(), order.end(), ScoresHigher);
-  std::string html = "<h2>Summary, best final score first</h2>\n<table>\n<tr>";
+  std::stable_sort(order.begin(), order.end(), RanksHigher);
+  std::string html = "<h2>Summary, best " + ScoreWords(layout.metric) +
+                     " first</h2>\n<table>\n<tr>";
   for (const std::string& k : layout.swept) html += "<th class=\"l\">" + EscapeXml(k) + "</th>";
   html += "<th>seeds</th><th>final score (last " + std::to_string(window) +
           ")</th><th>95% CI</th><th>reached goal (last " + std::to_string(window) +
@@ -618,32 +632,11 @@ Status LoadRuns(const EpisodeReader& read, const ReportOptions& options, size_t 
   return Status::Ok();
 }
 
-// A search's optimisation history and its parameters' importance (client/report/search.h), for
-// sweeps of at least 5 configurations.
+// A search's optimisation history and its parameters' importance (client/report/importance.h),
+// for sweeps of at least 5 configurations.
 std::string SearchSection(const ReportData& data, const Layout& layout) {
-  // The summary table's last evaluations when every configuration has one (what a search with
-  // `metric: eval` ranks by), else its final scores; in the order the configurations were tried.
-  bool by_eval = false;
-  for (const Config& c : layout.configs) {
-    if (c.summaries.empty()) continue;
-    by_eval = std::isfinite(c.eval);
-    if (!by_eval) break;
-  }
-  std::vector<ConfigScore> configs;
-  for (const Config& c : layout.configs) {
-    const double score = by_eval ? c.eval : c.final_score.mean;
-    if (c.summaries.empty() || !std::isfinite(score)) continue;
-    ConfigScore s{c.params_json, INT64_MAX, score,
-                  static_cast<int>(c.summaries.size()), false};
-    for (const JobResult* j : c.jobs) {
-      s.first_job = std::min(s.first_job, j->job_id);
-      s.stopped = s.stopped || j->status == "stopped";
-    }
-    configs.push_back(std::move(s));
-  }
-  std::stable_sort(configs.begin(), configs.end(), [](const ConfigScore& a, const ConfigScore& b) {
-    return a.first_job < b.first_job;
-  });
+  const bool by_eval = layout.metric == ScoreMetric::kEval;
+  const std::vector<ConfigScore> configs = OnlyScored(layout.scores);
   if (configs.size() < 5 || layout.swept.empty()) return "";
   const std::vector<double> best = BestSoFar(configs);
   Plot plot("Score of each configuration in the order tried, and the best so far", "configuration",

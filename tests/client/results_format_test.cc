@@ -18,7 +18,7 @@ std::vector<JobResult> TwoJobs() {
   a.job_id = 1;
   a.params_json = "{\"alpha\":0.25,\"gamma\":0.9,\"policy\":\"greedy\"}";
   a.seed = 1;
-  a.status = "done";
+  a.status = JobStatus::kDone;
   a.episodes = 300;
   a.final_moving_average = -150.25;
   a.best_reward = -90;
@@ -27,7 +27,7 @@ std::vector<JobResult> TwoJobs() {
   JobResult b = a;
   b.job_id = 2;
   b.params_json = "{\"alpha\":0.5,\"gamma\":0.9,\"policy\":\"greedy\"}";
-  b.status = "queued";
+  b.status = JobStatus::kQueued;
   b.episodes = 0;
   b.final_moving_average = std::nan("");
   b.best_reward = std::nan("");
@@ -55,7 +55,7 @@ std::vector<JobResult> ThreeConfigs() {
     j.job_id = static_cast<int64_t>(jobs.size()) + 1;
     j.params_json = "{\"alpha\":" + FormatDouble(alpha) + ",\"gamma\":0.9}";
     j.seed = seed;
-    j.status = std::isnan(score) ? "queued" : "done";
+    j.status = std::isnan(score) ? JobStatus::kQueued : JobStatus::kDone;
     j.episodes = std::isnan(score) ? 0 : 100;
     j.final_moving_average = score;
     j.last_eval = std::isnan(score) ? NAN : score + 1;

@@ -13,7 +13,7 @@ TEST(RecordsTest, AJobRowKeepsItsLastEvaluationOrItsAbsence) {
   j.job_id = 4;
   j.params_json = "{\"alpha\":0.5}";
   j.seed = 9;
-  j.status = "stopped";
+  j.status = JobStatus::kStopped;
   j.episodes = 300;
   j.final_moving_average = -150.5;
   j.best_reward = -98;
@@ -24,7 +24,7 @@ TEST(RecordsTest, AJobRowKeepsItsLastEvaluationOrItsAbsence) {
   const JobResult back = FromWire(row);
   EXPECT_EQ(back.job_id, 4);
   EXPECT_EQ(back.params_json, j.params_json);
-  EXPECT_EQ(back.status, "stopped");
+  EXPECT_EQ(back.status, JobStatus::kStopped);
   EXPECT_EQ(back.final_moving_average, -150.5);
   EXPECT_EQ(back.error, j.error);
   EXPECT_EQ(back.last_eval, -111.25);

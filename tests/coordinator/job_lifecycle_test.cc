@@ -236,7 +236,7 @@ class JobLifecycleTest : public ::testing::Test {
     return w.Drain().assignments;
   }
 
-  std::string Stored(int64_t job) { return store_->GetJob(job)->status; }
+  JobStatus Stored(int64_t job) { return store_->GetJob(job)->status; }
   int64_t StoredAttempts(int64_t job) { return store_->GetJob(job)->attempts; }
   const Job* InMemory(int64_t job) { return coordinator_->jobs().Find(job); }
 
@@ -272,8 +272,8 @@ TEST_F(JobLifecycleTest, AtARungJobsPauseUntilItIsCompleteThenTheBestGoesOnFromI
   w->PauseAt(got[0], 0, 1, -50);  // job 1
   w->PauseAt(got[1], 0, 1, -10);  // job 2
   Round();
-  EXPECT_EQ(Stored(1), "paused");
-  EXPECT_EQ(Stored(2), "paused");
+  EXPECT_EQ(Stored(1), JobStatus::kPaused);
+  EXPECT_EQ(Stored(2), JobStatus::kPaused);
   EXPECT_EQ(store_->GetJob(1)->episodes_stored, 1);
   EXPECT_EQ(InMemory(1)->state, JobState::kPaused);
   // Job 3 takes the freed slot; nothing is decided while it runs.
@@ -284,8 +284,8 @@ TEST_F(JobLifecycleTest, AtARungJobsPauseUntilItIsCompleteThenTheBestGoesOnFromI
   Round();
   // The rung is complete: the top max(1, 3 / 3) = 1, job 2, resumes from its checkpoint to the
   // next rung; the others stop there.
-  EXPECT_EQ(Stored(1), "stopped");
-  EXPECT_EQ(Stored(3), "stopped");
+  EXPECT_EQ(Stored(1), JobStatus::kStopped);
+  EXPECT_EQ(Stored(3), JobStatus::kStopped);
   EXPECT_EQ(InMemory(1), nullptr);
   auto results = store_->Results(1);
   EXPECT_EQ((*results)[0].error,
@@ -308,7 +308,7 @@ TEST_F(JobLifecycleTest, AtARungJobsPauseUntilItIsCompleteThenTheBestGoesOnFromI
   w->Batch(2, in.assignments[0].attempt(), 3, 6);
   w->Finished(2, in.assignments[0].attempt(), true, 9);
   Round();
-  EXPECT_EQ(Stored(2), "done");
+  EXPECT_EQ(Stored(2), JobStatus::kDone);
   const wire::SweepStatus s = Status().sweeps(0);
   EXPECT_EQ(s.done(), 1);
   EXPECT_EQ(s.stopped(), 2);
@@ -324,7 +324,7 @@ TEST_F(JobLifecycleTest, APauseAtNoRungOrWithoutASchedulerIsAFalseClaim) {
   w->Finished(1, a.attempt(), true, 2, false, "", /*paused=*/true);  // 2 is no rung
   Round();
   EXPECT_EQ(coordinator_->invalid_claims(), 1);
-  EXPECT_NE(Stored(1), "paused");
+  EXPECT_NE(Stored(1), JobStatus::kPaused);
   // Running to the end when it should have paused at its rung is false too.
   a = w->Drain().assignments.at(0);
   w->Batch(a.job_id(), a.attempt(), 0, 9);
@@ -342,7 +342,7 @@ TEST_F(JobLifecycleTest, APauseInASweepWithoutASchedulerIsAFalseClaim) {
   w->Finished(a.job_id(), a.attempt(), true, 1, false, "", /*paused=*/true);
   Round();
   EXPECT_EQ(coordinator_->invalid_claims(), 1);
-  EXPECT_EQ(Stored(1), "running") << "its next attempt";
+  EXPECT_EQ(Stored(1), JobStatus::kRunning) << "its next attempt";
 }
 
 TEST_F(JobLifecycleTest, PausedJobsSurviveARestartAndTheRungIsDecidedTheSameWay) {
@@ -352,7 +352,7 @@ TEST_F(JobLifecycleTest, PausedJobsSurviveARestartAndTheRungIsDecidedTheSameWay)
   w->PauseAt(got[0], 0, 1, -50);
   w->PauseAt(got[1], 0, 1, -10);
   Round();
-  ASSERT_EQ(Stored(2), "paused");
+  ASSERT_EQ(Stored(2), JobStatus::kPaused);
   auto in = w->Drain();
   ASSERT_EQ(in.assignments.size(), 1u);
   Restart({w.get()});
@@ -362,8 +362,8 @@ TEST_F(JobLifecycleTest, PausedJobsSurviveARestartAndTheRungIsDecidedTheSameWay)
   Round();
   w->PauseAt(in.assignments[0], 0, 1, -30);
   Round();
-  EXPECT_EQ(Stored(1), "stopped");
-  EXPECT_EQ(Stored(3), "stopped");
+  EXPECT_EQ(Stored(1), JobStatus::kStopped);
+  EXPECT_EQ(Stored(3), JobStatus::kStopped);
   in = w->Drain();
   ASSERT_EQ(in.assignments.size(), 1u);
   EXPECT_EQ(in.assignments[0].job_id(), 2);
@@ -378,28 +378,28 @@ TEST_F(JobLifecycleTest, ACancelEndsPausedJobsAndAFailedWriteOfAPauseOrStopIsRet
   failing_ = {"mark paused"};
   w->PauseAt(got[0], 0, 1, -50);
   Round();
-  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(Stored(1), JobStatus::kRunning);
   EXPECT_EQ(InMemory(1)->state, JobState::kPaused);
   failing_.clear();
   Round();
-  EXPECT_EQ(Stored(1), "paused");
+  EXPECT_EQ(Stored(1), JobStatus::kPaused);
   w->PauseAt(got[1], 0, 1, -10);
   failing_ = {"mark stopped"};
   w->PauseAt(got[2], 0, 1, -30);
   Round();
   EXPECT_EQ(InMemory(1)->state, JobState::kStopped);
-  EXPECT_EQ(Stored(1), "paused");
+  EXPECT_EQ(Stored(1), JobStatus::kPaused);
   EXPECT_TRUE(w->Drain().assignments.empty()) << "nothing starts while a write waits";
   failing_.clear();
   Round();
-  EXPECT_EQ(Stored(1), "stopped");
-  EXPECT_EQ(Stored(3), "stopped");
+  EXPECT_EQ(Stored(1), JobStatus::kStopped);
+  EXPECT_EQ(Stored(3), JobStatus::kStopped);
   // Job 2 was promoted: queued or running; cancelled with the sweep either way.
   Cancel(1);
   auto in = w->Drain();
   for (const auto& a : in.assignments) w->Finished(a.job_id(), a.attempt(), true, 1, true);
   Pass(1, {w.get()});
-  EXPECT_EQ(Stored(2), "cancelled");
+  EXPECT_EQ(Stored(2), JobStatus::kCancelled);
 }
 
 // Resuming after a rung is a new attempt (results of the paused one are stale), but not a
@@ -435,7 +435,7 @@ scheduler: {type: successive_halving, min_episodes: 1, window: 1}
   EXPECT_EQ(a.attempt(), 6) << "5 attempts, 3 of them resumes: retried";
   w->Finished(1, a.attempt(), false, 0, false, "boom");
   Round();
-  EXPECT_EQ(Stored(1), "failed") << "6 attempts, 3 of them resumes";
+  EXPECT_EQ(Stored(1), JobStatus::kFailed) << "6 attempts, 3 of them resumes";
 }
 
 TEST_F(JobLifecycleTest, APausedJobIsCancelledWithItsSweep) {
@@ -444,25 +444,25 @@ TEST_F(JobLifecycleTest, APausedJobIsCancelledWithItsSweep) {
   auto a = Join(*w).at(0);
   w->PauseAt(a, 0, 1, -50);
   Round();
-  ASSERT_EQ(Stored(1), "paused");
+  ASSERT_EQ(Stored(1), JobStatus::kPaused);
   auto in = w->Drain();
   ASSERT_EQ(in.assignments.size(), 1u);
   Cancel(1);
-  EXPECT_EQ(Stored(1), "cancelled");
+  EXPECT_EQ(Stored(1), JobStatus::kCancelled);
   EXPECT_EQ(InMemory(1), nullptr);
 }
 
 TEST_F(JobLifecycleTest, QueuedJobStartsOnAFreeSlotAndTheStoreSaysRunning) {
   Submit();
-  EXPECT_EQ(Stored(1), "queued");
+  EXPECT_EQ(Stored(1), JobStatus::kQueued);
   auto w = Worker("w1");
   const auto got = Join(*w);
   ASSERT_EQ(got.size(), 1u);  // one slot, one job
   EXPECT_EQ(got[0].job_id(), 1);
   EXPECT_EQ(got[0].attempt(), 1);
-  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(Stored(1), JobStatus::kRunning);
   EXPECT_EQ(StoredAttempts(1), 1);
-  EXPECT_EQ(Stored(2), "queued");
+  EXPECT_EQ(Stored(2), JobStatus::kQueued);
   EXPECT_EQ(InMemory(1)->state, JobState::kRunning);
   EXPECT_EQ(InMemory(1)->worker, "w1");
 }
@@ -476,7 +476,7 @@ TEST_F(JobLifecycleTest, RunningJobIsDoneOnceAllItsEpisodesAreStoredAndLeavesThe
   Round();
   const auto in = w->Drain();
   ASSERT_EQ(in.acks.size(), 2u);  // the batch and the JobFinished
-  EXPECT_EQ(Stored(1), "done");
+  EXPECT_EQ(Stored(1), JobStatus::kDone);
   EXPECT_EQ(store_->GetJob(1)->episodes_stored, kEpisodes);
   EXPECT_EQ(InMemory(1), nullptr);
   // The freed slot took the next job in the same round.
@@ -492,11 +492,11 @@ TEST_F(JobLifecycleTest, JobFinishedBeforeItsLastEpisodesIsFinishingUntilTheyArr
   w->Finished(1, a.attempt(), true, kEpisodes);
   Round();
   EXPECT_EQ(InMemory(1)->state, JobState::kFinishing);
-  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(Stored(1), JobStatus::kRunning);
   EXPECT_TRUE(w->Drain().assignments.empty());  // the slot is still taken
   w->Batch(1, a.attempt(), 2, 2);
   Round();
-  EXPECT_EQ(Stored(1), "done");
+  EXPECT_EQ(Stored(1), JobStatus::kDone);
   EXPECT_EQ(InMemory(1), nullptr);
 }
 
@@ -511,11 +511,11 @@ TEST_F(JobLifecycleTest, FailedJobIsRetriedFirstThenFailsAfterItsLastAttempt) {
     Round();
     const auto in = w->Drain();
     if (attempt < 3) {
-      EXPECT_EQ(Stored(1), "running");  // started again in the same round
+      EXPECT_EQ(Stored(1), JobStatus::kRunning);  // started again in the same round
       ASSERT_EQ(in.assignments.size(), 1u);
       a = in.assignments[0];
     } else {
-      EXPECT_EQ(Stored(1), "failed");
+      EXPECT_EQ(Stored(1), JobStatus::kFailed);
       EXPECT_EQ(store_->GetJob(1)->attempts, 3);
       auto results = store_->Results(1);
       EXPECT_EQ((*results)[0].error, "boom 3");
@@ -540,7 +540,7 @@ TEST_F(JobLifecycleTest, WorkerThatFailsThreeJobsInARowGetsNoMoreWork) {
   }
   Pass(2, {bad.get()});
   EXPECT_TRUE(bad->Drain().assignments.empty());
-  EXPECT_EQ(Stored(1), "failed");  // its three attempts were all on `bad`
+  EXPECT_EQ(Stored(1), JobStatus::kFailed);  // its three attempts were all on `bad`
   auto good = Worker("good", 4);
   EXPECT_EQ(Join(*good).size(), 3u);
 }
@@ -553,11 +553,11 @@ TEST_F(JobLifecycleTest, SilentWorkerIsLostAfterItsLivenessAndItsJobRunsElsewher
   ASSERT_EQ(Join(*w2).size(), 1u);
   // w2 has job 2; w1 (job 1) falls silent. Within the deadline nothing happens.
   Pass(2.75, {w2.get()});
-  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(Stored(1), JobStatus::kRunning);
   EXPECT_EQ(coordinator_->live_workers(), 2u);
   Pass(0.75, {w2.get()});
   EXPECT_EQ(coordinator_->live_workers(), 1u);
-  EXPECT_EQ(Stored(1), "queued");
+  EXPECT_EQ(Stored(1), JobStatus::kQueued);
   EXPECT_EQ(InMemory(1)->state, JobState::kQueued);
   // A third worker takes it, as attempt 2.
   auto w3 = Worker("w3");
@@ -580,14 +580,14 @@ TEST_F(JobLifecycleTest, AnAssignmentItsWorkerNeverListsGoesBackWithNoAttemptSpe
   // Heartbeats sent before the assignments arrived do not list them: within the grace (3 s)
   // and one interval after it, the jobs stay where they are.
   PassListing(3.75, *w, {{1, 1}});
-  EXPECT_EQ(Stored(2), "running");
+  EXPECT_EQ(Stored(2), JobStatus::kRunning);
   EXPECT_TRUE(w->Drain().assignments.empty());
   PassListing(0.5, *w, {{1, 1}});
   // Job 2 was never listed: queued again, its start undone; job 1, listed, stays. The worker
   // gets no new job for the grace.
-  EXPECT_EQ(Stored(2), "queued");
+  EXPECT_EQ(Stored(2), JobStatus::kQueued);
   EXPECT_EQ(StoredAttempts(2), 0);
-  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(Stored(1), JobStatus::kRunning);
   EXPECT_TRUE(w->Drain().assignments.empty());
   PassListing(3, *w, {{1, 1}});
   // Then it is given again, with the same attempt (the first never counted).
@@ -596,7 +596,7 @@ TEST_F(JobLifecycleTest, AnAssignmentItsWorkerNeverListsGoesBackWithNoAttemptSpe
   EXPECT_EQ(again[0].job_id(), 2);
   EXPECT_EQ(again[0].attempt(), 1);
   EXPECT_EQ(StoredAttempts(2), 1);
-  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(Stored(1), JobStatus::kRunning);
   EXPECT_EQ(coordinator_->missed_assignments(), 1);
   const wire::StatusReply status = Status();
   EXPECT_EQ(status.missed_assignments(), 1);
@@ -608,7 +608,7 @@ TEST_F(JobLifecycleTest, AnAssignmentItsWorkerNeverListsGoesBackWithNoAttemptSpe
   EXPECT_EQ(coordinator_->missed_assignments(), 1);
   w->RunToTheEnd(again[0]);
   Round();
-  EXPECT_EQ(Stored(2), "done");
+  EXPECT_EQ(Stored(2), JobStatus::kDone);
 }
 
 TEST_F(JobLifecycleTest, AHeartbeatIsReadToItsFirst16384Jobs) {
@@ -620,8 +620,8 @@ TEST_F(JobLifecycleTest, AHeartbeatIsReadToItsFirst16384Jobs) {
   for (int i = 0; i < 16383; ++i) running.emplace_back(1000000 + i, 1);
   running.emplace_back(2, 1);
   PassListing(4.5, *w, running);
-  EXPECT_EQ(Stored(1), "running");
-  EXPECT_EQ(Stored(2), "queued");
+  EXPECT_EQ(Stored(1), JobStatus::kRunning);
+  EXPECT_EQ(Stored(2), JobStatus::kQueued);
   EXPECT_EQ(coordinator_->missed_assignments(), 1);
 }
 
@@ -725,7 +725,7 @@ TEST_F(JobLifecycleTest, AJobSilentFarPastItsPaceIsTakenBackAsAStall) {
   EXPECT_EQ(inbox.assignments[0].attempt(), 2);
   // Job 1 keeps its pace's allowance: 25 s of silence is under 30 s.
   PassListing(8, *w, {{1, 1}, {2, 2}});
-  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(Stored(1), JobStatus::kRunning);
   EXPECT_EQ(coordinator_->stalled_jobs(), 1);
   PassListing(6, *w, {{1, 1}, {2, 2}});
   EXPECT_EQ(coordinator_->stalled_jobs(), 2);
@@ -738,7 +738,7 @@ TEST_F(JobLifecycleTest, ALongPauseOfTheCoordinatorItselfLosesNoWorker) {
   now_ += 10;  // one round 10 s late: a stalled coordinator, not silent workers
   Round();
   EXPECT_EQ(coordinator_->live_workers(), 1u);
-  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(Stored(1), JobStatus::kRunning);
 }
 
 // After a restart: a running job waits for its worker, which takes it back with the attempt the
@@ -770,11 +770,11 @@ TEST_F(JobLifecycleTest, RestartLeasesRunningJobsUntilTheirWorkersTakeThemBack) 
   w1->Batch(a1.job_id(), a1.attempt(), 1, 3);
   w1->Finished(a1.job_id(), a1.attempt(), true, kEpisodes);
   Round();
-  EXPECT_EQ(Stored(1), "done");
+  EXPECT_EQ(Stored(1), JobStatus::kDone);
   EXPECT_EQ(StoredAttempts(1), 1);
   // The lease (6 s) ends: job 2 is queued and started again on a free slot.
   Pass(5.5, {w1.get(), w2.get()});
-  EXPECT_EQ(Stored(2), "running");
+  EXPECT_EQ(Stored(2), JobStatus::kRunning);
   EXPECT_EQ(StoredAttempts(2), 1);
   Pass(0.75, {w1.get(), w2.get()});
   const auto again = w1->Drain().assignments.size() + w2->Drain().assignments.size();
@@ -790,8 +790,8 @@ TEST_F(JobLifecycleTest, CancelEndsQueuedAndLeasedJobsAndStopsRunningOnes) {
   const wire::CancelReply reply = Cancel(sweep);
   EXPECT_EQ(reply.cancelled(), 2);
   EXPECT_EQ(reply.stopping(), 2);
-  EXPECT_EQ(Stored(3), "cancelled");
-  EXPECT_EQ(Stored(4), "cancelled");
+  EXPECT_EQ(Stored(3), JobStatus::kCancelled);
+  EXPECT_EQ(Stored(4), JobStatus::kCancelled);
   const auto in = w->Drain();
   EXPECT_EQ(in.stops, (std::vector<int64_t>{1, 2}));
   // One stops early, one fails while stopping: both end cancelled, neither is retried.
@@ -799,8 +799,8 @@ TEST_F(JobLifecycleTest, CancelEndsQueuedAndLeasedJobsAndStopsRunningOnes) {
   w->Finished(1, got[0].attempt(), true, 1, /*stopped=*/true);
   w->Finished(2, got[1].attempt(), false, 0, false, "interrupted");
   Round();
-  EXPECT_EQ(Stored(1), "cancelled");
-  EXPECT_EQ(Stored(2), "cancelled");
+  EXPECT_EQ(Stored(1), JobStatus::kCancelled);
+  EXPECT_EQ(Stored(2), JobStatus::kCancelled);
   EXPECT_TRUE(w->Drain().assignments.empty());
   EXPECT_TRUE(coordinator_->Idle());
   EXPECT_EQ(Status().sweeps(0).cancelled(), 4);
@@ -819,7 +819,7 @@ TEST_F(JobLifecycleTest, CancelWhileAJobIsFinishingLetsItEndDone) {
   EXPECT_EQ(w->Drain().stops, (std::vector<int64_t>{2}));
   w->Batch(1, got[0].attempt(), 2, 2);
   Round();
-  EXPECT_EQ(Stored(1), "done");
+  EXPECT_EQ(Stored(1), JobStatus::kDone);
 }
 
 TEST_F(JobLifecycleTest, CancelOfALeasedJobAfterARestartEndsItWithoutRunningItAgain) {
@@ -828,8 +828,8 @@ TEST_F(JobLifecycleTest, CancelOfALeasedJobAfterARestartEndsItWithoutRunningItAg
   ASSERT_EQ(Join(*w).size(), 2u);
   Restart({w.get()});
   Cancel(sweep);
-  EXPECT_EQ(Stored(1), "cancelled");
-  EXPECT_EQ(Stored(2), "cancelled");
+  EXPECT_EQ(Stored(1), JobStatus::kCancelled);
+  EXPECT_EQ(Stored(2), JobStatus::kCancelled);
   Pass(7, {w.get()});
   EXPECT_TRUE(w->Drain().assignments.empty());
   EXPECT_TRUE(coordinator_->Idle());
@@ -858,8 +858,8 @@ TEST_F(JobLifecycleTest, JobFinishedIsAcknowledgedAndAResentOneChangesNothing) {
   EXPECT_TRUE(acked(in, again));
   EXPECT_TRUE(in.assignments.empty());
   EXPECT_EQ(coordinator_->dropped_messages(), dropped + 1);
-  EXPECT_EQ(Stored(1), "done");
-  EXPECT_EQ(Stored(2), "running");
+  EXPECT_EQ(Stored(1), JobStatus::kDone);
+  EXPECT_EQ(Stored(2), JobStatus::kRunning);
 }
 
 // After a restart the JobFinished of a leased job waits: it is not acknowledged until the worker
@@ -880,7 +880,7 @@ TEST_F(JobLifecycleTest, JobFinishedOfALeasedJobCompletesItOnceTakenBack) {
   w->Finished(1, a.attempt(), true, kEpisodes);
   Round();
   EXPECT_EQ(w->Drain().acks.size(), 2u);
-  EXPECT_EQ(Stored(1), "done");
+  EXPECT_EQ(Stored(1), JobStatus::kDone);
   EXPECT_EQ(StoredAttempts(1), 1) << "not run again";
 }
 
@@ -903,7 +903,7 @@ TEST_F(JobLifecycleTest, UnknownJobsAndSweepsAreNotFound) {
   reply = Ask(cancel);
   EXPECT_EQ(reply.error().code(), wire::Error::NOT_FOUND);
   EXPECT_EQ(reply.error().message(), "no sweep 777");
-  EXPECT_EQ(Stored(1), "queued");  // nothing else was touched
+  EXPECT_EQ(Stored(1), JobStatus::kQueued);  // nothing else was touched
 }
 
 // What a worker claims is checked against what the coordinator knows: a false claim is never
@@ -944,7 +944,7 @@ TEST_F(JobLifecycleTest, FalseClaimsAreDroppedFailTheirAttemptAndMakeTheWorkerFl
     }
   }
   EXPECT_EQ(StoredAttempts(1), 3);
-  EXPECT_EQ(Stored(1), "failed");
+  EXPECT_EQ(Stored(1), JobStatus::kFailed);
   EXPECT_NE(store_->Results(1)->at(0).error.find("invalid results from worker liar: episode 0: "
                                                  "total reward -3 is not minus its 100 steps"),
             std::string::npos);
@@ -958,7 +958,7 @@ TEST_F(JobLifecycleTest, JobFinishedShortOfItsEpisodesIsAFalseClaimNotDone) {
   w->Finished(1, a.attempt(), true, 0);  // "done", with nothing to show for it
   Round();
   auto in = w->Drain();
-  EXPECT_EQ(Stored(1), "running");  // again, as attempt 2, on the same (one-slot) worker
+  EXPECT_EQ(Stored(1), JobStatus::kRunning);  // again, as attempt 2, on the same (one-slot) worker
   ASSERT_EQ(in.assignments.size(), 1u);
   EXPECT_EQ(in.assignments[0].attempt(), 2);
   EXPECT_EQ(coordinator_->invalid_claims(), 1);
@@ -973,7 +973,7 @@ TEST_F(JobLifecycleTest, JobFinishedShortOfItsEpisodesIsAFalseClaimNotDone) {
   // The honest attempt completes it.
   w->RunToTheEnd(in.assignments[0]);
   Round();
-  EXPECT_EQ(Stored(1), "done");
+  EXPECT_EQ(Stored(1), JobStatus::kDone);
 }
 
 // A poison job (one that fails the same way wherever it runs) is not handed to a third worker.
@@ -995,7 +995,7 @@ TEST_F(JobLifecycleTest, AJobThatFailsTheSameWayOnTwoWorkersIsNotTriedOnAThird) 
   Round();
   EXPECT_TRUE(w2->Drain().assignments.empty());
   EXPECT_TRUE(z->Drain().assignments.empty());
-  EXPECT_EQ(Stored(1), "failed");
+  EXPECT_EQ(Stored(1), JobStatus::kFailed);
   EXPECT_EQ(StoredAttempts(1), 2);
   EXPECT_EQ(store_->Results(1)->at(0).error,
             "failed the same way on z and a: out of memory (std::bad_alloc)");
@@ -1041,7 +1041,7 @@ class FailedTransitionTest : public JobLifecycleTest,
                              public ::testing::WithParamInterface<const char*> {
  protected:
   // Fails the operation for two rounds, checks the transition stays pending, then lets it write.
-  void ExpectPendingThenWritten(int64_t job, const std::string& before, const std::string& after,
+  void ExpectPendingThenWritten(int64_t job, JobStatus before, JobStatus after,
                                 const std::function<void()>& trigger) {
     failing_ = {GetParam()};
     trigger();
@@ -1073,7 +1073,7 @@ TEST_P(QueuedWriteFails, LostWorkersJobIsQueuedOnceTheStoreWorks) {
   auto w3 = Worker("w3");
   // Once queued in the store, the same round starts it on w3's free slot: running again, as
   // attempt 2.
-  ExpectPendingThenWritten(1, "running", "running", [&] {
+  ExpectPendingThenWritten(1, JobStatus::kRunning, JobStatus::kRunning, [&] {
     Pass(3.25, {w2.get()});  // w1 is lost inside this
     EXPECT_EQ(coordinator_->live_workers(), 1u);
     EXPECT_EQ(InMemory(1)->state, JobState::kQueued);
@@ -1088,7 +1088,7 @@ TEST_P(QueuedWriteFails, LostWorkersJobIsQueuedOnceTheStoreWorks) {
   // And it runs to the end: the job is not lost.
   w3->RunToTheEnd(got[0]);
   Round();
-  EXPECT_EQ(Stored(1), "done");
+  EXPECT_EQ(Stored(1), JobStatus::kDone);
 }
 
 TEST_P(FinishedWriteFails, DoneJobIsMarkedDoneOnceTheStoreWorks) {
@@ -1097,7 +1097,7 @@ TEST_P(FinishedWriteFails, DoneJobIsMarkedDoneOnceTheStoreWorks) {
   const auto a = Join(*w).at(0);
   w->Batch(1, a.attempt(), 0, kEpisodes);
   Round();
-  ExpectPendingThenWritten(1, "running", "done", [&] {
+  ExpectPendingThenWritten(1, JobStatus::kRunning, JobStatus::kDone, [&] {
     w->Finished(1, a.attempt(), true, kEpisodes);
     Round();
     EXPECT_EQ(InMemory(1)->state, JobState::kDone);
@@ -1115,7 +1115,7 @@ TEST_P(FinishedWriteFails, FailedJobIsMarkedFailedOnceTheStoreWorks) {
     Round();
     a = w->Drain().assignments.at(0);
   }
-  ExpectPendingThenWritten(1, "running", "failed",
+  ExpectPendingThenWritten(1, JobStatus::kRunning, JobStatus::kFailed,
                            [&] { w->Finished(1, a.attempt(), false, 0, false, "boom"); });
 }
 
@@ -1124,7 +1124,7 @@ TEST_P(QueuedWriteFails, ExpiredLeaseIsQueuedOnceTheStoreWorks) {
   auto w = Worker("w1");
   ASSERT_EQ(Join(*w).size(), 1u);
   Restart({});
-  ExpectPendingThenWritten(1, "running", "queued", [&] {
+  ExpectPendingThenWritten(1, JobStatus::kRunning, JobStatus::kQueued, [&] {
     now_ += 6;  // the lease ends (no worker heartbeats: w1 is gone)
     Round();
     EXPECT_EQ(InMemory(1)->state, JobState::kQueued);
@@ -1133,12 +1133,12 @@ TEST_P(QueuedWriteFails, ExpiredLeaseIsQueuedOnceTheStoreWorks) {
 
 TEST_P(CancelWriteFails, CancelledJobsAreWrittenOnceTheStoreWorks) {
   const int64_t sweep = Submit();
-  ExpectPendingThenWritten(1, "queued", "cancelled", [&] {
+  ExpectPendingThenWritten(1, JobStatus::kQueued, JobStatus::kCancelled, [&] {
     EXPECT_EQ(Cancel(sweep).cancelled(), 2);
     auto w = Worker("w1");
     EXPECT_TRUE(Join(*w).empty()) << "a cancelled job never starts";
   });
-  EXPECT_EQ(Stored(2), "cancelled");
+  EXPECT_EQ(Stored(2), JobStatus::kCancelled);
   EXPECT_EQ(Status().sweeps(0).cancelled(), 2);
 }
 
@@ -1149,13 +1149,13 @@ TEST_P(RunningWriteFails, JobStartsOnlyOnceTheStoreSaysRunning) {
   failing_ = {GetParam()};
   auto w = Worker("w1");
   EXPECT_TRUE(Join(*w).empty());
-  EXPECT_EQ(Stored(1), "queued");
+  EXPECT_EQ(Stored(1), JobStatus::kQueued);
   EXPECT_EQ(InMemory(1)->state, JobState::kQueued);
   failing_.clear();
   const auto got = Join(*w);
   ASSERT_EQ(got.size(), 1u);
   EXPECT_EQ(got[0].attempt(), 1);
-  EXPECT_EQ(Stored(1), "running");
+  EXPECT_EQ(Stored(1), JobStatus::kRunning);
 }
 
 std::string OperationName(const ::testing::TestParamInfo<const char*>& info) {

@@ -8,7 +8,6 @@
 namespace mcsweep {
 namespace {
 
-using State = Scheduler::Member::State;
 
 SchedulerSpec Spec(SchedulerSpec::Kind kind) {
   SchedulerSpec s;
@@ -36,7 +35,7 @@ struct Sweep {
   }
   Scheduler::Member& job(int64_t id) { return members[static_cast<size_t>(id - 1)]; }
   void Pause(int64_t id, int64_t rung, double value) {
-    job(id).state = State::kPaused;
+    job(id).status = JobStatus::kPaused;
     job(id).episodes = rung;
     metric[{id, rung}] = value;
   }
@@ -136,7 +135,7 @@ TEST(SchedulerTest, NextRungCountsOnlyTheGroupsStillInAndTiesGoToTheLowerIndex) 
   spec.min_episodes = 10;
   const Scheduler s(spec, "s", 40);  // rungs 10, 20
   Sweep sweep(4, 1);
-  for (int64_t id : {1, 2}) sweep.job(id).state = State::kFinal, sweep.job(id).episodes = 10;
+  for (int64_t id : {1, 2}) sweep.job(id).status = JobStatus::kDone, sweep.job(id).episodes = 10;
   sweep.Pause(3, 20, -5);
   sweep.Pause(4, 20, -5);
   EXPECT_EQ(sweep.Decide(s), (std::map<int64_t, bool>{{3, true}, {4, false}}));
@@ -168,11 +167,11 @@ TEST(SchedulerTest, AFailedSeedLeavesItsGroupToTheOthersAndAMissingValueRanksLas
   spec.min_episodes = 10;
   const Scheduler s(spec, "s", 40);
   Sweep sweep(3, 2);
-  sweep.job(1).state = State::kFinal, sweep.job(1).failed = true;
+  sweep.job(1).status = JobStatus::kFailed;
   sweep.Pause(2, 10, -10);  // config 0: only job 2 counts
   sweep.Pause(3, 10, -50), sweep.Pause(4, 10, -50);
   sweep.Pause(5, 10, 0);
-  sweep.job(6).state = State::kPaused, sweep.job(6).episodes = 10;  // no value
+  sweep.job(6).status = JobStatus::kPaused, sweep.job(6).episodes = 10;  // no value
   // Three groups, the top 1: config 0 (-10); config 2 has no value and ranks after config 1.
   EXPECT_EQ(sweep.Decide(s),
             (std::map<int64_t, bool>{{2, true}, {3, false}, {4, false}, {5, false}, {6, false}}));
@@ -192,7 +191,7 @@ TEST(SchedulerTest, MedianStopsWhatIsBelowTheOthersMedianOnceThereAreEnoughPeers
             (std::map<int64_t, bool>{{1, true}, {2, true}, {3, true}, {4, false}, {5, false}}));
   // Two jobs left at the next rung: one peer each, fewer than min_peers: both go on.
   Sweep later(5, 1);
-  for (int64_t id : {3, 4, 5}) later.job(id).state = State::kFinal, later.job(id).episodes = 10;
+  for (int64_t id : {3, 4, 5}) later.job(id).status = JobStatus::kDone, later.job(id).episodes = 10;
   later.Pause(1, 20, -100);
   later.Pause(2, 20, 0);
   EXPECT_EQ(later.Decide(s), (std::map<int64_t, bool>{{1, true}, {2, true}}));
@@ -218,7 +217,7 @@ TEST(SchedulerTest, HyperbandRunsEachBracketsHalvingOnItsOwn) {
     m.job_id = static_cast<int64_t>(members.size()) + 1;
     m.index = m.job_id - 1;
     m.params_json = Config(c);
-    m.state = c == in0[0] ? State::kActive : State::kPaused;
+    m.status = c == in0[0] ? JobStatus::kRunning : JobStatus::kPaused;
     m.episodes = c == in0[0] ? 0 : 1;
     members.push_back(m);
   }
@@ -241,7 +240,7 @@ TEST(SchedulerTest, AshaPromotesTheTopThirdSoFarAndStopsTheRestWhenNoneCanArrive
   sweep.Pause(3, 10, -10);
   // Three: the top one, job 3, goes on at once; the others wait for more arrivals.
   EXPECT_EQ(sweep.Decide(s), (std::map<int64_t, bool>{{3, true}}));
-  sweep.job(3).state = State::kActive;
+  sweep.job(3).status = JobStatus::kRunning;
   sweep.Pause(4, 10, -25);
   sweep.Pause(5, 10, -40);
   sweep.Pause(6, 10, -50);

@@ -80,7 +80,7 @@ TEST(StoreTest, CreatesASweepWithQueuedJobsInOrder) {
     EXPECT_EQ(created[i].job.seed, (*jobs)[i].job.seed);
     EXPECT_EQ(created[i].job.episodes, (*jobs)[i].job.episodes);
   }
-  EXPECT_EQ((*jobs)[0].status, "queued");
+  EXPECT_EQ((*jobs)[0].status, JobStatus::kQueued);
   EXPECT_EQ((*jobs)[0].job.algorithm, "qlearning");
   EXPECT_EQ((*jobs)[2].job.seed, 2u);
   EXPECT_EQ((*jobs)[0].job.params_json, "{\"alpha\":0.1,\"episodes\":10}");
@@ -206,10 +206,10 @@ TEST(StoreTest, SweepIsDoneWhenItsLastJobEnds) {
   const int64_t sweep = *(*store)->CreateSweep(Sweep(), Jobs(2));
   auto jobs = *(*store)->UnfinishedJobs();
   ASSERT_TRUE((*store)->MarkRunning(jobs[0].job.id, "w", 1, 5.0).ok());
-  EXPECT_EQ((*(*store)->GetJob(jobs[0].job.id)).status, "running");
+  EXPECT_EQ((*(*store)->GetJob(jobs[0].job.id)).status, JobStatus::kRunning);
   EXPECT_EQ((*(*store)->GetJob(jobs[0].job.id)).attempts, 1);
-  ASSERT_TRUE((*store)->MarkFinished(jobs[0].job.id, "done", "", 6.0).ok());
-  ASSERT_TRUE((*store)->MarkFinished(jobs[1].job.id, "failed", "boom", 7.0).ok());
+  ASSERT_TRUE((*store)->MarkFinished(jobs[0].job.id, JobStatus::kDone, "", 6.0).ok());
+  ASSERT_TRUE((*store)->MarkFinished(jobs[1].job.id, JobStatus::kFailed, "boom", 7.0).ok());
   auto c = (*(*store)->Counts(sweep))[0];
   EXPECT_EQ(c.done, 1);
   EXPECT_EQ(c.failed, 1);
@@ -226,9 +226,9 @@ TEST(StoreTest, ACancelledSweepStaysCancelledWhenItsLastJobEnds) {
   const int64_t other = *(*store)->CreateSweep(Sweep("name: other"), Jobs(1));
   auto jobs = *(*store)->UnfinishedJobs();
   ASSERT_TRUE((*store)->MarkSweepCancelled(sweep).ok());
-  ASSERT_TRUE((*store)->MarkFinished(jobs[0].job.id, "cancelled", "", 1.0).ok());
-  ASSERT_TRUE((*store)->MarkFinished(jobs[1].job.id, "cancelled", "", 1.0).ok());
-  ASSERT_TRUE((*store)->MarkFinished(jobs[2].job.id, "done", "", 1.0).ok());
+  ASSERT_TRUE((*store)->MarkFinished(jobs[0].job.id, JobStatus::kCancelled, "", 1.0).ok());
+  ASSERT_TRUE((*store)->MarkFinished(jobs[1].job.id, JobStatus::kCancelled, "", 1.0).ok());
+  ASSERT_TRUE((*store)->MarkFinished(jobs[2].job.id, JobStatus::kDone, "", 1.0).ok());
   EXPECT_EQ(QueryText(path, "SELECT status FROM sweeps WHERE id = " +
                                          std::to_string(sweep)),
             "cancelled");
@@ -264,22 +264,22 @@ TEST(StoreTest, ACancelledSweepResumesWithItsCancelledJobsQueuedAndItsEpisodesKe
   ASSERT_TRUE(s.Begin().ok());
   ASSERT_TRUE(s.InsertEpisodes(2, Rows(0, 4)).ok());
   ASSERT_TRUE(s.Commit().ok());
-  ASSERT_TRUE(s.MarkFinished(1, "done", "", 1.0).ok());
+  ASSERT_TRUE(s.MarkFinished(1, JobStatus::kDone, "", 1.0).ok());
   ASSERT_TRUE(s.MarkSweepCancelled(id).ok());
-  ASSERT_TRUE(s.MarkFinished(2, "cancelled", "", 1.0).ok());
-  ASSERT_TRUE(s.MarkFinished(3, "cancelled", "", 1.0).ok());
-  ASSERT_EQ(s.GetSweep(id)->status, "cancelled");
+  ASSERT_TRUE(s.MarkFinished(2, JobStatus::kCancelled, "", 1.0).ok());
+  ASSERT_TRUE(s.MarkFinished(3, JobStatus::kCancelled, "", 1.0).ok());
+  ASSERT_EQ(s.GetSweep(id)->status, SweepStatus::kCancelled);
   auto resumed = s.ResumeCancelled(id);
   ASSERT_TRUE(resumed.ok()) << resumed.status().message();
   ASSERT_EQ(resumed->size(), 2u);
   EXPECT_EQ((*resumed)[0].job.id, 2);
-  EXPECT_EQ((*resumed)[0].status, "queued");
+  EXPECT_EQ((*resumed)[0].status, JobStatus::kQueued);
   EXPECT_EQ((*resumed)[0].episodes_stored, 4);
   const SweepCounts c = s.Counts(id)->front();
   EXPECT_EQ(c.queued, 2);
   EXPECT_EQ(c.done, 1);
   EXPECT_EQ(c.cancelled, 0);
-  EXPECT_EQ(s.GetSweep(id)->status, "active");
+  EXPECT_EQ(s.GetSweep(id)->status, SweepStatus::kActive);
   // Nothing cancelled: nothing to resume.
   EXPECT_TRUE(s.ResumeCancelled(id)->empty());
 }
@@ -441,7 +441,7 @@ TEST(StoreTest, PausedAndStoppedJobsAreCountedAndStoppedOnesCountOnlyWhatTheyRan
   EXPECT_EQ(counts->front().queued, 1);
   EXPECT_EQ(counts->front().episodes_total, 10 + 4 + 10);  // job 2 stopped after 4
   // A cancelled job, like a stopped one, counts what it ran: nothing more of it will run.
-  ASSERT_TRUE(s.MarkFinished(3, "cancelled", "", 3.0).ok());
+  ASSERT_TRUE(s.MarkFinished(3, JobStatus::kCancelled, "", 3.0).ok());
   EXPECT_EQ(s.Counts(*id)->front().episodes_total, 10 + 4 + 0);
   ASSERT_TRUE(s.MarkQueued(3, 1).ok());
   // A paused job keeps its checkpoint and is still to run; a stopped one does not.
@@ -449,13 +449,13 @@ TEST(StoreTest, PausedAndStoppedJobsAreCountedAndStoppedOnesCountOnlyWhatTheyRan
   EXPECT_FALSE(s.GetCheckpoint(2)->has_value());
   auto unfinished = s.UnfinishedJobs();
   ASSERT_EQ(unfinished->size(), 2u);
-  EXPECT_EQ((*unfinished)[0].status, "paused");
+  EXPECT_EQ((*unfinished)[0].status, JobStatus::kPaused);
   auto results = s.Results(*id);
-  EXPECT_EQ((*results)[1].status, "stopped");
+  EXPECT_EQ((*results)[1].status, JobStatus::kStopped);
   EXPECT_EQ((*results)[1].error, "ranked 2 of 2");
   auto jobs = s.SweepJobs(*id);
   ASSERT_EQ(jobs->size(), 3u);
-  EXPECT_EQ((*jobs)[1].status, "stopped");
+  EXPECT_EQ((*jobs)[1].status, JobStatus::kStopped);
   EXPECT_EQ((*jobs)[1].episodes, 4);
   // Rows(0, 4): rewards -100 .. -103.
   EXPECT_EQ(*s.MeanReward(1, 2, 4).value(), -102.5);
@@ -472,7 +472,7 @@ TEST(StoreTest, PausedAndStoppedJobsAreCountedAndStoppedOnesCountOnlyWhatTheyRan
   EXPECT_EQ(*s.LastEvaluation(3, 3).value(), -150);
   EXPECT_EQ(*s.LastEvaluation(3, 4).value(), -120);
   // The sweep is done only once no job is paused either.
-  ASSERT_TRUE(s.MarkFinished(3, "done", "", 3.0).ok());
+  ASSERT_TRUE(s.MarkFinished(3, JobStatus::kDone, "", 3.0).ok());
   EXPECT_EQ(s.SweepJobs(*id)->size(), 3u);
   ASSERT_TRUE(s.MarkStopped(1, 1, "late", 4.0).ok());
 }

@@ -78,7 +78,7 @@ inline void ExpectJobsEqualTrain(const std::string& db, int64_t sweep, size_t ex
   ASSERT_EQ(results->size(), expected_jobs);
   const TrainerInfo* info = *FindTrainer(algorithm);
   for (const JobResult& job : *results) {
-    EXPECT_EQ(job.status, "done") << job.job_id;
+    EXPECT_EQ(job.status, JobStatus::kDone) << job.job_id;
     EXPECT_EQ(job.episodes, episodes) << job.job_id;
     const std::vector<EpisodeResult> rows = *(*store)->Episodes(job.job_id);
     ASSERT_EQ(static_cast<int64_t>(rows.size()), episodes);

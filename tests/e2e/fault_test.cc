@@ -61,7 +61,7 @@ int64_t RunningJobOf(const std::string& db, const std::string& name, int64_t epi
       auto results = (*store)->Results(1);
       if (results.ok()) {
         for (const JobResult& j : *results) {
-          if (j.status == "running" && j.worker == name && j.episodes >= episodes) return j.job_id;
+          if (j.status == JobStatus::kRunning && j.worker == name && j.episodes >= episodes) return j.job_id;
         }
       }
     }
@@ -225,7 +225,7 @@ TEST_F(FaultTest, PoisonJobsFailWithTheirReasonAndNoWorkerDies) {
   auto store = Store::Open(db_, true);
   const std::vector<JobResult> jobs = *(*store)->Results(1);
   ASSERT_EQ(jobs.size(), 1u);
-  EXPECT_EQ(jobs[0].status, "failed");
+  EXPECT_EQ(jobs[0].status, JobStatus::kFailed);
   EXPECT_EQ(jobs[0].attempts, 2);
   EXPECT_NE(jobs[0].error.find("failed the same way on w"), std::string::npos) << jobs[0].error;
   EXPECT_NE(jobs[0].error.find("a job would need about 27.1 MiB (replay_size 1000000: 1000000 "
@@ -239,7 +239,7 @@ TEST_F(FaultTest, PoisonJobsFailWithTheirReasonAndNoWorkerDies) {
                                      "parameters:\n  replay_size: 100\n");
   ASSERT_EQ(test::RunMcsweep({"submit", next, "--coordinator", endpoint_}).exit_code, 0);
   ASSERT_TRUE(WaitUntilFinished(db_, 2, 60s)) << coordinator_->err();
-  EXPECT_EQ((*(*store)->Results(2))[0].status, "done");
+  EXPECT_EQ((*(*store)->Results(2))[0].status, JobStatus::kDone);
 
   // Under an address-space limit, a job that fits the estimate's check but not the memory
   // really there: std::bad_alloc fails the job, the worker lives.
@@ -261,7 +261,7 @@ TEST_F(FaultTest, PoisonJobsFailWithTheirReasonAndNoWorkerDies) {
   ASSERT_TRUE(WaitUntilFinished(db_, 3, 60s)) << coordinator_->err() << limited->err();
   const std::vector<JobResult> oom = *(*store)->Results(3);
   ASSERT_EQ(oom.size(), 1u);
-  EXPECT_EQ(oom[0].status, "failed");
+  EXPECT_EQ(oom[0].status, JobStatus::kFailed);
   EXPECT_NE(oom[0].error.find("out of memory (std::bad_alloc)"), std::string::npos)
       << oom[0].error;
   EXPECT_TRUE(limited->running()) << limited->err();

@@ -98,7 +98,7 @@ bool RunningOn(const std::string& db, const std::string& worker) {
   auto jobs = (*store)->Results(1);
   if (!jobs.ok()) return false;
   for (const JobResult& j : *jobs) {
-    if (j.worker == worker && j.status == "running" && j.episodes > 0) return true;
+    if (j.worker == worker && j.status == JobStatus::kRunning && j.episodes > 0) return true;
   }
   return false;
 }

@@ -36,7 +36,7 @@ std::string Decisions(const std::string& db, int64_t sweep) {
   if (!store.ok()) return "";
   std::string out;
   for (const JobResult& j : *(*store)->Results(sweep)) {
-    out += fmt::format("{} {} {} {} | {}\n", j.job_id, j.status, j.episodes, j.error,
+    out += fmt::format("{} {} {} {} | {}\n", j.job_id, JobStatusName(j.status), j.episodes, j.error,
                        SpecHash(test::StoredCsv(**store, j.job_id)));
   }
   return out;
@@ -210,7 +210,7 @@ std::string Proposals(const std::string& db, int64_t sweep) {
   if (!store.ok()) return "";
   std::string out;
   for (const JobResult& j : *(*store)->Results(sweep)) {
-    out += fmt::format("{} {} {} {} {} | {}\n", j.job_id, j.params_json, j.seed, j.status,
+    out += fmt::format("{} {} {} {} {} | {}\n", j.job_id, j.params_json, j.seed, JobStatusName(j.status),
                        j.episodes, SpecHash(test::StoredCsv(**store, j.job_id)));
   }
   return out;

@@ -54,7 +54,7 @@ std::string Database() {
   (void)store->InsertEpisodes(1, rows);
   rows.resize(2);
   (void)store->InsertEpisodes(2, rows);
-  (void)store->MarkFinished(1, "done", "", 2.0);
+  (void)store->MarkFinished(1, JobStatus::kDone, "", 2.0);
   (void)store->Commit();
   return db;
 }

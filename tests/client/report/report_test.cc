@@ -16,6 +16,24 @@ namespace {
 
 using test::Count;
 
+// What a database gives of each job's episodes (the mean of its last 100, its last evaluation),
+// from `data`'s episodes: the figures the report ranks configurations by.
+void Rescore(ReportData* data) {
+  for (JobResult& job : data->jobs) {
+    const auto it = data->episodes.find(job.job_id);
+    if (it == data->episodes.end()) continue;
+    const std::vector<EpisodeResult>& rows = it->second;
+    const size_t from = rows.size() > 100 ? rows.size() - 100 : 0;
+    double sum = 0;
+    for (size_t i = from; i < rows.size(); ++i) sum += rows[i].total_reward;
+    job.final_moving_average = rows.empty() ? NAN : sum / static_cast<double>(rows.size() - from);
+    job.last_eval = NAN;
+    for (const EpisodeResult& r : rows) {
+      if (!std::isnan(r.eval_reward)) job.last_eval = r.eval_reward;
+    }
+  }
+}
+
 // One job per entry of `params` (a JSON object), with `episodes` episodes all scoring `score`.
 ReportData Sweep(const std::vector<std::pair<std::string, double>>& params, int episodes) {
   ReportData data;
@@ -28,7 +46,7 @@ ReportData Sweep(const std::vector<std::pair<std::string, double>>& params, int 
     job.job_id = ++id;
     job.params_json = json;
     job.seed = 1;
-    job.status = "done";
+    job.status = JobStatus::kDone;
     job.episodes = episodes;
     data.jobs.push_back(job);
     for (int e = 0; e < episodes; ++e) {
@@ -42,6 +60,7 @@ ReportData Sweep(const std::vector<std::pair<std::string, double>>& params, int 
     data.sweep.done += 1;
     data.sweep.episodes_stored += episodes;
   }
+  Rescore(&data);
   return data;
 }
 
@@ -160,6 +179,7 @@ TEST(BuildReportTest, OneCollapsedRunNeitherSquashesTheCurvesNorHidesThatItIsCut
                           50);
   data.jobs[1].seed = 2;
   for (EpisodeResult& e : data.episodes[2]) e.total_reward = -25000;  // seed 2 collapsed
+  Rescore(&data);
   data.reward_min = -25000;
   data.reward_max = -1;
   data.sweep.cancelled = 2;
@@ -232,12 +252,14 @@ TEST(BuildReportTest, AnEvaluatedSearchIsScoredByItsLastEvaluations) {
   for (int k = 0; k < 5; ++k) tried.push_back({"{\"alpha\":0." + std::to_string(k + 1) + "}", -50});
   ReportData data = Sweep(tried, 10);
   for (int64_t job = 1; job <= 5; ++job) data.episodes[job].back().eval_reward = -100.0 - job;
+  Rescore(&data);
   const std::string html = BuildReport(data, ReportOptions{});
   const std::string section = html.substr(html.find("<h2>Search</h2>"));
   EXPECT_NE(section.find("<title>configuration 3 (job 3): -103.0</title>"), std::string::npos);
   EXPECT_NE(section.find("its last greedy evaluation"), std::string::npos);
   // One job without an evaluation: the final scores instead, for every configuration.
   data.episodes[5].back().eval_reward = NAN;
+  Rescore(&data);
   const std::string mixed = BuildReport(data, ReportOptions{});
   const std::string by_reward = mixed.substr(mixed.find("<h2>Search</h2>"));
   EXPECT_NE(by_reward.find("<title>configuration 3 (job 3): -50.0</title>"), std::string::npos);
@@ -246,7 +268,7 @@ TEST(BuildReportTest, AnEvaluatedSearchIsScoredByItsLastEvaluations) {
 
 TEST(BuildReportTest, AFailedJobWithoutEpisodesIsListedAndPlotsNothing) {
   ReportData data = Sweep({{"{\"alpha\":0.1}", -50.0}, {"{\"alpha\":0.2}", -60.0}}, 10);
-  data.jobs[1].status = "failed";
+  data.jobs[1].status = JobStatus::kFailed;
   data.sweep.done = 1;
   data.sweep.failed = 1;
   data.episodes.erase(data.jobs[1].job_id);
@@ -265,10 +287,11 @@ TEST(BuildReportTest, AFailedJobWithoutEpisodesIsListedAndPlotsNothing) {
 
 TEST(BuildReportTest, AStoppedRunIsDrawnToWhereItStoppedAndMarkedThere) {
   ReportData data = Sweep({{"{\"alpha\":0.1}", -50.0}, {"{\"alpha\":0.2}", -60.0}}, 10);
-  data.jobs[1].status = "stopped";
+  data.jobs[1].status = JobStatus::kStopped;
   data.jobs[1].episodes = 4;
   data.jobs[1].error = "successive_halving: rung 1 (episode 4): ranked 2 of 2";
   data.episodes[2].resize(4);
+  Rescore(&data);
   data.sweep.done = 1;
   data.sweep.stopped = 1;
   const std::string html = BuildReport(data, ReportOptions{});
@@ -302,6 +325,7 @@ TEST(BuildReportTest, SummariesAndTheDrawnRunsGiveTheSameReportAsEveryEpisode) {
       if (r.episode % 50 == 49) r.eval_reward = -static_cast<double>(r.episode);
     }
   }
+  Rescore(&full);
   ReportOptions options;
   options.window = 40;
   options.zoom_from = 60;

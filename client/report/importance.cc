@@ -1,4 +1,4 @@
-#include "client/report/search.h"
+#include "client/report/importance.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,56 +9,6 @@
 #include "common/text.h"
 
 namespace mcsweep {
-
-ScoreMetric DefaultScoreMetric(const std::vector<JobResult>& jobs) {
-  bool any = false;
-  for (const JobResult& j : jobs) {
-    if (j.episodes == 0) continue;
-    if (!std::isfinite(j.last_eval)) return ScoreMetric::kReward;
-    any = true;
-  }
-  return any ? ScoreMetric::kEval : ScoreMetric::kReward;
-}
-
-double JobScore(const JobResult& job, ScoreMetric metric) {
-  const double value = metric == ScoreMetric::kEval ? job.last_eval : job.final_moving_average;
-  return job.episodes == 0 || !std::isfinite(value) ? NAN : value;
-}
-
-std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
-                                             ScoreMetric metric) {
-  std::map<std::string, size_t> index;
-  std::vector<ConfigScore> configs;
-  for (const JobResult& j : jobs) {
-    auto [it, fresh] = index.try_emplace(j.params_json, configs.size());
-    if (fresh) configs.push_back({j.params_json, j.job_id, 0, 0, false});
-    ConfigScore& c = configs[it->second];
-    c.first_job = std::min(c.first_job, j.job_id);
-    const double value = JobScore(j, metric);
-    if (std::isnan(value)) continue;
-    c.score += value;
-    ++c.seeds;
-    c.stopped = c.stopped || j.status == "stopped";
-  }
-  std::vector<ConfigScore> out;
-  for (ConfigScore& c : configs) {
-    if (c.seeds == 0) continue;
-    c.score /= c.seeds;
-    out.push_back(std::move(c));
-  }
-  std::stable_sort(out.begin(), out.end(), [](const ConfigScore& a, const ConfigScore& b) {
-    return a.first_job < b.first_job;
-  });
-  return out;
-}
-
-std::vector<double> BestSoFar(const std::vector<ConfigScore>& configs) {
-  std::vector<double> best;
-  for (const ConfigScore& c : configs) {
-    best.push_back(best.empty() ? c.score : std::max(best.back(), c.score));
-  }
-  return best;
-}
 
 namespace {
 
