@@ -56,6 +56,7 @@ if(MCSWEEP_BUILD_TESTS)
     client/episode_csv_test.cc
     client/progress_test.cc
     client/results_format_test.cc
+    client/score_agreement_test.cc
     client/shipped_sweeps_test.cc
     LIBS mcsweep::client PkgConfig::HTTPLIB LABEL unit)
   mcsweep_test(report_test

@@ -1,0 +1,117 @@
+// The report, the dashboard's server, `results --by-config` and a TPE search's history name the
+// same configuration best, on real searches run by the real binary into a real database: one
+// scored by the final moving average, one by the last greedy evaluation.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <map>
+
+#include "client/command_util.h"
+#include "client/dashboard/dashboard.h"
+#include "client/report/report.h"
+#include "client/results_format.h"
+#include "common/score.h"
+#include "common/sweep_spec.h"
+#include "coordinator/coordinator.h"
+#include "coordinator/store.h"
+#include "tests/testutil.h"
+
+namespace mcsweep {
+namespace {
+
+using Json = nlohmann::json;
+
+// The parameters of `job_id`'s configuration.
+std::string ParamsOf(const std::vector<JobResult>& jobs, int64_t job_id) {
+  for (const JobResult& j : jobs) {
+    if (j.job_id == job_id) return j.params_json;
+  }
+  return "no job " + std::to_string(job_id);
+}
+
+class ScoreAgreementTest : public ::testing::TestWithParam<bool> {};
+
+TEST_P(ScoreAgreementTest, TheReportTheDashboardResultsAndTheSearchNameTheSameBest) {
+  const bool by_eval = GetParam();
+  test::TempDir dir;
+  const std::string spec_path = (dir.path() / "search.yaml").string();
+  const std::string db = (dir.path() / "search.db").string();
+  std::string text =
+      "name: agreement\nalgorithm: qlearning\nmethod: tpe\ncount: 12\nseed: 5\nepisodes: 500\n"
+      "seeds: [1, 2]\nparameters:\n  alpha: {log_uniform: [0.01, 1.0]}\n"
+      "  gamma: {uniform: [0.8, 1.0]}\n  bins: 12\n  max_steps: 1000\n";
+  text += by_eval ? "  eval_every: 100\n  eval_episodes: 5\ntpe: {batch: 4, metric: eval}\n"
+                  : "tpe: {batch: 4}\n";
+  std::ofstream(spec_path) << text;
+  const test::CommandResult run = test::RunMcsweep({"run", spec_path, "--db", db});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+
+  auto store = Store::Open(db, /*read_only=*/true);
+  ASSERT_TRUE(store.ok()) << store.status().message();
+  auto jobs = (*store)->Results(1);
+  ASSERT_TRUE(jobs.ok());
+  ASSERT_EQ(jobs->size(), 24u);
+  const ScoreMetric metric = DefaultScoreMetric(*jobs);
+  ASSERT_EQ(metric, by_eval ? ScoreMetric::kEval : ScoreMetric::kReward);
+  if (by_eval) {  // the sweep tells the metrics apart: ranking by the other one would show
+    const auto by_reward = ScoreConfigurations(*jobs, ScoreMetric::kReward);
+    const auto evaluated = ScoreConfigurations(*jobs, ScoreMetric::kEval);
+    ASSERT_NE(by_reward[BestFirst(by_reward).front()].params_json,
+              evaluated[BestFirst(evaluated).front()].params_json);
+  }
+
+  // The search's history, as its batches learnt from it.
+  auto spec = ParseSweepSpec(text, spec_path, RegisteredAlgorithms());
+  ASSERT_TRUE(spec.ok()) << spec.status().message();
+  auto sweep_jobs = (*store)->SweepJobs(1);
+  ASSERT_TRUE(sweep_jobs.ok());
+  auto searched = ScoreSearch(**store, *sweep_jobs, *spec);
+  ASSERT_TRUE(searched.ok());
+  const std::string search_best = (*searched)[BestFirst(*searched).front()].params_json;
+
+  // results --by-config: its first row.
+  const Json by_config = Json::parse(FormatByConfig(*jobs, "json", {}, metric, 1));
+  ASSERT_EQ(by_config.size(), 1u);
+  const std::string results_best = by_config[0]["params"].dump();
+
+  // The report: the one configuration it draws with --max-curves 1.
+  ReportData data;
+  data.jobs = *jobs;
+  ReportOptions options;
+  options.max_curves = 1;
+  ASSERT_TRUE(LoadRuns([&](int64_t job) { return (*store)->Episodes(job); }, options, 1 << 20,
+                       &data)
+                  .ok());
+  const std::vector<int64_t> drawn = JobsToDraw(data, options);
+  ASSERT_EQ(drawn.size(), 2u);  // its two seeds
+  const std::string report_best = ParamsOf(*jobs, drawn[0]);
+  EXPECT_EQ(ParamsOf(*jobs, drawn[1]), report_best);
+
+  // The dashboard's reply: the first of its ranking, which the page draws first.
+  const HttpReply reply = HandleDashboardRequest(db, "/api/sweeps/1", {});
+  ASSERT_EQ(reply.status, 200) << reply.body;
+  const Json sweep = Json::parse(reply.body);
+  ASSERT_EQ(sweep["search"]["metric"], ScoreMetricName(metric));
+  ASSERT_EQ(sweep["search"]["best_first"].size(), 12u);
+  const std::string dashboard_best =
+      ParamsOf(*jobs, sweep["search"]["best_first"][0][0].get<int64_t>());
+
+  EXPECT_EQ(Json::parse(search_best), Json::parse(results_best));
+  EXPECT_EQ(report_best, search_best);
+  EXPECT_EQ(dashboard_best, search_best);
+  // And the search's scores are the ones results prints: the same figure for each configuration.
+  const std::vector<ConfigScore> client = ScoreConfigurations(*jobs, metric);
+  ASSERT_EQ(client.size(), searched->size());
+  for (size_t i = 0; i < client.size(); ++i) {
+    EXPECT_EQ(client[i].params_json, (*searched)[i].params_json);
+    EXPECT_NEAR(client[i].score, (*searched)[i].score, 1e-9) << client[i].params_json;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(ByRewardAndByEvaluation, ScoreAgreementTest, ::testing::Bool(),
+                         [](const auto& info) { return info.param ? "ByEval" : "ByReward"; });
+
+}  // namespace
+}  // namespace mcsweep
