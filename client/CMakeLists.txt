@@ -1,32 +1,60 @@
+# The one binary, mcsweep, and its commands by role. The views (report/, dashboard/) and the
+# query side (query/) read a database or a coordinator and link no coordinator code; only the
+# commands that start a coordinator (service/: coordinator, worker, run) do.
 add_subdirectory(report)
 add_subdirectory(dashboard)
 
 find_package(fmt REQUIRED)
-add_library(mcsweep_client
+
+# What every command shares: option checks, error exits, the progress line.
+add_library(mcsweep_client_base
   command_util.cc
-  dashboard_command.cc
-  embedded.cc
-  episode_csv.cc
   progress.cc
-  query_commands.cc
-  report_command.cc
-  results_format.cc
-  rollout_command.cc
-  run_command.cc
-  server_commands.cc
-  source.cc
-  train_command.cc
 )
-add_library(mcsweep::client ALIAS mcsweep_client)
-mcsweep_target_defaults(mcsweep_client)
-target_link_libraries(mcsweep_client
-  PUBLIC mcsweep::coordinator mcsweep::worker mcsweep::report mcsweep::dashboard mcsweep::common
+mcsweep_target_defaults(mcsweep_client_base)
+target_link_libraries(mcsweep_client_base PUBLIC mcsweep::worker mcsweep::common PRIVATE fmt::fmt)
+
+# The query side: submit, status, watch, cancel, results, export, report, dashboard.
+add_library(mcsweep_client_query
+  query/dashboard_command.cc
+  query/query_commands.cc
+  query/report_command.cc
+  query/results_format.cc
+  query/source.cc
+)
+mcsweep_target_defaults(mcsweep_client_query)
+target_link_libraries(mcsweep_client_query
+  PUBLIC mcsweep_client_base mcsweep::database mcsweep::report mcsweep::dashboard
   PRIVATE fmt::fmt)
+
+# One run without a database: train, rollout.
+add_library(mcsweep_client_tools
+  tools/episode_csv.cc
+  tools/rollout_command.cc
+  tools/train_command.cc
+)
+mcsweep_target_defaults(mcsweep_client_tools)
+target_link_libraries(mcsweep_client_tools PUBLIC mcsweep_client_base PRIVATE fmt::fmt)
+
+# The service's roles: coordinator, worker, keygen, and the embedded run of them all.
+add_library(mcsweep_client_service
+  service/embedded.cc
+  service/run_command.cc
+  service/service_commands.cc
+)
+mcsweep_target_defaults(mcsweep_client_service)
+find_package(spdlog REQUIRED)
+target_link_libraries(mcsweep_client_service
+  PUBLIC mcsweep_client_query mcsweep::coordinator PRIVATE spdlog::spdlog fmt::fmt)
+
+add_library(mcsweep_client INTERFACE)
+add_library(mcsweep::client ALIAS mcsweep_client)
+target_link_libraries(mcsweep_client
+  INTERFACE mcsweep_client_service mcsweep_client_query mcsweep_client_tools mcsweep_client_base)
 
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(mcsweep main.cc)
 mcsweep_target_defaults(mcsweep)
 target_link_libraries(mcsweep PRIVATE mcsweep::client)
-find_package(spdlog REQUIRED)
 target_link_libraries(mcsweep PRIVATE CLI11::CLI11 spdlog::spdlog)
 target_compile_definitions(mcsweep PRIVATE MCSWEEP_VERSION="${PROJECT_VERSION}")

@@ -19,3 +19,4 @@ add_library(mcsweep::common ALIAS mcsweep_common)
 mcsweep_target_defaults(mcsweep_common)
 target_link_libraries(mcsweep_common
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json fmt::fmt PUBLIC mcsweep::proto PkgConfig::ZMQ)
+add_subdirectory(database)

@@ -6,8 +6,10 @@ add_library(mcsweep_coordinator
   job_table.cc
   scheduler.cc
   store.cc
+  store_checkpoints.cc
+  store_schema.cc
 )
 add_library(mcsweep::coordinator ALIAS mcsweep_coordinator)
 mcsweep_target_defaults(mcsweep_coordinator)
 target_link_libraries(mcsweep_coordinator
-  PUBLIC mcsweep::common mcsweep::proto SQLite::SQLite3 PRIVATE spdlog::spdlog fmt::fmt)
+  PUBLIC mcsweep::common mcsweep::database mcsweep::proto SQLite::SQLite3 PRIVATE spdlog::spdlog fmt::fmt)

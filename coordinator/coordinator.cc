@@ -51,7 +51,7 @@ PeerRole SenderRole(wire::Envelope::BodyCase body) {
 // A job's score from its episodes before `episode`: its last greedy evaluation (`eval`), or the
 // mean reward of the `window` episodes before; nullopt when there is none. What a scheduler
 // ranks at a rung, and what a TPE search learns from.
-StatusOr<std::optional<double>> ScoreBefore(Store& store, int64_t job_id, int64_t episode,
+StatusOr<std::optional<double>> ScoreBefore(ResultsReader& store, int64_t job_id, int64_t episode,
                                             bool eval, int64_t window) {
   return eval ? store.LastEvaluation(job_id, episode)
               : store.MeanReward(job_id, std::max<int64_t>(0, episode - window), episode);
@@ -668,7 +668,8 @@ bool Coordinator::FlushTransitions() {
   return true;
 }
 
-StatusOr<std::vector<ConfigScore>> ScoreSearch(Store& store, const std::vector<SweepJob>& jobs,
+StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
+                                               const std::vector<SweepJob>& jobs,
                                                const SweepSpec& spec) {
   std::vector<JobResult> results;
   for (const SweepJob& j : jobs) {

@@ -67,7 +67,8 @@ double WallClock();
 // What a TPE search learns from: the configurations of its `jobs` scored as common/score.h
 // scores them everywhere (a failed job left out, a stopped one where it stopped), by the
 // search's own metric and window, read from `store`; in the order tried.
-StatusOr<std::vector<ConfigScore>> ScoreSearch(Store& store, const std::vector<SweepJob>& jobs,
+StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
+                                               const std::vector<SweepJob>& jobs,
                                                const SweepSpec& spec);
 
 class Coordinator {

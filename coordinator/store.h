@@ -1,16 +1,14 @@
-// Store: the results database, SQLite in WAL mode. The coordinator is its only writer; any number
-// of readers (the sqlite3 shell, `mcsweep status --db`, `mcsweep results --db`) may read while it
-// writes.
+// Store: the results database's one writer, the coordinator's (SQLite in WAL mode). It is the
+// read model (common/database/results_reader.h) with the write path added: sweeps and their jobs
+// created, each job's state changes, episodes inserted, checkpoints kept. Any number of readers
+// (the sqlite3 shell, `mcsweep status --db`, the dashboard) may read while it writes.
 //
-// Schema (documented in the README):
+// The schema and its upgrades are coordinator/store_schema.cc's; docs/database.md documents it:
 //   sweeps(id, name, algorithm, spec, spec_hash, jobs, episodes_per_job, created_at, status)
-//        spec_hash: of the sweep's identity (CanonicalSpec; of the text before identities)
-//   jobs(id, sweep_id, idx, params JSON, seed, status, attempts, worker, started_at,
-//        finished_at, episodes, error, rung, reason)
-//        status: queued|running|paused|done|failed|cancelled|stopped; rung: where a scheduler
-//        paused or stopped it (1-based), reason: why it stopped
+//   jobs(id, sweep_id, idx, params, seed, status, attempts, worker, started_at, finished_at,
+//        episodes, error, rung, reason)
 //   episodes(job_id, episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward)
-//        PRIMARY KEY (job_id, episode)
+//   checkpoints(job_id, episodes, data, saved_at): a job's latest, until it ends
 //
 // Writes go through prepared statements in explicit transactions opened with BEGIN IMMEDIATE, so
 // a batch of episode rows costs one commit. Episode inserts ignore rows already stored, which
@@ -27,6 +25,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/database/results_reader.h"
 #include "common/job_status.h"
 #include "common/records.h"
 #include "common/status.h"
@@ -61,35 +60,6 @@ struct JobDefinition {
   int64_t episodes = 0;  // the sweep's episodes per job
 };
 
-// A job as its sweep's scheduler sees it.
-struct SweepJob {
-  int64_t id = 0;
-  int64_t index = 0;
-  std::string params_json;
-  JobStatus status = JobStatus::kQueued;
-  int64_t episodes = 0;
-};
-
-// A stored sweep's file, as submitted.
-struct StoredSweep {
-  std::string name;
-  std::string spec_text;
-  int64_t episodes_per_job = 0;
-  SweepStatus status = SweepStatus::kActive;
-};
-
-// A job as the store holds it.
-// A job's episodes averaged over fixed-width buckets of episodes: bucket k holds episodes
-// [k * width, (k + 1) * width). What a chart of a given pixel width needs, read in one query.
-struct CurveBucket {
-  int64_t job_id = 0;
-  int64_t bucket = 0;
-  int64_t count = 0;          // episodes stored in it (the last one may still be filling)
-  double reward = 0;          // mean total reward
-  double steps = 0;           // mean steps
-  double eval = 0;            // mean of its greedy evaluations; NaN without one
-};
-
 struct JobRecord {
   JobDefinition job;
   JobStatus status = JobStatus::kQueued;
@@ -98,16 +68,15 @@ struct JobRecord {
   int64_t rung = 0;  // the last scheduler rung it reached: each one passed was a resume
 };
 
-class Store {
+class Store : public ResultsReader {
  public:
-  // Opens (creating when `read_only` is false) the database at `path` (":memory:" works) and its
-  // schema. Our databases are marked (application_id, user_version); another program's SQLite
-  // file, or one that is not SQLite, is refused untouched (InvalidArgument naming it), and so is
-  // a file we cannot write when `read_only` is false (IoError naming it).
-  static StatusOr<std::unique_ptr<Store>> Open(const std::string& path, bool read_only = false);
+  // Opens or creates the database at `path` (":memory:" works) with its schema, upgrading an
+  // older one. A file that is not ours is refused untouched (OpenDatabaseFile), and so is one we
+  // cannot write (IoError naming it).
+  static StatusOr<std::unique_ptr<Store>> Open(const std::string& path);
   // IoError when the open file no longer has its name (deleted or moved), OK otherwise.
   Status CheckFileStillThere();
-  ~Store();
+  ~Store() override;
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
 
@@ -157,39 +126,10 @@ class Store {
   // already stored, and returns how many were new.
   StatusOr<int64_t> InsertEpisodes(int64_t job_id, const std::vector<EpisodeResult>& rows);
 
-  // Per-sweep job counts; `sweep_id` 0 for all sweeps. NotFound for an unknown id.
-  StatusOr<std::vector<SweepCounts>> Counts(int64_t sweep_id);
-  // One row per job of the sweep, in expansion order, keeping only the jobs whose parameters
-  // match every (key, value) of `where` (values that read as numbers compare as numbers). The
-  // keys and values go to SQLite as bound parameters.
-  StatusOr<std::vector<JobResult>> Results(
-      int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {});
   // The latest checkpoint of a job, after its first `episodes` episodes (replacing an older one).
   Status PutCheckpoint(int64_t job_id, int64_t episodes, const std::string& data, double now);
   // The job's checkpoint, or nullopt: (episodes, data).
   StatusOr<std::optional<std::pair<int64_t, std::string>>> GetCheckpoint(int64_t job_id);
-
-  // Every job of the sweep, in expansion order.
-  StatusOr<std::vector<SweepJob>> SweepJobs(int64_t sweep_id);
-  // The sweep's file; NotFound for an unknown id.
-  StatusOr<StoredSweep> GetSweep(int64_t sweep_id);
-  // The job's mean total reward over episodes [from, to); nullopt when none is stored.
-  StatusOr<std::optional<double>> MeanReward(int64_t job_id, int64_t from, int64_t to);
-  // The job's last greedy evaluation before episode `to`; nullopt when none ran.
-  StatusOr<std::optional<double>> LastEvaluation(int64_t job_id, int64_t to);
-
-  // OK when the sweep exists; NotFound ("no sweep N") otherwise.
-  Status CheckSweep(int64_t sweep_id);
-  // Every episode of a job, in order.
-  StatusOr<std::vector<EpisodeResult>> Episodes(int64_t job_id);
-  // Up to `limit` episodes of a job from episode `from` on, in order. NotFound for an unknown
-  // job.
-  StatusOr<std::vector<EpisodeResult>> EpisodesPage(int64_t job_id, int64_t from, int64_t limit);
-  // The sweep's episodes in buckets of `width` (>= 1), by job then bucket. With `from` given,
-  // only those jobs (each a job of the sweep, or NotFound), from their bucket `from[job]` on:
-  // what a chart that has the earlier buckets still lacks. NotFound for an unknown sweep.
-  StatusOr<std::vector<CurveBucket>> Curves(int64_t sweep_id, int64_t width,
-                                            const std::vector<std::pair<int64_t, int64_t>>& from);
 
   // For tests: `fail(operation)` is asked before every write call ("begin", "commit",
   // "create sweep", "mark running", "mark queued", "mark finished", "mark paused", "mark stopped",
@@ -200,11 +140,12 @@ class Store {
   }
 
  private:
-  explicit Store(sqlite3* db);
+  Store(sqlite3* db, std::string path, bool scheduler_columns);
   Status Exec(const char* sql);
   Status Prepare(sqlite3_stmt** stmt, const char* sql);
-  Status Error(const std::string& what) const;
   Status MarkOurs();
+  // Version 1's jobs table rebuilt as version 2's, in one transaction.
+  Status UpgradeFrom1();
   // A job reached a final state: its checkpoint goes, and its sweep is done once none is left.
   Status Ended(int64_t job_id);
   // Inserts `jobs` (queued) from position `first_index` on, inside the caller's transaction.
@@ -214,11 +155,6 @@ class Store {
   // IoError when the test hook fails `operation`, OK otherwise.
   Status Injected(std::string_view operation) const;
 
-  sqlite3* db_;
-  std::string path_;
-  // The jobs table has rung and reason (written by this version, or upgraded; false only for an
-  // older database opened read-only).
-  bool scheduler_columns_ = true;
   sqlite3_stmt* insert_episode_ = nullptr;
   sqlite3_stmt* add_episode_count_ = nullptr;
   std::function<bool(std::string_view)> fail_;

@@ -31,5 +31,5 @@ add_library(mcsweep::dashboard ALIAS mcsweep_dashboard)
 mcsweep_target_defaults(mcsweep_dashboard)
 target_link_libraries(mcsweep_dashboard
   PUBLIC mcsweep::common
-  PRIVATE mcsweep::coordinator mcsweep::report PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+  PRIVATE mcsweep::database mcsweep::report PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
           yaml-cpp)

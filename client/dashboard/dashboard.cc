@@ -19,10 +19,10 @@
 
 #include "client/dashboard/assets.h"
 #include "client/report/importance.h"
-#include "common/score.h"
+#include "common/database/results_reader.h"
 #include "common/records.h"
+#include "common/score.h"
 #include "common/text.h"
-#include "coordinator/store.h"
 
 namespace mcsweep {
 namespace {
@@ -134,7 +134,7 @@ Status CheckQuery(const Query& query, std::initializer_list<const char*> allowed
   return Status::Ok();
 }
 
-HttpReply Sweeps(Store& store) {
+HttpReply Sweeps(ResultsReader& store) {
   auto counts = store.Counts(0);
   if (!counts.ok()) return FromStatus(counts.status());
   Json sweeps = Json::array();
@@ -226,7 +226,7 @@ SweepReplyCache& ReplyCache() {
   return cache;
 }
 
-HttpReply SweepJobs(Store& store, const std::string& db, int64_t sweep) {
+HttpReply SweepJobs(ResultsReader& store, const std::string& db, int64_t sweep) {
   auto counts = store.Counts(sweep);
   if (!counts.ok()) return FromStatus(counts.status());
   const std::string key = db + "\n" + std::to_string(sweep);
@@ -260,7 +260,7 @@ HttpReply SweepJobs(Store& store, const std::string& db, int64_t sweep) {
   return reply;
 }
 
-HttpReply Curves(Store& store, int64_t sweep, const Query& query) {
+HttpReply Curves(ResultsReader& store, int64_t sweep, const Query& query) {
   if (Status s = CheckQuery(query, {"width", "jobs", "from"}); !s.ok()) {
     return ErrorReply(400, s.message());
   }
@@ -300,7 +300,7 @@ HttpReply Curves(Store& store, int64_t sweep, const Query& query) {
   return JsonReply(Json{{"width", *width}, {"jobs", std::move(out)}});
 }
 
-HttpReply JobEpisodes(Store& store, int64_t job, const Query& query) {
+HttpReply JobEpisodes(ResultsReader& store, int64_t job, const Query& query) {
   if (Status s = CheckQuery(query, {"after", "limit"}); !s.ok()) return ErrorReply(400, s.message());
   auto after = IntParam(query, "after", -1, INT64_MAX - 1, -1);
   if (!after.ok()) return ErrorReply(400, after.status().message());
@@ -357,7 +357,7 @@ HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
   if (parts.size() < 3 || !parts[0].empty() || parts[1] != "api") {
     return ErrorReply(404, "no such page: " + path);
   }
-  auto open = [&db]() { return Store::Open(db, /*read_only=*/true); };
+  auto open = [&db]() { return ResultsReader::Open(db); };
   if (parts.size() == 3 && parts[2] == "sweeps") {
     if (Status s = CheckQuery(query, {}); !s.ok()) return ErrorReply(400, s.message());
     auto store = open();

@@ -1,4 +1,4 @@
-#include "client/episode_csv.h"
+#include "client/tools/episode_csv.h"
 
 #include <gtest/gtest.h>
 

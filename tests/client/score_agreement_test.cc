@@ -11,7 +11,7 @@
 #include "client/command_util.h"
 #include "client/dashboard/dashboard.h"
 #include "client/report/report.h"
-#include "client/results_format.h"
+#include "client/query/results_format.h"
 #include "common/score.h"
 #include "common/sweep_spec.h"
 #include "coordinator/coordinator.h"
@@ -48,7 +48,7 @@ TEST_P(ScoreAgreementTest, TheReportTheDashboardResultsAndTheSearchNameTheSameBe
   const test::CommandResult run = test::RunMcsweep({"run", spec_path, "--db", db});
   ASSERT_EQ(run.exit_code, 0) << run.err;
 
-  auto store = Store::Open(db, /*read_only=*/true);
+  auto store = ResultsReader::Open(db);
   ASSERT_TRUE(store.ok()) << store.status().message();
   auto jobs = (*store)->Results(1);
   ASSERT_TRUE(jobs.ok());

@@ -189,7 +189,7 @@ TEST(StoreTest, ReadersSeeCommittedRowsWhileTheWriterHoldsATransaction) {
   (*writer)->InsertEpisodes(job, Rows(0, 3));
   ASSERT_TRUE((*writer)->Commit().ok());
 
-  auto reader = Store::Open(path, /*read_only=*/true);
+  auto reader = ResultsReader::Open(path);
   ASSERT_TRUE(reader.ok()) << reader.status().message();
   ASSERT_TRUE((*writer)->Begin().ok());
   (*writer)->InsertEpisodes(job, Rows(3, 8));
@@ -286,9 +286,9 @@ TEST(StoreTest, ACancelledSweepResumesWithItsCancelledJobsQueuedAndItsEpisodesKe
 
 TEST(StoreTest, ReadOnlyOpenOfAMissingOrForeignFileFails) {
   test::TempDir dir;
-  EXPECT_FALSE(Store::Open((dir.path() / "none.db").string(), true).ok());
+  EXPECT_FALSE(ResultsReader::Open((dir.path() / "none.db").string()).ok());
   std::ofstream((dir.path() / "junk.db").string()) << "not a database";
-  EXPECT_FALSE(Store::Open((dir.path() / "junk.db").string(), true).ok());
+  EXPECT_FALSE(ResultsReader::Open((dir.path() / "junk.db").string()).ok());
 }
 
 std::string Bytes(const std::string& path) { return test::ReadFile(path); }
@@ -305,10 +305,10 @@ TEST(StoreTest, AnotherProgramsDatabaseIsRefusedUntouched) {
   sqlite3_close(db);
   const std::string before = Bytes(path);
   for (const bool read_only : {false, true}) {
-    auto store = Store::Open(path, read_only);
-    ASSERT_FALSE(store.ok());
-    EXPECT_EQ(store.status().code(), Status::Code::kInvalidArgument);
-    EXPECT_EQ(store.status().message(),
+    const Status status = read_only ? ResultsReader::Open(path).status() : Store::Open(path).status();
+    ASSERT_FALSE(status.ok());
+    EXPECT_EQ(status.code(), Status::Code::kInvalidArgument);
+    EXPECT_EQ(status.message(),
               "'" + path + "' is not an mcsweep database (its tables: users); mcsweep reads and "
               "writes only its own");
   }
@@ -344,7 +344,7 @@ TEST(StoreTest, OurDatabasesAreMarkedAndUnmarkedOnesOfOursAreAdopted) {
             SQLITE_OK);
   sqlite3_close(db);
   ASSERT_EQ(QueryText(old, "PRAGMA application_id"), "0");
-  ASSERT_TRUE(Store::Open(old, /*read_only=*/true).ok());
+  ASSERT_TRUE(ResultsReader::Open(old).ok());
   ASSERT_TRUE(Store::Open(old).ok());
   EXPECT_EQ(QueryText(old, "PRAGMA application_id"), std::to_string(0x6D637377));
 }
@@ -385,7 +385,7 @@ TEST(StoreTest, AVersionOneDatabaseIsReadAsItIsAndUpgradedWhenWritten) {
   ASSERT_EQ(sqlite3_exec(db, kVersion1, nullptr, nullptr, nullptr), SQLITE_OK);
   sqlite3_close(db);
   {  // Read-only: untouched, and its results read.
-    auto store = Store::Open(path, /*read_only=*/true);
+    auto store = ResultsReader::Open(path);
     ASSERT_TRUE(store.ok()) << store.status().message();
     auto results = (*store)->Results(1);
     ASSERT_TRUE(results.ok()) << results.status().message();

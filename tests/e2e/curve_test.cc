@@ -62,7 +62,7 @@ TEST_F(CurveTest, OnlyAllowedKeysGetJobsOrAnswers) {
   ASSERT_EQ(submit.exit_code, 0) << submit.err << coordinator->err();
   ASSERT_TRUE(WaitUntilFinished(db, 1, 60s)) << coordinator->err();
 
-  auto store = Store::Open(db, true);
+  auto store = ResultsReader::Open(db);
   std::set<std::string> workers;
   const std::vector<JobResult> jobs = *(*store)->Results(1);
   for (const JobResult& j : jobs) workers.insert(j.worker);

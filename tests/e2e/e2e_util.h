@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "client/episode_csv.h"
+#include "client/tools/episode_csv.h"
 #include "common/text.h"
 #include "coordinator/store.h"
 #include "tests/testutil.h"
@@ -39,7 +39,7 @@ inline std::string WriteFile(const TempDir& dir, const std::string& name, const 
 }
 
 // The stored episodes of `job` as `mcsweep train` CSV rows, without the wall-time column.
-inline std::string StoredCsv(Store& store, int64_t job) {
+inline std::string StoredCsv(ResultsReader& store, int64_t job) {
   std::string out;
   const std::vector<EpisodeResult> rows = *store.Episodes(job);
   for (const EpisodeResult& r : rows) {
@@ -71,7 +71,7 @@ inline std::string TrainCsv(const std::string& csv) {
 // Every stored job equals `mcsweep train` with its parameters and seed, bit for bit.
 inline void ExpectJobsEqualTrain(const std::string& db, int64_t sweep, size_t expected_jobs,
                                  int64_t episodes, const std::string& algorithm = "qlearning") {
-  auto store = Store::Open(db, /*read_only=*/true);
+  auto store = ResultsReader::Open(db);
   ASSERT_TRUE(store.ok()) << store.status().message();
   auto results = (*store)->Results(sweep);
   ASSERT_TRUE(results.ok());
@@ -118,7 +118,7 @@ inline int FreeLoopbackPort() {
 inline bool WaitUntilFinished(const std::string& db, int64_t sweep, std::chrono::seconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < deadline) {
-    auto store = Store::Open(db, true);
+    auto store = ResultsReader::Open(db);
     if (store.ok()) {
       auto counts = (*store)->Counts(sweep);
       if (counts.ok() && !counts->empty() && (*counts)[0].queued == 0 &&

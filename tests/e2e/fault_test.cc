@@ -56,7 +56,7 @@ int64_t RunningJobOf(const std::string& db, const std::string& name, int64_t epi
                      std::chrono::seconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < deadline) {
-    auto store = Store::Open(db, true);
+    auto store = ResultsReader::Open(db);
     if (store.ok()) {
       auto results = (*store)->Results(1);
       if (results.ok()) {
@@ -71,7 +71,7 @@ int64_t RunningJobOf(const std::string& db, const std::string& name, int64_t epi
 }
 
 JobResult Job(const std::string& db, int64_t id) {
-  auto store = Store::Open(db, true);
+  auto store = ResultsReader::Open(db);
   for (const JobResult& j : *(*store)->Results(1)) {
     if (j.job_id == id) return j;
   }
@@ -129,7 +129,7 @@ TEST_F(FaultTest, KilledCoordinatorRestartsOnTheSameDatabaseAndTheSweepCompletes
   ASSERT_EQ(coordinator->Wait(5s), -1);
   int64_t stored_before = 0;
   {
-    auto store = Store::Open(db, true);
+    auto store = ResultsReader::Open(db);
     stored_before = (*(*store)->Counts(1))[0].episodes_stored;
   }
   EXPECT_GT(stored_before, 0);
@@ -141,7 +141,7 @@ TEST_F(FaultTest, KilledCoordinatorRestartsOnTheSameDatabaseAndTheSweepCompletes
   // The jobs running at the crash were taken back by their workers, not run again.
   EXPECT_NE(restarted->err().find("taken back by worker w1"), std::string::npos) << restarted->err();
   {
-    auto store = Store::Open(db, true);
+    auto store = ResultsReader::Open(db);
     const std::vector<JobResult> jobs = *(*store)->Results(1);
     for (const JobResult& j : jobs) EXPECT_EQ(j.attempts, 1) << j.job_id;
   }
@@ -222,7 +222,7 @@ TEST_F(FaultTest, PoisonJobsFailWithTheirReasonAndNoWorkerDies) {
                                      "parameters:\n  replay_size: 1000000\n");
   ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
   ASSERT_TRUE(WaitUntilFinished(db_, 1, 60s)) << coordinator_->err();
-  auto store = Store::Open(db_, true);
+  auto store = ResultsReader::Open(db_);
   const std::vector<JobResult> jobs = *(*store)->Results(1);
   ASSERT_EQ(jobs.size(), 1u);
   EXPECT_EQ(jobs[0].status, JobStatus::kFailed);

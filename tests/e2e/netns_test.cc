@@ -93,7 +93,7 @@ class Hosts {
 
 // A job of `worker` is running with episodes stored.
 bool RunningOn(const std::string& db, const std::string& worker) {
-  auto store = Store::Open(db, true);
+  auto store = ResultsReader::Open(db);
   if (!store.ok()) return false;
   auto jobs = (*store)->Results(1);
   if (!jobs.ok()) return false;
@@ -169,7 +169,7 @@ TEST(MultiHostTest, WorkersOnOtherHostsRunASweepExactlyThroughACutLinkAndAStrang
   // episode exactly once.
   ASSERT_TRUE(test::WaitUntilFinished(db, 1, 120s)) << coordinator.err() << w2->err();
   test::ExpectJobsEqualTrain(db, 1, 6, 2000);
-  auto store = Store::Open(db, true);
+  auto store = ResultsReader::Open(db);
   const std::vector<JobResult> jobs = *(*store)->Results(1);
   int retried = 0;
   for (const JobResult& j : jobs) {

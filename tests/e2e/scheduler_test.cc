@@ -31,7 +31,7 @@ std::string Sweep(const std::string& name, const std::string& scheduler, int epi
 // What a scheduler decided, job by job: status, episodes, rung and reason, and a digest of the
 // stored episodes (every column but seconds).
 std::string Decisions(const std::string& db, int64_t sweep) {
-  auto store = Store::Open(db, /*read_only=*/true);
+  auto store = ResultsReader::Open(db);
   EXPECT_TRUE(store.ok()) << store.status().message();
   if (!store.ok()) return "";
   std::string out;
@@ -44,7 +44,7 @@ std::string Decisions(const std::string& db, int64_t sweep) {
 
 // Every job's stored episodes are the first of `mcsweep train` with its parameters and seed.
 void ExpectEpisodesArePrefixesOfTrain(const std::string& db, int64_t sweep) {
-  auto store = Store::Open(db, /*read_only=*/true);
+  auto store = ResultsReader::Open(db);
   ASSERT_TRUE(store.ok());
   const TrainerInfo* info = *FindTrainer("qlearning");
   for (const JobResult& job : *(*store)->Results(sweep)) {
@@ -80,7 +80,7 @@ class SchedulerE2eTest : public test::E2eTest {
   // SIGKILL once `mid_way` holds of the database (polled, for at most 60 s) and restarted on the
   // same database and endpoint, and the sweep is run to its end.
   void KillTheCoordinatorMidWay(const std::string& spec, const std::string& db,
-                                const std::function<bool(Store&)>& mid_way) {
+                                const std::function<bool(ResultsReader&)>& mid_way) {
     const std::vector<std::string> fast = {"--heartbeat-ms", "200", "--liveness", "3"};
     auto coordinator = StartCoordinator(db, fast);
     ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
@@ -92,14 +92,14 @@ class SchedulerE2eTest : public test::E2eTest {
     for (const auto deadline = std::chrono::steady_clock::now() + 60s;
          !reached && std::chrono::steady_clock::now() < deadline;
          std::this_thread::sleep_for(5ms)) {
-      auto store = Store::Open(db, true);
+      auto store = ResultsReader::Open(db);
       reached = store.ok() && mid_way(**store);
     }
     ASSERT_TRUE(reached) << coordinator->err();
     coordinator->Signal(SIGKILL);
     ASSERT_EQ(coordinator->Wait(5s), -1);
     {
-      auto store = Store::Open(db, true);
+      auto store = ResultsReader::Open(db);
       const SweepCounts c = (*(*store)->Counts(1))[0];
       ASSERT_GT(c.queued + c.running + c.paused + c.to_propose, 0)
           << "the sweep ended before the kill";
@@ -159,7 +159,7 @@ TEST_F(SchedulerE2eTest, TwoWorkerProcessesStopTheSameJobsAsOneTrainer) {
   ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << coordinator->err();
   EXPECT_EQ(Decisions(db, 1), Decisions(one, 1));
   // Both workers ran some of it.
-  auto store = Store::Open(db, true);
+  auto store = ResultsReader::Open(db);
   std::set<std::string> workers;
   for (const JobResult& j : *(*store)->Results(1)) workers.insert(j.worker);
   EXPECT_EQ(workers.size(), 2u);
@@ -168,7 +168,7 @@ TEST_F(SchedulerE2eTest, TwoWorkerProcessesStopTheSameJobsAsOneTrainer) {
 TEST_F(SchedulerE2eTest, AshaFinishesEverySweepAndKeepsItsEpisodesExact) {
   const std::string db =
       Run(Sweep("e2e-asha", "  type: asha\n  min_episodes: 10\n  window: 10\n"), 2);
-  auto store = Store::Open(db, true);
+  auto store = ResultsReader::Open(db);
   const SweepCounts c = (*(*store)->Counts(1))[0];
   EXPECT_EQ(c.queued + c.running + c.paused, 0);
   EXPECT_GT(c.done, 0);
@@ -186,7 +186,7 @@ TEST_F(SchedulerE2eTest, ACoordinatorKilledMidSweepStopsTheSameJobsAfterItsResta
 
   const std::string db = (dir_.path() / "killed.db").string();
   // Once the first rung's decisions are stored.
-  ASSERT_NO_FATAL_FAILURE(KillTheCoordinatorMidWay(spec, db, [](Store& store) {
+  ASSERT_NO_FATAL_FAILURE(KillTheCoordinatorMidWay(spec, db, [](ResultsReader& store) {
     auto counts = store.Counts(1);
     return counts.ok() && !counts->empty() && (*counts)[0].stopped > 0;
   }));
@@ -205,7 +205,7 @@ std::string TpeSearch(const std::string& name, const std::string& extra = "") {
 
 // Every job's configuration and seed, in order, and a digest of its episodes.
 std::string Proposals(const std::string& db, int64_t sweep) {
-  auto store = Store::Open(db, /*read_only=*/true);
+  auto store = ResultsReader::Open(db);
   EXPECT_TRUE(store.ok());
   if (!store.ok()) return "";
   std::string out;
@@ -222,7 +222,7 @@ TEST_F(SchedulerE2eTest, ATpeSearchProposesTheSameConfigurationsWithOneTrainerOr
   const std::string proposed = Proposals(one, 1);
   EXPECT_EQ(proposed, Proposals(two, 1));
   EXPECT_EQ(std::count(proposed.begin(), proposed.end(), '\n'), 40) << proposed;
-  auto store = Store::Open(two, true);
+  auto store = ResultsReader::Open(two);
   EXPECT_EQ((*(*store)->Counts(1))[0].done, 40);
   // Another search seed proposes other configurations.
   std::string reseeded = TpeSearch("e2e-tpe");
@@ -236,7 +236,7 @@ TEST_F(SchedulerE2eTest, ATpeSearchUnderAScheduler) {
                                        "scheduler: {type: successive_halving, min_episodes: 20, "
                                        "window: 20}\n"),
                              2);
-  auto store = Store::Open(db, true);
+  auto store = ResultsReader::Open(db);
   const SweepCounts c = (*(*store)->Counts(1))[0];
   EXPECT_EQ(c.done + c.stopped, 40);
   EXPECT_GT(c.stopped, 0);
@@ -253,7 +253,7 @@ TEST_F(SchedulerE2eTest, ATpeSearchKilledMidWayProposesTheSameAfterItsRestart) {
 
   const std::string db = (dir_.path() / "killed-tpe.db").string();
   // Once the second batch was proposed.
-  ASSERT_NO_FATAL_FAILURE(KillTheCoordinatorMidWay(spec, db, [](Store& store) {
+  ASSERT_NO_FATAL_FAILURE(KillTheCoordinatorMidWay(spec, db, [](ResultsReader& store) {
     auto jobs = store.SweepJobs(1);
     return jobs.ok() && jobs->size() > 8;
   }));

@@ -60,7 +60,7 @@ TEST_F(ServiceTest, CoordinatorAndTwoWorkerProcessesRunAGridExactlyOnceEqualToTr
   EXPECT_EQ(test::Lines(results.out).size(), 7u);
 
   // Both workers did some of the work.
-  auto store = Store::Open(db, true);
+  auto store = ResultsReader::Open(db);
   std::set<std::string> workers;
   const std::vector<JobResult> jobs = *(*store)->Results(1);
   for (const JobResult& j : jobs) workers.insert(j.worker);
@@ -307,7 +307,7 @@ TEST_F(ServiceTest, AFleetOfPeersThatRunNothingDoesNotStallASweep) {
   // The takers lost what they were given: counted, and shown.
   EXPECT_NE(status.out.find("taken back from workers that never listed them"), std::string::npos)
       << status.out;
-  auto store = Store::Open(db, true);
+  auto store = ResultsReader::Open(db);
   for (const int64_t sweep : {1, 2}) {
     for (const JobResult& j : *(*store)->Results(sweep)) {
       EXPECT_TRUE(j.worker == "w1" || j.worker == "w2") << j.worker;
@@ -348,7 +348,7 @@ TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
   // Wait until the first job is running (bounded; the cancel's counts depend on it).
   bool running = false;
   for (int i = 0; i < 600 && !running; ++i) {
-    auto store = Store::Open(db, true);
+    auto store = ResultsReader::Open(db);
     running = store.ok() && (*(*store)->Counts(1))[0].running == 1;
     if (!running) std::this_thread::sleep_for(50ms);
   }
@@ -360,7 +360,7 @@ TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
       << cancel.out;
   ASSERT_TRUE(WaitUntilFinished(db, 1, 20s));
   {
-    auto store = Store::Open(db, true);
+    auto store = ResultsReader::Open(db);
     EXPECT_EQ((*(*store)->Counts(1))[0].cancelled, 4);
   }
   // The same file again, with a comment and its keys in another order: the same sweep, resumed.
@@ -375,14 +375,14 @@ TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
             std::string::npos)
       << resubmit.err;
   {
-    auto store = Store::Open(db, true);
+    auto store = ResultsReader::Open(db);
     const SweepCounts c = (*(*store)->Counts(1))[0];
     EXPECT_EQ(c.cancelled, 0);
     EXPECT_EQ(c.queued + c.running, 4);
   }
   ASSERT_EQ(RunMcsweep({"cancel", "1", "--coordinator", endpoint_}).exit_code, 0);
   ASSERT_TRUE(WaitUntilFinished(db, 1, 20s));
-  auto store = Store::Open(db, true);
+  auto store = ResultsReader::Open(db);
   EXPECT_EQ((*(*store)->Counts(1))[0].cancelled, 4);
   // A sweep that does not exist is bad input, not a cancel of nothing.
   const auto unknown = RunMcsweep({"cancel", "777", "--coordinator", endpoint_});
@@ -517,7 +517,7 @@ TEST(SharedHostTest, AnotherUserGetsNothingFromACoordinatorStartedWithNoOptions)
   ASSERT_TRUE(finished) << coordinator.err() << mine.err();
   EXPECT_NE(status.out.find("workers: 1 "), std::string::npos) << status.out;
   ExpectJobsEqualTrain(db, 1, 6, 150);
-  auto store = Store::Open(db, true);
+  auto store = ResultsReader::Open(db);
   for (const JobResult& j : *(*store)->Results(1)) EXPECT_EQ(j.worker, "mine");
   EXPECT_TRUE(stranger.running()) << stranger.err();
   EXPECT_EQ(stranger.err().find("registered"), std::string::npos) << stranger.err();
@@ -671,7 +671,7 @@ TEST(EmbeddedRunTest, RunsTheSweepAndResumesInsteadOfRepeating) {
   const auto again = RunMcsweep({"run", spec, "--db", db});
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_NE(again.err.find("(resuming)"), std::string::npos) << again.err;
-  auto store = Store::Open(db, true);
+  auto store = ResultsReader::Open(db);
   EXPECT_EQ((*store)->Counts(0)->size(), 1u);
   const auto fresh = RunMcsweep({"run", spec, "--db", db, "--new"});
   ASSERT_EQ(fresh.exit_code, 0) << fresh.err;
@@ -690,7 +690,7 @@ TEST(EmbeddedRunTest, InterruptedRunResumesWhenRunAgain) {
   bool some_stored = false;
   for (int i = 0; i < 400 && !some_stored; ++i) {
     std::this_thread::sleep_for(25ms);
-    auto store = Store::Open(db, true);
+    auto store = ResultsReader::Open(db);
     if (!store.ok()) continue;
     auto counts = (*store)->Counts(1);
     some_stored = counts.ok() && (*counts)[0].episodes_stored >= 200;
@@ -702,7 +702,7 @@ TEST(EmbeddedRunTest, InterruptedRunResumesWhenRunAgain) {
             std::string::npos)
       << run.err();
   {
-    auto store = Store::Open(db, true);
+    auto store = ResultsReader::Open(db);
     EXPECT_LT((*(*store)->Counts(1))[0].episodes_stored, 4800);
   }
   const auto again = RunMcsweep({"run", spec, "--db", db, "--threads", "2"});

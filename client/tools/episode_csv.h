@@ -2,8 +2,8 @@
 // of common/records.h, which `mcsweep export` writes too, after the job's parameters), numbers in
 // shortest round-trip form so the text reads back to the same doubles.
 // Pure functions, safe from any thread.
-#ifndef MCSWEEP_CLIENT_EPISODE_CSV_H_
-#define MCSWEEP_CLIENT_EPISODE_CSV_H_
+#ifndef MCSWEEP_CLIENT_TOOLS_EPISODE_CSV_H_
+#define MCSWEEP_CLIENT_TOOLS_EPISODE_CSV_H_
 
 #include <string>
 
@@ -19,4 +19,4 @@ std::string EpisodeCsvRow(const EpisodeResult& r);
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_CLIENT_EPISODE_CSV_H_
+#endif  // MCSWEEP_CLIENT_TOOLS_EPISODE_CSV_H_

@@ -1,4 +1,4 @@
-#include "client/episode_csv.h"
+#include "client/tools/episode_csv.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

@@ -1,7 +1,7 @@
 // Renders sweep status and job results as a table, CSV or JSON for `mcsweep status`, `results`
 // and the summary of `mcsweep run`. Pure functions, safe from any thread.
-#ifndef MCSWEEP_CLIENT_RESULTS_FORMAT_H_
-#define MCSWEEP_CLIENT_RESULTS_FORMAT_H_
+#ifndef MCSWEEP_CLIENT_QUERY_RESULTS_FORMAT_H_
+#define MCSWEEP_CLIENT_QUERY_RESULTS_FORMAT_H_
 
 #include <map>
 #include <ostream>
@@ -63,4 +63,4 @@ class EpisodeExporter {
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_CLIENT_RESULTS_FORMAT_H_
+#endif  // MCSWEEP_CLIENT_QUERY_RESULTS_FORMAT_H_

@@ -7,7 +7,7 @@
 
 #include "client/command_util.h"
 #include "client/commands.h"
-#include "client/episode_csv.h"
+#include "client/tools/episode_csv.h"
 #include "client/progress.h"
 #include "common/params.h"
 #include "common/text.h"

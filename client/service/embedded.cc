@@ -1,4 +1,4 @@
-#include "client/embedded.h"
+#include "client/service/embedded.h"
 
 #include "client/command_util.h"
 

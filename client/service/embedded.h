@@ -6,8 +6,8 @@
 // Start(), Request(), failed() and Stop() are called from one thread, the owner's. The
 // coordinator's and the worker's results are handed over through atomics: each thread writes its
 // Status before it raises its done flag.
-#ifndef MCSWEEP_CLIENT_EMBEDDED_H_
-#define MCSWEEP_CLIENT_EMBEDDED_H_
+#ifndef MCSWEEP_CLIENT_SERVICE_EMBEDDED_H_
+#define MCSWEEP_CLIENT_SERVICE_EMBEDDED_H_
 
 #include <atomic>
 #include <memory>
@@ -54,4 +54,4 @@ class EmbeddedService {
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_CLIENT_EMBEDDED_H_
+#endif  // MCSWEEP_CLIENT_SERVICE_EMBEDDED_H_

@@ -1,8 +1,8 @@
 // Source: where the query commands read from, a running coordinator (over the wire protocol) or
 // a results database file (read-only, while a coordinator may be writing it). Both give the same
 // records (common/records.h); a coordinator adds its live figures. One thread uses a Source.
-#ifndef MCSWEEP_CLIENT_SOURCE_H_
-#define MCSWEEP_CLIENT_SOURCE_H_
+#ifndef MCSWEEP_CLIENT_QUERY_SOURCE_H_
+#define MCSWEEP_CLIENT_QUERY_SOURCE_H_
 
 #include <cstdint>
 #include <memory>
@@ -11,10 +11,10 @@
 #include <vector>
 
 #include "client/commands.h"
+#include "common/database/results_reader.h"
 #include "common/records.h"
 #include "common/status.h"
 #include "common/transport.h"
-#include "coordinator/store.h"
 
 namespace mcsweep {
 
@@ -53,9 +53,9 @@ class Source {
   SourceOptions options_;
   ClientSecurity security_;
   TransportContext ctx_;
-  std::unique_ptr<Store> store_;
+  std::unique_ptr<ResultsReader> store_;
 };
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_CLIENT_SOURCE_H_
+#endif  // MCSWEEP_CLIENT_QUERY_SOURCE_H_

@@ -10,9 +10,9 @@
 
 #include "client/command_util.h"
 #include "client/commands.h"
-#include "client/embedded.h"
+#include "client/service/embedded.h"
 #include "client/progress.h"
-#include "client/results_format.h"
+#include "client/query/results_format.h"
 #include "common/text.h"
 
 namespace mcsweep {

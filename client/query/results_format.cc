@@ -1,4 +1,4 @@
-#include "client/results_format.h"
+#include "client/query/results_format.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

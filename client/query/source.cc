@@ -1,4 +1,4 @@
-#include "client/source.h"
+#include "client/query/source.h"
 
 #include <filesystem>
 
@@ -26,7 +26,7 @@ StatusOr<std::unique_ptr<Source>> Source::Open(SourceOptions options) {
   if (!security.ok()) return security.status();
   source->security_ = *security;
   if (!options.db.empty()) {
-    auto store = Store::Open(options.db, /*read_only=*/true);
+    auto store = ResultsReader::Open(options.db);
     if (!store.ok()) return Status::InvalidArgument(store.status().message());
     source->store_ = std::move(store).value();
   }

@@ -7,7 +7,7 @@
 #include "client/command_util.h"
 #include "client/commands.h"
 #include "client/report/report.h"
-#include "client/source.h"
+#include "client/query/source.h"
 #include "common/params.h"
 #include "common/text.h"
 #include "worker/mountain_car.h"

@@ -1,0 +1,281 @@
+#include "common/database/results_reader.h"
+
+#include <sqlite3.h>
+
+#include <cmath>
+
+#include "common/database/database_file.h"
+#include "common/database/statement.h"
+#include "common/text.h"
+
+namespace mcsweep {
+
+StatusOr<std::unique_ptr<ResultsReader>> ResultsReader::Open(const std::string& path) {
+  auto file = OpenDatabaseFile(path, /*read_only=*/true);
+  if (!file.ok()) return file.status();
+  return std::unique_ptr<ResultsReader>(
+      new ResultsReader(file->db, path, file->scheduler_columns));
+}
+
+ResultsReader::ResultsReader(sqlite3* db, std::string path, bool scheduler_columns)
+    : db_(db), path_(std::move(path)), scheduler_columns_(scheduler_columns) {}
+
+ResultsReader::~ResultsReader() { sqlite3_close(db_); }
+
+Status ResultsReader::Error(const std::string& what) const {
+  return Status::IoError(what + ": " + sqlite3_errmsg(db_));
+}
+
+StatusOr<std::vector<SweepCounts>> ResultsReader::Counts(int64_t sweep_id) {
+  Stmt s(db_,
+         "SELECT s.id, s.name, s.algorithm, s.created_at, "
+         "SUM(CASE WHEN j.status IN ('stopped', 'cancelled', 'failed') THEN j.episodes "
+         "ELSE s.episodes_per_job END) + "
+         "(CASE WHEN s.status = 'active' THEN s.jobs - COUNT(j.id) ELSE 0 END) * "
+         "s.episodes_per_job, "
+         "SUM(j.status = 'queued'), SUM(j.status = 'running'), SUM(j.status = 'done'), "
+         "SUM(j.status = 'failed'), SUM(j.status = 'cancelled'), SUM(j.episodes), "
+         "SUM(j.status = 'paused'), SUM(j.status = 'stopped'), "
+         "CASE WHEN s.status = 'active' THEN s.jobs - COUNT(j.id) ELSE 0 END "
+         "FROM sweeps s JOIN jobs j ON j.sweep_id = s.id WHERE ? = 0 OR s.id = ? "
+         "GROUP BY s.id ORDER BY s.id");
+  if (!s.ok()) return Error("counts");
+  s.Int(1, sweep_id);
+  s.Int(2, sweep_id);
+  std::vector<SweepCounts> out;
+  while (s.Step() == SQLITE_ROW) {
+    SweepCounts c;
+    c.sweep_id = s.ColInt(0);
+    c.name = s.ColText(1);
+    c.algorithm = s.ColText(2);
+    c.created_at = s.ColReal(3);
+    c.episodes_total = s.ColInt(4);
+    c.queued = s.ColInt(5);
+    c.running = s.ColInt(6);
+    c.done = s.ColInt(7);
+    c.failed = s.ColInt(8);
+    c.cancelled = s.ColInt(9);
+    c.episodes_stored = s.ColInt(10);
+    c.paused = s.ColInt(11);
+    c.stopped = s.ColInt(12);
+    c.to_propose = s.ColInt(13);
+    out.push_back(c);
+  }
+  if (sweep_id != 0 && out.empty()) {
+    return Status::NotFound("no sweep " + std::to_string(sweep_id));
+  }
+  return out;
+}
+
+StatusOr<std::vector<JobResult>> ResultsReader::Results(
+    int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where) {
+  std::string filters;
+  for (size_t i = 0; i < where.size(); ++i) {
+    // json_extract of a number is a number, so a bound number compares numerically; a key that
+    // is not a parameter extracts NULL and matches nothing.
+    filters += " AND json_extract(j.params, '$.' || ?) = ?";
+  }
+  // One pass over the sweep's episodes (in key order, no sort) gives each job's best reward,
+  // time and last evaluated episode; the last 100 and that evaluation are read off the key.
+  const std::string sql =
+      "SELECT j.id, j.params, j.seed, j.status, j.episodes, "
+      "(SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE e.job_id = "
+      "j.id ORDER BY e.episode DESC LIMIT 100)), "
+      "a.best, COALESCE(a.seconds, 0), "
+      "j.attempts, COALESCE(j.worker, ''), " +
+      std::string(scheduler_columns_ ? "COALESCE(j.error, j.reason, ''), "
+                                     : "COALESCE(j.error, ''), ") +
+      "(SELECT eval_reward FROM episodes e WHERE e.job_id = j.id AND e.episode = a.evaluated) "
+      "FROM jobs j LEFT JOIN (SELECT job_id, MAX(total_reward) AS best, SUM(seconds) AS seconds, "
+      "MAX(CASE WHEN eval_reward IS NOT NULL THEN episode END) AS evaluated FROM episodes "
+      "WHERE job_id IN (SELECT id FROM jobs WHERE sweep_id = ?1) GROUP BY job_id) a "
+      "ON a.job_id = j.id WHERE j.sweep_id = ?1" + filters + " ORDER BY j.idx";
+  Stmt s(db_, sql.c_str());
+  if (!s.ok()) return Error("results");
+  s.Int(1, sweep_id);
+  int index = 2;
+  for (const auto& [key, value] : where) {
+    s.Text(index++, key);
+    if (const auto number = ParseDouble(value)) {
+      s.Real(index++, *number);
+    } else if (value == "true" || value == "false") {
+      s.Int(index++, value == "true" ? 1 : 0);
+    } else {
+      s.Text(index++, value);
+    }
+  }
+  std::vector<JobResult> out;
+  while (s.Step() == SQLITE_ROW) {
+    JobResult r;
+    r.job_id = s.ColInt(0);
+    r.params_json = s.ColText(1);
+    r.seed = static_cast<uint64_t>(s.ColInt(2));
+    r.status = s.ColJobStatus(3);
+    r.episodes = s.ColInt(4);
+    r.final_moving_average = s.ColReal(5);
+    r.best_reward = s.ColReal(6);
+    r.seconds = s.ColReal(7);
+    r.attempts = s.ColInt(8);
+    r.worker = s.ColText(9);
+    r.error = s.ColText(10);
+    r.last_eval = s.ColReal(11);
+    out.push_back(std::move(r));
+  }
+  // No row: an unknown sweep, or every job filtered out by `where`.
+  if (out.empty()) MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
+  return out;
+}
+
+StatusOr<std::vector<EpisodeResult>> ResultsReader::Episodes(int64_t job_id) {
+  return EpisodesPage(job_id, 0, INT64_MAX);
+}
+
+StatusOr<std::vector<EpisodeResult>> ResultsReader::EpisodesPage(int64_t job_id, int64_t from,
+                                                         int64_t limit) {
+  Stmt s(db_,
+         "SELECT episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward "
+         "FROM episodes WHERE job_id = ? AND episode >= ? ORDER BY episode LIMIT ?");
+  if (!s.ok()) return Error("episodes");
+  s.Int(1, job_id);
+  s.Int(2, from);
+  s.Int(3, limit);
+  std::vector<EpisodeResult> out;
+  while (s.Step() == SQLITE_ROW) {
+    EpisodeResult r;
+    r.episode = s.ColInt(0);
+    r.total_reward = s.ColReal(1);
+    r.steps = s.ColInt(2);
+    r.reached_goal = s.ColInt(3) != 0;
+    r.epsilon = s.ColReal(4);
+    r.seconds = s.ColReal(5);
+    r.eval_reward = s.ColReal(6);
+    out.push_back(r);
+  }
+  if (out.empty()) {
+    Stmt exists(db_, "SELECT 1 FROM jobs WHERE id = ?");
+    exists.Int(1, job_id);
+    if (exists.Step() != SQLITE_ROW) return Status::NotFound("no job " + std::to_string(job_id));
+  }
+  return out;
+}
+
+StatusOr<std::vector<CurveBucket>> ResultsReader::Curves(
+    int64_t sweep_id, int64_t width, const std::vector<std::pair<int64_t, int64_t>>& from) {
+  MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
+  // Rows come in (job, episode) order, each job's contiguous, straight off the indexes; the
+  // buckets are summed here as they pass (a GROUP BY would sort a million rows first).
+  std::vector<CurveBucket> out;
+  double reward = 0, steps = 0, eval = 0;
+  int64_t evals = 0;
+  auto close = [&] {
+    if (out.empty() || out.back().count == 0) return;
+    CurveBucket& b = out.back();
+    b.reward = reward / static_cast<double>(b.count);
+    b.steps = steps / static_cast<double>(b.count);
+    b.eval = evals > 0 ? eval / static_cast<double>(evals) : std::nan("");
+  };
+  auto read = [&](Stmt& s) {
+    while (s.Step() == SQLITE_ROW) {
+      const int64_t job = s.ColInt(0);
+      const int64_t bucket = s.ColInt(1) / width;
+      if (out.empty() || out.back().job_id != job || out.back().bucket != bucket) {
+        close();
+        out.push_back(CurveBucket{job, bucket, 0, 0, 0, 0});
+        reward = steps = eval = 0;
+        evals = 0;
+      }
+      CurveBucket& b = out.back();
+      ++b.count;
+      reward += s.ColReal(2);
+      steps += static_cast<double>(s.ColInt(3));
+      if (sqlite3_column_type(s.get(), 4) != SQLITE_NULL) {
+        eval += s.ColReal(4);
+        ++evals;
+      }
+    }
+    close();
+  };
+  if (from.empty()) {
+    Stmt s(db_,
+           "SELECT e.job_id, e.episode, e.total_reward, e.steps, e.eval_reward FROM jobs j "
+           "JOIN episodes e ON e.job_id = j.id WHERE j.sweep_id = ? ORDER BY j.idx, e.episode");
+    if (!s.ok()) return Error("curves");
+    s.Int(1, sweep_id);
+    read(s);
+    return out;
+  }
+  Stmt owner(db_, "SELECT 1 FROM jobs WHERE id = ? AND sweep_id = ?");
+  Stmt s(db_,
+         "SELECT job_id, episode, total_reward, steps, eval_reward FROM episodes "
+         "WHERE job_id = ? AND episode >= ? ORDER BY episode");
+  if (!owner.ok() || !s.ok()) return Error("curves");
+  for (const auto& [job, bucket] : from) {
+    owner.Reset();
+    owner.Int(1, job);
+    owner.Int(2, sweep_id);
+    if (owner.Step() != SQLITE_ROW) {
+      return Status::NotFound("no job " + std::to_string(job) + " in sweep " +
+                              std::to_string(sweep_id));
+    }
+    s.Reset();
+    s.Int(1, job);
+    s.Int(2, bucket > INT64_MAX / width ? INT64_MAX : bucket * width);
+    read(s);
+  }
+  return out;
+}
+
+Status ResultsReader::CheckSweep(int64_t sweep_id) {
+  Stmt s(db_, "SELECT 1 FROM sweeps WHERE id = ?");
+  if (!s.ok()) return Error("find sweep");
+  s.Int(1, sweep_id);
+  const int rc = s.Step();
+  if (rc == SQLITE_ROW) return Status::Ok();
+  if (rc == SQLITE_DONE) return Status::NotFound("no sweep " + std::to_string(sweep_id));
+  return Error("find sweep");
+}
+
+StatusOr<std::vector<SweepJob>> ResultsReader::SweepJobs(int64_t sweep_id) {
+  Stmt s(db_, "SELECT id, idx, params, status, episodes FROM jobs WHERE sweep_id = ? ORDER BY idx");
+  if (!s.ok()) return Error("sweep jobs");
+  s.Int(1, sweep_id);
+  std::vector<SweepJob> out;
+  while (s.Step() == SQLITE_ROW) {
+    out.push_back({s.ColInt(0), s.ColInt(1), s.ColText(2), s.ColJobStatus(3), s.ColInt(4)});
+  }
+  return out;
+}
+
+StatusOr<StoredSweep> ResultsReader::GetSweep(int64_t sweep_id) {
+  Stmt s(db_, "SELECT name, spec, episodes_per_job, status FROM sweeps WHERE id = ?");
+  if (!s.ok()) return Error("get sweep");
+  s.Int(1, sweep_id);
+  if (s.Step() != SQLITE_ROW) return Status::NotFound("no sweep " + std::to_string(sweep_id));
+  return StoredSweep{s.ColText(0), s.ColText(1), s.ColInt(2), s.ColSweepStatus(3)};
+}
+
+StatusOr<std::optional<double>> ResultsReader::MeanReward(int64_t job_id, int64_t from, int64_t to) {
+  Stmt s(db_,
+         "SELECT AVG(total_reward) FROM episodes WHERE job_id = ? AND episode >= ? AND "
+         "episode < ?");
+  if (!s.ok()) return Error("mean reward");
+  s.Int(1, job_id);
+  s.Int(2, from);
+  s.Int(3, to);
+  if (s.Step() != SQLITE_ROW) return Error("mean reward");
+  const double v = s.ColReal(0);
+  return std::isnan(v) ? std::nullopt : std::optional<double>(v);
+}
+
+StatusOr<std::optional<double>> ResultsReader::LastEvaluation(int64_t job_id, int64_t to) {
+  Stmt s(db_,
+         "SELECT eval_reward FROM episodes WHERE job_id = ? AND episode < ? AND eval_reward IS "
+         "NOT NULL ORDER BY episode DESC LIMIT 1");
+  if (!s.ok()) return Error("last evaluation");
+  s.Int(1, job_id);
+  s.Int(2, to);
+  if (s.Step() != SQLITE_ROW) return std::optional<double>();
+  return std::optional<double>(s.ColReal(0));
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,105 @@
+// ResultsReader: the read side of the results database (common/database/database_file.h), what
+// every query asks of it: sweeps' counts, each job's results, episodes page by page, curves in
+// buckets. The query commands, the report and the dashboard read through it alone; the
+// coordinator's store (coordinator/store.h) is one with writes added. Any number of readers may
+// read while the coordinator writes (SQLite in WAL mode). SQLite's errors become Status values
+// here. A reader is used by one thread at a time.
+#ifndef MCSWEEP_COMMON_DATABASE_RESULTS_READER_H_
+#define MCSWEEP_COMMON_DATABASE_RESULTS_READER_H_
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "common/job_status.h"
+#include "common/records.h"
+#include "common/status.h"
+
+struct sqlite3;
+
+namespace mcsweep {
+
+// A job as its sweep's scheduler and search see it.
+struct SweepJob {
+  int64_t id = 0;
+  int64_t index = 0;
+  std::string params_json;
+  JobStatus status = JobStatus::kQueued;
+  int64_t episodes = 0;
+};
+
+// A stored sweep's file, as submitted.
+struct StoredSweep {
+  std::string name;
+  std::string spec_text;
+  int64_t episodes_per_job = 0;
+  SweepStatus status = SweepStatus::kActive;
+};
+
+// A job's episodes averaged over fixed-width buckets of episodes: bucket k holds episodes
+// [k * width, (k + 1) * width). What a chart of a given pixel width needs, read in one query.
+struct CurveBucket {
+  int64_t job_id = 0;
+  int64_t bucket = 0;
+  int64_t count = 0;  // episodes stored in it (the last one may still be filling)
+  double reward = 0;  // mean total reward
+  double steps = 0;   // mean steps
+  double eval = 0;    // mean of its greedy evaluations; NaN without one
+};
+
+class ResultsReader {
+ public:
+  // Opens the database at `path` read-only: InvalidArgument naming it when it is not ours, is
+  // empty or was written by a newer mcsweep; IoError when it cannot be read.
+  static StatusOr<std::unique_ptr<ResultsReader>> Open(const std::string& path);
+  virtual ~ResultsReader();
+  ResultsReader(const ResultsReader&) = delete;
+  ResultsReader& operator=(const ResultsReader&) = delete;
+
+  // Per-sweep job counts; `sweep_id` 0 for all sweeps. NotFound for an unknown id.
+  StatusOr<std::vector<SweepCounts>> Counts(int64_t sweep_id);
+  // One row per job of the sweep, in expansion order, keeping only the jobs whose parameters
+  // match every (key, value) of `where` (values that read as numbers compare as numbers). The
+  // keys and values go to SQLite as bound parameters.
+  StatusOr<std::vector<JobResult>> Results(
+      int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {});
+  // Every job of the sweep, in expansion order.
+  StatusOr<std::vector<SweepJob>> SweepJobs(int64_t sweep_id);
+  // The sweep's file; NotFound for an unknown id.
+  StatusOr<StoredSweep> GetSweep(int64_t sweep_id);
+  // OK when the sweep exists; NotFound ("no sweep N") otherwise.
+  Status CheckSweep(int64_t sweep_id);
+
+  // Every episode of a job, in order.
+  StatusOr<std::vector<EpisodeResult>> Episodes(int64_t job_id);
+  // Up to `limit` episodes of a job from episode `from` on, in order. NotFound for an unknown
+  // job.
+  StatusOr<std::vector<EpisodeResult>> EpisodesPage(int64_t job_id, int64_t from, int64_t limit);
+  // The sweep's episodes in buckets of `width` (>= 1), by job then bucket. With `from` given,
+  // only those jobs (each a job of the sweep, or NotFound), from their bucket `from[job]` on:
+  // what a chart that has the earlier buckets still lacks. NotFound for an unknown sweep.
+  StatusOr<std::vector<CurveBucket>> Curves(int64_t sweep_id, int64_t width,
+                                            const std::vector<std::pair<int64_t, int64_t>>& from);
+  // The job's mean total reward over episodes [from, to); nullopt when none is stored.
+  StatusOr<std::optional<double>> MeanReward(int64_t job_id, int64_t from, int64_t to);
+  // The job's last greedy evaluation before episode `to`; nullopt when none ran.
+  StatusOr<std::optional<double>> LastEvaluation(int64_t job_id, int64_t to);
+
+ protected:
+  // Takes `db` (closed with the reader), opened on `path`.
+  ResultsReader(sqlite3* db, std::string path, bool scheduler_columns);
+  Status Error(const std::string& what) const;
+
+  sqlite3* db_;
+  std::string path_;
+  // The jobs table has rung and reason (written by this version, or upgraded; false only for an
+  // older database opened read-only).
+  bool scheduler_columns_ = true;
+};
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COMMON_DATABASE_RESULTS_READER_H_

@@ -1,0 +1,53 @@
+// A prepared SQLite statement freed at scope exit, with typed binds and columns: how the read
+// model and the coordinator's store run their queries. Internal to the database code.
+#ifndef MCSWEEP_COMMON_DATABASE_STATEMENT_H_
+#define MCSWEEP_COMMON_DATABASE_STATEMENT_H_
+
+#include <sqlite3.h>
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include "common/job_status.h"
+
+namespace mcsweep {
+
+// For the queries that are not on the hot path.
+class Stmt {
+ public:
+  Stmt(sqlite3* db, const char* sql) { rc_ = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr); }
+  ~Stmt() { sqlite3_finalize(stmt_); }
+  bool ok() const { return rc_ == SQLITE_OK; }
+  sqlite3_stmt* get() { return stmt_; }
+  int Step() { return sqlite3_step(stmt_); }
+  // Ready to step again, with new bindings.
+  void Reset() { sqlite3_reset(stmt_); }
+  void Int(int i, int64_t v) { sqlite3_bind_int64(stmt_, i, v); }
+  void Real(int i, double v) { sqlite3_bind_double(stmt_, i, v); }
+  void Text(int i, const std::string& v) {
+    sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+  }
+  int64_t ColInt(int i) { return sqlite3_column_int64(stmt_, i); }
+  double ColReal(int i) {
+    return sqlite3_column_type(stmt_, i) == SQLITE_NULL ? std::nan("")
+                                                        : sqlite3_column_double(stmt_, i);
+  }
+  std::string ColText(int i) {
+    const unsigned char* t = sqlite3_column_text(stmt_, i);
+    return t == nullptr ? std::string() : std::string(reinterpret_cast<const char*>(t));
+  }
+  // The schema's CHECK holds `jobs.status` to the names JobStatusName spells.
+  JobStatus ColJobStatus(int i) { return ParseJobStatus(ColText(i)).value_or(JobStatus::kQueued); }
+  SweepStatus ColSweepStatus(int i) {
+    return ParseSweepStatus(ColText(i)).value_or(SweepStatus::kActive);
+  }
+
+ private:
+  sqlite3_stmt* stmt_ = nullptr;
+  int rc_;
+};
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COMMON_DATABASE_STATEMENT_H_

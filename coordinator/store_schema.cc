@@ -1,0 +1,139 @@
+// The results database's schema, its upgrade from older versions, and opening it for writing.
+#include <sqlite3.h>
+
+#include <string>
+
+#include "common/database/database_file.h"
+#include "coordinator/store.h"
+
+namespace mcsweep {
+namespace {
+
+// The jobs table's columns, in the schema and in the upgrade from version 1.
+constexpr const char* kJobsTable = R"sql((
+  id INTEGER PRIMARY KEY,
+  sweep_id INTEGER NOT NULL REFERENCES sweeps(id),
+  idx INTEGER NOT NULL,
+  params TEXT NOT NULL,
+  seed INTEGER NOT NULL,
+  status TEXT NOT NULL DEFAULT 'queued'
+    CHECK (status IN ('queued', 'running', 'paused', 'done', 'failed', 'cancelled', 'stopped')),
+  attempts INTEGER NOT NULL DEFAULT 0,
+  worker TEXT,
+  started_at REAL,
+  finished_at REAL,
+  episodes INTEGER NOT NULL DEFAULT 0,
+  error TEXT,
+  rung INTEGER,
+  reason TEXT,
+  UNIQUE (sweep_id, idx)
+))sql";
+
+constexpr const char* kSchemaTemplate = R"sql(
+CREATE TABLE IF NOT EXISTS sweeps (
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL,
+  algorithm TEXT NOT NULL,
+  spec TEXT NOT NULL,
+  spec_hash TEXT NOT NULL,
+  jobs INTEGER NOT NULL,
+  episodes_per_job INTEGER NOT NULL,
+  created_at REAL NOT NULL,
+  status TEXT NOT NULL DEFAULT 'active'
+);
+CREATE INDEX IF NOT EXISTS sweeps_by_hash ON sweeps(spec_hash);
+CREATE TABLE IF NOT EXISTS jobs %JOBS%;
+CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs(status, id);
+CREATE TABLE IF NOT EXISTS episodes (
+  job_id INTEGER NOT NULL REFERENCES jobs(id),
+  episode INTEGER NOT NULL,
+  total_reward REAL NOT NULL,
+  steps INTEGER NOT NULL,
+  reached_goal INTEGER NOT NULL,
+  epsilon REAL,
+  seconds REAL NOT NULL,
+  eval_reward REAL,
+  PRIMARY KEY (job_id, episode)
+) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS checkpoints (
+  job_id INTEGER PRIMARY KEY REFERENCES jobs(id),
+  episodes INTEGER NOT NULL,
+  data BLOB NOT NULL,
+  saved_at REAL NOT NULL
+);
+)sql";
+
+// `sql` with the jobs table's columns in place of %JOBS%.
+std::string WithJobsTable(const char* sql) {
+  std::string out = sql;
+  const size_t at = out.find("%JOBS%");
+  if (at != std::string::npos) out.replace(at, 6, kJobsTable);
+  return out;
+}
+
+// Version 1's jobs table, rebuilt with the states and columns of version 2 (SQLite alters no
+// CHECK constraint in place) the way SQLite's documentation says: a new table, the rows copied,
+// the old one dropped and the new one renamed, so the other tables' references stay "jobs". One
+// transaction: a failure leaves version 1 as it was.
+constexpr const char* kMigrateFrom1Template = R"sql(
+BEGIN IMMEDIATE;
+CREATE TABLE jobs_v2 %JOBS%;
+INSERT INTO jobs_v2 (id, sweep_id, idx, params, seed, status, attempts, worker, started_at,
+                     finished_at, episodes, error)
+  SELECT id, sweep_id, idx, params, seed, status, attempts, worker, started_at, finished_at,
+         episodes, error FROM jobs;
+DROP TABLE jobs;
+ALTER TABLE jobs_v2 RENAME TO jobs;
+PRAGMA user_version = 2;
+COMMIT;
+)sql";
+
+}  // namespace
+
+StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
+  auto file = OpenDatabaseFile(path, /*read_only=*/false);
+  if (!file.ok()) return file.status();
+  // Nothing is written before OpenDatabaseFile knows the file is ours (or empty).
+  std::unique_ptr<Store> store(new Store(file->db, path, file->scheduler_columns));
+  if (!store->scheduler_columns_) MCSWEEP_RETURN_IF_ERROR(store->UpgradeFrom1());
+  MCSWEEP_RETURN_IF_ERROR(store->MarkOurs());
+  MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL"));
+  MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));
+  MCSWEEP_RETURN_IF_ERROR(store->Exec(WithJobsTable(kSchemaTemplate).c_str()));
+  MCSWEEP_RETURN_IF_ERROR(store->Prepare(
+      &store->insert_episode_,
+      "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
+      "epsilon, seconds, eval_reward) VALUES (?, ?, ?, ?, ?, ?, ?, ?)"));
+  MCSWEEP_RETURN_IF_ERROR(store->Prepare(&store->add_episode_count_,
+                                         "UPDATE jobs SET episodes = episodes + ? WHERE id = ?"));
+  return store;
+}
+
+Status Store::UpgradeFrom1() {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, WithJobsTable(kMigrateFrom1Template).c_str(), nullptr, nullptr, &err) !=
+      SQLITE_OK) {
+    const std::string msg = err ? err : sqlite3_errmsg(db_);
+    sqlite3_free(err);
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    return Status::IoError("cannot upgrade the database '" + path_ + "': " + msg);
+  }
+  scheduler_columns_ = true;
+  return Status::Ok();
+}
+
+Status Store::MarkOurs() {
+  // A write at once, so a file we cannot write (read-only, immutable, on a read-only mount) is
+  // refused at start rather than at the first submit.
+  const std::string sql = "PRAGMA application_id = " + std::to_string(kApplicationId) +
+                          "; PRAGMA user_version = " + std::to_string(kSchemaVersion);
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    const std::string msg = err ? err : sqlite3_errmsg(db_);
+    sqlite3_free(err);
+    return Status::IoError("cannot write the database '" + path_ + "': " + msg);
+  }
+  return Status::Ok();
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,216 @@
+#!/usr/bin/python3
+"""The rules of the code's shape that a compiler does not check, over every source file outside
+tests/:
+
+  length    no function longer than 80 lines, from its signature to its closing brace;
+  statuses  no job or sweep status word as a C++ string literal outside common/job_status.cc
+            (the one mapping; the store's SQL spells them in SQL's own quotes);
+  layers    common/ includes neither worker/ nor coordinator/; worker/ and coordinator/ include
+            each other never; under client/ only service/ (the commands that start a
+            coordinator) includes coordinator/.
+
+Usage: code_shape.py SOURCE_DIR [--self-test]. Prints each breach as FILE:LINE: what, and exits 1
+when there is one, 0 when there is none.
+"""
+import pathlib
+import re
+import sys
+
+MAX_LINES = 80
+STATUS_WORDS = {"queued", "running", "paused", "done", "failed", "cancelled", "stopped", "active"}
+STATUS_MAPPING = "common/job_status.cc"
+ROOTS = ("common", "coordinator", "worker", "client", "proto")
+
+
+def strip(text):
+    """The text with comments, string and character literals and preprocessor lines blanked
+    (newlines kept, so offsets keep their line numbers), and the string literals found."""
+    out = []
+    literals = []  # (line, text)
+    i, n, line = 0, len(text), 1
+    at_line_start = True
+    while i < n:
+        c = text[i]
+        if at_line_start and c == "#":
+            while i < n and text[i] != "\n":  # a directive, continued lines too
+                if text[i] == "\\" and i + 1 < n and text[i + 1] == "\n":
+                    out.append(" \n")
+                    line += 1
+                    i += 2
+                    continue
+                out.append(" ")
+                i += 1
+            continue
+        if c == "\n":
+            out.append(c)
+            line += 1
+            at_line_start = True
+            i += 1
+            continue
+        if c not in " \t":
+            at_line_start = False
+        if text.startswith("//", i):
+            while i < n and text[i] != "\n":
+                out.append(" ")
+                i += 1
+            continue
+        if text.startswith("/*", i):
+            end = text.find("*/", i + 2)
+            end = n if end < 0 else end + 2
+            chunk = text[i:end]
+            out.append("".join(ch if ch == "\n" else " " for ch in chunk))
+            line += chunk.count("\n")
+            i = end
+            continue
+        raw = re.match(r'R"([^(\s]*)\(', text[i:i + 20])
+        if raw and (i == 0 or not (text[i - 1].isalnum() or text[i - 1] == "_")):
+            close = ")" + raw.group(1) + '"'
+            end = text.find(close, i + raw.end())
+            end = n if end < 0 else end + len(close)
+            chunk = text[i:end]
+            out.append("".join(ch if ch == "\n" else " " for ch in chunk))
+            line += chunk.count("\n")
+            i = end
+            continue
+        if c in "\"'":
+            j = i + 1
+            while j < n and text[j] != c and text[j] != "\n":
+                j += 2 if text[j] == "\\" else 1
+            if c == '"':
+                literals.append((line, text[i + 1:j]))
+            out.append(" " * (min(j, n - 1) - i + 1))
+            i = j + 1
+            continue
+        out.append(c)
+        i += 1
+    return "".join(out), literals
+
+
+def long_functions(text):
+    """(first line, lines, name) of each function body at namespace scope longer than MAX_LINES."""
+    code, _ = strip(text)
+    found = []
+    depth = 0  # braces open that are not a namespace's or an extern "C"'s
+    opened = []  # per open brace: counts toward depth?
+    statement_start = 0
+    function = None  # (start offset, depth at open)
+    for i, c in enumerate(code):
+        if c == "{":
+            head = code[statement_start:i]
+            is_scope = re.search(r'\b(namespace\b[^;{}]*|extern\s*)$', head.strip() + " ") is not None
+            is_scope = is_scope or re.match(r'\s*(inline\s+)?namespace\b', head) is not None
+            is_scope = is_scope or re.match(r'\s*extern\s*$', head) is not None
+            if not is_scope and depth == 0 and function is None:
+                sig = re.sub(r'\s+', ' ', head).strip()
+                if re.search(r'\)\s*(const|override|noexcept|final|mutable|\s|->\s*[\w:<>,*& ]+)*$',
+                             sig) or re.search(r'\)\s*:\s*.*\)\s*$', sig):
+                    if not re.match(r'(class|struct|union|enum)\b', sig):
+                        function = (statement_start, sig)
+            opened.append(not is_scope)
+            if not is_scope:
+                depth += 1
+            statement_start = i + 1
+        elif c == "}":
+            counted = opened.pop() if opened else False
+            if counted:
+                depth -= 1
+            if counted and depth == 0 and function is not None:
+                start = function[0]
+                while start < i and code[start] in " \t\n":
+                    start += 1
+                first = code.count("\n", 0, start) + 1
+                last = code.count("\n", 0, i) + 1
+                if last - first + 1 > MAX_LINES:
+                    name = re.sub(r'\(.*', '', function[1]).split(" ")[-1]
+                    found.append((first, last - first + 1, name))
+                function = None
+            statement_start = i + 1
+        elif c == ";" and depth == 0:
+            statement_start = i + 1
+    return found
+
+
+def includes(text):
+    for number, line in enumerate(text.splitlines(), 1):
+        m = re.match(r'\s*#\s*include\s+"([^"]+)"', line)
+        if m:
+            yield number, m.group(1)
+
+
+def layer_breach(rel, header):
+    top = rel.split("/")[0]
+    if top == "common" and header.startswith(("worker/", "coordinator/", "client/")):
+        return "common/ is below worker/ and coordinator/"
+    if top == "worker" and header.startswith(("coordinator/", "client/")):
+        return "worker/ includes no coordinator or client code"
+    if top == "coordinator" and header.startswith(("worker/", "client/")):
+        return "coordinator/ includes no worker or client code"
+    if (top == "client" and header.startswith("coordinator/") and
+            not rel.startswith("client/service/")):
+        return "only client/service/ (the commands that start a coordinator) includes coordinator/"
+    return None
+
+
+def check(source_dir):
+    breaches = []
+    root = pathlib.Path(source_dir)
+    for top in ROOTS:
+        for path in sorted((root / top).rglob("*")):
+            if path.suffix not in (".cc", ".h") or "third_party" in path.parts:
+                continue
+            rel = path.relative_to(root).as_posix()
+            text = path.read_text(encoding="utf-8", errors="replace")
+            for first, lines, name in long_functions(text):
+                breaches.append(f"{rel}:{first}: {name} is {lines} lines (at most {MAX_LINES})")
+            if rel != STATUS_MAPPING:
+                for line, literal in strip(text)[1]:
+                    if literal in STATUS_WORDS:
+                        breaches.append(f'{rel}:{line}: the status "{literal}" spelt outside '
+                                        f"{STATUS_MAPPING} (use JobStatusName/SweepStatusName)")
+            for line, header in includes(text):
+                why = layer_breach(rel, header)
+                if why:
+                    breaches.append(f"{rel}:{line}: includes {header}: {why}")
+    return breaches
+
+
+def self_test():
+    """The checker on made-up code: each rule must catch its breach and pass the rest."""
+    body = "\n".join("  x += %d;" % k for k in range(80))
+    long_fn = "namespace a {\nint F(int x) {\n" + body + "\n  return x;\n}\n}  // namespace a\n"
+    assert [n for _, n, _ in long_functions(long_fn)] == [83], long_functions(long_fn)
+    short = "int G(int x) const {\n  auto f = [](int y) { return y; };\n  return f(x);\n}\n"
+    assert long_functions(short) == []
+    ctor = "Foo::Foo(int a)\n    : a_(a) {\n" + body + "\n}\n"
+    assert [n for _, n, _ in long_functions(ctor)] == [83]
+    table = "const int kT[] = {\n" + ",\n".join("1" for _ in range(100)) + "};\n"
+    assert long_functions(table) == []
+    klass = "class C {\n public:\n" + "\n".join("  int f%d() { return %d; }" % (k, k)
+                                                 for k in range(90)) + "\n};\n"
+    assert long_functions(klass) == []
+    commented = "// int H() {\n/* { */ int H() {\n  const char* s = \"}\";\n  return 0;\n}\n"
+    assert long_functions(commented) == []
+    _, literals = strip('x == "failed"; // "done"\ny = R"(stopped)";\n')
+    assert [l for _, l in literals] == ["failed"], literals
+    assert layer_breach("client/query/source.h", "coordinator/store.h")
+    assert not layer_breach("client/service/embedded.h", "coordinator/store.h")
+    assert layer_breach("common/rng.h", "worker/checkpoint.h")
+    assert not layer_breach("worker/dqn.cc", "common/rng.h")
+    print("self-test passed")
+
+
+def main():
+    if len(sys.argv) < 2:
+        print(__doc__)
+        return 2
+    if "--self-test" in sys.argv:
+        self_test()
+    breaches = check(sys.argv[1])
+    for b in breaches:
+        print(b)
+    print(f"{len(breaches)} breaches of the code's shape")
+    return 1 if breaches else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
