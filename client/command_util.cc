@@ -7,6 +7,7 @@
 #include <sstream>
 #include <thread>
 
+#include "common/sweep_expansion.h"
 #include "common/text.h"
 #include "common/transport.h"
 #include "worker/trainer.h"

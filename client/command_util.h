@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "common/status.h"
+#include "common/sweep_expansion.h"
 #include "common/sweep_spec.h"
 #include "proto/mcsweep.pb.h"
 

@@ -4,16 +4,18 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 add_library(mcsweep_common
-  checkpoint.cc
-  claims.cc
+  distribution.cc
   job_status.cc
   params.cc
   records.cc
   score.cc
+  sweep_expansion.cc
+  sweep_identity.cc
   sweep_spec.cc
   text.cc
   tpe.cc
   transport.cc
+  yaml_guard.cc
 )
 add_library(mcsweep::common ALIAS mcsweep_common)
 mcsweep_target_defaults(mcsweep_common)

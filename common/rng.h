@@ -7,10 +7,9 @@
 #ifndef MCSWEEP_COMMON_RNG_H_
 #define MCSWEEP_COMMON_RNG_H_
 
+#include <array>
 #include <cmath>
 #include <cstdint>
-
-#include "common/checkpoint.h"
 
 namespace mcsweep {
 
@@ -80,17 +79,18 @@ class Rng {
     return u * factor;
   }
 
- // The stream's whole state (its four words and the spare normal) into and out of a checkpoint.
-  void Save(CheckpointWriter& w) const {
-    w.PutArray(s_, 4);
-    w.Put(spare_);
-    w.Put<uint8_t>(has_spare_ ? 1 : 0);
-  }
-  bool Load(CheckpointReader& r) {
-    uint8_t spare = 0;
-    if (!r.GetArray(s_, 4) || !r.Get(&spare_) || !r.Get(&spare) || spare > 1) return false;
-    has_spare_ = spare == 1;
-    return true;
+  // The stream's whole state: its four words and the spare normal. A stream set to a state
+  // goes on exactly as the one it was taken from (what a checkpoint keeps).
+  struct State {
+    std::array<uint64_t, 4> words{};
+    double spare = 0.0;
+    bool has_spare = false;
+  };
+  State state() const { return {{s_[0], s_[1], s_[2], s_[3]}, spare_, has_spare_}; }
+  void set_state(const State& state) {
+    for (int i = 0; i < 4; ++i) s_[i] = state.words[static_cast<size_t>(i)];
+    spare_ = state.spare;
+    has_spare_ = state.has_spare;
   }
 
  private:

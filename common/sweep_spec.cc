@@ -1,7 +1,6 @@
 #include "common/sweep_spec.h"
 
 #include <fmt/format.h>
-#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -10,9 +9,8 @@
 #include <set>
 #include <sstream>
 
-#include "common/rng.h"
 #include "common/text.h"
-#include "common/tpe.h"
+#include "common/yaml_guard.h"
 
 namespace mcsweep {
 namespace {
@@ -130,132 +128,6 @@ Status ParseDistribution(const ParamSpec& spec, const YAML::Node& node, const st
   }
   if (d->choices.empty()) return Bad(file, node, key, "expected a non-empty list");
   return Status::Ok();
-}
-
-// Text a YAML parser reads as we do: UTF-8 (RFC 3629: no overlong forms, no surrogates, nothing
-// past U+10FFFF) without NUL bytes. A UTF-16 file or a stray Latin-1 byte, even in a comment,
-// is named with its line.
-Status CheckUtf8(const std::string& text, const std::string& file) {
-  const std::optional<size_t> bad = FirstNonUtf8(text);
-  if (!bad) return Status::Ok();
-  const auto line =
-      1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(*bad), '\n');
-  return Status::InvalidArgument(
-      fmt::format("{}:{}: byte 0x{:02x} is not UTF-8 text; save the file as UTF-8", file, line,
-                  static_cast<unsigned char>(text[*bad])));
-}
-
-// Walks a file's parse events before any node graph is built. An alias names a node by its
-// anchor, so a graph may share nodes or, where an alias sits inside the node it names, hold a
-// cycle that every later walk would follow until the stack is gone. Refused here: an alias of a
-// node still open (the cycle), and aliases that expand the file past kMaxSweepNodes nodes (the
-// "billion laughs": a few lines that expand to a tree no walk can finish).
-class AliasGuard : public YAML::EventHandler {
- public:
-  explicit AliasGuard(const std::string& file) : file_(file) {}
-
-  // Ok, or the first cycle or over-expansion found.
-  const Status& status() const { return status_; }
-
-  void OnDocumentStart(const YAML::Mark&) override {
-    open_.clear();
-    sizes_.clear();
-  }
-  void OnDocumentEnd() override {}
-  void OnNull(const YAML::Mark& mark, YAML::anchor_t anchor) override {
-    Leaf(mark, anchor, "");
-  }
-  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
-                const std::string& value) override {
-    Leaf(mark, anchor, value);
-  }
-  void OnAlias(const YAML::Mark& mark, YAML::anchor_t anchor) override {
-    if (!status_.ok()) return;
-    for (const Open& o : open_) {
-      if (o.anchor == anchor) {
-        Fail(mark, "an alias inside the node it names (a cycle); an alias may only repeat a "
-                   "node that ends before it");
-        return;
-      }
-    }
-    const auto size = sizes_.find(anchor);
-    Count(mark, size == sizes_.end() ? 1 : size->second);
-    NextItem("");
-  }
-  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
-                       YAML::EmitterStyle::value) override {
-    Start(mark, anchor, false);
-  }
-  void OnSequenceEnd() override { End(); }
-  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
-                  YAML::EmitterStyle::value) override {
-    Start(mark, anchor, true);
-  }
-  void OnMapEnd() override { End(); }
-
- private:
-  struct Open {
-    YAML::anchor_t anchor;
-    int64_t nodes_before;  // nodes_ when this node began
-    bool is_map;
-    bool at_key;      // a map's next item is a key
-    std::string key;  // a map's current key
-  };
-
-  void Leaf(const YAML::Mark& mark, YAML::anchor_t anchor, const std::string& value) {
-    if (!status_.ok()) return;
-    Count(mark, 1);
-    if (anchor != YAML::NullAnchor) sizes_[anchor] = 1;
-    NextItem(value);
-  }
-  void Start(const YAML::Mark& mark, YAML::anchor_t anchor, bool is_map) {
-    if (!status_.ok()) return;
-    Count(mark, 1);
-    open_.push_back(Open{anchor, nodes_ - 1, is_map, true, ""});
-  }
-  void End() {
-    if (!status_.ok() || open_.empty()) return;
-    const Open done = open_.back();
-    open_.pop_back();
-    if (done.anchor != YAML::NullAnchor) sizes_[done.anchor] = nodes_ - done.nodes_before;
-    NextItem("");
-  }
-  // A node ended inside the innermost open one: a map alternates between key and value.
-  void NextItem(const std::string& scalar) {
-    if (open_.empty() || !open_.back().is_map) return;
-    Open& map = open_.back();
-    if (map.at_key) map.key = scalar;
-    map.at_key = !map.at_key;
-  }
-  void Count(const YAML::Mark& mark, int64_t nodes) {
-    nodes_ += nodes;
-    if (nodes_ > kMaxSweepNodes) {
-      Fail(mark, fmt::format("aliases expand the file to over {} nodes", kMaxSweepNodes));
-    }
-  }
-  void Fail(const YAML::Mark& mark, const std::string& what) {
-    std::string key;
-    for (const Open& o : open_) {
-      if (o.is_map && !o.at_key && !o.key.empty()) key += (key.empty() ? "" : ".") + o.key;
-    }
-    status_ = Status::InvalidArgument(file_ + ":" + std::to_string(mark.line + 1) + ": " +
-                                      (key.empty() ? "" : key + ": ") + what);
-  }
-
-  const std::string& file_;
-  std::vector<Open> open_;
-  std::map<YAML::anchor_t, int64_t> sizes_;  // an anchored node's size, once it has ended
-  int64_t nodes_ = 0;
-  Status status_ = Status::Ok();
-};
-
-Status CheckAliases(const std::string& text, const std::string& file) {
-  std::istringstream in(text);
-  YAML::Parser parser(in);
-  AliasGuard guard(file);
-  while (guard.status().ok() && parser.HandleNextDocument(guard)) {
-  }
-  return guard.status();
 }
 
 // A key given twice in one mapping (yaml-cpp keeps both, and the second axis would double the
@@ -644,39 +516,7 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
   return spec;
 }
 
-// Every configuration of `configs` with every seed, each checked by `check` first.
-StatusOr<std::vector<JobSpec>> WithSeeds(const SweepSpec& spec, const std::string& file,
-                                         const std::vector<ParamSet>& configs,
-                                         const JobCheck& check) {
-  if (check) {
-    for (const ParamSet& config : configs) {
-      const Status s = check(spec.algorithm, config);
-      if (!s.ok()) return s.WithContext(file);
-    }
-  }
-  std::vector<JobSpec> jobs;
-  for (const ParamSet& config : configs) {
-    for (const uint64_t seed : spec.seeds) jobs.push_back({config, seed});
-  }
-  return jobs;
-}
-
 }  // namespace
-
-ParamValue SampleDistribution(const SweepSpec::Distribution& d, const ParamSpec& p, Rng& rng) {
-  if (d.draw == SweepSpec::Draw::kChoice) return d.choices[rng.UniformInt(d.choices.size())];
-  if (p.type == ParamType::kInt) {
-    if (d.draw == SweepSpec::Draw::kUniform) {
-      const auto lo = static_cast<int64_t>(std::ceil(d.lo)), hi = static_cast<int64_t>(d.hi);
-      return lo + static_cast<int64_t>(rng.UniformInt(static_cast<uint64_t>(hi - lo + 1)));
-    }
-    const double x = std::exp(rng.Uniform(std::log(d.lo), std::log(d.hi)));
-    return std::clamp(static_cast<int64_t>(std::llround(x)), static_cast<int64_t>(std::ceil(d.lo)),
-                      static_cast<int64_t>(d.hi));
-  }
-  if (d.draw == SweepSpec::Draw::kUniform) return rng.Uniform(d.lo, d.hi);
-  return std::exp(rng.Uniform(std::log(d.lo), std::log(d.hi)));
-}
 
 std::string SchedulerKindName(SchedulerSpec::Kind kind) {
   switch (kind) {
@@ -717,7 +557,7 @@ StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& f
   MCSWEEP_RETURN_IF_ERROR(CheckUtf8(text, file));
   std::vector<YAML::Node> documents;
   try {
-    MCSWEEP_RETURN_IF_ERROR(CheckAliases(text, file));
+    MCSWEEP_RETURN_IF_ERROR(CheckAliases(text, file, kMaxSweepNodes));
     documents = YAML::LoadAll(text);
   } catch (const YAML::Exception& e) {
     return Status::InvalidArgument(file + ":" + std::to_string(e.mark.line + 1) +
@@ -734,168 +574,6 @@ StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& f
   } catch (const YAML::Exception& e) {
     return Status::InvalidArgument(file + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
-}
-
-StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::string& file,
-                                           const AlgorithmParams& algorithms, int64_t max_jobs,
-                                           const JobCheck& check) {
-  const int64_t total = spec.JobCount();
-  if (total > max_jobs) {
-    return Status::InvalidArgument(
-        file + ": the sweep has " +
-        (total >= INT64_MAX / 4 ? std::string("too many") : std::to_string(total)) +
-        " jobs, over the limit of " + std::to_string(max_jobs));
-  }
-  const auto algo = algorithms.find(spec.algorithm);
-  if (algo == algorithms.end()) return Status::InvalidArgument(file + ": unknown algorithm");
-  const std::vector<ParamSpec>& params = algo->second;
-
-  auto base = ResolveParams(spec.algorithm, params, spec.fixed);
-  if (!base.ok()) return base.status().WithContext(file);
-
-  std::vector<ParamSet> configs;
-  if (spec.method == SweepSpec::Method::kTpe) {
-    // Only the first batch: the next ones depend on its results (ExpandTpeBatch).
-    return ExpandTpeBatch(spec, file, algorithms, {}, 0, check);
-  }
-  if (spec.method == SweepSpec::Method::kRandom) {
-    Rng rng(spec.sampler_seed);
-    for (int64_t i = 0; i < spec.count; ++i) {
-      ParamSet set = *base;
-      for (const SweepSpec::Distribution& d : spec.distributions) {
-        const ParamSpec* p = FindParamSpec(params, d.name);
-        auto v = CheckParamValue(*p, SampleDistribution(d, *p, rng));
-        if (!v.ok()) {
-          return Status::InvalidArgument(
-              file + ": parameters." + d.name +
-              ": a sampled value is out of range: " + v.status().message());
-        }
-        set.Set(d.name, std::move(v).value());
-      }
-      configs.push_back(std::move(set));
-    }
-  } else {
-    // Odometer over the axes: the last axis moves fastest.
-    std::vector<size_t> index(spec.axes.size(), 0);
-    for (bool more = true; more;) {
-      ParamSet set = *base;
-      for (size_t a = 0; a < spec.axes.size(); ++a) {
-        set.Set(spec.axes[a].name, spec.axes[a].values[index[a]]);
-      }
-      configs.push_back(std::move(set));
-      more = false;
-      for (size_t a = spec.axes.size(); a-- > 0;) {
-        if (++index[a] < spec.axes[a].values.size()) {
-          more = true;
-          break;
-        }
-        index[a] = 0;
-      }
-    }
-  }
-
-  return WithSeeds(spec, file, configs, check);
-}
-
-int64_t TpeBatchCount(const SweepSpec& spec) {
-  return (spec.count + spec.tpe_batch - 1) / spec.tpe_batch;
-}
-
-StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::string& file,
-                                              const AlgorithmParams& algorithms,
-                                              const std::vector<TpeTrial>& history,
-                                              int64_t batch_index, const JobCheck& check) {
-  const auto algo = algorithms.find(spec.algorithm);
-  if (algo == algorithms.end()) return Status::InvalidArgument(file + ": unknown algorithm");
-  if (batch_index < 0 || batch_index >= TpeBatchCount(spec)) {
-    return Status::InvalidArgument(file + ": no batch " + std::to_string(batch_index));
-  }
-  auto base = ResolveParams(spec.algorithm, algo->second, spec.fixed);
-  if (!base.ok()) return base.status().WithContext(file);
-  std::vector<const ParamSpec*> specs;
-  for (const SweepSpec::Distribution& d : spec.distributions) {
-    specs.push_back(FindParamSpec(algo->second, d.name));
-  }
-  TpeOptions options;
-  options.startup = spec.tpe_startup;
-  options.candidates = spec.tpe_candidates;
-  options.multivariate = spec.tpe_multivariate;
-  const int64_t first = batch_index * spec.tpe_batch;
-  const int64_t n = std::min(spec.tpe_batch, spec.count - first);
-  std::vector<ParamSet> configs;
-  for (const std::vector<ParamValue>& values : ProposeTpeBatch(
-           spec.distributions, specs, history, n, spec.sampler_seed, batch_index, options)) {
-    ParamSet set = *base;
-    for (size_t i = 0; i < values.size(); ++i) {
-      auto v = CheckParamValue(*specs[i], values[i]);
-      if (!v.ok()) {
-        return Status::InvalidArgument(
-            file + ": parameters." + spec.distributions[i].name +
-            ": a proposed value is out of range: " + v.status().message());
-      }
-      set.Set(spec.distributions[i].name, std::move(v).value());
-    }
-    configs.push_back(std::move(set));
-  }
-  return WithSeeds(spec, file, configs, check);
-}
-
-namespace {
-
-// A value in the canonical text: its type and its shortest exact form; text length-prefixed, so
-// no value can pass for two.
-std::string CanonicalValue(const ParamValue& v) {
-  if (const auto* text = std::get_if<std::string>(&v)) {
-    return "s" + std::to_string(text->size()) + ":" + *text;
-  }
-  return std::to_string(v.index()) + ":" + FormatParamValue(v);
-}
-
-}  // namespace
-
-std::string CanonicalSpec(const SweepSpec& spec) {
-  std::string out = "mcsweep-sweep-identity 1\n";
-  const auto line = [&out](std::string_view key, const std::string& value) {
-    out.append(key).append(" ").append(value).append("\n");
-  };
-  line("name", CanonicalValue(spec.name));
-  line("algorithm", CanonicalValue(spec.algorithm));
-  line("method", std::to_string(static_cast<int>(spec.method)));
-  std::string seeds;
-  for (const uint64_t seed : spec.seeds) seeds += std::to_string(seed) + ",";
-  line("seeds", seeds);
-  if (spec.sampled()) {
-    line("count", std::to_string(spec.count));
-    line("sampler_seed", std::to_string(spec.sampler_seed));
-  }
-  // Fixed values in name order: their order in the file means nothing.
-  std::vector<std::pair<std::string, ParamValue>> fixed = spec.fixed;
-  std::sort(fixed.begin(), fixed.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (const auto& [name, value] : fixed) line("fixed " + name, CanonicalValue(value));
-  for (const SweepSpec::Axis& axis : spec.axes) {
-    std::string values;
-    for (const ParamValue& v : axis.values) values += CanonicalValue(v) + ",";
-    line("axis " + axis.name, values);
-  }
-  for (const SweepSpec::Distribution& d : spec.distributions) {
-    std::string choices;
-    for (const ParamValue& v : d.choices) choices += CanonicalValue(v) + ",";
-    line("distribution " + d.name, fmt::format("{} {} {} {}", static_cast<int>(d.draw),
-                                              FormatDouble(d.lo), FormatDouble(d.hi), choices));
-  }
-  if (spec.scheduler) {
-    const SchedulerSpec& c = *spec.scheduler;
-    line("scheduler", fmt::format("{} {} {} {} {} {} {} {} {}", static_cast<int>(c.kind),
-                                  static_cast<int>(c.metric), c.window, c.eta, c.min_episodes,
-                                  c.grace_episodes, c.interval, c.min_peers, c.per_job));
-  }
-  if (spec.method == SweepSpec::Method::kTpe) {
-    line("tpe", fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup,
-                            spec.tpe_candidates, spec.tpe_multivariate, spec.tpe_eval,
-                            spec.tpe_window));
-  }
-  return out;
 }
 
 }  // namespace mcsweep

@@ -1,4 +1,5 @@
-// Sweep files: parsing and validating the YAML a user writes, and expanding it into jobs.
+// Sweep files: parsing and validating the YAML a user writes (its jobs: sweep_expansion.h; its
+// identity: sweep_identity.h).
 //
 //   name: qlearning-alpha
 //   algorithm: qlearning          # a registered trainer
@@ -30,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "common/distribution.h"
 #include "common/params.h"
 #include "common/status.h"
 
@@ -71,18 +73,13 @@ using AlgorithmParams = std::map<std::string, std::vector<ParamSpec>>;
 
 struct SweepSpec {
   enum class Method { kGrid, kRandom, kTpe };
-  enum class Draw { kUniform, kLogUniform, kChoice };
+  using Draw = ParamDraw;
 
   struct Axis {  // grid: one swept parameter and its values, in file order
     std::string name;
     std::vector<ParamValue> values;
   };
-  struct Distribution {  // random search: one sampled parameter
-    std::string name;
-    Draw draw = Draw::kUniform;
-    double lo = 0, hi = 0;            // uniform, log_uniform
-    std::vector<ParamValue> choices;  // choice
-  };
+  using Distribution = ParamDistribution;  // random search and TPE: one sampled parameter
 
   std::string name;
   std::string algorithm;
@@ -110,23 +107,6 @@ struct SweepSpec {
   int64_t JobCount() const;
 };
 
-class Rng;
-
-// A value drawn from `d` for parameter `p`, in `p`'s type (random search's draw).
-ParamValue SampleDistribution(const SweepSpec::Distribution& d, const ParamSpec& p, Rng& rng);
-
-// One job: a complete parameter set and the seed to train it with.
-struct JobSpec {
-  ParamSet params;
-  uint64_t seed = 0;
-};
-
-// A sweep's identity: its meaning in a canonical text, the same for two files that differ only
-// in comments, layout, the order of keys in a mapping or how a number is written (0.10, 1e-1),
-// and different whenever a job, a seed, the search or the scheduler would differ. The order of
-// grid axes and of distributions is kept: it decides the jobs' order and the draws.
-std::string CanonicalSpec(const SweepSpec& spec);
-
 // The largest sweep file taken.
 inline constexpr size_t kMaxSweepFileBytes = 1 << 20;
 // The most YAML nodes a sweep file may hold once its aliases are expanded (a 1 MiB file of short
@@ -138,29 +118,6 @@ inline constexpr int64_t kMaxSweepNodes = 1000000;
 // "file:line: key: what was expected".
 StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& file,
                                    const AlgorithmParams& algorithms);
-
-// A check of one configuration beyond its parameters' ranges (what a job of it would cost, say):
-// OK, or InvalidArgument saying what is too much.
-using JobCheck = std::function<Status(const std::string& algorithm, const ParamSet& params)>;
-
-// Expands `spec` into jobs: grid points in file order of the axes (the first axis slowest), each
-// with every seed, seeds innermost; or `count` sampled configurations, each with every seed.
-// Fails (InvalidArgument, naming `file`) when there would be more than `max_jobs` jobs, or when
-// `check` (if given) refuses a configuration.
-StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::string& file,
-                                           const AlgorithmParams& algorithms, int64_t max_jobs,
-                                           const JobCheck& check = {});
-
-struct TpeTrial;
-
-// TPE: how many batches make the sweep's `count` configurations.
-int64_t TpeBatchCount(const SweepSpec& spec);
-// TPE: the jobs of batch `batch_index` (its configurations x the seeds), proposed after the
-// scored configurations of `history` (every earlier batch's). ExpandSweep gives batch 0.
-StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::string& file,
-                                              const AlgorithmParams& algorithms,
-                                              const std::vector<TpeTrial>& history,
-                                              int64_t batch_index, const JobCheck& check = {});
 
 }  // namespace mcsweep
 

@@ -21,14 +21,14 @@ struct Space {
   double lo = 0, hi = 0;  // numeric, in internal coordinates
   size_t options = 0;     // categorical
 
-  static Space Of(const SweepSpec::Distribution& d, const ParamSpec& p) {
+  static Space Of(const ParamDistribution& d, const ParamSpec& p) {
     Space s;
-    if (d.draw == SweepSpec::Draw::kChoice) {
+    if (d.draw == ParamDraw::kChoice) {
       s.categorical = true;
       s.options = d.choices.size();
       return s;
     }
-    s.log = d.draw == SweepSpec::Draw::kLogUniform;
+    s.log = d.draw == ParamDraw::kLogUniform;
     s.integer = p.type == ParamType::kInt;
     s.lo = s.log ? std::log(d.lo) : d.lo - (s.integer ? 0.5 : 0.0);
     s.hi = s.log ? std::log(d.hi) : d.hi + (s.integer ? 0.5 : 0.0);
@@ -37,7 +37,7 @@ struct Space {
 };
 
 // `v` in internal coordinates; NaN when it is not in the space (a choice not offered).
-double ToInternal(const Space& s, const SweepSpec::Distribution& d, const ParamValue& v) {
+double ToInternal(const Space& s, const ParamDistribution& d, const ParamValue& v) {
   if (s.categorical) {
     for (size_t i = 0; i < d.choices.size(); ++i) {
       if (d.choices[i] == v) return static_cast<double>(i);
@@ -50,7 +50,7 @@ double ToInternal(const Space& s, const SweepSpec::Distribution& d, const ParamV
   return s.log ? std::log(x) : x;
 }
 
-ParamValue FromInternal(const Space& s, const SweepSpec::Distribution& d, double x) {
+ParamValue FromInternal(const Space& s, const ParamDistribution& d, double x) {
   if (s.categorical) return d.choices[static_cast<size_t>(x)];
   const double v = s.log ? std::exp(x) : x;
   if (s.integer) {
@@ -210,7 +210,7 @@ Rng ProposalRng(uint64_t seed, int64_t batch, int64_t index) {
 int64_t TpeGoodCount(int64_t n) { return std::min<int64_t>((n + 9) / 10, 25); }
 
 std::vector<std::vector<ParamValue>> ProposeTpeBatch(
-    const std::vector<SweepSpec::Distribution>& distributions,
+    const std::vector<ParamDistribution>& distributions,
     const std::vector<const ParamSpec*>& specs, const std::vector<TpeTrial>& history, int64_t count,
     uint64_t seed, int64_t batch_index, const TpeOptions& options) {
   std::vector<Space> spaces;

@@ -27,8 +27,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/distribution.h"
 #include "common/params.h"
-#include "common/sweep_spec.h"
 
 namespace mcsweep {
 
@@ -48,7 +48,7 @@ struct TpeTrial {
 // `count` configurations (each a value per distribution, in order) to try after `history`.
 // `specs[i]` is the declared parameter of `distributions[i]`, whose type the values take.
 std::vector<std::vector<ParamValue>> ProposeTpeBatch(
-    const std::vector<SweepSpec::Distribution>& distributions,
+    const std::vector<ParamDistribution>& distributions,
     const std::vector<const ParamSpec*>& specs, const std::vector<TpeTrial>& history, int64_t count,
     uint64_t seed, int64_t batch_index, const TpeOptions& options);
 

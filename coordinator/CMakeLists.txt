@@ -3,6 +3,7 @@ find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
 add_library(mcsweep_coordinator
   coordinator.cc
+  episode_validation.cc
   job_table.cc
   scheduler.cc
   store.cc

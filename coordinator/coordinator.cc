@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "common/sweep_expansion.h"
+#include "common/sweep_identity.h"
 #include "common/tpe.h"
 
 namespace mcsweep {

@@ -24,11 +24,12 @@
 #include <string>
 #include <vector>
 
-#include "common/claims.h"
 #include "common/score.h"
 #include "common/status.h"
+#include "common/sweep_expansion.h"
 #include "common/sweep_spec.h"
 #include "common/transport.h"
+#include "coordinator/episode_validation.h"
 #include "coordinator/job_table.h"
 #include "coordinator/scheduler.h"
 #include "coordinator/store.h"

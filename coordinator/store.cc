@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "common/database/statement.h"
+#include "common/sweep_expansion.h"
 #include "common/text.h"
 
 namespace mcsweep {

@@ -29,6 +29,7 @@
 #include "common/job_status.h"
 #include "common/records.h"
 #include "common/status.h"
+#include "common/sweep_expansion.h"
 #include "common/sweep_spec.h"
 #include "proto/mcsweep.pb.h"
 

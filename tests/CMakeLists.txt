@@ -16,8 +16,6 @@ if(MCSWEEP_BUILD_TESTS)
   endfunction()
 
   mcsweep_test(common_test
-    common/claims_test.cc
-    common/param_binding_test.cc
     common/params_test.cc
     common/records_test.cc
     common/rng_test.cc
@@ -36,6 +34,7 @@ if(MCSWEEP_BUILD_TESTS)
     worker/kernels_test.cc
     worker/mlp_test.cc
     worker/mountain_car_test.cc
+    worker/param_binding_test.cc
     worker/qlearning_test.cc
     worker/replay_buffer_test.cc
     worker/trainer_test.cc
@@ -44,6 +43,7 @@ if(MCSWEEP_BUILD_TESTS)
   set_source_files_properties(worker/kernels_lanes16.cc PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
   mcsweep_test(coordinator_test
     coordinator/coordinator_test.cc
+    coordinator/episode_validation_test.cc
     coordinator/job_lifecycle_test.cc
     coordinator/scheduler_test.cc
     coordinator/store_test.cc

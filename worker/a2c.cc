@@ -170,8 +170,8 @@ EpisodeResult A2c::TrainEpisode() {
 
 std::string A2c::SaveCheckpoint() const {
   CheckpointWriter w;
-  rng_.Save(w);
-  eval_rng_.Save(w);
+  SaveRng(w, rng_);
+  SaveRng(w, eval_rng_);
   actor_.Save(w);
   critic_.Save(w);
   actor_adam_.Save(w);
@@ -183,8 +183,9 @@ std::string A2c::SaveCheckpoint() const {
 Status A2c::RestoreCheckpoint(std::string_view checkpoint) {
   auto r = CheckpointReader::Open(checkpoint, "a2c");
   if (!r.ok()) return r.status();
-  const bool ok = rng_.Load(*r) && eval_rng_.Load(*r) && actor_.Load(*r) && critic_.Load(*r) &&
-                  actor_adam_.Load(*r) && critic_adam_.Load(*r) && r->Get(&episode_) && r->AtEnd();
+  const bool ok = LoadRng(*r, &rng_) && LoadRng(*r, &eval_rng_) && actor_.Load(*r) &&
+                  critic_.Load(*r) && actor_adam_.Load(*r) && critic_adam_.Load(*r) &&
+                  r->Get(&episode_) && r->AtEnd();
   if (!ok) return Status::InvalidArgument("checkpoint: not of an A2C run with these parameters");
   return Status::Ok();
 }

@@ -226,8 +226,8 @@ EpisodeResult Dqn::TrainEpisode() {
 
 std::string Dqn::SaveCheckpoint() const {
   CheckpointWriter w;
-  rng_.Save(w);
-  eval_rng_.Save(w);
+  SaveRng(w, rng_);
+  SaveRng(w, eval_rng_);
   q_.Save(w);
   w.Put<uint8_t>(target_ ? 1 : 0);
   if (target_) target_->Save(w);
@@ -243,10 +243,10 @@ Status Dqn::RestoreCheckpoint(std::string_view checkpoint) {
   auto r = CheckpointReader::Open(checkpoint, "dqn");
   if (!r.ok()) return r.status();
   uint8_t has_target = 0;
-  const bool ok = rng_.Load(*r) && eval_rng_.Load(*r) && q_.Load(*r) && r->Get(&has_target) &&
-                  has_target == (target_ ? 1 : 0) && (!target_ || target_->Load(*r)) &&
-                  adam_.Load(*r) && replay_.Load(*r) && r->Get(&epsilon_) &&
-                  r->Get(&episode_) && r->Get(&env_steps_) && r->AtEnd();
+  const bool ok = LoadRng(*r, &rng_) && LoadRng(*r, &eval_rng_) && q_.Load(*r) &&
+                  r->Get(&has_target) && has_target == (target_ ? 1 : 0) &&
+                  (!target_ || target_->Load(*r)) && adam_.Load(*r) && replay_.Load(*r) &&
+                  r->Get(&epsilon_) && r->Get(&episode_) && r->Get(&env_steps_) && r->AtEnd();
   if (!ok) return Status::InvalidArgument("checkpoint: not of a DQN run with these parameters");
   return Status::Ok();
 }

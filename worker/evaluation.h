@@ -11,9 +11,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "common/param_binding.h"
 #include "common/rng.h"
 #include "worker/mountain_car.h"
+#include "worker/param_binding.h"
 
 namespace mcsweep {
 

@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <vector>
 
-#include "common/param_binding.h"
+#include "worker/param_binding.h"
 
 namespace mcsweep {
 

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "worker/checkpoint.h"
+
 namespace mcsweep {
 namespace {
 
@@ -122,8 +124,8 @@ EpisodeResult QLearning::TrainEpisode() {
 
 std::string QLearning::SaveCheckpoint() const {
   CheckpointWriter w;
-  rng_.Save(w);
-  eval_rng_.Save(w);
+  SaveRng(w, rng_);
+  SaveRng(w, eval_rng_);
   w.PutVector(q_);
   w.Put(epsilon_);
   w.Put(episode_);
@@ -133,7 +135,7 @@ std::string QLearning::SaveCheckpoint() const {
 Status QLearning::RestoreCheckpoint(std::string_view checkpoint) {
   auto r = CheckpointReader::Open(checkpoint, "qlearning");
   if (!r.ok()) return r.status();
-  if (!rng_.Load(*r) || !eval_rng_.Load(*r) || !r->GetArray(q_.data(), q_.size()) ||
+  if (!LoadRng(*r, &rng_) || !LoadRng(*r, &eval_rng_) || !r->GetArray(q_.data(), q_.size()) ||
       !r->Get(&epsilon_) || !r->Get(&episode_) || !r->AtEnd()) {
     return Status::InvalidArgument("checkpoint: not of a Q-learning run with these parameters");
   }

@@ -12,8 +12,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "common/checkpoint.h"
 #include "common/rng.h"
+#include "worker/checkpoint.h"
 
 namespace mcsweep {
 

@@ -10,9 +10,10 @@
 
 #include "client/command_util.h"
 #include "client/commands.h"
-#include "client/service/embedded.h"
 #include "client/progress.h"
 #include "client/query/results_format.h"
+#include "client/service/embedded.h"
+#include "common/sweep_expansion.h"
 #include "common/text.h"
 
 namespace mcsweep {

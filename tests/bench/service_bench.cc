@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <thread>
 
+#include "common/sweep_expansion.h"
 #include "common/transport.h"
 #include "coordinator/coordinator.h"
 #include "coordinator/store.h"

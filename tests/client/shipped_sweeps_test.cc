@@ -3,6 +3,7 @@
 
 #include <filesystem>
 
+#include "common/sweep_expansion.h"
 #include "common/sweep_spec.h"
 #include "tests/testutil.h"
 #include "worker/trainer.h"

@@ -1,3 +1,5 @@
+#include "common/sweep_expansion.h"
+#include "common/sweep_identity.h"
 #include "common/sweep_spec.h"
 
 #include <gtest/gtest.h>

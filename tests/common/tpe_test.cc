@@ -21,7 +21,7 @@ double Num(const ParamValue& v) {
 }
 
 struct Problem {
-  std::vector<SweepSpec::Distribution> distributions;
+  std::vector<ParamDistribution> distributions;
   std::vector<ParamSpec> specs;
   Objective score;
 
@@ -32,9 +32,9 @@ struct Problem {
   }
 };
 
-SweepSpec::Distribution Uniform(const std::string& name, double lo, double hi,
-                                SweepSpec::Draw draw = SweepSpec::Draw::kUniform) {
-  SweepSpec::Distribution d;
+ParamDistribution Uniform(const std::string& name, double lo, double hi,
+                                ParamDraw draw = ParamDraw::kUniform) {
+  ParamDistribution d;
   d.name = name;
   d.draw = draw;
   d.lo = lo;
@@ -57,9 +57,9 @@ Problem Quadratic() {
 // A choice of four whose best option shifts the score by 3, and a real.
 Problem WithACategory() {
   Problem p;
-  SweepSpec::Distribution c;
+  ParamDistribution c;
   c.name = "kind";
-  c.draw = SweepSpec::Draw::kChoice;
+  c.draw = ParamDraw::kChoice;
   c.choices = {std::string("a"), std::string("b"), std::string("c"), std::string("d")};
   p.distributions = {c, Uniform("x", -5, 5)};
   p.specs = {ChoiceParam("kind", "a", {"a", "b", "c", "d"}, ""),
@@ -75,7 +75,7 @@ Problem WithACategory() {
 // A learning rate on a log scale (best at 1e-3) and an integer range (best at 37).
 Problem LogScale() {
   Problem p;
-  p.distributions = {Uniform("lr", 1e-6, 1, SweepSpec::Draw::kLogUniform),
+  p.distributions = {Uniform("lr", 1e-6, 1, ParamDraw::kLogUniform),
                      Uniform("units", 1, 100)};
   p.specs = {DoubleParam("lr", 1e-3, Interval::OpenClosed(0, 1), ""),
              IntParam("units", 10, 1, 100, "")};

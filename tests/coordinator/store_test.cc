@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/sweep_expansion.h"
 #include "tests/testutil.h"
 
 namespace mcsweep {

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "client/dashboard/dashboard.h"
+#include "common/sweep_expansion.h"
 #include "common/text.h"
 #include "common/transport.h"
 #include "coordinator/store.h"

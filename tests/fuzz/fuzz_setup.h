@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/params.h"
+#include "common/sweep_expansion.h"
 #include "common/sweep_spec.h"
 #include "worker/trainer.h"
 

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <string>
 
+#include "common/sweep_expansion.h"
+#include "common/sweep_identity.h"
 #include "tests/fuzz/fuzz_setup.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -2,7 +2,7 @@
 // a restore into a fresh trainer (another seed even: every stream is in the checkpoint) and N - k
 // more, in every column but the wall time. And a checkpoint that is cut, flipped or foreign is
 // refused, never half used.
-#include "common/checkpoint.h"
+#include "worker/checkpoint.h"
 
 #include <gtest/gtest.h>
 

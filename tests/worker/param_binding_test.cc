@@ -1,4 +1,4 @@
-#include "common/param_binding.h"
+#include "worker/param_binding.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "common/claims.h"
+#include "coordinator/episode_validation.h"
 
 #include <fmt/format.h>
 

@@ -6,8 +6,8 @@
 // runs on; a static_assert keeps it so). A reader checks the magic, version, kind, length and
 // checksum before handing out a byte, and bounds every read, so a truncated, corrupt or foreign
 // checkpoint is refused, never half used. Plain values; one thread each.
-#ifndef MCSWEEP_COMMON_CHECKPOINT_H_
-#define MCSWEEP_COMMON_CHECKPOINT_H_
+#ifndef MCSWEEP_WORKER_CHECKPOINT_H_
+#define MCSWEEP_WORKER_CHECKPOINT_H_
 
 #include <bit>
 #include <cstdint>
@@ -17,6 +17,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "common/rng.h"
 #include "common/status.h"
 
 namespace mcsweep {
@@ -90,6 +91,25 @@ class CheckpointReader {
   std::string_view rest_;
 };
 
+// A generator's whole state (common/rng.h) into and out of a checkpoint.
+inline void SaveRng(CheckpointWriter& w, const Rng& rng) {
+  const Rng::State state = rng.state();
+  w.PutArray(state.words.data(), state.words.size());
+  w.Put(state.spare);
+  w.Put<uint8_t>(state.has_spare ? 1 : 0);
+}
+inline bool LoadRng(CheckpointReader& r, Rng* rng) {
+  Rng::State state;
+  uint8_t spare = 0;
+  if (!r.GetArray(state.words.data(), state.words.size()) || !r.Get(&state.spare) ||
+      !r.Get(&spare) || spare > 1) {
+    return false;
+  }
+  state.has_spare = spare == 1;
+  rng->set_state(state);
+  return true;
+}
+
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_COMMON_CHECKPOINT_H_
+#endif  // MCSWEEP_WORKER_CHECKPOINT_H_

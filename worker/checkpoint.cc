@@ -1,4 +1,4 @@
-#include "common/checkpoint.h"
+#include "worker/checkpoint.h"
 
 namespace mcsweep {
 namespace {

@@ -4,8 +4,8 @@
 // reach the goal was cut by the step limit; MountainCarContinuous-v0 pays at most 100 for the
 // goal and charges for every action. A claim outside these is a bug or a lie: never stored.
 // Pure functions, safe from any thread.
-#ifndef MCSWEEP_COMMON_CLAIMS_H_
-#define MCSWEEP_COMMON_CLAIMS_H_
+#ifndef MCSWEEP_COORDINATOR_EPISODE_VALIDATION_H_
+#define MCSWEEP_COORDINATOR_EPISODE_VALIDATION_H_
 
 #include <cstdint>
 #include <string>
@@ -30,4 +30,4 @@ Status CheckBatchClaim(const EpisodeBounds& bounds, const std::vector<EpisodeRes
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_COMMON_CLAIMS_H_
+#endif  // MCSWEEP_COORDINATOR_EPISODE_VALIDATION_H_

@@ -1,0 +1,134 @@
+#include "common/sweep_expansion.h"
+
+#include <algorithm>
+
+#include "common/rng.h"
+#include "common/tpe.h"
+
+namespace mcsweep {
+namespace {
+
+// Every configuration of `configs` with every seed, each checked by `check` first.
+StatusOr<std::vector<JobSpec>> WithSeeds(const SweepSpec& spec, const std::string& file,
+                                         const std::vector<ParamSet>& configs,
+                                         const JobCheck& check) {
+  if (check) {
+    for (const ParamSet& config : configs) {
+      const Status s = check(spec.algorithm, config);
+      if (!s.ok()) return s.WithContext(file);
+    }
+  }
+  std::vector<JobSpec> jobs;
+  for (const ParamSet& config : configs) {
+    for (const uint64_t seed : spec.seeds) jobs.push_back({config, seed});
+  }
+  return jobs;
+}
+
+}  // namespace
+
+StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::string& file,
+                                           const AlgorithmParams& algorithms, int64_t max_jobs,
+                                           const JobCheck& check) {
+  const int64_t total = spec.JobCount();
+  if (total > max_jobs) {
+    return Status::InvalidArgument(
+        file + ": the sweep has " +
+        (total >= INT64_MAX / 4 ? std::string("too many") : std::to_string(total)) +
+        " jobs, over the limit of " + std::to_string(max_jobs));
+  }
+  const auto algo = algorithms.find(spec.algorithm);
+  if (algo == algorithms.end()) return Status::InvalidArgument(file + ": unknown algorithm");
+  const std::vector<ParamSpec>& params = algo->second;
+
+  auto base = ResolveParams(spec.algorithm, params, spec.fixed);
+  if (!base.ok()) return base.status().WithContext(file);
+
+  std::vector<ParamSet> configs;
+  if (spec.method == SweepSpec::Method::kTpe) {
+    // Only the first batch: the next ones depend on its results (ExpandTpeBatch).
+    return ExpandTpeBatch(spec, file, algorithms, {}, 0, check);
+  }
+  if (spec.method == SweepSpec::Method::kRandom) {
+    Rng rng(spec.sampler_seed);
+    for (int64_t i = 0; i < spec.count; ++i) {
+      ParamSet set = *base;
+      for (const SweepSpec::Distribution& d : spec.distributions) {
+        const ParamSpec* p = FindParamSpec(params, d.name);
+        auto v = CheckParamValue(*p, SampleDistribution(d, *p, rng));
+        if (!v.ok()) {
+          return Status::InvalidArgument(
+              file + ": parameters." + d.name +
+              ": a sampled value is out of range: " + v.status().message());
+        }
+        set.Set(d.name, std::move(v).value());
+      }
+      configs.push_back(std::move(set));
+    }
+  } else {
+    // Odometer over the axes: the last axis moves fastest.
+    std::vector<size_t> index(spec.axes.size(), 0);
+    for (bool more = true; more;) {
+      ParamSet set = *base;
+      for (size_t a = 0; a < spec.axes.size(); ++a) {
+        set.Set(spec.axes[a].name, spec.axes[a].values[index[a]]);
+      }
+      configs.push_back(std::move(set));
+      more = false;
+      for (size_t a = spec.axes.size(); a-- > 0;) {
+        if (++index[a] < spec.axes[a].values.size()) {
+          more = true;
+          break;
+        }
+        index[a] = 0;
+      }
+    }
+  }
+
+  return WithSeeds(spec, file, configs, check);
+}
+
+int64_t TpeBatchCount(const SweepSpec& spec) {
+  return (spec.count + spec.tpe_batch - 1) / spec.tpe_batch;
+}
+
+StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::string& file,
+                                              const AlgorithmParams& algorithms,
+                                              const std::vector<TpeTrial>& history,
+                                              int64_t batch_index, const JobCheck& check) {
+  const auto algo = algorithms.find(spec.algorithm);
+  if (algo == algorithms.end()) return Status::InvalidArgument(file + ": unknown algorithm");
+  if (batch_index < 0 || batch_index >= TpeBatchCount(spec)) {
+    return Status::InvalidArgument(file + ": no batch " + std::to_string(batch_index));
+  }
+  auto base = ResolveParams(spec.algorithm, algo->second, spec.fixed);
+  if (!base.ok()) return base.status().WithContext(file);
+  std::vector<const ParamSpec*> specs;
+  for (const SweepSpec::Distribution& d : spec.distributions) {
+    specs.push_back(FindParamSpec(algo->second, d.name));
+  }
+  TpeOptions options;
+  options.startup = spec.tpe_startup;
+  options.candidates = spec.tpe_candidates;
+  options.multivariate = spec.tpe_multivariate;
+  const int64_t first = batch_index * spec.tpe_batch;
+  const int64_t n = std::min(spec.tpe_batch, spec.count - first);
+  std::vector<ParamSet> configs;
+  for (const std::vector<ParamValue>& values : ProposeTpeBatch(
+           spec.distributions, specs, history, n, spec.sampler_seed, batch_index, options)) {
+    ParamSet set = *base;
+    for (size_t i = 0; i < values.size(); ++i) {
+      auto v = CheckParamValue(*specs[i], values[i]);
+      if (!v.ok()) {
+        return Status::InvalidArgument(
+            file + ": parameters." + spec.distributions[i].name +
+            ": a proposed value is out of range: " + v.status().message());
+      }
+      set.Set(spec.distributions[i].name, std::move(v).value());
+    }
+    configs.push_back(std::move(set));
+  }
+  return WithSeeds(spec, file, configs, check);
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,70 @@
+#include "common/sweep_identity.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <string_view>
+
+#include "common/text.h"
+
+namespace mcsweep {
+
+namespace {
+
+// A value in the canonical text: its type and its shortest exact form; text length-prefixed, so
+// no value can pass for two.
+std::string CanonicalValue(const ParamValue& v) {
+  if (const auto* text = std::get_if<std::string>(&v)) {
+    return "s" + std::to_string(text->size()) + ":" + *text;
+  }
+  return std::to_string(v.index()) + ":" + FormatParamValue(v);
+}
+
+}  // namespace
+
+std::string CanonicalSpec(const SweepSpec& spec) {
+  std::string out = "mcsweep-sweep-identity 1\n";
+  const auto line = [&out](std::string_view key, const std::string& value) {
+    out.append(key).append(" ").append(value).append("\n");
+  };
+  line("name", CanonicalValue(spec.name));
+  line("algorithm", CanonicalValue(spec.algorithm));
+  line("method", std::to_string(static_cast<int>(spec.method)));
+  std::string seeds;
+  for (const uint64_t seed : spec.seeds) seeds += std::to_string(seed) + ",";
+  line("seeds", seeds);
+  if (spec.sampled()) {
+    line("count", std::to_string(spec.count));
+    line("sampler_seed", std::to_string(spec.sampler_seed));
+  }
+  // Fixed values in name order: their order in the file means nothing.
+  std::vector<std::pair<std::string, ParamValue>> fixed = spec.fixed;
+  std::sort(fixed.begin(), fixed.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [name, value] : fixed) line("fixed " + name, CanonicalValue(value));
+  for (const SweepSpec::Axis& axis : spec.axes) {
+    std::string values;
+    for (const ParamValue& v : axis.values) values += CanonicalValue(v) + ",";
+    line("axis " + axis.name, values);
+  }
+  for (const SweepSpec::Distribution& d : spec.distributions) {
+    std::string choices;
+    for (const ParamValue& v : d.choices) choices += CanonicalValue(v) + ",";
+    line("distribution " + d.name, fmt::format("{} {} {} {}", static_cast<int>(d.draw),
+                                              FormatDouble(d.lo), FormatDouble(d.hi), choices));
+  }
+  if (spec.scheduler) {
+    const SchedulerSpec& c = *spec.scheduler;
+    line("scheduler", fmt::format("{} {} {} {} {} {} {} {} {}", static_cast<int>(c.kind),
+                                  static_cast<int>(c.metric), c.window, c.eta, c.min_episodes,
+                                  c.grace_episodes, c.interval, c.min_peers, c.per_job));
+  }
+  if (spec.method == SweepSpec::Method::kTpe) {
+    line("tpe", fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup,
+                            spec.tpe_candidates, spec.tpe_multivariate, spec.tpe_eval,
+                            spec.tpe_window));
+  }
+  return out;
+}
+
+}  // namespace mcsweep
