@@ -21,6 +21,11 @@ enum class JobStatus {
   kStopped,  // by its scheduler, at a rung
 };
 
+// Every status, in the order `status` and the dashboard show a sweep's counts of them.
+inline constexpr JobStatus kJobStatusesShown[] = {
+    JobStatus::kQueued,  JobStatus::kRunning, JobStatus::kPaused,   JobStatus::kDone,
+    JobStatus::kStopped, JobStatus::kFailed,  JobStatus::kCancelled};
+
 // "queued", "running", "paused", "done", "failed", "cancelled", "stopped".
 std::string_view JobStatusName(JobStatus status);
 // The status a name spells; nullopt for any other text.

@@ -20,6 +20,26 @@ std::array<std::string, kEpisodeColumns.size()> EpisodeFields(const EpisodeResul
           Optional(e.eval_reward)};
 }
 
+int64_t SweepCounts::Of(JobStatus status) const {
+  switch (status) {
+    case JobStatus::kQueued:
+      return queued;
+    case JobStatus::kRunning:
+      return running;
+    case JobStatus::kPaused:
+      return paused;
+    case JobStatus::kDone:
+      return done;
+    case JobStatus::kFailed:
+      return failed;
+    case JobStatus::kCancelled:
+      return cancelled;
+    case JobStatus::kStopped:
+      return stopped;
+  }
+  return 0;
+}
+
 std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs) {
   std::vector<std::string> order;
   std::map<std::string, std::set<std::string>> values;

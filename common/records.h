@@ -63,6 +63,9 @@ struct SweepCounts {
   int64_t to_propose = 0;  // a search's jobs not created yet (TPE: its later batches)
   int64_t episodes_stored = 0;
   int64_t episodes_total = 0;  // what will run: a stopped, cancelled or failed job counts what it ran
+
+  // The jobs in `status`.
+  int64_t Of(JobStatus status) const;
 };
 
 // The parameters whose values differ between `jobs` (the swept ones), in first-seen order.

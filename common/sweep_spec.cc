@@ -380,9 +380,8 @@ std::optional<ParamValue> FixedValue(const SweepSpec& spec, const std::vector<Pa
   return p == nullptr ? std::nullopt : std::optional<ParamValue>(p->default_value);
 }
 
-// scheduler: {type: ..., ...}, every default resolved against the sweep's episodes.
-Status ParseScheduler(const YAML::Node& node, const std::string& file,
-                      const std::vector<ParamSpec>& params, SweepSpec* spec) {
+// scheduler.type, with the keys that kind takes (no other is allowed).
+StatusOr<SchedulerSpec::Kind> ParseSchedulerKind(const YAML::Node& node, const std::string& file) {
   if (!node.IsMap()) return Bad(file, node, "scheduler", "expected a mapping with a type");
   if (!node["type"]) return Bad(file, node, "scheduler.type", "missing");
   auto type = StringFromNode(node["type"], file, "scheduler.type");
@@ -397,13 +396,11 @@ Status ParseScheduler(const YAML::Node& node, const std::string& file,
     return Bad(file, node["type"], "scheduler.type",
                "expected median, successive_halving, hyperband or asha, got '" + *type + "'");
   }
-  SchedulerSpec s;
-  s.kind = kind->second;
-  const bool median = s.kind == SchedulerSpec::Kind::kMedian;
   const std::set<std::string> keys =
-      median ? std::set<std::string>{"type",           "metric",   "window",   "per_job",
-                                     "grace_episodes", "interval", "min_peers"}
-             : std::set<std::string>{"type", "metric", "window", "per_job", "eta", "min_episodes"};
+      kind->second == SchedulerSpec::Kind::kMedian
+          ? std::set<std::string>{"type",           "metric",   "window",   "per_job",
+                                  "grace_episodes", "interval", "min_peers"}
+          : std::set<std::string>{"type", "metric", "window", "per_job", "eta", "min_episodes"};
   for (const auto& kv : node) {
     const std::string key = kv.first.Scalar();
     if (keys.count(key) == 0) {
@@ -413,6 +410,92 @@ Status ParseScheduler(const YAML::Node& node, const std::string& file,
                  "unknown key for " + *type + "; expected one of " + known);
     }
   }
+  return kind->second;
+}
+
+// scheduler.metric: eval only where every job evaluates.
+Status ParseSchedulerMetric(const YAML::Node& node, const std::string& file,
+                            const std::vector<ParamSpec>& params, const SweepSpec& spec,
+                            SchedulerSpec* s) {
+  if (!node["metric"]) return Status::Ok();
+  auto metric = StringFromNode(node["metric"], file, "scheduler.metric");
+  if (!metric.ok()) return metric.status();
+  if (*metric == "reward") return Status::Ok();
+  if (*metric != "eval") {
+    return Bad(file, node["metric"], "scheduler.metric",
+               "expected reward or eval, got '" + *metric + "'");
+  }
+  s->metric = SchedulerSpec::Metric::kEval;
+  const std::optional<ParamValue> every = FixedValue(spec, params, "eval_every");
+  if (every && std::holds_alternative<int64_t>(*every) && std::get<int64_t>(*every) <= 0) {
+    return Bad(file, node["metric"], "scheduler.metric",
+               "eval needs greedy evaluations: set eval_every to a positive number of episodes");
+  }
+  if (!every && spec.sampled()) {
+    return Bad(file, node["metric"], "scheduler.metric",
+               "eval needs the same eval_every in every job; it is sampled here");
+  }
+  for (const SweepSpec::Axis& a : spec.axes) {
+    if (a.name != "eval_every") continue;
+    for (const ParamValue& v : a.values) {
+      if (std::get<int64_t>(v) <= 0) {
+        return Bad(file, node["metric"], "scheduler.metric",
+                   "eval needs greedy evaluations in every job; eval_every takes 0 here");
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+// scheduler.KEY as an integer in [lo, hi] into `out`, which keeps its default when KEY is absent.
+Status SchedulerInt(const YAML::Node& node, const std::string& file, const char* key, int64_t lo,
+                    int64_t hi, int64_t* out) {
+  if (!node[key]) return Status::Ok();
+  auto v = IntFromNode(node[key], file, std::string("scheduler.") + key, lo, hi);
+  if (!v.ok()) return v.status();
+  *out = *v;
+  return Status::Ok();
+}
+
+// Where the rungs are, for jobs of `episodes` episodes: the median's grace and interval, or the
+// halving kinds' eta and first rung.
+Status ParseRungs(const YAML::Node& node, const std::string& file, int64_t episodes,
+                  SchedulerSpec* s) {
+  if (s->kind == SchedulerSpec::Kind::kMedian) {
+    s->grace_episodes = s->interval = std::max<int64_t>(1, episodes / 10);
+    MCSWEEP_RETURN_IF_ERROR(
+        SchedulerInt(node, file, "grace_episodes", 1, episodes - 1, &s->grace_episodes));
+    MCSWEEP_RETURN_IF_ERROR(SchedulerInt(node, file, "interval", 1, episodes, &s->interval));
+    // Every job pauses at every rung (and the coordinator keeps the list): a bounded number.
+    const int64_t rungs = (episodes - 1 - s->grace_episodes) / s->interval + 1;
+    if (rungs > kMaxSchedulerRungs) {
+      return Bad(file, node, "scheduler",
+                 fmt::format("{} rungs (from grace_episodes {} every interval {} up to {} "
+                             "episodes); at most {}: take a larger interval",
+                             rungs, s->grace_episodes, s->interval, episodes, kMaxSchedulerRungs));
+    }
+    return SchedulerInt(node, file, "min_peers", 1, 1000000, &s->min_peers);
+  }
+  MCSWEEP_RETURN_IF_ERROR(SchedulerInt(node, file, "eta", 2, 100, &s->eta));
+  s->min_episodes = std::max<int64_t>(1, episodes / (s->eta * s->eta * s->eta));
+  MCSWEEP_RETURN_IF_ERROR(
+      SchedulerInt(node, file, "min_episodes", 1, episodes - 1, &s->min_episodes));
+  if (episodes / s->eta < s->min_episodes) {
+    return Bad(file, node, "scheduler.min_episodes",
+               fmt::format("no rung fits: the first rung is at least {} episodes and the "
+                           "last at most episodes / eta = {}",
+                           s->min_episodes, episodes / s->eta));
+  }
+  return Status::Ok();
+}
+
+// scheduler: {type: ..., ...}, every default resolved against the sweep's episodes.
+Status ParseScheduler(const YAML::Node& node, const std::string& file,
+                      const std::vector<ParamSpec>& params, SweepSpec* spec) {
+  auto kind = ParseSchedulerKind(node, file);
+  if (!kind.ok()) return kind.status();
+  SchedulerSpec s;
+  s.kind = *kind;
   const std::optional<ParamValue> episodes_value = FixedValue(*spec, params, "episodes");
   if (!episodes_value) {
     return Bad(file, node, "scheduler",
@@ -420,44 +503,8 @@ Status ParseScheduler(const YAML::Node& node, const std::string& file,
   }
   const int64_t episodes = std::get<int64_t>(*episodes_value);
   if (episodes < 2) return Bad(file, node, "scheduler", "needs at least 2 episodes per job");
-  auto integer = [&](const char* key, int64_t lo, int64_t hi, int64_t* out) -> Status {
-    if (!node[key]) return Status::Ok();
-    auto v = IntFromNode(node[key], file, std::string("scheduler.") + key, lo, hi);
-    if (!v.ok()) return v.status();
-    *out = *v;
-    return Status::Ok();
-  };
-  if (node["metric"]) {
-    auto metric = StringFromNode(node["metric"], file, "scheduler.metric");
-    if (!metric.ok()) return metric.status();
-    if (*metric == "eval") {
-      s.metric = SchedulerSpec::Metric::kEval;
-    } else if (*metric != "reward") {
-      return Bad(file, node["metric"], "scheduler.metric",
-                 "expected reward or eval, got '" + *metric + "'");
-    }
-  }
-  if (s.metric == SchedulerSpec::Metric::kEval) {
-    const std::optional<ParamValue> every = FixedValue(*spec, params, "eval_every");
-    if (every && std::holds_alternative<int64_t>(*every) && std::get<int64_t>(*every) <= 0) {
-      return Bad(file, node["metric"], "scheduler.metric",
-                 "eval needs greedy evaluations: set eval_every to a positive number of episodes");
-    }
-    if (!every && spec->sampled()) {
-      return Bad(file, node["metric"], "scheduler.metric",
-                 "eval needs the same eval_every in every job; it is sampled here");
-    }
-    for (const SweepSpec::Axis& a : spec->axes) {
-      if (a.name != "eval_every") continue;
-      for (const ParamValue& v : a.values) {
-        if (std::get<int64_t>(v) <= 0) {
-          return Bad(file, node["metric"], "scheduler.metric",
-                     "eval needs greedy evaluations in every job; eval_every takes 0 here");
-        }
-      }
-    }
-  }
-  MCSWEEP_RETURN_IF_ERROR(integer("window", 1, episodes, &s.window));
+  MCSWEEP_RETURN_IF_ERROR(ParseSchedulerMetric(node, file, params, *spec, &s));
+  MCSWEEP_RETURN_IF_ERROR(SchedulerInt(node, file, "window", 1, episodes, &s.window));
   if (node["per_job"]) {
     const YAML::Node b = node["per_job"];
     if (!b.IsScalar() || (b.Scalar() != "true" && b.Scalar() != "false")) {
@@ -465,30 +512,7 @@ Status ParseScheduler(const YAML::Node& node, const std::string& file,
     }
     s.per_job = b.Scalar() == "true";
   }
-  if (median) {
-    s.grace_episodes = s.interval = std::max<int64_t>(1, episodes / 10);
-    MCSWEEP_RETURN_IF_ERROR(integer("grace_episodes", 1, episodes - 1, &s.grace_episodes));
-    MCSWEEP_RETURN_IF_ERROR(integer("interval", 1, episodes, &s.interval));
-    // Every job pauses at every rung (and the coordinator keeps the list): a bounded number.
-    const int64_t rungs = (episodes - 1 - s.grace_episodes) / s.interval + 1;
-    if (rungs > kMaxSchedulerRungs) {
-      return Bad(file, node, "scheduler",
-                 fmt::format("{} rungs (from grace_episodes {} every interval {} up to {} "
-                             "episodes); at most {}: take a larger interval",
-                             rungs, s.grace_episodes, s.interval, episodes, kMaxSchedulerRungs));
-    }
-    MCSWEEP_RETURN_IF_ERROR(integer("min_peers", 1, 1000000, &s.min_peers));
-  } else {
-    MCSWEEP_RETURN_IF_ERROR(integer("eta", 2, 100, &s.eta));
-    s.min_episodes = std::max<int64_t>(1, episodes / (s.eta * s.eta * s.eta));
-    MCSWEEP_RETURN_IF_ERROR(integer("min_episodes", 1, episodes - 1, &s.min_episodes));
-    if (episodes / s.eta < s.min_episodes) {
-      return Bad(file, node, "scheduler.min_episodes",
-                 fmt::format("no rung fits: the first rung is at least {} episodes and the "
-                             "last at most episodes / eta = {}",
-                             s.min_episodes, episodes / s.eta));
-    }
-  }
+  MCSWEEP_RETURN_IF_ERROR(ParseRungs(node, file, episodes, &s));
   spec->scheduler = s;
   return Status::Ok();
 }

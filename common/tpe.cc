@@ -205,6 +205,50 @@ Rng ProposalRng(uint64_t seed, int64_t batch, int64_t index) {
   return Rng(SplitMix64(state));
 }
 
+// One proposal from the estimators of the good and the bad `points` (the first `real` of them
+// scored; the rest this batch's earlier proposals, scored as the worst): the candidate drawn from
+// the good side with the largest l(x) / g(x), in internal coordinates.
+std::vector<double> ProposeFromModel(const std::vector<Space>& spaces,
+                                     const std::vector<std::vector<double>>& points,
+                                     const std::vector<double>& scores, size_t real,
+                                     const TpeOptions& options, Rng& rng) {
+  // Good and bad by score, ties to the earlier; each side keeps the order of the history.
+  std::vector<size_t> order(points.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return scores[a] > scores[b]; });
+  const size_t good_n = static_cast<size_t>(TpeGoodCount(static_cast<int64_t>(real)));
+  std::vector<bool> good(points.size(), false);
+  for (size_t k = 0; k < good_n && k < order.size(); ++k) good[order[k]] = true;
+  std::vector<std::vector<double>> good_points, bad_points;
+  for (size_t i = 0; i < points.size(); ++i) {
+    (good[i] ? good_points : bad_points).push_back(points[i]);
+  }
+  const Estimator l(spaces, good_points, options.prior_weight);
+  const Estimator g(spaces, bad_points, options.prior_weight);
+  std::vector<double> chosen(spaces.size());
+  if (options.multivariate) {
+    double best = kNegInf;
+    for (int64_t c = 0; c < options.candidates; ++c) {
+      const size_t kernel = l.SampleKernel(rng);
+      std::vector<double> xs(spaces.size());
+      for (size_t p = 0; p < spaces.size(); ++p) xs[p] = l.SampleParam(p, kernel, rng);
+      const double score = l.LogDensity(xs) - g.LogDensity(xs);
+      if (c == 0 || score > best) best = score, chosen = xs;
+    }
+    return chosen;
+  }
+  for (size_t p = 0; p < spaces.size(); ++p) {
+    double best = kNegInf;
+    for (int64_t c = 0; c < options.candidates; ++c) {
+      const double x = l.SampleParam(p, l.SampleKernel(rng), rng);
+      const double score = l.LogDensity(p, x) - g.LogDensity(p, x);
+      if (c == 0 || score > best) best = score, chosen[p] = x;
+    }
+  }
+  return chosen;
+}
+
 }  // namespace
 
 int64_t TpeGoodCount(int64_t n) { return std::min<int64_t>((n + 9) / 10, 25); }
@@ -243,39 +287,7 @@ std::vector<std::vector<ParamValue>> ProposeTpeBatch(
         chosen[p] = ToInternal(spaces[p], distributions[p], v);
       }
     } else {
-      // Good and bad by score, ties to the earlier; each side keeps the order of the history.
-      std::vector<size_t> order(points.size());
-      std::iota(order.begin(), order.end(), 0);
-      std::stable_sort(order.begin(), order.end(),
-                       [&](size_t a, size_t b) { return scores[a] > scores[b]; });
-      const size_t good_n = static_cast<size_t>(TpeGoodCount(static_cast<int64_t>(real)));
-      std::vector<bool> good(points.size(), false);
-      for (size_t k = 0; k < good_n && k < order.size(); ++k) good[order[k]] = true;
-      std::vector<std::vector<double>> good_points, bad_points;
-      for (size_t i = 0; i < points.size(); ++i) {
-        (good[i] ? good_points : bad_points).push_back(points[i]);
-      }
-      const Estimator l(spaces, good_points, options.prior_weight);
-      const Estimator g(spaces, bad_points, options.prior_weight);
-      if (options.multivariate) {
-        double best = kNegInf;
-        for (int64_t c = 0; c < options.candidates; ++c) {
-          const size_t kernel = l.SampleKernel(rng);
-          std::vector<double> xs(spaces.size());
-          for (size_t p = 0; p < spaces.size(); ++p) xs[p] = l.SampleParam(p, kernel, rng);
-          const double score = l.LogDensity(xs) - g.LogDensity(xs);
-          if (c == 0 || score > best) best = score, chosen = xs;
-        }
-      } else {
-        for (size_t p = 0; p < spaces.size(); ++p) {
-          double best = kNegInf;
-          for (int64_t c = 0; c < options.candidates; ++c) {
-            const double x = l.SampleParam(p, l.SampleKernel(rng), rng);
-            const double score = l.LogDensity(p, x) - g.LogDensity(p, x);
-            if (c == 0 || score > best) best = score, chosen[p] = x;
-          }
-        }
-      }
+      chosen = ProposeFromModel(spaces, points, scores, real, options, rng);
     }
     std::vector<ParamValue> values;
     for (size_t p = 0; p < distributions.size(); ++p) {

@@ -417,27 +417,62 @@ Status CheckEndpoint(const std::string& endpoint, bool bind) {
   return Status::Ok();
 }
 
+namespace {
+
+// A monitor of `socket`'s connection events, to tell a dead endpoint or a refused key from a
+// slow reply; nullopt where libzmq gives none.
+std::optional<zmq::socket_t> MonitorConnection(TransportContext& ctx, zmq::socket_t& socket) {
+  static std::atomic<uint64_t> monitors{0};
+  const std::string address = "inproc://mcsweep-request-monitor-" + std::to_string(getpid()) + "-" +
+                              std::to_string(monitors.fetch_add(1));
+  constexpr int kEvents = ZMQ_EVENT_CONNECTED | ZMQ_EVENT_CONNECT_RETRIED |
+                          ZMQ_EVENT_HANDSHAKE_SUCCEEDED | ZMQ_EVENT_HANDSHAKE_FAILED_AUTH |
+                          ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                          ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL;
+  if (zmq_socket_monitor(static_cast<void*>(socket), address.c_str(), kEvents) != 0) {
+    return std::nullopt;
+  }
+  std::optional<zmq::socket_t> monitor;
+  monitor.emplace(ctx.get(), zmq::socket_type::pair);
+  monitor->set(zmq::sockopt::linger, 0);
+  monitor->connect(address);
+  return monitor;
+}
+
+// The number of the event waiting on `monitor`; nullopt when none is whole.
+std::optional<uint16_t> NextEvent(zmq::socket_t& monitor) {
+  // A frame of its number (16 bits) and value (32 bits), then one of the address.
+  zmq::message_t event, address;
+  if (!monitor.recv(event, zmq::recv_flags::dontwait)) return std::nullopt;
+  if (event.more()) (void)monitor.recv(address, zmq::recv_flags::dontwait);
+  if (event.size() < 6) return std::nullopt;
+  uint16_t id = 0;
+  std::memcpy(&id, event.data(), sizeof id);
+  return id;
+}
+
+// What a failed handshake with `endpoint` means, by its event.
+Status HandshakeFailure(uint16_t id, const std::string& endpoint, const ClientSecurity& security) {
+  if (id == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) {
+    return Status::Unavailable("the coordinator at " + endpoint +
+                               " refused our CURVE key: is our .pub among its --curve-clients?");
+  }
+  return Status::Unavailable(
+      "the handshake with " + endpoint + " failed" +
+      (security.enabled() ? ": is --curve-server-key the coordinator's .pub, and does it use "
+                            "CURVE?"
+                          : ": does the coordinator there want CURVE keys (--curve-server-key, "
+                            "--curve-key)?"));
+}
+
+}  // namespace
+
 StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpoint,
                                  wire::Envelope request, int timeout_ms,
                                  const ClientSecurity& security) {
   MCSWEEP_RETURN_IF_ERROR(CheckEndpoint(endpoint, false));
   DealerSocket socket(ctx, "", security);
-  // The connection's events, to tell a dead endpoint or a refused key from a slow reply.
-  static std::atomic<uint64_t> monitors{0};
-  const std::string monitor_address = "inproc://mcsweep-request-monitor-" +
-                                      std::to_string(getpid()) + "-" +
-                                      std::to_string(monitors.fetch_add(1));
-  constexpr int kEvents = ZMQ_EVENT_CONNECTED | ZMQ_EVENT_CONNECT_RETRIED |
-                          ZMQ_EVENT_HANDSHAKE_SUCCEEDED | ZMQ_EVENT_HANDSHAKE_FAILED_AUTH |
-                          ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
-                          ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL;
-  std::optional<zmq::socket_t> monitor;
-  if (zmq_socket_monitor(static_cast<void*>(*socket.socket_), monitor_address.c_str(),
-                         kEvents) == 0) {
-    monitor.emplace(ctx.get(), zmq::socket_type::pair);
-    monitor->set(zmq::sockopt::linger, 0);
-    monitor->connect(monitor_address);
-  }
+  std::optional<zmq::socket_t> monitor = MonitorConnection(ctx, *socket.socket_);
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(endpoint));
   if (!socket.Send(EncodeEnvelope(request))) {
     return Status::Unavailable("could not send to the coordinator at " + endpoint);
@@ -474,27 +509,14 @@ StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpo
       return envelope;
     }
     if (!monitor || (items[1].revents & ZMQ_POLLIN) == 0) continue;
-    // An event: a frame of its number (16 bits) and value (32 bits), then one of the address.
-    zmq::message_t event, address;
-    if (!monitor->recv(event, zmq::recv_flags::dontwait)) continue;
-    if (event.more()) (void)monitor->recv(address, zmq::recv_flags::dontwait);
-    if (event.size() < 6) continue;
-    uint16_t id = 0;
-    std::memcpy(&id, event.data(), sizeof id);
-    if (id == ZMQ_EVENT_CONNECTED || id == ZMQ_EVENT_HANDSHAKE_SUCCEEDED) {
+    const std::optional<uint16_t> id = NextEvent(*monitor);
+    if (!id) continue;
+    if (*id == ZMQ_EVENT_CONNECTED || *id == ZMQ_EVENT_HANDSHAKE_SUCCEEDED) {
       connected = true;
-    } else if (id == ZMQ_EVENT_CONNECT_RETRIED) {
+    } else if (*id == ZMQ_EVENT_CONNECT_RETRIED) {
       if (!refused_since) refused_since = Clock::now();
-    } else if (id == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) {
-      return Status::Unavailable("the coordinator at " + endpoint +
-                                 " refused our CURVE key: is our .pub among its --curve-clients?");
     } else {
-      return Status::Unavailable(
-          "the handshake with " + endpoint + " failed" +
-          (security.enabled() ? ": is --curve-server-key the coordinator's .pub, and does it use "
-                                "CURVE?"
-                              : ": does the coordinator there want CURVE keys (--curve-server-key, "
-                                "--curve-key)?"));
+      return HandshakeFailure(*id, endpoint, security);
     }
   }
   return Status::Unavailable("the coordinator at " + endpoint + " did not answer within " +

@@ -91,6 +91,12 @@ if(MCSWEEP_BUILD_TESTS)
       $<TARGET_FILE:mcsweep>)
   set_tests_properties(DashboardBrowserTest.ChromiumWatchesALiveSweep PROPERTIES TIMEOUT 180
     LABELS browser)
+  # Function lengths, status words outside their one mapping, and the layers' includes.
+  add_test(NAME CodeShapeTest.NoLongFunctionNoStatusWordNoLayerCrossed
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/lint/code_shape.py ${PROJECT_SOURCE_DIR}
+      --self-test)
+  set_tests_properties(CodeShapeTest.NoLongFunctionNoStatusWordNoLayerCrossed PROPERTIES
+    TIMEOUT 60 LABELS unit)
 endif()
 
 if(MCSWEEP_BUILD_BENCH)

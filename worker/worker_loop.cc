@@ -1,13 +1,13 @@
 #include "worker/worker_loop.h"
 
+#include <spdlog/spdlog.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
-
-#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
 
+#include "common/job_status.h"
 #include "common/text.h"
 
 namespace mcsweep {
@@ -218,9 +218,69 @@ void Worker::Handle(const wire::Envelope& e) {
   }
 }
 
+void Worker::Outgoing::Add(wire::Envelope& e, uint64_t seq) {
+  frames.push_back(EncodeEnvelope(e));
+  seqs.push_back(seq);
+}
+
+void Worker::QueueBatches(Job& job, double now, Outgoing* out) {
+  for (size_t start = 0; start < job.outbox.size();
+       start += static_cast<size_t>(options_.batch_episodes)) {
+    wire::Envelope e;
+    wire::EpisodeBatch* b = e.mutable_batch();
+    b->set_job_id(job.id());
+    b->set_attempt(job.attempt());
+    const uint64_t seq = next_seq_++;
+    b->set_batch_seq(seq);
+    const size_t end =
+        std::min(job.outbox.size(), start + static_cast<size_t>(options_.batch_episodes));
+    for (size_t i = start; i < end; ++i) ToWire(job.outbox[i], b->add_episodes());
+    out->Add(e, seq);
+  }
+  job.outbox.clear();
+  job.last_flush = now;
+}
+
+void Worker::QueueCheckpoint(Job& job, Outgoing* out) {
+  wire::Envelope e;
+  wire::JobCheckpoint* c = e.mutable_checkpoint();
+  const uint64_t seq = next_seq_++;
+  c->set_job_id(job.id());
+  c->set_attempt(job.attempt());
+  c->set_episodes(job.checkpoint_episodes);
+  c->set_data(std::move(job.checkpoint));
+  c->set_seq(seq);
+  job.checkpoint.clear();
+  out->Add(e, seq);
+}
+
+void Worker::QueueFinished(Job& job, Outgoing* out) {
+  wire::Envelope e;
+  wire::JobFinished* f = e.mutable_finished();
+  const uint64_t seq = next_seq_++;
+  f->set_seq(seq);
+  f->set_job_id(job.id());
+  f->set_attempt(job.attempt());
+  f->set_ok(job.ok);
+  f->set_error(job.error);
+  f->set_episodes(job.episodes);
+  f->set_stopped(job.cancelled);
+  f->set_paused(job.paused && !job.cancelled);
+  out->Add(e, seq);  // kept until acknowledged, as the batches before it
+  finishing_[seq] = {job.id(), job.attempt()};
+  if (!job.ok) {
+    spdlog::warn("job {}: failed after {} episodes: {}", job.id(), job.episodes, job.error);
+  } else {
+    spdlog::info("job {}: {} after {} episodes", job.id(),
+                 job.cancelled ? JobStatusName(JobStatus::kCancelled)
+                 : job.paused  ? "paused by its scheduler"
+                               : JobStatusName(JobStatus::kDone),
+                 job.episodes);
+  }
+}
+
 void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
-  std::vector<std::string> frames;
-  std::vector<uint64_t> seqs;
+  Outgoing out;
   {
     std::lock_guard<std::mutex> lock(mu_);
     for (auto it = jobs_.begin(); it != jobs_.end();) {
@@ -228,67 +288,16 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
       const bool due = job.finished || final_round ||
                        static_cast<int>(job.outbox.size()) >= options_.batch_episodes ||
                        now - job.last_flush >= options_.batch_seconds;
-      if (due && !job.outbox.empty()) {
-        for (size_t start = 0; start < job.outbox.size();
-             start += static_cast<size_t>(options_.batch_episodes)) {
-          wire::Envelope e;
-          wire::EpisodeBatch* b = e.mutable_batch();
-          b->set_job_id(job.id());
-          b->set_attempt(job.attempt());
-          const uint64_t seq = next_seq_++;
-          b->set_batch_seq(seq);
-          const size_t end =
-              std::min(job.outbox.size(), start + static_cast<size_t>(options_.batch_episodes));
-          for (size_t i = start; i < end; ++i) ToWire(job.outbox[i], b->add_episodes());
-          frames.push_back(EncodeEnvelope(e));
-          seqs.push_back(seq);
-        }
-        job.outbox.clear();
-        job.last_flush = now;
-      }
+      if (due && !job.outbox.empty()) QueueBatches(job, now, &out);
       // Only after the batches holding its episodes: the coordinator keeps a checkpoint once
       // every episode before it is stored.
-      if (!job.checkpoint.empty() && job.outbox.empty()) {
-        wire::Envelope e;
-        wire::JobCheckpoint* c = e.mutable_checkpoint();
-        const uint64_t seq = next_seq_++;
-        c->set_job_id(job.id());
-        c->set_attempt(job.attempt());
-        c->set_episodes(job.checkpoint_episodes);
-        c->set_data(std::move(job.checkpoint));
-        c->set_seq(seq);
-        job.checkpoint.clear();
-        frames.push_back(EncodeEnvelope(e));
-        seqs.push_back(seq);
-      }
+      if (!job.checkpoint.empty() && job.outbox.empty()) QueueCheckpoint(job, &out);
       if (job.finished && job.stop.load() && !job.cancelled) {
         // Cut short by our own shutdown: not finished as far as the sweep is concerned. The
         // coordinator gives the job to another worker once this one stops answering.
         it = jobs_.erase(it);
       } else if (job.finished) {
-        wire::Envelope e;
-        wire::JobFinished* f = e.mutable_finished();
-        const uint64_t seq = next_seq_++;
-        f->set_seq(seq);
-        f->set_job_id(job.id());
-        f->set_attempt(job.attempt());
-        f->set_ok(job.ok);
-        f->set_error(job.error);
-        f->set_episodes(job.episodes);
-        f->set_stopped(job.cancelled);
-        f->set_paused(job.paused && !job.cancelled);
-        frames.push_back(EncodeEnvelope(e));
-        seqs.push_back(seq);  // kept until acknowledged, as the batches before it
-        finishing_[seq] = {job.id(), job.attempt()};
-        if (!job.ok) {
-          spdlog::warn("job {}: failed after {} episodes: {}", job.id(), job.episodes, job.error);
-        } else {
-          spdlog::info("job {}: {} after {} episodes", job.id(),
-                       job.cancelled ? "cancelled"
-                       : job.paused  ? "paused by its scheduler"
-                                     : "done",
-                       job.episodes);
-        }
+        QueueFinished(job, &out);
         it = jobs_.erase(it);
         jobs_finished_.fetch_add(1);
       } else {
@@ -296,6 +305,8 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
       }
     }
   }
+  const std::vector<std::string>& frames = out.frames;
+  const std::vector<uint64_t>& seqs = out.seqs;
   for (size_t i = 0; i < frames.size(); ++i) {
     socket.Send(frames[i]);
     unacked_[seqs[i]] = Unacked{frames[i], now};

@@ -105,6 +105,17 @@ class Worker {
   // the job has in all.
   int64_t Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total);
   void Flush(DealerSocket& socket, double now, bool final_round);
+  // Frames to send, each with its sequence number (kept until acknowledged).
+  struct Outgoing {
+    std::vector<std::string> frames;
+    std::vector<uint64_t> seqs;
+    void Add(wire::Envelope& e, uint64_t seq);
+  };
+  // Flush's steps for one job, under mu_: its stored-up episodes in batches, its checkpoint (once
+  // every episode before it is sent), its end.
+  void QueueBatches(Job& job, double now, Outgoing* out);
+  void QueueCheckpoint(Job& job, Outgoing* out);
+  void QueueFinished(Job& job, Outgoing* out);
   void Handle(const wire::Envelope& e);
   // What we hold, as the coordinator checks it: every job assigned (started or not) and those
   // whose JobFinished is not acknowledged yet. I/O thread.

@@ -54,20 +54,15 @@ HttpReply FromStatus(const Status& s) {
 Json Number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 Json CountsJson(const SweepCounts& c) {
-  return Json{{"id", c.sweep_id},
-              {"name", c.name},
-              {"algorithm", c.algorithm},
-              {"created_at", c.created_at},
-              {"queued", c.queued},
-              {"running", c.running},
-              {"paused", c.paused},
-              {"done", c.done},
-              {"stopped", c.stopped},
-              {"failed", c.failed},
-              {"cancelled", c.cancelled},
-              {"to_propose", c.to_propose},
-              {"episodes_stored", c.episodes_stored},
-              {"episodes_total", c.episodes_total}};
+  Json counts = Json{{"id", c.sweep_id},
+                     {"name", c.name},
+                     {"algorithm", c.algorithm},
+                     {"created_at", c.created_at}};
+  for (const JobStatus s : kJobStatusesShown) counts[std::string(JobStatusName(s))] = c.Of(s);
+  counts["to_propose"] = c.to_propose;
+  counts["episodes_stored"] = c.episodes_stored;
+  counts["episodes_total"] = c.episodes_total;
+  return counts;
 }
 
 // `text` as a whole decimal integer: digits with an optional '-' and nothing else (no spaces, no
@@ -186,7 +181,7 @@ Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::strin
                            {"seeds", configs[i].seeds},
                            {"score", Number(configs[i].score)},
                            {"best_so_far", Number(best[i])},
-                           {"stopped", configs[i].stopped}});
+                           {std::string(JobStatusName(JobStatus::kStopped)), configs[i].stopped}});
   }
   Json importance = Json::array();
   for (const Importance& imp : ParameterImportance(configs, swept)) {

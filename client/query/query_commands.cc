@@ -133,31 +133,39 @@ int RunWatch(const SourceOptions& source_options, int64_t sweep_id, const std::a
   }
 }
 
-int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err) {
+namespace {
+
+// The options of `results` that need no sweep to check, and --where's pairs.
+StatusOr<std::vector<std::pair<std::string, std::string>>> CheckResultsOptions(
+    const ResultsOptions& options) {
   if (options.format != "table" && options.format != "csv" && options.format != "json") {
-    return Fail(err, "results",
-                Status::InvalidArgument("--format: expected table, csv or json, got '" +
-                                        options.format + "'"));
+    return Status::InvalidArgument("--format: expected table, csv or json, got '" + options.format +
+                                   "'");
   }
   std::vector<std::pair<std::string, std::string>> where;
   for (const std::string& w : options.where) {
     auto kv = SplitAssignment(w);
-    if (!kv.ok()) return Fail(err, "results", kv.status().WithContext("--where"));
+    if (!kv.ok()) return kv.status().WithContext("--where");
     where.push_back(*kv);
   }
-  if (options.top < 0) {
-    return Fail(err, "results", Status::InvalidArgument("--top: expected a count >= 0"));
-  }
+  if (options.top < 0) return Status::InvalidArgument("--top: expected a count >= 0");
   if (options.history + options.importance + options.by_config > 1) {
-    return Fail(err, "results",
-                Status::InvalidArgument("--history, --importance and --by-config: give one"));
+    return Status::InvalidArgument("--history, --importance and --by-config: give one");
   }
   if ((options.history || options.importance || options.by_config) && !options.sort.empty()) {
-    return Fail(err, "results",
-                Status::InvalidArgument("--sort orders job rows; --by-config rows come best mean "
-                                        "first, --history's in the order tried, --importance's "
-                                        "most important first"));
+    return Status::InvalidArgument(
+        "--sort orders job rows; --by-config rows come best mean first, --history's in the "
+        "order tried, --importance's most important first");
   }
+  return where;
+}
+
+}  // namespace
+
+int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err) {
+  auto checked = CheckResultsOptions(options);
+  if (!checked.ok()) return Fail(err, "results", checked.status());
+  const std::vector<std::pair<std::string, std::string>>& where = *checked;
   auto source = Source::Open(options.source);
   if (!source.ok()) return Fail(err, "results", source.status());
   // Every job of the sweep, for the parameters it has and sweeps (the rows printed may all

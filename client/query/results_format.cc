@@ -385,16 +385,16 @@ std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
     const double pct = s.episodes_total > 0
                            ? 100.0 * static_cast<double>(s.episodes_stored) / s.episodes_total
                            : 0.0;
-    rows.push_back({std::to_string(s.sweep_id), s.name, s.algorithm, std::to_string(s.queued),
-                    std::to_string(s.running), std::to_string(s.paused), std::to_string(s.done),
-                    std::to_string(s.stopped), std::to_string(s.failed),
-                    std::to_string(s.cancelled),
-                    std::to_string(s.episodes_stored) + "/" + std::to_string(s.episodes_total),
-                    Num(pct, 1) + "%"});
+    std::vector<std::string> row = {std::to_string(s.sweep_id), s.name, s.algorithm};
+    for (const JobStatus status : kJobStatusesShown) row.push_back(std::to_string(s.Of(status)));
+    row.push_back(std::to_string(s.episodes_stored) + "/" + std::to_string(s.episodes_total));
+    row.push_back(Num(pct, 1) + "%");
+    rows.push_back(std::move(row));
   }
-  return Table({"sweep", "name", "algorithm", "queued", "running", "paused", "done", "stopped",
-                "failed", "cancelled", "episodes", "progress"},
-               rows);
+  std::vector<std::string> header = {"sweep", "name", "algorithm"};
+  for (const JobStatus status : kJobStatusesShown) header.emplace_back(JobStatusName(status));
+  header.insert(header.end(), {"episodes", "progress"});
+  return Table(header, rows);
 }
 
 namespace {
@@ -434,7 +434,8 @@ std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string&
   const std::vector<std::string> swept = SweptParameters(jobs);
   std::vector<std::string> header = {"trial", "first_job"};
   header.insert(header.end(), swept.begin(), swept.end());
-  header.insert(header.end(), {"seeds", "score", "best_so_far", "stopped"});
+  header.insert(header.end(), {"seeds", "score", "best_so_far"});
+  header.emplace_back(JobStatusName(JobStatus::kStopped));  // a scheduler stopped one of its jobs
   std::vector<std::vector<std::string>> rows;
   for (size_t i = 0; i < configs.size(); ++i) {
     const ConfigScore& c = configs[i];

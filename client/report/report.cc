@@ -161,32 +161,34 @@ struct CurveOptions {
   double reward_min = -INFINITY, reward_max = INFINITY;  // bands are cut to these
 };
 
+// Each run of `c` faint, within the axes the means set (one collapsed run does not flatten the
+// rest); a run its scheduler stopped ends in a dot where it stopped, saying why.
+void AddEachRun(Plot& plot, const Config& c, const std::string& color, bool steps) {
+  for (size_t r = 0; r < c.runs.size(); ++r) {
+    std::vector<double> x, y;
+    for (const EpisodeResult& row : *c.runs[r]) {
+      x.push_back(static_cast<double>(row.episode));
+      y.push_back(steps ? static_cast<double>(row.steps) : row.total_reward);
+    }
+    plot.AddLine(x, y, color, 0.6, 0.18, "", c.label + ", seed " + std::to_string(c.run_seeds[r]),
+                 Fit::kContext);
+    const JobResult& job = *c.run_jobs[r];
+    if (job.status == JobStatus::kStopped && !x.empty()) {
+      plot.AddPoint(x.back(), y.back(), 0, color, "", 0,
+                    c.label + ", seed " + std::to_string(job.seed) + ": stopped after " +
+                        std::to_string(job.episodes) + " episodes (" + job.error + ")",
+                    Fit::kContext);
+    }
+  }
+}
+
 std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOptions& o) {
   Plot plot(o.title, "episode", o.steps ? "steps" : "total reward");
   for (size_t i = 0; i < configs.size(); ++i) {
     const Config& c = *configs[i];
     if (c.x.empty()) continue;
     const std::string& color = PaletteColor(i);
-    if (o.each_run) {
-      for (size_t r = 0; r < c.runs.size(); ++r) {
-        std::vector<double> x, y;
-        for (const EpisodeResult& row : *c.runs[r]) {
-          x.push_back(static_cast<double>(row.episode));
-          y.push_back(o.steps ? static_cast<double>(row.steps) : row.total_reward);
-        }
-        // Drawn within the axes the means set: one collapsed run does not flatten the rest.
-        plot.AddLine(x, y, color, 0.6, 0.18, "",
-                     c.label + ", seed " + std::to_string(c.run_seeds[r]), Fit::kContext);
-        // A run its scheduler stopped ends in a dot where it stopped, saying why.
-        const JobResult& job = *c.run_jobs[r];
-        if (job.status == JobStatus::kStopped && !x.empty()) {
-          plot.AddPoint(x.back(), y.back(), 0, color, "", 0,
-                        c.label + ", seed " + std::to_string(job.seed) + ": stopped after " +
-                            std::to_string(job.episodes) + " episodes (" + job.error + ")",
-                        Fit::kContext);
-        }
-      }
-    }
+    if (o.each_run) AddEachRun(plot, c, color, o.steps);
     if (!o.steps && c.runs.size() > 1) {
       std::vector<double> lo = c.lo, hi = c.hi;
       for (double& v : lo) v = std::clamp(v, o.reward_min, o.reward_max);

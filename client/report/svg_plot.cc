@@ -270,8 +270,7 @@ void Plot::SetXRange(double lo, double hi) {
 
 void Plot::SetXCategories(std::vector<std::string> names) { categories_ = std::move(names); }
 
-Plot::Frame Plot::MakeFrame() const {
-  Frame f;
+Plot::Extent Plot::DataExtent() const {
   double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin;
   double ymin = xmin, ymax = -xmin;
   auto take = [&](double data_x, double y) {
@@ -340,6 +339,35 @@ Plot::Frame Plot::MakeFrame() const {
     xmin = AxisX(x_lo_);
     xmax = AxisX(x_hi_);
   }
+  return {xmin, xmax, ymin, ymax};
+}
+
+void Plot::SetYTicks(Frame* frame) const {
+  Frame& f = *frame;
+  const double ymin = f.ymin, ymax = f.ymax;
+  if (y_log_) {
+    // Ticks in data units at the powers of ten (and 2 and 5 times them) the axis spans.
+    const auto data = [](double a) { return a < 0 ? -std::pow(10.0, -a) : std::pow(10.0, a); };
+    const double lo = data(ymin), hi = data(ymax);
+    if (hi <= -1) {
+      for (const double t : LogTicks(-hi, -lo)) f.y_ticks.insert(f.y_ticks.begin(), -t);
+    } else {
+      f.y_ticks = LogTicks(std::max(1.0, lo), std::max(1.0, hi));
+    }
+    f.y_decimals = 0;
+  } else {
+    f.y_ticks = NiceTicks(ymin, ymax, 6);
+    f.y_decimals = TickDecimals(f.y_ticks);
+  }
+  // Room on the left for the widest tick text (about 7 px a character) and the axis label.
+  size_t widest = 0;
+  for (const double t : f.y_ticks) widest = std::max(widest, FormatTick(t, f.y_decimals).size());
+  f.left = std::max(kMinLeft, 30 + 7 * static_cast<int>(widest));
+}
+
+Plot::Frame Plot::MakeFrame() const {
+  Frame f;
+  auto [xmin, xmax, ymin, ymax] = DataExtent();
   f.left = kMinLeft;
   f.no_data = !std::isfinite(xmin) || !std::isfinite(ymin);
   if (f.no_data) return f;
@@ -365,28 +393,11 @@ Plot::Frame Plot::MakeFrame() const {
   const double pad = (ymax - ymin) * 0.04;
   ymin -= pad;
   ymax += pad;
-  if (y_log_) {
-    // Ticks in data units at the powers of ten (and 2 and 5 times them) the axis spans.
-    const auto data = [](double a) { return a < 0 ? -std::pow(10.0, -a) : std::pow(10.0, a); };
-    const double lo = data(ymin), hi = data(ymax);
-    if (hi <= -1) {
-      for (const double t : LogTicks(-hi, -lo)) f.y_ticks.insert(f.y_ticks.begin(), -t);
-    } else {
-      f.y_ticks = LogTicks(std::max(1.0, lo), std::max(1.0, hi));
-    }
-    f.y_decimals = 0;
-  } else {
-    f.y_ticks = NiceTicks(ymin, ymax, 6);
-    f.y_decimals = TickDecimals(f.y_ticks);
-  }
-  // Room on the left for the widest tick text (about 7 px a character) and the axis label.
-  size_t widest = 0;
-  for (const double t : f.y_ticks) widest = std::max(widest, FormatTick(t, f.y_decimals).size());
-  f.left = std::max(kMinLeft, 30 + 7 * static_cast<int>(widest));
   f.xmin = xmin;
   f.xmax = xmax;
   f.ymin = ymin;
   f.ymax = ymax;
+  SetYTicks(&f);
   f.sx = {xmin, xmax, double(f.left), double(width_ - kRight)};
   f.sy = {ymin, ymax, double(height_ - kBottom), double(kTop)};
   return f;

@@ -153,6 +153,13 @@ class Plot {
     return y < 0 ? -size : size;
   }
   Frame MakeFrame() const;
+  // The range of what decides the axes, in axis coordinates, before any padding.
+  struct Extent {
+    double xmin, xmax, ymin, ymax;
+  };
+  Extent DataExtent() const;
+  // The y axis's ticks (of f->ymin to f->ymax) and the room left of it for their text.
+  void SetYTicks(Frame* f) const;
   LegendGrid MakeLegendGrid(int left) const;
   std::string AxesSvg(const Frame& f) const;
   std::string DataSvg(const Frame& f) const;
