@@ -787,9 +787,8 @@ void Coordinator::Schedule() {
   }
   // Deciding reads every job of the sweep: in a sweep of many jobs, at most schedule_share of
   // the coordinator's time goes to it (a tenth: a decision waits ten times the last one's cost).
-  using Clock = std::chrono::steady_clock;
-  if (Clock::now() < next_schedule_) return;
-  const auto started = Clock::now();
+  const double started = clock_();
+  if (started < next_schedule_) return;
   for (auto it = to_schedule_.begin(); it != to_schedule_.end();) {
     const int64_t sweep_id = *it;
     const Scheduler* scheduler = SchedulerOf(sweep_id);
@@ -848,15 +847,14 @@ void Coordinator::Schedule() {
           sweep_id, promoted, stopped, SchedulerKindName(scheduler->spec().kind));
     }
   }
-  ThrottleSchedule(Clock::now() - started);
+  ThrottleSchedule(started, clock_());
 }
 
-void Coordinator::ThrottleSchedule(std::chrono::steady_clock::duration took) {
-  using Clock = std::chrono::steady_clock;
-  next_schedule_ = took > std::chrono::milliseconds(1) && options_.schedule_share > 0
-                       ? Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                            took / options_.schedule_share)
-                       : Clock::time_point{};
+void Coordinator::ThrottleSchedule(double started, double now) {
+  const double took = now - started;
+  next_schedule_ = took > 0.001 && options_.schedule_share > 0
+                       ? now + took / options_.schedule_share
+                       : 0.0;
 }
 
 void Coordinator::Dispatch() {

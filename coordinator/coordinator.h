@@ -180,9 +180,9 @@ class Coordinator {
                                                 const SweepSpec& spec);
   // The schedulers' decisions on the paused jobs of the sweeps where something changed.
   void Schedule();
-  // After decisions that took `took`: when the next may be taken (CoordinatorOptions::
-  // schedule_share).
-  void ThrottleSchedule(std::chrono::steady_clock::duration took);
+  // After decisions taken from `started` to `now` (the injected clock's seconds): when the next
+  // may be taken (CoordinatorOptions::schedule_share).
+  void ThrottleSchedule(double started, double now);
   // A job's metric at a rung of its scheduler, cached (the episodes before a rung never change).
   StatusOr<std::optional<double>> Metric(const Scheduler& scheduler, int64_t job_id,
                                          int64_t episode);
@@ -210,7 +210,7 @@ class Coordinator {
   std::map<int64_t, SweepPlan> plans_;                   // by sweep
   std::set<int64_t> to_schedule_;                        // sweeps to decide on
   std::set<int64_t> to_propose_;                         // TPE searches to look at
-  std::chrono::steady_clock::time_point next_schedule_;  // not before (see Schedule)
+  double next_schedule_ = 0;  // clock_() seconds; not before (see Schedule)
   std::map<std::pair<int64_t, int64_t>, std::optional<double>> metrics_;  // (job, episode)
 };
 

@@ -8,6 +8,7 @@ packages=(
   libzmq3-dev cppzmq-dev
   protobuf-compiler libprotobuf-dev
   libeigen3-dev
+  libboost-math-dev             # Student's t quantiles of the confidence intervals
   libspdlog-dev
   libsqlite3-dev sqlite3
   libyaml-cpp-dev

@@ -1,5 +1,7 @@
 #include "client/report/stats.h"
 
+#include <boost/math/distributions/students_t.hpp>
+
 #include <cmath>
 
 namespace mcsweep {
@@ -17,15 +19,8 @@ std::vector<double> MovingAverage(const std::vector<double>& x, int window) {
 }
 
 double StudentT975(int df) {
-  static const double kTable[] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306,
-                                  2.262,  2.228, 2.201, 2.179, 2.160, 2.145, 2.131, 2.120,
-                                  2.110,  2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
-                                  2.060,  2.056, 2.052, 2.048, 2.045, 2.042};
   if (df < 1) return NAN;
-  if (df <= 30) return kTable[df - 1];
-  if (df <= 60) return 2.042 + (2.000 - 2.042) * (df - 30) / 30.0;
-  if (df <= 120) return 2.000 + (1.980 - 2.000) * (df - 60) / 60.0;
-  return 1.960;
+  return boost::math::quantile(boost::math::students_t_distribution<double>(df), 0.975);
 }
 
 MeanInterval Mean95(const std::vector<double>& x) {

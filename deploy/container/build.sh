@@ -20,6 +20,7 @@ build_packages=(
   cmake ninja-build g++ pkg-config
   libzmq3-dev cppzmq-dev protobuf-compiler libprotobuf-dev libeigen3-dev libspdlog-dev
   libfmt-dev libsqlite3-dev libyaml-cpp-dev libcli11-dev libcpp-httplib-dev nlohmann-json3-dev
+  libboost-math-dev
 )
 # What the binary links (ldd), by package; their dependencies come with them.
 runtime_packages=(
@@ -31,17 +32,22 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 join() { local IFS=,; echo "$*"; }
 
-if ! podman image exists localhost/mcsweep-build-base; then
+# Each base image is tagged by its package list, so a list that changes makes a new one.
+tag() { echo "$suite $*" | sha256sum | cut -c1-12; }
+build_base=localhost/mcsweep-build-base:$(tag "${build_packages[@]}")
+runtime_base=localhost/mcsweep-runtime-base:$(tag "${runtime_packages[@]}")
+if ! podman image exists "$build_base"; then
   mmdebstrap --variant=essential --include="$(join "${build_packages[@]}")" \
     "$suite" "$work/build.tar" "$mirror"
-  podman import "$work/build.tar" localhost/mcsweep-build-base
+  podman import "$work/build.tar" "$build_base"
 fi
-if ! podman image exists localhost/mcsweep-runtime-base; then
+if ! podman image exists "$runtime_base"; then
   mmdebstrap --variant=extract --include="$(join "${runtime_packages[@]}")" \
     "$suite" "$work/runtime.tar" "$mirror"
-  podman import "$work/runtime.tar" localhost/mcsweep-runtime-base
+  podman import "$work/runtime.tar" "$runtime_base"
 fi
 # The dashboard's chart library is fetched from npm (pinned) into third_party/ before a build.
 [ -d "$root/third_party" ] || bash "$root/deploy/fetch-web-deps.sh"
-podman build -f "$here/Containerfile" -t "$image" "$root"
+podman build -f "$here/Containerfile" --build-arg BUILD_BASE="$build_base" \
+  --build-arg RUNTIME_BASE="$runtime_base" -t "$image" "$root"
 podman image ls --format '{{.Repository}}:{{.Tag}} {{.Size}}' | grep mcsweep

@@ -19,14 +19,14 @@ TEST(StatsTest, MovingAverageShortensTheWindowAtTheStart) {
 }
 
 TEST(StatsTest, Mean95MatchesAHandComputedInterval) {
-  // x = 1, 2, 3, 4: mean 2.5, sd sqrt(5/3), t(3) = 3.182, half = 3.182 * sd / 2.
+  // x = 1, 2, 3, 4: mean 2.5, sd sqrt(5/3), t(3) = 3.18245, half = t(3) * sd / 2.
   const MeanInterval r = Mean95({1, 2, 3, 4});
   EXPECT_EQ(r.n, 4);
   EXPECT_DOUBLE_EQ(r.mean, 2.5);
-  EXPECT_NEAR(r.half_width, 3.182 * std::sqrt(5.0 / 3.0) / 2.0, 1e-12);
-  // Three seeds, as the paper sweeps use: t(2) = 4.303.
+  EXPECT_NEAR(r.half_width, 3.182446305284263 * std::sqrt(5.0 / 3.0) / 2.0, 1e-9);
+  // Three seeds, as the paper sweeps use: t(2) = 4.30265.
   const MeanInterval three = Mean95({-150, -140, -160});
-  EXPECT_NEAR(three.half_width, 4.303 * 10.0 / std::sqrt(3.0), 1e-9);
+  EXPECT_NEAR(three.half_width, 4.302652729911275 * 10.0 / std::sqrt(3.0), 1e-9);
 }
 
 TEST(StatsTest, Mean95OfOneValueHasNoWidthAndSkipsNaN) {
@@ -38,10 +38,15 @@ TEST(StatsTest, Mean95OfOneValueHasNoWidthAndSkipsNaN) {
 }
 
 TEST(StatsTest, StudentQuantilesApproachTheNormal) {
-  EXPECT_DOUBLE_EQ(StudentT975(1), 12.706);
-  EXPECT_DOUBLE_EQ(StudentT975(30), 2.042);
-  EXPECT_NEAR(StudentT975(1000), 1.96, 1e-12);
+  // Exact quantiles: the closed forms for one and two degrees of freedom, the printed tables'
+  // three decimals beyond, the normal's 1.959964 in the limit.
+  EXPECT_NEAR(StudentT975(1), std::tan(M_PI * 0.475), 1e-9);
+  EXPECT_NEAR(StudentT975(2), 0.95 / std::sqrt(2 * 0.975 * 0.025), 1e-9);
+  EXPECT_NEAR(StudentT975(30), 2.042, 5e-4);
+  EXPECT_NEAR(StudentT975(45), 2.014, 5e-4);  // between the old table's rows: no interpolation
+  EXPECT_NEAR(StudentT975(100000), 1.959964, 1e-4);
   EXPECT_GT(StudentT975(40), StudentT975(50));
+  EXPECT_TRUE(std::isnan(StudentT975(0)));
 }
 
 }  // namespace
