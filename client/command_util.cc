@@ -55,12 +55,6 @@ Status CheckOutPath(const std::string& path, std::string_view option) {
   return Status::Ok();
 }
 
-AlgorithmParams RegisteredAlgorithms() {
-  AlgorithmParams out;
-  for (const TrainerInfo& t : Trainers()) out[t.name] = t.params;
-  return out;
-}
-
 std::map<std::string, std::string> RegisteredEnvironments() {
   std::map<std::string, std::string> out;
   for (const TrainerInfo& t : Trainers()) out[t.name] = t.environment;

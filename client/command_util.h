@@ -26,9 +26,6 @@ StatusOr<std::string> ReadSpec(const std::string& path);
 // InvalidArgument naming `option` for a device, a directory, a link or an empty path.
 Status CheckOutPath(const std::string& path, std::string_view option);
 
-// Every registered trainer's parameters, by algorithm name, for sweep validation.
-AlgorithmParams RegisteredAlgorithms();
-
 // Every registered trainer's environment, by algorithm name, for checking workers' claims.
 std::map<std::string, std::string> RegisteredEnvironments();
 

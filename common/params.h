@@ -132,6 +132,9 @@ std::string ParamText(std::string_view json, std::string_view key);
 // Parses "key=value" into its two parts. Fails with a message when there is no '=' or no key.
 StatusOr<std::pair<std::string, std::string>> SplitAssignment(std::string_view text);
 
+// The parameters of each algorithm a sweep may name, by the algorithm's name.
+using AlgorithmParams = std::map<std::string, std::vector<ParamSpec>>;
+
 }  // namespace mcsweep
 
 #endif  // MCSWEEP_COMMON_PARAMS_H_

@@ -556,6 +556,47 @@ std::string SchedulerKindName(SchedulerSpec::Kind kind) {
   return "?";
 }
 
+std::string MethodName(SweepSpec::Method method) {
+  switch (method) {
+    case SweepSpec::Method::kGrid:
+      return "grid";
+    case SweepSpec::Method::kRandom:
+      return "random";
+    case SweepSpec::Method::kTpe:
+      return "tpe";
+  }
+  return "?";
+}
+
+bool ValuesSpanDecades(const std::vector<double>& values) {
+  if (values.empty()) return false;
+  double lowest = INFINITY, highest = -INFINITY;
+  for (const double v : values) {
+    if (!(v > 0) || !std::isfinite(v)) return false;
+    lowest = std::min(lowest, v);
+    highest = std::max(highest, v);
+  }
+  return highest / lowest > 100;
+}
+
+std::vector<std::string> LogScaleParameters(const SweepSpec& spec) {
+  std::vector<std::string> out;
+  for (const SweepSpec::Distribution& d : spec.distributions) {
+    if (d.draw == SweepSpec::Draw::kLogUniform) out.push_back(d.name);
+  }
+  for (const SweepSpec::Axis& axis : spec.axes) {
+    std::vector<double> numbers;
+    for (const ParamValue& v : axis.values) {
+      if (const auto* i = std::get_if<int64_t>(&v)) numbers.push_back(static_cast<double>(*i));
+      if (const auto* d = std::get_if<double>(&v)) numbers.push_back(*d);
+    }
+    if (numbers.size() == axis.values.size() && ValuesSpanDecades(numbers)) {
+      out.push_back(axis.name);
+    }
+  }
+  return out;
+}
+
 int64_t SweepSpec::JobCount() const {
   constexpr int64_t kCap = INT64_MAX / 4;
   int64_t configs = 1;

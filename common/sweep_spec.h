@@ -68,9 +68,6 @@ inline constexpr int64_t kMaxSchedulerRungs = 1000;
 // The scheduler's name as a sweep file spells it ("successive_halving").
 std::string SchedulerKindName(SchedulerSpec::Kind kind);
 
-// The parameters of each algorithm a sweep may name.
-using AlgorithmParams = std::map<std::string, std::vector<ParamSpec>>;
-
 struct SweepSpec {
   enum class Method { kGrid, kRandom, kTpe };
   using Draw = ParamDraw;
@@ -106,6 +103,17 @@ struct SweepSpec {
   // Configurations x seeds, computed without expanding.
   int64_t JobCount() const;
 };
+
+// The method's name as a sweep file spells it: grid, random or tpe.
+std::string MethodName(SweepSpec::Method method);
+
+// The swept parameters a plot of them draws on a log axis: those drawn log_uniform, and grid
+// axes of positive numbers over more than two decades (1e-4, 1e-3, 1e-2), in the file's order.
+// The report and the dashboard both ask this of a sweep's file.
+std::vector<std::string> LogScaleParameters(const SweepSpec& spec);
+// The same rule for values alone, where no sweep file is at hand: every one a positive number,
+// the largest over 100 times the smallest.
+bool ValuesSpanDecades(const std::vector<double>& values);
 
 // The largest sweep file taken.
 inline constexpr size_t kMaxSweepFileBytes = 1 << 20;

@@ -22,6 +22,12 @@ const std::vector<TrainerInfo>& Trainers() {
   return kTrainers;
 }
 
+AlgorithmParams RegisteredAlgorithms() {
+  AlgorithmParams out;
+  for (const TrainerInfo& t : Trainers()) out[t.name] = t.params;
+  return out;
+}
+
 StatusOr<const TrainerInfo*> FindTrainer(std::string_view name) {
   std::string known;
   for (const TrainerInfo& info : Trainers()) {

@@ -109,6 +109,9 @@ const std::vector<TrainerInfo>& Trainers();
 // The trainer named `name`, or an InvalidArgument status listing the known names.
 StatusOr<const TrainerInfo*> FindTrainer(std::string_view name);
 
+// Every registered trainer's parameters, by algorithm name: what a sweep file is parsed against.
+AlgorithmParams RegisteredAlgorithms();
+
 }  // namespace mcsweep
 
 #endif  // MCSWEEP_WORKER_TRAINER_H_

@@ -3,7 +3,6 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(nlohmann_json REQUIRED)
-find_package(yaml-cpp REQUIRED)
 
 set(UPLOT_DIR "${PROJECT_SOURCE_DIR}/third_party/uplot-1.6.32")
 if(NOT EXISTS "${UPLOT_DIR}/.verified")
@@ -31,5 +30,5 @@ add_library(mcsweep::dashboard ALIAS mcsweep_dashboard)
 mcsweep_target_defaults(mcsweep_dashboard)
 target_link_libraries(mcsweep_dashboard
   PUBLIC mcsweep::common
-  PRIVATE mcsweep::database mcsweep::report PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
-          yaml-cpp)
+  PRIVATE mcsweep::database mcsweep::report mcsweep::worker PkgConfig::HTTPLIB
+          nlohmann_json::nlohmann_json)

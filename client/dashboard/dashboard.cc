@@ -1,16 +1,12 @@
 #include "client/dashboard/dashboard.h"
 
-#include "client/dashboard/bounded_server.h"
-
 #include <httplib.h>
-#include <yaml-cpp/yaml.h>
-
-#include <nlohmann/json.hpp>
 
 #include <charconv>
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <regex>
 #include <thread>
@@ -18,11 +14,14 @@
 #include <vector>
 
 #include "client/dashboard/assets.h"
+#include "client/dashboard/bounded_server.h"
 #include "client/report/importance.h"
 #include "common/database/results_reader.h"
 #include "common/records.h"
 #include "common/score.h"
+#include "common/sweep_spec.h"
 #include "common/text.h"
+#include "worker/trainer.h"
 
 namespace mcsweep {
 namespace {
@@ -140,23 +139,16 @@ HttpReply Sweeps(ResultsReader& store) {
 // What the page needs of the sweep's file: its method, the parameters drawn on a log scale, the
 // scheduler's type. The file was validated when it was submitted; anything unreadable here is
 // left out, not an error.
+// What the page needs of the sweep's file: its method, its scheduler and the parameters drawn
+// on log axes (LogScaleParameters, as the report draws them); a file that no longer parses
+// (written by another version) as a grid without either.
 Json SpecSummary(const std::string& spec_text) {
   Json out{{"method", "grid"}, {"log_params", Json::array()}, {"scheduler", nullptr}};
-  try {
-    const YAML::Node root = YAML::Load(spec_text);
-    if (root["method"] && root["method"].IsScalar()) out["method"] = root["method"].as<std::string>();
-    if (root["scheduler"] && root["scheduler"]["type"]) {
-      out["scheduler"] = root["scheduler"]["type"].as<std::string>();
-    }
-    if (root["parameters"] && root["parameters"].IsMap()) {
-      for (const auto& kv : root["parameters"]) {
-        if (kv.second.IsMap() && kv.second["log_uniform"]) {
-          out["log_params"].push_back(kv.first.as<std::string>());
-        }
-      }
-    }
-  } catch (const YAML::Exception&) {
-  }
+  auto spec = ParseSweepSpec(spec_text, "the stored sweep", RegisteredAlgorithms());
+  if (!spec.ok()) return out;
+  out["method"] = MethodName(spec->method);
+  if (spec->scheduler) out["scheduler"] = SchedulerKindName(spec->scheduler->kind);
+  for (const std::string& name : LogScaleParameters(*spec)) out["log_params"].push_back(name);
   return out;
 }
 

@@ -6,9 +6,10 @@
 
 #include "client/command_util.h"
 #include "client/commands.h"
-#include "client/report/report.h"
 #include "client/query/source.h"
+#include "client/report/report.h"
 #include "common/params.h"
+#include "common/sweep_spec.h"
 #include "common/text.h"
 #include "worker/mountain_car.h"
 #include "worker/trainer.h"
@@ -87,6 +88,14 @@ StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& optio
   if (auto trainer = FindTrainer(data.sweep.algorithm); trainer.ok()) {
     data.steps_curves = (*trainer)->plots_steps;
     SetRewardBounds((*trainer)->environment, &data);
+  }
+  // The log axes from the sweep's file where there is one that still parses.
+  auto file = source.GetSweepFile(options.sweep_id);
+  if (!file.ok()) return file.status();
+  if (*file) {
+    if (auto spec = ParseSweepSpec(**file, data.sweep.name, RegisteredAlgorithms()); spec.ok()) {
+      data.log_params = LogScaleParameters(*spec);
+    }
   }
   MCSWEEP_RETURN_IF_ERROR(CheckFacet(options.facet_by, data.jobs));
   MCSWEEP_RETURN_IF_ERROR(

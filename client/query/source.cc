@@ -71,6 +71,13 @@ StatusOr<Source::Progress> Source::GetProgress(int64_t sweep_id) {
   return out;
 }
 
+StatusOr<std::optional<std::string>> Source::GetSweepFile(int64_t sweep_id) {
+  if (remote()) return std::optional<std::string>();
+  auto sweep = store_->GetSweep(sweep_id);
+  if (!sweep.ok()) return sweep.status();
+  return std::optional<std::string>(std::move(sweep->spec_text));
+}
+
 StatusOr<std::vector<JobResult>> Source::GetResults(
     int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where) {
   if (store_) return store_->Results(sweep_id, where);

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -40,6 +41,9 @@ class Source {
   // One row per job of the sweep, filtered by parameter (key, value) pairs.
   StatusOr<std::vector<JobResult>> GetResults(
       int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {});
+  // The sweep's file as submitted, from a database; nullopt from a coordinator (the protocol
+  // does not carry it).
+  StatusOr<std::optional<std::string>> GetSweepFile(int64_t sweep_id);
   // Every stored episode of `job_id`, in order (page by page from a coordinator).
   StatusOr<std::vector<EpisodeResult>> GetEpisodes(int64_t job_id);
   // One request to the coordinator; its Error reply as a Status. Precondition: remote().

@@ -14,6 +14,7 @@
 #include "common/params.h"
 #include "common/records.h"
 #include "common/score.h"
+#include "common/sweep_spec.h"
 #include "common/text.h"
 
 namespace mcsweep {
@@ -509,16 +510,15 @@ std::string SensitivityPlot(const Layout& layout, const std::string& k,
   const std::vector<std::string> values = DistinctValues(configs, k);
   const bool numeric = std::all_of(values.begin(), values.end(),
                                    [](const std::string& v) { return ParseDouble(v).has_value(); });
-  // Values over more than two decades, all positive (a log_uniform draw, a grid like 1e-4,
-  // 1e-3, 1e-2): a log axis, or all but the largest crowd at its left edge.
-  double lowest = INFINITY, highest = -INFINITY;
-  for (const std::string& v : values) {
-    if (const auto d = ParseDouble(v)) {
-      lowest = std::min(lowest, *d);
-      highest = std::max(highest, *d);
-    }
-  }
-  const bool log_x = numeric && lowest > 0 && highest / lowest > 100;
+  // A log_uniform draw or a grid like 1e-4, 1e-3, 1e-2: a log axis, or all but the largest
+  // values crowd at its left edge.
+  std::vector<double> numbers;
+  for (const std::string& v : values) numbers.push_back(ParseDouble(v).value_or(NAN));
+  const bool positive = std::all_of(numbers.begin(), numbers.end(), [](double v) { return v > 0; });
+  const bool log_x =
+      numeric && (data.log_params ? positive && std::count(data.log_params->begin(),
+                                                           data.log_params->end(), k) > 0
+                                  : ValuesSpanDecades(numbers));
   Plot plot("Final score against " + k, log_x ? k + " (log scale)" : k,
             "final score (last " + std::to_string(options.window) + ")");
   if (log_x) plot.SetXLog();

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,9 @@ struct ReportData {
   std::map<int64_t, std::vector<EpisodeResult>> episodes;  // in episode order
   // Also plot steps per episode (the trainer declares it: TrainerInfo::plots_steps).
   bool steps_curves = false;
+  // The swept parameters drawn on a log axis (LogScaleParameters of the sweep's file); without
+  // the file (a report from a coordinator), those whose values span decades (ValuesSpanDecades).
+  std::optional<std::vector<std::string>> log_params;
   // The total rewards an episode can have (its environment's rules and step limit): confidence
   // bands and intervals are cut to them.
   double reward_min = -INFINITY, reward_max = INFINITY;

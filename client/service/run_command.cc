@@ -15,6 +15,7 @@
 #include "client/service/embedded.h"
 #include "common/sweep_expansion.h"
 #include "common/text.h"
+#include "worker/trainer.h"
 
 namespace mcsweep {
 namespace {

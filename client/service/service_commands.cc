@@ -1,9 +1,9 @@
 // The long-running roles and their keys: `mcsweep keygen`, `mcsweep coordinator`,
 // `mcsweep worker`.
+#include <spdlog/spdlog.h>
+
 #include <ostream>
 #include <thread>
-
-#include <spdlog/spdlog.h>
 
 #include "client/command_util.h"
 #include "client/commands.h"
@@ -11,6 +11,7 @@
 #include "common/transport.h"
 #include "coordinator/coordinator.h"
 #include "coordinator/store.h"
+#include "worker/trainer.h"
 #include "worker/worker_loop.h"
 
 namespace mcsweep {

@@ -3,20 +3,19 @@
 // scored by the final moving average, one by the last greedy evaluation.
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
-
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 
-#include "client/command_util.h"
 #include "client/dashboard/dashboard.h"
-#include "client/report/report.h"
 #include "client/query/results_format.h"
+#include "client/report/report.h"
 #include "common/score.h"
 #include "common/sweep_spec.h"
 #include "coordinator/coordinator.h"
 #include "coordinator/store.h"
 #include "tests/testutil.h"
+#include "worker/trainer.h"
 
 namespace mcsweep {
 namespace {
@@ -94,6 +93,10 @@ TEST_P(ScoreAgreementTest, TheReportTheDashboardResultsAndTheSearchNameTheSameBe
   ASSERT_EQ(reply.status, 200) << reply.body;
   const Json sweep = Json::parse(reply.body);
   ASSERT_EQ(sweep["search"]["metric"], ScoreMetricName(metric));
+  // Its log axes are the file's, as the report's are (LogScaleParameters).
+  EXPECT_EQ(sweep["spec"]["log_params"], Json(LogScaleParameters(*spec)));
+  EXPECT_EQ(sweep["spec"]["log_params"], Json::array({"alpha"}));
+  EXPECT_EQ(sweep["spec"]["method"], "tpe");
   ASSERT_EQ(sweep["search"]["best_first"].size(), 12u);
   const std::string dashboard_best =
       ParamsOf(*jobs, sweep["search"]["best_first"][0][0].get<int64_t>());

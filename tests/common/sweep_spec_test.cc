@@ -432,3 +432,31 @@ TEST(SweepSpecTest, ADistributionInAGridOrAMisspeltOneIsNamedAsSuch) {
 
 }  // namespace
 }  // namespace mcsweep
+
+namespace mcsweep {
+namespace {
+
+// The one rule the report and the dashboard draw parameter axes by.
+TEST(SweepSpecTest, LogAxesAreTheLogUniformDrawsAndGridsOverDecades) {
+  auto search = ParseSweepSpec(
+      "name: s\nalgorithm: dqn\nmethod: random\ncount: 4\nparameters:\n"
+      "  lr: {log_uniform: [0.0005, 0.002]}\n  hidden: {choice: [[24], [48]]}\n",
+      "s.yaml", Algorithms());
+  ASSERT_TRUE(search.ok()) << search.status().message();
+  // Log-uniform though its range is less than a decade: the file says how it is drawn.
+  EXPECT_EQ(LogScaleParameters(*search), (std::vector<std::string>{"lr"}));
+  auto grid = ParseSweepSpec(
+      "name: g\nalgorithm: qlearning\nparameters:\n  alpha: [0.001, 0.01, 0.1, 1.0]\n"
+      "  gamma: [0.9, 0.99]\n  bins: [2, 20, 200, 1000]\n",
+      "g.yaml", Algorithms());
+  ASSERT_TRUE(grid.ok()) << grid.status().message();
+  EXPECT_EQ(LogScaleParameters(*grid), (std::vector<std::string>{"alpha", "bins"}));
+  EXPECT_TRUE(ValuesSpanDecades({0.001, 0.5}));
+  EXPECT_FALSE(ValuesSpanDecades({0.01, 1.0}));  // exactly two decades: not more
+  EXPECT_FALSE(ValuesSpanDecades({-1, 1000}));   // a log axis holds positive values only
+  EXPECT_FALSE(ValuesSpanDecades({}));
+  EXPECT_EQ(MethodName(search->method), "random");
+}
+
+}  // namespace
+}  // namespace mcsweep

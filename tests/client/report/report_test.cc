@@ -223,6 +223,25 @@ TEST(BuildReportTest, ALogUniformParameterGetsALogAxisAndShortLabels) {
   EXPECT_NE(html.find(">1.47e-4</td>"), std::string::npos);
 }
 
+// With the sweep's file at hand its log axes are those of LogScaleParameters, whatever the values
+// span; without it, the values decide (over two decades).
+TEST(BuildReportTest, TheSweepFileDecidesTheLogAxesWhereThereIsOne) {
+  std::vector<std::pair<std::string, double>> search;
+  for (int k = 0; k < 6; ++k) {
+    search.push_back({"{\"lr\":" + FormatDouble(0.001 * (1 + k)) +
+                          ",\"x\":" + FormatDouble(0.001 * std::pow(10.0, k)) + "}",
+                      -100.0 - k});
+  }
+  ReportData data = Sweep(search, 5);
+  const std::string by_values = WithoutSearch(BuildReport(data, ReportOptions{}));
+  EXPECT_EQ(by_values.find("lr (log scale)"), std::string::npos);  // 0.001 to 0.006
+  EXPECT_NE(by_values.find("x (log scale)"), std::string::npos);   // 0.001 to 100
+  data.log_params = std::vector<std::string>{"lr"};  // lr drawn log_uniform, x a linear grid
+  const std::string by_file = WithoutSearch(BuildReport(data, ReportOptions{}));
+  EXPECT_NE(by_file.find("lr (log scale)"), std::string::npos);
+  EXPECT_EQ(by_file.find("x (log scale)"), std::string::npos);
+}
+
 TEST(BuildReportTest, ASearchOfFiveOrMoreConfigurationsShowsItsHistoryAndImportance) {
   // Scores -50, -10, -30, -5, -40 in the order tried: the best so far -50, -10, -10, -5, -5.
   const std::vector<std::pair<std::string, double>> tried = {{"{\"alpha\":0.1,\"bins\":10}", -50},
