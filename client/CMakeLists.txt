@@ -16,10 +16,14 @@ target_link_libraries(mcsweep_client_base PUBLIC mcsweep::worker mcsweep::common
 
 # The query side: submit, status, watch, cancel, results, export, report, dashboard.
 add_library(mcsweep_client_query
+  query/config_format.cc
   query/dashboard_command.cc
+  query/episode_export.cc
+  query/output_cells.cc
   query/query_commands.cc
   query/report_command.cc
   query/results_format.cc
+  query/results_sort.cc
   query/source.cc
 )
 mcsweep_target_defaults(mcsweep_client_query)

@@ -37,9 +37,9 @@ double JobScore(const JobResult& job, ScoreMetric metric);
 
 struct ConfigScore {
   std::string params_json;
-  int64_t first_job = 0;  // its lowest job id: when it was tried
-  double score = NAN;     // the mean of job_scores; NaN when no job scored
-  int seeds = 0;          // jobs that scored
+  int64_t first_job = 0;           // its lowest job id: when it was tried
+  double score = NAN;              // the mean of job_scores; NaN when no job scored
+  int seeds = 0;                   // jobs that scored
   std::vector<double> job_scores;  // of the jobs that scored, in job order
   uint64_t best_seed = 0;          // the seed of the best of them (the first of equal ones)
   double best_job_score = NAN;

@@ -51,7 +51,7 @@ std::string CanonicalSpec(const SweepSpec& spec) {
     std::string choices;
     for (const ParamValue& v : d.choices) choices += CanonicalValue(v) + ",";
     line("distribution " + d.name, fmt::format("{} {} {} {}", static_cast<int>(d.draw),
-                                              FormatDouble(d.lo), FormatDouble(d.hi), choices));
+                                               FormatDouble(d.lo), FormatDouble(d.hi), choices));
   }
   if (spec.scheduler) {
     const SchedulerSpec& c = *spec.scheduler;
@@ -60,9 +60,9 @@ std::string CanonicalSpec(const SweepSpec& spec) {
                                   c.grace_episodes, c.interval, c.min_peers, c.per_job));
   }
   if (spec.method == SweepSpec::Method::kTpe) {
-    line("tpe", fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup,
-                            spec.tpe_candidates, spec.tpe_multivariate, spec.tpe_eval,
-                            spec.tpe_window));
+    line("tpe",
+         fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup, spec.tpe_candidates,
+                     spec.tpe_multivariate, spec.tpe_eval, spec.tpe_window));
   }
   return out;
 }

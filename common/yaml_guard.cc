@@ -32,9 +32,7 @@ class AliasGuard : public YAML::EventHandler {
     sizes_.clear();
   }
   void OnDocumentEnd() override {}
-  void OnNull(const YAML::Mark& mark, YAML::anchor_t anchor) override {
-    Leaf(mark, anchor, "");
-  }
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t anchor) override { Leaf(mark, anchor, ""); }
   void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
                 const std::string& value) override {
     Leaf(mark, anchor, value);
@@ -43,8 +41,9 @@ class AliasGuard : public YAML::EventHandler {
     if (!status_.ok()) return;
     for (const Open& o : open_) {
       if (o.anchor == anchor) {
-        Fail(mark, "an alias inside the node it names (a cycle); an alias may only repeat a "
-                   "node that ends before it");
+        Fail(mark,
+             "an alias inside the node it names (a cycle); an alias may only repeat a "
+             "node that ends before it");
         return;
       }
     }

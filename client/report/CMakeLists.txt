@@ -1,7 +1,10 @@
 # The report: a sweep's records in, one self-contained HTML page out. No I/O of its own.
 find_package(fmt REQUIRED)
 add_library(mcsweep_report
+  layout.cc
+  plots.cc
   report.cc
+  runs.cc
   importance.cc
   stats.cc
   svg_plot.cc

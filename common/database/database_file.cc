@@ -59,10 +59,9 @@ StatusOr<DatabaseFile> OpenDatabaseFile(const std::string& path, bool read_only)
   auto kind = Identify(file.db, path, &tables);
   if (!kind.ok()) return refuse(kind.status());
   if (*kind == Kind::kForeign || (read_only && *kind == Kind::kEmpty)) {
-    return refuse(Status::InvalidArgument(
-        "'" + path + "' is not an mcsweep database (" +
-        (tables.empty() ? "no tables" : "its tables: " + tables) +
-        "); mcsweep reads and writes only its own"));
+    return refuse(Status::InvalidArgument("'" + path + "' is not an mcsweep database (" +
+                                          (tables.empty() ? "no tables" : "its tables: " + tables) +
+                                          "); mcsweep reads and writes only its own"));
   }
   file.empty = *kind == Kind::kEmpty;
   if (file.empty) return file;

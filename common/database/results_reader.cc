@@ -13,8 +13,7 @@ namespace mcsweep {
 StatusOr<std::unique_ptr<ResultsReader>> ResultsReader::Open(const std::string& path) {
   auto file = OpenDatabaseFile(path, /*read_only=*/true);
   if (!file.ok()) return file.status();
-  return std::unique_ptr<ResultsReader>(
-      new ResultsReader(file->db, path, file->scheduler_columns));
+  return std::unique_ptr<ResultsReader>(new ResultsReader(file->db, path, file->scheduler_columns));
 }
 
 ResultsReader::ResultsReader(sqlite3* db, std::string path, bool scheduler_columns)
@@ -89,7 +88,8 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
       "FROM jobs j LEFT JOIN (SELECT job_id, MAX(total_reward) AS best, SUM(seconds) AS seconds, "
       "MAX(CASE WHEN eval_reward IS NOT NULL THEN episode END) AS evaluated FROM episodes "
       "WHERE job_id IN (SELECT id FROM jobs WHERE sweep_id = ?1) GROUP BY job_id) a "
-      "ON a.job_id = j.id WHERE j.sweep_id = ?1" + filters + " ORDER BY j.idx";
+      "ON a.job_id = j.id WHERE j.sweep_id = ?1" +
+      filters + " ORDER BY j.idx";
   Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("results");
   s.Int(1, sweep_id);
@@ -131,7 +131,7 @@ StatusOr<std::vector<EpisodeResult>> ResultsReader::Episodes(int64_t job_id) {
 }
 
 StatusOr<std::vector<EpisodeResult>> ResultsReader::EpisodesPage(int64_t job_id, int64_t from,
-                                                         int64_t limit) {
+                                                                 int64_t limit) {
   Stmt s(db_,
          "SELECT episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward "
          "FROM episodes WHERE job_id = ? AND episode >= ? ORDER BY episode LIMIT ?");
@@ -254,7 +254,8 @@ StatusOr<StoredSweep> ResultsReader::GetSweep(int64_t sweep_id) {
   return StoredSweep{s.ColText(0), s.ColText(1), s.ColInt(2), s.ColSweepStatus(3)};
 }
 
-StatusOr<std::optional<double>> ResultsReader::MeanReward(int64_t job_id, int64_t from, int64_t to) {
+StatusOr<std::optional<double>> ResultsReader::MeanReward(int64_t job_id, int64_t from,
+                                                          int64_t to) {
   Stmt s(db_,
          "SELECT AVG(total_reward) FROM episodes WHERE job_id = ? AND episode >= ? AND "
          "episode < ?");

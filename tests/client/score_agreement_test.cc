@@ -80,9 +80,8 @@ TEST_P(ScoreAgreementTest, TheReportTheDashboardResultsAndTheSearchNameTheSameBe
   data.jobs = *jobs;
   ReportOptions options;
   options.max_curves = 1;
-  ASSERT_TRUE(LoadRuns([&](int64_t job) { return (*store)->Episodes(job); }, options, 1 << 20,
-                       &data)
-                  .ok());
+  ASSERT_TRUE(
+      LoadRuns([&](int64_t job) { return (*store)->Episodes(job); }, options, 1 << 20, &data).ok());
   const std::vector<int64_t> drawn = JobsToDraw(data, options);
   ASSERT_EQ(drawn.size(), 2u);  // its two seeds
   const std::string report_best = ParamsOf(*jobs, drawn[0]);
