@@ -7,7 +7,7 @@ packages=(
   cmake ninja-build g++ pkg-config
   libzmq3-dev cppzmq-dev
   protobuf-compiler libprotobuf-dev
-  libeigen3-dev
+  libeigen3-dev                 # the networks' matrices and elementwise activations (no products)
   libboost-math-dev             # Student's t quantiles of the confidence intervals
   libspdlog-dev
   libsqlite3-dev sqlite3

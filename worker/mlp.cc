@@ -2,17 +2,11 @@
 
 #include <Eigen/Core>
 #include <cmath>
-#include <mutex>
 
 #include "worker/kernels/kernels.h"
 
 namespace mcsweep {
 namespace {
-
-// Fixed sizes in bytes (a common L1 / L2 / L3): only their fixedness matters.
-constexpr std::ptrdiff_t kL1 = 32 * 1024;
-constexpr std::ptrdiff_t kL2 = 512 * 1024;
-constexpr std::ptrdiff_t kL3 = 8 * 1024 * 1024;
 
 // Grows `m` to at least rows x cols (never shrinks, so alternating batch sizes do not
 // reallocate) and returns its first `cols` columns as a contiguous rows x cols view.
@@ -49,15 +43,9 @@ void MultiplyByDerivative(Eigen::MatrixBase<D>& delta, const Eigen::MatrixBase<A
 
 }  // namespace
 
-void PinEigenBlocking() {
-  static std::once_flag once;
-  std::call_once(once, [] { Eigen::setCpuCacheSizes(kL1, kL2, kL3); });
-}
-
 template <typename T>
 Mlp<T>::Mlp(const std::vector<int>& sizes, Activation hidden, Activation output, Rng& rng)
     : sizes_(sizes) {
-  PinEigenBlocking();
   int64_t offset = 0;
   for (size_t i = 0; i + 1 < sizes.size(); ++i) {
     Layer l;
@@ -326,10 +314,9 @@ void AdamOuterLoopBaseline(int out, int in, T* p, const T* delta, const T* a, T*
 
 }  // namespace
 
-bool CpuHasAvx2() {
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has;
-}
+// The AVX2 loops where the products run AVX2 or wider: MCSWEEP_KERNELS=sse2 (or SetActiveIsa)
+// holds Adam to the baseline loop too.
+bool CpuHasAvx2() { return kernels::ActiveIsa() != kernels::Isa::kSse2; }
 
 template <typename T>
 void AdamKernel(bool avx2, int64_t n, T* p, const T* g, T* m, T* v, T beta1, T beta2, T step,

@@ -1,5 +1,6 @@
-// Mlp<T>: a fully connected network trained on batches held as matrix columns, its Adam optimiser,
-// and the fixed Eigen set-up that keeps its numbers the same on every machine.
+// Mlp<T>: a fully connected network trained on batches held as matrix columns, and its Adam
+// optimiser. Eigen holds the matrices and vectors and computes the elementwise activations; every
+// product runs in worker/kernels, in an order no CPU changes.
 //
 // A batch is a matrix with one sample per column (features x batch), so every layer is one GEMM:
 // Z = W * A + b, computed by worker/kernels in an order that no CPU changes. All parameters live in
@@ -26,11 +27,6 @@ enum class Activation { kIdentity, kRelu, kElu };
 // From this many columns on, a backward pass sums W^T * delta like every other product (in
 // order); below it, in kernels::GemvT's sixteen interleaved sums.
 inline constexpr int kGemmBackwardCols = 4;
-
-// Pins Eigen's GEMM blocking to fixed cache sizes instead of the ones it reads off the CPU, for
-// any Eigen product left (the networks' own go through worker/kernels): the blocking decides the
-// order of the sums, and so the last bits of every product. Idempotent.
-void PinEigenBlocking();
 
 template <typename T>
 class Adam;

@@ -5,6 +5,7 @@
 // activations, the loss, Adam and the environment.
 #include <benchmark/benchmark.h>
 
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -124,6 +125,13 @@ void RunProductsEigen(std::vector<Product>& products) {
   }
 }
 
+// Eigen's GEMM blocking pinned to fixed cache sizes, as the networks' products once were, so the
+// baseline does not change with the CPU's caches.
+void PinEigenBlocking() {
+  static std::once_flag once;
+  std::call_once(once, [] { Eigen::setCpuCacheSizes(32 * 1024, 512 * 1024, 8 * 1024 * 1024); });
+}
+
 void EigenProducts(benchmark::State& state, std::vector<Product> products) {
   PinEigenBlocking();
   for (auto _ : state) RunProductsEigen(products);
@@ -160,7 +168,6 @@ BENCHMARK(BM_MulAddPeak)->Arg(int(Isa::kSse2))->Arg(int(Isa::kAvx2))->Arg(int(Is
 const std::vector<int> kDqnSizes = {2, 24, 48, 3};
 
 void BM_DqnTrainStep(benchmark::State& state) {
-  PinEigenBlocking();
   Dqn dqn(DqnConfig{}, 1);
   Rng rng(2);
   for (int i = 0; i < 20000; ++i) {
@@ -196,7 +203,6 @@ std::vector<Product> A2cProducts() {
 }
 
 void BM_A2cTrainStep(benchmark::State& state) {
-  PinEigenBlocking();
   A2c a2c(A2cConfig{}, 1);
   for (auto _ : state) benchmark::DoNotOptimize(a2c.TrainStep());
   SetRates(state, Flops(A2cProducts()));
@@ -260,7 +266,6 @@ BENCHMARK(BM_Gemm256);
 // their replay memory (DQN's 20,000 transitions), Q-learning's table. What a worker pays every
 // --checkpoint-seconds, beside the train steps that time buys.
 void SaveCheckpointOf(benchmark::State& state, const std::string& algorithm, int64_t episodes) {
-  PinEigenBlocking();
   const TrainerInfo* info = *FindTrainer(algorithm);
   auto params = ResolveParams(algorithm, info->params, {{"episodes", episodes}});
   auto trainer = info->create(*params, 1);
