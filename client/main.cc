@@ -367,7 +367,7 @@ Command ReportCommand(CLI::App& app, mcsweep::ReportCommandOptions& o) {
   cmd->add_option("--zoom-from", o.zoom_from, "also plot the moving averages from this episode on")
       ->check(CLI::Range(int64_t{0}, int64_t{1'000'000'000'000}));
   cmd->add_option("--max-curves", o.max_curves,
-                  "configurations drawn per plot, the best by final score")
+                  "configurations drawn per plot, the best by their score")
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
   cmd->add_option("--facet-by", o.facet_by,

@@ -18,9 +18,9 @@ void ReplayBuffer::Write(int64_t slot, const float* state, int action, float rew
     r[d] = state[d];
     r[state_dim_ + d] = next_state[d];
   }
-  r[kAction()] = static_cast<float>(action);
-  r[kAction() + 1] = reward;
-  r[kAction() + 2] = done;
+  r[ActionField()] = static_cast<float>(action);
+  r[ActionField() + 1] = reward;
+  r[ActionField() + 2] = done;
 }
 
 void ReplayBuffer::Add(const float* state, int action, float reward, const float* next_state,
@@ -55,9 +55,9 @@ void ReplayBuffer::Sample(int batch, Rng& rng, Matrix* states, Matrix* next_stat
         s[b * s_ld + k] = r[k];
         s2[b * s2_ld + k] = r[d + k];
       }
-      actions[b] = static_cast<int>(r[kAction()]);
-      rewards[b] = r[kAction() + 1];
-      dones[b] = r[kAction() + 2];
+      actions[b] = static_cast<int>(r[ActionField()]);
+      rewards[b] = r[ActionField() + 1];
+      dones[b] = r[ActionField() + 2];
     }
   }
 }
@@ -77,9 +77,9 @@ void ReplayBuffer::Save(CheckpointWriter& w) const {
       states[i * d + k] = r[k];
       next_states[i * d + k] = r[d + k];
     }
-    actions[i] = static_cast<int>(r[kAction()]);
-    rewards[i] = r[kAction() + 1];
-    dones[i] = r[kAction() + 2];
+    actions[i] = static_cast<int>(r[ActionField()]);
+    rewards[i] = r[ActionField() + 1];
+    dones[i] = r[ActionField() + 2];
   }
   w.PutArray(states.data(), states.size());
   w.PutArray(next_states.data(), next_states.size());

@@ -40,8 +40,8 @@ class ReplayBuffer {
 
   // Slot `i`'s stored values (for tests).
   float state(int64_t i, int d) const { return record(i)[d]; }
-  int action(int64_t i) const { return static_cast<int>(record(i)[kAction()]); }
-  float reward(int64_t i) const { return record(i)[kAction() + 1]; }
+  int action(int64_t i) const { return static_cast<int>(record(i)[ActionField()]); }
+  float reward(int64_t i) const { return record(i)[ActionField() + 1]; }
 
   // The stored transitions (slots [0, size()) always hold them) and the ring's position. Load
   // fails, changing nothing, on a checkpoint of another shape or with an action out of range.
@@ -49,8 +49,9 @@ class ReplayBuffer {
   bool Load(CheckpointReader& r);
 
  private:
-  // A record's fields: [0, d) s, [d, 2d) s', then the action (exact as a float), reward, done.
-  int kAction() const { return 2 * state_dim_; }
+  // A record's fields: [0, d) s, [d, 2d) s', then the action (exact as a float), reward, done:
+  // where the action sits, the reward and done after it.
+  int ActionField() const { return 2 * state_dim_; }
   void Write(int64_t slot, const float* state, int action, float reward, const float* next_state,
              float done);
   float* record(int64_t i) { return records_.data() + i * stride_; }

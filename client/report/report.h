@@ -1,8 +1,8 @@
 // The HTML report of a sweep: one self-contained file (inline SVG and CSS, no network) with the
 // paper-style learning curves (each run faint, the mean over seeds of the moving average bold,
 // its 95% confidence band shaded), an optional zoom, steps per episode where the trainer has
-// them, a summary table
-// sorted by final score, and a sensitivity plot per swept parameter. Pure: a function of its data.
+// them, a summary table best first (common/score.h), a sensitivity plot per swept parameter and,
+// for a search, its history and the parameters' importance. Pure: a function of its data.
 #ifndef MCSWEEP_CLIENT_REPORT_REPORT_H_
 #define MCSWEEP_CLIENT_REPORT_REPORT_H_
 
@@ -22,7 +22,7 @@ namespace mcsweep {
 struct ReportOptions {
   int window = 100;        // moving-average window, and the "final" tail
   int64_t zoom_from = -1;  // >= 0: a second plot of the moving averages from this episode on
-  int max_curves = 10;     // configurations drawn per plot, the best by final score
+  int max_curves = 10;     // configurations drawn per plot, the best (common/score.h)
   // The parameter whose values get a set of curves each; "none": one set; "" (the default): the
   // first of two or more swept parameters when it takes at most 10 values and the sweep is a
   // full grid of them (a search's configurations go in one plot).
