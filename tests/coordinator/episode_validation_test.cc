@@ -24,7 +24,7 @@ std::string Why(const EpisodeBounds& b, const EpisodeResult& e) {
   return s.message();
 }
 
-TEST(ClaimsTest, EpisodesAsTheEnvironmentMakesThemPass) {
+TEST(EpisodeValidationTest, EpisodesAsTheEnvironmentMakesThemPass) {
   EXPECT_TRUE(CheckEpisodeClaim(kDiscrete, Cut(0, 200)).ok());  // cut by the step limit
   EpisodeResult goal = Cut(9, 117);
   goal.reached_goal = true;
@@ -42,7 +42,7 @@ TEST(ClaimsTest, EpisodesAsTheEnvironmentMakesThemPass) {
   EXPECT_TRUE(CheckEpisodeClaim(kContinuous, continuous).ok());
 }
 
-TEST(ClaimsTest, EachRuleNamesWhatIsWrong) {
+TEST(EpisodeValidationTest, EachRuleNamesWhatIsWrong) {
   EXPECT_EQ(Why(kDiscrete, Cut(-5, 200)), "episode -5: index outside [0, 10)");
   EXPECT_EQ(Why(kDiscrete, Cut(int64_t{1} << 62, 200)),
             "episode 4611686018427387904: index outside [0, 10)");
@@ -69,7 +69,7 @@ TEST(ClaimsTest, EachRuleNamesWhatIsWrong) {
             "episode 0: total reward 5 above 0, the most it can be without the goal");
 }
 
-TEST(ClaimsTest, ABatchMustCountUpByOne) {
+TEST(EpisodeValidationTest, ABatchMustCountUpByOne) {
   EXPECT_TRUE(CheckBatchClaim(kDiscrete, {Cut(3, 200), Cut(4, 200), Cut(5, 200)}).ok());
   const Status gap = CheckBatchClaim(kDiscrete, {Cut(3, 200), Cut(5, 200)});
   EXPECT_EQ(gap.message(), "episode 5: follows episode 3 in its batch");
