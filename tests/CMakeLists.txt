@@ -33,6 +33,7 @@ if(MCSWEEP_BUILD_TESTS)
     worker/kernels_lanes16.cc
     worker/kernels_test.cc
     worker/mlp_test.cc
+    worker/model_test.cc
     worker/mountain_car_test.cc
     worker/param_binding_test.cc
     worker/qlearning_test.cc

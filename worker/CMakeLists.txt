@@ -10,6 +10,7 @@ add_library(mcsweep_worker
   kernels/dispatch.cc
   kernels/sse2.cc
   mlp.cc
+  model.cc
   qlearning.cc
   replay_buffer.cc
   trainer.cc

@@ -5,6 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
+
+#include "worker/model.h"
 
 namespace mcsweep {
 namespace {
@@ -20,6 +23,42 @@ std::vector<int> LayerSizes(const std::vector<int>& hidden, int outputs) {
 
 double Softplus(double x) { return x > 30 ? x : std::log1p(std::exp(x)); }
 double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+
+// How a policy's action reaches the environment (A2cConfig::clip_actions, tanh_actions).
+enum class ApplyAction : uint8_t { kRaw, kClip, kTanh };
+
+double Apply(ApplyAction how, double action) {
+  if (how == ApplyAction::kTanh) return std::tanh(action);
+  return how == ApplyAction::kClip ? std::clamp(action, -1.0, 1.0) : action;
+}
+
+// The actor's mean action as the environment receives it, and the critic's value.
+class ActorCriticModel : public AgentModel {
+ public:
+  ActorCriticModel(std::unique_ptr<Mlp<float>> actor, std::unique_ptr<Mlp<float>> critic,
+                   bool scaled, ApplyAction apply)
+      : actor_(std::move(actor)),
+        critic_(std::move(critic)),
+        scaled_(scaled),
+        apply_(apply),
+        input_(2, 1) {}
+  std::string_view algorithm() const override { return "a2c"; }
+  std::string_view environment() const override { return MountainCarContinuous::kName; }
+  double Act(const CarState& s) override { return Apply(apply_, actor_->Forward(In(s))(0, 0)); }
+  double Value(const CarState& s) override { return critic_->Forward(In(s))(0, 0); }
+
+ private:
+  const Mlp<float>::Matrix& In(const CarState& s) {
+    input_(0, 0) = static_cast<float>(scaled_ ? ScaledPosition(s.position) : s.position);
+    input_(1, 0) = static_cast<float>(scaled_ ? ScaledVelocity(s.velocity) : s.velocity);
+    return input_;
+  }
+
+  std::unique_ptr<Mlp<float>> actor_, critic_;
+  bool scaled_;
+  ApplyAction apply_;
+  Mlp<float>::Matrix input_;
+};
 
 }  // namespace
 
@@ -100,8 +139,10 @@ void A2c::LoadState(const CarState& s, int col, Matrix* m) const {
 }
 
 double A2c::Applied(double action) const {
-  if (config_.tanh_actions) return std::tanh(action);
-  return config_.clip_actions ? std::clamp(action, -1.0, 1.0) : action;
+  return Apply(config_.tanh_actions   ? ApplyAction::kTanh
+               : config_.clip_actions ? ApplyAction::kClip
+                                      : ApplyAction::kRaw,
+               action);
 }
 
 double A2c::MeanAction(const CarState& s) {
@@ -166,6 +207,31 @@ EpisodeResult A2c::TrainEpisode() {
         [this](const CarState& s) { return MeanAction(s); }, config_.eval.episodes, eval_rng_);
   }
   return result;
+}
+
+std::string A2c::SaveModel() const {
+  ModelWriter w("a2c");
+  SaveNetwork(w.body(), actor_);
+  SaveNetwork(w.body(), critic_);
+  w.body().Put<uint8_t>(config_.scale_inputs ? 1 : 0);
+  w.body().Put<uint8_t>(static_cast<uint8_t>(config_.tanh_actions   ? ApplyAction::kTanh
+                                             : config_.clip_actions ? ApplyAction::kClip
+                                                                    : ApplyAction::kRaw));
+  return w.Finish();
+}
+
+StatusOr<std::unique_ptr<AgentModel>> LoadA2cModel(CheckpointReader& r) {
+  std::unique_ptr<Mlp<float>> actor = LoadNetwork(r);
+  std::unique_ptr<Mlp<float>> critic = actor ? LoadNetwork(r) : nullptr;
+  uint8_t scaled = 0, apply = 0;
+  if (actor == nullptr || critic == nullptr || actor->inputs() != 2 || actor->outputs() != 2 ||
+      critic->inputs() != 2 || critic->outputs() != 1 || !r.Get(&scaled) || scaled > 1 ||
+      !r.Get(&apply) || apply > static_cast<uint8_t>(ApplyAction::kTanh) || !r.AtEnd()) {
+    return Status::InvalidArgument(
+        "model: not an actor (2 inputs, a mean and a deviation) and a critic (2 inputs, a value)");
+  }
+  return std::unique_ptr<AgentModel>(std::make_unique<ActorCriticModel>(
+      std::move(actor), std::move(critic), scaled == 1, static_cast<ApplyAction>(apply)));
 }
 
 std::string A2c::SaveCheckpoint() const {

@@ -76,6 +76,7 @@ class A2c : public Trainer {
   EpisodeResult TrainEpisode() override;
   std::string SaveCheckpoint() const override;
   Status RestoreCheckpoint(std::string_view checkpoint) override;
+  std::string SaveModel() const override;
 
   // One environment step with its actor and critic updates; returns the step's result.
   StepResult TrainStep();

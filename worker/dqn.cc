@@ -5,6 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
+
+#include "worker/model.h"
 
 namespace mcsweep {
 namespace {
@@ -27,6 +30,36 @@ int ArgMax(const Col& q) {
   }
   return best;
 }
+
+// The network's input for `s`: raw, or scaled to [-1, 1].
+void ObserveInto(const CarState& s, bool scaled, float out[2]) {
+  out[0] = static_cast<float>(scaled ? ScaledPosition(s.position) : s.position);
+  out[1] = static_cast<float>(scaled ? ScaledVelocity(s.velocity) : s.velocity);
+}
+
+// The online network and its input scaling: the greedy action of its Q-values.
+class QNetworkModel : public AgentModel {
+ public:
+  QNetworkModel(std::unique_ptr<Mlp<float>> q, bool scaled)
+      : q_(std::move(q)), scaled_(scaled), input_(2, 1) {}
+  std::string_view algorithm() const override { return "dqn"; }
+  std::string_view environment() const override { return MountainCar::kName; }
+  double Act(const CarState& s) override { return ArgMax(Forward(s).col(0)); }
+  double Value(const CarState& s) override { return Forward(s).col(0).maxCoeff(); }
+
+ private:
+  Eigen::Map<const Mlp<float>::Matrix> Forward(const CarState& s) {
+    float in[2];
+    ObserveInto(s, scaled_, in);
+    input_(0, 0) = in[0];
+    input_(1, 0) = in[1];
+    return q_->Forward(input_);
+  }
+
+  std::unique_ptr<Mlp<float>> q_;
+  bool scaled_;
+  Mlp<float>::Matrix input_;
+};
 
 }  // namespace
 
@@ -99,8 +132,7 @@ Dqn::Dqn(const DqnConfig& config, uint64_t seed)
 void Dqn::SyncTarget() { target_->params() = q_.params(); }
 
 void Dqn::Observe(const CarState& s, float out[2]) const {
-  out[0] = static_cast<float>(config_.scale_inputs ? ScaledPosition(s.position) : s.position);
-  out[1] = static_cast<float>(config_.scale_inputs ? ScaledVelocity(s.velocity) : s.velocity);
+  ObserveInto(s, config_.scale_inputs, out);
 }
 
 int Dqn::GreedyAction(const CarState& s) {
@@ -222,6 +254,24 @@ EpisodeResult Dqn::TrainEpisode() {
         [this](const CarState& s) { return GreedyAction(s); }, config_.eval.episodes, eval_rng_);
   }
   return result;
+}
+
+std::string Dqn::SaveModel() const {
+  ModelWriter w("dqn");
+  SaveNetwork(w.body(), q_);
+  w.body().Put<uint8_t>(config_.scale_inputs ? 1 : 0);
+  return w.Finish();
+}
+
+StatusOr<std::unique_ptr<AgentModel>> LoadDqnModel(CheckpointReader& r) {
+  std::unique_ptr<Mlp<float>> q = LoadNetwork(r);
+  uint8_t scaled = 0;
+  if (q == nullptr || q->inputs() != 2 || q->outputs() != kActions || !r.Get(&scaled) ||
+      scaled > 1 || !r.AtEnd()) {
+    return Status::InvalidArgument("model: not a Q-network of Mountain Car's 2 inputs and " +
+                                   std::to_string(kActions) + " actions");
+  }
+  return std::unique_ptr<AgentModel>(std::make_unique<QNetworkModel>(std::move(q), scaled == 1));
 }
 
 std::string Dqn::SaveCheckpoint() const {

@@ -65,6 +65,7 @@ class Dqn : public Trainer {
   EpisodeResult TrainEpisode() override;
   std::string SaveCheckpoint() const override;
   Status RestoreCheckpoint(std::string_view checkpoint) override;
+  std::string SaveModel() const override;
 
   // One gradient step on a batch drawn from the replay memory. Precondition: the memory holds
   // at least one transition. Returns the batch's mean loss.

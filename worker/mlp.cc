@@ -406,6 +406,33 @@ bool Adam<T>::Load(CheckpointReader& r) {
   return true;
 }
 
+void SaveNetwork(CheckpointWriter& w, const Mlp<float>& net) {
+  w.PutVector(net.sizes());
+  w.Put<uint8_t>(static_cast<uint8_t>(net.hidden_activation()));
+  w.Put<uint8_t>(static_cast<uint8_t>(net.output_activation()));
+  net.Save(w);
+}
+
+std::unique_ptr<Mlp<float>> LoadNetwork(CheckpointReader& r) {
+  std::vector<int> sizes;
+  uint8_t hidden = 0, output = 0;
+  if (!r.GetVector(&sizes, 17) || sizes.size() < 2 || !r.Get(&hidden) || !r.Get(&output) ||
+      hidden > static_cast<uint8_t>(Activation::kElu) ||
+      output > static_cast<uint8_t>(Activation::kElu)) {
+    return nullptr;
+  }
+  for (const int n : sizes) {
+    if (n < 1 || n > 65536) return nullptr;
+  }
+  int64_t weights = 0;  // at most 2^28 (1 GiB of floats), known before anything is allocated
+  for (size_t i = 1; i < sizes.size(); ++i) weights += int64_t{sizes[i - 1] + 1} * sizes[i];
+  if (weights > (int64_t{1} << 28)) return nullptr;
+  Rng unused(0);
+  auto net = std::make_unique<Mlp<float>>(sizes, static_cast<Activation>(hidden),
+                                          static_cast<Activation>(output), unused);
+  return net->Load(r) ? std::move(net) : nullptr;
+}
+
 template class Mlp<float>;
 template class Mlp<double>;
 template class Adam<float>;

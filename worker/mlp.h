@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "common/rng.h"
@@ -41,6 +42,9 @@ class Mlp {
   // `output` after the last. Weights are Glorot-uniform from `rng`, biases zero.
   Mlp(const std::vector<int>& sizes, Activation hidden, Activation output, Rng& rng);
 
+  const std::vector<int>& sizes() const { return sizes_; }
+  Activation hidden_activation() const { return layers_.front().act; }  // the output's if none
+  Activation output_activation() const { return layers_.back().act; }
   int inputs() const { return sizes_.front(); }
   int outputs() const { return sizes_.back(); }
   int64_t num_params() const { return params_.size(); }
@@ -146,6 +150,11 @@ bool CpuHasAvx2();
 template <typename T>
 void AdamKernel(bool avx2, int64_t n, T* p, const T* g, T* m, T* v, T beta1, T beta2, T step,
                 T v_scale, T eps);
+
+// A network whole, shape and weights, as a model keeps it (worker/model.h), and back: at most 16
+// layers of 1 to 65,536 units each; nullptr when what `r` holds is not such a network.
+void SaveNetwork(CheckpointWriter& w, const Mlp<float>& net);
+std::unique_ptr<Mlp<float>> LoadNetwork(CheckpointReader& r);
 
 extern template class Mlp<float>;
 extern template class Mlp<double>;

@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "worker/checkpoint.h"
+#include "worker/model.h"
 
 namespace mcsweep {
 namespace {
@@ -15,6 +16,41 @@ int Bin(double x, double lo, double scale, int bins) {
   const int b = static_cast<int>((x - lo) * scale);
   return std::clamp(b, 0, bins - 1);
 }
+
+// The bins' scales for `bins` per dimension.
+double PositionScale(int bins) {
+  return bins / (MountainCarBounds::kMaxPosition - MountainCarBounds::kMinPosition);
+}
+double VelocityScale(int bins) { return bins / (2 * MountainCarBounds::kMaxSpeed); }
+
+// The first action with the largest value (ties to the lowest, as numpy's argmax).
+int ArgMax(const double* q) {
+  int best = 0;
+  for (int a = 1; a < kActions; ++a) {
+    if (q[a] > q[best]) best = a;
+  }
+  return best;
+}
+
+// A Q-table and its bins: the state's bins as in training, then the greedy action.
+class QTableModel : public AgentModel {
+ public:
+  QTableModel(int bins, std::vector<double> q) : bins_(bins), q_(std::move(q)) {}
+  std::string_view algorithm() const override { return "qlearning"; }
+  std::string_view environment() const override { return MountainCar::kName; }
+  double Act(const CarState& s) override { return ArgMax(Row(s)); }
+  double Value(const CarState& s) override { return Row(s)[ArgMax(Row(s))]; }
+
+ private:
+  const double* Row(const CarState& s) const {
+    const int p = Bin(s.position, MountainCarBounds::kMinPosition, PositionScale(bins_), bins_);
+    const int v = Bin(s.velocity, -MountainCarBounds::kMaxSpeed, VelocityScale(bins_), bins_);
+    return q_.data() + static_cast<size_t>(p * bins_ + v) * kActions;
+  }
+
+  int bins_;
+  std::vector<double> q_;
+};
 
 }  // namespace
 
@@ -49,9 +85,8 @@ QLearning::QLearning(const QLearningConfig& config, uint64_t seed)
       eval_rng_(EvaluationSeed(seed)),
       q_(static_cast<size_t>(config.bins) * config.bins * kActions, 0.0),
       epsilon_(config.epsilon),
-      position_scale_(config.bins /
-                      (MountainCarBounds::kMaxPosition - MountainCarBounds::kMinPosition)),
-      velocity_scale_(config.bins / (2 * MountainCarBounds::kMaxSpeed)) {}
+      position_scale_(PositionScale(config.bins)),
+      velocity_scale_(VelocityScale(config.bins)) {}
 
 int QLearning::StateIndex(const CarState& s) const {
   const int p = Bin(s.position, MountainCarBounds::kMinPosition, position_scale_, config_.bins);
@@ -60,12 +95,7 @@ int QLearning::StateIndex(const CarState& s) const {
 }
 
 int QLearning::GreedyAction(int state) const {
-  const double* row = &q_[static_cast<size_t>(state) * kActions];
-  int best = 0;
-  for (int a = 1; a < kActions; ++a) {
-    if (row[a] > row[best]) best = a;
-  }
-  return best;
+  return ArgMax(&q_[static_cast<size_t>(state) * kActions]);
 }
 
 void QLearning::Update(int state, int action, double reward, int next_state, bool terminal) {
@@ -120,6 +150,24 @@ EpisodeResult QLearning::TrainEpisode() {
         eval_rng_);
   }
   return result;
+}
+
+std::string QLearning::SaveModel() const {
+  ModelWriter w("qlearning");
+  w.body().Put<int32_t>(config_.bins);
+  w.body().PutVector(q_);
+  return w.Finish();
+}
+
+StatusOr<std::unique_ptr<AgentModel>> LoadQLearningModel(CheckpointReader& r) {
+  int32_t bins = 0;
+  std::vector<double> q;
+  if (!r.Get(&bins) || bins < 2 || bins > 1000 ||
+      !r.GetVector(&q, static_cast<size_t>(bins) * bins * kActions) ||
+      q.size() != static_cast<size_t>(bins) * bins * kActions || !r.AtEnd()) {
+    return Status::InvalidArgument("model: not a Q-table of 2 to 1,000 bins a dimension");
+  }
+  return std::unique_ptr<AgentModel>(std::make_unique<QTableModel>(bins, std::move(q)));
 }
 
 std::string QLearning::SaveCheckpoint() const {

@@ -42,6 +42,7 @@ class QLearning : public Trainer {
   EpisodeResult TrainEpisode() override;
   std::string SaveCheckpoint() const override;
   Status RestoreCheckpoint(std::string_view checkpoint) override;
+  std::string SaveModel() const override;
 
   // The discrete state of `s`: position bin * bins + velocity bin.
   int StateIndex(const CarState& s) const;

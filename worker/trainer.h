@@ -41,6 +41,10 @@ class Trainer {
   // Restores what SaveCheckpoint() wrote. InvalidArgument for a corrupt, truncated or foreign
   // checkpoint, or one of other parameters; the trainer must then not be used (build another).
   virtual Status RestoreCheckpoint(std::string_view checkpoint) = 0;
+
+  // The trained agent as it stands (worker/model.h): what acts and is evaluated, without what
+  // only learning needs. LoadModel() of it acts as this trainer's greedy policy does.
+  virtual std::string SaveModel() const = 0;
 };
 
 // Called with every finished episode; return false to stop the run early.

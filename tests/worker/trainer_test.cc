@@ -46,6 +46,7 @@ class CountingTrainer : public Trainer {
   }
   std::string SaveCheckpoint() const override { return ""; }
   Status RestoreCheckpoint(std::string_view) override { return Status::Ok(); }
+  std::string SaveModel() const override { return ""; }
 
  private:
   int64_t n_ = 0;
