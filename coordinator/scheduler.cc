@@ -7,6 +7,8 @@
 #include <map>
 #include <set>
 
+#include "common/score.h"
+
 namespace mcsweep {
 namespace {
 
@@ -205,12 +207,18 @@ std::vector<Scheduler::Decision> Scheduler::Decide(const std::vector<Member>& me
 
 namespace {
 
-// Best first: higher values, a missing value last, then the lower index.
+// Best first, as every score ranks (common/score.h): higher values, a missing value last, then
+// the one earlier in the sweep.
 template <typename G>
 bool Better(const G& a, const G& b) {
-  if (a.value.has_value() != b.value.has_value()) return a.value.has_value();
-  if (a.value && *a.value != *b.value) return *a.value > *b.value;
-  return a.index < b.index;
+  const auto as_score = [](const G& g) {
+    ConfigScore c;
+    c.first_job = g.index;
+    c.seeds = g.value.has_value() ? 1 : 0;
+    c.score = g.value.value_or(NAN);
+    return c;
+  };
+  return RanksAbove(as_score(a), as_score(b));
 }
 
 }  // namespace
