@@ -39,6 +39,7 @@ std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
     }
     ConfigScore& c = configs[it->second];
     c.first_job = std::min(c.first_job, j.job_id);
+    c.jobs.push_back(j.job_id);
     const double value = JobScore(j, metric);
     if (std::isnan(value)) continue;
     c.job_scores.push_back(value);

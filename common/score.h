@@ -38,6 +38,7 @@ double JobScore(const JobResult& job, ScoreMetric metric);
 struct ConfigScore {
   std::string params_json;
   int64_t first_job = 0;           // its lowest job id: when it was tried
+  std::vector<int64_t> jobs;       // every job of it, scored or not, in the order given
   double score = NAN;              // the mean of job_scores; NaN when no job scored
   int seeds = 0;                   // jobs that scored
   std::vector<double> job_scores;  // of the jobs that scored, in job order

@@ -13,7 +13,6 @@
 #define MCSWEEP_COORDINATOR_COORDINATOR_H_
 
 #include <atomic>
-#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <functional>

@@ -159,10 +159,8 @@ Json SpecSummary(const std::string& spec_text) {
 Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::string>& swept) {
   const ScoreMetric metric = DefaultScoreMetric(jobs);
   const std::vector<ConfigScore> all = ScoreConfigurations(jobs, metric);
-  std::map<std::string, Json> ids;  // by configuration
-  for (const JobResult& j : jobs) ids[j.params_json].push_back(j.job_id);
   Json best_first = Json::array();
-  for (const size_t i : BestFirst(all)) best_first.push_back(std::move(ids[all[i].params_json]));
+  for (const size_t i : BestFirst(all)) best_first.push_back(all[i].jobs);
   const std::vector<ConfigScore> configs = OnlyScored(all);
   const std::vector<double> best = BestSoFar(configs);
   Json history = Json::array();

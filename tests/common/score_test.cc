@@ -29,6 +29,8 @@ TEST(ScoreTest, AConfigurationScoresTheMeanOfItsSeedsInTheOrderItWasTried) {
   EXPECT_EQ(configs[0].params_json, "{\"x\":1}");
   EXPECT_EQ(configs[0].score, -15);
   EXPECT_EQ(configs[0].seeds, 2);
+  EXPECT_EQ(configs[0].jobs, (std::vector<int64_t>{1, 2}));
+  EXPECT_EQ(configs[1].jobs, (std::vector<int64_t>{3, 4}));  // in the order given
   EXPECT_EQ(configs[0].best_seed, 1u);
   EXPECT_EQ(configs[0].best_job_score, -10);
   EXPECT_FALSE(configs[0].stopped);
