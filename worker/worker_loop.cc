@@ -305,11 +305,9 @@ void Worker::Flush(DealerSocket& socket, double now, bool final_round) {
       }
     }
   }
-  const std::vector<std::string>& frames = out.frames;
-  const std::vector<uint64_t>& seqs = out.seqs;
-  for (size_t i = 0; i < frames.size(); ++i) {
-    socket.Send(frames[i]);
-    unacked_[seqs[i]] = Unacked{frames[i], now};
+  for (size_t i = 0; i < out.frames.size(); ++i) {
+    socket.Send(out.frames[i]);
+    unacked_[out.seqs[i]] = Unacked{out.frames[i], now};
   }
   for (auto& [seq, u] : unacked_) {
     if (now - u.sent_at >= options_.resend_after) {
