@@ -68,9 +68,12 @@ done
 "$bin" results 1 --db "$data/results.db" --format csv > "$data/results.csv"
 done_jobs=$(awk -F, 'NR > 1 && $0 ~ /,done,/' "$data/results.csv" | wc -l)
 [ "$done_jobs" -eq 6 ] || { echo "$done_jobs of 6 jobs done"; cat "$data/results.csv"; exit 1; }
+# The logs go to a file first: `podman logs | grep -q` fails under pipefail when grep stops
+# reading at its first match and podman dies of SIGPIPE.
 for w in w1 w2; do
-  podman logs "$tag-$w" 2>&1 | grep -q "done after 300 episodes" || {
-    echo "worker $w ran no job"; podman logs "$tag-$w"; exit 1; }
+  podman logs "$tag-$w" > "$data/$w.log" 2>&1
+  grep -q "done after 300 episodes" "$data/$w.log" || {
+    echo "worker $w ran no job"; cat "$data/$w.log"; exit 1; }
 done
 # Every episode as the same sweep run embedded on the host gives (wall times aside).
 "$bin" run "$data/grid.yaml" --db "$data/host.db" > /dev/null 2>&1
