@@ -59,6 +59,14 @@ std::string CanonicalSpec(const SweepSpec& spec) {
                                   static_cast<int>(c.metric), c.window, c.eta, c.min_episodes,
                                   c.grace_episodes, c.interval, c.min_peers, c.per_job));
   }
+  // Which agents it keeps changes what it stores, not its jobs; still another sweep's result.
+  // Written only when not the default, so files without the key keep the identity they had.
+  const ModelsRule& m = spec.models;
+  const ModelsRule kept_by_default;
+  if (m.keep != kept_by_default.keep || m.best != kept_by_default.best ||
+      m.per_configuration != kept_by_default.per_configuration) {
+    line("models", fmt::format("{} {} {}", static_cast<int>(m.keep), m.best, m.per_configuration));
+  }
   if (spec.method == SweepSpec::Method::kTpe) {
     line("tpe",
          fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup, spec.tpe_candidates,

@@ -154,9 +154,9 @@ Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
 }
 
 const std::set<std::string>& TopLevelKeys() {
-  static const std::set<std::string> kKeys = {"name",  "algorithm",  "episodes",  "max_steps",
-                                              "seeds", "repeats",    "method",    "count",
-                                              "seed",  "parameters", "scheduler", "tpe"};
+  static const std::set<std::string> kKeys = {
+      "name",  "algorithm", "episodes",   "max_steps", "seeds", "repeats", "method",
+      "count", "seed",      "parameters", "scheduler", "tpe",   "models"};
   return kKeys;
 }
 
@@ -517,6 +517,41 @@ Status ParseScheduler(const YAML::Node& node, const std::string& file,
   return Status::Ok();
 }
 
+// models: all | none | {best: N, per: sweep | configuration}.
+Status ParseModels(const YAML::Node& node, const std::string& file, ModelsRule* rule) {
+  constexpr const char* kExpected =
+      "expected all, none or a mapping {best: N, per: sweep | configuration}";
+  if (node.IsScalar()) {
+    if (node.Scalar() == "all") {
+      rule->keep = ModelsRule::Keep::kAll;
+    } else if (node.Scalar() == "none") {
+      rule->keep = ModelsRule::Keep::kNone;
+    } else {
+      return Bad(file, node, "models", std::string(kExpected) + ", got '" + node.Scalar() + "'");
+    }
+    return Status::Ok();
+  }
+  if (!node.IsMap()) return Bad(file, node, "models", kExpected);
+  for (const auto& kv : node) {
+    const std::string key = kv.first.Scalar();
+    if (key != "best" && key != "per") {
+      return Bad(file, kv.first, "models." + key, "unknown key; expected best or per");
+    }
+  }
+  if (!node["best"]) return Bad(file, node, "models.best", "missing");
+  auto best = IntFromNode(node["best"], file, "models.best", 1, 1000000);
+  if (!best.ok()) return best.status();
+  rule->keep = ModelsRule::Keep::kBest;
+  rule->best = *best;
+  if (const YAML::Node per = node["per"]) {
+    if (!per.IsScalar() || (per.Scalar() != "sweep" && per.Scalar() != "configuration")) {
+      return Bad(file, per, "models.per", "expected sweep or configuration");
+    }
+    rule->per_configuration = per.Scalar() == "configuration";
+  }
+  return Status::Ok();
+}
+
 StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
                               const AlgorithmParams& algorithms) {
   MCSWEEP_RETURN_IF_ERROR(CheckTopLevelKeys(root, file));
@@ -537,6 +572,7 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
   if (root["scheduler"]) {
     MCSWEEP_RETURN_IF_ERROR(ParseScheduler(root["scheduler"], file, **params, &spec));
   }
+  if (root["models"]) MCSWEEP_RETURN_IF_ERROR(ParseModels(root["models"], file, &spec.models));
   return spec;
 }
 

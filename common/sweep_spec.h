@@ -68,6 +68,18 @@ inline constexpr int64_t kMaxSchedulerRungs = 1000;
 // The scheduler's name as a sweep file spells it ("successive_halving").
 std::string SchedulerKindName(SchedulerSpec::Kind kind);
 
+// Which trained agents a sweep keeps (`models:`), ranked by the sweep's score (common/score.h):
+// every job's (all), none, or the best: every job of the `best` best configurations (per
+// sweep), or the `best` best jobs of each configuration (per configuration). The default keeps
+// the 10 best configurations' agents, so a sweep's models stay a bounded share of its
+// database however many jobs it has (docs/database.md gives the sizes).
+struct ModelsRule {
+  enum class Keep { kAll, kNone, kBest };
+  Keep keep = Keep::kBest;
+  int64_t best = 10;
+  bool per_configuration = false;
+};
+
 struct SweepSpec {
   enum class Method { kGrid, kRandom, kTpe };
   using Draw = ParamDraw;
@@ -97,6 +109,7 @@ struct SweepSpec {
   bool tpe_multivariate = false;
   bool tpe_eval = false;
   int64_t tpe_window = 100;
+  ModelsRule models;
 
   bool sampled() const { return method != Method::kGrid; }
 

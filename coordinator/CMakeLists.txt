@@ -5,6 +5,7 @@ add_library(mcsweep_coordinator
   coordinator.cc
   episode_validation.cc
   job_table.cc
+  model_retention.cc
   scheduler.cc
   store.cc
   store_checkpoints.cc

@@ -10,6 +10,7 @@
 #include "common/sweep_expansion.h"
 #include "common/sweep_identity.h"
 #include "common/tpe.h"
+#include "coordinator/model_retention.h"
 
 namespace mcsweep {
 namespace {
@@ -94,6 +95,7 @@ void Coordinator::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::st
   }
   if (spec.method == SweepSpec::Method::kTpe) plan.search = spec;
   plan.file = file;
+  plan.models = spec.models;
   plans_[sweep_id] = std::move(plan);
 }
 
@@ -125,6 +127,8 @@ Status Coordinator::Recover() {
   if (!active.ok()) return active.status();
   for (const int64_t sweep : *active) {
     if (PlanOf(sweep).search) to_propose_.insert(sweep);
+    // Models stored before the restart are ranked again once it has nothing running.
+    if (PlanOf(sweep).models.keep == ModelsRule::Keep::kBest) models_added_.emplace(sweep, 0);
   }
   if (!jobs_.Idle()) {
     spdlog::info("recovered unfinished jobs; those that were running wait for their workers");
@@ -156,6 +160,7 @@ Status Coordinator::RunOnce(int poll_ms) {
   // Decisions read the store, which now holds every transition; they are written at once.
   Schedule();
   ProposeBatches();
+  PruneModels();
   if (FlushTransitions()) Dispatch();
   return Status::Ok();
 }
@@ -592,7 +597,15 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
                    worker.failures_in_a_row);
     }
   }
-  jobs_.Finished(f.job_id(), f.ok(), f.episodes(), f.stopped(), f.error(), rung);
+  const ModelsRule& models = PlanOf(job->def.sweep_id).models;
+  std::string model;
+  if (f.ok() && !f.stopped() && models.keep != ModelsRule::Keep::kNone) {
+    model = f.model();
+    if (!model.empty() && models.keep == ModelsRule::Keep::kBest) {
+      ++models_added_[job->def.sweep_id];
+    }
+  }
+  jobs_.Finished(f.job_id(), f.ok(), f.episodes(), f.stopped(), f.error(), rung, std::move(model));
 }
 
 void Coordinator::OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint& c) {
@@ -772,6 +785,45 @@ StatusOr<std::optional<double>> Coordinator::Metric(const Scheduler& scheduler, 
   // The episodes before a rung never change once stored: the value holds for good.
   metrics_[key] = *value;
   return *value;
+}
+
+void Coordinator::PruneModels() {
+  // Ranking reads every job of the sweep: once per this many models, and once it is idle.
+  constexpr int64_t kPruneEvery = 1000;
+  for (auto it = models_added_.begin(); it != models_added_.end();) {
+    const auto [sweep_id, added] = *it;
+    if (added < kPruneEvery && jobs_.JobsIn(sweep_id) > 0) {
+      ++it;
+      continue;
+    }
+    auto results = store_.Results(sweep_id);
+    auto kept = store_.ModelSizes(sweep_id);
+    if (!results.ok() || !kept.ok()) {
+      ++it;  // the store is busy: next round
+      continue;
+    }
+    const std::vector<int64_t> rejected = ModelsToDrop(*results, PlanOf(sweep_id).models);
+    std::vector<int64_t> drop;
+    for (const auto& [job_id, bytes] : *kept) {
+      if (std::binary_search(rejected.begin(), rejected.end(), job_id)) drop.push_back(job_id);
+    }
+    if (const Status s = store_.DropModels(drop); !s.ok()) {
+      spdlog::warn("sweep {}: dropping {} models failed ({}); trying again", sweep_id, drop.size(),
+                   s.message());
+      ++it;
+      continue;
+    }
+    if (!drop.empty()) {
+      spdlog::info("sweep {}: {} models kept, {} dropped by its models rule", sweep_id,
+                   kept->size() - drop.size(), drop.size());
+    }
+    // A sweep with jobs still running is looked at again once they have ended.
+    if (jobs_.JobsIn(sweep_id) > 0) {
+      (it++)->second = 0;
+    } else {
+      it = models_added_.erase(it);
+    }
+  }
 }
 
 void Coordinator::Schedule() {

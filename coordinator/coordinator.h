@@ -167,6 +167,7 @@ class Coordinator {
     std::unique_ptr<Scheduler> scheduler;
     std::optional<SweepSpec> search;  // method: tpe
     std::string file;                 // its name, for messages
+    ModelsRule models;                // which trained agents it keeps
   };
   const SweepPlan& PlanOf(int64_t sweep_id);
   const Scheduler* SchedulerOf(int64_t sweep_id) { return PlanOf(sweep_id).scheduler.get(); }
@@ -179,6 +180,9 @@ class Coordinator {
                                                 const SweepSpec& spec);
   // The schedulers' decisions on the paused jobs of the sweeps where something changed.
   void Schedule();
+  // Drops the models the sweeps' `models:` rules no longer keep (coordinator/model_retention.h):
+  // for a sweep with nothing left running, and for one that stored kPruneEvery models since.
+  void PruneModels();
   // After decisions taken from `started` to `now` (the injected clock's seconds): when the next
   // may be taken (CoordinatorOptions::schedule_share).
   void ThrottleSchedule(double started, double now);
@@ -209,6 +213,7 @@ class Coordinator {
   std::map<int64_t, SweepPlan> plans_;                   // by sweep
   std::set<int64_t> to_schedule_;                        // sweeps to decide on
   std::set<int64_t> to_propose_;                         // TPE searches to look at
+  std::map<int64_t, int64_t> models_added_;  // sweeps' models stored since their last pruning
   double next_schedule_ = 0;  // clock_() seconds; not before (see Schedule)
   std::map<std::pair<int64_t, int64_t>, std::optional<double>> metrics_;  // (job, episode)
 };

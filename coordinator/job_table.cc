@@ -67,23 +67,35 @@ Status JobTable::Load(double lease_end) {
     } else {
       queue_.push_back(job.def.id);
     }
-    const int64_t id = job.def.id;
-    jobs_[id] = std::move(job);
+    Hold(std::move(job));
   }
   return Status::Ok();
 }
 
 void JobTable::AddQueued(const std::vector<JobRecord>& jobs) {
   for (const JobRecord& r : jobs) {
-    jobs_[r.job.id] = FromRecord(r);
+    Hold(FromRecord(r));
     queue_.push_back(r.job.id);
   }
 }
 
+void JobTable::Hold(Job job) {
+  const int64_t id = job.def.id;
+  const int64_t sweep = job.def.sweep_id;
+  if (jobs_.insert_or_assign(id, std::move(job)).second) ++held_in_sweep_[sweep];
+}
+
+void JobTable::Release(int64_t job_id) {
+  const auto it = jobs_.find(job_id);
+  if (it == jobs_.end()) return;
+  const auto count = held_in_sweep_.find(it->second.def.sweep_id);
+  if (--count->second == 0) held_in_sweep_.erase(count);
+  jobs_.erase(it);
+}
+
 size_t JobTable::JobsIn(int64_t sweep_id) const {
-  return static_cast<size_t>(std::count_if(jobs_.begin(), jobs_.end(), [&](const auto& entry) {
-    return entry.second.def.sweep_id == sweep_id;
-  }));
+  const auto it = held_in_sweep_.find(sweep_id);
+  return it == held_in_sweep_.end() ? 0 : it->second;
 }
 
 Job* JobTable::Get(int64_t job_id) {
@@ -336,6 +348,7 @@ void JobTable::Retry(Job& job, const std::string& reason) {
   Detach(job);
   job.error = reason;
   job.rung = 0;
+  job.model.clear();
   if (job.cancel_requested) {
     Transition(job, JobState::kCancelled);
   } else if (job.attempt - job.resumes >= max_attempts_) {  // resumes spend no attempt
@@ -347,7 +360,7 @@ void JobTable::Retry(Job& job, const std::string& reason) {
 }
 
 void JobTable::Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped,
-                        const std::string& error, int pause_rung) {
+                        const std::string& error, int pause_rung, std::string model) {
   Job* job = Get(job_id);
   if (job == nullptr || job->state != JobState::kRunning || job->peer.empty()) return;
   if (!ok) {
@@ -365,6 +378,7 @@ void JobTable::Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped,
   job->claimed_episodes = episodes;
   job->stopped = stopped;
   job->rung = stopped ? 0 : pause_rung;
+  job->model = stopped ? std::string() : std::move(model);
   if (job->episodes_stored >= episodes) return Complete(*job);
   Transition(*job, JobState::kFinishing);
 }
@@ -413,6 +427,10 @@ std::vector<std::pair<int64_t, std::string>> JobTable::CancelSweep(int64_t sweep
 
 Status JobTable::Write(const Job& job, double now) {
   if (job.state == JobState::kQueued) return store_.MarkQueued(job.def.id, job.attempt);
+  // A job done or paused at a rung keeps its agent from there (a stopped one the last rung's).
+  if ((job.state == JobState::kPaused || job.state == JobState::kDone) && !job.model.empty()) {
+    MCSWEEP_RETURN_IF_ERROR(store_.PutModel(job.def.id, job.claimed_episodes, job.model, now));
+  }
   if (job.state == JobState::kPaused) return store_.MarkPaused(job.def.id, job.rung);
   if (job.state == JobState::kStopped) {
     return store_.MarkStopped(job.def.id, job.rung, job.reason, now);
@@ -440,7 +458,8 @@ Status JobTable::Flush(double now) {
   for (const int64_t id : pending_) {
     Job& job = jobs_.at(id);
     job.synced = true;
-    if (IsFinal(job.state)) jobs_.erase(id);
+    if (job.state == JobState::kPaused || IsFinal(job.state)) std::string().swap(job.model);
+    if (IsFinal(job.state)) Release(id);
   }
   pending_.clear();
   return Status::Ok();

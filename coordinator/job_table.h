@@ -84,6 +84,7 @@ struct Job {
   int rung = 0;                   // finishing to pause, paused or stopped: the rung (1-based)
   std::string reason;             // stopped: the scheduler's reason
   bool cancel_requested = false;  // its sweep was cancelled while it ran
+  std::string model;              // finishing to done or paused: its agent, until stored
   // Running, what its worker has shown of it: listed in a heartbeat (or sent something for it)
   // at least once; when heartbeats began to leave it out (0: they list it); when the last batch,
   // checkpoint arrived (or it started), and the longest gap between two batches or checkpoints.
@@ -163,8 +164,10 @@ class JobTable {
   // `pause_rung` when that is not 0) once `episodes` are stored, finishing until then. Not ok:
   // queued again while attempts are left, its sweep was not cancelled and it did not fail the
   // same way on another worker before; failed (cancelled) otherwise.
+  // `model`, the trained agent of a job done or paused (empty: none to keep), is stored with
+  // that state.
   void Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped, const std::string& error,
-                int pause_rung = 0);
+                int pause_rung = 0, std::string model = {});
   // Its scheduler's decisions on a paused job: promoted (queued, first in line) or stopped at
   // `rung` for `reason`. False when the job is not paused.
   bool Promote(int64_t job_id);
@@ -203,6 +206,10 @@ class JobTable {
 
  private:
   Job* Get(int64_t job_id);
+  // Takes a job into the table (replacing one of the same id), and lets one go: the only
+  // changes of jobs_, so held_in_sweep_ counts what it holds.
+  void Hold(Job job);
+  void Release(int64_t job_id);
   // The one place a state changes. A change the store does not hold yet becomes pending, unless
   // the caller has just `written` it.
   void Transition(Job& job, JobState to, bool written = false);
@@ -220,6 +227,7 @@ class JobTable {
   std::set<int64_t> pending_;           // jobs whose state the store does not hold yet
   std::set<int64_t> cancelled_sweeps_;  // sweeps whose cancel the store does not hold yet
   std::set<int64_t> touched_;
+  std::map<int64_t, size_t> held_in_sweep_;  // jobs_'s jobs by sweep, for JobsIn
   PausePolicy pause_policy_;
 };
 

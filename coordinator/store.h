@@ -9,6 +9,8 @@
 //        episodes, error, rung, reason)
 //   episodes(job_id, episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward)
 //   checkpoints(job_id, episodes, data, saved_at): a job's latest, until it ends
+//   models(job_id, episodes, data, saved_at): a job's trained agent, as its `models:` rule keeps
+//   evaluations, evaluation_episodes: what `mcsweep evaluate` measured of stored models
 //
 // Writes go through prepared statements in explicit transactions opened with BEGIN IMMEDIATE, so
 // a batch of episode rows costs one commit. Episode inserts ignore rows already stored, which
@@ -132,10 +134,17 @@ class Store : public ResultsReader {
   // The job's checkpoint, or nullopt: (episodes, data).
   StatusOr<std::optional<std::pair<int64_t, std::string>>> GetCheckpoint(int64_t job_id);
 
+  // The job's trained model, after `episodes` training episodes (replacing an earlier one, as
+  // a job paused at a rung has).
+  Status PutModel(int64_t job_id, int64_t episodes, const std::string& data, double now);
+  // Drops the models of `job_ids` (the sweep's `models:` rule keeps them no longer), in one
+  // transaction.
+  Status DropModels(const std::vector<int64_t>& job_ids);
+
   // For tests: `fail(operation)` is asked before every write call ("begin", "commit",
   // "create sweep", "mark running", "mark queued", "mark finished", "mark paused", "mark stopped",
-  // "mark sweep cancelled", "insert episodes"); true makes that call fail as a locked database
-  // does, writing nothing.
+  // "mark sweep cancelled", "insert episodes", "put model"); true makes that call fail as a locked
+  // database does, writing nothing.
   void SetWriteFaultsForTesting(std::function<bool(std::string_view operation)> fail) {
     fail_ = std::move(fail);
   }

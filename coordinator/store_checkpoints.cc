@@ -1,4 +1,5 @@
-// A job's latest checkpoint in the store, kept until the job ends (Store::Ended drops it).
+// A job's latest checkpoint in the store, kept until the job ends (Store::Ended drops it), and
+// its trained model, kept as its sweep's `models:` rule says.
 #include <sqlite3.h>
 
 #include "common/database/statement.h"
@@ -29,6 +30,33 @@ StatusOr<std::optional<std::pair<int64_t, std::string>>> Store::GetCheckpoint(in
   const int size = sqlite3_column_bytes(s.get(), 1);
   return std::optional<std::pair<int64_t, std::string>>(
       std::make_pair(s.ColInt(0), std::string(bytes == nullptr ? "" : bytes, size)));
+}
+
+Status Store::PutModel(int64_t job_id, int64_t episodes, const std::string& data, double now) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("put model"));
+  Stmt s(db_,
+         "INSERT OR REPLACE INTO models (job_id, episodes, data, saved_at) VALUES (?, ?, ?, ?)");
+  s.Int(1, job_id);
+  s.Int(2, episodes);
+  s.Blob(3, data);
+  s.Real(4, now);
+  return s.Step() == SQLITE_DONE ? Status::Ok() : Error("put model");
+}
+
+Status Store::DropModels(const std::vector<int64_t>& job_ids) {
+  if (job_ids.empty()) return Status::Ok();
+  MCSWEEP_RETURN_IF_ERROR(Begin());
+  Stmt s(db_, "DELETE FROM models WHERE job_id = ?");
+  for (const int64_t id : job_ids) {
+    s.Reset();
+    s.Int(1, id);
+    if (s.Step() != SQLITE_DONE) {
+      const Status e = Error("drop models");
+      Rollback();
+      return e;
+    }
+  }
+  return Commit();
 }
 
 }  // namespace mcsweep

@@ -100,6 +100,7 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL"));
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));
   MCSWEEP_RETURN_IF_ERROR(store->Exec(WithJobsTable(kSchemaTemplate).c_str()));
+  MCSWEEP_RETURN_IF_ERROR(store->Exec(kModelTablesSql));
   MCSWEEP_RETURN_IF_ERROR(store->Prepare(
       &store->insert_episode_,
       "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, reached_goal, "

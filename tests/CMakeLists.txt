@@ -46,6 +46,7 @@ if(MCSWEEP_BUILD_TESTS)
     coordinator/coordinator_test.cc
     coordinator/episode_validation_test.cc
     coordinator/job_lifecycle_test.cc
+    coordinator/model_retention_test.cc
     coordinator/scheduler_test.cc
     coordinator/store_test.cc
     LIBS mcsweep::coordinator LABEL unit)

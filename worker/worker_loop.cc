@@ -174,7 +174,20 @@ int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total
     std::lock_guard<std::mutex> lock(mu_);
     job.paused = true;
   }
+  if (done + ran == limit && !job.stop.load()) KeepModel(job, *trainer);
   return done + ran;
+}
+
+void Worker::KeepModel(Job& job, const Trainer& trainer) {
+  std::string model = trainer.SaveModel();
+  if (model.size() > kMaxModelBytes) {
+    models_too_big_.fetch_add(1);
+    spdlog::warn("job {}: its trained model ({} bytes) is too big to send; none is kept", job.id(),
+                 model.size());
+    return;
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  job.model = std::move(model);
 }
 
 void Worker::Handle(const wire::Envelope& e) {
@@ -266,6 +279,7 @@ void Worker::QueueFinished(Job& job, Outgoing* out) {
   f->set_episodes(job.episodes);
   f->set_stopped(job.cancelled);
   f->set_paused(job.paused && !job.cancelled);
+  if (job.ok && !job.cancelled) f->set_model(std::move(job.model));
   out->Add(e, seq);  // kept until acknowledged, as the batches before it
   finishing_[seq] = {job.id(), job.attempt()};
   if (!job.ok) {

@@ -30,6 +30,8 @@ namespace mcsweep {
 
 // The largest checkpoint a worker sends: half a frame, so the batch beside it still fits.
 inline constexpr size_t kMaxCheckpointBytes = static_cast<size_t>(kMaxMessageBytes / 2);
+// The largest trained model a worker sends in a JobFinished.
+inline constexpr size_t kMaxModelBytes = static_cast<size_t>(kMaxMessageBytes / 2);
 
 // Seconds since an arbitrary start, from std::chrono::steady_clock.
 double SteadySeconds();
@@ -70,6 +72,8 @@ class Worker {
   // Checkpoints kept to send, and those not sent because they would not fit a frame.
   int64_t checkpoints_taken() const { return checkpoints_taken_.load(); }
   int64_t checkpoints_too_big() const { return checkpoints_too_big_.load(); }
+  // Trained models not sent because they would not fit a frame.
+  int64_t models_too_big() const { return models_too_big_.load(); }
 
  private:
   struct Job {
@@ -84,6 +88,7 @@ class Worker {
     int64_t checkpoint_episodes = 0;  // ...this many episodes
     bool finished = false;
     bool paused = false;  // stopped at the assignment's pause_after, its checkpoint queued
+    std::string model;    // done or paused: the trained agent, sent with its JobFinished
     bool ok = true;
     std::string error;
     int64_t episodes = 0;
@@ -104,6 +109,8 @@ class Worker {
   // checkpoint, when it has a usable one), sending checkpoints as it goes; returns the episodes
   // the job has in all.
   int64_t Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total);
+  // The trained agent of a job that ran to its end or its rung, kept for its JobFinished.
+  void KeepModel(Job& job, const Trainer& trainer);
   void Flush(DealerSocket& socket, double now, bool final_round);
   // Frames to send, each with its sequence number (kept until acknowledged).
   struct Outgoing {
@@ -147,7 +154,7 @@ class Worker {
   uint64_t next_seq_ = 1;
   std::vector<std::thread> threads_;
   std::atomic<int64_t> jobs_finished_{0};
-  std::atomic<int64_t> checkpoints_taken_{0}, checkpoints_too_big_{0};
+  std::atomic<int64_t> checkpoints_taken_{0}, checkpoints_too_big_{0}, models_too_big_{0};
   // Written by a trainer thread when its job ends, so the I/O loop reports it (and gets the
   // slot's next job) at once instead of at its next poll timeout.
   int wake_fd_ = -1;

@@ -17,8 +17,40 @@ namespace mcsweep {
 // SQLite's application_id of our files: "mcsw".
 inline constexpr int64_t kApplicationId = 0x6D637377;
 // The schema this version writes; 2: jobs may be paused or stopped by a scheduler (jobs.rung,
-// jobs.reason).
-inline constexpr int64_t kSchemaVersion = 2;
+// jobs.reason); 3: trained models and their evaluations (models, evaluations,
+// evaluation_episodes), tables a version-2 file gains when a writer opens it.
+inline constexpr int64_t kSchemaVersion = 3;
+
+// The tables of version 3, created when missing by every writer (the coordinator's store and
+// `mcsweep evaluate`).
+inline constexpr const char* kModelTablesSql = R"sql(
+CREATE TABLE IF NOT EXISTS models (
+  job_id INTEGER PRIMARY KEY REFERENCES jobs(id),
+  episodes INTEGER NOT NULL,
+  data BLOB NOT NULL,
+  saved_at REAL NOT NULL
+);
+CREATE TABLE IF NOT EXISTS evaluations (
+  id INTEGER PRIMARY KEY,
+  job_id INTEGER NOT NULL REFERENCES jobs(id),
+  model_episodes INTEGER NOT NULL,
+  first_seed INTEGER NOT NULL,
+  last_seed INTEGER NOT NULL,
+  episodes INTEGER NOT NULL,
+  max_steps INTEGER NOT NULL,
+  created_at REAL NOT NULL,
+  UNIQUE (job_id, first_seed, last_seed, episodes, max_steps)
+);
+CREATE TABLE IF NOT EXISTS evaluation_episodes (
+  evaluation_id INTEGER NOT NULL REFERENCES evaluations(id),
+  seed INTEGER NOT NULL,
+  episode INTEGER NOT NULL,
+  total_reward REAL NOT NULL,
+  steps INTEGER NOT NULL,
+  reached_goal INTEGER NOT NULL,
+  PRIMARY KEY (evaluation_id, seed, episode)
+) WITHOUT ROWID;
+)sql";
 
 struct DatabaseFile {
   sqlite3* db = nullptr;  // the caller's to close

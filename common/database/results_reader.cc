@@ -279,4 +279,36 @@ StatusOr<std::optional<double>> ResultsReader::LastEvaluation(int64_t job_id, in
   return std::optional<double>(s.ColReal(0));
 }
 
+bool ResultsReader::HasTable(const char* name) {
+  Stmt s(db_, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?");
+  if (!s.ok()) return false;
+  s.Text(1, name);
+  return s.Step() == SQLITE_ROW;
+}
+
+StatusOr<std::optional<StoredModel>> ResultsReader::Model(int64_t job_id) {
+  if (!HasTable("models")) return std::optional<StoredModel>();
+  Stmt s(db_, "SELECT episodes, data FROM models WHERE job_id = ?");
+  if (!s.ok()) return Error("read model");
+  s.Int(1, job_id);
+  const int rc = s.Step();
+  if (rc == SQLITE_DONE) return std::optional<StoredModel>();
+  if (rc != SQLITE_ROW) return Error("read model");
+  return std::optional<StoredModel>(StoredModel{job_id, s.ColInt(0), s.ColBlob(1)});
+}
+
+StatusOr<std::vector<std::pair<int64_t, int64_t>>> ResultsReader::ModelSizes(int64_t sweep_id) {
+  std::vector<std::pair<int64_t, int64_t>> sizes;
+  if (!HasTable("models")) return sizes;
+  Stmt s(db_,
+         "SELECT m.job_id, length(m.data) FROM models m JOIN jobs j ON j.id = m.job_id "
+         "WHERE j.sweep_id = ? ORDER BY m.job_id");
+  if (!s.ok()) return Error("list models");
+  s.Int(1, sweep_id);
+  int rc;
+  while ((rc = s.Step()) == SQLITE_ROW) sizes.emplace_back(s.ColInt(0), s.ColInt(1));
+  if (rc != SQLITE_DONE) return Error("list models");
+  return sizes;
+}
+
 }  // namespace mcsweep

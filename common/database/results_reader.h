@@ -50,6 +50,13 @@ struct CurveBucket {
   double eval = 0;    // mean of its greedy evaluations; NaN without one
 };
 
+// A job's trained agent as the sweep kept it (worker/model.h's bytes).
+struct StoredModel {
+  int64_t job_id = 0;
+  int64_t episodes = 0;  // the training episodes it follows
+  std::string data;
+};
+
 class ResultsReader {
  public:
   // Opens the database at `path` read-only: InvalidArgument naming it when it is not ours, is
@@ -88,10 +95,17 @@ class ResultsReader {
   // The job's last greedy evaluation before episode `to`; nullopt when none ran.
   StatusOr<std::optional<double>> LastEvaluation(int64_t job_id, int64_t to);
 
+  // The job's stored model; nullopt when it has none (or the file predates models).
+  StatusOr<std::optional<StoredModel>> Model(int64_t job_id);
+  // The jobs of the sweep with a stored model, and each model's size in bytes, by job id.
+  StatusOr<std::vector<std::pair<int64_t, int64_t>>> ModelSizes(int64_t sweep_id);
+
  protected:
   // Takes `db` (closed with the reader), opened on `path`.
   ResultsReader(sqlite3* db, std::string path, bool scheduler_columns);
   Status Error(const std::string& what) const;
+  // Whether the file has table `name` (a version-2 file read as it is has no models).
+  bool HasTable(const char* name);
 
   sqlite3* db_;
   std::string path_;

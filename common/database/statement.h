@@ -28,7 +28,14 @@ class Stmt {
   void Text(int i, const std::string& v) {
     sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
   }
+  void Blob(int i, const std::string& v) {
+    sqlite3_bind_blob(stmt_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+  }
   int64_t ColInt(int i) { return sqlite3_column_int64(stmt_, i); }
+  std::string ColBlob(int i) {
+    const auto* bytes = static_cast<const char*>(sqlite3_column_blob(stmt_, i));
+    return bytes == nullptr ? std::string() : std::string(bytes, sqlite3_column_bytes(stmt_, i));
+  }
   double ColReal(int i) {
     return sqlite3_column_type(stmt_, i) == SQLITE_NULL ? std::nan("")
                                                         : sqlite3_column_double(stmt_, i);

@@ -458,5 +458,50 @@ TEST(SweepSpecTest, LogAxesAreTheLogUniformDrawsAndGridsOverDecades) {
   EXPECT_EQ(MethodName(search->method), "random");
 }
 
+// models: all, none or the best N, per sweep (the default, 10) or per configuration; anything
+// else is refused with file, line and key. The default adds nothing to a sweep's identity, so
+// files written before the key keep theirs; another rule is another sweep.
+TEST(SweepSpecTest, ModelsKeyChoosesWhichAgentsAreKept) {
+  const std::string head = "name: m\nalgorithm: qlearning\n";
+  auto parse = [&](const std::string& models) {
+    return ParseSweepSpec(head + models, "s.yaml", Algorithms());
+  };
+  auto plain = parse("");
+  ASSERT_TRUE(plain.ok());
+  EXPECT_EQ(plain->models.keep, ModelsRule::Keep::kBest);
+  EXPECT_EQ(plain->models.best, 10);
+  EXPECT_FALSE(plain->models.per_configuration);
+  EXPECT_EQ(parse("models: all\n")->models.keep, ModelsRule::Keep::kAll);
+  EXPECT_EQ(parse("models: none\n")->models.keep, ModelsRule::Keep::kNone);
+  auto per = parse("models: {best: 3, per: configuration}\n");
+  ASSERT_TRUE(per.ok()) << per.status().message();
+  EXPECT_EQ(per->models.best, 3);
+  EXPECT_TRUE(per->models.per_configuration);
+  EXPECT_FALSE(parse("models:\n  best: 3\n  per: sweep\n")->models.per_configuration);
+
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"models: some\n",
+       "s.yaml:3: models: expected all, none or a mapping {best: N, per: sweep | configuration}, "
+       "got 'some'"},
+      {"models: [1]\n",
+       "s.yaml:3: models: expected all, none or a mapping {best: N, per: sweep | configuration}"},
+      {"models: {best: 0}\n",
+       "s.yaml:3: models.best: expected an integer in [1, 1000000], got '0'"},
+      {"models: {per: sweep}\n", "s.yaml:3: models.best: missing"},
+      {"models: {best: 2, per: seed}\n", "s.yaml:3: models.per: expected sweep or configuration"},
+      {"models: {best: 2, keep: 1}\n", "s.yaml:3: models.keep: unknown key; expected best or per"},
+  };
+  for (const auto& [text, message] : bad) {
+    auto spec = parse(text);
+    ASSERT_FALSE(spec.ok()) << text;
+    EXPECT_EQ(spec.status().message(), message);
+  }
+
+  EXPECT_EQ(CanonicalSpec(*plain), CanonicalSpec(*parse("models: {best: 10, per: sweep}\n")));
+  EXPECT_EQ(CanonicalSpec(*plain).find("models"), std::string::npos);
+  EXPECT_NE(CanonicalSpec(*plain), CanonicalSpec(*parse("models: all\n")));
+  EXPECT_NE(CanonicalSpec(*per), CanonicalSpec(*parse("models: {best: 3}\n")));
+}
+
 }  // namespace
 }  // namespace mcsweep

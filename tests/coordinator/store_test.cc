@@ -1,7 +1,7 @@
 #include "coordinator/store.h"
 
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <linux/fs.h>
 #include <sqlite3.h>
 #include <sys/ioctl.h>
@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/database/database_file.h"
 #include "common/sweep_expansion.h"
 #include "tests/testutil.h"
 
@@ -334,7 +335,7 @@ TEST(StoreTest, OurDatabasesAreMarkedAndUnmarkedOnesOfOursAreAdopted) {
   const std::string fresh = (dir.path() / "new.db").string();
   ASSERT_TRUE(Store::Open(fresh).ok());
   EXPECT_EQ(QueryText(fresh, "PRAGMA application_id"), std::to_string(0x6D637377));
-  EXPECT_EQ(QueryText(fresh, "PRAGMA user_version"), "2");
+  EXPECT_EQ(QueryText(fresh, "PRAGMA user_version"), std::to_string(kSchemaVersion));
   // As an earlier mcsweep left it: our schema, no mark.
   const std::string old = (dir.path() / "old.db").string();
   ASSERT_TRUE(Store::Open(old).ok());
@@ -395,7 +396,12 @@ TEST(StoreTest, AVersionOneDatabaseIsReadAsItIsAndUpgradedWhenWritten) {
   }
   auto store = Store::Open(path);
   ASSERT_TRUE(store.ok()) << store.status().message();
-  EXPECT_EQ(QueryText(path, "PRAGMA user_version"), "2");
+  EXPECT_EQ(QueryText(path, "PRAGMA user_version"), std::to_string(kSchemaVersion));
+  // Version 3's tables came with it.
+  EXPECT_EQ(QueryText(path,
+                      "SELECT COUNT(*) FROM sqlite_master WHERE name IN ('models', "
+                      "'evaluations', 'evaluation_episodes')"),
+            "3");
   EXPECT_EQ(QueryText(path, "SELECT group_concat(id || ':' || status || ':' || episodes, ' ') "
                             "FROM jobs"),
             "1:done:1 2:queued:0");
@@ -411,14 +417,51 @@ TEST(StoreTest, AVersionOneDatabaseIsReadAsItIsAndUpgradedWhenWritten) {
   store->reset();
   db = nullptr;
   ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(db, "PRAGMA user_version = 3", nullptr, nullptr, nullptr), SQLITE_OK);
+  const std::string newer_version = std::to_string(kSchemaVersion + 1);
+  ASSERT_EQ(sqlite3_exec(db, ("PRAGMA user_version = " + newer_version).c_str(), nullptr, nullptr,
+                         nullptr),
+            SQLITE_OK);
   sqlite3_close(db);
   auto newer = Store::Open(path);
   ASSERT_FALSE(newer.ok());
   EXPECT_EQ(newer.status().message(),
-            "'" + path + "' was written by a newer mcsweep (schema version 3; this one reads up "
-            "to 2)");
-  EXPECT_EQ(QueryText(path, "PRAGMA user_version"), "3");
+            "'" + path + "' was written by a newer mcsweep (schema version " + newer_version +
+                "; this one reads up to " + std::to_string(kSchemaVersion) + ")");
+  EXPECT_EQ(QueryText(path, "PRAGMA user_version"), newer_version);
+}
+
+// A job's model is kept past its end (unlike its checkpoint), replaced by a later one (a job
+// paused at a second rung), read back byte for byte (NULs too), listed with its size by sweep,
+// and dropped on request; a read-only reader sees it.
+TEST(StoreTest, ModelsOutliveTheirJobsAndAreReplacedListedAndDropped) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "m.db").string();
+  auto store = Store::Open(path);
+  ASSERT_TRUE(store.ok());
+  Store& s = **store;
+  auto id = s.CreateSweep(Sweep(), Jobs(3));
+  ASSERT_TRUE(id.ok());
+  EXPECT_FALSE(s.Model(1)->has_value());
+  const std::string bytes("mo\0del", 6);
+  ASSERT_TRUE(s.PutModel(1, 4, "early", 1.0).ok());
+  ASSERT_TRUE(s.PutModel(1, 8, bytes, 2.0).ok());
+  ASSERT_TRUE(s.PutModel(3, 10, "third", 2.0).ok());
+  ASSERT_TRUE(s.PutCheckpoint(1, 8, "state", 2.0).ok());
+  ASSERT_TRUE(s.MarkFinished(1, JobStatus::kDone, "", 3.0).ok());
+  EXPECT_FALSE(s.GetCheckpoint(1)->has_value());
+  auto model = s.Model(1);
+  ASSERT_TRUE(model.ok() && model->has_value());
+  EXPECT_EQ((*model)->data, bytes);
+  EXPECT_EQ((*model)->episodes, 8);
+  auto reader = ResultsReader::Open(path);
+  ASSERT_TRUE(reader.ok()) << reader.status().message();
+  EXPECT_EQ((*reader)->ModelSizes(*id).value(),
+            (std::vector<std::pair<int64_t, int64_t>>{{1, 6}, {3, 5}}));
+  ASSERT_TRUE(s.DropModels({3, 2}).ok());
+  EXPECT_EQ((*reader)->ModelSizes(*id).value(), (std::vector<std::pair<int64_t, int64_t>>{{1, 6}}));
+  s.SetWriteFaultsForTesting([](std::string_view op) { return op == "put model"; });
+  EXPECT_FALSE(s.PutModel(2, 10, "x", 4.0).ok());
+  EXPECT_FALSE(s.Model(2)->has_value());
 }
 
 TEST(StoreTest, PausedAndStoppedJobsAreCountedAndStoppedOnesCountOnlyWhatTheyRan) {
