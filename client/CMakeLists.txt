@@ -40,6 +40,15 @@ add_library(mcsweep_client_tools
 mcsweep_target_defaults(mcsweep_client_tools)
 target_link_libraries(mcsweep_client_tools PUBLIC mcsweep_client_base PRIVATE fmt::fmt)
 
+# A sweep's stored agents: evaluate.
+add_library(mcsweep_client_agents
+  agents/agent_source.cc
+  agents/evaluate_command.cc
+)
+mcsweep_target_defaults(mcsweep_client_agents)
+target_link_libraries(mcsweep_client_agents
+  PUBLIC mcsweep_client_query mcsweep::database PRIVATE fmt::fmt)
+
 # The service's roles: coordinator, worker, keygen, and the embedded run of them all.
 add_library(mcsweep_client_service
   service/embedded.cc
@@ -54,7 +63,8 @@ target_link_libraries(mcsweep_client_service
 add_library(mcsweep_client INTERFACE)
 add_library(mcsweep::client ALIAS mcsweep_client)
 target_link_libraries(mcsweep_client
-  INTERFACE mcsweep_client_service mcsweep_client_query mcsweep_client_tools mcsweep_client_base)
+  INTERFACE mcsweep_client_service mcsweep_client_query mcsweep_client_agents mcsweep_client_tools
+            mcsweep_client_base)
 
 find_package(CLI11 CONFIG REQUIRED)
 add_executable(mcsweep main.cc)

@@ -141,6 +141,7 @@ struct Options {
   mcsweep::ReportCommandOptions report;
   mcsweep::DashboardCommandOptions dashboard;
   std::string keygen_name;
+  mcsweep::EvaluateOptions evaluate;
 };
 
 Command TrainCommand(CLI::App& app, mcsweep::TrainOptions& o) {
@@ -398,6 +399,27 @@ Command KeygenCommand(CLI::App& app, std::string& name) {
   return {cmd, [&name] { return mcsweep::RunKeygen(name, std::cout, std::cerr); }, false};
 }
 
+Command EvaluateCommand(CLI::App& app, mcsweep::EvaluateOptions& o) {
+  CLI::App* cmd = app.add_subcommand(
+      "evaluate", "a sweep's stored agents on start states of new seeds, without exploration");
+  cmd->add_option("sweep", o.sweep_id, "sweep id")->required();
+  cmd->add_option("--jobs", o.jobs, "these jobs: ids and ranges, e.g. 3,5-7")->check(kText);
+  cmd->add_option("--top", o.top, "the jobs of the K best configurations with stored models")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--seeds", o.seeds, "the seeds A-B whose start states the agents drive from")
+      ->required()
+      ->check(kText);
+  cmd->add_option("--episodes", o.episodes, "episodes per seed")->capture_default_str();
+  cmd->add_option("--max-steps", o.max_steps,
+                  "step limit per episode (default Gymnasium's: 200, 999 for the continuous car)");
+  cmd->add_option("--threads", o.threads, "threads (default: the machine's cores)")
+      ->check(CLI::Range(1, 256));
+  cmd->add_option("--format", o.format, "table, csv or json")->capture_default_str();
+  cmd->add_option("--db", o.db, "the results database (default ./mcsweep.db)");
+  cmd->footer("Example: mcsweep evaluate 1 --top 3 --seeds 1000-1019 --episodes 10");
+  return {cmd, [&o] { return mcsweep::RunEvaluate(o, std::cout, std::cerr); }, false};
+}
+
 std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
   std::vector<Command> commands = {
       TrainCommand(app, o.train),   RolloutCommand(app, o.rollout),
@@ -410,6 +432,7 @@ std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
   commands.push_back(ReportCommand(app, o.report));
   commands.push_back(DashboardCommand(app, o.dashboard));
   commands.push_back(KeygenCommand(app, o.keygen_name));
+  commands.push_back(EvaluateCommand(app, o.evaluate));
   return commands;
 }
 

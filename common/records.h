@@ -28,6 +28,16 @@ struct EpisodeResult {
   double eval_reward = std::nan("");  // mean greedy-evaluation reward; NaN where none ran
 };
 
+// One episode of a stored agent's evaluation (`mcsweep evaluate`): the `episode`-th (0-based)
+// from the start states `seed` draws, acting without exploration and without learning.
+struct EvaluationEpisode {
+  uint64_t seed = 0;
+  int64_t episode = 0;
+  double total_reward = 0.0;
+  int64_t steps = 0;
+  bool reached_goal = false;
+};
+
 // The episode's fields as columns (CSV headers, export keys, `episodes` table columns), in order.
 inline constexpr std::array<std::string_view, 7> kEpisodeColumns = {
     "episode", "total_reward", "steps", "reached_goal", "epsilon", "seconds", "eval_reward"};

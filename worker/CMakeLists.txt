@@ -3,6 +3,7 @@ find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 add_library(mcsweep_worker
   a2c.cc
+  agent_run.cc
   checkpoint.cc
   dqn.cc
   kernels/avx2.cc

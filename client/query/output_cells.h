@@ -1,5 +1,5 @@
 // What every query output shares: number and CSV cells, parameters as JSON or by name, aligned
-// tables, and rows as a table, CSV or JSON. Internal to client/query/.
+// tables, and rows as a table, CSV or JSON. Internal to client/query/ and client/agents/.
 #ifndef MCSWEEP_CLIENT_QUERY_OUTPUT_CELLS_H_
 #define MCSWEEP_CLIENT_QUERY_OUTPUT_CELLS_H_
 

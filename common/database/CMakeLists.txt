@@ -4,6 +4,7 @@ find_package(SQLite3 REQUIRED)
 find_package(fmt REQUIRED)
 add_library(mcsweep_database
   database_file.cc
+  evaluation_store.cc
   results_reader.cc
 )
 add_library(mcsweep::database ALIAS mcsweep_database)

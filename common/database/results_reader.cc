@@ -286,6 +286,16 @@ bool ResultsReader::HasTable(const char* name) {
   return s.Step() == SQLITE_ROW;
 }
 
+StatusOr<int64_t> ResultsReader::SweepOfJob(int64_t job_id) {
+  Stmt s(db_, "SELECT sweep_id FROM jobs WHERE id = ?");
+  if (!s.ok()) return Error("find job");
+  s.Int(1, job_id);
+  const int rc = s.Step();
+  if (rc == SQLITE_DONE) return Status::NotFound("no job " + std::to_string(job_id));
+  if (rc != SQLITE_ROW) return Error("find job");
+  return s.ColInt(0);
+}
+
 StatusOr<std::optional<StoredModel>> ResultsReader::Model(int64_t job_id) {
   if (!HasTable("models")) return std::optional<StoredModel>();
   Stmt s(db_, "SELECT episodes, data FROM models WHERE job_id = ?");

@@ -95,6 +95,8 @@ class ResultsReader {
   // The job's last greedy evaluation before episode `to`; nullopt when none ran.
   StatusOr<std::optional<double>> LastEvaluation(int64_t job_id, int64_t to);
 
+  // The sweep of job `job_id`; NotFound ("no job N") for an unknown job.
+  StatusOr<int64_t> SweepOfJob(int64_t job_id);
   // The job's stored model; nullopt when it has none (or the file predates models).
   StatusOr<std::optional<StoredModel>> Model(int64_t job_id);
   // The jobs of the sweep with a stored model, and each model's size in bytes, by job id.

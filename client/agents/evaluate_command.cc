@@ -1,0 +1,330 @@
+// `mcsweep evaluate`: the stored agents of a sweep on start states they never trained from,
+// acting without exploration (greedy, or A2C's mean action) and without learning. The work is
+// split by (job, seed) over threads, each with its own copy of the model: the numbers depend on
+// neither the thread count nor where the sweep ran. Stored (common/database/evaluation_store.h)
+// and printed by configuration.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <ctime>
+#include <map>
+#include <ostream>
+#include <thread>
+
+#include "client/agents/agent_source.h"
+#include "client/command_util.h"
+#include "client/commands.h"
+#include "client/query/output_cells.h"
+#include "client/report/stats.h"
+#include "common/database/evaluation_store.h"
+#include "common/params.h"
+#include "common/score.h"
+#include "common/text.h"
+#include "worker/agent_run.h"
+
+namespace mcsweep {
+namespace {
+
+// Bounds: what one evaluation may ask for.
+constexpr int64_t kMaxSeeds = 10000;
+constexpr int64_t kMaxEpisodesPerSeed = 1000;
+constexpr int64_t kMaxEvaluationSteps = 100000;
+constexpr int64_t kMaxEpisodesInAll = 10000000;
+
+struct SeedRange {
+  uint64_t first = 0, last = 0;
+  int64_t count() const { return static_cast<int64_t>(last - first) + 1; }
+};
+
+StatusOr<SeedRange> ParseSeeds(const std::string& text) {
+  const std::string expected = "--seeds: expected A-B (seeds A to B, 0 <= A <= B) or one seed, got '" +
+                               text + "'";
+  const size_t dash = text.find('-');
+  const auto first = ParseInt(Trim(text.substr(0, dash)));
+  const auto last = dash == std::string::npos ? first : ParseInt(Trim(text.substr(dash + 1)));
+  if (!first || !last || *first < 0 || *last < *first) return Status::InvalidArgument(expected);
+  SeedRange r{static_cast<uint64_t>(*first), static_cast<uint64_t>(*last)};
+  if (static_cast<uint64_t>(*last - *first) >= static_cast<uint64_t>(kMaxSeeds)) {
+    return Status::InvalidArgument(fmt::format(
+        "--seeds {}: {} seeds; an evaluation takes at most {} (give a shorter range)", text,
+        static_cast<uint64_t>(*last - *first) + 1, kMaxSeeds));
+  }
+  return r;
+}
+
+// "3,5-7" as job ids.
+StatusOr<std::vector<int64_t>> ParseJobIds(const std::string& text) {
+  std::vector<int64_t> ids;
+  for (const std::string& field : Split(text, ',')) {
+    const std::string f(Trim(field));
+    const size_t dash = f.find('-', 1);
+    const auto a = ParseInt(f.substr(0, dash));
+    const auto b = dash == std::string::npos ? a : ParseInt(f.substr(dash + 1));
+    if (!a || !b || *a < 1 || *b < *a || *b - *a >= 100000) {
+      return Status::InvalidArgument("--jobs: expected job ids and ranges (3,5-7), got '" + f + "'");
+    }
+    for (int64_t id = *a; id <= *b; ++id) ids.push_back(id);
+    if (ids.size() > 100000) return Status::InvalidArgument("--jobs: at most 100000 jobs");
+  }
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  return ids;
+}
+
+Status CheckOptions(const EvaluateOptions& o) {
+  if (!o.jobs.empty() && o.top > 0) {
+    return Status::InvalidArgument("--jobs and --top: give one of them");
+  }
+  if (o.episodes < 1 || o.episodes > kMaxEpisodesPerSeed) {
+    return Status::InvalidArgument(
+        fmt::format("--episodes: expected 1 to {} per seed, got {}", kMaxEpisodesPerSeed, o.episodes));
+  }
+  if (o.max_steps < 0 || o.max_steps > kMaxEvaluationSteps) {
+    return Status::InvalidArgument(fmt::format(
+        "--max-steps: expected 1 to {} (0: Gymnasium's limit), got {}", kMaxEvaluationSteps,
+        o.max_steps));
+  }
+  if (o.format != "table" && o.format != "csv" && o.format != "json") {
+    return Status::InvalidArgument("--format: expected table, csv or json, got '" + o.format + "'");
+  }
+  return Status::Ok();
+}
+
+// The jobs to evaluate: --jobs (each one's model checked), or those with a model of the --top
+// best configurations, or of all.
+StatusOr<std::vector<JobModel>> SelectJobs(ResultsReader& reader, const EvaluateOptions& o,
+                                           const std::vector<JobResult>* results) {
+  std::vector<int64_t> ids;
+  if (!o.jobs.empty()) {
+    auto given = ParseJobIds(o.jobs);
+    if (!given.ok()) return given.status();
+    for (const int64_t id : *given) {
+      const bool ours = std::any_of(results->begin(), results->end(),
+                                    [id](const JobResult& r) { return r.job_id == id; });
+      if (!ours) {
+        return Status::InvalidArgument(fmt::format("--jobs: job {} is not in sweep {}", id,
+                                                   o.sweep_id));
+      }
+    }
+    ids = *given;
+  } else {
+    auto sizes = reader.ModelSizes(o.sweep_id);
+    if (!sizes.ok()) return sizes.status();
+    std::map<int64_t, bool> kept;
+    for (const auto& [id, bytes] : *sizes) kept[id] = true;
+    std::vector<JobResult> usable;
+    for (const JobResult& r : *results) {
+      if (kept.count(r.job_id) && r.status != JobStatus::kCancelled) usable.push_back(r);
+    }
+    const std::vector<ConfigScore> configs =
+        ScoreConfigurations(usable, DefaultScoreMetric(*results));
+    const std::vector<size_t> order = BestFirst(configs);
+    const size_t top = o.top > 0 ? std::min(order.size(), static_cast<size_t>(o.top)) : order.size();
+    for (size_t i = 0; i < top; ++i) {
+      const std::vector<int64_t>& jobs = configs[order[i]].jobs;
+      ids.insert(ids.end(), jobs.begin(), jobs.end());
+    }
+    std::sort(ids.begin(), ids.end());
+    if (ids.empty()) {
+      return Status::InvalidArgument(fmt::format(
+          "sweep {} has no stored models (a sweep keeps them from this version on; see models: "
+          "in its file)",
+          o.sweep_id));
+    }
+  }
+  std::vector<JobModel> out;
+  for (const int64_t id : ids) {
+    auto m = LoadJobModel(reader, id);
+    if (!m.ok()) return m.status();
+    out.push_back(std::move(m).value());
+  }
+  return out;
+}
+
+// Every (job, seed)'s episodes, by job then seed, computed over `threads` threads.
+std::vector<std::vector<EvaluationEpisode>> Run(const std::vector<JobModel>& jobs,
+                                                const SeedRange& seeds, int64_t episodes,
+                                                int64_t max_steps, int threads) {
+  const size_t per_job = static_cast<size_t>(seeds.count());
+  std::vector<std::vector<EvaluationEpisode>> units(jobs.size() * per_job);
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    // Each thread its own copy of a model (a model is for one thread), loaded once per job.
+    std::map<size_t, std::unique_ptr<AgentModel>> copies;
+    for (size_t u; (u = next.fetch_add(1)) < units.size();) {
+      const size_t j = u / per_job;
+      auto& model = copies[j];
+      if (!model) model = std::move(LoadModel(jobs[j].stored.data)).value();
+      const int64_t limit = max_steps > 0 ? max_steps : GymTimeLimit(*model);
+      units[u] = EvaluateSeed(*model, seeds.first + u % per_job, episodes, limit);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  return units;
+}
+
+// One configuration's figures over its (job, seed) means.
+struct ConfigEvaluation {
+  std::string params_json;
+  std::vector<int64_t> jobs;
+  std::vector<double> seed_means;  // one per (job, seed)
+  int64_t episodes = 0, reached = 0;
+  double steps = 0;
+  MeanInterval mean;
+  double median = NAN;
+};
+
+std::vector<ConfigEvaluation> ByConfiguration(
+    const std::vector<JobModel>& jobs, const std::vector<std::vector<EvaluationEpisode>>& units,
+    size_t per_job) {
+  std::vector<ConfigEvaluation> configs;
+  std::map<std::string, size_t> index;
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    const std::string& key = jobs[j].job.params_json;
+    if (!index.count(key)) {
+      index[key] = configs.size();
+      configs.push_back(ConfigEvaluation{key, {}, {}, 0, 0, 0, {}, NAN});
+    }
+    ConfigEvaluation& c = configs[index[key]];
+    c.jobs.push_back(jobs[j].job.job_id);
+    for (size_t s = 0; s < per_job; ++s) {
+      double sum = 0;
+      for (const EvaluationEpisode& e : units[j * per_job + s]) {
+        sum += e.total_reward;
+        c.steps += static_cast<double>(e.steps);
+        c.reached += e.reached_goal ? 1 : 0;
+        ++c.episodes;
+      }
+      c.seed_means.push_back(sum / static_cast<double>(units[j * per_job + s].size()));
+    }
+  }
+  for (ConfigEvaluation& c : configs) {
+    c.mean = Mean95(c.seed_means);
+    std::vector<double> sorted = c.seed_means;
+    std::sort(sorted.begin(), sorted.end());
+    const size_t n = sorted.size();
+    c.median = n % 2 == 1 ? sorted[n / 2] : (sorted[n / 2 - 1] + sorted[n / 2]) / 2;
+    c.steps /= static_cast<double>(c.episodes);
+  }
+  std::stable_sort(configs.begin(), configs.end(),
+                   [](const ConfigEvaluation& a, const ConfigEvaluation& b) {
+                     return a.mean.mean > b.mean.mean;
+                   });
+  return configs;
+}
+
+std::string Json(const std::vector<ConfigEvaluation>& configs) {
+  OrderedJson all = OrderedJson::array();
+  for (const ConfigEvaluation& c : configs) {
+    OrderedJson row;
+    row["params"] = ParamsJson(c.params_json);
+    row["jobs"] = c.jobs;
+    row["seeds"] = c.seed_means.size() / c.jobs.size();
+    row["episodes"] = c.episodes;
+    row["mean"] = c.mean.mean;
+    row["median"] = c.median;
+    row["ci95_low"] = c.mean.n > 1 ? c.mean.mean - c.mean.half_width : NAN;  // NaN: null
+    row["ci95_high"] = c.mean.n > 1 ? c.mean.mean + c.mean.half_width : NAN;
+    row["goal_rate"] = static_cast<double>(c.reached) / static_cast<double>(c.episodes);
+    row["mean_steps"] = c.steps;
+    all.push_back(std::move(row));
+  }
+  return all.dump(1) + "\n";
+}
+
+std::string Print(const std::vector<ConfigEvaluation>& configs,
+                  const std::vector<std::string>& swept, const std::string& format) {
+  if (format == "json") return Json(configs);
+  const bool table = format == "table";
+  std::vector<std::string> header = swept;
+  for (const char* h : {"jobs", "seeds", "episodes", "mean", "median"}) header.push_back(h);
+  if (table) {
+    header.push_back("95% interval");
+  } else {
+    header.push_back("ci95_low");
+    header.push_back("ci95_high");
+  }
+  header.push_back(table ? "goal" : "goal_rate");
+  header.push_back(table ? "steps" : "mean_steps");
+  std::vector<std::vector<std::string>> rows;
+  const auto num = [table](double v) { return table ? Num(v, 1) : Optional(v); };
+  for (const ConfigEvaluation& c : configs) {
+    std::vector<std::string> row;
+    std::map<std::string, std::string> fields = ParamMap(c.params_json);
+    for (const std::string& k : swept) row.push_back(fields[k]);
+    const size_t seeds = c.seed_means.size() / c.jobs.size();
+    row.push_back(std::to_string(c.jobs.size()));
+    row.push_back(std::to_string(seeds));
+    row.push_back(std::to_string(c.episodes));
+    row.push_back(num(c.mean.mean));
+    row.push_back(num(c.median));
+    const double low = c.mean.n > 1 ? c.mean.mean - c.mean.half_width : NAN;
+    const double high = c.mean.n > 1 ? c.mean.mean + c.mean.half_width : NAN;
+    if (table) {
+      row.push_back(c.mean.n > 1 ? "[" + Num(low, 1) + ", " + Num(high, 1) + "]" : "");
+    } else {
+      row.push_back(Optional(low));
+      row.push_back(Optional(high));
+    }
+    const double rate = static_cast<double>(c.reached) / static_cast<double>(c.episodes);
+    row.push_back(table ? Num(100 * rate, 0) + "%" : Optional(rate));
+    row.push_back(num(c.steps));
+    rows.push_back(std::move(row));
+  }
+  return Rows(header, rows, format);
+}
+
+}  // namespace
+
+int RunEvaluate(const EvaluateOptions& options, std::ostream& out, std::ostream& err) {
+  const auto fail = [&err](const Status& s) { return Fail(err, "evaluate", s); };
+  if (const Status s = CheckOptions(options); !s.ok()) return fail(s);
+  auto seeds = ParseSeeds(options.seeds);
+  if (!seeds.ok()) return fail(seeds.status());
+  std::string path;
+  auto reader = OpenAgentDatabase(options.db, &path);
+  if (!reader.ok()) return fail(reader.status());
+  if (const Status s = (*reader)->CheckSweep(options.sweep_id); !s.ok()) return fail(s);
+  auto results = (*reader)->Results(options.sweep_id);
+  if (!results.ok()) return fail(results.status());
+  auto jobs = SelectJobs(**reader, options, &*results);
+  if (!jobs.ok()) return fail(jobs.status());
+  const int64_t in_all = static_cast<int64_t>(jobs->size()) * seeds->count() * options.episodes;
+  if (in_all > kMaxEpisodesInAll) {
+    return fail(Status::InvalidArgument(fmt::format(
+        "{} jobs x {} seeds x {} episodes is {} episodes; an evaluation runs at most {}",
+        jobs->size(), seeds->count(), options.episodes, in_all, kMaxEpisodesInAll)));
+  }
+  const int threads = std::max(1, std::min<int>(DefaultThreads(options.threads),
+                                                static_cast<int>(jobs->size() * seeds->count())));
+  const auto units = Run(*jobs, *seeds, options.episodes, options.max_steps, threads);
+  const size_t per_job = static_cast<size_t>(seeds->count());
+  std::vector<StoredEvaluation> stored;
+  for (size_t j = 0; j < jobs->size(); ++j) {
+    StoredEvaluation e;
+    e.job_id = (*jobs)[j].job.job_id;
+    e.model_episodes = (*jobs)[j].stored.episodes;
+    e.first_seed = seeds->first;
+    e.last_seed = seeds->last;
+    e.episodes = options.episodes;
+    e.max_steps = options.max_steps > 0 ? options.max_steps : GymTimeLimit(*(*jobs)[j].model);
+    for (size_t s = 0; s < per_job; ++s) {
+      const auto& u = units[j * per_job + s];
+      e.rows.insert(e.rows.end(), u.begin(), u.end());
+    }
+    stored.push_back(std::move(e));
+  }
+  if (const Status s = SaveEvaluations(path, stored, static_cast<double>(std::time(nullptr)));
+      !s.ok()) {
+    return fail(s);
+  }
+  out << Print(ByConfiguration(*jobs, units, per_job), SweptParameters(*results), options.format);
+  return 0;
+}
+
+}  // namespace mcsweep
