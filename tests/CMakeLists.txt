@@ -69,6 +69,7 @@ if(MCSWEEP_BUILD_TESTS)
     LIBS mcsweep::report LABEL unit)
   add_dependencies(client_test mcsweep)
   mcsweep_test(e2e_test
+    e2e/agents_test.cc
     e2e/curve_test.cc
     e2e/fault_test.cc
     e2e/netns_test.cc

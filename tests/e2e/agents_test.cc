@@ -1,0 +1,243 @@
+// A sweep's trained agents end to end: kept by the sweep's models: rule (the same bytes whether
+// the sweep ran embedded or on a coordinator with worker processes), evaluated by
+// `mcsweep evaluate` with the same numbers on any thread count, and refused with a message when
+// there is nothing to act on. Real processes, loopback only; every wait is bounded.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "common/database/evaluation_store.h"
+#include "tests/e2e/e2e_util.h"
+#include "worker/agent_run.h"
+#include "worker/model.h"
+
+namespace mcsweep {
+namespace {
+
+using namespace std::chrono_literals;
+using test::RunMcsweep;
+using test::WriteFile;
+using AgentsTest = test::E2eTest;
+
+// One small sweep of each algorithm, every model kept.
+const std::vector<std::pair<std::string, std::string>> kSweeps = {
+    {"qlearning",
+     "name: q\nalgorithm: qlearning\nepisodes: 200\nseeds: [1, 2]\nmodels: all\n"
+     "parameters:\n  alpha: [0.25, 0.5]\n  bins: 12\n"},
+    {"dqn",
+     "name: d\nalgorithm: dqn\nepisodes: 6\nmax_steps: 200\nseeds: [1, 2]\nmodels: all\n"
+     "parameters:\n  lr: [0.001, 0.0005]\n  hidden: [16, 16]\n  batch_size: 16\n"},
+    {"a2c",
+     "name: a\nalgorithm: a2c\nepisodes: 6\nmax_steps: 300\nseeds: [1, 2]\nmodels: all\n"
+     "parameters:\n  actor_lr: [0.0001, 0.00005]\n  actor_hidden: [8]\n  critic_hidden: [8]\n"},
+};
+
+std::vector<StoredModel> Models(const std::string& db, int64_t sweep) {
+  auto reader = ResultsReader::Open(db);
+  std::vector<StoredModel> out;
+  if (!reader.ok()) return out;
+  for (const auto& [job, bytes] : *(*reader)->ModelSizes(sweep)) {
+    out.push_back(**(*reader)->Model(job));
+  }
+  return out;
+}
+
+// Every job's model is kept, loads, is of its algorithm and follows all its episodes; evaluate
+// gives the same table and the same stored episodes with one thread and with two, and its
+// figures are those of the stored episodes.
+TEST_F(AgentsTest, EveryAlgorithmsModelsAreKeptAndEvaluateTheSameOnAnyThreadCount) {
+  for (const auto& [algorithm, text] : kSweeps) {
+    SCOPED_TRACE(algorithm);
+    const std::string db = (dir_.path() / (algorithm + ".db")).string();
+    const auto run = RunMcsweep({"run", WriteFile(dir_, algorithm + ".yaml", text), "--db", db});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    const std::vector<StoredModel> models = Models(db, 1);
+    ASSERT_EQ(models.size(), 4u);
+    auto reader = ResultsReader::Open(db);
+    const std::vector<JobResult> results = *(*reader)->Results(1);
+    for (size_t i = 0; i < models.size(); ++i) {
+      EXPECT_EQ(models[i].job_id, results[i].job_id);
+      EXPECT_EQ(models[i].episodes, results[i].episodes);
+      auto model = LoadModel(models[i].data);
+      ASSERT_TRUE(model.ok()) << model.status().message();
+      EXPECT_EQ((*model)->algorithm(), algorithm);
+    }
+    const std::vector<std::string> args = {"evaluate", "1",       "--db",     db,   "--seeds",
+                                           "500-504",  "--episodes", "3", "--format", "csv"};
+    std::vector<std::string> one = args, two = args;
+    one.insert(one.end(), {"--threads", "1"});
+    two.insert(two.end(), {"--threads", "2"});
+    const auto a = RunMcsweep(one);
+    ASSERT_EQ(a.exit_code, 0) << a.err;
+    const std::vector<StoredEvaluation> first = *LoadEvaluations(db, models[0].job_id);
+    const auto b = RunMcsweep(two);
+    ASSERT_EQ(b.exit_code, 0) << b.err;
+    EXPECT_EQ(a.out, b.out);
+    // The second replaced the first, with the same episodes.
+    const std::vector<StoredEvaluation> second = *LoadEvaluations(db, models[0].job_id);
+    ASSERT_EQ(first.size(), 1u);
+    ASSERT_EQ(second.size(), 1u);
+    ASSERT_EQ(second[0].rows.size(), 15u);
+    for (size_t r = 0; r < 15; ++r) {
+      EXPECT_EQ(first[0].rows[r].total_reward, second[0].rows[r].total_reward);
+      EXPECT_EQ(first[0].rows[r].seed, 500 + r / 3);
+      EXPECT_EQ(first[0].rows[r].episode, static_cast<int64_t>(r % 3));
+    }
+    EXPECT_EQ(second[0].max_steps, algorithm == "a2c" ? 999 : 200);
+    // Each configuration's mean is the mean over its (job, seed) means of the stored episodes,
+    // and they are printed best first.
+    const auto lines = test::Lines(a.out);
+    ASSERT_EQ(lines.size(), 3u);  // the header and two configurations
+    const std::string swept = Split(lines[0], ',')[0];
+    double previous = INFINITY;
+    for (size_t row = 1; row < lines.size(); ++row) {
+      const auto fields = Split(lines[row], ',');
+      const double mean = *ParseDouble(fields[4]);
+      EXPECT_LE(mean, previous);
+      previous = mean;
+      double sum = 0;
+      int units = 0;
+      for (const JobResult& j : results) {
+        if (ParamText(j.params_json, swept) != fields[0]) continue;
+        const StoredEvaluation e = LoadEvaluations(db, j.job_id)->front();
+        for (size_t seed = 0; seed < 5; ++seed) {
+          double episodes = 0;
+          for (size_t k = 0; k < 3; ++k) episodes += e.rows[seed * 3 + k].total_reward;
+          sum += episodes / 3;
+          ++units;
+        }
+      }
+      EXPECT_EQ(units, 10);
+      EXPECT_NEAR(mean, sum / units, 1e-9 * std::abs(mean)) << lines[row];
+    }
+  }
+}
+
+// A sweep on a coordinator with two worker processes keeps the models an embedded run keeps,
+// byte for byte, by its models: rule (the jobs of the two configurations `results --by-config`
+// ranks first), and evaluate gives the same table from either database.
+TEST_F(AgentsTest, ACoordinatorsWorkersKeepTheModelsAnEmbeddedRunKeeps) {
+  const std::string text =
+      "name: kept\nalgorithm: qlearning\nepisodes: 300\nseeds: [1, 2]\nmodels: {best: 2}\n"
+      "parameters:\n  alpha: [0.1, 0.25, 0.5, 1.0]\n  bins: 12\n";
+  const std::string spec = WriteFile(dir_, "kept.yaml", text);
+  const std::string served = (dir_.path() / "served.db").string();
+  const std::string embedded = (dir_.path() / "embedded.db").string();
+  auto coordinator = StartCoordinator(served);
+  ASSERT_FALSE(endpoint_.empty());
+  auto w1 = StartWorker("w1");
+  auto w2 = StartWorker("w2");
+  const auto submit = RunMcsweep({"submit", spec, "--coordinator", endpoint_});
+  ASSERT_EQ(submit.exit_code, 0) << submit.err;
+  ASSERT_TRUE(WaitUntilFinished(served, 1, 60s)) << coordinator->err();
+  ASSERT_EQ(RunMcsweep({"run", spec, "--db", embedded}).exit_code, 0);
+  // Pruning follows the sweep's end: bounded wait for it.
+  for (int i = 0; i < 100 && Models(served, 1).size() != 4; ++i) std::this_thread::sleep_for(50ms);
+  const std::vector<StoredModel> a = Models(served, 1), b = Models(embedded, 1);
+  ASSERT_EQ(a.size(), 4u);
+  ASSERT_EQ(b.size(), 4u);
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].job_id, b[i].job_id);
+    EXPECT_EQ(a[i].data, b[i].data) << "job " << a[i].job_id;
+  }
+  // The kept jobs are those of the two best configurations as results ranks them.
+  const auto ranked =
+      RunMcsweep({"results", "1", "--db", embedded, "--by-config", "--format", "json"});
+  ASSERT_EQ(ranked.exit_code, 0) << ranked.err;
+  const auto rows = nlohmann::json::parse(ranked.out);
+  std::set<std::string> best = {rows[0]["params"]["alpha"].dump(), rows[1]["params"]["alpha"].dump()};
+  auto reader = ResultsReader::Open(embedded);
+  std::set<int64_t> expected;
+  for (const JobResult& j : *(*reader)->Results(1)) {
+    if (best.count(ParamText(j.params_json, "alpha"))) expected.insert(j.job_id);
+  }
+  std::set<int64_t> kept;
+  for (const StoredModel& m : b) kept.insert(m.job_id);
+  EXPECT_EQ(kept, expected);
+  const std::vector<std::string> args = {"evaluate", "1", "--seeds", "100-109", "--format", "csv"};
+  std::vector<std::string> from_served = args, from_embedded = args;
+  from_served.insert(from_served.end(), {"--db", served});
+  from_embedded.insert(from_embedded.end(), {"--db", embedded});
+  const auto x = RunMcsweep(from_served), y = RunMcsweep(from_embedded);
+  ASSERT_EQ(x.exit_code, 0) << x.err;
+  EXPECT_EQ(x.out, y.out);
+  EXPECT_EQ(test::Lines(x.out).size(), 3u);  // two configurations
+  // --top 1: the best configuration's two jobs.
+  const auto top = RunMcsweep({"evaluate", "1", "--db", embedded, "--seeds", "100-109", "--top",
+                               "1", "--format", "json"});
+  ASSERT_EQ(top.exit_code, 0) << top.err;
+  const auto top_rows = nlohmann::json::parse(top.out);
+  ASSERT_EQ(top_rows.size(), 1u);
+  EXPECT_EQ(top_rows[0]["params"]["alpha"], rows[0]["params"]["alpha"]);
+  EXPECT_EQ(top_rows[0]["jobs"].size(), 2u);
+}
+
+// What evaluate cannot act on is refused with a message and exit 2, and nothing is stored: a
+// job whose model the rule did not keep, a cancelled job, a job of another sweep, a seed range
+// of a million, a sweep that kept no model.
+TEST_F(AgentsTest, EvaluateRefusesWhatItCannotActOnAndStoresNothing) {
+  const std::string db = (dir_.path() / "refused.db").string();
+  auto coordinator = StartCoordinator(db);
+  ASSERT_FALSE(endpoint_.empty());
+  auto worker = StartWorker("w");
+  const auto first = RunMcsweep(
+      {"submit",
+       WriteFile(dir_, "some.yaml",
+                 "name: some\nalgorithm: qlearning\nepisodes: 100\nseeds: [1]\n"
+                 "models: {best: 1}\nparameters:\n  alpha: [0.25, 0.5]\n  bins: 12\n"),
+       "--coordinator", endpoint_});
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 30s));
+  // Long jobs (alpha 1 with a greedy policy never reaches the goal), cancelled mid-run.
+  const auto second = RunMcsweep(
+      {"submit",
+       WriteFile(dir_, "long.yaml",
+                 "name: long\nalgorithm: qlearning\nepisodes: 100000\nmodels: all\n"
+                 "parameters:\n  alpha: 1.0\n  policy: greedy\n"),
+       "--coordinator", endpoint_});
+  ASSERT_EQ(second.exit_code, 0) << second.err;
+  bool running = false;
+  for (int i = 0; i < 600 && !running; ++i) {
+    auto store = ResultsReader::Open(db);
+    running = store.ok() && (*(*store)->Counts(2))[0].running == 1;
+    if (!running) std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_TRUE(running);
+  ASSERT_EQ(RunMcsweep({"cancel", "2", "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitUntilFinished(db, 2, 20s));
+  // Sweep 1 kept one of its two jobs' models: which one, its ranking says.
+  std::vector<StoredModel> kept;
+  for (int i = 0; i < 100 && (kept = Models(db, 1)).size() != 1; ++i) {
+    std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_EQ(kept.size(), 1u);
+  const std::string dropped = kept[0].job_id == 1 ? "2" : "1";
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"evaluate", "1", "--jobs", dropped, "--seeds", "5-9"},
+       "job " + dropped + " has no stored model; sweep 1 keeps only what its models: rule says"},
+      {{"evaluate", "2", "--jobs", "3", "--seeds", "5-9"},
+       "job 3 was cancelled after"},
+      {{"evaluate", "1", "--jobs", "3", "--seeds", "5-9"}, "--jobs: job 3 is not in sweep 1"},
+      {{"evaluate", "1", "--seeds", "0-999999"},
+       "--seeds 0-999999: 1000000 seeds; an evaluation takes at most 10000"},
+      {{"evaluate", "2", "--seeds", "1-2"}, "sweep 2 has no stored models"},
+      {{"evaluate", "1", "--seeds", "9-1"}, "--seeds: expected A-B"},
+      {{"evaluate", "1", "--seeds", "1-2", "--top", "1", "--jobs", "1"},
+       "--jobs and --top: give one of them"},
+      {{"evaluate", "7", "--seeds", "1-2"}, "no sweep 7"},
+  };
+  for (auto [args, message] : cases) {
+    args.insert(args.end(), {"--db", db});
+    const auto r = RunMcsweep(args);
+    EXPECT_EQ(r.exit_code, 2) << args[1] << " " << args[3] << "\n" << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+  for (const int64_t job : {1, 2, 3}) EXPECT_TRUE(LoadEvaluations(db, job)->empty()) << job;
+}
+
+}  // namespace
+}  // namespace mcsweep
