@@ -239,5 +239,34 @@ TEST_F(AgentsTest, EvaluateRefusesWhatItCannotActOnAndStoresNothing) {
   for (const int64_t job : {1, 2, 3}) EXPECT_TRUE(LoadEvaluations(db, job)->empty()) << job;
 }
 
+// Under successive halving, a job stopped at a rung keeps the agent it had there (the episodes
+// it ran), and one promoted to the end the agent of its last episode.
+TEST_F(AgentsTest, AStoppedJobKeepsTheModelOfTheRungItStoppedAt) {
+  const std::string db = (dir_.path() / "halving.db").string();
+  const std::string text =
+      "name: halving\nalgorithm: qlearning\nepisodes: 90\nmax_steps: 2000\nseeds: [1, 2]\n"
+      "models: all\nparameters:\n  alpha: [0.1, 0.5, 1.0]\n  bins: 12\n"
+      "scheduler: {type: successive_halving, min_episodes: 10, window: 10}\n";
+  const auto run = RunMcsweep({"run", WriteFile(dir_, "halving.yaml", text), "--db", db});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  auto reader = ResultsReader::Open(db);
+  const std::vector<JobResult> results = *(*reader)->Results(1);
+  int stopped = 0;
+  for (const JobResult& j : results) {
+    auto model = (*reader)->Model(j.job_id);
+    ASSERT_TRUE(model.ok() && model->has_value()) << "job " << j.job_id;
+    EXPECT_EQ((*model)->episodes, j.episodes) << "job " << j.job_id;
+    EXPECT_TRUE(LoadModel((*model)->data).ok());
+    if (j.status == JobStatus::kStopped) {
+      ++stopped;
+      EXPECT_LT(j.episodes, 90);
+    } else {
+      EXPECT_EQ(j.status, JobStatus::kDone);
+      EXPECT_EQ(j.episodes, 90);
+    }
+  }
+  EXPECT_GT(stopped, 0);
+}
+
 }  // namespace
 }  // namespace mcsweep
