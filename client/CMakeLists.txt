@@ -40,14 +40,34 @@ add_library(mcsweep_client_tools
 mcsweep_target_defaults(mcsweep_client_tools)
 target_link_libraries(mcsweep_client_tools PUBLIC mcsweep_client_base PRIVATE fmt::fmt)
 
-# A sweep's stored agents: evaluate.
+# An agent's episode and maps drawn on a page (agents/agent_view.js, compiled in): for play and
+# the dashboard's job page.
+find_package(nlohmann_json REQUIRED)
+set(AGENT_ASSETS_CC "${CMAKE_CURRENT_BINARY_DIR}/agent_assets.cc")
+add_custom_command(
+  OUTPUT "${AGENT_ASSETS_CC}"
+  COMMAND ${CMAKE_COMMAND} -DOUT=${AGENT_ASSETS_CC} -DHEADER=client/agents/agent_view.h
+          "-DINPUTS=AgentViewJs=${CMAKE_CURRENT_SOURCE_DIR}/agents/agent_view.js;PlayPageTemplate=${CMAKE_CURRENT_SOURCE_DIR}/agents/play_page.html"
+          -P "${CMAKE_CURRENT_SOURCE_DIR}/dashboard/embed.cmake"
+  DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/dashboard/embed.cmake"
+          "${CMAKE_CURRENT_SOURCE_DIR}/agents/agent_view.js"
+          "${CMAKE_CURRENT_SOURCE_DIR}/agents/play_page.html"
+  COMMENT "Embedding the agent view"
+  VERBATIM)
+add_library(mcsweep_agent_view agents/agent_view.cc "${AGENT_ASSETS_CC}")
+add_library(mcsweep::agent_view ALIAS mcsweep_agent_view)
+mcsweep_target_defaults(mcsweep_agent_view)
+target_link_libraries(mcsweep_agent_view PUBLIC mcsweep::worker PRIVATE nlohmann_json::nlohmann_json)
+
+# A sweep's stored agents: evaluate, play.
 add_library(mcsweep_client_agents
   agents/agent_source.cc
   agents/evaluate_command.cc
+  agents/play_command.cc
 )
 mcsweep_target_defaults(mcsweep_client_agents)
 target_link_libraries(mcsweep_client_agents
-  PUBLIC mcsweep_client_query mcsweep::database PRIVATE fmt::fmt)
+  PUBLIC mcsweep_client_query mcsweep::database mcsweep::agent_view PRIVATE fmt::fmt)
 
 # The service's roles: coordinator, worker, keygen, and the embedded run of them all.
 add_library(mcsweep_client_service

@@ -190,6 +190,17 @@ struct EvaluateOptions {
 };
 int RunEvaluate(const EvaluateOptions& options, std::ostream& out, std::ostream& err);
 
+struct PlayOptions {
+  std::string db;
+  int64_t job_id = 0;
+  int64_t seed = -1;               // the start state of this seed's first episode; -1: seed 0's
+  std::string position, velocity;  // or this start state
+  int64_t max_steps = 0;           // 0: Gymnasium's limit
+  std::string format = "csv";      // csv | html
+  std::string out;                 // default stdout
+};
+int RunPlay(const PlayOptions& options, std::ostream& out, std::ostream& err);
+
 }  // namespace mcsweep
 
 #endif  // MCSWEEP_CLIENT_COMMANDS_H_

@@ -142,6 +142,7 @@ struct Options {
   mcsweep::DashboardCommandOptions dashboard;
   std::string keygen_name;
   mcsweep::EvaluateOptions evaluate;
+  mcsweep::PlayOptions play;
 };
 
 Command TrainCommand(CLI::App& app, mcsweep::TrainOptions& o) {
@@ -415,9 +416,26 @@ Command EvaluateCommand(CLI::App& app, mcsweep::EvaluateOptions& o) {
   cmd->add_option("--threads", o.threads, "threads (default: the machine's cores)")
       ->check(CLI::Range(1, 256));
   cmd->add_option("--format", o.format, "table, csv or json")->capture_default_str();
-  cmd->add_option("--db", o.db, "the results database (default ./mcsweep.db)");
+  cmd->add_option("--db", o.db, "the results database (default ./mcsweep.db)")->check(kText);
   cmd->footer("Example: mcsweep evaluate 1 --top 3 --seeds 1000-1019 --episodes 10");
   return {cmd, [&o] { return mcsweep::RunEvaluate(o, std::cout, std::cerr); }, false};
+}
+
+Command PlayCommand(CLI::App& app, mcsweep::PlayOptions& o) {
+  CLI::App* cmd = app.add_subcommand("play", "one episode of a stored agent, as CSV or a page");
+  cmd->add_option("job", o.job_id, "job id")->required();
+  cmd->add_option("--seed", o.seed, "start where this seed's first episode starts (default 0)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--position", o.position, "or start here: position in [-1.2, 0.6]")->check(kText);
+  cmd->add_option("--velocity", o.velocity, "and velocity in [-0.07, 0.07]")->check(kText);
+  cmd->add_option("--max-steps", o.max_steps,
+                  "step limit (default Gymnasium's: 200, 999 for the continuous car)");
+  cmd->add_option("--format", o.format, "csv (one row per step) or html (an animated page)")
+      ->capture_default_str();
+  cmd->add_option("--out", o.out, "write here instead of stdout")->check(kText);
+  cmd->add_option("--db", o.db, "the results database (default ./mcsweep.db)")->check(kText);
+  cmd->footer("Example: mcsweep play 5 --seed 1000 --format html --out episode.html");
+  return {cmd, [&o] { return mcsweep::RunPlay(o, std::cout, std::cerr); }, false};
 }
 
 std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
@@ -433,6 +451,7 @@ std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
   commands.push_back(DashboardCommand(app, o.dashboard));
   commands.push_back(KeygenCommand(app, o.keygen_name));
   commands.push_back(EvaluateCommand(app, o.evaluate));
+  commands.push_back(PlayCommand(app, o.play));
   return commands;
 }
 

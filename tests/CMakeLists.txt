@@ -94,6 +94,11 @@ if(MCSWEEP_BUILD_TESTS)
       $<TARGET_FILE:mcsweep>)
   set_tests_properties(DashboardBrowserTest.ChromiumWatchesALiveSweep PROPERTIES TIMEOUT 180
     LABELS browser)
+  add_test(NAME AgentPageBrowserTest.ChromiumPlaysAStoredAgent
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e/agent_page_browser_test.py
+      $<TARGET_FILE:mcsweep>)
+  set_tests_properties(AgentPageBrowserTest.ChromiumPlaysAStoredAgent PROPERTIES TIMEOUT 180
+    LABELS browser)
   # Function lengths, status words outside their one mapping, and the layers' includes.
   add_test(NAME CodeShapeTest.NoLongFunctionNoStatusWordNoLayerCrossed
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/lint/code_shape.py ${PROJECT_SOURCE_DIR}

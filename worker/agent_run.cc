@@ -78,9 +78,10 @@ std::vector<EvaluationEpisode> EvaluateSeed(AgentModel& model, uint64_t seed, in
 
 std::vector<AgentStep> PlayEpisode(AgentModel& model, const CarState& start, int64_t max_steps) {
   std::vector<AgentStep> steps = {AgentStep{start, std::nan(""), 0.0, false}};
-  DriveModel(model, start, max_steps, [&steps](double action, const CarState& s, const StepResult& r) {
-    steps.push_back(AgentStep{s, action, r.reward, r.terminated});
-  });
+  DriveModel(model, start, max_steps,
+             [&steps](double action, const CarState& s, const StepResult& r) {
+               steps.push_back(AgentStep{s, action, r.reward, r.terminated});
+             });
   return steps;
 }
 
@@ -89,6 +90,31 @@ CarState StartOf(const AgentModel& model, uint64_t seed, int64_t episode) {
   CarState s;
   for (int64_t k = 0; k <= episode; ++k) s = Reset(Continuous(model), rng);
   return s;
+}
+
+double AgentMap::position(int column) const {
+  const double width = MountainCarBounds::kMaxPosition - MountainCarBounds::kMinPosition;
+  return MountainCarBounds::kMinPosition + width * (column + 0.5) / columns;
+}
+
+double AgentMap::velocity(int row) const {
+  return -MountainCarBounds::kMaxSpeed + 2 * MountainCarBounds::kMaxSpeed * (row + 0.5) / rows;
+}
+
+AgentMap MapAgent(AgentModel& model, int columns, int rows) {
+  AgentMap map;
+  map.columns = columns;
+  map.rows = rows;
+  map.actions.reserve(static_cast<size_t>(columns) * rows);
+  map.values.reserve(static_cast<size_t>(columns) * rows);
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < columns; ++c) {
+      const CarState s{map.position(c), map.velocity(r)};
+      map.actions.push_back(model.Act(s));
+      map.values.push_back(model.Value(s));
+    }
+  }
+  return map;
 }
 
 }  // namespace mcsweep

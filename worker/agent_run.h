@@ -36,6 +36,17 @@ struct AgentStep {
 // One episode of `model` from `start`, cut at `max_steps` steps: the start, then every step.
 std::vector<AgentStep> PlayEpisode(AgentModel& model, const CarState& start, int64_t max_steps);
 
+// The agent over the state space: its action and value at the centres of a `columns` x `rows`
+// grid of positions [-1.2, 0.6] by velocities [-0.07, 0.07], row-major from the lowest
+// velocity (row 0) and the lowest position (column 0).
+struct AgentMap {
+  int columns = 0, rows = 0;
+  std::vector<double> actions, values;
+  double position(int column) const;
+  double velocity(int row) const;
+};
+AgentMap MapAgent(AgentModel& model, int columns, int rows);
+
 // The start state of episode `episode` of `seed`, as EvaluateSeed draws it.
 CarState StartOf(const AgentModel& model, uint64_t seed, int64_t episode);
 

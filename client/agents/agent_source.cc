@@ -15,8 +15,9 @@ std::string KeptByRule(ResultsReader& reader, int64_t sweep_id) {
   auto sweep = reader.GetSweep(sweep_id);
   if (!sweep.ok()) return "";
   const bool has_key = sweep->spec_text.find("models:") != std::string::npos;
-  if (!has_key) return "; sweep " + std::to_string(sweep_id) +
-                       " keeps the models of its 10 best configurations (models: in its file)";
+  if (!has_key)
+    return "; sweep " + std::to_string(sweep_id) +
+           " keeps the models of its 10 best configurations (models: in its file)";
   return "; sweep " + std::to_string(sweep_id) + " keeps only what its models: rule says";
 }
 
@@ -48,9 +49,9 @@ StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id) {
     if (r.job_id == job_id) out.job = r;
   }
   if (out.job.status == JobStatus::kCancelled) {
-    return Status::InvalidArgument(fmt::format(
-        "job {} was cancelled after {} episodes; a cancelled job's agent is not kept", job_id,
-        out.job.episodes));
+    return Status::InvalidArgument(
+        fmt::format("job {} was cancelled after {} episodes; a cancelled job's agent is not kept",
+                    job_id, out.job.episodes));
   }
   auto stored = reader.Model(job_id);
   if (!stored.ok()) return stored.status();

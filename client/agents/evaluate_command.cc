@@ -39,17 +39,17 @@ struct SeedRange {
 };
 
 StatusOr<SeedRange> ParseSeeds(const std::string& text) {
-  const std::string expected = "--seeds: expected A-B (seeds A to B, 0 <= A <= B) or one seed, got '" +
-                               text + "'";
+  const std::string expected =
+      "--seeds: expected A-B (seeds A to B, 0 <= A <= B) or one seed, got '" + text + "'";
   const size_t dash = text.find('-');
   const auto first = ParseInt(Trim(text.substr(0, dash)));
   const auto last = dash == std::string::npos ? first : ParseInt(Trim(text.substr(dash + 1)));
   if (!first || !last || *first < 0 || *last < *first) return Status::InvalidArgument(expected);
   SeedRange r{static_cast<uint64_t>(*first), static_cast<uint64_t>(*last)};
   if (static_cast<uint64_t>(*last - *first) >= static_cast<uint64_t>(kMaxSeeds)) {
-    return Status::InvalidArgument(fmt::format(
-        "--seeds {}: {} seeds; an evaluation takes at most {} (give a shorter range)", text,
-        static_cast<uint64_t>(*last - *first) + 1, kMaxSeeds));
+    return Status::InvalidArgument(
+        fmt::format("--seeds {}: {} seeds; an evaluation takes at most {} (give a shorter range)",
+                    text, static_cast<uint64_t>(*last - *first) + 1, kMaxSeeds));
   }
   return r;
 }
@@ -63,7 +63,8 @@ StatusOr<std::vector<int64_t>> ParseJobIds(const std::string& text) {
     const auto a = ParseInt(f.substr(0, dash));
     const auto b = dash == std::string::npos ? a : ParseInt(f.substr(dash + 1));
     if (!a || !b || *a < 1 || *b < *a || *b - *a >= 100000) {
-      return Status::InvalidArgument("--jobs: expected job ids and ranges (3,5-7), got '" + f + "'");
+      return Status::InvalidArgument("--jobs: expected job ids and ranges (3,5-7), got '" + f +
+                                     "'");
     }
     for (int64_t id = *a; id <= *b; ++id) ids.push_back(id);
     if (ids.size() > 100000) return Status::InvalidArgument("--jobs: at most 100000 jobs");
@@ -78,13 +79,13 @@ Status CheckOptions(const EvaluateOptions& o) {
     return Status::InvalidArgument("--jobs and --top: give one of them");
   }
   if (o.episodes < 1 || o.episodes > kMaxEpisodesPerSeed) {
-    return Status::InvalidArgument(
-        fmt::format("--episodes: expected 1 to {} per seed, got {}", kMaxEpisodesPerSeed, o.episodes));
+    return Status::InvalidArgument(fmt::format("--episodes: expected 1 to {} per seed, got {}",
+                                               kMaxEpisodesPerSeed, o.episodes));
   }
   if (o.max_steps < 0 || o.max_steps > kMaxEvaluationSteps) {
-    return Status::InvalidArgument(fmt::format(
-        "--max-steps: expected 1 to {} (0: Gymnasium's limit), got {}", kMaxEvaluationSteps,
-        o.max_steps));
+    return Status::InvalidArgument(
+        fmt::format("--max-steps: expected 1 to {} (0: Gymnasium's limit), got {}",
+                    kMaxEvaluationSteps, o.max_steps));
   }
   if (o.format != "table" && o.format != "csv" && o.format != "json") {
     return Status::InvalidArgument("--format: expected table, csv or json, got '" + o.format + "'");
@@ -104,8 +105,8 @@ StatusOr<std::vector<JobModel>> SelectJobs(ResultsReader& reader, const Evaluate
       const bool ours = std::any_of(results->begin(), results->end(),
                                     [id](const JobResult& r) { return r.job_id == id; });
       if (!ours) {
-        return Status::InvalidArgument(fmt::format("--jobs: job {} is not in sweep {}", id,
-                                                   o.sweep_id));
+        return Status::InvalidArgument(
+            fmt::format("--jobs: job {} is not in sweep {}", id, o.sweep_id));
       }
     }
     ids = *given;
@@ -121,7 +122,8 @@ StatusOr<std::vector<JobModel>> SelectJobs(ResultsReader& reader, const Evaluate
     const std::vector<ConfigScore> configs =
         ScoreConfigurations(usable, DefaultScoreMetric(*results));
     const std::vector<size_t> order = BestFirst(configs);
-    const size_t top = o.top > 0 ? std::min(order.size(), static_cast<size_t>(o.top)) : order.size();
+    const size_t top =
+        o.top > 0 ? std::min(order.size(), static_cast<size_t>(o.top)) : order.size();
     for (size_t i = 0; i < top; ++i) {
       const std::vector<int64_t>& jobs = configs[order[i]].jobs;
       ids.insert(ids.end(), jobs.begin(), jobs.end());

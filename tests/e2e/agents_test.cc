@@ -65,8 +65,8 @@ TEST_F(AgentsTest, EveryAlgorithmsModelsAreKeptAndEvaluateTheSameOnAnyThreadCoun
       ASSERT_TRUE(model.ok()) << model.status().message();
       EXPECT_EQ((*model)->algorithm(), algorithm);
     }
-    const std::vector<std::string> args = {"evaluate", "1",       "--db",     db,   "--seeds",
-                                           "500-504",  "--episodes", "3", "--format", "csv"};
+    const std::vector<std::string> args = {"evaluate", "1",          "--db", db,         "--seeds",
+                                           "500-504",  "--episodes", "3",    "--format", "csv"};
     std::vector<std::string> one = args, two = args;
     one.insert(one.end(), {"--threads", "1"});
     two.insert(two.end(), {"--threads", "2"});
@@ -148,7 +148,8 @@ TEST_F(AgentsTest, ACoordinatorsWorkersKeepTheModelsAnEmbeddedRunKeeps) {
       RunMcsweep({"results", "1", "--db", embedded, "--by-config", "--format", "json"});
   ASSERT_EQ(ranked.exit_code, 0) << ranked.err;
   const auto rows = nlohmann::json::parse(ranked.out);
-  std::set<std::string> best = {rows[0]["params"]["alpha"].dump(), rows[1]["params"]["alpha"].dump()};
+  std::set<std::string> best = {rows[0]["params"]["alpha"].dump(),
+                                rows[1]["params"]["alpha"].dump()};
   auto reader = ResultsReader::Open(embedded);
   std::set<int64_t> expected;
   for (const JobResult& j : *(*reader)->Results(1)) {
@@ -166,8 +167,8 @@ TEST_F(AgentsTest, ACoordinatorsWorkersKeepTheModelsAnEmbeddedRunKeeps) {
   EXPECT_EQ(x.out, y.out);
   EXPECT_EQ(test::Lines(x.out).size(), 3u);  // two configurations
   // --top 1: the best configuration's two jobs.
-  const auto top = RunMcsweep({"evaluate", "1", "--db", embedded, "--seeds", "100-109", "--top",
-                               "1", "--format", "json"});
+  const auto top = RunMcsweep(
+      {"evaluate", "1", "--db", embedded, "--seeds", "100-109", "--top", "1", "--format", "json"});
   ASSERT_EQ(top.exit_code, 0) << top.err;
   const auto top_rows = nlohmann::json::parse(top.out);
   ASSERT_EQ(top_rows.size(), 1u);
@@ -183,21 +184,21 @@ TEST_F(AgentsTest, EvaluateRefusesWhatItCannotActOnAndStoresNothing) {
   auto coordinator = StartCoordinator(db);
   ASSERT_FALSE(endpoint_.empty());
   auto worker = StartWorker("w");
-  const auto first = RunMcsweep(
-      {"submit",
-       WriteFile(dir_, "some.yaml",
-                 "name: some\nalgorithm: qlearning\nepisodes: 100\nseeds: [1]\n"
-                 "models: {best: 1}\nparameters:\n  alpha: [0.25, 0.5]\n  bins: 12\n"),
-       "--coordinator", endpoint_});
+  const auto first =
+      RunMcsweep({"submit",
+                  WriteFile(dir_, "some.yaml",
+                            "name: some\nalgorithm: qlearning\nepisodes: 100\nseeds: [1]\n"
+                            "models: {best: 1}\nparameters:\n  alpha: [0.25, 0.5]\n  bins: 12\n"),
+                  "--coordinator", endpoint_});
   ASSERT_EQ(first.exit_code, 0) << first.err;
   ASSERT_TRUE(WaitUntilFinished(db, 1, 30s));
   // Long jobs (alpha 1 with a greedy policy never reaches the goal), cancelled mid-run.
-  const auto second = RunMcsweep(
-      {"submit",
-       WriteFile(dir_, "long.yaml",
-                 "name: long\nalgorithm: qlearning\nepisodes: 100000\nmodels: all\n"
-                 "parameters:\n  alpha: 1.0\n  policy: greedy\n"),
-       "--coordinator", endpoint_});
+  const auto second =
+      RunMcsweep({"submit",
+                  WriteFile(dir_, "long.yaml",
+                            "name: long\nalgorithm: qlearning\nepisodes: 100000\nmodels: all\n"
+                            "parameters:\n  alpha: 1.0\n  policy: greedy\n"),
+                  "--coordinator", endpoint_});
   ASSERT_EQ(second.exit_code, 0) << second.err;
   bool running = false;
   for (int i = 0; i < 600 && !running; ++i) {
@@ -218,8 +219,7 @@ TEST_F(AgentsTest, EvaluateRefusesWhatItCannotActOnAndStoresNothing) {
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"evaluate", "1", "--jobs", dropped, "--seeds", "5-9"},
        "job " + dropped + " has no stored model; sweep 1 keeps only what its models: rule says"},
-      {{"evaluate", "2", "--jobs", "3", "--seeds", "5-9"},
-       "job 3 was cancelled after"},
+      {{"evaluate", "2", "--jobs", "3", "--seeds", "5-9"}, "job 3 was cancelled after"},
       {{"evaluate", "1", "--jobs", "3", "--seeds", "5-9"}, "--jobs: job 3 is not in sweep 1"},
       {{"evaluate", "1", "--seeds", "0-999999"},
        "--seeds 0-999999: 1000000 seeds; an evaluation takes at most 10000"},
@@ -228,11 +228,21 @@ TEST_F(AgentsTest, EvaluateRefusesWhatItCannotActOnAndStoresNothing) {
       {{"evaluate", "1", "--seeds", "1-2", "--top", "1", "--jobs", "1"},
        "--jobs and --top: give one of them"},
       {{"evaluate", "7", "--seeds", "1-2"}, "no sweep 7"},
+      {{"play", dropped}, "job " + dropped + " has no stored model"},
+      {{"play", "3"}, "job 3 was cancelled after"},
+      {{"play", "9"}, "no job 9"},
+      {{"play", std::to_string(kept[0].job_id), "--out", "/dev/null"},
+       "--out /dev/null: not a regular file"},
+      {{"play", std::to_string(kept[0].job_id), "--position", "0.9", "--velocity", "0"},
+       "--position: expected a real number in [-1.2, 0.6], got '0.9'"},
+      {{"play", std::to_string(kept[0].job_id), "--seed", "3", "--position", "0", "--velocity",
+        "0"},
+       "--seed and --position: give one of them"},
   };
   for (auto [args, message] : cases) {
     args.insert(args.end(), {"--db", db});
     const auto r = RunMcsweep(args);
-    EXPECT_EQ(r.exit_code, 2) << args[1] << " " << args[3] << "\n" << r.err;
+    EXPECT_EQ(r.exit_code, 2) << args[0] << " " << args[1] << "\n" << r.err;
     EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
     EXPECT_TRUE(r.out.empty()) << r.out;
   }
@@ -266,6 +276,64 @@ TEST_F(AgentsTest, AStoppedJobKeepsTheModelOfTheRungItStoppedAt) {
     }
   }
   EXPECT_GT(stopped, 0);
+}
+
+// play's CSV is what rollout prints for its actions from its start, number for number; from
+// --seed S it drives the episode evaluate drives first from seed S (the same reward); from a
+// given state it starts there.
+TEST_F(AgentsTest, PlayReplaysThroughRolloutAndMatchesEvaluate) {
+  for (const size_t which : {size_t{0}, size_t{2}}) {  // a discrete agent and a continuous one
+    const auto& [algorithm, text] = kSweeps[which];
+    SCOPED_TRACE(algorithm);
+    const std::string db = (dir_.path() / (algorithm + ".db")).string();
+    ASSERT_EQ(RunMcsweep({"run", WriteFile(dir_, algorithm + ".yaml", text), "--db", db}).exit_code,
+              0);
+    const auto played = RunMcsweep({"play", "2", "--db", db, "--seed", "42"});
+    ASSERT_EQ(played.exit_code, 0) << played.err;
+    const auto rows = test::Lines(played.out);
+    ASSERT_GE(rows.size(), 3u);
+    EXPECT_EQ(rows[0], "step,position,velocity,action,reward");
+    const auto start = Split(rows[1], ',');
+    EXPECT_EQ(start[0], "0");
+    EXPECT_EQ(start[3], "");  // no action in the start state
+    std::string actions;
+    double reward = 0;
+    for (size_t k = 2; k < rows.size(); ++k) {
+      const auto f = Split(rows[k], ',');
+      actions += (actions.empty() ? "" : ",") + f[3];
+      reward += *ParseDouble(f[4]);
+    }
+    const auto rollout = RunMcsweep(
+        {"rollout", "--env", algorithm == "a2c" ? "MountainCarContinuous-v0" : "MountainCar-v0",
+         "--position", start[1], "--velocity", start[2], "--actions", actions});
+    ASSERT_EQ(rollout.exit_code, 0) << rollout.err;
+    const auto replayed = test::Lines(rollout.out);  // step,action,position,velocity,reward,...
+    ASSERT_EQ(replayed.size(), rows.size() - 1);
+    for (size_t k = 1; k < replayed.size(); ++k) {
+      const auto r = Split(replayed[k], ',');
+      const auto p = Split(rows[k + 1], ',');
+      EXPECT_EQ(r[0], p[0]);
+      EXPECT_EQ(r[2], p[1]) << "step " << k;
+      EXPECT_EQ(r[3], p[2]) << "step " << k;
+      EXPECT_EQ(r[4], p[4]) << "step " << k;
+    }
+    // The same episode as evaluate's first from seed 42.
+    ASSERT_EQ(
+        RunMcsweep({"evaluate", "1", "--db", db, "--jobs", "2", "--seeds", "42", "--episodes", "1"})
+            .exit_code,
+        0);
+    const StoredEvaluation e = LoadEvaluations(db, 2)->front();
+    ASSERT_EQ(e.rows.size(), 1u);
+    EXPECT_DOUBLE_EQ(e.rows[0].total_reward, reward);
+    EXPECT_EQ(e.rows[0].steps, static_cast<int64_t>(rows.size()) - 2);
+    // From a given state: row 0 is that state.
+    const auto given = RunMcsweep(
+        {"play", "2", "--db", db, "--position", "-0.3", "--velocity", "0.01", "--max-steps", "5"});
+    ASSERT_EQ(given.exit_code, 0) << given.err;
+    const auto given_rows = test::Lines(given.out);
+    EXPECT_EQ(given_rows[1], "0,-0.29999999999999999,0.01,,");
+    EXPECT_LE(given_rows.size(), 7u);
+  }
 }
 
 }  // namespace

@@ -11,13 +11,15 @@ the page needs the token. Every wait is bounded.
 """
 import json
 import os
-import socket
 import subprocess
 import sys
 import tempfile
 import time
 import urllib.error
 import urllib.request
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from browser import start_chromedriver, wait_for  # noqa: E402
 
 MCSWEEP = sys.argv[1]
 # Long enough never to end during the test, whatever the machine's speed; stopped at its end.
@@ -32,51 +34,6 @@ parameters:
   entropy: 0.1
   clip_actions: true
 """
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for(what, predicate, seconds=20.0, every=0.1):
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(every)
-    raise AssertionError("timed out waiting for " + what)
-
-
-class WebDriver:
-    def __init__(self, port):
-        self.base = "http://127.0.0.1:%d" % port
-        caps = {"capabilities": {"alwaysMatch": {"goog:chromeOptions": {
-            "binary": "/usr/bin/chromium",
-            "args": ["--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000"]}}}}
-        self.session = self.call("POST", "/session", caps)["sessionId"]
-
-    def call(self, method, path, body=None):
-        data = None if body is None else json.dumps(body).encode()
-        req = urllib.request.Request(self.base + path, data=data, method=method,
-                                     headers={"Content-Type": "application/json"})
-        try:
-            with urllib.request.urlopen(req, timeout=30) as r:
-                return json.loads(r.read() or b"{}").get("value")
-        except urllib.error.HTTPError as e:
-            raise AssertionError("webdriver %s %s: %s" % (method, path, e.read()[:300]))
-
-    def get(self, url):
-        self.call("POST", "/session/%s/url" % self.session, {"url": url})
-
-    def js(self, script, *args):
-        return self.call("POST", "/session/%s/execute/sync" % self.session,
-                         {"script": script, "args": list(args)})
-
-    def quit(self):
-        self.call("DELETE", "/session/%s" % self.session)
 
 
 def start_dashboard(db, listen, extra=(), netns=None):
@@ -104,19 +61,8 @@ def main():
         wait_for("the sweep's database", lambda: os.path.exists(db))
         dash, url = start_dashboard(db, "127.0.0.1:0")
         procs.append(dash)
-        cd_port = free_port()
-        chromedriver = subprocess.Popen(["chromedriver", "--port=%d" % cd_port],
-                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        chromedriver, driver = start_chromedriver()
         procs.append(chromedriver)
-
-        def ready():
-            try:
-                with urllib.request.urlopen("http://127.0.0.1:%d/status" % cd_port, timeout=2) as r:
-                    return json.loads(r.read())["value"]["ready"]
-            except OSError:
-                return False
-        wait_for("chromedriver", ready)
-        driver = WebDriver(cd_port)
 
         # The sweep is listed; its name is text, and the markup in it ran nothing.
         driver.get(url)

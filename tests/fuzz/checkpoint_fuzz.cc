@@ -1,16 +1,28 @@
 // Fuzz target: bytes as a checkpoint of a trainer (the first byte chooses which: Q-learning, DQN
 // or A2C), restored as a worker restores what another worker sent; when it is taken, the trainer
-// trains an episode from it and saves again. A hostile checkpoint must be refused, not crash,
-// hang or take the worker's memory.
+// trains an episode from it and saves again. A first byte of 0x80 or more makes the rest a
+// stored model (worker/model.h), loaded as `mcsweep evaluate` and `play` load one from a
+// database; when it loads, it acts, is valued and drives an episode. A hostile checkpoint or
+// model must be refused, not crash, hang or take the process's memory.
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
 
 #include "tests/fuzz/fuzz_setup.h"
+#include "worker/agent_run.h"
+#include "worker/model.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace mcsweep;
   if (size < 1) return 0;
+  if (data[0] >= 0x80) {
+    auto model = LoadModel(std::string_view(reinterpret_cast<const char*>(data + 1), size - 1));
+    if (model.ok()) {
+      (void)MapAgent(**model, 4, 4);
+      (void)PlayEpisode(**model, CarState{-0.5, 0.0}, 50);
+    }
+    return 0;
+  }
   std::unique_ptr<Trainer> trainer = fuzz::SmallTrainer(data[0]);
   if (trainer == nullptr) __builtin_trap();  // the fuzz setup itself is wrong
   const std::string_view checkpoint(reinterpret_cast<const char*>(data + 1), size - 1);

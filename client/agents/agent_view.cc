@@ -1,0 +1,60 @@
+#include "client/agents/agent_view.h"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+namespace mcsweep {
+namespace {
+
+// `text` with `placeholder` replaced by `with` (once).
+std::string Replace(std::string text, std::string_view placeholder, std::string_view with) {
+  const size_t at = text.find(placeholder);
+  if (at != std::string::npos) text.replace(at, placeholder.size(), with);
+  return text;
+}
+
+}  // namespace
+
+std::string AgentViewData(const AgentModel& model, const std::string& title,
+                          const std::vector<AgentStep>& steps, const AgentMap& map) {
+  const bool discrete = model.environment() == MountainCar::kName;
+  nlohmann::ordered_json d;
+  d["title"] = title;
+  d["environment"] = std::string(model.environment());
+  d["discrete"] = discrete;
+  d["goal"] = discrete ? MountainCar::kGoalPosition : MountainCarContinuous::kGoalPosition;
+  auto& positions = d["positions"] = nlohmann::ordered_json::array();
+  auto& velocities = d["velocities"] = nlohmann::ordered_json::array();
+  auto& actions = d["actions"] = nlohmann::ordered_json::array();
+  auto& rewards = d["rewards"] = nlohmann::ordered_json::array();
+  for (const AgentStep& s : steps) {
+    positions.push_back(s.state.position);
+    velocities.push_back(s.state.velocity);
+    if (std::isnan(s.action)) {
+      actions.push_back(nullptr);
+    } else if (discrete) {
+      actions.push_back(static_cast<int>(s.action));
+    } else {
+      actions.push_back(s.action);
+    }
+    rewards.push_back(s.reward);
+  }
+  d["map"] = {{"columns", map.columns},
+              {"rows", map.rows},
+              {"actions", map.actions},
+              {"values", map.values}};
+  d["value_label"] =
+      model.algorithm() == "a2c" ? "the critic's V(s)" : "max over actions of Q(s, a)";
+  std::string out = d.dump();
+  for (size_t at = 0; (at = out.find("</", at)) != std::string::npos; at += 3) {
+    out.replace(at, 2, "<\\/");
+  }
+  return out;
+}
+
+std::string PlayPage(const std::string& data) {
+  return Replace(Replace(std::string(PlayPageTemplate()), "/*AGENT_VIEW_JS*/", AgentViewJs()),
+                 "/*AGENT_DATA*/", data);
+}
+
+}  // namespace mcsweep

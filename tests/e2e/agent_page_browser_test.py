@@ -1,0 +1,95 @@
+#!/usr/bin/env python3
+"""Headless Chromium on the page of `mcsweep play --format html`, opened from a file.
+
+usage: agent_page_browser_test.py MCSWEEP_BINARY
+
+A real sweep (Q-learning and A2C, every model kept) gives the agents. Checks, for each: the page
+fetches nothing (no resource requests, no src or href attributes); the car moves as it plays
+(the scene's pixels change and the step advances), and scrubbing puts it at the step asked; the
+policy and value maps are drawn (many colours) with the episode's path, and the value map's
+colour scale. Every wait is bounded.
+"""
+import os
+import subprocess
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from browser import start_chromedriver, wait_for  # noqa: E402
+
+MCSWEEP = sys.argv[1]
+SWEEPS = {
+    "qlearning": "name: q\nalgorithm: qlearning\nepisodes: 300\nmodels: all\n"
+                 "parameters:\n  bins: 12\n",
+    "a2c": "name: a\nalgorithm: a2c\nepisodes: 5\nmax_steps: 400\nmodels: all\n"
+           "parameters:\n  actor_hidden: [8]\n  critic_hidden: [8]\n",
+}
+# The distinct colours on a canvas, sampled on a grid.
+COLOURS = """
+const c = document.querySelector(arguments[0]);
+const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+const seen = new Set();
+for (let y = 2; y < c.height; y += 6) for (let x = 2; x < c.width; x += 6) {
+  const i = 4 * (y * c.width + x); seen.add(d[i] + ',' + d[i + 1] + ',' + d[i + 2]);
+}
+return seen.size;
+"""
+SCENE = ("const c = document.querySelector('canvas.scene');"
+         "return c.toDataURL();")
+
+
+def check(driver, page, algorithm):
+    driver.get("file://" + page)
+    wait_for("the view", lambda: driver.js("return !!window.mcsweep"))
+    assert driver.js("return performance.getEntriesByType('resource').length") == 0
+    assert driver.js("return document.querySelectorAll('[src], [href]').length") == 0
+    steps = driver.js("return Number(document.querySelector('input.scrub').max)")
+    assert steps > 10, steps
+    first = driver.js(SCENE)
+    driver.js("document.querySelector('button.play').click()")
+    wait_for("the car to move", lambda: driver.js("return window.mcsweep.step()") > 10)
+    assert driver.js(SCENE) != first, "the scene did not change as the car moved"
+    driver.js("window.mcsweep.pause(); window.mcsweep.seek(7)")
+    assert driver.js("return window.mcsweep.step()") == 7
+    readout = driver.js("return document.querySelector('.readout').textContent")
+    assert readout.startswith("step 7 of %d" % steps), readout
+    for canvas in ("canvas.policy", "canvas.value", "canvas.scale"):
+        colours = driver.js(COLOURS, canvas)
+        assert colours >= 3, (algorithm, canvas, colours)
+    print("agent page, %s: %d steps, policy map of %d colours, value map of %d" % (
+        algorithm, steps, driver.js(COLOURS, "canvas.policy"), driver.js(COLOURS, "canvas.value")))
+
+
+def main():
+    tmp = tempfile.mkdtemp()
+    procs = []
+    driver = None
+    try:
+        pages = {}
+        for algorithm, text in SWEEPS.items():
+            spec, db = os.path.join(tmp, algorithm + ".yaml"), os.path.join(tmp, algorithm + ".db")
+            with open(spec, "w") as f:
+                f.write(text)
+            subprocess.run([MCSWEEP, "run", spec, "--db", db], check=True, timeout=120,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            pages[algorithm] = os.path.join(tmp, algorithm + ".html")
+            subprocess.run([MCSWEEP, "play", "1", "--db", db, "--seed", "5", "--format", "html",
+                            "--out", pages[algorithm]], check=True, timeout=60)
+        chromedriver, driver = start_chromedriver()
+        procs.append(chromedriver)
+        for algorithm, page in pages.items():
+            check(driver, page, algorithm)
+        print("agent page browser test: ok")
+    finally:
+        if driver:
+            try:
+                driver.quit()
+            except AssertionError:
+                pass
+        for p in procs:
+            p.terminate()
+            p.wait(timeout=10)
+
+
+if __name__ == "__main__":
+    main()
