@@ -59,15 +59,22 @@ add_library(mcsweep::agent_view ALIAS mcsweep_agent_view)
 mcsweep_target_defaults(mcsweep_agent_view)
 target_link_libraries(mcsweep_agent_view PUBLIC mcsweep::worker PRIVATE nlohmann_json::nlohmann_json)
 
-# A sweep's stored agents: evaluate, play.
+# A sweep's stored agents: evaluate, play, export-model (ONNX through Debian's libonnx-dev: its
+# protobuf messages and its checker).
+find_package(Protobuf REQUIRED)  # for ONNX's targets, which name protobuf::libprotobuf
+find_package(ONNX REQUIRED)
+find_package(ZLIB REQUIRED)
 add_library(mcsweep_client_agents
   agents/agent_source.cc
   agents/evaluate_command.cc
+  agents/export_model_command.cc
+  agents/model_export.cc
   agents/play_command.cc
 )
 mcsweep_target_defaults(mcsweep_client_agents)
 target_link_libraries(mcsweep_client_agents
-  PUBLIC mcsweep_client_query mcsweep::database mcsweep::agent_view PRIVATE fmt::fmt)
+  PUBLIC mcsweep_client_query mcsweep::database mcsweep::agent_view
+  PRIVATE onnx onnx_proto ZLIB::ZLIB fmt::fmt)
 
 # The service's roles: coordinator, worker, keygen, and the embedded run of them all.
 add_library(mcsweep_client_service

@@ -201,6 +201,14 @@ struct PlayOptions {
 };
 int RunPlay(const PlayOptions& options, std::ostream& out, std::ostream& err);
 
+struct ExportModelOptions {
+  std::string db;
+  int64_t job_id = 0;
+  std::string format = "onnx";  // onnx | npz
+  std::string out;
+};
+int RunExportModel(const ExportModelOptions& options, std::ostream& out, std::ostream& err);
+
 }  // namespace mcsweep
 
 #endif  // MCSWEEP_CLIENT_COMMANDS_H_

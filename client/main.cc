@@ -143,6 +143,7 @@ struct Options {
   std::string keygen_name;
   mcsweep::EvaluateOptions evaluate;
   mcsweep::PlayOptions play;
+  mcsweep::ExportModelOptions export_model;
 };
 
 Command TrainCommand(CLI::App& app, mcsweep::TrainOptions& o) {
@@ -430,12 +431,24 @@ Command PlayCommand(CLI::App& app, mcsweep::PlayOptions& o) {
   cmd->add_option("--velocity", o.velocity, "and velocity in [-0.07, 0.07]")->check(kText);
   cmd->add_option("--max-steps", o.max_steps,
                   "step limit (default Gymnasium's: 200, 999 for the continuous car)");
-  cmd->add_option("--format", o.format, "csv (one row per step) or html (an animated page)")
+  cmd->add_option("--format", o.format,
+                  "csv (one row per step), html (an animated page) or json (the page's data)")
       ->capture_default_str();
   cmd->add_option("--out", o.out, "write here instead of stdout")->check(kText);
   cmd->add_option("--db", o.db, "the results database (default ./mcsweep.db)")->check(kText);
   cmd->footer("Example: mcsweep play 5 --seed 1000 --format html --out episode.html");
   return {cmd, [&o] { return mcsweep::RunPlay(o, std::cout, std::cerr); }, false};
+}
+
+Command ExportModelCommand(CLI::App& app, mcsweep::ExportModelOptions& o) {
+  CLI::App* cmd = app.add_subcommand("export-model", "a stored agent as ONNX or npz");
+  cmd->add_option("job", o.job_id, "job id")->required();
+  cmd->add_option("--format", o.format, "onnx (DQN, A2C) or npz (every model)")
+      ->capture_default_str();
+  cmd->add_option("--out", o.out, "the file to write")->required()->check(kText);
+  cmd->add_option("--db", o.db, "the results database (default ./mcsweep.db)")->check(kText);
+  cmd->footer("Example: mcsweep export-model 5 --format onnx --out agent.onnx");
+  return {cmd, [&o] { return mcsweep::RunExportModel(o, std::cout, std::cerr); }, false};
 }
 
 std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
@@ -452,6 +465,7 @@ std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
   commands.push_back(KeygenCommand(app, o.keygen_name));
   commands.push_back(EvaluateCommand(app, o.evaluate));
   commands.push_back(PlayCommand(app, o.play));
+  commands.push_back(ExportModelCommand(app, o.export_model));
   return commands;
 }
 

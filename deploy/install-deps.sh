@@ -16,10 +16,12 @@ packages=(
   libcpp-httplib-dev            # the dashboard's HTTP server
   curl ca-certificates          # fetch-web-deps.sh: the dashboard's chart library from npm
   nlohmann-json3-dev libfmt-dev
+  libonnx-dev zlib1g-dev        # export-model: ONNX graphs (its protobuf definitions, its checker), npz
   libgtest-dev libgmock-dev
   clang-14 libclang-rt-14-dev libfuzzer-14-dev  # the fuzz targets (libFuzzer, ASan, UBSan)
   libbenchmark-dev
   python3-zmq python3-protobuf  # the Python example client and its test
+  python3-onnx python3-numpy    # the exported models read back in their test
   chromium                      # renders the HTML report in its test
   chromium-driver               # drives chromium in the dashboard's browser test
   iproute2                      # network namespaces in the tests

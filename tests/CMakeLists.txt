@@ -94,6 +94,11 @@ if(MCSWEEP_BUILD_TESTS)
       $<TARGET_FILE:mcsweep>)
   set_tests_properties(DashboardBrowserTest.ChromiumWatchesALiveSweep PROPERTIES TIMEOUT 180
     LABELS browser)
+  add_test(NAME ExportModelTest.OnnxAndNpzActAsPlayDoes
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e/export_model_test.py
+      $<TARGET_FILE:mcsweep>)
+  set_tests_properties(ExportModelTest.OnnxAndNpzActAsPlayDoes PROPERTIES TIMEOUT 300
+    LABELS e2e)
   add_test(NAME AgentPageBrowserTest.ChromiumPlaysAStoredAgent
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e/agent_page_browser_test.py
       $<TARGET_FILE:mcsweep>)

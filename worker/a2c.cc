@@ -46,6 +46,16 @@ class ActorCriticModel : public AgentModel {
   std::string_view environment() const override { return MountainCarContinuous::kName; }
   double Act(const CarState& s) override { return Apply(apply_, actor_->Forward(In(s))(0, 0)); }
   double Value(const CarState& s) override { return critic_->Forward(In(s))(0, 0); }
+  ModelParts Parts() const override {
+    ModelParts p;
+    p.scaled_inputs = scaled_;
+    p.networks.emplace_back("actor", actor_->Dense());
+    p.networks.emplace_back("critic", critic_->Dense());
+    p.action = apply_ == ApplyAction::kTanh   ? "tanh"
+               : apply_ == ApplyAction::kClip ? "clip"
+                                              : "identity";
+    return p;
+  }
 
  private:
   const Mlp<float>::Matrix& In(const CarState& s) {

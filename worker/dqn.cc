@@ -46,6 +46,13 @@ class QNetworkModel : public AgentModel {
   std::string_view environment() const override { return MountainCar::kName; }
   double Act(const CarState& s) override { return ArgMax(Forward(s).col(0)); }
   double Value(const CarState& s) override { return Forward(s).col(0).maxCoeff(); }
+  ModelParts Parts() const override {
+    ModelParts p;
+    p.scaled_inputs = scaled_;
+    p.networks.emplace_back("q", q_->Dense());
+    p.action = "argmax";
+    return p;
+  }
 
  private:
   Eigen::Map<const Mlp<float>::Matrix> Forward(const CarState& s) {

@@ -367,6 +367,24 @@ void Adam<T>::Step(Eigen::Ref<Eigen::Matrix<T, Eigen::Dynamic, 1>> params,
 }
 
 template <typename T>
+std::vector<DenseLayer> Mlp<T>::Dense() const {
+  std::vector<DenseLayer> out;
+  for (const Layer& l : layers_) {
+    DenseLayer d;
+    d.inputs = l.in;
+    d.outputs = l.out;
+    d.activation = l.act;
+    const Eigen::Map<const Matrix> w = W(l);
+    for (int o = 0; o < l.out; ++o) {
+      for (int i = 0; i < l.in; ++i) d.weights.push_back(static_cast<float>(w(o, i)));
+      d.bias.push_back(static_cast<float>(params_[l.b + o]));
+    }
+    out.push_back(std::move(d));
+  }
+  return out;
+}
+
+template <typename T>
 void Mlp<T>::Save(CheckpointWriter& w) const {
   w.PutArray(params_.data(), static_cast<size_t>(params_.size()));
 }

@@ -32,6 +32,14 @@ inline constexpr int kGemmBackwardCols = 4;
 template <typename T>
 class Adam;
 
+// A layer as an exporter reads it: y = activation(weights * x + bias), the weights row-major
+// (outputs x inputs), in single precision.
+struct DenseLayer {
+  int inputs = 0, outputs = 0;
+  std::vector<float> weights, bias;
+  Activation activation = Activation::kIdentity;
+};
+
 template <typename T>
 class Mlp {
  public:
@@ -69,6 +77,9 @@ class Mlp {
 
   // d(loss)/d(input) of the last Backward(), for those columns (inputs x k).
   const Matrix& InputGrad();
+
+  // Every layer's weights, biases and activation, first to last.
+  std::vector<DenseLayer> Dense() const;
 
   // The weights and biases (all that persists between steps) into and out of a checkpoint; Load
   // fails, changing nothing, unless the checkpoint holds a network of the same shape.

@@ -16,15 +16,38 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "common/status.h"
 #include "worker/checkpoint.h"
+#include "worker/mlp.h"
 #include "worker/mountain_car.h"
 
 namespace mcsweep {
 
 // 1: the first format.
 inline constexpr uint32_t kModelVersion = 1;
+
+// What a model is made of, for exporting it (ONNX, npz): plain numbers, nothing of the classes.
+struct ModelParts {
+  // Inputs (position, velocity) as the networks see them: (x + input_offset) / input_divisor
+  // when scaled, unchanged otherwise.
+  bool scaled_inputs = false;
+  double input_offset[2] = {0.3, 0.0};
+  double input_divisor[2] = {0.9, 0.07};
+  // Q-learning: `bins` bins a dimension, bin = clamp(floor((x - low) * scale), 0, bins - 1) for
+  // low -1.2 (position) and -0.07 (velocity); q[(position bin * bins + velocity bin) * 3 + a].
+  int bins = 0;
+  double position_scale = 0, velocity_scale = 0;
+  std::vector<double> q;
+  // DQN: one network, "q" (3 Q-values); A2C: "actor" (its mean, then its raw deviation) and
+  // "critic" (the value).
+  std::vector<std::pair<std::string, std::vector<DenseLayer>>> networks;
+  // How the action follows: "argmax" (of the Q-values), or A2C's mean as the environment
+  // receives it: "identity", "clip" (to [-1, 1]) or "tanh".
+  std::string action;
+};
 
 class AgentModel {
  public:
@@ -38,6 +61,8 @@ class AgentModel {
   virtual double Act(const CarState& s) = 0;
   // Its value of `s`: the largest Q(s, a) (Q-learning, DQN) or the critic's V(s) (A2C).
   virtual double Value(const CarState& s) = 0;
+  // Its numbers, for an exporter.
+  virtual ModelParts Parts() const = 0;
 };
 
 // A model's bytes: the header every model starts with, then what `body` writes.

@@ -40,6 +40,15 @@ class QTableModel : public AgentModel {
   std::string_view environment() const override { return MountainCar::kName; }
   double Act(const CarState& s) override { return ArgMax(Row(s)); }
   double Value(const CarState& s) override { return Row(s)[ArgMax(Row(s))]; }
+  ModelParts Parts() const override {
+    ModelParts p;
+    p.bins = bins_;
+    p.position_scale = PositionScale(bins_);
+    p.velocity_scale = VelocityScale(bins_);
+    p.q = q_;
+    p.action = "argmax";
+    return p;
+  }
 
  private:
   const double* Row(const CarState& s) const {

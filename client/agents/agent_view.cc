@@ -39,10 +39,12 @@ std::string AgentViewData(const AgentModel& model, const std::string& title,
     }
     rewards.push_back(s.reward);
   }
-  d["map"] = {{"columns", map.columns},
-              {"rows", map.rows},
-              {"actions", map.actions},
-              {"values", map.values}};
+  std::vector<double> map_positions, map_velocities;
+  for (int c = 0; c < map.columns; ++c) map_positions.push_back(map.position(c));
+  for (int r = 0; r < map.rows; ++r) map_velocities.push_back(map.velocity(r));
+  d["map"] = {{"columns", map.columns},     {"rows", map.rows},
+              {"positions", map_positions}, {"velocities", map_velocities},
+              {"actions", map.actions},     {"values", map.values}};
   d["value_label"] =
       model.algorithm() == "a2c" ? "the critic's V(s)" : "max over actions of Q(s, a)";
   std::string out = d.dump();

@@ -41,8 +41,8 @@ StatusOr<CarState> StartState(const PlayOptions& o, const AgentModel& model) {
 }
 
 Status CheckOptions(const PlayOptions& o) {
-  if (o.format != "csv" && o.format != "html") {
-    return Status::InvalidArgument("--format: expected csv or html, got '" + o.format + "'");
+  if (o.format != "csv" && o.format != "html" && o.format != "json") {
+    return Status::InvalidArgument("--format: expected csv, html or json, got '" + o.format + "'");
   }
   if (o.seed >= 0 && !o.position.empty()) {
     return Status::InvalidArgument("--seed and --position: give one of them");
@@ -94,7 +94,8 @@ int RunPlay(const PlayOptions& options, std::ostream& out, std::ostream& err) {
         "job {} ({}, trained with seed {}): {} steps from position {:.4f}, velocity {:.4f}",
         options.job_id, model.algorithm(), job->job.seed, steps.size() - 1, start->position,
         start->velocity);
-    text = PlayPage(AgentViewData(model, title, steps, MapAgent(model, kMapColumns, kMapRows)));
+    text = AgentViewData(model, title, steps, MapAgent(model, kMapColumns, kMapRows));
+    text = options.format == "json" ? text + "\n" : PlayPage(text);
   }
   if (options.out.empty()) {
     out << text;

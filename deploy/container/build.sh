@@ -20,12 +20,12 @@ build_packages=(
   cmake ninja-build g++ pkg-config
   libzmq3-dev cppzmq-dev protobuf-compiler libprotobuf-dev libeigen3-dev libspdlog-dev
   libfmt-dev libsqlite3-dev libyaml-cpp-dev libcli11-dev libcpp-httplib-dev nlohmann-json3-dev
-  libboost-math-dev
+  libboost-math-dev libonnx-dev zlib1g-dev
 )
 # What the binary links (ldd), by package; their dependencies come with them.
 runtime_packages=(
   libc6 libstdc++6 libgcc-s1 libzmq5 libprotobuf32 libspdlog1.10 libfmt9 libsqlite3-0
-  libyaml-cpp0.7 libcpp-httplib0.11 libssl3 libbrotli1 zlib1g ca-certificates
+  libyaml-cpp0.7 libcpp-httplib0.11 libssl3 libbrotli1 zlib1g libonnx1 ca-certificates
 )
 
 work=$(mktemp -d)

@@ -84,13 +84,17 @@ fi
 echo "ok: 6 jobs, 1800 episodes from containers equal to the host's, in $(( $(date +%s) - started )) s"
 
 # --- systemd -------------------------------------------------------------------------------
-if ! podman image exists localhost/mcsweep-systemd-base; then
-  mmdebstrap --variant=essential --include=systemd,systemd-sysv,passwd,libzmq5,libprotobuf32,libspdlog1.10,libfmt9,libsqlite3-0,libyaml-cpp0.7,libcpp-httplib0.11,libssl3,libbrotli1 \
+# Tagged by its package list, as build.sh tags its bases: a list that changes makes a new one.
+systemd_packages=systemd,systemd-sysv,passwd,libzmq5,libprotobuf32,libspdlog1.10,libfmt9,libsqlite3-0,libyaml-cpp0.7,libcpp-httplib0.11,libssl3,libbrotli1,libonnx1
+systemd_base=localhost/mcsweep-systemd-base:$(printf '%s' "$systemd_packages" | sha256sum | cut -c1-12)
+if ! podman image exists "$systemd_base"; then
+  mmdebstrap --variant=essential --include="$systemd_packages" \
     bookworm "$data/systemd.tar" http://deb.debian.org/debian > "$data/mmdebstrap.log" 2>&1 || {
       tail -20 "$data/mmdebstrap.log"; exit 1; }
-  podman import "$data/systemd.tar" localhost/mcsweep-systemd-base > /dev/null
+  podman import "$data/systemd.tar" "$systemd_base" > /dev/null
   rm -f "$data/systemd.tar"
 fi
+podman tag "$systemd_base" localhost/mcsweep-systemd-base:latest
 podman build -q -f "$src/tests/e2e/systemd_container/Containerfile" -t localhost/mcsweep-systemd:test \
   "$src" > /dev/null
 podman run -d --name "$tag-systemd" --systemd=always localhost/mcsweep-systemd:test > /dev/null
