@@ -172,7 +172,7 @@ TEST(TrainCommandTest, UnwritableOutIsAFailureNotBadInput) {
 TEST(HelpTest, EveryCommandHasHelpWithAnExampleOfItself) {
   for (const std::string cmd :
        {"train", "rollout", "run", "coordinator", "worker", "submit", "status", "watch", "results",
-        "cancel", "export", "report", "dashboard", "keygen"}) {
+        "cancel", "export", "report", "dashboard", "keygen", "evaluate", "play", "export-model"}) {
     const auto r = RunMcsweep({cmd, "--help"});
     EXPECT_EQ(r.exit_code, 0) << cmd;
     EXPECT_NE(r.out.find("--"), std::string::npos) << cmd;
