@@ -128,7 +128,7 @@ Status Coordinator::Recover() {
   for (const int64_t sweep : *active) {
     if (PlanOf(sweep).search) to_propose_.insert(sweep);
     // Models stored before the restart are ranked again once it has nothing running.
-    if (PlanOf(sweep).models.keep == ModelsRule::Keep::kBest) models_added_.emplace(sweep, 0);
+    if (PlanOf(sweep).models.keep == ModelsRule::Keep::kBest) models_added_.emplace(sweep, std::make_pair(0, 0));
   }
   if (!jobs_.Idle()) {
     spdlog::info("recovered unfinished jobs; those that were running wait for their workers");
@@ -602,7 +602,9 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
   if (f.ok() && !f.stopped() && models.keep != ModelsRule::Keep::kNone) {
     model = f.model();
     if (!model.empty() && models.keep == ModelsRule::Keep::kBest) {
-      ++models_added_[job->def.sweep_id];
+      auto& [count, bytes] = models_added_[job->def.sweep_id];
+      ++count;
+      bytes += static_cast<int64_t>(model.size());
     }
   }
   jobs_.Finished(f.job_id(), f.ok(), f.episodes(), f.stopped(), f.error(), rung, std::move(model));
@@ -788,11 +790,14 @@ StatusOr<std::optional<double>> Coordinator::Metric(const Scheduler& scheduler, 
 }
 
 void Coordinator::PruneModels() {
-  // Ranking reads every job of the sweep: once per this many models, and once it is idle.
+  // Ranking reads every job of the sweep: once per this many models (or bytes of them: A2C's
+  // default critic makes a model of 655 KB), and once it is idle.
   constexpr int64_t kPruneEvery = 1000;
+  constexpr int64_t kPruneEveryBytes = int64_t{256} << 20;
   for (auto it = models_added_.begin(); it != models_added_.end();) {
-    const auto [sweep_id, added] = *it;
-    if (added < kPruneEvery && jobs_.JobsIn(sweep_id) > 0) {
+    const int64_t sweep_id = it->first;
+    const auto [added, bytes] = it->second;
+    if (added < kPruneEvery && bytes < kPruneEveryBytes && jobs_.JobsIn(sweep_id) > 0) {
       ++it;
       continue;
     }
@@ -819,7 +824,7 @@ void Coordinator::PruneModels() {
     }
     // A sweep with jobs still running is looked at again once they have ended.
     if (jobs_.JobsIn(sweep_id) > 0) {
-      (it++)->second = 0;
+      (it++)->second = {0, 0};
     } else {
       it = models_added_.erase(it);
     }

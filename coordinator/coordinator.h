@@ -181,7 +181,8 @@ class Coordinator {
   // The schedulers' decisions on the paused jobs of the sweeps where something changed.
   void Schedule();
   // Drops the models the sweeps' `models:` rules no longer keep (coordinator/model_retention.h):
-  // for a sweep with nothing left running, and for one that stored kPruneEvery models since.
+  // for a sweep with nothing left running, and for one that stored kPruneEvery models (or
+  // kPruneEveryBytes of them) since.
   void PruneModels();
   // After decisions taken from `started` to `now` (the injected clock's seconds): when the next
   // may be taken (CoordinatorOptions::schedule_share).
@@ -213,7 +214,8 @@ class Coordinator {
   std::map<int64_t, SweepPlan> plans_;                   // by sweep
   std::set<int64_t> to_schedule_;                        // sweeps to decide on
   std::set<int64_t> to_propose_;                         // TPE searches to look at
-  std::map<int64_t, int64_t> models_added_;  // sweeps' models stored since their last pruning
+  // Sweeps' models stored since their last pruning: how many, and their bytes.
+  std::map<int64_t, std::pair<int64_t, int64_t>> models_added_;
   double next_schedule_ = 0;  // clock_() seconds; not before (see Schedule)
   std::map<std::pair<int64_t, int64_t>, std::optional<double>> metrics_;  // (job, episode)
 };
