@@ -54,10 +54,11 @@ add_custom_command(
           "${CMAKE_CURRENT_SOURCE_DIR}/agents/play_page.html"
   COMMENT "Embedding the agent view"
   VERBATIM)
-add_library(mcsweep_agent_view agents/agent_view.cc "${AGENT_ASSETS_CC}")
+add_library(mcsweep_agent_view agents/agent_view.cc agents/job_model.cc "${AGENT_ASSETS_CC}")
 add_library(mcsweep::agent_view ALIAS mcsweep_agent_view)
 mcsweep_target_defaults(mcsweep_agent_view)
-target_link_libraries(mcsweep_agent_view PUBLIC mcsweep::worker PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(mcsweep_agent_view
+  PUBLIC mcsweep::worker mcsweep::database PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 
 # A sweep's stored agents: evaluate, play, export-model (ONNX through Debian's libonnx-dev: its
 # protobuf messages and its checker).

@@ -20,10 +20,9 @@
 
 #include "common/rng.h"
 #include "worker/checkpoint.h"
+#include "worker/dense_layer.h"
 
 namespace mcsweep {
-
-enum class Activation { kIdentity, kRelu, kElu };
 
 // From this many columns on, a backward pass sums W^T * delta like every other product (in
 // order); below it, in kernels::GemvT's sixteen interleaved sums.
@@ -31,14 +30,6 @@ inline constexpr int kGemmBackwardCols = 4;
 
 template <typename T>
 class Adam;
-
-// A layer as an exporter reads it: y = activation(weights * x + bias), the weights row-major
-// (outputs x inputs), in single precision.
-struct DenseLayer {
-  int inputs = 0, outputs = 0;
-  std::vector<float> weights, bias;
-  Activation activation = Activation::kIdentity;
-};
 
 template <typename T>
 class Mlp {

@@ -21,7 +21,7 @@
 
 #include "common/status.h"
 #include "worker/checkpoint.h"
-#include "worker/mlp.h"
+#include "worker/dense_layer.h"
 #include "worker/mountain_car.h"
 
 namespace mcsweep {

@@ -14,10 +14,10 @@ set(ASSETS_CC "${CMAKE_CURRENT_BINARY_DIR}/assets.cc")
 add_custom_command(
   OUTPUT "${ASSETS_CC}"
   COMMAND ${CMAKE_COMMAND} -DOUT=${ASSETS_CC}
-          "-DINPUTS=DashboardPage=${CMAKE_CURRENT_SOURCE_DIR}/page.html;UPlotJs=${UPLOT_DIR}/uPlot.iife.min.js;UPlotCss=${UPLOT_DIR}/uPlot.min.css;UPlotLicense=${UPLOT_DIR}/LICENSE"
+          "-DINPUTS=DashboardPage=${CMAKE_CURRENT_SOURCE_DIR}/page.html;JobPage=${CMAKE_CURRENT_SOURCE_DIR}/job_page.html;UPlotJs=${UPLOT_DIR}/uPlot.iife.min.js;UPlotCss=${UPLOT_DIR}/uPlot.min.css;UPlotLicense=${UPLOT_DIR}/LICENSE"
           -P "${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake"
   DEPENDS ${UPLOT_FILES} "${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake"
-          "${CMAKE_CURRENT_SOURCE_DIR}/page.html"
+          "${CMAKE_CURRENT_SOURCE_DIR}/page.html" "${CMAKE_CURRENT_SOURCE_DIR}/job_page.html"
   COMMENT "Embedding uPlot in the dashboard"
   VERBATIM)
 
@@ -30,5 +30,5 @@ add_library(mcsweep::dashboard ALIAS mcsweep_dashboard)
 mcsweep_target_defaults(mcsweep_dashboard)
 target_link_libraries(mcsweep_dashboard
   PUBLIC mcsweep::common
-  PRIVATE mcsweep::database mcsweep::report mcsweep::worker PkgConfig::HTTPLIB
+  PRIVATE mcsweep::database mcsweep::report mcsweep::worker mcsweep_agent_view PkgConfig::HTTPLIB
           nlohmann_json::nlohmann_json)

@@ -10,6 +10,9 @@
 namespace mcsweep {
 
 std::string_view DashboardPage();
+// A job's page (client/dashboard/job_page.html): the agent view's script goes in at
+// /*AGENT_VIEW_JS*/.
+std::string_view JobPage();
 std::string_view UPlotJs();
 std::string_view UPlotCss();
 std::string_view UPlotLicense();

@@ -13,6 +13,8 @@
 #include <utility>
 #include <vector>
 
+#include "client/agents/agent_view.h"
+#include "client/agents/job_model.h"
 #include "client/dashboard/assets.h"
 #include "client/dashboard/bounded_server.h"
 #include "client/report/importance.h"
@@ -320,6 +322,32 @@ bool SameSecret(const std::string& a, const std::string& b) {
   return diff == 0;
 }
 
+// The job's stored agent driving one episode from `seed`'s start state, and its maps: the data
+// of client/agents/agent_view.js. 404 with the reason when there is no agent to show.
+HttpReply JobAgent(ResultsReader& store, int64_t job_id, const Query& query) {
+  uint64_t seed = 0;
+  for (const auto& [key, value] : query) {
+    if (key != "seed") continue;
+    const std::optional<int64_t> v = ExactInt(value);
+    if (!v || *v < 0) return ErrorReply(400, "seed: expected a non-negative integer");
+    seed = static_cast<uint64_t>(*v);
+  }
+  auto job = LoadJobModel(store, job_id);
+  if (!job.ok()) {
+    return ErrorReply(job.status().code() == Status::Code::kIoError ? 500 : 404,
+                      job.status().message());
+  }
+  AgentModel& model = *job->model;
+  const std::vector<AgentStep> steps =
+      PlayEpisode(model, StartOf(model, seed, 0), GymTimeLimit(model));
+  const std::string title = "job " + std::to_string(job_id) + " (" +
+                            std::string(model.algorithm()) + ", trained with seed " +
+                            std::to_string(job->job.seed) + "): from seed " + std::to_string(seed) +
+                            ", " + std::to_string(steps.size() - 1) + " steps";
+  return {200, "application/json",
+          AgentViewData(model, title, steps, MapAgent(model, kMapColumns, kMapRows))};
+}
+
 }  // namespace
 
 HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
@@ -329,6 +357,13 @@ HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
       return ErrorReply(400, s.message());
     }
     return {200, "text/html; charset=utf-8", std::string(DashboardPage())};
+  }
+  if (path == "/job") {
+    if (Status s = CheckQuery(query, {"id", "seed"}); !s.ok()) return ErrorReply(400, s.message());
+    std::string page(JobPage());
+    const std::string_view slot = "/*AGENT_VIEW_JS*/";
+    page.replace(page.find(slot), slot.size(), AgentViewJs());
+    return {200, "text/html; charset=utf-8", page};
   }
   // The embedded chart library: these three names only.
   if (path == "/static/uplot.js") {
@@ -363,6 +398,14 @@ HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
       if (!store.ok()) return FromStatus(store.status());
       return Curves(**store, *id, query);
     }
+  }
+  if (parts.size() == 5 && parts[2] == "jobs" && parts[4] == "agent") {
+    const std::optional<int64_t> id = PathId(parts[3]);
+    if (!id) return ErrorReply(404, "no job " + parts[3]);
+    if (Status s = CheckQuery(query, {"seed"}); !s.ok()) return ErrorReply(400, s.message());
+    auto store = open();
+    if (!store.ok()) return FromStatus(store.status());
+    return JobAgent(**store, *id, query);
   }
   if (parts.size() == 5 && parts[2] == "jobs" && parts[4] == "episodes") {
     const std::optional<int64_t> id = PathId(parts[3]);

@@ -182,6 +182,32 @@ TEST_F(DashboardTest, ThePageIsServedAndNeedsNothingFromTheNetwork) {
   EXPECT_EQ(page.body.find("innerHTML"), std::string::npos);  // text goes in as text
 }
 
+// A job's page: its stored agent driving from a seed's start state, with its maps: the same
+// episode and maps as `mcsweep play --format json`; refused with the reason where there is none.
+TEST_F(DashboardTest, AJobsPageShowsItsStoredAgentAsPlayDoes) {
+  const Json agent = Get("/api/jobs/2/agent", {{"seed", "3"}});
+  const auto play = test::RunMcsweep({"play", "2", "--db", db_, "--seed", "3", "--format", "json"});
+  ASSERT_EQ(play.exit_code, 0) << play.err;
+  const Json played = Json::parse(play.out);
+  for (const char* key : {"positions", "velocities", "actions", "rewards", "map", "environment"}) {
+    EXPECT_EQ(agent[key], played[key]) << key;
+  }
+  EXPECT_GT(agent["positions"].size(), 2u);
+  EXPECT_EQ(agent["map"]["actions"].size(), 100u * 100u);
+  EXPECT_EQ(agent["map"]["values"].size(), 100u * 100u);
+  EXPECT_EQ(agent["title"].get<std::string>().rfind("job 2 (qlearning", 0), 0u);
+  EXPECT_EQ(Get("/api/jobs/999/agent", {}, 404)["error"], "no job 999");
+  EXPECT_EQ(Get("/api/jobs/2/agent", {{"seed", "-1"}}, 400)["error"],
+            "seed: expected a non-negative integer");
+  Get("/api/jobs/2/agent", {{"speed", "1"}}, 400);
+  const HttpReply page = HandleDashboardRequest(db_, "/job", {{"id", "2"}});
+  EXPECT_EQ(page.status, 200);
+  EXPECT_NE(page.body.find("function mcsweepAgentView"), std::string::npos);
+  EXPECT_EQ(page.body.find("/*AGENT_VIEW_JS*/"), std::string::npos);
+  EXPECT_EQ(page.body.find("http://"), std::string::npos);
+  EXPECT_EQ(page.body.find("innerHTML"), std::string::npos);
+}
+
 TEST(DashboardServerTest, RefusesAnAddressOffLoopbackWithoutAToken) {
   auto open = DashboardServer::Create(Options("x.db", "0.0.0.0:8080", ""));
   ASSERT_FALSE(open.ok());

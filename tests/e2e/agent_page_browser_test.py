@@ -7,7 +7,8 @@ A real sweep (Q-learning and A2C, every model kept) gives the agents. Checks, fo
 fetches nothing (no resource requests, no src or href attributes); the car moves as it plays
 (the scene's pixels change and the step advances), and scrubbing puts it at the step asked; the
 policy and value maps are drawn (many colours) with the episode's path, and the value map's
-colour scale. Every wait is bounded.
+colour scale. Then the same on the dashboard's job page, reached by the link of a job in the
+sweep's table: everything it loads comes from the dashboard itself. Every wait is bounded.
 """
 import os
 import subprocess
@@ -38,11 +39,16 @@ SCENE = ("const c = document.querySelector('canvas.scene');"
          "return c.toDataURL();")
 
 
-def check(driver, page, algorithm):
-    driver.get("file://" + page)
+def check(driver, page, algorithm, origin=None):
+    if origin is None:
+        driver.get("file://" + page)
     wait_for("the view", lambda: driver.js("return !!window.mcsweep"))
-    assert driver.js("return performance.getEntriesByType('resource').length") == 0
-    assert driver.js("return document.querySelectorAll('[src], [href]').length") == 0
+    if origin is None:
+        assert driver.js("return performance.getEntriesByType('resource').length") == 0
+        assert driver.js("return document.querySelectorAll('[src], [href]').length") == 0
+    else:
+        fetched = driver.js("return performance.getEntriesByType('resource').map(e => e.name)")
+        assert fetched and all(f.startswith(origin) for f in fetched), fetched
     steps = driver.js("return Number(document.querySelector('input.scrub').max)")
     assert steps > 10, steps
     first = driver.js(SCENE)
@@ -79,6 +85,20 @@ def main():
         procs.append(chromedriver)
         for algorithm, page in pages.items():
             check(driver, page, algorithm)
+        # The dashboard's page of job 1, from the link in the sweep's table of jobs.
+        dash = subprocess.Popen([MCSWEEP, "dashboard", "--db", os.path.join(tmp, "a2c.db"),
+                                 "--listen", "127.0.0.1:0"], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+        procs.append(dash)
+        line = dash.stdout.readline()
+        assert line.startswith("dashboard on http://"), line
+        url = line.split(" on ", 1)[1].strip()
+        driver.get(url + "?sweep=1")
+        wait_for("the job's link", lambda: driver.js(
+            "return document.querySelector('#jobs a[href^=\"/job?id=1\"]') !== null"))
+        driver.js("document.querySelector('#jobs a[href^=\"/job?id=1\"]').click()")
+        wait_for("the job's page", lambda: driver.js("return location.pathname") == "/job")
+        check(driver, None, "a2c on the dashboard", origin=url.rstrip("/"))
         print("agent page browser test: ok")
     finally:
         if driver:

@@ -1,0 +1,59 @@
+#include "client/agents/job_model.h"
+
+#include <fmt/format.h>
+
+#include <string>
+
+namespace mcsweep {
+namespace {
+
+// What the sweep's models: rule keeps, in words, from its stored file.
+std::string KeptByRule(ResultsReader& reader, int64_t sweep_id) {
+  auto sweep = reader.GetSweep(sweep_id);
+  if (!sweep.ok()) return "";
+  const bool has_key = sweep->spec_text.find("models:") != std::string::npos;
+  if (!has_key) {
+    return "; sweep " + std::to_string(sweep_id) +
+           " keeps the models of its 10 best configurations (models: in its file)";
+  }
+  return "; sweep " + std::to_string(sweep_id) + " keeps only what its models: rule says";
+}
+
+}  // namespace
+
+StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id) {
+  auto sweep_id = reader.SweepOfJob(job_id);
+  if (!sweep_id.ok()) return sweep_id.status();
+  auto results = reader.Results(*sweep_id);
+  if (!results.ok()) return results.status();
+  JobModel out;
+  for (const JobResult& r : *results) {
+    if (r.job_id == job_id) out.job = r;
+  }
+  if (out.job.status == JobStatus::kCancelled) {
+    return Status::InvalidArgument(
+        fmt::format("job {} was cancelled after {} episodes; a cancelled job's agent is not kept",
+                    job_id, out.job.episodes));
+  }
+  auto stored = reader.Model(job_id);
+  if (!stored.ok()) return stored.status();
+  if (!stored->has_value()) {
+    std::string why;
+    if (out.job.status == JobStatus::kFailed) {
+      why = " (it failed: a failed job keeps none)";
+    } else if (IsFinal(out.job.status) || out.job.status == JobStatus::kPaused) {
+      why = KeptByRule(reader, *sweep_id);
+    } else {
+      why = fmt::format(" yet (it is {}; its agent is kept when it ends)",
+                        JobStatusName(out.job.status));
+    }
+    return Status::InvalidArgument(fmt::format("job {} has no stored model{}", job_id, why));
+  }
+  out.stored = std::move(**stored);
+  auto model = LoadModel(out.stored.data);
+  if (!model.ok()) return model.status().WithContext("job " + std::to_string(job_id));
+  out.model = std::move(model).value();
+  return out;
+}
+
+}  // namespace mcsweep

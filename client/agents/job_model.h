@@ -1,0 +1,28 @@
+// A job's stored model, checked and loaded, or refused with the reason a user can act on: an
+// unknown job, a cancelled one, one whose sweep's models: rule did not keep it, a model that does
+// not load (another format version, corrupt). For the agent commands and the dashboard.
+#ifndef MCSWEEP_CLIENT_AGENTS_JOB_MODEL_H_
+#define MCSWEEP_CLIENT_AGENTS_JOB_MODEL_H_
+
+#include <cstdint>
+#include <memory>
+
+#include "common/database/results_reader.h"
+#include "common/status.h"
+#include "worker/model.h"
+
+namespace mcsweep {
+
+struct JobModel {
+  JobResult job;
+  StoredModel stored;
+  std::unique_ptr<AgentModel> model;
+};
+
+// InvalidArgument (exit 2) for a cancelled job, one without a model (saying why) and a model
+// that does not load; NotFound for an unknown job.
+StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_CLIENT_AGENTS_JOB_MODEL_H_
