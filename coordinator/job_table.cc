@@ -82,7 +82,9 @@ void JobTable::AddQueued(const std::vector<JobRecord>& jobs) {
 void JobTable::Hold(Job job) {
   const int64_t id = job.def.id;
   const int64_t sweep = job.def.sweep_id;
+  const bool active = job.state != JobState::kQueued && !IsFinal(job.state);
   if (jobs_.insert_or_assign(id, std::move(job)).second) ++held_in_sweep_[sweep];
+  if (active) active_.insert(id);
 }
 
 void JobTable::Release(int64_t job_id) {
@@ -90,6 +92,7 @@ void JobTable::Release(int64_t job_id) {
   if (it == jobs_.end()) return;
   const auto count = held_in_sweep_.find(it->second.def.sweep_id);
   if (--count->second == 0) held_in_sweep_.erase(count);
+  active_.erase(job_id);
   jobs_.erase(it);
 }
 
@@ -122,6 +125,11 @@ size_t JobTable::JobsOn(const std::string& peer) const {
 void JobTable::Transition(Job& job, JobState to, bool written) {
   const bool stored_changes = StoredStatus(job.state) != StoredStatus(to);
   job.state = to;
+  if (to == JobState::kQueued || IsFinal(to)) {
+    active_.erase(job.def.id);
+  } else {
+    active_.insert(job.def.id);
+  }
   if (to == JobState::kPaused || IsFinal(to)) touched_.insert(job.def.sweep_id);
   if (written) {
     job.synced = true;
@@ -266,7 +274,8 @@ void JobTable::Heard(int64_t job_id, double now) {
 }
 
 void JobTable::ExcuseSilence(double now) {
-  for (auto& [id, job] : jobs_) {
+  for (const int64_t id : active_) {
+    Job& job = jobs_.at(id);
     if (job.state == JobState::kRunning) job.last_heard = std::max(job.last_heard, now);
   }
 }
@@ -274,7 +283,9 @@ void JobTable::ExcuseSilence(double now) {
 std::vector<JobTable::Stall> JobTable::TakeStalled(double now, double floor, double factor) {
   std::vector<Stall> out;
   if (floor <= 0) return out;
-  for (auto& [id, job] : jobs_) {
+  const std::set<int64_t> active = active_;  // Retry changes it
+  for (const int64_t id : active) {
+    Job& job = jobs_.at(id);
     if (job.state != JobState::kRunning || job.peer.empty()) continue;
     const double limit = std::max(floor, factor * job.longest_gap);
     const double silent = now - job.last_heard;
@@ -290,7 +301,9 @@ std::vector<JobTable::Stall> JobTable::TakeStalled(double now, double floor, dou
 
 std::vector<int64_t> JobTable::ExpireLeases(double now) {
   std::vector<int64_t> expired;
-  for (auto& [id, job] : jobs_) {
+  const std::set<int64_t> active = active_;  // Transition changes it
+  for (const int64_t id : active) {
+    Job& job = jobs_.at(id);
     if (!job.leased() || now < job.lease_end) continue;
     Transition(job, JobState::kQueued);
     queue_.push_back(id);
@@ -329,7 +342,8 @@ bool JobTable::Promote(int64_t job_id) {
 
 std::vector<int64_t> JobTable::PausedIn(int64_t sweep_id) const {
   std::vector<int64_t> out;
-  for (const auto& [id, job] : jobs_) {
+  for (const int64_t id : active_) {
+    const Job& job = jobs_.at(id);
     if (job.def.sweep_id == sweep_id && job.state == JobState::kPaused) out.push_back(id);
   }
   return out;
