@@ -205,9 +205,11 @@ void BM_ExpandAndStore100kJobSweep(benchmark::State& state) {
 }
 BENCHMARK(BM_ExpandAndStore100kJobSweep)->Unit(benchmark::kMillisecond)->Iterations(1);
 
-// Runs `spec` (`jobs` jobs) through a real coordinator and worker (inproc) with `threads`
-// trainer threads, once.
-void RunThroughTheService(const std::string& spec, int64_t jobs, int threads) {
+// Runs `spec` through a real coordinator and worker (inproc) with `threads` trainer threads,
+// once, until `jobs` jobs have finished; returns the seconds from the first job's end to the
+// last's (what the jobs cost, without the sweep's submission).
+double RunThroughTheService(const std::string& spec, int64_t jobs, int threads) {
+  double seconds = 0;
   {
     test::TempDir dir;
     auto store = Store::Open((dir.path() / "cpu.db").string());
@@ -226,13 +228,19 @@ void RunThroughTheService(const std::string& spec, int64_t jobs, int threads) {
     std::thread wt([&] { (void)worker.Run(worker_stop); });
     wire::Envelope submit;
     submit.mutable_submit()->set_spec_yaml(spec);
-    (void)Request(ctx, endpoint, submit, 10000);
-    while (worker.jobs_finished() < jobs) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    (void)Request(ctx, endpoint, submit, 60000);
+    while (worker.jobs_finished() < 1) std::this_thread::sleep_for(std::chrono::microseconds(100));
+    const auto first = std::chrono::steady_clock::now();
+    while (worker.jobs_finished() < jobs) {
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - first).count();
     worker_stop = true;
     wt.join();
     stop = true;
     loop.join();
   }
+  return seconds;
 }
 
 // A CPU-bound sweep through the real coordinator and worker (inproc), on 1 or 2 threads.
@@ -258,6 +266,23 @@ void BM_ShortJobsThroughTheService(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * kShortJobs);
 }
 BENCHMARK(BM_ShortJobsThroughTheService)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same short jobs, timed from the first one's end, alone and as the first of a sweep of
+// 100,000 jobs (the rest queued behind them): a round of the coordinator should cost what runs,
+// not what waits.
+void BM_ShortJobsFirstOf(benchmark::State& state) {
+  const int64_t in_sweep = state.range(0);
+  const std::string spec = "name: short\nalgorithm: qlearning\nepisodes: 2\nrepeats: " +
+                           std::to_string(in_sweep) + "\nparameters:\n  alpha: 1.0\n";
+  for (auto _ : state) state.SetIterationTime(RunThroughTheService(spec, kShortJobs, 1));
+  state.SetItemsProcessed(state.iterations() * (kShortJobs - 1));
+}
+BENCHMARK(BM_ShortJobsFirstOf)
+    ->Arg(kShortJobs)
+    ->Arg(100000)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(3);
 
 void BM_ShortJobsBare(benchmark::State& state) {
   const TrainerInfo* info = *FindTrainer("qlearning");
@@ -288,5 +313,8 @@ int main(int argc, char** argv) {
        "BM_CpuBoundSweepOnThreads/1/real_time"},
       {"short jobs: through the service / bare loop", "BM_ShortJobsThroughTheService/real_time",
        "BM_ShortJobsBare/real_time"},
+      {"short jobs: with 100,000 queued behind them / alone",
+       "BM_ShortJobsFirstOf/100000/iterations:3/manual_time",
+       "BM_ShortJobsFirstOf/200/iterations:3/manual_time"},
   });
 }
