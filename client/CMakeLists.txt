@@ -29,6 +29,7 @@ add_library(mcsweep_client_query
 mcsweep_target_defaults(mcsweep_client_query)
 target_link_libraries(mcsweep_client_query
   PUBLIC mcsweep_client_base mcsweep::database mcsweep::report mcsweep::dashboard
+         mcsweep_agent_view
   PRIVATE fmt::fmt)
 
 # One run without a database: train, rollout.

@@ -2,13 +2,16 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <ostream>
 
+#include "client/agents/agent_view.h"
 #include "client/command_util.h"
 #include "client/commands.h"
 #include "client/query/source.h"
 #include "client/report/report.h"
 #include "common/params.h"
+#include "common/score.h"
 #include "common/sweep_spec.h"
 #include "common/text.h"
 #include "worker/mountain_car.h"
@@ -75,6 +78,43 @@ void SetRewardBounds(const std::string& environment, ReportData* data) {
   }
 }
 
+// The best configuration's best stored agent (common/score.h's ranking), driving from seed 0's
+// start, for the report's last section; nothing when the source keeps no model of it.
+Status AddBestAgent(Source& source, ReportData* data) {
+  const ScoreMetric metric = DefaultScoreMetric(data->jobs);
+  const std::vector<ConfigScore> configs = ScoreConfigurations(data->jobs, metric);
+  const std::vector<size_t> order = BestFirst(configs);
+  if (order.empty()) return Status::Ok();
+  const ConfigScore& best = configs[order.front()];
+  const JobResult* chosen = nullptr;
+  std::optional<StoredModel> stored;
+  for (const JobResult& j : data->jobs) {
+    if (std::find(best.jobs.begin(), best.jobs.end(), j.job_id) == best.jobs.end()) continue;
+    if (chosen != nullptr && !(JobScore(j, metric) > JobScore(*chosen, metric))) continue;
+    auto model = source.GetModel(j.job_id);
+    if (!model.ok()) return model.status();
+    if (!model->has_value()) continue;
+    chosen = &j;
+    stored = std::move(*model);
+  }
+  if (chosen == nullptr) return Status::Ok();
+  auto model = LoadModel(stored->data);
+  if (!model.ok()) return Status::Ok();  // another version's: the report goes without it
+  AgentModel& agent = **model;
+  const std::vector<AgentStep> steps =
+      PlayEpisode(agent, StartOf(agent, 0, 0), GymTimeLimit(agent));
+  data->agent_caption = "Job " + std::to_string(chosen->job_id) + " (seed " +
+                        std::to_string(chosen->seed) +
+                        "), the best of the best configuration's seeds, driving from seed 0's "
+                        "start state; beside it, the action it takes and the value it sees over "
+                        "positions and velocities (mcsweep play " +
+                        std::to_string(chosen->job_id) + " --format html gives the same page).";
+  data->agent_view_js = std::string(AgentViewJs());
+  data->agent_view_data = AgentViewData(agent, "job " + std::to_string(chosen->job_id), steps,
+                                        MapAgent(agent, kMapColumns, kMapRows));
+  return Status::Ok();
+}
+
 StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& options,
                                const ReportOptions& ro) {
   ReportData data;
@@ -100,6 +140,7 @@ StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& optio
   MCSWEEP_RETURN_IF_ERROR(CheckFacet(options.facet_by, data.jobs));
   MCSWEEP_RETURN_IF_ERROR(
       LoadRuns([&](int64_t job) { return source.GetEpisodes(job); }, ro, options.keep_rows, &data));
+  MCSWEEP_RETURN_IF_ERROR(AddBestAgent(source, &data));
   return data;
 }
 

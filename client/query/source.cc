@@ -78,6 +78,11 @@ StatusOr<std::optional<std::string>> Source::GetSweepFile(int64_t sweep_id) {
   return std::optional<std::string>(std::move(sweep->spec_text));
 }
 
+StatusOr<std::optional<StoredModel>> Source::GetModel(int64_t job_id) {
+  if (remote()) return std::optional<StoredModel>();
+  return store_->Model(job_id);
+}
+
 StatusOr<std::vector<JobResult>> Source::GetResults(
     int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where) {
   if (store_) return store_->Results(sweep_id, where);

@@ -44,6 +44,9 @@ class Source {
   // The sweep's file as submitted, from a database; nullopt from a coordinator (the protocol
   // does not carry it).
   StatusOr<std::optional<std::string>> GetSweepFile(int64_t sweep_id);
+  // The job's stored model, from a database; nullopt from a coordinator (the protocol does not
+  // carry models) and for a job without one.
+  StatusOr<std::optional<StoredModel>> GetModel(int64_t job_id);
   // Every stored episode of `job_id`, in order (page by page from a coordinator).
   StatusOr<std::vector<EpisodeResult>> GetEpisodes(int64_t job_id);
   // One request to the coordinator; its Error reply as a Status. Precondition: remote().

@@ -161,6 +161,17 @@ std::string SearchSection(const ReportData& data, const Layout& layout) {
 
 }  // namespace
 
+// The best configuration's agent: an episode and its policy and value maps, drawn by the agent
+// view's script (inline, like everything in the report).
+std::string AgentSection(const ReportData& data) {
+  if (data.agent_view_data.empty()) return "";
+  return "<h2>The best configuration's agent</h2>\n<p>" + EscapeXml(data.agent_caption) +
+         "</p>\n<div id=\"agent\"></div>\n<script>\n" + data.agent_view_js +
+         "\n</script>\n<script>\nwindow.mcsweep = mcsweepAgentView(document.getElementById("
+         "\"agent\"), " +
+         data.agent_view_data + ");\n</script>\n";
+}
+
 std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   Layout layout(data, options);
   std::set<const Config*> drawn;
@@ -174,6 +185,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   if (!layout.swept.empty()) html += "<h2>Sensitivity</h2>\n";
   for (const std::string& k : layout.swept) html += SensitivityPlot(layout, k, options, data);
   html += SearchSection(data, layout);
+  html += AgentSection(data);
   html += "<p style=\"color:#777;font-size:12px\">Made by mcsweep report.</p>\n</body></html>\n";
   return html;
 }

@@ -58,6 +58,10 @@ struct ReportData {
   // The total rewards an episode can have (its environment's rules and step limit): confidence
   // bands and intervals are cut to them.
   double reward_min = -INFINITY, reward_max = INFINITY;
+  // The best configuration's agent, where its model is stored: the agent view's script
+  // (client/agents/agent_view.js) and its data (one episode, the policy and value maps), and
+  // which job it is. Empty: no such section.
+  std::string agent_view_js, agent_view_data, agent_caption;
 };
 
 // A job's stored episodes, in order, from wherever the report reads them.

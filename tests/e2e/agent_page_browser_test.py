@@ -7,7 +7,8 @@ A real sweep (Q-learning and A2C, every model kept) gives the agents. Checks, fo
 fetches nothing (no resource requests, no src or href attributes); the car moves as it plays
 (the scene's pixels change and the step advances), and scrubbing puts it at the step asked; the
 policy and value maps are drawn (many colours) with the episode's path, and the value map's
-colour scale. Then the same on the dashboard's job page, reached by the link of a job in the
+colour scale. The same in the report's section on the best configuration's agent, and on the
+dashboard's job page, reached by the link of a job in the
 sweep's table: everything it loads comes from the dashboard itself. Every wait is bounded.
 """
 import os
@@ -81,6 +82,11 @@ def main():
             pages[algorithm] = os.path.join(tmp, algorithm + ".html")
             subprocess.run([MCSWEEP, "play", "1", "--db", db, "--seed", "5", "--format", "html",
                             "--out", pages[algorithm]], check=True, timeout=60)
+        # The report's last section: the best configuration's agent, the same view.
+        pages["qlearning report"] = os.path.join(tmp, "report.html")
+        subprocess.run([MCSWEEP, "report", "1", "--db", os.path.join(tmp, "qlearning.db"),
+                        "--out", pages["qlearning report"]], check=True, timeout=60,
+                       stdout=subprocess.DEVNULL)
         chromedriver, driver = start_chromedriver()
         procs.append(chromedriver)
         for algorithm, page in pages.items():

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "client/commands.h"
+#include "common/score.h"
 #include "tests/e2e/e2e_util.h"
 
 namespace mcsweep {
@@ -41,11 +42,34 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
   const auto r = RunMcsweep({"report", "1", "--db", db, "--out", html, "--zoom-from", "50"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string text = test::ReadFile(html);
-  // No network at all: every "http" is an SVG namespace, nothing is fetched or linked.
+  // No network at all: every "http" is an SVG namespace, nothing is fetched or linked; the only
+  // scripts are the best agent's view and its call, inline.
   EXPECT_EQ(Count(text, "http"), Count(text, "http://www.w3.org/2000/svg"));
-  for (const char* fetch : {"src=", "href=", "url(", "@import", "<link", "<script"}) {
+  for (const char* fetch : {"src=", "href=", "url(", "@import", "<link"}) {
     EXPECT_EQ(text.find(fetch), std::string::npos) << fetch;
   }
+  EXPECT_EQ(Count(text, "<script>"), 2u);
+  EXPECT_EQ(Count(text, "<script"), 2u);
+  // The best configuration's best agent: its section names the job results ranks first.
+  const size_t agent_at = text.find("<h2>The best configuration's agent</h2>");
+  ASSERT_NE(agent_at, std::string::npos);
+  const size_t agent_end = text.find("<p style=\"color:#777", agent_at);
+  {
+    auto reader = ResultsReader::Open(db);
+    const std::vector<JobResult> jobs = *(*reader)->Results(1);
+    const std::vector<ConfigScore> configs = ScoreConfigurations(jobs, DefaultScoreMetric(jobs));
+    const ConfigScore& best = configs[BestFirst(configs).front()];
+    int64_t job = 0;
+    for (const JobResult& j : jobs) {
+      if (j.seed == best.best_seed && j.params_json == best.params_json) job = j.job_id;
+    }
+    EXPECT_NE(text.find("Job " + std::to_string(job) + " (seed " + std::to_string(best.best_seed) +
+                        "), the best of"),
+              agent_at)
+        << text.substr(agent_at, 300);
+  }
+  // Without it, the report a coordinator serves (the protocol carries no models).
+  const std::string without_agent = text.substr(0, agent_at) + text.substr(agent_end);
   EXPECT_EQ(Count(text, "class=\"plot\""), 3u);  // curves, zoom, a sensitivity plot for alpha
   EXPECT_NE(text.find("alpha = 0.25"), std::string::npos);  // the legend names the values
   EXPECT_EQ(Count(text, "class=\"band\""), 6u);             // 3 configurations x (curves, zoom)
@@ -77,7 +101,7 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
         RunMcsweep({"report", "1", "--coordinator", endpoint, "--out", remote, "--zoom-from", "50"})
             .exit_code,
         0);
-    EXPECT_EQ(test::ReadFile(remote), text);
+    EXPECT_EQ(test::ReadFile(remote), without_agent);
     const auto a = RunMcsweep({"export", "1", "--episodes", "--db", db});
     const auto b = RunMcsweep({"export", "1", "--episodes", "--coordinator", endpoint});
     ASSERT_EQ(b.exit_code, 0) << b.err;
