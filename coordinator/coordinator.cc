@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <tuple>
 
 #include "common/sweep_expansion.h"
 #include "common/sweep_identity.h"
@@ -801,7 +802,7 @@ void Coordinator::PruneModels() {
       ++it;
       continue;
     }
-    auto results = store_.Results(sweep_id);
+    auto results = EndedScores(sweep_id);
     auto kept = store_.ModelSizes(sweep_id);
     if (!results.ok() || !kept.ok()) {
       ++it;  // the store is busy: next round
@@ -826,9 +827,37 @@ void Coordinator::PruneModels() {
     if (jobs_.JobsIn(sweep_id) > 0) {
       (it++)->second = {0, 0};
     } else {
+      ended_scores_.erase(sweep_id);
       it = models_added_.erase(it);
     }
   }
+}
+
+StatusOr<std::vector<JobResult>> Coordinator::EndedScores(int64_t sweep_id) {
+  auto jobs = store_.SweepJobs(sweep_id);
+  if (!jobs.ok()) return jobs.status();
+  std::map<int64_t, std::pair<double, double>>& known = ended_scores_[sweep_id];
+  std::vector<JobResult> out;
+  out.reserve(jobs->size());
+  for (const SweepJob& j : *jobs) {
+    JobResult r;
+    r.job_id = j.id;
+    r.params_json = j.params_json;
+    r.status = j.status;
+    r.episodes = j.episodes;
+    r.final_moving_average = NAN;
+    if (IsFinal(j.status) && j.episodes > 0) {
+      auto at = known.find(j.id);
+      if (at == known.end()) {
+        auto figures = store_.ScoreFigures(j.id);
+        if (!figures.ok()) return figures.status();
+        at = known.emplace(j.id, *figures).first;
+      }
+      std::tie(r.final_moving_average, r.last_eval) = at->second;
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
 }
 
 void Coordinator::Schedule() {

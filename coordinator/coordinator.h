@@ -216,6 +216,11 @@ class Coordinator {
   std::set<int64_t> to_propose_;                         // TPE searches to look at
   // Sweeps' models stored since their last pruning: how many, and their bytes.
   std::map<int64_t, std::pair<int64_t, int64_t>> models_added_;
+  // Their ended jobs' score figures (ResultsReader::ScoreFigures), read once: an ended job's
+  // never change. By sweep, then job; a sweep's go when it has nothing left running.
+  std::map<int64_t, std::map<int64_t, std::pair<double, double>>> ended_scores_;
+  // The sweep's jobs as ModelsToDrop ranks them: every job, the ended ones with their scores.
+  StatusOr<std::vector<JobResult>> EndedScores(int64_t sweep_id);
   double next_schedule_ = 0;  // clock_() seconds; not before (see Schedule)
   std::map<std::pair<int64_t, int64_t>, std::optional<double>> metrics_;  // (job, episode)
 };

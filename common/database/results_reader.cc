@@ -286,6 +286,18 @@ bool ResultsReader::HasTable(const char* name) {
   return s.Step() == SQLITE_ROW;
 }
 
+StatusOr<std::pair<double, double>> ResultsReader::ScoreFigures(int64_t job_id) {
+  // Results()' own expressions, for one job: the same rows in the same order, the same sums.
+  Stmt s(db_,
+         "SELECT (SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE "
+         "e.job_id = ?1 ORDER BY e.episode DESC LIMIT 100)), (SELECT eval_reward FROM episodes e "
+         "WHERE e.job_id = ?1 AND e.eval_reward IS NOT NULL ORDER BY e.episode DESC LIMIT 1)");
+  if (!s.ok()) return Error("score figures");
+  s.Int(1, job_id);
+  if (s.Step() != SQLITE_ROW) return Error("score figures");
+  return std::make_pair(s.ColReal(0), s.ColReal(1));
+}
+
 StatusOr<int64_t> ResultsReader::SweepOfJob(int64_t job_id) {
   Stmt s(db_, "SELECT sweep_id FROM jobs WHERE id = ?");
   if (!s.ok()) return Error("find job");

@@ -95,6 +95,9 @@ class ResultsReader {
   // The job's last greedy evaluation before episode `to`; nullopt when none ran.
   StatusOr<std::optional<double>> LastEvaluation(int64_t job_id, int64_t to);
 
+  // A job's two score figures exactly as Results() computes them: the mean reward of its last
+  // 100 stored episodes and its last greedy evaluation (NaN where there is none).
+  StatusOr<std::pair<double, double>> ScoreFigures(int64_t job_id);
   // The sweep of job `job_id`; NotFound ("no job N") for an unknown job.
   StatusOr<int64_t> SweepOfJob(int64_t job_id);
   // The job's stored model; nullopt when it has none (or the file predates models).

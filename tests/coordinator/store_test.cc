@@ -464,6 +464,38 @@ TEST(StoreTest, ModelsOutliveTheirJobsAndAreReplacedListedAndDropped) {
   EXPECT_FALSE(s.Model(2)->has_value());
 }
 
+// A job's score figures read alone are Results()' to the bit (the coordinator ranks models by
+// them, `results --by-config` by Results()).
+TEST(StoreTest, ScoreFiguresAreThoseOfResults) {
+  auto store = Store::Open(":memory:");
+  ASSERT_TRUE(store.ok());
+  Store& s = **store;
+  ASSERT_TRUE(s.CreateSweep(Sweep(), Jobs(2)).ok());
+  std::vector<EpisodeResult> rows = Rows(0, 150);
+  for (EpisodeResult& r : rows) r.total_reward = -100.0 - 0.1 * r.episode - 1e-9 * (r.episode % 7);
+  rows[120].eval_reward = -130.25;
+  rows[60].eval_reward = -150.5;
+  ASSERT_TRUE(s.Begin().ok());
+  ASSERT_TRUE(s.InsertEpisodes(1, rows).ok());
+  ASSERT_TRUE(s.Commit().ok());
+  const std::vector<JobResult> results = *s.Results(1);
+  for (const JobResult& r : results) {
+    const auto [mean, eval] = *s.ScoreFigures(r.job_id);
+    if (std::isnan(r.final_moving_average)) {
+      EXPECT_TRUE(std::isnan(mean));
+    } else {
+      EXPECT_EQ(mean, r.final_moving_average);
+    }
+    if (std::isnan(r.last_eval)) {
+      EXPECT_TRUE(std::isnan(eval));
+    } else {
+      EXPECT_EQ(eval, r.last_eval);
+    }
+  }
+  EXPECT_EQ(s.ScoreFigures(1)->second, -130.25);
+  EXPECT_TRUE(std::isnan(s.ScoreFigures(2)->first));
+}
+
 TEST(StoreTest, PausedAndStoppedJobsAreCountedAndStoppedOnesCountOnlyWhatTheyRan) {
   auto store = Store::Open(":memory:");
   ASSERT_TRUE(store.ok());
