@@ -22,6 +22,19 @@ function mcsweepAgentView(root, data) {
     e.textContent = s;
     return e;
   };
+  if (!document.getElementById("mcsweep-agent-style")) {  // once a page, wherever it is shown
+    text("style", [
+      ".agent-view canvas { border: 1px solid #ccc; display: block; }",
+      ".agent-view .controls { margin: 8px 0 16px; display: flex; gap: 12px; align-items: center; }",
+      ".agent-view .scrub { width: 360px; }",
+      ".agent-view .readout { font-family: ui-monospace, monospace; white-space: pre; }",
+      ".agent-view .maps { display: flex; gap: 24px; }",
+      ".agent-view figure { margin: 0; }",
+      ".agent-view figcaption { font-size: 12px; color: #555; margin-top: 4px; }",
+      ".agent-view canvas.scale { border: none; }",
+    ].join("\n"), document.head, {id: "mcsweep-agent-style"});
+  }
+  root.classList.add("agent-view");
   const n = data.positions.length;
   const cumulative = [];
   data.rewards.reduce((sum, r, i) => (cumulative[i] = sum + r), 0);

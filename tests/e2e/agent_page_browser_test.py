@@ -17,7 +17,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from browser import start_chromedriver, wait_for  # noqa: E402
+from browser import shut_down, start_chromedriver, wait_for  # noqa: E402
 
 MCSWEEP = sys.argv[1]
 SWEEPS = {
@@ -107,14 +107,7 @@ def main():
         check(driver, None, "a2c on the dashboard", origin=url.rstrip("/"))
         print("agent page browser test: ok")
     finally:
-        if driver:
-            try:
-                driver.quit()
-            except AssertionError:
-                pass
-        for p in procs:
-            p.terminate()
-            p.wait(timeout=10)
+        shut_down(driver, procs)
 
 
 if __name__ == "__main__":

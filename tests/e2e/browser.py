@@ -68,3 +68,19 @@ def start_chromedriver():
             return False
     wait_for("chromedriver", ready)
     return proc, WebDriver(port)
+
+
+def shut_down(driver, procs):
+    """Ends the session (if any) and the processes, killing those that do not stop in 10 s."""
+    if driver:
+        try:
+            driver.quit()
+        except AssertionError:
+            pass
+    for p in procs:
+        p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            p.kill()

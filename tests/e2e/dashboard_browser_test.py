@@ -19,7 +19,7 @@ import urllib.error
 import urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from browser import start_chromedriver, wait_for  # noqa: E402
+from browser import shut_down, start_chromedriver, wait_for  # noqa: E402
 
 MCSWEEP = sys.argv[1]
 # Long enough never to end during the test, whatever the machine's speed; stopped at its end.
@@ -129,18 +129,7 @@ def main():
               "episodes opened in %.2f s (from navigation to everything drawn)"
               % (first, later, min(lags), max(lags), opened))
     finally:
-        if driver:
-            try:
-                driver.quit()
-            except AssertionError:
-                pass
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        shut_down(driver, procs)
 
 
 def delivery_lags(driver, url, samples=4):
