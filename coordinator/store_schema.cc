@@ -44,6 +44,9 @@ CREATE TABLE IF NOT EXISTS sweeps (
 CREATE INDEX IF NOT EXISTS sweeps_by_hash ON sweeps(spec_hash);
 CREATE TABLE IF NOT EXISTS jobs %JOBS%;
 CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs(status, id);
+-- Whether a sweep still has a job to run, asked at every job's end: a seek, not a walk over the
+-- sweep's jobs in order (which grew with every job done: quadratic in a 100,000-job sweep).
+CREATE INDEX IF NOT EXISTS jobs_by_sweep_status ON jobs(sweep_id, status);
 CREATE TABLE IF NOT EXISTS episodes (
   job_id INTEGER NOT NULL REFERENCES jobs(id),
   episode INTEGER NOT NULL,
