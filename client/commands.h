@@ -180,12 +180,12 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
 struct EvaluateOptions {
   std::string db;
   int64_t sweep_id = 0;
-  std::string jobs;          // "3,5-7"; empty: every job with a stored model (or --top)
-  int64_t top = 0;           // the best K configurations with stored models; 0: all
-  std::string seeds;         // "A-B": the seeds whose start states are driven from
-  int64_t episodes = 10;     // per seed
-  int64_t max_steps = 0;     // 0: Gymnasium's limit (200; 999 for the continuous car)
-  int threads = 0;           // 0: the machine's cores
+  std::string jobs;              // "3,5-7"; empty: every job with a stored model (or --top)
+  int64_t top = 0;               // the best K configurations with stored models; 0: all
+  std::string seeds;             // "A-B": the seeds whose start states are driven from
+  int64_t episodes = 10;         // per seed
+  int64_t max_steps = 0;         // 0: Gymnasium's limit (200; 999 for the continuous car)
+  int threads = 0;               // 0: the machine's cores
   std::string format = "table";  // table | csv | json
 };
 int RunEvaluate(const EvaluateOptions& options, std::ostream& out, std::ostream& err);

@@ -129,7 +129,8 @@ Status Coordinator::Recover() {
   for (const int64_t sweep : *active) {
     if (PlanOf(sweep).search) to_propose_.insert(sweep);
     // Models stored before the restart are ranked again once it has nothing running.
-    if (PlanOf(sweep).models.keep == ModelsRule::Keep::kBest) models_added_.emplace(sweep, std::make_pair(0, 0));
+    if (PlanOf(sweep).models.keep == ModelsRule::Keep::kBest)
+      models_added_.emplace(sweep, std::make_pair(0, 0));
   }
   if (!jobs_.Idle()) {
     spdlog::info("recovered unfinished jobs; those that were running wait for their workers");

@@ -272,8 +272,9 @@ BENCHMARK(BM_ShortJobsThroughTheService)->Unit(benchmark::kMillisecond)->UseReal
 // not what waits.
 void BM_ShortJobsFirstOf(benchmark::State& state) {
   const int64_t in_sweep = state.range(0);
-  const std::string spec = "name: short\nalgorithm: qlearning\nepisodes: 2\nrepeats: " +
-                           std::to_string(in_sweep) + "\nparameters:\n  alpha: 1.0\n";
+  const std::string spec =
+      "name: short\nalgorithm: qlearning\nepisodes: 2\nrepeats: " + std::to_string(in_sweep) +
+      "\nparameters:\n  alpha: 1.0\n";
   for (auto _ : state) state.SetIterationTime(RunThroughTheService(spec, kShortJobs, 1));
   state.SetItemsProcessed(state.iterations() * (kShortJobs - 1));
 }
@@ -306,15 +307,17 @@ BENCHMARK(BM_ShortJobsBare)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::warn);
-  return mcsweep::bench::RunBenchmarksWithRatios(argc, argv, {
-      {"coordinator rows/s / bare SQLite batched insert",
-       "BM_CoordinatorStoresEpisodeStreams/real_time", "BM_BareSqliteBatchedInsert/real_time"},
-      {"CPU-bound sweep: 2 worker threads / 1", "BM_CpuBoundSweepOnThreads/2/real_time",
-       "BM_CpuBoundSweepOnThreads/1/real_time"},
-      {"short jobs: through the service / bare loop", "BM_ShortJobsThroughTheService/real_time",
-       "BM_ShortJobsBare/real_time"},
-      {"short jobs: with 100,000 queued behind them / alone",
-       "BM_ShortJobsFirstOf/100000/iterations:3/manual_time",
-       "BM_ShortJobsFirstOf/200/iterations:3/manual_time"},
-  });
+  return mcsweep::bench::RunBenchmarksWithRatios(
+      argc, argv,
+      {
+          {"coordinator rows/s / bare SQLite batched insert",
+           "BM_CoordinatorStoresEpisodeStreams/real_time", "BM_BareSqliteBatchedInsert/real_time"},
+          {"CPU-bound sweep: 2 worker threads / 1", "BM_CpuBoundSweepOnThreads/2/real_time",
+           "BM_CpuBoundSweepOnThreads/1/real_time"},
+          {"short jobs: through the service / bare loop", "BM_ShortJobsThroughTheService/real_time",
+           "BM_ShortJobsBare/real_time"},
+          {"short jobs: with 100,000 queued behind them / alone",
+           "BM_ShortJobsFirstOf/100000/iterations:3/manual_time",
+           "BM_ShortJobsFirstOf/200/iterations:3/manual_time"},
+      });
 }
