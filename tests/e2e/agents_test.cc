@@ -4,6 +4,7 @@
 // there is nothing to act on. Real processes, loopback only; every wait is bounded.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
@@ -176,9 +177,10 @@ TEST_F(AgentsTest, ACoordinatorsWorkersKeepTheModelsAnEmbeddedRunKeeps) {
   EXPECT_EQ(top_rows[0]["jobs"].size(), 2u);
 }
 
-// What evaluate cannot act on is refused with a message and exit 2, and nothing is stored: a
-// job whose model the rule did not keep, a cancelled job, a job of another sweep, a seed range
-// of a million, a sweep that kept no model.
+// What evaluate, play and export-model cannot act on is refused with a message and exit 2, and
+// nothing is stored or written: a job whose model the rule did not keep, a cancelled job, a job
+// of another sweep, a seed range of a million, a sweep that kept no model, an --out that is a
+// device, a Q-table asked for as ONNX.
 TEST_F(AgentsTest, EvaluateRefusesWhatItCannotActOnAndStoresNothing) {
   const std::string db = (dir_.path() / "refused.db").string();
   auto coordinator = StartCoordinator(db);
@@ -216,6 +218,7 @@ TEST_F(AgentsTest, EvaluateRefusesWhatItCannotActOnAndStoresNothing) {
   }
   ASSERT_EQ(kept.size(), 1u);
   const std::string dropped = kept[0].job_id == 1 ? "2" : "1";
+  const std::string onnx_out = (dir_.path() / "refused.out").string();
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"evaluate", "1", "--jobs", dropped, "--seeds", "5-9"},
        "job " + dropped + " has no stored model; sweep 1 keeps only what its models: rule says"},
@@ -238,6 +241,13 @@ TEST_F(AgentsTest, EvaluateRefusesWhatItCannotActOnAndStoresNothing) {
       {{"play", std::to_string(kept[0].job_id), "--seed", "3", "--position", "0", "--velocity",
         "0"},
        "--seed and --position: give one of them"},
+      {{"export-model", std::to_string(kept[0].job_id), "--format", "npz", "--out", "/dev/null"},
+       "--out /dev/null: not a regular file"},
+      {{"export-model", std::to_string(kept[0].job_id), "--format", "onnx", "--out", onnx_out},
+       "a qlearning model is a table, not a network: export it as npz"},
+      {{"export-model", dropped, "--format", "npz", "--out", onnx_out},
+       "job " + dropped + " has no stored model"},
+      {{"export-model", "3", "--format", "npz", "--out", onnx_out}, "job 3 was cancelled after"},
   };
   for (auto [args, message] : cases) {
     args.insert(args.end(), {"--db", db});
@@ -247,6 +257,7 @@ TEST_F(AgentsTest, EvaluateRefusesWhatItCannotActOnAndStoresNothing) {
     EXPECT_TRUE(r.out.empty()) << r.out;
   }
   for (const int64_t job : {1, 2, 3}) EXPECT_TRUE(LoadEvaluations(db, job)->empty()) << job;
+  EXPECT_FALSE(std::filesystem::exists(onnx_out));
 }
 
 // Under successive halving, a job stopped at a rung keeps the agent it had there (the episodes
