@@ -4,6 +4,9 @@
 
 #include <string>
 
+#include "common/sweep_spec.h"
+#include "worker/trainer.h"
+
 namespace mcsweep {
 namespace {
 
@@ -11,12 +14,18 @@ namespace {
 std::string KeptByRule(ResultsReader& reader, int64_t sweep_id) {
   auto sweep = reader.GetSweep(sweep_id);
   if (!sweep.ok()) return "";
-  const bool has_key = sweep->spec_text.find("models:") != std::string::npos;
-  if (!has_key) {
-    return "; sweep " + std::to_string(sweep_id) +
-           " keeps the models of its 10 best configurations (models: in its file)";
+  auto spec = ParseSweepSpec(sweep->spec_text, sweep->name, RegisteredAlgorithms());
+  if (!spec.ok()) return "";
+  const ModelsRule& rule = spec->models;
+  const std::string which = "; sweep " + std::to_string(sweep_id) + " keeps ";
+  if (rule.keep == ModelsRule::Keep::kNone) return which + "none (models: none)";
+  const std::string n = rule.best == 1 ? "" : std::to_string(rule.best) + " ";
+  if (rule.per_configuration) {
+    return which + "the models of the " + n + (rule.best == 1 ? "best job" : "best jobs") +
+           " of each configuration (models: in its file)";
   }
-  return "; sweep " + std::to_string(sweep_id) + " keeps only what its models: rule says";
+  return which + "the models of the jobs of its " + n +
+         (rule.best == 1 ? "best configuration" : "best configurations") + " (models: in its file)";
 }
 
 }  // namespace

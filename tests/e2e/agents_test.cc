@@ -221,7 +221,8 @@ TEST_F(AgentsTest, EvaluateRefusesWhatItCannotActOnAndStoresNothing) {
   const std::string onnx_out = (dir_.path() / "refused.out").string();
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"evaluate", "1", "--jobs", dropped, "--seeds", "5-9"},
-       "job " + dropped + " has no stored model; sweep 1 keeps only what its models: rule says"},
+       "job " + dropped +
+           " has no stored model; sweep 1 keeps the models of the jobs of its best configuration"},
       {{"evaluate", "2", "--jobs", "3", "--seeds", "5-9"}, "job 3 was cancelled after"},
       {{"evaluate", "1", "--jobs", "3", "--seeds", "5-9"}, "--jobs: job 3 is not in sweep 1"},
       {{"evaluate", "1", "--seeds", "0-999999"},
