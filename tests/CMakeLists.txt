@@ -29,6 +29,7 @@ if(MCSWEEP_BUILD_TESTS)
   mcsweep_test(worker_test
     worker/a2c_test.cc
     worker/checkpoint_test.cc
+    worker/child_process_test.cc
     worker/dqn_test.cc
     worker/kernels_lanes16.cc
     worker/kernels_test.cc

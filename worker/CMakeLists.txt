@@ -5,6 +5,7 @@ add_library(mcsweep_worker
   a2c.cc
   agent_run.cc
   checkpoint.cc
+  child_process.cc
   dqn.cc
   kernels/avx2.cc
   kernels/avx512.cc

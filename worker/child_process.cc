@@ -1,0 +1,222 @@
+#include "worker/child_process.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <ctime>
+
+namespace mcsweep {
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+void CloseFd(int* fd) {
+  if (*fd >= 0) close(*fd);
+  *fd = -1;
+}
+
+int ExitCodeOf(int status) {
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return 255;
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Start(const std::string& command,
+                                                            const std::string& working_dir,
+                                                            ChildLimits limits) {
+  int in[2], out[2], err[2];
+  if (pipe2(in, O_CLOEXEC) != 0) return Status::IoError("pipe: " + std::string(strerror(errno)));
+  if (pipe2(out, O_CLOEXEC) != 0) {
+    close(in[0]);
+    close(in[1]);
+    return Status::IoError("pipe: " + std::string(strerror(errno)));
+  }
+  if (pipe2(err, O_CLOEXEC) != 0) {
+    for (int fd : {in[0], in[1], out[0], out[1]}) close(fd);
+    return Status::IoError("pipe: " + std::string(strerror(errno)));
+  }
+  const char* dir = working_dir.c_str();
+  const char* cmd = command.c_str();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    // The child: only async-signal-safe calls until exec.
+    setpgid(0, 0);
+    signal(SIGPIPE, SIG_DFL);
+    if (chdir(dir) != 0) _exit(126);
+    if (dup2(in[0], 0) < 0 || dup2(out[1], 1) < 0 || dup2(err[1], 2) < 0) _exit(126);
+    execl("/bin/sh", "sh", "-c", cmd, static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  close(in[0]);
+  close(out[1]);
+  close(err[1]);
+  if (pid < 0) {
+    for (int fd : {in[1], out[0], err[0]}) close(fd);
+    return Status::IoError("fork: " + std::string(strerror(errno)));
+  }
+  setpgid(pid, pid);  // also here: a Kill() before the child ran its own call reaches it
+  for (int fd : {in[1], out[0], err[0]}) fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
+  return std::unique_ptr<ChildProcess>(new ChildProcess(pid, in[1], out[0], err[0], limits));
+}
+
+ChildProcess::ChildProcess(pid_t pid, int in, int out, int err, ChildLimits limits)
+    : pid_(pid), in_(in), out_(out), err_(err), limits_(limits) {}
+
+ChildProcess::~ChildProcess() {
+  Kill();
+  CloseAll();
+}
+
+void ChildProcess::CloseAll() {
+  CloseFd(&in_);
+  CloseFd(&out_);
+  CloseFd(&err_);
+}
+
+Status ChildProcess::WriteLine(std::string_view line) {
+  if (in_ < 0) return Status::IoError("its input is closed");
+  std::string data(line);
+  data += '\n';
+  // A program that exited makes the write raise SIGPIPE: blocked for this thread and taken back,
+  // so it fails this write and not the worker.
+  sigset_t pipe_only, old;
+  sigemptyset(&pipe_only);
+  sigaddset(&pipe_only, SIGPIPE);
+  pthread_sigmask(SIG_BLOCK, &pipe_only, &old);
+  size_t written = 0;
+  Status result = Status::Ok();
+  while (written < data.size()) {
+    const ssize_t n = write(in_, data.data() + written, data.size() - written);
+    if (n > 0) {
+      written += static_cast<size_t>(n);
+    } else if (n < 0 && errno == EINTR) {
+      continue;
+    } else if (n < 0 && errno == EAGAIN) {
+      result = Status::Unavailable("it does not read its input");
+      break;
+    } else {
+      result = Status::IoError("it no longer reads its input: " + std::string(strerror(errno)));
+      break;
+    }
+  }
+  const timespec zero{0, 0};
+  while (sigtimedwait(&pipe_only, nullptr, &zero) > 0) {
+  }
+  pthread_sigmask(SIG_SETMASK, &old, nullptr);
+  return result;
+}
+
+void ChildProcess::CloseInput() { CloseFd(&in_); }
+
+void ChildProcess::KeepStderr(const char* data, size_t n) {
+  stderr_tail_.append(data, n);
+  if (stderr_tail_.size() > limits_.stderr_tail_bytes) {
+    stderr_tail_.erase(0, stderr_tail_.size() - limits_.stderr_tail_bytes);
+  }
+}
+
+void ChildProcess::Pump(double timeout_seconds) {
+  pollfd fds[2];
+  nfds_t n = 0;
+  // Stdout only while what is buffered may still be a line (ReadLine fails it otherwise).
+  const bool read_out = !out_closed_ && out_ >= 0 && buffer_.size() <= limits_.max_line_bytes;
+  if (read_out) fds[n++] = {out_, POLLIN, 0};
+  if (err_ >= 0) fds[n++] = {err_, POLLIN, 0};
+  if (n == 0) return;
+  const int ms = timeout_seconds <= 0 ? 0 : static_cast<int>(timeout_seconds * 1000) + 1;
+  if (poll(fds, n, ms) <= 0) return;
+  char chunk[65536];
+  for (nfds_t i = 0; i < n; ++i) {
+    if ((fds[i].revents & (POLLIN | POLLHUP | POLLERR)) == 0) continue;
+    const bool is_out = fds[i].fd == out_;
+    // Stdout up to what one line may hold past what is buffered: a line over the limit is
+    // found without reading the rest of it.
+    const size_t room = is_out ? limits_.max_line_bytes + 1 - buffer_.size() : sizeof(chunk);
+    const ssize_t got = read(fds[i].fd, chunk, std::min(sizeof(chunk), room));
+    if (got > 0) {
+      if (is_out) {
+        buffer_.append(chunk, static_cast<size_t>(got));
+      } else {
+        KeepStderr(chunk, static_cast<size_t>(got));
+      }
+    } else if (got == 0 || (errno != EAGAIN && errno != EINTR)) {
+      if (is_out) {
+        out_closed_ = true;
+      } else {
+        CloseFd(&err_);
+      }
+    }
+  }
+}
+
+StatusOr<std::optional<std::string>> ChildProcess::ReadLine(double timeout_seconds) {
+  const double deadline = Now() + timeout_seconds;
+  while (true) {
+    const size_t newline = buffer_.find('\n');
+    if (newline != std::string::npos && newline <= limits_.max_line_bytes) {
+      std::string line = buffer_.substr(0, newline);
+      buffer_.erase(0, newline + 1);
+      return std::optional<std::string>(std::move(line));
+    }
+    if (buffer_.size() > limits_.max_line_bytes) {
+      return Status::InvalidArgument("a line of its output is over " +
+                                     std::to_string(limits_.max_line_bytes) + " bytes");
+    }
+    if (out_closed_) {
+      if (buffer_.empty()) return std::optional<std::string>();
+      std::string last = std::move(buffer_);
+      buffer_.clear();
+      return std::optional<std::string>(std::move(last));
+    }
+    const double left = deadline - Now();
+    if (left <= 0) {
+      return Status::Unavailable("no output for " + std::to_string(timeout_seconds) + " s");
+    }
+    Pump(left);
+  }
+}
+
+void ChildProcess::Kill() {
+  // The group, whether or not its leader is still there: what it started may be.
+  kill(-pid_, SIGKILL);
+  if (exit_code_) return;
+  int status = 0;
+  while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+  }
+  exit_code_ = ExitCodeOf(status);
+}
+
+std::optional<int> ChildProcess::Wait(double timeout_seconds) {
+  const double deadline = Now() + timeout_seconds;
+  while (!exit_code_) {
+    int status = 0;
+    const pid_t r = waitpid(pid_, &status, WNOHANG);
+    if (r == pid_) {
+      exit_code_ = ExitCodeOf(status);
+      break;
+    }
+    const double left = deadline - Now();
+    if (left <= 0) break;
+    // Drain what it writes meanwhile (a full pipe would hold it up), 10 ms at a time.
+    if (err_ >= 0 || (!out_closed_ && out_ >= 0 && buffer_.size() <= limits_.max_line_bytes)) {
+      Pump(std::min(left, 0.01));
+    } else {
+      const timespec pause{0, 10 * 1000 * 1000};
+      nanosleep(&pause, nullptr);
+    }
+  }
+  return exit_code_;
+}
+
+}  // namespace mcsweep

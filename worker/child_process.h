@@ -1,0 +1,77 @@
+// ChildProcess: a program the worker runs for a job (a user's trainer), held to bounds. It is
+// started through /bin/sh -c (the command is the worker operator's, never a sweep file's) in a
+// process group of its own and a working directory given, with stdin, stdout and stderr piped.
+// The worker writes lines to its stdin and reads its stdout line by line, each read bounded in
+// time (silence) and each line in size; the last bytes of stderr are kept for a failure's reason.
+// Kill() ends the whole group, children of children too. One thread uses a ChildProcess; its
+// destructor kills and reaps what is still running.
+#ifndef MCSWEEP_WORKER_CHILD_PROCESS_H_
+#define MCSWEEP_WORKER_CHILD_PROCESS_H_
+
+#include <sys/types.h>
+
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "common/status.h"
+
+namespace mcsweep {
+
+struct ChildLimits {
+  size_t max_line_bytes = 1 << 20;  // a stdout line longer than this fails the read
+  size_t stderr_tail_bytes = 4096;  // what is kept of stderr
+};
+
+class ChildProcess {
+ public:
+  // Starts `command` under /bin/sh -c in `working_dir` (which must exist). IoError when it
+  // cannot be started.
+  static StatusOr<std::unique_ptr<ChildProcess>> Start(const std::string& command,
+                                                       const std::string& working_dir,
+                                                       ChildLimits limits = {});
+  ~ChildProcess();
+  ChildProcess(const ChildProcess&) = delete;
+  ChildProcess& operator=(const ChildProcess&) = delete;
+
+  // Writes `line` and a newline to its stdin. IoError when it no longer reads (it exited).
+  Status WriteLine(std::string_view line);
+  // Closes its stdin (the end of the control lines).
+  void CloseInput();
+
+  // The next line of its stdout, without its newline; nullopt at the end of its output (it
+  // closed stdout or exited). Unavailable when no line came within `timeout_seconds`;
+  // InvalidArgument for a line over the limit (the read stops there). Reads stderr meanwhile.
+  StatusOr<std::optional<std::string>> ReadLine(double timeout_seconds);
+
+  // Ends the process group (SIGKILL) and reaps the process.
+  void Kill();
+  // Waits up to `timeout_seconds` for it to exit (reading what it still writes to stderr) and
+  // returns its exit code, or 128 + the signal that ended it; nullopt when it is still running.
+  std::optional<int> Wait(double timeout_seconds);
+
+  // The last bytes it wrote to stderr (at most ChildLimits::stderr_tail_bytes).
+  const std::string& stderr_tail() const { return stderr_tail_; }
+  pid_t pid() const { return pid_; }
+
+ private:
+  ChildProcess(pid_t pid, int in, int out, int err, ChildLimits limits);
+  // Reads what stdout and stderr hold, waiting up to `timeout_seconds` for something.
+  void Pump(double timeout_seconds);
+  void KeepStderr(const char* data, size_t n);
+  void CloseAll();
+
+  pid_t pid_;
+  int in_, out_, err_;
+  ChildLimits limits_;
+  std::string buffer_;  // stdout read and not yet returned
+  bool out_closed_ = false;
+  std::string stderr_tail_;
+  std::optional<int> exit_code_;
+};
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_WORKER_CHILD_PROCESS_H_
