@@ -37,6 +37,7 @@ if(MCSWEEP_BUILD_TESTS)
     worker/model_test.cc
     worker/mountain_car_test.cc
     worker/param_binding_test.cc
+    worker/program_protocol_test.cc
     worker/qlearning_test.cc
     worker/replay_buffer_test.cc
     worker/trainer_test.cc

@@ -1,6 +1,7 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 add_library(mcsweep_worker
   a2c.cc
   agent_run.cc
@@ -13,6 +14,7 @@ add_library(mcsweep_worker
   kernels/sse2.cc
   mlp.cc
   model.cc
+  program_protocol.cc
   qlearning.cc
   replay_buffer.cc
   trainer.cc
@@ -20,7 +22,8 @@ add_library(mcsweep_worker
 )
 add_library(mcsweep::worker ALIAS mcsweep_worker)
 mcsweep_target_defaults(mcsweep_worker)
-target_link_libraries(mcsweep_worker PUBLIC mcsweep::common Eigen3::Eigen PRIVATE fmt::fmt spdlog::spdlog)
+target_link_libraries(mcsweep_worker PUBLIC mcsweep::common Eigen3::Eigen
+  PRIVATE fmt::fmt spdlog::spdlog nlohmann_json::nlohmann_json)
 # Eigen's fast-math shortcuts (approximate reciprocals and square roots whose last bits differ
 # between CPU vendors) are off, so results replay on any x86-64 machine.
 target_compile_definitions(mcsweep_worker PUBLIC EIGEN_FAST_MATH=0)

@@ -1,0 +1,143 @@
+#include "worker/program_protocol.h"
+
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+namespace mcsweep {
+namespace {
+
+using Json = nlohmann::json;
+
+constexpr int64_t kMaxEpisodeIndex = std::numeric_limits<int64_t>::max() / 2;
+constexpr int64_t kMaxSteps = 1000000000;
+
+Status Bad(const std::string& what) { return Status::InvalidArgument(what); }
+
+// `v` as an integer in [lo, hi], or why not.
+StatusOr<int64_t> IntField(const Json& v, const char* key, int64_t lo, int64_t hi) {
+  if (!v.is_number_integer()) return Bad(std::string(key) + ": expected an integer");
+  const int64_t i = v.is_number_unsigned() && v.get<uint64_t>() > static_cast<uint64_t>(hi)
+                        ? hi + 1
+                        : v.get<int64_t>();
+  if (i < lo || i > hi) {
+    return Bad(std::string(key) + ": expected an integer in [" + std::to_string(lo) + ", " +
+               std::to_string(hi) + "]");
+  }
+  return i;
+}
+
+StatusOr<double> RealField(const Json& v, const std::string& key) {
+  if (!v.is_number()) return Bad(key + ": expected a number");
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) return Bad(key + ": expected a finite number");
+  return d;
+}
+
+bool MetricNameOk(const std::string& name) {
+  if (name.empty() || name.size() > kMaxMetricNameBytes) return false;
+  for (const char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '.' || c == '-';
+    if (!ok) return false;
+  }
+  return true;
+}
+
+StatusOr<ProgramEpisode> Episode(const Json& j) {
+  for (const auto& [key, value] : j.items()) {
+    if (key != "episode" && key != "reward" && key != "steps" && key != "metrics") {
+      return Bad("unknown key '" + key.substr(0, 64) +
+                 "'; an episode has episode, reward, steps and metrics");
+    }
+  }
+  ProgramEpisode e;
+  for (const char* key : {"reward", "steps"}) {
+    if (!j.contains(key)) return Bad(std::string(key) + ": missing");
+  }
+  auto episode = IntField(j["episode"], "episode", 0, kMaxEpisodeIndex);
+  if (!episode.ok()) return episode.status();
+  auto reward = RealField(j["reward"], "reward");
+  if (!reward.ok()) return reward.status();
+  auto steps = IntField(j["steps"], "steps", 0, kMaxSteps);
+  if (!steps.ok()) return steps.status();
+  e.episode = *episode;
+  e.reward = *reward;
+  e.steps = *steps;
+  if (j.contains("metrics")) {
+    const Json& m = j["metrics"];
+    if (!m.is_object()) return Bad("metrics: expected an object of names and numbers");
+    if (m.size() > kMaxProgramMetrics) {
+      return Bad("metrics: " + std::to_string(m.size()) + " of them; at most " +
+                 std::to_string(kMaxProgramMetrics));
+    }
+    for (const auto& [name, value] : m.items()) {
+      if (!MetricNameOk(name)) {
+        return Bad("metrics: the name '" + name.substr(0, 64) + "' is not 1 to " +
+                   std::to_string(kMaxMetricNameBytes) + " of letters, digits, '_', '.', '-'");
+      }
+      auto v = RealField(value, "metrics." + name);
+      if (!v.ok()) return v.status();
+      e.metrics.emplace_back(name, *v);
+    }
+  }
+  return e;
+}
+
+StatusOr<ProgramCheckpoint> Checkpoint(const Json& j) {
+  for (const auto& [key, value] : j.items()) {
+    if (key != "checkpoint" && key != "episode") {
+      return Bad("unknown key '" + key.substr(0, 64) +
+                 "'; a checkpoint has checkpoint and episode");
+    }
+  }
+  const Json& path = j["checkpoint"];
+  if (!path.is_string() || path.get<std::string>().empty() ||
+      path.get<std::string>().size() > kMaxCheckpointPathBytes ||
+      path.get<std::string>().find('\0') != std::string::npos) {
+    return Bad("checkpoint: expected a file path of 1 to " +
+               std::to_string(kMaxCheckpointPathBytes) + " bytes");
+  }
+  if (!j.contains("episode")) return Bad("episode: missing");
+  auto episode = IntField(j["episode"], "episode", 0, kMaxEpisodeIndex);
+  if (!episode.ok()) return episode.status();
+  return ProgramCheckpoint{path.get<std::string>(), *episode};
+}
+
+}  // namespace
+
+std::string ProgramJobLine(const ProgramJob& job) {
+  Json j;
+  j["version"] = kProgramProtocolVersion;
+  j["job_id"] = job.job_id;
+  j["sweep_id"] = job.sweep_id;
+  j["seed"] = job.seed;
+  j["episodes"] = job.episodes;
+  j["params"] = Json::parse(job.params_json, nullptr, false);
+  j["resume"] = job.resume ? Json(*job.resume) : Json(nullptr);
+  j["checkpoint_dir"] = job.checkpoint_dir;
+  return j.dump();
+}
+
+std::string CheckpointRequestLine() { return R"({"checkpoint": true})"; }
+
+std::string StopAfterLine(int64_t episodes) {
+  return R"({"stop_after": )" + std::to_string(episodes) + "}";
+}
+
+StatusOr<ProgramLine> ParseProgramLine(std::string_view line) {
+  Json j = Json::parse(line.begin(), line.end(), nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) return Bad("not a JSON object");
+  if (!j.is_object()) return Bad("not a JSON object");
+  if (j.contains("checkpoint")) {
+    auto c = Checkpoint(j);
+    if (!c.ok()) return c.status();
+    return ProgramLine(*std::move(c));
+  }
+  if (!j.contains("episode")) return Bad("neither an episode nor a checkpoint (no \"episode\")");
+  auto e = Episode(j);
+  if (!e.ok()) return e.status();
+  return ProgramLine(*std::move(e));
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,66 @@
+// The lines a user's program and its worker exchange (docs/programs.md), version 1, parsed and
+// written here and nowhere else. In, the first line of the program's stdin: the job (its ids,
+// seed, episodes, parameters, where to resume from and where to put checkpoints); then control
+// lines. Out, one JSON object a line on its stdout: an episode, or a checkpoint written. Every
+// line is checked before anything of it is used: a known shape, finite numbers, bounded names
+// and counts; the reason says what is wrong. Pure functions, safe from any thread.
+#ifndef MCSWEEP_WORKER_PROGRAM_PROTOCOL_H_
+#define MCSWEEP_WORKER_PROGRAM_PROTOCOL_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "common/status.h"
+
+namespace mcsweep {
+
+inline constexpr int kProgramProtocolVersion = 1;
+// Bounds on what a line may carry.
+inline constexpr size_t kMaxProgramMetrics = 32;
+inline constexpr size_t kMaxMetricNameBytes = 64;
+inline constexpr size_t kMaxCheckpointPathBytes = 4096;
+
+// What the worker tells the program first.
+struct ProgramJob {
+  int64_t job_id = 0;
+  int64_t sweep_id = 0;
+  uint64_t seed = 0;
+  int64_t episodes = 0;
+  std::string params_json;            // the job's parameters, a JSON object
+  std::optional<std::string> resume;  // a checkpoint to resume from
+  std::string checkpoint_dir;
+};
+
+// The job as the first line of the program's stdin (no newline).
+std::string ProgramJobLine(const ProgramJob& job);
+// Control lines: write a checkpoint at the next episode boundary; end after episode `k` (with a
+// checkpoint), a scheduler's rung.
+std::string CheckpointRequestLine();
+std::string StopAfterLine(int64_t episodes);
+
+// An episode the program reports: {"episode": i, "reward": r, "steps": s, "metrics": {...}}.
+struct ProgramEpisode {
+  int64_t episode = 0;
+  double reward = 0;
+  int64_t steps = 0;
+  std::vector<std::pair<std::string, double>> metrics;  // in the line's order
+};
+// A checkpoint the program has written, complete: {"checkpoint": PATH, "episode": i}, the state
+// after episodes [0, i].
+struct ProgramCheckpoint {
+  std::string path;
+  int64_t episode = 0;
+};
+using ProgramLine = std::variant<ProgramEpisode, ProgramCheckpoint>;
+
+// One line of the program's stdout; InvalidArgument saying what is wrong with it.
+StatusOr<ProgramLine> ParseProgramLine(std::string_view line);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_WORKER_PROGRAM_PROTOCOL_H_
