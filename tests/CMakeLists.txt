@@ -38,6 +38,7 @@ if(MCSWEEP_BUILD_TESTS)
     worker/mountain_car_test.cc
     worker/param_binding_test.cc
     worker/program_protocol_test.cc
+    worker/program_run_test.cc
     worker/qlearning_test.cc
     worker/replay_buffer_test.cc
     worker/trainer_test.cc

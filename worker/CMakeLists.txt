@@ -15,6 +15,7 @@ add_library(mcsweep_worker
   mlp.cc
   model.cc
   program_protocol.cc
+  program_run.cc
   qlearning.cc
   replay_buffer.cc
   trainer.cc

@@ -1,0 +1,139 @@
+#include "worker/program_run.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "tests/testutil.h"
+
+namespace mcsweep {
+namespace {
+
+using test::TempDir;
+
+// A shell program that reads its job line, then prints episodes FROM to TO - 1 (reward -i,
+// 10 steps), then runs `after`.
+std::string Episodes(int from, int to, const std::string& after = "") {
+  return "read job; i=" + std::to_string(from) + "; while [ $i -lt " + std::to_string(to) +
+         " ]; do echo \"{\\\"episode\\\": $i, \\\"reward\\\": -$i, \\\"steps\\\": 10, "
+         "\\\"metrics\\\": {\\\"loss\\\": 0.5}}\"; i=$((i+1)); done; " +
+         after;
+}
+
+struct Outcome {
+  ProgramRunResult result;
+  std::vector<ProgramEpisode> episodes;
+  std::vector<ProgramCheckpoint> checkpoints;
+};
+
+Outcome RunIt(const std::string& program, const TempDir& dir, int64_t episodes = 5,
+              std::function<void(ProgramRunOptions&)> tune = nullptr) {
+  ProgramRunOptions o;
+  o.command = program;
+  o.working_dir = dir.path().string();
+  o.job.job_id = 1;
+  o.job.episodes = episodes;
+  o.job.params_json = "{}";
+  o.job.checkpoint_dir = dir.path().string();
+  o.timeout_seconds = 10;
+  o.exit_grace_seconds = 0.5;
+  if (tune) tune(o);
+  Outcome out;
+  out.result = RunProgram(
+      o,
+      [&](const ProgramEpisode& e) {
+        out.episodes.push_back(e);
+        return true;
+      },
+      [&](const ProgramCheckpoint& c) { out.checkpoints.push_back(c); });
+  return out;
+}
+
+TEST(ProgramRunTest, AProgramThatKeepsToTheContractRunsToItsEnd) {
+  TempDir dir;
+  const Outcome o = RunIt(Episodes(0, 5,
+                                   "printf x > ck.bin; echo '{\"checkpoint\": \"ck.bin\", "
+                                   "\"episode\": 4}'; echo done >&2"),
+                          dir);
+  ASSERT_TRUE(o.result.status.ok()) << o.result.status.message();
+  EXPECT_EQ(o.result.episodes, 5);
+  ASSERT_EQ(o.episodes.size(), 5u);
+  EXPECT_EQ(o.episodes[3].reward, -3);
+  EXPECT_EQ(o.episodes[3].metrics.at(0).first, "loss");
+  ASSERT_EQ(o.checkpoints.size(), 1u);
+  EXPECT_EQ(o.checkpoints[0].path, (dir.path() / "ck.bin").string());
+  EXPECT_EQ(o.result.stderr_tail, "done\n");
+}
+
+TEST(ProgramRunTest, ItIsToldItsJobAndItsRung) {
+  TempDir dir;
+  // It writes what it was told where the test can read it, and stops at the rung it was given.
+  const Outcome o =
+      RunIt("read job; read control; echo \"$job\" > job.txt; echo \"$control\" > control.txt; " +
+                Episodes(0, 3, "").substr(std::string("read job; ").size()),
+            dir, 10, [](ProgramRunOptions& r) {
+              r.stop_after = 3;
+              r.job.seed = 42;
+            });
+  ASSERT_TRUE(o.result.status.ok()) << o.result.status.message();
+  EXPECT_EQ(o.result.episodes, 3);
+  std::string job, control;
+  std::getline(std::ifstream(dir.path() / "job.txt"), job);
+  std::getline(std::ifstream(dir.path() / "control.txt"), control);
+  EXPECT_NE(job.find("\"seed\":42"), std::string::npos) << job;
+  EXPECT_NE(job.find("\"episodes\":10"), std::string::npos) << job;
+  EXPECT_EQ(control, "{\"stop_after\": 3}");
+}
+
+// One that ignores its rung is ended once the rung's episodes are in: not failed, and nothing
+// past the rung is taken.
+TEST(ProgramRunTest, OneThatIgnoresItsRungIsEndedThere) {
+  TempDir dir;
+  const Outcome o =
+      RunIt(Episodes(0, 50, "sleep 60"), dir, 50, [](ProgramRunOptions& r) { r.stop_after = 3; });
+  ASSERT_TRUE(o.result.status.ok()) << o.result.status.message();
+  EXPECT_EQ(o.result.episodes, 3);
+  EXPECT_EQ(o.episodes.size(), 3u);
+}
+
+TEST(ProgramRunTest, EveryBreachFailsTheRunWithItsReason) {
+  struct Case {
+    std::string program;
+    std::string reason;
+    std::function<void(ProgramRunOptions&)> tune = nullptr;
+  };
+  const std::vector<Case> cases = {
+      {"echo 'it broke' >&2; exit 1", "it exited with code 1 after 0 episodes"},
+      {"read job; echo hello", "line 1: not a JSON object: 'hello'"},
+      {Episodes(0, 1, "echo '{\"episode\": 2, \"reward\": 0, \"steps\": 1}'"),
+       "line 2: episode 2 out of order (expected 1)"},
+      {Episodes(0, 2, "exit 0"), "it exited after 2 of its 5 episodes"},
+      {"read job; sleep 60", "no output for 0.3 s (the sweep's timeout)",
+       [](ProgramRunOptions& r) { r.timeout_seconds = 0.3; }},
+      {Episodes(0, 2, "echo '{\"checkpoint\": \"none.bin\", \"episode\": 1}'"),
+       "its checkpoint 'none.bin' is not there (or not a regular file)"},
+      {Episodes(0, 2, "echo '{\"checkpoint\": \"/etc/passwd\", \"episode\": 1}'"),
+       "its checkpoint '/etc/passwd' is not inside the job's directory"},
+      {Episodes(0, 2, "printf x > c; echo '{\"checkpoint\": \"c\", \"episode\": 0}'"),
+       "line 3: a checkpoint after episode 0, but 2 episodes came"},
+      {"read job; head -c 5000 /dev/zero | tr '\\0' x",
+       "line 1: a line of its output is over 1000 bytes",
+       [](ProgramRunOptions& r) { r.max_line_bytes = 1000; }},
+      {Episodes(0, 5, ""), "it wrote more than 200 bytes in a second",
+       [](ProgramRunOptions& r) { r.max_bytes_per_second = 200; }},
+  };
+  for (const Case& c : cases) {
+    TempDir dir;
+    const Outcome o = RunIt(c.program, dir, 5, c.tune);
+    ASSERT_FALSE(o.result.status.ok()) << c.program;
+    EXPECT_EQ(o.result.status.message(), c.reason) << c.program;
+  }
+  TempDir dir;
+  const Outcome broke = RunIt("echo 'it broke' >&2; exit 1", dir);
+  EXPECT_EQ(broke.result.stderr_tail, "it broke\n");
+}
+
+}  // namespace
+}  // namespace mcsweep

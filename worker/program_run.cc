@@ -1,0 +1,202 @@
+#include "worker/program_run.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+
+#include "worker/child_process.h"
+
+namespace mcsweep {
+namespace {
+
+namespace fs = std::filesystem;
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// The first bytes of a line, printable, for a reason.
+std::string Excerpt(const std::string& line) {
+  std::string out;
+  for (const char c : line.substr(0, 60)) out += (c >= 32 && c < 127) ? c : '?';
+  return "'" + out + (line.size() > 60 ? "...'" : "'");
+}
+
+// The checkpoint's file, if it is a whole regular file inside the job's directory and within
+// the size limit; why not otherwise.
+Status CheckCheckpointFile(const ProgramRunOptions& o, ProgramCheckpoint* c) {
+  std::error_code ec;
+  const fs::path dir = fs::weakly_canonical(o.working_dir, ec);
+  fs::path file = fs::path(c->path).is_absolute() ? fs::path(c->path) : dir / c->path;
+  file = fs::weakly_canonical(file, ec);
+  const std::string d = dir.string() + "/";
+  if (ec || file.string().compare(0, d.size(), d) != 0) {
+    return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) +
+                                   " is not inside the job's directory");
+  }
+  const auto status = fs::symlink_status(file, ec);
+  if (ec || !fs::is_regular_file(status)) {
+    return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) +
+                                   " is not there (or not a regular file)");
+  }
+  const auto size = fs::file_size(file, ec);
+  if (ec || static_cast<int64_t>(size) > o.max_checkpoint_bytes) {
+    return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) + " is over " +
+                                   std::to_string(o.max_checkpoint_bytes) + " bytes");
+  }
+  c->path = file.string();
+  return Status::Ok();
+}
+
+class Run {
+ public:
+  Run(const ProgramRunOptions& o, const std::function<bool(const ProgramEpisode&)>& on_episode,
+      const std::function<void(const ProgramCheckpoint&)>& on_checkpoint,
+      const std::atomic<bool>* stop)
+      : o_(o), on_episode_(on_episode), on_checkpoint_(on_checkpoint), stop_(stop) {
+    result_.episodes = o.first_episode;
+  }
+
+  ProgramRunResult Go() {
+    ChildLimits limits;
+    limits.max_line_bytes = o_.max_line_bytes;
+    auto child = ChildProcess::Start(o_.command, o_.working_dir, limits);
+    if (!child.ok()) return Fail(child.status());
+    child_ = std::move(child).value();
+    // A program that exits at once closes its stdin: its exit code says more than the write.
+    (void)child_->WriteLine(ProgramJobLine(o_.job));
+    if (o_.stop_after > 0) (void)child_->WriteLine(StopAfterLine(o_.stop_after));
+    return Loop();
+  }
+
+ private:
+  int64_t target() const {
+    return o_.stop_after > 0 && o_.stop_after < o_.job.episodes ? o_.stop_after : o_.job.episodes;
+  }
+
+  ProgramRunResult Fail(const Status& why) {
+    if (child_) {
+      child_->Kill();
+      result_.stderr_tail = child_->stderr_tail();
+    }
+    result_.status = why;
+    return result_;
+  }
+
+  ProgramRunResult Loop() {
+    double heard = Now();
+    double window = heard;
+    int64_t window_bytes = 0;
+    int64_t line_number = 0;
+    double stop_deadline = 0;  // after its last episode: how long it has left to exit
+    while (true) {
+      if (stop_ != nullptr && stop_->load()) return Fail(Status::Unavailable("the worker is stopping"));
+      if (result_.episodes >= target() && stop_deadline == 0) {
+        stop_deadline = Now() + o_.exit_grace_seconds;
+      }
+      if (stop_deadline > 0 && Now() > stop_deadline) return Ended();  // it kept going
+      auto line = child_->ReadLine(0.1);
+      if (!line.ok() && line.status().code() == Status::Code::kUnavailable) {
+        if (Now() - heard > o_.timeout_seconds) {
+          return Fail(Status::InvalidArgument(
+              fmt::format("no output for {:g} s (the sweep's timeout)", o_.timeout_seconds)));
+        }
+        continue;
+      }
+      if (!line.ok()) {
+        return Fail(Status::InvalidArgument("line " + std::to_string(line_number + 1) + ": " +
+                                            line.status().message()));
+      }
+      if (!line->has_value()) return Exited();
+      ++line_number;
+      heard = Now();
+      if (heard - window >= 1.0) {
+        window = heard;
+        window_bytes = 0;
+      }
+      window_bytes += static_cast<int64_t>((*line)->size()) + 1;
+      if (window_bytes > o_.max_bytes_per_second) {
+        return Fail(Status::InvalidArgument("it wrote more than " +
+                                            std::to_string(o_.max_bytes_per_second) +
+                                            " bytes in a second"));
+      }
+      if (Status s = Take(**line, line_number); !s.ok()) return Fail(s);
+      if (stopped_by_caller_) return Ended();
+    }
+  }
+
+  Status Take(const std::string& text, int64_t line_number) {
+    auto parsed = ParseProgramLine(text);
+    if (!parsed.ok()) {
+      return Status::InvalidArgument("line " + std::to_string(line_number) + ": " +
+                                     parsed.status().message() + ": " + Excerpt(text));
+    }
+    if (auto* c = std::get_if<ProgramCheckpoint>(&*parsed)) {
+      if (c->episode + 1 != result_.episodes) {
+        return Status::InvalidArgument("line " + std::to_string(line_number) +
+                                       ": a checkpoint after episode " +
+                                       std::to_string(c->episode) + ", but " +
+                                       std::to_string(result_.episodes) + " episodes came");
+      }
+      MCSWEEP_RETURN_IF_ERROR(CheckCheckpointFile(o_, c));
+      result_.checkpoint = *c;
+      on_checkpoint_(*c);
+      return Status::Ok();
+    }
+    const auto& e = std::get<ProgramEpisode>(*parsed);
+    if (result_.episodes >= target()) return Status::Ok();  // past its rung: not taken
+    if (e.episode != result_.episodes) {
+      return Status::InvalidArgument("line " + std::to_string(line_number) + ": episode " +
+                                     std::to_string(e.episode) + " out of order (expected " +
+                                     std::to_string(result_.episodes) + ")");
+    }
+    ++result_.episodes;
+    if (!on_episode_(e)) stopped_by_caller_ = true;
+    return Status::Ok();
+  }
+
+  // Its stdout closed: it exits now, or is made to.
+  ProgramRunResult Exited() {
+    const std::optional<int> code = child_->Wait(5);
+    result_.stderr_tail = child_->stderr_tail();
+    if (!code) return Fail(Status::InvalidArgument("it closed its output and did not exit"));
+    if (*code != 0) {
+      return Fail(Status::InvalidArgument("it exited with code " + std::to_string(*code) +
+                                          " after " + std::to_string(result_.episodes) +
+                                          " episodes"));
+    }
+    if (result_.episodes < target()) {
+      return Fail(Status::InvalidArgument("it exited after " + std::to_string(result_.episodes) +
+                                          " of its " + std::to_string(target()) + " episodes"));
+    }
+    return result_;
+  }
+
+  // It has all it was asked for (or the caller stopped it): ended, whatever it does next.
+  ProgramRunResult Ended() {
+    child_->Kill();
+    result_.stderr_tail = child_->stderr_tail();
+    return result_;
+  }
+
+  const ProgramRunOptions& o_;
+  const std::function<bool(const ProgramEpisode&)>& on_episode_;
+  const std::function<void(const ProgramCheckpoint&)>& on_checkpoint_;
+  const std::atomic<bool>* stop_;
+  std::unique_ptr<ChildProcess> child_;
+  ProgramRunResult result_;
+  bool stopped_by_caller_ = false;
+};
+
+}  // namespace
+
+ProgramRunResult RunProgram(const ProgramRunOptions& options,
+                            const std::function<bool(const ProgramEpisode&)>& on_episode,
+                            const std::function<void(const ProgramCheckpoint&)>& on_checkpoint,
+                            const std::atomic<bool>* stop) {
+  return Run(options, on_episode, on_checkpoint, stop).Go();
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,53 @@
+// One run of a user's program for a job (docs/programs.md): the program started in the job's
+// own directory (worker/child_process.h), told the job (worker/program_protocol.h), and its
+// episodes taken in order while it keeps to the contract. Whatever it does wrong ends the run
+// with the reason, the tail of its stderr, and its process group killed: a nonzero exit, an
+// exit short of its episodes, a line that is not one of the protocol's (its number and first
+// bytes in the reason), an episode out of order or past the job's, a line over the size limit,
+// output faster than the rate limit, silence past the timeout, a checkpoint announced and not
+// there. One thread runs a program.
+#ifndef MCSWEEP_WORKER_PROGRAM_RUN_H_
+#define MCSWEEP_WORKER_PROGRAM_RUN_H_
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "common/status.h"
+#include "worker/program_protocol.h"
+
+namespace mcsweep {
+
+struct ProgramRunOptions {
+  std::string command;      // what the worker's operator declared for the program's name
+  std::string working_dir;  // the job's own directory (it must exist)
+  ProgramJob job;
+  int64_t first_episode = 0;       // where this run starts (a resume: the checkpoint's next)
+  int64_t stop_after = 0;          // a scheduler's rung: end after this many episodes; 0: all
+  double timeout_seconds = 600;    // the longest silence
+  double exit_grace_seconds = 10;  // after its last episode, how long it has to exit
+  size_t max_line_bytes = 1 << 20;
+  int64_t max_bytes_per_second = int64_t{64} << 20;  // of stdout, over any whole second
+  int64_t max_checkpoint_bytes = int64_t{8} << 20;
+};
+
+struct ProgramRunResult {
+  Status status;         // OK: it ran to its end (or to stop_after)
+  int64_t episodes = 0;  // the episodes it produced in all (first_episode included)
+  std::optional<ProgramCheckpoint> checkpoint;  // the last one it announced, checked
+  std::string stderr_tail;
+};
+
+// Runs the program until it ends, `stop` is set, or it breaks the contract. `on_episode` sees
+// each episode in order (return false to stop the run, as for a trainer); `on_checkpoint` each
+// checkpoint announced once the file was found complete.
+ProgramRunResult RunProgram(const ProgramRunOptions& options,
+                            const std::function<bool(const ProgramEpisode&)>& on_episode,
+                            const std::function<void(const ProgramCheckpoint&)>& on_checkpoint,
+                            const std::atomic<bool>* stop = nullptr);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_WORKER_PROGRAM_RUN_H_
