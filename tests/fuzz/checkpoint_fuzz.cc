@@ -2,8 +2,9 @@
 // or A2C), restored as a worker restores what another worker sent; when it is taken, the trainer
 // trains an episode from it and saves again. A first byte of 0x80 or more makes the rest a
 // stored model (worker/model.h), loaded as `mcsweep evaluate` and `play` load one from a
-// database; when it loads, it acts, is valued and drives an episode. A hostile checkpoint or
-// model must be refused, not crash, hang or take the process's memory.
+// database; when it loads, it acts, is valued and drives an episode. A first byte from 0x40 to
+// 0x7f makes the rest a line of a user's program's output (worker/program_protocol.h). A hostile
+// checkpoint, model or line must be refused, not crash, hang or take the process's memory.
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
@@ -11,10 +12,15 @@
 #include "tests/fuzz/fuzz_setup.h"
 #include "worker/agent_run.h"
 #include "worker/model.h"
+#include "worker/program_protocol.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace mcsweep;
   if (size < 1) return 0;
+  if (data[0] >= 0x40 && data[0] < 0x80) {
+    (void)ParseProgramLine(std::string_view(reinterpret_cast<const char*>(data + 1), size - 1));
+    return 0;
+  }
   if (data[0] >= 0x80) {
     auto model = LoadModel(std::string_view(reinterpret_cast<const char*>(data + 1), size - 1));
     if (model.ok()) {
