@@ -3,10 +3,12 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -30,7 +32,79 @@ int ExitCodeOf(int status) {
   return 255;
 }
 
+bool WriteFile(const std::string& path, const std::string& text) {
+  const int fd = open(path.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool ok = write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  close(fd);
+  return ok;
+}
+
+std::string ReadFile(const std::string& path) {
+  const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return "";
+  std::string out;
+  char chunk[4096];
+  ssize_t n;
+  while ((n = read(fd, chunk, sizeof(chunk))) > 0) out.append(chunk, static_cast<size_t>(n));
+  close(fd);
+  return out;
+}
+
+// Where this process may make pids cgroups: cgroup v1's pids hierarchy or v2's unified root,
+// found by making one and seeing that it has pids.max; "" where neither works.
+const std::string& PidsRoot() {
+  static const std::string root = [] {
+    for (const std::string dir : {"/sys/fs/cgroup/pids", "/sys/fs/cgroup"}) {
+      const std::string probe = dir + "/mcsweep-probe-" + std::to_string(getpid());
+      if (mkdir(probe.c_str(), 0755) != 0) continue;
+      const bool bounded = access((probe + "/pids.max").c_str(), W_OK) == 0;
+      rmdir(probe.c_str());
+      if (bounded) return dir;
+    }
+    return std::string();
+  }();
+  return root;
+}
+
+// A new pids cgroup holding at most `max` processes; "" when none can be made.
+std::string MakeCage(int64_t max) {
+  static std::atomic<int64_t> next{0};
+  if (PidsRoot().empty()) return "";
+  const std::string dir =
+      PidsRoot() + "/mcsweep-" + std::to_string(getpid()) + "-" + std::to_string(next.fetch_add(1));
+  if (mkdir(dir.c_str(), 0755) != 0) return "";
+  if (!WriteFile(dir + "/pids.max", std::to_string(max))) {
+    rmdir(dir.c_str());
+    return "";
+  }
+  return dir;
+}
+
+// Kills every process in the cgroup until none is left (a fork bomb's last forks included),
+// then removes it: bounded, 2 s at most.
+void EmptyCage(const std::string& dir) {
+  for (int round = 0; round < 400; ++round) {
+    const std::string procs = ReadFile(dir + "/cgroup.procs");
+    bool any = false;
+    size_t at = 0;
+    while (at < procs.size()) {
+      const size_t end = procs.find('\n', at);
+      const std::string line = procs.substr(at, end == std::string::npos ? end : end - at);
+      at = end == std::string::npos ? procs.size() : end + 1;
+      if (line.empty()) continue;
+      any = true;
+      kill(static_cast<pid_t>(std::stol(line)), SIGKILL);
+    }
+    if (!any && rmdir(dir.c_str()) == 0) return;
+    const timespec pause{0, 5 * 1000 * 1000};
+    nanosleep(&pause, nullptr);
+  }
+}
+
 }  // namespace
+
+bool CanBoundProcesses() { return !PidsRoot().empty(); }
 
 StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Start(const std::string& command,
                                                             const std::string& working_dir,
@@ -46,6 +120,14 @@ StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Start(const std::string& c
     for (int fd : {in[0], in[1], out[0], out[1]}) close(fd);
     return Status::IoError("pipe: " + std::string(strerror(errno)));
   }
+  // With a process bound, the child waits until it is in its cgroup before it runs anything.
+  const std::string cage = limits.max_processes > 0 ? MakeCage(limits.max_processes) : "";
+  int sync[2] = {-1, -1};
+  if (!cage.empty() && pipe2(sync, O_CLOEXEC) != 0) {
+    for (int fd : {in[0], in[1], out[0], out[1], err[0], err[1]}) close(fd);
+    rmdir(cage.c_str());
+    return Status::IoError("pipe: " + std::string(strerror(errno)));
+  }
   const char* dir = working_dir.c_str();
   const char* cmd = command.c_str();
   const pid_t pid = fork();
@@ -53,6 +135,10 @@ StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Start(const std::string& c
     // The child: only async-signal-safe calls until exec.
     setpgid(0, 0);
     signal(SIGPIPE, SIG_DFL);
+    if (sync[0] >= 0) {
+      char go = 0;
+      if (read(sync[0], &go, 1) != 1 || go != 'g') _exit(125);
+    }
     if (chdir(dir) != 0) _exit(126);
     if (dup2(in[0], 0) < 0 || dup2(out[1], 1) < 0 || dup2(err[1], 2) < 0) _exit(126);
     execl("/bin/sh", "sh", "-c", cmd, static_cast<char*>(nullptr));
@@ -62,16 +148,34 @@ StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Start(const std::string& c
   close(out[1]);
   close(err[1]);
   if (pid < 0) {
-    for (int fd : {in[1], out[0], err[0]}) close(fd);
+    for (int fd : {in[1], out[0], err[0], sync[0], sync[1]}) {
+      if (fd >= 0) close(fd);
+    }
+    if (!cage.empty()) rmdir(cage.c_str());
     return Status::IoError("fork: " + std::string(strerror(errno)));
   }
   setpgid(pid, pid);  // also here: a Kill() before the child ran its own call reaches it
   for (int fd : {in[1], out[0], err[0]}) fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
-  return std::unique_ptr<ChildProcess>(new ChildProcess(pid, in[1], out[0], err[0], limits));
+  std::unique_ptr<ChildProcess> child(new ChildProcess(pid, in[1], out[0], err[0], limits, cage));
+  if (!cage.empty()) {
+    close(sync[0]);
+    const bool caged = WriteFile(cage + "/cgroup.procs", std::to_string(pid));
+    const bool told = caged && write(sync[1], "g", 1) == 1;
+    close(sync[1]);
+    if (!told) return Status::IoError("cannot put the program in its process-limit cgroup");
+  }
+  return child;
 }
 
-ChildProcess::ChildProcess(pid_t pid, int in, int out, int err, ChildLimits limits)
-    : pid_(pid), in_(in), out_(out), err_(err), limits_(limits) {}
+ChildProcess::ChildProcess(pid_t pid, int in, int out, int err, ChildLimits limits,
+                           std::string cage)
+    : pid_(pid), in_(in), out_(out), err_(err), limits_(limits), cage_(std::move(cage)) {}
+
+int64_t ChildProcess::processes() const {
+  if (cage_.empty()) return -1;
+  const std::string text = ReadFile(cage_ + "/pids.current");
+  return text.empty() ? -1 : std::stoll(text);
+}
 
 ChildProcess::~ChildProcess() {
   Kill();
@@ -190,11 +294,17 @@ StatusOr<std::optional<std::string>> ChildProcess::ReadLine(double timeout_secon
 void ChildProcess::Kill() {
   // The group, whether or not its leader is still there: what it started may be.
   kill(-pid_, SIGKILL);
-  if (exit_code_) return;
-  int status = 0;
-  while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+  if (!exit_code_) {
+    int status = 0;
+    while (waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
+    }
+    exit_code_ = ExitCodeOf(status);
   }
-  exit_code_ = ExitCodeOf(status);
+  // And whatever left the group but not its cgroup.
+  if (!cage_.empty()) {
+    EmptyCage(cage_);
+    cage_.clear();
+  }
 }
 
 std::optional<int> ChildProcess::Wait(double timeout_seconds) {

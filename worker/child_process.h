@@ -23,7 +23,14 @@ namespace mcsweep {
 struct ChildLimits {
   size_t max_line_bytes = 1 << 20;  // a stdout line longer than this fails the read
   size_t stderr_tail_bytes = 4096;  // what is kept of stderr
+  // The most processes the program and everything it starts may be at once (a fork bomb stops
+  // there), through a pids cgroup of its own (cgroup v1's pids hierarchy or v2's unified one,
+  // where this process may create one); 0: no bound.
+  int64_t max_processes = 0;
 };
+
+// Whether this process can bound a child's processes (a pids cgroup it may create).
+bool CanBoundProcesses();
 
 class ChildProcess {
  public:
@@ -55,9 +62,12 @@ class ChildProcess {
   // The last bytes it wrote to stderr (at most ChildLimits::stderr_tail_bytes).
   const std::string& stderr_tail() const { return stderr_tail_; }
   pid_t pid() const { return pid_; }
+  // Its processes now, as its cgroup counts them; -1 without one (max_processes 0, or none
+  // could be made: then nothing bounds them).
+  int64_t processes() const;
 
  private:
-  ChildProcess(pid_t pid, int in, int out, int err, ChildLimits limits);
+  ChildProcess(pid_t pid, int in, int out, int err, ChildLimits limits, std::string cage);
   // Reads what stdout and stderr hold, waiting up to `timeout_seconds` for something.
   void Pump(double timeout_seconds);
   void KeepStderr(const char* data, size_t n);
@@ -70,6 +80,7 @@ class ChildProcess {
   bool out_closed_ = false;
   std::string stderr_tail_;
   std::optional<int> exit_code_;
+  std::string cage_;  // its pids cgroup's directory; "" without one
 };
 
 }  // namespace mcsweep

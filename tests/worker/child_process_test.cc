@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <string>
@@ -108,6 +109,30 @@ TEST(ChildProcessTest, KeepsTheTailOfStderr) {
   EXPECT_EQ(c->Wait(10), 0);
   EXPECT_LE(c->stderr_tail().size(), 100u);
   EXPECT_NE(c->stderr_tail().find("err 1999\n"), std::string::npos) << c->stderr_tail();
+}
+
+// A fork bomb stops at the bound, and killing the program ends every process it made. Where
+// no pids cgroup can be made (not root, no delegation) nothing bounds it: skipped, not run.
+TEST(ChildProcessTest, AForkBombStopsAtItsProcessBoundAndIsEndedWhole) {
+  if (!CanBoundProcesses()) GTEST_SKIP() << "no pids cgroup can be made here";
+  TempDir dir;
+  ChildLimits limits;
+  limits.max_processes = 16;
+  auto c = Start("echo started; b() { b | b & }; b", dir, limits);
+  EXPECT_EQ(Line(*c), "started");
+  int64_t most = 0;
+  for (int i = 0; i < 50; ++i) {  // half a second of the bomb
+    most = std::max(most, c->processes());
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_GT(most, 1);
+  EXPECT_LE(most, 16);
+  c->Kill();
+  EXPECT_EQ(c->processes(), -1);  // its cgroup is gone, and so is everything in it
+  // A bound that holds is also no bound on what a program may do within it.
+  auto ok = Start("sh -c 'echo inner'", dir, limits);
+  EXPECT_EQ(Line(*ok), "inner");
+  EXPECT_EQ(ok->Wait(10), 0);
 }
 
 }  // namespace
