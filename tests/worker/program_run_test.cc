@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -133,6 +134,52 @@ TEST(ProgramRunTest, EveryBreachFailsTheRunWithItsReason) {
   TempDir dir;
   const Outcome broke = RunIt("echo 'it broke' >&2; exit 1", dir);
   EXPECT_EQ(broke.result.stderr_tail, "it broke\n");
+}
+
+// A trainer written in Python with the helper (client/python/mcsweep/trainer.py): stopped at a
+// rung with a checkpoint there, then resumed from it on a run of its own, it gives the episodes
+// one whole run gives, number for number.
+TEST(ProgramRunTest, APythonTrainerWithTheHelperStopsAtItsRungAndResumesExactly) {
+  if (!std::filesystem::exists("/usr/bin/python3")) GTEST_SKIP() << "no /usr/bin/python3";
+  const std::string source = MCSWEEP_SOURCE_DIR;
+  const std::string program = "MCSWEEP_PYTHON=" + source + "/client/python /usr/bin/python3 " +
+                              source + "/tests/worker/toy_program.py";
+  const auto job = [](ProgramRunOptions& r) {
+    r.job.seed = 3;
+    r.job.params_json = R"({"scale": 0.5})";
+  };
+  TempDir whole_dir, first_dir, second_dir;
+  const Outcome whole = RunIt(program, whole_dir, 10, job);
+  ASSERT_TRUE(whole.result.status.ok()) << whole.result.status.message() << "\n"
+                                        << whole.result.stderr_tail;
+  ASSERT_EQ(whole.episodes.size(), 10u);
+  const Outcome first = RunIt(program, first_dir, 10, [&](ProgramRunOptions& r) {
+    job(r);
+    r.stop_after = 4;
+  });
+  ASSERT_TRUE(first.result.status.ok()) << first.result.stderr_tail;
+  EXPECT_EQ(first.result.episodes, 4);
+  ASSERT_TRUE(first.result.checkpoint.has_value());
+  EXPECT_EQ(first.result.checkpoint->episode, 3);
+  // The checkpoint goes where a resumed job finds it: another directory, as on another worker.
+  const std::string moved = (second_dir.path() / "resume.json").string();
+  std::filesystem::copy_file(first.result.checkpoint->path, moved);
+  const Outcome second = RunIt(program, second_dir, 10, [&](ProgramRunOptions& r) {
+    job(r);
+    r.first_episode = 4;
+    r.job.resume = moved;
+  });
+  ASSERT_TRUE(second.result.status.ok()) << second.result.stderr_tail;
+  EXPECT_EQ(second.result.episodes, 10);
+  ASSERT_EQ(second.episodes.size(), 6u);
+  for (size_t i = 0; i < 10; ++i) {
+    const ProgramEpisode& e = i < 4 ? first.episodes[i] : second.episodes[i - 4];
+    EXPECT_EQ(e.episode, whole.episodes[i].episode);
+    EXPECT_EQ(e.reward, whole.episodes[i].reward) << i;
+    EXPECT_EQ(e.steps, whole.episodes[i].steps);
+    ASSERT_EQ(e.metrics.size(), 1u);
+    EXPECT_EQ(e.metrics[0].second, whole.episodes[i].metrics[0].second) << i;  // its running total
+  }
 }
 
 }  // namespace

@@ -1,0 +1,29 @@
+"""A toy trainer of one's own, for the tests of running programs: its numbers follow from its
+seed and parameters alone; it checkpoints its state (the episode count and a running total) as
+JSON and resumes from it."""
+import json
+import os
+import random
+import sys
+
+sys.path.insert(0, os.environ["MCSWEEP_PYTHON"])
+from mcsweep import trainer  # noqa: E402
+
+job = trainer.job()
+state = {"next": 0, "total": 0.0}
+if job.resume:
+    with open(job.resume) as f:
+        state = json.load(f)
+for episode in range(state["next"], job.episodes):
+    rng = random.Random(job.seed * 1000003 + episode)
+    reward = -100.0 * job.params["scale"] + rng.random()
+    state["total"] += reward
+    state["next"] = episode + 1
+    trainer.report(episode, reward, 10 + episode, total=state["total"])
+    if trainer.checkpoint_due(episode):
+        path = os.path.join(job.checkpoint_dir, "state-%d.json" % episode)
+        with open(path, "w") as f:
+            json.dump(state, f)
+        trainer.saved(path, episode)
+    if trainer.stop_here(episode):
+        break
