@@ -234,7 +234,7 @@ void ChildProcess::Pump(double timeout_seconds) {
   pollfd fds[2];
   nfds_t n = 0;
   // Stdout only while what is buffered may still be a line (ReadLine fails it otherwise).
-  const bool read_out = !out_closed_ && out_ >= 0 && buffer_.size() <= limits_.max_line_bytes;
+  const bool read_out = !out_closed_ && out_ >= 0 && pending() <= limits_.max_line_bytes;
   if (read_out) fds[n++] = {out_, POLLIN, 0};
   if (err_ >= 0) fds[n++] = {err_, POLLIN, 0};
   if (n == 0) return;
@@ -246,10 +246,14 @@ void ChildProcess::Pump(double timeout_seconds) {
     const bool is_out = fds[i].fd == out_;
     // Stdout up to what one line may hold past what is buffered: a line over the limit is
     // found without reading the rest of it.
-    const size_t room = is_out ? limits_.max_line_bytes + 1 - buffer_.size() : sizeof(chunk);
+    const size_t room = is_out ? limits_.max_line_bytes + 1 - pending() : sizeof(chunk);
     const ssize_t got = read(fds[i].fd, chunk, std::min(sizeof(chunk), room));
     if (got > 0) {
       if (is_out) {
+        if (start_ > 0 && start_ >= buffer_.size() / 2) {  // lines taken: drop them in one move
+          buffer_.erase(0, start_);
+          start_ = 0;
+        }
         buffer_.append(chunk, static_cast<size_t>(got));
       } else {
         KeepStderr(chunk, static_cast<size_t>(got));
@@ -267,20 +271,21 @@ void ChildProcess::Pump(double timeout_seconds) {
 StatusOr<std::optional<std::string>> ChildProcess::ReadLine(double timeout_seconds) {
   const double deadline = Now() + timeout_seconds;
   while (true) {
-    const size_t newline = buffer_.find('\n');
-    if (newline != std::string::npos && newline <= limits_.max_line_bytes) {
-      std::string line = buffer_.substr(0, newline);
-      buffer_.erase(0, newline + 1);
+    const size_t newline = buffer_.find('\n', start_);
+    if (newline != std::string::npos && newline - start_ <= limits_.max_line_bytes) {
+      std::string line = buffer_.substr(start_, newline - start_);
+      start_ = newline + 1;
       return std::optional<std::string>(std::move(line));
     }
-    if (buffer_.size() > limits_.max_line_bytes) {
+    if (pending() > limits_.max_line_bytes) {
       return Status::InvalidArgument("a line of its output is over " +
                                      std::to_string(limits_.max_line_bytes) + " bytes");
     }
     if (out_closed_) {
-      if (buffer_.empty()) return std::optional<std::string>();
-      std::string last = std::move(buffer_);
+      if (pending() == 0) return std::optional<std::string>();
+      std::string last = buffer_.substr(start_);
       buffer_.clear();
+      start_ = 0;
       return std::optional<std::string>(std::move(last));
     }
     const double left = deadline - Now();
@@ -319,7 +324,7 @@ std::optional<int> ChildProcess::Wait(double timeout_seconds) {
     const double left = deadline - Now();
     if (left <= 0) break;
     // Drain what it writes meanwhile (a full pipe would hold it up), 10 ms at a time.
-    if (err_ >= 0 || (!out_closed_ && out_ >= 0 && buffer_.size() <= limits_.max_line_bytes)) {
+    if (err_ >= 0 || (!out_closed_ && out_ >= 0 && pending() <= limits_.max_line_bytes)) {
       Pump(std::min(left, 0.01));
     } else {
       const timespec pause{0, 10 * 1000 * 1000};

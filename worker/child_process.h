@@ -76,7 +76,9 @@ class ChildProcess {
   pid_t pid_;
   int in_, out_, err_;
   ChildLimits limits_;
-  std::string buffer_;  // stdout read and not yet returned
+  std::string buffer_;  // stdout read; what is not yet returned starts at start_
+  size_t start_ = 0;
+  size_t pending() const { return buffer_.size() - start_; }
   bool out_closed_ = false;
   std::string stderr_tail_;
   std::optional<int> exit_code_;
