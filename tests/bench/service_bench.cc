@@ -4,8 +4,8 @@
 // - expanding and storing a 100,000-job sweep (time, and peak memory in the counters);
 // - a CPU-bound sweep on 2 worker threads against 1, through the real coordinator and worker.
 #include <benchmark/benchmark.h>
-#include <sqlite3.h>
 #include <spdlog/spdlog.h>
+#include <sqlite3.h>
 #include <sys/resource.h>
 
 #include <atomic>
@@ -18,6 +18,8 @@
 #include "coordinator/store.h"
 #include "tests/bench/ratio_reporter.h"
 #include "tests/testutil.h"
+#include "worker/child_process.h"
+#include "worker/program_run.h"
 #include "worker/trainer.h"
 #include "worker/worker_loop.h"
 
@@ -258,8 +260,9 @@ BENCHMARK(BM_CpuBoundSweepOnThreads)->Arg(1)->Arg(2)->Unit(benchmark::kMilliseco
 // service costs per job (assignment, start and end written, results streamed and stored, the
 // slot refilled), against the same jobs trained in a bare loop.
 constexpr int64_t kShortJobs = 200;
-const std::string kShortJobsSpec = "name: short\nalgorithm: qlearning\nepisodes: 2\nrepeats: " +
-                                   std::to_string(kShortJobs) + "\nparameters:\n  alpha: 1.0\n";
+const std::string kShortJobsSpec =
+    "name: short\nalgorithm: qlearning\nepisodes: 2\nrepeats: " + std::to_string(kShortJobs) +
+    "\nparameters:\n  alpha: 1.0\n";
 
 void BM_ShortJobsThroughTheService(benchmark::State& state) {
   for (auto _ : state) RunThroughTheService(kShortJobsSpec, kShortJobs, 1);
@@ -289,8 +292,8 @@ void BM_ShortJobsBare(benchmark::State& state) {
   const TrainerInfo* info = *FindTrainer("qlearning");
   for (auto _ : state) {
     for (int64_t seed = 0; seed < kShortJobs; ++seed) {
-      auto params = ResolveParams("qlearning", info->params, {{"episodes", int64_t{2}},
-                                                             {"alpha", 1.0}});
+      auto params =
+          ResolveParams("qlearning", info->params, {{"episodes", int64_t{2}}, {"alpha", 1.0}});
       auto trainer = info->create(*params, static_cast<uint64_t>(seed));
       RunTrainer(*trainer, 2, [](const EpisodeResult& r) {
         benchmark::DoNotOptimize(r.total_reward);
@@ -301,6 +304,54 @@ void BM_ShortJobsBare(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * kShortJobs);
 }
 BENCHMARK(BM_ShortJobsBare)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// A user's program's episode lines (a line with a named metric, written by awk as fast as it
+// can) taken by a worker: through RunProgram (read, parsed, checked, handed on) against the same
+// lines only read (ChildProcess::ReadLine): what the protocol costs a line.
+constexpr int64_t kProgramLines = 500000;
+const std::string kLinesProgram =
+    "awk 'BEGIN{for(i=0;i<" + std::to_string(kProgramLines) +
+    ";i++) printf \"{\\\"episode\\\": %d, \\\"reward\\\": -1.5, \\\"steps\\\": 10, "
+    "\\\"metrics\\\": {\\\"loss\\\": 0.25}}\\n\", i}'";
+
+void BM_ProgramLinesThroughRunProgram(benchmark::State& state) {
+  ProgramRunOptions o;
+  o.command = kLinesProgram;
+  o.working_dir = std::filesystem::temp_directory_path().string();
+  o.job.episodes = kProgramLines;
+  o.job.params_json = "{}";
+  o.max_bytes_per_second = int64_t{1} << 40;
+  for (auto _ : state) {
+    int64_t n = 0;
+    const ProgramRunResult r = RunProgram(
+        o,
+        [&n](const ProgramEpisode& e) {
+          benchmark::DoNotOptimize(e.reward);
+          ++n;
+          return true;
+        },
+        [](const ProgramCheckpoint&) {});
+    if (!r.status.ok() || n != kProgramLines) state.SkipWithError(r.status.message().c_str());
+  }
+  state.SetItemsProcessed(state.iterations() * kProgramLines);
+}
+BENCHMARK(BM_ProgramLinesThroughRunProgram)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_ProgramLinesReadOnly(benchmark::State& state) {
+  for (auto _ : state) {
+    auto child = ChildProcess::Start(kLinesProgram, std::filesystem::temp_directory_path());
+    int64_t n = 0;
+    while (true) {
+      auto line = (*child)->ReadLine(10);
+      if (!line.ok() || !line->has_value()) break;
+      benchmark::DoNotOptimize((*line)->data());
+      ++n;
+    }
+    if (n != kProgramLines) state.SkipWithError("lines lost");
+  }
+  state.SetItemsProcessed(state.iterations() * kProgramLines);
+}
+BENCHMARK(BM_ProgramLinesReadOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace mcsweep
@@ -316,6 +367,8 @@ int main(int argc, char** argv) {
            "BM_CpuBoundSweepOnThreads/1/real_time"},
           {"short jobs: through the service / bare loop", "BM_ShortJobsThroughTheService/real_time",
            "BM_ShortJobsBare/real_time"},
+          {"a program's episode lines: taken by RunProgram / only read",
+           "BM_ProgramLinesThroughRunProgram/real_time", "BM_ProgramLinesReadOnly/real_time"},
           {"short jobs: with 100,000 queued behind them / alone",
            "BM_ShortJobsFirstOf/100000/iterations:3/manual_time",
            "BM_ShortJobsFirstOf/200/iterations:3/manual_time"},
