@@ -174,7 +174,9 @@ int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total
     std::lock_guard<std::mutex> lock(mu_);
     job.paused = true;
   }
-  if (done + ran == limit && !job.stop.load()) KeepModel(job, *trainer);
+  if (done + ran == limit && !job.stop.load() && !job.assignment.skip_model()) {
+    KeepModel(job, *trainer);
+  }
   return done + ran;
 }
 

@@ -348,5 +348,20 @@ TEST_F(AgentsTest, PlayReplaysThroughRolloutAndMatchesEvaluate) {
   }
 }
 
+// models: none keeps none (its workers are told not to send them), and says so when asked.
+TEST_F(AgentsTest, ASweepThatKeepsNoModelsStoresNone) {
+  const std::string db = (dir_.path() / "none.db").string();
+  const std::string text =
+      "name: none\nalgorithm: qlearning\nepisodes: 50\nseeds: [1, 2]\nmodels: none\n"
+      "parameters:\n  bins: 12\n";
+  ASSERT_EQ(RunMcsweep({"run", WriteFile(dir_, "none.yaml", text), "--db", db}).exit_code, 0);
+  EXPECT_TRUE(Models(db, 1).empty());
+  const auto play = RunMcsweep({"play", "1", "--db", db});
+  EXPECT_EQ(play.exit_code, 2);
+  EXPECT_NE(play.err.find("job 1 has no stored model; sweep 1 keeps none (models: none)"),
+            std::string::npos)
+      << play.err;
+}
+
 }  // namespace
 }  // namespace mcsweep

@@ -41,7 +41,7 @@ class WorkerLoopTest : public ::testing::Test {
   // `checkpoint_seconds` of its clock, to its JobFinished (bounded: 60 s of real time).
   Received RunJob(const std::string& algorithm,
                   const std::vector<std::pair<std::string, ParamValue>>& overrides,
-                  double checkpoint_seconds) {
+                  double checkpoint_seconds, bool skip_model = false) {
     const std::string endpoint = "inproc://worker-loop-test-" + std::to_string(++endpoints_);
     RouterSocket coordinator(ctx_);
     EXPECT_TRUE(coordinator.Bind(endpoint).ok());
@@ -76,6 +76,7 @@ class WorkerLoopTest : public ::testing::Test {
             a->set_algorithm(algorithm);
             a->set_params_json(params->ToJson());
             a->set_seed(3);
+            a->set_skip_model(skip_model);
             assigned = true;
           }
         } else if (e.has_batch()) {
@@ -121,6 +122,24 @@ TEST_F(WorkerLoopTest, ACheckpointTooBigForAFrameIsCountedAndNotSent) {
   EXPECT_EQ(worker_->checkpoints_taken(), 0);
   ASSERT_EQ(got.episodes.size(), 12u);
   for (int64_t i = 0; i < 12; ++i) EXPECT_EQ(got.episodes[i], i);
+}
+
+// A job done sends its trained agent with its JobFinished: the model its trainer would save
+// (the same bytes as a standalone run's, seed and parameters alike); none when told to skip it.
+TEST_F(WorkerLoopTest, AJobDoneSendsItsModelUnlessToldToSkipIt) {
+  const std::vector<std::pair<std::string, ParamValue>> overrides = {
+      {"episodes", int64_t{15}}, {"max_steps", int64_t{300}}, {"bins", int64_t{8}}};
+  const Received sent = RunJob("qlearning", overrides, 0);
+  ASSERT_TRUE(sent.finished);
+  ASSERT_TRUE(sent.finish.ok()) << sent.finish.error();
+  const TrainerInfo* info = *FindTrainer("qlearning");
+  auto trainer = info->create(*ResolveParams("qlearning", info->params, overrides), 3);
+  RunTrainer(*trainer, 15, [](const EpisodeResult&) { return true; });
+  EXPECT_EQ(sent.finish.model(), trainer->SaveModel());
+  const Received skipped = RunJob("qlearning", overrides, 0, /*skip_model=*/true);
+  ASSERT_TRUE(skipped.finished);
+  EXPECT_TRUE(skipped.finish.ok());
+  EXPECT_TRUE(skipped.finish.model().empty());
 }
 
 // A checkpoint that fits goes out on the clock's cadence, after the batch holding its episodes.
