@@ -136,9 +136,12 @@ StatusOr<std::vector<JobModel>> SelectJobs(ResultsReader& reader, const Evaluate
           o.sweep_id));
     }
   }
+  // Each job's row from the sweep's, read once (not once a job).
+  std::map<int64_t, const JobResult*> rows;
+  for (const JobResult& r : *results) rows[r.job_id] = &r;
   std::vector<JobModel> out;
   for (const int64_t id : ids) {
-    auto m = LoadJobModel(reader, id);
+    auto m = LoadJobModel(reader, *rows.at(id), o.sweep_id);
     if (!m.ok()) return m.status();
     out.push_back(std::move(m).value());
   }

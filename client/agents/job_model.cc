@@ -35,10 +35,16 @@ StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id) {
   if (!sweep_id.ok()) return sweep_id.status();
   auto results = reader.Results(*sweep_id);
   if (!results.ok()) return results.status();
-  JobModel out;
   for (const JobResult& r : *results) {
-    if (r.job_id == job_id) out.job = r;
+    if (r.job_id == job_id) return LoadJobModel(reader, r, *sweep_id);
   }
+  return Status::NotFound("no job " + std::to_string(job_id));
+}
+
+StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int64_t sweep_id) {
+  const int64_t job_id = job.job_id;
+  JobModel out;
+  out.job = job;
   if (out.job.status == JobStatus::kCancelled) {
     return Status::InvalidArgument(
         fmt::format("job {} was cancelled after {} episodes; a cancelled job's agent is not kept",
@@ -51,7 +57,7 @@ StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id) {
     if (out.job.status == JobStatus::kFailed) {
       why = " (it failed: a failed job keeps none)";
     } else if (IsFinal(out.job.status) || out.job.status == JobStatus::kPaused) {
-      why = KeptByRule(reader, *sweep_id);
+      why = KeptByRule(reader, sweep_id);
     } else {
       why = fmt::format(" yet (it is {}; its agent is kept when it ends)",
                         JobStatusName(out.job.status));

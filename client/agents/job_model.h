@@ -22,6 +22,8 @@ struct JobModel {
 // InvalidArgument (exit 2) for a cancelled job, one without a model (saying why) and a model
 // that does not load; NotFound for an unknown job.
 StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id);
+// The same for a job whose row (of sweep `sweep_id`) the caller has read already.
+StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int64_t sweep_id);
 
 }  // namespace mcsweep
 
