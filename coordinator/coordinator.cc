@@ -976,14 +976,12 @@ void Coordinator::Dispatch() {
   for (const Assignment& a : *started) {
     wire::Envelope e;
     *e.mutable_assignment() = a.message;
-    const Job* assigned = jobs_.Find(a.message.job_id());
-    if (assigned != nullptr &&
-        PlanOf(assigned->def.sweep_id).models.keep == ModelsRule::Keep::kNone) {
+    const Job* job = jobs_.Find(a.message.job_id());
+    if (job != nullptr && PlanOf(job->def.sweep_id).models.keep == ModelsRule::Keep::kNone) {
       e.mutable_assignment()->set_skip_model(true);
     }
     // A job that ran before resumes from its last checkpoint (its episodes are all stored);
     // one with no episodes stored has none to resume from, and costs no query.
-    const Job* job = jobs_.Find(a.message.job_id());
     if (job != nullptr && job->episodes_stored > 0) {
       auto checkpoint = store_.GetCheckpoint(a.message.job_id());
       if (checkpoint.ok() && checkpoint->has_value() &&

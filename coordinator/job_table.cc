@@ -36,6 +36,8 @@ std::string_view JobStateName(JobState state) {
 
 bool IsFinal(JobState state) { return IsFinal(StoredStatus(state)); }
 
+bool IsActive(JobState state) { return state != JobState::kQueued && !IsFinal(state); }
+
 namespace {
 
 Job FromRecord(const JobRecord& r) {
@@ -82,7 +84,7 @@ void JobTable::AddQueued(const std::vector<JobRecord>& jobs) {
 void JobTable::Hold(Job job) {
   const int64_t id = job.def.id;
   const int64_t sweep = job.def.sweep_id;
-  const bool active = job.state != JobState::kQueued && !IsFinal(job.state);
+  const bool active = IsActive(job.state);
   if (jobs_.insert_or_assign(id, std::move(job)).second) ++held_in_sweep_[sweep];
   if (active) active_.insert(id);
 }
@@ -125,10 +127,10 @@ size_t JobTable::JobsOn(const std::string& peer) const {
 void JobTable::Transition(Job& job, JobState to, bool written) {
   const bool stored_changes = StoredStatus(job.state) != StoredStatus(to);
   job.state = to;
-  if (to == JobState::kQueued || IsFinal(to)) {
-    active_.erase(job.def.id);
-  } else {
+  if (IsActive(to)) {
     active_.insert(job.def.id);
+  } else {
+    active_.erase(job.def.id);
   }
   if (to == JobState::kPaused || IsFinal(to)) touched_.insert(job.def.sweep_id);
   if (written) {

@@ -67,6 +67,8 @@ JobStatus StoredStatus(JobState state);
 // The state's own name: "queued", "running", "finishing", ...
 std::string_view JobStateName(JobState state);
 bool IsFinal(JobState state);
+// Neither queued nor final: running (leased too), finishing or paused.
+bool IsActive(JobState state);
 
 struct Job {
   JobDefinition def;
@@ -228,8 +230,8 @@ class JobTable {
   std::set<int64_t> cancelled_sweeps_;  // sweeps whose cancel the store does not hold yet
   std::set<int64_t> touched_;
   std::map<int64_t, size_t> held_in_sweep_;  // jobs_'s jobs by sweep, for JobsIn
-  // The jobs neither queued nor final (running, leased, finishing, paused): what the checks of
-  // every round walk, so a round costs what runs, not what waits (100,000 queued jobs).
+  // The jobs IsActive: what the checks of every round walk, so a round costs what runs, not
+  // what waits (100,000 queued jobs).
   std::set<int64_t> active_;
   PausePolicy pause_policy_;
 };
