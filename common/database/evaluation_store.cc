@@ -93,38 +93,4 @@ Status SaveEvaluations(const std::string& path, const std::vector<StoredEvaluati
   return Exec(h.db, path, "COMMIT");
 }
 
-StatusOr<std::vector<StoredEvaluation>> LoadEvaluations(const std::string& path, int64_t job_id) {
-  auto file = OpenDatabaseFile(path, /*read_only=*/true);
-  if (!file.ok()) return file.status();
-  Handle h{file->db};
-  std::vector<StoredEvaluation> out;
-  Stmt has(h.db, "SELECT 1 FROM sqlite_master WHERE name = 'evaluations'");
-  if (!has.ok() || has.Step() != SQLITE_ROW) return out;
-  Stmt rows(h.db,
-            "SELECT id, model_episodes, first_seed, last_seed, episodes, max_steps FROM "
-            "evaluations WHERE job_id = ? ORDER BY id");
-  Stmt episodes(h.db,
-                "SELECT seed, episode, total_reward, steps, reached_goal FROM evaluation_episodes "
-                "WHERE evaluation_id = ? ORDER BY seed, episode");
-  if (!rows.ok() || !episodes.ok()) return Failed(h.db, path, "read evaluations");
-  rows.Int(1, job_id);
-  while (rows.Step() == SQLITE_ROW) {
-    StoredEvaluation e;
-    e.job_id = job_id;
-    e.model_episodes = rows.ColInt(1);
-    e.first_seed = static_cast<uint64_t>(rows.ColInt(2));
-    e.last_seed = static_cast<uint64_t>(rows.ColInt(3));
-    e.episodes = rows.ColInt(4);
-    e.max_steps = rows.ColInt(5);
-    episodes.Reset();
-    episodes.Int(1, rows.ColInt(0));
-    while (episodes.Step() == SQLITE_ROW) {
-      e.rows.push_back({static_cast<uint64_t>(episodes.ColInt(0)), episodes.ColInt(1),
-                        episodes.ColReal(2), episodes.ColInt(3), episodes.ColInt(4) != 0});
-    }
-    out.push_back(std::move(e));
-  }
-  return out;
-}
-
 }  // namespace mcsweep

@@ -3,12 +3,24 @@
 #include <sqlite3.h>
 
 #include <cmath>
+#include <string>
 
 #include "common/database/database_file.h"
 #include "common/database/statement.h"
 #include "common/text.h"
 
 namespace mcsweep {
+namespace {
+
+// The mean reward of the last 100 stored episodes of the job `job` names (a
+// column or a parameter), summed newest first: one expression, so Results() and ScoreFigures()
+// give the same bits.
+std::string Last100Mean(const std::string& job) {
+  return "(SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE e.job_id = " +
+         job + " ORDER BY e.episode DESC LIMIT 100))";
+}
+
+}  // namespace
 
 StatusOr<std::unique_ptr<ResultsReader>> ResultsReader::Open(const std::string& path) {
   auto file = OpenDatabaseFile(path, /*read_only=*/true);
@@ -77,9 +89,8 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
   // One pass over the sweep's episodes (in key order, no sort) gives each job's best reward,
   // time and last evaluated episode; the last 100 and that evaluation are read off the key.
   const std::string sql =
-      "SELECT j.id, j.params, j.seed, j.status, j.episodes, "
-      "(SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE e.job_id = "
-      "j.id ORDER BY e.episode DESC LIMIT 100)), "
+      "SELECT j.id, j.params, j.seed, j.status, j.episodes, " + Last100Mean("j.id") +
+      ", "
       "a.best, COALESCE(a.seconds, 0), "
       "j.attempts, COALESCE(j.worker, ''), " +
       std::string(scheduler_columns_ ? "COALESCE(j.error, j.reason, ''), "
@@ -287,11 +298,11 @@ bool ResultsReader::HasTable(const char* name) {
 }
 
 StatusOr<std::pair<double, double>> ResultsReader::ScoreFigures(int64_t job_id) {
-  // Results()' own expressions, for one job: the same rows in the same order, the same sums.
-  Stmt s(db_,
-         "SELECT (SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE "
-         "e.job_id = ?1 ORDER BY e.episode DESC LIMIT 100)), (SELECT eval_reward FROM episodes e "
-         "WHERE e.job_id = ?1 AND e.eval_reward IS NOT NULL ORDER BY e.episode DESC LIMIT 1)");
+  // Results()' own mean, for one job: the same rows in the same order, the same sums.
+  const std::string sql = "SELECT " + Last100Mean("?1") +
+                          ", (SELECT eval_reward FROM episodes e WHERE e.job_id = ?1 AND "
+                          "e.eval_reward IS NOT NULL ORDER BY e.episode DESC LIMIT 1)";
+  Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("score figures");
   s.Int(1, job_id);
   if (s.Step() != SQLITE_ROW) return Error("score figures");
@@ -331,6 +342,36 @@ StatusOr<std::vector<std::pair<int64_t, int64_t>>> ResultsReader::ModelSizes(int
   while ((rc = s.Step()) == SQLITE_ROW) sizes.emplace_back(s.ColInt(0), s.ColInt(1));
   if (rc != SQLITE_DONE) return Error("list models");
   return sizes;
+}
+
+StatusOr<std::vector<StoredEvaluation>> ResultsReader::Evaluations(int64_t job_id) {
+  std::vector<StoredEvaluation> out;
+  if (!HasTable("evaluations")) return out;
+  Stmt rows(db_,
+            "SELECT id, model_episodes, first_seed, last_seed, episodes, max_steps FROM "
+            "evaluations WHERE job_id = ? ORDER BY id");
+  Stmt episodes(db_,
+                "SELECT seed, episode, total_reward, steps, reached_goal FROM evaluation_episodes "
+                "WHERE evaluation_id = ? ORDER BY seed, episode");
+  if (!rows.ok() || !episodes.ok()) return Error("read evaluations");
+  rows.Int(1, job_id);
+  while (rows.Step() == SQLITE_ROW) {
+    StoredEvaluation e;
+    e.job_id = job_id;
+    e.model_episodes = rows.ColInt(1);
+    e.first_seed = static_cast<uint64_t>(rows.ColInt(2));
+    e.last_seed = static_cast<uint64_t>(rows.ColInt(3));
+    e.episodes = rows.ColInt(4);
+    e.max_steps = rows.ColInt(5);
+    episodes.Reset();
+    episodes.Int(1, rows.ColInt(0));
+    while (episodes.Step() == SQLITE_ROW) {
+      e.rows.push_back({static_cast<uint64_t>(episodes.ColInt(0)), episodes.ColInt(1),
+                        episodes.ColReal(2), episodes.ColInt(3), episodes.ColInt(4) != 0});
+    }
+    out.push_back(std::move(e));
+  }
+  return out;
 }
 
 }  // namespace mcsweep

@@ -57,6 +57,16 @@ struct StoredModel {
   std::string data;
 };
 
+// One `mcsweep evaluate` of a job's model, with every episode it drove.
+struct StoredEvaluation {
+  int64_t job_id = 0;
+  int64_t model_episodes = 0;  // the training episodes of the model evaluated
+  uint64_t first_seed = 0, last_seed = 0;
+  int64_t episodes = 0;  // per seed
+  int64_t max_steps = 0;
+  std::vector<EvaluationEpisode> rows;  // by seed, then episode
+};
+
 class ResultsReader {
  public:
   // Opens the database at `path` read-only: InvalidArgument naming it when it is not ours, is
@@ -104,6 +114,9 @@ class ResultsReader {
   StatusOr<std::optional<StoredModel>> Model(int64_t job_id);
   // The jobs of the sweep with a stored model, and each model's size in bytes, by job id.
   StatusOr<std::vector<std::pair<int64_t, int64_t>>> ModelSizes(int64_t sweep_id);
+  // The evaluations stored of `job_id` (common/database/evaluation_store.h), the newest last,
+  // with their episodes; none for a file that predates them.
+  StatusOr<std::vector<StoredEvaluation>> Evaluations(int64_t job_id);
 
  protected:
   // Takes `db` (closed with the reader), opened on `path`.

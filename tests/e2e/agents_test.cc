@@ -10,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "common/database/evaluation_store.h"
 #include "tests/e2e/e2e_util.h"
 #include "worker/agent_run.h"
 #include "worker/model.h"
@@ -35,6 +34,12 @@ const std::vector<std::pair<std::string, std::string>> kSweeps = {
      "name: a\nalgorithm: a2c\nepisodes: 6\nmax_steps: 300\nseeds: [1, 2]\nmodels: all\n"
      "parameters:\n  actor_lr: [0.0001, 0.00005]\n  actor_hidden: [8]\n  critic_hidden: [8]\n"},
 };
+
+StatusOr<std::vector<StoredEvaluation>> LoadEvaluations(const std::string& db, int64_t job) {
+  auto reader = ResultsReader::Open(db);
+  if (!reader.ok()) return reader.status();
+  return (*reader)->Evaluations(job);
+}
 
 std::vector<StoredModel> Models(const std::string& db, int64_t sweep) {
   auto reader = ResultsReader::Open(db);
