@@ -15,8 +15,9 @@ std::string Replace(std::string text, std::string_view placeholder, std::string_
 
 }  // namespace
 
-std::string AgentViewData(const AgentModel& model, const std::string& title,
-                          const std::vector<AgentStep>& steps, const AgentMap& map) {
+std::string AgentViewData(AgentModel& model, const std::string& title,
+                          const std::vector<AgentStep>& steps) {
+  const AgentMap map = MapAgent(model, kMapColumns, kMapRows);
   const bool discrete = model.environment() == MountainCar::kName;
   nlohmann::ordered_json d;
   d["title"] = title;
@@ -54,9 +55,12 @@ std::string AgentViewData(const AgentModel& model, const std::string& title,
   return out;
 }
 
+std::string WithAgentViewJs(std::string_view page) {
+  return Replace(std::string(page), "/*AGENT_VIEW_JS*/", AgentViewJs());
+}
+
 std::string PlayPage(const std::string& data) {
-  return Replace(Replace(std::string(PlayPageTemplate()), "/*AGENT_VIEW_JS*/", AgentViewJs()),
-                 "/*AGENT_DATA*/", data);
+  return Replace(WithAgentViewJs(PlayPageTemplate()), "/*AGENT_DATA*/", data);
 }
 
 }  // namespace mcsweep

@@ -17,11 +17,13 @@ namespace mcsweep {
 inline constexpr int kMapColumns = 100;
 inline constexpr int kMapRows = 100;
 
-// The view's data: `steps` of `model` (the episode) and `map` (its maps), under `title`. JSON
-// that may stand inside a <script> element ("</" is written "<\/").
-std::string AgentViewData(const AgentModel& model, const std::string& title,
-                          const std::vector<AgentStep>& steps, const AgentMap& map);
+// The view's data: `steps` of `model` (the episode) and its maps over a kMapColumns x kMapRows
+// grid, under `title`. JSON that may stand inside a <script> element ("</" is written "<\/").
+std::string AgentViewData(AgentModel& model, const std::string& title,
+                          const std::vector<AgentStep>& steps);
 
+// `page` with the view's script in place of its /*AGENT_VIEW_JS*/.
+std::string WithAgentViewJs(std::string_view page);
 // The page of `mcsweep play --format html` showing `data` (AgentViewData).
 std::string PlayPage(const std::string& data);
 

@@ -94,7 +94,7 @@ int RunPlay(const PlayOptions& options, std::ostream& out, std::ostream& err) {
         "job {} ({}, trained with seed {}): {} steps from position {:.4f}, velocity {:.4f}",
         options.job_id, model.algorithm(), job->job.seed, steps.size() - 1, start->position,
         start->velocity);
-    text = AgentViewData(model, title, steps, MapAgent(model, kMapColumns, kMapRows));
+    text = AgentViewData(model, title, steps);
     text = options.format == "json" ? text + "\n" : PlayPage(text);
   }
   if (options.out.empty()) {

@@ -344,8 +344,7 @@ HttpReply JobAgent(ResultsReader& store, int64_t job_id, const Query& query) {
                             std::string(model.algorithm()) + ", trained with seed " +
                             std::to_string(job->job.seed) + "): from seed " + std::to_string(seed) +
                             ", " + std::to_string(steps.size() - 1) + " steps";
-  return {200, "application/json",
-          AgentViewData(model, title, steps, MapAgent(model, kMapColumns, kMapRows))};
+  return {200, "application/json", AgentViewData(model, title, steps)};
 }
 
 }  // namespace
@@ -360,10 +359,7 @@ HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
   }
   if (path == "/job") {
     if (Status s = CheckQuery(query, {"id", "seed"}); !s.ok()) return ErrorReply(400, s.message());
-    std::string page(JobPage());
-    const std::string_view slot = "/*AGENT_VIEW_JS*/";
-    page.replace(page.find(slot), slot.size(), AgentViewJs());
-    return {200, "text/html; charset=utf-8", page};
+    return {200, "text/html; charset=utf-8", WithAgentViewJs(JobPage())};
   }
   // The embedded chart library: these three names only.
   if (path == "/static/uplot.js") {

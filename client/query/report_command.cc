@@ -110,8 +110,7 @@ Status AddBestAgent(Source& source, ReportData* data) {
                         "positions and velocities (mcsweep play " +
                         std::to_string(chosen->job_id) + " --format html gives the same page).";
   data->agent_view_js = std::string(AgentViewJs());
-  data->agent_view_data = AgentViewData(agent, "job " + std::to_string(chosen->job_id), steps,
-                                        MapAgent(agent, kMapColumns, kMapRows));
+  data->agent_view_data = AgentViewData(agent, "job " + std::to_string(chosen->job_id), steps);
   return Status::Ok();
 }
 
