@@ -7,6 +7,7 @@
 #include <sstream>
 #include <thread>
 
+#include "client/commands.h"
 #include "common/sweep_expansion.h"
 #include "common/text.h"
 #include "common/transport.h"
@@ -53,6 +54,17 @@ Status CheckOutPath(const std::string& path, std::string_view option) {
                                    ": not a regular file; only a file (or nothing) is replaced");
   }
   return Status::Ok();
+}
+
+StatusOr<std::string> DatabaseOrDefault(const std::string& given, std::string_view instead) {
+  if (!given.empty()) return given;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(kDefaultDatabase, ec)) {
+    return Status::InvalidArgument(std::string("no ./") + kDefaultDatabase +
+                                   " here (where mcsweep run writes): give " +
+                                   std::string(instead));
+  }
+  return std::string(kDefaultDatabase);
 }
 
 std::map<std::string, std::string> RegisteredEnvironments() {

@@ -1,7 +1,5 @@
 #include "client/query/source.h"
 
-#include <filesystem>
-
 #include "client/command_util.h"
 #include "common/text.h"
 
@@ -11,15 +9,10 @@ StatusOr<std::unique_ptr<Source>> Source::Open(SourceOptions options) {
   if (!options.coordinator.empty() && !options.db.empty()) {
     return Status::InvalidArgument("give one of --coordinator ENDPOINT or --db FILE, not both");
   }
-  if (options.coordinator.empty() && options.db.empty()) {
-    // Where `mcsweep run` writes by default.
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(kDefaultDatabase, ec)) {
-      return Status::InvalidArgument(
-          std::string("no ./") + kDefaultDatabase +
-          " here (where mcsweep run writes): give --db FILE, or --coordinator ENDPOINT");
-    }
-    options.db = kDefaultDatabase;
+  if (options.coordinator.empty()) {
+    auto db = DatabaseOrDefault(options.db, "--db FILE, or --coordinator ENDPOINT");
+    if (!db.ok()) return db.status();
+    options.db = *db;
   }
   std::unique_ptr<Source> source(new Source(options));
   auto security = LoadClientSecurity(options.keys);
