@@ -34,8 +34,8 @@ struct ModelParts {
   // Inputs (position, velocity) as the networks see them: (x + input_offset) / input_divisor
   // when scaled, unchanged otherwise.
   bool scaled_inputs = false;
-  double input_offset[2] = {0.3, 0.0};
-  double input_divisor[2] = {0.9, 0.07};
+  double input_offset[2] = {kScaledPositionOffset, 0.0};  // ScaledPosition, ScaledVelocity
+  double input_divisor[2] = {kScaledPositionDivisor, MountainCarBounds::kMaxSpeed};
   // Q-learning: `bins` bins a dimension, bin = clamp(floor((x - low) * scale), 0, bins - 1) for
   // low -1.2 (position) and -0.07 (velocity); q[(position bin * bins + velocity bin) * 3 + a].
   int bins = 0;

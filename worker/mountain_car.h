@@ -43,7 +43,11 @@ struct MountainCarBounds {
 // times narrower than the position's, which unscaled inputs leave a network to learn.
 // (The centre -0.3 and half-width 0.9 written out: computed from the bounds, 0.6 + 1.2 rounds to
 // 1.7999999999999998 and every scaled input would move in its last bit.)
-inline double ScaledPosition(double position) { return (position + 0.3) / 0.9; }
+inline constexpr double kScaledPositionOffset = 0.3;
+inline constexpr double kScaledPositionDivisor = 0.9;
+inline double ScaledPosition(double position) {
+  return (position + kScaledPositionOffset) / kScaledPositionDivisor;
+}
 inline double ScaledVelocity(double velocity) { return velocity / MountainCarBounds::kMaxSpeed; }
 
 // Applies the clips and the left-wall rule shared by both variants, in Gymnasium's order.
