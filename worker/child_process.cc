@@ -10,16 +10,13 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
-#include <chrono>
 #include <cstring>
 #include <ctime>
 
+#include "common/steady_seconds.h"
+
 namespace mcsweep {
 namespace {
-
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 void CloseFd(int* fd) {
   if (*fd >= 0) close(*fd);
@@ -269,7 +266,7 @@ void ChildProcess::Pump(double timeout_seconds) {
 }
 
 StatusOr<std::optional<std::string>> ChildProcess::ReadLine(double timeout_seconds) {
-  const double deadline = Now() + timeout_seconds;
+  const double deadline = SteadySeconds() + timeout_seconds;
   while (true) {
     const size_t newline = buffer_.find('\n', start_);
     if (newline != std::string::npos && newline - start_ <= limits_.max_line_bytes) {
@@ -288,7 +285,7 @@ StatusOr<std::optional<std::string>> ChildProcess::ReadLine(double timeout_secon
       start_ = 0;
       return std::optional<std::string>(std::move(last));
     }
-    const double left = deadline - Now();
+    const double left = deadline - SteadySeconds();
     if (left <= 0) {
       return Status::Unavailable("no output for " + std::to_string(timeout_seconds) + " s");
     }
@@ -313,7 +310,7 @@ void ChildProcess::Kill() {
 }
 
 std::optional<int> ChildProcess::Wait(double timeout_seconds) {
-  const double deadline = Now() + timeout_seconds;
+  const double deadline = SteadySeconds() + timeout_seconds;
   while (!exit_code_) {
     int status = 0;
     const pid_t r = waitpid(pid_, &status, WNOHANG);
@@ -321,7 +318,7 @@ std::optional<int> ChildProcess::Wait(double timeout_seconds) {
       exit_code_ = ExitCodeOf(status);
       break;
     }
-    const double left = deadline - Now();
+    const double left = deadline - SteadySeconds();
     if (left <= 0) break;
     // Drain what it writes meanwhile (a full pipe would hold it up), 10 ms at a time.
     if (err_ >= 0 || (!out_closed_ && out_ >= 0 && pending() <= limits_.max_line_bytes)) {

@@ -2,20 +2,16 @@
 
 #include <fmt/format.h>
 
-#include <chrono>
 #include <filesystem>
 #include <memory>
 
+#include "common/steady_seconds.h"
 #include "worker/child_process.h"
 
 namespace mcsweep {
 namespace {
 
 namespace fs = std::filesystem;
-
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 // The first bytes of a line, printable, for a reason.
 std::string Excerpt(const std::string& line) {
@@ -86,7 +82,7 @@ class Run {
   }
 
   ProgramRunResult Loop() {
-    double heard = Now();
+    double heard = SteadySeconds();
     double window = heard;
     int64_t window_bytes = 0;
     int64_t line_number = 0;
@@ -94,12 +90,12 @@ class Run {
     while (true) {
       if (stop_ != nullptr && stop_->load()) return Fail(Status::Unavailable("the worker is stopping"));
       if (result_.episodes >= target() && stop_deadline == 0) {
-        stop_deadline = Now() + o_.exit_grace_seconds;
+        stop_deadline = SteadySeconds() + o_.exit_grace_seconds;
       }
-      if (stop_deadline > 0 && Now() > stop_deadline) return Ended();  // it kept going
+      if (stop_deadline > 0 && SteadySeconds() > stop_deadline) return Ended();  // it kept going
       auto line = child_->ReadLine(0.1);
       if (!line.ok() && line.status().code() == Status::Code::kUnavailable) {
-        if (Now() - heard > o_.timeout_seconds) {
+        if (SteadySeconds() - heard > o_.timeout_seconds) {
           return Fail(Status::InvalidArgument(
               fmt::format("no output for {:g} s (the sweep's timeout)", o_.timeout_seconds)));
         }
@@ -111,7 +107,7 @@ class Run {
       }
       if (!line->has_value()) return Exited();
       ++line_number;
-      heard = Now();
+      heard = SteadySeconds();
       if (heard - window >= 1.0) {
         window = heard;
         window_bytes = 0;

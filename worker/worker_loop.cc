@@ -5,7 +5,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 
 #include "common/job_status.h"
 #include "common/text.h"
@@ -26,11 +25,6 @@ std::string DefaultName() {
 }
 
 }  // namespace
-
-double SteadySeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 StatusOr<Worker::ReadyTrainer> Worker::MakeTrainer(const Job& job) const {
   auto info = FindTrainer(job.assignment.algorithm());

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "common/status.h"
+#include "common/steady_seconds.h"
 #include "common/transport.h"
 #include "worker/trainer.h"
 
@@ -32,9 +33,6 @@ namespace mcsweep {
 inline constexpr size_t kMaxCheckpointBytes = static_cast<size_t>(kMaxMessageBytes / 2);
 // The largest trained model a worker sends in a JobFinished.
 inline constexpr size_t kMaxModelBytes = static_cast<size_t>(kMaxMessageBytes / 2);
-
-// Seconds since an arbitrary start, from std::chrono::steady_clock.
-double SteadySeconds();
 
 struct WorkerOptions {
   std::string endpoint;

@@ -9,15 +9,12 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstring>
+
+#include "common/steady_seconds.h"
 
 namespace mcsweep {
 namespace {
-
-double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 int Millis(double seconds) {
   return static_cast<int>(std::clamp(seconds * 1000.0, 0.0, 3600000.0));
@@ -56,9 +53,10 @@ class HeadFirstStream : public httplib::Stream {
       : fd_(fd), head_(std::move(head)), read_timeout_(read_timeout), deadline_(deadline) {}
 
   bool is_readable() const override {
-    return pos_ < head_.size() || Wait(POLLIN, std::min(read_timeout_, deadline_ - Now()));
+    return pos_ < head_.size() ||
+           Wait(POLLIN, std::min(read_timeout_, deadline_ - SteadySeconds()));
   }
-  bool is_writable() const override { return Wait(POLLOUT, deadline_ - Now()); }
+  bool is_writable() const override { return Wait(POLLOUT, deadline_ - SteadySeconds()); }
   ssize_t read(char* ptr, size_t size) override {
     if (pos_ < head_.size()) {
       const size_t n = std::min(size, head_.size() - pos_);
@@ -66,7 +64,7 @@ class HeadFirstStream : public httplib::Stream {
       pos_ += n;
       return static_cast<ssize_t>(n);
     }
-    if (!Wait(POLLIN, std::min(read_timeout_, deadline_ - Now()))) return -1;
+    if (!Wait(POLLIN, std::min(read_timeout_, deadline_ - SteadySeconds()))) return -1;
     return recv(fd_, ptr, size, 0);
   }
   ssize_t write(const char* ptr, size_t size) override {
@@ -164,7 +162,7 @@ bool BoundedServer::process_and_close_socket(socket_t sock) {
     if (!stopping_ && total_ < limits_.max_connections && held_[peer] < limits_.max_per_peer) {
       ++held_[peer];
       ++total_;
-      incoming_.push_back(Waiting{sock, peer, Now() + limits_.head_seconds, {}});
+      incoming_.push_back(Waiting{sock, peer, SteadySeconds() + limits_.head_seconds, {}});
       sock = -1;
     } else {
       ++refused_;
@@ -217,9 +215,9 @@ void BoundedServer::EpollLoop() {
   };
   epoll_event events[64];
   while (true) {
-    double next = Now() + 0.1;
+    double next = SteadySeconds() + 0.1;
     for (const auto& [fd, w] : waiting) next = std::min(next, w.deadline);
-    const int n = epoll_wait(epoll_fd_, events, 64, Millis(next - Now()) + 1);
+    const int n = epoll_wait(epoll_fd_, events, 64, Millis(next - SteadySeconds()) + 1);
     {
       std::lock_guard<std::mutex> lock(mu_);
       if (stopping_) break;
@@ -261,7 +259,7 @@ void BoundedServer::EpollLoop() {
       waiting.erase(it);
       ready_cv_.notify_all();
     }
-    const double now = Now();
+    const double now = SteadySeconds();
     for (auto it = waiting.begin(); it != waiting.end();) {
       it = it->second.deadline <= now ? drop(it, true) : std::next(it);
     }
@@ -305,7 +303,7 @@ void BoundedServer::HandlerLoop() {
 
 void BoundedServer::Serve(Ready& r) {
   HeadFirstStream stream(r.fd, std::move(r.head), static_cast<double>(read_timeout_sec_),
-                         Now() + limits_.reply_seconds);
+                         SteadySeconds() + limits_.reply_seconds);
   bool closed = false;
   process_request(stream, /*close_connection=*/true, closed, [](httplib::Request&) {});
 }
