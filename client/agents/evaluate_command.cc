@@ -11,6 +11,7 @@
 #include <ctime>
 #include <map>
 #include <ostream>
+#include <set>
 #include <thread>
 
 #include "client/agents/agent_source.h"
@@ -113,8 +114,8 @@ StatusOr<std::vector<JobModel>> SelectJobs(ResultsReader& reader, const Evaluate
   } else {
     auto sizes = reader.ModelSizes(o.sweep_id);
     if (!sizes.ok()) return sizes.status();
-    std::map<int64_t, bool> kept;
-    for (const auto& [id, bytes] : *sizes) kept[id] = true;
+    std::set<int64_t> kept;
+    for (const auto& [id, bytes] : *sizes) kept.insert(id);
     std::vector<JobResult> usable;
     for (const JobResult& r : *results) {
       if (kept.count(r.job_id) && r.status != JobStatus::kCancelled) usable.push_back(r);
