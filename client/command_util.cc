@@ -56,6 +56,14 @@ Status CheckOutPath(const std::string& path, std::string_view option) {
   return Status::Ok();
 }
 
+StatusOr<uint64_t> ParseSeedOption(const std::string& text) {
+  const auto seed = ParseInt(text);
+  if (!seed || *seed < 0) {
+    return Status::InvalidArgument("--seed: expected a non-negative integer, got '" + text + "'");
+  }
+  return static_cast<uint64_t>(*seed);
+}
+
 StatusOr<std::string> DatabaseOrDefault(const std::string& given, std::string_view instead) {
   if (!given.empty()) return given;
   std::error_code ec;

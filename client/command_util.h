@@ -26,6 +26,10 @@ StatusOr<std::string> ReadSpec(const std::string& path);
 // InvalidArgument naming `option` for a device, a directory, a link or an empty path.
 Status CheckOutPath(const std::string& path, std::string_view option);
 
+// A --seed's value: a non-negative integer, read exactly (no clamping); InvalidArgument naming
+// it otherwise.
+StatusOr<uint64_t> ParseSeedOption(const std::string& text);
+
 // `given`, or when it is empty ./mcsweep.db (where `mcsweep run` writes) if it is there;
 // InvalidArgument otherwise, naming what to give instead (`instead`: "--db FILE").
 StatusOr<std::string> DatabaseOrDefault(const std::string& given, std::string_view instead);

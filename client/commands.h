@@ -193,7 +193,7 @@ int RunEvaluate(const EvaluateOptions& options, std::ostream& out, std::ostream&
 struct PlayOptions {
   std::string db;
   int64_t job_id = 0;
-  int64_t seed = -1;               // the start state of this seed's first episode; -1: seed 0's
+  std::string seed;                // the start state of this seed's first episode; "": seed 0's
   std::string position, velocity;  // or this start state
   int64_t max_steps = 0;           // 0: Gymnasium's limit
   std::string format = "csv";      // csv | html

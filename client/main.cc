@@ -426,7 +426,8 @@ Command PlayCommand(CLI::App& app, mcsweep::PlayOptions& o) {
   CLI::App* cmd = app.add_subcommand("play", "one episode of a stored agent, as CSV or a page");
   cmd->add_option("job", o.job_id, "job id")->required();
   cmd->add_option("--seed", o.seed, "start where this seed's first episode starts (default 0)")
-      ->check(CLI::NonNegativeNumber);
+      ->type_name("INT")
+      ->check(kText);
   cmd->add_option("--position", o.position, "or start here: position in [-1.2, 0.6]")->check(kText);
   cmd->add_option("--velocity", o.velocity, "and velocity in [-0.07, 0.07]")->check(kText);
   cmd->add_option("--max-steps", o.max_steps,

@@ -24,8 +24,11 @@ StatusOr<CarState> StartState(const PlayOptions& o, const AgentModel& model) {
   if (o.position.empty() != o.velocity.empty()) {
     return Status::InvalidArgument("--position and --velocity: give both, or neither");
   }
-  if (o.position.empty())
-    return StartOf(model, static_cast<uint64_t>(std::max<int64_t>(o.seed, 0)), 0);
+  if (o.position.empty()) {
+    auto seed = o.seed.empty() ? StatusOr<uint64_t>(uint64_t{0}) : ParseSeedOption(o.seed);
+    if (!seed.ok()) return seed.status();
+    return StartOf(model, *seed, 0);
+  }
   const auto position = ParseDouble(o.position);
   if (!position || *position < MountainCarBounds::kMinPosition ||
       *position > MountainCarBounds::kMaxPosition) {
@@ -44,7 +47,7 @@ Status CheckOptions(const PlayOptions& o) {
   if (o.format != "csv" && o.format != "html" && o.format != "json") {
     return Status::InvalidArgument("--format: expected csv, html or json, got '" + o.format + "'");
   }
-  if (o.seed >= 0 && !o.position.empty()) {
+  if (!o.seed.empty() && !o.position.empty()) {
     return Status::InvalidArgument("--seed and --position: give one of them");
   }
   if (o.max_steps < 0 || o.max_steps > kMaxPlaySteps) {

@@ -59,12 +59,9 @@ StatusOr<TrainRun> CheckOptions(const TrainOptions& options) {
   run.params = std::move(params).value();
   // The estimate and limit a sweep's jobs are held to, before anything is allocated.
   MCSWEEP_RETURN_IF_ERROR(RegisteredJobCheck()(run.info->name, run.params));
-  const auto seed = ParseInt(options.seed);
-  if (!seed || *seed < 0) {
-    return Status::InvalidArgument("--seed: expected a non-negative integer, got '" + options.seed +
-                                   "'");
-  }
-  run.seed = static_cast<uint64_t>(*seed);
+  auto seed = ParseSeedOption(options.seed);
+  if (!seed.ok()) return seed.status();
+  run.seed = *seed;
   return run;
 }
 

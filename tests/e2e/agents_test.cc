@@ -240,6 +240,8 @@ TEST_F(AgentsTest, EvaluateRefusesWhatItCannotActOnAndStoresNothing) {
       {{"play", dropped}, "job " + dropped + " has no stored model"},
       {{"play", "3"}, "job 3 was cancelled after"},
       {{"play", "9"}, "no job 9"},
+      {{"play", std::to_string(kept[0].job_id), "--seed", "18446744073709551616"},
+       "--seed: expected a non-negative integer, got '18446744073709551616'"},
       {{"play", std::to_string(kept[0].job_id), "--out", "/dev/null"},
        "--out /dev/null: not a regular file"},
       {{"play", std::to_string(kept[0].job_id), "--position", "0.9", "--velocity", "0"},
