@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "client/commands.h"
+#include "common/program_params.h"
 #include "common/sweep_expansion.h"
 #include "common/text.h"
 #include "common/transport.h"
@@ -83,6 +84,8 @@ std::map<std::string, std::string> RegisteredEnvironments() {
 
 JobCheck RegisteredJobCheck() {
   return [](const std::string& algorithm, const ParamSet& params) -> Status {
+    // A user's program says nothing of its memory: its worker's operator bounds it.
+    if (algorithm == kProgramAlgorithm) return Status::Ok();
     auto trainer = FindTrainer(algorithm);
     if (!trainer.ok()) return trainer.status();
     if (!(*trainer)->cost) return Status::Ok();

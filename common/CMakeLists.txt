@@ -16,6 +16,8 @@ add_library(mcsweep_common
   tpe.cc
   transport.cc
   yaml_guard.cc
+  yaml_nodes.cc
+  program_params.cc
 )
 add_library(mcsweep::common ALIAS mcsweep_common)
 mcsweep_target_defaults(mcsweep_common)

@@ -64,6 +64,11 @@ void ToWire(const EpisodeResult& e, wire::Episode* out) {
   out->set_epsilon(e.epsilon);
   out->set_seconds(e.seconds);
   out->set_eval_reward(e.eval_reward);
+  for (const auto& [name, value] : e.metrics) {
+    wire::Metric* m = out->add_metrics();
+    m->set_name(name);
+    m->set_value(value);
+  }
 }
 
 EpisodeResult FromWire(const wire::Episode& e) {
@@ -75,6 +80,8 @@ EpisodeResult FromWire(const wire::Episode& e) {
   r.epsilon = e.epsilon();
   r.seconds = e.seconds();
   r.eval_reward = e.eval_reward();
+  r.metrics.reserve(static_cast<size_t>(e.metrics_size()));
+  for (const wire::Metric& m : e.metrics()) r.metrics.emplace_back(m.name(), m.value());
   return r;
 }
 
@@ -126,6 +133,9 @@ void ToWire(const SweepCounts& c, wire::SweepStatus* out) {
   out->set_episodes_stored(c.episodes_stored);
   out->set_episodes_total(c.episodes_total);
   out->set_created_at(c.created_at);
+  out->set_program(c.program);
+  out->set_waiting_for_program(c.waiting_for_program);
+  out->set_replayed(c.replayed);
 }
 
 SweepCounts FromWire(const wire::SweepStatus& s) {
@@ -144,6 +154,9 @@ SweepCounts FromWire(const wire::SweepStatus& s) {
   c.to_propose = s.to_propose();
   c.episodes_stored = s.episodes_stored();
   c.episodes_total = s.episodes_total();
+  c.program = s.program();
+  c.waiting_for_program = s.waiting_for_program();
+  c.replayed = s.replayed();
   return c;
 }
 

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "common/job_status.h"
@@ -26,6 +27,9 @@ struct EpisodeResult {
   double epsilon = std::nan("");  // exploration rate used for the episode; NaN where none applies
   double seconds = 0.0;           // wall time of the episode; the only non-deterministic field
   double eval_reward = std::nan("");  // mean greedy-evaluation reward; NaN where none ran
+  // A user's program's named metrics (docs/programs.md), in its line's order; none for the
+  // built-in trainers. Stored with the episode (the episode_metrics table).
+  std::vector<std::pair<std::string, double>> metrics;
 };
 
 // One episode of a stored agent's evaluation (`mcsweep evaluate`): the `episode`-th (0-based)
@@ -73,6 +77,11 @@ struct SweepCounts {
   int64_t to_propose = 0;  // a search's jobs not created yet (TPE: its later batches)
   int64_t episodes_stored = 0;
   int64_t episodes_total = 0;  // what will run: a stopped, cancelled or failed job counts what it ran
+  // A sweep of a user's program (from a coordinator): the program, whether its queued jobs wait
+  // for a worker that declared it, and its jobs started again from episode 0 with episodes stored.
+  std::string program;
+  bool waiting_for_program = false;
+  int64_t replayed = 0;
 
   // The jobs in `status`.
   int64_t Of(JobStatus status) const;

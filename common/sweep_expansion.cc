@@ -37,9 +37,9 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
         (total >= INT64_MAX / 4 ? std::string("too many") : std::to_string(total)) +
         " jobs, over the limit of " + std::to_string(max_jobs));
   }
-  const auto algo = algorithms.find(spec.algorithm);
-  if (algo == algorithms.end()) return Status::InvalidArgument(file + ": unknown algorithm");
-  const std::vector<ParamSpec>& params = algo->second;
+  const auto found = SpecParams(spec, algorithms);
+  if (!found.ok()) return found.status().WithContext(file);
+  const std::vector<ParamSpec>& params = **found;
 
   auto base = ResolveParams(spec.algorithm, params, spec.fixed);
   if (!base.ok()) return base.status().WithContext(file);
@@ -96,16 +96,17 @@ StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::
                                               const AlgorithmParams& algorithms,
                                               const std::vector<TpeTrial>& history,
                                               int64_t batch_index, const JobCheck& check) {
-  const auto algo = algorithms.find(spec.algorithm);
-  if (algo == algorithms.end()) return Status::InvalidArgument(file + ": unknown algorithm");
+  const auto found = SpecParams(spec, algorithms);
+  if (!found.ok()) return found.status().WithContext(file);
+  const std::vector<ParamSpec>& params = **found;
   if (batch_index < 0 || batch_index >= TpeBatchCount(spec)) {
     return Status::InvalidArgument(file + ": no batch " + std::to_string(batch_index));
   }
-  auto base = ResolveParams(spec.algorithm, algo->second, spec.fixed);
+  auto base = ResolveParams(spec.algorithm, params, spec.fixed);
   if (!base.ok()) return base.status().WithContext(file);
   std::vector<const ParamSpec*> specs;
   for (const SweepSpec::Distribution& d : spec.distributions) {
-    specs.push_back(FindParamSpec(algo->second, d.name));
+    specs.push_back(FindParamSpec(params, d.name));
   }
   TpeOptions options;
   options.startup = spec.tpe_startup;

@@ -30,6 +30,12 @@ std::string CanonicalSpec(const SweepSpec& spec) {
   line("name", CanonicalValue(spec.name));
   line("algorithm", CanonicalValue(spec.algorithm));
   line("method", std::to_string(static_cast<int>(spec.method)));
+  // A program's sweep: which program, and how long it may be silent (its parameters' types come
+  // from their values, written below).
+  if (!spec.program.empty()) {
+    line("program", CanonicalValue(spec.program));
+    line("timeout", FormatDouble(spec.timeout_seconds));
+  }
   std::string seeds;
   for (const uint64_t seed : spec.seeds) seeds += std::to_string(seed) + ",";
   line("seeds", seeds);

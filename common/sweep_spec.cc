@@ -9,27 +9,13 @@
 #include <set>
 #include <sstream>
 
+#include "common/program_params.h"
 #include "common/text.h"
 #include "common/yaml_guard.h"
+#include "common/yaml_nodes.h"
 
 namespace mcsweep {
 namespace {
-
-// Where a node sits, for messages: "sweep.yaml:7".
-std::string Where(const std::string& file, const YAML::Node& node) {
-  const YAML::Mark mark = node.Mark();
-  if (mark.line < 0) return file;
-  return file + ":" + std::to_string(mark.line + 1);
-}
-
-Status Bad(const std::string& file, const YAML::Node& node, const std::string& key,
-           const std::string& what) {
-  return Status::InvalidArgument(Where(file, node) + ": " + key + ": " + what);
-}
-
-bool IsListOfLists(const YAML::Node& node) {
-  return node.IsSequence() && node.size() > 0 && node[0].IsSequence();
-}
 
 // One value of `spec` from a YAML scalar (or, for list parameters, a sequence of scalars).
 StatusOr<ParamValue> ValueFromNode(const ParamSpec& spec, const YAML::Node& node,
@@ -50,23 +36,6 @@ StatusOr<ParamValue> ValueFromNode(const ParamSpec& spec, const YAML::Node& node
   }
   if (!value.ok()) return Bad(file, node, key, value.status().message());
   return value;
-}
-
-StatusOr<int64_t> IntFromNode(const YAML::Node& node, const std::string& file,
-                              const std::string& key, int64_t lo, int64_t hi) {
-  const auto v = node.IsScalar() ? ParseInt(node.Scalar()) : std::nullopt;
-  if (!v || *v < lo || *v > hi) {
-    return Bad(file, node, key,
-               "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]" +
-                   (node.IsScalar() ? ", got '" + node.Scalar() + "'" : ""));
-  }
-  return *v;
-}
-
-StatusOr<std::string> StringFromNode(const YAML::Node& node, const std::string& file,
-                                     const std::string& key) {
-  if (!node.IsScalar() || node.Scalar().empty()) return Bad(file, node, key, "expected a string");
-  return node.Scalar();
 }
 
 const std::vector<std::string> kDistributions = {"uniform", "log_uniform", "choice"};
@@ -155,8 +124,8 @@ Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
 
 const std::set<std::string>& TopLevelKeys() {
   static const std::set<std::string> kKeys = {
-      "name",  "algorithm", "episodes",   "max_steps", "seeds", "repeats", "method",
-      "count", "seed",      "parameters", "scheduler", "tpe",   "models"};
+      "name", "algorithm",  "episodes",  "max_steps", "seeds",  "repeats", "method", "count",
+      "seed", "parameters", "scheduler", "tpe",       "models", "program", "timeout"};
   return kKeys;
 }
 
@@ -173,6 +142,38 @@ Status CheckTopLevelKeys(const YAML::Node& root, const std::string& file) {
   return Status::Ok();
 }
 
+// algorithm: program: the program's name, its timeout and the parameters the file gives it.
+StatusOr<const std::vector<ParamSpec>*> ParseProgram(const YAML::Node& root,
+                                                     const std::string& file, SweepSpec* spec) {
+  if (!root["program"]) {
+    return Status::InvalidArgument(file +
+                                   ": program: missing (algorithm: program names the "
+                                   "program its workers run, as program: NAME)");
+  }
+  auto program = StringFromNode(root["program"], file, "program");
+  if (!program.ok()) return program.status();
+  if (Status s = CheckProgramName(*program); !s.ok()) {
+    return Bad(file, root["program"], "program", s.message() + ", got '" + *program + "'");
+  }
+  spec->program = *program;
+  if (const YAML::Node t = root["timeout"]) {
+    const auto seconds = t.IsScalar() ? ParseDouble(t.Scalar()) : std::nullopt;
+    if (!seconds || !(*seconds > 0) || *seconds > kMaxProgramTimeoutSeconds) {
+      return Bad(file, t, "timeout",
+                 fmt::format("expected seconds in (0, {:g}]", kMaxProgramTimeoutSeconds));
+    }
+    spec->timeout_seconds = *seconds;
+  }
+  if (root["max_steps"]) {
+    return Bad(file, root["max_steps"], "max_steps",
+               "a program keeps its own step limit; give it as a parameter");
+  }
+  auto params = ProgramParams(root["parameters"], file);
+  if (!params.ok()) return params.status();
+  spec->program_params = std::move(params).value();
+  return &spec->program_params;
+}
+
 // name and algorithm; returns the algorithm's parameters.
 StatusOr<const std::vector<ParamSpec>*> ParseNameAndAlgorithm(const YAML::Node& root,
                                                               const std::string& file,
@@ -185,12 +186,20 @@ StatusOr<const std::vector<ParamSpec>*> ParseNameAndAlgorithm(const YAML::Node& 
   if (!root["algorithm"]) return Status::InvalidArgument(file + ": algorithm: missing");
   auto algorithm = StringFromNode(root["algorithm"], file, "algorithm");
   if (!algorithm.ok()) return algorithm.status();
+  if (*algorithm == kProgramAlgorithm) {
+    spec->algorithm = *algorithm;
+    return ParseProgram(root, file, spec);
+  }
+  for (const char* key : {"program", "timeout"}) {
+    if (root[key]) return Bad(file, root[key], key, "only with algorithm: program");
+  }
   const auto algo = algorithms.find(*algorithm);
   if (algo == algorithms.end()) {
     std::string known;
     for (const auto& [n, p] : algorithms) known += (known.empty() ? "" : ", ") + n;
     return Bad(file, root["algorithm"], "algorithm",
-               "unknown algorithm '" + *algorithm + "'; expected one of " + known);
+               "unknown algorithm '" + *algorithm + "'; expected one of " + known +
+                   " (or program, with program: NAME, for a trainer of one's own)");
   }
   spec->algorithm = *algorithm;
   return &algo->second;
@@ -569,6 +578,12 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
   if (root["parameters"]) {
     MCSWEEP_RETURN_IF_ERROR(ParseParameters(root["parameters"], file, **params, &spec));
   }
+  const YAML::Node ps = root["parameters"];
+  if (!spec.program.empty() && !root["episodes"] && !(ps && ps.IsMap() && ps["episodes"])) {
+    return Status::InvalidArgument(file +
+                                   ": episodes: missing (a program's jobs need their "
+                                   "episode count)");
+  }
   if (root["scheduler"]) {
     MCSWEEP_RETURN_IF_ERROR(ParseScheduler(root["scheduler"], file, **params, &spec));
   }
@@ -590,6 +605,16 @@ std::string SchedulerKindName(SchedulerSpec::Kind kind) {
       return "asha";
   }
   return "?";
+}
+
+StatusOr<const std::vector<ParamSpec>*> SpecParams(const SweepSpec& spec,
+                                                   const AlgorithmParams& algorithms) {
+  if (spec.algorithm == kProgramAlgorithm) return &spec.program_params;
+  const auto algo = algorithms.find(spec.algorithm);
+  if (algo == algorithms.end()) {
+    return Status::InvalidArgument("unknown algorithm '" + spec.algorithm + "'");
+  }
+  return &algo->second;
 }
 
 std::string MethodName(SweepSpec::Method method) {

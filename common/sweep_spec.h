@@ -110,12 +110,23 @@ struct SweepSpec {
   bool tpe_eval = false;
   int64_t tpe_window = 100;
   ModelsRule models;
+  // algorithm: program (common/program_params.h): the program's name, the longest its output
+  // may be silent before its job fails (`timeout:`, seconds), and the parameters the file
+  // declared by giving them.
+  std::string program;
+  double timeout_seconds = 600;
+  std::vector<ParamSpec> program_params;
 
   bool sampled() const { return method != Method::kGrid; }
 
   // Configurations x seeds, computed without expanding.
   int64_t JobCount() const;
 };
+
+// The declarations `spec`'s parameters are checked against: its program's, or its registered
+// algorithm's in `algorithms`; InvalidArgument for an algorithm not there.
+StatusOr<const std::vector<ParamSpec>*> SpecParams(const SweepSpec& spec,
+                                                   const AlgorithmParams& algorithms);
 
 // The method's name as a sweep file spells it: grid, random or tpe.
 std::string MethodName(SweepSpec::Method method);

@@ -711,7 +711,9 @@ StatusOr<std::vector<TpeTrial>> Coordinator::SearchHistory(const std::vector<Swe
                                                             const SweepSpec& spec) {
   auto scores = ScoreSearch(store_, jobs, spec);
   if (!scores.ok()) return scores.status();
-  const std::vector<ParamSpec>& params = algorithms_.at(spec.algorithm);
+  auto found = SpecParams(spec, algorithms_);
+  if (!found.ok()) return found.status();
+  const std::vector<ParamSpec>& params = **found;
   std::vector<TpeTrial> history;
   for (const ConfigScore& c : OnlyScored(*std::move(scores))) {
     auto set = ParamSetFromJson(spec.algorithm, params, c.params_json);

@@ -143,7 +143,8 @@ TEST(SweepSpecTest, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nparameters:\n  bins: fine\n"),
             "s.yaml:4: parameters.bins: expected an integer in [2, 1000], got 'fine'");
   EXPECT_EQ(Error("name: t\nalgorithm: sarsa\n"),
-            "s.yaml:2: algorithm: unknown algorithm 'sarsa'; expected one of dqn, qlearning");
+            "s.yaml:2: algorithm: unknown algorithm 'sarsa'; expected one of dqn, qlearning (or "
+            "program, with program: NAME, for a trainer of one's own)");
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nepisodes: 0\n"),
             "s.yaml:3: episodes: expected an integer in [1, 100000000], got 0");
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nparameters:\n  alpha: []\n"),
@@ -501,6 +502,103 @@ TEST(SweepSpecTest, ModelsKeyChoosesWhichAgentsAreKept) {
   EXPECT_EQ(CanonicalSpec(*plain).find("models"), std::string::npos);
   EXPECT_NE(CanonicalSpec(*plain), CanonicalSpec(*parse("models: all\n")));
   EXPECT_NE(CanonicalSpec(*per), CanonicalSpec(*parse("models: {best: 3}\n")));
+}
+
+TEST(SweepSpecTest, AProgramsParametersAreTypedByTheirValues) {
+  auto spec = ParseSweepSpec(R"(
+name: cartpole
+algorithm: program
+program: cartpole-numpy
+timeout: 30
+episodes: 200
+seeds: [1, 2]
+parameters:
+  lr: [0.001, 0.01, 1]
+  layers: [[32, 32], [64]]
+  optimizer: [adam, sgd]
+  batch: 64
+  double_q: true
+)",
+                             "s.yaml", Algorithms());
+  ASSERT_TRUE(spec.ok()) << spec.status().message();
+  EXPECT_EQ(spec->program, "cartpole-numpy");
+  EXPECT_EQ(spec->timeout_seconds, 30);
+  auto jobs = ExpandSweep(*spec, "s.yaml", Algorithms(), 1000);
+  ASSERT_TRUE(jobs.ok()) << jobs.status().message();
+  ASSERT_EQ(jobs->size(), 3u * 2 * 2 * 2);
+  // An integer among reals is a real; words a choice; a list of lists an axis of lists.
+  EXPECT_EQ((*jobs)[0].params.ToJson(),
+            R"({"batch":64,"double_q":true,"episodes":200,"layers":[32,32],"lr":0.001,)"
+            R"("optimizer":"adam"})");
+  EXPECT_EQ(jobs->back().params.ToJson(),
+            R"({"batch":64,"double_q":true,"episodes":200,"layers":[64],"lr":1.0,)"
+            R"("optimizer":"sgd"})");
+  // The default timeout, and a search over a program's parameters.
+  auto search = ParseSweepSpec(R"(
+name: s
+algorithm: program
+program: p
+episodes: 10
+method: random
+count: 5
+parameters:
+  lr: {log_uniform: [1e-4, 1e-1]}
+  width: {choice: [16, 32]}
+)",
+                               "s.yaml", Algorithms());
+  ASSERT_TRUE(search.ok()) << search.status().message();
+  EXPECT_EQ(search->timeout_seconds, 600);
+  auto drawn = ExpandSweep(*search, "s.yaml", Algorithms(), 1000);
+  ASSERT_TRUE(drawn.ok()) << drawn.status().message();
+  for (const JobSpec& job : *drawn) {
+    EXPECT_GE(job.params.Double("lr"), 1e-4);
+    EXPECT_LE(job.params.Double("lr"), 1e-1);
+    EXPECT_TRUE(job.params.Int("width") == 16 || job.params.Int("width") == 32);
+  }
+}
+
+TEST(SweepSpecTest, AProgramIsANameNeverAPathOrACommand) {
+  const std::string head = "name: t\nalgorithm: program\nepisodes: 5\nprogram: ";
+  for (const std::string& bad : std::vector<std::string>{
+           "/bin/sh", "../trainer", "./train.py", "train; rm -rf ~", "$(reboot)", "a b", "`id`",
+           "x|y", ".hidden", "-rf", std::string(65, 'a')}) {
+    const std::string message = Error(head + "'" + bad + "'\n");
+    EXPECT_NE(message.find("s.yaml:4: program: expected a program's name"), std::string::npos)
+        << bad << ": " << message;
+  }
+  EXPECT_EQ(Error("name: t\nalgorithm: program\nepisodes: 5\n"),
+            "s.yaml: program: missing (algorithm: program names the program its workers run, as "
+            "program: NAME)");
+  EXPECT_EQ(Error("name: t\nalgorithm: program\nprogram: p\n"),
+            "s.yaml: episodes: missing (a program's jobs need their episode count)");
+  EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nprogram: p\n"),
+            "s.yaml:3: program: only with algorithm: program");
+  EXPECT_EQ(Error("name: t\nalgorithm: program\nprogram: p\nepisodes: 5\ntimeout: 0\n"),
+            "s.yaml:5: timeout: expected seconds in (0, 604800]");
+  EXPECT_EQ(Error("name: t\nalgorithm: program\nprogram: p\nepisodes: 5\nmax_steps: 9\n"),
+            "s.yaml:5: max_steps: a program keeps its own step limit; give it as a parameter");
+  EXPECT_EQ(Error("name: t\nalgorithm: program\nprogram: p\nepisodes: 5\nparameters:\n"
+                  "  x: [1, two]\n"),
+            "s.yaml:6: parameters.x: its values mix numbers, flags, words and lists; a "
+            "parameter has one type");
+  EXPECT_EQ(Error("name: t\nalgorithm: program\nprogram: p\nepisodes: 5\nparameters:\n"
+                  "  a-b: 1\n"),
+            "s.yaml:6: parameters.a-b: expected a parameter name of 1 to 64 letters, digits and "
+            "'_', not a digit first");
+}
+
+TEST(SweepIdentityTest, AProgramAndItsTimeoutAreTheSweepsMeaning) {
+  const std::string base = "name: t\nalgorithm: program\nepisodes: 5\n";
+  auto identity = [&](const std::string& rest) {
+    auto spec = ParseSweepSpec(base + rest, "s.yaml", Algorithms());
+    EXPECT_TRUE(spec.ok()) << spec.status().message();
+    return spec.ok() ? CanonicalSpec(*spec) : "";
+  };
+  EXPECT_EQ(identity("program: a\n"), identity("program: a\ntimeout: 600\n"));
+  EXPECT_NE(identity("program: a\n"), identity("program: b\n"));
+  EXPECT_NE(identity("program: a\n"), identity("program: a\ntimeout: 60\n"));
+  EXPECT_NE(identity("program: a\nparameters: {x: 1}\n"),
+            identity("program: a\nparameters: {x: 1.0}\n"));
 }
 
 }  // namespace
