@@ -16,6 +16,7 @@ add_library(mcsweep_worker
   model.cc
   program_protocol.cc
   program_run.cc
+  worker_programs.cc
   qlearning.cc
   replay_buffer.cc
   trainer.cc

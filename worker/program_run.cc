@@ -49,7 +49,7 @@ Status CheckCheckpointFile(const ProgramRunOptions& o, ProgramCheckpoint* c) {
 class Run {
  public:
   Run(const ProgramRunOptions& o, const std::function<bool(const ProgramEpisode&)>& on_episode,
-      const std::function<void(const ProgramCheckpoint&)>& on_checkpoint,
+      const std::function<Status(const ProgramCheckpoint&)>& on_checkpoint,
       const std::atomic<bool>* stop)
       : o_(o), on_episode_(on_episode), on_checkpoint_(on_checkpoint), stop_(stop) {
     result_.episodes = o.first_episode;
@@ -58,6 +58,7 @@ class Run {
   ProgramRunResult Go() {
     ChildLimits limits;
     limits.max_line_bytes = o_.max_line_bytes;
+    limits.max_processes = o_.max_processes;
     auto child = ChildProcess::Start(o_.command, o_.working_dir, limits);
     if (!child.ok()) return Fail(child.status());
     child_ = std::move(child).value();
@@ -87,8 +88,13 @@ class Run {
     int64_t window_bytes = 0;
     int64_t line_number = 0;
     double stop_deadline = 0;  // after its last episode: how long it has left to exit
+    double asked = heard;      // the last checkpoint request
     while (true) {
       if (stop_ != nullptr && stop_->load()) return Fail(Status::Unavailable("the worker is stopping"));
+      if (o_.checkpoint_every_seconds > 0 && SteadySeconds() - asked >= o_.checkpoint_every_seconds) {
+        asked = SteadySeconds();
+        (void)child_->WriteLine(CheckpointRequestLine());  // one that exited says so on its own
+      }
       if (result_.episodes >= target() && stop_deadline == 0) {
         stop_deadline = SteadySeconds() + o_.exit_grace_seconds;
       }
@@ -137,8 +143,8 @@ class Run {
                                        std::to_string(result_.episodes) + " episodes came");
       }
       MCSWEEP_RETURN_IF_ERROR(CheckCheckpointFile(o_, c));
+      MCSWEEP_RETURN_IF_ERROR(on_checkpoint_(*c));
       result_.checkpoint = *c;
-      on_checkpoint_(*c);
       return Status::Ok();
     }
     const auto& e = std::get<ProgramEpisode>(*parsed);
@@ -179,7 +185,7 @@ class Run {
 
   const ProgramRunOptions& o_;
   const std::function<bool(const ProgramEpisode&)>& on_episode_;
-  const std::function<void(const ProgramCheckpoint&)>& on_checkpoint_;
+  const std::function<Status(const ProgramCheckpoint&)>& on_checkpoint_;
   const std::atomic<bool>* stop_;
   std::unique_ptr<ChildProcess> child_;
   ProgramRunResult result_;
@@ -190,7 +196,7 @@ class Run {
 
 ProgramRunResult RunProgram(const ProgramRunOptions& options,
                             const std::function<bool(const ProgramEpisode&)>& on_episode,
-                            const std::function<void(const ProgramCheckpoint&)>& on_checkpoint,
+                            const std::function<Status(const ProgramCheckpoint&)>& on_checkpoint,
                             const std::atomic<bool>* stop) {
   return Run(options, on_episode, on_checkpoint, stop).Go();
 }

@@ -31,6 +31,10 @@ struct ProgramRunOptions {
   size_t max_line_bytes = 1 << 20;
   int64_t max_bytes_per_second = int64_t{64} << 20;  // of stdout, over any whole second
   int64_t max_checkpoint_bytes = int64_t{8} << 20;
+  // How often to ask for a checkpoint ({"checkpoint": true}); 0: never. A program that never
+  // answers is not failed for it.
+  double checkpoint_every_seconds = 0;
+  int64_t max_processes = 0;  // the program and all it starts, at once (ChildLimits); 0: no bound
 };
 
 struct ProgramRunResult {
@@ -42,10 +46,10 @@ struct ProgramRunResult {
 
 // Runs the program until it ends, `stop` is set, or it breaks the contract. `on_episode` sees
 // each episode in order (return false to stop the run, as for a trainer); `on_checkpoint` each
-// checkpoint announced once the file was found complete.
+// checkpoint announced once the file was found complete (an error from it fails the run).
 ProgramRunResult RunProgram(const ProgramRunOptions& options,
                             const std::function<bool(const ProgramEpisode&)>& on_episode,
-                            const std::function<void(const ProgramCheckpoint&)>& on_checkpoint,
+                            const std::function<Status(const ProgramCheckpoint&)>& on_checkpoint,
                             const std::atomic<bool>* stop = nullptr);
 
 }  // namespace mcsweep

@@ -5,8 +5,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <filesystem>
 
 #include "common/job_status.h"
+#include "common/program_params.h"
 #include "common/text.h"
 
 namespace mcsweep {
@@ -62,6 +64,10 @@ Worker::~Worker() {
     if (t.joinable()) t.join();
   }
   if (wake_fd_ >= 0) close(wake_fd_);
+  if (own_work_root_) {
+    std::error_code ec;
+    std::filesystem::remove_all(work_root_, ec);
+  }
 }
 
 void Worker::TrainerThread() {
@@ -83,8 +89,9 @@ void Worker::RunJob(Job& job) {
   std::string error;
   // Whatever a job does wrong, it fails that job: the worker and its other jobs go on.
   try {
-    auto trainer = MakeTrainer(job);
-    if (!trainer.ok()) {
+    if (job.assignment.algorithm() == kProgramAlgorithm) {
+      episodes = RunProgramJob(job, &error);
+    } else if (auto trainer = MakeTrainer(job); !trainer.ok()) {
       error = trainer.status().message();
     } else {
       episodes = Train(job, trainer->first, trainer->second);
@@ -332,6 +339,7 @@ wire::Envelope Worker::HeartbeatMessage() {
   wire::Heartbeat* h = hb.mutable_heartbeat();
   h->set_slots(options_.threads);
   h->set_worker(options_.name);
+  for (const auto& [name, command] : options_.programs) h->add_programs(name);
   {
     std::lock_guard<std::mutex> lock(mu_);
     h->set_busy(static_cast<int>(jobs_.size()));

@@ -53,6 +53,16 @@ struct WorkerOptions {
   // (a Slurm job of workers then ends when the sweeps do).
   double exit_when_idle = 0;
   ClientSecurity security;           // CURVE: the coordinator's public key and ours
+  // The user's programs this worker runs (docs/programs.md), by the name a sweep gives one: the
+  // command its operator declared (`--program NAME=COMMAND`, run under /bin/sh -c). Only sweeps
+  // naming one of these send their jobs here; the heartbeat lists the names.
+  std::map<std::string, std::string> programs;
+  // Where each program job gets a directory of its own, removed when the job ends; "": a fresh
+  // directory under $TMPDIR (or /tmp), removed when the worker is.
+  std::string work_dir;
+  // The most processes one program may be at once, what it starts included (a fork bomb stops
+  // there; where this worker may make a pids cgroup). 0: no bound.
+  int64_t program_max_processes = 512;
   // Seconds on a monotonic clock: every cadence above is measured on it (heartbeats, batches,
   // resends, checkpoints, idleness). Tests inject one; called from the I/O and trainer threads.
   std::function<double()> clock = SteadySeconds;
@@ -107,6 +117,12 @@ class Worker {
   // checkpoint, when it has a usable one), sending checkpoints as it goes; returns the episodes
   // the job has in all.
   int64_t Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total);
+  // A job of a user's program (worker/worker_programs.cc): run in a directory of its own, its
+  // episodes and checkpoints taken as a trainer's are; returns the episodes it has in all, and
+  // sets `error` when it failed.
+  int64_t RunProgramJob(Job& job, std::string* error);
+  // The directory program jobs' directories go in, made at the first one.
+  StatusOr<std::string> WorkRoot();
   // The trained agent of a job that ran to its end or its rung, kept for its JobFinished.
   void KeepModel(Job& job, const Trainer& trainer);
   void Flush(DealerSocket& socket, double now, bool final_round);
@@ -156,6 +172,9 @@ class Worker {
   // Written by a trainer thread when its job ends, so the I/O loop reports it (and gets the
   // slot's next job) at once instead of at its next poll timeout.
   int wake_fd_ = -1;
+  std::mutex work_root_mu_;
+  std::string work_root_;    // made by WorkRoot()
+  bool own_work_root_ = false;  // made under $TMPDIR by us: removed with the worker
 };
 
 }  // namespace mcsweep

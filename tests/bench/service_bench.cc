@@ -330,7 +330,7 @@ void BM_ProgramLinesThroughRunProgram(benchmark::State& state) {
           ++n;
           return true;
         },
-        [](const ProgramCheckpoint&) {});
+        [](const ProgramCheckpoint&) { return Status::Ok(); });
     if (!r.status.ok() || n != kProgramLines) state.SkipWithError(r.status.message().c_str());
   }
   state.SetItemsProcessed(state.iterations() * kProgramLines);

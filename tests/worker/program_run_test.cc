@@ -48,7 +48,10 @@ Outcome RunIt(const std::string& program, const TempDir& dir, int64_t episodes =
         out.episodes.push_back(e);
         return true;
       },
-      [&](const ProgramCheckpoint& c) { out.checkpoints.push_back(c); });
+      [&](const ProgramCheckpoint& c) {
+        out.checkpoints.push_back(c);
+        return Status::Ok();
+      });
   return out;
 }
 

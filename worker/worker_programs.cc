@@ -1,0 +1,182 @@
+// The worker's side of a user's program's job (docs/programs.md): the program its operator
+// declared for the sweep's name, started in a directory of the job's own, given the job and its
+// resume point, its episodes and checkpoints handed to the I/O thread as a trainer's are.
+#include <spdlog/spdlog.h>
+#include <stdlib.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "common/program_params.h"
+#include "common/steady_seconds.h"
+#include "worker/program_run.h"
+#include "worker/worker_loop.h"
+
+namespace mcsweep {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The job's parameters as the program gets them: all but the episodes (a field of their own).
+// The coordinator's text, already checked at submit.
+StatusOr<std::pair<std::string, int64_t>> ProgramParamsAndEpisodes(const std::string& json) {
+  nlohmann::json params = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
+  if (!params.is_object() || !params.contains("episodes") ||
+      !params["episodes"].is_number_integer() || params["episodes"].get<int64_t>() < 1) {
+    return Status::InvalidArgument("the job's parameters hold no episode count");
+  }
+  const int64_t episodes = params["episodes"].get<int64_t>();
+  params.erase("episodes");
+  return std::make_pair(params.dump(), episodes);
+}
+
+Status WriteFile(const fs::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  out.close();
+  if (!out) return Status::IoError("cannot write " + path.string());
+  return Status::Ok();
+}
+
+StatusOr<std::string> ReadFile(const std::string& path, int64_t max_bytes) {
+  std::ifstream in(path, std::ios::binary);
+  std::string bytes(static_cast<size_t>(max_bytes) + 1, '\0');
+  in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (in.bad()) return Status::IoError("cannot read " + path);
+  bytes.resize(static_cast<size_t>(in.gcount()));
+  if (static_cast<int64_t>(bytes.size()) > max_bytes) {
+    return Status::InvalidArgument(path + " grew past " + std::to_string(max_bytes) + " bytes");
+  }
+  return bytes;
+}
+
+// A failure's reason with the end of the program's stderr, on one line.
+std::string WithStderr(const std::string& reason, const std::string& tail) {
+  if (tail.empty()) return reason;
+  std::string flat = tail.size() > 1000 ? "..." + tail.substr(tail.size() - 1000) : tail;
+  while (!flat.empty() && (flat.back() == '\n' || flat.back() == '\r')) flat.pop_back();
+  std::string out;
+  for (const char c : flat) {
+    if (c == '\n') {
+      out += " | ";
+    } else {
+      out += (static_cast<unsigned char>(c) < 0x20 && c != '\t') ? '?' : c;
+    }
+  }
+  return reason + "; its stderr ends: " + out;
+}
+
+}  // namespace
+
+StatusOr<std::string> Worker::WorkRoot() {
+  std::lock_guard<std::mutex> lock(work_root_mu_);
+  if (!work_root_.empty()) return work_root_;
+  std::error_code ec;
+  if (!options_.work_dir.empty()) {
+    fs::create_directories(options_.work_dir, ec);
+    if (ec) return Status::IoError("cannot make " + options_.work_dir + ": " + ec.message());
+    work_root_ = options_.work_dir;
+    return work_root_;
+  }
+  const char* tmp = getenv("TMPDIR");
+  std::string pattern = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") +
+                        "/mcsweep-worker-XXXXXX";
+  if (mkdtemp(pattern.data()) == nullptr) {
+    return Status::IoError("cannot make a directory for program jobs like " + pattern);
+  }
+  work_root_ = pattern;
+  own_work_root_ = true;
+  return work_root_;
+}
+
+int64_t Worker::RunProgramJob(Job& job, std::string* error) {
+  const wire::JobAssignment& a = job.assignment;
+  const auto command = options_.programs.find(a.program());
+  if (command == options_.programs.end()) {
+    *error = "this worker has no program '" + a.program().substr(0, kMaxProgramNameBytes) +
+             "' (its operator declares one with --program NAME=COMMAND)";
+    return 0;
+  }
+  auto params = ProgramParamsAndEpisodes(a.params_json());
+  auto root = WorkRoot();
+  if (!params.ok() || !root.ok()) {
+    *error = (!params.ok() ? params.status() : root.status()).message();
+    return 0;
+  }
+  const fs::path dir = fs::path(*root) / ("job-" + std::to_string(job.id()) + "-" +
+                                          std::to_string(job.attempt()));
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  fs::create_directories(dir / "checkpoints", ec);
+  if (ec) {
+    *error = "cannot make the job's directory " + dir.string() + ": " + ec.message();
+    return 0;
+  }
+  ProgramRunOptions o;
+  o.command = command->second;
+  o.working_dir = dir.string();
+  o.job = {job.id(), 0, a.seed(), params->second, params->first, std::nullopt,
+           (dir / "checkpoints").string()};
+  o.stop_after = a.pause_after();
+  o.timeout_seconds = a.timeout_seconds() > 0 ? a.timeout_seconds() : 600;
+  o.checkpoint_every_seconds = options_.checkpoint_seconds;
+  o.max_processes = options_.program_max_processes;
+  o.max_checkpoint_bytes = static_cast<int64_t>(kMaxCheckpointBytes);
+  if (!a.checkpoint().empty()) {
+    const fs::path resume = dir / "resume.checkpoint";
+    if (Status s = WriteFile(resume, a.checkpoint()); !s.ok()) {
+      *error = s.message();
+      return 0;
+    }
+    o.job.resume = resume.string();
+    o.first_episode = a.checkpoint_episodes();
+    spdlog::info("job {}: resumed from its checkpoint after episode {}", job.id(),
+                 o.first_episode);
+  }
+  double last = SteadySeconds();
+  const ProgramRunResult result = RunProgram(
+      o,
+      [&](const ProgramEpisode& e) {
+        EpisodeResult r;
+        r.episode = e.episode;
+        r.total_reward = e.reward;
+        r.steps = e.steps;
+        r.metrics = e.metrics;
+        const double now = SteadySeconds();
+        r.seconds = now - last;
+        last = now;
+        std::lock_guard<std::mutex> lock(mu_);
+        job.outbox.push_back(std::move(r));
+        return true;
+      },
+      [&](const ProgramCheckpoint& c) {
+        auto bytes = ReadFile(c.path, o.max_checkpoint_bytes);
+        if (!bytes.ok()) {
+          return Status::InvalidArgument("its checkpoint after episode " +
+                                         std::to_string(c.episode) +
+                                         " is unreadable: " + bytes.status().message());
+        }
+        checkpoints_taken_.fetch_add(1);
+        std::lock_guard<std::mutex> lock(mu_);
+        job.checkpoint = std::move(bytes).value();
+        job.checkpoint_episodes = c.episode + 1;
+        return Status::Ok();
+      },
+      &job.stop);
+  fs::remove_all(dir, ec);
+  // Stopped by the coordinator or by our own shutdown: what it ran stands, as for a trainer.
+  if (job.stop.load()) return result.episodes;
+  if (!result.status.ok()) {
+    *error = WithStderr(result.status.message(), result.stderr_tail);
+    return result.episodes;
+  }
+  const int64_t pause = a.pause_after();
+  if (pause > 0 && pause < o.job.episodes && result.episodes == pause) {
+    std::lock_guard<std::mutex> lock(mu_);
+    job.paused = true;
+  }
+  return result.episodes;
+}
+
+}  // namespace mcsweep
