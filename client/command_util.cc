@@ -93,6 +93,29 @@ JobCheck RegisteredJobCheck() {
   };
 }
 
+StatusOr<std::map<std::string, std::string>> ParsePrograms(const std::vector<std::string>& given) {
+  std::map<std::string, std::string> out;
+  for (const std::string& g : given) {
+    const size_t eq = g.find('=');
+    const std::string name = g.substr(0, eq);
+    const std::string shown = "--program '" + name.substr(0, kMaxProgramNameBytes) + "'";
+    if (eq == std::string::npos) {
+      return Status::InvalidArgument(shown +
+                                     ": expected NAME=COMMAND (the command that runs the "
+                                     "program a sweep file names)");
+    }
+    if (Status s = CheckProgramName(name); !s.ok()) return s.WithContext(shown);
+    const std::string command = g.substr(eq + 1);
+    if (command.empty() || command.size() > 4096) {
+      return Status::InvalidArgument(shown + ": expected a command of 1 to 4096 bytes");
+    }
+    if (!out.emplace(name, command).second) {
+      return Status::InvalidArgument(shown + ": given twice");
+    }
+  }
+  return out;
+}
+
 StatusOr<std::string> EndpointOrPrivate(const std::string& given) {
   if (!given.empty()) return given;
   return PrivateEndpoint();

@@ -8,6 +8,7 @@
 #include <ostream>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "common/status.h"
 #include "common/sweep_expansion.h"
@@ -40,6 +41,10 @@ std::map<std::string, std::string> RegisteredEnvironments();
 // What a job of each registered trainer would cost, checked against the limit for one job
 // (kMaxJobBytes): the check sweeps are validated with.
 JobCheck RegisteredJobCheck();
+
+// `--program NAME=COMMAND` options as the worker takes them: by name, the command. Each NAME a
+// program's name (common/program_params.h), given once; each COMMAND 1 to 4096 bytes.
+StatusOr<std::map<std::string, std::string>> ParsePrograms(const std::vector<std::string>& given);
 // `given`, or when it is empty this user's own coordinator on this machine (PrivateEndpoint: a
 // coordinator started with no --bind); Unavailable when that directory cannot be used.
 StatusOr<std::string> EndpointOrPrivate(const std::string& given);

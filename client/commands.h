@@ -90,6 +90,9 @@ struct WorkerCommandOptions {
   double exit_when_idle = 0;       // > 0: leave after this many seconds without a job
   int heartbeat_ms = 1000;
   ClientKeyOptions keys;
+  std::vector<std::string> programs;  // "NAME=COMMAND": the user's programs it runs
+  std::string work_dir;               // where program jobs' directories go; "": under $TMPDIR
+  int64_t program_max_processes = 512;
 };
 int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool>& stop,
                      std::ostream& err);
@@ -172,6 +175,7 @@ struct RunOptions {
   int threads = 0;  // 0: the machine's cores
   bool force_new = false;
   int64_t max_jobs = 100000;
+  std::vector<std::string> programs;  // "NAME=COMMAND": the user's programs its worker runs
 };
 int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::ostream& out,
                 std::ostream& err);

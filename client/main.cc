@@ -187,6 +187,9 @@ Command RunCommand(CLI::App& app, mcsweep::RunOptions& o) {
   cmd->add_option("--max-jobs", o.max_jobs, "largest sweep accepted")
       ->capture_default_str()
       ->check(kMaxJobs);
+  cmd->add_option("--program", o.programs,
+                  "NAME=COMMAND: what runs the program a sweep file names (algorithm: program, "
+                  "program: NAME), under /bin/sh -c; repeatable (docs/programs.md)");
   return {cmd, [&o] {
             spdlog::set_level(spdlog::level::warn);  // the progress bar says what goes on
             return mcsweep::RunEmbedded(o, g_stop, std::cout, std::cerr);
@@ -258,6 +261,17 @@ Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
                   "leave (exit 0) after this many seconds without a job, everything sent "
                   "acknowledged: a batch job ends when the sweeps do (default: never)")
       ->check(FiniteRange(0.0, 7.0 * 86400));
+  cmd->add_option("--program", o.programs,
+                  "NAME=COMMAND: this worker runs the sweeps' jobs of program NAME with COMMAND, "
+                  "under /bin/sh -c; repeatable (docs/programs.md)");
+  cmd->add_option("--work-dir", o.work_dir,
+                  "where program jobs get their directories (default: a new one under $TMPDIR)")
+      ->check(kText);
+  cmd->add_option("--program-max-processes", o.program_max_processes,
+                  "the most processes one program job may be at once, what it starts included "
+                  "(where a pids cgroup can be made; 0: no bound)")
+      ->capture_default_str()
+      ->check(CLI::Range(int64_t{0}, int64_t{1000000}));
   AddClientKeyOptions(cmd, &o.keys);
   cmd->add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval")
       ->capture_default_str()

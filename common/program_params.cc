@@ -139,6 +139,14 @@ Status CheckProgramName(std::string_view name) {
       "worker --program NAME=COMMAND");
 }
 
+bool IsMetricName(std::string_view name) {
+  if (name.empty() || name.size() > kMaxProgramNameBytes) return false;
+  for (const char c : name) {
+    if (!IsWordChar(c) && c != '.' && c != '-') return false;
+  }
+  return true;
+}
+
 Status CheckProgramParamName(std::string_view name) {
   bool ok =
       !name.empty() && name.size() <= kMaxProgramNameBytes && !(name[0] >= '0' && name[0] <= '9');

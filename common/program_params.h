@@ -30,6 +30,11 @@ inline constexpr double kMaxProgramTimeoutSeconds = 7 * 24 * 3600.0;
 // InvalidArgument saying so otherwise (a path, a command, shell syntax, a space).
 Status CheckProgramName(std::string_view name);
 
+// A metric a program reports with an episode: at most kMaxProgramMetrics of them, each named by
+// 1 to 64 letters, digits, '_', '.' or '-' (the worker and the coordinator both check).
+inline constexpr size_t kMaxProgramMetrics = 32;
+bool IsMetricName(std::string_view name);
+
 // The same rule for a parameter's name (it becomes a key of the program's JSON): a letter or '_'
 // first, then letters, digits and '_', at most 64.
 Status CheckProgramParamName(std::string_view name);

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <tuple>
 
+#include "common/program_params.h"
 #include "common/sweep_expansion.h"
 #include "common/sweep_identity.h"
 #include "common/tpe.h"
@@ -97,6 +98,8 @@ void Coordinator::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::st
   if (spec.method == SweepSpec::Method::kTpe) plan.search = spec;
   plan.file = file;
   plan.models = spec.models;
+  plan.program = spec.program;
+  plan.timeout_seconds = spec.timeout_seconds;
   plans_[sweep_id] = std::move(plan);
 }
 
@@ -202,6 +205,10 @@ void Coordinator::Receive(int poll_ms, std::vector<Message>* batches,
 }
 
 EpisodeBounds Coordinator::BoundsOf(const Job& job) const {
+  // A user's program: no environment whose rules we know, only what every episode obeys.
+  if (job.def.algorithm == kProgramAlgorithm) {
+    return {std::string(kProgramEnvironment), job.def.episodes, job.max_steps};
+  }
   const auto env = options_.environments.find(job.def.algorithm);
   return {env == options_.environments.end() ? "" : env->second, job.def.episodes, job.max_steps};
 }
@@ -247,9 +254,18 @@ void Coordinator::StoreBatches(const std::vector<Message>& batches) {
     std::vector<EpisodeResult> rows;
     rows.reserve(static_cast<size_t>(b.episodes_size()));
     for (const wire::Episode& ep : b.episodes()) rows.push_back(FromWire(ep));
-    const Status claim = CheckBatchClaim(BoundsOf(*jobs_.Find(b.job_id())), rows);
+    const Job& job = *jobs_.Find(b.job_id());
+    const Status claim = CheckBatchClaim(BoundsOf(job), rows);
     if (!claim.ok()) {
       RejectClaim(m, b.job_id(), claim);
+      continue;
+    }
+    // A rerun that differs from what is stored is the job's fault (its program is not
+    // deterministic, or this machine computes otherwise), not a false claim of the worker's.
+    if (const Status replay = CheckReplay(job, rows); !replay.ok()) {
+      spdlog::warn("job {}: {}; the attempt failed", b.job_id(), replay.message());
+      jobs_.Fail(b.job_id(), replay.message());
+      TellToStop(m.peer, b.job_id());
       continue;
     }
     jobs_.Heard(b.job_id(), clock_());
@@ -412,7 +428,16 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   }
   wire::Envelope reply;
   wire::StatusReply* r = reply.mutable_status_reply();
-  for (const SweepCounts& c : *counts) ToWire(c, r->add_sweeps());
+  for (SweepCounts c : *counts) {
+    // A program's sweep: whether its queued jobs wait for a worker that has the program.
+    if (c.algorithm == kProgramAlgorithm && (c.queued > 0 || c.running > 0 || c.paused > 0)) {
+      const SweepPlan& plan = PlanOf(c.sweep_id);
+      c.program = plan.program;
+      c.waiting_for_program = c.queued > 0 && !SomeWorkerHas(plan.program);
+      c.replayed = plan.replayed;
+    }
+    ToWire(c, r->add_sweeps());
+  }
   int64_t free_slots = 0;
   for (const auto& [peer, w] : workers_) {
     free_slots += FreeSlots(peer, w);
@@ -489,7 +514,17 @@ void Coordinator::OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h) 
   w.name = ReadableName(h.worker().empty() ? m.peer : h.worker());
   w.slots = std::clamp(h.slots(), 0, 4096);
   w.last_seen = clock_();
-  if (fresh) spdlog::info("worker {} joined with {} slots", w.name, w.slots);
+  // The programs it has: names a sweep could give (others could never match), at most 64.
+  w.programs.clear();
+  for (int i = 0; i < std::min(h.programs_size(), 64); ++i) {
+    if (CheckProgramName(h.programs(i)).ok()) w.programs.insert(h.programs(i));
+  }
+  if (fresh) {
+    std::string programs;
+    for (const std::string& p : w.programs) programs += (programs.empty() ? "" : ", ") + p;
+    spdlog::info("worker {} joined with {} slots{}", w.name, w.slots,
+                 programs.empty() ? "" : " and programs " + programs);
+  }
   Reconcile(m.peer, w, h);
 }
 
@@ -970,7 +1005,12 @@ void Coordinator::Dispatch() {
     }
   }
   if (slots.empty()) return;
-  auto started = jobs_.Start(slots, clock_());
+  // A job of a user's program goes only to a worker that declared the program.
+  const JobTable::Fits fits = [this](const Job& job, const std::string& peer) {
+    if (job.def.algorithm != kProgramAlgorithm) return true;
+    return workers_.at(peer).programs.count(PlanOf(job.def.sweep_id).program) > 0;
+  };
+  auto started = jobs_.Start(slots, clock_(), fits);
   if (!started.ok()) {
     spdlog::warn("starting jobs failed ({}); they stay queued", started.status().message());
     return;
@@ -979,21 +1019,66 @@ void Coordinator::Dispatch() {
     wire::Envelope e;
     *e.mutable_assignment() = a.message;
     const Job* job = jobs_.Find(a.message.job_id());
-    if (job != nullptr && PlanOf(job->def.sweep_id).models.keep == ModelsRule::Keep::kNone) {
-      e.mutable_assignment()->set_skip_model(true);
+    if (job == nullptr) continue;
+    const SweepPlan& plan = PlanOf(job->def.sweep_id);
+    if (plan.models.keep == ModelsRule::Keep::kNone) e.mutable_assignment()->set_skip_model(true);
+    if (job->def.algorithm == kProgramAlgorithm) {
+      e.mutable_assignment()->set_program(plan.program);
+      e.mutable_assignment()->set_timeout_seconds(plan.timeout_seconds);
     }
     // A job that ran before resumes from its last checkpoint (its episodes are all stored);
     // one with no episodes stored has none to resume from, and costs no query.
-    if (job != nullptr && job->episodes_stored > 0) {
+    if (job->episodes_stored > 0) {
       auto checkpoint = store_.GetCheckpoint(a.message.job_id());
       if (checkpoint.ok() && checkpoint->has_value() &&
           (*checkpoint)->first <= job->episodes_stored) {
         e.mutable_assignment()->set_checkpoint_episodes((*checkpoint)->first);
         e.mutable_assignment()->set_checkpoint(std::move((*checkpoint)->second));
+      } else {
+        // No state to resume from: it runs again from episode 0, and every episode stored must
+        // come again, equal (CheckReplay).
+        ++plans_[job->def.sweep_id].replayed;
+        spdlog::info(
+            "job {}: no checkpoint to resume from; runs again from episode 0, and its "
+            "{} stored episodes must come again, equal",
+            job->def.id, job->episodes_stored);
       }
     }
     socket_.Send(a.peer, false, EncodeEnvelope(e));
   }
+}
+
+Status Coordinator::CheckReplay(const Job& job, const std::vector<EpisodeResult>& rows) {
+  if (rows.empty() || rows.front().episode >= job.episodes_stored) return Status::Ok();
+  const int64_t from = rows.front().episode;
+  auto stored = store_.EpisodesPage(job.def.id, from, job.episodes_stored - from);
+  if (!stored.ok()) return Status::Ok();  // unreadable now: the insert keeps what is stored
+  for (size_t i = 0; i < rows.size() && i < stored->size(); ++i) {
+    const EpisodeResult& now = rows[i];
+    const EpisodeResult& was = (*stored)[i];
+    auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+    std::vector<std::pair<std::string, double>> metrics = now.metrics;
+    std::sort(metrics.begin(), metrics.end());  // the store reads them back by name
+    if (now.episode == was.episode && same(now.total_reward, was.total_reward) &&
+        now.steps == was.steps && now.reached_goal == was.reached_goal &&
+        same(now.epsilon, was.epsilon) && same(now.eval_reward, was.eval_reward) &&
+        metrics == was.metrics) {
+      continue;
+    }
+    return Status::InvalidArgument(fmt::format(
+        "episode {} came again unlike the one stored (reward {} and {} steps stored, {} and {} "
+        "now{}): the run is not deterministic for its seed, or this machine computes otherwise",
+        now.episode, was.total_reward, was.steps, now.total_reward, now.steps,
+        metrics == was.metrics ? "" : ", or other metrics"));
+  }
+  return Status::Ok();
+}
+
+bool Coordinator::SomeWorkerHas(const std::string& program) const {
+  for (const auto& [peer, w] : workers_) {
+    if (!w.flapping && w.programs.count(program) > 0) return true;
+  }
+  return false;
 }
 
 }  // namespace mcsweep

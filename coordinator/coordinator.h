@@ -120,6 +120,7 @@ class Coordinator {
     int64_t missed_assignments = 0;
     int misses_in_a_row = 0;  // since it last listed a job of ours
     double held_back_until = 0;  // after a miss: no new job before then
+    std::set<std::string> programs;  // the user's programs it declared (its heartbeat's)
   };
   using Message = std::pair<RouterMessage, wire::Envelope>;
 
@@ -168,6 +169,9 @@ class Coordinator {
     std::optional<SweepSpec> search;  // method: tpe
     std::string file;                 // its name, for messages
     ModelsRule models;                // which trained agents it keeps
+    std::string program;              // algorithm: program: the program its jobs run
+    double timeout_seconds = 0;       // and the longest silence of its output
+    int64_t replayed = 0;  // jobs started again from episode 0 with episodes stored, since now
   };
   const SweepPlan& PlanOf(int64_t sweep_id);
   const Scheduler* SchedulerOf(int64_t sweep_id) { return PlanOf(sweep_id).scheduler.get(); }
@@ -191,6 +195,11 @@ class Coordinator {
   StatusOr<std::optional<double>> Metric(const Scheduler& scheduler, int64_t job_id,
                                          int64_t episode);
   void Dispatch();
+  // Whether a live worker that takes jobs declared the program (status: jobs wait for one).
+  bool SomeWorkerHas(const std::string& program) const;
+  // The episodes of `rows` the store already holds for the job (a rerun from episode 0, or a
+  // batch sent again) must be the stored ones: OK, or why the first that differs does not match.
+  Status CheckReplay(const Job& job, const std::vector<EpisodeResult>& rows);
 
   Store& store_;
   AlgorithmParams algorithms_;

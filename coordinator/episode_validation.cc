@@ -3,6 +3,9 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <set>
+
+#include "common/program_params.h"
 
 namespace mcsweep {
 namespace {
@@ -12,6 +15,8 @@ constexpr const char* kContinuous = "MountainCarContinuous-v0";
 // Gymnasium's time limits, at which greedy evaluations are cut.
 constexpr double kDiscreteEvalSteps = 200;
 constexpr double kGoalReward = 100;
+// The most steps a program's episode may claim (the protocol's bound).
+constexpr int64_t kMaxProgramSteps = 1000000000;
 
 Status Bad(const EpisodeResult& e, const std::string& what) {
   return Status::InvalidArgument(fmt::format("episode {}: {}", e.episode, what));
@@ -42,12 +47,37 @@ Status CheckContinuous(const EpisodeResult& e) {
   return Status::Ok();
 }
 
+// A program's episode: what the protocol lets it say (docs/programs.md).
+Status CheckProgramEpisode(const EpisodeResult& e) {
+  if (e.steps < 0 || e.steps > kMaxProgramSteps) {
+    return Bad(e, fmt::format("{} steps outside [0, {}]", e.steps, kMaxProgramSteps));
+  }
+  if (!std::isfinite(e.total_reward)) return Bad(e, "total reward not finite");
+  if (!(e.seconds >= 0) || !std::isfinite(e.seconds)) return Bad(e, "seconds not a time");
+  if (e.reached_goal || !std::isnan(e.epsilon) || !std::isnan(e.eval_reward)) {
+    return Bad(e, "a program's episode has no goal flag, epsilon or evaluation");
+  }
+  if (e.metrics.size() > kMaxProgramMetrics) {
+    return Bad(e, fmt::format("{} metrics, at most {}", e.metrics.size(), kMaxProgramMetrics));
+  }
+  std::set<std::string_view> names;
+  for (const auto& [name, value] : e.metrics) {
+    if (!IsMetricName(name) || !names.insert(name).second) {
+      return Bad(e, "a metric's name is not a metric name, or is given twice");
+    }
+    if (!std::isfinite(value)) return Bad(e, "metric " + name + " not finite");
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status CheckEpisodeClaim(const EpisodeBounds& b, const EpisodeResult& e) {
   if (e.episode < 0 || e.episode >= b.episodes) {
     return Bad(e, fmt::format("index outside [0, {})", b.episodes));
   }
+  if (b.environment == kProgramEnvironment) return CheckProgramEpisode(e);
+  if (!e.metrics.empty()) return Bad(e, "metrics from a built-in trainer");
   if (e.steps < 1 || e.steps > b.max_steps) {
     return Bad(e, fmt::format("{} steps outside [1, {}]", e.steps, b.max_steps));
   }

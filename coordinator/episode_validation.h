@@ -9,12 +9,17 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "common/records.h"
 #include "common/status.h"
 
 namespace mcsweep {
+
+// The environment of a user's program's jobs: rules we do not know, so only what every episode
+// obeys is checked (an index in range, finite numbers, at least 0 steps, bounded metrics).
+inline constexpr std::string_view kProgramEnvironment = "program";
 
 struct EpisodeBounds {
   std::string environment;  // "MountainCar-v0", "MountainCarContinuous-v0"; "": rules unknown

@@ -152,30 +152,32 @@ void JobTable::Detach(Job& job) {
 }
 
 StatusOr<std::vector<Assignment>> JobTable::Start(
-    const std::vector<std::pair<std::string, std::string>>& slots, double now) {
-  // The oldest queued jobs the store agrees are queued, one per slot.
-  std::vector<size_t> picked;
-  for (size_t i = 0; i < queue_.size() && picked.size() < slots.size(); ++i) {
-    if (jobs_.at(queue_[i]).synced) picked.push_back(i);
-  }
-  if (picked.empty()) return std::vector<Assignment>{};
-  // A job that failed goes to another worker than the one it failed on, when one has a slot.
-  std::vector<size_t> slot_of(picked.size());
+    const std::vector<std::pair<std::string, std::string>>& slots, double now, const Fits& fits) {
+  // The oldest queued jobs the store agrees are queued, each to a free slot that fits it; a job
+  // that failed to another worker than the one it failed on, when one has a slot.
+  std::vector<size_t> picked, slot_of;
   std::vector<bool> taken(slots.size(), false);
-  for (size_t k = 0; k < picked.size(); ++k) {
-    const std::string& avoid = jobs_.at(queue_[picked[k]]).last_failure_worker;
+  size_t free = slots.size();
+  for (size_t i = 0; i < queue_.size() && free > 0; ++i) {
+    const Job& job = jobs_.at(queue_[i]);
+    if (!job.synced) continue;
+    const std::string& avoid = job.last_failure_worker;
     size_t chosen = slots.size();
-    for (size_t i = 0; i < slots.size(); ++i) {
-      if (taken[i]) continue;
-      if (chosen == slots.size()) chosen = i;
-      if (avoid.empty() || slots[i].second != avoid) {
-        chosen = i;
+    for (size_t k = 0; k < slots.size(); ++k) {
+      if (taken[k] || (fits && !fits(job, slots[k].first))) continue;
+      if (chosen == slots.size()) chosen = k;
+      if (avoid.empty() || slots[k].second != avoid) {
+        chosen = k;
         break;
       }
     }
+    if (chosen == slots.size()) continue;  // no free slot can run it: it waits
     taken[chosen] = true;
-    slot_of[k] = chosen;
+    --free;
+    picked.push_back(i);
+    slot_of.push_back(chosen);
   }
+  if (picked.empty()) return std::vector<Assignment>{};
   MCSWEEP_RETURN_IF_ERROR(store_.Begin());
   for (size_t k = 0; k < picked.size(); ++k) {
     const Job& job = jobs_.at(queue_[picked[k]]);

@@ -126,12 +126,15 @@ class JobTable {
   void AddQueued(const std::vector<JobRecord>& jobs);
 
   // queued -> running, for each (peer, worker name) in `slots` in order, taking the oldest queued
-  // jobs with no pending write; a job that failed goes to a slot of another worker than the one
-  // it failed on where there is one. Written to the store in one transaction before anything
-  // changes here: on failure no job starts and the error is returned. On success returns what to
-  // send.
+  // jobs with no pending write that a free slot `fits` (every one, when it is empty: a job of a
+  // user's program goes only to a worker that has it); a job that failed goes to a slot of
+  // another worker than the one it failed on where there is one. Written to the store in one
+  // transaction before anything changes here: on failure no job starts and the error is
+  // returned. On success returns what to send.
+  using Fits = std::function<bool(const Job& job, const std::string& peer)>;
   StatusOr<std::vector<Assignment>> Start(
-      const std::vector<std::pair<std::string, std::string>>& slots, double now);
+      const std::vector<std::pair<std::string, std::string>>& slots, double now,
+      const Fits& fits = nullptr);
   // A leased job taken back by `peer` running `attempt`; false when it is not leased or the
   // attempt differs.
   bool Adopt(int64_t job_id, int attempt, const std::string& peer, const std::string& worker,

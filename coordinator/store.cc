@@ -49,6 +49,7 @@ Store::Store(sqlite3* db, std::string path, bool scheduler_columns)
 Store::~Store() {  // the statements before the connection ~ResultsReader closes
   sqlite3_finalize(insert_episode_);
   sqlite3_finalize(add_episode_count_);
+  sqlite3_finalize(insert_metric_);
 }
 
 Status Store::Injected(std::string_view operation) const {
@@ -370,7 +371,17 @@ StatusOr<int64_t> Store::InsertEpisodes(int64_t job_id, const std::vector<Episod
     sqlite3_bind_double(s, 7, r.seconds);
     BindOptionalReal(s, 8, r.eval_reward);
     if (sqlite3_step(s) != SQLITE_DONE) return Error("insert episode");
-    inserted += sqlite3_changes(db_);
+    if (sqlite3_changes(db_) == 0) continue;  // stored before: so are its metrics
+    ++inserted;
+    for (const auto& [name, value] : r.metrics) {
+      sqlite3_reset(insert_metric_);
+      sqlite3_bind_int64(insert_metric_, 1, job_id);
+      sqlite3_bind_int64(insert_metric_, 2, r.episode);
+      sqlite3_bind_text(insert_metric_, 3, name.data(), static_cast<int>(name.size()),
+                        SQLITE_TRANSIENT);
+      sqlite3_bind_double(insert_metric_, 4, value);
+      if (sqlite3_step(insert_metric_) != SQLITE_DONE) return Error("insert metric");
+    }
   }
   if (inserted > 0) {
     sqlite3_reset(add_episode_count_);

@@ -167,6 +167,7 @@ class Store : public ResultsReader {
 
   sqlite3_stmt* insert_episode_ = nullptr;
   sqlite3_stmt* add_episode_count_ = nullptr;
+  sqlite3_stmt* insert_metric_ = nullptr;
   std::function<bool(std::string_view)> fail_;
 };
 

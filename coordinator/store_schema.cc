@@ -108,6 +108,9 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
       &store->insert_episode_,
       "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
       "epsilon, seconds, eval_reward) VALUES (?, ?, ?, ?, ?, ?, ?, ?)"));
+  MCSWEEP_RETURN_IF_ERROR(store->Prepare(
+      &store->insert_metric_,
+      "INSERT OR IGNORE INTO episode_metrics (job_id, episode, name, value) VALUES (?, ?, ?, ?)"));
   MCSWEEP_RETURN_IF_ERROR(store->Prepare(&store->add_episode_count_,
                                          "UPDATE jobs SET episodes = episodes + ? WHERE id = ?"));
   return store;

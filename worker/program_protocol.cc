@@ -4,6 +4,8 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "common/program_params.h"
+
 namespace mcsweep {
 namespace {
 
@@ -34,16 +36,6 @@ StatusOr<double> RealField(const Json& v, const std::string& key) {
   return d;
 }
 
-bool MetricNameOk(const std::string& name) {
-  if (name.empty() || name.size() > kMaxMetricNameBytes) return false;
-  for (const char c : name) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '_' || c == '.' || c == '-';
-    if (!ok) return false;
-  }
-  return true;
-}
-
 StatusOr<ProgramEpisode> Episode(const Json& j) {
   for (const auto& [key, value] : j.items()) {
     if (key != "episode" && key != "reward" && key != "steps" && key != "metrics") {
@@ -72,9 +64,9 @@ StatusOr<ProgramEpisode> Episode(const Json& j) {
                  std::to_string(kMaxProgramMetrics));
     }
     for (const auto& [name, value] : m.items()) {
-      if (!MetricNameOk(name)) {
+      if (!IsMetricName(name)) {
         return Bad("metrics: the name '" + name.substr(0, 64) + "' is not 1 to " +
-                   std::to_string(kMaxMetricNameBytes) + " of letters, digits, '_', '.', '-'");
+                   std::to_string(kMaxProgramNameBytes) + " of letters, digits, '_', '.', '-'");
       }
       auto v = RealField(value, "metrics." + name);
       if (!v.ok()) return v.status();

@@ -21,8 +21,6 @@ namespace mcsweep {
 
 inline constexpr int kProgramProtocolVersion = 1;
 // Bounds on what a line may carry.
-inline constexpr size_t kMaxProgramMetrics = 32;
-inline constexpr size_t kMaxMetricNameBytes = 64;
 inline constexpr size_t kMaxCheckpointPathBytes = 4096;
 
 // What the worker tells the program first.

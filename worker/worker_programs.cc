@@ -80,8 +80,8 @@ StatusOr<std::string> Worker::WorkRoot() {
     return work_root_;
   }
   const char* tmp = getenv("TMPDIR");
-  std::string pattern = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") +
-                        "/mcsweep-worker-XXXXXX";
+  std::string pattern =
+      std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/mcsweep-worker-XXXXXX";
   if (mkdtemp(pattern.data()) == nullptr) {
     return Status::IoError("cannot make a directory for program jobs like " + pattern);
   }
@@ -104,8 +104,8 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error) {
     *error = (!params.ok() ? params.status() : root.status()).message();
     return 0;
   }
-  const fs::path dir = fs::path(*root) / ("job-" + std::to_string(job.id()) + "-" +
-                                          std::to_string(job.attempt()));
+  const fs::path dir =
+      fs::path(*root) / ("job-" + std::to_string(job.id()) + "-" + std::to_string(job.attempt()));
   std::error_code ec;
   fs::remove_all(dir, ec);
   fs::create_directories(dir / "checkpoints", ec);
@@ -116,7 +116,12 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error) {
   ProgramRunOptions o;
   o.command = command->second;
   o.working_dir = dir.string();
-  o.job = {job.id(), 0, a.seed(), params->second, params->first, std::nullopt,
+  o.job = {job.id(),
+           0,
+           a.seed(),
+           params->second,
+           params->first,
+           std::nullopt,
            (dir / "checkpoints").string()};
   o.stop_after = a.pause_after();
   o.timeout_seconds = a.timeout_seconds() > 0 ? a.timeout_seconds() : 600;
@@ -131,8 +136,7 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error) {
     }
     o.job.resume = resume.string();
     o.first_episode = a.checkpoint_episodes();
-    spdlog::info("job {}: resumed from its checkpoint after episode {}", job.id(),
-                 o.first_episode);
+    spdlog::info("job {}: resumed from its checkpoint after episode {}", job.id(), o.first_episode);
   }
   double last = SteadySeconds();
   const ProgramRunResult result = RunProgram(

@@ -45,6 +45,17 @@ StatusOr<CheckedSweep> CheckSweepFile(const RunOptions& options,
   return out;
 }
 
+// A sweep of a user's program needs the command that runs it here.
+Status CheckProgramDeclared(const RunOptions& options, const SweepSpec& spec,
+                            const std::map<std::string, std::string>& programs) {
+  if (spec.program.empty() || programs.count(spec.program) > 0) return Status::Ok();
+  return Status::InvalidArgument(options.spec + ": program: '" + spec.program +
+                                 "' is not declared; say what runs it with --program " +
+                                 spec.program +
+                                 "=COMMAND (a sweep file names a program, only "
+                                 "its operator says what it runs)");
+}
+
 WorkerOptions LocalWorker(const RunOptions& options) {
   WorkerOptions w;
   w.threads = DefaultThreads(options.threads);
@@ -115,6 +126,11 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   const AlgorithmParams algorithms = RegisteredAlgorithms();
   auto sweep = CheckSweepFile(options, algorithms);
   if (!sweep.ok()) return Fail(err, "run", sweep.status());
+  auto programs = ParsePrograms(options.programs);
+  if (!programs.ok()) return Fail(err, "run", programs.status());
+  if (Status s = CheckProgramDeclared(options, sweep->spec, *programs); !s.ok()) {
+    return Fail(err, "run", s);
+  }
   auto store = Store::Open(options.db);
   if (!store.ok()) return Fail(err, "run", store.status());
 
@@ -123,7 +139,8 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   copts.adopt_running = false;  // our worker is new: nothing from the last run is still running
   copts.environments = RegisteredEnvironments();
   copts.check_job = RegisteredJobCheck();
-  const WorkerOptions wopts = LocalWorker(options);
+  WorkerOptions wopts = LocalWorker(options);
+  wopts.programs = std::move(programs).value();
   EmbeddedService service(**store, algorithms, copts, wopts);
   const Status started = service.Start();
   if (!started.ok()) return Fail(err, "run", started);

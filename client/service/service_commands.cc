@@ -192,6 +192,11 @@ int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool
   wopts.max_job_bytes = options.max_job_mib << 20;
   wopts.checkpoint_seconds = options.checkpoint_seconds;
   wopts.exit_when_idle = options.exit_when_idle;
+  wopts.work_dir = options.work_dir;
+  wopts.program_max_processes = options.program_max_processes;
+  auto programs = ParsePrograms(options.programs);
+  if (!programs.ok()) return Fail(err, "worker", programs.status());
+  wopts.programs = std::move(programs).value();
   Worker worker(ctx, wopts);
   const Status s = worker.Run(stop);
   if (!s.ok()) return Fail(err, "worker", s);

@@ -18,10 +18,11 @@ namespace mcsweep {
 inline constexpr int64_t kApplicationId = 0x6D637377;
 // The schema this version writes; 2: jobs may be paused or stopped by a scheduler (jobs.rung,
 // jobs.reason); 3: trained models and their evaluations (models, evaluations,
-// evaluation_episodes), tables a version-2 file gains when a writer opens it.
-inline constexpr int64_t kSchemaVersion = 3;
+// evaluation_episodes), tables a version-2 file gains when a writer opens it; 4: a user's
+// program's named metrics with their episodes (episode_metrics), likewise.
+inline constexpr int64_t kSchemaVersion = 4;
 
-// The tables of version 3, created when missing by every writer (the coordinator's store and
+// The tables of versions 3 and 4, created when missing by every writer (the coordinator's store and
 // `mcsweep evaluate`).
 inline constexpr const char* kModelTablesSql = R"sql(
 CREATE TABLE IF NOT EXISTS models (
@@ -49,6 +50,13 @@ CREATE TABLE IF NOT EXISTS evaluation_episodes (
   steps INTEGER NOT NULL,
   reached_goal INTEGER NOT NULL,
   PRIMARY KEY (evaluation_id, seed, episode)
+) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS episode_metrics (
+  job_id INTEGER NOT NULL,
+  episode INTEGER NOT NULL,
+  name TEXT NOT NULL,
+  value REAL NOT NULL,
+  PRIMARY KEY (job_id, episode, name)
 ) WITHOUT ROWID;
 )sql";
 

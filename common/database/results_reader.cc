@@ -162,12 +162,35 @@ StatusOr<std::vector<EpisodeResult>> ResultsReader::EpisodesPage(int64_t job_id,
     r.eval_reward = s.ColReal(6);
     out.push_back(r);
   }
+  if (!out.empty() && HasTable("episode_metrics")) {
+    MCSWEEP_RETURN_IF_ERROR(ReadMetrics(job_id, &out));
+  }
   if (out.empty()) {
     Stmt exists(db_, "SELECT 1 FROM jobs WHERE id = ?");
     exists.Int(1, job_id);
     if (exists.Step() != SQLITE_ROW) return Status::NotFound("no job " + std::to_string(job_id));
   }
   return out;
+}
+
+Status ResultsReader::ReadMetrics(int64_t job_id, std::vector<EpisodeResult>* episodes) {
+  Stmt s(db_,
+         "SELECT episode, name, value FROM episode_metrics WHERE job_id = ? AND episode >= ? "
+         "AND episode <= ? ORDER BY episode, name");
+  if (!s.ok()) return Error("episode metrics");
+  s.Int(1, job_id);
+  s.Int(2, episodes->front().episode);
+  s.Int(3, episodes->back().episode);
+  size_t at = 0;  // the page's episodes are in order, and so are the rows
+  while (s.Step() == SQLITE_ROW) {
+    const int64_t episode = s.ColInt(0);
+    while (at < episodes->size() && (*episodes)[at].episode < episode) ++at;
+    if (at == episodes->size()) break;
+    if ((*episodes)[at].episode == episode) {
+      (*episodes)[at].metrics.emplace_back(s.ColText(1), s.ColReal(2));
+    }
+  }
+  return Status::Ok();
 }
 
 StatusOr<std::vector<CurveBucket>> ResultsReader::Curves(

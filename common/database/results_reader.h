@@ -124,6 +124,8 @@ class ResultsReader {
   Status Error(const std::string& what) const;
   // Whether the file has table `name` (a version-2 file read as it is has no models).
   bool HasTable(const char* name);
+  // Fills in the metrics of `episodes` (one job's, in order, at least one) from episode_metrics.
+  Status ReadMetrics(int64_t job_id, std::vector<EpisodeResult>* episodes);
 
   sqlite3* db_;
   std::string path_;
