@@ -628,7 +628,13 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
     worker.failures_in_a_row = 0;
   } else {
     spdlog::warn("job {} failed on {}: {}", f.job_id(), worker.name, f.error());
-    if (++worker.failures_in_a_row >= options_.flap_failures && !worker.flapping) {
+    // A user's program failing is its job's fault, not the worker's, unless the worker cannot
+    // run it at all: the same failure before any episode, job after job (a command not found).
+    const bool same_start_failure = f.episodes() == 0 && f.error() == worker.last_start_failure;
+    worker.last_start_failure = f.episodes() == 0 ? f.error() : "";
+    if (job->def.algorithm == kProgramAlgorithm && !same_start_failure) {
+      worker.failures_in_a_row = f.episodes() == 0 ? 1 : 0;
+    } else if (++worker.failures_in_a_row >= options_.flap_failures && !worker.flapping) {
       worker.flapping = true;
       spdlog::warn("worker {}: {} jobs in a row failed; sending it no more work", worker.name,
                    worker.failures_in_a_row);

@@ -121,6 +121,7 @@ class Coordinator {
     int misses_in_a_row = 0;  // since it last listed a job of ours
     double held_back_until = 0;  // after a miss: no new job before then
     std::set<std::string> programs;  // the user's programs it declared (its heartbeat's)
+    std::string last_start_failure;  // its last job's error, when that job failed at episode 0
   };
   using Message = std::pair<RouterMessage, wire::Envelope>;
 

@@ -110,7 +110,21 @@ std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
   std::vector<std::string> header = {"sweep", "name", "algorithm"};
   for (const JobStatus status : kJobStatusesShown) header.emplace_back(JobStatusName(status));
   header.insert(header.end(), {"episodes", "progress"});
-  return Table(header, rows);
+  // A program's sweep: what its jobs wait for, and those that had to start again from 0.
+  std::string notes;
+  for (const SweepCounts& s : sweeps) {
+    if (s.waiting_for_program) {
+      notes += "sweep " + std::to_string(s.sweep_id) + ": " + Plural(s.queued, "queued job") +
+               (s.queued == 1 ? " waits" : " wait") + " for a worker with program '" + s.program +
+               "' (mcsweep worker --program " + s.program + "=COMMAND)\n";
+    }
+    if (s.replayed > 0) {
+      notes += "sweep " + std::to_string(s.sweep_id) + ": " + Plural(s.replayed, "job") +
+               " started again from episode 0 (no checkpoint to resume from); each stored "
+               "episode must come again, equal\n";
+    }
+  }
+  return Table(header, rows) + notes;
 }
 
 }  // namespace mcsweep

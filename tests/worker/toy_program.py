@@ -5,6 +5,7 @@ import json
 import os
 import random
 import sys
+import time
 
 sys.path.insert(0, os.environ["MCSWEEP_PYTHON"])
 from mcsweep import trainer  # noqa: E402
@@ -15,6 +16,7 @@ if job.resume:
     with open(job.resume) as f:
         state = json.load(f)
 for episode in range(state["next"], job.episodes):
+    time.sleep(job.params.get("sleep", 0))
     rng = random.Random(job.seed * 1000003 + episode)
     reward = -100.0 * job.params["scale"] + rng.random()
     state["total"] += reward

@@ -1,0 +1,283 @@
+// A user's own program swept end to end with real processes (docs/programs.md): a coordinator
+// and workers on loopback, the programs those workers' operators declared, and the guarantees
+// the built-in trainers have: jobs only on workers that have the program, every episode stored
+// once, resume from the program's checkpoint after a worker is killed, and a program that breaks
+// the contract failing its own job while the worker goes on.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sqlite3.h>
+
+#include <map>
+
+#include "common/database/results_reader.h"
+#include "tests/e2e/e2e_util.h"
+
+namespace mcsweep {
+namespace {
+
+using namespace std::chrono_literals;
+using test::WriteFile;
+
+// The toy trainer (tests/worker/toy_program.py) under Debian's Python, with the helper on its
+// path.
+std::string ToyCommand() {
+  return std::string("toy=MCSWEEP_PYTHON=") + MCSWEEP_SOURCE_DIR +
+         "/client/python /usr/bin/python3 " + MCSWEEP_SOURCE_DIR + "/tests/worker/toy_program.py";
+}
+
+// `tag`, an argument it ignores, marks its processes (and the fork bomb's) for pgrep.
+std::string HostileCommand(const std::string& tag = "") {
+  return std::string("hostile=/usr/bin/python3 ") + MCSWEEP_SOURCE_DIR +
+         "/tests/e2e/hostile_program.py " + tag;
+}
+
+// What the toy's episode `i` of `seed` at `scale` is stored as: its reward (Python's Random is
+// not ours to recompute here, so the reward's integer part), its steps, and its running total's
+// presence as a metric.
+struct Stored {
+  std::vector<EpisodeResult> episodes;
+  JobResult job;
+};
+
+std::map<int64_t, Stored> ReadSweep(const std::string& db, int64_t sweep) {
+  std::map<int64_t, Stored> out;
+  auto store = ResultsReader::Open(db);
+  EXPECT_TRUE(store.ok()) << store.status().message();
+  if (!store.ok()) return out;
+  auto jobs = (*store)->Results(sweep);
+  EXPECT_TRUE(jobs.ok());
+  if (!jobs.ok()) return out;
+  for (const JobResult& j : *jobs) {
+    auto episodes = (*store)->Episodes(j.job_id);
+    EXPECT_TRUE(episodes.ok());
+    out[j.job_id] = {episodes.ok() ? *episodes : std::vector<EpisodeResult>{}, j};
+  }
+  return out;
+}
+
+// Everything a program's run decides (all but the wall times), job by job.
+std::string Digest(const std::map<int64_t, Stored>& sweep) {
+  std::string out;
+  for (const auto& [id, s] : sweep) {
+    out += fmt::format("job {} {} {} {}\n", id, s.job.params_json, s.job.seed,
+                       JobStatusName(s.job.status));
+    for (const EpisodeResult& e : s.episodes) {
+      out += fmt::format("{} {} {}", e.episode, e.total_reward, e.steps);
+      for (const auto& [name, value] : e.metrics) out += fmt::format(" {}={}", name, value);
+      out += "\n";
+    }
+  }
+  return out;
+}
+
+// The first column of the first row `sql` gives on `db`, as text.
+std::string RunSql(const std::string& db, const std::string& sql) {
+  sqlite3* handle = nullptr;
+  std::string out;
+  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_stmt* s = nullptr;
+    if (sqlite3_prepare_v2(handle, sql.c_str(), -1, &s, nullptr) == SQLITE_OK &&
+        sqlite3_step(s) == SQLITE_ROW) {
+      out = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
+    }
+    sqlite3_finalize(s);
+  }
+  sqlite3_close(handle);
+  return out;
+}
+
+class ProgramTest : public test::E2eTest {};
+
+TEST_F(ProgramTest, ItsJobsGoOnlyToWorkersThatHaveItAndWaitSaidSoMeanwhile) {
+  const std::string db = (dir_.path() / "r.db").string();
+  auto coordinator = StartCoordinator(db);
+  auto plain = StartWorker("plain");  // no program: none of the sweep's jobs may go to it
+  ASSERT_TRUE(WaitForWorkers(1, 10s));
+  const std::string spec = WriteFile(dir_, "toy.yaml",
+                                     "name: toy\nalgorithm: program\nprogram: toy\nepisodes: 40\n"
+                                     "seeds: [1, 2]\nparameters:\n  scale: [0.5, 2]\n");
+  const auto submitted = test::RunMcsweep({"submit", spec, "--coordinator", endpoint_});
+  ASSERT_EQ(submitted.exit_code, 0) << submitted.err;
+  std::string status;
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (status.find("wait for a worker with program 'toy'") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline) {
+    status = test::RunMcsweep({"status", "--coordinator", endpoint_}).out;
+    std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_NE(status.find("4 queued jobs wait for a worker with program 'toy' (mcsweep worker "
+                        "--program toy=COMMAND)"),
+            std::string::npos)
+      << status;
+  auto with = StartWorker("with-toy", {"--program", ToyCommand()});
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 60s));
+  const auto sweep = ReadSweep(db, 1);
+  ASSERT_EQ(sweep.size(), 4u);
+  for (const auto& [id, s] : sweep) {
+    EXPECT_EQ(s.job.status, JobStatus::kDone) << s.job.error;
+    EXPECT_EQ(s.job.worker, "with-toy");
+    ASSERT_EQ(s.episodes.size(), 40u);
+    double total = 0;
+    for (size_t i = 0; i < s.episodes.size(); ++i) {
+      const EpisodeResult& e = s.episodes[i];
+      EXPECT_EQ(e.episode, static_cast<int64_t>(i));
+      EXPECT_EQ(e.steps, 10 + static_cast<int64_t>(i));
+      // reward = -100 x scale + a draw in [0, 1): the job's own parameter reached the program.
+      const double scale = s.job.params_json.find("\"scale\":0.5") != std::string::npos ? 0.5 : 2;
+      EXPECT_GE(e.total_reward, -100 * scale);
+      EXPECT_LT(e.total_reward, -100 * scale + 1);
+      total += e.total_reward;
+      ASSERT_EQ(e.metrics.size(), 1u);
+      EXPECT_EQ(e.metrics[0].first, "total");
+      EXPECT_NEAR(e.metrics[0].second, total, 1e-9);
+    }
+  }
+  // The metrics are in SQL, by name.
+  const auto sql = RunSql(db, "SELECT count(*) FROM episode_metrics WHERE name = 'total'");
+  EXPECT_EQ(sql, "160");
+}
+
+TEST_F(ProgramTest, TheSameSweepGivesTheSameDatabaseWithOneWorkerOrTwo) {
+  const std::string spec = WriteFile(dir_, "toy.yaml",
+                                     "name: toy\nalgorithm: program\nprogram: toy\nepisodes: 25\n"
+                                     "seeds: [1, 2, 3]\nparameters:\n  scale: [0.5, 1, 2]\n");
+  std::vector<std::string> digests;
+  for (const int threads : {1, 2}) {
+    const std::string db = (dir_.path() / fmt::format("r{}.db", threads)).string();
+    const auto run = test::RunMcsweep(
+        {"run", spec, "--db", db, "--threads", std::to_string(threads), "--program", ToyCommand()});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    digests.push_back(Digest(ReadSweep(db, 1)));
+  }
+  EXPECT_EQ(digests[0], digests[1]);
+  EXPECT_NE(digests[0].find("job 9 "), std::string::npos);
+}
+
+// Waits until `sql` on `db` gives at least `n`; false after `timeout`.
+bool WaitForSql(const std::string& db, const std::string& sql, int64_t n,
+                std::chrono::seconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    const std::string v = RunSql(db, sql);
+    if (!v.empty() && std::stoll(v) >= n) return true;
+    std::this_thread::sleep_for(50ms);
+  }
+  return false;
+}
+
+TEST_F(ProgramTest, AKilledWorkersJobResumesFromTheProgramsLastCheckpoint) {
+  const std::string db = (dir_.path() / "r.db").string();
+  auto coordinator = StartCoordinator(db, {"--heartbeat-ms", "200"});
+  const std::vector<std::string> fast = {"--program", ToyCommand(),     "--checkpoint-seconds",
+                                         "0.3",       "--heartbeat-ms", "200"};
+  auto first = StartWorker("first", fast);
+  const std::string spec = WriteFile(dir_, "slow.yaml",
+                                     "name: slow\nalgorithm: program\nprogram: toy\n"
+                                     "episodes: 120\nparameters:\n  scale: 1\n  sleep: 0.03\n");
+  ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  // Killed once its program has checkpointed and more episodes are stored after.
+  ASSERT_TRUE(WaitForSql(db, "SELECT count(*) FROM checkpoints", 1, 30s));
+  ASSERT_TRUE(WaitForSql(db, "SELECT episodes FROM jobs WHERE id = 1", 40, 30s));
+  first->Signal(SIGKILL);
+  ASSERT_EQ(first->Wait(5000ms), -1);
+  auto second = StartWorker("second", fast);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 60s));
+  const auto sweep = ReadSweep(db, 1);
+  ASSERT_EQ(sweep.size(), 1u);
+  const Stored& job = sweep.begin()->second;
+  EXPECT_EQ(job.job.status, JobStatus::kDone) << job.job.error;
+  EXPECT_EQ(job.job.worker, "second");
+  // Each episode once, in order, and the running total (the program's state) carried on from
+  // the checkpoint: had it started again from 0 without its state, the total would restart.
+  ASSERT_EQ(job.episodes.size(), 120u);
+  double total = 0;
+  for (size_t i = 0; i < job.episodes.size(); ++i) {
+    EXPECT_EQ(job.episodes[i].episode, static_cast<int64_t>(i));
+    total += job.episodes[i].total_reward;
+    ASSERT_EQ(job.episodes[i].metrics.size(), 1u);
+    EXPECT_NEAR(job.episodes[i].metrics[0].second, total, 1e-6) << i;
+  }
+  const std::string log = test::ReadFile(dir_.path() / "second.err");
+  const size_t at = log.find("job 1: resumed from its checkpoint after episode ");
+  ASSERT_NE(at, std::string::npos) << log;
+  EXPECT_GT(std::stoll(log.substr(at + 49)), 0) << log;
+}
+
+TEST_F(ProgramTest, AProgramThatBreaksTheContractFailsItsOwnJobAndTheWorkerGoesOn) {
+  const std::string db = (dir_.path() / "r.db").string();
+  auto coordinator = StartCoordinator(db, {"--max-attempts", "1"});
+  const std::string tag = "hostile-test-" + std::to_string(getpid());
+  auto worker =
+      StartWorker("w", {"--program", HostileCommand(tag), "--program-max-processes", "64"});
+  const std::string spec = WriteFile(
+      dir_, "hostile.yaml",
+      "name: hostile\nalgorithm: program\nprogram: hostile\nepisodes: 1000\ntimeout: 2\n"
+      "parameters:\n  mode: [garbage, huge_line, flood, silent, fork_bomb, exit1, out_of_order, "
+      "ok]\n");
+  ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 120s));
+  const std::map<std::string, std::string> expected = {
+      {"garbage", "line 1: not a JSON object: 'this is not json'"},
+      {"huge_line", "line 1: a line of its output is over 1048576 bytes"},
+      {"flood", "bytes in a second"},
+      {"silent", "no output for 2 s (the sweep's timeout)"},
+      {"fork_bomb", "no output for 2 s (the sweep's timeout)"},
+      {"exit1",
+       "it exited with code 1 after 0 episodes; its stderr ends: something went wrong "
+       "at the start"},
+      {"out_of_order", "line 2: episode 2 out of order (expected 1)"},
+  };
+  for (const auto& [id, s] : ReadSweep(db, 1)) {
+    const std::string mode = ParamText(s.job.params_json, "mode");
+    if (mode == "ok") {
+      // After every other: the worker lived through them all.
+      EXPECT_EQ(s.job.status, JobStatus::kDone) << s.job.error;
+      EXPECT_EQ(s.episodes.size(), 1000u);
+      continue;
+    }
+    EXPECT_EQ(s.job.status, JobStatus::kFailed) << mode;
+    EXPECT_NE(s.job.error.find(expected.at(mode)), std::string::npos)
+        << mode << ": " << s.job.error;
+  }
+  EXPECT_TRUE(worker->running());
+  // Nothing of the fork bomb is left: its whole process group went with its job.
+  const auto left = test::RunCommand("/usr/bin/pgrep", {"-f", "^/usr/bin/python3 .*" + tag});
+  EXPECT_EQ(left.out, "");
+}
+
+TEST_F(ProgramTest, AProgramThatIgnoresItsRungIsEndedThereAndReplaysEquallyWhenPromoted) {
+  const std::string db = (dir_.path() / "r.db").string();
+  auto coordinator = StartCoordinator(db);
+  auto worker = StartWorker("w", {"--program", HostileCommand()});
+  // The program writes all its 90 episodes whatever its rung, and keeps no checkpoint.
+  const std::string spec = WriteFile(
+      dir_, "rungs.yaml",
+      "name: rungs\nalgorithm: program\nprogram: hostile\nepisodes: 90\nseeds: [1, 2, 3]\n"
+      "parameters:\n  mode: [ignores_stop]\nscheduler:\n  type: successive_halving\n"
+      "  eta: 3\n  min_episodes: 10\n  per_job: true\n");
+  ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 60s));
+  int done = 0;
+  for (const auto& [id, s] : ReadSweep(db, 1)) {
+    // Stopped at a rung with exactly the rung's episodes, or promoted to the end: a job ran
+    // again from 0 after each promotion (no checkpoint) and its stored episodes came again,
+    // equal, or it would have failed.
+    if (s.job.status == JobStatus::kDone) {
+      ++done;
+      EXPECT_EQ(s.episodes.size(), 90u);
+    } else {
+      EXPECT_EQ(s.job.status, JobStatus::kStopped) << s.job.error;
+      EXPECT_TRUE(s.episodes.size() == 10 || s.episodes.size() == 30) << s.episodes.size();
+    }
+    for (size_t i = 0; i < s.episodes.size(); ++i) {
+      EXPECT_EQ(s.episodes[i].total_reward, -static_cast<double>(i));
+    }
+  }
+  EXPECT_GE(done, 1);
+  EXPECT_NE(test::ReadFile(dir_.path() / "coord1.err").find("no checkpoint to resume from"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace mcsweep
