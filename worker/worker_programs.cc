@@ -67,6 +67,43 @@ std::string WithStderr(const std::string& reason, const std::string& tail) {
   return reason + "; its stderr ends: " + out;
 }
 
+// The run of `command` for assignment `a` in `dir` (made afresh, with the checkpoint it resumes
+// from written there), as this worker's options say.
+StatusOr<ProgramRunOptions> PrepareRun(const WorkerOptions& options, const wire::JobAssignment& a,
+                                       const std::string& command, const fs::path& dir) {
+  auto params = ProgramParamsAndEpisodes(a.params_json());
+  if (!params.ok()) return params.status();
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  fs::create_directories(dir / "checkpoints", ec);
+  if (ec)
+    return Status::IoError("cannot make the job's directory " + dir.string() + ": " + ec.message());
+  ProgramRunOptions o;
+  o.command = command;
+  o.working_dir = dir.string();
+  o.job = {a.job_id(),
+           0,
+           a.seed(),
+           params->second,
+           params->first,
+           std::nullopt,
+           (dir / "checkpoints").string()};
+  o.stop_after = a.pause_after();
+  o.timeout_seconds = a.timeout_seconds() > 0 ? a.timeout_seconds() : 600;
+  o.checkpoint_every_seconds = options.checkpoint_seconds;
+  o.max_processes = options.program_max_processes;
+  o.max_checkpoint_bytes = static_cast<int64_t>(kMaxCheckpointBytes);
+  if (!a.checkpoint().empty()) {
+    const fs::path resume = dir / "resume.checkpoint";
+    MCSWEEP_RETURN_IF_ERROR(WriteFile(resume, a.checkpoint()));
+    o.job.resume = resume.string();
+    o.first_episode = a.checkpoint_episodes();
+    spdlog::info("job {}: resumed from its checkpoint after episode {}", a.job_id(),
+                 o.first_episode);
+  }
+  return o;
+}
+
 }  // namespace
 
 StatusOr<std::string> Worker::WorkRoot() {
@@ -98,46 +135,19 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error) {
              "' (its operator declares one with --program NAME=COMMAND)";
     return 0;
   }
-  auto params = ProgramParamsAndEpisodes(a.params_json());
   auto root = WorkRoot();
-  if (!params.ok() || !root.ok()) {
-    *error = (!params.ok() ? params.status() : root.status()).message();
+  if (!root.ok()) {
+    *error = root.status().message();
     return 0;
   }
   const fs::path dir =
       fs::path(*root) / ("job-" + std::to_string(job.id()) + "-" + std::to_string(job.attempt()));
-  std::error_code ec;
-  fs::remove_all(dir, ec);
-  fs::create_directories(dir / "checkpoints", ec);
-  if (ec) {
-    *error = "cannot make the job's directory " + dir.string() + ": " + ec.message();
+  auto prepared = PrepareRun(options_, a, command->second, dir);
+  if (!prepared.ok()) {
+    *error = prepared.status().message();
     return 0;
   }
-  ProgramRunOptions o;
-  o.command = command->second;
-  o.working_dir = dir.string();
-  o.job = {job.id(),
-           0,
-           a.seed(),
-           params->second,
-           params->first,
-           std::nullopt,
-           (dir / "checkpoints").string()};
-  o.stop_after = a.pause_after();
-  o.timeout_seconds = a.timeout_seconds() > 0 ? a.timeout_seconds() : 600;
-  o.checkpoint_every_seconds = options_.checkpoint_seconds;
-  o.max_processes = options_.program_max_processes;
-  o.max_checkpoint_bytes = static_cast<int64_t>(kMaxCheckpointBytes);
-  if (!a.checkpoint().empty()) {
-    const fs::path resume = dir / "resume.checkpoint";
-    if (Status s = WriteFile(resume, a.checkpoint()); !s.ok()) {
-      *error = s.message();
-      return 0;
-    }
-    o.job.resume = resume.string();
-    o.first_episode = a.checkpoint_episodes();
-    spdlog::info("job {}: resumed from its checkpoint after episode {}", job.id(), o.first_episode);
-  }
+  const ProgramRunOptions& o = *prepared;
   double last = SteadySeconds();
   const ProgramRunResult result = RunProgram(
       o,
@@ -168,6 +178,7 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error) {
         return Status::Ok();
       },
       &job.stop);
+  std::error_code ec;
   fs::remove_all(dir, ec);
   // Stopped by the coordinator or by our own shutdown: what it ran stands, as for a trainer.
   if (job.stop.load()) return result.episodes;
