@@ -18,6 +18,7 @@ bool IsWordChar(char c) {
 
 // What one value says of its parameter's type: the type, and the value as text for a choice.
 struct Seen {
+  Seen(ParamType t, ParamValue v) : type(t), value(std::move(v)) {}
   ParamType type;
   ParamValue value;
 };
@@ -51,11 +52,13 @@ StatusOr<Seen> TypeOfValue(const YAML::Node& node, const std::string& file,
 StatusOr<std::vector<Seen>> ValuesOf(const YAML::Node& node, const std::string& file,
                                      const std::string& key) {
   std::vector<Seen> out;
-  YAML::Node items = node;
+  if (node.IsMap() && node.size() != 1) {
+    return Bad(file, node, key, "expected {uniform|log_uniform|choice: ...}");
+  }
+  // Constructed, never assigned: assigning a YAML::Node writes into the node it refers to.
+  const YAML::Node items = node.IsMap() ? node.begin()->second : node;
   if (node.IsMap()) {
-    if (node.size() != 1) return Bad(file, node, key, "expected {uniform|log_uniform|choice: ...}");
     const std::string kind = node.begin()->first.Scalar();
-    items = node.begin()->second;
     if (!items.IsSequence() || items.size() == 0) {
       return Bad(file, items, key + "." + kind, "expected a non-empty list");
     }
@@ -64,7 +67,7 @@ StatusOr<std::vector<Seen>> ValuesOf(const YAML::Node& node, const std::string& 
       for (const YAML::Node& end : items) {
         const auto d = end.IsScalar() ? ParseDouble(end.Scalar()) : std::nullopt;
         if (!d) return Bad(file, end, key + "." + kind, "expected a number");
-        out.push_back({ParamType::kDouble, *d});
+        out.emplace_back(ParamType::kDouble, ParamValue(*d));
       }
       return out;
     }

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <limits>
 #include <memory>
 #include <ostream>
 #include <thread>
@@ -139,6 +140,9 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   copts.adopt_running = false;  // our worker is new: nothing from the last run is still running
   copts.environments = RegisteredEnvironments();
   copts.check_job = RegisteredJobCheck();
+  // One worker: no other would take its jobs, so it is never set aside; each job that fails
+  // ends after its attempts.
+  copts.flap_failures = std::numeric_limits<int>::max();
   WorkerOptions wopts = LocalWorker(options);
   wopts.programs = std::move(programs).value();
   EmbeddedService service(**store, algorithms, copts, wopts);

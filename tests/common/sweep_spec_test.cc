@@ -550,9 +550,11 @@ parameters:
   EXPECT_EQ(search->timeout_seconds, 600);
   auto drawn = ExpandSweep(*search, "s.yaml", Algorithms(), 1000);
   ASSERT_TRUE(drawn.ok()) << drawn.status().message();
+  ASSERT_EQ(search->distributions[0].draw, SweepSpec::Draw::kLogUniform);
   for (const JobSpec& job : *drawn) {
-    EXPECT_GE(job.params.Double("lr"), 1e-4);
-    EXPECT_LE(job.params.Double("lr"), 1e-1);
+    // Drawn within the range, not one of its ends taken as a choice.
+    EXPECT_GT(job.params.Double("lr"), 1e-4);
+    EXPECT_LT(job.params.Double("lr"), 1e-1);
     EXPECT_TRUE(job.params.Int("width") == 16 || job.params.Int("width") == 32);
   }
 }
