@@ -279,5 +279,56 @@ TEST_F(ProgramTest, AProgramThatIgnoresItsRungIsEndedThereAndReplaysEquallyWhenP
             std::string::npos);
 }
 
+// The shipped examples (deploy/examples/), as their files are, through a coordinator and two
+// workers: CartPole under successive halving and under TPE, and the shell program; the halving
+// sweep's database equals an embedded run's with one trainer.
+TEST_F(ProgramTest, TheExamplesRunThroughACoordinatorAndTwoWorkersUnderASchedulerAndTpe) {
+  const std::string src = MCSWEEP_SOURCE_DIR;
+  const std::string cartpole =
+      "cartpole=/usr/bin/python3 " + src + "/deploy/examples/cartpole/cartpole.py";
+  const std::string quadratic = "quadratic=sh " + src + "/deploy/examples/shell/noisy_quadratic.sh";
+  const std::string db = (dir_.path() / "r.db").string();
+  auto coordinator = StartCoordinator(db);
+  auto a = StartWorker("a", {"--program", cartpole, "--program", quadratic});
+  auto b = StartWorker("b", {"--program", cartpole, "--program", quadratic});
+  for (const char* file :
+       {"cartpole/halving.yaml", "cartpole/tpe.yaml", "shell/noisy_quadratic.yaml"}) {
+    const auto submitted =
+        test::RunMcsweep({"submit", src + "/deploy/examples/" + file, "--coordinator", endpoint_});
+    ASSERT_EQ(submitted.exit_code, 0) << file << ": " << submitted.err;
+  }
+  for (int64_t sweep = 1; sweep <= 3; ++sweep) ASSERT_TRUE(WaitUntilFinished(db, sweep, 180s));
+  // Halving: two thirds stopped at each rung, with exactly the rung's episodes.
+  int done = 0, stopped = 0;
+  for (const auto& [id, s] : ReadSweep(db, 1)) {
+    ASSERT_TRUE(s.job.status == JobStatus::kDone || s.job.status == JobStatus::kStopped)
+        << s.job.error;
+    (s.job.status == JobStatus::kDone ? done : stopped) += 1;
+    if (s.job.status == JobStatus::kDone) {
+      EXPECT_EQ(s.episodes.size(), 900u);
+    }
+    for (const EpisodeResult& e : s.episodes) {
+      ASSERT_EQ(e.metrics.size(), 2u);  // entropy and grad_norm, by name
+      EXPECT_EQ(e.metrics[0].first, "entropy");
+      EXPECT_LE(e.steps, 500);
+    }
+  }
+  EXPECT_GT(stopped, done);
+  EXPECT_GE(done, 1);
+  // TPE: every one of its 16 configurations x 2 seeds proposed and run.
+  const auto tpe = ReadSweep(db, 2);
+  EXPECT_EQ(tpe.size(), 32u);
+  for (const auto& [id, s] : tpe) EXPECT_EQ(s.job.status, JobStatus::kDone) << s.job.error;
+  const auto shell = ReadSweep(db, 3);
+  EXPECT_EQ(shell.size(), 12u);
+  for (const auto& [id, s] : shell) EXPECT_EQ(s.episodes.size(), 50u);
+  // The same sweep in one process with one trainer: the same database.
+  const std::string one = (dir_.path() / "one.db").string();
+  const auto run = test::RunMcsweep({"run", src + "/deploy/examples/cartpole/halving.yaml", "--db",
+                                     one, "--threads", "1", "--program", cartpole});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(Digest(ReadSweep(one, 1)), Digest(ReadSweep(db, 1)));
+}
+
 }  // namespace
 }  // namespace mcsweep
