@@ -7,12 +7,14 @@
 #include "client/query/output_cells.h"
 #include "client/query/results_format.h"
 #include "common/params.h"
+#include "common/text.h"
 
 namespace mcsweep {
 
 EpisodeExporter::EpisodeExporter(std::ostream& out, std::string format,
-                                 const std::vector<JobResult>& jobs)
-    : out_(out), format_(std::move(format)) {
+                                 const std::vector<JobResult>& jobs,
+                                 std::vector<std::string> metrics)
+    : out_(out), format_(std::move(format)), metrics_(std::move(metrics)) {
   if (!jobs.empty()) {
     for (const auto& [k, v] : ParamFields(jobs[0].params_json)) keys_.push_back(k);
   }
@@ -25,7 +27,9 @@ EpisodeExporter::EpisodeExporter(std::ostream& out, std::string format,
   if (format_ == "csv") {
     out_ << "job_id";
     for (const std::string& k : keys_) out_ << "," << names_[k];
-    out_ << fmt::format(",seed,{}\n", fmt::join(kEpisodeColumns, ","));
+    out_ << fmt::format(",seed,{}", fmt::join(kEpisodeColumns, ","));
+    for (const std::string& m : metrics_) out_ << ",metric." << m;
+    out_ << "\n";
   } else {
     out_ << "[";
   }
@@ -39,7 +43,14 @@ void EpisodeExporter::Row(int64_t job_id, const EpisodeResult& r) {
     std::map<std::string, std::string> fields = ParamMap(job.params_json);
     out_ << job_id;
     for (const std::string& k : keys_) out_ << "," << CsvField(fields[k]);
-    out_ << fmt::format(",{},{}\n", job.seed, fmt::join(EpisodeFields(r), ","));
+    out_ << fmt::format(",{},{}", job.seed, fmt::join(EpisodeFields(r), ","));
+    for (const std::string& m : metrics_) {
+      out_ << ",";
+      for (const auto& [name, value] : r.metrics) {
+        if (name == m) out_ << FormatDouble(value);
+      }
+    }
+    out_ << "\n";
     return;
   }
   OrderedJson row;
@@ -57,6 +68,11 @@ void EpisodeExporter::Row(int64_t job_id, const EpisodeResult& r) {
   row[kEpisodeColumns[4]] = r.epsilon;
   row[kEpisodeColumns[5]] = r.seconds;
   row[kEpisodeColumns[6]] = r.eval_reward;
+  if (!r.metrics.empty()) {
+    OrderedJson metrics = OrderedJson::object();
+    for (const auto& [name, value] : r.metrics) metrics[name] = value;
+    row["metrics"] = std::move(metrics);
+  }
   out_ << (first_ ? "\n" : ",\n") << row.dump();
   first_ = false;
 }

@@ -7,8 +7,11 @@
 #include <chrono>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <ostream>
+#include <set>
 #include <thread>
+#include <utility>
 
 #include "client/command_util.h"
 #include "client/commands.h"
@@ -244,9 +247,26 @@ int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err
     if (!file) return Fail(err, "export", Status::IoError("cannot write " + options.out));
     sink = &file;
   }
-  EpisodeExporter exporter(*sink, options.format, *jobs);
+  // A program's metrics as columns: the names the first job with episodes reports.
+  std::vector<std::string> metrics;
+  std::optional<std::vector<EpisodeResult>> first_rows;
   for (const JobResult& job : *jobs) {
+    if (job.episodes == 0) continue;
     auto rows = (*source)->GetEpisodes(job.job_id);
+    if (!rows.ok()) return Fail(err, "export", rows.status());
+    std::set<std::string> names;
+    for (const EpisodeResult& row : *rows) {
+      for (const auto& [name, value] : row.metrics) names.insert(name);
+    }
+    metrics.assign(names.begin(), names.end());
+    first_rows = std::move(rows).value();
+    break;
+  }
+  EpisodeExporter exporter(*sink, options.format, *jobs, metrics);
+  for (const JobResult& job : *jobs) {
+    auto rows = first_rows && job.episodes > 0 ? StatusOr<std::vector<EpisodeResult>>(
+                                                     *std::exchange(first_rows, std::nullopt))
+                                               : (*source)->GetEpisodes(job.job_id);
     if (!rows.ok()) return Fail(err, "export", rows.status());
     for (const EpisodeResult& row : *rows) exporter.Row(job.job_id, row);
   }

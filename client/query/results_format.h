@@ -48,7 +48,10 @@ Status SortResults(const std::string& key, std::vector<JobResult>* jobs);
 // a JSON array of flat objects.
 class EpisodeExporter {
  public:
-  EpisodeExporter(std::ostream& out, std::string format, const std::vector<JobResult>& jobs);
+  // `metrics`: the metric names a program's episodes carry, each a CSV column `metric.NAME`
+  // (JSON rows carry all of a row's metrics as an object).
+  EpisodeExporter(std::ostream& out, std::string format, const std::vector<JobResult>& jobs,
+                  std::vector<std::string> metrics = {});
   void Row(int64_t job_id, const EpisodeResult& row);
   void Finish();
 
@@ -58,6 +61,7 @@ class EpisodeExporter {
   std::vector<std::string> keys_;
   std::map<std::string, std::string> names_;  // parameter -> its column name
   std::map<int64_t, JobResult> jobs_;
+  std::vector<std::string> metrics_;
   bool first_ = true;
 };
 

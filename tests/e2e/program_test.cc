@@ -136,6 +136,12 @@ TEST_F(ProgramTest, ItsJobsGoOnlyToWorkersThatHaveItAndWaitSaidSoMeanwhile) {
   // The metrics are in SQL, by name.
   const auto sql = RunSql(db, "SELECT count(*) FROM episode_metrics WHERE name = 'total'");
   EXPECT_EQ(sql, "160");
+  // And exported, each metric a column of its own.
+  const auto csv = test::RunMcsweep({"export", "1", "--db", db});
+  ASSERT_EQ(csv.exit_code, 0) << csv.err;
+  EXPECT_EQ(csv.out.substr(0, csv.out.find('\n')),
+            "job_id,episodes,scale,seed,episode,total_reward,steps,reached_goal,epsilon,seconds,"
+            "eval_reward,metric.total");
 }
 
 TEST_F(ProgramTest, TheSameSweepGivesTheSameDatabaseWithOneWorkerOrTwo) {
