@@ -20,7 +20,7 @@ packages=(
   libgtest-dev libgmock-dev
   clang-14 libclang-rt-14-dev libfuzzer-14-dev  # the fuzz targets (libFuzzer, ASan, UBSan)
   libbenchmark-dev
-  python3-zmq python3-protobuf  # the Python example client and its test
+  python3-zmq python3-protobuf python3-pandas  # the Python client (client/python) and its tests
   python3-onnx python3-numpy    # the exported models read back in their test
   chromium                      # renders the HTML report in its test
   chromium-driver               # drives chromium in the dashboard's browser test

@@ -88,6 +88,11 @@ if(MCSWEEP_BUILD_TESTS)
       $<TARGET_FILE:mcsweep> ${PROJECT_SOURCE_DIR})
   set_tests_properties(PythonClientTest.SubmitsAndQueriesOverTheWireProtocol PROPERTIES TIMEOUT 120
     LABELS e2e)
+  add_test(NAME PythonPackageTest.SubmitsAProgramsSweepAndReadsItAsDataFrames
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e/python_package_test.py
+      $<TARGET_FILE:mcsweep> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(PythonPackageTest.SubmitsAProgramsSweepAndReadsItAsDataFrames PROPERTIES
+    TIMEOUT 120 LABELS e2e)
   add_test(NAME SystemdUnitsTest.VerifyCleanAndExposureAtMostFive
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/systemd_units_test.sh
       $<TARGET_FILE:mcsweep> ${PROJECT_SOURCE_DIR})

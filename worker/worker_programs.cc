@@ -185,7 +185,7 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error) {
   if (!result.status.ok()) {
     *error = WithStderr(result.status.message(), result.stderr_tail);
     // Most often a file named relative to where the worker was started.
-    if (result.episodes == 0 && result.status.message().find("exited with code") == 0) {
+    if (result.episodes == 0 && result.status.message().rfind("it exited with code", 0) == 0) {
       *error += " (the command runs in the job's own directory: name its files by absolute "
                 "paths)";
     }

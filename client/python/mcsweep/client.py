@@ -1,0 +1,261 @@
+"""mcsweep from Python: submit sweeps, follow them, and read their results as pandas DataFrames,
+from a coordinator over its protocol (proto/mcsweep.proto: one serialized Envelope per ZeroMQ
+frame, a DEALER socket to the coordinator's ROUTER) or straight from a results database file.
+
+    from mcsweep.client import Client
+
+    with Client("tcp://127.0.0.1:5555") as c:   # or Client(db="mcsweep.db"), Client() for
+        sweep = c.submit("sweep.yaml")          # this user's coordinator on this machine
+        c.wait(sweep)
+        jobs = c.results(sweep)                 # a row per job, a column per parameter
+        curve = c.episodes(int(jobs.job_id[0])) # a row per episode, metric.NAME columns
+
+Needs Debian's python3-zmq, python3-protobuf and python3-pandas (a database alone needs no zmq).
+Without CURVE keys only: a coordinator reached over TCP with keys is for the mcsweep binary.
+"""
+import json
+import os
+import sqlite3
+import time
+
+import pandas as pd
+
+STATUS_COLUMNS = ["sweep_id", "name", "algorithm", "queued", "running", "paused", "done",
+                  "stopped", "failed", "cancelled", "episodes_stored", "episodes_total"]
+EPISODE_COLUMNS = ["episode", "total_reward", "steps", "reached_goal", "epsilon", "seconds",
+                   "eval_reward"]
+JOB_COLUMNS = ["job_id", "seed", "status", "episodes", "final_moving_average", "best_reward",
+               "last_eval", "seconds", "attempts", "worker", "error"]
+
+
+class McsweepError(RuntimeError):
+    """The coordinator refused a request (its message says why), or did not answer."""
+
+
+def private_endpoint():
+    """This user's coordinator on this machine, as `mcsweep coordinator` with no --bind binds."""
+    directory = os.environ.get("MCSWEEP_RUNTIME_DIR")
+    if not directory:
+        runtime = os.environ.get("XDG_RUNTIME_DIR")
+        directory = (os.path.join(runtime, "mcsweep") if runtime
+                     else "/tmp/mcsweep-%d" % os.geteuid())
+    return "ipc://" + os.path.join(directory, "coordinator.ipc")
+
+
+def _with_params(rows):
+    """Rows with a params JSON text: the parameters spread into columns of their own."""
+    frame = pd.DataFrame(rows)
+    if frame.empty:
+        return frame
+    params = pd.DataFrame([json.loads(p) for p in frame.pop("params_json")])
+    taken = set(frame.columns)
+    params.columns = ["param_" + c if c in taken else c for c in params.columns]
+    return pd.concat([frame[["job_id"]], params, frame.drop(columns=["job_id"])], axis=1)
+
+
+def _with_metrics(rows):
+    """Episode rows with a metrics dict: each metric a column `metric.NAME`."""
+    frame = pd.DataFrame([{k: v for k, v in r.items() if k != "metrics"} for r in rows],
+                         columns=EPISODE_COLUMNS)
+    metrics = pd.DataFrame([r["metrics"] for r in rows])
+    if not metrics.empty and len(metrics.columns):
+        metrics.columns = ["metric." + c for c in metrics.columns]
+        frame = pd.concat([frame, metrics], axis=1)
+    return frame
+
+
+class _Coordinator:
+    def __init__(self, endpoint, timeout):
+        import zmq  # only for a coordinator
+        from mcsweep import mcsweep_pb2
+        self.pb = mcsweep_pb2
+        self.timeout_ms = int(timeout * 1000)
+        self.socket = zmq.Context.instance().socket(zmq.DEALER)
+        self.socket.setsockopt(zmq.LINGER, 0)
+        self.socket.connect(endpoint)
+        self.endpoint = endpoint
+
+    def ask(self, fill):
+        """Sends the request `fill` writes into an Envelope; the reply, or McsweepError."""
+        envelope = self.pb.Envelope()
+        envelope.version = self.pb.VERSION_CURRENT
+        fill(envelope)
+        self.socket.send(envelope.SerializeToString())
+        if not self.socket.poll(self.timeout_ms):
+            raise McsweepError("the coordinator at %s did not answer within %g s"
+                               % (self.endpoint, self.timeout_ms / 1000))
+        reply = self.pb.Envelope()
+        reply.ParseFromString(self.socket.recv())
+        if reply.HasField("error"):
+            raise McsweepError("coordinator: " + reply.error.message)
+        return reply
+
+    def close(self):
+        self.socket.close()
+
+    def submit(self, text, file_name, new):
+        def fill(e):
+            e.submit.spec_yaml = text
+            e.submit.file_name = file_name
+            e.submit.force_new = new
+        return self.ask(fill).submit_reply.sweep_id
+
+    def status(self, sweep_id):
+        reply = self.ask(lambda e: setattr(e.status_query, "sweep_id", sweep_id)).status_reply
+        return [{c: getattr(s, c) for c in STATUS_COLUMNS} for s in reply.sweeps]
+
+    def results(self, sweep_id):
+        reply = self.ask(lambda e: setattr(e.results_query, "sweep_id", sweep_id)).results_reply
+        rows = []
+        for j in reply.jobs:
+            row = {c: getattr(j, c) for c in JOB_COLUMNS if c != "last_eval"}
+            row["last_eval"] = j.last_eval if j.HasField("last_eval") else float("nan")
+            row["params_json"] = j.params_json
+            rows.append(row)
+        return rows
+
+    def episodes(self, job_id):
+        rows, start = [], 0
+        while start >= 0:
+            def fill(e, start=start):
+                e.episodes_query.job_id = job_id
+                e.episodes_query.from_episode = start
+                e.episodes_query.limit = 20000
+            reply = self.ask(fill).episodes_reply
+            for ep in reply.episodes:
+                row = {c: getattr(ep, c) for c in EPISODE_COLUMNS}
+                row["metrics"] = {m.name: m.value for m in ep.metrics}
+                rows.append(row)
+            start = reply.next_episode
+        return rows
+
+    def cancel(self, sweep_id):
+        reply = self.ask(lambda e: setattr(e.cancel, "sweep_id", sweep_id)).cancel_reply
+        return reply.cancelled, reply.stopping
+
+
+class _Database:
+    def __init__(self, path):
+        if not os.path.isfile(path):
+            raise McsweepError("no database file %s" % path)
+        self.db = sqlite3.connect("file:%s?mode=ro" % path, uri=True)
+
+    def close(self):
+        self.db.close()
+
+    def status(self, sweep_id):
+        counted = ["queued", "running", "paused", "done", "stopped", "failed", "cancelled"]
+        sql = ("SELECT s.id, s.name, s.algorithm, %s, sum(j.episodes), "
+               "count(j.id) * s.episodes_per_job FROM sweeps s LEFT JOIN jobs j "
+               "ON j.sweep_id = s.id %s GROUP BY s.id ORDER BY s.id"
+               % (", ".join("sum(j.status = '%s')" % c for c in counted),
+                  "WHERE s.id = ?" if sweep_id else ""))
+        rows = self.db.execute(sql, (sweep_id,) if sweep_id else ()).fetchall()
+        return [dict(zip(STATUS_COLUMNS, r)) for r in rows]
+
+    def results(self, sweep_id):
+        sql = ("SELECT id, params, seed, status, episodes, attempts, worker, "
+               "coalesce(error, reason) FROM jobs "
+               "WHERE sweep_id = ? ORDER BY idx")
+        rows = []
+        for job_id, params, seed, status, episodes, attempts, worker, error in \
+                self.db.execute(sql, (sweep_id,)):
+            rewards = [r for (r,) in self.db.execute(
+                "SELECT total_reward FROM episodes WHERE job_id = ? ORDER BY episode",
+                (job_id,))]
+            last_eval = self.db.execute(
+                "SELECT eval_reward FROM episodes WHERE job_id = ? AND eval_reward IS NOT NULL "
+                "ORDER BY episode DESC LIMIT 1", (job_id,)).fetchone()
+            seconds = self.db.execute("SELECT sum(seconds) FROM episodes WHERE job_id = ?",
+                                      (job_id,)).fetchone()[0]
+            # The mean of the last 100 as the coordinator's own SQL sums it, to the bit.
+            final = self.db.execute(
+                "SELECT avg(total_reward) FROM (SELECT total_reward FROM episodes WHERE "
+                "job_id = ? ORDER BY episode DESC LIMIT 100)", (job_id,)).fetchone()[0]
+            rows.append({"job_id": job_id, "seed": seed, "status": status, "episodes": episodes,
+                         "final_moving_average": final if final is not None else float("nan"),
+                         "best_reward": max(rewards) if rewards else float("nan"),
+                         "last_eval": last_eval[0] if last_eval else float("nan"),
+                         "seconds": seconds or 0.0, "attempts": attempts, "worker": worker or "",
+                         "error": error or "", "params_json": params})
+        if not rows and not self.db.execute("SELECT 1 FROM sweeps WHERE id = ?",
+                                            (sweep_id,)).fetchone():
+            raise McsweepError("no sweep %d" % sweep_id)
+        return rows
+
+    def episodes(self, job_id):
+        rows = [dict(zip(EPISODE_COLUMNS, r), metrics={}) for r in self.db.execute(
+            "SELECT %s FROM episodes WHERE job_id = ? ORDER BY episode"
+            % ", ".join(EPISODE_COLUMNS), (job_id,))]
+        for row in rows:
+            row["reached_goal"] = bool(row["reached_goal"])
+            for key in ("epsilon", "eval_reward"):
+                if row[key] is None:
+                    row[key] = float("nan")
+        has_metrics = self.db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
+                                      "name = 'episode_metrics'").fetchone()
+        if has_metrics and rows:
+            first = rows[0]["episode"]
+            for episode, name, value in self.db.execute(
+                    "SELECT episode, name, value FROM episode_metrics WHERE job_id = ? "
+                    "ORDER BY episode, name", (job_id,)):
+                rows[episode - first]["metrics"][name] = value
+        return rows
+
+
+class Client:
+    """A coordinator at `coordinator` (an endpoint; default this user's on this machine), or a
+    results database file `db` (read only: submit and cancel need a coordinator)."""
+
+    def __init__(self, coordinator=None, db=None, timeout=10.0):
+        if db is not None and coordinator is not None:
+            raise ValueError("give a coordinator or a database, not both")
+        self._source = (_Database(db) if db is not None
+                        else _Coordinator(coordinator or private_endpoint(), timeout))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        self._source.close()
+
+    def submit(self, path=None, text=None, new=False):
+        """Submits a sweep file (its `path`, or its `text`); returns the sweep's id."""
+        if not isinstance(self._source, _Coordinator):
+            raise McsweepError("submit needs a coordinator; this client reads a database")
+        if text is None:
+            with open(path) as f:
+                text = f.read()
+        return self._source.submit(text, path or "sweep.yaml", new)
+
+    def status(self, sweep_id=0):
+        """A row per sweep (every one, or `sweep_id`'s): its jobs by state and its episodes."""
+        return pd.DataFrame(self._source.status(sweep_id), columns=STATUS_COLUMNS)
+
+    def wait(self, sweep_id, timeout=3600.0, poll=0.5):
+        """Waits until the sweep has nothing queued, running or paused; its status row."""
+        deadline = time.monotonic() + timeout
+        while True:
+            row = self.status(sweep_id).iloc[0]
+            if row.queued + row.running + row.paused == 0:
+                return row
+            if time.monotonic() > deadline:
+                raise McsweepError("sweep %d did not end within %g s" % (sweep_id, timeout))
+            time.sleep(poll)
+
+    def results(self, sweep_id):
+        """A row per job: its id, its parameters (a column each), seed, status and scores."""
+        return _with_params(self._source.results(sweep_id))
+
+    def episodes(self, job_id):
+        """A row per stored episode of the job, in order; a program's metrics as metric.NAME."""
+        return _with_metrics(self._source.episodes(job_id))
+
+    def cancel(self, sweep_id):
+        """Cancels the sweep: (queued jobs cancelled, running jobs told to stop)."""
+        if not isinstance(self._source, _Coordinator):
+            raise McsweepError("cancel needs a coordinator; this client reads a database")
+        return self._source.cancel(sweep_id)

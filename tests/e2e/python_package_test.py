@@ -1,0 +1,98 @@
+#!/usr/bin/python3
+"""The Python package (client/python/mcsweep) against a real coordinator and worker on loopback:
+a program's sweep submitted from Python, its trainer written with the package's helper
+(tests/worker/toy_program.py), waited for, and read back as DataFrames from the coordinator and
+from the database file, which must agree; and the committed protobuf module must be what protoc
+makes of proto/mcsweep.proto. usage: python_package_test.py MCSWEEP_BINARY SOURCE_DIR"""
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+
+binary, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
+sys.path.insert(0, os.path.join(source, "client", "python"))
+from mcsweep.client import Client, McsweepError  # noqa: E402
+
+failures = []
+
+
+def check(condition, what):
+    if not condition:
+        failures.append(what)
+        print("FAILED: " + what)
+
+
+with tempfile.TemporaryDirectory() as tmp:
+    # The generated module is protoc's of the .proto, byte for byte: it cannot go stale.
+    subprocess.run(["protoc", "--python_out=" + tmp, "-I", os.path.join(source, "proto"),
+                    os.path.join(source, "proto", "mcsweep.proto")], check=True)
+    with open(os.path.join(tmp, "mcsweep_pb2.py"), "rb") as made, \
+            open(os.path.join(source, "client", "python", "mcsweep", "mcsweep_pb2.py"), "rb") as kept:
+        check(made.read() == kept.read(), "client/python/mcsweep/mcsweep_pb2.py is protoc's output "
+              "(regenerate it: protoc --python_out=client/python/mcsweep -I proto "
+              "proto/mcsweep.proto)")
+
+    db = os.path.join(tmp, "r.db")
+    coordinator = subprocess.Popen([binary, "coordinator", "--db", db, "--bind",
+                                    "tcp://127.0.0.1:*"], stdout=subprocess.PIPE,
+                                   stderr=subprocess.DEVNULL, text=True)
+    worker = None
+    try:
+        endpoint = ""
+        for _ in range(100):
+            line = coordinator.stdout.readline()
+            m = re.match(r"listening on (\S+)", line)
+            if m:
+                endpoint = m.group(1)
+                break
+        check(endpoint.startswith("tcp://127.0.0.1:"), "the coordinator says where it listens")
+        toy = ("toy=MCSWEEP_PYTHON=%s /usr/bin/python3 %s"
+               % (os.path.join(source, "client", "python"),
+                  os.path.join(source, "tests", "worker", "toy_program.py")))
+        worker = subprocess.Popen([binary, "worker", "--connect", endpoint, "--threads", "2",
+                                   "--program", toy], stdout=subprocess.DEVNULL,
+                                  stderr=subprocess.DEVNULL)
+        sweep_text = ("name: from-python\nalgorithm: program\nprogram: toy\nepisodes: 30\n"
+                      "seeds: [1, 2]\nparameters:\n  scale: [0.5, 2]\n")
+        with Client(endpoint) as client:
+            sweep = client.submit(text=sweep_text)
+            check(sweep == 1, "submit gives the sweep's id")
+            row = client.wait(sweep, timeout=60)
+            check(row.done == 4 and row.failed == 0, "the four jobs are done: %s %s" % (row.to_dict(), client.results(sweep).error.tolist()))
+            jobs = client.results(sweep)
+            check(list(jobs.columns[:4]) == ["job_id", "param_episodes", "scale", "seed"],
+                  "results: the parameters as columns: %s" % list(jobs.columns))
+            check(sorted(jobs.scale.tolist()) == [0.5, 0.5, 2.0, 2.0], "the jobs' scales")
+            curve = client.episodes(int(jobs.job_id[0]))
+            check(len(curve) == 30 and curve.episode.tolist() == list(range(30)),
+                  "thirty episodes in order")
+            check("metric.total" in curve.columns and
+                  abs(curve["metric.total"].iloc[-1] - curve.total_reward.sum()) < 1e-9,
+                  "the program's metric, by name: its running total")
+            try:
+                client.submit(text="name: x\nalgorithm: program\nprogram: 'a b'\nepisodes: 1\n")
+                check(False, "a bad sweep is refused")
+            except McsweepError as e:
+                check("program: expected a program's name" in str(e), "its message: %s" % e)
+            from_coordinator = (client.status(), jobs, curve)
+        with Client(db=db) as local:
+            status, jobs2, curve2 = local.status(), local.results(sweep), \
+                local.episodes(int(jobs.job_id[0]))
+        for column in ("sweep_id", "name", "algorithm", "done", "episodes_stored"):
+            check(status[column].tolist() == from_coordinator[0][column].tolist(),
+                  "status from the file and from the coordinator agree on " + column)
+        for column in ("job_id", "scale", "seed", "status", "episodes", "final_moving_average"):
+            check(jobs2[column].tolist() == from_coordinator[1][column].tolist(),
+                  "results from the file and from the coordinator agree on " + column)
+        check(curve2.drop(columns=["seconds"]).equals(from_coordinator[2].drop(columns=["seconds"])),
+              "episodes from the file and from the coordinator agree")
+    finally:
+        for p in (worker, coordinator):
+            if p is not None:
+                p.kill()
+                p.wait()
+
+print("python package: %d failed" % len(failures))
+sys.exit(1 if failures else 0)
