@@ -64,6 +64,10 @@ std::string CanonicalSpec(const SweepSpec& spec) {
     line("scheduler", fmt::format("{} {} {} {} {} {} {} {} {}", static_cast<int>(c.kind),
                                   static_cast<int>(c.metric), c.window, c.eta, c.min_episodes,
                                   c.grace_episodes, c.interval, c.min_peers, c.per_job));
+    // A program's metric as its score (absent otherwise, so older files keep their identity).
+    if (!c.metric_name.empty()) {
+      line("scheduler_metric", CanonicalValue(c.metric_name) + (c.minimize ? " min" : " max"));
+    }
   }
   // Which agents it keeps changes what it stores, not its jobs; still another sweep's result.
   // Written only when not the default, so files without the key keep the identity they had.
@@ -77,6 +81,10 @@ std::string CanonicalSpec(const SweepSpec& spec) {
     line("tpe",
          fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup, spec.tpe_candidates,
                      spec.tpe_multivariate, spec.tpe_eval, spec.tpe_window));
+    if (!spec.tpe_metric_name.empty()) {
+      line("tpe_metric",
+           CanonicalValue(spec.tpe_metric_name) + (spec.tpe_minimize ? " min" : " max"));
+    }
   }
   return out;
 }

@@ -205,6 +205,33 @@ StatusOr<const std::vector<ParamSpec>*> ParseNameAndAlgorithm(const YAML::Node& 
   return &algo->second;
 }
 
+// A `metric:` key: reward, eval, or (a program's sweep) the name of one of its metrics, returned
+// ("" for reward and eval).
+StatusOr<std::string> ParseMetricName(const YAML::Node& node, const std::string& file,
+                                      const std::string& key, const SweepSpec& spec) {
+  const std::string text = node.IsScalar() ? node.Scalar() : "";
+  if (text == "reward" || text == "eval") return std::string();
+  if (!spec.program.empty() && IsMetricName(text)) return text;
+  return Bad(file, node, key,
+             spec.program.empty()
+                 ? "expected reward or eval"
+                 : "expected reward, eval or the name of a metric the program reports");
+}
+
+// A `mode:` key beside `metric: NAME`: max (the default) or min; true for min.
+StatusOr<bool> ParseMetricMode(const YAML::Node& section, const std::string& file,
+                               const std::string& key, const std::string& metric_name) {
+  const YAML::Node mode = section["mode"];
+  if (!mode) return false;
+  if (metric_name.empty()) {
+    return Bad(file, mode, key + ".mode", "only with metric: NAME (a program's metric)");
+  }
+  if (!mode.IsScalar() || (mode.Scalar() != "min" && mode.Scalar() != "max")) {
+    return Bad(file, mode, key + ".mode", "expected min or max");
+  }
+  return mode.Scalar() == "min";
+}
+
 // method, count and the sampler's seed.
 Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* spec) {
   if (root["method"]) {
@@ -235,12 +262,12 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
   }
   if (const YAML::Node t = root["tpe"]) {
     if (!t.IsMap()) return Bad(file, t, "tpe", "expected a mapping");
-    static const std::set<std::string> kKeys = {"batch",        "startup", "candidates",
-                                                "multivariate", "metric",  "window"};
+    static const std::set<std::string> kKeys = {"batch",  "startup", "candidates", "multivariate",
+                                                "metric", "window",  "mode"};
     for (const auto& kv : t) {
       if (kKeys.count(kv.first.Scalar()) == 0) {
         return Bad(file, kv.first, "tpe." + kv.first.Scalar(),
-                   "unknown key; expected one of batch, candidates, metric, multivariate, "
+                   "unknown key; expected one of batch, candidates, metric, mode, multivariate, "
                    "startup, window");
       }
     }
@@ -268,11 +295,14 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
       spec->tpe_multivariate = b.Scalar() == "true";
     }
     if (const YAML::Node m = t["metric"]) {
-      if (!m.IsScalar() || (m.Scalar() != "reward" && m.Scalar() != "eval")) {
-        return Bad(file, m, "tpe.metric", "expected reward or eval");
-      }
+      auto named = ParseMetricName(m, file, "tpe.metric", *spec);
+      if (!named.ok()) return named.status();
       spec->tpe_eval = m.Scalar() == "eval";
+      spec->tpe_metric_name = *named;
     }
+    auto minimize = ParseMetricMode(t, file, "tpe", spec->tpe_metric_name);
+    if (!minimize.ok()) return minimize.status();
+    spec->tpe_minimize = *minimize;
   }
   if (root["seed"]) {
     auto seed = IntFromNode(root["seed"], file, "seed", 0, INT64_MAX);
@@ -407,9 +437,10 @@ StatusOr<SchedulerSpec::Kind> ParseSchedulerKind(const YAML::Node& node, const s
   }
   const std::set<std::string> keys =
       kind->second == SchedulerSpec::Kind::kMedian
-          ? std::set<std::string>{"type",           "metric",   "window",   "per_job",
-                                  "grace_episodes", "interval", "min_peers"}
-          : std::set<std::string>{"type", "metric", "window", "per_job", "eta", "min_episodes"};
+          ? std::set<std::string>{"type", "metric",         "window",   "per_job",
+                                  "mode", "grace_episodes", "interval", "min_peers"}
+          : std::set<std::string>{"type", "metric", "window",      "per_job",
+                                  "eta",  "mode",   "min_episodes"};
   for (const auto& kv : node) {
     const std::string key = kv.first.Scalar();
     if (keys.count(key) == 0) {
@@ -426,14 +457,16 @@ StatusOr<SchedulerSpec::Kind> ParseSchedulerKind(const YAML::Node& node, const s
 Status ParseSchedulerMetric(const YAML::Node& node, const std::string& file,
                             const std::vector<ParamSpec>& params, const SweepSpec& spec,
                             SchedulerSpec* s) {
-  if (!node["metric"]) return Status::Ok();
-  auto metric = StringFromNode(node["metric"], file, "scheduler.metric");
-  if (!metric.ok()) return metric.status();
-  if (*metric == "reward") return Status::Ok();
-  if (*metric != "eval") {
-    return Bad(file, node["metric"], "scheduler.metric",
-               "expected reward or eval, got '" + *metric + "'");
+  if (node["metric"]) {
+    auto named = ParseMetricName(node["metric"], file, "scheduler.metric", spec);
+    if (!named.ok()) return named.status();
+    s->metric_name = *named;
+    if (!named->empty()) s->metric = SchedulerSpec::Metric::kNamed;
   }
+  auto minimize = ParseMetricMode(node, file, "scheduler", s->metric_name);
+  if (!minimize.ok()) return minimize.status();
+  s->minimize = *minimize;
+  if (!node["metric"] || node["metric"].Scalar() != "eval") return Status::Ok();
   s->metric = SchedulerSpec::Metric::kEval;
   const std::optional<ParamValue> every = FixedValue(spec, params, "eval_every");
   if (every && std::holds_alternative<int64_t>(*every) && std::get<int64_t>(*every) <= 0) {

@@ -41,13 +41,17 @@ namespace mcsweep {
 // there by their metric. Parsed with every default resolved, so it holds concrete numbers.
 struct SchedulerSpec {
   enum class Kind { kMedian, kSuccessiveHalving, kHyperband, kAsha };
-  enum class Metric { kReward, kEval };
+  enum class Metric { kReward, kEval, kNamed };
 
   Kind kind = Kind::kSuccessiveHalving;
   // reward: the mean total reward of the `window` episodes before the rung (fewer when the rung
   // comes earlier); eval: the last greedy evaluation before it. Higher is better.
   Metric metric = Metric::kReward;
   int64_t window = 100;
+  // named (a program's sweep, `metric: NAME`): the mean of its metric NAME over the window;
+  // `minimize` (`mode: min`): lower is better, as for a loss.
+  std::string metric_name;
+  bool minimize = false;
   // successive_halving, hyperband, asha: rungs at episodes / eta^k, the first at least
   // min_episodes (default episodes / eta^3: three rungs).
   int64_t eta = 3;
@@ -109,6 +113,10 @@ struct SweepSpec {
   bool tpe_multivariate = false;
   bool tpe_eval = false;
   int64_t tpe_window = 100;
+  // A program's sweep may score by one of its metrics instead (`tpe.metric: NAME`), the mean
+  // over the window; `tpe_minimize` (`tpe.mode: min`): lower is better.
+  std::string tpe_metric_name;
+  bool tpe_minimize = false;
   ModelsRule models;
   // algorithm: program (common/program_params.h): the program's name, the longest its output
   // may be silent before its job fails (`timeout:`, seconds), and the parameters the file

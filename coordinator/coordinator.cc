@@ -53,13 +53,34 @@ PeerRole SenderRole(wire::Envelope::BodyCase body) {
   }
 }
 
-// A job's score from its episodes before `episode`: its last greedy evaluation (`eval`), or the
-// mean reward of the `window` episodes before; nullopt when there is none. What a scheduler
-// ranks at a rung, and what a TPE search learns from.
+// What a score is read from: the last greedy evaluation (`eval`), the mean of a program's
+// metric `metric` over the window (negated for `minimize`: higher is better everywhere), or the
+// mean reward over the window.
+struct ScoreBasis {
+  bool eval = false;
+  std::string metric;
+  bool minimize = false;
+  int64_t window = 100;
+};
+
+ScoreBasis BasisOf(const SchedulerSpec& s) {
+  return {s.metric == SchedulerSpec::Metric::kEval, s.metric_name, s.minimize, s.window};
+}
+
+ScoreBasis SearchBasis(const SweepSpec& s) {
+  return {s.tpe_eval, s.tpe_metric_name, s.tpe_minimize, s.tpe_window};
+}
+
+// A job's score from its episodes before `episode`, by `basis`; nullopt when there is none. What
+// a scheduler ranks at a rung, and what a TPE search learns from.
 StatusOr<std::optional<double>> ScoreBefore(ResultsReader& store, int64_t job_id, int64_t episode,
-                                            bool eval, int64_t window) {
-  return eval ? store.LastEvaluation(job_id, episode)
-              : store.MeanReward(job_id, std::max<int64_t>(0, episode - window), episode);
+                                            const ScoreBasis& basis) {
+  const int64_t from = std::max<int64_t>(0, episode - basis.window);
+  if (basis.eval) return store.LastEvaluation(job_id, episode);
+  if (basis.metric.empty()) return store.MeanReward(job_id, from, episode);
+  auto mean = store.MeanMetric(job_id, basis.metric, from, episode);
+  if (!mean.ok() || !mean->has_value() || !basis.minimize) return mean;
+  return std::optional<double>(-**mean);
 }
 
 }  // namespace
@@ -739,7 +760,7 @@ StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
     r.status = j.status;
     r.episodes = j.episodes;
     if (j.episodes > 0 && HasResult(j.status)) {
-      auto value = ScoreBefore(store, j.id, j.episodes, spec.tpe_eval, spec.tpe_window);
+      auto value = ScoreBefore(store, j.id, j.episodes, SearchBasis(spec));
       if (!value.ok()) return value.status();
       (spec.tpe_eval ? r.last_eval : r.final_moving_average) = value->value_or(NAN);
     }
@@ -823,8 +844,7 @@ StatusOr<std::optional<double>> Coordinator::Metric(const Scheduler& scheduler, 
   const auto key = std::make_pair(job_id, episode);
   if (const auto it = metrics_.find(key); it != metrics_.end()) return it->second;
   const SchedulerSpec& spec = scheduler.spec();
-  auto value = ScoreBefore(store_, job_id, episode, spec.metric == SchedulerSpec::Metric::kEval,
-                           spec.window);
+  auto value = ScoreBefore(store_, job_id, episode, BasisOf(spec));
   if (!value.ok()) {
     spdlog::warn("job {}: reading its metric failed ({})", job_id, value.status().message());
     return value.status();  // not cached: read again at the next decision

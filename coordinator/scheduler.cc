@@ -44,6 +44,10 @@ uint64_t Hash(const std::string& text) {
 }
 
 std::string MetricText(const SchedulerSpec& spec) {
+  if (spec.metric == SchedulerSpec::Metric::kNamed) {
+    return fmt::format("the mean {} of the last {} episodes{}", spec.metric_name, spec.window,
+                       spec.minimize ? " (negated: lower is better)" : "");
+  }
   return spec.metric == SchedulerSpec::Metric::kEval
              ? std::string("the last greedy evaluation")
              : fmt::format("the mean reward of the last {} episodes", spec.window);

@@ -302,6 +302,22 @@ StatusOr<std::optional<double>> ResultsReader::MeanReward(int64_t job_id, int64_
   return std::isnan(v) ? std::nullopt : std::optional<double>(v);
 }
 
+StatusOr<std::optional<double>> ResultsReader::MeanMetric(int64_t job_id, const std::string& name,
+                                                          int64_t from, int64_t to) {
+  if (!HasTable("episode_metrics")) return std::optional<double>();
+  Stmt s(db_,
+         "SELECT AVG(value) FROM episode_metrics WHERE job_id = ? AND episode >= ? AND "
+         "episode < ? AND name = ?");
+  if (!s.ok()) return Error("mean metric");
+  s.Int(1, job_id);
+  s.Int(2, from);
+  s.Int(3, to);
+  s.Text(4, name);
+  if (s.Step() != SQLITE_ROW) return Error("mean metric");
+  const double v = s.ColReal(0);
+  return std::isnan(v) ? std::nullopt : std::optional<double>(v);
+}
+
 StatusOr<std::optional<double>> ResultsReader::LastEvaluation(int64_t job_id, int64_t to) {
   Stmt s(db_,
          "SELECT eval_reward FROM episodes WHERE job_id = ? AND episode < ? AND eval_reward IS "

@@ -101,6 +101,10 @@ class ResultsReader {
   StatusOr<std::vector<CurveBucket>> Curves(int64_t sweep_id, int64_t width,
                                             const std::vector<std::pair<int64_t, int64_t>>& from);
   // The job's mean total reward over episodes [from, to); nullopt when none is stored.
+  // The mean of metric `name` (a program's) over the job's episodes [from, to); nullopt when
+  // none has it.
+  StatusOr<std::optional<double>> MeanMetric(int64_t job_id, const std::string& name, int64_t from,
+                                             int64_t to);
   StatusOr<std::optional<double>> MeanReward(int64_t job_id, int64_t from, int64_t to);
   // The job's last greedy evaluation before episode `to`; nullopt when none ran.
   StatusOr<std::optional<double>> LastEvaluation(int64_t job_id, int64_t to);

@@ -237,7 +237,7 @@ TEST(SweepSpecTest, ABadSchedulerNamesItsLineAndKey) {
   EXPECT_EQ(Error(head + "scheduler:\n  eta: 3\n"), "s.yaml:5: scheduler.type: missing");
   EXPECT_EQ(Error(head + "scheduler:\n  type: median\n  eta: 3\n"),
             "s.yaml:6: scheduler.eta: unknown key for median; expected one of grace_episodes, "
-            "interval, metric, min_peers, per_job, type, window");
+            "interval, metric, min_peers, mode, per_job, type, window");
   EXPECT_EQ(Error(head + "scheduler:\n  type: asha\n  eta: 1\n"),
             "s.yaml:6: scheduler.eta: expected an integer in [2, 100], got '1'");
   EXPECT_EQ(Error(head + "scheduler:\n  type: asha\n  window: 101\n"),
@@ -315,7 +315,7 @@ TEST(SweepSpecTest, BadTpeSettingsNameTheirLineAndKey) {
             "s.yaml:5: tpe.candidates: expected an integer in [1, 1000], got '1000000'");
   EXPECT_EQ(Error(head + "method: tpe\ncount: 4\ntpe: {gamma: 0.1}\n"),
             "s.yaml:5: tpe.gamma: unknown key; expected one of batch, candidates, metric, "
-            "multivariate, startup, window");
+            "mode, multivariate, startup, window");
   EXPECT_EQ(Error(head + "method: tpe\ncount: 4\ntpe: {metric: loss}\n"),
             "s.yaml:5: tpe.metric: expected reward or eval");
   EXPECT_EQ(Error(head + "method: bayes\n"),
@@ -601,6 +601,38 @@ TEST(SweepIdentityTest, AProgramAndItsTimeoutAreTheSweepsMeaning) {
   EXPECT_NE(identity("program: a\n"), identity("program: a\ntimeout: 60\n"));
   EXPECT_NE(identity("program: a\nparameters: {x: 1}\n"),
             identity("program: a\nparameters: {x: 1.0}\n"));
+}
+
+TEST(SweepSpecTest, AProgramsMetricScoresItsSchedulerAndItsSearch) {
+  const std::string head =
+      "name: t\nalgorithm: program\nprogram: p\nepisodes: 90\nparameters:\n  x: [1, 2, 3]\n";
+  auto spec = ParseSweepSpec(
+      head + "scheduler:\n  type: successive_halving\n  metric: val.loss\n  mode: min\n", "s.yaml",
+      Algorithms());
+  ASSERT_TRUE(spec.ok()) << spec.status().message();
+  EXPECT_EQ(spec->scheduler->metric, SchedulerSpec::Metric::kNamed);
+  EXPECT_EQ(spec->scheduler->metric_name, "val.loss");
+  EXPECT_TRUE(spec->scheduler->minimize);
+  auto max = ParseSweepSpec(head + "scheduler:\n  type: successive_halving\n  metric: val.loss\n",
+                            "s.yaml", Algorithms());
+  ASSERT_TRUE(max.ok());
+  EXPECT_FALSE(max->scheduler->minimize);
+  EXPECT_NE(CanonicalSpec(*spec), CanonicalSpec(*max));
+  auto tpe = ParseSweepSpec(
+      "name: t\nalgorithm: program\nprogram: p\nepisodes: 9\nmethod: tpe\ncount: 8\n"
+      "tpe:\n  metric: entropy\n  mode: max\nparameters:\n  x: {uniform: [0, 1]}\n",
+      "s.yaml", Algorithms());
+  ASSERT_TRUE(tpe.ok()) << tpe.status().message();
+  EXPECT_EQ(tpe->tpe_metric_name, "entropy");
+  EXPECT_FALSE(tpe->tpe_minimize);
+  // A built-in trainer has no named metrics; a mode goes only with one.
+  EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nscheduler:\n  type: median\n  metric: loss\n"),
+            "s.yaml:5: scheduler.metric: expected reward or eval");
+  EXPECT_EQ(Error(head + "scheduler:\n  type: median\n  metric: reward\n  mode: min\n"),
+            "s.yaml:10: scheduler.mode: only with metric: NAME (a program's metric)");
+  EXPECT_EQ(Error(head + "scheduler:\n  type: median\n  metric: a b\n"),
+            "s.yaml:9: scheduler.metric: expected reward, eval or the name of a metric the "
+            "program reports");
 }
 
 }  // namespace

@@ -336,5 +336,45 @@ TEST_F(ProgramTest, TheExamplesRunThroughACoordinatorAndTwoWorkersUnderASchedule
   EXPECT_EQ(Digest(ReadSweep(one, 1)), Digest(ReadSweep(db, 1)));
 }
 
+// A program's metric as the score: the shell example reports `distance`, |x - 3|. Halving by it
+// keeps x = 3 with mode: min and the farthest x with mode: max (by reward it would be 3 both
+// times); TPE minimising it proposes nearer 3 once it learns than at its random start.
+TEST_F(ProgramTest, AProgramsMetricIsTheScoreOfASchedulerAndOfATpeSearch) {
+  const std::string quadratic = std::string("quadratic=sh ") + MCSWEEP_SOURCE_DIR +
+                                "/deploy/examples/shell/noisy_quadratic.sh";
+  for (const std::string mode : {"min", "max"}) {
+    const std::string spec = WriteFile(
+        dir_, mode + ".yaml",
+        "name: " + mode +
+            "\nalgorithm: program\nprogram: quadratic\nepisodes: 27\nparameters:\n"
+            "  x: [0, 1, 2, 3, 5, 8, 9, 10, 11]\nscheduler:\n  type: successive_halving\n  eta: 3\n"
+            "  metric: distance\n  mode: " +
+            mode + "\n");
+    const std::string db = (dir_.path() / (mode + ".db")).string();
+    const auto run = test::RunMcsweep({"run", spec, "--db", db, "--program", quadratic});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    std::vector<std::string> done;
+    for (const auto& [id, s] : ReadSweep(db, 1)) {
+      if (s.job.status == JobStatus::kDone) done.push_back(ParamText(s.job.params_json, "x"));
+    }
+    EXPECT_EQ(done, std::vector<std::string>{mode == "min" ? "3" : "11"}) << mode;
+  }
+  const std::string spec = WriteFile(
+      dir_, "tpe.yaml",
+      "name: tpe\nalgorithm: program\nprogram: quadratic\nepisodes: 5\nmethod: tpe\ncount: 24\n"
+      "seed: 3\ntpe:\n  batch: 4\n  startup: 8\n  metric: distance\n  mode: min\n"
+      "parameters:\n  x: {uniform: [0, 10]}\n");
+  const std::string db = (dir_.path() / "tpe.db").string();
+  const auto run = test::RunMcsweep({"run", spec, "--db", db, "--program", quadratic});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  double start = 0, end = 0;
+  for (const auto& [id, s] : ReadSweep(db, 1)) {
+    const double distance = std::abs(std::stod(ParamText(s.job.params_json, "x")) - 3);
+    if (id <= 8) start += distance / 8;
+    if (id > 16) end += distance / 8;
+  }
+  EXPECT_LT(end, start / 2) << "random start " << start << ", last two batches " << end;
+}
+
 }  // namespace
 }  // namespace mcsweep

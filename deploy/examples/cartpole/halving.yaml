@@ -2,7 +2,7 @@
 # successive halving: a third of each rung's configurations go on, scored by their mean reward.
 # Run it (from the repository's root):
 #   mcsweep run deploy/examples/cartpole/halving.yaml \
-#     --program cartpole="/usr/bin/python3 deploy/examples/cartpole/cartpole.py"
+#     --program cartpole="/usr/bin/python3 $PWD/deploy/examples/cartpole/cartpole.py"
 name: cartpole-halving
 algorithm: program
 program: cartpole

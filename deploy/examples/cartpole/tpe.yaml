@@ -2,7 +2,7 @@
 # by TPE: 16 configurations in batches of 4, each batch proposed from the scores of those before.
 # Run it (from the repository's root):
 #   mcsweep run deploy/examples/cartpole/tpe.yaml \
-#     --program cartpole="/usr/bin/python3 deploy/examples/cartpole/cartpole.py"
+#     --program cartpole="/usr/bin/python3 $PWD/deploy/examples/cartpole/cartpole.py"
 name: cartpole-tpe
 algorithm: program
 program: cartpole

@@ -1,7 +1,7 @@
 # The shell program's sweep (noisy_quadratic.sh): x over a grid, three seeds each.
 # Run it (from the repository's root):
 #   mcsweep run deploy/examples/shell/noisy_quadratic.yaml \
-#     --program quadratic="sh deploy/examples/shell/noisy_quadratic.sh"
+#     --program quadratic="sh $PWD/deploy/examples/shell/noisy_quadratic.sh"
 name: noisy-quadratic
 algorithm: program
 program: quadratic
