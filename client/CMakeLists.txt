@@ -32,14 +32,16 @@ target_link_libraries(mcsweep_client_query
          mcsweep_agent_view
   PRIVATE fmt::fmt)
 
-# One run without a database: train, rollout.
+# One run: train, rollout (no database), verify (a stored job run again).
 add_library(mcsweep_client_tools
   tools/episode_csv.cc
   tools/rollout_command.cc
   tools/train_command.cc
+  tools/verify_command.cc
 )
 mcsweep_target_defaults(mcsweep_client_tools)
-target_link_libraries(mcsweep_client_tools PUBLIC mcsweep_client_base PRIVATE fmt::fmt)
+target_link_libraries(mcsweep_client_tools
+  PUBLIC mcsweep_client_base mcsweep::database PRIVATE fmt::fmt)
 
 # An agent's episode and maps drawn on a page (agents/agent_view.js, compiled in): for play and
 # the dashboard's job page.

@@ -32,6 +32,14 @@ struct TrainOptions {
 
 int RunTrain(const TrainOptions& options, std::ostream& out, std::ostream& err);
 
+// `verify JOB`: the stored job run again here; 0 when every stored episode comes again equal.
+struct VerifyOptions {
+  std::string db;  // default ./mcsweep.db
+  int64_t job_id = 0;
+  std::vector<std::string> programs;  // "NAME=COMMAND", for a program's job
+};
+int RunVerify(const VerifyOptions& options, std::ostream& out, std::ostream& err);
+
 struct RolloutOptions {
   std::string env;
   std::string position;

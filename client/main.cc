@@ -144,6 +144,7 @@ struct Options {
   mcsweep::EvaluateOptions evaluate;
   mcsweep::PlayOptions play;
   mcsweep::ExportModelOptions export_model;
+  mcsweep::VerifyOptions verify;
 };
 
 Command TrainCommand(CLI::App& app, mcsweep::TrainOptions& o) {
@@ -455,6 +456,20 @@ Command PlayCommand(CLI::App& app, mcsweep::PlayOptions& o) {
   return {cmd, [&o] { return mcsweep::RunPlay(o, std::cout, std::cerr); }, false};
 }
 
+Command VerifyCommand(CLI::App& app, mcsweep::VerifyOptions& o) {
+  CLI::App* cmd = app.add_subcommand(
+      "verify", "run a stored job again here; say whether every stored episode comes again");
+  cmd->add_option("job", o.job_id, "job id")->required();
+  cmd->add_option("--db", o.db, "the results database (default ./mcsweep.db)")->check(kText);
+  cmd->add_option("--program", o.programs,
+                  "NAME=COMMAND: what runs the job's program (a program's sweep); repeatable");
+  cmd->footer(
+      "Exit 0 when the run again gave every stored episode, equal; 1 naming the first "
+      "that differs.\nExample: mcsweep verify 12 --program "
+      "cartpole=\"python3 $PWD/cartpole.py\"");
+  return {cmd, [&o] { return mcsweep::RunVerify(o, std::cout, std::cerr); }, false};
+}
+
 Command ExportModelCommand(CLI::App& app, mcsweep::ExportModelOptions& o) {
   CLI::App* cmd = app.add_subcommand("export-model", "a stored agent as ONNX or npz");
   cmd->add_option("job", o.job_id, "job id")->required();
@@ -481,6 +496,7 @@ std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
   commands.push_back(EvaluateCommand(app, o.evaluate));
   commands.push_back(PlayCommand(app, o.play));
   commands.push_back(ExportModelCommand(app, o.export_model));
+  commands.push_back(VerifyCommand(app, o.verify));
   return commands;
 }
 

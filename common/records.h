@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -31,6 +32,10 @@ struct EpisodeResult {
   // built-in trainers. Stored with the episode (the episode_metrics table).
   std::vector<std::pair<std::string, double>> metrics;
 };
+
+// Why `now` is not `stored` come again: every field but the wall time (metrics compared by name);
+// nullopt when it is. What a rerun from episode 0 and `mcsweep verify` hold episodes to.
+std::optional<std::string> EpisodeDifference(const EpisodeResult& stored, const EpisodeResult& now);
 
 // One episode of a stored agent's evaluation (`mcsweep evaluate`): the `episode`-th (0-based)
 // from the start states `seed` draws, acting without exploration and without learning.

@@ -1080,22 +1080,12 @@ Status Coordinator::CheckReplay(const Job& job, const std::vector<EpisodeResult>
   auto stored = store_.EpisodesPage(job.def.id, from, job.episodes_stored - from);
   if (!stored.ok()) return Status::Ok();  // unreadable now: the insert keeps what is stored
   for (size_t i = 0; i < rows.size() && i < stored->size(); ++i) {
-    const EpisodeResult& now = rows[i];
-    const EpisodeResult& was = (*stored)[i];
-    auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
-    std::vector<std::pair<std::string, double>> metrics = now.metrics;
-    std::sort(metrics.begin(), metrics.end());  // the store reads them back by name
-    if (now.episode == was.episode && same(now.total_reward, was.total_reward) &&
-        now.steps == was.steps && now.reached_goal == was.reached_goal &&
-        same(now.epsilon, was.epsilon) && same(now.eval_reward, was.eval_reward) &&
-        metrics == was.metrics) {
-      continue;
+    if (auto why = EpisodeDifference((*stored)[i], rows[i])) {
+      return Status::InvalidArgument(
+          *why +
+          " (came again unlike the one stored): the run is not deterministic for its "
+          "seed, or this machine computes otherwise");
     }
-    return Status::InvalidArgument(fmt::format(
-        "episode {} came again unlike the one stored (reward {} and {} steps stored, {} and {} "
-        "now{}): the run is not deterministic for its seed, or this machine computes otherwise",
-        now.episode, was.total_reward, was.steps, now.total_reward, now.steps,
-        metrics == was.metrics ? "" : ", or other metrics"));
   }
   return Status::Ok();
 }

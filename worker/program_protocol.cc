@@ -98,6 +98,17 @@ StatusOr<ProgramCheckpoint> Checkpoint(const Json& j) {
 
 }  // namespace
 
+StatusOr<std::pair<std::string, int64_t>> ProgramParamsAndEpisodes(const std::string& json) {
+  Json params = Json::parse(json, nullptr, /*allow_exceptions=*/false);
+  if (!params.is_object() || !params.contains("episodes") ||
+      !params["episodes"].is_number_integer() || params["episodes"].get<int64_t>() < 1) {
+    return Status::InvalidArgument("the job's parameters hold no episode count");
+  }
+  const int64_t episodes = params["episodes"].get<int64_t>();
+  params.erase("episodes");
+  return std::make_pair(params.dump(), episodes);
+}
+
 std::string ProgramJobLine(const ProgramJob& job) {
   Json j;
   j["version"] = kProgramProtocolVersion;

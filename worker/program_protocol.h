@@ -34,6 +34,11 @@ struct ProgramJob {
   std::string checkpoint_dir;
 };
 
+// A job's parameters (ParamSet::ToJson() text) as a program gets them: all but the episodes,
+// which come as a field of their own; and the episodes. InvalidArgument without an episode
+// count.
+StatusOr<std::pair<std::string, int64_t>> ProgramParamsAndEpisodes(const std::string& json);
+
 // The job as the first line of the program's stdin (no newline).
 std::string ProgramJobLine(const ProgramJob& job);
 // Control lines: write a checkpoint at the next episode boundary; end after episode `k` (with a

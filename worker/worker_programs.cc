@@ -6,7 +6,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 
 #include "common/program_params.h"
 #include "common/steady_seconds.h"
@@ -17,19 +16,6 @@ namespace mcsweep {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The job's parameters as the program gets them: all but the episodes (a field of their own).
-// The coordinator's text, already checked at submit.
-StatusOr<std::pair<std::string, int64_t>> ProgramParamsAndEpisodes(const std::string& json) {
-  nlohmann::json params = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
-  if (!params.is_object() || !params.contains("episodes") ||
-      !params["episodes"].is_number_integer() || params["episodes"].get<int64_t>() < 1) {
-    return Status::InvalidArgument("the job's parameters hold no episode count");
-  }
-  const int64_t episodes = params["episodes"].get<int64_t>();
-  params.erase("episodes");
-  return std::make_pair(params.dump(), episodes);
-}
 
 Status WriteFile(const fs::path& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);

@@ -1,6 +1,6 @@
 """A user's program that breaks the contract as its `mode` parameter says, for the tests that
 each such program fails its own job and the worker goes on. `ok` keeps to it; `ignores_stop`
-keeps to it but runs past a scheduler's rung."""
+keeps to it but runs past a scheduler's rung; `random` keeps to it but is not deterministic."""
 import json
 import os
 import sys
@@ -48,6 +48,12 @@ elif mode == "out_of_order":
     episode(0)
     episode(2)
     time.sleep(30)
+elif mode == "random":  # not deterministic: another reward every run
+    import random
+    for i in range(job["episodes"]):
+        out.write(json.dumps({"episode": i, "reward": random.random(), "steps": 1}) + "\n")
+        out.flush()
+        time.sleep(job["params"].get("sleep", 0))
 elif mode in ("ok", "ignores_stop"):
     for i in range(job["episodes"]):
         episode(i)

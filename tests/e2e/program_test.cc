@@ -376,5 +376,56 @@ TEST_F(ProgramTest, AProgramsMetricIsTheScoreOfASchedulerAndOfATpeSearch) {
   EXPECT_LT(end, start / 2) << "random start " << start << ", last two batches " << end;
 }
 
+// A program that is not deterministic is found out, not stored twice: its job, run again from
+// episode 0 after its worker is killed (it keeps no checkpoint), fails naming the first episode
+// that came again unlike the stored one; and `verify` says the same of a stored job, while it
+// passes a deterministic program's job and a built-in trainer's.
+TEST_F(ProgramTest, AProgramThatIsNotDeterministicIsFoundOutOnReplayAndByVerify) {
+  const std::string db = (dir_.path() / "r.db").string();
+  auto coordinator = StartCoordinator(db, {"--heartbeat-ms", "200", "--max-attempts", "2"});
+  const std::vector<std::string> fast = {"--program", HostileCommand(), "--heartbeat-ms", "200"};
+  auto first = StartWorker("first", fast);
+  const std::string spec =
+      WriteFile(dir_, "random.yaml",
+                "name: random\nalgorithm: program\nprogram: hostile\nepisodes: 100\nparameters:\n"
+                "  mode: random\n  sleep: 0.03\n");
+  ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitForSql(db, "SELECT episodes FROM jobs WHERE id = 1", 10, 30s));
+  first->Signal(SIGKILL);
+  auto second = StartWorker("second", fast);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 60s));
+  const Stored job = ReadSweep(db, 1).at(1);
+  EXPECT_EQ(job.job.status, JobStatus::kFailed);
+  EXPECT_NE(job.job.error.find("episode 0: reward "), std::string::npos) << job.job.error;
+  EXPECT_NE(job.job.error.find("came again unlike the one stored"), std::string::npos)
+      << job.job.error;
+  // What was stored before the kill is kept, once.
+  EXPECT_GE(job.episodes.size(), 10u);
+  EXPECT_EQ(job.episodes.front().episode, 0);
+  const auto verify = test::RunMcsweep({"verify", "1", "--db", db, "--program", HostileCommand()});
+  EXPECT_EQ(verify.exit_code, 1) << verify.err;
+  EXPECT_EQ(verify.out.find("job 1: differs at episode 0: reward "), 0u) << verify.out;
+
+  const std::string toy_spec = WriteFile(dir_, "toy.yaml",
+                                         "name: toy\nalgorithm: program\nprogram: toy\n"
+                                         "episodes: 20\nparameters:\n  scale: 1\n");
+  const std::string toy_db = (dir_.path() / "toy.db").string();
+  ASSERT_EQ(
+      test::RunMcsweep({"run", toy_spec, "--db", toy_db, "--program", ToyCommand()}).exit_code, 0);
+  const auto same = test::RunMcsweep({"verify", "1", "--db", toy_db, "--program", ToyCommand()});
+  EXPECT_EQ(same.exit_code, 0) << same.err;
+  EXPECT_EQ(same.out, "job 1: all 20 stored episodes came again, equal\n");
+  const auto undeclared = test::RunMcsweep({"verify", "1", "--db", toy_db});
+  EXPECT_EQ(undeclared.exit_code, 2);
+  EXPECT_NE(undeclared.err.find("program 'toy' is not declared"), std::string::npos);
+  const std::string q_spec =
+      WriteFile(dir_, "q.yaml", "name: q\nalgorithm: qlearning\nepisodes: 200\n");
+  const std::string q_db = (dir_.path() / "q.db").string();
+  ASSERT_EQ(test::RunMcsweep({"run", q_spec, "--db", q_db}).exit_code, 0);
+  const auto builtin = test::RunMcsweep({"verify", "1", "--db", q_db});
+  EXPECT_EQ(builtin.exit_code, 0) << builtin.err;
+  EXPECT_EQ(builtin.out, "job 1: all 200 stored episodes came again, equal\n");
+}
+
 }  // namespace
 }  // namespace mcsweep
