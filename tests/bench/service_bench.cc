@@ -81,11 +81,13 @@ BENCHMARK(BM_BareSqliteBatchedInsert)->Unit(benchmark::kMillisecond)->UseRealTim
 // A fake worker stream: registers, takes one job, then sends batches and counts acks.
 class Stream {
  public:
-  Stream(TransportContext& ctx, const std::string& endpoint, int index)
-      : socket_(ctx, "bench-" + std::to_string(index)) {
+  // `metrics`: named metrics on every episode, as a user's program (named "bench") reports them.
+  Stream(TransportContext& ctx, const std::string& endpoint, int index, int metrics = 0)
+      : socket_(ctx, "bench-" + std::to_string(index)), metrics_(metrics) {
     (void)socket_.Connect(endpoint);
     wire::Envelope hb;
     hb.mutable_heartbeat()->set_slots(1);
+    if (metrics > 0) hb.mutable_heartbeat()->add_programs("bench");
     hb.mutable_heartbeat()->set_worker("bench-" + std::to_string(index));
     socket_.Send(EncodeEnvelope(hb));
   }
@@ -113,10 +115,19 @@ class Stream {
         ep->set_episode(next_episode_++);
         ep->set_total_reward(-150.0);
         ep->set_steps(150);
-        ep->set_reached_goal(true);
-        ep->set_epsilon(0.01);
         ep->set_seconds(0.001);
         ep->set_eval_reward(std::nan(""));
+        if (metrics_ > 0) {
+          ep->set_epsilon(std::nan(""));
+          for (int m = 0; m < metrics_; ++m) {
+            wire::Metric* metric = ep->add_metrics();
+            metric->set_name(m == 0 ? "loss" : "entropy");
+            metric->set_value(0.25 * (m + 1));
+          }
+        } else {
+          ep->set_reached_goal(true);
+          ep->set_epsilon(0.01);
+        }
       }
       socket_.Send(EncodeEnvelope(e));
     }
@@ -140,24 +151,32 @@ class Stream {
   uint64_t seq_ = 0;
   int64_t next_episode_ = 0;
   int pending_ = 0;
+  int metrics_ = 0;
 };
 
-void BM_CoordinatorStoresEpisodeStreams(benchmark::State& state) {
+// Streams of episodes into a real coordinator (TCP, its store): a built-in trainer's, or with
+// `metrics` named metrics a user's program's (its episodes checked as a program's, its metrics
+// stored in episode_metrics).
+void StoreEpisodeStreams(benchmark::State& state, int metrics) {
   test::TempDir dir;
   auto store = Store::Open((dir.path() / "coord.db").string());
   TransportContext ctx;
   Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
   const std::string endpoint = *coordinator.Bind("tcp://127.0.0.1:*");
   // One long job per stream.
-  const std::string spec = "name: bench\nalgorithm: qlearning\nepisodes: 100000000\nrepeats: " +
-                           std::to_string(kStreams) + "\n";
+  const std::string spec =
+      std::string(metrics > 0 ? "name: bench\nalgorithm: program\nprogram: bench\n"
+                              : "name: bench\nalgorithm: qlearning\n") +
+      "episodes: 100000000\nrepeats: " + std::to_string(kStreams) + "\n";
   std::atomic<bool> stop{false};
   std::thread loop([&] { (void)coordinator.Run(stop); });
   wire::Envelope submit;
   submit.mutable_submit()->set_spec_yaml(spec);
   (void)Request(ctx, endpoint, submit, 10000);
   std::vector<std::unique_ptr<Stream>> streams;
-  for (int s = 0; s < kStreams; ++s) streams.push_back(std::make_unique<Stream>(ctx, endpoint, s));
+  for (int s = 0; s < kStreams; ++s) {
+    streams.push_back(std::make_unique<Stream>(ctx, endpoint, s, metrics));
+  }
   for (auto& s : streams) {
     if (!s->Assigned(10000)) state.SkipWithError("no assignment");
   }
@@ -175,7 +194,17 @@ void BM_CoordinatorStoresEpisodeStreams(benchmark::State& state) {
   loop.join();
   state.SetItemsProcessed(state.iterations() * kStreams * kBatchesPerStream * kRowsPerBatch);
 }
+
+void BM_CoordinatorStoresEpisodeStreams(benchmark::State& state) { StoreEpisodeStreams(state, 0); }
 BENCHMARK(BM_CoordinatorStoresEpisodeStreams)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same streams as a program's episodes, each with two named metrics.
+void BM_CoordinatorStoresProgramEpisodesWithMetrics(benchmark::State& state) {
+  StoreEpisodeStreams(state, 2);
+}
+BENCHMARK(BM_CoordinatorStoresProgramEpisodesWithMetrics)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 long MaxRssKb() {
   rusage u{};
@@ -353,6 +382,57 @@ void BM_ProgramLinesReadOnly(benchmark::State& state) {
 }
 BENCHMARK(BM_ProgramLinesReadOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The same program's lines as one job of a sweep, through a real coordinator and worker (inproc):
+// read, checked, batched, sent, checked again, stored with their metrics, acknowledged. Timed
+// from the submit to the job's end.
+void BM_ProgramJobThroughTheService(benchmark::State& state) {
+  const std::string spec = "name: lines\nalgorithm: program\nprogram: lines\nepisodes: " +
+                           std::to_string(kProgramLines) + "\n";
+  for (auto _ : state) {
+    test::TempDir dir;
+    auto store = Store::Open((dir.path() / "lines.db").string());
+    TransportContext ctx;
+    Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
+    (void)coordinator.Bind("inproc://bench-lines");
+    std::atomic<bool> stop{false}, worker_stop{false};
+    std::thread loop([&] { (void)coordinator.Run(stop); });
+    WorkerOptions wo;
+    wo.endpoint = "inproc://bench-lines";
+    wo.heartbeat_interval = 0.05;
+    wo.programs = {{"lines", kLinesProgram}};
+    wo.work_dir = (dir.path() / "work").string();
+    Worker worker(ctx, wo);
+    std::thread wt([&] { (void)worker.Run(worker_stop); });
+    const auto start = std::chrono::steady_clock::now();
+    wire::Envelope submit;
+    submit.mutable_submit()->set_spec_yaml(spec);
+    (void)Request(ctx, "inproc://bench-lines", submit, 60000);
+    // Until the store says the job is done (read through a reader of its own: the coordinator's
+    // store is its thread's).
+    auto reader = ResultsReader::Open((dir.path() / "lines.db").string());
+    while (reader.ok()) {
+      auto counts = (*reader)->Counts(1);
+      if (counts.ok() && !counts->empty() && counts->front().done == 1) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    state.SetIterationTime(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    worker_stop = true;
+    wt.join();
+    stop = true;
+    loop.join();
+    auto counts = (*reader)->Counts(1);
+    if (!counts.ok() || counts->front().episodes_stored != kProgramLines) {
+      state.SkipWithError("episodes lost");
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * kProgramLines);
+}
+BENCHMARK(BM_ProgramJobThroughTheService)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(3);
+
 }  // namespace
 }  // namespace mcsweep
 
@@ -369,6 +449,12 @@ int main(int argc, char** argv) {
            "BM_ShortJobsBare/real_time"},
           {"a program's episode lines: taken by RunProgram / only read",
            "BM_ProgramLinesThroughRunProgram/real_time", "BM_ProgramLinesReadOnly/real_time"},
+          {"coordinator: a program's episodes with 2 metrics / a built-in trainer's",
+           "BM_CoordinatorStoresProgramEpisodesWithMetrics/real_time",
+           "BM_CoordinatorStoresEpisodeStreams/real_time"},
+          {"a program's job through the service / its lines only read",
+           "BM_ProgramJobThroughTheService/iterations:3/manual_time",
+           "BM_ProgramLinesReadOnly/real_time"},
           {"short jobs: with 100,000 queued behind them / alone",
            "BM_ShortJobsFirstOf/100000/iterations:3/manual_time",
            "BM_ShortJobsFirstOf/200/iterations:3/manual_time"},
