@@ -125,6 +125,11 @@ void ToWire(const JobResult& j, wire::JobRow* out) {
   out->set_worker(j.worker);
   out->set_error(j.error);
   if (std::isfinite(j.last_eval)) out->set_last_eval(j.last_eval);
+  for (const auto& [name, value] : j.final_metrics) {
+    wire::Metric* m = out->add_final_metrics();
+    m->set_name(name);
+    m->set_value(value);
+  }
 }
 
 JobResult FromWire(const wire::JobRow& j) {
@@ -142,6 +147,7 @@ JobResult FromWire(const wire::JobRow& j) {
   r.worker = j.worker();
   r.error = j.error();
   r.last_eval = j.has_last_eval() ? j.last_eval() : NAN;
+  for (const wire::Metric& m : j.final_metrics()) r.final_metrics.emplace_back(m.name(), m.value());
   return r;
 }
 

@@ -69,6 +69,8 @@ struct JobResult {
   int64_t attempts = 0;
   std::string worker;
   std::string error;  // failed: why; stopped: the scheduler's reason
+  // A user's program's metrics: the mean of each over the job's last 100 episodes, by name.
+  std::vector<std::pair<std::string, double>> final_metrics;
 };
 
 // A sweep's jobs by state and its episodes, as `status` shows them.

@@ -13,6 +13,25 @@
 namespace mcsweep {
 namespace {
 
+// The metrics a program's jobs report, by name, for a column each ("final_NAME").
+std::vector<std::string> MetricNames(const std::vector<JobResult>& jobs) {
+  std::vector<std::string> names;
+  for (const JobResult& j : jobs) {
+    for (const auto& [name, value] : j.final_metrics) {
+      if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+    }
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+double FinalMetric(const JobResult& j, const std::string& name) {
+  for (const auto& [n, v] : j.final_metrics) {
+    if (n == name) return v;
+  }
+  return NAN;
+}
+
 std::string ResultsJson(const std::vector<JobResult>& jobs) {
   std::string out = "[";
   for (size_t i = 0; i < jobs.size(); ++i) {
@@ -29,6 +48,11 @@ std::string ResultsJson(const std::vector<JobResult>& jobs) {
     row["seconds"] = j.seconds;
     row["attempts"] = j.attempts;
     row["error"] = j.error;
+    if (!j.final_metrics.empty()) {
+      OrderedJson metrics = OrderedJson::object();
+      for (const auto& [name, value] : j.final_metrics) metrics[name] = value;
+      row["final_metrics"] = std::move(metrics);
+    }
     out += (i ? ",\n " : "\n ") + row.dump();
   }
   return out + (jobs.empty() ? "]\n" : "\n]\n");
@@ -41,16 +65,21 @@ std::string ResultsCsv(const std::vector<JobResult>& jobs) {
   }
   std::string out = fmt::format(
       "job_id{}{},seed,status,episodes_stored,final_moving_average,best_reward,last_eval,seconds,"
-      "attempts,error\n",
+      "attempts,error",
       keys.empty() ? "" : ",", fmt::join(keys, ","));
+  const std::vector<std::string> metrics = MetricNames(jobs);
+  for (const std::string& m : metrics) out += ",final_" + m;
+  out += "\n";
   for (const JobResult& j : jobs) {
     std::map<std::string, std::string> fields = ParamMap(j.params_json);
     out += std::to_string(j.job_id);
     for (const std::string& k : keys) out += "," + CsvField(fields[k]);
-    out += fmt::format(",{},{},{},{},{},{},{},{},{}\n", j.seed, JobStatusName(j.status), j.episodes,
-                       Optional(j.final_moving_average), Optional(j.best_reward),
-                       Optional(j.last_eval), FormatDouble(j.seconds), j.attempts,
-                       CsvField(j.error));
+    out +=
+        fmt::format(",{},{},{},{},{},{},{},{},{}", j.seed, JobStatusName(j.status), j.episodes,
+                    Optional(j.final_moving_average), Optional(j.best_reward),
+                    Optional(j.last_eval), FormatDouble(j.seconds), j.attempts, CsvField(j.error));
+    for (const std::string& m : metrics) out += "," + Optional(FinalMetric(j, m));
+    out += "\n";
   }
   return out;
 }
@@ -64,6 +93,8 @@ std::string ResultsTable(const std::vector<JobResult>& jobs,
   header.insert(header.end(), swept.begin(), swept.end());
   for (const char* h : {"seed", "status", "episodes", "final_ma100", "best"}) header.push_back(h);
   if (evaluated) header.push_back("eval");
+  const std::vector<std::string> metrics = MetricNames(jobs);
+  for (const std::string& m : metrics) header.push_back("final_" + m);
   header.push_back("seconds");
   std::vector<std::vector<std::string>> rows;
   for (const JobResult& j : jobs) {
@@ -76,6 +107,7 @@ std::string ResultsTable(const std::vector<JobResult>& jobs,
     row.push_back(Num(j.final_moving_average, 1));
     row.push_back(Num(j.best_reward, 1));
     if (evaluated) row.push_back(Num(j.last_eval, 1));
+    for (const std::string& m : metrics) row.push_back(Num(FinalMetric(j, m), 3));
     row.push_back(Num(j.seconds, 2));
     rows.push_back(std::move(row));
   }

@@ -134,6 +134,7 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
   }
   // No row: an unknown sweep, or every job filtered out by `where`.
   if (out.empty()) MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
+  if (!out.empty() && HasTable("episode_metrics")) MCSWEEP_RETURN_IF_ERROR(ReadFinalMetrics(&out));
   return out;
 }
 
@@ -171,6 +172,21 @@ StatusOr<std::vector<EpisodeResult>> ResultsReader::EpisodesPage(int64_t job_id,
     if (exists.Step() != SQLITE_ROW) return Status::NotFound("no job " + std::to_string(job_id));
   }
   return out;
+}
+
+Status ResultsReader::ReadFinalMetrics(std::vector<JobResult>* jobs) {
+  Stmt s(db_,
+         "SELECT name, AVG(value) FROM episode_metrics WHERE job_id = ? AND episode >= ? "
+         "GROUP BY name ORDER BY name");
+  if (!s.ok()) return Error("final metrics");
+  for (JobResult& j : *jobs) {
+    if (j.episodes == 0) continue;
+    s.Reset();
+    s.Int(1, j.job_id);
+    s.Int(2, j.episodes - std::min<int64_t>(j.episodes, 100));
+    while (s.Step() == SQLITE_ROW) j.final_metrics.emplace_back(s.ColText(0), s.ColReal(1));
+  }
+  return Status::Ok();
 }
 
 Status ResultsReader::ReadMetrics(int64_t job_id, std::vector<EpisodeResult>* episodes) {

@@ -130,6 +130,8 @@ class ResultsReader {
   bool HasTable(const char* name);
   // Fills in the metrics of `episodes` (one job's, in order, at least one) from episode_metrics.
   Status ReadMetrics(int64_t job_id, std::vector<EpisodeResult>* episodes);
+  // Fills in each job's final_metrics: every metric's mean over its last 100 stored episodes.
+  Status ReadFinalMetrics(std::vector<JobResult>* jobs);
 
   sqlite3* db_;
   std::string path_;

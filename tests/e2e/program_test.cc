@@ -136,6 +136,14 @@ TEST_F(ProgramTest, ItsJobsGoOnlyToWorkersThatHaveItAndWaitSaidSoMeanwhile) {
   // The metrics are in SQL, by name.
   const auto sql = RunSql(db, "SELECT count(*) FROM episode_metrics WHERE name = 'total'");
   EXPECT_EQ(sql, "160");
+  // Shown by results, from the coordinator and from the file alike: each metric's mean over the
+  // last 100 episodes, a column of its own.
+  const auto wire =
+      test::RunMcsweep({"results", "1", "--coordinator", endpoint_, "--format", "csv"});
+  const auto file = test::RunMcsweep({"results", "1", "--db", db, "--format", "csv"});
+  ASSERT_EQ(wire.exit_code, 0) << wire.err;
+  EXPECT_NE(wire.out.find(",final_total\n"), std::string::npos) << wire.out;
+  EXPECT_EQ(wire.out, file.out);
   // And exported, each metric a column of its own.
   const auto csv = test::RunMcsweep({"export", "1", "--db", db});
   ASSERT_EQ(csv.exit_code, 0) << csv.err;
