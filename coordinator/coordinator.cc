@@ -1076,15 +1076,20 @@ void Coordinator::Dispatch() {
 
 Status Coordinator::CheckReplay(const Job& job, const std::vector<EpisodeResult>& rows) {
   if (rows.empty() || rows.front().episode >= job.episodes_stored) return Status::Ok();
-  const int64_t from = rows.front().episode;
-  auto stored = store_.EpisodesPage(job.def.id, from, job.episodes_stored - from);
+  // The stored episodes among the batch's, matched by index: what is stored need not be one run
+  // of indices (a batch lost in a coordinator's crash comes again after later ones were stored).
+  auto stored = store_.EpisodesPage(job.def.id, rows.front().episode,
+                                    static_cast<int64_t>(rows.size()));
   if (!stored.ok()) return Status::Ok();  // unreadable now: the insert keeps what is stored
-  for (size_t i = 0; i < rows.size() && i < stored->size(); ++i) {
-    if (auto why = EpisodeDifference((*stored)[i], rows[i])) {
+  size_t at = 0;
+  for (const EpisodeResult& was : *stored) {
+    while (at < rows.size() && rows[at].episode < was.episode) ++at;
+    if (at == rows.size()) break;
+    if (rows[at].episode != was.episode) continue;
+    if (auto why = EpisodeDifference(was, rows[at])) {
       return Status::InvalidArgument(
-          *why +
-          " (came again unlike the one stored): the run is not deterministic for its "
-          "seed, or this machine computes otherwise");
+          *why + " (came again unlike the one stored): the run is not deterministic for its "
+                 "seed, or this machine computes otherwise");
     }
   }
   return Status::Ok();

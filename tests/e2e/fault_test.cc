@@ -143,7 +143,7 @@ TEST_F(FaultTest, KilledCoordinatorRestartsOnTheSameDatabaseAndTheSweepCompletes
   {
     auto store = ResultsReader::Open(db);
     const std::vector<JobResult> jobs = *(*store)->Results(1);
-    for (const JobResult& j : jobs) EXPECT_EQ(j.attempts, 1) << j.job_id;
+    for (const JobResult& j : jobs) EXPECT_EQ(j.attempts, 1) << j.job_id << ": " << j.error;
   }
   ExpectJobsEqualTrain(db, 1, 4, 1200);
 }

@@ -34,13 +34,21 @@ elif mode == "flood":
 elif mode == "silent":
     time.sleep(3600)
 elif mode == "fork_bomb":
-    while True:
+    # Forks without end, as far as the worker can tell; bounded here all the same (a test's loops
+    # are), at 2,000 children and 60 s. Says on stderr how many forks succeeded.
+    forked = 0
+    deadline = time.monotonic() + 60
+    while forked < 2000 and time.monotonic() < deadline:
         try:
             if os.fork() == 0:
-                time.sleep(3600)
+                time.sleep(60)
                 os._exit(0)
+            forked += 1
         except OSError:
             time.sleep(0.01)
+        sys.stderr.write("forks: %d\n" % forked)
+        sys.stderr.flush()
+    time.sleep(60)
 elif mode == "exit1":
     sys.stderr.write("something went wrong at the start\n")
     sys.exit(1)

@@ -12,6 +12,7 @@
 
 #include "common/database/results_reader.h"
 #include "tests/e2e/e2e_util.h"
+#include "worker/child_process.h"
 
 namespace mcsweep {
 namespace {
@@ -255,6 +256,16 @@ TEST_F(ProgramTest, AProgramThatBreaksTheContractFailsItsOwnJobAndTheWorkerGoesO
         << mode << ": " << s.job.error;
   }
   EXPECT_TRUE(worker->running());
+  // Where this machine lets the worker make a pids cgroup, the bomb stopped at the bound (64
+  // processes, the program itself and its shell among them): its stderr says how far it got.
+  if (CanBoundProcesses()) {
+    for (const auto& [id, s] : ReadSweep(db, 1)) {
+      if (ParamText(s.job.params_json, "mode") != "fork_bomb") continue;
+      const size_t at = s.job.error.rfind("forks: ");
+      ASSERT_NE(at, std::string::npos) << s.job.error;
+      EXPECT_LT(std::stoll(s.job.error.substr(at + 7)), 64) << s.job.error;
+    }
+  }
   // Nothing of the fork bomb is left: its whole process group went with its job.
   const auto left = test::RunCommand("/usr/bin/pgrep", {"-f", "^/usr/bin/python3 .*" + tag});
   EXPECT_EQ(left.out, "");
