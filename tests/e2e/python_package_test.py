@@ -83,7 +83,9 @@ with tempfile.TemporaryDirectory() as tmp:
         for column in ("sweep_id", "name", "algorithm", "done", "episodes_stored"):
             check(status[column].tolist() == from_coordinator[0][column].tolist(),
                   "status from the file and from the coordinator agree on " + column)
-        for column in ("job_id", "scale", "seed", "status", "episodes", "final_moving_average"):
+        check("final_total" in from_coordinator[1].columns, "results: the program's metric")
+        for column in ("job_id", "scale", "seed", "status", "episodes", "final_moving_average",
+                       "final_total"):
             check(jobs2[column].tolist() == from_coordinator[1][column].tolist(),
                   "results from the file and from the coordinator agree on " + column)
         check(curve2.drop(columns=["seconds"]).equals(from_coordinator[2].drop(columns=["seconds"])),

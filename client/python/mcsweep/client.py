@@ -111,6 +111,8 @@ class _Coordinator:
             row = {c: getattr(j, c) for c in JOB_COLUMNS if c != "last_eval"}
             row["last_eval"] = j.last_eval if j.HasField("last_eval") else float("nan")
             row["params_json"] = j.params_json
+            for m in j.final_metrics:
+                row["final_" + m.name] = m.value
             rows.append(row)
         return rows
 
@@ -172,16 +174,26 @@ class _Database:
             final = self.db.execute(
                 "SELECT avg(total_reward) FROM (SELECT total_reward FROM episodes WHERE "
                 "job_id = ? ORDER BY episode DESC LIMIT 100)", (job_id,)).fetchone()[0]
+            finals = {}
+            if self._has_metrics():
+                finals = {"final_" + name: value for name, value in self.db.execute(
+                    "SELECT name, avg(value) FROM episode_metrics WHERE job_id = ? AND "
+                    "episode >= ? GROUP BY name ORDER BY name",
+                    (job_id, episodes - min(episodes, 100)))}
             rows.append({"job_id": job_id, "seed": seed, "status": status, "episodes": episodes,
                          "final_moving_average": final if final is not None else float("nan"),
                          "best_reward": max(rewards) if rewards else float("nan"),
                          "last_eval": last_eval[0] if last_eval else float("nan"),
                          "seconds": seconds or 0.0, "attempts": attempts, "worker": worker or "",
-                         "error": error or "", "params_json": params})
+                         "error": error or "", "params_json": params, **finals})
         if not rows and not self.db.execute("SELECT 1 FROM sweeps WHERE id = ?",
                                             (sweep_id,)).fetchone():
             raise McsweepError("no sweep %d" % sweep_id)
         return rows
+
+    def _has_metrics(self):
+        return self.db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
+                               "name = 'episode_metrics'").fetchone() is not None
 
     def episodes(self, job_id):
         rows = [dict(zip(EPISODE_COLUMNS, r), metrics={}) for r in self.db.execute(
@@ -192,9 +204,7 @@ class _Database:
             for key in ("epsilon", "eval_reward"):
                 if row[key] is None:
                     row[key] = float("nan")
-        has_metrics = self.db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
-                                      "name = 'episode_metrics'").fetchone()
-        if has_metrics and rows:
+        if self._has_metrics() and rows:
             first = rows[0]["episode"]
             for episode, name, value in self.db.execute(
                     "SELECT episode, name, value FROM episode_metrics WHERE job_id = ? "
@@ -247,7 +257,8 @@ class Client:
             time.sleep(poll)
 
     def results(self, sweep_id):
-        """A row per job: its id, its parameters (a column each), seed, status and scores."""
+        """A row per job: its id, its parameters (a column each), seed, status and scores; a
+        program's metrics as final_NAME (each one's mean over the job's last 100 episodes)."""
         return _with_params(self._source.results(sweep_id))
 
     def episodes(self, job_id):
