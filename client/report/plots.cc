@@ -2,8 +2,10 @@
 // each swept parameter.
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "client/report/layout.h"
+#include "client/report/stats.h"
 #include "client/report/svg_plot.h"
 #include "common/params.h"
 #include "common/sweep_spec.h"
@@ -107,6 +109,55 @@ std::string CurvePlot(const std::vector<const Config*>& configs, const CurveOpti
   return plot.Svg();
 }
 
+// The metric names a program's runs report, sorted.
+std::vector<std::string> MetricNames(const std::vector<const Config*>& configs) {
+  std::set<std::string> names;
+  for (const Config* c : configs) {
+    for (const std::vector<EpisodeResult>* run : c->runs) {
+      for (const EpisodeResult& e : *run) {
+        for (const auto& [name, value] : e.metrics) names.insert(name);
+      }
+    }
+  }
+  return {names.begin(), names.end()};
+}
+
+// A program's metric `name` per episode: for each configuration the mean over its runs of the
+// metric's moving average (episodes without it left out).
+std::string MetricPlot(const std::vector<const Config*>& configs, const std::string& name,
+                       const std::string& suffix, int window, const std::string& facet_key) {
+  Plot plot(name + " per episode" + suffix + " (the program's metric)", "episode", name);
+  for (size_t i = 0; i < configs.size(); ++i) {
+    const Config& c = *configs[i];
+    std::vector<std::vector<double>> runs;
+    for (const std::vector<EpisodeResult>* run : c.runs) {
+      std::vector<double> values;
+      for (const EpisodeResult& e : *run) {
+        for (const auto& [n, v] : e.metrics) {
+          if (n == name) values.push_back(v);
+        }
+      }
+      runs.push_back(MovingAverage(values, window));
+    }
+    std::vector<double> x, mean;
+    for (size_t k = 0;; ++k) {
+      std::vector<double> at;
+      for (const std::vector<double>& r : runs) {
+        if (k < r.size()) at.push_back(r[k]);
+      }
+      if (at.empty()) break;
+      x.push_back(static_cast<double>(k));
+      mean.push_back(Mean95(at).mean);
+    }
+    if (x.empty()) continue;
+    const std::string legend = LabelWithout(c, facet_key);
+    plot.AddLine(x, mean, PaletteColor(i), 2.0, 1.0, legend.empty() ? c.label : legend,
+                 c.label + ": mean of " + Plural(runs.size(), "run") + ", " + name + " " +
+                     Plain(mean.back(), 3) + " at the end");
+  }
+  return plot.Svg();
+}
+
 }  // namespace
 
 // Per facet: the total reward, the zoom if asked for, the steps where the trainer has them.
@@ -142,6 +193,10 @@ std::string LearningCurves(const Layout& layout, const ReportOptions& options,
                                   .steps = true,
                                   .each_run = false,
                                   .facet_key = layout.facet_key});
+    }
+    // A program's named metrics, a plot each.
+    for (const std::string& name : MetricNames(f.drawn)) {
+      html += MetricPlot(f.drawn, name, suffix, options.window, layout.facet_key);
     }
   }
   return html;

@@ -406,6 +406,22 @@ TEST(BuildReportTest, StepsArePlottedWhenTheTrainerDeclaresThem) {
   EXPECT_NE(BuildReport(data, ReportOptions{}).find("Steps per episode"), std::string::npos);
 }
 
+TEST(BuildReportTest, AProgramsMetricsArePlottedEachOnItsOwn) {
+  ReportData data = Sweep({{"{\"lr\":0.1}", 10.0}, {"{\"lr\":0.2}", 20.0}}, 10);
+  EXPECT_EQ(BuildReport(data, ReportOptions{}).find("(the program's metric)"), std::string::npos);
+  data.sweep.algorithm = "program";
+  for (auto& [job, rows] : data.episodes) {
+    for (EpisodeResult& r : rows) {
+      r.metrics = {{"entropy", 0.5 * static_cast<double>(job)}, {"loss", 1.0}};
+    }
+  }
+  const std::string html = BuildReport(data, ReportOptions{});
+  EXPECT_NE(html.find("entropy per episode (the program's metric)"), std::string::npos);
+  EXPECT_NE(html.find("loss per episode (the program's metric)"), std::string::npos);
+  // Each configuration's curve says where it ends: job 2's entropy is 1.0 throughout.
+  EXPECT_NE(html.find("lr = 0.2: mean of 1 run, entropy 1.000 at the end"), std::string::npos);
+}
+
 TEST(BuildReportTest, SummariseRunTakesTheTailOfTheWindow) {
   std::vector<EpisodeResult> run(5);
   for (int i = 0; i < 5; ++i) {
