@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <regex>
+#include <set>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -222,18 +223,24 @@ HttpReply SweepJobs(ResultsReader& store, const std::string& db, int64_t sweep) 
   auto results = store.Results(sweep);
   if (!results.ok()) return FromStatus(results.status());
   Json jobs = Json::array();
+  std::set<std::string> metrics;  // a program's, each job's mean over its last 100 episodes
   for (const JobResult& j : *results) {
-    jobs.push_back(Json{{"id", j.job_id},
-                        {"params", Json::parse(j.params_json, nullptr, false)},
-                        {"seed", j.seed},
-                        {"status", std::string(JobStatusName(j.status))},
-                        {"episodes", j.episodes},
-                        {"final_moving_average", Number(j.final_moving_average)},
-                        {"best_reward", Number(j.best_reward)},
-                        {"last_eval", Number(j.last_eval)},
-                        {"seconds", j.seconds},
-                        {"attempts", j.attempts},
-                        {"error", j.error}});
+    Json row = Json{{"id", j.job_id},
+                    {"params", Json::parse(j.params_json, nullptr, false)},
+                    {"seed", j.seed},
+                    {"status", std::string(JobStatusName(j.status))},
+                    {"episodes", j.episodes},
+                    {"final_moving_average", Number(j.final_moving_average)},
+                    {"best_reward", Number(j.best_reward)},
+                    {"last_eval", Number(j.last_eval)},
+                    {"seconds", j.seconds},
+                    {"attempts", j.attempts},
+                    {"error", j.error}};
+    for (const auto& [name, value] : j.final_metrics) {
+      row["final_" + name] = Number(value);
+      metrics.insert(name);
+    }
+    jobs.push_back(std::move(row));
   }
   auto stored = store.GetSweep(sweep);
   if (!stored.ok()) return FromStatus(stored.status());
@@ -241,6 +248,7 @@ HttpReply SweepJobs(ResultsReader& store, const std::string& db, int64_t sweep) 
   HttpReply reply = JsonReply(Json{{"sweep", CountsJson(counts->front())},
                                    {"spec", SpecSummary(stored->spec_text)},
                                    {"swept", swept},
+                                   {"metrics", metrics},
                                    {"jobs", std::move(jobs)},
                                    {"search", SearchJson(*results, swept)}});
   ReplyCache().Put(key, fingerprint, reply);

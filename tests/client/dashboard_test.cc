@@ -208,6 +208,27 @@ TEST_F(DashboardTest, AJobsPageShowsItsStoredAgentAsPlayDoes) {
   EXPECT_EQ(page.body.find("innerHTML"), std::string::npos);
 }
 
+TEST(DashboardProgramTest, AProgramsMetricsAreColumnsOfItsJobs) {
+  TempDir dir;
+  const std::string db = (dir.path() / "p.db").string();
+  const auto run = test::RunMcsweep(
+      {"run", std::string(MCSWEEP_SOURCE_DIR) + "/deploy/examples/shell/noisy_quadratic.yaml",
+       "--db", db, "--program",
+       std::string("quadratic=sh ") + MCSWEEP_SOURCE_DIR +
+           "/deploy/examples/shell/noisy_quadratic.sh"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const HttpReply r = HandleDashboardRequest(db, "/api/sweeps/1", {});
+  ASSERT_EQ(r.status, 200) << r.body;
+  const Json sweep = Json::parse(r.body);
+  EXPECT_EQ(sweep["metrics"], Json::array({"distance", "noise"}));
+  for (const Json& job : sweep["jobs"]) {
+    // The distance from 3 is the same every episode: its mean is it.
+    EXPECT_DOUBLE_EQ(job["final_distance"].get<double>(),
+                     std::abs(job["params"]["x"].get<double>() - 3))
+        << job.dump();
+  }
+}
+
 TEST(DashboardServerTest, RefusesAnAddressOffLoopbackWithoutAToken) {
   auto open = DashboardServer::Create(Options("x.db", "0.0.0.0:8080", ""));
   ASSERT_FALSE(open.ok());
