@@ -21,6 +21,7 @@ packages=(
   clang-14 libclang-rt-14-dev libfuzzer-14-dev  # the fuzz targets (libFuzzer, ASan, UBSan)
   libbenchmark-dev
   python3-zmq python3-protobuf python3-pandas  # the Python client (client/python) and its tests
+  python3-pip python3-setuptools  # client/python installed from the checkout in its test
   python3-onnx python3-numpy    # the exported models read back in their test
   chromium                      # renders the HTML report in its test
   chromium-driver               # drives chromium in the dashboard's browser test

@@ -122,6 +122,15 @@ std::string ProgramJobLine(const ProgramJob& job) {
   return j.dump();
 }
 
+EpisodeResult AsEpisodeResult(const ProgramEpisode& e) {
+  EpisodeResult r;
+  r.episode = e.episode;
+  r.total_reward = e.reward;
+  r.steps = e.steps;
+  r.metrics = e.metrics;
+  return r;
+}
+
 std::string CheckpointRequestLine() { return R"({"checkpoint": true})"; }
 
 std::string StopAfterLine(int64_t episodes) {

@@ -15,6 +15,7 @@
 #include <variant>
 #include <vector>
 
+#include "common/records.h"
 #include "common/status.h"
 
 namespace mcsweep {
@@ -60,6 +61,10 @@ struct ProgramCheckpoint {
   int64_t episode = 0;
 };
 using ProgramLine = std::variant<ProgramEpisode, ProgramCheckpoint>;
+
+// The episode as every part of mcsweep keeps one (no goal flag, epsilon or evaluation; the
+// wall time left at 0 for the caller).
+EpisodeResult AsEpisodeResult(const ProgramEpisode& e);
 
 // One line of the program's stdout; InvalidArgument saying what is wrong with it.
 StatusOr<ProgramLine> ParseProgramLine(std::string_view line);

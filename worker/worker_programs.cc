@@ -138,11 +138,7 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error) {
   const ProgramRunResult result = RunProgram(
       o,
       [&](const ProgramEpisode& e) {
-        EpisodeResult r;
-        r.episode = e.episode;
-        r.total_reward = e.reward;
-        r.steps = e.steps;
-        r.metrics = e.metrics;
+        EpisodeResult r = AsEpisodeResult(e);
         const double now = SteadySeconds();
         r.seconds = now - last;
         last = now;

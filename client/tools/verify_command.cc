@@ -86,12 +86,7 @@ StatusOr<std::vector<EpisodeResult>> RunProgramAgain(const StoredJob& s, int64_t
   const ProgramRunResult result = RunProgram(
       o,
       [&](const ProgramEpisode& e) {
-        EpisodeResult r;
-        r.episode = e.episode;
-        r.total_reward = e.reward;
-        r.steps = e.steps;
-        r.metrics = e.metrics;
-        out.push_back(std::move(r));
+        out.push_back(AsEpisodeResult(e));
         return static_cast<int64_t>(out.size()) < n;
       },
       [](const ProgramCheckpoint&) { return Status::Ok(); });

@@ -11,9 +11,21 @@ import sys
 import tempfile
 import time
 
+import shutil  # noqa: E402
+
 binary, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
-sys.path.insert(0, os.path.join(source, "client", "python"))
+# Installed as a user would, with Debian's pip and nothing fetched (a copy: setuptools writes its
+# build files beside the sources).
+installed = tempfile.mkdtemp()
+shutil.copytree(os.path.join(source, "client", "python"), os.path.join(installed, "src"),
+                ignore=shutil.ignore_patterns("__pycache__"))
+subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
+                "--no-build-isolation", "--no-index", "--target", os.path.join(installed, "site"),
+                os.path.join(installed, "src")], check=True,
+               env=dict(os.environ, PIP_ROOT_USER_ACTION="ignore"))
+sys.path.insert(0, os.path.join(installed, "site"))
 from mcsweep.client import Client, McsweepError  # noqa: E402
+import mcsweep  # noqa: E402
 
 failures = []
 
@@ -96,5 +108,7 @@ with tempfile.TemporaryDirectory() as tmp:
                 p.kill()
                 p.wait()
 
+check(mcsweep.__file__.startswith(os.path.join(installed, "site")), "the installed package is used")
+shutil.rmtree(installed)
 print("python package: %d failed" % len(failures))
 sys.exit(1 if failures else 0)
