@@ -10,6 +10,7 @@
 #include "client/report/importance.h"
 #include "client/report/layout.h"
 #include "client/report/svg_plot.h"
+#include "common/program_params.h"
 #include "common/text.h"
 
 namespace mcsweep {
@@ -66,8 +67,9 @@ std::string Introduction(const ReportData& data, const Layout& layout, int windo
   return html;
 }
 
-// One row of the summary table.
-std::string SummaryRow(const Config& c, const std::vector<std::string>& swept) {
+// One row of the summary table; `goals`: with the goal and greedy-evaluation columns (a built-in
+// trainer's; a user's program has neither).
+std::string SummaryRow(const Config& c, const std::vector<std::string>& swept, bool goals) {
   std::map<std::string, int> statuses;
   for (const JobResult* j : c.jobs) {
     // Where its scheduler stopped it: the score is of the episodes before that.
@@ -90,30 +92,33 @@ std::string SummaryRow(const Config& c, const std::vector<std::string>& swept) {
   html += "<td>" + std::to_string(c.summaries.size()) + "</td><td>" + Fixed(c.final_score.mean, 1) +
           "</td><td>" +
           (c.final_score.n > 1 ? "&plusmn; " + Fixed(c.final_score.half_width, 1) : "&mdash;") +
-          "</td><td>" +
-          (std::isnan(c.goal_share) ? "&mdash;" : Fixed(100 * c.goal_share, 0) + "%") +
-          "</td><td>" + Fixed(c.first_goal, 0) +
-          (c.seeds_without_goal > 0
-               ? " (" + Plural(c.seeds_without_goal, "seed") + " never)"
-               : "") +
-          "</td><td>" + Fixed(c.eval, 1) + "</td><td>" + Fixed(c.seconds, 2) +
-          " s</td><td class=\"l\">" + EscapeXml(status) + "</td></tr>\n";
+          "</td><td>";
+  if (goals) {
+    html +=
+        (std::isnan(c.goal_share) ? "&mdash;" : Fixed(100 * c.goal_share, 0) + "%") + "</td><td>" +
+        Fixed(c.first_goal, 0) +
+        (c.seeds_without_goal > 0 ? " (" + Plural(c.seeds_without_goal, "seed") + " never)" : "") +
+        "</td><td>" + Fixed(c.eval, 1) + "</td><td>";
+  }
+  html += Fixed(c.seconds, 2) + " s</td><td class=\"l\">" + EscapeXml(status) + "</td></tr>\n";
   return html;
 }
 
 // Every configuration, best final score first.
-std::string SummaryTable(const Layout& layout, int window) {
+std::string SummaryTable(const Layout& layout, int window, bool goals) {
   std::vector<const Config*> order;
   for (const Config& c : layout.configs) order.push_back(&c);
   std::stable_sort(order.begin(), order.end(), RanksHigher);
   std::string html = "<h2>Summary, best " + ScoreWords(layout.metric) +
                      " first</h2>\n<table>\n<tr>";
   for (const std::string& k : layout.swept) html += "<th class=\"l\">" + EscapeXml(k) + "</th>";
-  html += "<th>seeds</th><th>final score (last " + std::to_string(window) +
-          ")</th><th>95% CI</th><th>reached goal (last " + std::to_string(window) +
-          ")</th><th>first goal episode</th><th>greedy eval</th><th>wall time per run</th>"
-          "<th class=\"l\">status</th></tr>\n";
-  for (const Config* c : order) html += SummaryRow(*c, layout.swept);
+  html += "<th>seeds</th><th>final score (last " + std::to_string(window) + ")</th><th>95% CI</th>";
+  if (goals) {
+    html += "<th>reached goal (last " + std::to_string(window) +
+            ")</th><th>first goal episode</th><th>greedy eval</th>";
+  }
+  html += "<th>wall time per run</th><th class=\"l\">status</th></tr>\n";
+  for (const Config* c : order) html += SummaryRow(*c, layout.swept, goals);
   return html + "</table>\n";
 }
 
@@ -181,7 +186,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   }
   std::string html = Introduction(data, layout, options.window);
   html += LearningCurves(layout, options, data);
-  html += SummaryTable(layout, options.window);
+  html += SummaryTable(layout, options.window, data.sweep.algorithm != kProgramAlgorithm);
   if (!layout.swept.empty()) html += "<h2>Sensitivity</h2>\n";
   for (const std::string& k : layout.swept) html += SensitivityPlot(layout, k, options, data);
   html += SearchSection(data, layout);

@@ -409,6 +409,8 @@ TEST(BuildReportTest, StepsArePlottedWhenTheTrainerDeclaresThem) {
 TEST(BuildReportTest, AProgramsMetricsArePlottedEachOnItsOwn) {
   ReportData data = Sweep({{"{\"lr\":0.1}", 10.0}, {"{\"lr\":0.2}", 20.0}}, 10);
   EXPECT_EQ(BuildReport(data, ReportOptions{}).find("(the program's metric)"), std::string::npos);
+  EXPECT_NE(BuildReport(data, ReportOptions{}).find("<th>first goal episode</th>"),
+            std::string::npos);
   data.sweep.algorithm = "program";
   for (auto& [job, rows] : data.episodes) {
     for (EpisodeResult& r : rows) {
@@ -420,6 +422,9 @@ TEST(BuildReportTest, AProgramsMetricsArePlottedEachOnItsOwn) {
   EXPECT_NE(html.find("loss per episode (the program's metric)"), std::string::npos);
   // Each configuration's curve says where it ends: job 2's entropy is 1.0 throughout.
   EXPECT_NE(html.find("lr = 0.2: mean of 1 run, entropy 1.000 at the end"), std::string::npos);
+  // Mountain Car's goal and greedy evaluations mean nothing for a program: not in its summary.
+  EXPECT_EQ(html.find("first goal episode"), std::string::npos);
+  EXPECT_EQ(html.find("greedy eval"), std::string::npos);
 }
 
 TEST(BuildReportTest, SummariseRunTakesTheTailOfTheWindow) {
