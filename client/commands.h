@@ -101,6 +101,7 @@ struct WorkerCommandOptions {
   std::vector<std::string> programs;  // "NAME=COMMAND": the user's programs it runs
   std::string work_dir;               // where program jobs' directories go; "": under $TMPDIR
   int64_t program_max_processes = 512;
+  int64_t program_max_output_mib = 64;  // per second
 };
 int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool>& stop,
                      std::ostream& err);

@@ -273,6 +273,11 @@ Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
                   "(where a pids cgroup can be made; 0: no bound)")
       ->capture_default_str()
       ->check(CLI::Range(int64_t{0}, int64_t{1000000}));
+  cmd->add_option("--program-max-output-mib", o.program_max_output_mib,
+                  "the most MiB one program job may write to its stdout in any second; more "
+                  "fails the job (a flood)")
+      ->capture_default_str()
+      ->check(CLI::Range(int64_t{1}, int64_t{4096}));
   AddClientKeyOptions(cmd, &o.keys);
   cmd->add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval")
       ->capture_default_str()

@@ -63,6 +63,8 @@ struct WorkerOptions {
   // The most processes one program may be at once, what it starts included (a fork bomb stops
   // there; where this worker may make a pids cgroup). 0: no bound.
   int64_t program_max_processes = 512;
+  // The most a program may write to its stdout in any second: more fails its job (a flood).
+  int64_t program_max_bytes_per_second = int64_t{64} << 20;
   // Seconds on a monotonic clock: every cadence above is measured on it (heartbeats, batches,
   // resends, checkpoints, idleness). Tests inject one; called from the I/O and trainer threads.
   std::function<double()> clock = SteadySeconds;

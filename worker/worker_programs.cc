@@ -78,6 +78,7 @@ StatusOr<ProgramRunOptions> PrepareRun(const WorkerOptions& options, const wire:
   o.timeout_seconds = a.timeout_seconds() > 0 ? a.timeout_seconds() : 600;
   o.checkpoint_every_seconds = options.checkpoint_seconds;
   o.max_processes = options.program_max_processes;
+  o.max_bytes_per_second = options.program_max_bytes_per_second;
   o.max_checkpoint_bytes = static_cast<int64_t>(kMaxCheckpointBytes);
   if (!a.checkpoint().empty()) {
     const fs::path resume = dir / "resume.checkpoint";

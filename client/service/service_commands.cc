@@ -194,6 +194,7 @@ int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool
   wopts.exit_when_idle = options.exit_when_idle;
   wopts.work_dir = options.work_dir;
   wopts.program_max_processes = options.program_max_processes;
+  wopts.program_max_bytes_per_second = options.program_max_output_mib << 20;
   auto programs = ParsePrograms(options.programs);
   if (!programs.ok()) return Fail(err, "worker", programs.status());
   wopts.programs = std::move(programs).value();

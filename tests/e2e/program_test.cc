@@ -224,7 +224,8 @@ TEST_F(ProgramTest, AProgramThatBreaksTheContractFailsItsOwnJobAndTheWorkerGoesO
   auto coordinator = StartCoordinator(db, {"--max-attempts", "1"});
   const std::string tag = "hostile-test-" + std::to_string(getpid());
   auto worker =
-      StartWorker("w", {"--program", HostileCommand(tag), "--program-max-processes", "64"});
+      StartWorker("w", {"--program", HostileCommand(tag), "--program-max-processes", "64",
+                        "--program-max-output-mib", "4"});
   const std::string spec = WriteFile(
       dir_, "hostile.yaml",
       "name: hostile\nalgorithm: program\nprogram: hostile\nepisodes: 1000\ntimeout: 2\n"
@@ -235,7 +236,7 @@ TEST_F(ProgramTest, AProgramThatBreaksTheContractFailsItsOwnJobAndTheWorkerGoesO
   const std::map<std::string, std::string> expected = {
       {"garbage", "line 1: not a JSON object: 'this is not json'"},
       {"huge_line", "line 1: a line of its output is over 1048576 bytes"},
-      {"flood", "bytes in a second"},
+      {"flood", "it wrote more than 4194304 bytes in a second"},
       {"silent", "no output for 2 s (the sweep's timeout)"},
       {"fork_bomb", "no output for 2 s (the sweep's timeout)"},
       {"exit1",
