@@ -153,7 +153,8 @@ StatusOr<const std::vector<ParamSpec>*> ParseProgram(const YAML::Node& root,
   auto program = StringFromNode(root["program"], file, "program");
   if (!program.ok()) return program.status();
   if (Status s = CheckProgramName(*program); !s.ok()) {
-    return Bad(file, root["program"], "program", s.message() + ", got '" + *program + "'");
+    const std::string shown = program->size() > 80 ? program->substr(0, 80) + "..." : *program;
+    return Bad(file, root["program"], "program", s.message() + ", got '" + shown + "'");
   }
   spec->program = *program;
   if (const YAML::Node t = root["timeout"]) {
