@@ -338,9 +338,10 @@ std::vector<Command> ProgressCommands(CLI::App& app, Options& o) {
 
 Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
   CLI::App* cmd = app.add_subcommand("results", "one row per job of a sweep");
-  cmd->add_option("sweep", o.sweep_id, "sweep id")->required();
+  cmd->add_option("sweep", o.sweep_id, "sweep id (default: the latest)");
   cmd->add_option("--format", o.format, "table, csv or json")->capture_default_str();
-  cmd->add_option("--where", o.where, "keep jobs whose parameter key=value")->check(kText);
+  cmd->add_option("--where", o.where, "keep jobs whose parameter (or seed) key=value")
+      ->check(kText);
   cmd->add_option("--sort", o.sort,
                   "a column (job, seed, status, episodes, final_ma100, best, eval, seconds) or a "
                   "parameter; KEY:asc or KEY:desc (scores sort best first by default)")

@@ -163,14 +163,50 @@ StatusOr<std::vector<std::pair<std::string, std::string>>> CheckResultsOptions(
   return where;
 }
 
+// The sweep asked for, or (0) the source's latest, said on `err` so the user knows which.
+StatusOr<int64_t> SweepOrLatest(Source& source, int64_t given, std::ostream& err) {
+  if (given != 0) return given;
+  auto progress = source.GetProgress(0);
+  if (!progress.ok()) return progress.status();
+  int64_t latest = 0;
+  for (const SweepCounts& c : progress->sweeps) latest = std::max(latest, c.sweep_id);
+  if (latest == 0) return Status::InvalidArgument("no sweep yet: submit or run one first");
+  err << "sweep " << latest << " (the latest; give a sweep id for another)\n";
+  return latest;
+}
+
+// `--where seed=N`: the seed is a column, not a parameter (unless the sweep has a parameter so
+// named): taken out of `where` and returned, checked.
+StatusOr<std::optional<uint64_t>> TakeSeedFilter(
+    std::vector<std::pair<std::string, std::string>>* where,
+    const std::vector<std::string>& known) {
+  std::optional<uint64_t> seed;
+  if (std::find(known.begin(), known.end(), "seed") != known.end()) return seed;
+  for (auto it = where->begin(); it != where->end();) {
+    if (it->first != "seed") {
+      ++it;
+      continue;
+    }
+    auto parsed = ParseSeedOption(it->second);
+    if (!parsed.ok()) return parsed.status().WithContext("--where seed=" + it->second);
+    seed = *parsed;
+    it = where->erase(it);
+  }
+  return seed;
+}
+
 }  // namespace
 
-int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err) {
+int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err) {
+  ResultsOptions options = given;
   auto checked = CheckResultsOptions(options);
   if (!checked.ok()) return Fail(err, "results", checked.status());
-  const std::vector<std::pair<std::string, std::string>>& where = *checked;
+  std::vector<std::pair<std::string, std::string>> where = *checked;
   auto source = Source::Open(options.source);
   if (!source.ok()) return Fail(err, "results", source.status());
+  auto sweep = SweepOrLatest(**source, options.sweep_id, err);
+  if (!sweep.ok()) return Fail(err, "results", sweep.status());
+  options.sweep_id = *sweep;
   // Every job of the sweep, for the parameters it has and sweeps (the rows printed may all
   // share a value: they still show it); then the rows --where keeps.
   auto all = (*source)->GetResults(options.sweep_id);
@@ -185,6 +221,8 @@ int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& e
   const auto show = [&shown](const std::string& k) {
     if (std::find(shown.begin(), shown.end(), k) == shown.end()) shown.push_back(k);
   };
+  auto seed = TakeSeedFilter(&where, known);
+  if (!seed.ok()) return Fail(err, "results", seed.status());
   for (const auto& [k, v] : where) {
     if (std::find(known.begin(), known.end(), k) != known.end() || all->empty()) {
       show(k);
@@ -202,6 +240,9 @@ int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& e
   StatusOr<std::vector<JobResult>> results = std::move(all);
   if (!where.empty()) results = (*source)->GetResults(options.sweep_id, where);
   if (!results.ok()) return Fail(err, "results", results.status());
+  if (*seed) {
+    std::erase_if(*results, [&](const JobResult& j) { return j.seed != **seed; });
+  }
   const ScoreMetric metric = options.metric == "eval"     ? ScoreMetric::kEval
                             : options.metric == "reward" ? ScoreMetric::kReward
                                                          : DefaultScoreMetric(*results);

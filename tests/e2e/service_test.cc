@@ -603,6 +603,19 @@ TEST(EmbeddedRunTest, QueryCommandsReadTheDatabaseRunWroteByDefault) {
                           "alpha?); its parameters are alpha, bins,"),
             std::string::npos)
       << typo.err;
+  // The seed is a column to filter by like a parameter; no sweep id: the latest, said.
+  const auto seed =
+      test::RunMcsweepIn(dir.path(), {"results", "--where", "seed=2", "--format", "csv"});
+  ASSERT_EQ(seed.exit_code, 0) << seed.err;
+  EXPECT_EQ(seed.err, "sweep 1 (the latest; give a sweep id for another)\n");
+  const std::vector<std::string> seed_rows = test::Lines(seed.out);
+  ASSERT_EQ(seed_rows.size(), 4u) << seed.out;  // the header and the 3 alphas' seed-2 jobs
+  for (size_t i = 1; i < seed_rows.size(); ++i) {
+    EXPECT_NE(seed_rows[i].find(",2,done,"), std::string::npos) << seed_rows[i];
+  }
+  const auto bad_seed = test::RunMcsweepIn(dir.path(), {"results", "1", "--where", "seed=-1"});
+  EXPECT_EQ(bad_seed.exit_code, 2);
+  EXPECT_NE(bad_seed.err.find("--where seed=-1: "), std::string::npos) << bad_seed.err;
   const auto by_config = test::RunMcsweepIn(dir.path(), {"results", "1", "--by-config"});
   ASSERT_EQ(by_config.exit_code, 0) << by_config.err;
   EXPECT_EQ(test::Lines(by_config.out).size(), 4u) << by_config.out;  // 3 alphas x 2 seeds
