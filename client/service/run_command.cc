@@ -76,6 +76,32 @@ StatusOr<wire::SubmitReply> Submit(EmbeddedService& service, const CheckedSweep&
   return reply->submit_reply();
 }
 
+// What the start line says of the sweep's jobs: a TPE search's all, in their batches (it
+// creates the later ones as it goes); otherwise the jobs.
+std::string JobsText(const SweepSpec& spec, size_t jobs) {
+  if (spec.method != SweepSpec::Method::kTpe) return Plural(static_cast<int64_t>(jobs), "job");
+  return fmt::format("{} in batches of {}", Plural(spec.JobCount(), "job"),
+                     spec.tpe_batch * static_cast<int64_t>(spec.seeds.size()));
+}
+
+// What the start line says of a sweep found again: resumed, or nothing left to run.
+StatusOr<std::string> ResumeNote(EmbeddedService& service, const wire::SubmitReply& submitted) {
+  if (submitted.requeued() > 0) {
+    return fmt::format(" (resuming; {} cancelled jobs queued again)", submitted.requeued());
+  }
+  if (!submitted.existing()) return std::string();
+  wire::Envelope query;
+  query.mutable_status_query()->set_sweep_id(submitted.sweep_id());
+  auto reply = service.Request(query, 60000);
+  if (!reply.ok()) return reply.status();
+  for (const wire::SweepStatus& c : reply->status_reply().sweeps()) {
+    if (c.queued() + c.running() + c.paused() + c.to_propose() == 0) {
+      return std::string(" (already done: nothing to run)");
+    }
+  }
+  return std::string(" (resuming)");
+}
+
 // Draws the progress bar until the sweep has nothing queued or running, `stop` is raised
 // (returns true: interrupted) or the service fails (its error).
 StatusOr<bool> Follow(EmbeddedService& service, int64_t sweep_id, const std::atomic<bool>& stop) {
@@ -153,13 +179,11 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   auto submitted = Submit(service, *sweep, options);
   if (!submitted.ok()) return Fail(err, "run", submitted.status());
   const int64_t sweep_id = submitted->sweep_id();
-  err << "sweep " << sweep_id << " '" << sweep->spec.name << "': " << Plural(sweep->jobs, "job") << " on "
-      << Plural(wopts.threads, "thread") << ", database " << options.db
-      << (submitted->requeued() > 0
-              ? fmt::format(" (resuming; {} cancelled jobs queued again)", submitted->requeued())
-          : submitted->existing() ? " (resuming)"
-                                  : "")
-      << "\n";
+  auto note = ResumeNote(service, *submitted);
+  if (!note.ok()) return Fail(err, "run", note.status());
+  err << "sweep " << sweep_id << " '" << sweep->spec.name
+      << "': " << JobsText(sweep->spec, sweep->jobs) << " on " << Plural(wopts.threads, "thread")
+      << ", database " << options.db << *note << "\n";
 
   const StatusOr<bool> interrupted = Follow(service, sweep_id, stop);
   const Status stopped = service.Stop();

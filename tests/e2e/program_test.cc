@@ -387,6 +387,8 @@ TEST_F(ProgramTest, AProgramsMetricIsTheScoreOfASchedulerAndOfATpeSearch) {
   const std::string db = (dir_.path() / "tpe.db").string();
   const auto run = test::RunMcsweep({"run", spec, "--db", db, "--program", quadratic});
   ASSERT_EQ(run.exit_code, 0) << run.err;
+  // The start line counts the whole search, in its batches (4 configurations x 1 seed).
+  EXPECT_NE(run.err.find("': 24 jobs in batches of 4 on "), std::string::npos) << run.err;
   double start = 0, end = 0;
   for (const auto& [id, s] : ReadSweep(db, 1)) {
     const double distance = std::abs(std::stod(ParamText(s.job.params_json, "x")) - 3);

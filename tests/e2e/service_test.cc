@@ -681,9 +681,10 @@ TEST(EmbeddedRunTest, RunsTheSweepAndResumesInsteadOfRepeating) {
   const auto both = RunMcsweep({"status", "--db", db, "--coordinator", "tcp://127.0.0.1:9"});
   EXPECT_EQ(both.exit_code, 2);
 
+  // Run again when done: said so, not "resuming".
   const auto again = RunMcsweep({"run", spec, "--db", db});
   ASSERT_EQ(again.exit_code, 0) << again.err;
-  EXPECT_NE(again.err.find("(resuming)"), std::string::npos) << again.err;
+  EXPECT_NE(again.err.find("(already done: nothing to run)"), std::string::npos) << again.err;
   auto store = ResultsReader::Open(db);
   EXPECT_EQ((*store)->Counts(0)->size(), 1u);
   const auto fresh = RunMcsweep({"run", spec, "--db", db, "--new"});
