@@ -304,6 +304,12 @@ StatusOr<StoredSweep> ResultsReader::GetSweep(int64_t sweep_id) {
   return StoredSweep{s.ColText(0), s.ColText(1), s.ColInt(2), s.ColSweepStatus(3)};
 }
 
+StatusOr<std::optional<double>> ResultsReader::Mean(Stmt& s, const char* what) {
+  if (s.Step() != SQLITE_ROW) return Error(what);
+  const double v = s.ColReal(0);  // AVG over no row is NULL, read as NaN
+  return std::isnan(v) ? std::nullopt : std::optional<double>(v);
+}
+
 StatusOr<std::optional<double>> ResultsReader::MeanReward(int64_t job_id, int64_t from,
                                                           int64_t to) {
   Stmt s(db_,
@@ -313,9 +319,7 @@ StatusOr<std::optional<double>> ResultsReader::MeanReward(int64_t job_id, int64_
   s.Int(1, job_id);
   s.Int(2, from);
   s.Int(3, to);
-  if (s.Step() != SQLITE_ROW) return Error("mean reward");
-  const double v = s.ColReal(0);
-  return std::isnan(v) ? std::nullopt : std::optional<double>(v);
+  return Mean(s, "mean reward");
 }
 
 StatusOr<std::optional<double>> ResultsReader::MeanMetric(int64_t job_id, const std::string& name,
@@ -329,9 +333,7 @@ StatusOr<std::optional<double>> ResultsReader::MeanMetric(int64_t job_id, const 
   s.Int(2, from);
   s.Int(3, to);
   s.Text(4, name);
-  if (s.Step() != SQLITE_ROW) return Error("mean metric");
-  const double v = s.ColReal(0);
-  return std::isnan(v) ? std::nullopt : std::optional<double>(v);
+  return Mean(s, "mean metric");
 }
 
 StatusOr<std::optional<double>> ResultsReader::LastEvaluation(int64_t job_id, int64_t to) {

@@ -21,6 +21,10 @@
 struct sqlite3;
 
 namespace mcsweep {
+class Stmt;
+}  // namespace mcsweep
+
+namespace mcsweep {
 
 // A job as its sweep's scheduler and search see it.
 struct SweepJob {
@@ -130,6 +134,8 @@ class ResultsReader {
   bool HasTable(const char* name);
   // Fills in the metrics of `episodes` (one job's, in order, at least one) from episode_metrics.
   Status ReadMetrics(int64_t job_id, std::vector<EpisodeResult>* episodes);
+  // The AVG a bound statement `s` gives: nullopt over no row; `what` names it in an error.
+  StatusOr<std::optional<double>> Mean(Stmt& s, const char* what);
   // Fills in each job's final_metrics: every metric's mean over its last 100 stored episodes.
   Status ReadFinalMetrics(std::vector<JobResult>* jobs);
 
