@@ -24,6 +24,7 @@ add_library(mcsweep_client_query
   query/report_command.cc
   query/results_format.cc
   query/results_sort.cc
+  query/score_bounds.cc
   query/source.cc
 )
 mcsweep_target_defaults(mcsweep_client_query)

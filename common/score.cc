@@ -11,6 +11,14 @@ std::string_view ScoreMetricName(ScoreMetric metric) {
   return metric == ScoreMetric::kEval ? "eval" : "reward";
 }
 
+std::string RankingRule(ScoreMetric metric) {
+  return metric == ScoreMetric::kEval
+             ? "ranked by mean eval over seeds (each job's last greedy evaluation); stopped or "
+               "unfinished configurations after finished ones"
+             : "ranked by mean final_ma100 over seeds (each job's mean reward of its last 100 "
+               "episodes); stopped or unfinished configurations after finished ones";
+}
+
 ScoreMetric DefaultScoreMetric(const std::vector<JobResult>& jobs) {
   bool any = false;
   for (const JobResult& j : jobs) {
@@ -40,8 +48,11 @@ std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
     ConfigScore& c = configs[it->second];
     c.first_job = std::min(c.first_job, j.job_id);
     c.jobs.push_back(j.job_id);
+    c.episodes = std::max(c.episodes, j.episodes);
     const double value = JobScore(j, metric);
     if (std::isnan(value)) continue;
+    // Done is complete: a configuration stays so while every job that scored is.
+    c.complete = (c.job_scores.empty() || c.complete) && j.status == JobStatus::kDone;
     c.job_scores.push_back(value);
     if (std::isnan(c.best_job_score) || value > c.best_job_score) {
       c.best_job_score = value;
@@ -72,6 +83,7 @@ std::vector<ConfigScore> OnlyScored(std::vector<ConfigScore> configs) {
 bool RanksAbove(const ConfigScore& a, const ConfigScore& b) {
   const bool a_scored = a.seeds > 0, b_scored = b.seeds > 0;
   if (a_scored != b_scored) return a_scored;
+  if (a_scored && a.complete != b.complete) return a.complete;
   if (a_scored && a.score != b.score) return a.score > b.score;
   return a.first_job < b.first_job;
 }
@@ -86,9 +98,10 @@ std::vector<size_t> BestFirst(const std::vector<ConfigScore>& configs) {
 
 std::vector<double> BestSoFar(const std::vector<ConfigScore>& configs) {
   std::vector<double> best;
+  const ConfigScore* leader = nullptr;
   for (const ConfigScore& c : configs) {
-    const double previous = best.empty() ? NAN : best.back();
-    best.push_back(std::isnan(previous) || c.score > previous ? c.score : previous);
+    if (leader == nullptr || RanksAbove(c, *leader)) leader = &c;
+    best.push_back(leader->score);
   }
   return best;
 }

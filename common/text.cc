@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 
 namespace mcsweep {
 
@@ -16,6 +17,47 @@ std::string FormatDouble(double value) {
   char buf[64];
   const auto result = std::to_chars(buf, buf + sizeof(buf), value);
   return std::string(buf, result.ptr);
+}
+
+namespace {
+
+bool IsLongReal(const std::string& cell) {
+  return cell.size() > 8 && cell.find_first_of(".eE") != std::string::npos &&
+         ParseDouble(cell).has_value();
+}
+
+// `v` with `digits` significant digits, trailing zeros of the fraction dropped.
+std::string Significant(double v, int digits) {
+  std::string text = fmt::format("{:.{}g}", v, digits);
+  const size_t e = text.find('e');
+  std::string mantissa = text.substr(0, e), exponent = e == std::string::npos ? "" : text.substr(e);
+  if (mantissa.find('.') != std::string::npos) {
+    while (mantissa.back() == '0') mantissa.pop_back();
+    if (mantissa.back() == '.') mantissa.pop_back();
+  }
+  return mantissa + exponent;
+}
+
+}  // namespace
+
+std::vector<std::string> ShortNumbers(std::vector<std::string> cells) {
+  if (std::none_of(cells.begin(), cells.end(), IsLongReal)) return cells;
+  for (int digits = 4; digits <= 17; ++digits) {
+    // What each cell reads as -> the value it stands for: two values must not read alike
+    // ("1" for 1.0000004 beside a "1.0").
+    std::map<double, double> read_as;
+    bool distinct = true;
+    std::vector<std::string> out = cells;
+    for (std::string& cell : out) {
+      const std::optional<double> v = ParseDouble(cell);
+      if (!v) continue;
+      if (IsLongReal(cell)) cell = Significant(*v, digits);
+      const auto [it, fresh] = read_as.try_emplace(*ParseDouble(cell), *v);
+      if (!fresh && it->second != *v) distinct = false;
+    }
+    if (distinct) return out;
+  }
+  return cells;
 }
 
 std::string FormatDouble17(double value) { return fmt::format("{:.17g}", value); }

@@ -15,6 +15,13 @@ namespace mcsweep {
 // Non-finite values print as "nan", "inf", "-inf".
 std::string FormatDouble(double value);
 
+// A table column's cells, each number that needs more than 8 characters (a real: it has a '.'
+// or an exponent; integers stay whole) printed with the fewest significant digits, 4 or more,
+// that keep the column's distinct values distinct: 0.07024823179234313 as "0.07025" when that
+// tells it from the others. Every other cell as it is. For terminals; CSV and JSON keep
+// FormatDouble's exact text.
+std::vector<std::string> ShortNumbers(std::vector<std::string> cells);
+
 // A rate, short: "950", "12.3k", "4.56M".
 std::string FormatRate(double per_second);
 

@@ -12,6 +12,7 @@
 #include "client/report/stats.h"
 #include "common/params.h"
 #include "common/score.h"
+#include "common/text.h"
 
 namespace mcsweep {
 namespace {
@@ -20,10 +21,25 @@ namespace {
 struct ConfigRow {
   const ConfigScore* config;
   MeanInterval mean;
+  std::string status;  // its jobs' statuses: "done", "stopped", "done 2, failed 1"
+  ScoreBounds bounds;  // what a score can be: the interval is cut to it
   bool scored() const { return mean.n > 0; }
-  double low() const { return mean.n > 1 ? mean.mean - mean.half_width : NAN; }
-  double high() const { return mean.n > 1 ? mean.mean + mean.half_width : NAN; }
+  double low() const { return mean.n > 1 ? bounds.Clip(mean.mean - mean.half_width) : NAN; }
+  double high() const { return mean.n > 1 ? bounds.Clip(mean.mean + mean.half_width) : NAN; }
 };
+
+// A configuration's jobs' statuses: the one they share, or each with its count.
+std::string StatusText(const ConfigScore& config, const std::map<int64_t, JobStatus>& status_of) {
+  std::map<JobStatus, int> count;
+  for (const int64_t id : config.jobs) ++count[status_of.at(id)];
+  if (count.size() == 1) return std::string(JobStatusName(count.begin()->first));
+  std::string text;
+  for (const JobStatus s : kJobStatusesShown) {
+    if (count.count(s) == 0) continue;
+    text += (text.empty() ? "" : ", ") + fmt::format("{} {}", JobStatusName(s), count[s]);
+  }
+  return text;
+}
 
 const char* MetricColumn(ScoreMetric metric) {
   return metric == ScoreMetric::kEval ? "eval" : "final_moving_average";
@@ -36,6 +52,9 @@ std::string ByConfigJson(const std::vector<ConfigRow>& rows, ScoreMetric metric)
     OrderedJson row;
     row["params"] = ParamsJson(r.config->params_json);
     row["metric"] = MetricColumn(metric);
+    row["status"] = r.status;
+    row["episodes"] = r.config->episodes;
+    row["complete"] = r.config->complete;
     row["seeds"] = r.mean.n;
     row["mean"] = r.scored() ? r.mean.mean : NAN;  // NaN writes as null
     row["ci95_low"] = r.low();
@@ -50,12 +69,14 @@ std::string ByConfigJson(const std::vector<ConfigRow>& rows, ScoreMetric metric)
 // Every parameter of the sweep (`keys`) a column.
 std::string ByConfigCsv(const std::vector<ConfigRow>& rows, const std::vector<std::string>& keys,
                         ScoreMetric metric) {
-  std::string out = fmt::format("{}{}metric,seeds,mean,ci95_low,ci95_high,best_seed,best_score\n",
-                                fmt::join(keys, ","), keys.empty() ? "" : ",");
+  std::string out = fmt::format(
+      "{}{}metric,status,episodes,complete,seeds,mean,ci95_low,ci95_high,best_seed,best_score\n",
+      fmt::join(keys, ","), keys.empty() ? "" : ",");
   for (const ConfigRow& r : rows) {
     std::map<std::string, std::string> fields = ParamMap(r.config->params_json);
     for (const std::string& k : keys) out += CsvField(fields[k]) + ",";
-    out += fmt::format("{},{},{},{},{},{},{}\n", MetricColumn(metric), r.mean.n,
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", MetricColumn(metric), CsvField(r.status),
+                       r.config->episodes, r.config->complete ? "true" : "false", r.mean.n,
                        Optional(r.scored() ? r.mean.mean : NAN), Optional(r.low()),
                        Optional(r.high()), r.scored() ? std::to_string(r.config->best_seed) : "",
                        Optional(r.config->best_job_score));
@@ -65,11 +86,12 @@ std::string ByConfigCsv(const std::vector<ConfigRow>& rows, const std::vector<st
 
 // The parameters `shown` a column each.
 std::string ByConfigTable(const std::vector<ConfigRow>& rows, const std::vector<std::string>& shown,
-                          ScoreMetric metric) {
+                          ScoreMetric metric, const ScoreBounds& bounds) {
   std::vector<std::string> header = shown;
   const std::string score = metric == ScoreMetric::kEval ? "eval" : "final_ma100";
-  for (const std::string& h : {std::string("seeds"), "mean " + score, std::string("95% interval"),
-                               std::string("best seed"), std::string("its score")}) {
+  for (const std::string& h :
+       {std::string("status"), std::string("episodes"), std::string("seeds"), "mean " + score,
+        std::string("95% interval"), std::string("best seed"), std::string("its score")}) {
     header.push_back(h);
   }
   std::vector<std::vector<std::string>> cells;
@@ -77,6 +99,8 @@ std::string ByConfigTable(const std::vector<ConfigRow>& rows, const std::vector<
     std::map<std::string, std::string> fields = ParamMap(r.config->params_json);
     std::vector<std::string> row;
     for (const std::string& k : shown) row.push_back(fields[k]);
+    row.push_back(r.status);
+    row.push_back(std::to_string(r.config->episodes));
     row.push_back(std::to_string(r.mean.n));
     row.push_back(r.scored() ? Num(r.mean.mean, 1) : "");
     row.push_back(r.mean.n > 1 ? fmt::format("[{:.1f}, {:.1f}]", r.low(), r.high()) : "");
@@ -84,18 +108,29 @@ std::string ByConfigTable(const std::vector<ConfigRow>& rows, const std::vector<
     row.push_back(r.scored() ? Num(r.config->best_job_score, 1) : "");
     cells.push_back(std::move(row));
   }
-  return Table(header, cells);
+  std::string note = RankingRule(metric);
+  if (bounds.Bounded()) {
+    note += fmt::format("\n95% intervals cut to what a score can be, {} to {}",
+                        std::isfinite(bounds.low) ? FormatDouble(bounds.low) : "-inf",
+                        std::isfinite(bounds.high) ? FormatDouble(bounds.high) : "inf");
+  }
+  return note + "\n" + Table(header, cells);
 }
 
 }  // namespace
 
 std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string& format,
-                           const std::vector<std::string>& shown, ScoreMetric metric, int64_t top) {
+                           const std::vector<std::string>& shown, ScoreMetric metric, int64_t top,
+                           const ScoreBounds& bounds) {
   // Best first; configurations with nothing scored yet last, in the sweep's order.
   const std::vector<ConfigScore> scored = ScoreConfigurations(jobs, metric);
+  std::map<int64_t, JobStatus> status_of;
+  for (const JobResult& j : jobs) status_of[j.job_id] = j.status;
   std::vector<ConfigRow> rows;
-  for (const size_t i : BestFirst(scored))
-    rows.push_back({&scored[i], Mean95(scored[i].job_scores)});
+  for (const size_t i : BestFirst(scored)) {
+    rows.push_back(
+        {&scored[i], Mean95(scored[i].job_scores), StatusText(scored[i], status_of), bounds});
+  }
   if (top > 0 && static_cast<int64_t>(rows.size()) > top) rows.resize(static_cast<size_t>(top));
   if (format == "json") return ByConfigJson(rows, metric);
   if (format == "csv") {
@@ -105,7 +140,7 @@ std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string
     }
     return ByConfigCsv(rows, keys, metric);
   }
-  return ByConfigTable(rows, shown, metric);
+  return ByConfigTable(rows, shown, metric, bounds);
 }
 
 std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string& format,

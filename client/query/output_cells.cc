@@ -34,7 +34,16 @@ std::map<std::string, std::string> ParamMap(const std::string& params_json) {
 }
 
 std::string Table(const std::vector<std::string>& header,
-                  const std::vector<std::vector<std::string>>& rows) {
+                  std::vector<std::vector<std::string>> rows) {
+  // Long reals short, as few digits as keep each column's values apart (common/text.h).
+  for (size_t c = 0; c < header.size(); ++c) {
+    std::vector<std::string> column;
+    for (const auto& row : rows) column.push_back(c < row.size() ? row[c] : "");
+    column = ShortNumbers(std::move(column));
+    for (size_t r = 0; r < rows.size(); ++r) {
+      if (c < rows[r].size()) rows[r][c] = std::move(column[r]);
+    }
+  }
   std::vector<size_t> width(header.size());
   for (size_t c = 0; c < header.size(); ++c) width[c] = header[c].size();
   for (const auto& row : rows)

@@ -22,9 +22,10 @@ std::string CsvField(const std::string& s);
 OrderedJson ParamsJson(const std::string& params_json);
 // A job's parameter values as text, by name.
 std::map<std::string, std::string> ParamMap(const std::string& params_json);
-// `rows` under `header`, each column as wide as its widest cell, two spaces between.
+// `rows` under `header`, each column as wide as its widest cell, two spaces between; long reals
+// short (ShortNumbers: the fewest digits that keep a column's values apart).
 std::string Table(const std::vector<std::string>& header,
-                  const std::vector<std::vector<std::string>>& rows);
+                  std::vector<std::vector<std::string>> rows);
 // Rows as a table, CSV or a JSON array of objects (numbers where a cell reads as one).
 std::string Rows(const std::vector<std::string>& header,
                  const std::vector<std::vector<std::string>>& rows, const std::string& format);

@@ -175,6 +175,15 @@ StatusOr<int64_t> SweepOrLatest(Source& source, int64_t given, std::ostream& err
   return latest;
 }
 
+// What a score of sweep `sweep_id`'s jobs can be (client/query/score_bounds.h); unbounded when
+// the sweep's algorithm cannot be read.
+ScoreBounds BoundsOfSweep(Source& source, int64_t sweep_id, const std::vector<JobResult>& jobs,
+                          ScoreMetric metric) {
+  auto progress = source.GetProgress(sweep_id);
+  if (!progress.ok() || progress->sweeps.empty()) return {};
+  return ScoreBoundsOf(progress->sweeps.front().algorithm, jobs, metric);
+}
+
 // `--where seed=N`: the seed is a column, not a parameter (unless the sweep has a parameter so
 // named): taken out of `where` and returned, checked.
 StatusOr<std::optional<uint64_t>> TakeSeedFilter(
@@ -255,7 +264,8 @@ int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err
     return 0;
   }
   if (options.by_config) {
-    out << FormatByConfig(*results, options.format, shown, metric, options.top);
+    out << FormatByConfig(*results, options.format, shown, metric, options.top,
+                          BoundsOfSweep(**source, options.sweep_id, *results, metric));
     return 0;
   }
   if (!options.sort.empty()) {

@@ -8,13 +8,13 @@
 #include "client/agents/agent_view.h"
 #include "client/command_util.h"
 #include "client/commands.h"
+#include "client/query/score_bounds.h"
 #include "client/query/source.h"
 #include "client/report/report.h"
 #include "common/params.h"
 #include "common/score.h"
 #include "common/sweep_spec.h"
 #include "common/text.h"
-#include "worker/mountain_car.h"
 #include "worker/trainer.h"
 
 namespace mcsweep {
@@ -58,24 +58,6 @@ Status WriteAtomically(const std::string& path, const std::string& text) {
     return Status::IoError("cannot write " + path);
   }
   return Status::Ok();
-}
-
-// The total rewards an episode of the sweep can have. Mountain Car: -1 a step, to the longest
-// step limit among the jobs. The continuous variant: at most its goal's reward (its energy
-// penalty has no floor: the action it is charged for is not bounded).
-void SetRewardBounds(const std::string& environment, ReportData* data) {
-  int64_t longest = 0;
-  for (const JobResult& j : data->jobs) {
-    if (const auto steps = ParseInt(ParamText(j.params_json, "max_steps"))) {
-      longest = std::max(longest, *steps);
-    }
-  }
-  if (environment == MountainCar::kName && longest > 0) {
-    data->reward_min = -static_cast<double>(longest);
-    data->reward_max = -1;
-  } else if (environment == MountainCarContinuous::kName) {
-    data->reward_max = MountainCarContinuous::kGoalReward;
-  }
 }
 
 // The best configuration's best stored agent (common/score.h's ranking), driving from seed 0's
@@ -126,8 +108,10 @@ StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& optio
   data.jobs = std::move(jobs).value();
   if (auto trainer = FindTrainer(data.sweep.algorithm); trainer.ok()) {
     data.steps_curves = (*trainer)->plots_steps;
-    SetRewardBounds((*trainer)->environment, &data);
   }
+  const ScoreBounds rewards = ScoreBoundsOf(data.sweep.algorithm, data.jobs, ScoreMetric::kReward);
+  data.reward_min = rewards.low;
+  data.reward_max = rewards.high;
   // The log axes from the sweep's file where there is one that still parses.
   auto file = source.GetSweepFile(options.sweep_id);
   if (!file.ok()) return file.status();

@@ -8,8 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "common/score.h"
+#include "client/query/score_bounds.h"
 #include "common/records.h"
+#include "common/score.h"
 #include "common/status.h"
 
 namespace mcsweep {
@@ -25,9 +26,11 @@ std::string FormatResults(const std::vector<JobResult>& jobs, const std::string&
 // parameters (`shown` in a table, every one in CSV and JSON), the seeds that scored, the mean
 // score and its 95% interval over them (Student's t; none for one seed), and its best seed
 // with that seed's score. The score is `metric`'s (common/score.h); at most `top` rows (0: all).
+// Intervals are cut to `bounds` (what the score can be); a table says so, and the rule that
+// ranks the rows, above its header.
 std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string& format,
-                           const std::vector<std::string>& shown, ScoreMetric metric,
-                           int64_t top);
+                           const std::vector<std::string>& shown, ScoreMetric metric, int64_t top,
+                           const ScoreBounds& bounds = {});
 
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps);
 // A search's history (common/score.h): one row per configuration with a score in the order it was

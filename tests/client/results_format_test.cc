@@ -72,22 +72,52 @@ std::vector<JobResult> ThreeConfigs() {
 
 TEST(ResultsFormatTest, ByConfigGivesMeanIntervalSeedsAndBestSeedBestFirst) {
   const std::vector<JobResult> jobs = ThreeConfigs();
-  // Mean -110, sd 10, t(2) = 4.302653: half width 24.84.
-  EXPECT_EQ(FormatByConfig(jobs, "table", {"alpha"}, ScoreMetric::kReward, 0),
-            "alpha  seeds  mean final_ma100  95% interval     best seed  its score\n"
-            "0.1    3      -110.0            [-134.8, -85.2]  1          -100.0\n"
-            "0.5    2      -250.0            [-885.3, 385.3]  2          -200.0\n"
-            "0.9    0\n");
+  // Mean -110, sd 10, t(2) = 4.302653: half width 24.84. The rule that ranks the rows heads them.
+  EXPECT_EQ(
+      FormatByConfig(jobs, "table", {"alpha"}, ScoreMetric::kReward, 0),
+      RankingRule(ScoreMetric::kReward) +
+          "\n"
+          "alpha  status  episodes  seeds  mean final_ma100  95% interval     best seed  its "
+          "score\n"
+          "0.1    done    100       3      -110.0            [-134.8, -85.2]  1          -100.0\n"
+          "0.5    done    100       2      -250.0            [-885.3, 385.3]  2          -200.0\n"
+          "0.9    queued  0         0\n");
+  // Rewards of at most -1: the interval is cut there, and the table says so.
+  const std::string cut =
+      FormatByConfig(jobs, "table", {"alpha"}, ScoreMetric::kReward, 0, ScoreBounds{-500, -1});
+  EXPECT_NE(cut.find("\n95% intervals cut to what a score can be, -500 to -1\n"), std::string::npos)
+      << cut;
+  EXPECT_NE(cut.find("[-500.0, -1.0]"), std::string::npos) << cut;
   const std::string csv = FormatByConfig(jobs, "csv", {"alpha"}, ScoreMetric::kEval, 1);
-  EXPECT_EQ(csv, "alpha,gamma,metric,seeds,mean,ci95_low,ci95_high,best_seed,best_score\n"
-                 "0.1,0.9,eval,3,-109," + FormatDouble(-109 - 10 * StudentT975(2) / std::sqrt(3.0)) +
-                     "," + FormatDouble(-109 + 10 * StudentT975(2) / std::sqrt(3.0)) + ",1,-99\n");
+  EXPECT_EQ(csv,
+            "alpha,gamma,metric,status,episodes,complete,seeds,mean,ci95_low,ci95_high,best_seed,"
+            "best_score\n"
+            "0.1,0.9,eval,done,100,true,3,-109," +
+                FormatDouble(-109 - 10 * StudentT975(2) / std::sqrt(3.0)) + "," +
+                FormatDouble(-109 + 10 * StudentT975(2) / std::sqrt(3.0)) + ",1,-99\n");
   const std::string json = FormatByConfig(jobs, "json", {"alpha"}, ScoreMetric::kReward, 0);
   EXPECT_NE(json.find("{\"params\":{\"alpha\":0.9,\"gamma\":0.9},\"metric\":\"final_moving_"
-                      "average\",\"seeds\":0,\"mean\":null,\"ci95_low\":null,\"ci95_high\":null,"
+                      "average\",\"status\":\"queued\",\"episodes\":0,\"complete\":false,"
+                      "\"seeds\":0,\"mean\":null,\"ci95_low\":null,\"ci95_high\":null,"
                       "\"best_seed\":null,\"best_score\":null}"),
             std::string::npos)
       << json;
+}
+
+// Under a scheduler a configuration stopped at a rung shows how far it ran and ranks after the
+// finished ones, however high its early score; one of two statuses is counted.
+TEST(ResultsFormatTest, ByConfigMarksStoppedConfigurationsAndRanksThemAfterFinishedOnes) {
+  std::vector<JobResult> jobs = ThreeConfigs();
+  jobs[0].status = jobs[1].status = JobStatus::kStopped;  // alpha 0.5, at episode 30
+  jobs[0].episodes = jobs[1].episodes = 30;
+  jobs[0].final_moving_average = jobs[1].final_moving_average = -50;
+  jobs[4].status = JobStatus::kFailed;  // alpha 0.1's third seed: no score
+  const std::vector<std::string> lines =
+      Split(FormatByConfig(jobs, "table", {"alpha"}, ScoreMetric::kReward, 0), '\n');
+  ASSERT_GE(lines.size(), 4u);
+  EXPECT_EQ(lines[2].substr(0, 30), "0.1    done 2, failed 1  100  ");
+  EXPECT_EQ(lines[3].substr(0, 38), "0.5    stopped           30        2  ");
+  EXPECT_NE(lines[3].find("-50.0"), std::string::npos);
 }
 
 TEST(ResultsFormatTest, TablesShowTheParametersAskedForEvenWhenTheRowsShareThem) {

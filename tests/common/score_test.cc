@@ -44,6 +44,32 @@ TEST(ScoreTest, AConfigurationScoresTheMeanOfItsSeedsInTheOrderItWasTried) {
   EXPECT_EQ(BestSoFar(configs).back(), -15);  // a configuration without a score changes nothing
 }
 
+// One rule names the best: a configuration scored where a scheduler stopped it (or before it
+// finished) ranks after every one that ran to the end, however high its early score; the best
+// so far follows the same rule, and the header of every ranking says so.
+TEST(ScoreTest, AConfigurationScoredPartOfTheWayRanksAfterTheCompleteOnes) {
+  const std::vector<JobResult> jobs = {Job(1, "{\"x\":1}", -120, 66, JobStatus::kStopped),
+                                       Job(2, "{\"x\":1}", -130, 66, JobStatus::kStopped),
+                                       Job(3, "{\"x\":2}", -180, 200),
+                                       Job(4, "{\"x\":2}", -170, 200),
+                                       Job(5, "{\"x\":3}", -150, 200),
+                                       Job(6, "{\"x\":3}", -110, 90, JobStatus::kRunning),
+                                       Job(7, "{\"x\":4}", -300, 200)};
+  const auto configs = ScoreConfigurations(jobs, ScoreMetric::kReward);
+  ASSERT_EQ(configs.size(), 4u);
+  EXPECT_FALSE(configs[0].complete);
+  EXPECT_EQ(configs[0].episodes, 66);
+  EXPECT_TRUE(configs[1].complete);
+  EXPECT_EQ(configs[1].episodes, 200);
+  EXPECT_FALSE(configs[2].complete);  // one of its seeds still runs
+  EXPECT_TRUE(configs[3].complete);
+  // x = 2 (-175) and x = 4 (-300) ran to the end; x = 1 (-125) and x = 3 (-130) did not.
+  EXPECT_EQ(BestFirst(configs), (std::vector<size_t>{1, 3, 0, 2}));
+  EXPECT_EQ(BestSoFar(configs), (std::vector<double>{-125, -175, -175, -175}));
+  EXPECT_NE(RankingRule(ScoreMetric::kEval).find("last greedy evaluation"), std::string::npos);
+  EXPECT_NE(RankingRule(ScoreMetric::kReward).find("final_ma100"), std::string::npos);
+}
+
 TEST(ScoreTest, AFailedJobHasNoScoreAndAStoppedOrCancelledOneScoresWhatItReached) {
   const std::vector<JobResult> jobs = {Job(1, "{\"x\":1}", -10, 100, JobStatus::kFailed),
                                        Job(2, "{\"x\":1}", -20, 40, JobStatus::kCancelled),

@@ -31,6 +31,21 @@ TEST(TextTest, NearestNamesTheLikelyTypoOnlyWhenItIsClearWhich) {
   EXPECT_EQ(Nearest(std::string(1000, 'x'), names), std::nullopt);
 }
 
+// A terminal's column: long reals as few digits as tell them apart, everything else untouched.
+TEST(TextTest, ShortNumbersKeepAColumnsValuesApartInFewDigits) {
+  EXPECT_EQ(ShortNumbers({"0.07024823179234313", "1.2381701487985965e-05", "0.25", "abc", ""}),
+            (std::vector<std::string>{"0.07025", "1.238e-05", "0.25", "abc", ""}));
+  // Two values equal to 4 digits need more, and the whole column takes them.
+  EXPECT_EQ(ShortNumbers({"0.123456789", "0.123457111", "0.5000000001"}),
+            (std::vector<std::string>{"0.1234568", "0.1234571", "0.5"}));
+  // Integers stay whole however long; a short real stays as written; no long value may read
+  // as a short one's value.
+  EXPECT_EQ(ShortNumbers({"1234567890123", "1.0", "1.000000000001"}),
+            (std::vector<std::string>{"1234567890123", "1.0", "1.000000000001"}));
+  EXPECT_EQ(ShortNumbers({"-268.6129999999999", "-1133.6"}),
+            (std::vector<std::string>{"-268.6", "-1133.6"}));
+}
+
 TEST(TextTest, FormatDouble17) { EXPECT_EQ(FormatDouble17(0.1), "0.10000000000000001"); }
 
 TEST(TextTest, ParseDoubleRejectsTrailingGarbageAndNonFinite) {

@@ -1,25 +1,24 @@
 // End-to-end tests of the sweep service with real processes: a coordinator and worker processes
 // on loopback (tcp://127.0.0.1 with a port the coordinator picks), the real client commands, and
 // the embedded `mcsweep run`. Every wait is bounded.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
-
-#include <filesystem>
-
-#include <arpa/inet.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <set>
 #include <sstream>
 
 #include "common/rng.h"
-#include "common/transport.h"
+#include "common/score.h"
 #include "common/text.h"
+#include "common/transport.h"
 #include "tests/e2e/e2e_util.h"
 
 namespace mcsweep {
@@ -618,8 +617,10 @@ TEST(EmbeddedRunTest, QueryCommandsReadTheDatabaseRunWroteByDefault) {
   EXPECT_NE(bad_seed.err.find("--where seed=-1: "), std::string::npos) << bad_seed.err;
   const auto by_config = test::RunMcsweepIn(dir.path(), {"results", "1", "--by-config"});
   ASSERT_EQ(by_config.exit_code, 0) << by_config.err;
-  EXPECT_EQ(test::Lines(by_config.out).size(), 4u) << by_config.out;  // 3 alphas x 2 seeds
-  EXPECT_NE(by_config.out.find("  2      -"), std::string::npos) << by_config.out;
+  // The rule that ranks them, the bounds of their intervals, the header and 3 alphas x 2 seeds.
+  EXPECT_EQ(test::Lines(by_config.out).size(), 6u) << by_config.out;
+  EXPECT_EQ(test::Lines(by_config.out)[0], RankingRule(ScoreMetric::kReward)) << by_config.out;
+  EXPECT_NE(by_config.out.find("  done    150       2      -"), std::string::npos) << by_config.out;
   // Elsewhere there is nothing to read: say where to look.
   TempDir empty;
   const auto none = test::RunMcsweepIn(empty.path(), {"results", "1"});
