@@ -118,6 +118,7 @@ StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& optio
   if (*file) {
     if (auto spec = ParseSweepSpec(**file, data.sweep.name, RegisteredAlgorithms()); spec.ok()) {
       data.log_params = LogScaleParameters(*spec);
+      data.search = spec->sampled();
     }
   }
   MCSWEEP_RETURN_IF_ERROR(CheckFacet(options.facet_by, data.jobs));

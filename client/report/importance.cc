@@ -29,7 +29,9 @@ std::vector<int> Groups(const std::vector<ConfigScore>& configs, const std::stri
   const size_t n = configs.size();
   const int bins = static_cast<int>(std::clamp<size_t>(n / 5, 2, 10));
   std::vector<int> group(n);
-  if (!numeric || static_cast<int>(distinct.size()) <= bins) {
+  // Group by value where the values repeat (a grid: 3 values of alpha are 3 groups, each the
+  // mean of several configurations); equal-count bins where nearly every value is new (a search).
+  if (!numeric || distinct.size() <= std::max<size_t>(static_cast<size_t>(bins), n / 2)) {
     for (size_t i = 0; i < n; ++i) group[i] = distinct.at(text[i]);
     *count = static_cast<int>(distinct.size());
     return group;

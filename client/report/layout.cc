@@ -200,6 +200,7 @@ Layout::Layout(const ReportData& data, const ReportOptions& options) {
   // each say less than one plot of them all.
   size_t grid_points = 1;
   for (const std::string& k : swept) grid_points *= DistinctValues(configs, k).size();
+  full_grid = grid_points == configs.size();
   if (options.facet_by.empty() && swept.size() >= 2 && grid_points == configs.size() &&
       DistinctValues(configs, swept[0]).size() <= kMaxFacets) {
     facet_key = swept[0];

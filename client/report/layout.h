@@ -85,6 +85,7 @@ struct Layout {
   std::vector<std::string> swept;
   std::vector<Config> configs;
   std::string facet_key;  // empty: one set of curves
+  bool full_grid = false;  // every combination of the swept parameters' values is a configuration
   std::vector<Facet> facets;
   ScoreMetric metric = ScoreMetric::kReward;
   std::vector<ConfigScore> scores;         // of every configuration, in the order tried
@@ -105,6 +106,9 @@ std::string ScoreWords(ScoreMetric metric);
 // Per facet: the total reward, the zoom if asked for, the steps where the trainer has them.
 std::string LearningCurves(const Layout& layout, const ReportOptions& options,
                            const ReportData& data);
+// A line per scored configuration through an axis per swept parameter (log where the sweep draws
+// it so) and one for its score (client/report/parallel.cc); "" for fewer than two.
+std::string ParallelCoordinates(const Layout& layout, const ReportData& data);
 // The final score of every configuration against swept parameter `k`.
 std::string SensitivityPlot(const Layout& layout, const std::string& k,
                             const ReportOptions& options, const ReportData& data);

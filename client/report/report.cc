@@ -16,6 +16,8 @@
 namespace mcsweep {
 namespace {
 
+constexpr size_t kOrange = 3;  // PaletteColor(3): stopped runs in the search's plot
+
 using report_page::Config;
 using report_page::Display;
 using report_page::Fixed;
@@ -104,13 +106,13 @@ std::string SummaryRow(const Config& c, const std::vector<std::string>& swept, b
   return html;
 }
 
-// Every configuration, best final score first.
+// Every configuration, best first by the one rule (common/score.h), which the heading states.
 std::string SummaryTable(const Layout& layout, int window, bool goals) {
   std::vector<const Config*> order;
   for (const Config& c : layout.configs) order.push_back(&c);
   std::stable_sort(order.begin(), order.end(), RanksHigher);
-  std::string html = "<h2>Summary, best " + ScoreWords(layout.metric) +
-                     " first</h2>\n<table>\n<tr>";
+  std::string html = "<h2>Summary</h2>\n<p class=\"note\">Configurations " +
+                     EscapeXml(RankingRule(layout.metric)) + ".</p>\n<table>\n<tr>";
   for (const std::string& k : layout.swept) html += "<th class=\"l\">" + EscapeXml(k) + "</th>";
   html += "<th>seeds</th><th>final score (last " + std::to_string(window) + ")</th><th>95% CI</th>";
   if (goals) {
@@ -122,22 +124,18 @@ std::string SummaryTable(const Layout& layout, int window, bool goals) {
   return html + "</table>\n";
 }
 
-// A search's optimisation history and its parameters' importance (client/report/importance.h),
-// for sweeps of at least 5 configurations.
-std::string SearchSection(const ReportData& data, const Layout& layout) {
-  const bool by_eval = layout.metric == ScoreMetric::kEval;
-  const std::vector<ConfigScore> configs = OnlyScored(layout.scores);
-  if (configs.size() < 5 || layout.swept.empty()) return "";
+// The score of each configuration in the order tried, and the best so far, as one plot.
+std::string HistoryPlot(const std::vector<ConfigScore>& configs) {
   const std::vector<double> best = BestSoFar(configs);
   Plot plot("Score of each configuration in the order tried, and the best so far", "configuration",
             "score");
   std::vector<double> x;
   for (size_t i = 0; i < configs.size(); ++i) {
     x.push_back(static_cast<double>(i + 1));
-    plot.AddPoint(x.back(), configs[i].score, 0, PaletteColor(configs[i].stopped ? 1 : 0), "", 0,
-                  "configuration " + std::to_string(i + 1) + " (job " +
-                      std::to_string(configs[i].first_job) + "): " + Plain(configs[i].score, 1) +
-                      (configs[i].stopped ? ", stopped early" : ""));
+    plot.AddPoint(
+        x.back(), configs[i].score, 0, PaletteColor(configs[i].stopped ? kOrange : 0), "", 0,
+        "configuration " + std::to_string(i + 1) + " (job " + std::to_string(configs[i].first_job) +
+            "): " + Plain(configs[i].score, 1) + (configs[i].stopped ? ", stopped early" : ""));
   }
   plot.AddLine(x, best, PaletteColor(0), 2.0, 1.0, "best so far");
   std::vector<double> scores;
@@ -146,15 +144,31 @@ std::string SearchSection(const ReportData& data, const Layout& layout) {
     plot.SetYLogMagnitude();
     plot.SetNote("Log scale of the score's size.");
   }
-  std::string html =
-      "<h2>Search</h2>\n" + plot.Svg() +
-      "<p class=\"note\">A configuration's score: its " +
-      std::string(by_eval ? "last greedy evaluation" : "final score") + " in the summary table" +
-      std::string(data.sweep.stopped > 0 ? " (orange: stopped early, scored where it stopped)"
-                                         : "") +
-      ". Importance: the share of the scores' variance between groups of "
+  return plot.Svg();
+}
+
+// A search's optimisation history (random or TPE: the order tried means something; a grid's does
+// not) and, for any sweep of at least 5 configurations, its parameters' importance
+// (client/report/importance.h).
+std::string SearchSection(const ReportData& data, const Layout& layout) {
+  const bool by_eval = layout.metric == ScoreMetric::kEval;
+  const std::vector<ConfigScore> configs = OnlyScored(layout.scores);
+  if (configs.size() < 5 || layout.swept.empty()) return "";
+  const bool search = data.search.has_value() ? *data.search : !layout.full_grid;
+  std::string html = search ? "<h2>Search</h2>\n" + HistoryPlot(configs) : "<h2>Importance</h2>\n";
+  html += "<p class=\"note\">";
+  if (search) {
+    html += "A configuration's score: its " +
+            std::string(by_eval ? "last greedy evaluation" : "final score") +
+            " in the summary table" +
+            std::string(data.sweep.stopped > 0 ? " (orange: stopped early, scored where it stopped)"
+                                               : "") +
+            ". ";
+  }
+  html +=
+      "Importance: the share of the scores' variance between groups of "
       "configurations with the same value of the parameter (eta squared; numeric "
-      "values in equal-count bins), each parameter on its own.</p>\n"
+      "values in equal-count bins where they rarely repeat), each parameter on its own.</p>\n"
       "<table>\n<tr><th class=\"l\">parameter</th><th>importance</th>"
       "<th>groups</th></tr>\n";
   for (const Importance& i : ParameterImportance(configs, layout.swept)) {
@@ -189,6 +203,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   html += SummaryTable(layout, options.window, data.sweep.algorithm != kProgramAlgorithm);
   if (!layout.swept.empty()) html += "<h2>Sensitivity</h2>\n";
   for (const std::string& k : layout.swept) html += SensitivityPlot(layout, k, options, data);
+  html += ParallelCoordinates(layout, data);
   html += SearchSection(data, layout);
   html += AgentSection(data);
   html += "<p style=\"color:#777;font-size:12px\">Made by mcsweep report.</p>\n</body></html>\n";

@@ -55,6 +55,9 @@ struct ReportData {
   // The swept parameters drawn on a log axis (LogScaleParameters of the sweep's file); without
   // the file (a report from a coordinator), those whose values span decades (ValuesSpanDecades).
   std::optional<std::vector<std::string>> log_params;
+  // Whether the sweep is a search (random or TPE: its configurations have an order tried, drawn
+  // as its history); without the file, whether its configurations are not a full grid.
+  std::optional<bool> search;
   // The total rewards an episode can have (its environment's rules and step limit): confidence
   // bands and intervals are cut to them.
   double reward_min = -INFINITY, reward_max = INFINITY;

@@ -8,6 +8,8 @@
 #include <set>
 #include <string>
 
+#include "client/report/svg_plot.h"
+#include "common/score.h"
 #include "common/text.h"
 #include "tests/testutil.h"
 
@@ -65,8 +67,10 @@ ReportData Sweep(const std::vector<std::pair<std::string, double>>& params, int 
 }
 
 // The page without its closing search section (history and importance, tested on their own).
+// The page before its parallel coordinates, search history and importance.
 std::string WithoutSearch(const std::string& html) {
-  return html.substr(0, html.find("<h2>Search</h2>"));
+  return html.substr(0, std::min({html.find("<h2>Parameters and score</h2>"),
+                                  html.find("<h2>Search</h2>"), html.find("<h2>Importance</h2>")}));
 }
 
 TEST(BuildReportTest, DrawsOnlyTheBestConfigurationsAndListsAllInTheSummary) {
@@ -270,6 +274,7 @@ TEST(BuildReportTest, AnEvaluatedSearchIsScoredByItsLastEvaluations) {
   std::vector<std::pair<std::string, double>> tried;
   for (int k = 0; k < 5; ++k) tried.push_back({"{\"alpha\":0." + std::to_string(k + 1) + "}", -50});
   ReportData data = Sweep(tried, 10);
+  data.search = true;  // a random search's file
   for (int64_t job = 1; job <= 5; ++job) data.episodes[job].back().eval_reward = -100.0 - job;
   Rescore(&data);
   const std::string html = BuildReport(data, ReportOptions{});
@@ -324,7 +329,9 @@ TEST(BuildReportTest, AStoppedRunIsDrawnToWhereItStoppedAndMarkedThere) {
   EXPECT_NE(html.find("1 stopped at 4</td>"), std::string::npos);
   // Without a stopped job, nothing of it.
   const std::string plain = BuildReport(Sweep({{"{\"alpha\":0.1}", -50.0}}, 10), ReportOptions{});
-  EXPECT_EQ(plain.find("stopped"), std::string::npos);
+  for (const char* mark : {"stopped after", "stopped at", "stopped early", "scheduler"}) {
+    EXPECT_EQ(plain.find(mark), std::string::npos) << mark;
+  }
 }
 
 // What RunReport does for a big sweep: every run summarised, episodes kept for the drawn ones only.
@@ -445,6 +452,62 @@ TEST(BuildReportTest, SummariseRunTakesTheTailOfTheWindow) {
   EXPECT_EQ(s.last_eval, 7.0);
   EXPECT_DOUBLE_EQ(s.seconds, 2.5);
   EXPECT_TRUE(std::isnan(SummariseRun({}, 100).final_score));
+}
+
+// A plain grid: no "order tried" (its order is the file's), importance by value (three values
+// of alpha are three groups), a heading that states the ranking rule, and parallel coordinates
+// with a log axis for a parameter whose values span decades.
+TEST(BuildReportTest, AGridHasImportanceByValueAndParallelCoordinatesButNoSearchHistory) {
+  std::vector<std::pair<std::string, double>> grid;
+  for (const char* lr : {"0.0001", "0.001", "0.01"}) {
+    for (const char* gamma : {"0.9", "0.99", "1.0"}) {
+      grid.push_back({std::string("{\"lr\":") + lr + ",\"gamma\":" + gamma + "}",
+                      -100.0 - 10 * std::string(lr).size() - std::string(gamma).size()});
+    }
+  }
+  ReportData data = Sweep(grid, 10);
+  data.search = false;
+  data.log_params = std::vector<std::string>{"lr"};
+  const std::string html = BuildReport(data, ReportOptions{});
+  EXPECT_EQ(html.find("<h2>Search</h2>"), std::string::npos);
+  EXPECT_EQ(html.find("order tried"), std::string::npos);
+  const size_t importance = html.find("<h2>Importance</h2>");
+  ASSERT_NE(importance, std::string::npos);
+  // lr's three values set the score's hundreds apart, gamma's only its units.
+  EXPECT_NE(html.find("<td class=\"l\">lr</td><td>0.997</td><td>3</td>", importance),
+            std::string::npos)
+      << html.substr(importance);
+  EXPECT_NE(html.find("<td class=\"l\">gamma</td><td>0.003</td><td>3</td>", importance),
+            std::string::npos);
+  EXPECT_NE(html.find("<h2>Summary</h2>\n<p class=\"note\">Configurations " +
+                      RankingRule(ScoreMetric::kReward)),
+            std::string::npos);
+  const size_t parallel = html.find("<h2>Parameters and score</h2>");
+  ASSERT_NE(parallel, std::string::npos);
+  const std::string svg = html.substr(parallel, html.find("</svg>", parallel) - parallel);
+  EXPECT_EQ(Count(svg, "<polyline"), 9u);  // a line per configuration
+  EXPECT_NE(svg.find(">lr (log)</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">gamma</text>"), std::string::npos);
+  EXPECT_NE(svg.find(">score</text>"), std::string::npos);
+  // On the log axis 0.001 lies halfway between 0.0001 and 0.01: every line through lr = 0.001
+  // crosses lr's axis (the second, at x 435) at the middle height (y 166 of 36..296).
+  EXPECT_EQ(Count(svg, " 435.0,166.0 "), 3u) << svg;
+}
+
+// A search's stopped configurations are drawn orange in its history, as its caption says.
+TEST(BuildReportTest, ASearchsStoppedConfigurationsAreOrangeAsTheCaptionSays) {
+  std::vector<std::pair<std::string, double>> tried;
+  for (int k = 0; k < 6; ++k)
+    tried.push_back({"{\"alpha\":0." + std::to_string(k + 1) + "}", -50.0 - k});
+  ReportData data = Sweep(tried, 10);
+  data.search = true;
+  data.jobs[2].status = JobStatus::kStopped;
+  data.sweep.stopped = 1;
+  const std::string html = BuildReport(data, ReportOptions{});
+  const std::string section = html.substr(html.find("<h2>Search</h2>"));
+  EXPECT_NE(section.find("orange: stopped early"), std::string::npos);
+  EXPECT_EQ(Count(section, "fill=\"" + PaletteColor(3) + "\""), 1u) << section;
+  EXPECT_EQ(PaletteColor(3), "#ff7f0e");  // orange
 }
 
 }  // namespace
