@@ -106,16 +106,18 @@ def main():
         # The log axis: a log scale, with tick labels drawn.
         driver.js("const s = document.getElementById('yscale'); s.value = 'log';"
                   "s.dispatchEvent(new Event('change'));")
+        # Of the values' size as the report draws it (distr 100) for negative rewards, a plain
+        # log (3) for positive ones.
         wait_for("a log y axis", lambda: driver.js(
-            "const p = window.mcsweep.plot(); return p && p.scales.y.distr === 3;"))
+            "const p = window.mcsweep.plot(); return p && [3, 100].includes(p.scales.y.distr);"))
         # uPlot draws on a canvas; the tick labels it drew are kept on the axis.
         ticks = wait_for("log-axis tick labels", lambda: driver.js(
             "const a = window.mcsweep.plot().axes[1]; return a._values && a._values.length ?"
             " a._values.map(String) : null;"))
         assert any(t.strip() for t in ticks), ticks
-        drawn = driver.js("return window.mcsweep.plot().data[1].filter(v => v !== null && v > 0)"
+        drawn = driver.js("return window.mcsweep.plot().data[1].filter(v => v !== null && v !== 0)"
                           ".length")
-        assert drawn > 0, "nothing positive to draw on a log axis"
+        assert drawn > 0, "nothing to draw on a log axis"
 
         # Off loopback (an address in a namespace of our own), every request needs the token.
         netns_check(db, tmp)
@@ -123,6 +125,7 @@ def main():
         run.terminate()
         run.wait(timeout=30)
         scheduler_check(driver, tmp)
+        axis_check(driver, tmp)
         opened = scale_check(driver, tmp)
         print("dashboard browser test: ok (%d -> %d points); stored episodes reached the page "
               "%.2f to %.2f s after the API first served them; a sweep of 1,000 jobs x 1,000 "
@@ -182,6 +185,75 @@ def scheduler_check(driver, tmp):
         assert marks["rungs"] == sorted({j["episodes"] for j in stopped}), marks
         assert set(marks["rungs"]) <= {10, 30, 90}, marks
         assert marks["stopped"] == len(stopped), (marks, len(stopped))
+    finally:
+        dash.terminate()
+        dash.wait(timeout=10)
+
+
+def axis_check(driver, tmp):
+    """The y axis chosen as the report chooses it: Q-learning's curves, from near -20,000 to near
+    -200, get a log axis of the reward's size by default in both, drawn the same way (-100 above
+    -1,000); the tick labels leave room for the axis title; &y=linear is obeyed; a search of a
+    dozen parameters scrolls its jobs table in its box, never the page, at 1,400 pixels."""
+    spec = os.path.join(tmp, "decades.yaml")
+    db = os.path.join(tmp, "decades.db")
+    with open(spec, "w") as f:
+        f.write("name: decades\nalgorithm: qlearning\nepisodes: 300\nseeds: [1, 2]\n"
+                "parameters:\n  alpha: [0.1, 0.5]\n")
+    subprocess.run([MCSWEEP, "run", spec, "--db", db, "--threads", "2"], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+    report = os.path.join(tmp, "decades.html")
+    subprocess.run([MCSWEEP, "report", "1", "--db", db, "--out", report], check=True,
+                   stdout=subprocess.DEVNULL, timeout=60)
+    with open(report) as f:
+        assert "Log scale of the reward's size" in f.read(), "the report chose no log axis"
+    dash, url = start_dashboard(db, "127.0.0.1:0")
+    try:
+        driver.get(url + "?sweep=1")
+        axis = wait_for("the chart's default axis", lambda: driver.js(
+            "const p = window.mcsweep.plot(); if (!p || !p.axes[1]._values) return null;"
+            "const a = p.axes[1], ctx = document.createElement('canvas').getContext('2d');"
+            "ctx.font = a.font[0];"
+            "const widest = Math.max(...a._values.map(t => ctx.measureText(String(t)).width));"
+            "return {distr: p.scales.y.distr, select: document.getElementById('yscale').value,"
+            "  better_up: p.valToPos(-100, 'y') < p.valToPos(-1000, 'y'),"
+            "  ticks: a._values.map(String), room: a._size - a.ticks.size - a.gap - widest,"
+            "  note: document.getElementById('chart-note').textContent};"))
+        assert axis["select"] == "auto" and axis["distr"] == 100, axis
+        assert axis["better_up"], axis
+        assert "-1,000" in axis["ticks"], axis
+        assert axis["room"] >= 20, axis  # the title's line beside the widest label
+        assert "log scale of the reward's size" in axis["note"], axis
+        driver.get(url + "?sweep=1&y=linear")
+        wait_for("a linear axis when asked", lambda: driver.js(
+            "const p = window.mcsweep.plot(); return p && p.scales.y.distr === 1;"))
+    finally:
+        dash.terminate()
+        dash.wait(timeout=10)
+    wide = os.path.join(tmp, "wide.yaml")
+    wide_db = os.path.join(tmp, "wide.db")
+    with open(wide, "w") as f:
+        f.write("name: wide\nalgorithm: dqn\nmethod: random\ncount: 4\nseed: 2\nepisodes: 2\n"
+                "max_steps: 50\nseeds: [1, 2]\nparameters:\n"
+                "  lr: {log_uniform: [0.0001, 0.01]}\n  lr_schedule: {choice: [constant, linear]}\n"
+                "  scale_inputs: {choice: [true, false]}\n  gamma: {uniform: [0.98, 0.999]}\n"
+                "  hidden: {choice: [[24, 48], [64, 64]]}\n  batch_size: {choice: [64, 128]}\n"
+                "  target_update: {choice: [0, 200]}\n  double_dqn: {choice: [true, false]}\n"
+                "  loss: {choice: [mse, huber]}\n  epsilon: {uniform: [0.3, 1.0]}\n"
+                "  epsilon_decay: {log_uniform: [0.002, 0.05]}\n"
+                "  epsilon_min: {choice: [0.0, 0.01]}\n")
+    subprocess.run([MCSWEEP, "run", wide, "--db", wide_db, "--threads", "2"], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+    dash, url = start_dashboard(wide_db, "127.0.0.1:0")
+    try:
+        driver.get(url + "?sweep=1")
+        widths = wait_for("the wide sweep's jobs", lambda: driver.js(
+            "const rows = document.querySelectorAll('#jobs tbody tr').length;"
+            "return rows === 8 ? [document.documentElement.scrollWidth,"
+            " document.documentElement.clientWidth, document.getElementById('jobs').scrollWidth]"
+            " : null;"))
+        assert widths[2] > widths[1], ("the table should be wider than the window", widths)
+        assert widths[0] <= widths[1], ("the page scrolls sideways", widths)
     finally:
         dash.terminate()
         dash.wait(timeout=10)
