@@ -16,6 +16,7 @@ target_link_libraries(mcsweep_client_base PUBLIC mcsweep::worker mcsweep::common
 
 # The query side: submit, status, watch, cancel, results, export, report, dashboard.
 add_library(mcsweep_client_query
+  query/best_command.cc
   query/config_format.cc
   query/dashboard_command.cc
   query/episode_export.cc

@@ -138,6 +138,17 @@ struct ResultsOptions {
 };
 int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err);
 
+// `best [SWEEP]`: the best configuration (common/score.h) as a sweep file that trains it again
+// (yaml), or the train command of its best seed (train).
+struct BestOptions {
+  SourceOptions source;
+  int64_t sweep_id = 0;         // 0: the latest
+  std::string format = "yaml";  // yaml | train
+  std::string metric = "auto";  // auto | reward | eval, as results --metric
+  std::string out;              // default stdout
+};
+int RunBest(const BestOptions& options, std::ostream& out, std::ostream& err);
+
 struct ExportOptions {
   SourceOptions source;
   int64_t sweep_id = 0;

@@ -137,6 +137,7 @@ struct Options {
   mcsweep::SourceOptions status, watch, cancel;
   int64_t status_sweep = 0, watch_sweep = 0, cancel_sweep = 0;
   mcsweep::ResultsOptions results;
+  mcsweep::BestOptions best;
   mcsweep::ExportOptions export_options;
   mcsweep::ReportCommandOptions report;
   mcsweep::DashboardCommandOptions dashboard;
@@ -366,6 +367,24 @@ Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
   return {cmd, [&o] { return mcsweep::RunResults(o, std::cout, std::cerr); }};
 }
 
+Command BestCommand(CLI::App& app, mcsweep::BestOptions& o) {
+  CLI::App* cmd = app.add_subcommand(
+      "best", "the best configuration as a sweep file that trains it again, bit for bit");
+  cmd->add_option("sweep", o.sweep_id, "sweep id (default: the latest)");
+  cmd->add_option("--format", o.format,
+                  "yaml (a sweep file: every parameter fixed, its seeds) or train (the train "
+                  "command of its best seed)")
+      ->check(CLI::IsMember({"yaml", "train"}))
+      ->capture_default_str();
+  cmd->add_option("--metric", o.metric, "what ranks the configurations, as results --metric")
+      ->check(CLI::IsMember({"auto", "reward", "eval"}))
+      ->capture_default_str();
+  cmd->add_option("--out", o.out, "write the file here instead of stdout")->check(kText);
+  AddSourceOptions(cmd, &o.source);
+  cmd->footer("Example: mcsweep best 1 --out best.yaml && mcsweep run best.yaml --db again.db");
+  return {cmd, [&o] { return mcsweep::RunBest(o, std::cout, std::cerr); }};
+}
+
 Command ExportCommand(CLI::App& app, mcsweep::ExportOptions& o) {
   CLI::App* cmd =
       app.add_subcommand("export", "every episode with its job's parameters, for pandas or R");
@@ -495,6 +514,7 @@ std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
   };
   for (Command& c : ProgressCommands(app, o)) commands.push_back(std::move(c));
   commands.push_back(ResultsCommand(app, o.results));
+  commands.push_back(BestCommand(app, o.best));
   commands.push_back(ExportCommand(app, o.export_options));
   commands.push_back(ReportCommand(app, o.report));
   commands.push_back(DashboardCommand(app, o.dashboard));

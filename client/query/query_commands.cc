@@ -163,18 +163,6 @@ StatusOr<std::vector<std::pair<std::string, std::string>>> CheckResultsOptions(
   return where;
 }
 
-// The sweep asked for, or (0) the source's latest, said on `err` so the user knows which.
-StatusOr<int64_t> SweepOrLatest(Source& source, int64_t given, std::ostream& err) {
-  if (given != 0) return given;
-  auto progress = source.GetProgress(0);
-  if (!progress.ok()) return progress.status();
-  int64_t latest = 0;
-  for (const SweepCounts& c : progress->sweeps) latest = std::max(latest, c.sweep_id);
-  if (latest == 0) return Status::InvalidArgument("no sweep yet: submit or run one first");
-  err << "sweep " << latest << " (the latest; give a sweep id for another)\n";
-  return latest;
-}
-
 // What a score of sweep `sweep_id`'s jobs can be (client/query/score_bounds.h); unbounded when
 // the sweep's algorithm cannot be read.
 ScoreBounds BoundsOfSweep(Source& source, int64_t sweep_id, const std::vector<JobResult>& jobs,

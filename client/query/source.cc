@@ -121,4 +121,15 @@ StatusOr<wire::Envelope> Source::Ask(wire::Envelope request) {
   return reply;
 }
 
+StatusOr<int64_t> SweepOrLatest(Source& source, int64_t given, std::ostream& err) {
+  if (given != 0) return given;
+  auto progress = source.GetProgress(0);
+  if (!progress.ok()) return progress.status();
+  int64_t latest = 0;
+  for (const SweepCounts& c : progress->sweeps) latest = std::max(latest, c.sweep_id);
+  if (latest == 0) return Status::InvalidArgument("no sweep yet: submit or run one first");
+  err << "sweep " << latest << " (the latest; give a sweep id for another)\n";
+  return latest;
+}
+
 }  // namespace mcsweep

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <ostream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -62,6 +63,9 @@ class Source {
   TransportContext ctx_;
   std::unique_ptr<ResultsReader> store_;
 };
+
+// The sweep asked for, or (`given` 0) the source's latest, said on `err` so the user knows which.
+StatusOr<int64_t> SweepOrLatest(Source& source, int64_t given, std::ostream& err);
 
 }  // namespace mcsweep
 

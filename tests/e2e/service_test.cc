@@ -635,6 +635,87 @@ TEST(EmbeddedRunTest, QueryCommandsReadTheDatabaseRunWroteByDefault) {
   EXPECT_NE(both.err.find("not both"), std::string::npos) << both.err;
 }
 
+// The step after "which is best": `best` writes a sweep file that trains the best
+// configuration again; run, it stores the same episodes, so the same score, bit for bit; and
+// `--format train` gives the train command of its best seed, whose episodes are that job's.
+TEST(EmbeddedRunTest, BestWritesASweepFileThatTrainsTheBestConfigurationAgainBitForBit) {
+  TempDir dir;
+  const std::string spec = WriteFile(dir, "tpe.yaml", R"(name: search
+algorithm: qlearning
+method: tpe
+count: 8
+seed: 5
+episodes: 600
+max_steps: 3000
+seeds: [1, 2]
+parameters:
+  alpha: {log_uniform: [0.05, 0.9]}
+  gamma: {uniform: [0.9, 1.0]}
+tpe: {batch: 4, startup: 4}
+scheduler: {type: successive_halving, min_episodes: 60}
+)");
+  ASSERT_EQ(test::RunMcsweepIn(dir.path(), {"run", spec}).exit_code, 0);
+  const auto best = test::RunMcsweepIn(dir.path(), {"best", "--out", "best.yaml"});
+  ASSERT_EQ(best.exit_code, 0) << best.err;
+  const std::string file = test::ReadFile(dir.path() / "best.yaml");
+  EXPECT_NE(file.find("\nseeds: [1, 2]\nparameters:\n  alpha: "), std::string::npos) << file;
+  EXPECT_EQ(file.find("scheduler"), std::string::npos) << file;  // the whole run, not stopped
+  ASSERT_EQ(test::RunMcsweepIn(dir.path(), {"run", "best.yaml", "--db", "again.db"}).exit_code, 0);
+  // The best row of the search and the one row of the rerun: the same score, to the last bit.
+  const auto first = test::RunMcsweepIn(
+      dir.path(), {"results", "1", "--by-config", "--top", "1", "--format", "json"});
+  const auto again = test::RunMcsweepIn(
+      dir.path(), {"results", "1", "--by-config", "--format", "json", "--db", "again.db"});
+  const auto mean = [](const std::string& json) {
+    const size_t at = json.find("\"mean\":");
+    return json.substr(at, json.find(',', at) - at);
+  };
+  EXPECT_EQ(mean(first.out), mean(again.out)) << first.out << again.out;
+  EXPECT_NE(first.out.find("\"complete\":true"), std::string::npos) << first.out;
+  const auto search_results =
+      test::RunMcsweepIn(dir.path(), {"results", "1", "--format", "csv"}).out;
+  const auto rerun_results =
+      test::RunMcsweepIn(dir.path(), {"results", "1", "--format", "csv", "--db", "again.db"}).out;
+  for (const std::string& line : test::Lines(rerun_results)) {
+    if (line.rfind("job_id", 0) == 0) continue;
+    // job_id,params...,seed,status,episodes,final,best,eval,seconds,...: the same from the
+    // parameters to the last evaluation, in some row of the search.
+    const std::string body = line.substr(line.find(','));
+    const std::string scores = body.substr(0, body.find(",done,") + 6);
+    EXPECT_NE(search_results.find(scores), std::string::npos) << scores;
+  }
+  // The train command of the best seed, run: its episodes are that seed's, reward and steps.
+  const auto train = test::RunMcsweepIn(dir.path(), {"best", "--format", "train"});
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  EXPECT_EQ(train.out.rfind("mcsweep train --algo qlearning --set alpha=", 0), 0u) << train.out;
+  std::vector<std::string> args = Split(std::string(Trim(train.out)), ' ');
+  args.erase(args.begin());  // "mcsweep"
+  args.insert(args.end(), {"--out", "train.csv", "--quiet"});
+  ASSERT_EQ(test::RunMcsweepIn(dir.path(), args).exit_code, 0);
+  const size_t seed_at = again.out.find("\"best_seed\":") + 12;
+  const std::string best_seed = again.out.substr(seed_at, again.out.find(',', seed_at) - seed_at);
+  const std::vector<std::string> exported =
+      test::Lines(test::RunMcsweepIn(dir.path(), {"export", "1", "--db", "again.db"}).out);
+  const std::vector<std::string> header = Split(exported[0], ',');
+  const auto column = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  std::vector<std::string> stored;
+  for (size_t i = 1; i < exported.size(); ++i) {
+    const std::vector<std::string> f = Split(exported[i], ',');
+    if (f[column("seed")] != best_seed) continue;
+    stored.push_back(f[column("episode")] + "," + f[column("total_reward")] + "," +
+                     f[column("steps")]);
+  }
+  std::vector<std::string> trained;
+  for (const std::string& line : test::Lines(test::ReadFile(dir.path() / "train.csv"))) {
+    const std::vector<std::string> f = Split(line, ',');
+    if (f[0] != "episode") trained.push_back(f[0] + "," + f[1] + "," + f[2]);
+  }
+  EXPECT_EQ(stored.size(), 600u);
+  EXPECT_EQ(trained, stored);
+}
+
 TEST(EmbeddedRunTest, RunsTheSweepAndResumesInsteadOfRepeating) {
   TempDir dir;
   const std::string spec = WriteFile(dir, "grid.yaml", kSmallGrid);

@@ -1,0 +1,146 @@
+// `mcsweep best`: the configuration the one rule names best (common/score.h), written as what
+// trains it again: a sweep file of its parameters, every one fixed, and its seeds (or the train
+// command of its best seed). Run, the file gives the same episodes, so the same score, bit for
+// bit: the step after "which is best" needs no hand-copied --set flags.
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <ostream>
+
+#include "client/command_util.h"
+#include "client/commands.h"
+#include "client/query/source.h"
+#include "common/params.h"
+#include "common/program_params.h"
+#include "common/score.h"
+#include "common/sweep_spec.h"
+#include "common/text.h"
+#include "worker/trainer.h"
+
+namespace mcsweep {
+namespace {
+
+// The sweep-level keys of a sweep file; every other parameter goes under `parameters:`.
+bool TopLevel(const std::string& key, bool program) {
+  return key == "episodes" || (!program && key == "max_steps");
+}
+
+// What the sweep's stored file says of running it, where a database keeps the file.
+struct SweepFacts {
+  std::string name, algorithm, program;
+  std::optional<double> timeout_seconds;
+};
+
+StatusOr<SweepFacts> ReadFacts(Source& source, int64_t sweep_id) {
+  auto progress = source.GetProgress(sweep_id);
+  if (!progress.ok()) return progress.status();
+  if (progress->sweeps.empty()) return Status::NotFound(fmt::format("no sweep {}", sweep_id));
+  const SweepCounts& counts = progress->sweeps.front();
+  SweepFacts facts{counts.name, counts.algorithm, counts.program, std::nullopt};
+  auto file = source.GetSweepFile(sweep_id);
+  if (!file.ok()) return file.status();
+  if (*file) {
+    if (auto spec = ParseSweepSpec(**file, counts.name, RegisteredAlgorithms()); spec.ok()) {
+      facts.program = spec->program;
+      if (!spec->program.empty()) facts.timeout_seconds = spec->timeout_seconds;
+    }
+  }
+  return facts;
+}
+
+std::string SweepFile(const SweepFacts& facts, int64_t sweep_id, const ConfigScore& best,
+                      const std::vector<uint64_t>& seeds, ScoreMetric metric) {
+  const bool program = facts.algorithm == kProgramAlgorithm;
+  std::string out = fmt::format(
+      "# The best configuration of sweep {} ({}), {}:\n# mean {} {} over seeds {} ({} episodes).\n"
+      "# mcsweep run this file to train it again: the same seeds give the same episodes, bit "
+      "for bit.\n",
+      sweep_id, facts.name, RankingRule(metric),
+      metric == ScoreMetric::kEval ? "eval" : "final_ma100", FormatDouble(best.score),
+      fmt::join(seeds, ", "), best.episodes);
+  out += "name: " + nlohmann::json(facts.name + "-best").dump() + "\n";
+  out += "algorithm: " + facts.algorithm + "\n";
+  if (program) {
+    out += "program: " + facts.program + "\n";
+    if (facts.timeout_seconds) out += "timeout: " + FormatDouble(*facts.timeout_seconds) + "\n";
+  }
+  const std::vector<std::pair<std::string, std::string>> fields = ParamFields(best.params_json);
+  for (const auto& [k, v] : fields) {
+    if (TopLevel(k, program)) out += k + ": " + v + "\n";
+  }
+  out += fmt::format("seeds: [{}]\nparameters:\n", fmt::join(seeds, ", "));
+  for (const auto& [k, v] : fields) {
+    if (!TopLevel(k, program)) out += "  " + k + ": " + v + "\n";
+  }
+  return out;
+}
+
+// `mcsweep train` for the best seed: built-in trainers only.
+std::string TrainCommand(const SweepFacts& facts, const ConfigScore& best) {
+  std::string out = "mcsweep train --algo " + facts.algorithm;
+  for (const auto& [k, v] : ParamFields(best.params_json)) {
+    const bool quoted = v.size() >= 2 && v.front() == '"';
+    out += " --set " + k + "=" + (quoted ? v.substr(1, v.size() - 2) : v);
+  }
+  return out + " --seed " + std::to_string(best.best_seed) + "\n";
+}
+
+}  // namespace
+
+int RunBest(const BestOptions& options, std::ostream& out, std::ostream& err) {
+  if (options.format != "yaml" && options.format != "train") {
+    return Fail(
+        err, "best",
+        Status::InvalidArgument("--format: expected yaml or train, got '" + options.format + "'"));
+  }
+  auto source = Source::Open(options.source);
+  if (!source.ok()) return Fail(err, "best", source.status());
+  auto sweep = SweepOrLatest(**source, options.sweep_id, err);
+  if (!sweep.ok()) return Fail(err, "best", sweep.status());
+  auto facts = ReadFacts(**source, *sweep);
+  if (!facts.ok()) return Fail(err, "best", facts.status());
+  auto jobs = (*source)->GetResults(*sweep);
+  if (!jobs.ok()) return Fail(err, "best", jobs.status());
+  const ScoreMetric metric = options.metric == "eval"     ? ScoreMetric::kEval
+                             : options.metric == "reward" ? ScoreMetric::kReward
+                                                          : DefaultScoreMetric(*jobs);
+  const std::vector<ConfigScore> configs = ScoreConfigurations(*jobs, metric);
+  const std::vector<size_t> order = BestFirst(configs);
+  if (order.empty() || configs[order.front()].seeds == 0) {
+    return Fail(err, "best",
+                Status::NotFound(fmt::format("sweep {} has no scored configuration yet", *sweep)));
+  }
+  if (options.format == "train" && facts->algorithm == kProgramAlgorithm) {
+    return Fail(err, "best",
+                Status::InvalidArgument("--format train: a program's sweep trains through "
+                                        "mcsweep run; give --format yaml"));
+  }
+  const ConfigScore& best = configs[order.front()];
+  std::vector<uint64_t> seeds;  // the seeds that scored, in job order
+  for (const JobResult& j : *jobs) {
+    if (j.params_json == best.params_json && !std::isnan(JobScore(j, metric))) {
+      seeds.push_back(j.seed);
+    }
+  }
+  const std::string text = options.format == "train"
+                               ? TrainCommand(*facts, best)
+                               : SweepFile(*facts, *sweep, best, seeds, metric);
+  if (options.out.empty()) {
+    out << text;
+    return 0;
+  }
+  const Status target = CheckOutPath(options.out, "--out");
+  if (!target.ok()) return Fail(err, "best", target);
+  std::ofstream file(options.out, std::ios::trunc);
+  if (!(file << text) || !file.flush()) {
+    return Fail(err, "best", Status::IoError("cannot write " + options.out));
+  }
+  out << options.out << "\n";
+  return 0;
+}
+
+}  // namespace mcsweep
