@@ -169,6 +169,7 @@ void ToWire(const SweepCounts& c, wire::SweepStatus* out) {
   out->set_program(c.program);
   out->set_waiting_for_program(c.waiting_for_program);
   out->set_replayed(c.replayed);
+  out->set_interrupted(c.interrupted);
 }
 
 SweepCounts FromWire(const wire::SweepStatus& s) {
@@ -190,6 +191,7 @@ SweepCounts FromWire(const wire::SweepStatus& s) {
   c.program = s.program();
   c.waiting_for_program = s.waiting_for_program();
   c.replayed = s.replayed();
+  c.interrupted = s.interrupted();
   return c;
 }
 

@@ -83,7 +83,10 @@ struct SweepCounts {
   int64_t paused = 0, stopped = 0;
   int64_t to_propose = 0;  // a search's jobs not created yet (TPE: its later batches)
   int64_t episodes_stored = 0;
-  int64_t episodes_total = 0;  // what will run: a stopped, cancelled or failed job counts what it ran
+  // The planned episodes: a stopped or failed job counts what it ran (its run is over); a
+  // cancelled job, and a cancelled sweep's jobs still to come, count whole.
+  int64_t episodes_total = 0;
+  int64_t interrupted = 0;  // queued jobs with episodes stored: interrupted part-way, to resume
   // A sweep of a user's program (from a coordinator): the program, whether its queued jobs wait
   // for a worker that declared it, and its jobs started again from episode 0 with episodes stored.
   std::string program;

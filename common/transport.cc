@@ -309,6 +309,8 @@ bool DealerSocket::Send(const std::string& payload) {
   }
 }
 
+void DealerSocket::SetLinger(int ms) { socket_->set(zmq::sockopt::linger, ms); }
+
 std::optional<std::string> DealerSocket::Receive(int timeout_ms, int wake_fd) {
   try {
     if (timeout_ms > 0) {

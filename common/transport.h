@@ -135,6 +135,9 @@ class DealerSocket {
 
   Status Connect(const std::string& endpoint);
   bool Send(const std::string& payload);
+  // How long closing the socket may wait to deliver what is still queued (0 by default: no
+  // wait); for a last message, such as a worker's goodbye.
+  void SetLinger(int ms);
   // The next frame, waiting up to `timeout_ms` (0: do not wait), or less when the file
   // descriptor `wake_fd` (an eventfd, say; -1 for none) becomes readable first.
   std::optional<std::string> Receive(int timeout_ms, int wake_fd = -1);

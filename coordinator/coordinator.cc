@@ -11,6 +11,7 @@
 #include "common/program_params.h"
 #include "common/sweep_expansion.h"
 #include "common/sweep_identity.h"
+#include "common/text.h"
 #include "common/tpe.h"
 #include "coordinator/model_retention.h"
 
@@ -47,6 +48,7 @@ PeerRole SenderRole(wire::Envelope::BodyCase body) {
     case wire::Envelope::kBatch:
     case wire::Envelope::kCheckpoint:
     case wire::Envelope::kFinished:
+    case wire::Envelope::kGoodbye:
       return PeerRole::kWorker;
     default:
       return PeerRole::kClient;
@@ -368,6 +370,8 @@ void Coordinator::Handle(const RouterMessage& m, const wire::Envelope& e) {
       return OnFinished(m, e.finished());
     case wire::Envelope::kCheckpoint:
       return OnCheckpoint(m, e.checkpoint());
+    case wire::Envelope::kGoodbye:
+      return OnGoodbye(m, e.goodbye());
     default:
       ++dropped_;
       spdlog::warn("dropped an unexpected message (field {})", static_cast<int>(e.body_case()));
@@ -692,6 +696,17 @@ void Coordinator::OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint
   }
   if (jobs_.RunsOn(c.job_id(), m.peer, c.attempt())) jobs_.Heard(c.job_id(), clock_());
   Acknowledge(m, c.job_id(), c.seq());
+}
+
+void Coordinator::OnGoodbye(const RouterMessage& m, const wire::Goodbye&) {
+  const auto it = workers_.find(m.peer);
+  if (it == workers_.end()) return;  // never registered, or already given up on
+  const int64_t held = static_cast<int64_t>(jobs_.JobsOn(m.peer));
+  const int64_t queued = jobs_.GiveBack(m.peer);
+  spdlog::info("worker {} left; the {} it was running queued again at once{}", it->second.name,
+               Plural(queued, "job"),
+               held > queued ? fmt::format(" ({} more retried)", held - queued) : "");
+  workers_.erase(it);
 }
 
 void Coordinator::CheckLiveness() {

@@ -148,6 +148,7 @@ class Coordinator {
   int FreeSlots(const std::string& peer, const WorkerInfo& w) const;
   void OnFinished(const RouterMessage& m, const wire::JobFinished& f);
   void OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint& c);
+  void OnGoodbye(const RouterMessage& m, const wire::Goodbye& g);
   // Stores the batches of this round in one transaction; acknowledges them once committed.
   void StoreBatches(const std::vector<Message>& batches);
   // Workers silent past their liveness lose their jobs; leases that ended are queued again;

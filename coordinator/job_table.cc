@@ -414,6 +414,28 @@ void JobTable::LoseWorker(const std::string& peer, const std::string& reason) {
   for (const int64_t id : ids) Retry(jobs_.at(id), reason);
 }
 
+int64_t JobTable::GiveBack(const std::string& peer) {
+  const auto it = by_peer_.find(peer);
+  if (it == by_peer_.end()) return 0;
+  const std::set<int64_t> ids = it->second;
+  int64_t queued = 0;
+  for (const int64_t id : ids) {
+    Job& job = jobs_.at(id);
+    if (job.state != JobState::kRunning || job.cancel_requested) {
+      Retry(job, "its worker left");
+      continue;
+    }
+    Detach(job);
+    job.rung = 0;
+    job.model.clear();
+    ++job.resumes;  // leaving is not failing: the next start spends no attempt
+    Transition(job, JobState::kQueued);
+    queue_.push_front(id);
+    ++queued;
+  }
+  return queued;
+}
+
 std::vector<std::pair<int64_t, std::string>> JobTable::CancelSweep(int64_t sweep_id,
                                                                    int64_t* queued_cancelled) {
   std::vector<std::pair<int64_t, std::string>> to_stop;

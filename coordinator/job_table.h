@@ -186,6 +186,10 @@ class JobTable {
   void Fail(int64_t job_id, const std::string& reason);
   // The worker is gone: each of its jobs as a failure with `reason`.
   void LoseWorker(const std::string& peer, const std::string& reason);
+  // The worker left, saying so: each job it was running queued again at once (first, to resume
+  // from its checkpoint) with no attempt spent, a cancelled one ended; one finishing (its
+  // episodes not all stored) as LoseWorker. Returns how many were queued again.
+  int64_t GiveBack(const std::string& peer);
   // The sweep is cancelled: its queued and leased jobs become cancelled, its running ones are
   // marked; returns those (job id, peer) the caller must tell to stop. `queued_cancelled` gets
   // the number of queued jobs cancelled.

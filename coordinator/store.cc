@@ -310,7 +310,8 @@ Status Store::MarkFinished(int64_t job_id, JobStatus status, const std::string& 
   s.Real(3, now);
   s.Int(4, job_id);
   if (s.Step() != SQLITE_DONE) return Error("mark finished");
-  return Ended(job_id);
+  // A cancelled job may be resumed (its sweep submitted again): from its checkpoint, kept.
+  return Ended(job_id, /*keep_checkpoint=*/status == JobStatus::kCancelled);
 }
 
 Status Store::MarkPaused(int64_t job_id, int rung) {
@@ -334,10 +335,12 @@ Status Store::MarkStopped(int64_t job_id, int rung, const std::string& reason, d
   return Ended(job_id);
 }
 
-Status Store::Ended(int64_t job_id) {
-  Stmt drop(db_, "DELETE FROM checkpoints WHERE job_id = ?");
-  drop.Int(1, job_id);
-  if (drop.Step() != SQLITE_DONE) return Error("drop checkpoint");
+Status Store::Ended(int64_t job_id, bool keep_checkpoint) {
+  if (!keep_checkpoint) {
+    Stmt drop(db_, "DELETE FROM checkpoints WHERE job_id = ?");
+    drop.Int(1, job_id);
+    if (drop.Step() != SQLITE_DONE) return Error("drop checkpoint");
+  }
   // A sweep whose jobs have all ended is done.
   Stmt sweep(
       db_,

@@ -156,8 +156,9 @@ class Store : public ResultsReader {
   Status MarkOurs();
   // Version 1's jobs table rebuilt as version 2's, in one transaction.
   Status UpgradeFrom1();
-  // A job reached a final state: its checkpoint goes, and its sweep is done once none is left.
-  Status Ended(int64_t job_id);
+  // A job reached a final state: its checkpoint goes (unless `keep_checkpoint`: a cancelled job
+  // resumes from it), and its sweep is done once none is left.
+  Status Ended(int64_t job_id, bool keep_checkpoint = false);
   // Inserts `jobs` (queued) from position `first_index` on, inside the caller's transaction.
   Status InsertJobs(int64_t sweep_id, int64_t first_index, const std::string& algorithm,
                     int64_t episodes, const std::vector<JobSpec>& jobs,

@@ -170,6 +170,17 @@ int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total
         return true;
       },
       &job.stop);
+  // Cancelled part-way, or stopped by our own leaving: the state where it stopped goes out
+  // after its episodes, so that the job resumes here (the sweep submitted again, or on another
+  // worker) rather than from its last periodic checkpoint or from 0.
+  if (job.stop.load() && ran > 0 && done + ran < total) {
+    bool resumable = false;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      resumable = job.cancelled || shutting_down_;
+    }
+    if (resumable) keep(done + ran);
+  }
   if (limit < total && done + ran == limit && !job.stop.load()) {
     keep(limit);
     std::lock_guard<std::mutex> lock(mu_);
@@ -450,6 +461,11 @@ Status Worker::Run(const std::atomic<bool>& stop) {
       if (DecodeEnvelope(*frame, &e) && e.has_ack()) unacked_.erase(e.ack().batch_seq());
     }
   }
+  // Say so: the coordinator queues the jobs we held again now, not after missed heartbeats.
+  wire::Envelope goodbye;
+  goodbye.mutable_goodbye()->set_worker(options_.name);
+  socket.SetLinger(500);  // delivered if the coordinator is there; no long wait if not
+  socket.Send(EncodeEnvelope(goodbye));
   return Status::Ok();
 }
 

@@ -128,11 +128,15 @@ std::string FormatResults(const std::vector<JobResult>& jobs, const std::string&
 }
 
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
+  // The share of the planned episodes stored.
+  const auto pct_of = [](const SweepCounts& s) {
+    return s.episodes_total > 0 ? 100.0 * static_cast<double>(s.episodes_stored) /
+                                      static_cast<double>(s.episodes_total)
+                                : 0.0;
+  };
   std::vector<std::vector<std::string>> rows;
   for (const SweepCounts& s : sweeps) {
-    const double pct = s.episodes_total > 0
-                           ? 100.0 * static_cast<double>(s.episodes_stored) / s.episodes_total
-                           : 0.0;
+    const double pct = pct_of(s);
     std::vector<std::string> row = {std::to_string(s.sweep_id), s.name, s.algorithm};
     for (const JobStatus status : kJobStatusesShown) row.push_back(std::to_string(s.Of(status)));
     row.push_back(std::to_string(s.episodes_stored) + "/" + std::to_string(s.episodes_total));
@@ -149,6 +153,20 @@ std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
       notes += "sweep " + std::to_string(s.sweep_id) + ": " + Plural(s.queued, "queued job") +
                (s.queued == 1 ? " waits" : " wait") + " for a worker with program '" + s.program +
                "' (mcsweep worker --program " + s.program + "=COMMAND)\n";
+    }
+    if (s.interrupted > 0) {
+      notes += "sweep " + std::to_string(s.sweep_id) + ": " + Plural(s.interrupted, "queued job") +
+               (s.interrupted == 1 ? " was" : " were") +
+               " interrupted part-way (a worker left or a run was stopped); " +
+               (s.interrupted == 1 ? "it resumes" : "they resume") +
+               " from the checkpoint kept where it stopped\n";
+    }
+    if (s.cancelled > 0) {
+      notes += "sweep " + std::to_string(s.sweep_id) + ": " + Plural(s.cancelled, "job") +
+               " cancelled, with " + Num(pct_of(s), 1) +
+               "% of the planned episodes run; submitting the sweep again resumes " +
+               (s.cancelled == 1 ? "it" : "them") + " from where " +
+               (s.cancelled == 1 ? "it" : "they") + " stopped\n";
     }
     if (s.replayed > 0) {
       notes += "sweep " + std::to_string(s.sweep_id) + ": " + Plural(s.replayed, "job") +

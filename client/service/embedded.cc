@@ -1,5 +1,8 @@
 #include "client/service/embedded.h"
 
+#include <chrono>
+#include <thread>
+
 #include "client/command_util.h"
 
 namespace mcsweep {
@@ -47,7 +50,18 @@ StatusOr<wire::Envelope> EmbeddedService::Request(wire::Envelope request, int ti
 Status EmbeddedService::Stop() {
   // The worker first: its last batches reach a coordinator that still listens.
   stop_worker_ = true;
+  const bool was_running = worker_thread_.joinable();
   if (worker_thread_.joinable()) worker_thread_.join();
+  // Then until the coordinator has heard its goodbye (it counts no worker): the jobs it was
+  // running are queued again in the database, not left "running" with nothing running them.
+  // Bounded: a coordinator that has failed answers nothing.
+  for (int round = 0; was_running && !coordinator_done_.load() && round < 40; ++round) {
+    wire::Envelope query;
+    query.mutable_status_query();
+    auto reply = Request(query, 500);
+    if (!reply.ok() || reply->status_reply().workers() == 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
   stop_coordinator_ = true;
   if (coordinator_thread_.joinable()) coordinator_thread_.join();
   if (!coordinator_status_.ok()) return coordinator_status_.WithContext("coordinator");

@@ -40,14 +40,18 @@ Status ResultsReader::Error(const std::string& what) const {
 StatusOr<std::vector<SweepCounts>> ResultsReader::Counts(int64_t sweep_id) {
   Stmt s(db_,
          "SELECT s.id, s.name, s.algorithm, s.created_at, "
-         "SUM(CASE WHEN j.status IN ('stopped', 'cancelled', 'failed') THEN j.episodes "
+         // The planned episodes: a job's all, but what a scheduler stopped or a failure ended
+         // (their run is over); a cancelled job's and a cancelled sweep's jobs still to come
+         // count whole, so its progress is the share of the plan that ran, not 100%.
+         "SUM(CASE WHEN j.status IN ('stopped', 'failed') THEN j.episodes "
          "ELSE s.episodes_per_job END) + "
-         "(CASE WHEN s.status = 'active' THEN s.jobs - COUNT(j.id) ELSE 0 END) * "
+         "(CASE WHEN s.status IN ('active', 'cancelled') THEN s.jobs - COUNT(j.id) ELSE 0 END) * "
          "s.episodes_per_job, "
          "SUM(j.status = 'queued'), SUM(j.status = 'running'), SUM(j.status = 'done'), "
          "SUM(j.status = 'failed'), SUM(j.status = 'cancelled'), SUM(j.episodes), "
          "SUM(j.status = 'paused'), SUM(j.status = 'stopped'), "
-         "CASE WHEN s.status = 'active' THEN s.jobs - COUNT(j.id) ELSE 0 END "
+         "CASE WHEN s.status = 'active' THEN s.jobs - COUNT(j.id) ELSE 0 END, "
+         "SUM(j.status = 'queued' AND j.episodes > 0) "
          "FROM sweeps s JOIN jobs j ON j.sweep_id = s.id WHERE ? = 0 OR s.id = ? "
          "GROUP BY s.id ORDER BY s.id");
   if (!s.ok()) return Error("counts");
@@ -70,6 +74,7 @@ StatusOr<std::vector<SweepCounts>> ResultsReader::Counts(int64_t sweep_id) {
     c.paused = s.ColInt(11);
     c.stopped = s.ColInt(12);
     c.to_propose = s.ColInt(13);
+    c.interrupted = s.ColInt(14);
     out.push_back(c);
   }
   if (sweep_id != 0 && out.empty()) {

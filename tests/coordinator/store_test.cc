@@ -516,9 +516,12 @@ TEST(StoreTest, PausedAndStoppedJobsAreCountedAndStoppedOnesCountOnlyWhatTheyRan
   EXPECT_EQ(counts->front().stopped, 1);
   EXPECT_EQ(counts->front().queued, 1);
   EXPECT_EQ(counts->front().episodes_total, 10 + 4 + 10);  // job 2 stopped after 4
-  // A cancelled job, like a stopped one, counts what it ran: nothing more of it will run.
+  // A cancelled job counts whole: the plan was its every episode, and progress is the share of
+  // it that ran (a cancelled sweep is not 100% done); its checkpoint stays, to resume from.
+  ASSERT_TRUE(s.PutCheckpoint(3, 2, "state", 3.0).ok());
   ASSERT_TRUE(s.MarkFinished(3, JobStatus::kCancelled, "", 3.0).ok());
-  EXPECT_EQ(s.Counts(*id)->front().episodes_total, 10 + 4 + 0);
+  EXPECT_EQ(s.Counts(*id)->front().episodes_total, 10 + 4 + 10);
+  EXPECT_TRUE(s.GetCheckpoint(3)->has_value());
   ASSERT_TRUE(s.MarkQueued(3, 1).ok());
   // A paused job keeps its checkpoint and is still to run; a stopped one does not.
   EXPECT_TRUE(s.GetCheckpoint(1)->has_value());

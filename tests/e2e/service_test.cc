@@ -333,6 +333,8 @@ TEST_F(ServiceTest, BadSweepIsRefusedWithExitTwoAndNothingStored) {
   EXPECT_EQ(test::Lines(status.out).size(), 1u) << status.out;  // the header only
 }
 
+bool WaitForErr(test::Process& p, const std::string& text, std::chrono::milliseconds timeout);
+
 TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
   const std::string db = (dir_.path() / "results.db").string();
   auto coordinator = StartCoordinator(db);
@@ -352,16 +354,36 @@ TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
     if (!running) std::this_thread::sleep_for(50ms);
   }
   ASSERT_TRUE(running) << coordinator->err();
+  // Some episodes of it stored first, so that cancelling loses work unless it keeps a checkpoint.
+  int64_t before_cancel = 0;
+  for (int i = 0; i < 600 && before_cancel < 5; ++i) {
+    auto store = ResultsReader::Open(db);
+    before_cancel = store.ok() ? (*(*store)->Counts(1))[0].episodes_stored : 0;
+    if (before_cancel < 5) std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_GE(before_cancel, 5) << coordinator->err();
   const auto cancel = RunMcsweep({"cancel", "1", "--coordinator", endpoint_});
   ASSERT_EQ(cancel.exit_code, 0) << cancel.err;
   EXPECT_NE(cancel.out.find("3 queued jobs cancelled, 1 running job told to stop"),
             std::string::npos)
       << cancel.out;
   ASSERT_TRUE(WaitUntilFinished(db, 1, 20s));
+  int64_t ran = 0;
   {
     auto store = ResultsReader::Open(db);
-    EXPECT_EQ((*(*store)->Counts(1))[0].cancelled, 4);
+    const SweepCounts c = (*(*store)->Counts(1))[0];
+    EXPECT_EQ(c.cancelled, 4);
+    ran = c.episodes_stored;
+    // Progress is the share of the plan that ran, not 100%.
+    EXPECT_EQ(c.episodes_total, 4 * 100000);
   }
+  const auto cancelled_status = RunMcsweep({"status", "--db", db});
+  EXPECT_NE(cancelled_status.out.find("sweep 1: 4 jobs cancelled, with 0."), std::string::npos)
+      << cancelled_status.out;
+  EXPECT_NE(cancelled_status.out.find("% of the planned episodes run; submitting the sweep again "
+                                      "resumes them from where they stopped"),
+            std::string::npos)
+      << cancelled_status.out;
   // The same file again, with a comment and its keys in another order: the same sweep, resumed.
   const std::string again = WriteFile(dir_, "again.yaml",
                                       "# resumed after a cancel\nalgorithm: qlearning\n"
@@ -379,6 +401,11 @@ TEST_F(ServiceTest, CancelStopsQueuedAndRunningJobs) {
     EXPECT_EQ(c.cancelled, 0);
     EXPECT_EQ(c.queued + c.running, 4);
   }
+  // The job that was running resumes from the checkpoint its cancel kept, after every episode
+  // it had stored, not from episode 0.
+  EXPECT_TRUE(WaitForErr(
+      *worker, "job 1: resumed from its checkpoint after episode " + std::to_string(ran), 20s))
+      << worker->err();
   ASSERT_EQ(RunMcsweep({"cancel", "1", "--coordinator", endpoint_}).exit_code, 0);
   ASSERT_TRUE(WaitUntilFinished(db, 1, 20s));
   auto store = ResultsReader::Open(db);
@@ -397,6 +424,52 @@ bool WaitForErr(test::Process& p, const std::string& text, std::chrono::millisec
     std::this_thread::sleep_for(20ms);
   }
   return false;
+}
+
+// A worker stopped with SIGTERM says goodbye: the coordinator logs that it left and queues the
+// job it was running again at once (not after missed heartbeats, with no attempt spent), the
+// status says the job was interrupted, and the next worker resumes it where it stopped.
+TEST_F(ServiceTest, AWorkerThatLeavesSaysSoAndItsJobResumesWhereItStopped) {
+  const std::string db = (dir_.path() / "results.db").string();
+  auto coordinator = StartCoordinator(db);
+  ASSERT_FALSE(endpoint_.empty());
+  auto first = StartWorker("first");
+  const std::string spec = WriteFile(dir_, "long.yaml",
+                                     "name: long\nalgorithm: qlearning\nepisodes: 100000\n"
+                                     "parameters:\n  alpha: 1.0\n");
+  ASSERT_EQ(RunMcsweep({"submit", spec, "--coordinator", endpoint_}).exit_code, 0);
+  int64_t stored = 0;
+  for (int i = 0; i < 600 && stored < 5; ++i) {
+    auto store = ResultsReader::Open(db);
+    stored = store.ok() ? (*(*store)->Counts(1))[0].episodes_stored : 0;
+    if (stored < 5) std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_GE(stored, 5) << coordinator->err();
+  first->Signal(SIGTERM);
+  EXPECT_EQ(first->Wait(20s), 0) << first->err();
+  EXPECT_TRUE(WaitForErr(*coordinator,
+                         "worker first left; the 1 job it was running queued again at once", 5s))
+      << coordinator->err();
+  EXPECT_EQ(coordinator->err().find("missed"), std::string::npos) << coordinator->err();
+  int64_t left_at = 0;
+  {
+    auto store = ResultsReader::Open(db);
+    const SweepCounts c = (*(*store)->Counts(1))[0];
+    EXPECT_EQ(c.running, 0);
+    EXPECT_EQ(c.queued, 1);
+    EXPECT_EQ(c.interrupted, 1);
+    left_at = c.episodes_stored;
+    EXPECT_EQ((*(*store)->Results(1))[0].attempts, 1);
+  }
+  const auto status = RunMcsweep({"status", "--coordinator", endpoint_});
+  EXPECT_NE(status.out.find("sweep 1: 1 queued job was interrupted part-way"), std::string::npos)
+      << status.out;
+  auto second = StartWorker("second");
+  EXPECT_TRUE(WaitForErr(
+      *second, "job 1: resumed from its checkpoint after episode " + std::to_string(left_at), 20s))
+      << second->err();
+  ASSERT_EQ(RunMcsweep({"cancel", "1", "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 20s));
 }
 
 // A worker says what it connects to, that it waits for a coordinator not there yet, when it is
@@ -799,8 +872,16 @@ TEST(EmbeddedRunTest, InterruptedRunResumesWhenRunAgain) {
       << run.err();
   {
     auto store = ResultsReader::Open(db);
-    EXPECT_LT((*(*store)->Counts(1))[0].episodes_stored, 4800);
+    const SweepCounts c = (*(*store)->Counts(1))[0];
+    EXPECT_LT(c.episodes_stored, 4800);
+    // Nothing runs any more, and the status says so: the two jobs it was running were given
+    // back (its worker said goodbye), queued to resume from where they stopped.
+    EXPECT_EQ(c.running, 0);
+    EXPECT_EQ(c.interrupted, 2);
   }
+  const auto status = RunMcsweep({"status", "--db", db});
+  EXPECT_NE(status.out.find("sweep 1: 2 queued jobs were interrupted part-way"), std::string::npos)
+      << status.out;
   const auto again = RunMcsweep({"run", spec, "--db", db, "--threads", "2"});
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_NE(again.err.find("(resuming)"), std::string::npos);
