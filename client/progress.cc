@@ -106,8 +106,9 @@ std::vector<ProgressField> SweepFields(const SweepCounts& c, double rate, bool e
   if (!Finished(c) && c.cancelled > 0 && c.queued == 0 && c.paused == 0) {
     fields.push_back({"stopping", 0});
   } else if (!Finished(c)) {
-    const double left = static_cast<double>(c.episodes_total - c.episodes_stored);
-    fields.push_back({"ETA " + Eta(rate > 0 ? left / rate : NAN), 0});
+    // From environment steps (common/eta.h), not episodes: an episode's cost falls by orders of
+    // magnitude as its agent learns. Unknown until every job is seen or a whole one has run.
+    fields.push_back({"ETA " + (c.eta_seconds >= 0 ? Eta(c.eta_seconds) : "unknown"), 0});
   }
   return fields;
 }

@@ -5,6 +5,7 @@ find_package(fmt REQUIRED)
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
 add_library(mcsweep_common
   distribution.cc
+  eta.cc
   job_status.cc
   params.cc
   records.cc

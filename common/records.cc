@@ -170,6 +170,7 @@ void ToWire(const SweepCounts& c, wire::SweepStatus* out) {
   out->set_waiting_for_program(c.waiting_for_program);
   out->set_replayed(c.replayed);
   out->set_interrupted(c.interrupted);
+  out->set_eta_seconds(c.eta_seconds);
 }
 
 SweepCounts FromWire(const wire::SweepStatus& s) {
@@ -192,6 +193,7 @@ SweepCounts FromWire(const wire::SweepStatus& s) {
   c.waiting_for_program = s.waiting_for_program();
   c.replayed = s.replayed();
   c.interrupted = s.interrupted();
+  c.eta_seconds = s.eta_seconds();
   return c;
 }
 

@@ -87,6 +87,9 @@ struct SweepCounts {
   // cancelled job, and a cancelled sweep's jobs still to come, count whole.
   int64_t episodes_total = 0;
   int64_t interrupted = 0;  // queued jobs with episodes stored: interrupted part-way, to resume
+  // From a coordinator: seconds until it ends, estimated from environment steps (common/eta.h);
+  // -1 when it cannot be estimated yet (or from a database file).
+  double eta_seconds = -1;
   // A sweep of a user's program (from a coordinator): the program, whether its queued jobs wait
   // for a worker that declared it, and its jobs started again from episode 0 with episodes stored.
   std::string program;

@@ -319,12 +319,18 @@ void Coordinator::StoreBatches(const std::vector<Message>& batches) {
       return;
     }
   }
-  int64_t total = 0;
+  int64_t total = 0, steps = 0;
   for (size_t i = 0; i < accepted.size(); ++i) {
     total += inserted[i];
+    const std::vector<EpisodeResult>& rows = accepted[i].second;
+    for (size_t k = rows.size() - std::min(rows.size(), static_cast<size_t>(inserted[i]));
+         k < rows.size(); ++k) {
+      steps += rows[k].steps;
+    }
+    jobs_.SawSteps(accepted[i].first, rows, inserted[i]);
     jobs_.EpisodesStored(accepted[i].first, inserted[i]);
   }
-  stored_.emplace_back(clock_(), total);
+  stored_.push_back({clock_(), total, steps});
   // Every batch is acknowledged, stale ones too: the ack lets the worker forget them. Except a
   // job waiting to be taken back after a restart: its worker must keep the batch and resend it.
   for (const auto& [m, e] : batches) {
@@ -446,14 +452,33 @@ StatusOr<int64_t> Coordinator::ResumeIfCancelled(int64_t sweep_id) {
   return static_cast<int64_t>(requeued->size());
 }
 
+double Coordinator::EtaSeconds(const SweepCounts& c, double steps_per_second) const {
+  if (c.queued + c.running + c.paused + c.to_propose == 0 || steps_per_second <= 0) return -1;
+  std::vector<JobSteps> costs = jobs_.Costs(c.sweep_id);
+  // A search's jobs still to be proposed cost what the others do.
+  const int64_t planned = costs.empty() ? 0 : costs.front().planned;
+  for (int64_t i = 0; i < c.to_propose; ++i) costs.push_back({planned, 0, 0, 0, NAN});
+  const std::optional<double> left = RemainingSteps(costs, jobs_.WholeJobSteps(c.sweep_id));
+  return left ? *left / steps_per_second : -1;
+}
+
 void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   auto counts = store_.Counts(q.sweep_id());
   if (!counts.ok()) {
     return ReplyQueryError(m, counts.status());
   }
+  // What was stored over the last few seconds: the rates, and what the ETA divides by.
+  const double now = clock_();
+  while (!stored_.empty() && stored_.front().time < now - kRateWindow) stored_.pop_front();
+  double recent_episodes = 0, recent_steps = 0;
+  for (const StoredRound& round : stored_) {
+    recent_episodes += static_cast<double>(round.episodes);
+    recent_steps += static_cast<double>(round.steps);
+  }
   wire::Envelope reply;
   wire::StatusReply* r = reply.mutable_status_reply();
   for (SweepCounts c : *counts) {
+    c.eta_seconds = EtaSeconds(c, recent_steps / kRateWindow);
     // A program's sweep: whether its queued jobs wait for a worker that has the program.
     if (c.algorithm == kProgramAlgorithm && (c.queued > 0 || c.running > 0 || c.paused > 0)) {
       const SweepPlan& plan = PlanOf(c.sweep_id);
@@ -469,11 +494,7 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   }
   r->set_workers(static_cast<int64_t>(workers_.size()));
   r->set_free_slots(free_slots);
-  const double now = clock_();
-  while (!stored_.empty() && stored_.front().first < now - 5.0) stored_.pop_front();
-  int64_t recent = 0;
-  for (const auto& [t, n] : stored_) recent += n;
-  r->set_episodes_per_second(static_cast<double>(recent) / 5.0);
+  r->set_episodes_per_second(recent_episodes / kRateWindow);
   r->set_dropped_messages(dropped_);
   r->set_store_failures(store_failures_);
   r->set_pending_transitions(static_cast<int64_t>(jobs_.pending()));

@@ -149,6 +149,8 @@ class Coordinator {
   void OnFinished(const RouterMessage& m, const wire::JobFinished& f);
   void OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint& c);
   void OnGoodbye(const RouterMessage& m, const wire::Goodbye& g);
+  // Seconds until sweep `c` ends at `steps_per_second` (common/eta.h); -1 when unknown.
+  double EtaSeconds(const SweepCounts& c, double steps_per_second) const;
   // Stores the batches of this round in one transaction; acknowledges them once committed.
   void StoreBatches(const std::vector<Message>& batches);
   // Workers silent past their liveness lose their jobs; leases that ended are queued again;
@@ -221,7 +223,13 @@ class Coordinator {
   double last_heartbeat_sent_ = 0;
   double last_liveness_check_ = 0;
   double last_file_check_ = 0;
-  std::deque<std::pair<double, int64_t>> stored_;        // (time, episodes) of recent commits
+  // The episodes and steps of each recent commit, over the last kRateWindow seconds.
+  struct StoredRound {
+    double time = 0;
+    int64_t episodes = 0, steps = 0;
+  };
+  static constexpr double kRateWindow = 5.0;
+  std::deque<StoredRound> stored_;
   std::map<int64_t, SweepPlan> plans_;                   // by sweep
   std::set<int64_t> to_schedule_;                        // sweeps to decide on
   std::set<int64_t> to_propose_;                         // TPE searches to look at

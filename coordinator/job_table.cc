@@ -325,8 +325,41 @@ void JobTable::EpisodesStored(int64_t job_id, int64_t count) {
   }
 }
 
+void JobTable::SawSteps(int64_t job_id, const std::vector<EpisodeResult>& rows, int64_t inserted) {
+  Job* job = Get(job_id);
+  if (job == nullptr || inserted <= 0) return;
+  const size_t from = rows.size() - std::min(rows.size(), static_cast<size_t>(inserted));
+  for (size_t i = from; i < rows.size(); ++i) {
+    job->steps_seen += rows[i].steps;
+    job->recent_steps = UpdateRecentSteps(job->recent_steps, rows[i].steps);
+  }
+  job->steps_seen_episodes += static_cast<int64_t>(rows.size() - from);
+}
+
+std::vector<JobSteps> JobTable::Costs(int64_t sweep_id) const {
+  std::vector<JobSteps> out;
+  for (const auto& [id, job] : jobs_) {
+    if (job.def.sweep_id != sweep_id || IsFinal(job.state)) continue;
+    out.push_back({job.def.episodes, job.episodes_stored, job.steps_seen_episodes, job.steps_seen,
+                   job.recent_steps});
+  }
+  return out;
+}
+
+const std::vector<int64_t>& JobTable::WholeJobSteps(int64_t sweep_id) const {
+  static const std::vector<int64_t> kNone;
+  const auto it = whole_job_steps_.find(sweep_id);
+  return it == whole_job_steps_.end() ? kNone : it->second;
+}
+
 void JobTable::Complete(Job& job) {
   Detach(job);
+  // A job seen here from its first episode to its last: what a whole job of its sweep costs.
+  if (!job.stopped && job.rung == 0 && job.steps_seen_episodes == job.def.episodes) {
+    std::vector<int64_t>& whole = whole_job_steps_[job.def.sweep_id];
+    whole.push_back(job.steps_seen);
+    if (whole.size() > 100) whole.erase(whole.begin());
+  }
   if (job.stopped || (job.rung > 0 && job.cancel_requested)) {
     Transition(job, JobState::kCancelled);
   } else {

@@ -35,6 +35,7 @@
 #define MCSWEEP_COORDINATOR_JOB_TABLE_H_
 
 #include <climits>
+#include <cmath>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -45,6 +46,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/eta.h"
 #include "common/status.h"
 #include "coordinator/store.h"
 #include "proto/mcsweep.pb.h"
@@ -74,6 +76,10 @@ struct Job {
   JobDefinition def;
   int64_t max_steps = INT64_MAX;  // its step limit (from def.params_json), for checking claims
   int64_t episodes_stored = 0;
+  // Its cost as this coordinator saw it stored (common/eta.h): episodes and their steps, and the
+  // steps per episode lately.
+  int64_t steps_seen_episodes = 0, steps_seen = 0;
+  double recent_steps = NAN;
 
   JobState state = JobState::kQueued;
   int attempt = 0;                // attempts started (the current one while running)
@@ -165,6 +171,12 @@ class JobTable {
   // Episodes of `job_id` committed to the store. A finishing job that now has all it claimed
   // becomes done (or cancelled).
   void EpisodesStored(int64_t job_id, int64_t count);
+  // The steps of `rows`' last `inserted` episodes (those the store took as new), for the ETA.
+  void SawSteps(int64_t job_id, const std::vector<EpisodeResult>& rows, int64_t inserted);
+  // The cost of each unfinished job of `sweep_id`, and the steps of its jobs that ran whole
+  // (seen here from their first episode to their last; at most the last 100), for the ETA.
+  std::vector<JobSteps> Costs(int64_t sweep_id) const;
+  const std::vector<int64_t>& WholeJobSteps(int64_t sweep_id) const;
   // The worker reported the job over. ok: done (or cancelled when `stopped`, paused at
   // `pause_rung` when that is not 0) once `episodes` are stored, finishing until then. Not ok:
   // queued again while attempts are left, its sweep was not cancelled and it did not fail the
@@ -231,6 +243,7 @@ class JobTable {
   Store& store_;
   int max_attempts_;
   std::map<int64_t, Job> jobs_;
+  std::map<int64_t, std::vector<int64_t>> whole_job_steps_;  // by sweep
   std::deque<int64_t> queue_;  // queued jobs in dispatch order
   std::map<std::string, std::set<int64_t>> by_peer_;
   std::set<int64_t> pending_;           // jobs whose state the store does not hold yet

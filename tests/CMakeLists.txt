@@ -19,6 +19,7 @@ if(MCSWEEP_BUILD_TESTS)
     common/params_test.cc
     common/records_test.cc
     common/rng_test.cc
+    common/eta_test.cc
     common/score_test.cc
     common/sweep_spec_test.cc
     common/status_test.cc

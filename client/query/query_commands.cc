@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -18,6 +19,7 @@
 #include "client/progress.h"
 #include "client/query/results_format.h"
 #include "client/query/source.h"
+#include "common/eta.h"
 #include "common/params.h"
 #include "common/records.h"
 #include "common/text.h"
@@ -94,6 +96,28 @@ int RunStatus(const SourceOptions& source_options, int64_t sweep_id, std::ostrea
   return 0;
 }
 
+namespace {
+
+// From a database file, the ETA as a coordinator estimates it (common/eta.h), with the steps
+// per second read off the episodes stored between polls at the running jobs' recent steps per
+// episode; -1 while it cannot be estimated.
+double EtaFromFile(Source& source, const SweepCounts& c, double episodes_per_second) {
+  auto jobs = source.GetJobSteps(c.sweep_id);
+  if (!jobs.ok() || jobs->empty() || episodes_per_second <= 0) return -1;
+  double sum = 0;
+  int n = 0;
+  for (const JobSteps& j : *jobs) {
+    if (j.seen >= kEtaMinSeen && std::isfinite(j.recent)) sum += j.recent, ++n;
+  }
+  if (n == 0) return -1;
+  const int64_t planned = jobs->front().planned;
+  for (int64_t i = 0; i < c.to_propose; ++i) jobs->push_back({planned, 0, 0, 0, NAN});
+  const std::optional<double> left = RemainingSteps(*jobs, {});
+  return left ? *left / (episodes_per_second * sum / n) : -1;
+}
+
+}  // namespace
+
 int RunWatch(const SourceOptions& source_options, int64_t sweep_id, const std::atomic<bool>& stop,
              std::ostream& out, std::ostream& err) {
   auto source = Source::Open(source_options);
@@ -106,7 +130,7 @@ int RunWatch(const SourceOptions& source_options, int64_t sweep_id, const std::a
     auto progress = (*source)->GetProgress(sweep_id);
     if (!progress.ok()) return Fail(err, "watch", progress.status());
     if (progress->sweeps.empty()) return Fail(err, "watch", Status::NotFound("no such sweep"));
-    const SweepCounts& c = progress->sweeps.front();
+    SweepCounts c = progress->sweeps.front();
     // A coordinator knows its rate; from a database file it is measured between polls.
     const auto now = Clock::now();
     if (progress->live) {
@@ -117,6 +141,7 @@ int RunWatch(const SourceOptions& source_options, int64_t sweep_id, const std::a
     }
     last_episodes = c.episodes_stored;
     last_time = now;
+    if (!progress->live) c.eta_seconds = EtaFromFile(**source, c, rate);
     if (!bar) bar = std::make_unique<ProgressBar>(c.episodes_total, "episodes");
     bar->SetTotal(c.episodes_total);
     const std::string line = ProgressLine(c, rate);

@@ -113,6 +113,11 @@ StatusOr<std::vector<EpisodeResult>> Source::GetEpisodes(int64_t job_id) {
   return out;
 }
 
+StatusOr<std::vector<JobSteps>> Source::GetJobSteps(int64_t sweep_id) {
+  if (store_) return store_->UnfinishedJobSteps(sweep_id);
+  return std::vector<JobSteps>{};
+}
+
 StatusOr<wire::Envelope> Source::Ask(wire::Envelope request) {
   auto reply =
       Request(ctx_, options_.coordinator, std::move(request), options_.timeout_ms, security_);

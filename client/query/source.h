@@ -50,6 +50,9 @@ class Source {
   StatusOr<std::optional<StoredModel>> GetModel(int64_t job_id);
   // Every stored episode of `job_id`, in order (page by page from a coordinator).
   StatusOr<std::vector<EpisodeResult>> GetEpisodes(int64_t job_id);
+  // The cost of each unfinished job of the sweep, for its ETA (common/eta.h), from a database;
+  // empty from a coordinator (whose status carries its own ETA).
+  StatusOr<std::vector<JobSteps>> GetJobSteps(int64_t sweep_id);
   // One request to the coordinator; its Error reply as a Status. Precondition: remote().
   StatusOr<wire::Envelope> Ask(wire::Envelope request);
 

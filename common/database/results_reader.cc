@@ -83,6 +83,26 @@ StatusOr<std::vector<SweepCounts>> ResultsReader::Counts(int64_t sweep_id) {
   return out;
 }
 
+StatusOr<std::vector<JobSteps>> ResultsReader::UnfinishedJobSteps(int64_t sweep_id) {
+  Stmt s(db_,
+         "SELECT (SELECT episodes_per_job FROM sweeps WHERE id = ?1), j.episodes, "
+         "(SELECT AVG(steps) FROM (SELECT steps FROM episodes e WHERE e.job_id = j.id "
+         "ORDER BY e.episode DESC LIMIT 10)) "
+         "FROM jobs j WHERE j.sweep_id = ?1 AND j.status IN ('queued', 'running', 'paused')");
+  if (!s.ok()) return Error("job steps");
+  s.Int(1, sweep_id);
+  std::vector<JobSteps> out;
+  while (s.Step() == SQLITE_ROW) {
+    JobSteps j;
+    j.planned = s.ColInt(0);
+    j.done = j.seen = s.ColInt(1);
+    j.recent = s.ColReal(2);  // NaN: none stored yet
+    j.steps = std::isnan(j.recent) ? 0 : static_cast<int64_t>(j.recent * j.done);
+    out.push_back(j);
+  }
+  return out;
+}
+
 StatusOr<std::vector<JobResult>> ResultsReader::Results(
     int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where) {
   std::string filters;

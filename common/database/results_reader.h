@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/eta.h"
 #include "common/job_status.h"
 #include "common/records.h"
 #include "common/status.h"
@@ -89,6 +90,9 @@ class ResultsReader {
       int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {});
   // Every job of the sweep, in expansion order.
   StatusOr<std::vector<SweepJob>> SweepJobs(int64_t sweep_id);
+  // The cost of each unfinished job of the sweep for its ETA (common/eta.h), as a file shows it:
+  // its episodes, and its steps per episode lately (the mean of its last 10).
+  StatusOr<std::vector<JobSteps>> UnfinishedJobSteps(int64_t sweep_id);
   // The sweep's file; NotFound for an unknown id.
   StatusOr<StoredSweep> GetSweep(int64_t sweep_id);
   // OK when the sweep exists; NotFound ("no sweep N") otherwise.

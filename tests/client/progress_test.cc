@@ -71,7 +71,13 @@ TEST(ProgressLayoutTest, TheEtaGoesWhenNothingIsLeftToRun) {
   c.queued = 1;
   c.cancelled = 0;
   c.episodes_total = 600;
-  EXPECT_NE(ProgressLine(c, 100).find("ETA 2 s"), std::string::npos);
+  // The ETA is the coordinator's, from environment steps (common/eta.h), not episodes left over
+  // episodes per second (which would say 2 s here); unknown until it can be estimated.
+  EXPECT_NE(ProgressLine(c, 100).find("ETA unknown"), std::string::npos);
+  c.eta_seconds = 7.4;
+  EXPECT_NE(ProgressLine(c, 100).find("ETA 7 s"), std::string::npos);
+  c.eta_seconds = 600;
+  EXPECT_NE(ProgressLine(c, 100).find("ETA 10 min"), std::string::npos);
 }
 
 // Everything `args` writes to a pseudo-terminal `columns` wide, until it exits (bounded).
@@ -114,7 +120,8 @@ TEST(ProgressTerminalTest, RunRedrawsOneLineInPlaceOnAnEightyColumnTerminal) {
   const auto spec = dir.path() / "s.yaml";
   // Long enough on one thread for several redraws (a tenth of a second apart).
   std::ofstream(spec) << "name: pty\nalgorithm: qlearning\nepisodes: 20000\n"
-                         "seeds: [1, 2]\nparameters:\n  alpha: [0.1, 0.2, 0.3]\n";
+                         "seeds: [1]\nparameters:\n  alpha: [0.1, 0.2, 0.3]\n"
+                         "  gamma: [0.99123456789, 0.95]\n";
   int code = -1;
   const std::string out = RunOnTerminal(
       {"run", spec.string(), "--db", (dir.path() / "s.db").string(), "--threads", "1"}, 80, &code);
@@ -135,15 +142,21 @@ TEST(ProgressTerminalTest, RunRedrawsOneLineInPlaceOnAnEightyColumnTerminal) {
     for (std::string part : Split(line, '\r')) {
       for (size_t at; (at = part.find("\x1b[K")) != std::string::npos;) part.erase(at, 3);
       EXPECT_LE(part.size(), 79u) << "wider than the terminal: " << part;
-      if (part.find("ETA ") != std::string::npos) eta = true;
+      // An ETA from environment steps, a number once the coordinator has seen enough.
+      if (const size_t at = part.find("ETA "); at != std::string::npos && at + 4 < part.size()) {
+        eta = eta || (part[at + 4] >= '0' && part[at + 4] <= '9');
+      }
     }
   }
   EXPECT_EQ(bar_lines, 1) << "every redraw on the same line:\n" << out;
   EXPECT_GE(redraws, 3u) << out;
   EXPECT_TRUE(eta) << out;
   EXPECT_NE(out.find("6 jobs on 1 thread, database"), std::string::npos) << out;
-  // The summary after the bar, on lines of its own.
+  // The summary after the bar, on lines of its own; the table's long reals short, in as few
+  // digits as keep them apart.
   EXPECT_NE(out.find("sweep 1: 6 jobs done"), std::string::npos) << out;
+  EXPECT_NE(out.find("  0.9912  "), std::string::npos) << out;
+  EXPECT_EQ(out.find("0.99123456789"), std::string::npos) << out;
 }
 
 }  // namespace

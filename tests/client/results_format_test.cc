@@ -249,6 +249,7 @@ TEST(ResultsFormatTest, ProgressCountsPausedAndStoppedJobsAndOnlyTheWorkThatWill
   c.stopped = 6;
   c.episodes_stored = 1000;
   c.episodes_total = 2000;  // what stopped jobs will not run is not in it
+  c.eta_seconds = 10;
   EXPECT_EQ(ProgressLine(c, 100),
             "1/10 jobs done, 1 running, 2 paused, 6 stopped early, 0 failed, 1000/2000 episodes, "
             "100 episodes/s, ETA 10 s");

@@ -134,6 +134,8 @@ class FakeWorker {
     return in;
   }
 
+  void SendRaw(wire::Envelope e) { Send(e); }
+
  private:
   void Send(wire::Envelope& e) { ASSERT_TRUE(socket_->Send(EncodeEnvelope(e))); }
   TransportContext& ctx_;
@@ -1176,6 +1178,77 @@ INSTANTIATE_TEST_SUITE_P(EachStoreCall, CancelWriteFails,
                          OperationName);
 INSTANTIATE_TEST_SUITE_P(EachStoreCall, RunningWriteFails,
                          ::testing::Values("begin", "mark running", "commit"), OperationName);
+
+// The ETA from environment steps: two jobs of 100 episodes whose episodes get shorter as they
+// learn (500 steps each for the first 10, then 50), one running, one queued. What is truly left
+// after 60 episodes of the first: its 40 at 50 steps, and the second whole (10 x 500 + 90 x 50),
+// 11,500 steps; at the 600 steps a second stored lately, 19.2 s. Counting episodes (140 left at
+// the 10 a second stored lately) would say 14 s, and at first 158 s.
+TEST_F(JobLifecycleTest, TheEtaComesFromStepsAndFollowsEpisodesThatGetShorter) {
+  Submit(R"(name: eta
+algorithm: qlearning
+episodes: 100
+max_steps: 1000
+parameters:
+  alpha: [0.1, 0.2]
+)");
+  auto w = Worker("w");
+  const std::vector<wire::JobAssignment> got = Join(*w);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(Status().sweeps(0).eta_seconds(), -1) << "nothing seen yet: unknown";
+  const auto send = [&](int64_t k, double seconds) {
+    const int64_t steps = k < 10 ? 500 : 50;
+    w->Batch(got[0].job_id(), got[0].attempt(), k, 1, [&](wire::Episode* ep) {
+      ep->set_steps(steps);
+      ep->set_total_reward(-static_cast<double>(steps));
+      ep->set_reached_goal(true);  // under the step limit
+    });
+    now_ += seconds;
+    w->Heartbeat({{got[0].job_id(), got[0].attempt()}}, 1);
+    Round();
+  };
+  for (int64_t k = 0; k < 10; ++k) send(k, 1.0);
+  // The rate window (5 s) holds 6 rounds of 500 steps: 600 a second. Every episode so far was
+  // long: 90 left at 500 and a whole job (5,000 run, 45,000 to come) for the queued one.
+  EXPECT_EQ(Status().sweeps(0).episodes_stored(), 10);
+  EXPECT_NEAR(Status().sweeps(0).eta_seconds(), (90 * 500.0 + 50000.0) / 600.0, 0.01);
+  for (int64_t k = 10; k < 60; ++k) send(k, 0.09);
+  // 4.5 s later the window holds the last long episode and 50 short ones: 3,000 steps, 600 a
+  // second; the running job's recent cost has forgotten the long ones.
+  const double recent = 50 + 450 * std::pow(0.9, 50);
+  const double eta = Status().sweeps(0).eta_seconds();
+  EXPECT_NEAR(eta, (40 * recent + (7500 + 40 * recent)) / 600.0, 0.01);
+  EXPECT_NEAR(eta, 11500.0 / 600.0, 0.5);  // the truth, within 3% (episodes: 27% short)
+}
+
+// A worker that says goodbye gives back what it was running at once, no attempt spent, and the
+// job goes first to the next worker.
+TEST_F(JobLifecycleTest, AWorkerThatSaysGoodbyeGivesItsJobBackAtOnceWithNoAttemptSpent) {
+  Submit();
+  auto w1 = Worker("w1");
+  const std::vector<wire::JobAssignment> got = Join(*w1);
+  ASSERT_EQ(got.size(), 1u);
+  w1->Batch(got[0].job_id(), got[0].attempt(), 0, 2);
+  Round();
+  wire::Envelope bye;
+  bye.mutable_goodbye()->set_worker("w1");
+  w1->SendRaw(bye);
+  Round();
+  EXPECT_EQ(Stored(got[0].job_id()), JobStatus::kQueued);
+  EXPECT_EQ(Status().workers(), 0);
+  auto w2 = Worker("w2");
+  const std::vector<wire::JobAssignment> again = Join(*w2);
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_EQ(again[0].job_id(), got[0].job_id());  // first in line
+  // Three goodbyes in a row never fail it: leaving is not failing.
+  for (int i = 0; i < 3; ++i) {
+    w2->SendRaw(bye);
+    Round();
+    const std::vector<wire::JobAssignment> next = Join(*w2);
+    ASSERT_EQ(next.size(), 1u);
+  }
+  EXPECT_EQ(Stored(got[0].job_id()), JobStatus::kRunning);
+}
 
 }  // namespace
 }  // namespace mcsweep
