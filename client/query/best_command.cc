@@ -56,12 +56,12 @@ std::string SweepFile(const SweepFacts& facts, int64_t sweep_id, const ConfigSco
                       const std::vector<uint64_t>& seeds, ScoreMetric metric) {
   const bool program = facts.algorithm == kProgramAlgorithm;
   std::string out = fmt::format(
-      "# The best configuration of sweep {} ({}), {}:\n# mean {} {} over seeds {} ({} episodes).\n"
+      "# The best configuration of sweep {} ({}): mean {} {} over seeds {}, {} episodes.\n"
+      "# Configurations {}.\n"
       "# mcsweep run this file to train it again: the same seeds give the same episodes, bit "
       "for bit.\n",
-      sweep_id, facts.name, RankingRule(metric),
-      metric == ScoreMetric::kEval ? "eval" : "final_ma100", FormatDouble(best.score),
-      fmt::join(seeds, ", "), best.episodes);
+      sweep_id, facts.name, metric == ScoreMetric::kEval ? "eval" : "final_ma100",
+      FormatDouble(best.score), fmt::join(seeds, ", "), best.episodes, RankingRule(metric));
   out += "name: " + nlohmann::json(facts.name + "-best").dump() + "\n";
   out += "algorithm: " + facts.algorithm + "\n";
   if (program) {

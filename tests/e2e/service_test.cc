@@ -789,6 +789,39 @@ scheduler: {type: successive_halving, min_episodes: 60}
   EXPECT_EQ(trained, stored);
 }
 
+// The README's tutorial, run as written: its sweep file, then each `$ mcsweep results ...` it
+// shows prints the lines it shows (to its "..."), but for the wall times of the last column.
+TEST(EmbeddedRunTest, TheReadmeTutorialPrintsWhatTheReadmeShows) {
+  const std::string readme = test::ReadFile(std::string(MCSWEEP_SOURCE_DIR) + "/README.md");
+  const size_t yaml = readme.find("```yaml\n", readme.find("Save this as `my-sweep.yaml`"));
+  ASSERT_NE(yaml, std::string::npos);
+  const size_t from = yaml + 8;
+  TempDir dir;
+  WriteFile(dir, "my-sweep.yaml", readme.substr(from, readme.find("```", from) - from));
+  ASSERT_EQ(test::RunMcsweepIn(dir.path(), {"run", "my-sweep.yaml"}).exit_code, 0);
+  const std::vector<std::string> lines = test::Lines(readme);
+  int checked = 0;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    if (lines[i].rfind("$ mcsweep results ", 0) != 0) continue;
+    std::vector<std::string> args = Split(lines[i].substr(10), ' ');
+    const auto got = test::RunMcsweepIn(dir.path(), args);
+    ASSERT_EQ(got.exit_code, 0) << lines[i] << "\n" << got.err;
+    const std::vector<std::string> printed = test::Lines(got.out);
+    for (size_t k = 0; i + 1 + k < lines.size(); ++k) {
+      const std::string& shown = lines[i + 1 + k];
+      if (shown == "..." || shown.rfind("$ ", 0) == 0 || shown.rfind("```", 0) == 0) break;
+      ASSERT_LT(k, printed.size()) << lines[i];
+      // A job row's last column is its wall time: it varies from run to run.
+      const bool timed = shown.find("seconds") == std::string::npos &&
+                         lines[i].find("--by-config") == std::string::npos;
+      const auto cut = [&](const std::string& t) { return timed ? t.substr(0, t.rfind("  ")) : t; };
+      EXPECT_EQ(cut(printed[k]), cut(shown)) << lines[i];
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 10);  // the two commands' lines: the tutorial still shows them
+}
+
 TEST(EmbeddedRunTest, RunsTheSweepAndResumesInsteadOfRepeating) {
   TempDir dir;
   const std::string spec = WriteFile(dir, "grid.yaml", kSmallGrid);
