@@ -68,7 +68,12 @@ std::string SweepFile(const SweepFacts& facts, int64_t sweep_id, const ConfigSco
     out += "program: " + facts.program + "\n";
     if (facts.timeout_seconds) out += "timeout: " + FormatDouble(*facts.timeout_seconds) + "\n";
   }
-  const std::vector<std::pair<std::string, std::string>> fields = ParamFields(best.params_json);
+  // Strings quoted (as JSON, which YAML reads): "1e-3" or "yes" stays the string it was.
+  const nlohmann::json params = nlohmann::json::parse(best.params_json, nullptr, false);
+  std::vector<std::pair<std::string, std::string>> fields = ParamFields(best.params_json);
+  for (auto& [k, v] : fields) {
+    if (params.is_object() && params.contains(k) && params[k].is_string()) v = params[k].dump();
+  }
   for (const auto& [k, v] : fields) {
     if (TopLevel(k, program)) out += k + ": " + v + "\n";
   }

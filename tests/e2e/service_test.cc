@@ -733,6 +733,8 @@ scheduler: {type: successive_halving, min_episodes: 60}
   const std::string file = test::ReadFile(dir.path() / "best.yaml");
   EXPECT_NE(file.find("\nseeds: [1, 2]\nparameters:\n  alpha: "), std::string::npos) << file;
   EXPECT_EQ(file.find("scheduler"), std::string::npos) << file;  // the whole run, not stopped
+  // A string stays a string however it reads ("yes", "1e-3"): quoted.
+  EXPECT_NE(file.find("\n  policy: \"epsilon_greedy\"\n"), std::string::npos) << file;
   ASSERT_EQ(test::RunMcsweepIn(dir.path(), {"run", "best.yaml", "--db", "again.db"}).exit_code, 0);
   // The best row of the search and the one row of the rerun: the same score, to the last bit.
   const auto first = test::RunMcsweepIn(
