@@ -52,6 +52,9 @@ struct ParamSpec {
   Interval range;                    // numbers (for kIntList, every element)
   std::vector<std::string> choices;  // kChoice only
   std::string help;
+  // The trainer takes a new value between two episodes of a run (Trainer::Mutate): what
+  // population-based training may mutate and a sweep file may give a schedule.
+  bool can_change = false;
 
   // What values are allowed, in words: "a real number in (0, 1]", "one of greedy, random".
   std::string Allowed() const;

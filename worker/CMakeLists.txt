@@ -14,6 +14,7 @@ add_library(mcsweep_worker
   kernels/sse2.cc
   mlp.cc
   model.cc
+  param_schedule.cc
   program_protocol.cc
   program_run.cc
   worker_programs.cc

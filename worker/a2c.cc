@@ -113,7 +113,8 @@ const ParamBinding<A2cConfig>& A2cParams() {
               "> 0: the actor's loss stops widening the standard deviation at this (soft)")
         .Include(&C::eval, EvaluationBinding())
         .Declare(IntParam(std::string(kEpisodesParam), 1000, 1, 100000000, "training episodes"))
-        .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode");
+        .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode")
+        .Changeable({"actor_lr", "critic_lr", "gamma", "entropy", "max_std"});
     return b;
   }();
   return binding;
@@ -263,6 +264,13 @@ Status A2c::RestoreCheckpoint(std::string_view checkpoint) {
                   critic_.Load(*r) && actor_adam_.Load(*r) && critic_adam_.Load(*r) &&
                   r->Get(&episode_) && r->AtEnd();
   if (!ok) return Status::InvalidArgument("checkpoint: not of an A2C run with these parameters");
+  return Status::Ok();
+}
+
+Status A2c::Mutate(const ParamSet& params) {
+  config_ = A2cConfig::FromParams(params);
+  actor_adam_.set_lr(static_cast<float>(config_.actor_lr));
+  critic_adam_.set_lr(static_cast<float>(config_.critic_lr));
   return Status::Ok();
 }
 

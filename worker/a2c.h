@@ -77,6 +77,8 @@ class A2c : public Trainer {
   std::string SaveCheckpoint() const override;
   Status RestoreCheckpoint(std::string_view checkpoint) override;
   std::string SaveModel() const override;
+  // actor_lr, critic_lr, gamma, entropy and max_std apply from the next episode.
+  Status Mutate(const ParamSet& params) override;
 
   // One environment step with its actor and critic updates; returns the step's result.
   StepResult TrainStep();

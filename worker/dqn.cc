@@ -101,7 +101,8 @@ const ParamBinding<DqnConfig>& DqnParams() {
     AddEpsilonParams(b);
     b.Include(&C::eval, EvaluationBinding())
         .Declare(IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"))
-        .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode");
+        .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode")
+        .Changeable({"lr", "gamma", "epsilon", "epsilon_decay", "epsilon_min", "max_grad_norm"});
     return b;
   }();
   return binding;
@@ -240,12 +241,7 @@ EpisodeResult Dqn::TrainEpisode() {
         env_steps_ % config_.train_every == 0) {
       for (int g = 0; g < config_.gradient_steps; ++g) TrainStep();
     }
-    if (config_.exploration_steps > 0) {
-      const double done =
-          static_cast<double>(env_steps_) / static_cast<double>(config_.exploration_steps);
-      epsilon_ = done >= 1.0 ? config_.epsilon_min
-                             : config_.epsilon + done * (config_.epsilon_min - config_.epsilon);
-    }
+    if (config_.exploration_steps > 0) epsilon_ = LinearEpsilon();
     if (target_ != nullptr && env_steps_ % config_.target_update == 0) SyncTarget();
     result.total_reward += step.reward;
     ++steps;
@@ -293,6 +289,8 @@ std::string Dqn::SaveCheckpoint() const {
   w.Put(epsilon_);
   w.Put(episode_);
   w.Put(env_steps_);
+  w.Put(config_.epsilon);  // what Retune() compares a restoring trainer's with
+  w.Put(config_.epsilon_min);
   return w.Finish("dqn");
 }
 
@@ -303,9 +301,39 @@ Status Dqn::RestoreCheckpoint(std::string_view checkpoint) {
   const bool ok = LoadRng(*r, &rng_) && LoadRng(*r, &eval_rng_) && q_.Load(*r) &&
                   r->Get(&has_target) && has_target == (target_ ? 1 : 0) &&
                   (!target_ || target_->Load(*r)) && adam_.Load(*r) && replay_.Load(*r) &&
-                  r->Get(&epsilon_) && r->Get(&episode_) && r->Get(&env_steps_) && r->AtEnd();
-  if (!ok) return Status::InvalidArgument("checkpoint: not of a DQN run with these parameters");
+                  r->Get(&epsilon_) && r->Get(&episode_) && r->Get(&env_steps_);
+  // Checkpoints from before runs could change their parameters end here: the same epsilon.
+  double saved_epsilon = config_.epsilon, saved_min = config_.epsilon_min;
+  if (!ok || (!r->AtEnd() && !(r->Get(&saved_epsilon) && r->Get(&saved_min))) || !r->AtEnd()) {
+    return Status::InvalidArgument("checkpoint: not of a DQN run with these parameters");
+  }
+  Retune(saved_epsilon, saved_min);
   return Status::Ok();
+}
+
+Status Dqn::Mutate(const ParamSet& params) {
+  const double epsilon_before = config_.epsilon, min_before = config_.epsilon_min;
+  config_ = DqnConfig::FromParams(params);
+  Retune(epsilon_before, min_before);
+  return Status::Ok();
+}
+
+double Dqn::LinearEpsilon() const {
+  const double done =
+      static_cast<double>(env_steps_) / static_cast<double>(config_.exploration_steps);
+  return done >= 1.0 ? config_.epsilon_min
+                     : config_.epsilon + done * (config_.epsilon_min - config_.epsilon);
+}
+
+void Dqn::Retune(double epsilon_before, double min_before) {
+  adam_.set_lr(static_cast<float>(config_.lr));
+  if (config_.exploration_steps > 0) {
+    if (config_.epsilon != epsilon_before || config_.epsilon_min != min_before) {
+      epsilon_ = LinearEpsilon();
+    }
+  } else if (config_.epsilon != epsilon_before) {
+    epsilon_ = config_.epsilon;
+  }
 }
 
 TrainerInfo DqnTrainerInfo() {

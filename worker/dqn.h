@@ -66,6 +66,10 @@ class Dqn : public Trainer {
   std::string SaveCheckpoint() const override;
   Status RestoreCheckpoint(std::string_view checkpoint) override;
   std::string SaveModel() const override;
+  // lr, gamma, epsilon_decay, epsilon_min and max_grad_norm apply from the next episode; a new
+  // epsilon is the exploration rate from there, decaying as before (with exploration_steps, a
+  // new epsilon or epsilon_min moves the line epsilon follows over the env steps).
+  Status Mutate(const ParamSet& params) override;
 
   // One gradient step on a batch drawn from the replay memory. Precondition: the memory holds
   // at least one transition. Returns the batch's mean loss.
@@ -86,6 +90,11 @@ class Dqn : public Trainer {
 
  private:
   void SyncTarget();
+  // exploration_steps > 0: epsilon on its line after env_steps_ steps.
+  double LinearEpsilon() const;
+  // The state that follows a change of parameters from a run whose epsilon and floor were
+  // these (Mutate, or restoring a checkpoint of other parameters).
+  void Retune(double epsilon_before, double min_before);
   // The network's input for `s`: raw, or scaled with scale_inputs.
   void Observe(const CarState& s, float out[2]) const;
   // The gradient Adam applies: q_'s, or a copy clipped to max_grad_norm.

@@ -16,6 +16,8 @@
 
 #include <cstdint>
 #include <functional>
+#include <initializer_list>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -87,6 +89,19 @@ class ParamBinding {
   // A parameter with no field here (read by someone else, as the runner reads "episodes").
   ParamBinding& Declare(ParamSpec spec) {
     specs_.push_back(std::move(spec));
+    return *this;
+  }
+
+  // Marks parameters declared above as ones a run takes new values of between episodes
+  // (ParamSpec::can_change); the trainer's Mutate() applies them. A name not declared is a bug.
+  ParamBinding& Changeable(std::initializer_list<const char*> names) {
+    for (const char* name : names) {
+      bool found = false;
+      for (ParamSpec& spec : specs_) {
+        if (spec.name == name) spec.can_change = found = true;
+      }
+      if (!found) throw std::logic_error(std::string("no parameter to mark changeable: ") + name);
+    }
     return *this;
   }
 

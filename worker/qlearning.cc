@@ -78,7 +78,8 @@ const ParamBinding<QLearningConfig>& QLearningParams() {
     AddEpsilonParams(b);
     b.Include(&C::eval, EvaluationBinding())
         .Declare(IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"))
-        .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode");
+        .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode")
+        .Changeable({"alpha", "gamma", "epsilon", "epsilon_decay", "epsilon_min"});
     return b;
   }();
   return binding;
@@ -186,6 +187,7 @@ std::string QLearning::SaveCheckpoint() const {
   w.PutVector(q_);
   w.Put(epsilon_);
   w.Put(episode_);
+  w.Put(config_.epsilon);  // what Retune() compares a restoring trainer's with
   return w.Finish("qlearning");
 }
 
@@ -193,10 +195,27 @@ Status QLearning::RestoreCheckpoint(std::string_view checkpoint) {
   auto r = CheckpointReader::Open(checkpoint, "qlearning");
   if (!r.ok()) return r.status();
   if (!LoadRng(*r, &rng_) || !LoadRng(*r, &eval_rng_) || !r->GetArray(q_.data(), q_.size()) ||
-      !r->Get(&epsilon_) || !r->Get(&episode_) || !r->AtEnd()) {
+      !r->Get(&epsilon_) || !r->Get(&episode_)) {
     return Status::InvalidArgument("checkpoint: not of a Q-learning run with these parameters");
   }
+  // Checkpoints from before runs could change their parameters end here: the same epsilon.
+  double saved_epsilon = config_.epsilon;
+  if ((!r->AtEnd() && !r->Get(&saved_epsilon)) || !r->AtEnd()) {
+    return Status::InvalidArgument("checkpoint: not of a Q-learning run with these parameters");
+  }
+  Retune(saved_epsilon);
   return Status::Ok();
+}
+
+Status QLearning::Mutate(const ParamSet& params) {
+  const double epsilon_before = config_.epsilon;
+  config_ = QLearningConfig::FromParams(params);
+  Retune(epsilon_before);
+  return Status::Ok();
+}
+
+void QLearning::Retune(double epsilon_before) {
+  if (config_.epsilon != epsilon_before) epsilon_ = config_.epsilon;
 }
 
 TrainerInfo QLearningTrainerInfo() {

@@ -43,6 +43,9 @@ class QLearning : public Trainer {
   std::string SaveCheckpoint() const override;
   Status RestoreCheckpoint(std::string_view checkpoint) override;
   std::string SaveModel() const override;
+  // alpha, gamma, epsilon_decay and epsilon_min apply from the next episode; a new epsilon is
+  // the exploration rate from there, decaying as before.
+  Status Mutate(const ParamSet& params) override;
 
   // The discrete state of `s`: position bin * bins + velocity bin.
   int StateIndex(const CarState& s) const;
@@ -59,6 +62,9 @@ class QLearning : public Trainer {
 
  private:
   int ChooseAction(int state);
+  // The state that follows a change of parameters from a run whose epsilon was `epsilon_before`
+  // (Mutate, or restoring a checkpoint of other parameters): a new epsilon starts here.
+  void Retune(double epsilon_before);
 
   QLearningConfig config_;
   Rng rng_;

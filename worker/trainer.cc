@@ -13,6 +13,29 @@
 
 namespace mcsweep {
 
+Status Trainer::Mutate(const ParamSet& /*params*/) {
+  return Status::InvalidArgument("this trainer takes no parameter change during a run");
+}
+
+Status CheckParamChange(const std::vector<ParamSpec>& specs, const ParamSet& from,
+                        const ParamSet& to) {
+  for (const ParamSpec& spec : specs) {
+    const auto a = from.values().find(spec.name);
+    const auto b = to.values().find(spec.name);
+    const bool same = (a == from.values().end()) == (b == to.values().end()) &&
+                      (a == from.values().end() || a->second == b->second);
+    if (!same && !spec.can_change) {
+      return Status::InvalidArgument(spec.name + " cannot change during a run");
+    }
+  }
+  for (const auto& [name, value] : to.values()) {
+    if (FindParamSpec(specs, name) == nullptr) {
+      return Status::InvalidArgument("unknown parameter '" + name + "'");
+    }
+  }
+  return Status::Ok();
+}
+
 const std::vector<TrainerInfo>& Trainers() {
   static const std::vector<TrainerInfo> kTrainers = {
       QLearningTrainerInfo(),

@@ -45,7 +45,21 @@ class Trainer {
   // The trained agent as it stands (worker/model.h): what acts and is evaluated, without what
   // only learning needs. LoadModel() of it acts as this trainer's greedy policy does.
   virtual std::string SaveModel() const = 0;
+
+  // Trains with `params` from the next episode on: the run's parameters with new values of some
+  // that can change (ParamSpec::can_change; CheckParamChange() has checked that nothing else
+  // differs). What a new value means is each trainer's to say (a new epsilon is the exploration
+  // rate from here, decaying as before). A trainer built with `params` and restored from this
+  // one's checkpoint trains the same episodes, bit for bit, as this one after Mutate(params):
+  // population-based training takes the first way, a replay of its schedule the second.
+  // InvalidArgument from a trainer that takes no change.
+  virtual Status Mutate(const ParamSet& params);
 };
+
+// OK when `to` differs from `from` only in parameters of `specs` that can change; otherwise
+// InvalidArgument naming the first that cannot ("bins cannot change during a run").
+Status CheckParamChange(const std::vector<ParamSpec>& specs, const ParamSet& from,
+                        const ParamSet& to);
 
 // Called with every finished episode; return false to stop the run early.
 using EpisodeCallback = std::function<bool(const EpisodeResult&)>;

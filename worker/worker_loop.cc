@@ -1,11 +1,13 @@
 #include "worker/worker_loop.h"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <stdexcept>
 
 #include "common/job_status.h"
 #include "common/program_params.h"
@@ -31,18 +33,16 @@ std::string DefaultName() {
 StatusOr<Worker::ReadyTrainer> Worker::MakeTrainer(const Job& job) const {
   auto info = FindTrainer(job.assignment.algorithm());
   if (!info.ok()) return info.status();
-  auto params =
-      ParamSetFromJson((*info)->name, (*info)->params, job.assignment.params_json());
-  if (!params.ok()) return params.status();
-  if ((*info)->cost) {
+  auto schedule = ParamSchedule::FromAssignment(**info, job.assignment);
+  if (!schedule.ok()) return schedule.status();
+  if ((*info)->cost) {  // what it costs cannot change during a run
     const int64_t limit = options_.max_job_bytes > 0 ? options_.max_job_bytes : AvailableBytes();
-    MCSWEEP_RETURN_IF_ERROR(CheckJobCost((*info)->cost(*params), limit,
+    MCSWEEP_RETURN_IF_ERROR(CheckJobCost((*info)->cost(schedule->At(0)), limit,
                                          options_.max_job_bytes > 0
                                              ? "this worker's --max-job-memory"
                                              : "the memory free on this worker"));
   }
-  return ReadyTrainer((*info)->create(*params, job.assignment.seed()),
-                      params->Int(kEpisodesParam));
+  return ReadyTrainer{*info, std::move(schedule).value()};
 }
 
 Worker::Worker(TransportContext& ctx, WorkerOptions options)
@@ -90,11 +90,15 @@ void Worker::RunJob(Job& job) {
   // Whatever a job does wrong, it fails that job: the worker and its other jobs go on.
   try {
     if (job.assignment.algorithm() == kProgramAlgorithm) {
-      episodes = RunProgramJob(job, &error);
-    } else if (auto trainer = MakeTrainer(job); !trainer.ok()) {
-      error = trainer.status().message();
+      if (job.assignment.changes_size() > 0) {
+        error = "a program's parameters cannot change during a run";
+      } else {
+        episodes = RunProgramJob(job, &error);
+      }
+    } else if (auto ready = MakeTrainer(job); !ready.ok()) {
+      error = ready.status().message();
     } else {
-      episodes = Train(job, trainer->first, trainer->second);
+      episodes = Train(job, *ready);
     }
   } catch (const std::bad_alloc&) {
     error = "out of memory (std::bad_alloc)";
@@ -116,19 +120,28 @@ void Worker::RunJob(Job& job) {
   }
 }
 
-int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total) {
+int64_t Worker::Train(Job& job, const ReadyTrainer& ready) {
+  const ParamSchedule& schedule = ready.schedule;
+  const int64_t total = schedule.episodes();
+  const uint64_t seed = job.assignment.seed();
   int64_t done = 0;
+  std::unique_ptr<Trainer> trainer;
   if (!job.assignment.checkpoint().empty()) {
+    // Built with the parameters of the episode it resumes at: the trainer applies what changed
+    // since the checkpoint's (Trainer::Mutate's contract).
+    const int64_t at = job.assignment.checkpoint_episodes();
+    trainer = ready.info->create(schedule.At(at), seed);
     const Status restored = trainer->RestoreCheckpoint(job.assignment.checkpoint());
     if (restored.ok()) {
-      done = job.assignment.checkpoint_episodes();
+      done = at;
       spdlog::info("job {}: resumed from its checkpoint after episode {}", job.id(), done);
     } else {
       spdlog::warn("job {}: its checkpoint is unusable ({}); starting again from episode 0",
                    job.id(), restored.message());
-      trainer = std::move(MakeTrainer(job)).value().first;
+      trainer = nullptr;
     }
   }
+  if (trainer == nullptr) trainer = ready.info->create(schedule.At(0), seed);
   // A scheduler's rung: run to it, keep the state there and pause.
   const int64_t pause = job.assignment.pause_after();
   const int64_t limit = pause > 0 && pause < total ? std::max(pause, done) : total;
@@ -153,23 +166,33 @@ int64_t Worker::Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total
     job.checkpoint = std::move(state);
     job.checkpoint_episodes = episodes;
   };
-  const int64_t ran = RunTrainer(
-      *trainer, limit - done,
-      [&](const EpisodeResult& r) {
-        {
-          std::lock_guard<std::mutex> lock(mu_);
-          job.outbox.push_back(r);
-        }
-        if (options_.checkpoint_seconds > 0 && r.episode + 1 < limit) {
-          const double now = options_.clock();
-          if (now - last_checkpoint >= options_.checkpoint_seconds) {
-            last_checkpoint = now;
-            keep(r.episode + 1);
-          }
-        }
-        return true;
-      },
-      &job.stop);
+  const EpisodeCallback on_episode = [&](const EpisodeResult& r) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      job.outbox.push_back(r);
+    }
+    if (options_.checkpoint_seconds > 0 && r.episode + 1 < limit) {
+      const double now = options_.clock();
+      if (now - last_checkpoint >= options_.checkpoint_seconds) {
+        last_checkpoint = now;
+        keep(r.episode + 1);
+      }
+    }
+    return true;
+  };
+  // Between two changes of its schedule a run goes on uninterrupted.
+  int64_t at = done;
+  while (at < limit && !job.stop.load()) {
+    const int64_t change = schedule.NextChangeAfter(at);
+    const int64_t until = change > 0 && change < limit ? change : limit;
+    at += RunTrainer(*trainer, until - at, on_episode, &job.stop);
+    if (at != until || until != change) break;
+    if (const Status s = trainer->Mutate(schedule.At(change)); !s.ok()) {
+      throw std::runtime_error(
+          fmt::format("the parameter change at episode {}: {}", change, s.message()));
+    }
+  }
+  const int64_t ran = at - done;
   // Cancelled part-way, or stopped by our own leaving: the state where it stopped goes out
   // after its episodes, so that the job resumes here (the sweep submitted again, or on another
   // worker) rather than from its last periodic checkpoint or from 0.

@@ -25,6 +25,7 @@
 #include "common/status.h"
 #include "common/steady_seconds.h"
 #include "common/transport.h"
+#include "worker/param_schedule.h"
 #include "worker/trainer.h"
 
 namespace mcsweep {
@@ -109,16 +110,20 @@ class Worker {
     double sent_at;
   };
 
-  // A trainer for the job and its episode count; the job's error when it cannot be built here
-  // (unknown algorithm, bad parameters, more memory than this worker has).
-  using ReadyTrainer = std::pair<std::unique_ptr<Trainer>, int64_t>;
+  // What trains the job: its trainer and the parameters over its episodes; the job's error when
+  // it cannot run here (unknown algorithm, bad parameters or changes, more memory than this
+  // worker has).
+  struct ReadyTrainer {
+    const TrainerInfo* info = nullptr;
+    ParamSchedule schedule;
+  };
   StatusOr<ReadyTrainer> MakeTrainer(const Job& job) const;
   void TrainerThread();
   void RunJob(Job& job);
-  // Trains `job` to its `total` episodes, or to its pause_after and a checkpoint there (from its
-  // checkpoint, when it has a usable one), sending checkpoints as it goes; returns the episodes
-  // the job has in all.
-  int64_t Train(Job& job, std::unique_ptr<Trainer>& trainer, int64_t total);
+  // Trains `job` to its episodes, or to its pause_after and a checkpoint there (from its
+  // checkpoint, when it has a usable one), each parameter change of its schedule applied before
+  // its episode, sending checkpoints as it goes; returns the episodes the job has in all.
+  int64_t Train(Job& job, const ReadyTrainer& ready);
   // A job of a user's program (worker/worker_programs.cc): run in a directory of its own, its
   // episodes and checkpoints taken as a trainer's are; returns the episodes it has in all, and
   // sets `error` when it failed.

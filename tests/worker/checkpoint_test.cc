@@ -21,6 +21,8 @@ struct Case {
   std::vector<std::pair<std::string, ParamValue>> params;
   int episodes;
   std::vector<int> ks;  // where to save and resume
+  // New values of parameters that can change during a run (Trainer::Mutate).
+  std::vector<std::pair<std::string, ParamValue>> changes = {};
 };
 
 std::unique_ptr<Trainer> Make(const Case& c, uint64_t seed) {
@@ -93,12 +95,54 @@ TEST_P(CheckpointTest, ACutFlippedOrForeignCheckpointIsRefused) {
   EXPECT_TRUE(Make(c, 3)->RestoreCheckpoint(good).ok());
 }
 
+// Population-based training copies a run's checkpoint into a trainer built with other values of
+// what can change; a replay of its schedule changes them in the run that saved it. The two must
+// be one run.
+TEST_P(CheckpointTest, ARunRestoredWithChangedParametersEqualsTheRunChangedInPlace) {
+  const Case& c = GetParam();
+  ASSERT_FALSE(c.changes.empty());
+  const TrainerInfo* info = *FindTrainer(c.algorithm);
+  auto before = ResolveParams(info->name, info->params, c.params);
+  std::vector<std::pair<std::string, ParamValue>> changed = c.params;
+  for (const auto& change : c.changes) changed.push_back(change);
+  auto after = ResolveParams(info->name, info->params, changed);
+  ASSERT_TRUE(before.ok() && after.ok());
+  ASSERT_TRUE(CheckParamChange(info->params, *before, *after).ok());
+  const int k = c.ks[1];
+  auto kept = info->create(*before, 5);  // never changed: the change must matter
+  auto in_place = info->create(*before, 5);
+  for (int e = 0; e < k; ++e) {
+    kept->TrainEpisode();
+    in_place->TrainEpisode();
+  }
+  const std::string checkpoint = in_place->SaveCheckpoint();
+  ASSERT_TRUE(in_place->Mutate(*after).ok());
+  auto restored = info->create(*after, 77);
+  ASSERT_TRUE(restored->RestoreCheckpoint(checkpoint).ok());
+  for (int e = k; e < c.episodes; ++e) {
+    const EpisodeResult a = in_place->TrainEpisode();
+    ExpectSameEpisode(restored->TrainEpisode(), a,
+                      std::string(c.algorithm) + " episode " + std::to_string(e));
+    kept->TrainEpisode();
+  }
+  EXPECT_TRUE(restored->SaveCheckpoint() == in_place->SaveCheckpoint()) << c.algorithm;
+  EXPECT_FALSE(kept->SaveCheckpoint() == in_place->SaveCheckpoint()) << c.algorithm;
+  // What cannot change is refused before it reaches a trainer.
+  std::vector<std::pair<std::string, ParamValue>> longer = c.params;
+  longer.emplace_back("max_steps", int64_t{7});
+  const Status refused =
+      CheckParamChange(info->params, *before, *ResolveParams(info->name, info->params, longer));
+  EXPECT_EQ(refused.message(), "max_steps cannot change during a run");
+}
+
 INSTANTIATE_TEST_SUITE_P(
     EveryTrainer, CheckpointTest,
     ::testing::Values(Case{"qlearning",
                            {{"max_steps", int64_t{400}}, {"eval_every", int64_t{3}}},
                            12,
-                           {1, 5, 11}},
+                           {1, 5, 11},
+                           {{"alpha", 0.9}, {"gamma", 0.95}, {"epsilon", 0.3},
+                            {"epsilon_decay", 0.01}, {"epsilon_min", 0.05}}},
                       // Replay warm-up of 300 steps: k = 1 saves inside it (fewer than 300 stored,
                       // no update yet).
                       Case{"dqn",
@@ -109,15 +153,30 @@ INSTANTIATE_TEST_SUITE_P(
                             {"target_update", int64_t{50}},
                             {"eval_every", int64_t{2}}},
                            6,
-                           {1, 3, 5}},
+                           {1, 3, 5},
+                           {{"lr", 0.004}, {"gamma", 0.9}, {"epsilon", 0.2},
+                            {"epsilon_min", 0.05}, {"max_grad_norm", 1.0}}},
+                      // epsilon on a line over env steps: a change moves the line.
+                      Case{"dqn",
+                           {{"max_steps", int64_t{200}},
+                            {"replay_size", int64_t{500}},
+                            {"batch_size", int64_t{16}},
+                            {"exploration_steps", int64_t{1500}}},
+                           6,
+                           {1, 3, 5},
+                           {{"epsilon", 0.8}, {"epsilon_min", 0.1}}},
                       Case{"a2c",
                            {{"max_steps", int64_t{150}},
                             {"actor_hidden", std::vector<int64_t>{8}},
                             {"critic_hidden", std::vector<int64_t>{16}},
                             {"eval_every", int64_t{2}}},
                            5,
-                           {1, 2, 4}}),
-    [](const ::testing::TestParamInfo<Case>& info) { return std::string(info.param.algorithm); });
+                           {1, 2, 4},
+                           {{"actor_lr", 0.003}, {"critic_lr", 0.001}, {"gamma", 0.9},
+                            {"entropy", 0.1}, {"max_std", 2.0}}}),
+    [](const ::testing::TestParamInfo<Case>& info) {
+      return std::string(info.param.algorithm) + "_" + std::to_string(info.index);
+    });
 
 TEST(CheckpointFormatTest, ReadsBackWhatWasWrittenAndNoMore) {
   CheckpointWriter w;
