@@ -13,6 +13,7 @@ add_library(mcsweep_common
   sweep_expansion.cc
   sweep_identity.cc
   sweep_spec.cc
+  sweep_spec_pbt.cc
   text.cc
   tpe.cc
   transport.cc

@@ -49,7 +49,7 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
     // Only the first batch: the next ones depend on its results (ExpandTpeBatch).
     return ExpandTpeBatch(spec, file, algorithms, {}, 0, check);
   }
-  if (spec.method == SweepSpec::Method::kRandom) {
+  if (spec.method == SweepSpec::Method::kRandom || spec.method == SweepSpec::Method::kPbt) {
     Rng rng(spec.sampler_seed);
     for (int64_t i = 0; i < spec.count; ++i) {
       ParamSet set = *base;

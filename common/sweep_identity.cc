@@ -77,6 +77,27 @@ std::string CanonicalSpec(const SweepSpec& spec) {
       m.per_configuration != kept_by_default.per_configuration) {
     line("models", fmt::format("{} {} {}", static_cast<int>(m.keep), m.best, m.per_configuration));
   }
+  for (const ParamScheduleSpec& schedule : spec.schedules) {
+    std::string points;
+    for (const auto& [episode, value] : schedule.points) {
+      points += std::to_string(episode) + ":" + CanonicalValue(value) + ",";
+    }
+    line("schedule " + schedule.name, points);
+  }
+  if (spec.pbt) {
+    const PbtSpec& p = *spec.pbt;
+    std::string factors;
+    for (const double f : p.factors) factors += FormatDouble(f) + ",";
+    line("pbt", fmt::format("{} {} {} {} {} {} {} {}", p.population, p.interval,
+                            FormatDouble(p.quantile), FormatDouble(p.resample_probability),
+                            factors, p.eval, p.window, p.synchronous));
+    for (const ParamDistribution& d : p.mutations) {
+      std::string choices;
+      for (const ParamValue& v : d.choices) choices += CanonicalValue(v) + ",";
+      line("mutation " + d.name, fmt::format("{} {} {} {}", static_cast<int>(d.draw),
+                                             FormatDouble(d.lo), FormatDouble(d.hi), choices));
+    }
+  }
   if (spec.method == SweepSpec::Method::kTpe) {
     line("tpe",
          fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup, spec.tpe_candidates,

@@ -10,12 +10,12 @@
 #include <sstream>
 
 #include "common/program_params.h"
+#include "common/sweep_spec_parts.h"
 #include "common/text.h"
 #include "common/yaml_guard.h"
 #include "common/yaml_nodes.h"
 
 namespace mcsweep {
-namespace {
 
 // One value of `spec` from a YAML scalar (or, for list parameters, a sequence of scalars).
 StatusOr<ParamValue> ValueFromNode(const ParamSpec& spec, const YAML::Node& node,
@@ -38,12 +38,16 @@ StatusOr<ParamValue> ValueFromNode(const ParamSpec& spec, const YAML::Node& node
   return value;
 }
 
+namespace {
+
 const std::vector<std::string> kDistributions = {"uniform", "log_uniform", "choice"};
 
 std::string UnknownDistribution(const std::string& kind) {
   const std::optional<std::string> near = Nearest(kind, kDistributions);
   return "unknown distribution '" + kind + "'" + (near ? " (did you mean " + *near + "?)" : "");
 }
+
+}  // namespace
 
 Status ParseDistribution(const ParamSpec& spec, const YAML::Node& node, const std::string& file,
                          const std::string& key, SweepSpec::Distribution* d) {
@@ -99,6 +103,8 @@ Status ParseDistribution(const ParamSpec& spec, const YAML::Node& node, const st
   return Status::Ok();
 }
 
+namespace {
+
 // A key given twice in one mapping (yaml-cpp keeps both, and the second axis would double the
 // grid) is an error naming both lines.
 Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
@@ -125,7 +131,7 @@ Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
 const std::set<std::string>& TopLevelKeys() {
   static const std::set<std::string> kKeys = {
       "name", "algorithm",  "episodes",  "max_steps", "seeds",  "repeats", "method", "count",
-      "seed", "parameters", "scheduler", "tpe",       "models", "program", "timeout"};
+      "seed", "parameters", "scheduler", "tpe",       "models", "program", "timeout", "pbt"};
   return kKeys;
 }
 
@@ -242,12 +248,23 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
       spec->method = SweepSpec::Method::kRandom;
     } else if (*method == "tpe") {
       spec->method = SweepSpec::Method::kTpe;
+    } else if (*method == "pbt") {
+      spec->method = SweepSpec::Method::kPbt;
     } else if (*method != "grid") {
       return Bad(file, root["method"], "method",
-                 "expected grid, random or tpe, got '" + *method + "'");
+                 "expected grid, random, tpe or pbt, got '" + *method + "'");
     }
   }
-  if (spec->sampled()) {
+  if (spec->method == SweepSpec::Method::kPbt) {
+    if (root["count"]) {
+      return Bad(file, root["count"], "count",
+                 "a pbt sweep's members are its pbt.population, not count");
+    }
+    if (!root["pbt"]) return Status::InvalidArgument(file + ": pbt: missing (method: pbt)");
+  } else if (root["pbt"]) {
+    return Bad(file, root["pbt"], "pbt", "only with method: pbt");
+  }
+  if (spec->sampled() && spec->method != SweepSpec::Method::kPbt) {
     if (!root["count"]) {
       return Status::InvalidArgument(file + ": count: missing (method: " + root["method"].Scalar() +
                                      ")");
@@ -255,7 +272,7 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
     auto count = IntFromNode(root["count"], file, "count", 1, 100000000);
     if (!count.ok()) return count.status();
     spec->count = *count;
-  } else if (root["count"]) {
+  } else if (root["count"] && !spec->sampled()) {
     return Bad(file, root["count"], "count", "only with method: random or tpe");
   }
   if (root["tpe"] && spec->method != SweepSpec::Method::kTpe) {
@@ -398,13 +415,17 @@ Status ParseParameters(const YAML::Node& ps, const std::string& file,
     for (const auto& [fixed_name, v] : spec->fixed) {
       if (fixed_name == key) return Bad(file, kv.first, path, "also given at the top level");
     }
-    MCSWEEP_RETURN_IF_ERROR(ParseParameter(*p, kv.second, file, path, spec));
+    if (IsSchedule(kv.second)) {
+      MCSWEEP_RETURN_IF_ERROR(ParseSchedule(*p, params, kv.second, file, path, spec));
+    } else {
+      MCSWEEP_RETURN_IF_ERROR(ParseParameter(*p, kv.second, file, path, spec));
+    }
   }
   return Status::Ok();
 }
 
-// The value a parameter has in every job: given at the top level or under parameters as a
-// scalar, or the trainer's default. nullopt when it is swept.
+}  // namespace
+
 std::optional<ParamValue> FixedValue(const SweepSpec& spec, const std::vector<ParamSpec>& params,
                                      const std::string& name) {
   for (const auto& [n, v] : spec.fixed) {
@@ -419,6 +440,8 @@ std::optional<ParamValue> FixedValue(const SweepSpec& spec, const std::vector<Pa
   const ParamSpec* p = FindParamSpec(params, name);
   return p == nullptr ? std::nullopt : std::optional<ParamValue>(p->default_value);
 }
+
+namespace {
 
 // scheduler.type, with the keys that kind takes (no other is allowed).
 StatusOr<SchedulerSpec::Kind> ParseSchedulerKind(const YAML::Node& node, const std::string& file) {
@@ -619,8 +642,16 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
                                    "episode count)");
   }
   if (root["scheduler"]) {
+    if (spec.method == SweepSpec::Method::kPbt) {
+      return Bad(file, root["scheduler"], "scheduler",
+                 "a pbt sweep pauses at its own intervals; it takes no scheduler");
+    }
     MCSWEEP_RETURN_IF_ERROR(ParseScheduler(root["scheduler"], file, **params, &spec));
   }
+  if (spec.method == SweepSpec::Method::kPbt) {
+    MCSWEEP_RETURN_IF_ERROR(ParsePbt(root, file, **params, &spec));
+  }
+  MCSWEEP_RETURN_IF_ERROR(CheckSchedules(root, file, **params, spec));
   if (root["models"]) MCSWEEP_RETURN_IF_ERROR(ParseModels(root["models"], file, &spec.models));
   return spec;
 }
@@ -659,6 +690,8 @@ std::string MethodName(SweepSpec::Method method) {
       return "random";
     case SweepSpec::Method::kTpe:
       return "tpe";
+    case SweepSpec::Method::kPbt:
+      return "pbt";
   }
   return "?";
 }

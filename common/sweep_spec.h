@@ -6,7 +6,8 @@
 //   episodes: 5000                # optional: the trainer's default otherwise
 //   max_steps: 25000              # optional
 //   seeds: [1, 2, 3]              # or `repeats: 3` (seeds 0, 1, 2); default one seed, 0
-//   method: grid                  # or random (or tpe), with count: N and seed: S for the sampler
+//   method: grid                  # or random (or tpe), with count: N and seed: S for the sampler;
+//                                 # or pbt, with a pbt: section (PbtSpec)
 //   parameters:                   # grid: a list is an axis, a scalar is fixed
 //     alpha: [0.01, 0.25, 0.5]
 //     gamma: 0.8
@@ -68,6 +69,8 @@ struct SchedulerSpec {
 
 // The most rungs a median scheduler may have (halving's are logarithmic in the episodes).
 inline constexpr int64_t kMaxSchedulerRungs = 1000;
+// The most changes a parameter schedule may make, and generations a PBT sweep may have.
+inline constexpr int64_t kMaxScheduleChanges = 1000;
 
 // The scheduler's name as a sweep file spells it ("successive_halving").
 std::string SchedulerKindName(SchedulerSpec::Kind kind);
@@ -84,8 +87,42 @@ struct ModelsRule {
   bool per_configuration = false;
 };
 
+// Population-based training (`method: pbt`, Jaderberg et al. 2017): `population` members, each
+// a sampled configuration trained with every seed, pause every `interval` episodes. A generation
+// is decided once every member has reached it: the members in the bottom `quantile` by their
+// score (the mean over their seeds of the mean reward of the last `window` episodes, or of the
+// last greedy evaluation) take the state of a member of the top quantile, seed by seed, and its
+// parameters, each mutation resampled (with `resample_probability`) or perturbed: a real or
+// integer times one of `factors`, kept within its distribution's range; a choice moved to a
+// neighbouring value. Random draws come from the sweep's seed and the generation, ties go to
+// the lower member, so the decisions replay exactly. `synchronous: false` decides each member as
+// soon as it reaches an interval, from what the others have reached so far (Ray Tune's way):
+// faster, and dependent on timing.
+struct PbtSpec {
+  int64_t population = 0;
+  int64_t interval = 0;
+  double quantile = 0.25;
+  double resample_probability = 0.25;
+  std::vector<double> factors = {0.8, 1.2};
+  std::vector<ParamDistribution> mutations;  // what may change, and what it is resampled from
+  bool eval = false;
+  int64_t window = 100;
+  bool synchronous = true;
+
+  // Members in the bottom (and the top) quantile of `members`: ceil(quantile x members), at
+  // most half of them.
+  int64_t QuantileMembers(int64_t members) const;
+};
+
+// A parameter's values over a run (`lr: {schedule: {0: 0.001, 500: 0.0005}}`): each from its
+// 0-based episode on; the episodes ascend from 0, each below the job's episodes.
+struct ParamScheduleSpec {
+  std::string name;
+  std::vector<std::pair<int64_t, ParamValue>> points;
+};
+
 struct SweepSpec {
-  enum class Method { kGrid, kRandom, kTpe };
+  enum class Method { kGrid, kRandom, kTpe, kPbt };
   using Draw = ParamDraw;
 
   struct Axis {  // grid: one swept parameter and its values, in file order
@@ -117,6 +154,10 @@ struct SweepSpec {
   // over the window; `tpe_minimize` (`tpe.mode: min`): lower is better.
   std::string tpe_metric_name;
   bool tpe_minimize = false;
+  // method: pbt. count is its population.
+  std::optional<PbtSpec> pbt;
+  // Parameters given a schedule; each one's value at episode 0 is among `fixed` too.
+  std::vector<ParamScheduleSpec> schedules;
   ModelsRule models;
   // algorithm: program (common/program_params.h): the program's name, the longest its output
   // may be silent before its job fails (`timeout:`, seconds), and the parameters the file
@@ -136,7 +177,7 @@ struct SweepSpec {
 StatusOr<const std::vector<ParamSpec>*> SpecParams(const SweepSpec& spec,
                                                    const AlgorithmParams& algorithms);
 
-// The method's name as a sweep file spells it: grid, random or tpe.
+// The method's name as a sweep file spells it: grid, random, tpe or pbt.
 std::string MethodName(SweepSpec::Method method);
 
 // The swept parameters a plot of them draws on a log axis: those drawn log_uniform, and grid

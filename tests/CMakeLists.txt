@@ -22,6 +22,7 @@ if(MCSWEEP_BUILD_TESTS)
     common/eta_test.cc
     common/score_test.cc
     common/sweep_spec_test.cc
+    common/pbt_spec_test.cc
     common/status_test.cc
     common/text_test.cc
     common/tpe_test.cc

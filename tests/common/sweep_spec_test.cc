@@ -319,7 +319,7 @@ TEST(SweepSpecTest, BadTpeSettingsNameTheirLineAndKey) {
   EXPECT_EQ(Error(head + "method: tpe\ncount: 4\ntpe: {metric: loss}\n"),
             "s.yaml:5: tpe.metric: expected reward or eval");
   EXPECT_EQ(Error(head + "method: bayes\n"),
-            "s.yaml:3: method: expected grid, random or tpe, got 'bayes'");
+            "s.yaml:3: method: expected grid, random, tpe or pbt, got 'bayes'");
 }
 
 TEST(SweepSpecTest, AFileOverOneMebibyteIsRefusedUnread) {
