@@ -20,8 +20,10 @@ add_library(mcsweep_client_query
   query/config_format.cc
   query/dashboard_command.cc
   query/episode_export.cc
+  query/lineage.cc
   query/output_cells.cc
   query/query_commands.cc
+  query/replay_command.cc
   query/report_command.cc
   query/results_format.cc
   query/results_sort.cc

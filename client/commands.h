@@ -134,6 +134,7 @@ struct ResultsOptions {
   bool history = false;            // one row per configuration: score and best so far
   bool importance = false;         // one row per swept parameter: its importance
   bool by_config = false;          // one row per configuration: mean and interval over seeds
+  bool lineage = false;            // PBT: one row per member and generation
   std::string metric = "auto";     // their score: auto | reward | eval (DefaultScoreMetric)
 };
 int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err);
@@ -148,6 +149,15 @@ struct BestOptions {
   std::string out;              // default stdout
 };
 int RunBest(const BestOptions& options, std::ostream& out, std::ostream& err);
+
+// `replay JOB`: a PBT member's line (the parameters it trained with, generation by generation,
+// from the states it descends from) as a sweep file of schedules that trains it from scratch.
+struct ReplayOptions {
+  std::string db;  // default ./mcsweep.db
+  int64_t job_id = 0;
+  std::string out;  // default stdout
+};
+int RunReplay(const ReplayOptions& options, std::ostream& out, std::ostream& err);
 
 struct ExportOptions {
   SourceOptions source;

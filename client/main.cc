@@ -138,6 +138,7 @@ struct Options {
   int64_t status_sweep = 0, watch_sweep = 0, cancel_sweep = 0;
   mcsweep::ResultsOptions results;
   mcsweep::BestOptions best;
+  mcsweep::ReplayOptions replay;
   mcsweep::ExportOptions export_options;
   mcsweep::ReportCommandOptions report;
   mcsweep::DashboardCommandOptions dashboard;
@@ -355,6 +356,9 @@ Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
   cmd->add_flag("--by-config", o.by_config,
                 "one row per configuration, best first: the mean score over its seeds, its 95% "
                 "interval, the seeds counted and the best seed");
+  cmd->add_flag("--lineage", o.lineage,
+                "population-based training: one row per member and generation, the member whose "
+                "state it took, its score and parameters (from a database)");
   cmd->add_option("--metric", o.metric,
                   "the score of --by-config, --history and --importance: eval (the last greedy evaluation), "
                   "reward (the final moving average) or auto (eval when every job has one)")
@@ -383,6 +387,17 @@ Command BestCommand(CLI::App& app, mcsweep::BestOptions& o) {
   AddSourceOptions(cmd, &o.source);
   cmd->footer("Example: mcsweep best 1 --out best.yaml && mcsweep run best.yaml --db again.db");
   return {cmd, [&o] { return mcsweep::RunBest(o, std::cout, std::cerr); }};
+}
+
+Command ReplayCommand(CLI::App& app, mcsweep::ReplayOptions& o) {
+  CLI::App* cmd = app.add_subcommand(
+      "replay", "a PBT member as a sweep file of schedules that trains it again from scratch");
+  cmd->add_option("job", o.job_id, "job id")->required();
+  cmd->add_option("--db", o.db, "the results database (default ./mcsweep.db)")->check(kText);
+  cmd->add_option("--out", o.out, "write the file here instead of stdout")->check(kText);
+  cmd->footer("Example: mcsweep replay 12 --out member.yaml && mcsweep run member.yaml --db "
+              "again.db");
+  return {cmd, [&o] { return mcsweep::RunReplay(o, std::cout, std::cerr); }, false};
 }
 
 Command ExportCommand(CLI::App& app, mcsweep::ExportOptions& o) {
@@ -515,6 +530,7 @@ std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
   for (Command& c : ProgressCommands(app, o)) commands.push_back(std::move(c));
   commands.push_back(ResultsCommand(app, o.results));
   commands.push_back(BestCommand(app, o.best));
+  commands.push_back(ReplayCommand(app, o.replay));
   commands.push_back(ExportCommand(app, o.export_options));
   commands.push_back(ReportCommand(app, o.report));
   commands.push_back(DashboardCommand(app, o.dashboard));

@@ -1,6 +1,7 @@
 #include "common/sweep_expansion.h"
 
 #include <algorithm>
+#include <set>
 
 #include "common/rng.h"
 #include "common/tpe.h"
@@ -86,6 +87,27 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
   }
 
   return WithSeeds(spec, file, configs, check);
+}
+
+std::vector<std::pair<int64_t, ParamSet>> ScheduledChanges(
+    const ParamSet& base, const std::vector<ParamScheduleSpec>& schedules) {
+  std::set<int64_t> episodes;
+  for (const ParamScheduleSpec& s : schedules) {
+    for (const auto& [episode, value] : s.points) {
+      if (episode > 0) episodes.insert(episode);
+    }
+  }
+  std::vector<std::pair<int64_t, ParamSet>> out;
+  for (const int64_t e : episodes) {
+    ParamSet set = out.empty() ? base : out.back().second;
+    for (const ParamScheduleSpec& s : schedules) {
+      for (const auto& [episode, value] : s.points) {
+        if (episode == e) set.Set(s.name, value);
+      }
+    }
+    out.emplace_back(e, std::move(set));
+  }
+  return out;
 }
 
 int64_t TpeBatchCount(const SweepSpec& spec) {

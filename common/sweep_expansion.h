@@ -33,6 +33,11 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
                                            const AlgorithmParams& algorithms, int64_t max_jobs,
                                            const JobCheck& check = {});
 
+// The changes a job's schedules make (SweepSpec::schedules): from each episode after 0 where a
+// schedule has a point, `base` with every scheduled parameter at its value there. Ascending.
+std::vector<std::pair<int64_t, ParamSet>> ScheduledChanges(
+    const ParamSet& base, const std::vector<ParamScheduleSpec>& schedules);
+
 struct TpeTrial;
 
 // TPE: how many batches make the sweep's `count` configurations.

@@ -88,9 +88,9 @@ std::string CanonicalSpec(const SweepSpec& spec) {
     const PbtSpec& p = *spec.pbt;
     std::string factors;
     for (const double f : p.factors) factors += FormatDouble(f) + ",";
-    line("pbt", fmt::format("{} {} {} {} {} {} {} {}", p.population, p.interval,
+    line("pbt", fmt::format("{} {} {} {} {} {} {}", p.population, p.interval,
                             FormatDouble(p.quantile), FormatDouble(p.resample_probability),
-                            factors, p.eval, p.window, p.synchronous));
+                            factors, p.eval, p.window));
     for (const ParamDistribution& d : p.mutations) {
       std::string choices;
       for (const ParamValue& v : d.choices) choices += CanonicalValue(v) + ",";

@@ -95,9 +95,7 @@ struct ModelsRule {
 // parameters, each mutation resampled (with `resample_probability`) or perturbed: a real or
 // integer times one of `factors`, kept within its distribution's range; a choice moved to a
 // neighbouring value. Random draws come from the sweep's seed and the generation, ties go to
-// the lower member, so the decisions replay exactly. `synchronous: false` decides each member as
-// soon as it reaches an interval, from what the others have reached so far (Ray Tune's way):
-// faster, and dependent on timing.
+// the lower member, so the decisions replay exactly.
 struct PbtSpec {
   int64_t population = 0;
   int64_t interval = 0;
@@ -107,7 +105,6 @@ struct PbtSpec {
   std::vector<ParamDistribution> mutations;  // what may change, and what it is resampled from
   bool eval = false;
   int64_t window = 100;
-  bool synchronous = true;
 
   // Members in the bottom (and the top) quantile of `members`: ceil(quantile x members), at
   // most half of them.

@@ -205,12 +205,12 @@ Status ParsePbt(const YAML::Node& root, const std::string& file,
   if (!t.IsMap()) return Bad(file, t, "pbt", "expected a mapping with population and interval");
   static const std::set<std::string> kKeys = {
       "population", "interval", "quantile", "resample_probability", "factors",
-      "mutations",  "metric",   "window",   "synchronous"};
+      "mutations",  "metric",   "window"};
   for (const auto& kv : t) {
     if (kKeys.count(kv.first.Scalar()) == 0) {
       return Bad(file, kv.first, "pbt." + kv.first.Scalar(),
                  "unknown key; expected one of factors, interval, metric, mutations, population, "
-                 "quantile, resample_probability, synchronous, window");
+                 "quantile, resample_probability, window");
     }
   }
   if (!spec->program.empty()) {
@@ -267,12 +267,6 @@ Status ParsePbt(const YAML::Node& root, const std::string& file,
     auto window = IntFromNode(t["window"], file, "pbt.window", 1, *episodes);
     if (!window.ok()) return window.status();
     pbt.window = *window;
-  }
-  if (const YAML::Node b = t["synchronous"]) {
-    if (!b.IsScalar() || (b.Scalar() != "true" && b.Scalar() != "false")) {
-      return Bad(file, b, "pbt.synchronous", "expected true or false");
-    }
-    pbt.synchronous = b.Scalar() == "true";
   }
   MCSWEEP_RETURN_IF_ERROR(ParseMutations(t["mutations"], file, params, spec, &pbt));
   spec->count = pbt.population;

@@ -6,9 +6,11 @@ add_library(mcsweep_coordinator
   episode_validation.cc
   job_table.cc
   model_retention.cc
+  pbt.cc
   scheduler.cc
   store.cc
   store_checkpoints.cc
+  store_pbt.cc
   store_schema.cc
 )
 add_library(mcsweep::coordinator ALIAS mcsweep_coordinator)

@@ -118,6 +118,20 @@ void Coordinator::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::st
   if (spec.scheduler) {
     plan.scheduler = std::make_unique<Scheduler>(*spec.scheduler, spec.name, episodes);
   }
+  if (spec.pbt) {
+    // Its generations are where its jobs pause: rungs every interval from the first (a median
+    // scheduler's layout, with PBT's score), decided by `pbt`.
+    SchedulerSpec every;
+    every.kind = SchedulerSpec::Kind::kMedian;
+    every.grace_episodes = every.interval = spec.pbt->interval;
+    every.metric = spec.pbt->eval ? SchedulerSpec::Metric::kEval : SchedulerSpec::Metric::kReward;
+    every.window = spec.pbt->window;
+    plan.scheduler = std::make_unique<Scheduler>(every, spec.name, episodes);
+    if (auto params = SpecParams(spec, algorithms_); params.ok()) {
+      plan.pbt = std::make_unique<Pbt>(spec, **params, episodes);
+    }
+  }
+  plan.schedules = spec.schedules;
   if (spec.method == SweepSpec::Method::kTpe) plan.search = spec;
   plan.file = file;
   plan.models = spec.models;
@@ -1008,6 +1022,13 @@ void Coordinator::Schedule() {
       }
       continue;
     }
+    if (const Pbt* pbt = PlanOf(sweep_id).pbt.get(); pbt != nullptr) {
+      if (!DecidePbt(sweep_id, *pbt, *stored)) {
+        to_schedule_.insert(sweep_id);
+        break;
+      }
+      continue;
+    }
     const auto decisions = scheduler->Decide(members, [&](int64_t job, int64_t episode) {
       auto v = Metric(*scheduler, job, episode);
       if (!v.ok()) unreadable = true;
@@ -1034,6 +1055,65 @@ void Coordinator::Schedule() {
     }
   }
   ThrottleSchedule(started, clock_());
+}
+
+bool Coordinator::DecidePbt(int64_t sweep_id, const Pbt& pbt, const std::vector<SweepJob>& jobs) {
+  auto states = store_.CheckpointEpisodes(sweep_id);
+  auto reached = store_.LineageReached(sweep_id);
+  if (!states.ok() || !reached.ok()) {
+    spdlog::warn("sweep {}: reading its checkpoints and lineage failed ({}); deciding later",
+                 sweep_id, (states.ok() ? reached.status() : states.status()).message());
+    return false;
+  }
+  std::vector<Pbt::Job> members;
+  members.reserve(jobs.size());
+  for (const SweepJob& j : jobs) {
+    const auto state = states->find(j.id);
+    members.push_back({j.id, j.index, j.params_json, j.status, j.episodes,
+                       state != states->end() && state->second == j.episodes});
+  }
+  const Scheduler& rungs = *SchedulerOf(sweep_id);
+  bool unreadable = false;
+  auto decision = pbt.Decide(sweep_id, members, *reached, [&](int64_t job, int64_t episode) {
+    auto v = Metric(rungs, job, episode);
+    if (!v.ok()) unreadable = true;
+    return v.ok() ? *v : std::nullopt;
+  });
+  if (unreadable) return false;
+  if (!decision.ok()) {
+    spdlog::error("sweep {}: its PBT generation cannot be decided: {}", sweep_id,
+                  decision.status().message());
+    return true;
+  }
+  if (!decision->has_value()) return true;
+  const Pbt::Decision& d = **decision;
+  if (!d.steps.empty()) {
+    if (const Status s = store_.PutPbtGeneration(d.steps, clock_()); !s.ok()) {
+      spdlog::warn("sweep {}: storing PBT generation {} failed ({}); deciding again", sweep_id,
+                   d.generation, s.message());
+      return false;
+    }
+    spdlog::info("sweep {}: PBT generation {} of {}: {} members took the state of better ones",
+                 sweep_id, d.generation, pbt.Generations(), d.exploited);
+  }
+  for (const LineageStep& step : d.steps) {
+    if (step.exploited()) jobs_.Redefine(step.job_id, step.params_json);
+  }
+  for (const int64_t id : d.resume) jobs_.Promote(id);
+  return true;
+}
+
+void Coordinator::AddParamChanges(const Job& job, const SweepPlan& plan, wire::JobAssignment* a) {
+  if (plan.schedules.empty()) return;
+  const auto algo = algorithms_.find(job.def.algorithm);
+  if (algo == algorithms_.end()) return;
+  auto base = ParamSetFromJson(job.def.algorithm, algo->second, job.def.params_json);
+  if (!base.ok()) return;  // the worker refuses the job with its own reading of them
+  for (const auto& [episode, params] : ScheduledChanges(*base, plan.schedules)) {
+    wire::ParamChange* c = a->add_changes();
+    c->set_episode(episode);
+    c->set_params_json(params.ToJson());
+  }
 }
 
 void Coordinator::ThrottleSchedule(double started, double now) {
@@ -1088,6 +1168,7 @@ void Coordinator::Dispatch() {
       e.mutable_assignment()->set_program(plan.program);
       e.mutable_assignment()->set_timeout_seconds(plan.timeout_seconds);
     }
+    AddParamChanges(*job, plan, e.mutable_assignment());
     // A job that ran before resumes from its last checkpoint (its episodes are all stored);
     // one with no episodes stored has none to resume from, and costs no query.
     if (job->episodes_stored > 0) {

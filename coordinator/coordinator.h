@@ -30,6 +30,7 @@
 #include "common/transport.h"
 #include "coordinator/episode_validation.h"
 #include "coordinator/job_table.h"
+#include "coordinator/pbt.h"
 #include "coordinator/scheduler.h"
 #include "coordinator/store.h"
 
@@ -169,7 +170,11 @@ class Coordinator {
   // file its later batches come from. Kept from its submit, or read back from the store after a
   // restart.
   struct SweepPlan {
+    // Where its jobs pause: a scheduler's rungs, or a PBT sweep's generations (then decided by
+    // `pbt`, not the scheduler).
     std::unique_ptr<Scheduler> scheduler;
+    std::unique_ptr<Pbt> pbt;
+    std::vector<ParamScheduleSpec> schedules;  // parameters given a schedule
     std::optional<SweepSpec> search;  // method: tpe
     std::string file;                 // its name, for messages
     ModelsRule models;                // which trained agents it keeps
@@ -188,6 +193,12 @@ class Coordinator {
                                                 const SweepSpec& spec);
   // The schedulers' decisions on the paused jobs of the sweeps where something changed.
   void Schedule();
+  // A PBT sweep's generation, decided once every job waits at it (coordinator/pbt.h) and stored
+  // with what it hands from job to job before its jobs go on; false when the store could not be
+  // read or written (decided again later).
+  bool DecidePbt(int64_t sweep_id, const Pbt& pbt, const std::vector<SweepJob>& jobs);
+  // The schedule's changes of a job's parameters, for its assignment.
+  void AddParamChanges(const Job& job, const SweepPlan& plan, wire::JobAssignment* a);
   // Drops the models the sweeps' `models:` rules no longer keep (coordinator/model_retention.h):
   // for a sweep with nothing left running, and for one that stored kPruneEvery models (or
   // kPruneEveryBytes of them) since.

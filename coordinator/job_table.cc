@@ -377,6 +377,13 @@ bool JobTable::Promote(int64_t job_id) {
   return true;
 }
 
+bool JobTable::Redefine(int64_t job_id, const std::string& params_json) {
+  Job* job = Get(job_id);
+  if (job == nullptr || job->state != JobState::kPaused) return false;
+  job->def.params_json = params_json;
+  return true;
+}
+
 std::vector<int64_t> JobTable::PausedIn(int64_t sweep_id) const {
   std::vector<int64_t> out;
   for (const int64_t id : active_) {

@@ -189,6 +189,9 @@ class JobTable {
   // `rung` for `reason`. False when the job is not paused.
   bool Promote(int64_t job_id);
   bool Stop(int64_t job_id, int rung, const std::string& reason);
+  // A paused job's parameters from now on, as the store already holds them (a PBT member that
+  // took another's state and parameters). False when the job is not paused.
+  bool Redefine(int64_t job_id, const std::string& params_json);
   // The paused jobs of a sweep.
   std::vector<int64_t> PausedIn(int64_t sweep_id) const;
   // Sweeps where a job paused or ended since the last call: their schedulers may decide.

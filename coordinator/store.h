@@ -9,6 +9,8 @@
 //        episodes, error, rung, reason)
 //   episodes(job_id, episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward)
 //   checkpoints(job_id, episodes, data, saved_at): a job's latest, until it ends
+//   pbt_lineage(sweep_id, job_id, generation, episode, member, parent_job_id, parent_member,
+//               params, score): population-based training's decisions
 //   models(job_id, episodes, data, saved_at): a job's trained agent, as its `models:` rule keeps
 //   evaluations, evaluation_episodes: what `mcsweep evaluate` measured of stored models
 //
@@ -21,6 +23,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -134,6 +137,16 @@ class Store : public ResultsReader {
   // The job's checkpoint, or nullopt: (episodes, data).
   StatusOr<std::optional<std::pair<int64_t, std::string>>> GetCheckpoint(int64_t job_id);
 
+  // The episodes after which each job of the sweep has its checkpoint, by job id.
+  StatusOr<std::map<int64_t, int64_t>> CheckpointEpisodes(int64_t sweep_id);
+  // A population-based training generation (coordinator/pbt.h), in one transaction: its lineage
+  // steps stored (one already there is kept), and for each step that takes another job's state,
+  // the job's parameters set to the step's and the parent's checkpoint copied to it. InvalidArgument,
+  // with nothing written, when a parent has no checkpoint at the step's episode.
+  Status PutPbtGeneration(const std::vector<LineageStep>& steps, double now);
+  // The highest generation of each job's stored lineage, by job id (absent: none).
+  StatusOr<std::map<int64_t, int64_t>> LineageReached(int64_t sweep_id);
+
   // The job's trained model, after `episodes` training episodes (replacing an earlier one, as
   // a job paused at a rung has).
   Status PutModel(int64_t job_id, int64_t episodes, const std::string& data, double now);
@@ -143,7 +156,7 @@ class Store : public ResultsReader {
 
   // For tests: `fail(operation)` is asked before every write call ("begin", "commit",
   // "create sweep", "mark running", "mark queued", "mark finished", "mark paused", "mark stopped",
-  // "mark sweep cancelled", "insert episodes", "put model"); true makes that call fail as a locked
+  // "mark sweep cancelled", "insert episodes", "put model", "put pbt generation"); true makes that call fail as a locked
   // database does, writing nothing.
   void SetWriteFaultsForTesting(std::function<bool(std::string_view operation)> fail) {
     fail_ = std::move(fail);

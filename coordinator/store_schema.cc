@@ -58,6 +58,22 @@ CREATE TABLE IF NOT EXISTS episodes (
   eval_reward REAL,
   PRIMARY KEY (job_id, episode)
 ) WITHOUT ROWID;
+-- Population-based training's decisions: from `episode` on (generation x interval), job_id
+-- trains with `params` from the state of parent_job_id (itself when it kept its own; NULL at
+-- generation 0); `score` is its member's at the decision.
+CREATE TABLE IF NOT EXISTS pbt_lineage (
+  sweep_id INTEGER NOT NULL REFERENCES sweeps(id),
+  job_id INTEGER NOT NULL REFERENCES jobs(id),
+  generation INTEGER NOT NULL,
+  episode INTEGER NOT NULL,
+  member INTEGER NOT NULL,
+  parent_job_id INTEGER REFERENCES jobs(id),
+  parent_member INTEGER,
+  params TEXT NOT NULL,
+  score REAL,
+  PRIMARY KEY (job_id, generation)
+) WITHOUT ROWID;
+CREATE INDEX IF NOT EXISTS pbt_lineage_by_sweep ON pbt_lineage(sweep_id, generation);
 CREATE TABLE IF NOT EXISTS checkpoints (
   job_id INTEGER PRIMARY KEY REFERENCES jobs(id),
   episodes INTEGER NOT NULL,

@@ -17,6 +17,7 @@
 #include "client/command_util.h"
 #include "client/commands.h"
 #include "client/progress.h"
+#include "client/query/lineage.h"
 #include "client/query/results_format.h"
 #include "client/query/source.h"
 #include "common/eta.h"
@@ -177,8 +178,13 @@ StatusOr<std::vector<std::pair<std::string, std::string>>> CheckResultsOptions(
     where.push_back(*kv);
   }
   if (options.top < 0) return Status::InvalidArgument("--top: expected a count >= 0");
-  if (options.history + options.importance + options.by_config > 1) {
-    return Status::InvalidArgument("--history, --importance and --by-config: give one");
+  if (options.history + options.importance + options.by_config + options.lineage > 1) {
+    return Status::InvalidArgument("--history, --importance, --by-config and --lineage: give one");
+  }
+  if (options.lineage && (!options.sort.empty() || !options.where.empty() || options.top > 0)) {
+    return Status::InvalidArgument(
+        "--lineage shows every member at every generation; --sort, --where and --top are for "
+        "job rows");
   }
   if ((options.history || options.importance || options.by_config) && !options.sort.empty()) {
     return Status::InvalidArgument(
@@ -229,6 +235,24 @@ int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err
   auto sweep = SweepOrLatest(**source, options.sweep_id, err);
   if (!sweep.ok()) return Fail(err, "results", sweep.status());
   options.sweep_id = *sweep;
+  if (options.lineage) {
+    auto steps = (*source)->GetLineage(options.sweep_id);
+    if (!steps.ok()) return Fail(err, "results", steps.status());
+    if (!*steps) {
+      return Fail(err, "results",
+                  Status::InvalidArgument("--lineage reads the database: give --db (a "
+                                          "coordinator does not send it)"));
+    }
+    if ((*steps)->empty()) {
+      return Fail(err, "results",
+                  Status::NotFound(fmt::format(
+                      "sweep {} has no lineage: it is not population-based training (method: "
+                      "pbt), or no generation was decided yet",
+                      options.sweep_id)));
+    }
+    out << FormatLineage(**steps, options.format);
+    return 0;
+  }
   // Every job of the sweep, for the parameters it has and sweeps (the rows printed may all
   // share a value: they still show it); then the rows --where keeps.
   auto all = (*source)->GetResults(options.sweep_id);

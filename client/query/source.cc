@@ -71,6 +71,14 @@ StatusOr<std::optional<std::string>> Source::GetSweepFile(int64_t sweep_id) {
   return std::optional<std::string>(std::move(sweep->spec_text));
 }
 
+StatusOr<std::optional<std::vector<LineageStep>>> Source::GetLineage(int64_t sweep_id) {
+  using Steps = std::optional<std::vector<LineageStep>>;
+  if (remote()) return Steps();
+  auto steps = store_->Lineage(sweep_id);
+  if (!steps.ok()) return steps.status();
+  return Steps(std::move(steps).value());
+}
+
 StatusOr<std::optional<StoredModel>> Source::GetModel(int64_t job_id) {
   if (remote()) return std::optional<StoredModel>();
   return store_->Model(job_id);

@@ -6,6 +6,7 @@ add_library(mcsweep_database
   database_file.cc
   evaluation_store.cc
   results_reader.cc
+  lineage_reader.cc
 )
 add_library(mcsweep::database ALIAS mcsweep_database)
 mcsweep_target_defaults(mcsweep_database)

@@ -64,7 +64,6 @@ TEST(PbtSpecTest, ParsesWithRaysDefaultsAndSamplesItsPopulationTimesTheSeeds) {
   EXPECT_DOUBLE_EQ(p.resample_probability, 0.25);
   EXPECT_EQ(p.factors, (std::vector<double>{0.8, 1.2}));
   EXPECT_EQ(p.window, 100);
-  EXPECT_TRUE(p.synchronous);
   ASSERT_EQ(p.mutations.size(), 2u);
   EXPECT_EQ(p.mutations[1].choices.size(), 3u);
   EXPECT_EQ(p.QuantileMembers(4), 1);
@@ -116,7 +115,7 @@ TEST(PbtSpecTest, BadValuesNameTheFileLineAndKey) {
             "s.yaml:11: pbt.factors: expected a positive number up to 1000");
   EXPECT_EQ(Error(Replace(kPbt, "  population: 4\n", "  population: 4\n  sync: true\n")),
             "s.yaml:11: pbt.sync: unknown key; expected one of factors, interval, metric, "
-            "mutations, population, quantile, resample_probability, synchronous, window");
+            "mutations, population, quantile, resample_probability, window");
 }
 
 constexpr const char* kScheduled = R"(name: s
