@@ -81,6 +81,7 @@ if(MCSWEEP_BUILD_TESTS)
     e2e/program_test.cc
     e2e/slurm_test.cc
     e2e/report_test.cc
+    e2e/pbt_test.cc
     e2e/scheduler_test.cc
     e2e/service_test.cc
     LIBS mcsweep::client PkgConfig::HTTPLIB LABEL e2e)

@@ -10,7 +10,11 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <csignal>
 #include <fstream>
+#include <functional>
+#include <thread>
 #include <memory>
 #include <string>
 #include <vector>
@@ -183,9 +187,69 @@ class E2eTest : public ::testing::Test {
     return false;
   }
 
+  // `mcsweep run` of `spec` into a new database with `threads` trainers; returns its path.
+  std::string RunEmbedded(const std::string& spec, int threads) {
+    const std::string db = (dir_.path() / ("run" + std::to_string(++runs_) + ".db")).string();
+    const std::string file = WriteFile(dir_, "s" + std::to_string(runs_) + ".yaml", spec);
+    const auto run =
+        test::RunMcsweep({"run", file, "--db", db, "--threads", std::to_string(threads)});
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    return db;
+  }
+
+  // `spec` through a coordinator process and one worker into `db`; the coordinator is killed with
+  // SIGKILL once `mid_way` holds of the database (polled, for at most 60 s) and restarted on the
+  // same database and endpoint, and the sweep is run to its end.
+  void KillTheCoordinatorMidWay(const std::string& spec, const std::string& db,
+                                const std::function<bool(ResultsReader&)>& mid_way) {
+    using namespace std::chrono_literals;
+    const std::vector<std::string> fast = {"--heartbeat-ms", "200", "--liveness", "3"};
+    auto coordinator = StartCoordinator(db, fast);
+    ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
+    const std::string endpoint = endpoint_;
+    auto worker = StartWorker("w1", {"--heartbeat-ms", "200"});
+    const std::string file = WriteFile(dir_, "killed.yaml", spec);
+    ASSERT_EQ(test::RunMcsweep({"submit", file, "--coordinator", endpoint}).exit_code, 0);
+    bool reached = false;
+    for (const auto deadline = std::chrono::steady_clock::now() + 60s;
+         !reached && std::chrono::steady_clock::now() < deadline;
+         std::this_thread::sleep_for(5ms)) {
+      auto store = ResultsReader::Open(db);
+      reached = store.ok() && mid_way(**store);
+    }
+    ASSERT_TRUE(reached) << coordinator->err();
+    coordinator->Signal(SIGKILL);
+    ASSERT_EQ(coordinator->Wait(5s), -1);
+    {
+      auto store = ResultsReader::Open(db);
+      const SweepCounts c = (*(*store)->Counts(1))[0];
+      ASSERT_GT(c.queued + c.running + c.paused + c.to_propose, 0)
+          << "the sweep ended before the kill";
+    }
+    auto restarted = StartCoordinator(db, fast, endpoint);
+    ASSERT_EQ(endpoint_, endpoint) << restarted->err();
+    ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << restarted->err();
+  }
+
+  // `spec` through a coordinator process and two worker processes (one trainer each) into a
+  // new database; returns its path.
+  std::string RunWithTwoWorkers(const std::string& spec) {
+    const std::string db = (dir_.path() / ("service" + std::to_string(++runs_) + ".db")).string();
+    auto coordinator = StartCoordinator(db, {"--heartbeat-ms", "200", "--liveness", "3"});
+    EXPECT_FALSE(endpoint_.empty()) << coordinator->err();
+    auto w1 = StartWorker("w1-" + std::to_string(runs_), {"--heartbeat-ms", "200"});
+    auto w2 = StartWorker("w2-" + std::to_string(runs_), {"--heartbeat-ms", "200"});
+    EXPECT_TRUE(WaitForWorkers(2, std::chrono::seconds(30))) << coordinator->err();
+    const std::string file = WriteFile(dir_, "two" + std::to_string(runs_) + ".yaml", spec);
+    EXPECT_EQ(RunMcsweep({"submit", file, "--coordinator", endpoint_}).exit_code, 0);
+    EXPECT_TRUE(WaitUntilFinished(db, 1, std::chrono::seconds(120))) << coordinator->err();
+    return db;
+  }
+
   TempDir dir_;
   std::string endpoint_;
   int coordinators_ = 0;
+  int runs_ = 0;
 };
 
 }  // namespace mcsweep::test

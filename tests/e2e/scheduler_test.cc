@@ -66,50 +66,7 @@ void ExpectEpisodesArePrefixesOfTrain(const std::string& db, int64_t sweep) {
 
 class SchedulerE2eTest : public test::E2eTest {
  protected:
-  // `mcsweep run` of `spec` into a new database with `threads` trainers; returns its path.
-  std::string Run(const std::string& spec, int threads) {
-    const std::string db = (dir_.path() / ("run" + std::to_string(++runs_) + ".db")).string();
-    const std::string file = WriteFile(dir_, "s" + std::to_string(runs_) + ".yaml", spec);
-    const auto run =
-        test::RunMcsweep({"run", file, "--db", db, "--threads", std::to_string(threads)});
-    EXPECT_EQ(run.exit_code, 0) << run.err;
-    return db;
-  }
-
-  // `spec` through a coordinator process and one worker into `db`; the coordinator is killed with
-  // SIGKILL once `mid_way` holds of the database (polled, for at most 60 s) and restarted on the
-  // same database and endpoint, and the sweep is run to its end.
-  void KillTheCoordinatorMidWay(const std::string& spec, const std::string& db,
-                                const std::function<bool(ResultsReader&)>& mid_way) {
-    const std::vector<std::string> fast = {"--heartbeat-ms", "200", "--liveness", "3"};
-    auto coordinator = StartCoordinator(db, fast);
-    ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
-    const std::string endpoint = endpoint_;
-    auto worker = StartWorker("w1", {"--heartbeat-ms", "200"});
-    const std::string file = WriteFile(dir_, "killed.yaml", spec);
-    ASSERT_EQ(test::RunMcsweep({"submit", file, "--coordinator", endpoint}).exit_code, 0);
-    bool reached = false;
-    for (const auto deadline = std::chrono::steady_clock::now() + 60s;
-         !reached && std::chrono::steady_clock::now() < deadline;
-         std::this_thread::sleep_for(5ms)) {
-      auto store = ResultsReader::Open(db);
-      reached = store.ok() && mid_way(**store);
-    }
-    ASSERT_TRUE(reached) << coordinator->err();
-    coordinator->Signal(SIGKILL);
-    ASSERT_EQ(coordinator->Wait(5s), -1);
-    {
-      auto store = ResultsReader::Open(db);
-      const SweepCounts c = (*(*store)->Counts(1))[0];
-      ASSERT_GT(c.queued + c.running + c.paused + c.to_propose, 0)
-          << "the sweep ended before the kill";
-    }
-    auto restarted = StartCoordinator(db, fast, endpoint);
-    ASSERT_EQ(endpoint_, endpoint) << restarted->err();
-    ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << restarted->err();
-  }
-
-  int runs_ = 0;
+  std::string Run(const std::string& spec, int threads) { return RunEmbedded(spec, threads); }
 };
 
 struct Kind {

@@ -1,0 +1,228 @@
+// Population-based training end to end, with real processes: the same database (every job's
+// episodes, its final parameters and the whole lineage) with one trainer or two, with two worker
+// processes, and after the coordinator is killed with SIGKILL mid-run and restarted; and for each
+// trainer, `mcsweep replay` of a member that took another's state writes a file whose run gives
+// the member's line of episodes bit for bit.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <map>
+#include <set>
+
+#include "common/text.h"
+#include "tests/e2e/e2e_util.h"
+
+namespace mcsweep {
+namespace {
+
+using test::WriteFile;
+
+// Six members x two seeds of tabular Q-learning; alpha and gamma mutate.
+std::string QLearningPbt(const std::string& name, int episodes, int interval) {
+  return fmt::format(R"(name: {}
+algorithm: qlearning
+episodes: {}
+max_steps: 2000
+seeds: [1, 2]
+seed: 11
+method: pbt
+parameters:
+  alpha: {{uniform: [0.05, 0.9]}}
+  gamma: [0.9, 0.95, 0.99]
+pbt:
+  population: 6
+  interval: {}
+  window: 20
+  mutations:
+    alpha: {{uniform: [0.05, 0.9]}}
+    gamma: [0.9, 0.95, 0.99]
+)",
+                     name, episodes, interval);
+}
+
+// Everything a PBT run decided and stored: each job's status, final parameters and a digest of
+// its episodes (every column but seconds), then every lineage step.
+std::string Outcome(const std::string& db) {
+  auto store = ResultsReader::Open(db);
+  EXPECT_TRUE(store.ok()) << store.status().message();
+  if (!store.ok()) return "";
+  std::string out;
+  for (const JobResult& j : *(*store)->Results(1)) {
+    out += fmt::format("job {} {} {} {} | {}\n", j.job_id, JobStatusName(j.status), j.episodes,
+                       j.params_json, SpecHash(test::StoredCsv(**store, j.job_id)));
+  }
+  for (const LineageStep& s : *(*store)->Lineage(1)) {
+    out += fmt::format("g{} job {} member {} from {} ({}) {} {}\n", s.generation, s.job_id,
+                       s.member, s.parent_job_id, s.parent_member, s.params_json,
+                       FormatDouble(s.score));
+  }
+  return out;
+}
+
+int Exploited(const std::string& db) {
+  auto store = ResultsReader::Open(db);
+  int n = 0;
+  for (const LineageStep& s : *(*store)->Lineage(1)) n += s.exploited() ? 1 : 0;
+  return n;
+}
+
+class PbtE2eTest : public test::E2eTest {};
+
+TEST_F(PbtE2eTest, GivesTheSameDatabaseWithOneTrainerOrTwoOrTwoWorkerProcesses) {
+  const std::string spec = QLearningPbt("e2e-pbt", 240, 60);
+  const std::string one = RunEmbedded(spec, 1);
+  const std::string two = RunEmbedded(spec, 2);
+  const std::string outcome = Outcome(one);
+  EXPECT_EQ(outcome, Outcome(two));
+  // Three generations of six members: the worst quarter (two members, four jobs) takes a better
+  // member's state at each.
+  EXPECT_EQ(Exploited(one), 3 * 2 * 2) << outcome;
+  EXPECT_NE(outcome.find("g3 "), std::string::npos) << outcome;
+  EXPECT_EQ(outcome.find("g4 "), std::string::npos) << outcome;
+  EXPECT_EQ(Outcome(RunWithTwoWorkers(spec)), outcome);
+}
+
+// The coordinator is killed with SIGKILL once a generation is stored and before the run ends,
+// and restarted on the same database: it takes the decisions an uninterrupted run takes.
+TEST_F(PbtE2eTest, ACoordinatorKilledMidRunTakesTheSameDecisionsAfterItsRestart) {
+  const std::string spec = QLearningPbt("e2e-pbt-restart", 1500, 250);
+  const std::string clean = RunEmbedded(spec, 2);
+  const std::string db = (dir_.path() / "killed.db").string();
+  ASSERT_NO_FATAL_FAILURE(KillTheCoordinatorMidWay(spec, db, [](ResultsReader& store) {
+    auto steps = store.Lineage(1);
+    return steps.ok() && !steps->empty();
+  }));
+  EXPECT_EQ(Outcome(db), Outcome(clean));
+}
+
+TEST_F(PbtE2eTest, ABadPbtSectionExitsTwoNamingItsLineAndKey) {
+  std::string spec = QLearningPbt("e2e-pbt-bad", 240, 60);
+  spec.replace(spec.find("population: 6"), 13, "population: 1");
+  const std::string file = WriteFile(dir_, "bad.yaml", spec);
+  const auto run = test::RunMcsweep({"run", file, "--db", (dir_.path() / "bad.db").string()});
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.err.find(file + ":12: pbt.population: a population of 1 has no other member"),
+            std::string::npos)
+      << run.err;
+}
+
+struct Trainer {
+  const char* name;
+  std::string spec;
+};
+
+class PbtReplayTest : public test::E2eTest, public ::testing::WithParamInterface<Trainer> {};
+
+// The stored episodes of `line`'s stretches, each from its job, as CSV rows without seconds.
+std::string LineCsv(ResultsReader& store, const std::vector<std::pair<int64_t, int64_t>>& line,
+                    int64_t episodes) {
+  std::string out;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const int64_t end = i + 1 < line.size() ? line[i + 1].first : episodes;
+    for (const EpisodeResult& r : *store.Episodes(line[i].second)) {
+      if (r.episode < line[i].first || r.episode >= end) continue;
+      EpisodeResult e = r;
+      e.seconds = 0;
+      e.metrics.clear();
+      out += EpisodeCsvRow(e);
+    }
+  }
+  return out;
+}
+
+TEST_P(PbtReplayTest, AReplayedMemberGivesItsLineOfEpisodesBitForBit) {
+  const std::string db = RunEmbedded(GetParam().spec, 2);
+  auto store = ResultsReader::Open(db);
+  ASSERT_TRUE(store.ok());
+  const std::vector<LineageStep> steps = *(*store)->Lineage(1);
+  // The member's line that crosses most jobs: (first episode, job) of each stretch.
+  std::map<std::pair<int64_t, int64_t>, const LineageStep*> at;
+  int64_t generations = 0;
+  for (const LineageStep& s : steps) {
+    at[{s.job_id, s.generation}] = &s;
+    generations = std::max(generations, s.generation);
+  }
+  int64_t chosen = 0;
+  size_t crossed = 0;
+  std::vector<std::pair<int64_t, int64_t>> longest;
+  for (const JobResult& j : *(*store)->Results(1)) {
+    std::vector<std::pair<int64_t, int64_t>> line;
+    std::set<int64_t> jobs;
+    int64_t job = j.job_id;
+    for (int64_t g = generations; g >= 0; --g) {
+      const LineageStep* s = at.at({job, g});
+      line.insert(line.begin(), {s->episode, job});
+      jobs.insert(job);
+      if (g > 0) job = s->parent_job_id;
+    }
+    if (jobs.size() > crossed) {
+      chosen = j.job_id;
+      crossed = jobs.size();
+      longest = line;
+    }
+  }
+  ASSERT_GE(crossed, 2u) << "no member took another's state";
+  const std::string file = (dir_.path() / "replay.yaml").string();
+  const auto replay =
+      test::RunMcsweep({"replay", std::to_string(chosen), "--db", db, "--out", file});
+  ASSERT_EQ(replay.exit_code, 0) << replay.err;
+  const std::string replayed = RunEmbedded(test::ReadFile(file), 1);
+  auto again = ResultsReader::Open(replayed);
+  ASSERT_TRUE(again.ok());
+  const std::vector<JobResult> jobs = *(*again)->Results(1);
+  ASSERT_EQ(jobs.size(), 1u);
+  const std::string expected = LineCsv(**store, longest, jobs[0].episodes);
+  EXPECT_FALSE(expected.empty());
+  EXPECT_EQ(test::StoredCsv(**again, jobs[0].job_id), expected)
+      << GetParam().name << " job " << chosen << "\n"
+      << test::ReadFile(file);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EveryTrainer, PbtReplayTest,
+    ::testing::Values(
+        Trainer{"qlearning", QLearningPbt("e2e-replay-q", 300, 100)},
+        Trainer{"dqn", R"(name: e2e-replay-dqn
+algorithm: dqn
+episodes: 24
+max_steps: 300
+seeds: [1]
+seed: 4
+method: pbt
+parameters:
+  hidden: [16]
+  batch_size: 16
+  replay_size: 2000
+  epsilon: 0.6
+pbt:
+  population: 4
+  interval: 6
+  window: 6
+  mutations:
+    lr: {log_uniform: [0.0001, 0.01]}
+    gamma: [0.9, 0.95, 0.99]
+    epsilon: {uniform: [0.1, 0.6]}
+)"},
+        Trainer{"a2c", R"(name: e2e-replay-a2c
+algorithm: a2c
+episodes: 12
+max_steps: 300
+seeds: [1]
+seed: 4
+method: pbt
+parameters:
+  actor_hidden: [8]
+  critic_hidden: [16]
+pbt:
+  population: 4
+  interval: 4
+  window: 4
+  mutations:
+    actor_lr: {log_uniform: [0.00001, 0.001]}
+    critic_lr: {log_uniform: [0.0001, 0.01]}
+    entropy: {uniform: [0.0, 0.1]}
+)"}),
+    [](const ::testing::TestParamInfo<Trainer>& info) { return std::string(info.param.name); });
+
+}  // namespace
+}  // namespace mcsweep
