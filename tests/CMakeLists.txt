@@ -31,6 +31,7 @@ if(MCSWEEP_BUILD_TESTS)
   mcsweep_test(worker_test
     worker/a2c_test.cc
     worker/checkpoint_test.cc
+    worker/param_schedule_test.cc
     worker/child_process_test.cc
     worker/dqn_test.cc
     worker/kernels_lanes16.cc
@@ -52,6 +53,7 @@ if(MCSWEEP_BUILD_TESTS)
     coordinator/episode_validation_test.cc
     coordinator/job_lifecycle_test.cc
     coordinator/model_retention_test.cc
+    coordinator/pbt_test.cc
     coordinator/scheduler_test.cc
     coordinator/store_test.cc
     LIBS mcsweep::coordinator LABEL unit)
@@ -61,6 +63,7 @@ if(MCSWEEP_BUILD_TESTS)
     client/cli_test.cc
     client/dashboard_test.cc
     client/episode_csv_test.cc
+    client/lineage_test.cc
     client/progress_test.cc
     client/results_format_test.cc
     client/score_agreement_test.cc
