@@ -46,6 +46,22 @@ StatusOr<std::string> ReadSpec(const std::string& path) {
   return ss.str();
 }
 
+int WriteOutput(const std::string& text, const std::string& path, std::string_view command,
+                std::ostream& out, std::ostream& err) {
+  if (path.empty()) {
+    out << text;
+    return 0;
+  }
+  const Status target = CheckOutPath(path, "--out");
+  if (!target.ok()) return Fail(err, command, target);
+  std::ofstream file(path, std::ios::trunc);
+  if (!(file << text) || !file.flush()) {
+    return Fail(err, command, Status::IoError("cannot write " + path));
+  }
+  out << path << "\n";
+  return 0;
+}
+
 Status CheckOutPath(const std::string& path, std::string_view option) {
   if (path.empty()) return Status::InvalidArgument(std::string(option) + ": expected a file path");
   std::error_code ec;

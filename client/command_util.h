@@ -27,6 +27,11 @@ StatusOr<std::string> ReadSpec(const std::string& path);
 // InvalidArgument naming `option` for a device, a directory, a link or an empty path.
 Status CheckOutPath(const std::string& path, std::string_view option);
 
+// A command's text output: to `out` when `path` is empty, else into the file `path` (an --out,
+// checked by CheckOutPath) with its name on `out`. Returns the exit code, the error on `err`.
+int WriteOutput(const std::string& text, const std::string& path, std::string_view command,
+                std::ostream& out, std::ostream& err);
+
 // A --seed's value: a non-negative integer, read exactly (no clamping); InvalidArgument naming
 // it otherwise.
 StatusOr<uint64_t> ParseSeedOption(const std::string& text);

@@ -395,8 +395,9 @@ Command ReplayCommand(CLI::App& app, mcsweep::ReplayOptions& o) {
   cmd->add_option("job", o.job_id, "job id")->required();
   cmd->add_option("--db", o.db, "the results database (default ./mcsweep.db)")->check(kText);
   cmd->add_option("--out", o.out, "write the file here instead of stdout")->check(kText);
-  cmd->footer("Example: mcsweep replay 12 --out member.yaml && mcsweep run member.yaml --db "
-              "again.db");
+  cmd->footer(
+      "Example: mcsweep replay 12 --out member.yaml && mcsweep run member.yaml --db "
+      "again.db");
   return {cmd, [&o] { return mcsweep::RunReplay(o, std::cout, std::cerr); }, false};
 }
 

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <functional>
 #include <string_view>
 
 #include "common/text.h"
@@ -18,6 +19,35 @@ std::string CanonicalValue(const ParamValue& v) {
     return "s" + std::to_string(text->size()) + ":" + *text;
   }
   return std::to_string(v.index()) + ":" + FormatParamValue(v);
+}
+
+// A sampled parameter's distribution: its draw, range and choices.
+std::string DistributionText(const ParamDistribution& d) {
+  std::string choices;
+  for (const ParamValue& v : d.choices) choices += CanonicalValue(v) + ",";
+  return fmt::format("{} {} {} {}", static_cast<int>(d.draw), FormatDouble(d.lo),
+                     FormatDouble(d.hi), choices);
+}
+
+// What changes parameters during a run: schedules, and population-based training (absent
+// otherwise, so older files keep their identity).
+void ChangeLines(const SweepSpec& spec,
+                 const std::function<void(std::string_view, const std::string&)>& line) {
+  for (const ParamScheduleSpec& schedule : spec.schedules) {
+    std::string points;
+    for (const auto& [episode, value] : schedule.points) {
+      points += std::to_string(episode) + ":" + CanonicalValue(value) + ",";
+    }
+    line("schedule " + schedule.name, points);
+  }
+  if (!spec.pbt) return;
+  const PbtSpec& p = *spec.pbt;
+  std::string factors;
+  for (const double f : p.factors) factors += FormatDouble(f) + ",";
+  line("pbt",
+       fmt::format("{} {} {} {} {} {} {}", p.population, p.interval, FormatDouble(p.quantile),
+                   FormatDouble(p.resample_probability), factors, p.eval, p.window));
+  for (const ParamDistribution& d : p.mutations) line("mutation " + d.name, DistributionText(d));
 }
 
 }  // namespace
@@ -54,10 +84,7 @@ std::string CanonicalSpec(const SweepSpec& spec) {
     line("axis " + axis.name, values);
   }
   for (const SweepSpec::Distribution& d : spec.distributions) {
-    std::string choices;
-    for (const ParamValue& v : d.choices) choices += CanonicalValue(v) + ",";
-    line("distribution " + d.name, fmt::format("{} {} {} {}", static_cast<int>(d.draw),
-                                               FormatDouble(d.lo), FormatDouble(d.hi), choices));
+    line("distribution " + d.name, DistributionText(d));
   }
   if (spec.scheduler) {
     const SchedulerSpec& c = *spec.scheduler;
@@ -77,27 +104,7 @@ std::string CanonicalSpec(const SweepSpec& spec) {
       m.per_configuration != kept_by_default.per_configuration) {
     line("models", fmt::format("{} {} {}", static_cast<int>(m.keep), m.best, m.per_configuration));
   }
-  for (const ParamScheduleSpec& schedule : spec.schedules) {
-    std::string points;
-    for (const auto& [episode, value] : schedule.points) {
-      points += std::to_string(episode) + ":" + CanonicalValue(value) + ",";
-    }
-    line("schedule " + schedule.name, points);
-  }
-  if (spec.pbt) {
-    const PbtSpec& p = *spec.pbt;
-    std::string factors;
-    for (const double f : p.factors) factors += FormatDouble(f) + ",";
-    line("pbt", fmt::format("{} {} {} {} {} {} {}", p.population, p.interval,
-                            FormatDouble(p.quantile), FormatDouble(p.resample_probability),
-                            factors, p.eval, p.window));
-    for (const ParamDistribution& d : p.mutations) {
-      std::string choices;
-      for (const ParamValue& v : d.choices) choices += CanonicalValue(v) + ",";
-      line("mutation " + d.name, fmt::format("{} {} {} {}", static_cast<int>(d.draw),
-                                             FormatDouble(d.lo), FormatDouble(d.hi), choices));
-    }
-  }
+  ChangeLines(spec, line);
   if (spec.method == SweepSpec::Method::kTpe) {
     line("tpe",
          fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup, spec.tpe_candidates,

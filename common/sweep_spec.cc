@@ -130,7 +130,7 @@ Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
 
 const std::set<std::string>& TopLevelKeys() {
   static const std::set<std::string> kKeys = {
-      "name", "algorithm",  "episodes",  "max_steps", "seeds",  "repeats", "method", "count",
+      "name", "algorithm",  "episodes",  "max_steps", "seeds",  "repeats", "method",  "count",
       "seed", "parameters", "scheduler", "tpe",       "models", "program", "timeout", "pbt"};
   return kKeys;
 }
@@ -239,31 +239,44 @@ StatusOr<bool> ParseMetricMode(const YAML::Node& section, const std::string& fil
   return mode.Scalar() == "min";
 }
 
+// method: grid, random, tpe or pbt.
+StatusOr<SweepSpec::Method> MethodOf(const YAML::Node& node, const std::string& file) {
+  auto method = StringFromNode(node, file, "method");
+  if (!method.ok()) return method.status();
+  static const std::map<std::string, SweepSpec::Method> kMethods = {
+      {"grid", SweepSpec::Method::kGrid},
+      {"random", SweepSpec::Method::kRandom},
+      {"tpe", SweepSpec::Method::kTpe},
+      {"pbt", SweepSpec::Method::kPbt}};
+  const auto known = kMethods.find(*method);
+  if (known == kMethods.end()) {
+    return Bad(file, node, "method", "expected grid, random, tpe or pbt, got '" + *method + "'");
+  }
+  return known->second;
+}
+
+// method: pbt has a pbt: section and no count (its population is its count); no other method
+// has one.
+Status CheckPbtKeys(const YAML::Node& root, const std::string& file, const SweepSpec& spec) {
+  if (spec.method != SweepSpec::Method::kPbt) {
+    return root["pbt"] ? Bad(file, root["pbt"], "pbt", "only with method: pbt") : Status::Ok();
+  }
+  if (root["count"]) {
+    return Bad(file, root["count"], "count",
+               "a pbt sweep's members are its pbt.population, not count");
+  }
+  if (!root["pbt"]) return Status::InvalidArgument(file + ": pbt: missing (method: pbt)");
+  return Status::Ok();
+}
+
 // method, count and the sampler's seed.
 Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* spec) {
   if (root["method"]) {
-    auto method = StringFromNode(root["method"], file, "method");
+    auto method = MethodOf(root["method"], file);
     if (!method.ok()) return method.status();
-    if (*method == "random") {
-      spec->method = SweepSpec::Method::kRandom;
-    } else if (*method == "tpe") {
-      spec->method = SweepSpec::Method::kTpe;
-    } else if (*method == "pbt") {
-      spec->method = SweepSpec::Method::kPbt;
-    } else if (*method != "grid") {
-      return Bad(file, root["method"], "method",
-                 "expected grid, random, tpe or pbt, got '" + *method + "'");
-    }
+    spec->method = *method;
   }
-  if (spec->method == SweepSpec::Method::kPbt) {
-    if (root["count"]) {
-      return Bad(file, root["count"], "count",
-                 "a pbt sweep's members are its pbt.population, not count");
-    }
-    if (!root["pbt"]) return Status::InvalidArgument(file + ": pbt: missing (method: pbt)");
-  } else if (root["pbt"]) {
-    return Bad(file, root["pbt"], "pbt", "only with method: pbt");
-  }
+  MCSWEEP_RETURN_IF_ERROR(CheckPbtKeys(root, file, *spec));
   if (spec->sampled() && spec->method != SweepSpec::Method::kPbt) {
     if (!root["count"]) {
       return Status::InvalidArgument(file + ": count: missing (method: " + root["method"].Scalar() +

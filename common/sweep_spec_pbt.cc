@@ -74,7 +74,8 @@ Status ParseMutations(const YAML::Node& node, const std::string& file,
   if (!node) {
     return Bad(file, node, "pbt.mutations",
                "missing: which parameters may change, each with what to resample it from "
-               "(can change: " + ChangeableNames(params) + ")");
+               "(can change: " +
+                   ChangeableNames(params) + ")");
   }
   if (!node.IsMap() || node.size() == 0) {
     return Bad(file, node, "pbt.mutations",
@@ -94,11 +95,10 @@ Status ParseMutations(const YAML::Node& node, const std::string& file,
     d.name = name;
     MCSWEEP_RETURN_IF_ERROR(ParseDistribution(*p, kv.second, file, key, &d));
     // Not given under parameters: its members start from draws of it (as Ray Tune's do).
-    const bool given =
-        std::any_of(spec->fixed.begin(), spec->fixed.end(),
-                    [&](const auto& f) { return f.first == name; }) ||
-        std::any_of(spec->distributions.begin(), spec->distributions.end(),
-                    [&](const ParamDistribution& g) { return g.name == name; });
+    const bool given = std::any_of(spec->fixed.begin(), spec->fixed.end(),
+                                   [&](const auto& f) { return f.first == name; }) ||
+                       std::any_of(spec->distributions.begin(), spec->distributions.end(),
+                                   [&](const ParamDistribution& g) { return g.name == name; });
     if (!given) spec->distributions.push_back(d);
     pbt->mutations.push_back(std::move(d));
   }
@@ -151,8 +151,7 @@ Status ParseSchedule(const ParamSpec& p, const std::vector<ParamSpec>& params,
     if (!episode || *episode < 0) {
       return Bad(file, kv.first, key,
                  "expected an episode number (0 or more) as each key, got '" +
-                     (kv.first.IsScalar() ? kv.first.Scalar() : std::string("a collection")) +
-                     "'");
+                     (kv.first.IsScalar() ? kv.first.Scalar() : std::string("a collection")) + "'");
     }
     if (schedule.points.empty() && *episode != 0) {
       return Bad(file, kv.first, key,
@@ -204,8 +203,8 @@ Status ParsePbt(const YAML::Node& root, const std::string& file,
   const YAML::Node t = root["pbt"];
   if (!t.IsMap()) return Bad(file, t, "pbt", "expected a mapping with population and interval");
   static const std::set<std::string> kKeys = {
-      "population", "interval", "quantile", "resample_probability", "factors",
-      "mutations",  "metric",   "window"};
+      "population", "interval",  "quantile", "resample_probability",
+      "factors",    "mutations", "metric",   "window"};
   for (const auto& kv : t) {
     if (kKeys.count(kv.first.Scalar()) == 0) {
       return Bad(file, kv.first, "pbt." + kv.first.Scalar(),
@@ -246,8 +245,8 @@ Status ParsePbt(const YAML::Node& root, const std::string& file,
   MCSWEEP_RETURN_IF_ERROR(PbtReal(t, file, "quantile", 0, true, 0.5,
                                   " (the bottom and top quantiles may not overlap)",
                                   &pbt.quantile));
-  MCSWEEP_RETURN_IF_ERROR(PbtReal(t, file, "resample_probability", 0, false, 1, "",
-                                  &pbt.resample_probability));
+  MCSWEEP_RETURN_IF_ERROR(
+      PbtReal(t, file, "resample_probability", 0, false, 1, "", &pbt.resample_probability));
   MCSWEEP_RETURN_IF_ERROR(ParseFactors(t["factors"], file, &pbt));
   if (const YAML::Node m = t["metric"]) {
     if (!m.IsScalar() || (m.Scalar() != "reward" && m.Scalar() != "eval")) {
@@ -255,8 +254,8 @@ Status ParsePbt(const YAML::Node& root, const std::string& file,
     }
     pbt.eval = m.Scalar() == "eval";
     const std::optional<ParamValue> every = FixedValue(*spec, params, "eval_every");
-    if (pbt.eval && !(every && std::holds_alternative<int64_t>(*every) &&
-                      std::get<int64_t>(*every) > 0)) {
+    if (pbt.eval &&
+        !(every && std::holds_alternative<int64_t>(*every) && std::get<int64_t>(*every) > 0)) {
       return Bad(file, m, "pbt.metric",
                  "eval needs greedy evaluations in every job: set eval_every to a positive "
                  "number of episodes");

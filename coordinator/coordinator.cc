@@ -1000,61 +1000,61 @@ void Coordinator::Schedule() {
       continue;
     }
     it = to_schedule_.erase(it);
-    std::vector<Scheduler::Member> members;
-    members.reserve(stored->size());
-    bool unreadable = false;
-    for (const SweepJob& j : *stored) {
-      Scheduler::Member m;
-      m.job_id = j.id;
-      m.index = j.index;
-      m.params_json = j.params_json;
-      m.episodes = j.episodes;
-      m.status = j.status;
-      members.push_back(std::move(m));
-    }
-    if (std::all_of(members.begin(), members.end(), [](const Scheduler::Member& m) {
-          return m.final();
-        })) {
+    if (std::all_of(stored->begin(), stored->end(),
+                    [](const SweepJob& j) { return IsFinal(j.status); })) {
       // The sweep is over: its metrics are needed no more.
-      for (const Scheduler::Member& m : members) {
-        metrics_.erase(metrics_.lower_bound({m.job_id, INT64_MIN}),
-                       metrics_.lower_bound({m.job_id + 1, INT64_MIN}));
+      for (const SweepJob& j : *stored) {
+        metrics_.erase(metrics_.lower_bound({j.id, INT64_MIN}),
+                       metrics_.lower_bound({j.id + 1, INT64_MIN}));
       }
       continue;
     }
-    if (const Pbt* pbt = PlanOf(sweep_id).pbt.get(); pbt != nullptr) {
-      if (!DecidePbt(sweep_id, *pbt, *stored)) {
-        to_schedule_.insert(sweep_id);
-        break;
-      }
-      continue;
-    }
-    const auto decisions = scheduler->Decide(members, [&](int64_t job, int64_t episode) {
-      auto v = Metric(*scheduler, job, episode);
-      if (!v.ok()) unreadable = true;
-      return v.ok() ? *v : std::nullopt;
-    });
-    if (unreadable) {  // a decision on a value that could not be read waits
+    const Pbt* pbt = PlanOf(sweep_id).pbt.get();
+    const bool decided = pbt != nullptr ? DecidePbt(sweep_id, *pbt, *stored)
+                                        : DecideRungs(sweep_id, *scheduler, *stored);
+    if (!decided) {  // a decision on a value that could not be read waits
       to_schedule_.insert(sweep_id);
       break;
     }
-    int promoted = 0, stopped = 0;
-    for (const Scheduler::Decision& d : decisions) {
-      if (d.promote) {
-        promoted += jobs_.Promote(d.job_id);
-      } else if (jobs_.Stop(d.job_id, d.rung, d.reason)) {
-        ++stopped;
-        spdlog::debug("job {} stopped: {}", d.job_id, d.reason);
-      }
-    }
-    if (promoted + stopped > 0) {
-      spdlog::info(
-          "sweep {}: {} jobs go on, {} stopped by its {} scheduler (their reasons in "
-          "jobs.reason)",
-          sweep_id, promoted, stopped, SchedulerKindName(scheduler->spec().kind));
-    }
   }
   ThrottleSchedule(started, clock_());
+}
+
+bool Coordinator::DecideRungs(int64_t sweep_id, const Scheduler& scheduler,
+                              const std::vector<SweepJob>& jobs) {
+  std::vector<Scheduler::Member> members;
+  members.reserve(jobs.size());
+  for (const SweepJob& j : jobs) {
+    Scheduler::Member m;
+    m.job_id = j.id;
+    m.index = j.index;
+    m.params_json = j.params_json;
+    m.episodes = j.episodes;
+    m.status = j.status;
+    members.push_back(std::move(m));
+  }
+  bool unreadable = false;
+  const auto decisions = scheduler.Decide(members, [&](int64_t job, int64_t episode) {
+    auto v = Metric(scheduler, job, episode);
+    if (!v.ok()) unreadable = true;
+    return v.ok() ? *v : std::nullopt;
+  });
+  if (unreadable) return false;
+  int promoted = 0, stopped = 0;
+  for (const Scheduler::Decision& d : decisions) {
+    if (d.promote) {
+      promoted += jobs_.Promote(d.job_id);
+    } else if (jobs_.Stop(d.job_id, d.rung, d.reason)) {
+      ++stopped;
+      spdlog::debug("job {} stopped: {}", d.job_id, d.reason);
+    }
+  }
+  if (promoted + stopped > 0) {
+    spdlog::info(
+        "sweep {}: {} jobs go on, {} stopped by its {} scheduler (their reasons in jobs.reason)",
+        sweep_id, promoted, stopped, SchedulerKindName(scheduler.spec().kind));
+  }
+  return true;
 }
 
 bool Coordinator::DecidePbt(int64_t sweep_id, const Pbt& pbt, const std::vector<SweepJob>& jobs) {

@@ -193,6 +193,9 @@ class Coordinator {
                                                 const SweepSpec& spec);
   // The schedulers' decisions on the paused jobs of the sweeps where something changed.
   void Schedule();
+  // A scheduler's decisions on a sweep's paused jobs (all of `jobs`); false when a metric could
+  // not be read (decided again later).
+  bool DecideRungs(int64_t sweep_id, const Scheduler& scheduler, const std::vector<SweepJob>& jobs);
   // A PBT sweep's generation, decided once every job waits at it (coordinator/pbt.h) and stored
   // with what it hands from job to job before its jobs go on; false when the store could not be
   // read or written (decided again later).

@@ -26,6 +26,70 @@ ParamValue Clamped(const ParamSpec& p, double v, double lo, double hi) {
   return v;
 }
 
+// A member: its jobs by seed position, whether all of them wait at the generation (only whole
+// members are ranked), whether every one's state can be copied, and its score there.
+struct Member {
+  int64_t index = 0;
+  std::vector<const Pbt::Job*> jobs;
+  bool whole = true;
+  bool has_state = true;
+  std::optional<double> score;
+};
+
+std::map<int64_t, Member> GroupMembers(const std::vector<Pbt::Job>& jobs, int64_t seeds,
+                                       int64_t at) {
+  std::map<int64_t, Member> members;
+  for (const Pbt::Job& j : jobs) {
+    Member& m = members[j.index / seeds];
+    m.index = j.index / seeds;
+    m.jobs.push_back(&j);
+    if (IsFinal(j.status) || j.episodes != at) m.whole = false;
+    if (!j.has_state) m.has_state = false;
+  }
+  for (auto& [index, m] : members) {
+    std::sort(m.jobs.begin(), m.jobs.end(),
+              [](const Pbt::Job* a, const Pbt::Job* b) { return a->index < b->index; });
+  }
+  return members;
+}
+
+// The whole members, best first: by their mean score over their seeds at `at` (none last), ties
+// to the lower member.
+std::vector<Member*> RankWhole(std::map<int64_t, Member>& members, const Pbt::MetricFn& metric,
+                               int64_t at) {
+  std::vector<Member*> ranked;
+  for (auto& [index, m] : members) {
+    if (!m.whole) continue;
+    double sum = 0;
+    bool all = true;
+    for (const Pbt::Job* j : m.jobs) {
+      const std::optional<double> v = metric(j->job_id, at);
+      if (!v || !std::isfinite(*v)) all = false;
+      if (all) sum += *v;
+    }
+    if (all) m.score = sum / static_cast<double>(m.jobs.size());
+    ranked.push_back(&m);
+  }
+  std::stable_sort(ranked.begin(), ranked.end(), [](const Member* a, const Member* b) {
+    if (a->score.has_value() != b->score.has_value()) return a->score.has_value();
+    if (a->score && *a->score != *b->score) return *a->score > *b->score;
+    return a->index < b->index;
+  });
+  return ranked;
+}
+
+// A generation is complete when every job not ended waits at it: its episode (the lowest a
+// job waits at), or nullopt while one is queued or running.
+std::optional<int64_t> CompleteAt(const std::vector<Pbt::Job>& jobs) {
+  std::optional<int64_t> at;
+  for (const Pbt::Job& j : jobs) {
+    if (IsFinal(j.status)) continue;
+    if (j.status != JobStatus::kPaused) return std::nullopt;
+    at = std::min(at.value_or(INT64_MAX), j.episodes);
+  }
+  return at;
+}
+
 }  // namespace
 
 Pbt::Pbt(const SweepSpec& spec, std::vector<ParamSpec> params, int64_t episodes)
@@ -70,19 +134,13 @@ StatusOr<std::string> Pbt::Explore(const std::string& params_json, Rng& rng) con
   return set->ToJson();
 }
 
-StatusOr<std::optional<Pbt::Decision>> Pbt::Decide(int64_t sweep_id,
-                                                   const std::vector<Job>& jobs,
+StatusOr<std::optional<Pbt::Decision>> Pbt::Decide(int64_t sweep_id, const std::vector<Job>& jobs,
                                                    const std::map<int64_t, int64_t>& stored,
                                                    const MetricFn& metric) const {
   using Result = std::optional<Decision>;
-  // A generation is complete when every job not ended waits at it.
-  int64_t at = INT64_MAX;
-  for (const Job& j : jobs) {
-    if (IsFinal(j.status)) continue;
-    if (j.status != JobStatus::kPaused) return Result();
-    at = std::min(at, j.episodes);
-  }
-  if (at == INT64_MAX || at % pbt_.interval != 0) return Result();
+  const std::optional<int64_t> waits = CompleteAt(jobs);
+  if (!waits || *waits % pbt_.interval != 0) return Result();
+  const int64_t at = *waits;
   const int64_t g = at / pbt_.interval;
   Decision d;
   d.generation = g;
@@ -114,42 +172,8 @@ StatusOr<std::optional<Pbt::Decision>> Pbt::Decide(int64_t sweep_id,
     if (stored.count(j.job_id) == 0) d.steps.push_back(step(j, 0));
   }
 
-  // The members, each with its jobs by seed position; whole ones only are ranked.
-  struct Member {
-    int64_t index = 0;
-    std::vector<const Job*> jobs;
-    bool whole = true;
-    bool has_state = true;
-    std::optional<double> score;
-  };
-  std::map<int64_t, Member> members;
-  for (const Job& j : jobs) {
-    Member& m = members[j.index / seeds_];
-    m.index = j.index / seeds_;
-    m.jobs.push_back(&j);
-    if (IsFinal(j.status) || j.episodes != at) m.whole = false;
-    if (!j.has_state) m.has_state = false;
-  }
-  std::vector<Member*> ranked;
-  for (auto& [index, m] : members) {
-    if (!m.whole) continue;
-    std::sort(m.jobs.begin(), m.jobs.end(),
-              [](const Job* a, const Job* b) { return a->index < b->index; });
-    double sum = 0;
-    bool all = true;
-    for (const Job* j : m.jobs) {
-      const std::optional<double> v = metric(j->job_id, at);
-      if (!v || !std::isfinite(*v)) all = false;
-      if (all) sum += *v;
-    }
-    if (all) m.score = sum / static_cast<double>(m.jobs.size());
-    ranked.push_back(&m);
-  }
-  std::stable_sort(ranked.begin(), ranked.end(), [](const Member* a, const Member* b) {
-    if (a->score.has_value() != b->score.has_value()) return a->score.has_value();
-    if (a->score && *a->score != *b->score) return *a->score > *b->score;
-    return a->index < b->index;
-  });
+  std::map<int64_t, Member> members = GroupMembers(jobs, seeds_, at);
+  std::vector<Member*> ranked = RankWhole(members, metric, at);
   const auto q = static_cast<size_t>(pbt_.QuantileMembers(static_cast<int64_t>(ranked.size())));
   std::vector<const Member*> donors;
   for (size_t i = 0; i < q; ++i) {

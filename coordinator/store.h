@@ -141,8 +141,8 @@ class Store : public ResultsReader {
   StatusOr<std::map<int64_t, int64_t>> CheckpointEpisodes(int64_t sweep_id);
   // A population-based training generation (coordinator/pbt.h), in one transaction: its lineage
   // steps stored (one already there is kept), and for each step that takes another job's state,
-  // the job's parameters set to the step's and the parent's checkpoint copied to it. InvalidArgument,
-  // with nothing written, when a parent has no checkpoint at the step's episode.
+  // the job's parameters set to the step's and the parent's checkpoint copied to it.
+  // InvalidArgument, with nothing written, when a parent has no checkpoint at the step's episode.
   Status PutPbtGeneration(const std::vector<LineageStep>& steps, double now);
   // The highest generation of each job's stored lineage, by job id (absent: none).
   StatusOr<std::map<int64_t, int64_t>> LineageReached(int64_t sweep_id);
@@ -156,8 +156,8 @@ class Store : public ResultsReader {
 
   // For tests: `fail(operation)` is asked before every write call ("begin", "commit",
   // "create sweep", "mark running", "mark queued", "mark finished", "mark paused", "mark stopped",
-  // "mark sweep cancelled", "insert episodes", "put model", "put pbt generation"); true makes that call fail as a locked
-  // database does, writing nothing.
+  // "mark sweep cancelled", "insert episodes", "put model", "put pbt generation"); true makes that
+  // call fail as a locked database does, writing nothing.
   void SetWriteFaultsForTesting(std::function<bool(std::string_view operation)> fail) {
     fail_ = std::move(fail);
   }

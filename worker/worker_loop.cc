@@ -120,28 +120,32 @@ void Worker::RunJob(Job& job) {
   }
 }
 
-int64_t Worker::Train(Job& job, const ReadyTrainer& ready) {
-  const ParamSchedule& schedule = ready.schedule;
-  const int64_t total = schedule.episodes();
+std::unique_ptr<Trainer> Worker::Resume(const Job& job, const ReadyTrainer& ready,
+                                        int64_t* done) const {
   const uint64_t seed = job.assignment.seed();
-  int64_t done = 0;
-  std::unique_ptr<Trainer> trainer;
+  *done = 0;
   if (!job.assignment.checkpoint().empty()) {
     // Built with the parameters of the episode it resumes at: the trainer applies what changed
     // since the checkpoint's (Trainer::Mutate's contract).
     const int64_t at = job.assignment.checkpoint_episodes();
-    trainer = ready.info->create(schedule.At(at), seed);
+    std::unique_ptr<Trainer> trainer = ready.info->create(ready.schedule.At(at), seed);
     const Status restored = trainer->RestoreCheckpoint(job.assignment.checkpoint());
     if (restored.ok()) {
-      done = at;
-      spdlog::info("job {}: resumed from its checkpoint after episode {}", job.id(), done);
-    } else {
-      spdlog::warn("job {}: its checkpoint is unusable ({}); starting again from episode 0",
-                   job.id(), restored.message());
-      trainer = nullptr;
+      *done = at;
+      spdlog::info("job {}: resumed from its checkpoint after episode {}", job.id(), at);
+      return trainer;
     }
+    spdlog::warn("job {}: its checkpoint is unusable ({}); starting again from episode 0", job.id(),
+                 restored.message());
   }
-  if (trainer == nullptr) trainer = ready.info->create(schedule.At(0), seed);
+  return ready.info->create(ready.schedule.At(0), seed);
+}
+
+int64_t Worker::Train(Job& job, const ReadyTrainer& ready) {
+  const ParamSchedule& schedule = ready.schedule;
+  const int64_t total = schedule.episodes();
+  int64_t done = 0;
+  const std::unique_ptr<Trainer> trainer = Resume(job, ready, &done);
   // A scheduler's rung: run to it, keep the state there and pause.
   const int64_t pause = job.assignment.pause_after();
   const int64_t limit = pause > 0 && pause < total ? std::max(pause, done) : total;

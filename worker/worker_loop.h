@@ -124,6 +124,9 @@ class Worker {
   // checkpoint, when it has a usable one), each parameter change of its schedule applied before
   // its episode, sending checkpoints as it goes; returns the episodes the job has in all.
   int64_t Train(Job& job, const ReadyTrainer& ready);
+  // The job's trainer restored from its checkpoint (`done`: the episodes it follows), or new at
+  // episode 0 when it has none or an unusable one.
+  std::unique_ptr<Trainer> Resume(const Job& job, const ReadyTrainer& ready, int64_t* done) const;
   // A job of a user's program (worker/worker_programs.cc): run in a directory of its own, its
   // episodes and checkpoints taken as a trainer's are; returns the episodes it has in all, and
   // sets `error` when it failed.

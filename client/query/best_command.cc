@@ -33,6 +33,7 @@ bool TopLevel(const std::string& key, bool program) {
 struct SweepFacts {
   std::string name, algorithm, program;
   std::optional<double> timeout_seconds;
+  bool pbt = false;  // method: pbt
 };
 
 StatusOr<SweepFacts> ReadFacts(Source& source, int64_t sweep_id) {
@@ -40,12 +41,13 @@ StatusOr<SweepFacts> ReadFacts(Source& source, int64_t sweep_id) {
   if (!progress.ok()) return progress.status();
   if (progress->sweeps.empty()) return Status::NotFound(fmt::format("no sweep {}", sweep_id));
   const SweepCounts& counts = progress->sweeps.front();
-  SweepFacts facts{counts.name, counts.algorithm, counts.program, std::nullopt};
+  SweepFacts facts{counts.name, counts.algorithm, counts.program, std::nullopt, false};
   auto file = source.GetSweepFile(sweep_id);
   if (!file.ok()) return file.status();
   if (*file) {
     if (auto spec = ParseSweepSpec(**file, counts.name, RegisteredAlgorithms()); spec.ok()) {
       facts.program = spec->program;
+      facts.pbt = spec->pbt.has_value();
       if (!spec->program.empty()) facts.timeout_seconds = spec->timeout_seconds;
     }
   }
@@ -113,6 +115,23 @@ int RunBest(const BestOptions& options, std::ostream& out, std::ostream& err) {
   const ScoreMetric metric = options.metric == "eval"     ? ScoreMetric::kEval
                              : options.metric == "reward" ? ScoreMetric::kReward
                                                           : DefaultScoreMetric(*jobs);
+  if (facts->pbt) {
+    // A member took others' states and parameters: its last parameters train something else.
+    const JobResult* top = nullptr;
+    for (const JobResult& j : *jobs) {
+      const double score = JobScore(j, metric);
+      if (!std::isnan(score) && (top == nullptr || score > JobScore(*top, metric))) top = &j;
+    }
+    return Fail(err, "best",
+                Status::InvalidArgument(fmt::format(
+                    "sweep {} is population-based training: a member's last parameters do not "
+                    "train it again; mcsweep replay JOB writes the schedule that does{}",
+                    *sweep,
+                    top == nullptr ? std::string()
+                                   : fmt::format(" (its best job: mcsweep replay {} --out "
+                                                 "member.yaml)",
+                                                 top->job_id))));
+  }
   const std::vector<ConfigScore> configs = ScoreConfigurations(*jobs, metric);
   const std::vector<size_t> order = BestFirst(configs);
   if (order.empty() || configs[order.front()].seeds == 0) {
@@ -134,18 +153,7 @@ int RunBest(const BestOptions& options, std::ostream& out, std::ostream& err) {
   const std::string text = options.format == "train"
                                ? TrainCommand(*facts, best)
                                : SweepFile(*facts, *sweep, best, seeds, metric);
-  if (options.out.empty()) {
-    out << text;
-    return 0;
-  }
-  const Status target = CheckOutPath(options.out, "--out");
-  if (!target.ok()) return Fail(err, "best", target);
-  std::ofstream file(options.out, std::ios::trunc);
-  if (!(file << text) || !file.flush()) {
-    return Fail(err, "best", Status::IoError("cannot write " + options.out));
-  }
-  out << options.out << "\n";
-  return 0;
+  return WriteOutput(text, options.out, "best", out, err);
 }
 
 }  // namespace mcsweep

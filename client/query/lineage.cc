@@ -51,10 +51,9 @@ std::string FormatLineage(const std::vector<LineageStep>& steps, const std::stri
   std::vector<std::vector<std::string>> cells;
   for (const auto& [key, s] : rows) {
     std::map<std::string, std::string> fields = ParamMap(s->params_json);
-    std::vector<std::string> row = {std::to_string(s->generation), std::to_string(s->episode),
-                                    std::to_string(s->member),
-                                    s->exploited() ? std::to_string(s->parent_member) : "",
-                                    Optional(s->score)};
+    std::vector<std::string> row = {
+        std::to_string(s->generation), std::to_string(s->episode), std::to_string(s->member),
+        s->exploited() ? std::to_string(s->parent_member) : "", Optional(s->score)};
     for (const std::string& k : varying) row.push_back(fields[k]);
     cells.push_back(std::move(row));
   }
@@ -118,7 +117,8 @@ std::string ReplayFile(const std::string& name, const std::string& algorithm, ui
       continue;
     }
     std::vector<std::string> text;
-    for (const auto& [episode, value] : points) text.push_back(fmt::format("{}: {}", episode, value));
+    for (const auto& [episode, value] : points)
+      text.push_back(fmt::format("{}: {}", episode, value));
     out += "  " + k + ": {schedule: {" + fmt::format("{}", fmt::join(text, ", ")) + "}}\n";
   }
   return out;

@@ -223,6 +223,23 @@ StatusOr<std::optional<uint64_t>> TakeSeedFilter(
   return seed;
 }
 
+// `results --lineage` of the sweep, from a database.
+StatusOr<std::string> LineageText(Source& source, int64_t sweep_id, const std::string& format) {
+  auto steps = source.GetLineage(sweep_id);
+  if (!steps.ok()) return steps.status();
+  if (!*steps) {
+    return Status::InvalidArgument(
+        "--lineage reads the database: give --db (a coordinator does not send it)");
+  }
+  if ((*steps)->empty()) {
+    return Status::NotFound(fmt::format(
+        "sweep {} has no lineage: it is not population-based training (method: pbt), or no "
+        "generation was decided yet",
+        sweep_id));
+  }
+  return FormatLineage(**steps, format);
+}
+
 }  // namespace
 
 int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err) {
@@ -236,21 +253,9 @@ int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err
   if (!sweep.ok()) return Fail(err, "results", sweep.status());
   options.sweep_id = *sweep;
   if (options.lineage) {
-    auto steps = (*source)->GetLineage(options.sweep_id);
-    if (!steps.ok()) return Fail(err, "results", steps.status());
-    if (!*steps) {
-      return Fail(err, "results",
-                  Status::InvalidArgument("--lineage reads the database: give --db (a "
-                                          "coordinator does not send it)"));
-    }
-    if ((*steps)->empty()) {
-      return Fail(err, "results",
-                  Status::NotFound(fmt::format(
-                      "sweep {} has no lineage: it is not population-based training (method: "
-                      "pbt), or no generation was decided yet",
-                      options.sweep_id)));
-    }
-    out << FormatLineage(**steps, options.format);
+    auto text = LineageText(**source, options.sweep_id, options.format);
+    if (!text.ok()) return Fail(err, "results", text.status());
+    out << *text;
     return 0;
   }
   // Every job of the sweep, for the parameters it has and sweeps (the rows printed may all

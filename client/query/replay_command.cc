@@ -37,32 +37,19 @@ int RunReplay(const ReplayOptions& options, std::ostream& out, std::ostream& err
   std::string stretches;
   for (size_t i = 0; i < line->size(); ++i) {
     const LineSegment& s = (*line)[i];
-    stretches += "\n  " +
-                 (i + 1 < line->size()
-                      ? fmt::format("job {} for episodes {}-{}", s.job_id, s.from,
-                                    (*line)[i + 1].from - 1)
-                      : fmt::format("job {} from episode {}", s.job_id, s.from));
+    stretches +=
+        "\n  " + (i + 1 < line->size() ? fmt::format("job {} for episodes {}-{}", s.job_id, s.from,
+                                                     (*line)[i + 1].from - 1)
+                                       : fmt::format("job {} from episode {}", s.job_id, s.from));
   }
   const std::string header = fmt::format(
       "Job {} of sweep {} ({}), population-based training, replayed: the parameters it trained\n"
       "with, generation by generation, from the states it descends from:{}\n"
       "mcsweep run this file to train it from scratch: the same episodes, bit for bit.",
       options.job_id, *sweep, stored->name, stretches);
-  const std::string text =
-      ReplayFile(fmt::format("{}-replay-{}", stored->name, options.job_id),
-                 counts->front().algorithm, seed, *line, header);
-  if (options.out.empty()) {
-    out << text;
-    return 0;
-  }
-  const Status target = CheckOutPath(options.out, "--out");
-  if (!target.ok()) return Fail(err, "replay", target);
-  std::ofstream file(options.out, std::ios::trunc);
-  if (!(file << text) || !file.flush()) {
-    return Fail(err, "replay", Status::IoError("cannot write " + options.out));
-  }
-  out << options.out << "\n";
-  return 0;
+  const std::string text = ReplayFile(fmt::format("{}-replay-{}", stored->name, options.job_id),
+                                      counts->front().algorithm, seed, *line, header);
+  return WriteOutput(text, options.out, "replay", out, err);
 }
 
 }  // namespace mcsweep

@@ -7,8 +7,7 @@
 namespace mcsweep {
 namespace {
 
-LineageStep Step(int64_t job, int64_t g, int64_t parent, const std::string& params,
-                 double score) {
+LineageStep Step(int64_t job, int64_t g, int64_t parent, const std::string& params, double score) {
   LineageStep s;
   s.sweep_id = 1;
   s.job_id = job;
@@ -27,8 +26,8 @@ std::vector<LineageStep> Steps() {
   const std::string a = R"({"episodes":150,"gamma":0.99,"lr":0.001,"policy":"yes"})";
   const std::string b = R"({"episodes":150,"gamma":0.9,"lr":0.004,"policy":"yes"})";
   const std::string c = R"({"episodes":150,"gamma":0.99,"lr":0.0012,"policy":"yes"})";
-  return {Step(1, 0, 0, a, NAN),   Step(2, 0, 0, b, NAN),  Step(1, 1, 1, a, -150),
-          Step(2, 1, 1, c, -300),  Step(1, 2, 1, a, -140), Step(2, 2, 2, c, -130)};
+  return {Step(1, 0, 0, a, NAN),  Step(2, 0, 0, b, NAN),  Step(1, 1, 1, a, -150),
+          Step(2, 1, 1, c, -300), Step(1, 2, 1, a, -140), Step(2, 2, 2, c, -130)};
 }
 
 TEST(LineageTest, OneRowPerMemberAndGenerationWithTheParametersThatVary) {

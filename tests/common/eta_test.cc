@@ -44,7 +44,7 @@ TEST(EtaTest, AJobNotSeenYetCostsAWholeJobOrTheEstimateIsUnknown) {
   JobSteps queued;
   queued.planned = 1000;
   EXPECT_FALSE(RemainingSteps({queued}, {}).has_value());  // nothing to go by: unknown
-  JobSteps barely = Learning(3, 1000);                      // fewer than kEtaMinSeen episodes seen
+  JobSteps barely = Learning(3, 1000);                     // fewer than kEtaMinSeen episodes seen
   EXPECT_FALSE(RemainingSteps({barely}, {}).has_value());
   // A whole job of the sweep ran 100,000 steps: a queued one costs as much, one half run half.
   JobSteps half;

@@ -17,11 +17,11 @@ AlgorithmParams Algorithms() {
   lr.can_change = true;
   ParamSpec gamma = DoubleParam("gamma", 0.99, Interval::Closed(0, 1), "");
   gamma.can_change = true;
-  return {{"dqn",
-           {lr, gamma, IntListParam("hidden", {24, 48}, 1, 4096, ""),
-            IntParam("episodes", 5000, 1, 100000000, ""),
-            IntParam("max_steps", 1000, 1, 100000000, ""),
-            IntParam("eval_every", 0, 0, 100000000, "")}}};
+  return {
+      {"dqn",
+       {lr, gamma, IntListParam("hidden", {24, 48}, 1, 4096, ""),
+        IntParam("episodes", 5000, 1, 100000000, ""), IntParam("max_steps", 1000, 1, 100000000, ""),
+        IntParam("eval_every", 0, 0, 100000000, "")}}};
 }
 
 constexpr const char* kPbt = R"(name: p
@@ -80,8 +80,9 @@ TEST(PbtSpecTest, ParsesWithRaysDefaultsAndSamplesItsPopulationTimesTheSeeds) {
     EXPECT_TRUE(g == 0.9 || g == 0.95 || g == 0.99) << g;
   }
   // What PBT does is the sweep's meaning: another quantile is another sweep.
-  auto other = ParseSweepSpec(Replace(kPbt, "  interval: 100\n", "  interval: 100\n  quantile: 0.5\n"),
-                              "s.yaml", Algorithms());
+  auto other =
+      ParseSweepSpec(Replace(kPbt, "  interval: 100\n", "  interval: 100\n  quantile: 0.5\n"),
+                     "s.yaml", Algorithms());
   ASSERT_TRUE(other.ok()) << other.status().message();
   EXPECT_NE(CanonicalSpec(*spec), CanonicalSpec(*other));
 }
@@ -102,8 +103,9 @@ TEST(PbtSpecTest, BadValuesNameTheFileLineAndKey) {
   EXPECT_EQ(Error(Replace(kPbt, "    gamma:", "    alpha:")),
             "s.yaml:14: pbt.mutations.alpha: unknown parameter for dqn; those that can "
             "change: lr, gamma");
-  EXPECT_EQ(Error(Replace(kPbt, "pbt:\n  population", "scheduler: {type: median}\npbt:\n  "
-                                                     "population")),
+  EXPECT_EQ(Error(Replace(kPbt, "pbt:\n  population",
+                          "scheduler: {type: median}\npbt:\n  "
+                          "population")),
             "s.yaml:9: scheduler: a pbt sweep pauses at its own intervals; it takes no "
             "scheduler");
   EXPECT_EQ(Error(Replace(kPbt, "method: pbt", "method: random\ncount: 3")),
@@ -139,8 +141,8 @@ TEST(ParamScheduleTest, AScheduleStartsItsJobsAtItsFirstValueAndKeepsItsPoints) 
   ASSERT_TRUE(jobs.ok());
   ASSERT_EQ(jobs->size(), 2u);
   EXPECT_EQ((*jobs)[0].params.Double("lr"), 0.001);
-  auto later = ParseSweepSpec(Replace(kScheduled, "200: 0.00025", "200: 0.0002"), "s.yaml",
-                              Algorithms());
+  auto later =
+      ParseSweepSpec(Replace(kScheduled, "200: 0.00025", "200: 0.0002"), "s.yaml", Algorithms());
   ASSERT_TRUE(later.ok());
   EXPECT_NE(CanonicalSpec(*spec), CanonicalSpec(*later));
 }

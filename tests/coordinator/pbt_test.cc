@@ -65,9 +65,8 @@ Population Paused(const std::vector<double>& scores, int64_t at = 10) {
 
 Pbt::Decision Decide(const Pbt& pbt, const Population& p,
                      const std::map<int64_t, int64_t>& stored = {}) {
-  auto d = pbt.Decide(1, p.jobs, stored, [&](int64_t job, int64_t) {
-    return std::optional<double>(p.score.at(job));
-  });
+  auto d = pbt.Decide(1, p.jobs, stored,
+                      [&](int64_t job, int64_t) { return std::optional<double>(p.score.at(job)); });
   EXPECT_TRUE(d.ok()) << d.status().message();
   EXPECT_TRUE(d.ok() && d->has_value());
   return d.ok() && d->has_value() ? **d : Pbt::Decision{};
@@ -148,7 +147,7 @@ TEST(PbtTest, NothingIsDecidedUntilEveryMemberWaitsAndAStoredGenerationOnlyResum
 TEST(PbtTest, AMemberWithAFailedJobIsLeftOutAndOneWithoutStateGivesNone) {
   const Pbt pbt(Spec(4), Params(), 100);
   Population p = Paused({-1, -2, -3, -4});
-  p.jobs[0].has_state = false;  // the best member's state never travelled
+  p.jobs[0].has_state = false;            // the best member's state never travelled
   p.jobs[7].status = JobStatus::kFailed;  // the worst member lost a seed
   const Pbt::Decision d = Decide(pbt, p);
   // Three whole members: one in the bottom quarter (member 2), whose donor would be member 0.

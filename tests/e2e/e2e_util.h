@@ -14,9 +14,9 @@
 #include <csignal>
 #include <fstream>
 #include <functional>
-#include <thread>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "client/tools/episode_csv.h"

@@ -52,9 +52,9 @@ std::string Outcome(const std::string& db) {
                        j.params_json, SpecHash(test::StoredCsv(**store, j.job_id)));
   }
   for (const LineageStep& s : *(*store)->Lineage(1)) {
-    out += fmt::format("g{} job {} member {} from {} ({}) {} {}\n", s.generation, s.job_id,
-                       s.member, s.parent_job_id, s.parent_member, s.params_json,
-                       FormatDouble(s.score));
+    out +=
+        fmt::format("g{} job {} member {} from {} ({}) {} {}\n", s.generation, s.job_id, s.member,
+                    s.parent_job_id, s.parent_member, s.params_json, FormatDouble(s.score));
   }
   return out;
 }
@@ -80,6 +80,10 @@ TEST_F(PbtE2eTest, GivesTheSameDatabaseWithOneTrainerOrTwoOrTwoWorkerProcesses) 
   EXPECT_NE(outcome.find("g3 "), std::string::npos) << outcome;
   EXPECT_EQ(outcome.find("g4 "), std::string::npos) << outcome;
   EXPECT_EQ(Outcome(RunWithTwoWorkers(spec)), outcome);
+  // A member is no configuration: `best` points to its replay.
+  const auto best = test::RunMcsweep({"best", "1", "--db", one});
+  EXPECT_EQ(best.exit_code, 2);
+  EXPECT_NE(best.err.find("mcsweep replay "), std::string::npos) << best.err;
 }
 
 // The coordinator is killed with SIGKILL once a generation is stored and before the run ends,
@@ -180,9 +184,8 @@ TEST_P(PbtReplayTest, AReplayedMemberGivesItsLineOfEpisodesBitForBit) {
 
 INSTANTIATE_TEST_SUITE_P(
     EveryTrainer, PbtReplayTest,
-    ::testing::Values(
-        Trainer{"qlearning", QLearningPbt("e2e-replay-q", 300, 100)},
-        Trainer{"dqn", R"(name: e2e-replay-dqn
+    ::testing::Values(Trainer{"qlearning", QLearningPbt("e2e-replay-q", 300, 100)},
+                      Trainer{"dqn", R"(name: e2e-replay-dqn
 algorithm: dqn
 episodes: 24
 max_steps: 300
@@ -203,7 +206,7 @@ pbt:
     gamma: [0.9, 0.95, 0.99]
     epsilon: {uniform: [0.1, 0.6]}
 )"},
-        Trainer{"a2c", R"(name: e2e-replay-a2c
+                      Trainer{"a2c", R"(name: e2e-replay-a2c
 algorithm: a2c
 episodes: 12
 max_steps: 300

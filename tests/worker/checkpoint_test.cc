@@ -141,8 +141,11 @@ INSTANTIATE_TEST_SUITE_P(
                            {{"max_steps", int64_t{400}}, {"eval_every", int64_t{3}}},
                            12,
                            {1, 5, 11},
-                           {{"alpha", 0.9}, {"gamma", 0.95}, {"epsilon", 0.3},
-                            {"epsilon_decay", 0.01}, {"epsilon_min", 0.05}}},
+                           {{"alpha", 0.9},
+                            {"gamma", 0.95},
+                            {"epsilon", 0.3},
+                            {"epsilon_decay", 0.01},
+                            {"epsilon_min", 0.05}}},
                       // Replay warm-up of 300 steps: k = 1 saves inside it (fewer than 300 stored,
                       // no update yet).
                       Case{"dqn",
@@ -154,8 +157,11 @@ INSTANTIATE_TEST_SUITE_P(
                             {"eval_every", int64_t{2}}},
                            6,
                            {1, 3, 5},
-                           {{"lr", 0.004}, {"gamma", 0.9}, {"epsilon", 0.2},
-                            {"epsilon_min", 0.05}, {"max_grad_norm", 1.0}}},
+                           {{"lr", 0.004},
+                            {"gamma", 0.9},
+                            {"epsilon", 0.2},
+                            {"epsilon_min", 0.05},
+                            {"max_grad_norm", 1.0}}},
                       // epsilon on a line over env steps: a change moves the line.
                       Case{"dqn",
                            {{"max_steps", int64_t{200}},
@@ -172,8 +178,11 @@ INSTANTIATE_TEST_SUITE_P(
                             {"eval_every", int64_t{2}}},
                            5,
                            {1, 2, 4},
-                           {{"actor_lr", 0.003}, {"critic_lr", 0.001}, {"gamma", 0.9},
-                            {"entropy", 0.1}, {"max_std", 2.0}}}),
+                           {{"actor_lr", 0.003},
+                            {"critic_lr", 0.001},
+                            {"gamma", 0.9},
+                            {"entropy", 0.1},
+                            {"max_std", 2.0}}}),
     [](const ::testing::TestParamInfo<Case>& info) {
       return std::string(info.param.algorithm) + "_" + std::to_string(info.index);
     });
