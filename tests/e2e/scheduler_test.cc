@@ -103,17 +103,7 @@ TEST_F(SchedulerE2eTest, TwoWorkerProcessesStopTheSameJobsAsOneTrainer) {
                                  "  type: hyperband\n  min_episodes: 10\n"
                                  "  window: 10\n");
   const std::string one = Run(spec, 1);
-  const std::string db = (dir_.path() / "service.db").string();
-  auto coordinator = StartCoordinator(db, {"--heartbeat-ms", "200", "--liveness", "3"});
-  ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
-  auto w1 = StartWorker("w1", {"--heartbeat-ms", "200"});
-  auto w2 = StartWorker("w2", {"--heartbeat-ms", "200"});
-  ASSERT_TRUE(WaitForWorkers(2, 30s)) << coordinator->err();
-  ASSERT_EQ(
-      test::RunMcsweep({"submit", WriteFile(dir_, "two.yaml", spec), "--coordinator", endpoint_})
-          .exit_code,
-      0);
-  ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << coordinator->err();
+  const std::string db = RunWithTwoWorkers(spec);
   EXPECT_EQ(Decisions(db, 1), Decisions(one, 1));
   // Both workers ran some of it.
   auto store = ResultsReader::Open(db);
