@@ -148,6 +148,10 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error) {
         return true;
       },
       [&](const ProgramCheckpoint& c) {
+        // After its last episode nothing resumes from it (a request that reached the program
+        // during that episode): kept, the coordinator would refuse it as no state of a job it
+        // still runs, and fail the attempt.
+        if (c.episode + 1 >= o.job.episodes) return Status::Ok();
         auto bytes = ReadFile(c.path, o.max_checkpoint_bytes);
         if (!bytes.ok()) {
           return Status::InvalidArgument("its checkpoint after episode " +
