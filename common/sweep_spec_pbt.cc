@@ -263,7 +263,9 @@ Status ParsePbt(const YAML::Node& root, const std::string& file,
   }
   pbt.window = std::min<int64_t>(100, pbt.interval);
   if (t["window"]) {
-    auto window = IntFromNode(t["window"], file, "pbt.window", 1, *episodes);
+    // Within the interval: before the generation where a member took another's state, its
+    // stored episodes are its own, not those of the line it now continues.
+    auto window = IntFromNode(t["window"], file, "pbt.window", 1, pbt.interval);
     if (!window.ok()) return window.status();
     pbt.window = *window;
   }

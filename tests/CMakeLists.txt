@@ -72,6 +72,7 @@ if(MCSWEEP_BUILD_TESTS)
   mcsweep_test(report_test
     client/report/report_test.cc
     client/report/importance_test.cc
+    client/report/lineage_plot_test.cc
     client/report/stats_test.cc
     client/report/svg_plot_test.cc
     LIBS mcsweep::report LABEL unit)

@@ -2,6 +2,7 @@
 
 #include <httplib.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <map>
@@ -187,6 +188,43 @@ Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::strin
               {"importance", std::move(importance)}};
 }
 
+// A population-based training sweep's lineage for the page: a step per member and generation
+// from the first (the member whose state it took, or null), and each member's final score (the
+// mean of its seeds' final moving averages, at the most episodes a job has); null for any other
+// sweep.
+StatusOr<Json> LineageJson(ResultsReader& store, int64_t sweep, const std::vector<JobResult>& jobs) {
+  auto lineage = store.Lineage(sweep);
+  if (!lineage.ok()) return lineage.status();
+  if (lineage->empty()) return Json(nullptr);
+  Json steps = Json::array();
+  std::set<std::pair<int64_t, int64_t>> seen;  // (generation, member): its seeds share a step
+  std::map<int64_t, int64_t> member_of;
+  for (const LineageStep& s : *lineage) {
+    member_of[s.job_id] = s.member;
+    if (s.generation == 0 || !seen.insert({s.generation, s.member}).second) continue;
+    steps.push_back(Json{{"generation", s.generation},
+                         {"episode", s.episode},
+                         {"member", s.member},
+                         {"from", s.exploited() ? Json(s.parent_member) : Json(nullptr)},
+                         {"score", Number(s.score)}});
+  }
+  std::map<int64_t, std::pair<double, int>> sums;
+  int64_t episodes = 0;
+  for (const JobResult& j : jobs) {
+    episodes = std::max(episodes, j.episodes);
+    const auto m = member_of.find(j.job_id);
+    if (m == member_of.end() || !std::isfinite(j.final_moving_average)) continue;
+    sums[m->second].first += j.final_moving_average;
+    ++sums[m->second].second;
+  }
+  Json finals = Json::array();
+  for (const auto& [member, sum] : sums) {
+    finals.push_back(
+        Json{{"member", member}, {"episode", episodes}, {"score", sum.first / sum.second}});
+  }
+  return Json{{"steps", std::move(steps)}, {"finals", std::move(finals)}};
+}
+
 // The replies of /api/sweeps/ID by database and sweep, kept while the sweep's counts (every
 // state and the episodes stored) stay the same: a page polling a finished sweep of a million
 // episodes costs one cheap count a second, not a scan of them all.
@@ -244,13 +282,16 @@ HttpReply SweepJobs(ResultsReader& store, const std::string& db, int64_t sweep) 
   }
   auto stored = store.GetSweep(sweep);
   if (!stored.ok()) return FromStatus(stored.status());
+  auto lineage = LineageJson(store, sweep, *results);
+  if (!lineage.ok()) return FromStatus(lineage.status());
   const std::vector<std::string> swept = SweptParameters(*results);
   HttpReply reply = JsonReply(Json{{"sweep", CountsJson(counts->front())},
                                    {"spec", SpecSummary(stored->spec_text)},
                                    {"swept", swept},
                                    {"metrics", metrics},
                                    {"jobs", std::move(jobs)},
-                                   {"search", SearchJson(*results, swept)}});
+                                   {"search", SearchJson(*results, swept)},
+                                   {"lineage", std::move(lineage).value()}});
   ReplyCache().Put(key, fingerprint, reply);
   return reply;
 }

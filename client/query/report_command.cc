@@ -118,9 +118,13 @@ StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& optio
   if (*file) {
     if (auto spec = ParseSweepSpec(**file, data.sweep.name, RegisteredAlgorithms()); spec.ok()) {
       data.log_params = LogScaleParameters(*spec);
-      data.search = spec->sampled();
+      // A PBT member's configuration is where it ended, not one tried: no history of them.
+      data.search = spec->sampled() && !spec->pbt;
     }
   }
+  auto lineage = source.GetLineage(options.sweep_id);
+  if (!lineage.ok()) return lineage.status();
+  if (*lineage) data.lineage = std::move(**lineage);
   MCSWEEP_RETURN_IF_ERROR(CheckFacet(options.facet_by, data.jobs));
   MCSWEEP_RETURN_IF_ERROR(
       LoadRuns([&](int64_t job) { return source.GetEpisodes(job); }, ro, options.keep_rows, &data));

@@ -2,6 +2,7 @@
 find_package(fmt REQUIRED)
 add_library(mcsweep_report
   layout.cc
+  lineage_plot.cc
   parallel.cc
   plots.cc
   report.cc

@@ -9,6 +9,7 @@
 
 #include "client/report/importance.h"
 #include "client/report/layout.h"
+#include "client/report/lineage_plot.h"
 #include "client/report/svg_plot.h"
 #include "common/program_params.h"
 #include "common/text.h"
@@ -205,6 +206,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   for (const std::string& k : layout.swept) html += SensitivityPlot(layout, k, options, data);
   html += ParallelCoordinates(layout, data);
   html += SearchSection(data, layout);
+  html += LineageSection(data.lineage, data.jobs);
   html += AgentSection(data);
   html += "<p style=\"color:#777;font-size:12px\">Made by mcsweep report.</p>\n</body></html>\n";
   return html;

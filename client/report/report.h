@@ -61,6 +61,9 @@ struct ReportData {
   // The total rewards an episode can have (its environment's rules and step limit): confidence
   // bands and intervals are cut to them.
   double reward_min = -INFINITY, reward_max = INFINITY;
+  // A population-based training sweep's lineage (from a database): its own section. Empty:
+  // none.
+  std::vector<LineageStep> lineage;
   // The best configuration's agent, where its model is stored: the agent view's script
   // (client/agents/agent_view.js) and its data (one episode, the policy and value maps), and
   // which job it is. Empty: no such section.

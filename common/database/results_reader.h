@@ -72,25 +72,6 @@ struct StoredEvaluation {
   std::vector<EvaluationEpisode> rows;  // by seed, then episode
 };
 
-// One step of a member of a population-based training sweep (the pbt_lineage table): from
-// `episode` on (its generation x the interval), job `job_id` trains with `params_json`, from the
-// state job `parent_job_id` had there (itself when it kept its own; 0 at generation 0). `score`
-// is its member's at the decision (the mean over its seeds; NaN at generation 0 and for a
-// member left out of the ranking).
-struct LineageStep {
-  int64_t sweep_id = 0;
-  int64_t job_id = 0;
-  int64_t generation = 0;
-  int64_t episode = 0;
-  int64_t member = 0;
-  int64_t parent_job_id = 0;
-  int64_t parent_member = -1;
-  std::string params_json;
-  double score = 0;
-
-  bool exploited() const { return parent_job_id != 0 && parent_job_id != job_id; }
-};
-
 class ResultsReader {
  public:
   // Opens the database at `path` read-only: InvalidArgument naming it when it is not ours, is

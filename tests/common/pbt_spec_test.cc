@@ -115,6 +115,8 @@ TEST(PbtSpecTest, BadValuesNameTheFileLineAndKey) {
             "to a positive number of episodes");
   EXPECT_EQ(Error(Replace(kPbt, "  population: 4\n", "  population: 4\n  factors: [0.8, -1]\n")),
             "s.yaml:11: pbt.factors: expected a positive number up to 1000");
+  EXPECT_EQ(Error(Replace(kPbt, "  population: 4\n", "  population: 4\n  window: 101\n")),
+            "s.yaml:11: pbt.window: expected an integer in [1, 100], got '101'");
   EXPECT_EQ(Error(Replace(kPbt, "  population: 4\n", "  population: 4\n  sync: true\n")),
             "s.yaml:11: pbt.sync: unknown key; expected one of factors, interval, metric, "
             "mutations, population, quantile, resample_probability, window");

@@ -6,7 +6,7 @@ usage: dashboard_browser_test.py MCSWEEP_BINARY
 Drives Debian's chromium through chromedriver's W3C WebDriver protocol (plain HTTP on loopback,
 no client library). Checks: the sweep is listed, its name (markup) shows as text and runs
 nothing; its curve gains points as episodes are stored; a legend click hides a configuration;
-the log axis draws values; off loopback (a network namespace of its own, when root can make one)
+the log axis draws values; a PBT sweep's members are drawn with their jumps; off loopback (a network namespace of its own, when root can make one)
 the page needs the token. Every wait is bounded.
 """
 import json
@@ -125,6 +125,7 @@ def main():
         run.terminate()
         run.wait(timeout=30)
         scheduler_check(driver, tmp)
+        pbt_check(driver, tmp)
         axis_check(driver, tmp)
         opened = scale_check(driver, tmp)
         print("dashboard browser test: ok (%d -> %d points); stored episodes reached the page "
@@ -185,6 +186,35 @@ def scheduler_check(driver, tmp):
         assert marks["rungs"] == sorted({j["episodes"] for j in stopped}), marks
         assert set(marks["rungs"]) <= {10, 30, 90}, marks
         assert marks["stopped"] == len(stopped), (marks, len(stopped))
+    finally:
+        dash.terminate()
+        dash.wait(timeout=10)
+
+
+def pbt_check(driver, tmp):
+    """A population-based training sweep's lineage: a line per member, and a jump for every step
+    where a member took another's state."""
+    spec = os.path.join(tmp, "pbt.yaml")
+    db = os.path.join(tmp, "pbt.db")
+    with open(spec, "w") as f:
+        f.write("name: pbt\nalgorithm: qlearning\nepisodes: 200\nmax_steps: 2000\nseeds: [1]\n"
+                "seed: 5\nmethod: pbt\nparameters:\n  alpha: {uniform: [0.05, 0.9]}\n"
+                "pbt:\n  population: 4\n  interval: 50\n  window: 20\n  mutations:\n"
+                "    alpha: {uniform: [0.05, 0.9]}\n    gamma: [0.9, 0.95, 0.99]\n")
+    subprocess.run([MCSWEEP, "run", spec, "--db", db, "--threads", "2"], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+    dash, url = start_dashboard(db, "127.0.0.1:0")
+    try:
+        with urllib.request.urlopen(url + "api/sweeps/1", timeout=10) as r:
+            lineage = json.loads(r.read())["lineage"]
+        taken = [s for s in lineage["steps"] if s["from"] is not None]
+        assert len(taken) == 3, lineage  # one member of four at each of three generations
+        driver.get(url + "?sweep=1")
+        drawn = wait_for("the lineage drawn", lambda: driver.js(
+            "const l = window.mcsweep.lineage; return l.members ? "
+            "{members: l.members, jumps: l.jumps, lines: "
+            "document.querySelectorAll('#lineage polyline.member').length} : null;"))
+        assert drawn == {"members": 4, "jumps": 3, "lines": 4}, drawn
     finally:
         dash.terminate()
         dash.wait(timeout=10)
