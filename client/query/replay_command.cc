@@ -34,13 +34,18 @@ int RunReplay(const ReplayOptions& options, std::ostream& out, std::ostream& err
   for (const JobResult& j : *jobs) {
     if (j.job_id == options.job_id) seed = j.seed;
   }
+  // A stretch per job it descends from in turn (a job that kept its own state for several
+  // generations is one stretch).
   std::string stretches;
-  for (size_t i = 0; i < line->size(); ++i) {
-    const LineSegment& s = (*line)[i];
+  for (size_t i = 0; i < line->size();) {
+    size_t end = i + 1;
+    while (end < line->size() && (*line)[end].job_id == (*line)[i].job_id) ++end;
     stretches +=
-        "\n  " + (i + 1 < line->size() ? fmt::format("job {} for episodes {}-{}", s.job_id, s.from,
-                                                     (*line)[i + 1].from - 1)
-                                       : fmt::format("job {} from episode {}", s.job_id, s.from));
+        "\n  " + (end < line->size()
+                      ? fmt::format("job {} for episodes {}-{}", (*line)[i].job_id, (*line)[i].from,
+                                    (*line)[end].from - 1)
+                      : fmt::format("job {} from episode {}", (*line)[i].job_id, (*line)[i].from));
+    i = end;
   }
   const std::string header = fmt::format(
       "Job {} of sweep {} ({}), population-based training, replayed: the parameters it trained\n"

@@ -49,8 +49,9 @@ std::string LineageSection(const std::vector<LineageStep>& lineage,
   }
   Plot plot("Population-based training: each member's score at every generation", "episode",
             "score");
-  plot.SetNote("A vertical jump: the member took that member's state (and its perturbed "
-               "parameters) there. The last point: its final score.");
+  plot.SetNote(
+      "A vertical jump: the member took that member's state (and its perturbed "
+      "parameters) there. The last point: its final score.");
   const bool legend = members.size() <= 10;
   for (const auto& [member, steps] : members) {
     std::vector<double> x, y;

@@ -27,7 +27,7 @@ for seed in "$@"; do
   rm -f "$db" "$db-wal" "$db-shm"
   start=$(date +%s.%N)
   "$mcsweep" run "$file" --db "$db" --threads "$threads" > "$out/$base-$seed.log" 2>&1
-  wall=$(echo "$(date +%s.%N) - $start" | bc)
+  wall=$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN { print b - a }')
   steps=$(sqlite3 "$db" "SELECT SUM(steps) FROM episodes")
   read -r best eval < <(sqlite3 -separator ' ' "$db" "
     SELECT j.id, (SELECT eval_reward FROM episodes e WHERE e.job_id = j.id AND
@@ -40,7 +40,7 @@ for seed in "$@"; do
   member=$("$mcsweep" evaluate 1 --db "$out/$base-$seed-member.db" --seeds 1000-1019 \
              --episodes 100 --threads "$threads" --format csv | awk -F, 'NR == 2 { print $4 }')
   schedule="$out/$base-$seed-schedule.yaml"
-  sed "s/^seeds: .*/seeds: [101, 102, 103, 104, 105]/; s/^name: *\(.*\)/name: \1-schedule/" \
+  sed 's/^seeds: .*/seeds: [101, 102, 103, 104, 105]/; s/^name: *"\(.*\)"$/name: "\1-schedule"/' \
     "$replay" > "$schedule"
   "$mcsweep" run "$schedule" --db "$out/$base-$seed-schedule.db" --threads "$threads" \
     > /dev/null 2>&1

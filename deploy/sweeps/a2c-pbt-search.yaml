@@ -1,5 +1,5 @@
 # Population-based training of A2C against a2c-search.yaml (the TPE search a2c-tuned.yaml came
-# from) at a like budget of environment steps: 8 members x 2 seeds, 1,500 episodes a run, the
+# from) at a like budget of environment steps: 24 members x 2 seeds, 1,500 episodes a run, the
 # members' starts drawn from the search's ranges, a generation every 100 episodes ranked by the
 # mean-action policy's evaluation (10 episodes at Gymnasium's 999-step limit). The learning rates,
 # gamma, the entropy bonus and max_std mutate; the networks are drawn once and travel with the
@@ -26,7 +26,7 @@ parameters:
   eval_every: 100
   eval_episodes: 10
 pbt:
-  population: 8
+  population: 24
   interval: 100
   metric: eval
   window: 100

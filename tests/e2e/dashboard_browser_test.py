@@ -162,21 +162,30 @@ def delivery_lags(driver, url, samples=4):
     return lags
 
 
-def scheduler_check(driver, tmp):
-    """Under successive halving the chart marks the rungs and a dot where each stopped run ends."""
-    spec = os.path.join(tmp, "halving.yaml")
-    db = os.path.join(tmp, "halving.db")
+def run_and_serve(tmp, name, text):
+    """`mcsweep run` of the sweep file `text` into a database of its own, then a dashboard of it:
+    (its process, its url, the sweep's reply)."""
+    spec = os.path.join(tmp, name + ".yaml")
+    db = os.path.join(tmp, name + ".db")
     with open(spec, "w") as f:
-        f.write("name: halving\nalgorithm: qlearning\nepisodes: 270\nmax_steps: 2000\n"
-                "seeds: [1, 2]\nparameters:\n  alpha: [0.1, 0.25, 0.5, 1.0]\n"
-                "  gamma: [0.9, 0.99]\nscheduler:\n  type: successive_halving\n"
-                "  min_episodes: 10\n  window: 10\n")
+        f.write(text)
     subprocess.run([MCSWEEP, "run", spec, "--db", db, "--threads", "2"], check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
     dash, url = start_dashboard(db, "127.0.0.1:0")
+    with urllib.request.urlopen(url + "api/sweeps/1", timeout=10) as r:
+        return dash, url, json.loads(r.read())
+
+
+def scheduler_check(driver, tmp):
+    """Under successive halving the chart marks the rungs and a dot where each stopped run ends."""
+    dash, url, reply = run_and_serve(
+        tmp, "halving",
+        "name: halving\nalgorithm: qlearning\nepisodes: 270\nmax_steps: 2000\n"
+        "seeds: [1, 2]\nparameters:\n  alpha: [0.1, 0.25, 0.5, 1.0]\n"
+        "  gamma: [0.9, 0.99]\nscheduler:\n  type: successive_halving\n"
+        "  min_episodes: 10\n  window: 10\n")
     try:
-        with urllib.request.urlopen(url + "api/sweeps/1", timeout=10) as r:
-            jobs = json.loads(r.read())["jobs"]
+        jobs = reply["jobs"]
         stopped = [j for j in jobs if j["status"] == "stopped"]
         assert stopped, "the scheduler stopped nothing"
         driver.get(url + "?sweep=1")
@@ -194,19 +203,14 @@ def scheduler_check(driver, tmp):
 def pbt_check(driver, tmp):
     """A population-based training sweep's lineage: a line per member, and a jump for every step
     where a member took another's state."""
-    spec = os.path.join(tmp, "pbt.yaml")
-    db = os.path.join(tmp, "pbt.db")
-    with open(spec, "w") as f:
-        f.write("name: pbt\nalgorithm: qlearning\nepisodes: 200\nmax_steps: 2000\nseeds: [1]\n"
-                "seed: 5\nmethod: pbt\nparameters:\n  alpha: {uniform: [0.05, 0.9]}\n"
-                "pbt:\n  population: 4\n  interval: 50\n  window: 20\n  mutations:\n"
-                "    alpha: {uniform: [0.05, 0.9]}\n    gamma: [0.9, 0.95, 0.99]\n")
-    subprocess.run([MCSWEEP, "run", spec, "--db", db, "--threads", "2"], check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
-    dash, url = start_dashboard(db, "127.0.0.1:0")
+    dash, url, reply = run_and_serve(
+        tmp, "pbt",
+        "name: pbt\nalgorithm: qlearning\nepisodes: 200\nmax_steps: 2000\nseeds: [1]\n"
+        "seed: 5\nmethod: pbt\nparameters:\n  alpha: {uniform: [0.05, 0.9]}\n"
+        "pbt:\n  population: 4\n  interval: 50\n  window: 20\n  mutations:\n"
+        "    alpha: {uniform: [0.05, 0.9]}\n    gamma: [0.9, 0.95, 0.99]\n")
     try:
-        with urllib.request.urlopen(url + "api/sweeps/1", timeout=10) as r:
-            lineage = json.loads(r.read())["lineage"]
+        lineage = reply["lineage"]
         taken = [s for s in lineage["steps"] if s["from"] is not None]
         assert len(taken) == 3, lineage  # one member of four at each of three generations
         driver.get(url + "?sweep=1")
