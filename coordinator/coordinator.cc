@@ -1058,6 +1058,13 @@ bool Coordinator::DecideRungs(int64_t sweep_id, const Scheduler& scheduler,
 }
 
 bool Coordinator::DecidePbt(int64_t sweep_id, const Pbt& pbt, const std::vector<SweepJob>& jobs) {
+  // Nothing to decide while a job still runs (or waits to): the store is read only once every
+  // job not ended waits at a generation.
+  if (std::any_of(jobs.begin(), jobs.end(), [](const SweepJob& j) {
+        return !IsFinal(j.status) && j.status != JobStatus::kPaused;
+      })) {
+    return true;
+  }
   auto states = store_.CheckpointEpisodes(sweep_id);
   auto reached = store_.LineageReached(sweep_id);
   if (!states.ok() || !reached.ok()) {
