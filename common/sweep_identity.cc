@@ -47,6 +47,8 @@ void ChangeLines(const SweepSpec& spec,
   line("pbt",
        fmt::format("{} {} {} {} {} {} {}", p.population, p.interval, FormatDouble(p.quantile),
                    FormatDouble(p.resample_probability), factors, p.eval, p.window));
+  // Only when set, so the synchronous sweeps stored before the key existed keep their identity.
+  if (!p.synchronous) line("pbt synchronous", "false");
   for (const ParamDistribution& d : p.mutations) line("mutation " + d.name, DistributionText(d));
 }
 

@@ -96,6 +96,12 @@ struct ModelsRule {
 // integer times one of `factors`, kept within its distribution's range; a choice moved to a
 // neighbouring value. Random draws come from the sweep's seed and the generation, ties go to
 // the lower member, so the decisions replay exactly.
+//
+// `synchronous: false` is Ray Tune's asynchronous way instead: a member is decided as soon as
+// all its seeds reach a generation, ranked among the members that have reached it by then, and
+// takes the state of a top one that still holds its state there; no member waits for another,
+// and the decisions depend on the order members arrive in (not replayable; each member's line
+// still is, with mcsweep replay).
 struct PbtSpec {
   int64_t population = 0;
   int64_t interval = 0;
@@ -105,6 +111,7 @@ struct PbtSpec {
   std::vector<ParamDistribution> mutations;  // what may change, and what it is resampled from
   bool eval = false;
   int64_t window = 100;
+  bool synchronous = true;
 
   // Members in the bottom (and the top) quantile of `members`: ceil(quantile x members), at
   // most half of them.

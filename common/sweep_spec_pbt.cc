@@ -123,6 +123,34 @@ Status ParseFactors(const YAML::Node& node, const std::string& file, PbtSpec* pb
   return Status::Ok();
 }
 
+// pbt.metric and pbt.window: what members are ranked by.
+Status ParseScore(const YAML::Node& t, const std::string& file,
+                  const std::vector<ParamSpec>& params, const SweepSpec& spec, PbtSpec* out) {
+  PbtSpec& pbt = *out;
+  if (const YAML::Node m = t["metric"]) {
+    if (!m.IsScalar() || (m.Scalar() != "reward" && m.Scalar() != "eval")) {
+      return Bad(file, m, "pbt.metric", "expected reward or eval");
+    }
+    pbt.eval = m.Scalar() == "eval";
+    const std::optional<ParamValue> every = FixedValue(spec, params, "eval_every");
+    if (pbt.eval &&
+        !(every && std::holds_alternative<int64_t>(*every) && std::get<int64_t>(*every) > 0)) {
+      return Bad(file, m, "pbt.metric",
+                 "eval needs greedy evaluations in every job: set eval_every to a positive "
+                 "number of episodes");
+    }
+  }
+  pbt.window = std::min<int64_t>(100, pbt.interval);
+  if (t["window"]) {
+    // Within the interval: before the generation where a member took another's state, its
+    // stored episodes are its own, not those of the line it now continues.
+    auto window = IntFromNode(t["window"], file, "pbt.window", 1, pbt.interval);
+    if (!window.ok()) return window.status();
+    pbt.window = *window;
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 int64_t PbtSpec::QuantileMembers(int64_t members) const {
@@ -203,13 +231,13 @@ Status ParsePbt(const YAML::Node& root, const std::string& file,
   const YAML::Node t = root["pbt"];
   if (!t.IsMap()) return Bad(file, t, "pbt", "expected a mapping with population and interval");
   static const std::set<std::string> kKeys = {
-      "population", "interval",  "quantile", "resample_probability",
-      "factors",    "mutations", "metric",   "window"};
+      "population", "interval", "quantile", "resample_probability", "factors",
+      "mutations",  "metric",   "window",   "synchronous"};
   for (const auto& kv : t) {
     if (kKeys.count(kv.first.Scalar()) == 0) {
       return Bad(file, kv.first, "pbt." + kv.first.Scalar(),
                  "unknown key; expected one of factors, interval, metric, mutations, population, "
-                 "quantile, resample_probability, window");
+                 "quantile, resample_probability, synchronous, window");
     }
   }
   if (!spec->program.empty()) {
@@ -248,26 +276,14 @@ Status ParsePbt(const YAML::Node& root, const std::string& file,
   MCSWEEP_RETURN_IF_ERROR(
       PbtReal(t, file, "resample_probability", 0, false, 1, "", &pbt.resample_probability));
   MCSWEEP_RETURN_IF_ERROR(ParseFactors(t["factors"], file, &pbt));
-  if (const YAML::Node m = t["metric"]) {
-    if (!m.IsScalar() || (m.Scalar() != "reward" && m.Scalar() != "eval")) {
-      return Bad(file, m, "pbt.metric", "expected reward or eval");
+  MCSWEEP_RETURN_IF_ERROR(ParseScore(t, file, params, *spec, &pbt));
+  if (const YAML::Node sync = t["synchronous"]) {
+    if (!sync.IsScalar() || (sync.Scalar() != "true" && sync.Scalar() != "false")) {
+      return Bad(file, sync, "pbt.synchronous",
+                 "expected true (every member waits for each generation; replayable) or false "
+                 "(Ray Tune's asynchronous way; not replayable)");
     }
-    pbt.eval = m.Scalar() == "eval";
-    const std::optional<ParamValue> every = FixedValue(*spec, params, "eval_every");
-    if (pbt.eval &&
-        !(every && std::holds_alternative<int64_t>(*every) && std::get<int64_t>(*every) > 0)) {
-      return Bad(file, m, "pbt.metric",
-                 "eval needs greedy evaluations in every job: set eval_every to a positive "
-                 "number of episodes");
-    }
-  }
-  pbt.window = std::min<int64_t>(100, pbt.interval);
-  if (t["window"]) {
-    // Within the interval: before the generation where a member took another's state, its
-    // stored episodes are its own, not those of the line it now continues.
-    auto window = IntFromNode(t["window"], file, "pbt.window", 1, pbt.interval);
-    if (!window.ok()) return window.status();
-    pbt.window = *window;
+    pbt.synchronous = sync.Scalar() == "true";
   }
   MCSWEEP_RETURN_IF_ERROR(ParseMutations(t["mutations"], file, params, spec, &pbt));
   spec->count = pbt.population;

@@ -199,6 +199,7 @@ Status Coordinator::RunOnce(int poll_ms) {
   CheckLiveness();
   // With transitions still unwritten the store is unavailable: starting jobs would fail too.
   if (!FlushTransitions()) return Status::Ok();
+  SendFinishedAcks();
   // Decisions read the store, which now holds every transition; they are written at once.
   Schedule();
   ProposeBatches();
@@ -269,6 +270,11 @@ void Coordinator::Acknowledge(const RouterMessage& m, int64_t job_id, uint64_t s
   ack.mutable_ack()->set_job_id(job_id);
   ack.mutable_ack()->set_batch_seq(seq);
   Reply(m, ack);
+}
+
+void Coordinator::SendFinishedAcks() {
+  for (const HeldAck& a : finished_acks_) Acknowledge(a.to, a.job_id, a.seq);
+  finished_acks_.clear();
 }
 
 void Coordinator::TellToStop(const std::string& peer, int64_t job_id) {
@@ -654,7 +660,9 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
   const Job* job = jobs_.Find(f.job_id());
   // Acknowledged, so the worker stops resending it, once handled or found stale; except for a
   // job waiting to be taken back after a restart: its worker must send it again then.
-  if (job == nullptr || !job->leased()) Acknowledge(m, f.job_id(), f.seq());
+  if (job == nullptr || !job->leased()) {
+    finished_acks_.push_back({{m.peer, m.role, m.req_style, {}, true}, f.job_id(), f.seq()});
+  }
   if (!jobs_.RunsOn(f.job_id(), m.peer, f.attempt()) || job->state != JobState::kRunning) {
     ++dropped_;
     return;
@@ -1002,10 +1010,15 @@ void Coordinator::Schedule() {
     it = to_schedule_.erase(it);
     if (std::all_of(stored->begin(), stored->end(),
                     [](const SweepJob& j) { return IsFinal(j.status); })) {
-      // The sweep is over: its metrics are needed no more.
+      // The sweep is over: its metrics and (asynchronous PBT) held states are needed no more.
       for (const SweepJob& j : *stored) {
         metrics_.erase(metrics_.lower_bound({j.id, INT64_MIN}),
                        metrics_.lower_bound({j.id + 1, INT64_MIN}));
+      }
+      if (const Pbt* pbt = PlanOf(sweep_id).pbt.get(); pbt != nullptr && !pbt->spec().synchronous) {
+        if (const Status s = store_.DropHeldPbtStates(sweep_id); !s.ok()) {
+          spdlog::warn("sweep {}: dropping its held PBT states failed ({})", sweep_id, s.message());
+        }
       }
       continue;
     }
@@ -1058,26 +1071,39 @@ bool Coordinator::DecideRungs(int64_t sweep_id, const Scheduler& scheduler,
 }
 
 bool Coordinator::DecidePbt(int64_t sweep_id, const Pbt& pbt, const std::vector<SweepJob>& jobs) {
-  // Nothing to decide while a job still runs (or waits to): the store is read only once every
-  // job not ended waits at a generation.
-  if (std::any_of(jobs.begin(), jobs.end(), [](const SweepJob& j) {
-        return !IsFinal(j.status) && j.status != JobStatus::kPaused;
-      })) {
+  // Nothing to decide while a job still runs (or waits to), when every member waits for the
+  // others; as one arrives, while none waits: the store is read only then.
+  const auto waits = [](const SweepJob& j) { return j.status == JobStatus::kPaused; };
+  if (pbt.spec().synchronous
+          ? std::any_of(jobs.begin(), jobs.end(),
+                        [&](const SweepJob& j) { return !IsFinal(j.status) && !waits(j); })
+          : std::none_of(jobs.begin(), jobs.end(), waits)) {
     return true;
   }
   auto states = store_.CheckpointEpisodes(sweep_id);
   auto reached = store_.LineageReached(sweep_id);
-  if (!states.ok() || !reached.ok()) {
+  using ByJob = std::map<int64_t, std::vector<int64_t>>;
+  auto held = pbt.spec().synchronous ? ByJob() : store_.HeldPbtStates(sweep_id);
+  auto took = pbt.spec().synchronous ? ByJob() : store_.PbtTakes(sweep_id);
+  if (!states.ok() || !reached.ok() || !held.ok() || !took.ok()) {
+    const Status& s = !states.ok()    ? states.status()
+                      : !reached.ok() ? reached.status()
+                      : !held.ok()    ? held.status()
+                                      : took.status();
     spdlog::warn("sweep {}: reading its checkpoints and lineage failed ({}); deciding later",
-                 sweep_id, (states.ok() ? reached.status() : states.status()).message());
+                 sweep_id, s.message());
     return false;
   }
   std::vector<Pbt::Job> members;
   members.reserve(jobs.size());
   for (const SweepJob& j : jobs) {
     const auto state = states->find(j.id);
+    const auto of = [&](const ByJob& by) {
+      const auto it = by.find(j.id);
+      return it != by.end() ? it->second : std::vector<int64_t>();
+    };
     members.push_back({j.id, j.index, j.params_json, j.status, j.episodes,
-                       state != states->end() && state->second == j.episodes});
+                       state != states->end() ? state->second : -1, of(*held), of(*took)});
   }
   const Scheduler& rungs = *SchedulerOf(sweep_id);
   bool unreadable = false;
@@ -1095,13 +1121,20 @@ bool Coordinator::DecidePbt(int64_t sweep_id, const Pbt& pbt, const std::vector<
   if (!decision->has_value()) return true;
   const Pbt::Decision& d = **decision;
   if (!d.steps.empty()) {
-    if (const Status s = store_.PutPbtGeneration(d.steps, clock_()); !s.ok()) {
+    std::optional<Store::HeldStates> hold;
+    if (!pbt.spec().synchronous) hold = Store::HeldStates{sweep_id, d.drop_held_before};
+    if (const Status s = store_.PutPbtGeneration(d.steps, clock_(), hold); !s.ok()) {
       spdlog::warn("sweep {}: storing PBT generation {} failed ({}); deciding again", sweep_id,
                    d.generation, s.message());
       return false;
     }
-    spdlog::info("sweep {}: PBT generation {} of {}: {} members took the state of better ones",
-                 sweep_id, d.generation, pbt.Generations(), d.exploited);
+    if (pbt.spec().synchronous) {
+      spdlog::info("sweep {}: PBT generation {} of {}: {} members took the state of better ones",
+                   sweep_id, d.generation, pbt.Generations(), d.exploited);
+    } else {
+      spdlog::debug("sweep {}: PBT, up to generation {} of {}: {} members took better ones' state",
+                    sweep_id, d.generation, pbt.Generations(), d.exploited);
+    }
   }
   for (const LineageStep& step : d.steps) {
     if (step.exploited()) jobs_.Redefine(step.job_id, step.params_json);

@@ -162,6 +162,10 @@ class Coordinator {
   void RejectClaim(const RouterMessage& m, int64_t job_id, const Status& why);
   // A BatchAck echoing `seq` (of a batch, a JobFinished or a checkpoint): the worker may forget it.
   void Acknowledge(const RouterMessage& m, int64_t job_id, uint64_t seq);
+  // The acks of JobFinished messages handled this round, sent once their jobs' transitions are
+  // in the store: a worker forgets an acknowledged end, so one acknowledged and then lost with
+  // the coordinator (a pause among them) would never come again.
+  void SendFinishedAcks();
   void TellToStop(const std::string& peer, int64_t job_id);
   EpisodeBounds BoundsOf(const Job& job) const;
   // Writes the round's transitions; true when nothing is left pending.
@@ -246,6 +250,12 @@ class Coordinator {
   std::deque<StoredRound> stored_;
   std::map<int64_t, SweepPlan> plans_;                   // by sweep
   std::set<int64_t> to_schedule_;                        // sweeps to decide on
+  struct HeldAck {
+    RouterMessage to;  // without its payload
+    int64_t job_id = 0;
+    uint64_t seq = 0;
+  };
+  std::vector<HeldAck> finished_acks_;
   std::set<int64_t> to_propose_;                         // TPE searches to look at
   // Sweeps' models stored since their last pruning: how many, and their bytes.
   std::map<int64_t, std::pair<int64_t, int64_t>> models_added_;

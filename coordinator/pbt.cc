@@ -26,8 +26,16 @@ ParamValue Clamped(const ParamSpec& p, double v, double lo, double hi) {
   return v;
 }
 
-// A member: its jobs by seed position, whether all of them wait at the generation (only whole
-// members are ranked), whether every one's state can be copied, and its score there.
+// The generator of member `member`'s draws at generation `g` when members are decided one by
+// one (asynchronously): its own stream of the sweep's seed.
+Rng MemberRng(uint64_t sweep_seed, int64_t g, int64_t member) {
+  uint64_t state = sweep_seed ^ (0x9e3779b97f4a7c15ULL * static_cast<uint64_t>(g + 1)) ^
+                   (0xbf58476d1ce4e5b9ULL * static_cast<uint64_t>(member + 1));
+  return Rng(SplitMix64(state));
+}
+
+// A member: its jobs by seed position, whether it is ranked at the generation (`whole`), whether
+// every one's checkpoint holds its state there (so it can be copied), and its score there.
 struct Member {
   int64_t index = 0;
   std::vector<const Pbt::Job*> jobs;
@@ -36,15 +44,23 @@ struct Member {
   std::optional<double> score;
 };
 
+// The members at episode `at`. Ranked (`whole`) together: every job waits there, none ended; as
+// one arrives: every job has reached it and none failed, was cancelled or stopped.
 std::map<int64_t, Member> GroupMembers(const std::vector<Pbt::Job>& jobs, int64_t seeds,
-                                       int64_t at) {
+                                       int64_t interval, int64_t at, bool together) {
   std::map<int64_t, Member> members;
   for (const Pbt::Job& j : jobs) {
     Member& m = members[j.index / seeds];
     m.index = j.index / seeds;
     m.jobs.push_back(&j);
-    if (IsFinal(j.status) || j.episodes != at) m.whole = false;
-    if (!j.has_state) m.has_state = false;
+    const bool in = together
+                        ? !IsFinal(j.status) && j.episodes == at
+                        : (!IsFinal(j.status) || j.status == JobStatus::kDone) && j.episodes >= at;
+    if (!in) m.whole = false;
+    const bool holds = j.state_episodes == at || std::count(j.held.begin(), j.held.end(), at) > 0;
+    if (!holds || std::count(j.took.begin(), j.took.end(), at / interval) > 0) {
+      m.has_state = false;
+    }
   }
   for (auto& [index, m] : members) {
     std::sort(m.jobs.begin(), m.jobs.end(),
@@ -78,16 +94,82 @@ std::vector<Member*> RankWhole(std::map<int64_t, Member>& members, const Pbt::Me
   return ranked;
 }
 
+// The members of the top quantile of `ranked` whose state can be copied.
+std::vector<const Member*> Donors(const std::vector<Member*>& ranked, size_t q) {
+  std::vector<const Member*> donors;
+  for (size_t i = 0; i < q && i < ranked.size(); ++i) {
+    if (ranked[i]->has_state) donors.push_back(ranked[i]);
+  }
+  return donors;
+}
+
 // A generation is complete when every job not ended waits at it: its episode (the lowest a
 // job waits at), or nullopt while one is queued or running.
-std::optional<int64_t> CompleteAt(const std::vector<Pbt::Job>& jobs) {
+std::optional<int64_t> CompleteAt(const std::vector<const Pbt::Job*>& jobs) {
   std::optional<int64_t> at;
-  for (const Pbt::Job& j : jobs) {
-    if (IsFinal(j.status)) continue;
-    if (j.status != JobStatus::kPaused) return std::nullopt;
-    at = std::min(at.value_or(INT64_MAX), j.episodes);
+  for (const Pbt::Job* j : jobs) {
+    if (IsFinal(j->status)) continue;
+    if (j->status != JobStatus::kPaused) return std::nullopt;
+    at = std::min(at.value_or(INT64_MAX), j->episodes);
   }
   return at;
+}
+
+// What a member takes when it exploits: the donor, and the parameters explored from its.
+struct Take {
+  const Member* donor = nullptr;
+  std::string params_json;
+};
+
+bool Reached(const std::map<int64_t, int64_t>& stored, const Pbt::Job& j, int64_t g) {
+  const auto it = stored.find(j.job_id);
+  return it != stored.end() && it->second >= g;
+}
+
+LineageStep StepOf(const Pbt& pbt, int64_t sweep_id, const Pbt::Job& j, int64_t g) {
+  LineageStep s;
+  s.sweep_id = sweep_id;
+  s.job_id = j.job_id;
+  s.generation = g;
+  s.episode = pbt.EpisodeOf(g);
+  s.member = j.index / pbt.seeds();
+  s.params_json = j.params_json;
+  s.score = NAN;
+  return s;
+}
+
+// Generation 0 of every job with no lineage yet: the parameters it started with.
+void AppendFirstSteps(const Pbt& pbt, int64_t sweep_id, const std::vector<Pbt::Job>& jobs,
+                      const std::map<int64_t, int64_t>& stored, Pbt::Decision* d) {
+  for (const Pbt::Job& j : jobs) {
+    if (stored.count(j.job_id) == 0) d->steps.push_back(StepOf(pbt, sweep_id, j, 0));
+  }
+}
+
+// The steps of `m`'s jobs that wait at generation `g` with none stored there: each its own
+// parent with the member's score, or when it takes another's state (`take`), the donor's job of
+// its seed and the parameters explored from the donor's.
+Status AppendSteps(const Pbt& pbt, int64_t sweep_id, const Member& m, int64_t g,
+                   const std::map<int64_t, int64_t>& stored, const Take* take, Pbt::Decision* d) {
+  for (const Pbt::Job* j : m.jobs) {
+    if (j->status != JobStatus::kPaused || j->episodes != pbt.EpisodeOf(g)) continue;
+    if (Reached(stored, *j, g)) continue;
+    LineageStep s = StepOf(pbt, sweep_id, *j, g);
+    s.parent_job_id = j->job_id;
+    s.parent_member = s.member;
+    if (m.score) s.score = *m.score;
+    if (take != nullptr) {
+      const auto seed_position = static_cast<size_t>(j->index % pbt.seeds());
+      if (seed_position >= take->donor->jobs.size()) {
+        return Status::Internal("a PBT donor lacks the job of a seed");
+      }
+      s.parent_job_id = take->donor->jobs[seed_position]->job_id;
+      s.parent_member = take->donor->index;
+      s.params_json = take->params_json;
+    }
+    d->steps.push_back(std::move(s));
+  }
+  return Status::Ok();
 }
 
 }  // namespace
@@ -134,55 +216,41 @@ StatusOr<std::string> Pbt::Explore(const std::string& params_json, Rng& rng) con
   return set->ToJson();
 }
 
-StatusOr<std::optional<Pbt::Decision>> Pbt::Decide(int64_t sweep_id, const std::vector<Job>& jobs,
-                                                   const std::map<int64_t, int64_t>& stored,
-                                                   const MetricFn& metric) const {
-  using Result = std::optional<Decision>;
-  const std::optional<int64_t> waits = CompleteAt(jobs);
-  if (!waits || *waits % pbt_.interval != 0) return Result();
+Pbt::Result Pbt::Decide(int64_t sweep_id, const std::vector<Job>& jobs,
+                        const std::map<int64_t, int64_t>& stored, const MetricFn& metric) const {
+  return pbt_.synchronous ? DecideTogether(sweep_id, jobs, stored, metric)
+                          : DecideAsOneArrives(sweep_id, jobs, stored, metric);
+}
+
+Pbt::Result Pbt::DecideTogether(int64_t sweep_id, const std::vector<Job>& jobs,
+                                const std::map<int64_t, int64_t>& stored,
+                                const MetricFn& metric) const {
+  std::vector<const Job*> all;
+  for (const Job& j : jobs) all.push_back(&j);
+  const std::optional<int64_t> waits = CompleteAt(all);
+  if (!waits || *waits % pbt_.interval != 0) return std::optional<Decision>();
   const int64_t at = *waits;
   const int64_t g = at / pbt_.interval;
   Decision d;
   d.generation = g;
-  std::vector<const Job*> waiting;
+  bool all_reached = true;
   for (const Job& j : jobs) {
-    if (j.status == JobStatus::kPaused && j.episodes == at) {
-      waiting.push_back(&j);
-      d.resume.push_back(j.job_id);
-    }
+    if (j.status != JobStatus::kPaused || j.episodes != at) continue;
+    d.resume.push_back(j.job_id);
+    if (!Reached(stored, j, g)) all_reached = false;
   }
-  const auto reached = [&](const Job* j) {
-    const auto it = stored.find(j->job_id);
-    return it != stored.end() && it->second >= g;
-  };
-  if (std::all_of(waiting.begin(), waiting.end(), reached)) return Result(std::move(d));
+  if (all_reached) return std::optional<Decision>(std::move(d));
+  AppendFirstSteps(*this, sweep_id, jobs, stored, &d);
 
-  auto step = [&](const Job& j, int64_t generation) {
-    LineageStep s;
-    s.sweep_id = sweep_id;
-    s.job_id = j.job_id;
-    s.generation = generation;
-    s.episode = EpisodeOf(generation);
-    s.member = j.index / seeds_;
-    s.params_json = j.params_json;
-    s.score = NAN;
-    return s;
-  };
-  for (const Job& j : jobs) {
-    if (stored.count(j.job_id) == 0) d.steps.push_back(step(j, 0));
-  }
-
-  std::map<int64_t, Member> members = GroupMembers(jobs, seeds_, at);
+  std::map<int64_t, Member> members =
+      GroupMembers(jobs, seeds_, pbt_.interval, at, /*together=*/true);
   std::vector<Member*> ranked = RankWhole(members, metric, at);
   const auto q = static_cast<size_t>(pbt_.QuantileMembers(static_cast<int64_t>(ranked.size())));
-  std::vector<const Member*> donors;
-  for (size_t i = 0; i < q; ++i) {
-    if (ranked[i]->has_state) donors.push_back(ranked[i]);
-  }
+  const std::vector<const Member*> donors = Donors(ranked, q);
   std::vector<Member*> bottom(ranked.end() - static_cast<std::ptrdiff_t>(q), ranked.end());
   std::sort(bottom.begin(), bottom.end(),
             [](const Member* a, const Member* b) { return a->index < b->index; });
-  std::map<int64_t, std::pair<const Member*, std::string>> takes;  // member: donor, parameters
+  std::map<int64_t, Take> takes;  // by member
   Rng rng = GenerationRng(spec_.sampler_seed, g);
   for (const Member* m : donors.empty() ? std::vector<Member*>{} : bottom) {
     const Member* donor = donors[rng.UniformInt(donors.size())];
@@ -191,26 +259,73 @@ StatusOr<std::optional<Pbt::Decision>> Pbt::Decide(int64_t sweep_id, const std::
     takes[m->index] = {donor, *params};
   }
   d.exploited = static_cast<int>(takes.size());
-  for (const Job* j : waiting) {
-    if (reached(j)) continue;
-    LineageStep s = step(*j, g);
-    s.parent_job_id = j->job_id;
-    s.parent_member = s.member;
-    const auto m = members.find(s.member);
-    if (m->second.score) s.score = *m->second.score;
-    if (const auto t = takes.find(s.member); t != takes.end()) {
-      const size_t seed_position = static_cast<size_t>(j->index % seeds_);
-      const Member* donor = t->second.first;
-      if (seed_position >= donor->jobs.size()) {
-        return Status::Internal("a PBT donor lacks the job of a seed");
-      }
-      s.parent_job_id = donor->jobs[seed_position]->job_id;
-      s.parent_member = donor->index;
-      s.params_json = t->second.second;
-    }
-    d.steps.push_back(std::move(s));
+  for (const auto& [index, m] : members) {
+    const auto t = takes.find(index);
+    MCSWEEP_RETURN_IF_ERROR(
+        AppendSteps(*this, sweep_id, m, g, stored, t == takes.end() ? nullptr : &t->second, &d));
   }
-  return Result(std::move(d));
+  return std::optional<Decision>(std::move(d));
+}
+
+Pbt::Result Pbt::DecideAsOneArrives(int64_t sweep_id, const std::vector<Job>& jobs,
+                                    const std::map<int64_t, int64_t>& stored,
+                                    const MetricFn& metric) const {
+  std::map<int64_t, std::vector<const Job*>> by_member;
+  for (const Job& j : jobs) by_member[j.index / seeds_].push_back(&j);
+  Decision d;
+  AppendFirstSteps(*this, sweep_id, jobs, stored, &d);
+  for (const auto& [index, own] : by_member) {
+    // Ready: every job of it not ended waits at one generation's episode.
+    const std::optional<int64_t> at = CompleteAt(own);
+    if (!at || *at % pbt_.interval != 0 || *at == 0 ||
+        std::any_of(own.begin(), own.end(), [&](const Job* j) {
+          return j->status == JobStatus::kPaused && j->episodes != *at;
+        })) {
+      continue;
+    }
+    const int64_t g = *at / pbt_.interval;
+    d.generation = std::max(d.generation, g);
+    bool all_reached = true;
+    for (const Job* j : own) {
+      if (j->status != JobStatus::kPaused) continue;
+      d.resume.push_back(j->job_id);
+      if (!Reached(stored, *j, g)) all_reached = false;
+    }
+    if (all_reached) continue;
+    std::map<int64_t, Member> members =
+        GroupMembers(jobs, seeds_, pbt_.interval, *at, /*together=*/false);
+    const Member& m = members.at(index);
+    const bool whole =
+        std::none_of(own.begin(), own.end(), [](const Job* j) { return IsFinal(j->status); });
+    std::vector<Member*> ranked = RankWhole(members, metric, *at);
+    const auto q = static_cast<size_t>(pbt_.QuantileMembers(static_cast<int64_t>(ranked.size())));
+    const auto place = std::find(ranked.begin(), ranked.end(), &m) - ranked.begin();
+    const std::vector<const Member*> donors = Donors(ranked, q);
+    std::optional<Take> take;
+    if (whole && !donors.empty() && static_cast<size_t>(place) + q >= ranked.size() &&
+        static_cast<size_t>(place) < ranked.size()) {
+      Rng rng = MemberRng(spec_.sampler_seed, g, index);
+      const Member* donor = donors[rng.UniformInt(donors.size())];
+      auto params = Explore(donor->jobs.front()->params_json, rng);
+      if (!params.ok()) return params.status();
+      take = Take{donor, *params};
+      ++d.exploited;
+    }
+    MCSWEEP_RETURN_IF_ERROR(
+        AppendSteps(*this, sweep_id, m, g, stored, take ? &*take : nullptr, &d));
+  }
+  if (d.steps.empty() && d.resume.empty()) return std::optional<Decision>();
+  // A held state is needed while a job not ended has yet to be decided at its episode.
+  std::map<int64_t, int64_t> reached = stored;
+  for (const LineageStep& s : d.steps)
+    reached[s.job_id] = std::max(reached[s.job_id], s.generation);
+  d.drop_held_before = INT64_MAX;
+  for (const Job& j : jobs) {
+    if (!IsFinal(j.status)) {
+      d.drop_held_before = std::min(d.drop_held_before, EpisodeOf(reached[j.job_id] + 1));
+    }
+  }
+  return std::optional<Decision>(std::move(d));
 }
 
 }  // namespace mcsweep

@@ -11,6 +11,15 @@
 // from Rng(seed of the sweep and g): the same stored episodes give the same decisions, whatever
 // the workers and after a coordinator's restart. A generation already stored is not decided
 // again: its jobs are only sent on.
+//
+// Asynchronous (pbt.synchronous: false): a member is decided as soon as every job of it not
+// ended waits at a generation, ranked among the members that have reached that generation's
+// episode by then (its own score and theirs there); when in their bottom quantile, it takes the
+// state of one of their top quantile there: each decided job's state at its generation is held
+// until every member not ended has been decided past it (Store::PutPbtGeneration). Draws come
+// from Rng(the sweep's seed, g, the member): the decisions depend on which members arrived
+// first, so they are not replayable, but a member's line, the states it took at the episodes it
+// took them, is.
 #ifndef MCSWEEP_COORDINATOR_PBT_H_
 #define MCSWEEP_COORDINATOR_PBT_H_
 
@@ -47,8 +56,14 @@ class Pbt {
     std::string params_json;
     JobStatus status = JobStatus::kQueued;
     int64_t episodes = 0;  // stored (a paused job's: its generation's episode)
-    // Its checkpoint holds its state after exactly `episodes` (a paused job's can be copied).
-    bool has_state = false;
+    // The episodes its checkpoint holds its state after; -1: none. A paused job's state can be
+    // copied when it holds its `episodes`.
+    int64_t state_episodes = -1;
+    // Asynchronous: the episodes at which its state is held for members that arrive later, and
+    // the generations at which it took another's state (it gives none there: a donor's state is
+    // its own line's, so that a member's line is a chain of jobs).
+    std::vector<int64_t> held;
+    std::vector<int64_t> took;
   };
   // A job's metric at `episode` (over the episodes before it); nullopt ranks last.
   using MetricFn = std::function<std::optional<double>(int64_t job_id, int64_t episode)>;
@@ -60,8 +75,11 @@ class Pbt {
     std::vector<LineageStep> steps;
     // The paused jobs that go on once the steps are stored (or were already).
     std::vector<int64_t> resume;
-    int64_t generation = 0;
-    int exploited = 0;  // members that took another's state
+    int64_t generation = 0;  // the (last) generation decided
+    int exploited = 0;       // members that took another's state
+    // Asynchronous: the held states below this episode are needed no more (every job not
+    // ended has been decided past them).
+    int64_t drop_held_before = 0;
   };
   // What to decide now, given `jobs` (every job of the sweep) and the generation each job's
   // lineage has reached in the store (`stored`, by job id; absent: none). nullopt: nothing yet.
@@ -75,6 +93,12 @@ class Pbt {
   StatusOr<std::string> Explore(const std::string& params_json, class Rng& rng) const;
 
  private:
+  using Result = StatusOr<std::optional<Decision>>;
+  Result DecideTogether(int64_t sweep_id, const std::vector<Job>& jobs,
+                        const std::map<int64_t, int64_t>& stored, const MetricFn& metric) const;
+  Result DecideAsOneArrives(int64_t sweep_id, const std::vector<Job>& jobs,
+                            const std::map<int64_t, int64_t>& stored, const MetricFn& metric) const;
+
   SweepSpec spec_;
   PbtSpec pbt_;
   std::vector<ParamSpec> params_;

@@ -143,7 +143,21 @@ class Store : public ResultsReader {
   // steps stored (one already there is kept), and for each step that takes another job's state,
   // the job's parameters set to the step's and the parent's checkpoint copied to it.
   // InvalidArgument, with nothing written, when a parent has no checkpoint at the step's episode.
-  Status PutPbtGeneration(const std::vector<LineageStep>& steps, double now);
+  // Asynchronous PBT (`held`): the parent's state is taken from its checkpoint or from the
+  // states held for it, each step's job's state at its episode is held (pbt_states) for members
+  // that arrive later, and the held states at episodes below `drop_before` are dropped.
+  struct HeldStates {
+    int64_t sweep_id = 0;
+    int64_t drop_before = 0;
+  };
+  Status PutPbtGeneration(const std::vector<LineageStep>& steps, double now,
+                          std::optional<HeldStates> held = std::nullopt);
+  // The episodes of the states held for each job of the sweep, by job id.
+  StatusOr<std::map<int64_t, std::vector<int64_t>>> HeldPbtStates(int64_t sweep_id);
+  // The generations at which each job of the sweep took another's state, by job id.
+  StatusOr<std::map<int64_t, std::vector<int64_t>>> PbtTakes(int64_t sweep_id);
+  // Every state held for the sweep dropped (once it has ended).
+  Status DropHeldPbtStates(int64_t sweep_id);
   // The highest generation of each job's stored lineage, by job id (absent: none).
   StatusOr<std::map<int64_t, int64_t>> LineageReached(int64_t sweep_id);
 

@@ -74,6 +74,14 @@ CREATE TABLE IF NOT EXISTS pbt_lineage (
   PRIMARY KEY (job_id, generation)
 ) WITHOUT ROWID;
 CREATE INDEX IF NOT EXISTS pbt_lineage_by_sweep ON pbt_lineage(sweep_id, generation);
+-- Asynchronous population-based training: each job's state at the generations some member
+-- has yet to reach, for it to take (a job's checkpoint moves on with the job).
+CREATE TABLE IF NOT EXISTS pbt_states (
+  job_id INTEGER NOT NULL REFERENCES jobs(id),
+  episode INTEGER NOT NULL,
+  data BLOB NOT NULL,
+  PRIMARY KEY (job_id, episode)
+);
 CREATE TABLE IF NOT EXISTS checkpoints (
   job_id INTEGER PRIMARY KEY REFERENCES jobs(id),
   episodes INTEGER NOT NULL,

@@ -119,7 +119,26 @@ TEST(PbtSpecTest, BadValuesNameTheFileLineAndKey) {
             "s.yaml:11: pbt.window: expected an integer in [1, 100], got '101'");
   EXPECT_EQ(Error(Replace(kPbt, "  population: 4\n", "  population: 4\n  sync: true\n")),
             "s.yaml:11: pbt.sync: unknown key; expected one of factors, interval, metric, "
-            "mutations, population, quantile, resample_probability, window");
+            "mutations, population, quantile, resample_probability, synchronous, window");
+  EXPECT_EQ(Error(Replace(kPbt, "  population: 4\n", "  population: 4\n  synchronous: maybe\n")),
+            "s.yaml:11: pbt.synchronous: expected true (every member waits for each generation; "
+            "replayable) or false (Ray Tune's asynchronous way; not replayable)");
+}
+
+TEST(PbtSpecTest, SynchronousByDefaultAndAsynchronousASweepOfItsOwn) {
+  auto together = ParseSweepSpec(kPbt, "s.yaml", Algorithms());
+  auto said =
+      ParseSweepSpec(Replace(kPbt, "  population: 4\n", "  population: 4\n  synchronous: true\n"),
+                     "s.yaml", Algorithms());
+  auto apart =
+      ParseSweepSpec(Replace(kPbt, "  population: 4\n", "  population: 4\n  synchronous: false\n"),
+                     "s.yaml", Algorithms());
+  ASSERT_TRUE(together.ok() && said.ok() && apart.ok());
+  EXPECT_TRUE(together->pbt->synchronous);
+  EXPECT_FALSE(apart->pbt->synchronous);
+  // Saying the default is the same sweep; the asynchronous one is another.
+  EXPECT_EQ(CanonicalSpec(*together), CanonicalSpec(*said));
+  EXPECT_NE(CanonicalSpec(*together), CanonicalSpec(*apart));
 }
 
 constexpr const char* kScheduled = R"(name: s

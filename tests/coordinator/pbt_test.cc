@@ -55,7 +55,7 @@ Population Paused(const std::vector<double>& scores, int64_t at = 10) {
       j.params_json = R"({"episodes":100,"gamma":0.95,"lr":0.001})";
       j.status = JobStatus::kPaused;
       j.episodes = at;
-      j.has_state = true;
+      j.state_episodes = at;
       p.jobs.push_back(j);
       p.score[j.job_id] = scores[m];
     }
@@ -147,12 +147,118 @@ TEST(PbtTest, NothingIsDecidedUntilEveryMemberWaitsAndAStoredGenerationOnlyResum
 TEST(PbtTest, AMemberWithAFailedJobIsLeftOutAndOneWithoutStateGivesNone) {
   const Pbt pbt(Spec(4), Params(), 100);
   Population p = Paused({-1, -2, -3, -4});
-  p.jobs[0].has_state = false;            // the best member's state never travelled
+  p.jobs[0].state_episodes = -1;          // the best member's state never travelled
   p.jobs[7].status = JobStatus::kFailed;  // the worst member lost a seed
   const Pbt::Decision d = Decide(pbt, p);
   // Three whole members: one in the bottom quarter (member 2), whose donor would be member 0.
   EXPECT_EQ(d.exploited, 0);
   for (const LineageStep& s : d.steps) EXPECT_FALSE(s.exploited());
+}
+
+SweepSpec Asynchronous(int64_t population) {
+  SweepSpec spec = Spec(population);
+  spec.pbt->synchronous = false;
+  return spec;
+}
+
+// Member `m`'s two jobs, as `Paused` numbers them.
+Pbt::Job& JobOf(Population& p, int m, int seed) {
+  return p.jobs[static_cast<size_t>(m * 2 + seed)];
+}
+
+TEST(PbtTest, AsOneArrivesTheFirstMemberGoesOnAndNoneWaitsForTheOthers) {
+  const Pbt pbt(Asynchronous(4), Params(), 100);
+  Population p = Paused({-1, -2, -3, -4});
+  for (int m = 1; m < 4; ++m) {
+    for (int s = 0; s < 2; ++s) {
+      JobOf(p, m, s).status = JobStatus::kRunning;
+      JobOf(p, m, s).episodes = 4;
+    }
+  }
+  // Member 0 alone has reached episode 10: ranked alone, it goes on with its own state.
+  const Pbt::Decision d = Decide(pbt, p);
+  EXPECT_EQ(d.generation, 1);
+  EXPECT_EQ(d.exploited, 0);
+  EXPECT_EQ(d.resume, (std::vector<int64_t>{1, 2}));
+  int at1 = 0;
+  for (const LineageStep& s : d.steps) {
+    if (s.generation == 0) continue;
+    ++at1;
+    EXPECT_EQ(s.member, 0);
+    EXPECT_EQ(s.parent_job_id, s.job_id);
+    EXPECT_DOUBLE_EQ(s.score, -1);
+  }
+  EXPECT_EQ(at1, 2);
+  // Decided together, the same population waits.
+  auto together = Pbt(Spec(4), Params(), 100).Decide(1, p.jobs, {}, [](int64_t, int64_t) {
+    return std::optional<double>(1.0);
+  });
+  ASSERT_TRUE(together.ok());
+  EXPECT_FALSE(together->has_value());
+}
+
+TEST(PbtTest, AsOneArrivesTheWorstTakesFromATopMemberThatStillHoldsItsStateThere) {
+  const Pbt pbt(Asynchronous(4), Params(), 100);
+  Population p = Paused({-1, -2, -3, -4});
+  std::map<int64_t, int64_t> stored;
+  // Members 0 to 2 were decided at generation 1 and run on; member 1 has checkpointed since,
+  // member 0 not. Member 3, the worst, arrives last.
+  for (int m = 0; m < 3; ++m) {
+    for (int s = 0; s < 2; ++s) {
+      Pbt::Job& j = JobOf(p, m, s);
+      j.status = JobStatus::kRunning;
+      j.episodes = 15;
+      j.state_episodes = m == 1 ? 14 : 10;
+      stored[j.job_id] = 1;
+    }
+  }
+  Pbt::Decision d = Decide(pbt, p, stored);
+  EXPECT_EQ(d.exploited, 1);
+  EXPECT_EQ(d.resume, (std::vector<int64_t>{7, 8}));
+  for (const LineageStep& s : d.steps) {
+    if (s.generation == 0) continue;
+    ASSERT_TRUE(s.exploited()) << s.job_id;
+    EXPECT_EQ(s.parent_member, 0);  // the best, still holding episode 10
+    EXPECT_EQ(s.parent_job_id, (s.job_id - 1) % 2 + 1);
+    EXPECT_DOUBLE_EQ(s.score, -4);
+  }
+  // Had member 0 checkpointed since as well, no top member holds the episode: it goes on.
+  JobOf(p, 0, 0).state_episodes = 12;
+  d = Decide(pbt, p, stored);
+  EXPECT_EQ(d.exploited, 0);
+}
+
+TEST(PbtTest, AsOneArrivesAMemberIsRankedAmongThoseThatHaveReachedItsEpisode) {
+  const Pbt pbt(Asynchronous(4), Params(), 100);
+  // Members 0 to 2 wait at episode 10; member 3, the worst, runs past it: it ranks last and
+  // the three go on.
+  Population p = Paused({-1, -2, -3, -4});
+  for (int s = 0; s < 2; ++s) {
+    JobOf(p, 3, s).status = JobStatus::kRunning;
+    JobOf(p, 3, s).episodes = 12;
+  }
+  Pbt::Decision d = Decide(pbt, p);
+  EXPECT_EQ(d.exploited, 0);
+  EXPECT_EQ(d.resume.size(), 6u);
+  // Not there yet, it is not ranked: member 2 is the bottom of three and takes member 0's state.
+  for (int s = 0; s < 2; ++s) JobOf(p, 3, s).episodes = 8;
+  d = Decide(pbt, p);
+  EXPECT_EQ(d.exploited, 1);
+  std::string line;
+  for (const LineageStep& s : d.steps) {
+    if (s.generation == 1 && s.exploited()) {
+      EXPECT_EQ(s.member, 2);
+      EXPECT_EQ(s.parent_member, 0);
+      line += s.params_json;
+    }
+  }
+  // The same arrivals draw the same.
+  std::string again;
+  for (const LineageStep& s : Decide(pbt, p).steps) {
+    if (s.generation == 1 && s.exploited()) again += s.params_json;
+  }
+  EXPECT_EQ(line, again);
+  EXPECT_FALSE(line.empty());
 }
 
 TEST(PbtTest, ExploreKeepsPerturbedValuesInRangeAndMovesAListToANeighbour) {

@@ -5,7 +5,9 @@
 // the member's line of episodes bit for bit.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
+#include <algorithm>
 #include <map>
 #include <set>
 
@@ -115,7 +117,14 @@ struct Trainer {
   std::string spec;
 };
 
-class PbtReplayTest : public test::E2eTest, public ::testing::WithParamInterface<Trainer> {};
+class PbtLineTest : public test::E2eTest {
+ protected:
+  // `mcsweep replay` of the member of sweep 1 in `db` whose line crosses most jobs, run again:
+  // its episodes are those of its line, bit for bit.
+  void ExpectTheLongestLineReplays(const std::string& db, const std::string& name);
+};
+
+class PbtReplayTest : public PbtLineTest, public ::testing::WithParamInterface<Trainer> {};
 
 // The stored episodes of `line`'s stretches, each from its job, as CSV rows without seconds.
 std::string LineCsv(ResultsReader& store, const std::vector<std::pair<int64_t, int64_t>>& line,
@@ -134,8 +143,7 @@ std::string LineCsv(ResultsReader& store, const std::vector<std::pair<int64_t, i
   return out;
 }
 
-TEST_P(PbtReplayTest, AReplayedMemberGivesItsLineOfEpisodesBitForBit) {
-  const std::string db = RunEmbedded(GetParam().spec, 2);
+void PbtLineTest::ExpectTheLongestLineReplays(const std::string& db, const std::string& name) {
   auto store = ResultsReader::Open(db);
   ASSERT_TRUE(store.ok());
   const std::vector<LineageStep> steps = *(*store)->Lineage(1);
@@ -177,11 +185,79 @@ TEST_P(PbtReplayTest, AReplayedMemberGivesItsLineOfEpisodesBitForBit) {
   ASSERT_EQ(jobs.size(), 1u);
   const std::string expected = LineCsv(**store, longest, jobs[0].episodes);
   EXPECT_FALSE(expected.empty());
-  EXPECT_EQ(test::StoredCsv(**again, jobs[0].job_id), expected)
-      << GetParam().name << " job " << chosen << "\n"
-      << test::ReadFile(file);
+  EXPECT_EQ(test::StoredCsv(**again, jobs[0].job_id), expected) << name << " job " << chosen << "\n"
+                                                                << test::ReadFile(file);
 }
 
+TEST_P(PbtReplayTest, AReplayedMemberGivesItsLineOfEpisodesBitForBit) {
+  ExpectTheLongestLineReplays(RunEmbedded(GetParam().spec, 2), GetParam().name);
+}
+
+// The states the database holds for asynchronous PBT; -1 when it cannot be read.
+int64_t HeldStates(const std::string& db) {
+  sqlite3* handle = nullptr;
+  int64_t n = -1;
+  sqlite3_stmt* s = nullptr;
+  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK &&
+      sqlite3_prepare_v2(handle, "SELECT COUNT(*) FROM pbt_states", -1, &s, nullptr) == SQLITE_OK &&
+      sqlite3_step(s) == SQLITE_ROW) {
+    n = sqlite3_column_int64(s, 0);
+  }
+  sqlite3_finalize(s);
+  sqlite3_close(handle);
+  return n;
+}
+
+// Every job of sweep 1 in `db` ended with all its `episodes`, numbered from 0, and a lineage
+// step at each generation, and no state is held once the sweep is over.
+void ExpectEveryJobEndedWithItsLineage(const std::string& db, size_t jobs, int64_t episodes,
+                                       int64_t generations) {
+  auto store = ResultsReader::Open(db);
+  ASSERT_TRUE(store.ok());
+  const std::vector<JobResult> results = *(*store)->Results(1);
+  ASSERT_EQ(results.size(), jobs);
+  std::map<int64_t, std::set<int64_t>> reached;  // by job
+  for (const LineageStep& s : *(*store)->Lineage(1)) reached[s.job_id].insert(s.generation);
+  std::set<int64_t> every;
+  for (int64_t g = 0; g <= generations; ++g) every.insert(g);
+  for (const JobResult& j : results) {
+    EXPECT_EQ(j.status, JobStatus::kDone) << j.job_id;
+    const std::vector<EpisodeResult> stored = *(*store)->Episodes(j.job_id);
+    ASSERT_EQ(static_cast<int64_t>(stored.size()), episodes) << j.job_id;
+    for (size_t i = 0; i < stored.size(); ++i) EXPECT_EQ(stored[i].episode, int64_t(i));
+    EXPECT_EQ(reached[j.job_id], every) << j.job_id;
+  }
+  EXPECT_EQ(HeldStates(db), 0);
+}
+
+std::string Asynchronous(std::string spec) {
+  return spec.replace(spec.find("  population: 6\n"), 16,
+                      "  population: 6\n  synchronous: false\n");
+}
+
+// Ray Tune's way: no member waits for the others. Every job still runs all its episodes, each
+// generation of each job is in the lineage, members take better ones' states, and a member's
+// line, though its decisions depended on the order members arrived in, replays bit for bit.
+TEST_F(PbtLineTest, AsOneArrivesEveryJobEndsWithItsLineageAndAMembersLineReplays) {
+  const std::string db = RunEmbedded(Asynchronous(QLearningPbt("e2e-pbt-async", 300, 50)), 2);
+  ASSERT_NO_FATAL_FAILURE(ExpectEveryJobEndedWithItsLineage(db, 12, 300, 5));
+  EXPECT_GT(Exploited(db), 0) << Outcome(db);
+  ExpectTheLongestLineReplays(db, "qlearning, asynchronous");
+}
+
+// Killed with SIGKILL once members have been decided, the coordinator takes the sweep up again
+// from the states it held: every job ends with all its episodes and lineage.
+TEST_F(PbtLineTest, AsOneArrivesACoordinatorKilledMidRunEndsTheSweepAfterItsRestart) {
+  const std::string spec = Asynchronous(QLearningPbt("e2e-pbt-async-restart", 1500, 250));
+  const std::string db = (dir_.path() / "killed.db").string();
+  ASSERT_NO_FATAL_FAILURE(KillTheCoordinatorMidWay(spec, db, [](ResultsReader& store) {
+    auto steps = store.Lineage(1);
+    return steps.ok() && std::any_of(steps->begin(), steps->end(),
+                                     [](const LineageStep& s) { return s.generation > 0; });
+  }));
+  ASSERT_NO_FATAL_FAILURE(ExpectEveryJobEndedWithItsLineage(db, 12, 1500, 5));
+  ExpectTheLongestLineReplays(db, "qlearning, asynchronous, restarted");
+}
 INSTANTIATE_TEST_SUITE_P(
     EveryTrainer, PbtReplayTest,
     ::testing::Values(Trainer{"qlearning", QLearningPbt("e2e-replay-q", 300, 100)},
