@@ -110,6 +110,7 @@ class FakeWorker {
     Send(e);
     Finished(a.job_id(), a.attempt(), true, to, false, "", /*paused=*/true);
   }
+  uint64_t LastSeq() const { return seq_; }
   // A whole attempt: every episode, then JobFinished.
   void RunToTheEnd(const wire::JobAssignment& a) {
     Batch(a.job_id(), a.attempt(), 0, kEpisodes);
@@ -183,7 +184,8 @@ class JobLifecycleTest : public ::testing::Test {
 
   void Round() { ASSERT_TRUE(coordinator_->RunOnce(5).ok()); }
   // `seconds` of rounds a quarter second apart, `w` heartbeating with `running` listed in each.
-  void PassListing(double seconds, FakeWorker& w, const std::vector<std::pair<int64_t, int>>& running) {
+  void PassListing(double seconds, FakeWorker& w,
+                   const std::vector<std::pair<int64_t, int>>& running) {
     for (double t = 0; t < seconds; t += 0.25) {
       now_ += 0.25;
       w.Heartbeat(running, static_cast<int>(running.size()));
@@ -370,6 +372,29 @@ TEST_F(JobLifecycleTest, PausedJobsSurviveARestartAndTheRungIsDecidedTheSameWay)
   ASSERT_EQ(in.assignments.size(), 1u);
   EXPECT_EQ(in.assignments[0].job_id(), 2);
   EXPECT_EQ(in.assignments[0].pause_after(), 3);
+}
+
+// A worker forgets a job's end once it is acknowledged: the ack waits until the job's
+// transition is in the store, so a coordinator lost before writing it hears the end again.
+TEST_F(JobLifecycleTest, AJobsEndIsAcknowledgedOnlyOnceItsTransitionIsStored) {
+  Submit(kHalving);
+  auto w = Worker("w", 3);
+  auto got = Join(*w);
+  ASSERT_EQ(got.size(), 3u);
+  const auto acked = [](const std::vector<wire::BatchAck>& acks, uint64_t seq) {
+    return std::count_if(acks.begin(), acks.end(),
+                         [&](const wire::BatchAck& a) { return a.batch_seq() == seq; });
+  };
+  failing_ = {"mark paused"};
+  w->PauseAt(got[0], 0, 1, -50);
+  const uint64_t end = w->LastSeq();
+  Round();
+  EXPECT_EQ(Stored(1), JobStatus::kRunning);
+  EXPECT_EQ(acked(w->Drain().acks, end), 0) << "acknowledged before it was stored";
+  failing_.clear();
+  Round();
+  EXPECT_EQ(Stored(1), JobStatus::kPaused);
+  EXPECT_EQ(acked(w->Drain().acks, end), 1);
 }
 
 TEST_F(JobLifecycleTest, ACancelEndsPausedJobsAndAFailedWriteOfAPauseOrStopIsRetried) {

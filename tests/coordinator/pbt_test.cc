@@ -320,5 +320,53 @@ TEST(PbtStoreTest, AGenerationStoresItsLineageParametersAndCheckpointsInOneTrans
   EXPECT_EQ((*(*store)->LineageReached(1))[b], 1);
 }
 
+// Asynchronous: a decided job's state at its generation is held after its checkpoint moves on,
+// another job takes it from there, and held states go once no member needs them.
+TEST(PbtStoreTest, AsOneArrivesADecidedJobsStateIsHeldForLaterMembersUntilNoneNeedsIt) {
+  auto store = Store::Open(":memory:");
+  ASSERT_TRUE(store.ok());
+  NewSweep sweep;
+  sweep.name = "p";
+  sweep.algorithm = "dqn";
+  sweep.spec_text = "x";
+  sweep.episodes_per_job = 100;
+  std::vector<JobSpec> specs(2);
+  for (JobSpec& j : specs) j.params = *ResolveParams("dqn", Params(), {});
+  std::vector<JobRecord> jobs;
+  ASSERT_TRUE((*store)->CreateSweep(sweep, specs, &jobs).ok());
+  const int64_t a = jobs[0].job.id, b = jobs[1].job.id;
+  // Job a is decided at generation 1 (its own parent), then runs on and checkpoints later.
+  ASSERT_TRUE((*store)->PutCheckpoint(a, 10, "a at 10", 1).ok());
+  LineageStep own;
+  own.sweep_id = 1;
+  own.job_id = a;
+  own.generation = 1;
+  own.episode = 10;
+  own.parent_job_id = a;
+  own.params_json = jobs[0].job.params_json;
+  own.score = -1;
+  const Store::HeldStates held{1, 10};
+  ASSERT_TRUE((*store)->PutPbtGeneration({own}, 2, held).ok());
+  ASSERT_TRUE((*store)->PutCheckpoint(a, 14, "a at 14", 3).ok());
+  EXPECT_EQ((*(*store)->HeldPbtStates(1))[a], std::vector<int64_t>{10});
+  // Job b arrives at episode 10 and takes a's state there, from what was held.
+  ASSERT_TRUE((*store)->PutCheckpoint(b, 10, "b at 10", 4).ok());
+  LineageStep take = own;
+  take.job_id = b;
+  take.member = 1;
+  take.parent_member = 0;
+  take.params_json = R"({"episodes":100,"gamma":0.9,"lr":0.002})";
+  take.score = -5;
+  ASSERT_TRUE((*store)->PutPbtGeneration({take}, 5, Store::HeldStates{1, 20}).ok());
+  const auto copied = *(*store)->GetCheckpoint(b);
+  ASSERT_TRUE(copied.has_value());
+  EXPECT_EQ(copied->first, 10);
+  EXPECT_EQ(copied->second, "a at 10");
+  EXPECT_EQ((*(*store)->PbtTakes(1))[b], std::vector<int64_t>{1});
+  EXPECT_EQ((*store)->PbtTakes(1)->count(a), 0u);
+  // Every job past episode 10 now: nothing is held.
+  EXPECT_TRUE((*store)->HeldPbtStates(1)->empty());
+}
+
 }  // namespace
 }  // namespace mcsweep
