@@ -317,8 +317,9 @@ Pbt::Result Pbt::DecideAsOneArrives(int64_t sweep_id, const std::vector<Job>& jo
   if (d.steps.empty() && d.resume.empty()) return std::optional<Decision>();
   // A held state is needed while a job not ended has yet to be decided at its episode.
   std::map<int64_t, int64_t> reached = stored;
-  for (const LineageStep& s : d.steps)
+  for (const LineageStep& s : d.steps) {
     reached[s.job_id] = std::max(reached[s.job_id], s.generation);
+  }
   d.drop_held_before = INT64_MAX;
   for (const Job& j : jobs) {
     if (!IsFinal(j.status)) {
