@@ -197,4 +197,29 @@ SweepCounts FromWire(const wire::SweepStatus& s) {
   return c;
 }
 
+void ToWire(const LineageStep& s, wire::LineageRow* out) {
+  out->set_job_id(s.job_id);
+  out->set_generation(s.generation);
+  out->set_episode(s.episode);
+  out->set_member(s.member);
+  out->set_parent_job_id(s.parent_job_id);
+  out->set_parent_member(s.parent_member);
+  out->set_params_json(s.params_json);
+  out->set_score(s.score);
+}
+
+LineageStep FromWire(int64_t sweep_id, const wire::LineageRow& r) {
+  LineageStep s;
+  s.sweep_id = sweep_id;
+  s.job_id = r.job_id();
+  s.generation = r.generation();
+  s.episode = r.episode();
+  s.member = r.member();
+  s.parent_job_id = r.parent_job_id();
+  s.parent_member = r.parent_member();
+  s.params_json = r.params_json();
+  s.score = r.score();
+  return s;
+}
+
 }  // namespace mcsweep

@@ -128,6 +128,8 @@ void ToWire(const JobResult& j, wire::JobRow* out);
 JobResult FromWire(const wire::JobRow& j);
 void ToWire(const SweepCounts& c, wire::SweepStatus* out);
 SweepCounts FromWire(const wire::SweepStatus& s);
+void ToWire(const LineageStep& s, wire::LineageRow* out);
+LineageStep FromWire(int64_t sweep_id, const wire::LineageRow& r);
 
 }  // namespace mcsweep
 

@@ -390,6 +390,8 @@ void Coordinator::Handle(const RouterMessage& m, const wire::Envelope& e) {
       return OnCancel(m, e.cancel());
     case wire::Envelope::kEpisodesQuery:
       return OnEpisodes(m, e.episodes_query());
+    case wire::Envelope::kLineageQuery:
+      return OnLineage(m, e.lineage_query());
     case wire::Envelope::kHeartbeat:
       return OnHeartbeat(m, e.heartbeat());
     case wire::Envelope::kFinished:
@@ -556,6 +558,25 @@ void Coordinator::OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& 
   r->set_job_id(q.job_id());
   for (const EpisodeResult& row : *rows) ToWire(row, r->add_episodes());
   r->set_next_episode(static_cast<int64_t>(rows->size()) < limit ? -1 : rows->back().episode + 1);
+  Reply(m, reply);
+}
+
+void Coordinator::OnLineage(const RouterMessage& m, const wire::LineageQuery& q) {
+  constexpr int64_t kMaxPage = 10000;  // parameters of ~200 bytes each: about 2.5 MB
+  if (const Status known = store_.CheckSweep(q.sweep_id()); !known.ok()) {
+    return ReplyQueryError(m, known);
+  }
+  if (q.offset() < 0) return ReplyError(m, wire::Error::BAD_REQUEST, "a negative offset");
+  const int64_t limit = q.limit() <= 0 ? kMaxPage : std::min<int64_t>(q.limit(), kMaxPage);
+  auto steps = store_.Lineage(q.sweep_id(), q.offset(), limit);
+  if (!steps.ok()) return ReplyQueryError(m, steps.status());
+  wire::Envelope reply;
+  wire::LineageReply* r = reply.mutable_lineage_reply();
+  r->set_sweep_id(q.sweep_id());
+  for (const LineageStep& s : *steps) ToWire(s, r->add_steps());
+  r->set_next_offset(static_cast<int64_t>(steps->size()) < limit
+                         ? -1
+                         : q.offset() + static_cast<int64_t>(steps->size()));
   Reply(m, reply);
 }
 

@@ -148,6 +148,7 @@ class Coordinator {
   // Slots of the worker free for a job of ours.
   int FreeSlots(const std::string& peer, const WorkerInfo& w) const;
   void OnFinished(const RouterMessage& m, const wire::JobFinished& f);
+  void OnLineage(const RouterMessage& m, const wire::LineageQuery& q);
   void OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint& c);
   void OnGoodbye(const RouterMessage& m, const wire::Goodbye& g);
   // Seconds until sweep `c` ends at `steps_per_second` (common/eta.h); -1 when unknown.

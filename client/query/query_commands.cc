@@ -223,21 +223,17 @@ StatusOr<std::optional<uint64_t>> TakeSeedFilter(
   return seed;
 }
 
-// `results --lineage` of the sweep, from a database.
+// `results --lineage` of the sweep, from a database or a coordinator.
 StatusOr<std::string> LineageText(Source& source, int64_t sweep_id, const std::string& format) {
   auto steps = source.GetLineage(sweep_id);
   if (!steps.ok()) return steps.status();
-  if (!*steps) {
-    return Status::InvalidArgument(
-        "--lineage reads the database: give --db (a coordinator does not send it)");
-  }
-  if ((*steps)->empty()) {
+  if (steps->empty()) {
     return Status::NotFound(fmt::format(
         "sweep {} has no lineage: it is not population-based training (method: pbt), or no "
         "generation was decided yet",
         sweep_id));
   }
-  return FormatLineage(**steps, format);
+  return FormatLineage(*steps, format);
 }
 
 }  // namespace

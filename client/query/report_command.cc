@@ -124,7 +124,7 @@ StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& optio
   }
   auto lineage = source.GetLineage(options.sweep_id);
   if (!lineage.ok()) return lineage.status();
-  if (*lineage) data.lineage = std::move(**lineage);
+  data.lineage = std::move(lineage).value();
   MCSWEEP_RETURN_IF_ERROR(CheckFacet(options.facet_by, data.jobs));
   MCSWEEP_RETURN_IF_ERROR(
       LoadRuns([&](int64_t job) { return source.GetEpisodes(job); }, ro, options.keep_rows, &data));

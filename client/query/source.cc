@@ -71,12 +71,25 @@ StatusOr<std::optional<std::string>> Source::GetSweepFile(int64_t sweep_id) {
   return std::optional<std::string>(std::move(sweep->spec_text));
 }
 
-StatusOr<std::optional<std::vector<LineageStep>>> Source::GetLineage(int64_t sweep_id) {
-  using Steps = std::optional<std::vector<LineageStep>>;
-  if (remote()) return Steps();
-  auto steps = store_->Lineage(sweep_id);
-  if (!steps.ok()) return steps.status();
-  return Steps(std::move(steps).value());
+StatusOr<std::vector<LineageStep>> Source::GetLineage(int64_t sweep_id) {
+  if (store_) return store_->Lineage(sweep_id);
+  std::vector<LineageStep> out;
+  int64_t from = 0;
+  while (from >= 0) {
+    wire::Envelope req;
+    req.mutable_lineage_query()->set_sweep_id(sweep_id);
+    req.mutable_lineage_query()->set_offset(from);
+    auto reply = Ask(req);
+    if (!reply.ok()) return reply.status();
+    const wire::LineageReply& r = reply->lineage_reply();
+    for (const wire::LineageRow& row : r.steps()) out.push_back(FromWire(sweep_id, row));
+    // A page must move forward; anything else from a peer would loop forever.
+    if (r.next_offset() >= 0 && r.next_offset() <= from) {
+      return Status::Internal("the coordinator sent a page of lineage that does not advance");
+    }
+    from = r.next_offset();
+  }
+  return out;
 }
 
 StatusOr<std::optional<StoredModel>> Source::GetModel(int64_t job_id) {

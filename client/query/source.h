@@ -45,9 +45,9 @@ class Source {
   // The sweep's file as submitted, from a database; nullopt from a coordinator (the protocol
   // does not carry it).
   StatusOr<std::optional<std::string>> GetSweepFile(int64_t sweep_id);
-  // A population-based training sweep's lineage, from a database; nullopt from a coordinator
-  // (the protocol does not carry it).
-  StatusOr<std::optional<std::vector<LineageStep>>> GetLineage(int64_t sweep_id);
+  // A population-based training sweep's lineage (none for another sweep), from a database or
+  // a coordinator, page by page.
+  StatusOr<std::vector<LineageStep>> GetLineage(int64_t sweep_id);
   // The job's stored model, from a database; nullopt from a coordinator (the protocol does not
   // carry models) and for a job without one.
   StatusOr<std::optional<StoredModel>> GetModel(int64_t job_id);

@@ -6,14 +6,18 @@
 
 namespace mcsweep {
 
-StatusOr<std::vector<LineageStep>> ResultsReader::Lineage(int64_t sweep_id) {
+StatusOr<std::vector<LineageStep>> ResultsReader::Lineage(int64_t sweep_id, int64_t offset,
+                                                          int64_t limit) {
   std::vector<LineageStep> out;
   if (!HasTable("pbt_lineage")) return out;
   Stmt s(db_,
          "SELECT sweep_id, job_id, generation, episode, member, parent_job_id, parent_member, "
-         "params, score FROM pbt_lineage WHERE sweep_id = ? ORDER BY generation, job_id");
+         "params, score FROM pbt_lineage WHERE sweep_id = ? ORDER BY generation, job_id "
+         "LIMIT ? OFFSET ?");
   if (!s.ok()) return Error("lineage");
   s.Int(1, sweep_id);
+  s.Int(2, limit);
+  s.Int(3, offset);
   int rc;
   while ((rc = s.Step()) == SQLITE_ROW) {
     LineageStep step;

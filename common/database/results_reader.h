@@ -127,8 +127,9 @@ class ResultsReader {
   // The jobs of the sweep with a stored model, and each model's size in bytes, by job id.
   StatusOr<std::vector<std::pair<int64_t, int64_t>>> ModelSizes(int64_t sweep_id);
   // Every lineage step of the sweep, by generation then job; none for a sweep without PBT (or
-  // a file that predates it).
-  StatusOr<std::vector<LineageStep>> Lineage(int64_t sweep_id);
+  // a file that predates it). A page: `limit` steps (-1: all) from the `offset`th.
+  StatusOr<std::vector<LineageStep>> Lineage(int64_t sweep_id, int64_t offset = 0,
+                                             int64_t limit = -1);
   // The evaluations stored of `job_id` (common/database/evaluation_store.h), the newest last,
   // with their episodes; none for a file that predates them.
   StatusOr<std::vector<StoredEvaluation>> Evaluations(int64_t job_id);

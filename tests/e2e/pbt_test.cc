@@ -112,6 +112,35 @@ TEST_F(PbtE2eTest, ABadPbtSectionExitsTwoNamingItsLineAndKey) {
       << run.err;
 }
 
+// A coordinator sends a sweep's lineage page by page: `results --lineage` through it shows
+// what the database holds, in every format, and the report draws it.
+TEST_F(PbtE2eTest, ResultsLineageFromACoordinatorIsTheDatabases) {
+  using namespace std::chrono_literals;
+  const std::string db = (dir_.path() / "service.db").string();
+  auto coordinator = StartCoordinator(db, {"--heartbeat-ms", "200"});
+  ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
+  auto worker = StartWorker("w1", {"--heartbeat-ms", "200"});
+  const std::string file = WriteFile(dir_, "lineage.yaml", QLearningPbt("e2e-pbt-wire", 240, 60));
+  ASSERT_EQ(test::RunMcsweep({"submit", file, "--coordinator", endpoint_}).exit_code, 0);
+  ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << coordinator->err();
+  for (const char* format : {"table", "csv", "json"}) {
+    const auto wire = test::RunMcsweep(
+        {"results", "1", "--lineage", "--format", format, "--coordinator", endpoint_});
+    const auto local =
+        test::RunMcsweep({"results", "1", "--lineage", "--format", format, "--db", db});
+    ASSERT_EQ(wire.exit_code, 0) << wire.err;
+    ASSERT_EQ(local.exit_code, 0) << local.err;
+    EXPECT_EQ(wire.out, local.out) << format;
+  }
+  EXPECT_NE(test::RunMcsweep({"results", "1", "--lineage", "--db", db}).out.find("\n3 "),
+            std::string::npos)
+      << "three generations";
+  const std::string page = (dir_.path() / "report.html").string();
+  const auto report = test::RunMcsweep({"report", "1", "--coordinator", endpoint_, "--out", page});
+  ASSERT_EQ(report.exit_code, 0) << report.err;
+  EXPECT_NE(test::ReadFile(page).find("<h2>Population-based training</h2>"), std::string::npos);
+}
+
 struct Trainer {
   const char* name;
   std::string spec;
