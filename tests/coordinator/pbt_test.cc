@@ -278,20 +278,29 @@ TEST(PbtTest, ExploreKeepsPerturbedValuesInRangeAndMovesAListToANeighbour) {
   }
 }
 
-TEST(PbtStoreTest, AGenerationStoresItsLineageParametersAndCheckpointsInOneTransaction) {
-  auto store = Store::Open(":memory:");
-  ASSERT_TRUE(store.ok());
-  NewSweep sweep;
-  sweep.name = "p";
-  sweep.algorithm = "dqn";
-  sweep.spec_text = "x";
-  sweep.episodes_per_job = 100;
-  std::vector<JobSpec> specs(2);
-  for (JobSpec& j : specs) j.params = *ResolveParams("dqn", Params(), {});
+// A store in memory with sweep 1 of two jobs (a and b), for the tests below.
+class PbtStoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto opened = Store::Open(":memory:");
+    ASSERT_TRUE(opened.ok());
+    store_ = std::move(opened).value();
+    NewSweep sweep;
+    sweep.name = "p";
+    sweep.algorithm = "dqn";
+    sweep.spec_text = "x";
+    sweep.episodes_per_job = 100;
+    std::vector<JobSpec> specs(2);
+    for (JobSpec& j : specs) j.params = *ResolveParams("dqn", Params(), {});
+    ASSERT_TRUE(store_->CreateSweep(sweep, specs, &jobs).ok());
+  }
+  std::unique_ptr<Store> store_;
   std::vector<JobRecord> jobs;
-  ASSERT_TRUE((*store)->CreateSweep(sweep, specs, &jobs).ok());
+};
+
+TEST_F(PbtStoreTest, AGenerationStoresItsLineageParametersAndCheckpointsInOneTransaction) {
   const int64_t a = jobs[0].job.id, b = jobs[1].job.id;
-  ASSERT_TRUE((*store)->PutCheckpoint(a, 10, "state of a", 1).ok());
+  ASSERT_TRUE(store_->PutCheckpoint(a, 10, "state of a", 1).ok());
   LineageStep take;
   take.sweep_id = 1;
   take.job_id = b;
@@ -305,38 +314,27 @@ TEST(PbtStoreTest, AGenerationStoresItsLineageParametersAndCheckpointsInOneTrans
   // The parent has no checkpoint at episode 20: nothing is written.
   LineageStep late = take;
   late.episode = 20;
-  EXPECT_FALSE((*store)->PutPbtGeneration({late}, 2).ok());
-  EXPECT_TRUE((*store)->Lineage(1)->empty());
-  ASSERT_TRUE((*store)->PutPbtGeneration({take}, 2).ok());
-  const auto copied = *(*store)->GetCheckpoint(b);
+  EXPECT_FALSE(store_->PutPbtGeneration({late}, 2).ok());
+  EXPECT_TRUE(store_->Lineage(1)->empty());
+  ASSERT_TRUE(store_->PutPbtGeneration({take}, 2).ok());
+  const auto copied = *store_->GetCheckpoint(b);
   ASSERT_TRUE(copied.has_value());
   EXPECT_EQ(copied->first, 10);
   EXPECT_EQ(copied->second, "state of a");
-  EXPECT_EQ((*store)->GetJob(b)->job.params_json, take.params_json);
-  const std::vector<LineageStep> lineage = *(*store)->Lineage(1);
+  EXPECT_EQ(store_->GetJob(b)->job.params_json, take.params_json);
+  const std::vector<LineageStep> lineage = *store_->Lineage(1);
   ASSERT_EQ(lineage.size(), 1u);
   EXPECT_EQ(lineage[0].parent_job_id, a);
   EXPECT_EQ(lineage[0].score, -5);
-  EXPECT_EQ((*(*store)->LineageReached(1))[b], 1);
+  EXPECT_EQ((*store_->LineageReached(1))[b], 1);
 }
 
 // Asynchronous: a decided job's state at its generation is held after its checkpoint moves on,
 // another job takes it from there, and held states go once no member needs them.
-TEST(PbtStoreTest, AsOneArrivesADecidedJobsStateIsHeldForLaterMembersUntilNoneNeedsIt) {
-  auto store = Store::Open(":memory:");
-  ASSERT_TRUE(store.ok());
-  NewSweep sweep;
-  sweep.name = "p";
-  sweep.algorithm = "dqn";
-  sweep.spec_text = "x";
-  sweep.episodes_per_job = 100;
-  std::vector<JobSpec> specs(2);
-  for (JobSpec& j : specs) j.params = *ResolveParams("dqn", Params(), {});
-  std::vector<JobRecord> jobs;
-  ASSERT_TRUE((*store)->CreateSweep(sweep, specs, &jobs).ok());
+TEST_F(PbtStoreTest, AsOneArrivesADecidedJobsStateIsHeldForLaterMembersUntilNoneNeedsIt) {
   const int64_t a = jobs[0].job.id, b = jobs[1].job.id;
   // Job a is decided at generation 1 (its own parent), then runs on and checkpoints later.
-  ASSERT_TRUE((*store)->PutCheckpoint(a, 10, "a at 10", 1).ok());
+  ASSERT_TRUE(store_->PutCheckpoint(a, 10, "a at 10", 1).ok());
   LineageStep own;
   own.sweep_id = 1;
   own.job_id = a;
@@ -346,26 +344,26 @@ TEST(PbtStoreTest, AsOneArrivesADecidedJobsStateIsHeldForLaterMembersUntilNoneNe
   own.params_json = jobs[0].job.params_json;
   own.score = -1;
   const Store::HeldStates held{1, 10};
-  ASSERT_TRUE((*store)->PutPbtGeneration({own}, 2, held).ok());
-  ASSERT_TRUE((*store)->PutCheckpoint(a, 14, "a at 14", 3).ok());
-  EXPECT_EQ((*(*store)->HeldPbtStates(1))[a], std::vector<int64_t>{10});
+  ASSERT_TRUE(store_->PutPbtGeneration({own}, 2, held).ok());
+  ASSERT_TRUE(store_->PutCheckpoint(a, 14, "a at 14", 3).ok());
+  EXPECT_EQ((*store_->HeldPbtStates(1))[a], std::vector<int64_t>{10});
   // Job b arrives at episode 10 and takes a's state there, from what was held.
-  ASSERT_TRUE((*store)->PutCheckpoint(b, 10, "b at 10", 4).ok());
+  ASSERT_TRUE(store_->PutCheckpoint(b, 10, "b at 10", 4).ok());
   LineageStep take = own;
   take.job_id = b;
   take.member = 1;
   take.parent_member = 0;
   take.params_json = R"({"episodes":100,"gamma":0.9,"lr":0.002})";
   take.score = -5;
-  ASSERT_TRUE((*store)->PutPbtGeneration({take}, 5, Store::HeldStates{1, 20}).ok());
-  const auto copied = *(*store)->GetCheckpoint(b);
+  ASSERT_TRUE(store_->PutPbtGeneration({take}, 5, Store::HeldStates{1, 20}).ok());
+  const auto copied = *store_->GetCheckpoint(b);
   ASSERT_TRUE(copied.has_value());
   EXPECT_EQ(copied->first, 10);
   EXPECT_EQ(copied->second, "a at 10");
-  EXPECT_EQ((*(*store)->PbtTakes(1))[b], std::vector<int64_t>{1});
-  EXPECT_EQ((*store)->PbtTakes(1)->count(a), 0u);
+  EXPECT_EQ((*store_->PbtTakes(1))[b], std::vector<int64_t>{1});
+  EXPECT_EQ(store_->PbtTakes(1)->count(a), 0u);
   // Every job past episode 10 now: nothing is held.
-  EXPECT_TRUE((*store)->HeldPbtStates(1)->empty());
+  EXPECT_TRUE(store_->HeldPbtStates(1)->empty());
 }
 
 }  // namespace
