@@ -197,6 +197,31 @@ SweepCounts FromWire(const wire::SweepStatus& s) {
   return c;
 }
 
+std::vector<const LineageStep*> MemberSteps(const std::vector<LineageStep>& steps) {
+  std::map<std::pair<int64_t, int64_t>, const LineageStep*> first;  // (generation, member)
+  for (const LineageStep& s : steps) first.emplace(std::make_pair(s.generation, s.member), &s);
+  std::vector<const LineageStep*> out;
+  out.reserve(first.size());
+  for (const auto& [key, s] : first) out.push_back(s);
+  return out;
+}
+
+std::map<int64_t, double> MemberFinals(const std::vector<LineageStep>& steps,
+                                       const std::vector<JobResult>& jobs) {
+  std::map<int64_t, int64_t> member_of;  // by job id
+  for (const LineageStep& s : steps) member_of[s.job_id] = s.member;
+  std::map<int64_t, std::pair<double, int>> sums;
+  for (const JobResult& j : jobs) {
+    const auto m = member_of.find(j.job_id);
+    if (m == member_of.end() || !std::isfinite(j.final_moving_average)) continue;
+    sums[m->second].first += j.final_moving_average;
+    ++sums[m->second].second;
+  }
+  std::map<int64_t, double> out;
+  for (const auto& [member, sum] : sums) out[member] = sum.first / sum.second;
+  return out;
+}
+
 void ToWire(const LineageStep& s, wire::LineageRow* out) {
   out->set_job_id(s.job_id);
   out->set_generation(s.generation);

@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -118,6 +119,15 @@ struct SweepCounts {
   // The jobs in `status`.
   int64_t Of(JobStatus status) const;
 };
+
+// A population-based training lineage by member, as its views show it (a member's seeds share
+// its parameters, parent and score at each generation): the first step stored of each
+// (generation, member), by generation then member.
+std::vector<const LineageStep*> MemberSteps(const std::vector<LineageStep>& steps);
+// Each member's final score, by member: the mean over its seeds of their final moving averages
+// (seeds without one left out).
+std::map<int64_t, double> MemberFinals(const std::vector<LineageStep>& steps,
+                                       const std::vector<JobResult>& jobs);
 
 // The parameters whose values differ between `jobs` (the swept ones), in first-seen order.
 std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs);

@@ -197,30 +197,19 @@ StatusOr<Json> LineageJson(ResultsReader& store, int64_t sweep, const std::vecto
   if (!lineage.ok()) return lineage.status();
   if (lineage->empty()) return Json(nullptr);
   Json steps = Json::array();
-  std::set<std::pair<int64_t, int64_t>> seen;  // (generation, member): its seeds share a step
-  std::map<int64_t, int64_t> member_of;
-  for (const LineageStep& s : *lineage) {
-    member_of[s.job_id] = s.member;
-    if (s.generation == 0 || !seen.insert({s.generation, s.member}).second) continue;
-    steps.push_back(Json{{"generation", s.generation},
-                         {"episode", s.episode},
-                         {"member", s.member},
-                         {"from", s.exploited() ? Json(s.parent_member) : Json(nullptr)},
-                         {"score", Number(s.score)}});
+  for (const LineageStep* s : MemberSteps(*lineage)) {  // a member's seeds share a step
+    if (s->generation == 0) continue;
+    steps.push_back(Json{{"generation", s->generation},
+                         {"episode", s->episode},
+                         {"member", s->member},
+                         {"from", s->exploited() ? Json(s->parent_member) : Json(nullptr)},
+                         {"score", Number(s->score)}});
   }
-  std::map<int64_t, std::pair<double, int>> sums;
   int64_t episodes = 0;
-  for (const JobResult& j : jobs) {
-    episodes = std::max(episodes, j.episodes);
-    const auto m = member_of.find(j.job_id);
-    if (m == member_of.end() || !std::isfinite(j.final_moving_average)) continue;
-    sums[m->second].first += j.final_moving_average;
-    ++sums[m->second].second;
-  }
+  for (const JobResult& j : jobs) episodes = std::max(episodes, j.episodes);
   Json finals = Json::array();
-  for (const auto& [member, sum] : sums) {
-    finals.push_back(
-        Json{{"member", member}, {"episode", episodes}, {"score", sum.first / sum.second}});
+  for (const auto& [member, score] : MemberFinals(*lineage, jobs)) {
+    finals.push_back(Json{{"member", member}, {"episode", episodes}, {"score", score}});
   }
   return Json{{"steps", std::move(steps)}, {"finals", std::move(finals)}};
 }

@@ -35,12 +35,10 @@ std::map<std::string, std::string> YamlValues(const std::string& params_json) {
 
 std::string FormatLineage(const std::vector<LineageStep>& steps, const std::string& format) {
   // One row per member and generation: its seeds share parameters, parent and score.
-  std::map<std::pair<int64_t, int64_t>, const LineageStep*> rows;
+  const std::vector<const LineageStep*> rows = MemberSteps(steps);
   std::map<std::string, std::set<std::string>> values;
-  for (const LineageStep& s : steps) {
-    const auto key = std::make_pair(s.generation, s.member);
-    if (rows.count(key) == 0) rows[key] = &s;
-    for (const auto& [k, v] : ParamFields(s.params_json)) values[k].insert(v);
+  for (const LineageStep* s : rows) {
+    for (const auto& [k, v] : ParamFields(s->params_json)) values[k].insert(v);
   }
   std::vector<std::string> varying;
   for (const auto& [k, vs] : values) {
@@ -49,7 +47,7 @@ std::string FormatLineage(const std::vector<LineageStep>& steps, const std::stri
   std::vector<std::string> header = {"generation", "episode", "member", "from", "score"};
   header.insert(header.end(), varying.begin(), varying.end());
   std::vector<std::vector<std::string>> cells;
-  for (const auto& [key, s] : rows) {
+  for (const LineageStep* s : rows) {
     std::map<std::string, std::string> fields = ParamMap(s->params_json);
     std::vector<std::string> row = {
         std::to_string(s->generation), std::to_string(s->episode), std::to_string(s->member),

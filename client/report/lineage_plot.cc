@@ -28,25 +28,14 @@ std::string LineageSection(const std::vector<LineageStep>& lineage,
   for (const JobResult& j : jobs) episodes = std::max(episodes, j.episodes);
   // By member, then generation: its seeds share score and parent.
   std::map<int64_t, std::map<int64_t, MemberStep>> members;
-  std::map<int64_t, int64_t> member_of;  // by job id
-  std::map<int64_t, int> exploits;       // by generation: members that took another's state
-  for (const LineageStep& s : lineage) {
-    member_of[s.job_id] = s.member;
-    if (s.generation == 0) continue;
-    MemberStep& m = members[s.member][s.generation];
-    if (m.episode == 0) {
-      m = {s.episode, s.score, s.exploited() ? s.parent_member : -1};
-      if (s.exploited()) ++exploits[s.generation];
-    }
+  std::map<int64_t, int> exploits;  // by generation: members that took another's state
+  for (const LineageStep* s : MemberSteps(lineage)) {
+    if (s->generation == 0) continue;
+    members[s->member][s->generation] = {s->episode, s->score,
+                                         s->exploited() ? s->parent_member : -1};
+    if (s->exploited()) ++exploits[s->generation];
   }
-  // Each member's final score: the mean over its seeds of their final moving averages.
-  std::map<int64_t, std::pair<double, int>> finals;
-  for (const JobResult& j : jobs) {
-    const auto m = member_of.find(j.job_id);
-    if (m == member_of.end() || !std::isfinite(j.final_moving_average)) continue;
-    finals[m->second].first += j.final_moving_average;
-    ++finals[m->second].second;
-  }
+  const std::map<int64_t, double> finals = MemberFinals(lineage, jobs);
   Plot plot("Population-based training: each member's score at every generation", "episode",
             "score");
   plot.SetNote(
@@ -65,9 +54,9 @@ std::string LineageSection(const std::vector<LineageStep>& lineage,
       x.push_back(static_cast<double>(m.episode));  // the jump
       y.push_back(there->second.score);
     }
-    if (const auto f = finals.find(member); f != finals.end() && f->second.second > 0) {
+    if (const auto f = finals.find(member); f != finals.end()) {
       x.push_back(static_cast<double>(episodes));
-      y.push_back(f->second.first / f->second.second);
+      y.push_back(f->second);
     }
     plot.AddLine(x, y, PaletteColor(static_cast<size_t>(member)), 1.5, 0.85,
                  legend ? fmt::format("member {}", member) : "", fmt::format("member {}", member));
