@@ -144,8 +144,9 @@ class Store : public ResultsReader {
   // the job's parameters set to the step's and the parent's checkpoint copied to it.
   // InvalidArgument, with nothing written, when a parent has no checkpoint at the step's episode.
   // Asynchronous PBT (`held`): the parent's state is taken from its checkpoint or from the
-  // states held for it, each step's job's state at its episode is held (pbt_states) for members
-  // that arrive later, and the held states at episodes below `drop_before` are dropped.
+  // states held for it, the state at its episode of each step's job that kept its own is held
+  // (pbt_states) for members that arrive later, and the held states at episodes below
+  // `drop_before` are dropped.
   struct HeldStates {
     int64_t sweep_id = 0;
     int64_t drop_before = 0;

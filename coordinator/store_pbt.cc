@@ -132,7 +132,8 @@ Status Store::PutPbtGeneration(const std::vector<LineageStep>& steps, double now
             std::to_string(step.episode) + " for job " + std::to_string(step.job_id) + " to take");
       }
     }
-    if (!held || step.generation == 0) return Status::Ok();
+    // A job that took another's state gives none at that generation: nothing to hold.
+    if (!held || step.generation == 0 || step.exploited()) return Status::Ok();
     hold.Reset();
     hold.Int(1, step.job_id);
     hold.Int(2, step.episode);
