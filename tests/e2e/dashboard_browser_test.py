@@ -227,8 +227,9 @@ def pbt_check(driver, tmp):
 def axis_check(driver, tmp):
     """The y axis chosen as the report chooses it: Q-learning's curves, from near -20,000 to near
     -200, get a log axis of the reward's size by default in both, drawn the same way (-100 above
-    -1,000); the tick labels leave room for the axis title; &y=linear is obeyed; a search of a
-    dozen parameters scrolls its jobs table in its box, never the page, at 1,400 pixels."""
+    -1,000); the axis title does not overlap its tick labels, in whatever fonts the machine has;
+    &y=linear is obeyed; a search of a dozen parameters scrolls its jobs table in its box, never
+    the page, at 1,400 pixels."""
     spec = os.path.join(tmp, "decades.yaml")
     db = os.path.join(tmp, "decades.db")
     with open(spec, "w") as f:
@@ -247,16 +248,26 @@ def axis_check(driver, tmp):
         axis = wait_for("the chart's default axis", lambda: driver.js(
             "const p = window.mcsweep.plot(); if (!p || !p.axes[1]._values) return null;"
             "const a = p.axes[1], ctx = document.createElement('canvas').getContext('2d');"
+            "const r = devicePixelRatio;"
+            # The boxes of what uPlot drew, in the fonts it drew them in: the tick labels end
+            # ticks + gap left of the axis line; the title, turned a quarter, starts at _lpos.
             "ctx.font = a.font[0];"
-            "const widest = Math.max(...a._values.map(t => ctx.measureText(String(t)).width));"
+            "const widest = Math.max(...a._values.map(t => ctx.measureText(String(t)).width)) / r;"
+            "ctx.font = a.labelFont[0];"
+            "const m = ctx.measureText(a.label);"
+            "const tall = (m.fontBoundingBoxAscent + m.fontBoundingBoxDescent) / r;"
+            "const tickRight = a._pos - a.ticks.size - a.gap;"
             "return {distr: p.scales.y.distr, select: document.getElementById('yscale').value,"
             "  better_up: p.valToPos(-100, 'y') < p.valToPos(-1000, 'y'),"
-            "  ticks: a._values.map(String), room: a._size - a.ticks.size - a.gap - widest,"
+            "  ticks: a._values.map(String), title: [a._lpos + a.labelGap, a._lpos + a.labelGap + tall],"
+            "  tick_labels: [tickRight - widest, tickRight], axis: [a._pos - a._size, a._pos],"
             "  note: document.getElementById('chart-note').textContent};"))
         assert axis["select"] == "auto" and axis["distr"] == 100, axis
         assert axis["better_up"], axis
         assert "-1,000" in axis["ticks"], axis
-        assert axis["room"] >= 20, axis  # the title's line beside the widest label
+        # The title's box ends before the widest tick label's begins, both inside the axis.
+        assert axis["title"][1] <= axis["tick_labels"][0], axis
+        assert axis["axis"][0] <= axis["title"][0] and axis["tick_labels"][1] <= axis["axis"][1], axis
         assert "log scale of the reward's size" in axis["note"], axis
         driver.get(url + "?sweep=1&y=linear")
         wait_for("a linear axis when asked", lambda: driver.js(
