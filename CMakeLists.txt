@@ -10,8 +10,17 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(MCSWEEP_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(MCSWEEP_BUILD_BENCH "Build the Google Benchmark binaries under tests/bench" ON)
+# The product alone by default: `mcsweep` needs none of the test libraries. The README's test
+# command turns the suite on; the benchmarks are their own choice.
+option(MCSWEEP_BUILD_TESTS "Build the GoogleTest suite" OFF)
+option(MCSWEEP_BUILD_BENCH "Build the Google Benchmark binaries under tests/bench" OFF)
+# Each target's sources compiled a few at a time as one unit: the heavy headers (protobuf's,
+# json, fmt, spdlog, Eigen) are parsed and their templates compiled once a batch instead of once
+# a file. Off gives one unit a file (what the fuzz build uses, so that every file still compiles
+# with its own includes).
+option(MCSWEEP_UNITY_BUILD "Compile each target's sources in batches (CMake's unity build)" ON)
+set(CMAKE_UNITY_BUILD ${MCSWEEP_UNITY_BUILD})
+set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
 option(MCSWEEP_BUILD_FUZZ "Build the libFuzzer targets under tests/fuzz, everything with ASan and UBSan (clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")

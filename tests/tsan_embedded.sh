@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS=-fsanitize=thread -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread \
-  -DMCSWEEP_BUILD_BENCH=OFF > /dev/null
+  -DMCSWEEP_BUILD_TESTS=ON -DMCSWEEP_BUILD_BENCH=OFF > /dev/null
 cmake --build build-tsan -j2 --target mcsweep e2e_test
 # The README's tutorial (27 jobs of 2,000 episodes) takes many minutes under TSan and runs no
 # path the other embedded runs do not: left out here, run in the plain suite.

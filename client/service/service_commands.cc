@@ -81,26 +81,6 @@ Status CheckBindEndpoints(const CoordinatorCommandOptions& options,
 
 }  // namespace
 
-StatusOr<ClientSecurity> LoadClientSecurity(const ClientKeyOptions& options) {
-  ClientSecurity security;
-  if (options.server_key.empty() && options.key.empty()) return security;
-  if (options.server_key.empty() || options.key.empty()) {
-    return Status::InvalidArgument(
-        "--curve-server-key and --curve-key go together (the coordinator's .pub, our .key)");
-  }
-  auto server = ReadKeyFile(options.server_key);
-  if (!server.ok()) return server.status().WithContext("--curve-server-key");
-  auto ours = ReadKeyFile(options.key);
-  if (!ours.ok()) return ours.status().WithContext("--curve-key");
-  if (ours->secret_key.empty()) {
-    return Status::InvalidArgument("--curve-key " + options.key +
-                                   ": no secret key (give the .key file, not the .pub)");
-  }
-  security.server_key = server->public_key;
-  security.keys = *ours;
-  return security;
-}
-
 int RunKeygen(const std::string& name, std::ostream& out, std::ostream& err) {
   auto keys = GenerateCurveKeyPair();
   if (!keys.ok()) return Fail(err, "keygen", keys.status());

@@ -12,7 +12,7 @@
 namespace mcsweep {
 namespace {
 
-AlgorithmParams Algorithms() {
+AlgorithmParams PbtAlgorithms() {
   ParamSpec lr = DoubleParam("lr", 0.001, Interval::OpenClosed(0, 1), "");
   lr.can_change = true;
   ParamSpec gamma = DoubleParam("gamma", 0.99, Interval::Closed(0, 1), "");
@@ -46,14 +46,14 @@ std::string Replace(std::string text, const std::string& from, const std::string
   return at == std::string::npos ? text : text.replace(at, from.size(), to);
 }
 
-std::string Error(const std::string& yaml) {
-  auto spec = ParseSweepSpec(yaml, "s.yaml", Algorithms());
+std::string PbtError(const std::string& yaml) {
+  auto spec = ParseSweepSpec(yaml, "s.yaml", PbtAlgorithms());
   EXPECT_FALSE(spec.ok()) << yaml;
   return spec.ok() ? "" : spec.status().message();
 }
 
 TEST(PbtSpecTest, ParsesWithRaysDefaultsAndSamplesItsPopulationTimesTheSeeds) {
-  auto spec = ParseSweepSpec(kPbt, "s.yaml", Algorithms());
+  auto spec = ParseSweepSpec(kPbt, "s.yaml", PbtAlgorithms());
   ASSERT_TRUE(spec.ok()) << spec.status().message();
   ASSERT_TRUE(spec->pbt.has_value());
   const PbtSpec& p = *spec->pbt;
@@ -69,7 +69,7 @@ TEST(PbtSpecTest, ParsesWithRaysDefaultsAndSamplesItsPopulationTimesTheSeeds) {
   EXPECT_EQ(p.QuantileMembers(4), 1);
   EXPECT_EQ(p.QuantileMembers(8), 2);
   EXPECT_EQ(p.QuantileMembers(2), 1);
-  auto jobs = ExpandSweep(*spec, "s.yaml", Algorithms(), 1000);
+  auto jobs = ExpandSweep(*spec, "s.yaml", PbtAlgorithms(), 1000);
   ASSERT_TRUE(jobs.ok()) << jobs.status().message();
   ASSERT_EQ(jobs->size(), 8u);  // 4 members x 2 seeds, seeds innermost
   EXPECT_EQ((*jobs)[0].params.ToJson(), (*jobs)[1].params.ToJson());
@@ -82,57 +82,57 @@ TEST(PbtSpecTest, ParsesWithRaysDefaultsAndSamplesItsPopulationTimesTheSeeds) {
   // What PBT does is the sweep's meaning: another quantile is another sweep.
   auto other =
       ParseSweepSpec(Replace(kPbt, "  interval: 100\n", "  interval: 100\n  quantile: 0.5\n"),
-                     "s.yaml", Algorithms());
+                     "s.yaml", PbtAlgorithms());
   ASSERT_TRUE(other.ok()) << other.status().message();
   EXPECT_NE(CanonicalSpec(*spec), CanonicalSpec(*other));
 }
 
 TEST(PbtSpecTest, BadValuesNameTheFileLineAndKey) {
-  EXPECT_EQ(Error(Replace(kPbt, "population: 4", "population: 1")),
+  EXPECT_EQ(PbtError(Replace(kPbt, "population: 4", "population: 1")),
             "s.yaml:10: pbt.population: a population of 1 has no other member to learn from; "
             "at least 2");
-  EXPECT_EQ(Error(Replace(kPbt, "interval: 100", "interval: 300")),
+  EXPECT_EQ(PbtError(Replace(kPbt, "interval: 100", "interval: 300")),
             "s.yaml:11: pbt.interval: 300 episodes: no generation fits in the jobs' 300; "
             "expected fewer");
-  EXPECT_EQ(Error(Replace(kPbt, "  interval: 100\n", "  interval: 100\n  quantile: 0.6\n")),
+  EXPECT_EQ(PbtError(Replace(kPbt, "  interval: 100\n", "  interval: 100\n  quantile: 0.6\n")),
             "s.yaml:12: pbt.quantile: expected a number in (0, 0.5] (the bottom and top "
             "quantiles may not overlap), got '0.6'");
-  EXPECT_EQ(Error(Replace(kPbt, "    gamma: [0.9, 0.95, 0.99]", "    hidden: [[8], [16]]")),
+  EXPECT_EQ(PbtError(Replace(kPbt, "    gamma: [0.9, 0.95, 0.99]", "    hidden: [[8], [16]]")),
             "s.yaml:14: pbt.mutations.hidden: hidden cannot change during a run; dqn can "
             "change: lr, gamma");
-  EXPECT_EQ(Error(Replace(kPbt, "    gamma:", "    alpha:")),
+  EXPECT_EQ(PbtError(Replace(kPbt, "    gamma:", "    alpha:")),
             "s.yaml:14: pbt.mutations.alpha: unknown parameter for dqn; those that can "
             "change: lr, gamma");
-  EXPECT_EQ(Error(Replace(kPbt, "pbt:\n  population",
+  EXPECT_EQ(PbtError(Replace(kPbt, "pbt:\n  population",
                           "scheduler: {type: median}\npbt:\n  "
                           "population")),
             "s.yaml:9: scheduler: a pbt sweep pauses at its own intervals; it takes no "
             "scheduler");
-  EXPECT_EQ(Error(Replace(kPbt, "method: pbt", "method: random\ncount: 3")),
+  EXPECT_EQ(PbtError(Replace(kPbt, "method: pbt", "method: random\ncount: 3")),
             "s.yaml:11: pbt: only with method: pbt");
-  EXPECT_EQ(Error(Replace(kPbt, "  population: 4\n", "  population: 4\n  metric: eval\n")),
+  EXPECT_EQ(PbtError(Replace(kPbt, "  population: 4\n", "  population: 4\n  metric: eval\n")),
             "s.yaml:11: pbt.metric: eval needs greedy evaluations in every job: set eval_every "
             "to a positive number of episodes");
-  EXPECT_EQ(Error(Replace(kPbt, "  population: 4\n", "  population: 4\n  factors: [0.8, -1]\n")),
+  EXPECT_EQ(PbtError(Replace(kPbt, "  population: 4\n", "  population: 4\n  factors: [0.8, -1]\n")),
             "s.yaml:11: pbt.factors: expected a positive number up to 1000");
-  EXPECT_EQ(Error(Replace(kPbt, "  population: 4\n", "  population: 4\n  window: 101\n")),
+  EXPECT_EQ(PbtError(Replace(kPbt, "  population: 4\n", "  population: 4\n  window: 101\n")),
             "s.yaml:11: pbt.window: expected an integer in [1, 100], got '101'");
-  EXPECT_EQ(Error(Replace(kPbt, "  population: 4\n", "  population: 4\n  sync: true\n")),
+  EXPECT_EQ(PbtError(Replace(kPbt, "  population: 4\n", "  population: 4\n  sync: true\n")),
             "s.yaml:11: pbt.sync: unknown key; expected one of factors, interval, metric, "
             "mutations, population, quantile, resample_probability, synchronous, window");
-  EXPECT_EQ(Error(Replace(kPbt, "  population: 4\n", "  population: 4\n  synchronous: maybe\n")),
+  EXPECT_EQ(PbtError(Replace(kPbt, "  population: 4\n", "  population: 4\n  synchronous: maybe\n")),
             "s.yaml:11: pbt.synchronous: expected true (every member waits for each generation; "
             "replayable) or false (Ray Tune's asynchronous way; not replayable)");
 }
 
 TEST(PbtSpecTest, SynchronousByDefaultAndAsynchronousASweepOfItsOwn) {
-  auto together = ParseSweepSpec(kPbt, "s.yaml", Algorithms());
+  auto together = ParseSweepSpec(kPbt, "s.yaml", PbtAlgorithms());
   auto said =
       ParseSweepSpec(Replace(kPbt, "  population: 4\n", "  population: 4\n  synchronous: true\n"),
-                     "s.yaml", Algorithms());
+                     "s.yaml", PbtAlgorithms());
   auto apart =
       ParseSweepSpec(Replace(kPbt, "  population: 4\n", "  population: 4\n  synchronous: false\n"),
-                     "s.yaml", Algorithms());
+                     "s.yaml", PbtAlgorithms());
   ASSERT_TRUE(together.ok() && said.ok() && apart.ok());
   EXPECT_TRUE(together->pbt->synchronous);
   EXPECT_FALSE(apart->pbt->synchronous);
@@ -150,7 +150,7 @@ parameters:
 )";
 
 TEST(ParamScheduleTest, AScheduleStartsItsJobsAtItsFirstValueAndKeepsItsPoints) {
-  auto spec = ParseSweepSpec(kScheduled, "s.yaml", Algorithms());
+  auto spec = ParseSweepSpec(kScheduled, "s.yaml", PbtAlgorithms());
   ASSERT_TRUE(spec.ok()) << spec.status().message();
   ASSERT_EQ(spec->schedules.size(), 1u);
   const ParamScheduleSpec& s = spec->schedules[0];
@@ -158,32 +158,32 @@ TEST(ParamScheduleTest, AScheduleStartsItsJobsAtItsFirstValueAndKeepsItsPoints) 
   ASSERT_EQ(s.points.size(), 3u);
   EXPECT_EQ(s.points[1].first, 100);
   EXPECT_EQ(std::get<double>(s.points[2].second), 0.00025);
-  auto jobs = ExpandSweep(*spec, "s.yaml", Algorithms(), 1000);
+  auto jobs = ExpandSweep(*spec, "s.yaml", PbtAlgorithms(), 1000);
   ASSERT_TRUE(jobs.ok());
   ASSERT_EQ(jobs->size(), 2u);
   EXPECT_EQ((*jobs)[0].params.Double("lr"), 0.001);
   auto later =
-      ParseSweepSpec(Replace(kScheduled, "200: 0.00025", "200: 0.0002"), "s.yaml", Algorithms());
+      ParseSweepSpec(Replace(kScheduled, "200: 0.00025", "200: 0.0002"), "s.yaml", PbtAlgorithms());
   ASSERT_TRUE(later.ok());
   EXPECT_NE(CanonicalSpec(*spec), CanonicalSpec(*later));
 }
 
 TEST(ParamScheduleTest, ANegativeUnsortedLateOrUnchangeableScheduleIsRefused) {
-  EXPECT_EQ(Error(Replace(kScheduled, "100: 0.0005", "-100: 0.0005")),
+  EXPECT_EQ(PbtError(Replace(kScheduled, "100: 0.0005", "-100: 0.0005")),
             "s.yaml:5: parameters.lr.schedule: expected an episode number (0 or more) as each "
             "key, got '-100'");
-  EXPECT_EQ(Error(Replace(kScheduled, "200: 0.00025", "50: 0.00025")),
+  EXPECT_EQ(PbtError(Replace(kScheduled, "200: 0.00025", "50: 0.00025")),
             "s.yaml:5: parameters.lr.schedule: episode 50 after episode 100; the episodes "
             "ascend");
-  EXPECT_EQ(Error(Replace(kScheduled, "{0: 0.001, ", "{10: 0.001, ")),
+  EXPECT_EQ(PbtError(Replace(kScheduled, "{0: 0.001, ", "{10: 0.001, ")),
             "s.yaml:5: parameters.lr.schedule: starts at episode 10; a schedule starts at 0 "
             "(the value the run begins with)");
-  EXPECT_EQ(Error(Replace(kScheduled, "200: 0.00025", "300: 0.00025")),
+  EXPECT_EQ(PbtError(Replace(kScheduled, "200: 0.00025", "300: 0.00025")),
             "s.yaml:5: parameters.lr.schedule: episode 300 is past the jobs' last (episodes: "
             "300, counted from 0)");
-  EXPECT_EQ(Error(Replace(kScheduled, "100: 0.0005", "100: 2")),
+  EXPECT_EQ(PbtError(Replace(kScheduled, "100: 0.0005", "100: 2")),
             "s.yaml:5: parameters.lr.schedule.100: expected a real number in (0, 1], got 2");
-  EXPECT_EQ(Error(Replace(kScheduled, "  gamma: [0.9, 0.99]", "  hidden: {schedule: {0: [8]}}")),
+  EXPECT_EQ(PbtError(Replace(kScheduled, "  gamma: [0.9, 0.99]", "  hidden: {schedule: {0: [8]}}")),
             "s.yaml:6: parameters.hidden: hidden cannot change during a run; dqn can change: "
             "lr, gamma");
 }

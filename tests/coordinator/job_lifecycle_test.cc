@@ -19,7 +19,6 @@
 namespace mcsweep {
 namespace {
 
-AlgorithmParams Algorithms() { return test::TestAlgorithms(); }
 
 constexpr int64_t kEpisodes = 4;
 constexpr const char* kTwoJobs = R"(name: lifecycle
@@ -172,7 +171,7 @@ class JobLifecycleTest : public ::testing::Test {
     options.max_attempts = 3;
     options.flap_failures = 3;
     options.environments = {{"qlearning", "MountainCar-v0"}};
-    auto c = std::make_unique<Coordinator>(ctx_, *store_, Algorithms(), options,
+    auto c = std::make_unique<Coordinator>(ctx_, *store_, test::TestAlgorithms(), options,
                                            [this] { return now_; });
     endpoint_ = "inproc://job-lifecycle-test-" + std::to_string(++incarnation_);
     EXPECT_TRUE(c->Bind(endpoint_).ok());

@@ -1,6 +1,7 @@
 // The report's population-based training section: a line per member, a jump where one took
 // another's state, and the count of those at each generation.
 #include "client/report/lineage_plot.h"
+#include "tests/testutil.h"
 
 #include <gtest/gtest.h>
 
@@ -22,11 +23,7 @@ LineageStep Step(int64_t job, int64_t g, int64_t parent, double score) {
   return s;
 }
 
-size_t Count(const std::string& text, const std::string& what) {
-  size_t n = 0;
-  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-  return n;
-}
+using test::Count;
 
 TEST(LineagePlotTest, EachMemberALineAndEachTakenStateCounted) {
   // Three members, one seed each: member 2 takes member 0's state at generation 1, member 1

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "tests/testutil.h"
+
 namespace mcsweep {
 namespace {
 
@@ -192,11 +194,7 @@ TEST(SvgPlotTest, EmptyPlotSaysSoAndZoomHidesPointsOutside) {
 namespace mcsweep {
 namespace {
 
-size_t Count(const std::string& text, const std::string& what) {
-  size_t n = 0;
-  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-  return n;
-}
+using test::Count;
 
 TEST(SvgPlotTest, ShortNumbersKeepShortValuesAndShortenLongDraws) {
   EXPECT_EQ(ShortNumber(0.25), "0.25");
