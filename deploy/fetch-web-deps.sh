@@ -19,10 +19,11 @@ fi
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 curl -fsSL --retry 3 -o "$tmp/pkg.tgz" "$url"
-got="$(python3 -c 'import base64, hashlib, sys
-print("sha512-" + base64.b64encode(hashlib.sha512(open(sys.argv[1], "rb").read()).digest()).decode())' "$tmp/pkg.tgz")"
-if [ "$got" != "$integrity" ]; then
-  echo "fetch-web-deps: ${url}: integrity ${got}, expected ${integrity}" >&2
+# The registry's integrity is base64 of the sha512; coreutils alone (no Python on a bare machine).
+want="$(printf '%s' "${integrity#sha512-}" | base64 -d | od -An -v -tx1 | tr -d ' \n')"
+got="$(sha512sum "$tmp/pkg.tgz" | cut -d' ' -f1)"
+if [ "$got" != "$want" ]; then
+  echo "fetch-web-deps: ${url}: sha512 ${got}, expected ${want} (${integrity})" >&2
   exit 1
 fi
 mkdir -p "$tmp/x"
