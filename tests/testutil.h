@@ -9,10 +9,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -159,6 +163,14 @@ inline CommandResult RunMcsweepIn(const std::filesystem::path& cwd,
 #endif
 
 // How many times `what` occurs in `text`, overlaps included.
+// A clock that moves `step` seconds at each reading, whatever real time does (from `start`); safe
+// to read from several threads. For code that takes an injected clock (the worker, a program's
+// run): its cadences then depend on how often it reads, not on the machine's speed.
+inline std::function<double()> SteppingClock(double step, double start = 0) {
+  auto readings = std::make_shared<std::atomic<int64_t>>(0);
+  return [=] { return start + step * static_cast<double>(readings->fetch_add(1) + 1); };
+}
+
 inline size_t Count(const std::string& text, const std::string& what) {
   size_t n = 0;
   for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;

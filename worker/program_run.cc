@@ -5,7 +5,6 @@
 #include <filesystem>
 #include <memory>
 
-#include "common/steady_seconds.h"
 #include "worker/child_process.h"
 
 namespace mcsweep {
@@ -83,7 +82,7 @@ class Run {
   }
 
   ProgramRunResult Loop() {
-    double heard = SteadySeconds();
+    double heard = o_.clock();
     double window = heard;
     int64_t window_bytes = 0;
     int64_t line_number = 0;
@@ -91,17 +90,17 @@ class Run {
     double asked = heard;      // the last checkpoint request
     while (true) {
       if (stop_ != nullptr && stop_->load()) return Fail(Status::Unavailable("the worker is stopping"));
-      if (o_.checkpoint_every_seconds > 0 && SteadySeconds() - asked >= o_.checkpoint_every_seconds) {
-        asked = SteadySeconds();
+      if (o_.checkpoint_every_seconds > 0 && o_.clock() - asked >= o_.checkpoint_every_seconds) {
+        asked = o_.clock();
         (void)child_->WriteLine(CheckpointRequestLine());  // one that exited says so on its own
       }
       if (result_.episodes >= target() && stop_deadline == 0) {
-        stop_deadline = SteadySeconds() + o_.exit_grace_seconds;
+        stop_deadline = o_.clock() + o_.exit_grace_seconds;
       }
-      if (stop_deadline > 0 && SteadySeconds() > stop_deadline) return Ended();  // it kept going
+      if (stop_deadline > 0 && o_.clock() > stop_deadline) return Ended();  // it kept going
       auto line = child_->ReadLine(0.1);
       if (!line.ok() && line.status().code() == Status::Code::kUnavailable) {
-        if (SteadySeconds() - heard > o_.timeout_seconds) {
+        if (o_.clock() - heard > o_.timeout_seconds) {
           return Fail(Status::InvalidArgument(
               fmt::format("no output for {:g} s (the sweep's timeout)", o_.timeout_seconds)));
         }
@@ -113,7 +112,7 @@ class Run {
       }
       if (!line->has_value()) return Exited();
       ++line_number;
-      heard = SteadySeconds();
+      heard = o_.clock();
       if (heard - window >= 1.0) {
         window = heard;
         window_bytes = 0;

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "common/status.h"
+#include "common/steady_seconds.h"
 #include "worker/program_protocol.h"
 
 namespace mcsweep {
@@ -35,6 +36,10 @@ struct ProgramRunOptions {
   // answers is not failed for it.
   double checkpoint_every_seconds = 0;
   int64_t max_processes = 0;  // the program and all it starts, at once (ChildLimits); 0: no bound
+  // What the silence, the grace after the last episode, the checkpoint cadence and the byte rate
+  // are timed by: the worker's injected clock (seconds). Each wait for a line is at most 0.1 s of
+  // real time, after which the clock is read again.
+  std::function<double()> clock = SteadySeconds;
 };
 
 struct ProgramRunResult {

@@ -134,13 +134,14 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error) {
     *error = prepared.status().message();
     return 0;
   }
-  const ProgramRunOptions& o = *prepared;
-  double last = SteadySeconds();
+  ProgramRunOptions& o = *prepared;
+  o.clock = options_.clock;
+  double last = o.clock();
   const ProgramRunResult result = RunProgram(
       o,
       [&](const ProgramEpisode& e) {
         EpisodeResult r = AsEpisodeResult(e);
-        const double now = SteadySeconds();
+        const double now = o.clock();
         r.seconds = now - last;
         last = now;
         std::lock_guard<std::mutex> lock(mu_);

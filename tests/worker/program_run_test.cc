@@ -29,6 +29,11 @@ struct Outcome {
   std::vector<ProgramCheckpoint> checkpoints;
 };
 
+// The run's clock moves at each reading (test::SteppingClock), and the run reads it at least
+// every 0.1 s of real time: a silence of 10 such seconds with a step of 1 is 10 readings. The
+// default step, a millisecond, keeps a whole program's output inside one second of the rate limit.
+using test::SteppingClock;
+
 Outcome RunIt(const std::string& program, const TempDir& dir, int64_t episodes = 5,
               std::function<void(ProgramRunOptions&)> tune = nullptr) {
   ProgramRunOptions o;
@@ -40,6 +45,7 @@ Outcome RunIt(const std::string& program, const TempDir& dir, int64_t episodes =
   o.job.checkpoint_dir = dir.path().string();
   o.timeout_seconds = 10;
   o.exit_grace_seconds = 0.5;
+  o.clock = SteppingClock(0.001);
   if (tune) tune(o);
   Outcome out;
   out.result = RunProgram(
@@ -96,7 +102,10 @@ TEST(ProgramRunTest, ItIsToldItsJobAndItsRung) {
 TEST(ProgramRunTest, OneThatIgnoresItsRungIsEndedThere) {
   TempDir dir;
   const Outcome o =
-      RunIt(Episodes(0, 50, "sleep 60"), dir, 50, [](ProgramRunOptions& r) { r.stop_after = 3; });
+      RunIt(Episodes(0, 50, "sleep 60"), dir, 50, [](ProgramRunOptions& r) {
+        r.stop_after = 3;
+        r.clock = SteppingClock(0.1);  // its half-second grace: five readings
+      });
   ASSERT_TRUE(o.result.status.ok()) << o.result.status.message();
   EXPECT_EQ(o.result.episodes, 3);
   EXPECT_EQ(o.episodes.size(), 3u);
@@ -114,8 +123,8 @@ TEST(ProgramRunTest, EveryBreachFailsTheRunWithItsReason) {
       {Episodes(0, 1, "echo '{\"episode\": 2, \"reward\": 0, \"steps\": 1}'"),
        "line 2: episode 2 out of order (expected 1)"},
       {Episodes(0, 2, "exit 0"), "it exited after 2 of its 5 episodes"},
-      {"read job; sleep 60", "no output for 0.3 s (the sweep's timeout)",
-       [](ProgramRunOptions& r) { r.timeout_seconds = 0.3; }},
+      {"read job; sleep 60", "no output for 10 s (the sweep's timeout)",
+       [](ProgramRunOptions& r) { r.clock = SteppingClock(1); }},
       {Episodes(0, 2, "echo '{\"checkpoint\": \"none.bin\", \"episode\": 1}'"),
        "its checkpoint 'none.bin' is not there (or not a regular file)"},
       {Episodes(0, 2, "echo '{\"checkpoint\": \"/etc/passwd\", \"episode\": 1}'"),

@@ -13,18 +13,10 @@
 
 #include "common/params.h"
 #include "common/transport.h"
+#include "tests/testutil.h"
 
 namespace mcsweep {
 namespace {
-
-// Each reading 50 ms after the one before.
-class SteppingClock {
- public:
-  double Read() { return 1000.0 + 0.05 * static_cast<double>(readings_.fetch_add(1)); }
-
- private:
-  std::atomic<int64_t> readings_{0};
-};
 
 // What the fake coordinator received for its one job.
 struct Received {
@@ -49,7 +41,7 @@ class WorkerLoopTest : public ::testing::Test {
     options.endpoint = endpoint;
     options.name = "w";
     options.checkpoint_seconds = checkpoint_seconds;
-    options.clock = [this] { return clock_.Read(); };
+    options.clock = test::SteppingClock(0.05, 1000);  // each reading 50 ms after the one before
     worker_ = std::make_unique<Worker>(ctx_, options);
     std::atomic<bool> stop{false};
     std::thread running([&] { EXPECT_TRUE(worker_->Run(stop).ok()); });
@@ -101,7 +93,6 @@ class WorkerLoopTest : public ::testing::Test {
   }
 
   TransportContext ctx_;
-  SteppingClock clock_;
   std::unique_ptr<Worker> worker_;
   int endpoints_ = 0;
 };
