@@ -2,17 +2,29 @@ if(MCSWEEP_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
 
-  # mcsweep_test(name source... LIBS lib... LABEL unit|e2e): one GoogleTest binary, its tests
-  # discovered by ctest with the label (`ctest -L unit` runs the fast ones).
+  # mcsweep_test(name source... LIBS lib... LABEL unit|e2e [TIMEOUT seconds]): one GoogleTest
+  # binary, its tests discovered by ctest with the label and a timeout each. `unit` is for
+  # in-process tests (a program the code under test runs, such as a shell, is allowed; the
+  # mcsweep binary is not): `ctest -L unit` runs the fast ones. Test code is compiled at -O1: it
+  # runs little of its own, and the libraries it tests keep their own flags.
   function(mcsweep_test name)
-    cmake_parse_arguments(ARG "" "LABEL" "LIBS" ${ARGN})
+    cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "LIBS" ${ARGN})
+    if(NOT ARG_TIMEOUT)
+      if(ARG_LABEL STREQUAL "unit")
+        set(ARG_TIMEOUT 60)
+      else()
+        set(ARG_TIMEOUT 240)
+      endif()
+    endif()
     add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
     mcsweep_target_defaults(${name})
+    target_compile_options(${name} PRIVATE -O1)
     target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
     target_compile_definitions(${name} PRIVATE
       MCSWEEP_BINARY="$<TARGET_FILE:mcsweep>"
       MCSWEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES LABELS ${ARG_LABEL})
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30
+      PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT})
   endfunction()
 
   mcsweep_test(common_test
@@ -60,15 +72,20 @@ if(MCSWEEP_BUILD_TESTS)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
   mcsweep_test(client_test
-    client/cli_test.cc
-    client/dashboard_test.cc
     client/episode_csv_test.cc
     client/lineage_test.cc
-    client/progress_test.cc
     client/results_format_test.cc
-    client/score_agreement_test.cc
     client/shipped_sweeps_test.cc
-    LIBS mcsweep::client PkgConfig::HTTPLIB LABEL unit)
+    LIBS mcsweep::client LABEL unit)
+  # The commands through the built binary: its options and exit codes, the progress line on a
+  # terminal, the dashboard over a database a run wrote, scores against a run's.
+  mcsweep_test(cli_test
+    client/cli_test.cc
+    client/dashboard_test.cc
+    client/progress_test.cc
+    client/score_agreement_test.cc
+    LIBS mcsweep::client PkgConfig::HTTPLIB LABEL e2e)
+  add_dependencies(cli_test mcsweep)
   mcsweep_test(report_test
     client/report/report_test.cc
     client/report/importance_test.cc
@@ -76,7 +93,6 @@ if(MCSWEEP_BUILD_TESTS)
     client/report/stats_test.cc
     client/report/svg_plot_test.cc
     LIBS mcsweep::report LABEL unit)
-  add_dependencies(client_test mcsweep)
   mcsweep_test(e2e_test
     e2e/agents_test.cc
     e2e/curve_test.cc
