@@ -34,3 +34,6 @@ target_compile_definitions(mcsweep_worker PUBLIC EIGEN_FAST_MATH=0)
 # No FMA on any of them (it rounds once where a multiply and an add round twice).
 set_source_files_properties(kernels/avx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma;-Wno-psabi")
 set_source_files_properties(kernels/avx512.cc PROPERTIES COMPILE_OPTIONS "-mavx512f;-mno-fma;-Wno-psabi")
+# Each kernel unit defines the macros gemm_impl.h is built with: a unit of its own, never batched
+# with other files (the wider ones are not, having flags of their own).
+set_source_files_properties(kernels/sse2.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

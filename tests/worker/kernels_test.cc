@@ -6,6 +6,7 @@
 #include <cstring>
 #include <functional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "common/rng.h"
@@ -13,11 +14,9 @@
 #include "worker/dqn.h"
 
 namespace mcsweep::kernels {
-namespace lanes16 {  // tests/worker/kernels_lanes16.cc
+namespace lanes16 {  // tests/worker/kernels_lanes16.cc (floats: doubles are SSE2's alone)
 void Gemm(const GemmArgs<float>& g);
-void Gemm(const GemmArgs<double>& g);
 void GemvT(const GemvTArgs<float>& g);
-void GemvT(const GemvTArgs<double>& g);
 }  // namespace lanes16
 
 namespace {
@@ -87,7 +86,9 @@ std::vector<std::pair<std::string, std::function<void(const GemmArgs<T>&)>>> Gem
       paths.emplace_back(IsaName(isa), [isa](const GemmArgs<T>& g) { Gemm(g, isa); });
     }
   }
-  paths.emplace_back("16 lanes", [](const GemmArgs<T>& g) { lanes16::Gemm(g); });
+  if constexpr (std::is_same_v<T, float>) {
+    paths.emplace_back("16 lanes", [](const GemmArgs<T>& g) { lanes16::Gemm(g); });
+  }
   return paths;
 }
 
@@ -99,7 +100,9 @@ std::vector<std::pair<std::string, std::function<void(const GemvTArgs<T>&)>>> Ge
       paths.emplace_back(IsaName(isa), [isa](const GemvTArgs<T>& g) { GemvT(g, isa); });
     }
   }
-  paths.emplace_back("16 lanes", [](const GemvTArgs<T>& g) { lanes16::GemvT(g); });
+  if constexpr (std::is_same_v<T, float>) {
+    paths.emplace_back("16 lanes", [](const GemvTArgs<T>& g) { lanes16::GemvT(g); });
+  }
   return paths;
 }
 

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <type_traits>
 
 #include "worker/kernels/entries.h"
 #include "worker/kernels/kernels.h"
@@ -82,25 +83,33 @@ bool SetActiveIsa(Isa isa) {
 
 template <typename T>
 void Gemm(const GemmArgs<T>& g, Isa isa) {
-  switch (CpuSupports(isa) ? isa : Isa::kSse2) {
-    case Isa::kAvx512:
-      return avx512::Gemm(g);
-    case Isa::kAvx2:
-      return avx2::Gemm(g);
-    case Isa::kSse2:
-      return sse2::Gemm(g);
+  if constexpr (std::is_same_v<T, double>) {
+    sse2::Gemm(g);
+  } else {
+    switch (CpuSupports(isa) ? isa : Isa::kSse2) {
+      case Isa::kAvx512:
+        return avx512::Gemm(g);
+      case Isa::kAvx2:
+        return avx2::Gemm(g);
+      case Isa::kSse2:
+        return sse2::Gemm(g);
+    }
   }
 }
 
 template <typename T>
 void GemvT(const GemvTArgs<T>& g, Isa isa) {
-  switch (CpuSupports(isa) ? isa : Isa::kSse2) {
-    case Isa::kAvx512:
-      return avx512::GemvT(g);
-    case Isa::kAvx2:
-      return avx2::GemvT(g);
-    case Isa::kSse2:
-      return sse2::GemvT(g);
+  if constexpr (std::is_same_v<T, double>) {
+    sse2::GemvT(g);
+  } else {
+    switch (CpuSupports(isa) ? isa : Isa::kSse2) {
+      case Isa::kAvx512:
+        return avx512::GemvT(g);
+      case Isa::kAvx2:
+        return avx2::GemvT(g);
+      case Isa::kSse2:
+        return sse2::GemvT(g);
+    }
   }
 }
 

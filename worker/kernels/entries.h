@@ -4,16 +4,17 @@
 
 #include "worker/kernels/kernels.h"
 
-#define MCSWEEP_KERNEL_ENTRIES            \
-  void Gemm(const GemmArgs<float>& g);    \
-  void Gemm(const GemmArgs<double>& g);   \
-  void GemvT(const GemvTArgs<float>& g);  \
-  void GemvT(const GemvTArgs<double>& g); \
+#define MCSWEEP_KERNEL_ENTRIES           \
+  void Gemm(const GemmArgs<float>& g);   \
+  void GemvT(const GemvTArgs<float>& g); \
   float MulAddPeak(long iterations, float x, float y);
 
 namespace mcsweep::kernels {
+// Doubles (only the tests' gradient checks use them) are built for SSE2 alone.
 namespace sse2 {
 MCSWEEP_KERNEL_ENTRIES
+void Gemm(const GemmArgs<double>& g);
+void GemvT(const GemvTArgs<double>& g);
 }
 namespace avx2 {
 MCSWEEP_KERNEL_ENTRIES

@@ -1,7 +1,10 @@
 // The product loops of kernels.h, written once for a vector width: each instruction set's
 // translation unit defines MCSWEEP_KERNEL_BYTES (its register width) and includes this file inside
 // a namespace of its own, so nothing here is shared between units built with different flags (no
-// include guard, no library calls that could be instantiated once for all of them).
+// include guard, no library calls that could be instantiated once for all of them). Only the SSE2
+// unit defines MCSWEEP_KERNEL_DOUBLE: products of doubles are built there alone. (A wide unit
+// keeps its narrower vectors for the rows left over: handed to the narrower unit instead, they
+// lose the wider unit's encoding and registers, and a DQN run took 4% longer.)
 //
 // Vectors are GCC's vector extensions: `acc + a * b` on them is a multiply and an add in every
 // lane, exactly the scalar ones (the build has -ffp-contract=off, and these units -mno-fma).
@@ -265,9 +268,11 @@ void GemvTImpl(const mcsweep::kernels::GemvTArgs<T>& g) {
 }
 
 void Gemm(const mcsweep::kernels::GemmArgs<float>& g) { GemmImpl(g); }
-void Gemm(const mcsweep::kernels::GemmArgs<double>& g) { GemmImpl(g); }
 void GemvT(const mcsweep::kernels::GemvTArgs<float>& g) { GemvTImpl(g); }
+#ifdef MCSWEEP_KERNEL_DOUBLE
+void Gemm(const mcsweep::kernels::GemmArgs<double>& g) { GemmImpl(g); }
 void GemvT(const mcsweep::kernels::GemvTArgs<double>& g) { GemvTImpl(g); }
+#endif
 
 // The FLOP limit of this unit's multiply-and-add: twelve independent chains of acc * x + y, each
 // a multiply and an add in every lane, as many as the product loops can issue. Returns a lane of

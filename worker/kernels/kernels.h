@@ -9,7 +9,8 @@
 // sixteen is a multiple of every register's lane count. Which of the two a network uses is
 // decided by the shape alone, never by the CPU.
 //
-// The products run on the widest instruction set the CPU has (ActiveIsa); SetActiveIsa and the
+// Products of floats run on the widest instruction set the CPU has (ActiveIsa), those of doubles
+// (which only the tests' gradient checks use) on SSE2 alone; SetActiveIsa and the
 // MCSWEEP_KERNELS environment variable (sse2, avx2 or avx512) pick a narrower one, which must
 // give the same numbers: the tests hold every path to the SSE2 one.
 #ifndef MCSWEEP_WORKER_KERNELS_KERNELS_H_
