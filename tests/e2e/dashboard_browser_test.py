@@ -99,8 +99,9 @@ def main():
         shown = ("return window.mcsweep.plot().series.filter(s => "
                  "s.label && s.label.startsWith('critic_hidden') && s.show).length")
         assert driver.js(shown) == 1, "a legend click did not hide its configuration"
-        # It stays hidden while the chart takes new episodes.
-        time.sleep(2.5)
+        # It stays hidden while the chart takes new episodes: two refreshes later.
+        seen = driver.js("return window.mcsweep.refreshes()")
+        wait_for("two refreshes", lambda: driver.js("return window.mcsweep.refreshes()") >= seen + 2)
         assert driver.js(shown) == 1, "the hidden configuration came back"
 
         # The log axis: a log scale, with tick labels drawn.
@@ -343,15 +344,17 @@ def scale_check(driver, tmp):
                 "return window.mcsweep.plot() && "
                 "document.querySelectorAll('#jobs tbody tr').length === 1000"), seconds=60)
             driver.js("window.mcsweep.responsiveness.reset()")
-            before = driver.js("return window.mcsweep.stored()")
-            time.sleep(5)
+            before = driver.js("return [window.mcsweep.stored(), window.mcsweep.refreshes()]")
+            # Five refreshes of the open page while the sweep runs (about 5 s).
+            wait_for("five refreshes", lambda: driver.js(
+                "return window.mcsweep.refreshes()") >= before[1] + 5, seconds=60)
             worst = driver.js("return window.mcsweep.responsiveness.worst")
-            grew = driver.js("return window.mcsweep.stored()") > before or live.poll() is not None
+            grew = driver.js("return window.mcsweep.stored()") > before[0] or live.poll() is not None
         finally:
             live.terminate()
             live.wait(timeout=30)
         assert grew, "the live sweep's chart did not update"
-        print("dashboard browser test: a live sweep of 1,000 jobs x 1,000 episodes, 5 s open: "
+        print("dashboard browser test: a live sweep of 1,000 jobs x 1,000 episodes, 5 refreshes open: "
               "the page's thread held up at most %.0f ms" % worst)
         return timings["search"] / 1000.0
     finally:
