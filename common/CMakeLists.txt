@@ -1,8 +1,15 @@
 find_package(yaml-cpp REQUIRED)
-find_package(PkgConfig REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
-pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET libzmq)
+# libzmq by its header and library. Its pkg-config file's cflags carry an -isystem path of a
+# private dependency (mit-krb5) that CMake's PkgConfig target places differently on the first
+# configure and on every later one, so each `cmake -S . -B build` after the first recompiled
+# every object; zmq.h needs none of it.
+find_path(ZMQ_INCLUDE_DIR zmq.h REQUIRED)
+find_library(ZMQ_LIBRARY zmq REQUIRED)
+add_library(mcsweep_zmq INTERFACE IMPORTED GLOBAL)
+set_target_properties(mcsweep_zmq PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${ZMQ_INCLUDE_DIR}"
+  INTERFACE_LINK_LIBRARIES "${ZMQ_LIBRARY}")
 add_library(mcsweep_common
   distribution.cc
   eta.cc
@@ -24,5 +31,5 @@ add_library(mcsweep_common
 add_library(mcsweep::common ALIAS mcsweep_common)
 mcsweep_target_defaults(mcsweep_common)
 target_link_libraries(mcsweep_common
-  PRIVATE yaml-cpp nlohmann_json::nlohmann_json fmt::fmt PUBLIC mcsweep::proto PkgConfig::ZMQ)
+  PRIVATE yaml-cpp nlohmann_json::nlohmann_json fmt::fmt PUBLIC mcsweep::proto mcsweep_zmq)
 add_subdirectory(database)
