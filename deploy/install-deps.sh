@@ -60,7 +60,13 @@ if [ ${#missing[@]} -eq 0 ]; then
 else
   echo "install-deps: installing ${missing[*]}"
   export DEBIAN_FRONTEND=noninteractive
-  $sudo apt-get update -qq
+  # Package lists this script fetched in the last hour (the build's install, just before the
+  # tests') serve again.
+  stamp=/var/lib/apt/mcsweep-install-deps.stamp
+  if ! find "$stamp" -mmin -60 2>/dev/null | grep -q .; then
+    $sudo apt-get update -qq
+    $sudo touch "$stamp"
+  fi
   $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
