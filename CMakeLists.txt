@@ -16,8 +16,7 @@ option(MCSWEEP_BUILD_TESTS "Build the GoogleTest suite" OFF)
 option(MCSWEEP_BUILD_BENCH "Build the Google Benchmark binaries under tests/bench" OFF)
 # Each target's sources compiled a few at a time as one unit: the heavy headers (protobuf's,
 # json, fmt, spdlog, Eigen) are parsed and their templates compiled once a batch instead of once
-# a file. Off gives one unit a file (what the fuzz build uses, so that every file still compiles
-# with its own includes).
+# a file. Off gives one unit a file (to check that each file compiles with its own includes).
 option(MCSWEEP_UNITY_BUILD "Compile each target's sources in batches (CMake's unity build)" ON)
 set(CMAKE_UNITY_BUILD ${MCSWEEP_UNITY_BUILD})
 set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
