@@ -104,8 +104,8 @@ TEST(PbtSpecTest, BadValuesNameTheFileLineAndKey) {
             "s.yaml:14: pbt.mutations.alpha: unknown parameter for dqn; those that can "
             "change: lr, gamma");
   EXPECT_EQ(PbtError(Replace(kPbt, "pbt:\n  population",
-                          "scheduler: {type: median}\npbt:\n  "
-                          "population")),
+                             "scheduler: {type: median}\npbt:\n  "
+                             "population")),
             "s.yaml:9: scheduler: a pbt sweep pauses at its own intervals; it takes no "
             "scheduler");
   EXPECT_EQ(PbtError(Replace(kPbt, "method: pbt", "method: random\ncount: 3")),

@@ -19,7 +19,6 @@
 namespace mcsweep {
 namespace {
 
-
 constexpr int64_t kEpisodes = 4;
 constexpr const char* kTwoJobs = R"(name: lifecycle
 algorithm: qlearning

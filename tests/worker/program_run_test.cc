@@ -101,11 +101,10 @@ TEST(ProgramRunTest, ItIsToldItsJobAndItsRung) {
 // past the rung is taken.
 TEST(ProgramRunTest, OneThatIgnoresItsRungIsEndedThere) {
   TempDir dir;
-  const Outcome o =
-      RunIt(Episodes(0, 50, "sleep 60"), dir, 50, [](ProgramRunOptions& r) {
-        r.stop_after = 3;
-        r.clock = SteppingClock(0.1);  // its half-second grace: five readings
-      });
+  const Outcome o = RunIt(Episodes(0, 50, "sleep 60"), dir, 50, [](ProgramRunOptions& r) {
+    r.stop_after = 3;
+    r.clock = SteppingClock(0.1);  // its half-second grace: five readings
+  });
   ASSERT_TRUE(o.result.status.ok()) << o.result.status.message();
   EXPECT_EQ(o.result.episodes, 3);
   EXPECT_EQ(o.episodes.size(), 3u);

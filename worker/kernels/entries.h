@@ -15,7 +15,7 @@ namespace sse2 {
 MCSWEEP_KERNEL_ENTRIES
 void Gemm(const GemmArgs<double>& g);
 void GemvT(const GemvTArgs<double>& g);
-}
+}  // namespace sse2
 namespace avx2 {
 MCSWEEP_KERNEL_ENTRIES
 }

@@ -1,11 +1,12 @@
 // The report's population-based training section: a line per member, a jump where one took
 // another's state, and the count of those at each generation.
 #include "client/report/lineage_plot.h"
-#include "tests/testutil.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+
+#include "tests/testutil.h"
 
 namespace mcsweep {
 namespace {
