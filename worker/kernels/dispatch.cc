@@ -3,7 +3,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
-#include <type_traits>
 
 #include "worker/kernels/entries.h"
 #include "worker/kernels/kernels.h"
@@ -83,33 +82,25 @@ bool SetActiveIsa(Isa isa) {
 
 template <typename T>
 void Gemm(const GemmArgs<T>& g, Isa isa) {
-  if constexpr (std::is_same_v<T, double>) {
-    sse2::Gemm(g);
-  } else {
-    switch (CpuSupports(isa) ? isa : Isa::kSse2) {
-      case Isa::kAvx512:
-        return avx512::Gemm(g);
-      case Isa::kAvx2:
-        return avx2::Gemm(g);
-      case Isa::kSse2:
-        return sse2::Gemm(g);
-    }
+  switch (CpuSupports(isa) ? isa : Isa::kSse2) {
+    case Isa::kAvx512:
+      return avx512::Gemm(g);
+    case Isa::kAvx2:
+      return avx2::Gemm(g);
+    case Isa::kSse2:
+      return sse2::Gemm(g);
   }
 }
 
 template <typename T>
 void GemvT(const GemvTArgs<T>& g, Isa isa) {
-  if constexpr (std::is_same_v<T, double>) {
-    sse2::GemvT(g);
-  } else {
-    switch (CpuSupports(isa) ? isa : Isa::kSse2) {
-      case Isa::kAvx512:
-        return avx512::GemvT(g);
-      case Isa::kAvx2:
-        return avx2::GemvT(g);
-      case Isa::kSse2:
-        return sse2::GemvT(g);
-    }
+  switch (CpuSupports(isa) ? isa : Isa::kSse2) {
+    case Isa::kAvx512:
+      return avx512::GemvT(g);
+    case Isa::kAvx2:
+      return avx2::GemvT(g);
+    case Isa::kSse2:
+      return sse2::GemvT(g);
   }
 }
 
@@ -126,8 +117,15 @@ float MulAddPeak(Isa isa, long iterations, float x, float y) {
 }
 
 template void Gemm<float>(const GemmArgs<float>&, Isa);
-template void Gemm<double>(const GemmArgs<double>&, Isa);
 template void GemvT<float>(const GemvTArgs<float>&, Isa);
-template void GemvT<double>(const GemvTArgs<double>&, Isa);
+// Doubles, which only the tests' gradient checks use, have the SSE2 unit alone.
+template <>
+void Gemm<double>(const GemmArgs<double>& g, Isa) {
+  sse2::Gemm(g);
+}
+template <>
+void GemvT<double>(const GemvTArgs<double>& g, Isa) {
+  sse2::GemvT(g);
+}
 
 }  // namespace mcsweep::kernels

@@ -82,6 +82,11 @@ template <typename T>
 void Gemm(const GemmArgs<T>& g, Isa isa = ActiveIsa());
 template <typename T>
 void GemvT(const GemvTArgs<T>& g, Isa isa = ActiveIsa());
+// Doubles: on SSE2 whatever `isa` says.
+template <>
+void Gemm<double>(const GemmArgs<double>& g, Isa isa);
+template <>
+void GemvT<double>(const GemvTArgs<double>& g, Isa isa);
 
 // Benchmarks: `iterations` rounds of twelve independent vector multiply-and-adds on `isa`
 // (2 x 12 x lanes FLOPs a round), the most the product loops could reach. Returns a value that
