@@ -113,27 +113,65 @@ std::string Plural(int64_t n, std::string_view word) {
   return fmt::format("{} {}{}", n, word, n == 1 ? "" : "s");
 }
 
+namespace {
+
+// The length of the UTF-8 character at `text[i]` (RFC 3629: no overlong forms, no surrogates,
+// nothing past U+10FFFF; NUL counts as none), or 0 when the bytes there are not one.
+size_t Utf8CharAt(std::string_view text, size_t i) {
+  const auto c = static_cast<unsigned char>(text[i]);
+  const size_t n = c < 0x80           ? 1
+                   : (c >> 5) == 0x6  ? 2
+                   : (c >> 4) == 0xE  ? 3
+                   : (c >> 3) == 0x1E ? 4
+                                      : 0;
+  bool ok = n > 0 && c != 0 && i + n <= text.size() && !(n == 2 && c < 0xC2);
+  for (size_t k = 1; ok && k < n; ++k) {
+    ok = (static_cast<unsigned char>(text[i + k]) & 0xC0) == 0x80;
+  }
+  if (ok && n >= 3) {
+    const auto c1 = static_cast<unsigned char>(text[i + 1]);
+    ok = !(c == 0xE0 && c1 < 0xA0) && !(c == 0xED && c1 >= 0xA0) &&  // overlong, surrogate
+         !(c == 0xF0 && c1 < 0x90) && !(c > 0xF4 || (c == 0xF4 && c1 >= 0x90));
+  }
+  return ok ? n : 0;
+}
+
+bool IsContinuationByte(char c) { return (static_cast<unsigned char>(c) & 0xC0) == 0x80; }
+
+}  // namespace
+
 std::optional<size_t> FirstNonUtf8(std::string_view text) {
   for (size_t i = 0; i < text.size();) {
-    const auto c = static_cast<unsigned char>(text[i]);
-    const size_t n = c < 0x80           ? 1
-                     : (c >> 5) == 0x6  ? 2
-                     : (c >> 4) == 0xE  ? 3
-                     : (c >> 3) == 0x1E ? 4
-                                        : 0;
-    bool ok = n > 0 && c != 0 && i + n <= text.size() && !(n == 2 && c < 0xC2);
-    for (size_t k = 1; ok && k < n; ++k) {
-      ok = (static_cast<unsigned char>(text[i + k]) & 0xC0) == 0x80;
-    }
-    if (ok && n >= 3) {
-      const auto c1 = static_cast<unsigned char>(text[i + 1]);
-      ok = !(c == 0xE0 && c1 < 0xA0) && !(c == 0xED && c1 >= 0xA0) &&  // overlong, surrogate
-           !(c == 0xF0 && c1 < 0x90) && !(c > 0xF4 || (c == 0xF4 && c1 >= 0x90));
-    }
-    if (!ok) return i;
+    const size_t n = Utf8CharAt(text, i);
+    if (n == 0) return i;
     i += n;
   }
   return std::nullopt;
+}
+
+std::string ValidUtf8(std::string_view text) {
+  std::string out(text);
+  for (size_t i = 0; i < out.size();) {
+    const size_t n = Utf8CharAt(out, i);
+    if (n == 0) out[i++] = '?';
+    i += n;
+  }
+  return out;
+}
+
+std::string Utf8Head(std::string_view text, size_t max_bytes) {
+  if (text.size() <= max_bytes) return ValidUtf8(text);
+  size_t cut = max_bytes;
+  // A character is at most 4 bytes: back off at most 3 to its first.
+  for (int k = 0; k < 3 && cut > 0 && IsContinuationByte(text[cut]); ++k) --cut;
+  return ValidUtf8(text.substr(0, cut));
+}
+
+std::string Utf8Tail(std::string_view text, size_t max_bytes) {
+  if (text.size() <= max_bytes) return ValidUtf8(text);
+  size_t from = text.size() - max_bytes;
+  for (int k = 0; k < 3 && from < text.size() && IsContinuationByte(text[from]); ++k) ++from;
+  return ValidUtf8(text.substr(from));
 }
 
 std::optional<double> ParseDouble(std::string_view text) {

@@ -39,6 +39,15 @@ std::optional<int64_t> ParseInt(std::string_view text);
 // surrogates, nothing past U+10FFFF) or is NUL; nullopt when there is none.
 std::optional<size_t> FirstNonUtf8(std::string_view text);
 
+// `text` as valid UTF-8, for a protobuf `string` or a page: each byte that is not part of a
+// character (by FirstNonUtf8's rule, NUL included) becomes '?'. The size does not change.
+std::string ValidUtf8(std::string_view text);
+
+// The first (last) at most `max_bytes` of `text`, cut between characters, as ValidUtf8 makes
+// it: a cut never splits a character, however the text was made.
+std::string Utf8Head(std::string_view text, size_t max_bytes);
+std::string Utf8Tail(std::string_view text, size_t max_bytes);
+
 // Splits on `sep`, keeping empty fields.
 std::vector<std::string> Split(std::string_view text, char sep);
 

@@ -217,7 +217,7 @@ void Coordinator::Receive(int poll_ms, std::vector<Message>* batches,
     wire::Envelope e;
     if (!m->well_framed || !DecodeEnvelope(m->payload, &e)) {
       ++dropped_;
-      spdlog::warn("dropped a malformed message from a peer");
+      AnswerUnparsed(*m);
       continue;
     }
     if (e.version() != wire::VERSION_CURRENT) {
@@ -240,6 +240,50 @@ void Coordinator::Receive(int poll_ms, std::vector<Message>* batches,
     }
     (e.has_batch() ? batches : others)->emplace_back(std::move(*m), std::move(e));
   }
+}
+
+void Coordinator::AnswerUnparsed(const RouterMessage& m) {
+  if (!m.well_framed) {
+    spdlog::warn("dropped a malformed message from a peer");
+    return;
+  }
+  wire::EnvelopeHead head;
+  int64_t job_id = 0;
+  int attempt = 0;
+  uint64_t seq = 0;
+  if (head.ParseFromString(m.payload) && head.version() == wire::VERSION_CURRENT) {
+    switch (head.body_case()) {
+      case wire::EnvelopeHead::kBatch:
+        std::tie(job_id, attempt, seq) =
+            std::tuple(head.batch().job_id(), head.batch().attempt(), head.batch().batch_seq());
+        break;
+      case wire::EnvelopeHead::kFinished:
+        std::tie(job_id, attempt, seq) =
+            std::tuple(head.finished().job_id(), head.finished().attempt(), head.finished().seq());
+        break;
+      case wire::EnvelopeHead::kCheckpoint:
+        std::tie(job_id, attempt, seq) = std::tuple(
+            head.checkpoint().job_id(), head.checkpoint().attempt(), head.checkpoint().seq());
+        break;
+      default:
+        break;
+    }
+  }
+  if (job_id == 0) {
+    spdlog::warn("dropped a malformed message from a peer");
+    ReplyError(m, wire::Error::BAD_REQUEST, "not an mcsweep message (protobuf cannot parse it)");
+    return;
+  }
+  // Sent again it would be refused again: acknowledged, and the attempt that sent it is over.
+  if (jobs_.RunsOn(job_id, m.peer, attempt)) {
+    RejectClaim(m, job_id,
+                Status::InvalidArgument("a message protobuf cannot parse (a text in it that is "
+                                        "not UTF-8)"));
+  } else {
+    spdlog::warn("dropped a message protobuf cannot parse, of job {} (attempt {})", job_id,
+                 attempt);
+  }
+  Acknowledge(m, job_id, seq);
 }
 
 EpisodeBounds Coordinator::BoundsOf(const Job& job) const {
@@ -677,6 +721,27 @@ int Coordinator::FreeSlots(const std::string& peer, const WorkerInfo& w) const {
   return std::max(0, w.slots - static_cast<int>(jobs_.JobsOn(peer)) - w.busy_elsewhere);
 }
 
+bool Coordinator::AgainstTheWorker(const wire::JobFinished& f, const Job& job, WorkerInfo* worker) {
+  switch (f.fault()) {
+    case wire::JobFinished::FAULT_WORKER:
+      return true;
+    case wire::JobFinished::FAULT_JOB:
+    case wire::JobFinished::FAULT_CONTRACT:
+      return false;  // the job's and its sweep's, whatever this worker is
+    default:
+      break;
+  }
+  // A worker that does not say: a user's program failing is its job's fault, unless the worker
+  // cannot run it at all: the same failure before any episode, job after job.
+  const bool same_start_failure = f.episodes() == 0 && f.error() == worker->last_start_failure;
+  worker->last_start_failure = f.episodes() == 0 ? f.error() : "";
+  if (job.def.algorithm == kProgramAlgorithm && !same_start_failure) {
+    worker->failures_in_a_row = f.episodes() == 0 ? 1 : 0;
+    return false;
+  }
+  return true;
+}
+
 void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f) {
   const Job* job = jobs_.Find(f.job_id());
   // Acknowledged, so the worker stops resending it, once handled or found stale; except for a
@@ -717,17 +782,21 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
     worker.failures_in_a_row = 0;
   } else {
     spdlog::warn("job {} failed on {}: {}", f.job_id(), worker.name, f.error());
-    // A user's program failing is its job's fault, not the worker's, unless the worker cannot
-    // run it at all: the same failure before any episode, job after job (a command not found).
-    const bool same_start_failure = f.episodes() == 0 && f.error() == worker.last_start_failure;
-    worker.last_start_failure = f.episodes() == 0 ? f.error() : "";
-    if (job->def.algorithm == kProgramAlgorithm && !same_start_failure) {
-      worker.failures_in_a_row = f.episodes() == 0 ? 1 : 0;
-    } else if (++worker.failures_in_a_row >= options_.flap_failures && !worker.flapping) {
+    if (AgainstTheWorker(f, *job, &worker) &&
+        ++worker.failures_in_a_row >= options_.flap_failures && !worker.flapping) {
       worker.flapping = true;
       spdlog::warn("worker {}: {} jobs in a row failed; sending it no more work", worker.name,
                    worker.failures_in_a_row);
     }
+    // A breach of the protocol is the program's, the same on every attempt: no retry.
+    if (f.fault() == wire::JobFinished::FAULT_CONTRACT) {
+      return jobs_.Failed(f.job_id(),
+                          f.error() +
+                              " (not retried: a program breaks its protocol "
+                              "the same way on every attempt)",
+                          /*may_retry=*/false);
+    }
+    return jobs_.Failed(f.job_id(), f.error());
   }
   const ModelsRule& models = PlanOf(job->def.sweep_id).models;
   std::string model;
@@ -739,7 +808,7 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
       bytes += static_cast<int64_t>(model.size());
     }
   }
-  jobs_.Finished(f.job_id(), f.ok(), f.episodes(), f.stopped(), f.error(), rung, std::move(model));
+  jobs_.Finished(f.job_id(), f.episodes(), f.stopped(), rung, std::move(model));
 }
 
 void Coordinator::OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint& c) {

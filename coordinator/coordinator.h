@@ -147,7 +147,12 @@ class Coordinator {
   void Reconcile(const std::string& peer, WorkerInfo& w, const wire::Heartbeat& h);
   // Slots of the worker free for a job of ours.
   int FreeSlots(const std::string& peer, const WorkerInfo& w) const;
+  // A frame protobuf refuses as an Envelope: a job's message is acknowledged (so that its
+  // worker stops sending it) and fails its attempt; anything else is answered with an error.
+  void AnswerUnparsed(const RouterMessage& m);
   void OnFinished(const RouterMessage& m, const wire::JobFinished& f);
+  // Whether the failure `f` of `job` counts toward setting `worker` aside (docs/reliability.md).
+  static bool AgainstTheWorker(const wire::JobFinished& f, const Job& job, WorkerInfo* worker);
   void OnLineage(const RouterMessage& m, const wire::LineageQuery& q);
   void OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint& c);
   void OnGoodbye(const RouterMessage& m, const wire::Goodbye& g);

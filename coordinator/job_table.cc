@@ -417,22 +417,26 @@ void JobTable::Retry(Job& job, const std::string& reason) {
   }
 }
 
-void JobTable::Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped,
-                        const std::string& error, int pause_rung, std::string model) {
+void JobTable::Failed(int64_t job_id, const std::string& error, bool may_retry) {
   Job* job = Get(job_id);
   if (job == nullptr || job->state != JobState::kRunning || job->peer.empty()) return;
-  if (!ok) {
-    if (job->last_failure == error && job->last_failure_worker != job->worker) {
-      const std::string why = "failed the same way on " + job->last_failure_worker + " and " +
-                              job->worker + ": " + error;
-      Detach(*job);
-      job->error = why;
-      return Transition(*job, job->cancel_requested ? JobState::kCancelled : JobState::kFailed);
-    }
-    job->last_failure = error;
-    job->last_failure_worker = job->worker;
-    return Retry(*job, error);
+  if (!may_retry || (job->last_failure == error && job->last_failure_worker != job->worker)) {
+    const std::string why = may_retry ? "failed the same way on " + job->last_failure_worker +
+                                            " and " + job->worker + ": " + error
+                                      : error;
+    Detach(*job);
+    job->error = why;
+    return Transition(*job, job->cancel_requested ? JobState::kCancelled : JobState::kFailed);
   }
+  job->last_failure = error;
+  job->last_failure_worker = job->worker;
+  Retry(*job, error);
+}
+
+void JobTable::Finished(int64_t job_id, int64_t episodes, bool stopped, int pause_rung,
+                        std::string model) {
+  Job* job = Get(job_id);
+  if (job == nullptr || job->state != JobState::kRunning || job->peer.empty()) return;
   job->claimed_episodes = episodes;
   job->stopped = stopped;
   job->rung = stopped ? 0 : pause_rung;

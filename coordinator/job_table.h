@@ -177,14 +177,15 @@ class JobTable {
   // (seen here from their first episode to their last; at most the last 100), for the ETA.
   std::vector<JobSteps> Costs(int64_t sweep_id) const;
   const std::vector<int64_t>& WholeJobSteps(int64_t sweep_id) const;
-  // The worker reported the job over. ok: done (or cancelled when `stopped`, paused at
-  // `pause_rung` when that is not 0) once `episodes` are stored, finishing until then. Not ok:
-  // queued again while attempts are left, its sweep was not cancelled and it did not fail the
-  // same way on another worker before; failed (cancelled) otherwise.
-  // `model`, the trained agent of a job done or paused (empty: none to keep), is stored with
-  // that state.
-  void Finished(int64_t job_id, bool ok, int64_t episodes, bool stopped, const std::string& error,
-                int pause_rung = 0, std::string model = {});
+  // The worker reported the job over: done (or cancelled when `stopped`, paused at `pause_rung`
+  // when that is not 0) once `episodes` are stored, finishing until then. `model`, the trained
+  // agent of a job done or paused (empty: none to keep), is stored with that state.
+  void Finished(int64_t job_id, int64_t episodes, bool stopped, int pause_rung = 0,
+                std::string model = {});
+  // The worker reported the job failed with `error`: queued again when `may_retry`, attempts are
+  // left, its sweep was not cancelled and it did not fail the same way on another worker before;
+  // failed (cancelled) otherwise.
+  void Failed(int64_t job_id, const std::string& error, bool may_retry = true);
   // Its scheduler's decisions on a paused job: promoted (queued, first in line) or stopped at
   // `rung` for `reason`. False when the job is not paused.
   bool Promote(int64_t job_id);

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/program_params.h"
+#include "common/text.h"
 
 namespace mcsweep {
 namespace {
@@ -39,7 +40,7 @@ StatusOr<double> RealField(const Json& v, const std::string& key) {
 StatusOr<ProgramEpisode> Episode(const Json& j) {
   for (const auto& [key, value] : j.items()) {
     if (key != "episode" && key != "reward" && key != "steps" && key != "metrics") {
-      return Bad("unknown key '" + key.substr(0, 64) +
+      return Bad("unknown key '" + Utf8Head(key, 64) +
                  "'; an episode has episode, reward, steps and metrics");
     }
   }
@@ -65,7 +66,7 @@ StatusOr<ProgramEpisode> Episode(const Json& j) {
     }
     for (const auto& [name, value] : m.items()) {
       if (!IsMetricName(name)) {
-        return Bad("metrics: the name '" + name.substr(0, 64) + "' is not 1 to " +
+        return Bad("metrics: the name '" + Utf8Head(name, 64) + "' is not 1 to " +
                    std::to_string(kMaxProgramNameBytes) + " of letters, digits, '_', '.', '-'");
       }
       auto v = RealField(value, "metrics." + name);
@@ -79,7 +80,7 @@ StatusOr<ProgramEpisode> Episode(const Json& j) {
 StatusOr<ProgramCheckpoint> Checkpoint(const Json& j) {
   for (const auto& [key, value] : j.items()) {
     if (key != "checkpoint" && key != "episode") {
-      return Bad("unknown key '" + key.substr(0, 64) +
+      return Bad("unknown key '" + Utf8Head(key, 64) +
                  "'; a checkpoint has checkpoint and episode");
     }
   }
@@ -93,7 +94,7 @@ StatusOr<ProgramCheckpoint> Checkpoint(const Json& j) {
   if (!j.contains("episode")) return Bad("episode: missing");
   auto episode = IntField(j["episode"], "episode", 0, kMaxEpisodeIndex);
   if (!episode.ok()) return episode.status();
-  return ProgramCheckpoint{path.get<std::string>(), *episode};
+  return ProgramCheckpoint{path.get<std::string>(), *episode, {}};
 }
 
 }  // namespace

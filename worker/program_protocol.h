@@ -59,6 +59,7 @@ struct ProgramEpisode {
 struct ProgramCheckpoint {
   std::string path;
   int64_t episode = 0;
+  std::string bytes;  // the file's contents, read once when RunProgram checked it
 };
 using ProgramLine = std::variant<ProgramEpisode, ProgramCheckpoint>;
 

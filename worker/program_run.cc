@@ -1,7 +1,11 @@
 #include "worker/program_run.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <filesystem>
 #include <memory>
 
@@ -19,29 +23,54 @@ std::string Excerpt(const std::string& line) {
   return "'" + out + (line.size() > 60 ? "...'" : "'");
 }
 
-// The checkpoint's file, if it is a whole regular file inside the job's directory and within
-// the size limit; why not otherwise.
-Status CheckCheckpointFile(const ProgramRunOptions& o, ProgramCheckpoint* c) {
+// The checkpoint's bytes, read through one descriptor that was opened without following a link
+// or waiting for a FIFO's writer and is checked itself: a regular file, inside the job's
+// directory wherever its path's links lead, within the size limit. Checking the path and then
+// opening it again would read whatever the program put there in between.
+Status ReadCheckpointFile(const ProgramRunOptions& o, ProgramCheckpoint* c) {
   std::error_code ec;
   const fs::path dir = fs::weakly_canonical(o.working_dir, ec);
-  fs::path file = fs::path(c->path).is_absolute() ? fs::path(c->path) : dir / c->path;
-  file = fs::weakly_canonical(file, ec);
+  const fs::path file = fs::path(c->path).is_absolute() ? fs::path(c->path) : dir / c->path;
+  const int fd = open(file.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd < 0) {
+    return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) +
+                                   " is not there (or a link, which is not followed)");
+  }
+  const struct Closer {
+    int fd;
+    ~Closer() { close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) + " is not a regular file");
+  }
+  const fs::path real = fs::read_symlink("/proc/self/fd/" + std::to_string(fd), ec);
   const std::string d = dir.string() + "/";
-  if (ec || file.string().compare(0, d.size(), d) != 0) {
+  if (ec || real.string().compare(0, d.size(), d) != 0) {
     return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) +
                                    " is not inside the job's directory");
   }
-  const auto status = fs::symlink_status(file, ec);
-  if (ec || !fs::is_regular_file(status)) {
-    return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) +
-                                   " is not there (or not a regular file)");
-  }
-  const auto size = fs::file_size(file, ec);
-  if (ec || static_cast<int64_t>(size) > o.max_checkpoint_bytes) {
+  if (st.st_size > o.max_checkpoint_bytes) {
     return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) + " is over " +
                                    std::to_string(o.max_checkpoint_bytes) + " bytes");
   }
-  c->path = file.string();
+  // It may grow as it is read: one byte past the limit says so.
+  std::string bytes(static_cast<size_t>(o.max_checkpoint_bytes) + 1, '\0');
+  size_t got = 0;
+  while (got < bytes.size()) {
+    const ssize_t n = read(fd, bytes.data() + got, bytes.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return Status::IoError("its checkpoint " + Excerpt(c->path) + " is unreadable");
+    if (n == 0) break;
+    got += static_cast<size_t>(n);
+  }
+  if (static_cast<int64_t>(got) > o.max_checkpoint_bytes) {
+    return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) + " grew past " +
+                                   std::to_string(o.max_checkpoint_bytes) + " bytes");
+  }
+  bytes.resize(got);
+  c->path = real.string();
+  c->bytes = std::move(bytes);
   return Status::Ok();
 }
 
@@ -59,7 +88,7 @@ class Run {
     limits.max_line_bytes = o_.max_line_bytes;
     limits.max_processes = o_.max_processes;
     auto child = ChildProcess::Start(o_.command, o_.working_dir, limits);
-    if (!child.ok()) return Fail(child.status());
+    if (!child.ok()) return Fail(child.status(), RunFault::kCannotStart);
     child_ = std::move(child).value();
     // A program that exits at once closes its stdin: its exit code says more than the write.
     (void)child_->WriteLine(ProgramJobLine(o_.job));
@@ -72,12 +101,13 @@ class Run {
     return o_.stop_after > 0 && o_.stop_after < o_.job.episodes ? o_.stop_after : o_.job.episodes;
   }
 
-  ProgramRunResult Fail(const Status& why) {
+  ProgramRunResult Fail(const Status& why, RunFault fault) {
     if (child_) {
       child_->Kill();
       result_.stderr_tail = child_->stderr_tail();
     }
     result_.status = why;
+    result_.fault = fault;
     return result_;
   }
 
@@ -89,7 +119,9 @@ class Run {
     double stop_deadline = 0;  // after its last episode: how long it has left to exit
     double asked = heard;      // the last checkpoint request
     while (true) {
-      if (stop_ != nullptr && stop_->load()) return Fail(Status::Unavailable("the worker is stopping"));
+      if (stop_ != nullptr && stop_->load()) {
+        return Fail(Status::Unavailable("the worker is stopping"), RunFault::kProgram);
+      }
       if (o_.checkpoint_every_seconds > 0 && o_.clock() - asked >= o_.checkpoint_every_seconds) {
         asked = o_.clock();
         (void)child_->WriteLine(CheckpointRequestLine());  // one that exited says so on its own
@@ -101,17 +133,20 @@ class Run {
       auto line = child_->ReadLine(0.1);
       if (!line.ok() && line.status().code() == Status::Code::kUnavailable) {
         if (o_.clock() - heard > o_.timeout_seconds) {
-          return Fail(Status::InvalidArgument(
-              fmt::format("no output for {:g} s (the sweep's timeout)", o_.timeout_seconds)));
+          return Fail(Status::InvalidArgument(fmt::format(
+                          "no output for {:g} s (the sweep's timeout)", o_.timeout_seconds)),
+                      RunFault::kProgram);
         }
         continue;
       }
       if (!line.ok()) {
         return Fail(Status::InvalidArgument("line " + std::to_string(line_number + 1) + ": " +
-                                            line.status().message()));
+                                            line.status().message()),
+                    RunFault::kContract);
       }
       if (!line->has_value()) return Exited();
       ++line_number;
+      lines_ = line_number;
       heard = o_.clock();
       if (heard - window >= 1.0) {
         window = heard;
@@ -119,11 +154,12 @@ class Run {
       }
       window_bytes += static_cast<int64_t>((*line)->size()) + 1;
       if (window_bytes > o_.max_bytes_per_second) {
-        return Fail(Status::InvalidArgument("it wrote more than " +
-                                            std::to_string(o_.max_bytes_per_second) +
-                                            " bytes in a second"));
+        return Fail(
+            Status::InvalidArgument("it wrote more than " +
+                                    std::to_string(o_.max_bytes_per_second) + " bytes in a second"),
+            RunFault::kContract);
       }
-      if (Status s = Take(**line, line_number); !s.ok()) return Fail(s);
+      if (Status s = Take(**line, line_number); !s.ok()) return Fail(s, RunFault::kContract);
       if (stopped_by_caller_) return Ended();
     }
   }
@@ -141,9 +177,9 @@ class Run {
                                        std::to_string(c->episode) + ", but " +
                                        std::to_string(result_.episodes) + " episodes came");
       }
-      MCSWEEP_RETURN_IF_ERROR(CheckCheckpointFile(o_, c));
+      MCSWEEP_RETURN_IF_ERROR(ReadCheckpointFile(o_, c));
       MCSWEEP_RETURN_IF_ERROR(on_checkpoint_(*c));
-      result_.checkpoint = *c;
+      result_.checkpoint = ProgramCheckpoint{c->path, c->episode, {}};
       return Status::Ok();
     }
     const auto& e = std::get<ProgramEpisode>(*parsed);
@@ -162,15 +198,22 @@ class Run {
   ProgramRunResult Exited() {
     const std::optional<int> code = child_->Wait(5);
     result_.stderr_tail = child_->stderr_tail();
-    if (!code) return Fail(Status::InvalidArgument("it closed its output and did not exit"));
+    if (!code) {
+      return Fail(Status::InvalidArgument("it closed its output and did not exit"),
+                  RunFault::kProgram);
+    }
     if (*code != 0) {
-      return Fail(Status::InvalidArgument("it exited with code " + std::to_string(*code) +
-                                          " after " + std::to_string(result_.episodes) +
-                                          " episodes"));
+      // The shell's "cannot execute" and "not found", before the program said anything.
+      const bool not_here = (*code == 126 || *code == 127) && lines_ == 0;
+      return Fail(
+          Status::InvalidArgument("it exited with code " + std::to_string(*code) + " after " +
+                                  std::to_string(result_.episodes) + " episodes"),
+          not_here ? RunFault::kCannotStart : RunFault::kProgram);
     }
     if (result_.episodes < target()) {
       return Fail(Status::InvalidArgument("it exited after " + std::to_string(result_.episodes) +
-                                          " of its " + std::to_string(target()) + " episodes"));
+                                          " of its " + std::to_string(target()) + " episodes"),
+                  RunFault::kContract);
     }
     return result_;
   }
@@ -189,6 +232,7 @@ class Run {
   std::unique_ptr<ChildProcess> child_;
   ProgramRunResult result_;
   bool stopped_by_caller_ = false;
+  int64_t lines_ = 0;  // read from its stdout
 };
 
 }  // namespace

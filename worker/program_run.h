@@ -42,8 +42,19 @@ struct ProgramRunOptions {
   std::function<double()> clock = SteadySeconds;
 };
 
+// Whose a failed run is.
+enum class RunFault {
+  kNone,
+  kCannotStart,  // the command cannot run here: it did not start, or the shell found no such
+                 // command (exit 126 or 127 before a line)
+  kProgram,      // the program failed: an exit code, silence past the timeout, no exit
+  kContract,     // it broke the protocol: a bad or too long line, an episode out of order, a
+                 // checkpoint that is not one, too much output, too few episodes
+};
+
 struct ProgramRunResult {
   Status status;         // OK: it ran to its end (or to stop_after)
+  RunFault fault = RunFault::kNone;  // not OK: whose it is
   int64_t episodes = 0;  // the episodes it produced in all (first_episode included)
   std::optional<ProgramCheckpoint> checkpoint;  // the last one it announced, checked
   std::string stderr_tail;

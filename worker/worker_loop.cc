@@ -87,13 +87,15 @@ void Worker::TrainerThread() {
 void Worker::RunJob(Job& job) {
   int64_t episodes = 0;
   std::string error;
+  // A trainer of our own failing is this worker's fault; a program's, as it says.
+  wire::JobFinished::Fault fault = wire::JobFinished::FAULT_WORKER;
   // Whatever a job does wrong, it fails that job: the worker and its other jobs go on.
   try {
     if (job.assignment.algorithm() == kProgramAlgorithm) {
       if (job.assignment.changes_size() > 0) {
         error = "a program's parameters cannot change during a run";
       } else {
-        episodes = RunProgramJob(job, &error);
+        episodes = RunProgramJob(job, &error, &fault);
       }
     } else if (auto ready = MakeTrainer(job); !ready.ok()) {
       error = ready.status().message();
@@ -112,6 +114,7 @@ void Worker::RunJob(Job& job) {
     job.finished = true;
     job.ok = error.empty();
     job.error = error;
+    job.fault = fault;
     job.episodes = episodes;
   }
   if (wake_fd_ >= 0) {
@@ -316,7 +319,9 @@ void Worker::QueueFinished(Job& job, Outgoing* out) {
   f->set_job_id(job.id());
   f->set_attempt(job.attempt());
   f->set_ok(job.ok);
-  f->set_error(job.error);
+  // Whatever a program wrote, cut where it may be: a protobuf string is UTF-8 or unreadable.
+  f->set_error(Utf8Head(job.error, kMaxErrorBytes));
+  if (!job.ok) f->set_fault(job.fault);
   f->set_episodes(job.episodes);
   f->set_stopped(job.cancelled);
   f->set_paused(job.paused && !job.cancelled);

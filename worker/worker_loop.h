@@ -34,6 +34,8 @@ namespace mcsweep {
 inline constexpr size_t kMaxCheckpointBytes = static_cast<size_t>(kMaxMessageBytes / 2);
 // The largest trained model a worker sends in a JobFinished.
 inline constexpr size_t kMaxModelBytes = static_cast<size_t>(kMaxMessageBytes / 2);
+// The longest reason for a failure a worker sends.
+inline constexpr size_t kMaxErrorBytes = 4096;
 
 struct WorkerOptions {
   std::string endpoint;
@@ -102,6 +104,7 @@ class Worker {
     std::string model;    // done or paused: the trained agent, sent with its JobFinished
     bool ok = true;
     std::string error;
+    wire::JobFinished::Fault fault = wire::JobFinished::FAULT_WORKER;  // not ok: whose
     int64_t episodes = 0;
     double last_flush = 0;
   };
@@ -129,8 +132,8 @@ class Worker {
   std::unique_ptr<Trainer> Resume(const Job& job, const ReadyTrainer& ready, int64_t* done) const;
   // A job of a user's program (worker/worker_programs.cc): run in a directory of its own, its
   // episodes and checkpoints taken as a trainer's are; returns the episodes it has in all, and
-  // sets `error` when it failed.
-  int64_t RunProgramJob(Job& job, std::string* error);
+  // sets `error` and whose failure it is (`fault`) when it failed.
+  int64_t RunProgramJob(Job& job, std::string* error, wire::JobFinished::Fault* fault);
   // The directory program jobs' directories go in, made at the first one.
   StatusOr<std::string> WorkRoot();
   // The trained agent of a job that ran to its end or its rung, kept for its JobFinished.

@@ -9,6 +9,7 @@
 
 #include "common/program_params.h"
 #include "common/steady_seconds.h"
+#include "common/text.h"
 #include "worker/program_run.h"
 #include "worker/worker_loop.h"
 
@@ -25,22 +26,10 @@ Status WriteFile(const fs::path& path, const std::string& bytes) {
   return Status::Ok();
 }
 
-StatusOr<std::string> ReadFile(const std::string& path, int64_t max_bytes) {
-  std::ifstream in(path, std::ios::binary);
-  std::string bytes(static_cast<size_t>(max_bytes) + 1, '\0');
-  in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  if (in.bad()) return Status::IoError("cannot read " + path);
-  bytes.resize(static_cast<size_t>(in.gcount()));
-  if (static_cast<int64_t>(bytes.size()) > max_bytes) {
-    return Status::InvalidArgument(path + " grew past " + std::to_string(max_bytes) + " bytes");
-  }
-  return bytes;
-}
-
 // A failure's reason with the end of the program's stderr, on one line.
 std::string WithStderr(const std::string& reason, const std::string& tail) {
   if (tail.empty()) return reason;
-  std::string flat = tail.size() > 1000 ? "..." + tail.substr(tail.size() - 1000) : tail;
+  std::string flat = tail.size() > 1000 ? "..." + Utf8Tail(tail, 1000) : ValidUtf8(tail);
   while (!flat.empty() && (flat.back() == '\n' || flat.back() == '\r')) flat.pop_back();
   std::string out;
   for (const char c : flat) {
@@ -114,11 +103,12 @@ StatusOr<std::string> Worker::WorkRoot() {
   return work_root_;
 }
 
-int64_t Worker::RunProgramJob(Job& job, std::string* error) {
+int64_t Worker::RunProgramJob(Job& job, std::string* error, wire::JobFinished::Fault* fault) {
+  *fault = wire::JobFinished::FAULT_WORKER;  // until the program runs
   const wire::JobAssignment& a = job.assignment;
   const auto command = options_.programs.find(a.program());
   if (command == options_.programs.end()) {
-    *error = "this worker has no program '" + a.program().substr(0, kMaxProgramNameBytes) +
+    *error = "this worker has no program '" + Utf8Head(a.program(), kMaxProgramNameBytes) +
              "' (its operator declares one with --program NAME=COMMAND)";
     return 0;
   }
@@ -153,15 +143,9 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error) {
         // during that episode): kept, the coordinator would refuse it as no state of a job it
         // still runs, and fail the attempt.
         if (c.episode + 1 >= o.job.episodes) return Status::Ok();
-        auto bytes = ReadFile(c.path, o.max_checkpoint_bytes);
-        if (!bytes.ok()) {
-          return Status::InvalidArgument("its checkpoint after episode " +
-                                         std::to_string(c.episode) +
-                                         " is unreadable: " + bytes.status().message());
-        }
         checkpoints_taken_.fetch_add(1);
         std::lock_guard<std::mutex> lock(mu_);
-        job.checkpoint = std::move(bytes).value();
+        job.checkpoint = c.bytes;
         job.checkpoint_episodes = c.episode + 1;
         return Status::Ok();
       },
@@ -172,6 +156,9 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error) {
   if (job.stop.load()) return result.episodes;
   if (!result.status.ok()) {
     *error = WithStderr(result.status.message(), result.stderr_tail);
+    *fault = result.fault == RunFault::kCannotStart ? wire::JobFinished::FAULT_WORKER
+             : result.fault == RunFault::kContract  ? wire::JobFinished::FAULT_CONTRACT
+                                                    : wire::JobFinished::FAULT_JOB;
     // Most often a file named relative to where the worker was started.
     if (result.episodes == 0 && result.status.message().rfind("it exited with code", 0) == 0) {
       *error += " (the command runs in the job's own directory: name its files by absolute "

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace mcsweep {
@@ -82,6 +83,30 @@ TEST(TextTest, FirstNonUtf8FindsTheFirstBadByte) {
   EXPECT_EQ(FirstNonUtf8("\xf4\x90\x80\x80"), 0u);       // past U+10FFFF
   EXPECT_EQ(FirstNonUtf8("ok\xe2\x9c"), 2u);               // cut short
   EXPECT_EQ(FirstNonUtf8(std::string_view("a\0b", 3)), 1u);  // NUL
+}
+
+TEST(TextTest, ValidUtf8ReplacesEachStrayByteAndKeepsTheSize) {
+  EXPECT_EQ(ValidUtf8("caf\xc3\xa9"), "caf\xc3\xa9");
+  EXPECT_EQ(ValidUtf8("caf\xe9!"), "caf?!");
+  EXPECT_EQ(ValidUtf8("\xff\xfe\xe2\x96"), "????");
+  EXPECT_EQ(ValidUtf8(std::string_view("a\0b", 3)), "a?b");
+}
+
+TEST(TextTest, Utf8HeadAndTailNeverSplitACharacter) {
+  std::string blocks;  // U+2588, three bytes each
+  for (int i = 0; i < 10; ++i) blocks += "\xe2\x96\x88";
+  for (size_t max = 0; max <= blocks.size() + 1; ++max) {
+    const std::string head = Utf8Head(blocks, max), tail = Utf8Tail(blocks, max);
+    EXPECT_EQ(FirstNonUtf8(head), std::nullopt) << max;
+    EXPECT_EQ(FirstNonUtf8(tail), std::nullopt) << max;
+    EXPECT_EQ(head.size(), std::min(max, blocks.size()) / 3 * 3) << max;
+    EXPECT_EQ(tail.size(), head.size()) << max;
+  }
+  const std::string name = std::string(63, 'a') + "\xc3\xa9";  // 63 letters and an e-acute
+  EXPECT_EQ(Utf8Head(name, 64), std::string(63, 'a'));
+  EXPECT_EQ(Utf8Tail("\xc3\xa9xy", 3), "xy");
+  const std::string stray = std::string("ab\xff\xff") + "cd";
+  EXPECT_EQ(Utf8Head(stray, 4), "ab??");  // stray bytes become '?', never a cut
 }
 
 }  // namespace

@@ -76,7 +76,8 @@ class FakeWorker {
   }
   // Returns the message's seq, which its acknowledgement echoes.
   uint64_t Finished(int64_t job, int attempt, bool ok, int64_t episodes, bool stopped = false,
-                    const std::string& error = "", bool paused = false) {
+                    const std::string& error = "", bool paused = false,
+                    wire::JobFinished::Fault fault = wire::JobFinished::FAULT_UNSPECIFIED) {
     wire::Envelope e;
     wire::JobFinished* f = e.mutable_finished();
     f->set_seq(++seq_);
@@ -87,6 +88,7 @@ class FakeWorker {
     f->set_stopped(stopped);
     f->set_error(error);
     f->set_paused(paused);
+    f->set_fault(fault);
     Send(e);
     return seq_;
   }
@@ -568,6 +570,70 @@ TEST_F(JobLifecycleTest, WorkerThatFailsThreeJobsInARowGetsNoMoreWork) {
   EXPECT_EQ(Stored(1), JobStatus::kFailed);  // its three attempts were all on `bad`
   auto good = Worker("good", 4);
   EXPECT_EQ(Join(*good).size(), 3u);
+}
+
+TEST_F(JobLifecycleTest, AJobsOwnFailuresNeverSetItsWorkerAsideAndABreachIsNotRetried) {
+  Submit(std::string(kTwoJobs) + "seeds: [1, 2]\n");  // 4 jobs
+  auto w = Worker("w");
+  auto a = Join(*w).at(0);
+  // Job 1 fails by its own doing on each of its 3 attempts: failed, and w goes on.
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    ASSERT_EQ(a.job_id(), 1);
+    w->Finished(1, attempt, false, 0, false, "it exited with code 1", false,
+                wire::JobFinished::FAULT_JOB);
+    Round();
+    a = w->Drain().assignments.at(0);
+  }
+  EXPECT_EQ(Stored(1), JobStatus::kFailed);
+  // Job 2 breaks its program's protocol: failed at its first attempt, and w still goes on.
+  ASSERT_EQ(a.job_id(), 2);
+  w->Finished(2, 1, false, 0, false, "line 1: not a JSON object", false,
+              wire::JobFinished::FAULT_CONTRACT);
+  Round();
+  EXPECT_EQ(Stored(2), JobStatus::kFailed);
+  EXPECT_EQ(store_->GetJob(2)->attempts, 1);
+  EXPECT_NE((*store_->Results(1))[1].error.find("line 1: not a JSON object (not retried"),
+            std::string::npos);
+  EXPECT_EQ(w->Drain().assignments.at(0).job_id(), 3);
+}
+
+TEST_F(JobLifecycleTest, AWorkersOwnFailuresSetItAsideWhateverItRuns) {
+  Submit(std::string(kTwoJobs) + "seeds: [1, 2]\n");  // 4 jobs
+  auto w = Worker("w");
+  auto a = Join(*w).at(0);
+  for (int i = 0; i < 3; ++i) {
+    w->Finished(a.job_id(), a.attempt(), false, 0, false, "cannot make the job's directory", false,
+                wire::JobFinished::FAULT_WORKER);
+    Round();
+    const auto in = w->Drain();
+    if (i < 2) a = in.assignments.at(0);
+    if (i == 2) {
+      EXPECT_TRUE(in.assignments.empty()) << "three of its own failures in a row";
+    }
+  }
+}
+
+TEST_F(JobLifecycleTest, AMessageProtobufCannotParseIsAcknowledgedAndFailsItsAttempt) {
+  Submit();
+  auto w = Worker("w");
+  const auto a = Join(*w).at(0);
+  // A metric's name that is not UTF-8, as a worker that did not cut its texts would send it.
+  w->Batch(1, a.attempt(), 0, 2, [](wire::Episode* ep) {
+    wire::Metric* m = ep->add_metrics();
+    m->set_name("bad\xff");
+    m->set_value(1);
+  });
+  const uint64_t seq = w->LastSeq();
+  Round();
+  const auto in = w->Drain();
+  ASSERT_EQ(in.acks.size(), 1u) << "answered, so it is not sent for ever";
+  EXPECT_EQ(in.acks[0].batch_seq(), seq);
+  EXPECT_EQ(in.stops, std::vector<int64_t>{1});
+  EXPECT_EQ(store_->GetJob(1)->episodes_stored, 0);
+  // The attempt is over; the job runs again, as attempt 2.
+  ASSERT_EQ(in.assignments.size(), 1u);
+  EXPECT_EQ(in.assignments[0].job_id(), 1);
+  EXPECT_EQ(in.assignments[0].attempt(), 2);
 }
 
 TEST_F(JobLifecycleTest, SilentWorkerIsLostAfterItsLivenessAndItsJobRunsElsewhere) {

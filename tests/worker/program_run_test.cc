@@ -110,30 +110,37 @@ TEST(ProgramRunTest, OneThatIgnoresItsRungIsEndedThere) {
   EXPECT_EQ(o.episodes.size(), 3u);
 }
 
-TEST(ProgramRunTest, EveryBreachFailsTheRunWithItsReason) {
+TEST(ProgramRunTest, EveryBreachFailsTheRunWithItsReasonAndWhoseItIs) {
   struct Case {
     std::string program;
     std::string reason;
+    RunFault fault;
     std::function<void(ProgramRunOptions&)> tune = nullptr;
   };
+  const RunFault kProgram = RunFault::kProgram, kContract = RunFault::kContract;
   const std::vector<Case> cases = {
-      {"echo 'it broke' >&2; exit 1", "it exited with code 1 after 0 episodes"},
-      {"read job; echo hello", "line 1: not a JSON object: 'hello'"},
+      {"echo 'it broke' >&2; exit 1", "it exited with code 1 after 0 episodes", kProgram},
+      {"/nonexistent/program", "it exited with code 127 after 0 episodes", RunFault::kCannotStart},
+      {"read job; echo hello", "line 1: not a JSON object: 'hello'", kContract},
       {Episodes(0, 1, "echo '{\"episode\": 2, \"reward\": 0, \"steps\": 1}'"),
-       "line 2: episode 2 out of order (expected 1)"},
-      {Episodes(0, 2, "exit 0"), "it exited after 2 of its 5 episodes"},
-      {"read job; sleep 60", "no output for 10 s (the sweep's timeout)",
+       "line 2: episode 2 out of order (expected 1)", kContract},
+      {Episodes(0, 2, "exit 0"), "it exited after 2 of its 5 episodes", kContract},
+      {"read job; sleep 60", "no output for 10 s (the sweep's timeout)", kProgram,
        [](ProgramRunOptions& r) { r.clock = SteppingClock(1); }},
       {Episodes(0, 2, "echo '{\"checkpoint\": \"none.bin\", \"episode\": 1}'"),
-       "its checkpoint 'none.bin' is not there (or not a regular file)"},
+       "its checkpoint 'none.bin' is not there (or a link, which is not followed)", kContract},
       {Episodes(0, 2, "echo '{\"checkpoint\": \"/etc/passwd\", \"episode\": 1}'"),
-       "its checkpoint '/etc/passwd' is not inside the job's directory"},
+       "its checkpoint '/etc/passwd' is not inside the job's directory", kContract},
+      {Episodes(0, 2, "mkfifo f; echo '{\"checkpoint\": \"f\", \"episode\": 1}'; sleep 5"),
+       "its checkpoint 'f' is not a regular file", kContract},
+      {Episodes(0, 2, "ln -s /etc/passwd l; echo '{\"checkpoint\": \"l\", \"episode\": 1}'"),
+       "its checkpoint 'l' is not there (or a link, which is not followed)", kContract},
       {Episodes(0, 2, "printf x > c; echo '{\"checkpoint\": \"c\", \"episode\": 0}'"),
-       "line 3: a checkpoint after episode 0, but 2 episodes came"},
+       "line 3: a checkpoint after episode 0, but 2 episodes came", kContract},
       {"read job; head -c 5000 /dev/zero | tr '\\0' x",
-       "line 1: a line of its output is over 1000 bytes",
+       "line 1: a line of its output is over 1000 bytes", kContract,
        [](ProgramRunOptions& r) { r.max_line_bytes = 1000; }},
-      {Episodes(0, 5, ""), "it wrote more than 200 bytes in a second",
+      {Episodes(0, 5, ""), "it wrote more than 200 bytes in a second", kContract,
        [](ProgramRunOptions& r) { r.max_bytes_per_second = 200; }},
   };
   for (const Case& c : cases) {
@@ -141,10 +148,31 @@ TEST(ProgramRunTest, EveryBreachFailsTheRunWithItsReason) {
     const Outcome o = RunIt(c.program, dir, 5, c.tune);
     ASSERT_FALSE(o.result.status.ok()) << c.program;
     EXPECT_EQ(o.result.status.message(), c.reason) << c.program;
+    EXPECT_EQ(o.result.fault, c.fault) << c.program;
   }
   TempDir dir;
   const Outcome broke = RunIt("echo 'it broke' >&2; exit 1", dir);
   EXPECT_EQ(broke.result.stderr_tail, "it broke\n");
+}
+
+// A child of the program swaps its checkpoint between a regular file, a FIFO and a link to a
+// file outside the job's directory while the program announces it after every episode: the run
+// never waits on the FIFO, and every checkpoint it took is one of the program's own files.
+TEST(ProgramRunTest, ACheckpointSwappedUnderfootIsReadAsItWasCheckedOrRefused) {
+  TempDir dir;
+  std::filesystem::create_directories(dir.path() / "job");  // the outside file goes beside it
+  const Outcome o =
+      RunIt(std::string("/usr/bin/python3 ") + MCSWEEP_SOURCE_DIR + "/tests/e2e/hostile_program.py",
+            dir, 200, [&](ProgramRunOptions& r) {
+              r.working_dir = (dir.path() / "job").string();
+              r.job.params_json = R"({"mode": "swap_checkpoint"})";
+            });
+  ASSERT_FALSE(o.result.status.ok());
+  EXPECT_NE(o.result.status.message().find("its checkpoint 'ck' is not"), std::string::npos)
+      << o.result.status.message();
+  for (const ProgramCheckpoint& c : o.checkpoints) {
+    EXPECT_EQ(c.bytes.rfind("state ", 0), 0u) << c.bytes;
+  }
 }
 
 // A trainer written in Python with the helper (client/python/mcsweep/trainer.py): stopped at a
