@@ -12,6 +12,7 @@
 #include "common/sweep_expansion.h"
 #include "common/text.h"
 #include "common/transport.h"
+#include "worker/model.h"
 #include "worker/trainer.h"
 
 namespace mcsweep {
@@ -106,6 +107,18 @@ JobCheck RegisteredJobCheck() {
     if (!trainer.ok()) return trainer.status();
     if (!(*trainer)->cost) return Status::Ok();
     return CheckJobCost((*trainer)->cost(params), kMaxJobBytes, "the limit for one job");
+  };
+}
+
+std::function<Status(const std::string& algorithm, std::string_view model)> RegisteredModelCheck() {
+  return [](const std::string& algorithm, std::string_view bytes) -> Status {
+    auto model = LoadModel(bytes);
+    if (!model.ok()) return Status::InvalidArgument("is not one: " + model.status().message());
+    if ((*model)->algorithm() != algorithm) {
+      return Status::InvalidArgument("is a " + std::string((*model)->algorithm()) +
+                                     " agent; the job is of " + algorithm);
+    }
+    return Status::Ok();
   };
 }
 

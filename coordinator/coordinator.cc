@@ -776,6 +776,11 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
     return RejectClaim(m, f.job_id(),
                        Status::InvalidArgument("claims it was stopped; nobody stopped it"));
   }
+  if (f.ok() && !f.model().empty() && options_.check_model) {
+    if (const Status s = options_.check_model(job->def.algorithm, f.model()); !s.ok()) {
+      return RejectClaim(m, f.job_id(), Status::InvalidArgument("sent a model that " + s.message()));
+    }
+  }
   // A running job's worker is always registered: losing a worker takes its jobs back.
   WorkerInfo& worker = workers_.at(m.peer);
   if (f.ok()) {

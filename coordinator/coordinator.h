@@ -57,6 +57,10 @@ struct CoordinatorOptions {
   std::map<std::string, std::string> environments;
   // Refuses configurations a worker could not run (their memory), at submit.
   JobCheck check_job;
+  // Refuses a trained model a worker sent that is not an agent of its job's `algorithm` (its
+  // header, its trainer, every size it claims against the bytes there), before it is stored: a
+  // false claim. Empty: models are stored as sent.
+  std::function<Status(const std::string& algorithm, std::string_view model)> check_model;
 };
 
 // How many times its own longest gap a job may be silent before it is a stall.

@@ -79,6 +79,8 @@ class CheckpointReader {
   }
   // Everything was read.
   bool AtEnd() const { return rest_.empty(); }
+  // The bytes not read yet: what any size a payload claims must fit in.
+  size_t left() const { return rest_.size(); }
 
  private:
   explicit CheckpointReader(std::string_view payload) : rest_(payload) {}

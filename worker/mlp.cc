@@ -442,9 +442,15 @@ std::unique_ptr<Mlp<float>> LoadNetwork(CheckpointReader& r) {
   for (const int n : sizes) {
     if (n < 1 || n > 65536) return nullptr;
   }
-  int64_t weights = 0;  // at most 2^28 (1 GiB of floats), known before anything is allocated
+  // Known before anything is allocated: at most 2^28 (1 GiB of floats), and there, in the bytes
+  // left (their count, then the floats). An 87-byte model claiming [2, 16380, 16380, 3] asks for
+  // 1 GiB and holds none of it.
+  int64_t weights = 0;
   for (size_t i = 1; i < sizes.size(); ++i) weights += int64_t{sizes[i - 1] + 1} * sizes[i];
-  if (weights > (int64_t{1} << 28)) return nullptr;
+  if (weights > (int64_t{1} << 28) ||
+      static_cast<uint64_t>(weights) * sizeof(float) + sizeof(uint64_t) > r.left()) {
+    return nullptr;
+  }
   Rng unused(0);
   auto net = std::make_unique<Mlp<float>>(sizes, static_cast<Activation>(hidden),
                                           static_cast<Activation>(output), unused);

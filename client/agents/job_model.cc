@@ -67,6 +67,14 @@ StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int
   out.stored = std::move(**stored);
   auto model = LoadModel(out.stored.data);
   if (!model.ok()) return model.status().WithContext("job " + std::to_string(job_id));
+  // A model of another trainer than the job's is no agent of that job, however well it loads.
+  auto sweep = reader.GetSweep(sweep_id);
+  if (!sweep.ok()) return sweep.status();
+  if ((*model)->algorithm() != sweep->algorithm) {
+    return Status::InvalidArgument(fmt::format(
+        "job {}: its stored model is a {} agent, but the job is of {}; the database was changed",
+        job_id, (*model)->algorithm(), sweep->algorithm));
+  }
   out.model = std::move(model).value();
   return out;
 }

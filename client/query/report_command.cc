@@ -81,7 +81,8 @@ Status AddBestAgent(Source& source, ReportData* data) {
   }
   if (chosen == nullptr) return Status::Ok();
   auto model = LoadModel(stored->data);
-  if (!model.ok()) return Status::Ok();  // another version's: the report goes without it
+  // Another version's, or not the sweep's trainer's: the report goes without it.
+  if (!model.ok() || (*model)->algorithm() != data->sweep.algorithm) return Status::Ok();
   AgentModel& agent = **model;
   const std::vector<AgentStep> steps =
       PlayEpisode(agent, StartOf(agent, 0, 0), GymTimeLimit(agent));

@@ -166,6 +166,7 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   copts.adopt_running = false;  // our worker is new: nothing from the last run is still running
   copts.environments = RegisteredEnvironments();
   copts.check_job = RegisteredJobCheck();
+  copts.check_model = RegisteredModelCheck();
   // One worker: no other would take its jobs, so it is never set aside; each job that fails
   // ends after its attempts.
   copts.flap_failures = std::numeric_limits<int>::max();

@@ -130,6 +130,7 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& given, const std::ato
   copts.security = *security;
   copts.environments = RegisteredEnvironments();
   copts.check_job = RegisteredJobCheck();
+  copts.check_model = RegisteredModelCheck();
   Coordinator coordinator(ctx, **store, RegisteredAlgorithms(), copts);
   for (const std::string& endpoint : options.bind) {
     auto bound = coordinator.Bind(endpoint);

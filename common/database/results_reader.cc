@@ -322,11 +322,12 @@ StatusOr<std::vector<SweepJob>> ResultsReader::SweepJobs(int64_t sweep_id) {
 }
 
 StatusOr<StoredSweep> ResultsReader::GetSweep(int64_t sweep_id) {
-  Stmt s(db_, "SELECT name, spec, episodes_per_job, status FROM sweeps WHERE id = ?");
+  Stmt s(db_,
+         "SELECT name, spec, episodes_per_job, status, algorithm FROM sweeps WHERE id = ?");
   if (!s.ok()) return Error("get sweep");
   s.Int(1, sweep_id);
   if (s.Step() != SQLITE_ROW) return Status::NotFound("no sweep " + std::to_string(sweep_id));
-  return StoredSweep{s.ColText(0), s.ColText(1), s.ColInt(2), s.ColSweepStatus(3)};
+  return StoredSweep{s.ColText(0), s.ColText(1), s.ColInt(2), s.ColSweepStatus(3), s.ColText(4)};
 }
 
 StatusOr<std::optional<double>> ResultsReader::Mean(Stmt& s, const char* what) {

@@ -42,6 +42,7 @@ struct StoredSweep {
   std::string spec_text;
   int64_t episodes_per_job = 0;
   SweepStatus status = SweepStatus::kActive;
+  std::string algorithm;  // its trainer's name, or "program"
 };
 
 // A job's episodes averaged over fixed-width buckets of episodes: bucket k holds episodes

@@ -1,17 +1,14 @@
 // Fuzz target: bytes as a checkpoint of a trainer (the first byte chooses which: Q-learning, DQN
 // or A2C), restored as a worker restores what another worker sent; when it is taken, the trainer
-// trains an episode from it and saves again. A first byte of 0x80 or more makes the rest a
-// stored model (worker/model.h), loaded as `mcsweep evaluate` and `play` load one from a
-// database; when it loads, it acts, is valued and drives an episode. A first byte from 0x40 to
-// 0x7f makes the rest a line of a user's program's output (worker/program_protocol.h). A hostile
-// checkpoint, model or line must be refused, not crash, hang or take the process's memory.
+// trains an episode from it and saves again. A first byte from 0x40 to 0x7f makes the rest a
+// line of a user's program's output (worker/program_protocol.h). A hostile checkpoint or line
+// must be refused, not crash, hang or take the process's memory. Stored models have a target of
+// their own (model_fuzz.cc).
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
 
 #include "tests/fuzz/fuzz_setup.h"
-#include "worker/agent_run.h"
-#include "worker/model.h"
 #include "worker/program_protocol.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -19,14 +16,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1) return 0;
   if (data[0] >= 0x40 && data[0] < 0x80) {
     (void)ParseProgramLine(std::string_view(reinterpret_cast<const char*>(data + 1), size - 1));
-    return 0;
-  }
-  if (data[0] >= 0x80) {
-    auto model = LoadModel(std::string_view(reinterpret_cast<const char*>(data + 1), size - 1));
-    if (model.ok()) {
-      (void)MapAgent(**model, 4, 4);
-      (void)PlayEpisode(**model, CarState{-0.5, 0.0}, 50);
-    }
     return 0;
   }
   std::unique_ptr<Trainer> trainer = fuzz::SmallTrainer(data[0]);

@@ -119,6 +119,9 @@ int main(int argc, char** argv) {
     trainer->TrainEpisode();
     Write(dir / "checkpoint" / Trainers()[i].name,
           std::string(1, static_cast<char>(i)) + trainer->SaveCheckpoint());
+    // model_fuzz.cc's first byte names the trainer the job claims, in Trainers()'s order.
+    Write(dir / "model" / Trainers()[i].name,
+          std::string(1, static_cast<char>(i)) + trainer->SaveModel());
   }
   const std::vector<std::string> requests = {"/api/sweeps\n",
                                              "/api/sweeps/1\n",

@@ -10,10 +10,15 @@ build="$1"
 seconds="${2:-60}"
 artifacts="${3:-$(mktemp -d)}"
 mkdir -p "$artifacts"
-targets=(sweep_spec checkpoint coordinator dashboard)
-# Findings are crashes, sanitizer reports, timeouts (10 s an input) and over 2 GiB of memory.
-options=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=2048
-         -print_final_stats=1)
+targets=(sweep_spec checkpoint coordinator dashboard model)
+# Findings are crashes, sanitizer reports, timeouts (10 s an input) and over 2 GiB of memory;
+# for a model, any one allocation over 64 MiB (an input of at most 4 KiB claiming a network its
+# bytes do not hold).
+limits() {
+  if [ "$1" = model ]; then echo "-rss_limit_mb=2048 -malloc_limit_mb=64"
+  else echo "-rss_limit_mb=2048 -malloc_limit_mb=2048"; fi
+}
+options=(-max_total_time="$seconds" -timeout=10 -print_final_stats=1)
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 
@@ -21,7 +26,8 @@ run_one() {
   local t="$1" work
   work="$(mktemp -d)"
   cp -r "$here/corpus/$t/." "$work/"
-  "$build/tests/fuzz/${t}_fuzz" "${options[@]}" -artifact_prefix="$artifacts/$t-" "$work" \
+  # shellcheck disable=SC2046
+  "$build/tests/fuzz/${t}_fuzz" "${options[@]}" $(limits "$t") -artifact_prefix="$artifacts/$t-" "$work" \
     > "$artifacts/$t.log" 2>&1
   local rc=$?
   local execs
@@ -42,7 +48,8 @@ for ((i = 0; i < ${#targets[@]}; i += 2)); do
 done
 for t in "${targets[@]}"; do
   if [ -d "$here/regressions/$t" ] && [ -n "$(ls -A "$here/regressions/$t")" ]; then
-    if ! "$build/tests/fuzz/${t}_fuzz" "$here/regressions/$t/"* > "$artifacts/$t-regressions.log" 2>&1; then
+    # shellcheck disable=SC2046
+    if ! "$build/tests/fuzz/${t}_fuzz" $(limits "$t") "$here/regressions/$t/"* > "$artifacts/$t-regressions.log" 2>&1; then
       echo "fuzz $t: a regression input crashes again (see $artifacts/$t-regressions.log)"
       failed=1
     else

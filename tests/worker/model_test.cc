@@ -153,6 +153,21 @@ TEST(ModelTest, AnythingButAWholeModelOfThisVersionIsRefusedSayingWhy) {
   huge_net.body().Put<uint8_t>(1);
   huge_net.body().Put<uint8_t>(0);
   EXPECT_NE(message(huge_net.Finish()).find("not a Q-network"), std::string::npos);
+  // Under the bound but not in the bytes: [2, 16380, 16380, 3] is 1 GiB of weights, and the
+  // payload holds none; a real network one float short is refused the same way.
+  ModelWriter empty_net("dqn");
+  empty_net.body().PutVector(std::vector<int>{2, 16380, 16380, 3});
+  empty_net.body().Put<uint8_t>(1);
+  empty_net.body().Put<uint8_t>(0);
+  EXPECT_LT(empty_net.Finish().size(), 100u);
+  EXPECT_NE(message(empty_net.Finish()).find("not a Q-network"), std::string::npos);
+  ModelWriter short_net("dqn");
+  short_net.body().PutVector(std::vector<int>{2, 4, 3});
+  short_net.body().Put<uint8_t>(1);
+  short_net.body().Put<uint8_t>(0);
+  short_net.body().PutVector(std::vector<float>((2 + 1) * 4 + (4 + 1) * 3 - 1, 0.0f));
+  short_net.body().Put<uint8_t>(0);
+  EXPECT_NE(message(short_net.Finish()).find("not a Q-network"), std::string::npos);
   ModelWriter trailing("qlearning");
   trailing.body().Put<int32_t>(4);
   trailing.body().PutVector(std::vector<double>(4 * 4 * 3, 0.0));
