@@ -105,12 +105,7 @@ Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams al
                      })
                : nullptr),
       socket_(ctx, options_.security),
-      jobs_(store, options_.max_attempts) {
-  jobs_.SetPausePolicy([this](const Job& job) -> int64_t {
-    const Scheduler* s = SchedulerOf(job.def.sweep_id);
-    return s == nullptr ? 0 : s->NextPause(job.def.params_json, job.episodes_stored);
-  });
-}
+      jobs_(store, options_.max_attempts) {}
 
 void Coordinator::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file,
                           int64_t episodes) {
@@ -818,6 +813,11 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
 
 void Coordinator::OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint& c) {
   const Job* job = jobs_.Find(c.job_id());
+  if (job != nullptr && job->leased()) {
+    // Waiting to be taken back after a restart: unacknowledged, its worker sends it again once
+    // it has taken the job back. Dropped, a paused job would lose its state at its rung.
+    return;
+  }
   if (!jobs_.RunsOn(c.job_id(), m.peer, c.attempt())) {
     ++dropped_;
   } else if (c.episodes() <= 0 || c.episodes() >= job->def.episodes) {
@@ -1165,6 +1165,24 @@ bool Coordinator::DecideRungs(int64_t sweep_id, const Scheduler& scheduler,
   return true;
 }
 
+bool Coordinator::RegainStates(const Pbt& pbt, const std::vector<Pbt::Job>& members,
+                               const std::map<int64_t, int64_t>& reached) {
+  bool any = false;
+  for (const Pbt::Job& m : members) {
+    if (m.status != JobStatus::kPaused || m.state_episodes == m.episodes) continue;
+    const auto decided = reached.find(m.job_id);
+    if (decided != reached.end() && decided->second >= m.episodes / pbt.spec().interval) continue;
+    if (!regained_.insert({m.job_id, m.episodes}).second) continue;  // once: it may keep none
+    spdlog::info("job {}: paused at episode {} without its state there; runs again from {} to "
+                 "pause there with it",
+                 m.job_id, m.episodes,
+                 m.state_episodes > 0 ? "its state after episode " + std::to_string(m.state_episodes)
+                                      : std::string("episode 0"));
+    any = jobs_.Promote(m.job_id, /*past_rung=*/false) || any;
+  }
+  return any;
+}
+
 bool Coordinator::DecidePbt(int64_t sweep_id, const Pbt& pbt, const std::vector<SweepJob>& jobs) {
   // Nothing to decide while a job still runs (or waits to), when every member waits for the
   // others; as one arrives, while none waits: the store is read only then.
@@ -1200,6 +1218,7 @@ bool Coordinator::DecidePbt(int64_t sweep_id, const Pbt& pbt, const std::vector<
     members.push_back({j.id, j.index, j.params_json, j.status, j.episodes,
                        state != states->end() ? state->second : -1, of(*held), of(*took)});
   }
+  if (RegainStates(pbt, members, *reached)) return true;
   const Scheduler& rungs = *SchedulerOf(sweep_id);
   bool unreadable = false;
   auto decision = pbt.Decide(sweep_id, members, *reached, [&](int64_t job, int64_t episode) {
@@ -1306,10 +1325,12 @@ void Coordinator::Dispatch() {
     AddParamChanges(*job, plan, e.mutable_assignment());
     // A job that ran before resumes from its last checkpoint (its episodes are all stored);
     // one with no episodes stored has none to resume from, and costs no query.
+    int64_t resume_at = 0;
     if (job->episodes_stored > 0) {
       auto checkpoint = store_.GetCheckpoint(a.message.job_id());
       if (checkpoint.ok() && checkpoint->has_value() &&
           (*checkpoint)->first <= job->episodes_stored) {
+        resume_at = (*checkpoint)->first;
         e.mutable_assignment()->set_checkpoint_episodes((*checkpoint)->first);
         e.mutable_assignment()->set_checkpoint(std::move((*checkpoint)->second));
       } else {
@@ -1321,6 +1342,13 @@ void Coordinator::Dispatch() {
             "{} stored episodes must come again, equal",
             job->def.id, job->episodes_stored);
       }
+    }
+    // It pauses at its first rung after where it starts, not after what is stored: a rung it
+    // passed before a crash lost its pause there (and its state) is reached again, and decided
+    // with it, as it would have been without the crash. A rung it was promoted from is behind it.
+    if (const Scheduler* s = SchedulerOf(job->def.sweep_id); s != nullptr) {
+      e.mutable_assignment()->set_pause_after(
+          s->NextPause(job->def.params_json, std::max(resume_at, job->promoted_at)));
     }
     socket_.Send(a.peer, false, EncodeEnvelope(e));
   }

@@ -151,6 +151,12 @@ class Coordinator {
   void Reconcile(const std::string& peer, WorkerInfo& w, const wire::Heartbeat& h);
   // Slots of the worker free for a job of ours.
   int FreeSlots(const std::string& peer, const WorkerInfo& w) const;
+  // A paused PBT job whose generation is not decided and whose state there is not stored (a
+  // crash lost the checkpoint its pause came with) would give none there, so the decision would
+  // hang on what a crash kept: it is queued to run again from its last state and pause there
+  // with it (once a job and generation). True when one was.
+  bool RegainStates(const Pbt& pbt, const std::vector<Pbt::Job>& members,
+                    const std::map<int64_t, int64_t>& reached);
   // A frame protobuf refuses as an Envelope: a job's message is acknowledged (so that its
   // worker stops sending it) and fails its attempt; anything else is answered with an error.
   void AnswerUnparsed(const RouterMessage& m);
@@ -267,6 +273,7 @@ class Coordinator {
   };
   std::vector<HeldAck> finished_acks_;
   std::set<int64_t> to_propose_;                         // TPE searches to look at
+  std::set<std::pair<int64_t, int64_t>> regained_;      // (job, episodes) sent to regain a state
   // Sweeps' models stored since their last pruning: how many, and their bytes.
   std::map<int64_t, std::pair<int64_t, int64_t>> models_added_;
   // Their ended jobs' score figures (ResultsReader::ScoreFigures), read once: an ended job's

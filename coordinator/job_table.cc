@@ -208,7 +208,6 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
     a.message.set_algorithm(job.def.algorithm);
     a.message.set_params_json(job.def.params_json);
     a.message.set_seed(job.def.seed);
-    if (pause_policy_) a.message.set_pause_after(pause_policy_(job));
     out.push_back(std::move(a));
   }
   for (auto it = picked.rbegin(); it != picked.rend(); ++it) {
@@ -367,11 +366,12 @@ void JobTable::Complete(Job& job) {
   }
 }
 
-bool JobTable::Promote(int64_t job_id) {
+bool JobTable::Promote(int64_t job_id, bool past_rung) {
   Job* job = Get(job_id);
   if (job == nullptr || job->state != JobState::kPaused) return false;
   job->rung = 0;
   ++job->resumes;
+  if (past_rung) job->promoted_at = job->episodes_stored;
   Transition(*job, JobState::kQueued);
   queue_.push_front(job_id);  // it holds a checkpoint: resume it before starting new ones
   return true;

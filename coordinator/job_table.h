@@ -84,6 +84,9 @@ struct Job {
   JobState state = JobState::kQueued;
   int attempt = 0;                // attempts started (the current one while running)
   int resumes = 0;                // of those, starts after a scheduler promoted it (no failure)
+  // The episodes of the last rung its scheduler let it go on from, in this coordinator's life:
+  // a job that starts again below it (no checkpoint there) does not pause there again.
+  int64_t promoted_at = 0;
   std::string peer;               // running or finishing: the worker's routing id; "" while leased
   std::string worker;             // that worker's readable name
   double lease_end = 0;           // leased (running, no peer yet): when it is queued again
@@ -119,11 +122,6 @@ struct Assignment {
 class JobTable {
  public:
   JobTable(Store& store, int max_attempts) : store_(store), max_attempts_(max_attempts) {}
-
-  // Where a job about to start pauses: its `pause_after` (0: runs to the end). Without one set,
-  // every job runs to the end.
-  using PausePolicy = std::function<int64_t(const Job&)>;
-  void SetPausePolicy(PausePolicy policy) { pause_policy_ = std::move(policy); }
 
   // Loads the unfinished jobs from the store: queued ones queued, running ones leased until
   // `lease_end` (now, for no lease).
@@ -188,7 +186,8 @@ class JobTable {
   void Failed(int64_t job_id, const std::string& error, bool may_retry = true);
   // Its scheduler's decisions on a paused job: promoted (queued, first in line) or stopped at
   // `rung` for `reason`. False when the job is not paused.
-  bool Promote(int64_t job_id);
+  // `past_rung` false: not a decision, the job runs to its rung again (to regain its state).
+  bool Promote(int64_t job_id, bool past_rung = true);
   bool Stop(int64_t job_id, int rung, const std::string& reason);
   // A paused job's parameters from now on, as the store already holds them (a PBT member that
   // took another's state and parameters). False when the job is not paused.
@@ -257,7 +256,6 @@ class JobTable {
   // The jobs IsActive: what the checks of every round walk, so a round costs what runs, not
   // what waits (100,000 queued jobs).
   std::set<int64_t> active_;
-  PausePolicy pause_policy_;
 };
 
 }  // namespace mcsweep

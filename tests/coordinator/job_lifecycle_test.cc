@@ -374,6 +374,124 @@ TEST_F(JobLifecycleTest, PausedJobsSurviveARestartAndTheRungIsDecidedTheSameWay)
   EXPECT_EQ(in.assignments[0].pause_after(), 3);
 }
 
+// A job promoted from rung 1 stores episodes up to rung 2 and a checkpoint before it, and the
+// coordinator dies before it hears the pause there. Resumed from that checkpoint, the job pauses
+// at rung 2 again: it is decided there as it would have been, not run past it.
+TEST_F(JobLifecycleTest, AJobWhosePauseWasLostInACrashPausesThereAgainFromAnEarlierCheckpoint) {
+  Submit(kHalving);
+  auto w = Worker("w", 2);
+  auto got = Join(*w);
+  w->PauseAt(got[0], 0, 1, -50);
+  w->PauseAt(got[1], 0, 1, -10);
+  Round();
+  w->PauseAt(w->Drain().assignments.at(0), 0, 1, -30);  // job 3: rung 1 is complete
+  Round();
+  const wire::JobAssignment resumed = w->Drain().assignments.at(0);
+  ASSERT_EQ(resumed.job_id(), 2);
+  ASSERT_EQ(resumed.pause_after(), 3);
+  w->Batch(2, resumed.attempt(), 1, 1);
+  wire::Envelope e;
+  wire::JobCheckpoint* c = e.mutable_checkpoint();
+  c->set_job_id(2);
+  c->set_attempt(resumed.attempt());
+  c->set_episodes(2);
+  c->set_data("state after 2");
+  c->set_seq(w->LastSeq() + 100);
+  w->SendRaw(e);
+  Round();
+  w->Batch(2, resumed.attempt(), 2, 1);  // its rung's last episode, stored; its pause never heard
+  Round();
+  ASSERT_EQ(store_->GetJob(2)->episodes_stored, 3);
+  Restart({w.get()});
+  Pass(7, {w.get()});  // it does not list the job: the lease ends and the job runs again
+  bool again = false;
+  for (const auto& a : w->Drain().assignments) {
+    if (a.job_id() != 2) continue;
+    again = true;
+    EXPECT_EQ(a.checkpoint_episodes(), 2);
+    EXPECT_EQ(a.pause_after(), 3) << "the rung it passed unheard";
+  }
+  EXPECT_TRUE(again);
+}
+
+// A state sent for a job that waits to be taken back after a restart is not acknowledged: its
+// worker sends it again once it has taken the job back, and it is kept then. Dropped, a job
+// paused at its rung would have lost its state there.
+TEST_F(JobLifecycleTest, AStateSentBeforeItsJobIsTakenBackIsKeptWhenSentAgain) {
+  Submit(kHalving);
+  auto w = Worker("w", 1);
+  const auto a = Join(*w).at(0);
+  w->Batch(1, a.attempt(), 0, 1);
+  Round();
+  w->Drain();
+  Restart({w.get()});
+  ASSERT_TRUE(InMemory(1)->leased());
+  wire::Envelope e;
+  wire::JobCheckpoint* c = e.mutable_checkpoint();
+  c->set_job_id(1);
+  c->set_attempt(a.attempt());
+  c->set_episodes(1);
+  c->set_data("state after 1");
+  c->set_seq(77);
+  w->SendRaw(e);
+  Round();
+  EXPECT_TRUE(w->Drain().acks.empty()) << "its worker must send it again";
+  EXPECT_FALSE(store_->GetCheckpoint(1)->has_value());
+  w->Heartbeat({{1, a.attempt()}}, 1);  // takes it back
+  Round();
+  w->SendRaw(e);
+  Round();
+  const auto in = w->Drain();
+  ASSERT_EQ(in.acks.size(), 1u);
+  EXPECT_EQ(in.acks[0].batch_seq(), 77u);
+  EXPECT_EQ((*store_->GetCheckpoint(1))->second, "state after 1");
+}
+
+// Two members of one seed; a generation every 2 of their 4 episodes.
+constexpr const char* kPbtPair = R"(name: pair
+algorithm: qlearning
+episodes: 4
+seed: 3
+method: pbt
+parameters:
+  alpha: {uniform: [0.1, 0.9]}
+pbt:
+  population: 2
+  interval: 2
+  mutations:
+    alpha: {uniform: [0.1, 0.9]}
+)";
+
+// A member paused at its generation without its state there (the checkpoint its pause came with
+// was lost) runs again to that generation before it is decided: the decision does not depend on
+// which states a crash kept.
+TEST_F(JobLifecycleTest, APbtMemberPausedWithoutItsStateRunsAgainToItBeforeTheGenerationIsDecided) {
+  Submit(kPbtPair);
+  auto w = Worker("w", 2);
+  const auto got = Join(*w);
+  ASSERT_EQ(got.size(), 2u);
+  w->PauseAt(got[0], 0, 2, -50);
+  // Its episodes as PauseAt sends them, but its state never arrives.
+  w->Batch(got[1].job_id(), got[1].attempt(), 0, 2, [](wire::Episode* ep) {
+    ep->set_total_reward(-40);
+    ep->set_steps(40);
+    ep->set_reached_goal(true);
+  });
+  w->Finished(got[1].job_id(), got[1].attempt(), true, 2, false, "", /*paused=*/true);
+  Round();
+  auto in = w->Drain();
+  ASSERT_EQ(in.assignments.size(), 1u);
+  const wire::JobAssignment again = in.assignments[0];
+  EXPECT_EQ(again.job_id(), got[1].job_id());
+  EXPECT_EQ(again.pause_after(), 2) << "the generation it paused at without its state";
+  EXPECT_TRUE(store_->Lineage(1)->size() <= 2u) << "generation 1 is not decided yet";
+  w->PauseAt(again, 0, 2, -40);
+  Round();
+  in = w->Drain();
+  EXPECT_EQ(in.assignments.size(), 2u) << "decided with both states: both go on";
+  for (const auto& a : in.assignments) EXPECT_EQ(a.checkpoint_episodes(), 2);
+}
+
 // A worker forgets a job's end once it is acknowledged: the ack waits until the job's
 // transition is in the store, so a coordinator lost before writing it hears the end again.
 TEST_F(JobLifecycleTest, AJobsEndIsAcknowledgedOnlyOnceItsTransitionIsStored) {

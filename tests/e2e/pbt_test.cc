@@ -8,9 +8,13 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <iostream>
 #include <map>
+#include <random>
 #include <set>
 
+#include "common/rng.h"
 #include "common/text.h"
 #include "tests/e2e/e2e_util.h"
 
@@ -88,17 +92,43 @@ TEST_F(PbtE2eTest, GivesTheSameDatabaseWithOneTrainerOrTwoOrTwoWorkerProcesses) 
   EXPECT_NE(best.err.find("mcsweep replay "), std::string::npos) << best.err;
 }
 
-// The coordinator is killed with SIGKILL once a generation is stored and before the run ends,
-// and restarted on the same database: it takes the decisions an uninterrupted run takes.
-TEST_F(PbtE2eTest, ACoordinatorKilledMidRunTakesTheSameDecisionsAfterItsRestart) {
-  const std::string spec = QLearningPbt("e2e-pbt-restart", 1500, 250);
-  const std::string clean = RunEmbedded(spec, 2);
-  const std::string db = (dir_.path() / "killed.db").string();
-  ASSERT_NO_FATAL_FAILURE(KillTheCoordinatorMidWay(spec, db, [](ResultsReader& store) {
-    auto steps = store.Lineage(1);
-    return steps.ok() && !steps->empty();
-  }));
-  EXPECT_EQ(Outcome(db), Outcome(clean));
+// In each of 20 trials the coordinator is killed with SIGKILL three times, at moments drawn from
+// a seed the test prints (MCSWEEP_KILL_SEED gives it again), and restarted on the same database
+// and endpoint each time, its worker running on: every trial's database is the uninterrupted
+// run's, whichever pauses, states and decisions each kill cut short.
+TEST_F(PbtE2eTest, ACoordinatorKilledAtRandomMomentsTakesTheSameDecisionsAfterEachRestart) {
+  using namespace std::chrono_literals;
+  const std::string spec = QLearningPbt("e2e-pbt-restart", 600, 100);
+  const std::string clean = Outcome(RunEmbedded(spec, 2));
+  const char* given = std::getenv("MCSWEEP_KILL_SEED");
+  const uint64_t seed = given != nullptr ? std::stoull(given) : std::random_device{}();
+  std::cout << "MCSWEEP_KILL_SEED=" << seed << "\n";
+  Rng rng(seed);
+  const std::vector<std::string> fast = {"--heartbeat-ms", "200", "--liveness", "3"};
+  const std::string file = WriteFile(dir_, "killed.yaml", spec);
+  for (int trial = 0; trial < 20; ++trial) {
+    const std::string db = (dir_.path() / ("killed" + std::to_string(trial) + ".db")).string();
+    auto coordinator = StartCoordinator(db, fast);
+    ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
+    const std::string endpoint = endpoint_;
+    auto worker = StartWorker("w" + std::to_string(trial), {"--heartbeat-ms", "200"});
+    ASSERT_EQ(test::RunMcsweep({"submit", file, "--coordinator", endpoint}).exit_code, 0);
+    std::string kills;
+    for (int kill = 0; kill < 3; ++kill) {
+      // 50 to 800 ms after the (re)start: a uniform draw from the generator's top 53 bits.
+      const double u = static_cast<double>(rng.NextU64() >> 11) * 0x1.0p-53;
+      const auto wait = std::chrono::milliseconds(50 + static_cast<int>(u * 750));
+      std::this_thread::sleep_for(wait);
+      kills += std::to_string(wait.count()) + " ms ";
+      coordinator->Signal(SIGKILL);
+      ASSERT_EQ(coordinator->Wait(5s), -1);
+      coordinator = StartCoordinator(db, fast, endpoint);
+      ASSERT_EQ(endpoint_, endpoint) << coordinator->err();
+    }
+    ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << "trial " << trial << coordinator->err();
+    EXPECT_EQ(Outcome(db), clean) << "trial " << trial << ", kills after " << kills
+                                  << "(MCSWEEP_KILL_SEED=" << seed << ")";
+  }
 }
 
 TEST_F(PbtE2eTest, ABadPbtSectionExitsTwoNamingItsLineAndKey) {
