@@ -28,6 +28,9 @@ namespace mcsweep {
 
 // 1: the first format.
 inline constexpr uint32_t kModelVersion = 1;
+// The largest trained model a worker sends with a job's end (half of a 16 MiB frame): a larger
+// one is not kept.
+inline constexpr size_t kMaxModelBytes = size_t{8} << 20;
 
 // What a model is made of, for exporting it (ONNX, npz): plain numbers, nothing of the classes.
 struct ModelParts {

@@ -132,7 +132,8 @@ class Run {
       if (stop_deadline > 0 && o_.clock() > stop_deadline) return Ended();  // it kept going
       auto line = child_->ReadLine(0.1);
       if (!line.ok() && line.status().code() == Status::Code::kUnavailable) {
-        if (o_.clock() - heard > o_.timeout_seconds) {
+        // With all its episodes it has its exit grace, whatever the sweep's timeout says.
+        if (stop_deadline == 0 && o_.clock() - heard > o_.timeout_seconds) {
           return Fail(Status::InvalidArgument(fmt::format(
                           "no output for {:g} s (the sweep's timeout)", o_.timeout_seconds)),
                       RunFault::kProgram);

@@ -25,6 +25,7 @@
 #include "common/status.h"
 #include "common/steady_seconds.h"
 #include "common/transport.h"
+#include "worker/model.h"
 #include "worker/param_schedule.h"
 #include "worker/trainer.h"
 
@@ -32,8 +33,8 @@ namespace mcsweep {
 
 // The largest checkpoint a worker sends: half a frame, so the batch beside it still fits.
 inline constexpr size_t kMaxCheckpointBytes = static_cast<size_t>(kMaxMessageBytes / 2);
-// The largest trained model a worker sends in a JobFinished.
-inline constexpr size_t kMaxModelBytes = static_cast<size_t>(kMaxMessageBytes / 2);
+// The largest trained model a worker sends in a JobFinished (worker/model.h): half a frame too.
+static_assert(kMaxModelBytes == static_cast<size_t>(kMaxMessageBytes / 2));
 // The longest reason for a failure a worker sends.
 inline constexpr size_t kMaxErrorBytes = 4096;
 

@@ -5,15 +5,34 @@
 #include <string>
 
 #include "common/sweep_spec.h"
+#include "worker/model.h"
 #include "worker/trainer.h"
 
 namespace mcsweep {
 namespace {
 
-// What the sweep's models: rule keeps, in words, from its stored file.
-std::string KeptByRule(ResultsReader& reader, int64_t sweep_id) {
+// Why a job that ended as `job` is has no model when its trained agent, as its trainer makes one
+// with its parameters, is over what a worker sends with a job's end; "" when it is not.
+std::string TooBigToSend(const std::string& algorithm, const JobResult& job) {
+  auto info = FindTrainer(algorithm);
+  if (!info.ok()) return "";
+  auto params = ParamSetFromJson(algorithm, (*info)->params, job.params_json);
+  if (!params.ok()) return "";
+  // Within the limit for one job (checked when the sweep was submitted), so this fits too.
+  const size_t bytes = (*info)->create(*params, job.seed)->SaveModel().size();
+  if (bytes <= kMaxModelBytes) return "";
+  return fmt::format(
+      " (its trained agent is {} bytes, over the {} a worker sends with a job's end: none was "
+      "kept whatever the sweep's models: rule says; fewer bins or smaller layers make one that is)",
+      bytes, kMaxModelBytes);
+}
+
+// What the sweep's models: rule keeps, in words, from its stored file; or why the job's agent
+// was too big to keep.
+std::string KeptByRule(ResultsReader& reader, int64_t sweep_id, const JobResult& job) {
   auto sweep = reader.GetSweep(sweep_id);
   if (!sweep.ok()) return "";
+  if (std::string why = TooBigToSend(sweep->algorithm, job); !why.empty()) return why;
   auto spec = ParseSweepSpec(sweep->spec_text, sweep->name, RegisteredAlgorithms());
   if (!spec.ok()) return "";
   const ModelsRule& rule = spec->models;
@@ -57,7 +76,7 @@ StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int
     if (out.job.status == JobStatus::kFailed) {
       why = " (it failed: a failed job keeps none)";
     } else if (IsFinal(out.job.status) || out.job.status == JobStatus::kPaused) {
-      why = KeptByRule(reader, sweep_id);
+      why = KeptByRule(reader, sweep_id, out.job);
     } else {
       why = fmt::format(" yet (it is {}; its agent is kept when it ends)",
                         JobStatusName(out.job.status));

@@ -174,5 +174,22 @@ TEST_F(ModelBreachTest, ACoordinatorStoresNoModelThatIsNotItsJobsTrainers) {
   EXPECT_NE((*(*reader)->Results(1))[0].status, JobStatus::kDone);
 }
 
+// A Q-table of 1,000 bins a dimension is 24,000,070 bytes as a model, over the 8 MiB a worker
+// sends with a job's end: none is kept under models: all, and play says that, not the rule.
+TEST_F(ModelBreachTest, AModelTooBigToSendIsNotKeptAndPlaySaysWhy) {
+  const std::string db = (dir_.path() / "big.db").string();
+  const std::string spec =
+      WriteFile(dir_, "big.yaml",
+                "name: big\nalgorithm: qlearning\nepisodes: 1\nmax_steps: 200\nmodels: all\n"
+                "parameters:\n  bins: 1000\n");
+  ASSERT_EQ(RunMcsweep({"run", spec, "--db", db}).exit_code, 0);
+  const auto play = RunMcsweep({"play", "1", "--db", db});
+  EXPECT_EQ(play.exit_code, 2);
+  EXPECT_NE(play.err.find("job 1 has no stored model (its trained agent is 24000070 bytes, over "
+                          "the 8388608 a worker sends with a job's end"),
+            std::string::npos)
+      << play.err;
+}
+
 }  // namespace
 }  // namespace mcsweep

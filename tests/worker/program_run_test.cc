@@ -77,6 +77,19 @@ TEST(ProgramRunTest, AProgramThatKeepsToTheContractRunsToItsEnd) {
   EXPECT_EQ(o.result.stderr_tail, "done\n");
 }
 
+// A program that lingers after its last episode has its exit grace, even when the sweep's
+// timeout is shorter: it is ended there with its episodes, not failed as silent.
+TEST(ProgramRunTest, OneThatLingersAfterItsLastEpisodeHasItsGraceWhateverTheTimeout) {
+  TempDir dir;
+  const Outcome o = RunIt(Episodes(0, 5, "sleep 60"), dir, 5, [](ProgramRunOptions& r) {
+    r.timeout_seconds = 2;
+    r.exit_grace_seconds = 10;
+    r.clock = SteppingClock(0.5);
+  });
+  EXPECT_TRUE(o.result.status.ok()) << o.result.status.message();
+  EXPECT_EQ(o.result.episodes, 5);
+}
+
 TEST(ProgramRunTest, ItIsToldItsJobAndItsRung) {
   TempDir dir;
   // It writes what it was told where the test can read it, and stops at the rung it was given.
