@@ -69,10 +69,12 @@ YAML::Node ParameterKey(const YAML::Node& root, const std::string& name) {
   return root;
 }
 
-Status ParseMutations(const YAML::Node& node, const std::string& file,
+// The `mutations` of the pbt section `section`.
+Status ParseMutations(const YAML::Node& section, const std::string& file,
                       const std::vector<ParamSpec>& params, SweepSpec* spec, PbtSpec* pbt) {
-  if (!node) {
-    return Bad(file, node, "pbt.mutations",
+  const YAML::Node node = section["mutations"];
+  if (!node) {  // named at the section: a missing node has no place of its own
+    return Bad(file, section, "pbt.mutations",
                "missing: which parameters may change, each with what to resample it from "
                "(can change: " +
                    ChangeableNames(params) + ")");
@@ -285,7 +287,7 @@ Status ParsePbt(const YAML::Node& root, const std::string& file,
     }
     pbt.synchronous = sync.Scalar() == "true";
   }
-  MCSWEEP_RETURN_IF_ERROR(ParseMutations(t["mutations"], file, params, spec, &pbt));
+  MCSWEEP_RETURN_IF_ERROR(ParseMutations(t, file, params, spec, &pbt));
   spec->count = pbt.population;
   spec->pbt = std::move(pbt);
   return Status::Ok();
