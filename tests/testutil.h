@@ -152,13 +152,19 @@ inline CommandResult RunCommand(const std::string& binary, const std::vector<std
 }
 
 #ifdef MCSWEEP_BINARY
+// The mcsweep binary the tests run: MCSWEEP_TEST_BINARY when set (tests/tsan_embedded.sh runs
+// these tests against a ThreadSanitizer build of it), this build's otherwise.
+inline std::string McsweepBinary() {
+  const char* given = std::getenv("MCSWEEP_TEST_BINARY");
+  return given != nullptr && *given != '\0' ? given : MCSWEEP_BINARY;
+}
 inline CommandResult RunMcsweep(const std::vector<std::string>& args) {
-  return RunCommand(MCSWEEP_BINARY, args);
+  return RunCommand(McsweepBinary(), args);
 }
 // The same, started in the directory `cwd`.
 inline CommandResult RunMcsweepIn(const std::filesystem::path& cwd,
                                   const std::vector<std::string>& args) {
-  return RunCommand(MCSWEEP_BINARY, args, std::chrono::seconds(120), cwd);
+  return RunCommand(McsweepBinary(), args, std::chrono::seconds(120), cwd);
 }
 #endif
 

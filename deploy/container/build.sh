@@ -6,6 +6,9 @@
 #   2. deploy/container/Containerfile: a build stage FROM the first, a runtime stage FROM the
 #      second with the binary.
 # Base images already there are kept (delete them with `podman rmi` to make them again).
+# With MCSWEEP_PREBUILT=path/to/mcsweep (a binary built on Debian 12, as the README's first
+# command builds it) there is no build stage: the runtime stage takes that binary, and the build
+# base is not made (CI does this: the same binary was just built and tested on the host).
 #
 # usage: deploy/container/build.sh [IMAGE]     (default localhost/mcsweep:latest)
 set -euo pipefail
@@ -36,7 +39,8 @@ join() { local IFS=,; echo "$*"; }
 tag() { echo "$suite $*" | sha256sum | cut -c1-12; }
 build_base=localhost/mcsweep-build-base:$(tag "${build_packages[@]}")
 runtime_base=localhost/mcsweep-runtime-base:$(tag "${runtime_packages[@]}")
-if ! podman image exists "$build_base"; then
+prebuilt=${MCSWEEP_PREBUILT:+$(readlink -f "$MCSWEEP_PREBUILT")}
+if [ -z "$prebuilt" ] && ! podman image exists "$build_base"; then
   mmdebstrap --variant=essential --include="$(join "${build_packages[@]}")" \
     "$suite" "$work/build.tar" "$mirror"
   podman import "$work/build.tar" "$build_base"
@@ -46,8 +50,15 @@ if ! podman image exists "$runtime_base"; then
     "$suite" "$work/runtime.tar" "$mirror"
   podman import "$work/runtime.tar" "$runtime_base"
 fi
-# The dashboard's chart library is fetched from npm (pinned) into third_party/ before a build.
-[ -d "$root/third_party" ] || bash "$root/deploy/fetch-web-deps.sh"
-podman build -f "$here/Containerfile" --build-arg BUILD_BASE="$build_base" \
-  --build-arg RUNTIME_BASE="$runtime_base" -t "$image" "$root"
+if [ -n "$prebuilt" ]; then
+  # The runtime stage alone, its context the binary.
+  cp "$prebuilt" "$work/mcsweep"
+  podman build -f "$here/Containerfile.prebuilt" --build-arg RUNTIME_BASE="$runtime_base" \
+    -t "$image" "$work"
+else
+  # The dashboard's chart library is fetched from npm (pinned) into third_party/ before a build.
+  [ -d "$root/third_party" ] || bash "$root/deploy/fetch-web-deps.sh"
+  podman build -f "$here/Containerfile" --build-arg BUILD_BASE="$build_base" \
+    --build-arg RUNTIME_BASE="$runtime_base" -t "$image" "$root"
+fi
 podman image ls --format '{{.Repository}}:{{.Tag}} {{.Size}}' | grep mcsweep

@@ -19,6 +19,7 @@ done
 export CONTAINERS_CONF=$src/deploy/container/containers.conf
 image=localhost/mcsweep:latest
 started=$(date +%s)
+# MCSWEEP_PREBUILT (CI sets it to the binary under test) skips the image's build stage.
 bash "$src/deploy/container/build.sh" "$image" > /tmp/mcsweep-container-build.log 2>&1 || {
   tail -40 /tmp/mcsweep-container-build.log; exit 1; }
 echo "image built in $(( $(date +%s) - started )) s:"

@@ -889,7 +889,7 @@ TEST(EmbeddedRunTest, InterruptedRunResumesWhenRunAgain) {
                                      "name: long\nalgorithm: qlearning\nepisodes: 1200\n"
                                      "repeats: 4\nparameters:\n  alpha: 1.0\n");
   const std::string db = (dir.path() / "run.db").string();
-  test::Process run(MCSWEEP_BINARY, {"run", spec, "--db", db, "--threads", "2"},
+  test::Process run(test::McsweepBinary(), {"run", spec, "--db", db, "--threads", "2"},
                        dir.path() / "run.out", dir.path() / "run.err");
   bool some_stored = false;
   for (int i = 0; i < 400 && !some_stored; ++i) {
