@@ -773,7 +773,8 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
   }
   if (f.ok() && !f.model().empty() && options_.check_model) {
     if (const Status s = options_.check_model(job->def.algorithm, f.model()); !s.ok()) {
-      return RejectClaim(m, f.job_id(), Status::InvalidArgument("sent a model that " + s.message()));
+      return RejectClaim(m, f.job_id(),
+                         Status::InvalidArgument("sent a model that " + s.message()));
     }
   }
   // A running job's worker is always registered: losing a worker takes its jobs back.
@@ -1173,11 +1174,12 @@ bool Coordinator::RegainStates(const Pbt& pbt, const std::vector<Pbt::Job>& memb
     const auto decided = reached.find(m.job_id);
     if (decided != reached.end() && decided->second >= m.episodes / pbt.spec().interval) continue;
     if (!regained_.insert({m.job_id, m.episodes}).second) continue;  // once: it may keep none
-    spdlog::info("job {}: paused at episode {} without its state there; runs again from {} to "
-                 "pause there with it",
-                 m.job_id, m.episodes,
-                 m.state_episodes > 0 ? "its state after episode " + std::to_string(m.state_episodes)
-                                      : std::string("episode 0"));
+    spdlog::info(
+        "job {}: paused at episode {} without its state there; runs again from {} to "
+        "pause there with it",
+        m.job_id, m.episodes,
+        m.state_episodes > 0 ? "its state after episode " + std::to_string(m.state_episodes)
+                             : std::string("episode 0"));
     any = jobs_.Promote(m.job_id, /*past_rung=*/false) || any;
   }
   return any;

@@ -273,7 +273,7 @@ class Coordinator {
   };
   std::vector<HeldAck> finished_acks_;
   std::set<int64_t> to_propose_;                         // TPE searches to look at
-  std::set<std::pair<int64_t, int64_t>> regained_;      // (job, episodes) sent to regain a state
+  std::set<std::pair<int64_t, int64_t>> regained_;       // (job, episodes) sent to regain a state
   // Sweeps' models stored since their last pruning: how many, and their bytes.
   std::map<int64_t, std::pair<int64_t, int64_t>> models_added_;
   // Their ended jobs' score figures (ResultsReader::ScoreFigures), read once: an ended job's

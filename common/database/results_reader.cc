@@ -322,8 +322,7 @@ StatusOr<std::vector<SweepJob>> ResultsReader::SweepJobs(int64_t sweep_id) {
 }
 
 StatusOr<StoredSweep> ResultsReader::GetSweep(int64_t sweep_id) {
-  Stmt s(db_,
-         "SELECT name, spec, episodes_per_job, status, algorithm FROM sweeps WHERE id = ?");
+  Stmt s(db_, "SELECT name, spec, episodes_per_job, status, algorithm FROM sweeps WHERE id = ?");
   if (!s.ok()) return Error("get sweep");
   s.Int(1, sweep_id);
   if (s.Step() != SQLITE_ROW) return Status::NotFound("no sweep " + std::to_string(sweep_id));

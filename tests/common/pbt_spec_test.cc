@@ -91,12 +91,13 @@ TEST(PbtSpecTest, BadValuesNameTheFileLineAndKey) {
   EXPECT_EQ(PbtError(Replace(kPbt, "population: 4", "population: 1")),
             "s.yaml:10: pbt.population: a population of 1 has no other member to learn from; "
             "at least 2");
-  EXPECT_EQ(PbtError(Replace(kPbt,
-                             "  mutations:\n    lr: {log_uniform: [0.0001, 0.01]}\n    gamma: [0.9, "
-                             "0.95, 0.99]\n",
-                             "")),
-            "s.yaml:10: pbt.mutations: missing: which parameters may change, each with what to "
-            "resample it from (can change: lr, gamma)");
+  EXPECT_EQ(
+      PbtError(Replace(kPbt,
+                       "  mutations:\n    lr: {log_uniform: [0.0001, 0.01]}\n    gamma: [0.9, "
+                       "0.95, 0.99]\n",
+                       "")),
+      "s.yaml:10: pbt.mutations: missing: which parameters may change, each with what to "
+      "resample it from (can change: lr, gamma)");
   EXPECT_EQ(PbtError(Replace(kPbt, "interval: 100", "interval: 300")),
             "s.yaml:11: pbt.interval: 300 episodes: no generation fits in the jobs' 300; "
             "expected fewer");

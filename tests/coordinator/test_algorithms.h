@@ -10,8 +10,9 @@ namespace mcsweep::test {
 inline AlgorithmParams TestAlgorithms() {
   ParamSpec alpha = DoubleParam("alpha", 0.5, Interval::OpenClosed(0, 1), "");
   alpha.can_change = true;  // as Q-learning's: a PBT sweep may mutate it
-  return {{"qlearning",
-           {alpha, IntParam("episodes", 50, 1, 1000, ""), IntParam("max_steps", 100, 1, 1000, "")}}};
+  return {
+      {"qlearning",
+       {alpha, IntParam("episodes", 50, 1, 1000, ""), IntParam("max_steps", 100, 1, 1000, "")}}};
 }
 
 }  // namespace mcsweep::test

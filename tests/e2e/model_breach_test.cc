@@ -47,9 +47,9 @@ class ModelBreachTest : public test::E2eTest {
     sqlite3* handle = nullptr;
     ASSERT_EQ(sqlite3_open(db.c_str(), &handle), SQLITE_OK);
     sqlite3_stmt* s = nullptr;
-    ASSERT_EQ(sqlite3_prepare_v2(handle, "UPDATE models SET data = ? WHERE job_id = ?", -1, &s,
-                                 nullptr),
-              SQLITE_OK);
+    ASSERT_EQ(
+        sqlite3_prepare_v2(handle, "UPDATE models SET data = ? WHERE job_id = ?", -1, &s, nullptr),
+        SQLITE_OK);
     sqlite3_bind_blob(s, 1, bytes.data(), static_cast<int>(bytes.size()), SQLITE_TRANSIENT);
     sqlite3_bind_int64(s, 2, job);
     EXPECT_EQ(sqlite3_step(s), SQLITE_DONE);

@@ -890,7 +890,7 @@ TEST(EmbeddedRunTest, InterruptedRunResumesWhenRunAgain) {
                                      "repeats: 4\nparameters:\n  alpha: 1.0\n");
   const std::string db = (dir.path() / "run.db").string();
   test::Process run(test::McsweepBinary(), {"run", spec, "--db", db, "--threads", "2"},
-                       dir.path() / "run.out", dir.path() / "run.err");
+                    dir.path() / "run.out", dir.path() / "run.err");
   bool some_stored = false;
   for (int i = 0; i < 400 && !some_stored; ++i) {
     std::this_thread::sleep_for(25ms);
