@@ -100,15 +100,20 @@ class FakeWorker {
       ep->set_steps(static_cast<int64_t>(-reward));
       ep->set_reached_goal(true);  // under the step limit
     });
+    Checkpoint(a.job_id(), a.attempt(), to);
+    Finished(a.job_id(), a.attempt(), true, to, false, "", /*paused=*/true);
+  }
+  // The state "state after N" after `episodes` of the job; `seq` 0: the next one. Returns its seq.
+  uint64_t Checkpoint(int64_t job, int attempt, int64_t episodes, uint64_t seq = 0) {
     wire::Envelope e;
     wire::JobCheckpoint* c = e.mutable_checkpoint();
-    c->set_job_id(a.job_id());
-    c->set_attempt(a.attempt());
-    c->set_episodes(to);
-    c->set_data("state after " + std::to_string(to));
-    c->set_seq(++seq_);
+    c->set_job_id(job);
+    c->set_attempt(attempt);
+    c->set_episodes(episodes);
+    c->set_data("state after " + std::to_string(episodes));
+    c->set_seq(seq != 0 ? seq : ++seq_);
     Send(e);
-    Finished(a.job_id(), a.attempt(), true, to, false, "", /*paused=*/true);
+    return c->seq();
   }
   uint64_t LastSeq() const { return seq_; }
   // A whole attempt: every episode, then JobFinished.
@@ -390,14 +395,7 @@ TEST_F(JobLifecycleTest, AJobWhosePauseWasLostInACrashPausesThereAgainFromAnEarl
   ASSERT_EQ(resumed.job_id(), 2);
   ASSERT_EQ(resumed.pause_after(), 3);
   w->Batch(2, resumed.attempt(), 1, 1);
-  wire::Envelope e;
-  wire::JobCheckpoint* c = e.mutable_checkpoint();
-  c->set_job_id(2);
-  c->set_attempt(resumed.attempt());
-  c->set_episodes(2);
-  c->set_data("state after 2");
-  c->set_seq(w->LastSeq() + 100);
-  w->SendRaw(e);
+  w->Checkpoint(2, resumed.attempt(), 2);
   Round();
   w->Batch(2, resumed.attempt(), 2, 1);  // its rung's last episode, stored; its pause never heard
   Round();
@@ -426,24 +424,17 @@ TEST_F(JobLifecycleTest, AStateSentBeforeItsJobIsTakenBackIsKeptWhenSentAgain) {
   w->Drain();
   Restart({w.get()});
   ASSERT_TRUE(InMemory(1)->leased());
-  wire::Envelope e;
-  wire::JobCheckpoint* c = e.mutable_checkpoint();
-  c->set_job_id(1);
-  c->set_attempt(a.attempt());
-  c->set_episodes(1);
-  c->set_data("state after 1");
-  c->set_seq(77);
-  w->SendRaw(e);
+  const uint64_t seq = w->Checkpoint(1, a.attempt(), 1);
   Round();
   EXPECT_TRUE(w->Drain().acks.empty()) << "its worker must send it again";
   EXPECT_FALSE(store_->GetCheckpoint(1)->has_value());
   w->Heartbeat({{1, a.attempt()}}, 1);  // takes it back
   Round();
-  w->SendRaw(e);
+  w->Checkpoint(1, a.attempt(), 1, seq);  // the same message, resent
   Round();
   const auto in = w->Drain();
   ASSERT_EQ(in.acks.size(), 1u);
-  EXPECT_EQ(in.acks[0].batch_seq(), 77u);
+  EXPECT_EQ(in.acks[0].batch_seq(), seq);
   EXPECT_EQ((*store_->GetCheckpoint(1))->second, "state after 1");
 }
 
