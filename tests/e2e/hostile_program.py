@@ -152,5 +152,5 @@ elif mode == "swap_checkpoint":
 elif mode == "stubborn":
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     episode(0)
-    while True:
+    for _ in range(3600):  # an hour, as far as the worker can tell
         time.sleep(1)
