@@ -115,7 +115,6 @@ class Run {
     double heard = o_.clock();
     double window = heard;
     int64_t window_bytes = 0;
-    int64_t line_number = 0;
     double stop_deadline = 0;  // after its last episode: how long it has left to exit
     double asked = heard;      // the last checkpoint request
     while (true) {
@@ -141,13 +140,12 @@ class Run {
         continue;
       }
       if (!line.ok()) {
-        return Fail(Status::InvalidArgument("line " + std::to_string(line_number + 1) + ": " +
+        return Fail(Status::InvalidArgument("line " + std::to_string(lines_ + 1) + ": " +
                                             line.status().message()),
                     RunFault::kContract);
       }
       if (!line->has_value()) return Exited();
-      ++line_number;
-      lines_ = line_number;
+      ++lines_;
       heard = o_.clock();
       if (heard - window >= 1.0) {
         window = heard;
@@ -160,7 +158,7 @@ class Run {
                                     std::to_string(o_.max_bytes_per_second) + " bytes in a second"),
             RunFault::kContract);
       }
-      if (Status s = Take(**line, line_number); !s.ok()) return Fail(s, RunFault::kContract);
+      if (Status s = Take(**line, lines_); !s.ok()) return Fail(s, RunFault::kContract);
       if (stopped_by_caller_) return Ended();
     }
   }
