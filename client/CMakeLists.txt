@@ -22,6 +22,7 @@ add_library(mcsweep_client_query
   query/episode_export.cc
   query/lineage.cc
   query/output_cells.cc
+  query/ranking.cc
   query/query_commands.cc
   query/replay_command.cc
   query/report_command.cc

@@ -135,7 +135,9 @@ struct ResultsOptions {
   bool importance = false;         // one row per swept parameter: its importance
   bool by_config = false;          // one row per configuration: mean and interval over seeds
   bool lineage = false;            // PBT: one row per member and generation
-  std::string metric = "auto";     // their score: auto | reward | eval (DefaultScoreMetric)
+  // What ranks them: auto (the sweep's objective), reward, eval, steps or a program's metric,
+  // each optionally with :min or :max (client/query/ranking.h).
+  std::string metric = "auto";
 };
 int RunResults(const ResultsOptions& options, std::ostream& out, std::ostream& err);
 
@@ -145,7 +147,7 @@ struct BestOptions {
   SourceOptions source;
   int64_t sweep_id = 0;         // 0: the latest
   std::string format = "yaml";  // yaml | train
-  std::string metric = "auto";  // auto | reward | eval, as results --metric
+  std::string metric = "auto";  // as results --metric
   std::string out;              // default stdout
 };
 int RunBest(const BestOptions& options, std::ostream& out, std::ostream& err);

@@ -360,9 +360,10 @@ Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
                 "population-based training: one row per member and generation, the member whose "
                 "state it took, its score and parameters (from a database)");
   cmd->add_option("--metric", o.metric,
-                  "the score of --by-config, --history and --importance: eval (the last greedy evaluation), "
-                  "reward (the final moving average) or auto (eval when every job has one)")
-      ->check(CLI::IsMember({"auto", "reward", "eval"}))
+                  "what --by-config, --history and --importance rank by: auto (the sweep's "
+                  "objective), reward, eval, steps or a program's metric, each optionally "
+                  "with :min or :max")
+      ->check(kText)
       ->capture_default_str();
   AddSourceOptions(cmd, &o.source);
   cmd->footer("Examples: mcsweep results 1 --sort final_ma100 --top 5\n"
@@ -381,7 +382,7 @@ Command BestCommand(CLI::App& app, mcsweep::BestOptions& o) {
       ->check(CLI::IsMember({"yaml", "train"}))
       ->capture_default_str();
   cmd->add_option("--metric", o.metric, "what ranks the configurations, as results --metric")
-      ->check(CLI::IsMember({"auto", "reward", "eval"}))
+      ->check(kText)
       ->capture_default_str();
   cmd->add_option("--out", o.out, "write the file here instead of stdout")->check(kText);
   AddSourceOptions(cmd, &o.source);

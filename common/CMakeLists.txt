@@ -14,12 +14,14 @@ add_library(mcsweep_common
   distribution.cc
   eta.cc
   job_status.cc
+  objective.cc
   params.cc
   records.cc
   score.cc
   sweep_expansion.cc
   sweep_identity.cc
   sweep_spec.cc
+  sweep_spec_objective.cc
   sweep_spec_pbt.cc
   text.cc
   tpe.cc

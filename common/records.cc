@@ -130,6 +130,7 @@ void ToWire(const JobResult& j, wire::JobRow* out) {
     m->set_name(name);
     m->set_value(value);
   }
+  for (const double v : j.scores) out->add_scores(v);
 }
 
 JobResult FromWire(const wire::JobRow& j) {
@@ -148,7 +149,29 @@ JobResult FromWire(const wire::JobRow& j) {
   r.error = j.error();
   r.last_eval = j.has_last_eval() ? j.last_eval() : NAN;
   for (const wire::Metric& m : j.final_metrics()) r.final_metrics.emplace_back(m.name(), m.value());
+  r.scores.assign(j.scores().begin(), j.scores().end());
   return r;
+}
+
+void ToWire(const Objective& o, wire::Objective* out) {
+  out->set_kind(std::string(KindName(o.kind)));
+  out->set_metric(o.metric);
+  out->set_minimize(o.minimize);
+  out->set_window(o.window);
+  out->set_over_seeds(o.OverSeedsName());
+}
+
+std::optional<Objective> FromWire(const wire::Objective& o) {
+  const std::optional<Objective::Kind> kind = KindFromName(o.kind());
+  if (!kind || o.window() < 1 || (*kind == Objective::Kind::kMetric) == o.metric().empty()) {
+    return std::nullopt;
+  }
+  Objective out;
+  out.kind = *kind;
+  out.metric = o.metric();
+  out.minimize = o.minimize();
+  out.window = o.window();
+  return WithOverSeeds(out, o.over_seeds());
 }
 
 void ToWire(const SweepCounts& c, wire::SweepStatus* out) {
@@ -203,22 +226,6 @@ std::vector<const LineageStep*> MemberSteps(const std::vector<LineageStep>& step
   std::vector<const LineageStep*> out;
   out.reserve(first.size());
   for (const auto& [key, s] : first) out.push_back(s);
-  return out;
-}
-
-std::map<int64_t, double> MemberFinals(const std::vector<LineageStep>& steps,
-                                       const std::vector<JobResult>& jobs) {
-  std::map<int64_t, int64_t> member_of;  // by job id
-  for (const LineageStep& s : steps) member_of[s.job_id] = s.member;
-  std::map<int64_t, std::pair<double, int>> sums;
-  for (const JobResult& j : jobs) {
-    const auto m = member_of.find(j.job_id);
-    if (m == member_of.end() || !std::isfinite(j.final_moving_average)) continue;
-    sums[m->second].first += j.final_moving_average;
-    ++sums[m->second].second;
-  }
-  std::map<int64_t, double> out;
-  for (const auto& [member, sum] : sums) out[member] = sum.first / sum.second;
   return out;
 }
 

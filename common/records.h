@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "common/job_status.h"
+#include "common/objective.h"
 #include "proto/mcsweep.pb.h"
 
 namespace mcsweep {
@@ -91,6 +92,10 @@ struct JobResult {
   std::string error;  // failed: why; stopped: the scheduler's reason
   // A user's program's metrics: the mean of each over the job's last 100 episodes, by name.
   std::vector<std::pair<std::string, double>> final_metrics;
+  // Its value of each of its sweep's objectives, in their order (common/score.h reads them):
+  // what the one formula (common/database/objective_sql.h) computes from its episodes; NaN where
+  // it has none.
+  std::vector<double> scores;
 };
 
 // A sweep's jobs by state and its episodes, as `status` shows them.
@@ -124,11 +129,6 @@ struct SweepCounts {
 // its parameters, parent and score at each generation): the first step stored of each
 // (generation, member), by generation then member.
 std::vector<const LineageStep*> MemberSteps(const std::vector<LineageStep>& steps);
-// Each member's final score, by member: the mean over its seeds of their final moving averages
-// (seeds without one left out).
-std::map<int64_t, double> MemberFinals(const std::vector<LineageStep>& steps,
-                                       const std::vector<JobResult>& jobs);
-
 // The parameters whose values differ between `jobs` (the swept ones), in first-seen order.
 std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs);
 
@@ -136,6 +136,10 @@ void ToWire(const EpisodeResult& e, wire::Episode* out);
 EpisodeResult FromWire(const wire::Episode& e);
 void ToWire(const JobResult& j, wire::JobRow* out);
 JobResult FromWire(const wire::JobRow& j);
+// A peer's objective: nullopt when it is not one (an unknown kind, a window below 1, a metric
+// name without kind metric or the other way round, an unknown over_seeds).
+void ToWire(const Objective& o, wire::Objective* out);
+std::optional<Objective> FromWire(const wire::Objective& o);
 void ToWire(const SweepCounts& c, wire::SweepStatus* out);
 SweepCounts FromWire(const wire::SweepStatus& s);
 void ToWire(const LineageStep& s, wire::LineageRow* out);

@@ -7,35 +7,14 @@
 
 namespace mcsweep {
 
-std::string_view ScoreMetricName(ScoreMetric metric) {
-  return metric == ScoreMetric::kEval ? "eval" : "reward";
-}
-
-std::string RankingRule(ScoreMetric metric) {
-  return metric == ScoreMetric::kEval
-             ? "ranked by mean eval over seeds (each job's last greedy evaluation); stopped or "
-               "unfinished configurations after finished ones"
-             : "ranked by mean final_ma100 over seeds (each job's mean reward of its last 100 "
-               "episodes); stopped or unfinished configurations after finished ones";
-}
-
-ScoreMetric DefaultScoreMetric(const std::vector<JobResult>& jobs) {
-  bool any = false;
-  for (const JobResult& j : jobs) {
-    if (j.episodes == 0) continue;
-    if (!std::isfinite(j.last_eval)) return ScoreMetric::kReward;
-    any = true;
-  }
-  return any ? ScoreMetric::kEval : ScoreMetric::kReward;
-}
-
-double JobScore(const JobResult& job, ScoreMetric metric) {
-  const double value = metric == ScoreMetric::kEval ? job.last_eval : job.final_moving_average;
-  return job.episodes == 0 || !HasResult(job.status) || !std::isfinite(value) ? NAN : value;
+double JobScore(const JobResult& job, size_t position) {
+  if (job.episodes == 0 || !HasResult(job.status) || position >= job.scores.size()) return NAN;
+  const double value = job.scores[position];
+  return std::isfinite(value) ? value : NAN;
 }
 
 std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
-                                             ScoreMetric metric) {
+                                             const Objective& objective, size_t position) {
   std::map<std::string, size_t> index;
   std::vector<ConfigScore> configs;
   for (const JobResult& j : jobs) {
@@ -44,17 +23,18 @@ std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
       configs.emplace_back();
       configs.back().params_json = j.params_json;
       configs.back().first_job = j.job_id;
+      configs.back().minimize = objective.minimize;
     }
     ConfigScore& c = configs[it->second];
     c.first_job = std::min(c.first_job, j.job_id);
     c.jobs.push_back(j.job_id);
     c.episodes = std::max(c.episodes, j.episodes);
-    const double value = JobScore(j, metric);
+    const double value = JobScore(j, position);
     if (std::isnan(value)) continue;
     // Done is complete: a configuration stays so while every job that scored is.
     c.complete = (c.job_scores.empty() || c.complete) && j.status == JobStatus::kDone;
     c.job_scores.push_back(value);
-    if (std::isnan(c.best_job_score) || value > c.best_job_score) {
+    if (std::isnan(c.best_job_score) || objective.Better(value, c.best_job_score)) {
       c.best_job_score = value;
       c.best_seed = j.seed;
     }
@@ -62,10 +42,7 @@ std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
   }
   for (ConfigScore& c : configs) {
     c.seeds = static_cast<int>(c.job_scores.size());
-    if (c.seeds == 0) continue;
-    double sum = 0;
-    for (const double v : c.job_scores) sum += v;
-    c.score = sum / c.seeds;
+    if (c.seeds > 0) c.score = objective.OverSeedsOf(c.job_scores);
   }
   std::stable_sort(configs.begin(), configs.end(), [](const ConfigScore& a, const ConfigScore& b) {
     return a.first_job < b.first_job;
@@ -84,7 +61,7 @@ bool RanksAbove(const ConfigScore& a, const ConfigScore& b) {
   const bool a_scored = a.seeds > 0, b_scored = b.seeds > 0;
   if (a_scored != b_scored) return a_scored;
   if (a_scored && a.complete != b.complete) return a.complete;
-  if (a_scored && a.score != b.score) return a.score > b.score;
+  if (a_scored && a.score != b.score) return a.minimize ? a.score < b.score : a.score > b.score;
   return a.first_job < b.first_job;
 }
 
@@ -104,6 +81,23 @@ std::vector<double> BestSoFar(const std::vector<ConfigScore>& configs) {
     best.push_back(leader->score);
   }
   return best;
+}
+
+std::map<int64_t, double> MemberFinals(const std::vector<LineageStep>& steps,
+                                       const std::vector<JobResult>& jobs,
+                                       const Objective& objective, size_t position) {
+  std::map<int64_t, int64_t> member_of;  // by job id
+  for (const LineageStep& s : steps) member_of[s.job_id] = s.member;
+  std::map<int64_t, std::vector<double>> values;
+  for (const JobResult& j : jobs) {
+    const auto m = member_of.find(j.job_id);
+    const double v = j.episodes > 0 && position < j.scores.size() ? j.scores[position] : NAN;
+    if (m == member_of.end() || !std::isfinite(v)) continue;
+    values[m->second].push_back(v);
+  }
+  std::map<int64_t, double> out;
+  for (auto& [member, v] : values) out[member] = objective.OverSeedsOf(std::move(v));
+  return out;
 }
 
 }  // namespace mcsweep

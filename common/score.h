@@ -1,52 +1,43 @@
-// What "best" means, in one place: a job's score, a configuration's, and their ranking. The
-// report, the dashboard, `results`, a TPE search's history and the schedulers all score
-// through here, so they name the same configurations best.
+// What "best" means, in one place: a job's score, a configuration's, and their ranking, under
+// the sweep's objective (common/objective.h). The report, the dashboard, `results`, `best`,
+// `evaluate --top`, the models a sweep keeps, a TPE search's history and PBT all rank through
+// here, so they name the same configurations best.
 //
-// A job's score is one figure: its last greedy evaluation (ScoreMetric::kEval) or the mean
-// total reward of its last kScoreWindow episodes (kReward), of the episodes it has: a stopped
-// job is scored where it stopped. A failed job has no score (HasResult), nor a job without
-// episodes or without that figure. A configuration (the jobs that share their parameters, one
-// per seed) scores the mean of its jobs' scores. One rule ranks them: a configuration whose
-// scored jobs all ran to the end (done) ranks above one scored part of the way (stopped by a
-// scheduler, cancelled, or still running), as Optuna never names a pruned trial best; then the
-// higher score; of equal scores the configuration tried first. Pure functions, safe from any
-// thread.
+// A job's score is its value of the objective (JobResult::scores, read from its stored episodes
+// by the one formula, common/database/objective_sql.h), of the episodes it has: a stopped job is
+// scored where it stopped. A failed job has no score (HasResult), nor a job without episodes or
+// without that figure. A configuration (the jobs that share their parameters, one per seed)
+// scores its jobs' scores aggregated as the objective says (their mean by default). One rule
+// ranks them: a configuration whose scored jobs all ran to the end (done) ranks above one scored
+// part of the way (stopped by a scheduler, cancelled, or still running), as Optuna never names a
+// pruned trial best; then the better score (higher, or lower for a minimised objective); of
+// equal scores the configuration tried first. Pure functions, safe from any thread.
 #ifndef MCSWEEP_COMMON_SCORE_H_
 #define MCSWEEP_COMMON_SCORE_H_
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "common/objective.h"
 #include "common/records.h"
 
 namespace mcsweep {
 
-enum class ScoreMetric { kReward, kEval };
-
-// The episodes a reward score averages (JobResult::final_moving_average's).
+// The episodes a reward score averages by default (JobResult::final_moving_average's).
 inline constexpr int64_t kScoreWindow = 100;
 
-// "reward" or "eval", as sweep files and --metric spell it.
-std::string_view ScoreMetricName(ScoreMetric metric);
-// The rule that ranks configurations under `metric`, in words for a table's or a page's header:
-// "ranked by mean eval over seeds (each job's last greedy evaluation); stopped or unfinished
-// configurations after finished ones".
-std::string RankingRule(ScoreMetric metric);
-
-// The metric a sweep is scored by when none is asked for: kEval when every job that ran has an
-// evaluation (a sweep that evaluates: eval_every > 0 and reached), else kReward.
-ScoreMetric DefaultScoreMetric(const std::vector<JobResult>& jobs);
-
-// A job's score under `metric`; NaN when it has none.
-double JobScore(const JobResult& job, ScoreMetric metric);
+// A job's score: its value of the objective at `position` (0: the first), NaN when it has none.
+double JobScore(const JobResult& job, size_t position = 0);
 
 struct ConfigScore {
   std::string params_json;
   int64_t first_job = 0;           // its lowest job id: when it was tried
   std::vector<int64_t> jobs;       // every job of it, scored or not, in the order given
-  double score = NAN;              // the mean of job_scores; NaN when no job scored
+  double score = NAN;              // job_scores over seeds, as the objective says; NaN: none
+  bool minimize = false;           // the objective's direction: lower scores are better
   int seeds = 0;                   // jobs that scored
   std::vector<double> job_scores;  // of the jobs that scored, in job order
   uint64_t best_seed = 0;          // the seed of the best of them (the first of equal ones)
@@ -56,15 +47,15 @@ struct ConfigScore {
   int64_t episodes = 0;   // the most episodes any of its jobs ran
 };
 
-// Every configuration of `jobs`, in the order tried (by first_job), scored under `metric`
-// (those without a score too: score NaN, seeds 0).
+// Every configuration of `jobs`, in the order tried (by first_job), scored under `objective`,
+// its jobs' scores at `position` (those without a score too: score NaN, seeds 0).
 std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
-                                             ScoreMetric metric);
+                                             const Objective& objective, size_t position = 0);
 // Those of `configs` with a score, in their order.
 std::vector<ConfigScore> OnlyScored(std::vector<ConfigScore> configs);
 
 // Whether configuration `a` ranks above `b`: a score above none; a complete configuration above
-// one scored part of the way; the higher score; of equal scores (or none), the one tried first.
+// one scored part of the way; the better score; of equal scores (or none), the one tried first.
 bool RanksAbove(const ConfigScore& a, const ConfigScore& b);
 // The indices of `configs`, best first (RanksAbove).
 std::vector<size_t> BestFirst(const std::vector<ConfigScore>& configs);
@@ -73,6 +64,12 @@ std::vector<size_t> BestFirst(const std::vector<ConfigScore>& configs);
 // the best so far, by the rule that names the best (NaN until one has a score). It can fall when
 // the first complete configuration follows a better one scored part of the way.
 std::vector<double> BestSoFar(const std::vector<ConfigScore>& configs);
+
+// A population-based training sweep's members' final scores, by member: its seeds' scores (at
+// `position`) aggregated as `objective` says (seeds without one left out).
+std::map<int64_t, double> MemberFinals(const std::vector<LineageStep>& steps,
+                                       const std::vector<JobResult>& jobs,
+                                       const Objective& objective, size_t position = 0);
 
 }  // namespace mcsweep
 

@@ -44,12 +44,32 @@ void ChangeLines(const SweepSpec& spec,
   const PbtSpec& p = *spec.pbt;
   std::string factors;
   for (const double f : p.factors) factors += FormatDouble(f) + ",";
-  line("pbt",
-       fmt::format("{} {} {} {} {} {} {}", p.population, p.interval, FormatDouble(p.quantile),
-                   FormatDouble(p.resample_probability), factors, p.eval, p.window));
+  line("pbt", fmt::format("{} {} {} {} {} {} {}", p.population, p.interval,
+                          FormatDouble(p.quantile), FormatDouble(p.resample_probability), factors,
+                          spec.objective.kind == Objective::Kind::kEval, p.window));
   // Only when set, so the synchronous sweeps stored before the key existed keep their identity.
   if (!p.synchronous) line("pbt synchronous", "false");
+  if (spec.objective.kind == Objective::Kind::kMetric) {
+    line("pbt_metric",
+         CanonicalValue(spec.objective.metric) + " " + std::string(spec.objective.Mode()));
+  }
   for (const ParamDistribution& d : p.mutations) line("mutation " + d.name, DistributionText(d));
+}
+
+// The scheduler's metric as its identity line has always written it: 0 reward, 1 eval, 2 a
+// program's metric (and 3 steps, which came with the objective).
+int MetricCode(const Objective& o) {
+  switch (o.kind) {
+    case Objective::Kind::kEval:
+      return 1;
+    case Objective::Kind::kMetric:
+      return 2;
+    case Objective::Kind::kSteps:
+      return 3;
+    case Objective::Kind::kReward:
+      break;
+  }
+  return 0;
 }
 
 }  // namespace
@@ -91,11 +111,12 @@ std::string CanonicalSpec(const SweepSpec& spec) {
   if (spec.scheduler) {
     const SchedulerSpec& c = *spec.scheduler;
     line("scheduler", fmt::format("{} {} {} {} {} {} {} {} {}", static_cast<int>(c.kind),
-                                  static_cast<int>(c.metric), c.window, c.eta, c.min_episodes,
+                                  MetricCode(spec.objective), c.window, c.eta, c.min_episodes,
                                   c.grace_episodes, c.interval, c.min_peers, c.per_job));
     // A program's metric as its score (absent otherwise, so older files keep their identity).
-    if (!c.metric_name.empty()) {
-      line("scheduler_metric", CanonicalValue(c.metric_name) + (c.minimize ? " min" : " max"));
+    if (spec.objective.kind == Objective::Kind::kMetric) {
+      line("scheduler_metric",
+           CanonicalValue(spec.objective.metric) + " " + std::string(spec.objective.Mode()));
     }
   }
   // Which agents it keeps changes what it stores, not its jobs; still another sweep's result.
@@ -108,13 +129,20 @@ std::string CanonicalSpec(const SweepSpec& spec) {
   }
   ChangeLines(spec, line);
   if (spec.method == SweepSpec::Method::kTpe) {
-    line("tpe",
-         fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup, spec.tpe_candidates,
-                     spec.tpe_multivariate, spec.tpe_eval, spec.tpe_window));
-    if (!spec.tpe_metric_name.empty()) {
+    line("tpe", fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup,
+                            spec.tpe_candidates, spec.tpe_multivariate,
+                            spec.objective.kind == Objective::Kind::kEval, spec.objective.window));
+    if (spec.objective.kind == Objective::Kind::kMetric) {
       line("tpe_metric",
-           CanonicalValue(spec.tpe_metric_name) + (spec.tpe_minimize ? " min" : " max"));
+           CanonicalValue(spec.objective.metric) + " " + std::string(spec.objective.Mode()));
     }
+  }
+  // Declared with `objective:` (absent otherwise, so the files from before it keep their
+  // identity: their objective is what their sections said).
+  if (spec.objective_declared) {
+    const Objective& o = spec.objective;
+    line("objective", fmt::format("{} {} {} {} {}", KindName(o.kind), CanonicalValue(o.metric),
+                                  o.Mode(), o.window, o.OverSeedsName()));
   }
   return out;
 }

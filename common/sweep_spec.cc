@@ -130,8 +130,9 @@ Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
 
 const std::set<std::string>& TopLevelKeys() {
   static const std::set<std::string> kKeys = {
-      "name", "algorithm",  "episodes",  "max_steps", "seeds",  "repeats", "method",  "count",
-      "seed", "parameters", "scheduler", "tpe",       "models", "program", "timeout", "pbt"};
+      "name",   "algorithm", "episodes", "max_steps",  "seeds",     "repeats",
+      "method", "count",     "seed",     "parameters", "scheduler", "tpe",
+      "models", "program",   "timeout",  "pbt",        "objective"};
   return kKeys;
 }
 
@@ -212,33 +213,6 @@ StatusOr<const std::vector<ParamSpec>*> ParseNameAndAlgorithm(const YAML::Node& 
   return &algo->second;
 }
 
-// A `metric:` key: reward, eval, or (a program's sweep) the name of one of its metrics, returned
-// ("" for reward and eval).
-StatusOr<std::string> ParseMetricName(const YAML::Node& node, const std::string& file,
-                                      const std::string& key, const SweepSpec& spec) {
-  const std::string text = node.IsScalar() ? node.Scalar() : "";
-  if (text == "reward" || text == "eval") return std::string();
-  if (!spec.program.empty() && IsMetricName(text)) return text;
-  return Bad(file, node, key,
-             spec.program.empty()
-                 ? "expected reward or eval"
-                 : "expected reward, eval or the name of a metric the program reports");
-}
-
-// A `mode:` key beside `metric: NAME`: max (the default) or min; true for min.
-StatusOr<bool> ParseMetricMode(const YAML::Node& section, const std::string& file,
-                               const std::string& key, const std::string& metric_name) {
-  const YAML::Node mode = section["mode"];
-  if (!mode) return false;
-  if (metric_name.empty()) {
-    return Bad(file, mode, key + ".mode", "only with metric: NAME (a program's metric)");
-  }
-  if (!mode.IsScalar() || (mode.Scalar() != "min" && mode.Scalar() != "max")) {
-    return Bad(file, mode, key + ".mode", "expected min or max");
-  }
-  return mode.Scalar() == "min";
-}
-
 // method: grid, random, tpe or pbt.
 StatusOr<SweepSpec::Method> MethodOf(const YAML::Node& node, const std::string& file) {
   auto method = StringFromNode(node, file, "method");
@@ -311,8 +285,7 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
     };
     const Key ints[] = {{"batch", &spec->tpe_batch, 1, 1000},
                         {"startup", &spec->tpe_startup, 0, 10000},
-                        {"candidates", &spec->tpe_candidates, 1, 1000},
-                        {"window", &spec->tpe_window, 1, 100000000}};
+                        {"candidates", &spec->tpe_candidates, 1, 1000}};
     for (const Key& k : ints) {
       if (!t[k.name]) continue;
       auto v = IntFromNode(t[k.name], file, std::string("tpe.") + k.name, k.lo, k.hi);
@@ -325,15 +298,7 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
       }
       spec->tpe_multivariate = b.Scalar() == "true";
     }
-    if (const YAML::Node m = t["metric"]) {
-      auto named = ParseMetricName(m, file, "tpe.metric", *spec);
-      if (!named.ok()) return named.status();
-      spec->tpe_eval = m.Scalar() == "eval";
-      spec->tpe_metric_name = *named;
-    }
-    auto minimize = ParseMetricMode(t, file, "tpe", spec->tpe_metric_name);
-    if (!minimize.ok()) return minimize.status();
-    spec->tpe_minimize = *minimize;
+    // metric, mode and window: the objective's (ParseObjective).
   }
   if (root["seed"]) {
     auto seed = IntFromNode(root["seed"], file, "seed", 0, INT64_MAX);
@@ -490,42 +455,6 @@ StatusOr<SchedulerSpec::Kind> ParseSchedulerKind(const YAML::Node& node, const s
   return kind->second;
 }
 
-// scheduler.metric: eval only where every job evaluates.
-Status ParseSchedulerMetric(const YAML::Node& node, const std::string& file,
-                            const std::vector<ParamSpec>& params, const SweepSpec& spec,
-                            SchedulerSpec* s) {
-  if (node["metric"]) {
-    auto named = ParseMetricName(node["metric"], file, "scheduler.metric", spec);
-    if (!named.ok()) return named.status();
-    s->metric_name = *named;
-    if (!named->empty()) s->metric = SchedulerSpec::Metric::kNamed;
-  }
-  auto minimize = ParseMetricMode(node, file, "scheduler", s->metric_name);
-  if (!minimize.ok()) return minimize.status();
-  s->minimize = *minimize;
-  if (!node["metric"] || node["metric"].Scalar() != "eval") return Status::Ok();
-  s->metric = SchedulerSpec::Metric::kEval;
-  const std::optional<ParamValue> every = FixedValue(spec, params, "eval_every");
-  if (every && std::holds_alternative<int64_t>(*every) && std::get<int64_t>(*every) <= 0) {
-    return Bad(file, node["metric"], "scheduler.metric",
-               "eval needs greedy evaluations: set eval_every to a positive number of episodes");
-  }
-  if (!every && spec.sampled()) {
-    return Bad(file, node["metric"], "scheduler.metric",
-               "eval needs the same eval_every in every job; it is sampled here");
-  }
-  for (const SweepSpec::Axis& a : spec.axes) {
-    if (a.name != "eval_every") continue;
-    for (const ParamValue& v : a.values) {
-      if (std::get<int64_t>(v) <= 0) {
-        return Bad(file, node["metric"], "scheduler.metric",
-                   "eval needs greedy evaluations in every job; eval_every takes 0 here");
-      }
-    }
-  }
-  return Status::Ok();
-}
-
 // scheduler.KEY as an integer in [lo, hi] into `out`, which keeps its default when KEY is absent.
 Status SchedulerInt(const YAML::Node& node, const std::string& file, const char* key, int64_t lo,
                     int64_t hi, int64_t* out) {
@@ -582,7 +511,6 @@ Status ParseScheduler(const YAML::Node& node, const std::string& file,
   }
   const int64_t episodes = std::get<int64_t>(*episodes_value);
   if (episodes < 2) return Bad(file, node, "scheduler", "needs at least 2 episodes per job");
-  MCSWEEP_RETURN_IF_ERROR(ParseSchedulerMetric(node, file, params, *spec, &s));
   MCSWEEP_RETURN_IF_ERROR(SchedulerInt(node, file, "window", 1, episodes, &s.window));
   if (node["per_job"]) {
     const YAML::Node b = node["per_job"];
@@ -664,6 +592,7 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
   if (spec.method == SweepSpec::Method::kPbt) {
     MCSWEEP_RETURN_IF_ERROR(ParsePbt(root, file, **params, &spec));
   }
+  MCSWEEP_RETURN_IF_ERROR(ParseObjective(root, file, **params, &spec));
   MCSWEEP_RETURN_IF_ERROR(CheckSchedules(root, file, **params, spec));
   if (root["models"]) MCSWEEP_RETURN_IF_ERROR(ParseModels(root["models"], file, &spec.models));
   return spec;

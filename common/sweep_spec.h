@@ -33,26 +33,22 @@
 #include <vector>
 
 #include "common/distribution.h"
+#include "common/objective.h"
 #include "common/params.h"
 #include "common/status.h"
 
 namespace mcsweep {
 
 // An early-stopping scheduler: jobs pause at rungs (episode counts) and are promoted or stopped
-// there by their metric. Parsed with every default resolved, so it holds concrete numbers.
+// there by the sweep's objective. Parsed with every default resolved, so it holds concrete
+// numbers.
 struct SchedulerSpec {
   enum class Kind { kMedian, kSuccessiveHalving, kHyperband, kAsha };
-  enum class Metric { kReward, kEval, kNamed };
 
   Kind kind = Kind::kSuccessiveHalving;
-  // reward: the mean total reward of the `window` episodes before the rung (fewer when the rung
-  // comes earlier); eval: the last greedy evaluation before it. Higher is better.
-  Metric metric = Metric::kReward;
+  // The objective's metric over the `window` episodes before the rung (fewer when the rung comes
+  // earlier; eval: the last greedy evaluation before it).
   int64_t window = 100;
-  // named (a program's sweep, `metric: NAME`): the mean of its metric NAME over the window;
-  // `minimize` (`mode: min`): lower is better, as for a loss.
-  std::string metric_name;
-  bool minimize = false;
   // successive_halving, hyperband, asha: rungs at episodes / eta^k, the first at least
   // min_episodes (default episodes / eta^3: three rungs).
   int64_t eta = 3;
@@ -90,8 +86,8 @@ struct ModelsRule {
 // Population-based training (`method: pbt`, Jaderberg et al. 2017): `population` members, each
 // a sampled configuration trained with every seed, pause every `interval` episodes. A generation
 // is decided once every member has reached it: the members in the bottom `quantile` by their
-// score (the mean over their seeds of the mean reward of the last `window` episodes, or of the
-// last greedy evaluation) take the state of a member of the top quantile, seed by seed, and its
+// score (the sweep's objective over the last `window` episodes, aggregated over their seeds as
+// it says) take the state of a member of the top quantile, seed by seed, and its
 // parameters, each mutation resampled (with `resample_probability`) or perturbed: a real or
 // integer times one of `factors`, kept within its distribution's range; a choice moved to a
 // neighbouring value. Random draws come from the sweep's seed and the generation, ties go to
@@ -109,8 +105,7 @@ struct PbtSpec {
   double resample_probability = 0.25;
   std::vector<double> factors = {0.8, 1.2};
   std::vector<ParamDistribution> mutations;  // what may change, and what it is resampled from
-  bool eval = false;
-  int64_t window = 100;
+  int64_t window = 100;  // the objective's episodes before a generation (within the interval)
   bool synchronous = true;
 
   // Members in the bottom (and the top) quantile of `members`: ceil(quantile x members), at
@@ -145,19 +140,18 @@ struct SweepSpec {
   std::vector<Axis> axes;
   std::vector<Distribution> distributions;
   std::optional<SchedulerSpec> scheduler;
+  // What ranks its configurations, for the search, the scheduler, PBT, the models it keeps and
+  // every view: `objective:`, else what its tpe, scheduler or pbt section says (metric, mode;
+  // tpe.window), else reward where it has such a section, else eval where every job evaluates
+  // within its episodes, else reward. `objective_declared`: the file has `objective:`.
+  Objective objective;
+  bool objective_declared = false;
   // method: tpe (common/tpe.h): proposals in batches of `tpe_batch` configurations, each from
-  // the scores of every earlier batch: the mean over a configuration's seeds of the mean reward
-  // of its last `tpe_window` episodes, or of its last greedy evaluation (`tpe_eval`).
+  // the objective's values of every earlier batch.
   int64_t tpe_batch = 8;
   int64_t tpe_startup = 10;
   int64_t tpe_candidates = 24;
   bool tpe_multivariate = false;
-  bool tpe_eval = false;
-  int64_t tpe_window = 100;
-  // A program's sweep may score by one of its metrics instead (`tpe.metric: NAME`), the mean
-  // over the window; `tpe_minimize` (`tpe.mode: min`): lower is better.
-  std::string tpe_metric_name;
-  bool tpe_minimize = false;
   // method: pbt. count is its population.
   std::optional<PbtSpec> pbt;
   // Parameters given a schedule; each one's value at episode 0 is among `fixed` too.

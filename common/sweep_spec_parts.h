@@ -44,6 +44,12 @@ Status CheckSchedules(const YAML::Node& root, const std::string& file,
 Status ParsePbt(const YAML::Node& root, const std::string& file,
                 const std::vector<ParamSpec>& params, SweepSpec* spec);
 
+// The sweep's objective (spec->objective) from `objective:` and what its tpe, scheduler and pbt
+// sections say of it, after those sections are parsed: a section that contradicts an earlier
+// word is refused with its file, line and key.
+Status ParseObjective(const YAML::Node& root, const std::string& file,
+                      const std::vector<ParamSpec>& params, SweepSpec* spec);
+
 }  // namespace mcsweep
 
 #endif  // MCSWEEP_COMMON_SWEEP_SPEC_PARTS_H_

@@ -125,23 +125,10 @@ Status ParseFactors(const YAML::Node& node, const std::string& file, PbtSpec* pb
   return Status::Ok();
 }
 
-// pbt.metric and pbt.window: what members are ranked by.
-Status ParseScore(const YAML::Node& t, const std::string& file,
-                  const std::vector<ParamSpec>& params, const SweepSpec& spec, PbtSpec* out) {
+// pbt.window: the episodes before a generation its members' objective averages (pbt.metric is
+// the objective's, ParseObjective).
+Status ParseWindow(const YAML::Node& t, const std::string& file, PbtSpec* out) {
   PbtSpec& pbt = *out;
-  if (const YAML::Node m = t["metric"]) {
-    if (!m.IsScalar() || (m.Scalar() != "reward" && m.Scalar() != "eval")) {
-      return Bad(file, m, "pbt.metric", "expected reward or eval");
-    }
-    pbt.eval = m.Scalar() == "eval";
-    const std::optional<ParamValue> every = FixedValue(spec, params, "eval_every");
-    if (pbt.eval &&
-        !(every && std::holds_alternative<int64_t>(*every) && std::get<int64_t>(*every) > 0)) {
-      return Bad(file, m, "pbt.metric",
-                 "eval needs greedy evaluations in every job: set eval_every to a positive "
-                 "number of episodes");
-    }
-  }
   pbt.window = std::min<int64_t>(100, pbt.interval);
   if (t["window"]) {
     // Within the interval: before the generation where a member took another's state, its
@@ -278,7 +265,7 @@ Status ParsePbt(const YAML::Node& root, const std::string& file,
   MCSWEEP_RETURN_IF_ERROR(
       PbtReal(t, file, "resample_probability", 0, false, 1, "", &pbt.resample_probability));
   MCSWEEP_RETURN_IF_ERROR(ParseFactors(t["factors"], file, &pbt));
-  MCSWEEP_RETURN_IF_ERROR(ParseScore(t, file, params, *spec, &pbt));
+  MCSWEEP_RETURN_IF_ERROR(ParseWindow(t, file, &pbt));
   if (const YAML::Node sync = t["synchronous"]) {
     if (!sync.IsScalar() || (sync.Scalar() != "true" && sync.Scalar() != "false")) {
       return Bad(file, sync, "pbt.synchronous",

@@ -60,6 +60,58 @@ std::vector<std::string> ShortNumbers(std::vector<std::string> cells) {
   return cells;
 }
 
+namespace {
+
+// The decimals that give `value` at least `digits` significant digits, and at least one.
+int DecimalsFor(double value, int digits) {
+  if (value == 0 || !std::isfinite(value)) return 1;
+  const int magnitude = static_cast<int>(std::floor(std::log10(std::fabs(value)))) + 1;
+  return std::clamp(digits - magnitude, 1, 20);
+}
+
+std::string WithDecimals(double value, int decimals) {
+  std::string text = fmt::format("{:.{}f}", value, decimals);
+  // -0.0 reads as 0.0: a score rounded to zero has no sign to show.
+  if (text.find_first_not_of("-0.") == std::string::npos && text[0] == '-') text.erase(0, 1);
+  return text;
+}
+
+}  // namespace
+
+std::vector<std::string> FormatScores(const std::vector<double>& values) {
+  std::vector<int> decimals(values.size());
+  for (size_t i = 0; i < values.size(); ++i) decimals[i] = DecimalsFor(values[i], 4);
+  // More digits for the values that read as another one does, until none do (17 significant
+  // digits tell any two doubles apart).
+  for (int round = 0; round < 20; ++round) {
+    std::map<std::string, std::vector<size_t>> by_text;
+    for (size_t i = 0; i < values.size(); ++i) {
+      if (std::isfinite(values[i])) by_text[WithDecimals(values[i], decimals[i])].push_back(i);
+    }
+    bool changed = false;
+    for (const auto& [text, at] : by_text) {
+      const bool differ =
+          std::any_of(at.begin(), at.end(), [&](size_t i) { return values[i] != values[at[0]]; });
+      if (!differ) continue;
+      for (const size_t i : at) {
+        if (decimals[i] < DecimalsFor(values[i], 17)) {
+          ++decimals[i];
+          changed = true;
+        }
+      }
+    }
+    if (!changed) break;
+  }
+  std::vector<std::string> out;
+  out.reserve(values.size());
+  for (size_t i = 0; i < values.size(); ++i) {
+    out.push_back(std::isnan(values[i]) ? std::string() : WithDecimals(values[i], decimals[i]));
+  }
+  return out;
+}
+
+std::string FormatScore(double value) { return FormatScores({value}).front(); }
+
 std::string FormatDouble17(double value) { return fmt::format("{:.17g}", value); }
 
 std::string FormatRate(double per_second) {

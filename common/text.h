@@ -22,6 +22,14 @@ std::string FormatDouble(double value);
 // FormatDouble's exact text.
 std::vector<std::string> ShortNumbers(std::vector<std::string> cells);
 
+// Scores as tables and pages print them, by their size: each with at least 4 significant digits
+// and at least one decimal ("-171.1", "-25000.0", "-0.1234"), more where two different values
+// would read the same ("-0.1234" and "-0.12345" for -0.12341 and -0.12345); "" for NaN. Every
+// view prints its scores through here, so the same score reads the same everywhere.
+std::vector<std::string> FormatScores(const std::vector<double>& values);
+// One score alone, likewise.
+std::string FormatScore(double value);
+
 // A rate, short: "950", "12.3k", "4.56M".
 std::string FormatRate(double per_second);
 

@@ -55,36 +55,6 @@ PeerRole SenderRole(wire::Envelope::BodyCase body) {
   }
 }
 
-// What a score is read from: the last greedy evaluation (`eval`), the mean of a program's
-// metric `metric` over the window (negated for `minimize`: higher is better everywhere), or the
-// mean reward over the window.
-struct ScoreBasis {
-  bool eval = false;
-  std::string metric;
-  bool minimize = false;
-  int64_t window = 100;
-};
-
-ScoreBasis BasisOf(const SchedulerSpec& s) {
-  return {s.metric == SchedulerSpec::Metric::kEval, s.metric_name, s.minimize, s.window};
-}
-
-ScoreBasis SearchBasis(const SweepSpec& s) {
-  return {s.tpe_eval, s.tpe_metric_name, s.tpe_minimize, s.tpe_window};
-}
-
-// A job's score from its episodes before `episode`, by `basis`; nullopt when there is none. What
-// a scheduler ranks at a rung, and what a TPE search learns from.
-StatusOr<std::optional<double>> ScoreBefore(ResultsReader& store, int64_t job_id, int64_t episode,
-                                            const ScoreBasis& basis) {
-  const int64_t from = std::max<int64_t>(0, episode - basis.window);
-  if (basis.eval) return store.LastEvaluation(job_id, episode);
-  if (basis.metric.empty()) return store.MeanReward(job_id, from, episode);
-  auto mean = store.MeanMetric(job_id, basis.metric, from, episode);
-  if (!mean.ok() || !mean->has_value() || !basis.minimize) return mean;
-  return std::optional<double>(-**mean);
-}
-
 }  // namespace
 
 double WallClock() {
@@ -111,7 +81,8 @@ void Coordinator::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::st
                           int64_t episodes) {
   SweepPlan plan;
   if (spec.scheduler) {
-    plan.scheduler = std::make_unique<Scheduler>(*spec.scheduler, spec.name, episodes);
+    plan.scheduler =
+        std::make_unique<Scheduler>(*spec.scheduler, spec.objective, spec.name, episodes);
   }
   if (spec.pbt) {
     // Its generations are where its jobs pause: rungs every interval from the first (a median
@@ -119,9 +90,8 @@ void Coordinator::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::st
     SchedulerSpec every;
     every.kind = SchedulerSpec::Kind::kMedian;
     every.grace_episodes = every.interval = spec.pbt->interval;
-    every.metric = spec.pbt->eval ? SchedulerSpec::Metric::kEval : SchedulerSpec::Metric::kReward;
     every.window = spec.pbt->window;
-    plan.scheduler = std::make_unique<Scheduler>(every, spec.name, episodes);
+    plan.scheduler = std::make_unique<Scheduler>(every, spec.objective, spec.name, episodes);
     if (auto params = SpecParams(spec, algorithms_); params.ok()) {
       plan.pbt = std::make_unique<Pbt>(spec, **params, episodes);
     }
@@ -130,6 +100,7 @@ void Coordinator::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::st
   if (spec.method == SweepSpec::Method::kTpe) plan.search = spec;
   plan.file = file;
   plan.models = spec.models;
+  plan.objective = spec.objective;
   plan.program = spec.program;
   plan.timeout_seconds = spec.timeout_seconds;
   plans_[sweep_id] = std::move(plan);
@@ -479,6 +450,7 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
   sweep.episodes_per_job = jobs->front().params.Int("episodes");
   sweep.created_at = clock_();
   sweep.planned_jobs = spec->JobCount();
+  sweep.objectives = {spec->objective};
   std::vector<JobRecord> created;
   auto id = store_.CreateSweep(sweep, *jobs, &created);
   if (!id.ok()) return ReplyError(m, wire::Error::INTERNAL, id.status().message());
@@ -576,14 +548,20 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
 void Coordinator::OnResults(const RouterMessage& m, const wire::ResultsQuery& q) {
   std::vector<std::pair<std::string, std::string>> where;
   for (const wire::ParamFilter& f : q.where()) where.emplace_back(f.key(), f.value());
-  auto results = store_.Results(q.sweep_id(), where);
-  if (!results.ok()) {
-    return ReplyQueryError(m, results.status());
+  std::optional<Objective> ranked_by;
+  if (q.has_ranked_by()) {
+    ranked_by = FromWire(q.ranked_by());
+    if (!ranked_by) return ReplyError(m, wire::Error::BAD_REQUEST, "ranked_by: not an objective");
   }
+  auto results = store_.Results(q.sweep_id(), where, ranked_by);
+  if (!results.ok()) return ReplyQueryError(m, results.status());
+  auto objectives = store_.Objectives(q.sweep_id());
+  if (!objectives.ok()) return ReplyQueryError(m, objectives.status());
   wire::Envelope reply;
   for (const JobResult& j : *results) {
     ToWire(j, reply.mutable_results_reply()->add_jobs());
   }
+  for (const Objective& o : *objectives) ToWire(o, reply.mutable_results_reply()->add_objectives());
   Reply(m, reply);
 }
 
@@ -914,13 +892,13 @@ StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
     r.status = j.status;
     r.episodes = j.episodes;
     if (j.episodes > 0 && HasResult(j.status)) {
-      auto value = ScoreBefore(store, j.id, j.episodes, SearchBasis(spec));
+      auto value = store.ObjectiveValue(j.id, j.episodes, spec.objective, spec.objective.window);
       if (!value.ok()) return value.status();
-      (spec.tpe_eval ? r.last_eval : r.final_moving_average) = value->value_or(NAN);
+      r.scores = {value->value_or(NAN)};
     }
     results.push_back(std::move(r));
   }
-  return ScoreConfigurations(results, spec.tpe_eval ? ScoreMetric::kEval : ScoreMetric::kReward);
+  return ScoreConfigurations(results, spec.objective);
 }
 
 StatusOr<std::vector<TpeTrial>> Coordinator::SearchHistory(const std::vector<SweepJob>& jobs,
@@ -938,7 +916,7 @@ StatusOr<std::vector<TpeTrial>> Coordinator::SearchHistory(const std::vector<Swe
     for (const SweepSpec::Distribution& d : spec.distributions) {
       trial.values.push_back(set->values().at(d.name));
     }
-    trial.score = c.score;
+    trial.score = spec.objective.Oriented(c.score);  // TPE takes higher as better
     history.push_back(std::move(trial));
   }
   return history;
@@ -997,15 +975,18 @@ StatusOr<std::optional<double>> Coordinator::Metric(const Scheduler& scheduler, 
                                                     int64_t episode) {
   const auto key = std::make_pair(job_id, episode);
   if (const auto it = metrics_.find(key); it != metrics_.end()) return it->second;
-  const SchedulerSpec& spec = scheduler.spec();
-  auto value = ScoreBefore(store_, job_id, episode, BasisOf(spec));
+  const Objective& objective = scheduler.objective();
+  auto value = store_.ObjectiveValue(job_id, episode, objective, scheduler.spec().window);
   if (!value.ok()) {
     spdlog::warn("job {}: reading its metric failed ({})", job_id, value.status().message());
     return value.status();  // not cached: read again at the next decision
   }
-  // The episodes before a rung never change once stored: the value holds for good.
-  metrics_[key] = *value;
-  return *value;
+  // The episodes before a rung never change once stored: the value holds for good. Higher is
+  // better for the schedulers and PBT alike.
+  const std::optional<double> oriented =
+      *value ? std::optional<double>(objective.Oriented(**value)) : std::nullopt;
+  metrics_[key] = oriented;
+  return oriented;
 }
 
 void Coordinator::PruneModels() {
@@ -1026,7 +1007,8 @@ void Coordinator::PruneModels() {
       ++it;  // the store is busy: next round
       continue;
     }
-    const std::vector<int64_t> rejected = ModelsToDrop(*results, PlanOf(sweep_id).models);
+    const SweepPlan& plan = PlanOf(sweep_id);
+    const std::vector<int64_t> rejected = ModelsToDrop(*results, plan.models, plan.objective);
     std::vector<int64_t> drop;
     for (const auto& [job_id, bytes] : *kept) {
       if (std::binary_search(rejected.begin(), rejected.end(), job_id)) drop.push_back(job_id);
@@ -1054,7 +1036,7 @@ void Coordinator::PruneModels() {
 StatusOr<std::vector<JobResult>> Coordinator::EndedScores(int64_t sweep_id) {
   auto jobs = store_.SweepJobs(sweep_id);
   if (!jobs.ok()) return jobs.status();
-  std::map<int64_t, std::pair<double, double>>& known = ended_scores_[sweep_id];
+  std::map<int64_t, std::vector<double>>& known = ended_scores_[sweep_id];
   std::vector<JobResult> out;
   out.reserve(jobs->size());
   for (const SweepJob& j : *jobs) {
@@ -1063,15 +1045,14 @@ StatusOr<std::vector<JobResult>> Coordinator::EndedScores(int64_t sweep_id) {
     r.params_json = j.params_json;
     r.status = j.status;
     r.episodes = j.episodes;
-    r.final_moving_average = NAN;
     if (IsFinal(j.status) && j.episodes > 0) {
       auto at = known.find(j.id);
       if (at == known.end()) {
-        auto figures = store_.ScoreFigures(j.id);
-        if (!figures.ok()) return figures.status();
-        at = known.emplace(j.id, *figures).first;
+        auto scores = store_.FinalScores(j.id);
+        if (!scores.ok()) return scores.status();
+        at = known.emplace(j.id, *scores).first;
       }
-      std::tie(r.final_moving_average, r.last_eval) = at->second;
+      r.scores = at->second;
     }
     out.push_back(std::move(r));
   }

@@ -71,7 +71,7 @@ double WallClock();
 
 // What a TPE search learns from: the configurations of its `jobs` scored as common/score.h
 // scores them everywhere (a failed job left out, a stopped one where it stopped), by the
-// search's own metric and window, read from `store`; in the order tried.
+// sweep's objective, read from `store`; in the order tried.
 StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
                                                const std::vector<SweepJob>& jobs,
                                                const SweepSpec& spec);
@@ -198,6 +198,7 @@ class Coordinator {
     std::optional<SweepSpec> search;  // method: tpe
     std::string file;                 // its name, for messages
     ModelsRule models;                // which trained agents it keeps
+    Objective objective;              // what ranks its jobs, everywhere
     std::string program;              // algorithm: program: the program its jobs run
     double timeout_seconds = 0;       // and the longest silence of its output
     int64_t replayed = 0;  // jobs started again from episode 0 with episodes stored, since now
@@ -276,9 +277,9 @@ class Coordinator {
   std::set<std::pair<int64_t, int64_t>> regained_;       // (job, episodes) sent to regain a state
   // Sweeps' models stored since their last pruning: how many, and their bytes.
   std::map<int64_t, std::pair<int64_t, int64_t>> models_added_;
-  // Their ended jobs' score figures (ResultsReader::ScoreFigures), read once: an ended job's
-  // never change. By sweep, then job; a sweep's go when it has nothing left running.
-  std::map<int64_t, std::map<int64_t, std::pair<double, double>>> ended_scores_;
+  // Their ended jobs' scores (ResultsReader::FinalScores), read once: an ended job's never
+  // change. By sweep, then job; a sweep's go when it has nothing left running.
+  std::map<int64_t, std::map<int64_t, std::vector<double>>> ended_scores_;
   // The sweep's jobs as ModelsToDrop ranks them: every job, the ended ones with their scores.
   StatusOr<std::vector<JobResult>> EndedScores(int64_t sweep_id);
   double next_schedule_ = 0;  // clock_() seconds; not before (see Schedule)

@@ -1,5 +1,5 @@
 // Which of a sweep's trained models its `models:` rule (common/sweep_spec.h) no longer keeps,
-// ranked by the sweep's score (common/score.h) as `results --by-config` ranks it. Only what can
+// ranked by the sweep's objective (common/score.h) as `results --by-config` ranks it. Only what can
 // no longer change is dropped: a configuration once all its jobs have ended and `best` ended
 // configurations rank above it (per sweep); a job once it has ended and `best` ended jobs of
 // its configuration rank above it (per configuration). Running it as the sweep goes and once
@@ -15,8 +15,10 @@
 
 namespace mcsweep {
 
-// The ids of the jobs of `results` (one sweep's) whose models `rule` drops, in job order.
-std::vector<int64_t> ModelsToDrop(const std::vector<JobResult>& results, const ModelsRule& rule);
+// The ids of the jobs of `results` (one sweep's, with their scores) whose models `rule` drops
+// when `objective` ranks them, in job order.
+std::vector<int64_t> ModelsToDrop(const std::vector<JobResult>& results, const ModelsRule& rule,
+                                  const Objective& objective);
 
 }  // namespace mcsweep
 

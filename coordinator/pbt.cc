@@ -69,21 +69,24 @@ std::map<int64_t, Member> GroupMembers(const std::vector<Pbt::Job>& jobs, int64_
   return members;
 }
 
-// The whole members, best first: by their mean score over their seeds at `at` (none last), ties
-// to the lower member.
+// The whole members, best first: by their seeds' values of the objective at `at` (higher
+// better, as `metric` gives them), aggregated as the objective says (none last), ties to the
+// lower member. A member's score is its objective's value, as a view shows it.
 std::vector<Member*> RankWhole(std::map<int64_t, Member>& members, const Pbt::MetricFn& metric,
-                               int64_t at) {
+                               const Objective& objective, int64_t at) {
+  Objective higher_better = objective;
+  higher_better.minimize = false;
   std::vector<Member*> ranked;
   for (auto& [index, m] : members) {
     if (!m.whole) continue;
-    double sum = 0;
+    std::vector<double> values;
     bool all = true;
     for (const Pbt::Job* j : m.jobs) {
       const std::optional<double> v = metric(j->job_id, at);
       if (!v || !std::isfinite(*v)) all = false;
-      if (all) sum += *v;
+      if (all) values.push_back(*v);
     }
-    if (all) m.score = sum / static_cast<double>(m.jobs.size());
+    if (all && !values.empty()) m.score = higher_better.OverSeedsOf(std::move(values));
     ranked.push_back(&m);
   }
   std::stable_sort(ranked.begin(), ranked.end(), [](const Member* a, const Member* b) {
@@ -157,7 +160,7 @@ Status AppendSteps(const Pbt& pbt, int64_t sweep_id, const Member& m, int64_t g,
     LineageStep s = StepOf(pbt, sweep_id, *j, g);
     s.parent_job_id = j->job_id;
     s.parent_member = s.member;
-    if (m.score) s.score = *m.score;
+    if (m.score) s.score = pbt.objective().Oriented(*m.score);
     if (take != nullptr) {
       const auto seed_position = static_cast<size_t>(j->index % pbt.seeds());
       if (seed_position >= take->donor->jobs.size()) {
@@ -244,7 +247,7 @@ Pbt::Result Pbt::DecideTogether(int64_t sweep_id, const std::vector<Job>& jobs,
 
   std::map<int64_t, Member> members =
       GroupMembers(jobs, seeds_, pbt_.interval, at, /*together=*/true);
-  std::vector<Member*> ranked = RankWhole(members, metric, at);
+  std::vector<Member*> ranked = RankWhole(members, metric, spec_.objective, at);
   const auto q = static_cast<size_t>(pbt_.QuantileMembers(static_cast<int64_t>(ranked.size())));
   const std::vector<const Member*> donors = Donors(ranked, q);
   std::vector<Member*> bottom(ranked.end() - static_cast<std::ptrdiff_t>(q), ranked.end());
@@ -297,7 +300,7 @@ Pbt::Result Pbt::DecideAsOneArrives(int64_t sweep_id, const std::vector<Job>& jo
     const Member& m = members.at(index);
     const bool whole =
         std::none_of(own.begin(), own.end(), [](const Job* j) { return IsFinal(j->status); });
-    std::vector<Member*> ranked = RankWhole(members, metric, *at);
+    std::vector<Member*> ranked = RankWhole(members, metric, spec_.objective, *at);
     const auto q = static_cast<size_t>(pbt_.QuantileMembers(static_cast<int64_t>(ranked.size())));
     const auto place = std::find(ranked.begin(), ranked.end(), &m) - ranked.begin();
     const std::vector<const Member*> donors = Donors(ranked, q);

@@ -44,6 +44,7 @@ class Pbt {
   Pbt(const SweepSpec& spec, std::vector<ParamSpec> params, int64_t episodes);
 
   const PbtSpec& spec() const { return pbt_; }
+  const Objective& objective() const { return spec_.objective; }
   int64_t seeds() const { return seeds_; }
   // Generation g's episode: g x interval (g >= 1 is below episodes).
   int64_t EpisodeOf(int64_t generation) const { return generation * pbt_.interval; }

@@ -43,14 +43,12 @@ uint64_t Hash(const std::string& text) {
   return h ^ (h >> 31);
 }
 
-std::string MetricText(const SchedulerSpec& spec) {
-  if (spec.metric == SchedulerSpec::Metric::kNamed) {
-    return fmt::format("the mean {} of the last {} episodes{}", spec.metric_name, spec.window,
-                       spec.minimize ? " (negated: lower is better)" : "");
-  }
-  return spec.metric == SchedulerSpec::Metric::kEval
-             ? std::string("the last greedy evaluation")
-             : fmt::format("the mean reward of the last {} episodes", spec.window);
+// What a group's value at a rung is, in words: higher is better, so a minimised objective's
+// value is negated.
+std::string MetricText(const SchedulerSpec& spec, const Objective& objective) {
+  if (objective.kind == Objective::Kind::kEval) return "the last greedy evaluation";
+  return fmt::format("the mean {} of the last {} episodes{}", objective.MetricName(), spec.window,
+                     objective.minimize ? " (negated: lower is better)" : "");
 }
 
 std::string ValueText(std::optional<double> v) {
@@ -91,8 +89,9 @@ struct Scheduler::Group {
   }
 };
 
-Scheduler::Scheduler(const SchedulerSpec& spec, std::string sweep_name, int64_t episodes)
-    : spec_(spec), sweep_name_(std::move(sweep_name)), episodes_(episodes) {
+Scheduler::Scheduler(const SchedulerSpec& spec, const Objective& objective, std::string sweep_name,
+                     int64_t episodes)
+    : spec_(spec), objective_(objective), sweep_name_(std::move(sweep_name)), episodes_(episodes) {
   if (spec_.kind == SchedulerSpec::Kind::kMedian) {
     std::vector<int64_t> rungs;
     for (int64_t r = spec_.grace_episodes; r < episodes_; r += spec_.interval) rungs.push_back(r);
@@ -117,6 +116,12 @@ Scheduler::Scheduler(const SchedulerSpec& spec, std::string sweep_name, int64_t 
   }
   double sum = 0;
   for (const double w : weights) bracket_cdf_.push_back((sum += w) / total);
+}
+
+double Scheduler::OverSeeds(std::vector<double> oriented) const {
+  Objective higher_better = objective_;
+  higher_better.minimize = false;
+  return higher_better.OverSeedsOf(std::move(oriented));
 }
 
 int Scheduler::Bracket(const std::string& params_json) const {
@@ -191,17 +196,15 @@ std::vector<Scheduler::Decision> Scheduler::Decide(const std::vector<Member>& me
     std::vector<Group> at_rung;
     for (Group* g : alive) {
       if (!g->PausedAt(rung)) continue;  // (waits for a later decision)
-      double sum = 0;
-      int n = 0;
+      std::vector<double> values;
       bool missing = false;
       for (const Member* m : g->jobs) {
         if (!m->paused()) continue;
         const std::optional<double> v = metric(m->job_id, rung);
         if (!v || !std::isfinite(*v)) missing = true;
-        sum += v.value_or(0);
-        ++n;
+        values.push_back(v.value_or(0));
       }
-      if (!missing && n > 0) g->value = sum / n;
+      if (!missing && !values.empty()) g->value = OverSeeds(std::move(values));
       at_rung.push_back(*g);
     }
     DecideRung(at_rung, rung, RungIndex(rungs, rung), &out);
@@ -248,8 +251,9 @@ void Scheduler::DecideRung(std::vector<Group>& groups, int64_t rung, int rung_in
         const double median = others.size() % 2 == 1 ? others[h] : (others[h - 1] + others[h]) / 2;
         if (!g.value || *g.value < median) {
           promote = false;
-          reason = fmt::format("{}: {} of {} is below the median of the {} others ({:.1f})", where,
-                               ValueText(g.value), MetricText(spec_), others.size(), median);
+          reason =
+              fmt::format("{}: {} of {} is below the median of the {} others ({:.1f})", where,
+                          ValueText(g.value), MetricText(spec_, objective_), others.size(), median);
         }
       }
     } else {
@@ -257,7 +261,7 @@ void Scheduler::DecideRung(std::vector<Group>& groups, int64_t rung, int rung_in
       if (i >= keep) {
         promote = false;
         reason = fmt::format("{}: ranked {} of {} by {} ({}); the top {} went on", where, i + 1, n,
-                             MetricText(spec_), ValueText(g.value), keep);
+                             MetricText(spec_, objective_), ValueText(g.value), keep);
       }
     }
     for (const Member* m : g.jobs) {
@@ -283,14 +287,14 @@ void Scheduler::DecideAsha(std::vector<Group>& groups, const std::vector<int64_t
     for (const Group& g : groups) {
       if (!g.Reached(rung)) continue;
       Group r = g;
-      double sum = 0;
+      std::vector<double> values;
       bool missing = false;
       for (const Member* m : g.jobs) {
         const std::optional<double> v = metric(m->job_id, rung);
         if (!v || !std::isfinite(*v)) missing = true;
-        sum += v.value_or(0);
+        values.push_back(v.value_or(0));
       }
-      if (!missing) r.value = sum / static_cast<double>(g.jobs.size());
+      if (!missing && !values.empty()) r.value = OverSeeds(std::move(values));
       reached.push_back(std::move(r));
     }
     std::sort(reached.begin(), reached.end(), Better<Group>);
@@ -315,7 +319,8 @@ void Scheduler::DecideAsha(std::vector<Group>& groups, const std::vector<int64_t
         reason = fmt::format(
             "asha: rung {} (episode {}): ranked {} of the {} that reached it, by {} ({}); the "
             "top {} went on",
-            k + 1, rung, rank + 1, n, MetricText(spec_), ValueText(reached[rank].value), keep);
+            k + 1, rung, rank + 1, n, MetricText(spec_, objective_), ValueText(reached[rank].value),
+            keep);
       }
       for (const Member* m : g->jobs) {
         if (m->paused()) {

@@ -7,7 +7,8 @@
 // stops it for good.
 //
 // A group is a configuration with all its seeds (or, with per_job, one job): its value at a
-// rung is the mean of its jobs' metric there, and its jobs go on or stop together.
+// rung is its jobs' values of the sweep's objective there, aggregated over its seeds as the
+// objective says (their mean by default), and its jobs go on or stop together.
 //
 // Deterministic kinds (median, successive_halving, hyperband) decide a rung only when it is
 // complete: every group still in the bracket is paused there. Their decisions depend on nothing
@@ -35,10 +36,13 @@ namespace mcsweep {
 
 class Scheduler {
  public:
-  // `sweep_name` seeds hyperband's brackets; `episodes` is every job's.
-  Scheduler(const SchedulerSpec& spec, std::string sweep_name, int64_t episodes);
+  // `objective` is the sweep's; `sweep_name` seeds hyperband's brackets; `episodes` is every
+  // job's.
+  Scheduler(const SchedulerSpec& spec, const Objective& objective, std::string sweep_name,
+            int64_t episodes);
 
   const SchedulerSpec& spec() const { return spec_; }
+  const Objective& objective() const { return objective_; }
   int64_t episodes() const { return episodes_; }
   // Hyperband's bracket of a configuration (its parameters as JSON); 0 for the other kinds.
   int Bracket(const std::string& params_json) const;
@@ -68,7 +72,8 @@ class Scheduler {
     int rung = 0;        // 1-based index of the rung decided
     std::string reason;  // for a stop: what ranked it out
   };
-  // A job's metric at `episode` (over its episodes before it); nullopt ranks last.
+  // A job's value of the objective at `episode` (over its episodes before it), higher better
+  // (negated for a minimised objective); nullopt ranks last.
   using MetricFn = std::function<std::optional<double>(int64_t job_id, int64_t episode)>;
 
   // What to do with the paused jobs among `members` (every job of the sweep) now.
@@ -77,12 +82,15 @@ class Scheduler {
  private:
   struct Group;
   std::string GroupKey(const Member& m) const;
+  // A group's value from its jobs' (higher better), as the objective aggregates seeds.
+  double OverSeeds(std::vector<double> oriented) const;
   void DecideRung(std::vector<Group>& groups, int64_t rung, int rung_index,
                   std::vector<Decision>* out) const;
   void DecideAsha(std::vector<Group>& groups, const std::vector<int64_t>& rungs,
                   const MetricFn& metric, std::vector<Decision>* out) const;
 
   SchedulerSpec spec_;
+  Objective objective_;
   std::string sweep_name_;
   int64_t episodes_;
   std::vector<std::vector<int64_t>> bracket_rungs_;  // by bracket

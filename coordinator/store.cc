@@ -145,6 +145,10 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
     return s;
   }
   const int64_t sweep_id = sqlite3_last_insert_rowid(db_);
+  if (const Status s = InsertObjectives(sweep_id, sweep.objectives); !s.ok()) {
+    Rollback();
+    return s;
+  }
   if (const Status s =
           InsertJobs(sweep_id, 0, sweep.algorithm, sweep.episodes_per_job, jobs, &records);
       !s.ok()) {
@@ -154,6 +158,31 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
   MCSWEEP_RETURN_IF_ERROR(Commit());
   if (created != nullptr) *created = std::move(records);
   return sweep_id;
+}
+
+Status Store::InsertObjectives(int64_t sweep_id, const std::vector<Objective>& given) {
+  const std::vector<Objective> objectives = given.empty() ? std::vector<Objective>(1) : given;
+  Stmt ins(db_,
+           "INSERT INTO objectives (sweep_id, position, kind, metric, mode, last_episodes, "
+           "over_seeds) VALUES (?, ?, ?, ?, ?, ?, ?)");
+  if (!ins.ok()) return Error("insert objective");
+  for (size_t i = 0; i < objectives.size(); ++i) {
+    const Objective& o = objectives[i];
+    ins.Reset();
+    ins.Int(1, sweep_id);
+    ins.Int(2, static_cast<int64_t>(i));
+    ins.Text(3, std::string(KindName(o.kind)));
+    if (o.kind == Objective::Kind::kMetric) {
+      ins.Text(4, o.metric);
+    } else {
+      ins.Null(4);
+    }
+    ins.Text(5, std::string(o.Mode()));
+    ins.Int(6, o.window);
+    ins.Text(7, o.OverSeedsName());
+    if (ins.Step() != SQLITE_DONE) return Error("insert objective");
+  }
+  return Status::Ok();
 }
 
 Status Store::InsertJobs(int64_t sweep_id, int64_t first_index, const std::string& algorithm,

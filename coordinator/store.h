@@ -54,6 +54,8 @@ struct NewSweep {
   int64_t planned_jobs = 0;
   // Its meaning (CanonicalSpec): spec_hash is this one's hash; empty: the text's.
   std::string identity;
+  // What ranks it (its file's); none stores the default, reward over 100 episodes.
+  std::vector<Objective> objectives;
 };
 
 // What a job runs: fixed when its sweep is stored.
@@ -187,6 +189,8 @@ class Store : public ResultsReader {
   // A job reached a final state: its checkpoint goes (unless `keep_checkpoint`: a cancelled job
   // resumes from it), and its sweep is done once none is left.
   Status Ended(int64_t job_id, bool keep_checkpoint = false);
+  // Inserts the sweep's objectives (none: the default one), inside the caller's transaction.
+  Status InsertObjectives(int64_t sweep_id, const std::vector<Objective>& objectives);
   // Inserts `jobs` (queued) from position `first_index` on, inside the caller's transaction.
   Status InsertJobs(int64_t sweep_id, int64_t first_index, const std::string& algorithm,
                     int64_t episodes, const std::vector<JobSpec>& jobs,

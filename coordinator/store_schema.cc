@@ -4,6 +4,7 @@
 #include <string>
 
 #include "common/database/database_file.h"
+#include "common/database/objective_sql.h"
 #include "coordinator/store.h"
 
 namespace mcsweep {
@@ -128,6 +129,15 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));
   MCSWEEP_RETURN_IF_ERROR(store->Exec(WithJobsTable(kSchemaTemplate).c_str()));
   MCSWEEP_RETURN_IF_ERROR(store->Exec(kModelTablesSql));
+  MCSWEEP_RETURN_IF_ERROR(store->Exec(ObjectiveSchemaSql().c_str()));
+  // The sweeps stored before objectives were keep the one their views ranked by.
+  MCSWEEP_RETURN_IF_ERROR(store->Exec(
+      ("INSERT INTO objectives (sweep_id, position, kind, metric, mode, last_episodes, "
+       "over_seeds) SELECT s.id, 0, " +
+       LegacyObjectiveKindSql("s.id") +
+       ", NULL, 'max', 100, 'mean' FROM sweeps s WHERE NOT EXISTS (SELECT 1 FROM objectives o "
+       "WHERE o.sweep_id = s.id)")
+          .c_str()));
   MCSWEEP_RETURN_IF_ERROR(store->Prepare(
       &store->insert_episode_,
       "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, reached_goal, "

@@ -120,8 +120,9 @@ StatusOr<std::vector<JobModel>> SelectJobs(ResultsReader& reader, const Evaluate
     for (const JobResult& r : *results) {
       if (kept.count(r.job_id) && r.status != JobStatus::kCancelled) usable.push_back(r);
     }
-    const std::vector<ConfigScore> configs =
-        ScoreConfigurations(usable, DefaultScoreMetric(*results));
+    auto objectives = reader.Objectives(o.sweep_id);
+    if (!objectives.ok()) return objectives.status();
+    const std::vector<ConfigScore> configs = ScoreConfigurations(usable, objectives->front());
     const std::vector<size_t> order = BestFirst(configs);
     const size_t top =
         o.top > 0 ? std::min(order.size(), static_cast<size_t>(o.top)) : order.size();

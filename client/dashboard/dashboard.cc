@@ -160,9 +160,9 @@ Json SpecSummary(const std::string& spec_text) {
 // nothing itself), the scored ones in the order tried with the best so far, and each swept
 // parameter's importance (client/report/importance.h); scored as `results` and the report score
 // them (common/score.h).
-Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::string>& swept) {
-  const ScoreMetric metric = DefaultScoreMetric(jobs);
-  const std::vector<ConfigScore> all = ScoreConfigurations(jobs, metric);
+Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::string>& swept,
+                const Objective& objective) {
+  const std::vector<ConfigScore> all = ScoreConfigurations(jobs, objective);
   Json best_first = Json::array();
   for (const size_t i : BestFirst(all)) best_first.push_back(all[i].jobs);
   const std::vector<ConfigScore> configs = OnlyScored(all);
@@ -182,7 +182,12 @@ Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::strin
     importance.push_back(
         Json{{"parameter", imp.parameter}, {"eta_squared", imp.eta_squared}, {"groups", imp.groups}});
   }
-  return Json{{"metric", std::string(ScoreMetricName(metric))},
+  return Json{{"objective", Json{{"metric", objective.MetricName()},
+                                 {"column", objective.Column()},
+                                 {"over_seeds", objective.OverSeedsName()},
+                                 {"minimize", objective.minimize},
+                                 {"words", JobValueWords(objective)},
+                                 {"rule", RankingRule(objective)}}},
               {"best_first", std::move(best_first)},
               {"history", std::move(history)},
               {"importance", std::move(importance)}};
@@ -192,7 +197,8 @@ Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::strin
 // from the first (the member whose state it took, or null), and each member's final score (the
 // mean of its seeds' final moving averages, at the most episodes a job has); null for any other
 // sweep.
-StatusOr<Json> LineageJson(ResultsReader& store, int64_t sweep, const std::vector<JobResult>& jobs) {
+StatusOr<Json> LineageJson(ResultsReader& store, int64_t sweep, const std::vector<JobResult>& jobs,
+                           const Objective& objective) {
   auto lineage = store.Lineage(sweep);
   if (!lineage.ok()) return lineage.status();
   if (lineage->empty()) return Json(nullptr);
@@ -208,7 +214,7 @@ StatusOr<Json> LineageJson(ResultsReader& store, int64_t sweep, const std::vecto
   int64_t episodes = 0;
   for (const JobResult& j : jobs) episodes = std::max(episodes, j.episodes);
   Json finals = Json::array();
-  for (const auto& [member, score] : MemberFinals(*lineage, jobs)) {
+  for (const auto& [member, score] : MemberFinals(*lineage, jobs, objective)) {
     finals.push_back(Json{{"member", member}, {"episode", episodes}, {"score", score}});
   }
   return Json{{"steps", std::move(steps)}, {"finals", std::move(finals)}};
@@ -249,6 +255,9 @@ HttpReply SweepJobs(ResultsReader& store, const std::string& db, int64_t sweep) 
   if (auto cached = ReplyCache().Find(key, fingerprint)) return *cached;
   auto results = store.Results(sweep);
   if (!results.ok()) return FromStatus(results.status());
+  auto objectives = store.Objectives(sweep);
+  if (!objectives.ok()) return FromStatus(objectives.status());
+  const Objective& objective = objectives->front();
   Json jobs = Json::array();
   std::set<std::string> metrics;  // a program's, each job's mean over its last 100 episodes
   for (const JobResult& j : *results) {
@@ -262,7 +271,8 @@ HttpReply SweepJobs(ResultsReader& store, const std::string& db, int64_t sweep) 
                     {"last_eval", Number(j.last_eval)},
                     {"seconds", j.seconds},
                     {"attempts", j.attempts},
-                    {"error", j.error}};
+                    {"error", j.error},
+                    {"score", Number(JobScore(j))}};
     for (const auto& [name, value] : j.final_metrics) {
       row["final_" + name] = Number(value);
       metrics.insert(name);
@@ -271,7 +281,7 @@ HttpReply SweepJobs(ResultsReader& store, const std::string& db, int64_t sweep) 
   }
   auto stored = store.GetSweep(sweep);
   if (!stored.ok()) return FromStatus(stored.status());
-  auto lineage = LineageJson(store, sweep, *results);
+  auto lineage = LineageJson(store, sweep, *results, objective);
   if (!lineage.ok()) return FromStatus(lineage.status());
   const std::vector<std::string> swept = SweptParameters(*results);
   HttpReply reply = JsonReply(Json{{"sweep", CountsJson(counts->front())},
@@ -279,7 +289,7 @@ HttpReply SweepJobs(ResultsReader& store, const std::string& db, int64_t sweep) 
                                    {"swept", swept},
                                    {"metrics", metrics},
                                    {"jobs", std::move(jobs)},
-                                   {"search", SearchJson(*results, swept)},
+                                   {"search", SearchJson(*results, swept, objective)},
                                    {"lineage", std::move(lineage).value()}});
   ReplyCache().Put(key, fingerprint, reply);
   return reply;

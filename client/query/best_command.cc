@@ -13,6 +13,7 @@
 
 #include "client/command_util.h"
 #include "client/commands.h"
+#include "client/query/ranking.h"
 #include "client/query/source.h"
 #include "common/params.h"
 #include "common/program_params.h"
@@ -55,14 +56,14 @@ StatusOr<SweepFacts> ReadFacts(Source& source, int64_t sweep_id) {
 }
 
 std::string SweepFile(const SweepFacts& facts, int64_t sweep_id, const ConfigScore& best,
-                      const std::vector<uint64_t>& seeds, ScoreMetric metric) {
+                      const std::vector<uint64_t>& seeds, const Objective& metric) {
   const bool program = facts.algorithm == kProgramAlgorithm;
   std::string out = fmt::format(
-      "# The best configuration of sweep {} ({}): mean {} {} over seeds {}, {} episodes.\n"
+      "# The best configuration of sweep {} ({}): {} {} over seeds {}, {} episodes.\n"
       "# Configurations {}.\n"
       "# mcsweep run this file to train it again: the same seeds give the same episodes, bit "
       "for bit.\n",
-      sweep_id, facts.name, metric == ScoreMetric::kEval ? "eval" : "final_ma100",
+      sweep_id, facts.name, metric.OverSeedsName() + " " + metric.Column(),
       FormatDouble(best.score), fmt::join(seeds, ", "), best.episodes, RankingRule(metric));
   out += "name: " + nlohmann::json(facts.name + "-best").dump() + "\n";
   out += "algorithm: " + facts.algorithm + "\n";
@@ -78,6 +79,14 @@ std::string SweepFile(const SweepFacts& facts, int64_t sweep_id, const ConfigSco
   }
   for (const auto& [k, v] : fields) {
     if (TopLevel(k, program)) out += k + ": " + v + "\n";
+  }
+  // What ranked it, where a file of it alone would not rank by the same.
+  const Objective& o = metric;
+  if (o.kind == Objective::Kind::kMetric || o.kind == Objective::Kind::kSteps ||
+      o.minimize != (o.kind == Objective::Kind::kSteps) || o.window != kScoreWindow ||
+      o.over_seeds != Objective::OverSeeds::kMean) {
+    out += fmt::format("objective: {{metric: {}, mode: {}, window: {}, over_seeds: {}}}\n",
+                       o.MetricName(), o.Mode(), o.window, o.OverSeedsName());
   }
   out += fmt::format("seeds: [{}]\nparameters:\n", fmt::join(seeds, ", "));
   for (const auto& [k, v] : fields) {
@@ -110,17 +119,16 @@ int RunBest(const BestOptions& options, std::ostream& out, std::ostream& err) {
   if (!sweep.ok()) return Fail(err, "best", sweep.status());
   auto facts = ReadFacts(**source, *sweep);
   if (!facts.ok()) return Fail(err, "best", facts.status());
-  auto jobs = (*source)->GetResults(*sweep);
-  if (!jobs.ok()) return Fail(err, "best", jobs.status());
-  const ScoreMetric metric = options.metric == "eval"     ? ScoreMetric::kEval
-                             : options.metric == "reward" ? ScoreMetric::kReward
-                                                          : DefaultScoreMetric(*jobs);
+  auto ranked = RankedResults(**source, *sweep, options.metric);
+  if (!ranked.ok()) return Fail(err, "best", ranked.status());
+  const std::vector<JobResult>* jobs = &ranked->jobs;
+  const Objective& metric = ranked->objective;
   if (facts->pbt) {
     // A member took others' states and parameters: its last parameters train something else.
     const JobResult* top = nullptr;
     for (const JobResult& j : *jobs) {
-      const double score = JobScore(j, metric);
-      if (!std::isnan(score) && (top == nullptr || score > JobScore(*top, metric))) top = &j;
+      const double score = JobScore(j);
+      if (!std::isnan(score) && (top == nullptr || metric.Better(score, JobScore(*top)))) top = &j;
     }
     return Fail(err, "best",
                 Status::InvalidArgument(fmt::format(
@@ -146,7 +154,7 @@ int RunBest(const BestOptions& options, std::ostream& out, std::ostream& err) {
   const ConfigScore& best = configs[order.front()];
   std::vector<uint64_t> seeds;  // the seeds that scored, in job order
   for (const JobResult& j : *jobs) {
-    if (j.params_json == best.params_json && !std::isnan(JobScore(j, metric))) {
+    if (j.params_json == best.params_json && !std::isnan(JobScore(j))) {
       seeds.push_back(j.seed);
     }
   }

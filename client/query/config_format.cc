@@ -41,22 +41,25 @@ std::string StatusText(const ConfigScore& config, const std::map<int64_t, JobSta
   return text;
 }
 
-const char* MetricColumn(ScoreMetric metric) {
-  return metric == ScoreMetric::kEval ? "eval" : "final_moving_average";
+// The metric's name in CSV and JSON, as the job rows name its column.
+std::string MetricColumn(const Objective& metric) {
+  const std::string column = metric.Column();
+  return column == "final_ma100" ? "final_moving_average" : column;
 }
 
-std::string ByConfigJson(const std::vector<ConfigRow>& rows, ScoreMetric metric) {
+std::string ByConfigJson(const std::vector<ConfigRow>& rows, const Objective& metric) {
   std::string out = "[";
   for (size_t i = 0; i < rows.size(); ++i) {
     const ConfigRow& r = rows[i];
     OrderedJson row;
     row["params"] = ParamsJson(r.config->params_json);
     row["metric"] = MetricColumn(metric);
+    if (metric.minimize) row["mode"] = "min";
     row["status"] = r.status;
     row["episodes"] = r.config->episodes;
     row["complete"] = r.config->complete;
     row["seeds"] = r.mean.n;
-    row["mean"] = r.scored() ? r.mean.mean : NAN;  // NaN writes as null
+    row["mean"] = r.scored() ? r.config->score : NAN;  // NaN writes as null
     row["ci95_low"] = r.low();
     row["ci95_high"] = r.high();
     row["best_seed"] = r.scored() ? OrderedJson(r.config->best_seed) : OrderedJson(nullptr);
@@ -68,7 +71,7 @@ std::string ByConfigJson(const std::vector<ConfigRow>& rows, ScoreMetric metric)
 
 // Every parameter of the sweep (`keys`) a column.
 std::string ByConfigCsv(const std::vector<ConfigRow>& rows, const std::vector<std::string>& keys,
-                        ScoreMetric metric) {
+                        const Objective& metric) {
   std::string out = fmt::format(
       "{}{}metric,status,episodes,complete,seeds,mean,ci95_low,ci95_high,best_seed,best_score\n",
       fmt::join(keys, ","), keys.empty() ? "" : ",");
@@ -77,7 +80,7 @@ std::string ByConfigCsv(const std::vector<ConfigRow>& rows, const std::vector<st
     for (const std::string& k : keys) out += CsvField(fields[k]) + ",";
     out += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", MetricColumn(metric), CsvField(r.status),
                        r.config->episodes, r.config->complete ? "true" : "false", r.mean.n,
-                       Optional(r.scored() ? r.mean.mean : NAN), Optional(r.low()),
+                       Optional(r.scored() ? r.config->score : NAN), Optional(r.low()),
                        Optional(r.high()), r.scored() ? std::to_string(r.config->best_seed) : "",
                        Optional(r.config->best_job_score));
   }
@@ -86,26 +89,40 @@ std::string ByConfigCsv(const std::vector<ConfigRow>& rows, const std::vector<st
 
 // The parameters `shown` a column each.
 std::string ByConfigTable(const std::vector<ConfigRow>& rows, const std::vector<std::string>& shown,
-                          ScoreMetric metric, const ScoreBounds& bounds) {
+                          const Objective& metric, const ScoreBounds& bounds) {
   std::vector<std::string> header = shown;
-  const std::string score = metric == ScoreMetric::kEval ? "eval" : "final_ma100";
   for (const std::string& h :
-       {std::string("status"), std::string("episodes"), std::string("seeds"), "mean " + score,
-        std::string("95% interval"), std::string("best seed"), std::string("its score")}) {
+       {std::string("status"), std::string("episodes"), std::string("seeds"),
+        metric.OverSeedsName() + " " + metric.Column(), std::string("95% interval"),
+        std::string("best seed"), std::string("its score")}) {
     header.push_back(h);
   }
-  std::vector<std::vector<std::string>> cells;
+  // Printed by their size: means, interval ends and best scores each a column apart.
+  std::vector<double> means, bests;
   for (const ConfigRow& r : rows) {
+    means.push_back(r.scored() ? r.config->score : NAN);
+    bests.push_back(r.scored() ? r.config->best_job_score : NAN);
+  }
+  const std::vector<std::string> mean_cells = FormatScores(means), best_cells = FormatScores(bests);
+  // An interval's ends to its mean's decimals.
+  const auto end = [&](size_t i, double v) {
+    const size_t point = mean_cells[i].find('.');
+    const size_t decimals = point == std::string::npos ? 1 : mean_cells[i].size() - point - 1;
+    return fmt::format("{:.{}f}", v, decimals);
+  };
+  std::vector<std::vector<std::string>> cells;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const ConfigRow& r = rows[i];
     std::map<std::string, std::string> fields = ParamMap(r.config->params_json);
     std::vector<std::string> row;
     for (const std::string& k : shown) row.push_back(fields[k]);
     row.push_back(r.status);
     row.push_back(std::to_string(r.config->episodes));
     row.push_back(std::to_string(r.mean.n));
-    row.push_back(r.scored() ? Num(r.mean.mean, 1) : "");
-    row.push_back(r.mean.n > 1 ? fmt::format("[{:.1f}, {:.1f}]", r.low(), r.high()) : "");
+    row.push_back(mean_cells[i]);
+    row.push_back(r.mean.n > 1 ? "[" + end(i, r.low()) + ", " + end(i, r.high()) + "]" : "");
     row.push_back(r.scored() ? std::to_string(r.config->best_seed) : "");
-    row.push_back(r.scored() ? Num(r.config->best_job_score, 1) : "");
+    row.push_back(best_cells[i]);
     cells.push_back(std::move(row));
   }
   std::string note = RankingRule(metric);
@@ -120,8 +137,8 @@ std::string ByConfigTable(const std::vector<ConfigRow>& rows, const std::vector<
 }  // namespace
 
 std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string& format,
-                           const std::vector<std::string>& shown, ScoreMetric metric, int64_t top,
-                           const ScoreBounds& bounds) {
+                           const std::vector<std::string>& shown, const Objective& metric,
+                           int64_t top, const ScoreBounds& bounds) {
   // Best first; configurations with nothing scored yet last, in the sweep's order.
   const std::vector<ConfigScore> scored = ScoreConfigurations(jobs, metric);
   std::map<int64_t, JobStatus> status_of;
@@ -144,28 +161,33 @@ std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string
 }
 
 std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string& format,
-                          ScoreMetric metric) {
+                          const Objective& metric) {
   const std::vector<ConfigScore> configs = OnlyScored(ScoreConfigurations(jobs, metric));
   const std::vector<double> best = BestSoFar(configs);
   const std::vector<std::string> swept = SweptParameters(jobs);
   std::vector<std::string> header = {"trial", "first_job"};
   header.insert(header.end(), swept.begin(), swept.end());
   header.insert(header.end(), {"seeds", "score", "best_so_far"});
+  std::vector<double> scores;
+  for (const ConfigScore& c : configs) scores.push_back(c.score);
+  const std::vector<std::string> score_cells = FormatScores(scores),
+                                 best_cells = FormatScores(best);
+  const bool table = format != "csv" && format != "json";
   header.emplace_back(JobStatusName(JobStatus::kStopped));  // a scheduler stopped one of its jobs
   std::vector<std::vector<std::string>> rows;
   for (size_t i = 0; i < configs.size(); ++i) {
     const ConfigScore& c = configs[i];
     std::vector<std::string> row = {std::to_string(i + 1), std::to_string(c.first_job)};
     for (const std::string& k : swept) row.push_back(ParamText(c.params_json, k));
-    row.insert(row.end(), {std::to_string(c.seeds), Num(c.score, 1), Num(best[i], 1),
-                           c.stopped ? "yes" : "no"});
+    row.insert(row.end(), {std::to_string(c.seeds), table ? score_cells[i] : Optional(c.score),
+                           table ? best_cells[i] : Optional(best[i]), c.stopped ? "yes" : "no"});
     rows.push_back(std::move(row));
   }
   return Rows(header, rows, format);
 }
 
 std::string FormatImportance(const std::vector<JobResult>& jobs, const std::string& format,
-                             ScoreMetric metric) {
+                             const Objective& metric) {
   const std::vector<ConfigScore> configs = OnlyScored(ScoreConfigurations(jobs, metric));
   std::vector<std::vector<std::string>> rows;
   for (const Importance& i : ParameterImportance(configs, SweptParameters(jobs))) {

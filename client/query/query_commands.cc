@@ -18,6 +18,7 @@
 #include "client/commands.h"
 #include "client/progress.h"
 #include "client/query/lineage.h"
+#include "client/query/ranking.h"
 #include "client/query/results_format.h"
 #include "client/query/source.h"
 #include "common/eta.h"
@@ -197,7 +198,7 @@ StatusOr<std::vector<std::pair<std::string, std::string>>> CheckResultsOptions(
 // What a score of sweep `sweep_id`'s jobs can be (client/query/score_bounds.h); unbounded when
 // the sweep's algorithm cannot be read.
 ScoreBounds BoundsOfSweep(Source& source, int64_t sweep_id, const std::vector<JobResult>& jobs,
-                          ScoreMetric metric) {
+                          const Objective& metric) {
   auto progress = source.GetProgress(sweep_id);
   if (!progress.ok() || progress->sweeps.empty()) return {};
   return ScoreBoundsOf(progress->sweeps.front().algorithm, jobs, metric);
@@ -284,15 +285,13 @@ int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err
   }
   const std::string sort_key = options.sort.substr(0, options.sort.rfind(':'));
   if (std::find(known.begin(), known.end(), sort_key) != known.end()) show(sort_key);
-  StatusOr<std::vector<JobResult>> results = std::move(all);
-  if (!where.empty()) results = (*source)->GetResults(options.sweep_id, where);
-  if (!results.ok()) return Fail(err, "results", results.status());
+  auto ranked = RankedResults(**source, options.sweep_id, options.metric, where);
+  if (!ranked.ok()) return Fail(err, "results", ranked.status());
+  std::vector<JobResult>* results = &ranked->jobs;
   if (*seed) {
     std::erase_if(*results, [&](const JobResult& j) { return j.seed != **seed; });
   }
-  const ScoreMetric metric = options.metric == "eval"     ? ScoreMetric::kEval
-                            : options.metric == "reward" ? ScoreMetric::kReward
-                                                         : DefaultScoreMetric(*results);
+  const Objective& metric = ranked->objective;
   if (options.history) {
     out << FormatHistory(*results, options.format, metric);
     return 0;
@@ -307,13 +306,13 @@ int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err
     return 0;
   }
   if (!options.sort.empty()) {
-    const Status s = SortResults(options.sort, &*results);
+    const Status s = SortResults(options.sort, metric, &*results);
     if (!s.ok()) return Fail(err, "results", s);
   }
   if (options.top > 0 && static_cast<int64_t>(results->size()) > options.top) {
     results->resize(static_cast<size_t>(options.top));
   }
-  out << FormatResults(*results, options.format, shown);
+  out << FormatResults(*results, options.format, shown, metric);
   return 0;
 }
 

@@ -63,7 +63,7 @@ Status WriteAtomically(const std::string& path, const std::string& text) {
 // The best configuration's best stored agent (common/score.h's ranking), driving from seed 0's
 // start, for the report's last section; nothing when the source keeps no model of it.
 Status AddBestAgent(Source& source, ReportData* data) {
-  const ScoreMetric metric = DefaultScoreMetric(data->jobs);
+  const Objective& metric = data->objectives.front();
   const std::vector<ConfigScore> configs = ScoreConfigurations(data->jobs, metric);
   const std::vector<size_t> order = BestFirst(configs);
   if (order.empty()) return Status::Ok();
@@ -72,7 +72,7 @@ Status AddBestAgent(Source& source, ReportData* data) {
   std::optional<StoredModel> stored;
   for (const JobResult& j : data->jobs) {
     if (std::find(best.jobs.begin(), best.jobs.end(), j.job_id) == best.jobs.end()) continue;
-    if (chosen != nullptr && !(JobScore(j, metric) > JobScore(*chosen, metric))) continue;
+    if (chosen != nullptr && !metric.Better(JobScore(j), JobScore(*chosen))) continue;
     auto model = source.GetModel(j.job_id);
     if (!model.ok()) return model.status();
     if (!model->has_value()) continue;
@@ -107,10 +107,13 @@ StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& optio
   auto jobs = source.GetResults(options.sweep_id);
   if (!jobs.ok()) return jobs.status();
   data.jobs = std::move(jobs).value();
+  auto objectives = source.GetObjectives(options.sweep_id);
+  if (!objectives.ok()) return objectives.status();
+  data.objectives = std::move(objectives).value();
   if (auto trainer = FindTrainer(data.sweep.algorithm); trainer.ok()) {
     data.steps_curves = (*trainer)->plots_steps;
   }
-  const ScoreBounds rewards = ScoreBoundsOf(data.sweep.algorithm, data.jobs, ScoreMetric::kReward);
+  const ScoreBounds rewards = ScoreBoundsOf(data.sweep.algorithm, data.jobs, Objective());
   data.reward_min = rewards.low;
   data.reward_max = rewards.high;
   // The log axes from the sweep's file where there is one that still parses.

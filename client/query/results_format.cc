@@ -32,7 +32,25 @@ double FinalMetric(const JobResult& j, const std::string& name) {
   return NAN;
 }
 
-std::string ResultsJson(const std::vector<JobResult>& jobs) {
+// Whether the objective's value is a column of its own: not final_ma100, eval or final_NAME,
+// which every table shows anyway.
+bool ScoreColumn(const Objective& o) {
+  return !(o.kind == Objective::Kind::kEval ||
+           (o.window == 100 &&
+            (o.kind == Objective::Kind::kReward || o.kind == Objective::Kind::kMetric)));
+}
+
+double ScoreOf(const JobResult& j) { return j.scores.empty() ? NAN : j.scores[0]; }
+
+// A column of scores, printed by their size (common/text.h).
+std::vector<std::string> ScoreCells(const std::vector<JobResult>& jobs,
+                                    double (*value)(const JobResult&)) {
+  std::vector<double> values;
+  for (const JobResult& j : jobs) values.push_back(value(j));
+  return FormatScores(values);
+}
+
+std::string ResultsJson(const std::vector<JobResult>& jobs, const Objective& objective) {
   std::string out = "[";
   for (size_t i = 0; i < jobs.size(); ++i) {
     const JobResult& j = jobs[i];
@@ -53,12 +71,13 @@ std::string ResultsJson(const std::vector<JobResult>& jobs) {
       for (const auto& [name, value] : j.final_metrics) metrics[name] = value;
       row["final_metrics"] = std::move(metrics);
     }
+    if (ScoreColumn(objective)) row[objective.Column()] = ScoreOf(j);
     out += (i ? ",\n " : "\n ") + row.dump();
   }
   return out + (jobs.empty() ? "]\n" : "\n]\n");
 }
 
-std::string ResultsCsv(const std::vector<JobResult>& jobs) {
+std::string ResultsCsv(const std::vector<JobResult>& jobs, const Objective& objective) {
   std::vector<std::string> keys;
   if (!jobs.empty()) {
     for (const auto& [k, v] : ParamFields(jobs[0].params_json)) keys.push_back(k);
@@ -69,6 +88,7 @@ std::string ResultsCsv(const std::vector<JobResult>& jobs) {
       keys.empty() ? "" : ",", fmt::join(keys, ","));
   const std::vector<std::string> metrics = MetricNames(jobs);
   for (const std::string& m : metrics) out += ",final_" + m;
+  if (ScoreColumn(objective)) out += "," + objective.Column();
   out += "\n";
   for (const JobResult& j : jobs) {
     std::map<std::string, std::string> fields = ParamMap(j.params_json);
@@ -79,13 +99,14 @@ std::string ResultsCsv(const std::vector<JobResult>& jobs) {
                     Optional(j.final_moving_average), Optional(j.best_reward),
                     Optional(j.last_eval), FormatDouble(j.seconds), j.attempts, CsvField(j.error));
     for (const std::string& m : metrics) out += "," + Optional(FinalMetric(j, m));
+    if (ScoreColumn(objective)) out += "," + Optional(ScoreOf(j));
     out += "\n";
   }
   return out;
 }
 
-std::string ResultsTable(const std::vector<JobResult>& jobs,
-                         const std::vector<std::string>& swept) {
+std::string ResultsTable(const std::vector<JobResult>& jobs, const std::vector<std::string>& swept,
+                         const Objective& objective) {
   // The last evaluation's column only for a sweep that evaluates.
   const bool evaluated = std::any_of(jobs.begin(), jobs.end(),
                                      [](const JobResult& j) { return std::isfinite(j.last_eval); });
@@ -95,19 +116,33 @@ std::string ResultsTable(const std::vector<JobResult>& jobs,
   if (evaluated) header.push_back("eval");
   const std::vector<std::string> metrics = MetricNames(jobs);
   for (const std::string& m : metrics) header.push_back("final_" + m);
+  if (ScoreColumn(objective)) header.push_back(objective.Column());
   header.push_back("seconds");
+  const std::vector<std::string> finals =
+      ScoreCells(jobs, [](const JobResult& j) { return j.final_moving_average; });
+  const std::vector<std::string> evals =
+      ScoreCells(jobs, [](const JobResult& j) { return j.last_eval; });
+  const std::vector<std::string> scores = ScoreCells(jobs, ScoreOf);
+  std::vector<std::vector<std::string>> metric_cells;
+  for (const std::string& m : metrics) {
+    std::vector<double> values;
+    for (const JobResult& j : jobs) values.push_back(FinalMetric(j, m));
+    metric_cells.push_back(FormatScores(values));
+  }
   std::vector<std::vector<std::string>> rows;
-  for (const JobResult& j : jobs) {
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    const JobResult& j = jobs[i];
     std::map<std::string, std::string> fields = ParamMap(j.params_json);
     std::vector<std::string> row = {std::to_string(j.job_id)};
     for (const std::string& k : swept) row.push_back(fields[k]);
     row.push_back(std::to_string(j.seed));
     row.push_back(std::string(JobStatusName(j.status)));
     row.push_back(std::to_string(j.episodes));
-    row.push_back(Num(j.final_moving_average, 1));
-    row.push_back(Num(j.best_reward, 1));
-    if (evaluated) row.push_back(Num(j.last_eval, 1));
-    for (const std::string& m : metrics) row.push_back(Num(FinalMetric(j, m), 3));
+    row.push_back(finals[i]);
+    row.push_back(Num(j.best_reward, 1));  // an episode's reward: whole steps in Mountain Car
+    if (evaluated) row.push_back(evals[i]);
+    for (const std::vector<std::string>& cells : metric_cells) row.push_back(cells[i]);
+    if (ScoreColumn(objective)) row.push_back(scores[i]);
     row.push_back(Num(j.seconds, 2));
     rows.push_back(std::move(row));
   }
@@ -117,14 +152,15 @@ std::string ResultsTable(const std::vector<JobResult>& jobs,
 }  // namespace
 
 std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format,
-                          const std::vector<std::string>& shown) {
-  if (format == "json") return ResultsJson(jobs);
-  if (format == "csv") return ResultsCsv(jobs);
-  return ResultsTable(jobs, shown);
+                          const std::vector<std::string>& shown, const Objective& objective) {
+  if (format == "json") return ResultsJson(jobs, objective);
+  if (format == "csv") return ResultsCsv(jobs, objective);
+  return ResultsTable(jobs, shown, objective);
 }
 
-std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format) {
-  return FormatResults(jobs, format, SweptParameters(jobs));
+std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format,
+                          const Objective& objective) {
+  return FormatResults(jobs, format, SweptParameters(jobs), objective);
 }
 
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {

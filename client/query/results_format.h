@@ -17,35 +17,40 @@ namespace mcsweep {
 
 // `format` is table, csv or json. Tables show the parameters `shown` (the sweep's swept ones and
 // any a query names; by default those that vary among `jobs`); CSV and JSON show every parameter
-// of the job (JSON keeps them as one object).
+// of the job (JSON keeps them as one object). The jobs' value of `objective` (their scores[0])
+// is a column of its own unless it is final_ma100, eval or a program's final_NAME.
 std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format,
-                          const std::vector<std::string>& shown);
-std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format);
+                          const std::vector<std::string>& shown, const Objective& objective);
+std::string FormatResults(const std::vector<JobResult>& jobs, const std::string& format,
+                          const Objective& objective);
 
 // One row per configuration (the jobs that differ only in their seed), best mean first: its
 // parameters (`shown` in a table, every one in CSV and JSON), the seeds that scored, the mean
 // score and its 95% interval over them (Student's t; none for one seed), and its best seed
-// with that seed's score. The score is `metric`'s (common/score.h); at most `top` rows (0: all).
+// with that seed's score. The score is the jobs' scores[0], of the objective `metric`
+// (common/score.h); at most `top` rows (0: all).
 // Intervals are cut to `bounds` (what the score can be); a table says so, and the rule that
 // ranks the rows, above its header.
 std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string& format,
-                           const std::vector<std::string>& shown, ScoreMetric metric, int64_t top,
-                           const ScoreBounds& bounds = {});
+                           const std::vector<std::string>& shown, const Objective& metric,
+                           int64_t top, const ScoreBounds& bounds = {});
 
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps);
 // A search's history (common/score.h): one row per configuration with a score in the order it was
 // tried, its swept parameters, its score and the best so far; table, csv or json.
 std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string& format,
-                          ScoreMetric metric);
+                          const Objective& metric);
 // Each swept parameter's importance (eta^2 of its marginal), most important first.
 std::string FormatImportance(const std::vector<JobResult>& jobs, const std::string& format,
-                             ScoreMetric metric);
+                             const Objective& metric);
 
 // Sorts `jobs` by `key` (see ResultsOptions::sort: a column as the table or the CSV names it,
 // final_ma100 or final_moving_average, or a parameter); scores sort best first unless ":asc"
 // is given, everything else ascending unless ":desc"; jobs without a value go last.
 // InvalidArgument naming the key when it is neither a column nor a parameter.
-Status SortResults(const std::string& key, std::vector<JobResult>* jobs);
+// The objective's column (and "score") sorts by the jobs' scores, best first.
+Status SortResults(const std::string& key, const Objective& objective,
+                   std::vector<JobResult>* jobs);
 
 // Every episode of a sweep with its job's parameters, for pandas or R: a CSV header and rows, or
 // a JSON array of flat objects.

@@ -18,19 +18,53 @@ struct SortKey {
   std::string text;
 };
 
+// KEY, KEY:asc or KEY:desc: the key and its direction (0: the key's natural order, 1 ascending,
+// -1 descending).
+StatusOr<std::pair<std::string, int>> ParseSortSpec(const std::string& spec) {
+  const size_t colon = spec.rfind(':');
+  if (colon == std::string::npos) return std::make_pair(spec, 0);
+  const std::string dir = spec.substr(colon + 1);
+  if (dir != "asc" && dir != "desc") {
+    return Status::InvalidArgument("--sort " + spec + ": expected KEY, KEY:asc or KEY:desc");
+  }
+  return std::make_pair(spec.substr(0, colon), dir == "asc" ? 1 : -1);
+}
+
+// The keys of a column that holds scores but is no fixed column: the objective's own (and
+// "score"), best first its way; a program's metric's final_NAME, best first as the objective
+// says for its own metric (highest otherwise). False when `key` is neither.
+bool ScoreKeys(const std::string& key, const Objective& objective,
+               const std::vector<JobResult>& jobs, std::vector<SortKey>* keys, bool* descending) {
+  if (key == objective.Column() || key == "score") {
+    for (size_t i = 0; i < jobs.size(); ++i) {
+      if (!jobs[i].scores.empty()) (*keys)[i].number = jobs[i].scores[0];
+    }
+    *descending = !objective.minimize;
+    return true;
+  }
+  const std::string metric = key.rfind("final_", 0) == 0 ? key.substr(6) : "";
+  bool found = false;
+  for (size_t i = 0; i < jobs.size() && !metric.empty(); ++i) {
+    for (const auto& [name, value] : jobs[i].final_metrics) {
+      if (name != metric) continue;
+      (*keys)[i].number = value;
+      found = true;
+    }
+  }
+  if (found) {
+    *descending = !(objective.kind == Objective::Kind::kMetric && objective.metric == metric &&
+                    objective.minimize);
+  }
+  return found;
+}
+
 }  // namespace
 
-Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
-  std::string key = spec;
-  int direction = 0;  // 0: the key's natural order
-  if (const size_t colon = spec.rfind(':'); colon != std::string::npos) {
-    const std::string dir = spec.substr(colon + 1);
-    if (dir != "asc" && dir != "desc") {
-      return Status::InvalidArgument("--sort " + spec + ": expected KEY, KEY:asc or KEY:desc");
-    }
-    key = spec.substr(0, colon);
-    direction = dir == "asc" ? 1 : -1;
-  }
+Status SortResults(const std::string& spec, const Objective& objective,
+                   std::vector<JobResult>* jobs) {
+  auto parsed = ParseSortSpec(spec);
+  if (!parsed.ok()) return parsed.status();
+  const auto [key, direction] = *parsed;
   using Column = std::optional<double> (*)(const JobResult&);
   static const std::map<std::string, Column> kColumns = {
       {"final_moving_average",
@@ -51,11 +85,13 @@ Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
       {"seconds", [](const JobResult& j) { return std::optional(j.seconds); }},
       {"status", [](const JobResult&) { return std::optional<double>(); }},
   };
-  const bool score = key == "final_moving_average" || key == "final" || key == "final_ma100" ||
-                     key == "best" || key == "best_reward" || key == "eval" || key == "last_eval";
+  bool score = key == "final_moving_average" || key == "final" || key == "final_ma100" ||
+               key == "best" || key == "best_reward" || key == "eval" || key == "last_eval";
   std::vector<SortKey> keys(jobs->size());
-  const auto column = kColumns.find(key);
-  if (column != kColumns.end()) {
+  auto column = kColumns.find(key);
+  if (column == kColumns.end() && ScoreKeys(key, objective, *jobs, &keys, &score)) {
+    column = kColumns.find("final");  // numbers, as a column's
+  } else if (column != kColumns.end()) {
     for (size_t i = 0; i < jobs->size(); ++i) {
       const std::optional<double> v = column->second((*jobs)[i]);
       if (v) keys[i].number = *v;
@@ -73,7 +109,8 @@ Status SortResults(const std::string& spec, std::vector<JobResult>* jobs) {
     if (!known && !jobs->empty()) {
       return Status::InvalidArgument("--sort " + spec +
                                      ": not a column (job, seed, status, episodes, final_ma100, "
-                                     "best, eval, seconds) nor a parameter of these jobs");
+                                     "best, eval, seconds, score, final_METRIC for a program's "
+                                     "metric) nor a parameter of these jobs");
     }
     if (!numeric) {
       for (SortKey& k : keys) k.number = NAN;

@@ -10,10 +10,10 @@
 namespace mcsweep {
 
 ScoreBounds ScoreBoundsOf(const std::string& algorithm, const std::vector<JobResult>& jobs,
-                          ScoreMetric metric) {
+                          const Objective& metric) {
   ScoreBounds bounds;
   auto trainer = FindTrainer(algorithm);
-  if (!trainer.ok()) return bounds;
+  if (!trainer.ok() || metric.kind == Objective::Kind::kMetric) return bounds;
   const std::string& environment = (*trainer)->environment;
   if (environment == MountainCar::kName) {
     int64_t longest = 0;
@@ -22,8 +22,13 @@ ScoreBounds ScoreBoundsOf(const std::string& algorithm, const std::vector<JobRes
         longest = std::max(longest, *steps);
       }
     }
-    if (metric == ScoreMetric::kEval) longest = MountainCar::kGymTimeLimit;
+    if (metric.kind == Objective::Kind::kEval) longest = MountainCar::kGymTimeLimit;
     if (longest > 0) bounds = {-static_cast<double>(longest), -1};
+    if (longest > 0 && metric.kind == Objective::Kind::kSteps) {
+      bounds = {1, static_cast<double>(longest)};
+    }
+  } else if (metric.kind == Objective::Kind::kSteps) {
+    bounds.low = 1;
   } else if (environment == MountainCarContinuous::kName) {
     bounds.high = MountainCarContinuous::kGoalReward;
   }

@@ -21,10 +21,11 @@ struct ScoreBounds {
 
 // The bounds of a score under `metric` for `jobs` of `algorithm`'s environment. Mountain Car:
 // -1 a step, so a training reward lies in [-max_steps, -1] (the longest max_steps among the
-// jobs) and a greedy evaluation in [-200, -1] (Gymnasium's limit); the continuous variant: at
-// most its goal's reward. Unbounded for a program's metric or an unknown algorithm.
+// jobs), a greedy evaluation in [-200, -1] (Gymnasium's limit) and steps in [1, max_steps];
+// the continuous variant: a reward at most its goal's. Unbounded for a program's metric or an
+// unknown algorithm.
 ScoreBounds ScoreBoundsOf(const std::string& algorithm, const std::vector<JobResult>& jobs,
-                          ScoreMetric metric);
+                          const Objective& metric);
 
 }  // namespace mcsweep
 

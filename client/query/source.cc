@@ -98,10 +98,12 @@ StatusOr<std::optional<StoredModel>> Source::GetModel(int64_t job_id) {
 }
 
 StatusOr<std::vector<JobResult>> Source::GetResults(
-    int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where) {
-  if (store_) return store_->Results(sweep_id, where);
+    int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where,
+    const std::optional<Objective>& ranked_by) {
+  if (store_) return store_->Results(sweep_id, where, ranked_by);
   wire::Envelope req;
   req.mutable_results_query()->set_sweep_id(sweep_id);
+  if (ranked_by) ToWire(*ranked_by, req.mutable_results_query()->mutable_ranked_by());
   for (const auto& [k, v] : where) {
     wire::ParamFilter* f = req.mutable_results_query()->add_where();
     f->set_key(k);
@@ -111,7 +113,25 @@ StatusOr<std::vector<JobResult>> Source::GetResults(
   if (!reply.ok()) return reply.status();
   std::vector<JobResult> out;
   for (const wire::JobRow& row : reply->results_reply().jobs()) out.push_back(FromWire(row));
+  std::vector<Objective> objectives;
+  for (const wire::Objective& o : reply->results_reply().objectives()) {
+    std::optional<Objective> known = FromWire(o);
+    if (!known)
+      return Status::Internal("the coordinator sent an objective this mcsweep does not know");
+    objectives.push_back(std::move(*known));
+  }
+  if (objectives.empty()) objectives.emplace_back();  // a coordinator from before objectives
+  objectives_[sweep_id] = std::move(objectives);
   return out;
+}
+
+StatusOr<std::vector<Objective>> Source::GetObjectives(int64_t sweep_id) {
+  if (store_) return store_->Objectives(sweep_id);
+  if (objectives_.count(sweep_id) == 0) {
+    auto results = GetResults(sweep_id);
+    if (!results.ok()) return results.status();
+  }
+  return objectives_.at(sweep_id);
 }
 
 StatusOr<std::vector<EpisodeResult>> Source::GetEpisodes(int64_t job_id) {

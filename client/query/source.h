@@ -5,6 +5,7 @@
 #define MCSWEEP_CLIENT_QUERY_SOURCE_H_
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <ostream>
@@ -39,9 +40,13 @@ class Source {
   };
   // Counts of `sweep_id` (0: every sweep). NotFound for an unknown sweep.
   StatusOr<Progress> GetProgress(int64_t sweep_id);
-  // One row per job of the sweep, filtered by parameter (key, value) pairs.
+  // One row per job of the sweep, filtered by parameter (key, value) pairs, each job's scores
+  // by the sweep's objectives or by `ranked_by` alone.
   StatusOr<std::vector<JobResult>> GetResults(
-      int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {});
+      int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {},
+      const std::optional<Objective>& ranked_by = std::nullopt);
+  // The sweep's objectives, in order (at least one). NotFound for an unknown sweep.
+  StatusOr<std::vector<Objective>> GetObjectives(int64_t sweep_id);
   // The sweep's file as submitted, from a database; nullopt from a coordinator (the protocol
   // does not carry it).
   StatusOr<std::optional<std::string>> GetSweepFile(int64_t sweep_id);
@@ -68,6 +73,7 @@ class Source {
   ClientSecurity security_;
   TransportContext ctx_;
   std::unique_ptr<ResultsReader> store_;
+  std::map<int64_t, std::vector<Objective>> objectives_;  // from a coordinator's replies
 };
 
 // The sweep asked for, or (`given` 0) the source's latest, said on `err` so the user knows which.

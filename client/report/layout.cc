@@ -15,10 +15,9 @@ namespace {
 
 // The summary table's figures, across the configuration's runs.
 void SummariseTable(Config& c) {
-  std::vector<double> finals, firsts, evals, secs;
+  std::vector<double> firsts, evals, secs;
   double goals = 0, counted = 0;
   for (const RunSummary* r : c.summaries) {
-    finals.push_back(r->final_score);
     goals += static_cast<double>(r->tail_goals);
     counted += static_cast<double>(r->tail);
     if (std::isnan(r->first_goal)) ++c.seeds_without_goal;
@@ -26,7 +25,6 @@ void SummariseTable(Config& c) {
     evals.push_back(r->last_eval);
     secs.push_back(r->seconds);
   }
-  c.final_score = Mean95(finals);
   if (counted > 0) c.goal_share = goals / counted;
   c.first_goal = Mean95(firsts).mean;
   c.eval = Mean95(evals).mean;
@@ -185,12 +183,19 @@ Layout::Layout(const ReportData& data, const ReportOptions& options) {
     }
   }
   for (Config& c : configs) SummariseTable(c);
-  metric = DefaultScoreMetric(data.jobs);
-  scores = ScoreConfigurations(data.jobs, metric);
+  objective = data.objectives.front();
+  scores = ScoreConfigurations(data.jobs, objective);
   std::map<std::string, size_t> rank;
   const std::vector<size_t> best_first = BestFirst(scores);
   for (size_t r = 0; r < best_first.size(); ++r) rank[scores[best_first[r]].params_json] = r;
-  for (Config& c : configs) c.rank = rank.at(c.params_json);
+  std::map<std::string, const ConfigScore*> score_of;
+  for (const ConfigScore& s : scores) score_of[s.params_json] = &s;
+  for (Config& c : configs) {
+    c.rank = rank.at(c.params_json);
+    const ConfigScore& s = *score_of.at(c.params_json);
+    c.final_score = Mean95(s.job_scores);
+    c.final_score.mean = s.score;
+  }
 
   // One set of curves per value of the facet parameter, so a grid of dozens of configurations
   // does not crowd one plot: --facet-by's, or by default the first of two or more swept
@@ -223,9 +228,18 @@ Layout::Layout(const ReportData& data, const ReportOptions& options) {
   for (Facet& f : facets) f.drawn = Best(f.all, static_cast<size_t>(options.max_curves));
 }
 
-// What the configurations are ranked by, as the page names it.
-std::string ScoreWords(ScoreMetric metric) {
-  return metric == ScoreMetric::kEval ? "greedy evaluation" : "final score";
+std::string ScoreWords(const Objective& objective) {
+  if (objective.kind == Objective::Kind::kEval) return "greedy evaluation";
+  const std::string name =
+      objective.kind == Objective::Kind::kReward ? "final score" : objective.MetricName();
+  return name + (objective.minimize ? " (lower is better)" : "");
+}
+
+std::string ScoreHeader(const Objective& objective) {
+  if (objective.kind == Objective::Kind::kEval) return ScoreWords(objective);
+  return (objective.kind == Objective::Kind::kReward ? "final score" : objective.MetricName()) +
+         " (last " + std::to_string(objective.window) +
+         (objective.minimize ? ", lower is better" : "") + ")";
 }
 
 }  // namespace mcsweep::report_page

@@ -46,7 +46,9 @@ struct Config {
   std::vector<const JobResult*> run_jobs;  // and its job
   // Across seeds, per episode: the mean of the seeds' moving averages and its 95% half-width.
   std::vector<double> x, mean, lo, hi, steps_mean;
-  MeanInterval final_score;  // mean of the last `window` episodes, across seeds
+  // Its jobs' scores (the objective's values) over seeds: the mean is the configuration's
+  // score as the objective aggregates seeds, the interval the mean's.
+  MeanInterval final_score;
   double goal_share = NAN;   // of the last `window` episodes, over seeds
   double first_goal = NAN;   // mean over seeds of the first episode that reached the goal
   int seeds_without_goal = 0;
@@ -87,7 +89,7 @@ struct Layout {
   std::string facet_key;  // empty: one set of curves
   bool full_grid = false;  // every combination of the swept parameters' values is a configuration
   std::vector<Facet> facets;
-  ScoreMetric metric = ScoreMetric::kReward;
+  Objective objective;                     // what ranks the configurations: the sweep's
   std::vector<ConfigScore> scores;         // of every configuration, in the order tried
   std::map<int64_t, RunSummary> computed;  // summaries made here from episodes
 
@@ -99,8 +101,11 @@ struct Layout {
 // The better ranked first.
 bool RanksHigher(const Config* a, const Config* b);
 
-// What the configurations are ranked by, as the page names it.
-std::string ScoreWords(ScoreMetric metric);
+// What the configurations are ranked by, as the page names it in a sentence: "final score",
+// "greedy evaluation", "distance (lower is better)".
+std::string ScoreWords(const Objective& objective);
+// The same as a column's or an axis's title: "final score (last 100)".
+std::string ScoreHeader(const Objective& objective);
 
 // The plots of the page (client/report/plots.cc).
 // Per facet: the total reward, the zoom if asked for, the steps where the trainer has them.

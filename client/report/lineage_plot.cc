@@ -22,7 +22,7 @@ struct MemberStep {
 }  // namespace
 
 std::string LineageSection(const std::vector<LineageStep>& lineage,
-                           const std::vector<JobResult>& jobs) {
+                           const std::vector<JobResult>& jobs, const Objective& objective) {
   if (lineage.empty()) return "";
   int64_t episodes = 0;  // where the final scores go: the jobs' end
   for (const JobResult& j : jobs) episodes = std::max(episodes, j.episodes);
@@ -35,7 +35,7 @@ std::string LineageSection(const std::vector<LineageStep>& lineage,
                                          s->exploited() ? s->parent_member : -1};
     if (s->exploited()) ++exploits[s->generation];
   }
-  const std::map<int64_t, double> finals = MemberFinals(lineage, jobs);
+  const std::map<int64_t, double> finals = MemberFinals(lineage, jobs, objective);
   Plot plot("Population-based training: each member's score at every generation", "episode",
             "score");
   plot.SetNote(

@@ -14,7 +14,7 @@ namespace mcsweep {
 // The report's section for `lineage` (empty: "") with `jobs`' final scores (drawn at the most
 // episodes a job has): the plot, and how many members took another's state at each generation.
 std::string LineageSection(const std::vector<LineageStep>& lineage,
-                           const std::vector<JobResult>& jobs);
+                           const std::vector<JobResult>& jobs, const Objective& objective);
 
 }  // namespace mcsweep
 

@@ -130,7 +130,7 @@ std::string ParallelCoordinates(const Layout& layout, const ReportData& data) {
   return "<h2>Parameters and score</h2>\n" + svg +
          "<p class=\"note\">A line per configuration through its value of each swept parameter "
          "and its score (" +
-         ScoreWords(layout.metric) +
+         ScoreWords(layout.objective) +
          "), darker blue the better; dashed: stopped early, scored where it stopped. Log axes for "
          "the parameters the sweep file draws log-uniformly or whose values span decades.</p>\n";
 }

@@ -170,7 +170,7 @@ std::string LearningCurves(const Layout& layout, const ReportOptions& options,
     if (f.drawn.size() < f.all.size()) {
       html += "<p class=\"note\">" + (f.title.empty() ? "" : EscapeXml(f.title) + ": ") + "the " +
               std::to_string(f.drawn.size()) + " best of " + std::to_string(f.all.size()) +
-              " configurations by " + ScoreWords(layout.metric) +
+              " configurations by " + ScoreWords(layout.objective) +
               " are drawn (--max-curves); the summary lists all.</p>\n";
     }
     html += CurvePlot(f.drawn, {.title = "Total reward per episode" + suffix,
@@ -220,7 +220,7 @@ std::string SensitivityPlot(const Layout& layout, const std::string& k,
                                                            data.log_params->end(), k) > 0
                                   : ValuesSpanDecades(numbers));
   Plot plot("Final score against " + k, log_x ? k + " (log scale)" : k,
-            "final score (last " + std::to_string(options.window) + ")");
+            ScoreHeader(layout.objective));
   if (log_x) plot.SetXLog();
   // Scores over decades, all <= -1 (configurations that never reach the goal beside ones that
   // do): a log axis of their size, as for the curves.

@@ -25,6 +25,7 @@ using report_page::Fixed;
 using report_page::Layout;
 using report_page::Plain;
 using report_page::RanksHigher;
+using report_page::ScoreHeader;
 using report_page::ScoreWords;
 using report_page::SpansDecades;
 using report_page::SweptValue;
@@ -72,7 +73,9 @@ std::string Introduction(const ReportData& data, const Layout& layout, int windo
 
 // One row of the summary table; `goals`: with the goal and greedy-evaluation columns (a built-in
 // trainer's; a user's program has neither).
-std::string SummaryRow(const Config& c, const std::vector<std::string>& swept, bool goals) {
+// `score` and `half_width`: its score and interval's half-width as the table prints them.
+std::string SummaryRow(const Config& c, const std::vector<std::string>& swept, bool goals,
+                       const std::string& score, const std::string& half_width) {
   std::map<std::string, int> statuses;
   for (const JobResult* j : c.jobs) {
     // Where its scheduler stopped it: the score is of the episodes before that.
@@ -92,10 +95,9 @@ std::string SummaryRow(const Config& c, const std::vector<std::string>& swept, b
                             : "<td class=\"l\" title=\"" + EscapeXml(exact) + "\">") +
             EscapeXml(shown) + "</td>";
   }
-  html += "<td>" + std::to_string(c.summaries.size()) + "</td><td>" + Fixed(c.final_score.mean, 1) +
-          "</td><td>" +
-          (c.final_score.n > 1 ? "&plusmn; " + Fixed(c.final_score.half_width, 1) : "&mdash;") +
-          "</td><td>";
+  html += "<td>" + std::to_string(c.summaries.size()) + "</td><td>" +
+          (score.empty() ? "&mdash;" : score) + "</td><td>" +
+          (c.final_score.n > 1 ? "&plusmn; " + half_width : "&mdash;") + "</td><td>";
   if (goals) {
     html +=
         (std::isnan(c.goal_share) ? "&mdash;" : Fixed(100 * c.goal_share, 0) + "%") + "</td><td>" +
@@ -113,15 +115,27 @@ std::string SummaryTable(const Layout& layout, int window, bool goals) {
   for (const Config& c : layout.configs) order.push_back(&c);
   std::stable_sort(order.begin(), order.end(), RanksHigher);
   std::string html = "<h2>Summary</h2>\n<p class=\"note\">Configurations " +
-                     EscapeXml(RankingRule(layout.metric)) + ".</p>\n<table>\n<tr>";
+                     EscapeXml(RankingRule(layout.objective)) + ".</p>\n<table>\n<tr>";
   for (const std::string& k : layout.swept) html += "<th class=\"l\">" + EscapeXml(k) + "</th>";
-  html += "<th>seeds</th><th>final score (last " + std::to_string(window) + ")</th><th>95% CI</th>";
+  html += "<th>seeds</th><th>" + EscapeXml(ScoreHeader(layout.objective)) + "</th><th>95% CI</th>";
   if (goals) {
     html += "<th>reached goal (last " + std::to_string(window) +
             ")</th><th>first goal episode</th><th>greedy eval</th>";
   }
   html += "<th>wall time per run</th><th class=\"l\">status</th></tr>\n";
-  for (const Config* c : order) html += SummaryRow(*c, layout.swept, goals);
+  std::vector<double> scores, widths;
+  for (const Config* c : order) {
+    scores.push_back(c->final_score.mean);
+    widths.push_back(c->final_score.half_width);
+  }
+  const std::vector<std::string> score_cells = FormatScores(scores);
+  for (size_t i = 0; i < order.size(); ++i) {
+    // The half-width to its score's decimals.
+    const size_t point = score_cells[i].find('.');
+    const int decimals =
+        point == std::string::npos ? 1 : static_cast<int>(score_cells[i].size() - point - 1);
+    html += SummaryRow(*order[i], layout.swept, goals, score_cells[i], Fixed(widths[i], decimals));
+  }
   return html + "</table>\n";
 }
 
@@ -152,15 +166,13 @@ std::string HistoryPlot(const std::vector<ConfigScore>& configs) {
 // not) and, for any sweep of at least 5 configurations, its parameters' importance
 // (client/report/importance.h).
 std::string SearchSection(const ReportData& data, const Layout& layout) {
-  const bool by_eval = layout.metric == ScoreMetric::kEval;
   const std::vector<ConfigScore> configs = OnlyScored(layout.scores);
   if (configs.size() < 5 || layout.swept.empty()) return "";
   const bool search = data.search.has_value() ? *data.search : !layout.full_grid;
   std::string html = search ? "<h2>Search</h2>\n" + HistoryPlot(configs) : "<h2>Importance</h2>\n";
   html += "<p class=\"note\">";
   if (search) {
-    html += "A configuration's score: its " +
-            std::string(by_eval ? "last greedy evaluation" : "final score") +
+    html += "A configuration's score: its " + EscapeXml(ScoreWords(layout.objective)) +
             " in the summary table" +
             std::string(data.sweep.stopped > 0 ? " (orange: stopped early, scored where it stopped)"
                                                : "") +
@@ -206,7 +218,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   for (const std::string& k : layout.swept) html += SensitivityPlot(layout, k, options, data);
   html += ParallelCoordinates(layout, data);
   html += SearchSection(data, layout);
-  html += LineageSection(data.lineage, data.jobs);
+  html += LineageSection(data.lineage, data.jobs, layout.objective);
   html += AgentSection(data);
   html += "<p style=\"color:#777;font-size:12px\">Made by mcsweep report.</p>\n</body></html>\n";
   return html;

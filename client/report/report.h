@@ -20,7 +20,7 @@
 namespace mcsweep {
 
 struct ReportOptions {
-  int window = 100;        // moving-average window, and the "final" tail
+  int window = 100;        // moving-average window, and the goals' tail
   int64_t zoom_from = -1;  // >= 0: a second plot of the moving averages from this episode on
   int max_curves = 10;     // configurations drawn per plot, the best (common/score.h)
   // The parameter whose values get a set of curves each; "none": one set; "" (the default): the
@@ -33,8 +33,7 @@ struct ReportOptions {
 // holds the episodes of the runs it draws only.
 struct RunSummary {
   int64_t episodes = 0;
-  double final_score = NAN;  // mean total reward of the last `window` episodes
-  int64_t tail = 0;          // how many episodes that is
+  int64_t tail = 0;          // its last `window` episodes: how many that is
   int64_t tail_goals = 0;    // how many of them reached the goal
   double first_goal = NAN;   // the first episode that reached the goal
   double last_eval = NAN;    // the last greedy evaluation
@@ -45,7 +44,8 @@ RunSummary SummariseRun(const std::vector<EpisodeResult>& run, int window);
 // What a report is made of, read from a database or a coordinator.
 struct ReportData {
   SweepCounts sweep;
-  std::vector<JobResult> jobs;
+  std::vector<Objective> objectives = {Objective()};  // the sweep's, in order: what ranks it
+  std::vector<JobResult> jobs;                        // each with its scores, one per objective
   // By job id. A job's summary is computed from its episodes where it is missing here; episodes
   // are needed only for the jobs JobsToDraw names (more do no harm).
   std::map<int64_t, RunSummary> summaries;

@@ -19,13 +19,8 @@ RunSummary SummariseRun(const std::vector<EpisodeResult>& run, int window) {
     r.seconds += e.seconds;
   }
   const size_t from = run.size() > static_cast<size_t>(window) ? run.size() - window : 0;
-  double tail = 0;
-  for (size_t i = from; i < run.size(); ++i) {
-    tail += run[i].total_reward;
-    r.tail_goals += run[i].reached_goal ? 1 : 0;
-  }
+  for (size_t i = from; i < run.size(); ++i) r.tail_goals += run[i].reached_goal ? 1 : 0;
   r.tail = static_cast<int64_t>(run.size() - from);
-  if (r.tail > 0) r.final_score = tail / static_cast<double>(r.tail);
   return r;
 }
 

@@ -132,7 +132,11 @@ int Summarise(Store& store, int64_t sweep_id, const RunOptions& options, double 
               bool interrupted, std::ostream& out, std::ostream& err) {
   auto results = store.Results(sweep_id);
   if (!results.ok()) return Fail(err, "run", results.status().WithContext("reading the results"));
-  out << FormatResults(*results, "table");
+  auto objectives = store.Objectives(sweep_id);
+  if (!objectives.ok()) {
+    return Fail(err, "run", objectives.status().WithContext("reading the objectives"));
+  }
+  out << FormatResults(*results, "table", objectives->front());
   auto counts = store.Counts(sweep_id);
   if (!counts.ok()) return Fail(err, "run", counts.status().WithContext("reading the counts"));
   const SweepCounts& c = counts->front();

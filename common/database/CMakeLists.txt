@@ -7,6 +7,7 @@ add_library(mcsweep_database
   evaluation_store.cc
   results_reader.cc
   lineage_reader.cc
+  objective_sql.cc
 )
 add_library(mcsweep::database ALIAS mcsweep_database)
 mcsweep_target_defaults(mcsweep_database)

@@ -19,8 +19,10 @@ inline constexpr int64_t kApplicationId = 0x6D637377;
 // The schema this version writes; 2: jobs may be paused or stopped by a scheduler (jobs.rung,
 // jobs.reason); 3: trained models and their evaluations (models, evaluations,
 // evaluation_episodes), tables a version-2 file gains when a writer opens it; 4: a user's
-// program's named metrics with their episodes (episode_metrics), likewise.
-inline constexpr int64_t kSchemaVersion = 4;
+// program's named metrics with their episodes (episode_metrics), likewise; 5: each sweep's
+// objectives (objectives, and the job_scores view), the older sweeps' filled in by the writer
+// that upgrades the file.
+inline constexpr int64_t kSchemaVersion = 5;
 
 // The tables of versions 3 and 4, created when missing by every writer (the coordinator's store and
 // `mcsweep evaluate`).

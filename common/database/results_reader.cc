@@ -3,18 +3,20 @@
 #include <sqlite3.h>
 
 #include <cmath>
+#include <map>
 #include <string>
 
 #include "common/database/database_file.h"
+#include "common/database/objective_sql.h"
 #include "common/database/statement.h"
 #include "common/text.h"
 
 namespace mcsweep {
 namespace {
 
-// The mean reward of the last 100 stored episodes of the job `job` names (a
-// column or a parameter), summed newest first: one expression, so Results() and ScoreFigures()
-// give the same bits.
+// The mean reward of the last 100 stored episodes of the job `job` names (a column), summed
+// newest first: the final_ma100 column, which the objective's formula (objective_sql.h) sums
+// in the same order, so a reward objective over 100 episodes gives its bits.
 std::string Last100Mean(const std::string& job) {
   return "(SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE e.job_id = " +
          job + " ORDER BY e.episode DESC LIMIT 100))";
@@ -104,7 +106,8 @@ StatusOr<std::vector<JobSteps>> ResultsReader::UnfinishedJobSteps(int64_t sweep_
 }
 
 StatusOr<std::vector<JobResult>> ResultsReader::Results(
-    int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where) {
+    int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where,
+    const std::optional<Objective>& ranked_by) {
   std::string filters;
   for (size_t i = 0; i < where.size(); ++i) {
     // json_extract of a number is a number, so a bound number compares numerically; a key that
@@ -160,6 +163,7 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
   // No row: an unknown sweep, or every job filtered out by `where`.
   if (out.empty()) MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
   if (!out.empty() && HasTable("episode_metrics")) MCSWEEP_RETURN_IF_ERROR(ReadFinalMetrics(&out));
+  if (!out.empty()) MCSWEEP_RETURN_IF_ERROR(ReadScores(sweep_id, &out, ranked_by));
   return out;
 }
 
@@ -335,41 +339,93 @@ StatusOr<std::optional<double>> ResultsReader::Mean(Stmt& s, const char* what) {
   return std::isnan(v) ? std::nullopt : std::optional<double>(v);
 }
 
-StatusOr<std::optional<double>> ResultsReader::MeanReward(int64_t job_id, int64_t from,
-                                                          int64_t to) {
-  Stmt s(db_,
-         "SELECT AVG(total_reward) FROM episodes WHERE job_id = ? AND episode >= ? AND "
-         "episode < ?");
-  if (!s.ok()) return Error("mean reward");
+StatusOr<std::optional<double>> ResultsReader::ObjectiveValue(int64_t job_id, int64_t end,
+                                                              const Objective& objective,
+                                                              int64_t window) {
+  const std::string shim = MetricsShim();
+  const std::string sql = (shim.empty() ? "" : "WITH " + shim.substr(0, shim.size() - 2) + " ") +
+                          "SELECT " + ObjectiveValueSql("?1", "?2", "?3", "?4", "?5");
+  Stmt s(db_, sql.c_str());
+  if (!s.ok()) return Error("objective value");
   s.Int(1, job_id);
-  s.Int(2, from);
-  s.Int(3, to);
-  return Mean(s, "mean reward");
+  s.Int(2, end);
+  s.Text(3, std::string(KindName(objective.kind)));
+  s.Text(4, objective.metric);
+  s.Int(5, window);
+  return Mean(s, "objective value");
 }
 
-StatusOr<std::optional<double>> ResultsReader::MeanMetric(int64_t job_id, const std::string& name,
-                                                          int64_t from, int64_t to) {
-  if (!HasTable("episode_metrics")) return std::optional<double>();
-  Stmt s(db_,
-         "SELECT AVG(value) FROM episode_metrics WHERE job_id = ? AND episode >= ? AND "
-         "episode < ? AND name = ?");
-  if (!s.ok()) return Error("mean metric");
-  s.Int(1, job_id);
-  s.Int(2, from);
-  s.Int(3, to);
-  s.Text(4, name);
-  return Mean(s, "mean metric");
+std::string ResultsReader::MetricsShim() {
+  // A file from before programs' metrics has none: an empty table of that name in its place.
+  if (HasTable("episode_metrics")) return "";
+  return "episode_metrics(job_id, episode, name, value) AS (SELECT 0, 0, '', 0.0 WHERE 0), ";
 }
 
-StatusOr<std::optional<double>> ResultsReader::LastEvaluation(int64_t job_id, int64_t to) {
-  Stmt s(db_,
-         "SELECT eval_reward FROM episodes WHERE job_id = ? AND episode < ? AND eval_reward IS "
-         "NOT NULL ORDER BY episode DESC LIMIT 1");
-  if (!s.ok()) return Error("last evaluation");
-  s.Int(1, job_id);
-  s.Int(2, to);
-  if (s.Step() != SQLITE_ROW) return std::optional<double>();
-  return std::optional<double>(s.ColReal(0));
+std::string ResultsReader::ObjectivesOf(const std::string& sweep) {
+  // A sweep stored before objectives were: the one its views ranked by then.
+  const std::string legacy = "SELECT 0 AS position, " + LegacyObjectiveKindSql(sweep) +
+                             " AS kind, NULL AS metric, 'max' AS mode, 100 AS last_episodes, "
+                             "'mean' AS over_seeds";
+  if (!HasTable("objectives")) return legacy;
+  return "SELECT position, kind, metric, mode, last_episodes, over_seeds FROM objectives WHERE "
+         "sweep_id = " +
+         sweep + " UNION ALL " + legacy + " WHERE NOT EXISTS (SELECT 1 FROM objectives WHERE " +
+         "sweep_id = " + sweep + ")";
+}
+
+StatusOr<std::vector<Objective>> ResultsReader::Objectives(int64_t sweep_id) {
+  MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
+  const std::string sql = ObjectivesOf("?1") + " ORDER BY position";
+  Stmt s(db_, sql.c_str());
+  if (!s.ok()) return Error("objectives");
+  s.Int(1, sweep_id);
+  std::vector<Objective> out;
+  while (s.Step() == SQLITE_ROW) {
+    Objective o;
+    const std::optional<Objective::Kind> kind = KindFromName(s.ColText(1));
+    std::optional<Objective> with = WithOverSeeds(o, s.ColText(5));
+    if (!kind || !with || s.ColInt(4) < 1) {
+      return Status::InvalidArgument(path_ + ": sweep " + std::to_string(sweep_id) +
+                                     " has an objective this mcsweep does not know");
+    }
+    o = *with;
+    o.kind = *kind;
+    o.metric = s.ColText(2);
+    o.minimize = s.ColText(3) == "min";
+    o.window = s.ColInt(4);
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
+Status ResultsReader::ReadScores(int64_t sweep_id, std::vector<JobResult>* jobs,
+                                 const std::optional<Objective>& ranked_by) {
+  // Each job's value of each objective from all its stored episodes: the job_scores view's
+  // formula, for this sweep's jobs alone.
+  const std::string sql =
+      "WITH " + MetricsShim() + "o AS (" +
+      (ranked_by
+           ? std::string("SELECT 0 AS position, ?2 AS kind, ?3 AS metric, ?4 AS last_episodes")
+           : ObjectivesOf("?1")) +
+      "), j AS (SELECT id, (SELECT MAX(e.episode) + 1 FROM episodes e WHERE e.job_id = jobs.id) "
+      "AS stored_end FROM jobs WHERE sweep_id = ?1) SELECT j.id, o.position, " +
+      ObjectiveValueSql("j.id", "j.stored_end", "o.kind", "o.metric", "o.last_episodes") +
+      " FROM j CROSS JOIN o ORDER BY j.id, o.position";
+  Stmt s(db_, sql.c_str());
+  if (!s.ok()) return Error("scores");
+  s.Int(1, sweep_id);
+  if (ranked_by) {
+    s.Text(2, std::string(KindName(ranked_by->kind)));
+    s.Text(3, ranked_by->metric);
+    s.Int(4, ranked_by->window);
+  }
+  std::map<int64_t, JobResult*> by_id;
+  for (JobResult& j : *jobs) by_id[j.job_id] = &j;
+  while (s.Step() == SQLITE_ROW) {
+    const auto it = by_id.find(s.ColInt(0));
+    if (it != by_id.end()) it->second->scores.push_back(s.ColReal(2));
+  }
+  return Status::Ok();
 }
 
 bool ResultsReader::HasTable(const char* name) {
@@ -379,16 +435,13 @@ bool ResultsReader::HasTable(const char* name) {
   return s.Step() == SQLITE_ROW;
 }
 
-StatusOr<std::pair<double, double>> ResultsReader::ScoreFigures(int64_t job_id) {
-  // Results()' own mean, for one job: the same rows in the same order, the same sums.
-  const std::string sql = "SELECT " + Last100Mean("?1") +
-                          ", (SELECT eval_reward FROM episodes e WHERE e.job_id = ?1 AND "
-                          "e.eval_reward IS NOT NULL ORDER BY e.episode DESC LIMIT 1)";
-  Stmt s(db_, sql.c_str());
-  if (!s.ok()) return Error("score figures");
-  s.Int(1, job_id);
-  if (s.Step() != SQLITE_ROW) return Error("score figures");
-  return std::make_pair(s.ColReal(0), s.ColReal(1));
+StatusOr<std::vector<double>> ResultsReader::FinalScores(int64_t job_id) {
+  auto sweep = SweepOfJob(job_id);
+  if (!sweep.ok()) return sweep.status();
+  std::vector<JobResult> one(1);
+  one[0].job_id = job_id;
+  MCSWEEP_RETURN_IF_ERROR(ReadScores(*sweep, &one));
+  return one[0].scores;
 }
 
 StatusOr<int64_t> ResultsReader::SweepOfJob(int64_t job_id) {

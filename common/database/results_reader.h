@@ -87,8 +87,10 @@ class ResultsReader {
   // One row per job of the sweep, in expansion order, keeping only the jobs whose parameters
   // match every (key, value) of `where` (values that read as numbers compare as numbers). The
   // keys and values go to SQLite as bound parameters.
+  // Each job's scores are its values of the sweep's objectives, or of `ranked_by` alone.
   StatusOr<std::vector<JobResult>> Results(
-      int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {});
+      int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {},
+      const std::optional<Objective>& ranked_by = std::nullopt);
   // Every job of the sweep, in expansion order.
   StatusOr<std::vector<SweepJob>> SweepJobs(int64_t sweep_id);
   // The cost of each unfinished job of the sweep for its ETA (common/eta.h), as a file shows it:
@@ -109,18 +111,17 @@ class ResultsReader {
   // what a chart that has the earlier buckets still lacks. NotFound for an unknown sweep.
   StatusOr<std::vector<CurveBucket>> Curves(int64_t sweep_id, int64_t width,
                                             const std::vector<std::pair<int64_t, int64_t>>& from);
-  // The job's mean total reward over episodes [from, to); nullopt when none is stored.
-  // The mean of metric `name` (a program's) over the job's episodes [from, to); nullopt when
-  // none has it.
-  StatusOr<std::optional<double>> MeanMetric(int64_t job_id, const std::string& name, int64_t from,
-                                             int64_t to);
-  StatusOr<std::optional<double>> MeanReward(int64_t job_id, int64_t from, int64_t to);
-  // The job's last greedy evaluation before episode `to`; nullopt when none ran.
-  StatusOr<std::optional<double>> LastEvaluation(int64_t job_id, int64_t to);
-
-  // A job's two score figures exactly as Results() computes them: the mean reward of its last
-  // 100 stored episodes and its last greedy evaluation (NaN where there is none).
-  StatusOr<std::pair<double, double>> ScoreFigures(int64_t job_id);
+  // The sweep's objectives, in order (at least one): as its file declared them, or for a sweep
+  // stored before they were, the one its views ranked by then. NotFound for an unknown sweep.
+  StatusOr<std::vector<Objective>> Objectives(int64_t sweep_id);
+  // The job's value of `objective` from its episodes before `end`, over `window` of them (the
+  // one formula, objective_sql.h); nullopt when it has none. What a scheduler ranks at a rung
+  // and PBT at a generation.
+  StatusOr<std::optional<double>> ObjectiveValue(int64_t job_id, int64_t end,
+                                                 const Objective& objective, int64_t window);
+  // The job's value of each of its sweep's objectives from all its episodes, as Results()
+  // gives them (NaN where it has none). NotFound for an unknown job.
+  StatusOr<std::vector<double>> FinalScores(int64_t job_id);
   // The sweep of job `job_id`; NotFound ("no job N") for an unknown job.
   StatusOr<int64_t> SweepOfJob(int64_t job_id);
   // The job's stored model; nullopt when it has none (or the file predates models).
@@ -141,6 +142,15 @@ class ResultsReader {
   Status Error(const std::string& what) const;
   // Whether the file has table `name` (a version-2 file read as it is has no models).
   bool HasTable(const char* name);
+  // An SQL query of the objectives (position, kind, metric, mode, last_episodes, over_seeds) of
+  // the sweep whose id is the SQL expression `sweep`.
+  std::string ObjectivesOf(const std::string& sweep);
+  // "episode_metrics(...) AS (...), ": a common table expression standing for the table in a
+  // file without it (from before programs' metrics); "" in a file with it.
+  std::string MetricsShim();
+  // Each of `jobs` (of the sweep) gets its scores.
+  Status ReadScores(int64_t sweep_id, std::vector<JobResult>* jobs,
+                    const std::optional<Objective>& ranked_by = std::nullopt);
   // Fills in the metrics of `episodes` (one job's, in order, at least one) from episode_metrics.
   Status ReadMetrics(int64_t job_id, std::vector<EpisodeResult>* episodes);
   // The AVG a bound statement `s` gives: nullopt over no row; `what` names it in an error.

@@ -25,6 +25,7 @@ class Stmt {
   void Reset() { sqlite3_reset(stmt_); }
   void Int(int i, int64_t v) { sqlite3_bind_int64(stmt_, i, v); }
   void Real(int i, double v) { sqlite3_bind_double(stmt_, i, v); }
+  void Null(int i) { sqlite3_bind_null(stmt_, i); }
   void Text(int i, const std::string& v) {
     sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
   }

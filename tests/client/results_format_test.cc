@@ -1,14 +1,14 @@
 #include "client/query/results_format.h"
 
-#include "client/progress.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <sstream>
 
+#include "client/progress.h"
 #include "client/report/stats.h"
 #include "common/text.h"
+#include "tests/common/scored.h"
 
 namespace mcsweep {
 namespace {
@@ -40,7 +40,7 @@ TEST(ResultsFormatTest, SweptParametersAreTheOnesThatDiffer) {
 }
 
 TEST(ResultsFormatTest, TableShowsSweptParametersAndBlanksForMissingScores) {
-  const std::string t = FormatResults(TwoJobs(), "table");
+  const std::string t = FormatResults(TwoJobs(), "table", Objective());
   EXPECT_EQ(t,
             "job  alpha  seed  status  episodes  final_ma100  best   seconds\n"
             "1    0.25   1     done    300       -150.2       -90.0  0.50\n"
@@ -74,8 +74,8 @@ TEST(ResultsFormatTest, ByConfigGivesMeanIntervalSeedsAndBestSeedBestFirst) {
   const std::vector<JobResult> jobs = ThreeConfigs();
   // Mean -110, sd 10, t(2) = 4.302653: half width 24.84. The rule that ranks the rows heads them.
   EXPECT_EQ(
-      FormatByConfig(jobs, "table", {"alpha"}, ScoreMetric::kReward, 0),
-      RankingRule(ScoreMetric::kReward) +
+      FormatByConfig(test::Scored(jobs), "table", {"alpha"}, Objective(), 0),
+      RankingRule(Objective()) +
           "\n"
           "alpha  status  episodes  seeds  mean final_ma100  95% interval     best seed  its "
           "score\n"
@@ -84,18 +84,19 @@ TEST(ResultsFormatTest, ByConfigGivesMeanIntervalSeedsAndBestSeedBestFirst) {
           "0.9    queued  0         0\n");
   // Rewards of at most -1: the interval is cut there, and the table says so.
   const std::string cut =
-      FormatByConfig(jobs, "table", {"alpha"}, ScoreMetric::kReward, 0, ScoreBounds{-500, -1});
+      FormatByConfig(test::Scored(jobs), "table", {"alpha"}, Objective(), 0, ScoreBounds{-500, -1});
   EXPECT_NE(cut.find("\n95% intervals cut to what a score can be, -500 to -1\n"), std::string::npos)
       << cut;
   EXPECT_NE(cut.find("[-500.0, -1.0]"), std::string::npos) << cut;
-  const std::string csv = FormatByConfig(jobs, "csv", {"alpha"}, ScoreMetric::kEval, 1);
+  const std::string csv = FormatByConfig(test::Scored(jobs, Objective::Kind::kEval), "csv",
+                                         {"alpha"}, ObjectiveOf(Objective::Kind::kEval), 1);
   EXPECT_EQ(csv,
             "alpha,gamma,metric,status,episodes,complete,seeds,mean,ci95_low,ci95_high,best_seed,"
             "best_score\n"
             "0.1,0.9,eval,done,100,true,3,-109," +
                 FormatDouble(-109 - 10 * StudentT975(2) / std::sqrt(3.0)) + "," +
                 FormatDouble(-109 + 10 * StudentT975(2) / std::sqrt(3.0)) + ",1,-99\n");
-  const std::string json = FormatByConfig(jobs, "json", {"alpha"}, ScoreMetric::kReward, 0);
+  const std::string json = FormatByConfig(test::Scored(jobs), "json", {"alpha"}, Objective(), 0);
   EXPECT_NE(json.find("{\"params\":{\"alpha\":0.9,\"gamma\":0.9},\"metric\":\"final_moving_"
                       "average\",\"status\":\"queued\",\"episodes\":0,\"complete\":false,"
                       "\"seeds\":0,\"mean\":null,\"ci95_low\":null,\"ci95_high\":null,"
@@ -113,7 +114,7 @@ TEST(ResultsFormatTest, ByConfigMarksStoppedConfigurationsAndRanksThemAfterFinis
   jobs[0].final_moving_average = jobs[1].final_moving_average = -50;
   jobs[4].status = JobStatus::kFailed;  // alpha 0.1's third seed: no score
   const std::vector<std::string> lines =
-      Split(FormatByConfig(jobs, "table", {"alpha"}, ScoreMetric::kReward, 0), '\n');
+      Split(FormatByConfig(test::Scored(jobs), "table", {"alpha"}, Objective(), 0), '\n');
   ASSERT_GE(lines.size(), 4u);
   EXPECT_EQ(lines[2].substr(0, 30), "0.1    done 2, failed 1  100  ");
   EXPECT_EQ(lines[3].substr(0, 38), "0.5    stopped           30        2  ");
@@ -123,33 +124,33 @@ TEST(ResultsFormatTest, ByConfigMarksStoppedConfigurationsAndRanksThemAfterFinis
 TEST(ResultsFormatTest, TablesShowTheParametersAskedForEvenWhenTheRowsShareThem) {
   const std::vector<JobResult> jobs = ThreeConfigs();
   const std::vector<JobResult> one(jobs.begin(), jobs.begin() + 1);
-  const std::string t = FormatResults(one, "table", {"alpha", "gamma"});
+  const std::string t = FormatResults(one, "table", {"alpha", "gamma"}, Objective());
   EXPECT_EQ(t.substr(0, t.find('\n')), "job  alpha  gamma  seed  status  episodes  final_ma100  best  "
                                         "eval    seconds");
 }
 
 TEST(ResultsFormatTest, SortTakesTheColumnNamesTheOutputShows) {
   std::vector<JobResult> jobs = ThreeConfigs();
-  ASSERT_TRUE(SortResults("final_ma100", &jobs).ok());
+  ASSERT_TRUE(SortResults("final_ma100", Objective(), &jobs).ok());
   EXPECT_EQ(jobs.front().final_moving_average, -100);
-  ASSERT_TRUE(SortResults("last_eval:asc", &jobs).ok());
+  ASSERT_TRUE(SortResults("last_eval:asc", Objective(), &jobs).ok());
   EXPECT_EQ(jobs.front().final_moving_average, -300);
-  ASSERT_TRUE(SortResults("job_id:desc", &jobs).ok());
+  ASSERT_TRUE(SortResults("job_id:desc", Objective(), &jobs).ok());
   EXPECT_EQ(jobs.front().job_id, 6);
-  const Status bad = SortResults("final_ma10", &jobs);
+  const Status bad = SortResults("final_ma10", Objective(), &jobs);
   EXPECT_NE(bad.message().find("not a column (job, seed, status, episodes, final_ma100"),
             std::string::npos)
       << bad.message();
 }
 
 TEST(ResultsFormatTest, CsvHasEveryParameterAndJsonKeepsThemAsAnObject) {
-  const std::string csv = FormatResults(TwoJobs(), "csv");
+  const std::string csv = FormatResults(TwoJobs(), "csv", Objective());
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "job_id,alpha,gamma,policy,seed,status,episodes_stored,final_moving_average,"
             "best_reward,last_eval,seconds,attempts,error");
   EXPECT_NE(csv.find("\n1,0.25,0.9,greedy,1,done,300,-150.25,-90,,0.5,1,\n"), std::string::npos);
   EXPECT_NE(csv.find("\n2,0.5,0.9,greedy,1,queued,0,,,,0,1,\n"), std::string::npos);
-  const std::string json = FormatResults(TwoJobs(), "json");
+  const std::string json = FormatResults(TwoJobs(), "json", Objective());
   EXPECT_NE(json.find("\"params\":{\"alpha\":0.25,\"gamma\":0.9,\"policy\":\"greedy\"}"),
             std::string::npos);
   EXPECT_NE(json.find("\"final_moving_average\":null"), std::string::npos);
@@ -164,12 +165,12 @@ TEST(ResultsFormatTest, AnEvaluatedSweepShowsAndSortsByTheLastEvaluation) {
   jobs[1].best_reward = -95;
   jobs[0].last_eval = -130;
   jobs[1].last_eval = -110.5;
-  const std::string t = FormatResults(jobs, "table");
+  const std::string t = FormatResults(jobs, "table", Objective());
   EXPECT_EQ(t.substr(0, t.find('\n')),
             "job  alpha  seed  status  episodes  final_ma100  best   eval    seconds");
   EXPECT_NE(t.find("-110.5"), std::string::npos) << t;
-  EXPECT_NE(FormatResults(jobs, "csv").find(",-95,-110.5,"), std::string::npos);
-  ASSERT_TRUE(SortResults("eval", &jobs).ok());
+  EXPECT_NE(FormatResults(jobs, "csv", Objective()).find(",-95,-110.5,"), std::string::npos);
+  ASSERT_TRUE(SortResults("eval", Objective(), &jobs).ok());
   EXPECT_EQ(jobs[0].job_id, 2);  // the better evaluation first
 }
 
@@ -180,19 +181,19 @@ TEST(ResultsFormatTest, SortPutsTheBestScoresFirstAndMissingOnesLast) {
   c.final_moving_average = -120;
   c.params_json = "{\"alpha\":0.1,\"gamma\":0.9,\"policy\":\"greedy\"}";
   jobs.push_back(c);
-  ASSERT_TRUE(SortResults("final_moving_average", &jobs).ok());
+  ASSERT_TRUE(SortResults("final_moving_average", Objective(), &jobs).ok());
   EXPECT_EQ(jobs[0].job_id, 3);
   EXPECT_EQ(jobs[1].job_id, 1);
   EXPECT_EQ(jobs[2].job_id, 2);  // NaN last
-  ASSERT_TRUE(SortResults("final_moving_average:asc", &jobs).ok());
+  ASSERT_TRUE(SortResults("final_moving_average:asc", Objective(), &jobs).ok());
   EXPECT_EQ(jobs[0].job_id, 1);
-  ASSERT_TRUE(SortResults("alpha", &jobs).ok());  // a parameter, numerically
+  ASSERT_TRUE(SortResults("alpha", Objective(), &jobs).ok());  // a parameter, numerically
   EXPECT_EQ(jobs[0].job_id, 3);
   EXPECT_EQ(jobs[2].job_id, 2);
-  ASSERT_TRUE(SortResults("job:desc", &jobs).ok());
+  ASSERT_TRUE(SortResults("job:desc", Objective(), &jobs).ok());
   EXPECT_EQ(jobs[0].job_id, 3);
-  EXPECT_FALSE(SortResults("nope", &jobs).ok());
-  EXPECT_FALSE(SortResults("alpha:sideways", &jobs).ok());
+  EXPECT_FALSE(SortResults("nope", Objective(), &jobs).ok());
+  EXPECT_FALSE(SortResults("alpha:sideways", Objective(), &jobs).ok());
 }
 
 TEST(ResultsFormatTest, ExportRenamesParametersThatShadowEpisodeColumns) {

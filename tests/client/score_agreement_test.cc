@@ -52,11 +52,11 @@ TEST_P(ScoreAgreementTest, TheReportTheDashboardResultsAndTheSearchNameTheSameBe
   auto jobs = (*store)->Results(1);
   ASSERT_TRUE(jobs.ok());
   ASSERT_EQ(jobs->size(), 24u);
-  const ScoreMetric metric = DefaultScoreMetric(*jobs);
-  ASSERT_EQ(metric, by_eval ? ScoreMetric::kEval : ScoreMetric::kReward);
+  const Objective metric = (*store)->Objectives(1)->front();
+  ASSERT_EQ(metric.kind, by_eval ? Objective::Kind::kEval : Objective::Kind::kReward);
   if (by_eval) {  // the sweep tells the metrics apart: ranking by the other one would show
-    const auto by_reward = ScoreConfigurations(*jobs, ScoreMetric::kReward);
-    const auto evaluated = ScoreConfigurations(*jobs, ScoreMetric::kEval);
+    const auto by_reward = ScoreConfigurations(*(*store)->Results(1, {}, Objective()), Objective());
+    const auto evaluated = ScoreConfigurations(*jobs, metric);
     ASSERT_NE(by_reward[BestFirst(by_reward).front()].params_json,
               evaluated[BestFirst(evaluated).front()].params_json);
   }
@@ -78,6 +78,7 @@ TEST_P(ScoreAgreementTest, TheReportTheDashboardResultsAndTheSearchNameTheSameBe
   // The report: the one configuration it draws with --max-curves 1.
   ReportData data;
   data.jobs = *jobs;
+  data.objectives = {metric};
   ReportOptions options;
   options.max_curves = 1;
   ASSERT_TRUE(
@@ -91,7 +92,7 @@ TEST_P(ScoreAgreementTest, TheReportTheDashboardResultsAndTheSearchNameTheSameBe
   const HttpReply reply = HandleDashboardRequest(db, "/api/sweeps/1", {});
   ASSERT_EQ(reply.status, 200) << reply.body;
   const Json sweep = Json::parse(reply.body);
-  ASSERT_EQ(sweep["search"]["metric"], ScoreMetricName(metric));
+  ASSERT_EQ(sweep["search"]["objective"]["metric"], metric.MetricName());
   // Its log axes are the file's, as the report's are (LogScaleParameters).
   EXPECT_EQ(sweep["spec"]["log_params"], Json(LogScaleParameters(*spec)));
   EXPECT_EQ(sweep["spec"]["log_params"], Json::array({"alpha"}));

@@ -118,8 +118,8 @@ TEST(PbtSpecTest, BadValuesNameTheFileLineAndKey) {
   EXPECT_EQ(PbtError(Replace(kPbt, "method: pbt", "method: random\ncount: 3")),
             "s.yaml:11: pbt: only with method: pbt");
   EXPECT_EQ(PbtError(Replace(kPbt, "  population: 4\n", "  population: 4\n  metric: eval\n")),
-            "s.yaml:11: pbt.metric: eval needs greedy evaluations in every job: set eval_every "
-            "to a positive number of episodes");
+            "s.yaml:11: pbt.metric: eval needs greedy evaluations: set eval_every to a positive "
+            "number of episodes");
   EXPECT_EQ(PbtError(Replace(kPbt, "  population: 4\n", "  population: 4\n  factors: [0.8, -1]\n")),
             "s.yaml:11: pbt.factors: expected a positive number up to 1000");
   EXPECT_EQ(PbtError(Replace(kPbt, "  population: 4\n", "  population: 4\n  window: 101\n")),

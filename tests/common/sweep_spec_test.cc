@@ -278,6 +278,7 @@ parameters:
   alpha: {log_uniform: [0.01, 1.0]}
   bins: {uniform: [10, 40]}
   policy: [greedy, random]
+  eval_every: 100
 tpe: {batch: 4, startup: 3, candidates: 12, multivariate: true, metric: eval, window: 50}
 )";
   auto spec = ParseSweepSpec(text, "s.yaml", Algorithms());
@@ -288,8 +289,8 @@ tpe: {batch: 4, startup: 3, candidates: 12, multivariate: true, metric: eval, wi
   EXPECT_EQ(spec->tpe_startup, 3);
   EXPECT_EQ(spec->tpe_candidates, 12);
   EXPECT_TRUE(spec->tpe_multivariate);
-  EXPECT_TRUE(spec->tpe_eval);
-  EXPECT_EQ(spec->tpe_window, 50);
+  EXPECT_EQ(spec->objective.kind, Objective::Kind::kEval);
+  EXPECT_EQ(spec->objective.window, 50);
   EXPECT_EQ(TpeBatchCount(*spec), 3);  // 4 + 4 + 2
   auto first = ExpandSweep(*spec, "s.yaml", Algorithms(), 100);
   ASSERT_TRUE(first.ok()) << first.status().message();
@@ -317,7 +318,7 @@ TEST(SweepSpecTest, BadTpeSettingsNameTheirLineAndKey) {
             "s.yaml:5: tpe.gamma: unknown key; expected one of batch, candidates, metric, "
             "mode, multivariate, startup, window");
   EXPECT_EQ(Error(head + "method: tpe\ncount: 4\ntpe: {metric: loss}\n"),
-            "s.yaml:5: tpe.metric: expected reward or eval");
+            "s.yaml:5: tpe.metric: expected reward, eval or steps");
   EXPECT_EQ(Error(head + "method: bayes\n"),
             "s.yaml:3: method: expected grid, random, tpe or pbt, got 'bayes'");
 }
@@ -610,29 +611,100 @@ TEST(SweepSpecTest, AProgramsMetricScoresItsSchedulerAndItsSearch) {
       head + "scheduler:\n  type: successive_halving\n  metric: val.loss\n  mode: min\n", "s.yaml",
       Algorithms());
   ASSERT_TRUE(spec.ok()) << spec.status().message();
-  EXPECT_EQ(spec->scheduler->metric, SchedulerSpec::Metric::kNamed);
-  EXPECT_EQ(spec->scheduler->metric_name, "val.loss");
-  EXPECT_TRUE(spec->scheduler->minimize);
+  EXPECT_EQ(spec->objective, ObjectiveOf(Objective::Kind::kMetric, "val.loss", true));
   auto max = ParseSweepSpec(head + "scheduler:\n  type: successive_halving\n  metric: val.loss\n",
                             "s.yaml", Algorithms());
   ASSERT_TRUE(max.ok());
-  EXPECT_FALSE(max->scheduler->minimize);
+  EXPECT_FALSE(max->objective.minimize);
   EXPECT_NE(CanonicalSpec(*spec), CanonicalSpec(*max));
   auto tpe = ParseSweepSpec(
       "name: t\nalgorithm: program\nprogram: p\nepisodes: 9\nmethod: tpe\ncount: 8\n"
       "tpe:\n  metric: entropy\n  mode: max\nparameters:\n  x: {uniform: [0, 1]}\n",
       "s.yaml", Algorithms());
   ASSERT_TRUE(tpe.ok()) << tpe.status().message();
-  EXPECT_EQ(tpe->tpe_metric_name, "entropy");
-  EXPECT_FALSE(tpe->tpe_minimize);
-  // A built-in trainer has no named metrics; a mode goes only with one.
+  EXPECT_EQ(tpe->objective, ObjectiveOf(Objective::Kind::kMetric, "entropy", false));
+  // A built-in trainer has no named metrics; a mode goes only with a metric.
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nscheduler:\n  type: median\n  metric: loss\n"),
-            "s.yaml:5: scheduler.metric: expected reward or eval");
-  EXPECT_EQ(Error(head + "scheduler:\n  type: median\n  metric: reward\n  mode: min\n"),
-            "s.yaml:10: scheduler.mode: only with metric: NAME (a program's metric)");
+            "s.yaml:5: scheduler.metric: expected reward, eval or steps");
+  EXPECT_EQ(Error(head + "scheduler:\n  type: median\n  mode: min\n"),
+            "s.yaml:9: scheduler.mode: only with a metric (scheduler.metric), or in objective:");
   EXPECT_EQ(Error(head + "scheduler:\n  type: median\n  metric: a b\n"),
-            "s.yaml:9: scheduler.metric: expected reward, eval or the name of a metric the "
+            "s.yaml:9: scheduler.metric: expected reward, steps or the name of a metric the "
             "program reports");
+}
+
+// The objective, declared once: `objective:` says it, the sections that say nothing follow
+// it, and a section that says otherwise is refused with its file, line and key.
+TEST(SweepSpecTest, TheObjectiveIsDeclaredOnceAndEverySectionFollowsIt) {
+  const std::string head =
+      "name: t\nalgorithm: program\nprogram: p\nepisodes: 90\nmethod: tpe\ncount: 8\n"
+      "parameters:\n  x: {uniform: [0, 1]}\n";
+  const std::string objective =
+      "objective: {metric: distance, mode: min, window: 20, over_seeds: quantile(0.25)}\n";
+  auto spec = ParseSweepSpec(head + objective + "scheduler: {type: successive_halving}\n", "s.yaml",
+                             Algorithms());
+  ASSERT_TRUE(spec.ok()) << spec.status().message();
+  EXPECT_TRUE(spec->objective_declared);
+  EXPECT_EQ(spec->objective.MetricName(), "distance");
+  EXPECT_TRUE(spec->objective.minimize);
+  EXPECT_EQ(spec->objective.window, 20);
+  EXPECT_EQ(spec->objective.OverSeedsName(), "quantile(0.25)");
+  // Sections that agree read as before.
+  EXPECT_TRUE(ParseSweepSpec(head + objective + "tpe: {metric: distance, mode: min, window: 20}\n" +
+                                 "scheduler: {type: median, metric: distance}\n",
+                             "s.yaml", Algorithms())
+                  .ok());
+  EXPECT_EQ(Error(head + objective + "tpe: {metric: x}\n"),
+            "s.yaml:10: tpe.metric: x here, but objective.metric is distance (line 9): the "
+            "objective is declared once; drop this key or make them agree");
+  EXPECT_EQ(Error(head + objective + "scheduler: {type: median, metric: distance, mode: max}\n"),
+            "s.yaml:10: scheduler.mode: max here, but objective.mode is min (line 9): the "
+            "objective is declared once; drop this key or make them agree");
+  EXPECT_EQ(Error(head + objective + "tpe: {window: 50}\n"),
+            "s.yaml:10: tpe.window: 50 here, but objective.window is 20 (line 9): the objective "
+            "is declared once; drop this key or make them agree");
+  // Without objective:, the sections must agree among themselves.
+  EXPECT_EQ(
+      Error(head + "tpe: {metric: distance, mode: min}\nscheduler: {type: median, metric: x}\n"),
+      "s.yaml:10: scheduler.metric: x here, but tpe.metric is distance (line 9): the "
+      "objective is declared once; drop this key or make them agree");
+  EXPECT_EQ(Error(head + "objective: {metric: distance, over_seeds: max}\n"),
+            "s.yaml:9: objective.over_seeds: expected mean, median, min or quantile(q) with q in "
+            "[0, 1]");
+  EXPECT_EQ(Error(head + "objective: {mode: min}\n"), "s.yaml:9: objective.metric: missing");
+  EXPECT_EQ(Error(head + "objective: {metric: eval}\n"),
+            "s.yaml:9: objective.metric: a program's jobs run no greedy evaluation");
+  EXPECT_EQ(Error(head + "objective: {metric: distance, window: 91}\n"),
+            "s.yaml:9: objective.window: expected an integer in [1, 90], got '91'");
+  // Declared, it is part of the sweep's identity; what the sections imply is not (their files
+  // from before keep theirs).
+  auto plain =
+      ParseSweepSpec(head + "tpe: {metric: distance, mode: min}\n", "s.yaml", Algorithms());
+  auto declared =
+      ParseSweepSpec(head + "objective: {metric: distance, mode: min}\n", "s.yaml", Algorithms());
+  ASSERT_TRUE(plain.ok() && declared.ok());
+  EXPECT_EQ(plain->objective, declared->objective);
+  EXPECT_NE(CanonicalSpec(*plain), CanonicalSpec(*declared));
+  EXPECT_EQ(CanonicalSpec(*plain).find("objective"), std::string::npos);
+}
+
+// With nothing said: reward where a section scores (its default), else eval where every job
+// evaluates within its episodes, else reward; steps is minimised unless told otherwise.
+TEST(SweepSpecTest, WithoutAWordTheObjectiveIsWhatTheSweepAlwaysRankedBy) {
+  const auto objective = [](const std::string& extra) {
+    auto spec = ParseSweepSpec("name: t\nalgorithm: qlearning\nepisodes: 1000\n" + extra, "s.yaml",
+                               Algorithms());
+    EXPECT_TRUE(spec.ok()) << spec.status().message();
+    return spec.ok() ? spec->objective : Objective();
+  };
+  EXPECT_EQ(objective(""), Objective());
+  EXPECT_EQ(objective("parameters: {eval_every: 100}\n").kind, Objective::Kind::kEval);
+  EXPECT_EQ(objective("parameters: {eval_every: 2000}\n").kind, Objective::Kind::kReward);
+  EXPECT_EQ(objective("parameters: {eval_every: [0, 100]}\n").kind, Objective::Kind::kReward);
+  EXPECT_EQ(objective("parameters: {eval_every: 100}\nscheduler: {type: median}\n").kind,
+            Objective::Kind::kReward);
+  EXPECT_EQ(objective("objective: steps\n"), ObjectiveOf(Objective::Kind::kSteps, "", true));
+  EXPECT_EQ(objective("objective: {metric: steps, mode: max}\n").minimize, false);
 }
 
 }  // namespace

@@ -33,6 +33,23 @@ TEST(TextTest, NearestNamesTheLikelyTypoOnlyWhenItIsClearWhich) {
 }
 
 // A terminal's column: long reals as few digits as tell them apart, everything else untouched.
+// Scores by their size: 4 significant digits and a decimal at least, more only where two
+// different values would read alike; equal values read alike.
+TEST(TextTest, ScoresPrintByTheirSizeAndDifferentOnesNeverReadTheSame) {
+  EXPECT_EQ(FormatScores({-171.0633, -25000, -99.53, -0.12341, 1234567.0, NAN}),
+            (std::vector<std::string>{"-171.1", "-25000.0", "-99.53", "-0.1234", "1234567.0", ""}));
+  // The two best of a small-reward program, and a best that rounded to -0.0.
+  EXPECT_EQ(FormatScores({-0.12341, -0.12344, -0.12341, -0.2}),
+            (std::vector<std::string>{"-0.12341", "-0.12344", "-0.12341", "-0.2000"}));
+  EXPECT_EQ(FormatScores({-171.06, -171.0600001}),
+            (std::vector<std::string>{"-171.0600000", "-171.0600001"}));
+  EXPECT_EQ(FormatScore(-0.04), "-0.04000");
+  EXPECT_EQ(FormatScore(0), "0.0");
+  const double a = 0.1 + 0.2, b = 0.3;  // one ulp apart: 17 digits tell them
+  const std::vector<std::string> ab = FormatScores({a, b});
+  EXPECT_NE(ab[0], ab[1]);
+}
+
 TEST(TextTest, ShortNumbersKeepAColumnsValuesApartInFewDigits) {
   EXPECT_EQ(ShortNumbers({"0.07024823179234313", "1.2381701487985965e-05", "0.25", "abc", ""}),
             (std::vector<std::string>{"0.07025", "1.238e-05", "0.25", "abc", ""}));

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/common/scored.h"
+
 namespace mcsweep {
 namespace {
 
@@ -18,8 +20,14 @@ JobResult Job(int64_t id, int config, double score, JobStatus status = JobStatus
   r.status = status;
   r.episodes = 100;
   r.final_moving_average = score;
+  r.scores = {score};
   r.best_reward = score;
   return r;
+}
+
+// Ranked by the default objective: reward.
+std::vector<int64_t> ModelsToDrop(const std::vector<JobResult>& results, const ModelsRule& rule) {
+  return mcsweep::ModelsToDrop(results, rule, Objective());
 }
 
 ModelsRule Best(int64_t n, bool per_configuration) {
@@ -70,6 +78,7 @@ TEST(ModelRetentionTest, OnlyWhatCanNoLongerChangeIsDropped) {
   // With c1's running job to end far below, c0 becomes the best: still nothing of c0 dropped.
   jobs[3].status = JobStatus::kDone;
   jobs[3].final_moving_average = -400;
+  jobs[3].scores = {-400};
   EXPECT_EQ(ModelsToDrop(jobs, Best(1, false)), (std::vector<int64_t>{3, 4, 5, 6}));
   // Per configuration: a running job keeps its place, the ended ones are ranked among
   // themselves.
@@ -78,14 +87,19 @@ TEST(ModelRetentionTest, OnlyWhatCanNoLongerChangeIsDropped) {
   EXPECT_TRUE(ModelsToDrop(jobs, Best(2, true)).empty());
 }
 
-// The sweep's score, as `results --by-config` takes it: the evaluation when every ended job has
-// one, so a job still running without one yet does not switch the ranking to training reward.
-TEST(ModelRetentionTest, RanksByEvaluationWhenEveryEndedJobHasOne) {
+// The sweep's objective ranks them, as `results --by-config` does: by evaluation, a job still
+// running without one yet changes nothing; minimised, the lowest is kept.
+TEST(ModelRetentionTest, RanksByTheSweepsObjective) {
   std::vector<JobResult> jobs = {Job(1, 0, -100), Job(2, 1, -200), Job(3, 2, -300)};
   jobs[0].last_eval = -180;
   jobs[1].last_eval = -110;
   jobs[2].status = JobStatus::kRunning;  // no evaluation yet
-  EXPECT_EQ(ModelsToDrop(jobs, Best(1, false)), (std::vector<int64_t>{1}));
+  const Objective eval = ObjectiveOf(Objective::Kind::kEval);
+  EXPECT_EQ(mcsweep::ModelsToDrop(test::Scored(jobs, eval.kind), Best(1, false), eval),
+            (std::vector<int64_t>{1}));
+  jobs[2].status = JobStatus::kDone;
+  const Objective loss = ObjectiveOf(Objective::Kind::kMetric, "loss", true);
+  EXPECT_EQ(mcsweep::ModelsToDrop(jobs, Best(1, false), loss), (std::vector<int64_t>{1, 2}));
 }
 
 }  // namespace

@@ -60,13 +60,16 @@ struct Sweep {
 TEST(SchedulerTest, HalvingRungsAreEpisodesOverPowersOfEtaFromMinEpisodesOn) {
   SchedulerSpec spec = Spec(SchedulerSpec::Kind::kSuccessiveHalving);
   spec.min_episodes = 5000 / 27;
-  EXPECT_EQ(Scheduler(spec, "s", 5000).Rungs(Config(0)), (std::vector<int64_t>{185, 555, 1666}));
+  EXPECT_EQ(Scheduler(spec, Objective(), "s", 5000).Rungs(Config(0)),
+            (std::vector<int64_t>{185, 555, 1666}));
   spec.min_episodes = 200;  // 185 is too early: two rungs
-  EXPECT_EQ(Scheduler(spec, "s", 5000).Rungs(Config(0)), (std::vector<int64_t>{555, 1666}));
+  EXPECT_EQ(Scheduler(spec, Objective(), "s", 5000).Rungs(Config(0)),
+            (std::vector<int64_t>{555, 1666}));
   spec.eta = 4;
   spec.min_episodes = 1;
-  EXPECT_EQ(Scheduler(spec, "s", 64).Rungs(Config(0)), (std::vector<int64_t>{1, 4, 16}));
-  const Scheduler s(spec, "s", 64);
+  EXPECT_EQ(Scheduler(spec, Objective(), "s", 64).Rungs(Config(0)),
+            (std::vector<int64_t>{1, 4, 16}));
+  const Scheduler s(spec, Objective(), "s", 64);
   EXPECT_EQ(s.NextPause(Config(0), 0), 1);
   EXPECT_EQ(s.NextPause(Config(0), 1), 4);
   EXPECT_EQ(s.NextPause(Config(0), 10), 16);  // resumed mid-rung: the same next rung
@@ -79,20 +82,22 @@ TEST(SchedulerTest, MedianRungsStartAfterTheGracePeriodAndRepeatEveryInterval) {
   SchedulerSpec spec = Spec(SchedulerSpec::Kind::kMedian);
   spec.grace_episodes = 300;
   spec.interval = 250;
-  EXPECT_EQ(Scheduler(spec, "s", 1000).Rungs(Config(3)), (std::vector<int64_t>{300, 550, 800}));
+  EXPECT_EQ(Scheduler(spec, Objective(), "s", 1000).Rungs(Config(3)),
+            (std::vector<int64_t>{300, 550, 800}));
 }
 
 TEST(SchedulerTest, HyperbandBracketsComeFromAHashInLiEtAlsProportions) {
   SchedulerSpec spec = Spec(SchedulerSpec::Kind::kHyperband);
   spec.min_episodes = 1;
-  const Scheduler s(spec, "sweep", 81);  // s_max 4: brackets of 0 .. 4 rungs
+  const Scheduler s(spec, Objective(), "sweep", 81);  // s_max 4: brackets of 0 .. 4 rungs
   std::map<int, int> count;
   for (int c = 0; c < 4000; ++c) {
     const int b = s.Bracket(Config(c));
     ASSERT_GE(b, 0);
     ASSERT_LE(b, 4);
     EXPECT_EQ(s.Rungs(Config(c)).size(), static_cast<size_t>(b));
-    EXPECT_EQ(b, Scheduler(spec, "sweep", 81).Bracket(Config(c)));  // the same every time
+    EXPECT_EQ(b,
+              Scheduler(spec, Objective(), "sweep", 81).Bracket(Config(c)));  // the same every time
     ++count[b];
   }
   // n_s = ceil(5 / (s + 1) * 3^s): 5, 8, 15, 34, 81 of 143.
@@ -102,14 +107,14 @@ TEST(SchedulerTest, HyperbandBracketsComeFromAHashInLiEtAlsProportions) {
   // Another sweep's name draws other brackets.
   int differ = 0;
   for (int c = 0; c < 100; ++c)
-    differ += Scheduler(spec, "other", 81).Bracket(Config(c)) != s.Bracket(Config(c));
+    differ += Scheduler(spec, Objective(), "other", 81).Bracket(Config(c)) != s.Bracket(Config(c));
   EXPECT_GT(differ, 20);
 }
 
 TEST(SchedulerTest, SuccessiveHalvingDecidesOnlyAFullRungAndKeepsTheTopThird) {
   SchedulerSpec spec = Spec(SchedulerSpec::Kind::kSuccessiveHalving);
   spec.min_episodes = 10;
-  const Scheduler s(spec, "s", 90);  // rungs 10, 30
+  const Scheduler s(spec, Objective(), "s", 90);  // rungs 10, 30
   Sweep sweep(6, 1);
   const double values[] = {-50, -10, -30, -20, -60, -40};
   for (int64_t id = 1; id <= 5; ++id) sweep.Pause(id, 10, values[id - 1]);
@@ -133,7 +138,7 @@ TEST(SchedulerTest, NextRungCountsOnlyTheGroupsStillInAndTiesGoToTheLowerIndex) 
   SchedulerSpec spec = Spec(SchedulerSpec::Kind::kSuccessiveHalving);
   spec.eta = 2;
   spec.min_episodes = 10;
-  const Scheduler s(spec, "s", 40);  // rungs 10, 20
+  const Scheduler s(spec, Objective(), "s", 40);  // rungs 10, 20
   Sweep sweep(4, 1);
   for (int64_t id : {1, 2}) sweep.job(id).status = JobStatus::kDone, sweep.job(id).episodes = 10;
   sweep.Pause(3, 20, -5);
@@ -145,7 +150,7 @@ TEST(SchedulerTest, SeedsOfAConfigurationAreRankedByTheirMeanAndGoTogether) {
   SchedulerSpec spec = Spec(SchedulerSpec::Kind::kSuccessiveHalving);
   spec.eta = 2;
   spec.min_episodes = 10;
-  const Scheduler s(spec, "s", 40);
+  const Scheduler s(spec, Objective(), "s", 40);
   Sweep sweep(2, 3);  // config 0: jobs 1-3; config 1: jobs 4-6
   // Config 0 has the best single seed, config 1 the better mean.
   sweep.Pause(1, 10, -1), sweep.Pause(2, 10, -100), sweep.Pause(3, 10, -100);
@@ -155,7 +160,7 @@ TEST(SchedulerTest, SeedsOfAConfigurationAreRankedByTheirMeanAndGoTogether) {
                 {1, false}, {2, false}, {3, false}, {4, true}, {5, true}, {6, true}}));
   // Each job alone: the best seed of config 0 and two of config 1 (ties by index).
   spec.per_job = true;
-  const Scheduler alone(spec, "s", 40);
+  const Scheduler alone(spec, Objective(), "s", 40);
   EXPECT_EQ(sweep.Decide(alone),
             (std::map<int64_t, bool>{
                 {1, true}, {2, false}, {3, false}, {4, true}, {5, true}, {6, false}}));
@@ -165,7 +170,7 @@ TEST(SchedulerTest, AFailedSeedLeavesItsGroupToTheOthersAndAMissingValueRanksLas
   SchedulerSpec spec = Spec(SchedulerSpec::Kind::kSuccessiveHalving);
   spec.eta = 2;
   spec.min_episodes = 10;
-  const Scheduler s(spec, "s", 40);
+  const Scheduler s(spec, Objective(), "s", 40);
   Sweep sweep(3, 2);
   sweep.job(1).status = JobStatus::kFailed;
   sweep.Pause(2, 10, -10);  // config 0: only job 2 counts
@@ -182,7 +187,7 @@ TEST(SchedulerTest, MedianStopsWhatIsBelowTheOthersMedianOnceThereAreEnoughPeers
   spec.grace_episodes = 10;
   spec.interval = 10;
   spec.min_peers = 3;
-  const Scheduler s(spec, "s", 40);
+  const Scheduler s(spec, Objective(), "s", 40);
   Sweep sweep(5, 1);
   const double values[] = {-10, -20, -30, -40, -50};
   for (int64_t id = 1; id <= 5; ++id) sweep.Pause(id, 10, values[id - 1]);
@@ -200,7 +205,7 @@ TEST(SchedulerTest, MedianStopsWhatIsBelowTheOthersMedianOnceThereAreEnoughPeers
 TEST(SchedulerTest, HyperbandRunsEachBracketsHalvingOnItsOwn) {
   SchedulerSpec spec = Spec(SchedulerSpec::Kind::kHyperband);
   spec.min_episodes = 1;
-  const Scheduler s(spec, "s", 27);  // brackets with 0 .. 3 rungs
+  const Scheduler s(spec, Objective(), "s", 27);  // brackets with 0 .. 3 rungs
   // Find configurations in bracket 0 (no rungs) and bracket 3 (rungs 1, 3, 9).
   std::vector<int> in0, in3;
   for (int c = 0; c < 200 && (in0.size() < 1 || in3.size() < 3); ++c) {
@@ -231,7 +236,7 @@ TEST(SchedulerTest, HyperbandRunsEachBracketsHalvingOnItsOwn) {
 TEST(SchedulerTest, AshaPromotesTheTopThirdSoFarAndStopsTheRestWhenNoneCanArrive) {
   SchedulerSpec spec = Spec(SchedulerSpec::Kind::kAsha);
   spec.min_episodes = 10;
-  const Scheduler s(spec, "s", 90);  // rungs 10, 30
+  const Scheduler s(spec, Objective(), "s", 90);  // rungs 10, 30
   Sweep sweep(6, 1);
   sweep.Pause(1, 10, -30);
   sweep.Pause(2, 10, -20);

@@ -30,7 +30,7 @@ std::vector<JobSpec> Jobs(int n) {
 }
 
 NewSweep Sweep(const std::string& text = "name: t") {
-  return NewSweep{"t", "qlearning", text, 10, 1000.0, 0, ""};
+  return NewSweep{"t", "qlearning", text, 10, 1000.0, 0, "", {}};
 }
 
 std::vector<EpisodeResult> Rows(int from, int to) {
@@ -464,36 +464,53 @@ TEST(StoreTest, ModelsOutliveTheirJobsAndAreReplacedListedAndDropped) {
   EXPECT_FALSE(s.Model(2)->has_value());
 }
 
-// A job's score figures read alone are Results()' to the bit (the coordinator ranks models by
-// them, `results --by-config` by Results()).
-TEST(StoreTest, ScoreFiguresAreThoseOfResults) {
+// The one formula of a job's score: a reward objective over 100 episodes is Results()'
+// final_ma100 to the bit (summed in its order), and what the coordinator reads alone
+// (FinalScores, ObjectiveValue) is what Results() gives; steps, a window and a program's
+// metric average what they say; eval is the last evaluation.
+TEST(StoreTest, TheObjectivesFormulaGivesResultsScoresToTheBit) {
   auto store = Store::Open(":memory:");
   ASSERT_TRUE(store.ok());
   Store& s = **store;
-  ASSERT_TRUE(s.CreateSweep(Sweep(), Jobs(2)).ok());
+  NewSweep sweep = Sweep();
+  Objective steps = ObjectiveOf(Objective::Kind::kSteps, "", true);
+  steps.window = 10;
+  Objective eval = ObjectiveOf(Objective::Kind::kEval);
+  Objective distance = ObjectiveOf(Objective::Kind::kMetric, "distance", true);
+  distance.window = 3;
+  sweep.objectives = {Objective(), steps, eval, distance};
+  ASSERT_TRUE(s.CreateSweep(sweep, Jobs(2)).ok());
   std::vector<EpisodeResult> rows = Rows(0, 150);
-  for (EpisodeResult& r : rows) r.total_reward = -100.0 - 0.1 * r.episode - 1e-9 * (r.episode % 7);
+  for (EpisodeResult& r : rows) {
+    r.total_reward = -100.0 - 0.1 * r.episode - 1e-9 * (r.episode % 7);
+    r.steps = 100 + r.episode;
+    r.metrics = {{"distance", 0.5 * static_cast<double>(r.episode)}};
+  }
   rows[120].eval_reward = -130.25;
   rows[60].eval_reward = -150.5;
   ASSERT_TRUE(s.Begin().ok());
   ASSERT_TRUE(s.InsertEpisodes(1, rows).ok());
   ASSERT_TRUE(s.Commit().ok());
   const std::vector<JobResult> results = *s.Results(1);
-  for (const JobResult& r : results) {
-    const auto [mean, eval] = *s.ScoreFigures(r.job_id);
-    if (std::isnan(r.final_moving_average)) {
-      EXPECT_TRUE(std::isnan(mean));
-    } else {
-      EXPECT_EQ(mean, r.final_moving_average);
-    }
-    if (std::isnan(r.last_eval)) {
-      EXPECT_TRUE(std::isnan(eval));
-    } else {
-      EXPECT_EQ(eval, r.last_eval);
-    }
-  }
-  EXPECT_EQ(s.ScoreFigures(1)->second, -130.25);
-  EXPECT_TRUE(std::isnan(s.ScoreFigures(2)->first));
+  ASSERT_EQ(results[0].scores.size(), 4u);
+  EXPECT_EQ(results[0].scores[0], results[0].final_moving_average);  // bit for bit
+  EXPECT_EQ(results[0].scores[1], (240.0 + 249.0) / 2);              // steps of the last 10
+  EXPECT_EQ(results[0].scores[2], -130.25);
+  EXPECT_EQ(results[0].scores[3], 0.5 * 148);  // 147, 148, 149
+  EXPECT_EQ(*s.FinalScores(1), results[0].scores);
+  ASSERT_EQ(results[1].scores.size(), 4u);  // no episodes: no score
+  for (const double v : results[1].scores) EXPECT_TRUE(std::isnan(v));
+  EXPECT_EQ(s.Objectives(1)->at(1), steps);
+  EXPECT_EQ(s.Objectives(1)->at(3), distance);
+  // Before episode 100, over 50: what a rung at 100 ranks.
+  EXPECT_EQ(**s.ObjectiveValue(1, 100, steps, 50), (150.0 + 199.0) / 2);
+  EXPECT_EQ(**s.ObjectiveValue(1, 100, eval, 1), -150.5);
+  EXPECT_FALSE(s.ObjectiveValue(1, 60, eval, 1)->has_value());
+  EXPECT_FALSE(s.ObjectiveValue(2, 100, Objective(), 100)->has_value());
+  // `results --metric`: another objective instead, by the same formula.
+  const std::vector<JobResult> by_steps = *s.Results(1, {}, steps);
+  ASSERT_EQ(by_steps[0].scores.size(), 1u);
+  EXPECT_EQ(by_steps[0].scores[0], results[0].scores[1]);
 }
 
 TEST(StoreTest, PausedAndStoppedJobsAreCountedAndStoppedOnesCountOnlyWhatTheyRan) {
@@ -537,9 +554,10 @@ TEST(StoreTest, PausedAndStoppedJobsAreCountedAndStoppedOnesCountOnlyWhatTheyRan
   EXPECT_EQ((*jobs)[1].status, JobStatus::kStopped);
   EXPECT_EQ((*jobs)[1].episodes, 4);
   // Rows(0, 4): rewards -100 .. -103.
-  EXPECT_EQ(*s.MeanReward(1, 2, 4).value(), -102.5);
-  EXPECT_FALSE(s.MeanReward(1, 4, 8)->has_value());
-  EXPECT_FALSE(s.LastEvaluation(1, 4)->has_value());
+  EXPECT_EQ(*s.ObjectiveValue(1, 4, Objective(), 2).value(), -102.5);
+  EXPECT_FALSE(s.ObjectiveValue(1, 8, Objective(), 4)->has_value());
+  const Objective eval = ObjectiveOf(Objective::Kind::kEval);
+  EXPECT_FALSE(s.ObjectiveValue(1, 4, eval, 1)->has_value());
   // Evaluations at episodes 1 and 3 of job 3: the last before each episode.
   std::vector<EpisodeResult> evaluated = Rows(0, 4);
   evaluated[1].eval_reward = -150;
@@ -547,9 +565,9 @@ TEST(StoreTest, PausedAndStoppedJobsAreCountedAndStoppedOnesCountOnlyWhatTheyRan
   ASSERT_TRUE(s.Begin().ok());
   ASSERT_TRUE(s.InsertEpisodes(3, evaluated).ok());
   ASSERT_TRUE(s.Commit().ok());
-  EXPECT_FALSE(s.LastEvaluation(3, 1)->has_value());
-  EXPECT_EQ(*s.LastEvaluation(3, 3).value(), -150);
-  EXPECT_EQ(*s.LastEvaluation(3, 4).value(), -120);
+  EXPECT_FALSE(s.ObjectiveValue(3, 1, eval, 1)->has_value());
+  EXPECT_EQ(*s.ObjectiveValue(3, 3, eval, 1).value(), -150);
+  EXPECT_EQ(*s.ObjectiveValue(3, 4, eval, 1).value(), -120);
   // The sweep is done only once no job is paused either.
   ASSERT_TRUE(s.MarkFinished(3, JobStatus::kDone, "", 3.0).ok());
   EXPECT_EQ(s.SweepJobs(*id)->size(), 3u);

@@ -57,7 +57,8 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
   {
     auto reader = ResultsReader::Open(db);
     const std::vector<JobResult> jobs = *(*reader)->Results(1);
-    const std::vector<ConfigScore> configs = ScoreConfigurations(jobs, DefaultScoreMetric(jobs));
+    const std::vector<ConfigScore> configs =
+        ScoreConfigurations(jobs, (*reader)->Objectives(1)->front());
     const ConfigScore& best = configs[BestFirst(configs).front()];
     int64_t job = 0;
     for (const JobResult& j : jobs) {

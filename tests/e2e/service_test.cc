@@ -692,7 +692,7 @@ TEST(EmbeddedRunTest, QueryCommandsReadTheDatabaseRunWroteByDefault) {
   ASSERT_EQ(by_config.exit_code, 0) << by_config.err;
   // The rule that ranks them, the bounds of their intervals, the header and 3 alphas x 2 seeds.
   EXPECT_EQ(test::Lines(by_config.out).size(), 6u) << by_config.out;
-  EXPECT_EQ(test::Lines(by_config.out)[0], RankingRule(ScoreMetric::kReward)) << by_config.out;
+  EXPECT_EQ(test::Lines(by_config.out)[0], RankingRule(Objective())) << by_config.out;
   EXPECT_NE(by_config.out.find("  done    150       2      -"), std::string::npos) << by_config.out;
   // Elsewhere there is nothing to read: say where to look.
   TempDir empty;

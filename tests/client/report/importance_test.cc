@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include "tests/common/scored.h"
+
 namespace mcsweep {
 namespace {
 
@@ -27,7 +29,8 @@ TEST(ImportanceTest, TheParameterTheScoreDependsOnExplainsItsVariance) {
     const std::string y = i % 2 == 0 ? "\"a\"" : "\"b\"";
     jobs.push_back(Job(i + 1, "{\"x\":" + std::to_string(x) + ",\"y\":" + y + "}", -x * x));
   }
-  const auto imp = ParameterImportance(ScoreConfigurations(jobs, ScoreMetric::kReward), {"y", "x"});
+  const auto imp =
+      ParameterImportance(ScoreConfigurations(test::Scored(jobs), Objective()), {"y", "x"});
   ASSERT_EQ(imp.size(), 2u);
   EXPECT_EQ(imp[0].parameter, "x");    // most important first
   EXPECT_EQ(imp[0].groups, 8);         // 40 / 5 configurations a bin
@@ -43,7 +46,8 @@ TEST(ImportanceTest, TheParameterTheScoreDependsOnExplainsItsVariance) {
         "{\"k\":\"" + std::string(i % 3 == 0 ? "a" : "b") + "\",\"i\":" + std::to_string(i) + "}",
         i % 3 == 0 ? -1.0 : -9.0));
   }
-  const auto by_choice = ParameterImportance(ScoreConfigurations(chosen, ScoreMetric::kReward), {"k"});
+  const auto by_choice =
+      ParameterImportance(ScoreConfigurations(test::Scored(chosen), Objective()), {"k"});
   EXPECT_DOUBLE_EQ(by_choice[0].eta_squared, 1.0);
   EXPECT_TRUE(ParameterImportance({}, {"k"}).empty());
 }

@@ -38,8 +38,9 @@ TEST(LineagePlotTest, EachMemberALineAndEachTakenStateCounted) {
     jobs[i].job_id = i + 1;
     jobs[i].episodes = 150;
     jobs[i].final_moving_average = -130.0 - i;
+    jobs[i].scores = {jobs[i].final_moving_average};
   }
-  const std::string html = LineageSection(lineage, jobs);
+  const std::string html = LineageSection(lineage, jobs, Objective());
   EXPECT_NE(html.find("<h2>Population-based training</h2>"), std::string::npos);
   EXPECT_EQ(Count(html, "class=\"series\""), 3u) << html;
   for (const char* member : {"member 0", "member 1", "member 2"}) {
@@ -49,7 +50,7 @@ TEST(LineagePlotTest, EachMemberALineAndEachTakenStateCounted) {
                       "generation 2: 1."),
             std::string::npos)
       << html;
-  EXPECT_EQ(LineageSection({}, jobs), "");
+  EXPECT_EQ(LineageSection({}, jobs, Objective()), "");
 }
 
 }  // namespace

@@ -33,6 +33,8 @@ void Rescore(ReportData* data) {
     for (const EpisodeResult& r : rows) {
       if (!std::isnan(r.eval_reward)) job.last_eval = r.eval_reward;
     }
+    const bool eval = data->objectives.front().kind == Objective::Kind::kEval;
+    job.scores = {eval ? job.last_eval : job.final_moving_average};
   }
 }
 
@@ -276,13 +278,14 @@ TEST(BuildReportTest, AnEvaluatedSearchIsScoredByItsLastEvaluations) {
   ReportData data = Sweep(tried, 10);
   data.search = true;  // a random search's file
   for (int64_t job = 1; job <= 5; ++job) data.episodes[job].back().eval_reward = -100.0 - job;
+  data.objectives = {ObjectiveOf(Objective::Kind::kEval)};
   Rescore(&data);
   const std::string html = BuildReport(data, ReportOptions{});
   const std::string section = html.substr(html.find("<h2>Search</h2>"));
   EXPECT_NE(section.find("<title>configuration 3 (job 3): -103.0</title>"), std::string::npos);
-  EXPECT_NE(section.find("its last greedy evaluation"), std::string::npos);
-  // One job without an evaluation: the final scores instead, for every configuration.
-  data.episodes[5].back().eval_reward = NAN;
+  EXPECT_NE(section.find("its greedy evaluation"), std::string::npos);
+  // Ranked by reward, the same sweep reads its final scores.
+  data.objectives = {Objective()};
   Rescore(&data);
   const std::string mixed = BuildReport(data, ReportOptions{});
   const std::string by_reward = mixed.substr(mixed.find("<h2>Search</h2>"));
@@ -445,13 +448,12 @@ TEST(BuildReportTest, SummariseRunTakesTheTailOfTheWindow) {
   }
   const RunSummary s = SummariseRun(run, 2);
   EXPECT_EQ(s.episodes, 5);
-  EXPECT_DOUBLE_EQ(s.final_score, 35.0);  // (30 + 40) / 2
   EXPECT_EQ(s.tail, 2);
   EXPECT_EQ(s.tail_goals, 2);
   EXPECT_EQ(s.first_goal, 2.0);
   EXPECT_EQ(s.last_eval, 7.0);
   EXPECT_DOUBLE_EQ(s.seconds, 2.5);
-  EXPECT_TRUE(std::isnan(SummariseRun({}, 100).final_score));
+  EXPECT_EQ(SummariseRun({}, 100).tail, 0);
 }
 
 // A plain grid: no "order tried" (its order is the file's), importance by value (three values
@@ -479,9 +481,9 @@ TEST(BuildReportTest, AGridHasImportanceByValueAndParallelCoordinatesButNoSearch
       << html.substr(importance);
   EXPECT_NE(html.find("<td class=\"l\">gamma</td><td>0.003</td><td>3</td>", importance),
             std::string::npos);
-  EXPECT_NE(html.find("<h2>Summary</h2>\n<p class=\"note\">Configurations " +
-                      RankingRule(ScoreMetric::kReward)),
-            std::string::npos);
+  EXPECT_NE(
+      html.find("<h2>Summary</h2>\n<p class=\"note\">Configurations " + RankingRule(Objective())),
+      std::string::npos);
   const size_t parallel = html.find("<h2>Parameters and score</h2>");
   ASSERT_NE(parallel, std::string::npos);
   const std::string svg = html.substr(parallel, html.find("</svg>", parallel) - parallel);

@@ -1,0 +1,35 @@
+// The one formula of a job's score: its value of an objective, from its stored episodes, as SQL
+// (common/objective.h says what an objective is). Everything that scores a job reads it through
+// here: the results every view ranks (ResultsReader::Results), what a scheduler ranks at a rung
+// and PBT at a generation (ResultsReader::ObjectiveValue), and, through the job_scores view, a
+// user's own SQL and the Python client.
+#ifndef MCSWEEP_COMMON_DATABASE_OBJECTIVE_SQL_H_
+#define MCSWEEP_COMMON_DATABASE_OBJECTIVE_SQL_H_
+
+#include <string>
+#include <string_view>
+
+namespace mcsweep {
+
+// An SQL expression: the value of job `job` from its episodes before `end` under an objective
+// whose kind (reward, eval, steps, metric), metric name and window are `kind`, `metric` and
+// `window`; each argument an SQL expression. reward, steps and a metric: the mean over the
+// episodes [end - window, end), summed newest first (the order final_ma100 has always summed
+// in, so the two agree to the bit); eval: the last greedy evaluation before `end`. NULL where
+// there is none.
+std::string ObjectiveValueSql(std::string_view job, std::string_view end, std::string_view kind,
+                              std::string_view metric, std::string_view window);
+
+// The objectives table (a sweep's objectives, by position) and the job_scores view (each job's
+// value of each of its sweep's objectives, from all its stored episodes), created when missing.
+// Needs the jobs, episodes and episode_metrics tables.
+std::string ObjectiveSchemaSql();
+
+// The objective a sweep stored before objectives were (schema 4 and older) ranked by, as the
+// views then decided it: eval when every job with episodes has a greedy evaluation, else
+// reward; an SQL expression for the sweep whose id is `sweep`.
+std::string LegacyObjectiveKindSql(std::string_view sweep);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COMMON_DATABASE_OBJECTIVE_SQL_H_
