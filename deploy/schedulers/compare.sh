@@ -3,8 +3,8 @@
 # in embedded mode into a database of its own, and prints one Markdown row per run: env steps
 # (the steps of every stored episode), how many times fewer than the full run, wall time, jobs
 # done and stopped, the best score among the configurations that ran to the end, and where the
-# full run's best 3 configurations ended up (a configuration's score: the mean over its seeds of
-# the last 100 episodes' reward).
+# full run's best 3 configurations ended up. Scores and rankings are mcsweep's own, read from
+# `mcsweep results --by-config --format csv`: the sweep's objective, as every view ranks it.
 #
 #   deploy/schedulers/compare.sh SWEEP.yaml [OUT_DIR] [LABEL='{scheduler mapping}' ...]
 #
@@ -51,26 +51,40 @@ thousands() { sed -e ':a' -e 's/\([0-9]\)\([0-9]\{3\}\)\($\|,\)/\1,\2\3/' -e 'ta
 full_db="$out/$base-full.db"
 full_time=$(run full "")
 full_steps=$(q "$full_db" "SELECT SUM(steps) FROM episodes")
-# Each configuration's score and lowest job index, and whether all its jobs ran to the end.
-scores="WITH f AS (SELECT j.params p, j.idx i, j.status s, (SELECT AVG(total_reward) FROM (
-  SELECT total_reward FROM episodes e WHERE e.job_id = j.id ORDER BY e.episode DESC LIMIT 100))
-  r FROM jobs j) SELECT MIN(i) AS i, AVG(r) AS score, SUM(s = 'done') = COUNT(*) AS finished
-  FROM f GROUP BY p"
-best=$(q "$full_db" "SELECT i FROM ($scores) ORDER BY score DESC, i LIMIT 3")
+# configs DB: the run's configurations best first, as mcsweep ranks them (CSV).
+configs() { "$mcsweep" results 1 --db "$1" --by-config --format csv; }
+# summary FULL_CSV RUN_CSV: the best score among the run's finished configurations, then the
+# fate in the run of each of the full run's best 3 (configurations matched by their parameters).
+summary() {
+  /usr/bin/python3 - "$1" "$2" <<'PY'
+import csv, sys
+def rows(path):
+    with open(path) as f:
+        table = list(csv.reader(f))
+    head, body = table[0], table[1:]
+    cut = head.index("metric")
+    return [(tuple(r[:cut]), dict(zip(head[cut:], r[cut:]))) for r in body]
+full, run = rows(sys.argv[1]), dict(rows(sys.argv[2]))
+finished = [r for _, r in rows(sys.argv[2]) if r["complete"] == "true" and r["mean"]]
+top = "%.4g" % float(finished[0]["mean"]) if finished else "none"
+fates = []
+for key, _ in full[:3]:
+    r = run.get(key)
+    fates.append("missing" if r is None else "finished" if r["status"] == "done"
+                 else "stopped at " + r["episodes"])
+print(top + "\t" + ", ".join(fates))
+PY
+}
+configs "$full_db" > "$out/$base-full.csv"
 
 echo "| $base | env steps | fewer than full | wall time | jobs done / stopped | best score finished | the full run's best 3 configurations |"
 echo "| --- | --- | --- | --- | --- | --- | --- |"
 row() {
-  local label=$1 db=$2 secs=$3 steps counts fates="" idx fate
+  local label=$1 db=$2 secs=$3 steps counts top fates
   steps=$(q "$db" "SELECT SUM(steps) FROM episodes")
   counts=$(q "$db" "SELECT SUM(status = 'done') || ' / ' || SUM(status = 'stopped') FROM jobs")
-  top=$(q "$db" "SELECT printf('%.1f', MAX(score)) FROM ($scores) WHERE finished")
-  for idx in $best; do
-    fate=$(q "$db" "SELECT CASE WHEN SUM(status = 'done') = COUNT(*) THEN 'finished'
-      ELSE 'stopped at ' || MAX(episodes) END FROM jobs WHERE params =
-      (SELECT params FROM jobs WHERE idx = $idx)")
-    fates+="${fates:+, }$fate"
-  done
+  configs "$db" > "$db.csv"
+  IFS=$'\t' read -r top fates < <(summary "$out/$base-full.csv" "$db.csv")
   printf "| %s | %s | %sx | %s s | %s | %s | %s |\n" "$label" "$(thousands "$steps")" \
     "$(awk -v a="$full_steps" -v b="$steps" 'BEGIN { printf "%.1f", a / b }')" "$secs" \
     "$counts" "$top" "$fates"

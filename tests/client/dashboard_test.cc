@@ -95,7 +95,11 @@ TEST_F(DashboardTest, ListsSweepsAndJobsWithTheirSweptParameters) {
   EXPECT_EQ(sweep["spec"]["log_params"], Json::array());
   EXPECT_TRUE(sweep["spec"]["scheduler"].is_null());
   const Json& search = sweep["search"];
-  EXPECT_EQ(search["metric"], "eval");  // every job evaluated
+  // Every job evaluates: the objective is eval; each job's score is its last evaluation.
+  EXPECT_EQ(search["objective"]["metric"], "eval");
+  EXPECT_EQ(search["objective"]["column"], "eval");
+  EXPECT_FALSE(search["objective"]["minimize"].get<bool>());
+  EXPECT_EQ(sweep["jobs"][0]["score"], sweep["jobs"][0]["last_eval"]);
   ASSERT_EQ(search["history"].size(), 2u);
   const double mean = (sweep["jobs"][0]["last_eval"].get<double>() +
                        sweep["jobs"][1]["last_eval"].get<double>()) / 2;

@@ -97,9 +97,13 @@ with tempfile.TemporaryDirectory() as tmp:
                   "status from the file and from the coordinator agree on " + column)
         check("final_total" in from_coordinator[1].columns, "results: the program's metric")
         for column in ("job_id", "scale", "seed", "status", "episodes", "final_moving_average",
-                       "final_total"):
+                       "final_total", "score"):
             check(jobs2[column].tolist() == from_coordinator[1][column].tolist(),
                   "results from the file and from the coordinator agree on " + column)
+        # The sweep's objective is reward over 100 episodes: its score is final_ma100, to the bit,
+        # from the database's job_scores view as from the coordinator.
+        check(jobs2["score"].tolist() == jobs2["final_moving_average"].tolist(),
+              "the score is the objective's: the final moving average")
         check(curve2.drop(columns=["seconds"]).equals(from_coordinator[2].drop(columns=["seconds"])),
               "episodes from the file and from the coordinator agree")
     finally:

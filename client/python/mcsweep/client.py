@@ -113,6 +113,8 @@ class _Coordinator:
             row["params_json"] = j.params_json
             for m in j.final_metrics:
                 row["final_" + m.name] = m.value
+            # The sweep's objective, as the coordinator scored it (its first, where several).
+            row["score"] = j.scores[0] if len(j.scores) else float("nan")
             rows.append(row)
         return rows
 
@@ -181,6 +183,7 @@ class _Database:
                     "episode >= ? GROUP BY name ORDER BY name",
                     (job_id, episodes - min(episodes, 100)))}
             rows.append({"job_id": job_id, "seed": seed, "status": status, "episodes": episodes,
+                         "score": self._score(job_id),
                          "final_moving_average": final if final is not None else float("nan"),
                          "best_reward": max(rewards) if rewards else float("nan"),
                          "last_eval": last_eval[0] if last_eval else float("nan"),
@@ -190,6 +193,16 @@ class _Database:
                                             (sweep_id,)).fetchone():
             raise McsweepError("no sweep %d" % sweep_id)
         return rows
+
+    def _score(self, job_id):
+        """The job's value of its sweep's objective, as the database's job_scores view computes
+        it (the one formula mcsweep ranks by); NaN without one, or in a file that predates it."""
+        if self.db.execute("SELECT 1 FROM sqlite_master WHERE type = 'view' AND "
+                           "name = 'job_scores'").fetchone() is None:
+            return float("nan")
+        row = self.db.execute("SELECT value FROM job_scores WHERE job_id = ? AND position = 0",
+                              (job_id,)).fetchone()
+        return row[0] if row and row[0] is not None else float("nan")
 
     def _has_metrics(self):
         return self.db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
@@ -258,7 +271,9 @@ class Client:
 
     def results(self, sweep_id):
         """A row per job: its id, its parameters (a column each), seed, status and scores; a
-        program's metrics as final_NAME (each one's mean over the job's last 100 episodes)."""
+        program's metrics as final_NAME (each one's mean over the job's last 100 episodes);
+        `score`, its value of the sweep's objective, the figure every view of mcsweep ranks by
+        (sort by it, ascending for an objective with mode: min)."""
         return _with_params(self._source.results(sweep_id))
 
     def episodes(self, job_id):
