@@ -135,6 +135,7 @@ struct ResultsOptions {
   bool importance = false;         // one row per swept parameter: its importance
   bool by_config = false;          // one row per configuration: mean and interval over seeds
   bool lineage = false;            // PBT: one row per member and generation
+  bool pareto = false;             // several objectives: one row per configuration, by front
   // What ranks them: auto (the sweep's objective), reward, eval, steps or a program's metric,
   // each optionally with :min or :max (client/query/ranking.h).
   std::string metric = "auto";
@@ -148,6 +149,9 @@ struct BestOptions {
   int64_t sweep_id = 0;         // 0: the latest
   std::string format = "yaml";  // yaml | train
   std::string metric = "auto";  // as results --metric
+  // The N-th best configuration (1-based; 0: the best); under several objectives, the N-th of
+  // the Pareto front, which `best` lists without it.
+  int64_t pick = 0;
   std::string out;              // default stdout
 };
 int RunBest(const BestOptions& options, std::ostream& out, std::ostream& err);

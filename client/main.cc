@@ -359,6 +359,9 @@ Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
   cmd->add_flag("--lineage", o.lineage,
                 "population-based training: one row per member and generation, the member whose "
                 "state it took, its score and parameters (from a database)");
+  cmd->add_flag("--pareto", o.pareto,
+                "several objectives: one row per configuration, front by front, with its score "
+                "under each");
   cmd->add_option("--metric", o.metric,
                   "what --by-config, --history and --importance rank by: auto (the sweep's "
                   "objective), reward, eval, steps or a program's metric, each optionally "
@@ -384,6 +387,10 @@ Command BestCommand(CLI::App& app, mcsweep::BestOptions& o) {
   cmd->add_option("--metric", o.metric, "what ranks the configurations, as results --metric")
       ->check(kText)
       ->capture_default_str();
+  cmd->add_option("--pick", o.pick,
+                  "the N-th best configuration instead (1: the best); with several objectives, "
+                  "the N-th of the Pareto front, which best lists without it")
+      ->check(CLI::Range(int64_t{1}, int64_t{1000000}));
   cmd->add_option("--out", o.out, "write the file here instead of stdout")->check(kText);
   AddSourceOptions(cmd, &o.source);
   cmd->footer("Example: mcsweep best 1 --out best.yaml && mcsweep run best.yaml --db again.db");

@@ -14,7 +14,9 @@ add_library(mcsweep_common
   distribution.cc
   eta.cc
   job_status.cc
+  nsga2.cc
   objective.cc
+  pareto.cc
   params.cc
   records.cc
   score.cc

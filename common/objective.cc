@@ -14,7 +14,7 @@ std::string Objective::MetricName() const {
 }
 
 std::string Objective::Column() const {
-  if (kind == Kind::kEval) return "eval";
+  if (kind == Kind::kEval || kind == Kind::kEnvSteps) return std::string(KindName(kind));
   if (window == 100 && kind == Kind::kReward) return "final_ma100";
   if (window == 100 && kind == Kind::kMetric) return "final_" + metric;
   return MetricName() + "_ma" + std::to_string(window);
@@ -70,6 +70,9 @@ Objective ObjectiveOf(Objective::Kind kind, std::string metric, bool minimize) {
 
 std::string JobValueWords(const Objective& objective) {
   if (objective.kind == Objective::Kind::kEval) return "each job's last greedy evaluation";
+  if (objective.kind == Objective::Kind::kEnvSteps) {
+    return "each job's environment steps in all its episodes";
+  }
   return "each job's mean " + objective.MetricName() + " of its last " +
          std::to_string(objective.window) + " episodes";
 }
@@ -112,6 +115,8 @@ std::string_view KindName(Objective::Kind kind) {
       return "steps";
     case Objective::Kind::kMetric:
       return "metric";
+    case Objective::Kind::kEnvSteps:
+      return "env_steps";
     case Objective::Kind::kReward:
       break;
   }
@@ -119,8 +124,9 @@ std::string_view KindName(Objective::Kind kind) {
 }
 
 std::optional<Objective::Kind> KindFromName(std::string_view name) {
-  for (const Objective::Kind k : {Objective::Kind::kReward, Objective::Kind::kEval,
-                                  Objective::Kind::kSteps, Objective::Kind::kMetric}) {
+  for (const Objective::Kind k :
+       {Objective::Kind::kReward, Objective::Kind::kEval, Objective::Kind::kSteps,
+        Objective::Kind::kMetric, Objective::Kind::kEnvSteps}) {
     if (KindName(k) == name) return k;
   }
   return std::nullopt;

@@ -20,7 +20,9 @@
 namespace mcsweep {
 
 struct Objective {
-  enum class Kind { kReward, kEval, kSteps, kMetric };
+  // env_steps: the environment steps a job took in all its episodes (what reaching its score
+  // cost), no window.
+  enum class Kind { kReward, kEval, kSteps, kMetric, kEnvSteps };
   enum class OverSeeds { kMean, kMedian, kMin, kQuantile };
 
   Kind kind = Kind::kReward;
@@ -67,7 +69,7 @@ std::string JobValueWords(const Objective& objective);
 std::optional<Objective> WithOverSeeds(Objective objective, std::string_view text);
 
 // The objective as the database stores it, one column each (objectives table).
-std::string_view KindName(Objective::Kind kind);  // reward, eval, steps, metric
+std::string_view KindName(Objective::Kind kind);  // reward, eval, steps, metric, env_steps
 std::optional<Objective::Kind> KindFromName(std::string_view name);
 
 }  // namespace mcsweep

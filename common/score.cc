@@ -5,6 +5,8 @@
 #include <map>
 #include <numeric>
 
+#include "common/pareto.h"
+
 namespace mcsweep {
 
 double JobScore(const JobResult& job, size_t position) {
@@ -81,6 +83,64 @@ std::vector<double> BestSoFar(const std::vector<ConfigScore>& configs) {
     best.push_back(leader->score);
   }
   return best;
+}
+
+std::vector<ParetoConfig> ParetoFronts(const std::vector<JobResult>& jobs,
+                                       const std::vector<Objective>& objectives) {
+  std::vector<std::vector<ConfigScore>> by_objective;
+  for (size_t k = 0; k < objectives.size(); ++k) {
+    by_objective.push_back(ScoreConfigurations(jobs, objectives[k], k));
+  }
+  std::vector<ParetoConfig> all;
+  for (size_t i = 0; i < by_objective[0].size(); ++i) {
+    ParetoConfig p;
+    p.config = by_objective[0][i];
+    bool complete = true;
+    for (size_t k = 0; k < objectives.size(); ++k) {
+      p.scores.push_back(by_objective[k][i].score);
+      complete = complete && by_objective[k][i].complete;
+    }
+    p.config.complete = complete;
+    all.push_back(std::move(p));
+  }
+  // The complete ones' fronts, then the others' after them.
+  int next_front = 0;
+  for (const bool complete : {true, false}) {
+    std::vector<size_t> members;
+    std::vector<Point> points;
+    for (size_t i = 0; i < all.size(); ++i) {
+      const bool scored = std::all_of(all[i].scores.begin(), all[i].scores.end(),
+                                      [](double v) { return !std::isnan(v); });
+      if ((scored && all[i].config.complete) != complete) continue;
+      if (!scored) {
+        all[i].front = -1;  // numbered last, below
+        continue;
+      }
+      members.push_back(i);
+      Point p;
+      for (size_t k = 0; k < objectives.size(); ++k)
+        p.push_back(objectives[k].Oriented(all[i].scores[k]));
+      points.push_back(std::move(p));
+    }
+    const std::vector<int> ranks = NondominatedRanks(points);
+    int fronts = 0;
+    for (size_t m = 0; m < members.size(); ++m) {
+      all[members[m]].front = next_front + ranks[m];
+      fronts = std::max(fronts, ranks[m] + 1);
+    }
+    next_front += fronts;
+  }
+  for (ParetoConfig& p : all) {
+    if (p.front < 0) p.front = next_front;
+  }
+  std::stable_sort(all.begin(), all.end(), [&](const ParetoConfig& a, const ParetoConfig& b) {
+    if (a.front != b.front) return a.front < b.front;
+    const double x = a.scores[0], y = b.scores[0];
+    if (std::isnan(x) != std::isnan(y)) return !std::isnan(x);
+    if (x != y && !std::isnan(x)) return objectives[0].Better(x, y);
+    return a.config.first_job < b.config.first_job;
+  });
+  return all;
 }
 
 std::map<int64_t, double> MemberFinals(const std::vector<LineageStep>& steps,

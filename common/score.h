@@ -65,6 +65,21 @@ std::vector<size_t> BestFirst(const std::vector<ConfigScore>& configs);
 // the first complete configuration follows a better one scored part of the way.
 std::vector<double> BestSoFar(const std::vector<ConfigScore>& configs);
 
+// Several objectives: a configuration's score under each, and its Pareto front.
+struct ParetoConfig {
+  ConfigScore config;          // under the first objective (its parameters, jobs, seeds, ...)
+  std::vector<double> scores;  // under each objective, in order
+  int front = 0;               // 0: no other dominates it; 1: only those of front 0 do; ...
+};
+
+// Every configuration of `jobs` under all of `objectives` (their scores at positions 0, 1, ...)
+// best first: the complete configurations scored under every objective by their fronts
+// (NSGA-II's fast non-dominated sort, in each objective's direction), then the rest (scored part
+// of the way, or not under every objective) likewise, their fronts numbered on from there; in a
+// front, the better first objective first, ties to the configuration tried first.
+std::vector<ParetoConfig> ParetoFronts(const std::vector<JobResult>& jobs,
+                                       const std::vector<Objective>& objectives);
+
 // A population-based training sweep's members' final scores, by member: its seeds' scores (at
 // `position`) aggregated as `objective` says (seeds without one left out).
 std::map<int64_t, double> MemberFinals(const std::vector<LineageStep>& steps,

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <set>
 
+#include "common/nsga2.h"
 #include "common/rng.h"
 #include "common/tpe.h"
 
@@ -46,7 +47,7 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
   if (!base.ok()) return base.status().WithContext(file);
 
   std::vector<ParamSet> configs;
-  if (spec.method == SweepSpec::Method::kTpe) {
+  if (spec.searched()) {
     // Only the first batch: the next ones depend on its results (ExpandTpeBatch).
     return ExpandTpeBatch(spec, file, algorithms, {}, 0, check);
   }
@@ -137,8 +138,13 @@ StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::
   const int64_t first = batch_index * spec.tpe_batch;
   const int64_t n = std::min(spec.tpe_batch, spec.count - first);
   std::vector<ParamSet> configs;
-  for (const std::vector<ParamValue>& values : ProposeTpeBatch(
-           spec.distributions, specs, history, n, spec.sampler_seed, batch_index, options)) {
+  const std::vector<std::vector<ParamValue>> proposed =
+      spec.method == SweepSpec::Method::kNsga2
+          ? ProposeNsga2Batch(spec.distributions, specs, history, n, spec.sampler_seed, batch_index,
+                              spec.tpe_batch)
+          : ProposeTpeBatch(spec.distributions, specs, history, n, spec.sampler_seed, batch_index,
+                            options);
+  for (const std::vector<ParamValue>& values : proposed) {
     ParamSet set = *base;
     for (size_t i = 0; i < values.size(); ++i) {
       auto v = CheckParamValue(*specs[i], values[i]);

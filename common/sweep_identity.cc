@@ -66,6 +66,8 @@ int MetricCode(const Objective& o) {
       return 2;
     case Objective::Kind::kSteps:
       return 3;
+    case Objective::Kind::kEnvSteps:
+      return 4;
     case Objective::Kind::kReward:
       break;
   }
@@ -128,6 +130,14 @@ std::string CanonicalSpec(const SweepSpec& spec) {
     line("models", fmt::format("{} {} {}", static_cast<int>(m.keep), m.best, m.per_configuration));
   }
   ChangeLines(spec, line);
+  if (spec.method == SweepSpec::Method::kNsga2) {
+    line("nsga2", std::to_string(spec.tpe_batch));
+  }
+  // Several objectives, each as the database stores it.
+  for (const Objective& o : spec.objectives) {
+    line("objectives", fmt::format("{} {} {} {} {}", KindName(o.kind), CanonicalValue(o.metric),
+                                   o.Mode(), o.window, o.OverSeedsName()));
+  }
   if (spec.method == SweepSpec::Method::kTpe) {
     line("tpe", fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup,
                             spec.tpe_candidates, spec.tpe_multivariate,

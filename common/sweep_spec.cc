@@ -130,9 +130,9 @@ Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
 
 const std::set<std::string>& TopLevelKeys() {
   static const std::set<std::string> kKeys = {
-      "name",   "algorithm", "episodes", "max_steps",  "seeds",     "repeats",
-      "method", "count",     "seed",     "parameters", "scheduler", "tpe",
-      "models", "program",   "timeout",  "pbt",        "objective"};
+      "name",    "algorithm", "episodes",   "max_steps",  "seeds", "repeats", "method",
+      "count",   "seed",      "parameters", "scheduler",  "tpe",   "models",  "program",
+      "timeout", "pbt",       "objective",  "objectives", "nsga2"};
   return kKeys;
 }
 
@@ -221,10 +221,12 @@ StatusOr<SweepSpec::Method> MethodOf(const YAML::Node& node, const std::string& 
       {"grid", SweepSpec::Method::kGrid},
       {"random", SweepSpec::Method::kRandom},
       {"tpe", SweepSpec::Method::kTpe},
+      {"nsga2", SweepSpec::Method::kNsga2},
       {"pbt", SweepSpec::Method::kPbt}};
   const auto known = kMethods.find(*method);
   if (known == kMethods.end()) {
-    return Bad(file, node, "method", "expected grid, random, tpe or pbt, got '" + *method + "'");
+    return Bad(file, node, "method",
+               "expected grid, random, tpe, nsga2 or pbt, got '" + *method + "'");
   }
   return known->second;
 }
@@ -264,6 +266,21 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
   }
   if (root["tpe"] && spec->method != SweepSpec::Method::kTpe) {
     return Bad(file, root["tpe"], "tpe", "only with method: tpe");
+  }
+  if (root["nsga2"] && spec->method != SweepSpec::Method::kNsga2) {
+    return Bad(file, root["nsga2"], "nsga2", "only with method: nsga2");
+  }
+  if (const YAML::Node n = root["nsga2"]) {
+    if (!n.IsMap()) return Bad(file, n, "nsga2", "expected a mapping {population: N}");
+    for (const auto& kv : n) {
+      if (kv.first.Scalar() != "population") {
+        return Bad(file, kv.first, "nsga2." + kv.first.Scalar(),
+                   "unknown key; expected population");
+      }
+    }
+    auto population = IntFromNode(n["population"], file, "nsga2.population", 2, 1000);
+    if (!population.ok()) return population.status();
+    spec->tpe_batch = *population;
   }
   if (const YAML::Node t = root["tpe"]) {
     if (!t.IsMap()) return Bad(file, t, "tpe", "expected a mapping");
@@ -634,6 +651,8 @@ std::string MethodName(SweepSpec::Method method) {
       return "tpe";
     case SweepSpec::Method::kPbt:
       return "pbt";
+    case SweepSpec::Method::kNsga2:
+      return "nsga2";
   }
   return "?";
 }

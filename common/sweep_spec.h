@@ -121,7 +121,7 @@ struct ParamScheduleSpec {
 };
 
 struct SweepSpec {
-  enum class Method { kGrid, kRandom, kTpe, kPbt };
+  enum class Method { kGrid, kRandom, kTpe, kPbt, kNsga2 };
   using Draw = ParamDraw;
 
   struct Axis {  // grid: one swept parameter and its values, in file order
@@ -146,8 +146,16 @@ struct SweepSpec {
   // within its episodes, else reward. `objective_declared`: the file has `objective:`.
   Objective objective;
   bool objective_declared = false;
+  // Several objectives (`objectives:`): all of them, in order, the first also `objective`; empty
+  // for a sweep of one.
+  std::vector<Objective> objectives;
+  // Its objectives, one or several.
+  std::vector<Objective> AllObjectives() const {
+    return objectives.empty() ? std::vector<Objective>{objective} : objectives;
+  }
   // method: tpe (common/tpe.h): proposals in batches of `tpe_batch` configurations, each from
-  // the objective's values of every earlier batch.
+  // the objective's values of every earlier batch. method: nsga2 (common/nsga2.h) proposes in
+  // the same batches, its generations: `nsga2.population` sets tpe_batch.
   int64_t tpe_batch = 8;
   int64_t tpe_startup = 10;
   int64_t tpe_candidates = 24;
@@ -165,6 +173,8 @@ struct SweepSpec {
   std::vector<ParamSpec> program_params;
 
   bool sampled() const { return method != Method::kGrid; }
+  // A search that proposes batch after batch from the scores of the batches before (tpe, nsga2).
+  bool searched() const { return method == Method::kTpe || method == Method::kNsga2; }
 
   // Configurations x seeds, computed without expanding.
   int64_t JobCount() const;
@@ -185,6 +195,9 @@ std::vector<std::string> LogScaleParameters(const SweepSpec& spec);
 // The same rule for values alone, where no sweep file is at hand: every one a positive number,
 // the largest over 100 times the smallest.
 bool ValuesSpanDecades(const std::vector<double>& values);
+
+// The most objectives a sweep may have.
+inline constexpr size_t kMaxObjectives = 8;
 
 // The largest sweep file taken.
 inline constexpr size_t kMaxSweepFileBytes = 1 << 20;

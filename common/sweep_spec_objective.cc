@@ -50,7 +50,7 @@ struct Claim {
 YAML::Node Key(const YAML::Node& section, const char* key) {
   static const YAML::Node kEmpty = YAML::Load("{}");
   const YAML::Node& empty = kEmpty;
-  if (!section.IsMap()) return empty["none"];
+  if (!section || !section.IsMap()) return empty["none"];
   const YAML::Node& found = section[key];
   return found ? found : empty["none"];
 }
@@ -75,8 +75,9 @@ Status ParseMetric(const YAML::Node& node, const std::string& file, const std::s
   }
   return Bad(file, node, key,
              spec.program.empty()
-                 ? "expected reward, eval or steps"
-                 : "expected reward, steps or the name of a metric the program reports");
+                 ? "expected reward, eval, steps or env_steps"
+                 : "expected reward, steps, env_steps or the name of a metric the program "
+                   "reports");
 }
 
 // `mode:` at `key`: max or min; true for min.
@@ -96,7 +97,7 @@ StatusOr<Objective> Said(const Claim& claim, const Objective& base, const std::s
   if (claim.metric) {
     MCSWEEP_RETURN_IF_ERROR(
         ParseMetric(claim.metric, file, claim.section + ".metric", spec, params, &o));
-    o.minimize = o.kind == Objective::Kind::kSteps;
+    o.minimize = o.kind == Objective::Kind::kSteps || o.kind == Objective::Kind::kEnvSteps;
   }
   if (claim.mode) {
     auto minimize = ParseMode(claim.mode, file, claim.section + ".mode");
@@ -140,12 +141,72 @@ Status Contradiction(const std::string& file, const Claim& claim, const YAML::No
                          node.Scalar(), earlier.section, key, theirs, where.Mark().line + 1));
 }
 
+// `over_seeds:` of the mapping `node` (an objective's) onto `objective`; as it was without one.
+Status OverSeeds(const YAML::Node& node, const std::string& file, const std::string& key,
+                 Objective* objective) {
+  const YAML::Node n = Key(node, "over_seeds");
+  if (!n) return Status::Ok();
+  const std::optional<Objective> with =
+      WithOverSeeds(*objective, n.IsScalar() ? n.Scalar() : std::string());
+  if (!with) return Bad(file, n, key, "expected mean, median, min or quantile(q) with q in [0, 1]");
+  *objective = *with;
+  return Status::Ok();
+}
+
+// `objectives: [{metric: reward}, {metric: steps, mode: min}]`: several, each as `objective:`
+// takes it; the sections then say nothing of them.
+Status ParseSeveral(const YAML::Node& root, const std::string& file,
+                    const std::vector<ParamSpec>& params, int64_t max_window, SweepSpec* spec) {
+  const YAML::Node list = root["objectives"];
+  if (root["objective"]) {
+    return Bad(file, root["objective"], "objective", "one of objective: and objectives:, not both");
+  }
+  if (!list.IsSequence() || list.size() < 2 || list.size() > kMaxObjectives) {
+    return Bad(
+        file, list, "objectives",
+        fmt::format("expected a list of 2 to {} objectives (one: objective:)", kMaxObjectives));
+  }
+  for (const char* section : {"tpe", "scheduler", "pbt"}) {
+    for (const char* key : {"metric", "mode", "window"}) {
+      if (const YAML::Node n = Key(Key(root, section), key)) {
+        return Bad(file, n, std::string(section) + "." + key,
+                   "with several objectives (objectives:) every part ranks by them all; drop "
+                   "this key");
+      }
+    }
+  }
+  if (root["pbt"]) {
+    return Bad(file, root["pbt"], "pbt",
+               "population-based training ranks its members by one objective: give objective:");
+  }
+  spec->objectives.clear();
+  for (size_t i = 0; i < list.size(); ++i) {
+    const std::string key = fmt::format("objectives[{}]", i);
+    auto claim = ObjectiveClaim(list[i], file);
+    if (!claim.ok()) return claim.status();
+    claim->section = key;
+    auto o = Said(*claim, Objective(), file, *spec, params, max_window);
+    if (!o.ok()) return o.status();
+    MCSWEEP_RETURN_IF_ERROR(OverSeeds(list[i], file, key + ".over_seeds", &*o));
+    for (const Objective& before : spec->objectives) {
+      if (before.MetricName() == o->MetricName() && before.window == o->window) {
+        return Bad(file, list[i], key, o->MetricName() + " is an objective twice");
+      }
+    }
+    spec->objectives.push_back(*o);
+  }
+  spec->objective = spec->objectives.front();
+  spec->objective_declared = true;
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status ParseObjective(const YAML::Node& root, const std::string& file,
                       const std::vector<ParamSpec>& params, SweepSpec* spec) {
   const std::optional<ParamValue> episodes = FixedValue(*spec, params, "episodes");
   const int64_t max_window = episodes ? std::get<int64_t>(*episodes) : 100000000;
+  if (root["objectives"]) return ParseSeveral(root, file, params, max_window, spec);
   // The sections that may speak of it, in the order their word counts.
   std::vector<Claim> claims;
   if (root["objective"]) {
@@ -203,16 +264,8 @@ Status ParseObjective(const YAML::Node& root, const std::string& file,
                          std::get<int64_t>(*every) <= std::get<int64_t>(*episodes);
     if (reached) objective.kind = Objective::Kind::kEval;
   }
-  if (const YAML::Node o = root["objective"]; o && o.IsMap() && o["over_seeds"]) {
-    const YAML::Node n = o["over_seeds"];
-    const std::optional<Objective> with =
-        WithOverSeeds(objective, n.IsScalar() ? n.Scalar() : std::string());
-    if (!with) {
-      return Bad(file, n, "objective.over_seeds",
-                 "expected mean, median, min or quantile(q) with q in [0, 1]");
-    }
-    objective = *with;
-  }
+  MCSWEEP_RETURN_IF_ERROR(
+      OverSeeds(Key(root, "objective"), file, "objective.over_seeds", &objective));
   spec->objective = objective;
   return Status::Ok();
 }

@@ -5,12 +5,14 @@
 #include <limits>
 #include <numeric>
 
+#include "common/pareto.h"
 #include "common/rng.h"
 
 namespace mcsweep {
 namespace {
 
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+constexpr double kPosInf = std::numeric_limits<double>::infinity();
 
 // One parameter's search space in the coordinates the estimators work in: the value itself, its
 // log for log_uniform, integers widened by half a step each side; a choice's option index.
@@ -195,7 +197,8 @@ class Estimator {
   std::vector<std::vector<double>> mu_, sigma_;  // [parameter][kernel]
 };
 
-// The generator of proposal `index` of batch `batch`: its own stream, whatever came before.
+}  // namespace
+
 Rng ProposalRng(uint64_t seed, int64_t batch, int64_t index) {
   uint64_t state = seed;
   SplitMix64(state);
@@ -205,21 +208,39 @@ Rng ProposalRng(uint64_t seed, int64_t batch, int64_t index) {
   return Rng(SplitMix64(state));
 }
 
-// One proposal from the estimators of the good and the bad `points` (the first `real` of them
-// scored; the rest this batch's earlier proposals, scored as the worst): the candidate drawn from
-// the good side with the largest l(x) / g(x), in internal coordinates.
+namespace {
+
+// Which of `scores` (the first `real` of them scored; the rest this batch's earlier proposals,
+// scored as the worst) are the good ones: the best TpeGoodCount(real) by score, ties to the
+// earlier; with several objectives, MOTPE's split (Ozaki et al., GECCO 2020, as Optuna's
+// multi-objective TPE): front by front, the front that does not fit whole by greedy hypervolume
+// contribution.
+std::vector<bool> GoodOnes(const std::vector<std::vector<double>>& scores, size_t real) {
+  const size_t good_n = static_cast<size_t>(TpeGoodCount(static_cast<int64_t>(real)));
+  std::vector<size_t> best;
+  if (!scores.empty() && scores[0].size() > 1) {
+    const std::vector<std::vector<double>> scored(scores.begin(),
+                                                  scores.begin() + static_cast<long>(real));
+    best = BestByHypervolume(scores, ReferenceBelow(scored), good_n);
+  } else {
+    std::vector<size_t> order(scores.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](size_t a, size_t b) { return scores[a][0] > scores[b][0]; });
+    best.assign(order.begin(), order.begin() + static_cast<long>(std::min(good_n, order.size())));
+  }
+  std::vector<bool> good(scores.size(), false);
+  for (const size_t i : best) good[i] = true;
+  return good;
+}
+
+// One proposal from the estimators of the good and the bad `points` (GoodOnes): the candidate
+// drawn from the good side with the largest l(x) / g(x), in internal coordinates.
 std::vector<double> ProposeFromModel(const std::vector<Space>& spaces,
                                      const std::vector<std::vector<double>>& points,
-                                     const std::vector<double>& scores, size_t real,
+                                     const std::vector<std::vector<double>>& scores, size_t real,
                                      const TpeOptions& options, Rng& rng) {
-  // Good and bad by score, ties to the earlier; each side keeps the order of the history.
-  std::vector<size_t> order(points.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return scores[a] > scores[b]; });
-  const size_t good_n = static_cast<size_t>(TpeGoodCount(static_cast<int64_t>(real)));
-  std::vector<bool> good(points.size(), false);
-  for (size_t k = 0; k < good_n && k < order.size(); ++k) good[order[k]] = true;
+  const std::vector<bool> good = GoodOnes(scores, real);
   std::vector<std::vector<double>> good_points, bad_points;
   for (size_t i = 0; i < points.size(); ++i) {
     (good[i] ? good_points : bad_points).push_back(points[i]);
@@ -263,19 +284,29 @@ std::vector<std::vector<ParamValue>> ProposeTpeBatch(
   }
   // The scored configurations in internal coordinates (those outside the space left out).
   std::vector<std::vector<double>> points;
-  std::vector<double> scores;
+  std::vector<std::vector<double>> scores;  // each trial's objectives, higher better
+  size_t objectives = 1;
+  for (const TpeTrial& t : history) objectives = std::max(objectives, t.objectives.size());
   for (const TpeTrial& t : history) {
-    if (t.values.size() != distributions.size() || !std::isfinite(t.score)) continue;
+    const std::vector<double> s = objectives > 1 ? t.objectives : std::vector<double>{t.score};
+    if (t.values.size() != distributions.size() || s.size() != objectives ||
+        std::any_of(s.begin(), s.end(), [](double v) { return !std::isfinite(v); })) {
+      continue;
+    }
     std::vector<double> x;
     for (size_t p = 0; p < distributions.size(); ++p) {
       x.push_back(ToInternal(spaces[p], distributions[p], t.values[p]));
     }
     if (std::any_of(x.begin(), x.end(), [](double v) { return std::isnan(v); })) continue;
     points.push_back(std::move(x));
-    scores.push_back(t.score);
+    scores.push_back(s);
   }
   const size_t real = points.size();
-  const double worst = scores.empty() ? 0 : *std::min_element(scores.begin(), scores.end());
+  // The constant liar's value: the worst seen, in each objective.
+  std::vector<double> worst(objectives, scores.empty() ? 0.0 : kPosInf);
+  for (const std::vector<double>& s : scores) {
+    for (size_t k = 0; k < objectives; ++k) worst[k] = std::min(worst[k], s[k]);
+  }
 
   std::vector<std::vector<ParamValue>> out;
   for (int64_t j = 0; j < count; ++j) {

@@ -29,6 +29,7 @@
 
 #include "common/distribution.h"
 #include "common/params.h"
+#include "common/rng.h"
 
 namespace mcsweep {
 
@@ -39,10 +40,16 @@ struct TpeOptions {
   double prior_weight = 1.0;
 };
 
-// A configuration tried: its value of each distribution (in the sweep's order) and its score.
+// A configuration tried: its value of each distribution (in the sweep's order) and its score
+// (higher better). Under several objectives, `objectives` holds each one's value (higher better)
+// instead, and the good ones are MOTPE's (Ozaki et al., "Multiobjective tree-structured Parzen
+// estimator for computationally expensive optimization problems", GECCO 2020): the best
+// gamma(n) front by front, the front that does not fit whole cut by greedy hypervolume
+// contribution, as Optuna's multi-objective TPESampler splits.
 struct TpeTrial {
   std::vector<ParamValue> values;
   double score = 0;
+  std::vector<double> objectives;
 };
 
 // `count` configurations (each a value per distribution, in order) to try after `history`.
@@ -51,6 +58,10 @@ std::vector<std::vector<ParamValue>> ProposeTpeBatch(
     const std::vector<ParamDistribution>& distributions,
     const std::vector<const ParamSpec*>& specs, const std::vector<TpeTrial>& history, int64_t count,
     uint64_t seed, int64_t batch_index, const TpeOptions& options);
+
+// The generator of proposal `index` of batch `batch` of a search seeded `seed`: its own stream,
+// whatever came before (TPE's and NSGA-II's proposals each draw from one).
+Rng ProposalRng(uint64_t seed, int64_t batch, int64_t index);
 
 // How many of `n` scored configurations are the good ones: min(ceil(0.1 n), 25).
 int64_t TpeGoodCount(int64_t n);

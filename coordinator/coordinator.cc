@@ -97,7 +97,7 @@ void Coordinator::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::st
     }
   }
   plan.schedules = spec.schedules;
-  if (spec.method == SweepSpec::Method::kTpe) plan.search = spec;
+  if (spec.searched()) plan.search = spec;
   plan.file = file;
   plan.models = spec.models;
   plan.objective = spec.objective;
@@ -450,7 +450,7 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
   sweep.episodes_per_job = jobs->front().params.Int("episodes");
   sweep.created_at = clock_();
   sweep.planned_jobs = spec->JobCount();
-  sweep.objectives = {spec->objective};
+  sweep.objectives = spec->AllObjectives();
   std::vector<JobRecord> created;
   auto id = store_.CreateSweep(sweep, *jobs, &created);
   if (!id.ok()) return ReplyError(m, wire::Error::INTERNAL, id.status().message());
@@ -883,7 +883,8 @@ bool Coordinator::FlushTransitions() {
 
 StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
                                                const std::vector<SweepJob>& jobs,
-                                               const SweepSpec& spec) {
+                                               const SweepSpec& spec, size_t position) {
+  const Objective objective = spec.AllObjectives().at(position);
   std::vector<JobResult> results;
   for (const SweepJob& j : jobs) {
     JobResult r;
@@ -892,31 +893,44 @@ StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
     r.status = j.status;
     r.episodes = j.episodes;
     if (j.episodes > 0 && HasResult(j.status)) {
-      auto value = store.ObjectiveValue(j.id, j.episodes, spec.objective, spec.objective.window);
+      auto value = store.ObjectiveValue(j.id, j.episodes, objective, objective.window);
       if (!value.ok()) return value.status();
       r.scores = {value->value_or(NAN)};
     }
     results.push_back(std::move(r));
   }
-  return ScoreConfigurations(results, spec.objective);
+  return ScoreConfigurations(results, objective);
 }
 
 StatusOr<std::vector<TpeTrial>> Coordinator::SearchHistory(const std::vector<SweepJob>& jobs,
                                                             const SweepSpec& spec) {
-  auto scores = ScoreSearch(store_, jobs, spec);
-  if (!scores.ok()) return scores.status();
+  // Each objective's configurations, all in the order tried.
+  const std::vector<Objective> objectives = spec.AllObjectives();
+  std::vector<std::vector<ConfigScore>> by_objective;
+  for (size_t k = 0; k < objectives.size(); ++k) {
+    auto scores = ScoreSearch(store_, jobs, spec, k);
+    if (!scores.ok()) return scores.status();
+    by_objective.push_back(*std::move(scores));
+  }
   auto found = SpecParams(spec, algorithms_);
   if (!found.ok()) return found.status();
   const std::vector<ParamSpec>& params = **found;
   std::vector<TpeTrial> history;
-  for (const ConfigScore& c : OnlyScored(*std::move(scores))) {
+  for (size_t i = 0; i < by_objective[0].size(); ++i) {
+    const ConfigScore& c = by_objective[0][i];
+    if (c.seeds == 0) continue;
     auto set = ParamSetFromJson(spec.algorithm, params, c.params_json);
     if (!set.ok()) continue;
     TpeTrial trial;
     for (const SweepSpec::Distribution& d : spec.distributions) {
       trial.values.push_back(set->values().at(d.name));
     }
-    trial.score = spec.objective.Oriented(c.score);  // TPE takes higher as better
+    trial.score = objectives[0].Oriented(c.score);  // the searches take higher as better
+    if (objectives.size() > 1) {
+      for (size_t k = 0; k < objectives.size(); ++k) {
+        trial.objectives.push_back(objectives[k].Oriented(by_objective[k][i].score));
+      }
+    }
     history.push_back(std::move(trial));
   }
   return history;

@@ -71,10 +71,10 @@ double WallClock();
 
 // What a TPE search learns from: the configurations of its `jobs` scored as common/score.h
 // scores them everywhere (a failed job left out, a stopped one where it stopped), by the
-// sweep's objective, read from `store`; in the order tried.
+// sweep's objective at `position` (0: its first), read from `store`; in the order tried.
 StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
                                                const std::vector<SweepJob>& jobs,
-                                               const SweepSpec& spec);
+                                               const SweepSpec& spec, size_t position = 0);
 
 class Coordinator {
  public:

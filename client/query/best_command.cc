@@ -82,9 +82,9 @@ std::string SweepFile(const SweepFacts& facts, int64_t sweep_id, const ConfigSco
   }
   // What ranked it, where a file of it alone would not rank by the same.
   const Objective& o = metric;
-  if (o.kind == Objective::Kind::kMetric || o.kind == Objective::Kind::kSteps ||
-      o.minimize != (o.kind == Objective::Kind::kSteps) || o.window != kScoreWindow ||
-      o.over_seeds != Objective::OverSeeds::kMean) {
+  const bool steps = o.kind == Objective::Kind::kSteps || o.kind == Objective::Kind::kEnvSteps;
+  if (o.kind == Objective::Kind::kMetric || steps || o.minimize != steps ||
+      o.window != kScoreWindow || o.over_seeds != Objective::OverSeeds::kMean) {
     out += fmt::format("objective: {{metric: {}, mode: {}, window: {}, over_seeds: {}}}\n",
                        o.MetricName(), o.Mode(), o.window, o.OverSeedsName());
   }
@@ -103,6 +103,55 @@ std::string TrainCommand(const SweepFacts& facts, const ConfigScore& best) {
     out += " --set " + k + "=" + (quoted ? v.substr(1, v.size() - 2) : v);
   }
   return out + " --seed " + std::to_string(best.best_seed) + "\n";
+}
+
+// "alpha = 0.1, gamma = 0.9: final_ma100 -150.2, steps_ma100 151.3": a point of a front.
+std::string FrontLine(const ParetoConfig& p, const std::vector<std::string>& swept,
+                      const std::vector<Objective>& objectives) {
+  std::vector<std::string> params, scores;
+  for (const std::string& k : swept)
+    params.push_back(k + " = " + ParamText(p.config.params_json, k));
+  for (size_t k = 0; k < objectives.size(); ++k) {
+    scores.push_back(objectives[k].Column() + " " + FormatScore(p.scores[k]));
+  }
+  return fmt::format("{}: {}", fmt::join(params, ", "), fmt::join(scores, ", "));
+}
+
+// The configuration `best` writes: the `pick`-th best (0: the best); under several objectives
+// the `pick`-th of the Pareto front (without one: InvalidArgument listing the front).
+StatusOr<ConfigScore> Chosen(const Ranked& ranked, int64_t sweep_id, int64_t pick) {
+  if (ranked.objectives.size() > 1) {
+    std::vector<ParetoConfig> front;
+    for (ParetoConfig& p : ParetoFronts(ranked.jobs, ranked.objectives)) {
+      if (p.front == 0 && p.config.seeds > 0) front.push_back(std::move(p));
+    }
+    if (front.empty()) {
+      return Status::NotFound(fmt::format("sweep {} has no scored configuration yet", sweep_id));
+    }
+    if (pick >= 1 && pick <= static_cast<int64_t>(front.size())) {
+      return front[static_cast<size_t>(pick - 1)].config;
+    }
+    std::string list;
+    for (size_t i = 0; i < front.size(); ++i) {
+      list += fmt::format("\n  --pick {}: {}", i + 1,
+                          FrontLine(front[i], SweptParameters(ranked.jobs), ranked.objectives));
+    }
+    return Status::InvalidArgument(
+        fmt::format("sweep {} has {} objectives; its Pareto front has {} configurations{}{}",
+                    sweep_id, ranked.objectives.size(), front.size(),
+                    pick > 0 ? fmt::format(", not {}", pick) : std::string(), list));
+  }
+  const std::vector<ConfigScore> configs = ScoreConfigurations(ranked.jobs, ranked.objective);
+  const std::vector<size_t> order = BestFirst(configs);
+  const size_t at = pick > 0 ? static_cast<size_t>(pick - 1) : 0;
+  if (order.empty() || configs[order.front()].seeds == 0) {
+    return Status::NotFound(fmt::format("sweep {} has no scored configuration yet", sweep_id));
+  }
+  if (at >= order.size() || configs[order[at]].seeds == 0) {
+    return Status::InvalidArgument(
+        fmt::format("--pick {}: sweep {} has fewer scored configurations", pick, sweep_id));
+  }
+  return configs[order[at]];
 }
 
 }  // namespace
@@ -140,18 +189,14 @@ int RunBest(const BestOptions& options, std::ostream& out, std::ostream& err) {
                                                  "member.yaml)",
                                                  top->job_id))));
   }
-  const std::vector<ConfigScore> configs = ScoreConfigurations(*jobs, metric);
-  const std::vector<size_t> order = BestFirst(configs);
-  if (order.empty() || configs[order.front()].seeds == 0) {
-    return Fail(err, "best",
-                Status::NotFound(fmt::format("sweep {} has no scored configuration yet", *sweep)));
-  }
+  auto chosen = Chosen(*ranked, *sweep, options.pick);
+  if (!chosen.ok()) return Fail(err, "best", chosen.status());
   if (options.format == "train" && facts->algorithm == kProgramAlgorithm) {
     return Fail(err, "best",
                 Status::InvalidArgument("--format train: a program's sweep trains through "
                                         "mcsweep run; give --format yaml"));
   }
-  const ConfigScore& best = configs[order.front()];
+  const ConfigScore& best = *chosen;
   std::vector<uint64_t> seeds;  // the seeds that scored, in job order
   for (const JobResult& j : *jobs) {
     if (j.params_json == best.params_json && !std::isnan(JobScore(j))) {

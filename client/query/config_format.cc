@@ -160,6 +160,55 @@ std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string
   return ByConfigTable(rows, shown, metric, bounds);
 }
 
+std::string FormatPareto(const std::vector<JobResult>& jobs, const std::string& format,
+                         const std::vector<std::string>& shown,
+                         const std::vector<Objective>& objectives, int64_t top) {
+  std::vector<ParetoConfig> fronts = ParetoFronts(jobs, objectives);
+  if (top > 0 && static_cast<int64_t>(fronts.size()) > top) fronts.resize(static_cast<size_t>(top));
+  std::map<int64_t, JobStatus> status_of;
+  for (const JobResult& j : jobs) status_of[j.job_id] = j.status;
+  const bool table = format != "csv" && format != "json";
+  std::vector<std::string> keys = shown;
+  if (!table) {
+    keys.clear();
+    if (!jobs.empty()) {
+      for (const auto& [k, v] : ParamFields(jobs[0].params_json)) keys.push_back(k);
+    }
+  }
+  std::vector<std::string> header = keys;
+  header.push_back("front");
+  std::vector<std::vector<std::string>> score_cells;
+  for (size_t k = 0; k < objectives.size(); ++k) {
+    header.push_back(objectives[k].OverSeedsName() + " " + objectives[k].Column() + " (" +
+                     std::string(objectives[k].Mode()) + ")");
+    std::vector<double> values;
+    for (const ParetoConfig& p : fronts) values.push_back(p.scores[k]);
+    score_cells.push_back(FormatScores(values));
+  }
+  header.insert(header.end(), {"seeds", "status"});
+  std::vector<std::vector<std::string>> rows;
+  for (size_t i = 0; i < fronts.size(); ++i) {
+    const ParetoConfig& p = fronts[i];
+    std::map<std::string, std::string> fields = ParamMap(p.config.params_json);
+    std::vector<std::string> row;
+    for (const std::string& k : keys) row.push_back(fields[k]);
+    row.push_back(std::to_string(p.front));
+    for (size_t k = 0; k < objectives.size(); ++k) {
+      row.push_back(table ? score_cells[k][i] : Optional(p.scores[k]));
+    }
+    row.push_back(std::to_string(p.config.seeds));
+    row.push_back(StatusText(p.config, status_of));
+    rows.push_back(std::move(row));
+  }
+  if (!table) return Rows(header, rows, format);
+  std::string note =
+      "configurations by Pareto front (0: no other is better in one objective and "
+      "at least as good in all); stopped or unfinished configurations after "
+      "finished ones; in a front, the better " +
+      objectives[0].Column() + " first";
+  return note + "\n" + Table(header, rows);
+}
+
 std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string& format,
                           const Objective& metric) {
   const std::vector<ConfigScore> configs = OnlyScored(ScoreConfigurations(jobs, metric));

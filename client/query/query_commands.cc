@@ -179,15 +179,18 @@ StatusOr<std::vector<std::pair<std::string, std::string>>> CheckResultsOptions(
     where.push_back(*kv);
   }
   if (options.top < 0) return Status::InvalidArgument("--top: expected a count >= 0");
-  if (options.history + options.importance + options.by_config + options.lineage > 1) {
-    return Status::InvalidArgument("--history, --importance, --by-config and --lineage: give one");
+  if (options.history + options.importance + options.by_config + options.lineage + options.pareto >
+      1) {
+    return Status::InvalidArgument(
+        "--history, --importance, --by-config, --pareto and --lineage: give one");
   }
   if (options.lineage && (!options.sort.empty() || !options.where.empty() || options.top > 0)) {
     return Status::InvalidArgument(
         "--lineage shows every member at every generation; --sort, --where and --top are for "
         "job rows");
   }
-  if ((options.history || options.importance || options.by_config) && !options.sort.empty()) {
+  if ((options.history || options.importance || options.by_config || options.pareto) &&
+      !options.sort.empty()) {
     return Status::InvalidArgument(
         "--sort orders job rows; --by-config rows come best mean first, --history's in the "
         "order tried, --importance's most important first");
@@ -235,6 +238,25 @@ StatusOr<std::string> LineageText(Source& source, int64_t sweep_id, const std::s
         sweep_id));
   }
   return FormatLineage(*steps, format);
+}
+
+// --pareto, --history, --importance or --by-config of `ranked`, the rows `shown` their columns.
+StatusOr<std::string> RankedView(Source& source, const ResultsOptions& options,
+                                 const Ranked& ranked, const std::vector<std::string>& shown) {
+  const Objective& metric = ranked.objective;
+  const std::vector<JobResult>& results = ranked.jobs;
+  if (options.pareto) {
+    if (ranked.objectives.size() < 2) {
+      return Status::InvalidArgument(
+          fmt::format("--pareto: sweep {} has one objective ({}); --by-config ranks it",
+                      options.sweep_id, metric.Column()));
+    }
+    return FormatPareto(results, options.format, shown, ranked.objectives, options.top);
+  }
+  if (options.history) return FormatHistory(results, options.format, metric);
+  if (options.importance) return FormatImportance(results, options.format, metric);
+  return FormatByConfig(results, options.format, shown, metric, options.top,
+                        BoundsOfSweep(source, options.sweep_id, results, metric));
 }
 
 }  // namespace
@@ -292,17 +314,10 @@ int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err
     std::erase_if(*results, [&](const JobResult& j) { return j.seed != **seed; });
   }
   const Objective& metric = ranked->objective;
-  if (options.history) {
-    out << FormatHistory(*results, options.format, metric);
-    return 0;
-  }
-  if (options.importance) {
-    out << FormatImportance(*results, options.format, metric);
-    return 0;
-  }
-  if (options.by_config) {
-    out << FormatByConfig(*results, options.format, shown, metric, options.top,
-                          BoundsOfSweep(**source, options.sweep_id, *results, metric));
+  if (options.pareto || options.history || options.importance || options.by_config) {
+    auto text = RankedView(**source, options, *ranked, shown);
+    if (!text.ok()) return Fail(err, "results", text.status());
+    out << *text;
     return 0;
   }
   if (!options.sort.empty()) {

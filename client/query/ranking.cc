@@ -40,7 +40,7 @@ StatusOr<std::optional<Objective>> Named(const std::string& text, const Objectiv
     o.kind = Objective::Kind::kMetric;
     o.metric = name;
   } else {
-    std::vector<std::string> known = {"auto", "reward", "eval", "steps"};
+    std::vector<std::string> known = {"auto", "reward", "eval", "steps", "env_steps"};
     known.insert(known.end(), metrics.begin(), metrics.end());
     return Status::InvalidArgument(
         fmt::format("--metric {}: not a metric of these jobs; expected "
@@ -50,7 +50,7 @@ StatusOr<std::optional<Objective>> Named(const std::string& text, const Objectiv
   if (minimize) {
     o.minimize = *minimize;
   } else if (o.MetricName() != objective.MetricName()) {
-    o.minimize = o.kind == Objective::Kind::kSteps;
+    o.minimize = o.kind == Objective::Kind::kSteps || o.kind == Objective::Kind::kEnvSteps;
   }
   if (o == objective) return std::optional<Objective>();
   return std::optional<Objective>(o);
@@ -64,12 +64,14 @@ StatusOr<Ranked> RankedResults(Source& source, int64_t sweep_id, const std::stri
   if (!objectives.ok()) return objectives.status();
   Ranked out;
   out.objective = objectives->front();
+  out.objectives = *objectives;
   auto jobs = source.GetResults(sweep_id, where);
   if (!jobs.ok()) return jobs.status();
   auto named = Named(metric, out.objective, *jobs);
   if (!named.ok()) return named.status();
   if (*named) {
     out.objective = **named;
+    out.objectives = {out.objective};
     jobs = source.GetResults(sweep_id, where, out.objective);
     if (!jobs.ok()) return jobs.status();
   }

@@ -17,8 +17,9 @@
 namespace mcsweep {
 
 struct Ranked {
-  Objective objective;          // what ranks them
-  std::vector<JobResult> jobs;  // each one's scores[0] its value of `objective`
+  Objective objective;                // what ranks them (the first of several)
+  std::vector<Objective> objectives;  // all of the sweep's (`objective` alone with --metric)
+  std::vector<JobResult> jobs;        // each one's scores: its values of `objectives`
 };
 
 // The sweep's jobs (those `where` keeps) ranked by its objective (`metric` "auto") or by the

@@ -35,6 +35,13 @@ std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string
                            const std::vector<std::string>& shown, const Objective& metric,
                            int64_t top, const ScoreBounds& bounds = {});
 
+// A sweep of several objectives: one row per configuration, front by front (common/score.h's
+// ParetoFronts): its parameters, its front (0: non-dominated), its score under each objective,
+// its seeds and status; at most `top` rows (0: all). A table says the rule above its header.
+std::string FormatPareto(const std::vector<JobResult>& jobs, const std::string& format,
+                         const std::vector<std::string>& shown,
+                         const std::vector<Objective>& objectives, int64_t top);
+
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps);
 // A search's history (common/score.h): one row per configuration with a score in the order it was
 // tried, its swept parameters, its score and the best so far; table, csv or json.

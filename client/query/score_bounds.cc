@@ -13,7 +13,10 @@ ScoreBounds ScoreBoundsOf(const std::string& algorithm, const std::vector<JobRes
                           const Objective& metric) {
   ScoreBounds bounds;
   auto trainer = FindTrainer(algorithm);
-  if (!trainer.ok() || metric.kind == Objective::Kind::kMetric) return bounds;
+  if (!trainer.ok() || metric.kind == Objective::Kind::kMetric ||
+      metric.kind == Objective::Kind::kEnvSteps) {
+    return bounds;
+  }
   const std::string& environment = (*trainer)->environment;
   if (environment == MountainCar::kName) {
     int64_t longest = 0;

@@ -79,7 +79,7 @@ StatusOr<wire::SubmitReply> Submit(EmbeddedService& service, const CheckedSweep&
 // What the start line says of the sweep's jobs: a TPE search's all, in their batches (it
 // creates the later ones as it goes); otherwise the jobs.
 std::string JobsText(const SweepSpec& spec, size_t jobs) {
-  if (spec.method != SweepSpec::Method::kTpe) return Plural(static_cast<int64_t>(jobs), "job");
+  if (!spec.searched()) return Plural(static_cast<int64_t>(jobs), "job");
   return fmt::format("{} in batches of {}", Plural(spec.JobCount(), "job"),
                      spec.tpe_batch * static_cast<int64_t>(spec.seeds.size()));
 }

@@ -17,7 +17,9 @@ std::string ObjectiveValueSql(std::string_view job, std::string_view end, std::s
   return fmt::format(
       "(CASE {0} WHEN 'eval' THEN (SELECT x.eval_reward FROM episodes x WHERE x.job_id = {1} AND "
       "x.episode < {2} AND x.eval_reward IS NOT NULL ORDER BY x.episode DESC LIMIT 1) "
-      "WHEN 'steps' THEN {3} WHEN 'metric' THEN {4} ELSE {5} END)",
+      "WHEN 'steps' THEN {3} WHEN 'metric' THEN {4} WHEN 'env_steps' THEN (SELECT "
+      "CAST(SUM(x.steps) AS REAL) FROM episodes x WHERE x.job_id = {1} AND x.episode < {2}) "
+      "ELSE {5} END)",
       kind, job, end, mean("steps", "episodes", ""),
       mean("value", "episode_metrics", fmt::format(" AND x.name = {}", metric)),
       mean("total_reward", "episodes", ""));
@@ -28,7 +30,7 @@ std::string ObjectiveSchemaSql() {
 CREATE TABLE IF NOT EXISTS objectives (
   sweep_id INTEGER NOT NULL REFERENCES sweeps(id),
   position INTEGER NOT NULL,
-  kind TEXT NOT NULL CHECK (kind IN ('reward', 'eval', 'steps', 'metric')),
+  kind TEXT NOT NULL CHECK (kind IN ('reward', 'eval', 'steps', 'metric', 'env_steps')),
   metric TEXT,
   mode TEXT NOT NULL CHECK (mode IN ('max', 'min')),
   last_episodes INTEGER NOT NULL CHECK (last_episodes >= 1),

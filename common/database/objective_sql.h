@@ -15,8 +15,8 @@ namespace mcsweep {
 // whose kind (reward, eval, steps, metric), metric name and window are `kind`, `metric` and
 // `window`; each argument an SQL expression. reward, steps and a metric: the mean over the
 // episodes [end - window, end), summed newest first (the order final_ma100 has always summed
-// in, so the two agree to the bit); eval: the last greedy evaluation before `end`. NULL where
-// there is none.
+// in, so the two agree to the bit); eval: the last greedy evaluation before `end`; env_steps:
+// the steps of all its episodes before `end`. NULL where there is none.
 std::string ObjectiveValueSql(std::string_view job, std::string_view end, std::string_view kind,
                               std::string_view metric, std::string_view window);
 

@@ -318,9 +318,9 @@ TEST(SweepSpecTest, BadTpeSettingsNameTheirLineAndKey) {
             "s.yaml:5: tpe.gamma: unknown key; expected one of batch, candidates, metric, "
             "mode, multivariate, startup, window");
   EXPECT_EQ(Error(head + "method: tpe\ncount: 4\ntpe: {metric: loss}\n"),
-            "s.yaml:5: tpe.metric: expected reward, eval or steps");
+            "s.yaml:5: tpe.metric: expected reward, eval, steps or env_steps");
   EXPECT_EQ(Error(head + "method: bayes\n"),
-            "s.yaml:3: method: expected grid, random, tpe or pbt, got 'bayes'");
+            "s.yaml:3: method: expected grid, random, tpe, nsga2 or pbt, got 'bayes'");
 }
 
 TEST(SweepSpecTest, AFileOverOneMebibyteIsRefusedUnread) {
@@ -625,12 +625,12 @@ TEST(SweepSpecTest, AProgramsMetricScoresItsSchedulerAndItsSearch) {
   EXPECT_EQ(tpe->objective, ObjectiveOf(Objective::Kind::kMetric, "entropy", false));
   // A built-in trainer has no named metrics; a mode goes only with a metric.
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nscheduler:\n  type: median\n  metric: loss\n"),
-            "s.yaml:5: scheduler.metric: expected reward, eval or steps");
+            "s.yaml:5: scheduler.metric: expected reward, eval, steps or env_steps");
   EXPECT_EQ(Error(head + "scheduler:\n  type: median\n  mode: min\n"),
             "s.yaml:9: scheduler.mode: only with a metric (scheduler.metric), or in objective:");
   EXPECT_EQ(Error(head + "scheduler:\n  type: median\n  metric: a b\n"),
-            "s.yaml:9: scheduler.metric: expected reward, steps or the name of a metric the "
-            "program reports");
+            "s.yaml:9: scheduler.metric: expected reward, steps, env_steps or the name of a metric "
+            "the program reports");
 }
 
 // The objective, declared once: `objective:` says it, the sections that say nothing follow
