@@ -193,6 +193,27 @@ Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::strin
               {"importance", std::move(importance)}};
 }
 
+// Several objectives: the configurations front by front (as results --pareto ranks them; the
+// page draws the first two objectives against each other and joins front 0), each with its
+// jobs and its score under each objective; null for a sweep of one objective.
+Json FrontJson(const std::vector<JobResult>& jobs, const std::vector<Objective>& objectives) {
+  if (objectives.size() < 2) return Json(nullptr);
+  Json described = Json::array();
+  for (const Objective& o : objectives) {
+    described.push_back(Json{{"column", o.Column()}, {"mode", std::string(o.Mode())}});
+  }
+  Json points = Json::array();
+  for (const ParetoConfig& p : ParetoFronts(jobs, objectives)) {
+    Json scores = Json::array();
+    for (const double v : p.scores) scores.push_back(Number(v));
+    points.push_back(Json{{"jobs", p.config.jobs},
+                          {"params", Json::parse(p.config.params_json, nullptr, false)},
+                          {"front", p.front},
+                          {"scores", std::move(scores)}});
+  }
+  return Json{{"objectives", std::move(described)}, {"points", std::move(points)}};
+}
+
 // A population-based training sweep's lineage for the page: a step per member and generation
 // from the first (the member whose state it took, or null), and each member's final score (the
 // mean of its seeds' final moving averages, at the most episodes a job has); null for any other
@@ -290,6 +311,7 @@ HttpReply SweepJobs(ResultsReader& store, const std::string& db, int64_t sweep) 
                                    {"metrics", metrics},
                                    {"jobs", std::move(jobs)},
                                    {"search", SearchJson(*results, swept, objective)},
+                                   {"pareto", FrontJson(*results, *objectives)},
                                    {"lineage", std::move(lineage).value()}});
   ReplyCache().Put(key, fingerprint, reply);
   return reply;

@@ -12,6 +12,7 @@
 #include "client/report/lineage_plot.h"
 #include "client/report/svg_plot.h"
 #include "common/program_params.h"
+#include "common/score.h"
 #include "common/text.h"
 
 namespace mcsweep {
@@ -22,6 +23,7 @@ constexpr size_t kOrange = 3;  // PaletteColor(3): stopped runs in the search's 
 using report_page::Config;
 using report_page::Display;
 using report_page::Fixed;
+using report_page::LabelWithout;
 using report_page::Layout;
 using report_page::Plain;
 using report_page::RanksHigher;
@@ -193,6 +195,43 @@ std::string SearchSection(const ReportData& data, const Layout& layout) {
 
 }  // namespace
 
+// Several objectives: the first two against each other, a point per configuration scored under
+// both (its tooltip its parameters and its pick), the Pareto front (results --pareto's front
+// 0) joined; "" for a sweep of one objective.
+std::string FrontSection(const ReportData& data, const Layout& layout) {
+  if (data.objectives.size() < 2) return "";
+  const Objective& x = data.objectives[0];
+  const Objective& y = data.objectives[1];
+  const std::vector<ParetoConfig> fronts = ParetoFronts(data.jobs, data.objectives);
+  Plot plot("The objectives against each other: the Pareto front joined",
+            x.Column() + " (" + std::string(x.Mode()) + ")",
+            y.Column() + " (" + std::string(y.Mode()) + ")");
+  std::vector<std::pair<double, double>> front;
+  int pick = 0;
+  for (const ParetoConfig& p : fronts) {
+    if (std::isnan(p.scores[0]) || std::isnan(p.scores[1])) continue;
+    const bool on_front = p.front == 0;
+    std::string label = LabelWithout(
+        *std::find_if(layout.configs.begin(), layout.configs.end(),
+                      [&](const Config& c) { return c.params_json == p.config.params_json; }),
+        "");
+    label += ": " + x.Column() + " " + FormatScore(p.scores[0]) + ", " + y.Column() + " " +
+             FormatScore(p.scores[1]) +
+             (on_front ? " (front; mcsweep best --pick " + std::to_string(++pick) + ")"
+                       : " (front " + std::to_string(p.front) + ")");
+    plot.AddPoint(p.scores[0], p.scores[1], 0, PaletteColor(on_front ? 0 : 6), "", 0, label);
+    if (on_front) front.emplace_back(p.scores[0], p.scores[1]);
+  }
+  std::sort(front.begin(), front.end());
+  std::vector<double> fx, fy;
+  for (const auto& [a, b] : front) fx.push_back(a), fy.push_back(b);
+  if (fx.size() >= 2) plot.AddLine(fx, fy, PaletteColor(0), 1.5, 0.8, "Pareto front");
+  plot.SetNote(std::to_string(front.size()) + " of " + std::to_string(fronts.size()) +
+               " configurations on the front (blue): no other is better in one objective and at "
+               "least as good in the other. Hover a point for its configuration.");
+  return "<h2>Objectives</h2>\n" + plot.Svg();
+}
+
 // The best configuration's agent: an episode and its policy and value maps, drawn by the agent
 // view's script (inline, like everything in the report).
 std::string AgentSection(const ReportData& data) {
@@ -218,6 +257,7 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   for (const std::string& k : layout.swept) html += SensitivityPlot(layout, k, options, data);
   html += ParallelCoordinates(layout, data);
   html += SearchSection(data, layout);
+  html += FrontSection(data, layout);
   html += LineageSection(data.lineage, data.jobs, layout.objective);
   html += AgentSection(data);
   html += "<p style=\"color:#777;font-size:12px\">Made by mcsweep report.</p>\n</body></html>\n";

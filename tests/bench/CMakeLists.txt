@@ -12,3 +12,9 @@ mcsweep_target_defaults(mcsweep_service_bench)
 find_package(spdlog REQUIRED)
 target_link_libraries(mcsweep_service_bench PRIVATE mcsweep::coordinator mcsweep::worker
   benchmark::benchmark spdlog::spdlog)
+
+# Not a timing: the hypervolume of the fronts the searches for several objectives find
+# (docs/search.md), beside tests/bench/optuna_zdt.py's of Optuna's samplers.
+add_executable(mcsweep_search_quality search_quality.cc)
+mcsweep_target_defaults(mcsweep_search_quality)
+target_link_libraries(mcsweep_search_quality PRIVATE mcsweep::common)

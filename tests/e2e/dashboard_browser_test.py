@@ -127,6 +127,7 @@ def main():
         run.wait(timeout=30)
         scheduler_check(driver, tmp)
         pbt_check(driver, tmp)
+        front_check(driver, tmp)
         axis_check(driver, tmp)
         opened = scale_check(driver, tmp)
         print("dashboard browser test: ok (%d -> %d points); stored episodes reached the page "
@@ -220,6 +221,36 @@ def pbt_check(driver, tmp):
             "{members: l.members, jumps: l.jumps, lines: "
             "document.querySelectorAll('#lineage polyline.member').length} : null;"))
         assert drawn == {"members": 4, "jumps": 3, "lines": 4}, drawn
+    finally:
+        dash.terminate()
+        dash.wait(timeout=10)
+
+
+def front_check(driver, tmp):
+    """Two objectives (reward, and the environment steps it took): the page draws them against
+    each other, a point per configuration, and joins the Pareto front results --pareto lists."""
+    dash, url, reply = run_and_serve(
+        tmp, "front",
+        "name: front\nalgorithm: qlearning\nepisodes: 200\nmax_steps: 2000\nseeds: [1]\n"
+        "objectives: [{metric: reward}, {metric: env_steps}]\n"
+        "parameters:\n  alpha: [0.05, 0.1, 0.25, 0.5, 0.9]\n  gamma: [0.9, 0.99, 1.0]\n")
+    try:
+        points = reply["pareto"]["points"]
+        on_front = [p for p in points if p["front"] == 0]
+        assert len(points) == 15 and 1 <= len(on_front) < 15, reply["pareto"]
+        cli = subprocess.run([MCSWEEP, "results", "1", "--db", os.path.join(tmp, "front.db"),
+                              "--pareto", "--format", "json"], check=True, capture_output=True,
+                             text=True, timeout=60)
+        rows = json.loads(cli.stdout)
+        assert sum(r["front"] == 0 for r in rows) == len(on_front), (rows, on_front)
+        driver.get(url + "?sweep=1")
+        drawn = wait_for("the front drawn", lambda: driver.js(
+            "const f = window.mcsweep.front; return f.points ? {points: f.points, front: f.front, "
+            "dots: document.querySelectorAll('#front circle.point').length, lines: "
+            "document.querySelectorAll('#front polyline.front').length, links: "
+            "document.querySelectorAll('#front a[href^=\"/job?id=\"]').length} : null;"))
+        assert drawn == {"points": 15, "front": len(on_front), "dots": 15,
+                         "lines": 1 if len(on_front) > 1 else 0, "links": 15}, drawn
     finally:
         dash.terminate()
         dash.wait(timeout=10)
