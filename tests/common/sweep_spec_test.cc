@@ -688,6 +688,49 @@ TEST(SweepSpecTest, TheObjectiveIsDeclaredOnceAndEverySectionFollowsIt) {
   EXPECT_EQ(CanonicalSpec(*plain).find("objective"), std::string::npos);
 }
 
+// Several objectives: each as objective: takes it, in order; the sections say nothing of them,
+// and PBT and the schedulers, which rank by one, are refused; nsga2 proposes in generations.
+TEST(SweepSpecTest, SeveralObjectivesAreDeclaredTogetherAndNothingElseRanksByOne) {
+  const std::string head =
+      "name: t\nalgorithm: qlearning\nepisodes: 100\nmethod: nsga2\ncount: 16\n"
+      "nsga2: {population: 4}\nparameters:\n  alpha: {uniform: [0.1, 0.9]}\n";
+  auto spec = ParseSweepSpec(
+      head + "objectives: [{metric: reward}, {metric: env_steps}, {metric: steps, window: 10}]\n",
+      "s.yaml", Algorithms());
+  ASSERT_TRUE(spec.ok()) << spec.status().message();
+  ASSERT_EQ(spec->objectives.size(), 3u);
+  EXPECT_EQ(spec->objective, Objective());
+  EXPECT_EQ(spec->objectives[1], ObjectiveOf(Objective::Kind::kEnvSteps, "", true));
+  EXPECT_EQ(spec->objectives[2].window, 10);
+  EXPECT_EQ(spec->AllObjectives().size(), 3u);
+  EXPECT_EQ(spec->method, SweepSpec::Method::kNsga2);
+  EXPECT_EQ(spec->tpe_batch, 4);
+  EXPECT_TRUE(spec->searched());
+  auto first = ExpandSweep(*spec, "s.yaml", Algorithms(), 100);
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  EXPECT_EQ(first->size(), 4u);  // the first generation
+  auto one = ParseSweepSpec(head + "objectives: [{metric: reward}, {metric: env_steps}]\n",
+                            "s.yaml", Algorithms());
+  ASSERT_TRUE(one.ok());
+  EXPECT_NE(CanonicalSpec(*one), CanonicalSpec(*spec));
+  const std::string two = "objectives: [{metric: reward}, {metric: env_steps}]\n";
+  EXPECT_EQ(Error(head + "objectives: [{metric: reward}]\n"),
+            "s.yaml:9: objectives: expected a list of 2 to 8 objectives (one: objective:)");
+  EXPECT_EQ(Error(head + two + "objective: reward\n"),
+            "s.yaml:10: objective: one of objective: and objectives:, not both");
+  EXPECT_EQ(Error(head + "objectives: [{metric: reward}, {metric: reward, mode: min}]\n"),
+            "s.yaml:9: objectives[1]: reward is an objective twice");
+  EXPECT_EQ(Error(head + "objectives: [{metric: reward}, {metric: loss}]\n"),
+            "s.yaml:9: objectives[1].metric: expected reward, eval, steps or env_steps");
+  EXPECT_EQ(Error(head + two + "scheduler: {type: median}\n"),
+            "s.yaml:10: scheduler: a scheduler ranks by one objective: give objective:, or run "
+            "the sweep without one");
+  EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nnsga2: {population: 4}\n"),
+            "s.yaml:3: nsga2: only with method: nsga2");
+  EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nmethod: nsga2\ncount: 4\nnsga2: {size: 4}\n"),
+            "s.yaml:5: nsga2.size: unknown key; expected population");
+}
+
 // With nothing said: reward where a section scores (its default), else eval where every job
 // evaluates within its episodes, else reward; steps is minimised unless told otherwise.
 TEST(SweepSpecTest, WithoutAWordTheObjectiveIsWhatTheSweepAlwaysRankedBy) {
