@@ -207,6 +207,63 @@ TEST_F(SchedulerE2eTest, ATpeSearchKilledMidWayProposesTheSameAfterItsRestart) {
   EXPECT_EQ(Proposals(db, 1), Proposals(clean, 1));
 }
 
+// Two objectives (the final reward, and the environment steps it cost): MOTPE and NSGA-II
+// searches propose the same configurations, store the same episodes and give the same front with
+// one trainer or two, and after a coordinator killed mid-search; the front is a real one.
+std::string TwoObjectiveSearch(const std::string& name, const std::string& method) {
+  return "name: " + name + "\nalgorithm: qlearning\nmethod: " + method +
+         "\ncount: 16\nseed: 3\nepisodes: 150\nmax_steps: 2000\nseeds: [1]\n"
+         "objectives: [{metric: reward}, {metric: env_steps}]\nparameters:\n"
+         "  alpha: {log_uniform: [0.01, 1.0]}\n  gamma: {uniform: [0.8, 1.0]}\n" +
+         (method == "tpe" ? "tpe: {batch: 4, startup: 4}\n" : "nsga2: {population: 4}\n");
+}
+
+std::string Front(const std::string& db) {
+  const auto pareto = test::RunMcsweep({"results", "1", "--db", db, "--pareto", "--format", "csv"});
+  EXPECT_EQ(pareto.exit_code, 0) << pareto.err;
+  return pareto.out;
+}
+
+TEST_F(SchedulerE2eTest, TwoObjectiveSearchesReplayWithOneTrainerOrTwoAndAfterACoordinatorKill) {
+  for (const std::string method : {"tpe", "nsga2"}) {
+    const std::string spec = TwoObjectiveSearch("e2e-two-" + method, method);
+    const std::string one = Run(spec, 1);
+    const std::string two = Run(spec, 2);
+    EXPECT_EQ(Proposals(one, 1), Proposals(two, 1)) << method;
+    const std::string front = Front(one);
+    EXPECT_EQ(front, Front(two)) << method;
+    // Fronts that rank: several of them (NSGA-II may propose a configuration twice: its jobs are
+    // one configuration of two seeds).
+    const std::vector<std::string> rows = test::Lines(front);
+    ASSERT_GE(rows.size(), 9u) << front;
+    const auto fields = [](const std::string& row) {
+      std::vector<std::string> out(1);
+      for (const char c : row) {
+        if (c == ',') {
+          out.emplace_back();
+        } else {
+          out.back().push_back(c);
+        }
+      }
+      return out;
+    };
+    const std::vector<std::string> header = fields(rows[0]);
+    const size_t at = std::find(header.begin(), header.end(), "front") - header.begin();
+    ASSERT_LT(at, header.size()) << rows[0];
+    std::set<std::string> fronts;
+    for (size_t i = 1; i < rows.size(); ++i) fronts.insert(fields(rows[i])[at]);
+    EXPECT_EQ(*fronts.begin(), "0") << front;
+    EXPECT_GE(fronts.size(), 3u) << front;
+    const std::string db = (dir_.path() / ("killed-" + method + ".db")).string();
+    ASSERT_NO_FATAL_FAILURE(KillTheCoordinatorMidWay(spec, db, [](ResultsReader& store) {
+      auto jobs = store.SweepJobs(1);
+      return jobs.ok() && jobs->size() > 4;  // the second batch proposed
+    }));
+    EXPECT_EQ(Proposals(db, 1), Proposals(one, 1)) << method;
+    EXPECT_EQ(Front(db), front) << method;
+  }
+}
+
 // A search that ranks by evaluations reads the same from a coordinator as from its database, and
 // its history scores the evaluations (cut at 200 steps), not the training episodes (up to 2,000).
 TEST_F(SchedulerE2eTest, ASearchsHistoryScoresItsEvaluationsFromTheCoordinatorAsFromTheFile) {
