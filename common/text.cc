@@ -89,7 +89,8 @@ std::vector<std::string> FormatScores(const std::vector<double>& values) {
       if (std::isfinite(values[i])) by_text[WithDecimals(values[i], decimals[i])].push_back(i);
     }
     bool changed = false;
-    for (const auto& [text, at] : by_text) {
+    for (const auto& entry : by_text) {
+      const std::vector<size_t>& at = entry.second;
       const bool differ =
           std::any_of(at.begin(), at.end(), [&](size_t i) { return values[i] != values[at[0]]; });
       if (!differ) continue;
