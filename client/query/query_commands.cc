@@ -307,7 +307,9 @@ int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err
   }
   const std::string sort_key = options.sort.substr(0, options.sort.rfind(':'));
   if (std::find(known.begin(), known.end(), sort_key) != known.end()) show(sort_key);
-  auto ranked = RankedResults(**source, options.sweep_id, options.metric, where);
+  auto ranked = RankedResults(
+      **source, options.sweep_id, options.metric, where,
+      where.empty() ? std::optional<std::vector<JobResult>>(*std::move(all)) : std::nullopt);
   if (!ranked.ok()) return Fail(err, "results", ranked.status());
   std::vector<JobResult>* results = &ranked->jobs;
   if (*seed) {

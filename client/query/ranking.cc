@@ -59,13 +59,15 @@ StatusOr<std::optional<Objective>> Named(const std::string& text, const Objectiv
 }  // namespace
 
 StatusOr<Ranked> RankedResults(Source& source, int64_t sweep_id, const std::string& metric,
-                               const std::vector<std::pair<std::string, std::string>>& where) {
+                               const std::vector<std::pair<std::string, std::string>>& where,
+                               std::optional<std::vector<JobResult>> read) {
   auto objectives = source.GetObjectives(sweep_id);
   if (!objectives.ok()) return objectives.status();
   Ranked out;
   out.objective = objectives->front();
   out.objectives = *objectives;
-  auto jobs = source.GetResults(sweep_id, where);
+  StatusOr<std::vector<JobResult>> jobs = read ? StatusOr<std::vector<JobResult>>(*std::move(read))
+                                               : source.GetResults(sweep_id, where);
   if (!jobs.ok()) return jobs.status();
   auto named = Named(metric, out.objective, *jobs);
   if (!named.ok()) return named.status();

@@ -5,6 +5,7 @@
 #define MCSWEEP_CLIENT_QUERY_RANKING_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -27,8 +28,11 @@ struct Ranked {
 // to say which way (by default the objective's way for its own metric, min for steps, max
 // otherwise), averaged over the objective's window and aggregated over seeds as it says.
 // InvalidArgument for a metric the sweep's jobs do not have, naming those it has.
+// `read`: the sweep's jobs as `where` keeps them, when the caller has them already (read again
+// only for another metric).
 StatusOr<Ranked> RankedResults(Source& source, int64_t sweep_id, const std::string& metric,
-                               const std::vector<std::pair<std::string, std::string>>& where = {});
+                               const std::vector<std::pair<std::string, std::string>>& where = {},
+                               std::optional<std::vector<JobResult>> read = std::nullopt);
 
 }  // namespace mcsweep
 

@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <string>
@@ -17,9 +18,11 @@ namespace {
 // The mean reward of the last 100 stored episodes of the job `job` names (a column), summed
 // newest first: the final_ma100 column, which the objective's formula (objective_sql.h) sums
 // in the same order, so a reward objective over 100 episodes gives its bits.
+constexpr int64_t kLastEpisodes = 100;
+
 std::string Last100Mean(const std::string& job) {
   return "(SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE e.job_id = " +
-         job + " ORDER BY e.episode DESC LIMIT 100))";
+         job + " ORDER BY e.episode DESC LIMIT " + std::to_string(kLastEpisodes) + "))";
 }
 
 }  // namespace
@@ -163,8 +166,35 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
   // No row: an unknown sweep, or every job filtered out by `where`.
   if (out.empty()) MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
   if (!out.empty() && HasTable("episode_metrics")) MCSWEEP_RETURN_IF_ERROR(ReadFinalMetrics(&out));
-  if (!out.empty()) MCSWEEP_RETURN_IF_ERROR(ReadScores(sweep_id, &out, ranked_by));
+  if (!out.empty()) MCSWEEP_RETURN_IF_ERROR(FillScores(sweep_id, ranked_by, &out));
   return out;
+}
+
+Status ResultsReader::FillScores(int64_t sweep_id, const std::optional<Objective>& ranked_by,
+                                 std::vector<JobResult>* jobs) {
+  // A sweep ranked by reward over 100 episodes or by eval has its scores in hand: final_ma100
+  // and the last evaluation are the formula's own values for those (summed in its order).
+  std::vector<Objective> objectives;
+  if (ranked_by) {
+    objectives = {*ranked_by};
+  } else {
+    auto stored = Objectives(sweep_id);
+    if (!stored.ok()) return stored.status();
+    objectives = *std::move(stored);
+  }
+  const auto in_hand = [](const Objective& o) {
+    return o.kind == Objective::Kind::kEval ||
+           (o.kind == Objective::Kind::kReward && o.window == kLastEpisodes);
+  };
+  if (!std::all_of(objectives.begin(), objectives.end(), in_hand)) {
+    return ReadScores(sweep_id, jobs, ranked_by);
+  }
+  for (JobResult& j : *jobs) {
+    for (const Objective& o : objectives) {
+      j.scores.push_back(o.kind == Objective::Kind::kEval ? j.last_eval : j.final_moving_average);
+    }
+  }
+  return Status::Ok();
 }
 
 StatusOr<std::vector<EpisodeResult>> ResultsReader::Episodes(int64_t job_id) {

@@ -148,7 +148,11 @@ class ResultsReader {
   // "episode_metrics(...) AS (...), ": a common table expression standing for the table in a
   // file without it (from before programs' metrics); "" in a file with it.
   std::string MetricsShim();
-  // Each of `jobs` (of the sweep) gets its scores.
+  // Each of `jobs` (of the sweep) gets its scores: those Results() read already where they are
+  // the objectives' (reward over 100 episodes, eval), else ReadScores'.
+  Status FillScores(int64_t sweep_id, const std::optional<Objective>& ranked_by,
+                    std::vector<JobResult>* jobs);
+  // Each of `jobs` (of the sweep) gets its scores, by the objectives' formula.
   Status ReadScores(int64_t sweep_id, std::vector<JobResult>* jobs,
                     const std::optional<Objective>& ranked_by = std::nullopt);
   // Fills in the metrics of `episodes` (one job's, in order, at least one) from episode_metrics.

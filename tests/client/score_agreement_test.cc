@@ -161,7 +161,7 @@ awk -v x="$x" -v seed="$seed" 'BEGIN { for (i = 0; i < 27; i++) {
   const auto unknown = test::RunMcsweep({"results", "--db", db, "--by-config", "--metric", "loss"});
   EXPECT_EQ(unknown.exit_code, 2);
   EXPECT_NE(unknown.err.find("--metric loss: not a metric of these jobs; expected one of auto, "
-                             "reward, eval, steps, distance"),
+                             "reward, eval, steps, env_steps, distance"),
             std::string::npos)
       << unknown.err;
 
