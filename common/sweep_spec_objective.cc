@@ -179,10 +179,7 @@ Status ParseSeveral(const YAML::Node& root, const std::string& file,
     return Bad(file, root["pbt"], "pbt",
                "population-based training ranks its members by one objective: give objective:");
   }
-  if (root["scheduler"]) {
-    return Bad(file, root["scheduler"], "scheduler",
-               "a scheduler ranks by one objective: give objective:, or run the sweep without one");
-  }
+
   spec->objectives.clear();
   for (size_t i = 0; i < list.size(); ++i) {
     const std::string key = fmt::format("objectives[{}]", i);

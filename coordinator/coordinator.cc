@@ -82,7 +82,7 @@ void Coordinator::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::st
   SweepPlan plan;
   if (spec.scheduler) {
     plan.scheduler =
-        std::make_unique<Scheduler>(*spec.scheduler, spec.objective, spec.name, episodes);
+        std::make_unique<Scheduler>(*spec.scheduler, spec.AllObjectives(), spec.name, episodes);
   }
   if (spec.pbt) {
     // Its generations are where its jobs pause: rungs every interval from the first (a median
@@ -986,10 +986,10 @@ void Coordinator::ProposeBatches() {
 }
 
 StatusOr<std::optional<double>> Coordinator::Metric(const Scheduler& scheduler, int64_t job_id,
-                                                    int64_t episode) {
-  const auto key = std::make_pair(job_id, episode);
+                                                    int64_t episode, size_t k) {
+  const auto key = std::make_tuple(job_id, episode, k);
   if (const auto it = metrics_.find(key); it != metrics_.end()) return it->second;
-  const Objective& objective = scheduler.objective();
+  const Objective& objective = scheduler.objective(k);
   auto value = store_.ObjectiveValue(job_id, episode, objective, scheduler.spec().window);
   if (!value.ok()) {
     spdlog::warn("job {}: reading its metric failed ({})", job_id, value.status().message());
@@ -1103,8 +1103,8 @@ void Coordinator::Schedule() {
                     [](const SweepJob& j) { return IsFinal(j.status); })) {
       // The sweep is over: its metrics and (asynchronous PBT) held states are needed no more.
       for (const SweepJob& j : *stored) {
-        metrics_.erase(metrics_.lower_bound({j.id, INT64_MIN}),
-                       metrics_.lower_bound({j.id + 1, INT64_MIN}));
+        metrics_.erase(metrics_.lower_bound({j.id, INT64_MIN, 0}),
+                       metrics_.lower_bound({j.id + 1, INT64_MIN, 0}));
       }
       if (const Pbt* pbt = PlanOf(sweep_id).pbt.get(); pbt != nullptr && !pbt->spec().synchronous) {
         if (const Status s = store_.DropHeldPbtStates(sweep_id); !s.ok()) {
@@ -1138,11 +1138,12 @@ bool Coordinator::DecideRungs(int64_t sweep_id, const Scheduler& scheduler,
     members.push_back(std::move(m));
   }
   bool unreadable = false;
-  const auto decisions = scheduler.Decide(members, [&](int64_t job, int64_t episode) {
-    auto v = Metric(scheduler, job, episode);
-    if (!v.ok()) unreadable = true;
-    return v.ok() ? *v : std::nullopt;
-  });
+  const auto decisions = scheduler.Decide(
+      members, Scheduler::ObjectivesFn([&](int64_t job, int64_t episode, size_t k) {
+        auto v = Metric(scheduler, job, episode, k);
+        if (!v.ok()) unreadable = true;
+        return v.ok() ? *v : std::nullopt;
+      }));
   if (unreadable) return false;
   int promoted = 0, stopped = 0;
   for (const Scheduler::Decision& d : decisions) {

@@ -21,6 +21,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "common/score.h"
@@ -232,7 +233,7 @@ class Coordinator {
   void ThrottleSchedule(double started, double now);
   // A job's metric at a rung of its scheduler, cached (the episodes before a rung never change).
   StatusOr<std::optional<double>> Metric(const Scheduler& scheduler, int64_t job_id,
-                                         int64_t episode);
+                                         int64_t episode, size_t k = 0);
   void Dispatch();
   // Whether a live worker that takes jobs declared the program (status: jobs wait for one).
   bool SomeWorkerHas(const std::string& program) const;
@@ -283,7 +284,8 @@ class Coordinator {
   // The sweep's jobs as ModelsToDrop ranks them: every job, the ended ones with their scores.
   StatusOr<std::vector<JobResult>> EndedScores(int64_t sweep_id);
   double next_schedule_ = 0;  // clock_() seconds; not before (see Schedule)
-  std::map<std::pair<int64_t, int64_t>, std::optional<double>> metrics_;  // (job, episode)
+  // (job, episode, objective)
+  std::map<std::tuple<int64_t, int64_t, size_t>, std::optional<double>> metrics_;
 };
 
 }  // namespace mcsweep

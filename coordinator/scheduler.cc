@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 
+#include "common/pareto.h"
 #include "common/score.h"
 
 namespace mcsweep {
@@ -62,7 +63,8 @@ struct Scheduler::Group {
   int bracket = 0;
   int64_t index = 0;                // its lowest job index
   std::vector<const Member*> jobs;  // those not failed
-  std::optional<double> value;
+  std::optional<double> value;      // the first objective's
+  std::vector<double> values;       // every objective's (higher better); empty without all
 
   bool Alive() const {
     return std::any_of(jobs.begin(), jobs.end(),
@@ -91,7 +93,15 @@ struct Scheduler::Group {
 
 Scheduler::Scheduler(const SchedulerSpec& spec, const Objective& objective, std::string sweep_name,
                      int64_t episodes)
-    : spec_(spec), objective_(objective), sweep_name_(std::move(sweep_name)), episodes_(episodes) {
+    : Scheduler(spec, std::vector<Objective>{objective}, std::move(sweep_name), episodes) {}
+
+Scheduler::Scheduler(const SchedulerSpec& spec, std::vector<Objective> objectives,
+                     std::string sweep_name, int64_t episodes)
+    : spec_(spec),
+      objective_(objectives.at(0)),
+      objectives_(std::move(objectives)),
+      sweep_name_(std::move(sweep_name)),
+      episodes_(episodes) {
   if (spec_.kind == SchedulerSpec::Kind::kMedian) {
     std::vector<int64_t> rungs;
     for (int64_t r = spec_.grace_episodes; r < episodes_; r += spec_.interval) rungs.push_back(r);
@@ -116,12 +126,6 @@ Scheduler::Scheduler(const SchedulerSpec& spec, const Objective& objective, std:
   }
   double sum = 0;
   for (const double w : weights) bracket_cdf_.push_back((sum += w) / total);
-}
-
-double Scheduler::OverSeeds(std::vector<double> oriented) const {
-  Objective higher_better = objective_;
-  higher_better.minimize = false;
-  return higher_better.OverSeedsOf(std::move(oriented));
 }
 
 int Scheduler::Bracket(const std::string& params_json) const {
@@ -154,6 +158,35 @@ std::string Scheduler::GroupKey(const Member& m) const {
 
 std::vector<Scheduler::Decision> Scheduler::Decide(const std::vector<Member>& members,
                                                    const MetricFn& metric) const {
+  return Decide(members,
+                [&](int64_t job, int64_t episode, size_t) { return metric(job, episode); });
+}
+
+void Scheduler::ValueAt(Group& g, int64_t rung, bool paused_only,
+                        const ObjectivesFn& metric) const {
+  g.values.clear();
+  for (size_t k = 0; k < objectives_.size(); ++k) {
+    std::vector<double> values;
+    bool missing = false;
+    for (const Member* m : g.jobs) {
+      if (paused_only && !m->paused()) continue;
+      const std::optional<double> v = metric(m->job_id, rung, k);
+      if (!v || !std::isfinite(*v)) missing = true;
+      values.push_back(v.value_or(0));
+    }
+    if (missing || values.empty()) {
+      g.values.clear();
+      return;
+    }
+    Objective higher_better = objectives_[k];
+    higher_better.minimize = false;
+    g.values.push_back(higher_better.OverSeedsOf(std::move(values)));
+    if (k == 0) g.value = g.values[0];
+  }
+}
+
+std::vector<Scheduler::Decision> Scheduler::Decide(const std::vector<Member>& members,
+                                                   const ObjectivesFn& metric) const {
   std::map<std::string, Group> by_key;
   for (const Member& m : members) {
     Group& g = by_key[GroupKey(m)];
@@ -196,15 +229,7 @@ std::vector<Scheduler::Decision> Scheduler::Decide(const std::vector<Member>& me
     std::vector<Group> at_rung;
     for (Group* g : alive) {
       if (!g->PausedAt(rung)) continue;  // (waits for a later decision)
-      std::vector<double> values;
-      bool missing = false;
-      for (const Member* m : g->jobs) {
-        if (!m->paused()) continue;
-        const std::optional<double> v = metric(m->job_id, rung);
-        if (!v || !std::isfinite(*v)) missing = true;
-        values.push_back(v.value_or(0));
-      }
-      if (!missing && !values.empty()) g->value = OverSeeds(std::move(values));
+      ValueAt(*g, rung, /*paused_only=*/true, metric);
       at_rung.push_back(*g);
     }
     DecideRung(at_rung, rung, RungIndex(rungs, rung), &out);
@@ -230,9 +255,32 @@ bool Better(const G& a, const G& b) {
 
 }  // namespace
 
+std::string Scheduler::RankText() const {
+  if (objectives_.size() == 1) return MetricText(spec_, objective_);
+  return fmt::format("front, then crowding distance, in its {} objectives; the first",
+                     objectives_.size());
+}
+
+void Scheduler::Rank(std::vector<Group>& groups) const {
+  if (objectives_.size() == 1) {
+    std::sort(groups.begin(), groups.end(), Better<Group>);
+    return;
+  }
+  // The groups with every value, by front and crowding; the others after, in sweep order.
+  std::stable_sort(groups.begin(), groups.end(),
+                   [](const Group& a, const Group& b) { return a.index < b.index; });
+  std::vector<Group> valued, rest;
+  for (Group& g : groups) (g.values.empty() ? rest : valued).push_back(std::move(g));
+  std::vector<Point> points;
+  for (const Group& g : valued) points.push_back(g.values);
+  groups.clear();
+  for (const size_t i : Nsga2Order(points)) groups.push_back(std::move(valued[i]));
+  for (Group& g : rest) groups.push_back(std::move(g));
+}
+
 void Scheduler::DecideRung(std::vector<Group>& groups, int64_t rung, int rung_index,
                            std::vector<Decision>* out) const {
-  std::sort(groups.begin(), groups.end(), Better<Group>);
+  Rank(groups);
   const size_t n = groups.size();
   const std::string kind = SchedulerKindName(spec_.kind);
   const std::string where = fmt::format("{}: rung {} (episode {})", kind, rung_index, rung);
@@ -240,7 +288,22 @@ void Scheduler::DecideRung(std::vector<Group>& groups, int64_t rung, int rung_in
     const Group& g = groups[i];
     bool promote = true;
     std::string reason;
-    if (spec_.kind == SchedulerSpec::Kind::kMedian) {
+    if (spec_.kind == SchedulerSpec::Kind::kMedian && objectives_.size() > 1) {
+      size_t peers = 0, dominating = 0;
+      for (size_t j = 0; j < n; ++j) {
+        if (j == i || groups[j].values.empty()) continue;
+        ++peers;
+        dominating += !g.values.empty() && Dominates(groups[j].values, g.values);
+      }
+      if (static_cast<int64_t>(peers) >= spec_.min_peers &&
+          (g.values.empty() || 2 * dominating >= peers)) {
+        promote = false;
+        reason = g.values.empty()
+                     ? fmt::format("{}: no value of every objective", where)
+                     : fmt::format("{}: dominated in its {} objectives by {} of the {} others",
+                                   where, objectives_.size(), dominating, peers);
+      }
+    } else if (spec_.kind == SchedulerSpec::Kind::kMedian) {
       std::vector<double> others;
       for (size_t j = 0; j < n; ++j) {
         if (j != i && groups[j].value) others.push_back(*groups[j].value);
@@ -261,7 +324,7 @@ void Scheduler::DecideRung(std::vector<Group>& groups, int64_t rung, int rung_in
       if (i >= keep) {
         promote = false;
         reason = fmt::format("{}: ranked {} of {} by {} ({}); the top {} went on", where, i + 1, n,
-                             MetricText(spec_, objective_), ValueText(g.value), keep);
+                             RankText(), ValueText(g.value), keep);
       }
     }
     for (const Member* m : g.jobs) {
@@ -273,7 +336,7 @@ void Scheduler::DecideRung(std::vector<Group>& groups, int64_t rung, int rung_in
 }
 
 void Scheduler::DecideAsha(std::vector<Group>& groups, const std::vector<int64_t>& rungs,
-                           const MetricFn& metric, std::vector<Decision>* out) const {
+                           const ObjectivesFn& metric, std::vector<Decision>* out) const {
   std::set<std::string> stopped;  // in this pass
   for (size_t k = 0; k < rungs.size(); ++k) {
     const int64_t rung = rungs[k];
@@ -287,17 +350,10 @@ void Scheduler::DecideAsha(std::vector<Group>& groups, const std::vector<int64_t
     for (const Group& g : groups) {
       if (!g.Reached(rung)) continue;
       Group r = g;
-      std::vector<double> values;
-      bool missing = false;
-      for (const Member* m : g.jobs) {
-        const std::optional<double> v = metric(m->job_id, rung);
-        if (!v || !std::isfinite(*v)) missing = true;
-        values.push_back(v.value_or(0));
-      }
-      if (!missing && !values.empty()) r.value = OverSeeds(std::move(values));
+      ValueAt(r, rung, /*paused_only=*/false, metric);
       reached.push_back(std::move(r));
     }
-    std::sort(reached.begin(), reached.end(), Better<Group>);
+    Rank(reached);
     // Could another group still get here? One not stopped with a job below the rung.
     const bool more = std::any_of(groups.begin(), groups.end(), [&](const Group& g) {
       if (stopped.count(g.key) || !g.Alive()) return false;
@@ -319,8 +375,7 @@ void Scheduler::DecideAsha(std::vector<Group>& groups, const std::vector<int64_t
         reason = fmt::format(
             "asha: rung {} (episode {}): ranked {} of the {} that reached it, by {} ({}); the "
             "top {} went on",
-            k + 1, rung, rank + 1, n, MetricText(spec_, objective_), ValueText(reached[rank].value),
-            keep);
+            k + 1, rung, rank + 1, n, RankText(), ValueText(reached[rank].value), keep);
       }
       for (const Member* m : g->jobs) {
         if (m->paused()) {

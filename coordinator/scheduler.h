@@ -40,9 +40,17 @@ class Scheduler {
   // job's.
   Scheduler(const SchedulerSpec& spec, const Objective& objective, std::string sweep_name,
             int64_t episodes);
+  // Under several objectives (`objectives`, the first `objective`): a group's value at a rung is
+  // one per objective, and groups rank as multi-objective ASHA ranks them (Schmucker et al.,
+  // "Multi-objective Asynchronous Successive Halving", 2021, its NSGA-II selection): by
+  // non-dominated front, then crowding distance. Halving, hyperband and ASHA promote the top
+  // 1/eta so ranked; the median rule stops a group once at least half of the others that have
+  // values at the rung dominate it (a run is stopped only when it is dominated by enough).
+  Scheduler(const SchedulerSpec& spec, std::vector<Objective> objectives, std::string sweep_name,
+            int64_t episodes);
 
   const SchedulerSpec& spec() const { return spec_; }
-  const Objective& objective() const { return objective_; }
+  const Objective& objective(size_t k = 0) const { return objectives_.at(k); }
   int64_t episodes() const { return episodes_; }
   // Hyperband's bracket of a configuration (its parameters as JSON); 0 for the other kinds.
   int Bracket(const std::string& params_json) const;
@@ -75,22 +83,34 @@ class Scheduler {
   // A job's value of the objective at `episode` (over its episodes before it), higher better
   // (negated for a minimised objective); nullopt ranks last.
   using MetricFn = std::function<std::optional<double>(int64_t job_id, int64_t episode)>;
+  // The same of objective `k` (0: the first) of several.
+  using ObjectivesFn =
+      std::function<std::optional<double>(int64_t job_id, int64_t episode, size_t k)>;
 
   // What to do with the paused jobs among `members` (every job of the sweep) now.
   std::vector<Decision> Decide(const std::vector<Member>& members, const MetricFn& metric) const;
+  std::vector<Decision> Decide(const std::vector<Member>& members,
+                               const ObjectivesFn& metric) const;
+  size_t objectives() const { return objectives_.size(); }
 
  private:
   struct Group;
   std::string GroupKey(const Member& m) const;
-  // A group's value from its jobs' (higher better), as the objective aggregates seeds.
-  double OverSeeds(std::vector<double> oriented) const;
   void DecideRung(std::vector<Group>& groups, int64_t rung, int rung_index,
                   std::vector<Decision>* out) const;
   void DecideAsha(std::vector<Group>& groups, const std::vector<int64_t>& rungs,
-                  const MetricFn& metric, std::vector<Decision>* out) const;
+                  const ObjectivesFn& metric, std::vector<Decision>* out) const;
+  // A group's value of each objective at `rung` from its jobs in `jobs` (all paused ones, or
+  // all), aggregated over seeds; none where a job has none.
+  void ValueAt(Group& g, int64_t rung, bool paused_only, const ObjectivesFn& metric) const;
+  // What Rank() ranks by, in words for a stop's reason.
+  std::string RankText() const;
+  // `groups` best first: by value (one objective), or by front then crowding (several).
+  void Rank(std::vector<Group>& groups) const;
 
   SchedulerSpec spec_;
   Objective objective_;
+  std::vector<Objective> objectives_;  // every one, the first `objective_`
   std::string sweep_name_;
   int64_t episodes_;
   std::vector<std::vector<int64_t>> bracket_rungs_;  // by bracket

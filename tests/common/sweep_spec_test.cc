@@ -722,9 +722,11 @@ TEST(SweepSpecTest, SeveralObjectivesAreDeclaredTogetherAndNothingElseRanksByOne
             "s.yaml:9: objectives[1]: reward is an objective twice");
   EXPECT_EQ(Error(head + "objectives: [{metric: reward}, {metric: loss}]\n"),
             "s.yaml:9: objectives[1].metric: expected reward, eval, steps or env_steps");
-  EXPECT_EQ(Error(head + two + "scheduler: {type: median}\n"),
-            "s.yaml:10: scheduler: a scheduler ranks by one objective: give objective:, or run "
-            "the sweep without one");
+  EXPECT_TRUE(
+      ParseSweepSpec(head + two + "scheduler: {type: median}\n", "s.yaml", Algorithms()).ok());
+  EXPECT_EQ(Error(head + two + "scheduler: {type: median, metric: reward}\n"),
+            "s.yaml:10: scheduler.metric: with several objectives (objectives:) every part ranks "
+            "by them all; drop this key");
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nnsga2: {population: 4}\n"),
             "s.yaml:3: nsga2: only with method: nsga2");
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nmethod: nsga2\ncount: 4\nnsga2: {size: 4}\n"),

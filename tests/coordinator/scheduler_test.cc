@@ -254,5 +254,56 @@ TEST(SchedulerTest, AshaPromotesTheTopThirdSoFarAndStopsTheRestWhenNoneCanArrive
             (std::map<int64_t, bool>{{1, false}, {2, true}, {4, false}, {5, false}, {6, false}}));
 }
 
+// Two objectives (higher better in both, as the coordinator orients them): halving keeps the
+// top 1/eta by front then crowding distance; the median rule stops a configuration only when at
+// least half of the others dominate it.
+TEST(SchedulerTest, UnderTwoObjectivesRunsRankByFrontAndStopOnlyWhenDominated) {
+  // Six configurations, one job each; at rung 10: (reward, -cost).
+  const std::map<int64_t, std::pair<double, double>> at = {
+      {1, {-100, -9}}, {2, {-300, -1}}, {3, {-200, -5}},  // front 0: trade-offs
+      {4, {-250, -8}}, {5, {-400, -9}}, {6, {-350, -2}}};
+  std::vector<Scheduler::Member> members;
+  for (int64_t id = 1; id <= 6; ++id) {
+    Scheduler::Member m;
+    m.job_id = id;
+    m.index = id - 1;
+    m.params_json = Config(static_cast<int>(id));
+    m.status = JobStatus::kPaused;
+    m.episodes = 10;
+    members.push_back(m);
+  }
+  const Scheduler::ObjectivesFn metric = [&](int64_t id, int64_t, size_t k) {
+    const auto& v = at.at(id);
+    return std::optional<double>(k == 0 ? v.first : v.second);
+  };
+  const std::vector<Objective> two = {Objective(),
+                                      ObjectiveOf(Objective::Kind::kEnvSteps, "", true)};
+  SchedulerSpec halving = Spec(SchedulerSpec::Kind::kSuccessiveHalving);
+  halving.eta = 2;
+  halving.min_episodes = 10;
+  std::map<int64_t, bool> kept;
+  for (const auto& d : Scheduler(halving, two, "s", 40).Decide(members, metric)) {
+    kept[d.job_id] = d.promote;
+  }
+  // The top 3 of 6: front 0 is {1, 2, 3}.
+  EXPECT_EQ(kept, (std::map<int64_t, bool>{
+                      {1, true}, {2, true}, {3, true}, {4, false}, {5, false}, {6, false}}));
+  SchedulerSpec median = Spec(SchedulerSpec::Kind::kMedian);
+  median.grace_episodes = median.interval = 10;
+  median.min_peers = 3;
+  std::map<int64_t, bool> went_on;
+  std::string reason;
+  for (const auto& d : Scheduler(median, two, "s", 40).Decide(members, metric)) {
+    went_on[d.job_id] = d.promote;
+    if (d.job_id == 5) reason = d.reason;
+  }
+  // Job 5 (-400, -9) is dominated by all 5 others: stopped; job 4 (-250, -8) only by 3 and
+  // job 6 (-350, -2) only by 2 (1 of 5 each): both go on.
+  EXPECT_EQ(went_on, (std::map<int64_t, bool>{
+                         {1, true}, {2, true}, {3, true}, {4, true}, {5, false}, {6, true}}));
+  EXPECT_EQ(reason,
+            "median: rung 1 (episode 10): dominated in its 2 objectives by 5 of the 5 others");
+}
+
 }  // namespace
 }  // namespace mcsweep

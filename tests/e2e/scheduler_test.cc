@@ -264,6 +264,20 @@ TEST_F(SchedulerE2eTest, TwoObjectiveSearchesReplayWithOneTrainerOrTwoAndAfterAC
   }
 }
 
+// Successive halving under two objectives stops the same jobs with one trainer or two, and
+// stops some: those enough others dominate at a rung.
+TEST_F(SchedulerE2eTest, HalvingUnderTwoObjectivesStopsTheSameJobsWithOneTrainerOrTwo) {
+  std::string spec = Sweep("e2e-two-halving", "  type: successive_halving\n  min_episodes: 10\n");
+  spec += "objectives: [{metric: reward, window: 10}, {metric: env_steps}]\n";
+  const std::string one = Run(spec, 1);
+  const std::string decided = Decisions(one, 1);
+  EXPECT_EQ(decided, Decisions(Run(spec, 2), 1));
+  EXPECT_NE(decided.find(" stopped "), std::string::npos) << decided;
+  EXPECT_NE(decided.find(" done 270 "), std::string::npos) << decided;
+  EXPECT_NE(decided.find("by front"), std::string::npos) << decided;
+  ExpectEpisodesArePrefixesOfTrain(one, 1);
+}
+
 // A search that ranks by evaluations reads the same from a coordinator as from its database, and
 // its history scores the evaluations (cut at 200 steps), not the training episodes (up to 2,000).
 TEST_F(SchedulerE2eTest, ASearchsHistoryScoresItsEvaluationsFromTheCoordinatorAsFromTheFile) {
