@@ -215,6 +215,57 @@ awk -v x="$x" -v seed="$seed" 'BEGIN { for (i = 0; i < 27; i++) {
   EXPECT_EQ(x_of(ParamsOf(data.jobs, sweep["search"]["best_first"][0][0].get<int64_t>())), "3");
 }
 
+// A population-based training sweep: results --by-config, the report, the dashboard and the
+// lineage's final scores name the same member best, by the objective (the members' last
+// configurations, their seeds together).
+TEST(ObjectiveAgreementTest, APbtSweepsViewsNameTheSameMemberBest) {
+  test::TempDir dir;
+  const std::string spec_path = (dir.path() / "pbt.yaml").string();
+  const std::string db = (dir.path() / "pbt.db").string();
+  std::ofstream(spec_path)
+      << "name: pbt\nalgorithm: qlearning\nepisodes: 200\nmax_steps: 2000\nseeds: [1, 2]\n"
+         "seed: 5\nmethod: pbt\nparameters:\n  alpha: {uniform: [0.05, 0.9]}\n"
+         "pbt:\n  population: 4\n  interval: 50\n  window: 20\n  mutations:\n"
+         "    alpha: {uniform: [0.05, 0.9]}\n    gamma: [0.9, 0.95, 0.99]\n";
+  const test::CommandResult run = test::RunMcsweep({"run", spec_path, "--db", db});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  auto store = ResultsReader::Open(db);
+  ASSERT_TRUE(store.ok());
+  const std::vector<JobResult> jobs = *(*store)->Results(1);
+  const std::vector<Objective> objectives = *(*store)->Objectives(1);
+  const auto by_config =
+      test::RunMcsweep({"results", "--db", db, "--by-config", "--format", "json"});
+  ASSERT_EQ(by_config.exit_code, 0) << by_config.err;
+  const std::string results_best = Json::parse(by_config.out)[0]["params"].dump();
+  // The lineage's best member by its final score, and its configuration.
+  const std::map<int64_t, double> finals =
+      MemberFinals(*(*store)->Lineage(1), jobs, objectives.front());
+  ASSERT_EQ(finals.size(), 4u);
+  int64_t best_member = finals.begin()->first;
+  for (const auto& [member, score] : finals) {
+    if (objectives.front().Better(score, finals.at(best_member))) best_member = member;
+  }
+  std::string lineage_best;
+  for (const LineageStep& s : *(*store)->Lineage(1)) {
+    if (s.member == best_member) lineage_best = ParamsOf(jobs, s.job_id);
+  }
+  ReportData data;
+  data.jobs = jobs;
+  data.objectives = objectives;
+  ReportOptions options;
+  options.max_curves = 1;
+  ASSERT_TRUE(
+      LoadRuns([&](int64_t job) { return (*store)->Episodes(job); }, options, 1 << 20, &data).ok());
+  const std::string report_best = ParamsOf(jobs, JobsToDraw(data, options).at(0));
+  const HttpReply reply = HandleDashboardRequest(db, "/api/sweeps/1", {});
+  ASSERT_EQ(reply.status, 200) << reply.body;
+  const std::string dashboard_best =
+      ParamsOf(jobs, Json::parse(reply.body)["search"]["best_first"][0][0].get<int64_t>());
+  EXPECT_EQ(Json::parse(report_best), Json::parse(results_best));
+  EXPECT_EQ(dashboard_best, report_best);
+  EXPECT_EQ(lineage_best, report_best);
+}
+
 INSTANTIATE_TEST_SUITE_P(ByRewardAndByEvaluation, ScoreAgreementTest, ::testing::Bool(),
                          [](const auto& info) { return info.param ? "ByEval" : "ByReward"; });
 
