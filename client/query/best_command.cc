@@ -55,8 +55,15 @@ StatusOr<SweepFacts> ReadFacts(Source& source, int64_t sweep_id) {
   return facts;
 }
 
+// An objective as a sweep file spells it.
+std::string ObjectiveYaml(const Objective& o) {
+  return fmt::format("{{metric: {}, mode: {}, window: {}, over_seeds: {}}}", o.MetricName(),
+                     o.Mode(), o.window, o.OverSeedsName());
+}
+
 std::string SweepFile(const SweepFacts& facts, int64_t sweep_id, const ConfigScore& best,
-                      const std::vector<uint64_t>& seeds, const Objective& metric) {
+                      const std::vector<uint64_t>& seeds, const std::vector<Objective>& all) {
+  const Objective& metric = all.front();
   const bool program = facts.algorithm == kProgramAlgorithm;
   std::string out = fmt::format(
       "# The best configuration of sweep {} ({}): {} {} over seeds {}, {} episodes.\n"
@@ -83,10 +90,13 @@ std::string SweepFile(const SweepFacts& facts, int64_t sweep_id, const ConfigSco
   // What ranked it, where a file of it alone would not rank by the same.
   const Objective& o = metric;
   const bool steps = o.kind == Objective::Kind::kSteps || o.kind == Objective::Kind::kEnvSteps;
-  if (o.kind == Objective::Kind::kMetric || steps || o.minimize != steps ||
-      o.window != kScoreWindow || o.over_seeds != Objective::OverSeeds::kMean) {
-    out += fmt::format("objective: {{metric: {}, mode: {}, window: {}, over_seeds: {}}}\n",
-                       o.MetricName(), o.Mode(), o.window, o.OverSeedsName());
+  if (all.size() > 1) {
+    std::vector<std::string> each;
+    for (const Objective& one : all) each.push_back(ObjectiveYaml(one));
+    out += fmt::format("objectives: [{}]\n", fmt::join(each, ", "));
+  } else if (o.kind == Objective::Kind::kMetric || steps || o.minimize != steps ||
+             o.window != kScoreWindow || o.over_seeds != Objective::OverSeeds::kMean) {
+    out += "objective: " + ObjectiveYaml(o) + "\n";
   }
   out += fmt::format("seeds: [{}]\nparameters:\n", fmt::join(seeds, ", "));
   for (const auto& [k, v] : fields) {
@@ -205,7 +215,7 @@ int RunBest(const BestOptions& options, std::ostream& out, std::ostream& err) {
   }
   const std::string text = options.format == "train"
                                ? TrainCommand(*facts, best)
-                               : SweepFile(*facts, *sweep, best, seeds, metric);
+                               : SweepFile(*facts, *sweep, best, seeds, ranked->objectives);
   return WriteOutput(text, options.out, "best", out, err);
 }
 
