@@ -48,11 +48,10 @@ struct Claim {
 // `section[key]` where the section has it; an invalid node (false) otherwise. (A default
 // YAML::Node is a valid null, and a mutable lookup of a missing key adds one.)
 YAML::Node Key(const YAML::Node& section, const char* key) {
-  static const YAML::Node kEmpty = YAML::Load("{}");
-  const YAML::Node& empty = kEmpty;
-  if (!section || !section.IsMap()) return empty["none"];
+  const YAML::Node map(YAML::NodeType::Map);  // its own, so parses on other threads share none
+  if (!section || !section.IsMap()) return map["none"];
   const YAML::Node& found = section[key];
-  return found ? found : empty["none"];
+  return found ? found : map["none"];
 }
 
 // `metric:` at `key`: reward, eval, steps or, in a program's sweep, one of its metrics.
