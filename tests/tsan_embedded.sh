@@ -8,8 +8,12 @@
 # buffers).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# GCC 12's -Wmaybe-uninitialized misfires on std::variant moves once -fsanitize=thread changes
+# its inlining (common/program_params.cc's ParamValue, never read uninitialised); the other
+# builds keep the warning.
 cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS=-fsanitize=thread -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread \
+  "-DCMAKE_CXX_FLAGS=-fsanitize=thread -Wno-maybe-uninitialized" \
+  -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread \
   -DMCSWEEP_BUILD_TESTS=OFF -DMCSWEEP_BUILD_BENCH=OFF > /dev/null
 cmake --build build-tsan -j2 --target mcsweep
 [ -x build/tests/e2e_test ] || { cmake -S . -B build -G Ninja -DMCSWEEP_BUILD_TESTS=ON > /dev/null &&
