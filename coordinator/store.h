@@ -1,4 +1,5 @@
-// Store: the results database's one writer, the coordinator's (SQLite in WAL mode). It is the
+// Store: the coordinator's writer of the results database (SQLite in WAL mode; `mcsweep evaluate`
+// writes its evaluations beside it, common/database/evaluation_store.h). It is the
 // read model (common/database/results_reader.h) with the write path added: sweeps and their jobs
 // created, each job's state changes, episodes inserted, checkpoints kept. Any number of readers
 // (the sqlite3 shell, `mcsweep status --db`, the dashboard) may read while it writes.
@@ -13,10 +14,14 @@
 //               params, score): population-based training's decisions
 //   models(job_id, episodes, data, saved_at): a job's trained agent, as its `models:` rule keeps
 //   evaluations, evaluation_episodes: what `mcsweep evaluate` measured of stored models
+//   episode_metrics(job_id, episode, name, value): a user's program's named metrics
+//   objectives(sweep_id, position, kind, metric, mode, last_episodes, over_seeds): what ranks a
+//   sweep, and the job_scores view of each job's value (common/database/objective_sql.h)
 //
 // Writes go through prepared statements in explicit transactions opened with BEGIN IMMEDIATE, so
 // a batch of episode rows costs one commit. Episode inserts ignore rows already stored, which
-// makes a resent batch harmless. SQLite errors become Status values here and nowhere else.
+// makes a resent batch harmless. SQLite errors become Status values, as in the read model's and
+// the database file's code (common/database/).
 // A Store is used by one thread at a time.
 #ifndef MCSWEEP_COORDINATOR_STORE_H_
 #define MCSWEEP_COORDINATOR_STORE_H_

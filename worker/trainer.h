@@ -35,7 +35,7 @@ class Trainer {
 
   // The whole state between two episodes (tables or networks, optimiser moments, replay memory,
   // every random stream, the exploration schedule, the episode count) as a checkpoint
-  // (common/checkpoint.h). A trainer built with the same parameters and restored from it trains
+  // (worker/checkpoint.h). A trainer built with the same parameters and restored from it trains
   // the same episodes, bit for bit, as the one that saved it.
   virtual std::string SaveCheckpoint() const = 0;
   // Restores what SaveCheckpoint() wrote. InvalidArgument for a corrupt, truncated or foreign
