@@ -20,6 +20,15 @@ namespace {
 // in the same order, so a reward objective over 100 episodes gives its bits.
 constexpr int64_t kLastEpisodes = 100;
 
+// "WITH a, b " of the common table expressions `ctes` that are not empty; "" for none.
+std::string With(const std::vector<std::string>& ctes) {
+  std::string out;
+  for (const std::string& c : ctes) {
+    if (!c.empty()) out += (out.empty() ? "WITH " : ", ") + c;
+  }
+  return out.empty() ? out : out + " ";
+}
+
 std::string Last100Mean(const std::string& job) {
   return "(SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE e.job_id = " +
          job + " ORDER BY e.episode DESC LIMIT " + std::to_string(kLastEpisodes) + "))";
@@ -372,9 +381,8 @@ StatusOr<std::optional<double>> ResultsReader::Mean(Stmt& s, const char* what) {
 StatusOr<std::optional<double>> ResultsReader::ObjectiveValue(int64_t job_id, int64_t end,
                                                               const Objective& objective,
                                                               int64_t window) {
-  const std::string shim = MetricsShim();
-  const std::string sql = (shim.empty() ? "" : "WITH " + shim.substr(0, shim.size() - 2) + " ") +
-                          "SELECT " + ObjectiveValueSql("?1", "?2", "?3", "?4", "?5");
+  const std::string sql =
+      With({MetricsShim()}) + "SELECT " + ObjectiveValueSql("?1", "?2", "?3", "?4", "?5");
   Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("objective value");
   s.Int(1, job_id);
@@ -388,7 +396,7 @@ StatusOr<std::optional<double>> ResultsReader::ObjectiveValue(int64_t job_id, in
 std::string ResultsReader::MetricsShim() {
   // A file from before programs' metrics has none: an empty table of that name in its place.
   if (HasTable("episode_metrics")) return "";
-  return "episode_metrics(job_id, episode, name, value) AS (SELECT 0, 0, '', 0.0 WHERE 0), ";
+  return "episode_metrics(job_id, episode, name, value) AS (SELECT 0, 0, '', 0.0 WHERE 0)";
 }
 
 std::string ResultsReader::ObjectivesOf(const std::string& sweep) {
@@ -432,13 +440,14 @@ Status ResultsReader::ReadScores(int64_t sweep_id, std::vector<JobResult>* jobs,
                                  const std::optional<Objective>& ranked_by) {
   // Each job's value of each objective from all its stored episodes: the job_scores view's
   // formula, for this sweep's jobs alone.
+  const std::string objectives =
+      ranked_by ? "SELECT 0 AS position, ?2 AS kind, ?3 AS metric, ?4 AS last_episodes"
+                : ObjectivesOf("?1");
   const std::string sql =
-      "WITH " + MetricsShim() + "o AS (" +
-      (ranked_by
-           ? std::string("SELECT 0 AS position, ?2 AS kind, ?3 AS metric, ?4 AS last_episodes")
-           : ObjectivesOf("?1")) +
-      "), j AS (SELECT id, (SELECT MAX(e.episode) + 1 FROM episodes e WHERE e.job_id = jobs.id) "
-      "AS stored_end FROM jobs WHERE sweep_id = ?1) SELECT j.id, o.position, " +
+      With({MetricsShim(), "o AS (" + objectives + ")",
+            "j AS (SELECT id, (SELECT MAX(e.episode) + 1 FROM episodes e WHERE e.job_id = "
+            "jobs.id) AS stored_end FROM jobs WHERE sweep_id = ?1)"}) +
+      "SELECT j.id, o.position, " +
       ObjectiveValueSql("j.id", "j.stored_end", "o.kind", "o.metric", "o.last_episodes") +
       " FROM j CROSS JOIN o ORDER BY j.id, o.position";
   Stmt s(db_, sql.c_str());

@@ -145,8 +145,8 @@ class ResultsReader {
   // An SQL query of the objectives (position, kind, metric, mode, last_episodes, over_seeds) of
   // the sweep whose id is the SQL expression `sweep`.
   std::string ObjectivesOf(const std::string& sweep);
-  // "episode_metrics(...) AS (...), ": a common table expression standing for the table in a
-  // file without it (from before programs' metrics); "" in a file with it.
+  // "episode_metrics(...) AS (...)": a common table expression standing for the table in a file
+  // without it (from before programs' metrics); "" in a file with it.
   std::string MetricsShim();
   // Each of `jobs` (of the sweep) gets its scores: those Results() read already where they are
   // the objectives' (reward over 100 episodes, eval), else ReadScores'.

@@ -392,12 +392,22 @@ TEST(StoreTest, AVersionOneDatabaseIsReadAsItIsAndUpgradedWhenWritten) {
     auto results = (*store)->Results(1);
     ASSERT_TRUE(results.ok()) << results.status().message();
     EXPECT_EQ(results->size(), 2u);
+    // Ranked as its views ranked it then (reward: no job evaluates), by the one formula even
+    // without the objectives and episode_metrics tables of later versions.
+    EXPECT_EQ((*store)->Objectives(1)->front(), Objective());
+    EXPECT_EQ((*results)[0].scores, std::vector<double>{-5.0});
+    const Objective steps = ObjectiveOf(Objective::Kind::kSteps, "", true);
+    EXPECT_EQ((*(*store)->Results(1, {}, steps))[0].scores, std::vector<double>{5.0});
+    const Objective loss = ObjectiveOf(Objective::Kind::kMetric, "loss", true);
+    EXPECT_FALSE((*store)->ObjectiveValue(1, 1, loss, 100)->has_value());
     EXPECT_EQ(QueryText(path, "PRAGMA user_version"), "1");
   }
   auto store = Store::Open(path);
   ASSERT_TRUE(store.ok()) << store.status().message();
   EXPECT_EQ(QueryText(path, "PRAGMA user_version"), std::to_string(kSchemaVersion));
-  // Version 3's tables came with it.
+  // Its sweep keeps the objective its views ranked by; version 3's tables came with it.
+  EXPECT_EQ(QueryText(path, "SELECT kind || ' ' || mode || ' ' || last_episodes FROM objectives"),
+            "reward max 100");
   EXPECT_EQ(QueryText(path,
                       "SELECT COUNT(*) FROM sqlite_master WHERE name IN ('models', "
                       "'evaluations', 'evaluation_episodes')"),
