@@ -103,7 +103,7 @@ std::optional<Objective> WithOverSeeds(Objective objective, std::string_view tex
       ParseDouble(std::string(text.substr(kOpen.size(), text.size() - kOpen.size() - 1)));
   if (!q || !(*q >= 0 && *q <= 1)) return std::nullopt;
   objective.over_seeds = Objective::OverSeeds::kQuantile;
-  objective.quantile = *q;
+  objective.quantile = *q + 0.0;  // -0 is 0
   return objective;
 }
 

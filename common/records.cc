@@ -8,6 +8,7 @@
 #include <set>
 
 #include "common/params.h"
+#include "common/program_params.h"
 #include "common/text.h"
 
 namespace mcsweep {
@@ -163,7 +164,9 @@ void ToWire(const Objective& o, wire::Objective* out) {
 
 std::optional<Objective> FromWire(const wire::Objective& o) {
   const std::optional<Objective::Kind> kind = KindFromName(o.kind());
-  if (!kind || o.window() < 1 || (*kind == Objective::Kind::kMetric) == o.metric().empty()) {
+  // A metric's name is one a program may report (at most 64 characters of a few kinds).
+  if (!kind || o.window() < 1 || (*kind == Objective::Kind::kMetric) == o.metric().empty() ||
+      (!o.metric().empty() && !IsMetricName(o.metric()))) {
     return std::nullopt;
   }
   Objective out;

@@ -137,7 +137,8 @@ EpisodeResult FromWire(const wire::Episode& e);
 void ToWire(const JobResult& j, wire::JobRow* out);
 JobResult FromWire(const wire::JobRow& j);
 // A peer's objective: nullopt when it is not one (an unknown kind, a window below 1, a metric
-// name without kind metric or the other way round, an unknown over_seeds).
+// name without kind metric or the other way round, a name no program may report, an unknown
+// over_seeds).
 void ToWire(const Objective& o, wire::Objective* out);
 std::optional<Objective> FromWire(const wire::Objective& o);
 void ToWire(const SweepCounts& c, wire::SweepStatus* out);

@@ -37,5 +37,29 @@ TEST(RecordsTest, AJobRowKeepsItsLastEvaluationOrItsAbsence) {
   EXPECT_TRUE(std::isnan(FromWire(none).last_eval));
 }
 
+// A peer's objective is checked before anything ranks by it: a kind, a window, a metric's name
+// a program may report (no longer than 64 characters), an over_seeds mcsweep knows.
+TEST(RecordsTest, AnObjectiveFromAPeerIsTakenOnlyWhenItIsOne) {
+  Objective distance = ObjectiveOf(Objective::Kind::kMetric, "distance", true);
+  distance.window = 20;
+  distance = *WithOverSeeds(distance, "quantile(0.25)");
+  wire::Objective w;
+  ToWire(distance, &w);
+  EXPECT_EQ(FromWire(w), distance);
+  const auto with = [&](auto change) {
+    wire::Objective bad = w;
+    change(bad);
+    return FromWire(bad).has_value();
+  };
+  EXPECT_FALSE(with([](wire::Objective& o) { o.set_kind("loss"); }));
+  EXPECT_FALSE(with([](wire::Objective& o) { o.set_window(0); }));
+  EXPECT_FALSE(with([](wire::Objective& o) { o.set_metric(""); }));
+  EXPECT_FALSE(with([](wire::Objective& o) { o.set_metric(std::string(65, 'a')); }));
+  EXPECT_FALSE(with([](wire::Objective& o) { o.set_metric("a b"); }));
+  EXPECT_FALSE(with([](wire::Objective& o) { o.set_over_seeds("quantile(2)"); }));
+  EXPECT_FALSE(with([](wire::Objective& o) { o.set_kind("reward"); }));  // a name without metric
+  EXPECT_EQ(WithOverSeeds(Objective(), "quantile(-0)")->OverSeedsName(), "quantile(0)");
+}
+
 }  // namespace
 }  // namespace mcsweep
