@@ -293,6 +293,36 @@ TEST(BuildReportTest, AnEvaluatedSearchIsScoredByItsLastEvaluations) {
   EXPECT_NE(by_reward.find("its final score"), std::string::npos);
 }
 
+// Two objectives: the Objectives section draws every configuration scored under both, names
+// each point's configuration, and joins front 0 with the pick best gives it; one objective has
+// no such section.
+TEST(BuildReportTest, TwoObjectivesDrawTheFrontWithEachPointsPick) {
+  ReportData data = Sweep(
+      {{"{\"alpha\":0.1}", -100.0}, {"{\"alpha\":0.2}", -150.0}, {"{\"alpha\":0.3}", -200.0}}, 10);
+  EXPECT_EQ(BuildReport(data, ReportOptions{}).find("<h2>Objectives</h2>"), std::string::npos);
+  data.objectives = {Objective(), ObjectiveOf(Objective::Kind::kEnvSteps, "", true)};
+  // Costs: alpha 0.1 the best reward at the highest cost, 0.2 cheaper, 0.3 dominated by 0.2.
+  const double costs[] = {5000, 3000, 4000};
+  for (size_t i = 0; i < data.jobs.size(); ++i) {
+    data.jobs[i].scores = {data.jobs[i].final_moving_average, costs[i]};
+  }
+  const std::string html = BuildReport(data, ReportOptions{});
+  const size_t at = html.find("<h2>Objectives</h2>");
+  ASSERT_NE(at, std::string::npos);
+  const std::string section = html.substr(at, html.find("</svg>", at) - at);
+  EXPECT_NE(section.find(
+                "alpha = 0.1: final_ma100 -100.0, env_steps 5000.0 (front; mcsweep best --pick 1)"),
+            std::string::npos)
+      << section;
+  EXPECT_NE(section.find(
+                "alpha = 0.2: final_ma100 -150.0, env_steps 3000.0 (front; mcsweep best --pick 2)"),
+            std::string::npos);
+  EXPECT_NE(section.find("alpha = 0.3: final_ma100 -200.0, env_steps 4000.0 (front 1)"),
+            std::string::npos);
+  EXPECT_NE(section.find("2 of 3 configurations on the front"), std::string::npos);
+  EXPECT_EQ(Count(section, "class=\"series\""), 1u);  // front 0 joined
+}
+
 TEST(BuildReportTest, AFailedJobWithoutEpisodesIsListedAndPlotsNothing) {
   ReportData data = Sweep({{"{\"alpha\":0.1}", -50.0}, {"{\"alpha\":0.2}", -60.0}}, 10);
   data.jobs[1].status = JobStatus::kFailed;
