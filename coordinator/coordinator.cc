@@ -1062,7 +1062,7 @@ StatusOr<std::vector<JobResult>> Coordinator::EndedScores(int64_t sweep_id) {
     if (IsFinal(j.status) && j.episodes > 0) {
       auto at = known.find(j.id);
       if (at == known.end()) {
-        auto scores = store_.FinalScores(j.id);
+        auto scores = store_.FinalScores(j.id, {PlanOf(sweep_id).objective});
         if (!scores.ok()) return scores.status();
         at = known.emplace(j.id, *scores).first;
       }

@@ -278,8 +278,9 @@ class Coordinator {
   std::set<std::pair<int64_t, int64_t>> regained_;       // (job, episodes) sent to regain a state
   // Sweeps' models stored since their last pruning: how many, and their bytes.
   std::map<int64_t, std::pair<int64_t, int64_t>> models_added_;
-  // Their ended jobs' scores (ResultsReader::FinalScores), read once: an ended job's never
-  // change. By sweep, then job; a sweep's go when it has nothing left running.
+  // Their ended jobs' scores by the first objective, what ModelsToDrop ranks by
+  // (ResultsReader::FinalScores), read once: an ended job's never change. By sweep, then job;
+  // a sweep's go when it has nothing left running.
   std::map<int64_t, std::map<int64_t, std::vector<double>>> ended_scores_;
   // The sweep's jobs as ModelsToDrop ranks them: every job, the ended ones with their scores.
   StatusOr<std::vector<JobResult>> EndedScores(int64_t sweep_id);

@@ -20,6 +20,13 @@ namespace {
 // in the same order, so a reward objective over 100 episodes gives its bits.
 constexpr int64_t kLastEpisodes = 100;
 
+// Whether `o`'s values are what Results() reads anyway: final_ma100 (reward over 100 episodes)
+// and the last evaluation are the formula's own values for those, summed in its order.
+bool InHand(const Objective& o) {
+  return o.kind == Objective::Kind::kEval ||
+         (o.kind == Objective::Kind::kReward && o.window == kLastEpisodes);
+}
+
 // "WITH a, b " of the common table expressions `ctes` that are not empty; "" for none.
 std::string With(const std::vector<std::string>& ctes) {
   std::string out;
@@ -181,8 +188,7 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
 
 Status ResultsReader::FillScores(int64_t sweep_id, const std::optional<Objective>& ranked_by,
                                  std::vector<JobResult>* jobs) {
-  // A sweep ranked by reward over 100 episodes or by eval has its scores in hand: final_ma100
-  // and the last evaluation are the formula's own values for those (summed in its order).
+  // A sweep ranked by reward over 100 episodes or by eval has its scores in hand.
   std::vector<Objective> objectives;
   if (ranked_by) {
     objectives = {*ranked_by};
@@ -191,11 +197,7 @@ Status ResultsReader::FillScores(int64_t sweep_id, const std::optional<Objective
     if (!stored.ok()) return stored.status();
     objectives = *std::move(stored);
   }
-  const auto in_hand = [](const Objective& o) {
-    return o.kind == Objective::Kind::kEval ||
-           (o.kind == Objective::Kind::kReward && o.window == kLastEpisodes);
-  };
-  if (!std::all_of(objectives.begin(), objectives.end(), in_hand)) {
+  if (!std::all_of(objectives.begin(), objectives.end(), InHand)) {
     return ReadScores(sweep_id, jobs, ranked_by);
   }
   for (JobResult& j : *jobs) {
@@ -474,7 +476,23 @@ bool ResultsReader::HasTable(const char* name) {
   return s.Step() == SQLITE_ROW;
 }
 
-StatusOr<std::vector<double>> ResultsReader::FinalScores(int64_t job_id) {
+StatusOr<std::vector<double>> ResultsReader::FinalScores(int64_t job_id,
+                                                         const std::vector<Objective>& objectives) {
+  if (std::all_of(objectives.begin(), objectives.end(), InHand)) {
+    // Results()' own two figures for one job: the same rows, the same sums.
+    const std::string sql = "SELECT " + Last100Mean("?1") +
+                            ", (SELECT eval_reward FROM episodes e WHERE e.job_id = ?1 AND "
+                            "e.eval_reward IS NOT NULL ORDER BY e.episode DESC LIMIT 1)";
+    Stmt s(db_, sql.c_str());
+    if (!s.ok()) return Error("final scores");
+    s.Int(1, job_id);
+    if (s.Step() != SQLITE_ROW) return Error("final scores");
+    std::vector<double> out;
+    for (const Objective& o : objectives) {
+      out.push_back(o.kind == Objective::Kind::kEval ? s.ColReal(1) : s.ColReal(0));
+    }
+    return out;
+  }
   auto sweep = SweepOfJob(job_id);
   if (!sweep.ok()) return sweep.status();
   std::vector<JobResult> one(1);

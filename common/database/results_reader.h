@@ -119,9 +119,11 @@ class ResultsReader {
   // and PBT at a generation.
   StatusOr<std::optional<double>> ObjectiveValue(int64_t job_id, int64_t end,
                                                  const Objective& objective, int64_t window);
-  // The job's value of each of its sweep's objectives from all its episodes, as Results()
-  // gives them (NaN where it has none). NotFound for an unknown job.
-  StatusOr<std::vector<double>> FinalScores(int64_t job_id);
+  // The job's value of each of its sweep's objectives (`objectives`, as stored) from all its
+  // episodes, as Results() gives them (NaN where it has none): one query where they are reward
+  // over 100 episodes or eval. NotFound for an unknown job.
+  StatusOr<std::vector<double>> FinalScores(int64_t job_id,
+                                            const std::vector<Objective>& objectives);
   // The sweep of job `job_id`; NotFound ("no job N") for an unknown job.
   StatusOr<int64_t> SweepOfJob(int64_t job_id);
   // The job's stored model; nullopt when it has none (or the file predates models).

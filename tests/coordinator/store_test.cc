@@ -507,7 +507,10 @@ TEST(StoreTest, TheObjectivesFormulaGivesResultsScoresToTheBit) {
   EXPECT_EQ(results[0].scores[1], (240.0 + 249.0) / 2);              // steps of the last 10
   EXPECT_EQ(results[0].scores[2], -130.25);
   EXPECT_EQ(results[0].scores[3], 0.5 * 148);  // 147, 148, 149
-  EXPECT_EQ(*s.FinalScores(1), results[0].scores);
+  EXPECT_EQ(*s.FinalScores(1, sweep.objectives), results[0].scores);
+  // Reward over 100 and eval alone: read as Results() reads them, to the same bits.
+  EXPECT_EQ(*s.FinalScores(1, {Objective(), eval}),
+            (std::vector<double>{results[0].final_moving_average, results[0].last_eval}));
   ASSERT_EQ(results[1].scores.size(), 4u);  // no episodes: no score
   for (const double v : results[1].scores) EXPECT_TRUE(std::isnan(v));
   EXPECT_EQ(s.Objectives(1)->at(1), steps);
