@@ -3,6 +3,10 @@ find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
 add_library(mcsweep_coordinator
   coordinator.cc
+  fleet.cc
+  query_service.cc
+  sweep_planner.cc
+  worker_messages.cc
   episode_validation.cc
   job_table.cc
   model_retention.cc

@@ -1,8 +1,11 @@
-// Coordinator: the sweep service's centre. It owns the results Store (the only writer), expands
+// Coordinator: the sweep service's centre, which routes. It owns the results Store, expands
 // submitted sweeps into queued jobs, hands jobs to free worker slots, stores the episode batches
-// workers stream back (one transaction per poll round, acknowledged only once committed), tracks
-// worker liveness from heartbeats, and answers client queries. See proto/mcsweep.proto for the
-// message flow.
+// workers stream back (one transaction per poll round, acknowledged only once committed) and
+// tracks worker liveness from heartbeats (coordinator/fleet.h). Beside it, and driven by it: the
+// SweepPlanner (coordinator/sweep_planner.h) decides what each sweep's file says beyond its
+// jobs (search batches, pauses, kept models), and the QueryService (coordinator/query_service.h)
+// answers the read-only queries. See proto/mcsweep.proto for the message flow. Its handlers of
+// workers' messages are in coordinator/worker_messages.cc, the rest in coordinator.cc.
 //
 // Everything runs on the thread that calls Run() (or RunOnce()); the store, the socket and all
 // state belong to it. Job states live in one JobTable (coordinator/job_table.h). The clock is
@@ -18,22 +21,19 @@
 #include <functional>
 #include <map>
 #include <memory>
-#include <optional>
-#include <set>
 #include <string>
-#include <tuple>
 #include <vector>
 
-#include "common/score.h"
 #include "common/status.h"
 #include "common/sweep_expansion.h"
 #include "common/sweep_spec.h"
 #include "common/transport.h"
 #include "coordinator/episode_validation.h"
+#include "coordinator/fleet.h"
 #include "coordinator/job_table.h"
-#include "coordinator/pbt.h"
-#include "coordinator/scheduler.h"
+#include "coordinator/query_service.h"
 #include "coordinator/store.h"
+#include "coordinator/sweep_planner.h"
 
 namespace mcsweep {
 
@@ -70,13 +70,6 @@ inline constexpr double kStallFactor = 10;
 // Seconds since the Unix epoch.
 double WallClock();
 
-// What a TPE search learns from: the configurations of its `jobs` scored as common/score.h
-// scores them everywhere (a failed job left out, a stopped one where it stopped), by the
-// sweep's objective at `position` (0: its first), read from `store`; in the order tried.
-StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
-                                               const std::vector<SweepJob>& jobs,
-                                               const SweepSpec& spec, size_t position = 0);
-
 class Coordinator {
  public:
   Coordinator(TransportContext& ctx, Store& store, AlgorithmParams algorithms,
@@ -110,25 +103,9 @@ class Coordinator {
   // Assignments taken back from workers that never listed them; jobs taken back as stalls.
   int64_t missed_assignments() const { return missed_assignments_; }
   int64_t stalled_jobs() const { return stalled_jobs_; }
-  size_t live_workers() const { return workers_.size(); }
+  size_t live_workers() const { return fleet_.size(); }
 
  private:
-  struct WorkerInfo {
-    std::string name;
-    int slots = 0;
-    double last_seen = 0;
-    int failures_in_a_row = 0;
-    int invalid_claims = 0;
-    bool flapping = false;  // its jobs keep failing, or its claims are false: no more work
-    // Slots its last heartbeat said were busy with jobs that are not ours on it (a peer that
-    // says it is full gets nothing), and assignments of ours it never listed.
-    int busy_elsewhere = 0;
-    int64_t missed_assignments = 0;
-    int misses_in_a_row = 0;  // since it last listed a job of ours
-    double held_back_until = 0;  // after a miss: no new job before then
-    std::set<std::string> programs;  // the user's programs it declared (its heartbeat's)
-    std::string last_start_failure;  // its last job's error, when that job failed at episode 0
-  };
   using Message = std::pair<RouterMessage, wire::Envelope>;
 
   // Takes up to a round's worth of messages, sorting the episode batches from the rest.
@@ -136,35 +113,20 @@ class Coordinator {
   void Handle(const RouterMessage& m, const wire::Envelope& e);
   void Reply(const RouterMessage& m, wire::Envelope& e);
   void ReplyError(const RouterMessage& m, wire::Error::Code code, const std::string& msg);
-  // A failed query of the store: NOT_FOUND for NotFound, INTERNAL for anything else.
-  void ReplyQueryError(const RouterMessage& m, const Status& status);
   void OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s);
   // A cancelled sweep submitted again: its cancelled jobs queued again; how many (0 when it was
   // not cancelled). Unavailable while its cancel is not written or jobs are still stopping.
   StatusOr<int64_t> ResumeIfCancelled(int64_t sweep_id);
   void OnStatus(const RouterMessage& m, const wire::StatusQuery& q);
-  void OnResults(const RouterMessage& m, const wire::ResultsQuery& q);
   void OnCancel(const RouterMessage& m, const wire::CancelSweep& c);
-  void OnEpisodes(const RouterMessage& m, const wire::EpisodesQuery& q);
   void OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h);
   // Takes back the leased jobs the worker's heartbeat lists (after a restart), and holds its
   // running jobs to what it lists (see JobTable::Unlisted).
   void Reconcile(const std::string& peer, WorkerInfo& w, const wire::Heartbeat& h);
-  // Slots of the worker free for a job of ours.
-  int FreeSlots(const std::string& peer, const WorkerInfo& w) const;
-  // A paused PBT job whose generation is not decided and whose state there is not stored (a
-  // crash lost the checkpoint its pause came with) would give none there, so the decision would
-  // hang on what a crash kept: it is queued to run again from its last state and pause there
-  // with it (once a job and generation). True when one was.
-  bool RegainStates(const Pbt& pbt, const std::vector<Pbt::Job>& members,
-                    const std::map<int64_t, int64_t>& reached);
   // A frame protobuf refuses as an Envelope: a job's message is acknowledged (so that its
   // worker stops sending it) and fails its attempt; anything else is answered with an error.
   void AnswerUnparsed(const RouterMessage& m);
   void OnFinished(const RouterMessage& m, const wire::JobFinished& f);
-  // Whether the failure `f` of `job` counts toward setting `worker` aside (docs/reliability.md).
-  static bool AgainstTheWorker(const wire::JobFinished& f, const Job& job, WorkerInfo* worker);
-  void OnLineage(const RouterMessage& m, const wire::LineageQuery& q);
   void OnCheckpoint(const RouterMessage& m, const wire::JobCheckpoint& c);
   void OnGoodbye(const RouterMessage& m, const wire::Goodbye& g);
   // Seconds until sweep `c` ends at `steps_per_second` (common/eta.h); -1 when unknown.
@@ -187,59 +149,7 @@ class Coordinator {
   EpisodeBounds BoundsOf(const Job& job) const;
   // Writes the round's transitions; true when nothing is left pending.
   bool FlushTransitions();
-  // What a sweep's file says beyond its jobs: its scheduler, and for a TPE search the parsed
-  // file its later batches come from. Kept from its submit, or read back from the store after a
-  // restart.
-  struct SweepPlan {
-    // Where its jobs pause: a scheduler's rungs, or a PBT sweep's generations (then decided by
-    // `pbt`, not the scheduler).
-    std::unique_ptr<Scheduler> scheduler;
-    std::unique_ptr<Pbt> pbt;
-    std::vector<ParamScheduleSpec> schedules;  // parameters given a schedule
-    std::optional<SweepSpec> search;  // method: tpe
-    std::string file;                 // its name, for messages
-    ModelsRule models;                // which trained agents it keeps
-    Objective objective;              // what ranks its jobs, everywhere
-    std::string program;              // algorithm: program: the program its jobs run
-    double timeout_seconds = 0;       // and the longest silence of its output
-    int64_t replayed = 0;  // jobs started again from episode 0 with episodes stored, since now
-  };
-  const SweepPlan& PlanOf(int64_t sweep_id);
-  const Scheduler* SchedulerOf(int64_t sweep_id) { return PlanOf(sweep_id).scheduler.get(); }
-  void SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file, int64_t episodes);
-  // TPE searches whose every job has ended get their next batch, proposed from the scores.
-  void ProposeBatches();
-  // The scored configurations of a search's jobs (every one ended), as its next batch learns
-  // from them; an error when the store could not be read.
-  StatusOr<std::vector<TpeTrial>> SearchHistory(const std::vector<SweepJob>& jobs,
-                                                const SweepSpec& spec);
-  // The schedulers' decisions on the paused jobs of the sweeps where something changed.
-  void Schedule();
-  // A scheduler's decisions on a sweep's paused jobs (all of `jobs`); false when a metric could
-  // not be read (decided again later).
-  bool DecideRungs(int64_t sweep_id, const Scheduler& scheduler, const std::vector<SweepJob>& jobs);
-  // A PBT sweep's generation, decided once every job waits at it (coordinator/pbt.h) and stored
-  // with what it hands from job to job before its jobs go on; false when the store could not be
-  // read or written (decided again later).
-  bool DecidePbt(int64_t sweep_id, const Pbt& pbt, const std::vector<SweepJob>& jobs);
-  // The schedule's changes of a job's parameters, for its assignment.
-  void AddParamChanges(const Job& job, const SweepPlan& plan, wire::JobAssignment* a);
-  // Drops the models the sweeps' `models:` rules no longer keep (coordinator/model_retention.h):
-  // for a sweep with nothing left running, and for one that stored kPruneEvery models (or
-  // kPruneEveryBytes of them) since.
-  void PruneModels();
-  // After decisions taken from `started` to `now` (the injected clock's seconds): when the next
-  // may be taken (CoordinatorOptions::schedule_share).
-  void ThrottleSchedule(double started, double now);
-  // A job's metric at a rung of its scheduler, cached (the episodes before a rung never change).
-  StatusOr<std::optional<double>> Metric(const Scheduler& scheduler, int64_t job_id,
-                                         int64_t episode, size_t k = 0);
   void Dispatch();
-  // Whether a live worker that takes jobs declared the program (status: jobs wait for one).
-  bool SomeWorkerHas(const std::string& program) const;
-  // The episodes of `rows` the store already holds for the job (a rerun from episode 0, or a
-  // batch sent again) must be the stored ones: OK, or why the first that differs does not match.
-  Status CheckReplay(const Job& job, const std::vector<EpisodeResult>& rows);
 
   Store& store_;
   AlgorithmParams algorithms_;
@@ -249,7 +159,9 @@ class Coordinator {
   RouterSocket socket_;
 
   JobTable jobs_;
-  std::map<std::string, WorkerInfo> workers_;  // by routing id
+  Fleet fleet_;
+  SweepPlanner planner_;
+  QueryService queries_;
   int64_t dropped_ = 0;
   int64_t store_failures_ = 0;
   int64_t invalid_claims_ = 0;
@@ -266,27 +178,12 @@ class Coordinator {
   };
   static constexpr double kRateWindow = 5.0;
   std::deque<StoredRound> stored_;
-  std::map<int64_t, SweepPlan> plans_;                   // by sweep
-  std::set<int64_t> to_schedule_;                        // sweeps to decide on
   struct HeldAck {
     RouterMessage to;  // without its payload
     int64_t job_id = 0;
     uint64_t seq = 0;
   };
   std::vector<HeldAck> finished_acks_;
-  std::set<int64_t> to_propose_;                         // TPE searches to look at
-  std::set<std::pair<int64_t, int64_t>> regained_;       // (job, episodes) sent to regain a state
-  // Sweeps' models stored since their last pruning: how many, and their bytes.
-  std::map<int64_t, std::pair<int64_t, int64_t>> models_added_;
-  // Their ended jobs' scores by the first objective, what ModelsToDrop ranks by
-  // (ResultsReader::FinalScores), read once: an ended job's never change. By sweep, then job;
-  // a sweep's go when it has nothing left running.
-  std::map<int64_t, std::map<int64_t, std::vector<double>>> ended_scores_;
-  // The sweep's jobs as ModelsToDrop ranks them: every job, the ended ones with their scores.
-  StatusOr<std::vector<JobResult>> EndedScores(int64_t sweep_id);
-  double next_schedule_ = 0;  // clock_() seconds; not before (see Schedule)
-  // (job, episode, objective)
-  std::map<std::tuple<int64_t, int64_t, size_t>, std::optional<double>> metrics_;
 };
 
 }  // namespace mcsweep

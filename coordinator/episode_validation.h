@@ -3,7 +3,7 @@
 // charges -1 a step, so an episode's total reward is minus its steps, and an episode that did not
 // reach the goal was cut by the step limit; MountainCarContinuous-v0 pays at most 100 for the
 // goal and charges for every action. A claim outside these is a bug or a lie: never stored.
-// Pure functions, safe from any thread.
+// Pure functions, safe from any thread, but CheckReplay, which reads the store.
 #ifndef MCSWEEP_COORDINATOR_EPISODE_VALIDATION_H_
 #define MCSWEEP_COORDINATOR_EPISODE_VALIDATION_H_
 
@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/database/results_reader.h"
 #include "common/records.h"
 #include "common/status.h"
 
@@ -32,6 +33,13 @@ Status CheckEpisodeClaim(const EpisodeBounds& bounds, const EpisodeResult& e);
 
 // Every episode of a batch, and their indices one after another in order.
 Status CheckBatchClaim(const EpisodeBounds& bounds, const std::vector<EpisodeResult>& batch);
+
+// The episodes of `rows` the store already holds for job `job_id` (below `episodes_stored`: a
+// rerun from episode 0, or a batch sent again) must be the stored ones: OK, or why the first that
+// differs does not match. A store that cannot be read now passes (the insert keeps what is
+// stored).
+Status CheckReplay(ResultsReader& reader, int64_t job_id, int64_t episodes_stored,
+                   const std::vector<EpisodeResult>& rows);
 
 }  // namespace mcsweep
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <map>
 
+#include <fmt/format.h>
+
 #include "common/distribution.h"
 #include "common/rng.h"
 
@@ -330,6 +332,91 @@ Pbt::Result Pbt::DecideAsOneArrives(int64_t sweep_id, const std::vector<Job>& jo
     }
   }
   return std::optional<Decision>(std::move(d));
+}
+
+int Pbt::RungOf(const std::string&, int64_t episodes) const {
+  const bool at = episodes > 0 && episodes < episodes_ && episodes % pbt_.interval == 0;
+  return at ? static_cast<int>(episodes / pbt_.interval) : 0;
+}
+
+int64_t Pbt::NextPause(const std::string&, int64_t done) const {
+  const int64_t next = (std::max<int64_t>(done, 0) / pbt_.interval + 1) * pbt_.interval;
+  return next < episodes_ ? next : 0;
+}
+
+std::vector<PauseOutcome::Rerun> Pbt::RegainStates(const std::vector<Job>& members,
+                                                   const std::map<int64_t, int64_t>& reached) {
+  std::vector<PauseOutcome::Rerun> out;
+  for (const Job& m : members) {
+    if (m.status != JobStatus::kPaused || m.state_episodes == m.episodes) continue;
+    const auto decided = reached.find(m.job_id);
+    if (decided != reached.end() && decided->second >= m.episodes / pbt_.interval) continue;
+    if (!regained_.insert({m.job_id, m.episodes}).second) continue;  // once: it may keep none
+    out.push_back({m.job_id, fmt::format("paused at episode {} without its state there; runs "
+                                         "again from {} to pause there with it",
+                                         m.episodes,
+                                         m.state_episodes > 0
+                                             ? "its state after episode " +
+                                                   std::to_string(m.state_episodes)
+                                             : std::string("episode 0"))});
+  }
+  return out;
+}
+
+StatusOr<PauseOutcome> Pbt::DecidePaused(int64_t sweep_id, const std::vector<SweepJob>& jobs,
+                                         PauseReads& reads) {
+  // Nothing to decide while a job still runs (or waits to), when every member waits for the
+  // others; as one arrives, while none waits: the store is read only then.
+  const auto waits = [](const SweepJob& j) { return j.status == JobStatus::kPaused; };
+  if (pbt_.synchronous ? std::any_of(jobs.begin(), jobs.end(),
+                                     [&](const SweepJob& j) { return !IsFinal(j.status) && !waits(j); })
+                       : std::none_of(jobs.begin(), jobs.end(), waits)) {
+    return PauseOutcome{};
+  }
+  auto stored = reads.ReadPbt(sweep_id, !pbt_.synchronous);
+  if (!stored.ok()) {
+    return Status::Unavailable("reading its checkpoints and lineage failed (" +
+                               stored.status().message() + ")");
+  }
+  std::vector<Job> members;
+  members.reserve(jobs.size());
+  for (const SweepJob& j : jobs) {
+    const auto state = stored->checkpoint_episodes.find(j.id);
+    const auto of = [&](const std::map<int64_t, std::vector<int64_t>>& by) {
+      const auto it = by.find(j.id);
+      return it != by.end() ? it->second : std::vector<int64_t>();
+    };
+    members.push_back({j.id, j.index, j.params_json, j.status, j.episodes,
+                       state != stored->checkpoint_episodes.end() ? state->second : -1,
+                       of(stored->held), of(stored->took)});
+  }
+  PauseOutcome out;
+  out.rerun = RegainStates(members, stored->reached);
+  if (!out.rerun.empty()) return out;
+  Status unreadable = Status::Ok();
+  auto decision = Decide(sweep_id, members, stored->reached, [&](int64_t job, int64_t episode) {
+    auto v = reads.Metric(job, episode, 0);
+    if (!v.ok()) unreadable = v.status();
+    return v.ok() ? *v : std::nullopt;
+  });
+  if (!unreadable.ok()) return Status::Unavailable(unreadable.message());
+  if (!decision.ok()) {
+    return Status::InvalidArgument("its PBT generation cannot be decided: " +
+                                   decision.status().message());
+  }
+  if (!decision->has_value()) return out;
+  Decision& d = **decision;
+  out.steps = std::move(d.steps);
+  out.hold_states = !pbt_.synchronous;
+  out.drop_held_before = d.drop_held_before;
+  out.note_is_detail = !pbt_.synchronous;
+  out.note = pbt_.synchronous
+                 ? fmt::format("PBT generation {} of {}: {} members took the state of better ones",
+                               d.generation, Generations(), d.exploited)
+                 : fmt::format("PBT, up to generation {} of {}: {} members took better ones' state",
+                               d.generation, Generations(), d.exploited);
+  out.promote = std::move(d.resume);
+  return out;
 }
 
 }  // namespace mcsweep

@@ -27,7 +27,9 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/database/results_reader.h"
@@ -35,16 +37,34 @@
 #include "common/params.h"
 #include "common/status.h"
 #include "common/sweep_spec.h"
+#include "coordinator/pause_policy.h"
 
 namespace mcsweep {
 
-class Pbt {
+class Pbt : public PausePolicy {
  public:
   // Precondition: `spec.pbt` is set; `params` are its algorithm's declarations.
   Pbt(const SweepSpec& spec, std::vector<ParamSpec> params, int64_t episodes);
 
   const PbtSpec& spec() const { return pbt_; }
   const Objective& objective() const { return spec_.objective; }
+
+  // As a PausePolicy: its jobs pause at every generation's episode (RungOf: the generation), and
+  // its members are ranked by the sweep's objective over the last pbt.window episodes.
+  int RungOf(const std::string& params_json, int64_t episodes) const override;
+  int64_t NextPause(const std::string& params_json, int64_t done) const override;
+  size_t objectives() const override { return 1; }
+  const Objective& objective(size_t) const override { return spec_.objective; }
+  int64_t window() const override { return pbt_.window; }
+  std::string Name() const override { return "PBT"; }
+  bool HoldsStates() const override { return !pbt_.synchronous; }
+  // Decide() on what the store holds. Before it, a paused job whose generation is not decided
+  // and whose state there is not stored (a crash lost the checkpoint its pause came with) would
+  // give none there, so the decision would hang on what a crash kept: it is run again from its
+  // last state to pause there with it (once a job and generation), and nothing else is decided
+  // this time.
+  StatusOr<PauseOutcome> DecidePaused(int64_t sweep_id, const std::vector<SweepJob>& jobs,
+                                      PauseReads& reads) override;
   int64_t seeds() const { return seeds_; }
   // Generation g's episode: g x interval (g >= 1 is below episodes).
   int64_t EpisodeOf(int64_t generation) const { return generation * pbt_.interval; }
@@ -99,6 +119,11 @@ class Pbt {
                         const std::map<int64_t, int64_t>& stored, const MetricFn& metric) const;
   Result DecideAsOneArrives(int64_t sweep_id, const std::vector<Job>& jobs,
                             const std::map<int64_t, int64_t>& stored, const MetricFn& metric) const;
+
+  // The paused jobs sent to regain a state, as (job, episodes): once each.
+  std::vector<PauseOutcome::Rerun> RegainStates(const std::vector<Job>& members,
+                                                const std::map<int64_t, int64_t>& reached);
+  std::set<std::pair<int64_t, int64_t>> regained_;
 
   SweepSpec spec_;
   PbtSpec pbt_;

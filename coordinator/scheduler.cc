@@ -386,4 +386,30 @@ void Scheduler::DecideAsha(std::vector<Group>& groups, const std::vector<int64_t
   }
 }
 
+std::string Scheduler::Name() const { return SchedulerKindName(spec_.kind) + " scheduler"; }
+
+StatusOr<PauseOutcome> Scheduler::DecidePaused(int64_t, const std::vector<SweepJob>& jobs,
+                                               PauseReads& reads) {
+  std::vector<Member> members;
+  members.reserve(jobs.size());
+  for (const SweepJob& j : jobs) members.push_back({j.id, j.index, j.params_json, j.status, j.episodes});
+  Status unreadable = Status::Ok();
+  const std::vector<Decision> decisions =
+      Decide(members, ObjectivesFn([&](int64_t job, int64_t episode, size_t k) {
+               auto v = reads.Metric(job, episode, k);
+               if (!v.ok()) unreadable = v.status();
+               return v.ok() ? *v : std::nullopt;
+             }));
+  if (!unreadable.ok()) return Status::Unavailable(unreadable.message());
+  PauseOutcome out;
+  for (const Decision& d : decisions) {
+    if (d.promote) {
+      out.promote.push_back(d.job_id);
+    } else {
+      out.stop.push_back({d.job_id, d.rung, d.reason});
+    }
+  }
+  return out;
+}
+
 }  // namespace mcsweep

@@ -31,10 +31,11 @@
 
 #include "common/job_status.h"
 #include "common/sweep_spec.h"
+#include "coordinator/pause_policy.h"
 
 namespace mcsweep {
 
-class Scheduler {
+class Scheduler : public PausePolicy {
  public:
   // `objective` is the sweep's; `sweep_name` seeds hyperband's brackets; `episodes` is every
   // job's.
@@ -50,7 +51,9 @@ class Scheduler {
             int64_t episodes);
 
   const SchedulerSpec& spec() const { return spec_; }
-  const Objective& objective(size_t k = 0) const { return objectives_.at(k); }
+  const Objective& objective(size_t k = 0) const override { return objectives_.at(k); }
+  int64_t window() const override { return spec_.window; }
+  std::string Name() const override;
   int64_t episodes() const { return episodes_; }
   // Hyperband's bracket of a configuration (its parameters as JSON); 0 for the other kinds.
   int Bracket(const std::string& params_json) const;
@@ -58,9 +61,9 @@ class Scheduler {
   const std::vector<int64_t>& Rungs(const std::string& params_json) const;
   // Where a job of this configuration that has `done` episodes pauses next: the first rung above
   // `done`, or 0 when it runs to the end.
-  int64_t NextPause(const std::string& params_json, int64_t done) const;
-  // Which of the configuration's rungs (1-based) comes after `episodes`; 0 when none does.
-  int RungOf(const std::string& params_json, int64_t episodes) const;
+  int64_t NextPause(const std::string& params_json, int64_t done) const override;
+  // Which of the configuration's rungs (1-based) is at `episodes`; 0 when none is.
+  int RungOf(const std::string& params_json, int64_t episodes) const override;
 
   struct Member {
     int64_t job_id = 0;
@@ -91,7 +94,10 @@ class Scheduler {
   std::vector<Decision> Decide(const std::vector<Member>& members, const MetricFn& metric) const;
   std::vector<Decision> Decide(const std::vector<Member>& members,
                                const ObjectivesFn& metric) const;
-  size_t objectives() const { return objectives_.size(); }
+  size_t objectives() const override { return objectives_.size(); }
+  // Decide() on the sweep's jobs, its metric read through `reads`: promotions and stops.
+  StatusOr<PauseOutcome> DecidePaused(int64_t sweep_id, const std::vector<SweepJob>& jobs,
+                                      PauseReads& reads) override;
 
  private:
   struct Group;

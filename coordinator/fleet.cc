@@ -1,0 +1,136 @@
+#include "coordinator/fleet.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+
+#include "common/program_params.h"
+
+namespace mcsweep {
+
+std::string ReadableName(const std::string& claimed) {
+  size_t n = std::min<size_t>(claimed.size(), 100);
+  // Cut at a character's first byte: a proto3 string must stay UTF-8.
+  while (n < claimed.size() && n > 0 && (static_cast<unsigned char>(claimed[n]) & 0xC0) == 0x80) {
+    --n;
+  }
+  std::string name = claimed.substr(0, n);
+  for (char& c : name) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  }
+  return name;
+}
+
+WorkerInfo& Fleet::Heard(const std::string& peer, const wire::Heartbeat& h, double now) {
+  auto [it, fresh] = workers_.try_emplace(peer);
+  WorkerInfo& w = it->second;
+  w.name = ReadableName(h.worker().empty() ? peer : h.worker());
+  w.slots = std::clamp(h.slots(), 0, 4096);
+  w.last_seen = now;
+  // The programs it has: names a sweep could give (others could never match), at most 64.
+  w.programs.clear();
+  for (int i = 0; i < std::min(h.programs_size(), 64); ++i) {
+    if (CheckProgramName(h.programs(i)).ok()) w.programs.insert(h.programs(i));
+  }
+  if (fresh) {
+    std::string programs;
+    for (const std::string& p : w.programs) programs += (programs.empty() ? "" : ", ") + p;
+    spdlog::info("worker {} joined with {} slots{}", w.name, w.slots,
+                 programs.empty() ? "" : " and programs " + programs);
+  }
+  return w;
+}
+
+void Fleet::Seen(const std::string& peer, double now) {
+  if (WorkerInfo* w = Find(peer); w != nullptr) w->last_seen = now;
+}
+
+WorkerInfo* Fleet::Find(const std::string& peer) {
+  const auto it = workers_.find(peer);
+  return it == workers_.end() ? nullptr : &it->second;
+}
+
+std::vector<std::pair<std::string, std::string>> Fleet::TakeSilent(double now, double deadline) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (auto it = workers_.begin(); it != workers_.end();) {
+    if (now - it->second.last_seen <= deadline) {
+      ++it;
+      continue;
+    }
+    out.emplace_back(it->first, it->second.name);
+    it = workers_.erase(it);
+  }
+  return out;
+}
+
+void Fleet::ExcuseSilence(double now) {
+  for (auto& [peer, w] : workers_) w.last_seen = now;
+}
+
+int Fleet::FreeSlots(const std::string& peer, const WorkerInfo& w) const {
+  return std::max(0, w.slots - static_cast<int>(jobs_on_(peer)) - w.busy_elsewhere);
+}
+
+int64_t Fleet::FreeSlots() const {
+  int64_t free = 0;
+  for (const auto& [peer, w] : workers_) free += FreeSlots(peer, w);
+  return free;
+}
+
+std::vector<std::pair<std::string, std::string>> Fleet::Slots(double now, size_t wanted) const {
+  std::vector<std::pair<std::string, int>> free;
+  for (const auto& [peer, w] : workers_) {
+    if (!w.flapping && now >= w.held_back_until) free.emplace_back(peer, FreeSlots(peer, w));
+  }
+  // Workers that lost none of our assignments first.
+  std::stable_sort(free.begin(), free.end(), [this](const auto& a, const auto& b) {
+    return workers_.at(a.first).missed_assignments < workers_.at(b.first).missed_assignments;
+  });
+  std::vector<std::pair<std::string, std::string>> slots;
+  for (bool more = true; more;) {
+    more = false;
+    for (auto& [peer, n] : free) {
+      if (n <= 0 || slots.size() >= wanted) continue;
+      slots.emplace_back(peer, workers_.at(peer).name);
+      more = --n > 0 || more;
+    }
+  }
+  return slots;
+}
+
+bool Fleet::SomeWorkerHas(const std::string& program) const {
+  for (const auto& [peer, w] : workers_) {
+    if (!w.flapping && w.programs.count(program) > 0) return true;
+  }
+  return false;
+}
+
+void Fleet::CountAgainst(WorkerInfo& w, int count, const char* what) {
+  if (count < flap_failures_ || w.flapping) return;
+  w.flapping = true;
+  spdlog::warn("worker {}: {} {}; sending it no more work", w.name, count, what);
+}
+
+bool Fleet::AgainstTheWorker(const wire::JobFinished& f, const std::string& algorithm,
+                             WorkerInfo* worker) {
+  switch (f.fault()) {
+    case wire::JobFinished::FAULT_WORKER:
+      return true;
+    case wire::JobFinished::FAULT_JOB:
+    case wire::JobFinished::FAULT_CONTRACT:
+      return false;  // the job's and its sweep's, whatever this worker is
+    default:
+      break;
+  }
+  // A worker that does not say: a user's program failing is its job's fault, unless the worker
+  // cannot run it at all: the same failure before any episode, job after job.
+  const bool same_start_failure = f.episodes() == 0 && f.error() == worker->last_start_failure;
+  worker->last_start_failure = f.episodes() == 0 ? f.error() : "";
+  if (algorithm == kProgramAlgorithm && !same_start_failure) {
+    worker->failures_in_a_row = f.episodes() == 0 ? 1 : 0;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace mcsweep

@@ -1,0 +1,93 @@
+// Fleet: the workers a coordinator knows, as their heartbeats describe them. Who is there, how
+// many of their slots are free for our jobs, which programs they run, and which of them get no
+// more work (their jobs keep failing, their claims are false, or they lose our assignments).
+//
+// It knows the workers, not the jobs: the coordinator tells it what each holds (JobTable) and
+// what went wrong. It belongs to the coordinator's thread.
+#ifndef MCSWEEP_COORDINATOR_FLEET_H_
+#define MCSWEEP_COORDINATOR_FLEET_H_
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "proto/mcsweep.pb.h"
+
+namespace mcsweep {
+
+struct WorkerInfo {
+  std::string name;
+  int slots = 0;
+  double last_seen = 0;
+  int failures_in_a_row = 0;
+  int invalid_claims = 0;
+  bool flapping = false;  // its jobs keep failing, or its claims are false: no more work
+  // Slots its last heartbeat said were busy with jobs that are not ours on it (a peer that says
+  // it is full gets nothing), and assignments of ours it never listed.
+  int busy_elsewhere = 0;
+  int64_t missed_assignments = 0;
+  int misses_in_a_row = 0;     // since it last listed a job of ours
+  double held_back_until = 0;  // after a miss: no new job before then
+  std::set<std::string> programs;  // the user's programs it declared (its heartbeat's)
+  std::string last_start_failure;  // its last job's error, when that job failed at episode 0
+};
+
+// A peer's name for our log and status: at most 100 bytes (as `worker --name` allows), cut at a
+// character's first byte, control characters shown as '?', so a peer cannot flood or forge log
+// lines.
+std::string ReadableName(const std::string& claimed);
+
+class Fleet {
+ public:
+  // How many of our jobs a peer holds now (JobTable::JobsOn).
+  using JobsOn = std::function<size_t(const std::string& peer)>;
+  Fleet(int flap_failures, JobsOn jobs_on)
+      : flap_failures_(flap_failures), jobs_on_(std::move(jobs_on)) {}
+
+  // A heartbeat of `peer` at `now`: the worker registered (logged the first time) or refreshed,
+  // its name, slots and programs as it claims them, bounded.
+  WorkerInfo& Heard(const std::string& peer, const wire::Heartbeat& h, double now);
+  // Something else came from `peer` at `now`: it is alive.
+  void Seen(const std::string& peer, double now);
+  WorkerInfo* Find(const std::string& peer);
+  // Registered or not (a peer's false claim is counted against it either way).
+  WorkerInfo& At(const std::string& peer) { return workers_[peer]; }
+  void Forget(const std::string& peer) { workers_.erase(peer); }
+  size_t size() const { return workers_.size(); }
+  const std::map<std::string, WorkerInfo>& workers() const { return workers_; }
+
+  // The workers silent for more than `deadline` seconds at `now`, forgotten: (peer, name).
+  std::vector<std::pair<std::string, std::string>> TakeSilent(double now, double deadline);
+  // We were not listening: every worker was seen `now`.
+  void ExcuseSilence(double now);
+
+  // Slots of the worker free for a job of ours.
+  int FreeSlots(const std::string& peer, const WorkerInfo& w) const;
+  int64_t FreeSlots() const;
+  // Free slots, one (peer, name) each, round-robin over the workers that take jobs at `now` (the
+  // ones that lost fewest of our assignments first), at most `wanted`.
+  std::vector<std::pair<std::string, std::string>> Slots(double now, size_t wanted) const;
+  // Whether a live worker that takes jobs declared the program.
+  bool SomeWorkerHas(const std::string& program) const;
+
+  // The worker's `count`th failure of a kind in a row (`what`: "jobs in a row failed"): at
+  // flap_failures it gets no more work (logged once).
+  void CountAgainst(WorkerInfo& w, int count, const char* what);
+  // Whether the failure `f` of a job (of `algorithm`) counts toward setting the worker aside
+  // (docs/reliability.md).
+  static bool AgainstTheWorker(const wire::JobFinished& f, const std::string& algorithm,
+                               WorkerInfo* worker);
+
+ private:
+  int flap_failures_;
+  JobsOn jobs_on_;
+  std::map<std::string, WorkerInfo> workers_;  // by routing id
+};
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COORDINATOR_FLEET_H_

@@ -1,0 +1,151 @@
+// SweepPlanner: what a sweep's file says beyond its first jobs, carried out between the
+// coordinator's rounds. It proposes a search's later batches (TPE, MOTPE, NSGA-II), decides its
+// jobs at their pauses through the sweep's PausePolicy (a scheduler's rungs or PBT's generations,
+// coordinator/pause_policy.h), and drops the trained models its `models:` rule no longer keeps.
+//
+// It reads the store and changes jobs only through the JobTable, on the coordinator's thread, once
+// a round's transitions are written (Round()); whatever it decides is in the JobTable before the
+// round dispatches. A read or write of the store that fails is tried again in a later round.
+#ifndef MCSWEEP_COORDINATOR_SWEEP_PLANNER_H_
+#define MCSWEEP_COORDINATOR_SWEEP_PLANNER_H_
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include "common/params.h"
+#include "common/score.h"
+#include "common/status.h"
+#include "common/sweep_expansion.h"
+#include "common/sweep_spec.h"
+#include "common/tpe.h"
+#include "coordinator/job_table.h"
+#include "coordinator/pause_policy.h"
+#include "coordinator/store.h"
+
+namespace mcsweep {
+
+// What a TPE search learns from: the configurations of its `jobs` scored as common/score.h
+// scores them everywhere (a failed job left out, a stopped one where it stopped), by the
+// sweep's objective at `position` (0: its first), read from `store`; in the order tried.
+StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
+                                               const std::vector<SweepJob>& jobs,
+                                               const SweepSpec& spec, size_t position = 0);
+
+// A sweep's plan: what its file says beyond its jobs. Kept from its submit, or read back from the
+// store after a restart.
+struct SweepPlan {
+  std::unique_ptr<PausePolicy> pauses;  // where its jobs pause and what happens there; or none
+  std::vector<ParamScheduleSpec> schedules;  // parameters given a schedule
+  std::optional<SweepSpec> search;           // a search (method: tpe, nsga2): its later batches
+  std::string file;                          // its name, for messages
+  ModelsRule models;                         // which trained agents it keeps
+  Objective objective;                       // what ranks its jobs, everywhere
+  std::string program;                       // algorithm: program: the program its jobs run
+  double timeout_seconds = 0;                // and the longest silence of its output
+  int64_t replayed = 0;  // jobs started again from episode 0 with episodes stored, since now
+};
+
+struct PlannerOptions {
+  // Refuses configurations a worker could not run (a search's proposals end the search).
+  JobCheck check_job;
+  // The most of the coordinator's time that decisions at pauses may take: after a round of them
+  // that took over 1 ms the next waits (in real time) until this share holds. 0: no limit.
+  double schedule_share = 0.1;
+};
+
+class SweepPlanner : private PauseReads {
+ public:
+  SweepPlanner(Store& store, JobTable& jobs, const AlgorithmParams& algorithms,
+               PlannerOptions options, std::function<double()> clock);
+
+  struct Submitted {
+    int64_t sweep_id = 0;
+    int64_t jobs = 0;       // its jobs, a search's later batches too
+    bool existing = false;  // the same sweep (in whatever words) was there: nothing created
+  };
+  // A sweep file submitted (named `file`): stored with its first jobs queued, at most `max_jobs`
+  // of them, and its plan kept; or, unless `force_new`, the stored sweep it is the same as.
+  // InvalidArgument for a file that does not parse or expand (file, line, key); Internal when the
+  // store failed.
+  StatusOr<Submitted> Submit(const std::string& yaml, const std::string& file, bool force_new,
+                             int64_t max_jobs);
+
+  // A sweep just created from `spec` (its file named `file`, `episodes` per job).
+  void SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file, int64_t episodes);
+  // The sweep's plan, read back from its stored file the first time after a restart (a file
+  // that no longer parses gives an empty plan: its jobs run to the end).
+  SweepPlan& PlanOf(int64_t sweep_id);
+  const PausePolicy* PausesOf(int64_t sweep_id) { return PlanOf(sweep_id).pauses.get(); }
+
+  // After a restart: the active sweeps' searches are looked at, and their models ranked again
+  // once they have nothing running.
+  Status Recover();
+  // A search's jobs came back (a cancelled sweep resumed): it may have batches to propose.
+  void Resumed(int64_t sweep_id);
+  // A job of the sweep ended with a model of `bytes` to store: counted toward its next pruning.
+  void ModelStored(int64_t sweep_id, int64_t bytes);
+
+  // One round's decisions, in order: the pauses of the sweeps where something changed, the
+  // searches' next batches, the models the rules no longer keep.
+  void Round();
+
+  // The schedule's changes of a job's parameters, for its assignment.
+  void AddParamChanges(const Job& job, wire::JobAssignment* a);
+
+ private:
+  // The decisions at pauses of the sweeps where something changed (throttled, see
+  // PlannerOptions::schedule_share).
+  void Schedule();
+  // A sweep's decision applied: the store first, then its jobs. False when the store could not
+  // be written (decided again later).
+  bool Apply(int64_t sweep_id, const PausePolicy& policy, const PauseOutcome& outcome);
+  // TPE searches whose every job has ended get their next batch, proposed from the scores.
+  void ProposeBatches();
+  // The scored configurations of a search's jobs (every one ended), as its next batch learns
+  // from them; an error when the store could not be read.
+  StatusOr<std::vector<TpeTrial>> SearchHistory(const std::vector<SweepJob>& jobs,
+                                                const SweepSpec& spec);
+  // Drops the models the sweeps' `models:` rules no longer keep (coordinator/model_retention.h):
+  // for a sweep with nothing left running, and for one that stored kPruneEvery models (or
+  // kPruneEveryBytes of them) since.
+  void PruneModels();
+  // The sweep's jobs as ModelsToDrop ranks them: every job, the ended ones with their scores.
+  StatusOr<std::vector<JobResult>> EndedScores(int64_t sweep_id);
+
+  // PauseReads, for the policy being decided (`deciding_`): a job's metric at a pause, cached
+  // (the episodes before a pause never change once stored).
+  StatusOr<std::optional<double>> Metric(int64_t job_id, int64_t episode, size_t k) override;
+  StatusOr<PbtStored> ReadPbt(int64_t sweep_id, bool asynchronous) override;
+
+  Store& store_;
+  JobTable& jobs_;
+  const AlgorithmParams& algorithms_;
+  PlannerOptions options_;
+  std::function<double()> clock_;
+
+  std::map<int64_t, SweepPlan> plans_;  // by sweep
+  std::set<int64_t> to_schedule_;       // sweeps to decide on
+  std::set<int64_t> to_propose_;        // searches to look at
+  double next_schedule_ = 0;            // clock_() seconds; not before (see Schedule)
+  const PausePolicy* deciding_ = nullptr;
+  // (job, episode, objective): its oriented value there.
+  std::map<std::tuple<int64_t, int64_t, size_t>, std::optional<double>> metrics_;
+  // Sweeps' models stored since their last pruning: how many, and their bytes.
+  std::map<int64_t, std::pair<int64_t, int64_t>> models_added_;
+  // Their ended jobs' scores by the first objective, what ModelsToDrop ranks by
+  // (ResultsReader::FinalScores), read once: an ended job's never change. By sweep, then job;
+  // a sweep's go when it has nothing left running.
+  std::map<int64_t, std::map<int64_t, std::vector<double>>> ended_scores_;
+};
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_COORDINATOR_SWEEP_PLANNER_H_
