@@ -30,8 +30,8 @@ struct WorkerInfo {
   // it is full gets nothing), and assignments of ours it never listed.
   int busy_elsewhere = 0;
   int64_t missed_assignments = 0;
-  int misses_in_a_row = 0;     // since it last listed a job of ours
-  double held_back_until = 0;  // after a miss: no new job before then
+  int misses_in_a_row = 0;         // since it last listed a job of ours
+  double held_back_until = 0;      // after a miss: no new job before then
   std::set<std::string> programs;  // the user's programs it declared (its heartbeat's)
   std::string last_start_failure;  // its last job's error, when that job failed at episode 0
 };

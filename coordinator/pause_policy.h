@@ -50,7 +50,7 @@ struct PauseOutcome {
   std::vector<LineageStep> steps;
   bool hold_states = false;  // asynchronous PBT: the steps' states are held for later members
   int64_t drop_held_before = 0;
-  std::string note;          // said once the steps are stored
+  std::string note;             // said once the steps are stored
   bool note_is_detail = false;  // said at debug level (one per member, not per generation)
   // Jobs that go on to their next pause.
   std::vector<int64_t> promote;
@@ -88,7 +88,7 @@ class PausePolicy {
   // them all ended). Unavailable when a read failed: decided again later. Another error: the
   // sweep cannot be decided (its jobs stay paused; logged).
   virtual StatusOr<PauseOutcome> DecidePaused(int64_t sweep_id, const std::vector<SweepJob>& jobs,
-                                        PauseReads& reads) = 0;
+                                              PauseReads& reads) = 0;
   // Whether it holds jobs' states in the store for later decisions (asynchronous PBT), to be
   // dropped once the sweep is over.
   virtual bool HoldsStates() const { return false; }

@@ -301,7 +301,7 @@ StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
 }
 
 StatusOr<std::vector<TpeTrial>> SweepPlanner::SearchHistory(const std::vector<SweepJob>& jobs,
-                                                             const SweepSpec& spec) {
+                                                            const SweepSpec& spec) {
   // Each objective's configurations, all in the order tried.
   const std::vector<Objective> objectives = spec.AllObjectives();
   std::vector<std::vector<ConfigScore>> by_objective;

@@ -42,7 +42,7 @@ StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
 // A sweep's plan: what its file says beyond its jobs. Kept from its submit, or read back from the
 // store after a restart.
 struct SweepPlan {
-  std::unique_ptr<PausePolicy> pauses;  // where its jobs pause and what happens there; or none
+  std::unique_ptr<PausePolicy> pauses;       // where its jobs pause and what happens there; or none
   std::vector<ParamScheduleSpec> schedules;  // parameters given a schedule
   std::optional<SweepSpec> search;           // a search (method: tpe, nsga2): its later batches
   std::string file;                          // its name, for messages
