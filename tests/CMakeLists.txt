@@ -64,11 +64,14 @@ if(MCSWEEP_BUILD_TESTS)
   mcsweep_test(coordinator_test
     coordinator/coordinator_test.cc
     coordinator/episode_validation_test.cc
+    coordinator/fleet_test.cc
     coordinator/job_lifecycle_test.cc
     coordinator/model_retention_test.cc
     coordinator/pbt_test.cc
+    coordinator/query_service_test.cc
     coordinator/scheduler_test.cc
     coordinator/store_test.cc
+    coordinator/sweep_planner_test.cc
     LIBS mcsweep::coordinator LABEL unit)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)

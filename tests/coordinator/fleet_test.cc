@@ -1,0 +1,73 @@
+// The fleet on its own: workers as their heartbeats describe them, their free slots handed out
+// round-robin, and the ones set aside.
+#include "coordinator/fleet.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+
+namespace mcsweep {
+namespace {
+
+wire::Heartbeat Beat(const std::string& name, int slots) {
+  wire::Heartbeat h;
+  h.set_worker(name);
+  h.set_slots(slots);
+  return h;
+}
+
+TEST(FleetTest, FreeSlotsGoRoundRobinAndAWorkerSetAsideGetsNone) {
+  std::map<std::string, size_t> held = {{"a", 1}};
+  Fleet fleet(3, [&](const std::string& peer) { return held[peer]; });
+  fleet.Heard("a", Beat("alpha", 3), 10);
+  fleet.Heard("b", Beat("beta", 2), 10);
+  EXPECT_EQ(fleet.FreeSlots(), 4);  // a holds one of ours
+  const auto slots = fleet.Slots(10, 100);
+  ASSERT_EQ(slots.size(), 4u);
+  EXPECT_EQ(slots[0].first, "a");
+  EXPECT_EQ(slots[1].first, "b");
+  EXPECT_EQ(slots[2].first, "a");
+  EXPECT_EQ(slots[3].first, "b");
+  EXPECT_EQ(fleet.Slots(10, 3).size(), 3u);
+  WorkerInfo& b = *fleet.Find("b");
+  fleet.CountAgainst(b, 2, "jobs in a row failed");
+  EXPECT_FALSE(b.flapping);
+  fleet.CountAgainst(b, 3, "jobs in a row failed");
+  EXPECT_TRUE(b.flapping);
+  for (const auto& [peer, name] : fleet.Slots(10, 100)) EXPECT_EQ(peer, "a");
+}
+
+TEST(FleetTest, SilentWorkersAreTakenAndAnExcusedSilenceIsNot) {
+  Fleet fleet(3, [](const std::string&) { return size_t{0}; });
+  fleet.Heard("a", Beat("alpha", 1), 10);
+  fleet.Heard("b", Beat("beta", 1), 14);
+  const auto gone = fleet.TakeSilent(15.5, 3);
+  ASSERT_EQ(gone.size(), 1u);
+  EXPECT_EQ(gone[0].second, "alpha");
+  EXPECT_EQ(fleet.size(), 1u);
+  // We were not listening until 30: b's silence until then is ours.
+  fleet.ExcuseSilence(30);
+  EXPECT_TRUE(fleet.TakeSilent(32, 3).empty());
+  EXPECT_EQ(fleet.TakeSilent(33.5, 3).size(), 1u);
+}
+
+TEST(FleetTest, AClaimedNameIsBoundedAndControlCharactersAreShown) {
+  EXPECT_EQ(ReadableName("ok\nforged line"), "ok?forged line");
+  EXPECT_EQ(ReadableName(std::string(300, 'x')).size(), 100u);
+  // Cut before a character that would be split: 99 bytes, then a two-byte character.
+  EXPECT_EQ(ReadableName(std::string(99, 'x') + "\xc3\xa9").size(), 99u);
+}
+
+TEST(FleetTest, AProgramsFailureIsItsJobsUnlessItFailsAtTheStartEveryTime) {
+  WorkerInfo w;
+  wire::JobFinished f;
+  f.set_error("exec failed");
+  f.set_episodes(0);
+  EXPECT_FALSE(Fleet::AgainstTheWorker(f, "program", &w));  // the first such failure
+  EXPECT_TRUE(Fleet::AgainstTheWorker(f, "program", &w));   // the same again: the worker's
+  f.set_fault(wire::JobFinished::FAULT_JOB);
+  EXPECT_FALSE(Fleet::AgainstTheWorker(f, "qlearning", &w));
+}
+
+}  // namespace
+}  // namespace mcsweep
