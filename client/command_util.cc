@@ -8,12 +8,11 @@
 #include <thread>
 
 #include "client/commands.h"
+#include "common/algorithms/registry.h"
 #include "common/program_params.h"
 #include "common/sweep_expansion.h"
 #include "common/text.h"
 #include "common/transport.h"
-#include "worker/model.h"
-#include "worker/trainer.h"
 
 namespace mcsweep {
 
@@ -95,7 +94,7 @@ StatusOr<std::string> DatabaseOrDefault(const std::string& given, std::string_vi
 
 std::map<std::string, std::string> RegisteredEnvironments() {
   std::map<std::string, std::string> out;
-  for (const TrainerInfo& t : Trainers()) out[t.name] = t.environment;
+  for (const AlgorithmSpec& a : Algorithms()) out[a.name] = a.environment;
   return out;
 }
 
@@ -103,22 +102,10 @@ JobCheck RegisteredJobCheck() {
   return [](const std::string& algorithm, const ParamSet& params) -> Status {
     // A user's program says nothing of its memory: its worker's operator bounds it.
     if (algorithm == kProgramAlgorithm) return Status::Ok();
-    auto trainer = FindTrainer(algorithm);
-    if (!trainer.ok()) return trainer.status();
-    if (!(*trainer)->cost) return Status::Ok();
-    return CheckJobCost((*trainer)->cost(params), kMaxJobBytes, "the limit for one job");
-  };
-}
-
-std::function<Status(const std::string& algorithm, std::string_view model)> RegisteredModelCheck() {
-  return [](const std::string& algorithm, std::string_view bytes) -> Status {
-    auto model = LoadModel(bytes);
-    if (!model.ok()) return Status::InvalidArgument("is not one: " + model.status().message());
-    if ((*model)->algorithm() != algorithm) {
-      return Status::InvalidArgument("is a " + std::string((*model)->algorithm()) +
-                                     " agent; the job is of " + algorithm);
-    }
-    return Status::Ok();
+    auto spec = FindAlgorithm(algorithm);
+    if (!spec.ok()) return spec.status();
+    if (!(*spec)->cost) return Status::Ok();
+    return CheckJobCost((*spec)->cost(params), kMaxJobBytes, "the limit for one job");
   };
 }
 

@@ -41,17 +41,12 @@ StatusOr<uint64_t> ParseSeedOption(const std::string& text);
 // InvalidArgument otherwise, naming what to give instead (`instead`: "--db FILE").
 StatusOr<std::string> DatabaseOrDefault(const std::string& given, std::string_view instead);
 
-// Every registered trainer's environment, by algorithm name, for checking workers' claims.
+// Every built-in algorithm's environment, by name, for checking workers' claims.
 std::map<std::string, std::string> RegisteredEnvironments();
 
-// What a job of each registered trainer would cost, checked against the limit for one job
+// What a job of each built-in algorithm would cost, checked against the limit for one job
 // (kMaxJobBytes): the check sweeps are validated with.
 JobCheck RegisteredJobCheck();
-
-// Whether a model's bytes are an agent of the registered trainer `algorithm` (worker/model.h's
-// checks: its header, its trainer, every claimed size against the bytes): what a coordinator
-// checks a worker's model with before storing it.
-std::function<Status(const std::string& algorithm, std::string_view model)> RegisteredModelCheck();
 
 // `--program NAME=COMMAND` options as the worker takes them: by name, the command. Each NAME a
 // program's name (common/program_params.h), given once; each COMMAND 1 to 4096 bytes.

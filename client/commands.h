@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "client/agents/model_size.h"
 #include "common/transport.h"
 
 namespace mcsweep {
@@ -193,6 +194,7 @@ struct DashboardCommandOptions {
   std::string db;                         // required
   std::string listen = "127.0.0.1:8080";  // HOST:PORT
   std::string token_file;                 // required off loopback
+  ModelSizeFn model_size;                 // see DashboardOptions::model_size
 };
 // Serves until `stop`; prints the page's address on `out` once bound.
 int RunDashboard(const DashboardCommandOptions& options, const std::atomic<bool>& stop,
@@ -203,7 +205,8 @@ int RunDashboard(const DashboardCommandOptions& options, const std::atomic<bool>
 StatusOr<std::unique_ptr<DashboardServer>> OpenDashboard(const std::string& db,
                                                          const std::string& listen,
                                                          const std::string& token_file,
-                                                         std::ostream& out, bool coordinator);
+                                                         std::ostream& out, bool coordinator,
+    const ModelSizeFn& model_size = nullptr);
 
 struct RunOptions {
   std::string spec;

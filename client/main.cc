@@ -17,7 +17,7 @@
 #include "common/params.h"
 #include "common/text.h"
 #include "common/transport.h"
-#include "worker/trainer.h"
+#include "common/algorithms/registry.h"
 
 namespace {
 
@@ -105,7 +105,7 @@ void AddSourceOptions(CLI::App* cmd, mcsweep::SourceOptions* source) {
 // The parameter table printed under `mcsweep train --help`.
 std::string TrainerParamsHelp() {
   std::string text = "\nAlgorithms and their parameters (--set key=value):\n";
-  for (const mcsweep::TrainerInfo& info : mcsweep::Trainers()) {
+  for (const mcsweep::AlgorithmSpec& info : mcsweep::Algorithms()) {
     text += "  " + info.name + " on " + info.environment + ": " + info.summary + "\n";
     for (const mcsweep::ParamSpec& p : info.params) {
       std::string line = "    " + p.name;
@@ -454,6 +454,7 @@ Command DashboardCommand(CLI::App& app, mcsweep::DashboardCommandOptions& o) {
                   "a file holding a secret of 16+ characters that every request must carry "
                   "(required off loopback)");
   cmd->footer("Example: mcsweep dashboard --db mcsweep.db, then open http://127.0.0.1:8080/");
+  o.model_size = mcsweep::TrainedModelSize;  // this binary links the trainers
   return {cmd, [&o] { return mcsweep::RunDashboard(o, g_stop, std::cout, std::cerr); }};
 }
 

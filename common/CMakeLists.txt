@@ -37,3 +37,4 @@ mcsweep_target_defaults(mcsweep_common)
 target_link_libraries(mcsweep_common
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json fmt::fmt PUBLIC mcsweep::proto mcsweep_zmq)
 add_subdirectory(database)
+add_subdirectory(algorithms)

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "worker/model.h"
+#include "worker/models/actor_critic.h"
 
 namespace mcsweep {
 namespace {
@@ -23,52 +24,6 @@ std::vector<int> LayerSizes(const std::vector<int>& hidden, int outputs) {
 
 double Softplus(double x) { return x > 30 ? x : std::log1p(std::exp(x)); }
 double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
-
-// How a policy's action reaches the environment (A2cConfig::clip_actions, tanh_actions).
-enum class ApplyAction : uint8_t { kRaw, kClip, kTanh };
-
-double Apply(ApplyAction how, double action) {
-  if (how == ApplyAction::kTanh) return std::tanh(action);
-  return how == ApplyAction::kClip ? std::clamp(action, -1.0, 1.0) : action;
-}
-
-// The actor's mean action as the environment receives it, and the critic's value.
-class ActorCriticModel : public AgentModel {
- public:
-  ActorCriticModel(std::unique_ptr<Mlp<float>> actor, std::unique_ptr<Mlp<float>> critic,
-                   bool scaled, ApplyAction apply)
-      : actor_(std::move(actor)),
-        critic_(std::move(critic)),
-        scaled_(scaled),
-        apply_(apply),
-        input_(2, 1) {}
-  std::string_view algorithm() const override { return "a2c"; }
-  std::string_view environment() const override { return MountainCarContinuous::kName; }
-  double Act(const CarState& s) override { return Apply(apply_, actor_->Forward(In(s))(0, 0)); }
-  double Value(const CarState& s) override { return critic_->Forward(In(s))(0, 0); }
-  ModelParts Parts() const override {
-    ModelParts p;
-    p.scaled_inputs = scaled_;
-    p.networks.emplace_back("actor", actor_->Dense());
-    p.networks.emplace_back("critic", critic_->Dense());
-    p.action = apply_ == ApplyAction::kTanh   ? "tanh"
-               : apply_ == ApplyAction::kClip ? "clip"
-                                              : "identity";
-    return p;
-  }
-
- private:
-  const Mlp<float>::Matrix& In(const CarState& s) {
-    input_(0, 0) = static_cast<float>(scaled_ ? ScaledPosition(s.position) : s.position);
-    input_(1, 0) = static_cast<float>(scaled_ ? ScaledVelocity(s.velocity) : s.velocity);
-    return input_;
-  }
-
-  std::unique_ptr<Mlp<float>> actor_, critic_;
-  bool scaled_;
-  ApplyAction apply_;
-  Mlp<float>::Matrix input_;
-};
 
 }  // namespace
 
@@ -88,42 +43,6 @@ void GaussianHead::LossGrad(double action, double mean, double raw_std, double a
   const double dentropy_dstd = 1.0 / std;  // H = log(std) + const
   *d_mean = -advantage * dlogp_dmean;
   *d_raw_std = (-advantage * dlogp_dstd - entropy_coef * dentropy_dstd) * Sigmoid(raw_std);
-}
-
-const ParamBinding<A2cConfig>& A2cParams() {
-  static const ParamBinding<A2cConfig> binding = [] {
-    using C = A2cConfig;
-    ParamBinding<C> b;
-    b.Real("actor_lr", &C::actor_lr, Interval::OpenClosed(0, 1), "actor Adam learning rate")
-        .Real("critic_lr", &C::critic_lr, Interval::OpenClosed(0, 1), "critic Adam learning rate")
-        .Real("gamma", &C::gamma, Interval::Closed(0, 1), "discount rate")
-        .IntList("actor_hidden", &C::actor_hidden, 1, 4096, "actor hidden layer sizes (ELU)")
-        .IntList("critic_hidden", &C::critic_hidden, 1, 4096, "critic hidden layer sizes (ELU)")
-        .Real("entropy", &C::entropy, Interval::Closed(0, 100), "entropy bonus coefficient")
-        .Bool("scale_inputs", &C::scale_inputs,
-              "feed the networks position and velocity scaled to about [-1, 1]")
-        .Bool("clip_actions", &C::clip_actions,
-              "clip sampled actions to [-1, 1] before the environment charges energy for them")
-        .Bool("tanh_actions", &C::tanh_actions,
-              "the environment gets tanh of the sampled action, the greedy policy tanh of the "
-              "mean (SAC's squashing)")
-        .Choice("lr_schedule", &C::lr_linear, {{"constant", false}, {"linear", true}},
-                "linear: both learning rates fall towards 0 over the run's episodes")
-        .Real("max_std", &C::max_std, Interval::Closed(0, 100),
-              "> 0: the actor's loss stops widening the standard deviation at this (soft)")
-        .Include(&C::eval, EvaluationBinding())
-        .Declare(IntParam(std::string(kEpisodesParam), 1000, 1, 100000000, "training episodes"))
-        .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode")
-        .Changeable({"actor_lr", "critic_lr", "gamma", "entropy", "max_std"});
-    return b;
-  }();
-  return binding;
-}
-
-A2cConfig A2cConfig::FromParams(const ParamSet& params) {
-  A2cConfig c = A2cParams().Read(params);
-  c.episodes = params.Int(std::string(kEpisodesParam));
-  return c;
 }
 
 A2c::A2c(const A2cConfig& config, uint64_t seed)
@@ -231,20 +150,6 @@ std::string A2c::SaveModel() const {
   return w.Finish();
 }
 
-StatusOr<std::unique_ptr<AgentModel>> LoadA2cModel(CheckpointReader& r) {
-  std::unique_ptr<Mlp<float>> actor = LoadNetwork(r);
-  std::unique_ptr<Mlp<float>> critic = actor ? LoadNetwork(r) : nullptr;
-  uint8_t scaled = 0, apply = 0;
-  if (actor == nullptr || critic == nullptr || actor->inputs() != 2 || actor->outputs() != 2 ||
-      critic->inputs() != 2 || critic->outputs() != 1 || !r.Get(&scaled) || scaled > 1 ||
-      !r.Get(&apply) || apply > static_cast<uint8_t>(ApplyAction::kTanh) || !r.AtEnd()) {
-    return Status::InvalidArgument(
-        "model: not an actor (2 inputs, a mean and a deviation) and a critic (2 inputs, a value)");
-  }
-  return std::unique_ptr<AgentModel>(std::make_unique<ActorCriticModel>(
-      std::move(actor), std::move(critic), scaled == 1, static_cast<ApplyAction>(apply)));
-}
-
 std::string A2c::SaveCheckpoint() const {
   CheckpointWriter w;
   SaveRng(w, rng_);
@@ -276,28 +181,7 @@ Status A2c::Mutate(const ParamSet& params) {
 
 TrainerInfo A2cTrainerInfo() {
   TrainerInfo info;
-  info.name = "a2c";
-  info.environment = std::string(MountainCarContinuous::kName);
-  info.summary = "advantage actor-critic with a Gaussian policy (paper section 7.2)";
-  info.params = A2cParams().specs();
-  info.cost = [](const ParamSet& p) {
-    auto sizes = [](const std::vector<int64_t>& hidden, int64_t outputs) {
-      std::vector<int64_t> s = {2};
-      s.insert(s.end(), hidden.begin(), hidden.end());
-      s.push_back(outputs);
-      return s;
-    };
-    const int64_t actor = DenseParameters(sizes(p.IntList("actor_hidden"), 2));
-    const int64_t critic = DenseParameters(sizes(p.IntList("critic_hidden"), 1));
-    // Weights, gradients and two Adam moments of each network.
-    const std::string what = critic >= actor
-                                 ? fmt::format("critic_hidden [{}]: {} weights",
-                                               LayersText(p.IntList("critic_hidden")), critic)
-                                 : fmt::format("actor_hidden [{}]: {} weights",
-                                               LayersText(p.IntList("actor_hidden")), actor);
-    return JobCost{4 * (actor + critic) * int64_t{sizeof(float)}, what};
-  };
-  info.plots_steps = true;
+  static_cast<AlgorithmSpec&>(info) = A2cAlgorithm();
   info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
     return std::make_unique<A2c>(A2cConfig::FromParams(params), seed);
   };

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "worker/model.h"
+#include "worker/models/qnetwork.h"
 
 namespace mcsweep {
 namespace {
@@ -21,98 +22,7 @@ std::vector<int> LayerSizes(const std::vector<int>& hidden) {
   return sizes;
 }
 
-// The first index of the largest value (ties to the lowest action, as numpy's argmax).
-template <typename Col>
-int ArgMax(const Col& q) {
-  int best = 0;
-  for (int a = 1; a < kActions; ++a) {
-    if (q(a) > q(best)) best = a;
-  }
-  return best;
-}
-
-// The network's input for `s`: raw, or scaled to [-1, 1].
-void ObserveInto(const CarState& s, bool scaled, float out[2]) {
-  out[0] = static_cast<float>(scaled ? ScaledPosition(s.position) : s.position);
-  out[1] = static_cast<float>(scaled ? ScaledVelocity(s.velocity) : s.velocity);
-}
-
-// The online network and its input scaling: the greedy action of its Q-values.
-class QNetworkModel : public AgentModel {
- public:
-  QNetworkModel(std::unique_ptr<Mlp<float>> q, bool scaled)
-      : q_(std::move(q)), scaled_(scaled), input_(2, 1) {}
-  std::string_view algorithm() const override { return "dqn"; }
-  std::string_view environment() const override { return MountainCar::kName; }
-  double Act(const CarState& s) override { return ArgMax(Forward(s).col(0)); }
-  double Value(const CarState& s) override { return Forward(s).col(0).maxCoeff(); }
-  ModelParts Parts() const override {
-    ModelParts p;
-    p.scaled_inputs = scaled_;
-    p.networks.emplace_back("q", q_->Dense());
-    p.action = "argmax";
-    return p;
-  }
-
- private:
-  Eigen::Map<const Mlp<float>::Matrix> Forward(const CarState& s) {
-    float in[2];
-    ObserveInto(s, scaled_, in);
-    input_(0, 0) = in[0];
-    input_(1, 0) = in[1];
-    return q_->Forward(input_);
-  }
-
-  std::unique_ptr<Mlp<float>> q_;
-  bool scaled_;
-  Mlp<float>::Matrix input_;
-};
-
 }  // namespace
-
-const ParamBinding<DqnConfig>& DqnParams() {
-  static const ParamBinding<DqnConfig> binding = [] {
-    using C = DqnConfig;
-    ParamBinding<C> b;
-    b.Real("lr", &C::lr, Interval::OpenClosed(0, 1), "Adam learning rate")
-        .Real("gamma", &C::gamma, Interval::Closed(0, 1), "discount rate")
-        .IntList("hidden", &C::hidden, 1, 4096, "hidden layer sizes (ReLU)")
-        .Int("batch_size", &C::batch_size, 1, 65536, "transitions per gradient step")
-        .Int("replay_size", &C::replay_size, 1, 100000000, "replay memory capacity")
-        .Int("target_update", &C::target_update, 0, 100000000,
-             "env steps between target-network syncs; 0 = targets from the online network")
-        .Bool("double_dqn", &C::double_dqn,
-              "online network picks the next action, target values it")
-        .Choice("loss", &C::huber, {{"mse", false}, {"huber", true}}, "TD-error loss")
-        .Int("train_every", &C::train_every, 1, 1000000, "env steps between gradient steps")
-        .Int("learning_starts", &C::learning_starts, 0, 100000000,
-             "env steps before the first gradient step")
-        .Int("gradient_steps", &C::gradient_steps, 1, 10000,
-             "gradient steps at each training point")
-        .Int("exploration_steps", &C::exploration_steps, 0, 100000000,
-             "> 0: epsilon falls linearly to epsilon_min over this many env steps "
-             "(instead of epsilon_decay per episode)")
-        .Real("max_grad_norm", &C::max_grad_norm, Interval::Closed(0, 1e6),
-              "> 0: clip the gradient's L2 norm to this")
-        .Bool("scale_inputs", &C::scale_inputs,
-              "feed the network position and velocity scaled to [-1, 1]")
-        .Choice("lr_schedule", &C::lr_linear, {{"constant", false}, {"linear", true}},
-                "linear: lr falls towards 0 over the run's episodes");
-    AddEpsilonParams(b);
-    b.Include(&C::eval, EvaluationBinding())
-        .Declare(IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"))
-        .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode")
-        .Changeable({"lr", "gamma", "epsilon", "epsilon_decay", "epsilon_min", "max_grad_norm"});
-    return b;
-  }();
-  return binding;
-}
-
-DqnConfig DqnConfig::FromParams(const ParamSet& params) {
-  DqnConfig c = DqnParams().Read(params);
-  c.episodes = params.Int(std::string(kEpisodesParam));
-  return c;
-}
 
 Dqn::Dqn(const DqnConfig& config, uint64_t seed)
     : config_(config),
@@ -140,7 +50,7 @@ Dqn::Dqn(const DqnConfig& config, uint64_t seed)
 void Dqn::SyncTarget() { target_->params() = q_.params(); }
 
 void Dqn::Observe(const CarState& s, float out[2]) const {
-  ObserveInto(s, config_.scale_inputs, out);
+  QNetworkInput(s, config_.scale_inputs, out);
 }
 
 int Dqn::GreedyAction(const CarState& s) {
@@ -148,7 +58,7 @@ int Dqn::GreedyAction(const CarState& s) {
   Observe(s, in);
   state1_(0, 0) = in[0];
   state1_(1, 0) = in[1];
-  return ArgMax(q_.Forward(state1_).col(0));
+  return QArgMax(q_.Forward(state1_).col(0));
 }
 
 double GradNormScale(const Eigen::Ref<const Mlp<float>::Vector>& g, double max_norm) {
@@ -169,8 +79,7 @@ const Mlp<float>::Vector& Dqn::ClippedGrads() {
 
 float Dqn::TrainStep() {
   const int n = config_.batch_size;
-  replay_.Sample(n, rng_, &states_, &next_states_, actions_.data(), rewards_.data(),
-                 dones_.data());
+  replay_.Sample(n, rng_, &states_, &next_states_, actions_.data(), rewards_.data(), dones_.data());
   const float gamma = static_cast<float>(config_.gamma);
 
   // Q(s', .) for the targets. Without a target network s and s' go through the online network
@@ -190,7 +99,7 @@ float Dqn::TrainStep() {
   if (online_next) {
     for (int b = 0; b < n; ++b) {
       const auto next = q.col(n + b);
-      targets_[b] = target_ == nullptr ? next.maxCoeff() : next_q_(ArgMax(next), b);
+      targets_[b] = target_ == nullptr ? next.maxCoeff() : next_q_(QArgMax(next), b);
     }
   }
 
@@ -266,17 +175,6 @@ std::string Dqn::SaveModel() const {
   return w.Finish();
 }
 
-StatusOr<std::unique_ptr<AgentModel>> LoadDqnModel(CheckpointReader& r) {
-  std::unique_ptr<Mlp<float>> q = LoadNetwork(r);
-  uint8_t scaled = 0;
-  if (q == nullptr || q->inputs() != 2 || q->outputs() != kActions || !r.Get(&scaled) ||
-      scaled > 1 || !r.AtEnd()) {
-    return Status::InvalidArgument("model: not a Q-network of Mountain Car's 2 inputs and " +
-                                   std::to_string(kActions) + " actions");
-  }
-  return std::unique_ptr<AgentModel>(std::make_unique<QNetworkModel>(std::move(q), scaled == 1));
-}
-
 std::string Dqn::SaveCheckpoint() const {
   CheckpointWriter w;
   SaveRng(w, rng_);
@@ -338,30 +236,7 @@ void Dqn::Retune(double epsilon_before, double min_before) {
 
 TrainerInfo DqnTrainerInfo() {
   TrainerInfo info;
-  info.name = "dqn";
-  info.environment = std::string(MountainCar::kName);
-  info.summary = "deep Q-network with experience replay (paper section 7.1)";
-  info.params = DqnParams().specs();
-  info.cost = [](const ParamSet& p) {
-    std::vector<int64_t> sizes = {2};
-    for (const int64_t h : p.IntList("hidden")) sizes.push_back(h);
-    sizes.push_back(MountainCar::kNumActions);
-    int64_t widest = 0;
-    for (const int64_t s : sizes) widest = std::max(widest, s);
-    // Weights, gradients and two Adam moments, a target copy; a batch of activations both ways.
-    const int64_t weights = DenseParameters(sizes);
-    const int64_t network = (4 + (p.Int("target_update") > 0 ? 1 : 0)) * weights;
-    const int64_t activations =
-        4 * p.Int("batch_size") * widest * static_cast<int64_t>(sizes.size());
-    const int64_t replay = p.Int("replay_size") * 7;  // state, action, reward, next state, done
-    const int64_t floats = network + activations + replay;
-    const std::string what =
-        replay > network ? fmt::format("replay_size {}: {} transitions", p.Int("replay_size"),
-                                       p.Int("replay_size"))
-                         : fmt::format("hidden [{}]: {} weights",
-                                       LayersText(p.IntList("hidden")), weights);
-    return JobCost{floats * int64_t{sizeof(float)}, what};
-  };
+  static_cast<AlgorithmSpec&>(info) = DqnAlgorithm();
   info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
     return std::make_unique<Dqn>(DqnConfig::FromParams(params), seed);
   };

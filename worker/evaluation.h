@@ -13,27 +13,9 @@
 
 #include "common/rng.h"
 #include "worker/mountain_car.h"
-#include "worker/param_binding.h"
+#include "common/algorithms/evaluation_params.h"
 
 namespace mcsweep {
-
-struct EvaluationSchedule {
-  int64_t every = 0;
-  int64_t episodes = 10;
-
-  // Whether an evaluation follows training episode `episode` (0-based).
-  bool DueAfter(int64_t episode) const { return every > 0 && (episode + 1) % every == 0; }
-};
-
-// Its two parameters, for a trainer's binding to Include.
-inline ParamBinding<EvaluationSchedule> EvaluationBinding() {
-  ParamBinding<EvaluationSchedule> b;
-  b.Int("eval_every", &EvaluationSchedule::every, 0, 100000000,
-        "greedy evaluation every this many episodes; 0 = never")
-      .Int("eval_episodes", &EvaluationSchedule::episodes, 1, 100000,
-           "episodes per greedy evaluation");
-  return b;
-}
 
 // The seed of a run's evaluation stream: independent of its training stream.
 inline uint64_t EvaluationSeed(uint64_t seed) {

@@ -7,19 +7,9 @@
 #include <algorithm>
 #include <vector>
 
-#include "worker/param_binding.h"
+#include "common/algorithms/exploration_params.h"
 
 namespace mcsweep {
-
-// The three parameters, bound to a config's `epsilon`, `epsilon_decay` and `epsilon_min` (the
-// paper's defaults: 0.5, 0.002, 0.01).
-template <typename Config>
-void AddEpsilonParams(ParamBinding<Config>& b) {
-  b.Real("epsilon", &Config::epsilon, Interval::Closed(0, 1), "initial exploration rate")
-      .Real("epsilon_decay", &Config::epsilon_decay, Interval::Closed(0, 1),
-            "epsilon decrease per episode")
-      .Real("epsilon_min", &Config::epsilon_min, Interval::Closed(0, 1), "floor of epsilon");
-}
 
 // Epsilon for the next episode. A value already at or under the floor stays where it is.
 inline double DecayEpsilon(double epsilon, double decay, double floor) {

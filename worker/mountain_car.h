@@ -15,6 +15,7 @@
 #include <cmath>
 #include <string_view>
 
+#include "common/algorithms/environments.h"
 #include "common/rng.h"
 
 namespace mcsweep {
@@ -65,12 +66,12 @@ inline void IntegrateCar(CarState& s, double acceleration) {
 
 class MountainCar {
  public:
-  static constexpr std::string_view kName = "MountainCar-v0";
-  static constexpr int kNumActions = 3;
+  static constexpr std::string_view kName = kMountainCarSpec.name;
+  static constexpr int kNumActions = kMountainCarSpec.actions;
   static constexpr double kForce = 0.001;
   static constexpr double kGoalPosition = 0.5;
   static constexpr double kGoalVelocity = 0.0;
-  static constexpr int kGymTimeLimit = 200;
+  static constexpr int kGymTimeLimit = kMountainCarSpec.gym_time_limit;
 
   // Position uniform in [-0.6, -0.4), velocity 0.
   void Reset(Rng& rng) {
@@ -93,14 +94,14 @@ class MountainCar {
 
 class MountainCarContinuous {
  public:
-  static constexpr std::string_view kName = "MountainCarContinuous-v0";
+  static constexpr std::string_view kName = kMountainCarContinuousSpec.name;
   static constexpr double kPower = 0.0015;
   static constexpr double kMinAction = -1.0;
   static constexpr double kMaxAction = 1.0;
   static constexpr double kGoalPosition = 0.45;
   static constexpr double kGoalVelocity = 0.0;
-  static constexpr double kGoalReward = 100.0;
-  static constexpr int kGymTimeLimit = 999;
+  static constexpr double kGoalReward = kMountainCarContinuousSpec.max_reward;
+  static constexpr int kGymTimeLimit = kMountainCarContinuousSpec.gym_time_limit;
 
   void Reset(Rng& rng) {
     state_.position = rng.Uniform(MountainCarBounds::kResetLow, MountainCarBounds::kResetHigh);

@@ -6,126 +6,53 @@
 
 #include "worker/checkpoint.h"
 #include "worker/model.h"
+#include "worker/models/qtable.h"
 
 namespace mcsweep {
 namespace {
 
-constexpr int kActions = MountainCar::kNumActions;
-
-int Bin(double x, double lo, double scale, int bins) {
-  const int b = static_cast<int>((x - lo) * scale);
-  return std::clamp(b, 0, bins - 1);
-}
-
-// The bins' scales for `bins` per dimension.
-double PositionScale(int bins) {
-  return bins / (MountainCarBounds::kMaxPosition - MountainCarBounds::kMinPosition);
-}
-double VelocityScale(int bins) { return bins / (2 * MountainCarBounds::kMaxSpeed); }
-
-// The first action with the largest value (ties to the lowest, as numpy's argmax).
-int ArgMax(const double* q) {
-  int best = 0;
-  for (int a = 1; a < kActions; ++a) {
-    if (q[a] > q[best]) best = a;
-  }
-  return best;
-}
-
-// A Q-table and its bins: the state's bins as in training, then the greedy action.
-class QTableModel : public AgentModel {
- public:
-  QTableModel(int bins, std::vector<double> q) : bins_(bins), q_(std::move(q)) {}
-  std::string_view algorithm() const override { return "qlearning"; }
-  std::string_view environment() const override { return MountainCar::kName; }
-  double Act(const CarState& s) override { return ArgMax(Row(s)); }
-  double Value(const CarState& s) override { return Row(s)[ArgMax(Row(s))]; }
-  ModelParts Parts() const override {
-    ModelParts p;
-    p.bins = bins_;
-    p.position_scale = PositionScale(bins_);
-    p.velocity_scale = VelocityScale(bins_);
-    p.q = q_;
-    p.action = "argmax";
-    return p;
-  }
-
- private:
-  const double* Row(const CarState& s) const {
-    const int p = Bin(s.position, MountainCarBounds::kMinPosition, PositionScale(bins_), bins_);
-    const int v = Bin(s.velocity, -MountainCarBounds::kMaxSpeed, VelocityScale(bins_), bins_);
-    return q_.data() + static_cast<size_t>(p * bins_ + v) * kActions;
-  }
-
-  int bins_;
-  std::vector<double> q_;
-};
+constexpr int kQActions = MountainCar::kNumActions;
 
 }  // namespace
-
-const ParamBinding<QLearningConfig>& QLearningParams() {
-  static const ParamBinding<QLearningConfig> binding = [] {
-    using C = QLearningConfig;
-    ParamBinding<C> b;
-    b.Real("alpha", &C::alpha, Interval::OpenClosed(0, 1), "learning rate")
-        .Real("gamma", &C::gamma, Interval::Closed(0, 1), "discount rate")
-        .Int("bins", &C::bins, 2, 1000, "bins per state dimension (position, velocity)")
-        .Choice("policy", &C::policy,
-                {{"epsilon_greedy", QPolicy::kEpsilonGreedy},
-                 {"greedy", QPolicy::kGreedy},
-                 {"random", QPolicy::kRandom}},
-                "behaviour policy");
-    AddEpsilonParams(b);
-    b.Include(&C::eval, EvaluationBinding())
-        .Declare(IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"))
-        .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode")
-        .Changeable({"alpha", "gamma", "epsilon", "epsilon_decay", "epsilon_min"});
-    return b;
-  }();
-  return binding;
-}
-
-QLearningConfig QLearningConfig::FromParams(const ParamSet& params) {
-  return QLearningParams().Read(params);
-}
 
 QLearning::QLearning(const QLearningConfig& config, uint64_t seed)
     : config_(config),
       rng_(seed),
       eval_rng_(EvaluationSeed(seed)),
-      q_(static_cast<size_t>(config.bins) * config.bins * kActions, 0.0),
+      q_(static_cast<size_t>(config.bins) * config.bins * kQActions, 0.0),
       epsilon_(config.epsilon),
-      position_scale_(PositionScale(config.bins)),
-      velocity_scale_(VelocityScale(config.bins)) {}
+      position_scale_(QTablePositionScale(config.bins)),
+      velocity_scale_(QTableVelocityScale(config.bins)) {}
 
 int QLearning::StateIndex(const CarState& s) const {
-  const int p = Bin(s.position, MountainCarBounds::kMinPosition, position_scale_, config_.bins);
-  const int v = Bin(s.velocity, -MountainCarBounds::kMaxSpeed, velocity_scale_, config_.bins);
+  const int p =
+      QTableBin(s.position, MountainCarBounds::kMinPosition, position_scale_, config_.bins);
+  const int v = QTableBin(s.velocity, -MountainCarBounds::kMaxSpeed, velocity_scale_, config_.bins);
   return p * config_.bins + v;
 }
 
 int QLearning::GreedyAction(int state) const {
-  return ArgMax(&q_[static_cast<size_t>(state) * kActions]);
+  return QTableArgMax(&q_[static_cast<size_t>(state) * kQActions]);
 }
 
 void QLearning::Update(int state, int action, double reward, int next_state, bool terminal) {
   double target = reward;
   if (!terminal) {
-    const double* next = &q_[static_cast<size_t>(next_state) * kActions];
+    const double* next = &q_[static_cast<size_t>(next_state) * kQActions];
     target += config_.gamma * std::max({next[0], next[1], next[2]});
   }
-  double& q = q_[static_cast<size_t>(state) * kActions + action];
+  double& q = q_[static_cast<size_t>(state) * kQActions + action];
   q = q + config_.alpha * (target - q);
 }
 
 int QLearning::ChooseAction(int state) {
   switch (config_.policy) {
     case QPolicy::kRandom:
-      return static_cast<int>(rng_.UniformInt(kActions));
+      return static_cast<int>(rng_.UniformInt(kQActions));
     case QPolicy::kGreedy:
       return GreedyAction(state);
     case QPolicy::kEpsilonGreedy:
-      if (rng_.NextDouble() < epsilon_) return static_cast<int>(rng_.UniformInt(kActions));
+      if (rng_.NextDouble() < epsilon_) return static_cast<int>(rng_.UniformInt(kQActions));
       return GreedyAction(state);
   }
   return 0;
@@ -169,17 +96,6 @@ std::string QLearning::SaveModel() const {
   return w.Finish();
 }
 
-StatusOr<std::unique_ptr<AgentModel>> LoadQLearningModel(CheckpointReader& r) {
-  int32_t bins = 0;
-  std::vector<double> q;
-  if (!r.Get(&bins) || bins < 2 || bins > 1000 ||
-      !r.GetVector(&q, static_cast<size_t>(bins) * bins * kActions) ||
-      q.size() != static_cast<size_t>(bins) * bins * kActions || !r.AtEnd()) {
-    return Status::InvalidArgument("model: not a Q-table of 2 to 1,000 bins a dimension");
-  }
-  return std::unique_ptr<AgentModel>(std::make_unique<QTableModel>(bins, std::move(q)));
-}
-
 std::string QLearning::SaveCheckpoint() const {
   CheckpointWriter w;
   SaveRng(w, rng_);
@@ -220,15 +136,7 @@ void QLearning::Retune(double epsilon_before) {
 
 TrainerInfo QLearningTrainerInfo() {
   TrainerInfo info;
-  info.name = "qlearning";
-  info.environment = std::string(MountainCar::kName);
-  info.summary = "tabular Q-learning over a bins x bins grid (paper sections 3-6)";
-  info.params = QLearningParams().specs();
-  info.cost = [](const ParamSet& p) {
-    const int64_t bins = p.Int("bins");
-    return JobCost{bins * bins * MountainCar::kNumActions * int64_t{sizeof(double)},
-                   fmt::format("bins {}: a {} x {} x 3 Q table", bins, bins, bins)};
-  };
+  static_cast<AlgorithmSpec&>(info) = QLearningAlgorithm();
   info.create = [](const ParamSet& params, uint64_t seed) -> std::unique_ptr<Trainer> {
     return std::make_unique<QLearning>(QLearningConfig::FromParams(params), seed);
   };

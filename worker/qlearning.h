@@ -14,26 +14,10 @@
 #include "worker/evaluation.h"
 #include "worker/exploration.h"
 #include "worker/mountain_car.h"
+#include "common/algorithms/qlearning_params.h"
 #include "worker/trainer.h"
 
 namespace mcsweep {
-
-enum class QPolicy { kEpsilonGreedy, kGreedy, kRandom };
-
-struct QLearningConfig {
-  int bins = 25;
-  double alpha = 0.5;
-  double gamma = 0.8;
-  double epsilon = 0.5;
-  double epsilon_decay = 0.002;
-  double epsilon_min = 0.01;
-  QPolicy policy = QPolicy::kEpsilonGreedy;
-  int64_t max_steps = 25000;
-  EvaluationSchedule eval;
-
-  // Precondition: `params` was resolved against QLearningTrainerInfo().params.
-  static QLearningConfig FromParams(const ParamSet& params);
-};
 
 class QLearning : public Trainer {
  public:

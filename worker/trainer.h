@@ -6,8 +6,10 @@
 // parameters and seed, so the same pair gives the same episodes bit for bit on any machine and in
 // any process; only the wall-clock `seconds` differs. A trainer is used by one thread at a time.
 //
-// Adding an algorithm means one new file that defines a TrainerInfo, and one line in
-// trainer.cc's registry list.
+// Adding an algorithm means its declaration in common/algorithms/ (its config, parameters and
+// cost, and a line in registry.cc's list), one new file here that defines its TrainerInfo from
+// that, and one line in trainer.cc's list; a test holds the two lists to the same names in the
+// same order.
 #ifndef MCSWEEP_WORKER_TRAINER_H_
 #define MCSWEEP_WORKER_TRAINER_H_
 
@@ -20,6 +22,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/algorithms/registry.h"
 #include "common/params.h"
 #include "common/records.h"
 #include "common/status.h"
@@ -69,10 +72,6 @@ using EpisodeCallback = std::function<bool(const EpisodeResult&)>;
 int64_t RunTrainer(Trainer& trainer, int64_t episodes, const EpisodeCallback& on_episode,
                    const std::atomic<bool>* stop = nullptr);
 
-// Parameters every trainer has.
-inline constexpr std::string_view kEpisodesParam = "episodes";
-inline constexpr std::string_view kMaxStepsParam = "max_steps";
-
 // What a linear schedule (`lr_schedule: linear`) multiplies its start value by in 0-based
 // `episode` of a run of `episodes`: from 1 at the first towards 0 at the end.
 inline double LinearScheduleFactor(int64_t episode, int64_t episodes) {
@@ -81,42 +80,9 @@ inline double LinearScheduleFactor(int64_t episode, int64_t episodes) {
   return left > 0.0 ? left : 0.0;
 }
 
-// What one job of a trainer will hold in memory, estimated from its parameters before anything
-// is allocated, and the parameter that costs most (for messages).
-struct JobCost {
-  int64_t bytes = 0;
-  std::string what;  // "hidden [4096 x 64]: 1.1e9 weights"
-};
-
-// Weights and biases of a dense network through layers of `sizes` (inputs first).
-inline int64_t DenseParameters(const std::vector<int64_t>& sizes) {
-  int64_t n = 0;
-  for (size_t i = 1; i < sizes.size(); ++i) n += (sizes[i - 1] + 1) * sizes[i];
-  return n;
-}
-
-// Layer sizes for messages: "24, 48", or "4096 x 64" for many equal layers.
-std::string LayersText(const std::vector<int64_t>& sizes);
-
-// The most one job may need; a sweep asking for more is refused at validation.
-inline constexpr int64_t kMaxJobBytes = int64_t{4} << 30;  // 4 GiB
-
-// "1.5 GiB", "12.0 MiB", "800 B".
-std::string FormatBytes(int64_t bytes);
-
-// InvalidArgument naming `cost.what` when `cost` is more than `limit` bytes.
-Status CheckJobCost(const JobCost& cost, int64_t limit, const std::string& limit_name);
-
-struct TrainerInfo {
-  std::string name;         // "qlearning"
-  std::string environment;  // "MountainCar-v0"
-  std::string summary;      // one line for --help
-  std::vector<ParamSpec> params;  // episodes and max_steps included
-  // Reports also plot steps per episode: where the reward does not show how long an episode
-  // took (the continuous car's reward is about the goal bonus, not the steps).
-  bool plots_steps = false;
-  // Precondition: `params` was resolved against `this->params`.
-  std::function<JobCost(const ParamSet& params)> cost;
+// A trainer: its algorithm as common/algorithms/registry.h declares it (its name, environment,
+// parameters and cost), and what builds one.
+struct TrainerInfo : AlgorithmSpec {
   // Precondition: `params` was resolved against `this->params`.
   std::function<std::unique_ptr<Trainer>(const ParamSet& params, uint64_t seed)> create;
 };
@@ -126,9 +92,6 @@ const std::vector<TrainerInfo>& Trainers();
 
 // The trainer named `name`, or an InvalidArgument status listing the known names.
 StatusOr<const TrainerInfo*> FindTrainer(std::string_view name);
-
-// Every registered trainer's parameters, by algorithm name: what a sweep file is parsed against.
-AlgorithmParams RegisteredAlgorithms();
 
 }  // namespace mcsweep
 

@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-#include "worker/agent_run.h"
+#include "client/agents/agent_run.h"
 #include "worker/model.h"
 
 namespace mcsweep {

@@ -14,7 +14,9 @@
 #include <set>
 #include <thread>
 
+#include "client/agents/agent_run.h"
 #include "client/agents/agent_source.h"
+#include "client/agents/model_size.h"
 #include "client/command_util.h"
 #include "client/commands.h"
 #include "client/query/output_cells.h"
@@ -23,7 +25,6 @@
 #include "common/params.h"
 #include "common/score.h"
 #include "common/text.h"
-#include "worker/agent_run.h"
 
 namespace mcsweep {
 namespace {
@@ -143,7 +144,7 @@ StatusOr<std::vector<JobModel>> SelectJobs(ResultsReader& reader, const Evaluate
   for (const JobResult& r : *results) rows[r.job_id] = &r;
   std::vector<JobModel> out;
   for (const int64_t id : ids) {
-    auto m = LoadJobModel(reader, *rows.at(id), o.sweep_id);
+    auto m = LoadJobModel(reader, *rows.at(id), o.sweep_id, TrainedModelSize);
     if (!m.ok()) return m.status();
     out.push_back(std::move(m).value());
   }

@@ -5,6 +5,7 @@
 
 #include "client/agents/agent_source.h"
 #include "client/agents/model_export.h"
+#include "client/agents/model_size.h"
 #include "client/command_util.h"
 #include "client/commands.h"
 
@@ -20,7 +21,7 @@ int RunExportModel(const ExportModelOptions& options, std::ostream& out, std::os
   std::string path;
   auto reader = OpenAgentDatabase(options.db, &path);
   if (!reader.ok()) return fail(reader.status());
-  auto job = LoadJobModel(**reader, options.job_id);
+  auto job = LoadJobModel(**reader, options.job_id, TrainedModelSize);
   if (!job.ok()) return fail(job.status());
   std::string bytes;
   if (options.format == "onnx") {

@@ -4,22 +4,19 @@
 
 #include <string>
 
+#include "common/algorithms/registry.h"
 #include "common/sweep_spec.h"
 #include "worker/model.h"
-#include "worker/trainer.h"
 
 namespace mcsweep {
 namespace {
 
 // Why a job that ended as `job` is has no model when its trained agent, as its trainer makes one
 // with its parameters, is over what a worker sends with a job's end; "" when it is not.
-std::string TooBigToSend(const std::string& algorithm, const JobResult& job) {
-  auto info = FindTrainer(algorithm);
-  if (!info.ok()) return "";
-  auto params = ParamSetFromJson(algorithm, (*info)->params, job.params_json);
-  if (!params.ok()) return "";
-  // Within the limit for one job (checked when the sweep was submitted), so this fits too.
-  const size_t bytes = (*info)->create(*params, job.seed)->SaveModel().size();
+std::string TooBigToSend(const std::string& algorithm, const JobResult& job,
+                         const ModelSizeFn& model_size) {
+  if (!model_size) return "";
+  const size_t bytes = model_size(algorithm, job);
   if (bytes <= kMaxModelBytes) return "";
   return fmt::format(
       " (its trained agent is {} bytes, over the {} a worker sends with a job's end: none was "
@@ -29,10 +26,13 @@ std::string TooBigToSend(const std::string& algorithm, const JobResult& job) {
 
 // What the sweep's models: rule keeps, in words, from its stored file; or why the job's agent
 // was too big to keep.
-std::string KeptByRule(ResultsReader& reader, int64_t sweep_id, const JobResult& job) {
+std::string KeptByRule(ResultsReader& reader, int64_t sweep_id, const JobResult& job,
+                       const ModelSizeFn& model_size) {
   auto sweep = reader.GetSweep(sweep_id);
   if (!sweep.ok()) return "";
-  if (std::string why = TooBigToSend(sweep->algorithm, job); !why.empty()) return why;
+  if (std::string why = TooBigToSend(sweep->algorithm, job, model_size); !why.empty()) {
+    return why;
+  }
   auto spec = ParseSweepSpec(sweep->spec_text, sweep->name, RegisteredAlgorithms());
   if (!spec.ok()) return "";
   const ModelsRule& rule = spec->models;
@@ -49,18 +49,20 @@ std::string KeptByRule(ResultsReader& reader, int64_t sweep_id, const JobResult&
 
 }  // namespace
 
-StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id) {
+StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id,
+                                const ModelSizeFn& model_size) {
   auto sweep_id = reader.SweepOfJob(job_id);
   if (!sweep_id.ok()) return sweep_id.status();
   auto results = reader.Results(*sweep_id);
   if (!results.ok()) return results.status();
   for (const JobResult& r : *results) {
-    if (r.job_id == job_id) return LoadJobModel(reader, r, *sweep_id);
+    if (r.job_id == job_id) return LoadJobModel(reader, r, *sweep_id, model_size);
   }
   return Status::NotFound("no job " + std::to_string(job_id));
 }
 
-StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int64_t sweep_id) {
+StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int64_t sweep_id,
+                                const ModelSizeFn& model_size) {
   const int64_t job_id = job.job_id;
   JobModel out;
   out.job = job;
@@ -76,7 +78,7 @@ StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int
     if (out.job.status == JobStatus::kFailed) {
       why = " (it failed: a failed job keeps none)";
     } else if (IsFinal(out.job.status) || out.job.status == JobStatus::kPaused) {
-      why = KeptByRule(reader, sweep_id, out.job);
+      why = KeptByRule(reader, sweep_id, out.job, model_size);
     } else {
       why = fmt::format(" yet (it is {}; its agent is kept when it ends)",
                         JobStatusName(out.job.status));

@@ -5,8 +5,11 @@
 #define MCSWEEP_CLIENT_AGENTS_JOB_MODEL_H_
 
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <string>
 
+#include "client/agents/model_size.h"
 #include "common/database/results_reader.h"
 #include "common/status.h"
 #include "worker/model.h"
@@ -21,9 +24,11 @@ struct JobModel {
 
 // InvalidArgument (exit 2) for a cancelled job, one without a model (saying why) and a model
 // that does not load; NotFound for an unknown job.
-StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id);
+StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id,
+                                const ModelSizeFn& model_size = nullptr);
 // The same for a job whose row (of sweep `sweep_id`) the caller has read already.
-StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int64_t sweep_id);
+StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int64_t sweep_id,
+                                const ModelSizeFn& model_size = nullptr);
 
 }  // namespace mcsweep
 

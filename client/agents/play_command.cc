@@ -7,12 +7,13 @@
 #include <fstream>
 #include <ostream>
 
+#include "client/agents/agent_run.h"
 #include "client/agents/agent_source.h"
 #include "client/agents/agent_view.h"
+#include "client/agents/model_size.h"
 #include "client/command_util.h"
 #include "client/commands.h"
 #include "common/text.h"
-#include "worker/agent_run.h"
 
 namespace mcsweep {
 namespace {
@@ -82,7 +83,7 @@ int RunPlay(const PlayOptions& options, std::ostream& out, std::ostream& err) {
   std::string path;
   auto reader = OpenAgentDatabase(options.db, &path);
   if (!reader.ok()) return fail(reader.status());
-  auto job = LoadJobModel(**reader, options.job_id);
+  auto job = LoadJobModel(**reader, options.job_id, TrainedModelSize);
   if (!job.ok()) return fail(job.status());
   AgentModel& model = *job->model;
   auto start = StartState(options, model);

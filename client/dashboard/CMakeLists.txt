@@ -30,5 +30,5 @@ add_library(mcsweep::dashboard ALIAS mcsweep_dashboard)
 mcsweep_target_defaults(mcsweep_dashboard)
 target_link_libraries(mcsweep_dashboard
   PUBLIC mcsweep::common
-  PRIVATE mcsweep::database mcsweep::report mcsweep::worker mcsweep_agent_view PkgConfig::HTTPLIB
+  PRIVATE mcsweep::database mcsweep::report mcsweep::algorithms mcsweep_agent_view PkgConfig::HTTPLIB
           nlohmann_json::nlohmann_json)

@@ -25,7 +25,7 @@
 #include "common/score.h"
 #include "common/sweep_spec.h"
 #include "common/text.h"
-#include "worker/trainer.h"
+#include "common/algorithms/registry.h"
 
 namespace mcsweep {
 namespace {
@@ -394,7 +394,8 @@ bool SameSecret(const std::string& a, const std::string& b) {
 
 // The job's stored agent driving one episode from `seed`'s start state, and its maps: the data
 // of client/agents/agent_view.js. 404 with the reason when there is no agent to show.
-HttpReply JobAgent(ResultsReader& store, int64_t job_id, const Query& query) {
+HttpReply JobAgent(ResultsReader& store, int64_t job_id, const Query& query,
+                   const ModelSizeFn& model_size) {
   uint64_t seed = 0;
   for (const auto& [key, value] : query) {
     if (key != "seed") continue;
@@ -402,7 +403,7 @@ HttpReply JobAgent(ResultsReader& store, int64_t job_id, const Query& query) {
     if (!v || *v < 0) return ErrorReply(400, "seed: expected a non-negative integer");
     seed = static_cast<uint64_t>(*v);
   }
-  auto job = LoadJobModel(store, job_id);
+  auto job = LoadJobModel(store, job_id, model_size);
   if (!job.ok()) {
     return ErrorReply(job.status().code() == Status::Code::kIoError ? 500 : 404,
                       job.status().message());
@@ -420,7 +421,7 @@ HttpReply JobAgent(ResultsReader& store, int64_t job_id, const Query& query) {
 }  // namespace
 
 HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
-                                 const Query& query) {
+                                 const Query& query, const ModelSizeFn& model_size) {
   if (path == "/" || path == "/index.html") {
     if (Status s = CheckQuery(query, {"sweep", "compare", "y", "best"}); !s.ok()) {
       return ErrorReply(400, s.message());
@@ -471,7 +472,7 @@ HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
     if (Status s = CheckQuery(query, {"seed"}); !s.ok()) return ErrorReply(400, s.message());
     auto store = open();
     if (!store.ok()) return FromStatus(store.status());
-    return JobAgent(**store, *id, query);
+    return JobAgent(**store, *id, query, model_size);
   }
   if (parts.size() == 5 && parts[2] == "jobs" && parts[4] == "episodes") {
     const std::optional<int64_t> id = PathId(parts[3]);
@@ -556,9 +557,10 @@ StatusOr<std::unique_ptr<DashboardServer>> DashboardServer::Create(
     return httplib::Server::HandlerResponse::Handled;
   });
   const std::string db = options.db;
-  auto handle = [db](const httplib::Request& req, httplib::Response& res) {
+  const ModelSizeFn model_size = options.model_size;
+  auto handle = [db, model_size](const httplib::Request& req, httplib::Response& res) {
     Query query(req.params.begin(), req.params.end());
-    const HttpReply reply = HandleDashboardRequest(db, req.path, query);
+    const HttpReply reply = HandleDashboardRequest(db, req.path, query, model_size);
     res.status = reply.status;
     res.set_header("Cache-Control", "no-store");
     res.set_header("X-Content-Type-Options", "nosniff");

@@ -25,6 +25,7 @@
 #include <memory>
 #include <string>
 
+#include "client/agents/model_size.h"
 #include "common/status.h"
 
 namespace mcsweep {
@@ -47,6 +48,9 @@ struct DashboardOptions {
   std::string listen_flag = "--listen";
   std::string token_flag = "--token-file";
   HttpLimits limits;
+  // What a job's model would weigh, for the agent page's reason when none was kept (given by
+  // the binary, which links the trainers; none: the reason is the models: rule's alone).
+  ModelSizeFn model_size;
 };
 
 // One HTTP response, as the server sends it.
@@ -59,7 +63,8 @@ struct HttpReply {
 // The API without the network: the reply to GET `path` with the decoded query parameters
 // `query` (name, value pairs in order). For tests and for the server.
 HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
-                                 const std::vector<std::pair<std::string, std::string>>& query);
+                                 const std::vector<std::pair<std::string, std::string>>& query,
+                                 const ModelSizeFn& model_size = nullptr);
 
 // HOST:PORT split and checked; InvalidArgument naming `flag` otherwise.
 StatusOr<std::pair<std::string, int>> ParseListenAddress(const std::string& listen,

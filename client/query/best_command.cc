@@ -20,7 +20,7 @@
 #include "common/score.h"
 #include "common/sweep_spec.h"
 #include "common/text.h"
-#include "worker/trainer.h"
+#include "common/algorithms/registry.h"
 
 namespace mcsweep {
 namespace {

@@ -36,9 +36,11 @@ StatusOr<std::string> ReadToken(const std::string& path, const std::string& flag
 StatusOr<std::unique_ptr<DashboardServer>> OpenDashboard(const std::string& db,
                                                          const std::string& listen,
                                                          const std::string& token_file,
-                                                         std::ostream& out, bool coordinator) {
+                                                         std::ostream& out, bool coordinator,
+                                                         const ModelSizeFn& model_size) {
   DashboardOptions d;
   d.db = db;
+  d.model_size = model_size;
   d.listen = listen;
   if (coordinator) {
     d.listen_flag = "--http";
@@ -65,7 +67,8 @@ int RunDashboard(const DashboardCommandOptions& options, const std::atomic<bool>
     return Fail(err, "dashboard",
                 Status::InvalidArgument("--db " + options.db + ": no such database file"));
   }
-  auto server = OpenDashboard(options.db, options.listen, options.token_file, out, false);
+  auto server = OpenDashboard(options.db, options.listen, options.token_file, out, false,
+                              options.model_size);
   if (!server.ok()) return Fail(err, "dashboard", server.status());
   const Status s = (*server)->Serve(stop);
   if (!s.ok()) return Fail(err, "dashboard", s);

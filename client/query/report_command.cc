@@ -15,7 +15,7 @@
 #include "common/score.h"
 #include "common/sweep_spec.h"
 #include "common/text.h"
-#include "worker/trainer.h"
+#include "common/algorithms/registry.h"
 
 namespace mcsweep {
 namespace {
@@ -110,8 +110,8 @@ StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& optio
   auto objectives = source.GetObjectives(options.sweep_id);
   if (!objectives.ok()) return objectives.status();
   data.objectives = std::move(objectives).value();
-  if (auto trainer = FindTrainer(data.sweep.algorithm); trainer.ok()) {
-    data.steps_curves = (*trainer)->plots_steps;
+  if (auto spec = FindAlgorithm(data.sweep.algorithm); spec.ok()) {
+    data.steps_curves = (*spec)->plots_steps;
   }
   const ScoreBounds rewards = ScoreBoundsOf(data.sweep.algorithm, data.jobs, Objective());
   data.reward_min = rewards.low;

@@ -11,6 +11,7 @@
 
 #include "client/command_util.h"
 #include "client/commands.h"
+#include "client/service/model_check.h"
 #include "client/progress.h"
 #include "client/query/results_format.h"
 #include "client/service/embedded.h"

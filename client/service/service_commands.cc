@@ -5,8 +5,10 @@
 #include <ostream>
 #include <thread>
 
+#include "client/agents/model_size.h"
 #include "client/command_util.h"
 #include "client/commands.h"
+#include "client/service/model_check.h"
 #include "client/dashboard/dashboard.h"
 #include "common/transport.h"
 #include "coordinator/coordinator.h"
@@ -116,7 +118,8 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& given, const std::ato
   // The dashboard reads the same file through connections of its own, read-only.
   std::unique_ptr<DashboardServer> dashboard;
   if (!options.http.empty()) {
-    auto opened = OpenDashboard(options.db, options.http, options.http_token_file, out, true);
+    auto opened = OpenDashboard(options.db, options.http, options.http_token_file, out, true,
+                                TrainedModelSize);
     if (!opened.ok()) return Fail(err, "coordinator", opened.status());
     dashboard = std::move(opened).value();
   }

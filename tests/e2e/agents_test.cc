@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "tests/e2e/e2e_util.h"
-#include "worker/agent_run.h"
+#include "client/agents/agent_run.h"
 #include "worker/model.h"
 
 namespace mcsweep {

@@ -7,7 +7,9 @@ tests/:
             (the one mapping; the store's SQL spells them in SQL's own quotes);
   layers    common/ includes neither worker/ nor coordinator/; worker/ and coordinator/ include
             each other never; under client/ only service/ (the commands that start a
-            coordinator) includes coordinator/.
+            coordinator) includes coordinator/; the query side (client/query/, report/,
+            dashboard/, the commands' shared helpers and the agent view they draw with)
+            includes of worker/ only what acts (model.h, mountain_car.h), no trainer.
 
 Usage: code_shape.py SOURCE_DIR [--self-test]. Prints each breach as FILE:LINE: what, and exits 1
 when there is one, 0 when there is none.
@@ -137,6 +139,14 @@ def includes(text):
             yield number, m.group(1)
 
 
+# The query side's files, and the only worker/ headers they may include: a model and its
+# environment (mcsweep_agent), never a trainer.
+TRAINER_FREE = ("client/query/", "client/report/", "client/dashboard/", "client/command_util.",
+                "client/progress.", "client/agents/agent_view.", "client/agents/job_model.",
+                "client/agents/agent_run.", "client/agents/model_size.")
+AGENT_HEADERS = ("worker/model.h", "worker/mountain_car.h")
+
+
 def layer_breach(rel, header):
     top = rel.split("/")[0]
     if top == "common" and header.startswith(("worker/", "coordinator/", "client/")):
@@ -148,6 +158,10 @@ def layer_breach(rel, header):
     if (top == "client" and header.startswith("coordinator/") and
             not rel.startswith("client/service/")):
         return "only client/service/ (the commands that start a coordinator) includes coordinator/"
+    if (rel.startswith(TRAINER_FREE) and header.startswith("worker/") and
+            header not in AGENT_HEADERS):
+        return ("the query side links no trainer: of worker/ only " + ", ".join(AGENT_HEADERS) +
+                " (an algorithm's data is common/algorithms/)")
     return None
 
 
@@ -196,6 +210,9 @@ def self_test():
     assert not layer_breach("client/service/embedded.h", "coordinator/store.h")
     assert layer_breach("common/rng.h", "worker/checkpoint.h")
     assert not layer_breach("worker/dqn.cc", "common/rng.h")
+    assert layer_breach("client/query/best_command.cc", "worker/trainer.h")
+    assert not layer_breach("client/query/report_command.cc", "worker/model.h")
+    assert not layer_breach("client/agents/trained_model_size.cc", "worker/trainer.h")
     print("self-test passed")
 
 

@@ -1,4 +1,4 @@
-#include "worker/param_binding.h"
+#include "common/algorithms/param_binding.h"
 
 #include <gtest/gtest.h>
 

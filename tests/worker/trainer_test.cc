@@ -22,6 +22,29 @@ TEST(TrainerRegistryTest, FindsQLearningWithThePaperDefaults) {
   EXPECT_EQ(params->Int("max_steps"), 25000);
 }
 
+// The algorithms' declarations (common/algorithms/, what the query side reads) and the trainers
+// that run them are one list: the same names in the same order, each trainer with its
+// declaration's parameters and environment, and building from them.
+TEST(TrainerRegistryTest, EveryDeclaredAlgorithmHasItsTrainerAndNoTrainerIsUndeclared) {
+  ASSERT_EQ(Trainers().size(), Algorithms().size());
+  for (size_t i = 0; i < Algorithms().size(); ++i) {
+    const AlgorithmSpec& spec = Algorithms()[i];
+    const TrainerInfo& trainer = Trainers()[i];
+    EXPECT_EQ(trainer.name, spec.name);
+    EXPECT_EQ(trainer.environment, spec.environment);
+    ASSERT_EQ(trainer.params.size(), spec.params.size()) << spec.name;
+    for (size_t k = 0; k < spec.params.size(); ++k) {
+      EXPECT_EQ(trainer.params[k].name, spec.params[k].name);
+      EXPECT_EQ(trainer.params[k].can_change, spec.params[k].can_change);
+    }
+    auto params = ResolveParams(spec.name, spec.params, {});
+    ASSERT_TRUE(params.ok()) << spec.name;
+    EXPECT_NE(trainer.create(*params, 1), nullptr) << spec.name;
+    EXPECT_GT(spec.cost(*params).bytes, 0) << spec.name;
+  }
+  EXPECT_EQ(RegisteredAlgorithms().size(), Algorithms().size());
+}
+
 TEST(TrainerRegistryTest, UnknownAlgorithmListsTheKnownOnes) {
   auto info = FindTrainer("sarsa");
   ASSERT_FALSE(info.ok());

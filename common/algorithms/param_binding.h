@@ -11,8 +11,8 @@
 //   QLearningConfig c = b.Read(resolved_params);
 //
 // Header-only. A binding is built once and then only read: safe to share between threads.
-#ifndef MCSWEEP_WORKER_PARAM_BINDING_H_
-#define MCSWEEP_WORKER_PARAM_BINDING_H_
+#ifndef MCSWEEP_COMMON_ALGORITHMS_PARAM_BINDING_H_
+#define MCSWEEP_COMMON_ALGORITHMS_PARAM_BINDING_H_
 
 #include <cstdint>
 #include <functional>
@@ -126,4 +126,4 @@ class ParamBinding {
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_WORKER_PARAM_BINDING_H_
+#endif  // MCSWEEP_COMMON_ALGORITHMS_PARAM_BINDING_H_

@@ -1,4 +1,4 @@
-#include "worker/agent_run.h"
+#include "client/agents/agent_run.h"
 
 #include <cmath>
 
