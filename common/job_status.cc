@@ -2,6 +2,7 @@
 
 #include <array>
 #include <ostream>
+#include <string>
 #include <utility>
 
 namespace mcsweep {
@@ -55,6 +56,22 @@ bool HasResult(JobStatus status) { return status != JobStatus::kFailed; }
 std::string_view SweepStatusName(SweepStatus status) { return NameOf(kSweepNames, status); }
 std::optional<SweepStatus> ParseSweepStatus(std::string_view name) {
   return Parse(kSweepNames, name);
+}
+
+std::string SqlName(JobStatus status) { return "'" + std::string(JobStatusName(status)) + "'"; }
+std::string SqlName(SweepStatus status) { return "'" + std::string(SweepStatusName(status)) + "'"; }
+
+std::string SqlNames(std::initializer_list<JobStatus> statuses) {
+  std::string out = "(";
+  for (const JobStatus s : statuses) out += (out.size() > 1 ? ", " : "") + SqlName(s);
+  return out + ")";
+}
+
+std::string SqlAllJobStatuses() {
+  std::string out = "(";
+  for (const auto& [status, name] : kJobNames)
+    out += (out.size() > 1 ? ", " : "") + SqlName(status);
+  return out + ")";
 }
 
 std::ostream& operator<<(std::ostream& out, JobStatus status) {

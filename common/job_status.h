@@ -1,12 +1,15 @@
 // A job's status and a sweep's, as the results database stores them (`jobs.status`,
 // `sweeps.status`) and the protocol and every output spell them. The names are mapped here and
-// nowhere else: code compares the enums, and the store's SQL, this file's tables and the page's
-// script are the only places the words appear.
+// nowhere else: code compares the enums, SQL is written with the quoted names made here
+// (SqlName, SqlNames), the dashboard's page is served the names (its STATUS table), and the
+// protocol's JobStatusCode enum spells them too (a test holds it to this table).
 #ifndef MCSWEEP_COMMON_JOB_STATUS_H_
 #define MCSWEEP_COMMON_JOB_STATUS_H_
 
+#include <initializer_list>
 #include <iosfwd>
 #include <optional>
+#include <string>
 #include <string_view>
 
 namespace mcsweep {
@@ -47,6 +50,13 @@ enum class SweepStatus {
 // "active", "done", "cancelled".
 std::string_view SweepStatusName(SweepStatus status);
 std::optional<SweepStatus> ParseSweepStatus(std::string_view name);
+
+// A status as an SQL literal, 'queued'; several as a list for IN, ('queued', 'running'); every job
+// status, in the table's order (the jobs table's CHECK).
+std::string SqlName(JobStatus status);
+std::string SqlName(SweepStatus status);
+std::string SqlNames(std::initializer_list<JobStatus> statuses);
+std::string SqlAllJobStatuses();
 
 // The names, for logs and test messages.
 std::ostream& operator<<(std::ostream& out, JobStatus status);

@@ -14,6 +14,13 @@
 namespace mcsweep {
 namespace {
 
+// The statuses of a job not ended, as SQL's list.
+const std::string& Unfinished() {
+  static const std::string kList =
+      SqlNames({JobStatus::kQueued, JobStatus::kRunning, JobStatus::kPaused});
+  return kList;
+}
+
 void BindOptionalReal(sqlite3_stmt* s, int i, double v) {
   if (std::isnan(v)) {
     sqlite3_bind_null(s, i);
@@ -230,7 +237,8 @@ Status Store::AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs,
 }
 
 StatusOr<std::vector<int64_t>> Store::ActiveSweeps() {
-  Stmt s(db_, "SELECT id FROM sweeps WHERE status = 'active' ORDER BY id");
+  Stmt s(db_,
+         "SELECT id FROM sweeps WHERE status = " + SqlName(SweepStatus::kActive) + " ORDER BY id");
   if (!s.ok()) return Error("active sweeps");
   std::vector<int64_t> out;
   while (s.Step() == SQLITE_ROW) out.push_back(s.ColInt(0));
@@ -259,9 +267,9 @@ JobRecord ReadJob(Stmt& s) {
 }  // namespace
 
 StatusOr<std::vector<JobRecord>> Store::UnfinishedJobs() {
-  Stmt s(db_, (JobColumns(scheduler_columns_) +
-               "WHERE j.status IN ('queued', 'running', 'paused') ORDER BY j.id")
-                  .c_str());
+  Stmt s(db_,
+         (JobColumns(scheduler_columns_) + "WHERE j.status IN " + Unfinished() + " ORDER BY j.id")
+             .c_str());
   if (!s.ok()) return Error("unfinished jobs");
   std::vector<JobRecord> out;
   while (s.Step() == SQLITE_ROW) out.push_back(ReadJob(s));
@@ -276,8 +284,8 @@ StatusOr<std::vector<JobRecord>> Store::ResumeCancelled(int64_t sweep_id) {
     Rollback();
     return s;
   };
-  Stmt read(db_, (JobColumns(scheduler_columns_) +
-                  "WHERE j.sweep_id = ? AND j.status = 'cancelled' ORDER BY j.id")
+  Stmt read(db_, (JobColumns(scheduler_columns_) + "WHERE j.sweep_id = ? AND j.status = " +
+                  SqlName(JobStatus::kCancelled) + " ORDER BY j.id")
                      .c_str());
   if (!read.ok()) return fail("read cancelled jobs");
   read.Int(1, sweep_id);
@@ -290,12 +298,12 @@ StatusOr<std::vector<JobRecord>> Store::ResumeCancelled(int64_t sweep_id) {
     Rollback();
     return out;
   }
-  Stmt sweep(db_, "UPDATE sweeps SET status = 'active' WHERE id = ?");
+  Stmt sweep(db_, "UPDATE sweeps SET status = " + SqlName(SweepStatus::kActive) + " WHERE id = ?");
   sweep.Int(1, sweep_id);
   if (!sweep.ok() || sweep.Step() != SQLITE_DONE) return fail("resume sweep");
-  Stmt jobs(db_,
-            "UPDATE jobs SET status = 'queued', error = '', finished_at = NULL "
-            "WHERE sweep_id = ? AND status = 'cancelled'");
+  Stmt jobs(db_, "UPDATE jobs SET status = " + SqlName(JobStatus::kQueued) +
+                     ", error = '', finished_at = NULL WHERE sweep_id = ? AND status = " +
+                     SqlName(JobStatus::kCancelled));
   jobs.Int(1, sweep_id);
   if (!jobs.ok() || jobs.Step() != SQLITE_DONE) return fail("requeue cancelled jobs");
   MCSWEEP_RETURN_IF_ERROR(Commit());
@@ -312,9 +320,9 @@ StatusOr<JobRecord> Store::GetJob(int64_t job_id) {
 
 Status Store::MarkRunning(int64_t job_id, const std::string& worker, int64_t attempt, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark running"));
-  Stmt s(db_,
-         "UPDATE jobs SET status = 'running', worker = ?, attempts = ?, "
-         "started_at = COALESCE(started_at, ?) WHERE id = ?");
+  Stmt s(db_, "UPDATE jobs SET status = " + SqlName(JobStatus::kRunning) +
+                  ", worker = ?, attempts = ?, "
+                  "started_at = COALESCE(started_at, ?) WHERE id = ?");
   s.Text(1, worker);
   s.Int(2, attempt);
   s.Real(3, now);
@@ -324,14 +332,14 @@ Status Store::MarkRunning(int64_t job_id, const std::string& worker, int64_t att
 
 Status Store::MarkQueued(int64_t job_id, int64_t attempts) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark queued"));
-  Stmt s(db_, "UPDATE jobs SET status = 'queued', worker = NULL, attempts = ? WHERE id = ?");
+  Stmt s(db_, "UPDATE jobs SET status = " + SqlName(JobStatus::kQueued) +
+                  ", worker = NULL, attempts = ? WHERE id = ?");
   s.Int(1, attempts);
   s.Int(2, job_id);
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark queued");
 }
 
-Status Store::MarkFinished(int64_t job_id, JobStatus status, const std::string& error,
-                           double now) {
+Status Store::MarkFinished(int64_t job_id, JobStatus status, const std::string& error, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark finished"));
   Stmt s(db_, "UPDATE jobs SET status = ?, error = NULLIF(?, ''), finished_at = ? WHERE id = ?");
   s.Text(1, std::string(JobStatusName(status)));
@@ -345,7 +353,8 @@ Status Store::MarkFinished(int64_t job_id, JobStatus status, const std::string& 
 
 Status Store::MarkPaused(int64_t job_id, int rung) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark paused"));
-  Stmt s(db_, "UPDATE jobs SET status = 'paused', rung = ? WHERE id = ?");
+  Stmt s(db_,
+         "UPDATE jobs SET status = " + SqlName(JobStatus::kPaused) + ", rung = ? WHERE id = ?");
   s.Int(1, rung);
   s.Int(2, job_id);
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark paused");
@@ -353,9 +362,9 @@ Status Store::MarkPaused(int64_t job_id, int rung) {
 
 Status Store::MarkStopped(int64_t job_id, int rung, const std::string& reason, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark stopped"));
-  Stmt s(db_,
-         "UPDATE jobs SET status = 'stopped', rung = ?, reason = ?, "
-         "finished_at = ? WHERE id = ?");
+  Stmt s(db_, "UPDATE jobs SET status = " + SqlName(JobStatus::kStopped) +
+                  ", rung = ?, reason = ?, "
+                  "finished_at = ? WHERE id = ?");
   s.Int(1, rung);
   s.Text(2, reason);
   s.Real(3, now);
@@ -371,19 +380,21 @@ Status Store::Ended(int64_t job_id, bool keep_checkpoint) {
     if (drop.Step() != SQLITE_DONE) return Error("drop checkpoint");
   }
   // A sweep whose jobs have all ended is done.
-  Stmt sweep(
-      db_,
-      "UPDATE sweeps SET status = 'done' WHERE id = (SELECT sweep_id FROM jobs WHERE id = ?)"
-      " AND status = 'active' AND NOT EXISTS (SELECT 1 FROM jobs WHERE sweep_id = "
-      "sweeps.id AND status IN ('queued', 'running', 'paused')) AND (SELECT COUNT(*) FROM jobs "
-      "WHERE sweep_id = sweeps.id) >= sweeps.jobs");
+  Stmt sweep(db_,
+             "UPDATE sweeps SET status = " + SqlName(SweepStatus::kDone) +
+                 " WHERE id = (SELECT sweep_id FROM jobs WHERE id = ?) AND status = " +
+                 SqlName(SweepStatus::kActive) +
+                 " AND NOT EXISTS (SELECT 1 FROM jobs WHERE sweep_id = sweeps.id AND status IN " +
+                 Unfinished() +
+                 ") AND (SELECT COUNT(*) FROM jobs WHERE sweep_id = sweeps.id) >= sweeps.jobs");
   sweep.Int(1, job_id);
   return sweep.Step() == SQLITE_DONE ? Status::Ok() : Error("mark sweep done");
 }
 
 Status Store::MarkSweepCancelled(int64_t sweep_id) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark sweep cancelled"));
-  Stmt s(db_, "UPDATE sweeps SET status = 'cancelled' WHERE id = ? AND status = 'active'");
+  Stmt s(db_, "UPDATE sweeps SET status = " + SqlName(SweepStatus::kCancelled) +
+                  " WHERE id = ? AND status = " + SqlName(SweepStatus::kActive));
   s.Int(1, sweep_id);
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("cancel sweep");
 }
@@ -423,6 +434,5 @@ StatusOr<int64_t> Store::InsertEpisodes(int64_t job_id, const std::vector<Episod
   }
   return inserted;
 }
-
 
 }  // namespace mcsweep

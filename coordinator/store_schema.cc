@@ -17,8 +17,8 @@ constexpr const char* kJobsTable = R"sql((
   idx INTEGER NOT NULL,
   params TEXT NOT NULL,
   seed INTEGER NOT NULL,
-  status TEXT NOT NULL DEFAULT 'queued'
-    CHECK (status IN ('queued', 'running', 'paused', 'done', 'failed', 'cancelled', 'stopped')),
+  status TEXT NOT NULL DEFAULT %QUEUED%
+    CHECK (status IN %JOB_STATUSES%),
   attempts INTEGER NOT NULL DEFAULT 0,
   worker TEXT,
   started_at REAL,
@@ -40,7 +40,7 @@ CREATE TABLE IF NOT EXISTS sweeps (
   jobs INTEGER NOT NULL,
   episodes_per_job INTEGER NOT NULL,
   created_at REAL NOT NULL,
-  status TEXT NOT NULL DEFAULT 'active'
+  status TEXT NOT NULL DEFAULT %ACTIVE%
 );
 CREATE INDEX IF NOT EXISTS sweeps_by_hash ON sweeps(spec_hash);
 CREATE TABLE IF NOT EXISTS jobs %JOBS%;
@@ -91,11 +91,20 @@ CREATE TABLE IF NOT EXISTS checkpoints (
 );
 )sql";
 
-// `sql` with the jobs table's columns in place of %JOBS%.
+// `sql` with the jobs table's columns in place of %JOBS%, and the statuses' names (from
+// common/job_status.h, the one table) in place of %QUEUED%, %ACTIVE% and %JOB_STATUSES%.
 std::string WithJobsTable(const char* sql) {
   std::string out = sql;
-  const size_t at = out.find("%JOBS%");
-  if (at != std::string::npos) out.replace(at, 6, kJobsTable);
+  const auto put = [&out](const std::string& name, const std::string& text) {
+    for (size_t at = out.find(name); at != std::string::npos; at = out.find(name, at)) {
+      out.replace(at, name.size(), text);
+      at += text.size();
+    }
+  };
+  put("%JOBS%", kJobsTable);
+  put("%QUEUED%", SqlName(JobStatus::kQueued));
+  put("%ACTIVE%", SqlName(SweepStatus::kActive));
+  put("%JOB_STATUSES%", SqlAllJobStatuses());
   return out;
 }
 

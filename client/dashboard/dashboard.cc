@@ -20,12 +20,12 @@
 #include "client/dashboard/assets.h"
 #include "client/dashboard/bounded_server.h"
 #include "client/report/importance.h"
+#include "common/algorithms/registry.h"
 #include "common/database/results_reader.h"
 #include "common/records.h"
 #include "common/score.h"
 #include "common/sweep_spec.h"
 #include "common/text.h"
-#include "common/algorithms/registry.h"
 
 namespace mcsweep {
 namespace {
@@ -95,8 +95,8 @@ StatusOr<int64_t> IntParam(const Query& query, const std::string& name, int64_t 
 }
 
 // A comma-separated list of integers in [lo, hi], at most `max` of them ("" is the empty list).
-StatusOr<std::vector<int64_t>> IntListParam(const Query& query, const std::string& name,
-                                            int64_t lo, int64_t hi, size_t max) {
+StatusOr<std::vector<int64_t>> IntListParam(const Query& query, const std::string& name, int64_t lo,
+                                            int64_t hi, size_t max) {
   std::vector<int64_t> out;
   for (const auto& [key, value] : query) {
     if (key != name || value.empty()) continue;
@@ -179,8 +179,8 @@ Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::strin
   }
   Json importance = Json::array();
   for (const Importance& imp : ParameterImportance(configs, swept)) {
-    importance.push_back(
-        Json{{"parameter", imp.parameter}, {"eta_squared", imp.eta_squared}, {"groups", imp.groups}});
+    importance.push_back(Json{
+        {"parameter", imp.parameter}, {"eta_squared", imp.eta_squared}, {"groups", imp.groups}});
   }
   return Json{{"objective", Json{{"metric", objective.MetricName()},
                                  {"column", objective.Column()},
@@ -358,7 +358,8 @@ HttpReply Curves(ResultsReader& store, int64_t sweep, const Query& query) {
 }
 
 HttpReply JobEpisodes(ResultsReader& store, int64_t job, const Query& query) {
-  if (Status s = CheckQuery(query, {"after", "limit"}); !s.ok()) return ErrorReply(400, s.message());
+  if (Status s = CheckQuery(query, {"after", "limit"}); !s.ok())
+    return ErrorReply(400, s.message());
   auto after = IntParam(query, "after", -1, INT64_MAX - 1, -1);
   if (!after.ok()) return ErrorReply(400, after.status().message());
   auto limit = IntParam(query, "limit", 1, kMaxEpisodesPage, 1000);
@@ -418,15 +419,31 @@ HttpReply JobAgent(ResultsReader& store, int64_t job_id, const Query& query,
   return {200, "application/json", AgentViewData(model, title, steps)};
 }
 
+// The page with its STATUS table filled in: every job status's name, as this binary spells it,
+// in the order `status` shows them.
+std::string WithStatusNames(std::string_view page) {
+  std::string out(page);
+  std::string table = "{";
+  for (const JobStatus s : kJobStatusesShown) {
+    const std::string name(JobStatusName(s));
+    table += (table.size() > 1 ? ", " : "") + name + ": " + Json(name).dump();
+  }
+  table += "}";
+  const std::string slot = "/*@STATUS@*/null";
+  if (const size_t at = out.find(slot); at != std::string::npos)
+    out.replace(at, slot.size(), table);
+  return out;
+}
+
 }  // namespace
 
-HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
-                                 const Query& query, const ModelSizeFn& model_size) {
+HttpReply HandleDashboardRequest(const std::string& db, const std::string& path, const Query& query,
+                                 const ModelSizeFn& model_size) {
   if (path == "/" || path == "/index.html") {
     if (Status s = CheckQuery(query, {"sweep", "compare", "y", "best"}); !s.ok()) {
       return ErrorReply(400, s.message());
     }
-    return {200, "text/html; charset=utf-8", std::string(DashboardPage())};
+    return {200, "text/html; charset=utf-8", WithStatusNames(DashboardPage())};
   }
   if (path == "/job") {
     if (Status s = CheckQuery(query, {"id", "seed"}); !s.ok()) return ErrorReply(400, s.message());
@@ -534,8 +551,8 @@ StatusOr<std::unique_ptr<DashboardServer>> DashboardServer::Create(
   }
   if (!IsLoopbackHost(address->first) && options.token.empty()) {
     return Status::InvalidArgument(options.listen_flag + " " + options.listen +
-                                   " is reachable from other machines: give " +
-                                   options.token_flag + " (every request must then carry the token)");
+                                   " is reachable from other machines: give " + options.token_flag +
+                                   " (every request must then carry the token)");
   }
   auto impl = std::make_unique<Impl>(options);
   impl->host = address->first;

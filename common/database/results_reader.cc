@@ -59,22 +59,32 @@ Status ResultsReader::Error(const std::string& what) const {
 }
 
 StatusOr<std::vector<SweepCounts>> ResultsReader::Counts(int64_t sweep_id) {
-  Stmt s(db_,
-         "SELECT s.id, s.name, s.algorithm, s.created_at, "
-         // The planned episodes: a job's all, but what a scheduler stopped or a failure ended
-         // (their run is over); a cancelled job's and a cancelled sweep's jobs still to come
-         // count whole, so its progress is the share of the plan that ran, not 100%.
-         "SUM(CASE WHEN j.status IN ('stopped', 'failed') THEN j.episodes "
-         "ELSE s.episodes_per_job END) + "
-         "(CASE WHEN s.status IN ('active', 'cancelled') THEN s.jobs - COUNT(j.id) ELSE 0 END) * "
-         "s.episodes_per_job, "
-         "SUM(j.status = 'queued'), SUM(j.status = 'running'), SUM(j.status = 'done'), "
-         "SUM(j.status = 'failed'), SUM(j.status = 'cancelled'), SUM(j.episodes), "
-         "SUM(j.status = 'paused'), SUM(j.status = 'stopped'), "
-         "CASE WHEN s.status = 'active' THEN s.jobs - COUNT(j.id) ELSE 0 END, "
-         "SUM(j.status = 'queued' AND j.episodes > 0) "
-         "FROM sweeps s JOIN jobs j ON j.sweep_id = s.id WHERE ? = 0 OR s.id = ? "
-         "GROUP BY s.id ORDER BY s.id");
+  using J = JobStatus;
+  // The count of the sweep's jobs of a status.
+  const auto sum = [](JobStatus st) { return "SUM(j.status = " + SqlName(st) + ")"; };
+  static const std::string kSql =
+      "SELECT s.id, s.name, s.algorithm, s.created_at, "
+      // The planned episodes: a job's all, but what a scheduler stopped or a failure ended
+      // (their run is over); a cancelled job's and a cancelled sweep's jobs still to come
+      // count whole, so its progress is the share of the plan that ran, not 100%.
+      "SUM(CASE WHEN j.status IN " +
+      SqlNames({J::kStopped, J::kFailed}) +
+      " THEN j.episodes "
+      "ELSE s.episodes_per_job END) + "
+      "(CASE WHEN s.status IN (" +
+      SqlName(SweepStatus::kActive) + ", " + SqlName(SweepStatus::kCancelled) +
+      ") THEN s.jobs - COUNT(j.id) ELSE 0 END) * "
+      "s.episodes_per_job, " +
+      sum(J::kQueued) + ", " + sum(J::kRunning) + ", " + sum(J::kDone) + ", " + sum(J::kFailed) +
+      ", " + sum(J::kCancelled) + ", SUM(j.episodes), " + sum(J::kPaused) + ", " +
+      sum(J::kStopped) + ", CASE WHEN s.status = " + SqlName(SweepStatus::kActive) +
+      " THEN s.jobs - COUNT(j.id) ELSE 0 END, "
+      "SUM(j.status = " +
+      SqlName(J::kQueued) +
+      " AND j.episodes > 0) "
+      "FROM sweeps s JOIN jobs j ON j.sweep_id = s.id WHERE ? = 0 OR s.id = ? "
+      "GROUP BY s.id ORDER BY s.id";
+  Stmt s(db_, kSql.c_str());
   if (!s.ok()) return Error("counts");
   s.Int(1, sweep_id);
   s.Int(2, sweep_id);
@@ -105,11 +115,13 @@ StatusOr<std::vector<SweepCounts>> ResultsReader::Counts(int64_t sweep_id) {
 }
 
 StatusOr<std::vector<JobSteps>> ResultsReader::UnfinishedJobSteps(int64_t sweep_id) {
-  Stmt s(db_,
-         "SELECT (SELECT episodes_per_job FROM sweeps WHERE id = ?1), j.episodes, "
-         "(SELECT AVG(steps) FROM (SELECT steps FROM episodes e WHERE e.job_id = j.id "
-         "ORDER BY e.episode DESC LIMIT 10)) "
-         "FROM jobs j WHERE j.sweep_id = ?1 AND j.status IN ('queued', 'running', 'paused')");
+  static const std::string kSql =
+      "SELECT (SELECT episodes_per_job FROM sweeps WHERE id = ?1), j.episodes, "
+      "(SELECT AVG(steps) FROM (SELECT steps FROM episodes e WHERE e.job_id = j.id "
+      "ORDER BY e.episode DESC LIMIT 10)) "
+      "FROM jobs j WHERE j.sweep_id = ?1 AND j.status IN " +
+      SqlNames({JobStatus::kQueued, JobStatus::kRunning, JobStatus::kPaused});
+  Stmt s(db_, kSql.c_str());
   if (!s.ok()) return Error("job steps");
   s.Int(1, sweep_id);
   std::vector<JobSteps> out;

@@ -70,19 +70,21 @@ top = "%.4g" % float(finished[0]["mean"]) if finished else "none"
 fates = []
 for key, _ in full[:3]:
     r = run.get(key)
-    fates.append("missing" if r is None else "finished" if r["status"] == "done"
+    fates.append("missing" if r is None else "finished" if r["complete"] == "true"
                  else "stopped at " + r["episodes"])
 print(top + "\t" + ", ".join(fates))
 PY
 }
 configs "$full_db" > "$out/$base-full.csv"
 
-echo "| $base | env steps | fewer than full | wall time | jobs done / stopped | best score finished | the full run's best 3 configurations |"
+echo "| $base | env steps | fewer than full | wall time | jobs by status | best score finished | the full run's best 3 configurations |"
 echo "| --- | --- | --- | --- | --- | --- | --- |"
 row() {
   local label=$1 db=$2 secs=$3 steps counts top fates
   steps=$(q "$db" "SELECT SUM(steps) FROM episodes")
-  counts=$(q "$db" "SELECT SUM(status = 'done') || ' / ' || SUM(status = 'stopped') FROM jobs")
+  # Each status the jobs ended in, with its count, as the store names them ("done 12, stopped 30").
+  counts=$(q "$db" "SELECT group_concat(status || ' ' || n, ', ') FROM
+    (SELECT status, COUNT(*) AS n FROM jobs GROUP BY status ORDER BY status)")
   configs "$db" > "$db.csv"
   IFS=$'\t' read -r top fates < <(summary "$out/$base-full.csv" "$db.csv")
   printf "| %s | %s | %sx | %s s | %s | %s | %s |\n" "$label" "$(thousands "$steps")" \

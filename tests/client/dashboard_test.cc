@@ -2,12 +2,9 @@
 // loopback: routes, incremental curves, bad queries, the token, read-only methods.
 #include "client/dashboard/dashboard.h"
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
-
-#include <nlohmann/json.hpp>
-
-#include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -15,6 +12,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
 
@@ -101,8 +99,9 @@ TEST_F(DashboardTest, ListsSweepsAndJobsWithTheirSweptParameters) {
   EXPECT_FALSE(search["objective"]["minimize"].get<bool>());
   EXPECT_EQ(sweep["jobs"][0]["score"], sweep["jobs"][0]["last_eval"]);
   ASSERT_EQ(search["history"].size(), 2u);
-  const double mean = (sweep["jobs"][0]["last_eval"].get<double>() +
-                       sweep["jobs"][1]["last_eval"].get<double>()) / 2;
+  const double mean =
+      (sweep["jobs"][0]["last_eval"].get<double>() + sweep["jobs"][1]["last_eval"].get<double>()) /
+      2;
   EXPECT_NEAR(search["history"][0]["score"].get<double>(), mean, 1e-9);
   EXPECT_EQ(search["history"][0]["params"]["alpha"], 0.1);
   ASSERT_EQ(search["importance"].size(), 1u);
@@ -188,6 +187,19 @@ TEST_F(DashboardTest, ThePageIsServedAndNeedsNothingFromTheNetwork) {
 
 // A job's page: its stored agent driving from a seed's start state, with its maps: the same
 // episode and maps as `mcsweep play --format json`; refused with the reason where there is none.
+// The page's script compares statuses by the names it is served, every one the binary's.
+TEST_F(DashboardTest, ThePageIsServedTheStatusNamesFromTheOneTable) {
+  const std::string body = HandleDashboardRequest(db_, "/", {}).body;
+  EXPECT_EQ(body.find("/*@STATUS@*/"), std::string::npos);
+  const size_t at = body.find("const STATUS = {");
+  ASSERT_NE(at, std::string::npos);
+  const std::string table = body.substr(at, body.find('}', at) - at);
+  for (const JobStatus s : kJobStatusesShown) {
+    const std::string name(JobStatusName(s));
+    EXPECT_NE(table.find(name + ": \"" + name + "\""), std::string::npos) << table;
+  }
+}
+
 TEST_F(DashboardTest, AJobsPageShowsItsStoredAgentAsPlayDoes) {
   const Json agent = Get("/api/jobs/2/agent", {{"seed", "3"}});
   const auto play = test::RunMcsweep({"play", "2", "--db", db_, "--seed", "3", "--format", "json"});
@@ -276,8 +288,8 @@ TEST_F(DashboardTest, OverHttpEveryRequestMustCarryTheToken) {
   EXPECT_EQ(Json::parse(sweeps->body)["sweeps"][0]["done"], 4);
   EXPECT_EQ(sweeps->get_header_value("Cache-Control"), "no-store");
   // Nothing changes anything: other methods are refused, even with the token.
-  auto post = client.Post("/api/sweeps", {{"Authorization", "Bearer " + token}}, "{}",
-                          "application/json");
+  auto post =
+      client.Post("/api/sweeps", {{"Authorization", "Bearer " + token}}, "{}", "application/json");
   ASSERT_TRUE(post);
   EXPECT_GE(post->status, 400);
 
@@ -373,9 +385,8 @@ TEST_F(DashboardTest, SlowClientsHoldNoThreadAndANormalClientIsAnswered) {
   for (int i = 0; i < 10; ++i) {
     const auto start = std::chrono::steady_clock::now();
     auto reply = client.Get("/api/sweeps");
-    slowest = std::max(slowest, std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                                               start)
-                                    .count());
+    slowest = std::max(
+        slowest, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     ASSERT_TRUE(reply) << "request " << i << " beside 64 slow clients got no reply within 3 s";
     EXPECT_EQ(reply->status, 200);
   }
@@ -425,7 +436,8 @@ TEST_F(DashboardTest, ConnectionsAreCappedPerPeerAndInAll) {
   {
     Served served(db_, limits);
     std::vector<int> slow;
-    for (int i = 0; i < 7; ++i) slow.push_back(RawConnect(served.port(), i % 2 ? "127.0.0.3" : "127.0.0.1"));
+    for (int i = 0; i < 7; ++i)
+      slow.push_back(RawConnect(served.port(), i % 2 ? "127.0.0.3" : "127.0.0.1"));
     EXPECT_EQ(ClosedWithin(slow, 2), 1);
     for (const int fd : slow) close(fd);
   }

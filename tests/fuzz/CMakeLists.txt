@@ -16,7 +16,7 @@ endfunction()
 
 mcsweep_fuzz(sweep_spec_fuzz sweep_spec_fuzz.cc LIBS mcsweep::worker)
 mcsweep_fuzz(checkpoint_fuzz checkpoint_fuzz.cc LIBS mcsweep::worker)
-mcsweep_fuzz(model_fuzz model_fuzz.cc LIBS mcsweep::worker)
+mcsweep_fuzz(model_fuzz model_fuzz.cc LIBS mcsweep::worker mcsweep::agent_view)
 mcsweep_fuzz(coordinator_fuzz coordinator_fuzz.cc LIBS mcsweep::coordinator mcsweep::worker)
 mcsweep_fuzz(dashboard_fuzz dashboard_fuzz.cc
   LIBS mcsweep::dashboard mcsweep::coordinator mcsweep::worker PkgConfig::HTTPLIB

@@ -3,8 +3,10 @@
 tests/:
 
   length    no function longer than 80 lines, from its signature to its closing brace;
-  statuses  no job or sweep status word as a C++ string literal outside common/job_status.cc
-            (the one mapping; the store's SQL spells them in SQL's own quotes);
+  statuses  no job or sweep status word as a C++ string literal, nor as an SQL literal ('done')
+            inside one, outside common/job_status.cc (the one mapping: SQL is written with its
+            SqlName and SqlNames); nor in the page's and the agent view's scripts as a
+            JavaScript string (the page is served the names: its STATUS table);
   layers    common/ includes neither worker/ nor coordinator/; worker/ and coordinator/ include
             each other never; under client/ only service/ (the commands that start a
             coordinator) includes coordinator/; the query side (client/query/, report/,
@@ -19,8 +21,12 @@ import re
 import sys
 
 MAX_LINES = 80
+SCRIPTS = ("client/dashboard/page.html", "client/dashboard/job_page.html",
+           "client/agents/agent_view.js", "client/agents/play_page.html")
 STATUS_WORDS = {"queued", "running", "paused", "done", "failed", "cancelled", "stopped", "active"}
 STATUS_MAPPING = "common/job_status.cc"
+SQL_STATUS = re.compile(r"'(" + "|".join(sorted(STATUS_WORDS)) + r")'")
+JS_STATUS = re.compile(r"""(["'`])(""" + "|".join(sorted(STATUS_WORDS)) + r")\1")
 ROOTS = ("common", "coordinator", "worker", "client", "proto")
 
 
@@ -181,10 +187,22 @@ def check(source_dir):
                     if literal in STATUS_WORDS:
                         breaches.append(f'{rel}:{line}: the status "{literal}" spelt outside '
                                         f"{STATUS_MAPPING} (use JobStatusName/SweepStatusName)")
+                    for word in SQL_STATUS.findall(literal):
+                        breaches.append(f"{rel}:{line}: the status '{word}' spelt in SQL "
+                                        f"outside {STATUS_MAPPING} (use SqlName/SqlNames)")
             for line, header in includes(text):
                 why = layer_breach(rel, header)
                 if why:
                     breaches.append(f"{rel}:{line}: includes {header}: {why}")
+    for rel in SCRIPTS:
+        path = root / rel
+        if not path.exists():
+            continue
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            code = line.split("//")[0]
+            for m in JS_STATUS.finditer(code):
+                breaches.append(f"{rel}:{number}: the status {m.group(0)} spelt in the script "
+                                f"(use the page's STATUS table, served from {STATUS_MAPPING})")
     return breaches
 
 
@@ -206,6 +224,10 @@ def self_test():
     assert long_functions(commented) == []
     _, literals = strip('x == "failed"; // "done"\ny = R"(stopped)";\n')
     assert [l for _, l in literals] == ["failed"], literals
+    _, literals = strip('Stmt s(db, "UPDATE jobs SET status = \'done\' WHERE id = ?");\n')
+    assert [SQL_STATUS.findall(l) for _, l in literals] == [["done"]], literals
+    assert JS_STATUS.findall('if (j.status === "stopped") x = 1;') == [('"', "stopped")]
+    assert not JS_STATUS.findall("if (j.status === STATUS.stopped) x = 1;")
     assert layer_breach("client/query/source.h", "coordinator/store.h")
     assert not layer_breach("client/service/embedded.h", "coordinator/store.h")
     assert layer_breach("common/rng.h", "worker/checkpoint.h")

@@ -20,8 +20,13 @@ import time
 
 import pandas as pd
 
-STATUS_COLUMNS = ["sweep_id", "name", "algorithm", "queued", "running", "paused", "done",
-                  "stopped", "failed", "cancelled", "episodes_stored", "episodes_total"]
+from mcsweep import mcsweep_pb2
+
+# The job statuses as the protocol names them (its JobStatusCode: JOB_QUEUED is "queued"), in
+# the order `mcsweep status` shows them; the binary's own table and this are held equal.
+JOB_STATUSES = [name[len("JOB_"):].lower() for name in mcsweep_pb2.JobStatusCode.keys()]
+STATUS_COLUMNS = (["sweep_id", "name", "algorithm"] + JOB_STATUSES +
+                  ["episodes_stored", "episodes_total"])
 EPISODE_COLUMNS = ["episode", "total_reward", "steps", "reached_goal", "epsilon", "seconds",
                    "eval_reward"]
 JOB_COLUMNS = ["job_id", "seed", "status", "episodes", "final_moving_average", "best_reward",
@@ -67,7 +72,6 @@ def _with_metrics(rows):
 class _Coordinator:
     def __init__(self, endpoint, timeout):
         import zmq  # only for a coordinator
-        from mcsweep import mcsweep_pb2
         self.pb = mcsweep_pb2
         self.timeout_ms = int(timeout * 1000)
         self.socket = zmq.Context.instance().socket(zmq.DEALER)
@@ -148,13 +152,14 @@ class _Database:
         self.db.close()
 
     def status(self, sweep_id):
-        counted = ["queued", "running", "paused", "done", "stopped", "failed", "cancelled"]
+        # Each status's count, its name bound as a parameter.
         sql = ("SELECT s.id, s.name, s.algorithm, %s, sum(j.episodes), "
                "count(j.id) * s.episodes_per_job FROM sweeps s LEFT JOIN jobs j "
                "ON j.sweep_id = s.id %s GROUP BY s.id ORDER BY s.id"
-               % (", ".join("sum(j.status = '%s')" % c for c in counted),
+               % (", ".join("sum(j.status = ?)" for _ in JOB_STATUSES),
                   "WHERE s.id = ?" if sweep_id else ""))
-        rows = self.db.execute(sql, (sweep_id,) if sweep_id else ()).fetchall()
+        args = tuple(JOB_STATUSES) + ((sweep_id,) if sweep_id else ())
+        rows = self.db.execute(sql, args).fetchall()
         return [dict(zip(STATUS_COLUMNS, r)) for r in rows]
 
     def results(self, sweep_id):
