@@ -13,6 +13,7 @@ set_target_properties(mcsweep_zmq PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${ZM
 add_library(mcsweep_common
   distribution.cc
   eta.cc
+  file_system.cc
   job_status.cc
   nsga2.cc
   objective.cc

@@ -32,6 +32,7 @@ if(MCSWEEP_BUILD_TESTS)
     common/records_test.cc
     common/rng_test.cc
     common/eta_test.cc
+    common/file_system_test.cc
     common/job_status_test.cc
     common/pareto_test.cc
     common/score_test.cc

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <ctime>
 
+#include "common/file_system.h"
 #include "common/steady_seconds.h"
 
 namespace mcsweep {
@@ -29,23 +30,14 @@ int ExitCodeOf(int status) {
   return 255;
 }
 
-bool WriteFile(const std::string& path, const std::string& text) {
-  const int fd = open(path.c_str(), O_WRONLY | O_CLOEXEC);
-  if (fd < 0) return false;
-  const bool ok = write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
-  close(fd);
-  return ok;
+// A cgroup control file's text; "" when it cannot be read.
+std::string CgroupText(const std::string& path) {
+  auto text = RealFileSystem().ReadFile(path, 1 << 20);
+  return text.ok() ? *std::move(text) : std::string();
 }
 
-std::string ReadFile(const std::string& path) {
-  const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return "";
-  std::string out;
-  char chunk[4096];
-  ssize_t n;
-  while ((n = read(fd, chunk, sizeof(chunk))) > 0) out.append(chunk, static_cast<size_t>(n));
-  close(fd);
-  return out;
+bool WriteCgroup(const std::string& path, const std::string& text) {
+  return RealFileSystem().WriteFile(path, text).ok();
 }
 
 // Where this process may make pids cgroups: cgroup v1's pids hierarchy or v2's unified root,
@@ -71,7 +63,7 @@ std::string MakeCage(int64_t max) {
   const std::string dir =
       PidsRoot() + "/mcsweep-" + std::to_string(getpid()) + "-" + std::to_string(next.fetch_add(1));
   if (mkdir(dir.c_str(), 0755) != 0) return "";
-  if (!WriteFile(dir + "/pids.max", std::to_string(max))) {
+  if (!WriteCgroup(dir + "/pids.max", std::to_string(max))) {
     rmdir(dir.c_str());
     return "";
   }
@@ -82,7 +74,7 @@ std::string MakeCage(int64_t max) {
 // then removes it: bounded, 2 s at most.
 void EmptyCage(const std::string& dir) {
   for (int round = 0; round < 400; ++round) {
-    const std::string procs = ReadFile(dir + "/cgroup.procs");
+    const std::string procs = CgroupText(dir + "/cgroup.procs");
     bool any = false;
     size_t at = 0;
     while (at < procs.size()) {
@@ -156,7 +148,7 @@ StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Start(const std::string& c
   std::unique_ptr<ChildProcess> child(new ChildProcess(pid, in[1], out[0], err[0], limits, cage));
   if (!cage.empty()) {
     close(sync[0]);
-    const bool caged = WriteFile(cage + "/cgroup.procs", std::to_string(pid));
+    const bool caged = WriteCgroup(cage + "/cgroup.procs", std::to_string(pid));
     const bool told = caged && write(sync[1], "g", 1) == 1;
     close(sync[1]);
     if (!told) return Status::IoError("cannot put the program in its process-limit cgroup");
@@ -170,7 +162,7 @@ ChildProcess::ChildProcess(pid_t pid, int in, int out, int err, ChildLimits limi
 
 int64_t ChildProcess::processes() const {
   if (cage_.empty()) return -1;
-  const std::string text = ReadFile(cage_ + "/pids.current");
+  const std::string text = CgroupText(cage_ + "/pids.current");
   return text.empty() ? -1 : std::stoll(text);
 }
 

@@ -5,8 +5,9 @@
 // runs one job at a time and hands its episodes over through a mutex-guarded outbox. Episodes go
 // out in batches (every `batch_seconds` or `batch_episodes`, whichever comes first); each batch
 // is kept until the coordinator acknowledges it was committed and is resent if that takes too
-// long, and so is each JobFinished, so a lost connection loses nothing and hangs no job. The socket reconnects by itself; a worker started
-// before its coordinator waits for it, sending heartbeats that register it once it is up.
+// long, and so is each JobFinished, so a lost connection loses nothing and hangs no job. The socket
+// reconnects by itself; a worker started before its coordinator waits for it, sending heartbeats
+// that register it once it is up.
 #ifndef MCSWEEP_WORKER_WORKER_LOOP_H_
 #define MCSWEEP_WORKER_WORKER_LOOP_H_
 
@@ -22,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/file_system.h"
 #include "common/status.h"
 #include "common/steady_seconds.h"
 #include "common/transport.h"
@@ -45,7 +47,7 @@ struct WorkerOptions {
   double heartbeat_interval = 1.0;
   double batch_seconds = 0.5;
   int batch_episodes = 100;
-  double resend_after = 5.0;  // seconds without an ack before a batch is sent again
+  double resend_after = 5.0;         // seconds without an ack before a batch is sent again
   double leave_grace_seconds = 2.0;  // on stop: how long to wait for the last acks
   // The most memory one job may need here (its trainer's estimate); a job asking for more fails
   // with the reason, and the worker goes on. 0: the memory available when the job starts.
@@ -56,7 +58,7 @@ struct WorkerOptions {
   // > 0: Run returns once the worker has had no job and nothing unacknowledged for this long
   // (a Slurm job of workers then ends when the sweeps do).
   double exit_when_idle = 0;
-  ClientSecurity security;           // CURVE: the coordinator's public key and ours
+  ClientSecurity security;  // CURVE: the coordinator's public key and ours
   // The user's programs this worker runs (docs/programs.md), by the name a sweep gives one: the
   // command its operator declared (`--program NAME=COMMAND`, run under /bin/sh -c). Only sweeps
   // naming one of these send their jobs here; the heartbeat lists the names.
@@ -72,6 +74,8 @@ struct WorkerOptions {
   // Seconds on a monotonic clock: every cadence above is measured on it (heartbeats, batches,
   // resends, checkpoints, idleness). Tests inject one; called from the I/O and trainer threads.
   std::function<double()> clock = SteadySeconds;
+  // The files it writes itself (a program job's resume checkpoint); tests inject a failing one.
+  FileSystem* files = &RealFileSystem();
 };
 
 class Worker {
@@ -98,7 +102,7 @@ class Worker {
     bool cancelled = false;  // stopped by the coordinator (not by our own shutdown); mu_
     // Guarded by mu_:
     std::vector<EpisodeResult> outbox;
-    std::string checkpoint;          // to send after the outbox: the state after...
+    std::string checkpoint;           // to send after the outbox: the state after...
     int64_t checkpoint_episodes = 0;  // ...this many episodes
     bool finished = false;
     bool paused = false;  // stopped at the assignment's pause_after, its checkpoint queued
@@ -163,8 +167,8 @@ class Worker {
 
   std::mutex mu_;
   std::condition_variable cv_;
-  std::deque<std::shared_ptr<Job>> pending_;          // assigned, not started
-  std::map<int64_t, std::shared_ptr<Job>> jobs_;      // assigned and not yet reported finished
+  std::deque<std::shared_ptr<Job>> pending_;      // assigned, not started
+  std::map<int64_t, std::shared_ptr<Job>> jobs_;  // assigned and not yet reported finished
   bool shutting_down_ = false;
 
   std::map<uint64_t, Unacked> unacked_;  // I/O thread only
@@ -172,9 +176,9 @@ class Worker {
   double started_at_ = 0;
   double coordinator_seen_ = 0;  // 0: never: not registered yet
   double next_silence_note_ = 0;
-  bool silent_ = false;           // registered, then no heartbeat for a while
-  double last_busy_ = 0;          // the last time a job or an unacknowledged message was held
-  bool idle_said_ = false;        // "waiting for jobs" logged since then
+  bool silent_ = false;     // registered, then no heartbeat for a while
+  double last_busy_ = 0;    // the last time a job or an unacknowledged message was held
+  bool idle_said_ = false;  // "waiting for jobs" logged since then
 
   // Jobs whose JobFinished is not acknowledged yet, by its seq: (job id, attempt). Heartbeats
   // still name them, so a coordinator that restarted meanwhile takes them back. I/O thread only.
@@ -187,7 +191,7 @@ class Worker {
   // slot's next job) at once instead of at its next poll timeout.
   int wake_fd_ = -1;
   std::mutex work_root_mu_;
-  std::string work_root_;    // made by WorkRoot()
+  std::string work_root_;       // made by WorkRoot()
   bool own_work_root_ = false;  // made under $TMPDIR by us: removed with the worker
 };
 

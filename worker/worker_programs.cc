@@ -5,8 +5,8 @@
 #include <stdlib.h>
 
 #include <filesystem>
-#include <fstream>
 
+#include "common/file_system.h"
 #include "common/program_params.h"
 #include "common/steady_seconds.h"
 #include "common/text.h"
@@ -17,14 +17,6 @@ namespace mcsweep {
 namespace {
 
 namespace fs = std::filesystem;
-
-Status WriteFile(const fs::path& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  if (!out) return Status::IoError("cannot write " + path.string());
-  return Status::Ok();
-}
 
 // A failure's reason with the end of the program's stderr, on one line.
 std::string WithStderr(const std::string& reason, const std::string& tail) {
@@ -71,7 +63,7 @@ StatusOr<ProgramRunOptions> PrepareRun(const WorkerOptions& options, const wire:
   o.max_checkpoint_bytes = static_cast<int64_t>(kMaxCheckpointBytes);
   if (!a.checkpoint().empty()) {
     const fs::path resume = dir / "resume.checkpoint";
-    MCSWEEP_RETURN_IF_ERROR(WriteFile(resume, a.checkpoint()));
+    MCSWEEP_RETURN_IF_ERROR(options.files->WriteFile(resume.string(), a.checkpoint()));
     o.job.resume = resume.string();
     o.first_episode = a.checkpoint_episodes();
     spdlog::info("job {}: resumed from its checkpoint after episode {}", a.job_id(),
@@ -161,8 +153,9 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error, wire::JobFinished::F
                                                     : wire::JobFinished::FAULT_JOB;
     // Most often a file named relative to where the worker was started.
     if (result.episodes == 0 && result.status.message().rfind("it exited with code", 0) == 0) {
-      *error += " (the command runs in the job's own directory: name its files by absolute "
-                "paths)";
+      *error +=
+          " (the command runs in the job's own directory: name its files by absolute "
+          "paths)";
     }
     return result.episodes;
   }

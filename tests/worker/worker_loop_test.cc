@@ -9,8 +9,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <thread>
 
+#include "common/file_system.h"
 #include "common/params.h"
 #include "common/transport.h"
 #include "tests/testutil.h"
@@ -31,9 +33,12 @@ class WorkerLoopTest : public ::testing::Test {
  protected:
   // Runs one job of `algorithm` with `overrides` through a worker taking checkpoints every
   // `checkpoint_seconds` of its clock, to its JobFinished (bounded: 60 s of real time).
+  // `adjust` changes the worker's options and the assignment before they are used.
+  using Adjust = std::function<void(WorkerOptions&, wire::JobAssignment&)>;
   Received RunJob(const std::string& algorithm,
                   const std::vector<std::pair<std::string, ParamValue>>& overrides,
-                  double checkpoint_seconds, bool skip_model = false) {
+                  double checkpoint_seconds, bool skip_model = false,
+                  const Adjust& adjust = nullptr) {
     const std::string endpoint = "inproc://worker-loop-test-" + std::to_string(++endpoints_);
     RouterSocket coordinator(ctx_);
     EXPECT_TRUE(coordinator.Bind(endpoint).ok());
@@ -42,13 +47,22 @@ class WorkerLoopTest : public ::testing::Test {
     options.name = "w";
     options.checkpoint_seconds = checkpoint_seconds;
     options.clock = test::SteppingClock(0.05, 1000);  // each reading 50 ms after the one before
+    wire::JobAssignment assignment;
+    assignment.set_job_id(1);
+    assignment.set_attempt(1);
+    assignment.set_algorithm(algorithm);
+    assignment.set_seed(3);
+    assignment.set_skip_model(skip_model);
+    if (auto info = FindTrainer(algorithm); info.ok()) {
+      auto params = ResolveParams(algorithm, (*info)->params, overrides);
+      EXPECT_TRUE(params.ok()) << params.status().message();
+      if (params.ok()) assignment.set_params_json(params->ToJson());
+    }
+    if (adjust) adjust(options, assignment);
     worker_ = std::make_unique<Worker>(ctx_, options);
     std::atomic<bool> stop{false};
     std::thread running([&] { EXPECT_TRUE(worker_->Run(stop).ok()); });
 
-    const TrainerInfo* info = *FindTrainer(algorithm);
-    auto params = ResolveParams(algorithm, info->params, overrides);
-    EXPECT_TRUE(params.ok()) << params.status().message();
     Received got;
     bool assigned = false;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
@@ -62,13 +76,7 @@ class WorkerLoopTest : public ::testing::Test {
           reply.mutable_heartbeat();
           if (!assigned) {
             coordinator.Send(m->peer, false, EncodeEnvelope(reply));
-            wire::JobAssignment* a = reply.mutable_assignment();
-            a->set_job_id(1);
-            a->set_attempt(1);
-            a->set_algorithm(algorithm);
-            a->set_params_json(params->ToJson());
-            a->set_seed(3);
-            a->set_skip_model(skip_model);
+            *reply.mutable_assignment() = assignment;
             assigned = true;
           }
         } else if (e.has_batch()) {
@@ -96,6 +104,42 @@ class WorkerLoopTest : public ::testing::Test {
   std::unique_ptr<Worker> worker_;
   int endpoints_ = 0;
 };
+
+// A disk that fails under a program job's resume checkpoint fails that job with the file and
+// the reason, before any program starts; the worker goes on (Run ends OK when told to stop).
+class FullDisk : public FileSystem {
+ public:
+  StatusOr<std::string> ReadFile(const std::string& path, size_t) override {
+    return Status::IoError("cannot read " + path + ": No space left on device");
+  }
+  Status WriteFile(const std::string& path, std::string_view) override {
+    ++writes;
+    return Status::IoError("cannot write " + path + ": No space left on device");
+  }
+  int writes = 0;
+};
+
+TEST_F(WorkerLoopTest, AFailingDiskUnderAProgramsResumeCheckpointFailsItsJobWithTheReason) {
+  FullDisk disk;
+  test::TempDir dir;
+  const Received got =
+      RunJob("program", {}, 30, false, [&](WorkerOptions& o, wire::JobAssignment& a) {
+        o.files = &disk;
+        o.programs = {{"toy", "/nonexistent/never-started"}};
+        o.work_dir = dir.path().string();
+        a.set_program("toy");
+        a.set_params_json(R"({"episodes":4,"x":1})");
+        a.set_checkpoint("its state after episode 2");
+        a.set_checkpoint_episodes(2);
+      });
+  ASSERT_TRUE(got.finished);
+  EXPECT_FALSE(got.finish.ok());
+  EXPECT_EQ(disk.writes, 1);
+  EXPECT_NE(got.finish.error().find("resume.checkpoint: No space left on device"),
+            std::string::npos)
+      << got.finish.error();
+  EXPECT_TRUE(got.episodes.empty());
+}
 
 // Its checkpoint (an A2C critic of 1,024 x 1,024 with its Adam moments: about 12 MB) would not
 // fit half a frame: none is sent, each is counted, and the job runs to its end undisturbed.
