@@ -15,7 +15,7 @@
 
 namespace mcsweep {
 
-class Status {
+class [[nodiscard]] Status {
  public:
   enum class Code {
     kOk = 0,
@@ -63,7 +63,7 @@ class Status {
 
 // Holds either a value or a non-OK Status.
 template <typename T>
-class StatusOr {
+class [[nodiscard]] StatusOr {
  public:
   StatusOr(Status status) : status_(std::move(status)) {  // NOLINT: implicit by design
     if (status_.ok()) Die("StatusOr built from an OK status without a value");

@@ -171,10 +171,10 @@ TEST(StoreTest, CurvesAverageEpisodesInBucketsAndReadOnlyWhatIsAskedFor) {
 
 TEST(StoreTest, RolledBackEpisodesAreNotStored) {
   auto store = Store::Open(":memory:");
-  (*store)->CreateSweep(Sweep(), Jobs(1));
+  ASSERT_TRUE((*store)->CreateSweep(Sweep(), Jobs(1)).ok());
   const int64_t job = (*(*store)->UnfinishedJobs())[0].job.id;
   ASSERT_TRUE((*store)->Begin().ok());
-  (*store)->InsertEpisodes(job, Rows(0, 5));
+  ASSERT_TRUE((*store)->InsertEpisodes(job, Rows(0, 5)).ok());
   (*store)->Rollback();
   EXPECT_EQ((*store)->Episodes(job)->size(), 0u);
   EXPECT_EQ((*(*store)->GetJob(job)).episodes_stored, 0);
@@ -188,13 +188,13 @@ TEST(StoreTest, ReadersSeeCommittedRowsWhileTheWriterHoldsATransaction) {
   const int64_t sweep = *(*writer)->CreateSweep(Sweep(), Jobs(1));
   const int64_t job = (*(*writer)->UnfinishedJobs())[0].job.id;
   ASSERT_TRUE((*writer)->Begin().ok());
-  (*writer)->InsertEpisodes(job, Rows(0, 3));
+  ASSERT_TRUE((*writer)->InsertEpisodes(job, Rows(0, 3)).ok());
   ASSERT_TRUE((*writer)->Commit().ok());
 
   auto reader = ResultsReader::Open(path);
   ASSERT_TRUE(reader.ok()) << reader.status().message();
   ASSERT_TRUE((*writer)->Begin().ok());
-  (*writer)->InsertEpisodes(job, Rows(3, 8));
+  ASSERT_TRUE((*writer)->InsertEpisodes(job, Rows(3, 8)).ok());
   // Mid-transaction the reader reads without blocking and sees the committed three.
   auto during = (*reader)->Results(sweep);
   ASSERT_TRUE(during.ok()) << during.status().message();
