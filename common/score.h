@@ -1,7 +1,8 @@
 // What "best" means, in one place: a job's score, a configuration's, and their ranking, under
 // the sweep's objective (common/objective.h). The report, the dashboard, `results`, `best`,
-// `evaluate --top`, the models a sweep keeps, a TPE search's history and PBT all rank through
-// here, so they name the same configurations best.
+// `evaluate --top`, the models a sweep keeps, a TPE search's history and PBT's final ranking all
+// rank through here, so they name the same configurations best. A scheduler's rung ranks its
+// groups' values there (not their final scores) by the same rule, RanksAbove.
 //
 // A job's score is its value of the objective (JobResult::scores, read from its stored episodes
 // by the one formula, common/database/objective_sql.h), of the episodes it has: a stopped job is

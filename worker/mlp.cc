@@ -316,12 +316,12 @@ void AdamOuterLoopBaseline(int out, int in, T* p, const T* delta, const T* a, T*
 
 // The AVX2 loops where the products run AVX2 or wider: MCSWEEP_KERNELS=sse2 (or SetActiveIsa)
 // holds Adam to the baseline loop too.
-bool CpuHasAvx2() { return kernels::ActiveIsa() != kernels::Isa::kSse2; }
+bool KernelsWiderThanSse2() { return kernels::ActiveIsa() != kernels::Isa::kSse2; }
 
 template <typename T>
 void AdamKernel(bool avx2, int64_t n, T* p, const T* g, T* m, T* v, T beta1, T beta2, T step,
                 T v_scale, T eps) {
-  if (avx2 && CpuHasAvx2()) {
+  if (avx2 && KernelsWiderThanSse2()) {
     AdamLoopAvx2(n, p, g, m, v, beta1, beta2, step, v_scale, eps);
   } else {
     AdamLoopBaseline(n, p, g, m, v, beta1, beta2, step, v_scale, eps);
@@ -352,7 +352,7 @@ void Adam<T>::UpdateOuter(const Scale& s, int64_t offset, int out, int in, T* pa
                           const T* delta, const T* a) {
   T* m = m_.data() + offset;
   T* v = v_.data() + offset;
-  if (CpuHasAvx2()) {
+  if (KernelsWiderThanSse2()) {
     AdamOuterLoopAvx2(out, in, params, delta, a, m, v, beta1_, beta2_, s.step, s.v_scale, eps_);
   } else {
     AdamOuterLoopBaseline(out, in, params, delta, a, m, v, beta1_, beta2_, s.step, s.v_scale, eps_);

@@ -146,9 +146,11 @@ class Adam {
   Eigen::Matrix<T, Eigen::Dynamic, 1> m_, v_;
 };
 
+// Whether the products run wider than SSE2 (AVX2 or AVX-512, as kernels::ActiveIsa() chose):
+// then Adam's loops run their AVX2 build too.
+bool KernelsWiderThanSse2();
 // Adam's fused update loop, exposed so a test can check that its AVX2 and baseline builds agree
-// bit for bit. `avx2` is ignored on CPUs without it.
-bool CpuHasAvx2();
+// bit for bit. `avx2` is ignored unless KernelsWiderThanSse2().
 template <typename T>
 void AdamKernel(bool avx2, int64_t n, T* p, const T* g, T* m, T* v, T beta1, T beta2, T step,
                 T v_scale, T eps);

@@ -147,7 +147,7 @@ TEST(AdamTest, MatchesTwoStepsComputedByHand) {
 }
 
 TEST(AdamTest, Avx2AndBaselineKernelsAgreeBitForBit) {
-  if (!CpuHasAvx2()) GTEST_SKIP() << "no AVX2 on this CPU";
+  if (!KernelsWiderThanSse2()) GTEST_SKIP() << "the products run SSE2 here (no AVX2, or MCSWEEP_KERNELS=sse2)";
   Rng rng(8);
   constexpr int kN = 1003;  // not a multiple of any vector width: the tails run too
   std::vector<float> g(kN), p1(kN), m1(kN), v1(kN);

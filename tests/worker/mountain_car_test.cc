@@ -10,7 +10,7 @@ namespace {
 // Expected values below come from an independent Python transcription of Gymnasium's step()
 // (math.cos, float arithmetic; struct-packed float32 for the continuous variant), printed %.17g.
 
-TEST(MountainCarTest, TraceFromRestMatchesHandComputedValues) {
+TEST(MountainCarTest, TraceFromRestMatchesAnIndependentTranscriptionOfGymnasium) {
   MountainCar env;
   env.set_state({-0.5, 0.0});
   const int actions[] = {2, 2, 0, 1};
