@@ -12,6 +12,7 @@ set_target_properties(mcsweep_zmq PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${ZM
   INTERFACE_LINK_LIBRARIES "${ZMQ_LIBRARY}")
 add_library(mcsweep_common
   distribution.cc
+  episode.cc
   eta.cc
   file_system.cc
   job_status.cc
@@ -30,6 +31,7 @@ add_library(mcsweep_common
   tpe.cc
   transport.cc
   yaml_guard.cc
+  wire_records.cc
   yaml_nodes.cc
   program_params.cc
 )

@@ -44,7 +44,7 @@ std::string RangeText(const ParamSpec& spec) {
 bool InRange(const ParamSpec& spec, double v) { return spec.range.Contains(v); }
 
 // What was expected and what came; the caller names the parameter (see params.h).
-Status Bad(const ParamSpec& spec, const std::string& got) {
+Status BadValue(const ParamSpec& spec, const std::string& got) {
   return Status::InvalidArgument("expected " + spec.Allowed() + ", got " + got);
 }
 
@@ -180,8 +180,8 @@ StatusOr<ParamValue> CheckParamValue(const ParamSpec& spec, const ParamValue& va
   switch (spec.type) {
     case ParamType::kInt: {
       const auto* v = std::get_if<int64_t>(&value);
-      if (v == nullptr) return Bad(spec, ValueKind(value));
-      if (!InRange(spec, static_cast<double>(*v))) return Bad(spec, std::to_string(*v));
+      if (v == nullptr) return BadValue(spec, ValueKind(value));
+      if (!InRange(spec, static_cast<double>(*v))) return BadValue(spec, std::to_string(*v));
       return value;
     }
     case ParamType::kDouble: {
@@ -192,28 +192,28 @@ StatusOr<ParamValue> CheckParamValue(const ParamSpec& spec, const ParamValue& va
       } else if (const auto* d = std::get_if<double>(&value)) {
         v = *d;
       } else {
-        return Bad(spec, ValueKind(value));
+        return BadValue(spec, ValueKind(value));
       }
-      if (!std::isfinite(v) || !InRange(spec, v)) return Bad(spec, FormatDouble(v));
+      if (!std::isfinite(v) || !InRange(spec, v)) return BadValue(spec, FormatDouble(v));
       return ParamValue(v);
     }
     case ParamType::kBool:
-      if (!std::holds_alternative<bool>(value)) return Bad(spec, ValueKind(value));
+      if (!std::holds_alternative<bool>(value)) return BadValue(spec, ValueKind(value));
       return value;
     case ParamType::kChoice: {
       const auto* v = std::get_if<std::string>(&value);
-      if (v == nullptr) return Bad(spec, ValueKind(value));
+      if (v == nullptr) return BadValue(spec, ValueKind(value));
       if (std::find(spec.choices.begin(), spec.choices.end(), *v) == spec.choices.end()) {
-        return Bad(spec, "'" + *v + "'");
+        return BadValue(spec, "'" + *v + "'");
       }
       return value;
     }
     case ParamType::kIntList: {
       const auto* list = std::get_if<std::vector<int64_t>>(&value);
-      if (list == nullptr) return Bad(spec, ValueKind(value));
-      if (list->empty()) return Bad(spec, "an empty list");
+      if (list == nullptr) return BadValue(spec, ValueKind(value));
+      if (list->empty()) return BadValue(spec, "an empty list");
       for (const int64_t v : *list) {
-        if (!InRange(spec, static_cast<double>(v))) return Bad(spec, FormatParamValue(value));
+        if (!InRange(spec, static_cast<double>(v))) return BadValue(spec, FormatParamValue(value));
       }
       return value;
     }
@@ -227,32 +227,32 @@ StatusOr<ParamValue> ParseParamValue(const ParamSpec& spec, std::string_view raw
   switch (spec.type) {
     case ParamType::kInt: {
       const auto v = ParseInt(text);
-      if (!v) return Bad(spec, shown);
+      if (!v) return BadValue(spec, shown);
       return CheckParamValue(spec, *v);
     }
     case ParamType::kDouble: {
       const auto v = ParseDouble(text);
-      if (!v) return Bad(spec, shown);
+      if (!v) return BadValue(spec, shown);
       return CheckParamValue(spec, *v);
     }
     case ParamType::kBool: {
       if (text == "true" || text == "1" || text == "yes") return ParamValue(true);
       if (text == "false" || text == "0" || text == "no") return ParamValue(false);
-      return Bad(spec, shown);
+      return BadValue(spec, shown);
     }
     case ParamType::kChoice:
       return CheckParamValue(spec, std::string(text));
     case ParamType::kIntList: {
       std::string_view body = text;
       if (!body.empty() && body.front() == '[') {
-        if (body.back() != ']') return Bad(spec, shown);
+        if (body.back() != ']') return BadValue(spec, shown);
         body = body.substr(1, body.size() - 2);
       }
       std::vector<int64_t> list;
       if (!Trim(body).empty()) {
         for (const std::string& field : Split(body, ',')) {
           const auto v = ParseInt(field);
-          if (!v) return Bad(spec, shown);
+          if (!v) return BadValue(spec, shown);
           list.push_back(*v);
         }
       }

@@ -1,61 +1,20 @@
-// The records every part of mcsweep shares, and their one conversion to and from the wire:
-// an episode as a trainer produces it, the store keeps it, the protocol carries it and the CSV
-// spells it; a job's row of results; a sweep's job counts. Plain values and pure functions,
-// safe from any thread.
+// What a sweep's results are, as every view reads them: a job's row, a sweep's counts of jobs by
+// status, a PBT member's lineage step. Their wire forms are common/wire_records.h's; an episode
+// is common/episode.h's. Plain values and pure functions, safe from any thread.
 #ifndef MCSWEEP_COMMON_RECORDS_H_
 #define MCSWEEP_COMMON_RECORDS_H_
 
-#include <array>
 #include <cmath>
 #include <cstdint>
-#include <map>
-#include <optional>
 #include <string>
-#include <string_view>
 #include <utility>
 #include <vector>
 
+#include "common/episode.h"
 #include "common/job_status.h"
 #include "common/objective.h"
-#include "proto/mcsweep.pb.h"
 
 namespace mcsweep {
-
-// What one training episode produced.
-struct EpisodeResult {
-  int64_t episode = 0;  // 0-based index within the run
-  double total_reward = 0.0;
-  int64_t steps = 0;
-  bool reached_goal = false;      // terminated at the goal rather than cut by the step limit
-  double epsilon = std::nan("");  // exploration rate used for the episode; NaN where none applies
-  double seconds = 0.0;           // wall time of the episode; the only non-deterministic field
-  double eval_reward = std::nan("");  // mean greedy-evaluation reward; NaN where none ran
-  // A user's program's named metrics (docs/programs.md), in its line's order; none for the
-  // built-in trainers. Stored with the episode (the episode_metrics table).
-  std::vector<std::pair<std::string, double>> metrics;
-};
-
-// Why `now` is not `stored` come again: every field but the wall time (metrics compared by name);
-// nullopt when it is. What a rerun from episode 0 and `mcsweep verify` hold episodes to.
-std::optional<std::string> EpisodeDifference(const EpisodeResult& stored, const EpisodeResult& now);
-
-// One episode of a stored agent's evaluation (`mcsweep evaluate`): the `episode`-th (0-based)
-// from the start states `seed` draws, acting without exploration and without learning.
-struct EvaluationEpisode {
-  uint64_t seed = 0;
-  int64_t episode = 0;
-  double total_reward = 0.0;
-  int64_t steps = 0;
-  bool reached_goal = false;
-};
-
-// The episode's fields as columns (CSV headers, export keys, `episodes` table columns), in order.
-inline constexpr std::array<std::string_view, 7> kEpisodeColumns = {
-    "episode", "total_reward", "steps", "reached_goal", "epsilon", "seconds", "eval_reward"};
-
-// The fields of `e` as text in kEpisodeColumns order: integers, 0/1 for reached_goal, doubles in
-// shortest round-trip form, NaN (no epsilon, no evaluation) as "".
-std::array<std::string, kEpisodeColumns.size()> EpisodeFields(const EpisodeResult& e);
 
 // One step of a member of a population-based training sweep (the pbt_lineage table): from
 // `episode` on (its generation x the interval), job `job_id` trains with `params_json`, from the
@@ -131,20 +90,6 @@ struct SweepCounts {
 std::vector<const LineageStep*> MemberSteps(const std::vector<LineageStep>& steps);
 // The parameters whose values differ between `jobs` (the swept ones), in first-seen order.
 std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs);
-
-void ToWire(const EpisodeResult& e, wire::Episode* out);
-EpisodeResult FromWire(const wire::Episode& e);
-void ToWire(const JobResult& j, wire::JobRow* out);
-JobResult FromWire(const wire::JobRow& j);
-// A peer's objective: nullopt when it is not one (an unknown kind, a window below 1, a metric
-// name without kind metric or the other way round, a name no program may report, an unknown
-// over_seeds).
-void ToWire(const Objective& o, wire::Objective* out);
-std::optional<Objective> FromWire(const wire::Objective& o);
-void ToWire(const SweepCounts& c, wire::SweepStatus* out);
-SweepCounts FromWire(const wire::SweepStatus& s);
-void ToWire(const LineageStep& s, wire::LineageRow* out);
-LineageStep FromWire(int64_t sweep_id, const wire::LineageRow& r);
 
 }  // namespace mcsweep
 

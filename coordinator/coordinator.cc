@@ -12,6 +12,7 @@
 #include "common/sweep_expansion.h"
 #include "common/text.h"
 #include "common/tpe.h"
+#include "common/wire_records.h"
 #include "coordinator/model_retention.h"
 
 namespace mcsweep {
@@ -55,7 +56,8 @@ Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams al
                : nullptr),
       socket_(ctx, options_.security),
       jobs_(store, options_.max_attempts),
-      fleet_(options_.flap_failures, [this](const std::string& peer) { return jobs_.JobsOn(peer); }),
+      fleet_(options_.flap_failures,
+             [this](const std::string& peer) { return jobs_.JobsOn(peer); }),
       planner_(store, jobs_, algorithms_, {options_.check_job, options_.schedule_share}, clock_),
       queries_(store) {}
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "common/records.h"
+#include "common/wire_records.h"
 
 namespace mcsweep {
 

@@ -11,6 +11,7 @@
 
 #include "common/program_params.h"
 #include "common/text.h"
+#include "common/wire_records.h"
 #include "coordinator/coordinator.h"
 
 namespace mcsweep {

@@ -12,6 +12,7 @@
 #include "common/job_status.h"
 #include "common/program_params.h"
 #include "common/text.h"
+#include "common/wire_records.h"
 
 namespace mcsweep {
 namespace {
@@ -161,9 +162,10 @@ int64_t Worker::Train(Job& job, const ReadyTrainer& ready) {
     if (state.size() > kMaxCheckpointBytes) {
       checkpoints_too_big_.fetch_add(1);
       if (!warned) {
-        spdlog::warn("job {}: its checkpoint ({} bytes) is too big to send; it would restart "
-                     "from episode 0",
-                     job.id(), state.size());
+        spdlog::warn(
+            "job {}: its checkpoint ({} bytes) is too big to send; it would restart "
+            "from episode 0",
+            job.id(), state.size());
       }
       warned = true;
       return;

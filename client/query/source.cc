@@ -2,6 +2,7 @@
 
 #include "client/command_util.h"
 #include "common/text.h"
+#include "common/wire_records.h"
 
 namespace mcsweep {
 

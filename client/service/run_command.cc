@@ -11,12 +11,13 @@
 
 #include "client/command_util.h"
 #include "client/commands.h"
-#include "client/service/model_check.h"
 #include "client/progress.h"
 #include "client/query/results_format.h"
 #include "client/service/embedded.h"
+#include "client/service/model_check.h"
 #include "common/sweep_expansion.h"
 #include "common/text.h"
+#include "common/wire_records.h"
 #include "worker/trainer.h"
 
 namespace mcsweep {

@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include "common/wire_records.h"
+
 namespace mcsweep {
 namespace {
 
