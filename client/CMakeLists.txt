@@ -13,6 +13,7 @@ find_package(fmt REQUIRED)
 # What every command shares: option checks, error exits, the progress line.
 add_library(mcsweep_client_base
   command_util.cc
+  output_cells.cc
   progress.cc
 )
 mcsweep_target_defaults(mcsweep_client_base)
@@ -26,7 +27,6 @@ add_library(mcsweep_client_query
   query/dashboard_command.cc
   query/episode_export.cc
   query/lineage.cc
-  query/output_cells.cc
   query/ranking.cc
   query/query_commands.cc
   query/replay_command.cc
@@ -53,22 +53,22 @@ mcsweep_target_defaults(mcsweep_client_tools)
 target_link_libraries(mcsweep_client_tools
   PUBLIC mcsweep_client_base mcsweep::database mcsweep::worker PRIVATE fmt::fmt)
 
-# An agent's episode and maps drawn on a page (agents/agent_view.js, compiled in): for play and
+# An agent's episode and maps drawn on a page (agent_view/agent_view.js, compiled in): for play and
 # the dashboard's job page.
 find_package(nlohmann_json REQUIRED)
 set(AGENT_ASSETS_CC "${CMAKE_CURRENT_BINARY_DIR}/agent_assets.cc")
 add_custom_command(
   OUTPUT "${AGENT_ASSETS_CC}"
-  COMMAND ${CMAKE_COMMAND} -DOUT=${AGENT_ASSETS_CC} -DHEADER=client/agents/agent_view.h
-          "-DINPUTS=AgentViewJs=${CMAKE_CURRENT_SOURCE_DIR}/agents/agent_view.js;PlayPageTemplate=${CMAKE_CURRENT_SOURCE_DIR}/agents/play_page.html"
+  COMMAND ${CMAKE_COMMAND} -DOUT=${AGENT_ASSETS_CC} -DHEADER=client/agent_view/agent_view.h
+          "-DINPUTS=AgentViewJs=${CMAKE_CURRENT_SOURCE_DIR}/agent_view/agent_view.js;PlayPageTemplate=${CMAKE_CURRENT_SOURCE_DIR}/agent_view/play_page.html"
           -P "${CMAKE_CURRENT_SOURCE_DIR}/dashboard/embed.cmake"
   DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/dashboard/embed.cmake"
-          "${CMAKE_CURRENT_SOURCE_DIR}/agents/agent_view.js"
-          "${CMAKE_CURRENT_SOURCE_DIR}/agents/play_page.html"
+          "${CMAKE_CURRENT_SOURCE_DIR}/agent_view/agent_view.js"
+          "${CMAKE_CURRENT_SOURCE_DIR}/agent_view/play_page.html"
   COMMENT "Embedding the agent view"
   VERBATIM)
 add_library(mcsweep_agent_view
-  agents/agent_run.cc agents/agent_view.cc agents/job_model.cc "${AGENT_ASSETS_CC}")
+  agent_view/agent_run.cc agent_view/agent_view.cc agent_view/job_model.cc "${AGENT_ASSETS_CC}")
 add_library(mcsweep::agent_view ALIAS mcsweep_agent_view)
 mcsweep_target_defaults(mcsweep_agent_view)
 target_link_libraries(mcsweep_agent_view
@@ -82,6 +82,7 @@ find_package(ONNX REQUIRED)
 find_package(ZLIB REQUIRED)
 add_library(mcsweep_client_agents
   agents/agent_source.cc
+  agents/evaluation_store.cc
   agents/evaluate_command.cc
   agents/export_model_command.cc
   agents/model_export.cc

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <thread>
 
-#include "client/commands.h"
+#include "client/source_options.h"
 #include "common/algorithms/registry.h"
 #include "common/program_params.h"
 #include "common/sweep_expansion.h"

@@ -13,11 +13,14 @@
 #include <string>
 #include <vector>
 
-#include "client/commands.h"
+#include "client/agents/commands.h"
+#include "client/query/commands.h"
+#include "client/service/commands.h"
+#include "client/tools/commands.h"
+#include "common/algorithms/registry.h"
 #include "common/params.h"
 #include "common/text.h"
 #include "common/transport.h"
-#include "common/algorithms/registry.h"
 
 namespace {
 
@@ -173,7 +176,8 @@ Command RolloutCommand(CLI::App& app, mcsweep::RolloutOptions& o) {
   cmd->add_option("--position", o.position, "start position in [-1.2, 0.6]")->required();
   cmd->add_option("--velocity", o.velocity, "start velocity in [-0.07, 0.07]")->required();
   cmd->add_option("--actions", o.actions, "comma-separated actions, e.g. 2,2,0")->required();
-  cmd->footer("Example: mcsweep rollout --env MountainCar-v0 --position -0.5 --velocity 0 --actions 2,2,2");
+  cmd->footer(
+      "Example: mcsweep rollout --env MountainCar-v0 --position -0.5 --velocity 0 --actions 2,2,2");
   return {cmd, [&o] { return mcsweep::RunRollout(o, std::cout, std::cerr); }, false};
 }
 
@@ -182,10 +186,12 @@ Command RunCommand(CLI::App& app, mcsweep::RunOptions& o) {
       "run", "embedded: coordinator and workers in this process; results in a database");
   cmd->add_option("spec", o.spec, "sweep file (YAML)")->required();
   cmd->add_option("--db", o.db, "results database")->capture_default_str()->check(kText);
-  cmd->add_option("--threads", o.threads, "trainer threads (default: the CPUs this process may use)")
+  cmd->add_option("--threads", o.threads,
+                  "trainer threads (default: the CPUs this process may use)")
       ->check(kThreads);
   cmd->add_flag("--new", o.force_new, "store the sweep again even if it was run before");
-  cmd->footer("Example: mcsweep run deploy/sweeps/qlearning-alpha.yaml, then mcsweep results 1\n"
+  cmd->footer(
+      "Example: mcsweep run deploy/sweeps/qlearning-alpha.yaml, then mcsweep results 1\n"
       "Run it again to resume it; Ctrl-C stops it with everything stored kept.");
   cmd->add_option("--max-jobs", o.max_jobs, "largest sweep accepted")
       ->capture_default_str()
@@ -236,7 +242,8 @@ Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o)
                   "also serve the dashboard (read-only) on HOST:PORT, e.g. 127.0.0.1:8080");
   cmd->add_option("--http-token-file", o.http_token_file,
                   "the dashboard's token file (required for an --http off loopback)");
-  cmd->footer("Example: mcsweep coordinator --db sweeps.db, then mcsweep worker and mcsweep submit "
+  cmd->footer(
+      "Example: mcsweep coordinator --db sweeps.db, then mcsweep worker and mcsweep submit "
       "SWEEP.yaml as the same user on this machine; across machines --bind tcp://0.0.0.0:5555 with "
       "keys (mcsweep keygen) and mcsweep worker --connect tcp://HOST:5555 on each");
   return {cmd, [&o] { return mcsweep::RunCoordinatorCommand(o, g_stop, std::cout, std::cerr); }};
@@ -248,7 +255,9 @@ Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
                   "coordinator endpoint, e.g. tcp://host:5555 (default: this user's coordinator "
                   "on this machine, started with no --bind)")
       ->check(kEndpoint);
-  cmd->add_option("--threads", o.threads, "trainer threads (default: the CPUs this process may use)")->check(kThreads);
+  cmd->add_option("--threads", o.threads,
+                  "trainer threads (default: the CPUs this process may use)")
+      ->check(kThreads);
   cmd->add_option("--name", o.name, "name shown by the coordinator (default host:pid)")
       ->check(kName);
   cmd->add_option("--max-job-memory", o.max_job_mib,
@@ -302,7 +311,8 @@ Command SubmitCommand(CLI::App& app, mcsweep::SubmitOptions& o) {
       ->capture_default_str()
       ->check(kTimeoutMs);
   AddClientKeyOptions(cmd, &o.keys);
-  cmd->footer("Example: mcsweep submit deploy/sweeps/qlearning-alpha.yaml --coordinator "
+  cmd->footer(
+      "Example: mcsweep submit deploy/sweeps/qlearning-alpha.yaml --coordinator "
       "tcp://127.0.0.1:5555 (prints the sweep's id; the same sweep again prints the same id)");
   return {cmd, [&o] { return mcsweep::RunSubmit(o, std::cout, std::cerr); }};
 }
@@ -316,20 +326,23 @@ std::vector<Command> ProgressCommands(CLI::App& app, Options& o) {
   CLI::App* watch = app.add_subcommand("watch", "follow a sweep until it ends");
   watch->add_option("sweep", o.watch_sweep, "sweep id")->required();
   AddSourceOptions(watch, &o.watch);
-  watch->footer("Example: mcsweep watch 1 --coordinator tcp://127.0.0.1:5555 (Ctrl-C to stop "
-                "watching; the sweep goes on)");
+  watch->footer(
+      "Example: mcsweep watch 1 --coordinator tcp://127.0.0.1:5555 (Ctrl-C to stop "
+      "watching; the sweep goes on)");
   CLI::App* cancel = app.add_subcommand("cancel", "cancel a sweep's queued and running jobs");
   cancel->add_option("sweep", o.cancel_sweep, "sweep id")->required();
-  cancel->add_option("--coordinator", o.cancel.coordinator,
-                     "coordinator endpoint, e.g. tcp://host:5555 (default: this user's "
-                     "coordinator on this machine)")
+  cancel
+      ->add_option("--coordinator", o.cancel.coordinator,
+                   "coordinator endpoint, e.g. tcp://host:5555 (default: this user's "
+                   "coordinator on this machine)")
       ->check(kEndpoint);
   cancel->add_option("--timeout-ms", o.cancel.timeout_ms, "how long to wait")
       ->capture_default_str()
       ->check(kTimeoutMs);
   AddClientKeyOptions(cancel, &o.cancel.keys);
-  cancel->footer("Example: mcsweep cancel 1 --coordinator tcp://127.0.0.1:5555 (submit the file "
-                 "again to resume it)");
+  cancel->footer(
+      "Example: mcsweep cancel 1 --coordinator tcp://127.0.0.1:5555 (submit the file "
+      "again to resume it)");
   return {
       {status, [&o] { return mcsweep::RunStatus(o.status, o.status_sweep, std::cout, std::cerr); }},
       {watch,
@@ -369,7 +382,8 @@ Command ResultsCommand(CLI::App& app, mcsweep::ResultsOptions& o) {
       ->check(kText)
       ->capture_default_str();
   AddSourceOptions(cmd, &o.source);
-  cmd->footer("Examples: mcsweep results 1 --sort final_ma100 --top 5\n"
+  cmd->footer(
+      "Examples: mcsweep results 1 --sort final_ma100 --top 5\n"
       "          mcsweep results 1 --by-config --format csv > configs.csv\n"
       "          mcsweep results 1 --where gamma=0.99 --db sweeps.db");
   return {cmd, [&o] { return mcsweep::RunResults(o, std::cout, std::cerr); }};
@@ -418,7 +432,8 @@ Command ExportCommand(CLI::App& app, mcsweep::ExportOptions& o) {
   cmd->add_option("--format", o.format, "csv or json")->capture_default_str();
   AddSourceOptions(cmd, &o.source);
   cmd->add_option("--out", o.out, "write here instead of stdout");
-  cmd->footer("Example: mcsweep export 1 --out episodes.csv, then pandas.read_csv(\"episodes.csv\")");
+  cmd->footer(
+      "Example: mcsweep export 1 --out episodes.csv, then pandas.read_csv(\"episodes.csv\")");
   return {cmd, [&o] { return mcsweep::RunExport(o, std::cout, std::cerr); }};
 }
 
@@ -462,7 +477,8 @@ Command KeygenCommand(CLI::App& app, std::string& name) {
   CLI::App* cmd =
       app.add_subcommand("keygen", "make a CURVE key pair: NAME.key (secret) and NAME.pub");
   cmd->add_option("name", name, "file name without extension")->required();
-  cmd->footer("Example: mcsweep keygen coordinator; mcsweep keygen worker1 (give out the .pub files)");
+  cmd->footer(
+      "Example: mcsweep keygen coordinator; mcsweep keygen worker1 (give out the .pub files)");
   return {cmd, [&name] { return mcsweep::RunKeygen(name, std::cout, std::cerr); }, false};
 }
 

@@ -1,5 +1,5 @@
 // Store: the coordinator's writer of the results database (SQLite in WAL mode; `mcsweep evaluate`
-// writes its evaluations beside it, common/database/evaluation_store.h). It is the
+// writes its evaluations beside it, client/agents/evaluation_store.h). It is the
 // read model (common/database/results_reader.h) with the write path added: sweeps and their jobs
 // created, each job's state changes, episodes inserted, checkpoints kept. Any number of readers
 // (the sqlite3 shell, `mcsweep status --db`, the dashboard) may read while it writes.
@@ -125,8 +125,7 @@ class Store : public ResultsReader {
   Status MarkRunning(int64_t job_id, const std::string& worker, int64_t attempt, double now);
   // Queued again with `attempts` started (fewer than before when a start is undone).
   Status MarkQueued(int64_t job_id, int64_t attempts);
-  Status MarkFinished(int64_t job_id, JobStatus status, const std::string& error,
-                      double now);
+  Status MarkFinished(int64_t job_id, JobStatus status, const std::string& error, double now);
   // Paused by its scheduler at rung `rung` (1-based), its checkpoint kept. A paused or stopped
   // job keeps the name of the worker that ran it last, as a done one does.
   Status MarkPaused(int64_t job_id, int rung);

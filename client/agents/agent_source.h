@@ -1,5 +1,5 @@
 // What the agent commands (evaluate, play, export-model) share: the database they read, and a
-// job's stored model (client/agents/job_model.h). Internal to client/agents/.
+// job's stored model (client/agent_view/job_model.h). Internal to client/agents/.
 #ifndef MCSWEEP_CLIENT_AGENTS_AGENT_SOURCE_H_
 #define MCSWEEP_CLIENT_AGENTS_AGENT_SOURCE_H_
 
@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "client/agents/job_model.h"
+#include "client/agent_view/job_model.h"
 #include "common/database/results_reader.h"
 #include "common/status.h"
 

@@ -1,7 +1,7 @@
 // `mcsweep evaluate`: the stored agents of a sweep on start states they never trained from,
 // acting without exploration (greedy, or A2C's mean action) and without learning. The work is
 // split by (job, seed) over threads, each with its own copy of the model: the numbers depend on
-// neither the thread count nor where the sweep ran. Stored (common/database/evaluation_store.h)
+// neither the thread count nor where the sweep ran. Stored (client/agents/evaluation_store.h)
 // and printed by configuration.
 #include <fmt/format.h>
 
@@ -14,14 +14,14 @@
 #include <set>
 #include <thread>
 
-#include "client/agents/agent_run.h"
+#include "client/agent_view/agent_run.h"
+#include "client/agent_view/model_size.h"
 #include "client/agents/agent_source.h"
-#include "client/agents/model_size.h"
+#include "client/agents/commands.h"
+#include "client/agents/evaluation_store.h"
 #include "client/command_util.h"
-#include "client/commands.h"
-#include "client/query/output_cells.h"
+#include "client/output_cells.h"
 #include "client/report/stats.h"
-#include "common/database/evaluation_store.h"
 #include "common/params.h"
 #include "common/score.h"
 #include "common/text.h"

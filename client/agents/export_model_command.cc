@@ -3,11 +3,11 @@
 #include <fstream>
 #include <ostream>
 
+#include "client/agent_view/model_size.h"
 #include "client/agents/agent_source.h"
+#include "client/agents/commands.h"
 #include "client/agents/model_export.h"
-#include "client/agents/model_size.h"
 #include "client/command_util.h"
-#include "client/commands.h"
 
 namespace mcsweep {
 

@@ -7,12 +7,12 @@
 #include <fstream>
 #include <ostream>
 
-#include "client/agents/agent_run.h"
+#include "client/agent_view/agent_run.h"
+#include "client/agent_view/agent_view.h"
+#include "client/agent_view/model_size.h"
 #include "client/agents/agent_source.h"
-#include "client/agents/agent_view.h"
-#include "client/agents/model_size.h"
+#include "client/agents/commands.h"
 #include "client/command_util.h"
-#include "client/commands.h"
 #include "common/text.h"
 
 namespace mcsweep {

@@ -1,4 +1,4 @@
-#include "client/agents/model_size.h"
+#include "client/agent_view/model_size.h"
 #include "common/params.h"
 #include "worker/trainer.h"
 

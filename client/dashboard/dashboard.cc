@@ -15,8 +15,8 @@
 #include <utility>
 #include <vector>
 
-#include "client/agents/agent_view.h"
-#include "client/agents/job_model.h"
+#include "client/agent_view/agent_view.h"
+#include "client/agent_view/job_model.h"
 #include "client/dashboard/assets.h"
 #include "client/dashboard/bounded_server.h"
 #include "client/report/importance.h"
@@ -394,7 +394,7 @@ bool SameSecret(const std::string& a, const std::string& b) {
 }
 
 // The job's stored agent driving one episode from `seed`'s start state, and its maps: the data
-// of client/agents/agent_view.js. 404 with the reason when there is no agent to show.
+// of client/agent_view/agent_view.js. 404 with the reason when there is no agent to show.
 HttpReply JobAgent(ResultsReader& store, int64_t job_id, const Query& query,
                    const ModelSizeFn& model_size) {
   uint64_t seed = 0;

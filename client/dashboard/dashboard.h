@@ -25,25 +25,25 @@
 #include <memory>
 #include <string>
 
-#include "client/agents/model_size.h"
+#include "client/agent_view/model_size.h"
 #include "common/status.h"
 
 namespace mcsweep {
 
 // What the server's connections may hold (client/dashboard/bounded_server.h has the rules).
 struct HttpLimits {
-  int threads = 8;             // requests handled at once
-  int max_connections = 512;   // connections held at once, in all
-  int max_per_peer = 128;      // connections held at once from one address
-  double head_seconds = 10;    // to send the request line and headers
-  double reply_seconds = 30;   // to take the reply
+  int threads = 8;            // requests handled at once
+  int max_connections = 512;  // connections held at once, in all
+  int max_per_peer = 128;     // connections held at once from one address
+  double head_seconds = 10;   // to send the request line and headers
+  double reply_seconds = 30;  // to take the reply
   size_t max_head_bytes = 16384;
 };
 
 struct DashboardOptions {
-  std::string db;                      // the results database, opened read-only per request
+  std::string db;                         // the results database, opened read-only per request
   std::string listen = "127.0.0.1:8080";  // HOST:PORT; port 0 picks a free one
-  std::string token;                   // empty: no token (loopback only)
+  std::string token;                      // empty: no token (loopback only)
   // The options' names, for messages: `dashboard`'s, or `coordinator`'s --http, --http-token-file.
   std::string listen_flag = "--listen";
   std::string token_flag = "--token-file";

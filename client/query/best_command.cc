@@ -12,15 +12,15 @@
 #include <ostream>
 
 #include "client/command_util.h"
-#include "client/commands.h"
+#include "client/query/commands.h"
 #include "client/query/ranking.h"
 #include "client/query/source.h"
+#include "common/algorithms/registry.h"
 #include "common/params.h"
 #include "common/program_params.h"
 #include "common/score.h"
 #include "common/sweep_spec.h"
 #include "common/text.h"
-#include "common/algorithms/registry.h"
 
 namespace mcsweep {
 namespace {

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <map>
 
-#include "client/query/output_cells.h"
+#include "client/output_cells.h"
 #include "client/query/results_format.h"
 #include "client/report/importance.h"
 #include "client/report/stats.h"

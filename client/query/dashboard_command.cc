@@ -4,8 +4,8 @@
 #include <sstream>
 
 #include "client/command_util.h"
-#include "client/commands.h"
 #include "client/dashboard/dashboard.h"
+#include "client/query/commands.h"
 
 namespace mcsweep {
 namespace {
@@ -67,8 +67,8 @@ int RunDashboard(const DashboardCommandOptions& options, const std::atomic<bool>
     return Fail(err, "dashboard",
                 Status::InvalidArgument("--db " + options.db + ": no such database file"));
   }
-  auto server = OpenDashboard(options.db, options.listen, options.token_file, out, false,
-                              options.model_size);
+  auto server =
+      OpenDashboard(options.db, options.listen, options.token_file, out, false, options.model_size);
   if (!server.ok()) return Fail(err, "dashboard", server.status());
   const Status s = (*server)->Serve(stop);
   if (!s.ok()) return Fail(err, "dashboard", s);

@@ -4,7 +4,7 @@
 
 #include <set>
 
-#include "client/query/output_cells.h"
+#include "client/output_cells.h"
 #include "client/query/results_format.h"
 #include "common/params.h"
 #include "common/text.h"

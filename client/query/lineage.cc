@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "client/query/output_cells.h"
+#include "client/output_cells.h"
 #include "common/params.h"
 #include "common/text.h"
 

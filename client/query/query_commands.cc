@@ -15,8 +15,8 @@
 #include <utility>
 
 #include "client/command_util.h"
-#include "client/commands.h"
 #include "client/progress.h"
+#include "client/query/commands.h"
 #include "client/query/lineage.h"
 #include "client/query/ranking.h"
 #include "client/query/results_format.h"
@@ -369,9 +369,9 @@ int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err
   }
   EpisodeExporter exporter(*sink, options.format, *jobs, metrics);
   for (const JobResult& job : *jobs) {
-    auto rows = first_rows && job.episodes > 0 ? StatusOr<std::vector<EpisodeResult>>(
-                                                     *std::exchange(first_rows, std::nullopt))
-                                               : (*source)->GetEpisodes(job.job_id);
+    auto rows = first_rows && job.episodes > 0
+                    ? StatusOr<std::vector<EpisodeResult>>(*std::exchange(first_rows, std::nullopt))
+                    : (*source)->GetEpisodes(job.job_id);
     if (!rows.ok()) return Fail(err, "export", rows.status());
     for (const EpisodeResult& row : *rows) exporter.Row(job.job_id, row);
   }

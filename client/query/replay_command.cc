@@ -10,7 +10,7 @@
 #include <ostream>
 
 #include "client/command_util.h"
-#include "client/commands.h"
+#include "client/query/commands.h"
 #include "client/query/lineage.h"
 #include "common/database/results_reader.h"
 

@@ -5,17 +5,17 @@
 #include <optional>
 #include <ostream>
 
-#include "client/agents/agent_view.h"
+#include "client/agent_view/agent_view.h"
 #include "client/command_util.h"
-#include "client/commands.h"
+#include "client/query/commands.h"
 #include "client/query/score_bounds.h"
 #include "client/query/source.h"
 #include "client/report/report.h"
+#include "common/algorithms/registry.h"
 #include "common/params.h"
 #include "common/score.h"
 #include "common/sweep_spec.h"
 #include "common/text.h"
-#include "common/algorithms/registry.h"
 
 namespace mcsweep {
 namespace {

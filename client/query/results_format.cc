@@ -6,7 +6,7 @@
 #include <cmath>
 #include <map>
 
-#include "client/query/output_cells.h"
+#include "client/output_cells.h"
 #include "common/params.h"
 #include "common/text.h"
 

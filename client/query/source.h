@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-#include "client/commands.h"
+#include "client/source_options.h"
 #include "common/database/results_reader.h"
 #include "common/records.h"
 #include "common/status.h"

@@ -33,11 +33,11 @@ struct ReportOptions {
 // holds the episodes of the runs it draws only.
 struct RunSummary {
   int64_t episodes = 0;
-  int64_t tail = 0;          // its last `window` episodes: how many that is
-  int64_t tail_goals = 0;    // how many of them reached the goal
-  double first_goal = NAN;   // the first episode that reached the goal
-  double last_eval = NAN;    // the last greedy evaluation
-  double seconds = 0;        // wall time of all episodes
+  int64_t tail = 0;         // its last `window` episodes: how many that is
+  int64_t tail_goals = 0;   // how many of them reached the goal
+  double first_goal = NAN;  // the first episode that reached the goal
+  double last_eval = NAN;   // the last greedy evaluation
+  double seconds = 0;       // wall time of all episodes
 };
 RunSummary SummariseRun(const std::vector<EpisodeResult>& run, int window);
 
@@ -65,7 +65,7 @@ struct ReportData {
   // none.
   std::vector<LineageStep> lineage;
   // The best configuration's agent, where its model is stored: the agent view's script
-  // (client/agents/agent_view.js) and its data (one episode, the policy and value maps), and
+  // (client/agent_view/agent_view.js) and its data (one episode, the policy and value maps), and
   // which job it is. Empty: no such section.
   std::string agent_view_js, agent_view_data, agent_caption;
 };

@@ -10,9 +10,9 @@
 #include <thread>
 
 #include "client/command_util.h"
-#include "client/commands.h"
 #include "client/progress.h"
 #include "client/query/results_format.h"
+#include "client/service/commands.h"
 #include "client/service/embedded.h"
 #include "client/service/model_check.h"
 #include "common/sweep_expansion.h"

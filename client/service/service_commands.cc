@@ -5,11 +5,12 @@
 #include <ostream>
 #include <thread>
 
-#include "client/agents/model_size.h"
+#include "client/agent_view/model_size.h"
 #include "client/command_util.h"
-#include "client/commands.h"
-#include "client/service/model_check.h"
 #include "client/dashboard/dashboard.h"
+#include "client/query/commands.h"
+#include "client/service/commands.h"
+#include "client/service/model_check.h"
 #include "common/transport.h"
 #include "coordinator/coordinator.h"
 #include "coordinator/store.h"
@@ -107,10 +108,11 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& given, const std::ato
   if (!endpoints.ok()) return Fail(err, "coordinator", endpoints);
   for (const std::string& endpoint : options.bind) {
     if (endpoint.rfind("tcp://", 0) == 0 && !security->enabled() && !options.insecure) {
-      spdlog::warn("{}: without keys, any user of this machine may connect as a worker or a "
-                   "client (the default, no --bind, is a socket only you can reach; mcsweep "
-                   "keygen makes keys for TCP)",
-                   endpoint);
+      spdlog::warn(
+          "{}: without keys, any user of this machine may connect as a worker or a "
+          "client (the default, no --bind, is a socket only you can reach; mcsweep "
+          "keygen makes keys for TCP)",
+          endpoint);
     }
   }
   auto store = Store::Open(options.db);

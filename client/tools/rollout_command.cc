@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "client/command_util.h"
-#include "client/commands.h"
+#include "client/tools/commands.h"
 #include "common/text.h"
 #include "worker/mountain_car.h"
 

@@ -6,9 +6,9 @@
 #include <ostream>
 
 #include "client/command_util.h"
-#include "client/commands.h"
-#include "client/tools/episode_csv.h"
 #include "client/progress.h"
+#include "client/tools/commands.h"
+#include "client/tools/episode_csv.h"
 #include "common/params.h"
 #include "common/text.h"
 #include "worker/trainer.h"
@@ -89,10 +89,10 @@ StatusOr<TrainTotals> Train(const TrainRun& run, std::ostream& csv) {
     totals.rewards.push_back(r.total_reward);
     if (bar.enabled()) {
       const double secs = elapsed();
-      bar.Update(r.episode + 1,
-                 {{"reward " + FormatDouble(r.total_reward), 0},
-                  {FormatRate(secs > 0 ? static_cast<double>(totals.steps) / secs : 0) + " steps/s",
-                   1}});
+      bar.Update(
+          r.episode + 1,
+          {{"reward " + FormatDouble(r.total_reward), 0},
+           {FormatRate(secs > 0 ? static_cast<double>(totals.steps) / secs : 0) + " steps/s", 1}});
     }
     return true;
   });

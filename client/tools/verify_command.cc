@@ -9,7 +9,7 @@
 #include <ostream>
 
 #include "client/command_util.h"
-#include "client/commands.h"
+#include "client/tools/commands.h"
 #include "common/database/results_reader.h"
 #include "common/program_params.h"
 #include "common/sweep_spec.h"

@@ -4,7 +4,6 @@ find_package(SQLite3 REQUIRED)
 find_package(fmt REQUIRED)
 add_library(mcsweep_database
   database_file.cc
-  evaluation_store.cc
   results_reader.cc
   lineage_reader.cc
   objective_sql.cc

@@ -134,7 +134,7 @@ class ResultsReader {
   // a file that predates it). A page: `limit` steps (-1: all) from the `offset`th.
   StatusOr<std::vector<LineageStep>> Lineage(int64_t sweep_id, int64_t offset = 0,
                                              int64_t limit = -1);
-  // The evaluations stored of `job_id` (common/database/evaluation_store.h), the newest last,
+  // The evaluations stored of `job_id` (client/agents/evaluation_store.h), the newest last,
   // with their episodes; none for a file that predates them.
   StatusOr<std::vector<StoredEvaluation>> Evaluations(int64_t job_id);
 

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "client/agent_view/agent_run.h"
 #include "tests/e2e/e2e_util.h"
-#include "client/agents/agent_run.h"
 #include "worker/model.h"
 
 namespace mcsweep {

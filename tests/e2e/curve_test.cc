@@ -1,12 +1,12 @@
 // CURVE authentication with real processes: keys from `mcsweep keygen`, a coordinator that lets
 // in only the listed public keys, and workers and clients with and without them.
 #include <gtest/gtest.h>
-
 #include <sys/stat.h>
 
 #include <set>
 
-#include "client/commands.h"
+#include "client/query/commands.h"
+#include "client/service/commands.h"
 #include "common/transport.h"
 #include "tests/e2e/e2e_util.h"
 
@@ -29,10 +29,10 @@ TEST_F(CurveTest, OnlyAllowedKeysGetJobsOrAnswers) {
   EXPECT_EQ(st.st_mode & 0777, 0600u);  // the secret is private
 
   const std::string db = base("r.db");
-  auto coordinator = StartCoordinator(
-      db, {"--curve-secret", base("coordinator") + ".key", "--curve-workers",
-           base("worker") + ".pub", "--curve-clients", base("client") + ".pub", "--heartbeat-ms",
-           "200"});
+  auto coordinator =
+      StartCoordinator(db, {"--curve-secret", base("coordinator") + ".key", "--curve-workers",
+                            base("worker") + ".pub", "--curve-clients", base("client") + ".pub",
+                            "--heartbeat-ms", "200"});
   ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
   const std::vector<std::string> server = {"--curve-server-key", base("coordinator") + ".pub"};
   auto with = [&](std::vector<std::string> args, const std::string& key) {
@@ -80,9 +80,9 @@ TEST_F(CurveTest, EachKeyMaySendOnlyWhatItsRoleSends) {
     ASSERT_EQ(RunMcsweep({"keygen", base(name)}).exit_code, 0);
   }
   const std::string db = base("r.db");
-  auto coordinator = StartCoordinator(
-      db, {"--curve-secret", base("coordinator") + ".key", "--curve-workers",
-           base("worker") + ".pub", "--curve-clients", base("client") + ".pub"});
+  auto coordinator =
+      StartCoordinator(db, {"--curve-secret", base("coordinator") + ".key", "--curve-workers",
+                            base("worker") + ".pub", "--curve-clients", base("client") + ".pub"});
   ASSERT_FALSE(endpoint_.empty()) << coordinator->err();
   auto security = [&](const std::string& key) {
     ClientKeyOptions keys{base("coordinator") + ".pub", base(key) + ".key"};
@@ -138,13 +138,12 @@ TEST_F(CurveTest, EachKeyMaySendOnlyWhatItsRoleSends) {
 TEST(CurveKeysTest, MismatchedKeyOptionsAreBadInput) {
   test::TempDir dir;
   ASSERT_EQ(RunMcsweep({"keygen", (dir.path() / "k").string()}).exit_code, 0);
-  const auto half = RunMcsweep({"worker", "--connect", "tcp://127.0.0.1:9", "--curve-key",
-                                (dir.path() / "k.key").string()});
+  const auto half = RunMcsweep(
+      {"worker", "--connect", "tcp://127.0.0.1:9", "--curve-key", (dir.path() / "k.key").string()});
   EXPECT_EQ(half.exit_code, 2);
   EXPECT_NE(half.err.find("--curve-server-key and --curve-key go together"), std::string::npos);
-  const auto pub_as_secret = RunMcsweep(
-      {"coordinator", "--db", (dir.path() / "x.db").string(), "--curve-secret",
-       (dir.path() / "k.pub").string()});
+  const auto pub_as_secret = RunMcsweep({"coordinator", "--db", (dir.path() / "x.db").string(),
+                                         "--curve-secret", (dir.path() / "k.pub").string()});
   EXPECT_EQ(pub_as_secret.exit_code, 2);
   EXPECT_NE(pub_as_secret.err.find("no secret key"), std::string::npos) << pub_as_secret.err;
   ASSERT_EQ(RunMcsweep({"keygen", (dir.path() / "c").string()}).exit_code, 0);

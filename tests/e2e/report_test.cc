@@ -6,7 +6,8 @@
 #include <filesystem>
 #include <sstream>
 
-#include "client/commands.h"
+#include "client/query/commands.h"
+#include "client/service/commands.h"
 #include "common/score.h"
 #include "tests/e2e/e2e_util.h"
 
@@ -21,8 +22,7 @@ using test::WriteFile;
 const char* kChromium = "/usr/bin/chromium";
 
 // Runs headless Chromium on `html` with `mode` ("--screenshot=PATH" or "--dump-dom").
-test::CommandResult Chromium(const TempDir& dir, const std::string& html,
-                                const std::string& mode) {
+test::CommandResult Chromium(const TempDir& dir, const std::string& html, const std::string& mode) {
   return test::RunCommand(
       kChromium,
       {"--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -93,8 +93,8 @@ TEST(ReportTest, RendersTheLearningCurvesInARealBrowser) {
   // and the same export.
   {
     test::Process coordinator(MCSWEEP_BINARY,
-                                 {"coordinator", "--db", db, "--bind", "tcp://127.0.0.1:*"},
-                                 dir.path() / "c.out", dir.path() / "c.err");
+                              {"coordinator", "--db", db, "--bind", "tcp://127.0.0.1:*"},
+                              dir.path() / "c.out", dir.path() / "c.err");
     const std::string endpoint = coordinator.WaitForLine("listening on ", std::chrono::seconds(10));
     ASSERT_FALSE(endpoint.empty()) << coordinator.err();
     const std::string remote = (dir.path() / "remote.html").string();
@@ -166,7 +166,8 @@ TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndWithOnlyCancelledJobs) {
   const std::string other = (dir.path() / "other.html").string();
   const auto bad = RunMcsweep({"report", "1", "--db", db, "--out", other, "--max-curves", "0"});
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.err.find("--max-curves: Value 0 not in range 1 to 100"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("--max-curves: Value 0 not in range 1 to 100"), std::string::npos)
+      << bad.err;
   EXPECT_FALSE(std::filesystem::exists(other));
   // A report that cannot be written fails and leaves nothing behind.
   const std::string nowhere = (dir.path() / "no-such-dir" / "r.html").string();
@@ -181,8 +182,7 @@ TEST(ReportTest, DegradesGracefullyWithOneEpisodeAndWithOnlyCancelledJobs) {
   test::Process coordinator(MCSWEEP_BINARY,
                             {"coordinator", "--db", cancelled_db, "--bind", "tcp://127.0.0.1:*"},
                             dir.path() / "coord.out", dir.path() / "coord.err");
-  const std::string endpoint =
-      coordinator.WaitForLine("listening on ", std::chrono::seconds(10));
+  const std::string endpoint = coordinator.WaitForLine("listening on ", std::chrono::seconds(10));
   ASSERT_FALSE(endpoint.empty()) << coordinator.err();
   const std::string three = WriteFile(
       dir, "three.yaml",

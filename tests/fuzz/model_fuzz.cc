@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "client/agents/agent_run.h"
+#include "client/agent_view/agent_run.h"
 #include "worker/model.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -11,7 +11,8 @@ tests/:
             each other never; under client/ only service/ (the commands that start a
             coordinator) includes coordinator/; the query side (client/query/, report/,
             dashboard/, the commands' shared helpers and the agent view they draw with)
-            includes of worker/ only what acts (model.h, mountain_car.h), no trainer.
+            includes of worker/ only what acts (model.h, mountain_car.h), no trainer; and
+            client/query/ and client/agents/ include nothing of each other.
 
 Usage: code_shape.py SOURCE_DIR [--self-test]. Prints each breach as FILE:LINE: what, and exits 1
 when there is one, 0 when there is none.
@@ -22,7 +23,7 @@ import sys
 
 MAX_LINES = 80
 SCRIPTS = ("client/dashboard/page.html", "client/dashboard/job_page.html",
-           "client/agents/agent_view.js", "client/agents/play_page.html")
+           "client/agent_view/agent_view.js", "client/agent_view/play_page.html")
 STATUS_WORDS = {"queued", "running", "paused", "done", "failed", "cancelled", "stopped", "active"}
 STATUS_MAPPING = "common/job_status.cc"
 SQL_STATUS = re.compile(r"'(" + "|".join(sorted(STATUS_WORDS)) + r")'")
@@ -147,9 +148,9 @@ def includes(text):
 
 # The query side's files, and the only worker/ headers they may include: a model and its
 # environment (mcsweep_agent), never a trainer.
-TRAINER_FREE = ("client/query/", "client/report/", "client/dashboard/", "client/command_util.",
-                "client/progress.", "client/agents/agent_view.", "client/agents/job_model.",
-                "client/agents/agent_run.", "client/agents/model_size.")
+TRAINER_FREE = ("client/query/", "client/report/", "client/dashboard/", "client/agent_view/",
+                "client/command_util.", "client/output_cells.", "client/progress.",
+                "client/source_options.")
 AGENT_HEADERS = ("worker/model.h", "worker/mountain_car.h")
 
 
@@ -164,6 +165,10 @@ def layer_breach(rel, header):
     if (top == "client" and header.startswith("coordinator/") and
             not rel.startswith("client/service/")):
         return "only client/service/ (the commands that start a coordinator) includes coordinator/"
+    if rel.startswith("client/query/") and header.startswith("client/agents/"):
+        return "client/query/ is below the agent commands (what both need is client/ or agent_view/)"
+    if rel.startswith("client/agents/") and header.startswith("client/query/"):
+        return "the agent commands include no query command's file (shared code is client/'s)"
     if (rel.startswith(TRAINER_FREE) and header.startswith("worker/") and
             header not in AGENT_HEADERS):
         return ("the query side links no trainer: of worker/ only " + ", ".join(AGENT_HEADERS) +
@@ -235,6 +240,9 @@ def self_test():
     assert layer_breach("client/query/best_command.cc", "worker/trainer.h")
     assert not layer_breach("client/query/report_command.cc", "worker/model.h")
     assert not layer_breach("client/agents/trained_model_size.cc", "worker/trainer.h")
+    assert layer_breach("client/agents/evaluate_command.cc", "client/query/output_cells.h")
+    assert layer_breach("client/query/report_command.cc", "client/agents/agent_source.h")
+    assert not layer_breach("client/query/report_command.cc", "client/agent_view/agent_view.h")
     print("self-test passed")
 
 

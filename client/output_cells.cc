@@ -1,4 +1,4 @@
-#include "client/query/output_cells.h"
+#include "client/output_cells.h"
 
 #include <fmt/format.h>
 

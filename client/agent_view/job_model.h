@@ -1,15 +1,15 @@
 // A job's stored model, checked and loaded, or refused with the reason a user can act on: an
 // unknown job, a cancelled one, one whose sweep's models: rule did not keep it, a model that does
 // not load (another format version, corrupt). For the agent commands and the dashboard.
-#ifndef MCSWEEP_CLIENT_AGENTS_JOB_MODEL_H_
-#define MCSWEEP_CLIENT_AGENTS_JOB_MODEL_H_
+#ifndef MCSWEEP_CLIENT_AGENT_VIEW_JOB_MODEL_H_
+#define MCSWEEP_CLIENT_AGENT_VIEW_JOB_MODEL_H_
 
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
 
-#include "client/agents/model_size.h"
+#include "client/agent_view/model_size.h"
 #include "common/database/results_reader.h"
 #include "common/status.h"
 #include "worker/model.h"
@@ -32,4 +32,4 @@ StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_CLIENT_AGENTS_JOB_MODEL_H_
+#endif  // MCSWEEP_CLIENT_AGENT_VIEW_JOB_MODEL_H_

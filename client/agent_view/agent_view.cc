@@ -1,4 +1,4 @@
-#include "client/agents/agent_view.h"
+#include "client/agent_view/agent_view.h"
 
 #include <cmath>
 #include <nlohmann/json.hpp>

@@ -1,4 +1,4 @@
-#include "common/database/evaluation_store.h"
+#include "client/agents/evaluation_store.h"
 
 #include <sqlite3.h>
 

@@ -1,7 +1,7 @@
 // What every query output shares: number and CSV cells, parameters as JSON or by name, aligned
 // tables, and rows as a table, CSV or JSON. Internal to client/query/ and client/agents/.
-#ifndef MCSWEEP_CLIENT_QUERY_OUTPUT_CELLS_H_
-#define MCSWEEP_CLIENT_QUERY_OUTPUT_CELLS_H_
+#ifndef MCSWEEP_CLIENT_OUTPUT_CELLS_H_
+#define MCSWEEP_CLIENT_OUTPUT_CELLS_H_
 
 #include <map>
 #include <nlohmann/json.hpp>
@@ -32,4 +32,4 @@ std::string Rows(const std::vector<std::string>& header,
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_CLIENT_QUERY_OUTPUT_CELLS_H_
+#endif  // MCSWEEP_CLIENT_OUTPUT_CELLS_H_

@@ -4,8 +4,8 @@
 // (the same job, seeds, episodes and limit) replaces the stored one. It writes beside a running
 // coordinator (SQLite in WAL mode: one writer at a time; it waits for the lock). The read model
 // reads them back (ResultsReader::Evaluations).
-#ifndef MCSWEEP_COMMON_DATABASE_EVALUATION_STORE_H_
-#define MCSWEEP_COMMON_DATABASE_EVALUATION_STORE_H_
+#ifndef MCSWEEP_CLIENT_AGENTS_EVALUATION_STORE_H_
+#define MCSWEEP_CLIENT_AGENTS_EVALUATION_STORE_H_
 
 #include <cstdint>
 #include <string>
@@ -23,4 +23,4 @@ Status SaveEvaluations(const std::string& path, const std::vector<StoredEvaluati
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_COMMON_DATABASE_EVALUATION_STORE_H_
+#endif  // MCSWEEP_CLIENT_AGENTS_EVALUATION_STORE_H_

@@ -1,14 +1,14 @@
 // An episode of a stored agent and its maps as the page's script draws them
-// (client/agents/agent_view.js): the data as JSON, and the self-contained page of
+// (client/agent_view/agent_view.js): the data as JSON, and the self-contained page of
 // `mcsweep play --format html` (the script inline; nothing fetched). Pure; safe from any thread.
-#ifndef MCSWEEP_CLIENT_AGENTS_AGENT_VIEW_H_
-#define MCSWEEP_CLIENT_AGENTS_AGENT_VIEW_H_
+#ifndef MCSWEEP_CLIENT_AGENT_VIEW_AGENT_VIEW_H_
+#define MCSWEEP_CLIENT_AGENT_VIEW_AGENT_VIEW_H_
 
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include "client/agents/agent_run.h"
+#include "client/agent_view/agent_run.h"
 #include "worker/model.h"
 
 namespace mcsweep {
@@ -33,4 +33,4 @@ std::string_view PlayPageTemplate();
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_CLIENT_AGENTS_AGENT_VIEW_H_
+#endif  // MCSWEEP_CLIENT_AGENT_VIEW_AGENT_VIEW_H_

@@ -1,4 +1,4 @@
-#include "client/agents/job_model.h"
+#include "client/agent_view/job_model.h"
 
 #include <fmt/format.h>
 

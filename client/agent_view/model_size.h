@@ -2,8 +2,8 @@
 // what a worker sends with a job's end. The trainers know it (TrainedModelSize, which links
 // them); the query side takes it as a ModelSizeFn from whoever links them, and without one says
 // only what the sweep's models: rule keeps.
-#ifndef MCSWEEP_CLIENT_AGENTS_MODEL_SIZE_H_
-#define MCSWEEP_CLIENT_AGENTS_MODEL_SIZE_H_
+#ifndef MCSWEEP_CLIENT_AGENT_VIEW_MODEL_SIZE_H_
+#define MCSWEEP_CLIENT_AGENT_VIEW_MODEL_SIZE_H_
 
 #include <cstddef>
 #include <functional>
@@ -24,4 +24,4 @@ size_t TrainedModelSize(const std::string& algorithm, const JobResult& job);
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_CLIENT_AGENTS_MODEL_SIZE_H_
+#endif  // MCSWEEP_CLIENT_AGENT_VIEW_MODEL_SIZE_H_

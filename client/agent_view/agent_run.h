@@ -5,8 +5,8 @@
 // Start states: the episode k of seed s starts where the (k+1)-th Reset of Rng(s) puts the car,
 // so an evaluation is the same on any machine and with any number of threads, and two jobs
 // evaluated on the same seeds meet the same starts. One thread per model.
-#ifndef MCSWEEP_CLIENT_AGENTS_AGENT_RUN_H_
-#define MCSWEEP_CLIENT_AGENTS_AGENT_RUN_H_
+#ifndef MCSWEEP_CLIENT_AGENT_VIEW_AGENT_RUN_H_
+#define MCSWEEP_CLIENT_AGENT_VIEW_AGENT_RUN_H_
 
 #include <cstdint>
 #include <vector>
@@ -52,4 +52,4 @@ CarState StartOf(const AgentModel& model, uint64_t seed, int64_t episode);
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_CLIENT_AGENTS_AGENT_RUN_H_
+#endif  // MCSWEEP_CLIENT_AGENT_VIEW_AGENT_RUN_H_

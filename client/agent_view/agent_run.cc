@@ -1,4 +1,4 @@
-#include "client/agents/agent_run.h"
+#include "client/agent_view/agent_run.h"
 
 #include <cmath>
 

@@ -1,0 +1,72 @@
+// The `mcsweep` subcommands that start the service (coordinator, worker, keygen, run), each as an
+// options struct filled by the command-line parser (client/main.cc) and a Run function that returns
+// the process exit code: 0 success, 2 bad input (the message, naming the option or parameter, has
+// gone to `err`), 1 any other failure. Kept apart from the parser so tests and other front ends can
+// call the commands directly.
+#ifndef MCSWEEP_CLIENT_SERVICE_COMMANDS_H_
+#define MCSWEEP_CLIENT_SERVICE_COMMANDS_H_
+
+#include <atomic>
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "client/source_options.h"
+
+namespace mcsweep {
+
+struct CoordinatorCommandOptions {
+  std::string db = kDefaultDatabase;
+  std::vector<std::string> bind;  // empty: PrivateEndpoint(), a socket only this user reaches
+  int64_t max_jobs = 100000;
+  int heartbeat_ms = 1000;
+  int liveness = 3;
+  int max_attempts = 3;
+  double stall_seconds = 600;              // CoordinatorOptions::stall_seconds
+  bool insecure = false;                   // allow binding off loopback without authentication
+  std::string curve_secret;                // our .key: turns CURVE on
+  std::vector<std::string> curve_workers;  // .pub files of the workers let in (they run jobs)
+  std::vector<std::string> curve_clients;  // .pub files of the clients (submit and query)
+  std::vector<std::string> curve_allow;    // no longer taken: the keys are given by role
+  std::string http;                        // HOST:PORT: also serve the dashboard there
+  std::string http_token_file;             // its token (required off loopback)
+};
+int RunCoordinatorCommand(const CoordinatorCommandOptions& options, const std::atomic<bool>& stop,
+                          std::ostream& out, std::ostream& err);
+
+struct WorkerCommandOptions {
+  std::string connect;
+  int threads = 0;  // 0: the machine's cores
+  std::string name;
+  int64_t max_job_mib = 0;         // 0: the memory free when a job starts
+  double checkpoint_seconds = 30;  // 0: never
+  double exit_when_idle = 0;       // > 0: leave after this many seconds without a job
+  int heartbeat_ms = 1000;
+  ClientKeyOptions keys;
+  std::vector<std::string> programs;  // "NAME=COMMAND": the user's programs it runs
+  std::string work_dir;               // where program jobs' directories go; "": under $TMPDIR
+  int64_t program_max_processes = 512;
+  int64_t program_max_output_mib = 64;  // per second
+};
+int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool>& stop,
+                     std::ostream& err);
+
+// `mcsweep keygen NAME`: writes NAME.key and NAME.pub.
+int RunKeygen(const std::string& name, std::ostream& out, std::ostream& err);
+struct RunOptions {
+  std::string spec;
+  std::string db = kDefaultDatabase;
+  int threads = 0;  // 0: the machine's cores
+  bool force_new = false;
+  int64_t max_jobs = 100000;
+  std::vector<std::string> programs;  // "NAME=COMMAND": the user's programs its worker runs
+};
+int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::ostream& out,
+                std::ostream& err);
+
+}  // namespace mcsweep
+
+#endif  // MCSWEEP_CLIENT_SERVICE_COMMANDS_H_
