@@ -33,7 +33,7 @@ add_library(mcsweep_worker
   param_schedule.cc
   program_protocol.cc
   program_run.cc
-  worker_programs.cc
+  worker_loop_programs.cc
   qlearning.cc
   replay_buffer.cc
   trainer.cc

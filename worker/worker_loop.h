@@ -135,7 +135,7 @@ class Worker {
   // The job's trainer restored from its checkpoint (`done`: the episodes it follows), or new at
   // episode 0 when it has none or an unusable one.
   std::unique_ptr<Trainer> Resume(const Job& job, const ReadyTrainer& ready, int64_t* done) const;
-  // A job of a user's program (worker/worker_programs.cc): run in a directory of its own, its
+  // A job of a user's program (worker/worker_loop_programs.cc): run in a directory of its own, its
   // episodes and checkpoints taken as a trainer's are; returns the episodes it has in all, and
   // sets `error` and whose failure it is (`fault`) when it failed.
   int64_t RunProgramJob(Job& job, std::string* error, wire::JobFinished::Fault* fault);
