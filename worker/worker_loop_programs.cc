@@ -1,6 +1,7 @@
-// The Worker's methods (worker/worker_loop.h) that run a user's program's job (docs/programs.md): the program its operator
-// declared for the sweep's name, started in a directory of the job's own, given the job and its
-// resume point, its episodes and checkpoints handed to the I/O thread as a trainer's are.
+// The Worker's methods (worker/worker_loop.h) that run a user's program's job (docs/programs.md):
+// the program its operator declared for the sweep's name, started in a directory of the job's
+// own, given the job and its resume point, its episodes and checkpoints handed to the I/O thread
+// as a trainer's are.
 #include <spdlog/spdlog.h>
 #include <stdlib.h>
 
