@@ -2,7 +2,8 @@
 """The rules of the code's shape that a compiler does not check, over every source file outside
 tests/:
 
-  length    no function longer than 80 lines, from its signature to its closing brace;
+  length    no function longer than 80 lines, from its signature to its closing brace (the
+            page's and the agent view's scripts' top-level functions too);
   statuses  no job or sweep status word as a C++ string literal, nor as an SQL literal ('done')
             inside one, outside common/job_status.cc (the one mapping: SQL is written with its
             SqlName and SqlNames); nor in the page's and the agent view's scripts as a
@@ -139,6 +140,26 @@ def long_functions(text):
     return found
 
 
+def long_script_functions(text):
+    """(first line, lines, name) of each top-level function of a script (a .js file, or the
+    script of a page) longer than MAX_LINES: from `function NAME(` at the start of a line to the
+    first `}` that starts one after it."""
+    found = []
+    start = name = None
+    for number, line in enumerate(text.splitlines(), 1):
+        m = re.match(r'(async\s+)?function\s+(\w+)\s*\(', line)
+        if m and start is None:
+            start, name = number, m.group(2)
+            if line.rstrip().endswith("}") and line.count("{") == line.count("}"):
+                start = None  # a one-line function
+            continue
+        if start is not None and line.startswith("}"):
+            if number - start + 1 > MAX_LINES:
+                found.append((start, number - start + 1, name))
+            start = None
+    return found
+
+
 def includes(text):
     for number, line in enumerate(text.splitlines(), 1):
         m = re.match(r'\s*#\s*include\s+"([^"]+)"', line)
@@ -203,6 +224,8 @@ def check(source_dir):
         path = root / rel
         if not path.exists():
             continue
+        for first, lines, name in long_script_functions(path.read_text(encoding="utf-8")):
+            breaches.append(f"{rel}:{first}: {name} is {lines} lines (at most {MAX_LINES})")
         for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
             code = line.split("//")[0]
             for m in JS_STATUS.finditer(code):
@@ -232,6 +255,9 @@ def self_test():
     _, literals = strip('Stmt s(db, "UPDATE jobs SET status = \'done\' WHERE id = ?");\n')
     assert [SQL_STATUS.findall(l) for _, l in literals] == [["done"]], literals
     assert JS_STATUS.findall('if (j.status === "stopped") x = 1;') == [('"', "stopped")]
+    js = "function big(a) {\n" + "\n".join("  a += %d;" % k for k in range(80)) + "\n}\n"
+    assert [(n, name) for _, n, name in long_script_functions(js)] == [(82, "big")]
+    assert long_script_functions("function f() { return 1; }\nasync function g() {\n}\n") == []
     assert not JS_STATUS.findall("if (j.status === STATUS.stopped) x = 1;")
     assert layer_breach("client/query/source.h", "coordinator/store.h")
     assert not layer_breach("client/service/embedded.h", "coordinator/store.h")
