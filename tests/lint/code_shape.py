@@ -7,7 +7,8 @@ tests/:
   statuses  no job or sweep status word as a C++ string literal, nor as an SQL literal ('done')
             inside one, outside common/job_status.cc (the one mapping: SQL is written with its
             SqlName and SqlNames); nor in the page's and the agent view's scripts as a
-            JavaScript string (the page is served the names: its STATUS table);
+            JavaScript string (the page is served the names: its STATUS table), nor quoted in
+            the Python client or the shell scripts under deploy/;
   layers    common/ includes neither worker/ nor coordinator/; worker/ and coordinator/ include
             each other never; under client/ only service/ (the commands that start a
             coordinator) includes coordinator/; the query side (client/query/, report/,
@@ -23,6 +24,11 @@ import re
 import sys
 
 MAX_LINES = 80
+# The Python client and the shipped shell scripts: no status word quoted in them either (the
+# Python client takes the names from the protocol's JobStatusCode).
+OTHER_SCRIPTS = ("client/python/mcsweep/client.py", "client/python/mcsweep/trainer.py",
+                 "client/python/mcsweep/__init__.py")
+SHELL_DIRS = ("deploy",)
 SCRIPTS = ("client/dashboard/page.html", "client/dashboard/job_page.html",
            "client/agent_view/agent_view.js", "client/agent_view/play_page.html")
 STATUS_WORDS = {"queued", "running", "paused", "done", "failed", "cancelled", "stopped", "active"}
@@ -220,6 +226,19 @@ def check(source_dir):
                 why = layer_breach(rel, header)
                 if why:
                     breaches.append(f"{rel}:{line}: includes {header}: {why}")
+    others = list(OTHER_SCRIPTS) + sorted(
+        p.relative_to(root).as_posix() for d in SHELL_DIRS for p in (root / d).rglob("*.sh"))
+    for rel in others:
+        path = root / rel
+        if not path.exists():
+            continue
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            code = line.split("#")[0] if rel.endswith(".py") else line
+            if code.lstrip().startswith("#"):
+                continue
+            for m in JS_STATUS.finditer(code):
+                breaches.append(f"{rel}:{number}: the status {m.group(0)} spelt outside "
+                                f"{STATUS_MAPPING} (Python: JOB_STATUSES from the protocol)")
     for rel in SCRIPTS:
         path = root / rel
         if not path.exists():
