@@ -134,6 +134,7 @@ struct Options {
   mcsweep::TrainOptions train;
   mcsweep::RolloutOptions rollout;
   mcsweep::RunOptions run;
+  mcsweep::ExtendOptions extend;
   mcsweep::CoordinatorCommandOptions coordinator;
   mcsweep::WorkerCommandOptions worker;
   mcsweep::SubmitOptions submit;
@@ -315,6 +316,40 @@ Command SubmitCommand(CLI::App& app, mcsweep::SubmitOptions& o) {
       "Example: mcsweep submit deploy/sweeps/qlearning-alpha.yaml --coordinator "
       "tcp://127.0.0.1:5555 (prints the sweep's id; the same sweep again prints the same id)");
   return {cmd, [&o] { return mcsweep::RunSubmit(o, std::cout, std::cerr); }};
+}
+
+Command ExtendCommand(CLI::App& app, mcsweep::ExtendOptions& o) {
+  CLI::App* cmd = app.add_subcommand(
+      "extend", "a random or TPE search given more configurations, as if its file said so");
+  cmd->add_option("sweep", o.sweep_id, "sweep id")
+      ->required()
+      ->check(CLI::Range(int64_t{1}, INT64_MAX));
+  cmd->add_option("--count", o.count, "its configurations in all (more than it has)")
+      ->required()
+      ->check(CLI::Range(int64_t{1}, int64_t{100000000}));
+  cmd->add_option("--coordinator", o.coordinator,
+                  "a coordinator's endpoint: its workers run the new jobs (default: in this "
+                  "process, on --db, to the sweep's end)")
+      ->check(kEndpoint);
+  cmd->add_option("--db", o.db, "in this process: the results database (default ./mcsweep.db)")
+      ->check(kText);
+  cmd->add_option("--threads", o.threads, "in this process: trainer threads")->check(kThreads);
+  cmd->add_option("--max-jobs", o.max_jobs, "largest sweep accepted")
+      ->capture_default_str()
+      ->check(kMaxJobs);
+  cmd->add_option("--program", o.programs, "in this process: NAME=COMMAND, as run takes it");
+  cmd->add_option("--timeout-ms", o.timeout_ms, "how long to wait for a coordinator")
+      ->capture_default_str()
+      ->check(kTimeoutMs);
+  AddClientKeyOptions(cmd, &o.keys);
+  cmd->footer(
+      "Example: mcsweep extend 1 --count 64 (sweep 1 of ./mcsweep.db, to 64 configurations, run "
+      "here); the database is the one a sweep of count 64 from the start gives. Interrupted, the "
+      "same command resumes it.");
+  return {cmd, [&o] {
+            spdlog::set_level(spdlog::level::warn);
+            return mcsweep::RunExtend(o, g_stop, std::cout, std::cerr);
+          }};
 }
 
 // status, watch and cancel: a sweep id and where to ask.
@@ -552,6 +587,7 @@ std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
       TrainCommand(app, o.train),   RolloutCommand(app, o.rollout),
       RunCommand(app, o.run),       CoordinatorCommand(app, o.coordinator),
       WorkerCommand(app, o.worker), SubmitCommand(app, o.submit),
+      ExtendCommand(app, o.extend),
   };
   for (Command& c : ProgressCommands(app, o)) commands.push_back(std::move(c));
   commands.push_back(ResultsCommand(app, o.results));

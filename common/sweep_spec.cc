@@ -362,9 +362,11 @@ Status ParseParameter(const ParamSpec& p, const YAML::Node& value, const std::st
     // A distribution in a grid, or a misspelt one: say which, not "expected a number".
     const std::string kind = value.size() == 1 ? value.begin()->first.Scalar() : "";
     if (std::find(kDistributions.begin(), kDistributions.end(), kind) != kDistributions.end()) {
-      return Bad(file, value, path,
-                 "{" + kind + ": ...} is a distribution, drawn from only by a search: add "
-                 "method: random (or method: tpe) and count: N; a grid takes a value or a list");
+      return Bad(
+          file, value, path,
+          "{" + kind +
+              ": ...} is a distribution, drawn from only by a search: add "
+              "method: random (or method: tpe) and count: N; a grid takes a value or a list");
     }
     return Bad(file, value, path,
                (kind.empty() ? std::string("got a mapping") : UnknownDistribution(kind)) +
@@ -700,6 +702,25 @@ int64_t SweepSpec::JobCount() const {
   }
   const int64_t n = static_cast<int64_t>(seeds.size());
   return configs > kCap / n ? kCap : configs * n;
+}
+
+StatusOr<std::string> WithCount(const std::string& text, int64_t count) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    return Status::InvalidArgument("line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  const YAML::Node value = root.IsMap() ? root["count"] : YAML::Node();
+  if (!value || !value.IsScalar()) return Status::InvalidArgument("count: not in the file");
+  const auto at = static_cast<size_t>(value.Mark().pos);
+  size_t end = at;
+  while (end < text.size() && text[end] >= '0' && text[end] <= '9') ++end;
+  if (end == at || value.Scalar() != text.substr(at, end - at)) {
+    return Status::InvalidArgument("line " + std::to_string(value.Mark().line + 1) +
+                                   ": count: not written as a plain integer");
+  }
+  return text.substr(0, at) + std::to_string(count) + text.substr(end);
 }
 
 StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& file,

@@ -211,6 +211,11 @@ inline constexpr int64_t kMaxSweepNodes = 1000000;
 StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& file,
                                    const AlgorithmParams& algorithms);
 
+// The sweep file `text` with its top-level `count:` set to `count`, every other byte kept (a
+// search extended: the file it would have been from the start). InvalidArgument when the text
+// has no count written as a plain integer.
+StatusOr<std::string> WithCount(const std::string& text, int64_t count);
+
 }  // namespace mcsweep
 
 #endif  // MCSWEEP_COMMON_SWEEP_SPEC_H_

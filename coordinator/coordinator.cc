@@ -175,6 +175,8 @@ void Coordinator::Handle(const RouterMessage& m, const wire::Envelope& e) {
       return OnStatus(m, e.status_query());
     case wire::Envelope::kCancel:
       return OnCancel(m, e.cancel());
+    case wire::Envelope::kExtend:
+      return OnExtend(m, e.extend());
     case wire::Envelope::kHeartbeat:
       return OnHeartbeat(m, e.heartbeat());
     case wire::Envelope::kFinished:
@@ -287,6 +289,23 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
     if (r->worker_notes_size() >= 20) break;  // the status of a fleet stays short
   }
   r->set_invalid_claims(invalid_claims_);
+  Reply(m, reply);
+}
+
+void Coordinator::OnExtend(const RouterMessage& m, const wire::ExtendSweep& x) {
+  auto extended = planner_.Extend(x.sweep_id(), x.count(), options_.max_jobs);
+  if (!extended.ok()) {
+    const Status::Code code = extended.status().code();
+    return ReplyError(m,
+                      code == Status::Code::kInvalidArgument ? wire::Error::BAD_REQUEST
+                      : code == Status::Code::kNotFound      ? wire::Error::NOT_FOUND
+                                                             : wire::Error::INTERNAL,
+                      extended.status().message());
+  }
+  wire::Envelope reply;
+  reply.mutable_extend_reply()->set_sweep_id(x.sweep_id());
+  reply.mutable_extend_reply()->set_jobs(extended->jobs);
+  reply.mutable_extend_reply()->set_added(extended->added);
   Reply(m, reply);
 }
 

@@ -51,8 +51,8 @@ struct CoordinatorOptions {
   // that took over 1 ms the next waits (in real time) until this share holds. 0: no limit (tests
   // that drive rounds by hand, whose next decision must come in the next round).
   double schedule_share = 0.1;
-  bool adopt_running = true;        // after a restart, wait for workers to take their jobs back
-  ServerSecurity security;          // CURVE: the coordinator's keys and the allowed peers
+  bool adopt_running = true;  // after a restart, wait for workers to take their jobs back
+  ServerSecurity security;    // CURVE: the coordinator's keys and the allowed peers
   // Each algorithm's environment, whose rules episode claims are checked against (an algorithm
   // not named here gets the checks every environment shares).
   std::map<std::string, std::string> environments;
@@ -119,6 +119,7 @@ class Coordinator {
   StatusOr<int64_t> ResumeIfCancelled(int64_t sweep_id);
   void OnStatus(const RouterMessage& m, const wire::StatusQuery& q);
   void OnCancel(const RouterMessage& m, const wire::CancelSweep& c);
+  void OnExtend(const RouterMessage& m, const wire::ExtendSweep& x);
   void OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h);
   // Takes back the leased jobs the worker's heartbeat lists (after a restart), and holds its
   // running jobs to what it lists (see JobTable::Unlisted).

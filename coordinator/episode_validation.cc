@@ -111,8 +111,8 @@ Status CheckReplay(ResultsReader& reader, int64_t job_id, int64_t episodes_store
   if (rows.empty() || rows.front().episode >= episodes_stored) return Status::Ok();
   // The stored episodes among the batch's, matched by index: what is stored need not be one run
   // of indices (a batch lost in a coordinator's crash comes again after later ones were stored).
-  auto stored = reader.EpisodesPage(job_id, rows.front().episode,
-                                    static_cast<int64_t>(rows.size()));
+  auto stored =
+      reader.EpisodesPage(job_id, rows.front().episode, static_cast<int64_t>(rows.size()));
   if (!stored.ok()) return Status::Ok();  // unreadable now: the insert keeps what is stored
   size_t at = 0;
   for (const EpisodeResult& was : *stored) {
@@ -121,8 +121,9 @@ Status CheckReplay(ResultsReader& reader, int64_t job_id, int64_t episodes_store
     if (rows[at].episode != was.episode) continue;
     if (auto why = EpisodeDifference(was, rows[at])) {
       return Status::InvalidArgument(
-          *why + " (came again unlike the one stored): the run is not deterministic for its "
-                 "seed, or this machine computes otherwise");
+          *why +
+          " (came again unlike the one stored): the run is not deterministic for its "
+          "seed, or this machine computes otherwise");
     }
   }
   return Status::Ok();

@@ -82,8 +82,8 @@ struct Job {
   double recent_steps = NAN;
 
   JobState state = JobState::kQueued;
-  int attempt = 0;                // attempts started (the current one while running)
-  int resumes = 0;                // of those, starts after a scheduler promoted it (no failure)
+  int attempt = 0;  // attempts started (the current one while running)
+  int resumes = 0;  // of those, starts after a scheduler promoted it (no failure)
   // The episodes of the last rung its scheduler let it go on from, in this coordinator's life:
   // a job that starts again below it (no checkpoint there) does not pause there again.
   int64_t promoted_at = 0;
@@ -104,7 +104,7 @@ struct Job {
   double unlisted_since = 0;
   double last_heard = 0;
   double longest_gap = 0;
-  std::string error;              // failed: why
+  std::string error;  // failed: why
   // The last reported failure and the worker it came from: the same failure from a second
   // worker ends the job (a poison job is not handed to a third).
   std::string last_failure, last_failure_worker;
@@ -247,7 +247,7 @@ class JobTable {
   int max_attempts_;
   std::map<int64_t, Job> jobs_;
   std::map<int64_t, std::vector<int64_t>> whole_job_steps_;  // by sweep
-  std::deque<int64_t> queue_;  // queued jobs in dispatch order
+  std::deque<int64_t> queue_;                                // queued jobs in dispatch order
   std::map<std::string, std::set<int64_t>> by_peer_;
   std::set<int64_t> pending_;           // jobs whose state the store does not hold yet
   std::set<int64_t> cancelled_sweeps_;  // sweeps whose cancel the store does not hold yet

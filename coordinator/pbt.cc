@@ -1,10 +1,10 @@
 #include "coordinator/pbt.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
-
-#include <fmt/format.h>
 
 #include "common/distribution.h"
 #include "common/rng.h"
@@ -355,10 +355,9 @@ std::vector<PauseOutcome::Rerun> Pbt::RegainStates(const std::vector<Job>& membe
     out.push_back({m.job_id, fmt::format("paused at episode {} without its state there; runs "
                                          "again from {} to pause there with it",
                                          m.episodes,
-                                         m.state_episodes > 0
-                                             ? "its state after episode " +
-                                                   std::to_string(m.state_episodes)
-                                             : std::string("episode 0"))});
+                                         m.state_episodes > 0 ? "its state after episode " +
+                                                                    std::to_string(m.state_episodes)
+                                                              : std::string("episode 0"))});
   }
   return out;
 }
@@ -368,9 +367,10 @@ StatusOr<PauseOutcome> Pbt::DecidePaused(int64_t sweep_id, const std::vector<Swe
   // Nothing to decide while a job still runs (or waits to), when every member waits for the
   // others; as one arrives, while none waits: the store is read only then.
   const auto waits = [](const SweepJob& j) { return j.status == JobStatus::kPaused; };
-  if (pbt_.synchronous ? std::any_of(jobs.begin(), jobs.end(),
-                                     [&](const SweepJob& j) { return !IsFinal(j.status) && !waits(j); })
-                       : std::none_of(jobs.begin(), jobs.end(), waits)) {
+  if (pbt_.synchronous
+          ? std::any_of(jobs.begin(), jobs.end(),
+                        [&](const SweepJob& j) { return !IsFinal(j.status) && !waits(j); })
+          : std::none_of(jobs.begin(), jobs.end(), waits)) {
     return PauseOutcome{};
   }
   auto stored = reads.ReadPbt(sweep_id, !pbt_.synchronous);

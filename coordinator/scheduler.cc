@@ -67,12 +67,10 @@ struct Scheduler::Group {
   std::vector<double> values;       // every objective's (higher better); empty without all
 
   bool Alive() const {
-    return std::any_of(jobs.begin(), jobs.end(),
-                       [](const Member* m) { return !m->final(); });
+    return std::any_of(jobs.begin(), jobs.end(), [](const Member* m) { return !m->final(); });
   }
   bool Active() const {
-    return std::any_of(jobs.begin(), jobs.end(),
-                       [](const Member* m) { return m->active(); });
+    return std::any_of(jobs.begin(), jobs.end(), [](const Member* m) { return m->active(); });
   }
   // Every job not final is paused at `rung`.
   bool PausedAt(int64_t rung) const {
@@ -357,9 +355,8 @@ void Scheduler::DecideAsha(std::vector<Group>& groups, const std::vector<int64_t
     // Could another group still get here? One not stopped with a job below the rung.
     const bool more = std::any_of(groups.begin(), groups.end(), [&](const Group& g) {
       if (stopped.count(g.key) || !g.Alive()) return false;
-      return std::any_of(g.jobs.begin(), g.jobs.end(), [&](const Member* m) {
-        return !m->final() && m->episodes < rung;
-      });
+      return std::any_of(g.jobs.begin(), g.jobs.end(),
+                         [&](const Member* m) { return !m->final() && m->episodes < rung; });
     });
     const size_t n = reached.size();
     const size_t keep = more ? n / static_cast<size_t>(spec_.eta)
@@ -392,7 +389,8 @@ StatusOr<PauseOutcome> Scheduler::DecidePaused(int64_t, const std::vector<SweepJ
                                                PauseReads& reads) {
   std::vector<Member> members;
   members.reserve(jobs.size());
-  for (const SweepJob& j : jobs) members.push_back({j.id, j.index, j.params_json, j.status, j.episodes});
+  for (const SweepJob& j : jobs)
+    members.push_back({j.id, j.index, j.params_json, j.status, j.episodes});
   Status unreadable = Status::Ok();
   const std::vector<Decision> decisions =
       Decide(members, ObjectivesFn([&](int64_t job, int64_t episode, size_t k) {

@@ -236,6 +236,42 @@ Status Store::AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs,
   return Status::Ok();
 }
 
+Status Store::ExtendSweep(int64_t sweep_id, const std::string& spec_text,
+                          const std::string& identity, int64_t planned_jobs,
+                          const std::vector<JobSpec>& jobs, std::vector<JobRecord>* created) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("extend sweep"));
+  MCSWEEP_RETURN_IF_ERROR(Begin());
+  Stmt sweep(db_, "UPDATE sweeps SET spec = ?, spec_hash = ?, jobs = ?, status = " +
+                      SqlName(SweepStatus::kActive) + " WHERE id = ?");
+  sweep.Text(1, spec_text);
+  sweep.Text(2, SpecHash(identity));
+  sweep.Int(3, planned_jobs);
+  sweep.Int(4, sweep_id);
+  if (!sweep.ok() || sweep.Step() != SQLITE_DONE || sqlite3_changes(db_) != 1) {
+    const Status s = Error("extend sweep");
+    Rollback();
+    return s;
+  }
+  Stmt read(db_,
+            "SELECT s.algorithm, s.episodes_per_job, (SELECT COUNT(*) FROM jobs WHERE sweep_id "
+            "= s.id) FROM sweeps s WHERE s.id = ?");
+  read.Int(1, sweep_id);
+  if (!read.ok() || read.Step() != SQLITE_ROW) {
+    Rollback();
+    return Status::NotFound("no sweep " + std::to_string(sweep_id));
+  }
+  std::vector<JobRecord> records;
+  if (const Status s =
+          InsertJobs(sweep_id, read.ColInt(2), read.ColText(0), read.ColInt(1), jobs, &records);
+      !s.ok()) {
+    Rollback();
+    return s;
+  }
+  MCSWEEP_RETURN_IF_ERROR(Commit());
+  if (created != nullptr) *created = std::move(records);
+  return Status::Ok();
+}
+
 StatusOr<std::vector<int64_t>> Store::ActiveSweeps() {
   Stmt s(db_,
          "SELECT id FROM sweeps WHERE status = " + SqlName(SweepStatus::kActive) + " ORDER BY id");

@@ -116,6 +116,13 @@ class Store : public ResultsReader {
   // CreateSweep does.
   Status AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs,
                  std::vector<JobRecord>* created);
+  // A search given more configurations (`mcsweep extend`): its stored file, identity and planned
+  // jobs become those of `spec_text` (the same file with the larger count), it is active again,
+  // and `jobs` (a random search's new configurations; none for a TPE search, whose batches come
+  // later) are added after those it has; one transaction. Fills `created` as CreateSweep does.
+  Status ExtendSweep(int64_t sweep_id, const std::string& spec_text, const std::string& identity,
+                     int64_t planned_jobs, const std::vector<JobSpec>& jobs,
+                     std::vector<JobRecord>* created);
   // The sweeps still active (some job not ended, or jobs still to be added).
   StatusOr<std::vector<int64_t>> ActiveSweeps();
 

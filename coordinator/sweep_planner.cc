@@ -58,6 +58,86 @@ StatusOr<SweepPlanner::Submitted> SweepPlanner::Submit(const std::string& yaml,
   return Submitted{*id, spec->JobCount(), false};
 }
 
+namespace {
+
+// Why `spec` cannot be extended to `count` configurations exactly; "" when it can.
+std::string WhyNotExtended(const SweepSpec& spec, int64_t count) {
+  using M = SweepSpec::Method;
+  if (spec.method == M::kGrid) {
+    return "a grid's configurations are its lists' combinations; add values to them and run it "
+           "as a new sweep";
+  }
+  if (spec.method == M::kPbt) return "a PBT population does not grow; run a larger one anew";
+  if (count < spec.count) {
+    return "count " + std::to_string(count) + ": expected at least its " +
+           std::to_string(spec.count) + " configurations";
+  }
+  if (spec.scheduler && spec.method == M::kRandom) {
+    return "its scheduler ranks every configuration at each rung, so the new ones would have "
+           "changed the decisions already taken";
+  }
+  if (spec.scheduler && spec.searched() && spec.count % spec.tpe_batch != 0) {
+    return "its last batch was cut short at " + std::to_string(spec.count % spec.tpe_batch) +
+           " of " + std::to_string(spec.tpe_batch) +
+           " configurations, and its scheduler decided their rungs without the rest";
+  }
+  return "";
+}
+
+}  // namespace
+
+StatusOr<SweepPlanner::Extended> SweepPlanner::Extend(int64_t sweep_id, int64_t count,
+                                                      int64_t max_jobs) {
+  auto stored = store_.GetSweep(sweep_id);
+  if (!stored.ok()) return stored.status();
+  if (stored->status == SweepStatus::kCancelled) {
+    return Status::InvalidArgument("sweep " + std::to_string(sweep_id) +
+                                   " was cancelled: submit it again to resume it first");
+  }
+  auto spec = ParseSweepSpec(stored->spec_text, stored->name, algorithms_);
+  if (!spec.ok()) return Status::Internal("its stored file: " + spec.status().message());
+  const std::string why = WhyNotExtended(*spec, count);
+  if (!why.empty()) {
+    return Status::InvalidArgument("sweep " + std::to_string(sweep_id) +
+                                   " cannot be extended: " + why);
+  }
+  if (count == spec->count) return Extended{spec->JobCount(), 0};  // done before: resumed
+  auto text = WithCount(stored->spec_text, count);
+  if (!text.ok()) return Status::InvalidArgument(stored->name + ": " + text.status().message());
+  auto grown = ParseSweepSpec(*text, stored->name, algorithms_);
+  if (!grown.ok()) return Status::InvalidArgument(grown.status().message());
+  auto jobs = store_.SweepJobs(sweep_id);
+  if (!jobs.ok()) return Status::Internal(jobs.status().message());
+  std::vector<JobSpec> added;
+  if (!grown->searched()) {
+    // A random search's configurations are drawn one after another from its seed: the first
+    // ones are those it has, the rest are new.
+    auto all = ExpandSweep(*grown, stored->name, algorithms_, max_jobs, options_.check_job);
+    if (!all.ok()) return Status::InvalidArgument(all.status().message());
+    for (size_t i = 0; i < all->size(); ++i) {
+      if (i < jobs->size() && (*all)[i].params.ToJson() != (*jobs)[i].params_json) {
+        return Status::Internal("its stored jobs are not the ones its file draws");
+      }
+      if (i >= jobs->size()) added.push_back((*all)[i]);
+    }
+  } else if (grown->JobCount() > max_jobs) {
+    return Status::InvalidArgument(stored->name + ": the sweep would have " +
+                                   std::to_string(grown->JobCount()) + " jobs, over the limit of " +
+                                   std::to_string(max_jobs));
+  }
+  std::vector<JobRecord> created;
+  if (const Status s = store_.ExtendSweep(sweep_id, *text, CanonicalSpec(*grown), grown->JobCount(),
+                                          added, &created);
+      !s.ok()) {
+    return Status::Internal(s.message());
+  }
+  SetPlan(sweep_id, *grown, stored->name, stored->episodes_per_job);
+  jobs_.AddQueued(created);
+  if (grown->searched()) to_propose_.insert(sweep_id);
+  spdlog::info("sweep {} extended from {} to {} configurations", sweep_id, spec->count, count);
+  return Extended{grown->JobCount(), count - spec->count};
+}
+
 void SweepPlanner::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file,
                            int64_t episodes) {
   SweepPlan plan;

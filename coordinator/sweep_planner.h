@@ -78,6 +78,20 @@ class SweepPlanner : private PauseReads {
   StatusOr<Submitted> Submit(const std::string& yaml, const std::string& file, bool force_new,
                              int64_t max_jobs);
 
+  struct Extended {
+    int64_t jobs = 0;   // its jobs in all, those still to be proposed too
+    int64_t added = 0;  // configurations added
+  };
+  // A search (method random, tpe or nsga2) given `count` configurations in all, as if its file
+  // had said so from the start: its stored file's count rewritten, a random search's new jobs
+  // queued, a TPE search's batches proposed on from where it is. What it stores is exactly what a
+  // sweep of that count from the start stores. Refused (InvalidArgument, saying why) for a grid,
+  // PBT, a cancelled sweep, a smaller count (its own count changes nothing: an interrupted
+  // extension resumes), over `max_jobs` jobs, and where a scheduler would
+  // have decided its rungs otherwise: a random search's (its rungs rank every configuration) or a
+  // search whose last batch was cut short by the count. NotFound for no such sweep; Internal when
+  // the store failed.
+  StatusOr<Extended> Extend(int64_t sweep_id, int64_t count, int64_t max_jobs);
   // A sweep just created from `spec` (its file named `file`, `episodes` per job).
   void SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file, int64_t episodes);
   // The sweep's plan, read back from its stored file the first time after a restart (a file

@@ -67,6 +67,23 @@ struct RunOptions {
 int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::ostream& out,
                 std::ostream& err);
 
+// `extend SWEEP --count N`: a search given N configurations in all, as if its file had said so
+// from the start. Through a coordinator (its workers run them), or in this process on a database
+// as `run` does, to the sweep's end (interrupted, the same command resumes it).
+struct ExtendOptions {
+  int64_t sweep_id = 0;
+  int64_t count = 0;
+  std::string coordinator;  // an endpoint; empty: in this process, on `db`
+  std::string db;           // default ./mcsweep.db
+  int threads = 0;          // in this process: 0, the machine's cores
+  int64_t max_jobs = 100000;
+  std::vector<std::string> programs;  // in this process: "NAME=COMMAND"
+  int timeout_ms = 10000;
+  ClientKeyOptions keys;
+};
+int RunExtend(const ExtendOptions& options, const std::atomic<bool>& stop, std::ostream& out,
+              std::ostream& err);
+
 }  // namespace mcsweep
 
 #endif  // MCSWEEP_CLIENT_SERVICE_COMMANDS_H_

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <limits>
+#include <map>
 #include <memory>
 #include <ostream>
 #include <thread>
@@ -154,6 +155,35 @@ int Summarise(Store& store, int64_t sweep_id, const RunOptions& options, double 
 
 }  // namespace
 
+namespace {
+
+// The service of `run` and `extend` in this process, on `store`, its worker running `programs`.
+struct LocalService {
+  std::unique_ptr<EmbeddedService> service;
+  int threads = 0;
+};
+StatusOr<LocalService> StartLocal(Store& store, const AlgorithmParams& algorithms,
+                                  const RunOptions& options,
+                                  std::map<std::string, std::string> programs) {
+  CoordinatorOptions copts;
+  copts.max_jobs = options.max_jobs;
+  copts.adopt_running = false;  // our worker is new: nothing from the last run is still running
+  copts.environments = RegisteredEnvironments();
+  copts.check_job = RegisteredJobCheck();
+  copts.check_model = RegisteredModelCheck();
+  // One worker: no other would take its jobs, so it is never set aside; each job that fails
+  // ends after its attempts.
+  copts.flap_failures = std::numeric_limits<int>::max();
+  WorkerOptions wopts = LocalWorker(options);
+  wopts.programs = std::move(programs);
+  LocalService local{std::make_unique<EmbeddedService>(store, algorithms, copts, wopts),
+                     wopts.threads};
+  MCSWEEP_RETURN_IF_ERROR(local.service->Start());
+  return local;
+}
+
+}  // namespace
+
 int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::ostream& out,
                 std::ostream& err) {
   const AlgorithmParams algorithms = RegisteredAlgorithms();
@@ -166,21 +196,9 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   }
   auto store = Store::Open(options.db);
   if (!store.ok()) return Fail(err, "run", store.status());
-
-  CoordinatorOptions copts;
-  copts.max_jobs = options.max_jobs;
-  copts.adopt_running = false;  // our worker is new: nothing from the last run is still running
-  copts.environments = RegisteredEnvironments();
-  copts.check_job = RegisteredJobCheck();
-  copts.check_model = RegisteredModelCheck();
-  // One worker: no other would take its jobs, so it is never set aside; each job that fails
-  // ends after its attempts.
-  copts.flap_failures = std::numeric_limits<int>::max();
-  WorkerOptions wopts = LocalWorker(options);
-  wopts.programs = std::move(programs).value();
-  EmbeddedService service(**store, algorithms, copts, wopts);
-  const Status started = service.Start();
-  if (!started.ok()) return Fail(err, "run", started);
+  auto local = StartLocal(**store, algorithms, options, std::move(programs).value());
+  if (!local.ok()) return Fail(err, "run", local.status());
+  EmbeddedService& service = *local->service;
 
   const auto start = Clock::now();
   auto submitted = Submit(service, *sweep, options);
@@ -189,7 +207,7 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   auto note = ResumeNote(service, *submitted);
   if (!note.ok()) return Fail(err, "run", note.status());
   err << "sweep " << sweep_id << " '" << sweep->spec.name
-      << "': " << JobsText(sweep->spec, sweep->jobs) << " on " << Plural(wopts.threads, "thread")
+      << "': " << JobsText(sweep->spec, sweep->jobs) << " on " << Plural(local->threads, "thread")
       << ", database " << options.db << *note << "\n";
 
   const StatusOr<bool> interrupted = Follow(service, sweep_id, stop);
@@ -198,6 +216,73 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   if (!stopped.ok()) return Fail(err, "run", stopped);
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return Summarise(**store, sweep_id, options, seconds, *interrupted, out, err);
+}
+
+namespace {
+
+wire::Envelope ExtendRequest(const ExtendOptions& options) {
+  wire::Envelope req;
+  req.mutable_extend()->set_sweep_id(options.sweep_id);
+  req.mutable_extend()->set_count(options.count);
+  return req;
+}
+
+std::string ExtendedText(const wire::ExtendReply& r, int64_t count) {
+  if (r.added() == 0) {
+    return fmt::format("sweep {}: already {} configurations ({} in all)", r.sweep_id(), count,
+                       Plural(r.jobs(), "job"));
+  }
+  return fmt::format("sweep {}: {} added, {} configurations and {} in all", r.sweep_id(),
+                     Plural(r.added(), "configuration"), count, Plural(r.jobs(), "job"));
+}
+
+// `extend` through a coordinator: its reply, said.
+int ExtendThrough(const ExtendOptions& options, std::ostream& err) {
+  auto security = LoadClientSecurity(options.keys);
+  if (!security.ok()) return Fail(err, "extend", security.status());
+  auto coordinator = EndpointOrPrivate(options.coordinator);
+  if (!coordinator.ok()) return Fail(err, "extend", coordinator.status());
+  TransportContext ctx;
+  auto reply = Request(ctx, *coordinator, ExtendRequest(options), options.timeout_ms, *security);
+  if (!reply.ok()) return Fail(err, "extend", reply.status());
+  if (reply->has_error()) return Fail(err, "extend", FromWireError(reply->error()));
+  if (!reply->has_extend_reply()) return Fail(err, "extend", Status::Internal("unexpected reply"));
+  err << ExtendedText(reply->extend_reply(), options.count) << "\n";
+  return 0;
+}
+
+}  // namespace
+
+int RunExtend(const ExtendOptions& options, const std::atomic<bool>& stop, std::ostream& out,
+              std::ostream& err) {
+  if (!options.coordinator.empty()) return ExtendThrough(options, err);
+  auto db = DatabaseOrDefault(options.db, "--db FILE or --coordinator ENDPOINT");
+  if (!db.ok()) return Fail(err, "extend", db.status());
+  auto programs = ParsePrograms(options.programs);
+  if (!programs.ok()) return Fail(err, "extend", programs.status());
+  auto store = Store::Open(*db);
+  if (!store.ok()) return Fail(err, "extend", store.status());
+  RunOptions run;
+  run.db = *db;
+  run.threads = options.threads;
+  run.max_jobs = options.max_jobs;
+  auto local = StartLocal(**store, RegisteredAlgorithms(), run, std::move(programs).value());
+  if (!local.ok()) return Fail(err, "extend", local.status());
+  EmbeddedService& service = *local->service;
+  const auto start = Clock::now();
+  auto reply = service.Request(ExtendRequest(options), 60000);
+  if (!reply.ok()) {
+    (void)service.Stop();
+    return Fail(err, "extend", reply.status());
+  }
+  err << ExtendedText(reply->extend_reply(), options.count) << "; on "
+      << Plural(local->threads, "thread") << ", database " << *db << "\n";
+  const StatusOr<bool> interrupted = Follow(service, options.sweep_id, stop);
+  const Status stopped = service.Stop();
+  if (!interrupted.ok()) return Fail(err, "extend", interrupted.status());
+  if (!stopped.ok()) return Fail(err, "extend", stopped);
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return Summarise(**store, options.sweep_id, run, seconds, *interrupted, out, err);
 }
 
 }  // namespace mcsweep

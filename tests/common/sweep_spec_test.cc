@@ -754,3 +754,21 @@ TEST(SweepSpecTest, WithoutAWordTheObjectiveIsWhatTheSweepAlwaysRankedBy) {
 
 }  // namespace
 }  // namespace mcsweep
+
+namespace mcsweep {
+namespace {
+
+TEST(WithCountTest, RewritesTheCountAndKeepsEveryOtherByte) {
+  const std::string text = "name: s\nmethod: random   # a search\ncount: 12  # twelve\nseed: 3\n";
+  auto grown = WithCount(text, 40);
+  ASSERT_TRUE(grown.ok()) << grown.status().message();
+  EXPECT_EQ(*grown, "name: s\nmethod: random   # a search\ncount: 40  # twelve\nseed: 3\n");
+  EXPECT_FALSE(WithCount("name: s\n", 4).ok());         // no count
+  EXPECT_FALSE(WithCount("count: \"12\"\n", 4).ok());  // not a plain integer
+  EXPECT_FALSE(WithCount("count: [1\n", 4).ok());       // not YAML
+  // A count inside another mapping is not the sweep's.
+  EXPECT_FALSE(WithCount("nsga2: {count: 3}\n", 4).ok());
+}
+
+}  // namespace
+}  // namespace mcsweep
