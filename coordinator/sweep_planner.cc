@@ -76,10 +76,11 @@ std::string WhyNotExtended(const SweepSpec& spec, int64_t count) {
     return "its scheduler ranks every configuration at each rung, so the new ones would have "
            "changed the decisions already taken";
   }
-  if (spec.scheduler && spec.searched() && spec.count % spec.tpe_batch != 0) {
+  if (spec.searched() && spec.count % spec.tpe_batch != 0) {
     return "its last batch was cut short at " + std::to_string(spec.count % spec.tpe_batch) +
            " of " + std::to_string(spec.tpe_batch) +
-           " configurations, and its scheduler decided their rungs without the rest";
+           " configurations: the rest of that batch, proposed now, would learn from its results, "
+           "which a search of the larger count from the start had not seen";
   }
   return "";
 }

@@ -87,10 +87,10 @@ class SweepPlanner : private PauseReads {
   // queued, a TPE search's batches proposed on from where it is. What it stores is exactly what a
   // sweep of that count from the start stores. Refused (InvalidArgument, saying why) for a grid,
   // PBT, a cancelled sweep, a smaller count (its own count changes nothing: an interrupted
-  // extension resumes), over `max_jobs` jobs, and where a scheduler would
-  // have decided its rungs otherwise: a random search's (its rungs rank every configuration) or a
-  // search whose last batch was cut short by the count. NotFound for no such sweep; Internal when
-  // the store failed.
+  // extension resumes), over `max_jobs` jobs, a random search under a scheduler (its rungs rank
+  // every configuration, so the new ones would have changed them), and a search whose last batch
+  // the count cut short (the rest of it, proposed now, would learn from it). NotFound for no such
+  // sweep; Internal when the store failed.
   StatusOr<Extended> Extend(int64_t sweep_id, int64_t count, int64_t max_jobs);
   // A sweep just created from `spec` (its file named `file`, `episodes` per job).
   void SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file, int64_t episodes);

@@ -186,6 +186,16 @@ TEST_F(ExtendTest, WhatCannotBeExtendedExactlyIsRefusedAndNothingIsStored) {
   refuse(Random(3, "scheduler: {type: successive_halving, min_episodes: 50}\n"), 6,
          "its scheduler ranks every configuration at each rung");
   refuse(Tpe(3), 8, "its last batch was cut short at 1 of 2 configurations");
+  refuse(R"(name: cut
+algorithm: qlearning
+episodes: 30
+method: tpe
+count: 3
+parameters:
+  alpha: {uniform: [0.05, 0.9]}
+tpe: {batch: 2}
+)",
+         6, "would learn from its results");
   refuse(Tpe(4), 2, "count 2: expected at least its 4 configurations");
   const auto none =
       test::RunMcsweep({"extend", "7", "--count", "9", "--db", RunEmbedded(Random(2), 1)});
