@@ -74,6 +74,12 @@ std::string SqlAllJobStatuses() {
   return out + ")";
 }
 
+const std::string& SqlUnendedJobStatuses() {
+  static const std::string kList =
+      SqlNames({JobStatus::kQueued, JobStatus::kRunning, JobStatus::kPaused});
+  return kList;
+}
+
 std::ostream& operator<<(std::ostream& out, JobStatus status) {
   return out << JobStatusName(status);
 }

@@ -57,6 +57,8 @@ std::string SqlName(JobStatus status);
 std::string SqlName(SweepStatus status);
 std::string SqlNames(std::initializer_list<JobStatus> statuses);
 std::string SqlAllJobStatuses();
+// The statuses of a job not ended (queued, running, paused), as SQL's list.
+const std::string& SqlUnendedJobStatuses();
 
 // The names, for logs and test messages.
 std::ostream& operator<<(std::ostream& out, JobStatus status);

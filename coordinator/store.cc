@@ -14,13 +14,6 @@
 namespace mcsweep {
 namespace {
 
-// The statuses of a job not ended, as SQL's list.
-const std::string& Unfinished() {
-  static const std::string kList =
-      SqlNames({JobStatus::kQueued, JobStatus::kRunning, JobStatus::kPaused});
-  return kList;
-}
-
 void BindOptionalReal(sqlite3_stmt* s, int i, double v) {
   if (std::isnan(v)) {
     sqlite3_bind_null(s, i);
@@ -303,9 +296,9 @@ JobRecord ReadJob(Stmt& s) {
 }  // namespace
 
 StatusOr<std::vector<JobRecord>> Store::UnfinishedJobs() {
-  Stmt s(db_,
-         (JobColumns(scheduler_columns_) + "WHERE j.status IN " + Unfinished() + " ORDER BY j.id")
-             .c_str());
+  Stmt s(db_, (JobColumns(scheduler_columns_) + "WHERE j.status IN " + SqlUnendedJobStatuses() +
+               " ORDER BY j.id")
+                  .c_str());
   if (!s.ok()) return Error("unfinished jobs");
   std::vector<JobRecord> out;
   while (s.Step() == SQLITE_ROW) out.push_back(ReadJob(s));
@@ -421,7 +414,7 @@ Status Store::Ended(int64_t job_id, bool keep_checkpoint) {
                  " WHERE id = (SELECT sweep_id FROM jobs WHERE id = ?) AND status = " +
                  SqlName(SweepStatus::kActive) +
                  " AND NOT EXISTS (SELECT 1 FROM jobs WHERE sweep_id = sweeps.id AND status IN " +
-                 Unfinished() +
+                 SqlUnendedJobStatuses() +
                  ") AND (SELECT COUNT(*) FROM jobs WHERE sweep_id = sweeps.id) >= sweeps.jobs");
   sweep.Int(1, job_id);
   return sweep.Step() == SQLITE_DONE ? Status::Ok() : Error("mark sweep done");

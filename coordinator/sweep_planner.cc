@@ -360,17 +360,27 @@ StatusOr<PbtStored> SweepPlanner::ReadPbt(int64_t sweep_id, bool asynchronous) {
 
 // ---- Searches
 
+namespace {
+
+// A job as the rankings take it (common/score.h), before its scores are read.
+JobResult Unscored(const SweepJob& j) {
+  JobResult r;
+  r.job_id = j.id;
+  r.params_json = j.params_json;
+  r.status = j.status;
+  r.episodes = j.episodes;
+  return r;
+}
+
+}  // namespace
+
 StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
                                                const std::vector<SweepJob>& jobs,
                                                const SweepSpec& spec, size_t position) {
   const Objective objective = spec.AllObjectives().at(position);
   std::vector<JobResult> results;
   for (const SweepJob& j : jobs) {
-    JobResult r;
-    r.job_id = j.id;
-    r.params_json = j.params_json;
-    r.status = j.status;
-    r.episodes = j.episodes;
+    JobResult r = Unscored(j);
     if (j.episodes > 0 && HasResult(j.status)) {
       auto value = store.ObjectiveValue(j.id, j.episodes, objective, objective.window);
       if (!value.ok()) return value.status();
@@ -516,11 +526,7 @@ StatusOr<std::vector<JobResult>> SweepPlanner::EndedScores(int64_t sweep_id) {
   std::vector<JobResult> out;
   out.reserve(jobs->size());
   for (const SweepJob& j : *jobs) {
-    JobResult r;
-    r.job_id = j.id;
-    r.params_json = j.params_json;
-    r.status = j.status;
-    r.episodes = j.episodes;
+    JobResult r = Unscored(j);
     if (IsFinal(j.status) && j.episodes > 0) {
       auto at = known.find(j.id);
       if (at == known.end()) {

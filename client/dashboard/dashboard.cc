@@ -443,7 +443,8 @@ HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
     if (Status s = CheckQuery(query, {"sweep", "compare", "y", "best"}); !s.ok()) {
       return ErrorReply(400, s.message());
     }
-    return {200, "text/html; charset=utf-8", WithStatusNames(DashboardPage())};
+    static const std::string kPage = WithStatusNames(DashboardPage());  // once: it never changes
+    return {200, "text/html; charset=utf-8", kPage};
   }
   if (path == "/job") {
     if (Status s = CheckQuery(query, {"id", "seed"}); !s.ok()) return ErrorReply(400, s.message());

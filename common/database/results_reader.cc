@@ -120,7 +120,7 @@ StatusOr<std::vector<JobSteps>> ResultsReader::UnfinishedJobSteps(int64_t sweep_
       "(SELECT AVG(steps) FROM (SELECT steps FROM episodes e WHERE e.job_id = j.id "
       "ORDER BY e.episode DESC LIMIT 10)) "
       "FROM jobs j WHERE j.sweep_id = ?1 AND j.status IN " +
-      SqlNames({JobStatus::kQueued, JobStatus::kRunning, JobStatus::kPaused});
+      SqlUnendedJobStatuses();
   Stmt s(db_, kSql.c_str());
   if (!s.ok()) return Error("job steps");
   s.Int(1, sweep_id);
