@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <filesystem>
 #include <limits>
 #include <map>
 #include <memory>
@@ -258,6 +259,11 @@ int RunExtend(const ExtendOptions& options, const std::atomic<bool>& stop, std::
   if (!options.coordinator.empty()) return ExtendThrough(options, err);
   auto db = DatabaseOrDefault(options.db, "--db FILE or --coordinator ENDPOINT");
   if (!db.ok()) return Fail(err, "extend", db.status());
+  // The sweep is in it already: a missing file is a mistake, not a database to make.
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(*db, ec)) {
+    return Fail(err, "extend", Status::InvalidArgument("--db " + *db + ": no such database file"));
+  }
   auto programs = ParsePrograms(options.programs);
   if (!programs.ok()) return Fail(err, "extend", programs.status());
   auto store = Store::Open(*db);

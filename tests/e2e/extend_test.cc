@@ -201,6 +201,12 @@ tpe: {batch: 2}
       test::RunMcsweep({"extend", "7", "--count", "9", "--db", RunEmbedded(Random(2), 1)});
   EXPECT_EQ(none.exit_code, 2) << none.err;
   EXPECT_NE(none.err.find("no sweep 7"), std::string::npos) << none.err;
+  // A database that is not there is not made.
+  const std::string missing = (dir_.path() / "missing.db").string();
+  const auto nofile = test::RunMcsweep({"extend", "1", "--count", "9", "--db", missing});
+  EXPECT_EQ(nofile.exit_code, 2) << nofile.err;
+  EXPECT_NE(nofile.err.find("no such database file"), std::string::npos) << nofile.err;
+  EXPECT_FALSE(std::filesystem::exists(missing));
 }
 
 }  // namespace
