@@ -161,6 +161,16 @@ Status FromWireError(const wire::Error& e) {
   }
 }
 
+std::string WarmStartNote(const wire::SubmitReply& r) {
+  if (r.warm_trials() == 0 && r.warm_skipped() == 0) return "";
+  std::string note = "; its search starts from " + Plural(r.warm_trials(), "scored configuration");
+  if (r.warm_skipped() > 0) {
+    note +=
+        " (" + std::to_string(r.warm_skipped()) + " skipped; the first: " + r.skip_note() + ")";
+  }
+  return note;
+}
+
 // Shared by the query side and the service's workers: both talk to a coordinator.
 StatusOr<ClientSecurity> LoadClientSecurity(const ClientKeyOptions& options) {
   ClientSecurity security;

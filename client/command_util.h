@@ -60,6 +60,9 @@ int DefaultThreads(int requested);
 
 // A coordinator's Error reply as a Status: bad requests and unknown ids are bad input (exit 2).
 Status FromWireError(const wire::Error& e);
+// What a submit's reply says of the history its search starts from (start_from:), as "; ..."
+// to follow its line; "" when it starts from none.
+std::string WarmStartNote(const wire::SubmitReply& r);
 
 }  // namespace mcsweep
 

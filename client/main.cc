@@ -19,6 +19,7 @@
 #include "client/tools/commands.h"
 #include "common/algorithms/registry.h"
 #include "common/params.h"
+#include "common/sweep_spec.h"
 #include "common/text.h"
 #include "common/transport.h"
 
@@ -135,6 +136,8 @@ struct Options {
   mcsweep::RolloutOptions rollout;
   mcsweep::RunOptions run;
   mcsweep::ExtendOptions extend;
+  mcsweep::UpdateOptions update;
+  int64_t update_max_concurrent = 0, update_count = 0;
   mcsweep::CoordinatorCommandOptions coordinator;
   mcsweep::WorkerCommandOptions worker;
   mcsweep::SubmitOptions submit;
@@ -318,15 +321,11 @@ Command SubmitCommand(CLI::App& app, mcsweep::SubmitOptions& o) {
   return {cmd, [&o] { return mcsweep::RunSubmit(o, std::cout, std::cerr); }};
 }
 
-Command ExtendCommand(CLI::App& app, mcsweep::ExtendOptions& o) {
-  CLI::App* cmd = app.add_subcommand(
-      "extend", "a random or TPE search given more configurations, as if its file said so");
+// extend's and update's options: the sweep, and where it is changed.
+void AddChangeOptions(CLI::App* cmd, mcsweep::SweepChangeOptions& o) {
   cmd->add_option("sweep", o.sweep_id, "sweep id")
       ->required()
       ->check(CLI::Range(int64_t{1}, INT64_MAX));
-  cmd->add_option("--count", o.count, "its configurations in all (more than it has)")
-      ->required()
-      ->check(CLI::Range(int64_t{1}, int64_t{100000000}));
   cmd->add_option("--coordinator", o.coordinator,
                   "a coordinator's endpoint: its workers run the new jobs (default: in this "
                   "process, on --db, to the sweep's end)")
@@ -342,6 +341,15 @@ Command ExtendCommand(CLI::App& app, mcsweep::ExtendOptions& o) {
       ->capture_default_str()
       ->check(kTimeoutMs);
   AddClientKeyOptions(cmd, &o.keys);
+}
+
+Command ExtendCommand(CLI::App& app, mcsweep::ExtendOptions& o) {
+  CLI::App* cmd = app.add_subcommand(
+      "extend", "a random or TPE search given more configurations, as if its file said so");
+  AddChangeOptions(cmd, o);
+  cmd->add_option("--count", o.count, "its configurations in all (more than it has)")
+      ->required()
+      ->check(CLI::Range(int64_t{1}, int64_t{100000000}));
   cmd->footer(
       "Example: mcsweep extend 1 --count 64 (sweep 1 of ./mcsweep.db, to 64 configurations, run "
       "here); the database is the one a sweep of count 64 from the start gives. Interrupted, the "
@@ -349,6 +357,27 @@ Command ExtendCommand(CLI::App& app, mcsweep::ExtendOptions& o) {
   return {cmd, [&o] {
             spdlog::set_level(spdlog::level::warn);
             return mcsweep::RunExtend(o, g_stop, std::cout, std::cerr);
+          }};
+}
+
+Command UpdateCommand(CLI::App& app, Options& all) {
+  mcsweep::UpdateOptions& o = all.update;
+  CLI::App* cmd = app.add_subcommand("update", "a running sweep's limits changed");
+  AddChangeOptions(cmd, o);
+  CLI::Option* limit = cmd->add_option("--max-concurrent", all.update_max_concurrent,
+                                       "its jobs running at once at most (0: no limit)")
+                           ->check(CLI::Range(int64_t{0}, mcsweep::kMaxConcurrentLimit));
+  CLI::Option* count = cmd->add_option("--count", all.update_count,
+                                       "a search's configurations in all, as extend gives it")
+                           ->check(CLI::Range(int64_t{1}, int64_t{100000000}));
+  cmd->footer(
+      "Example: mcsweep update 1 --max-concurrent 4 --coordinator tcp://HOST:5555 (from the next "
+      "dispatch on, at most 4 of sweep 1's jobs run at once; it says what changed)");
+  return {cmd, [&all, &o, limit, count] {
+            spdlog::set_level(spdlog::level::warn);
+            if (limit->count() > 0) o.max_concurrent = all.update_max_concurrent;
+            if (count->count() > 0) o.count = all.update_count;
+            return mcsweep::RunUpdate(o, g_stop, std::cout, std::cerr);
           }};
 }
 
@@ -587,7 +616,7 @@ std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
       TrainCommand(app, o.train),   RolloutCommand(app, o.rollout),
       RunCommand(app, o.run),       CoordinatorCommand(app, o.coordinator),
       WorkerCommand(app, o.worker), SubmitCommand(app, o.submit),
-      ExtendCommand(app, o.extend),
+      ExtendCommand(app, o.extend), UpdateCommand(app, o),
   };
   for (Command& c : ProgressCommands(app, o)) commands.push_back(std::move(c));
   commands.push_back(ResultsCommand(app, o.results));

@@ -144,7 +144,8 @@ void ProgressBar::Update(int64_t done, const std::vector<ProgressField>& fields)
   if (drawn_ && done < total_ && now - last_ < std::chrono::milliseconds(100)) return;
   last_ = now;
   drawn_ = true;
-  const std::string line = LayoutProgress(TerminalWidth(STDERR_FILENO), done, total_, unit_, fields);
+  const std::string line =
+      LayoutProgress(TerminalWidth(STDERR_FILENO), done, total_, unit_, fields);
   // Back to the line's start, the line, then clear what a longer line left to its right.
   std::fprintf(stderr, "\r%s\x1b[K", line.c_str());
   std::fflush(stderr);

@@ -27,6 +27,7 @@ add_library(mcsweep_common
   sweep_spec.cc
   sweep_spec_objective.cc
   sweep_spec_pbt.cc
+  sweep_spec_search.cc
   text.cc
   tpe.cc
   transport.cc

@@ -22,4 +22,14 @@ ParamValue SampleDistribution(const ParamDistribution& d, const ParamSpec& p, Rn
   return std::exp(rng.Uniform(std::log(d.lo), std::log(d.hi)));
 }
 
+bool DistributionHolds(const ParamDistribution& d, const ParamValue& v) {
+  if (d.draw == ParamDraw::kChoice) {
+    return std::find(d.choices.begin(), d.choices.end(), v) != d.choices.end();
+  }
+  double x = NAN;
+  if (const auto* i = std::get_if<int64_t>(&v)) x = static_cast<double>(*i);
+  if (const auto* r = std::get_if<double>(&v)) x = *r;
+  return x >= d.lo && x <= d.hi;
+}
+
 }  // namespace mcsweep

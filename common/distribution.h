@@ -25,6 +25,9 @@ struct ParamDistribution {  // one sampled parameter
 // A value drawn from `d` for parameter `p`, in `p`'s type (random search's draw).
 ParamValue SampleDistribution(const ParamDistribution& d, const ParamSpec& p, Rng& rng);
 
+// Whether `v` is a value `d` can give: within its range (a number), or one of its choices.
+bool DistributionHolds(const ParamDistribution& d, const ParamValue& v);
+
 }  // namespace mcsweep
 
 #endif  // MCSWEEP_COMMON_DISTRIBUTION_H_

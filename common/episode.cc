@@ -17,7 +17,7 @@ std::string BlankIfNan(double v) { return std::isnan(v) ? std::string() : Format
 
 std::array<std::string, kEpisodeColumns.size()> EpisodeFields(const EpisodeResult& e) {
   return {std::to_string(e.episode),  FormatDouble(e.total_reward), std::to_string(e.steps),
-          e.reached_goal ? "1" : "0", BlankIfNan(e.epsilon),          FormatDouble(e.seconds),
+          e.reached_goal ? "1" : "0", BlankIfNan(e.epsilon),        FormatDouble(e.seconds),
           BlankIfNan(e.eval_reward)};
 }
 

@@ -1,10 +1,9 @@
 #include "common/params.h"
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 #include <optional>
 
 #include "common/text.h"
@@ -14,11 +13,16 @@ namespace {
 
 const char* TypeWord(ParamType type) {
   switch (type) {
-    case ParamType::kInt: return "an integer";
-    case ParamType::kDouble: return "a real number";
-    case ParamType::kBool: return "true or false";
-    case ParamType::kChoice: return "one of";
-    case ParamType::kIntList: return "a list of integers";
+    case ParamType::kInt:
+      return "an integer";
+    case ParamType::kDouble:
+      return "a real number";
+    case ParamType::kBool:
+      return "true or false";
+    case ParamType::kChoice:
+      return "one of";
+    case ParamType::kIntList:
+      return "a list of integers";
   }
   std::abort();
 }
@@ -57,12 +61,11 @@ template <typename... F>
 Overloaded(F...) -> Overloaded<F...>;
 
 const char* ValueKind(const ParamValue& value) {
-  return std::visit(Overloaded{[](int64_t) { return "an integer"; },
-                               [](double) { return "a real number"; },
-                               [](bool) { return "a boolean"; },
-                               [](const std::string&) { return "a string"; },
-                               [](const std::vector<int64_t>&) { return "a list"; }},
-                    value);
+  return std::visit(
+      Overloaded{[](int64_t) { return "an integer"; }, [](double) { return "a real number"; },
+                 [](bool) { return "a boolean"; }, [](const std::string&) { return "a string"; },
+                 [](const std::vector<int64_t>&) { return "a list"; }},
+      value);
 }
 
 nlohmann::json ToJsonValue(const ParamValue& value) {
@@ -84,8 +87,8 @@ std::optional<ParamValue> FromJsonValue(const nlohmann::json& j) {
   if (!j.is_array()) return std::nullopt;
   std::vector<int64_t> list;
   for (const nlohmann::json& e : j) {
-    if (!e.is_number_integer() || (e.is_number_unsigned() &&
-                                   e.get<uint64_t>() > static_cast<uint64_t>(INT64_MAX))) {
+    if (!e.is_number_integer() ||
+        (e.is_number_unsigned() && e.get<uint64_t>() > static_cast<uint64_t>(INT64_MAX))) {
       return std::nullopt;
     }
     list.push_back(e.get<int64_t>());
@@ -138,8 +141,8 @@ ParamSpec BoolParam(std::string name, bool default_value, std::string help) {
   return s;
 }
 
-ParamSpec ChoiceParam(std::string name, std::string default_value,
-                      std::vector<std::string> choices, std::string help) {
+ParamSpec ChoiceParam(std::string name, std::string default_value, std::vector<std::string> choices,
+                      std::string help) {
   ParamSpec s;
   s.name = std::move(name);
   s.type = ParamType::kChoice;
@@ -149,8 +152,8 @@ ParamSpec ChoiceParam(std::string name, std::string default_value,
   return s;
 }
 
-ParamSpec IntListParam(std::string name, std::vector<int64_t> default_value, int64_t lo,
-                       int64_t hi, std::string help) {
+ParamSpec IntListParam(std::string name, std::vector<int64_t> default_value, int64_t lo, int64_t hi,
+                       std::string help) {
   ParamSpec s;
   s.name = std::move(name);
   s.type = ParamType::kIntList;
@@ -161,19 +164,18 @@ ParamSpec IntListParam(std::string name, std::vector<int64_t> default_value, int
 }
 
 std::string FormatParamValue(const ParamValue& value) {
-  return std::visit(
-      Overloaded{[](int64_t v) { return std::to_string(v); },
-                 [](double v) { return FormatDouble(v); },
-                 [](bool v) { return std::string(v ? "true" : "false"); },
-                 [](const std::string& v) { return v; },
-                 [](const std::vector<int64_t>& list) {
-                   std::string out = "[";
-                   for (size_t i = 0; i < list.size(); ++i) {
-                     out += (i ? ", " : "") + std::to_string(list[i]);
-                   }
-                   return out + "]";
-                 }},
-      value);
+  return std::visit(Overloaded{[](int64_t v) { return std::to_string(v); },
+                               [](double v) { return FormatDouble(v); },
+                               [](bool v) { return std::string(v ? "true" : "false"); },
+                               [](const std::string& v) { return v; },
+                               [](const std::vector<int64_t>& list) {
+                                 std::string out = "[";
+                                 for (size_t i = 0; i < list.size(); ++i) {
+                                   out += (i ? ", " : "") + std::to_string(list[i]);
+                                 }
+                                 return out + "]";
+                               }},
+                    value);
 }
 
 StatusOr<ParamValue> CheckParamValue(const ParamSpec& spec, const ParamValue& value) {

@@ -34,7 +34,7 @@ struct Interval {
   bool lo_open = false;  // lo itself is excluded
   bool hi_open = false;  // hi itself is excluded
 
-  static Interval Closed(double lo, double hi) { return {lo, hi, false, false}; }      // [lo, hi]
+  static Interval Closed(double lo, double hi) { return {lo, hi, false, false}; }     // [lo, hi]
   static Interval OpenClosed(double lo, double hi) { return {lo, hi, true, false}; }  // (lo, hi]
   static Interval ClosedOpen(double lo, double hi) { return {lo, hi, false, true}; }  // [lo, hi)
   static Interval Open(double lo, double hi) { return {lo, hi, true, true}; }         // (lo, hi)
@@ -64,10 +64,10 @@ ParamSpec DoubleParam(std::string name, double default_value, Interval range, st
 ParamSpec IntParam(std::string name, int64_t default_value, int64_t lo, int64_t hi,
                    std::string help);
 ParamSpec BoolParam(std::string name, bool default_value, std::string help);
-ParamSpec ChoiceParam(std::string name, std::string default_value,
-                      std::vector<std::string> choices, std::string help);
-ParamSpec IntListParam(std::string name, std::vector<int64_t> default_value, int64_t lo,
-                       int64_t hi, std::string help);
+ParamSpec ChoiceParam(std::string name, std::string default_value, std::vector<std::string> choices,
+                      std::string help);
+ParamSpec IntListParam(std::string name, std::vector<int64_t> default_value, int64_t lo, int64_t hi,
+                       std::string help);
 
 // `value` as text: numbers in shortest round-trip form, lists as "[24, 48]".
 std::string FormatParamValue(const ParamValue& value);

@@ -79,6 +79,7 @@ struct SweepCounts {
   std::string program;
   bool waiting_for_program = false;
   int64_t replayed = 0;
+  std::string search_end;  // why its budget ended its search (`budget:`); "" when it did not
 
   // The jobs in `status`.
   int64_t Of(JobStatus status) const;

@@ -43,7 +43,7 @@ struct ConfigScore {
   std::vector<double> job_scores;  // of the jobs that scored, in job order
   uint64_t best_seed = 0;          // the seed of the best of them (the first of equal ones)
   double best_job_score = NAN;
-  bool stopped = false;  // a scheduler stopped one of its jobs: scored where it stopped
+  bool stopped = false;   // a scheduler stopped one of its jobs: scored where it stopped
   bool complete = false;  // it has a score and every job that scored ran to the end (done)
   int64_t episodes = 0;   // the most episodes any of its jobs ran
 };

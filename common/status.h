@@ -105,9 +105,9 @@ class [[nodiscard]] StatusOr {
 
 }  // namespace mcsweep
 
-#define MCSWEEP_RETURN_IF_ERROR(expr)          \
-  do {                                         \
-    ::mcsweep::Status _mcsweep_status = (expr); \
+#define MCSWEEP_RETURN_IF_ERROR(expr)                  \
+  do {                                                 \
+    ::mcsweep::Status _mcsweep_status = (expr);        \
     if (!_mcsweep_status.ok()) return _mcsweep_status; \
   } while (0)
 

@@ -27,6 +27,37 @@ StatusOr<std::vector<JobSpec>> WithSeeds(const SweepSpec& spec, const std::strin
   return jobs;
 }
 
+// Configuration `index`'s given values (`enqueue:`), over what was drawn for it.
+void ApplyGiven(const SweepSpec& spec, size_t index, ParamSet* set) {
+  if (index >= spec.enqueued.size()) return;
+  for (const auto& [name, value] : spec.enqueued[index]) set->Set(name, value);
+}
+
+// A random search's first `end` configurations: drawn one after another from its seed (the
+// given ones' draws made too, then set aside), so the first ones never depend on how many follow.
+StatusOr<std::vector<ParamSet>> RandomConfigurations(const SweepSpec& spec, const std::string& file,
+                                                     const std::vector<ParamSpec>& params,
+                                                     const ParamSet& base, int64_t end) {
+  std::vector<ParamSet> configs;
+  Rng rng(spec.sampler_seed);
+  for (int64_t i = 0; i < end; ++i) {
+    ParamSet set = base;
+    for (const SweepSpec::Distribution& d : spec.distributions) {
+      const ParamSpec* p = FindParamSpec(params, d.name);
+      auto v = CheckParamValue(*p, SampleDistribution(d, *p, rng));
+      if (!v.ok()) {
+        return Status::InvalidArgument(
+            file + ": parameters." + d.name +
+            ": a sampled value is out of range: " + v.status().message());
+      }
+      set.Set(d.name, std::move(v).value());
+    }
+    ApplyGiven(spec, static_cast<size_t>(i), &set);
+    configs.push_back(std::move(set));
+  }
+  return configs;
+}
+
 }  // namespace
 
 StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::string& file,
@@ -47,26 +78,14 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
   if (!base.ok()) return base.status().WithContext(file);
 
   std::vector<ParamSet> configs;
-  if (spec.searched()) {
+  if (spec.batched()) {
     // Only the first batch: the next ones depend on its results (ExpandTpeBatch).
     return ExpandTpeBatch(spec, file, algorithms, {}, 0, check);
   }
   if (spec.method == SweepSpec::Method::kRandom || spec.method == SweepSpec::Method::kPbt) {
-    Rng rng(spec.sampler_seed);
-    for (int64_t i = 0; i < spec.count; ++i) {
-      ParamSet set = *base;
-      for (const SweepSpec::Distribution& d : spec.distributions) {
-        const ParamSpec* p = FindParamSpec(params, d.name);
-        auto v = CheckParamValue(*p, SampleDistribution(d, *p, rng));
-        if (!v.ok()) {
-          return Status::InvalidArgument(
-              file + ": parameters." + d.name +
-              ": a sampled value is out of range: " + v.status().message());
-        }
-        set.Set(d.name, std::move(v).value());
-      }
-      configs.push_back(std::move(set));
-    }
+    auto drawn = RandomConfigurations(spec, file, params, *base, spec.count);
+    if (!drawn.ok()) return drawn.status();
+    configs = *std::move(drawn);
   } else {
     // Odometer over the axes: the last axis moves fastest.
     std::vector<size_t> index(spec.axes.size(), 0);
@@ -131,20 +150,43 @@ StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::
   for (const SweepSpec::Distribution& d : spec.distributions) {
     specs.push_back(FindParamSpec(params, d.name));
   }
+  const int64_t first = batch_index * spec.tpe_batch;
+  const int64_t n = std::min(spec.tpe_batch, spec.count - first);
+  std::vector<ParamSet> configs;
+  if (spec.method == SweepSpec::Method::kRandom) {
+    auto drawn = RandomConfigurations(spec, file, params, *base, first + n);
+    if (!drawn.ok()) return drawn.status();
+    configs.assign(std::make_move_iterator(drawn->begin() + first),
+                   std::make_move_iterator(drawn->end()));
+    return WithSeeds(spec, file, configs, check);
+  }
   TpeOptions options;
   options.startup = spec.tpe_startup;
   options.candidates = spec.tpe_candidates;
   options.multivariate = spec.tpe_multivariate;
-  const int64_t first = batch_index * spec.tpe_batch;
-  const int64_t n = std::min(spec.tpe_batch, spec.count - first);
-  std::vector<ParamSet> configs;
-  const std::vector<std::vector<ParamValue>> proposed =
+  // The given configurations among this batch's, each value in the distributions' order.
+  for (int64_t j = 0; j < n; ++j) {
+    std::vector<std::optional<ParamValue>> given(spec.distributions.size());
+    if (first + j < static_cast<int64_t>(spec.enqueued.size())) {
+      for (const auto& [name, value] : spec.enqueued[static_cast<size_t>(first + j)]) {
+        for (size_t i = 0; i < spec.distributions.size(); ++i) {
+          if (spec.distributions[i].name == name) given[i] = value;
+        }
+      }
+    }
+    options.given.push_back(std::move(given));
+  }
+  std::vector<std::vector<ParamValue>> proposed =
       spec.method == SweepSpec::Method::kNsga2
           ? ProposeNsga2Batch(spec.distributions, specs, history, n, spec.sampler_seed, batch_index,
                               spec.tpe_batch)
           : ProposeTpeBatch(spec.distributions, specs, history, n, spec.sampler_seed, batch_index,
                             options);
-  for (const std::vector<ParamValue>& values : proposed) {
+  for (size_t j = 0; j < proposed.size(); ++j) {
+    std::vector<ParamValue>& values = proposed[j];
+    for (size_t i = 0; i < values.size(); ++i) {
+      if (options.given[j][i]) values[i] = *options.given[j][i];
+    }
     ParamSet set = *base;
     for (size_t i = 0; i < values.size(); ++i) {
       auto v = CheckParamValue(*specs[i], values[i]);

@@ -74,6 +74,29 @@ int MetricCode(const Objective& o) {
   return 0;
 }
 
+// What a search is given beyond its space: its first configurations, the sweep it starts from,
+// its budget (each absent when not given; max_concurrent decides how many run at once, not
+// which, so it is not written).
+void SearchLines(const SweepSpec& spec,
+                 const std::function<void(std::string_view, const std::string&)>& line) {
+  for (const GivenConfiguration& given : spec.enqueued) {
+    std::string values;
+    for (const auto& [name, value] : given)
+      values += CanonicalValue(name) + "=" + CanonicalValue(value) + ",";
+    line("enqueue", values);
+  }
+  if (spec.start_from) {
+    line("start_from",
+         CanonicalValue(spec.start_from->db) + " " + std::to_string(spec.start_from->sweep));
+  }
+  if (spec.budget) {
+    const SearchBudget& b = *spec.budget;
+    line("budget",
+         fmt::format("{} {} {} {}", FormatDouble(b.seconds),
+                     b.target ? FormatDouble(*b.target) : "-", b.max_failed, spec.tpe_batch));
+  }
+}
+
 }  // namespace
 
 std::string CanonicalSpec(const SweepSpec& spec) {
@@ -154,6 +177,7 @@ std::string CanonicalSpec(const SweepSpec& spec) {
     line("objective", fmt::format("{} {} {} {} {}", KindName(o.kind), CanonicalValue(o.metric),
                                   o.Mode(), o.window, o.OverSeedsName()));
   }
+  SearchLines(spec, line);
   return out;
 }
 

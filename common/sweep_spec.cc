@@ -130,9 +130,10 @@ Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
 
 const std::set<std::string>& TopLevelKeys() {
   static const std::set<std::string> kKeys = {
-      "name",    "algorithm", "episodes",   "max_steps",  "seeds", "repeats", "method",
-      "count",   "seed",      "parameters", "scheduler",  "tpe",   "models",  "program",
-      "timeout", "pbt",       "objective",  "objectives", "nsga2"};
+      "name",   "algorithm", "episodes",   "max_steps",  "seeds",         "repeats",
+      "method", "count",     "seed",       "parameters", "scheduler",     "tpe",
+      "models", "program",   "timeout",    "pbt",        "objective",     "objectives",
+      "nsga2",  "enqueue",   "start_from", "budget",     "max_concurrent"};
   return kKeys;
 }
 
@@ -611,7 +612,9 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
   if (spec.method == SweepSpec::Method::kPbt) {
     MCSWEEP_RETURN_IF_ERROR(ParsePbt(root, file, **params, &spec));
   }
+  MCSWEEP_RETURN_IF_ERROR(ParseSearchExtras(root, file, **params, &spec));
   MCSWEEP_RETURN_IF_ERROR(ParseObjective(root, file, **params, &spec));
+  MCSWEEP_RETURN_IF_ERROR(CheckBudgetObjectives(root, file, spec));
   MCSWEEP_RETURN_IF_ERROR(CheckSchedules(root, file, **params, spec));
   if (root["models"]) MCSWEEP_RETURN_IF_ERROR(ParseModels(root["models"], file, &spec.models));
   return spec;
@@ -704,23 +707,41 @@ int64_t SweepSpec::JobCount() const {
   return configs > kCap / n ? kCap : configs * n;
 }
 
-StatusOr<std::string> WithCount(const std::string& text, int64_t count) {
+namespace {
+
+StatusOr<std::string> SetTopLevelInt(const std::string& text, const std::string& key, int64_t value,
+                                     bool must_exist) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     return Status::InvalidArgument("line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
-  const YAML::Node value = root.IsMap() ? root["count"] : YAML::Node();
-  if (!value || !value.IsScalar()) return Status::InvalidArgument("count: not in the file");
-  const auto at = static_cast<size_t>(value.Mark().pos);
+  const YAML::Node node = root.IsMap() ? root[key] : YAML::Node();
+  if (!node && !must_exist && root.IsMap()) {
+    return text + (text.empty() || text.back() == '\n' ? "" : "\n") + key + ": " +
+           std::to_string(value) + "\n";
+  }
+  if (!node || !node.IsScalar()) return Status::InvalidArgument(key + ": not in the file");
+  const auto at = static_cast<size_t>(node.Mark().pos);
   size_t end = at;
   while (end < text.size() && text[end] >= '0' && text[end] <= '9') ++end;
-  if (end == at || value.Scalar() != text.substr(at, end - at)) {
-    return Status::InvalidArgument("line " + std::to_string(value.Mark().line + 1) +
-                                   ": count: not written as a plain integer");
+  if (end == at || node.Scalar() != text.substr(at, end - at)) {
+    return Status::InvalidArgument("line " + std::to_string(node.Mark().line + 1) + ": " + key +
+                                   ": not written as a plain integer");
   }
-  return text.substr(0, at) + std::to_string(count) + text.substr(end);
+  return text.substr(0, at) + std::to_string(value) + text.substr(end);
+}
+
+}  // namespace
+
+StatusOr<std::string> WithCount(const std::string& text, int64_t count) {
+  return SetTopLevelInt(text, "count", count, /*must_exist=*/true);
+}
+
+StatusOr<std::string> WithTopLevelInt(const std::string& text, const std::string& key,
+                                      int64_t value) {
+  return SetTopLevelInt(text, key, value, /*must_exist=*/false);
 }
 
 StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& file,

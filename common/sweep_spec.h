@@ -120,6 +120,28 @@ struct ParamScheduleSpec {
   std::vector<std::pair<int64_t, ParamValue>> points;
 };
 
+// Where a search stops proposing (`budget:`), whichever comes first: `seconds` after its submit,
+// a configuration whose score reaches `target` (the objective's value, in its own direction), or
+// `max_failed` failed jobs. Each is looked at before a batch is proposed, so the target and the
+// failures decide on what is stored and replay exactly; the time does not replay.
+struct SearchBudget {
+  double seconds = 0;  // 0: no time limit
+  std::optional<double> target;
+  int64_t max_failed = 0;  // 0: no limit
+};
+
+// `start_from: {db: FILE, sweep: ID}`: an earlier sweep whose scored configurations open a TPE
+// search's history (Optuna's add_trial). The file is read by the coordinator when the sweep is
+// submitted, and what it gave is kept in this sweep's database: a restart reads nothing of it.
+struct WarmStart {
+  std::string db;
+  int64_t sweep = 0;
+};
+
+// A configuration given to run first (`enqueue:`, Ray Tune's points_to_evaluate, Optuna's
+// enqueue_trial): values for some of the sampled parameters; the others are drawn as usual.
+using GivenConfiguration = std::vector<std::pair<std::string, ParamValue>>;
+
 struct SweepSpec {
   enum class Method { kGrid, kRandom, kTpe, kPbt, kNsga2 };
   using Draw = ParamDraw;
@@ -171,10 +193,20 @@ struct SweepSpec {
   std::string program;
   double timeout_seconds = 600;
   std::vector<ParamSpec> program_params;
+  // A search's first configurations, given (`enqueue:`), counted in `count`.
+  std::vector<GivenConfiguration> enqueued;
+  std::optional<WarmStart> start_from;  // method: tpe
+  std::optional<SearchBudget> budget;   // random, tpe, nsga2
+  // The most of its jobs that run at once, on any number of workers (`max_concurrent:`, 0 to
+  // kMaxConcurrentLimit); 0 for no limit. How many run at once, not which: no part of its identity.
+  int64_t max_concurrent = 0;
 
   bool sampled() const { return method != Method::kGrid; }
   // A search that proposes batch after batch from the scores of the batches before (tpe, nsga2).
   bool searched() const { return method == Method::kTpe || method == Method::kNsga2; }
+  // Its configurations queued batch by batch (of tpe_batch), each once those before have ended:
+  // a search, and a random search with a budget (whose batches are its draws in order).
+  bool batched() const { return searched() || (method == Method::kRandom && budget); }
 
   // Configurations x seeds, computed without expanding.
   int64_t JobCount() const;
@@ -196,6 +228,9 @@ std::vector<std::string> LogScaleParameters(const SweepSpec& spec);
 // the largest over 100 times the smallest.
 bool ValuesSpanDecades(const std::vector<double>& values);
 
+// The largest max_concurrent.
+inline constexpr int64_t kMaxConcurrentLimit = 1000000;
+
 // The most objectives a sweep may have.
 inline constexpr size_t kMaxObjectives = 8;
 
@@ -215,6 +250,10 @@ StatusOr<SweepSpec> ParseSweepSpec(const std::string& text, const std::string& f
 // search extended: the file it would have been from the start). InvalidArgument when the text
 // has no count written as a plain integer.
 StatusOr<std::string> WithCount(const std::string& text, int64_t count);
+// The sweep file `text` with its top-level `key:` set to the integer `value`: the value written
+// in place when the key is there as a plain integer, else a line `key: value` added at the end.
+StatusOr<std::string> WithTopLevelInt(const std::string& text, const std::string& key,
+                                      int64_t value);
 
 }  // namespace mcsweep
 

@@ -50,6 +50,14 @@ Status ParsePbt(const YAML::Node& root, const std::string& file,
 Status ParseObjective(const YAML::Node& root, const std::string& file,
                       const std::vector<ParamSpec>& params, SweepSpec* spec);
 
+// What a search is given beyond its space (`enqueue:`, `start_from:`, `budget:`,
+// `max_concurrent:`), after its parameters.
+Status ParseSearchExtras(const YAML::Node& root, const std::string& file,
+                         const std::vector<ParamSpec>& params, SweepSpec* spec);
+// After the objectives: a budget's target is refused under several.
+Status CheckBudgetObjectives(const YAML::Node& root, const std::string& file,
+                             const SweepSpec& spec);
+
 }  // namespace mcsweep
 
 #endif  // MCSWEEP_COMMON_SWEEP_SPEC_PARTS_H_

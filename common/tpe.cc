@@ -275,9 +275,9 @@ std::vector<double> ProposeFromModel(const std::vector<Space>& spaces,
 int64_t TpeGoodCount(int64_t n) { return std::min<int64_t>((n + 9) / 10, 25); }
 
 std::vector<std::vector<ParamValue>> ProposeTpeBatch(
-    const std::vector<ParamDistribution>& distributions,
-    const std::vector<const ParamSpec*>& specs, const std::vector<TpeTrial>& history, int64_t count,
-    uint64_t seed, int64_t batch_index, const TpeOptions& options) {
+    const std::vector<ParamDistribution>& distributions, const std::vector<const ParamSpec*>& specs,
+    const std::vector<TpeTrial>& history, int64_t count, uint64_t seed, int64_t batch_index,
+    const TpeOptions& options) {
   std::vector<Space> spaces;
   for (size_t p = 0; p < distributions.size(); ++p) {
     spaces.push_back(Space::Of(distributions[p], *specs[p]));
@@ -322,7 +322,10 @@ std::vector<std::vector<ParamValue>> ProposeTpeBatch(
     }
     std::vector<ParamValue> values;
     for (size_t p = 0; p < distributions.size(); ++p) {
-      values.push_back(FromInternal(spaces[p], distributions[p], chosen[p]));
+      const bool given = static_cast<size_t>(j) < options.given.size() &&
+                         p < options.given[j].size() && options.given[j][p].has_value();
+      values.push_back(given ? *options.given[j][p]
+                             : FromInternal(spaces[p], distributions[p], chosen[p]));
     }
     // The constant liar: the next proposals of this batch see this one as the worst so far.
     std::vector<double> x;

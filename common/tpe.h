@@ -25,6 +25,7 @@
 #define MCSWEEP_COMMON_TPE_H_
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "common/distribution.h"
@@ -38,6 +39,9 @@ struct TpeOptions {
   int64_t candidates = 24;  // drawn from l(x) per proposal (Optuna: 24)
   bool multivariate = false;
   double prior_weight = 1.0;
+  // Per proposal of the batch (when given), the values it must take, by distribution: what the
+  // next proposals of the batch see of it (`enqueue:`).
+  std::vector<std::vector<std::optional<ParamValue>>> given;
 };
 
 // A configuration tried: its value of each distribution (in the sweep's order) and its score
@@ -55,9 +59,9 @@ struct TpeTrial {
 // `count` configurations (each a value per distribution, in order) to try after `history`.
 // `specs[i]` is the declared parameter of `distributions[i]`, whose type the values take.
 std::vector<std::vector<ParamValue>> ProposeTpeBatch(
-    const std::vector<ParamDistribution>& distributions,
-    const std::vector<const ParamSpec*>& specs, const std::vector<TpeTrial>& history, int64_t count,
-    uint64_t seed, int64_t batch_index, const TpeOptions& options);
+    const std::vector<ParamDistribution>& distributions, const std::vector<const ParamSpec*>& specs,
+    const std::vector<TpeTrial>& history, int64_t count, uint64_t seed, int64_t batch_index,
+    const TpeOptions& options);
 
 // The generator of proposal `index` of batch `batch` of a search seeded `seed`: its own stream,
 // whatever came before (TPE's and NSGA-II's proposals each draw from one).

@@ -5,17 +5,16 @@
 #include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
-#include <zmq.hpp>
 
 #include <atomic>
 #include <cerrno>
-#include <cstdlib>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
-
 #include <mutex>
 #include <vector>
+#include <zmq.hpp>
 
 #include "common/text.h"
 
@@ -52,9 +51,12 @@ StatusOr<CurveKeyPair> ReadKeyFile(const std::string& path) {
   std::string word, value;
   while (in >> word >> value) {
     if (value.size() != 40) return Status::InvalidArgument(path + ": " + word + " key is not Z85");
-    if (word == "public") keys.public_key = value;
-    else if (word == "secret") keys.secret_key = value;
-    else return Status::InvalidArgument(path + ": unexpected '" + word + "'");
+    if (word == "public")
+      keys.public_key = value;
+    else if (word == "secret")
+      keys.secret_key = value;
+    else
+      return Status::InvalidArgument(path + ": unexpected '" + word + "'");
   }
   if (keys.public_key.empty()) {
     return Status::InvalidArgument(path + ": no public key (expected a file of mcsweep keygen)");
@@ -64,9 +66,12 @@ StatusOr<CurveKeyPair> ReadKeyFile(const std::string& path) {
 
 std::string_view PeerRoleName(PeerRole role) {
   switch (role) {
-    case PeerRole::kWorker: return "worker";
-    case PeerRole::kClient: return "client";
-    case PeerRole::kAny: break;
+    case PeerRole::kWorker:
+      return "worker";
+    case PeerRole::kClient:
+      return "client";
+    case PeerRole::kAny:
+      break;
   }
   return "any";
 }
@@ -343,8 +348,10 @@ StatusOr<std::string> PrivateEndpoint() {
     dir = "/tmp/mcsweep-" + std::to_string(geteuid());
   }
   if (mkdir(dir.c_str(), 0700) != 0 && errno != EEXIST) {
-    return Status::Unavailable(dir + ": cannot make the directory of this user's coordinator "
-                               "socket: " + std::strerror(errno));
+    return Status::Unavailable(dir +
+                               ": cannot make the directory of this user's coordinator "
+                               "socket: " +
+                               std::strerror(errno));
   }
   struct stat st {};
   if (lstat(dir.c_str(), &st) != 0) {
@@ -396,15 +403,15 @@ Status CheckEndpoint(const std::string& endpoint, bool bind) {
                                    "; an endpoint looks like tcp://HOST:PORT (tcp://127.0.0.1:5555"
                                    ", tcp://node7.example.org:5555), ipc://PATH or inproc://NAME");
   };
-  if (endpoint.size() > 1024) return Status::InvalidArgument("an endpoint of over 1,024 characters");
+  if (endpoint.size() > 1024)
+    return Status::InvalidArgument("an endpoint of over 1,024 characters");
   for (const std::string prefix : {"ipc://", "inproc://"}) {
     if (endpoint.rfind(prefix, 0) == 0) {
       return endpoint.size() > prefix.size() ? Status::Ok() : bad("nothing after " + prefix);
     }
   }
   if (endpoint.rfind("tcp://", 0) != 0) {
-    return bad(endpoint.find("://") == std::string::npos ? "no transport"
-                                                         : "an unknown transport");
+    return bad(endpoint.find("://") == std::string::npos ? "no transport" : "an unknown transport");
   }
   const std::string rest = endpoint.substr(6);
   const size_t colon = rest.rfind(':');
@@ -493,9 +500,9 @@ StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpo
     const auto wait =
         std::min(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now),
                  std::chrono::milliseconds(100));
-    zmq::pollitem_t items[] = {{static_cast<void*>(*socket.socket_), 0, ZMQ_POLLIN, 0},
-                               {monitor ? static_cast<void*>(*monitor) : nullptr, -1, ZMQ_POLLIN,
-                                0}};
+    zmq::pollitem_t items[] = {
+        {static_cast<void*>(*socket.socket_), 0, ZMQ_POLLIN, 0},
+        {monitor ? static_cast<void*>(*monitor) : nullptr, -1, ZMQ_POLLIN, 0}};
     try {
       zmq::poll(items, monitor ? 2 : 1, std::max(wait, std::chrono::milliseconds(1)));
     } catch (const zmq::error_t&) {

@@ -77,9 +77,9 @@ class TransportContext {
 // peer's address.
 class ZapAuthenticator {
  public:
-  ZapAuthenticator(TransportContext& ctx, std::map<std::string, PeerRole> allowed,
-                   std::function<void(const std::string& key, const std::string& address)>
-                       on_denied);
+  ZapAuthenticator(
+      TransportContext& ctx, std::map<std::string, PeerRole> allowed,
+      std::function<void(const std::string& key, const std::string& address)> on_denied);
   ~ZapAuthenticator();
   int64_t denied() const { return denied_.load(); }
 
@@ -99,9 +99,9 @@ std::string EncodeEnvelope(wire::Envelope& envelope);
 bool DecodeEnvelope(const std::string& frame, wire::Envelope* envelope);
 
 struct RouterMessage {
-  std::string peer;        // the peer's routing id
+  std::string peer;                // the peer's routing id
   PeerRole role = PeerRole::kAny;  // what the peer's key lets it do (kAny without CURVE)
-  bool req_style = false;  // the peer framed it as a REQ socket does
+  bool req_style = false;          // the peer framed it as a REQ socket does
   std::string payload;
   bool well_framed = true;  // false: an unexpected frame layout; payload is empty
 };

@@ -123,6 +123,7 @@ void ToWire(const SweepCounts& c, wire::SweepStatus* out) {
   out->set_replayed(c.replayed);
   out->set_interrupted(c.interrupted);
   out->set_eta_seconds(c.eta_seconds);
+  out->set_search_end(c.search_end);
 }
 
 SweepCounts FromWire(const wire::SweepStatus& s) {
@@ -146,6 +147,7 @@ SweepCounts FromWire(const wire::SweepStatus& s) {
   c.replayed = s.replayed();
   c.interrupted = s.interrupted();
   c.eta_seconds = s.eta_seconds();
+  c.search_end = s.search_end();
   return c;
 }
 

@@ -12,9 +12,11 @@ add_library(mcsweep_coordinator
   model_retention.cc
   pbt.cc
   scheduler.cc
+  search_history.cc
   store.cc
   store_checkpoints.cc
   store_pbt.cc
+  store_search.cc
   store_schema.cc
 )
 add_library(mcsweep::coordinator ALIAS mcsweep_coordinator)

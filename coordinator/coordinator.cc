@@ -177,6 +177,8 @@ void Coordinator::Handle(const RouterMessage& m, const wire::Envelope& e) {
       return OnCancel(m, e.cancel());
     case wire::Envelope::kExtend:
       return OnExtend(m, e.extend());
+    case wire::Envelope::kUpdate:
+      return OnUpdate(m, e.update());
     case wire::Envelope::kHeartbeat:
       return OnHeartbeat(m, e.heartbeat());
     case wire::Envelope::kFinished:
@@ -204,6 +206,9 @@ void Coordinator::OnSubmit(const RouterMessage& m, const wire::SubmitSweep& s) {
   wire::SubmitReply* r = reply.mutable_submit_reply();
   r->set_sweep_id(submitted->sweep_id);
   r->set_jobs(submitted->jobs);
+  r->set_warm_trials(submitted->warm_trials);
+  r->set_warm_skipped(submitted->warm_skipped);
+  r->set_skip_note(submitted->skip_note);
   if (submitted->existing) {
     auto requeued = ResumeIfCancelled(submitted->sweep_id);
     if (!requeued.ok()) return ReplyError(m, wire::Error::INTERNAL, requeued.status().message());
@@ -292,20 +297,44 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   Reply(m, reply);
 }
 
+namespace {
+
+// A planner's refusal as the protocol says it.
+wire::Error::Code WireCode(const Status& s) {
+  return s.code() == Status::Code::kInvalidArgument ? wire::Error::BAD_REQUEST
+         : s.code() == Status::Code::kNotFound      ? wire::Error::NOT_FOUND
+                                                    : wire::Error::INTERNAL;
+}
+
+}  // namespace
+
 void Coordinator::OnExtend(const RouterMessage& m, const wire::ExtendSweep& x) {
   auto extended = planner_.Extend(x.sweep_id(), x.count(), options_.max_jobs);
   if (!extended.ok()) {
-    const Status::Code code = extended.status().code();
-    return ReplyError(m,
-                      code == Status::Code::kInvalidArgument ? wire::Error::BAD_REQUEST
-                      : code == Status::Code::kNotFound      ? wire::Error::NOT_FOUND
-                                                             : wire::Error::INTERNAL,
-                      extended.status().message());
+    return ReplyError(m, WireCode(extended.status()), extended.status().message());
   }
   wire::Envelope reply;
   reply.mutable_extend_reply()->set_sweep_id(x.sweep_id());
   reply.mutable_extend_reply()->set_jobs(extended->jobs);
   reply.mutable_extend_reply()->set_added(extended->added);
+  Reply(m, reply);
+}
+
+void Coordinator::OnUpdate(const RouterMessage& m, const wire::UpdateSweep& u) {
+  if (!u.has_max_concurrent() && !u.has_count()) {
+    return ReplyError(m, wire::Error::BAD_REQUEST,
+                      "nothing to update: give max_concurrent or count");
+  }
+  auto updated = planner_.Update(
+      u.sweep_id(),
+      u.has_max_concurrent() ? std::optional<int64_t>(u.max_concurrent()) : std::nullopt,
+      u.has_count() ? std::optional<int64_t>(u.count()) : std::nullopt, options_.max_jobs);
+  if (!updated.ok()) return ReplyError(m, WireCode(updated.status()), updated.status().message());
+  wire::Envelope reply;
+  wire::UpdateReply* r = reply.mutable_update_reply();
+  r->set_sweep_id(u.sweep_id());
+  r->set_jobs(updated->jobs);
+  for (const std::string& change : updated->changes) r->add_changes(change);
   Reply(m, reply);
 }
 

@@ -120,6 +120,7 @@ class Coordinator {
   void OnStatus(const RouterMessage& m, const wire::StatusQuery& q);
   void OnCancel(const RouterMessage& m, const wire::CancelSweep& c);
   void OnExtend(const RouterMessage& m, const wire::ExtendSweep& x);
+  void OnUpdate(const RouterMessage& m, const wire::UpdateSweep& u);
   void OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h);
   // Takes back the leased jobs the worker's heartbeat lists (after a restart), and holds its
   // running jobs to what it lists (see JobTable::Unlisted).

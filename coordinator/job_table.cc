@@ -85,6 +85,8 @@ void JobTable::Hold(Job job) {
   const int64_t id = job.def.id;
   const int64_t sweep = job.def.sweep_id;
   const bool active = IsActive(job.state);
+  if (const auto it = jobs_.find(id); it != jobs_.end()) CountRunning(it->second, -1);
+  CountRunning(job, +1);
   if (jobs_.insert_or_assign(id, std::move(job)).second) ++held_in_sweep_[sweep];
   if (active) active_.insert(id);
 }
@@ -94,6 +96,7 @@ void JobTable::Release(int64_t job_id) {
   if (it == jobs_.end()) return;
   const auto count = held_in_sweep_.find(it->second.def.sweep_id);
   if (--count->second == 0) held_in_sweep_.erase(count);
+  CountRunning(it->second, -1);
   active_.erase(job_id);
   jobs_.erase(it);
 }
@@ -124,9 +127,31 @@ size_t JobTable::JobsOn(const std::string& peer) const {
   return it == by_peer_.end() ? 0 : it->second.size();
 }
 
+void JobTable::CountRunning(const Job& job, int64_t delta) {
+  if (job.state != JobState::kRunning) return;
+  int64_t& n = running_in_sweep_[job.def.sweep_id];
+  n += delta;
+  if (n <= 0) running_in_sweep_.erase(job.def.sweep_id);
+}
+
+void JobTable::SetMaxConcurrent(int64_t sweep_id, int64_t limit) {
+  if (limit > 0) {
+    max_concurrent_[sweep_id] = limit;
+  } else {
+    max_concurrent_.erase(sweep_id);
+  }
+}
+
+int64_t JobTable::RunningIn(int64_t sweep_id) const {
+  const auto it = running_in_sweep_.find(sweep_id);
+  return it == running_in_sweep_.end() ? 0 : it->second;
+}
+
 void JobTable::Transition(Job& job, JobState to, bool written) {
   const bool stored_changes = StoredStatus(job.state) != StoredStatus(to);
+  CountRunning(job, -1);
   job.state = to;
+  CountRunning(job, +1);
   if (IsActive(to)) {
     active_.insert(job.def.id);
   } else {
@@ -158,9 +183,15 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
   std::vector<size_t> picked, slot_of;
   std::vector<bool> taken(slots.size(), false);
   size_t free = slots.size();
+  std::map<int64_t, int64_t> starting;  // by sweep, for their max_concurrent
   for (size_t i = 0; i < queue_.size() && free > 0; ++i) {
     const Job& job = jobs_.at(queue_[i]);
     if (!job.synced) continue;
+    const int64_t sweep = job.def.sweep_id;
+    if (const auto limit = max_concurrent_.find(sweep);
+        limit != max_concurrent_.end() && RunningIn(sweep) + starting[sweep] >= limit->second) {
+      continue;  // its sweep runs as many as it may
+    }
     const std::string& avoid = job.last_failure_worker;
     size_t chosen = slots.size();
     for (size_t k = 0; k < slots.size(); ++k) {
@@ -173,6 +204,7 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
     }
     if (chosen == slots.size()) continue;  // no free slot can run it: it waits
     taken[chosen] = true;
+    ++starting[sweep];
     --free;
     picked.push_back(i);
     slot_of.push_back(chosen);

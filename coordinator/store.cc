@@ -149,6 +149,10 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
     Rollback();
     return s;
   }
+  if (const Status s = InsertWarmTrials(sweep_id, sweep.warm); !s.ok()) {
+    Rollback();
+    return s;
+  }
   if (const Status s =
           InsertJobs(sweep_id, 0, sweep.algorithm, sweep.episodes_per_job, jobs, &records);
       !s.ok()) {

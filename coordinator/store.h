@@ -48,6 +48,13 @@ struct sqlite3_stmt;
 
 namespace mcsweep {
 
+// A configuration an earlier sweep scored, as a search started from it learns from it: its
+// parameters, and its score by each of this sweep's objectives (NaN where it has none).
+struct WarmTrial {
+  std::string params_json;
+  std::vector<double> scores;
+};
+
 struct NewSweep {
   std::string name;
   std::string algorithm;
@@ -61,6 +68,8 @@ struct NewSweep {
   std::string identity;
   // What ranks it (its file's); none stores the default, reward over 100 episodes.
   std::vector<Objective> objectives;
+  // A TPE search's history from an earlier sweep (`start_from:`).
+  std::vector<WarmTrial> warm;
 };
 
 // What a job runs: fixed when its sweep is stored.
@@ -123,6 +132,13 @@ class Store : public ResultsReader {
   Status ExtendSweep(int64_t sweep_id, const std::string& spec_text, const std::string& identity,
                      int64_t planned_jobs, const std::vector<JobSpec>& jobs,
                      std::vector<JobRecord>* created);
+  // The sweep's stored file replaced by `spec_text`, of the same identity (a limit changed).
+  Status SetSpecText(int64_t sweep_id, const std::string& spec_text);
+  // The history a search started from (NewSweep::warm), in order; none for most sweeps.
+  StatusOr<std::vector<WarmTrial>> WarmTrials(int64_t sweep_id);
+  // A search its budget ended, for `reason`: it plans no more jobs than it has, and is done once
+  // they have ended; one transaction. Again for the same sweep: nothing changes.
+  Status EndSearch(int64_t sweep_id, const std::string& reason, double now);
   // The sweeps still active (some job not ended, or jobs still to be added).
   StatusOr<std::vector<int64_t>> ActiveSweeps();
 
@@ -202,6 +218,8 @@ class Store : public ResultsReader {
   Status Ended(int64_t job_id, bool keep_checkpoint = false);
   // Inserts the sweep's objectives (none: the default one), inside the caller's transaction.
   Status InsertObjectives(int64_t sweep_id, const std::vector<Objective>& objectives);
+  // Inserts the history a search started from, inside the caller's transaction.
+  Status InsertWarmTrials(int64_t sweep_id, const std::vector<WarmTrial>& trials);
   // Inserts `jobs` (queued) from position `first_index` on, inside the caller's transaction.
   Status InsertJobs(int64_t sweep_id, int64_t first_index, const std::string& algorithm,
                     int64_t episodes, const std::vector<JobSpec>& jobs,

@@ -83,6 +83,22 @@ CREATE TABLE IF NOT EXISTS pbt_states (
   data BLOB NOT NULL,
   PRIMARY KEY (job_id, episode)
 );
+-- A TPE search's history from an earlier sweep (`start_from:`), read when it was submitted: each
+-- scored configuration's parameters and its score by each of this sweep's objectives (in their
+-- order, space-separated), in the order read.
+CREATE TABLE IF NOT EXISTS warm_trials (
+  sweep_id INTEGER NOT NULL REFERENCES sweeps(id),
+  idx INTEGER NOT NULL,
+  params TEXT NOT NULL,
+  scores TEXT NOT NULL,
+  PRIMARY KEY (sweep_id, idx)
+) WITHOUT ROWID;
+-- A search whose budget ended it (`budget:`): why, and when.
+CREATE TABLE IF NOT EXISTS search_ends (
+  sweep_id INTEGER PRIMARY KEY REFERENCES sweeps(id),
+  reason TEXT NOT NULL,
+  at REAL NOT NULL
+);
 CREATE TABLE IF NOT EXISTS checkpoints (
   job_id INTEGER PRIMARY KEY REFERENCES jobs(id),
   episodes INTEGER NOT NULL,

@@ -1,11 +1,13 @@
 #include "coordinator/sweep_planner.h"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <climits>
 #include <cmath>
 
+#include "common/job_status.h"
 #include "common/program_params.h"
 #include "common/sweep_identity.h"
 #include "coordinator/model_retention.h"
@@ -37,9 +39,31 @@ StatusOr<SweepPlanner::Submitted> SweepPlanner::Submit(const std::string& yaml,
       return stored.ok() ? CanonicalSpec(*stored) : std::string();
     });
     if (!existing.ok()) return Status::Internal(existing.status().message());
-    if (*existing != 0) return Submitted{*existing, spec->JobCount(), true};
+    if (*existing != 0) {
+      Submitted found;
+      found.sweep_id = *existing;
+      found.jobs = spec->JobCount();
+      found.existing = true;
+      return found;
+    }
   }
+  // What an earlier sweep gives its search: read now, kept in its database; its first batch
+  // learns from it.
   NewSweep sweep;
+  Submitted submitted;
+  if (spec->start_from) {
+    const std::vector<ParamSpec>& params = **SpecParams(*spec, algorithms_);
+    auto warm = ReadWarmStart(*spec, params, file);
+    if (!warm.ok()) return warm.status();
+    std::vector<TpeTrial> history;
+    for (const WarmTrial& t : warm->trials) history.push_back(*TrialOf(*spec, params, t));
+    jobs = ExpandTpeBatch(*spec, file, algorithms_, history, 0, options_.check_job);
+    if (!jobs.ok()) return Status::InvalidArgument(jobs.status().message());
+    submitted.warm_trials = static_cast<int64_t>(warm->trials.size());
+    submitted.warm_skipped = warm->skipped;
+    submitted.skip_note = warm->first_skipped;
+    sweep.warm = std::move(warm->trials);
+  }
   sweep.name = spec->name;
   sweep.algorithm = spec->algorithm;
   sweep.spec_text = yaml;
@@ -55,7 +79,17 @@ StatusOr<SweepPlanner::Submitted> SweepPlanner::Submit(const std::string& yaml,
   jobs_.AddQueued(created);
   spdlog::info("sweep {} '{}': {} jobs queued{}", *id, spec->name, jobs->size(),
                spec->scheduler ? ", scheduler " + SchedulerKindName(spec->scheduler->kind) : "");
-  return Submitted{*id, spec->JobCount(), false};
+  if (spec->start_from) {
+    spdlog::info("sweep {}: starts from {} scored configurations of sweep {} in {}{}", *id,
+                 submitted.warm_trials, spec->start_from->sweep, spec->start_from->db,
+                 submitted.warm_skipped == 0
+                     ? std::string()
+                     : fmt::format(" ({} skipped; the first: {})", submitted.warm_skipped,
+                                   submitted.skip_note));
+  }
+  submitted.sweep_id = *id;
+  submitted.jobs = spec->JobCount();
+  return submitted;
 }
 
 namespace {
@@ -97,7 +131,12 @@ StatusOr<SweepPlanner::Extended> SweepPlanner::Extend(int64_t sweep_id, int64_t 
   }
   auto spec = ParseSweepSpec(stored->spec_text, stored->name, algorithms_);
   if (!spec.ok()) return Status::Internal("its stored file: " + spec.status().message());
-  const std::string why = WhyNotExtended(*spec, count);
+  std::string why = WhyNotExtended(*spec, count);
+  if (auto ended = store_.SearchEnd(sweep_id); !ended.ok()) {
+    return Status::Internal(ended.status().message());
+  } else if (why.empty() && *ended) {
+    why = "its budget ended the search (" + **ended + "); start a new one from it with start_from";
+  }
   if (!why.empty()) {
     return Status::InvalidArgument("sweep " + std::to_string(sweep_id) +
                                    " cannot be extended: " + why);
@@ -110,7 +149,7 @@ StatusOr<SweepPlanner::Extended> SweepPlanner::Extend(int64_t sweep_id, int64_t 
   auto jobs = store_.SweepJobs(sweep_id);
   if (!jobs.ok()) return Status::Internal(jobs.status().message());
   std::vector<JobSpec> added;
-  if (!grown->searched()) {
+  if (!grown->batched()) {
     // A random search's configurations are drawn one after another from its seed: the first
     // ones are those it has, the rest are new.
     auto all = ExpandSweep(*grown, stored->name, algorithms_, max_jobs, options_.check_job);
@@ -134,9 +173,59 @@ StatusOr<SweepPlanner::Extended> SweepPlanner::Extend(int64_t sweep_id, int64_t 
   }
   SetPlan(sweep_id, *grown, stored->name, stored->episodes_per_job);
   jobs_.AddQueued(created);
-  if (grown->searched()) to_propose_.insert(sweep_id);
+  if (grown->batched()) to_propose_.insert(sweep_id);
   spdlog::info("sweep {} extended from {} to {} configurations", sweep_id, spec->count, count);
   return Extended{grown->JobCount(), count - spec->count};
+}
+
+StatusOr<SweepPlanner::Updated> SweepPlanner::Update(int64_t sweep_id,
+                                                     std::optional<int64_t> max_concurrent,
+                                                     std::optional<int64_t> count,
+                                                     int64_t max_jobs) {
+  auto stored = store_.GetSweep(sweep_id);
+  if (!stored.ok()) return stored.status();
+  auto spec = ParseSweepSpec(stored->spec_text, stored->name, algorithms_);
+  if (!spec.ok()) return Status::Internal("its stored file: " + spec.status().message());
+  const std::string id = "sweep " + std::to_string(sweep_id);
+  if (max_concurrent && (*max_concurrent < 0 || *max_concurrent > kMaxConcurrentLimit)) {
+    return Status::InvalidArgument("--max-concurrent " + std::to_string(*max_concurrent) +
+                                   ": expected 0 (no limit) to " +
+                                   std::to_string(kMaxConcurrentLimit));
+  }
+  if (!count && stored->status != SweepStatus::kActive) {
+    return Status::InvalidArgument(id + " has ended (" +
+                                   std::string(SweepStatusName(stored->status)) +
+                                   "): nothing of it runs to limit");
+  }
+  Updated out;
+  out.jobs = spec->JobCount();
+  if (max_concurrent && *max_concurrent != spec->max_concurrent) {
+    auto text = WithTopLevelInt(stored->spec_text, "max_concurrent", *max_concurrent);
+    if (!text.ok()) return Status::InvalidArgument(stored->name + ": " + text.status().message());
+    auto changed = ParseSweepSpec(*text, stored->name, algorithms_);
+    if (!changed.ok() || changed->max_concurrent != *max_concurrent ||
+        CanonicalSpec(*changed) != CanonicalSpec(*spec)) {
+      return Status::Internal("its stored file did not take max_concurrent");
+    }
+    if (const Status s = store_.SetSpecText(sweep_id, *text); !s.ok()) {
+      return Status::Internal(s.message());
+    }
+    const auto limit = [](int64_t n) { return n == 0 ? std::string("none") : std::to_string(n); };
+    out.changes.push_back("max_concurrent: " + limit(spec->max_concurrent) + " -> " +
+                          limit(*max_concurrent));
+    SetPlan(sweep_id, *changed, stored->name, stored->episodes_per_job);
+    spdlog::info("{}: {}", id, out.changes.back());
+  }
+  if (count) {
+    auto extended = Extend(sweep_id, *count, max_jobs);
+    if (!extended.ok()) return extended.status();
+    if (extended->added > 0) {
+      out.changes.push_back("count: " + std::to_string(spec->count) + " -> " +
+                            std::to_string(*count));
+    }
+    out.jobs = extended->jobs;
+  }
+  return out;
 }
 
 void SweepPlanner::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file,
@@ -152,12 +241,14 @@ void SweepPlanner::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::s
     }
   }
   plan.schedules = spec.schedules;
-  if (spec.searched()) plan.search = spec;
+  if (spec.batched()) plan.search = spec;
   plan.file = file;
   plan.models = spec.models;
   plan.objective = spec.objective;
   plan.program = spec.program;
   plan.timeout_seconds = spec.timeout_seconds;
+  plan.max_concurrent = spec.max_concurrent;
+  jobs_.SetMaxConcurrent(sweep_id, spec.max_concurrent);
   plans_[sweep_id] = std::move(plan);
 }
 
@@ -360,68 +451,27 @@ StatusOr<PbtStored> SweepPlanner::ReadPbt(int64_t sweep_id, bool asynchronous) {
 
 // ---- Searches
 
-namespace {
-
-// A job as the rankings take it (common/score.h), before its scores are read.
-JobResult Unscored(const SweepJob& j) {
-  JobResult r;
-  r.job_id = j.id;
-  r.params_json = j.params_json;
-  r.status = j.status;
-  r.episodes = j.episodes;
-  return r;
-}
-
-}  // namespace
-
-StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
-                                               const std::vector<SweepJob>& jobs,
-                                               const SweepSpec& spec, size_t position) {
-  const Objective objective = spec.AllObjectives().at(position);
-  std::vector<JobResult> results;
-  for (const SweepJob& j : jobs) {
-    JobResult r = Unscored(j);
-    if (j.episodes > 0 && HasResult(j.status)) {
-      auto value = store.ObjectiveValue(j.id, j.episodes, objective, objective.window);
-      if (!value.ok()) return value.status();
-      r.scores = {value->value_or(NAN)};
-    }
-    results.push_back(std::move(r));
-  }
-  return ScoreConfigurations(results, objective);
-}
-
-StatusOr<std::vector<TpeTrial>> SweepPlanner::SearchHistory(const std::vector<SweepJob>& jobs,
-                                                            const SweepSpec& spec) {
-  // Each objective's configurations, all in the order tried.
-  const std::vector<Objective> objectives = spec.AllObjectives();
-  std::vector<std::vector<ConfigScore>> by_objective;
-  for (size_t k = 0; k < objectives.size(); ++k) {
-    auto scores = ScoreSearch(store_, jobs, spec, k);
-    if (!scores.ok()) return scores.status();
-    by_objective.push_back(*std::move(scores));
-  }
+StatusOr<std::vector<TpeTrial>> SweepPlanner::SearchHistory(int64_t sweep_id,
+                                                            const std::vector<SweepJob>& jobs,
+                                                            const SweepSpec& spec,
+                                                            std::vector<TpeTrial>* own) {
   auto found = SpecParams(spec, algorithms_);
   if (!found.ok()) return found.status();
-  const std::vector<ParamSpec>& params = **found;
-  std::vector<TpeTrial> history;
-  for (size_t i = 0; i < by_objective[0].size(); ++i) {
-    const ConfigScore& c = by_objective[0][i];
-    if (c.seeds == 0) continue;
-    auto set = ParamSetFromJson(spec.algorithm, params, c.params_json);
-    if (!set.ok()) continue;
-    TpeTrial trial;
-    for (const SweepSpec::Distribution& d : spec.distributions) {
-      trial.values.push_back(set->values().at(d.name));
-    }
-    trial.score = objectives[0].Oriented(c.score);  // the searches take higher as better
-    if (objectives.size() > 1) {
-      for (size_t k = 0; k < objectives.size(); ++k) {
-        trial.objectives.push_back(objectives[k].Oriented(by_objective[k][i].score));
-      }
-    }
-    history.push_back(std::move(trial));
+  auto scored = ScoredConfigurations(store_, jobs, spec);
+  if (!scored.ok()) return scored.status();
+  for (const WarmTrial& t : *scored) {
+    if (auto trial = TrialOf(spec, **found, t)) own->push_back(*std::move(trial));
   }
+  // What it started from comes first, as it was when the search began.
+  std::vector<TpeTrial> history;
+  if (spec.start_from) {
+    auto warm = store_.WarmTrials(sweep_id);
+    if (!warm.ok()) return warm.status();
+    for (const WarmTrial& t : *warm) {
+      if (auto trial = TrialOf(spec, **found, t)) history.push_back(*std::move(trial));
+    }
+  }
+  history.insert(history.end(), own->begin(), own->end());
   return history;
 }
 
@@ -444,10 +494,22 @@ void SweepPlanner::ProposeBatches() {
     const int64_t seeds = static_cast<int64_t>(spec.seeds.size());
     const int64_t configs = static_cast<int64_t>(stored->size()) / seeds;
     if (!ended || configs >= spec.count) continue;
-    auto history = SearchHistory(*stored, spec);
+    std::vector<TpeTrial> own;
+    auto history = SearchHistory(sweep_id, *stored, spec, &own);
     if (!history.ok()) {
       to_propose_.insert(sweep_id);
       break;
+    }
+    if (const std::string spent = BudgetSpent(spec, *stored, own, clock_() - sweep->created_at);
+        !spent.empty()) {
+      if (const Status s = store_.EndSearch(sweep_id, spent, clock_()); !s.ok()) {
+        spdlog::warn("sweep {}: storing its end failed ({}); trying again", sweep_id, s.message());
+        to_propose_.insert(sweep_id);
+        break;
+      }
+      spdlog::info("sweep {}: its budget ended the search after {} configurations: {}", sweep_id,
+                   configs, spent);
+      continue;
     }
     const int64_t batch = configs / spec.tpe_batch;
     auto jobs = ExpandTpeBatch(spec, plan.file, algorithms_, *history, batch, options_.check_job);

@@ -28,16 +28,10 @@
 #include "common/tpe.h"
 #include "coordinator/job_table.h"
 #include "coordinator/pause_policy.h"
+#include "coordinator/search_history.h"
 #include "coordinator/store.h"
 
 namespace mcsweep {
-
-// What a TPE search learns from: the configurations of its `jobs` scored as common/score.h
-// scores them everywhere (a failed job left out, a stopped one where it stopped), by the
-// sweep's objective at `position` (0: its first), read from `store`; in the order tried.
-StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
-                                               const std::vector<SweepJob>& jobs,
-                                               const SweepSpec& spec, size_t position = 0);
 
 // A sweep's plan: what its file says beyond its jobs. Kept from its submit, or read back from the
 // store after a restart.
@@ -50,7 +44,8 @@ struct SweepPlan {
   Objective objective;                       // what ranks its jobs, everywhere
   std::string program;                       // algorithm: program: the program its jobs run
   double timeout_seconds = 0;                // and the longest silence of its output
-  int64_t replayed = 0;  // jobs started again from episode 0 with episodes stored, since now
+  int64_t replayed = 0;        // jobs started again from episode 0 with episodes stored, since now
+  int64_t max_concurrent = 0;  // its jobs running at once at most; 0: no limit
 };
 
 struct PlannerOptions {
@@ -70,6 +65,11 @@ class SweepPlanner : private PauseReads {
     int64_t sweep_id = 0;
     int64_t jobs = 0;       // its jobs, a search's later batches too
     bool existing = false;  // the same sweep (in whatever words) was there: nothing created
+    // start_from: the earlier sweep's configurations it learns from, and those that did not
+    // fit its space (`skip_note` says why the first did not).
+    int64_t warm_trials = 0;
+    int64_t warm_skipped = 0;
+    std::string skip_note;
   };
   // A sweep file submitted (named `file`): stored with its first jobs queued, at most `max_jobs`
   // of them, and its plan kept; or, unless `force_new`, the stored sweep it is the same as.
@@ -92,6 +92,16 @@ class SweepPlanner : private PauseReads {
   // the count cut short (the rest of it, proposed now, would learn from it). NotFound for no such
   // sweep; Internal when the store failed.
   StatusOr<Extended> Extend(int64_t sweep_id, int64_t count, int64_t max_jobs);
+  struct Updated {
+    std::vector<std::string> changes;  // what changed, a line each; none when nothing did
+    int64_t jobs = 0;                  // its jobs in all
+  };
+  // A sweep's limits changed while it runs: its `max_concurrent` (0: none) written into its
+  // stored file (no part of its identity) and in force from the next dispatch; its `count` as
+  // Extend gives it. Refused as Extend refuses, and for a sweep that has ended (done or
+  // cancelled) when only max_concurrent is given. NotFound for no such sweep.
+  StatusOr<Updated> Update(int64_t sweep_id, std::optional<int64_t> max_concurrent,
+                           std::optional<int64_t> count, int64_t max_jobs);
   // A sweep just created from `spec` (its file named `file`, `episodes` per job).
   void SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::string& file, int64_t episodes);
   // The sweep's plan, read back from its stored file the first time after a restart (a file
@@ -124,9 +134,10 @@ class SweepPlanner : private PauseReads {
   // TPE searches whose every job has ended get their next batch, proposed from the scores.
   void ProposeBatches();
   // The scored configurations of a search's jobs (every one ended), as its next batch learns
-  // from them; an error when the store could not be read.
-  StatusOr<std::vector<TpeTrial>> SearchHistory(const std::vector<SweepJob>& jobs,
-                                                const SweepSpec& spec);
+  // from them: what it started from first, then `own` (its own, also put there); an error when
+  // the store could not be read.
+  StatusOr<std::vector<TpeTrial>> SearchHistory(int64_t sweep_id, const std::vector<SweepJob>& jobs,
+                                                const SweepSpec& spec, std::vector<TpeTrial>* own);
   // Drops the models the sweeps' `models:` rules no longer keep (coordinator/model_retention.h):
   // for a sweep with nothing left running, and for one that stored kPruneEvery models (or
   // kPruneEveryBytes of them) since.

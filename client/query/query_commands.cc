@@ -82,7 +82,8 @@ int RunSubmit(const SubmitOptions& options, std::ostream& out, std::ostream& err
     err << "; it had been cancelled: " << Plural(r.requeued(), "cancelled job")
         << " queued again\n";
   } else {
-    err << (r.existing() ? " (already submitted; --new for another)" : " queued") << "\n";
+    err << (r.existing() ? " (already submitted; --new for another)" : " queued")
+        << WarmStartNote(r) << "\n";
   }
   return 0;
 }

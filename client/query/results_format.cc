@@ -204,6 +204,10 @@ std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
                (s.cancelled == 1 ? "it" : "them") + " from where " +
                (s.cancelled == 1 ? "it" : "they") + " stopped\n";
     }
+    if (!s.search_end.empty()) {
+      notes += "sweep " + std::to_string(s.sweep_id) + ": its budget ended the search: " +
+               s.search_end + "\n";
+    }
     if (s.replayed > 0) {
       notes += "sweep " + std::to_string(s.sweep_id) + ": " + Plural(s.replayed, "job") +
                " started again from episode 0 (no checkpoint to resume from); each stored "

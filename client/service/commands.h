@@ -67,12 +67,11 @@ struct RunOptions {
 int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::ostream& out,
                 std::ostream& err);
 
-// `extend SWEEP --count N`: a search given N configurations in all, as if its file had said so
-// from the start. Through a coordinator (its workers run them), or in this process on a database
-// as `run` does, to the sweep's end (interrupted, the same command resumes it).
-struct ExtendOptions {
+// Where a stored sweep is changed: through a coordinator (its workers run what the change adds),
+// or in this process on a database as `run` does, to the sweep's end (interrupted, the same
+// command resumes it).
+struct SweepChangeOptions {
   int64_t sweep_id = 0;
-  int64_t count = 0;
   std::string coordinator;  // an endpoint; empty: in this process, on `db`
   std::string db;           // default ./mcsweep.db
   int threads = 0;          // in this process: 0, the machine's cores
@@ -81,7 +80,22 @@ struct ExtendOptions {
   int timeout_ms = 10000;
   ClientKeyOptions keys;
 };
+
+// `extend SWEEP --count N`: a search given N configurations in all, as if its file had said so
+// from the start.
+struct ExtendOptions : SweepChangeOptions {
+  int64_t count = 0;
+};
 int RunExtend(const ExtendOptions& options, const std::atomic<bool>& stop, std::ostream& out,
+              std::ostream& err);
+
+// `update SWEEP [--max-concurrent N] [--count N]`: a sweep's limits changed while it runs; says
+// what changed.
+struct UpdateOptions : SweepChangeOptions {
+  std::optional<int64_t> max_concurrent;
+  std::optional<int64_t> count;
+};
+int RunUpdate(const UpdateOptions& options, const std::atomic<bool>& stop, std::ostream& out,
               std::ostream& err);
 
 }  // namespace mcsweep

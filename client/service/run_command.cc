@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -83,7 +84,7 @@ StatusOr<wire::SubmitReply> Submit(EmbeddedService& service, const CheckedSweep&
 // What the start line says of the sweep's jobs: a TPE search's all, in their batches (it
 // creates the later ones as it goes); otherwise the jobs.
 std::string JobsText(const SweepSpec& spec, size_t jobs) {
-  if (!spec.searched()) return Plural(static_cast<int64_t>(jobs), "job");
+  if (!spec.batched()) return Plural(static_cast<int64_t>(jobs), "job");
   return fmt::format("{} in batches of {}", Plural(spec.JobCount(), "job"),
                      spec.tpe_batch * static_cast<int64_t>(spec.seeds.size()));
 }
@@ -209,7 +210,7 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   if (!note.ok()) return Fail(err, "run", note.status());
   err << "sweep " << sweep_id << " '" << sweep->spec.name
       << "': " << JobsText(sweep->spec, sweep->jobs) << " on " << Plural(local->threads, "thread")
-      << ", database " << options.db << *note << "\n";
+      << ", database " << options.db << *note << WarmStartNote(*submitted) << "\n";
 
   const StatusOr<bool> interrupted = Follow(service, sweep_id, stop);
   const Status stopped = service.Stop();
@@ -221,11 +222,61 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
 
 namespace {
 
-wire::Envelope ExtendRequest(const ExtendOptions& options) {
-  wire::Envelope req;
-  req.mutable_extend()->set_sweep_id(options.sweep_id);
-  req.mutable_extend()->set_count(options.count);
-  return req;
+// What a coordinator's reply to a change says, or why it is not one.
+using ChangeSaid = std::function<StatusOr<std::string>(const wire::Envelope& reply)>;
+
+// A change to a stored sweep (`request`), sent to the coordinator `where` names, or to one in
+// this process, which then runs the sweep to its end as `run` does. `said` reads its reply.
+int RunChange(const SweepChangeOptions& where, const char* command, const wire::Envelope& request,
+              const ChangeSaid& said, const std::atomic<bool>& stop, std::ostream& out,
+              std::ostream& err) {
+  const auto read = [&](const StatusOr<wire::Envelope>& reply) -> StatusOr<std::string> {
+    if (!reply.ok()) return reply.status();
+    if (reply->has_error()) return FromWireError(reply->error());
+    return said(*reply);
+  };
+  if (!where.coordinator.empty()) {
+    auto security = LoadClientSecurity(where.keys);
+    if (!security.ok()) return Fail(err, command, security.status());
+    auto coordinator = EndpointOrPrivate(where.coordinator);
+    if (!coordinator.ok()) return Fail(err, command, coordinator.status());
+    TransportContext ctx;
+    auto text = read(Request(ctx, *coordinator, request, where.timeout_ms, *security));
+    if (!text.ok()) return Fail(err, command, text.status());
+    err << *text << "\n";
+    return 0;
+  }
+  auto db = DatabaseOrDefault(where.db, "--db FILE or --coordinator ENDPOINT");
+  if (!db.ok()) return Fail(err, command, db.status());
+  // The sweep is in it already: a missing file is a mistake, not a database to make.
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(*db, ec)) {
+    return Fail(err, command, Status::InvalidArgument("--db " + *db + ": no such database file"));
+  }
+  auto programs = ParsePrograms(where.programs);
+  if (!programs.ok()) return Fail(err, command, programs.status());
+  auto store = Store::Open(*db);
+  if (!store.ok()) return Fail(err, command, store.status());
+  RunOptions run;
+  run.db = *db;
+  run.threads = where.threads;
+  run.max_jobs = where.max_jobs;
+  auto local = StartLocal(**store, RegisteredAlgorithms(), run, std::move(programs).value());
+  if (!local.ok()) return Fail(err, command, local.status());
+  EmbeddedService& service = *local->service;
+  const auto start = Clock::now();
+  auto text = read(service.Request(request, 60000));
+  if (!text.ok()) {
+    (void)service.Stop();
+    return Fail(err, command, text.status());
+  }
+  err << *text << "; on " << Plural(local->threads, "thread") << ", database " << *db << "\n";
+  const StatusOr<bool> interrupted = Follow(service, where.sweep_id, stop);
+  const Status stopped = service.Stop();
+  if (!interrupted.ok()) return Fail(err, command, interrupted.status());
+  if (!stopped.ok()) return Fail(err, command, stopped);
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return Summarise(**store, where.sweep_id, run, seconds, *interrupted, out, err);
 }
 
 std::string ExtendedText(const wire::ExtendReply& r, int64_t count) {
@@ -237,58 +288,44 @@ std::string ExtendedText(const wire::ExtendReply& r, int64_t count) {
                      Plural(r.added(), "configuration"), count, Plural(r.jobs(), "job"));
 }
 
-// `extend` through a coordinator: its reply, said.
-int ExtendThrough(const ExtendOptions& options, std::ostream& err) {
-  auto security = LoadClientSecurity(options.keys);
-  if (!security.ok()) return Fail(err, "extend", security.status());
-  auto coordinator = EndpointOrPrivate(options.coordinator);
-  if (!coordinator.ok()) return Fail(err, "extend", coordinator.status());
-  TransportContext ctx;
-  auto reply = Request(ctx, *coordinator, ExtendRequest(options), options.timeout_ms, *security);
-  if (!reply.ok()) return Fail(err, "extend", reply.status());
-  if (reply->has_error()) return Fail(err, "extend", FromWireError(reply->error()));
-  if (!reply->has_extend_reply()) return Fail(err, "extend", Status::Internal("unexpected reply"));
-  err << ExtendedText(reply->extend_reply(), options.count) << "\n";
-  return 0;
-}
-
 }  // namespace
 
 int RunExtend(const ExtendOptions& options, const std::atomic<bool>& stop, std::ostream& out,
               std::ostream& err) {
-  if (!options.coordinator.empty()) return ExtendThrough(options, err);
-  auto db = DatabaseOrDefault(options.db, "--db FILE or --coordinator ENDPOINT");
-  if (!db.ok()) return Fail(err, "extend", db.status());
-  // The sweep is in it already: a missing file is a mistake, not a database to make.
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(*db, ec)) {
-    return Fail(err, "extend", Status::InvalidArgument("--db " + *db + ": no such database file"));
+  wire::Envelope req;
+  req.mutable_extend()->set_sweep_id(options.sweep_id);
+  req.mutable_extend()->set_count(options.count);
+  return RunChange(
+      options, "extend", req,
+      [&options](const wire::Envelope& reply) -> StatusOr<std::string> {
+        if (!reply.has_extend_reply()) return Status::Internal("unexpected reply");
+        return ExtendedText(reply.extend_reply(), options.count);
+      },
+      stop, out, err);
+}
+
+int RunUpdate(const UpdateOptions& options, const std::atomic<bool>& stop, std::ostream& out,
+              std::ostream& err) {
+  if (!options.max_concurrent && !options.count) {
+    return Fail(err, "update",
+                Status::InvalidArgument("nothing to change: give --max-concurrent N or --count N"));
   }
-  auto programs = ParsePrograms(options.programs);
-  if (!programs.ok()) return Fail(err, "extend", programs.status());
-  auto store = Store::Open(*db);
-  if (!store.ok()) return Fail(err, "extend", store.status());
-  RunOptions run;
-  run.db = *db;
-  run.threads = options.threads;
-  run.max_jobs = options.max_jobs;
-  auto local = StartLocal(**store, RegisteredAlgorithms(), run, std::move(programs).value());
-  if (!local.ok()) return Fail(err, "extend", local.status());
-  EmbeddedService& service = *local->service;
-  const auto start = Clock::now();
-  auto reply = service.Request(ExtendRequest(options), 60000);
-  if (!reply.ok()) {
-    (void)service.Stop();
-    return Fail(err, "extend", reply.status());
-  }
-  err << ExtendedText(reply->extend_reply(), options.count) << "; on "
-      << Plural(local->threads, "thread") << ", database " << *db << "\n";
-  const StatusOr<bool> interrupted = Follow(service, options.sweep_id, stop);
-  const Status stopped = service.Stop();
-  if (!interrupted.ok()) return Fail(err, "extend", interrupted.status());
-  if (!stopped.ok()) return Fail(err, "extend", stopped);
-  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  return Summarise(**store, options.sweep_id, run, seconds, *interrupted, out, err);
+  wire::Envelope req;
+  req.mutable_update()->set_sweep_id(options.sweep_id);
+  if (options.max_concurrent) req.mutable_update()->set_max_concurrent(*options.max_concurrent);
+  if (options.count) req.mutable_update()->set_count(*options.count);
+  return RunChange(
+      options, "update", req,
+      [](const wire::Envelope& reply) -> StatusOr<std::string> {
+        if (!reply.has_update_reply()) return Status::Internal("unexpected reply");
+        const wire::UpdateReply& r = reply.update_reply();
+        std::string changes;
+        for (const std::string& c : r.changes()) changes += (changes.empty() ? "" : ", ") + c;
+        return fmt::format("sweep {}: {} ({} in all)", r.sweep_id(),
+                           changes.empty() ? std::string("nothing changed") : changes,
+                           Plural(r.jobs(), "job"));
+      },
+      stop, out, err);
 }
 
 }  // namespace mcsweep

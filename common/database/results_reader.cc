@@ -108,6 +108,18 @@ StatusOr<std::vector<SweepCounts>> ResultsReader::Counts(int64_t sweep_id) {
     c.interrupted = s.ColInt(14);
     out.push_back(c);
   }
+  // The searches their budgets ended: few, read at once.
+  if (!out.empty() && HasTable("search_ends")) {
+    Stmt ends(db_, "SELECT sweep_id, reason FROM search_ends WHERE ? = 0 OR sweep_id = ?");
+    if (!ends.ok()) return Error("search ends");
+    ends.Int(1, sweep_id);
+    ends.Int(2, sweep_id);
+    std::map<int64_t, std::string> reasons;
+    while (ends.Step() == SQLITE_ROW) reasons[ends.ColInt(0)] = ends.ColText(1);
+    for (SweepCounts& c : out) {
+      if (const auto it = reasons.find(c.sweep_id); it != reasons.end()) c.search_end = it->second;
+    }
+  }
   if (sweep_id != 0 && out.empty()) {
     return Status::NotFound("no sweep " + std::to_string(sweep_id));
   }
@@ -379,11 +391,25 @@ StatusOr<std::vector<SweepJob>> ResultsReader::SweepJobs(int64_t sweep_id) {
 }
 
 StatusOr<StoredSweep> ResultsReader::GetSweep(int64_t sweep_id) {
-  Stmt s(db_, "SELECT name, spec, episodes_per_job, status, algorithm FROM sweeps WHERE id = ?");
+  Stmt s(db_,
+         "SELECT name, spec, episodes_per_job, status, algorithm, created_at FROM sweeps WHERE "
+         "id = ?");
   if (!s.ok()) return Error("get sweep");
   s.Int(1, sweep_id);
   if (s.Step() != SQLITE_ROW) return Status::NotFound("no sweep " + std::to_string(sweep_id));
-  return StoredSweep{s.ColText(0), s.ColText(1), s.ColInt(2), s.ColSweepStatus(3), s.ColText(4)};
+  return StoredSweep{s.ColText(0),        s.ColText(1), s.ColInt(2),
+                     s.ColSweepStatus(3), s.ColText(4), s.ColReal(5)};
+}
+
+StatusOr<std::optional<std::string>> ResultsReader::SearchEnd(int64_t sweep_id) {
+  if (!HasTable("search_ends")) return std::optional<std::string>();
+  Stmt s(db_, "SELECT reason FROM search_ends WHERE sweep_id = ?");
+  if (!s.ok()) return Error("search end");
+  s.Int(1, sweep_id);
+  const int rc = s.Step();
+  if (rc == SQLITE_DONE) return std::optional<std::string>();
+  if (rc != SQLITE_ROW) return Error("search end");
+  return std::optional<std::string>(s.ColText(0));
 }
 
 StatusOr<std::optional<double>> ResultsReader::Mean(Stmt& s, const char* what) {

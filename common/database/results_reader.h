@@ -43,6 +43,7 @@ struct StoredSweep {
   int64_t episodes_per_job = 0;
   SweepStatus status = SweepStatus::kActive;
   std::string algorithm;  // its trainer's name, or "program"
+  double created_at = 0;  // seconds since the epoch
 };
 
 // A job's episodes averaged over fixed-width buckets of episodes: bucket k holds episodes
@@ -126,6 +127,9 @@ class ResultsReader {
                                             const std::vector<Objective>& objectives);
   // The sweep of job `job_id`; NotFound ("no job N") for an unknown job.
   StatusOr<int64_t> SweepOfJob(int64_t job_id);
+  // Why its budget ended the search (`budget:`); nullopt for a search it did not end (or a file
+  // from before budgets).
+  StatusOr<std::optional<std::string>> SearchEnd(int64_t sweep_id);
   // The job's stored model; nullopt when it has none (or the file predates models).
   StatusOr<std::optional<StoredModel>> Model(int64_t job_id);
   // The jobs of the sweep with a stored model, and each model's size in bytes, by job id.

@@ -227,7 +227,7 @@ void BM_ExpandAndStore100kJobSweep(benchmark::State& state) {
     auto parsed = ParseSweepSpec(spec, "big.yaml", algorithms);
     auto jobs = ExpandSweep(*parsed, "big.yaml", algorithms, 100000);
     if (!jobs.ok() || jobs->size() != 100000) state.SkipWithError("expansion failed");
-    NewSweep sweep{"big", "qlearning", spec, 5000, 0, 0, "", {}};
+    NewSweep sweep{"big", "qlearning", spec, 5000, 0, 0, "", {}, {}};
     auto id = (*store)->CreateSweep(sweep, *jobs);
     if (!id.ok()) state.SkipWithError(id.status().message().c_str());
   }

@@ -772,3 +772,162 @@ TEST(WithCountTest, RewritesTheCountAndKeepsEveryOtherByte) {
 
 }  // namespace
 }  // namespace mcsweep
+
+namespace mcsweep {
+namespace {
+
+// A search of alpha, bins and policy with `extra` lines after its parameters.
+std::string Searched(const std::string& method, const std::string& extra) {
+  return "name: s\nalgorithm: qlearning\nepisodes: 10\nmethod: " + method +
+         "\ncount: 6\nseed: 4\nparameters:\n  alpha: {uniform: [0.1, 0.9]}\n"
+         "  bins: {uniform: [10, 40]}\n  policy: [epsilon_greedy, greedy]\n  gamma: 0.9\n" +
+         extra;
+}
+
+TEST(SearchExtrasTest, EnqueueStartFromBudgetAndMaxConcurrentAreRead) {
+  auto spec = ParseSweepSpec(
+      Searched("tpe", "enqueue:\n  - {alpha: 0.25, policy: greedy}\n  - {bins: 12}\n"
+                      "start_from: {db: old.db, sweep: 3}\n"
+                      "budget: {seconds: 60, target: -150, max_failed: 2}\nmax_concurrent: 4\n"),
+      "s.yaml", Algorithms());
+  ASSERT_TRUE(spec.ok()) << spec.status().message();
+  ASSERT_EQ(spec->enqueued.size(), 2u);
+  EXPECT_EQ(spec->enqueued[0].size(), 2u);
+  EXPECT_EQ(std::get<double>(spec->enqueued[0][0].second), 0.25);
+  EXPECT_EQ(std::get<int64_t>(spec->enqueued[1][0].second), 12);
+  ASSERT_TRUE(spec->start_from);
+  EXPECT_EQ(spec->start_from->db, "old.db");
+  EXPECT_EQ(spec->start_from->sweep, 3);
+  ASSERT_TRUE(spec->budget && spec->budget->target);
+  EXPECT_EQ(spec->budget->seconds, 60);
+  EXPECT_EQ(*spec->budget->target, -150);
+  EXPECT_EQ(spec->budget->max_failed, 2);
+  EXPECT_EQ(spec->max_concurrent, 4);
+  EXPECT_TRUE(spec->batched());
+  // A random search with a budget is queued in batches (its own size), one without is not.
+  auto random = ParseSweepSpec(Searched("random", "budget: {target: -100, batch: 2}\n"), "s.yaml",
+                               Algorithms());
+  ASSERT_TRUE(random.ok()) << random.status().message();
+  EXPECT_TRUE(random->batched());
+  EXPECT_EQ(random->tpe_batch, 2);
+  EXPECT_FALSE((*ParseSweepSpec(Searched("random", ""), "s.yaml", Algorithms())).batched());
+}
+
+TEST(SearchExtrasTest, ABadExtraIsRefusedWithItsFileLineAndKey) {
+  const auto refused = [](const std::string& yaml, const std::string& expected) {
+    auto spec = ParseSweepSpec(yaml, "s.yaml", Algorithms());
+    ASSERT_FALSE(spec.ok()) << yaml;
+    EXPECT_NE(spec.status().message().find(expected), std::string::npos)
+        << spec.status().message();
+  };
+  // The parameters end on line 11; the extras start on line 12.
+  refused(Searched("tpe", "enqueue:\n  - {alpha: 0.2, lr: 1}\n"),
+          "s.yaml:13: enqueue[0].lr: unknown parameter; expected one of the sampled ones: "
+          "alpha, bins, policy");
+  refused(Searched("tpe", "enqueue:\n  - {gamma: 0.5}\n"),
+          "s.yaml:13: enqueue[0].gamma: not sampled in this sweep");
+  refused(Searched("tpe", "enqueue:\n  - {alpha: 0.95}\n"),
+          "s.yaml:13: enqueue[0].alpha: 0.95 is outside its distribution ([0.1, 0.9])");
+  refused(Searched("tpe", "enqueue:\n  - {policy: random}\n"),
+          "enqueue[0].policy: random is outside its distribution (one of its choices)");
+  refused(Searched("tpe", "enqueue:\n  - {alpha: high}\n"), "s.yaml:13: enqueue[0].alpha:");
+  refused(Searched("tpe", "enqueue: [{bins: 11}, {bins: 12}, {bins: 13}, {bins: 14}, {bins: 15}, "
+                          "{bins: 16}, {bins: 17}]\n"),
+          "s.yaml:12: enqueue: 7 configurations; expected at most its count, 6");
+  refused(Searched("tpe", "enqueue: {alpha: 0.2}\n"), "s.yaml:12: enqueue: expected a non-empty list");
+  refused("name: g\nalgorithm: qlearning\nparameters:\n  alpha: [0.1, 0.2]\nenqueue: [{alpha: 0.1}]\n",
+          "s.yaml:5: enqueue: only with method: random, tpe or nsga2");
+  refused(Searched("random", "start_from: {db: a.db, sweep: 1}\n"),
+          "s.yaml:12: start_from: only with method: tpe");
+  refused(Searched("tpe", "start_from: {db: a.db}\n"), "start_from.sweep: missing");
+  refused(Searched("tpe", "start_from: {db: a.db, sweep: 0}\n"), "s.yaml:12: start_from.sweep:");
+  refused(Searched("tpe", "start_from: {db: a.db, sweep: 1, table: x}\n"),
+          "s.yaml:12: start_from.table: unknown key; expected db or sweep");
+  refused(Searched("tpe", "budget: {hours: 2}\n"),
+          "s.yaml:12: budget.hours: unknown key; expected seconds, target, max_failed or batch");
+  refused(Searched("tpe", "budget: {seconds: -1}\n"),
+          "s.yaml:12: budget.seconds: expected a number of seconds in (0, 1e9]");
+  refused(Searched("tpe", "budget: {target: .nan}\n"), "budget.target: expected a finite number");
+  refused(Searched("tpe", "budget: {max_failed: 0}\n"), "s.yaml:12: budget.max_failed:");
+  refused(Searched("tpe", "budget: {batch: 2}\n"), "s.yaml:12: budget.batch: only for a random search");
+  refused("name: g\nalgorithm: qlearning\nparameters:\n  alpha: [0.1, 0.2]\nbudget: {seconds: 5}\n",
+          "s.yaml:5: budget: only with method: random, tpe or nsga2");
+  refused(Searched("tpe", "objectives: [reward, {metric: steps, mode: min}]\nbudget: {target: 1}\n"),
+          "budget.target: a target needs one objective; this sweep has 2");
+  refused(Searched("tpe", "max_concurrent: -1\n"), "s.yaml:12: max_concurrent:");
+}
+
+TEST(SearchExtrasTest, WhatRunsAndWhereItStopsArePartOfTheIdentityButHowManyAtOnceIsNot) {
+  const auto identity = [](const std::string& extra) {
+    return CanonicalSpec(*ParseSweepSpec(Searched("tpe", extra), "s.yaml", Algorithms()));
+  };
+  const std::string plain = identity("");
+  EXPECT_EQ(identity("max_concurrent: 3\n"), plain);
+  EXPECT_NE(identity("enqueue: [{alpha: 0.2}]\n"), plain);
+  EXPECT_NE(identity("enqueue: [{alpha: 0.2}]\n"), identity("enqueue: [{alpha: 0.3}]\n"));
+  EXPECT_NE(identity("start_from: {db: a.db, sweep: 1}\n"), plain);
+  EXPECT_NE(identity("start_from: {db: a.db, sweep: 1}\n"),
+            identity("start_from: {db: a.db, sweep: 2}\n"));
+  EXPECT_NE(identity("budget: {target: -100}\n"), identity("budget: {target: -90}\n"));
+  EXPECT_NE(identity("budget: {max_failed: 2}\n"), plain);
+}
+
+TEST(WithTopLevelIntTest, WritesTheValueInPlaceOrAddsTheKey) {
+  auto set = WithTopLevelInt("name: s\nmax_concurrent: 4  # four\ncount: 3\n", "max_concurrent", 2);
+  ASSERT_TRUE(set.ok());
+  EXPECT_EQ(*set, "name: s\nmax_concurrent: 2  # four\ncount: 3\n");
+  auto added = WithTopLevelInt("name: s\ncount: 3", "max_concurrent", 7);
+  ASSERT_TRUE(added.ok());
+  EXPECT_EQ(*added, "name: s\ncount: 3\nmax_concurrent: 7\n");
+  EXPECT_FALSE(WithTopLevelInt("max_concurrent: [1]\n", "max_concurrent", 2).ok());
+  EXPECT_FALSE(WithTopLevelInt("- a\n", "max_concurrent", 2).ok());  // not a mapping
+}
+
+// The configurations of `jobs`, each once (seeds left out), as their parameters' JSON.
+std::vector<std::string> Configurations(const std::vector<JobSpec>& jobs) {
+  std::vector<std::string> out;
+  for (const JobSpec& j : jobs) {
+    if (out.empty() || out.back() != j.params.ToJson()) out.push_back(j.params.ToJson());
+  }
+  return out;
+}
+
+TEST(SearchExtrasTest, EnqueuedConfigurationsComeFirstAndEveryOtherDrawIsUnchanged) {
+  for (const std::string method : {"random", "tpe"}) {
+    SCOPED_TRACE(method);
+    auto plain = Expand(Searched(method, ""));
+    auto given = Expand(Searched(method, "enqueue: [{alpha: 0.5, bins: 33}, {policy: greedy}]\n"));
+    ASSERT_TRUE(plain.ok() && given.ok()) << given.status().message();
+    const auto a = Configurations(*plain), b = Configurations(*given);
+    ASSERT_EQ(a.size(), b.size());
+    ASSERT_GE(a.size(), 3u);
+    EXPECT_EQ((*given)[0].params.Double("alpha"), 0.5);
+    EXPECT_EQ((*given)[0].params.Int("bins"), 33);
+    EXPECT_EQ((*given)[0].params.Choice("policy"), (*plain)[0].params.Choice("policy"));
+    EXPECT_EQ((*given)[1].params.Choice("policy"), "greedy");
+    EXPECT_EQ((*given)[1].params.Double("alpha"), (*plain)[1].params.Double("alpha"));
+    for (size_t i = 2; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]) << i;
+  }
+}
+
+TEST(SearchExtrasTest, ARandomSearchWithABudgetIsItsDrawsInBatches) {
+  const AlgorithmParams algorithms = Algorithms();
+  auto whole = Expand(Searched("random", ""));
+  auto spec = ParseSweepSpec(Searched("random", "budget: {target: -1, batch: 4}\n"), "s.yaml",
+                             algorithms);
+  ASSERT_TRUE(whole.ok() && spec.ok());
+  auto first = ExpandSweep(*spec, "s.yaml", algorithms, 1000);
+  ASSERT_TRUE(first.ok());
+  EXPECT_EQ(first->size(), 4u);  // its first batch only
+  ASSERT_EQ(TpeBatchCount(*spec), 2);
+  std::vector<JobSpec> batched;
+  for (int64_t b = 0; b < 2; ++b) {
+    auto jobs = ExpandTpeBatch(*spec, "s.yaml", algorithms, {}, b);
+    ASSERT_TRUE(jobs.ok());
+    batched.insert(batched.end(), jobs->begin(), jobs->end());
+  }
+  EXPECT_EQ(Configurations(batched), Configurations(*whole));
+}
+
+}  // namespace
+}  // namespace mcsweep

@@ -38,7 +38,7 @@ class CoordinatorTest : public ::testing::Test {
 
 TEST_F(CoordinatorTest, EpisodesArePagedInOrder) {
   auto params = ResolveParams("qlearning", Algorithms()["qlearning"], {});
-  ASSERT_TRUE(store_->CreateSweep({"s", "qlearning", "x", 50, 0, 0, "", {}}, {{*params, 1}}).ok());
+  ASSERT_TRUE(store_->CreateSweep({"s", "qlearning", "x", 50, 0, 0, "", {}, {}}, {{*params, 1}}).ok());
   std::vector<EpisodeResult> rows(50);
   for (int i = 0; i < 50; ++i) rows[i].episode = i, rows[i].total_reward = -i;
   ASSERT_TRUE(store_->Begin().ok());
@@ -117,7 +117,7 @@ TEST_F(CoordinatorTest, AStoredCyclicFileIsReadAtRestartWithoutACrash) {
   // A database written by a version that stored the file: the restart parses it again.
   auto params = ResolveParams("qlearning", Algorithms()["qlearning"], {});
   ASSERT_TRUE(
-      store_->CreateSweep({"q", "qlearning", kCyclicSpec, 10, 0, 0, "", {}}, {{*params, 1}}).ok());
+      store_->CreateSweep({"q", "qlearning", kCyclicSpec, 10, 0, 0, "", {}, {}}, {{*params, 1}}).ok());
   Coordinator restarted(ctx_, *store_, Algorithms(), CoordinatorOptions{});
   ASSERT_TRUE(restarted.Recover().ok());
   ASSERT_TRUE(restarted.Bind("inproc://coordinator-test-restart").ok());

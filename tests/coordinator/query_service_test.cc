@@ -18,7 +18,7 @@ class QueryServiceTest : public ::testing::Test {
     auto params = ResolveParams("qlearning", test::TestAlgorithms()["qlearning"], {});
     ASSERT_TRUE(params.ok());
     ASSERT_TRUE(
-        store_->CreateSweep({"s", "qlearning", "x", 30, 0, 0, "", {}}, {{*params, 1}}).ok());
+        store_->CreateSweep({"s", "qlearning", "x", 30, 0, 0, "", {}, {}}, {{*params, 1}}).ok());
     std::vector<EpisodeResult> rows(30);
     for (int i = 0; i < 30; ++i) rows[i].episode = i, rows[i].total_reward = -i, rows[i].steps = i;
     ASSERT_TRUE(store_->Begin().ok());

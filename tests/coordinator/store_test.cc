@@ -30,7 +30,7 @@ std::vector<JobSpec> Jobs(int n) {
 }
 
 NewSweep Sweep(const std::string& text = "name: t") {
-  return NewSweep{"t", "qlearning", text, 10, 1000.0, 0, "", {}};
+  return NewSweep{"t", "qlearning", text, 10, 1000.0, 0, "", {}, {}};
 }
 
 std::vector<EpisodeResult> Rows(int from, int to) {
