@@ -74,6 +74,19 @@ int MetricCode(const Objective& o) {
   return 0;
 }
 
+// A TPE search's settings, and the objective as its section gave it.
+void TpeLines(const SweepSpec& spec,
+              const std::function<void(std::string_view, const std::string&)>& line) {
+  if (spec.method != SweepSpec::Method::kTpe) return;
+  line("tpe", fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup,
+                          spec.tpe_candidates, spec.tpe_multivariate,
+                          spec.objective.kind == Objective::Kind::kEval, spec.objective.window));
+  if (spec.objective.kind == Objective::Kind::kMetric) {
+    line("tpe_metric",
+         CanonicalValue(spec.objective.metric) + " " + std::string(spec.objective.Mode()));
+  }
+}
+
 // What a search is given beyond its space: its first configurations, the sweep it starts from,
 // its budget (each absent when not given; max_concurrent decides how many run at once, not
 // which, so it is not written).
@@ -161,15 +174,7 @@ std::string CanonicalSpec(const SweepSpec& spec) {
     line("objectives", fmt::format("{} {} {} {} {}", KindName(o.kind), CanonicalValue(o.metric),
                                    o.Mode(), o.window, o.OverSeedsName()));
   }
-  if (spec.method == SweepSpec::Method::kTpe) {
-    line("tpe", fmt::format("{} {} {} {} {} {}", spec.tpe_batch, spec.tpe_startup,
-                            spec.tpe_candidates, spec.tpe_multivariate,
-                            spec.objective.kind == Objective::Kind::kEval, spec.objective.window));
-    if (spec.objective.kind == Objective::Kind::kMetric) {
-      line("tpe_metric",
-           CanonicalValue(spec.objective.metric) + " " + std::string(spec.objective.Mode()));
-    }
-  }
+  TpeLines(spec, line);
   // Declared with `objective:` (absent otherwise, so the files from before it keep their
   // identity: their objective is what their sections said).
   if (spec.objective_declared) {

@@ -1,11 +1,11 @@
-#include "common/sweep_expansion.h"
-#include "common/sweep_identity.h"
 #include "common/sweep_spec.h"
 
 #include <gtest/gtest.h>
 
 #include <set>
 
+#include "common/sweep_expansion.h"
+#include "common/sweep_identity.h"
 #include "common/tpe.h"
 
 namespace mcsweep {
@@ -763,9 +763,9 @@ TEST(WithCountTest, RewritesTheCountAndKeepsEveryOtherByte) {
   auto grown = WithCount(text, 40);
   ASSERT_TRUE(grown.ok()) << grown.status().message();
   EXPECT_EQ(*grown, "name: s\nmethod: random   # a search\ncount: 40  # twelve\nseed: 3\n");
-  EXPECT_FALSE(WithCount("name: s\n", 4).ok());         // no count
+  EXPECT_FALSE(WithCount("name: s\n", 4).ok());        // no count
   EXPECT_FALSE(WithCount("count: \"12\"\n", 4).ok());  // not a plain integer
-  EXPECT_FALSE(WithCount("count: [1\n", 4).ok());       // not YAML
+  EXPECT_FALSE(WithCount("count: [1\n", 4).ok());      // not YAML
   // A count inside another mapping is not the sweep's.
   EXPECT_FALSE(WithCount("nsga2: {count: 3}\n", 4).ok());
 }
@@ -786,9 +786,10 @@ std::string Searched(const std::string& method, const std::string& extra) {
 
 TEST(SearchExtrasTest, EnqueueStartFromBudgetAndMaxConcurrentAreRead) {
   auto spec = ParseSweepSpec(
-      Searched("tpe", "enqueue:\n  - {alpha: 0.25, policy: greedy}\n  - {bins: 12}\n"
-                      "start_from: {db: old.db, sweep: 3}\n"
-                      "budget: {seconds: 60, target: -150, max_failed: 2}\nmax_concurrent: 4\n"),
+      Searched("tpe",
+               "enqueue:\n  - {alpha: 0.25, policy: greedy}\n  - {bins: 12}\n"
+               "start_from: {db: old.db, sweep: 3}\n"
+               "budget: {seconds: 60, target: -150, max_failed: 2}\nmax_concurrent: 4\n"),
       "s.yaml", Algorithms());
   ASSERT_TRUE(spec.ok()) << spec.status().message();
   ASSERT_EQ(spec->enqueued.size(), 2u);
@@ -817,8 +818,7 @@ TEST(SearchExtrasTest, ABadExtraIsRefusedWithItsFileLineAndKey) {
   const auto refused = [](const std::string& yaml, const std::string& expected) {
     auto spec = ParseSweepSpec(yaml, "s.yaml", Algorithms());
     ASSERT_FALSE(spec.ok()) << yaml;
-    EXPECT_NE(spec.status().message().find(expected), std::string::npos)
-        << spec.status().message();
+    EXPECT_NE(spec.status().message().find(expected), std::string::npos) << spec.status().message();
   };
   // The parameters end on line 11; the extras start on line 12.
   refused(Searched("tpe", "enqueue:\n  - {alpha: 0.2, lr: 1}\n"),
@@ -831,12 +831,15 @@ TEST(SearchExtrasTest, ABadExtraIsRefusedWithItsFileLineAndKey) {
   refused(Searched("tpe", "enqueue:\n  - {policy: random}\n"),
           "enqueue[0].policy: random is outside its distribution (one of its choices)");
   refused(Searched("tpe", "enqueue:\n  - {alpha: high}\n"), "s.yaml:13: enqueue[0].alpha:");
-  refused(Searched("tpe", "enqueue: [{bins: 11}, {bins: 12}, {bins: 13}, {bins: 14}, {bins: 15}, "
-                          "{bins: 16}, {bins: 17}]\n"),
+  refused(Searched("tpe",
+                   "enqueue: [{bins: 11}, {bins: 12}, {bins: 13}, {bins: 14}, {bins: 15}, "
+                   "{bins: 16}, {bins: 17}]\n"),
           "s.yaml:12: enqueue: 7 configurations; expected at most its count, 6");
-  refused(Searched("tpe", "enqueue: {alpha: 0.2}\n"), "s.yaml:12: enqueue: expected a non-empty list");
-  refused("name: g\nalgorithm: qlearning\nparameters:\n  alpha: [0.1, 0.2]\nenqueue: [{alpha: 0.1}]\n",
-          "s.yaml:5: enqueue: only with method: random, tpe or nsga2");
+  refused(Searched("tpe", "enqueue: {alpha: 0.2}\n"),
+          "s.yaml:12: enqueue: expected a non-empty list");
+  refused(
+      "name: g\nalgorithm: qlearning\nparameters:\n  alpha: [0.1, 0.2]\nenqueue: [{alpha: 0.1}]\n",
+      "s.yaml:5: enqueue: only with method: random, tpe or nsga2");
   refused(Searched("random", "start_from: {db: a.db, sweep: 1}\n"),
           "s.yaml:12: start_from: only with method: tpe");
   refused(Searched("tpe", "start_from: {db: a.db}\n"), "start_from.sweep: missing");
@@ -849,11 +852,13 @@ TEST(SearchExtrasTest, ABadExtraIsRefusedWithItsFileLineAndKey) {
           "s.yaml:12: budget.seconds: expected a number of seconds in (0, 1e9]");
   refused(Searched("tpe", "budget: {target: .nan}\n"), "budget.target: expected a finite number");
   refused(Searched("tpe", "budget: {max_failed: 0}\n"), "s.yaml:12: budget.max_failed:");
-  refused(Searched("tpe", "budget: {batch: 2}\n"), "s.yaml:12: budget.batch: only for a random search");
+  refused(Searched("tpe", "budget: {batch: 2}\n"),
+          "s.yaml:12: budget.batch: only for a random search");
   refused("name: g\nalgorithm: qlearning\nparameters:\n  alpha: [0.1, 0.2]\nbudget: {seconds: 5}\n",
           "s.yaml:5: budget: only with method: random, tpe or nsga2");
-  refused(Searched("tpe", "objectives: [reward, {metric: steps, mode: min}]\nbudget: {target: 1}\n"),
-          "budget.target: a target needs one objective; this sweep has 2");
+  refused(
+      Searched("tpe", "objectives: [reward, {metric: steps, mode: min}]\nbudget: {target: 1}\n"),
+      "budget.target: a target needs one objective; this sweep has 2");
   refused(Searched("tpe", "max_concurrent: -1\n"), "s.yaml:12: max_concurrent:");
 }
 
@@ -913,8 +918,8 @@ TEST(SearchExtrasTest, EnqueuedConfigurationsComeFirstAndEveryOtherDrawIsUnchang
 TEST(SearchExtrasTest, ARandomSearchWithABudgetIsItsDrawsInBatches) {
   const AlgorithmParams algorithms = Algorithms();
   auto whole = Expand(Searched("random", ""));
-  auto spec = ParseSweepSpec(Searched("random", "budget: {target: -1, batch: 4}\n"), "s.yaml",
-                             algorithms);
+  auto spec =
+      ParseSweepSpec(Searched("random", "budget: {target: -1, batch: 4}\n"), "s.yaml", algorithms);
   ASSERT_TRUE(whole.ok() && spec.ok());
   auto first = ExpandSweep(*spec, "s.yaml", algorithms, 1000);
   ASSERT_TRUE(first.ok());

@@ -6,12 +6,14 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "coordinator/pbt.h"
 #include "tests/coordinator/test_algorithms.h"
+#include "tests/testutil.h"
 
 namespace mcsweep {
 namespace {
@@ -183,6 +185,216 @@ TEST(PbtPausesTest, ItsJobsPauseAtEveryGenerationBelowTheirEpisodes) {
   EXPECT_EQ(pauses.NextPause("{}", 30), 0);  // runs to the end
   EXPECT_EQ(pauses.window(), 4);
   EXPECT_EQ(pbt.Generations(), 3);
+}
+
+// ---- A search's extras: its budget, the sweep it starts from, its limits changed
+
+// A TPE search of alpha, 6 configurations in batches of 2 (random for the first 2), with `extra`.
+std::string Search(const std::string& extra) {
+  return "name: search\nalgorithm: qlearning\nepisodes: 4\nmethod: tpe\ncount: 6\nseed: 3\n"
+         "parameters:\n  alpha: {uniform: [0.1, 0.6]}\ntpe: {batch: 2, startup: 2}\nmodels: "
+         "none\n" +
+         extra;
+}
+
+TEST_F(SweepPlannerTest, ABudgetEndsTheSearchBeforeItsNextBatchAndSaysWhy) {
+  // Not spent: the next batch comes.
+  auto go_on = planner_->Submit(Search("budget: {target: 0}\n"), "s.yaml", false, 100);
+  ASSERT_TRUE(go_on.ok()) << go_on.status().message();
+  RunAllTo(4, 0, [](int64_t) { return -10.0; });
+  planner_->Round();
+  EXPECT_EQ(jobs_->queued(), 2u);
+  ASSERT_TRUE((*store_->SweepJobs(go_on->sweep_id)).size() == 4);
+  RunAllTo(4, 0, [](int64_t) { return -10.0; });
+  planner_->Round();
+  EXPECT_EQ(jobs_->queued(), 2u);  // the third batch
+
+  // Reached: a configuration scores -3 against a target of -5. Nothing more is proposed, the
+  // sweep plans what it has and is done, and says why.
+  auto reached = planner_->Submit(Search("budget: {target: -5}\n"), "t.yaml", false, 100);
+  ASSERT_TRUE(reached.ok());
+  const auto ids = [&](int64_t sweep) { return (*store_->SweepJobs(sweep)).size(); };
+  ASSERT_EQ(ids(reached->sweep_id), 2u);
+  RunAllTo(4, 0, [](int64_t job) { return job % 2 == 0 ? -3.0 : -50.0; });  // every queued one
+  planner_->Round();
+  EXPECT_EQ(ids(reached->sweep_id), 2u);
+  const SweepCounts c = (*store_->Counts(reached->sweep_id))[0];
+  EXPECT_EQ(c.to_propose, 0);
+  EXPECT_EQ(c.done, 2);
+  EXPECT_EQ((*store_->GetSweep(reached->sweep_id)).status, SweepStatus::kDone);
+  EXPECT_EQ(c.search_end, "a configuration scored -3, reaching the target (>= -5)");
+  // The first search went on to its last batch meanwhile; it never had a search end.
+  EXPECT_EQ((*store_->Counts(go_on->sweep_id))[0].search_end, "");
+  auto extended = planner_->Extend(reached->sweep_id, 10, 100);
+  ASSERT_FALSE(extended.ok());
+  EXPECT_NE(extended.status().message().find("its budget ended the search"), std::string::npos);
+}
+
+TEST_F(SweepPlannerTest, ATimeBudgetIsSpentSecondsAfterTheSubmit) {
+  auto sweep = planner_->Submit(Search("budget: {seconds: 30}\n"), "s.yaml", false, 100);
+  ASSERT_TRUE(sweep.ok());
+  now_ += 29;
+  RunAllTo(4, 0, [](int64_t) { return -10.0; });
+  planner_->Round();
+  EXPECT_EQ(jobs_->queued(), 2u);  // 29 s in: the second batch
+  now_ += 2;
+  RunAllTo(4, 0, [](int64_t) { return -10.0; });
+  planner_->Round();
+  EXPECT_EQ(jobs_->queued(), 0u);
+  EXPECT_EQ((*store_->Counts(sweep->sweep_id))[0].search_end,
+            "31 s since its submit (budget.seconds: 30)");
+}
+
+TEST_F(SweepPlannerTest, ASearchStartsFromAnEarlierSweepKeptInItsOwnDatabase) {
+  test::TempDir dir;
+  const std::string old_db = (dir.path() / "old.db").string();
+  {
+    // The earlier sweep: alpha 0.2, 0.4, 0.9 (outside the new range) and 0.3 (never run).
+    auto old = Store::Open(old_db);
+    ASSERT_TRUE(old.ok());
+    std::vector<JobSpec> jobs;
+    for (const double alpha : {0.2, 0.4, 0.9, 0.3}) {
+      ParamSet set = *ResolveParams("qlearning", algorithms_.at("qlearning"), {{"alpha", alpha}});
+      jobs.push_back({set, 0});
+    }
+    NewSweep sweep;
+    sweep.name = "old";
+    sweep.algorithm = "qlearning";
+    sweep.spec_text = "x";
+    sweep.episodes_per_job = 4;
+    std::vector<JobRecord> created;
+    ASSERT_TRUE((*old)->CreateSweep(sweep, jobs, &created).ok());
+    for (size_t i = 0; i < 3; ++i) {
+      std::vector<EpisodeResult> rows(4);
+      for (int e = 0; e < 4; ++e) {
+        rows[e].episode = e;
+        rows[e].total_reward = -10.0 * static_cast<double>(i + 1);
+        rows[e].steps = 10;
+      }
+      ASSERT_TRUE((*old)->InsertEpisodes(created[i].job.id, rows).ok());
+      ASSERT_TRUE((*old)->MarkFinished(created[i].job.id, JobStatus::kDone, "", 0).ok());
+    }
+  }
+  const std::string file = Search("start_from: {db: " + old_db + ", sweep: 1}\n");
+  auto sweep = planner_->Submit(file, "s.yaml", false, 100);
+  ASSERT_TRUE(sweep.ok()) << sweep.status().message();
+  EXPECT_EQ(sweep->warm_trials, 2);
+  EXPECT_EQ(sweep->warm_skipped, 1);
+  EXPECT_NE(sweep->skip_note.find("alpha 0.9 is outside"), std::string::npos) << sweep->skip_note;
+  auto warm = store_->WarmTrials(sweep->sweep_id);
+  ASSERT_TRUE(warm.ok());
+  ASSERT_EQ(warm->size(), 2u);
+  EXPECT_EQ(warm->at(0).scores, std::vector<double>{-10});
+  EXPECT_EQ(warm->at(1).scores, std::vector<double>{-20});
+
+  // Its first batch learns from them: with 2 scored and startup 2, from the model.
+  auto spec = ParseSweepSpec(file, "s.yaml", algorithms_);
+  ASSERT_TRUE(spec.ok());
+  std::vector<TpeTrial> history;
+  for (const WarmTrial& t : *warm)
+    history.push_back(*TrialOf(*spec, algorithms_.at("qlearning"), t));
+  const auto expected = [&](int64_t batch) {
+    std::vector<std::string> out;
+    for (const JobSpec& j : *ExpandTpeBatch(*spec, "s.yaml", algorithms_, history, batch)) {
+      out.push_back(j.params.ToJson());
+    }
+    return out;
+  };
+  const auto stored = [&](size_t from) {
+    std::vector<std::string> out;
+    const auto jobs = *store_->SweepJobs(sweep->sweep_id);
+    for (size_t i = from; i < jobs.size(); ++i) out.push_back(jobs[i].params_json);
+    return out;
+  };
+  EXPECT_EQ(stored(0), expected(0));
+  EXPECT_NE(expected(0), [&] {
+    std::vector<std::string> out;
+    for (const JobSpec& j : *ExpandTpeBatch(*spec, "s.yaml", algorithms_, {}, 0)) {
+      out.push_back(j.params.ToJson());
+    }
+    return out;
+  }());
+  // The earlier database gone, and the planner restarted on its store: the next batch learns
+  // from what was kept, then from its own.
+  std::filesystem::remove(old_db);
+  RunAllTo(4, 0, [](int64_t job) { return -1.0 * job; });
+  planner_ = std::make_unique<SweepPlanner>(*store_, *jobs_, algorithms_,
+                                            PlannerOptions{nullptr, 0}, [this] { return now_; });
+  ASSERT_TRUE(planner_->Recover().ok());
+  planner_->Round();
+  for (const JobResult& r : *store_->Results(sweep->sweep_id)) {
+    history.push_back(*TrialOf(*spec, algorithms_.at("qlearning"), {r.params_json, r.scores}));
+  }
+  EXPECT_EQ(stored(2), expected(1));
+  // The same file submitted again is the same sweep: the missing database is not read.
+  auto again = planner_->Submit(file, "s.yaml", false, 100);
+  ASSERT_TRUE(again.ok()) << again.status().message();
+  EXPECT_TRUE(again->existing);
+}
+
+TEST_F(SweepPlannerTest, AStartFromThatCannotBeReadIsRefusedAndNothingIsStored) {
+  test::TempDir dir;
+  const std::string missing = (dir.path() / "none.db").string();
+  auto bad = planner_->Submit(Search("start_from: {db: " + missing + ", sweep: 1}\n"), "s.yaml",
+                              false, 100);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().code(), Status::Code::kInvalidArgument);
+  EXPECT_NE(bad.status().message().find("s.yaml: start_from.db: cannot read it"), std::string::npos)
+      << bad.status().message();
+  {
+    auto empty = Store::Open(missing);  // a database of ours, without that sweep
+    ASSERT_TRUE(empty.ok());
+  }
+  bad = planner_->Submit(Search("start_from: {db: " + missing + ", sweep: 7}\n"), "s.yaml", false,
+                         100);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("s.yaml: start_from.sweep: no sweep 7 in"),
+            std::string::npos)
+      << bad.status().message();
+  EXPECT_TRUE((*store_->Counts(0)).empty());
+  EXPECT_EQ(jobs_->queued(), 0u);
+}
+
+TEST_F(SweepPlannerTest, UpdateChangesTheLimitInItsFileAndTheNextDispatch) {
+  const std::string file =
+      "name: r\nalgorithm: qlearning\nepisodes: 4\nmethod: random\ncount: 5\nseed: 2\n"
+      "parameters:\n  alpha: {uniform: [0.1, 0.6]}\n";
+  auto sweep = planner_->Submit(file, "r.yaml", false, 100);
+  ASSERT_TRUE(sweep.ok());
+  const std::vector<std::pair<std::string, std::string>> slots(4, {"w", "w"});
+  auto updated = planner_->Update(sweep->sweep_id, 1, std::nullopt, 100);
+  ASSERT_TRUE(updated.ok()) << updated.status().message();
+  EXPECT_EQ(updated->changes, std::vector<std::string>{"max_concurrent: none -> 1"});
+  EXPECT_NE((*store_->GetSweep(sweep->sweep_id)).spec_text.find("max_concurrent: 1"),
+            std::string::npos);
+  EXPECT_EQ((*jobs_->Start(slots, now_)).size(), 1u);
+  EXPECT_EQ((*jobs_->Start(slots, now_)).size(), 0u);  // one runs: none more
+  EXPECT_EQ(jobs_->RunningIn(sweep->sweep_id), 1);
+  // Its identity is the file's: submitted again, the same sweep.
+  EXPECT_TRUE((*planner_->Submit(file, "r.yaml", false, 100)).existing);
+  // A restart reads the limit back from its file, the running job leased and counted.
+  JobTable restarted(*store_, 3);
+  ASSERT_TRUE(restarted.Load(now_ + 60).ok());
+  SweepPlanner again(*store_, restarted, algorithms_, PlannerOptions{nullptr, 0},
+                     [this] { return now_; });
+  ASSERT_TRUE(again.Recover().ok());
+  EXPECT_EQ(restarted.RunningIn(sweep->sweep_id), 1);
+  EXPECT_EQ((*restarted.Start(slots, now_)).size(), 0u);
+  // Raised: three more start; the same value again changes nothing.
+  updated = planner_->Update(sweep->sweep_id, 4, std::nullopt, 100);
+  ASSERT_TRUE(updated.ok());
+  EXPECT_EQ(updated->changes, std::vector<std::string>{"max_concurrent: 1 -> 4"});
+  EXPECT_EQ((*jobs_->Start(slots, now_)).size(), 3u);
+  EXPECT_TRUE((*planner_->Update(sweep->sweep_id, 4, std::nullopt, 100)).changes.empty());
+  // Refused: a limit out of range, a count the sweep cannot take, an unknown sweep.
+  EXPECT_EQ(planner_->Update(sweep->sweep_id, -1, std::nullopt, 100).status().code(),
+            Status::Code::kInvalidArgument);
+  EXPECT_NE(planner_->Update(sweep->sweep_id, std::nullopt, 3, 100)
+                .status()
+                .message()
+                .find("expected at least its 5 configurations"),
+            std::string::npos);
+  EXPECT_EQ(planner_->Update(99, 2, std::nullopt, 100).status().code(), Status::Code::kNotFound);
 }
 
 }  // namespace
