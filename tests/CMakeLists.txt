@@ -103,6 +103,7 @@ if(MCSWEEP_BUILD_TESTS)
     e2e/agents_test.cc
     e2e/curve_test.cc
     e2e/extend_test.cc
+    e2e/search_extras_test.cc
     e2e/fault_test.cc
     e2e/model_breach_test.cc
     e2e/netns_test.cc

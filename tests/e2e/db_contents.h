@@ -1,0 +1,77 @@
+// A database's contents as the end-to-end tests compare them: every table's rows, the wall
+// times left out, and where two of them first differ.
+#ifndef MCSWEEP_TESTS_E2E_DB_CONTENTS_H_
+#define MCSWEEP_TESTS_E2E_DB_CONTENTS_H_
+
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <sstream>
+#include <string>
+
+namespace mcsweep::test {
+
+// Every row of every table of `db` (read through SQLite's backup, so a coordinator's WAL is in
+// it), wall times (and the worker that ran each job) left out: what "the same database" means.
+inline std::string Contents(const std::string& db) {
+  sqlite3* from = nullptr;
+  sqlite3* s = nullptr;
+  EXPECT_EQ(sqlite3_open_v2(db.c_str(), &from, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  EXPECT_EQ(sqlite3_open(":memory:", &s), SQLITE_OK);
+  sqlite3_backup* copy = sqlite3_backup_init(s, "main", from, "main");
+  EXPECT_NE(copy, nullptr);
+  if (copy != nullptr) {
+    EXPECT_EQ(sqlite3_backup_step(copy, -1), SQLITE_DONE);
+    sqlite3_backup_finish(copy);
+  }
+  sqlite3_close(from);
+  EXPECT_EQ(sqlite3_exec(s,
+                         "UPDATE jobs SET worker = NULL, started_at = NULL, finished_at = NULL;"
+                         "UPDATE sweeps SET created_at = 0; UPDATE episodes SET seconds = 0;"
+                         "UPDATE models SET saved_at = 0; UPDATE checkpoints SET saved_at = 0;"
+                         "UPDATE search_ends SET at = 0;",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK)
+      << sqlite3_errmsg(s);
+  std::string out;
+  sqlite3_stmt* tables = nullptr;
+  sqlite3_prepare_v2(s, "SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name", -1,
+                     &tables, nullptr);
+  while (sqlite3_step(tables) == SQLITE_ROW) {
+    const std::string name = reinterpret_cast<const char*>(sqlite3_column_text(tables, 0));
+    out += "## " + name + "\n";
+    sqlite3_stmt* rows = nullptr;
+    sqlite3_prepare_v2(s, ("SELECT * FROM " + name + " ORDER BY 1, 2").c_str(), -1, &rows, nullptr);
+    while (sqlite3_step(rows) == SQLITE_ROW) {
+      for (int c = 0; c < sqlite3_column_count(rows); ++c) {
+        const unsigned char* v = sqlite3_column_text(rows, c);
+        out += (c ? "|" : "") + std::string(v ? reinterpret_cast<const char*>(v) : "NULL");
+      }
+      out += "\n";
+    }
+    sqlite3_finalize(rows);
+  }
+  sqlite3_finalize(tables);
+  sqlite3_close(s);
+  return out;
+}
+
+// Where `a` and `b` first differ, line by line ("" when they do not): what a failure shows.
+inline std::string FirstDifference(const std::string& a, const std::string& b) {
+  if (a == b) return "";
+  std::istringstream x(a), y(b);
+  std::string p, q;
+  for (int line = 1;; ++line) {
+    const bool more_a = static_cast<bool>(std::getline(x, p));
+    const bool more_b = static_cast<bool>(std::getline(y, q));
+    if (!more_a && !more_b) return "equal lines, different bytes";
+    if (p != q || more_a != more_b) {
+      return "line " + std::to_string(line) + ": " + p.substr(0, 300) +
+             "\n  against: " + q.substr(0, 300);
+    }
+  }
+}
+
+}  // namespace mcsweep::test
+
+#endif  // MCSWEEP_TESTS_E2E_DB_CONTENTS_H_
