@@ -230,6 +230,25 @@ TEST_F(SweepPlannerTest, ABudgetEndsTheSearchBeforeItsNextBatchAndSaysWhy) {
   EXPECT_NE(extended.status().message().find("its budget ended the search"), std::string::npos);
 }
 
+TEST_F(SweepPlannerTest, TooManyFailedJobsEndTheSearch) {
+  auto sweep = planner_->Submit(Search("budget: {max_failed: 2}\n"), "s.yaml", false, 100);
+  ASSERT_TRUE(sweep.ok());
+  const std::vector<std::pair<std::string, std::string>> slots(2, {"w", "w"});
+  // One failure in the first batch: the second comes; two in all: no third.
+  for (int batch = 0; batch < 2; ++batch) {
+    auto started = jobs_->Start(slots, now_);
+    ASSERT_TRUE(started.ok());
+    ASSERT_EQ(started->size(), 2u);
+    jobs_->Failed(started->at(0).message.job_id(), "diverged", /*may_retry=*/false);
+    jobs_->Finished(started->at(1).message.job_id(), 0, false);
+    ASSERT_TRUE(jobs_->Flush(now_).ok());
+    planner_->Round();
+    EXPECT_EQ(jobs_->queued(), batch == 0 ? 2u : 0u) << batch;
+  }
+  EXPECT_EQ((*store_->Counts(sweep->sweep_id))[0].search_end,
+            "2 jobs failed (budget.max_failed: 2)");
+}
+
 TEST_F(SweepPlannerTest, ATimeBudgetIsSpentSecondsAfterTheSubmit) {
   auto sweep = planner_->Submit(Search("budget: {seconds: 30}\n"), "s.yaml", false, 100);
   ASSERT_TRUE(sweep.ok());
