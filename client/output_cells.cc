@@ -87,4 +87,9 @@ std::string Rows(const std::vector<std::string>& header,
   return array.dump(1) + "\n";
 }
 
+std::string ParamCell(const std::map<std::string, std::string>& fields, const std::string& name) {
+  const auto it = fields.find(name);
+  return it == fields.end() ? "-" : it->second;
+}
+
 }  // namespace mcsweep

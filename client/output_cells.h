@@ -22,6 +22,9 @@ std::string CsvField(const std::string& s);
 OrderedJson ParamsJson(const std::string& params_json);
 // A job's parameter values as text, by name.
 std::map<std::string, std::string> ParamMap(const std::string& params_json);
+// A table's cell of parameter `name` in `fields` (ParamMap's): its value, or "-" where the job
+// does not have it (a conditional parameter whose condition does not hold).
+std::string ParamCell(const std::map<std::string, std::string>& fields, const std::string& name);
 // `rows` under `header`, each column as wide as its widest cell, two spaces between; long reals
 // short (ShortNumbers: the fewest digits that keep a column's values apart).
 std::string Table(const std::vector<std::string>& header,

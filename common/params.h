@@ -45,6 +45,12 @@ struct Interval {
   }
 };
 
+// Where a parameter exists: where `param` has one of `values` (`when:` in a sweep file).
+struct ParamCondition {
+  std::string param;
+  std::vector<ParamValue> values;
+};
+
 struct ParamSpec {
   std::string name;
   ParamType type = ParamType::kDouble;
@@ -55,6 +61,9 @@ struct ParamSpec {
   // The trainer takes a new value between two episodes of a run (Trainer::Mutate): what
   // population-based training may mutate and a sweep file may give a schedule.
   bool can_change = false;
+  // The trainer reads it only where these hold (Q-learning's epsilon under policy:
+  // epsilon_greedy): a sweep's job lists it only there.
+  std::vector<ParamCondition> only_when;
 
   // What values are allowed, in words: "a real number in (0, 1]", "one of greedy, random".
   std::string Allowed() const;
@@ -95,6 +104,7 @@ class ParamSet {
 
   bool Has(std::string_view name) const { return values_.count(std::string(name)) > 0; }
   void Set(const std::string& name, ParamValue value) { values_[name] = std::move(value); }
+  void Erase(const std::string& name) { values_.erase(name); }
   const std::map<std::string, ParamValue>& values() const { return values_; }
 
   // {"alpha":0.5,...} with keys in sorted order, so equal sets give equal text; reals always

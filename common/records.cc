@@ -29,6 +29,14 @@ int64_t SweepCounts::Of(JobStatus status) const {
   return 0;
 }
 
+std::vector<std::string> ParameterNames(const std::vector<JobResult>& jobs) {
+  std::set<std::string> names;
+  for (const JobResult& j : jobs) {
+    for (auto& [k, v] : ParamFields(j.params_json)) names.insert(std::move(k));
+  }
+  return {names.begin(), names.end()};
+}
+
 std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs) {
   std::vector<std::string> order;
   std::map<std::string, std::set<std::string>> values;

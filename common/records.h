@@ -90,6 +90,8 @@ struct SweepCounts {
 // (generation, member), by generation then member.
 std::vector<const LineageStep*> MemberSteps(const std::vector<LineageStep>& steps);
 // The parameters whose values differ between `jobs` (the swept ones), in first-seen order.
+// Every parameter any of `jobs` has, in name order (a conditional one that some lack too).
+std::vector<std::string> ParameterNames(const std::vector<JobResult>& jobs);
 std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs);
 
 }  // namespace mcsweep

@@ -1,6 +1,7 @@
 #include "common/sweep_expansion.h"
 
 #include <algorithm>
+#include <map>
 #include <set>
 
 #include "common/nsga2.h"
@@ -10,18 +11,33 @@
 namespace mcsweep {
 namespace {
 
-// Every configuration of `configs` with every seed, each checked by `check` first.
+// Every configuration of `configs` with every seed, its parameters that do not exist in it
+// taken out (a grid's combinations that differ only there are one), each checked by `check`
+// first as a worker runs it (what it does not list at the trainer's default).
 StatusOr<std::vector<JobSpec>> WithSeeds(const SweepSpec& spec, const std::string& file,
+                                         const std::vector<ParamSpec>& params,
                                          const std::vector<ParamSet>& configs,
                                          const JobCheck& check) {
+  std::vector<ParamSet> present;
+  std::set<std::string> seen;
+  for (const ParamSet& config : configs) {
+    ParamSet p = WithoutAbsent(spec, config);
+    if (!spec.conditions.empty() && !spec.sampled() && !seen.insert(p.ToJson()).second) continue;
+    present.push_back(std::move(p));
+  }
   if (check) {
-    for (const ParamSet& config : configs) {
-      const Status s = check(spec.algorithm, config);
+    for (const ParamSet& config : present) {
+      std::vector<std::pair<std::string, ParamValue>> given(config.values().begin(),
+                                                            config.values().end());
+      auto run = spec.conditions.empty() ? StatusOr<ParamSet>(config)
+                                         : ResolveParams(spec.algorithm, params, given);
+      if (!run.ok()) return run.status().WithContext(file);
+      const Status s = check(spec.algorithm, *run);
       if (!s.ok()) return s.WithContext(file);
     }
   }
   std::vector<JobSpec> jobs;
-  for (const ParamSet& config : configs) {
+  for (const ParamSet& config : present) {
     for (const uint64_t seed : spec.seeds) jobs.push_back({config, seed});
   }
   return jobs;
@@ -106,7 +122,7 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
     }
   }
 
-  return WithSeeds(spec, file, configs, check);
+  return WithSeeds(spec, file, params, configs, check);
 }
 
 std::vector<std::pair<int64_t, ParamSet>> ScheduledChanges(
@@ -158,7 +174,7 @@ StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::
     if (!drawn.ok()) return drawn.status();
     configs.assign(std::make_move_iterator(drawn->begin() + first),
                    std::make_move_iterator(drawn->end()));
-    return WithSeeds(spec, file, configs, check);
+    return WithSeeds(spec, file, params, configs, check);
   }
   TpeOptions options;
   options.startup = spec.tpe_startup;
@@ -175,6 +191,18 @@ StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::
       }
     }
     options.given.push_back(std::move(given));
+  }
+  if (!spec.conditions.empty()) {
+    options.absent_of = [&spec, &base](const std::vector<ParamValue>& values) {
+      std::map<std::string, ParamValue> all = base->values();
+      for (size_t i = 0; i < values.size(); ++i) all[spec.distributions[i].name] = values[i];
+      RemoveAbsent(spec.conditions, &all);
+      std::vector<bool> absent;
+      for (const SweepSpec::Distribution& d : spec.distributions) {
+        absent.push_back(all.count(d.name) == 0);
+      }
+      return absent;
+    };
   }
   std::vector<std::vector<ParamValue>> proposed =
       spec.method == SweepSpec::Method::kNsga2
@@ -199,7 +227,7 @@ StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::
     }
     configs.push_back(std::move(set));
   }
-  return WithSeeds(spec, file, configs, check);
+  return WithSeeds(spec, file, params, configs, check);
 }
 
 }  // namespace mcsweep

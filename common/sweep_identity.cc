@@ -98,6 +98,17 @@ void SearchLines(const SweepSpec& spec,
       values += CanonicalValue(name) + "=" + CanonicalValue(value) + ",";
     line("enqueue", values);
   }
+  // Conditions as the file declared them (the trainer's own follow from its algorithm).
+  for (const ConditionalParam& c : spec.conditions) {
+    if (!c.declared) continue;
+    std::string when;
+    for (const ParamCondition& condition : c.when) {
+      when += CanonicalValue(condition.param) + "=";
+      for (const ParamValue& v : condition.values) when += CanonicalValue(v) + ",";
+      when += ";";
+    }
+    line("when " + c.name, when);
+  }
   if (spec.start_from) {
     line("start_from",
          CanonicalValue(spec.start_from->db) + " " + std::to_string(spec.start_from->sweep));

@@ -400,6 +400,7 @@ Status ParseParameter(const ParamSpec& p, const YAML::Node& value, const std::st
 Status ParseParameters(const YAML::Node& ps, const std::string& file,
                        const std::vector<ParamSpec>& params, SweepSpec* spec) {
   if (!ps.IsMap()) return Bad(file, ps, "parameters", "expected a mapping of parameter names");
+  std::vector<std::pair<std::string, YAML::Node>> conditional;  // each one's when:
   for (const auto& kv : ps) {
     const std::string key = kv.first.Scalar();
     const std::string path = "parameters." + key;
@@ -415,11 +416,16 @@ Status ParseParameters(const YAML::Node& ps, const std::string& file,
     }
     if (IsSchedule(kv.second)) {
       MCSWEEP_RETURN_IF_ERROR(ParseSchedule(*p, params, kv.second, file, path, spec));
+    } else if (HasWhen(kv.second)) {
+      YAML::Node inner, when;
+      MCSWEEP_RETURN_IF_ERROR(SplitWhen(kv.second, file, path, &inner, &when));
+      MCSWEEP_RETURN_IF_ERROR(ParseParameter(*p, inner, file, path, spec));
+      conditional.emplace_back(key, when);
     } else {
       MCSWEEP_RETURN_IF_ERROR(ParseParameter(*p, kv.second, file, path, spec));
     }
   }
-  return Status::Ok();
+  return ParseConditions(conditional, file, params, spec);
 }
 
 }  // namespace
@@ -636,6 +642,28 @@ std::string SchedulerKindName(SchedulerSpec::Kind kind) {
   return "?";
 }
 
+int64_t GridConfigurations(const SweepSpec& spec) {
+  std::set<std::map<std::string, ParamValue>> seen;
+  std::vector<size_t> index(spec.axes.size(), 0);
+  for (bool more = true; more;) {
+    std::map<std::string, ParamValue> values(spec.fixed.begin(), spec.fixed.end());
+    for (size_t a = 0; a < spec.axes.size(); ++a) {
+      values[spec.axes[a].name] = spec.axes[a].values[index[a]];
+    }
+    RemoveAbsent(spec.conditions, &values);
+    seen.insert(std::move(values));
+    more = false;
+    for (size_t a = spec.axes.size(); a-- > 0;) {
+      if (++index[a] < spec.axes[a].values.size()) {
+        more = true;
+        break;
+      }
+      index[a] = 0;
+    }
+  }
+  return static_cast<int64_t>(seen.size());
+}
+
 StatusOr<const std::vector<ParamSpec>*> SpecParams(const SweepSpec& spec,
                                                    const AlgorithmParams& algorithms) {
   if (spec.algorithm == kProgramAlgorithm) return &spec.program_params;
@@ -702,6 +730,9 @@ int64_t SweepSpec::JobCount() const {
                     ? kCap
                     : configs * static_cast<int64_t>(a.values.size());
     }
+    // With conditional parameters, the combinations that exist (counted where there are few
+    // enough to walk; more are over any job limit).
+    if (!conditions.empty() && configs <= kMaxWalkedGrid) configs = GridConfigurations(*this);
   }
   const int64_t n = static_cast<int64_t>(seeds.size());
   return configs > kCap / n ? kCap : configs * n;

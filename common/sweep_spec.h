@@ -142,6 +142,15 @@ struct WarmStart {
 // enqueue_trial): values for some of the sampled parameters; the others are drawn as usual.
 using GivenConfiguration = std::vector<std::pair<std::string, ParamValue>>;
 
+// A parameter that exists only where its conditions hold: the file's `when:` on it, and the
+// trainer's own ParamSpec::only_when where the sweep varies what it names (`declared`: the file
+// gave it).
+struct ConditionalParam {
+  std::string name;
+  std::vector<ParamCondition> when;
+  bool declared = false;
+};
+
 struct SweepSpec {
   enum class Method { kGrid, kRandom, kTpe, kPbt, kNsga2 };
   using Draw = ParamDraw;
@@ -193,6 +202,15 @@ struct SweepSpec {
   std::string program;
   double timeout_seconds = 600;
   std::vector<ParamSpec> program_params;
+  // Its conditional parameters, each after every parameter its conditions name (grid, random and
+  // tpe only). A job lists a parameter only where it exists (WithoutAbsent).
+  std::vector<ConditionalParam> conditions;
+  bool Conditional(const std::string& param) const {
+    for (const ConditionalParam& c : conditions) {
+      if (c.name == param) return true;
+    }
+    return false;
+  }
   // A search's first configurations, given (`enqueue:`), counted in `count`.
   std::vector<GivenConfiguration> enqueued;
   std::optional<WarmStart> start_from;  // method: tpe
@@ -227,6 +245,18 @@ std::vector<std::string> LogScaleParameters(const SweepSpec& spec);
 // The same rule for values alone, where no sweep file is at hand: every one a positive number,
 // the largest over 100 times the smallest.
 bool ValuesSpanDecades(const std::vector<double>& values);
+
+// `values` with every parameter whose conditions do not hold taken out, in `conditions`' order
+// (so one whose parent was taken out goes too).
+void RemoveAbsent(const std::vector<ConditionalParam>& conditions,
+                  std::map<std::string, ParamValue>* values);
+// `set` with the parameters that do not exist in it taken out.
+ParamSet WithoutAbsent(const SweepSpec& spec, const ParamSet& set);
+
+// A grid's configurations, its combinations that exist (those of conditional parameters whose
+// conditions fail are one), by walking them; JobCount's for grids of at most kMaxWalkedGrid.
+int64_t GridConfigurations(const SweepSpec& spec);
+inline constexpr int64_t kMaxWalkedGrid = 10000000;
 
 // The largest max_concurrent.
 inline constexpr int64_t kMaxConcurrentLimit = 1000000;

@@ -50,6 +50,19 @@ Status ParsePbt(const YAML::Node& root, const std::string& file,
 Status ParseObjective(const YAML::Node& root, const std::string& file,
                       const std::vector<ParamSpec>& params, SweepSpec* spec);
 
+// A parameters.NAME value with `when:` (`{uniform: [a, b], when: {...}}`, `{values: [...],
+// when: ...}`, `{value: X, when: ...}`): the value it gives (`inner`; a distribution's mapping
+// rebuilt without `when`) and its condition's node.
+Status SplitWhen(const YAML::Node& value, const std::string& file, const std::string& path,
+                 YAML::Node* inner, YAML::Node* when);
+inline bool HasWhen(const YAML::Node& value) { return value.IsMap() && value["when"]; }
+// After the parameters: their `when:` conditions (`pending`, each conditional parameter's node,
+// in file order) and the trainer's, checked (a parameter it names exists and can take the
+// value; no cycle) and ordered into spec->conditions.
+Status ParseConditions(const std::vector<std::pair<std::string, YAML::Node>>& pending,
+                       const std::string& file, const std::vector<ParamSpec>& params,
+                       SweepSpec* spec);
+
 // What a search is given beyond its space (`enqueue:`, `start_from:`, `budget:`,
 // `max_concurrent:`), after its parameters.
 Status ParseSearchExtras(const YAML::Node& root, const std::string& file,

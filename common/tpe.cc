@@ -270,6 +270,73 @@ std::vector<double> ProposeFromModel(const std::vector<Space>& spaces,
   return chosen;
 }
 
+// The same as ProposeFromModel, univariate, over trials that may lack parameters: each
+// parameter's estimators fit to the trials that have it (`present[i][p]`), split into good and
+// bad among those, as Optuna's TPE treats a conditional parameter.
+std::vector<double> ProposeFromPresent(const std::vector<Space>& spaces,
+                                       const std::vector<std::vector<double>>& points,
+                                       const std::vector<std::vector<bool>>& present,
+                                       const std::vector<std::vector<double>>& scores, size_t real,
+                                       const TpeOptions& options, Rng& rng) {
+  std::vector<double> chosen(spaces.size());
+  for (size_t p = 0; p < spaces.size(); ++p) {
+    std::vector<std::vector<double>> have_scores;
+    std::vector<double> have_points;
+    size_t have_real = 0;
+    for (size_t i = 0; i < points.size(); ++i) {
+      if (!present[i][p]) continue;
+      have_points.push_back(points[i][p]);
+      have_scores.push_back(scores[i]);
+      if (i < real) ++have_real;
+    }
+    const std::vector<bool> good = GoodOnes(have_scores, have_real);
+    std::vector<std::vector<double>> good_points, bad_points;
+    for (size_t i = 0; i < have_points.size(); ++i) {
+      (good[i] ? good_points : bad_points).push_back({have_points[i]});
+    }
+    const std::vector<Space> space = {spaces[p]};  // outlives the estimators, which keep it
+    const Estimator l(space, good_points, options.prior_weight);
+    const Estimator g(space, bad_points, options.prior_weight);
+    double best = kNegInf;
+    for (int64_t c = 0; c < options.candidates; ++c) {
+      const double x = l.SampleParam(0, l.SampleKernel(rng), rng);
+      const double score = l.LogDensity(0, x) - g.LogDensity(0, x);
+      if (c == 0 || score > best) best = score, chosen[p] = x;
+    }
+  }
+  return chosen;
+}
+
+// `history` in internal coordinates: each usable trial's point, which parameters it has and
+// its objectives (higher better), those outside the space or without finite scores left out.
+// Returns how many objectives each has.
+size_t ReadHistory(const std::vector<ParamDistribution>& distributions,
+                   const std::vector<Space>& spaces, const std::vector<TpeTrial>& history,
+                   std::vector<std::vector<double>>* points,
+                   std::vector<std::vector<bool>>* present,
+                   std::vector<std::vector<double>>* scores) {
+  size_t objectives = 1;
+  for (const TpeTrial& t : history) objectives = std::max(objectives, t.objectives.size());
+  for (const TpeTrial& t : history) {
+    const std::vector<double> s = objectives > 1 ? t.objectives : std::vector<double>{t.score};
+    if (t.values.size() != distributions.size() || s.size() != objectives ||
+        std::any_of(s.begin(), s.end(), [](double v) { return !std::isfinite(v); })) {
+      continue;
+    }
+    std::vector<double> x;
+    std::vector<bool> has(distributions.size(), true);
+    for (size_t p = 0; p < distributions.size(); ++p) {
+      has[p] = t.absent.empty() || !t.absent[p];
+      x.push_back(has[p] ? ToInternal(spaces[p], distributions[p], t.values[p]) : 0.0);
+    }
+    if (std::any_of(x.begin(), x.end(), [](double v) { return std::isnan(v); })) continue;
+    points->push_back(std::move(x));
+    present->push_back(std::move(has));
+    scores->push_back(s);
+  }
+  return objectives;
+}
+
 }  // namespace
 
 int64_t TpeGoodCount(int64_t n) { return std::min<int64_t>((n + 9) / 10, 25); }
@@ -284,23 +351,15 @@ std::vector<std::vector<ParamValue>> ProposeTpeBatch(
   }
   // The scored configurations in internal coordinates (those outside the space left out).
   std::vector<std::vector<double>> points;
+  std::vector<std::vector<bool>> present;   // with conditional parameters: which each has
   std::vector<std::vector<double>> scores;  // each trial's objectives, higher better
-  size_t objectives = 1;
-  for (const TpeTrial& t : history) objectives = std::max(objectives, t.objectives.size());
-  for (const TpeTrial& t : history) {
-    const std::vector<double> s = objectives > 1 ? t.objectives : std::vector<double>{t.score};
-    if (t.values.size() != distributions.size() || s.size() != objectives ||
-        std::any_of(s.begin(), s.end(), [](double v) { return !std::isfinite(v); })) {
-      continue;
-    }
-    std::vector<double> x;
-    for (size_t p = 0; p < distributions.size(); ++p) {
-      x.push_back(ToInternal(spaces[p], distributions[p], t.values[p]));
-    }
-    if (std::any_of(x.begin(), x.end(), [](double v) { return std::isnan(v); })) continue;
-    points.push_back(std::move(x));
-    scores.push_back(s);
-  }
+  const size_t objectives = ReadHistory(distributions, spaces, history, &points, &present, &scores);
+  // Conditional parameters (some trial lacks one, or proposals may): their own estimators.
+  const bool conditional =
+      static_cast<bool>(options.absent_of) ||
+      std::any_of(present.begin(), present.end(), [](const std::vector<bool>& h) {
+        return std::find(h.begin(), h.end(), false) != h.end();
+      });
   const size_t real = points.size();
   // The constant liar's value: the worst seen, in each objective.
   std::vector<double> worst(objectives, scores.empty() ? 0.0 : kPosInf);
@@ -317,6 +376,8 @@ std::vector<std::vector<ParamValue>> ProposeTpeBatch(
         const ParamValue v = SampleDistribution(distributions[p], *specs[p], rng);
         chosen[p] = ToInternal(spaces[p], distributions[p], v);
       }
+    } else if (conditional) {
+      chosen = ProposeFromPresent(spaces, points, present, scores, real, options, rng);
     } else {
       chosen = ProposeFromModel(spaces, points, scores, real, options, rng);
     }
@@ -332,7 +393,13 @@ std::vector<std::vector<ParamValue>> ProposeTpeBatch(
     for (size_t p = 0; p < distributions.size(); ++p) {
       x.push_back(ToInternal(spaces[p], distributions[p], values[p]));
     }
+    std::vector<bool> has(distributions.size(), true);
+    if (options.absent_of) {
+      const std::vector<bool> absent = options.absent_of(values);
+      for (size_t p = 0; p < has.size() && p < absent.size(); ++p) has[p] = !absent[p];
+    }
     points.push_back(std::move(x));
+    present.push_back(std::move(has));
     scores.push_back(worst);
     out.push_back(std::move(values));
   }

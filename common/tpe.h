@@ -25,6 +25,7 @@
 #define MCSWEEP_COMMON_TPE_H_
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -42,6 +43,9 @@ struct TpeOptions {
   // Per proposal of the batch (when given), the values it must take, by distribution: what the
   // next proposals of the batch see of it (`enqueue:`).
   std::vector<std::vector<std::optional<ParamValue>>> given;
+  // With conditional parameters: which of a proposal's values (by distribution) do not exist in
+  // it, so the next proposals of the batch see it as it runs. Unset: every one exists.
+  std::function<std::vector<bool>(const std::vector<ParamValue>&)> absent_of;
 };
 
 // A configuration tried: its value of each distribution (in the sweep's order) and its score
@@ -54,6 +58,10 @@ struct TpeTrial {
   std::vector<ParamValue> values;
   double score = 0;
   std::vector<double> objectives;
+  // By distribution: the parameters it does not have (conditional ones; its value there is a
+  // placeholder). Empty: it has every one. TPE models each parameter over the trials that have
+  // it, as Optuna's does.
+  std::vector<bool> absent;
 };
 
 // `count` configurations (each a value per distribution, in order) to try after `history`.

@@ -69,6 +69,13 @@ std::optional<TpeTrial> TrialOf(const SweepSpec& spec, const std::vector<ParamSp
   for (const SweepSpec::Distribution& d : spec.distributions) {
     const std::string text = ParamText(scored.params_json, d.name);
     const ParamSpec* p = FindParamSpec(params, d.name);
+    if (text.empty() && p != nullptr && spec.Conditional(d.name)) {
+      // Where its condition does not hold: it has none (the value a placeholder).
+      trial.absent.resize(spec.distributions.size(), false);
+      trial.absent[trial.values.size()] = true;
+      trial.values.push_back(d.draw == ParamDraw::kChoice ? d.choices.front() : p->default_value);
+      continue;
+    }
     if (text.empty() || p == nullptr) return refuse(d.name + " is not among its parameters");
     auto value = ParseParamValue(*p, text);
     if (!value.ok() || !DistributionHolds(d, *value)) {

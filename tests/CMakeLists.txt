@@ -37,6 +37,7 @@ if(MCSWEEP_BUILD_TESTS)
     common/pareto_test.cc
     common/score_test.cc
     common/sweep_spec_test.cc
+    common/conditions_test.cc
     common/pbt_spec_test.cc
     common/status_test.cc
     common/text_test.cc

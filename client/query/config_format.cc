@@ -115,7 +115,7 @@ std::string ByConfigTable(const std::vector<ConfigRow>& rows, const std::vector<
     const ConfigRow& r = rows[i];
     std::map<std::string, std::string> fields = ParamMap(r.config->params_json);
     std::vector<std::string> row;
-    for (const std::string& k : shown) row.push_back(fields[k]);
+    for (const std::string& k : shown) row.push_back(ParamCell(fields, k));
     row.push_back(r.status);
     row.push_back(std::to_string(r.config->episodes));
     row.push_back(std::to_string(r.mean.n));
@@ -151,10 +151,7 @@ std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string
   if (top > 0 && static_cast<int64_t>(rows.size()) > top) rows.resize(static_cast<size_t>(top));
   if (format == "json") return ByConfigJson(rows, metric);
   if (format == "csv") {
-    std::vector<std::string> keys;
-    if (!jobs.empty()) {
-      for (const auto& [k, v] : ParamFields(jobs[0].params_json)) keys.push_back(k);
-    }
+    std::vector<std::string> keys = ParameterNames(jobs);
     return ByConfigCsv(rows, keys, metric);
   }
   return ByConfigTable(rows, shown, metric, bounds);
@@ -170,10 +167,7 @@ std::string FormatPareto(const std::vector<JobResult>& jobs, const std::string& 
   const bool table = format != "csv" && format != "json";
   std::vector<std::string> keys = shown;
   if (!table) {
-    keys.clear();
-    if (!jobs.empty()) {
-      for (const auto& [k, v] : ParamFields(jobs[0].params_json)) keys.push_back(k);
-    }
+    keys = ParameterNames(jobs);
   }
   std::vector<std::string> header = keys;
   header.push_back("front");
@@ -227,7 +221,7 @@ std::string FormatHistory(const std::vector<JobResult>& jobs, const std::string&
   for (size_t i = 0; i < configs.size(); ++i) {
     const ConfigScore& c = configs[i];
     std::vector<std::string> row = {std::to_string(i + 1), std::to_string(c.first_job)};
-    for (const std::string& k : swept) row.push_back(ParamText(c.params_json, k));
+    for (const std::string& k : swept) row.push_back(ParamCell(ParamMap(c.params_json), k));
     row.insert(row.end(), {std::to_string(c.seeds), table ? score_cells[i] : Optional(c.score),
                            table ? best_cells[i] : Optional(best[i]), c.stopped ? "yes" : "no"});
     rows.push_back(std::move(row));

@@ -15,9 +15,7 @@ EpisodeExporter::EpisodeExporter(std::ostream& out, std::string format,
                                  const std::vector<JobResult>& jobs,
                                  std::vector<std::string> metrics)
     : out_(out), format_(std::move(format)), metrics_(std::move(metrics)) {
-  if (!jobs.empty()) {
-    for (const auto& [k, v] : ParamFields(jobs[0].params_json)) keys_.push_back(k);
-  }
+  keys_ = ParameterNames(jobs);
   for (const JobResult& j : jobs) jobs_[j.job_id] = j;
   // A parameter named like an episode column (epsilon: the initial rate, beside the episode's
   // own) is exported as param_<name>, so no column name appears twice.

@@ -78,10 +78,7 @@ std::string ResultsJson(const std::vector<JobResult>& jobs, const Objective& obj
 }
 
 std::string ResultsCsv(const std::vector<JobResult>& jobs, const Objective& objective) {
-  std::vector<std::string> keys;
-  if (!jobs.empty()) {
-    for (const auto& [k, v] : ParamFields(jobs[0].params_json)) keys.push_back(k);
-  }
+  std::vector<std::string> keys = ParameterNames(jobs);
   std::string out = fmt::format(
       "job_id{}{},seed,status,episodes_stored,final_moving_average,best_reward,last_eval,seconds,"
       "attempts,error",
@@ -134,7 +131,7 @@ std::string ResultsTable(const std::vector<JobResult>& jobs, const std::vector<s
     const JobResult& j = jobs[i];
     std::map<std::string, std::string> fields = ParamMap(j.params_json);
     std::vector<std::string> row = {std::to_string(j.job_id)};
-    for (const std::string& k : swept) row.push_back(fields[k]);
+    for (const std::string& k : swept) row.push_back(ParamCell(fields, k));
     row.push_back(std::to_string(j.seed));
     row.push_back(std::string(JobStatusName(j.status)));
     row.push_back(std::to_string(j.episodes));
@@ -205,8 +202,8 @@ std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
                (s.cancelled == 1 ? "it" : "they") + " stopped\n";
     }
     if (!s.search_end.empty()) {
-      notes += "sweep " + std::to_string(s.sweep_id) + ": its budget ended the search: " +
-               s.search_end + "\n";
+      notes += "sweep " + std::to_string(s.sweep_id) +
+               ": its budget ended the search: " + s.search_end + "\n";
     }
     if (s.replayed > 0) {
       notes += "sweep " + std::to_string(s.sweep_id) + ": " + Plural(s.replayed, "job") +

@@ -48,16 +48,21 @@ std::vector<int> Groups(const std::vector<ConfigScore>& configs, const std::stri
 
 }  // namespace
 
-std::vector<Importance> ParameterImportance(const std::vector<ConfigScore>& configs,
+std::vector<Importance> ParameterImportance(const std::vector<ConfigScore>& all,
                                             const std::vector<std::string>& parameters) {
   std::vector<Importance> out;
-  if (configs.size() < 2) return out;
-  const double n = static_cast<double>(configs.size());
-  double mean = 0;
-  for (const ConfigScore& c : configs) mean += c.score / n;
-  double total = 0;
-  for (const ConfigScore& c : configs) total += (c.score - mean) * (c.score - mean);
   for (const std::string& p : parameters) {
+    // Over the configurations that have it (a conditional parameter exists in some).
+    std::vector<ConfigScore> configs;
+    for (const ConfigScore& c : all) {
+      if (!ParamText(c.params_json, p).empty()) configs.push_back(c);
+    }
+    if (configs.size() < 2) continue;
+    const double n = static_cast<double>(configs.size());
+    double mean = 0;
+    for (const ConfigScore& c : configs) mean += c.score / n;
+    double total = 0;
+    for (const ConfigScore& c : configs) total += (c.score - mean) * (c.score - mean);
     Importance imp;
     imp.parameter = p;
     const std::vector<int> group = Groups(configs, p, &imp.groups);

@@ -21,7 +21,8 @@ struct Importance {
   double eta_squared = 0;  // in [0, 1]
   int groups = 0;
 };
-// Each of `parameters` over the scored `configs`, most important first (ties in the given order).
+// Each of `parameters` over the scored `configs` that have it (a conditional parameter exists in
+// some), most important first (ties in the given order); one that fewer than 2 have is left out.
 std::vector<Importance> ParameterImportance(const std::vector<ConfigScore>& configs,
                                             const std::vector<std::string>& parameters);
 

@@ -43,7 +43,8 @@ const ParamBinding<DqnConfig>& DqnParams() {
     b.Include(&C::eval, EvaluationBinding())
         .Declare(IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"))
         .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode")
-        .Changeable({"lr", "gamma", "epsilon", "epsilon_decay", "epsilon_min", "max_grad_norm"});
+        .Changeable({"lr", "gamma", "epsilon", "epsilon_decay", "epsilon_min", "max_grad_norm"})
+        .OnlyWhen({"epsilon_decay"}, "exploration_steps", {int64_t{0}});
     return b;
   }();
   return binding;

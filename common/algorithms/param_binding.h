@@ -105,6 +105,22 @@ class ParamBinding {
     return *this;
   }
 
+  // Marks parameters declared above as read only where `param` has one of `values`
+  // (ParamSpec::only_when). A name not declared is a bug.
+  ParamBinding& OnlyWhen(std::initializer_list<const char*> names, std::string param,
+                         std::vector<ParamValue> values) {
+    for (const char* name : names) {
+      bool found = false;
+      for (ParamSpec& spec : specs_) {
+        if (spec.name != name) continue;
+        spec.only_when.push_back({param, values});
+        found = true;
+      }
+      if (!found) throw std::logic_error(std::string("no parameter to condition: ") + name);
+    }
+    return *this;
+  }
+
   const std::vector<ParamSpec>& specs() const { return specs_; }
 
   // Precondition: `params` was resolved against specs().

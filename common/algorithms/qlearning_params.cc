@@ -27,7 +27,9 @@ const ParamBinding<QLearningConfig>& QLearningParams() {
     b.Include(&C::eval, EvaluationBinding())
         .Declare(IntParam(std::string(kEpisodesParam), 5000, 1, 100000000, "training episodes"))
         .Int(std::string(kMaxStepsParam), &C::max_steps, 1, 100000000, "step limit per episode")
-        .Changeable({"alpha", "gamma", "epsilon", "epsilon_decay", "epsilon_min"});
+        .Changeable({"alpha", "gamma", "epsilon", "epsilon_decay", "epsilon_min"})
+        .OnlyWhen({"epsilon", "epsilon_decay", "epsilon_min"}, "policy",
+                  {std::string("epsilon_greedy")});
     return b;
   }();
   return binding;

@@ -100,7 +100,7 @@ double BestFound(const Problem& p, uint64_t seed, bool tpe, int64_t budget = 60,
     for (const auto& values : proposals) {
       const double s = p.score(values);
       best = std::max(best, s);
-      history.push_back({values, s, {}});
+      history.push_back({values, s, {}, {}});
     }
   }
   return best;
@@ -140,7 +140,7 @@ TEST(TpeTest, MultivariateBeatsRandomSearchToo) {
       for (const auto& v :
            ProposeTpeBatch(p.distributions, p.Specs(), history, 4, seed, k, options)) {
         b = std::max(b, p.score(v));
-        history.push_back({v, p.score(v), {}});
+        history.push_back({v, p.score(v), {}, {}});
       }
     }
     best.push_back(b);
@@ -154,7 +154,7 @@ TEST(TpeTest, TheSameHistoryGivesTheSameBatchAndABatchSpreads) {
   std::vector<TpeTrial> history;
   for (int i = 0; i < 20; ++i) {
     const std::vector<ParamValue> v = {-5.0 + 0.5 * i, 5.0 - 0.45 * i};
-    history.push_back({v, p.score(v), {}});
+    history.push_back({v, p.score(v), {}, {}});
   }
   const auto a = ProposeTpeBatch(p.distributions, p.Specs(), history, 8, 7, 3, TpeOptions{});
   const auto b = ProposeTpeBatch(p.distributions, p.Specs(), history, 8, 7, 3, TpeOptions{});
@@ -173,7 +173,7 @@ TEST(TpeTest, TheSameHistoryGivesTheSameBatchAndABatchSpreads) {
 
 TEST(TpeTest, BeforeStartupEveryProposalIsARandomDrawAndTheGoodShareIsOptunas) {
   const Problem p = Quadratic();
-  std::vector<TpeTrial> history = {{{0.3, -0.7}, 0.0, {}}};  // the optimum, once
+  std::vector<TpeTrial> history = {{{0.3, -0.7}, 0.0, {}, {}}};  // the optimum, once
   const auto early = ProposeTpeBatch(p.distributions, p.Specs(), history, 9, 1, 0, TpeOptions{});
   // Nine random draws over [-5, 5]^2: not clustered at the optimum.
   double spread = 0;

@@ -188,5 +188,64 @@ TEST_F(SearchExtrasTest, UpdateBoundsTheRunningJobsThroughACoordinatorAndARestar
   EXPECT_EQ(FirstDifference(Contents(db), Contents(RunEmbedded(updated, 2))), "");
 }
 
+// A TPE search where epsilon exists only under the epsilon-greedy policy (Q-learning's own
+// condition, besides the file's), with `episodes` per job.
+std::string Conditional(int episodes) {
+  return fmt::format(R"(name: conditional
+algorithm: qlearning
+episodes: {}
+method: tpe
+count: 12
+seed: 4
+parameters:
+  policy: [epsilon_greedy, greedy]
+  alpha: {{log_uniform: [0.05, 0.5]}}
+  epsilon: {{uniform: [0.1, 1.0], when: {{policy: epsilon_greedy}}}}
+  bins: {{uniform: [10, 40], when: {{policy: greedy}}}}
+tpe: {{batch: 4, startup: 4}}
+)",
+                     episodes);
+}
+
+TEST_F(SearchExtrasTest, AConditionalSearchListsEachParameterOnlyWhereItExists) {
+  const std::string db = RunEmbedded(Conditional(300), 1);
+  EXPECT_EQ(FirstDifference(Contents(RunEmbedded(Conditional(300), 2)), Contents(db)), "");
+  auto store = ResultsReader::Open(db);
+  ASSERT_TRUE(store.ok());
+  const auto jobs = *(*store)->Results(1);
+  ASSERT_EQ(jobs.size(), 12u);
+  int greedy = 0;
+  for (const JobResult& j : jobs) {
+    const bool is_greedy = j.params_json.find("\"policy\":\"greedy\"") != std::string::npos;
+    greedy += is_greedy;
+    // epsilon (and its decay and floor, the trainer's own condition) only where it is read.
+    EXPECT_EQ(j.params_json.find("\"epsilon\":") == std::string::npos, is_greedy) << j.params_json;
+    EXPECT_EQ(j.params_json.find("\"epsilon_decay\":") == std::string::npos, is_greedy);
+    EXPECT_EQ(j.params_json.find("\"bins\":") != std::string::npos, is_greedy);
+  }
+  EXPECT_GT(greedy, 0);
+  EXPECT_LT(greedy, 12);
+  // The table shows "-" where a job has no value.
+  const auto table = test::RunMcsweep({"results", "1", "--db", db});
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_NE(table.out.find(" -  "), std::string::npos) << table.out;
+  // best writes the best configuration's file with only what it has.
+  const std::string best_file = (dir_.path() / "best.yaml").string();
+  const auto best = test::RunMcsweep({"best", "1", "--db", db, "--out", best_file});
+  ASSERT_EQ(best.exit_code, 0) << best.err;
+  const auto again = test::RunMcsweep({"run", best_file, "--db", (dir_.path() / "b.db").string()});
+  EXPECT_EQ(again.exit_code, 0) << again.err;
+}
+
+TEST_F(SearchExtrasTest, AConditionalSearchThroughACoordinatorKilledMidWayIsTheSame) {
+  const std::string whole = Contents(RunEmbedded(Conditional(3000), 2));
+  const std::string db = (dir_.path() / "conditional.db").string();
+  KillTheCoordinatorMidWay(Conditional(3000), db, [](ResultsReader& store) {
+    auto jobs = store.Results(1);
+    return jobs.ok() && jobs->size() > 4 && jobs->back().episodes > 0;
+  });
+  EXPECT_EQ(FirstDifference(Contents(db), whole), "");
+}
+
 }  // namespace
 }  // namespace mcsweep
