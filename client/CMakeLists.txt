@@ -98,6 +98,7 @@ target_link_libraries(mcsweep_client_agents
 add_library(mcsweep_client_service
   service/embedded.cc
   service/model_check.cc
+  service/ask_command.cc
   service/run_command.cc
   service/service_commands.cc
 )

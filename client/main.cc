@@ -137,6 +137,8 @@ struct Options {
   mcsweep::RunOptions run;
   mcsweep::ExtendOptions extend;
   mcsweep::UpdateOptions update;
+  mcsweep::AskOptions ask;
+  mcsweep::TellOptions tell;
   int64_t update_max_concurrent = 0, update_count = 0;
   mcsweep::CoordinatorCommandOptions coordinator;
   mcsweep::WorkerCommandOptions worker;
@@ -358,6 +360,42 @@ Command ExtendCommand(CLI::App& app, mcsweep::ExtendOptions& o) {
             spdlog::set_level(spdlog::level::warn);
             return mcsweep::RunExtend(o, g_stop, std::cout, std::cerr);
           }};
+}
+
+// ask's and tell's coordinator.
+void AddAskTellOptions(CLI::App* cmd, mcsweep::AskTellWhere& o) {
+  cmd->add_option("--coordinator", o.coordinator,
+                  "the coordinator's endpoint (default: this user's private socket)")
+      ->check(kEndpoint);
+  cmd->add_option("--timeout-ms", o.timeout_ms, "how long to wait for it")
+      ->capture_default_str()
+      ->check(kTimeoutMs);
+  AddClientKeyOptions(cmd, &o.keys);
+}
+
+std::vector<Command> AskTellCommands(CLI::App& app, Options& o) {
+  CLI::App* ask = app.add_subcommand("ask", "a job of a program's sweep for a loop of your own");
+  ask->add_option("sweep", o.ask.sweep_id, "sweep id")
+      ->required()
+      ->check(CLI::Range(int64_t{1}, INT64_MAX));
+  AddAskTellOptions(ask, o.ask.where);
+  ask->footer(
+      "Example: mcsweep ask 1 > job.json (the line a program gets, with the ticket tell shows; "
+      "exit 1 when nothing is queued now)");
+  CLI::App* tell = app.add_subcommand("tell", "the episodes of a job ask gave");
+  tell->add_option("job", o.tell.job_file, "the file ask's line was written to")
+      ->required()
+      ->check(kText);
+  tell->add_option("--episodes", o.tell.episodes_file,
+                   "its episodes, a line each as a program prints them")
+      ->required()
+      ->check(kText);
+  AddAskTellOptions(tell, o.tell.where);
+  tell->footer(
+      "Example: mcsweep tell job.json --episodes episodes.jsonl (stored as any job's; the job is "
+      "done once all its episodes are)");
+  return {{ask, [&o] { return mcsweep::RunAsk(o.ask, std::cout, std::cerr); }, false},
+          {tell, [&o] { return mcsweep::RunTell(o.tell, std::cout, std::cerr); }, false}};
 }
 
 Command UpdateCommand(CLI::App& app, Options& all) {
@@ -619,6 +657,7 @@ std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
       ExtendCommand(app, o.extend), UpdateCommand(app, o),
   };
   for (Command& c : ProgressCommands(app, o)) commands.push_back(std::move(c));
+  for (Command& c : AskTellCommands(app, o)) commands.push_back(std::move(c));
   commands.push_back(ResultsCommand(app, o.results));
   commands.push_back(BestCommand(app, o.best));
   commands.push_back(ReplayCommand(app, o.replay));

@@ -3,6 +3,7 @@ find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
 add_library(mcsweep_coordinator
   coordinator.cc
+  ask_tell.cc
   fleet.cc
   query_service.cc
   sweep_planner.cc

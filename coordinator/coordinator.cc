@@ -179,6 +179,10 @@ void Coordinator::Handle(const RouterMessage& m, const wire::Envelope& e) {
       return OnExtend(m, e.extend());
     case wire::Envelope::kUpdate:
       return OnUpdate(m, e.update());
+    case wire::Envelope::kAsk:
+      return OnAsk(m, e.ask());
+    case wire::Envelope::kTell:
+      return OnTell(m, e.tell());
     case wire::Envelope::kHeartbeat:
       return OnHeartbeat(m, e.heartbeat());
     case wire::Envelope::kFinished:
@@ -297,16 +301,11 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   Reply(m, reply);
 }
 
-namespace {
-
-// A planner's refusal as the protocol says it.
 wire::Error::Code WireCode(const Status& s) {
   return s.code() == Status::Code::kInvalidArgument ? wire::Error::BAD_REQUEST
          : s.code() == Status::Code::kNotFound      ? wire::Error::NOT_FOUND
                                                     : wire::Error::INTERNAL;
 }
-
-}  // namespace
 
 void Coordinator::OnExtend(const RouterMessage& m, const wire::ExtendSweep& x) {
   auto extended = planner_.Extend(x.sweep_id(), x.count(), options_.max_jobs);

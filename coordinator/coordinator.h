@@ -70,6 +70,10 @@ inline constexpr double kStallFactor = 10;
 // Seconds since the Unix epoch.
 double WallClock();
 
+// A refusal as the protocol says it: InvalidArgument is BAD_REQUEST, NotFound NOT_FOUND, the rest
+// INTERNAL.
+wire::Error::Code WireCode(const Status& s);
+
 class Coordinator {
  public:
   Coordinator(TransportContext& ctx, Store& store, AlgorithmParams algorithms,
@@ -121,6 +125,9 @@ class Coordinator {
   void OnCancel(const RouterMessage& m, const wire::CancelSweep& c);
   void OnExtend(const RouterMessage& m, const wire::ExtendSweep& x);
   void OnUpdate(const RouterMessage& m, const wire::UpdateSweep& u);
+  // Ask and tell (coordinator/ask_tell.cc).
+  void OnAsk(const RouterMessage& m, const wire::AskJob& a);
+  void OnTell(const RouterMessage& m, const wire::TellEpisodes& t);
   void OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h);
   // Takes back the leased jobs the worker's heartbeat lists (after a restart), and holds its
   // running jobs to what it lists (see JobTable::Unlisted).

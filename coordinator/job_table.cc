@@ -152,6 +152,7 @@ void JobTable::Transition(Job& job, JobState to, bool written) {
   CountRunning(job, -1);
   job.state = to;
   CountRunning(job, +1);
+  if (to != JobState::kRunning) job.ask_ticket.clear();  // no tell of it is taken again
   if (IsActive(to)) {
     active_.insert(job.def.id);
   } else {
@@ -248,10 +249,63 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
   return out;
 }
 
+StatusOr<std::optional<Assignment>> JobTable::StartAsked(int64_t sweep_id,
+                                                         const std::string& ticket, double now,
+                                                         double lease_end) {
+  const auto at = std::find_if(queue_.begin(), queue_.end(), [&](int64_t id) {
+    const Job& job = jobs_.at(id);
+    return job.def.sweep_id == sweep_id && job.synced;
+  });
+  if (at == queue_.end()) return std::optional<Assignment>();
+  Job& job = jobs_.at(*at);
+  MCSWEEP_RETURN_IF_ERROR(store_.MarkRunning(job.def.id, "ask", job.attempt + 1, now));
+  queue_.erase(at);
+  Transition(job, JobState::kRunning, /*written=*/true);
+  ++job.attempt;
+  job.started_at = job.last_heard = now;
+  job.lease_end = lease_end;
+  job.ask_ticket = ticket;
+  job.worker = "ask";
+  Assignment a;
+  a.message.set_job_id(job.def.id);
+  a.message.set_attempt(job.attempt);
+  a.message.set_algorithm(job.def.algorithm);
+  a.message.set_params_json(job.def.params_json);
+  a.message.set_seed(job.def.seed);
+  return std::optional<Assignment>(std::move(a));
+}
+
+const Job* JobTable::Asked(int64_t job_id, int attempt, const std::string& ticket) const {
+  const Job* job = Find(job_id);
+  if (job == nullptr || !job->leased() || job->ask_ticket.empty() || job->attempt != attempt ||
+      job->ask_ticket.size() != ticket.size()) {
+    return nullptr;
+  }
+  unsigned char differ = 0;
+  for (size_t i = 0; i < ticket.size(); ++i) {
+    differ |= static_cast<unsigned char>(job->ask_ticket[i] ^ ticket[i]);
+  }
+  return differ == 0 ? job : nullptr;
+}
+
+void JobTable::Told(int64_t job_id, double lease_end, bool finished) {
+  Job* job = Get(job_id);
+  if (job == nullptr || job->ask_ticket.empty() || !job->leased()) return;
+  job->lease_end = lease_end;
+  if (!finished) return;
+  job->claimed_episodes = job->episodes_stored;
+  job->stopped = false;
+  job->rung = 0;
+  Complete(*job);
+}
+
 bool JobTable::Adopt(int64_t job_id, int attempt, const std::string& peer,
                      const std::string& worker, double now) {
   Job* job = Get(job_id);
-  if (job == nullptr || !job->leased() || job->attempt != attempt || peer.empty()) return false;
+  if (job == nullptr || !job->leased() || !job->ask_ticket.empty() || job->attempt != attempt ||
+      peer.empty()) {
+    return false;
+  }
   job->peer = peer;
   job->worker = worker;
   job->started_at = job->last_heard = now;

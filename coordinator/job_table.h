@@ -104,6 +104,8 @@ struct Job {
   double unlisted_since = 0;
   double last_heard = 0;
   double longest_gap = 0;
+  // Asked for (mcsweep ask): running on no worker, held by this ticket until its lease ends.
+  std::string ask_ticket;
   std::string error;  // failed: why
   // The last reported failure and the worker it came from: the same failure from a second
   // worker ends the job (a poison job is not handed to a third).
@@ -139,8 +141,18 @@ class JobTable {
   StatusOr<std::vector<Assignment>> Start(
       const std::vector<std::pair<std::string, std::string>>& slots, double now,
       const Fits& fits = nullptr);
-  // A leased job taken back by `peer` running `attempt`; false when it is not leased or the
-  // attempt differs.
+  // The first queued job of `sweep_id` with no pending write, started for an asker (mcsweep ask):
+  // running on no worker, held by `ticket` until `lease_end` (each tell extends it), and no
+  // worker takes it back. Written to the store first, as Start(). nullopt when none is queued.
+  StatusOr<std::optional<Assignment>> StartAsked(int64_t sweep_id, const std::string& ticket,
+                                                 double now, double lease_end);
+  // The job asked for at `attempt` and held by `ticket` (compared in constant time), or nullptr.
+  const Job* Asked(int64_t job_id, int attempt, const std::string& ticket) const;
+  // A tell of the asked job: its lease extended to `lease_end`, and, when `finished` (all its
+  // episodes are stored), it is done.
+  void Told(int64_t job_id, double lease_end, bool finished);
+  // A leased job taken back by `peer` running `attempt`; false when it is not leased (or was
+  // asked for) or the attempt differs.
   bool Adopt(int64_t job_id, int attempt, const std::string& peer, const std::string& worker,
              double now);
   // The running jobs on `peer`, in id order.

@@ -103,6 +103,7 @@ if(MCSWEEP_BUILD_TESTS)
   mcsweep_test(e2e_test
     e2e/agents_test.cc
     e2e/curve_test.cc
+    e2e/ask_tell_test.cc
     e2e/extend_test.cc
     e2e/search_extras_test.cc
     e2e/fault_test.cc

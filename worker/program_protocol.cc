@@ -123,6 +123,37 @@ std::string ProgramJobLine(const ProgramJob& job) {
   return j.dump();
 }
 
+std::string AskedJobLine(const AskedJob& asked) {
+  Json j = Json::parse(ProgramJobLine(asked.job));
+  j["checkpoint_dir"] = nullptr;
+  j["attempt"] = asked.attempt;
+  j["ticket"] = asked.ticket;
+  j["timeout"] = asked.timeout_seconds;
+  return j.dump();
+}
+
+StatusOr<AskedJob> ParseAskedJobLine(std::string_view line) {
+  const Json j = Json::parse(line, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object()) return Status::InvalidArgument("not a JSON object (the line ask printed)");
+  const auto integer = [&j](const char* key) -> std::optional<int64_t> {
+    const auto it = j.find(key);
+    if (it == j.end() || !it->is_number_integer()) return std::nullopt;
+    return it->get<int64_t>();
+  };
+  const auto job_id = integer("job_id"), attempt = integer("attempt");
+  const auto ticket = j.find("ticket");
+  if (!job_id || !attempt || *attempt < 1 || *attempt > INT32_MAX || ticket == j.end() ||
+      !ticket->is_string() || ticket->get<std::string>().size() != 32) {
+    return Status::InvalidArgument(
+        "expected the line ask printed: its job_id, attempt and ticket (32 hex digits)");
+  }
+  AskedJob out;
+  out.job.job_id = *job_id;
+  out.attempt = static_cast<int>(*attempt);
+  out.ticket = ticket->get<std::string>();
+  return out;
+}
+
 EpisodeResult AsEpisodeResult(const ProgramEpisode& e) {
   EpisodeResult r;
   r.episode = e.episode;

@@ -42,6 +42,19 @@ StatusOr<std::pair<std::string, int64_t>> ProgramParamsAndEpisodes(const std::st
 
 // The job as the first line of the program's stdin (no newline).
 std::string ProgramJobLine(const ProgramJob& job);
+// A job asked for (mcsweep ask): the job's line as a program gets it (no resume, no checkpoint
+// directory), with what a tell of it must show: its attempt, its ticket, and how long the
+// coordinator waits between two tells.
+struct AskedJob {
+  ProgramJob job;
+  int attempt = 0;
+  std::string ticket;
+  double timeout_seconds = 0;
+};
+std::string AskedJobLine(const AskedJob& asked);
+// An AskedJobLine read back; InvalidArgument saying what is missing or wrong.
+StatusOr<AskedJob> ParseAskedJobLine(std::string_view line);
+
 // Control lines: write a checkpoint at the next episode boundary; end after episode `k` (with a
 // checkpoint), a scheduler's rung.
 std::string CheckpointRequestLine();

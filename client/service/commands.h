@@ -67,6 +67,29 @@ struct RunOptions {
 int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::ostream& out,
                 std::ostream& err);
 
+// Where ask and tell reach their coordinator.
+struct AskTellWhere {
+  std::string coordinator;  // an endpoint; empty: this user's private socket
+  int timeout_ms = 10000;
+  ClientKeyOptions keys;
+};
+// `ask SWEEP`: a job of a program's sweep taken for a loop of one's own, printed as the line a
+// program gets (with its attempt, its ticket and the coordinator's timeout). Exit 1 when
+// nothing is queued now (the reason on stderr).
+struct AskOptions {
+  int64_t sweep_id = 0;
+  AskTellWhere where;
+};
+int RunAsk(const AskOptions& options, std::ostream& out, std::ostream& err);
+// `tell JOB_FILE --episodes FILE`: the episodes (the contract's lines) of the job ask printed to
+// JOB_FILE, stored as any job's; the job is done once all of them are.
+struct TellOptions {
+  std::string job_file;
+  std::string episodes_file;
+  AskTellWhere where;
+};
+int RunTell(const TellOptions& options, std::ostream& out, std::ostream& err);
+
 // Where a stored sweep is changed: through a coordinator (its workers run what the change adds),
 // or in this process on a database as `run` does, to the sweep's end (interrupted, the same
 // command resumes it).

@@ -12,7 +12,8 @@
 namespace mcsweep::test {
 
 // Every row of every table of `db` (read through SQLite's backup, so a coordinator's WAL is in
-// it), wall times (and the worker that ran each job) left out: what "the same database" means.
+// it), wall times (and the worker that ran each job, and its attempts: a worker lost under load
+// runs it again, equal) left out: what "the same database" means.
 inline std::string Contents(const std::string& db) {
   sqlite3* from = nullptr;
   sqlite3* s = nullptr;
@@ -26,7 +27,7 @@ inline std::string Contents(const std::string& db) {
   }
   sqlite3_close(from);
   EXPECT_EQ(sqlite3_exec(s,
-                         "UPDATE jobs SET worker = NULL, started_at = NULL, finished_at = NULL;"
+                         "UPDATE jobs SET worker = NULL, started_at = NULL, finished_at = NULL, attempts = 0;"
                          "UPDATE sweeps SET created_at = 0; UPDATE episodes SET seconds = 0;"
                          "UPDATE models SET saved_at = 0; UPDATE checkpoints SET saved_at = 0;"
                          "UPDATE search_ends SET at = 0;",

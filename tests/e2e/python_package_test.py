@@ -2,7 +2,8 @@
 """The Python package (client/python/mcsweep) against a real coordinator and worker on loopback:
 a program's sweep submitted from Python, its trainer written with the package's helper
 (tests/worker/toy_program.py), waited for, and read back as DataFrames from the coordinator and
-from the database file, which must agree; and the committed protobuf module must be what protoc
+from the database file, which must agree; a loop of its own asking for the jobs of a program no
+worker runs and telling their episodes (Study); and the committed protobuf module must be what protoc
 makes of proto/mcsweep.proto. usage: python_package_test.py MCSWEEP_BINARY SOURCE_DIR"""
 import os
 import re
@@ -24,7 +25,7 @@ subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
                 os.path.join(installed, "src")], check=True,
                env=dict(os.environ, PIP_ROOT_USER_ACTION="ignore"))
 sys.path.insert(0, os.path.join(installed, "site"))
-from mcsweep.client import Client, McsweepError  # noqa: E402
+from mcsweep.client import Client, McsweepError, Study  # noqa: E402
 import mcsweep  # noqa: E402
 
 failures = []
@@ -89,6 +90,7 @@ with tempfile.TemporaryDirectory() as tmp:
             except McsweepError as e:
                 check("program: expected a program's name" in str(e), "its message: %s" % e)
             from_coordinator = (client.status(), jobs, curve)
+
         with Client(db=db) as local:
             status, jobs2, curve2 = local.status(), local.results(sweep), \
                 local.episodes(int(jobs.job_id[0]))
@@ -106,6 +108,32 @@ with tempfile.TemporaryDirectory() as tmp:
               "the score is the objective's: the final moving average")
         check(curve2.drop(columns=["seconds"]).equals(from_coordinator[2].drop(columns=["seconds"])),
               "episodes from the file and from the coordinator agree")
+        # Ask and tell: a program no worker runs, its jobs taken by this loop.
+        with Client(endpoint) as client:
+            asked = client.submit(text="name: asked\nalgorithm: program\nprogram: mine\n"
+                                  "episodes: 5\nparameters:\n  x: [1.5, 2.5]\n")
+        with Study(asked, coordinator=endpoint) as study:
+            told = []
+            for _ in range(5):
+                job = study.ask()
+                if job is None:
+                    break
+                episodes = [{"episode": i, "reward": -job.params["x"] * i, "steps": i,
+                             "metrics": {"x": job.params["x"]}} for i in range(job.episodes)]
+                told.append((job, study.tell(job, episodes)))
+            check([t[1] for t in told] == [(5, True), (5, True)],
+                  "two jobs asked and told, each done: %s" % [t[1] for t in told])
+            check(sorted(t[0].params["x"] for t in told) == [1.5, 2.5], "their parameters")
+            try:
+                study.tell(told[0][0], [{"episode": 0, "reward": 0, "steps": 0}])
+                check(False, "a done job's ticket is spent")
+            except McsweepError as e:
+                check("not asked for with that ticket" in str(e), "its message: %s" % e)
+        with Client(endpoint) as client:
+            check(client.status(asked).done.tolist() == [2], "the asked sweep is done")
+            rewards = client.episodes(int(told[0][0].job_id)).total_reward.tolist()
+            check(rewards == [-told[0][0].params["x"] * i for i in range(5)],
+                  "its episodes as told: %s" % rewards)
     finally:
         for p in (worker, coordinator):
             if p is not None:

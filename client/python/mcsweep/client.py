@@ -10,6 +10,15 @@ frame, a DEALER socket to the coordinator's ROUTER) or straight from a results d
         jobs = c.results(sweep)                 # a row per job, a column per parameter
         curve = c.episodes(int(jobs.job_id[0])) # a row per episode, metric.NAME columns
 
+Ask and tell: a loop of one's own takes the jobs of a program's sweep and tells their episodes:
+
+    from mcsweep.client import Study
+
+    study = Study(sweep=1)                      # a coordinator, as Client takes it
+    while (job := study.ask()) is not None:     # None: nothing queued now
+        rewards = train(job.params, job.seed, job.episodes)
+        study.tell(job, [{"episode": i, "reward": r, "steps": 200} for i, r in enumerate(rewards)])
+
 Needs Debian's python3-zmq, python3-protobuf and python3-pandas (a database alone needs no zmq).
 Without CURVE keys only: a coordinator reached over TCP with keys is for the mcsweep binary.
 """
@@ -140,6 +149,51 @@ class _Coordinator:
     def cancel(self, sweep_id):
         reply = self.ask(lambda e: setattr(e.cancel, "sweep_id", sweep_id)).cancel_reply
         return reply.cancelled, reply.stopping
+
+    def ask_job(self, sweep_id):
+        reply = self.ask(lambda e: setattr(e.ask, "sweep_id", sweep_id)).ask_reply
+        return None if reply.none else AskedJob(reply)
+
+    def tell(self, job, episodes):
+        reply = None
+        for start in range(0, max(len(episodes), 1), TELL_CHUNK):
+            def fill(e, chunk=episodes[start:start + TELL_CHUNK]):
+                e.tell.job_id = job.job_id
+                e.tell.attempt = job.attempt
+                e.tell.ticket = job.ticket
+                for row in chunk:
+                    ep = e.tell.episodes.add()
+                    ep.episode = int(row["episode"])
+                    ep.total_reward = float(row["reward"])
+                    ep.steps = int(row["steps"])
+                    ep.epsilon = float("nan")  # a program's episode has none
+                    ep.eval_reward = float("nan")
+                    for name, value in row.get("metrics", {}).items():
+                        m = ep.metrics.add()
+                        m.name = name
+                        m.value = float(value)
+            reply = self.ask(fill).tell_reply
+        return reply.episodes, reply.done
+
+
+# The episodes one tell carries (a job's may come in several).
+TELL_CHUNK = 10000
+
+
+class AskedJob:
+    """A job of a program's sweep taken by ask: what its program would get (job_id, sweep_id,
+    seed, episodes, params), and what its tell shows (attempt, ticket)."""
+
+    def __init__(self, reply):
+        params = json.loads(reply.params_json)
+        self.episodes = int(params.pop("episodes"))
+        self.params = params
+        self.job_id = reply.job_id
+        self.sweep_id = reply.sweep_id
+        self.seed = reply.seed
+        self.attempt = reply.attempt
+        self.ticket = reply.ticket
+        self.timeout = reply.timeout_seconds
 
 
 class _Database:
@@ -290,3 +344,30 @@ class Client:
         if not isinstance(self._source, _Coordinator):
             raise McsweepError("cancel needs a coordinator; this client reads a database")
         return self._source.cancel(sweep_id)
+
+
+class Study:
+    """Ask and tell on sweep `sweep` of a coordinator (as Client takes it): ask() takes its next
+    job (None when nothing is queued now), tell(job, episodes) stores its episodes, each a dict
+    {"episode": i, "reward": r, "steps": s, "metrics": {...}} as a program prints them."""
+
+    def __init__(self, sweep, coordinator=None, timeout=10.0):
+        self.sweep = sweep
+        self._coordinator = _Coordinator(coordinator or private_endpoint(), timeout)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        self._coordinator.close()
+
+    def ask(self):
+        return self._coordinator.ask_job(self.sweep)
+
+    def tell(self, job, episodes):
+        """Stores `episodes` (in order; those stored already must come again equal): (episodes
+        stored in all, whether the job is done)."""
+        return self._coordinator.tell(job, list(episodes))
