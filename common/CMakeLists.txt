@@ -29,6 +29,7 @@ add_library(mcsweep_common
   sweep_spec_pbt.cc
   sweep_spec_search.cc
   sweep_spec_conditions.cc
+  cmaes.cc
   text.cc
   tpe.cc
   transport.cc

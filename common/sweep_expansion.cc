@@ -1,9 +1,11 @@
 #include "common/sweep_expansion.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <set>
 
+#include "common/cmaes.h"
 #include "common/nsga2.h"
 #include "common/rng.h"
 #include "common/tpe.h"
@@ -72,6 +74,97 @@ StatusOr<std::vector<ParamSet>> RandomConfigurations(const SweepSpec& spec, cons
     configs.push_back(std::move(set));
   }
   return configs;
+}
+
+// CMA-ES's next members after `history` (every configuration tried, in order; unscored ones
+// with a score that is not finite), each a value per distribution: the unit cube mapped to each
+// range (a log scale's logarithm; an integer's range half a step wider each side, rounded).
+std::vector<std::vector<ParamValue>> ProposeCma(const SweepSpec& spec,
+                                                const std::vector<const ParamSpec*>& specs,
+                                                const std::vector<TpeTrial>& history) {
+  struct Range {
+    double lo, hi;
+    bool log, integer;
+  };
+  std::vector<Range> ranges;
+  for (size_t i = 0; i < specs.size(); ++i) {
+    const SweepSpec::Distribution& d = spec.distributions[i];
+    const bool integer = specs[i]->type == ParamType::kInt;
+    const bool log = d.draw == ParamDraw::kLogUniform;
+    double lo = integer ? d.lo - 0.5 : d.lo, hi = integer ? d.hi + 0.5 : d.hi;
+    if (log) lo = std::log(integer ? std::max(lo, d.lo / 2) : lo), hi = std::log(hi);
+    ranges.push_back({lo, hi, log, integer});
+  }
+  std::vector<CmaTrial> trials;
+  for (const TpeTrial& t : history) {
+    CmaTrial c;
+    for (size_t i = 0; i < ranges.size(); ++i) {
+      const ParamValue& v = t.values[i];
+      double x = std::holds_alternative<int64_t>(v) ? static_cast<double>(std::get<int64_t>(v))
+                                                    : std::get<double>(v);
+      if (ranges[i].log) x = std::log(x);
+      const double width = ranges[i].hi - ranges[i].lo;
+      c.x.push_back(width > 0 ? std::clamp((x - ranges[i].lo) / width, 0.0, 1.0) : 0.5);
+    }
+    c.score = t.score;
+    trials.push_back(std::move(c));
+  }
+  CmaOptions options;
+  options.population = spec.tpe_batch;
+  options.restarts = spec.cma_restarts;
+  const CmaProposal next = ProposeCmaGeneration(ranges.size(), trials, spec.sampler_seed, options);
+  std::vector<std::vector<ParamValue>> out;
+  for (const std::vector<double>& point : next.points) {
+    std::vector<ParamValue> values;
+    for (size_t i = 0; i < ranges.size(); ++i) {
+      const SweepSpec::Distribution& d = spec.distributions[i];
+      double x = ranges[i].lo + point[i] * (ranges[i].hi - ranges[i].lo);
+      if (ranges[i].log) x = std::exp(x);
+      if (ranges[i].integer) {
+        values.push_back(std::clamp(static_cast<int64_t>(std::llround(x)),
+                                    static_cast<int64_t>(std::ceil(d.lo)),
+                                    static_cast<int64_t>(d.hi)));
+      } else {
+        values.push_back(std::clamp(x, d.lo, d.hi));
+      }
+    }
+    out.push_back(std::move(values));
+  }
+  return out;
+}
+
+// TPE's options for proposals [first, first + n) of `spec`: the given configurations among
+// them (each value in the distributions' order), and, with conditional parameters, which of a
+// proposal's values do not exist in it (over `base`, which must outlive them).
+TpeOptions TpeOptionsFor(const SweepSpec& spec, const ParamSet& base, int64_t first, int64_t n) {
+  TpeOptions options;
+  options.startup = spec.tpe_startup;
+  options.candidates = spec.tpe_candidates;
+  options.multivariate = spec.tpe_multivariate;
+  for (int64_t j = 0; j < n; ++j) {
+    std::vector<std::optional<ParamValue>> given(spec.distributions.size());
+    if (first + j < static_cast<int64_t>(spec.enqueued.size())) {
+      for (const auto& [name, value] : spec.enqueued[static_cast<size_t>(first + j)]) {
+        for (size_t i = 0; i < spec.distributions.size(); ++i) {
+          if (spec.distributions[i].name == name) given[i] = value;
+        }
+      }
+    }
+    options.given.push_back(std::move(given));
+  }
+  if (!spec.conditions.empty()) {
+    options.absent_of = [&spec, &base](const std::vector<ParamValue>& values) {
+      std::map<std::string, ParamValue> all = base.values();
+      for (size_t i = 0; i < values.size(); ++i) all[spec.distributions[i].name] = values[i];
+      RemoveAbsent(spec.conditions, &all);
+      std::vector<bool> absent;
+      for (const SweepSpec::Distribution& d : spec.distributions) {
+        absent.push_back(all.count(d.name) == 0);
+      }
+      return absent;
+    };
+  }
+  return options;
 }
 
 }  // namespace
@@ -176,40 +269,24 @@ StatusOr<std::vector<JobSpec>> ExpandTpeBatch(const SweepSpec& spec, const std::
                    std::make_move_iterator(drawn->end()));
     return WithSeeds(spec, file, params, configs, check);
   }
+  std::vector<std::vector<ParamValue>> proposed;
   TpeOptions options;
-  options.startup = spec.tpe_startup;
-  options.candidates = spec.tpe_candidates;
-  options.multivariate = spec.tpe_multivariate;
-  // The given configurations among this batch's, each value in the distributions' order.
-  for (int64_t j = 0; j < n; ++j) {
-    std::vector<std::optional<ParamValue>> given(spec.distributions.size());
-    if (first + j < static_cast<int64_t>(spec.enqueued.size())) {
-      for (const auto& [name, value] : spec.enqueued[static_cast<size_t>(first + j)]) {
-        for (size_t i = 0; i < spec.distributions.size(); ++i) {
-          if (spec.distributions[i].name == name) given[i] = value;
-        }
-      }
+  if (spec.method == SweepSpec::Method::kCmaes) {
+    // A generation's next members, from where the history ends (it may be cut part-way).
+    const int64_t from = static_cast<int64_t>(history.size());
+    proposed = ProposeCma(spec, specs, history);
+    if (static_cast<int64_t>(proposed.size()) > spec.count - from) {
+      proposed.resize(static_cast<size_t>(std::max<int64_t>(0, spec.count - from)));
     }
-    options.given.push_back(std::move(given));
+    options = TpeOptionsFor(spec, *base, from, static_cast<int64_t>(proposed.size()));
+  } else {
+    options = TpeOptionsFor(spec, *base, first, n);
+    proposed = spec.method == SweepSpec::Method::kNsga2
+                   ? ProposeNsga2Batch(spec.distributions, specs, history, n, spec.sampler_seed,
+                                       batch_index, spec.tpe_batch)
+                   : ProposeTpeBatch(spec.distributions, specs, history, n, spec.sampler_seed,
+                                     batch_index, options);
   }
-  if (!spec.conditions.empty()) {
-    options.absent_of = [&spec, &base](const std::vector<ParamValue>& values) {
-      std::map<std::string, ParamValue> all = base->values();
-      for (size_t i = 0; i < values.size(); ++i) all[spec.distributions[i].name] = values[i];
-      RemoveAbsent(spec.conditions, &all);
-      std::vector<bool> absent;
-      for (const SweepSpec::Distribution& d : spec.distributions) {
-        absent.push_back(all.count(d.name) == 0);
-      }
-      return absent;
-    };
-  }
-  std::vector<std::vector<ParamValue>> proposed =
-      spec.method == SweepSpec::Method::kNsga2
-          ? ProposeNsga2Batch(spec.distributions, specs, history, n, spec.sampler_seed, batch_index,
-                              spec.tpe_batch)
-          : ProposeTpeBatch(spec.distributions, specs, history, n, spec.sampler_seed, batch_index,
-                            options);
   for (size_t j = 0; j < proposed.size(); ++j) {
     std::vector<ParamValue>& values = proposed[j];
     for (size_t i = 0; i < values.size(); ++i) {

@@ -177,6 +177,9 @@ std::string CanonicalSpec(const SweepSpec& spec) {
     line("models", fmt::format("{} {} {}", static_cast<int>(m.keep), m.best, m.per_configuration));
   }
   ChangeLines(spec, line);
+  if (spec.method == SweepSpec::Method::kCmaes) {
+    line("cmaes", fmt::format("{} {}", spec.tpe_batch, spec.cma_restarts));
+  }
   if (spec.method == SweepSpec::Method::kNsga2) {
     line("nsga2", std::to_string(spec.tpe_batch));
   }

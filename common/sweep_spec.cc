@@ -130,10 +130,10 @@ Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& file,
 
 const std::set<std::string>& TopLevelKeys() {
   static const std::set<std::string> kKeys = {
-      "name",   "algorithm", "episodes",   "max_steps",  "seeds",         "repeats",
-      "method", "count",     "seed",       "parameters", "scheduler",     "tpe",
-      "models", "program",   "timeout",    "pbt",        "objective",     "objectives",
-      "nsga2",  "enqueue",   "start_from", "budget",     "max_concurrent"};
+      "name",   "algorithm", "episodes",   "max_steps",  "seeds",          "repeats",
+      "method", "count",     "seed",       "parameters", "scheduler",      "tpe",
+      "models", "program",   "timeout",    "pbt",        "objective",      "objectives",
+      "nsga2",  "enqueue",   "start_from", "budget",     "max_concurrent", "cmaes"};
   return kKeys;
 }
 
@@ -219,15 +219,13 @@ StatusOr<SweepSpec::Method> MethodOf(const YAML::Node& node, const std::string& 
   auto method = StringFromNode(node, file, "method");
   if (!method.ok()) return method.status();
   static const std::map<std::string, SweepSpec::Method> kMethods = {
-      {"grid", SweepSpec::Method::kGrid},
-      {"random", SweepSpec::Method::kRandom},
-      {"tpe", SweepSpec::Method::kTpe},
-      {"nsga2", SweepSpec::Method::kNsga2},
-      {"pbt", SweepSpec::Method::kPbt}};
+      {"grid", SweepSpec::Method::kGrid},   {"random", SweepSpec::Method::kRandom},
+      {"tpe", SweepSpec::Method::kTpe},     {"nsga2", SweepSpec::Method::kNsga2},
+      {"cmaes", SweepSpec::Method::kCmaes}, {"pbt", SweepSpec::Method::kPbt}};
   const auto known = kMethods.find(*method);
   if (known == kMethods.end()) {
     return Bad(file, node, "method",
-               "expected grid, random, tpe, nsga2 or pbt, got '" + *method + "'");
+               "expected grid, random, tpe, nsga2, cmaes or pbt, got '" + *method + "'");
   }
   return known->second;
 }
@@ -243,6 +241,33 @@ Status CheckPbtKeys(const YAML::Node& root, const std::string& file, const Sweep
                "a pbt sweep's members are its pbt.population, not count");
   }
   if (!root["pbt"]) return Status::InvalidArgument(file + ": pbt: missing (method: pbt)");
+  return Status::Ok();
+}
+
+// method: cmaes's section, `cmaes: {population: N, restarts: true|false}`.
+Status ParseCmaes(const YAML::Node& root, const std::string& file, SweepSpec* spec) {
+  const YAML::Node c = root["cmaes"];
+  if (c && spec->method != SweepSpec::Method::kCmaes) {
+    return Bad(file, c, "cmaes", "only with method: cmaes");
+  }
+  if (!c) return Status::Ok();
+  if (!c.IsMap()) return Bad(file, c, "cmaes", "expected {population: N, restarts: BOOL}");
+  for (const auto& kv : c) {
+    const std::string key = kv.first.Scalar();
+    if (key == "population") {
+      auto v = IntFromNode(kv.second, file, "cmaes.population", 2, 1000);
+      if (!v.ok()) return v.status();
+      spec->cma_population = *v;
+    } else if (key == "restarts") {
+      if (!kv.second.IsScalar() ||
+          (kv.second.Scalar() != "true" && kv.second.Scalar() != "false")) {
+        return Bad(file, kv.second, "cmaes.restarts", "expected true or false");
+      }
+      spec->cma_restarts = kv.second.Scalar() == "true";
+    } else {
+      return Bad(file, kv.first, "cmaes." + key, "unknown key; expected population or restarts");
+    }
+  }
   return Status::Ok();
 }
 
@@ -263,11 +288,13 @@ Status ParseMethod(const YAML::Node& root, const std::string& file, SweepSpec* s
     if (!count.ok()) return count.status();
     spec->count = *count;
   } else if (root["count"] && !spec->sampled()) {
-    return Bad(file, root["count"], "count", "only with method: random or tpe");
+    return Bad(file, root["count"], "count",
+               "only with a search (method: random, tpe, nsga2 or cmaes)");
   }
   if (root["tpe"] && spec->method != SweepSpec::Method::kTpe) {
     return Bad(file, root["tpe"], "tpe", "only with method: tpe");
   }
+  MCSWEEP_RETURN_IF_ERROR(ParseCmaes(root, file, spec));
   if (root["nsga2"] && spec->method != SweepSpec::Method::kNsga2) {
     return Bad(file, root["nsga2"], "nsga2", "only with method: nsga2");
   }
@@ -620,7 +647,7 @@ StatusOr<SweepSpec> ParseRoot(const YAML::Node& root, const std::string& file,
   }
   MCSWEEP_RETURN_IF_ERROR(ParseSearchExtras(root, file, **params, &spec));
   MCSWEEP_RETURN_IF_ERROR(ParseObjective(root, file, **params, &spec));
-  MCSWEEP_RETURN_IF_ERROR(CheckBudgetObjectives(root, file, spec));
+  MCSWEEP_RETURN_IF_ERROR(CheckSearchObjectives(root, file, &spec));
   MCSWEEP_RETURN_IF_ERROR(CheckSchedules(root, file, **params, spec));
   if (root["models"]) MCSWEEP_RETURN_IF_ERROR(ParseModels(root["models"], file, &spec.models));
   return spec;
@@ -686,6 +713,8 @@ std::string MethodName(SweepSpec::Method method) {
       return "pbt";
     case SweepSpec::Method::kNsga2:
       return "nsga2";
+    case SweepSpec::Method::kCmaes:
+      return "cmaes";
   }
   return "?";
 }

@@ -152,7 +152,7 @@ struct ConditionalParam {
 };
 
 struct SweepSpec {
-  enum class Method { kGrid, kRandom, kTpe, kPbt, kNsga2 };
+  enum class Method { kGrid, kRandom, kTpe, kPbt, kNsga2, kCmaes };
   using Draw = ParamDraw;
 
   struct Axis {  // grid: one swept parameter and its values, in file order
@@ -191,6 +191,10 @@ struct SweepSpec {
   int64_t tpe_startup = 10;
   int64_t tpe_candidates = 24;
   bool tpe_multivariate = false;
+  // method: cmaes (common/cmaes.h): its first population (0: 4 + floor(3 ln n); tpe_batch is
+  // that too) and whether it restarts with twice the population when it stops improving.
+  int64_t cma_population = 0;
+  bool cma_restarts = true;
   // method: pbt. count is its population.
   std::optional<PbtSpec> pbt;
   // Parameters given a schedule; each one's value at episode 0 is among `fixed` too.
@@ -221,7 +225,9 @@ struct SweepSpec {
 
   bool sampled() const { return method != Method::kGrid; }
   // A search that proposes batch after batch from the scores of the batches before (tpe, nsga2).
-  bool searched() const { return method == Method::kTpe || method == Method::kNsga2; }
+  bool searched() const {
+    return method == Method::kTpe || method == Method::kNsga2 || method == Method::kCmaes;
+  }
   // Its configurations queued batch by batch (of tpe_batch), each once those before have ended:
   // a search, and a random search with a budget (whose batches are its draws in order).
   bool batched() const { return searched() || (method == Method::kRandom && budget); }

@@ -67,9 +67,9 @@ Status ParseConditions(const std::vector<std::pair<std::string, YAML::Node>>& pe
 // `max_concurrent:`), after its parameters.
 Status ParseSearchExtras(const YAML::Node& root, const std::string& file,
                          const std::vector<ParamSpec>& params, SweepSpec* spec);
-// After the objectives: a budget's target is refused under several.
-Status CheckBudgetObjectives(const YAML::Node& root, const std::string& file,
-                             const SweepSpec& spec);
+// After the objectives: a budget's target is refused under several; CMA-ES takes one objective
+// and numeric ranges, and its population sets spec->tpe_batch.
+Status CheckSearchObjectives(const YAML::Node& root, const std::string& file, SweepSpec* spec);
 
 }  // namespace mcsweep
 

@@ -7,6 +7,7 @@
 #include <set>
 #include <string>
 
+#include "common/cmaes.h"
 #include "common/sweep_spec_parts.h"
 #include "common/text.h"
 #include "common/yaml_nodes.h"
@@ -64,8 +65,8 @@ StatusOr<GivenConfiguration> ParseGiven(const YAML::Node& item, const std::strin
 Status ParseEnqueue(const YAML::Node& node, const std::string& file,
                     const std::vector<ParamSpec>& params, SweepSpec* spec) {
   using M = SweepSpec::Method;
-  if (spec->method != M::kRandom && spec->method != M::kTpe && spec->method != M::kNsga2) {
-    return Bad(file, node, "enqueue", "only with method: random, tpe or nsga2");
+  if (!spec->sampled() || spec->method == M::kPbt) {
+    return Bad(file, node, "enqueue", "only with method: random, tpe, nsga2 or cmaes");
   }
   if (!node.IsSequence() || node.size() == 0) {
     return Bad(file, node, "enqueue", "expected a non-empty list of configurations");
@@ -110,8 +111,8 @@ Status ParseStartFrom(const YAML::Node& node, const std::string& file, SweepSpec
 
 Status ParseBudget(const YAML::Node& node, const std::string& file, SweepSpec* spec) {
   using M = SweepSpec::Method;
-  if (spec->method != M::kRandom && spec->method != M::kTpe && spec->method != M::kNsga2) {
-    return Bad(file, node, "budget", "only with method: random, tpe or nsga2");
+  if (!spec->sampled() || spec->method == M::kPbt) {
+    return Bad(file, node, "budget", "only with method: random, tpe, nsga2 or cmaes");
   }
   if (!node.IsMap() || node.size() == 0) {
     return Bad(file, node, "budget", "expected a mapping of seconds, target or max_failed");
@@ -164,14 +165,31 @@ Status ParseSearchExtras(const YAML::Node& root, const std::string& file,
   return Status::Ok();
 }
 
-// The target is the first objective's value; with several, no one score reaches it.
-Status CheckBudgetObjectives(const YAML::Node& root, const std::string& file,
-                             const SweepSpec& spec) {
-  if (spec.budget && spec.budget->target && !spec.objectives.empty()) {
-    return Bad(
-        file, root["budget"]["target"], "budget.target",
-        "a target needs one objective; this sweep has " + std::to_string(spec.objectives.size()));
+Status CheckSearchObjectives(const YAML::Node& root, const std::string& file, SweepSpec* spec) {
+  // The target is the first objective's value; with several, no one score reaches it.
+  if (spec->budget && spec->budget->target && !spec->objectives.empty()) {
+    return Bad(file, root["budget"]["target"], "budget.target",
+               "a target needs one objective; this sweep has " +
+                   std::to_string(spec->objectives.size()));
   }
+  if (spec->method != SweepSpec::Method::kCmaes) return Status::Ok();
+  // CMA-ES moves a mean through a space of numbers, ranked by one score.
+  if (!spec->objectives.empty()) {
+    return Bad(file, root["objectives"], "objectives",
+               "CMA-ES ranks by one objective; for several use method: tpe or nsga2");
+  }
+  for (const SweepSpec::Distribution& d : spec->distributions) {
+    if (d.draw == ParamDraw::kChoice) {
+      return Bad(file, root["parameters"][d.name], "parameters." + d.name,
+                 "CMA-ES covers real and integer ranges ({uniform: ...} or {log_uniform: ...}); "
+                 "a choice needs method: tpe");
+    }
+  }
+  if (spec->distributions.empty()) {
+    return Bad(file, root["method"], "method", "cmaes needs a parameter to search");
+  }
+  spec->tpe_batch = spec->cma_population > 0 ? spec->cma_population
+                                             : CmaDefaultPopulation(spec->distributions.size());
   return Status::Ok();
 }
 

@@ -36,7 +36,7 @@ StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
 
 StatusOr<std::vector<WarmTrial>> ScoredConfigurations(ResultsReader& store,
                                                       const std::vector<SweepJob>& jobs,
-                                                      const SweepSpec& spec) {
+                                                      const SweepSpec& spec, bool all) {
   const size_t objectives = spec.AllObjectives().size();
   std::vector<std::vector<ConfigScore>> by_objective;
   for (size_t k = 0; k < objectives; ++k) {
@@ -46,7 +46,7 @@ StatusOr<std::vector<WarmTrial>> ScoredConfigurations(ResultsReader& store,
   }
   std::vector<WarmTrial> out;
   for (size_t i = 0; i < by_objective[0].size(); ++i) {
-    if (by_objective[0][i].seeds == 0) continue;
+    if (by_objective[0][i].seeds == 0 && !all) continue;
     WarmTrial t;
     t.params_json = by_objective[0][i].params_json;
     for (size_t k = 0; k < objectives; ++k) t.scores.push_back(by_objective[k][i].score);
@@ -56,13 +56,14 @@ StatusOr<std::vector<WarmTrial>> ScoredConfigurations(ResultsReader& store,
 }
 
 std::optional<TpeTrial> TrialOf(const SweepSpec& spec, const std::vector<ParamSpec>& params,
-                                const WarmTrial& scored, std::string* why) {
+                                const WarmTrial& scored, std::string* why, bool unscored) {
   const auto refuse = [why](const std::string& reason) {
     if (why != nullptr) *why = reason;
     return std::nullopt;
   };
   const std::vector<Objective> objectives = spec.AllObjectives();
-  if (scored.scores.size() != objectives.size() || !std::isfinite(scored.scores[0])) {
+  if (scored.scores.size() != objectives.size() ||
+      (!std::isfinite(scored.scores[0]) && !unscored)) {
     return refuse("no score by this sweep's objective");
   }
   TpeTrial trial;

@@ -30,17 +30,19 @@ StatusOr<std::vector<ConfigScore>> ScoreSearch(ResultsReader& store,
                                                const std::vector<SweepJob>& jobs,
                                                const SweepSpec& spec, size_t position = 0);
 
-// The configurations of `jobs` that score by `spec`'s first objective, each with its score by
-// every one of them (unoriented), in the order tried.
+// The configurations of `jobs` that score by `spec`'s first objective (every one, when `all`:
+// NaN for none), each with its score by every one of them (unoriented), in the order tried.
 StatusOr<std::vector<WarmTrial>> ScoredConfigurations(ResultsReader& store,
                                                       const std::vector<SweepJob>& jobs,
-                                                      const SweepSpec& spec);
+                                                      const SweepSpec& spec, bool all = false);
 
 // `scored` as the search's history holds it: its value of each of `spec`'s distributions and its
 // scores oriented (higher better). nullopt when a value is missing, is not one the distribution
-// can give, or it has no score; `why` (when given) then says which.
+// can give, or it has no score (unless `unscored`: its score then NaN); `why` (when given) then
+// says which.
 std::optional<TpeTrial> TrialOf(const SweepSpec& spec, const std::vector<ParamSpec>& params,
-                                const WarmTrial& scored, std::string* why = nullptr);
+                                const WarmTrial& scored, std::string* why = nullptr,
+                                bool unscored = false);
 
 // `start_from:`'s sweep read (spec.start_from set) for a sweep file named `file`: its scored
 // configurations that fit `spec`'s space, and how many did not (the first one's reason too).

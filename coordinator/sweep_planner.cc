@@ -110,7 +110,9 @@ std::string WhyNotExtended(const SweepSpec& spec, int64_t count) {
     return "its scheduler ranks every configuration at each rung, so the new ones would have "
            "changed the decisions already taken";
   }
-  if (spec.searched() && spec.count % spec.tpe_batch != 0) {
+  // (CMA-ES's generation goes on from the same state and streams, whatever it was cut at.)
+  if (spec.searched() && spec.method != SweepSpec::Method::kCmaes &&
+      spec.count % spec.tpe_batch != 0) {
     return "its last batch was cut short at " + std::to_string(spec.count % spec.tpe_batch) +
            " of " + std::to_string(spec.tpe_batch) +
            " configurations: the rest of that batch, proposed now, would learn from its results, "
@@ -457,10 +459,12 @@ StatusOr<std::vector<TpeTrial>> SweepPlanner::SearchHistory(int64_t sweep_id,
                                                             std::vector<TpeTrial>* own) {
   auto found = SpecParams(spec, algorithms_);
   if (!found.ok()) return found.status();
-  auto scored = ScoredConfigurations(store_, jobs, spec);
+  // CMA-ES replays its generations whole: every configuration, those without a score too.
+  const bool all = spec.method == SweepSpec::Method::kCmaes;
+  auto scored = ScoredConfigurations(store_, jobs, spec, all);
   if (!scored.ok()) return scored.status();
   for (const WarmTrial& t : *scored) {
-    if (auto trial = TrialOf(spec, **found, t)) own->push_back(*std::move(trial));
+    if (auto trial = TrialOf(spec, **found, t, nullptr, all)) own->push_back(*std::move(trial));
   }
   // What it started from comes first, as it was when the search began.
   std::vector<TpeTrial> history;

@@ -38,6 +38,7 @@ if(MCSWEEP_BUILD_TESTS)
     common/score_test.cc
     common/sweep_spec_test.cc
     common/conditions_test.cc
+    common/cmaes_test.cc
     common/pbt_spec_test.cc
     common/status_test.cc
     common/text_test.cc

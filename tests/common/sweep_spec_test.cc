@@ -320,7 +320,7 @@ TEST(SweepSpecTest, BadTpeSettingsNameTheirLineAndKey) {
   EXPECT_EQ(Error(head + "method: tpe\ncount: 4\ntpe: {metric: loss}\n"),
             "s.yaml:5: tpe.metric: expected reward, eval, steps or env_steps");
   EXPECT_EQ(Error(head + "method: bayes\n"),
-            "s.yaml:3: method: expected grid, random, tpe, nsga2 or pbt, got 'bayes'");
+            "s.yaml:3: method: expected grid, random, tpe, nsga2, cmaes or pbt, got 'bayes'");
 }
 
 TEST(SweepSpecTest, AFileOverOneMebibyteIsRefusedUnread) {
@@ -839,7 +839,7 @@ TEST(SearchExtrasTest, ABadExtraIsRefusedWithItsFileLineAndKey) {
           "s.yaml:12: enqueue: expected a non-empty list");
   refused(
       "name: g\nalgorithm: qlearning\nparameters:\n  alpha: [0.1, 0.2]\nenqueue: [{alpha: 0.1}]\n",
-      "s.yaml:5: enqueue: only with method: random, tpe or nsga2");
+      "s.yaml:5: enqueue: only with method: random, tpe, nsga2 or cmaes");
   refused(Searched("random", "start_from: {db: a.db, sweep: 1}\n"),
           "s.yaml:12: start_from: only with method: tpe");
   refused(Searched("tpe", "start_from: {db: a.db}\n"), "start_from.sweep: missing");
@@ -855,7 +855,7 @@ TEST(SearchExtrasTest, ABadExtraIsRefusedWithItsFileLineAndKey) {
   refused(Searched("tpe", "budget: {batch: 2}\n"),
           "s.yaml:12: budget.batch: only for a random search");
   refused("name: g\nalgorithm: qlearning\nparameters:\n  alpha: [0.1, 0.2]\nbudget: {seconds: 5}\n",
-          "s.yaml:5: budget: only with method: random, tpe or nsga2");
+          "s.yaml:5: budget: only with method: random, tpe, nsga2 or cmaes");
   refused(
       Searched("tpe", "objectives: [reward, {metric: steps, mode: min}]\nbudget: {target: 1}\n"),
       "budget.target: a target needs one objective; this sweep has 2");
@@ -932,6 +932,51 @@ TEST(SearchExtrasTest, ARandomSearchWithABudgetIsItsDrawsInBatches) {
     batched.insert(batched.end(), jobs->begin(), jobs->end());
   }
   EXPECT_EQ(Configurations(batched), Configurations(*whole));
+}
+
+}  // namespace
+}  // namespace mcsweep
+
+namespace mcsweep {
+namespace {
+
+TEST(CmaesSpecTest, ACmaesSearchIsItsGenerationsInBatchesAndRefusesWhatItCannotSearch) {
+  const std::string file =
+      "name: c\nalgorithm: qlearning\nepisodes: 10\nmethod: cmaes\ncount: 13\nseed: 2\n"
+      "parameters:\n  alpha: {log_uniform: [0.01, 0.9]}\n  bins: {uniform: [10, 40]}\n";
+  auto spec = ParseSweepSpec(file, "s.yaml", Algorithms());
+  ASSERT_TRUE(spec.ok()) << spec.status().message();
+  EXPECT_TRUE(spec->batched());
+  EXPECT_EQ(spec->tpe_batch, 6);  // 4 + floor(3 ln 2)
+  auto first = ExpandSweep(*spec, "s.yaml", Algorithms(), 1000);
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  ASSERT_EQ(first->size(), 6u);
+  for (const JobSpec& j : *first) {
+    EXPECT_GE(j.params.Double("alpha"), 0.01);
+    EXPECT_LE(j.params.Double("alpha"), 0.9);
+    EXPECT_GE(j.params.Int("bins"), 10);
+    EXPECT_LE(j.params.Int("bins"), 40);
+  }
+  auto sized =
+      ParseSweepSpec(file + "cmaes: {population: 4, restarts: false}\n", "s.yaml", Algorithms());
+  ASSERT_TRUE(sized.ok()) << sized.status().message();
+  EXPECT_EQ(sized->tpe_batch, 4);
+  EXPECT_FALSE(sized->cma_restarts);
+  EXPECT_NE(CanonicalSpec(*sized), CanonicalSpec(*spec));
+  const auto refused = [](const std::string& yaml, const std::string& expected) {
+    auto s = ParseSweepSpec(yaml, "s.yaml", Algorithms());
+    ASSERT_FALSE(s.ok()) << yaml;
+    EXPECT_NE(s.status().message().find(expected), std::string::npos) << s.status().message();
+  };
+  refused(file + "  policy: [greedy, random]\n",
+          "s.yaml:10: parameters.policy: CMA-ES covers real and integer ranges");
+  refused(file + "objectives: [reward, {metric: steps, mode: min}]\n",
+          "objectives: CMA-ES ranks by one objective");
+  refused(file + "cmaes: {population: 1}\n", "s.yaml:10: cmaes.population:");
+  refused(file + "cmaes: {sigma: 0.3}\n",
+          "cmaes.sigma: unknown key; expected population or restarts");
+  refused(file + "cmaes: {restarts: maybe}\n", "cmaes.restarts: expected true or false");
+  refused(Searched("tpe", "cmaes: {population: 4}\n"), "cmaes: only with method: cmaes");
 }
 
 }  // namespace

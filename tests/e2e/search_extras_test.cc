@@ -247,5 +247,43 @@ TEST_F(SearchExtrasTest, AConditionalSearchThroughACoordinatorKilledMidWayIsTheS
   EXPECT_EQ(FirstDifference(Contents(db), whole), "");
 }
 
+// A CMA-ES search of Q-learning's alpha and gamma: `count` configurations (generations of 6),
+// `episodes` each.
+std::string Cma(int count, int episodes = 300) {
+  return fmt::format(R"(name: cma
+algorithm: qlearning
+episodes: {}
+method: cmaes
+count: {}  # configurations
+seed: 6
+parameters:
+  alpha: {{log_uniform: [0.01, 0.5]}}
+  gamma: {{uniform: [0.9, 1.0]}}
+)",
+                     episodes, count);
+}
+
+TEST_F(SearchExtrasTest, ACmaesSearchExtendedIsTheLargerCountFromTheStart) {
+  const std::string whole = Contents(RunEmbedded(Cma(14), 2));
+  EXPECT_EQ(FirstDifference(Contents(RunEmbedded(Cma(14), 1)), whole), "");
+  // 8: its second generation cut after two members; extended, it goes on as the whole one.
+  const std::string db = RunEmbedded(Cma(8), 1);
+  const auto extended =
+      test::RunMcsweep({"extend", "1", "--count", "14", "--db", db, "--threads", "2"});
+  ASSERT_EQ(extended.exit_code, 0) << extended.err;
+  EXPECT_EQ(FirstDifference(Contents(db), whole), "");
+}
+
+TEST_F(SearchExtrasTest, ACmaesSearchThroughACoordinatorKilledMidWayIsTheSame) {
+  const std::string whole = Contents(RunEmbedded(Cma(12, 3000), 2));
+  const std::string db = (dir_.path() / "cma.db").string();
+  // Killed once the second generation's first member has episodes: five are still to run.
+  KillTheCoordinatorMidWay(Cma(12, 3000), db, [](ResultsReader& store) {
+    auto jobs = store.Results(1);
+    return jobs.ok() && jobs->size() > 6 && (*jobs)[6].episodes > 0;
+  });
+  EXPECT_EQ(FirstDifference(Contents(db), whole), "");
+}
+
 }  // namespace
 }  // namespace mcsweep
