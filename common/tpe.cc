@@ -32,8 +32,10 @@ struct Space {
     }
     s.log = d.draw == ParamDraw::kLogUniform;
     s.integer = p.type == ParamType::kInt;
-    s.lo = s.log ? std::log(d.lo) : d.lo - (s.integer ? 0.5 : 0.0);
-    s.hi = s.log ? std::log(d.hi) : d.hi + (s.integer ? 0.5 : 0.0);
+    // An integer's range half a step wider each side, on a log scale too (as Optuna's).
+    const double widen = s.integer ? 0.5 : 0.0;
+    s.lo = s.log ? std::log(std::max(d.lo - widen, d.lo / 2)) : d.lo - widen;
+    s.hi = s.log ? std::log(d.hi + widen) : d.hi + widen;
     return s;
   }
 };
@@ -124,7 +126,12 @@ class Estimator {
         const double m = mu_[p][order[k]];
         const double left = k == 0 ? s.lo : mu_[p][order[k - 1]];
         const double right = k + 1 == order.size() ? s.hi : mu_[p][order[k + 1]];
-        sigma_[p][order[k]] = std::clamp(std::max(m - left, right - m), min_sigma, range);
+        // The lowest and the highest kernel as wide as the gap to their one neighbour: the
+        // range's ends do not count (Optuna's consider_endpoints=False).
+        double width = std::max(m - left, right - m);
+        if (order.size() >= 2 && k == 0) width = right - m;
+        if (order.size() >= 2 && k + 1 == order.size()) width = m - left;
+        sigma_[p][order[k]] = std::clamp(width, min_sigma, range);
       }
       sigma_[p][n] = range;
     }
@@ -169,9 +176,21 @@ class Estimator {
       return std::log((share + (x == own ? 1.0 : 0.0)) / total);
     }
     const double mu = mu_[p][kernel], sigma = sigma_[p][kernel];
-    const double z = (x - mu) / sigma;
     const double mass = NormalCdf((s.hi - mu) / sigma) - NormalCdf((s.lo - mu) / sigma);
-    return -0.5 * z * z - std::log(sigma) - 0.5 * std::log(2 * M_PI) - std::log(mass);
+    if (s.integer && !s.log) {
+      // The integer the value rounds to: the kernel's mass over its step, as Optuna's.
+      const double v = std::round(x);
+      const double bin = NormalCdf((std::min(v + 0.5, s.hi) - mu) / sigma) -
+                         NormalCdf((std::max(v - 0.5, s.lo) - mu) / sigma);
+      return std::log(std::max(bin, 1e-300)) - std::log(mass);
+    }
+    if (s.integer) x = std::log(std::round(std::exp(x)));  // on a log scale: at its integer
+    // A kernel counts by its height, without its width's -log(sigma), as Optuna 3.1's truncated
+    // normal computes it (optuna/samplers/_tpe/_truncnorm.py): a sparse region's wide kernels and
+    // the prior weigh more against a cluster's narrow ones. Measured better on all three of
+    // docs/search.md's functions, and what makes the same history give Optuna's proposals.
+    const double z = (x - mu) / sigma;
+    return -0.5 * z * z - 0.5 * std::log(2 * M_PI) - std::log(mass);
   }
 
   // log density of one parameter's value (the univariate estimator).

@@ -11,8 +11,13 @@
 // parameter on its own) by default; multivariate draws a whole configuration from one kernel
 // of every parameter at once and scores the product.
 //
-// Bandwidths: each kernel as wide as the larger gap to its neighbours among the values tried,
-// clipped to [range / min(100, 1 + kernels), range] (Optuna's "magic clip").
+// Bandwidths: each kernel as wide as the larger gap to its neighbours among the values tried (the
+// lowest and the highest: the gap to their one neighbour; the range's ends do not count),
+// clipped to [range / min(100, 1 + kernels), range] (Optuna's "magic clip"). A kernel's density
+// is its truncated normal's without the -log(sigma) of its width, as Optuna 3.1 computes it; an
+// integer's is the kernel's mass over the value's step (its range half a step wider each side,
+// on a log scale too). Given the same history, a proposal is drawn as Optuna 3.1's is
+// (docs/search.md).
 //
 // Batches: a batch of proposals is a function of the history and (seed, batch index) alone, so
 // the same history gives the same batch on any machine and whatever the number of workers. Within

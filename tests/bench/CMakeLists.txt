@@ -18,3 +18,9 @@ target_link_libraries(mcsweep_service_bench PRIVATE mcsweep::coordinator mcsweep
 add_executable(mcsweep_search_quality search_quality.cc)
 mcsweep_target_defaults(mcsweep_search_quality)
 target_link_libraries(mcsweep_search_quality PRIVATE mcsweep::common)
+
+# Not a timing: the regret of the searches for one objective on known functions (docs/search.md),
+# beside deploy/search/optuna_single.py's of Optuna's samplers.
+add_executable(mcsweep_single_quality single_objective_quality.cc)
+mcsweep_target_defaults(mcsweep_single_quality)
+target_link_libraries(mcsweep_single_quality PRIVATE mcsweep::common)

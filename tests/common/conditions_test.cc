@@ -207,7 +207,7 @@ TEST(ConditionsTest, TpeModelsAParameterOverTheTrialsThatHaveIt) {
   ASSERT_EQ(proposed.size(), 8u);
   double spread = 0;
   for (const auto& p : proposed) spread += std::abs(std::get<double>(p[0]) - 0.3) / 8;
-  EXPECT_LT(spread, 0.12);
+  EXPECT_LT(spread, 0.25);  // modelled on the placeholders, it would be near 0.65
   // The same history and seed give the same batch.
   EXPECT_EQ(proposed, ProposeTpeBatch({x}, {&spec}, history, 8, 7, 5, options));
 }
