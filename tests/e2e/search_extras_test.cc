@@ -102,19 +102,28 @@ TEST_F(SearchExtrasTest, ThroughACoordinatorKilledMidWayTheWarmStartedSearchIsTh
   const std::string earlier = RunEmbedded(Earlier(), 2);
   const std::string copy = (dir_.path() / "earlier-copy.db").string();
   std::filesystem::copy_file(earlier, copy);
-  // Jobs long enough to be killed among; at most one runs at once.
-  const std::string spec = Later(copy, 3000, "max_concurrent: 1\n");
+  // Jobs long enough to be killed among; at most one runs at once; its budget's target what
+  // its first two batches reach, so it ends after the first or the second.
+  const double target = BestOfFirst(RunEmbedded(Later(copy, 3000, ""), 2), 8);
+  const std::string spec =
+      Later(copy, 3000, fmt::format("max_concurrent: 1\nbudget: {{target: {:.17g}}}\n", target));
   const std::string whole = Contents(RunEmbedded(spec, 2));
   const std::string db = (dir_.path() / "coordinated.db").string();
+  // Killed while its first batch runs: the budget is decided after the restart.
   KillTheCoordinatorMidWay(spec, db, [&copy](ResultsReader& store) {
     auto jobs = store.Results(1);
-    const bool reached = jobs.ok() && jobs->size() > 4 && jobs->back().episodes > 0;
+    const bool reached = jobs.ok() && !jobs->empty() && jobs->front().episodes > 0;
     // Gone before the restart: what the search started from is read from its own database.
     if (reached) std::filesystem::remove(copy);
     return reached;
   });
   EXPECT_FALSE(std::filesystem::exists(copy));
   EXPECT_EQ(FirstDifference(Contents(db), whole), "");
+  auto store = ResultsReader::Open(db);
+  ASSERT_TRUE(store.ok());
+  const SweepCounts c = (*(*store)->Counts(1))[0];
+  EXPECT_NE(c.search_end.find("reaching the target"), std::string::npos) << c.search_end;
+  EXPECT_LE(c.done, 8);
 }
 
 // A random search of 6 jobs long enough to watch, at most `limit` at once.
