@@ -207,7 +207,9 @@ std::string SensitivityPlot(const Layout& layout, const std::string& k,
                             const ReportOptions& options, const ReportData& data) {
   const std::vector<std::string>& swept = layout.swept;
   const std::vector<Config>& configs = layout.configs;
-  const std::vector<std::string> values = DistinctValues(configs, k);
+  // The configurations that have the parameter (a conditional one exists in some): theirs only.
+  std::vector<std::string> values = DistinctValues(configs, k);
+  values.erase(std::remove(values.begin(), values.end(), std::string()), values.end());
   const bool numeric = std::all_of(values.begin(), values.end(),
                                    [](const std::string& v) { return ParseDouble(v).has_value(); });
   // A log_uniform draw or a grid like 1e-4, 1e-3, 1e-2: a log axis, or all but the largest
@@ -250,6 +252,7 @@ std::string SensitivityPlot(const Layout& layout, const std::string& k,
   for (size_t i = 0; i < configs.size(); ++i) {
     const Config& c = configs[i];
     const std::string v = SweptValue(c, k);
+    if (v.empty()) continue;  // it has no such parameter
     const double x = numeric ? *ParseDouble(v) : static_cast<double>(IndexOf(values, v));
     const std::string tooltip =
         c.label + ": " + Plain(c.final_score.mean, 1) +
