@@ -204,14 +204,7 @@ StatusOr<std::vector<JobSpec>> ExpandSweep(const SweepSpec& spec, const std::str
         set.Set(spec.axes[a].name, spec.axes[a].values[index[a]]);
       }
       configs.push_back(std::move(set));
-      more = false;
-      for (size_t a = spec.axes.size(); a-- > 0;) {
-        if (++index[a] < spec.axes[a].values.size()) {
-          more = true;
-          break;
-        }
-        index[a] = 0;
-      }
+      more = NextGridPoint(spec, &index);
     }
   }
 

@@ -679,16 +679,17 @@ int64_t GridConfigurations(const SweepSpec& spec) {
     }
     RemoveAbsent(spec.conditions, &values);
     seen.insert(std::move(values));
-    more = false;
-    for (size_t a = spec.axes.size(); a-- > 0;) {
-      if (++index[a] < spec.axes[a].values.size()) {
-        more = true;
-        break;
-      }
-      index[a] = 0;
-    }
+    more = NextGridPoint(spec, &index);
   }
   return static_cast<int64_t>(seen.size());
+}
+
+bool NextGridPoint(const SweepSpec& spec, std::vector<size_t>* index) {
+  for (size_t a = spec.axes.size(); a-- > 0;) {
+    if (++(*index)[a] < spec.axes[a].values.size()) return true;
+    (*index)[a] = 0;
+  }
+  return false;
 }
 
 StatusOr<const std::vector<ParamSpec>*> SpecParams(const SweepSpec& spec,

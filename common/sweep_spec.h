@@ -263,6 +263,9 @@ ParamSet WithoutAbsent(const SweepSpec& spec, const ParamSet& set);
 // conditions fail are one), by walking them; JobCount's for grids of at most kMaxWalkedGrid.
 int64_t GridConfigurations(const SweepSpec& spec);
 inline constexpr int64_t kMaxWalkedGrid = 10000000;
+// The grid's next point after `index` (one value's position per axis; the last axis moves
+// fastest); false, every position back at 0, after the last.
+bool NextGridPoint(const SweepSpec& spec, std::vector<size_t>* index);
 
 // The largest max_concurrent.
 inline constexpr int64_t kMaxConcurrentLimit = 1000000;
