@@ -22,6 +22,7 @@ namespace {
 using namespace std::chrono_literals;
 using test::Contents;
 using test::FirstDifference;
+using test::SettledContents;
 
 const std::string kProgram =
     std::string(MCSWEEP_SOURCE_DIR) + "/deploy/examples/shell/noisy_quadratic.sh";
@@ -103,7 +104,8 @@ TEST_F(AskTellTest, AnAskersLoopStoresWhatAWorkerRunningTheProgramStores) {
   ASSERT_EQ(test::RunMcsweep({"submit", file, "--coordinator", endpoint_}).exit_code, 0);
   EXPECT_EQ(Loop(100), 0);
   ASSERT_TRUE(WaitUntilFinished(db_, 1, 10s)) << coordinator->err();
-  EXPECT_EQ(FirstDifference(Contents(db_), ByAWorker()), "");
+  const std::string worker_contents = ByAWorker();
+  EXPECT_EQ(FirstDifference(SettledContents(db_, worker_contents), worker_contents), "");
   // The end of the loop: nothing to ask for, exit 1, saying why.
   const auto after = test::RunMcsweep({"ask", "1", "--coordinator", endpoint_});
   EXPECT_EQ(after.exit_code, 1);
@@ -227,7 +229,8 @@ TEST_F(AskTellTest, ACoordinatorKilledBetweenAnAskAndItsTellGivesTheSameDatabase
   });
   EXPECT_EQ(refused, 1);  // that tell: its ticket died with the coordinator; asked again
   ASSERT_TRUE(WaitUntilFinished(db_, 1, 10s));
-  EXPECT_EQ(FirstDifference(Contents(db_), ByAWorker()), "");
+  const std::string worker_contents = ByAWorker();
+  EXPECT_EQ(FirstDifference(SettledContents(db_, worker_contents), worker_contents), "");
 }
 
 }  // namespace

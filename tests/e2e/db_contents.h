@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <chrono>
 #include <sstream>
 #include <string>
+#include <thread>
 
 namespace mcsweep::test {
 
@@ -26,13 +28,15 @@ inline std::string Contents(const std::string& db) {
     sqlite3_backup_finish(copy);
   }
   sqlite3_close(from);
-  EXPECT_EQ(sqlite3_exec(s,
-                         "UPDATE jobs SET worker = NULL, started_at = NULL, finished_at = NULL, attempts = 0;"
-                         "UPDATE sweeps SET created_at = 0; UPDATE episodes SET seconds = 0;"
-                         "UPDATE models SET saved_at = 0; UPDATE checkpoints SET saved_at = 0;"
-                         "UPDATE search_ends SET at = 0;",
-                         nullptr, nullptr, nullptr),
-            SQLITE_OK)
+  EXPECT_EQ(
+      sqlite3_exec(
+          s,
+          "UPDATE jobs SET worker = NULL, started_at = NULL, finished_at = NULL, attempts = 0;"
+          "UPDATE sweeps SET created_at = 0; UPDATE episodes SET seconds = 0;"
+          "UPDATE models SET saved_at = 0; UPDATE checkpoints SET saved_at = 0;"
+          "UPDATE search_ends SET at = 0;",
+          nullptr, nullptr, nullptr),
+      SQLITE_OK)
       << sqlite3_errmsg(s);
   std::string out;
   sqlite3_stmt* tables = nullptr;
@@ -71,6 +75,18 @@ inline std::string FirstDifference(const std::string& a, const std::string& b) {
              "\n  against: " + q.substr(0, 300);
     }
   }
+}
+
+// Contents(db) once it is `expected`, read again every 50 ms for at most 10 s: a running
+// coordinator marks a sweep done as its last job's end is written, and drops the models its rule
+// no longer keeps in the same round a moment later, so a read just then can catch both.
+inline std::string SettledContents(const std::string& db, const std::string& expected) {
+  std::string now = Contents(db);
+  for (int i = 0; i < 200 && now != expected; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    now = Contents(db);
+  }
+  return now;
 }
 
 }  // namespace mcsweep::test

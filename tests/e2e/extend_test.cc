@@ -17,6 +17,7 @@ namespace {
 
 using test::Contents;
 using test::FirstDifference;
+using test::SettledContents;
 
 // A TPE search with successive halving, `count` configurations in batches of 2, of `episodes`
 // each (its first rung at a third).
@@ -111,7 +112,7 @@ TEST_F(ExtendTest, ThroughACoordinatorKilledMidWayTheDatabaseIsTheSame) {
   }
   auto restarted = StartCoordinator(db, fast, endpoint);
   ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << restarted->err();
-  EXPECT_EQ(FirstDifference(Contents(db), whole), "");
+  EXPECT_EQ(FirstDifference(SettledContents(db, whole), whole), "");
 }
 
 TEST_F(ExtendTest, WhatCannotBeExtendedExactlyIsRefusedAndNothingIsStored) {

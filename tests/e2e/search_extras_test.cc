@@ -20,6 +20,7 @@ namespace {
 using namespace std::chrono_literals;
 using test::Contents;
 using test::FirstDifference;
+using test::SettledContents;
 
 // The earlier search: TPE over alpha and gamma.
 std::string Earlier() {
@@ -118,7 +119,7 @@ TEST_F(SearchExtrasTest, ThroughACoordinatorKilledMidWayTheWarmStartedSearchIsTh
     return reached;
   });
   EXPECT_FALSE(std::filesystem::exists(copy));
-  EXPECT_EQ(FirstDifference(Contents(db), whole), "");
+  EXPECT_EQ(FirstDifference(SettledContents(db, whole), whole), "");
   auto store = ResultsReader::Open(db);
   ASSERT_TRUE(store.ok());
   const SweepCounts c = (*(*store)->Counts(1))[0];
@@ -194,7 +195,8 @@ TEST_F(SearchExtrasTest, UpdateBoundsTheRunningJobsThroughACoordinatorAndARestar
   // What it stored is what the file with the new limit stores, run anywhere.
   std::string updated = Limited(1);
   updated.replace(updated.find("max_concurrent: 1"), 17, "max_concurrent: 2");
-  EXPECT_EQ(FirstDifference(Contents(db), Contents(RunEmbedded(updated, 2))), "");
+  const std::string expected = Contents(RunEmbedded(updated, 2));
+  EXPECT_EQ(FirstDifference(SettledContents(db, expected), expected), "");
 }
 
 // A TPE search where epsilon exists only under the epsilon-greedy policy (Q-learning's own
@@ -249,11 +251,12 @@ TEST_F(SearchExtrasTest, AConditionalSearchListsEachParameterOnlyWhereItExists) 
 TEST_F(SearchExtrasTest, AConditionalSearchThroughACoordinatorKilledMidWayIsTheSame) {
   const std::string whole = Contents(RunEmbedded(Conditional(3000), 2));
   const std::string db = (dir_.path() / "conditional.db").string();
+  // Killed while its first batch runs (its greedy jobs are quick).
   KillTheCoordinatorMidWay(Conditional(3000), db, [](ResultsReader& store) {
     auto jobs = store.Results(1);
-    return jobs.ok() && jobs->size() > 4 && jobs->back().episodes > 0;
+    return jobs.ok() && !jobs->empty() && jobs->front().episodes > 0;
   });
-  EXPECT_EQ(FirstDifference(Contents(db), whole), "");
+  EXPECT_EQ(FirstDifference(SettledContents(db, whole), whole), "");
 }
 
 // A CMA-ES search of Q-learning's alpha and gamma: `count` configurations (generations of 6),
@@ -280,7 +283,7 @@ TEST_F(SearchExtrasTest, ACmaesSearchExtendedIsTheLargerCountFromTheStart) {
   const auto extended =
       test::RunMcsweep({"extend", "1", "--count", "14", "--db", db, "--threads", "2"});
   ASSERT_EQ(extended.exit_code, 0) << extended.err;
-  EXPECT_EQ(FirstDifference(Contents(db), whole), "");
+  EXPECT_EQ(FirstDifference(SettledContents(db, whole), whole), "");
 }
 
 TEST_F(SearchExtrasTest, ACmaesSearchThroughACoordinatorKilledMidWayIsTheSame) {
@@ -291,7 +294,7 @@ TEST_F(SearchExtrasTest, ACmaesSearchThroughACoordinatorKilledMidWayIsTheSame) {
     auto jobs = store.Results(1);
     return jobs.ok() && jobs->size() > 6 && (*jobs)[6].episodes > 0;
   });
-  EXPECT_EQ(FirstDifference(Contents(db), whole), "");
+  EXPECT_EQ(FirstDifference(SettledContents(db, whole), whole), "");
 }
 
 }  // namespace
