@@ -144,7 +144,11 @@ Status CheckTopLevelKeys(const YAML::Node& root, const std::string& file) {
     if (TopLevelKeys().count(key) == 0) {
       std::string known;
       for (const std::string& k : TopLevelKeys()) known += (known.empty() ? "" : ", ") + k;
-      return Bad(file, kv.first, key, "unknown key; expected one of " + known);
+      const auto near =
+          Nearest(key, std::vector<std::string>(TopLevelKeys().begin(), TopLevelKeys().end()));
+      return Bad(file, kv.first, key,
+                 "unknown key" + (near ? " (did you mean " + *near + "?)" : std::string()) +
+                     "; expected one of " + known);
     }
   }
   return Status::Ok();
@@ -434,9 +438,16 @@ Status ParseParameters(const YAML::Node& ps, const std::string& file,
     const ParamSpec* p = FindParamSpec(params, key);
     if (p == nullptr) {
       std::string known;
-      for (const ParamSpec& s : params) known += (known.empty() ? "" : ", ") + s.name;
+      std::vector<std::string> names;
+      for (const ParamSpec& s : params) {
+        known += (known.empty() ? "" : ", ") + s.name;
+        names.push_back(s.name);
+      }
+      const auto near = Nearest(key, names);
       return Bad(file, kv.first, path,
-                 "unknown parameter for " + spec->algorithm + "; known: " + known);
+                 "unknown parameter for " + spec->algorithm +
+                     (near ? " (did you mean " + *near + "?)" : std::string()) +
+                     "; known: " + known);
     }
     for (const auto& [fixed_name, v] : spec->fixed) {
       if (fixed_name == key) return Bad(file, kv.first, path, "also given at the top level");

@@ -169,8 +169,36 @@ std::string StopAfterLine(int64_t episodes) {
   return R"({"stop_after": )" + std::to_string(episodes) + "}";
 }
 
+namespace {
+
+// Whether `line` holds a bare NaN or Infinity (outside a string): what Python's json.dumps writes
+// for a number that is not finite, and no JSON parser takes.
+bool HasBareNonFinite(std::string_view line) {
+  bool in_string = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
+      continue;
+    }
+    if (c == '"') in_string = true;
+    if (line.substr(i, 3) == "NaN" || line.substr(i, 8) == "Infinity") return true;
+  }
+  return false;
+}
+
+}  // namespace
+
 StatusOr<ProgramLine> ParseProgramLine(std::string_view line) {
   Json j = Json::parse(line.begin(), line.end(), nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() && HasBareNonFinite(line)) {
+    return Bad(
+        "a number that is not finite (NaN or Infinity, which JSON has not): a reward and "
+        "every metric must be finite");
+  }
   if (j.is_discarded()) return Bad("not a JSON object");
   if (!j.is_object()) return Bad("not a JSON object");
   if (j.contains("checkpoint")) {

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <ostream>
@@ -228,6 +229,31 @@ StatusOr<std::optional<uint64_t>> TakeSeedFilter(
   return seed;
 }
 
+// What `--where` (and its seed) could have matched among the sweep's `jobs`, for when it matches
+// none: "no job of sweep 1 has gamma=0.95 (gamma is one of 0.9, 0.99)"; "" without a filter.
+std::string NoMatchNote(const std::vector<JobResult>& jobs,
+                        const std::vector<std::pair<std::string, std::string>>& where,
+                        std::optional<uint64_t> seed, int64_t sweep_id) {
+  if (jobs.empty() || (where.empty() && !seed)) return "";
+  std::map<std::string, std::set<std::string>> values;
+  std::set<uint64_t> seeds;
+  for (const JobResult& j : jobs) {
+    for (const auto& [k, v] : ParamFields(j.params_json)) values[k].insert(v);
+    seeds.insert(j.seed);
+  }
+  std::vector<std::string> asked, known;
+  for (const auto& [k, v] : where) {
+    asked.push_back(k + "=" + v);
+    known.push_back(fmt::format("{} is one of {}", k, fmt::join(values[k], ", ")));
+  }
+  if (seed) {
+    asked.push_back("seed=" + std::to_string(*seed));
+    known.push_back(fmt::format("seed is one of {}", fmt::join(seeds, ", ")));
+  }
+  return fmt::format("mcsweep results: no job of sweep {} has {} ({})\n", sweep_id,
+                     fmt::join(asked, " and "), fmt::join(known, "; "));
+}
+
 // `results --lineage` of the sweep, from a database or a coordinator.
 StatusOr<std::string> LineageText(Source& source, int64_t sweep_id, const std::string& format) {
   auto steps = source.GetLineage(sweep_id);
@@ -308,6 +334,8 @@ int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err
   }
   const std::string sort_key = options.sort.substr(0, options.sort.rfind(':'));
   if (std::find(known.begin(), known.end(), sort_key) != known.end()) show(sort_key);
+  // What the filters could have matched, said when they match nothing.
+  const std::string none_matched = NoMatchNote(*all, where, *seed, options.sweep_id);
   auto ranked = RankedResults(
       **source, options.sweep_id, options.metric, where,
       where.empty() ? std::optional<std::vector<JobResult>>(*std::move(all)) : std::nullopt);
@@ -316,6 +344,7 @@ int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err
   if (*seed) {
     std::erase_if(*results, [&](const JobResult& j) { return j.seed != **seed; });
   }
+  if (results->empty() && !none_matched.empty()) err << none_matched;
   const Objective& metric = ranked->objective;
   if (options.pareto || options.history || options.importance || options.by_config) {
     auto text = RankedView(**source, options, *ranked, shown);

@@ -136,8 +136,14 @@ parameters:
 
 TEST(SweepSpecTest, ErrorsNameFileLineAndKey) {
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nparameters:\n  alhpa: [0.1]\n"),
-            "s.yaml:4: parameters.alhpa: unknown parameter for qlearning; known: alpha, gamma, "
-            "bins, policy, episodes, max_steps, eval_every");
+            "s.yaml:4: parameters.alhpa: unknown parameter for qlearning (did you mean alpha?); "
+            "known: alpha, gamma, bins, policy, episodes, max_steps, eval_every");
+  // A misspelt key: the nearest named, where one is clearly it.
+  EXPECT_NE(Error("name: t\nalgorithm: qlearning\nepsiodes: 10\n")
+                .find("s.yaml:3: epsiodes: unknown key (did you mean episodes?); expected one of"),
+            std::string::npos);
+  EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nzzz: 10\n").find("did you mean"),
+            std::string::npos);
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nparameters:\n  alpha: [0.1, 1.5]\n"),
             "s.yaml:4: parameters.alpha: expected a real number in (0, 1], got 1.5");
   EXPECT_EQ(Error("name: t\nalgorithm: qlearning\nparameters:\n  bins: fine\n"),

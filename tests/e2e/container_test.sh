@@ -78,7 +78,11 @@ for w in w1 w2; do
 done
 # Every episode as the same sweep run embedded on the host gives (wall times aside).
 "$bin" run "$data/grid.yaml" --db "$data/host.db" > /dev/null 2>&1
-strip() { "$bin" export 1 --db "$1" | awk -F, -v OFS=, '{ $19 = ""; print }'; }
+# The wall time left out, found by its header (which parameters come before it varies).
+strip() {
+  "$bin" export 1 --db "$1" |
+    awk -F, -v OFS=, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "seconds") s = i } { $s = ""; print }'
+}
 if ! diff <(strip "$data/results.db") <(strip "$data/host.db") > "$data/diff.txt"; then
   echo "the containers' episodes differ from the host's:"; head -20 "$data/diff.txt"; exit 1
 fi
@@ -131,7 +135,12 @@ for _ in $(seq 1 900); do
 done
 [ -n "$finished" ] || { echo "the sweep did not finish after the restart"; in_box journalctl --no-pager | tail -30; exit 1; }
 in_box mcsweep run /root/boxed.yaml --db /root/embedded.db > /dev/null 2>&1
-box_strip() { in_box mcsweep export 1 --db "$1" | awk -F, -v OFS=, '{ $19 = ""; print }'; }
+# The wall time left out, found by its header (the parameters before it vary with the sweep: a
+# random policy's jobs have no epsilon).
+box_strip() {
+  in_box mcsweep export 1 --db "$1" |
+    awk -F, -v OFS=, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "seconds") s = i } { $s = ""; print }'
+}
 if ! diff <(box_strip "$box_db") <(box_strip /root/embedded.db) > "$data/box-diff.txt"; then
   echo "episodes differ after the restart:"; head -20 "$data/box-diff.txt"; exit 1
 fi

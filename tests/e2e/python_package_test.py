@@ -141,6 +141,12 @@ with tempfile.TemporaryDirectory() as tmp:
                 p.wait()
 
 check(mcsweep.__file__.startswith(os.path.join(installed, "site")), "the installed package is used")
+# The helper's own example uses only what a job has.
+from mcsweep import trainer  # noqa: E402
+example_job = trainer.Job('{"version": 1, "job_id": 1, "sweep_id": 1, "seed": 0, "episodes": 3, '
+                          '"params": {}, "resume": null, "checkpoint_dir": "/tmp"}')
+for attribute in sorted(set(re.findall(r"\bjob\.(\w+)", trainer.__doc__))):
+    check(hasattr(example_job, attribute), "trainer's docstring uses job.%s, which a Job has" % attribute)
 shutil.rmtree(installed)
 print("python package: %d failed" % len(failures))
 sys.exit(1 if failures else 0)

@@ -29,9 +29,9 @@ using test::RunMcsweep;
 using test::TempDir;
 using ServiceTest = test::E2eTest;
 using test::ExpectJobsEqualTrain;
+using test::FreeLoopbackPort;
 using test::kSmallGrid;
 using test::WriteFile;
-using test::FreeLoopbackPort;
 
 TEST_F(ServiceTest, CoordinatorAndTwoWorkerProcessesRunAGridExactlyOnceEqualToTrain) {
   const std::string db = (dir_.path() / "results.db").string();
@@ -78,8 +78,8 @@ TEST_F(ServiceTest, CoordinatorAndTwoWorkerProcessesRunAGridExactlyOnceEqualToTr
   // A different value is a different sweep.
   std::string other = kSmallGrid;
   other.replace(other.find("gamma: 0.9"), 10, "gamma: 0.8");
-  const auto different = RunMcsweep(
-      {"submit", WriteFile(dir_, "other.yaml", other), "--coordinator", endpoint_});
+  const auto different =
+      RunMcsweep({"submit", WriteFile(dir_, "other.yaml", other), "--coordinator", endpoint_});
   EXPECT_EQ(different.out, "2\n") << different.err;
   ASSERT_TRUE(WaitUntilFinished(db, 2, 60s)) << coordinator->err();
 
@@ -480,9 +480,10 @@ TEST_F(ServiceTest, TheWorkerSaysWhatItConnectsToAndWhenItIsRegistered) {
   const std::string endpoint = "tcp://127.0.0.1:" + std::to_string(port);
   endpoint_ = endpoint;
   auto worker = StartWorker("w", {"--heartbeat-ms", "200"});
-  EXPECT_TRUE(WaitForErr(*worker, "worker w: 1 trainer thread, connecting to " + endpoint +
-                                      "; waiting for the coordinator",
-                         10s))
+  EXPECT_TRUE(WaitForErr(
+      *worker,
+      "worker w: 1 trainer thread, connecting to " + endpoint + "; waiting for the coordinator",
+      10s))
       << worker->err();
   EXPECT_TRUE(WaitForErr(*worker, "no answer yet from the coordinator at " + endpoint, 10s))
       << worker->err();
@@ -515,8 +516,8 @@ TEST_F(ServiceTest, AWorkerToldToExitWhenIdleLeavesOnceTheSweepIsDone) {
   EXPECT_NE(worker->err().find("(--exit-when-idle): leaving"), std::string::npos) << worker->err();
   ExpectJobsEqualTrain(db, 1, 6, 150);
   // With no coordinator at all it leaves too, rather than hold a node until its time limit.
-  const auto alone = RunMcsweep({"worker", "--connect", "tcp://127.0.0.1:9", "--exit-when-idle",
-                                 "0.5"});
+  const auto alone =
+      RunMcsweep({"worker", "--connect", "tcp://127.0.0.1:9", "--exit-when-idle", "0.5"});
   EXPECT_EQ(alone.exit_code, 0) << alone.err;
 }
 
@@ -597,8 +598,8 @@ TEST(SharedHostTest, AnotherUserGetsNothingFromACoordinatorStartedWithNoOptions)
 
 TEST(CoordinatorCommandTest, RefusesToListenOffLoopbackWithoutInsecure) {
   TempDir dir;
-  const auto r = RunMcsweep({"coordinator", "--db", (dir.path() / "x.db").string(), "--bind",
-                             "tcp://0.0.0.0:0"});
+  const auto r = RunMcsweep(
+      {"coordinator", "--db", (dir.path() / "x.db").string(), "--bind", "tcp://0.0.0.0:0"});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--bind tcp://0.0.0.0:0: refusing to listen off loopback"),
             std::string::npos)
@@ -612,14 +613,15 @@ TEST(ClientTest, DeadCoordinatorIsReportedWithinTheTimeout) {
   const std::string spec = WriteFile(dir, "grid.yaml", kSmallGrid);
   const auto start = std::chrono::steady_clock::now();
   // Port 9 (discard) on loopback: nothing of ours listens there.
-  const auto r = RunMcsweep(
-      {"submit", spec, "--coordinator", "tcp://127.0.0.1:9", "--timeout-ms", "500"});
+  const auto r =
+      RunMcsweep({"submit", spec, "--coordinator", "tcp://127.0.0.1:9", "--timeout-ms", "500"});
   const double secs =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("did not answer within 0.5 s"), std::string::npos) << r.err;
   EXPECT_LT(secs, 5.0);
-  const auto s = RunMcsweep({"status", "--coordinator", "tcp://127.0.0.1:9", "--timeout-ms", "300"});
+  const auto s =
+      RunMcsweep({"status", "--coordinator", "tcp://127.0.0.1:9", "--timeout-ms", "300"});
   EXPECT_EQ(s.exit_code, 1);
   // With the default timeout, a refused connection is reported after a second of retries.
   const auto at_once = std::chrono::steady_clock::now();
@@ -633,8 +635,8 @@ TEST(ClientTest, DeadCoordinatorIsReportedWithinTheTimeout) {
 
 // An endpoint that is not one is bad input naming the form it should have (exit 2).
 TEST(ClientTest, AMalformedEndpointSaysWhatAnEndpointLooksLike) {
-  for (const std::string endpoint : {"localhost:5555", "tcp://127.0.0.1", "tcp://h:0", "udp://h:1",
-                                     "tcp://h:5555x"}) {
+  for (const std::string endpoint :
+       {"localhost:5555", "tcp://127.0.0.1", "tcp://h:0", "udp://h:1", "tcp://h:5555x"}) {
     const auto r = RunMcsweep({"status", "--coordinator", endpoint});
     EXPECT_EQ(r.exit_code, 2) << endpoint;
     EXPECT_NE(r.err.find("an endpoint looks like tcp://HOST:PORT"), std::string::npos) << r.err;
@@ -645,8 +647,7 @@ TEST(ClientTest, AMalformedEndpointSaysWhatAnEndpointLooksLike) {
       << worker.err;
   const auto coordinator = RunMcsweep({"coordinator", "--bind", "127.0.0.1:5555"});
   EXPECT_EQ(coordinator.exit_code, 2);
-  EXPECT_NE(coordinator.err.find("--bind: '127.0.0.1:5555'"), std::string::npos)
-      << coordinator.err;
+  EXPECT_NE(coordinator.err.find("--bind: '127.0.0.1:5555'"), std::string::npos) << coordinator.err;
 }
 
 // `mcsweep run` writes ./mcsweep.db; the query commands then read it without being told.
@@ -669,6 +670,12 @@ TEST(EmbeddedRunTest, QueryCommandsReadTheDatabaseRunWroteByDefault) {
   EXPECT_EQ(test::Lines(sorted.out)[0].rfind("job  alpha  seed  status", 0), 0u) << sorted.out;
   const auto where = test::RunMcsweepIn(dir.path(), {"results", "1", "--where", "gamma=0.9"});
   EXPECT_EQ(test::Lines(where.out)[0].rfind("job  alpha  gamma  seed", 0), 0u) << where.out;
+  // A filter that matches nothing says so, and what it could have matched.
+  const auto nothing = test::RunMcsweepIn(dir.path(), {"results", "1", "--where", "gamma=0.95"});
+  EXPECT_EQ(nothing.exit_code, 0);
+  EXPECT_NE(nothing.err.find("no job of sweep 1 has gamma=0.95 (gamma is one of 0.9)"),
+            std::string::npos)
+      << nothing.err;
   const auto typo = test::RunMcsweepIn(dir.path(), {"results", "1", "--where", "alhpa=0.5"});
   EXPECT_EQ(typo.exit_code, 2);
   EXPECT_NE(typo.err.find("--where alhpa=0.5: sweep 1 has no parameter 'alhpa' (did you mean "
@@ -902,8 +909,7 @@ TEST(EmbeddedRunTest, InterruptedRunResumesWhenRunAgain) {
   ASSERT_TRUE(some_stored) << run.err();
   run.Signal(SIGINT);
   EXPECT_EQ(run.Wait(20s), 1);
-  EXPECT_NE(run.err().find("interrupted: run the same command again to resume"),
-            std::string::npos)
+  EXPECT_NE(run.err().find("interrupted: run the same command again to resume"), std::string::npos)
       << run.err();
   {
     auto store = ResultsReader::Open(db);

@@ -52,6 +52,9 @@ TEST(ProgramProtocolTest, EpisodesAndCheckpointsAreRead) {
 }
 
 TEST(ProgramProtocolTest, AnythingElseIsRefusedSayingWhat) {
+  const std::string kNotFinite =
+      "a number that is not finite (NaN or Infinity, which JSON has not): a reward and every "
+      "metric must be finite";
   std::string many = R"({"episode": 0, "reward": 0, "steps": 0, "metrics": {)";
   for (int i = 0; i < 33; ++i)
     many += (i ? "," : "") + std::string("\"m") + std::to_string(i) + "\": 1";
@@ -59,6 +62,9 @@ TEST(ProgramProtocolTest, AnythingElseIsRefusedSayingWhat) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"garbage", "not a JSON object"},
       {"[1, 2]", "not a JSON object"},
+      {R"({"episode": 2, "reward": NaN, "steps": 1})", kNotFinite},
+      {R"({"episode": 2, "reward": 1, "steps": 1, "metrics": {"x": -Infinity}})", kNotFinite},
+      {R"({"episode": 2, "reward": "NaN", "steps": 1})", "reward: expected a number"},
       {R"({"reward": 1})", "neither an episode nor a checkpoint (no \"episode\")"},
       {R"({"episode": 1, "steps": 3})", "reward: missing"},
       {R"({"episode": -1, "reward": 0, "steps": 0})",

@@ -8,8 +8,9 @@ writing; the training is the program's:
     from mcsweep import trainer
 
     job = trainer.job()                      # blocks for the first line
-    state = restore(job.resume) if job.resume else fresh(job.seed, job.params)
-    for episode in range(job.first_episode(state), job.episodes):
+    # your own: a checkpoint you wrote holds the state and the episodes it has done
+    state, first = restore(job.resume) if job.resume else (fresh(job.seed, job.params), 0)
+    for episode in range(first, job.episodes):
         reward, steps = train_one_episode(state)
         trainer.report(episode, reward, steps, loss=state.loss)
         if trainer.checkpoint_due(episode):
