@@ -260,7 +260,8 @@ TEST_F(SearchExtrasTest, AConditionalSearchThroughACoordinatorKilledMidWayIsTheS
 }
 
 // A CMA-ES search of Q-learning's alpha and gamma: `count` configurations (generations of 6),
-// `episodes` each.
+// `episodes` each. Every model kept: which ones the default rule drops after a coordinator
+// restart is the models rule's question, not the search's.
 std::string Cma(int count, int episodes = 300) {
   return fmt::format(R"(name: cma
 algorithm: qlearning
@@ -268,6 +269,7 @@ episodes: {}
 method: cmaes
 count: {}  # configurations
 seed: 6
+models: all
 parameters:
   alpha: {{log_uniform: [0.01, 0.5]}}
   gamma: {{uniform: [0.9, 1.0]}}
