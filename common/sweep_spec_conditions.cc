@@ -24,22 +24,18 @@ std::string ValuesText(const std::vector<ParamValue>& values) {
   return out;
 }
 
-// Whether the file gives parameter `name` (a value, an axis or a distribution).
-bool Mentioned(const SweepSpec& spec, const std::string& name) {
-  return std::any_of(spec.fixed.begin(), spec.fixed.end(),
-                     [&](const auto& f) { return f.first == name; }) ||
-         std::any_of(spec.axes.begin(), spec.axes.end(),
-                     [&](const SweepSpec::Axis& a) { return a.name == name; }) ||
-         std::any_of(spec.distributions.begin(), spec.distributions.end(),
-                     [&](const SweepSpec::Distribution& d) { return d.name == name; });
-}
-
 // Whether parameter `name` varies across the sweep's jobs (an axis or a distribution).
 bool Varies(const SweepSpec& spec, const std::string& name) {
   return std::any_of(spec.axes.begin(), spec.axes.end(),
                      [&](const SweepSpec::Axis& a) { return a.name == name; }) ||
          std::any_of(spec.distributions.begin(), spec.distributions.end(),
                      [&](const SweepSpec::Distribution& d) { return d.name == name; });
+}
+
+// Whether the file gives parameter `name` (a value, an axis or a distribution).
+bool Mentioned(const SweepSpec& spec, const std::string& name) {
+  return Varies(spec, name) || std::any_of(spec.fixed.begin(), spec.fixed.end(),
+                                           [&](const auto& f) { return f.first == name; });
 }
 
 // Whether `name` can have `v` in some job of `spec`: its fixed value (given or the trainer's
@@ -103,22 +99,21 @@ Status AddTrainersConditions(const std::string& file, const std::vector<ParamSpe
                              const SweepSpec& spec) {
   for (const ParamSpec& p : params) {
     for (const ParamCondition& c : p.only_when) {
-      if (Varies(spec, c.param)) {
-        ConditionalParam& cp = (*by_name)[p.name];
-        cp.name = p.name;
-        cp.when.push_back(c);
-        continue;
+      if (!Varies(spec, c.param)) {
+        // The same in every job: it always holds, or never (then none lists the parameter).
+        const std::optional<ParamValue> fixed = FixedValue(spec, params, c.param);
+        if (fixed && std::find(c.values.begin(), c.values.end(), *fixed) != c.values.end()) {
+          continue;
+        }
+        if (Mentioned(spec, p.name)) {
+          return Status::InvalidArgument(
+              file + ": parameters." + p.name + ": " + spec.algorithm + " reads it only where " +
+              c.param + " is " + ValuesText(c.values) + ", and " + c.param + " is " +
+              (fixed ? FormatParamValue(*fixed) : std::string("absent")) +
+              " in every job; leave it out");
+        }
       }
-      const std::optional<ParamValue> fixed = FixedValue(spec, params, c.param);
-      if (fixed && std::find(c.values.begin(), c.values.end(), *fixed) != c.values.end()) continue;
-      if (Mentioned(spec, p.name)) {
-        return Status::InvalidArgument(file + ": parameters." + p.name + ": " + spec.algorithm +
-                                       " reads it only where " + c.param + " is " +
-                                       ValuesText(c.values) + ", and " + c.param + " is " +
-                                       (fixed ? FormatParamValue(*fixed) : std::string("absent")) +
-                                       " in every job; leave it out");
-      }
-      ConditionalParam& cp = (*by_name)[p.name];  // in no job
+      ConditionalParam& cp = (*by_name)[p.name];
       cp.name = p.name;
       cp.when.push_back(c);
     }
