@@ -169,7 +169,8 @@ TEST_F(SearchExtrasTest, UpdateBoundsTheRunningJobsThroughACoordinatorAndARestar
     }
     return most;
   };
-  EXPECT_EQ(most_running([](const SweepCounts& c) { return c.done >= 1; }), 1);
+  // Never more than its bound (a first job quicker than a poll may never be seen running).
+  EXPECT_LE(most_running([](const SweepCounts& c) { return c.done >= 1; }), 1);
 
   // Nothing to change, an unknown sweep: refused, saying so.
   const auto nothing = test::RunMcsweep({"update", "1", "--coordinator", endpoint});
