@@ -126,6 +126,7 @@ def main():
         run.terminate()
         run.wait(timeout=30)
         scheduler_check(driver, tmp)
+        program_metrics_check(driver, tmp)
         pbt_check(driver, tmp)
         front_check(driver, tmp)
         axis_check(driver, tmp)
@@ -197,6 +198,51 @@ def scheduler_check(driver, tmp):
         assert marks["rungs"] == sorted({j["episodes"] for j in stopped}), marks
         assert set(marks["rungs"]) <= {10, 30, 90}, marks
         assert marks["stopped"] == len(stopped), (marks, len(stopped))
+        # Each stopped run's dot and curve end at its last episode, not a smoothing window later
+        # (the default window is 5 buckets; a bucket is one episode here).
+        ends = driver.js(
+            "const p = window.mcsweep.plot();"
+            "return window.mcsweep.marks.stopped.map(d => ({job: d.job, x: d.x,"
+            "  last: Math.max(...p.data[0].filter((x, k) => p.data[d.series][k] !== null))}));")
+        episodes = {j["id"]: j["episodes"] for j in jobs}
+        for end in ends:
+            assert end["x"] < episodes[end["job"]], (end, episodes[end["job"]])
+        # A configuration whose every seed stopped: its mean curve ends where they did.
+        for group in reply["search"]["best_first"]:
+            runs = [j for j in jobs if j["id"] in group]
+            if all(j["status"] == "stopped" for j in runs):
+                longest = max(j["episodes"] for j in runs)
+                drawn_to = max(e["last"] for e in ends if e["job"] in group)
+                assert drawn_to < longest, (group, drawn_to, longest)
+    finally:
+        dash.terminate()
+        dash.wait(timeout=10)
+
+
+def program_metrics_check(driver, tmp):
+    """A program's metrics (the shell example's noise and distance) get a column each in the
+    jobs table, filled for every job, as `results` prints them."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    example = os.path.join(root, "deploy", "examples", "shell")
+    db = os.path.join(tmp, "program.db")
+    subprocess.run([MCSWEEP, "run", os.path.join(example, "noisy_quadratic.yaml"), "--db", db,
+                    "--threads", "2", "--program",
+                    "quadratic=sh " + os.path.join(example, "noisy_quadratic.sh")],
+                   check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+    cli = subprocess.run([MCSWEEP, "results", "1", "--db", db, "--format", "json"], check=True,
+                         capture_output=True, text=True, timeout=60)
+    distances = sorted(r["final_metrics"]["distance"] for r in json.loads(cli.stdout))
+    dash, url = start_dashboard(db, "127.0.0.1:0")
+    try:
+        driver.get(url + "?sweep=1")
+        table = wait_for("the program's jobs", lambda: driver.js(
+            "const rows = document.querySelectorAll('#jobs tbody tr');"
+            "if (rows.length !== 12) return null;"
+            "const head = [...document.querySelectorAll('#jobs thead th')].map(t => t.textContent.replace(/ [\\u25b2\\u25bc]$/, ''));"
+            "const at = head.indexOf('final_distance');"
+            "return {head, distances: at < 0 ? [] : [...rows].map(r => r.children[at].textContent)};"))
+        assert "final_distance" in table["head"] and "final_noise" in table["head"], table
+        assert sorted(float(d) for d in table["distances"]) == distances, (table, distances)
     finally:
         dash.terminate()
         dash.wait(timeout=10)
