@@ -137,6 +137,7 @@ struct Options {
   mcsweep::RunOptions run;
   mcsweep::ExtendOptions extend;
   mcsweep::UpdateOptions update;
+  mcsweep::RetryOptions retry;
   mcsweep::AskOptions ask;
   mcsweep::TellOptions tell;
   int64_t update_max_concurrent = 0, update_count = 0;
@@ -196,6 +197,8 @@ Command RunCommand(CLI::App& app, mcsweep::RunOptions& o) {
                   "trainer threads (default: the CPUs this process may use)")
       ->check(kThreads);
   cmd->add_flag("--new", o.force_new, "store the sweep again even if it was run before");
+  cmd->add_flag("--retry-failed", o.retry_failed,
+                "the sweep run before: its failed jobs run again from episode 0");
   cmd->footer(
       "Example: mcsweep run deploy/sweeps/qlearning-alpha.yaml, then mcsweep results 1\n"
       "Run it again to resume it; Ctrl-C stops it with everything stored kept.");
@@ -416,6 +419,22 @@ Command UpdateCommand(CLI::App& app, Options& all) {
             if (limit->count() > 0) o.max_concurrent = all.update_max_concurrent;
             if (count->count() > 0) o.count = all.update_count;
             return mcsweep::RunUpdate(o, g_stop, std::cout, std::cerr);
+          }};
+}
+
+Command RetryCommand(CLI::App& app, mcsweep::RetryOptions& o) {
+  CLI::App* cmd = app.add_subcommand("retry", "a sweep's failed jobs run again from episode 0");
+  AddChangeOptions(cmd, o);
+  cmd->add_option("--jobs", o.jobs, "only these jobs (default: all its failed ones)")
+      ->delimiter(',')
+      ->check(CLI::Range(int64_t{1}, INT64_MAX));
+  cmd->footer(
+      "Example: mcsweep retry 1 --program quadratic=\"sh $PWD/fixed.sh\" (sweep 1 of "
+      "./mcsweep.db: its failed jobs queued again with their attempts renewed and run here; what "
+      "their failed runs had stays in the job_retries table)");
+  return {cmd, [&o] {
+            spdlog::set_level(spdlog::level::warn);
+            return mcsweep::RunRetry(o, g_stop, std::cout, std::cerr);
           }};
 }
 
@@ -655,6 +674,7 @@ std::vector<Command> DeclareCommands(CLI::App& app, Options& o) {
       RunCommand(app, o.run),       CoordinatorCommand(app, o.coordinator),
       WorkerCommand(app, o.worker), SubmitCommand(app, o.submit),
       ExtendCommand(app, o.extend), UpdateCommand(app, o),
+      RetryCommand(app, o.retry),
   };
   for (Command& c : ProgressCommands(app, o)) commands.push_back(std::move(c));
   for (Command& c : AskTellCommands(app, o)) commands.push_back(std::move(c));

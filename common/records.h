@@ -70,6 +70,7 @@ struct SweepCounts {
   // The planned episodes: a stopped or failed job counts what it ran (its run is over); a
   // cancelled job, and a cancelled sweep's jobs still to come, count whole.
   int64_t episodes_total = 0;
+  int64_t failed_unrun = 0;  // the planned episodes its failed jobs did not run
   int64_t interrupted = 0;  // queued jobs with episodes stored: interrupted part-way, to resume
   // From a coordinator: seconds until it ends, estimated from environment steps (common/eta.h);
   // -1 when it cannot be estimated yet (or from a database file).

@@ -124,6 +124,7 @@ void ToWire(const SweepCounts& c, wire::SweepStatus* out) {
   out->set_interrupted(c.interrupted);
   out->set_eta_seconds(c.eta_seconds);
   out->set_search_end(c.search_end);
+  out->set_failed_unrun(c.failed_unrun);
 }
 
 SweepCounts FromWire(const wire::SweepStatus& s) {
@@ -148,6 +149,7 @@ SweepCounts FromWire(const wire::SweepStatus& s) {
   c.interrupted = s.interrupted();
   c.eta_seconds = s.eta_seconds();
   c.search_end = s.search_end();
+  c.failed_unrun = s.failed_unrun();
   return c;
 }
 

@@ -179,6 +179,8 @@ void Coordinator::Handle(const RouterMessage& m, const wire::Envelope& e) {
       return OnExtend(m, e.extend());
     case wire::Envelope::kUpdate:
       return OnUpdate(m, e.update());
+    case wire::Envelope::kRetry:
+      return OnRetry(m, e.retry());
     case wire::Envelope::kAsk:
       return OnAsk(m, e.ask());
     case wire::Envelope::kTell:
@@ -334,6 +336,47 @@ void Coordinator::OnUpdate(const RouterMessage& m, const wire::UpdateSweep& u) {
   r->set_sweep_id(u.sweep_id());
   r->set_jobs(updated->jobs);
   for (const std::string& change : updated->changes) r->add_changes(change);
+  Reply(m, reply);
+}
+
+StatusOr<std::vector<JobRecord>> Coordinator::RetryFailed(const wire::RetrySweep& r) {
+  constexpr int kMostJobs = 100000;
+  if (r.job_ids_size() > kMostJobs) {
+    return Status::InvalidArgument(
+        fmt::format("{} jobs named; at most {} in one retry", r.job_ids_size(), kMostJobs));
+  }
+  MCSWEEP_RETURN_IF_ERROR(store_.CheckSweep(r.sweep_id()));
+  if (planner_.PlanOf(r.sweep_id()).pbt) {
+    return Status::InvalidArgument(fmt::format(
+        "sweep {} is population-based training: a member's generations are one run, so a failed "
+        "member is not run again alone; submit the sweep again with --new",
+        r.sweep_id()));
+  }
+  // A job's failure must be in the store before it is undone.
+  if (!FlushTransitions()) {
+    return Status::Unavailable("the database is busy; retry again in a moment");
+  }
+  const std::vector<int64_t> asked(r.job_ids().begin(), r.job_ids().end());
+  auto requeued = store_.RetryFailed(r.sweep_id(), asked, clock_());
+  if (!requeued.ok()) return requeued.status();
+  jobs_.AddQueued(*requeued);
+  planner_.Resumed(r.sweep_id());
+  spdlog::info("sweep {}: {} failed jobs queued again from episode 0", r.sweep_id(),
+               requeued->size());
+  return requeued;
+}
+
+void Coordinator::OnRetry(const RouterMessage& m, const wire::RetrySweep& r) {
+  auto requeued = RetryFailed(r);
+  if (!requeued.ok())
+    return ReplyError(m, WireCode(requeued.status()), requeued.status().message());
+  auto counts = store_.Counts(r.sweep_id());
+  if (!counts.ok()) return ReplyError(m, wire::Error::INTERNAL, counts.status().message());
+  wire::Envelope reply;
+  wire::RetryReply* out = reply.mutable_retry_reply();
+  out->set_sweep_id(r.sweep_id());
+  for (const JobRecord& job : *requeued) out->add_requeued(job.job.id);
+  out->set_failed_left(counts->empty() ? 0 : counts->front().failed);
   Reply(m, reply);
 }
 

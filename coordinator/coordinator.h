@@ -125,6 +125,9 @@ class Coordinator {
   void OnCancel(const RouterMessage& m, const wire::CancelSweep& c);
   void OnExtend(const RouterMessage& m, const wire::ExtendSweep& x);
   void OnUpdate(const RouterMessage& m, const wire::UpdateSweep& u);
+  void OnRetry(const RouterMessage& m, const wire::RetrySweep& r);
+  // Failed jobs of a sweep queued again (RetrySweep): returns them, or why not.
+  StatusOr<std::vector<JobRecord>> RetryFailed(const wire::RetrySweep& r);
   // Ask and tell (coordinator/ask_tell.cc).
   void OnAsk(const RouterMessage& m, const wire::AskJob& a);
   void OnTell(const RouterMessage& m, const wire::TellEpisodes& t);

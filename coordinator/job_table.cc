@@ -50,6 +50,7 @@ Job FromRecord(const JobRecord& r) {
   job.attempt = static_cast<int>(r.attempts);
   // A job promoted at rung k has been started k times more than it failed; a paused one will be.
   job.resumes = static_cast<int>(r.status == JobStatus::kPaused ? r.rung - 1 : r.rung);
+  job.retry_base = static_cast<int>(r.retry_base);
   return job;
 }
 
@@ -495,7 +496,8 @@ void JobTable::Retry(Job& job, const std::string& reason) {
   job.model.clear();
   if (job.cancel_requested) {
     Transition(job, JobState::kCancelled);
-  } else if (job.attempt - job.resumes >= max_attempts_) {  // resumes spend no attempt
+  } else if (job.attempt - job.resumes - job.retry_base >= max_attempts_) {
+    // Resumes spend no attempt, and a retry (mcsweep retry) renews them.
     Transition(job, JobState::kFailed);
   } else {
     Transition(job, JobState::kQueued);

@@ -84,6 +84,7 @@ struct Job {
   JobState state = JobState::kQueued;
   int attempt = 0;  // attempts started (the current one while running)
   int resumes = 0;  // of those, starts after a scheduler promoted it (no failure)
+  int retry_base = 0;  // of those, the ones before it was last retried (mcsweep retry)
   // The episodes of the last rung its scheduler let it go on from, in this coordinator's life:
   // a job that starts again below it (no checkpoint there) does not pause there again.
   int64_t promoted_at = 0;

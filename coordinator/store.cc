@@ -5,6 +5,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
+#include <set>
 #include <thread>
 
 #include "common/database/statement.h"
@@ -284,6 +286,7 @@ std::string JobColumns(bool scheduler_columns) {
              "SELECT j.id, j.sweep_id, s.algorithm, j.params, j.seed, j.status, j.attempts, "
              "j.episodes, s.episodes_per_job, ") +
          (scheduler_columns ? "COALESCE(j.rung, 0)" : "0") +
+         ", COALESCE((SELECT MAX(r.attempts) FROM job_retries r WHERE r.job_id = j.id), 0)"
          " FROM jobs j JOIN sweeps s ON s.id = j.sweep_id ";
 }
 
@@ -295,6 +298,7 @@ JobRecord ReadJob(Stmt& s) {
   r.attempts = s.ColInt(6);
   r.episodes_stored = s.ColInt(7);
   r.rung = s.ColInt(9);
+  r.retry_base = s.ColInt(10);
   return r;
 }
 }  // namespace
@@ -341,6 +345,96 @@ StatusOr<std::vector<JobRecord>> Store::ResumeCancelled(int64_t sweep_id) {
   if (!jobs.ok() || jobs.Step() != SQLITE_DONE) return fail("requeue cancelled jobs");
   MCSWEEP_RETURN_IF_ERROR(Commit());
   return out;
+}
+
+namespace {
+
+// Which of `sweep_id`'s jobs a retry takes: `asked`, each of them failed, or all its failed ones.
+StatusOr<std::vector<JobRecord>> FailedToRetry(Store& store, sqlite3* db, bool scheduler_columns,
+                                               int64_t sweep_id,
+                                               const std::vector<int64_t>& asked) {
+  std::vector<JobRecord> out;
+  if (asked.empty()) {
+    Stmt read(db, (JobColumns(scheduler_columns) + "WHERE j.sweep_id = ? AND j.status = " +
+                   SqlName(JobStatus::kFailed) + " ORDER BY j.id")
+                      .c_str());
+    if (!read.ok()) return Status::IoError(std::string("read failed jobs: ") + sqlite3_errmsg(db));
+    read.Int(1, sweep_id);
+    while (read.Step() == SQLITE_ROW) out.push_back(ReadJob(read));
+    return out;
+  }
+  for (const int64_t id : std::set<int64_t>(asked.begin(), asked.end())) {
+    auto job = store.GetJob(id);
+    if (!job.ok()) return Status::InvalidArgument("job " + std::to_string(id) + ": no such job");
+    if (job->job.sweep_id != sweep_id) {
+      return Status::InvalidArgument(
+          fmt::format("job {} is sweep {}'s, not sweep {}'s", id, job->job.sweep_id, sweep_id));
+    }
+    if (job->status != JobStatus::kFailed) {
+      return Status::InvalidArgument(
+          fmt::format("job {} is {}, not failed: only a failed job is "
+                      "retried",
+                      id, JobStatusName(job->status)));
+    }
+    out.push_back(std::move(job).value());
+  }
+  return out;
+}
+
+}  // namespace
+
+StatusOr<std::vector<JobRecord>> Store::RetryFailed(int64_t sweep_id,
+                                                    const std::vector<int64_t>& job_ids,
+                                                    double now) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("retry failed"));
+  MCSWEEP_RETURN_IF_ERROR(Begin());
+  auto jobs = FailedToRetry(*this, db_, scheduler_columns_, sweep_id, job_ids);
+  if (!jobs.ok() || jobs->empty()) {
+    Rollback();
+    return jobs;
+  }
+  const auto fail = [this](const char* what) {
+    const Status s = Error(what);
+    Rollback();
+    return s;
+  };
+  // The statements run for each job, in order; the first records what its failed run had.
+  std::vector<std::unique_ptr<Stmt>> steps;
+  steps.push_back(std::make_unique<Stmt>(
+      db_,
+      "INSERT INTO job_retries (job_id, attempts, episodes, error, retried_at) "
+      "SELECT id, attempts, episodes, COALESCE(error, ''), ? FROM jobs WHERE id = ?"));
+  for (const char* table : {"episodes", "episode_metrics", "checkpoints", "models"}) {
+    steps.push_back(
+        std::make_unique<Stmt>(db_, std::string("DELETE FROM ") + table + " WHERE job_id = ?"));
+  }
+  steps.push_back(std::make_unique<Stmt>(
+      db_, "UPDATE jobs SET status = " + SqlName(JobStatus::kQueued) +
+               ", episodes = 0, error = '', finished_at = NULL" +
+               (scheduler_columns_ ? ", rung = NULL, reason = NULL" : "") + " WHERE id = ?"));
+  for (JobRecord& job : *jobs) {
+    for (size_t i = 0; i < steps.size(); ++i) {
+      Stmt& st = *steps[i];
+      if (!st.ok()) return fail("retry failed jobs");
+      st.Reset();
+      if (i == 0) {
+        st.Real(1, now);
+        st.Int(2, job.job.id);
+      } else {
+        st.Int(1, job.job.id);
+      }
+      if (st.Step() != SQLITE_DONE) return fail("retry failed jobs");
+    }
+    job.status = JobStatus::kQueued;
+    job.episodes_stored = 0;
+    job.rung = 0;
+    job.retry_base = job.attempts;
+  }
+  Stmt sweep(db_, "UPDATE sweeps SET status = " + SqlName(SweepStatus::kActive) + " WHERE id = ?");
+  sweep.Int(1, sweep_id);
+  if (!sweep.ok() || sweep.Step() != SQLITE_DONE) return fail("retry: sweep active again");
+  MCSWEEP_RETURN_IF_ERROR(Commit());
+  return jobs;
 }
 
 StatusOr<JobRecord> Store::GetJob(int64_t job_id) {

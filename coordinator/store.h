@@ -88,6 +88,7 @@ struct JobRecord {
   int64_t attempts = 0;
   int64_t episodes_stored = 0;
   int64_t rung = 0;  // the last scheduler rung it reached: each one passed was a resume
+  int64_t retry_base = 0;  // its attempts when it was last retried (job_retries): spent before
 };
 
 class Store : public ResultsReader {
@@ -116,6 +117,13 @@ class Store : public ResultsReader {
   // A cancelled sweep active again: its cancelled jobs queued again (their episodes and
   // checkpoints kept), in one transaction; returns them. None when nothing of it was cancelled.
   StatusOr<std::vector<JobRecord>> ResumeCancelled(int64_t sweep_id);
+  // Failed jobs of `sweep_id` queued again from episode 0 (`job_ids`, or all its failed ones when
+  // empty), in one transaction: each one's attempts, episodes and error kept in job_retries, its
+  // episodes, metrics, checkpoint and model dropped, and the sweep active again; returns them
+  // (attempts renewed from `retry_base`). InvalidArgument, nothing changed, for a job that is not
+  // the sweep's or has not failed (saying which and what it is).
+  StatusOr<std::vector<JobRecord>> RetryFailed(int64_t sweep_id,
+                                               const std::vector<int64_t>& job_ids, double now);
   // Stores a sweep and all its jobs (queued) in one transaction; returns the sweep id and, when
   // `created` is given, fills it with the new jobs in expansion order.
   StatusOr<int64_t> CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs,

@@ -99,6 +99,18 @@ CREATE TABLE IF NOT EXISTS search_ends (
   reason TEXT NOT NULL,
   at REAL NOT NULL
 );
+-- A failed job run again (mcsweep retry): what its failed run had when it was queued again from
+-- episode 0. Its attempts go on counting in jobs.attempts; those after the latest retry here are
+-- the ones its limit counts.
+CREATE TABLE IF NOT EXISTS job_retries (
+  id INTEGER PRIMARY KEY,
+  job_id INTEGER NOT NULL REFERENCES jobs(id),
+  attempts INTEGER NOT NULL,
+  episodes INTEGER NOT NULL,
+  error TEXT NOT NULL,
+  retried_at REAL NOT NULL
+);
+CREATE INDEX IF NOT EXISTS job_retries_by_job ON job_retries(job_id, attempts);
 CREATE TABLE IF NOT EXISTS checkpoints (
   job_id INTEGER PRIMARY KEY REFERENCES jobs(id),
   episodes INTEGER NOT NULL,

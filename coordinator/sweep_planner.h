@@ -46,6 +46,7 @@ struct SweepPlan {
   double timeout_seconds = 0;                // and the longest silence of its output
   int64_t replayed = 0;        // jobs started again from episode 0 with episodes stored, since now
   int64_t max_concurrent = 0;  // its jobs running at once at most; 0: no limit
+  bool pbt = false;            // population-based training: its members' generations are one run
 };
 
 struct PlannerOptions {

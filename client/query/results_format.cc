@@ -161,18 +161,21 @@ std::string FormatResults(const std::vector<JobResult>& jobs, const std::string&
 }
 
 std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
-  // The share of the planned episodes stored.
+  // The share of the planned episodes stored, a failed job's counted whole: a sweep whose jobs
+  // failed is not shown as done.
   const auto pct_of = [](const SweepCounts& s) {
-    return s.episodes_total > 0 ? 100.0 * static_cast<double>(s.episodes_stored) /
-                                      static_cast<double>(s.episodes_total)
-                                : 0.0;
+    const int64_t planned = s.episodes_total + s.failed_unrun;
+    return planned > 0
+               ? 100.0 * static_cast<double>(s.episodes_stored) / static_cast<double>(planned)
+               : 0.0;
   };
   std::vector<std::vector<std::string>> rows;
   for (const SweepCounts& s : sweeps) {
     const double pct = pct_of(s);
     std::vector<std::string> row = {std::to_string(s.sweep_id), s.name, s.algorithm};
     for (const JobStatus status : kJobStatusesShown) row.push_back(std::to_string(s.Of(status)));
-    row.push_back(std::to_string(s.episodes_stored) + "/" + std::to_string(s.episodes_total));
+    row.push_back(std::to_string(s.episodes_stored) + "/" +
+                  std::to_string(s.episodes_total + s.failed_unrun));
     row.push_back(Num(pct, 1) + "%");
     rows.push_back(std::move(row));
   }
@@ -200,6 +203,12 @@ std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
                "% of the planned episodes run; submitting the sweep again resumes " +
                (s.cancelled == 1 ? "it" : "them") + " from where " +
                (s.cancelled == 1 ? "it" : "they") + " stopped\n";
+    }
+    if (s.failed > 0) {
+      notes += "sweep " + std::to_string(s.sweep_id) + ": " + Plural(s.failed, "job") +
+               " failed after " + (s.failed == 1 ? "its" : "their") +
+               " attempts (results shows each error); mcsweep retry " + std::to_string(s.sweep_id) +
+               " runs " + (s.failed == 1 ? "it" : "them") + " again from episode 0\n";
     }
     if (!s.search_end.empty()) {
       notes += "sweep " + std::to_string(s.sweep_id) +

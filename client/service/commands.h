@@ -61,6 +61,7 @@ struct RunOptions {
   std::string db = kDefaultDatabase;
   int threads = 0;  // 0: the machine's cores
   bool force_new = false;
+  bool retry_failed = false;  // the sweep found again: its failed jobs run again from episode 0
   int64_t max_jobs = 100000;
   std::vector<std::string> programs;  // "NAME=COMMAND": the user's programs its worker runs
 };
@@ -120,6 +121,14 @@ struct UpdateOptions : SweepChangeOptions {
 };
 int RunUpdate(const UpdateOptions& options, const std::atomic<bool>& stop, std::ostream& out,
               std::ostream& err);
+
+// `retry SWEEP [--jobs ID,...]`: its failed jobs (or those named) queued again with their
+// attempts renewed, from episode 0; what their failed runs had stays in job_retries.
+struct RetryOptions : SweepChangeOptions {
+  std::vector<int64_t> jobs;  // empty: all its failed jobs
+};
+int RunRetry(const RetryOptions& options, const std::atomic<bool>& stop, std::ostream& out,
+             std::ostream& err);
 
 }  // namespace mcsweep
 

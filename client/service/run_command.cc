@@ -89,20 +89,40 @@ std::string JobsText(const SweepSpec& spec, size_t jobs) {
                      spec.tpe_batch * static_cast<int64_t>(spec.seeds.size()));
 }
 
-// What the start line says of a sweep found again: resumed, or nothing left to run.
-StatusOr<std::string> ResumeNote(EmbeddedService& service, const wire::SubmitReply& submitted) {
+// `--retry-failed`: the sweep's failed jobs queued again; what the start line says of them.
+StatusOr<std::string> RetryFailed(EmbeddedService& service, int64_t sweep_id) {
+  wire::Envelope req;
+  req.mutable_retry()->set_sweep_id(sweep_id);
+  auto reply = service.Request(req, 60000);
+  if (!reply.ok()) return reply.status();
+  if (reply->has_error()) return FromWireError(reply->error());
+  const int64_t n = reply->retry_reply().requeued_size();
+  if (n == 0) return std::string(" (no failed job to retry)");
+  return fmt::format(" ({} again from episode 0)", Plural(n, "failed job"));
+}
+
+// What the start line says of a sweep found again: resumed, its failed jobs retried, or
+// nothing left to run (and, when jobs failed, the flag that runs them again).
+StatusOr<std::string> ResumeNote(EmbeddedService& service, const wire::SubmitReply& submitted,
+                                 bool retry_failed) {
   if (submitted.requeued() > 0) {
     return fmt::format(" (resuming; {} cancelled jobs queued again)", submitted.requeued());
   }
   if (!submitted.existing()) return std::string();
+  if (retry_failed) return RetryFailed(service, submitted.sweep_id());
   wire::Envelope query;
   query.mutable_status_query()->set_sweep_id(submitted.sweep_id());
   auto reply = service.Request(query, 60000);
   if (!reply.ok()) return reply.status();
   for (const wire::SweepStatus& c : reply->status_reply().sweeps()) {
-    if (c.queued() + c.running() + c.paused() + c.to_propose() == 0) {
-      return std::string(" (already done: nothing to run)");
-    }
+    if (c.queued() + c.running() + c.paused() + c.to_propose() > 0) continue;
+    if (c.failed() == 0) return std::string(" (already done: nothing to run)");
+    return fmt::format(
+        " (already done: nothing to run, {} failed; the same command with --retry-failed runs "
+        "{} again from episode 0)",
+        c.failed() == c.done() + c.failed() + c.stopped() ? fmt::format("all {} jobs", c.failed())
+                                                          : Plural(c.failed(), "job"),
+        c.failed() == 1 ? "it" : "them");
   }
   return std::string(" (resuming)");
 }
@@ -206,7 +226,7 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   auto submitted = Submit(service, *sweep, options);
   if (!submitted.ok()) return Fail(err, "run", submitted.status());
   const int64_t sweep_id = submitted->sweep_id();
-  auto note = ResumeNote(service, *submitted);
+  auto note = ResumeNote(service, *submitted, options.retry_failed);
   if (!note.ok()) return Fail(err, "run", note.status());
   err << "sweep " << sweep_id << " '" << sweep->spec.name
       << "': " << JobsText(sweep->spec, sweep->jobs) << " on " << Plural(local->threads, "thread")
@@ -324,6 +344,36 @@ int RunUpdate(const UpdateOptions& options, const std::atomic<bool>& stop, std::
         return fmt::format("sweep {}: {} ({} in all)", r.sweep_id(),
                            changes.empty() ? std::string("nothing changed") : changes,
                            Plural(r.jobs(), "job"));
+      },
+      stop, out, err);
+}
+
+int RunRetry(const RetryOptions& options, const std::atomic<bool>& stop, std::ostream& out,
+             std::ostream& err) {
+  wire::Envelope req;
+  req.mutable_retry()->set_sweep_id(options.sweep_id);
+  for (const int64_t id : options.jobs) req.mutable_retry()->add_job_ids(id);
+  return RunChange(
+      options, "retry", req,
+      [](const wire::Envelope& reply) -> StatusOr<std::string> {
+        if (!reply.has_retry_reply()) return Status::Internal("unexpected reply");
+        const wire::RetryReply& r = reply.retry_reply();
+        if (r.requeued_size() == 0) {
+          return fmt::format("sweep {}: no failed job to retry", r.sweep_id());
+        }
+        std::string ids;
+        for (const int64_t id : r.requeued()) {
+          if (ids.size() > 60) {
+            ids += ", ...";
+            break;
+          }
+          ids += (ids.empty() ? "" : ", ") + std::to_string(id);
+        }
+        return fmt::format("sweep {}: {} queued again from episode 0 (jobs {}){}", r.sweep_id(),
+                           Plural(r.requeued_size(), "failed job"), ids,
+                           r.failed_left() > 0
+                               ? fmt::format("; {} still failed", Plural(r.failed_left(), "job"))
+                               : std::string());
       },
       stop, out, err);
 }

@@ -81,7 +81,8 @@ StatusOr<std::vector<SweepCounts>> ResultsReader::Counts(int64_t sweep_id) {
       " THEN s.jobs - COUNT(j.id) ELSE 0 END, "
       "SUM(j.status = " +
       SqlName(J::kQueued) +
-      " AND j.episodes > 0) "
+      " AND j.episodes > 0), SUM(CASE WHEN j.status = " + SqlName(J::kFailed) +
+      " THEN MAX(0, s.episodes_per_job - j.episodes) ELSE 0 END) "
       "FROM sweeps s JOIN jobs j ON j.sweep_id = s.id WHERE ? = 0 OR s.id = ? "
       "GROUP BY s.id ORDER BY s.id";
   Stmt s(db_, kSql.c_str());
@@ -106,6 +107,7 @@ StatusOr<std::vector<SweepCounts>> ResultsReader::Counts(int64_t sweep_id) {
     c.stopped = s.ColInt(12);
     c.to_propose = s.ColInt(13);
     c.interrupted = s.ColInt(14);
+    c.failed_unrun = s.ColInt(15);
     out.push_back(c);
   }
   // The searches their budgets ended: few, read at once.

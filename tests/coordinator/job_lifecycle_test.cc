@@ -660,6 +660,50 @@ TEST_F(JobLifecycleTest, FailedJobIsRetriedFirstThenFailsAfterItsLastAttempt) {
   }
 }
 
+TEST_F(JobLifecycleTest, ARetriedJobGetsItsAttemptsAgainFromEpisodeZeroThroughARestart) {
+  Submit();
+  auto w = Worker("w1");
+  auto a = Join(*w).at(0);
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    w->Batch(1, attempt, 0, 2);
+    w->Finished(1, attempt, false, 0, false, "boom " + std::to_string(attempt));
+    Round();
+    const auto in = w->Drain();
+    if (!in.assignments.empty()) a = in.assignments[0];
+  }
+  ASSERT_EQ(Stored(1), JobStatus::kFailed);
+  wire::Envelope retry;
+  retry.mutable_retry()->set_sweep_id(1);
+  retry.mutable_retry()->add_job_ids(2);  // queued, not failed: refused, nothing changed
+  EXPECT_EQ(Ask(retry).error().code(), wire::Error::BAD_REQUEST);
+  retry.mutable_retry()->clear_job_ids();
+  const wire::Envelope reply = Ask(retry);
+  ASSERT_TRUE(reply.has_retry_reply()) << reply.DebugString();
+  ASSERT_EQ(reply.retry_reply().requeued_size(), 1);
+  EXPECT_EQ(reply.retry_reply().requeued(0), 1);
+  EXPECT_EQ(Stored(1), JobStatus::kQueued);
+  EXPECT_EQ(store_->GetJob(1)->episodes_stored, 0);
+  // The renewed attempts are the store's, so a coordinator that restarts keeps them.
+  Restart({});
+  auto w2 = Worker("w2");
+  a = Join(*w2).at(0);
+  for (int attempt = 4; attempt <= 6; ++attempt) {
+    ASSERT_EQ(a.job_id(), 1);
+    ASSERT_EQ(a.attempt(), attempt);
+    EXPECT_EQ(a.checkpoint_episodes(), 0) << "a retry starts from episode 0";
+    w2->Finished(1, attempt, false, 0, false, "again " + std::to_string(attempt));
+    Round();
+    const auto in = w2->Drain();
+    if (attempt < 6) {
+      EXPECT_EQ(Stored(1), JobStatus::kRunning) << attempt;
+      ASSERT_EQ(in.assignments.size(), 1u);
+      a = in.assignments[0];
+    }
+  }
+  EXPECT_EQ(Stored(1), JobStatus::kFailed);
+  EXPECT_EQ(StoredAttempts(1), 6);
+}
+
 TEST_F(JobLifecycleTest, WorkerThatFailsThreeJobsInARowGetsNoMoreWork) {
   Submit(std::string(kTwoJobs) + "seeds: [1, 2]\n");  // 4 jobs
   auto bad = Worker("bad");

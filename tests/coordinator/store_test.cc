@@ -231,11 +231,9 @@ TEST(StoreTest, ACancelledSweepStaysCancelledWhenItsLastJobEnds) {
   ASSERT_TRUE((*store)->MarkFinished(jobs[0].job.id, JobStatus::kCancelled, "", 1.0).ok());
   ASSERT_TRUE((*store)->MarkFinished(jobs[1].job.id, JobStatus::kCancelled, "", 1.0).ok());
   ASSERT_TRUE((*store)->MarkFinished(jobs[2].job.id, JobStatus::kDone, "", 1.0).ok());
-  EXPECT_EQ(QueryText(path, "SELECT status FROM sweeps WHERE id = " +
-                                         std::to_string(sweep)),
+  EXPECT_EQ(QueryText(path, "SELECT status FROM sweeps WHERE id = " + std::to_string(sweep)),
             "cancelled");
-  EXPECT_EQ(QueryText(path, "SELECT status FROM sweeps WHERE id = " +
-                                         std::to_string(other)),
+  EXPECT_EQ(QueryText(path, "SELECT status FROM sweeps WHERE id = " + std::to_string(other)),
             "done");
 }
 
@@ -286,6 +284,61 @@ TEST(StoreTest, ACancelledSweepResumesWithItsCancelledJobsQueuedAndItsEpisodesKe
   EXPECT_TRUE(s.ResumeCancelled(id)->empty());
 }
 
+TEST(StoreTest, ARetriedJobIsQueuedFromEpisodeZeroWithItsFailedRunKeptAndItsAttemptsRenewed) {
+  auto store = Store::Open(":memory:");
+  Store& s = **store;
+  const int64_t id = *s.CreateSweep(Sweep(), Jobs(3));
+  const int64_t other = *s.CreateSweep(Sweep("name: other"), Jobs(1));
+  ASSERT_TRUE(s.MarkRunning(2, "w", 3, 1.0).ok());
+  ASSERT_TRUE(s.Begin().ok());
+  ASSERT_TRUE(s.InsertEpisodes(2, Rows(0, 4)).ok());
+  ASSERT_TRUE(s.Commit().ok());
+  ASSERT_TRUE(s.PutCheckpoint(2, 4, "state", 1.5).ok());
+  ASSERT_TRUE(s.MarkFinished(1, JobStatus::kDone, "", 2.0).ok());
+  ASSERT_TRUE(s.MarkFinished(2, JobStatus::kFailed, "it broke", 2.0).ok());
+  ASSERT_TRUE(s.MarkFinished(3, JobStatus::kFailed, "it broke too", 2.0).ok());
+  // Refused, nothing changed: a job done, another sweep's, one that does not exist.
+  for (const std::vector<int64_t>& asked : std::vector<std::vector<int64_t>>{{1}, {2, 4}, {99}}) {
+    auto refused = s.RetryFailed(id, asked, 3.0);
+    ASSERT_FALSE(refused.ok());
+    EXPECT_EQ(refused.status().code(), Status::Code::kInvalidArgument);
+  }
+  EXPECT_NE(s.RetryFailed(id, {1}, 3.0).status().message().find("job 1 is done, not failed"),
+            std::string::npos);
+  EXPECT_EQ(s.Counts(id)->front().failed, 2);
+  EXPECT_EQ(s.Counts(id)->front().failed_unrun, 10 - 4 + 10);
+  EXPECT_EQ(s.Counts(id)->front().episodes_stored, 4);
+  // Job 2 alone: queued from 0, its run's attempts, episodes and error kept.
+  auto retried = s.RetryFailed(id, {2}, 3.0);
+  ASSERT_TRUE(retried.ok()) << retried.status().message();
+  ASSERT_EQ(retried->size(), 1u);
+  EXPECT_EQ((*retried)[0].job.id, 2);
+  EXPECT_EQ((*retried)[0].status, JobStatus::kQueued);
+  EXPECT_EQ((*retried)[0].episodes_stored, 0);
+  EXPECT_EQ((*retried)[0].attempts, 3);
+  EXPECT_EQ((*retried)[0].retry_base, 3);
+  const SweepCounts c = s.Counts(id)->front();
+  EXPECT_EQ(c.queued, 1);
+  EXPECT_EQ(c.failed, 1);
+  EXPECT_EQ(c.episodes_stored, 0);
+  auto checkpoint = s.GetCheckpoint(2);
+  ASSERT_TRUE(checkpoint.ok());
+  EXPECT_FALSE(checkpoint->has_value());
+  // Read back after a restart: the unfinished job keeps its renewed attempts.
+  auto unfinished = s.UnfinishedJobs();
+  ASSERT_TRUE(unfinished.ok());
+  ASSERT_EQ(unfinished->size(), 2u);  // job 2, and the other sweep's queued job
+  EXPECT_EQ((*unfinished)[0].job.id, 2);
+  EXPECT_EQ((*unfinished)[0].retry_base, 3);
+  // The rest: all its failed jobs when none is named; the other sweep is untouched.
+  auto rest = s.RetryFailed(id, {}, 4.0);
+  ASSERT_TRUE(rest.ok());
+  ASSERT_EQ(rest->size(), 1u);
+  EXPECT_EQ((*rest)[0].job.id, 3);
+  EXPECT_TRUE(s.RetryFailed(id, {}, 5.0)->empty());
+  EXPECT_EQ(s.Counts(other)->front().queued, 1);
+}
+
 TEST(StoreTest, ReadOnlyOpenOfAMissingOrForeignFileFails) {
   test::TempDir dir;
   EXPECT_FALSE(ResultsReader::Open((dir.path() / "none.db").string()).ok());
@@ -307,12 +360,14 @@ TEST(StoreTest, AnotherProgramsDatabaseIsRefusedUntouched) {
   sqlite3_close(db);
   const std::string before = Bytes(path);
   for (const bool read_only : {false, true}) {
-    const Status status = read_only ? ResultsReader::Open(path).status() : Store::Open(path).status();
+    const Status status =
+        read_only ? ResultsReader::Open(path).status() : Store::Open(path).status();
     ASSERT_FALSE(status.ok());
     EXPECT_EQ(status.code(), Status::Code::kInvalidArgument);
     EXPECT_EQ(status.message(),
-              "'" + path + "' is not an mcsweep database (its tables: users); mcsweep reads and "
-              "writes only its own");
+              "'" + path +
+                  "' is not an mcsweep database (its tables: users); mcsweep reads and "
+                  "writes only its own");
   }
   EXPECT_EQ(Bytes(path), before);
   EXPECT_EQ(QueryText(path, "SELECT COUNT(*) FROM sqlite_master WHERE name = 'sweeps'"), "0");
@@ -324,7 +379,8 @@ TEST(StoreTest, AFileThatIsNotSqliteOrNoPathIsNamed) {
   std::ofstream(path) << "not a database, but long enough to have a header of sorts............";
   auto store = Store::Open(path);
   ASSERT_FALSE(store.ok());
-  EXPECT_EQ(store.status().message(), "'" + path + "' is not an SQLite database (nor an mcsweep one)");
+  EXPECT_EQ(store.status().message(),
+            "'" + path + "' is not an SQLite database (nor an mcsweep one)");
   EXPECT_EQ(Store::Open("").status().message(), "the database path is empty");
 }
 
@@ -341,8 +397,8 @@ TEST(StoreTest, OurDatabasesAreMarkedAndUnmarkedOnesOfOursAreAdopted) {
   ASSERT_TRUE(Store::Open(old).ok());
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(old.c_str(), &db), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(db, "PRAGMA application_id = 0; PRAGMA user_version = 0", nullptr,
-                         nullptr, nullptr),
+  ASSERT_EQ(sqlite3_exec(db, "PRAGMA application_id = 0; PRAGMA user_version = 0", nullptr, nullptr,
+                         nullptr),
             SQLITE_OK);
   sqlite3_close(db);
   ASSERT_EQ(QueryText(old, "PRAGMA application_id"), "0");
@@ -412,8 +468,9 @@ TEST(StoreTest, AVersionOneDatabaseIsReadAsItIsAndUpgradedWhenWritten) {
                       "SELECT COUNT(*) FROM sqlite_master WHERE name IN ('models', "
                       "'evaluations', 'evaluation_episodes')"),
             "3");
-  EXPECT_EQ(QueryText(path, "SELECT group_concat(id || ':' || status || ':' || episodes, ' ') "
-                            "FROM jobs"),
+  EXPECT_EQ(QueryText(path,
+                      "SELECT group_concat(id || ':' || status || ':' || episodes, ' ') "
+                      "FROM jobs"),
             "1:done:1 2:queued:0");
   EXPECT_EQ(QueryText(path, "SELECT COUNT(*) FROM episodes"), "1");
   // The other tables still refer to jobs, not to a table of the upgrade.

@@ -34,7 +34,7 @@ inline std::string Contents(const std::string& db) {
           "UPDATE jobs SET worker = NULL, started_at = NULL, finished_at = NULL, attempts = 0;"
           "UPDATE sweeps SET created_at = 0; UPDATE episodes SET seconds = 0;"
           "UPDATE models SET saved_at = 0; UPDATE checkpoints SET saved_at = 0;"
-          "UPDATE search_ends SET at = 0;",
+          "UPDATE search_ends SET at = 0; UPDATE job_retries SET retried_at = 0;",
           nullptr, nullptr, nullptr),
       SQLITE_OK)
       << sqlite3_errmsg(s);

@@ -157,9 +157,8 @@ TEST_F(ProgramTest, AProgramThatBreaksTheContractFailsItsOwnJobAndTheWorkerGoesO
   const std::string db = (dir_.path() / "r.db").string();
   auto coordinator = StartCoordinator(db, {"--max-attempts", "1"});
   const std::string tag = "hostile-test-" + std::to_string(getpid());
-  auto worker =
-      StartWorker("w", {"--program", HostileCommand(tag), "--program-max-processes", "64",
-                        "--program-max-output-mib", "4"});
+  auto worker = StartWorker("w", {"--program", HostileCommand(tag), "--program-max-processes", "64",
+                                  "--program-max-output-mib", "4"});
   const std::string spec = WriteFile(
       dir_, "hostile.yaml",
       "name: hostile\nalgorithm: program\nprogram: hostile\nepisodes: 1000\ntimeout: 2\n"
@@ -381,6 +380,79 @@ TEST_F(ProgramTest, AProgramThatIsNotDeterministicIsFoundOutOnReplayAndByVerify)
   const auto builtin = test::RunMcsweep({"verify", "1", "--db", q_db});
   EXPECT_EQ(builtin.exit_code, 0) << builtin.err;
   EXPECT_EQ(builtin.out, "job 1: all 200 stored episodes came again, equal\n");
+}
+
+// The first column of each row of `sql` on the database at `db`, as text.
+std::vector<std::string> Column(const std::string& db, const std::string& sql) {
+  std::vector<std::string> out;
+  sqlite3* s = nullptr;
+  EXPECT_EQ(sqlite3_open_v2(db.c_str(), &s, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(s, sql.c_str(), -1, &st, nullptr), SQLITE_OK) << sqlite3_errmsg(s);
+  while (st != nullptr && sqlite3_step(st) == SQLITE_ROW) {
+    const unsigned char* text = sqlite3_column_text(st, 0);
+    out.emplace_back(text ? reinterpret_cast<const char*>(text) : "");
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(s);
+  return out;
+}
+
+TEST_F(ProgramTest, AFailedSweepIsRetriedOnceItsProgramIsFixedAndItsFailedRunsStayInTheHistory) {
+  const std::string spec = WriteFile(dir_, "q.yaml",
+                                     "name: q\nalgorithm: program\nprogram: quadratic\n"
+                                     "episodes: 30\nseeds: [1, 2]\ntimeout: 10\n"
+                                     "parameters:\n  x: [0, 3]\n");
+  const std::string db = (dir_.path() / "q.db").string();
+  const std::string wrong = "quadratic=sh " + (dir_.path() / "missing.sh").string();
+  const std::string fixed = std::string("quadratic=sh ") + MCSWEEP_SOURCE_DIR +
+                            "/deploy/examples/shell/noisy_quadratic.sh";
+  const auto failed = test::RunMcsweep({"run", spec, "--db", db, "--program", wrong});
+  EXPECT_EQ(failed.exit_code, 1) << failed.err;
+  // status counts the failed jobs apart: no progress, and what runs them again.
+  const auto status = test::RunMcsweep({"status", "--db", db});
+  EXPECT_NE(status.out.find(" 0/120 "), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find(" 0.0%"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find("sweep 1: 4 jobs failed after their attempts (results shows each "
+                            "error); mcsweep retry 1 runs them again from episode 0"),
+            std::string::npos)
+      << status.out;
+  // The same command again names the flag.
+  const auto again = test::RunMcsweep({"run", spec, "--db", db, "--program", fixed});
+  EXPECT_EQ(again.exit_code, 1) << again.err;
+  EXPECT_NE(again.err.find("(already done: nothing to run, all 4 jobs failed; the same command "
+                           "with --retry-failed runs them again from episode 0)"),
+            std::string::npos)
+      << again.err;
+  // Job 2 alone with `retry`, then the rest with `run --retry-failed`.
+  const auto one = test::RunMcsweep({"retry", "1", "--db", db, "--jobs", "2", "--program", fixed});
+  EXPECT_EQ(one.exit_code, 1) << one.err;  // three of its jobs are still failed
+  EXPECT_NE(one.err.find("sweep 1: 1 failed job queued again from episode 0 (jobs 2); 3 jobs "
+                         "still failed"),
+            std::string::npos)
+      << one.err;
+  const auto done = test::RunMcsweep({"retry", "1", "--db", db, "--jobs", "2"});
+  EXPECT_EQ(done.exit_code, 2);
+  EXPECT_NE(done.err.find("job 2 is done, not failed"), std::string::npos) << done.err;
+  const auto rest =
+      test::RunMcsweep({"run", spec, "--db", db, "--program", fixed, "--retry-failed"});
+  EXPECT_EQ(rest.exit_code, 0) << rest.err;
+  EXPECT_NE(rest.err.find("(3 failed jobs again from episode 0)"), std::string::npos) << rest.err;
+  EXPECT_NE(rest.err.find("sweep 1: 4 jobs done, 0 failed, 120 episodes stored"), std::string::npos)
+      << rest.err;
+  // What the failed runs had stays, a row per job retried; their attempts go on counting.
+  EXPECT_EQ(Column(db,
+                   "SELECT job_id || ':' || attempts || ':' || episodes FROM job_retries "
+                   "ORDER BY job_id"),
+            (std::vector<std::string>{"1:3:0", "2:3:0", "3:3:0", "4:3:0"}));
+  for (const std::string& error : Column(db, "SELECT error FROM job_retries")) {
+    EXPECT_NE(error.find("missing.sh"), std::string::npos) << error;
+  }
+  EXPECT_EQ(Column(db, "SELECT DISTINCT attempts FROM jobs"), (std::vector<std::string>{"4"}));
+  // The same sweep fixed from the start stores the same episodes.
+  const std::string clean = (dir_.path() / "clean.db").string();
+  ASSERT_EQ(test::RunMcsweep({"run", spec, "--db", clean, "--program", fixed}).exit_code, 0);
+  EXPECT_EQ(Digest(ReadSweep(db, 1)), Digest(ReadSweep(clean, 1)));
 }
 
 }  // namespace
