@@ -1,7 +1,11 @@
 #include "client/command_util.h"
 
 #include <sched.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -135,6 +139,23 @@ StatusOr<std::map<std::string, std::string>> ParsePrograms(const std::vector<std
 StatusOr<std::string> EndpointOrPrivate(const std::string& given) {
   if (!given.empty()) return given;
   return PrivateEndpoint();
+}
+
+std::optional<std::string> ListeningPrivateCoordinator() {
+  auto endpoint = PrivateEndpoint();
+  if (!endpoint.ok()) return std::nullopt;
+  const std::string path = endpoint->substr(std::string_view("ipc://").size());
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  if (path.size() >= sizeof(address.sun_path)) return std::nullopt;
+  std::memcpy(address.sun_path, path.c_str(), path.size() + 1);
+  const int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return std::nullopt;
+  const bool listening =
+      connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) == 0;
+  close(fd);
+  if (!listening) return std::nullopt;
+  return *endpoint;
 }
 
 int DefaultThreads(int requested) {

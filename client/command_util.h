@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <map>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <string_view>
@@ -54,6 +55,9 @@ StatusOr<std::map<std::string, std::string>> ParsePrograms(const std::vector<std
 // `given`, or when it is empty this user's own coordinator on this machine (PrivateEndpoint: a
 // coordinator started with no --bind); Unavailable when that directory cannot be used.
 StatusOr<std::string> EndpointOrPrivate(const std::string& given);
+// This user's own coordinator's endpoint when one is listening there now (a connection to its
+// socket is taken, not merely a file left by one that died); nullopt otherwise.
+std::optional<std::string> ListeningPrivateCoordinator();
 
 // `requested` when positive, else the machine's cores (at least 1).
 int DefaultThreads(int requested);

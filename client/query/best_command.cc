@@ -172,7 +172,7 @@ int RunBest(const BestOptions& options, std::ostream& out, std::ostream& err) {
         err, "best",
         Status::InvalidArgument("--format: expected yaml or train, got '" + options.format + "'"));
   }
-  auto source = Source::Open(options.source);
+  auto source = Source::Open(options.source, err);
   if (!source.ok()) return Fail(err, "best", source.status());
   auto sweep = SweepOrLatest(**source, options.sweep_id, err);
   if (!sweep.ok()) return Fail(err, "best", sweep.status());

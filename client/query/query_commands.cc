@@ -91,7 +91,7 @@ int RunSubmit(const SubmitOptions& options, std::ostream& out, std::ostream& err
 
 int RunStatus(const SourceOptions& source_options, int64_t sweep_id, std::ostream& out,
               std::ostream& err) {
-  auto source = Source::Open(source_options);
+  auto source = Source::Open(source_options, err);
   if (!source.ok()) return Fail(err, "status", source.status());
   auto progress = (*source)->GetProgress(sweep_id);
   if (!progress.ok()) return Fail(err, "status", progress.status());
@@ -124,7 +124,7 @@ double EtaFromFile(Source& source, const SweepCounts& c, double episodes_per_sec
 
 int RunWatch(const SourceOptions& source_options, int64_t sweep_id, const std::atomic<bool>& stop,
              std::ostream& out, std::ostream& err) {
-  auto source = Source::Open(source_options);
+  auto source = Source::Open(source_options, err);
   if (!source.ok()) return Fail(err, "watch", source.status());
   std::unique_ptr<ProgressBar> bar;
   int64_t last_episodes = -1;
@@ -293,7 +293,7 @@ int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err
   auto checked = CheckResultsOptions(options);
   if (!checked.ok()) return Fail(err, "results", checked.status());
   std::vector<std::pair<std::string, std::string>> where = *checked;
-  auto source = Source::Open(options.source);
+  auto source = Source::Open(options.source, err);
   if (!source.ok()) return Fail(err, "results", source.status());
   auto sweep = SweepOrLatest(**source, options.sweep_id, err);
   if (!sweep.ok()) return Fail(err, "results", sweep.status());
@@ -369,7 +369,7 @@ int RunExport(const ExportOptions& options, std::ostream& out, std::ostream& err
         err, "export",
         Status::InvalidArgument("--format: expected csv or json, got '" + options.format + "'"));
   }
-  auto source = Source::Open(options.source);
+  auto source = Source::Open(options.source, err);
   if (!source.ok()) return Fail(err, "export", source.status());
   auto jobs = (*source)->GetResults(options.sweep_id);
   if (!jobs.ok()) return Fail(err, "export", jobs.status());
@@ -417,7 +417,7 @@ int RunCancel(const SourceOptions& options, int64_t sweep_id, std::ostream& out,
   auto coordinator = EndpointOrPrivate(options.coordinator);
   if (!coordinator.ok()) return Fail(err, "cancel", coordinator.status());
   source_options.coordinator = *coordinator;
-  auto source = Source::Open(source_options);
+  auto source = Source::Open(source_options, err);
   if (!source.ok()) return Fail(err, "cancel", source.status());
   wire::Envelope req;
   req.mutable_cancel()->set_sweep_id(sweep_id);

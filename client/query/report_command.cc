@@ -141,7 +141,7 @@ StatusOr<ReportData> ReadSweep(Source& source, const ReportCommandOptions& optio
 int RunReport(const ReportCommandOptions& options, std::ostream& out, std::ostream& err) {
   const Status checked = CheckOptions(options);
   if (!checked.ok()) return Fail(err, "report", checked);
-  auto source = Source::Open(options.source);
+  auto source = Source::Open(options.source, err);
   if (!source.ok()) return Fail(err, "report", source.status());
   ReportOptions ro;
   ro.window = options.window;

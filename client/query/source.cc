@@ -1,19 +1,32 @@
 #include "client/query/source.h"
 
+#include <filesystem>
+
 #include "client/command_util.h"
 #include "common/text.h"
 #include "common/wire_records.h"
 
 namespace mcsweep {
 
-StatusOr<std::unique_ptr<Source>> Source::Open(SourceOptions options) {
+StatusOr<std::unique_ptr<Source>> Source::Open(SourceOptions options, std::ostream& err) {
   if (!options.coordinator.empty() && !options.db.empty()) {
     return Status::InvalidArgument("give one of --coordinator ENDPOINT or --db FILE, not both");
   }
-  if (options.coordinator.empty()) {
-    auto db = DatabaseOrDefault(options.db, "--db FILE, or --coordinator ENDPOINT");
-    if (!db.ok()) return db.status();
-    options.db = *db;
+  if (options.coordinator.empty() && options.db.empty()) {
+    // Neither said: ./mcsweep.db where `run` writes, else the coordinator `submit` finds.
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(kDefaultDatabase, ec)) {
+      options.db = kDefaultDatabase;
+    } else if (auto endpoint = ListeningPrivateCoordinator()) {
+      options.coordinator = *endpoint;
+      err << "reading your coordinator at " << *endpoint << " (no ./" << kDefaultDatabase
+          << " here)\n";
+    } else {
+      return Status::InvalidArgument(std::string("no ./") + kDefaultDatabase +
+                                     " here (where mcsweep run writes) and no coordinator of "
+                                     "yours running on this machine: give --db FILE, or "
+                                     "--coordinator ENDPOINT");
+    }
   }
   std::unique_ptr<Source> source(new Source(options));
   auto security = LoadClientSecurity(options.keys);

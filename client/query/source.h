@@ -24,9 +24,10 @@ namespace mcsweep {
 class Source {
  public:
   // At most one of `coordinator` and `db` may be set; with neither, ./mcsweep.db is read if it
-  // exists. InvalidArgument otherwise, and for a database that cannot be opened or key files
-  // that cannot be read.
-  static StatusOr<std::unique_ptr<Source>> Open(SourceOptions options);
+  // exists, else this user's own coordinator if one is listening (ListeningPrivateCoordinator),
+  // and `err` is told which. InvalidArgument otherwise, and for a database that cannot be opened
+  // or key files that cannot be read.
+  static StatusOr<std::unique_ptr<Source>> Open(SourceOptions options, std::ostream& err);
 
   struct Progress {
     std::vector<SweepCounts> sweeps;

@@ -701,18 +701,66 @@ TEST(EmbeddedRunTest, QueryCommandsReadTheDatabaseRunWroteByDefault) {
   EXPECT_EQ(test::Lines(by_config.out).size(), 6u) << by_config.out;
   EXPECT_EQ(test::Lines(by_config.out)[0], RankingRule(Objective())) << by_config.out;
   EXPECT_NE(by_config.out.find("  done    150       2      -"), std::string::npos) << by_config.out;
-  // Elsewhere there is nothing to read: say where to look.
+  // Elsewhere there is nothing to read (and no coordinator of this user's: its socket's
+  // directory is the test's own): say where to look.
   TempDir empty;
+  setenv("MCSWEEP_RUNTIME_DIR", (empty.path() / "run").c_str(), 1);
   const auto none = test::RunMcsweepIn(empty.path(), {"results", "1"});
+  unsetenv("MCSWEEP_RUNTIME_DIR");
   EXPECT_EQ(none.exit_code, 2);
-  EXPECT_NE(none.err.find("no ./mcsweep.db here (where mcsweep run writes): give --db FILE, or "
-                          "--coordinator ENDPOINT"),
+  EXPECT_NE(none.err.find("no ./mcsweep.db here (where mcsweep run writes) and no coordinator of "
+                          "yours running on this machine: give --db FILE, or --coordinator "
+                          "ENDPOINT"),
             std::string::npos)
       << none.err;
   const auto both = test::RunMcsweepIn(
       dir.path(), {"results", "1", "--db", "mcsweep.db", "--coordinator", "tcp://127.0.0.1:9"});
   EXPECT_EQ(both.exit_code, 2);
   EXPECT_NE(both.err.find("not both"), std::string::npos) << both.err;
+}
+
+// With neither --db nor ./mcsweep.db, the query commands read this user's coordinator when one
+// listens on its socket, and say so; ./mcsweep.db, where there is one, comes first; a socket
+// file its killed coordinator left is not taken for one.
+TEST(ClientTest, QueryCommandsWithNoSourceReadYourCoordinatorAndSayWhichTheyRead) {
+  TempDir dir;
+  const std::string runtime = (dir.path() / "run").string();
+  setenv("MCSWEEP_RUNTIME_DIR", runtime.c_str(), 1);
+  const std::filesystem::path elsewhere = dir.path() / "elsewhere";
+  std::filesystem::create_directory(elsewhere);
+  const std::string db = (dir.path() / "c.db").string();
+  auto coordinator = std::make_unique<test::Process>(
+      MCSWEEP_BINARY, std::vector<std::string>{"coordinator", "--db", db}, dir.path() / "c.out",
+      dir.path() / "c.err");
+  const std::string endpoint = coordinator->WaitForLine("listening on ", 10s);
+  const std::string spec = WriteFile(dir, "s.yaml", kSmallGrid);
+  ASSERT_EQ(test::RunMcsweepIn(elsewhere, {"submit", spec}).exit_code, 0);
+  const std::string said =
+      "reading your coordinator at " + endpoint + " (no ./mcsweep.db here)\n";
+  const auto status = test::RunMcsweepIn(elsewhere, {"status"});
+  EXPECT_EQ(status.exit_code, 0) << status.err;
+  EXPECT_EQ(status.err, said);
+  EXPECT_NE(status.out.find("e2e-grid"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find("workers: 0 "), std::string::npos) << status.out;  // live figures
+  const auto results = test::RunMcsweepIn(elsewhere, {"results", "1", "--format", "csv"});
+  EXPECT_EQ(results.exit_code, 0) << results.err;
+  EXPECT_EQ(results.err, said);
+  EXPECT_EQ(test::Lines(results.out).size(), 7u) << results.out;  // the header and 6 jobs
+  // A database here comes first, and nothing is said of it.
+  ASSERT_EQ(test::RunMcsweepIn(dir.path(), {"run", "s.yaml", "--threads", "2"}).exit_code, 0);
+  const auto here = test::RunMcsweepIn(dir.path(), {"status"});
+  EXPECT_EQ(here.exit_code, 0) << here.err;
+  EXPECT_EQ(here.err, "");
+  EXPECT_NE(here.out.find("900/900"), std::string::npos) << here.out;
+  // Killed, its socket file stays; nothing listens on it, and that is said.
+  coordinator->Signal(SIGKILL);
+  coordinator.reset();
+  EXPECT_TRUE(std::filesystem::exists(runtime + "/coordinator.ipc"));
+  const auto gone = test::RunMcsweepIn(elsewhere, {"status"});
+  unsetenv("MCSWEEP_RUNTIME_DIR");
+  EXPECT_EQ(gone.exit_code, 2);
+  EXPECT_NE(gone.err.find("no coordinator of yours running on this machine"), std::string::npos)
+      << gone.err;
 }
 
 // The step after "which is best": `best` writes a sweep file that trains the best
