@@ -269,19 +269,29 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
   if (f.ok()) {
     worker.failures_in_a_row = 0;
   } else {
-    spdlog::warn("job {} failed on {}: {}", f.job_id(), worker.name, f.error());
     if (Fleet::AgainstTheWorker(f, job->def.algorithm, &worker)) {
       fleet_.CountAgainst(worker, ++worker.failures_in_a_row, "jobs in a row failed");
     }
+    const int attempt = job->attempt;
     // A breach of the protocol is the program's, the same on every attempt: no retry.
     if (f.fault() == wire::JobFinished::FAULT_CONTRACT) {
-      return jobs_.Failed(f.job_id(),
-                          f.error() +
-                              " (not retried: a program breaks its protocol "
-                              "the same way on every attempt)",
-                          /*may_retry=*/false);
+      jobs_.Failed(f.job_id(),
+                   f.error() +
+                       " (not retried: a program breaks its protocol "
+                       "the same way on every attempt)",
+                   /*may_retry=*/false);
+    } else {
+      jobs_.Failed(f.job_id(), f.error());
     }
-    return jobs_.Failed(f.job_id(), f.error());
+    // Said once, here, with what follows from it.
+    const Job* after = jobs_.Find(f.job_id());
+    const bool again = after != nullptr && after->state == JobState::kQueued;
+    const JobState now = after != nullptr ? after->state : JobState::kFailed;
+    spdlog::warn("job {} failed on {} (attempt {}): {}; {}", f.job_id(), worker.name, attempt,
+                 f.error(),
+                 again ? std::string("queued again")
+                       : "it is " + std::string(JobStatusName(StoredStatus(now))));
+    return;
   }
   const ModelsRule& models = planner_.PlanOf(job->def.sweep_id).models;
   std::string model;

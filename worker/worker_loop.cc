@@ -331,7 +331,9 @@ void Worker::QueueFinished(Job& job, Outgoing* out) {
   out->Add(e, seq);  // kept until acknowledged, as the batches before it
   finishing_[seq] = {job.id(), job.attempt()};
   if (!job.ok) {
-    spdlog::warn("job {}: failed after {} episodes: {}", job.id(), job.episodes, job.error);
+    if (options_.log_failures) {
+      spdlog::warn("job {}: failed after {} episodes: {}", job.id(), job.episodes, job.error);
+    }
   } else {
     spdlog::info("job {}: {} after {} episodes", job.id(),
                  job.cancelled ? JobStatusName(JobStatus::kCancelled)

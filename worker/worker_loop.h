@@ -76,6 +76,9 @@ struct WorkerOptions {
   std::function<double()> clock = SteadySeconds;
   // The files it writes itself (a program job's resume checkpoint); tests inject a failing one.
   FileSystem* files = &RealFileSystem();
+  // Whether it logs each failed job: false where the coordinator it serves logs to the same place
+  // (mcsweep run's one process), so that a failure is said once.
+  bool log_failures = true;
 };
 
 class Worker {

@@ -67,6 +67,7 @@ WorkerOptions LocalWorker(const RunOptions& options) {
   w.threads = DefaultThreads(options.threads);
   w.name = "embedded";
   w.heartbeat_interval = 0.2;
+  w.log_failures = false;  // the coordinator beside it says each once, with what follows
   return w;
 }
 

@@ -409,6 +409,12 @@ TEST_F(ProgramTest, AFailedSweepIsRetriedOnceItsProgramIsFixedAndItsFailedRunsSt
                             "/deploy/examples/shell/noisy_quadratic.sh";
   const auto failed = test::RunMcsweep({"run", spec, "--db", db, "--program", wrong});
   EXPECT_EQ(failed.exit_code, 1) << failed.err;
+  // Each failure is said once (by the coordinator, not again by the worker beside it), with what
+  // follows: 4 jobs x 3 attempts, the last of each ending it.
+  EXPECT_EQ(test::Count(failed.err, "[warning]"), 12u) << failed.err;
+  EXPECT_EQ(test::Count(failed.err, "; queued again\n"), 8u) << failed.err;
+  EXPECT_EQ(test::Count(failed.err, "(attempt 3): it exited with code 2"), 4u) << failed.err;
+  EXPECT_EQ(test::Count(failed.err, "; it is failed\n"), 4u) << failed.err;
   // status counts the failed jobs apart: no progress, and what runs them again.
   const auto status = test::RunMcsweep({"status", "--db", db});
   EXPECT_NE(status.out.find(" 0/120 "), std::string::npos) << status.out;
