@@ -4,6 +4,7 @@
 #include <onnx/onnx_pb.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cstring>
 
 namespace mcsweep {
@@ -163,11 +164,26 @@ void AddDoubles(Zip* z, const std::string& name, const std::vector<int64_t>& sha
                 const std::vector<double>& v) {
   z->Add(name + ".npy", Npy("<f8", shape, v.data(), v.size() * sizeof(double)));
 }
-void AddText(Zip* z, const std::string& name, const std::string& text) {
-  // A 0-d array of one unicode string (numpy's '<U' is UTF-32 little-endian).
+void AddFloats(Zip* z, const std::string& name, const std::vector<int64_t>& shape,
+               const std::vector<float>& v) {
+  z->Add(name + ".npy", Npy("<f4", shape, v.data(), v.size() * sizeof(float)));
+}
+// An array of unicode strings, numpy's '<U' (UTF-32 little-endian, each padded with zeros to the
+// longest): one string as a 0-d array (`shape` {}), several as [n].
+void AddTexts(Zip* z, const std::string& name, const std::vector<int64_t>& shape,
+              const std::vector<std::string>& texts) {
+  size_t longest = 1;
+  for (const std::string& t : texts) longest = std::max(longest, t.size());
   std::string utf32;
-  for (const char c : text) Le32(&utf32, static_cast<unsigned char>(c));
-  z->Add(name + ".npy", Npy("<U" + std::to_string(text.size()), {}, utf32.data(), utf32.size()));
+  for (const std::string& t : texts) {
+    for (size_t i = 0; i < longest; ++i) {
+      Le32(&utf32, i < t.size() ? static_cast<unsigned char>(t[i]) : 0u);
+    }
+  }
+  z->Add(name + ".npy", Npy("<U" + std::to_string(longest), shape, utf32.data(), utf32.size()));
+}
+void AddText(Zip* z, const std::string& name, const std::string& text) {
+  AddTexts(z, name, {}, {text});
 }
 
 const char* ActivationName(Activation a) {
@@ -266,11 +282,15 @@ std::string ToNpz(const AgentModel& model) {
     return z.Finish();
   }
   if (parts.scaled_inputs) {
-    AddDoubles(&z, "input_offset", {2}, {parts.input_offset[0], parts.input_offset[1]});
-    AddDoubles(&z, "input_divisor", {2}, {parts.input_divisor[0], parts.input_divisor[1]});
+    // float32, as the ONNX graph has them and the forward pass computes.
+    AddFloats(&z, "input_offset", {2},
+              {static_cast<float>(parts.input_offset[0]), static_cast<float>(parts.input_offset[1])});
+    AddFloats(
+        &z, "input_divisor", {2},
+        {static_cast<float>(parts.input_divisor[0]), static_cast<float>(parts.input_divisor[1])});
   }
   for (const auto& [name, layers] : parts.networks) {
-    std::string activations;
+    std::vector<std::string> activations;
     for (size_t l = 0; l < layers.size(); ++l) {
       const DenseLayer& d = layers[l];
       const std::string prefix = name + "." + std::to_string(l);
@@ -278,9 +298,9 @@ std::string ToNpz(const AgentModel& model) {
             Npy("<f4", {d.outputs, d.inputs}, d.weights.data(), d.weights.size() * sizeof(float)));
       z.Add(prefix + ".bias.npy",
             Npy("<f4", {d.outputs}, d.bias.data(), d.bias.size() * sizeof(float)));
-      activations += std::string(l ? "," : "") + ActivationName(d.activation);
+      activations.emplace_back(ActivationName(d.activation));
     }
-    AddText(&z, name + ".activations", activations);
+    AddTexts(&z, name + ".activations", {static_cast<int64_t>(activations.size())}, activations);
   }
   return z.Finish();
 }

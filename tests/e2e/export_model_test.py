@@ -76,9 +76,14 @@ def onnx_forward(model, states):
 def npz_forward(z, name, states):
     x = states.astype(np.float32)
     if "input_offset" in z.files:
-        x = ((x + z["input_offset"].astype(np.float32)) / z["input_divisor"].astype(np.float32))
-    activations = str(z[name + ".activations"]).split(",")
-    for l, act in enumerate(activations):
+        # The graph's dtypes: float32 throughout, the scaling too.
+        assert z["input_offset"].dtype == np.float32 and z["input_divisor"].dtype == np.float32
+        x = (x + z["input_offset"]) / z["input_divisor"]
+    activations = z[name + ".activations"]
+    # One entry per layer, as the weights are.
+    assert activations.shape == (sum(f.startswith(name + ".") and f.endswith(".weight")
+                                     for f in z.files),), (name, activations)
+    for l, act in enumerate(activations.tolist()):
         x = (x @ z["%s.%d.weight" % (name, l)].T + z["%s.%d.bias" % (name, l)]).astype(np.float32)
         if act == "relu":
             x = np.maximum(x, 0)
