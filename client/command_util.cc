@@ -186,8 +186,7 @@ std::string WarmStartNote(const wire::SubmitReply& r) {
   if (r.warm_trials() == 0 && r.warm_skipped() == 0) return "";
   std::string note = "; its search starts from " + Plural(r.warm_trials(), "scored configuration");
   if (r.warm_skipped() > 0) {
-    note +=
-        " (" + std::to_string(r.warm_skipped()) + " skipped; the first: " + r.skip_note() + ")";
+    note += " (" + std::to_string(r.warm_skipped()) + " skipped; the first: " + r.skip_note() + ")";
   }
   return note;
 }

@@ -660,8 +660,9 @@ Command VerifyCommand(CLI::App& app, mcsweep::VerifyOptions& o) {
 Command ExportModelCommand(CLI::App& app, mcsweep::ExportModelOptions& o) {
   CLI::App* cmd = app.add_subcommand("export-model", "a stored agent as ONNX or npz");
   cmd->add_option("job", o.job_id, "job id")->required();
-  cmd->add_option("--format", o.format, "onnx (DQN, A2C) or npz (every model)")
-      ->capture_default_str();
+  cmd->add_option("--format", o.format,
+                  "onnx (DQN, A2C; the default) or npz (every built-in model); a program's agent "
+                  "is its own file, written back as it was, with no --format");
   cmd->add_option("--out", o.out, "the file to write")->required()->check(kText);
   cmd->add_option("--db", o.db, "the results database (default ./mcsweep.db)")->check(kText);
   cmd->footer("Example: mcsweep export-model 5 --format onnx --out agent.onnx");

@@ -10,7 +10,6 @@ add_library(mcsweep_coordinator
   worker_messages.cc
   episode_validation.cc
   job_table.cc
-  model_retention.cc
   pbt.cc
   scheduler.cc
   search_history.cc

@@ -13,7 +13,7 @@
 #include "common/text.h"
 #include "common/tpe.h"
 #include "common/wire_records.h"
-#include "coordinator/model_retention.h"
+#include "common/model_retention.h"
 
 namespace mcsweep {
 namespace {

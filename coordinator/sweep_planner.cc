@@ -10,7 +10,7 @@
 #include "common/job_status.h"
 #include "common/program_params.h"
 #include "common/sweep_identity.h"
-#include "coordinator/model_retention.h"
+#include "common/model_retention.h"
 #include "coordinator/pbt.h"
 #include "coordinator/scheduler.h"
 

@@ -139,7 +139,7 @@ class SweepPlanner : private PauseReads {
   // the store could not be read.
   StatusOr<std::vector<TpeTrial>> SearchHistory(int64_t sweep_id, const std::vector<SweepJob>& jobs,
                                                 const SweepSpec& spec, std::vector<TpeTrial>* own);
-  // Drops the models the sweeps' `models:` rules no longer keep (coordinator/model_retention.h):
+  // Drops the models the sweeps' `models:` rules no longer keep (common/model_retention.h):
   // for a sweep with nothing left running, and for one that stored kPruneEvery models (or
   // kPruneEveryBytes of them) since.
   void PruneModels();

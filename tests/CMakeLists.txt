@@ -35,6 +35,7 @@ if(MCSWEEP_BUILD_TESTS)
     common/file_system_test.cc
     common/job_status_test.cc
     common/pareto_test.cc
+    common/model_retention_test.cc
     common/score_test.cc
     common/sweep_spec_test.cc
     common/conditions_test.cc
@@ -70,7 +71,6 @@ if(MCSWEEP_BUILD_TESTS)
     coordinator/episode_validation_test.cc
     coordinator/fleet_test.cc
     coordinator/job_lifecycle_test.cc
-    coordinator/model_retention_test.cc
     coordinator/pbt_test.cc
     coordinator/query_service_test.cc
     coordinator/scheduler_test.cc

@@ -14,6 +14,7 @@ add_library(mcsweep_agent
   mlp.cc
   model.cc
   models/actor_critic.cc
+  models/program_artifact.cc
   models/qnetwork.cc
   models/qtable.cc
 )

@@ -24,6 +24,11 @@ StatusOr<std::unique_ptr<AgentModel>> LoadModel(std::string_view bytes) {
   if (algorithm == "qlearning") return LoadQLearningModel(*r);
   if (algorithm == "dqn") return LoadDqnModel(*r);
   if (algorithm == "a2c") return LoadA2cModel(*r);
+  if (algorithm == "program") {
+    return Status::InvalidArgument(
+        "model: a program's own file (its artifact), which only the program can run: this "
+        "needs a built-in trainer's agent (qlearning, dqn, a2c)");
+  }
   return Status::InvalidArgument("model: of an unknown algorithm '" + algorithm + "'");
 }
 

@@ -77,24 +77,27 @@ StatusOr<ProgramEpisode> Episode(const Json& j) {
   return e;
 }
 
-StatusOr<ProgramCheckpoint> Checkpoint(const Json& j) {
-  for (const auto& [key, value] : j.items()) {
-    if (key != "checkpoint" && key != "episode") {
-      return Bad("unknown key '" + Utf8Head(key, 64) +
-                 "'; a checkpoint has checkpoint and episode");
+// A file the program names, {"KEY": PATH, "episode": i} (a checkpoint or an artifact): its
+// path and episode, or why not.
+StatusOr<std::pair<std::string, int64_t>> NamedFile(const Json& j, const char* key) {
+  for (const auto& [k, value] : j.items()) {
+    if (k != key && k != "episode") {
+      return Bad("unknown key '" + Utf8Head(k, 64) + "'; a" +
+                 (std::string(key) == "artifact" ? "n " : " ") + key + " line has " + key +
+                 " and episode");
     }
   }
-  const Json& path = j["checkpoint"];
+  const Json& path = j[key];
   if (!path.is_string() || path.get<std::string>().empty() ||
       path.get<std::string>().size() > kMaxCheckpointPathBytes ||
       path.get<std::string>().find('\0') != std::string::npos) {
-    return Bad("checkpoint: expected a file path of 1 to " +
+    return Bad(std::string(key) + ": expected a file path of 1 to " +
                std::to_string(kMaxCheckpointPathBytes) + " bytes");
   }
   if (!j.contains("episode")) return Bad("episode: missing");
   auto episode = IntField(j["episode"], "episode", 0, kMaxEpisodeIndex);
   if (!episode.ok()) return episode.status();
-  return ProgramCheckpoint{path.get<std::string>(), *episode, {}};
+  return std::make_pair(path.get<std::string>(), *episode);
 }
 
 }  // namespace
@@ -202,11 +205,18 @@ StatusOr<ProgramLine> ParseProgramLine(std::string_view line) {
   if (j.is_discarded()) return Bad("not a JSON object");
   if (!j.is_object()) return Bad("not a JSON object");
   if (j.contains("checkpoint")) {
-    auto c = Checkpoint(j);
+    auto c = NamedFile(j, "checkpoint");
     if (!c.ok()) return c.status();
-    return ProgramLine(*std::move(c));
+    return ProgramLine(ProgramCheckpoint{std::move(c->first), c->second, {}});
   }
-  if (!j.contains("episode")) return Bad("neither an episode nor a checkpoint (no \"episode\")");
+  if (j.contains("artifact")) {
+    auto a = NamedFile(j, "artifact");
+    if (!a.ok()) return a.status();
+    return ProgramLine(ProgramArtifactFile{std::move(a->first), a->second, {}});
+  }
+  if (!j.contains("episode")) {
+    return Bad("neither an episode, a checkpoint nor an artifact (no \"episode\")");
+  }
   auto e = Episode(j);
   if (!e.ok()) return e.status();
   return ProgramLine(*std::move(e));

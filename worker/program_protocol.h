@@ -1,7 +1,8 @@
 // The lines a user's program and its worker exchange (docs/programs.md), version 1, parsed and
 // written here and nowhere else. In, the first line of the program's stdin: the job (its ids,
 // seed, episodes, parameters, where to resume from and where to put checkpoints); then control
-// lines. Out, one JSON object a line on its stdout: an episode, or a checkpoint written. Every
+// lines. Out, one JSON object a line on its stdout: an episode, a checkpoint written, or its
+// trained agent's file (an artifact) written. Every
 // line is checked before anything of it is used: a known shape, finite numbers, bounded names
 // and counts; the reason says what is wrong. Pure functions, safe from any thread.
 #ifndef MCSWEEP_WORKER_PROGRAM_PROTOCOL_H_
@@ -74,7 +75,14 @@ struct ProgramCheckpoint {
   int64_t episode = 0;
   std::string bytes;  // the file's contents, read once when RunProgram checked it
 };
-using ProgramLine = std::variant<ProgramEpisode, ProgramCheckpoint>;
+// Its trained agent, a file of its own making, complete: {"artifact": PATH, "episode": i}, the
+// agent after episodes [0, i]; the latest one named is what the sweep keeps of the job.
+struct ProgramArtifactFile {
+  std::string path;
+  int64_t episode = 0;
+  std::string bytes;  // the file's contents, read once when RunProgram checked it
+};
+using ProgramLine = std::variant<ProgramEpisode, ProgramCheckpoint, ProgramArtifactFile>;
 
 // The episode as every part of mcsweep keeps one (no goal flag, epsilon or evaluation; the
 // wall time left at 0 for the caller).

@@ -23,54 +23,50 @@ std::string Excerpt(const std::string& line) {
   return "'" + out + (line.size() > 60 ? "...'" : "'");
 }
 
-// The checkpoint's bytes, read through one descriptor that was opened without following a link
-// or waiting for a FIFO's writer and is checked itself: a regular file, inside the job's
-// directory wherever its path's links lead, within the size limit. Checking the path and then
-// opening it again would read whatever the program put there in between.
-Status ReadCheckpointFile(const ProgramRunOptions& o, ProgramCheckpoint* c) {
+// The bytes of a file the program named (`what`: "checkpoint", "artifact"), read through one
+// descriptor that was opened without following a link or waiting for a FIFO's writer and is
+// checked itself: a regular file, inside the job's directory wherever its path's links lead,
+// within `limit` bytes. Checking the path and then opening it again would read whatever the
+// program put there in between. `path` becomes the file's real path.
+Status ReadNamedFile(const ProgramRunOptions& o, const std::string& what, int64_t limit,
+                     std::string* path, std::string* out) {
   std::error_code ec;
   const fs::path dir = fs::weakly_canonical(o.working_dir, ec);
-  const fs::path file = fs::path(c->path).is_absolute() ? fs::path(c->path) : dir / c->path;
+  const fs::path file = fs::path(*path).is_absolute() ? fs::path(*path) : dir / *path;
+  const std::string its = "its " + what + " " + Excerpt(*path);
   const int fd = open(file.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
-  if (fd < 0) {
-    return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) +
-                                   " is not there (or a link, which is not followed)");
-  }
+  if (fd < 0)
+    return Status::InvalidArgument(its + " is not there (or a link, which is not followed)");
   const struct Closer {
     int fd;
     ~Closer() { close(fd); }
   } closer{fd};
   struct stat st {};
   if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) + " is not a regular file");
+    return Status::InvalidArgument(its + " is not a regular file");
   }
   const fs::path real = fs::read_symlink("/proc/self/fd/" + std::to_string(fd), ec);
   const std::string d = dir.string() + "/";
   if (ec || real.string().compare(0, d.size(), d) != 0) {
-    return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) +
-                                   " is not inside the job's directory");
+    return Status::InvalidArgument(its + " is not inside the job's directory");
   }
-  if (st.st_size > o.max_checkpoint_bytes) {
-    return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) + " is over " +
-                                   std::to_string(o.max_checkpoint_bytes) + " bytes");
-  }
+  const std::string bound = std::to_string(limit) + " bytes (the most a job keeps of one)";
+  if (st.st_size > limit) return Status::InvalidArgument(its + " is over " + bound);
   // It may grow as it is read: one byte past the limit says so.
-  std::string bytes(static_cast<size_t>(o.max_checkpoint_bytes) + 1, '\0');
+  std::string bytes(static_cast<size_t>(limit) + 1, '\0');
   size_t got = 0;
   while (got < bytes.size()) {
     const ssize_t n = read(fd, bytes.data() + got, bytes.size() - got);
     if (n < 0 && errno == EINTR) continue;
-    if (n < 0) return Status::IoError("its checkpoint " + Excerpt(c->path) + " is unreadable");
+    if (n < 0) return Status::IoError(its + " is unreadable");
     if (n == 0) break;
     got += static_cast<size_t>(n);
   }
-  if (static_cast<int64_t>(got) > o.max_checkpoint_bytes) {
-    return Status::InvalidArgument("its checkpoint " + Excerpt(c->path) + " grew past " +
-                                   std::to_string(o.max_checkpoint_bytes) + " bytes");
-  }
+  if (static_cast<int64_t>(got) > limit)
+    return Status::InvalidArgument(its + " grew past " + bound);
   bytes.resize(got);
-  c->path = real.string();
-  c->bytes = std::move(bytes);
+  *path = real.string();
+  *out = std::move(bytes);
   return Status::Ok();
 }
 
@@ -176,9 +172,22 @@ class Run {
                                        std::to_string(c->episode) + ", but " +
                                        std::to_string(result_.episodes) + " episodes came");
       }
-      MCSWEEP_RETURN_IF_ERROR(ReadCheckpointFile(o_, c));
+      MCSWEEP_RETURN_IF_ERROR(
+          ReadNamedFile(o_, "checkpoint", o_.max_checkpoint_bytes, &c->path, &c->bytes));
       MCSWEEP_RETURN_IF_ERROR(on_checkpoint_(*c));
       result_.checkpoint = ProgramCheckpoint{c->path, c->episode, {}};
+      return Status::Ok();
+    }
+    if (auto* a = std::get_if<ProgramArtifactFile>(&*parsed)) {
+      if (a->episode + 1 != result_.episodes) {
+        return Status::InvalidArgument("line " + std::to_string(line_number) +
+                                       ": an artifact after episode " + std::to_string(a->episode) +
+                                       ", but " + std::to_string(result_.episodes) +
+                                       " episodes came");
+      }
+      MCSWEEP_RETURN_IF_ERROR(
+          ReadNamedFile(o_, "artifact", o_.max_artifact_bytes, &a->path, &a->bytes));
+      result_.artifact = std::move(*a);
       return Status::Ok();
     }
     const auto& e = std::get<ProgramEpisode>(*parsed);

@@ -5,7 +5,8 @@
 // exit short of its episodes, a line that is not one of the protocol's (its number and first
 // bytes in the reason), an episode out of order or past the job's, a line over the size limit,
 // output faster than the rate limit, silence past the timeout, a checkpoint announced and not
-// there. One thread runs a program.
+// there, an artifact (its agent's file) named and not there or over its bound. One thread runs
+// a program.
 #ifndef MCSWEEP_WORKER_PROGRAM_RUN_H_
 #define MCSWEEP_WORKER_PROGRAM_RUN_H_
 
@@ -32,6 +33,7 @@ struct ProgramRunOptions {
   size_t max_line_bytes = 1 << 20;
   int64_t max_bytes_per_second = int64_t{64} << 20;  // of stdout, over any whole second
   int64_t max_checkpoint_bytes = int64_t{8} << 20;
+  int64_t max_artifact_bytes = int64_t{8} << 20;  // of a file its artifact line names
   // How often to ask for a checkpoint ({"checkpoint": true}); 0: never. A program that never
   // answers is not failed for it.
   double checkpoint_every_seconds = 0;
@@ -57,6 +59,7 @@ struct ProgramRunResult {
   RunFault fault = RunFault::kNone;  // not OK: whose it is
   int64_t episodes = 0;  // the episodes it produced in all (first_episode included)
   std::optional<ProgramCheckpoint> checkpoint;  // the last one it announced, checked
+  std::optional<ProgramArtifactFile> artifact;  // the last agent it named, checked, its bytes read
   std::string stderr_tail;
 };
 

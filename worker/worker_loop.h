@@ -33,6 +33,9 @@
 
 namespace mcsweep {
 
+struct ProgramArtifact;   // worker/models/program_artifact.h
+struct ProgramRunResult;  // worker/program_run.h
+
 // The largest checkpoint a worker sends: half a frame, so the batch beside it still fits.
 inline constexpr size_t kMaxCheckpointBytes = static_cast<size_t>(kMaxMessageBytes / 2);
 // The largest trained model a worker sends in a JobFinished (worker/model.h): half a frame too.
@@ -146,6 +149,9 @@ class Worker {
   StatusOr<std::string> WorkRoot();
   // The trained agent of a job that ran to its end or its rung, kept for its JobFinished.
   void KeepModel(Job& job, const Trainer& trainer);
+  // A program's job ended well: its agent's file (the artifact it named, else `fallback`, its
+  // last checkpoint) as the job's model.
+  void KeepArtifact(Job& job, const ProgramRunResult& result, ProgramArtifact fallback);
   void Flush(DealerSocket& socket, double now, bool final_round);
   // Frames to send, each with its sequence number (kept until acknowledged).
   struct Outgoing {

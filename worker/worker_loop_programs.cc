@@ -11,6 +11,7 @@
 #include "common/program_params.h"
 #include "common/steady_seconds.h"
 #include "common/text.h"
+#include "worker/models/program_artifact.h"
 #include "worker/program_run.h"
 #include "worker/worker_loop.h"
 
@@ -75,6 +76,30 @@ StatusOr<ProgramRunOptions> PrepareRun(const WorkerOptions& options, const wire:
 
 }  // namespace
 
+void Worker::KeepArtifact(Job& job, const ProgramRunResult& result, ProgramArtifact fallback) {
+  ProgramArtifact artifact;
+  if (result.artifact) {
+    artifact.file_name = result.artifact->path;
+    artifact.episodes = result.artifact->episode + 1;
+    artifact.bytes = result.artifact->bytes;
+  } else if (fallback.episodes > 0) {
+    artifact = std::move(fallback);
+  } else {
+    return;  // it named no artifact and wrote no checkpoint: nothing to keep
+  }
+  if (static_cast<int64_t>(artifact.bytes.size()) > kMaxArtifactBytes) {
+    models_too_big_.fetch_add(1);
+    spdlog::warn(
+        "job {}: its last checkpoint ({} bytes, its agent as it named no artifact) is "
+        "over the {} bytes a job keeps; none is kept",
+        job.id(), artifact.bytes.size(), kMaxArtifactBytes);
+    return;
+  }
+  std::string model = SaveProgramArtifact(artifact);
+  std::lock_guard<std::mutex> lock(mu_);
+  job.model = std::move(model);
+}
+
 StatusOr<std::string> Worker::WorkRoot() {
   std::lock_guard<std::mutex> lock(work_root_mu_);
   if (!work_root_.empty()) return work_root_;
@@ -119,7 +144,11 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error, wire::JobFinished::F
   }
   ProgramRunOptions& o = *prepared;
   o.clock = options_.clock;
+  o.max_artifact_bytes = kMaxArtifactBytes;
   double last = o.clock();
+  // Its last checkpoint, the one after its last episode too: its agent when it names none.
+  ProgramArtifact fallback;
+  fallback.from_checkpoint = true;
   const ProgramRunResult result = RunProgram(
       o,
       [&](const ProgramEpisode& e) {
@@ -132,6 +161,9 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error, wire::JobFinished::F
         return true;
       },
       [&](const ProgramCheckpoint& c) {
+        fallback.file_name = c.path;
+        fallback.episodes = c.episode + 1;
+        fallback.bytes = c.bytes;
         // After its last episode nothing resumes from it (a request that reached the program
         // during that episode): kept, the coordinator would refuse it as no state of a job it
         // still runs, and fail the attempt.
@@ -165,6 +197,7 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error, wire::JobFinished::F
     std::lock_guard<std::mutex> lock(mu_);
     job.paused = true;
   }
+  if (!a.skip_model()) KeepArtifact(job, result, std::move(fallback));
   return result.episodes;
 }
 

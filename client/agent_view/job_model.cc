@@ -2,11 +2,17 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "common/algorithms/registry.h"
+#include "common/model_retention.h"
+#include "common/program_params.h"
 #include "common/sweep_spec.h"
 #include "worker/model.h"
+#include "worker/models/program_artifact.h"
 
 namespace mcsweep {
 namespace {
@@ -24,18 +30,8 @@ std::string TooBigToSend(const std::string& algorithm, const JobResult& job,
       bytes, kMaxModelBytes);
 }
 
-// What the sweep's models: rule keeps, in words, from its stored file; or why the job's agent
-// was too big to keep.
-std::string KeptByRule(ResultsReader& reader, int64_t sweep_id, const JobResult& job,
-                       const ModelSizeFn& model_size) {
-  auto sweep = reader.GetSweep(sweep_id);
-  if (!sweep.ok()) return "";
-  if (std::string why = TooBigToSend(sweep->algorithm, job, model_size); !why.empty()) {
-    return why;
-  }
-  auto spec = ParseSweepSpec(sweep->spec_text, sweep->name, RegisteredAlgorithms());
-  if (!spec.ok()) return "";
-  const ModelsRule& rule = spec->models;
+// What the sweep's models: rule keeps, in words.
+std::string RuleInWords(int64_t sweep_id, const ModelsRule& rule) {
   const std::string which = "; sweep " + std::to_string(sweep_id) + " keeps ";
   if (rule.keep == ModelsRule::Keep::kNone) return which + "none (models: none)";
   const std::string n = rule.best == 1 ? "" : std::to_string(rule.best) + " ";
@@ -47,18 +43,79 @@ std::string KeptByRule(ResultsReader& reader, int64_t sweep_id, const JobResult&
          (rule.best == 1 ? "best configuration" : "best configurations") + " (models: in its file)";
 }
 
-}  // namespace
+// Why a job that ended (or paused) has no model: its agent too big to send, the sweep's models:
+// rule (only when the rule, ranking the sweep as it does, drops this job), or, the rule keeping
+// it, that none came: a program that named no artifact and wrote no checkpoint.
+std::string NoModelReason(ResultsReader& reader, int64_t sweep_id, const JobResult& job,
+                          const ModelSizeFn& model_size) {
+  auto sweep = reader.GetSweep(sweep_id);
+  if (!sweep.ok()) return "";
+  const bool program = sweep->algorithm == kProgramAlgorithm;
+  if (!program) {
+    if (std::string why = TooBigToSend(sweep->algorithm, job, model_size); !why.empty()) {
+      return why;
+    }
+  }
+  auto spec = ParseSweepSpec(sweep->spec_text, sweep->name, RegisteredAlgorithms());
+  if (!spec.ok()) return "";
+  const ModelsRule& rule = spec->models;
+  auto results = reader.Results(sweep_id);
+  auto objectives = reader.Objectives(sweep_id);
+  if (!results.ok() || !objectives.ok() || objectives->empty()) return RuleInWords(sweep_id, rule);
+  const std::vector<int64_t> dropped = ModelsToDrop(*results, rule, objectives->front());
+  if (std::find(dropped.begin(), dropped.end(), job.job_id) != dropped.end()) {
+    return RuleInWords(sweep_id, rule);
+  }
+  if (program) {
+    return " (its program named no artifact and wrote no checkpoint at its end: a program's "
+           "agent is the file its {\"artifact\": PATH, \"episode\": i} line names, else its last "
+           "checkpoint; see docs/programs.md)";
+  }
+  return " (none came with its end)";
+}
 
-StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id,
-                                const ModelSizeFn& model_size) {
+// The job's stored model, or why there is none.
+StatusOr<StoredModel> StoredOrWhy(ResultsReader& reader, const JobResult& job, int64_t sweep_id,
+                                  const ModelSizeFn& model_size) {
+  const int64_t job_id = job.job_id;
+  if (job.status == JobStatus::kCancelled) {
+    return Status::InvalidArgument(
+        fmt::format("job {} was cancelled after {} episodes; a cancelled job's agent is not kept",
+                    job_id, job.episodes));
+  }
+  auto stored = reader.Model(job_id);
+  if (!stored.ok()) return stored.status();
+  if (stored->has_value()) return std::move(**stored);
+  std::string why;
+  if (job.status == JobStatus::kFailed) {
+    why = " (it failed: a failed job keeps none)";
+  } else if (IsFinal(job.status) || job.status == JobStatus::kPaused) {
+    why = NoModelReason(reader, sweep_id, job, model_size);
+  } else {
+    why = fmt::format(" yet (it is {}; its agent is kept when it ends)", JobStatusName(job.status));
+  }
+  return Status::InvalidArgument(fmt::format("job {} has no stored model{}", job_id, why));
+}
+
+// The row of `job_id`, and its sweep.
+StatusOr<std::pair<JobResult, int64_t>> JobRow(ResultsReader& reader, int64_t job_id) {
   auto sweep_id = reader.SweepOfJob(job_id);
   if (!sweep_id.ok()) return sweep_id.status();
   auto results = reader.Results(*sweep_id);
   if (!results.ok()) return results.status();
   for (const JobResult& r : *results) {
-    if (r.job_id == job_id) return LoadJobModel(reader, r, *sweep_id, model_size);
+    if (r.job_id == job_id) return std::make_pair(r, *sweep_id);
   }
   return Status::NotFound("no job " + std::to_string(job_id));
+}
+
+}  // namespace
+
+StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id,
+                                const ModelSizeFn& model_size) {
+  auto row = JobRow(reader, job_id);
+  if (!row.ok()) return row.status();
+  return LoadJobModel(reader, row->first, row->second, model_size);
 }
 
 StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int64_t sweep_id,
@@ -66,26 +123,18 @@ StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int
   const int64_t job_id = job.job_id;
   JobModel out;
   out.job = job;
-  if (out.job.status == JobStatus::kCancelled) {
-    return Status::InvalidArgument(
-        fmt::format("job {} was cancelled after {} episodes; a cancelled job's agent is not kept",
-                    job_id, out.job.episodes));
-  }
-  auto stored = reader.Model(job_id);
+  auto stored = StoredOrWhy(reader, job, sweep_id, model_size);
   if (!stored.ok()) return stored.status();
-  if (!stored->has_value()) {
-    std::string why;
-    if (out.job.status == JobStatus::kFailed) {
-      why = " (it failed: a failed job keeps none)";
-    } else if (IsFinal(out.job.status) || out.job.status == JobStatus::kPaused) {
-      why = KeptByRule(reader, sweep_id, out.job, model_size);
-    } else {
-      why = fmt::format(" yet (it is {}; its agent is kept when it ends)",
-                        JobStatusName(out.job.status));
-    }
-    return Status::InvalidArgument(fmt::format("job {} has no stored model{}", job_id, why));
+  out.stored = std::move(stored).value();
+  if (IsProgramArtifact(out.stored.data)) {
+    auto artifact = LoadProgramArtifact(out.stored.data);
+    if (!artifact.ok()) return artifact.status().WithContext("job " + std::to_string(job_id));
+    return Status::InvalidArgument(fmt::format(
+        "job {}'s agent is its program's own file ({}, {} bytes), which only the program can "
+        "run: evaluate, play and the agent's maps need a built-in trainer's agent (qlearning, "
+        "dqn, a2c); mcsweep export-model {} --out FILE writes the file back as it was written",
+        job_id, artifact->file_name, artifact->bytes.size(), job_id));
   }
-  out.stored = std::move(**stored);
   auto model = LoadModel(out.stored.data);
   if (!model.ok()) return model.status().WithContext("job " + std::to_string(job_id));
   // A model of another trainer than the job's is no agent of that job, however well it loads.
@@ -98,6 +147,21 @@ StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int
   }
   out.model = std::move(model).value();
   return out;
+}
+
+StatusOr<JobArtifact> LoadJobArtifact(ResultsReader& reader, int64_t job_id) {
+  auto row = JobRow(reader, job_id);
+  if (!row.ok()) return row.status();
+  auto stored = StoredOrWhy(reader, row->first, row->second, nullptr);
+  if (!stored.ok()) return stored.status();
+  if (!IsProgramArtifact(stored->data)) {
+    return Status::InvalidArgument(fmt::format(
+        "job {}'s agent is a built-in trainer's, not a program's file: export it as onnx or npz",
+        job_id));
+  }
+  auto artifact = LoadProgramArtifact(stored->data);
+  if (!artifact.ok()) return artifact.status().WithContext("job " + std::to_string(job_id));
+  return JobArtifact{row->first, std::move(artifact).value()};
 }
 
 }  // namespace mcsweep

@@ -1,6 +1,7 @@
 // A job's stored model, checked and loaded, or refused with the reason a user can act on: an
-// unknown job, a cancelled one, one whose sweep's models: rule did not keep it, a model that does
-// not load (another format version, corrupt). For the agent commands and the dashboard.
+// unknown job, a cancelled one, one whose sweep's models: rule did not keep it, a program's that
+// named no artifact, a program's artifact where an agent must act, a model that does not load
+// (another format version, corrupt). For the agent commands and the dashboard.
 #ifndef MCSWEEP_CLIENT_AGENT_VIEW_JOB_MODEL_H_
 #define MCSWEEP_CLIENT_AGENT_VIEW_JOB_MODEL_H_
 
@@ -13,6 +14,7 @@
 #include "common/database/results_reader.h"
 #include "common/status.h"
 #include "worker/model.h"
+#include "worker/models/program_artifact.h"
 
 namespace mcsweep {
 
@@ -29,6 +31,15 @@ StatusOr<JobModel> LoadJobModel(ResultsReader& reader, int64_t job_id,
 // The same for a job whose row (of sweep `sweep_id`) the caller has read already.
 StatusOr<JobModel> LoadJobModel(ResultsReader& reader, const JobResult& job, int64_t sweep_id,
                                 const ModelSizeFn& model_size = nullptr);
+
+// A program's job's agent: the file it named (or its last checkpoint), as it was written.
+struct JobArtifact {
+  JobResult job;
+  ProgramArtifact artifact;
+};
+// Refused as LoadJobModel refuses, and for a built-in trainer's agent; NotFound for an unknown
+// job.
+StatusOr<JobArtifact> LoadJobArtifact(ResultsReader& reader, int64_t job_id);
 
 }  // namespace mcsweep
 

@@ -46,7 +46,7 @@ int RunPlay(const PlayOptions& options, std::ostream& out, std::ostream& err);
 struct ExportModelOptions {
   std::string db;
   int64_t job_id = 0;
-  std::string format = "onnx";  // onnx | npz
+  std::string format;  // onnx (the default) | npz; a program's file goes as it was, none given
   std::string out;
 };
 int RunExportModel(const ExportModelOptions& options, std::ostream& out, std::ostream& err);

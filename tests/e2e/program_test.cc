@@ -8,6 +8,8 @@
 #include <signal.h>
 #include <sqlite3.h>
 
+#include <fstream>
+#include <iterator>
 #include <map>
 
 #include "common/database/results_reader.h"
@@ -459,6 +461,88 @@ TEST_F(ProgramTest, AFailedSweepIsRetriedOnceItsProgramIsFixedAndItsFailedRunsSt
   const std::string clean = (dir_.path() / "clean.db").string();
   ASSERT_EQ(test::RunMcsweep({"run", spec, "--db", clean, "--program", fixed}).exit_code, 0);
   EXPECT_EQ(Digest(ReadSweep(db, 1)), Digest(ReadSweep(clean, 1)));
+}
+
+// A file's bytes.
+std::string ReadAll(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST_F(ProgramTest, AProgramsAgentIsItsArtifactOrLastCheckpointKeptByTheRuleAndExportedAsWritten) {
+  // Three configurations, the best (scale 1: the highest reward) kept alone by the rule; each
+  // names an artifact.
+  const std::string spec = WriteFile(dir_, "a.yaml",
+                                     "name: a\nalgorithm: program\nprogram: toy\nepisodes: 12\n"
+                                     "models: {best: 1}\nparameters:\n  scale: [1, 2, 3]\n"
+                                     "  artifact: 1\n");
+  const std::string db = (dir_.path() / "a.db").string();
+  const auto run = test::RunMcsweep({"run", spec, "--db", db, "--program", ToyCommand()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(Column(db, "SELECT job_id FROM models"), (std::vector<std::string>{"1"}));
+  const std::string out = (dir_.path() / "agent.txt").string();
+  const auto exported = test::RunMcsweep({"export-model", "1", "--db", db, "--out", out});
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+  EXPECT_EQ(ReadAll(out), "agent of seed 0, scale 1, after 12 episodes\n");
+  EXPECT_EQ(exported.out,
+            "job 1: its program's file agent-0.txt (44 bytes, after episode 11) as it was "
+            "written, in " +
+                out + "\n");
+  // The rule's words only for a job the rule dropped.
+  const auto dropped = test::RunMcsweep({"export-model", "3", "--db", db, "--out", out});
+  EXPECT_EQ(dropped.exit_code, 2);
+  EXPECT_NE(dropped.err.find("job 3 has no stored model; sweep 1 keeps the models of the jobs of "
+                             "its best configuration"),
+            std::string::npos)
+      << dropped.err;
+  // What mcsweep cannot run, it says so plainly.
+  const auto play = test::RunMcsweep({"play", "1", "--db", db});
+  EXPECT_EQ(play.exit_code, 2);
+  EXPECT_NE(play.err.find("job 1's agent is its program's own file (agent-0.txt, 44 bytes), which "
+                          "only the program can run: evaluate, play and the agent's maps need a "
+                          "built-in trainer's agent"),
+            std::string::npos)
+      << play.err;
+  const auto npz =
+      test::RunMcsweep({"export-model", "1", "--db", db, "--out", out, "--format", "npz"});
+  EXPECT_EQ(npz.exit_code, 2);
+  EXPECT_NE(npz.err.find("leave out --format"), std::string::npos) << npz.err;
+
+  // No artifact named: its checkpoint after its last episode is kept; neither: the reason is
+  // the program's, not the rule's (models: all keeps everything).
+  const std::string plain = WriteFile(dir_, "p.yaml",
+                                      "name: p\nalgorithm: program\nprogram: toy\nepisodes: 5\n"
+                                      "models: all\nparameters:\n  scale: 1\n"
+                                      "  checkpoint_at_end: [1, 0]\n");
+  const std::string plain_db = (dir_.path() / "p.db").string();
+  ASSERT_EQ(test::RunMcsweep({"run", plain, "--db", plain_db, "--program", ToyCommand()}).exit_code,
+            0);
+  const auto checkpoint = test::RunMcsweep({"export-model", "1", "--db", plain_db, "--out", out});
+  ASSERT_EQ(checkpoint.exit_code, 0) << checkpoint.err;
+  EXPECT_EQ(ReadAll(out), "{\"next\": 5}");
+  EXPECT_NE(checkpoint.out.find("its program's last checkpoint final.json"), std::string::npos)
+      << checkpoint.out;
+  const auto none = test::RunMcsweep({"play", "2", "--db", plain_db});
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_NE(none.err.find("job 2 has no stored model (its program named no artifact and wrote no "
+                          "checkpoint at its end"),
+            std::string::npos)
+      << none.err;
+
+  // Past the bound, the job fails saying it; the worker goes on.
+  const std::string big = WriteFile(dir_, "b.yaml",
+                                    "name: b\nalgorithm: program\nprogram: toy\nepisodes: 3\n"
+                                    "parameters:\n  scale: 1\n  artifact: 1\n"
+                                    "  artifact_pad: 8400000\n");
+  const std::string big_db = (dir_.path() / "b.db").string();
+  const auto too_big = test::RunMcsweep({"run", big, "--db", big_db, "--program", ToyCommand()});
+  EXPECT_EQ(too_big.exit_code, 1) << too_big.err;
+  EXPECT_EQ(
+      Column(big_db, "SELECT error FROM jobs")
+          .at(0)
+          .find("its artifact 'agent-0.txt' is over 8384512 bytes (the most a job keeps of one)"),
+      0u)
+      << Column(big_db, "SELECT error FROM jobs").at(0);
 }
 
 }  // namespace

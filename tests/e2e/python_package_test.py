@@ -68,14 +68,15 @@ with tempfile.TemporaryDirectory() as tmp:
                                    "--program", toy], stdout=subprocess.DEVNULL,
                                   stderr=subprocess.DEVNULL)
         sweep_text = ("name: from-python\nalgorithm: program\nprogram: toy\nepisodes: 30\n"
-                      "seeds: [1, 2]\nparameters:\n  scale: [0.5, 2]\n")
+                      "seeds: [1, 2]\nparameters:\n  scale: [0.5, 2]\n  artifact: 1\n")
         with Client(endpoint) as client:
             sweep = client.submit(text=sweep_text)
             check(sweep == 1, "submit gives the sweep's id")
             row = client.wait(sweep, timeout=60)
             check(row.done == 4 and row.failed == 0, "the four jobs are done: %s %s" % (row.to_dict(), client.results(sweep).error.tolist()))
             jobs = client.results(sweep)
-            check(list(jobs.columns[:4]) == ["job_id", "param_episodes", "scale", "seed"],
+            check(list(jobs.columns[:5]) == ["job_id", "artifact", "param_episodes", "scale",
+                                             "seed"],
                   "results: the parameters as columns: %s" % list(jobs.columns))
             check(sorted(jobs.scale.tolist()) == [0.5, 0.5, 2.0, 2.0], "the jobs' scales")
             curve = client.episodes(int(jobs.job_id[0]))
@@ -94,6 +95,20 @@ with tempfile.TemporaryDirectory() as tmp:
         with Client(db=db) as local:
             status, jobs2, curve2 = local.status(), local.results(sweep), \
                 local.episodes(int(jobs.job_id[0]))
+            # Each job's agent, the file its program named, as it was written.
+            first = jobs[jobs.seed == 1].sort_values("scale").iloc[0]
+            saved = os.path.join(tmp, "agent.txt")
+            name, data = local.artifact(int(first.job_id), out=saved)
+            check(name == "agent-1.txt" and
+                  data == b"agent of seed 1, scale 0.5, after 30 episodes\n",
+                  "artifact: the program's file, as written: %r %r" % (name, data))
+            with open(saved, "rb") as f:
+                check(f.read() == data, "artifact(out=...) writes it")
+            try:
+                local.artifact(999)
+                check(False, "no model for an unknown job")
+            except McsweepError as e:
+                check("job 999 has no stored model" in str(e), "its message: %s" % e)
         for column in ("sweep_id", "name", "algorithm", "done", "episodes_stored"):
             check(status[column].tolist() == from_coordinator[0][column].tolist(),
                   "status from the file and from the coordinator agree on " + column)
@@ -147,6 +162,9 @@ example_job = trainer.Job('{"version": 1, "job_id": 1, "sweep_id": 1, "seed": 0,
                           '"params": {}, "resume": null, "checkpoint_dir": "/tmp"}')
 for attribute in sorted(set(re.findall(r"\bjob\.(\w+)", trainer.__doc__))):
     check(hasattr(example_job, attribute), "trainer's docstring uses job.%s, which a Job has" % attribute)
+for function in sorted(set(re.findall(r"\btrainer\.(\w+)\(", trainer.__doc__))):
+    check(callable(getattr(trainer, function, None)),
+          "trainer's docstring calls trainer.%s, which it has" % function)
 shutil.rmtree(installed)
 print("python package: %d failed" % len(failures))
 sys.exit(1 if failures else 0)

@@ -735,8 +735,7 @@ TEST(ClientTest, QueryCommandsWithNoSourceReadYourCoordinatorAndSayWhichTheyRead
   const std::string endpoint = coordinator->WaitForLine("listening on ", 10s);
   const std::string spec = WriteFile(dir, "s.yaml", kSmallGrid);
   ASSERT_EQ(test::RunMcsweepIn(elsewhere, {"submit", spec}).exit_code, 0);
-  const std::string said =
-      "reading your coordinator at " + endpoint + " (no ./mcsweep.db here)\n";
+  const std::string said = "reading your coordinator at " + endpoint + " (no ./mcsweep.db here)\n";
   const auto status = test::RunMcsweepIn(elsewhere, {"status"});
   EXPECT_EQ(status.exit_code, 0) << status.err;
   EXPECT_EQ(status.err, said);

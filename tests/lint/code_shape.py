@@ -13,7 +13,8 @@ tests/:
             each other never; under client/ only service/ (the commands that start a
             coordinator) includes coordinator/; the query side (client/query/, report/,
             dashboard/, the commands' shared helpers and the agent view they draw with)
-            includes of worker/ only what acts (model.h, mountain_car.h), no trainer; and
+            includes of worker/ only what acts (model.h, mountain_car.h, a program's kept
+            file: models/program_artifact.h), no trainer; and
             client/query/ and client/agents/ include nothing of each other.
 
 Usage: code_shape.py SOURCE_DIR [--self-test]. Prints each breach as FILE:LINE: what, and exits 1
@@ -178,7 +179,7 @@ def includes(text):
 TRAINER_FREE = ("client/query/", "client/report/", "client/dashboard/", "client/agent_view/",
                 "client/command_util.", "client/output_cells.", "client/progress.",
                 "client/source_options.")
-AGENT_HEADERS = ("worker/model.h", "worker/mountain_car.h")
+AGENT_HEADERS = ("worker/model.h", "worker/mountain_car.h", "worker/models/program_artifact.h")
 
 
 def layer_breach(rel, header):

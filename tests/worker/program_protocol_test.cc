@@ -48,6 +48,10 @@ TEST(ProgramProtocolTest, EpisodesAndCheckpointsAreRead) {
   ASSERT_TRUE(c.ok()) << c.status().message();
   EXPECT_EQ(std::get<ProgramCheckpoint>(*c).path, "ck/after-3.bin");
   EXPECT_EQ(std::get<ProgramCheckpoint>(*c).episode, 3);
+  auto a = ParseProgramLine(R"({"artifact": "agent.npz", "episode": 9})");
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  EXPECT_EQ(std::get<ProgramArtifactFile>(*a).path, "agent.npz");
+  EXPECT_EQ(std::get<ProgramArtifactFile>(*a).episode, 9);
   EXPECT_TRUE(ParseProgramLine(R"({"episode": 0, "reward": 1e300, "steps": 0})").ok());
 }
 
@@ -65,7 +69,7 @@ TEST(ProgramProtocolTest, AnythingElseIsRefusedSayingWhat) {
       {R"({"episode": 2, "reward": NaN, "steps": 1})", kNotFinite},
       {R"({"episode": 2, "reward": 1, "steps": 1, "metrics": {"x": -Infinity}})", kNotFinite},
       {R"({"episode": 2, "reward": "NaN", "steps": 1})", "reward: expected a number"},
-      {R"({"reward": 1})", "neither an episode nor a checkpoint (no \"episode\")"},
+      {R"({"reward": 1})", "neither an episode, a checkpoint nor an artifact (no \"episode\")"},
       {R"({"episode": 1, "steps": 3})", "reward: missing"},
       {R"({"episode": -1, "reward": 0, "steps": 0})",
        "episode: expected an integer in [0, 4611686018427387903]"},
@@ -87,7 +91,11 @@ TEST(ProgramProtocolTest, AnythingElseIsRefusedSayingWhat) {
       {R"({"checkpoint": true})", "checkpoint: expected a file path of 1 to 4096 bytes"},
       {R"({"checkpoint": "a"})", "episode: missing"},
       {R"({"checkpoint": "a", "episode": 1, "size": 3})",
-       "unknown key 'size'; a checkpoint has checkpoint and episode"},
+       "unknown key 'size'; a checkpoint line has checkpoint and episode"},
+      {R"({"artifact": "", "episode": 1})", "artifact: expected a file path of 1 to 4096 bytes"},
+      {R"({"artifact": "agent.npz"})", "episode: missing"},
+      {R"({"artifact": "a", "episode": 1, "format": "npz"})",
+       "unknown key 'format'; an artifact line has artifact and episode"},
   };
   for (const auto& [line, message] : cases) {
     auto parsed = ParseProgramLine(line);

@@ -29,3 +29,18 @@ for episode in range(state["next"], job.episodes):
         trainer.saved(path, episode)
     if trainer.stop_here(episode):
         break
+# Its agent, when asked: a file whose bytes follow from the job alone (and `artifact_pad` bytes
+# more, to pass a bound), named by an artifact line; or a checkpoint after its last episode,
+# which is what is kept when no artifact is named.
+if job.params.get("artifact", 0):
+    with open("agent-%d.txt" % job.seed, "w") as f:
+        f.write("agent of seed %d, scale %g, after %d episodes\n%s"
+                % (job.seed, job.params["scale"], state["next"],
+                   "x" * int(job.params.get("artifact_pad", 0))))
+    trainer.artifact("agent-%d.txt" % job.seed, state["next"] - 1)
+elif job.params.get("checkpoint_at_end", 0):
+    path = os.path.join(job.checkpoint_dir, "final.json")
+    with open(path, "w") as f:
+        json.dump({"next": state["next"]}, f)
+    trainer.saved(path, state["next"] - 1)
+

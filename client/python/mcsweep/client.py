@@ -25,6 +25,7 @@ Without CURVE keys only: a coordinator reached over TCP with keys is for the mcs
 import json
 import os
 import sqlite3
+import struct
 import time
 
 import pandas as pd
@@ -196,6 +197,50 @@ class AskedJob:
         self.timeout = reply.timeout_seconds
 
 
+def _read_artifact(job_id, blob):
+    """A program's agent from a stored model (worker/models/program_artifact.h, in the checkpoint
+    container of worker/checkpoint.h): (its file name, its bytes), each field bounded, the
+    checksum checked."""
+    def fnv1a(data):
+        h = 0xcbf29ce484222325
+        for c in data:
+            h = ((h ^ c) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+        return h
+
+    def bad(why):
+        return McsweepError("job %d: its stored model %s" % (job_id, why))
+
+    if len(blob) < 28 or blob[:8] != b"MCSWCKP1":
+        raise bad("is not one (no magic)")
+    if fnv1a(blob[:-8]) != struct.unpack("<Q", blob[-8:])[0]:
+        raise bad("is corrupt (checksum)")
+    at = 8
+    version, kind_size = struct.unpack_from("<II", blob, at)
+    at += 8
+    if version != 1 or blob[at:at + kind_size] != b"model":
+        raise bad("is not a model of format version 1")
+    at += kind_size + 8  # its payload's length, checked by the checksum
+    end = len(blob) - 8
+
+    def take_bytes(at, most):
+        if at + 8 > end:
+            raise bad("is truncated")
+        (n,) = struct.unpack_from("<Q", blob, at)
+        if n > most or at + 8 + n > end:
+            raise bad("is truncated or corrupt")
+        return blob[at + 8:at + 8 + n], at + 8 + n
+
+    (model_version,) = struct.unpack_from("<I", blob, at)
+    algorithm, at = take_bytes(at + 4, 64)
+    if model_version != 1 or algorithm != b"program":
+        raise bad("is a %s agent, not a program's file: mcsweep export-model %d --format onnx "
+                  "or npz writes it" % (algorithm.decode("ascii", "replace"), job_id))
+    name, at = take_bytes(at, 255)
+    at += 1 + 8  # whether it is a checkpoint, and the episodes it follows
+    data, at = take_bytes(at, 8 << 20)
+    return name.decode("utf-8", "replace"), data
+
+
 class _Database:
     def __init__(self, path):
         if not os.path.isfile(path):
@@ -266,6 +311,15 @@ class _Database:
     def _has_metrics(self):
         return self.db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
                                "name = 'episode_metrics'").fetchone() is not None
+
+    def artifact(self, job_id):
+        row = self.db.execute("SELECT data FROM models WHERE job_id = ?", (job_id,)).fetchone() \
+            if self.db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
+                               "name = 'models'").fetchone() else None
+        if row is None:
+            raise McsweepError("job %d has no stored model (mcsweep export-model %d says why)"
+                               % (job_id, job_id))
+        return _read_artifact(job_id, bytes(row[0]))
 
     def episodes(self, job_id):
         rows = [dict(zip(EPISODE_COLUMNS, r), metrics={}) for r in self.db.execute(
@@ -338,6 +392,19 @@ class Client:
     def episodes(self, job_id):
         """A row per stored episode of the job, in order; a program's metrics as metric.NAME."""
         return _with_metrics(self._source.episodes(job_id))
+
+    def artifact(self, job_id, out=None):
+        """A program's job's agent, the file its program named (or its last checkpoint), as it was
+        written: (its file name, its bytes); with `out`, also written there. From a database
+        only (the protocol carries no models)."""
+        if not isinstance(self._source, _Database):
+            raise McsweepError("artifact reads a database (Client(db=...)): a coordinator's "
+                               "protocol carries no models")
+        name, data = self._source.artifact(job_id)
+        if out is not None:
+            with open(out, "wb") as f:
+                f.write(data)
+        return name, data
 
     def cancel(self, sweep_id):
         """Cancels the sweep: (queued jobs cancelled, running jobs told to stop)."""

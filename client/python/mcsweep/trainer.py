@@ -18,6 +18,7 @@ writing; the training is the program's:
             trainer.saved(path, episode)
         if trainer.stop_here(episode):
             break
+    trainer.artifact(save_agent(state, "agent.pt"), episode)   # what the sweep keeps of it
 
 Only the standard library; safe from one thread (control lines are read on a thread of its own).
 """
@@ -104,6 +105,14 @@ def saved(path, episode):
     """Says a checkpoint of the state after `episode` is complete at `path` (inside the job's
     directory): a job given again resumes from it."""
     _write({"checkpoint": str(path), "episode": int(episode)})
+
+
+def artifact(path, episode):
+    """Says the trained agent after `episode` is complete at `path` (inside the job's directory,
+    at most 8 MiB less 4 KiB): the file the sweep keeps of the job, by its `models:` rule, for
+    `mcsweep export-model JOB --out FILE` to write back as it is. The latest one named counts;
+    with none, the job's last checkpoint is kept instead."""
+    _write({"artifact": str(path), "episode": int(episode)})
 
 
 def checkpoint_due(episode):

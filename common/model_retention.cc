@@ -1,4 +1,4 @@
-#include "coordinator/model_retention.h"
+#include "common/model_retention.h"
 
 #include <algorithm>
 #include <cmath>

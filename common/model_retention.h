@@ -4,8 +4,8 @@
 // configurations rank above it (per sweep); a job once it has ended and `best` ended jobs of
 // its configuration rank above it (per configuration). Running it as the sweep goes and once
 // at its end therefore keeps what a single pass at the end would. Pure; safe from any thread.
-#ifndef MCSWEEP_COORDINATOR_MODEL_RETENTION_H_
-#define MCSWEEP_COORDINATOR_MODEL_RETENTION_H_
+#ifndef MCSWEEP_COMMON_MODEL_RETENTION_H_
+#define MCSWEEP_COMMON_MODEL_RETENTION_H_
 
 #include <cstdint>
 #include <vector>
@@ -22,4 +22,4 @@ std::vector<int64_t> ModelsToDrop(const std::vector<JobResult>& results, const M
 
 }  // namespace mcsweep
 
-#endif  // MCSWEEP_COORDINATOR_MODEL_RETENTION_H_
+#endif  // MCSWEEP_COMMON_MODEL_RETENTION_H_
