@@ -23,6 +23,7 @@
 #include "client/output_cells.h"
 #include "client/report/stats.h"
 #include "common/params.h"
+#include "common/program_params.h"
 #include "common/score.h"
 #include "common/text.h"
 
@@ -298,6 +299,14 @@ int RunEvaluate(const EvaluateOptions& options, std::ostream& out, std::ostream&
   auto reader = OpenAgentDatabase(options.db, &path);
   if (!reader.ok()) return fail(reader.status());
   if (const Status s = (*reader)->CheckSweep(options.sweep_id); !s.ok()) return fail(s);
+  if (auto sweep = (*reader)->GetSweep(options.sweep_id);
+      sweep.ok() && sweep->algorithm == kProgramAlgorithm) {
+    return fail(Status::InvalidArgument(fmt::format(
+        "sweep {} is of a program: its agents are the program's own files, which only it can "
+        "run; evaluate needs a built-in trainer's agents (qlearning, dqn, a2c). mcsweep "
+        "export-model JOB --out FILE writes a job's file back as it was written",
+        options.sweep_id)));
+  }
   auto results = (*reader)->Results(options.sweep_id);
   if (!results.ok()) return fail(results.status());
   auto jobs = SelectJobs(**reader, options, &*results);

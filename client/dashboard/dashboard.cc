@@ -3,6 +3,7 @@
 #include <httplib.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <map>
@@ -406,6 +407,16 @@ HttpReply JobAgent(ResultsReader& store, int64_t job_id, const Query& query,
   }
   auto job = LoadJobModel(store, job_id, model_size);
   if (!job.ok()) {
+    // A program's job: no agent to drive, its file to download.
+    if (auto artifact = LoadJobArtifact(store, job_id); artifact.ok()) {
+      const ProgramArtifact& a = artifact->artifact;
+      return JsonReply(Json{{"artifact",
+                             {{"file", a.file_name},
+                              {"bytes", a.bytes.size()},
+                              {"episodes", a.episodes},
+                              {"from_checkpoint", a.from_checkpoint},
+                              {"download", "/api/jobs/" + std::to_string(job_id) + "/artifact"}}}});
+    }
     return ErrorReply(job.status().code() == Status::Code::kIoError ? 500 : 404,
                       job.status().message());
   }
@@ -417,6 +428,24 @@ HttpReply JobAgent(ResultsReader& store, int64_t job_id, const Query& query,
                             std::to_string(job->job.seed) + "): from seed " + std::to_string(seed) +
                             ", " + std::to_string(steps.size() - 1) + " steps";
   return {200, "application/json", AgentViewData(model, title, steps)};
+}
+
+// A program's job's agent, its file as the program wrote it, to download under its own name
+// (letters, digits, '.', '_' and '-' kept, anything else '_').
+HttpReply JobArtifactFile(ResultsReader& store, int64_t job_id) {
+  auto artifact = LoadJobArtifact(store, job_id);
+  if (!artifact.ok()) {
+    return ErrorReply(artifact.status().code() == Status::Code::kIoError ? 500 : 404,
+                      artifact.status().message());
+  }
+  std::string name = "job-" + std::to_string(job_id) + "-" + artifact->artifact.file_name;
+  for (char& c : name) {
+    const bool plain =
+        std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
+    if (!plain) c = '_';
+  }
+  HttpReply reply{200, "application/octet-stream", std::move(artifact->artifact.bytes), name};
+  return reply;
 }
 
 // The page with its STATUS table filled in: every job status's name, as this binary spells it,
@@ -491,6 +520,14 @@ HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
     auto store = open();
     if (!store.ok()) return FromStatus(store.status());
     return JobAgent(**store, *id, query, model_size);
+  }
+  if (parts.size() == 5 && parts[2] == "jobs" && parts[4] == "artifact") {
+    const std::optional<int64_t> id = PathId(parts[3]);
+    if (!id) return ErrorReply(404, "no job " + parts[3]);
+    if (Status s = CheckQuery(query, {}); !s.ok()) return ErrorReply(400, s.message());
+    auto store = open();
+    if (!store.ok()) return FromStatus(store.status());
+    return JobArtifactFile(**store, *id);
   }
   if (parts.size() == 5 && parts[2] == "jobs" && parts[4] == "episodes") {
     const std::optional<int64_t> id = PathId(parts[3]);
@@ -585,6 +622,9 @@ StatusOr<std::unique_ptr<DashboardServer>> DashboardServer::Create(
     res.set_header("Content-Security-Policy",
                    "default-src 'none'; script-src 'self' 'unsafe-inline'; style-src 'self' "
                    "'unsafe-inline'; img-src data:; connect-src 'self'");
+    if (!reply.attachment.empty()) {
+      res.set_header("Content-Disposition", "attachment; filename=\"" + reply.attachment + "\"");
+    }
     res.set_content(reply.body, reply.content_type);
   };
   s.Get(R"(/.*)", handle);

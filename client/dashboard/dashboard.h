@@ -24,6 +24,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "client/agent_view/model_size.h"
 #include "common/status.h"
@@ -55,9 +56,16 @@ struct DashboardOptions {
 
 // One HTTP response, as the server sends it.
 struct HttpReply {
+  HttpReply() = default;
+  HttpReply(int status_, std::string content_type_, std::string body_, std::string attachment_ = "")
+      : status(status_),
+        content_type(std::move(content_type_)),
+        body(std::move(body_)),
+        attachment(std::move(attachment_)) {}
   int status = 200;
   std::string content_type = "application/json; charset=utf-8";
   std::string body;
+  std::string attachment;  // a download: the file name it is saved as; "" for a page or data
 };
 
 // The API without the network: the reply to GET `path` with the decoded query parameters

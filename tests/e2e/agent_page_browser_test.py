@@ -15,6 +15,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from browser import shut_down, start_chromedriver, wait_for  # noqa: E402
@@ -67,6 +68,37 @@ def check(driver, page, algorithm, origin=None):
         algorithm, steps, driver.js(COLOURS, "canvas.policy"), driver.js(COLOURS, "canvas.value")))
 
 
+def artifact_check(driver, tmp, procs):
+    """A program's job: its page says the agent is the program's own file, and its link
+    downloads that file as the program wrote it."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    toy = ("toy=MCSWEEP_PYTHON=%s /usr/bin/python3 %s"
+           % (os.path.join(root, "client", "python"),
+              os.path.join(root, "tests", "worker", "toy_program.py")))
+    spec, db = os.path.join(tmp, "program.yaml"), os.path.join(tmp, "program.db")
+    with open(spec, "w") as f:
+        f.write("name: p\nalgorithm: program\nprogram: toy\nepisodes: 4\nseeds: [3]\n"
+                "parameters:\n  scale: 1\n  artifact: 1\n")
+    subprocess.run([MCSWEEP, "run", spec, "--db", db, "--program", toy], check=True, timeout=120,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    dash = subprocess.Popen([MCSWEEP, "dashboard", "--db", db, "--listen", "127.0.0.1:0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    procs.append(dash)
+    url = dash.stdout.readline().split(" on ", 1)[1].strip()
+    driver.get(url + "job?id=1")
+    shown = wait_for("the artifact's link", lambda: driver.js(
+        "const a = document.getElementById('artifact'); return a ? {href: a.href, text: "
+        "a.textContent, message: document.getElementById('message').textContent} : null;"))
+    assert shown["text"] == "download agent-3.txt", shown
+    assert "its program's own file, agent-3.txt (43 bytes, after episode 3)" in shown["message"], shown
+    assert not driver.js("return document.querySelector('canvas.scene')"), "no agent to drive"
+    with urllib.request.urlopen(shown["href"], timeout=10) as r:
+        body = r.read()
+        disposition = r.headers.get("Content-Disposition")
+    assert body == b"agent of seed 3, scale 1, after 4 episodes\n", body
+    assert disposition == 'attachment; filename="job-1-agent-3.txt"', disposition
+
+
 def main():
     tmp = tempfile.mkdtemp()
     procs = []
@@ -105,6 +137,7 @@ def main():
         driver.js("document.querySelector('#jobs a[href^=\"/job?id=1\"]').click()")
         wait_for("the job's page", lambda: driver.js("return location.pathname") == "/job")
         check(driver, None, "a2c on the dashboard", origin=url.rstrip("/"))
+        artifact_check(driver, tmp, procs)
         print("agent page browser test: ok")
     finally:
         shut_down(driver, procs)

@@ -503,6 +503,12 @@ TEST_F(ProgramTest, AProgramsAgentIsItsArtifactOrLastCheckpointKeptByTheRuleAndE
                           "built-in trainer's agent"),
             std::string::npos)
       << play.err;
+  const auto evaluate = test::RunMcsweep({"evaluate", "1", "--db", db, "--seeds", "1-3"});
+  EXPECT_EQ(evaluate.exit_code, 2);
+  EXPECT_NE(evaluate.err.find("sweep 1 is of a program: its agents are the program's own files"),
+            std::string::npos)
+      << evaluate.err;
+  // The dashboard's job page offers the file itself.
   const auto npz =
       test::RunMcsweep({"export-model", "1", "--db", db, "--out", out, "--format", "npz"});
   EXPECT_EQ(npz.exit_code, 2);
