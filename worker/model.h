@@ -64,6 +64,9 @@ class AgentModel {
   virtual double Act(const CarState& s) = 0;
   // Its value of `s`: the largest Q(s, a) (Q-learning, DQN) or the critic's V(s) (A2C).
   virtual double Value(const CarState& s) = 0;
+  // Whether training ever updated what it does in `s`: false for a Q-table's bin never visited
+  // (its values still the table's zeros, its action the tie-break); a network's every state is.
+  virtual bool Learnt(const CarState& /*s*/) { return true; }
   // Its numbers, for an exporter.
   virtual ModelParts Parts() const = 0;
 };

@@ -107,11 +107,13 @@ AgentMap MapAgent(AgentModel& model, int columns, int rows) {
   map.rows = rows;
   map.actions.reserve(static_cast<size_t>(columns) * rows);
   map.values.reserve(static_cast<size_t>(columns) * rows);
+  map.learnt.reserve(static_cast<size_t>(columns) * rows);
   for (int r = 0; r < rows; ++r) {
     for (int c = 0; c < columns; ++c) {
       const CarState s{map.position(c), map.velocity(r)};
       map.actions.push_back(model.Act(s));
       map.values.push_back(model.Value(s));
+      map.learnt.push_back(model.Learnt(s));
     }
   }
   return map;

@@ -42,6 +42,7 @@ std::vector<AgentStep> PlayEpisode(AgentModel& model, const CarState& start, int
 struct AgentMap {
   int columns = 0, rows = 0;
   std::vector<double> actions, values;
+  std::vector<bool> learnt;  // per cell: whether training ever updated it (AgentModel::Learnt)
   double position(int column) const;
   double velocity(int row) const;
 };

@@ -43,9 +43,16 @@ std::string AgentViewData(AgentModel& model, const std::string& title,
   std::vector<double> map_positions, map_velocities;
   for (int c = 0; c < map.columns; ++c) map_positions.push_back(map.position(c));
   for (int r = 0; r < map.rows; ++r) map_velocities.push_back(map.velocity(r));
-  d["map"] = {{"columns", map.columns},     {"rows", map.rows},
-              {"positions", map_positions}, {"velocities", map_velocities},
-              {"actions", map.actions},     {"values", map.values}};
+  // A cell training never updated: its value and action are the table's start, not learnt.
+  std::vector<int> learnt;
+  for (const bool l : map.learnt) learnt.push_back(l ? 1 : 0);
+  d["map"] = {{"columns", map.columns},
+              {"rows", map.rows},
+              {"positions", map_positions},
+              {"velocities", map_velocities},
+              {"actions", map.actions},
+              {"values", map.values},
+              {"learnt", learnt}};
   d["value_label"] =
       model.algorithm() == "a2c" ? "the critic's V(s)" : "max over actions of Q(s, a)";
   std::string out = d.dump();

@@ -6,8 +6,10 @@
 //
 // mcsweepAgentView(root, data) fills `root` and returns {seek(step), step(), playing(), play(),
 // pause()}. `data`: {title, environment, discrete, goal, positions[], velocities[], actions[]
-// (null first), rewards[], map: {columns, rows, actions[], values[]}, value_label}. Every string
-// goes on the page as text.
+// (null first), rewards[], map: {columns, rows, actions[], values[], learnt[]}, value_label}.
+// Every string goes on the page as text. Each map has its axes (position across, velocity up,
+// ticked); a cell training never updated (learnt 0: a Q-table's bin never visited) is drawn
+// white, in neither the policy's colours nor the value scale.
 // The hill's and the maps' extent: position in [-1.2, 0.6], speed at most 0.07.
 const AGENT_VIEW_MIN_X = -1.2, AGENT_VIEW_MAX_X = 0.6, AGENT_VIEW_MAX_V = 0.07;
 
@@ -41,8 +43,44 @@ function agentViewStyle() {
         '.agent-view figure { margin: 0; }',
         '.agent-view figcaption { font-size: 12px; color: #555; margin-top: 4px; }',
         '.agent-view canvas.scale { border: none; }',
+        '.agent-view .map-frame { display: grid; grid-template-columns: 52px auto; }',
+        '.agent-view .axis { position: relative; font-size: 11px; color: #333; }',
+        '.agent-view .axis span { position: absolute; white-space: nowrap; }',
+        '.agent-view .axis.y span { right: 4px; transform: translateY(-50%); }',
+        '.agent-view .axis.x { height: 16px; }',
+        '.agent-view .axis.x span { top: 2px; transform: translateX(-50%); }',
+        '.agent-view .axis-title { font-size: 11px; color: #555; text-align: center; }',
+        '.agent-view .axis-title.y { grid-column: 1 / 3; text-align: left; }',
       ].join('\n'),
       document.head, {id: 'mcsweep-agent-style'});
+}
+
+// The ticks of the maps' axes: position across, velocity up.
+const AGENT_VIEW_POSITION_TICKS = [-1.2, -0.9, -0.6, -0.3, 0, 0.3, 0.6];
+const AGENT_VIEW_VELOCITY_TICKS = [-0.07, -0.035, 0, 0.035, 0.07];
+
+// A map's canvas in `parent` with its axes: the velocity's ticks left of it, the position's under
+// it, each axis titled.
+function agentViewMapFrame(parent, cls) {
+  'use strict';
+  const el = agentViewElement, text = agentViewText;
+  const frame = el('div', {class: 'map-frame'}, parent);
+  text('div', 'velocity \u2191', frame, {class: 'axis-title y'});
+  const y = el('div', {class: 'axis y'}, frame);
+  const canvas = el('canvas', {width: 320, height: 240, class: cls}, frame);
+  for (const v of AGENT_VIEW_VELOCITY_TICKS) {
+    const t = (v + AGENT_VIEW_MAX_V) / (2 * AGENT_VIEW_MAX_V);
+    text('span', String(v), y, {style: 'top: ' + ((1 - t) * 240) + 'px'});
+  }
+  el('div', {}, frame);
+  const x = el('div', {class: 'axis x'}, frame);
+  for (const p of AGENT_VIEW_POSITION_TICKS) {
+    const t = (p - AGENT_VIEW_MIN_X) / (AGENT_VIEW_MAX_X - AGENT_VIEW_MIN_X);
+    text('span', String(p), x, {style: 'left: ' + (t * 320) + 'px'});
+  }
+  el('div', {}, frame);
+  text('div', 'position \u2192', frame, {class: 'axis-title'});
+  return canvas;
 }
 
 // The view's parts in `root`: the title, the scene, the controls, the two maps and the scale.
@@ -58,17 +96,19 @@ function agentViewLayout(root, data, n) {
       el('input', {type: 'range', min: 0, max: n - 1, value: 0, class: 'scrub'}, controls);
   const readout = text('span', '', controls, {class: 'readout'});
   const maps = el('div', {class: 'maps'}, root);
+  const unlearnt = (data.map.learnt || []).some(l => !l) ?
+      '; white: states training never reached (their values are the table\'s zeros)' : '';
   const policyBox = el('figure', {}, maps);
-  const policy = el('canvas', {width: 320, height: 240, class: 'policy'}, policyBox);
+  const policy = agentViewMapFrame(policyBox, 'policy');
   text(
       'figcaption',
-      data.discrete ? 'policy: push left (blue), none (grey), right (red)' :
-                      'policy: force from -1 (blue) to 1 (red)',
+      (data.discrete ? 'policy: push left (blue), none (grey), right (red)' :
+                       'policy: force from -1 (blue) to 1 (red)') + unlearnt,
       policyBox);
   const valueBox = el('figure', {}, maps);
-  const value = el('canvas', {width: 320, height: 240, class: 'value'}, valueBox);
+  const value = agentViewMapFrame(valueBox, 'value');
   const scale = el('canvas', {width: 320, height: 28, class: 'scale'}, valueBox);
-  text('figcaption', 'value: ' + data.value_label, valueBox);
+  text('figcaption', 'value: ' + data.value_label + unlearnt, valueBox);
   return {scene, button, slider, readout, policy, value, scale};
 }
 
@@ -143,14 +183,23 @@ function agentViewPaintMap(c, map, colour, cells) {
   const w = c.width / map.columns, h = c.height / map.rows;
   for (let r = 0; r < map.rows; ++r) {
     for (let col = 0; col < map.columns; ++col) {
-      g.fillStyle = colour(cells[r * map.columns + col]);
+      g.fillStyle = colour(cells[r * map.columns + col], r * map.columns + col);
       g.fillRect(col * w, c.height - (r + 1) * h, Math.ceil(w), Math.ceil(h));
     }
   }
   return g.getImageData(0, 0, c.width, c.height);
 }
 
-// The value map's colour scale from `lo` to `hi`, with its two ends written under it.
+// The labels of a scale from `lo` to `hi` (its ends and middle), all with the same decimals: as
+// many as show the range's third significant digit (-10.0, -5.0, 0.0; 0.120, 0.135, 0.150).
+function agentViewScaleLabels(lo, hi) {
+  'use strict';
+  const span = Math.abs(hi - lo) || Math.abs(hi) || 1;
+  const decimals = Math.max(0, Math.min(6, 2 - Math.floor(Math.log10(span))));
+  return [lo, (lo + hi) / 2, hi].map(v => (Math.abs(v) < 0.5 * 10 ** -decimals ? 0 : v).toFixed(decimals));
+}
+
+// The value map's colour scale from `lo` to `hi`, its ends and middle written under it.
 function agentViewDrawScale(scale, lo, hi) {
   'use strict';
   const g = scale.getContext('2d');
@@ -160,9 +209,11 @@ function agentViewDrawScale(scale, lo, hi) {
   }
   g.fillStyle = '#222';
   g.font = '11px sans-serif';
-  g.fillText(lo.toPrecision(4), 0, 26);
-  const label = hi.toPrecision(4);
-  g.fillText(label, scale.width - g.measureText(label).width, 26);
+  const [left, middle, right] = agentViewScaleLabels(lo, hi);
+  g.fillText(left, 0, 26);
+  g.fillText(middle, (scale.width - g.measureText(middle).width) / 2, 26);
+  g.fillText(right, scale.width - g.measureText(right).width, 26);
+  scale.dataset.labels = [left, middle, right].join(' ');
 }
 
 // The episode's path over map `image` on canvas `c`, step `k` marked.
@@ -196,11 +247,15 @@ function mcsweepAgentView(root, data) {
   data.rewards.reduce((sum, r, i) => (cumulative[i] = sum + r), 0);
   const {scene, button, slider, readout, policy, value, scale} = agentViewLayout(root, data, n);
   const values = data.map.values;
-  const lo = Math.min(...values), hi = Math.max(...values);
-  const policyImage = agentViewPaintMap(
-      policy, data.map, a => agentViewActionColour(data.discrete, a), data.map.actions);
+  const learnt = data.map.learnt || values.map(() => 1);
+  // The scale spans the learnt cells' values alone; a cell never updated is white on both maps.
+  const seen = values.filter((v, i) => learnt[i]);
+  const lo = seen.length ? Math.min(...seen) : 0, hi = seen.length ? Math.max(...seen) : 0;
+  const cell = (i, colour) => learnt[i] ? colour : '#ffffff';
+  const policyImage = agentViewPaintMap(policy, data.map, (a, i) => cell(i, agentViewActionColour(data.discrete, a)),
+                                        data.map.actions);
   const valueImage =
-      agentViewPaintMap(value, data.map, v => agentViewValueColour(v, lo, hi), values);
+      agentViewPaintMap(value, data.map, (v, i) => cell(i, agentViewValueColour(v, lo, hi)), values);
   agentViewDrawScale(scale, lo, hi);
 
   let current = 0, timer = null;

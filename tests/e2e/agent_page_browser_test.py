@@ -37,6 +37,16 @@ for (let y = 2; y < c.height; y += 6) for (let x = 2; x < c.width; x += 6) {
 }
 return seen.size;
 """
+# The pure white pixels on a canvas, sampled on the same grid.
+WHITE = """
+const c = document.querySelector(arguments[0]);
+const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+let n = 0;
+for (let y = 2; y < c.height; y += 6) for (let x = 2; x < c.width; x += 6) {
+  const i = 4 * (y * c.width + x); if (d[i] === 255 && d[i + 1] === 255 && d[i + 2] === 255) ++n;
+}
+return n;
+"""
 SCENE = ("const c = document.querySelector('canvas.scene');"
          "return c.toDataURL();")
 
@@ -64,6 +74,29 @@ def check(driver, page, algorithm, origin=None):
     for canvas in ("canvas.policy", "canvas.value", "canvas.scale"):
         colours = driver.js(COLOURS, canvas)
         assert colours >= 3, (algorithm, canvas, colours)
+    # Each map's axes: position across, velocity up, ticked and titled.
+    axes = driver.js(
+        "return [...document.querySelectorAll('.map-frame')].map(f => ({"
+        "x: [...f.querySelectorAll('.axis.x span')].map(s => s.textContent),"
+        "y: [...f.querySelectorAll('.axis.y span')].map(s => s.textContent),"
+        "titles: [...f.querySelectorAll('.axis-title')].map(s => s.textContent)}))")
+    assert len(axes) == 2, axes
+    for axis in axes:
+        assert axis["x"] == ["-1.2", "-0.9", "-0.6", "-0.3", "0", "0.3", "0.6"], axis
+        assert axis["y"] == ["-0.07", "-0.035", "0", "0.035", "0.07"], axis
+        assert axis["titles"] == ["velocity \u2191", "position \u2192"], axis
+    # The colour scale's labels, its ends and middle, all with the same decimals.
+    labels = driver.js("return document.querySelector('canvas.scale').dataset.labels").split()
+    assert len(labels) == 3 and len({len(t.partition(".")[2]) for t in labels}) == 1, labels
+    # A Q-table's bins never visited are white on both maps, and the captions say so; a
+    # network's every state is learnt.
+    white = driver.js(WHITE, "canvas.policy")
+    captions = driver.js("return [...document.querySelectorAll('figcaption')].map(c => c.textContent).join(' | ')")
+    if algorithm.startswith("qlearning"):
+        assert white > 0 and "never reached" in captions, (white, captions)
+        assert driver.js(WHITE, "canvas.value") > 0
+    else:
+        assert "never reached" not in captions, captions
     print("agent page, %s: %d steps, policy map of %d colours, value map of %d" % (
         algorithm, steps, driver.js(COLOURS, "canvas.policy"), driver.js(COLOURS, "canvas.value")))
 

@@ -18,6 +18,12 @@ class QTableModel : public AgentModel {
   std::string_view environment() const override { return MountainCar::kName; }
   double Act(const CarState& s) override { return QTableArgMax(Row(s)); }
   double Value(const CarState& s) override { return Row(s)[QTableArgMax(Row(s))]; }
+  // The table starts at zero, and every update of a visited bin moves one of its values (each
+  // step's reward is -1): a bin of three zeros was never visited.
+  bool Learnt(const CarState& s) override {
+    const double* q = Row(s);
+    return !(q[0] == 0.0 && q[1] == 0.0 && q[2] == 0.0);
+  }
   ModelParts Parts() const override {
     ModelParts p;
     p.bins = bins_;
