@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <set>
 
 #include "client/report/svg_plot.h"
 #include "common/params.h"
@@ -80,6 +81,7 @@ const std::string& SweptValue(const Config& c, const std::string& key) {
 
 // "alpha = 0.5, gamma = 0.9": the swept parameters but `except`.
 std::string LabelWithout(const Config& c, const std::string& except) {
+  if (c.member) return c.label;  // a PBT member is named, not its last parameters
   std::string label;
   for (const auto& [k, v] : c.swept) {
     if (k != except) label += (label.empty() ? "" : ", ") + k + " = " + Display(v);
@@ -149,6 +151,26 @@ size_t IndexOf(const std::vector<std::string>& values, const std::string& v) {
   return static_cast<size_t>(std::find(values.begin(), values.end(), v) - values.begin());
 }
 
+void Layout::LabelMembers(const std::vector<LineageStep>& lineage) {
+  pbt = true;
+  unit = "member";
+  std::map<int64_t, int64_t> member_of;
+  for (const LineageStep& s : lineage) member_of[s.job_id] = s.member;
+  for (Config& c : configs) {
+    std::set<int64_t> members;
+    for (const JobResult* j : c.jobs) {
+      if (const auto it = member_of.find(j->job_id); it != member_of.end()) {
+        members.insert(it->second);
+      }
+    }
+    std::string list;
+    for (const int64_t m : members) list += (list.empty() ? "" : ", ") + std::to_string(m);
+    // Two members whose last generations drew the same parameters share a row.
+    if (!members.empty()) c.label = (members.size() == 1 ? "member " : "members ") + list;
+    c.member = true;
+  }
+}
+
 Layout::Layout(const ReportData& data, const ReportOptions& options) {
   static const std::vector<EpisodeResult> kNone;
   auto episodes_of = [&](int64_t job) -> const std::vector<EpisodeResult>& {
@@ -183,6 +205,7 @@ Layout::Layout(const ReportData& data, const ReportOptions& options) {
     }
   }
   for (Config& c : configs) SummariseTable(c);
+  if (!data.lineage.empty()) LabelMembers(data.lineage);
   objective = data.objectives.front();
   scores = ScoreConfigurations(data.jobs, objective);
   std::map<std::string, size_t> rank;
@@ -211,6 +234,7 @@ Layout::Layout(const ReportData& data, const ReportOptions& options) {
     facet_key = swept[0];
   }
   if (std::find(swept.begin(), swept.end(), facet_key) == swept.end()) facet_key.clear();
+  if (pbt) facet_key.clear();  // members by their last parameters group nothing
   if (!facet_key.empty()) {
     const std::vector<std::string> values = DistinctValues(configs, facet_key);
     for (const std::string& v : values) {

@@ -34,7 +34,8 @@ std::string Display(const std::string& value);
 
 // One configuration of the sweep: the jobs that differ only in their seed.
 struct Config {
-  std::string label;  // the swept parameters: "alpha = 0.25, gamma = 0.9"
+  std::string label;  // the swept parameters: "alpha = 0.25, gamma = 0.9"; or "member 2"
+  bool member = false;  // a PBT member: labelled by its number, never by its last parameters
   std::vector<std::pair<std::string, std::string>> swept;  // (parameter, value), in file order
   std::string params_json;
   size_t rank = 0;  // 0 for the best (common/score.h)
@@ -87,6 +88,10 @@ struct Layout {
   std::vector<std::string> swept;
   std::vector<Config> configs;
   std::string facet_key;  // empty: one set of curves
+  // Population-based training: each configuration is a member (its seeds), labelled so; its
+  // parameters are those of its last generation, which did not train it alone.
+  bool pbt = false;
+  const char* unit = "configuration";  // what a configuration is called: "member" under PBT
   bool full_grid = false;  // every combination of the swept parameters' values is a configuration
   std::vector<Facet> facets;
   Objective objective;                     // what ranks the configurations: the sweep's
@@ -94,6 +99,8 @@ struct Layout {
   std::map<int64_t, RunSummary> computed;  // summaries made here from episodes
 
   Layout(const ReportData& data, const ReportOptions& options);
+  // PBT: each configuration labelled by the members its jobs are (from `lineage`).
+  void LabelMembers(const std::vector<LineageStep>& lineage);
   Layout(const Layout&) = delete;
   Layout& operator=(const Layout&) = delete;
 };

@@ -56,7 +56,7 @@ std::string Introduction(const ReportData& data, const Layout& layout, int windo
           (sweep.cancelled > 0 ? std::to_string(sweep.cancelled) + " cancelled, " : std::string()) +
           std::to_string(sweep.failed) + " failed, " +
           std::to_string(sweep.queued + sweep.running + sweep.paused) + " unfinished), " +
-          Plural(layout.configs.size(), "configuration") + "; " +
+          Plural(layout.configs.size(), layout.unit) + "; " +
           std::to_string(sweep.episodes_stored) + " episodes. Bold lines: the mean over seeds of " +
           "the moving average over " + std::to_string(window) +
           " episodes; shaded: its 95% confidence interval" +
@@ -77,7 +77,7 @@ std::string Introduction(const ReportData& data, const Layout& layout, int windo
 // trainer's; a user's program has neither).
 // `score` and `half_width`: its score and interval's half-width as the table prints them.
 std::string SummaryRow(const Config& c, const std::vector<std::string>& swept, bool goals,
-                       const std::string& score, const std::string& half_width) {
+                       const std::string& score, const std::string& half_width, bool member) {
   std::map<std::string, int> statuses;
   for (const JobResult* j : c.jobs) {
     // Where its scheduler stopped it: the score is of the episodes before that.
@@ -89,6 +89,7 @@ std::string SummaryRow(const Config& c, const std::vector<std::string>& swept, b
     status += (status.empty() ? "" : ", ") + std::to_string(n) + " " + s;
   }
   std::string html = "<tr>";
+  if (member) html += "<td class=\"l\">" + EscapeXml(c.label) + "</td>";
   for (const std::string& k : swept) {
     // A shortened number keeps its exact value on hover.
     const std::string& exact = SweptValue(c, k);
@@ -116,9 +117,17 @@ std::string SummaryTable(const Layout& layout, int window, bool goals) {
   std::vector<const Config*> order;
   for (const Config& c : layout.configs) order.push_back(&c);
   std::stable_sort(order.begin(), order.end(), RanksHigher);
-  std::string html = "<h2>Summary</h2>\n<p class=\"note\">Configurations " +
-                     EscapeXml(RankingRule(layout.objective)) + ".</p>\n<table>\n<tr>";
-  for (const std::string& k : layout.swept) html += "<th class=\"l\">" + EscapeXml(k) + "</th>";
+  std::string html = "<h2>Summary</h2>\n<p class=\"note\">" +
+                     std::string(layout.pbt ? "Members " : "Configurations ") +
+                     EscapeXml(RankingRule(layout.objective)) + "." +
+                     (layout.pbt ? " A member's parameters here are its last generation's; each "
+                                   "generation's are in its lineage (mcsweep results --lineage)."
+                                 : "") +
+                     "</p>\n<table>\n<tr>";
+  if (layout.pbt) html += "<th class=\"l\">member</th>";
+  for (const std::string& k : layout.swept) {
+    html += "<th class=\"l\">" + EscapeXml(k) + (layout.pbt ? " (last)" : "") + "</th>";
+  }
   html += "<th>seeds</th><th>" + EscapeXml(ScoreHeader(layout.objective)) + "</th><th>95% CI</th>";
   if (goals) {
     html += "<th>reached goal (last " + std::to_string(window) +
@@ -136,7 +145,8 @@ std::string SummaryTable(const Layout& layout, int window, bool goals) {
     const size_t point = score_cells[i].find('.');
     const int decimals =
         point == std::string::npos ? 1 : static_cast<int>(score_cells[i].size() - point - 1);
-    html += SummaryRow(*order[i], layout.swept, goals, score_cells[i], Fixed(widths[i], decimals));
+    html += SummaryRow(*order[i], layout.swept, goals, score_cells[i], Fixed(widths[i], decimals),
+                       layout.pbt);
   }
   return html + "</table>\n";
 }
@@ -236,7 +246,8 @@ std::string FrontSection(const ReportData& data, const Layout& layout) {
 // view's script (inline, like everything in the report).
 std::string AgentSection(const ReportData& data) {
   if (data.agent_view_data.empty()) return "";
-  return "<h2>The best configuration's agent</h2>\n<p>" + EscapeXml(data.agent_caption) +
+  return "<h2>The best " + std::string(data.lineage.empty() ? "configuration" : "member") +
+         "'s agent</h2>\n<p>" + EscapeXml(data.agent_caption) +
          "</p>\n<div id=\"agent\"></div>\n<script>\n" + data.agent_view_js +
          "\n</script>\n<script>\nwindow.mcsweep = mcsweepAgentView(document.getElementById("
          "\"agent\"), " +
@@ -253,10 +264,20 @@ std::string BuildReport(const ReportData& data, const ReportOptions& options) {
   std::string html = Introduction(data, layout, options.window);
   html += LearningCurves(layout, options, data);
   html += SummaryTable(layout, options.window, data.sweep.algorithm != kProgramAlgorithm);
-  if (!layout.swept.empty()) html += "<h2>Sensitivity</h2>\n";
-  for (const std::string& k : layout.swept) html += SensitivityPlot(layout, k, options, data);
-  html += ParallelCoordinates(layout, data);
-  html += SearchSection(data, layout);
+  if (layout.pbt) {
+    // A member's score follows from every generation's parameters, not from its last ones: no
+    // plot of score against them (nor their importance) says anything true.
+    html +=
+        "<h2>Sensitivity</h2>\n<p class=\"note\">None drawn: a member of population-based "
+        "training is trained by a schedule of parameters, each generation's, so its score "
+        "against its last parameters would say nothing of them. The lineage below shows who "
+        "took whose state; mcsweep replay JOB writes a member's schedule.</p>\n";
+  } else {
+    if (!layout.swept.empty()) html += "<h2>Sensitivity</h2>\n";
+    for (const std::string& k : layout.swept) html += SensitivityPlot(layout, k, options, data);
+    html += ParallelCoordinates(layout, data);
+    html += SearchSection(data, layout);
+  }
   html += FrontSection(data, layout);
   html += LineageSection(data.lineage, data.jobs, layout.objective);
   html += AgentSection(data);

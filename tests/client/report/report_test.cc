@@ -180,9 +180,8 @@ TEST(BuildReportTest, FacetsByTheFirstParameterOnlyWhenItHasFewValues) {
 // size, said so. Else the axis fits the means and says what it cuts off. Bands keep to what a
 // reward can be; the header counts every state.
 TEST(BuildReportTest, OneCollapsedRunNeitherSquashesTheCurvesNorHidesThatItIsCutOff) {
-  ReportData data = Sweep({{"{\"alpha\":0.1}", -150}, {"{\"alpha\":0.1}", -160},
-                           {"{\"alpha\":0.5}", -300}},
-                          50);
+  ReportData data =
+      Sweep({{"{\"alpha\":0.1}", -150}, {"{\"alpha\":0.1}", -160}, {"{\"alpha\":0.5}", -300}}, 50);
   data.jobs[1].seed = 2;
   for (EpisodeResult& e : data.episodes[2]) e.total_reward = -25000;  // seed 2 collapsed
   Rescore(&data);
@@ -205,7 +204,8 @@ TEST(BuildReportTest, OneCollapsedRunNeitherSquashesTheCurvesNorHidesThatItIsCut
   // Nine seeds at -150 and one at -2,000: the means span less than a decade, so a linear axis
   // that fits them, and the one run below it is cut off and said to be.
   std::vector<std::pair<std::string, double>> ten;
-  for (int seed = 1; seed <= 10; ++seed) ten.push_back({"{\"alpha\":0.1}", seed < 10 ? -150 : -2000});
+  for (int seed = 1; seed <= 10; ++seed)
+    ten.push_back({"{\"alpha\":0.1}", seed < 10 ? -150 : -2000});
   ten.push_back({"{\"alpha\":0.5}", -160});
   ReportData linear = Sweep(ten, 50);
   for (int i = 0; i < 10; ++i) linear.jobs[i].seed = i + 1;
@@ -465,6 +465,50 @@ TEST(BuildReportTest, AProgramsMetricsArePlottedEachOnItsOwn) {
   // Mountain Car's goal and greedy evaluations mean nothing for a program: not in its summary.
   EXPECT_EQ(html.find("first goal episode"), std::string::npos);
   EXPECT_EQ(html.find("greedy eval"), std::string::npos);
+}
+
+TEST(BuildReportTest,
+     APbtSweepsConfigurationsAreItsMembersAndItDrawsNoSensitivityOfTheirLastParameters) {
+  // Four members, one job each; members 1 and 3 drew the same parameters at their last
+  // generation, so they share a row.
+  ReportData data = Sweep({{R"({"alpha":0.342,"gamma":0.9})", -150},
+                           {R"({"alpha":0.1,"gamma":0.99})", -200},
+                           {R"({"alpha":0.342,"gamma":0.9})", -160},
+                           {R"({"alpha":0.5,"gamma":0.95})", -300}},
+                          120);
+  for (int64_t member = 0; member < 4; ++member) {
+    for (int64_t generation = 0; generation < 2; ++generation) {
+      LineageStep s;
+      s.sweep_id = 1;
+      s.job_id = member + 1;
+      s.member = member;
+      s.generation = generation;
+      s.episode = generation * 60;
+      s.params_json = data.jobs[static_cast<size_t>(member)].params_json;
+      s.score = -100.0 * static_cast<double>(member + 1);
+      data.lineage.push_back(s);
+    }
+  }
+  const std::string html = BuildReport(data, ReportOptions{});
+  EXPECT_NE(html.find("3 members;"), std::string::npos);
+  EXPECT_EQ(html.find("configurations;"), std::string::npos);
+  // Legends and the summary name members, never the last parameters as if they trained them.
+  EXPECT_NE(html.find("members 0, 2"), std::string::npos);
+  EXPECT_NE(html.find("member 1"), std::string::npos);
+  EXPECT_EQ(html.find("alpha = 0.342"), std::string::npos);
+  EXPECT_NE(html.find("<th class=\"l\">member</th><th class=\"l\">alpha (last)</th>"),
+            std::string::npos);
+  // Nothing drawn against the last parameters: no sensitivity plot, axes or importance.
+  EXPECT_NE(html.find("<h2>Sensitivity</h2>\n<p class=\"note\">None drawn"), std::string::npos);
+  EXPECT_EQ(html.find("Final score against"), std::string::npos);
+  EXPECT_EQ(html.find("<h2>Parameters and score</h2>"), std::string::npos);
+  EXPECT_EQ(html.find("<h2>Importance</h2>"), std::string::npos);
+  EXPECT_NE(html.find("<h2>Population-based training</h2>"), std::string::npos);
+  // The same sweep without its lineage: configurations, labelled by their parameters.
+  data.lineage.clear();
+  const std::string plain = BuildReport(data, ReportOptions{});
+  EXPECT_NE(plain.find("3 configurations;"), std::string::npos);
+  EXPECT_NE(plain.find("alpha = 0.342"), std::string::npos);
 }
 
 TEST(BuildReportTest, SummariseRunTakesTheTailOfTheWindow) {
