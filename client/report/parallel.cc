@@ -63,12 +63,13 @@ Axis ParameterAxis(const std::string& k, const std::vector<ConfigScore>& configs
   return axis;
 }
 
-// Grey for the worst score to blue for the best, as the dashboard colours them.
+// Mid grey for the worst score to blue for the best, as the dashboard colours them: the worst
+// still shows on white (a contrast of 3.3 to 1).
 std::string ScoreColour(double t) {
   const auto c = [&](int from, int to) {
     return static_cast<int>(std::lround(from + (to - from) * t));
   };
-  return fmt::format("rgb({},{},{})", c(200, 34), c(200, 85), c(200, 170));
+  return fmt::format("rgb({},{},{})", c(140, 34), c(140, 85), c(140, 170));
 }
 
 }  // namespace

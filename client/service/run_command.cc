@@ -167,9 +167,9 @@ int Summarise(Store& store, int64_t sweep_id, const RunOptions& options, double 
   if (!counts.ok()) return Fail(err, "run", counts.status().WithContext("reading the counts"));
   const SweepCounts& c = counts->front();
   err << fmt::format(
-      "sweep {}: {} jobs done, {}{} failed, {} episodes stored in {:.1f} s; "
+      "sweep {}: {} done, {}{} failed, {} episodes stored in {:.1f} s; "
       "database {}{}\n",
-      sweep_id, c.done, c.stopped > 0 ? fmt::format("{} stopped early, ", c.stopped) : "", c.failed,
+      sweep_id, Plural(c.done, "job"), c.stopped > 0 ? fmt::format("{} stopped early, ", c.stopped) : "", c.failed,
       c.episodes_stored, seconds, options.db,
       interrupted ? " (interrupted: run the same command again to resume)" : "");
   if (interrupted) return 1;

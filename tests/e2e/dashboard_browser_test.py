@@ -91,6 +91,14 @@ def main():
             "return document.querySelectorAll('#parallel polyline').length"))
         assert lines == 2, lines
 
+        # The worst configuration's line still shows on white (contrast at least 3 to 1).
+        contrast = driver.js(
+            "const lum = c => { const [r, g, b] = c.match(/\\d+/g).map(v => {"
+            "  v /= 255; return v <= 0.03928 ? v / 12.92 : ((v + 0.055) / 1.055) ** 2.4; });"
+            "  return 0.2126 * r + 0.7152 * g + 0.0722 * b; };"
+            "const strokes = [...document.querySelectorAll('#parallel polyline')].map(l => l.getAttribute('stroke'));"
+            "return Math.min(...strokes.map(s => 1.05 / (lum(s) + 0.05)));")
+        assert contrast >= 3, contrast
         # A legend click hides that configuration (and only it).
         driver.js("const p = window.mcsweep.plot();"
                   "for (const row of p.root.querySelectorAll('.u-legend .u-series'))"
@@ -267,6 +275,12 @@ def pbt_check(driver, tmp):
             "{members: l.members, jumps: l.jumps, lines: "
             "document.querySelectorAll('#lineage polyline.member').length} : null;"))
         assert drawn == {"members": 4, "jumps": 3, "lines": 4}, drawn
+        # Round ticks along both axes, not the ends alone: the episodes every 20 or 50 of 200.
+        ticks = driver.js(
+            "return {x: [...document.querySelectorAll('#lineage text.tick-label.x')].map(t => t.textContent),"
+            " y: document.querySelectorAll('#lineage text.tick-label.y').length};")
+        assert len(ticks["x"]) >= 4 and all(t.replace(",", "").isdigit() for t in ticks["x"]), ticks
+        assert ticks["y"] >= 3, ticks
     finally:
         dash.terminate()
         dash.wait(timeout=10)
@@ -297,6 +311,11 @@ def front_check(driver, tmp):
             "document.querySelectorAll('#front a[href^=\"/job?id=\"]').length} : null;"))
         assert drawn == {"points": 15, "front": len(on_front), "dots": 15,
                          "lines": 1 if len(on_front) > 1 else 0, "links": 15}, drawn
+        # One seed each: "(1 seed)", never "(1 seeds)".
+        labels = wait_for("the curves' legends", lambda: driver.js(
+            "const p = window.mcsweep.plot(); return p ? p.series.map(s => s.label || '') : null;"))
+        assert any(l.endswith("(1 seed)") for l in labels), labels
+        assert not any("(1 seeds)" in l for l in labels), labels
     finally:
         dash.terminate()
         dash.wait(timeout=10)
@@ -377,6 +396,23 @@ def axis_check(driver, tmp):
             " : null;"))
         assert widths[2] > widths[1], ("the table should be wider than the window", widths)
         assert widths[0] <= widths[1], ("the page scrolls sideways", widths)
+        # The search's chart counts configurations: its ticks are whole numbers.
+        ticks = wait_for("the search's chart", lambda: driver.js(
+            "const h = window.mcsweep.history(); return h && h.axes[0]._values ?"
+            " h.axes[0]._values.map(String) : null;"))
+        assert all(t == "" or t.replace(",", "").isdigit() for t in ticks) and any(ticks), ticks
+        # No tick label of the score-against-parameter charts is cut at its chart's edge.
+        cut = driver.js(
+            "const out = [];"
+            "for (const s of document.querySelectorAll('#scatters svg')) {"
+            "  const w = Number(s.getAttribute('width'));"
+            "  for (const t of s.querySelectorAll('text')) { const b = t.getBBox();"
+            "    if (b.x < 0 || b.x + b.width > w) out.push(t.textContent); } }"
+            "return out;")
+        assert cut == [], cut
+        # Two seeds a configuration, one a legend entry says so in words that agree.
+        labels = driver.js("return window.mcsweep.plot().series.map(s => s.label)")
+        assert any(l.endswith("(2 seeds)") for l in labels if l), labels
     finally:
         dash.terminate()
         dash.wait(timeout=10)

@@ -378,7 +378,11 @@ TEST_F(ProgramTest, AProgramThatIsNotDeterministicIsFoundOutOnReplayAndByVerify)
   const std::string q_spec =
       WriteFile(dir_, "q.yaml", "name: q\nalgorithm: qlearning\nepisodes: 200\n");
   const std::string q_db = (dir_.path() / "q.db").string();
-  ASSERT_EQ(test::RunMcsweep({"run", q_spec, "--db", q_db}).exit_code, 0);
+  const auto q_run = test::RunMcsweep({"run", q_spec, "--db", q_db});
+  ASSERT_EQ(q_run.exit_code, 0) << q_run.err;
+  EXPECT_NE(q_run.err.find("sweep 1: 1 job done, 0 failed, 200 episodes stored"),
+            std::string::npos)
+      << q_run.err;
   const auto builtin = test::RunMcsweep({"verify", "1", "--db", q_db});
   EXPECT_EQ(builtin.exit_code, 0) << builtin.err;
   EXPECT_EQ(builtin.out, "job 1: all 200 stored episodes came again, equal\n");
