@@ -26,6 +26,28 @@ using namespace test::programs;
 
 class ProgramTest : public test::E2eTest {};
 
+// A file's bytes.
+std::string ReadAll(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// The first column of each row of `sql` on the database at `db`, as text.
+std::vector<std::string> Column(const std::string& db, const std::string& sql) {
+  std::vector<std::string> out;
+  sqlite3* s = nullptr;
+  EXPECT_EQ(sqlite3_open_v2(db.c_str(), &s, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(s, sql.c_str(), -1, &st, nullptr), SQLITE_OK) << sqlite3_errmsg(s);
+  while (st != nullptr && sqlite3_step(st) == SQLITE_ROW) {
+    const unsigned char* text = sqlite3_column_text(st, 0);
+    out.emplace_back(text ? reinterpret_cast<const char*>(text) : "");
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(s);
+  return out;
+}
+
 TEST_F(ProgramTest, ItsJobsGoOnlyToWorkersThatHaveItAndWaitSaidSoMeanwhile) {
   const std::string db = (dir_.path() / "r.db").string();
   auto coordinator = StartCoordinator(db);
@@ -289,6 +311,20 @@ TEST_F(ProgramTest, TheExamplesRunThroughACoordinatorAndTwoWorkersUnderASchedule
                                      one, "--threads", "1", "--program", cartpole});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_EQ(Digest(ReadSweep(one, 1)), Digest(ReadSweep(db, 1)));
+  // Each job the rule keeps has its policy, numpy's .npy as cartpole.py wrote it, the same bytes
+  // whichever worker ran it.
+  const std::vector<std::string> kept = Column(db,
+                                               "SELECT job_id FROM models m JOIN jobs j ON "
+                                               "j.id = m.job_id WHERE j.sweep_id = 1");
+  ASSERT_FALSE(kept.empty());
+  const std::string from_two = (dir_.path() / "two.npy").string();
+  const std::string from_one = (dir_.path() / "one.npy").string();
+  ASSERT_EQ(test::RunMcsweep({"export-model", kept[0], "--db", db, "--out", from_two}).exit_code,
+            0);
+  ASSERT_EQ(test::RunMcsweep({"export-model", kept[0], "--db", one, "--out", from_one}).exit_code,
+            0);
+  EXPECT_EQ(ReadAll(from_two).rfind("\x93NUMPY", 0), 0u);
+  EXPECT_EQ(ReadAll(from_two), ReadAll(from_one));
 }
 
 // A program's metric as the score: the shell example reports `distance`, |x - 3|. Halving by it
@@ -380,28 +416,11 @@ TEST_F(ProgramTest, AProgramThatIsNotDeterministicIsFoundOutOnReplayAndByVerify)
   const std::string q_db = (dir_.path() / "q.db").string();
   const auto q_run = test::RunMcsweep({"run", q_spec, "--db", q_db});
   ASSERT_EQ(q_run.exit_code, 0) << q_run.err;
-  EXPECT_NE(q_run.err.find("sweep 1: 1 job done, 0 failed, 200 episodes stored"),
-            std::string::npos)
+  EXPECT_NE(q_run.err.find("sweep 1: 1 job done, 0 failed, 200 episodes stored"), std::string::npos)
       << q_run.err;
   const auto builtin = test::RunMcsweep({"verify", "1", "--db", q_db});
   EXPECT_EQ(builtin.exit_code, 0) << builtin.err;
   EXPECT_EQ(builtin.out, "job 1: all 200 stored episodes came again, equal\n");
-}
-
-// The first column of each row of `sql` on the database at `db`, as text.
-std::vector<std::string> Column(const std::string& db, const std::string& sql) {
-  std::vector<std::string> out;
-  sqlite3* s = nullptr;
-  EXPECT_EQ(sqlite3_open_v2(db.c_str(), &s, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
-  sqlite3_stmt* st = nullptr;
-  EXPECT_EQ(sqlite3_prepare_v2(s, sql.c_str(), -1, &st, nullptr), SQLITE_OK) << sqlite3_errmsg(s);
-  while (st != nullptr && sqlite3_step(st) == SQLITE_ROW) {
-    const unsigned char* text = sqlite3_column_text(st, 0);
-    out.emplace_back(text ? reinterpret_cast<const char*>(text) : "");
-  }
-  sqlite3_finalize(st);
-  sqlite3_close(s);
-  return out;
 }
 
 TEST_F(ProgramTest, AFailedSweepIsRetriedOnceItsProgramIsFixedAndItsFailedRunsStayInTheHistory) {
@@ -465,12 +484,6 @@ TEST_F(ProgramTest, AFailedSweepIsRetriedOnceItsProgramIsFixedAndItsFailedRunsSt
   const std::string clean = (dir_.path() / "clean.db").string();
   ASSERT_EQ(test::RunMcsweep({"run", spec, "--db", clean, "--program", fixed}).exit_code, 0);
   EXPECT_EQ(Digest(ReadSweep(db, 1)), Digest(ReadSweep(clean, 1)));
-}
-
-// A file's bytes.
-std::string ReadAll(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 TEST_F(ProgramTest, AProgramsAgentIsItsArtifactOrLastCheckpointKeptByTheRuleAndExportedAsWritten) {

@@ -111,7 +111,9 @@ def main():
         weights = np.array(saved["weights"])
         rng.bit_generator.state = saved["rng"]
         first = saved["next"]
+    last = first - 1  # the last episode run
     for i in range(first, job.episodes):
+        last = i
         states, actions, steps = episode(weights, rng)
         entropy, grad_norm = update(weights, states, actions, lr, gamma)
         trainer.report(i, float(steps), steps, entropy=entropy, grad_norm=grad_norm)
@@ -121,6 +123,12 @@ def main():
             trainer.saved(path, i)
         if trainer.stop_here(i):
             break
+    # The trained policy, what the sweep keeps of the job (mcsweep export-model JOB --out F):
+    # its weights as numpy's .npy, the action argmax over [state, 1] @ weights.
+    with open("policy.npy.tmp", "wb") as f:
+        np.save(f, weights)
+    os.replace("policy.npy.tmp", "policy.npy")
+    trainer.artifact("policy.npy", last)
 
 
 if __name__ == "__main__":
