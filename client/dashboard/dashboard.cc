@@ -239,7 +239,12 @@ StatusOr<Json> LineageJson(ResultsReader& store, int64_t sweep, const std::vecto
   for (const auto& [member, score] : MemberFinals(*lineage, jobs, objective)) {
     finals.push_back(Json{{"member", member}, {"episode", episodes}, {"score", score}});
   }
-  return Json{{"steps", std::move(steps)}, {"finals", std::move(finals)}};
+  // Each job's member (by job id), so the page names a member's curves by it.
+  Json member_of = Json::object();
+  for (const LineageStep& s : *lineage) member_of[std::to_string(s.job_id)] = s.member;
+  return Json{{"steps", std::move(steps)},
+              {"finals", std::move(finals)},
+              {"member_of", std::move(member_of)}};
 }
 
 // The replies of /api/sweeps/ID by database and sweep, kept while the sweep's counts (every

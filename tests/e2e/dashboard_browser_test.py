@@ -275,6 +275,12 @@ def pbt_check(driver, tmp):
             "{members: l.members, jumps: l.jumps, lines: "
             "document.querySelectorAll('#lineage polyline.member').length} : null;"))
         assert drawn == {"members": 4, "jumps": 3, "lines": 4}, drawn
+        # Its curves are members', never labelled by their last parameters; no plot against those.
+        labels = wait_for("the members' curves", lambda: driver.js(
+            "const p = window.mcsweep.plot(); return p ? p.series.map(s => s.label || '') : null;"))
+        named = [l for l in labels if l.startswith("member")]
+        assert len(named) == 4 and not any("alpha =" in l for l in labels), labels
+        assert driver.js("return document.getElementById('params-view').hidden") is True
         # Round ticks along both axes, not the ends alone: the episodes every 20 or 50 of 200.
         ticks = driver.js(
             "return {x: [...document.querySelectorAll('#lineage text.tick-label.x')].map(t => t.textContent),"
