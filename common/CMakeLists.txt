@@ -21,6 +21,7 @@ add_library(mcsweep_common
   pareto.cc
   params.cc
   records.cc
+  resources.cc
   model_retention.cc
   score.cc
   sweep_expansion.cc

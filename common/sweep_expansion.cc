@@ -27,6 +27,13 @@ StatusOr<std::vector<JobSpec>> WithSeeds(const SweepSpec& spec, const std::strin
     if (!spec.conditions.empty() && !spec.sampled() && !seen.insert(p.ToJson()).second) continue;
     present.push_back(std::move(p));
   }
+  // What each configuration's jobs ask of a worker (a parameter may be the count).
+  if (spec.resources.given) {
+    for (const ParamSet& config : present) {
+      auto asked = JobResources(spec.resources, config.ToJson());
+      if (!asked.ok()) return asked.status().WithContext(file);
+    }
+  }
   if (check) {
     for (const ParamSet& config : present) {
       std::vector<std::pair<std::string, ParamValue>> given(config.values().begin(),

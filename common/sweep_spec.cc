@@ -133,7 +133,8 @@ const std::set<std::string>& TopLevelKeys() {
       "name",   "algorithm", "episodes",   "max_steps",  "seeds",          "repeats",
       "method", "count",     "seed",       "parameters", "scheduler",      "tpe",
       "models", "program",   "timeout",    "pbt",        "objective",      "objectives",
-      "nsga2",  "enqueue",   "start_from", "budget",     "max_concurrent", "cmaes"};
+      "nsga2",  "enqueue",   "start_from", "budget",     "max_concurrent", "cmaes",
+      "resources"};
   return kKeys;
 }
 

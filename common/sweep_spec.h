@@ -35,6 +35,7 @@
 #include "common/distribution.h"
 #include "common/objective.h"
 #include "common/params.h"
+#include "common/resources.h"
 #include "common/status.h"
 
 namespace mcsweep {
@@ -222,6 +223,10 @@ struct SweepSpec {
   // The most of its jobs that run at once, on any number of workers (`max_concurrent:`, 0 to
   // kMaxConcurrentLimit); 0 for no limit. How many run at once, not which: no part of its identity.
   int64_t max_concurrent = 0;
+  // What each job holds on its worker while it runs (`resources:`): CPUs, GPUs, memory, each a
+  // count or an integer parameter's value. Where a job runs, not what it computes: no part of its
+  // identity.
+  ResourcesSpec resources;
 
   bool sampled() const { return method != Method::kGrid; }
   // A search that proposes batch after batch from the scores of the batches before (tpe, nsga2).

@@ -150,6 +150,53 @@ Status ParseBudget(const YAML::Node& node, const std::string& file, SweepSpec* s
   return Status::Ok();
 }
 
+// `resources: {cpus: N, gpus: K, memory_mib: M}`, each a count in its bounds or `{param: NAME}`,
+// an integer parameter of the trainer (or of the program) whose value each job has.
+Status ParseResources(const YAML::Node& node, const std::string& file,
+                      const std::vector<ParamSpec>& params, SweepSpec* spec) {
+  if (!node.IsMap()) {
+    return Bad(file, node, "resources", "expected a mapping of cpus, gpus and memory_mib");
+  }
+  struct Key {
+    const char* name;
+    int64_t lo, hi;
+    ResourceAmount* amount;
+  };
+  ResourcesSpec& r = spec->resources;
+  const Key keys[] = {{"cpus", 1, kMaxJobCpus, &r.cpus},
+                      {"gpus", 0, kMaxJobGpus, &r.gpus},
+                      {"memory_mib", 0, kMaxJobMemoryMib, &r.memory_mib}};
+  for (const auto& kv : node) {
+    const std::string name = kv.first.Scalar();
+    const Key* key = nullptr;
+    for (const Key& k : keys) {
+      if (name == k.name) key = &k;
+    }
+    const std::string path = "resources." + name;
+    if (key == nullptr)
+      return Bad(file, kv.first, path, "unknown key; expected cpus, gpus or memory_mib");
+    if (kv.second.IsMap()) {
+      const YAML::Node p = kv.second["param"];
+      if (kv.second.size() != 1 || !p || !p.IsScalar()) {
+        return Bad(file, kv.second, path, "expected a count or {param: NAME}");
+      }
+      const ParamSpec* found = FindParamSpec(params, p.Scalar());
+      if (found == nullptr || found->type != ParamType::kInt) {
+        return Bad(file, p, path + ".param",
+                   "'" + p.Scalar() + "' is no integer parameter of the sweep's " +
+                       (spec->program.empty() ? "trainer" : "program"));
+      }
+      *key->amount = {0, p.Scalar()};
+      continue;
+    }
+    auto v = IntFromNode(kv.second, file, path, key->lo, key->hi);
+    if (!v.ok()) return v.status();
+    *key->amount = {*v, ""};
+  }
+  r.given = true;
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status ParseSearchExtras(const YAML::Node& root, const std::string& file,
@@ -157,6 +204,9 @@ Status ParseSearchExtras(const YAML::Node& root, const std::string& file,
   if (root["enqueue"]) MCSWEEP_RETURN_IF_ERROR(ParseEnqueue(root["enqueue"], file, params, spec));
   if (root["start_from"]) MCSWEEP_RETURN_IF_ERROR(ParseStartFrom(root["start_from"], file, spec));
   if (root["budget"]) MCSWEEP_RETURN_IF_ERROR(ParseBudget(root["budget"], file, spec));
+  if (root["resources"]) {
+    MCSWEEP_RETURN_IF_ERROR(ParseResources(root["resources"], file, params, spec));
+  }
   if (const YAML::Node n = root["max_concurrent"]) {
     auto v = IntFromNode(n, file, "max_concurrent", 0, kMaxConcurrentLimit);
     if (!v.ok()) return v.status();
@@ -168,9 +218,9 @@ Status ParseSearchExtras(const YAML::Node& root, const std::string& file,
 Status CheckSearchObjectives(const YAML::Node& root, const std::string& file, SweepSpec* spec) {
   // The target is the first objective's value; with several, no one score reaches it.
   if (spec->budget && spec->budget->target && !spec->objectives.empty()) {
-    return Bad(file, root["budget"]["target"], "budget.target",
-               "a target needs one objective; this sweep has " +
-                   std::to_string(spec->objectives.size()));
+    return Bad(
+        file, root["budget"]["target"], "budget.target",
+        "a target needs one objective; this sweep has " + std::to_string(spec->objectives.size()));
   }
   if (spec->method != SweepSpec::Method::kCmaes) return Status::Ok();
   // CMA-ES moves a mean through a space of numbers, ranked by one score.

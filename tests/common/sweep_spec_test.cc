@@ -883,6 +883,57 @@ TEST(SearchExtrasTest, WhatRunsAndWhereItStopsArePartOfTheIdentityButHowManyAtOn
   EXPECT_NE(identity("budget: {max_failed: 2}\n"), plain);
 }
 
+TEST(ResourcesSpecTest, CountsAndParametersAreReadAndEachJobsDemandFollows) {
+  auto spec = ParseSweepSpec(
+      "name: r\nalgorithm: qlearning\nresources: {cpus: {param: bins}, gpus: 2, memory_mib: 512}\n"
+      "parameters:\n  bins: [4, 8]\n",
+      "s.yaml", Algorithms());
+  ASSERT_TRUE(spec.ok()) << spec.status().message();
+  EXPECT_TRUE(spec->resources.given);
+  EXPECT_EQ(spec->resources.cpus.param, "bins");
+  EXPECT_EQ(spec->resources.gpus.value, 2);
+  auto jobs = ExpandSweep(*spec, "s.yaml", Algorithms(), 1000);
+  ASSERT_TRUE(jobs.ok()) << jobs.status().message();
+  const std::vector<Resources> asked = {*JobResources(spec->resources, (*jobs)[0].params.ToJson()),
+                                        *JobResources(spec->resources, (*jobs)[1].params.ToJson())};
+  EXPECT_EQ(asked[0], (Resources{4, 2, 512}));
+  EXPECT_EQ(asked[1], (Resources{8, 2, 512}));
+  // Without a resources: section every job asks one CPU.
+  auto plain = ParseSweepSpec("name: p\nalgorithm: qlearning\n", "s.yaml", Algorithms());
+  EXPECT_EQ(*JobResources(plain->resources, "{}"), (Resources{1, 0, 0}));
+  // Where a job runs, not what it computes: no part of the identity.
+  EXPECT_EQ(
+      CanonicalSpec(*spec),
+      CanonicalSpec(*ParseSweepSpec("name: r\nalgorithm: qlearning\nparameters:\n  bins: [4, 8]\n",
+                                    "s.yaml", Algorithms())));
+}
+
+TEST(ResourcesSpecTest, ABadAmountIsRefusedWithItsFileLineAndKey) {
+  const auto refused = [](const std::string& resources, const std::string& expected) {
+    const std::string yaml =
+        "name: r\nalgorithm: qlearning\nparameters:\n  bins: [4, 1000]\n"
+        "  alpha: [0.1, 0.2]\nresources: " +
+        resources + "\n";
+    auto spec = ParseSweepSpec(yaml, "s.yaml", Algorithms());
+    Status s = spec.status();
+    if (spec.ok()) s = ExpandSweep(*spec, "s.yaml", Algorithms(), 1000).status();
+    ASSERT_FALSE(s.ok()) << resources;
+    EXPECT_NE(s.message().find(expected), std::string::npos) << s.message();
+  };
+  refused("{cpus: 0}", "s.yaml:6: resources.cpus:");
+  refused("{cpus: -2}", "s.yaml:6: resources.cpus:");
+  refused("{gpus: 65}", "s.yaml:6: resources.gpus:");
+  refused("{memory_mib: 99999999999}", "s.yaml:6: resources.memory_mib:");
+  refused("{disks: 1}",
+          "s.yaml:6: resources.disks: unknown key; expected cpus, gpus or memory_mib");
+  refused("{cpus: {param: alpha}}", "resources.cpus.param: 'alpha' is no integer parameter");
+  refused("{cpus: {param: nope}}", "resources.cpus.param: 'nope' is no integer parameter");
+  refused("{cpus: {from: bins}}", "s.yaml:6: resources.cpus: expected a count or {param: NAME}");
+  refused("4", "s.yaml:6: resources: expected a mapping of cpus, gpus and memory_mib");
+  // A parameter's value out of bounds in some job: refused at expansion, naming it.
+  refused("{gpus: {param: bins}}", "s.yaml: resources.gpus: 1000 (its bins) is out of [0, 64]");
+}
+
 TEST(WithTopLevelIntTest, WritesTheValueInPlaceOrAddsTheKey) {
   auto set = WithTopLevelInt("name: s\nmax_concurrent: 4  # four\ncount: 3\n", "max_concurrent", 2);
   ASSERT_TRUE(set.ok());
