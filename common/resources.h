@@ -27,6 +27,13 @@ struct Resources {
   bool operator==(const Resources&) const = default;
 };
 
+// What one worker has free for a coordinator's jobs, and whom to send them to.
+struct Offer {
+  std::string peer;    // its routing id
+  std::string worker;  // its readable name
+  Resources free;
+};
+
 // Whether `demand` fits in `free`.
 bool FitsIn(const Resources& demand, const Resources& free);
 // `free` less `demand` (an unbounded memory stays unbounded).

@@ -8,12 +8,12 @@
 #include <cmath>
 #include <tuple>
 
+#include "common/model_retention.h"
 #include "common/program_params.h"
 #include "common/sweep_expansion.h"
 #include "common/text.h"
 #include "common/tpe.h"
 #include "common/wire_records.h"
-#include "common/model_retention.h"
 
 namespace mcsweep {
 namespace {
@@ -56,10 +56,24 @@ Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams al
                : nullptr),
       socket_(ctx, options_.security),
       jobs_(store, options_.max_attempts),
-      fleet_(options_.flap_failures,
-             [this](const std::string& peer) { return jobs_.JobsOn(peer); }),
+      fleet_(
+          options_.flap_failures, [this](const std::string& peer) { return jobs_.JobsOn(peer); },
+          [this](const std::string& peer) { return jobs_.HeldOn(peer); }),
       planner_(store, jobs_, algorithms_, {options_.check_job, options_.schedule_share}, clock_),
-      queries_(store) {}
+      queries_(store) {
+  // What a job asks of its worker: its sweep's resources:, with its own parameters (checked at
+  // expansion; a file that no longer parses asks one CPU).
+  jobs_.SetDemand([this](const Job& job) {
+    const SweepPlan& plan = planner_.PlanOf(job.def.sweep_id);
+    if (!plan.resources.given) return Resources{};
+    auto asked = JobResources(plan.resources, job.def.params_json);
+    if (!asked.ok()) {
+      spdlog::warn("job {}: {}; it asks one CPU", job.def.id, asked.status().message());
+      return Resources{};
+    }
+    return *asked;
+  });
+}
 
 StatusOr<std::string> Coordinator::Bind(const std::string& endpoint) {
   return socket_.Bind(endpoint);
@@ -416,17 +430,17 @@ bool Coordinator::FlushTransitions() {
 void Coordinator::Dispatch() {
   const size_t queued = jobs_.queued();
   if (queued == 0) return;
-  // Free slots round-robin over the workers, so a sweep spreads over all of them: enough for
-  // every queued job, and one of each worker so a retry can avoid its last one.
-  const auto slots = fleet_.Slots(clock_(), queued + fleet_.size());
-  if (slots.empty()) return;
+  // What each worker has free (its offer less what our jobs there hold); jobs go round robin
+  // over them, so a sweep spreads over all, each only where what it asks is free.
+  std::vector<Offer> offers = fleet_.Offers(clock_());
+  if (offers.empty()) return;
   // A job of a user's program goes only to a worker that declared the program.
   const JobTable::Fits fits = [this](const Job& job, const std::string& peer) {
     if (job.def.algorithm != kProgramAlgorithm) return true;
     const WorkerInfo* w = fleet_.Find(peer);
     return w != nullptr && w->programs.count(planner_.PlanOf(job.def.sweep_id).program) > 0;
   };
-  auto started = jobs_.Start(slots, clock_(), fits);
+  auto started = jobs_.Start(std::move(offers), clock_(), fits);
   if (!started.ok()) {
     spdlog::warn("starting jobs failed ({}); they stay queued", started.status().message());
     return;

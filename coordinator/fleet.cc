@@ -27,6 +27,14 @@ WorkerInfo& Fleet::Heard(const std::string& peer, const wire::Heartbeat& h, doub
   w.name = ReadableName(h.worker().empty() ? peer : h.worker());
   w.slots = std::clamp(h.slots(), 0, 4096);
   w.last_seen = now;
+  // What it offers: its Offer, bounded; a worker that sends none offers its slots as CPUs.
+  if (h.has_offer() && h.offer().cpus() > 0) {
+    const wire::Offer& o = h.offer();
+    w.offer = {std::clamp(o.cpus(), 0, 4096), std::clamp(o.gpus(), 0, 1024),
+               o.memory_mib() > 0 ? std::min<int64_t>(o.memory_mib(), int64_t{1} << 34) : -1};
+  } else {
+    w.offer = {w.slots, 0, -1};
+  }
   // The programs it has: names a sweep could give (others could never match), at most 64.
   w.programs.clear();
   for (int i = 0; i < std::min(h.programs_size(), 64); ++i) {
@@ -35,7 +43,7 @@ WorkerInfo& Fleet::Heard(const std::string& peer, const wire::Heartbeat& h, doub
   if (fresh) {
     std::string programs;
     for (const std::string& p : w.programs) programs += (programs.empty() ? "" : ", ") + p;
-    spdlog::info("worker {} joined with {} slots{}", w.name, w.slots,
+    spdlog::info("worker {} joined with {}{}", w.name, ResourcesText(w.offer),
                  programs.empty() ? "" : " and programs " + programs);
   }
   return w;
@@ -68,6 +76,11 @@ void Fleet::ExcuseSilence(double now) {
 }
 
 int Fleet::FreeSlots(const std::string& peer, const WorkerInfo& w) const {
+  // Its free CPUs where jobs ask for CPUs (a worker's slots are its CPUs otherwise).
+  if (held_on_) {
+    return static_cast<int>(
+        std::max<int64_t>(0, w.offer.cpus - held_on_(peer).cpus - w.busy_elsewhere));
+  }
   return std::max(0, w.slots - static_cast<int>(jobs_on_(peer)) - w.busy_elsewhere);
 }
 
@@ -96,6 +109,36 @@ std::vector<std::pair<std::string, std::string>> Fleet::Slots(double now, size_t
     }
   }
   return slots;
+}
+
+std::vector<Offer> Fleet::Offers(double now) const {
+  std::vector<std::pair<int64_t, Offer>> ranked;
+  for (const auto& [peer, w] : workers_) {
+    if (w.flapping || now < w.held_back_until) continue;
+    Resources free = w.offer;
+    if (held_on_) free = Less(free, held_on_(peer));
+    free.cpus -= w.busy_elsewhere;
+    if (free.cpus <= 0) continue;
+    ranked.push_back({w.missed_assignments, Offer{peer, w.name, free}});
+  }
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Offer> out;
+  for (auto& [missed, offer] : ranked) out.push_back(std::move(offer));
+  return out;
+}
+
+Resources Fleet::LargestOffer() const {
+  Resources most{0, 0, 0};
+  for (const auto& [peer, w] : workers_) {
+    if (w.flapping) continue;
+    most.cpus = std::max(most.cpus, w.offer.cpus);
+    most.gpus = std::max(most.gpus, w.offer.gpus);
+    most.memory_mib = most.memory_mib < 0 || w.offer.memory_mib < 0
+                          ? -1
+                          : std::max(most.memory_mib, w.offer.memory_mib);
+  }
+  return most;
 }
 
 bool Fleet::SomeWorkerHas(const std::string& program) const {

@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/resources.h"
 #include "proto/mcsweep.pb.h"
 
 namespace mcsweep {
@@ -33,6 +34,9 @@ struct WorkerInfo {
   int misses_in_a_row = 0;         // since it last listed a job of ours
   double held_back_until = 0;      // after a miss: no new job before then
   std::set<std::string> programs;  // the user's programs it declared (its heartbeat's)
+  // What it offers in all (its heartbeat's Offer; without one: `slots` CPUs, no GPU, no memory
+  // bound), bounded.
+  Resources offer{0, 0, -1};
   std::string last_start_failure;  // its last job's error, when that job failed at episode 0
 };
 
@@ -45,8 +49,10 @@ class Fleet {
  public:
   // How many of our jobs a peer holds now (JobTable::JobsOn).
   using JobsOn = std::function<size_t(const std::string& peer)>;
-  Fleet(int flap_failures, JobsOn jobs_on)
-      : flap_failures_(flap_failures), jobs_on_(std::move(jobs_on)) {}
+  // What our jobs on a peer hold there (JobTable::HeldOn).
+  using HeldOn = std::function<Resources(const std::string& peer)>;
+  Fleet(int flap_failures, JobsOn jobs_on, HeldOn held_on = nullptr)
+      : flap_failures_(flap_failures), jobs_on_(std::move(jobs_on)), held_on_(std::move(held_on)) {}
 
   // A heartbeat of `peer` at `now`: the worker registered (logged the first time) or refreshed,
   // its name, slots and programs as it claims them, bounded.
@@ -71,8 +77,15 @@ class Fleet {
   // Free slots, one (peer, name) each, round-robin over the workers that take jobs at `now` (the
   // ones that lost fewest of our assignments first), at most `wanted`.
   std::vector<std::pair<std::string, std::string>> Slots(double now, size_t wanted) const;
+  // What each worker that takes jobs at `now` has free for ours (its offer, less what our jobs
+  // on it hold and the slots busy with jobs not ours), the ones that lost fewest of our
+  // assignments first.
+  std::vector<Offer> Offers(double now) const;
   // Whether a live worker that takes jobs declared the program.
   bool SomeWorkerHas(const std::string& program) const;
+  // The most any live worker that takes jobs offers in all, each resource on its own (memory
+  // -1 when one bounds none).
+  Resources LargestOffer() const;
 
   // The worker's `count`th failure of a kind in a row (`what`: "jobs in a row failed"): at
   // flap_failures it gets no more work (logged once).
@@ -85,6 +98,7 @@ class Fleet {
  private:
   int flap_failures_;
   JobsOn jobs_on_;
+  HeldOn held_on_;
   std::map<std::string, WorkerInfo> workers_;  // by routing id
 };
 

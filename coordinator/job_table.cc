@@ -178,15 +178,46 @@ void JobTable::Detach(Job& job) {
   job.peer.clear();
 }
 
+const Resources& JobTable::Demand(const Job& job) const {
+  if (!job.demand) job.demand = demand_ ? demand_(job) : Resources{};
+  return *job.demand;
+}
+
+Resources JobTable::HeldOn(const std::string& peer) const {
+  Resources held{0, 0, 0};
+  const auto it = by_peer_.find(peer);
+  if (it == by_peer_.end()) return held;
+  for (const int64_t id : it->second) {
+    const Resources& d = Demand(jobs_.at(id));
+    held = {held.cpus + d.cpus, held.gpus + d.gpus, held.memory_mib + d.memory_mib};
+  }
+  return held;
+}
+
 StatusOr<std::vector<Assignment>> JobTable::Start(
     const std::vector<std::pair<std::string, std::string>>& slots, double now, const Fits& fits) {
-  // The oldest queued jobs the store agrees are queued, each to a free slot that fits it; a job
-  // that failed to another worker than the one it failed on, when one has a slot.
-  std::vector<size_t> picked, slot_of;
-  std::vector<bool> taken(slots.size(), false);
-  size_t free = slots.size();
+  // Each slot a worker's room for one job of one CPU, whatever the jobs ask.
+  std::vector<Offer> offers;
+  for (const auto& [peer, worker] : slots) offers.push_back({peer, worker, Resources{1, 0, -1}});
+  for (const int64_t id : queue_) jobs_.at(id).demand = Resources{1, 0, 0};
+  auto started = Start(std::move(offers), now, fits);
+  // Those still queued ask what their sweeps say again (the started ones hold a slot each).
+  for (const int64_t id : queue_) jobs_.at(id).demand.reset();
+  return started;
+}
+
+StatusOr<std::vector<Assignment>> JobTable::Start(std::vector<Offer> offers, double now,
+                                                  const Fits& fits) {
+  // The oldest queued jobs the store agrees are queued, each to an offer that has what it asks
+  // and fits it; a job that failed to another worker than the one it failed on, when one can.
+  std::vector<size_t> picked, offer_of;
   std::map<int64_t, int64_t> starting;  // by sweep, for their max_concurrent
-  for (size_t i = 0; i < queue_.size() && free > 0; ++i) {
+  size_t next = 0;                      // round robin: where the search for the next job starts
+  const auto room = [&offers] {
+    return std::any_of(offers.begin(), offers.end(),
+                       [](const Offer& o) { return o.free.cpus > 0; });
+  };
+  for (size_t i = 0; i < queue_.size() && !offers.empty() && room(); ++i) {
     const Job& job = jobs_.at(queue_[i]);
     if (!job.synced) continue;
     const int64_t sweep = job.def.sweep_id;
@@ -194,28 +225,31 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
         limit != max_concurrent_.end() && RunningIn(sweep) + starting[sweep] >= limit->second) {
       continue;  // its sweep runs as many as it may
     }
+    const Resources& asks = Demand(job);
     const std::string& avoid = job.last_failure_worker;
-    size_t chosen = slots.size();
-    for (size_t k = 0; k < slots.size(); ++k) {
-      if (taken[k] || (fits && !fits(job, slots[k].first))) continue;
-      if (chosen == slots.size()) chosen = k;
-      if (avoid.empty() || slots[k].second != avoid) {
+    size_t chosen = offers.size();
+    for (size_t n = 0; n < offers.size(); ++n) {
+      const size_t k = (next + n) % offers.size();
+      if (!FitsIn(asks, offers[k].free) || (fits && !fits(job, offers[k].peer))) continue;
+      if (chosen == offers.size()) chosen = k;
+      if (avoid.empty() || offers[k].worker != avoid) {
         chosen = k;
         break;
       }
     }
-    if (chosen == slots.size()) continue;  // no free slot can run it: it waits
-    taken[chosen] = true;
+    if (chosen == offers.size()) continue;  // nothing free can run it: it waits
+    offers[chosen].free = Less(offers[chosen].free, asks);
+    next = chosen + 1;
     ++starting[sweep];
-    --free;
     picked.push_back(i);
-    slot_of.push_back(chosen);
+    offer_of.push_back(chosen);
   }
   if (picked.empty()) return std::vector<Assignment>{};
   MCSWEEP_RETURN_IF_ERROR(store_.Begin());
   for (size_t k = 0; k < picked.size(); ++k) {
     const Job& job = jobs_.at(queue_[picked[k]]);
-    const Status s = store_.MarkRunning(job.def.id, slots[slot_of[k]].second, job.attempt + 1, now);
+    const Status s =
+        store_.MarkRunning(job.def.id, offers[offer_of[k]].worker, job.attempt + 1, now);
     if (!s.ok()) {
       store_.Rollback();
       return s;
@@ -232,8 +266,8 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
     job.listed = false;
     job.unlisted_since = 0;
     job.longest_gap = 0;
-    job.peer = slots[slot_of[k]].first;
-    job.worker = slots[slot_of[k]].second;
+    job.peer = offers[offer_of[k]].peer;
+    job.worker = offers[offer_of[k]].worker;
     by_peer_[job.peer].insert(job.def.id);
     Assignment a;
     a.peer = job.peer;
@@ -242,6 +276,10 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
     a.message.set_algorithm(job.def.algorithm);
     a.message.set_params_json(job.def.params_json);
     a.message.set_seed(job.def.seed);
+    const Resources& asks = Demand(job);
+    a.message.mutable_resources()->set_cpus(static_cast<int32_t>(asks.cpus));
+    a.message.mutable_resources()->set_gpus(static_cast<int32_t>(asks.gpus));
+    a.message.mutable_resources()->set_memory_mib(asks.memory_mib);
     out.push_back(std::move(a));
   }
   for (auto it = picked.rbegin(); it != picked.rend(); ++it) {

@@ -40,6 +40,7 @@
 #include <deque>
 #include <functional>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <string_view>
@@ -47,6 +48,7 @@
 #include <vector>
 
 #include "common/eta.h"
+#include "common/resources.h"
 #include "common/status.h"
 #include "coordinator/store.h"
 #include "proto/mcsweep.pb.h"
@@ -82,8 +84,8 @@ struct Job {
   double recent_steps = NAN;
 
   JobState state = JobState::kQueued;
-  int attempt = 0;  // attempts started (the current one while running)
-  int resumes = 0;  // of those, starts after a scheduler promoted it (no failure)
+  int attempt = 0;     // attempts started (the current one while running)
+  int resumes = 0;     // of those, starts after a scheduler promoted it (no failure)
   int retry_base = 0;  // of those, the ones before it was last retried (mcsweep retry)
   // The episodes of the last rung its scheduler let it go on from, in this coordinator's life:
   // a job that starts again below it (no checkpoint there) does not pause there again.
@@ -112,6 +114,8 @@ struct Job {
   // worker ends the job (a poison job is not handed to a third).
   std::string last_failure, last_failure_worker;
   bool synced = true;  // the store holds this state
+  // What it asks of its worker (its sweep's resources:), worked out once (JobTable::Demand).
+  mutable std::optional<Resources> demand;
 
   bool leased() const { return state == JobState::kRunning && peer.empty(); }
 };
@@ -142,6 +146,16 @@ class JobTable {
   StatusOr<std::vector<Assignment>> Start(
       const std::vector<std::pair<std::string, std::string>>& slots, double now,
       const Fits& fits = nullptr);
+  // The same over what each worker has free: each job, oldest first, to the first offer (round
+  // robin from where the last one went) that has what the job asks (Demand) free and `fits` it,
+  // which then has that much less; a job that fits none waits.
+  StatusOr<std::vector<Assignment>> Start(std::vector<Offer> offers, double now, const Fits& fits);
+  // What jobs ask of their workers: `demand` of a job (its sweep's resources:), worked out once
+  // a job; without one, every job asks one CPU.
+  void SetDemand(std::function<Resources(const Job&)> demand) { demand_ = std::move(demand); }
+  const Resources& Demand(const Job& job) const;
+  // What our jobs on `peer` hold there, in all.
+  Resources HeldOn(const std::string& peer) const;
   // The first queued job of `sweep_id` with no pending write, started for an asker (mcsweep ask):
   // running on no worker, held by `ticket` until `lease_end` (each tell extends it), and no
   // worker takes it back. Written to the store first, as Start(). nullopt when none is queued.
@@ -269,6 +283,7 @@ class JobTable {
   std::map<int64_t, std::vector<int64_t>> whole_job_steps_;  // by sweep
   std::deque<int64_t> queue_;                                // queued jobs in dispatch order
   std::map<std::string, std::set<int64_t>> by_peer_;
+  std::function<Resources(const Job&)> demand_;
   std::set<int64_t> pending_;           // jobs whose state the store does not hold yet
   std::set<int64_t> cancelled_sweeps_;  // sweeps whose cancel the store does not hold yet
   std::set<int64_t> touched_;

@@ -251,6 +251,7 @@ void SweepPlanner::SetPlan(int64_t sweep_id, const SweepSpec& spec, const std::s
   plan.timeout_seconds = spec.timeout_seconds;
   plan.max_concurrent = spec.max_concurrent;
   plan.pbt = spec.pbt.has_value();
+  plan.resources = spec.resources;
   jobs_.SetMaxConcurrent(sweep_id, spec.max_concurrent);
   plans_[sweep_id] = std::move(plan);
 }

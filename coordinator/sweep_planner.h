@@ -47,6 +47,7 @@ struct SweepPlan {
   int64_t replayed = 0;        // jobs started again from episode 0 with episodes stored, since now
   int64_t max_concurrent = 0;  // its jobs running at once at most; 0: no limit
   bool pbt = false;            // population-based training: its members' generations are one run
+  ResourcesSpec resources;     // what each of its jobs asks of its worker
 };
 
 struct PlannerOptions {
