@@ -101,6 +101,7 @@ add_library(mcsweep_client_service
   service/ask_command.cc
   service/run_command.cc
   service/service_commands.cc
+  service/worker_offer.cc
 )
 mcsweep_target_defaults(mcsweep_client_service)
 find_package(spdlog REQUIRED)

@@ -269,6 +269,19 @@ Command WorkerCommand(CLI::App& app, mcsweep::WorkerCommandOptions& o) {
       ->check(kThreads);
   cmd->add_option("--name", o.name, "name shown by the coordinator (default host:pid)")
       ->check(kName);
+  cmd->add_option("--cpus", o.cpus,
+                  "CPUs it offers its jobs: the first N cores it may run on, each job pinned to "
+                  "as many as its sweep's resources: ask (default: --threads, none pinned)")
+      ->check(CLI::Range(1, 4096));
+  cmd->add_option("--cpu-set", o.cpu_set, "the cores it offers, as a list: 0-3,8 (pinned)")
+      ->check(kText);
+  cmd->add_option("--gpus", o.gpus,
+                  "GPU ids it offers, each to one job at a time (CUDA_VISIBLE_DEVICES): 0,1,2,3")
+      ->check(kText);
+  cmd->add_option("--memory-mib", o.memory_mib,
+                  "MiB its jobs may hold in all, each as its resources.memory_mib asks (default: "
+                  "no bound)")
+      ->check(CLI::Range(int64_t{1}, int64_t{1} << 34));
   cmd->add_option("--max-job-memory", o.max_job_mib,
                   "MiB one job may need here; a job needing more fails, the worker goes on "
                   "(default: the memory free when the job starts)")

@@ -206,6 +206,26 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
   return started;
 }
 
+namespace {
+
+// The offer `job` goes to: the first from `next` on (round robin) with `asks` free that `fits`
+// it, one of another worker than the one it last failed on where there is one; offers.size()
+// when none can run it.
+size_t PickOffer(const Job& job, const Resources& asks, const std::vector<Offer>& offers,
+                 size_t next, const JobTable::Fits& fits) {
+  const std::string& avoid = job.last_failure_worker;
+  size_t chosen = offers.size();
+  for (size_t n = 0; n < offers.size(); ++n) {
+    const size_t k = (next + n) % offers.size();
+    if (!FitsIn(asks, offers[k].free) || (fits && !fits(job, offers[k].peer))) continue;
+    if (chosen == offers.size()) chosen = k;
+    if (avoid.empty() || offers[k].worker != avoid) return k;
+  }
+  return chosen;
+}
+
+}  // namespace
+
 StatusOr<std::vector<Assignment>> JobTable::Start(std::vector<Offer> offers, double now,
                                                   const Fits& fits) {
   // The oldest queued jobs the store agrees are queued, each to an offer that has what it asks
@@ -226,17 +246,7 @@ StatusOr<std::vector<Assignment>> JobTable::Start(std::vector<Offer> offers, dou
       continue;  // its sweep runs as many as it may
     }
     const Resources& asks = Demand(job);
-    const std::string& avoid = job.last_failure_worker;
-    size_t chosen = offers.size();
-    for (size_t n = 0; n < offers.size(); ++n) {
-      const size_t k = (next + n) % offers.size();
-      if (!FitsIn(asks, offers[k].free) || (fits && !fits(job, offers[k].peer))) continue;
-      if (chosen == offers.size()) chosen = k;
-      if (avoid.empty() || offers[k].worker != avoid) {
-        chosen = k;
-        break;
-      }
-    }
+    const size_t chosen = PickOffer(job, asks, offers, next, fits);
     if (chosen == offers.size()) continue;  // nothing free can run it: it waits
     offers[chosen].free = Less(offers[chosen].free, asks);
     next = chosen + 1;

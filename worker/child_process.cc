@@ -2,7 +2,9 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -95,6 +97,40 @@ void EmptyCage(const std::string& dir) {
 
 bool CanBoundProcesses() { return !PidsRoot().empty(); }
 
+namespace {
+
+// What the child sets up before it runs anything, made before the fork (after it, only async-
+// signal-safe calls are made): its cores, its address-space bound, its environment (the
+// worker's, with `limits.env` set over it).
+struct ExecSetup {
+  explicit ExecSetup(const ChildLimits& limits) {
+    CPU_ZERO(&cores);
+    for (const int c : limits.cpu_ids) {
+      if (c >= 0 && c < CPU_SETSIZE) CPU_SET(c, &cores);
+    }
+    memory = {static_cast<rlim_t>(limits.memory_bytes), static_cast<rlim_t>(limits.memory_bytes)};
+    for (char** e = environ; *e != nullptr; ++e) {
+      const std::string_view v(*e);
+      const std::string_view name = v.substr(0, v.find('='));
+      const bool replaced =
+          std::any_of(limits.env.begin(), limits.env.end(), [&](const std::string& s) {
+            return s.size() > name.size() && s.compare(0, name.size(), name) == 0 &&
+                   s[name.size()] == '=';
+          });
+      if (!replaced) text.emplace_back(v);
+    }
+    text.insert(text.end(), limits.env.begin(), limits.env.end());
+    for (std::string& s : text) envp.push_back(s.data());
+    envp.push_back(nullptr);
+  }
+  cpu_set_t cores;
+  rlimit memory{};
+  std::vector<std::string> text;
+  std::vector<char*> envp;
+};
+
+}  // namespace
+
 StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Start(const std::string& command,
                                                             const std::string& working_dir,
                                                             ChildLimits limits) {
@@ -111,6 +147,17 @@ StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Start(const std::string& c
   }
   // With a process bound, the child waits until it is in its cgroup before it runs anything.
   const std::string cage = limits.max_processes > 0 ? MakeCage(limits.max_processes) : "";
+  if (!cage.empty()) {
+    // Where its cgroup has the controllers, its cores and memory are held there too (a process
+    // that changes its own affinity or maps memory past RLIMIT_AS's reach gains nothing). A
+    // cgroup without them keeps the affinity mask and RLIMIT_AS alone.
+    std::string list;
+    for (const int c : limits.cpu_ids) list += (list.empty() ? "" : ",") + std::to_string(c);
+    if (!list.empty()) (void)WriteCgroup(cage + "/cpuset.cpus", list);
+    if (limits.memory_bytes > 0) {
+      (void)WriteCgroup(cage + "/memory.max", std::to_string(limits.memory_bytes));
+    }
+  }
   int sync[2] = {-1, -1};
   if (!cage.empty() && pipe2(sync, O_CLOEXEC) != 0) {
     for (int fd : {in[0], in[1], out[0], out[1], err[0], err[1]}) close(fd);
@@ -119,6 +166,11 @@ StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Start(const std::string& c
   }
   const char* dir = working_dir.c_str();
   const char* cmd = command.c_str();
+  ExecSetup setup(limits);
+  const cpu_set_t& cores = setup.cores;
+  const bool pin = !limits.cpu_ids.empty();
+  const rlimit memory = setup.memory;
+  char* const* envp = setup.envp.data();
   const pid_t pid = fork();
   if (pid == 0) {
     // The child: only async-signal-safe calls until exec.
@@ -128,9 +180,12 @@ StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Start(const std::string& c
       char go = 0;
       if (read(sync[0], &go, 1) != 1 || go != 'g') _exit(125);
     }
+    if (pin && sched_setaffinity(0, sizeof(cores), &cores) != 0) _exit(126);
+    if (limits.memory_bytes > 0 && setrlimit(RLIMIT_AS, &memory) != 0) _exit(126);
     if (chdir(dir) != 0) _exit(126);
     if (dup2(in[0], 0) < 0 || dup2(out[1], 1) < 0 || dup2(err[1], 2) < 0) _exit(126);
-    execl("/bin/sh", "sh", "-c", cmd, static_cast<char*>(nullptr));
+    const char* argv[] = {"sh", "-c", cmd, nullptr};
+    execve("/bin/sh", const_cast<char* const*>(argv), envp);
     _exit(127);
   }
   close(in[0]);

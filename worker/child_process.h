@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "common/status.h"
 
@@ -27,6 +28,14 @@ struct ChildLimits {
   // there), through a pids cgroup of its own (cgroup v1's pids hierarchy or v2's unified one,
   // where this process may create one); 0: no bound.
   int64_t max_processes = 0;
+  // The cores it and all it starts may run on (its affinity mask; and the cgroup's cpuset where
+  // one is made and has the controller); empty: no pinning.
+  std::vector<int> cpu_ids;
+  // The most address space each of its processes may map (RLIMIT_AS; and the cgroup's
+  // memory.max where it has the controller); 0: no bound.
+  int64_t memory_bytes = 0;
+  // Variables set in its environment (NAME=VALUE), over the worker's own.
+  std::vector<std::string> env;
 };
 
 // Whether this process can bound a child's processes (a pids cgroup it may create).

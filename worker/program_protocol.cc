@@ -123,6 +123,10 @@ std::string ProgramJobLine(const ProgramJob& job) {
   j["params"] = Json::parse(job.params_json, nullptr, false);
   j["resume"] = job.resume ? Json(*job.resume) : Json(nullptr);
   j["checkpoint_dir"] = job.checkpoint_dir;
+  j["resources"] = {{"cpus", job.cpus},
+                    {"cpu_ids", job.cpu_ids},
+                    {"gpus", job.gpu_ids},
+                    {"memory_mib", job.memory_mib > 0 ? Json(job.memory_mib) : Json(nullptr)}};
   return j.dump();
 }
 

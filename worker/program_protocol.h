@@ -21,7 +21,9 @@
 
 namespace mcsweep {
 
-inline constexpr int kProgramProtocolVersion = 1;
+// 2: the job line has `resources` (its cores, GPUs and memory bound); a version-1 program reads
+// nothing it did not have.
+inline constexpr int kProgramProtocolVersion = 2;
 // Bounds on what a line may carry.
 inline constexpr size_t kMaxCheckpointPathBytes = 4096;
 
@@ -34,6 +36,12 @@ struct ProgramJob {
   std::string params_json;            // the job's parameters, a JSON object
   std::optional<std::string> resume;  // a checkpoint to resume from
   std::string checkpoint_dir;
+  // What it holds on its worker: the cores it is pinned to (empty: not pinned), their count,
+  // its GPUs (as CUDA_VISIBLE_DEVICES numbers them on the worker) and its memory bound (0: none).
+  std::vector<int> cpu_ids;
+  int64_t cpus = 1;
+  std::vector<int> gpu_ids;
+  int64_t memory_mib = 0;
 };
 
 // A job's parameters (ParamSet::ToJson() text) as a program gets them: all but the episodes,

@@ -83,6 +83,9 @@ class Run {
     ChildLimits limits;
     limits.max_line_bytes = o_.max_line_bytes;
     limits.max_processes = o_.max_processes;
+    limits.cpu_ids = o_.cpu_ids;
+    limits.memory_bytes = o_.memory_bytes;
+    limits.env = o_.env;
     auto child = ChildProcess::Start(o_.command, o_.working_dir, limits);
     if (!child.ok()) return Fail(child.status(), RunFault::kCannotStart);
     child_ = std::move(child).value();

@@ -15,6 +15,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "common/status.h"
 #include "common/steady_seconds.h"
@@ -38,6 +39,11 @@ struct ProgramRunOptions {
   // answers is not failed for it.
   double checkpoint_every_seconds = 0;
   int64_t max_processes = 0;  // the program and all it starts, at once (ChildLimits); 0: no bound
+  // What its job holds (ChildLimits): the cores it is pinned to (empty: none), its memory bound
+  // in bytes (0: none), and the variables that tell it so (CUDA_VISIBLE_DEVICES, ...).
+  std::vector<int> cpu_ids;
+  int64_t memory_bytes = 0;
+  std::vector<std::string> env;
   // What the silence, the grace after the last episode, the checkpoint cadence and the byte rate
   // are timed by: the worker's injected clock (seconds). Each wait for a line is at most 0.1 s of
   // real time, after which the clock is read again.

@@ -1,6 +1,8 @@
 #include "worker/worker_loop.h"
 
 #include <fmt/format.h>
+#include <pthread.h>
+#include <sched.h>
 #include <spdlog/spdlog.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
@@ -38,10 +40,15 @@ StatusOr<Worker::ReadyTrainer> Worker::MakeTrainer(const Job& job) const {
   if (!schedule.ok()) return schedule.status();
   if ((*info)->cost) {  // what it costs cannot change during a run
     const int64_t limit = options_.max_job_bytes > 0 ? options_.max_job_bytes : AvailableBytes();
-    MCSWEEP_RETURN_IF_ERROR(CheckJobCost((*info)->cost(schedule->At(0)), limit,
+    const JobCost cost = (*info)->cost(schedule->At(0));
+    MCSWEEP_RETURN_IF_ERROR(CheckJobCost(cost, limit,
                                          options_.max_job_bytes > 0
                                              ? "this worker's --max-job-memory"
                                              : "the memory free on this worker"));
+    // A trainer runs in this process: its memory bound is its own estimate's.
+    if (const int64_t mib = job.assignment.resources().memory_mib(); mib > 0) {
+      MCSWEEP_RETURN_IF_ERROR(CheckJobCost(cost, mib << 20, "its resources.memory_mib"));
+    }
   }
   return ReadyTrainer{*info, std::move(schedule).value()};
 }
@@ -50,7 +57,10 @@ Worker::Worker(TransportContext& ctx, WorkerOptions options)
     : ctx_(ctx), options_(std::move(options)) {
   if (options_.name.empty()) options_.name = DefaultName();
   if (!options_.clock) options_.clock = SteadySeconds;
+  if (!options_.cpu_ids.empty()) options_.threads = static_cast<int>(options_.cpu_ids.size());
   if (options_.threads < 1) options_.threads = 1;
+  cpu_busy_.assign(static_cast<size_t>(options_.threads), false);
+  gpu_busy_.assign(options_.gpu_ids.size(), false);
   wake_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);  // -1 on failure: the poll timeout serves
 }
 
@@ -71,17 +81,79 @@ Worker::~Worker() {
   }
 }
 
+Resources Worker::Asks(const Job& job) const {
+  const wire::JobResources& r = job.assignment.resources();
+  return {std::max(1, r.cpus()), std::max(0, r.gpus()), std::max<int64_t>(0, r.memory_mib())};
+}
+
+bool Worker::EverFits(const Resources& asks) const {
+  return FitsIn(asks, {options_.threads, static_cast<int64_t>(options_.gpu_ids.size()),
+                       options_.memory_mib > 0 ? options_.memory_mib : -1});
+}
+
+std::shared_ptr<Worker::Job> Worker::TakeRunnable() {
+  const auto free_count = [](const std::vector<bool>& busy) {
+    return static_cast<int64_t>(std::count(busy.begin(), busy.end(), false));
+  };
+  const Resources free{free_count(cpu_busy_), free_count(gpu_busy_),
+                       options_.memory_mib > 0 ? options_.memory_mib - memory_held_ : -1};
+  for (auto it = pending_.begin(); it != pending_.end(); ++it) {
+    std::shared_ptr<Job> job = *it;
+    const Resources asks = Asks(*job);
+    if (!EverFits(asks)) {  // RunJob fails it, saying what this worker offers
+      pending_.erase(it);
+      return job;
+    }
+    if (!FitsIn(asks, free)) continue;
+    // The lowest free cores and devices.
+    for (size_t c = 0;
+         c < cpu_busy_.size() && job->cpus_held.size() < static_cast<size_t>(asks.cpus); ++c) {
+      if (!cpu_busy_[c]) {
+        cpu_busy_[c] = true;
+        job->cpus_held.push_back(static_cast<int>(c));
+      }
+    }
+    for (size_t g = 0;
+         g < gpu_busy_.size() && job->gpus_held.size() < static_cast<size_t>(asks.gpus); ++g) {
+      if (!gpu_busy_[g]) {
+        gpu_busy_[g] = true;
+        job->gpus_held.push_back(options_.gpu_ids[g]);
+      }
+    }
+    memory_held_ += asks.memory_mib;
+    pending_.erase(it);
+    return job;
+  }
+  return nullptr;
+}
+
+void Worker::Release(Job& job) {
+  for (const int c : job.cpus_held) cpu_busy_[static_cast<size_t>(c)] = false;
+  for (const int id : job.gpus_held) {
+    const auto at = std::find(options_.gpu_ids.begin(), options_.gpu_ids.end(), id);
+    gpu_busy_[static_cast<size_t>(at - options_.gpu_ids.begin())] = false;
+  }
+  if (!job.cpus_held.empty()) memory_held_ -= Asks(job).memory_mib;
+  job.cpus_held.clear();
+  job.gpus_held.clear();
+}
+
 void Worker::TrainerThread() {
   while (true) {
     std::shared_ptr<Job> job;
     {
+      // A job runs once what it asks is free here (the coordinator counts the same, but its
+      // view can be a heartbeat old).
       std::unique_lock<std::mutex> lock(mu_);
-      cv_.wait(lock, [&] { return shutting_down_ || !pending_.empty(); });
+      cv_.wait(lock, [&] { return shutting_down_ || (job = TakeRunnable()) != nullptr; });
       if (shutting_down_) return;
-      job = pending_.front();
-      pending_.pop_front();
     }
     RunJob(*job);
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      Release(*job);
+    }
+    cv_.notify_all();
   }
 }
 
@@ -91,8 +163,25 @@ void Worker::RunJob(Job& job) {
   // A trainer of our own failing is this worker's fault; a program's, as it says.
   wire::JobFinished::Fault fault = wire::JobFinished::FAULT_WORKER;
   // Whatever a job does wrong, it fails that job: the worker and its other jobs go on.
+  const Resources asks = Asks(job);
+  // Its trainer thread on the job's own cores (where this worker pins), back on all of the
+  // worker's after.
+  cpu_set_t before;
+  const bool pinned = !options_.cpu_ids.empty() && !job.cpus_held.empty() &&
+                      job.assignment.algorithm() != kProgramAlgorithm &&
+                      pthread_getaffinity_np(pthread_self(), sizeof(before), &before) == 0;
+  if (pinned) {
+    cpu_set_t cores;
+    CPU_ZERO(&cores);
+    for (const int c : job.cpus_held) CPU_SET(options_.cpu_ids[static_cast<size_t>(c)], &cores);
+    (void)pthread_setaffinity_np(pthread_self(), sizeof(cores), &cores);
+  }
   try {
-    if (job.assignment.algorithm() == kProgramAlgorithm) {
+    if (!EverFits(asks)) {
+      error = "it asks " + ResourcesText(asks) + "; this worker offers " +
+              ResourcesText({options_.threads, static_cast<int64_t>(options_.gpu_ids.size()),
+                             options_.memory_mib > 0 ? options_.memory_mib : -1});
+    } else if (job.assignment.algorithm() == kProgramAlgorithm) {
       if (job.assignment.changes_size() > 0) {
         error = "a program's parameters cannot change during a run";
       } else {
@@ -110,6 +199,7 @@ void Worker::RunJob(Job& job) {
   } catch (...) {
     error = "the trainer failed with an unknown exception";
   }
+  if (pinned) (void)pthread_setaffinity_np(pthread_self(), sizeof(before), &before);
   {
     std::lock_guard<std::mutex> lock(mu_);
     job.finished = true;
@@ -386,6 +476,9 @@ wire::Envelope Worker::HeartbeatMessage() {
   wire::Heartbeat* h = hb.mutable_heartbeat();
   h->set_slots(options_.threads);
   h->set_worker(options_.name);
+  h->mutable_offer()->set_cpus(options_.threads);
+  h->mutable_offer()->set_gpus(static_cast<int32_t>(options_.gpu_ids.size()));
+  h->mutable_offer()->set_memory_mib(options_.memory_mib);
   for (const auto& [name, command] : options_.programs) h->add_programs(name);
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -394,6 +487,14 @@ wire::Envelope Worker::HeartbeatMessage() {
       wire::RunningJob* r = h->add_running();
       r->set_job_id(id);
       r->set_attempt(job->attempt());
+      // The cores and devices it runs on (none yet: waiting for them here).
+      wire::JobResources* held = r->mutable_resources();
+      held->set_cpus(static_cast<int32_t>(job->cpus_held.size()));
+      held->set_gpus(static_cast<int32_t>(job->gpus_held.size()));
+      for (const int c : job->cpus_held) {
+        held->add_cpu_ids(options_.cpu_ids.empty() ? c : options_.cpu_ids[static_cast<size_t>(c)]);
+      }
+      for (const int g : job->gpus_held) held->add_gpu_ids(g);
     }
   }
   for (const auto& [seq, job] : finishing_) {
@@ -437,9 +538,17 @@ Status Worker::Run(const std::atomic<bool>& stop) {
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(options_.endpoint));
   started_at_ = options_.clock();
   last_busy_ = started_at_;
+  std::string offer = Plural(options_.threads, "trainer thread");
+  const auto list = [](const std::vector<int>& ids) {
+    std::string out;
+    for (const int id : ids) out += (out.empty() ? "" : ",") + std::to_string(id);
+    return out;
+  };
+  if (!options_.cpu_ids.empty()) offer += " on cores " + list(options_.cpu_ids) + " (pinned)";
+  if (!options_.gpu_ids.empty()) offer += ", GPUs " + list(options_.gpu_ids);
+  if (options_.memory_mib > 0) offer += ", " + std::to_string(options_.memory_mib) + " MiB";
   spdlog::info("worker {}: {}, connecting to {}{}; waiting for the coordinator", options_.name,
-               Plural(options_.threads, "trainer thread"), options_.endpoint,
-               options_.security.enabled() ? " with CURVE" : "");
+               offer, options_.endpoint, options_.security.enabled() ? " with CURVE" : "");
   for (int i = 0; i < options_.threads; ++i) threads_.emplace_back([this] { TrainerThread(); });
 
   double last_heartbeat = 0;

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "common/file_system.h"
+#include "common/resources.h"
 #include "common/status.h"
 #include "common/steady_seconds.h"
 #include "common/transport.h"
@@ -82,6 +83,13 @@ struct WorkerOptions {
   // Whether it logs each failed job: false where the coordinator it serves logs to the same place
   // (mcsweep run's one process), so that a failure is said once.
   bool log_failures = true;
+  // What it offers its jobs (mcsweep worker --cpus, --cpu-set, --gpus, --memory-mib): the cores
+  // it pins them to (empty: `threads` CPUs counted, none pinned; given, `threads` is their
+  // count), the GPU ids it hands out, one job each at a time, and the memory it lets them hold
+  // in all (0: no bound). A job runs once what it asks is free here.
+  std::vector<int> cpu_ids;
+  std::vector<int> gpu_ids;
+  int64_t memory_mib = 0;
 };
 
 class Worker {
@@ -118,6 +126,8 @@ class Worker {
     wire::JobFinished::Fault fault = wire::JobFinished::FAULT_WORKER;  // not ok: whose
     int64_t episodes = 0;
     double last_flush = 0;
+    // What it holds while it runs (mu_): indices into the worker's CPUs and its GPU ids.
+    std::vector<int> cpus_held, gpus_held;
   };
   struct Unacked {
     std::string frame;
@@ -133,6 +143,13 @@ class Worker {
   };
   StatusOr<ReadyTrainer> MakeTrainer(const Job& job) const;
   void TrainerThread();
+  // Under mu_: what `job` asks (its assignment's resources, at least one CPU); whether it can
+  // ever run here; the first pending job whose resources are free now (or that never fits, to
+  // fail), taken from pending_ with them; and giving a job's back.
+  Resources Asks(const Job& job) const;
+  bool EverFits(const Resources& asks) const;
+  std::shared_ptr<Job> TakeRunnable();
+  void Release(Job& job);
   void RunJob(Job& job);
   // Trains `job` to its episodes, or to its pause_after and a checkpoint there (from its
   // checkpoint, when it has a usable one), each parameter change of its schedule applied before
@@ -194,6 +211,9 @@ class Worker {
   std::map<uint64_t, std::pair<int64_t, int>> finishing_;
   uint64_t next_seq_ = 1;
   std::vector<std::thread> threads_;
+  // Which of its CPUs and GPUs jobs hold, and the memory they hold (mu_).
+  std::vector<bool> cpu_busy_, gpu_busy_;
+  int64_t memory_held_ = 0;
   std::atomic<int64_t> jobs_finished_{0};
   std::atomic<int64_t> checkpoints_taken_{0}, checkpoints_too_big_{0}, models_too_big_{0};
   // Written by a trainer thread when its job ends, so the I/O loop reports it (and gets the

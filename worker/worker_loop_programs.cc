@@ -36,6 +36,46 @@ std::string WithStderr(const std::string& reason, const std::string& tail) {
   return reason + "; its stderr ends: " + out;
 }
 
+// Why a run failed, with the end of its stderr and what most often explains it.
+std::string FailureReason(const ProgramRunResult& result, const ProgramRunOptions& o) {
+  std::string error = WithStderr(result.status.message(), result.stderr_tail);
+  // Held to a memory bound, a program that runs out of it fails as it can (an exit code, a
+  // signal): say what it was held to.
+  if (o.memory_bytes > 0) {
+    error += " (it was held to " + std::to_string(o.memory_bytes >> 20) +
+             " MiB of address space: its resources.memory_mib)";
+  }
+  // Most often a file named relative to where the worker was started.
+  if (result.episodes == 0 && result.status.message().rfind("it exited with code", 0) == 0) {
+    error += " (the command runs in the job's own directory: name its files by absolute paths)";
+  }
+  return error;
+}
+
+// What the program holds, in its options: its cores (pinned where the worker pins), its GPUs
+// (CUDA_VISIBLE_DEVICES), its thread pools' sizes and its memory bound, in its environment and
+// its job line.
+void HoldResources(const WorkerOptions& options, const wire::JobAssignment& a,
+                   const std::vector<int>& cpus_held, const std::vector<int>& gpus_held,
+                   ProgramRunOptions* o) {
+  const int64_t cpus = std::max<int64_t>(1, static_cast<int64_t>(cpus_held.size()));
+  if (!options.cpu_ids.empty()) {
+    for (const int c : cpus_held) o->cpu_ids.push_back(options.cpu_ids[static_cast<size_t>(c)]);
+  }
+  std::string devices, cores;
+  for (const int g : gpus_held) devices += (devices.empty() ? "" : ",") + std::to_string(g);
+  for (const int c : o->cpu_ids) cores += (cores.empty() ? "" : ",") + std::to_string(c);
+  o->env = {"CUDA_VISIBLE_DEVICES=" + devices, "MCSWEEP_CPUS=" + std::to_string(cpus),
+            "MCSWEEP_CPU_IDS=" + cores, "OMP_NUM_THREADS=" + std::to_string(cpus),
+            "MKL_NUM_THREADS=" + std::to_string(cpus)};
+  const int64_t memory_mib = a.resources().memory_mib();
+  if (memory_mib > 0) o->memory_bytes = memory_mib << 20;
+  o->job.cpus = cpus;
+  o->job.cpu_ids = o->cpu_ids;
+  o->job.gpu_ids = gpus_held;
+  o->job.memory_mib = memory_mib;
+}
+
 // The run of `command` for assignment `a` in `dir` (made afresh, with the checkpoint it resumes
 // from written there), as this worker's options say.
 StatusOr<ProgramRunOptions> PrepareRun(const WorkerOptions& options, const wire::JobAssignment& a,
@@ -50,13 +90,11 @@ StatusOr<ProgramRunOptions> PrepareRun(const WorkerOptions& options, const wire:
   ProgramRunOptions o;
   o.command = command;
   o.working_dir = dir.string();
-  o.job = {a.job_id(),
-           0,
-           a.seed(),
-           params->second,
-           params->first,
-           std::nullopt,
-           (dir / "checkpoints").string()};
+  o.job.job_id = a.job_id();
+  o.job.seed = a.seed();
+  o.job.episodes = params->second;
+  o.job.params_json = params->first;
+  o.job.checkpoint_dir = (dir / "checkpoints").string();
   o.stop_after = a.pause_after();
   o.timeout_seconds = a.timeout_seconds() > 0 ? a.timeout_seconds() : 600;
   o.checkpoint_every_seconds = options.checkpoint_seconds;
@@ -143,6 +181,10 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error, wire::JobFinished::F
     return 0;
   }
   ProgramRunOptions& o = *prepared;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    HoldResources(options_, a, job.cpus_held, job.gpus_held, &o);
+  }
   o.clock = options_.clock;
   o.max_artifact_bytes = kMaxArtifactBytes;
   double last = o.clock();
@@ -180,16 +222,10 @@ int64_t Worker::RunProgramJob(Job& job, std::string* error, wire::JobFinished::F
   // Stopped by the coordinator or by our own shutdown: what it ran stands, as for a trainer.
   if (job.stop.load()) return result.episodes;
   if (!result.status.ok()) {
-    *error = WithStderr(result.status.message(), result.stderr_tail);
+    *error = FailureReason(result, o);
     *fault = result.fault == RunFault::kCannotStart ? wire::JobFinished::FAULT_WORKER
              : result.fault == RunFault::kContract  ? wire::JobFinished::FAULT_CONTRACT
                                                     : wire::JobFinished::FAULT_JOB;
-    // Most often a file named relative to where the worker was started.
-    if (result.episodes == 0 && result.status.message().rfind("it exited with code", 0) == 0) {
-      *error +=
-          " (the command runs in the job's own directory: name its files by absolute "
-          "paths)";
-    }
     return result.episodes;
   }
   const int64_t pause = a.pause_after();

@@ -50,6 +50,12 @@ struct WorkerCommandOptions {
   std::string work_dir;               // where program jobs' directories go; "": under $TMPDIR
   int64_t program_max_processes = 512;
   int64_t program_max_output_mib = 64;  // per second
+  // What it offers its jobs (client/service/worker_offer.h): pinned cores by count or list, GPU
+  // ids, a memory bound; 0 and "" when not given.
+  int cpus = 0;
+  std::string cpu_set;
+  std::string gpus;
+  int64_t memory_mib = 0;
 };
 int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool>& stop,
                      std::ostream& err);

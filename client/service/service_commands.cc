@@ -10,6 +10,7 @@
 #include "client/dashboard/dashboard.h"
 #include "client/query/commands.h"
 #include "client/service/commands.h"
+#include "client/service/worker_offer.h"
 #include "client/service/model_check.h"
 #include "common/transport.h"
 #include "coordinator/coordinator.h"
@@ -171,7 +172,17 @@ int RunWorkerCommand(const WorkerCommandOptions& options, const std::atomic<bool
   auto endpoint = EndpointOrPrivate(options.connect);
   if (!endpoint.ok()) return Fail(err, "worker", endpoint.status());
   wopts.endpoint = *endpoint;
+  if (options.threads > 0 && (options.cpus > 0 || !options.cpu_set.empty())) {
+    return Fail(err, "worker",
+                Status::InvalidArgument("give --threads (CPUs counted) or --cpus/--cpu-set "
+                                        "(CPUs pinned), not both"));
+  }
+  auto offer = CheckOffer(options.cpus, options.cpu_set, options.gpus, options.memory_mib);
+  if (!offer.ok()) return Fail(err, "worker", offer.status());
   wopts.threads = DefaultThreads(options.threads);
+  wopts.cpu_ids = offer->cpu_ids;
+  wopts.gpu_ids = offer->gpu_ids;
+  wopts.memory_mib = offer->memory_mib;
   wopts.name = options.name;
   wopts.heartbeat_interval = options.heartbeat_ms / 1000.0;
   wopts.security = *security;

@@ -79,7 +79,11 @@ StatusOr<std::vector<EpisodeResult>> RunProgramAgain(const StoredJob& s, int64_t
   ProgramRunOptions o;
   o.command = command->second;
   o.working_dir = dir;
-  o.job = {s.job.job_id, 0, s.job.seed, params->second, params->first, std::nullopt, dir};
+  o.job.job_id = s.job.job_id;
+  o.job.seed = s.job.seed;
+  o.job.episodes = params->second;
+  o.job.params_json = params->first;
+  o.job.checkpoint_dir = dir;
   o.stop_after = n < params->second ? n : 0;
   o.timeout_seconds = s.spec.timeout_seconds;
   std::vector<EpisodeResult> out;

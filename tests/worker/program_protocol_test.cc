@@ -18,7 +18,7 @@ TEST(ProgramProtocolTest, TheJobLineCarriesEverythingTheProgramIsTold) {
   job.params_json = R"({"lr":0.001,"hidden":[64,64]})";
   job.checkpoint_dir = "/tmp/j7";
   const auto first = nlohmann::json::parse(ProgramJobLine(job));
-  EXPECT_EQ(first["version"], 1);
+  EXPECT_EQ(first["version"], 2);
   EXPECT_EQ(first["job_id"], 7);
   EXPECT_EQ(first["sweep_id"], 2);
   EXPECT_EQ(first["seed"].get<uint64_t>(), 18446744073709551615ULL);
@@ -27,6 +27,20 @@ TEST(ProgramProtocolTest, TheJobLineCarriesEverythingTheProgramIsTold) {
   EXPECT_EQ(first["params"]["hidden"][1], 64);
   EXPECT_TRUE(first["resume"].is_null());
   EXPECT_EQ(first["checkpoint_dir"], "/tmp/j7");
+  // Version 2: what it holds. Unpinned, one CPU, no GPU, no memory bound by default.
+  EXPECT_EQ(first["resources"]["cpus"], 1);
+  EXPECT_TRUE(first["resources"]["cpu_ids"].empty());
+  EXPECT_TRUE(first["resources"]["gpus"].empty());
+  EXPECT_TRUE(first["resources"]["memory_mib"].is_null());
+  job.cpus = 2;
+  job.cpu_ids = {4, 5};
+  job.gpu_ids = {1};
+  job.memory_mib = 2048;
+  const auto held = nlohmann::json::parse(ProgramJobLine(job))["resources"];
+  EXPECT_EQ(held["cpus"], 2);
+  EXPECT_EQ(held["cpu_ids"], nlohmann::json::array({4, 5}));
+  EXPECT_EQ(held["gpus"], nlohmann::json::array({1}));
+  EXPECT_EQ(held["memory_mib"], 2048);
   job.resume = "/tmp/j7/ck-100";
   EXPECT_EQ(nlohmann::json::parse(ProgramJobLine(job))["resume"], "/tmp/j7/ck-100");
   EXPECT_EQ(nlohmann::json::parse(CheckpointRequestLine())["checkpoint"], true);

@@ -1,4 +1,4 @@
-"""The program side of mcsweep's contract with a user's trainer (docs/programs.md), version 1.
+"""The program side of mcsweep's contract with a user's trainer (docs/programs.md), version 2.
 
 A worker starts the program once per job and writes the job as the first line of its stdin;
 the program reports one line per episode on stdout, and may be asked for a checkpoint or told
@@ -26,7 +26,9 @@ import json
 import sys
 import threading
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
+# The versions whose job lines this helper reads (1 has no resources).
+READS = (1, 2)
 
 
 class Job:
@@ -34,9 +36,9 @@ class Job:
 
     def __init__(self, line):
         data = json.loads(line)
-        if data.get("version") != PROTOCOL_VERSION:
-            raise ValueError("mcsweep protocol version %r; this helper speaks %d"
-                             % (data.get("version"), PROTOCOL_VERSION))
+        if data.get("version") not in READS:
+            raise ValueError("mcsweep protocol version %r; this helper reads versions %s"
+                             % (data.get("version"), ", ".join(map(str, READS))))
         self.job_id = data["job_id"]
         self.sweep_id = data["sweep_id"]
         self.seed = data["seed"]
@@ -44,6 +46,13 @@ class Job:
         self.params = data["params"]
         self.resume = data["resume"]
         self.checkpoint_dir = data["checkpoint_dir"]
+        # What it holds on its worker (version 2): its CPUs (count, and the cores it is pinned
+        # to, empty when not), GPUs (as CUDA_VISIBLE_DEVICES numbers them) and memory bound.
+        resources = data.get("resources") or {}
+        self.cpus = resources.get("cpus", 1)
+        self.cpu_ids = resources.get("cpu_ids", [])
+        self.gpus = resources.get("gpus", [])
+        self.memory_mib = resources.get("memory_mib")
 
 
 class _Control:
