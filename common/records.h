@@ -81,6 +81,8 @@ struct SweepCounts {
   bool waiting_for_program = false;
   int64_t replayed = 0;
   std::string search_end;  // why its budget ended its search (`budget:`); "" when it did not
+  // From a coordinator: its queued jobs that ask more than any live worker offers, in words.
+  std::string waiting_for;
 
   // The jobs in `status`.
   int64_t Of(JobStatus status) const;

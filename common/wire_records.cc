@@ -125,6 +125,7 @@ void ToWire(const SweepCounts& c, wire::SweepStatus* out) {
   out->set_eta_seconds(c.eta_seconds);
   out->set_search_end(c.search_end);
   out->set_failed_unrun(c.failed_unrun);
+  out->set_waiting_for(c.waiting_for);
 }
 
 SweepCounts FromWire(const wire::SweepStatus& s) {
@@ -150,6 +151,7 @@ SweepCounts FromWire(const wire::SweepStatus& s) {
   c.eta_seconds = s.eta_seconds();
   c.search_end = s.search_end();
   c.failed_unrun = s.failed_unrun();
+  c.waiting_for = s.waiting_for();
   return c;
 }
 

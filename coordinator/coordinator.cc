@@ -270,6 +270,24 @@ double Coordinator::EtaSeconds(const SweepCounts& c, double steps_per_second) co
   return left ? *left / steps_per_second : -1;
 }
 
+std::string Coordinator::WaitingFor(int64_t sweep_id) {
+  if (!planner_.PlanOf(sweep_id).resources.given || fleet_.size() == 0) return "";
+  // Of its first 10,000 queued jobs (a status query stays cheap), those no live worker could
+  // ever run, and the largest of what they ask.
+  int64_t waiting = 0;
+  Resources most{0, 0, 0};
+  for (const Resources& asks : jobs_.QueuedDemands(sweep_id, 10000)) {
+    if (fleet_.SomeWorkerOffers(asks)) continue;
+    ++waiting;
+    most = {std::max(most.cpus, asks.cpus), std::max(most.gpus, asks.gpus),
+            std::max(most.memory_mib, asks.memory_mib)};
+  }
+  if (waiting == 0) return "";
+  return fmt::format("{} {} up to {}; the most a live worker offers: {}",
+                     Plural(waiting, "queued job"), waiting == 1 ? "asks" : "ask",
+                     ResourcesText(most), ResourcesText(fleet_.LargestOffer()));
+}
+
 void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
   auto counts = store_.Counts(q.sweep_id());
   if (!counts.ok()) {
@@ -295,6 +313,7 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
       c.waiting_for_program = c.queued > 0 && !fleet_.SomeWorkerHas(plan.program);
       c.replayed = plan.replayed;
     }
+    if (c.queued > 0) c.waiting_for = WaitingFor(c.sweep_id);
     ToWire(c, r->add_sweeps());
   }
   r->set_workers(static_cast<int64_t>(fleet_.size()));

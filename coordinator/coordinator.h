@@ -126,6 +126,8 @@ class Coordinator {
   void OnExtend(const RouterMessage& m, const wire::ExtendSweep& x);
   void OnUpdate(const RouterMessage& m, const wire::UpdateSweep& u);
   void OnRetry(const RouterMessage& m, const wire::RetrySweep& r);
+  // Its queued jobs that ask more than any live worker offers, in words ("" when none).
+  std::string WaitingFor(int64_t sweep_id);
   // Failed jobs of a sweep queued again (RetrySweep): returns them, or why not.
   StatusOr<std::vector<JobRecord>> RetryFailed(const wire::RetrySweep& r);
   // Ask and tell (coordinator/ask_tell.cc).

@@ -141,6 +141,13 @@ Resources Fleet::LargestOffer() const {
   return most;
 }
 
+bool Fleet::SomeWorkerOffers(const Resources& demand) const {
+  for (const auto& [peer, w] : workers_) {
+    if (!w.flapping && FitsIn(demand, w.offer)) return true;
+  }
+  return false;
+}
+
 bool Fleet::SomeWorkerHas(const std::string& program) const {
   for (const auto& [peer, w] : workers_) {
     if (!w.flapping && w.programs.count(program) > 0) return true;

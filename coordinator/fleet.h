@@ -86,6 +86,8 @@ class Fleet {
   // The most any live worker that takes jobs offers in all, each resource on its own (memory
   // -1 when one bounds none).
   Resources LargestOffer() const;
+  // Whether some live worker that takes jobs offers `demand` in all (free or not).
+  bool SomeWorkerOffers(const Resources& demand) const;
 
   // The worker's `count`th failure of a kind in a row (`what`: "jobs in a row failed"): at
   // flap_failures it gets no more work (logged once).

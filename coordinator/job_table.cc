@@ -183,6 +183,16 @@ const Resources& JobTable::Demand(const Job& job) const {
   return *job.demand;
 }
 
+std::vector<Resources> JobTable::QueuedDemands(int64_t sweep_id, size_t most) const {
+  std::vector<Resources> out;
+  for (const int64_t id : queue_) {
+    if (out.size() >= most) break;
+    const Job& job = jobs_.at(id);
+    if (job.def.sweep_id == sweep_id) out.push_back(Demand(job));
+  }
+  return out;
+}
+
 Resources JobTable::HeldOn(const std::string& peer) const {
   Resources held{0, 0, 0};
   const auto it = by_peer_.find(peer);

@@ -156,6 +156,8 @@ class JobTable {
   const Resources& Demand(const Job& job) const;
   // What our jobs on `peer` hold there, in all.
   Resources HeldOn(const std::string& peer) const;
+  // What the first `most` queued jobs of `sweep_id` ask, in queue order.
+  std::vector<Resources> QueuedDemands(int64_t sweep_id, size_t most) const;
   // The first queued job of `sweep_id` with no pending write, started for an asker (mcsweep ask):
   // running on no worker, held by `ticket` until `lease_end` (each tell extends it), and no
   // worker takes it back. Written to the store first, as Start(). nullopt when none is queued.

@@ -8,9 +8,9 @@
 #include <cmath>
 
 #include "common/job_status.h"
+#include "common/model_retention.h"
 #include "common/program_params.h"
 #include "common/sweep_identity.h"
-#include "common/model_retention.h"
 #include "coordinator/pbt.h"
 #include "coordinator/scheduler.h"
 

@@ -204,6 +204,11 @@ std::string FormatStatus(const std::vector<SweepCounts>& sweeps) {
                (s.cancelled == 1 ? "it" : "them") + " from where " +
                (s.cancelled == 1 ? "it" : "they") + " stopped\n";
     }
+    if (!s.waiting_for.empty()) {
+      notes += "sweep " + std::to_string(s.sweep_id) + ": " + s.waiting_for +
+               " (they wait for a worker that offers it: mcsweep worker --cpus, --gpus, "
+               "--memory-mib)\n";
+    }
     if (s.failed > 0) {
       notes += "sweep " + std::to_string(s.sweep_id) + ": " + Plural(s.failed, "job") +
                " failed after " + (s.failed == 1 ? "its" : "their") +

@@ -33,8 +33,7 @@ std::string ListText(const std::vector<int>& ids) {
 
 }  // namespace
 
-StatusOr<std::vector<int>> ParseIdList(const std::string& text, const std::string& flag,
-                                       int most) {
+StatusOr<std::vector<int>> ParseIdList(const std::string& text, const std::string& flag, int most) {
   std::vector<int> out;
   std::set<int> seen;
   const auto bad = [&](const std::string& what) {
@@ -67,8 +66,8 @@ StatusOr<OfferedResources> CheckOffer(int cpus, const std::string& cpu_set, cons
   if (cpus > 0) {
     if (static_cast<size_t>(cpus) > allowed.size()) {
       return Status::InvalidArgument(fmt::format(
-          "--cpus {}: this process may run on {} ({}); a job is pinned to cores of its own",
-          cpus, Plural(static_cast<int64_t>(allowed.size()), "core"), ListText(allowed)));
+          "--cpus {}: this process may run on {} ({}); a job is pinned to cores of its own", cpus,
+          Plural(static_cast<int64_t>(allowed.size()), "core"), ListText(allowed)));
     }
     out.cpu_ids.assign(allowed.begin(), allowed.begin() + cpus);
   }
@@ -77,9 +76,9 @@ StatusOr<OfferedResources> CheckOffer(int cpus, const std::string& cpu_set, cons
     if (!ids.ok()) return ids.status();
     for (const int id : *ids) {
       if (std::find(allowed.begin(), allowed.end(), id) == allowed.end()) {
-        return Status::InvalidArgument(fmt::format(
-            "--cpu-set {}: core {} is not one this process may run on ({})", cpu_set, id,
-            ListText(allowed)));
+        return Status::InvalidArgument(
+            fmt::format("--cpu-set {}: core {} is not one this process may run on ({})", cpu_set,
+                        id, ListText(allowed)));
       }
     }
     out.cpu_ids = *ids;
@@ -104,8 +103,8 @@ StatusOr<OfferedResources> CheckOffer(int cpus, const std::string& cpu_set, cons
     const int64_t machine =
         sysinfo(&info) == 0 ? static_cast<int64_t>(info.totalram) * info.mem_unit >> 20 : 0;
     if (machine > 0 && memory_mib > machine) {
-      return Status::InvalidArgument(fmt::format(
-          "--memory-mib {}: past this machine's {} MiB", memory_mib, machine));
+      return Status::InvalidArgument(
+          fmt::format("--memory-mib {}: past this machine's {} MiB", memory_mib, machine));
     }
     out.memory_mib = memory_mib;
   }

@@ -20,8 +20,7 @@ struct OfferedResources {
 };
 
 // "0-3,8" as its cores in order, each once; InvalidArgument naming `flag` otherwise.
-StatusOr<std::vector<int>> ParseIdList(const std::string& text, const std::string& flag,
-                                       int most);
+StatusOr<std::vector<int>> ParseIdList(const std::string& text, const std::string& flag, int most);
 
 // The offer of `cpus` (0: not given), `cpu_set` and `gpus` ("" when not given) and `memory_mib`
 // (0: not given). InvalidArgument naming the option: both --cpus and --cpu-set, more CPUs than
