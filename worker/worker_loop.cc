@@ -25,6 +25,21 @@ int64_t AvailableBytes() {
   return pages > 0 && size > 0 ? static_cast<int64_t>(pages) * size : INT64_MAX;
 }
 
+// What a worker offers, for its first log line: "2 trainer threads on cores 0,1 (pinned), GPUs
+// 0,1,2, 4096 MiB".
+std::string OfferText(const WorkerOptions& o) {
+  const auto list = [](const std::vector<int>& ids) {
+    std::string out;
+    for (const int id : ids) out += (out.empty() ? "" : ",") + std::to_string(id);
+    return out;
+  };
+  std::string offer = Plural(o.threads, "trainer thread");
+  if (!o.cpu_ids.empty()) offer += " on cores " + list(o.cpu_ids) + " (pinned)";
+  if (!o.gpu_ids.empty()) offer += ", GPUs " + list(o.gpu_ids);
+  if (o.memory_mib > 0) offer += ", " + std::to_string(o.memory_mib) + " MiB";
+  return offer;
+}
+
 std::string DefaultName() {
   char host[256] = {};
   gethostname(host, sizeof(host) - 1);
@@ -538,17 +553,9 @@ Status Worker::Run(const std::atomic<bool>& stop) {
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(options_.endpoint));
   started_at_ = options_.clock();
   last_busy_ = started_at_;
-  std::string offer = Plural(options_.threads, "trainer thread");
-  const auto list = [](const std::vector<int>& ids) {
-    std::string out;
-    for (const int id : ids) out += (out.empty() ? "" : ",") + std::to_string(id);
-    return out;
-  };
-  if (!options_.cpu_ids.empty()) offer += " on cores " + list(options_.cpu_ids) + " (pinned)";
-  if (!options_.gpu_ids.empty()) offer += ", GPUs " + list(options_.gpu_ids);
-  if (options_.memory_mib > 0) offer += ", " + std::to_string(options_.memory_mib) + " MiB";
   spdlog::info("worker {}: {}, connecting to {}{}; waiting for the coordinator", options_.name,
-               offer, options_.endpoint, options_.security.enabled() ? " with CURVE" : "");
+               OfferText(options_), options_.endpoint,
+               options_.security.enabled() ? " with CURVE" : "");
   for (int i = 0; i < options_.threads; ++i) threads_.emplace_back([this] { TrainerThread(); });
 
   double last_heartbeat = 0;
