@@ -108,13 +108,23 @@ TEST(SlurmTest, WorkersSbatchRunsASweepAndTheJobEndsWhenTheSweepDoes) {
   ASSERT_FALSE(endpoint.empty()) << coordinator.err();
   const std::string spec = test::WriteFile(dir, "grid.yaml", test::kSmallGrid);
   ASSERT_EQ(test::RunMcsweep({"submit", spec, "--coordinator", endpoint}).exit_code, 0);
+  // A program's job that asks 2 CPUs: the worker offers the node's (SLURM_CPUS_ON_NODE), and
+  // pins it to two cores of its own.
+  const std::string pinned = test::WriteFile(dir, "pinned.yaml",
+                                             "name: pinned\nalgorithm: program\nprogram: rec\n"
+                                             "episodes: 3\nresources: {cpus: 2}\n"
+                                             "parameters:\n  x: 1\n");
+  ASSERT_EQ(test::RunMcsweep({"submit", pinned, "--coordinator", endpoint}).exit_code, 0);
+  std::filesystem::create_directories(path("logs"));
+  const std::string recorder = std::string("rec=sh ") + MCSWEEP_SOURCE_DIR +
+                               "/tests/e2e/record_resources.sh " + path("logs");
 
   const CommandResult sbatch = RunCommand(
       "/usr/bin/sbatch",
       {"--parsable", "--nodes=1", "--output=" + path("job.out"),
        std::string("--export=ALL,MCSWEEP=") + MCSWEEP_BINARY + ",MCSWEEP_EXIT_WHEN_IDLE=2",
        std::string(MCSWEEP_SOURCE_DIR) + "/deploy/slurm/workers.sbatch", endpoint,
-       "--heartbeat-ms", "200"},
+       "--heartbeat-ms", "200", "--program", recorder},
       20s);
   ASSERT_EQ(sbatch.exit_code, 0) << sbatch.err;
   const std::string job = sbatch.out.substr(0, sbatch.out.find_first_of(";\n"));
@@ -133,6 +143,17 @@ TEST(SlurmTest, WorkersSbatchRunsASweepAndTheJobEndsWhenTheSweepDoes) {
       << test::ReadFile(path("job.out"));
   ASSERT_TRUE(test::WaitUntilFinished(db, 1, 10s)) << coordinator.err();
   test::ExpectJobsEqualTrain(db, 1, 6, 150);
+  ASSERT_TRUE(test::WaitUntilFinished(db, 2, 10s)) << coordinator.err();
+  const std::string record = test::ReadFile(path("logs") + "/job-7.txt");
+  EXPECT_NE(record.find("mcsweep_cpus 2\n"), std::string::npos) << record;
+  EXPECT_NE(record.find("\"cpus\":2"), std::string::npos) << record;
+  // Its affinity: exactly two cores, those its job line names.
+  const size_t at = record.find("cores ");
+  ASSERT_NE(at, std::string::npos) << record;
+  const std::string cores = record.substr(at + 6, record.find('\n', at) - at - 6);
+  EXPECT_TRUE(cores == "0-1" || cores == "0,1") << cores;
+  EXPECT_NE(test::ReadFile(path("job.out")).find("trainer threads on cores"), std::string::npos)
+      << test::ReadFile(path("job.out"));
 
   Stop(coordinator);
   Stop(slurmd);
