@@ -333,6 +333,17 @@ void Coordinator::OnStatus(const RouterMessage& m, const wire::StatusQuery& q) {
     if (r->worker_notes_size() >= 20) break;  // the status of a fleet stays short
   }
   r->set_invalid_claims(invalid_claims_);
+  // Where the running jobs that hold cores or GPUs run.
+  const std::vector<const Job*> held = jobs_.RunningHeld(q.sweep_id());
+  for (const Job* job : held) {
+    if (r->running_jobs_size() >= 50) break;
+    wire::RunningJobRow* row = r->add_running_jobs();
+    row->set_job_id(job->def.id);
+    row->set_sweep_id(job->def.sweep_id);
+    row->set_worker(job->worker);
+    *row->mutable_resources() = job->held;
+  }
+  r->set_running_jobs_left(static_cast<int64_t>(held.size()) - r->running_jobs_size());
   Reply(m, reply);
 }
 

@@ -183,6 +183,30 @@ const Resources& JobTable::Demand(const Job& job) const {
   return *job.demand;
 }
 
+void JobTable::SetHeld(int64_t job_id, const std::string& peer, const wire::JobResources& held) {
+  Job* job = Get(job_id);
+  if (job == nullptr || job->peer != peer || job->state != JobState::kRunning) return;
+  job->held.Clear();
+  job->held.set_cpus(held.cpus());
+  job->held.set_gpus(held.gpus());
+  for (int i = 0; i < std::min(held.cpu_ids_size(), 1024); ++i) {
+    job->held.add_cpu_ids(held.cpu_ids(i));
+  }
+  for (int i = 0; i < std::min(held.gpu_ids_size(), 64); ++i)
+    job->held.add_gpu_ids(held.gpu_ids(i));
+}
+
+std::vector<const Job*> JobTable::RunningHeld(int64_t sweep_id) const {
+  std::vector<const Job*> out;
+  for (const int64_t id : active_) {
+    const Job& job = jobs_.at(id);
+    if (job.state != JobState::kRunning || (sweep_id != 0 && job.def.sweep_id != sweep_id))
+      continue;
+    if (job.held.cpu_ids_size() > 0 || job.held.gpu_ids_size() > 0) out.push_back(&job);
+  }
+  return out;
+}
+
 std::vector<Resources> JobTable::QueuedDemands(int64_t sweep_id, size_t most) const {
   std::vector<Resources> out;
   for (const int64_t id : queue_) {

@@ -107,6 +107,8 @@ struct Job {
   double unlisted_since = 0;
   double last_heard = 0;
   double longest_gap = 0;
+  // Running: the cores and devices its worker says it holds (its heartbeat's); none said yet.
+  wire::JobResources held;
   // Asked for (mcsweep ask): running on no worker, held by this ticket until its lease ends.
   std::string ask_ticket;
   std::string error;  // failed: why
@@ -156,6 +158,12 @@ class JobTable {
   const Resources& Demand(const Job& job) const;
   // What our jobs on `peer` hold there, in all.
   Resources HeldOn(const std::string& peer) const;
+  // What `peer` says running `job_id` holds (its heartbeat's listing), bounded; ignored for a job
+  // that is not its.
+  void SetHeld(int64_t job_id, const std::string& peer, const wire::JobResources& held);
+  // The running jobs (of `sweep_id`, or all when 0) whose worker pins them or hands them GPUs,
+  // in id order.
+  std::vector<const Job*> RunningHeld(int64_t sweep_id) const;
   // What the first `most` queued jobs of `sweep_id` ask, in queue order.
   std::vector<Resources> QueuedDemands(int64_t sweep_id, size_t most) const;
   // The first queued job of `sweep_id` with no pending write, started for an asker (mcsweep ask):

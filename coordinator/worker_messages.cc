@@ -186,6 +186,7 @@ void Coordinator::Reconcile(const std::string& peer, WorkerInfo& w, const wire::
     if (job == nullptr) continue;
     if (jobs_.RunsOn(r.job_id(), peer, r.attempt())) {
       if (job->state == JobState::kRunning) ++ours;
+      if (r.has_resources()) jobs_.SetHeld(r.job_id(), peer, r.resources());
     } else if (job->peer != peer && job->state != JobState::kQueued) {
       // An attempt we gave up on (we thought the worker lost, or took the job back): its
       // results would be refused, so it only holds a slot.

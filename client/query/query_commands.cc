@@ -51,6 +51,10 @@ std::string LiveLine(const Source::Progress& p) {
             " taken back as stalls (nothing sent for far longer than their own pace)\n";
   }
   for (const std::string& note : p.worker_notes) line += "  worker " + note + "\n";
+  for (const std::string& job : p.running_jobs) line += "  running: " + job + "\n";
+  if (p.running_jobs_left > 0) {
+    line += "  running: " + Plural(p.running_jobs_left, "more job") + " holding cores or GPUs\n";
+  }
   if (p.pending_transitions > 0) {
     line += Plural(p.pending_transitions, "job state change") +
             " waiting for the database (busy or unavailable; retried every round)\n";

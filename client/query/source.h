@@ -37,6 +37,10 @@ class Source {
     int64_t missed_assignments = 0, stalled_jobs = 0;
     // "name: 2 assignments never listed, 1 slot busy with other jobs", for each worker so noted.
     std::vector<std::string> worker_notes;
+    // "job 7 (sweep 3) on gpu-node-3: cores 4,5, GPU 1", for each running job that holds cores
+    // or GPUs (up to 50), and how many more there are.
+    std::vector<std::string> running_jobs;
+    int64_t running_jobs_left = 0;
     double episodes_per_second = 0;
   };
   // Counts of `sweep_id` (0: every sweep). NotFound for an unknown sweep.

@@ -96,6 +96,17 @@ TEST_F(ResourcesTest, NoTwoJobsShareAGpuOrACoreAndEachGetsWhatItAsked) {
                              "name: one\nalgorithm: program\nprogram: rec\nepisodes: 4\n"
                              "timeout: 30\nresources: {cpus: 1, gpus: 1}\n"
                              "parameters:\n  x: [1, 2, 3, 4, 5, 6]\n");
+  // While they run, status says where each runs: its worker, its core and its GPU.
+  std::string running;
+  for (int i = 0; i < 200 && running.find("  running: job ") == std::string::npos; ++i) {
+    running = test::RunMcsweep({"status", "--coordinator", endpoint_}).out;
+    if (running.find("  running: job ") == std::string::npos) std::this_thread::sleep_for(20ms);
+  }
+  const size_t at = running.find("  running: job ");
+  ASSERT_NE(at, std::string::npos) << running;
+  const std::string line = running.substr(at, running.find('\n', at) - at);
+  EXPECT_NE(line.find(fmt::format("(sweep {}) on w: core ", one)), std::string::npos) << line;
+  EXPECT_NE(line.find(", GPU "), std::string::npos) << line;
   ASSERT_TRUE(WaitUntilFinished(db, one, 120s)) << coordinator->err() << worker->err();
   std::map<int64_t, Record> records = ReadRecords(logs);
   ASSERT_EQ(records.size(), 6u);
