@@ -3,6 +3,7 @@
 // and the results table closes it.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <functional>
@@ -33,6 +34,7 @@ struct CheckedSweep {
   std::string text;
   SweepSpec spec;
   size_t jobs = 0;
+  Resources most{0, 0, 0};  // the most any of its (first) jobs asks, each resource on its own
 };
 
 StatusOr<CheckedSweep> CheckSweepFile(const RunOptions& options,
@@ -48,7 +50,24 @@ StatusOr<CheckedSweep> CheckSweepFile(const RunOptions& options,
       ExpandSweep(out.spec, options.spec, algorithms, options.max_jobs, RegisteredJobCheck());
   if (!jobs.ok()) return jobs.status();
   out.jobs = jobs->size();
+  for (const JobSpec& job : *jobs) {
+    auto asks = JobResources(out.spec.resources, job.params.ToJson());
+    if (!asks.ok()) return asks.status().WithContext(options.spec);
+    out.most = {std::max(out.most.cpus, asks->cpus), std::max(out.most.gpus, asks->gpus),
+                std::max(out.most.memory_mib, asks->memory_mib)};
+  }
   return out;
+}
+
+// `run`'s one worker offers this machine's threads, no GPU and no memory bound: a sweep whose
+// jobs ask more would wait for ever.
+Status CheckRunnableHere(const CheckedSweep& sweep, const RunOptions& options) {
+  const int threads = DefaultThreads(options.threads);
+  if (sweep.most.gpus == 0 && sweep.most.cpus <= threads) return Status::Ok();
+  return Status::InvalidArgument(fmt::format(
+      "{}: resources: its jobs ask up to {}; mcsweep run offers {} here and no GPU (start a "
+      "coordinator and workers that offer them: mcsweep worker --cpus N --gpus 0,1)",
+      options.spec, ResourcesText({sweep.most.cpus, sweep.most.gpus, 0}), Plural(threads, "CPU")));
 }
 
 // A sweep of a user's program needs the command that runs it here.
@@ -169,7 +188,8 @@ int Summarise(Store& store, int64_t sweep_id, const RunOptions& options, double 
   err << fmt::format(
       "sweep {}: {} done, {}{} failed, {} episodes stored in {:.1f} s; "
       "database {}{}\n",
-      sweep_id, Plural(c.done, "job"), c.stopped > 0 ? fmt::format("{} stopped early, ", c.stopped) : "", c.failed,
+      sweep_id, Plural(c.done, "job"),
+      c.stopped > 0 ? fmt::format("{} stopped early, ", c.stopped) : "", c.failed,
       c.episodes_stored, seconds, options.db,
       interrupted ? " (interrupted: run the same command again to resume)" : "");
   if (interrupted) return 1;
@@ -217,6 +237,7 @@ int RunEmbedded(const RunOptions& options, const std::atomic<bool>& stop, std::o
   if (Status s = CheckProgramDeclared(options, sweep->spec, *programs); !s.ok()) {
     return Fail(err, "run", s);
   }
+  if (Status s = CheckRunnableHere(*sweep, options); !s.ok()) return Fail(err, "run", s);
   auto store = Store::Open(options.db);
   if (!store.ok()) return Fail(err, "run", store.status());
   auto local = StartLocal(**store, algorithms, options, std::move(programs).value());

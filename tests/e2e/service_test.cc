@@ -986,6 +986,20 @@ TEST(EmbeddedRunTest, InvalidSpecExitsTwoAndCreatesNoDatabase) {
   EXPECT_FALSE(std::filesystem::exists(db));
   const auto missing = RunMcsweep({"run", (dir.path() / "nope.yaml").string(), "--db", db});
   EXPECT_EQ(missing.exit_code, 2);
+  // Jobs that ask what `run`'s one worker does not have (a GPU, more CPUs than its threads)
+  // would wait for ever: refused at once, nothing stored.
+  const std::string gpu =
+      WriteFile(dir, "gpu.yaml", "name: g\nalgorithm: qlearning\nresources: {gpus: 1}\n");
+  const auto refused = RunMcsweep({"run", gpu, "--db", db, "--threads", "2"});
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_NE(refused.err.find(gpu + ": resources: its jobs ask up to 1 CPU, 1 GPU; mcsweep run "
+                                   "offers 2 CPUs here and no GPU"),
+            std::string::npos)
+      << refused.err;
+  const std::string cpus =
+      WriteFile(dir, "cpus.yaml", "name: c\nalgorithm: qlearning\nresources: {cpus: 3}\n");
+  EXPECT_EQ(RunMcsweep({"run", cpus, "--db", db, "--threads", "2"}).exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(db));
 }
 
 }  // namespace
