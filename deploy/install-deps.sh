@@ -44,6 +44,7 @@ test_packages=(
   slurm-wlm munge               # a one-node Slurm cluster in the tests (workers.sbatch)
   systemd                       # systemd-analyze checks the units in deploy/systemd/
   podman runc mmdebstrap uidmap # the container image from Debian packages, and its test
+  catatonit                     # the pause process of the pods `podman kube play` makes
 )
 if [ "$with_tests" -eq 1 ]; then packages+=("${test_packages[@]}"); fi
 
