@@ -14,14 +14,21 @@ cd "$dir"
 for name in coordinator worker client; do
   [ -f "$name.key" ] || "$mcsweep" keygen "$name" > /dev/null
 done
+# Written here rather than by `kubectl create --dry-run=client -o yaml` (the same objects), so
+# that no kubectl is needed to make them.
+secret() {  # NAME FILE
+  printf 'apiVersion: v1\nkind: Secret\nmetadata:\n  name: %s\ntype: Opaque\ndata:\n  %s: %s\n' \
+    "$1" "$2" "$(base64 -w0 < "$2")"
+}
 {
-  kubectl create secret generic mcsweep-keys --from-file=coordinator.key \
-    --dry-run=client -o yaml
+  secret mcsweep-keys coordinator.key
   echo ---
-  kubectl create secret generic mcsweep-worker-key --from-file=worker.key \
-    --dry-run=client -o yaml
+  secret mcsweep-worker-key worker.key
   echo ---
-  kubectl create configmap mcsweep-pub --from-file=coordinator.pub --from-file=worker.pub \
-    --from-file=client.pub --dry-run=client -o yaml
+  printf 'apiVersion: v1\nkind: ConfigMap\nmetadata:\n  name: mcsweep-pub\ndata:\n'
+  for name in coordinator worker client; do
+    printf '  %s.pub: |\n' "$name"
+    sed 's/^/    /' "$name.pub"
+  done
 } > keys.yaml
 echo "$dir/keys.yaml: the Secrets mcsweep-keys, mcsweep-worker-key and the ConfigMap mcsweep-pub"
