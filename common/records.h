@@ -48,6 +48,8 @@ struct JobResult {
   double seconds = 0;
   int64_t attempts = 0;
   std::string worker;
+  // Where it ran (or runs), when its worker pinned it or gave it GPUs: "cores 0,1, GPU 2"; "".
+  std::string devices;
   std::string error;  // failed: why; stopped: the scheduler's reason
   // A user's program's metrics: the mean of each over the job's last 100 episodes, by name.
   std::vector<std::pair<std::string, double>> final_metrics;

@@ -27,6 +27,21 @@ std::string ResourcesText(const Resources& r) {
   return out;
 }
 
+std::string HeldText(const std::vector<int>& cpu_ids, const std::vector<int>& gpu_ids) {
+  const auto list = [](const std::vector<int>& ids) {
+    std::string text;
+    for (const int id : ids) text += (text.empty() ? "" : ",") + std::to_string(id);
+    return text;
+  };
+  std::string out;
+  if (!cpu_ids.empty()) out = (cpu_ids.size() == 1 ? "core " : "cores ") + list(cpu_ids);
+  if (!gpu_ids.empty()) {
+    out += (out.empty() ? "" : ", ") + std::string(gpu_ids.size() == 1 ? "GPU " : "GPUs ") +
+           list(gpu_ids);
+  }
+  return out;
+}
+
 namespace {
 
 StatusOr<int64_t> Amount(const ResourceAmount& a, const std::string& params_json, const char* key,

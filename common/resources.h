@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "common/status.h"
 
@@ -41,6 +42,9 @@ Resources Less(const Resources& free, const Resources& demand);
 // "2 CPUs, 1 GPU, 4096 MiB" (what is asked; memory left out when 0, or "no memory bound" when
 // negative in an offer).
 std::string ResourcesText(const Resources& r);
+
+// The cores and GPUs a job holds, in words: "cores 0,1, GPU 2" ("" for neither).
+std::string HeldText(const std::vector<int>& cpu_ids, const std::vector<int>& gpu_ids);
 
 // One amount of a sweep file's `resources:`: a count, or the value of an integer parameter of
 // each job (`cpus: {param: threads}`).

@@ -50,6 +50,7 @@ void ToWire(const JobResult& j, wire::JobRow* out) {
   out->set_seconds(j.seconds);
   out->set_attempts(j.attempts);
   out->set_worker(j.worker);
+  out->set_devices(j.devices);
   out->set_error(j.error);
   if (std::isfinite(j.last_eval)) out->set_last_eval(j.last_eval);
   for (const auto& [name, value] : j.final_metrics) {
@@ -73,6 +74,7 @@ JobResult FromWire(const wire::JobRow& j) {
   r.seconds = j.seconds();
   r.attempts = j.attempts();
   r.worker = j.worker();
+  r.devices = Utf8Head(j.devices(), 200);
   r.error = j.error();
   r.last_eval = j.has_last_eval() ? j.last_eval() : NAN;
   for (const wire::Metric& m : j.final_metrics()) r.final_metrics.emplace_back(m.name(), m.value());

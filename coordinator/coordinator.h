@@ -126,6 +126,12 @@ class Coordinator {
   void OnExtend(const RouterMessage& m, const wire::ExtendSweep& x);
   void OnUpdate(const RouterMessage& m, const wire::UpdateSweep& u);
   void OnRetry(const RouterMessage& m, const wire::RetrySweep& r);
+  // What `peer` says running `job_id` holds (a heartbeat's listing, its JobFinished): kept in
+  // memory, and stored when it changes.
+  void StoreDevices(int64_t job_id, const std::string& peer, const wire::JobResources& held);
+  // What a JobFinished claims, held to what we know (its rung, its episodes, a stop, its
+  // model): InvalidArgument saying what is false. Sets `rung` for a pause at one.
+  Status CheckFinished(const Job& job, const wire::JobFinished& f, int* rung);
   // Its queued jobs that ask more than any live worker offers, in words ("" when none).
   std::string WaitingFor(int64_t sweep_id);
   // Failed jobs of a sweep queued again (RetrySweep): returns them, or why not.

@@ -183,17 +183,20 @@ const Resources& JobTable::Demand(const Job& job) const {
   return *job.demand;
 }
 
-void JobTable::SetHeld(int64_t job_id, const std::string& peer, const wire::JobResources& held) {
+bool JobTable::SetHeld(int64_t job_id, const std::string& peer, const wire::JobResources& held) {
   Job* job = Get(job_id);
-  if (job == nullptr || job->peer != peer || job->state != JobState::kRunning) return;
+  if (job == nullptr || job->peer != peer || job->state != JobState::kRunning) return false;
+  const std::string before = job->held.SerializeAsString();
   job->held.Clear();
   job->held.set_cpus(held.cpus());
   job->held.set_gpus(held.gpus());
   for (int i = 0; i < std::min(held.cpu_ids_size(), 1024); ++i) {
     job->held.add_cpu_ids(held.cpu_ids(i));
   }
-  for (int i = 0; i < std::min(held.gpu_ids_size(), 64); ++i)
+  for (int i = 0; i < std::min(held.gpu_ids_size(), 64); ++i) {
     job->held.add_gpu_ids(held.gpu_ids(i));
+  }
+  return job->held.SerializeAsString() != before;
 }
 
 std::vector<const Job*> JobTable::RunningHeld(int64_t sweep_id) const {

@@ -160,7 +160,8 @@ class JobTable {
   Resources HeldOn(const std::string& peer) const;
   // What `peer` says running `job_id` holds (its heartbeat's listing), bounded; ignored for a job
   // that is not its.
-  void SetHeld(int64_t job_id, const std::string& peer, const wire::JobResources& held);
+  // Returns whether what it holds changed.
+  bool SetHeld(int64_t job_id, const std::string& peer, const wire::JobResources& held);
   // The running jobs (of `sweep_id`, or all when 0) whose worker pins them or hands them GPUs,
   // in id order.
   std::vector<const Job*> RunningHeld(int64_t sweep_id) const;

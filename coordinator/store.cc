@@ -404,7 +404,8 @@ StatusOr<std::vector<JobRecord>> Store::RetryFailed(int64_t sweep_id,
       db_,
       "INSERT INTO job_retries (job_id, attempts, episodes, error, retried_at) "
       "SELECT id, attempts, episodes, COALESCE(error, ''), ? FROM jobs WHERE id = ?"));
-  for (const char* table : {"episodes", "episode_metrics", "checkpoints", "models"}) {
+  for (const char* table :
+       {"episodes", "episode_metrics", "checkpoints", "models", "job_devices"}) {
     steps.push_back(
         std::make_unique<Stmt>(db_, std::string("DELETE FROM ") + table + " WHERE job_id = ?"));
   }
@@ -435,6 +436,15 @@ StatusOr<std::vector<JobRecord>> Store::RetryFailed(int64_t sweep_id,
   if (!sweep.ok() || sweep.Step() != SQLITE_DONE) return fail("retry: sweep active again");
   MCSWEEP_RETURN_IF_ERROR(Commit());
   return jobs;
+}
+
+Status Store::SetDevices(int64_t job_id, const std::string& devices) {
+  Stmt s(db_, "INSERT OR REPLACE INTO job_devices (job_id, devices) VALUES (?, ?)");
+  if (!s.ok()) return Error("set devices");
+  s.Int(1, job_id);
+  s.Text(2, devices);
+  if (s.Step() != SQLITE_DONE) return Error("set devices");
+  return Status::Ok();
 }
 
 StatusOr<JobRecord> Store::GetJob(int64_t job_id) {

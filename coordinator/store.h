@@ -153,6 +153,8 @@ class Store : public ResultsReader {
   // Jobs still to run (queued, running or paused), oldest first.
   StatusOr<std::vector<JobRecord>> UnfinishedJobs();
   StatusOr<JobRecord> GetJob(int64_t job_id);
+  // Where `job_id` runs now (job_devices), in words.
+  Status SetDevices(int64_t job_id, const std::string& devices);
   Status MarkRunning(int64_t job_id, const std::string& worker, int64_t attempt, double now);
   // Queued again with `attempts` started (fewer than before when a start is undone).
   Status MarkQueued(int64_t job_id, int64_t attempts);

@@ -111,6 +111,12 @@ CREATE TABLE IF NOT EXISTS job_retries (
   retried_at REAL NOT NULL
 );
 CREATE INDEX IF NOT EXISTS job_retries_by_job ON job_retries(job_id, attempts);
+-- Where a job ran (or runs), when its worker pinned it to cores or gave it GPUs (its
+-- heartbeat's listing, the latest attempt's): "cores 0,1, GPU 2". jobs.worker names the worker.
+CREATE TABLE IF NOT EXISTS job_devices (
+  job_id INTEGER PRIMARY KEY REFERENCES jobs(id),
+  devices TEXT NOT NULL
+);
 CREATE TABLE IF NOT EXISTS checkpoints (
   job_id INTEGER PRIMARY KEY REFERENCES jobs(id),
   episodes INTEGER NOT NULL,

@@ -166,6 +166,19 @@ void Coordinator::StoreBatches(const std::vector<Message>& batches) {
   }
 }
 
+void Coordinator::StoreDevices(int64_t job_id, const std::string& peer,
+                               const wire::JobResources& held) {
+  // Once, when what it holds changes: where it runs, for results and the dashboard.
+  if (!jobs_.SetHeld(job_id, peer, held)) return;
+  const wire::JobResources& kept = jobs_.Find(job_id)->held;
+  const std::string devices = HeldText({kept.cpu_ids().begin(), kept.cpu_ids().end()},
+                                       {kept.gpu_ids().begin(), kept.gpu_ids().end()});
+  if (devices.empty()) return;
+  if (const Status s = store_.SetDevices(job_id, devices); !s.ok()) {
+    spdlog::warn("job {}: cannot store where it runs ({})", job_id, s.message());
+  }
+}
+
 void Coordinator::OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h) {
   Reconcile(m.peer, fleet_.Heard(m.peer, h, clock_()), h);
 }
@@ -186,7 +199,7 @@ void Coordinator::Reconcile(const std::string& peer, WorkerInfo& w, const wire::
     if (job == nullptr) continue;
     if (jobs_.RunsOn(r.job_id(), peer, r.attempt())) {
       if (job->state == JobState::kRunning) ++ours;
-      if (r.has_resources()) jobs_.SetHeld(r.job_id(), peer, r.resources());
+      if (r.has_resources()) StoreDevices(r.job_id(), peer, r.resources());
     } else if (job->peer != peer && job->state != JobState::kQueued) {
       // An attempt we gave up on (we thought the worker lost, or took the job back): its
       // results would be refused, so it only holds a slot.
@@ -225,6 +238,32 @@ void Coordinator::Reconcile(const std::string& peer, WorkerInfo& w, const wire::
   }
 }
 
+Status Coordinator::CheckFinished(const Job& job, const wire::JobFinished& f, int* rung) {
+  // Paused means at one of its rungs.
+  if (f.ok() && f.paused() && !f.stopped()) {
+    const PausePolicy* pauses = planner_.PausesOf(job.def.sweep_id);
+    *rung = pauses != nullptr ? pauses->RungOf(job.def.params_json, f.episodes()) : 0;
+    if (*rung == 0) {
+      return Status::InvalidArgument(fmt::format(
+          "claims it paused after {} episodes; that is none of its rungs", f.episodes()));
+    }
+  }
+  // Done means all its episodes, or fewer when it was told to stop.
+  if (f.ok() && !f.stopped() && *rung == 0 && f.episodes() != job.def.episodes) {
+    return Status::InvalidArgument(fmt::format(
+        "claims it finished after {} episodes; the job has {}", f.episodes(), job.def.episodes));
+  }
+  if (f.ok() && f.stopped() && !job.cancel_requested) {
+    return Status::InvalidArgument("claims it was stopped; nobody stopped it");
+  }
+  if (f.ok() && !f.model().empty() && options_.check_model) {
+    if (const Status s = options_.check_model(job.def.algorithm, f.model()); !s.ok()) {
+      return Status::InvalidArgument("sent a model that " + s.message());
+    }
+  }
+  return Status::Ok();
+}
+
 void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f) {
   const Job* job = jobs_.Find(f.job_id());
   // Acknowledged, so the worker stops resending it, once handled or found stale; except for a
@@ -236,37 +275,14 @@ void Coordinator::OnFinished(const RouterMessage& m, const wire::JobFinished& f)
     ++dropped_;
     return;
   }
-  // Paused means at one of its rungs.
   int rung = 0;
-  if (f.ok() && f.paused() && !f.stopped()) {
-    const PausePolicy* pauses = planner_.PausesOf(job->def.sweep_id);
-    rung = pauses != nullptr ? pauses->RungOf(job->def.params_json, f.episodes()) : 0;
-    if (rung == 0) {
-      return RejectClaim(
-          m, f.job_id(),
-          Status::InvalidArgument(fmt::format(
-              "claims it paused after {} episodes; that is none of its rungs", f.episodes())));
-    }
-  }
-  // Done means all its episodes, or fewer when it was told to stop.
-  if (f.ok() && !f.stopped() && rung == 0 && f.episodes() != job->def.episodes) {
-    return RejectClaim(
-        m, f.job_id(),
-        Status::InvalidArgument(fmt::format("claims it finished after {} episodes; the job has {}",
-                                            f.episodes(), job->def.episodes)));
-  }
-  if (f.ok() && f.stopped() && !job->cancel_requested) {
-    return RejectClaim(m, f.job_id(),
-                       Status::InvalidArgument("claims it was stopped; nobody stopped it"));
-  }
-  if (f.ok() && !f.model().empty() && options_.check_model) {
-    if (const Status s = options_.check_model(job->def.algorithm, f.model()); !s.ok()) {
-      return RejectClaim(m, f.job_id(),
-                         Status::InvalidArgument("sent a model that " + s.message()));
-    }
+  if (const Status claim = CheckFinished(*job, f, &rung); !claim.ok()) {
+    return RejectClaim(m, f.job_id(), claim);
   }
   // A running job's worker is always registered: losing a worker takes its jobs back.
   WorkerInfo& worker = *fleet_.Find(m.peer);
+  // Where it ran, kept with it (a job shorter than a heartbeat was never listed running).
+  if (f.has_resources()) StoreDevices(f.job_id(), m.peer, f.resources());
   if (f.ok()) {
     worker.failures_in_a_row = 0;
   } else {

@@ -136,6 +136,15 @@ std::shared_ptr<Worker::Job> Worker::TakeRunnable() {
       }
     }
     memory_held_ += asks.memory_mib;
+    job->ran_on.set_cpus(static_cast<int32_t>(job->cpus_held.size()));
+    job->ran_on.set_gpus(static_cast<int32_t>(job->gpus_held.size()));
+    // The cores by their ids where this worker pins; none named where it only counts them.
+    if (!options_.cpu_ids.empty()) {
+      for (const int c : job->cpus_held) {
+        job->ran_on.add_cpu_ids(options_.cpu_ids[static_cast<size_t>(c)]);
+      }
+    }
+    for (const int g : job->gpus_held) job->ran_on.add_gpu_ids(g);
     pending_.erase(it);
     return job;
   }
@@ -433,6 +442,7 @@ void Worker::QueueFinished(Job& job, Outgoing* out) {
   f->set_stopped(job.cancelled);
   f->set_paused(job.paused && !job.cancelled);
   if (job.ok && !job.cancelled) f->set_model(std::move(job.model));
+  *f->mutable_resources() = job.ran_on;
   out->Add(e, seq);  // kept until acknowledged, as the batches before it
   finishing_[seq] = {job.id(), job.attempt()};
   if (!job.ok) {
@@ -503,13 +513,7 @@ wire::Envelope Worker::HeartbeatMessage() {
       r->set_job_id(id);
       r->set_attempt(job->attempt());
       // The cores and devices it runs on (none yet: waiting for them here).
-      wire::JobResources* held = r->mutable_resources();
-      held->set_cpus(static_cast<int32_t>(job->cpus_held.size()));
-      held->set_gpus(static_cast<int32_t>(job->gpus_held.size()));
-      for (const int c : job->cpus_held) {
-        held->add_cpu_ids(options_.cpu_ids.empty() ? c : options_.cpu_ids[static_cast<size_t>(c)]);
-      }
-      for (const int g : job->gpus_held) held->add_gpu_ids(g);
+      *r->mutable_resources() = job->ran_on;
     }
   }
   for (const auto& [seq, job] : finishing_) {

@@ -126,8 +126,10 @@ class Worker {
     wire::JobFinished::Fault fault = wire::JobFinished::FAULT_WORKER;  // not ok: whose
     int64_t episodes = 0;
     double last_flush = 0;
-    // What it holds while it runs (mu_): indices into the worker's CPUs and its GPU ids.
+    // What it holds while it runs (mu_): indices into the worker's CPUs and its GPU ids; and,
+    // from when it starts, the cores and devices it runs on, as heartbeats and its end say.
     std::vector<int> cpus_held, gpus_held;
+    wire::JobResources ran_on;
   };
   struct Unacked {
     std::string frame;

@@ -300,6 +300,10 @@ HttpReply SweepJobs(ResultsReader& store, const std::string& db, int64_t sweep) 
                     {"attempts", j.attempts},
                     {"error", j.error},
                     {"score", Number(JobScore(j))}};
+    if (!j.devices.empty()) {
+      row["worker"] = j.worker;
+      row["devices"] = j.devices;
+    }
     for (const auto& [name, value] : j.final_metrics) {
       row["final_" + name] = Number(value);
       metrics.insert(name);

@@ -66,6 +66,10 @@ std::string ResultsJson(const std::vector<JobResult>& jobs, const Objective& obj
     row["seconds"] = j.seconds;
     row["attempts"] = j.attempts;
     row["error"] = j.error;
+    if (!j.devices.empty()) {  // where its worker pinned it or gave it GPUs
+      row["worker"] = j.worker;
+      row["devices"] = j.devices;
+    }
     if (!j.final_metrics.empty()) {
       OrderedJson metrics = OrderedJson::object();
       for (const auto& [name, value] : j.final_metrics) metrics[name] = value;
@@ -77,8 +81,15 @@ std::string ResultsJson(const std::vector<JobResult>& jobs, const Objective& obj
   return out + (jobs.empty() ? "]\n" : "\n]\n");
 }
 
+// Whether some job of `jobs` ran pinned or on GPUs: then its worker and devices get columns.
+bool AnyDevices(const std::vector<JobResult>& jobs) {
+  return std::any_of(jobs.begin(), jobs.end(),
+                     [](const JobResult& j) { return !j.devices.empty(); });
+}
+
 std::string ResultsCsv(const std::vector<JobResult>& jobs, const Objective& objective) {
   std::vector<std::string> keys = ParameterNames(jobs);
+  const bool devices = AnyDevices(jobs);
   std::string out = fmt::format(
       "job_id{}{},seed,status,episodes_stored,final_moving_average,best_reward,last_eval,seconds,"
       "attempts,error",
@@ -86,6 +97,7 @@ std::string ResultsCsv(const std::vector<JobResult>& jobs, const Objective& obje
   const std::vector<std::string> metrics = MetricNames(jobs);
   for (const std::string& m : metrics) out += ",final_" + m;
   if (ScoreColumn(objective)) out += "," + objective.Column();
+  if (devices) out += ",worker,devices";
   out += "\n";
   for (const JobResult& j : jobs) {
     std::map<std::string, std::string> fields = ParamMap(j.params_json);
@@ -97,6 +109,7 @@ std::string ResultsCsv(const std::vector<JobResult>& jobs, const Objective& obje
                     Optional(j.last_eval), FormatDouble(j.seconds), j.attempts, CsvField(j.error));
     for (const std::string& m : metrics) out += "," + Optional(FinalMetric(j, m));
     if (ScoreColumn(objective)) out += "," + Optional(ScoreOf(j));
+    if (devices) out += "," + CsvField(j.worker) + "," + CsvField(j.devices);
     out += "\n";
   }
   return out;
@@ -115,6 +128,11 @@ std::string ResultsTable(const std::vector<JobResult>& jobs, const std::vector<s
   for (const std::string& m : metrics) header.push_back("final_" + m);
   if (ScoreColumn(objective)) header.push_back(objective.Column());
   header.push_back("seconds");
+  const bool devices = AnyDevices(jobs);
+  if (devices) {
+    header.push_back("worker");
+    header.push_back("devices");
+  }
   const std::vector<std::string> finals =
       ScoreCells(jobs, [](const JobResult& j) { return j.final_moving_average; });
   const std::vector<std::string> evals =
@@ -141,6 +159,10 @@ std::string ResultsTable(const std::vector<JobResult>& jobs, const std::vector<s
     for (const std::vector<std::string>& cells : metric_cells) row.push_back(cells[i]);
     if (ScoreColumn(objective)) row.push_back(scores[i]);
     row.push_back(Num(j.seconds, 2));
+    if (devices) {
+      row.push_back(j.worker.empty() ? "-" : j.worker);
+      row.push_back(j.devices.empty() ? "-" : j.devices);
+    }
     rows.push_back(std::move(row));
   }
   return Table(header, rows);

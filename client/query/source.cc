@@ -77,20 +77,9 @@ StatusOr<Source::Progress> Source::GetProgress(int64_t sweep_id) {
     out.worker_notes.push_back(std::move(note));
   }
   for (const wire::RunningJobRow& row : r.running_jobs()) {
-    const auto list = [](const auto& ids) {
-      std::string text;
-      for (const int id : ids) text += (text.empty() ? "" : ",") + std::to_string(id);
-      return text;
-    };
     const wire::JobResources& h = row.resources();
-    std::string where;
-    if (h.cpu_ids_size() > 0) {
-      where = (h.cpu_ids_size() == 1 ? "core " : "cores ") + list(h.cpu_ids());
-    }
-    if (h.gpu_ids_size() > 0) {
-      where += (where.empty() ? "" : ", ") + std::string(h.gpu_ids_size() == 1 ? "GPU " : "GPUs ") +
-               list(h.gpu_ids());
-    }
+    const std::string where = HeldText({h.cpu_ids().begin(), h.cpu_ids().end()},
+                                       {h.gpu_ids().begin(), h.gpu_ids().end()});
     out.running_jobs.push_back(fmt::format("job {} (sweep {}) on {}: {}", row.job_id(),
                                            row.sweep_id(), Utf8Head(row.worker(), 100), where));
   }

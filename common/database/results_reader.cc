@@ -208,6 +208,19 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
   // No row: an unknown sweep, or every job filtered out by `where`.
   if (out.empty()) MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
   if (!out.empty() && HasTable("episode_metrics")) MCSWEEP_RETURN_IF_ERROR(ReadFinalMetrics(&out));
+  if (!out.empty() && HasTable("job_devices")) {
+    // Where its jobs ran, those their workers pinned or gave GPUs: few rows, read at once.
+    Stmt d(db_,
+           "SELECT d.job_id, d.devices FROM job_devices d JOIN jobs j ON j.id = d.job_id "
+           "WHERE j.sweep_id = ?");
+    if (!d.ok()) return Error("devices");
+    d.Int(1, sweep_id);
+    std::map<int64_t, std::string> devices;
+    while (d.Step() == SQLITE_ROW) devices[d.ColInt(0)] = d.ColText(1);
+    for (JobResult& r : out) {
+      if (const auto it = devices.find(r.job_id); it != devices.end()) r.devices = it->second;
+    }
+  }
   if (!out.empty()) MCSWEEP_RETURN_IF_ERROR(FillScores(sweep_id, ranked_by, &out));
   return out;
 }

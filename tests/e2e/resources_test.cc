@@ -13,6 +13,7 @@
 #include <map>
 #include <sstream>
 
+#include "client/dashboard/dashboard.h"
 #include "common/text.h"
 #include "tests/e2e/e2e_util.h"
 #include "tests/e2e/program_util.h"
@@ -132,6 +133,22 @@ TEST_F(ResourcesTest, NoTwoJobsShareAGpuOrACoreAndEachGetsWhatItAsked) {
     }
   }
   EXPECT_GT(overlapping, 0) << "no two jobs ran at once: the test proves nothing";
+  // Where each ran is kept with it: results and the dashboard's jobs say its worker and devices.
+  const auto csv =
+      test::RunMcsweep({"results", std::to_string(one), "--db", db, "--format", "csv"});
+  ASSERT_EQ(csv.exit_code, 0) << csv.err;
+  const std::vector<std::string> rows = test::Lines(csv.out);
+  ASSERT_EQ(rows.size(), 7u) << csv.out;
+  EXPECT_NE(rows[0].find(",worker,devices"), std::string::npos) << rows[0];
+  for (size_t i = 1; i < rows.size(); ++i) {
+    const int64_t id = std::stoll(rows[i].substr(0, rows[i].find(',')));
+    const Record& r = records.at(id);
+    EXPECT_NE(rows[i].find(",w,\"core " + r.cores + ", GPU " + r.gpus + "\""), std::string::npos)
+        << rows[i];
+  }
+  const HttpReply page = HandleDashboardRequest(db, "/api/sweeps/" + std::to_string(one), {});
+  ASSERT_EQ(page.status, 200) << page.body;
+  EXPECT_EQ(test::Count(page.body, "\"devices\":\"core "), 6u) << page.body.substr(0, 400);
 
   // Two CPUs and two GPUs each: one at a time, on both cores.
   std::filesystem::remove_all(logs);
