@@ -11,6 +11,7 @@ the page needs the token. Every wait is bounded.
 """
 import json
 import os
+import sqlite3
 import subprocess
 import sys
 import tempfile
@@ -240,6 +241,10 @@ def program_metrics_check(driver, tmp):
     cli = subprocess.run([MCSWEEP, "results", "1", "--db", db, "--format", "json"], check=True,
                          capture_output=True, text=True, timeout=60)
     distances = sorted(r["final_metrics"]["distance"] for r in json.loads(cli.stdout))
+    # Where job 1 ran, as a coordinator keeps it for a job its worker pinned and gave a GPU
+    # (tests/e2e/resources_test.cc makes these rows with real workers).
+    with sqlite3.connect(db) as conn:
+        conn.execute("INSERT INTO job_devices (job_id, devices) VALUES (1, 'cores 0,1, GPU 2')")
     dash, url = start_dashboard(db, "127.0.0.1:0")
     try:
         driver.get(url + "?sweep=1")
@@ -251,6 +256,14 @@ def program_metrics_check(driver, tmp):
             "return {head, distances: at < 0 ? [] : [...rows].map(r => r.children[at].textContent)};"))
         assert "final_distance" in table["head"] and "final_noise" in table["head"], table
         assert sorted(float(d) for d in table["distances"]) == distances, (table, distances)
+        # Its worker and devices get columns once a job has them.
+        where = driver.js(
+            "const head = [...document.querySelectorAll('#jobs thead th')].map(t => t.textContent);"
+            "const row = [...document.querySelectorAll('#jobs tbody tr')].find("
+            "  r => r.children[0].textContent === '1');"
+            "return {head, worker: row.children[head.indexOf('worker')].textContent,"
+            "  devices: row.children[head.indexOf('devices')].textContent};")
+        assert where["worker"] == "embedded" and where["devices"] == "cores 0,1, GPU 2", where
     finally:
         dash.terminate()
         dash.wait(timeout=10)
