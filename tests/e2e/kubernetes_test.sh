@@ -32,6 +32,29 @@ fail() { echo "$1"; podman logs mcsweep-coordinator-pod-0-coordinator 2>&1 | tai
 podman volume rm -f mcsweep-data > /dev/null 2>&1 || true
 
 MCSWEEP=$bin bash "$src/deploy/kubernetes/keys.sh" "$work/keys" > /dev/null
+
+# kubectl's own client-side check, where kubectl is here, against an API server that answers
+# discovery only (tests/e2e/kube_fake_api.py): every object would be created, and a misspelt kind
+# is refused (so the check can fail).
+if command -v kubectl > /dev/null; then
+  port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+  /usr/bin/python3 "$src/tests/e2e/kube_fake_api.py" "$port" > "$work/api.log" 2>&1 &
+  api=$!
+  for _ in $(seq 1 50); do grep -q ready "$work/api.log" && break; sleep 0.1; done
+  dry() { kubectl --server="http://127.0.0.1:$port" apply --dry-run=client --validate=false "$@" 2>&1; }
+  out=$(dry -f "$src/deploy/kubernetes/coordinator.yaml" -f "$src/deploy/kubernetes/workers.yaml" \
+    -f "$work/keys/keys.yaml" || true)
+  created=$(printf '%s\n' "$out" | grep -c "created (dry run)" || true)
+  [ "$created" -eq 6 ] || { kill "$api"; echo "kubectl's dry run: $out"; exit 1; }
+  sed 's/kind: StatefulSet/kind: StatefullSet/' "$src/deploy/kubernetes/coordinator.yaml" > "$work/bad.yaml"
+  bad=$(dry -f "$work/bad.yaml" || true)
+  printf '%s\n' "$bad" | grep -q 'no matches for kind "StatefullSet"' || {
+    kill "$api"; echo "kubectl took a misspelt kind: $bad"; exit 1; }
+  kill "$api"
+  echo "kubectl apply --dry-run=client --validate=false: the 6 objects would be created"
+else
+  echo "no kubectl here: its dry run is skipped"
+fi
 /usr/bin/python3 "$src/tests/e2e/kube_render.py" "$src" "$work/keys/keys.yaml" "$work"
 keys=(--curve-server-key "$work/keys/coordinator.pub" --curve-key "$work/keys/client.key")
 podman kube play --configmap "$work/cm-mcsweep-keys.yaml" --configmap "$work/cm-mcsweep-pub.yaml" \
