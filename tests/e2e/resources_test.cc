@@ -91,10 +91,13 @@ TEST_F(ResourcesTest, NoTwoJobsShareAGpuOrACoreAndEachGetsWhatItAsked) {
   auto coordinator = StartCoordinator(db);
   const std::filesystem::path logs = dir_.path() / "logs";
   auto worker =
-      StartOffering("w", {"--cpu-set", "0,1", "--gpus", "0,1,2", "--program", Recorder(logs)});
+      // Heartbeats every 100 ms: a running job is listed (and status sees where it runs) well
+      // within its 1.2 s, however slow the machine is to start each status command.
+      StartOffering("w", {"--cpu-set", "0,1", "--gpus", "0,1,2", "--heartbeat-ms", "100",
+                          "--program", Recorder(logs)});
   // Six jobs of one CPU and one GPU: two at a time (two cores), each on its own core and GPU.
   const int64_t one = Submit("one.yaml",
-                             "name: one\nalgorithm: program\nprogram: rec\nepisodes: 4\n"
+                             "name: one\nalgorithm: program\nprogram: rec\nepisodes: 12\n"
                              "timeout: 30\nresources: {cpus: 1, gpus: 1}\n"
                              "parameters:\n  x: [1, 2, 3, 4, 5, 6]\n");
   // While they run, status says where each runs: its worker, its core and its GPU.
