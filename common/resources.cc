@@ -1,6 +1,7 @@
 #include "common/resources.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <optional>
 
@@ -27,17 +28,14 @@ std::string ResourcesText(const Resources& r) {
   return out;
 }
 
+std::string IdList(const std::vector<int>& ids) { return fmt::format("{}", fmt::join(ids, ",")); }
+
 std::string HeldText(const std::vector<int>& cpu_ids, const std::vector<int>& gpu_ids) {
-  const auto list = [](const std::vector<int>& ids) {
-    std::string text;
-    for (const int id : ids) text += (text.empty() ? "" : ",") + std::to_string(id);
-    return text;
-  };
   std::string out;
-  if (!cpu_ids.empty()) out = (cpu_ids.size() == 1 ? "core " : "cores ") + list(cpu_ids);
+  if (!cpu_ids.empty()) out = (cpu_ids.size() == 1 ? "core " : "cores ") + IdList(cpu_ids);
   if (!gpu_ids.empty()) {
     out += (out.empty() ? "" : ", ") + std::string(gpu_ids.size() == 1 ? "GPU " : "GPUs ") +
-           list(gpu_ids);
+           IdList(gpu_ids);
   }
   return out;
 }

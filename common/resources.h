@@ -43,6 +43,8 @@ Resources Less(const Resources& free, const Resources& demand);
 // negative in an offer).
 std::string ResourcesText(const Resources& r);
 
+// Core or device ids as a list: "0,1,2".
+std::string IdList(const std::vector<int>& ids);
 // The cores and GPUs a job holds, in words: "cores 0,1, GPU 2" ("" for neither).
 std::string HeldText(const std::vector<int>& cpu_ids, const std::vector<int>& gpu_ids);
 

@@ -16,6 +16,7 @@
 #include <ctime>
 
 #include "common/file_system.h"
+#include "common/resources.h"
 #include "common/steady_seconds.h"
 
 namespace mcsweep {
@@ -151,9 +152,7 @@ StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Start(const std::string& c
     // Where its cgroup has the controllers, its cores and memory are held there too (a process
     // that changes its own affinity or maps memory past RLIMIT_AS's reach gains nothing). A
     // cgroup without them keeps the affinity mask and RLIMIT_AS alone.
-    std::string list;
-    for (const int c : limits.cpu_ids) list += (list.empty() ? "" : ",") + std::to_string(c);
-    if (!list.empty()) (void)WriteCgroup(cage + "/cpuset.cpus", list);
+    if (!limits.cpu_ids.empty()) (void)WriteCgroup(cage + "/cpuset.cpus", IdList(limits.cpu_ids));
     if (limits.memory_bytes > 0) {
       (void)WriteCgroup(cage + "/memory.max", std::to_string(limits.memory_bytes));
     }

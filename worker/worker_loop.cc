@@ -28,14 +28,9 @@ int64_t AvailableBytes() {
 // What a worker offers, for its first log line: "2 trainer threads on cores 0,1 (pinned), GPUs
 // 0,1,2, 4096 MiB".
 std::string OfferText(const WorkerOptions& o) {
-  const auto list = [](const std::vector<int>& ids) {
-    std::string out;
-    for (const int id : ids) out += (out.empty() ? "" : ",") + std::to_string(id);
-    return out;
-  };
   std::string offer = Plural(o.threads, "trainer thread");
-  if (!o.cpu_ids.empty()) offer += " on cores " + list(o.cpu_ids) + " (pinned)";
-  if (!o.gpu_ids.empty()) offer += ", GPUs " + list(o.gpu_ids);
+  if (!o.cpu_ids.empty()) offer += " on cores " + IdList(o.cpu_ids) + " (pinned)";
+  if (!o.gpu_ids.empty()) offer += ", GPUs " + IdList(o.gpu_ids);
   if (o.memory_mib > 0) offer += ", " + std::to_string(o.memory_mib) + " MiB";
   return offer;
 }

@@ -9,6 +9,7 @@
 
 #include "common/file_system.h"
 #include "common/program_params.h"
+#include "common/resources.h"
 #include "common/steady_seconds.h"
 #include "common/text.h"
 #include "worker/models/program_artifact.h"
@@ -62,11 +63,8 @@ void HoldResources(const WorkerOptions& options, const wire::JobAssignment& a,
   if (!options.cpu_ids.empty()) {
     for (const int c : cpus_held) o->cpu_ids.push_back(options.cpu_ids[static_cast<size_t>(c)]);
   }
-  std::string devices, cores;
-  for (const int g : gpus_held) devices += (devices.empty() ? "" : ",") + std::to_string(g);
-  for (const int c : o->cpu_ids) cores += (cores.empty() ? "" : ",") + std::to_string(c);
-  o->env = {"CUDA_VISIBLE_DEVICES=" + devices, "MCSWEEP_CPUS=" + std::to_string(cpus),
-            "MCSWEEP_CPU_IDS=" + cores, "OMP_NUM_THREADS=" + std::to_string(cpus),
+  o->env = {"CUDA_VISIBLE_DEVICES=" + IdList(gpus_held), "MCSWEEP_CPUS=" + std::to_string(cpus),
+            "MCSWEEP_CPU_IDS=" + IdList(o->cpu_ids), "OMP_NUM_THREADS=" + std::to_string(cpus),
             "MKL_NUM_THREADS=" + std::to_string(cpus)};
   const int64_t memory_mib = a.resources().memory_mib();
   if (memory_mib > 0) o->memory_bytes = memory_mib << 20;

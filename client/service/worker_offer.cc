@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <set>
 
+#include "common/resources.h"
 #include "common/text.h"
 
 namespace mcsweep {
@@ -22,12 +23,6 @@ std::vector<int> AllowedCores() {
   for (int c = 0; c < CPU_SETSIZE; ++c) {
     if (CPU_ISSET(c, &allowed)) out.push_back(c);
   }
-  return out;
-}
-
-std::string ListText(const std::vector<int>& ids) {
-  std::string out;
-  for (const int id : ids) out += (out.empty() ? "" : ",") + std::to_string(id);
   return out;
 }
 
@@ -67,7 +62,7 @@ StatusOr<OfferedResources> CheckOffer(int cpus, const std::string& cpu_set, cons
     if (static_cast<size_t>(cpus) > allowed.size()) {
       return Status::InvalidArgument(fmt::format(
           "--cpus {}: this process may run on {} ({}); a job is pinned to cores of its own", cpus,
-          Plural(static_cast<int64_t>(allowed.size()), "core"), ListText(allowed)));
+          Plural(static_cast<int64_t>(allowed.size()), "core"), IdList(allowed)));
     }
     out.cpu_ids.assign(allowed.begin(), allowed.begin() + cpus);
   }
@@ -78,7 +73,7 @@ StatusOr<OfferedResources> CheckOffer(int cpus, const std::string& cpu_set, cons
       if (std::find(allowed.begin(), allowed.end(), id) == allowed.end()) {
         return Status::InvalidArgument(
             fmt::format("--cpu-set {}: core {} is not one this process may run on ({})", cpu_set,
-                        id, ListText(allowed)));
+                        id, IdList(allowed)));
       }
     }
     out.cpu_ids = *ids;
