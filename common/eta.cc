@@ -42,11 +42,12 @@ std::optional<double> RemainingSteps(const std::vector<JobSteps>& jobs,
   for (const JobSteps& j : jobs) {
     const int64_t episodes_left = std::max<int64_t>(j.planned - j.done, 0);
     if (episodes_left == 0) continue;
+    const double alike = static_cast<double>(j.count);
     if (Known(j)) {
-      left += static_cast<double>(episodes_left) * j.recent;
+      left += alike * static_cast<double>(episodes_left) * j.recent;
     } else if (whole && j.planned > 0) {
       // Not seen enough yet: its share of a whole job, its early (dear) episodes included.
-      left += *whole * static_cast<double>(episodes_left) / static_cast<double>(j.planned);
+      left += alike * *whole * static_cast<double>(episodes_left) / static_cast<double>(j.planned);
     } else {
       return std::nullopt;
     }

@@ -21,6 +21,7 @@ struct JobSteps {
   int64_t seen = 0;   // of those, episodes whose steps this coordinator saw (not before a restart)
   int64_t steps = 0;  // their environment steps
   double recent = NAN;  // steps per episode lately: a moving average over about 10 episodes
+  int64_t count = 1;    // jobs alike (queued ones that never ran: one entry for them all)
 };
 
 // Episodes a job must have been seen running before its own recent cost is trusted.

@@ -264,9 +264,23 @@ StatusOr<ParamValue> ParseParamValue(const ParamSpec& spec, std::string_view raw
   std::abort();
 }
 
+const ParamSet::Values& ParamSet::values() const {
+  static const Values kNone;
+  return values_ ? *values_ : kNone;
+}
+
+ParamSet::Values* ParamSet::Mutable() {
+  if (!values_) {
+    values_ = std::make_shared<Values>();
+  } else if (values_.use_count() > 1) {
+    values_ = std::make_shared<Values>(*values_);
+  }
+  return values_.get();
+}
+
 const ParamValue& ParamSet::Get(std::string_view name) const {
-  const auto it = values_.find(std::string(name));
-  if (it == values_.end()) std::abort();  // a trainer asked for a parameter it did not declare
+  const auto it = values().find(std::string(name));
+  if (it == values().end()) std::abort();  // a trainer asked for a parameter it did not declare
   return it->second;
 }
 
@@ -282,7 +296,7 @@ const std::vector<int64_t>& ParamSet::IntList(std::string_view name) const {
 
 std::string ParamSet::ToJson() const {
   nlohmann::json out = nlohmann::json::object();  // a sorted map, as values_
-  for (const auto& [name, value] : values_) out[name] = ToJsonValue(value);
+  for (const auto& [name, value] : values()) out[name] = ToJsonValue(value);
   return out.dump();
 }
 

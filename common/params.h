@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -102,10 +103,16 @@ class ParamSet {
   const std::string& Choice(std::string_view name) const;
   const std::vector<int64_t>& IntList(std::string_view name) const;
 
-  bool Has(std::string_view name) const { return values_.count(std::string(name)) > 0; }
-  void Set(const std::string& name, ParamValue value) { values_[name] = std::move(value); }
-  void Erase(const std::string& name) { values_.erase(name); }
-  const std::map<std::string, ParamValue>& values() const { return values_; }
+  using Values = std::map<std::string, ParamValue>;
+  bool Has(std::string_view name) const { return values().count(std::string(name)) > 0; }
+  void Set(const std::string& name, ParamValue value) { (*Mutable())[name] = std::move(value); }
+  void Erase(const std::string& name) { Mutable()->erase(name); }
+  const Values& values() const;
+  // Whether this and `other` are copies of one set that neither changed since: then they are
+  // equal, and so is their ToJson() (a sweep's seeds of one configuration share their values).
+  bool SharesValuesWith(const ParamSet& other) const {
+    return values_ != nullptr && values_ == other.values_;
+  }
 
   // {"alpha":0.5,...} with keys in sorted order, so equal sets give equal text; reals always
   // with a point or an exponent, so they read back as reals.
@@ -113,8 +120,13 @@ class ParamSet {
 
  private:
   const ParamValue& Get(std::string_view name) const;
+  // The values to change: this set's own, copied first while another set shares them.
+  Values* Mutable();
 
-  std::map<std::string, ParamValue> values_;
+  // Shared by copies until one of them changes (copy on write): a sweep's million jobs hold
+  // their configurations' values, not a map each. Never changed while shared, so copies may be
+  // read and copied from many threads at once.
+  std::shared_ptr<Values> values_;
 };
 
 // Appends `more` to `specs`.

@@ -63,16 +63,21 @@ Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams al
       queries_(store) {
   // What a job asks of its worker: its sweep's resources:, with its own parameters (checked at
   // expansion; a file that no longer parses asks one CPU).
-  jobs_.SetDemand([this](const Job& job) {
-    const SweepPlan& plan = planner_.PlanOf(job.def.sweep_id);
-    if (!plan.resources.given) return Resources{};
-    auto asked = JobResources(plan.resources, job.def.params_json);
-    if (!asked.ok()) {
-      spdlog::warn("job {}: {}; it asks one CPU", job.def.id, asked.status().message());
-      return Resources{};
-    }
-    return *asked;
-  });
+  jobs_.SetDemand(
+      [this](const Job& job) {
+        const SweepPlan& plan = planner_.PlanOf(job.def.sweep_id);
+        if (!plan.resources.given) return Resources{};
+        auto asked = JobResources(plan.resources, job.def.params_json);
+        if (!asked.ok()) {
+          spdlog::warn("job {}: {}; it asks one CPU", job.def.id, asked.status().message());
+          return Resources{};
+        }
+        return *asked;
+      },
+      [this](int64_t sweep_id) {
+        const ResourcesSpec& r = planner_.PlanOf(sweep_id).resources;
+        return !r.cpus.param.empty() || !r.gpus.param.empty() || !r.memory_mib.param.empty();
+      });
 }
 
 StatusOr<std::string> Coordinator::Bind(const std::string& endpoint) {
@@ -265,7 +270,7 @@ double Coordinator::EtaSeconds(const SweepCounts& c, double steps_per_second) co
   std::vector<JobSteps> costs = jobs_.Costs(c.sweep_id);
   // A search's jobs still to be proposed cost what the others do.
   const int64_t planned = costs.empty() ? 0 : costs.front().planned;
-  for (int64_t i = 0; i < c.to_propose; ++i) costs.push_back({planned, 0, 0, 0, NAN});
+  if (c.to_propose > 0) costs.push_back({planned, 0, 0, 0, NAN, c.to_propose});
   const std::optional<double> left = RemainingSteps(costs, jobs_.WholeJobSteps(c.sweep_id));
   return left ? *left / steps_per_second : -1;
 }

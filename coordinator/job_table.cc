@@ -54,6 +54,12 @@ Job FromRecord(const JobRecord& r) {
   return job;
 }
 
+// Queued and never started: nothing of it but its definition, which the store keeps.
+bool NeverStarted(const JobRecord& r) {
+  return r.status == JobStatus::kQueued && r.attempts == 0 && r.episodes_stored == 0 &&
+         r.rung == 0 && r.retry_base == 0;
+}
+
 }  // namespace
 
 Status JobTable::Load(double lease_end) {
@@ -67,19 +73,69 @@ Status JobTable::Load(double lease_end) {
     } else if (r.status == JobStatus::kPaused) {
       job.state = JobState::kPaused;
       touched_.insert(job.def.sweep_id);
+    } else if (NeverStarted(r)) {
+      AddQueued(QueuedJobs{r.job.sweep_id, r.job.episodes, {r.job.id}});
+      continue;
     } else {
-      queue_.push_back(job.def.id);
+      QueueBack(job.def.id, job.def.sweep_id);
     }
     Hold(std::move(job));
   }
   return Status::Ok();
 }
 
+void JobTable::AddQueued(const QueuedJobs& jobs) {
+  if (jobs.ids.empty()) return;
+  ById& held = by_id_in_sweep_[jobs.sweep_id];
+  held.jobs += static_cast<int64_t>(jobs.ids.size());
+  held.episodes = jobs.episodes;
+  by_id_only_ += jobs.ids.size();
+  for (const int64_t id : jobs.ids) QueueBack(id, jobs.sweep_id);
+}
+
 void JobTable::AddQueued(const std::vector<JobRecord>& jobs) {
   for (const JobRecord& r : jobs) {
+    if (NeverStarted(r)) {
+      AddQueued(QueuedJobs{r.job.sweep_id, r.job.episodes, {r.job.id}});
+      continue;
+    }
     Hold(FromRecord(r));
-    queue_.push_back(r.job.id);
+    QueueBack(r.job.id, r.job.sweep_id);
   }
+}
+
+void JobTable::QueueFront(const Job& job) {
+  queue_.push_front({job.def.id, job.def.sweep_id});
+  ++queued_in_sweep_[job.def.sweep_id];
+}
+
+void JobTable::QueueBack(int64_t job_id, int64_t sweep_id) {
+  queue_.push_back({job_id, sweep_id});
+  ++queued_in_sweep_[sweep_id];
+}
+
+void JobTable::Unqueue(size_t i) {
+  const auto n = queued_in_sweep_.find(queue_[i].sweep_id);
+  if (n != queued_in_sweep_.end() && --n->second <= 0) queued_in_sweep_.erase(n);
+  queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(i));
+}
+
+StatusOr<Job*> JobTable::Materialize(size_t i) {
+  if (Job* job = Get(queue_[i].id)) return job;
+  const int64_t sweep = queue_[i].sweep_id;
+  std::vector<int64_t> ids;
+  for (size_t k = i; k < queue_.size() && k < i + 1024 && ids.size() < 64; ++k) {
+    if (queue_[k].sweep_id == sweep && jobs_.count(queue_[k].id) == 0) ids.push_back(queue_[k].id);
+  }
+  auto records = store_.JobRecords(ids);
+  if (!records.ok()) return records.status();
+  for (const JobRecord& r : *records) Hold(FromRecord(r));
+  by_id_only_ -= ids.size();
+  const auto held = by_id_in_sweep_.find(sweep);
+  if (held != by_id_in_sweep_.end() && (held->second.jobs -= ids.size()) <= 0) {
+    by_id_in_sweep_.erase(held);
+  }
+  return Get(queue_[i].id);
 }
 
 void JobTable::Hold(Job job) {
@@ -104,7 +160,9 @@ void JobTable::Release(int64_t job_id) {
 
 size_t JobTable::JobsIn(int64_t sweep_id) const {
   const auto it = held_in_sweep_.find(sweep_id);
-  return it == held_in_sweep_.end() ? 0 : it->second;
+  const auto by_id = by_id_in_sweep_.find(sweep_id);
+  return (it == held_in_sweep_.end() ? 0 : it->second) +
+         (by_id == by_id_in_sweep_.end() ? 0 : static_cast<size_t>(by_id->second.jobs));
 }
 
 Job* JobTable::Get(int64_t job_id) {
@@ -179,6 +237,7 @@ void JobTable::Detach(Job& job) {
 }
 
 const Resources& JobTable::Demand(const Job& job) const {
+  if (uniform_demand_) return *uniform_demand_;
   if (!job.demand) job.demand = demand_ ? demand_(job) : Resources{};
   return *job.demand;
 }
@@ -211,12 +270,37 @@ std::vector<const Job*> JobTable::RunningHeld(int64_t sweep_id) const {
 }
 
 std::vector<Resources> JobTable::QueuedDemands(int64_t sweep_id, size_t most) const {
-  std::vector<Resources> out;
-  for (const int64_t id : queue_) {
-    if (out.size() >= most) break;
-    const Job& job = jobs_.at(id);
-    if (job.def.sweep_id == sweep_id) out.push_back(Demand(job));
+  // In queue order; a job held by id is read from the store (all at once) and let go.
+  std::vector<std::optional<Resources>> asked;
+  std::vector<int64_t> by_id;
+  std::optional<Resources> uniform;  // a sweep whose jobs all ask the same: the first's
+  for (const Queued& q : queue_) {
+    if (asked.size() >= most) break;
+    if (q.sweep_id != sweep_id) continue;
+    if (const Job* job = Find(q.id)) {
+      asked.push_back(Demand(*job));
+      if (!Varies(sweep_id)) uniform = asked.back();
+    } else {
+      asked.emplace_back();
+      by_id.push_back(q.id);
+    }
   }
+  if (!by_id.empty() && !uniform) {
+    if (!Varies(sweep_id)) by_id.resize(1);
+    auto records = store_.JobRecords(by_id);
+    if (!records.ok()) return {};
+    std::vector<Resources> read;
+    for (const JobRecord& r : *records) {
+      const Job job = FromRecord(r);
+      read.push_back(demand_ ? demand_(job) : Resources{});
+    }
+    if (!Varies(sweep_id)) uniform = read.front();
+    for (size_t k = 0, n = 0; k < asked.size(); ++k) {
+      if (!asked[k] && !uniform) asked[k] = read[n++];
+    }
+  }
+  std::vector<Resources> out;
+  for (const std::optional<Resources>& a : asked) out.push_back(a ? *a : *uniform);
   return out;
 }
 
@@ -236,10 +320,13 @@ StatusOr<std::vector<Assignment>> JobTable::Start(
   // Each slot a worker's room for one job of one CPU, whatever the jobs ask.
   std::vector<Offer> offers;
   for (const auto& [peer, worker] : slots) offers.push_back({peer, worker, Resources{1, 0, -1}});
-  for (const int64_t id : queue_) jobs_.at(id).demand = Resources{1, 0, 0};
+  uniform_demand_ = Resources{1, 0, 0};
   auto started = Start(std::move(offers), now, fits);
-  // Those still queued ask what their sweeps say again (the started ones hold a slot each).
-  for (const int64_t id : queue_) jobs_.at(id).demand.reset();
+  uniform_demand_.reset();
+  // The started ones hold a slot each; those still queued ask what their sweeps say.
+  if (started.ok()) {
+    for (const Assignment& a : *started) jobs_.at(a.message.job_id()).demand = Resources{1, 0, 0};
+  }
   return started;
 }
 
@@ -263,6 +350,17 @@ size_t PickOffer(const Job& job, const Resources& asks, const std::vector<Offer>
 
 }  // namespace
 
+Assignment JobTable::AssignmentOf(const Job& job) {
+  Assignment a;
+  a.peer = job.peer;
+  a.message.set_job_id(job.def.id);
+  a.message.set_attempt(job.attempt);
+  a.message.set_algorithm(job.def.algorithm);
+  a.message.set_params_json(job.def.params_json);
+  a.message.set_seed(job.def.seed);
+  return a;
+}
+
 StatusOr<std::vector<Assignment>> JobTable::Start(std::vector<Offer> offers, double now,
                                                   const Fits& fits) {
   // The oldest queued jobs the store agrees are queued, each to an offer that has what it asks
@@ -274,17 +372,30 @@ StatusOr<std::vector<Assignment>> JobTable::Start(std::vector<Offer> offers, dou
     return std::any_of(offers.begin(), offers.end(),
                        [](const Offer& o) { return o.free.cpus > 0; });
   };
+  // Sweeps none of whose jobs can start now: at their limit, or their jobs all ask the same and
+  // one fit no offer. Once every sweep in the queue is, the rest of the queue is not read.
+  std::set<int64_t> blocked;
   for (size_t i = 0; i < queue_.size() && !offers.empty() && room(); ++i) {
-    const Job& job = jobs_.at(queue_[i]);
-    if (!job.synced) continue;
-    const int64_t sweep = job.def.sweep_id;
+    const int64_t sweep = queue_[i].sweep_id;
+    if (blocked.count(sweep) > 0) {
+      if (blocked.size() >= queued_in_sweep_.size()) break;
+      continue;
+    }
     if (const auto limit = max_concurrent_.find(sweep);
         limit != max_concurrent_.end() && RunningIn(sweep) + starting[sweep] >= limit->second) {
-      continue;  // its sweep runs as many as it may
+      blocked.insert(sweep);  // its sweep runs as many as it may
+      continue;
     }
+    auto held = Materialize(i);
+    if (!held.ok()) return held.status();
+    const Job& job = **held;
+    if (!job.synced) continue;
     const Resources& asks = Demand(job);
     const size_t chosen = PickOffer(job, asks, offers, next, fits);
-    if (chosen == offers.size()) continue;  // nothing free can run it: it waits
+    if (chosen == offers.size()) {  // nothing free can run it: it waits
+      if (!Varies(sweep)) blocked.insert(sweep);
+      continue;
+    }
     offers[chosen].free = Less(offers[chosen].free, asks);
     next = chosen + 1;
     ++starting[sweep];
@@ -294,7 +405,7 @@ StatusOr<std::vector<Assignment>> JobTable::Start(std::vector<Offer> offers, dou
   if (picked.empty()) return std::vector<Assignment>{};
   MCSWEEP_RETURN_IF_ERROR(store_.Begin());
   for (size_t k = 0; k < picked.size(); ++k) {
-    const Job& job = jobs_.at(queue_[picked[k]]);
+    const Job& job = jobs_.at(queue_[picked[k]].id);
     const Status s =
         store_.MarkRunning(job.def.id, offers[offer_of[k]].worker, job.attempt + 1, now);
     if (!s.ok()) {
@@ -306,7 +417,7 @@ StatusOr<std::vector<Assignment>> JobTable::Start(std::vector<Offer> offers, dou
 
   std::vector<Assignment> out;
   for (size_t k = 0; k < picked.size(); ++k) {
-    Job& job = jobs_.at(queue_[picked[k]]);
+    Job& job = jobs_.at(queue_[picked[k]].id);
     Transition(job, JobState::kRunning, /*written=*/true);
     ++job.attempt;
     job.started_at = job.last_heard = now;
@@ -316,49 +427,39 @@ StatusOr<std::vector<Assignment>> JobTable::Start(std::vector<Offer> offers, dou
     job.peer = offers[offer_of[k]].peer;
     job.worker = offers[offer_of[k]].worker;
     by_peer_[job.peer].insert(job.def.id);
-    Assignment a;
-    a.peer = job.peer;
-    a.message.set_job_id(job.def.id);
-    a.message.set_attempt(job.attempt);
-    a.message.set_algorithm(job.def.algorithm);
-    a.message.set_params_json(job.def.params_json);
-    a.message.set_seed(job.def.seed);
+    Assignment a = AssignmentOf(job);
     const Resources& asks = Demand(job);
     a.message.mutable_resources()->set_cpus(static_cast<int32_t>(asks.cpus));
     a.message.mutable_resources()->set_gpus(static_cast<int32_t>(asks.gpus));
     a.message.mutable_resources()->set_memory_mib(asks.memory_mib);
     out.push_back(std::move(a));
   }
-  for (auto it = picked.rbegin(); it != picked.rend(); ++it) {
-    queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(*it));
-  }
+  for (auto it = picked.rbegin(); it != picked.rend(); ++it) Unqueue(*it);
   return out;
 }
 
 StatusOr<std::optional<Assignment>> JobTable::StartAsked(int64_t sweep_id,
                                                          const std::string& ticket, double now,
                                                          double lease_end) {
-  const auto at = std::find_if(queue_.begin(), queue_.end(), [&](int64_t id) {
-    const Job& job = jobs_.at(id);
-    return job.def.sweep_id == sweep_id && job.synced;
-  });
-  if (at == queue_.end()) return std::optional<Assignment>();
-  Job& job = jobs_.at(*at);
+  Job* found = nullptr;
+  size_t at = 0;
+  for (; at < queue_.size() && found == nullptr; ++at) {
+    if (queue_[at].sweep_id != sweep_id) continue;
+    auto held = Materialize(at);
+    if (!held.ok()) return held.status();
+    if ((*held)->synced) found = *held;
+  }
+  if (found == nullptr) return std::optional<Assignment>();
+  Job& job = *found;
   MCSWEEP_RETURN_IF_ERROR(store_.MarkRunning(job.def.id, "ask", job.attempt + 1, now));
-  queue_.erase(at);
+  Unqueue(at - 1);
   Transition(job, JobState::kRunning, /*written=*/true);
   ++job.attempt;
   job.started_at = job.last_heard = now;
   job.lease_end = lease_end;
   job.ask_ticket = ticket;
   job.worker = "ask";
-  Assignment a;
-  a.message.set_job_id(job.def.id);
-  a.message.set_attempt(job.attempt);
-  a.message.set_algorithm(job.def.algorithm);
-  a.message.set_params_json(job.def.params_json);
-  a.message.set_seed(job.def.seed);
-  return std::optional<Assignment>(std::move(a));
+  return std::optional<Assignment>(AssignmentOf(job));
 }
 
 const Job* JobTable::Asked(int64_t job_id, int attempt, const std::string& ticket) const {
@@ -433,7 +534,7 @@ JobTable::Listing JobTable::Unlisted(int64_t job_id, bool listed, double now, do
     --job->attempt;  // it never reached the worker: as if it had not started
     job->unlisted_since = 0;
     Transition(*job, JobState::kQueued);
-    queue_.push_front(job_id);
+    QueueFront(*job);
     return Listing::kUnstarted;
   }
   Retry(*job, "its worker " + job->worker + " no longer holds it");
@@ -481,7 +582,7 @@ std::vector<int64_t> JobTable::ExpireLeases(double now) {
     Job& job = jobs_.at(id);
     if (!job.leased() || now < job.lease_end) continue;
     Transition(job, JobState::kQueued);
-    queue_.push_back(id);
+    QueueBack(id, job.def.sweep_id);
     expired.push_back(id);
   }
   return expired;
@@ -514,6 +615,10 @@ std::vector<JobSteps> JobTable::Costs(int64_t sweep_id) const {
     out.push_back({job.def.episodes, job.episodes_stored, job.steps_seen_episodes, job.steps_seen,
                    job.recent_steps});
   }
+  // Those held by id have run nothing: one entry for them all.
+  if (const auto by_id = by_id_in_sweep_.find(sweep_id); by_id != by_id_in_sweep_.end()) {
+    out.push_back({by_id->second.episodes, 0, 0, 0, NAN, by_id->second.jobs});
+  }
   return out;
 }
 
@@ -545,7 +650,7 @@ bool JobTable::Promote(int64_t job_id, bool past_rung) {
   ++job->resumes;
   if (past_rung) job->promoted_at = job->episodes_stored;
   Transition(*job, JobState::kQueued);
-  queue_.push_front(job_id);  // it holds a checkpoint: resume it before starting new ones
+  QueueFront(*job);  // it holds a checkpoint: resume it before starting new ones
   return true;
 }
 
@@ -586,7 +691,7 @@ void JobTable::Retry(Job& job, const std::string& reason) {
     Transition(job, JobState::kFailed);
   } else {
     Transition(job, JobState::kQueued);
-    queue_.push_front(job.def.id);  // a retry goes first
+    QueueFront(job);  // a retry goes first
   }
 }
 
@@ -647,7 +752,7 @@ int64_t JobTable::GiveBack(const std::string& peer) {
     job.model.clear();
     ++job.resumes;  // leaving is not failing: the next start spends no attempt
     Transition(job, JobState::kQueued);
-    queue_.push_front(id);
+    QueueFront(job);
     ++queued;
   }
   return queued;
@@ -670,12 +775,23 @@ std::vector<std::pair<int64_t, std::string>> JobTable::CancelSweep(int64_t sweep
       if (job.state == JobState::kRunning) to_stop.emplace_back(id, job.peer);
     }
   }
+  // Its jobs held by id only: cancelled in the store with the sweep (Flush).
+  if (const auto by_id = by_id_in_sweep_.find(sweep_id); by_id != by_id_in_sweep_.end()) {
+    queued += by_id->second.jobs;
+    by_id_only_ -= static_cast<size_t>(by_id->second.jobs);
+    by_id_in_sweep_.erase(by_id);
+  }
   if (queued > 0) {
-    std::deque<int64_t> kept;
-    for (const int64_t id : queue_) {
-      if (jobs_.at(id).state == JobState::kQueued) kept.push_back(id);
+    std::deque<Queued> kept;
+    for (const Queued& q : queue_) {
+      const Job* job = Find(q.id);
+      if (job != nullptr ? job->state == JobState::kQueued : q.sweep_id != sweep_id) {
+        kept.push_back(q);
+      }
     }
     queue_.swap(kept);
+    queued_in_sweep_.clear();
+    for (const Queued& q : queue_) ++queued_in_sweep_[q.sweep_id];
   }
   cancelled_sweeps_.insert(sweep_id);
   if (queued_cancelled != nullptr) *queued_cancelled = queued;
@@ -702,6 +818,7 @@ Status JobTable::Flush(double now) {
   // The sweep first: a job's final write marks its sweep done only while the sweep is active.
   for (const int64_t sweep : cancelled_sweeps_) {
     if (s.ok()) s = store_.MarkSweepCancelled(sweep);
+    if (s.ok()) s = store_.CancelQueued(sweep, now);
   }
   for (const int64_t id : pending_) {
     if (s.ok()) s = Write(jobs_.at(id), now);

@@ -30,6 +30,9 @@
 // Start() is the exception: a job is running only once the store says so, so a restarted
 // coordinator knows whom to wait for.
 //
+// A sweep's new jobs are held by id alone until Start reaches them in the queue (then read back
+// from the store): a million queued jobs cost the table 16 bytes each, not a Job each.
+//
 // A JobTable belongs to the coordinator's thread.
 #ifndef MCSWEEP_COORDINATOR_JOB_TABLE_H_
 #define MCSWEEP_COORDINATOR_JOB_TABLE_H_
@@ -135,7 +138,9 @@ class JobTable {
   // Loads the unfinished jobs from the store: queued ones queued, running ones leased until
   // `lease_end` (now, for no lease).
   Status Load(double lease_end);
-  // Adds a new sweep's jobs (just stored as queued) at the back of the queue.
+  // Adds jobs just queued in the store at the back of the queue: a sweep's new ones, held by id
+  // until they start, or ones queued again (resumed, retried) as the store has them.
+  void AddQueued(const QueuedJobs& jobs);
   void AddQueued(const std::vector<JobRecord>& jobs);
 
   // queued -> running, for each (peer, worker name) in `slots` in order, taking the oldest queued
@@ -153,8 +158,14 @@ class JobTable {
   // which then has that much less; a job that fits none waits.
   StatusOr<std::vector<Assignment>> Start(std::vector<Offer> offers, double now, const Fits& fits);
   // What jobs ask of their workers: `demand` of a job (its sweep's resources:), worked out once
-  // a job; without one, every job asks one CPU.
-  void SetDemand(std::function<Resources(const Job&)> demand) { demand_ = std::move(demand); }
+  // a job; without one, every job asks one CPU. `varies` says whether a sweep's jobs may ask
+  // different things (a parameter gives an amount); without it, any may. Where they cannot, a
+  // job that fits no offer stops Start from reading the rest of its sweep's queue.
+  void SetDemand(std::function<Resources(const Job&)> demand,
+                 std::function<bool(int64_t sweep_id)> varies = nullptr) {
+    demand_ = std::move(demand);
+    varies_ = std::move(varies);
+  }
   const Resources& Demand(const Job& job) const;
   // What our jobs on `peer` hold there, in all.
   Resources HeldOn(const std::string& peer) const;
@@ -165,7 +176,8 @@ class JobTable {
   // The running jobs (of `sweep_id`, or all when 0) whose worker pins them or hands them GPUs,
   // in id order.
   std::vector<const Job*> RunningHeld(int64_t sweep_id) const;
-  // What the first `most` queued jobs of `sweep_id` ask, in queue order.
+  // What the first `most` queued jobs of `sweep_id` ask, in queue order (those held by id are
+  // read from the store, and not kept); empty when the store cannot be read.
   std::vector<Resources> QueuedDemands(int64_t sweep_id, size_t most) const;
   // The first queued job of `sweep_id` with no pending write, started for an asker (mcsweep ask):
   // running on no worker, held by `ticket` until `lease_end` (each tell extends it), and no
@@ -253,7 +265,8 @@ class JobTable {
   // and the store's error is returned.
   Status Flush(double now);
 
-  // The job, or nullptr when the table does not hold it (never known, or final and written).
+  // The job, or nullptr when the table does not hold it (never known, final and written, or
+  // queued and held by id only: not started since it was stored).
   const Job* Find(int64_t job_id) const;
   // Accepting episodes from `peer` for `attempt`: running or finishing there.
   bool RunsOn(int64_t job_id, const std::string& peer, int attempt) const;
@@ -269,10 +282,33 @@ class JobTable {
   // Transitions decided and not yet written (a sweep's cancel counts as one).
   size_t pending() const { return pending_.size() + cancelled_sweeps_.size(); }
   // Nothing queued, running, leased or waiting to be written.
-  bool Idle() const { return jobs_.empty(); }
+  bool Idle() const { return jobs_.empty() && queue_.empty(); }
+  // Queued jobs held by id only (never started since they were stored).
+  size_t held_by_id() const { return by_id_only_; }
 
  private:
+  struct Queued {
+    int64_t id;
+    int64_t sweep_id;
+  };
+  // Jobs of one sweep held by id only: how many, and the episodes each runs.
+  struct ById {
+    int64_t jobs = 0;
+    int64_t episodes = 0;
+  };
   Job* Get(int64_t job_id);
+  // queue_[i]'s job, read from the store with up to 63 more of its sweep held by id behind it
+  // when the table holds it by id only; the store's error when it cannot be read.
+  StatusOr<Job*> Materialize(size_t i);
+  // Whether a job of `sweep_id` may ask other than another (SetDemand's `varies`).
+  bool Varies(int64_t sweep_id) const { return !varies_ || varies_(sweep_id); }
+  // Into the queue, first or last in line.
+  void QueueFront(const Job& job);
+  void QueueBack(int64_t job_id, int64_t sweep_id);
+  // What to send to start `job` (its peer, definition and attempt).
+  static Assignment AssignmentOf(const Job& job);
+  // queue_[i] leaves the queue (it started).
+  void Unqueue(size_t i);
   // Takes a job into the table (replacing one of the same id), and lets one go: the only
   // changes of jobs_, so held_in_sweep_ counts what it holds.
   void Hold(Job job);
@@ -292,11 +328,16 @@ class JobTable {
   int max_attempts_;
   std::map<int64_t, Job> jobs_;
   std::map<int64_t, std::vector<int64_t>> whole_job_steps_;  // by sweep
-  std::deque<int64_t> queue_;                                // queued jobs in dispatch order
+  std::deque<Queued> queue_;                                 // queued jobs in dispatch order
+  std::map<int64_t, int64_t> queued_in_sweep_;               // queue_'s jobs by sweep
+  std::map<int64_t, ById> by_id_in_sweep_;                   // queue_'s jobs held by id only
+  size_t by_id_only_ = 0;
   std::map<std::string, std::set<int64_t>> by_peer_;
   std::function<Resources(const Job&)> demand_;
-  std::set<int64_t> pending_;           // jobs whose state the store does not hold yet
-  std::set<int64_t> cancelled_sweeps_;  // sweeps whose cancel the store does not hold yet
+  std::function<bool(int64_t)> varies_;
+  std::optional<Resources> uniform_demand_;  // Start over slots: every job asks this
+  std::set<int64_t> pending_;                // jobs whose state the store does not hold yet
+  std::set<int64_t> cancelled_sweeps_;       // sweeps whose cancel the store does not hold yet
   std::set<int64_t> touched_;
   std::map<int64_t, size_t> held_in_sweep_;      // jobs_'s jobs by sweep, for JobsIn
   std::map<int64_t, int64_t> running_in_sweep_;  // running jobs by sweep, for max_concurrent_

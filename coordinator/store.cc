@@ -122,10 +122,9 @@ StatusOr<int64_t> Store::FindSweep(
 }
 
 StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs,
-                                     std::vector<JobRecord>* created) {
+                                     QueuedJobs* created) {
   MCSWEEP_RETURN_IF_ERROR(Injected("create sweep"));
-  std::vector<JobRecord> records;
-  records.reserve(jobs.size());
+  QueuedJobs records;
   MCSWEEP_RETURN_IF_ERROR(Begin());
   Stmt ins(db_,
            "INSERT INTO sweeps (name, algorithm, spec, spec_hash, jobs, episodes_per_job, "
@@ -155,9 +154,8 @@ StatusOr<int64_t> Store::CreateSweep(const NewSweep& sweep, const std::vector<Jo
     Rollback();
     return s;
   }
-  if (const Status s =
-          InsertJobs(sweep_id, 0, sweep.algorithm, sweep.episodes_per_job, jobs, &records);
-      !s.ok()) {
+  records.episodes = sweep.episodes_per_job;
+  if (const Status s = InsertJobs(sweep_id, 0, jobs, &records); !s.ok()) {
     Rollback();
     return s;
   }
@@ -191,28 +189,30 @@ Status Store::InsertObjectives(int64_t sweep_id, const std::vector<Objective>& g
   return Status::Ok();
 }
 
-Status Store::InsertJobs(int64_t sweep_id, int64_t first_index, const std::string& algorithm,
-                         int64_t episodes, const std::vector<JobSpec>& jobs,
-                         std::vector<JobRecord>* records) {
+Status Store::InsertJobs(int64_t sweep_id, int64_t first_index, const std::vector<JobSpec>& jobs,
+                         QueuedJobs* created) {
   Stmt job(db_, "INSERT INTO jobs (sweep_id, idx, params, seed) VALUES (?, ?, ?, ?)");
+  if (!job.ok()) return Error("insert job");
+  created->sweep_id = sweep_id;
+  created->ids.reserve(created->ids.size() + jobs.size());
+  std::string params;
   for (size_t i = 0; i < jobs.size(); ++i) {
+    // A configuration's seeds share its parameters: their text is written once.
+    if (i == 0 || !jobs[i].params.SharesValuesWith(jobs[i - 1].params)) {
+      params = jobs[i].params.ToJson();
+    }
     sqlite3_reset(job.get());
     job.Int(1, sweep_id);
     job.Int(2, first_index + static_cast<int64_t>(i));
-    job.Text(3, jobs[i].params.ToJson());
+    sqlite3_bind_text(job.get(), 3, params.data(), static_cast<int>(params.size()), SQLITE_STATIC);
     job.Int(4, static_cast<int64_t>(jobs[i].seed));
     if (job.Step() != SQLITE_DONE) return Error("insert job");
-    JobRecord r;
-    r.job = {sqlite3_last_insert_rowid(db_), sweep_id,     algorithm,
-             jobs[i].params.ToJson(),        jobs[i].seed, episodes};
-    r.status = JobStatus::kQueued;
-    records->push_back(std::move(r));
+    created->ids.push_back(sqlite3_last_insert_rowid(db_));
   }
   return Status::Ok();
 }
 
-Status Store::AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs,
-                      std::vector<JobRecord>* created) {
+Status Store::AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs, QueuedJobs* created) {
   MCSWEEP_RETURN_IF_ERROR(Injected("add jobs"));
   MCSWEEP_RETURN_IF_ERROR(Begin());
   Stmt sweep(db_,
@@ -223,9 +223,9 @@ Status Store::AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs,
     Rollback();
     return Status::NotFound("no sweep " + std::to_string(sweep_id));
   }
-  std::vector<JobRecord> records;
-  const Status s =
-      InsertJobs(sweep_id, sweep.ColInt(2), sweep.ColText(0), sweep.ColInt(1), jobs, &records);
+  QueuedJobs records;
+  records.episodes = sweep.ColInt(1);
+  const Status s = InsertJobs(sweep_id, sweep.ColInt(2), jobs, &records);
   if (!s.ok()) {
     Rollback();
     return s;
@@ -237,7 +237,7 @@ Status Store::AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs,
 
 Status Store::ExtendSweep(int64_t sweep_id, const std::string& spec_text,
                           const std::string& identity, int64_t planned_jobs,
-                          const std::vector<JobSpec>& jobs, std::vector<JobRecord>* created) {
+                          const std::vector<JobSpec>& jobs, QueuedJobs* created) {
   MCSWEEP_RETURN_IF_ERROR(Injected("extend sweep"));
   MCSWEEP_RETURN_IF_ERROR(Begin());
   Stmt sweep(db_, "UPDATE sweeps SET spec = ?, spec_hash = ?, jobs = ?, status = " +
@@ -259,10 +259,9 @@ Status Store::ExtendSweep(int64_t sweep_id, const std::string& spec_text,
     Rollback();
     return Status::NotFound("no sweep " + std::to_string(sweep_id));
   }
-  std::vector<JobRecord> records;
-  if (const Status s =
-          InsertJobs(sweep_id, read.ColInt(2), read.ColText(0), read.ColInt(1), jobs, &records);
-      !s.ok()) {
+  QueuedJobs records;
+  records.episodes = read.ColInt(1);
+  if (const Status s = InsertJobs(sweep_id, read.ColInt(2), jobs, &records); !s.ok()) {
     Rollback();
     return s;
   }
@@ -311,6 +310,32 @@ StatusOr<std::vector<JobRecord>> Store::UnfinishedJobs() {
   std::vector<JobRecord> out;
   while (s.Step() == SQLITE_ROW) out.push_back(ReadJob(s));
   return out;
+}
+
+StatusOr<std::vector<JobRecord>> Store::JobRecords(const std::vector<int64_t>& ids) {
+  Stmt s(db_, JobColumns(scheduler_columns_) + "WHERE j.id = ?");
+  if (!s.ok()) return Error("read jobs");
+  std::vector<JobRecord> out;
+  out.reserve(ids.size());
+  for (const int64_t id : ids) {
+    s.Reset();
+    s.Int(1, id);
+    const int rc = s.Step();
+    if (rc == SQLITE_DONE) return Status::NotFound("no job " + std::to_string(id));
+    if (rc != SQLITE_ROW) return Error("read jobs");
+    out.push_back(ReadJob(s));
+  }
+  return out;
+}
+
+Status Store::CancelQueued(int64_t sweep_id, double now) {
+  MCSWEEP_RETURN_IF_ERROR(Injected("cancel queued"));
+  Stmt s(db_,
+         "UPDATE jobs SET status = " + SqlName(JobStatus::kCancelled) +
+             ", finished_at = ? WHERE sweep_id = ? AND status = " + SqlName(JobStatus::kQueued));
+  s.Real(1, now);
+  s.Int(2, sweep_id);
+  return s.ok() && s.Step() == SQLITE_DONE ? Status::Ok() : Error("cancel queued jobs");
 }
 
 StatusOr<std::vector<JobRecord>> Store::ResumeCancelled(int64_t sweep_id) {

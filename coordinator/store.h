@@ -87,8 +87,15 @@ struct JobRecord {
   JobStatus status = JobStatus::kQueued;
   int64_t attempts = 0;
   int64_t episodes_stored = 0;
-  int64_t rung = 0;  // the last scheduler rung it reached: each one passed was a resume
+  int64_t rung = 0;        // the last scheduler rung it reached: each one passed was a resume
   int64_t retry_base = 0;  // its attempts when it was last retried (job_retries): spent before
+};
+
+// Jobs just stored, queued and never started: a sweep's ids in expansion order.
+struct QueuedJobs {
+  int64_t sweep_id = 0;
+  int64_t episodes = 0;  // each one's, its sweep's
+  std::vector<int64_t> ids;
 };
 
 class Store : public ResultsReader {
@@ -125,21 +132,19 @@ class Store : public ResultsReader {
   StatusOr<std::vector<JobRecord>> RetryFailed(int64_t sweep_id,
                                                const std::vector<int64_t>& job_ids, double now);
   // Stores a sweep and all its jobs (queued) in one transaction; returns the sweep id and, when
-  // `created` is given, fills it with the new jobs in expansion order.
+  // `created` is given, fills it with the new jobs' ids in expansion order.
   StatusOr<int64_t> CreateSweep(const NewSweep& sweep, const std::vector<JobSpec>& jobs,
-                                std::vector<JobRecord>* created = nullptr);
+                                QueuedJobs* created = nullptr);
 
   // Adds jobs (queued) to a sweep, after those it has, in one transaction; fills `created` as
   // CreateSweep does.
-  Status AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs,
-                 std::vector<JobRecord>* created);
+  Status AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs, QueuedJobs* created);
   // A search given more configurations (`mcsweep extend`): its stored file, identity and planned
   // jobs become those of `spec_text` (the same file with the larger count), it is active again,
   // and `jobs` (a random search's new configurations; none for a TPE search, whose batches come
   // later) are added after those it has; one transaction. Fills `created` as CreateSweep does.
   Status ExtendSweep(int64_t sweep_id, const std::string& spec_text, const std::string& identity,
-                     int64_t planned_jobs, const std::vector<JobSpec>& jobs,
-                     std::vector<JobRecord>* created);
+                     int64_t planned_jobs, const std::vector<JobSpec>& jobs, QueuedJobs* created);
   // The sweep's stored file replaced by `spec_text`, of the same identity (a limit changed).
   Status SetSpecText(int64_t sweep_id, const std::string& spec_text);
   // The history a search started from (NewSweep::warm), in order; none for most sweeps.
@@ -152,6 +157,12 @@ class Store : public ResultsReader {
 
   // Jobs still to run (queued, running or paused), oldest first.
   StatusOr<std::vector<JobRecord>> UnfinishedJobs();
+  // The jobs of `ids` (queued ones the table holds by id only), in that order; NotFound naming
+  // the first that is not stored.
+  StatusOr<std::vector<JobRecord>> JobRecords(const std::vector<int64_t>& ids);
+  // Every job of `sweep_id` the store holds queued, cancelled at `now` (its sweep's cancel: the
+  // jobs never started; those that ran are written one by one).
+  Status CancelQueued(int64_t sweep_id, double now);
   StatusOr<JobRecord> GetJob(int64_t job_id);
   // Where `job_id` runs now (job_devices), in words.
   Status SetDevices(int64_t job_id, const std::string& devices);
@@ -223,6 +234,8 @@ class Store : public ResultsReader {
   Status MarkOurs();
   // Version 1's jobs table rebuilt as version 2's, in one transaction.
   Status UpgradeFrom1();
+  // The job_counts table and its triggers, counted from the jobs there are, where missing.
+  Status AddJobCounts();
   // A job reached a final state: its checkpoint goes (unless `keep_checkpoint`: a cancelled job
   // resumes from it), and its sweep is done once none is left.
   Status Ended(int64_t job_id, bool keep_checkpoint = false);
@@ -230,10 +243,10 @@ class Store : public ResultsReader {
   Status InsertObjectives(int64_t sweep_id, const std::vector<Objective>& objectives);
   // Inserts the history a search started from, inside the caller's transaction.
   Status InsertWarmTrials(int64_t sweep_id, const std::vector<WarmTrial>& trials);
-  // Inserts `jobs` (queued) from position `first_index` on, inside the caller's transaction.
-  Status InsertJobs(int64_t sweep_id, int64_t first_index, const std::string& algorithm,
-                    int64_t episodes, const std::vector<JobSpec>& jobs,
-                    std::vector<JobRecord>* records);
+  // Inserts `jobs` (queued) from position `first_index` on, inside the caller's transaction;
+  // their ids are appended to `created`.
+  Status InsertJobs(int64_t sweep_id, int64_t first_index, const std::vector<JobSpec>& jobs,
+                    QueuedJobs* created);
   // IoError when the test hook fails `operation`, OK otherwise.
   Status Injected(std::string_view operation) const;
 

@@ -5,6 +5,7 @@
 
 #include "common/database/database_file.h"
 #include "common/database/objective_sql.h"
+#include "common/database/statement.h"
 #include "coordinator/store.h"
 
 namespace mcsweep {
@@ -125,6 +126,51 @@ CREATE TABLE IF NOT EXISTS checkpoints (
 );
 )sql";
 
+// Each sweep's jobs by status, kept by triggers in the same transaction as every change of a
+// job's status or episodes (whoever writes it): what status reads in a few rows, however many
+// jobs its sweeps have. A database made before it is counted once when first opened for writing.
+constexpr const char* kJobCountsTable = R"sql(
+CREATE TABLE job_counts (
+  sweep_id INTEGER NOT NULL,
+  status TEXT NOT NULL,
+  jobs INTEGER NOT NULL,
+  episodes INTEGER NOT NULL,  -- stored, in all
+  started INTEGER NOT NULL,   -- jobs with an episode stored
+  unrun INTEGER NOT NULL,     -- the episodes of their sweep's plan they have not stored, in all
+  PRIMARY KEY (sweep_id, status)
+) WITHOUT ROWID;
+CREATE TRIGGER job_counts_insert AFTER INSERT ON jobs BEGIN
+  %ADD_NEW%
+END;
+CREATE TRIGGER job_counts_update AFTER UPDATE OF sweep_id, status, episodes ON jobs BEGIN
+  UPDATE job_counts SET jobs = jobs - 1, episodes = episodes - OLD.episodes,
+    started = started - (OLD.episodes > 0),
+    unrun = unrun - MAX(0, (SELECT episodes_per_job FROM sweeps WHERE id = OLD.sweep_id)
+                           - OLD.episodes)
+    WHERE sweep_id = OLD.sweep_id AND status = OLD.status;
+  %ADD_NEW%
+END;
+CREATE TRIGGER job_counts_delete AFTER DELETE ON jobs BEGIN
+  UPDATE job_counts SET jobs = jobs - 1, episodes = episodes - OLD.episodes,
+    started = started - (OLD.episodes > 0),
+    unrun = unrun - MAX(0, (SELECT episodes_per_job FROM sweeps WHERE id = OLD.sweep_id)
+                           - OLD.episodes)
+    WHERE sweep_id = OLD.sweep_id AND status = OLD.status;
+END;
+INSERT INTO job_counts (sweep_id, status, jobs, episodes, started, unrun)
+  SELECT j.sweep_id, j.status, COUNT(*), SUM(j.episodes), SUM(j.episodes > 0),
+         SUM(MAX(0, s.episodes_per_job - j.episodes))
+  FROM jobs j JOIN sweeps s ON s.id = j.sweep_id GROUP BY j.sweep_id, j.status;
+)sql";
+
+constexpr const char* kAddNewJobCount =
+    R"sql(INSERT INTO job_counts (sweep_id, status, jobs, episodes, started, unrun)
+  VALUES (NEW.sweep_id, NEW.status, 1, NEW.episodes, NEW.episodes > 0,
+          MAX(0, (SELECT episodes_per_job FROM sweeps WHERE id = NEW.sweep_id) - NEW.episodes))
+  ON CONFLICT (sweep_id, status) DO UPDATE SET jobs = jobs + 1,
+    episodes = episodes + excluded.episodes, started = started + excluded.started,
+    unrun = unrun + excluded.unrun;)sql";
+
 // `sql` with the jobs table's columns in place of %JOBS%, and the statuses' names (from
 // common/job_status.h, the one table) in place of %QUEUED%, %ACTIVE% and %JOB_STATUSES%.
 std::string WithJobsTable(const char* sql) {
@@ -172,6 +218,7 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));
   MCSWEEP_RETURN_IF_ERROR(store->Exec(WithJobsTable(kSchemaTemplate).c_str()));
   MCSWEEP_RETURN_IF_ERROR(store->Exec(kModelTablesSql));
+  MCSWEEP_RETURN_IF_ERROR(store->AddJobCounts());
   MCSWEEP_RETURN_IF_ERROR(store->Exec(ObjectiveSchemaSql().c_str()));
   // The sweeps stored before objectives were keep the one their views ranked by.
   MCSWEEP_RETURN_IF_ERROR(store->Exec(
@@ -204,6 +251,24 @@ Status Store::UpgradeFrom1() {
   }
   scheduler_columns_ = true;
   return Status::Ok();
+}
+
+Status Store::AddJobCounts() {
+  Stmt has(db_, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'job_counts'");
+  if (!has.ok()) return Error("read the schema");
+  if (has.Step() == SQLITE_ROW) return Status::Ok();
+  std::string sql = kJobCountsTable;
+  const std::string add = kAddNewJobCount;
+  for (size_t at = sql.find("%ADD_NEW%"); at != std::string::npos; at = sql.find("%ADD_NEW%")) {
+    sql.replace(at, 9, add);
+  }
+  // The table, its triggers and the count of the jobs there are: all or nothing.
+  MCSWEEP_RETURN_IF_ERROR(Begin());
+  if (const Status s = Exec(sql.c_str()); !s.ok()) {
+    Rollback();
+    return s;
+  }
+  return Commit();
 }
 
 Status Store::MarkOurs() {

@@ -72,7 +72,7 @@ StatusOr<SweepPlanner::Submitted> SweepPlanner::Submit(const std::string& yaml,
   sweep.created_at = clock_();
   sweep.planned_jobs = spec->JobCount();
   sweep.objectives = spec->AllObjectives();
-  std::vector<JobRecord> created;
+  QueuedJobs created;
   auto id = store_.CreateSweep(sweep, *jobs, &created);
   if (!id.ok()) return Status::Internal(id.status().message());
   SetPlan(*id, *spec, file, sweep.episodes_per_job);
@@ -167,7 +167,7 @@ StatusOr<SweepPlanner::Extended> SweepPlanner::Extend(int64_t sweep_id, int64_t 
                                    std::to_string(grown->JobCount()) + " jobs, over the limit of " +
                                    std::to_string(max_jobs));
   }
-  std::vector<JobRecord> created;
+  QueuedJobs created;
   if (const Status s = store_.ExtendSweep(sweep_id, *text, CanonicalSpec(*grown), grown->JobCount(),
                                           added, &created);
       !s.ok()) {
@@ -527,7 +527,7 @@ void SweepPlanner::ProposeBatches() {
       jobs_.CancelSweep(sweep_id, &ignored);
       continue;
     }
-    std::vector<JobRecord> created;
+    QueuedJobs created;
     if (const Status s = store_.AddJobs(sweep_id, *jobs, &created); !s.ok()) {
       spdlog::warn("sweep {}: storing batch {} failed ({}); trying again", sweep_id, batch + 1,
                    s.message());

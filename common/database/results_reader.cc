@@ -59,6 +59,104 @@ Status ResultsReader::Error(const std::string& what) const {
 }
 
 StatusOr<std::vector<SweepCounts>> ResultsReader::Counts(int64_t sweep_id) {
+  std::vector<SweepCounts> out;
+  if (HasTable("job_counts")) {
+    MCSWEEP_RETURN_IF_ERROR(CountsFromSummary(sweep_id, &out));
+  } else {
+    MCSWEEP_RETURN_IF_ERROR(CountsFromJobs(sweep_id, &out));
+  }
+  // The searches their budgets ended: few, read at once.
+  if (!out.empty() && HasTable("search_ends")) {
+    Stmt ends(db_, "SELECT sweep_id, reason FROM search_ends WHERE ? = 0 OR sweep_id = ?");
+    if (!ends.ok()) return Error("search ends");
+    ends.Int(1, sweep_id);
+    ends.Int(2, sweep_id);
+    std::map<int64_t, std::string> reasons;
+    while (ends.Step() == SQLITE_ROW) reasons[ends.ColInt(0)] = ends.ColText(1);
+    for (SweepCounts& c : out) {
+      if (const auto it = reasons.find(c.sweep_id); it != reasons.end()) c.search_end = it->second;
+    }
+  }
+  if (sweep_id != 0 && out.empty()) {
+    return Status::NotFound("no sweep " + std::to_string(sweep_id));
+  }
+  return out;
+}
+
+Status ResultsReader::CountsFromSummary(int64_t sweep_id, std::vector<SweepCounts>* out) {
+  using J = JobStatus;
+  Stmt s(db_,
+         "SELECT s.id, s.name, s.algorithm, s.created_at, s.status, s.jobs, s.episodes_per_job, "
+         "c.status, c.jobs, c.episodes, c.started, c.unrun FROM sweeps s JOIN job_counts c ON "
+         "c.sweep_id = s.id WHERE (?1 = 0 OR s.id = ?1) AND c.jobs > 0 ORDER BY s.id");
+  if (!s.ok()) return Error("counts");
+  s.Int(1, sweep_id);
+  int64_t planned_jobs = 0, episodes_per_job = 0, jobs = 0;
+  bool to_come = false;  // its plan's jobs not stored yet count (an active or cancelled sweep)
+  bool active = false;
+  // A sweep's rows are read in turn; each ends with what its jobs still to come add.
+  const auto end_sweep = [&] {
+    if (out->empty()) return;
+    SweepCounts& c = out->back();
+    const int64_t later = std::max<int64_t>(planned_jobs - jobs, 0);
+    if (to_come) c.episodes_total += later * episodes_per_job;
+    c.to_propose = active ? later : 0;
+  };
+  while (s.Step() == SQLITE_ROW) {
+    const int64_t id = s.ColInt(0);
+    if (out->empty() || out->back().sweep_id != id) {
+      end_sweep();
+      SweepCounts c;
+      c.sweep_id = id;
+      c.name = s.ColText(1);
+      c.algorithm = s.ColText(2);
+      c.created_at = s.ColReal(3);
+      const SweepStatus status = s.ColSweepStatus(4);
+      active = status == SweepStatus::kActive;
+      to_come = active || status == SweepStatus::kCancelled;
+      planned_jobs = s.ColInt(5);
+      episodes_per_job = s.ColInt(6);
+      jobs = 0;
+      out->push_back(c);
+    }
+    SweepCounts& c = out->back();
+    const J status = s.ColJobStatus(7);
+    const int64_t n = s.ColInt(8), episodes = s.ColInt(9);
+    jobs += n;
+    c.episodes_stored += episodes;
+    c.episodes_total +=
+        status == J::kStopped || status == J::kFailed ? episodes : n * episodes_per_job;
+    switch (status) {
+      case J::kQueued:
+        c.queued += n;
+        c.interrupted += s.ColInt(10);
+        break;
+      case J::kRunning:
+        c.running += n;
+        break;
+      case J::kPaused:
+        c.paused += n;
+        break;
+      case J::kDone:
+        c.done += n;
+        break;
+      case J::kFailed:
+        c.failed += n;
+        c.failed_unrun += s.ColInt(11);
+        break;
+      case J::kCancelled:
+        c.cancelled += n;
+        break;
+      case J::kStopped:
+        c.stopped += n;
+        break;
+    }
+  }
+  end_sweep();
+  return Status::Ok();
+}
+
+Status ResultsReader::CountsFromJobs(int64_t sweep_id, std::vector<SweepCounts>* out) {
   using J = JobStatus;
   // The count of the sweep's jobs of a status.
   const auto sum = [](JobStatus st) { return "SUM(j.status = " + SqlName(st) + ")"; };
@@ -89,7 +187,6 @@ StatusOr<std::vector<SweepCounts>> ResultsReader::Counts(int64_t sweep_id) {
   if (!s.ok()) return Error("counts");
   s.Int(1, sweep_id);
   s.Int(2, sweep_id);
-  std::vector<SweepCounts> out;
   while (s.Step() == SQLITE_ROW) {
     SweepCounts c;
     c.sweep_id = s.ColInt(0);
@@ -108,24 +205,9 @@ StatusOr<std::vector<SweepCounts>> ResultsReader::Counts(int64_t sweep_id) {
     c.to_propose = s.ColInt(13);
     c.interrupted = s.ColInt(14);
     c.failed_unrun = s.ColInt(15);
-    out.push_back(c);
+    out->push_back(c);
   }
-  // The searches their budgets ended: few, read at once.
-  if (!out.empty() && HasTable("search_ends")) {
-    Stmt ends(db_, "SELECT sweep_id, reason FROM search_ends WHERE ? = 0 OR sweep_id = ?");
-    if (!ends.ok()) return Error("search ends");
-    ends.Int(1, sweep_id);
-    ends.Int(2, sweep_id);
-    std::map<int64_t, std::string> reasons;
-    while (ends.Step() == SQLITE_ROW) reasons[ends.ColInt(0)] = ends.ColText(1);
-    for (SweepCounts& c : out) {
-      if (const auto it = reasons.find(c.sweep_id); it != reasons.end()) c.search_end = it->second;
-    }
-  }
-  if (sweep_id != 0 && out.empty()) {
-    return Status::NotFound("no sweep " + std::to_string(sweep_id));
-  }
-  return out;
+  return Status::Ok();
 }
 
 StatusOr<std::vector<JobSteps>> ResultsReader::UnfinishedJobSteps(int64_t sweep_id) {

@@ -148,6 +148,10 @@ class ResultsReader {
   Status Error(const std::string& what) const;
   // Whether the file has table `name` (a version-2 file read as it is has no models).
   bool HasTable(const char* name);
+  // Counts() from the job_counts table (a few rows a sweep), or from every job (a file made
+  // before it, opened read-only); appended to `out`.
+  Status CountsFromSummary(int64_t sweep_id, std::vector<SweepCounts>* out);
+  Status CountsFromJobs(int64_t sweep_id, std::vector<SweepCounts>* out);
   // An SQL query of the objectives (position, kind, metric, mode, last_episodes, over_seeds) of
   // the sweep whose id is the SQL expression `sweep`.
   std::string ObjectivesOf(const std::string& sweep);

@@ -28,6 +28,18 @@ int64_t TrueSteps(int64_t from, int64_t to) {
   return s;
 }
 
+// One entry for many jobs alike (a million queued that never ran) costs what they would one by
+// one.
+TEST(EtaTest, AnEntryForJobsAlikeCountsThemAll) {
+  std::vector<JobSteps> one_by_one(1000, JobSteps{100, 0, 0, 0, NAN});
+  one_by_one.push_back({100, 50, 50, 5000, 80.0});
+  const std::vector<JobSteps> counted = {{100, 0, 0, 0, NAN, 1000}, {100, 50, 50, 5000, 80.0}};
+  const std::vector<int64_t> whole = {9000, 11000};
+  ASSERT_TRUE(RemainingSteps(one_by_one, whole).has_value());
+  EXPECT_DOUBLE_EQ(*RemainingSteps(counted, whole), *RemainingSteps(one_by_one, whole));
+  EXPECT_DOUBLE_EQ(*RemainingSteps(counted, whole), 1000 * 10000.0 + 50 * 80.0);
+}
+
 TEST(EtaTest, TheStepsLeftFollowEachJobsRecentCostNotItsEarlyOne) {
   // 8% in: episodes per second so far would put the rest at 12 times what is left (the early
   // episodes cost 20 times the late ones); the recent cost is within a factor 2 of the truth.

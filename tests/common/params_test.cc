@@ -22,6 +22,28 @@ std::string ParseError(const std::string& name, const std::string& text) {
   return v.ok() ? "" : v.status().message();
 }
 
+// Copies share their values until one changes (a sweep's seeds hold one map): a change to a
+// copy is its own, and the others keep theirs and their text.
+TEST(ParamsTest, ACopyIsItsOwnOnceChanged) {
+  const auto specs = Specs();
+  auto set = ResolveParams("t", specs, {{"alpha", 0.25}});
+  ASSERT_TRUE(set.ok());
+  const ParamSet a = *set;
+  ParamSet b = a;
+  EXPECT_TRUE(b.SharesValuesWith(a));
+  EXPECT_EQ(b.ToJson(), a.ToJson());
+  b.Set("alpha", 0.75);
+  EXPECT_FALSE(b.SharesValuesWith(a));
+  EXPECT_EQ(a.Double("alpha"), 0.25);
+  EXPECT_EQ(b.Double("alpha"), 0.75);
+  ParamSet c = a;
+  c.Erase("bins");
+  EXPECT_TRUE(a.Has("bins"));
+  EXPECT_FALSE(c.Has("bins"));
+  EXPECT_FALSE(ParamSet().SharesValuesWith(ParamSet()));
+  EXPECT_TRUE(ParamSet().values().empty());
+}
+
 TEST(ParamsTest, ParsesEachType) {
   const auto specs = Specs();
   EXPECT_EQ(std::get<double>(*ParseParamValue(specs[0], "0.25")), 0.25);
@@ -37,20 +59,16 @@ TEST(ParamsTest, ParsesEachType) {
 
 TEST(ParamsTest, OpenLowerBoundRejectsTheBoundItself) {
   EXPECT_EQ(ParseError("alpha", "0"), "expected a real number in (0, 1], got 0");
-  EXPECT_EQ(ParseError("alpha", "1.5"),
-            "expected a real number in (0, 1], got 1.5");
+  EXPECT_EQ(ParseError("alpha", "1.5"), "expected a real number in (0, 1], got 1.5");
 }
 
 TEST(ParamsTest, WrongTypesSayWhatIsAllowedAndWhatCame) {
-  EXPECT_EQ(ParseError("alpha", "fast"),
-            "expected a real number in (0, 1], got 'fast'");
-  EXPECT_EQ(ParseError("bins", "2.5"),
-            "expected an integer in [2, 1000], got '2.5'");
+  EXPECT_EQ(ParseError("alpha", "fast"), "expected a real number in (0, 1], got 'fast'");
+  EXPECT_EQ(ParseError("bins", "2.5"), "expected an integer in [2, 1000], got '2.5'");
   EXPECT_EQ(ParseError("bins", "1"), "expected an integer in [2, 1000], got 1");
   EXPECT_EQ(ParseError("policy", "softmax"),
             "expected one of epsilon_greedy, greedy, random, got 'softmax'");
-  EXPECT_EQ(ParseError("double_dqn", "maybe"),
-            "expected true or false, got 'maybe'");
+  EXPECT_EQ(ParseError("double_dqn", "maybe"), "expected true or false, got 'maybe'");
   EXPECT_EQ(ParseError("hidden", "[]"),
             "expected a list of integers, each [1, 4096], got an empty list");
   EXPECT_NE(ParseError("hidden", "[24, 0]").find("got [24, 0]"), std::string::npos);
@@ -110,8 +128,11 @@ namespace mcsweep {
 namespace {
 
 TEST(ParamsJsonTest, ReadsBackWhatToJsonWrites) {
-  auto set = ResolveParams("t", Specs(), {{"alpha", 0.1 + 0.2}, {"hidden", std::vector<int64_t>{7}},
-                                          {"policy", std::string("greedy")}, {"double_dqn", true}});
+  auto set = ResolveParams("t", Specs(),
+                           {{"alpha", 0.1 + 0.2},
+                            {"hidden", std::vector<int64_t>{7}},
+                            {"policy", std::string("greedy")},
+                            {"double_dqn", true}});
   ASSERT_TRUE(set.ok());
   auto back = ParamSetFromJson("t", Specs(), set->ToJson());
   ASSERT_TRUE(back.ok()) << back.status().message();

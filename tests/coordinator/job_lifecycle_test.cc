@@ -272,6 +272,53 @@ scheduler:
   window: 1
 )";
 
+// A sweep's new jobs are held by id until they start: the table reads from the store only
+// the few it reaches (at most 64 at a time), counts the rest, and holds them so again after a
+// restart; a cancel ends them all in the store at once.
+TEST_F(JobLifecycleTest, QueuedJobsAreHeldByIdUntilTheyStart) {
+  const int64_t sweep = Submit(R"(name: many
+algorithm: qlearning
+episodes: 4
+repeats: 500
+parameters:
+  alpha: [0.1, 0.2]
+)");
+  const JobTable& table = coordinator_->jobs();
+  EXPECT_EQ(table.held_by_id(), 1000u);
+  EXPECT_EQ(table.queued(), 1000u);
+  EXPECT_EQ(table.JobsIn(sweep), 1000u);
+  EXPECT_EQ(InMemory(1), nullptr);
+  auto w = Worker("w1", 2);
+  const auto started = Join(*w);
+  ASSERT_EQ(started.size(), 2u);
+  EXPECT_EQ(started[0].job_id(), 1);
+  EXPECT_EQ(started[1].job_id(), 2);
+  EXPECT_EQ(started[0].params_json(), store_->GetJob(1)->job.params_json);
+  EXPECT_EQ(started[1].seed(), store_->GetJob(2)->job.seed);
+  EXPECT_EQ(table.held_by_id(), 1000u - 64u) << "the first 64 were read, not all";
+  EXPECT_EQ(table.JobsIn(sweep), 1000u);
+  EXPECT_EQ(InMemory(64)->state, JobState::kQueued);
+  EXPECT_EQ(InMemory(65), nullptr);
+  // Its ETA counts the jobs held by id as whole jobs of its sweep.
+  const std::vector<JobSteps> costs = table.Costs(sweep);
+  ASSERT_EQ(costs.size(), 65u);
+  EXPECT_EQ(costs.back().count, 936);
+  EXPECT_EQ(costs.back().planned, 4);
+
+  Restart({w.get()});
+  const JobTable& again = coordinator_->jobs();
+  EXPECT_EQ(again.held_by_id(), 998u) << "after a restart, all that never started";
+  EXPECT_EQ(again.JobsIn(sweep), 1000u);
+
+  EXPECT_EQ(Cancel(sweep).cancelled(), 998);
+  Round();
+  EXPECT_EQ(again.held_by_id(), 0u);
+  EXPECT_EQ(Stored(500), JobStatus::kCancelled);
+  EXPECT_EQ(Stored(1000), JobStatus::kCancelled);
+  // With the 2 that ran, leased since the restart: cancelled at once.
+  EXPECT_EQ(Status().sweeps(0).cancelled(), 1000);
+}
+
 TEST_F(JobLifecycleTest, AtARungJobsPauseUntilItIsCompleteThenTheBestGoesOnFromItsCheckpoint) {
   Submit(kHalving);
   auto w = Worker("w", 2);
@@ -1303,7 +1350,7 @@ class FailedTransitionTest : public JobLifecycleTest,
 class QueuedWriteFails : public FailedTransitionTest {};
 // Written by `mark finished`.
 class FinishedWriteFails : public FailedTransitionTest {};
-// Written by `mark sweep cancelled` and `mark finished`.
+// Written by `mark sweep cancelled` and `cancel queued` (jobs never started).
 class CancelWriteFails : public FailedTransitionTest {};
 // Written by `mark running`, before the assignment goes out.
 class RunningWriteFails : public FailedTransitionTest {};
@@ -1415,7 +1462,7 @@ INSTANTIATE_TEST_SUITE_P(EachStoreCall, QueuedWriteFails,
 INSTANTIATE_TEST_SUITE_P(EachStoreCall, FinishedWriteFails,
                          ::testing::Values("begin", "mark finished", "commit"), OperationName);
 INSTANTIATE_TEST_SUITE_P(EachStoreCall, CancelWriteFails,
-                         ::testing::Values("begin", "mark sweep cancelled", "mark finished",
+                         ::testing::Values("begin", "mark sweep cancelled", "cancel queued",
                                            "commit"),
                          OperationName);
 INSTANTIATE_TEST_SUITE_P(EachStoreCall, RunningWriteFails,

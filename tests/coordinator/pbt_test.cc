@@ -292,7 +292,9 @@ class PbtStoreTest : public ::testing::Test {
     sweep.episodes_per_job = 100;
     std::vector<JobSpec> specs(2);
     for (JobSpec& j : specs) j.params = *ResolveParams("dqn", Params(), {});
-    ASSERT_TRUE(store_->CreateSweep(sweep, specs, &jobs).ok());
+    QueuedJobs created;
+    ASSERT_TRUE(store_->CreateSweep(sweep, specs, &created).ok());
+    jobs = *store_->JobRecords(created.ids);
   }
   std::unique_ptr<Store> store_;
   std::vector<JobRecord> jobs;

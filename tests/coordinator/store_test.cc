@@ -69,19 +69,25 @@ std::string QueryText(const std::string& path, const std::string& sql) {
 TEST(StoreTest, CreatesASweepWithQueuedJobsInOrder) {
   auto store = Store::Open(":memory:");
   ASSERT_TRUE(store.ok()) << store.status().message();
-  std::vector<JobRecord> created;
+  QueuedJobs created;
   auto id = (*store)->CreateSweep(Sweep(), Jobs(3), &created);
   ASSERT_TRUE(id.ok()) << id.status().message();
   auto jobs = (*store)->UnfinishedJobs();
   ASSERT_TRUE(jobs.ok());
   ASSERT_EQ(jobs->size(), 3u);
-  ASSERT_EQ(created.size(), 3u);
+  ASSERT_EQ(created.ids.size(), 3u);
+  EXPECT_EQ(created.sweep_id, *id);
+  EXPECT_EQ(created.episodes, (*jobs)[0].job.episodes);
+  auto read = (*store)->JobRecords(created.ids);
+  ASSERT_TRUE(read.ok()) << read.status().message();
   for (size_t i = 0; i < 3; ++i) {
-    EXPECT_EQ(created[i].job.id, (*jobs)[i].job.id);
-    EXPECT_EQ(created[i].job.params_json, (*jobs)[i].job.params_json);
-    EXPECT_EQ(created[i].job.seed, (*jobs)[i].job.seed);
-    EXPECT_EQ(created[i].job.episodes, (*jobs)[i].job.episodes);
+    EXPECT_EQ(created.ids[i], (*jobs)[i].job.id);
+    EXPECT_EQ((*read)[i].job.id, (*jobs)[i].job.id);
+    EXPECT_EQ((*read)[i].job.params_json, (*jobs)[i].job.params_json);
+    EXPECT_EQ((*read)[i].job.seed, (*jobs)[i].job.seed);
+    EXPECT_EQ((*read)[i].job.episodes, (*jobs)[i].job.episodes);
   }
+  EXPECT_EQ((*store)->JobRecords({created.ids[0], 999}).status().code(), Status::Code::kNotFound);
   EXPECT_EQ((*jobs)[0].status, JobStatus::kQueued);
   EXPECT_EQ((*jobs)[0].job.algorithm, "qlearning");
   EXPECT_EQ((*jobs)[2].job.seed, 2u);
@@ -680,6 +686,106 @@ TEST(StoreTest, ADeletedFileIsNoticed) {
   const Status s = (*store)->CheckFileStillThere();
   EXPECT_EQ(s.code(), Status::Code::kIoError);
   EXPECT_NE(s.message().find("'" + path + "' was deleted or moved"), std::string::npos);
+}
+
+// Status reads each sweep's counts from job_counts, which triggers keep in step with every job
+// write. After every kind of write, they are what counting the jobs themselves gives: the
+// same file with the table taken away, read-only (the path a file made before it takes), and
+// that file opened for writing again (its jobs counted into a new table).
+TEST(StoreTest, TheJobCountsTableCountsWhatTheJobsSay) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "c.db").string();
+  std::vector<SweepCounts> fast;
+  {
+    auto store = Store::Open(path);
+    ASSERT_TRUE(store.ok()) << store.status().message();
+    Store& s = **store;
+    NewSweep search = Sweep("name: search");
+    search.planned_jobs = 9;  // 3 stored, 6 still to come
+    const int64_t a = *s.CreateSweep(Sweep(), Jobs(6));
+    const int64_t b = *s.CreateSweep(search, Jobs(3));
+    const int64_t c = *s.CreateSweep(Sweep("name: cancelled"), Jobs(4));
+    ASSERT_TRUE(s.MarkRunning(1, "w", 1, 1).ok());
+    ASSERT_TRUE(s.InsertEpisodes(1, Rows(0, 10)).ok());
+    ASSERT_TRUE(s.MarkFinished(1, JobStatus::kDone, "", 2).ok());
+    ASSERT_TRUE(s.MarkRunning(2, "w", 1, 1).ok());
+    ASSERT_TRUE(s.InsertEpisodes(2, Rows(0, 3)).ok());
+    ASSERT_TRUE(s.MarkFinished(2, JobStatus::kFailed, "boom", 2).ok());
+    ASSERT_TRUE(s.MarkRunning(3, "w", 1, 1).ok());
+    ASSERT_TRUE(s.InsertEpisodes(3, Rows(0, 4)).ok());
+    ASSERT_TRUE(s.MarkQueued(3, 1).ok());  // interrupted, to resume
+    ASSERT_TRUE(s.MarkRunning(4, "w", 1, 1).ok());
+    ASSERT_TRUE(s.InsertEpisodes(4, Rows(0, 5)).ok());
+    ASSERT_TRUE(s.MarkStopped(4, 1, "rung", 3).ok());
+    ASSERT_TRUE(s.MarkRunning(5, "w", 1, 1).ok());
+    ASSERT_TRUE(s.InsertEpisodes(5, Rows(0, 2)).ok());
+    ASSERT_TRUE(s.MarkPaused(5, 1).ok());
+    ASSERT_TRUE(s.MarkRunning(7, "w", 1, 1).ok());  // sweep b's first: running
+    ASSERT_TRUE(s.InsertEpisodes(7, Rows(0, 6)).ok());
+    ASSERT_TRUE(s.MarkRunning(10, "w", 1, 1).ok());
+    ASSERT_TRUE(s.InsertEpisodes(10, Rows(0, 1)).ok());
+    ASSERT_TRUE(s.MarkFinished(10, JobStatus::kCancelled, "", 3).ok());
+    ASSERT_TRUE(s.Begin().ok());
+    ASSERT_TRUE(s.MarkSweepCancelled(c).ok());
+    ASSERT_TRUE(s.CancelQueued(c, 4).ok());
+    ASSERT_TRUE(s.Commit().ok());
+    ASSERT_TRUE(s.RetryFailed(a, {}, 5).ok());  // job 2 queued again from episode 0
+    ASSERT_TRUE(s.MarkRunning(2, "w", 2, 6).ok());
+    ASSERT_TRUE(s.InsertEpisodes(2, Rows(0, 7)).ok());
+    ASSERT_TRUE(s.MarkFinished(2, JobStatus::kFailed, "boom again", 7).ok());
+    auto counts = s.Counts(0);
+    ASSERT_TRUE(counts.ok()) << counts.status().message();
+    fast = *counts;
+    ASSERT_EQ(fast.size(), 3u);
+    EXPECT_EQ(fast[0].sweep_id, a);
+    EXPECT_EQ(fast[0].done, 1);
+    EXPECT_EQ(fast[0].failed, 1);
+    EXPECT_EQ(fast[0].failed_unrun, 3);
+    EXPECT_EQ(fast[0].interrupted, 1);
+    EXPECT_EQ(fast[0].queued, 2);  // job 3, interrupted, and job 6
+    EXPECT_EQ(fast[0].stopped, 1);
+    EXPECT_EQ(fast[0].paused, 1);
+    EXPECT_EQ(fast[0].episodes_stored, 10 + 7 + 4 + 5 + 2);
+    EXPECT_EQ(fast[1].sweep_id, b);
+    EXPECT_EQ(fast[1].to_propose, 6);
+    EXPECT_EQ(fast[1].running, 1);
+    EXPECT_EQ(fast[2].cancelled, 4);
+  }
+  const std::string old = (dir.path() / "old.db").string();
+  std::filesystem::copy_file(path, old);
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(old.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db,
+                           "DROP TRIGGER job_counts_insert; DROP TRIGGER job_counts_update; "
+                           "DROP TRIGGER job_counts_delete; DROP TABLE job_counts;",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  const auto same = [&fast](const std::vector<SweepCounts>& slow, const std::string& how) {
+    ASSERT_EQ(slow.size(), fast.size()) << how;
+    for (size_t i = 0; i < slow.size(); ++i) {
+      const SweepCounts &f = fast[i], &c = slow[i];
+      EXPECT_EQ(c.sweep_id, f.sweep_id) << how;
+      EXPECT_EQ(c.name, f.name) << how;
+      EXPECT_EQ(std::vector<int64_t>({c.queued, c.running, c.done, c.failed, c.cancelled, c.paused,
+                                      c.stopped, c.to_propose, c.episodes_stored, c.episodes_total,
+                                      c.failed_unrun, c.interrupted}),
+                std::vector<int64_t>({f.queued, f.running, f.done, f.failed, f.cancelled, f.paused,
+                                      f.stopped, f.to_propose, f.episodes_stored, f.episodes_total,
+                                      f.failed_unrun, f.interrupted}))
+          << how << ", sweep " << c.sweep_id;
+    }
+  };
+  {
+    auto reader = ResultsReader::Open(old);
+    ASSERT_TRUE(reader.ok()) << reader.status().message();
+    same(*(*reader)->Counts(0), "counted from the jobs");
+  }
+  auto reopened = Store::Open(old);
+  ASSERT_TRUE(reopened.ok()) << reopened.status().message();
+  same(*(*reopened)->Counts(0), "counted into a new table");
 }
 
 }  // namespace

@@ -281,7 +281,7 @@ TEST_F(SweepPlannerTest, ASearchStartsFromAnEarlierSweepKeptInItsOwnDatabase) {
     sweep.algorithm = "qlearning";
     sweep.spec_text = "x";
     sweep.episodes_per_job = 4;
-    std::vector<JobRecord> created;
+    QueuedJobs created;
     ASSERT_TRUE((*old)->CreateSweep(sweep, jobs, &created).ok());
     for (size_t i = 0; i < 3; ++i) {
       std::vector<EpisodeResult> rows(4);
@@ -290,8 +290,8 @@ TEST_F(SweepPlannerTest, ASearchStartsFromAnEarlierSweepKeptInItsOwnDatabase) {
         rows[e].total_reward = -10.0 * static_cast<double>(i + 1);
         rows[e].steps = 10;
       }
-      ASSERT_TRUE((*old)->InsertEpisodes(created[i].job.id, rows).ok());
-      ASSERT_TRUE((*old)->MarkFinished(created[i].job.id, JobStatus::kDone, "", 0).ok());
+      ASSERT_TRUE((*old)->InsertEpisodes(created.ids[i], rows).ok());
+      ASSERT_TRUE((*old)->MarkFinished(created.ids[i], JobStatus::kDone, "", 0).ok());
     }
   }
   const std::string file = Search("start_from: {db: " + old_db + ", sweep: 1}\n");
