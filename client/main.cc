@@ -199,6 +199,9 @@ Command RunCommand(CLI::App& app, mcsweep::RunOptions& o) {
   cmd->add_flag("--new", o.force_new, "store the sweep again even if it was run before");
   cmd->add_flag("--retry-failed", o.retry_failed,
                 "the sweep run before: its failed jobs run again from episode 0");
+  cmd->add_flag("--all", o.all,
+                "end with a row for every job (a sweep of more than 200 ends with its 10 best "
+                "configurations)");
   cmd->footer(
       "Example: mcsweep run deploy/sweeps/qlearning-alpha.yaml, then mcsweep results 1\n"
       "Run it again to resume it; Ctrl-C stops it with everything stored kept.");

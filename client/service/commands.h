@@ -68,6 +68,7 @@ struct RunOptions {
   int threads = 0;  // 0: the machine's cores
   bool force_new = false;
   bool retry_failed = false;  // the sweep found again: its failed jobs run again from episode 0
+  bool all = false;  // end with a row a job however many there are (else past 200, the best 10)
   int64_t max_jobs = 100000;
   std::vector<std::string> programs;  // "NAME=COMMAND": the user's programs its worker runs
 };

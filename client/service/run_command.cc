@@ -19,6 +19,7 @@
 #include "client/service/commands.h"
 #include "client/service/embedded.h"
 #include "client/service/model_check.h"
+#include "common/score.h"
 #include "common/sweep_expansion.h"
 #include "common/text.h"
 #include "common/wire_records.h"
@@ -172,6 +173,11 @@ StatusOr<bool> Follow(EmbeddedService& service, int64_t sweep_id, const std::ato
   }
 }
 
+// A sweep of more jobs than this ends with its best configurations (kRunBest of them), not a
+// row a job, unless --all.
+constexpr size_t kRunJobRows = 200;
+constexpr int64_t kRunBest = 10;
+
 // The results table on `out` and the closing line on `err`; the exit code.
 int Summarise(Store& store, int64_t sweep_id, const RunOptions& options, double seconds,
               bool interrupted, std::ostream& out, std::ostream& err) {
@@ -181,7 +187,18 @@ int Summarise(Store& store, int64_t sweep_id, const RunOptions& options, double 
   if (!objectives.ok()) {
     return Fail(err, "run", objectives.status().WithContext("reading the objectives"));
   }
-  out << FormatResults(*results, "table", objectives->front());
+  const Objective& objective = objectives->front();
+  if (options.all || results->size() <= kRunJobRows) {
+    out << FormatResults(*results, "table", objective);
+  } else {
+    // A row a job would bury the answer: the best configurations, and where the rest are.
+    const size_t configs = ScoreConfigurations(*results, objective).size();
+    out << FormatByConfig(*results, "table", SweptParameters(*results), objective, kRunBest);
+    out << fmt::format(
+        "(the best {} of {} configurations; every job: mcsweep results {} or run --all; every "
+        "configuration: mcsweep results {} --by-config)\n",
+        std::min<size_t>(kRunBest, configs), configs, sweep_id, sweep_id);
+  }
   auto counts = store.Counts(sweep_id);
   if (!counts.ok()) return Fail(err, "run", counts.status().WithContext("reading the counts"));
   const SweepCounts& c = counts->front();

@@ -24,3 +24,9 @@ target_link_libraries(mcsweep_search_quality PRIVATE mcsweep::common)
 add_executable(mcsweep_single_quality single_objective_quality.cc)
 mcsweep_target_defaults(mcsweep_single_quality)
 target_link_libraries(mcsweep_single_quality PRIVATE mcsweep::common)
+
+# One coordinator at a million jobs: submit, status and results (docs/performance.md).
+add_executable(mcsweep_scale_bench scale_bench.cc)
+mcsweep_target_defaults(mcsweep_scale_bench)
+target_link_libraries(mcsweep_scale_bench PRIVATE mcsweep::coordinator mcsweep_client_query
+  mcsweep::worker benchmark::benchmark spdlog::spdlog)

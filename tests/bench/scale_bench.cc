@@ -1,0 +1,256 @@
+// One coordinator at a million jobs, each figure beside its bare limit in the same run:
+// - a 1,000,000-job sweep submitted to a real coordinator until a worker holds its first job
+//   (parsed, checked, expanded, stored, queued), against the same rows through a bare batched
+//   SQLite insert; the coordinator's memory growth in the counters;
+// - `status` of that sweep through the coordinator (a StatusQuery round trip);
+// - `results --by-config` and `results --top 10` of a million jobs done (one episode each), as
+//   the command runs them on the database, against reading the same rows with one bare query.
+#include <benchmark/benchmark.h>
+#include <spdlog/spdlog.h>
+#include <sqlite3.h>
+#include <sys/resource.h>
+
+#include <atomic>
+#include <filesystem>
+#include <sstream>
+#include <thread>
+
+#include "client/query/commands.h"
+#include "common/transport.h"
+#include "coordinator/coordinator.h"
+#include "coordinator/store.h"
+#include "tests/bench/ratio_reporter.h"
+#include "tests/testutil.h"
+#include "worker/trainer.h"
+
+namespace mcsweep {
+namespace {
+
+constexpr int64_t kJobs = 1000000;
+
+// 1,000 configurations x 1,000 seeds of one-episode Q-learning jobs.
+const std::string kMillionJobs =
+    "name: million\nalgorithm: qlearning\nepisodes: 1\nmax_steps: 20\nrepeats: 1000\n"
+    "parameters:\n"
+    "  alpha: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]\n"
+    "  gamma: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]\n"
+    "  bins: [10, 12, 14, 16, 18, 20, 22, 24, 26, 28]\n";
+
+AlgorithmParams Algorithms() {
+  AlgorithmParams out;
+  for (const TrainerInfo& t : Trainers()) out[t.name] = t.params;
+  return out;
+}
+
+long RssKb() {
+  long rss = 0;
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);) {
+    if (line.rfind("VmRSS:", 0) == 0) rss = std::stol(line.substr(6));
+  }
+  return rss;
+}
+
+long PeakRssKb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss;
+}
+
+// The bare limit of a submit: a million job rows (the same columns and a parameter text each)
+// through one prepared INSERT in one transaction, into a table with the same index.
+void BM_BareInsertOfAMillionJobRows(benchmark::State& state) {
+  for (auto _ : state) {
+    test::TempDir dir;
+    sqlite3* db = nullptr;
+    sqlite3_open((dir.path() / "bare.db").c_str(), &db);
+    sqlite3_exec(db,
+                 "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; CREATE TABLE jobs (id "
+                 "INTEGER PRIMARY KEY, sweep_id INTEGER NOT NULL, idx INTEGER NOT NULL, params "
+                 "TEXT NOT NULL, seed INTEGER NOT NULL, status TEXT NOT NULL DEFAULT 'queued', "
+                 "UNIQUE (sweep_id, idx)); CREATE INDEX by_status ON jobs(sweep_id, status);",
+                 nullptr, nullptr, nullptr);
+    sqlite3_exec(db, "BEGIN", nullptr, nullptr, nullptr);
+    sqlite3_stmt* ins = nullptr;
+    sqlite3_prepare_v2(db, "INSERT INTO jobs (sweep_id, idx, params, seed) VALUES (1, ?, ?, ?)", -1,
+                       &ins, nullptr);
+    const std::string params =
+        R"({"alpha":0.1,"bins":10,"episodes":1,"epsilon":0.1,"gamma":0.1,"max_steps":20})";
+    for (int64_t i = 0; i < kJobs; ++i) {
+      sqlite3_reset(ins);
+      sqlite3_bind_int64(ins, 1, i);
+      sqlite3_bind_text(ins, 2, params.data(), static_cast<int>(params.size()), SQLITE_STATIC);
+      sqlite3_bind_int64(ins, 3, i % 1000);
+      sqlite3_step(ins);
+    }
+    sqlite3_finalize(ins);
+    sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  state.SetItemsProcessed(state.iterations() * kJobs);
+}
+BENCHMARK(BM_BareInsertOfAMillionJobRows)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// A coordinator holding the million-job sweep, for the status benchmark after the submit.
+struct Held {
+  test::TempDir dir;
+  std::unique_ptr<Store> store;
+  TransportContext ctx;
+  std::unique_ptr<Coordinator> coordinator;
+  std::atomic<bool> stop{false};
+  std::thread loop;
+  std::string endpoint = "inproc://scale-bench";
+  ~Held() {
+    stop = true;
+    if (loop.joinable()) loop.join();
+  }
+};
+Held& TheCoordinator() {
+  static Held held;
+  return held;
+}
+
+// Submitted to a real coordinator (its store on disk) until a worker holds the first job.
+void BM_SubmitAMillionJobsToTheFirstStart(benchmark::State& state) {
+  Held& h = TheCoordinator();
+  const long rss_before = RssKb();
+  const long peak_before = PeakRssKb();
+  for (auto _ : state) {
+    h.store = std::move(*Store::Open((h.dir.path() / "million.db").string()));
+    CoordinatorOptions options;
+    options.max_jobs = kJobs;
+    h.coordinator = std::make_unique<Coordinator>(h.ctx, *h.store, Algorithms(), options);
+    (void)h.coordinator->Bind(h.endpoint);
+    h.loop = std::thread([&h] { (void)h.coordinator->Run(h.stop); });
+    DealerSocket worker(h.ctx, "scale-worker");
+    (void)worker.Connect(h.endpoint);
+    wire::Envelope hb;
+    hb.mutable_heartbeat()->set_slots(1);
+    hb.mutable_heartbeat()->set_worker("scale-worker");
+    worker.Send(EncodeEnvelope(hb));
+    wire::Envelope submit;
+    submit.mutable_submit()->set_spec_yaml(kMillionJobs);
+    auto reply = Request(h.ctx, h.endpoint, submit, 120000);
+    if (!reply.ok()) state.SkipWithError(reply.status().message().c_str());
+    bool started = false;
+    for (int i = 0; i < 1200 && !started; ++i) {
+      auto frame = worker.Receive(100);
+      wire::Envelope e;
+      started = frame && DecodeEnvelope(*frame, &e) && e.has_assignment();
+    }
+    if (!started) state.SkipWithError("no job started");
+  }
+  state.counters["rss_growth_MB"] = static_cast<double>(RssKb() - rss_before) / 1024.0;
+  state.counters["peak_rss_growth_MB"] = static_cast<double>(PeakRssKb() - peak_before) / 1024.0;
+  state.SetItemsProcessed(state.iterations() * kJobs);
+}
+BENCHMARK(BM_SubmitAMillionJobsToTheFirstStart)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
+
+// `status` of the million-job sweep: a StatusQuery round trip to that coordinator.
+void BM_StatusOfAMillionJobSweep(benchmark::State& state) {
+  Held& h = TheCoordinator();
+  if (!h.coordinator) return state.SkipWithError("no coordinator");
+  for (auto _ : state) {
+    wire::Envelope q;
+    q.mutable_status_query()->set_sweep_id(1);
+    auto reply = Request(h.ctx, h.endpoint, q, 10000);
+    if (!reply.ok() || reply->status_reply().sweeps_size() != 1 ||
+        reply->status_reply().sweeps(0).queued() + reply->status_reply().sweeps(0).running() !=
+            kJobs) {
+      state.SkipWithError("wrong status");
+    }
+  }
+}
+BENCHMARK(BM_StatusOfAMillionJobSweep)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// A database of the million jobs done, one episode each (a reward per configuration and seed).
+const std::string& DoneMillion() {
+  static test::TempDir dir;
+  static const std::string path = [] {
+    const std::string p = (dir.path() / "done.db").string();
+    auto store = Store::Open(p);
+    auto parsed = ParseSweepSpec(kMillionJobs, "million.yaml", Algorithms());
+    auto jobs = ExpandSweep(*parsed, "million.yaml", Algorithms(), kJobs);
+    NewSweep sweep{"million", "qlearning", kMillionJobs, 1, 0, 0, "", {}, {}};
+    (void)(*store)->CreateSweep(sweep, *jobs);
+    store->reset();
+    sqlite3* db = nullptr;
+    sqlite3_open(p.c_str(), &db);
+    sqlite3_exec(db,
+                 "BEGIN; UPDATE jobs SET status = 'done', episodes = 1, attempts = 1; "
+                 "INSERT INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
+                 "seconds) SELECT id, 0, -20.0 + (id % 997) / 100.0, 20, 0, 0.001 FROM jobs; "
+                 "COMMIT;",
+                 nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+    return p;
+  }();
+  return path;
+}
+
+// The bare limit of a results query: every job's reward and parameters in one query.
+void BM_BareReadOfAMillionJobResults(benchmark::State& state) {
+  const std::string& path = DoneMillion();
+  for (auto _ : state) {
+    sqlite3* db = nullptr;
+    sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
+    sqlite3_stmt* s = nullptr;
+    sqlite3_prepare_v2(db,
+                       "SELECT j.id, j.params, j.seed, e.total_reward FROM jobs j JOIN episodes "
+                       "e ON e.job_id = j.id WHERE j.sweep_id = 1",
+                       -1, &s, nullptr);
+    double sum = 0;
+    size_t bytes = 0;
+    while (sqlite3_step(s) == SQLITE_ROW) {
+      bytes += static_cast<size_t>(sqlite3_column_bytes(s, 1));
+      sum += sqlite3_column_double(s, 3);
+    }
+    benchmark::DoNotOptimize(sum);
+    benchmark::DoNotOptimize(bytes);
+    sqlite3_finalize(s);
+    sqlite3_close(db);
+  }
+  state.SetItemsProcessed(state.iterations() * kJobs);
+}
+BENCHMARK(BM_BareReadOfAMillionJobResults)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// `mcsweep results 1 --db done.db` with --by-config (1,000 rows) or --top 10.
+void Results(benchmark::State& state, bool by_config) {
+  const std::string& path = DoneMillion();
+  for (auto _ : state) {
+    ResultsOptions o;
+    o.source.db = path;
+    o.sweep_id = 1;
+    o.by_config = by_config;
+    if (!by_config) o.top = 10;
+    std::ostringstream out, err;
+    if (RunResults(o, out, err) != 0) state.SkipWithError(err.str().c_str());
+  }
+  state.SetItemsProcessed(state.iterations() * kJobs);
+}
+void BM_ResultsByConfigOfAMillionJobs(benchmark::State& state) { Results(state, true); }
+BENCHMARK(BM_ResultsByConfigOfAMillionJobs)->Unit(benchmark::kMillisecond)->UseRealTime();
+void BM_ResultsTop10OfAMillionJobs(benchmark::State& state) { Results(state, false); }
+BENCHMARK(BM_ResultsTop10OfAMillionJobs)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace mcsweep
+
+int main(int argc, char** argv) {
+  spdlog::set_level(spdlog::level::warn);
+  return mcsweep::bench::RunBenchmarksWithRatios(
+      argc, argv,
+      {
+          {"a million jobs: submitted to the first start / bare insert of the rows",
+           "BM_SubmitAMillionJobsToTheFirstStart/iterations:1/real_time",
+           "BM_BareInsertOfAMillionJobRows/iterations:1"},
+          {"results --by-config / the bare read of the same rows",
+           "BM_ResultsByConfigOfAMillionJobs/real_time",
+           "BM_BareReadOfAMillionJobResults/real_time"},
+          {"results --top 10 / the bare read of the same rows",
+           "BM_ResultsTop10OfAMillionJobs/real_time", "BM_BareReadOfAMillionJobResults/real_time"},
+      });
+}
