@@ -342,19 +342,35 @@ StatusOr<ParamSet> ParamSetFromJson(const std::string& owner, const std::vector<
   return ResolveParams(owner, specs, values);
 }
 
-std::vector<std::pair<std::string, std::string>> ParamFields(std::string_view json) {
-  std::vector<std::pair<std::string, std::string>> out;
+namespace {
+
+// The fields of the last text this thread read: a sweep's jobs come seeds innermost, so a
+// million jobs' parameters are a thousand texts each read many times in a row.
+const std::vector<std::pair<std::string, std::string>>& LastFields(std::string_view json) {
+  thread_local std::string last;
+  thread_local std::vector<std::pair<std::string, std::string>> fields;
+  thread_local bool read = false;
+  if (read && json == last) return fields;
+  fields.clear();
+  last.assign(json);
+  read = true;
   const nlohmann::json parsed = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
-  if (!parsed.is_object()) return out;
+  if (!parsed.is_object()) return fields;
   for (const auto& [key, value] : parsed.items()) {
-    out.emplace_back(key, value.is_string() ? value.get<std::string>() : value.dump());
+    fields.emplace_back(key, value.is_string() ? value.get<std::string>() : value.dump());
   }
-  return out;
+  return fields;
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> ParamFields(std::string_view json) {
+  return LastFields(json);
 }
 
 std::string ParamText(std::string_view json, std::string_view key) {
-  for (auto& [k, v] : ParamFields(json)) {
-    if (k == key) return std::move(v);
+  for (const auto& [k, v] : LastFields(json)) {
+    if (k == key) return v;
   }
   return "";
 }

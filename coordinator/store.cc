@@ -209,7 +209,18 @@ Status Store::InsertJobs(int64_t sweep_id, int64_t first_index, const std::vecto
     if (job.Step() != SQLITE_DONE) return Error("insert job");
     created->ids.push_back(sqlite3_last_insert_rowid(db_));
   }
-  return Status::Ok();
+  if (jobs.empty()) return Status::Ok();
+  // Counted here, all at once (job_counts: the table's triggers count every later change).
+  Stmt count(db_,
+             "INSERT INTO job_counts (sweep_id, status, jobs, episodes, started, unrun) SELECT "
+             "?1, " +
+                 SqlName(JobStatus::kQueued) +
+                 ", ?2, 0, 0, ?2 * episodes_per_job FROM sweeps WHERE id = ?1 ON CONFLICT "
+                 "(sweep_id, status) DO UPDATE SET jobs = jobs + excluded.jobs, unrun = unrun + "
+                 "excluded.unrun");
+  count.Int(1, sweep_id);
+  count.Int(2, static_cast<int64_t>(jobs.size()));
+  return count.ok() && count.Step() == SQLITE_DONE ? Status::Ok() : Error("count jobs");
 }
 
 Status Store::AddJobs(int64_t sweep_id, const std::vector<JobSpec>& jobs, QueuedJobs* created) {

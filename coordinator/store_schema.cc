@@ -126,9 +126,12 @@ CREATE TABLE IF NOT EXISTS checkpoints (
 );
 )sql";
 
-// Each sweep's jobs by status, kept by triggers in the same transaction as every change of a
-// job's status or episodes (whoever writes it): what status reads in a few rows, however many
-// jobs its sweeps have. A database made before it is counted once when first opened for writing.
+// Each sweep's jobs by status, in the same transaction as every change: what status reads in a
+// few rows, however many jobs its sweeps have. Triggers keep it through every change of a job's
+// status or episodes; new jobs are counted by Store::InsertJobs, once for all it inserts (a
+// trigger a row made a million-job submit 4 times slower). Schema version 6: a version that
+// does not count its inserts refuses the file. A database made before it is counted once when
+// first opened for writing.
 constexpr const char* kJobCountsTable = R"sql(
 CREATE TABLE job_counts (
   sweep_id INTEGER NOT NULL,
@@ -139,9 +142,6 @@ CREATE TABLE job_counts (
   unrun INTEGER NOT NULL,     -- the episodes of their sweep's plan they have not stored, in all
   PRIMARY KEY (sweep_id, status)
 ) WITHOUT ROWID;
-CREATE TRIGGER job_counts_insert AFTER INSERT ON jobs BEGIN
-  %ADD_NEW%
-END;
 CREATE TRIGGER job_counts_update AFTER UPDATE OF sweep_id, status, episodes ON jobs BEGIN
   UPDATE job_counts SET jobs = jobs - 1, episodes = episodes - OLD.episodes,
     started = started - (OLD.episodes > 0),

@@ -21,8 +21,9 @@ inline constexpr int64_t kApplicationId = 0x6D637377;
 // evaluation_episodes), tables a version-2 file gains when a writer opens it; 4: a user's
 // program's named metrics with their episodes (episode_metrics), likewise; 5: each sweep's
 // objectives (objectives, and the job_scores view), the older sweeps' filled in by the writer
-// that upgrades the file.
-inline constexpr int64_t kSchemaVersion = 5;
+// that upgrades the file; 6: each sweep's jobs counted by status (job_counts, kept by triggers
+// and by the store's inserts), counted from the jobs by the writer that upgrades the file.
+inline constexpr int64_t kSchemaVersion = 6;
 
 // The tables of versions 3 and 4, created when missing by every writer (the coordinator's store and
 // `mcsweep evaluate`).

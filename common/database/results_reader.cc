@@ -10,6 +10,7 @@
 #include "common/database/database_file.h"
 #include "common/database/objective_sql.h"
 #include "common/database/statement.h"
+#include "common/program_params.h"
 #include "common/text.h"
 
 namespace mcsweep {
@@ -232,9 +233,34 @@ StatusOr<std::vector<JobSteps>> ResultsReader::UnfinishedJobSteps(int64_t sweep_
   return out;
 }
 
+namespace {
+
+// One read transaction over the queries of a call, when the connection is in none: every
+// query sees the same snapshot, and the file's locks are taken once, not once a statement (a
+// query a job for a million jobs spent most of its time in fcntl and fstat).
+class ReadTransaction {
+ public:
+  explicit ReadTransaction(sqlite3* db) : db_(db) {
+    began_ = sqlite3_get_autocommit(db_) != 0 &&
+             sqlite3_exec(db_, "BEGIN", nullptr, nullptr, nullptr) == SQLITE_OK;
+  }
+  ~ReadTransaction() {
+    if (began_) sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr);
+  }
+  ReadTransaction(const ReadTransaction&) = delete;
+  ReadTransaction& operator=(const ReadTransaction&) = delete;
+
+ private:
+  sqlite3* db_;
+  bool began_ = false;
+};
+
+}  // namespace
+
 StatusOr<std::vector<JobResult>> ResultsReader::Results(
     int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where,
     const std::optional<Objective>& ranked_by) {
+  const ReadTransaction snapshot(db_);
   std::string filters;
   for (size_t i = 0; i < where.size(); ++i) {
     // json_extract of a number is a number, so a bound number compares numerically; a key that
@@ -289,7 +315,10 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
   }
   // No row: an unknown sweep, or every job filtered out by `where`.
   if (out.empty()) MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
-  if (!out.empty() && HasTable("episode_metrics")) MCSWEEP_RETURN_IF_ERROR(ReadFinalMetrics(&out));
+  // Only a user's program names metrics: a built-in trainer's million jobs cost no query each.
+  if (!out.empty() && HasTable("episode_metrics") && IsProgramSweep(sweep_id)) {
+    MCSWEEP_RETURN_IF_ERROR(ReadFinalMetrics(&out));
+  }
   if (!out.empty() && HasTable("job_devices")) {
     // Where its jobs ran, those their workers pinned or gave GPUs: few rows, read at once.
     Stmt d(db_,
@@ -464,6 +493,13 @@ StatusOr<std::vector<CurveBucket>> ResultsReader::Curves(
     read(s);
   }
   return out;
+}
+
+bool ResultsReader::IsProgramSweep(int64_t sweep_id) {
+  Stmt s(db_, "SELECT algorithm FROM sweeps WHERE id = ?");
+  if (!s.ok()) return true;  // cannot tell: read the metrics
+  s.Int(1, sweep_id);
+  return s.Step() != SQLITE_ROW || s.ColText(0) == kProgramAlgorithm;
 }
 
 Status ResultsReader::CheckSweep(int64_t sweep_id) {

@@ -148,6 +148,9 @@ class ResultsReader {
   Status Error(const std::string& what) const;
   // Whether the file has table `name` (a version-2 file read as it is has no models).
   bool HasTable(const char* name);
+  // Whether the sweep runs a user's program (whose episodes may name metrics); true when the
+  // sweep cannot be read.
+  bool IsProgramSweep(int64_t sweep_id);
   // Counts() from the job_counts table (a few rows a sweep), or from every job (a file made
   // before it, opened read-only); appended to `out`.
   Status CountsFromSummary(int64_t sweep_id, std::vector<SweepCounts>* out);

@@ -122,22 +122,26 @@ void BM_SubmitAMillionJobsToTheFirstStart(benchmark::State& state) {
     h.coordinator = std::make_unique<Coordinator>(h.ctx, *h.store, Algorithms(), options);
     (void)h.coordinator->Bind(h.endpoint);
     h.loop = std::thread([&h] { (void)h.coordinator->Run(h.stop); });
-    DealerSocket worker(h.ctx, "scale-worker");
-    (void)worker.Connect(h.endpoint);
-    wire::Envelope hb;
-    hb.mutable_heartbeat()->set_slots(1);
-    hb.mutable_heartbeat()->set_worker("scale-worker");
-    worker.Send(EncodeEnvelope(hb));
+    // A worker with a free slot, beating as a real one does while the sweep is submitted.
+    std::atomic<bool> started{false};
+    std::thread worker([&h, &started] {
+      DealerSocket socket(h.ctx, "scale-worker");
+      (void)socket.Connect(h.endpoint);
+      wire::Envelope hb;
+      hb.mutable_heartbeat()->set_slots(1);
+      hb.mutable_heartbeat()->set_worker("scale-worker");
+      for (int i = 0; i < 1200 && !started; ++i) {  // at most 120 s
+        if (i % 5 == 0) socket.Send(EncodeEnvelope(hb));
+        auto frame = socket.Receive(100);
+        wire::Envelope e;
+        if (frame && DecodeEnvelope(*frame, &e) && e.has_assignment()) started = true;
+      }
+    });
     wire::Envelope submit;
     submit.mutable_submit()->set_spec_yaml(kMillionJobs);
     auto reply = Request(h.ctx, h.endpoint, submit, 120000);
+    worker.join();
     if (!reply.ok()) state.SkipWithError(reply.status().message().c_str());
-    bool started = false;
-    for (int i = 0; i < 1200 && !started; ++i) {
-      auto frame = worker.Receive(100);
-      wire::Envelope e;
-      started = frame && DecodeEnvelope(*frame, &e) && e.has_assignment();
-    }
     if (!started) state.SkipWithError("no job started");
   }
   state.counters["rss_growth_MB"] = static_cast<double>(RssKb() - rss_before) / 1024.0;

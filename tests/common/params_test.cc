@@ -44,6 +44,22 @@ TEST(ParamsTest, ACopyIsItsOwnOnceChanged) {
   EXPECT_TRUE(ParamSet().values().empty());
 }
 
+// ParamFields keeps the last text's fields (a sweep's seeds share one text): texts read in turn,
+// again and malformed, each give their own.
+TEST(ParamsTest, FieldsOfTextsReadInTurnAreEachTheirOwn) {
+  const std::string a = R"({"alpha":0.5,"policy":"greedy"})", b = R"({"alpha":0.25})";
+  using Fields = std::vector<std::pair<std::string, std::string>>;
+  for (int round = 0; round < 2; ++round) {
+    EXPECT_EQ(ParamFields(a), (Fields{{"alpha", "0.5"}, {"policy", "greedy"}}));
+    EXPECT_EQ(ParamFields(a), (Fields{{"alpha", "0.5"}, {"policy", "greedy"}}));
+    EXPECT_EQ(ParamText(a, "policy"), "greedy");
+    EXPECT_EQ(ParamFields(b), (Fields{{"alpha", "0.25"}}));
+    EXPECT_EQ(ParamText(b, "policy"), "");
+    EXPECT_TRUE(ParamFields("not json").empty());
+    EXPECT_TRUE(ParamFields("").empty());
+  }
+}
+
 TEST(ParamsTest, ParsesEachType) {
   const auto specs = Specs();
   EXPECT_EQ(std::get<double>(*ParseParamValue(specs[0], "0.25")), 0.25);

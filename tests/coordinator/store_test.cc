@@ -757,8 +757,8 @@ TEST(StoreTest, TheJobCountsTableCountsWhatTheJobsSay) {
     sqlite3* db = nullptr;
     ASSERT_EQ(sqlite3_open(old.c_str(), &db), SQLITE_OK);
     ASSERT_EQ(sqlite3_exec(db,
-                           "DROP TRIGGER job_counts_insert; DROP TRIGGER job_counts_update; "
-                           "DROP TRIGGER job_counts_delete; DROP TABLE job_counts;",
+                           "DROP TRIGGER job_counts_update; DROP TRIGGER job_counts_delete; "
+                           "DROP TABLE job_counts; PRAGMA user_version = 5;",
                            nullptr, nullptr, nullptr),
               SQLITE_OK);
     sqlite3_close(db);
