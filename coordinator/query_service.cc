@@ -44,13 +44,21 @@ wire::Envelope QueryService::Results(const wire::ResultsQuery& q) {
     ranked_by = FromWire(q.ranked_by());
     if (!ranked_by) return ErrorReply(wire::Error::BAD_REQUEST, "ranked_by: not an objective");
   }
-  auto results = reader_.Results(q.sweep_id(), where, ranked_by);
+  if (q.from_index() < 0) return ErrorReply(wire::Error::BAD_REQUEST, "a negative from_index");
+  auto last = reader_.LastIndex(q.sweep_id());
+  if (!last.ok()) return QueryErrorReply(last.status());
+  // A page of positions: under the message limit however large the sweep, each one's rows
+  // read with their own episodes only.
+  const int64_t from = q.from_index();
+  const int64_t to = from > INT64_MAX - kMaxResultsPage ? INT64_MAX : from + kMaxResultsPage;
+  auto results = reader_.Results(q.sweep_id(), where, ranked_by, {from, to});
   if (!results.ok()) return QueryErrorReply(results.status());
   auto objectives = reader_.Objectives(q.sweep_id());
   if (!objectives.ok()) return QueryErrorReply(objectives.status());
   wire::Envelope reply;
   wire::ResultsReply* r = reply.mutable_results_reply();
   for (const JobResult& j : *results) ToWire(j, r->add_jobs());
+  r->set_next_index(to <= *last ? to : 0);
   for (const Objective& o : *objectives) ToWire(o, r->add_objectives());
   return reply;
 }

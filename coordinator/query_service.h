@@ -17,6 +17,7 @@ class QueryService {
   // The largest pages it sends: episodes of about 60 bytes, lineage steps with parameters of
   // about 200 (about 1.2 and 2.5 MB, well under the frame limit).
   static constexpr int64_t kMaxEpisodesPage = 20000;
+  static constexpr int64_t kMaxResultsPage = 20000;  // expansion positions a results reply
   static constexpr int64_t kMaxLineagePage = 10000;
 
   explicit QueryService(ResultsReader& reader) : reader_(reader) {}

@@ -113,6 +113,7 @@ if(MCSWEEP_BUILD_TESTS)
     e2e/program_breach_test.cc
     e2e/program_test.cc
     e2e/resources_test.cc
+    e2e/scale_test.cc
     e2e/slurm_test.cc
     e2e/report_test.cc
     e2e/pbt_test.cc

@@ -10,6 +10,10 @@
 
 namespace mcsweep {
 
+// Results' pages asked of a coordinator at most: 10,000,000 jobs (the largest sweep) in pages
+// of 20,000 positions.
+constexpr int64_t kMaxResultsPages = 500;
+
 StatusOr<std::unique_ptr<Source>> Source::Open(SourceOptions options, std::ostream& err) {
   if (!options.coordinator.empty() && !options.db.empty()) {
     return Status::InvalidArgument("give one of --coordinator ENDPOINT or --db FILE, not both");
@@ -133,10 +137,18 @@ StatusOr<std::vector<JobResult>> Source::GetResults(
     f->set_key(k);
     f->set_value(v);
   }
-  auto reply = Ask(req);
-  if (!reply.ok()) return reply.status();
+  // Page by page (a coordinator sends at most 20,000 positions a reply; one from before pages
+  // sends all with next_index 0), each position after the last one's.
   std::vector<JobResult> out;
-  for (const wire::JobRow& row : reply->results_reply().jobs()) out.push_back(FromWire(row));
+  StatusOr<wire::Envelope> reply = Status::Internal("no reply");
+  for (int64_t page = 0; page < kMaxResultsPages; ++page) {
+    reply = Ask(req);
+    if (!reply.ok()) return reply.status();
+    const wire::ResultsReply& r = reply->results_reply();
+    for (const wire::JobRow& row : r.jobs()) out.push_back(FromWire(row));
+    if (r.next_index() <= req.results_query().from_index()) break;
+    req.mutable_results_query()->set_from_index(r.next_index());
+  }
   std::vector<Objective> objectives;
   for (const wire::Objective& o : reply->results_reply().objectives()) {
     std::optional<Objective> known = FromWire(o);

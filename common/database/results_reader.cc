@@ -259,7 +259,7 @@ class ReadTransaction {
 
 StatusOr<std::vector<JobResult>> ResultsReader::Results(
     int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where,
-    const std::optional<Objective>& ranked_by) {
+    const std::optional<Objective>& ranked_by, JobIndices indices) {
   const ReadTransaction snapshot(db_);
   std::string filters;
   for (size_t i = 0; i < where.size(); ++i) {
@@ -279,13 +279,16 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
       "(SELECT eval_reward FROM episodes e WHERE e.job_id = j.id AND e.episode = a.evaluated) "
       "FROM jobs j LEFT JOIN (SELECT job_id, MAX(total_reward) AS best, SUM(seconds) AS seconds, "
       "MAX(CASE WHEN eval_reward IS NOT NULL THEN episode END) AS evaluated FROM episodes "
-      "WHERE job_id IN (SELECT id FROM jobs WHERE sweep_id = ?1) GROUP BY job_id) a "
-      "ON a.job_id = j.id WHERE j.sweep_id = ?1" +
+      "WHERE job_id IN (SELECT id FROM jobs WHERE sweep_id = ?1 AND idx >= ?2 AND idx < ?3) "
+      "GROUP BY job_id) a ON a.job_id = j.id WHERE j.sweep_id = ?1 AND j.idx >= ?2 AND j.idx < "
+      "?3" +
       filters + " ORDER BY j.idx";
   Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("results");
   s.Int(1, sweep_id);
-  int index = 2;
+  s.Int(2, indices.from);
+  s.Int(3, indices.to);
+  int index = 4;
   for (const auto& [key, value] : where) {
     s.Text(index++, key);
     if (const auto number = ParseDouble(value)) {
@@ -332,12 +335,20 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
       if (const auto it = devices.find(r.job_id); it != devices.end()) r.devices = it->second;
     }
   }
-  if (!out.empty()) MCSWEEP_RETURN_IF_ERROR(FillScores(sweep_id, ranked_by, &out));
+  if (!out.empty()) MCSWEEP_RETURN_IF_ERROR(FillScores(sweep_id, ranked_by, &out, indices));
   return out;
 }
 
+StatusOr<int64_t> ResultsReader::LastIndex(int64_t sweep_id) {
+  Stmt s(db_, "SELECT COALESCE(MAX(idx), -1) FROM jobs WHERE sweep_id = ?");
+  if (!s.ok()) return Error("last index");
+  s.Int(1, sweep_id);
+  if (s.Step() != SQLITE_ROW) return Error("last index");
+  return s.ColInt(0);
+}
+
 Status ResultsReader::FillScores(int64_t sweep_id, const std::optional<Objective>& ranked_by,
-                                 std::vector<JobResult>* jobs) {
+                                 std::vector<JobResult>* jobs, JobIndices indices) {
   // A sweep ranked by reward over 100 episodes or by eval has its scores in hand.
   std::vector<Objective> objectives;
   if (ranked_by) {
@@ -348,7 +359,7 @@ Status ResultsReader::FillScores(int64_t sweep_id, const std::optional<Objective
     objectives = *std::move(stored);
   }
   if (!std::all_of(objectives.begin(), objectives.end(), InHand)) {
-    return ReadScores(sweep_id, jobs, ranked_by);
+    return ReadScores(sweep_id, jobs, ranked_by, indices);
   }
   for (JobResult& j : *jobs) {
     for (const Objective& o : objectives) {
@@ -610,7 +621,7 @@ StatusOr<std::vector<Objective>> ResultsReader::Objectives(int64_t sweep_id) {
 }
 
 Status ResultsReader::ReadScores(int64_t sweep_id, std::vector<JobResult>* jobs,
-                                 const std::optional<Objective>& ranked_by) {
+                                 const std::optional<Objective>& ranked_by, JobIndices indices) {
   // Each job's value of each objective from all its stored episodes: the job_scores view's
   // formula, for this sweep's jobs alone.
   const std::string objectives =
@@ -619,7 +630,8 @@ Status ResultsReader::ReadScores(int64_t sweep_id, std::vector<JobResult>* jobs,
   const std::string sql =
       With({MetricsShim(), "o AS (" + objectives + ")",
             "j AS (SELECT id, (SELECT MAX(e.episode) + 1 FROM episodes e WHERE e.job_id = "
-            "jobs.id) AS stored_end FROM jobs WHERE sweep_id = ?1)"}) +
+            "jobs.id) AS stored_end FROM jobs WHERE sweep_id = ?1 AND idx >= ?5 AND idx < "
+            "?6)"}) +
       "SELECT j.id, o.position, " +
       ObjectiveValueSql("j.id", "j.stored_end", "o.kind", "o.metric", "o.last_episodes") +
       " FROM j CROSS JOIN o ORDER BY j.id, o.position";
@@ -631,6 +643,8 @@ Status ResultsReader::ReadScores(int64_t sweep_id, std::vector<JobResult>* jobs,
     s.Text(3, ranked_by->metric);
     s.Int(4, ranked_by->window);
   }
+  s.Int(5, indices.from);
+  s.Int(6, indices.to);
   std::map<int64_t, JobResult*> by_id;
   for (JobResult& j : *jobs) by_id[j.job_id] = &j;
   while (s.Step() == SQLITE_ROW) {

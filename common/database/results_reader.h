@@ -7,6 +7,7 @@
 #ifndef MCSWEEP_COMMON_DATABASE_RESULTS_READER_H_
 #define MCSWEEP_COMMON_DATABASE_RESULTS_READER_H_
 
+#include <climits>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -74,6 +75,12 @@ struct StoredEvaluation {
   std::vector<EvaluationEpisode> rows;  // by seed, then episode
 };
 
+// Expansion positions [from, to) of a sweep's jobs: a page of its results.
+struct JobIndices {
+  int64_t from = 0;
+  int64_t to = INT64_MAX;
+};
+
 class ResultsReader {
  public:
   // Opens the database at `path` read-only: InvalidArgument naming it when it is not ours, is
@@ -89,9 +96,12 @@ class ResultsReader {
   // match every (key, value) of `where` (values that read as numbers compare as numbers). The
   // keys and values go to SQLite as bound parameters.
   // Each job's scores are its values of the sweep's objectives, or of `ranked_by` alone.
+  // `indices`: only the jobs of those expansion positions (a page of a large sweep).
   StatusOr<std::vector<JobResult>> Results(
       int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where = {},
-      const std::optional<Objective>& ranked_by = std::nullopt);
+      const std::optional<Objective>& ranked_by = std::nullopt, JobIndices indices = {});
+  // The sweep's last expansion position (-1 when it has no job).
+  StatusOr<int64_t> LastIndex(int64_t sweep_id);
   // Every job of the sweep, in expansion order.
   StatusOr<std::vector<SweepJob>> SweepJobs(int64_t sweep_id);
   // The cost of each unfinished job of the sweep for its ETA (common/eta.h), as a file shows it:
@@ -164,10 +174,11 @@ class ResultsReader {
   // Each of `jobs` (of the sweep) gets its scores: those Results() read already where they are
   // the objectives' (reward over 100 episodes, eval), else ReadScores'.
   Status FillScores(int64_t sweep_id, const std::optional<Objective>& ranked_by,
-                    std::vector<JobResult>* jobs);
-  // Each of `jobs` (of the sweep) gets its scores, by the objectives' formula.
+                    std::vector<JobResult>* jobs, JobIndices indices = {});
+  // Each of `jobs` (of the sweep, within `indices`) gets its scores, by the objectives' formula.
   Status ReadScores(int64_t sweep_id, std::vector<JobResult>* jobs,
-                    const std::optional<Objective>& ranked_by = std::nullopt);
+                    const std::optional<Objective>& ranked_by = std::nullopt,
+                    JobIndices indices = {});
   // Fills in the metrics of `episodes` (one job's, in order, at least one) from episode_metrics.
   Status ReadMetrics(int64_t job_id, std::vector<EpisodeResult>* episodes);
   // The AVG a bound statement `s` gives: nullopt over no row; `what` names it in an error.

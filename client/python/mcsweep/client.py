@@ -119,9 +119,19 @@ class _Coordinator:
         return [{c: getattr(s, c) for c in STATUS_COLUMNS} for s in reply.sweeps]
 
     def results(self, sweep_id):
-        reply = self.ask(lambda e: setattr(e.results_query, "sweep_id", sweep_id)).results_reply
+        # Page by page: a coordinator sends at most 20,000 positions' jobs a reply.
+        jobs, start = [], 0
+        for _ in range(500):
+            def fill(e, start=start):
+                e.results_query.sweep_id = sweep_id
+                e.results_query.from_index = start
+            reply = self.ask(fill).results_reply
+            jobs.extend(reply.jobs)
+            if reply.next_index <= start:
+                break
+            start = reply.next_index
         rows = []
-        for j in reply.jobs:
+        for j in jobs:
             row = {c: getattr(j, c) for c in JOB_COLUMNS if c != "last_eval"}
             row["last_eval"] = j.last_eval if j.HasField("last_eval") else float("nan")
             row["params_json"] = j.params_json
