@@ -322,21 +322,24 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
   if (!out.empty() && HasTable("episode_metrics") && IsProgramSweep(sweep_id)) {
     MCSWEEP_RETURN_IF_ERROR(ReadFinalMetrics(&out));
   }
-  if (!out.empty() && HasTable("job_devices")) {
-    // Where its jobs ran, those their workers pinned or gave GPUs: few rows, read at once.
-    Stmt d(db_,
-           "SELECT d.job_id, d.devices FROM job_devices d JOIN jobs j ON j.id = d.job_id "
-           "WHERE j.sweep_id = ?");
-    if (!d.ok()) return Error("devices");
-    d.Int(1, sweep_id);
-    std::map<int64_t, std::string> devices;
-    while (d.Step() == SQLITE_ROW) devices[d.ColInt(0)] = d.ColText(1);
-    for (JobResult& r : out) {
-      if (const auto it = devices.find(r.job_id); it != devices.end()) r.devices = it->second;
-    }
-  }
+  if (!out.empty() && HasTable("job_devices")) MCSWEEP_RETURN_IF_ERROR(ReadDevices(sweep_id, &out));
   if (!out.empty()) MCSWEEP_RETURN_IF_ERROR(FillScores(sweep_id, ranked_by, &out, indices));
   return out;
+}
+
+Status ResultsReader::ReadDevices(int64_t sweep_id, std::vector<JobResult>* jobs) {
+  // Where its jobs ran, those their workers pinned or gave GPUs: few rows, read at once.
+  Stmt d(db_,
+         "SELECT d.job_id, d.devices FROM job_devices d JOIN jobs j ON j.id = d.job_id "
+         "WHERE j.sweep_id = ?");
+  if (!d.ok()) return Error("devices");
+  d.Int(1, sweep_id);
+  std::map<int64_t, std::string> devices;
+  while (d.Step() == SQLITE_ROW) devices[d.ColInt(0)] = d.ColText(1);
+  for (JobResult& r : *jobs) {
+    if (const auto it = devices.find(r.job_id); it != devices.end()) r.devices = it->second;
+  }
+  return Status::Ok();
 }
 
 StatusOr<int64_t> ResultsReader::LastIndex(int64_t sweep_id) {

@@ -161,6 +161,8 @@ class ResultsReader {
   // Whether the sweep runs a user's program (whose episodes may name metrics); true when the
   // sweep cannot be read.
   bool IsProgramSweep(int64_t sweep_id);
+  // Each of `jobs` (of the sweep) gets where it ran, from job_devices.
+  Status ReadDevices(int64_t sweep_id, std::vector<JobResult>* jobs);
   // Counts() from the job_counts table (a few rows a sweep), or from every job (a file made
   // before it, opened read-only); appended to `out`.
   Status CountsFromSummary(int64_t sweep_id, std::vector<SweepCounts>* out);
