@@ -174,6 +174,7 @@ StatusOr<SweepPlanner::Extended> SweepPlanner::Extend(int64_t sweep_id, int64_t 
     return Status::Internal(s.message());
   }
   SetPlan(sweep_id, *grown, stored->name, stored->episodes_per_job);
+  config_index_.erase(sweep_id);  // it has new jobs
   jobs_.AddQueued(created);
   if (grown->batched()) to_propose_.insert(sweep_id);
   spdlog::info("sweep {} extended from {} to {} configurations", sweep_id, spec->count, count);
@@ -534,6 +535,7 @@ void SweepPlanner::ProposeBatches() {
       to_propose_.insert(sweep_id);
       break;
     }
+    config_index_.erase(sweep_id);  // it has new jobs
     jobs_.AddQueued(created);
     spdlog::info("sweep {}: TPE batch {} of {} proposed from {} scored configurations", sweep_id,
                  batch + 1, TpeBatchCount(spec), history->size());
@@ -554,12 +556,18 @@ void SweepPlanner::PruneModels() {
       ++it;
       continue;
     }
-    auto results = EndedScores(sweep_id);
     auto kept = store_.ModelSizes(sweep_id);
+    std::vector<int64_t> kept_ids;
+    if (kept.ok()) {
+      for (const auto& [job_id, size] : *kept) kept_ids.push_back(job_id);
+    }
+    auto ranked = kept.ok() ? JobsToRank(sweep_id, kept_ids) : kept.status();
+    auto results = ranked.ok() ? EndedScores(sweep_id, *ranked) : ranked.status();
     if (!results.ok() || !kept.ok()) {
       ++it;  // the store is busy: next round
       continue;
     }
+    last_ranked_ = static_cast<int64_t>(results->size());
     const SweepPlan& plan = PlanOf(sweep_id);
     const std::vector<int64_t> rejected = ModelsToDrop(*results, plan.models, plan.objective);
     std::vector<int64_t> drop;
@@ -581,19 +589,53 @@ void SweepPlanner::PruneModels() {
       (it++)->second = {0, 0};
     } else {
       ended_scores_.erase(sweep_id);
+      config_index_.erase(sweep_id);
       it = models_added_.erase(it);
     }
   }
 }
 
-StatusOr<std::vector<JobResult>> SweepPlanner::EndedScores(int64_t sweep_id) {
-  auto jobs = store_.SweepJobs(sweep_id);
-  if (!jobs.ok()) return jobs.status();
+StatusOr<std::vector<SweepJob>> SweepPlanner::JobsToRank(int64_t sweep_id,
+                                                         const std::vector<int64_t>& kept) {
+  // Sweeps of up to this many jobs are ranked whole at each pruning.
+  constexpr size_t kRankedWhole = 10000;
+  auto index = config_index_.find(sweep_id);
+  if (index == config_index_.end()) {
+    auto all = store_.SweepJobs(sweep_id);
+    if (!all.ok() || all->size() <= kRankedWhole || PlanOf(sweep_id).pbt) return all;
+    ConfigIndex built;
+    built.config_of.reserve(all->size());
+    for (const SweepJob& j : *all) {
+      const uint64_t config = std::hash<std::string>{}(j.params_json);
+      built.config_of.emplace_back(j.id, config);
+      built.jobs_of[config].push_back(j.id);
+    }
+    std::sort(built.config_of.begin(), built.config_of.end());
+    index = config_index_.emplace(sweep_id, std::move(built)).first;
+  }
+  const ConfigIndex& by = index->second;
+  std::set<uint64_t> configs;
+  for (const int64_t id : kept) {
+    const auto at =
+        std::lower_bound(by.config_of.begin(), by.config_of.end(), std::make_pair(id, uint64_t{0}));
+    if (at != by.config_of.end() && at->first == id) configs.insert(at->second);
+  }
+  std::vector<int64_t> ids;
+  for (const uint64_t config : configs) {
+    const std::vector<int64_t>& of = by.jobs_of.at(config);
+    ids.insert(ids.end(), of.begin(), of.end());
+  }
+  std::sort(ids.begin(), ids.end());
+  return store_.SweepJobsOf(ids);
+}
+
+StatusOr<std::vector<JobResult>> SweepPlanner::EndedScores(int64_t sweep_id,
+                                                           const std::vector<SweepJob>& jobs) {
   std::map<int64_t, std::vector<double>>& known = ended_scores_[sweep_id];
   const Objective& objective = PlanOf(sweep_id).objective;
   std::vector<JobResult> out;
-  out.reserve(jobs->size());
-  for (const SweepJob& j : *jobs) {
+  out.reserve(jobs.size());
+  for (const SweepJob& j : jobs) {
     JobResult r = Unscored(j);
     if (IsFinal(j.status) && j.episodes > 0) {
       auto at = known.find(j.id);

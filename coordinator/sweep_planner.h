@@ -17,6 +17,7 @@
 #include <set>
 #include <string>
 #include <tuple>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -144,8 +145,15 @@ class SweepPlanner : private PauseReads {
   // for a sweep with nothing left running, and for one that stored kPruneEvery models (or
   // kPruneEveryBytes of them) since.
   void PruneModels();
-  // The sweep's jobs as ModelsToDrop ranks them: every job, the ended ones with their scores.
-  StatusOr<std::vector<JobResult>> EndedScores(int64_t sweep_id);
+  // `jobs` (the sweep's) as ModelsToDrop ranks them: the ended ones with their scores.
+  StatusOr<std::vector<JobResult>> EndedScores(int64_t sweep_id, const std::vector<SweepJob>& jobs);
+  // The jobs of the sweep ModelsToDrop ranks to judge the models `kept` (job ids): every job of
+  // a small sweep (or a PBT one, whose members change parameters); of a large one, the jobs of
+  // the configurations that have a model kept, found by ConfigIndex. Ranked among those
+  // configurations alone, a model is dropped only where ranking the whole sweep drops it too;
+  // a configuration with no model (a program's without artifact) that ranks above may leave
+  // more kept than the rule says.
+  StatusOr<std::vector<SweepJob>> JobsToRank(int64_t sweep_id, const std::vector<int64_t>& kept);
 
   // PauseReads, for the policy being decided (`deciding_`): a job's metric at a pause, cached
   // (the episodes before a pause never change once stored).
@@ -171,6 +179,19 @@ class SweepPlanner : private PauseReads {
   // (ResultsReader::FinalScores), read once: an ended job's never change. By sweep, then job;
   // a sweep's go when it has nothing left running.
   std::map<int64_t, std::map<int64_t, std::vector<double>>> ended_scores_;
+  // A large sweep's jobs by configuration (the hash of their parameters' text), read once:
+  // pruning its models reads the configurations with a model kept, not its million jobs.
+  // Rebuilt when the sweep gains jobs.
+  struct ConfigIndex {
+    std::vector<std::pair<int64_t, uint64_t>> config_of;  // (job id, configuration), by id
+    std::unordered_map<uint64_t, std::vector<int64_t>> jobs_of;
+  };
+  std::map<int64_t, ConfigIndex> config_index_;
+  int64_t last_ranked_ = 0;  // jobs the last pruning ranked
+
+ public:
+  // Jobs the last pruning ranked (what it cost).
+  int64_t last_ranked() const { return last_ranked_; }
 };
 
 }  // namespace mcsweep

@@ -537,6 +537,22 @@ StatusOr<std::vector<SweepJob>> ResultsReader::SweepJobs(int64_t sweep_id) {
   return out;
 }
 
+StatusOr<std::vector<SweepJob>> ResultsReader::SweepJobsOf(const std::vector<int64_t>& ids) {
+  const ReadTransaction snapshot(db_);
+  Stmt s(db_, "SELECT id, idx, params, status, episodes FROM jobs WHERE id = ?");
+  if (!s.ok()) return Error("sweep jobs");
+  std::vector<SweepJob> out;
+  out.reserve(ids.size());
+  for (const int64_t id : ids) {
+    s.Reset();
+    s.Int(1, id);
+    if (s.Step() == SQLITE_ROW) {
+      out.push_back({s.ColInt(0), s.ColInt(1), s.ColText(2), s.ColJobStatus(3), s.ColInt(4)});
+    }
+  }
+  return out;
+}
+
 StatusOr<StoredSweep> ResultsReader::GetSweep(int64_t sweep_id) {
   Stmt s(db_,
          "SELECT name, spec, episodes_per_job, status, algorithm, created_at FROM sweeps WHERE "

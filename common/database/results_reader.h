@@ -104,6 +104,8 @@ class ResultsReader {
   StatusOr<int64_t> LastIndex(int64_t sweep_id);
   // Every job of the sweep, in expansion order.
   StatusOr<std::vector<SweepJob>> SweepJobs(int64_t sweep_id);
+  // The jobs of `ids`, in that order (those not stored left out).
+  StatusOr<std::vector<SweepJob>> SweepJobsOf(const std::vector<int64_t>& ids);
   // The cost of each unfinished job of the sweep for its ETA (common/eta.h), as a file shows it:
   // its episodes, and its steps per episode lately (the mean of its last 10).
   StatusOr<std::vector<JobSteps>> UnfinishedJobSteps(int64_t sweep_id);

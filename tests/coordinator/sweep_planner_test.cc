@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "common/model_retention.h"
 #include "coordinator/pbt.h"
 #include "tests/coordinator/test_algorithms.h"
 #include "tests/testutil.h"
@@ -85,6 +86,57 @@ TEST_F(SweepPlannerTest, SubmitsOnceAndTheSameFileInOtherWordsIsTheSameSweep) {
   ASSERT_FALSE(bad.ok());
   EXPECT_EQ(bad.status().code(), Status::Code::kInvalidArgument);
   EXPECT_NE(bad.status().message().find("bad.yaml"), std::string::npos);
+}
+
+// Pruning a large sweep's models ranks the configurations that have a model kept, not every job
+// of the sweep: 20,000 jobs, 3 of 20 configurations run, 3,000 jobs ranked; and it keeps what
+// ranking every job keeps (the best 2 configurations' models).
+TEST_F(SweepPlannerTest, PruningALargeSweepRanksOnlyTheConfigurationsWithModels) {
+  auto submitted = planner_->Submit(R"(name: large
+algorithm: qlearning
+episodes: 1
+repeats: 1000
+models: {best: 2}
+parameters:
+  alpha: [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95, 1.0]
+)",
+                                    "large.yaml", false, 100000);
+  ASSERT_TRUE(submitted.ok()) << submitted.status().message();
+  ASSERT_EQ(submitted->jobs, 20000);
+  const int64_t sweep = submitted->sweep_id;
+  std::vector<std::pair<std::string, std::string>> slots(3000, {"w", "w"});
+  auto started = jobs_->Start(slots, now_);
+  ASSERT_TRUE(started.ok());
+  ASSERT_EQ(started->size(), 3000u);
+  for (const Assignment& a : *started) {
+    const int64_t job = a.message.job_id();
+    std::vector<EpisodeResult> rows(1);
+    rows[0].total_reward = static_cast<double>((job - 1) / 1000);  // configuration 2 best
+    rows[0].steps = 10;
+    ASSERT_TRUE(store_->Begin().ok());
+    auto n = store_->InsertEpisodes(job, rows);
+    ASSERT_TRUE(n.ok());
+    ASSERT_TRUE(store_->Commit().ok());
+    jobs_->EpisodesStored(job, *n);
+    jobs_->Finished(job, 1, false, 0, "model of " + std::to_string(job));
+  }
+  ASSERT_TRUE(jobs_->Flush(now_).ok());
+  for (int i = 0; i < 3000; ++i) planner_->ModelStored(sweep, 10);
+  // What ranking every job of the sweep drops.
+  auto all = store_->Results(sweep);
+  ASSERT_TRUE(all.ok());
+  const std::vector<int64_t> whole =
+      ModelsToDrop(*all, planner_->PlanOf(sweep).models, planner_->PlanOf(sweep).objective);
+  planner_->Round();
+  EXPECT_EQ(planner_->last_ranked(), 3000) << "the 3 configurations with models, not 20,000";
+  auto kept = store_->ModelSizes(sweep);
+  ASSERT_TRUE(kept.ok());
+  ASSERT_EQ(kept->size(), 2000u);
+  EXPECT_EQ(kept->front().first, 1001) << "configuration 0's dropped";
+  EXPECT_EQ(kept->back().first, 3000);
+  ASSERT_EQ(whole.size(), 1000u);
+  EXPECT_EQ(whole.front(), 1);
+  EXPECT_EQ(whole.back(), 1000);
 }
 
 TEST_F(SweepPlannerTest, DecidesAFullRungThroughTheSweepsPausePolicy) {
