@@ -26,7 +26,8 @@ WorkerInfo& Fleet::Heard(const std::string& peer, const wire::Heartbeat& h, doub
   WorkerInfo& w = it->second;
   w.name = ReadableName(h.worker().empty() ? peer : h.worker());
   w.slots = std::clamp(h.slots(), 0, 4096);
-  w.last_seen = now;
+  if (fresh) by_last_seen_.emplace(w.last_seen, peer);
+  SetLastSeen(peer, w, now);
   // What it offers: its Offer, bounded; a worker that sends none offers its slots as CPUs.
   if (h.has_offer() && h.offer().cpus() > 0) {
     const wire::Offer& o = h.offer();
@@ -50,7 +51,27 @@ WorkerInfo& Fleet::Heard(const std::string& peer, const wire::Heartbeat& h, doub
 }
 
 void Fleet::Seen(const std::string& peer, double now) {
-  if (WorkerInfo* w = Find(peer); w != nullptr) w->last_seen = now;
+  if (WorkerInfo* w = Find(peer); w != nullptr) SetLastSeen(peer, *w, now);
+}
+
+void Fleet::SetLastSeen(const std::string& peer, WorkerInfo& w, double now) {
+  if (w.last_seen == now) return;
+  by_last_seen_.erase({w.last_seen, peer});
+  w.last_seen = now;
+  by_last_seen_.emplace(now, peer);
+}
+
+WorkerInfo& Fleet::At(const std::string& peer) {
+  auto [it, fresh] = workers_.try_emplace(peer);
+  if (fresh) by_last_seen_.emplace(it->second.last_seen, peer);
+  return it->second;
+}
+
+void Fleet::Forget(const std::string& peer) {
+  const auto it = workers_.find(peer);
+  if (it == workers_.end()) return;
+  by_last_seen_.erase({it->second.last_seen, peer});
+  workers_.erase(it);
 }
 
 WorkerInfo* Fleet::Find(const std::string& peer) {
@@ -59,20 +80,28 @@ WorkerInfo* Fleet::Find(const std::string& peer) {
 }
 
 std::vector<std::pair<std::string, std::string>> Fleet::TakeSilent(double now, double deadline) {
+  // Oldest first: those silent too long, in the order of their routing ids.
+  std::vector<std::string> silent;
+  while (!by_last_seen_.empty() && now - by_last_seen_.begin()->first > deadline) {
+    silent.push_back(by_last_seen_.begin()->second);
+    by_last_seen_.erase(by_last_seen_.begin());
+  }
+  std::sort(silent.begin(), silent.end());
   std::vector<std::pair<std::string, std::string>> out;
-  for (auto it = workers_.begin(); it != workers_.end();) {
-    if (now - it->second.last_seen <= deadline) {
-      ++it;
-      continue;
-    }
-    out.emplace_back(it->first, it->second.name);
-    it = workers_.erase(it);
+  for (const std::string& peer : silent) {
+    const auto it = workers_.find(peer);
+    out.emplace_back(peer, it->second.name);
+    workers_.erase(it);
   }
   return out;
 }
 
 void Fleet::ExcuseSilence(double now) {
-  for (auto& [peer, w] : workers_) w.last_seen = now;
+  by_last_seen_.clear();
+  for (auto& [peer, w] : workers_) {
+    w.last_seen = now;
+    by_last_seen_.emplace(now, peer);
+  }
 }
 
 int Fleet::FreeSlots(const std::string& peer, const WorkerInfo& w) const {

@@ -61,8 +61,8 @@ class Fleet {
   void Seen(const std::string& peer, double now);
   WorkerInfo* Find(const std::string& peer);
   // Registered or not (a peer's false claim is counted against it either way).
-  WorkerInfo& At(const std::string& peer) { return workers_[peer]; }
-  void Forget(const std::string& peer) { workers_.erase(peer); }
+  WorkerInfo& At(const std::string& peer);
+  void Forget(const std::string& peer);
   size_t size() const { return workers_.size(); }
   const std::map<std::string, WorkerInfo>& workers() const { return workers_; }
 
@@ -102,6 +102,11 @@ class Fleet {
   JobsOn jobs_on_;
   HeldOn held_on_;
   std::map<std::string, WorkerInfo> workers_;  // by routing id
+  // The workers by when they were last heard, oldest first: TakeSilent reads only the silent
+  // ones, so a round costs the same with 10,000 workers as with 10.
+  std::set<std::pair<double, std::string>> by_last_seen_;
+  // `w` (of `peer`) last heard at `now`.
+  void SetLastSeen(const std::string& peer, WorkerInfo& w, double now);
 };
 
 }  // namespace mcsweep

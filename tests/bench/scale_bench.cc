@@ -6,14 +6,17 @@
 // - `results --by-config` and `results --top 10` of a million jobs done (one episode each), as
 //   the command runs them on the database, against reading the same rows with one bare query.
 #include <benchmark/benchmark.h>
+#include <pthread.h>
 #include <spdlog/spdlog.h>
 #include <sqlite3.h>
 #include <sys/resource.h>
+#include <time.h>
 
 #include <atomic>
 #include <filesystem>
 #include <sstream>
 #include <thread>
+#include <zmq.hpp>
 
 #include "client/query/commands.h"
 #include "common/transport.h"
@@ -239,6 +242,74 @@ void BM_ResultsByConfigOfAMillionJobs(benchmark::State& state) { Results(state, 
 BENCHMARK(BM_ResultsByConfigOfAMillionJobs)->Unit(benchmark::kMillisecond)->UseRealTime();
 void BM_ResultsTop10OfAMillionJobs(benchmark::State& state) { Results(state, false); }
 BENCHMARK(BM_ResultsTop10OfAMillionJobs)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// An idle fleet: `state.range(0)` simulated workers (one DEALER socket each, inproc), each
+// sending the real protocol's heartbeat once a second (the default interval), to a real
+// coordinator with nothing to run. What their heartbeats cost the coordinator's thread, as a
+// share of one core over 10 s once all have joined (the counter coordinator_core_share).
+void BM_IdleFleet(benchmark::State& state) {
+  const int workers = static_cast<int>(state.range(0));
+  test::TempDir dir;
+  auto store = Store::Open((dir.path() / "fleet.db").string());
+  TransportContext ctx;
+  ctx.get().set(zmq::ctxopt::max_sockets, workers + 64);  // ZeroMQ's default is 1,023
+  Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
+  const std::string endpoint = "inproc://fleet-" + std::to_string(workers);
+  (void)coordinator.Bind(endpoint);
+  std::atomic<bool> stop{false};
+  std::thread loop([&] { (void)coordinator.Run(stop); });
+  clockid_t coordinator_clock;
+  pthread_getcpuclockid(loop.native_handle(), &coordinator_clock);
+  std::vector<std::unique_ptr<DealerSocket>> fleet;
+  std::vector<std::string> beats;
+  for (int i = 0; i < workers; ++i) {
+    const std::string name = "sim-" + std::to_string(i);
+    fleet.push_back(std::make_unique<DealerSocket>(ctx, name));
+    (void)fleet.back()->Connect(endpoint);
+    wire::Envelope hb;
+    hb.mutable_heartbeat()->set_slots(1);
+    hb.mutable_heartbeat()->set_worker(name);
+    hb.mutable_heartbeat()->mutable_offer()->set_cpus(1);
+    beats.push_back(EncodeEnvelope(hb));
+  }
+  // Each worker beats once a second, the fleet spread evenly over the second.
+  const auto beat_for = [&](double seconds) {
+    const auto start = std::chrono::steady_clock::now();
+    const auto gap = std::chrono::duration<double>(1.0 / workers);
+    for (int64_t k = 0;; ++k) {
+      const auto at =
+          start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(k * gap);
+      if (at - start > std::chrono::duration<double>(seconds)) return;
+      std::this_thread::sleep_until(at);
+      fleet[static_cast<size_t>(k % workers)]->Send(beats[static_cast<size_t>(k % workers)]);
+    }
+  };
+  const auto cpu = [&coordinator_clock] {
+    timespec t{};
+    clock_gettime(coordinator_clock, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+  };
+  beat_for(3.0);  // all join
+  double share = 0;
+  for (auto _ : state) {
+    const double cpu_before = cpu();
+    const auto wall_before = std::chrono::steady_clock::now();
+    beat_for(10.0);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_before).count();
+    share = (cpu() - cpu_before) / wall;
+  }
+  wire::Envelope q;
+  q.mutable_status_query();
+  auto status = Request(ctx, endpoint, q, 10000);
+  if (!status.ok() || status->status_reply().workers() != workers) {
+    state.SkipWithError("not every simulated worker is live");
+  }
+  state.counters["coordinator_core_share"] = share;
+  stop = true;
+  loop.join();
+}
+BENCHMARK(BM_IdleFleet)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 }  // namespace mcsweep

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 
 namespace mcsweep {
@@ -49,6 +50,33 @@ TEST(FleetTest, SilentWorkersAreTakenAndAnExcusedSilenceIsNot) {
   fleet.ExcuseSilence(30);
   EXPECT_TRUE(fleet.TakeSilent(32, 3).empty());
   EXPECT_EQ(fleet.TakeSilent(33.5, 3).size(), 1u);
+}
+
+// Of 10,000 workers, those silent past the deadline are taken, in routing-id order, and only
+// they: one heard again since, one seen (a batch), one forgotten and one that only made a claim
+// (At) are each handled as their last word says.
+TEST(FleetTest, OfManyWorkersOnlyTheSilentOnesAreTaken) {
+  Fleet fleet(3, [](const std::string&) { return size_t{0}; });
+  for (int i = 0; i < 10000; ++i) {
+    const std::string peer = "w" + std::to_string(i);
+    fleet.Heard(peer, Beat(peer, 1), i % 10 == 0 ? 1.0 : 5.0);  // 1,000 of them beat early
+  }
+  fleet.Heard("w0", Beat("w0", 1), 4.5);  // heard again
+  fleet.Seen("w10", 4.5);                 // a batch: alive
+  fleet.Forget("w20");
+  fleet.At("claimant");  // never heard: silent from the start
+  const auto gone = fleet.TakeSilent(6.0, 3);
+  ASSERT_EQ(gone.size(), 1000u - 3u + 1u);
+  EXPECT_EQ(gone.front().first, "claimant");
+  EXPECT_EQ(gone[1].first, "w100");
+  EXPECT_TRUE(std::is_sorted(gone.begin(), gone.end()));
+  for (const auto& [peer, name] : gone) {
+    EXPECT_TRUE(peer != "w0" && peer != "w10" && peer != "w20") << peer;
+  }
+  EXPECT_EQ(fleet.size(), 10000u - 1000u + 2u);
+  EXPECT_TRUE(fleet.TakeSilent(7.0, 3).empty());
+  EXPECT_EQ(fleet.TakeSilent(8.1, 3).size(), fleet.size());
+  EXPECT_EQ(fleet.size(), 0u);
 }
 
 TEST(FleetTest, AClaimedNameIsBoundedAndControlCharactersAreShown) {
