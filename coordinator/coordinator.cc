@@ -463,6 +463,8 @@ bool Coordinator::FlushTransitions() {
 }
 
 void Coordinator::Dispatch() {
+  // Workers our jobs left may have room again (a busy one's heartbeat says so too).
+  for (const std::string& peer : jobs_.TakeFreedPeers()) fleet_.Touch(peer);
   const size_t queued = jobs_.queued();
   if (queued == 0) return;
   // What each worker has free (its offer less what our jobs there hold); jobs go round robin

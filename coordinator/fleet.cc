@@ -41,6 +41,7 @@ WorkerInfo& Fleet::Heard(const std::string& peer, const wire::Heartbeat& h, doub
   for (int i = 0; i < std::min(h.programs_size(), 64); ++i) {
     if (CheckProgramName(h.programs(i)).ok()) w.programs.insert(h.programs(i));
   }
+  Touch(peer);
   if (fresh) {
     std::string programs;
     for (const std::string& p : w.programs) programs += (programs.empty() ? "" : ", ") + p;
@@ -71,7 +72,24 @@ void Fleet::Forget(const std::string& peer) {
   const auto it = workers_.find(peer);
   if (it == workers_.end()) return;
   by_last_seen_.erase({it->second.last_seen, peer});
+  with_room_.erase(peer);
   workers_.erase(it);
+}
+
+Resources Fleet::FreeFor(const std::string& peer, const WorkerInfo& w) const {
+  Resources free = w.offer;
+  if (held_on_) free = Less(free, held_on_(peer));
+  free.cpus -= w.busy_elsewhere;
+  return free;
+}
+
+void Fleet::Touch(const std::string& peer) {
+  const auto it = workers_.find(peer);
+  if (it != workers_.end() && FreeFor(peer, it->second).cpus > 0) {
+    with_room_.insert(peer);
+  } else {
+    with_room_.erase(peer);
+  }
 }
 
 WorkerInfo* Fleet::Find(const std::string& peer) {
@@ -91,6 +109,7 @@ std::vector<std::pair<std::string, std::string>> Fleet::TakeSilent(double now, d
   for (const std::string& peer : silent) {
     const auto it = workers_.find(peer);
     out.emplace_back(peer, it->second.name);
+    with_room_.erase(peer);
     workers_.erase(it);
   }
   return out;
@@ -142,11 +161,10 @@ std::vector<std::pair<std::string, std::string>> Fleet::Slots(double now, size_t
 
 std::vector<Offer> Fleet::Offers(double now) const {
   std::vector<std::pair<int64_t, Offer>> ranked;
-  for (const auto& [peer, w] : workers_) {
+  for (const std::string& peer : with_room_) {
+    const WorkerInfo& w = workers_.at(peer);
     if (w.flapping || now < w.held_back_until) continue;
-    Resources free = w.offer;
-    if (held_on_) free = Less(free, held_on_(peer));
-    free.cpus -= w.busy_elsewhere;
+    const Resources free = FreeFor(peer, w);
     if (free.cpus <= 0) continue;
     ranked.push_back({w.missed_assignments, Offer{peer, w.name, free}});
   }

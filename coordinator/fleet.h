@@ -79,8 +79,11 @@ class Fleet {
   std::vector<std::pair<std::string, std::string>> Slots(double now, size_t wanted) const;
   // What each worker that takes jobs at `now` has free for ours (its offer, less what our jobs
   // on it hold and the slots busy with jobs not ours), the ones that lost fewest of our
-  // assignments first.
+  // assignments first. Only the workers that had room when last heard or Touched are looked
+  // at: a dispatch costs what has room, not 10,000 busy workers.
   std::vector<Offer> Offers(double now) const;
+  // What `peer` holds of ours may have shrunk (a job of ours left it): its room is looked at.
+  void Touch(const std::string& peer);
   // Whether a live worker that takes jobs declared the program.
   bool SomeWorkerHas(const std::string& program) const;
   // The most any live worker that takes jobs offers in all, each resource on its own (memory
@@ -105,6 +108,10 @@ class Fleet {
   // The workers by when they were last heard, oldest first: TakeSilent reads only the silent
   // ones, so a round costs the same with 10,000 workers as with 10.
   std::set<std::pair<double, std::string>> by_last_seen_;
+  // The workers with room for a job of ours when last heard or Touched (a superset of those
+  // with room now: Offers looks again).
+  std::set<std::string> with_room_;
+  Resources FreeFor(const std::string& peer, const WorkerInfo& w) const;
   // `w` (of `peer`) last heard at `now`.
   void SetLastSeen(const std::string& peer, WorkerInfo& w, double now);
 };

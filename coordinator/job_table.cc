@@ -229,6 +229,7 @@ void JobTable::Transition(Job& job, JobState to, bool written) {
 
 void JobTable::Detach(Job& job) {
   if (job.peer.empty()) return;
+  freed_peers_.insert(job.peer);
   if (auto it = by_peer_.find(job.peer); it != by_peer_.end()) {
     it->second.erase(job.def.id);
     if (it->second.empty()) by_peer_.erase(it);

@@ -246,6 +246,9 @@ class JobTable {
   std::vector<int64_t> PausedIn(int64_t sweep_id) const;
   // Sweeps where a job paused or ended since the last call: their schedulers may decide.
   std::set<int64_t> TakeTouchedSweeps() { return std::exchange(touched_, {}); }
+  // Workers a job of ours left since the last call (it ended, failed, was lost or given back):
+  // they may have room again.
+  std::set<std::string> TakeFreedPeers() { return std::exchange(freed_peers_, {}); }
   // The running (or finishing) job's attempt is void, as a failure with `reason`: what its worker
   // claimed could not be true.
   void Fail(int64_t job_id, const std::string& reason);
@@ -339,6 +342,7 @@ class JobTable {
   std::set<int64_t> pending_;                // jobs whose state the store does not hold yet
   std::set<int64_t> cancelled_sweeps_;       // sweeps whose cancel the store does not hold yet
   std::set<int64_t> touched_;
+  std::set<std::string> freed_peers_;
   std::map<int64_t, size_t> held_in_sweep_;      // jobs_'s jobs by sweep, for JobsIn
   std::map<int64_t, int64_t> running_in_sweep_;  // running jobs by sweep, for max_concurrent_
   std::map<int64_t, int64_t> max_concurrent_;    // by sweep, those with a limit

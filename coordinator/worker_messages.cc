@@ -236,6 +236,7 @@ void Coordinator::Reconcile(const std::string& peer, WorkerInfo& w, const wire::
         break;
     }
   }
+  fleet_.Touch(peer);  // what it says it is busy with, and what it holds of ours, changed
 }
 
 Status Coordinator::CheckFinished(const Job& job, const wire::JobFinished& f, int* rung) {

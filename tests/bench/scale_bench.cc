@@ -25,6 +25,7 @@
 #include "tests/bench/ratio_reporter.h"
 #include "tests/testutil.h"
 #include "worker/trainer.h"
+#include "worker/worker_loop.h"
 
 namespace mcsweep {
 namespace {
@@ -311,6 +312,76 @@ void BM_IdleFleet(benchmark::State& state) {
 }
 BENCHMARK(BM_IdleFleet)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(1);
 
+// A sweep of 10,000 short jobs (one 20-step episode each) run by a real worker of 2 threads
+// (inproc), alone or beside `state.range(0)` simulated workers that heartbeat once a second as
+// busy with jobs of their own: what a large fleet costs the sweep, from the submit to its end.
+void BM_ShortJobsBesideAFleet(benchmark::State& state) {
+  const int simulated = static_cast<int>(state.range(0));
+  constexpr int64_t kShort = 10000;
+  for (auto _ : state) {
+    test::TempDir dir;
+    auto store = Store::Open((dir.path() / "beside.db").string());
+    TransportContext ctx;
+    ctx.get().set(zmq::ctxopt::max_sockets, simulated + 64);
+    Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
+    const std::string endpoint = "inproc://beside-" + std::to_string(simulated);
+    (void)coordinator.Bind(endpoint);
+    std::atomic<bool> stop{false}, fleet_stop{false}, worker_stop{false};
+    std::thread loop([&] { (void)coordinator.Run(stop); });
+    std::vector<std::unique_ptr<DealerSocket>> fleet;
+    std::vector<std::string> beats;
+    for (int i = 0; i < simulated; ++i) {
+      const std::string name = "busy-" + std::to_string(i);
+      fleet.push_back(std::make_unique<DealerSocket>(ctx, name));
+      (void)fleet.back()->Connect(endpoint);
+      wire::Envelope hb;
+      hb.mutable_heartbeat()->set_slots(1);
+      hb.mutable_heartbeat()->set_busy(1);
+      hb.mutable_heartbeat()->set_worker(name);
+      hb.mutable_heartbeat()->mutable_offer()->set_cpus(1);
+      beats.push_back(EncodeEnvelope(hb));
+    }
+    std::thread beating([&] {
+      const auto start = std::chrono::steady_clock::now();
+      for (int64_t k = 0; simulated > 0 && !fleet_stop; ++k) {
+        std::this_thread::sleep_until(start + std::chrono::microseconds(1000000 * k / simulated));
+        fleet[static_cast<size_t>(k % simulated)]->Send(beats[static_cast<size_t>(k % simulated)]);
+      }
+    });
+    std::this_thread::sleep_for(std::chrono::seconds(simulated > 0 ? 2 : 0));  // all joined
+    WorkerOptions wo;
+    wo.endpoint = endpoint;
+    wo.threads = 2;
+    Worker worker(ctx, wo);
+    std::thread wt([&] { (void)worker.Run(worker_stop); });
+    const auto begin = std::chrono::steady_clock::now();
+    wire::Envelope submit;
+    submit.mutable_submit()->set_spec_yaml(
+        "name: beside\nalgorithm: qlearning\nepisodes: 1\nmax_steps: 20\nrepeats: " +
+        std::to_string(kShort) + "\n");
+    (void)Request(ctx, endpoint, submit, 60000);
+    for (int i = 0; i < 1200000 && worker.jobs_finished() < kShort; ++i) {  // at most 120 s
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+    state.SetIterationTime(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());
+    if (worker.jobs_finished() < kShort) state.SkipWithError("the sweep did not end");
+    worker_stop = true;
+    wt.join();
+    fleet_stop = true;
+    beating.join();
+    stop = true;
+    loop.join();
+  }
+  state.SetItemsProcessed(state.iterations() * kShort);
+}
+BENCHMARK(BM_ShortJobsBesideAFleet)
+    ->Arg(0)
+    ->Arg(10000)
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(1);
+
 }  // namespace
 }  // namespace mcsweep
 
@@ -325,6 +396,9 @@ int main(int argc, char** argv) {
           {"results --by-config / the bare read of the same rows",
            "BM_ResultsByConfigOfAMillionJobs/real_time",
            "BM_BareReadOfAMillionJobResults/real_time"},
+          {"10,000 short jobs: beside 10,000 busy simulated workers / alone",
+           "BM_ShortJobsBesideAFleet/10000/iterations:1/manual_time",
+           "BM_ShortJobsBesideAFleet/0/iterations:1/manual_time"},
           {"results --top 10 / the bare read of the same rows",
            "BM_ResultsTop10OfAMillionJobs/real_time", "BM_BareReadOfAMillionJobResults/real_time"},
       });

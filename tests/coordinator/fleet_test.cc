@@ -79,6 +79,37 @@ TEST(FleetTest, OfManyWorkersOnlyTheSilentOnesAreTaken) {
   EXPECT_EQ(fleet.size(), 0u);
 }
 
+// Offers look only at workers that had room when last heard or Touched: of 1,000 workers all
+// busy but one, one offer; a busy one our job left has room again once Touched.
+TEST(FleetTest, OffersComeFromTheWorkersWithRoom) {
+  std::map<std::string, int64_t> held;  // CPUs our jobs hold, by worker
+  Fleet fleet(
+      3, [](const std::string&) { return size_t{0}; },
+      [&held](const std::string& peer) {
+        return Resources{held[peer], 0, 0};
+      });
+  for (int i = 0; i < 1000; ++i) {
+    const std::string peer = "w" + std::to_string(i);
+    held[peer] = i == 7 ? 0 : 1;  // w7 alone has its one CPU free
+    wire::Heartbeat h = Beat(peer, 1);
+    h.mutable_offer()->set_cpus(1);
+    fleet.Heard(peer, h, 10);
+  }
+  auto offers = fleet.Offers(10);
+  ASSERT_EQ(offers.size(), 1u);
+  EXPECT_EQ(offers[0].peer, "w7");
+  held["w3"] = 0;  // our job on w3 ended
+  EXPECT_EQ(fleet.Offers(10).size(), 1u) << "not looked at until touched";
+  fleet.Touch("w3");
+  offers = fleet.Offers(10);
+  ASSERT_EQ(offers.size(), 2u);
+  EXPECT_EQ(offers[0].peer, "w3");
+  held["w7"] = 1;  // a job of ours started there: looked at again, no room
+  EXPECT_EQ(fleet.Offers(10).size(), 1u);
+  fleet.Forget("w3");
+  EXPECT_TRUE(fleet.Offers(10).empty());
+}
+
 TEST(FleetTest, AClaimedNameIsBoundedAndControlCharactersAreShown) {
   EXPECT_EQ(ReadableName("ok\nforged line"), "ok?forged line");
   EXPECT_EQ(ReadableName(std::string(300, 'x')).size(), 100u);
