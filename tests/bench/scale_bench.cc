@@ -4,7 +4,10 @@
 //   SQLite insert; the coordinator's memory growth in the counters;
 // - `status` of that sweep through the coordinator (a StatusQuery round trip);
 // - `results --by-config` and `results --top 10` of a million jobs done (one episode each), as
-//   the command runs them on the database, against reading the same rows with one bare query.
+//   the command runs them on the database, against reading the same rows with one bare query;
+// - an idle fleet of 1,000 and 10,000 simulated workers (the real heartbeat, once a second):
+//   the share of a core it costs the coordinator;
+// - 10,000 short jobs on a real worker beside 10,000 busy simulated workers, against alone.
 #include <benchmark/benchmark.h>
 #include <pthread.h>
 #include <spdlog/spdlog.h>
