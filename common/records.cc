@@ -29,10 +29,21 @@ int64_t SweepCounts::Of(JobStatus status) const {
   return 0;
 }
 
+namespace {
+
+// Whether job `i` of `jobs` has the parameters of the one before it (a configuration's seeds
+// come in a row): a union over the jobs' parameters can skip it.
+bool SameAsBefore(const std::vector<JobResult>& jobs, size_t i) {
+  return i > 0 && jobs[i].params_json == jobs[i - 1].params_json;
+}
+
+}  // namespace
+
 std::vector<std::string> ParameterNames(const std::vector<JobResult>& jobs) {
   std::set<std::string> names;
-  for (const JobResult& j : jobs) {
-    for (auto& [k, v] : ParamFields(j.params_json)) names.insert(std::move(k));
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (SameAsBefore(jobs, i)) continue;
+    for (auto& [k, v] : ParamFields(jobs[i].params_json)) names.insert(std::move(k));
   }
   return {names.begin(), names.end()};
 }
@@ -40,8 +51,9 @@ std::vector<std::string> ParameterNames(const std::vector<JobResult>& jobs) {
 std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs) {
   std::vector<std::string> order;
   std::map<std::string, std::set<std::string>> values;
-  for (const JobResult& j : jobs) {
-    for (auto& [k, v] : ParamFields(j.params_json)) {
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (SameAsBefore(jobs, i)) continue;
+    for (auto& [k, v] : ParamFields(jobs[i].params_json)) {
       if (values.count(k) == 0) order.push_back(k);
       values[k].insert(std::move(v));
     }

@@ -19,15 +19,20 @@ std::vector<ConfigScore> ScoreConfigurations(const std::vector<JobResult>& jobs,
                                              const Objective& objective, size_t position) {
   std::map<std::string, size_t> index;
   std::vector<ConfigScore> configs;
-  for (const JobResult& j : jobs) {
-    auto [it, fresh] = index.try_emplace(j.params_json, configs.size());
-    if (fresh) {
-      configs.emplace_back();
-      configs.back().params_json = j.params_json;
-      configs.back().first_job = j.job_id;
-      configs.back().minimize = objective.minimize;
+  size_t at = 0;  // the last job's configuration: its seeds come in a row
+  for (size_t k = 0; k < jobs.size(); ++k) {
+    const JobResult& j = jobs[k];
+    if (k == 0 || j.params_json != jobs[k - 1].params_json) {
+      auto [it, fresh] = index.try_emplace(j.params_json, configs.size());
+      if (fresh) {
+        configs.emplace_back();
+        configs.back().params_json = j.params_json;
+        configs.back().first_job = j.job_id;
+        configs.back().minimize = objective.minimize;
+      }
+      at = it->second;
     }
-    ConfigScore& c = configs[it->second];
+    ConfigScore& c = configs[at];
     c.first_job = std::min(c.first_job, j.job_id);
     c.jobs.push_back(j.job_id);
     c.episodes = std::max(c.episodes, j.episodes);

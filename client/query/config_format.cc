@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <map>
+#include <unordered_map>
 
 #include "client/output_cells.h"
 #include "client/query/results_format.h"
@@ -29,7 +30,8 @@ struct ConfigRow {
 };
 
 // A configuration's jobs' statuses: the one they share, or each with its count.
-std::string StatusText(const ConfigScore& config, const std::map<int64_t, JobStatus>& status_of) {
+std::string StatusText(const ConfigScore& config,
+                       const std::unordered_map<int64_t, JobStatus>& status_of) {
   std::map<JobStatus, int> count;
   for (const int64_t id : config.jobs) ++count[status_of.at(id)];
   if (count.size() == 1) return std::string(JobStatusName(count.begin()->first));
@@ -141,7 +143,7 @@ std::string FormatByConfig(const std::vector<JobResult>& jobs, const std::string
                            int64_t top, const ScoreBounds& bounds) {
   // Best first; configurations with nothing scored yet last, in the sweep's order.
   const std::vector<ConfigScore> scored = ScoreConfigurations(jobs, metric);
-  std::map<int64_t, JobStatus> status_of;
+  std::unordered_map<int64_t, JobStatus> status_of(jobs.size());
   for (const JobResult& j : jobs) status_of[j.job_id] = j.status;
   std::vector<ConfigRow> rows;
   for (const size_t i : BestFirst(scored)) {
@@ -162,7 +164,7 @@ std::string FormatPareto(const std::vector<JobResult>& jobs, const std::string& 
                          const std::vector<Objective>& objectives, int64_t top) {
   std::vector<ParetoConfig> fronts = ParetoFronts(jobs, objectives);
   if (top > 0 && static_cast<int64_t>(fronts.size()) > top) fronts.resize(static_cast<size_t>(top));
-  std::map<int64_t, JobStatus> status_of;
+  std::unordered_map<int64_t, JobStatus> status_of(jobs.size());
   for (const JobResult& j : jobs) status_of[j.job_id] = j.status;
   const bool table = format != "csv" && format != "json";
   std::vector<std::string> keys = shown;

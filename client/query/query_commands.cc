@@ -313,8 +313,9 @@ int RunResults(const ResultsOptions& given, std::ostream& out, std::ostream& err
   auto all = (*source)->GetResults(options.sweep_id);
   if (!all.ok()) return Fail(err, "results", all.status());
   std::vector<std::string> known;
-  for (const JobResult& j : *all) {
-    for (const auto& [k, v] : ParamFields(j.params_json)) {
+  for (size_t i = 0; i < all->size(); ++i) {
+    if (i > 0 && (*all)[i].params_json == (*all)[i - 1].params_json) continue;  // its seeds
+    for (const auto& [k, v] : ParamFields((*all)[i].params_json)) {
       if (std::find(known.begin(), known.end(), k) == known.end()) known.push_back(k);
     }
   }
