@@ -484,6 +484,21 @@ StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpo
   std::optional<zmq::socket_t> monitor = MonitorConnection(ctx, *socket.socket_);
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(endpoint));
   if (!socket.Send(EncodeEnvelope(request))) {
+    // A handshake that failed before the send (a client without keys and a coordinator that
+    // wants them, on a loaded machine) leaves nothing to send on: say why when the monitor does.
+    for (int i = 0; monitor && i < std::max(1, std::min(timeout_ms, 1000) / 10); ++i) {
+      zmq::pollitem_t item = {static_cast<void*>(*monitor), -1, ZMQ_POLLIN, 0};
+      try {
+        zmq::poll(&item, 1, std::chrono::milliseconds(10));
+      } catch (const zmq::error_t&) {
+        break;
+      }
+      const std::optional<uint16_t> id = NextEvent(*monitor);
+      if (id && *id != ZMQ_EVENT_CONNECTED && *id != ZMQ_EVENT_HANDSHAKE_SUCCEEDED &&
+          *id != ZMQ_EVENT_CONNECT_RETRIED) {
+        return HandshakeFailure(*id, endpoint, security);
+      }
+    }
     return Status::Unavailable("could not send to the coordinator at " + endpoint);
   }
   using Clock = std::chrono::steady_clock;
