@@ -251,10 +251,11 @@ std::optional<RouterMessage> RouterSocket::Receive() {
   }
   RouterMessage m;
   m.peer = frames[0].to_string();
-  // Set by the ZAP handler for a CURVE connection; absent (an error here) on plain ones.
-  try {
-    if (const char* user_id = frames.back().gets("User-Id")) m.role = RoleFromUserId(user_id);
-  } catch (const zmq::error_t&) {
+  // Set by the ZAP handler for a CURVE connection; absent on plain ones (the C call says so with
+  // NULL, where cppzmq's gets() throws: an exception a message cost a plain coordinator more
+  // than the rest of a heartbeat).
+  if (const char* user_id = zmq_msg_gets(frames.back().handle(), "User-Id")) {
+    m.role = RoleFromUserId(user_id);
   }
   if (frames.size() == 2) {
     m.payload = frames[1].to_string();
