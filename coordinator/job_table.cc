@@ -187,7 +187,8 @@ size_t JobTable::JobsOn(const std::string& peer) const {
 }
 
 void JobTable::CountRunning(const Job& job, int64_t delta) {
-  if (job.state != JobState::kRunning) return;
+  // Finishing (its episodes still coming) is stored, and shown, as running: it counts.
+  if (job.state != JobState::kRunning && job.state != JobState::kFinishing) return;
   int64_t& n = running_in_sweep_[job.def.sweep_id];
   n += delta;
   if (n <= 0) running_in_sweep_.erase(job.def.sweep_id);

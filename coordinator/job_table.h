@@ -277,10 +277,11 @@ class JobTable {
   // The sweep's jobs the table holds: not final, or final and not written yet.
   size_t JobsIn(int64_t sweep_id) const;
   size_t queued() const { return queue_.size(); }
-  // At most `limit` of the sweep's jobs running at once (leased ones too) from the next Start
-  // on; 0: no limit. Those running over a lowered limit run on.
+  // At most `limit` of the sweep's jobs running at once (leased and finishing ones too: what the
+  // store and status count as running) from the next Start on; 0: no limit. Those running over
+  // a lowered limit run on.
   void SetMaxConcurrent(int64_t sweep_id, int64_t limit);
-  // The sweep's jobs running now (leased ones too).
+  // The sweep's jobs running now (leased and finishing ones too).
   int64_t RunningIn(int64_t sweep_id) const;
   // Transitions decided and not yet written (a sweep's cancel counts as one).
   size_t pending() const { return pending_.size() + cancelled_sweeps_.size(); }
@@ -316,7 +317,7 @@ class JobTable {
   // changes of jobs_, so held_in_sweep_ counts what it holds.
   void Hold(Job job);
   void Release(int64_t job_id);
-  // running_in_sweep_ changed by `delta` when `job` is running.
+  // running_in_sweep_ changed by `delta` when `job` is running (or finishing).
   void CountRunning(const Job& job, int64_t delta);
   // The one place a state changes. A change the store does not hold yet becomes pending, unless
   // the caller has just `written` it.
@@ -344,7 +345,7 @@ class JobTable {
   std::set<int64_t> touched_;
   std::set<std::string> freed_peers_;
   std::map<int64_t, size_t> held_in_sweep_;      // jobs_'s jobs by sweep, for JobsIn
-  std::map<int64_t, int64_t> running_in_sweep_;  // running jobs by sweep, for max_concurrent_
+  std::map<int64_t, int64_t> running_in_sweep_;  // running or finishing, by sweep: max_concurrent_
   std::map<int64_t, int64_t> max_concurrent_;    // by sweep, those with a limit
   // The jobs IsActive: what the checks of every round walk, so a round costs what runs, not
   // what waits (100,000 queued jobs).

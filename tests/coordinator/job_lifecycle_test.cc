@@ -319,6 +319,35 @@ parameters:
   EXPECT_EQ(Status().sweeps(0).cancelled(), 1000);
 }
 
+// Under max_concurrent a finishing job (its end reported, some of its episodes still to come)
+// holds its place: the store and status count it as running, so the next job starts only once
+// it is done.
+TEST_F(JobLifecycleTest, AFinishingJobCountsAgainstMaxConcurrent) {
+  Submit(R"(name: limited
+algorithm: qlearning
+episodes: 4
+max_concurrent: 1
+parameters:
+  alpha: [0.1, 0.2]
+)");
+  auto w = Worker("w1", 2);
+  const auto first = Join(*w);
+  ASSERT_EQ(first.size(), 1u);
+  w->Batch(first[0].job_id(), first[0].attempt(), 0, 2);
+  w->Finished(first[0].job_id(), first[0].attempt(), true, 4);  // 2 episodes still to come
+  Round();
+  w->Heartbeat({{first[0].job_id(), first[0].attempt()}});
+  Round();
+  EXPECT_EQ(InMemory(first[0].job_id())->state, JobState::kFinishing);
+  EXPECT_EQ(Stored(first[0].job_id()), JobStatus::kRunning);
+  EXPECT_TRUE(w->Drain().assignments.empty()) << "the finishing job still counts";
+  w->Batch(first[0].job_id(), first[0].attempt(), 2, 2);
+  Round();
+  Round();
+  EXPECT_EQ(Stored(first[0].job_id()), JobStatus::kDone);
+  EXPECT_EQ(w->Drain().assignments.size(), 1u) << "the next starts once it is done";
+}
+
 TEST_F(JobLifecycleTest, AtARungJobsPauseUntilItIsCompleteThenTheBestGoesOnFromItsCheckpoint) {
   Submit(kHalving);
   auto w = Worker("w", 2);
