@@ -247,6 +247,44 @@ BENCHMARK(BM_ResultsByConfigOfAMillionJobs)->Unit(benchmark::kMillisecond)->UseR
 void BM_ResultsTop10OfAMillionJobs(benchmark::State& state) { Results(state, false); }
 BENCHMARK(BM_ResultsTop10OfAMillionJobs)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// Simulated workers: one DEALER socket each on `ctx`, connected to `endpoint`, each with the
+// real protocol's heartbeat, offering one CPU, free or (`busy`) taken by a job of its own.
+class SimulatedFleet {
+ public:
+  SimulatedFleet(TransportContext& ctx, const std::string& endpoint, int workers, bool busy) {
+    for (int i = 0; i < workers; ++i) {
+      const std::string name = (busy ? "busy-" : "sim-") + std::to_string(i);
+      sockets_.push_back(std::make_unique<DealerSocket>(ctx, name));
+      (void)sockets_.back()->Connect(endpoint);
+      wire::Envelope hb;
+      hb.mutable_heartbeat()->set_slots(1);
+      if (busy) hb.mutable_heartbeat()->set_busy(1);
+      hb.mutable_heartbeat()->set_worker(name);
+      hb.mutable_heartbeat()->mutable_offer()->set_cpus(1);
+      beats_.push_back(EncodeEnvelope(hb));
+    }
+  }
+  // Each worker beats once a second, the fleet spread evenly over the second, for `seconds`
+  // or until `stop`; at once without workers.
+  void Beat(double seconds, const std::atomic<bool>* stop = nullptr) {
+    const size_t n = sockets_.size();
+    if (n == 0) return;
+    const auto start = std::chrono::steady_clock::now();
+    const auto gap = std::chrono::duration<double>(1.0 / static_cast<double>(n));
+    for (int64_t k = 0; stop == nullptr || !*stop; ++k) {
+      const auto at =
+          start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(k * gap);
+      if (at - start > std::chrono::duration<double>(seconds)) return;
+      std::this_thread::sleep_until(at);
+      sockets_[static_cast<size_t>(k) % n]->Send(beats_[static_cast<size_t>(k) % n]);
+    }
+  }
+
+ private:
+  std::vector<std::unique_ptr<DealerSocket>> sockets_;
+  std::vector<std::string> beats_;
+};
+
 // An idle fleet: `state.range(0)` simulated workers (one DEALER socket each, inproc), each
 // sending the real protocol's heartbeat once a second (the default interval), to a real
 // coordinator with nothing to run. What their heartbeats cost the coordinator's thread, as a
@@ -264,41 +302,18 @@ void BM_IdleFleet(benchmark::State& state) {
   std::thread loop([&] { (void)coordinator.Run(stop); });
   clockid_t coordinator_clock;
   pthread_getcpuclockid(loop.native_handle(), &coordinator_clock);
-  std::vector<std::unique_ptr<DealerSocket>> fleet;
-  std::vector<std::string> beats;
-  for (int i = 0; i < workers; ++i) {
-    const std::string name = "sim-" + std::to_string(i);
-    fleet.push_back(std::make_unique<DealerSocket>(ctx, name));
-    (void)fleet.back()->Connect(endpoint);
-    wire::Envelope hb;
-    hb.mutable_heartbeat()->set_slots(1);
-    hb.mutable_heartbeat()->set_worker(name);
-    hb.mutable_heartbeat()->mutable_offer()->set_cpus(1);
-    beats.push_back(EncodeEnvelope(hb));
-  }
-  // Each worker beats once a second, the fleet spread evenly over the second.
-  const auto beat_for = [&](double seconds) {
-    const auto start = std::chrono::steady_clock::now();
-    const auto gap = std::chrono::duration<double>(1.0 / workers);
-    for (int64_t k = 0;; ++k) {
-      const auto at =
-          start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(k * gap);
-      if (at - start > std::chrono::duration<double>(seconds)) return;
-      std::this_thread::sleep_until(at);
-      fleet[static_cast<size_t>(k % workers)]->Send(beats[static_cast<size_t>(k % workers)]);
-    }
-  };
+  SimulatedFleet fleet(ctx, endpoint, workers, /*busy=*/false);
   const auto cpu = [&coordinator_clock] {
     timespec t{};
     clock_gettime(coordinator_clock, &t);
     return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
   };
-  beat_for(3.0);  // all join
+  fleet.Beat(3.0);  // all join
   double share = 0;
   for (auto _ : state) {
     const double cpu_before = cpu();
     const auto wall_before = std::chrono::steady_clock::now();
-    beat_for(10.0);
+    fleet.Beat(10.0);
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_before).count();
     share = (cpu() - cpu_before) / wall;
@@ -331,26 +346,8 @@ void BM_ShortJobsBesideAFleet(benchmark::State& state) {
     (void)coordinator.Bind(endpoint);
     std::atomic<bool> stop{false}, fleet_stop{false}, worker_stop{false};
     std::thread loop([&] { (void)coordinator.Run(stop); });
-    std::vector<std::unique_ptr<DealerSocket>> fleet;
-    std::vector<std::string> beats;
-    for (int i = 0; i < simulated; ++i) {
-      const std::string name = "busy-" + std::to_string(i);
-      fleet.push_back(std::make_unique<DealerSocket>(ctx, name));
-      (void)fleet.back()->Connect(endpoint);
-      wire::Envelope hb;
-      hb.mutable_heartbeat()->set_slots(1);
-      hb.mutable_heartbeat()->set_busy(1);
-      hb.mutable_heartbeat()->set_worker(name);
-      hb.mutable_heartbeat()->mutable_offer()->set_cpus(1);
-      beats.push_back(EncodeEnvelope(hb));
-    }
-    std::thread beating([&] {
-      const auto start = std::chrono::steady_clock::now();
-      for (int64_t k = 0; simulated > 0 && !fleet_stop; ++k) {
-        std::this_thread::sleep_until(start + std::chrono::microseconds(1000000 * k / simulated));
-        fleet[static_cast<size_t>(k % simulated)]->Send(beats[static_cast<size_t>(k % simulated)]);
-      }
-    });
+    SimulatedFleet fleet(ctx, endpoint, simulated, /*busy=*/true);
+    std::thread beating([&] { fleet.Beat(1e9, &fleet_stop); });
     std::this_thread::sleep_for(std::chrono::seconds(simulated > 0 ? 2 : 0));  // all joined
     WorkerOptions wo;
     wo.endpoint = endpoint;
