@@ -242,6 +242,11 @@ Command CoordinatorCommand(CLI::App& app, mcsweep::CoordinatorCommandOptions& o)
   cmd->add_option("--liveness", o.liveness, "missed heartbeats before a worker is dead")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
+  cmd->add_option("--max-heartbeats", o.max_heartbeats,
+                  "heartbeats a second from the whole fleet: a larger fleet is asked to beat "
+                  "less often than --heartbeat-ms, and is judged by that (0: no bound)")
+      ->capture_default_str()
+      ->check(FiniteRange(0.0, 1e7));
   cmd->add_option("--max-attempts", o.max_attempts, "attempts before a job fails")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));

@@ -172,13 +172,22 @@ bool DecodeEnvelope(const std::string& frame, wire::Envelope* envelope) {
 
 namespace {
 
-// ZeroMQ's own connection heartbeats (ZMTP PING/PONG), beside our protocol's: a connection that
-// answers no PING for kConnectionTimeoutMs is closed. Without them a connection over a cut link
-// looks open until TCP gives up, and a worker whose link healed waited out TCP's retransmission
-// backoff (28 s seen) before its next message got through; the coordinator's side drops the dead
-// pipe too, so the reconnecting worker's routing id is free again.
-constexpr int kConnectionHeartbeatMs = 1000;
-constexpr int kConnectionTimeoutMs = 4000;
+// A connection over a cut link looks open until TCP gives up, and a worker whose link healed
+// waited out TCP's retransmission backoff (28 s seen) before its next message got through; the
+// coordinator's side must drop the dead pipe too, so that the reconnecting worker's routing id is
+// free again. Both sides send on every connection at least every heartbeat period (our
+// protocol's heartbeats), so the kernel finds a dead connection for us: a send unacknowledged
+// for kUnackedTimeoutMs closes it (TCP_USER_TIMEOUT, ZeroMQ's ZMQ_TCP_MAXRT on Linux), and
+// ZeroMQ reconnects.
+//
+// ZeroMQ's own heartbeats (ZMTP PING/PONG) did this before, at a cost that grows with the
+// square of the fleet: every message a connection receives cancels its pending PING timeout,
+// and libzmq cancels a timer by walking all of its I/O thread's timers. With 2,000 idle workers
+// over TCP they cost the coordinator 0.18 of a core, and at 10,000 a burst of 0.2 s of CPU each
+// time the pings came round. TCP keepalives (kernel timers too) close a connection on which
+// nothing is sent any more, such as a lost worker's.
+constexpr int kUnackedTimeoutMs = 10000;
+constexpr int kKeepaliveIdleSeconds = 30;
 // A connect that has not completed by then is abandoned and tried again (a SYN sent into a cut
 // link would otherwise wait out its own backoff after the link heals).
 constexpr int kConnectTimeoutMs = 2000;
@@ -186,9 +195,11 @@ constexpr int kConnectTimeoutMs = 2000;
 void CommonOptions(zmq::socket_t& s) {
   s.set(zmq::sockopt::linger, 0);
   s.set(zmq::sockopt::maxmsgsize, kMaxMessageBytes);
-  s.set(zmq::sockopt::heartbeat_ivl, kConnectionHeartbeatMs);
-  s.set(zmq::sockopt::heartbeat_timeout, kConnectionTimeoutMs);
-  s.set(zmq::sockopt::heartbeat_ttl, kConnectionTimeoutMs);
+  s.set(zmq::sockopt::tcp_maxrt, kUnackedTimeoutMs);
+  s.set(zmq::sockopt::tcp_keepalive, 1);
+  s.set(zmq::sockopt::tcp_keepalive_idle, kKeepaliveIdleSeconds);
+  s.set(zmq::sockopt::tcp_keepalive_intvl, 5);
+  s.set(zmq::sockopt::tcp_keepalive_cnt, 3);
 }
 
 }  // namespace
@@ -280,6 +291,12 @@ bool RouterSocket::Send(const std::string& peer, bool req_style, const std::stri
   }
 }
 
+namespace {
+std::optional<zmq::socket_t> MonitorConnection(TransportContext& ctx, zmq::socket_t& socket,
+                                               int events);
+std::optional<uint16_t> NextEvent(zmq::socket_t& monitor);
+}  // namespace
+
 DealerSocket::DealerSocket(TransportContext& ctx, const std::string& identity,
                            const ClientSecurity& security)
     : socket_(std::make_unique<zmq::socket_t>(ctx.get(), zmq::socket_type::dealer)) {
@@ -297,6 +314,25 @@ DealerSocket::DealerSocket(TransportContext& ctx, const std::string& identity,
 }
 
 DealerSocket::~DealerSocket() = default;
+
+void DealerSocket::WatchConnections(TransportContext& ctx) {
+  if (auto monitor = MonitorConnection(ctx, *socket_, ZMQ_EVENT_CONNECTED)) {
+    monitor_ = std::make_unique<zmq::socket_t>(std::move(*monitor));
+  }
+}
+
+int DealerSocket::TakeConnections() {
+  int connections = 0;
+  try {
+    while (monitor_ != nullptr) {
+      const std::optional<uint16_t> id = NextEvent(*monitor_);
+      if (!id) break;
+      if (*id == ZMQ_EVENT_CONNECTED) ++connections;
+    }
+  } catch (const zmq::error_t&) {
+  }
+  return connections;
+}
 
 Status DealerSocket::Connect(const std::string& endpoint) {
   try {
@@ -431,15 +467,12 @@ namespace {
 
 // A monitor of `socket`'s connection events, to tell a dead endpoint or a refused key from a
 // slow reply; nullopt where libzmq gives none.
-std::optional<zmq::socket_t> MonitorConnection(TransportContext& ctx, zmq::socket_t& socket) {
+std::optional<zmq::socket_t> MonitorConnection(TransportContext& ctx, zmq::socket_t& socket,
+                                               int events) {
   static std::atomic<uint64_t> monitors{0};
   const std::string address = "inproc://mcsweep-request-monitor-" + std::to_string(getpid()) + "-" +
                               std::to_string(monitors.fetch_add(1));
-  constexpr int kEvents = ZMQ_EVENT_CONNECTED | ZMQ_EVENT_CONNECT_RETRIED |
-                          ZMQ_EVENT_HANDSHAKE_SUCCEEDED | ZMQ_EVENT_HANDSHAKE_FAILED_AUTH |
-                          ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
-                          ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL;
-  if (zmq_socket_monitor(static_cast<void*>(socket), address.c_str(), kEvents) != 0) {
+  if (zmq_socket_monitor(static_cast<void*>(socket), address.c_str(), events) != 0) {
     return std::nullopt;
   }
   std::optional<zmq::socket_t> monitor;
@@ -482,7 +515,11 @@ StatusOr<wire::Envelope> Request(TransportContext& ctx, const std::string& endpo
                                  const ClientSecurity& security) {
   MCSWEEP_RETURN_IF_ERROR(CheckEndpoint(endpoint, false));
   DealerSocket socket(ctx, "", security);
-  std::optional<zmq::socket_t> monitor = MonitorConnection(ctx, *socket.socket_);
+  std::optional<zmq::socket_t> monitor = MonitorConnection(
+      ctx, *socket.socket_,
+      ZMQ_EVENT_CONNECTED | ZMQ_EVENT_CONNECT_RETRIED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED |
+          ZMQ_EVENT_HANDSHAKE_FAILED_AUTH | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+          ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL);
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(endpoint));
   if (!socket.Send(EncodeEnvelope(request))) {
     // A handshake that failed before the send (a client without keys and a coordinator that

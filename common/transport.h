@@ -141,11 +141,18 @@ class DealerSocket {
   // The next frame, waiting up to `timeout_ms` (0: do not wait), or less when the file
   // descriptor `wake_fd` (an eventfd, say; -1 for none) becomes readable first.
   std::optional<std::string> Receive(int timeout_ms, int wake_fd = -1);
+  // Counts the connections the socket makes from now on (tcp:// and ipc://; inproc:// makes
+  // none that are seen), for TakeConnections.
+  void WatchConnections(TransportContext& ctx);
+  // The connections made since the last call: more than the first means the peer went away
+  // and came back (a restarted coordinator).
+  int TakeConnections();
 
  private:
   friend StatusOr<wire::Envelope> Request(TransportContext&, const std::string&, wire::Envelope,
                                           int, const ClientSecurity&);
   std::unique_ptr<zmq::socket_t> socket_;
+  std::unique_ptr<zmq::socket_t> monitor_;  // after socket_: closed first
 };
 
 // Ok when `endpoint` has the form ZeroMQ takes: tcp://HOST:PORT (a port in 1-65535, or * or 0

@@ -59,6 +59,7 @@ Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams al
       fleet_(
           options_.flap_failures, [this](const std::string& peer) { return jobs_.JobsOn(peer); },
           [this](const std::string& peer) { return jobs_.HeldOn(peer); }),
+      pace_(options_.heartbeat_interval, options_.max_heartbeats_per_second, options_.liveness),
       planner_(store, jobs_, algorithms_, {options_.check_job, options_.schedule_share}, clock_),
       queries_(store) {
   // What a job asks of its worker: its sweep's resources:, with its own parameters (checked at

@@ -41,6 +41,9 @@ struct CoordinatorOptions {
   int64_t max_jobs = 100000;        // largest sweep accepted
   double heartbeat_interval = 1.0;  // seconds
   int liveness = 3;                 // missed heartbeats before a worker is declared dead
+  // The most heartbeats a second the whole fleet sends: a larger fleet is asked to beat less
+  // often than heartbeat_interval (HeartbeatPace). 0: no bound.
+  double max_heartbeats_per_second = 1000;
   int max_attempts = 3;             // attempts before a job is failed
   int flap_failures = 3;            // jobs failing in a row before a worker gets no more
   // A running job that sends nothing (no batch, no checkpoint) for longer than the larger of
@@ -140,6 +143,8 @@ class Coordinator {
   void OnAsk(const RouterMessage& m, const wire::AskJob& a);
   void OnTell(const RouterMessage& m, const wire::TellEpisodes& t);
   void OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h);
+  // Our heartbeat to the workers, with the period we ask when the fleet is paced.
+  std::string HeartbeatFrame() const;
   // Takes back the leased jobs the worker's heartbeat lists (after a restart), and holds its
   // running jobs to what it lists (see JobTable::Unlisted).
   void Reconcile(const std::string& peer, WorkerInfo& w, const wire::Heartbeat& h);
@@ -180,6 +185,7 @@ class Coordinator {
 
   JobTable jobs_;
   Fleet fleet_;
+  HeartbeatPace pace_;
   SweepPlanner planner_;
   QueryService queries_;
   int64_t dropped_ = 0;

@@ -21,6 +21,19 @@ std::string ReadableName(const std::string& claimed) {
   return name;
 }
 
+void HeartbeatPace::Update(size_t workers, double now) {
+  const double wanted =
+      per_second_ > 0 ? std::max(base_, static_cast<double>(workers) / per_second_) : base_;
+  if (wanted > asked_) {
+    asked_ = wanted;
+  } else if (wanted <= asked_ / 2) {
+    // Workers hear the shorter period within one of it, then beat within the longer one.
+    previous_ = std::max(asked_, judged(now));
+    previous_until_ = now + (liveness_ + 1) * previous_ + wanted;
+    asked_ = wanted;
+  }
+}
+
 WorkerInfo& Fleet::Heard(const std::string& peer, const wire::Heartbeat& h, double now) {
   auto [it, fresh] = workers_.try_emplace(peer);
   WorkerInfo& w = it->second;

@@ -7,6 +7,7 @@
 #ifndef MCSWEEP_COORDINATOR_FLEET_H_
 #define MCSWEEP_COORDINATOR_FLEET_H_
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -44,6 +45,37 @@ struct WorkerInfo {
 // character's first byte, control characters shown as '?', so a peer cannot flood or forge log
 // lines.
 std::string ReadableName(const std::string& claimed);
+
+// How often the coordinator asks its workers to heartbeat: its own period, or longer, so that
+// a fleet's heartbeats come at most `per_second` a second in all (the rule Nomad paces its
+// clients by): 10,000 workers at 1,000 a second beat every 10 s. The period grows with the
+// fleet at once (a worker told the shorter one only beats more often than it must), and shrinks
+// only when the fleet halves; until the workers have heard the shorter period, silence is judged
+// by the longer one.
+class HeartbeatPace {
+ public:
+  // `per_second` 0: no bound, always `base`.
+  HeartbeatPace(double base, double per_second, int liveness)
+      : base_(base), per_second_(per_second), liveness_(liveness), asked_(base) {}
+  // The fleet has `workers` at `now`.
+  void Update(size_t workers, double now);
+  // What to ask of the workers (and how often the coordinator beats to them).
+  double asked() const { return asked_; }
+  // Whether that is longer than the coordinator's own period (a heartbeat then says it).
+  bool paced() const { return asked_ > base_; }
+  // What a worker's silence is judged by at `now`.
+  double judged(double now) const {
+    return now < previous_until_ ? std::max(previous_, asked_) : asked_;
+  }
+
+ private:
+  double base_;
+  double per_second_;
+  int liveness_;
+  double asked_;
+  double previous_ = 0;        // a longer period asked before, that workers may still follow
+  double previous_until_ = 0;  // until then
+};
 
 class Fleet {
  public:

@@ -180,7 +180,20 @@ void Coordinator::StoreDevices(int64_t job_id, const std::string& peer,
 }
 
 void Coordinator::OnHeartbeat(const RouterMessage& m, const wire::Heartbeat& h) {
+  const size_t known = fleet_.size();
   Reconcile(m.peer, fleet_.Heard(m.peer, h, clock_()), h);
+  if (fleet_.size() > known) {
+    pace_.Update(fleet_.size(), clock_());
+    // A worker joining a large fleet learns its period now, not a period later.
+    if (pace_.paced()) socket_.Send(m.peer, false, HeartbeatFrame());
+  }
+}
+
+std::string Coordinator::HeartbeatFrame() const {
+  wire::Envelope hb;
+  wire::Heartbeat* h = hb.mutable_heartbeat();
+  if (pace_.paced()) h->set_interval_ms(static_cast<int32_t>(std::ceil(1000 * pace_.asked())));
+  return EncodeEnvelope(hb);
 }
 
 void Coordinator::Reconcile(const std::string& peer, WorkerInfo& w, const wire::Heartbeat& h) {
@@ -363,8 +376,8 @@ void Coordinator::CheckLiveness() {
   for (const int64_t id : jobs_.ExpireLeases(now)) {
     spdlog::info("job {}: no worker took it back; queued again", id);
   }
-  const double deadline = options_.heartbeat_interval * options_.liveness;
-  if (last_liveness_check_ > 0 && now - last_liveness_check_ > deadline / 2) {
+  const double round_deadline = options_.heartbeat_interval * options_.liveness;
+  if (last_liveness_check_ > 0 && now - last_liveness_check_ > round_deadline / 2) {
     // We were not listening (a slow round: a busy database, a stopped process): silence from
     // the workers meanwhile is ours, not theirs.
     fleet_.ExcuseSilence(now);
@@ -377,16 +390,15 @@ void Coordinator::CheckLiveness() {
     spdlog::warn("job {}: {}; retried", stall.job_id, stall.reason);
     TellToStop(stall.peer, stall.job_id);
   }
-  for (const auto& [peer, name] : fleet_.TakeSilent(now, deadline)) {
+  pace_.Update(fleet_.size(), now);
+  for (const auto& [peer, name] : fleet_.TakeSilent(now, pace_.judged(now) * options_.liveness)) {
     spdlog::warn("worker {} missed {} heartbeats; requeueing its {} jobs", name, options_.liveness,
                  jobs_.JobsOn(peer));
     jobs_.LoseWorker(peer, "worker lost");
   }
-  if (now - last_heartbeat_sent_ >= options_.heartbeat_interval) {
+  if (now - last_heartbeat_sent_ >= pace_.asked()) {
     last_heartbeat_sent_ = now;
-    wire::Envelope hb;
-    hb.mutable_heartbeat();
-    const std::string frame = EncodeEnvelope(hb);
+    const std::string frame = HeartbeatFrame();
     for (const auto& [peer, w] : fleet_.workers()) socket_.Send(peer, false, frame);
   }
 }

@@ -1,3 +1,11 @@
+# Simulated workers in one process, for the fleet test (e2e/fleet_test.cc) and the fleet
+# benchmarks (bench/scale_bench.cc).
+if(MCSWEEP_BUILD_TESTS OR MCSWEEP_BUILD_BENCH)
+  add_executable(mcsweep_fleet_sim e2e/fleet_sim.cc)
+  mcsweep_target_defaults(mcsweep_fleet_sim)
+  target_link_libraries(mcsweep_fleet_sim PRIVATE mcsweep::common)
+endif()
+
 if(MCSWEEP_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
@@ -108,6 +116,7 @@ if(MCSWEEP_BUILD_TESTS)
     e2e/extend_test.cc
     e2e/search_extras_test.cc
     e2e/fault_test.cc
+    e2e/fleet_test.cc
     e2e/model_breach_test.cc
     e2e/netns_test.cc
     e2e/program_breach_test.cc
@@ -121,6 +130,9 @@ if(MCSWEEP_BUILD_TESTS)
     e2e/service_test.cc
     LIBS mcsweep::client PkgConfig::HTTPLIB LABEL e2e)
   add_dependencies(e2e_test mcsweep)
+  add_dependencies(e2e_test mcsweep_fleet_sim)
+  target_compile_definitions(e2e_test PRIVATE
+    MCSWEEP_FLEET_SIM="$<TARGET_FILE:mcsweep_fleet_sim>")
   add_test(NAME PythonClientTest.SubmitsAndQueriesOverTheWireProtocol
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/python_client_test.sh
       $<TARGET_FILE:mcsweep> ${PROJECT_SOURCE_DIR})

@@ -354,7 +354,10 @@ void Worker::Handle(const wire::Envelope& e) {
   }
   coordinator_seen_ = options_.clock();
   silent_ = false;
-  if (e.has_assignment()) {
+  if (e.has_heartbeat()) {
+    // Bounded: at most 10 minutes between heartbeats, whatever a coordinator says.
+    asked_period_ = std::clamp(e.heartbeat().interval_ms(), 0, 600000) / 1000.0;
+  } else if (e.has_assignment()) {
     const wire::JobAssignment& a = e.assignment();
     spdlog::info("job {}: started (attempt {})", a.job_id(), a.attempt());
     auto job = std::make_shared<Job>();
@@ -531,9 +534,9 @@ void Worker::NoteContact(double now) {
         "and listening there? With CURVE: is our .pub among its --curve-workers?)",
         options_.endpoint, now - started_at_);
     next_silence_note_ = now + 30;
-  } else if (now - coordinator_seen_ > std::max(10.0, 5 * options_.heartbeat_interval)) {
-    // A coordinator heartbeats every second by default (its own --heartbeat-ms): ten seconds
-    // of silence is not a slow round.
+  } else if (now - coordinator_seen_ > std::max(10.0, 5 * HeartbeatPeriod())) {
+    // A coordinator heartbeats every second by default (its own --heartbeat-ms, or the longer
+    // period it asks of a large fleet): ten seconds of silence is not a slow round.
     if (!silent_) {
       spdlog::warn(
           "no heartbeat from the coordinator at {} for {:.0f} s; still trying (running jobs go "
@@ -544,11 +547,25 @@ void Worker::NoteContact(double now) {
   }
 }
 
+void Worker::BeatIfDue(DealerSocket& socket, double now, double* last_heartbeat) {
+  if (socket.TakeConnections() > 0) {
+    // A new connection (a restarted coordinator's, perhaps): beat now, at our own period until
+    // it asks another, so that it learns what we run before its lease ends.
+    asked_period_ = 0;
+    *last_heartbeat = 0;
+  }
+  if (now - *last_heartbeat < HeartbeatPeriod()) return;
+  *last_heartbeat = now;
+  wire::Envelope hb = HeartbeatMessage();
+  socket.Send(EncodeEnvelope(hb));
+}
+
 Status Worker::Run(const std::atomic<bool>& stop) {
   // The routing id is new at every start (a real clock's reading), so a restarted worker is a
   // new peer.
   DealerSocket socket(ctx_, options_.name + "#" + std::to_string(SteadySeconds()),
                       options_.security);
+  socket.WatchConnections(ctx_);
   MCSWEEP_RETURN_IF_ERROR(socket.Connect(options_.endpoint));
   started_at_ = options_.clock();
   last_busy_ = started_at_;
@@ -572,11 +589,7 @@ Status Worker::Run(const std::atomic<bool>& stop) {
       [[maybe_unused]] const ssize_t n = read(wake_fd_, &count, sizeof(count));  // clears it
     }
     const double now = options_.clock();
-    if (now - last_heartbeat >= options_.heartbeat_interval) {
-      last_heartbeat = now;
-      wire::Envelope hb = HeartbeatMessage();
-      socket.Send(EncodeEnvelope(hb));
-    }
+    BeatIfDue(socket, now, &last_heartbeat);
     Flush(socket, now, false);
     bool busy = !unacked_.empty() || !finishing_.empty();
     {

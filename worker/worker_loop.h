@@ -11,6 +11,7 @@
 #ifndef MCSWEEP_WORKER_WORKER_LOOP_H_
 #define MCSWEEP_WORKER_WORKER_LOOP_H_
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -187,6 +188,8 @@ class Worker {
   // What we hold, as the coordinator checks it: every job assigned (started or not) and those
   // whose JobFinished is not acknowledged yet. I/O thread.
   wire::Envelope HeartbeatMessage();
+  // Sends a heartbeat when one is due at `now` (at once after a new connection).
+  void BeatIfDue(DealerSocket& socket, double now, double* last_heartbeat);
   // Says on the log whether the coordinator has answered, and whether it still does.
   void NoteContact(double now);
 
@@ -204,7 +207,12 @@ class Worker {
   double started_at_ = 0;
   double coordinator_seen_ = 0;  // 0: never: not registered yet
   double next_silence_note_ = 0;
-  bool silent_ = false;     // registered, then no heartbeat for a while
+  bool silent_ = false;  // registered, then no heartbeat for a while
+  // The period the coordinator asks (its heartbeat's interval_ms, a large fleet's), 0: none;
+  // until it reconnects.
+  double asked_period_ = 0;
+  // How often we heartbeat: our own period, or the coordinator's when it asks a longer one.
+  double HeartbeatPeriod() const { return std::max(options_.heartbeat_interval, asked_period_); }
   double last_busy_ = 0;    // the last time a job or an unacknowledged message was held
   bool idle_said_ = false;  // "waiting for jobs" logged since then
 

@@ -24,6 +24,7 @@ struct CoordinatorCommandOptions {
   int64_t max_jobs = 100000;
   int heartbeat_ms = 1000;
   int liveness = 3;
+  double max_heartbeats = 1000;  // a second, from the whole fleet (0: no bound)
   int max_attempts = 3;
   double stall_seconds = 600;              // CoordinatorOptions::stall_seconds
   bool insecure = false;                   // allow binding off loopback without authentication

@@ -131,6 +131,7 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& given, const std::ato
   copts.max_jobs = options.max_jobs;
   copts.heartbeat_interval = options.heartbeat_ms / 1000.0;
   copts.liveness = options.liveness;
+  copts.max_heartbeats_per_second = options.max_heartbeats;
   copts.max_attempts = options.max_attempts;
   copts.stall_seconds = options.stall_seconds;
   copts.security = *security;

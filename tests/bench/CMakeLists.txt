@@ -30,3 +30,6 @@ add_executable(mcsweep_scale_bench scale_bench.cc)
 mcsweep_target_defaults(mcsweep_scale_bench)
 target_link_libraries(mcsweep_scale_bench PRIVATE mcsweep::coordinator mcsweep_client_query
   mcsweep::worker benchmark::benchmark spdlog::spdlog)
+target_compile_definitions(mcsweep_scale_bench PRIVATE
+  MCSWEEP_FLEET_SIM="$<TARGET_FILE:mcsweep_fleet_sim>")
+add_dependencies(mcsweep_scale_bench mcsweep_fleet_sim)

@@ -5,11 +5,12 @@
 // - `status` of that sweep through the coordinator (a StatusQuery round trip);
 // - `results --by-config` and `results --top 10` of a million jobs done (one episode each), as
 //   the command runs them on the database, against reading the same rows with one bare query;
-// - an idle fleet of 1,000 and 10,000 simulated workers (the real heartbeat, once a second):
+// - an idle fleet of 1,000 and 10,000 simulated workers (the real heartbeat, at the period asked):
 //   the share of a core it costs the coordinator;
 // - 10,000 short jobs on a real worker beside 10,000 busy simulated workers, against alone.
 #include <benchmark/benchmark.h>
 #include <pthread.h>
+#include <signal.h>
 #include <spdlog/spdlog.h>
 #include <sqlite3.h>
 #include <sys/resource.h>
@@ -17,6 +18,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 #include <thread>
 #include <zmq.hpp>
@@ -247,92 +249,102 @@ BENCHMARK(BM_ResultsByConfigOfAMillionJobs)->Unit(benchmark::kMillisecond)->UseR
 void BM_ResultsTop10OfAMillionJobs(benchmark::State& state) { Results(state, false); }
 BENCHMARK(BM_ResultsTop10OfAMillionJobs)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Simulated workers: one DEALER socket each on `ctx`, connected to `endpoint`, each with the
-// real protocol's heartbeat, offering one CPU, free or (`busy`) taken by a job of its own.
-class SimulatedFleet {
+// Simulated workers over loopback TCP, as a fleet on other machines would reach the
+// coordinator: mcsweep_fleet_sim processes of at most 5,000 workers each (tests/e2e/fleet_sim.cc,
+// the real protocol's heartbeat at the period the coordinator asks), stopped with SIGTERM when
+// it goes out of scope.
+class FleetProcesses {
  public:
-  SimulatedFleet(TransportContext& ctx, const std::string& endpoint, int workers, bool busy) {
-    for (int i = 0; i < workers; ++i) {
-      const std::string name = (busy ? "busy-" : "sim-") + std::to_string(i);
-      sockets_.push_back(std::make_unique<DealerSocket>(ctx, name));
-      (void)sockets_.back()->Connect(endpoint);
-      wire::Envelope hb;
-      hb.mutable_heartbeat()->set_slots(1);
-      if (busy) hb.mutable_heartbeat()->set_busy(1);
-      hb.mutable_heartbeat()->set_worker(name);
-      hb.mutable_heartbeat()->mutable_offer()->set_cpus(1);
-      beats_.push_back(EncodeEnvelope(hb));
+  FleetProcesses(const test::TempDir& dir, const std::string& endpoint, int workers, bool busy) {
+    for (int first = 0; first < workers; first += 5000) {
+      const int n = std::min(5000, workers - first);
+      const std::string tag = "fleet" + std::to_string(first);
+      processes_.push_back(std::make_unique<test::Process>(
+          MCSWEEP_FLEET_SIM,
+          std::vector<std::string>{endpoint, std::to_string(n), "100000", busy ? "busy" : "free"},
+          dir.path() / (tag + ".out"), dir.path() / (tag + ".err")));
     }
   }
-  // Each worker beats once a second, the fleet spread evenly over the second, for `seconds`
-  // or until `stop`; at once without workers.
-  void Beat(double seconds, const std::atomic<bool>* stop = nullptr) {
-    const size_t n = sockets_.size();
-    if (n == 0) return;
-    const auto start = std::chrono::steady_clock::now();
-    const auto gap = std::chrono::duration<double>(1.0 / static_cast<double>(n));
-    for (int64_t k = 0; stop == nullptr || !*stop; ++k) {
-      const auto at =
-          start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(k * gap);
-      if (at - start > std::chrono::duration<double>(seconds)) return;
-      std::this_thread::sleep_until(at);
-      sockets_[static_cast<size_t>(k) % n]->Send(beats_[static_cast<size_t>(k) % n]);
+  // Stops them; the longest period any was asked, in seconds (0 when none says).
+  double Stop() {
+    double longest = 0;
+    for (auto& p : processes_) {
+      p->Signal(SIGTERM);
+      (void)p->Wait(std::chrono::seconds(30));
+      long long sent = 0;
+      double period = 0;
+      if (std::sscanf(p->out().c_str(), "sent %lld longest_period %lf", &sent, &period) == 2) {
+        longest = std::max(longest, period);
+      }
     }
+    processes_.clear();
+    return longest;
   }
+  ~FleetProcesses() { (void)Stop(); }
 
  private:
-  std::vector<std::unique_ptr<DealerSocket>> sockets_;
-  std::vector<std::string> beats_;
+  std::vector<std::unique_ptr<test::Process>> processes_;
 };
 
-// An idle fleet: `state.range(0)` simulated workers (one DEALER socket each, inproc), each
-// sending the real protocol's heartbeat once a second (the default interval), to a real
-// coordinator with nothing to run. What their heartbeats cost the coordinator's thread, as a
-// share of one core over 10 s once all have joined (the counter coordinator_core_share).
+// The coordinator at `endpoint` counts `workers` live (asked every 0.5 s for at most `seconds`).
+bool WaitForFleet(TransportContext& ctx, const std::string& endpoint, int64_t workers,
+                  double seconds) {
+  wire::Envelope q;
+  q.mutable_status_query();
+  for (int i = 0; i < static_cast<int>(2 * seconds); ++i) {
+    auto status = Request(ctx, endpoint, q, 10000);
+    if (status.ok() && status->status_reply().workers() >= workers) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  return false;
+}
+
+// This process's CPU time (user and system, all its threads), in seconds.
+double ProcessCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+// An idle fleet: `state.range(0)` simulated workers over loopback TCP (FleetProcesses), to a
+// real coordinator in this process with nothing to run. The coordinator asks them to beat once a
+// second up to 1,000 workers (the default --max-heartbeats), every 10 s at 10,000. What they
+// cost it, its thread and ZeroMQ's I/O threads, as a share of one core over 20 s once all have
+// joined and heard their period (the counter coordinator_core_share).
 void BM_IdleFleet(benchmark::State& state) {
   const int workers = static_cast<int>(state.range(0));
   test::TempDir dir;
   auto store = Store::Open((dir.path() / "fleet.db").string());
   TransportContext ctx;
-  ctx.get().set(zmq::ctxopt::max_sockets, workers + 64);  // ZeroMQ's default is 1,023
   Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
-  const std::string endpoint = "inproc://fleet-" + std::to_string(workers);
-  (void)coordinator.Bind(endpoint);
+  const auto endpoint = coordinator.Bind("tcp://127.0.0.1:*");
   std::atomic<bool> stop{false};
   std::thread loop([&] { (void)coordinator.Run(stop); });
-  clockid_t coordinator_clock;
-  pthread_getcpuclockid(loop.native_handle(), &coordinator_clock);
-  SimulatedFleet fleet(ctx, endpoint, workers, /*busy=*/false);
-  const auto cpu = [&coordinator_clock] {
-    timespec t{};
-    clock_gettime(coordinator_clock, &t);
-    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-  };
-  fleet.Beat(3.0);  // all join
+  FleetProcesses fleet(dir, *endpoint, workers, /*busy=*/false);
+  if (!WaitForFleet(ctx, *endpoint, workers, 120)) state.SkipWithError("the fleet did not join");
+  std::this_thread::sleep_for(std::chrono::seconds(12));  // each heard the period asked of it
   double share = 0;
   for (auto _ : state) {
-    const double cpu_before = cpu();
+    const double cpu_before = ProcessCpuSeconds();
     const auto wall_before = std::chrono::steady_clock::now();
-    fleet.Beat(10.0);
+    std::this_thread::sleep_for(std::chrono::seconds(20));
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_before).count();
-    share = (cpu() - cpu_before) / wall;
+    share = (ProcessCpuSeconds() - cpu_before) / wall;
   }
-  wire::Envelope q;
-  q.mutable_status_query();
-  auto status = Request(ctx, endpoint, q, 10000);
-  if (!status.ok() || status->status_reply().workers() != workers) {
-    state.SkipWithError("not every simulated worker is live");
-  }
+  if (!WaitForFleet(ctx, *endpoint, workers, 1)) state.SkipWithError("a simulated worker was lost");
   state.counters["coordinator_core_share"] = share;
+  state.counters["period_asked_s"] = fleet.Stop();
   stop = true;
   loop.join();
 }
 BENCHMARK(BM_IdleFleet)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 // A sweep of 10,000 short jobs (one 20-step episode each) run by a real worker of 2 threads
-// (inproc), alone or beside `state.range(0)` simulated workers that heartbeat once a second as
-// busy with jobs of their own: what a large fleet costs the sweep, from the submit to its end.
+// (inproc), alone or beside `state.range(0)` simulated workers over TCP (FleetProcesses) that
+// heartbeat as asked, as busy with jobs of their own: what a large fleet costs the sweep, from the
+// submit to its end.
 void BM_ShortJobsBesideAFleet(benchmark::State& state) {
   const int simulated = static_cast<int>(state.range(0));
   constexpr int64_t kShort = 10000;
@@ -340,15 +352,18 @@ void BM_ShortJobsBesideAFleet(benchmark::State& state) {
     test::TempDir dir;
     auto store = Store::Open((dir.path() / "beside.db").string());
     TransportContext ctx;
-    ctx.get().set(zmq::ctxopt::max_sockets, simulated + 64);
     Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
     const std::string endpoint = "inproc://beside-" + std::to_string(simulated);
     (void)coordinator.Bind(endpoint);
-    std::atomic<bool> stop{false}, fleet_stop{false}, worker_stop{false};
+    const auto tcp = coordinator.Bind("tcp://127.0.0.1:*");  // the fleet's
+    std::atomic<bool> stop{false}, worker_stop{false};
     std::thread loop([&] { (void)coordinator.Run(stop); });
-    SimulatedFleet fleet(ctx, endpoint, simulated, /*busy=*/true);
-    std::thread beating([&] { fleet.Beat(1e9, &fleet_stop); });
-    std::this_thread::sleep_for(std::chrono::seconds(simulated > 0 ? 2 : 0));  // all joined
+    std::optional<FleetProcesses> fleet;
+    if (simulated > 0) {
+      fleet.emplace(dir, *tcp, simulated, /*busy=*/true);
+      if (!WaitForFleet(ctx, endpoint, simulated, 120)) state.SkipWithError("no fleet");
+      std::this_thread::sleep_for(std::chrono::seconds(12));  // each heard its period
+    }
     WorkerOptions wo;
     wo.endpoint = endpoint;
     wo.threads = 2;
@@ -368,8 +383,7 @@ void BM_ShortJobsBesideAFleet(benchmark::State& state) {
     if (worker.jobs_finished() < kShort) state.SkipWithError("the sweep did not end");
     worker_stop = true;
     wt.join();
-    fleet_stop = true;
-    beating.join();
+    if (fleet) (void)fleet->Stop();
     stop = true;
     loop.join();
   }
@@ -387,6 +401,12 @@ BENCHMARK(BM_ShortJobsBesideAFleet)
 
 int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::warn);
+  // A connection a simulated worker: up to the hard limit of open files.
+  rlimit files{};
+  if (getrlimit(RLIMIT_NOFILE, &files) == 0) {
+    files.rlim_cur = files.rlim_max;
+    (void)setrlimit(RLIMIT_NOFILE, &files);
+  }
   return mcsweep::bench::RunBenchmarksWithRatios(
       argc, argv,
       {

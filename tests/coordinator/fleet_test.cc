@@ -110,6 +110,28 @@ TEST(FleetTest, OffersComeFromTheWorkersWithRoom) {
   EXPECT_TRUE(fleet.Offers(10).empty());
 }
 
+TEST(FleetTest, ALargeFleetIsPacedAndAShrinkingOneJudgedByTheLongerPeriodAWhile) {
+  HeartbeatPace pace(1.0, 1000, 3);
+  pace.Update(1000, 0);
+  EXPECT_FALSE(pace.paced());  // 1,000 workers at 1,000 a second: the own period
+  EXPECT_DOUBLE_EQ(pace.asked(), 1.0);
+  pace.Update(10000, 0);
+  EXPECT_TRUE(pace.paced());
+  EXPECT_DOUBLE_EQ(pace.asked(), 10.0);
+  EXPECT_DOUBLE_EQ(pace.judged(0), 10.0);
+  pace.Update(6000, 1);  // less than halved: no change, so a leaving worker does not flap it
+  EXPECT_DOUBLE_EQ(pace.asked(), 10.0);
+  pace.Update(4000, 2);
+  EXPECT_DOUBLE_EQ(pace.asked(), 4.0);
+  // Workers told 10 s may still follow it: judged by 10 s for (3 + 1) x 10 s + 4 s.
+  EXPECT_DOUBLE_EQ(pace.judged(2), 10.0);
+  EXPECT_DOUBLE_EQ(pace.judged(45.9), 10.0);
+  EXPECT_DOUBLE_EQ(pace.judged(46.1), 4.0);
+  HeartbeatPace unbounded(0.5, 0, 3);
+  unbounded.Update(100000, 0);
+  EXPECT_DOUBLE_EQ(unbounded.asked(), 0.5);
+}
+
 TEST(FleetTest, AClaimedNameIsBoundedAndControlCharactersAreShown) {
   EXPECT_EQ(ReadableName("ok\nforged line"), "ok?forged line");
   EXPECT_EQ(ReadableName(std::string(300, 'x')).size(), 100u);

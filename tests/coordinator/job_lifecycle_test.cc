@@ -127,6 +127,7 @@ class FakeWorker {
     std::vector<wire::JobAssignment> assignments;
     std::vector<wire::BatchAck> acks;
     std::vector<int64_t> stops;
+    std::vector<int32_t> periods;  // each heartbeat's interval_ms
   };
   Inbox Drain() {
     Inbox in;
@@ -136,6 +137,7 @@ class FakeWorker {
       if (e.has_assignment()) in.assignments.push_back(e.assignment());
       if (e.has_ack()) in.acks.push_back(e.ack());
       if (e.has_stop_job()) in.stops.push_back(e.stop_job().job_id());
+      if (e.has_heartbeat()) in.periods.push_back(e.heartbeat().interval_ms());
     }
     return in;
   }
@@ -171,6 +173,7 @@ class JobLifecycleTest : public ::testing::Test {
   std::unique_ptr<Coordinator> NewCoordinator() {
     CoordinatorOptions options;
     options.stall_seconds = stall_seconds_;
+    options.max_heartbeats_per_second = max_heartbeats_;
     options.schedule_share = 0;  // each round decides at once, however long the last took
     options.heartbeat_interval = 1.0;
     options.liveness = 3;  // a worker silent for 3 s is lost; a lease lasts 6 s
@@ -250,6 +253,7 @@ class JobLifecycleTest : public ::testing::Test {
   const Job* InMemory(int64_t job) { return coordinator_->jobs().Find(job); }
 
   double stall_seconds_ = 600;
+  double max_heartbeats_ = 1000;
   std::string endpoint_;
   int incarnation_ = 0;
   double now_ = 1000.0;
@@ -890,6 +894,49 @@ TEST_F(JobLifecycleTest, SilentWorkerIsLostAfterItsLivenessAndItsJobRunsElsewher
   Round();
   EXPECT_EQ(store_->GetJob(1)->episodes_stored, 0);
   EXPECT_GT(coordinator_->dropped_messages(), 0);
+}
+
+TEST_F(JobLifecycleTest, ALargeFleetIsAskedToBeatLessOftenAndIsJudgedByThatPeriod) {
+  max_heartbeats_ = 2;  // 6 workers: every 3 s
+  coordinator_ = NewCoordinator();
+  Submit();
+  std::vector<std::unique_ptr<FakeWorker>> fleet;
+  std::vector<FakeWorker*> all;
+  for (int i = 0; i < 6; ++i) {
+    fleet.push_back(Worker("w" + std::to_string(i)));
+    all.push_back(fleet.back().get());
+    if (i < 5) (void)Join(*fleet.back());
+  }
+  // The sixth learns the period as it joins.
+  fleet[5]->Heartbeat();
+  Round();
+  EXPECT_EQ(fleet[5]->Drain().periods, std::vector<int32_t>({3000}));
+  Pass(3, all);  // the coordinator beats every 3 s too, saying so
+  EXPECT_EQ(fleet[5]->Drain().periods, std::vector<int32_t>({3000}));
+  EXPECT_EQ(fleet[0]->Drain().periods, std::vector<int32_t>({3000}));
+  // Silent for 6 s (past 3 x 1 s, within 3 x 3 s): still live, its job running.
+  std::vector<FakeWorker*> others(all.begin() + 1, all.end());
+  for (int i = 0; i < 2; ++i) Pass(3, others);
+  EXPECT_EQ(coordinator_->live_workers(), 6u);
+  EXPECT_EQ(InMemory(1)->attempt, 1);
+  Pass(3.5, others);
+  EXPECT_EQ(coordinator_->live_workers(), 5u);
+  EXPECT_EQ(InMemory(1)->attempt, 2);  // taken back, and given to a free worker
+  // The fleet halves: asked its own period again (0), and judged by 3 s a while yet.
+  for (int i = 1; i < 4; ++i) {
+    wire::Envelope bye;
+    bye.mutable_goodbye()->set_worker("w" + std::to_string(i));
+    fleet[static_cast<size_t>(i)]->SendRaw(bye);
+  }
+  Round();
+  EXPECT_EQ(coordinator_->live_workers(), 2u);
+  (void)fleet[4]->Drain();
+  Pass(2, {});
+  Pass(2, {fleet[4].get()});
+  EXPECT_EQ(coordinator_->live_workers(), 2u);  // w5 silent 4 s: judged by 3 x 3 s yet
+  const auto periods = fleet[4]->Drain().periods;
+  ASSERT_FALSE(periods.empty());
+  EXPECT_EQ(periods.back(), 0);
 }
 
 // What a worker's heartbeats say it holds is checked against what it was given.

@@ -199,5 +199,51 @@ TEST_F(WorkerLoopTest, CheckpointsGoOutOnTheCadenceAfterTheirEpisodes) {
   EXPECT_EQ(worker_->checkpoints_taken(), 0);
 }
 
+// Heartbeats a fake coordinator at `endpoint` receives within `seconds` (real time); it answers
+// each with a heartbeat asking `asked_ms` (0: nothing asked).
+int HeartbeatsWithin(TransportContext& ctx, const std::string& endpoint, double seconds,
+                     int asked_ms) {
+  RouterSocket coordinator(ctx);
+  EXPECT_TRUE(coordinator.Bind(endpoint).ok());
+  int beats = 0;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < end) {
+    if (!coordinator.Poll(10)) continue;
+    while (auto m = coordinator.Receive()) {
+      wire::Envelope e;
+      if (!DecodeEnvelope(m->payload, &e) || !e.has_heartbeat()) continue;
+      ++beats;
+      wire::Envelope reply;
+      reply.mutable_heartbeat()->set_interval_ms(asked_ms);
+      coordinator.Send(m->peer, false, EncodeEnvelope(reply));
+    }
+  }
+  return beats;
+}
+
+// A large fleet's coordinator asks a longer period: the worker beats at it, and goes back to its
+// own, beating at once, when it connects again (to a coordinator that restarted, which must
+// learn what it runs before the lease on its jobs ends).
+TEST_F(WorkerLoopTest, AWorkerBeatsAtThePeriodAskedUntilItReconnects) {
+  test::TempDir dir;
+  const std::string endpoint = "ipc://" + (dir.path() / "c.sock").string();
+  WorkerOptions options;
+  options.endpoint = endpoint;
+  options.name = "w";
+  options.heartbeat_interval = 0.05;
+  Worker worker(ctx_, options);
+  std::atomic<bool> stop{false};
+  std::thread running([&] { EXPECT_TRUE(worker.Run(stop).ok()); });
+  // Asked 2 s: the first beat, then at most one more in 1.5 s (at 0.05 s it would be 30).
+  const int paced = HeartbeatsWithin(ctx_, endpoint, 1.5, 2000);
+  EXPECT_GE(paced, 1);
+  EXPECT_LE(paced, 2);
+  // The coordinator comes back, asking nothing: beats at 0.05 s again, from the first moment.
+  const int own = HeartbeatsWithin(ctx_, endpoint, 1.5, 0);
+  EXPECT_GE(own, 5);
+  stop = true;
+  running.join();
+}
+
 }  // namespace
 }  // namespace mcsweep
