@@ -9,6 +9,7 @@
 #include <set>
 #include <thread>
 
+#include "common/database/objective_sql.h"
 #include "common/database/statement.h"
 #include "common/sweep_expansion.h"
 #include "common/text.h"
@@ -447,7 +448,8 @@ StatusOr<std::vector<JobRecord>> Store::RetryFailed(int64_t sweep_id,
   }
   steps.push_back(std::make_unique<Stmt>(
       db_, "UPDATE jobs SET status = " + SqlName(JobStatus::kQueued) +
-               ", episodes = 0, error = '', finished_at = NULL" +
+               ", episodes = 0, error = '', finished_at = NULL, last100_mean = NULL, "
+               "best_reward = NULL, total_seconds = NULL, last_eval = NULL" +
                (scheduler_columns_ ? ", rung = NULL, reason = NULL" : "") + " WHERE id = ?"));
   for (JobRecord& job : *jobs) {
     for (size_t i = 0; i < steps.size(); ++i) {
@@ -512,9 +514,23 @@ Status Store::MarkQueued(int64_t job_id, int64_t attempts) {
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark queued");
 }
 
+namespace {
+
+// ", col = value, ..." of what results reads of a job, from its episodes now (schema 7): set in
+// the statement that ends it, and cleared by the next episode stored (Store::InsertEpisodes) or
+// deleted (a retry), so that a value kept is the one ResultsReader would compute.
+std::string KeepResults() {
+  const JobResultsSql r = JobResultsOf("jobs.id");
+  return ", last100_mean = " + r.last100_mean + ", best_reward = " + r.best_reward +
+         ", total_seconds = " + r.total_seconds + ", last_eval = " + r.last_eval;
+}
+
+}  // namespace
+
 Status Store::MarkFinished(int64_t job_id, JobStatus status, const std::string& error, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark finished"));
-  Stmt s(db_, "UPDATE jobs SET status = ?, error = NULLIF(?, ''), finished_at = ? WHERE id = ?");
+  Stmt s(db_, "UPDATE jobs SET status = ?, error = NULLIF(?, ''), finished_at = ?" + KeepResults() +
+                  " WHERE id = ?");
   s.Text(1, std::string(JobStatusName(status)));
   s.Text(2, error);
   s.Real(3, now);
@@ -526,8 +542,8 @@ Status Store::MarkFinished(int64_t job_id, JobStatus status, const std::string& 
 
 Status Store::MarkPaused(int64_t job_id, int rung) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark paused"));
-  Stmt s(db_,
-         "UPDATE jobs SET status = " + SqlName(JobStatus::kPaused) + ", rung = ? WHERE id = ?");
+  Stmt s(db_, "UPDATE jobs SET status = " + SqlName(JobStatus::kPaused) + ", rung = ?" +
+                  KeepResults() + " WHERE id = ?");
   s.Int(1, rung);
   s.Int(2, job_id);
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark paused");
@@ -536,8 +552,7 @@ Status Store::MarkPaused(int64_t job_id, int rung) {
 Status Store::MarkStopped(int64_t job_id, int rung, const std::string& reason, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark stopped"));
   Stmt s(db_, "UPDATE jobs SET status = " + SqlName(JobStatus::kStopped) +
-                  ", rung = ?, reason = ?, "
-                  "finished_at = ? WHERE id = ?");
+                  ", rung = ?, reason = ?, finished_at = ?" + KeepResults() + " WHERE id = ?");
   s.Int(1, rung);
   s.Text(2, reason);
   s.Real(3, now);

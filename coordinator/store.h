@@ -236,6 +236,9 @@ class Store : public ResultsReader {
   Status UpgradeFrom1();
   // The job_counts table and its triggers, counted from the jobs there are, where missing.
   Status AddJobCounts();
+  // Version 7's columns of an ended job's results, added to an older jobs table (NULL: none
+  // kept, computed when read).
+  Status AddSummaryColumns();
   // A job reached a final state: its checkpoint goes (unless `keep_checkpoint`: a cancelled job
   // resumes from it), and its sweep is done once none is left.
   Status Ended(int64_t job_id, bool keep_checkpoint = false);

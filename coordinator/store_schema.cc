@@ -28,8 +28,21 @@ constexpr const char* kJobsTable = R"sql((
   error TEXT,
   rung INTEGER,
   reason TEXT,
+  last100_mean REAL,
+  best_reward REAL,
+  total_seconds REAL,
+  last_eval REAL,
   UNIQUE (sweep_id, idx)
 ))sql";
+
+// Version 7's columns, added to an older jobs table: what results reads of an ended job
+// (Store::kKeepResults), NULL until it ends.
+constexpr const char* kSummaryColumns = R"sql(
+ALTER TABLE jobs ADD COLUMN last100_mean REAL;
+ALTER TABLE jobs ADD COLUMN best_reward REAL;
+ALTER TABLE jobs ADD COLUMN total_seconds REAL;
+ALTER TABLE jobs ADD COLUMN last_eval REAL;
+)sql";
 
 constexpr const char* kSchemaTemplate = R"sql(
 CREATE TABLE IF NOT EXISTS sweeps (
@@ -212,7 +225,9 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
   if (!file.ok()) return file.status();
   // Nothing is written before OpenDatabaseFile knows the file is ours (or empty).
   std::unique_ptr<Store> store(new Store(file->db, path, file->scheduler_columns));
+  const bool summary_columns = file->summary_columns || !file->scheduler_columns;  // v1: rebuilt
   if (!store->scheduler_columns_) MCSWEEP_RETURN_IF_ERROR(store->UpgradeFrom1());
+  if (!summary_columns) MCSWEEP_RETURN_IF_ERROR(store->AddSummaryColumns());
   MCSWEEP_RETURN_IF_ERROR(store->MarkOurs());
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL"));
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));
@@ -235,8 +250,12 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
   MCSWEEP_RETURN_IF_ERROR(store->Prepare(
       &store->insert_metric_,
       "INSERT OR IGNORE INTO episode_metrics (job_id, episode, name, value) VALUES (?, ?, ?, ?)"));
-  MCSWEEP_RETURN_IF_ERROR(store->Prepare(&store->add_episode_count_,
-                                         "UPDATE jobs SET episodes = episodes + ? WHERE id = ?"));
+  // An episode stored after a job's end (a retry's, a resumed job's) makes what was kept of it
+  // stale: cleared in the same statement.
+  MCSWEEP_RETURN_IF_ERROR(store->Prepare(
+      &store->add_episode_count_,
+      "UPDATE jobs SET episodes = episodes + ?, last100_mean = NULL, best_reward = NULL, "
+      "total_seconds = NULL, last_eval = NULL WHERE id = ?"));
   return store;
 }
 
@@ -251,6 +270,15 @@ Status Store::UpgradeFrom1() {
   }
   scheduler_columns_ = true;
   return Status::Ok();
+}
+
+Status Store::AddSummaryColumns() {
+  MCSWEEP_RETURN_IF_ERROR(Begin());  // all four or none
+  if (const Status s = Exec(kSummaryColumns); !s.ok()) {
+    Rollback();
+    return s;
+  }
+  return Commit();
 }
 
 Status Store::AddJobCounts() {

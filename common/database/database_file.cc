@@ -73,6 +73,10 @@ StatusOr<DatabaseFile> OpenDatabaseFile(const std::string& path, bool read_only)
     const bool has_jobs = tables.find("jobs") != std::string::npos;
     file.scheduler_columns =
         !has_jobs || (columns.ok() && columns.Step() == SQLITE_ROW && columns.ColInt(0) > 0);
+    Stmt summary(file.db,
+                 "SELECT COUNT(*) FROM pragma_table_info('jobs') WHERE name = 'total_seconds'");
+    file.summary_columns =
+        !has_jobs || (summary.ok() && summary.Step() == SQLITE_ROW && summary.ColInt(0) > 0);
   }
   if (version > kSchemaVersion) {
     return refuse(Status::InvalidArgument(fmt::format(

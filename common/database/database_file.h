@@ -22,8 +22,11 @@ inline constexpr int64_t kApplicationId = 0x6D637377;
 // program's named metrics with their episodes (episode_metrics), likewise; 5: each sweep's
 // objectives (objectives, and the job_scores view), the older sweeps' filled in by the writer
 // that upgrades the file; 6: each sweep's jobs counted by status (job_counts, kept by triggers
-// and by the store's inserts), counted from the jobs by the writer that upgrades the file.
-inline constexpr int64_t kSchemaVersion = 6;
+// and by the store's inserts), counted from the jobs by the writer that upgrades the file; 7:
+// an ended job's results kept on its row (jobs.last100_mean, best_reward, total_seconds,
+// last_eval), cleared by every episode stored after, columns the writer that upgrades the file
+// adds.
+inline constexpr int64_t kSchemaVersion = 7;
 
 // The tables of versions 3 and 4, created when missing by every writer (the coordinator's store and
 // `mcsweep evaluate`).
@@ -69,6 +72,8 @@ struct DatabaseFile {
   // Its jobs table has rung and reason (version 2, or no table yet); false for a version-1 file,
   // which a writer upgrades.
   bool scheduler_columns = true;
+  // Its jobs table keeps an ended job's results (version 7, or no table yet).
+  bool summary_columns = true;
 };
 
 // Opens the file at `path` (created when `read_only` is false) and identifies it: InvalidArgument

@@ -25,6 +25,19 @@ std::string ObjectiveValueSql(std::string_view job, std::string_view end, std::s
       mean("total_reward", "episodes", ""));
 }
 
+JobResultsSql JobResultsOf(std::string_view job) {
+  const std::string j(job);
+  return {
+      "(SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE e.job_id = " + j +
+          " ORDER BY e.episode DESC LIMIT 100))",
+      "(SELECT MAX(total_reward) FROM episodes e WHERE e.job_id = " + j + ")",
+      "(SELECT COALESCE(SUM(seconds), 0) FROM episodes e WHERE e.job_id = " + j + ")",
+      "(SELECT e.eval_reward FROM episodes e WHERE e.job_id = " + j +
+          " AND e.episode = (SELECT MAX(e2.episode) FROM episodes e2 WHERE e2.job_id = " + j +
+          " AND e2.eval_reward IS NOT NULL))",
+  };
+}
+
 std::string ObjectiveSchemaSql() {
   return R"sql(
 CREATE TABLE IF NOT EXISTS objectives (

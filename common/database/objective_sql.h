@@ -20,6 +20,16 @@ namespace mcsweep {
 std::string ObjectiveValueSql(std::string_view job, std::string_view end, std::string_view kind,
                               std::string_view metric, std::string_view window);
 
+// What results shows of a job `job` (an SQL expression) from its stored episodes, as SQL
+// expressions: the mean reward of its last 100 episodes (summed newest first), its best reward,
+// its seconds in all (0 without episodes) and its last greedy evaluation; NULL where there is
+// none. The store keeps them on an ended job's row (schema 7) and ResultsReader computes them for
+// the other jobs from this one text, so the two agree to the bit.
+struct JobResultsSql {
+  std::string last100_mean, best_reward, total_seconds, last_eval;
+};
+JobResultsSql JobResultsOf(std::string_view job);
+
 // The objectives table (a sweep's objectives, by position) and the job_scores view (each job's
 // value of each of its sweep's objectives, from all its stored episodes), created when missing.
 // Needs the jobs, episodes and episode_metrics tables.

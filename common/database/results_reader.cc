@@ -37,21 +37,21 @@ std::string With(const std::vector<std::string>& ctes) {
   return out.empty() ? out : out + " ";
 }
 
-std::string Last100Mean(const std::string& job) {
-  return "(SELECT AVG(total_reward) FROM (SELECT total_reward FROM episodes e WHERE e.job_id = " +
-         job + " ORDER BY e.episode DESC LIMIT " + std::to_string(kLastEpisodes) + "))";
-}
-
 }  // namespace
 
 StatusOr<std::unique_ptr<ResultsReader>> ResultsReader::Open(const std::string& path) {
   auto file = OpenDatabaseFile(path, /*read_only=*/true);
   if (!file.ok()) return file.status();
-  return std::unique_ptr<ResultsReader>(new ResultsReader(file->db, path, file->scheduler_columns));
+  return std::unique_ptr<ResultsReader>(
+      new ResultsReader(file->db, path, file->scheduler_columns, file->summary_columns));
 }
 
-ResultsReader::ResultsReader(sqlite3* db, std::string path, bool scheduler_columns)
-    : db_(db), path_(std::move(path)), scheduler_columns_(scheduler_columns) {}
+ResultsReader::ResultsReader(sqlite3* db, std::string path, bool scheduler_columns,
+                             bool summary_columns)
+    : db_(db),
+      path_(std::move(path)),
+      scheduler_columns_(scheduler_columns),
+      summary_columns_(summary_columns) {}
 
 ResultsReader::~ResultsReader() { sqlite3_close(db_); }
 
@@ -257,6 +257,24 @@ class ReadTransaction {
 
 }  // namespace
 
+std::string ResultsReader::ResultColumns() const {
+  // An ended job's are on its row (schema 7): a million jobs' results are one pass over the
+  // jobs. The others' (and every job's in an older file) come from their episodes, by the same
+  // text (JobResultsOf).
+  const JobResultsSql live = JobResultsOf("j.id");
+  if (!summary_columns_) {
+    return live.last100_mean + ", " + live.best_reward + ", " + live.total_seconds + ", " +
+           live.last_eval;
+  }
+  const auto kept = [&](const char* column, const std::string& otherwise) {
+    return std::string("CASE WHEN j.total_seconds IS NOT NULL THEN j.") + column + " ELSE " +
+           otherwise + " END";
+  };
+  return kept("last100_mean", live.last100_mean) + ", " + kept("best_reward", live.best_reward) +
+         ", COALESCE(j.total_seconds, " + live.total_seconds + "), " +
+         kept("last_eval", live.last_eval);
+}
+
 StatusOr<std::vector<JobResult>> ResultsReader::Results(
     int64_t sweep_id, const std::vector<std::pair<std::string, std::string>>& where,
     const std::optional<Objective>& ranked_by, JobIndices indices) {
@@ -267,22 +285,12 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
     // is not a parameter extracts NULL and matches nothing.
     filters += " AND json_extract(j.params, '$.' || ?) = ?";
   }
-  // One pass over the sweep's episodes (in key order, no sort) gives each job's best reward,
-  // time and last evaluated episode; the last 100 and that evaluation are read off the key.
-  const std::string sql =
-      "SELECT j.id, j.params, j.seed, j.status, j.episodes, " + Last100Mean("j.id") +
-      ", "
-      "a.best, COALESCE(a.seconds, 0), "
-      "j.attempts, COALESCE(j.worker, ''), " +
-      std::string(scheduler_columns_ ? "COALESCE(j.error, j.reason, ''), "
-                                     : "COALESCE(j.error, ''), ") +
-      "(SELECT eval_reward FROM episodes e WHERE e.job_id = j.id AND e.episode = a.evaluated) "
-      "FROM jobs j LEFT JOIN (SELECT job_id, MAX(total_reward) AS best, SUM(seconds) AS seconds, "
-      "MAX(CASE WHEN eval_reward IS NOT NULL THEN episode END) AS evaluated FROM episodes "
-      "WHERE job_id IN (SELECT id FROM jobs WHERE sweep_id = ?1 AND idx >= ?2 AND idx < ?3) "
-      "GROUP BY job_id) a ON a.job_id = j.id WHERE j.sweep_id = ?1 AND j.idx >= ?2 AND j.idx < "
-      "?3" +
-      filters + " ORDER BY j.idx";
+  const std::string sql = "SELECT j.id, j.params, j.seed, j.status, j.episodes, " +
+                          ResultColumns() + ", j.attempts, COALESCE(j.worker, ''), " +
+                          std::string(scheduler_columns_ ? "COALESCE(j.error, j.reason, '') "
+                                                         : "COALESCE(j.error, '') ") +
+                          "FROM jobs j WHERE j.sweep_id = ?1 AND j.idx >= ?2 AND j.idx < ?3" +
+                          filters + " ORDER BY j.idx";
   Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("results");
   s.Int(1, sweep_id);
@@ -300,6 +308,15 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
     }
   }
   std::vector<JobResult> out;
+  {
+    // Room for every row at once: a million results moved as the vector grew cost a tenth of
+    // the read and half as much memory again.
+    Stmt n(db_, "SELECT COUNT(*) FROM jobs WHERE sweep_id = ? AND idx >= ? AND idx < ?");
+    n.Int(1, sweep_id);
+    n.Int(2, indices.from);
+    n.Int(3, indices.to);
+    if (n.ok() && n.Step() == SQLITE_ROW) out.reserve(static_cast<size_t>(n.ColInt(0)));
+  }
   while (s.Step() == SQLITE_ROW) {
     JobResult r;
     r.job_id = s.ColInt(0);
@@ -310,10 +327,10 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
     r.final_moving_average = s.ColReal(5);
     r.best_reward = s.ColReal(6);
     r.seconds = s.ColReal(7);
-    r.attempts = s.ColInt(8);
-    r.worker = s.ColText(9);
-    r.error = s.ColText(10);
-    r.last_eval = s.ColReal(11);
+    r.last_eval = s.ColReal(8);
+    r.attempts = s.ColInt(9);
+    r.worker = s.ColText(10);
+    r.error = s.ColText(11);
     out.push_back(std::move(r));
   }
   // No row: an unknown sweep, or every job filtered out by `where`.
@@ -340,6 +357,17 @@ Status ResultsReader::ReadDevices(int64_t sweep_id, std::vector<JobResult>* jobs
     if (const auto it = devices.find(r.job_id); it != devices.end()) r.devices = it->second;
   }
   return Status::Ok();
+}
+
+StatusOr<std::optional<int64_t>> ResultsReader::IndexAt(int64_t sweep_id, int64_t k) {
+  Stmt s(db_, "SELECT idx FROM jobs WHERE sweep_id = ? ORDER BY idx LIMIT 1 OFFSET ?");
+  if (!s.ok()) return Error("index at");
+  s.Int(1, sweep_id);
+  s.Int(2, k);
+  const int rc = s.Step();
+  if (rc == SQLITE_DONE) return std::optional<int64_t>();
+  if (rc != SQLITE_ROW) return Error("index at");
+  return std::optional<int64_t>(s.ColInt(0));
 }
 
 StatusOr<int64_t> ResultsReader::LastIndex(int64_t sweep_id) {
@@ -684,9 +712,8 @@ StatusOr<std::vector<double>> ResultsReader::FinalScores(int64_t job_id,
                                                          const std::vector<Objective>& objectives) {
   if (std::all_of(objectives.begin(), objectives.end(), InHand)) {
     // Results()' own two figures for one job: the same rows, the same sums.
-    const std::string sql = "SELECT " + Last100Mean("?1") +
-                            ", (SELECT eval_reward FROM episodes e WHERE e.job_id = ?1 AND "
-                            "e.eval_reward IS NOT NULL ORDER BY e.episode DESC LIMIT 1)";
+    const JobResultsSql r = JobResultsOf("?1");
+    const std::string sql = "SELECT " + r.last100_mean + ", " + r.last_eval;
     Stmt s(db_, sql.c_str());
     if (!s.ok()) return Error("final scores");
     s.Int(1, job_id);

@@ -104,6 +104,9 @@ class ResultsReader {
   StatusOr<int64_t> LastIndex(int64_t sweep_id);
   // Every job of the sweep, in expansion order.
   StatusOr<std::vector<SweepJob>> SweepJobs(int64_t sweep_id);
+  // The expansion position (jobs.idx) of the sweep's `k`th job in expansion order (0-based);
+  // nullopt past its last.
+  StatusOr<std::optional<int64_t>> IndexAt(int64_t sweep_id, int64_t k);
   // The jobs of `ids`, in that order (those not stored left out).
   StatusOr<std::vector<SweepJob>> SweepJobsOf(const std::vector<int64_t>& ids);
   // The cost of each unfinished job of the sweep for its ETA (common/eta.h), as a file shows it:
@@ -156,8 +159,11 @@ class ResultsReader {
 
  protected:
   // Takes `db` (closed with the reader), opened on `path`.
-  ResultsReader(sqlite3* db, std::string path, bool scheduler_columns);
+  ResultsReader(sqlite3* db, std::string path, bool scheduler_columns, bool summary_columns = true);
   Status Error(const std::string& what) const;
+  // The SELECT columns of Results() for job `j`: its last-100 mean, best reward, seconds and
+  // last evaluation.
+  std::string ResultColumns() const;
   // Whether the file has table `name` (a version-2 file read as it is has no models).
   bool HasTable(const char* name);
   // Whether the sweep runs a user's program (whose episodes may name metrics); true when the
@@ -195,6 +201,9 @@ class ResultsReader {
   // The jobs table has rung and reason (written by this version, or upgraded; false only for an
   // older database opened read-only).
   bool scheduler_columns_ = true;
+  // The jobs table keeps an ended job's results (schema 7; false only for an older database
+  // opened read-only, whose results are all computed from the episodes).
+  bool summary_columns_ = true;
 };
 
 }  // namespace mcsweep

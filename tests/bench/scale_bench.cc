@@ -24,6 +24,7 @@
 #include <zmq.hpp>
 
 #include "client/query/commands.h"
+#include "common/database/objective_sql.h"
 #include "common/transport.h"
 #include "coordinator/coordinator.h"
 #include "coordinator/store.h"
@@ -192,12 +193,16 @@ const std::string& DoneMillion() {
     store->reset();
     sqlite3* db = nullptr;
     sqlite3_open(p.c_str(), &db);
-    sqlite3_exec(db,
-                 "BEGIN; UPDATE jobs SET status = 'done', episodes = 1, attempts = 1; "
-                 "INSERT INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
-                 "seconds) SELECT id, 0, -20.0 + (id % 997) / 100.0, 20, 0, 0.001 FROM jobs; "
-                 "COMMIT;",
-                 nullptr, nullptr, nullptr);
+    // Each job's episode, then its end as the store writes it: what results reads kept on
+    // its row.
+    const JobResultsSql kept = JobResultsOf("jobs.id");
+    const std::string sql =
+        "BEGIN; INSERT INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
+        "seconds) SELECT id, 0, -20.0 + (id % 997) / 100.0, 20, 0, 0.001 FROM jobs; "
+        "UPDATE jobs SET status = 'done', episodes = 1, attempts = 1, last100_mean = " +
+        kept.last100_mean + ", best_reward = " + kept.best_reward +
+        ", total_seconds = " + kept.total_seconds + ", last_eval = " + kept.last_eval + "; COMMIT;";
+    sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr);
     sqlite3_close(db);
     return p;
   }();

@@ -788,5 +788,90 @@ TEST(StoreTest, TheJobCountsTableCountsWhatTheJobsSay) {
   same(*(*reopened)->Counts(0), "counted into a new table");
 }
 
+// Rows with rewards that do not sum exactly in any order, and evaluations now and then.
+std::vector<EpisodeResult> OddRows(int from, int to) {
+  std::vector<EpisodeResult> rows = Rows(from, to);
+  for (EpisodeResult& r : rows) {
+    r.total_reward = -100.0 - 0.1 * r.episode - 1.0 / (3.0 + r.episode);
+    r.seconds = 0.001 + 1e-7 * r.episode;
+    if (r.episode % 7 == 3) r.eval_reward = -90.0 - 0.01 * r.episode;
+  }
+  return rows;
+}
+
+// Results' figures of every job of sweep `sweep` in the file at `path`, as numbers to compare
+// exactly (NaN as a marker).
+std::vector<std::vector<double>> Figures(const std::string& path, int64_t sweep) {
+  auto reader = ResultsReader::Open(path);
+  EXPECT_TRUE(reader.ok()) << reader.status().message();
+  std::vector<std::vector<double>> out;
+  if (!reader.ok()) return out;
+  auto results = (*reader)->Results(sweep);
+  EXPECT_TRUE(results.ok()) << results.status().message();
+  const auto exact = [](double x) { return std::isnan(x) ? -1e300 : x; };
+  for (const JobResult& r : *results) {
+    out.push_back({static_cast<double>(r.job_id), exact(r.final_moving_average),
+                   exact(r.best_reward), exact(r.seconds), exact(r.last_eval),
+                   static_cast<double>(r.episodes)});
+  }
+  return out;
+}
+
+TEST(StoreTest, AnEndedJobsResultsAreKeptOnItsRowAndAreWhatItsEpisodesGive) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "kept.db").string();
+  {
+    auto store = Store::Open(path);
+    ASSERT_TRUE(store.ok()) << store.status().message();
+    Store& s = **store;
+    ASSERT_EQ(*s.CreateSweep(Sweep(), Jobs(6)), 1);
+    const auto run = [&s](int64_t job, int episodes) {
+      ASSERT_TRUE(s.MarkRunning(job, "w", 1, 1).ok());
+      ASSERT_TRUE(s.InsertEpisodes(job, OddRows(0, episodes)).ok());
+    };
+    run(1, 250);  // done: more than 100 episodes, evaluations among them
+    ASSERT_TRUE(s.MarkFinished(1, JobStatus::kDone, "", 2).ok());
+    run(2, 40);
+    ASSERT_TRUE(s.MarkPaused(2, 1).ok());
+    run(3, 30);
+    ASSERT_TRUE(s.MarkStopped(3, 1, "rung", 3).ok());
+    run(4, 17);  // still running: nothing kept
+    ASSERT_TRUE(s.MarkRunning(5, "w", 1, 1).ok());
+    ASSERT_TRUE(s.MarkFinished(5, JobStatus::kFailed, "at once", 2).ok());  // no episode
+    run(6, 120);
+    ASSERT_TRUE(s.MarkFinished(6, JobStatus::kDone, "", 2).ok());
+    ASSERT_TRUE(s.InsertEpisodes(6, OddRows(120, 130)).ok());  // stored after its end
+  }
+  EXPECT_EQ(QueryText(path, "SELECT group_concat(id) FROM jobs WHERE total_seconds IS NOT NULL"),
+            "1,2,3,5");
+  const auto kept = Figures(path, 1);
+  ASSERT_EQ(kept.size(), 6u);
+  EXPECT_EQ(kept[5][5], 130) << "job 6's late episodes are read";
+  // The same file with nothing kept, as a version-6 file is: every figure from the episodes.
+  const std::string old = (dir.path() / "old.db").string();
+  std::filesystem::copy_file(path, old);
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(old.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db,
+                           "ALTER TABLE jobs DROP COLUMN last100_mean; ALTER TABLE jobs DROP "
+                           "COLUMN best_reward; ALTER TABLE jobs DROP COLUMN total_seconds; "
+                           "ALTER TABLE jobs DROP COLUMN last_eval; PRAGMA user_version = 6;",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  EXPECT_EQ(Figures(old, 1), kept) << "kept figures differ from the episodes' (to the bit)";
+  EXPECT_NE(kept[0][1], kept[0][2]);  // (the figures are not all one number)
+  // A writer upgrades it: the columns come back, empty, and the figures stay.
+  ASSERT_TRUE(Store::Open(old).ok());
+  EXPECT_EQ(QueryText(old,
+                      "SELECT COUNT(*) FROM pragma_table_info('jobs') WHERE name IN "
+                      "('last100_mean', 'best_reward', 'total_seconds', 'last_eval')"),
+            "4");
+  EXPECT_EQ(QueryText(old, "SELECT COUNT(*) FROM jobs WHERE total_seconds IS NOT NULL"), "0");
+  EXPECT_EQ(Figures(old, 1), kept);
+}
+
 }  // namespace
 }  // namespace mcsweep

@@ -31,7 +31,9 @@ inline std::string Contents(const std::string& db) {
   EXPECT_EQ(
       sqlite3_exec(
           s,
-          "UPDATE jobs SET worker = NULL, started_at = NULL, finished_at = NULL, attempts = 0;"
+          // (total_seconds is the sum of its episodes' seconds: 0 once they are, where kept.)
+          "UPDATE jobs SET worker = NULL, started_at = NULL, finished_at = NULL, attempts = 0, "
+          "total_seconds = 0 * total_seconds;"
           "UPDATE sweeps SET created_at = 0; UPDATE episodes SET seconds = 0;"
           "UPDATE models SET saved_at = 0; UPDATE checkpoints SET saved_at = 0;"
           "UPDATE search_ends SET at = 0; UPDATE job_retries SET retried_at = 0;",
