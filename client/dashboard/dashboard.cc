@@ -6,7 +6,9 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -14,6 +16,7 @@
 #include <set>
 #include <thread>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "client/agent_view/agent_view.h"
@@ -23,6 +26,7 @@
 #include "client/report/importance.h"
 #include "common/algorithms/registry.h"
 #include "common/database/results_reader.h"
+#include "common/params.h"
 #include "common/records.h"
 #include "common/score.h"
 #include "common/sweep_spec.h"
@@ -37,6 +41,14 @@ using Query = std::vector<std::pair<std::string, std::string>>;
 constexpr size_t kMaxQueryValue = 16384;  // bytes of one query parameter
 constexpr size_t kMaxListedJobs = 10000;  // jobs in one incremental curves request
 constexpr int64_t kMaxEpisodesPage = 100000;
+// A sweep of more than kInlineJobs jobs is paged: /api/sweeps/ID sends the rows its chart draws
+// (its best kChartConfigurations configurations', at most kChartJobs) and a bounded search
+// history; its table comes kMaxTableRows rows at most a request from /api/sweeps/ID/jobs.
+constexpr size_t kInlineJobs = 2000;
+constexpr size_t kChartConfigurations = 20;
+constexpr size_t kChartJobs = 1000;
+constexpr size_t kMaxHistory = 5000;
+constexpr int64_t kMaxTableRows = 1000;
 
 // With a charset, cpp-httplib leaves a reply uncompressed: it would brotli a curve reply of a
 // million episodes for seconds (1.9 s, measured, against 0.05 s to send it raw on loopback).
@@ -161,15 +173,24 @@ Json SpecSummary(const std::string& spec_text) {
 // nothing itself), the scored ones in the order tried with the best so far, and each swept
 // parameter's importance (client/report/importance.h); scored as `results` and the report score
 // them (common/score.h).
+// A paged sweep's (`paged`) sends its best kChartConfigurations configurations, and at most
+// kMaxHistory trials of its history: every one that improved the best so far, and others evenly
+// spaced between.
 Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::string>& swept,
-                const Objective& objective) {
+                const Objective& objective, bool paged) {
   const std::vector<ConfigScore> all = ScoreConfigurations(jobs, objective);
   Json best_first = Json::array();
-  for (const size_t i : BestFirst(all)) best_first.push_back(all[i].jobs);
+  for (const size_t i : BestFirst(all)) {
+    if (paged && best_first.size() == kChartConfigurations) break;
+    best_first.push_back(all[i].jobs);
+  }
   const std::vector<ConfigScore> configs = OnlyScored(all);
   const std::vector<double> best = BestSoFar(configs);
+  const size_t stride = configs.size() > kMaxHistory ? configs.size() / (kMaxHistory / 2) + 1 : 1;
   Json history = Json::array();
   for (size_t i = 0; i < configs.size(); ++i) {
+    const bool improved = i == 0 || !(best[i] == best[i - 1]);
+    if (i % stride != 0 && !improved) continue;
     history.push_back(Json{{"trial", i + 1},
                            {"first_job", configs[i].first_job},
                            {"params", Json::parse(configs[i].params_json, nullptr, false)},
@@ -190,7 +211,9 @@ Json SearchJson(const std::vector<JobResult>& jobs, const std::vector<std::strin
                                  {"words", JobValueWords(objective)},
                                  {"rule", RankingRule(objective)}}},
               {"best_first", std::move(best_first)},
+              {"configurations", all.size()},
               {"history", std::move(history)},
+              {"history_total", configs.size()},
               {"importance", std::move(importance)}};
 }
 
@@ -247,6 +270,28 @@ StatusOr<Json> LineageJson(ResultsReader& store, int64_t sweep, const std::vecto
               {"member_of", std::move(member_of)}};
 }
 
+// A job's row, as the page's table and chart read it.
+Json JobRow(const JobResult& j) {
+  Json row = Json{{"id", j.job_id},
+                  {"params", Json::parse(j.params_json, nullptr, false)},
+                  {"seed", j.seed},
+                  {"status", std::string(JobStatusName(j.status))},
+                  {"episodes", j.episodes},
+                  {"final_moving_average", Number(j.final_moving_average)},
+                  {"best_reward", Number(j.best_reward)},
+                  {"last_eval", Number(j.last_eval)},
+                  {"seconds", j.seconds},
+                  {"attempts", j.attempts},
+                  {"error", j.error},
+                  {"score", Number(JobScore(j))}};
+  if (!j.devices.empty()) {
+    row["worker"] = j.worker;
+    row["devices"] = j.devices;
+  }
+  for (const auto& [name, value] : j.final_metrics) row["final_" + name] = Number(value);
+  return row;
+}
+
 // The replies of /api/sweeps/ID by database and sweep, kept while the sweep's counts (every
 // state and the episodes stored) stay the same: a page polling a finished sweep of a million
 // episodes costs one cheap count a second, not a scan of them all.
@@ -285,46 +330,201 @@ HttpReply SweepJobs(ResultsReader& store, const std::string& db, int64_t sweep) 
   auto objectives = store.Objectives(sweep);
   if (!objectives.ok()) return FromStatus(objectives.status());
   const Objective& objective = objectives->front();
+  const bool paged = results->size() > kInlineJobs;
+  const std::vector<std::string> swept = SweptParameters(*results);
+  Json search = SearchJson(*results, swept, objective, paged);
+  // A paged sweep's rows: the chart's, the first kChartJobs / kChartConfigurations seeds of each
+  // of its best configurations (the page says how many of how many it draws).
+  std::set<int64_t> charted;
+  for (const Json& ids : search["best_first"]) {
+    for (size_t k = 0; k < ids.size() && k < kChartJobs / kChartConfigurations; ++k) {
+      charted.insert(ids[k].get<int64_t>());
+    }
+  }
   Json jobs = Json::array();
   std::set<std::string> metrics;  // a program's, each job's mean over its last 100 episodes
   for (const JobResult& j : *results) {
-    Json row = Json{{"id", j.job_id},
-                    {"params", Json::parse(j.params_json, nullptr, false)},
-                    {"seed", j.seed},
-                    {"status", std::string(JobStatusName(j.status))},
-                    {"episodes", j.episodes},
-                    {"final_moving_average", Number(j.final_moving_average)},
-                    {"best_reward", Number(j.best_reward)},
-                    {"last_eval", Number(j.last_eval)},
-                    {"seconds", j.seconds},
-                    {"attempts", j.attempts},
-                    {"error", j.error},
-                    {"score", Number(JobScore(j))}};
-    if (!j.devices.empty()) {
-      row["worker"] = j.worker;
-      row["devices"] = j.devices;
-    }
-    for (const auto& [name, value] : j.final_metrics) {
-      row["final_" + name] = Number(value);
-      metrics.insert(name);
-    }
-    jobs.push_back(std::move(row));
+    for (const auto& [name, value] : j.final_metrics) metrics.insert(name);
+    if (paged && charted.count(j.job_id) == 0) continue;
+    jobs.push_back(JobRow(j));
   }
   auto stored = store.GetSweep(sweep);
   if (!stored.ok()) return FromStatus(stored.status());
   auto lineage = LineageJson(store, sweep, *results, objective);
   if (!lineage.ok()) return FromStatus(lineage.status());
-  const std::vector<std::string> swept = SweptParameters(*results);
   HttpReply reply = JsonReply(Json{{"sweep", CountsJson(counts->front())},
                                    {"spec", SpecSummary(stored->spec_text)},
                                    {"swept", swept},
                                    {"metrics", metrics},
+                                   {"paged", paged},
+                                   {"jobs_total", results->size()},
                                    {"jobs", std::move(jobs)},
-                                   {"search", SearchJson(*results, swept, objective)},
+                                   {"search", std::move(search)},
                                    {"pareto", FrontJson(*results, *objectives)},
                                    {"lineage", std::move(lineage).value()}});
   ReplyCache().Put(key, fingerprint, reply);
   return reply;
+}
+
+// A table cell's value to sort and filter by: a number, a text, or none (sorted last).
+using Cell = std::optional<std::variant<double, std::string>>;
+
+Cell CellOf(const JobResult& j, const std::string& key) {
+  const auto number = [](double v) { return std::isnan(v) ? Cell() : Cell(v); };
+  if (key == "id") return static_cast<double>(j.job_id);
+  if (key == "seed") return static_cast<double>(j.seed);
+  if (key == "episodes") return static_cast<double>(j.episodes);
+  if (key == "attempts") return static_cast<double>(j.attempts);
+  if (key == "status") return std::string(JobStatusName(j.status));
+  if (key == "error") return j.error;
+  if (key == "worker") return j.worker;
+  if (key == "devices") return j.devices;
+  if (key == "final_moving_average") return number(j.final_moving_average);
+  if (key == "last_eval") return number(j.last_eval);
+  if (key == "best_reward") return number(j.best_reward);
+  if (key == "seconds") return number(j.seconds);
+  if (key == "score") return number(JobScore(j));
+  for (const auto& [name, value] : j.final_metrics) {
+    if (key == "final_" + name) return number(value);
+  }
+  for (const auto& [name, value] : ParamFields(j.params_json)) {
+    if (name != key) continue;
+    if (const auto v = ParseDouble(value)) return *v;
+    return value.size() >= 2 && value.front() == '"' ? value.substr(1, value.size() - 2) : value;
+  }
+  return std::nullopt;
+}
+
+// Whether `cell` reads as `text`: a number equal to it as a number, else the same text.
+bool CellIs(const Cell& cell, const std::string& text) {
+  if (!cell) return text.empty();
+  if (const double* v = std::get_if<double>(&*cell)) {
+    const auto want = ParseDouble(text);
+    return want && *want == *v;
+  }
+  return std::get<std::string>(*cell) == text;
+}
+
+// The sweeps' tables in the order a request sorted them (expansion positions), by database,
+// sweep, sort and filter, while the sweep's counts stay the same: a page of a million jobs
+// turned to the next costs a page, not a sort of them all.
+class TableOrderCache {
+ public:
+  std::shared_ptr<const std::vector<int64_t>> Find(const std::string& key,
+                                                   const std::string& fingerprint) {
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto it = entries_.find(key);
+    if (it == entries_.end() || it->second.first != fingerprint) return nullptr;
+    return it->second.second;
+  }
+  void Put(const std::string& key, const std::string& fingerprint,
+           std::shared_ptr<const std::vector<int64_t>> order) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (entries_.size() >= 4 && entries_.count(key) == 0) entries_.erase(entries_.begin());
+    entries_[key] = {fingerprint, std::move(order)};
+  }
+
+ private:
+  std::mutex mu_;
+  std::map<std::string, std::pair<std::string, std::shared_ptr<const std::vector<int64_t>>>>
+      entries_;
+};
+
+// The expansion positions of the sweep's jobs sorted by `sort` (nulls last; ties by position)
+// and filtered by `key`=`value` (none when `key` is empty).
+StatusOr<std::vector<int64_t>> SortedPositions(ResultsReader& store, int64_t sweep,
+                                               const std::string& sort, bool descending,
+                                               const std::string& key, const std::string& value) {
+  auto results = store.Results(sweep);
+  if (!results.ok()) return results.status();
+  std::vector<std::pair<Cell, int64_t>> cells;  // (its value, its position in the results)
+  for (size_t i = 0; i < results->size(); ++i) {
+    const JobResult& j = (*results)[i];
+    if (!key.empty() && !CellIs(CellOf(j, key), value)) continue;
+    cells.emplace_back(CellOf(j, sort), static_cast<int64_t>(i));
+  }
+  std::stable_sort(cells.begin(), cells.end(), [descending](const auto& a, const auto& b) {
+    if (!a.first || !b.first) return a.first.has_value() && !b.first.has_value();
+    if (a.first->index() != b.first->index()) return a.first->index() < b.first->index();
+    return descending ? *b.first < *a.first : *a.first < *b.first;
+  });
+  std::vector<int64_t> positions;
+  positions.reserve(cells.size());
+  for (const auto& [cell, i] : cells) positions.push_back(i);
+  return positions;
+}
+
+// /api/sweeps/ID/jobs?offset=O&limit=L&sort=KEY&desc=0|1&where=K=V: rows [O, O + L) of the
+// sweep's table sorted by KEY (a column or a parameter; id by default), those where K reads as V
+// only, and how many there are in all. By id it reads just those rows; sorted otherwise, or
+// filtered, it sorts every job once (kept while the counts stay the same).
+HttpReply SweepTable(ResultsReader& store, const std::string& db, int64_t sweep,
+                     const Query& query) {
+  if (Status s = CheckQuery(query, {"offset", "limit", "sort", "desc", "where"}); !s.ok()) {
+    return ErrorReply(400, s.message());
+  }
+  auto offset = IntParam(query, "offset", 0, int64_t{1} << 40, 0);
+  if (!offset.ok()) return ErrorReply(400, offset.status().message());
+  auto limit = IntParam(query, "limit", 1, kMaxTableRows, 100);
+  if (!limit.ok()) return ErrorReply(400, limit.status().message());
+  auto desc = IntParam(query, "desc", 0, 1, 0);
+  if (!desc.ok()) return ErrorReply(400, desc.status().message());
+  std::string sort = "id", where;
+  for (const auto& [k, v] : query) {
+    if (k == "sort") sort = v;
+    if (k == "where") where = v;
+  }
+  if (sort.empty() || sort.size() > 200) return ErrorReply(400, "sort: expected a column's name");
+  const size_t eq = where.find('=');
+  if (!where.empty() && (eq == std::string::npos || eq == 0)) {
+    return ErrorReply(400, "where: expected KEY=VALUE");
+  }
+  const std::string key = where.empty() ? "" : std::string(Trim(where.substr(0, eq)));
+  const std::string value = where.empty() ? "" : std::string(Trim(where.substr(eq + 1)));
+  auto counts = store.Counts(sweep);
+  if (!counts.ok()) return FromStatus(counts.status());
+  const SweepCounts& c = counts->front();
+  Json rows = Json::array();
+  int64_t total = c.queued + c.running + c.paused + c.done + c.failed + c.cancelled + c.stopped;
+  if (sort == "id" && key.empty()) {
+    // Expansion order is id order: the rows are read by position, the first at the offset's.
+    const int64_t first = *desc ? std::max<int64_t>(0, total - *offset - *limit) : *offset;
+    const int64_t end = *desc ? total - *offset : *offset + *limit;
+    auto from = store.IndexAt(sweep, first);
+    if (!from.ok()) return FromStatus(from.status());
+    auto to = store.IndexAt(sweep, end);
+    if (!to.ok()) return FromStatus(to.status());
+    if (*from && end > first) {
+      auto page = store.Results(sweep, {}, std::nullopt,
+                                {**from, *to ? **to : std::numeric_limits<int64_t>::max()});
+      if (!page.ok()) return FromStatus(page.status());
+      if (*desc) std::reverse(page->begin(), page->end());
+      for (const JobResult& j : *page) rows.push_back(JobRow(j));
+    }
+  } else {
+    static TableOrderCache cache;
+    const std::string cache_key = db + "\n" + std::to_string(sweep) + "\n" + sort + "\n" +
+                                  std::to_string(*desc) + "\n" + where;
+    const std::string fingerprint = CountsJson(c).dump();
+    auto order = cache.Find(cache_key, fingerprint);
+    if (order == nullptr) {
+      auto sorted = SortedPositions(store, sweep, sort, *desc != 0, key, value);
+      if (!sorted.ok()) return FromStatus(sorted.status());
+      order = std::make_shared<const std::vector<int64_t>>(std::move(sorted).value());
+      cache.Put(cache_key, fingerprint, order);
+    }
+    total = static_cast<int64_t>(order->size());
+    // Each row of the page by its position among the sweep's jobs.
+    for (int64_t k = *offset; k < std::min(total, *offset + *limit); ++k) {
+      auto at = store.IndexAt(sweep, (*order)[static_cast<size_t>(k)]);
+      if (!at.ok()) return FromStatus(at.status());
+      if (!*at) continue;
+      auto one = store.Results(sweep, {}, std::nullopt, {**at, **at + 1});
+      if (!one.ok()) return FromStatus(one.status());
+      for (const JobResult& j : *one) rows.push_back(JobRow(j));
+    }
+  }
+  return JsonReply(Json{{"total", total}, {"offset", *offset}, {"rows", std::move(rows)}});
 }
 
 HttpReply Curves(ResultsReader& store, int64_t sweep, const Query& query) {
@@ -515,6 +715,11 @@ HttpReply HandleDashboardRequest(const std::string& db, const std::string& path,
       auto store = open();
       if (!store.ok()) return FromStatus(store.status());
       return SweepJobs(**store, db, *id);
+    }
+    if (parts[4] == "jobs") {
+      auto store = open();
+      if (!store.ok()) return FromStatus(store.status());
+      return SweepTable(**store, db, *id, query);
     }
     if (parts[4] == "curves") {
       auto store = open();

@@ -9,6 +9,12 @@
 //                                     job, and its search: each configuration's score in the
 //                                     order tried with the best so far, and each parameter's
 //                                     importance (as `results --history` and `--importance`)
+//                                     A sweep of more than 2,000 jobs is paged: the rows of its
+//                                     chart only (its 20 best configurations, 50 seeds each),
+//                                     and a history of at most 5,000 trials
+//   /api/sweeps/ID/jobs?offset=O      rows [O, O + L) of its table (L at most 1,000; 100 by
+//       &limit=L&sort=KEY&desc=0|1    default) sorted by a column or parameter (id by default),
+//       &where=K=V                    those where K reads V only, and how many there are
 //   /api/sweeps/ID/curves?width=W     its episodes averaged in buckets of W episodes, per job;
 //       &jobs=A,B&from=KA,KB          only jobs A and B, from their buckets KA and KB on (the
 //                                     buckets a chart still lacks: incremental updates)

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include "tests/testutil.h"
@@ -106,6 +107,85 @@ TEST_F(DashboardTest, ListsSweepsAndJobsWithTheirSweptParameters) {
   EXPECT_EQ(search["history"][0]["params"]["alpha"], 0.1);
   ASSERT_EQ(search["importance"].size(), 1u);
   EXPECT_EQ(search["importance"][0]["parameter"], "alpha");
+}
+
+// A sweep too large to send whole (3,000 jobs: 30 configurations x 100 seeds, one episode each):
+// its reply holds its chart's rows, and its table comes in pages the server sorts and filters.
+TEST(DashboardPagedTest, ALargeSweepIsSentByItsChartsRowsAndItsTableInPages) {
+  TempDir dir;
+  const std::string db = (dir.path() / "large.db").string();
+  const std::string spec = (dir.path() / "large.yaml").string();
+  std::string alphas;
+  for (int k = 1; k <= 30; ++k) alphas += (k > 1 ? ", " : "") + std::to_string(k / 100.0);
+  std::ofstream(spec) << "name: large\nalgorithm: qlearning\nepisodes: 1\nmax_steps: 30\n"
+                         "repeats: 100\nmodels: none\nparameters:\n  alpha: ["
+                      << alphas << "]\n";
+  const auto run = test::RunMcsweep({"run", spec, "--db", db, "--threads", "2"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto get = [&db](const std::string& path,
+                         const std::vector<std::pair<std::string, std::string>>& query,
+                         int status = 200) {
+    const HttpReply r = HandleDashboardRequest(db, path, query);
+    EXPECT_EQ(r.status, status) << path << ": " << r.body;
+    return Json::parse(r.body, nullptr, false);
+  };
+  const Json sweep = get("/api/sweeps/1", {});
+  EXPECT_TRUE(sweep["paged"].get<bool>());
+  EXPECT_EQ(sweep["jobs_total"], 3000);
+  EXPECT_EQ(sweep["search"]["configurations"], 30);
+  ASSERT_EQ(sweep["search"]["best_first"].size(), 20u);
+  // The rows sent are the best configurations' first 50 seeds each (1,000 at most).
+  ASSERT_EQ(sweep["jobs"].size(), 1000u);
+  std::set<int64_t> best;
+  for (const Json& id : sweep["search"]["best_first"][0]) best.insert(id.get<int64_t>());
+  EXPECT_EQ(best.size(), 100u);
+  size_t of_the_best = 0;
+  for (const Json& j : sweep["jobs"]) of_the_best += best.count(j["id"].get<int64_t>());
+  EXPECT_EQ(of_the_best, 50u);
+
+  // By id: a page read as it is, either way, and the last page short.
+  const Json first = get("/api/sweeps/1/jobs", {{"limit", "50"}});
+  EXPECT_EQ(first["total"], 3000);
+  ASSERT_EQ(first["rows"].size(), 50u);
+  EXPECT_EQ(first["rows"][0]["id"], 1);
+  EXPECT_EQ(first["rows"][49]["id"], 50);
+  const Json last = get("/api/sweeps/1/jobs", {{"offset", "2990"}, {"limit", "50"}});
+  ASSERT_EQ(last["rows"].size(), 10u);
+  EXPECT_EQ(last["rows"][9]["id"], 3000);
+  const Json backwards = get("/api/sweeps/1/jobs", {{"desc", "1"}, {"limit", "3"}});
+  ASSERT_EQ(backwards["rows"].size(), 3u);
+  EXPECT_EQ(backwards["rows"][0]["id"], 3000);
+  EXPECT_EQ(backwards["rows"][2]["id"], 2998);
+
+  // Sorted by a figure: the same order as every row sorted here, ties by id.
+  std::vector<std::pair<double, int64_t>> all;
+  for (int offset = 0; offset < 3000; offset += 1000) {
+    const Json page =
+        get("/api/sweeps/1/jobs", {{"offset", std::to_string(offset)}, {"limit", "1000"}});
+    for (const Json& j : page["rows"]) {
+      all.emplace_back(-j["final_moving_average"].get<double>(), j["id"].get<int64_t>());
+    }
+  }
+  ASSERT_EQ(all.size(), 3000u);
+  std::stable_sort(all.begin(), all.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  const Json top =
+      get("/api/sweeps/1/jobs",
+          {{"sort", "final_moving_average"}, {"desc", "1"}, {"offset", "10"}, {"limit", "20"}});
+  ASSERT_EQ(top["rows"].size(), 20u);
+  for (size_t i = 0; i < 20; ++i) {
+    EXPECT_EQ(top["rows"][i]["id"].get<int64_t>(), all[10 + i].second) << "row " << 10 + i;
+  }
+  // Filtered by a parameter: its 100 seeds, each with it.
+  const Json one = get("/api/sweeps/1/jobs", {{"where", "alpha=0.01"}, {"sort", "seed"}});
+  EXPECT_EQ(one["total"], 100);
+  ASSERT_EQ(one["rows"].size(), 100u);
+  for (const Json& j : one["rows"]) EXPECT_EQ(j["params"]["alpha"], 0.01);
+  EXPECT_LT(one["rows"][0]["seed"].get<uint64_t>(), one["rows"][99]["seed"].get<uint64_t>());
+  // Bounded: a page of at most 1,000 rows, a filter with its '='.
+  get("/api/sweeps/1/jobs", {{"limit", "5000"}}, 400);
+  get("/api/sweeps/1/jobs", {{"where", "alpha"}}, 400);
+  get("/api/sweeps/1/jobs", {{"page", "2"}}, 400);
 }
 
 TEST_F(DashboardTest, CurvesComeInBucketsAndIncrementallyFromAGivenBucket) {

@@ -140,6 +140,7 @@ def main():
         front_check(driver, tmp)
         axis_check(driver, tmp)
         opened = scale_check(driver, tmp)
+        paged_check(driver, tmp)
         print("dashboard browser test: ok (%d -> %d points); stored episodes reached the page "
               "%.2f to %.2f s after the API first served them; a sweep of 1,000 jobs x 1,000 "
               "episodes opened in %.2f s (from navigation to everything drawn)"
@@ -489,6 +490,88 @@ def scale_check(driver, tmp):
         print("dashboard browser test: a live sweep of 1,000 jobs x 1,000 episodes, 5 refreshes open: "
               "the page's thread held up at most %.0f ms" % worst)
         return timings["search"] / 1000.0
+    finally:
+        dash.terminate()
+        dash.wait(timeout=10)
+
+
+def paged_check(driver, tmp, copies=1000):
+    """A sweep of 200,000 jobs: a real sweep of 200 one-episode jobs, its rows copied 1,000 times
+    over in the database as the coordinator stores them (ended jobs with their figures kept).
+    The page's first look (the counts and a page of its table) comes before the chart's reply,
+    no reply carries more than a page of the table or the chart's jobs, and the table turns
+    pages and sorts on the server."""
+    spec = os.path.join(tmp, "paged.yaml")
+    db = os.path.join(tmp, "paged.db")
+    with open(spec, "w") as f:
+        f.write("name: paged\nalgorithm: qlearning\nepisodes: 1\nmax_steps: 20\nmodels: none\n"
+                "parameters:\n  alpha: [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5,"
+                " 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95, 1.0]\n"
+                "  gamma: [0.5, 0.6, 0.7, 0.8, 0.9, 0.91, 0.93, 0.95, 0.97, 0.99]\n")
+    subprocess.run([MCSWEEP, "run", spec, "--db", db, "--threads", "2"], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+    conn = sqlite3.connect(db)
+    n = conn.execute("SELECT COUNT(*) FROM jobs").fetchone()[0]
+    assert n == 200, n
+    columns = [r[1] for r in conn.execute("PRAGMA table_info(jobs)")]
+    copied = ", ".join("id + k.n * 200" if c == "id" else "idx + k.n * 200" if c == "idx" else
+                       "seed + k.n * 1000003" if c == "seed" else c for c in columns)
+    ep_columns = ", ".join("job_id + k.n * 200" if r[1] == "job_id" else r[1]
+                           for r in conn.execute("PRAGMA table_info(episodes)"))
+    copies_cte = "WITH RECURSIVE k(n) AS (SELECT 1 UNION ALL SELECT n + 1 FROM k WHERE n < %d) " % (
+        copies - 1)
+    conn.executescript(
+        "BEGIN;"
+        + copies_cte + "INSERT INTO jobs (%s) SELECT %s FROM (SELECT * FROM jobs WHERE id <= 200), k;"
+        % (", ".join(columns), copied)
+        + copies_cte + "INSERT INTO episodes SELECT %s FROM (SELECT * FROM episodes WHERE job_id <= 200), k;"
+        % ep_columns
+        + "UPDATE sweeps SET jobs = %d;" % (200 * copies)
+        + "DELETE FROM job_counts; INSERT INTO job_counts (sweep_id, status, jobs, episodes, started,"
+          " unrun) SELECT j.sweep_id, j.status, COUNT(*), SUM(j.episodes), SUM(j.episodes > 0),"
+          " SUM(MAX(0, s.episodes_per_job - j.episodes)) FROM jobs j JOIN sweeps s ON"
+          " s.id = j.sweep_id GROUP BY j.sweep_id, j.status;"
+        "COMMIT;")
+    conn.close()
+    total = 200 * copies
+    dash, url = start_dashboard(db, "127.0.0.1:0")
+    try:
+        driver.get(url + "?sweep=1")
+        timings = wait_for("the large sweep drawn", lambda: (lambda t: t if "search" in t else None)(
+            driver.js("return window.mcsweep.timings")), seconds=120)
+        assert timings["first_paint"] < timings["loaded"], timings
+        rows = driver.js("return window.mcsweep.pageRows")
+        assert rows == {"total": total, "rows": 100}, rows
+        assert driver.js("return document.querySelectorAll('#jobs tbody tr').length") == 100
+        assert driver.js("return document.getElementById('page-rows').textContent") == (
+            "rows 1-100 of %s" % format(total, ","))
+        # What the page was sent: the largest reply and all of them, in bytes.
+        sizes = driver.js("return performance.getEntriesByType('resource')"
+                          ".filter(r => r.name.includes('/api/')).map(r => r.decodedBodySize)")
+        assert max(sizes) < 4_000_000 and sum(sizes) < 12_000_000, sizes
+        series = driver.js("return window.mcsweep.plot().series.map(s => s.label)")
+        assert len(series) > 10, series
+        # The next page, then sorted by the reward on the server: best first.
+        driver.js("document.getElementById('next').click()")
+        wait_for("the second page", lambda: driver.js(
+            "return document.getElementById('page-rows').textContent") == (
+                "rows 101-200 of %s" % format(total, ",")))
+        driver.js("for (const th of document.querySelectorAll('#jobs thead th'))"
+                  "  if (th.textContent.startsWith('final_ma100')) th.click();")
+        driver.js("for (const th of document.querySelectorAll('#jobs thead th'))"
+                  "  if (th.textContent.startsWith('final_ma100')) th.click();")
+        with sqlite3.connect(db) as check:
+            best = check.execute("SELECT MAX(last100_mean) FROM jobs").fetchone()[0]
+        column = driver.js("const ths = [...document.querySelectorAll('#jobs thead th')];"
+                           "return ths.findIndex(th => th.textContent.startsWith('final_ma100'));")
+        top = ("const r = document.querySelector('#jobs tbody tr');"
+               "return r ? r.cells[%d].textContent : '';" % column)
+        wait_for("sorted by final_ma100, best first", lambda: driver.js(top) and abs(
+            float(driver.js(top)) - best) < 0.01 and driver.js(
+                "return document.getElementById('page-rows').textContent").startswith("rows 1-"),
+            seconds=60)
+        print("dashboard browser test: a sweep of %s jobs, ms since navigation: %s" % (
+            format(total, ","), json.dumps(timings)))
     finally:
         dash.terminate()
         dash.wait(timeout=10)
