@@ -33,6 +33,9 @@ struct Offer {
   std::string peer;    // its routing id
   std::string worker;  // its readable name
   Resources free;
+  // Short jobs of one CPU it may take beyond its free cores, to wait there for one
+  // (JobTable::SetJobsAhead): a slot refilled without waiting for the coordinator's round trip.
+  int ahead = 0;
 };
 
 // Whether `demand` fits in `free`.

@@ -62,6 +62,7 @@ Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams al
       pace_(options_.heartbeat_interval, options_.max_heartbeats_per_second, options_.liveness),
       planner_(store, jobs_, algorithms_, {options_.check_job, options_.schedule_share}, clock_),
       queries_(store) {
+  fleet_.SetJobsAhead(options_.jobs_ahead);
   // What a job asks of its worker: its sweep's resources:, with its own parameters (checked at
   // expansion; a file that no longer parses asks one CPU).
   jobs_.SetDemand(
@@ -470,7 +471,8 @@ void Coordinator::Dispatch() {
   if (queued == 0) return;
   // What each worker has free (its offer less what our jobs there hold); jobs go round robin
   // over them, so a sweep spreads over all, each only where what it asks is free.
-  std::vector<Offer> offers = fleet_.Offers(clock_());
+  std::vector<Offer> offers =
+      fleet_.Offers(clock_(), options_.jobs_ahead > 0 && jobs_.AnyShortQueued());
   if (offers.empty()) return;
   // A job of a user's program goes only to a worker that declared the program.
   const JobTable::Fits fits = [this](const Job& job, const std::string& peer) {

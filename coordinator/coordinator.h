@@ -44,8 +44,13 @@ struct CoordinatorOptions {
   // The most heartbeats a second the whole fleet sends: a larger fleet is asked to beat less
   // often than heartbeat_interval (HeartbeatPace). 0: no bound.
   double max_heartbeats_per_second = 1000;
-  int max_attempts = 3;             // attempts before a job is failed
-  int flap_failures = 3;            // jobs failing in a row before a worker gets no more
+  // Short jobs each worker may hold beyond its slots, waiting there for a core (a sweep's jobs
+  // are short once JobTable::kShortJobsSeen ended within kShortJobSeconds each): 1 halves what
+  // the round trip between a job's end and the next one's start costs one-second jobs. The
+  // binary's coordinators take 1; 0 (the default here): none.
+  int jobs_ahead = 0;
+  int max_attempts = 3;   // attempts before a job is failed
+  int flap_failures = 3;  // jobs failing in a row before a worker gets no more
   // A running job that sends nothing (no batch, no checkpoint) for longer than the larger of
   // this and kStallFactor x the longest gap between its batches so far is a stall: retried as
   // a failure. 0: never.

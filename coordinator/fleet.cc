@@ -86,6 +86,7 @@ void Fleet::Forget(const std::string& peer) {
   if (it == workers_.end()) return;
   by_last_seen_.erase({it->second.last_seen, peer});
   with_room_.erase(peer);
+  with_room_ahead_.erase(peer);
   workers_.erase(it);
 }
 
@@ -96,12 +97,26 @@ Resources Fleet::FreeFor(const std::string& peer, const WorkerInfo& w) const {
   return free;
 }
 
+int Fleet::AheadFor(const std::string& peer, const WorkerInfo& w) const {
+  // Not behind a job that is not ours: how long that runs, nothing says.
+  if (jobs_ahead_ <= 0 || w.slots <= 0 || w.busy_elsewhere > 0) return 0;
+  const int64_t beyond =
+      static_cast<int64_t>(jobs_on_(peer)) + w.busy_elsewhere - static_cast<int64_t>(w.slots);
+  return static_cast<int>(
+      std::clamp<int64_t>(jobs_ahead_ - std::max<int64_t>(0, beyond), 0, jobs_ahead_));
+}
+
 void Fleet::Touch(const std::string& peer) {
   const auto it = workers_.find(peer);
   if (it != workers_.end() && FreeFor(peer, it->second).cpus > 0) {
     with_room_.insert(peer);
   } else {
     with_room_.erase(peer);
+  }
+  if (it != workers_.end() && AheadFor(peer, it->second) > 0) {
+    with_room_ahead_.insert(peer);
+  } else {
+    with_room_ahead_.erase(peer);
   }
 }
 
@@ -123,6 +138,7 @@ std::vector<std::pair<std::string, std::string>> Fleet::TakeSilent(double now, d
     const auto it = workers_.find(peer);
     out.emplace_back(peer, it->second.name);
     with_room_.erase(peer);
+    with_room_ahead_.erase(peer);
     workers_.erase(it);
   }
   return out;
@@ -172,14 +188,21 @@ std::vector<std::pair<std::string, std::string>> Fleet::Slots(double now, size_t
   return slots;
 }
 
-std::vector<Offer> Fleet::Offers(double now) const {
+std::vector<Offer> Fleet::Offers(double now, bool ahead) const {
   std::vector<std::pair<int64_t, Offer>> ranked;
-  for (const std::string& peer : with_room_) {
+  const auto offer = [&](const std::string& peer) {
     const WorkerInfo& w = workers_.at(peer);
-    if (w.flapping || now < w.held_back_until) continue;
+    if (w.flapping || now < w.held_back_until) return;
     const Resources free = FreeFor(peer, w);
-    if (free.cpus <= 0) continue;
-    ranked.push_back({w.missed_assignments, Offer{peer, w.name, free}});
+    const int waiting = ahead ? AheadFor(peer, w) : 0;
+    if (free.cpus <= 0 && waiting <= 0) return;
+    ranked.push_back({w.missed_assignments, Offer{peer, w.name, free, waiting}});
+  };
+  for (const std::string& peer : with_room_) offer(peer);
+  if (ahead) {
+    for (const std::string& peer : with_room_ahead_) {
+      if (with_room_.count(peer) == 0) offer(peer);
+    }
   }
   std::stable_sort(ranked.begin(), ranked.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });

@@ -113,9 +113,13 @@ class Fleet {
   // on it hold and the slots busy with jobs not ours), the ones that lost fewest of our
   // assignments first. Only the workers that had room when last heard or Touched are looked
   // at: a dispatch costs what has room, not 10,000 busy workers.
-  std::vector<Offer> Offers(double now) const;
+  // With `ahead`, the workers that could hold a short job waiting (Offer::ahead) too: only
+  // asked when a short job is queued, so a fleet busy with long ones still costs nothing.
+  std::vector<Offer> Offers(double now, bool ahead = false) const;
   // What `peer` holds of ours may have shrunk (a job of ours left it): its room is looked at.
   void Touch(const std::string& peer);
+  // Each worker may hold `jobs` jobs of ours beyond its slots, waiting there (Offer::ahead).
+  void SetJobsAhead(int jobs) { jobs_ahead_ = jobs; }
   // Whether a live worker that takes jobs declared the program.
   bool SomeWorkerHas(const std::string& program) const;
   // The most any live worker that takes jobs offers in all, each resource on its own (memory
@@ -143,7 +147,13 @@ class Fleet {
   // The workers with room for a job of ours when last heard or Touched (a superset of those
   // with room now: Offers looks again).
   std::set<std::string> with_room_;
+  // The workers that could take a short job to wait there when last heard or Touched.
+  std::set<std::string> with_room_ahead_;
   Resources FreeFor(const std::string& peer, const WorkerInfo& w) const;
+  // The jobs `peer` may still take to wait there: jobs_ahead_ less those already beyond its
+  // slots.
+  int AheadFor(const std::string& peer, const WorkerInfo& w) const;
+  int jobs_ahead_ = 0;
   // `w` (of `peer`) last heard at `now`.
   void SetLastSeen(const std::string& peer, WorkerInfo& w, double now);
 };

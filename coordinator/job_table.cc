@@ -337,13 +337,15 @@ namespace {
 // The offer `job` goes to: the first from `next` on (round robin) with `asks` free that `fits`
 // it, one of another worker than the one it last failed on where there is one; offers.size()
 // when none can run it.
+// `may_wait`: the job may take an offer's `ahead` too.
 size_t PickOffer(const Job& job, const Resources& asks, const std::vector<Offer>& offers,
-                 size_t next, const JobTable::Fits& fits) {
+                 size_t next, const JobTable::Fits& fits, bool may_wait) {
   const std::string& avoid = job.last_failure_worker;
   size_t chosen = offers.size();
   for (size_t n = 0; n < offers.size(); ++n) {
     const size_t k = (next + n) % offers.size();
-    if (!FitsIn(asks, offers[k].free) || (fits && !fits(job, offers[k].peer))) continue;
+    const bool room = FitsIn(asks, offers[k].free) || (may_wait && offers[k].ahead > 0);
+    if (!room || (fits && !fits(job, offers[k].peer))) continue;
     if (chosen == offers.size()) chosen = k;
     if (avoid.empty() || offers[k].worker != avoid) return k;
   }
@@ -372,7 +374,7 @@ StatusOr<std::vector<Assignment>> JobTable::Start(std::vector<Offer> offers, dou
   size_t next = 0;                      // round robin: where the search for the next job starts
   const auto room = [&offers] {
     return std::any_of(offers.begin(), offers.end(),
-                       [](const Offer& o) { return o.free.cpus > 0; });
+                       [](const Offer& o) { return o.free.cpus > 0 || o.ahead > 0; });
   };
   // Sweeps none of whose jobs can start now: at their limit, or their jobs all ask the same and
   // one fit no offer. Once every sweep in the queue is, the rest of the queue is not read.
@@ -393,12 +395,16 @@ StatusOr<std::vector<Assignment>> JobTable::Start(std::vector<Offer> offers, dou
     const Job& job = **held;
     if (!job.synced) continue;
     const Resources& asks = Demand(job);
-    const size_t chosen = PickOffer(job, asks, offers, next, fits);
+    const size_t chosen = PickOffer(job, asks, offers, next, fits, MayWaitOnItsWorker(job));
     if (chosen == offers.size()) {  // nothing free can run it: it waits
       if (!Varies(sweep)) blocked.insert(sweep);
       continue;
     }
-    offers[chosen].free = Less(offers[chosen].free, asks);
+    if (FitsIn(asks, offers[chosen].free)) {
+      offers[chosen].free = Less(offers[chosen].free, asks);
+    } else {
+      --offers[chosen].ahead;  // it waits on that worker for a core
+    }
     next = chosen + 1;
     ++starting[sweep];
     picked.push_back(i);
@@ -630,8 +636,34 @@ const std::vector<int64_t>& JobTable::WholeJobSteps(int64_t sweep_id) const {
   return it == whole_job_steps_.end() ? kNone : it->second;
 }
 
+bool JobTable::MayWaitOnItsWorker(const Job& job) const {
+  const auto it = lengths_.find(job.def.sweep_id);
+  if (it == lengths_.end() || it->second.ended < kShortJobsSeen ||
+      !(it->second.longest < kShortJobSeconds)) {
+    return false;
+  }
+  const Resources& asks = Demand(job);
+  return asks.cpus == 1 && asks.gpus == 0 && asks.memory_mib <= 0;
+}
+
+bool JobTable::AnyShortQueued() const {
+  for (const auto& [sweep, queued] : queued_in_sweep_) {
+    const auto it = lengths_.find(sweep);
+    if (queued > 0 && it != lengths_.end() && it->second.ended >= kShortJobsSeen &&
+        it->second.longest < kShortJobSeconds) {
+      return true;
+    }
+  }
+  return false;
+}
+
 void JobTable::Complete(Job& job) {
   Detach(job);
+  if (!job.stopped && job.rung == 0) {
+    Lengths& l = lengths_[job.def.sweep_id];
+    ++l.ended;
+    l.longest = std::max(l.longest, job.last_heard - job.started_at);
+  }
   // A job seen here from its first episode to its last: what a whole job of its sweep costs.
   if (!job.stopped && job.rung == 0 && job.steps_seen_episodes == job.def.episodes) {
     std::vector<int64_t>& whole = whole_job_steps_[job.def.sweep_id];

@@ -167,6 +167,14 @@ class JobTable {
     varies_ = std::move(varies);
   }
   const Resources& Demand(const Job& job) const;
+  // A job of a sweep whose jobs are short (at least kShortJobsSeen ended, none of them after more
+  // than kShortJobSeconds), that asks one CPU, may go to an offer's `ahead` and wait on its
+  // worker for a core: the worker starts it the moment one frees, not a round trip later.
+  static constexpr int kShortJobsSeen = 4;
+  static constexpr double kShortJobSeconds = 1.0;
+  bool MayWaitOnItsWorker(const Job& job) const;
+  // Whether a queued sweep's jobs are short (a few sweeps looked at, not their jobs).
+  bool AnyShortQueued() const;
   // What our jobs on `peer` hold there, in all.
   Resources HeldOn(const std::string& peer) const;
   // What `peer` says running `job_id` holds (its heartbeat's listing), bounded; ignored for a job
@@ -332,9 +340,15 @@ class JobTable {
   int max_attempts_;
   std::map<int64_t, Job> jobs_;
   std::map<int64_t, std::vector<int64_t>> whole_job_steps_;  // by sweep
-  std::deque<Queued> queue_;                                 // queued jobs in dispatch order
-  std::map<int64_t, int64_t> queued_in_sweep_;               // queue_'s jobs by sweep
-  std::map<int64_t, ById> by_id_in_sweep_;                   // queue_'s jobs held by id only
+  // Of each sweep's jobs done: how many, and the longest one took from its start to its end.
+  struct Lengths {
+    int64_t ended = 0;
+    double longest = 0;
+  };
+  std::map<int64_t, Lengths> lengths_;
+  std::deque<Queued> queue_;                    // queued jobs in dispatch order
+  std::map<int64_t, int64_t> queued_in_sweep_;  // queue_'s jobs by sweep
+  std::map<int64_t, ById> by_id_in_sweep_;      // queue_'s jobs held by id only
   size_t by_id_only_ = 0;
   std::map<std::string, std::set<int64_t>> by_peer_;
   std::function<Resources(const Job&)> demand_;

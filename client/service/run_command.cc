@@ -226,6 +226,7 @@ StatusOr<LocalService> StartLocal(Store& store, const AlgorithmParams& algorithm
                                   const RunOptions& options,
                                   std::map<std::string, std::string> programs) {
   CoordinatorOptions copts;
+  copts.jobs_ahead = 1;  // a short job waits on its worker for a core
   copts.max_jobs = options.max_jobs;
   copts.adopt_running = false;  // our worker is new: nothing from the last run is still running
   copts.environments = RegisteredEnvironments();

@@ -10,8 +10,8 @@
 #include "client/dashboard/dashboard.h"
 #include "client/query/commands.h"
 #include "client/service/commands.h"
-#include "client/service/worker_offer.h"
 #include "client/service/model_check.h"
+#include "client/service/worker_offer.h"
 #include "common/transport.h"
 #include "coordinator/coordinator.h"
 #include "coordinator/store.h"
@@ -132,6 +132,7 @@ int RunCoordinatorCommand(const CoordinatorCommandOptions& given, const std::ato
   copts.heartbeat_interval = options.heartbeat_ms / 1000.0;
   copts.liveness = options.liveness;
   copts.max_heartbeats_per_second = options.max_heartbeats;
+  copts.jobs_ahead = 1;  // a short job waits on its worker for a core
   copts.max_attempts = options.max_attempts;
   copts.stall_seconds = options.stall_seconds;
   copts.security = *security;

@@ -357,7 +357,9 @@ void BM_ShortJobsBesideAFleet(benchmark::State& state) {
     test::TempDir dir;
     auto store = Store::Open((dir.path() / "beside.db").string());
     TransportContext ctx;
-    Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
+    CoordinatorOptions options;
+    options.jobs_ahead = 1;  // as the binary's coordinators
+    Coordinator coordinator(ctx, **store, Algorithms(), options);
     const std::string endpoint = "inproc://beside-" + std::to_string(simulated);
     (void)coordinator.Bind(endpoint);
     const auto tcp = coordinator.Bind("tcp://127.0.0.1:*");  // the fleet's

@@ -245,7 +245,9 @@ double RunThroughTheService(const std::string& spec, int64_t jobs, int threads) 
     test::TempDir dir;
     auto store = Store::Open((dir.path() / "cpu.db").string());
     TransportContext ctx;
-    Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
+    CoordinatorOptions options;
+    options.jobs_ahead = 1;  // as the binary's coordinators
+    Coordinator coordinator(ctx, **store, Algorithms(), options);
     static int runs = 0;
     const std::string endpoint = "inproc://bench-" + std::to_string(++runs);
     (void)coordinator.Bind(endpoint);

@@ -132,6 +132,27 @@ TEST(FleetTest, ALargeFleetIsPacedAndAShrinkingOneJudgedByTheLongerPeriodAWhile)
   EXPECT_DOUBLE_EQ(unbounded.asked(), 0.5);
 }
 
+TEST(FleetTest, AWorkerFullOfOurJobsMayTakeOneToWaitAndOneBusyElsewhereNone) {
+  std::map<std::string, size_t> jobs = {{"ours", 2}, {"waiting", 3}, {"theirs", 0}};
+  Fleet fleet(
+      3, [&jobs](const std::string& peer) { return jobs[peer]; },
+      [&jobs](const std::string& peer) {
+        return Resources{static_cast<int64_t>(jobs[peer]), 0, 0};
+      });
+  fleet.SetJobsAhead(1);
+  fleet.Heard("ours", Beat("ours", 2), 10);        // both slots ours
+  fleet.Heard("waiting", Beat("waiting", 2), 10);  // and one waiting already
+  fleet.Heard("theirs", Beat("theirs", 2), 10);
+  fleet.Find("theirs")->busy_elsewhere = 2;  // its heartbeat said: both busy, not with ours
+  fleet.Touch("theirs");
+  EXPECT_TRUE(fleet.Offers(10).empty()) << "only when a short job is queued";
+  const auto offers = fleet.Offers(10, /*ahead=*/true);
+  ASSERT_EQ(offers.size(), 1u);
+  EXPECT_EQ(offers[0].peer, "ours");
+  EXPECT_EQ(offers[0].ahead, 1);
+  EXPECT_LE(offers[0].free.cpus, 0);
+}
+
 TEST(FleetTest, AClaimedNameIsBoundedAndControlCharactersAreShown) {
   EXPECT_EQ(ReadableName("ok\nforged line"), "ok?forged line");
   EXPECT_EQ(ReadableName(std::string(300, 'x')).size(), 100u);

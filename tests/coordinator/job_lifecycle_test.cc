@@ -174,6 +174,7 @@ class JobLifecycleTest : public ::testing::Test {
     CoordinatorOptions options;
     options.stall_seconds = stall_seconds_;
     options.max_heartbeats_per_second = max_heartbeats_;
+    options.jobs_ahead = jobs_ahead_;
     options.schedule_share = 0;  // each round decides at once, however long the last took
     options.heartbeat_interval = 1.0;
     options.liveness = 3;  // a worker silent for 3 s is lost; a lease lasts 6 s
@@ -254,6 +255,7 @@ class JobLifecycleTest : public ::testing::Test {
 
   double stall_seconds_ = 600;
   double max_heartbeats_ = 1000;
+  int jobs_ahead_ = 0;
   std::string endpoint_;
   int incarnation_ = 0;
   double now_ = 1000.0;
@@ -937,6 +939,49 @@ TEST_F(JobLifecycleTest, ALargeFleetIsAskedToBeatLessOftenAndIsJudgedByThatPerio
   const auto periods = fleet[4]->Drain().periods;
   ASSERT_FALSE(periods.empty());
   EXPECT_EQ(periods.back(), 0);
+}
+
+// A sweep's jobs once they are known to be short: each worker holds one more than its slots,
+// waiting there, so a slot is refilled without the coordinator's round trip. Not before, and
+// not for a sweep whose jobs took longer.
+TEST_F(JobLifecycleTest, OnceItsJobsAreShortAWorkerHoldsOneMoreThanItsSlotsWaiting) {
+  jobs_ahead_ = 1;
+  coordinator_ = NewCoordinator();
+  Submit("name: short\nalgorithm: qlearning\nepisodes: 4\nrepeats: 10\n");
+  auto w = Worker("w1", 1);
+  auto got = Join(*w);
+  // Unknown yet: one job, as many as its slot.
+  for (int ended = 0; ended < JobTable::kShortJobsSeen; ++ended) {
+    ASSERT_EQ(got.size(), 1u) << "after " << ended << " jobs ended";
+    now_ += 0.1;  // each job 0.1 s long
+    w->RunToTheEnd(got[0]);
+    Round();
+    got = w->Drain().assignments;
+  }
+  // Four ended within a second each: the next comes with one more to wait behind it.
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(coordinator_->jobs().JobsOn("w1"), 2u);
+  Pass(0.5, {w.get()});
+  EXPECT_TRUE(w->Drain().assignments.empty()) << "never more than one waiting";
+  w->RunToTheEnd(got[0]);
+  Round();
+  EXPECT_EQ(w->Drain().assignments.size(), 1u) << "the one ended is replaced";
+}
+
+TEST_F(JobLifecycleTest, ASweepOfLongerJobsGetsNoMoreThanItsWorkersSlots) {
+  jobs_ahead_ = 1;
+  coordinator_ = NewCoordinator();
+  Submit("name: long\nalgorithm: qlearning\nepisodes: 4\nrepeats: 10\n");  // 2 s each
+  auto v = Worker("w2", 1);
+  auto long_jobs = Join(*v);
+  for (int ended = 0; ended < JobTable::kShortJobsSeen + 2; ++ended) {
+    ASSERT_LE(long_jobs.size(), 1u) << "after " << ended << " long jobs ended";
+    if (long_jobs.empty()) break;
+    now_ += 2;
+    v->RunToTheEnd(long_jobs[0]);
+    Round();
+    long_jobs = v->Drain().assignments;
+  }
 }
 
 // What a worker's heartbeats say it holds is checked against what it was given.
