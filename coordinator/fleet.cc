@@ -22,8 +22,10 @@ std::string ReadableName(const std::string& claimed) {
 }
 
 void HeartbeatPace::Update(size_t workers, double now) {
-  const double wanted =
-      per_second_ > 0 ? std::max(base_, static_cast<double>(workers) / per_second_) : base_;
+  // At most kLongestPeriod: what a worker takes (and what an int32 of ms holds).
+  const double wanted = std::min(
+      std::max(base_, kLongestPeriod),
+      per_second_ > 0 ? std::max(base_, static_cast<double>(workers) / per_second_) : base_);
   if (wanted > asked_) {
     asked_ = wanted;
   } else if (wanted <= asked_ / 2) {

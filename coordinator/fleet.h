@@ -54,6 +54,8 @@ std::string ReadableName(const std::string& claimed);
 // by the longer one.
 class HeartbeatPace {
  public:
+  // The longest period asked, whatever the fleet: a worker beats at most this far apart.
+  static constexpr double kLongestPeriod = 600;
   // `per_second` 0: no bound, always `base`.
   HeartbeatPace(double base, double per_second, int liveness)
       : base_(base), per_second_(per_second), liveness_(liveness), asked_(base) {}

@@ -127,6 +127,9 @@ TEST(FleetTest, ALargeFleetIsPacedAndAShrinkingOneJudgedByTheLongerPeriodAWhile)
   EXPECT_DOUBLE_EQ(pace.judged(2), 10.0);
   EXPECT_DOUBLE_EQ(pace.judged(45.9), 10.0);
   EXPECT_DOUBLE_EQ(pace.judged(46.1), 4.0);
+  HeartbeatPace slow(1.0, 0.001, 3);  // --max-heartbeats 0.001: at most 10 minutes apart
+  slow.Update(20000, 0);
+  EXPECT_DOUBLE_EQ(slow.asked(), HeartbeatPace::kLongestPeriod);
   HeartbeatPace unbounded(0.5, 0, 3);
   unbounded.Update(100000, 0);
   EXPECT_DOUBLE_EQ(unbounded.asked(), 0.5);
