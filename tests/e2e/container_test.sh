@@ -81,7 +81,7 @@ done
 # The wall time left out, found by its header (which parameters come before it varies).
 strip() {
   "$bin" export 1 --db "$1" |
-    awk -F, -v OFS=, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "seconds") s = i } { $s = ""; print }'
+    awk -F, -v OFS=, -f "$src/tests/e2e/without_seconds.awk"
 }
 if ! diff <(strip "$data/results.db") <(strip "$data/host.db") > "$data/diff.txt"; then
   echo "the containers' episodes differ from the host's:"; head -20 "$data/diff.txt"; exit 1
@@ -139,7 +139,7 @@ in_box mcsweep run /root/boxed.yaml --db /root/embedded.db > /dev/null 2>&1
 # random policy's jobs have no epsilon).
 box_strip() {
   in_box mcsweep export 1 --db "$1" |
-    awk -F, -v OFS=, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "seconds") s = i } { $s = ""; print }'
+    awk -F, -v OFS=, -f "$src/tests/e2e/without_seconds.awk"
 }
 if ! diff <(box_strip "$box_db") <(box_strip /root/embedded.db) > "$data/box-diff.txt"; then
   echo "episodes differ after the restart:"; head -20 "$data/box-diff.txt"; exit 1

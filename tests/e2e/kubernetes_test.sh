@@ -133,7 +133,7 @@ done
 "$bin" run "$work/grid.yaml" --db "$work/host.db" > /dev/null 2>&1
 strip() {
   "$bin" export 1 --db "$1" |
-    awk -F, -v OFS=, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "seconds") s = i } { $s = ""; print }'
+    awk -F, -v OFS=, -f "$src/tests/e2e/without_seconds.awk"
 }
 if ! diff <(strip "$work/k8s.db") <(strip "$work/host.db") > "$work/diff.txt"; then
   echo "the pods' episodes differ from the host's:"; head -20 "$work/diff.txt"; exit 1
