@@ -53,6 +53,8 @@ Store::~Store() {  // the statements before the connection ~ResultsReader closes
   sqlite3_finalize(insert_episode_);
   sqlite3_finalize(add_episode_count_);
   sqlite3_finalize(insert_metric_);
+  sqlite3_finalize(insert_episodes_chunk_);
+  sqlite3_finalize(insert_metrics_chunk_);
 }
 
 Status Store::Injected(std::string_view operation) const {
@@ -587,32 +589,68 @@ Status Store::MarkSweepCancelled(int64_t sweep_id) {
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("cancel sweep");
 }
 
+namespace {
+
+// Binds episode `r` of job `job_id` at parameters [first, first + 8) of `s`.
+void BindEpisode(sqlite3_stmt* s, int first, int64_t job_id, const EpisodeResult& r) {
+  sqlite3_bind_int64(s, first, job_id);
+  sqlite3_bind_int64(s, first + 1, r.episode);
+  sqlite3_bind_double(s, first + 2, r.total_reward);
+  sqlite3_bind_int64(s, first + 3, r.steps);
+  sqlite3_bind_int(s, first + 4, r.reached_goal ? 1 : 0);
+  BindOptionalReal(s, first + 5, r.epsilon);
+  sqlite3_bind_double(s, first + 6, r.seconds);
+  BindOptionalReal(s, first + 7, r.eval_reward);
+}
+
+}  // namespace
+
 StatusOr<int64_t> Store::InsertEpisodes(int64_t job_id, const std::vector<EpisodeResult>& rows) {
   MCSWEEP_RETURN_IF_ERROR(Injected("insert episodes"));
+  // A row stored before (a batch sent again) is ignored, its metrics too; `inserted` counts the
+  // new ones.
   int64_t inserted = 0;
-  for (const EpisodeResult& r : rows) {
-    sqlite3_stmt* s = insert_episode_;
-    sqlite3_reset(s);
-    sqlite3_bind_int64(s, 1, job_id);
-    sqlite3_bind_int64(s, 2, r.episode);
-    sqlite3_bind_double(s, 3, r.total_reward);
-    sqlite3_bind_int64(s, 4, r.steps);
-    sqlite3_bind_int(s, 5, r.reached_goal ? 1 : 0);
-    BindOptionalReal(s, 6, r.epsilon);
-    sqlite3_bind_double(s, 7, r.seconds);
-    BindOptionalReal(s, 8, r.eval_reward);
-    if (sqlite3_step(s) != SQLITE_DONE) return Error("insert episode");
-    if (sqlite3_changes(db_) == 0) continue;  // stored before: so are its metrics
-    ++inserted;
-    for (const auto& [name, value] : r.metrics) {
-      sqlite3_reset(insert_metric_);
-      sqlite3_bind_int64(insert_metric_, 1, job_id);
-      sqlite3_bind_int64(insert_metric_, 2, r.episode);
-      sqlite3_bind_text(insert_metric_, 3, name.data(), static_cast<int>(name.size()),
-                        SQLITE_TRANSIENT);
-      sqlite3_bind_double(insert_metric_, 4, value);
-      if (sqlite3_step(insert_metric_) != SQLITE_DONE) return Error("insert metric");
+  size_t i = 0;
+  for (; i + kInsertChunk <= rows.size(); i += kInsertChunk) {
+    sqlite3_reset(insert_episodes_chunk_);
+    for (size_t k = 0; k < kInsertChunk; ++k) {
+      BindEpisode(insert_episodes_chunk_, static_cast<int>(8 * k + 1), job_id, rows[i + k]);
     }
+    if (sqlite3_step(insert_episodes_chunk_) != SQLITE_DONE) return Error("insert episodes");
+    inserted += sqlite3_changes(db_);
+  }
+  for (; i < rows.size(); ++i) {
+    sqlite3_reset(insert_episode_);
+    BindEpisode(insert_episode_, 1, job_id, rows[i]);
+    if (sqlite3_step(insert_episode_) != SQLITE_DONE) return Error("insert episode");
+    inserted += sqlite3_changes(db_);
+  }
+  // Each episode's metrics (OR IGNORE: a row stored before stays as it was).
+  std::vector<std::pair<int64_t, const std::pair<std::string, double>*>> metrics;
+  for (const EpisodeResult& r : rows) {
+    for (const auto& m : r.metrics) metrics.emplace_back(r.episode, &m);
+  }
+  const auto bind_metric = [job_id](sqlite3_stmt* s, int first, int64_t episode,
+                                    const std::pair<std::string, double>& m) {
+    sqlite3_bind_int64(s, first, job_id);
+    sqlite3_bind_int64(s, first + 1, episode);
+    sqlite3_bind_text(s, first + 2, m.first.data(), static_cast<int>(m.first.size()),
+                      SQLITE_STATIC);
+    sqlite3_bind_double(s, first + 3, m.second);
+  };
+  size_t j = 0;
+  for (; j + kInsertChunk <= metrics.size(); j += kInsertChunk) {
+    sqlite3_reset(insert_metrics_chunk_);
+    for (size_t k = 0; k < kInsertChunk; ++k) {
+      bind_metric(insert_metrics_chunk_, static_cast<int>(4 * k + 1), metrics[j + k].first,
+                  *metrics[j + k].second);
+    }
+    if (sqlite3_step(insert_metrics_chunk_) != SQLITE_DONE) return Error("insert metrics");
+  }
+  for (; j < metrics.size(); ++j) {
+    sqlite3_reset(insert_metric_);
+    bind_metric(insert_metric_, 1, metrics[j].first, *metrics[j].second);
+    if (sqlite3_step(insert_metric_) != SQLITE_DONE) return Error("insert metric");
   }
   if (inserted > 0) {
     sqlite3_reset(add_episode_count_);

@@ -256,6 +256,10 @@ class Store : public ResultsReader {
   sqlite3_stmt* insert_episode_ = nullptr;
   sqlite3_stmt* add_episode_count_ = nullptr;
   sqlite3_stmt* insert_metric_ = nullptr;
+  // The same inserts, kInsertChunk rows a statement: a batch's rows cost one step a chunk.
+  static constexpr size_t kInsertChunk = 16;
+  sqlite3_stmt* insert_episodes_chunk_ = nullptr;
+  sqlite3_stmt* insert_metrics_chunk_ = nullptr;
   std::function<bool(std::string_view)> fail_;
 };
 

@@ -250,6 +250,17 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
   MCSWEEP_RETURN_IF_ERROR(store->Prepare(
       &store->insert_metric_,
       "INSERT OR IGNORE INTO episode_metrics (job_id, episode, name, value) VALUES (?, ?, ?, ?)"));
+  std::string episodes_chunk =
+      "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
+      "epsilon, seconds, eval_reward) VALUES ";
+  std::string metrics_chunk =
+      "INSERT OR IGNORE INTO episode_metrics (job_id, episode, name, value) VALUES ";
+  for (size_t k = 0; k < kInsertChunk; ++k) {
+    episodes_chunk += k == 0 ? "(?, ?, ?, ?, ?, ?, ?, ?)" : ", (?, ?, ?, ?, ?, ?, ?, ?)";
+    metrics_chunk += k == 0 ? "(?, ?, ?, ?)" : ", (?, ?, ?, ?)";
+  }
+  MCSWEEP_RETURN_IF_ERROR(store->Prepare(&store->insert_episodes_chunk_, episodes_chunk.c_str()));
+  MCSWEEP_RETURN_IF_ERROR(store->Prepare(&store->insert_metrics_chunk_, metrics_chunk.c_str()));
   // An episode stored after a job's end (a retry's, a resumed job's) makes what was kept of it
   // stale: cleared in the same statement.
   MCSWEEP_RETURN_IF_ERROR(store->Prepare(

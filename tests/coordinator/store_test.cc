@@ -125,6 +125,45 @@ TEST(StoreTest, EpisodesAreStoredOnceAndResendsAreIgnored) {
   EXPECT_TRUE(std::isnan((*results)[0].last_eval));  // no evaluation stored
 }
 
+// Large batches go in statements of several rows: a batch sent again in part stores each new
+// row once, with its metrics, and counts only those.
+TEST(StoreTest, ALargeBatchSentAgainInPartStoresEachRowAndMetricOnce) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "chunks.db").string();
+  auto store = Store::Open(path);
+  ASSERT_TRUE(store.ok());
+  ASSERT_TRUE((*store)->CreateSweep(Sweep(), Jobs(1)).ok());
+  const auto with_metrics = [](int from, int to) {
+    std::vector<EpisodeResult> rows = Rows(from, to);
+    for (EpisodeResult& r : rows) {
+      r.metrics = {{"distance", 0.5 * r.episode}, {"energy", -1.0 * r.episode}};
+    }
+    return rows;
+  };
+  ASSERT_TRUE((*store)->Begin().ok());
+  auto first = (*store)->InsertEpisodes(1, with_metrics(0, 37));
+  ASSERT_TRUE((*store)->Commit().ok());
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  EXPECT_EQ(*first, 37);
+  ASSERT_TRUE((*store)->Begin().ok());
+  auto again = (*store)->InsertEpisodes(1, with_metrics(20, 70));  // 20-36 stored before
+  ASSERT_TRUE((*store)->Commit().ok());
+  ASSERT_TRUE(again.ok()) << again.status().message();
+  EXPECT_EQ(*again, 70 - 37);
+  EXPECT_EQ((*(*store)->GetJob(1)).episodes_stored, 70);
+  EXPECT_EQ(QueryText(path, "SELECT COUNT(*) || ' ' || COUNT(DISTINCT episode) FROM episodes"),
+            "70 70");
+  EXPECT_EQ(QueryText(path, "SELECT COUNT(*) FROM episode_metrics"), "140");
+  EXPECT_EQ(QueryText(path,
+                      "SELECT group_concat(value) FROM (SELECT value FROM episode_metrics "
+                      "WHERE episode = 69 ORDER BY name)"),
+            "34.5,-69.0");
+  auto rows = (*store)->Episodes(1);
+  ASSERT_EQ(rows->size(), 70u);
+  for (int e = 0; e < 70; ++e) EXPECT_EQ((*rows)[static_cast<size_t>(e)].episode, e);
+  EXPECT_EQ((*rows)[69].total_reward, -169.0);
+}
+
 TEST(StoreTest, ResultsCarryTheLastEvaluationStored) {
   auto store = Store::Open(":memory:");
   auto id = (*store)->CreateSweep(Sweep(), Jobs(1));
