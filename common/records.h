@@ -38,6 +38,7 @@ struct LineageStep {
 // One job of a sweep as `results` shows it.
 struct JobResult {
   int64_t job_id = 0;
+  int64_t index = -1;  // its expansion position (jobs.idx); -1 where not read (from a coordinator)
   std::string params_json;
   uint64_t seed = 0;
   JobStatus status = JobStatus::kQueued;
@@ -73,7 +74,7 @@ struct SweepCounts {
   // cancelled job, and a cancelled sweep's jobs still to come, count whole.
   int64_t episodes_total = 0;
   int64_t failed_unrun = 0;  // the planned episodes its failed jobs did not run
-  int64_t interrupted = 0;  // queued jobs with episodes stored: interrupted part-way, to resume
+  int64_t interrupted = 0;   // queued jobs with episodes stored: interrupted part-way, to resume
   // From a coordinator: seconds until it ends, estimated from environment steps (common/eta.h);
   // -1 when it cannot be estimated yet (or from a database file).
   double eta_seconds = -1;

@@ -45,9 +45,9 @@ struct CoordinatorOptions {
   // often than heartbeat_interval (HeartbeatPace). 0: no bound.
   double max_heartbeats_per_second = 1000;
   // Short jobs each worker may hold beyond its slots, waiting there for a core (a sweep's jobs
-  // are short once JobTable::kShortJobsSeen ended within kShortJobSeconds each): 1 halves what
-  // the round trip between a job's end and the next one's start costs one-second jobs. The
-  // binary's coordinators take 1; 0 (the default here): none.
+  // are short once JobTable::kShortJobsSeen ended within kShortJobSeconds each): with 1, the
+  // next job starts the moment one ends, not a round trip later (1.2 ms jobs went from 0.48 to
+  // 0.71-0.73 of the bare loop). The binary's coordinators take 1; 0 (the default here): none.
   int jobs_ahead = 0;
   int max_attempts = 3;   // attempts before a job is failed
   int flap_failures = 3;  // jobs failing in a row before a worker gets no more

@@ -102,8 +102,7 @@ Resources Fleet::FreeFor(const std::string& peer, const WorkerInfo& w) const {
 int Fleet::AheadFor(const std::string& peer, const WorkerInfo& w) const {
   // Not behind a job that is not ours: how long that runs, nothing says.
   if (jobs_ahead_ <= 0 || w.slots <= 0 || w.busy_elsewhere > 0) return 0;
-  const int64_t beyond =
-      static_cast<int64_t>(jobs_on_(peer)) + w.busy_elsewhere - static_cast<int64_t>(w.slots);
+  const int64_t beyond = static_cast<int64_t>(jobs_on_(peer)) - static_cast<int64_t>(w.slots);
   return static_cast<int>(
       std::clamp<int64_t>(jobs_ahead_ - std::max<int64_t>(0, beyond), 0, jobs_ahead_));
 }

@@ -636,23 +636,21 @@ const std::vector<int64_t>& JobTable::WholeJobSteps(int64_t sweep_id) const {
   return it == whole_job_steps_.end() ? kNone : it->second;
 }
 
+bool JobTable::ShortJobs(int64_t sweep_id) const {
+  const auto it = lengths_.find(sweep_id);
+  return it != lengths_.end() && it->second.ended >= kShortJobsSeen &&
+         it->second.longest < kShortJobSeconds;
+}
+
 bool JobTable::MayWaitOnItsWorker(const Job& job) const {
-  const auto it = lengths_.find(job.def.sweep_id);
-  if (it == lengths_.end() || it->second.ended < kShortJobsSeen ||
-      !(it->second.longest < kShortJobSeconds)) {
-    return false;
-  }
+  if (!ShortJobs(job.def.sweep_id)) return false;
   const Resources& asks = Demand(job);
   return asks.cpus == 1 && asks.gpus == 0 && asks.memory_mib <= 0;
 }
 
 bool JobTable::AnyShortQueued() const {
   for (const auto& [sweep, queued] : queued_in_sweep_) {
-    const auto it = lengths_.find(sweep);
-    if (queued > 0 && it != lengths_.end() && it->second.ended >= kShortJobsSeen &&
-        it->second.longest < kShortJobSeconds) {
-      return true;
-    }
+    if (queued > 0 && ShortJobs(sweep)) return true;
   }
   return false;
 }

@@ -173,6 +173,8 @@ class JobTable {
   static constexpr int kShortJobsSeen = 4;
   static constexpr double kShortJobSeconds = 1.0;
   bool MayWaitOnItsWorker(const Job& job) const;
+  // Whether the sweep's jobs are known to be short, as above.
+  bool ShortJobs(int64_t sweep_id) const;
   // Whether a queued sweep's jobs are short (a few sweeps looked at, not their jobs).
   bool AnyShortQueued() const;
   // What our jobs on `peer` hold there, in all.

@@ -430,18 +430,17 @@ class TableOrderCache {
       entries_;
 };
 
-// The expansion positions of the sweep's jobs sorted by `sort` (nulls last; ties by position)
-// and filtered by `key`=`value` (none when `key` is empty).
+// The expansion positions (jobs.idx) of the sweep's jobs sorted by `sort` (nulls last; ties by
+// position) and filtered by `key`=`value` (none when `key` is empty).
 StatusOr<std::vector<int64_t>> SortedPositions(ResultsReader& store, int64_t sweep,
                                                const std::string& sort, bool descending,
                                                const std::string& key, const std::string& value) {
   auto results = store.Results(sweep);
   if (!results.ok()) return results.status();
-  std::vector<std::pair<Cell, int64_t>> cells;  // (its value, its position in the results)
-  for (size_t i = 0; i < results->size(); ++i) {
-    const JobResult& j = (*results)[i];
+  std::vector<std::pair<Cell, int64_t>> cells;  // (its value, its position)
+  for (const JobResult& j : *results) {
     if (!key.empty() && !CellIs(CellOf(j, key), value)) continue;
-    cells.emplace_back(CellOf(j, sort), static_cast<int64_t>(i));
+    cells.emplace_back(CellOf(j, sort), j.index);
   }
   std::stable_sort(cells.begin(), cells.end(), [descending](const auto& a, const auto& b) {
     if (!a.first || !b.first) return a.first.has_value() && !b.first.has_value();
@@ -450,7 +449,7 @@ StatusOr<std::vector<int64_t>> SortedPositions(ResultsReader& store, int64_t swe
   });
   std::vector<int64_t> positions;
   positions.reserve(cells.size());
-  for (const auto& [cell, i] : cells) positions.push_back(i);
+  for (const auto& [cell, index] : cells) positions.push_back(index);
   return positions;
 }
 
@@ -514,12 +513,10 @@ HttpReply SweepTable(ResultsReader& store, const std::string& db, int64_t sweep,
       cache.Put(cache_key, fingerprint, order);
     }
     total = static_cast<int64_t>(order->size());
-    // Each row of the page by its position among the sweep's jobs.
+    // Each row of the page by its position.
     for (int64_t k = *offset; k < std::min(total, *offset + *limit); ++k) {
-      auto at = store.IndexAt(sweep, (*order)[static_cast<size_t>(k)]);
-      if (!at.ok()) return FromStatus(at.status());
-      if (!*at) continue;
-      auto one = store.Results(sweep, {}, std::nullopt, {**at, **at + 1});
+      const int64_t at = (*order)[static_cast<size_t>(k)];
+      auto one = store.Results(sweep, {}, std::nullopt, {at, at + 1});
       if (!one.ok()) return FromStatus(one.status());
       for (const JobResult& j : *one) rows.push_back(JobRow(j));
     }

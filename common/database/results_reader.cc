@@ -287,9 +287,9 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
   }
   const std::string sql = "SELECT j.id, j.params, j.seed, j.status, j.episodes, " +
                           ResultColumns() + ", j.attempts, COALESCE(j.worker, ''), " +
-                          std::string(scheduler_columns_ ? "COALESCE(j.error, j.reason, '') "
-                                                         : "COALESCE(j.error, '') ") +
-                          "FROM jobs j WHERE j.sweep_id = ?1 AND j.idx >= ?2 AND j.idx < ?3" +
+                          std::string(scheduler_columns_ ? "COALESCE(j.error, j.reason, ''), "
+                                                         : "COALESCE(j.error, ''), ") +
+                          "j.idx FROM jobs j WHERE j.sweep_id = ?1 AND j.idx >= ?2 AND j.idx < ?3" +
                           filters + " ORDER BY j.idx";
   Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("results");
@@ -331,6 +331,7 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
     r.attempts = s.ColInt(9);
     r.worker = s.ColText(10);
     r.error = s.ColText(11);
+    r.index = s.ColInt(12);
     out.push_back(std::move(r));
   }
   // No row: an unknown sweep, or every job filtered out by `where`.

@@ -175,16 +175,21 @@ def delivery_lags(driver, url, samples=4):
     return lags
 
 
-def run_and_serve(tmp, name, text):
-    """`mcsweep run` of the sweep file `text` into a database of its own, then a dashboard of it:
-    (its process, its url, the sweep's reply)."""
+def run_into(tmp, name, text):
+    """`mcsweep run` of the sweep file `text` into a database of its own: its path."""
     spec = os.path.join(tmp, name + ".yaml")
     db = os.path.join(tmp, name + ".db")
     with open(spec, "w") as f:
         f.write(text)
     subprocess.run([MCSWEEP, "run", spec, "--db", db, "--threads", "2"], check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
-    dash, url = start_dashboard(db, "127.0.0.1:0")
+    return db
+
+
+def run_and_serve(tmp, name, text):
+    """`mcsweep run` of the sweep file `text` into a database of its own, then a dashboard of it:
+    (its process, its url, the sweep's reply)."""
+    dash, url = start_dashboard(run_into(tmp, name, text), "127.0.0.1:0")
     with urllib.request.urlopen(url + "api/sweeps/1", timeout=10) as r:
         return dash, url, json.loads(r.read())
 
@@ -501,15 +506,11 @@ def paged_check(driver, tmp, copies=1000):
     The page's first look (the counts and a page of its table) comes before the chart's reply,
     no reply carries more than a page of the table or the chart's jobs, and the table turns
     pages and sorts on the server."""
-    spec = os.path.join(tmp, "paged.yaml")
-    db = os.path.join(tmp, "paged.db")
-    with open(spec, "w") as f:
-        f.write("name: paged\nalgorithm: qlearning\nepisodes: 1\nmax_steps: 20\nmodels: none\n"
-                "parameters:\n  alpha: [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5,"
-                " 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95, 1.0]\n"
-                "  gamma: [0.5, 0.6, 0.7, 0.8, 0.9, 0.91, 0.93, 0.95, 0.97, 0.99]\n")
-    subprocess.run([MCSWEEP, "run", spec, "--db", db, "--threads", "2"], check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+    db = run_into(tmp, "paged",
+                  "name: paged\nalgorithm: qlearning\nepisodes: 1\nmax_steps: 20\nmodels: none\n"
+                  "parameters:\n  alpha: [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5,"
+                  " 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95, 1.0]\n"
+                  "  gamma: [0.5, 0.6, 0.7, 0.8, 0.9, 0.91, 0.93, 0.95, 0.97, 0.99]\n")
     conn = sqlite3.connect(db)
     n = conn.execute("SELECT COUNT(*) FROM jobs").fetchone()[0]
     assert n == 200, n
