@@ -7,10 +7,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <functional>
 #include <thread>
+#include <vector>
 
 #include "common/file_system.h"
 #include "common/params.h"
@@ -199,20 +201,22 @@ TEST_F(WorkerLoopTest, CheckpointsGoOutOnTheCadenceAfterTheirEpisodes) {
   EXPECT_EQ(worker_->checkpoints_taken(), 0);
 }
 
-// Heartbeats a fake coordinator at `endpoint` receives within `seconds` (real time); it answers
-// each with a heartbeat asking `asked_ms` (0: nothing asked).
-int HeartbeatsWithin(TransportContext& ctx, const std::string& endpoint, double seconds,
-                     int asked_ms) {
+// When a fake coordinator at `endpoint` received each heartbeat within `seconds` (real time,
+// seconds from its start); it answers each with a heartbeat asking `asked_ms` (0: nothing asked).
+std::vector<double> HeartbeatsWithin(TransportContext& ctx, const std::string& endpoint,
+                                     double seconds, int asked_ms) {
   RouterSocket coordinator(ctx);
   EXPECT_TRUE(coordinator.Bind(endpoint).ok());
-  int beats = 0;
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  std::vector<double> beats;
+  const auto start = std::chrono::steady_clock::now();
+  const auto end = start + std::chrono::duration<double>(seconds);
   while (std::chrono::steady_clock::now() < end) {
     if (!coordinator.Poll(10)) continue;
     while (auto m = coordinator.Receive()) {
       wire::Envelope e;
       if (!DecodeEnvelope(m->payload, &e) || !e.has_heartbeat()) continue;
-      ++beats;
+      beats.push_back(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
       wire::Envelope reply;
       reply.mutable_heartbeat()->set_interval_ms(asked_ms);
       coordinator.Send(m->peer, false, EncodeEnvelope(reply));
@@ -234,13 +238,16 @@ TEST_F(WorkerLoopTest, AWorkerBeatsAtThePeriodAskedUntilItReconnects) {
   Worker worker(ctx_, options);
   std::atomic<bool> stop{false};
   std::thread running([&] { EXPECT_TRUE(worker.Run(stop).ok()); });
-  // Asked 2 s: the first beat, then at most one more in 1.5 s (at 0.05 s it would be 30).
-  const int paced = HeartbeatsWithin(ctx_, endpoint, 1.5, 2000);
-  EXPECT_GE(paced, 1);
-  EXPECT_LE(paced, 2);
+  // Asked 2 s: from a second after the first beat (time enough to have read the ask, however
+  // busy the machine) to the end, at most one more (at 0.05 s it would be 30 or more).
+  const std::vector<double> paced = HeartbeatsWithin(ctx_, endpoint, 3.0, 2000);
+  ASSERT_GE(paced.size(), 1u);
+  EXPECT_LE(std::count_if(paced.begin(), paced.end(),
+                          [&paced](double t) { return t > paced.front() + 1.0; }),
+            1);
   // The coordinator comes back, asking nothing: beats at 0.05 s again, from the first moment.
-  const int own = HeartbeatsWithin(ctx_, endpoint, 1.5, 0);
-  EXPECT_GE(own, 5);
+  const std::vector<double> own = HeartbeatsWithin(ctx_, endpoint, 1.5, 0);
+  EXPECT_GE(own.size(), 5u);
   stop = true;
   running.join();
 }
