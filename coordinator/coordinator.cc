@@ -110,11 +110,12 @@ Status Coordinator::RunOnce(int poll_ms) {
     last_file_check_ = now;
     MCSWEEP_RETURN_IF_ERROR(store_.CheckFileStillThere());
   }
+  round_arena_.Reset();  // the last round's messages
   std::vector<Message> batches, others;
   Receive(poll_ms, &batches, &others);
   if (!batches.empty()) StoreBatches(batches);
   // After the batches: a JobFinished then sees every episode its worker sent before it.
-  for (const auto& [m, e] : others) Handle(m, e);
+  for (const auto& [m, e] : others) Handle(m, *e);
   CheckLiveness();
   // With transitions still unwritten the store is unavailable: starting jobs would fail too.
   if (!FlushTransitions()) return Status::Ok();
@@ -131,7 +132,7 @@ void Coordinator::Receive(int poll_ms, std::vector<Message>* batches,
   for (int i = 0; i < kMessagesPerRound; ++i) {
     auto m = socket_.Receive();
     if (!m) break;
-    wire::Envelope e;
+    wire::Envelope& e = *google::protobuf::Arena::CreateMessage<wire::Envelope>(&round_arena_);
     if (!m->well_framed || !DecodeEnvelope(m->payload, &e)) {
       ++dropped_;
       AnswerUnparsed(*m);
@@ -155,7 +156,7 @@ void Coordinator::Receive(int poll_ms, std::vector<Message>* batches,
           "this key may not send that: it is not a " + std::string(PeerRoleName(may)) + " key");
       continue;
     }
-    (e.has_batch() ? batches : others)->emplace_back(std::move(*m), std::move(e));
+    (e.has_batch() ? batches : others)->emplace_back(std::move(*m), &e);
   }
 }
 

@@ -118,7 +118,9 @@ class Coordinator {
   size_t live_workers() const { return fleet_.size(); }
 
  private:
-  using Message = std::pair<RouterMessage, wire::Envelope>;
+  // A round's messages are decoded onto round_arena_, freed at once when the next round begins:
+  // a batch's hundred episodes cost no allocation each (most of a batch's decoding, before).
+  using Message = std::pair<RouterMessage, wire::Envelope*>;
 
   // Takes up to a round's worth of messages, sorting the episode batches from the rest.
   void Receive(int poll_ms, std::vector<Message>* batches, std::vector<Message>* others);
@@ -209,6 +211,7 @@ class Coordinator {
   };
   static constexpr double kRateWindow = 5.0;
   std::deque<StoredRound> stored_;
+  google::protobuf::Arena round_arena_;
   struct HeldAck {
     RouterMessage to;  // without its payload
     int64_t job_id = 0;

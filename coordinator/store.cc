@@ -15,17 +15,6 @@
 #include "common/text.h"
 
 namespace mcsweep {
-namespace {
-
-void BindOptionalReal(sqlite3_stmt* s, int i, double v) {
-  if (std::isnan(v)) {
-    sqlite3_bind_null(s, i);
-  } else {
-    sqlite3_bind_double(s, i, v);
-  }
-}
-
-}  // namespace
 
 std::string SpecHash(const std::string& text) {
   uint64_t h = 0xcbf29ce484222325ULL;
@@ -50,11 +39,9 @@ Store::Store(sqlite3* db, std::string path, bool scheduler_columns)
     : ResultsReader(db, std::move(path), scheduler_columns) {}
 
 Store::~Store() {  // the statements before the connection ~ResultsReader closes
-  sqlite3_finalize(insert_episode_);
+  sqlite3_finalize(insert_block_);
+  sqlite3_finalize(blocks_before_);
   sqlite3_finalize(add_episode_count_);
-  sqlite3_finalize(insert_metric_);
-  sqlite3_finalize(insert_episodes_chunk_);
-  sqlite3_finalize(insert_metrics_chunk_);
 }
 
 Status Store::Injected(std::string_view operation) const {
@@ -443,8 +430,7 @@ StatusOr<std::vector<JobRecord>> Store::RetryFailed(int64_t sweep_id,
       db_,
       "INSERT INTO job_retries (job_id, attempts, episodes, error, retried_at) "
       "SELECT id, attempts, episodes, COALESCE(error, ''), ? FROM jobs WHERE id = ?"));
-  for (const char* table :
-       {"episodes", "episode_metrics", "checkpoints", "models", "job_devices"}) {
+  for (const char* table : {"episode_blocks", "checkpoints", "models", "job_devices"}) {
     steps.push_back(
         std::make_unique<Stmt>(db_, std::string("DELETE FROM ") + table + " WHERE job_id = ?"));
   }
@@ -589,68 +575,22 @@ Status Store::MarkSweepCancelled(int64_t sweep_id) {
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("cancel sweep");
 }
 
-namespace {
-
-// Binds episode `r` of job `job_id` at parameters [first, first + 8) of `s`.
-void BindEpisode(sqlite3_stmt* s, int first, int64_t job_id, const EpisodeResult& r) {
-  sqlite3_bind_int64(s, first, job_id);
-  sqlite3_bind_int64(s, first + 1, r.episode);
-  sqlite3_bind_double(s, first + 2, r.total_reward);
-  sqlite3_bind_int64(s, first + 3, r.steps);
-  sqlite3_bind_int(s, first + 4, r.reached_goal ? 1 : 0);
-  BindOptionalReal(s, first + 5, r.epsilon);
-  sqlite3_bind_double(s, first + 6, r.seconds);
-  BindOptionalReal(s, first + 7, r.eval_reward);
-}
-
-}  // namespace
-
 StatusOr<int64_t> Store::InsertEpisodes(int64_t job_id, const std::vector<EpisodeResult>& rows) {
   MCSWEEP_RETURN_IF_ERROR(Injected("insert episodes"));
-  // A row stored before (a batch sent again) is ignored, its metrics too; `inserted` counts the
-  // new ones.
+  // A batch's episodes are one run of indices (the claim checks hold it to that); each run is
+  // stored apart from what is stored of it already (a batch sent again).
   int64_t inserted = 0;
-  size_t i = 0;
-  for (; i + kInsertChunk <= rows.size(); i += kInsertChunk) {
-    sqlite3_reset(insert_episodes_chunk_);
-    for (size_t k = 0; k < kInsertChunk; ++k) {
-      BindEpisode(insert_episodes_chunk_, static_cast<int>(8 * k + 1), job_id, rows[i + k]);
+  for (size_t begin = 0; begin < rows.size();) {
+    size_t end = begin + 1;
+    while (end < rows.size() && rows[end].episode == rows[end - 1].episode + 1) ++end;
+    if (end < rows.size() && rows[end].episode <= rows[end - 1].episode) {
+      return Status::InvalidArgument(fmt::format("job {}: episode {} follows episode {}", job_id,
+                                                 rows[end].episode, rows[end - 1].episode));
     }
-    if (sqlite3_step(insert_episodes_chunk_) != SQLITE_DONE) return Error("insert episodes");
-    inserted += sqlite3_changes(db_);
-  }
-  for (; i < rows.size(); ++i) {
-    sqlite3_reset(insert_episode_);
-    BindEpisode(insert_episode_, 1, job_id, rows[i]);
-    if (sqlite3_step(insert_episode_) != SQLITE_DONE) return Error("insert episode");
-    inserted += sqlite3_changes(db_);
-  }
-  // Each episode's metrics (OR IGNORE: a row stored before stays as it was).
-  std::vector<std::pair<int64_t, const std::pair<std::string, double>*>> metrics;
-  for (const EpisodeResult& r : rows) {
-    for (const auto& m : r.metrics) metrics.emplace_back(r.episode, &m);
-  }
-  const auto bind_metric = [job_id](sqlite3_stmt* s, int first, int64_t episode,
-                                    const std::pair<std::string, double>& m) {
-    sqlite3_bind_int64(s, first, job_id);
-    sqlite3_bind_int64(s, first + 1, episode);
-    sqlite3_bind_text(s, first + 2, m.first.data(), static_cast<int>(m.first.size()),
-                      SQLITE_STATIC);
-    sqlite3_bind_double(s, first + 3, m.second);
-  };
-  size_t j = 0;
-  for (; j + kInsertChunk <= metrics.size(); j += kInsertChunk) {
-    sqlite3_reset(insert_metrics_chunk_);
-    for (size_t k = 0; k < kInsertChunk; ++k) {
-      bind_metric(insert_metrics_chunk_, static_cast<int>(4 * k + 1), metrics[j + k].first,
-                  *metrics[j + k].second);
-    }
-    if (sqlite3_step(insert_metrics_chunk_) != SQLITE_DONE) return Error("insert metrics");
-  }
-  for (; j < metrics.size(); ++j) {
-    sqlite3_reset(insert_metric_);
-    bind_metric(insert_metric_, 1, metrics[j].first, *metrics[j].second);
-    if (sqlite3_step(insert_metric_) != SQLITE_DONE) return Error("insert metric");
+    auto n = InsertRun(job_id, rows.data() + begin, end - begin);
+    if (!n.ok()) return n.status();
+    inserted += *n;
+    begin = end;
   }
   if (inserted > 0) {
     sqlite3_reset(add_episode_count_);
@@ -658,6 +598,66 @@ StatusOr<int64_t> Store::InsertEpisodes(int64_t job_id, const std::vector<Episod
     sqlite3_bind_int64(add_episode_count_, 2, job_id);
     if (sqlite3_step(add_episode_count_) != SQLITE_DONE) return Error("count episodes");
   }
+  return inserted;
+}
+
+StatusOr<int64_t> Store::InsertRun(int64_t job_id, const EpisodeResult* rows, size_t n) {
+  const int64_t first = rows[0].episode;
+  const int64_t last = rows[n - 1].episode;
+  // What is stored of [first, last], newest first: blocks never overlap, so the walk back ends
+  // at the first that ends before `first` (at once, for a job's next batch).
+  std::vector<std::pair<int64_t, int64_t>> stored;  // [from, to) each, descending
+  sqlite3_reset(blocks_before_);
+  sqlite3_bind_int64(blocks_before_, 1, job_id);
+  sqlite3_bind_int64(blocks_before_, 2, last);
+  int rc = SQLITE_ROW;
+  while ((rc = sqlite3_step(blocks_before_)) == SQLITE_ROW) {
+    const int64_t from = sqlite3_column_int64(blocks_before_, 0);
+    const int64_t to = from + sqlite3_column_int64(blocks_before_, 1);
+    if (to <= first) break;
+    stored.emplace_back(from, to);
+  }
+  sqlite3_reset(blocks_before_);
+  if (rc != SQLITE_ROW && rc != SQLITE_DONE) return Error("read stored episodes");
+  int64_t inserted = 0;
+  int64_t at = first;                                   // the next episode not known to be stored
+  const auto store_until = [&](int64_t to) -> Status {  // stores [at, to)
+    for (; at < to; at = std::min(to, at + kMaxBlockEpisodes)) {
+      const int64_t count = std::min(to - at, kMaxBlockEpisodes);
+      MCSWEEP_RETURN_IF_ERROR(
+          EncodeEpisodeBlock(rows + (at - first), static_cast<size_t>(count), &block_text_));
+      sqlite3_stmt* s = insert_block_;
+      sqlite3_reset(s);
+      sqlite3_bind_int64(s, 1, job_id);
+      sqlite3_bind_int64(s, 2, at);
+      sqlite3_bind_int64(s, 3, count);
+      const auto text = [s](int i, const std::string& t) {
+        sqlite3_bind_text(s, i, t.data(), static_cast<int>(t.size()), SQLITE_STATIC);
+      };
+      const auto nullable = [s, &text](int i, const std::optional<std::string>& t) {
+        if (t) {
+          text(i, *t);
+        } else {
+          sqlite3_bind_null(s, i);
+        }
+      };
+      text(4, block_text_.total_reward);
+      text(5, block_text_.steps);
+      text(6, block_text_.reached_goal);
+      nullable(7, block_text_.epsilon);
+      text(8, block_text_.seconds);
+      nullable(9, block_text_.eval_reward);
+      nullable(10, block_text_.metrics);
+      if (sqlite3_step(s) != SQLITE_DONE) return Error("insert episodes");
+      inserted += count;
+    }
+    return Status::Ok();
+  };
+  for (auto it = stored.rbegin(); it != stored.rend(); ++it) {
+    MCSWEEP_RETURN_IF_ERROR(store_until(std::min(it->first, last + 1)));
+    at = std::max(at, it->second);
+  }
+  MCSWEEP_RETURN_IF_ERROR(store_until(last + 1));
   return inserted;
 }
 

@@ -35,6 +35,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/database/episode_blocks.h"
 #include "common/database/results_reader.h"
 #include "common/job_status.h"
 #include "common/records.h"
@@ -253,13 +254,21 @@ class Store : public ResultsReader {
   // IoError when the test hook fails `operation`, OK otherwise.
   Status Injected(std::string_view operation) const;
 
-  sqlite3_stmt* insert_episode_ = nullptr;
+  // Stores the episodes of `rows` (consecutive indices) not stored yet, in blocks; returns how
+  // many were new.
+  StatusOr<int64_t> InsertRun(int64_t job_id, const EpisodeResult* rows, size_t n);
+  // Every stored episode table of an older file (episodes, episode_metrics) rewritten as
+  // episode_blocks and its views, in one transaction.
+  Status UpgradeToBlocks();
+  // insert_block_ and blocks_before_, once the table is there.
+  Status PrepareBlockStatements();
+
+  sqlite3_stmt* insert_block_ = nullptr;
+  // The stored blocks of a job from the last to start at or before an episode, newest first:
+  // those a run may overlap.
+  sqlite3_stmt* blocks_before_ = nullptr;
   sqlite3_stmt* add_episode_count_ = nullptr;
-  sqlite3_stmt* insert_metric_ = nullptr;
-  // The same inserts, kInsertChunk rows a statement: a batch's rows cost one step a chunk.
-  static constexpr size_t kInsertChunk = 16;
-  sqlite3_stmt* insert_episodes_chunk_ = nullptr;
-  sqlite3_stmt* insert_metrics_chunk_ = nullptr;
+  EpisodeBlockText block_text_;  // reused: a batch's columns are written into the same buffers
   std::function<bool(std::string_view)> fail_;
 };
 

@@ -62,17 +62,6 @@ CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs(status, id);
 -- Whether a sweep still has a job to run, asked at every job's end: a seek, not a walk over the
 -- sweep's jobs in order (which grew with every job done: quadratic in a 100,000-job sweep).
 CREATE INDEX IF NOT EXISTS jobs_by_sweep_status ON jobs(sweep_id, status);
-CREATE TABLE IF NOT EXISTS episodes (
-  job_id INTEGER NOT NULL REFERENCES jobs(id),
-  episode INTEGER NOT NULL,
-  total_reward REAL NOT NULL,
-  steps INTEGER NOT NULL,
-  reached_goal INTEGER NOT NULL,
-  epsilon REAL,
-  seconds REAL NOT NULL,
-  eval_reward REAL,
-  PRIMARY KEY (job_id, episode)
-) WITHOUT ROWID;
 -- Population-based training's decisions: from `episode` on (generation x interval), job_id
 -- trains with `params` from the state of parent_job_id (itself when it kept its own; NULL at
 -- generation 0); `score` is its member's at the decision.
@@ -228,11 +217,14 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
   const bool summary_columns = file->summary_columns || !file->scheduler_columns;  // v1: rebuilt
   if (!store->scheduler_columns_) MCSWEEP_RETURN_IF_ERROR(store->UpgradeFrom1());
   if (!summary_columns) MCSWEEP_RETURN_IF_ERROR(store->AddSummaryColumns());
+  if (file->episode_rows) MCSWEEP_RETURN_IF_ERROR(store->UpgradeToBlocks());
   MCSWEEP_RETURN_IF_ERROR(store->MarkOurs());
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL"));
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));
   MCSWEEP_RETURN_IF_ERROR(store->Exec(WithJobsTable(kSchemaTemplate).c_str()));
   MCSWEEP_RETURN_IF_ERROR(store->Exec(kModelTablesSql));
+  MCSWEEP_RETURN_IF_ERROR(store->Exec(kEpisodeBlocksSql));
+  store->layout_ = EpisodeLayout::kBlocks;
   MCSWEEP_RETURN_IF_ERROR(store->AddJobCounts());
   MCSWEEP_RETURN_IF_ERROR(store->Exec(ObjectiveSchemaSql().c_str()));
   // The sweeps stored before objectives were keep the one their views ranked by.
@@ -243,24 +235,7 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
        ", NULL, 'max', 100, 'mean' FROM sweeps s WHERE NOT EXISTS (SELECT 1 FROM objectives o "
        "WHERE o.sweep_id = s.id)")
           .c_str()));
-  MCSWEEP_RETURN_IF_ERROR(store->Prepare(
-      &store->insert_episode_,
-      "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
-      "epsilon, seconds, eval_reward) VALUES (?, ?, ?, ?, ?, ?, ?, ?)"));
-  MCSWEEP_RETURN_IF_ERROR(store->Prepare(
-      &store->insert_metric_,
-      "INSERT OR IGNORE INTO episode_metrics (job_id, episode, name, value) VALUES (?, ?, ?, ?)"));
-  std::string episodes_chunk =
-      "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
-      "epsilon, seconds, eval_reward) VALUES ";
-  std::string metrics_chunk =
-      "INSERT OR IGNORE INTO episode_metrics (job_id, episode, name, value) VALUES ";
-  for (size_t k = 0; k < kInsertChunk; ++k) {
-    episodes_chunk += k == 0 ? "(?, ?, ?, ?, ?, ?, ?, ?)" : ", (?, ?, ?, ?, ?, ?, ?, ?)";
-    metrics_chunk += k == 0 ? "(?, ?, ?, ?)" : ", (?, ?, ?, ?)";
-  }
-  MCSWEEP_RETURN_IF_ERROR(store->Prepare(&store->insert_episodes_chunk_, episodes_chunk.c_str()));
-  MCSWEEP_RETURN_IF_ERROR(store->Prepare(&store->insert_metrics_chunk_, metrics_chunk.c_str()));
+  MCSWEEP_RETURN_IF_ERROR(store->PrepareBlockStatements());
   // An episode stored after a job's end (a retry's, a resumed job's) makes what was kept of it
   // stale: cleared in the same statement.
   MCSWEEP_RETURN_IF_ERROR(store->Prepare(
@@ -281,6 +256,110 @@ Status Store::UpgradeFrom1() {
   }
   scheduler_columns_ = true;
   return Status::Ok();
+}
+
+Status Store::PrepareBlockStatements() {
+  if (insert_block_ != nullptr) return Status::Ok();
+  MCSWEEP_RETURN_IF_ERROR(
+      Prepare(&insert_block_,
+              "INSERT INTO episode_blocks (job_id, first_episode, episodes, total_reward, steps, "
+              "reached_goal, epsilon, seconds, eval_reward, metrics) "
+              "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"));
+  return Prepare(&blocks_before_,
+                 "SELECT first_episode, episodes FROM episode_blocks WHERE job_id = ?1 AND "
+                 "first_episode <= ?2 ORDER BY first_episode DESC");
+}
+
+namespace {
+
+// Reads a version-7 file's episode rows in (job, episode) order, each with its metrics.
+class EpisodeRowReader {
+ public:
+  EpisodeRowReader(sqlite3* db, bool metrics)
+      : rows_(db,
+              "SELECT job_id, episode, total_reward, steps, reached_goal, epsilon, seconds, "
+              "eval_reward FROM episodes ORDER BY job_id, episode"),
+        metrics_(db, metrics ? "SELECT job_id, episode, name, value FROM episode_metrics ORDER BY "
+                               "job_id, episode, name"
+                             : "SELECT 0, 0, '', 0.0 WHERE 0") {
+    more_metrics_ = metrics_.ok() && metrics_.Step() == SQLITE_ROW;
+  }
+  bool ok() const { return rows_.ok() && metrics_.ok(); }
+  // The next row; false after the last. Metrics of no stored episode are left behind.
+  bool Next(int64_t* job, EpisodeResult* r) {
+    if (rows_.Step() != SQLITE_ROW) return false;
+    *job = rows_.ColInt(0);
+    r->episode = rows_.ColInt(1);
+    r->total_reward = rows_.ColReal(2);
+    r->steps = rows_.ColInt(3);
+    r->reached_goal = rows_.ColInt(4) != 0;
+    r->epsilon = rows_.ColReal(5);
+    r->seconds = rows_.ColReal(6);
+    r->eval_reward = rows_.ColReal(7);
+    r->metrics.clear();
+    const auto key = std::make_pair(*job, r->episode);
+    while (more_metrics_ && std::make_pair(metrics_.ColInt(0), metrics_.ColInt(1)) <= key) {
+      if (std::make_pair(metrics_.ColInt(0), metrics_.ColInt(1)) == key) {
+        r->metrics.emplace_back(metrics_.ColText(2), metrics_.ColReal(3));
+      }
+      more_metrics_ = metrics_.Step() == SQLITE_ROW;
+    }
+    return true;
+  }
+
+ private:
+  Stmt rows_;
+  Stmt metrics_;
+  bool more_metrics_ = false;
+};
+
+}  // namespace
+
+Status Store::UpgradeToBlocks() {
+  MCSWEEP_RETURN_IF_ERROR(Begin());  // all of it or none
+  const auto fail = [this](const Status& s) {
+    Rollback();
+    return s;
+  };
+  bool metrics = false;
+  {  // (finished before the tables are dropped: an open statement locks them)
+    Stmt has(db_, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'episode_metrics'");
+    metrics = has.ok() && has.Step() == SQLITE_ROW;
+  }
+  // The table (the views are not made while the tables of their names are there).
+  if (const Status s = Exec(kEpisodeBlocksSql); !s.ok()) return fail(s);
+  if (const Status s = PrepareBlockStatements(); !s.ok()) return fail(s);
+  {
+    EpisodeRowReader reader(db_, metrics);
+    if (!reader.ok()) return fail(Error("read the episodes to upgrade"));
+    std::vector<EpisodeResult> run;
+    int64_t run_job = 0, job = 0;
+    EpisodeResult r;
+    const auto flush = [&]() -> Status {
+      if (run.empty()) return Status::Ok();
+      auto n = InsertRun(run_job, run.data(), run.size());
+      run.clear();
+      return n.status();
+    };
+    while (reader.Next(&job, &r)) {
+      if (!run.empty() && (job != run_job || r.episode != run.back().episode + 1 ||
+                           static_cast<int64_t>(run.size()) == kMaxBlockEpisodes)) {
+        if (const Status s = flush(); !s.ok()) return fail(s);
+      }
+      run_job = job;
+      run.push_back(r);
+    }
+    if (const Status s = flush(); !s.ok()) return fail(s);
+  }
+  // (job_scores is made again, reading the blocks.)
+  if (const Status s = Exec(metrics ? "DROP TABLE episodes; DROP TABLE episode_metrics; DROP VIEW "
+                                      "IF EXISTS job_scores;"
+                                    : "DROP TABLE episodes; DROP VIEW IF EXISTS job_scores;");
+      !s.ok()) {
+    return fail(s);
+  }
+  if (const Status s = Exec(kEpisodeBlocksSql); !s.ok()) return fail(s);  // now the views
+  return Commit();
 }
 
 Status Store::AddSummaryColumns() {

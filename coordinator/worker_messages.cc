@@ -91,7 +91,7 @@ void Coordinator::RejectClaim(const RouterMessage& m, int64_t job_id, const Stat
 void Coordinator::StoreBatches(const std::vector<Message>& batches) {
   std::vector<std::pair<int64_t, std::vector<EpisodeResult>>> accepted;  // (job, rows)
   for (const auto& [m, e] : batches) {
-    const wire::EpisodeBatch& b = e.batch();
+    const wire::EpisodeBatch& b = e->batch();
     fleet_.Seen(m.peer, clock_());
     if (!jobs_.RunsOn(b.job_id(), m.peer, b.attempt())) {
       // From an attempt that is over (or never was): nothing is stored, but the ack lets the
@@ -160,9 +160,9 @@ void Coordinator::StoreBatches(const std::vector<Message>& batches) {
   // Every batch is acknowledged, stale ones too: the ack lets the worker forget them. Except a
   // job waiting to be taken back after a restart: its worker must keep the batch and resend it.
   for (const auto& [m, e] : batches) {
-    const Job* job = jobs_.Find(e.batch().job_id());
+    const Job* job = jobs_.Find(e->batch().job_id());
     if (job != nullptr && job->leased()) continue;
-    Acknowledge(m, e.batch().job_id(), e.batch().batch_seq());
+    Acknowledge(m, e->batch().job_id(), e->batch().batch_seq());
   }
 }
 

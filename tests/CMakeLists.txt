@@ -76,6 +76,7 @@ if(MCSWEEP_BUILD_TESTS)
   set_source_files_properties(worker/kernels_lanes16.cc PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
   mcsweep_test(coordinator_test
     coordinator/coordinator_test.cc
+    coordinator/episode_blocks_test.cc
     coordinator/episode_validation_test.cc
     coordinator/fleet_test.cc
     coordinator/job_lifecycle_test.cc

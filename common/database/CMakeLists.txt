@@ -7,6 +7,7 @@ add_library(mcsweep_database
   results_reader.cc
   lineage_reader.cc
   objective_sql.cc
+  episode_blocks.cc
 )
 add_library(mcsweep::database ALIAS mcsweep_database)
 mcsweep_target_defaults(mcsweep_database)

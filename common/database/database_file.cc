@@ -33,7 +33,8 @@ StatusOr<Kind> Identify(sqlite3* db, const std::string& path, std::string* table
   if (application_id != 0) return Kind::kForeign;
   if (names.empty()) return Kind::kEmpty;
   // Written before databases were marked: our three tables.
-  const bool ours = names.count("sweeps") && names.count("jobs") && names.count("episodes");
+  const bool ours = names.count("sweeps") && names.count("jobs") &&
+                    (names.count("episodes") || names.count("episode_blocks"));
   return ours ? Kind::kOurs : Kind::kForeign;
 }
 
@@ -77,6 +78,8 @@ StatusOr<DatabaseFile> OpenDatabaseFile(const std::string& path, bool read_only)
                  "SELECT COUNT(*) FROM pragma_table_info('jobs') WHERE name = 'total_seconds'");
     file.summary_columns =
         !has_jobs || (summary.ok() && summary.Step() == SQLITE_ROW && summary.ColInt(0) > 0);
+    Stmt rows(file.db, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'episodes'");
+    file.episode_rows = rows.ok() && rows.Step() == SQLITE_ROW;
   }
   if (version > kSchemaVersion) {
     return refuse(Status::InvalidArgument(fmt::format(

@@ -25,10 +25,12 @@ inline constexpr int64_t kApplicationId = 0x6D637377;
 // and by the store's inserts), counted from the jobs by the writer that upgrades the file; 7:
 // an ended job's results kept on its row (jobs.last100_mean, best_reward, total_seconds,
 // last_eval), cleared by every episode stored after, columns the writer that upgrades the file
-// adds.
-inline constexpr int64_t kSchemaVersion = 7;
+// adds; 8: episodes stored in blocks (common/database/episode_blocks.h), the views `episodes`
+// and `episode_metrics` in place of the tables of those names, into which the writer that
+// upgrades the file rewrites them.
+inline constexpr int64_t kSchemaVersion = 8;
 
-// The tables of versions 3 and 4, created when missing by every writer (the coordinator's store and
+// The tables of version 3, created when missing by every writer (the coordinator's store and
 // `mcsweep evaluate`).
 inline constexpr const char* kModelTablesSql = R"sql(
 CREATE TABLE IF NOT EXISTS models (
@@ -57,13 +59,6 @@ CREATE TABLE IF NOT EXISTS evaluation_episodes (
   reached_goal INTEGER NOT NULL,
   PRIMARY KEY (evaluation_id, seed, episode)
 ) WITHOUT ROWID;
-CREATE TABLE IF NOT EXISTS episode_metrics (
-  job_id INTEGER NOT NULL,
-  episode INTEGER NOT NULL,
-  name TEXT NOT NULL,
-  value REAL NOT NULL,
-  PRIMARY KEY (job_id, episode, name)
-) WITHOUT ROWID;
 )sql";
 
 struct DatabaseFile {
@@ -74,6 +69,10 @@ struct DatabaseFile {
   bool scheduler_columns = true;
   // Its jobs table keeps an ended job's results (version 7, or no table yet).
   bool summary_columns = true;
+  // Its episodes are a table of rows (version 7 and before), with its programs' metrics in
+  // another (episode_metrics, versions 4 to 7); false once they are blocks (version 8: the
+  // table episode_blocks, and views of those names), or for a file with no tables yet.
+  bool episode_rows = false;
 };
 
 // Opens the file at `path` (created when `read_only` is false) and identifies it: InvalidArgument

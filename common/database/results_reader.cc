@@ -1,5 +1,6 @@
 #include "common/database/results_reader.h"
 
+#include <fmt/format.h>
 #include <sqlite3.h>
 
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include <string>
 
 #include "common/database/database_file.h"
+#include "common/database/episode_blocks.h"
 #include "common/database/objective_sql.h"
 #include "common/database/statement.h"
 #include "common/program_params.h"
@@ -51,7 +53,8 @@ ResultsReader::ResultsReader(sqlite3* db, std::string path, bool scheduler_colum
     : db_(db),
       path_(std::move(path)),
       scheduler_columns_(scheduler_columns),
-      summary_columns_(summary_columns) {}
+      summary_columns_(summary_columns),
+      layout_(HasTable("episode_blocks") ? EpisodeLayout::kBlocks : EpisodeLayout::kRows) {}
 
 ResultsReader::~ResultsReader() { sqlite3_close(db_); }
 
@@ -212,13 +215,11 @@ Status ResultsReader::CountsFromJobs(int64_t sweep_id, std::vector<SweepCounts>*
 }
 
 StatusOr<std::vector<JobSteps>> ResultsReader::UnfinishedJobSteps(int64_t sweep_id) {
-  static const std::string kSql =
-      "SELECT (SELECT episodes_per_job FROM sweeps WHERE id = ?1), j.episodes, "
-      "(SELECT AVG(steps) FROM (SELECT steps FROM episodes e WHERE e.job_id = j.id "
-      "ORDER BY e.episode DESC LIMIT 10)) "
-      "FROM jobs j WHERE j.sweep_id = ?1 AND j.status IN " +
+  const std::string sql =
+      "SELECT (SELECT episodes_per_job FROM sweeps WHERE id = ?1), j.episodes, " +
+      RecentStepsSql("j.id", layout_) + " FROM jobs j WHERE j.sweep_id = ?1 AND j.status IN " +
       SqlUnendedJobStatuses();
-  Stmt s(db_, kSql.c_str());
+  Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("job steps");
   s.Int(1, sweep_id);
   std::vector<JobSteps> out;
@@ -261,7 +262,7 @@ std::string ResultsReader::ResultColumns() const {
   // An ended job's are on its row (schema 7): a million jobs' results are one pass over the
   // jobs. The others' (and every job's in an older file) come from their episodes, by the same
   // text (JobResultsOf).
-  const JobResultsSql live = JobResultsOf("j.id");
+  const JobResultsSql live = JobResultsOf("j.id", layout_);
   if (!summary_columns_) {
     return live.last100_mean + ", " + live.best_reward + ", " + live.total_seconds + ", " +
            live.last_eval;
@@ -407,27 +408,11 @@ StatusOr<std::vector<EpisodeResult>> ResultsReader::Episodes(int64_t job_id) {
 
 StatusOr<std::vector<EpisodeResult>> ResultsReader::EpisodesPage(int64_t job_id, int64_t from,
                                                                  int64_t limit) {
-  Stmt s(db_,
-         "SELECT episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward "
-         "FROM episodes WHERE job_id = ? AND episode >= ? ORDER BY episode LIMIT ?");
-  if (!s.ok()) return Error("episodes");
-  s.Int(1, job_id);
-  s.Int(2, from);
-  s.Int(3, limit);
   std::vector<EpisodeResult> out;
-  while (s.Step() == SQLITE_ROW) {
-    EpisodeResult r;
-    r.episode = s.ColInt(0);
-    r.total_reward = s.ColReal(1);
-    r.steps = s.ColInt(2);
-    r.reached_goal = s.ColInt(3) != 0;
-    r.epsilon = s.ColReal(4);
-    r.seconds = s.ColReal(5);
-    r.eval_reward = s.ColReal(6);
-    out.push_back(r);
-  }
-  if (!out.empty() && HasTable("episode_metrics")) {
-    MCSWEEP_RETURN_IF_ERROR(ReadMetrics(job_id, &out));
+  if (layout_ == EpisodeLayout::kBlocks) {
+    MCSWEEP_RETURN_IF_ERROR(PageOfBlocks(job_id, from, limit, &out));
+  } else {
+    MCSWEEP_RETURN_IF_ERROR(PageOfRows(job_id, from, limit, &out));
   }
   if (out.empty()) {
     Stmt exists(db_, "SELECT 1 FROM jobs WHERE id = ?");
@@ -437,10 +422,99 @@ StatusOr<std::vector<EpisodeResult>> ResultsReader::EpisodesPage(int64_t job_id,
   return out;
 }
 
-Status ResultsReader::ReadFinalMetrics(std::vector<JobResult>* jobs) {
+namespace {
+
+// The block at the statement's columns [first, first + 9): first_episode, episodes, then the
+// fields in the table's order.
+EpisodeBlockView BlockAt(Stmt& s, int first) {
+  const auto text = [&s](int i) {
+    const auto* t = reinterpret_cast<const char*>(sqlite3_column_text(s.get(), i));
+    return std::string_view(t == nullptr ? "" : t,
+                            static_cast<size_t>(sqlite3_column_bytes(s.get(), i)));
+  };
+  const auto nullable = [&](int i) -> std::optional<std::string_view> {
+    if (sqlite3_column_type(s.get(), i) == SQLITE_NULL) return std::nullopt;
+    return text(i);
+  };
+  EpisodeBlockView b;
+  b.first_episode = s.ColInt(first);
+  b.episodes = s.ColInt(first + 1);
+  b.total_reward = text(first + 2);
+  b.steps = text(first + 3);
+  b.reached_goal = text(first + 4);
+  b.epsilon = nullable(first + 5);
+  b.seconds = text(first + 6);
+  b.eval_reward = nullable(first + 7);
+  b.metrics = nullable(first + 8);
+  return b;
+}
+
+constexpr const char* kBlockColumns =
+    "b.first_episode, b.episodes, b.total_reward, b.steps, b.reached_goal, b.epsilon, "
+    "b.seconds, b.eval_reward, b.metrics";
+
+}  // namespace
+
+Status ResultsReader::PageOfBlocks(int64_t job_id, int64_t from, int64_t limit,
+                                   std::vector<EpisodeResult>* out) {
+  // From the block holding `from` (the last to start at or before it) on: a seek.
+  Stmt s(db_, std::string("SELECT ") + kBlockColumns +
+                  " FROM episode_blocks b WHERE b.job_id = ?1 AND b.first_episode >= "
+                  "COALESCE((SELECT MAX(first_episode) FROM episode_blocks WHERE job_id = ?1 "
+                  "AND first_episode <= ?2), 0) ORDER BY b.first_episode");
+  if (!s.ok()) return Error("episodes");
+  s.Int(1, job_id);
+  s.Int(2, from);
+  std::vector<EpisodeResult> block;
+  while (static_cast<int64_t>(out->size()) < limit && s.Step() == SQLITE_ROW) {
+    block.clear();
+    if (const Status d = DecodeEpisodeBlock(BlockAt(s, 0), &block); !d.ok()) {
+      return Status::IoError(fmt::format("job {}: {}", job_id, d.message()));
+    }
+    for (EpisodeResult& r : block) {
+      if (r.episode < from) continue;
+      if (static_cast<int64_t>(out->size()) == limit) break;
+      out->push_back(std::move(r));
+    }
+  }
+  return Status::Ok();
+}
+
+Status ResultsReader::PageOfRows(int64_t job_id, int64_t from, int64_t limit,
+                                 std::vector<EpisodeResult>* out) {
   Stmt s(db_,
-         "SELECT name, AVG(value) FROM episode_metrics WHERE job_id = ? AND episode >= ? "
-         "GROUP BY name ORDER BY name");
+         "SELECT episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward "
+         "FROM episodes WHERE job_id = ? AND episode >= ? ORDER BY episode LIMIT ?");
+  if (!s.ok()) return Error("episodes");
+  s.Int(1, job_id);
+  s.Int(2, from);
+  s.Int(3, limit);
+  while (s.Step() == SQLITE_ROW) {
+    EpisodeResult r;
+    r.episode = s.ColInt(0);
+    r.total_reward = s.ColReal(1);
+    r.steps = s.ColInt(2);
+    r.reached_goal = s.ColInt(3) != 0;
+    r.epsilon = s.ColReal(4);
+    r.seconds = s.ColReal(5);
+    r.eval_reward = s.ColReal(6);
+    out->push_back(r);
+  }
+  if (!out->empty() && HasTable("episode_metrics")) {
+    MCSWEEP_RETURN_IF_ERROR(ReadMetrics(job_id, out));
+  }
+  return Status::Ok();
+}
+
+Status ResultsReader::ReadFinalMetrics(std::vector<JobResult>* jobs) {
+  // (Blocks: those that may hold one of the last 100, a range of the primary key.)
+  Stmt s(db_, layout_ == EpisodeLayout::kRows
+                  ? "SELECT name, AVG(value) FROM episode_metrics WHERE job_id = ?1 AND episode "
+                    ">= ?2 GROUP BY name ORDER BY name"
+                  : "SELECT m.key, AVG(v.value) FROM episode_blocks b, json_each(b.metrics) m, "
+                    "json_each(m.value) v WHERE b.job_id = ?1 AND b.first_episode > ?2 - 128 AND "
+                    "b.first_episode + v.key >= ?2 AND v.type <> 'null' GROUP BY m.key ORDER BY "
+                    "m.key");
   if (!s.ok()) return Error("final metrics");
   for (JobResult& j : *jobs) {
     if (j.episodes == 0) continue;
@@ -472,55 +546,99 @@ Status ResultsReader::ReadMetrics(int64_t job_id, std::vector<EpisodeResult>* ep
   return Status::Ok();
 }
 
+namespace {
+
+// Sums episodes into buckets of `width` as they pass, in (job, episode) order, each job's
+// contiguous (a GROUP BY would sort a million rows first).
+class CurveSums {
+ public:
+  CurveSums(int64_t width, std::vector<CurveBucket>* out) : width_(width), out_(out) {}
+  void Add(int64_t job, int64_t episode, double reward, double steps, double eval) {
+    const int64_t bucket = episode / width_;
+    if (out_->empty() || out_->back().job_id != job || out_->back().bucket != bucket) {
+      Close();
+      out_->push_back(CurveBucket{job, bucket, 0, 0, 0, 0});
+      reward_ = steps_ = eval_ = 0;
+      evals_ = 0;
+    }
+    ++out_->back().count;
+    reward_ += reward;
+    steps_ += steps;
+    if (!std::isnan(eval)) {
+      eval_ += eval;
+      ++evals_;
+    }
+  }
+  // Episode rows: (job_id, episode, total_reward, steps, eval_reward).
+  void AddRows(Stmt& s) {
+    while (s.Step() == SQLITE_ROW) {
+      Add(s.ColInt(0), s.ColInt(1), s.ColReal(2), static_cast<double>(s.ColInt(3)), s.ColReal(4));
+    }
+  }
+  // Blocks: job_id, then the block's columns; the episodes from `from` on.
+  Status AddBlocks(Stmt& s, int64_t from = 0) {
+    std::vector<EpisodeResult> rows;
+    while (s.Step() == SQLITE_ROW) {
+      rows.clear();
+      const int64_t job = s.ColInt(0);
+      if (const Status d = DecodeEpisodeBlock(BlockAt(s, 1), &rows); !d.ok()) {
+        return Status::IoError(fmt::format("job {}: {}", job, d.message()));
+      }
+      for (const EpisodeResult& r : rows) {
+        if (r.episode < from) continue;
+        Add(job, r.episode, r.total_reward, static_cast<double>(r.steps), r.eval_reward);
+      }
+    }
+    return Status::Ok();
+  }
+  void Close() {
+    if (out_->empty() || out_->back().count == 0) return;
+    CurveBucket& b = out_->back();
+    b.reward = reward_ / static_cast<double>(b.count);
+    b.steps = steps_ / static_cast<double>(b.count);
+    b.eval = evals_ > 0 ? eval_ / static_cast<double>(evals_) : std::nan("");
+  }
+
+ private:
+  int64_t width_;
+  std::vector<CurveBucket>* out_;
+  double reward_ = 0, steps_ = 0, eval_ = 0;
+  int64_t evals_ = 0;
+};
+
+}  // namespace
+
 StatusOr<std::vector<CurveBucket>> ResultsReader::Curves(
     int64_t sweep_id, int64_t width, const std::vector<std::pair<int64_t, int64_t>>& from) {
   MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
-  // Rows come in (job, episode) order, each job's contiguous, straight off the indexes; the
-  // buckets are summed here as they pass (a GROUP BY would sort a million rows first).
   std::vector<CurveBucket> out;
-  double reward = 0, steps = 0, eval = 0;
-  int64_t evals = 0;
-  auto close = [&] {
-    if (out.empty() || out.back().count == 0) return;
-    CurveBucket& b = out.back();
-    b.reward = reward / static_cast<double>(b.count);
-    b.steps = steps / static_cast<double>(b.count);
-    b.eval = evals > 0 ? eval / static_cast<double>(evals) : std::nan("");
-  };
-  auto read = [&](Stmt& s) {
-    while (s.Step() == SQLITE_ROW) {
-      const int64_t job = s.ColInt(0);
-      const int64_t bucket = s.ColInt(1) / width;
-      if (out.empty() || out.back().job_id != job || out.back().bucket != bucket) {
-        close();
-        out.push_back(CurveBucket{job, bucket, 0, 0, 0, 0});
-        reward = steps = eval = 0;
-        evals = 0;
-      }
-      CurveBucket& b = out.back();
-      ++b.count;
-      reward += s.ColReal(2);
-      steps += static_cast<double>(s.ColInt(3));
-      if (sqlite3_column_type(s.get(), 4) != SQLITE_NULL) {
-        eval += s.ColReal(4);
-        ++evals;
-      }
-    }
-    close();
-  };
+  CurveSums sums(width, &out);
+  const bool blocks = layout_ == EpisodeLayout::kBlocks;
   if (from.empty()) {
-    Stmt s(db_,
-           "SELECT e.job_id, e.episode, e.total_reward, e.steps, e.eval_reward FROM jobs j "
-           "JOIN episodes e ON e.job_id = j.id WHERE j.sweep_id = ? ORDER BY j.idx, e.episode");
+    Stmt s(db_, blocks ? std::string("SELECT b.job_id, ") + kBlockColumns +
+                             " FROM jobs j JOIN episode_blocks b ON b.job_id = j.id WHERE "
+                             "j.sweep_id = ? ORDER BY j.idx, b.first_episode"
+                       : std::string("SELECT e.job_id, e.episode, e.total_reward, e.steps, "
+                                     "e.eval_reward FROM jobs j JOIN episodes e ON e.job_id = "
+                                     "j.id WHERE j.sweep_id = ? ORDER BY j.idx, e.episode"));
     if (!s.ok()) return Error("curves");
     s.Int(1, sweep_id);
-    read(s);
+    if (blocks) {
+      MCSWEEP_RETURN_IF_ERROR(sums.AddBlocks(s));
+    } else {
+      sums.AddRows(s);
+    }
+    sums.Close();
     return out;
   }
   Stmt owner(db_, "SELECT 1 FROM jobs WHERE id = ? AND sweep_id = ?");
-  Stmt s(db_,
-         "SELECT job_id, episode, total_reward, steps, eval_reward FROM episodes "
-         "WHERE job_id = ? AND episode >= ? ORDER BY episode");
+  Stmt s(db_, blocks ? std::string("SELECT b.job_id, ") + kBlockColumns +
+                           " FROM episode_blocks b WHERE b.job_id = ?1 AND b.first_episode >= "
+                           "COALESCE((SELECT MAX(first_episode) FROM episode_blocks WHERE "
+                           "job_id = ?1 AND first_episode <= ?2), 0) ORDER BY b.first_episode"
+                     : std::string("SELECT job_id, episode, total_reward, steps, eval_reward "
+                                   "FROM episodes WHERE job_id = ?1 AND episode >= ?2 ORDER BY "
+                                   "episode"));
   if (!owner.ok() || !s.ok()) return Error("curves");
   for (const auto& [job, bucket] : from) {
     owner.Reset();
@@ -530,11 +648,17 @@ StatusOr<std::vector<CurveBucket>> ResultsReader::Curves(
       return Status::NotFound("no job " + std::to_string(job) + " in sweep " +
                               std::to_string(sweep_id));
     }
+    const int64_t first = bucket > INT64_MAX / width ? INT64_MAX : bucket * width;
     s.Reset();
     s.Int(1, job);
-    s.Int(2, bucket > INT64_MAX / width ? INT64_MAX : bucket * width);
-    read(s);
+    s.Int(2, first);
+    if (blocks) {
+      MCSWEEP_RETURN_IF_ERROR(sums.AddBlocks(s, first));
+    } else {
+      sums.AddRows(s);
+    }
   }
+  sums.Close();
   return out;
 }
 
@@ -614,7 +738,7 @@ StatusOr<std::optional<double>> ResultsReader::ObjectiveValue(int64_t job_id, in
                                                               const Objective& objective,
                                                               int64_t window) {
   const std::string sql =
-      With({MetricsShim()}) + "SELECT " + ObjectiveValueSql("?1", "?2", "?3", "?4", "?5");
+      With({MetricsShim()}) + "SELECT " + ObjectiveValueSql("?1", "?2", "?3", "?4", "?5", layout_);
   Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("objective value");
   s.Int(1, job_id);
@@ -627,13 +751,13 @@ StatusOr<std::optional<double>> ResultsReader::ObjectiveValue(int64_t job_id, in
 
 std::string ResultsReader::MetricsShim() {
   // A file from before programs' metrics has none: an empty table of that name in its place.
-  if (HasTable("episode_metrics")) return "";
+  if (layout_ == EpisodeLayout::kBlocks || HasTable("episode_metrics")) return "";
   return "episode_metrics(job_id, episode, name, value) AS (SELECT 0, 0, '', 0.0 WHERE 0)";
 }
 
 std::string ResultsReader::ObjectivesOf(const std::string& sweep) {
   // A sweep stored before objectives were: the one its views ranked by then.
-  const std::string legacy = "SELECT 0 AS position, " + LegacyObjectiveKindSql(sweep) +
+  const std::string legacy = "SELECT 0 AS position, " + LegacyObjectiveKindSql(sweep, layout_) +
                              " AS kind, NULL AS metric, 'max' AS mode, 100 AS last_episodes, "
                              "'mean' AS over_seeds";
   if (!HasTable("objectives")) return legacy;
@@ -677,11 +801,10 @@ Status ResultsReader::ReadScores(int64_t sweep_id, std::vector<JobResult>* jobs,
                 : ObjectivesOf("?1");
   const std::string sql =
       With({MetricsShim(), "o AS (" + objectives + ")",
-            "j AS (SELECT id, (SELECT MAX(e.episode) + 1 FROM episodes e WHERE e.job_id = "
-            "jobs.id) AS stored_end FROM jobs WHERE sweep_id = ?1 AND idx >= ?5 AND idx < "
-            "?6)"}) +
+            "j AS (SELECT id, " + StoredEndSql("jobs.id", layout_) +
+                " AS stored_end FROM jobs WHERE sweep_id = ?1 AND idx >= ?5 AND idx < ?6)"}) +
       "SELECT j.id, o.position, " +
-      ObjectiveValueSql("j.id", "j.stored_end", "o.kind", "o.metric", "o.last_episodes") +
+      ObjectiveValueSql("j.id", "j.stored_end", "o.kind", "o.metric", "o.last_episodes", layout_) +
       " FROM j CROSS JOIN o ORDER BY j.id, o.position";
   Stmt s(db_, sql.c_str());
   if (!s.ok()) return Error("scores");
@@ -703,7 +826,7 @@ Status ResultsReader::ReadScores(int64_t sweep_id, std::vector<JobResult>* jobs,
 }
 
 bool ResultsReader::HasTable(const char* name) {
-  Stmt s(db_, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?");
+  Stmt s(db_, "SELECT 1 FROM sqlite_master WHERE type IN ('table', 'view') AND name = ?");
   if (!s.ok()) return false;
   s.Text(1, name);
   return s.Step() == SQLITE_ROW;
@@ -713,7 +836,7 @@ StatusOr<std::vector<double>> ResultsReader::FinalScores(int64_t job_id,
                                                          const std::vector<Objective>& objectives) {
   if (std::all_of(objectives.begin(), objectives.end(), InHand)) {
     // Results()' own two figures for one job: the same rows, the same sums.
-    const JobResultsSql r = JobResultsOf("?1");
+    const JobResultsSql r = JobResultsOf("?1", layout_);
     const std::string sql = "SELECT " + r.last100_mean + ", " + r.last_eval;
     Stmt s(db_, sql.c_str());
     if (!s.ok()) return Error("final scores");

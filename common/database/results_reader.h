@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/database/objective_sql.h"
 #include "common/eta.h"
 #include "common/job_status.h"
 #include "common/records.h"
@@ -189,6 +190,10 @@ class ResultsReader {
   Status ReadScores(int64_t sweep_id, std::vector<JobResult>* jobs,
                     const std::optional<Objective>& ranked_by = std::nullopt,
                     JobIndices indices = {});
+  // EpisodesPage's episodes appended to `out`, from schema 8's blocks, or from the rows of an
+  // older file.
+  Status PageOfBlocks(int64_t job_id, int64_t from, int64_t limit, std::vector<EpisodeResult>* out);
+  Status PageOfRows(int64_t job_id, int64_t from, int64_t limit, std::vector<EpisodeResult>* out);
   // Fills in the metrics of `episodes` (one job's, in order, at least one) from episode_metrics.
   Status ReadMetrics(int64_t job_id, std::vector<EpisodeResult>* episodes);
   // The AVG a bound statement `s` gives: nullopt over no row; `what` names it in an error.
@@ -204,6 +209,8 @@ class ResultsReader {
   // The jobs table keeps an ended job's results (schema 7; false only for an older database
   // opened read-only, whose results are all computed from the episodes).
   bool summary_columns_ = true;
+  // How its episodes are stored (the store sets it again once it has upgraded a file).
+  EpisodeLayout layout_ = EpisodeLayout::kBlocks;
 };
 
 }  // namespace mcsweep

@@ -197,8 +197,9 @@ const std::string& DoneMillion() {
     // its row.
     const JobResultsSql kept = JobResultsOf("jobs.id");
     const std::string sql =
-        "BEGIN; INSERT INTO episodes (job_id, episode, total_reward, steps, reached_goal, "
-        "seconds) SELECT id, 0, -20.0 + (id % 997) / 100.0, 20, 0, 0.001 FROM jobs; "
+        "BEGIN; INSERT INTO episode_blocks (job_id, first_episode, episodes, total_reward, "
+        "steps, reached_goal, seconds) SELECT id, 0, 1, json_array(-20.0 + (id % 997) / 100.0), "
+        "'[20]', '[0]', '[0.001]' FROM jobs; "
         "UPDATE jobs SET status = 'done', episodes = 1, attempts = 1, last100_mean = " +
         kept.last100_mean + ", best_reward = " + kept.best_reward +
         ", total_seconds = " + kept.total_seconds + ", last_eval = " + kept.last_eval + "; COMMIT;";

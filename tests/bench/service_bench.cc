@@ -1,6 +1,7 @@
 // The sweep service's throughput, each beside its limit measured in the same run:
-// - episode rows stored per second by a real coordinator from many concurrent worker streams
-//   (DEALER sockets over loopback TCP), against a bare SQLite batched insert of the same rows;
+// - episodes stored per second by a real coordinator from many concurrent worker streams
+//   (DEALER sockets over loopback TCP), against a bare SQLite insert of the same episodes as
+//   blocks (schema 8), and as a row each (schema 7's shape, the limit before blocks);
 // - expanding and storing a 100,000-job sweep (time, and peak memory in the counters);
 // - a CPU-bound sweep on 2 worker threads against 1, through the real coordinator and worker.
 #include <benchmark/benchmark.h>
@@ -9,9 +10,11 @@
 #include <sys/resource.h>
 
 #include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <thread>
 
+#include "common/database/episode_blocks.h"
 #include "common/sweep_expansion.h"
 #include "common/transport.h"
 #include "coordinator/coordinator.h"
@@ -36,15 +39,42 @@ AlgorithmParams Algorithms() {
   return out;
 }
 
-// The bare limit: the same rows through one prepared INSERT, one transaction per 100 batches
-// (about what the coordinator commits per round under load).
+// What a trainer's episodes hold: an exploration rate decaying by a factor an episode and a
+// wall time measured to the nanosecond, doubles of all their digits (a whole reward is cheap to
+// write, these are not).
+double EpsilonAt(int64_t episode) {
+  return 0.1 * std::pow(0.999, static_cast<double>(episode % 4096));
+}
+double SecondsAt(int64_t episode) { return 0.001 + 1e-9 * static_cast<double>(episode % 997); }
+
+// The same episodes as the streams below send (a built-in trainer's: reward, steps, goal,
+// epsilon, time), `kRowsPerBatch` a batch.
+std::vector<EpisodeResult> BatchRows(int64_t first) {
+  std::vector<EpisodeResult> rows(kRowsPerBatch);
+  for (int r = 0; r < kRowsPerBatch; ++r) {
+    rows[r].episode = first + r;
+    rows[r].total_reward = -150.0;
+    rows[r].steps = 150;
+    rows[r].reached_goal = true;
+    rows[r].epsilon = EpsilonAt(first + r);
+    rows[r].seconds = SecondsAt(first + r);
+  }
+  return rows;
+}
+
+// The limit of a row an episode (the shape of schema 7 and before): the same episodes through
+// one prepared INSERT into a table of that shape, one transaction per 100 batches (about what
+// the coordinator commits per round under load).
 void BM_BareSqliteBatchedInsert(benchmark::State& state) {
   test::TempDir dir;
-  auto store = Store::Open((dir.path() / "bare.db").string());  // same schema and pragmas
-  store->reset();
   sqlite3* db = nullptr;
   sqlite3_open((dir.path() / "bare.db").string().c_str(), &db);
-  sqlite3_exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL", nullptr, nullptr, nullptr);
+  sqlite3_exec(db,
+               "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; CREATE TABLE episodes ("
+               "job_id INTEGER NOT NULL, episode INTEGER NOT NULL, total_reward REAL NOT NULL, "
+               "steps INTEGER NOT NULL, reached_goal INTEGER NOT NULL, epsilon REAL, seconds "
+               "REAL NOT NULL, eval_reward REAL, PRIMARY KEY (job_id, episode)) WITHOUT ROWID",
+               nullptr, nullptr, nullptr);
   sqlite3_stmt* ins = nullptr;
   sqlite3_prepare_v2(db,
                      "INSERT OR IGNORE INTO episodes (job_id, episode, total_reward, steps, "
@@ -55,15 +85,15 @@ void BM_BareSqliteBatchedInsert(benchmark::State& state) {
     sqlite3_exec(db, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr);
     for (int s = 0; s < kStreams; ++s) {
       for (int b = 0; b < kBatchesPerStream; ++b) {
-        for (int r = 0; r < kRowsPerBatch; ++r) {
+        for (const EpisodeResult& r : BatchRows(episode + b * kRowsPerBatch)) {
           sqlite3_reset(ins);
           sqlite3_bind_int64(ins, 1, s + 1);
-          sqlite3_bind_int64(ins, 2, episode + b * kRowsPerBatch + r);
-          sqlite3_bind_double(ins, 3, -150.0);
-          sqlite3_bind_int64(ins, 4, 150);
-          sqlite3_bind_int(ins, 5, 1);
-          sqlite3_bind_double(ins, 6, 0.01);
-          sqlite3_bind_double(ins, 7, 0.001);
+          sqlite3_bind_int64(ins, 2, r.episode);
+          sqlite3_bind_double(ins, 3, r.total_reward);
+          sqlite3_bind_int64(ins, 4, r.steps);
+          sqlite3_bind_int(ins, 5, r.reached_goal ? 1 : 0);
+          sqlite3_bind_double(ins, 6, r.epsilon);
+          sqlite3_bind_double(ins, 7, r.seconds);
           sqlite3_bind_null(ins, 8);
           sqlite3_step(ins);
         }
@@ -77,6 +107,53 @@ void BM_BareSqliteBatchedInsert(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * kStreams * kBatchesPerStream * kRowsPerBatch);
 }
 BENCHMARK(BM_BareSqliteBatchedInsert)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The limit of schema 8's blocks: the same episodes encoded (EncodeEpisodeBlock) and inserted a
+// block a batch, by one prepared INSERT into the store's own table, 100 batches a transaction.
+void BM_BareSqliteBlockInsert(benchmark::State& state) {
+  test::TempDir dir;
+  auto store = Store::Open((dir.path() / "bare.db").string());  // same schema and pragmas
+  store->reset();
+  sqlite3* db = nullptr;
+  sqlite3_open((dir.path() / "bare.db").string().c_str(), &db);
+  sqlite3_exec(db, "PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL", nullptr, nullptr, nullptr);
+  sqlite3_stmt* ins = nullptr;
+  sqlite3_prepare_v2(db,
+                     "INSERT INTO episode_blocks (job_id, first_episode, episodes, total_reward, "
+                     "steps, reached_goal, epsilon, seconds, eval_reward, metrics) VALUES "
+                     "(?,?,?,?,?,?,?,?,NULL,NULL)",
+                     -1, &ins, nullptr);
+  int64_t episode = 0;
+  EpisodeBlockText text;
+  const auto bind = [&ins](int i, const std::string& t) {
+    sqlite3_bind_text(ins, i, t.data(), static_cast<int>(t.size()), SQLITE_STATIC);
+  };
+  for (auto _ : state) {
+    sqlite3_exec(db, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr);
+    for (int s = 0; s < kStreams; ++s) {
+      for (int b = 0; b < kBatchesPerStream; ++b) {
+        const auto rows = BatchRows(episode + b * kRowsPerBatch);
+        (void)EncodeEpisodeBlock(rows.data(), rows.size(), &text);
+        sqlite3_reset(ins);
+        sqlite3_bind_int64(ins, 1, s + 1);
+        sqlite3_bind_int64(ins, 2, rows[0].episode);
+        sqlite3_bind_int64(ins, 3, kRowsPerBatch);
+        bind(4, text.total_reward);
+        bind(5, text.steps);
+        bind(6, text.reached_goal);
+        bind(7, *text.epsilon);
+        bind(8, text.seconds);
+        sqlite3_step(ins);
+      }
+    }
+    sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr);
+    episode += kBatchesPerStream * kRowsPerBatch;
+  }
+  sqlite3_finalize(ins);
+  sqlite3_close(db);
+  state.SetItemsProcessed(state.iterations() * kStreams * kBatchesPerStream * kRowsPerBatch);
+}
+BENCHMARK(BM_BareSqliteBlockInsert)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // A fake worker stream: registers, takes one job, then sends batches and counts acks.
 class Stream {
@@ -115,18 +192,18 @@ class Stream {
         ep->set_episode(next_episode_++);
         ep->set_total_reward(-150.0);
         ep->set_steps(150);
-        ep->set_seconds(0.001);
+        ep->set_seconds(SecondsAt(next_episode_ - 1));
         ep->set_eval_reward(std::nan(""));
         if (metrics_ > 0) {
           ep->set_epsilon(std::nan(""));
           for (int m = 0; m < metrics_; ++m) {
             wire::Metric* metric = ep->add_metrics();
             metric->set_name(m == 0 ? "loss" : "entropy");
-            metric->set_value(0.25 * (m + 1));
+            metric->set_value(0.25 * (m + 1) + SecondsAt(next_episode_));
           }
         } else {
           ep->set_reached_goal(true);
-          ep->set_epsilon(0.01);
+          ep->set_epsilon(EpsilonAt(next_episode_ - 1));
         }
       }
       socket_.Send(EncodeEnvelope(e));
@@ -443,7 +520,9 @@ int main(int argc, char** argv) {
   return mcsweep::bench::RunBenchmarksWithRatios(
       argc, argv,
       {
-          {"coordinator rows/s / bare SQLite batched insert",
+          {"coordinator episodes/s / bare SQLite block insert",
+           "BM_CoordinatorStoresEpisodeStreams/real_time", "BM_BareSqliteBlockInsert/real_time"},
+          {"coordinator episodes/s / bare SQLite row-an-episode insert (schema 7's limit)",
            "BM_CoordinatorStoresEpisodeStreams/real_time", "BM_BareSqliteBatchedInsert/real_time"},
           {"CPU-bound sweep: 2 worker threads / 1", "BM_CpuBoundSweepOnThreads/2/real_time",
            "BM_CpuBoundSweepOnThreads/1/real_time"},

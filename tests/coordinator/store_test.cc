@@ -1,6 +1,7 @@
 #include "coordinator/store.h"
 
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <linux/fs.h>
 #include <sqlite3.h>
@@ -162,6 +163,64 @@ TEST(StoreTest, ALargeBatchSentAgainInPartStoresEachRowAndMetricOnce) {
   ASSERT_EQ(rows->size(), 70u);
   for (int e = 0; e < 70; ++e) EXPECT_EQ((*rows)[static_cast<size_t>(e)].episode, e);
   EXPECT_EQ((*rows)[69].total_reward, -169.0);
+}
+
+// Schema 8 keeps a job's episodes in blocks: however batches overlap, leave gaps or come again,
+// each episode is stored once, no two blocks overlap and no block is longer than its bound.
+TEST(StoreTest, BatchesThatOverlapOrLeaveGapsStoreEachEpisodeInOneBlockOnly) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "blocks.db").string();
+  auto store = Store::Open(path);
+  ASSERT_TRUE(store.ok());
+  ASSERT_TRUE((*store)->CreateSweep(Sweep(), Jobs(2)).ok());
+  const auto insert = [&store](int64_t job, int from, int to) {
+    EXPECT_TRUE((*store)->Begin().ok());
+    auto n = (*store)->InsertEpisodes(job, Rows(from, to));
+    EXPECT_TRUE((*store)->Commit().ok());
+    EXPECT_TRUE(n.ok()) << n.status().message();
+    return n.ok() ? *n : -1;
+  };
+  EXPECT_EQ(insert(1, 0, 100), 100);
+  EXPECT_EQ(insert(1, 300, 400), 100);  // a gap: a batch lost in a crash comes later
+  EXPECT_EQ(insert(2, 0, 50), 50);      // another job's, between
+  EXPECT_EQ(insert(1, 50, 350), 200);   // across both: 100-299 are new
+  EXPECT_EQ(insert(1, 0, 401), 1);      // everything again, and one more
+  EXPECT_EQ(insert(1, 0, 401), 0);
+  EXPECT_EQ(insert(1, 1000, 1300), 300);  // longer than a block: cut in three
+  EXPECT_EQ((*(*store)->GetJob(1)).episodes_stored, 701);
+  EXPECT_EQ(QueryText(path,
+                      "SELECT COUNT(*) || ' ' || COUNT(DISTINCT episode) || ' ' || MIN(episode) || "
+                      "' ' || MAX(episode) FROM episodes WHERE job_id = 1"),
+            "701 701 0 1299");
+  EXPECT_EQ(QueryText(path,
+                      "SELECT COUNT(*) FROM episode_blocks a JOIN episode_blocks b ON a.job_id = "
+                      "b.job_id AND a.first_episode < b.first_episode AND a.first_episode + "
+                      "a.episodes > b.first_episode"),
+            "0");
+  EXPECT_EQ(QueryText(path, "SELECT MAX(episodes) FROM episode_blocks"),
+            std::to_string(kMaxBlockEpisodes));
+  // Each stored episode is the one sent, through the view and the reader alike.
+  EXPECT_EQ(QueryText(path,
+                      "SELECT COUNT(*) FROM episodes WHERE job_id = 1 AND (total_reward <> "
+                      "-100.0 - episode OR steps <> 100 + episode OR reached_goal <> (episode % 2 "
+                      "= 0) OR (epsilon IS NULL) <> (episode = 0))"),
+            "0");
+  auto page = (*store)->EpisodesPage(1, 95, 10);
+  ASSERT_TRUE(page.ok());
+  ASSERT_EQ(page->size(), 10u);
+  EXPECT_EQ(page->front().episode, 95);
+  EXPECT_EQ(page->back().episode, 104);
+  EXPECT_EQ(page->back().total_reward, -204.0);
+  auto after_gap = (*store)->EpisodesPage(1, 401, 5);
+  ASSERT_EQ(after_gap->size(), 5u);
+  EXPECT_EQ(after_gap->front().episode, 1000);
+  // A run that goes back is refused, with nothing of it stored.
+  std::vector<EpisodeResult> back = Rows(2000, 2003);
+  back[2].episode = 1999;
+  ASSERT_TRUE((*store)->Begin().ok());
+  EXPECT_EQ((*store)->InsertEpisodes(2, back).status().code(), Status::Code::kInvalidArgument);
+  (*store)->Rollback();
+  EXPECT_EQ(QueryText(path, "SELECT COUNT(*) FROM episodes WHERE job_id = 2"), "50");
 }
 
 TEST(StoreTest, ResultsCarryTheLastEvaluationStored) {
@@ -910,6 +969,101 @@ TEST(StoreTest, AnEndedJobsResultsAreKeptOnItsRowAndAreWhatItsEpisodesGive) {
             "4");
   EXPECT_EQ(QueryText(old, "SELECT COUNT(*) FROM jobs WHERE total_seconds IS NOT NULL"), "0");
   EXPECT_EQ(Figures(old, 1), kept);
+}
+
+// Every episode and metric of `path`, through the reader, as text to the bit.
+std::string AllEpisodes(const std::string& path, int64_t jobs) {
+  auto reader = ResultsReader::Open(path);
+  EXPECT_TRUE(reader.ok()) << reader.status().message();
+  if (!reader.ok()) return "";
+  std::string out;
+  for (int64_t job = 1; job <= jobs; ++job) {
+    auto rows = (*reader)->Episodes(job);
+    EXPECT_TRUE(rows.ok()) << rows.status().message();
+    if (!rows.ok()) return "";
+    for (const EpisodeResult& r : *rows) {
+      out += fmt::format("{} {} {:a} {} {} {:a} {:a} {:a}", job, r.episode, r.total_reward, r.steps,
+                         r.reached_goal, r.epsilon, r.seconds, r.eval_reward);
+      auto metrics = r.metrics;  // a version-7 file gives them by name
+      std::sort(metrics.begin(), metrics.end());
+      for (const auto& [name, value] : metrics) out += fmt::format(" {}={:a}", name, value);
+      out += "\n";
+    }
+  }
+  return out;
+}
+
+// A version-7 file (episodes and their metrics a row each) is read as it is, and rewritten as
+// blocks, in one transaction, by the first writer to open it: the same episodes, to the bit.
+TEST(StoreTest, AVersionSevenFilesEpisodeRowsBecomeBlocksWithEveryValueAsItWas) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "v7.db").string();
+  {
+    auto store = Store::Open(path);
+    ASSERT_TRUE(store.ok());
+    Store& s = **store;
+    ASSERT_TRUE(s.CreateSweep(Sweep(), Jobs(3)).ok());
+    std::vector<EpisodeResult> rows = OddRows(0, 300);
+    for (EpisodeResult& r : rows) {
+      if (r.episode % 3 == 0)
+        r.metrics = {{"loss", 1.0 / (r.episode + 1)}, {"kl", -0.1 * r.episode - 1}};
+    }
+    ASSERT_TRUE(s.Begin().ok());
+    ASSERT_TRUE(s.InsertEpisodes(1, rows).ok());
+    ASSERT_TRUE(
+        s.InsertEpisodes(2, std::vector<EpisodeResult>(rows.begin(), rows.begin() + 40)).ok());
+    ASSERT_TRUE(
+        s.InsertEpisodes(2, std::vector<EpisodeResult>(rows.begin() + 200, rows.end())).ok());
+    ASSERT_TRUE(s.Commit().ok());
+    ASSERT_TRUE(s.MarkFinished(1, JobStatus::kDone, "", 2).ok());
+  }
+  const std::string expected = AllEpisodes(path, 3);
+  const auto figures = Figures(path, 1);
+  ASSERT_EQ(std::count(expected.begin(), expected.end(), '\n'), 300 + 40 + 100);
+  // The tables of version 7, filled from the views, in place of the blocks.
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    char* err = nullptr;
+    ASSERT_EQ(sqlite3_exec(db, R"sql(
+PRAGMA legacy_alter_table = ON;
+CREATE TABLE e7 (job_id INTEGER NOT NULL REFERENCES jobs(id), episode INTEGER NOT NULL,
+  total_reward REAL NOT NULL, steps INTEGER NOT NULL, reached_goal INTEGER NOT NULL,
+  epsilon REAL, seconds REAL NOT NULL, eval_reward REAL, PRIMARY KEY (job_id, episode))
+  WITHOUT ROWID;
+INSERT INTO e7 SELECT * FROM episodes;
+CREATE TABLE m7 (job_id INTEGER NOT NULL, episode INTEGER NOT NULL, name TEXT NOT NULL,
+  value REAL NOT NULL, PRIMARY KEY (job_id, episode, name)) WITHOUT ROWID;
+INSERT INTO m7 SELECT * FROM episode_metrics;
+DROP VIEW episodes; DROP VIEW episode_metrics; DROP TABLE episode_blocks;
+ALTER TABLE e7 RENAME TO episodes; ALTER TABLE m7 RENAME TO episode_metrics;
+PRAGMA user_version = 7;
+)sql",
+                           nullptr, nullptr, &err),
+              SQLITE_OK)
+        << err;
+    sqlite3_close(db);
+  }
+  EXPECT_EQ(QueryText(path, "SELECT type FROM sqlite_master WHERE name = 'episodes'"), "table");
+  EXPECT_EQ(AllEpisodes(path, 3), expected) << "read as it is";
+  EXPECT_EQ(Figures(path, 1), figures);
+  EXPECT_EQ(QueryText(path, "PRAGMA user_version"), "7");
+  {
+    auto upgraded = Store::Open(path);
+    ASSERT_TRUE(upgraded.ok()) << upgraded.status().message();
+  }
+  EXPECT_EQ(QueryText(path, "PRAGMA user_version"), std::to_string(kSchemaVersion));
+  EXPECT_EQ(QueryText(path,
+                      "SELECT group_concat(type || ' ' || name, ', ') FROM (SELECT type, name FROM "
+                      "sqlite_master WHERE name LIKE 'episode%' ORDER BY name)"),
+            "table episode_blocks, view episode_metrics, view episodes");
+  // Job 2's gap stays a gap: two runs, in blocks of at most the bound.
+  EXPECT_EQ(QueryText(path,
+                      "SELECT group_concat(first_episode || '+' || episodes) FROM episode_blocks "
+                      "WHERE job_id = 2"),
+            "0+40,200+100");
+  EXPECT_EQ(AllEpisodes(path, 3), expected) << "rewritten as blocks";
+  EXPECT_EQ(Figures(path, 1), figures);
 }
 
 }  // namespace

@@ -518,14 +518,14 @@ def paged_check(driver, tmp, copies=1000):
     copied = ", ".join("id + k.n * 200" if c == "id" else "idx + k.n * 200" if c == "idx" else
                        "seed + k.n * 1000003" if c == "seed" else c for c in columns)
     ep_columns = ", ".join("job_id + k.n * 200" if r[1] == "job_id" else r[1]
-                           for r in conn.execute("PRAGMA table_info(episodes)"))
+                           for r in conn.execute("PRAGMA table_info(episode_blocks)"))
     copies_cte = "WITH RECURSIVE k(n) AS (SELECT 1 UNION ALL SELECT n + 1 FROM k WHERE n < %d) " % (
         copies - 1)
     conn.executescript(
         "BEGIN;"
         + copies_cte + "INSERT INTO jobs (%s) SELECT %s FROM (SELECT * FROM jobs WHERE id <= 200), k;"
         % (", ".join(columns), copied)
-        + copies_cte + "INSERT INTO episodes SELECT %s FROM (SELECT * FROM episodes WHERE job_id <= 200), k;"
+        + copies_cte + "INSERT INTO episode_blocks SELECT %s FROM (SELECT * FROM episode_blocks WHERE job_id <= 200), k;"
         % ep_columns
         + "UPDATE sweeps SET jobs = %d;" % (200 * copies)
         + "DELETE FROM job_counts; INSERT INTO job_counts (sweep_id, status, jobs, episodes, started,"

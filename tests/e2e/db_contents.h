@@ -15,7 +15,8 @@ namespace mcsweep::test {
 
 // Every row of every table of `db` (read through SQLite's backup, so a coordinator's WAL is in
 // it), wall times (and the worker that ran each job, and its attempts: a worker lost under load
-// runs it again, equal) left out: what "the same database" means.
+// runs it again, equal) left out: what "the same database" means. Episodes are compared one by
+// one, through the views: how a job's are cut into blocks follows when its worker's batches went.
 inline std::string Contents(const std::string& db) {
   sqlite3* from = nullptr;
   sqlite3* s = nullptr;
@@ -34,7 +35,7 @@ inline std::string Contents(const std::string& db) {
           // (total_seconds is the sum of its episodes' seconds: 0 once they are, where kept.)
           "UPDATE jobs SET worker = NULL, started_at = NULL, finished_at = NULL, attempts = 0, "
           "total_seconds = 0 * total_seconds;"
-          "UPDATE sweeps SET created_at = 0; UPDATE episodes SET seconds = 0;"
+          "UPDATE sweeps SET created_at = 0;"
           "UPDATE models SET saved_at = 0; UPDATE checkpoints SET saved_at = 0;"
           "UPDATE search_ends SET at = 0; UPDATE job_retries SET retried_at = 0;",
           nullptr, nullptr, nullptr),
@@ -42,13 +43,21 @@ inline std::string Contents(const std::string& db) {
       << sqlite3_errmsg(s);
   std::string out;
   sqlite3_stmt* tables = nullptr;
-  sqlite3_prepare_v2(s, "SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name", -1,
-                     &tables, nullptr);
+  sqlite3_prepare_v2(s,
+                     "SELECT name, CASE name WHEN 'episodes' THEN 'SELECT job_id, episode, "
+                     "total_reward, steps, reached_goal, epsilon, 0, eval_reward FROM episodes' "
+                     "ELSE 'SELECT * FROM ' || name END FROM sqlite_master WHERE (type = 'table' "
+                     "AND name <> 'episode_blocks') OR (type = 'view' AND name IN ('episodes', "
+                     "'episode_metrics')) ORDER BY name",
+                     -1, &tables, nullptr);
   while (sqlite3_step(tables) == SQLITE_ROW) {
     const std::string name = reinterpret_cast<const char*>(sqlite3_column_text(tables, 0));
+    const std::string select = reinterpret_cast<const char*>(sqlite3_column_text(tables, 1));
     out += "## " + name + "\n";
     sqlite3_stmt* rows = nullptr;
-    sqlite3_prepare_v2(s, ("SELECT * FROM " + name + " ORDER BY 1, 2").c_str(), -1, &rows, nullptr);
+    sqlite3_prepare_v2(
+        s, (select + (name == "episode_metrics" ? " ORDER BY 1, 2, 3" : " ORDER BY 1, 2")).c_str(),
+        -1, &rows, nullptr);
     while (sqlite3_step(rows) == SQLITE_ROW) {
       for (int c = 0; c < sqlite3_column_count(rows); ++c) {
         const unsigned char* v = sqlite3_column_text(rows, c);

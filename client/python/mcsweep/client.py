@@ -319,7 +319,7 @@ class _Database:
         return row[0] if row and row[0] is not None else float("nan")
 
     def _has_metrics(self):
-        return self.db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND "
+        return self.db.execute("SELECT 1 FROM sqlite_master WHERE type IN ('table', 'view') AND "
                                "name = 'episode_metrics'").fetchone() is not None
 
     def artifact(self, job_id):
