@@ -41,6 +41,13 @@ double WallClock() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
+google::protobuf::ArenaOptions Coordinator::RoundArenaOptions(char* block) {
+  google::protobuf::ArenaOptions options;
+  options.initial_block = block;
+  options.initial_block_size = kRoundBlockBytes;
+  return options;
+}
+
 Coordinator::Coordinator(TransportContext& ctx, Store& store, AlgorithmParams algorithms,
                          CoordinatorOptions options, std::function<double()> clock)
     : store_(store),

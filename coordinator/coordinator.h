@@ -211,7 +211,12 @@ class Coordinator {
   };
   static constexpr double kRateWindow = 5.0;
   std::deque<StoredRound> stored_;
-  google::protobuf::Arena round_arena_;
+  // round_arena_'s first block, which its resets keep: a round's batches decode into memory
+  // already there (before, every round grew the heap again).
+  static constexpr size_t kRoundBlockBytes = 4 << 20;
+  static google::protobuf::ArenaOptions RoundArenaOptions(char* block);
+  std::unique_ptr<char[]> round_block_{new char[kRoundBlockBytes]};
+  google::protobuf::Arena round_arena_{RoundArenaOptions(round_block_.get())};
   struct HeldAck {
     RouterMessage to;  // without its payload
     int64_t job_id = 0;

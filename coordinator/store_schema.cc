@@ -218,6 +218,9 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
   if (!store->scheduler_columns_) MCSWEEP_RETURN_IF_ERROR(store->UpgradeFrom1());
   if (!summary_columns) MCSWEEP_RETURN_IF_ERROR(store->AddSummaryColumns());
   if (file->episode_rows) MCSWEEP_RETURN_IF_ERROR(store->UpgradeToBlocks());
+  // A new file's pages are 16 KiB: a block of 100 episodes (about 4 KB of text) fits a page with
+  // others, where a 4 KiB page spilled each into an overflow page of its own.
+  if (file->empty) MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA page_size = 16384"));
   MCSWEEP_RETURN_IF_ERROR(store->MarkOurs());
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL"));
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));

@@ -8,10 +8,14 @@
 #include <spdlog/spdlog.h>
 #include <sqlite3.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
 #include <thread>
 
 #include "common/database/episode_blocks.h"
@@ -60,6 +64,24 @@ std::vector<EpisodeResult> BatchRows(int64_t first) {
     rows[r].seconds = SecondsAt(first + r);
   }
   return rows;
+}
+
+// The threads of this process now, by id.
+std::set<pid_t> Threads() {
+  std::set<pid_t> out;
+  for (const auto& e : std::filesystem::directory_iterator("/proc/self/task")) {
+    out.insert(static_cast<pid_t>(std::stol(e.path().filename().string())));
+  }
+  return out;
+}
+
+// The CPU seconds thread `tid` of this process has used, from its CPU clock (the clock id
+// pthread_getcpuclockid makes of a thread's id).
+double ThreadSeconds(pid_t tid) {
+  const clockid_t clock = static_cast<clockid_t>((~static_cast<unsigned>(tid) << 3) | 6);
+  timespec t{};
+  if (clock_gettime(clock, &t) != 0) return 0;
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 // The limit of a row an episode (the shape of schema 7 and before): the same episodes through
@@ -125,6 +147,7 @@ void BM_BareSqliteBlockInsert(benchmark::State& state) {
                      -1, &ins, nullptr);
   int64_t episode = 0;
   EpisodeBlockText text;
+  const double cpu0 = ThreadSeconds(gettid());
   const auto bind = [&ins](int i, const std::string& t) {
     sqlite3_bind_text(ins, i, t.data(), static_cast<int>(t.size()), SQLITE_STATIC);
   };
@@ -151,7 +174,10 @@ void BM_BareSqliteBlockInsert(benchmark::State& state) {
   }
   sqlite3_finalize(ins);
   sqlite3_close(db);
-  state.SetItemsProcessed(state.iterations() * kStreams * kBatchesPerStream * kRowsPerBatch);
+  const int64_t episodes = state.iterations() * kStreams * kBatchesPerStream * kRowsPerBatch;
+  state.SetItemsProcessed(episodes);
+  // One thread does it all: its rate on a core of its own.
+  state.counters["per_core"] = static_cast<double>(episodes) / (ThreadSeconds(gettid()) - cpu0);
 }
 BENCHMARK(BM_BareSqliteBlockInsert)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -233,20 +259,30 @@ class Stream {
 
 // Streams of episodes into a real coordinator (TCP, its store): a built-in trainer's, or with
 // `metrics` named metrics a user's program's (its episodes checked as a program's, its metrics
-// stored in episode_metrics).
+// stored with them). The coordinator has a ZeroMQ context of its own, so that its threads (its
+// loop and its I/O thread) are told apart from the streams': the counter `per_core` is the
+// episodes stored for each CPU second those threads used, the rate of a coordinator on a core of
+// its own, with the simulated workers elsewhere.
 void StoreEpisodeStreams(benchmark::State& state, int metrics) {
   test::TempDir dir;
   auto store = Store::Open((dir.path() / "coord.db").string());
-  TransportContext ctx;
-  Coordinator coordinator(ctx, **store, Algorithms(), CoordinatorOptions{});
+  const std::set<pid_t> before = Threads();
+  TransportContext coordinator_ctx;
+  Coordinator coordinator(coordinator_ctx, **store, Algorithms(), CoordinatorOptions{});
   const std::string endpoint = *coordinator.Bind("tcp://127.0.0.1:*");
+  std::atomic<bool> stop{false};
+  std::thread loop([&] { (void)coordinator.Run(stop); });
+  pthread_setname_np(loop.native_handle(), "coordinator");  // as profilers show it
+  std::vector<pid_t> coordinator_threads;
+  for (pid_t t : Threads()) {
+    if (!before.count(t)) coordinator_threads.push_back(t);
+  }
+  TransportContext ctx;
   // One long job per stream.
   const std::string spec =
       std::string(metrics > 0 ? "name: bench\nalgorithm: program\nprogram: bench\n"
                               : "name: bench\nalgorithm: qlearning\n") +
       "episodes: 100000000\nrepeats: " + std::to_string(kStreams) + "\n";
-  std::atomic<bool> stop{false};
-  std::thread loop([&] { (void)coordinator.Run(stop); });
   wire::Envelope submit;
   submit.mutable_submit()->set_spec_yaml(spec);
   (void)Request(ctx, endpoint, submit, 10000);
@@ -257,6 +293,12 @@ void StoreEpisodeStreams(benchmark::State& state, int metrics) {
   for (auto& s : streams) {
     if (!s->Assigned(10000)) state.SkipWithError("no assignment");
   }
+  const auto coordinator_seconds = [&coordinator_threads] {
+    double sum = 0;
+    for (pid_t t : coordinator_threads) sum += ThreadSeconds(t);
+    return sum;
+  };
+  const double cpu_before = coordinator_seconds();
   for (auto _ : state) {
     std::vector<std::thread> senders;
     for (auto& s : streams) {
@@ -267,9 +309,14 @@ void StoreEpisodeStreams(benchmark::State& state, int metrics) {
     }
     for (auto& t : senders) t.join();
   }
+  const double cpu = coordinator_seconds() - cpu_before;
   stop = true;
   loop.join();
-  state.SetItemsProcessed(state.iterations() * kStreams * kBatchesPerStream * kRowsPerBatch);
+  const double episodes =
+      static_cast<double>(state.iterations() * kStreams * kBatchesPerStream * kRowsPerBatch);
+  state.SetItemsProcessed(static_cast<int64_t>(episodes));
+  state.counters["per_core"] = cpu > 0 ? episodes / cpu : 0;
+  state.counters["coordinator_cpu_s"] = cpu;
 }
 
 void BM_CoordinatorStoresEpisodeStreams(benchmark::State& state) { StoreEpisodeStreams(state, 0); }
@@ -522,6 +569,9 @@ int main(int argc, char** argv) {
       {
           {"coordinator episodes/s / bare SQLite block insert",
            "BM_CoordinatorStoresEpisodeStreams/real_time", "BM_BareSqliteBlockInsert/real_time"},
+          {"coordinator episodes per CPU second of its threads / bare block insert's of its one",
+           "BM_CoordinatorStoresEpisodeStreams/real_time", "BM_BareSqliteBlockInsert/real_time",
+           "per_core"},
           {"coordinator episodes/s / bare SQLite row-an-episode insert (schema 7's limit)",
            "BM_CoordinatorStoresEpisodeStreams/real_time", "BM_BareSqliteBatchedInsert/real_time"},
           {"CPU-bound sweep: 2 worker threads / 1", "BM_CpuBoundSweepOnThreads/2/real_time",
