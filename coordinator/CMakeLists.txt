@@ -18,6 +18,7 @@ add_library(mcsweep_coordinator
   store_pbt.cc
   store_search.cc
   store_schema.cc
+  wal_checkpointer.cc
 )
 add_library(mcsweep::coordinator ALIAS mcsweep_coordinator)
 mcsweep_target_defaults(mcsweep_coordinator)

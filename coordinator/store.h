@@ -8,21 +8,23 @@
 //   sweeps(id, name, algorithm, spec, spec_hash, jobs, episodes_per_job, created_at, status)
 //   jobs(id, sweep_id, idx, params, seed, status, attempts, worker, started_at, finished_at,
 //        episodes, error, rung, reason)
-//   episodes(job_id, episode, total_reward, steps, reached_goal, epsilon, seconds, eval_reward)
+//   episode_blocks(job_id, first_episode, episodes, total_reward, steps, reached_goal, epsilon,
+//                  seconds, eval_reward, metrics): a job's episodes a run at a time
+//                  (common/database/episode_blocks.h), and the views episodes and
+//                  episode_metrics of one row an episode
 //   checkpoints(job_id, episodes, data, saved_at): a job's latest, until it ends
 //   pbt_lineage(sweep_id, job_id, generation, episode, member, parent_job_id, parent_member,
 //               params, score): population-based training's decisions
 //   models(job_id, episodes, data, saved_at): a job's trained agent, as its `models:` rule keeps
 //   evaluations, evaluation_episodes: what `mcsweep evaluate` measured of stored models
-//   episode_metrics(job_id, episode, name, value): a user's program's named metrics
 //   objectives(sweep_id, position, kind, metric, mode, last_episodes, over_seeds): what ranks a
 //   sweep, and the job_scores view of each job's value (common/database/objective_sql.h)
 //
 // Writes go through prepared statements in explicit transactions opened with BEGIN IMMEDIATE, so
-// a batch of episode rows costs one commit. Episode inserts ignore rows already stored, which
-// makes a resent batch harmless. SQLite errors become Status values, as in the read model's and
-// the database file's code (common/database/).
-// A Store is used by one thread at a time.
+// a round of episode batches costs one commit, and a batch one row. Episode inserts skip what is
+// stored already, which makes a resent batch harmless. The WAL is checkpointed from a thread of
+// its own (coordinator/wal_checkpointer.h). SQLite errors become Status values, as in the read
+// model's and the database file's code (common/database/). A Store is used by one thread at a time.
 #ifndef MCSWEEP_COORDINATOR_STORE_H_
 #define MCSWEEP_COORDINATOR_STORE_H_
 
@@ -42,6 +44,7 @@
 #include "common/status.h"
 #include "common/sweep_expansion.h"
 #include "common/sweep_spec.h"
+#include "coordinator/wal_checkpointer.h"
 #include "proto/mcsweep.pb.h"
 
 struct sqlite3;
@@ -269,6 +272,8 @@ class Store : public ResultsReader {
   sqlite3_stmt* blocks_before_ = nullptr;
   sqlite3_stmt* add_episode_count_ = nullptr;
   EpisodeBlockText block_text_;  // reused: a batch's columns are written into the same buffers
+  // Checkpoints the WAL beside the writer (none for an in-memory database).
+  std::unique_ptr<WalCheckpointer> checkpointer_;
   std::function<bool(std::string_view)> fail_;
 };
 

@@ -224,6 +224,10 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
   MCSWEEP_RETURN_IF_ERROR(store->MarkOurs());
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL"));
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));
+  // The WAL is checkpointed by a thread of its own (WalCheckpointer); the writer does it only if
+  // that falls behind by 16,384 pages, and a WAL that grew is cut back to 64 MiB once reused.
+  MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA wal_autocheckpoint = 16384"));
+  MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_size_limit = 67108864"));
   MCSWEEP_RETURN_IF_ERROR(store->Exec(WithJobsTable(kSchemaTemplate).c_str()));
   MCSWEEP_RETURN_IF_ERROR(store->Exec(kModelTablesSql));
   MCSWEEP_RETURN_IF_ERROR(store->Exec(kEpisodeBlocksSql));
@@ -245,6 +249,11 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
       &store->add_episode_count_,
       "UPDATE jobs SET episodes = episodes + ?, last100_mean = NULL, best_reward = NULL, "
       "total_seconds = NULL, last_eval = NULL WHERE id = ?"));
+  if (path != ":memory:") {
+    auto checkpointer = WalCheckpointer::Start(path);
+    if (!checkpointer.ok()) return checkpointer.status();
+    store->checkpointer_ = std::move(*checkpointer);
+  }
   return store;
 }
 

@@ -206,7 +206,10 @@ class Stream {
     }
     return false;
   }
-  void SendBatches(int n) {
+  // Encodes the next `n` batches, to be sent by SendPrepared: a worker's cost of making them is
+  // not the coordinator's, and is left out of the timing.
+  void PrepareBatches(int n) {
+    prepared_.clear();
     for (int b = 0; b < n; ++b) {
       wire::Envelope e;
       wire::EpisodeBatch* batch = e.mutable_batch();
@@ -232,9 +235,12 @@ class Stream {
           ep->set_epsilon(EpsilonAt(next_episode_ - 1));
         }
       }
-      socket_.Send(EncodeEnvelope(e));
+      prepared_.push_back(EncodeEnvelope(e));
     }
-    pending_ += n;
+  }
+  void SendPrepared() {
+    for (const std::string& frame : prepared_) socket_.Send(frame);
+    pending_ += static_cast<int>(prepared_.size());
   }
   // Receives acks until none are pending; false on timeout.
   bool AwaitAcks(int timeout_ms) {
@@ -255,18 +261,19 @@ class Stream {
   int64_t next_episode_ = 0;
   int pending_ = 0;
   int metrics_ = 0;
+  std::vector<std::string> prepared_;
 };
 
 // Streams of episodes into a real coordinator (TCP, its store): a built-in trainer's, or with
 // `metrics` named metrics a user's program's (its episodes checked as a program's, its metrics
 // stored with them). The coordinator has a ZeroMQ context of its own, so that its threads (its
-// loop and its I/O thread) are told apart from the streams': the counter `per_core` is the
-// episodes stored for each CPU second those threads used, the rate of a coordinator on a core of
-// its own, with the simulated workers elsewhere.
+// loop, its I/O thread, its store's checkpointer) are told apart from the streams': `per_core` is
+// the episodes stored for each CPU second those threads used, the rate of a coordinator on a core
+// of its own, with the simulated workers elsewhere.
 void StoreEpisodeStreams(benchmark::State& state, int metrics) {
   test::TempDir dir;
+  const std::set<pid_t> before = Threads();  // the store's WAL checkpointer is the coordinator's
   auto store = Store::Open((dir.path() / "coord.db").string());
-  const std::set<pid_t> before = Threads();
   TransportContext coordinator_ctx;
   Coordinator coordinator(coordinator_ctx, **store, Algorithms(), CoordinatorOptions{});
   const std::string endpoint = *coordinator.Bind("tcp://127.0.0.1:*");
@@ -300,10 +307,13 @@ void StoreEpisodeStreams(benchmark::State& state, int metrics) {
   };
   const double cpu_before = coordinator_seconds();
   for (auto _ : state) {
+    state.PauseTiming();
+    for (auto& s : streams) s->PrepareBatches(kBatchesPerStream);
+    state.ResumeTiming();
     std::vector<std::thread> senders;
     for (auto& s : streams) {
       senders.emplace_back([&s] {
-        s->SendBatches(kBatchesPerStream);
+        s->SendPrepared();
         s->AwaitAcks(30000);
       });
     }

@@ -8,9 +8,11 @@
 #include <sys/ioctl.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "common/database/database_file.h"
 #include "common/sweep_expansion.h"
@@ -221,6 +223,30 @@ TEST(StoreTest, BatchesThatOverlapOrLeaveGapsStoreEachEpisodeInOneBlockOnly) {
   EXPECT_EQ((*store)->InsertEpisodes(2, back).status().code(), Status::Code::kInvalidArgument);
   (*store)->Rollback();
   EXPECT_EQ(QueryText(path, "SELECT COUNT(*) FROM episodes WHERE job_id = 2"), "50");
+}
+
+// The WAL is copied into the database file by the store's checkpointer thread, not by the
+// writer's commits (which would do it only past 16,384 pages): the file grows while the writer
+// only appends.
+TEST(StoreTest, TheWalIsCheckpointedBesideTheWriter) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "wal.db").string();
+  auto store = Store::Open(path);
+  ASSERT_TRUE(store.ok());
+  ASSERT_TRUE((*store)->CreateSweep(Sweep(), Jobs(1)).ok());
+  const auto file_bytes = [&path] { return std::filesystem::file_size(path); };
+  const auto before = file_bytes();
+  for (int b = 0; b < 40; ++b) {  // about 40 pages of blocks, a commit each
+    ASSERT_TRUE((*store)->Begin().ok());
+    ASSERT_TRUE((*store)->InsertEpisodes(1, Rows(b * 400, b * 400 + 400)).ok());
+    ASSERT_TRUE((*store)->Commit().ok());
+  }
+  for (int i = 0; i < 250 && file_bytes() == before; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_GT(file_bytes(), before) << "no checkpoint copied the WAL into the file within 5 s";
+  // What it copied is what was committed: a second connection reads the file as the writer does.
+  EXPECT_EQ(QueryText(path, "SELECT COUNT(*) FROM episodes"), "16000");
 }
 
 TEST(StoreTest, ResultsCarryTheLastEvaluationStored) {
