@@ -24,7 +24,7 @@ struct EpisodeResult {
   double seconds = 0.0;           // wall time of the episode; the only non-deterministic field
   double eval_reward = std::nan("");  // mean greedy-evaluation reward; NaN where none ran
   // A user's program's named metrics (docs/programs.md), in its line's order; none for the
-  // built-in trainers. Stored with the episode (the episode_metrics table).
+  // built-in trainers. Stored with the episode, in its block (the episode_metrics view).
   std::vector<std::pair<std::string, double>> metrics;
 };
 

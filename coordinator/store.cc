@@ -465,7 +465,7 @@ StatusOr<std::vector<JobRecord>> Store::RetryFailed(int64_t sweep_id,
 }
 
 Status Store::SetDevices(int64_t job_id, const std::string& devices) {
-  Stmt s(db_, "INSERT OR REPLACE INTO job_devices (job_id, devices) VALUES (?, ?)");
+  Stmt s(*statements_, "INSERT OR REPLACE INTO job_devices (job_id, devices) VALUES (?, ?)");
   if (!s.ok()) return Error("set devices");
   s.Int(1, job_id);
   s.Text(2, devices);
@@ -474,7 +474,7 @@ Status Store::SetDevices(int64_t job_id, const std::string& devices) {
 }
 
 StatusOr<JobRecord> Store::GetJob(int64_t job_id) {
-  Stmt s(db_, (JobColumns(scheduler_columns_) + "WHERE j.id = ?").c_str());
+  Stmt s(*statements_, (JobColumns(scheduler_columns_) + "WHERE j.id = ?").c_str());
   if (!s.ok()) return Error("get job");
   s.Int(1, job_id);
   if (s.Step() != SQLITE_ROW) return Status::NotFound("no job " + std::to_string(job_id));
@@ -483,9 +483,9 @@ StatusOr<JobRecord> Store::GetJob(int64_t job_id) {
 
 Status Store::MarkRunning(int64_t job_id, const std::string& worker, int64_t attempt, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark running"));
-  Stmt s(db_, "UPDATE jobs SET status = " + SqlName(JobStatus::kRunning) +
-                  ", worker = ?, attempts = ?, "
-                  "started_at = COALESCE(started_at, ?) WHERE id = ?");
+  Stmt s(*statements_, "UPDATE jobs SET status = " + SqlName(JobStatus::kRunning) +
+                           ", worker = ?, attempts = ?, "
+                           "started_at = COALESCE(started_at, ?) WHERE id = ?");
   s.Text(1, worker);
   s.Int(2, attempt);
   s.Real(3, now);
@@ -495,8 +495,8 @@ Status Store::MarkRunning(int64_t job_id, const std::string& worker, int64_t att
 
 Status Store::MarkQueued(int64_t job_id, int64_t attempts) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark queued"));
-  Stmt s(db_, "UPDATE jobs SET status = " + SqlName(JobStatus::kQueued) +
-                  ", worker = NULL, attempts = ? WHERE id = ?");
+  Stmt s(*statements_, "UPDATE jobs SET status = " + SqlName(JobStatus::kQueued) +
+                           ", worker = NULL, attempts = ? WHERE id = ?");
   s.Int(1, attempts);
   s.Int(2, job_id);
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark queued");
@@ -517,8 +517,8 @@ std::string KeepResults() {
 
 Status Store::MarkFinished(int64_t job_id, JobStatus status, const std::string& error, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark finished"));
-  Stmt s(db_, "UPDATE jobs SET status = ?, error = NULLIF(?, ''), finished_at = ?" + KeepResults() +
-                  " WHERE id = ?");
+  Stmt s(*statements_, "UPDATE jobs SET status = ?, error = NULLIF(?, ''), finished_at = ?" +
+                           KeepResults() + " WHERE id = ?");
   s.Text(1, std::string(JobStatusName(status)));
   s.Text(2, error);
   s.Real(3, now);
@@ -530,8 +530,8 @@ Status Store::MarkFinished(int64_t job_id, JobStatus status, const std::string& 
 
 Status Store::MarkPaused(int64_t job_id, int rung) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark paused"));
-  Stmt s(db_, "UPDATE jobs SET status = " + SqlName(JobStatus::kPaused) + ", rung = ?" +
-                  KeepResults() + " WHERE id = ?");
+  Stmt s(*statements_, "UPDATE jobs SET status = " + SqlName(JobStatus::kPaused) + ", rung = ?" +
+                           KeepResults() + " WHERE id = ?");
   s.Int(1, rung);
   s.Int(2, job_id);
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("mark paused");
@@ -539,8 +539,9 @@ Status Store::MarkPaused(int64_t job_id, int rung) {
 
 Status Store::MarkStopped(int64_t job_id, int rung, const std::string& reason, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark stopped"));
-  Stmt s(db_, "UPDATE jobs SET status = " + SqlName(JobStatus::kStopped) +
-                  ", rung = ?, reason = ?, finished_at = ?" + KeepResults() + " WHERE id = ?");
+  Stmt s(*statements_, "UPDATE jobs SET status = " + SqlName(JobStatus::kStopped) +
+                           ", rung = ?, reason = ?, finished_at = ?" + KeepResults() +
+                           " WHERE id = ?");
   s.Int(1, rung);
   s.Text(2, reason);
   s.Real(3, now);
@@ -551,12 +552,12 @@ Status Store::MarkStopped(int64_t job_id, int rung, const std::string& reason, d
 
 Status Store::Ended(int64_t job_id, bool keep_checkpoint) {
   if (!keep_checkpoint) {
-    Stmt drop(db_, "DELETE FROM checkpoints WHERE job_id = ?");
+    Stmt drop(*statements_, "DELETE FROM checkpoints WHERE job_id = ?");
     drop.Int(1, job_id);
     if (drop.Step() != SQLITE_DONE) return Error("drop checkpoint");
   }
   // A sweep whose jobs have all ended is done.
-  Stmt sweep(db_,
+  Stmt sweep(*statements_,
              "UPDATE sweeps SET status = " + SqlName(SweepStatus::kDone) +
                  " WHERE id = (SELECT sweep_id FROM jobs WHERE id = ?) AND status = " +
                  SqlName(SweepStatus::kActive) +
@@ -569,8 +570,8 @@ Status Store::Ended(int64_t job_id, bool keep_checkpoint) {
 
 Status Store::MarkSweepCancelled(int64_t sweep_id) {
   MCSWEEP_RETURN_IF_ERROR(Injected("mark sweep cancelled"));
-  Stmt s(db_, "UPDATE sweeps SET status = " + SqlName(SweepStatus::kCancelled) +
-                  " WHERE id = ? AND status = " + SqlName(SweepStatus::kActive));
+  Stmt s(*statements_, "UPDATE sweeps SET status = " + SqlName(SweepStatus::kCancelled) +
+                           " WHERE id = ? AND status = " + SqlName(SweepStatus::kActive));
   s.Int(1, sweep_id);
   return s.Step() == SQLITE_DONE ? Status::Ok() : Error("cancel sweep");
 }

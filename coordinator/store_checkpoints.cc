@@ -9,7 +9,7 @@ namespace mcsweep {
 
 Status Store::PutCheckpoint(int64_t job_id, int64_t episodes, const std::string& data, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("put checkpoint"));
-  Stmt s(db_,
+  Stmt s(*statements_,
          "INSERT OR REPLACE INTO checkpoints (job_id, episodes, data, saved_at) "
          "VALUES (?, ?, ?, ?)");
   s.Int(1, job_id);
@@ -34,7 +34,7 @@ StatusOr<std::optional<std::pair<int64_t, std::string>>> Store::GetCheckpoint(in
 
 Status Store::PutModel(int64_t job_id, int64_t episodes, const std::string& data, double now) {
   MCSWEEP_RETURN_IF_ERROR(Injected("put model"));
-  Stmt s(db_,
+  Stmt s(*statements_,
          "INSERT OR REPLACE INTO models (job_id, episodes, data, saved_at) VALUES (?, ?, ?, ?)");
   s.Int(1, job_id);
   s.Int(2, episodes);
@@ -46,7 +46,7 @@ Status Store::PutModel(int64_t job_id, int64_t episodes, const std::string& data
 Status Store::DropModels(const std::vector<int64_t>& job_ids) {
   if (job_ids.empty()) return Status::Ok();
   MCSWEEP_RETURN_IF_ERROR(Begin());
-  Stmt s(db_, "DELETE FROM models WHERE job_id = ?");
+  Stmt s(*statements_, "DELETE FROM models WHERE job_id = ?");
   for (const int64_t id : job_ids) {
     s.Reset();
     s.Int(1, id);

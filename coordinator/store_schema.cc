@@ -218,9 +218,11 @@ StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
   if (!store->scheduler_columns_) MCSWEEP_RETURN_IF_ERROR(store->UpgradeFrom1());
   if (!summary_columns) MCSWEEP_RETURN_IF_ERROR(store->AddSummaryColumns());
   if (file->episode_rows) MCSWEEP_RETURN_IF_ERROR(store->UpgradeToBlocks());
-  // A new file's pages are 16 KiB: a block of 100 episodes (about 4 KB of text) fits a page with
-  // others, where a 4 KiB page spilled each into an overflow page of its own.
-  if (file->empty) MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA page_size = 16384"));
+  // A new file's pages are 8 KiB: most 100-episode blocks (about 4 KB of text) then fit a page
+  // beside others, where a 4 KiB page spilled each into an overflow page of its own (episode
+  // streams 2.02M-2.04M/s with 4 KiB pages, 2.13M-2.14M with 8, 2.28M-2.40M with 16). 16 KiB
+  // pages made each small commit write more: short jobs went from 0.75 to 0.63 of the bare loop.
+  if (file->empty) MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA page_size = 8192"));
   MCSWEEP_RETURN_IF_ERROR(store->MarkOurs());
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL"));
   MCSWEEP_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=NORMAL"));

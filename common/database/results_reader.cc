@@ -54,9 +54,13 @@ ResultsReader::ResultsReader(sqlite3* db, std::string path, bool scheduler_colum
       path_(std::move(path)),
       scheduler_columns_(scheduler_columns),
       summary_columns_(summary_columns),
-      layout_(HasTable("episode_blocks") ? EpisodeLayout::kBlocks : EpisodeLayout::kRows) {}
+      layout_(HasTable("episode_blocks") ? EpisodeLayout::kBlocks : EpisodeLayout::kRows),
+      statements_(std::make_unique<StatementCache>(db)) {}
 
-ResultsReader::~ResultsReader() { sqlite3_close(db_); }
+ResultsReader::~ResultsReader() {
+  statements_.reset();  // its statements before the connection
+  sqlite3_close(db_);
+}
 
 Status ResultsReader::Error(const std::string& what) const {
   return Status::IoError(what + ": " + sqlite3_errmsg(db_));
@@ -837,8 +841,7 @@ StatusOr<std::vector<double>> ResultsReader::FinalScores(int64_t job_id,
   if (std::all_of(objectives.begin(), objectives.end(), InHand)) {
     // Results()' own two figures for one job: the same rows, the same sums.
     const JobResultsSql r = JobResultsOf("?1", layout_);
-    const std::string sql = "SELECT " + r.last100_mean + ", " + r.last_eval;
-    Stmt s(db_, sql.c_str());
+    Stmt s(*statements_, "SELECT " + r.last100_mean + ", " + r.last_eval);
     if (!s.ok()) return Error("final scores");
     s.Int(1, job_id);
     if (s.Step() != SQLITE_ROW) return Error("final scores");

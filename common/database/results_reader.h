@@ -25,6 +25,7 @@ struct sqlite3;
 
 namespace mcsweep {
 class Stmt;
+class StatementCache;
 }  // namespace mcsweep
 
 namespace mcsweep {
@@ -211,6 +212,8 @@ class ResultsReader {
   bool summary_columns_ = true;
   // How its episodes are stored (the store sets it again once it has upgraded a file).
   EpisodeLayout layout_ = EpisodeLayout::kBlocks;
+  // The statements run for every job (its start and end, its scores), prepared once.
+  std::unique_ptr<StatementCache> statements_;
 };
 
 }  // namespace mcsweep

@@ -8,17 +8,63 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <unordered_map>
 
 #include "common/job_status.h"
 
 namespace mcsweep {
 
-// For the queries that are not on the hot path.
+// The statements a connection runs again and again, each prepared once: preparing one with a
+// subquery or a trigger behind it costs more than running it (a job's end, before: a quarter of
+// the coordinator's time between short jobs). Cleared before its connection closes.
+class StatementCache {
+ public:
+  explicit StatementCache(sqlite3* db) : db_(db) {}
+  ~StatementCache() { Clear(); }
+  StatementCache(const StatementCache&) = delete;
+  StatementCache& operator=(const StatementCache&) = delete;
+  // The statement of `sql`, prepared the first time it is asked for; nullptr (and *rc its error)
+  // when it does not prepare.
+  sqlite3_stmt* Get(const std::string& sql, int* rc) {
+    auto it = cache_.find(sql);
+    if (it == cache_.end()) {
+      sqlite3_stmt* s = nullptr;
+      *rc = sqlite3_prepare_v3(db_, sql.c_str(), -1, SQLITE_PREPARE_PERSISTENT, &s, nullptr);
+      if (*rc != SQLITE_OK) return nullptr;
+      it = cache_.emplace(sql, s).first;
+    }
+    *rc = SQLITE_OK;
+    return it->second;
+  }
+  void Clear() {
+    for (auto& [sql, s] : cache_) sqlite3_finalize(s);
+    cache_.clear();
+  }
+
+ private:
+  sqlite3* db_;
+  std::unordered_map<std::string, sqlite3_stmt*> cache_;
+};
+
+// For the queries that are not on the hot path; from a StatementCache for those that are (reset
+// and unbound at scope exit instead of freed).
 class Stmt {
  public:
   Stmt(sqlite3* db, const char* sql) { rc_ = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr); }
   Stmt(sqlite3* db, const std::string& sql) : Stmt(db, sql.c_str()) {}
-  ~Stmt() { sqlite3_finalize(stmt_); }
+  Stmt(StatementCache& cache, const std::string& sql) : borrowed_(true) {
+    stmt_ = cache.Get(sql, &rc_);
+  }
+  ~Stmt() {
+    if (!borrowed_) {
+      sqlite3_finalize(stmt_);
+    } else if (stmt_ != nullptr) {
+      sqlite3_reset(stmt_);
+      sqlite3_clear_bindings(stmt_);
+    }
+  }
+  Stmt(const Stmt&) = delete;
+  Stmt& operator=(const Stmt&) = delete;
   bool ok() const { return rc_ == SQLITE_OK; }
   sqlite3_stmt* get() { return stmt_; }
   int Step() { return sqlite3_step(stmt_); }
@@ -54,7 +100,8 @@ class Stmt {
 
  private:
   sqlite3_stmt* stmt_ = nullptr;
-  int rc_;
+  int rc_ = SQLITE_OK;
+  bool borrowed_ = false;
 };
 
 }  // namespace mcsweep
