@@ -4,9 +4,14 @@
 #ifndef MCSWEEP_COMMON_RECORDS_H_
 #define MCSWEEP_COMMON_RECORDS_H_
 
+#include <fmt/core.h>
+
 #include <cmath>
 #include <cstdint>
+#include <memory>
+#include <ostream>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -15,6 +20,43 @@
 #include "common/objective.h"
 
 namespace mcsweep {
+
+// Text its copies share: a configuration's seeds hold one copy of their parameters between them,
+// so a million jobs' results of a thousand configurations hold a thousand (480 MB of strings, and
+// most of `results`' time at a million jobs, before). Read as a const std::string.
+class SharedText {
+ public:
+  SharedText() = default;
+  SharedText(std::string text)  // NOLINT: converts, as the string it holds
+      : text_(std::make_shared<const std::string>(std::move(text))) {}
+  SharedText(const char* text) : SharedText(std::string(text)) {}  // NOLINT: converts
+  const std::string& str() const { return text_ ? *text_ : Empty(); }
+  operator const std::string&() const { return str(); }  // NOLINT: reads as its string
+  operator std::string_view() const { return str(); }    // NOLINT: reads as its string
+  bool empty() const { return str().empty(); }
+  size_t size() const { return str().size(); }
+  const char* c_str() const { return str().c_str(); }
+  const char* data() const { return str().data(); }
+  size_t find(std::string_view what, size_t from = 0) const { return str().find(what, from); }
+  // Whether the two share one copy (then they are equal without comparing).
+  bool SameCopy(const SharedText& o) const { return text_ != nullptr && text_ == o.text_; }
+
+  friend bool operator==(const SharedText& a, const SharedText& b) {
+    return a.SameCopy(b) || a.str() == b.str();
+  }
+  friend bool operator==(const SharedText& a, std::string_view b) { return a.str() == b; }
+  friend bool operator==(const SharedText& a, const std::string& b) { return a.str() == b; }
+  friend bool operator==(const SharedText& a, const char* b) { return a.str() == b; }
+  friend bool operator<(const SharedText& a, const SharedText& b) { return a.str() < b.str(); }
+  friend std::ostream& operator<<(std::ostream& out, const SharedText& t) { return out << t.str(); }
+
+ private:
+  static const std::string& Empty() {
+    static const std::string empty;
+    return empty;
+  }
+  std::shared_ptr<const std::string> text_;
+};
 
 // One step of a member of a population-based training sweep (the pbt_lineage table): from
 // `episode` on (its generation x the interval), job `job_id` trains with `params_json`, from the
@@ -39,7 +81,7 @@ struct LineageStep {
 struct JobResult {
   int64_t job_id = 0;
   int64_t index = -1;  // its expansion position (jobs.idx); -1 where not read (from a coordinator)
-  std::string params_json;
+  SharedText params_json;  // shared with the other seeds of its configuration where read so
   uint64_t seed = 0;
   JobStatus status = JobStatus::kQueued;
   int64_t episodes = 0;
@@ -101,5 +143,13 @@ std::vector<std::string> ParameterNames(const std::vector<JobResult>& jobs);
 std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs);
 
 }  // namespace mcsweep
+
+template <>
+struct fmt::formatter<mcsweep::SharedText> : fmt::formatter<std::string_view> {
+  template <typename Context>
+  auto format(const mcsweep::SharedText& t, Context& ctx) const {
+    return fmt::formatter<std::string_view>::format(std::string_view(t.str()), ctx);
+  }
+};
 
 #endif  // MCSWEEP_COMMON_RECORDS_H_

@@ -41,7 +41,7 @@ EpisodeResult FromWire(const wire::Episode& e) {
 
 void ToWire(const JobResult& j, wire::JobRow* out) {
   out->set_job_id(j.job_id);
-  out->set_params_json(j.params_json);
+  out->set_params_json(j.params_json.str());
   out->set_seed(j.seed);
   out->set_status(std::string(JobStatusName(j.status)));
   out->set_episodes(j.episodes);

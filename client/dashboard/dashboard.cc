@@ -273,7 +273,7 @@ StatusOr<Json> LineageJson(ResultsReader& store, int64_t sweep, const std::vecto
 // A job's row, as the page's table and chart read it.
 Json JobRow(const JobResult& j) {
   Json row = Json{{"id", j.job_id},
-                  {"params", Json::parse(j.params_json, nullptr, false)},
+                  {"params", Json::parse(j.params_json.str(), nullptr, false)},
                   {"seed", j.seed},
                   {"status", std::string(JobStatusName(j.status))},
                   {"episodes", j.episodes},

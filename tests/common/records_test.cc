@@ -1,6 +1,7 @@
 // Records over the wire: what a coordinator sends is what the client reads back.
 #include "common/records.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +10,27 @@
 
 namespace mcsweep {
 namespace {
+
+TEST(RecordsTest, SharedTextReadsAsItsStringAndItsCopiesShareIt) {
+  const SharedText empty;
+  EXPECT_TRUE(empty.empty());
+  EXPECT_EQ(empty, "");
+  SharedText a = std::string("{\"alpha\":0.5}");
+  const SharedText b = a;
+  const SharedText c = std::string("{\"alpha\":0.5}");
+  EXPECT_TRUE(b.SameCopy(a));
+  EXPECT_FALSE(c.SameCopy(a));
+  EXPECT_EQ(c, a);  // equal text, two copies
+  EXPECT_EQ(a.size(), 13u);
+  EXPECT_NE(a.find("alpha"), std::string::npos);
+  const std::string& as_string = a;
+  EXPECT_EQ(as_string, "{\"alpha\":0.5}");
+  EXPECT_EQ(fmt::format("[{}]", a), "[{\"alpha\":0.5}]");
+  a = std::string("{}");  // a new text of its own; b keeps the old
+  EXPECT_EQ(a, "{}");
+  EXPECT_EQ(b, "{\"alpha\":0.5}");
+  EXPECT_TRUE(b < a);  // by their text: "{\"" before "{}"
+}
 
 TEST(RecordsTest, AJobRowKeepsItsLastEvaluationOrItsAbsence) {
   JobResult j;

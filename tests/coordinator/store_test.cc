@@ -249,6 +249,31 @@ TEST(StoreTest, TheWalIsCheckpointedBesideTheWriter) {
   EXPECT_EQ(QueryText(path, "SELECT COUNT(*) FROM episodes"), "16000");
 }
 
+// A configuration's seeds share one copy of their parameters in Results (a million jobs of a
+// thousand configurations hold a thousand copies); another configuration's is its own.
+TEST(StoreTest, ResultsShareAConfigurationsParametersBetweenItsSeeds) {
+  auto store = Store::Open(":memory:");
+  const std::vector<ParamSpec> specs = {DoubleParam("alpha", 0.5, Interval::OpenClosed(0, 1), "")};
+  std::vector<JobSpec> jobs;
+  for (double alpha : {0.1, 0.2}) {
+    auto p = ResolveParams("t", specs, {{"alpha", alpha}});
+    for (uint64_t seed = 0; seed < 3; ++seed) jobs.push_back({*p, seed});
+  }
+  auto id = (*store)->CreateSweep(Sweep(), jobs);
+  ASSERT_TRUE(id.ok());
+  auto results = (*store)->Results(*id);
+  ASSERT_TRUE(results.ok());
+  ASSERT_EQ(results->size(), 6u);
+  const auto& r = *results;
+  EXPECT_EQ(r[0].params_json, "{\"alpha\":0.1}");
+  EXPECT_TRUE(r[1].params_json.SameCopy(r[0].params_json));
+  EXPECT_TRUE(r[2].params_json.SameCopy(r[0].params_json));
+  EXPECT_FALSE(r[3].params_json.SameCopy(r[2].params_json));
+  EXPECT_EQ(r[3].params_json, "{\"alpha\":0.2}");
+  EXPECT_TRUE(r[5].params_json.SameCopy(r[3].params_json));
+  EXPECT_NE(r[3].params_json, r[0].params_json);
+}
+
 TEST(StoreTest, ResultsCarryTheLastEvaluationStored) {
   auto store = Store::Open(":memory:");
   auto id = (*store)->CreateSweep(Sweep(), Jobs(1));
