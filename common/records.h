@@ -4,8 +4,6 @@
 #ifndef MCSWEEP_COMMON_RECORDS_H_
 #define MCSWEEP_COMMON_RECORDS_H_
 
-#include <fmt/core.h>
-
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -143,13 +141,5 @@ std::vector<std::string> ParameterNames(const std::vector<JobResult>& jobs);
 std::vector<std::string> SweptParameters(const std::vector<JobResult>& jobs);
 
 }  // namespace mcsweep
-
-template <>
-struct fmt::formatter<mcsweep::SharedText> : fmt::formatter<std::string_view> {
-  template <typename Context>
-  auto format(const mcsweep::SharedText& t, Context& ctx) const {
-    return fmt::formatter<std::string_view>::format(std::string_view(t.str()), ctx);
-  }
-};
 
 #endif  // MCSWEEP_COMMON_RECORDS_H_

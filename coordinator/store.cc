@@ -507,10 +507,14 @@ namespace {
 // ", col = value, ..." of what results reads of a job, from its episodes now (schema 7): set in
 // the statement that ends it, and cleared by the next episode stored (Store::InsertEpisodes) or
 // deleted (a retry), so that a value kept is the one ResultsReader would compute.
-std::string KeepResults() {
-  const JobResultsSql r = JobResultsOf("jobs.id");
-  return ", last100_mean = " + r.last100_mean + ", best_reward = " + r.best_reward +
-         ", total_seconds = " + r.total_seconds + ", last_eval = " + r.last_eval;
+// The same text every time: made once, not at every job's end.
+const std::string& KeepResults() {
+  static const std::string text = [] {
+    const JobResultsSql r = JobResultsOf("jobs.id");
+    return ", last100_mean = " + r.last100_mean + ", best_reward = " + r.best_reward +
+           ", total_seconds = " + r.total_seconds + ", last_eval = " + r.last_eval;
+  }();
+  return text;
 }
 
 }  // namespace
@@ -632,23 +636,7 @@ StatusOr<int64_t> Store::InsertRun(int64_t job_id, const EpisodeResult* rows, si
       sqlite3_bind_int64(s, 1, job_id);
       sqlite3_bind_int64(s, 2, at);
       sqlite3_bind_int64(s, 3, count);
-      const auto text = [s](int i, const std::string& t) {
-        sqlite3_bind_text(s, i, t.data(), static_cast<int>(t.size()), SQLITE_STATIC);
-      };
-      const auto nullable = [s, &text](int i, const std::optional<std::string>& t) {
-        if (t) {
-          text(i, *t);
-        } else {
-          sqlite3_bind_null(s, i);
-        }
-      };
-      text(4, block_text_.total_reward);
-      text(5, block_text_.steps);
-      text(6, block_text_.reached_goal);
-      nullable(7, block_text_.epsilon);
-      text(8, block_text_.seconds);
-      nullable(9, block_text_.eval_reward);
-      nullable(10, block_text_.metrics);
+      BindEpisodeBlock(s, 4, block_text_);
       if (sqlite3_step(s) != SQLITE_DONE) return Error("insert episodes");
       inserted += count;
     }

@@ -1,6 +1,7 @@
 #include "common/database/episode_blocks.h"
 
 #include <fmt/format.h>
+#include <sqlite3.h>
 
 #include <algorithm>
 #include <charconv>
@@ -236,6 +237,26 @@ Status EncodeEpisodeBlock(const EpisodeResult* rows, size_t n, EpisodeBlockText*
   out->steps.push_back(']');
   out->reached_goal.push_back(']');
   return EncodeMetrics(rows, n, &out->metrics);
+}
+
+void BindEpisodeBlock(sqlite3_stmt* s, int first, const EpisodeBlockText& t) {
+  const auto text = [s](int i, const std::string& v) {
+    sqlite3_bind_text(s, i, v.data(), static_cast<int>(v.size()), SQLITE_STATIC);
+  };
+  const auto nullable = [s, &text](int i, const std::optional<std::string>& v) {
+    if (v) {
+      text(i, *v);
+    } else {
+      sqlite3_bind_null(s, i);
+    }
+  };
+  text(first, t.total_reward);
+  text(first + 1, t.steps);
+  text(first + 2, t.reached_goal);
+  nullable(first + 3, t.epsilon);
+  text(first + 4, t.seconds);
+  nullable(first + 5, t.eval_reward);
+  nullable(first + 6, t.metrics);
 }
 
 Status DecodeEpisodeBlock(const EpisodeBlockView& b, std::vector<EpisodeResult>* out) {

@@ -16,6 +16,8 @@
 #include "common/episode.h"
 #include "common/status.h"
 
+struct sqlite3_stmt;
+
 namespace mcsweep {
 
 // The most episodes a block holds: a longer run is stored as several. The views find a field's
@@ -67,6 +69,11 @@ struct EpisodeBlockText {
 // evaluation reward infinite, a metric's name that needs escaping), which the claim checks
 // refuse before.
 Status EncodeEpisodeBlock(const EpisodeResult* rows, size_t n, EpisodeBlockText* out);
+
+// Binds the block's columns, total_reward to metrics in the table's order, to parameters
+// [first, first + 7) of `s`, NULL where nullopt. The text is `t`'s, not copied: it must live until
+// the statement has run.
+void BindEpisodeBlock(sqlite3_stmt* s, int first, const EpisodeBlockText& t);
 
 // A stored block's columns, as read (nullopt: NULL).
 struct EpisodeBlockView {

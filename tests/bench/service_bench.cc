@@ -143,14 +143,11 @@ void BM_BareSqliteBlockInsert(benchmark::State& state) {
   sqlite3_prepare_v2(db,
                      "INSERT INTO episode_blocks (job_id, first_episode, episodes, total_reward, "
                      "steps, reached_goal, epsilon, seconds, eval_reward, metrics) VALUES "
-                     "(?,?,?,?,?,?,?,?,NULL,NULL)",
+                     "(?,?,?,?,?,?,?,?,?,?)",
                      -1, &ins, nullptr);
   int64_t episode = 0;
   EpisodeBlockText text;
   const double cpu0 = ThreadSeconds(gettid());
-  const auto bind = [&ins](int i, const std::string& t) {
-    sqlite3_bind_text(ins, i, t.data(), static_cast<int>(t.size()), SQLITE_STATIC);
-  };
   for (auto _ : state) {
     sqlite3_exec(db, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr);
     for (int s = 0; s < kStreams; ++s) {
@@ -161,11 +158,7 @@ void BM_BareSqliteBlockInsert(benchmark::State& state) {
         sqlite3_bind_int64(ins, 1, s + 1);
         sqlite3_bind_int64(ins, 2, rows[0].episode);
         sqlite3_bind_int64(ins, 3, kRowsPerBatch);
-        bind(4, text.total_reward);
-        bind(5, text.steps);
-        bind(6, text.reached_goal);
-        bind(7, *text.epsilon);
-        bind(8, text.seconds);
+        BindEpisodeBlock(ins, 4, text);
         sqlite3_step(ins);
       }
     }

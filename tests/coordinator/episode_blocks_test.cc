@@ -173,20 +173,7 @@ TEST(EpisodeBlocksTest, TheViewsGiveEachEpisodeAndMetricAsTheDecoderDoes) {
       sqlite3_prepare_v2(db, "INSERT INTO episode_blocks VALUES (3, 5, 100, ?, ?, ?, ?, ?, ?, ?)",
                          -1, &ins, nullptr),
       SQLITE_OK);
-  const auto bind = [ins](int i, const std::optional<std::string>& v) {
-    if (v) {
-      sqlite3_bind_text(ins, i, v->data(), static_cast<int>(v->size()), SQLITE_TRANSIENT);
-    } else {
-      sqlite3_bind_null(ins, i);
-    }
-  };
-  bind(1, t.total_reward);
-  bind(2, t.steps);
-  bind(3, t.reached_goal);
-  bind(4, t.epsilon);
-  bind(5, t.seconds);
-  bind(6, t.eval_reward);
-  bind(7, t.metrics);
+  BindEpisodeBlock(ins, 1, t);
   ASSERT_EQ(sqlite3_step(ins), SQLITE_DONE);
   sqlite3_finalize(ins);
   sqlite3_stmt* s = nullptr;
