@@ -235,6 +235,7 @@ StatusOr<std::vector<JobSteps>> ResultsReader::UnfinishedJobSteps(int64_t sweep_
     j.steps = std::isnan(j.recent) ? 0 : static_cast<int64_t>(j.recent * j.done);
     out.push_back(j);
   }
+  if (s.failed()) return Error("job steps");
   return out;
 }
 
@@ -347,6 +348,7 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
     r.index = s.ColInt(12);
     out.push_back(std::move(r));
   }
+  if (s.failed()) return Error("results");  // not the rows before it as if they were all
   // No row: an unknown sweep, or every job filtered out by `where`.
   if (out.empty()) MCSWEEP_RETURN_IF_ERROR(CheckSweep(sweep_id));
   // Only a user's program names metrics: a built-in trainer's million jobs cost no query each.
@@ -465,15 +467,18 @@ constexpr const char* kBlockColumns =
     "b.first_episode, b.episodes, b.total_reward, b.steps, b.reached_goal, b.epsilon, "
     "b.seconds, b.eval_reward, b.metrics";
 
+// The blocks b of job ?1 from the one holding episode ?2 (the last to start at or before it) on,
+// in order: a seek.
+constexpr const char* kBlocksFromEpisode =
+    " FROM episode_blocks b WHERE b.job_id = ?1 AND b.first_episode >= COALESCE((SELECT "
+    "MAX(first_episode) FROM episode_blocks WHERE job_id = ?1 AND first_episode <= ?2), 0) "
+    "ORDER BY b.first_episode";
+
 }  // namespace
 
 Status ResultsReader::PageOfBlocks(int64_t job_id, int64_t from, int64_t limit,
                                    std::vector<EpisodeResult>* out) {
-  // From the block holding `from` (the last to start at or before it) on: a seek.
-  Stmt s(db_, std::string("SELECT ") + kBlockColumns +
-                  " FROM episode_blocks b WHERE b.job_id = ?1 AND b.first_episode >= "
-                  "COALESCE((SELECT MAX(first_episode) FROM episode_blocks WHERE job_id = ?1 "
-                  "AND first_episode <= ?2), 0) ORDER BY b.first_episode");
+  Stmt s(db_, std::string("SELECT ") + kBlockColumns + kBlocksFromEpisode);
   if (!s.ok()) return Error("episodes");
   s.Int(1, job_id);
   s.Int(2, from);
@@ -489,7 +494,7 @@ Status ResultsReader::PageOfBlocks(int64_t job_id, int64_t from, int64_t limit,
       out->push_back(std::move(r));
     }
   }
-  return Status::Ok();
+  return s.failed() ? Error("episodes") : Status::Ok();
 }
 
 Status ResultsReader::PageOfRows(int64_t job_id, int64_t from, int64_t limit,
@@ -512,6 +517,7 @@ Status ResultsReader::PageOfRows(int64_t job_id, int64_t from, int64_t limit,
     r.eval_reward = s.ColReal(6);
     out->push_back(r);
   }
+  if (s.failed()) return Error("episodes");
   if (!out->empty() && HasTable("episode_metrics")) {
     MCSWEEP_RETURN_IF_ERROR(ReadMetrics(job_id, out));
   }
@@ -521,12 +527,13 @@ Status ResultsReader::PageOfRows(int64_t job_id, int64_t from, int64_t limit,
 Status ResultsReader::ReadFinalMetrics(std::vector<JobResult>* jobs) {
   // (Blocks: those that may hold one of the last 100, a range of the primary key.)
   Stmt s(db_, layout_ == EpisodeLayout::kRows
-                  ? "SELECT name, AVG(value) FROM episode_metrics WHERE job_id = ?1 AND episode "
-                    ">= ?2 GROUP BY name ORDER BY name"
-                  : "SELECT m.key, AVG(v.value) FROM episode_blocks b, json_each(b.metrics) m, "
-                    "json_each(m.value) v WHERE b.job_id = ?1 AND b.first_episode > ?2 - 128 AND "
-                    "b.first_episode + v.key >= ?2 AND v.type <> 'null' GROUP BY m.key ORDER BY "
-                    "m.key");
+                  ? std::string("SELECT name, AVG(value) FROM episode_metrics WHERE job_id = ?1 "
+                                "AND episode >= ?2 GROUP BY name ORDER BY name")
+                  : fmt::format("SELECT m.key, AVG(v.value) FROM episode_blocks b, "
+                                "json_each(b.metrics) m, json_each(m.value) v WHERE b.job_id = "
+                                "?1 AND b.first_episode > ?2 - {} AND b.first_episode + v.key >= "
+                                "?2 AND v.type <> 'null' GROUP BY m.key ORDER BY m.key",
+                                kMaxBlockEpisodes));
   if (!s.ok()) return Error("final metrics");
   for (JobResult& j : *jobs) {
     if (j.episodes == 0) continue;
@@ -534,6 +541,7 @@ Status ResultsReader::ReadFinalMetrics(std::vector<JobResult>* jobs) {
     s.Int(1, j.job_id);
     s.Int(2, j.episodes - std::min<int64_t>(j.episodes, 100));
     while (s.Step() == SQLITE_ROW) j.final_metrics.emplace_back(s.ColText(0), s.ColReal(1));
+    if (s.failed()) return Error("final metrics");
   }
   return Status::Ok();
 }
@@ -555,7 +563,7 @@ Status ResultsReader::ReadMetrics(int64_t job_id, std::vector<EpisodeResult>* ep
       (*episodes)[at].metrics.emplace_back(s.ColText(1), s.ColReal(2));
     }
   }
-  return Status::Ok();
+  return s.failed() ? Error("episode metrics") : Status::Ok();
 }
 
 namespace {
@@ -582,6 +590,7 @@ class CurveSums {
     }
   }
   // Episode rows: (job_id, episode, total_reward, steps, eval_reward).
+  // (A step that fails ends both: the caller asks s.failed().)
   void AddRows(Stmt& s) {
     while (s.Step() == SQLITE_ROW) {
       Add(s.ColInt(0), s.ColInt(1), s.ColReal(2), static_cast<double>(s.ColInt(3)), s.ColReal(4));
@@ -640,14 +649,12 @@ StatusOr<std::vector<CurveBucket>> ResultsReader::Curves(
     } else {
       sums.AddRows(s);
     }
+    if (s.failed()) return Error("curves");
     sums.Close();
     return out;
   }
   Stmt owner(db_, "SELECT 1 FROM jobs WHERE id = ? AND sweep_id = ?");
-  Stmt s(db_, blocks ? std::string("SELECT b.job_id, ") + kBlockColumns +
-                           " FROM episode_blocks b WHERE b.job_id = ?1 AND b.first_episode >= "
-                           "COALESCE((SELECT MAX(first_episode) FROM episode_blocks WHERE "
-                           "job_id = ?1 AND first_episode <= ?2), 0) ORDER BY b.first_episode"
+  Stmt s(db_, blocks ? std::string("SELECT b.job_id, ") + kBlockColumns + kBlocksFromEpisode
                      : std::string("SELECT job_id, episode, total_reward, steps, eval_reward "
                                    "FROM episodes WHERE job_id = ?1 AND episode >= ?2 ORDER BY "
                                    "episode"));
@@ -669,6 +676,7 @@ StatusOr<std::vector<CurveBucket>> ResultsReader::Curves(
     } else {
       sums.AddRows(s);
     }
+    if (s.failed()) return Error("curves");
   }
   sums.Close();
   return out;
@@ -834,7 +842,7 @@ Status ResultsReader::ReadScores(int64_t sweep_id, std::vector<JobResult>* jobs,
     const auto it = by_id.find(s.ColInt(0));
     if (it != by_id.end()) it->second->scores.push_back(s.ColReal(2));
   }
-  return Status::Ok();
+  return s.failed() ? Error("scores") : Status::Ok();
 }
 
 bool ResultsReader::HasTable(const char* name) {

@@ -67,9 +67,19 @@ class Stmt {
   Stmt& operator=(const Stmt&) = delete;
   bool ok() const { return rc_ == SQLITE_OK; }
   sqlite3_stmt* get() { return stmt_; }
-  int Step() { return sqlite3_step(stmt_); }
+  int Step() {
+    const int rc = sqlite3_step(stmt_);
+    failed_ = failed_ || (rc != SQLITE_ROW && rc != SQLITE_DONE);
+    return rc;
+  }
+  // Whether a step failed (an I/O error, JSON that is not JSON in a block) rather than ending:
+  // a `while (Step() == SQLITE_ROW)` loop stops at either, and only this tells them apart.
+  bool failed() const { return failed_; }
   // Ready to step again, with new bindings.
-  void Reset() { sqlite3_reset(stmt_); }
+  void Reset() {
+    sqlite3_reset(stmt_);
+    failed_ = false;
+  }
   void Int(int i, int64_t v) { sqlite3_bind_int64(stmt_, i, v); }
   void Real(int i, double v) { sqlite3_bind_double(stmt_, i, v); }
   void Null(int i) { sqlite3_bind_null(stmt_, i); }
@@ -102,6 +112,7 @@ class Stmt {
   sqlite3_stmt* stmt_ = nullptr;
   int rc_ = SQLITE_OK;
   bool borrowed_ = false;
+  bool failed_ = false;
 };
 
 }  // namespace mcsweep

@@ -274,6 +274,38 @@ TEST(StoreTest, ResultsShareAConfigurationsParametersBetweenItsSeeds) {
   EXPECT_NE(r[3].params_json, r[0].params_json);
 }
 
+// A block that is not JSON (a file edited by hand, a disk's fault) makes every read of it an
+// error naming the failure, never a shorter list given as if it were whole.
+TEST(StoreTest, ABlockThatIsNotJsonIsAnErrorNotAShorterList) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "bad.db").string();
+  {
+    auto store = Store::Open(path);
+    ASSERT_TRUE(store.ok());
+    ASSERT_TRUE((*store)->CreateSweep(Sweep(), Jobs(3)).ok());
+    for (int64_t job = 1; job <= 3; ++job) {
+      ASSERT_TRUE((*store)->Begin().ok());
+      ASSERT_TRUE((*store)->InsertEpisodes(job, Rows(0, 10)).ok());
+      ASSERT_TRUE((*store)->Commit().ok());
+    }
+  }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(
+        sqlite3_exec(db, "UPDATE episode_blocks SET total_reward = '[1.0,2.0' WHERE job_id = 2",
+                     nullptr, nullptr, nullptr),
+        SQLITE_OK);
+    sqlite3_close(db);
+  }
+  auto reader = ResultsReader::Open(path);
+  ASSERT_TRUE(reader.ok());
+  EXPECT_FALSE((*reader)->Results(1).ok());
+  EXPECT_FALSE((*reader)->Episodes(2).ok());
+  EXPECT_TRUE((*reader)->Episodes(1).ok());
+  EXPECT_FALSE((*reader)->Curves(1, 5, {}).ok());
+}
+
 TEST(StoreTest, ResultsCarryTheLastEvaluationStored) {
   auto store = Store::Open(":memory:");
   auto id = (*store)->CreateSweep(Sweep(), Jobs(1));
