@@ -575,6 +575,9 @@ Status Worker::Run(const std::atomic<bool>& stop) {
   for (int i = 0; i < options_.threads; ++i) threads_.emplace_back([this] { TrainerThread(); });
 
   double last_heartbeat = 0;
+  // The first heartbeat registers us, and nothing is assigned before it: it goes now, not
+  // after the first wait for a message.
+  BeatIfDue(socket, options_.clock(), &last_heartbeat);
   while (!stop.load()) {
     if (auto frame = socket.Receive(20, wake_fd_)) {
       wire::Envelope e;
