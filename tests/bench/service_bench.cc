@@ -5,6 +5,8 @@
 // - expanding and storing a 100,000-job sweep (time, and peak memory in the counters);
 // - a CPU-bound sweep on 2 worker threads against 1, through the real coordinator and worker.
 #include <benchmark/benchmark.h>
+#include <pthread.h>
+#include <sched.h>
 #include <spdlog/spdlog.h>
 #include <sqlite3.h>
 #include <sys/resource.h>
@@ -363,10 +365,49 @@ void BM_ExpandAndStore100kJobSweep(benchmark::State& state) {
 }
 BENCHMARK(BM_ExpandAndStore100kJobSweep)->Unit(benchmark::kMillisecond)->Iterations(1);
 
+// The core a short job's trainer runs on, in the service and in the bare loop alike: the last
+// this process may use. The cores of a virtual machine need not be equal (on the 2-core
+// machines of docs/performance.md one runs this loop 1.23x slower than the other), and a bare
+// loop alone lands on the free one, a trainer beside the coordinator on either.
+int TrainerCore() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof(set), &set) != 0) return -1;
+  int last = -1;
+  for (int c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(c, &set)) last = c;
+  }
+  return last;
+}
+
+// The calling thread on one core while it lives (none: as it was).
+class PinnedTo {
+ public:
+  explicit PinnedTo(int core) {
+    if (core < 0 || pthread_getaffinity_np(pthread_self(), sizeof(before_), &before_) != 0) return;
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(core, &one);
+    pinned_ = pthread_setaffinity_np(pthread_self(), sizeof(one), &one) == 0;
+  }
+  ~PinnedTo() {
+    if (pinned_) pthread_setaffinity_np(pthread_self(), sizeof(before_), &before_);
+  }
+  PinnedTo(const PinnedTo&) = delete;
+  PinnedTo& operator=(const PinnedTo&) = delete;
+
+ private:
+  cpu_set_t before_{};
+  bool pinned_ = false;
+};
+
 // Runs `spec` through a real coordinator and worker (inproc) with `threads` trainer threads,
 // once, until `jobs` jobs have finished; returns the seconds from the first job's end to the
-// last's (what the jobs cost, without the sweep's submission).
-double RunThroughTheService(const std::string& spec, int64_t jobs, int threads) {
+// last's (what the jobs cost, without the sweep's submission). With `trainer_core` >= 0 the
+// worker pins its trainer there (its --cpus); the coordinator's threads go where the kernel puts
+// them.
+double RunThroughTheService(const std::string& spec, int64_t jobs, int threads,
+                            int trainer_core = -1) {
   double seconds = 0;
   {
     test::TempDir dir;
@@ -384,6 +425,7 @@ double RunThroughTheService(const std::string& spec, int64_t jobs, int threads) 
     wo.endpoint = endpoint;
     wo.threads = threads;
     wo.heartbeat_interval = 0.05;
+    if (trainer_core >= 0) wo.cpu_ids = {trainer_core};
     Worker worker(ctx, wo);
     std::thread wt([&] { (void)worker.Run(worker_stop); });
     wire::Envelope submit;
@@ -391,9 +433,9 @@ double RunThroughTheService(const std::string& spec, int64_t jobs, int threads) 
     (void)Request(ctx, endpoint, submit, 60000);
     while (worker.jobs_finished() < 1) std::this_thread::sleep_for(std::chrono::microseconds(100));
     const auto first = std::chrono::steady_clock::now();
-    while (worker.jobs_finished() < jobs) {
-      std::this_thread::sleep_for(std::chrono::microseconds(100));
-    }
+    // Looked at every millisecond: a watcher waking 10,000 times a second took a few percent
+    // of the core the coordinator runs on.
+    while (worker.jobs_finished() < jobs) std::this_thread::sleep_for(std::chrono::milliseconds(1));
     seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - first).count();
     worker_stop = true;
     wt.join();
@@ -414,33 +456,42 @@ void BM_CpuBoundSweepOnThreads(benchmark::State& state) {
 }
 BENCHMARK(BM_CpuBoundSweepOnThreads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Many short jobs (2 episodes of 25,000 steps, about 2 ms each) on one trainer thread: what the
-// service costs per job (assignment, start and end written, results streamed and stored, the
-// slot refilled), against the same jobs trained in a bare loop.
-constexpr int64_t kShortJobs = 200;
-const std::string kShortJobsSpec =
-    "name: short\nalgorithm: qlearning\nepisodes: 2\nrepeats: " + std::to_string(kShortJobs) +
-    "\nparameters:\n  alpha: 1.0\n";
+// Many short jobs (2 episodes of 25,000 steps, about 1.2 ms each) on one trainer thread: what
+// the service costs per job (assignment, start and end written, results streamed and stored,
+// the default models: rule, the slot refilled), against the same jobs trained in a bare loop on
+// the same core. Timed whole: the database made, the sweep submitted, every job run, the
+// coordinator and worker stopped. Arg 0: the trainer unpinned, beside a bare loop unpinned.
+constexpr int64_t kShortJobs = 2000;
+std::string ShortJobsSpec(int64_t jobs) {
+  return "name: short\nalgorithm: qlearning\nepisodes: 2\nrepeats: " + std::to_string(jobs) +
+         "\nparameters:\n  alpha: 1.0\n";
+}
 
 void BM_ShortJobsThroughTheService(benchmark::State& state) {
-  for (auto _ : state) RunThroughTheService(kShortJobsSpec, kShortJobs, 1);
+  const int core = state.range(0) == 1 ? TrainerCore() : -1;
+  const std::string spec = ShortJobsSpec(kShortJobs);
+  for (auto _ : state) RunThroughTheService(spec, kShortJobs, 1, core);
   state.SetItemsProcessed(state.iterations() * kShortJobs);
 }
-BENCHMARK(BM_ShortJobsThroughTheService)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ShortJobsThroughTheService)
+    ->ArgName("pinned")
+    ->Arg(1)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
-// The same short jobs, timed from the first one's end, alone and as the first of a sweep of
-// 100,000 jobs (the rest queued behind them): a round of the coordinator should cost what runs,
-// not what waits.
+// 200 of the same short jobs, timed from the first one's end, alone and as the first of a sweep
+// of 100,000 jobs (the rest queued behind them): a round of the coordinator should cost what
+// runs, not what waits.
+constexpr int64_t kFirstJobs = 200;
 void BM_ShortJobsFirstOf(benchmark::State& state) {
-  const int64_t in_sweep = state.range(0);
-  const std::string spec =
-      "name: short\nalgorithm: qlearning\nepisodes: 2\nrepeats: " + std::to_string(in_sweep) +
-      "\nparameters:\n  alpha: 1.0\n";
-  for (auto _ : state) state.SetIterationTime(RunThroughTheService(spec, kShortJobs, 1));
-  state.SetItemsProcessed(state.iterations() * (kShortJobs - 1));
+  const std::string spec = ShortJobsSpec(state.range(0));
+  const int core = TrainerCore();
+  for (auto _ : state) state.SetIterationTime(RunThroughTheService(spec, kFirstJobs, 1, core));
+  state.SetItemsProcessed(state.iterations() * (kFirstJobs - 1));
 }
 BENCHMARK(BM_ShortJobsFirstOf)
-    ->Arg(kShortJobs)
+    ->Arg(kFirstJobs)
     ->Arg(100000)
     ->Unit(benchmark::kMillisecond)
     ->UseManualTime()
@@ -448,6 +499,7 @@ BENCHMARK(BM_ShortJobsFirstOf)
 
 void BM_ShortJobsBare(benchmark::State& state) {
   const TrainerInfo* info = *FindTrainer("qlearning");
+  const PinnedTo pinned(state.range(0) == 1 ? TrainerCore() : -1);
   for (auto _ : state) {
     for (int64_t seed = 0; seed < kShortJobs; ++seed) {
       auto params =
@@ -461,7 +513,12 @@ void BM_ShortJobsBare(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * kShortJobs);
 }
-BENCHMARK(BM_ShortJobsBare)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ShortJobsBare)
+    ->ArgName("pinned")
+    ->Arg(1)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // A user's program's episode lines (a line with a named metric, written by awk as fast as it
 // can) taken by a worker: through RunProgram (read, parsed, checked, handed on) against the same
@@ -579,8 +636,12 @@ int main(int argc, char** argv) {
            "BM_CoordinatorStoresEpisodeStreams/real_time", "BM_BareSqliteBatchedInsert/real_time"},
           {"CPU-bound sweep: 2 worker threads / 1", "BM_CpuBoundSweepOnThreads/2/real_time",
            "BM_CpuBoundSweepOnThreads/1/real_time"},
-          {"short jobs: through the service / bare loop", "BM_ShortJobsThroughTheService/real_time",
-           "BM_ShortJobsBare/real_time"},
+          {"short jobs: through the service / bare loop, the trainer on the same core",
+           "BM_ShortJobsThroughTheService/pinned:1/real_time",
+           "BM_ShortJobsBare/pinned:1/real_time"},
+          {"short jobs: through the service / bare loop, both unpinned",
+           "BM_ShortJobsThroughTheService/pinned:0/real_time",
+           "BM_ShortJobsBare/pinned:0/real_time"},
           {"a program's episode lines: taken by RunProgram / only read",
            "BM_ProgramLinesThroughRunProgram/real_time", "BM_ProgramLinesReadOnly/real_time"},
           {"coordinator: a program's episodes with 2 metrics / a built-in trainer's",
