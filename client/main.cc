@@ -639,6 +639,10 @@ Command EvaluateCommand(CLI::App& app, mcsweep::EvaluateOptions& o) {
                   "step limit per episode (default Gymnasium's: 200, 999 for the continuous car)");
   cmd->add_option("--threads", o.threads, "threads (default: the machine's cores)")
       ->check(CLI::Range(1, 256));
+  cmd->add_option("--above", o.above,
+                  "also print the share of (job, seed) means above this reward, e.g. a "
+                  "benchmark's figure")
+      ->check(kText);
   cmd->add_option("--format", o.format, "table, csv or json")->capture_default_str();
   cmd->add_option("--db", o.db, "the results database (default ./mcsweep.db)")->check(kText);
   cmd->footer("Example: mcsweep evaluate 1 --top 3 --seeds 1000-1019 --episodes 10");

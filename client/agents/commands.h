@@ -29,6 +29,7 @@ struct EvaluateOptions {
   int64_t max_steps = 0;         // 0: Gymnasium's limit (200; 999 for the continuous car)
   int threads = 0;               // 0: the machine's cores
   std::string format = "table";  // table | csv | json
+  std::string above;             // a reward: the share of seeds past it is printed; "": none
 };
 int RunEvaluate(const EvaluateOptions& options, std::ostream& out, std::ostream& err);
 

@@ -7,9 +7,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <cmath>
 #include <ctime>
 #include <map>
+#include <optional>
 #include <ostream>
 #include <set>
 #include <thread>
@@ -94,6 +96,19 @@ Status CheckOptions(const EvaluateOptions& o) {
     return Status::InvalidArgument("--format: expected table, csv or json, got '" + o.format + "'");
   }
   return Status::Ok();
+}
+
+// --above: a finite reward to count the seeds past (empty: none asked).
+StatusOr<double> ParseAbove(const std::string& text) {
+  if (text.empty()) return 0.0;
+  double v = 0;
+  const char* end = text.data() + text.size();
+  const auto [at, ec] = std::from_chars(text.data(), end, v);
+  if (ec != std::errc() || at != end || !std::isfinite(v)) {
+    return Status::InvalidArgument("--above: expected a reward (a finite number), got '" + text +
+                                   "'");
+  }
+  return v;
 }
 
 // The jobs to evaluate: --jobs (each one's model checked), or those with a model of the --top
@@ -185,19 +200,21 @@ struct ConfigEvaluation {
   int64_t episodes = 0, reached = 0;
   double steps = 0;
   MeanInterval mean;
-  double median = NAN;
+  MedianInterval median;
+  double worst = NAN;
+  double above = NAN;  // the share of seed means above --above's figure; NaN without it
 };
 
 std::vector<ConfigEvaluation> ByConfiguration(
     const std::vector<JobModel>& jobs, const std::vector<std::vector<EvaluationEpisode>>& units,
-    size_t per_job) {
+    size_t per_job, std::optional<double> above) {
   std::vector<ConfigEvaluation> configs;
   std::map<std::string, size_t> index;
   for (size_t j = 0; j < jobs.size(); ++j) {
     const std::string& key = jobs[j].job.params_json;
     if (!index.count(key)) {
       index[key] = configs.size();
-      configs.push_back(ConfigEvaluation{key, {}, {}, 0, 0, 0, {}, NAN});
+      configs.push_back(ConfigEvaluation{key, {}, {}, 0, 0, 0, {}, {}, NAN, NAN});
     }
     ConfigEvaluation& c = configs[index[key]];
     c.jobs.push_back(jobs[j].job.job_id);
@@ -214,10 +231,13 @@ std::vector<ConfigEvaluation> ByConfiguration(
   }
   for (ConfigEvaluation& c : configs) {
     c.mean = Mean95(c.seed_means);
-    std::vector<double> sorted = c.seed_means;
-    std::sort(sorted.begin(), sorted.end());
-    const size_t n = sorted.size();
-    c.median = n % 2 == 1 ? sorted[n / 2] : (sorted[n / 2 - 1] + sorted[n / 2]) / 2;
+    c.median = Median95(c.seed_means);
+    c.worst = *std::min_element(c.seed_means.begin(), c.seed_means.end());
+    if (above) {
+      const auto over = std::count_if(c.seed_means.begin(), c.seed_means.end(),
+                                      [&](double v) { return v > *above; });
+      c.above = static_cast<double>(over) / static_cast<double>(c.seed_means.size());
+    }
     c.steps /= static_cast<double>(c.episodes);
   }
   std::stable_sort(configs.begin(), configs.end(),
@@ -236,9 +256,13 @@ std::string Json(const std::vector<ConfigEvaluation>& configs) {
     row["seeds"] = c.seed_means.size() / c.jobs.size();
     row["episodes"] = c.episodes;
     row["mean"] = c.mean.mean;
-    row["median"] = c.median;
+    row["median"] = c.median.median;
     row["ci95_low"] = c.mean.n > 1 ? c.mean.mean - c.mean.half_width : NAN;  // NaN: null
     row["ci95_high"] = c.mean.n > 1 ? c.mean.mean + c.mean.half_width : NAN;
+    row["median_ci95_low"] = c.median.low;
+    row["median_ci95_high"] = c.median.high;
+    row["worst"] = c.worst;
+    if (!std::isnan(c.above)) row["above"] = c.above;
     row["goal_rate"] = static_cast<double>(c.reached) / static_cast<double>(c.episodes);
     row["mean_steps"] = c.steps;
     all.push_back(std::move(row));
@@ -247,17 +271,27 @@ std::string Json(const std::vector<ConfigEvaluation>& configs) {
 }
 
 std::string Print(const std::vector<ConfigEvaluation>& configs,
-                  const std::vector<std::string>& swept, const std::string& format) {
+                  const std::vector<std::string>& swept, const std::string& format,
+                  std::optional<double> above) {
   if (format == "json") return Json(configs);
   const bool table = format == "table";
   std::vector<std::string> header = swept;
-  for (const char* h : {"jobs", "seeds", "episodes", "mean", "median"}) header.push_back(h);
+  for (const char* h : {"jobs", "seeds", "episodes", "mean"}) header.push_back(h);
   if (table) {
     header.push_back("95% interval");
   } else {
     header.push_back("ci95_low");
     header.push_back("ci95_high");
   }
+  header.push_back("median");
+  if (table) {
+    header.push_back("its 95%");
+  } else {
+    header.push_back("median_ci95_low");
+    header.push_back("median_ci95_high");
+  }
+  header.push_back("worst");
+  if (above) header.push_back(table ? "above " + Num(*above, 2) : "above");
   header.push_back(table ? "goal" : "goal_rate");
   header.push_back(table ? "steps" : "mean_steps");
   std::vector<std::vector<std::string>> rows;
@@ -271,7 +305,6 @@ std::string Print(const std::vector<ConfigEvaluation>& configs,
     row.push_back(std::to_string(seeds));
     row.push_back(std::to_string(c.episodes));
     row.push_back(num(c.mean.mean));
-    row.push_back(num(c.median));
     const double low = c.mean.n > 1 ? c.mean.mean - c.mean.half_width : NAN;
     const double high = c.mean.n > 1 ? c.mean.mean + c.mean.half_width : NAN;
     if (table) {
@@ -280,6 +313,17 @@ std::string Print(const std::vector<ConfigEvaluation>& configs,
       row.push_back(Optional(low));
       row.push_back(Optional(high));
     }
+    row.push_back(num(c.median.median));
+    if (table) {
+      row.push_back(std::isnan(c.median.low)
+                        ? ""
+                        : "[" + Num(c.median.low, 1) + ", " + Num(c.median.high, 1) + "]");
+    } else {
+      row.push_back(Optional(c.median.low));
+      row.push_back(Optional(c.median.high));
+    }
+    row.push_back(num(c.worst));
+    if (above) row.push_back(table ? Num(100 * c.above, 0) + "%" : Optional(c.above));
     const double rate = static_cast<double>(c.reached) / static_cast<double>(c.episodes);
     row.push_back(table ? Num(100 * rate, 0) + "%" : Optional(rate));
     row.push_back(num(c.steps));
@@ -293,6 +337,7 @@ std::string Print(const std::vector<ConfigEvaluation>& configs,
 int RunEvaluate(const EvaluateOptions& options, std::ostream& out, std::ostream& err) {
   const auto fail = [&err](const Status& s) { return Fail(err, "evaluate", s); };
   if (const Status s = CheckOptions(options); !s.ok()) return fail(s);
+  if (auto above = ParseAbove(options.above); !above.ok()) return fail(above.status());
   auto seeds = ParseSeeds(options.seeds);
   if (!seeds.ok()) return fail(seeds.status());
   std::string path;
@@ -340,7 +385,10 @@ int RunEvaluate(const EvaluateOptions& options, std::ostream& out, std::ostream&
       !s.ok()) {
     return fail(s);
   }
-  out << Print(ByConfiguration(*jobs, units, per_job), SweptParameters(*results), options.format);
+  const std::optional<double> above =
+      options.above.empty() ? std::nullopt : std::optional<double>(*ParseAbove(options.above));
+  out << Print(ByConfiguration(*jobs, units, per_job, above), SweptParameters(*results),
+               options.format, above);
   return 0;
 }
 

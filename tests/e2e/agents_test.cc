@@ -2,8 +2,10 @@
 // the sweep ran embedded or on a coordinator with worker processes), evaluated by
 // `mcsweep evaluate` with the same numbers on any thread count, and refused with a message when
 // there is nothing to act on. Real processes, loopback only; every wait is bounded.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -95,29 +97,56 @@ TEST_F(AgentsTest, EveryAlgorithmsModelsAreKeptAndEvaluateTheSameOnAnyThreadCoun
     EXPECT_EQ(second[0].max_steps, algorithm == "a2c" ? 999 : 200);
     // Each configuration's mean is the mean over its (job, seed) means of the stored episodes,
     // and they are printed best first.
+    // So are its median, the median's interval (the 2nd and 9th of 10), its worst, and with
+    // --above the share of (job, seed) means past the figure given.
     const auto lines = test::Lines(a.out);
     ASSERT_EQ(lines.size(), 3u);  // the header and two configurations
-    const std::string swept = Split(lines[0], ',')[0];
+    const std::vector<std::string> header = Split(lines[0], ',');
+    const auto column = [&header](const std::string& name) {
+      return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+    };
+    ASSERT_LT(column("worst"), header.size()) << lines[0];
+    EXPECT_EQ(column("above"), header.size());  // not asked
+    const std::string swept = header[0];
     double previous = INFINITY;
     for (size_t row = 1; row < lines.size(); ++row) {
       const auto fields = Split(lines[row], ',');
-      const double mean = *ParseDouble(fields[4]);
+      const double mean = *ParseDouble(fields[column("mean")]);
       EXPECT_LE(mean, previous);
       previous = mean;
-      double sum = 0;
-      int units = 0;
+      std::vector<double> units;
       for (const JobResult& j : results) {
         if (ParamText(j.params_json, swept) != fields[0]) continue;
         const StoredEvaluation e = LoadEvaluations(db, j.job_id)->front();
         for (size_t seed = 0; seed < 5; ++seed) {
           double episodes = 0;
           for (size_t k = 0; k < 3; ++k) episodes += e.rows[seed * 3 + k].total_reward;
-          sum += episodes / 3;
-          ++units;
+          units.push_back(episodes / 3);
         }
       }
-      EXPECT_EQ(units, 10);
-      EXPECT_NEAR(mean, sum / units, 1e-9 * std::abs(mean)) << lines[row];
+      ASSERT_EQ(units.size(), 10u);
+      double sum = 0;
+      for (const double u : units) sum += u;
+      EXPECT_NEAR(mean, sum / 10, 1e-9 * std::abs(mean)) << lines[row];
+      std::sort(units.begin(), units.end());
+      EXPECT_DOUBLE_EQ(*ParseDouble(fields[column("median")]), (units[4] + units[5]) / 2);
+      EXPECT_DOUBLE_EQ(*ParseDouble(fields[column("median_ci95_low")]), units[1]);
+      EXPECT_DOUBLE_EQ(*ParseDouble(fields[column("median_ci95_high")]), units[8]);
+      EXPECT_DOUBLE_EQ(*ParseDouble(fields[column("worst")]), units[0]);
+      if (row != 1) continue;
+      // The share past this configuration's own 4th unit: 6 of 10 (when the 4th and 5th differ).
+      std::vector<std::string> past = args;
+      past.insert(past.end(), {"--above", fmt::format("{}", units[3])});
+      const auto c = RunMcsweep(past);
+      ASSERT_EQ(c.exit_code, 0) << c.err;
+      const auto with = test::Lines(c.out);
+      const std::vector<std::string> with_header = Split(with[0], ',');
+      const size_t at = static_cast<size_t>(
+          std::find(with_header.begin(), with_header.end(), "above") - with_header.begin());
+      ASSERT_LT(at, with_header.size()) << with[0];
+      const auto count =
+          std::count_if(units.begin(), units.end(), [&](double u) { return u > units[3]; });
+      EXPECT_DOUBLE_EQ(*ParseDouble(Split(with[1], ',')[at]), static_cast<double>(count) / 10);
     }
   }
 }
@@ -237,6 +266,10 @@ TEST_F(AgentsTest, EvaluateRefusesWhatItCannotActOnAndStoresNothing) {
       {{"evaluate", "1", "--seeds", "1-2", "--top", "1", "--jobs", "1"},
        "--jobs and --top: give one of them"},
       {{"evaluate", "7", "--seeds", "1-2"}, "no sweep 7"},
+      {{"evaluate", "1", "--seeds", "1-2", "--above", "-100.85x"},
+       "--above: expected a reward (a finite number), got '-100.85x'"},
+      {{"evaluate", "1", "--seeds", "1-2", "--above", "inf"},
+       "--above: expected a reward (a finite number), got 'inf'"},
       {{"play", dropped}, "job " + dropped + " has no stored model"},
       {{"play", "3"}, "job 3 was cancelled after"},
       {{"play", "9"}, "no job 9"},

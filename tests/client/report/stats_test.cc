@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 namespace mcsweep {
 namespace {
@@ -47,6 +48,47 @@ TEST(StatsTest, StudentQuantilesApproachTheNormal) {
   EXPECT_NEAR(StudentT975(100000), 1.959964, 1e-4);
   EXPECT_GT(StudentT975(40), StudentT975(50));
   EXPECT_TRUE(std::isnan(StudentT975(0)));
+}
+
+TEST(StatsTest, Median95IsTheOrderStatisticsTheBinomialBoundGives) {
+  // The published ranks: 6 values give the range, 20 the 6th and 15th, 100 the 40th and 61st;
+  // 5 or fewer give no 95% interval.
+  const auto ranks = [](int n) {
+    std::vector<double> x;
+    for (int i = n; i >= 1; --i) x.push_back(i);  // unsorted on purpose; value = rank
+    return Median95(x);
+  };
+  EXPECT_TRUE(std::isnan(ranks(5).low));
+  EXPECT_EQ(ranks(5).median, 3);
+  EXPECT_EQ(ranks(6).low, 1);
+  EXPECT_EQ(ranks(6).high, 6);
+  EXPECT_EQ(ranks(20).low, 6);
+  EXPECT_EQ(ranks(20).high, 15);
+  EXPECT_EQ(ranks(20).median, 10.5);
+  EXPECT_EQ(ranks(100).low, 40);
+  EXPECT_EQ(ranks(100).high, 61);
+  // Every n to 400 against the bound summed here from the binomial's terms.
+  for (int n = 1; n <= 400; ++n) {
+    long double term = std::pow(0.5L, n), cdf = 0;
+    int k = 0;  // values below the interval
+    for (int j = 0; j < n; ++j) {
+      cdf += term;
+      if (cdf > 0.025L) break;
+      k = j + 1;
+      term = term * (n - j) / (j + 1);
+    }
+    const MedianInterval r = ranks(n);
+    if (k == 0) {
+      EXPECT_TRUE(std::isnan(r.low)) << n;
+    } else {
+      EXPECT_EQ(r.low, k) << n;
+      EXPECT_EQ(r.high, n + 1 - k) << n;
+    }
+  }
+  const MedianInterval skips = Median95({std::nan(""), 2, 1});
+  EXPECT_EQ(skips.n, 2);
+  EXPECT_EQ(skips.median, 1.5);
+  EXPECT_TRUE(std::isnan(Median95({}).median));
 }
 
 }  // namespace
