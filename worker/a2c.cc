@@ -135,11 +135,17 @@ EpisodeResult A2c::TrainEpisode() {
   if (config_.eval.DueAfter(result.episode)) {
     result.eval_reward = EvaluatePolicy<MountainCarContinuous>(
         [this](const CarState& s) { return MeanAction(s); }, config_.eval.episodes, eval_rng_);
+    if (config_.eval.keep_best)
+      best_.Consider(result.eval_reward, [this] { return CurrentModel(); });
   }
   return result;
 }
 
 std::string A2c::SaveModel() const {
+  return config_.eval.keep_best ? best_.Or(CurrentModel()) : CurrentModel();
+}
+
+std::string A2c::CurrentModel() const {
   ModelWriter w("a2c");
   SaveNetwork(w.body(), actor_);
   SaveNetwork(w.body(), critic_);
@@ -159,6 +165,7 @@ std::string A2c::SaveCheckpoint() const {
   actor_adam_.Save(w);
   critic_adam_.Save(w);
   w.Put(episode_);
+  if (config_.eval.keep_best) best_.Save(w);
   return w.Finish("a2c");
 }
 
@@ -167,7 +174,9 @@ Status A2c::RestoreCheckpoint(std::string_view checkpoint) {
   if (!r.ok()) return r.status();
   const bool ok = LoadRng(*r, &rng_) && LoadRng(*r, &eval_rng_) && actor_.Load(*r) &&
                   critic_.Load(*r) && actor_adam_.Load(*r) && critic_adam_.Load(*r) &&
-                  r->Get(&episode_) && r->AtEnd();
+                  r->Get(&episode_) &&
+                  // A run without eval_keep_best, or from before it, has no best agent.
+                  (!config_.eval.keep_best || r->AtEnd() || best_.Load(*r)) && r->AtEnd();
   if (!ok) return Status::InvalidArgument("checkpoint: not of an A2C run with these parameters");
   return Status::Ok();
 }

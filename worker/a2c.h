@@ -11,12 +11,12 @@
 
 #include <vector>
 
+#include "common/algorithms/a2c_params.h"
 #include "common/params.h"
 #include "common/rng.h"
 #include "worker/evaluation.h"
 #include "worker/mlp.h"
 #include "worker/mountain_car.h"
-#include "common/algorithms/a2c_params.h"
 #include "worker/trainer.h"
 
 namespace mcsweep {
@@ -63,12 +63,15 @@ class A2c : public Trainer {
 
  private:
   void LoadState(const CarState& s, int col, Matrix* m) const;
+  // The agent as it stands (SaveModel's, unless eval_keep_best keeps an earlier one).
+  std::string CurrentModel() const;
   // What goes to the environment for a sampled `action`.
   double Applied(double action) const;
 
   A2cConfig config_;
   Rng rng_;
   Rng eval_rng_;
+  BestAgent best_;  // eval_keep_best's
   MountainCarContinuous env_;
   Mlp<float> actor_;
   Mlp<float> critic_;

@@ -164,11 +164,17 @@ EpisodeResult Dqn::TrainEpisode() {
   if (config_.eval.DueAfter(result.episode)) {
     result.eval_reward = EvaluatePolicy<MountainCar>(
         [this](const CarState& s) { return GreedyAction(s); }, config_.eval.episodes, eval_rng_);
+    if (config_.eval.keep_best)
+      best_.Consider(result.eval_reward, [this] { return CurrentModel(); });
   }
   return result;
 }
 
 std::string Dqn::SaveModel() const {
+  return config_.eval.keep_best ? best_.Or(CurrentModel()) : CurrentModel();
+}
+
+std::string Dqn::CurrentModel() const {
   ModelWriter w("dqn");
   SaveNetwork(w.body(), q_);
   w.body().Put<uint8_t>(config_.scale_inputs ? 1 : 0);
@@ -189,6 +195,7 @@ std::string Dqn::SaveCheckpoint() const {
   w.Put(env_steps_);
   w.Put(config_.epsilon);  // what Retune() compares a restoring trainer's with
   w.Put(config_.epsilon_min);
+  if (config_.eval.keep_best) best_.Save(w);
   return w.Finish("dqn");
 }
 
@@ -202,7 +209,9 @@ Status Dqn::RestoreCheckpoint(std::string_view checkpoint) {
                   r->Get(&epsilon_) && r->Get(&episode_) && r->Get(&env_steps_);
   // Checkpoints from before runs could change their parameters end here: the same epsilon.
   double saved_epsilon = config_.epsilon, saved_min = config_.epsilon_min;
-  if (!ok || (!r->AtEnd() && !(r->Get(&saved_epsilon) && r->Get(&saved_min))) || !r->AtEnd()) {
+  // And those from before eval_keep_best, or of a run without it, with no best agent.
+  if (!ok || (!r->AtEnd() && !(r->Get(&saved_epsilon) && r->Get(&saved_min))) ||
+      (config_.eval.keep_best && !r->AtEnd() && !best_.Load(*r)) || !r->AtEnd()) {
     return Status::InvalidArgument("checkpoint: not of a DQN run with these parameters");
   }
   Retune(saved_epsilon, saved_min);

@@ -14,6 +14,7 @@
 #include <memory>
 #include <vector>
 
+#include "common/algorithms/dqn_params.h"
 #include "common/params.h"
 #include "common/rng.h"
 #include "worker/evaluation.h"
@@ -21,7 +22,6 @@
 #include "worker/mlp.h"
 #include "worker/mountain_car.h"
 #include "worker/replay_buffer.h"
-#include "common/algorithms/dqn_params.h"
 #include "worker/trainer.h"
 
 namespace mcsweep {
@@ -60,6 +60,8 @@ class Dqn : public Trainer {
 
  private:
   void SyncTarget();
+  // The agent as it stands (SaveModel's, unless eval_keep_best keeps an earlier one).
+  std::string CurrentModel() const;
   // exploration_steps > 0: epsilon on its line after env_steps_ steps.
   double LinearEpsilon() const;
   // The state that follows a change of parameters from a run whose epsilon and floor were
@@ -73,6 +75,7 @@ class Dqn : public Trainer {
   DqnConfig config_;
   Rng rng_;
   Rng eval_rng_;
+  BestAgent best_;  // eval_keep_best's
   MountainCar env_;
   Mlp<float> q_;
   std::unique_ptr<Mlp<float>> target_;  // null: targets from q_ itself, as in the paper

@@ -9,11 +9,14 @@
 #define MCSWEEP_WORKER_EVALUATION_H_
 
 #include <cstdint>
+#include <limits>
+#include <string>
 #include <vector>
 
-#include "common/rng.h"
-#include "worker/mountain_car.h"
 #include "common/algorithms/evaluation_params.h"
+#include "common/rng.h"
+#include "worker/checkpoint.h"
+#include "worker/mountain_car.h"
 
 namespace mcsweep {
 
@@ -39,6 +42,39 @@ double EvaluatePolicy(const Policy& policy, int64_t episodes, Rng& rng) {
   }
   return sum / static_cast<double>(episodes);
 }
+
+// eval_keep_best: the agent of a run's best evaluation so far (the first of equals), which its
+// job keeps instead of the last, as the baselines' evaluation callbacks keep their best model.
+// It travels in the trainer's checkpoint, so a run resumed or paused keeps the same.
+class BestAgent {
+ public:
+  // After an evaluation that scored `reward`: `model()` makes the agent's model, called only
+  // when it is the best yet.
+  template <typename MakeModel>
+  void Consider(double reward, MakeModel model) {
+    if (!(reward > reward_)) return;  // a NaN never
+    reward_ = reward;
+    model_ = model();
+  }
+  // The model to keep: the best's, or `last` before any evaluation.
+  std::string Or(std::string last) const { return model_.empty() ? std::move(last) : model_; }
+  double reward() const { return reward_; }
+
+  void Save(CheckpointWriter& w) const {
+    w.Put(reward_);
+    w.PutArray(model_.data(), model_.size());
+  }
+  bool Load(CheckpointReader& r) {
+    std::vector<char> bytes;
+    if (!r.Get(&reward_) || !r.GetVector(&bytes, r.left())) return false;
+    model_.assign(bytes.begin(), bytes.end());
+    return true;
+  }
+
+ private:
+  double reward_ = -std::numeric_limits<double>::infinity();
+  std::string model_;
+};
 
 }  // namespace mcsweep
 

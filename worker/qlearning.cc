@@ -85,11 +85,17 @@ EpisodeResult QLearning::TrainEpisode() {
     result.eval_reward = EvaluatePolicy<MountainCar>(
         [this](const CarState& s) { return GreedyAction(StateIndex(s)); }, config_.eval.episodes,
         eval_rng_);
+    if (config_.eval.keep_best)
+      best_.Consider(result.eval_reward, [this] { return CurrentModel(); });
   }
   return result;
 }
 
 std::string QLearning::SaveModel() const {
+  return config_.eval.keep_best ? best_.Or(CurrentModel()) : CurrentModel();
+}
+
+std::string QLearning::CurrentModel() const {
   ModelWriter w("qlearning");
   w.body().Put<int32_t>(config_.bins);
   w.body().PutVector(q_);
@@ -104,6 +110,7 @@ std::string QLearning::SaveCheckpoint() const {
   w.Put(epsilon_);
   w.Put(episode_);
   w.Put(config_.epsilon);  // what Retune() compares a restoring trainer's with
+  if (config_.eval.keep_best) best_.Save(w);
   return w.Finish("qlearning");
 }
 
@@ -116,7 +123,9 @@ Status QLearning::RestoreCheckpoint(std::string_view checkpoint) {
   }
   // Checkpoints from before runs could change their parameters end here: the same epsilon.
   double saved_epsilon = config_.epsilon;
-  if ((!r->AtEnd() && !r->Get(&saved_epsilon)) || !r->AtEnd()) {
+  // And those from before eval_keep_best, or of a run without it, with no best agent.
+  if ((!r->AtEnd() && !r->Get(&saved_epsilon)) ||
+      (config_.eval.keep_best && !r->AtEnd() && !best_.Load(*r)) || !r->AtEnd()) {
     return Status::InvalidArgument("checkpoint: not of a Q-learning run with these parameters");
   }
   Retune(saved_epsilon);

@@ -9,12 +9,12 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/algorithms/qlearning_params.h"
 #include "common/params.h"
 #include "common/rng.h"
 #include "worker/evaluation.h"
 #include "worker/exploration.h"
 #include "worker/mountain_car.h"
-#include "common/algorithms/qlearning_params.h"
 #include "worker/trainer.h"
 
 namespace mcsweep {
@@ -46,6 +46,8 @@ class QLearning : public Trainer {
 
  private:
   int ChooseAction(int state);
+  // The agent as it stands (SaveModel's, unless eval_keep_best keeps an earlier one).
+  std::string CurrentModel() const;
   // The state that follows a change of parameters from a run whose epsilon was `epsilon_before`
   // (Mutate, or restoring a checkpoint of other parameters): a new epsilon starts here.
   void Retune(double epsilon_before);
@@ -53,6 +55,7 @@ class QLearning : public Trainer {
   QLearningConfig config_;
   Rng rng_;
   Rng eval_rng_;
+  BestAgent best_;  // eval_keep_best's
   MountainCar env_;
   std::vector<double> q_;
   double epsilon_;

@@ -8,6 +8,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "worker/a2c.h"
 #include "worker/dqn.h"
@@ -119,6 +122,104 @@ TEST(ModelTest, AnActorCriticActsAsItsMeanActionAndValuesAsItsCritic) {
       std::printf("model sizes: a2c ([8], [8]) %zu B, its checkpoint %zu B\n", bytes.size(),
                   a2c.SaveCheckpoint().size());
     }
+  }
+}
+
+// eval_keep_best: a run keeps the agent of its first best evaluation, whose model is the one the
+// same run without it had then; the episodes are the same either way; a checkpoint carries the
+// best agent, so a run resumed from one keeps what the run straight through keeps; without an
+// evaluation the last agent is kept.
+template <typename Make>
+void KeepsItsBestEvaluatedAgent(Make make, int episodes, int resume_at) {
+  auto kept = make(true, 2), plain = make(false, 2);
+  std::vector<std::string> snapshots;
+  std::vector<double> evals;
+  for (int e = 0; e < episodes; ++e) {
+    const EpisodeResult a = kept->TrainEpisode(), b = plain->TrainEpisode();
+    ASSERT_EQ(a.total_reward, b.total_reward) << e;
+    ASSERT_EQ(a.steps, b.steps) << e;
+    ASSERT_EQ(std::isnan(a.eval_reward), std::isnan(b.eval_reward)) << e;
+    if (!std::isnan(b.eval_reward)) {
+      EXPECT_EQ(a.eval_reward, b.eval_reward) << e;
+      evals.push_back(b.eval_reward);
+      snapshots.push_back(plain->SaveModel());
+    }
+  }
+  ASSERT_EQ(evals.size(), static_cast<size_t>(episodes / 2));
+  const size_t best =
+      static_cast<size_t>(std::max_element(evals.begin(), evals.end()) - evals.begin());
+  EXPECT_EQ(kept->SaveModel(), snapshots[best]) << "evaluation " << best;
+  EXPECT_NE(best, evals.size() - 1)
+      << "choose a run whose last evaluation is not its best: " << testing::PrintToString(evals);
+  EXPECT_TRUE(kept->SaveModel() != plain->SaveModel());
+  ASSERT_NE(Load(kept->SaveModel()), nullptr);
+
+  auto first = make(true, 2);
+  for (int e = 0; e < resume_at; ++e) first->TrainEpisode();
+  auto resumed = make(true, 2);
+  ASSERT_TRUE(resumed->RestoreCheckpoint(first->SaveCheckpoint()).ok());
+  for (int e = resume_at; e < episodes; ++e) resumed->TrainEpisode();
+  EXPECT_EQ(resumed->SaveModel(), kept->SaveModel());
+  EXPECT_EQ(resumed->SaveCheckpoint(), kept->SaveCheckpoint());
+  // A checkpoint of the run without it restores into one with it, with no best agent yet.
+  auto switched = make(true, 2);
+  ASSERT_TRUE(switched->RestoreCheckpoint(plain->SaveCheckpoint()).ok());
+  EXPECT_EQ(switched->SaveModel(), plain->SaveModel());
+
+  auto never = make(true, 0), last = make(false, 0);
+  for (int e = 0; e < 3; ++e) {
+    never->TrainEpisode();
+    last->TrainEpisode();
+  }
+  EXPECT_EQ(never->SaveModel(), last->SaveModel());
+}
+
+TEST(ModelTest, EvalKeepBestKeepsTheAgentOfItsBestEvaluationThroughACheckpoint) {
+  {
+    SCOPED_TRACE("qlearning");
+    KeepsItsBestEvaluatedAgent(
+        [](bool keep, int every) {
+          QLearningConfig c;
+          c.bins = 12;
+          c.max_steps = 3000;
+          c.eval.every = every;
+          c.eval.episodes = 5;
+          c.eval.keep_best = keep;
+          return std::make_unique<QLearning>(c, 11);
+        },
+        40, 17);
+  }
+  {
+    SCOPED_TRACE("dqn");
+    KeepsItsBestEvaluatedAgent(
+        [](bool keep, int every) {
+          DqnConfig c;
+          c.hidden = {16, 16};
+          c.scale_inputs = true;
+          c.max_steps = 400;
+          c.eval.every = every;
+          c.eval.episodes = 3;
+          c.eval.keep_best = keep;
+          return std::make_unique<Dqn>(c, 3);
+        },
+        12, 5);
+  }
+  {
+    SCOPED_TRACE("a2c");
+    KeepsItsBestEvaluatedAgent(
+        [](bool keep, int every) {
+          A2cConfig c;
+          c.actor_hidden = {8};
+          c.critic_hidden = {8};
+          c.tanh_actions = true;
+          c.scale_inputs = true;
+          c.max_steps = 300;
+          c.eval.every = every;
+          c.eval.episodes = 3;
+          c.eval.keep_best = keep;
+          return std::make_unique<A2c>(c, 2);
+        },
+        12, 5);
   }
 }
 
