@@ -275,27 +275,29 @@ std::string Print(const std::vector<ConfigEvaluation>& configs,
                   std::optional<double> above) {
   if (format == "json") return Json(configs);
   const bool table = format == "table";
+  // The table reads left to right; CSV keeps its columns from before the median's interval,
+  // the worst and --above were added, in their places, and adds those at the end.
   std::vector<std::string> header = swept;
-  for (const char* h : {"jobs", "seeds", "episodes", "mean"}) header.push_back(h);
   if (table) {
-    header.push_back("95% interval");
+    for (const char* h :
+         {"jobs", "seeds", "episodes", "mean", "95% interval", "median", "its 95%", "worst"}) {
+      header.push_back(h);
+    }
+    if (above) header.push_back("above " + Num(*above, 2));
+    header.push_back("goal");
+    header.push_back("steps");
   } else {
-    header.push_back("ci95_low");
-    header.push_back("ci95_high");
+    for (const char* h :
+         {"jobs", "seeds", "episodes", "mean", "median", "ci95_low", "ci95_high", "goal_rate",
+          "mean_steps", "median_ci95_low", "median_ci95_high", "worst"}) {
+      header.push_back(h);
+    }
+    if (above) header.push_back("above");
   }
-  header.push_back("median");
-  if (table) {
-    header.push_back("its 95%");
-  } else {
-    header.push_back("median_ci95_low");
-    header.push_back("median_ci95_high");
-  }
-  header.push_back("worst");
-  if (above) header.push_back(table ? "above " + Num(*above, 2) : "above");
-  header.push_back(table ? "goal" : "goal_rate");
-  header.push_back(table ? "steps" : "mean_steps");
   std::vector<std::vector<std::string>> rows;
-  const auto num = [table](double v) { return table ? Num(v, 1) : Optional(v); };
+  const auto interval = [](double low, double high) {
+    return std::isnan(low) ? std::string() : "[" + Num(low, 1) + ", " + Num(high, 1) + "]";
+  };
   for (const ConfigEvaluation& c : configs) {
     std::vector<std::string> row;
     std::map<std::string, std::string> fields = ParamMap(c.params_json);
@@ -304,29 +306,25 @@ std::string Print(const std::vector<ConfigEvaluation>& configs,
     row.push_back(std::to_string(c.jobs.size()));
     row.push_back(std::to_string(seeds));
     row.push_back(std::to_string(c.episodes));
-    row.push_back(num(c.mean.mean));
     const double low = c.mean.n > 1 ? c.mean.mean - c.mean.half_width : NAN;
     const double high = c.mean.n > 1 ? c.mean.mean + c.mean.half_width : NAN;
-    if (table) {
-      row.push_back(c.mean.n > 1 ? "[" + Num(low, 1) + ", " + Num(high, 1) + "]" : "");
-    } else {
-      row.push_back(Optional(low));
-      row.push_back(Optional(high));
-    }
-    row.push_back(num(c.median.median));
-    if (table) {
-      row.push_back(std::isnan(c.median.low)
-                        ? ""
-                        : "[" + Num(c.median.low, 1) + ", " + Num(c.median.high, 1) + "]");
-    } else {
-      row.push_back(Optional(c.median.low));
-      row.push_back(Optional(c.median.high));
-    }
-    row.push_back(num(c.worst));
-    if (above) row.push_back(table ? Num(100 * c.above, 0) + "%" : Optional(c.above));
     const double rate = static_cast<double>(c.reached) / static_cast<double>(c.episodes);
-    row.push_back(table ? Num(100 * rate, 0) + "%" : Optional(rate));
-    row.push_back(num(c.steps));
+    if (table) {
+      row.push_back(Num(c.mean.mean, 1));
+      row.push_back(interval(low, high));
+      row.push_back(Num(c.median.median, 1));
+      row.push_back(interval(c.median.low, c.median.high));
+      row.push_back(Num(c.worst, 1));
+      if (above) row.push_back(Num(100 * c.above, 0) + "%");
+      row.push_back(Num(100 * rate, 0) + "%");
+      row.push_back(Num(c.steps, 1));
+    } else {
+      for (const double v : {c.mean.mean, c.median.median, low, high, rate, c.steps, c.median.low,
+                             c.median.high, c.worst}) {
+        row.push_back(Optional(v));
+      }
+      if (above) row.push_back(Optional(c.above));
+    }
     rows.push_back(std::move(row));
   }
   return Rows(header, rows, format);
