@@ -144,6 +144,11 @@ if(MCSWEEP_BUILD_TESTS)
       $<TARGET_FILE:mcsweep> ${PROJECT_SOURCE_DIR})
   set_tests_properties(PythonPackageTest.SubmitsAProgramsSweepAndReadsItAsDataFrames PROPERTIES
     TIMEOUT 120 LABELS e2e)
+  add_test(NAME HeldoutCheckTest.TrainsOnTheHeldOutSeedsAndPrintsTheirFigures
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/heldout_check_test.sh
+      $<TARGET_FILE:mcsweep> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(HeldoutCheckTest.TrainsOnTheHeldOutSeedsAndPrintsTheirFigures PROPERTIES
+    TIMEOUT 120 LABELS e2e)
   add_test(NAME SystemdUnitsTest.VerifyCleanAndExposureAtMostFive
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/systemd_units_test.sh
       $<TARGET_FILE:mcsweep> ${PROJECT_SOURCE_DIR})

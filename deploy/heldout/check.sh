@@ -33,4 +33,4 @@ IFS=, read -r jobs _ _ mean median _ _ _ _ low high worst above <<<"$row"
 [[ "$jobs" == 20 ]] || { echo "check.sh: expected 20 agents of one configuration, got: $row" >&2; exit 1; }
 printf '| `%s` | **%.2f** [%.2f, %.2f] | %.2f | %.2f | %.0f%% | %s | %.0f s |\n' "$base" \
   "$median" "$low" "$high" "$mean" "$worst" "$(awk -v a="$above" 'BEGIN { print 100 * a }')" \
-  "$(printf "%'d" "$steps")" "$wall"
+  "$(sed ':a;s/\B[0-9]\{3\}\>/,&/;ta' <<<"$steps")" "$wall"
