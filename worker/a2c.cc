@@ -142,7 +142,7 @@ EpisodeResult A2c::TrainEpisode() {
 }
 
 std::string A2c::SaveModel() const {
-  return config_.eval.keep_best ? best_.Or(CurrentModel()) : CurrentModel();
+  return config_.eval.keep_best && best_.kept() ? best_.model() : CurrentModel();
 }
 
 std::string A2c::CurrentModel() const {

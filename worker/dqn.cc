@@ -171,7 +171,7 @@ EpisodeResult Dqn::TrainEpisode() {
 }
 
 std::string Dqn::SaveModel() const {
-  return config_.eval.keep_best ? best_.Or(CurrentModel()) : CurrentModel();
+  return config_.eval.keep_best && best_.kept() ? best_.model() : CurrentModel();
 }
 
 std::string Dqn::CurrentModel() const {

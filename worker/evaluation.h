@@ -56,9 +56,9 @@ class BestAgent {
     reward_ = reward;
     model_ = model();
   }
-  // The model to keep: the best's, or `last` before any evaluation.
-  std::string Or(std::string last) const { return model_.empty() ? std::move(last) : model_; }
-  double reward() const { return reward_; }
+  // Whether an evaluation has kept an agent; the model of the best.
+  bool kept() const { return !model_.empty(); }
+  const std::string& model() const { return model_; }
 
   void Save(CheckpointWriter& w) const {
     w.Put(reward_);

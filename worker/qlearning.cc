@@ -92,7 +92,7 @@ EpisodeResult QLearning::TrainEpisode() {
 }
 
 std::string QLearning::SaveModel() const {
-  return config_.eval.keep_best ? best_.Or(CurrentModel()) : CurrentModel();
+  return config_.eval.keep_best && best_.kept() ? best_.model() : CurrentModel();
 }
 
 std::string QLearning::CurrentModel() const {

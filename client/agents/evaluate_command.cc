@@ -335,7 +335,8 @@ std::string Print(const std::vector<ConfigEvaluation>& configs,
 int RunEvaluate(const EvaluateOptions& options, std::ostream& out, std::ostream& err) {
   const auto fail = [&err](const Status& s) { return Fail(err, "evaluate", s); };
   if (const Status s = CheckOptions(options); !s.ok()) return fail(s);
-  if (auto above = ParseAbove(options.above); !above.ok()) return fail(above.status());
+  const StatusOr<double> above_figure = ParseAbove(options.above);
+  if (!above_figure.ok()) return fail(above_figure.status());
   auto seeds = ParseSeeds(options.seeds);
   if (!seeds.ok()) return fail(seeds.status());
   std::string path;
@@ -384,7 +385,7 @@ int RunEvaluate(const EvaluateOptions& options, std::ostream& out, std::ostream&
     return fail(s);
   }
   const std::optional<double> above =
-      options.above.empty() ? std::nullopt : std::optional<double>(*ParseAbove(options.above));
+      options.above.empty() ? std::nullopt : std::optional<double>(*above_figure);
   out << Print(ByConfiguration(*jobs, units, per_job, above), SweptParameters(*results),
                options.format, above);
   return 0;
