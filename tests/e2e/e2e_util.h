@@ -199,7 +199,9 @@ class E2eTest : public ::testing::Test {
 
   // `spec` through a coordinator process and one worker into `db`; the coordinator is killed with
   // SIGKILL once `mid_way` holds of the database (polled, for at most 60 s) and restarted on the
-  // same database and endpoint, and the sweep is run to its end.
+  // same database and endpoint, and the sweep is run to its end. The restarted coordinator runs on
+  // until the test ends: what it does after the sweep's last job (the models rule's last
+  // pruning, a round later) lands while the caller waits for the database to settle.
   void KillTheCoordinatorMidWay(const std::string& spec, const std::string& db,
                                 const std::function<bool(ResultsReader&)>& mid_way) {
     using namespace std::chrono_literals;
@@ -229,6 +231,7 @@ class E2eTest : public ::testing::Test {
     auto restarted = StartCoordinator(db, fast, endpoint);
     ASSERT_EQ(endpoint_, endpoint) << restarted->err();
     ASSERT_TRUE(WaitUntilFinished(db, 1, 120s)) << restarted->err();
+    still_running_ = std::move(restarted);
   }
 
   // `spec` through a coordinator process and two worker processes (one trainer each) into a
@@ -250,6 +253,7 @@ class E2eTest : public ::testing::Test {
   std::string endpoint_;
   int coordinators_ = 0;
   int runs_ = 0;
+  std::unique_ptr<Process> still_running_;  // stopped before dir_ is removed
 };
 
 }  // namespace mcsweep::test
