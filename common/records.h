@@ -100,6 +100,13 @@ struct JobResult {
   std::vector<double> scores;
 };
 
+// The parameters of the result that follows `before`: a configuration's seeds come in a row, so
+// the last one's copy when `text` is the same, else a copy of its own.
+inline SharedText ParamsAfter(const std::vector<JobResult>& before, std::string_view text) {
+  if (!before.empty() && before.back().params_json == text) return before.back().params_json;
+  return SharedText(std::string(text));
+}
+
 // A sweep's jobs by state and its episodes, as `status` shows them.
 struct SweepCounts {
   int64_t sweep_id = 0;

@@ -146,11 +146,9 @@ StatusOr<std::vector<JobResult>> Source::GetResults(
     if (!reply.ok()) return reply.status();
     const wire::ResultsReply& r = reply->results_reply();
     for (const wire::JobRow& row : r.jobs()) {
-      out.push_back(FromWire(row));
-      // A configuration's seeds come in a row: one copy of their parameters between them.
-      if (out.size() > 1 && out[out.size() - 2].params_json == out.back().params_json) {
-        out.back().params_json = out[out.size() - 2].params_json;
-      }
+      JobResult job = FromWire(row);
+      job.params_json = ParamsAfter(out, row.params_json());
+      out.push_back(std::move(job));
     }
     if (r.next_index() <= req.results_query().from_index()) break;
     req.mutable_results_query()->set_from_index(r.next_index());

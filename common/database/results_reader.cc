@@ -326,15 +326,11 @@ StatusOr<std::vector<JobResult>> ResultsReader::Results(
   while (s.Step() == SQLITE_ROW) {
     JobResult r;
     r.job_id = s.ColInt(0);
-    // A configuration's seeds come in a row: they share the one copy of their parameters.
+    // A configuration's seeds share the one copy of their parameters.
     const auto* params = reinterpret_cast<const char*>(sqlite3_column_text(s.get(), 1));
-    const std::string_view text(params == nullptr ? "" : params,
-                                static_cast<size_t>(sqlite3_column_bytes(s.get(), 1)));
-    if (!out.empty() && out.back().params_json == text) {
-      r.params_json = out.back().params_json;
-    } else {
-      r.params_json = std::string(text);
-    }
+    r.params_json =
+        ParamsAfter(out, std::string_view(params == nullptr ? "" : params,
+                                          static_cast<size_t>(sqlite3_column_bytes(s.get(), 1))));
     r.seed = static_cast<uint64_t>(s.ColInt(2));
     r.status = s.ColJobStatus(3);
     r.episodes = s.ColInt(4);

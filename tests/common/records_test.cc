@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "common/wire_records.h"
 
@@ -30,6 +31,21 @@ TEST(RecordsTest, SharedTextReadsAsItsStringAndItsCopiesShareIt) {
   EXPECT_EQ(a, "{}");
   EXPECT_EQ(b, "{\"alpha\":0.5}");
   EXPECT_TRUE(b < a);  // by their text: "{\"" before "{}"
+}
+
+// Results read in a row (from the database or a coordinator) share a configuration's parameters
+// with the seed before, and only when the text is the same.
+TEST(RecordsTest, ParamsAfterSharesThePreviousResultsCopyOnlyWhenEqual) {
+  std::vector<JobResult> rows;
+  EXPECT_EQ(ParamsAfter(rows, "{\"alpha\":0.1}"), "{\"alpha\":0.1}");
+  JobResult first;
+  first.params_json = ParamsAfter(rows, "{\"alpha\":0.1}");
+  rows.push_back(first);
+  const SharedText same = ParamsAfter(rows, "{\"alpha\":0.1}");
+  EXPECT_TRUE(same.SameCopy(rows[0].params_json));
+  const SharedText other = ParamsAfter(rows, "{\"alpha\":0.2}");
+  EXPECT_FALSE(other.SameCopy(rows[0].params_json));
+  EXPECT_EQ(other, "{\"alpha\":0.2}");
 }
 
 TEST(RecordsTest, AJobRowKeepsItsLastEvaluationOrItsAbsence) {
