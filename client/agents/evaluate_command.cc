@@ -283,7 +283,7 @@ std::string Print(const std::vector<ConfigEvaluation>& configs,
          {"jobs", "seeds", "episodes", "mean", "95% interval", "median", "its 95%", "worst"}) {
       header.push_back(h);
     }
-    if (above) header.push_back("above " + Num(*above, 2));
+    if (above) header.push_back(fmt::format("above {}", *above));  // as given, shortest
     header.push_back("goal");
     header.push_back("steps");
   } else {
